@@ -1,0 +1,44 @@
+"""The exception family of rnmpc-verify.
+
+Every error a user can cause is an :class:`RnmpcError`; each subclass is also the builtin
+exception a Python caller would expect, so ``except ValueError`` keeps working.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "RnmpcError",
+    "DesignError",
+    "DerivationError",
+    "CertificateError",
+    "SolverError",
+    "SimulationError",
+]
+
+
+class RnmpcError(Exception):
+    """Base class of every error raised on purpose by rnmpc-verify."""
+
+
+class DesignError(RnmpcError, ValueError):
+    """A design file or design value is invalid. The message names the key path and the value."""
+
+    def __init__(self, message: str, key: str | None = None) -> None:
+        super().__init__(message)
+        self.key = key
+
+
+class DerivationError(RnmpcError, ArithmeticError):
+    """A symbolic derivation could not be carried out (e.g. a degenerate parameter)."""
+
+
+class CertificateError(RnmpcError, ValueError):
+    """A certificate or counterexample document is malformed or does not re-check."""
+
+
+class SolverError(RnmpcError, RuntimeError):
+    """A numerical solver failed in a way the caller must handle."""
+
+
+class SimulationError(RnmpcError, RuntimeError):
+    """A closed-loop run could not be set up or continued."""
