@@ -1,0 +1,15 @@
+"""Hypothesis profiles: ``ci`` (fast, derandomized), ``dev`` (default), ``nightly`` (thorough).
+
+Select with HYPOTHESIS_PROFILE=ci|dev|nightly.
+"""
+
+import os
+
+from hypothesis import HealthCheck, settings
+
+settings.register_profile("ci", max_examples=25, derandomize=True, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("dev", max_examples=50, deadline=None)
+settings.register_profile("nightly", max_examples=1000, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
