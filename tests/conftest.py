@@ -1,6 +1,6 @@
 """Hypothesis profiles: ``ci`` (fast, derandomized), ``dev`` (default), ``nightly`` (thorough).
 
-Select with HYPOTHESIS_PROFILE=ci|dev|nightly.
+Select with HYPOTHESIS_PROFILE=ci|dev|nightly; with CI set and no profile named, ``ci``.
 """
 
 import os
@@ -12,4 +12,5 @@ settings.register_profile("ci", max_examples=25, derandomize=True, deadline=None
 settings.register_profile("dev", max_examples=50, deadline=None)
 settings.register_profile("nightly", max_examples=1000, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
+# CI (CI=true) gets the fast derandomized profile unless one is named.
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
