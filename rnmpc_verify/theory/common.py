@@ -1,0 +1,119 @@
+"""Shared pieces of the theory modules: parameter symbols, design -> numbers, condition results.
+
+Every theory module derives its constants from :mod:`rnmpc_verify.model` with the symbols below
+and evaluates them for a design at the boundary (``sympy.lambdify`` once, cached).
+
+=================  =====================================  ==========================
+paper               meaning                                 code
+=================  =====================================  ==========================
+u_bar, u_under      surge bounds (14)                        ``U_MAX``, ``U_MIN``
+q_bar               pitch-rate bound (14)                    ``Q_MAX``
+theta_bar           pitch bound of X (13)                    ``TH_MAX``
+w_bar               heave bound, Assumption 1                ``W_MAX``
+Delta t             sample time                              ``model.DT_SYM``
+gamma = w_bar dt    radius of W (4)                          :func:`gamma_expr`
+=================  =====================================  ==========================
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import sympy as sp
+
+from ..design import Design
+from ..settings import FAILS, HOLDS, INCONCLUSIVE, READINGS
+
+__all__ = [
+    "U_MAX", "U_MIN", "Q_MAX", "TH_MAX", "W_MAX", "DT",
+    "gamma_expr", "check_reading", "numbers", "Reading", "ReadingResult", "mu_workspace",
+    "verdict_of", "as_rational",
+]
+
+U_MAX = sp.Symbol("u_bar", positive=True)
+U_MIN = sp.Symbol("u_under", nonnegative=True)
+Q_MAX = sp.Symbol("q_bar", positive=True)
+TH_MAX = sp.Symbol("theta_bar", positive=True)
+W_MAX = sp.Symbol("w_bar", positive=True)
+from ..model import DT_SYM as DT  # noqa: E402  (one dt symbol for model and theory)
+
+Reading = str
+
+
+def gamma_expr() -> sp.Expr:
+    """gamma = w_bar * dt: sup ||K(x, w) dt|| over |w| <= w_bar, derived from the model (Eq. 4)."""
+    from .. import model
+
+    k = model.underactuated() * DT
+    norm = sp.sqrt(sp.trigsimp(sum(e**2 for e in k)))
+    # ||K dt|| = |w| dt; its sup over |w| <= w_bar is w_bar dt.
+    return sp.simplify(norm.subs(model.W_SYM, W_MAX))
+
+
+def check_reading(reading: str) -> str:
+    if reading not in READINGS:
+        raise ValueError(f"unknown reading {reading!r}; readings are {', '.join(READINGS)}")
+    return reading
+
+
+def numbers(design: Design) -> dict[sp.Symbol, float]:
+    """The design's values for the shared parameter symbols."""
+    lim = design.limits
+    return {U_MAX: lim.surge_max, U_MIN: lim.surge_min, Q_MAX: lim.pitch_rate_max,
+            TH_MAX: lim.pitch_max, W_MAX: lim.heave_max, DT: design.mpc.dt}
+
+
+def mu_workspace(design: Design) -> float:
+    """mu of Lemma 2: sup ||x - x_l|| over the workspace box x [-theta_bar, theta_bar], all targets.
+
+    The paper leaves mu unknown ("finite ocean"); the design's workspace makes it finite.
+    """
+    (x0, x1), (z0, z1) = design.mission.workspace
+    th = design.limits.pitch_max
+    best = 0.0
+    for (xl, zl), thl in zip(design.mission.waypoints, design.mission.reference_pitches()):
+        dx = max(abs(xl - x0), abs(x1 - xl))
+        dz = max(abs(zl - z0), abs(z1 - zl))
+        best = max(best, math.sqrt(dx * dx + dz * dz + (th + abs(thl)) ** 2))
+    return best
+
+
+def as_rational(v: float) -> sp.Rational:
+    """The exact binary value of a float (a box bound that re-checks exactly)."""
+    return sp.Rational(v)
+
+
+def verdict_of(margin: float | None) -> str:
+    """holds when margin >= 0, fails when < 0, inconclusive when unknown or NaN."""
+    if margin is None or math.isnan(margin):
+        return INCONCLUSIVE
+    return HOLDS if margin >= 0 else FAILS
+
+
+@dataclass(frozen=True)
+class ReadingResult:
+    """One condition in one reading: verdict, the numbers compared, margin, evidence, derivation.
+
+    ``margin`` is positive when the condition holds with room (in the units named in
+    ``values["margin_units"]`` where given). ``derivation`` holds sympy expressions by name for the
+    report's LaTeX; ``fix`` the "what would make it hold" answers (filled by the checklist).
+    """
+
+    verdict: str
+    values: dict[str, Any]
+    margin: float | None
+    evidence: dict[str, Any]
+    derivation: dict[str, Any] = field(default_factory=dict)
+    fix: tuple[dict[str, Any], ...] = ()
+
+    def latex(self) -> dict[str, str]:
+        """Each derived expression as LaTeX (for the report renderer)."""
+        return {k: sp.latex(v) if isinstance(v, sp.Basic) else str(v)
+                for k, v in self.derivation.items()}
+
+
+def lambdified(args: tuple[sp.Symbol, ...], expr: sp.Expr) -> Callable[..., float]:
+    fn = sp.lambdify(args, expr, modules="math")
+    return lambda *a: float(fn(*a))

@@ -1,0 +1,194 @@
+"""Lemma 1, Eq. (8), and the tightening radii of Remark 3: how far the disturbed plant can drift
+from the nominal prediction driven by the same inputs.
+
+Let e_i = x_{k+i} - x_hat(k+i|k), gamma = w_bar dt (:func:`common.gamma_expr`), L_f the
+Lipschitz constant of Property 1 (:mod:`.property1`), G = dF/dw the disturbance input of the
+plant F = :func:`model.euler_step`, A = df/dx the Jacobian of the nominal map f.
+
+======================================  ================================  ==========================
+paper                                    meaning                           code
+======================================  ================================  ==========================
+gamma (L_f^i - 1)/(L_f - 1)  (8)         bound on ||e_i||                  ``TighteningRadii.position``
+B_i = {||x|| <= that}  (Remark 3)        tightening ball of X_i            ``TighteningRadii``
+(not in the paper)                       states the disturbance reaches    :func:`disturbance_structure`
+======================================  ================================  ==========================
+
+Literal reading: B_i is the 3-D ball of radius gamma (L_f^i - 1)/(L_f - 1), L_f = 1 + u_bar dt, so
+the obstacle distance *and* the pitch bound are tightened by that radius.
+
+Structural reading (derived here from the model, not typed in): e_{i+1} = f(x_i) - f(x_hat_i) + G w_i.
+The states the disturbance enters are the non-zero rows of G; the states it *reaches* are their
+closure under the dependency graph of A. A state outside that closure keeps e = 0 for ever (its row
+of A has no entry in the reached block). When the reached rows of f are affine in the reached
+states with a coefficient block A_RR that does not depend on them, the reached error obeys
+e_R+ = A_RR e_R + G_R w exactly, so ||e_R,i|| <= gamma_R sum_{j<i} a^j with a = sup ||A_RR|| and
+gamma_R = w_bar sup ||G_R||. For the AUV: G = dt [sin, cos, 0], theta is unreached (same inputs,
+same pitch), A_RR = I, so the position radius is i*gamma and the pitch radius is 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+import sympy as sp
+
+from .. import model
+from ..design import Design
+from ..errors import DerivationError
+from ..settings import HOLDS, FAILS
+from .common import DT, W_MAX, ReadingResult, check_reading, gamma_expr
+from .property1 import lipschitz
+
+__all__ = ["TighteningRadii", "tightening_radii", "disturbance_structure", "DisturbanceStructure",
+           "growth", "evaluate", "radius_expr"]
+
+
+@dataclass(frozen=True)
+class TighteningRadii:
+    """Tightening of the position (obstacle distance) and pitch constraints at step i = 0..N."""
+
+    reading: str
+    position: tuple[float, ...]
+    pitch: tuple[float, ...]
+    growth: tuple[float, ...]  # sensitivity factor of a step-0 perturbation after i steps (L_f^i)
+    derivation: dict[str, Any]
+
+    def latex(self) -> dict[str, str]:
+        return {k: sp.latex(v) for k, v in self.derivation.items() if isinstance(v, sp.Basic)}
+
+
+@dataclass(frozen=True)
+class DisturbanceStructure:
+    """Which states the disturbance enters and reaches, and the reached error dynamics' constants."""
+
+    entered: tuple[int, ...]
+    reached: tuple[int, ...]
+    unreached: tuple[int, ...]
+    a_rr: sp.Matrix  # block of df/dx on the reached states
+    a_norm: sp.Expr  # sup ||A_RR||_2 (constant for the AUV)
+    g_norm: sp.Expr  # sup ||G_R|| / |w|
+    exact: bool  # True when e_R+ = A_RR e_R + G_R w holds exactly (affine, state-free A_RR)
+
+
+_I = sp.Symbol("i", integer=True, nonnegative=True)
+_LF = sp.Symbol("L_f", positive=True)
+
+
+def radius_expr() -> sp.Expr:
+    """gamma (L_f^i - 1)/(L_f - 1), Eq. (8) / Remark 3."""
+    return gamma_expr() * (_LF**_I - 1) / (_LF - 1)
+
+
+@lru_cache(maxsize=None)
+def disturbance_structure() -> DisturbanceStructure:
+    """Derive the disturbance structure of the model (see the module docstring)."""
+    xs = sp.Matrix(model.X_SYM)
+    plant = model.euler_step()
+    nominal = model.nominal_map()
+    g = plant.diff(model.W_SYM)
+    if sp.simplify(plant - nominal - g * model.W_SYM) != sp.zeros(3, 1):
+        raise DerivationError("the plant is not nominal + G w; the structural reading needs that")
+    a = nominal.jacobian(xs)
+    entered = {i for i in range(3) if sp.simplify(g[i]) != 0}
+    reached = set(entered)
+    grew = True
+    while grew:
+        grew = False
+        for j in range(3):
+            if j not in reached and any(sp.simplify(a[j, i]) != 0 for i in reached):
+                reached.add(j)
+                grew = True
+    r = sorted(reached)
+    un = sorted(set(range(3)) - reached)
+    a_rr = a.extract(r, r)
+    reached_syms = [model.X_SYM[i] for i in r]
+    affine = all(sp.simplify(sp.diff(nominal[i], s1, s2)) == 0
+                 for i in r for s1 in reached_syms for s2 in reached_syms)
+    state_free = not (a_rr.free_symbols & set(reached_syms))
+    exact = affine and state_free
+    if not exact:
+        raise DerivationError("the reached rows of f are not affine in the reached states with a "
+                              "state-free block; the structural bound would not be exact; use "
+                              "reading='literal'")
+    if a_rr.free_symbols & (set(model.X_SYM) | set(model.U_SYM)):
+        # a state- or input-dependent block would need a sup over the sets; not the AUV's case
+        raise DerivationError(f"A_RR = {a_rr} depends on the state or input; the structural "
+                              "reading needs a bound on sup ||A_RR||; use reading='literal'")
+    a_norm = sp.sqrt(max((a_rr.T * a_rr).eigenvals(), key=lambda e: float(e.subs(DT, 1))))
+    g_r = g.extract(r, [0])
+    g_norm = sp.simplify(sp.sqrt(sp.trigsimp(sum(e**2 for e in g_r))))
+    if g_norm.free_symbols & set(model.X_SYM):
+        raise DerivationError(f"||G_R|| = {g_norm} depends on the state; not handled")
+    return DisturbanceStructure(tuple(sorted(entered)), tuple(r), tuple(un), sp.ImmutableMatrix(a_rr),
+                                sp.simplify(a_norm), g_norm, exact)
+
+
+def growth(design: Design, reading: str) -> tuple[float, ...]:
+    """Amplification of a step-0 state perturbation after i = 0..N steps: L_f^i (literal) or
+    a^i with a = sup ||A_RR|| (structural; the perturbation lies in the reached states)."""
+    check_reading(reading)
+    n = design.mpc.horizon
+    if reading == "literal":
+        lf = lipschitz(design, "literal")
+        return tuple(lf**i for i in range(n + 1))
+    a = float(disturbance_structure().a_norm.subs(DT, design.mpc.dt))
+    return tuple(a**i for i in range(n + 1))
+
+
+def tightening_radii(design: Design, reading: str) -> TighteningRadii:
+    """The radii by which (9d) tightens the position and pitch constraints at step i = 0..N."""
+    check_reading(reading)
+    n = design.mpc.horizon
+    gam = design.gamma
+    if reading == "literal":
+        lf = lipschitz(design, "literal")
+        rad = tuple(0.0 if i == 0 else gam * (lf**i - 1) / (lf - 1) if lf != 1 else gam * i
+                    for i in range(n + 1))
+        return TighteningRadii("literal", rad, rad, growth(design, "literal"),
+                               {"radius": radius_expr(), "L_f": _literal_lf_expr()})
+    st = disturbance_structure()
+    a = float(st.a_norm.subs(DT, design.mpc.dt))
+    gam_r = float((W_MAX * st.g_norm).subs({W_MAX: design.limits.heave_max, DT: design.mpc.dt}))
+    pos = tuple(gam_r * sum(a**j for j in range(i)) for i in range(n + 1))
+    th_idx = 2
+    pitch = pos if th_idx in st.reached else tuple(0.0 for _ in range(n + 1))
+    j = sp.Symbol("j", integer=True, nonnegative=True)
+    expr = W_MAX * st.g_norm * sp.Sum(st.a_norm**j, (j, 0, _I - 1))
+    return TighteningRadii("structural", pos, pitch, growth(design, "structural"),
+                           {"radius": expr, "A_RR": st.a_rr, "G_norm": st.g_norm})
+
+
+def _literal_lf_expr() -> sp.Expr:
+    from .property1 import literal_lipschitz_expr
+
+    return literal_lipschitz_expr()
+
+
+def evaluate(design: Design, reading: str) -> ReadingResult:
+    """lemma1.prediction_error: the reading's radius bounds the exact worst-case error.
+
+    The exact worst case is the structural bound, attained by a constant w = w_bar at constant
+    pitch (every step adds a collinear gamma), so it is the supremum, not just a bound. The
+    reading's bound holds when it is >= that supremum at every step i = 1..N.
+    """
+    check_reading(reading)
+    mine = tightening_radii(design, reading)
+    sup = tightening_radii(design, "structural")
+    n = design.mpc.horizon
+    gaps = [min(mine.position[i] - sup.position[i], mine.pitch[i] - sup.pitch[i])
+            for i in range(1, n + 1)]
+    margin = min(gaps) if gaps else 0.0
+    return ReadingResult(
+        verdict=HOLDS if margin >= 0 else FAILS,
+        values={"bound_position": list(mine.position), "bound_pitch": list(mine.pitch),
+                "sup_error_position": list(sup.position), "sup_error_pitch": list(sup.pitch),
+                "gamma": design.gamma},
+        margin=margin,
+        evidence={"kind": "closed_form",
+                  "argument": "theta evolves identically under the same inputs; the position "
+                              "error adds dt*w*(sin, cos) per step, collinear at constant pitch "
+                              "and w = w_bar, so sup ||e_i|| = i*gamma exactly"},
+        derivation=dict(mine.derivation),
+    )

@@ -1,0 +1,140 @@
+"""Lemma 2, Eqs. (15)-(16): lower bound and Lipschitz constants of the stage and terminal costs.
+
+Let e = x - x_l, L(x, u) = e^T Q e + u^T R u (Eq. 10a, ``stage_cost``), V(x) = e^T P e
+(Eq. 10b, ``terminal_cost``).
+
+=====================  =============================================  ===========================
+paper                   meaning                                        code
+=====================  =============================================  ===========================
+c = lambda_min(Q)       L >= c ||e||^2                                 ``CostConstants.c``
+L_c = 2 mu lambda(Q)    sup ||dL/dx|| on ||e|| <= mu (15)              ``CostConstants.L_c``
+L_v = 2 eps lambda(P)   sup ||dV/dx|| on Phi = {||e|| <= eps} (16)     ``CostConstants.L_v``
+mu                      bound on ||e||, from the design's workspace    ``common.mu_workspace``
+lambda_P                largest eigenvalue of P (23), (34)             ``CostConstants.lam_p_max``
+=====================  =============================================  ===========================
+
+Literal reading: the gradient 2 Q e (derived from L) has norm at most 2 lambda_max(Q) ||e||.
+Structural reading: the perturbations these constants are applied to in (34)-(36) lie in the
+states the disturbance reaches (:func:`lemma1.disturbance_structure`), so the relevant constant is
+sup |dL/dx . d| / ||d|| over such d, i.e. 2 mu sigma_max(Q[:, reached]) (and likewise for P).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+import sympy as sp
+
+from .. import model
+from ..design import Design
+from ..settings import FAILS, HOLDS
+from .common import ReadingResult, check_reading, mu_workspace
+
+__all__ = ["CostConstants", "cost_constants", "stage_cost", "terminal_cost", "evaluate",
+           "E_SYM", "weight_symbols"]
+
+E_SYM = sp.symbols("e_x e_z e_theta", real=True)
+
+
+@lru_cache(maxsize=None)
+def weight_symbols() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
+    """Symmetric symbolic Q (3x3), R (2x2), P (3x3)."""
+    def sym(name: str, n: int) -> sp.Matrix:
+        return sp.Matrix(n, n, lambda i, j: sp.Symbol(f"{name}{min(i, j) + 1}{max(i, j) + 1}",
+                                                      real=True))
+    return sym("q", 3), sym("r", 2), sym("p", 3)
+
+
+def stage_cost(q: sp.Matrix, r: sp.Matrix, e: sp.Matrix, u: sp.Matrix) -> sp.Expr:
+    """L = ||e||_Q^2 + ||u||_R^2, Eq. (10a)."""
+    return sp.expand((e.T * q * e)[0] + (u.T * r * u)[0])
+
+
+def terminal_cost(p: sp.Matrix, e: sp.Matrix) -> sp.Expr:
+    """V = ||e||_P^2, Eq. (10b)."""
+    return sp.expand((e.T * p * e)[0])
+
+
+@lru_cache(maxsize=None)
+def _gradients() -> tuple[sp.Matrix, sp.Matrix]:
+    q, r, p = weight_symbols()
+    e = sp.Matrix(E_SYM)
+    u = sp.Matrix(model.U_SYM)
+    grad_l = sp.Matrix([sp.diff(stage_cost(q, r, e, u), s) for s in E_SYM])
+    grad_v = sp.Matrix([sp.diff(terminal_cost(p, e), s) for s in E_SYM])
+    return grad_l, grad_v
+
+
+@dataclass(frozen=True)
+class CostConstants:
+    reading: str
+    c: float
+    lam_q_max: float
+    lam_p_max: float
+    lam_p_min: float
+    mu: float
+    lc_per_mu: float  # L_c / mu
+    lv_per_eps: float  # L_v / epsilon
+    derivation: dict[str, Any]
+
+    @property
+    def L_c(self) -> float:
+        return self.lc_per_mu * self.mu
+
+    def L_v(self, epsilon: float) -> float:
+        return self.lv_per_eps * epsilon
+
+
+def _grad_operator(grad: sp.Matrix, weight_sym: sp.Matrix, weight: np.ndarray) -> np.ndarray:
+    """The matrix M with grad = M e, evaluated at the design's weights (derived, then numeric)."""
+    m = grad.jacobian(sp.Matrix(E_SYM))
+    env = {weight_sym[i, j]: float(weight[i, j]) for i in range(3) for j in range(3)}
+    return np.array(m.subs(env), dtype=float)
+
+
+def cost_constants(design: Design, reading: str) -> CostConstants:
+    check_reading(reading)
+    from .lemma1 import disturbance_structure
+
+    qm, _, pm = design.mpc.weights()
+    q_s, _, p_s = weight_symbols()
+    grad_l, grad_v = _gradients()
+    gl = _grad_operator(grad_l, q_s, qm)  # = 2 Q
+    gv = _grad_operator(grad_v, p_s, pm)  # = 2 P
+    lam_q = np.linalg.eigvalsh(qm)
+    lam_p = np.linalg.eigvalsh(pm)
+    if reading == "literal":
+        lc = float(np.linalg.norm(gl, 2))
+        lv = float(np.linalg.norm(gv, 2))
+    else:
+        cols = list(disturbance_structure().reached)
+        # |grad . d| over unit d in the reached directions, sup over ||e|| <= 1
+        lc = float(np.linalg.norm(gl[:, cols], 2))
+        lv = float(np.linalg.norm(gv[:, cols], 2))
+    return CostConstants(reading, float(lam_q[0]), float(lam_q[-1]), float(lam_p[-1]),
+                         float(lam_p[0]), mu_workspace(design), lc, lv,
+                         {"grad_L": grad_l, "grad_V": grad_v})
+
+
+def evaluate(design: Design, reading: str, epsilon: float | None) -> ReadingResult:
+    """lemma2.cost_bounds: c > 0, mu finite, and the ordering lambda(Q) < lambda(P) the paper asks.
+
+    The paper's "lambda(Q) < lambda(P)" lost its bars; the literal reading takes
+    lambda_max(Q) < lambda_max(P), the structural the stronger lambda_max(Q) < lambda_min(P).
+    """
+    cc = cost_constants(design, reading)
+    lam_p = cc.lam_p_max if reading == "literal" else cc.lam_p_min
+    parts = {"c_positive": cc.c, "eigen_order": lam_p - cc.lam_q_max}
+    margin = min(parts.values())
+    values = {"c": cc.c, "lambda_max_Q": cc.lam_q_max, "lambda_max_P": cc.lam_p_max,
+              "lambda_min_P": cc.lam_p_min, "mu": cc.mu, "L_c": cc.L_c,
+              "L_v": cc.L_v(epsilon) if epsilon is not None else None,
+              "L_v_per_epsilon": cc.lv_per_eps, "epsilon": epsilon, "sub_margins": parts}
+    return ReadingResult(HOLDS if margin > 0 else FAILS, values, margin,
+                         {"kind": "closed_form",
+                          "argument": "L - c||e||^2 = e^T (Q - cI) e + u^T R u >= 0 iff c <= "
+                                      "lambda_min(Q); ||dL/dx|| = ||2Qe|| <= 2 ||Q|| mu"},
+                         dict(cc.derivation))

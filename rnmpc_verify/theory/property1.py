@@ -1,0 +1,100 @@
+"""Property 1, Eq. (7): the nominal map f is Lipschitz in the state, uniformly in the input.
+
+Let f denote :func:`rnmpc_verify.model.nominal_map` (Eq. 5), A = df/dx its Jacobian, L_f
+``lipschitz``, u_bar ``U_MAX``, Delta t ``DT``.
+
+==========================  =========================================  ==========================
+paper                        meaning                                    code
+==========================  =========================================  ==========================
+L_f = 1 + u_bar dt (7)       the paper's constant (proof: triangle       :func:`literal_lipschitz_expr`
+                             inequality, ||dJ/dtheta|| <= u_bar)
+sup ||A||_2                  the tight constant of the same map          :func:`tight_lipschitz_expr`
+==========================  =========================================  ==========================
+
+Literal reading: L_f = 1 + dt * sup_u ||dJ/dtheta||, exactly the paper's proof, derived from the
+model (the position increment is the only state-dependent part, through theta).
+Structural reading: the tight constant sup_{x,u} ||A(x,u)||_2, from the eigenvalues of A^T A.
+Both are valid Lipschitz constants of f on R^3 (the Jacobian bound is global, so the mean value
+theorem needs no convexity of X); the for-all claim itself goes through the certificate chain.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import sympy as sp
+
+from .. import model
+from ..design import Design
+from .common import DT, U_MAX, U_MIN, check_reading
+
+__all__ = ["literal_lipschitz_expr", "tight_lipschitz_expr", "lipschitz", "lipschitz_exact",
+           "lipschitz_objective"]
+
+_u = model.U_SYM[0]
+
+
+@lru_cache(maxsize=None)
+def _dj_dtheta_norm() -> sp.Expr:
+    """||dJ/dtheta|| = |u| (derived: the actuated part depends on the state only through theta)."""
+    dj = model.actuated().diff(model.X_SYM[2])
+    return sp.sqrt(sp.trigsimp(sum(e**2 for e in dj)))
+
+
+@lru_cache(maxsize=None)
+def literal_lipschitz_expr() -> sp.Expr:
+    """L_f = 1 + dt * sup_{u in [u_under, u_bar]} ||dJ/dtheta||, Eq. (7)."""
+    norm = _dj_dtheta_norm()
+    # |u| on [u_under, u_bar] with u_under >= 0 is largest at u_bar.
+    return 1 + DT * sp.Max(norm.subs(_u, U_MAX), norm.subs(_u, U_MIN))
+
+
+@lru_cache(maxsize=None)
+def _jacobian_gram_eigs() -> tuple[sp.Expr, ...]:
+    a = model.nominal_map().jacobian(sp.Matrix(model.X_SYM))
+    gram = sp.trigsimp(a.T * a)
+    return tuple(sp.simplify(e) for e in gram.eigenvals())
+
+
+@lru_cache(maxsize=None)
+def tight_lipschitz_expr() -> sp.Expr:
+    """sup ||A||_2 over |u| <= u_bar: sqrt of the largest eigenvalue of A^T A at u = u_bar.
+
+    The eigenvalues depend on the state not at all and on u only through u^2, increasing in it
+    (1 + a^2/2 + a sqrt(a^2 + 4)/2 with a = u dt), so the supremum sits at the largest |u|.
+    """
+    eigs = _jacobian_gram_eigs()
+    if any(e.free_symbols & set(model.X_SYM) for e in eigs):
+        raise RuntimeError("A^T A eigenvalues depend on the state; the sup needs a search")
+    top = sp.Max(*[sp.sqrt(e) for e in eigs])
+    return top.subs(_u, U_MAX)
+
+
+def lipschitz_exact(design: Design, reading: str) -> sp.Expr:
+    """L_f for the design as an exact sympy number (dt, u_bar taken as exact decimals)."""
+    check_reading(reading)
+    expr = literal_lipschitz_expr() if reading == "literal" else tight_lipschitz_expr()
+    env = {DT: sp.Rational(repr(design.mpc.dt)), U_MAX: sp.Rational(repr(design.limits.surge_max)),
+           U_MIN: sp.Rational(repr(design.limits.surge_min))}
+    return sp.nsimplify(expr.subs(env)) if reading == "literal" else expr.subs(env)
+
+
+def lipschitz(design: Design, reading: str) -> float:
+    """L_f of Eq. (7) (literal) or the tight Jacobian bound (structural), as a float."""
+    return float(lipschitz_exact(design, reading))
+
+
+def lipschitz_objective(constant: sp.Expr) -> tuple[tuple[sp.Symbol, ...], sp.Expr]:
+    """Variables (dx, dz, theta1, theta2, u) and ||f(x1,u) - f(x2,u)||^2 - L^2 ||x1 - x2||^2.
+
+    x1 = (x + dx, z + dz, theta1), x2 = (x, z, theta2); x and z cancel (f is affine in them).
+    """
+    dx, dz, t1, t2 = sp.symbols("dx dz theta1 theta2", real=True)
+    f = model.nominal_map()
+    xs, zs, th = model.X_SYM
+    f1 = f.subs({xs: xs + dx, zs: zs + dz, th: t1}, simultaneous=True)
+    f2 = f.subs({th: t2})
+    diff = sp.expand(f1 - f2)
+    lhs = sum(e**2 for e in diff)
+    rhs = constant**2 * (dx**2 + dz**2 + (t1 - t2) ** 2)
+    return (dx, dz, t1, t2, _u), sp.expand(lhs - rhs)

@@ -1,0 +1,100 @@
+"""Theorem 2, Eq. (34): recursive feasibility, gamma <= (lambda_P eps^2 - eps_f) / (L_v L_f^{N-1}).
+
+Let alpha denote the level of V that the terminal region Phi guarantees (``alpha``), eps_f the
+terminal level (23), L_v the Lipschitz constant of V on Phi (Lemma 2), g_{N-1} the amplification
+of a one-step disturbance over N-1 prediction steps (L_f^{N-1}, :func:`lemma1.growth`).
+
+==================================  ================================  ===========================
+paper                                meaning                           code
+==================================  ================================  ===========================
+lambda_P eps^2                       alpha, the level of Phi           ``alpha``
+L_v L_f^{N-1} gamma                  worst change of V at the end of   ``lhs``
+                                     the shifted candidate (18)
+(34)                                 lhs <= alpha - eps_f              :func:`evaluate`
+==================================  ================================  ===========================
+
+Literal reading: alpha = lambda_max(P) eps^2, L_v = 2 eps lambda_max(P), g = L_f^{N-1}.
+Structural reading: alpha = lambda_min(P) eps^2 (the largest V-level inside the ball Phi, which
+is what the margin alpha - eps_f must protect), L_v and g restricted to the reached states and
+gamma_R = w_bar sup ||G_R|| (:mod:`.lemma1`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import sympy as sp
+
+from ..design import Design
+from .common import ReadingResult, check_reading, verdict_of
+from .lemma1 import tightening_radii
+from .lemma2 import cost_constants
+
+__all__ = ["FeasibilityTerms", "feasibility_terms", "evaluate", "symbolic"]
+
+EPS, EPS_F, GAMMA, LAM_P, LV, LF, N = sp.symbols("epsilon epsilon_f gamma lambda_P L_v L_f N",
+                                                 positive=True)
+
+
+@lru_cache(maxsize=None)
+def symbolic() -> sp.Expr:
+    """The printed inequality (34) as residual rhs - gamma >= 0."""
+    return (LAM_P * EPS**2 - EPS_F) / (LV * LF ** (N - 1)) - GAMMA
+
+
+@dataclass(frozen=True)
+class FeasibilityTerms:
+    """(34) as alpha_coef eps^2 - eps_f >= gamma * lv_coef * eps * g."""
+
+    reading: str
+    gamma: float
+    alpha_coef: float  # alpha = alpha_coef * eps^2
+    lv_coef: float  # L_v = lv_coef * eps
+    g: float  # L_f^{N-1} or its structural counterpart
+    beta_coef: float  # lower end of (23): eps_f >= beta_coef eps^2
+
+    def margin(self, eps: float, eps_f: float) -> float:
+        """(alpha - eps_f) / (L_v g) - gamma: positive when (34) holds with room [m]."""
+        denom = self.lv_coef * eps * self.g
+        if not (denom > 0):
+            return float("-inf")
+        return (self.alpha_coef * eps * eps - eps_f) / denom - self.gamma
+
+    def epsilon_lower_bound(self) -> float:
+        """Smallest eps for which (34) can hold with eps_f at its lowest value beta_coef eps^2."""
+        room = self.alpha_coef - self.beta_coef
+        if not (room > 0):
+            return float("inf")
+        return self.gamma * self.lv_coef * self.g / room
+
+
+def feasibility_terms(design: Design, reading: str) -> FeasibilityTerms:
+    check_reading(reading)
+    cc = cost_constants(design, reading)
+    tr = tightening_radii(design, reading)
+    n = design.mpc.horizon
+    alpha = cc.lam_p_max if reading == "literal" else cc.lam_p_min
+    gamma = tr.position[1]  # one step of disturbance: gamma (literal), gamma_R (structural)
+    return FeasibilityTerms(reading, gamma, alpha, cc.lv_per_eps, tr.growth[n - 1],
+                            max(cc.lam_p_max - cc.c, 0.0))
+
+
+def evaluate(design: Design, reading: str, epsilon: float | None,
+             epsilon_f: float | None) -> ReadingResult:
+    """theorem2.recursive_feasibility for the given (or chosen) eps, eps_f."""
+    ft = feasibility_terms(design, reading)
+    values = {"gamma": ft.gamma, "alpha_coef": ft.alpha_coef, "L_v_per_epsilon": ft.lv_coef,
+              "growth_N_minus_1": ft.g, "epsilon": epsilon, "epsilon_f": epsilon_f,
+              "epsilon_lower_bound": ft.epsilon_lower_bound()}
+    if epsilon is None or epsilon_f is None:
+        return ReadingResult("inconclusive", values, None,
+                             {"kind": "closed_form", "argument": "no admissible eps, eps_f"},
+                             {"(34)": symbolic()})
+    m = ft.margin(epsilon, epsilon_f)
+    values["rhs"] = m + ft.gamma
+    return ReadingResult(verdict_of(m), values, m,
+                         {"kind": "closed_form",
+                          "inequality": "gamma <= (alpha - eps_f)/(L_v g_{N-1})",
+                          "lhs": ft.gamma, "rhs": m + ft.gamma},
+                         {"(34)": symbolic()})
