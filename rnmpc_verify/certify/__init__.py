@@ -1,18 +1,94 @@
-"""Certificates for for-all conditions: sampling (refute only), falsification, interval
-branch-and-bound and SOS engines, and the chain :func:`decide` that the checklist calls.
+"""Certificates for for-all conditions, and the chain :func:`decide` that the checklist calls.
 
-Until the sound engines land, :func:`decide` samples: it can refute (with a point re-checked
-in exact arithmetic) or leave the condition inconclusive, never certify.
+Engines, each usable on its own (all take a :class:`ForallProblem`, return a :class:`Decision`):
+
+* :func:`falsification.falsify` — corner/random sampling and CasADi multi-start maximisation;
+  refutes only with a point re-checked exactly.
+* :func:`interval.interval_decide` — branch and bound with outward-rounded arb arithmetic;
+  certifies, refutes (a violating cell) or reports the undecided share of the set.
+* :func:`sos.sos_decide` — SOS / S-procedure certificates (cvxpy + Clarabel) rounded to rationals
+  and re-checked exactly, for the polynomial (or cos/sin-polynomial) forms.
+
+:func:`decide` runs them in that order (cheap falsification first) within the time budget.
+Every certificate or counterexample is a self-contained JSON document that
+:func:`evidence.recheck_document` re-verifies without the producing solver.
 """
 
 from __future__ import annotations
 
+import time
+from typing import Any, Callable
+
 from .problem import CERTIFIED, REFUTED, UNDECIDED, Decision, ForallProblem
-from .sampling import sample_decide
 
 __all__ = ["ForallProblem", "Decision", "decide", "CERTIFIED", "REFUTED", "UNDECIDED"]
 
+Progress = Callable[[str, float], None]
 
-def decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
-    """Decide ``problem`` within about ``budget_s`` seconds."""
-    return sample_decide(problem, budget_s=budget_s)
+
+def decide(problem: ForallProblem, budget_s: float = 5.0, progress: Progress | None = None) -> Decision:
+    """Decide ``problem`` within about ``budget_s`` seconds.
+
+    Order: falsification (a tenth of the budget, at most 2 s), then interval branch and bound,
+    then SOS when the problem is polynomial after the cos/sin substitution and time is left.
+    ``progress(stage, fraction_of_budget_used)`` is called between stages (for a display).
+    """
+    from .falsify import falsify
+    from .interval import interval_decide
+    from .sos import sos_applicable, sos_decide
+
+    if not (budget_s > 0):
+        raise ValueError(f"budget_s must be > 0, got {budget_s!r}")
+    t0 = time.perf_counter()
+
+    def left() -> float:
+        return budget_s - (time.perf_counter() - t0)
+
+    def tick(stage: str) -> None:
+        if progress is not None:
+            progress(stage, min(1.0, (time.perf_counter() - t0) / budget_s))
+
+    notes: list[str] = []
+    tick("falsification")
+    fz = falsify(problem, budget_s=min(0.1 * budget_s, 2.0))
+    if fz.status == REFUTED:
+        return _finish(fz, t0, notes)
+    notes.extend(fz.notes[1:])
+    use_sos = sos_applicable(problem)
+    tick("interval branch and bound")
+    iv = interval_decide(problem, budget_s=max(0.05, left() * (0.6 if use_sos else 1.0)))
+    max_found = fz.max_found if iv.max_found is None else iv.max_found
+    if iv.status in (CERTIFIED, REFUTED):
+        return _finish(iv, t0, notes, max_found=max_found)
+    notes.extend(iv.notes)
+    sos: Decision | None = None
+    if use_sos and left() > 0.05:
+        tick("SOS")
+        sos = sos_decide(problem, budget_s=left())
+        if sos.status == CERTIFIED:
+            return _finish(sos, t0, notes, max_found=max_found)
+        notes.extend(sos.notes)
+    tick("done")
+    evidence: dict[str, Any] = {
+        "kind": "sampled",
+        "method": "chain",
+        "falsification": fz.evidence,
+        "interval": {k: iv.evidence.get(k) for k in ("boxes_processed", "undecided_count",
+                                                      "undecided_fraction", "reduction")},
+        "undecided_boxes": iv.evidence.get("undecided", [])[:50],
+        "sos": None if sos is None else sos.evidence.get("reason", sos.status),
+        "max_found": max_found,
+        "undecided_fraction": iv.undecided_fraction,
+    }
+    return Decision(status=UNDECIDED, method="chain", evidence=evidence, sup_bound=iv.sup_bound,
+                    max_found=max_found, undecided_fraction=iv.undecided_fraction,
+                    elapsed_s=time.perf_counter() - t0,
+                    notes=tuple(notes) + (f"{100 * iv.undecided_fraction:.3g}% of the set undecided",))
+
+
+def _finish(d: Decision, t0: float, notes: list[str], max_found: float | None = None) -> Decision:
+    from dataclasses import replace
+
+    return replace(d, elapsed_s=time.perf_counter() - t0,
+                   max_found=d.max_found if d.max_found is not None else max_found,
+                   notes=tuple(notes) + d.notes)

@@ -1,0 +1,215 @@
+"""Falsification of a ForallProblem: corner and random sampling, then multi-start local maximisation
+of the violation with CasADi/IPOPT.
+
+Symbols: the claim is ``objective(v) <= 0`` on ``S = {v in box : g_j(v) <= 0}``; the search
+maximises ``objective`` over S. Floating-point optimisers only *propose* points: a point becomes a
+counterexample only after it is turned into exact rationals inside the box and re-checked by
+:func:`interval.counterexample_evidence` (exact rational arithmetic, or arb balls whose sign is
+certain). A search that finds nothing leaves the condition inconclusive, never certified.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from fractions import Fraction
+from typing import Any, Sequence
+
+import numpy as np
+import sympy as sp
+
+from .interval import counterexample_evidence
+from .problem import REFUTED, UNDECIDED, Decision, ForallProblem
+
+__all__ = ["falsify", "sample_points", "exact_candidates"]
+
+METHOD = "falsification"
+
+
+def _bounds(problem: ForallProblem) -> tuple[np.ndarray, np.ndarray]:
+    lo = np.array([float(sp.N(a, 20)) for a, _ in problem.box])
+    hi = np.array([float(sp.N(b, 20)) for _, b in problem.box])
+    return lo, hi
+
+
+def _numeric(problem: ForallProblem) -> tuple[Any, list[Any]]:
+    vs = problem.variables
+    f = sp.lambdify(vs, problem.objective, "numpy")
+    gs = [sp.lambdify(vs, g, "numpy") for g in problem.constraints]
+    return f, gs
+
+
+def sample_points(problem: ForallProblem, n_random: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Corners, face centres and uniform samples: ``(points, objective, max constraint)``."""
+    lo, hi = _bounds(problem)
+    n = len(lo)
+    rng = np.random.default_rng(seed)
+    parts = []
+    if n <= 10:
+        parts.append(np.array(list(itertools.product(*zip(lo, hi)))))
+    mid = (lo + hi) / 2
+    faces = []
+    for i in range(n):
+        for b in (lo[i], hi[i]):
+            p = mid.copy()
+            p[i] = b
+            faces.append(p)
+    parts.append(np.array(faces + [mid]))
+    parts.append(lo + (hi - lo) * rng.random((n_random, n)))
+    pts = np.vstack(parts)
+    f, gs = _numeric(problem)
+    cols = [pts[:, i] for i in range(n)]
+    with np.errstate(all="ignore"):
+        vals = np.broadcast_to(np.asarray(f(*cols), dtype=float), (len(pts),)).copy()
+        gmax = np.full(len(pts), -np.inf)
+        for g in gs:
+            gmax = np.maximum(gmax, np.broadcast_to(np.asarray(g(*cols), dtype=float), (len(pts),)))
+    return pts, vals, gmax
+
+
+def _clip_rational(problem: ForallProblem, x: Sequence[float]) -> list[Fraction]:
+    """Exact rational point inside the box nearest to the float point ``x``."""
+    out = []
+    for xi, (a, b) in zip(x, problem.box):
+        a, b = sp.sympify(a), sp.sympify(b)
+        r = Fraction(float(xi))
+        rs = sp.Rational(r.numerator, r.denominator)
+        if bool(rs < a):
+            r = _rational_inside(a, up=True)
+        elif bool(rs > b):
+            r = _rational_inside(b, up=False)
+        out.append(r)
+    return out
+
+
+def _rational_inside(bound: sp.Expr, up: bool) -> Fraction:
+    if bound.is_Rational:
+        return Fraction(int(bound.p), int(bound.q))
+    v = float(sp.N(bound, 30))
+    r = Fraction(v)
+    step = Fraction(1, 2 ** 50) * max(1, abs(int(v)) + 1)
+    while (bool(sp.Rational(r.numerator, r.denominator) < bound)) if up else \
+            (bool(sp.Rational(r.numerator, r.denominator) > bound)):
+        r = r + step if up else r - step
+    return r
+
+
+def exact_candidates(problem: ForallProblem, x: np.ndarray, anchor: np.ndarray | None) -> list[list[Fraction]]:
+    """Rational versions of ``x``: as is, rounded, and pulled slightly toward an interior ``anchor``
+    (an optimiser's point often sits exactly on a constraint, where the exact sign can go either way)."""
+    cands = [_clip_rational(problem, x)]
+    cands.append(_clip_rational(problem, [float(Fraction(float(v)).limit_denominator(10 ** 9)) for v in x]))
+    if anchor is not None:
+        for lam in (1e-9, 1e-6, 1e-3, 1e-2):
+            cands.append(_clip_rational(problem, (1 - lam) * x + lam * anchor))
+    return cands
+
+
+def _casadi_starts(problem: ForallProblem, starts: np.ndarray, deadline: float) -> list[tuple[float, np.ndarray]]:
+    import casadi as ca
+
+    from ..model import sympy_to_casadi
+
+    n = len(problem.variables)
+    lo, hi = _bounds(problem)
+    v = ca.SX.sym("v", n)
+    env = {s: v[i] for i, s in enumerate(problem.variables)}
+    f = sympy_to_casadi(problem.objective, env)
+    g = ca.vertcat(*[sympy_to_casadi(c, env) for c in problem.constraints]) if problem.constraints else ca.SX(0, 1)
+    nlp = {"x": v, "f": -f, "g": g}
+    opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": 200,
+            "ipopt.tol": 1e-10}
+    solver = ca.nlpsol("falsify", "ipopt", nlp, opts)
+    ng = len(problem.constraints)
+    out = []
+    for x0 in starts:
+        if time.perf_counter() > deadline:
+            break
+        try:
+            sol = solver(x0=x0, lbx=lo, ubx=hi, lbg=-np.inf * np.ones(ng), ubg=np.zeros(ng))
+        except RuntimeError:
+            continue
+        x = np.clip(np.array(sol["x"]).ravel(), lo, hi)
+        out.append(x)
+    if not out:
+        return []
+    # the optimiser's own value is not used: re-evaluate at the clipped point, feasible points only
+    fn, gs = _numeric(problem)
+    res = []
+    for x in out:
+        with np.errstate(all="ignore"):
+            gval = max((float(g(*x)) for g in gs), default=-np.inf)
+            val = float(fn(*x))
+        res.append((val if gval <= 0 else -np.inf, x))
+    return res
+
+
+def falsify(problem: ForallProblem, budget_s: float = 2.0, n_random: int = 4000, n_starts: int = 8,
+            seed: int = 0, local: bool = True) -> Decision:
+    """Search for a violation; refuted only with an exactly re-checked point."""
+    t0 = time.perf_counter()
+    deadline = t0 + budget_s
+    pts, vals, gmax = sample_points(problem, n_random, seed)
+    feas = gmax <= 0
+    score = np.where(feas, vals, -np.inf)
+    order = np.argsort(-score)
+    interior = np.where(gmax < -1e-6)[0]
+    anchor = pts[interior[np.argmin(np.abs(vals[interior]))]] if len(interior) else None
+    max_found = float(score[order[0]]) if feas.any() else None
+    tried = 0
+
+    def attempt(x: np.ndarray) -> dict[str, Any] | None:
+        nonlocal tried
+        for cand in exact_candidates(problem, x, anchor):
+            tried += 1
+            ev = counterexample_evidence(problem, cand, METHOD)
+            if ev is not None:
+                return ev
+        return None
+
+    for k in order[:5]:
+        if np.isfinite(score[k]) and score[k] > 0:
+            ev = attempt(pts[k])
+            if ev is not None:
+                return _refuted(ev, max_found, t0, "sampling")
+    n_local = 0
+    if local and time.perf_counter() < deadline:
+        rng = np.random.default_rng(seed + 1)
+        lo, hi = _bounds(problem)
+        top = [pts[k] for k in order[:max(1, n_starts // 2)] if np.isfinite(score[k])]
+        rand = list(lo + (hi - lo) * rng.random((n_starts - len(top), len(lo))))
+        try:
+            results = _casadi_starts(problem, np.array(top + rand), deadline)
+        except (TypeError, NotImplementedError) as exc:  # an expression CasADi cannot express
+            results = []
+            note = f"local search skipped: {exc}"
+        else:
+            note = ""
+        n_local = len(results)
+        results.sort(key=lambda r: -r[0])
+        for val, x in results:
+            if val > 0:
+                ev = attempt(x)
+                if ev is not None:
+                    return _refuted(ev, max(val, max_found or val), t0, "local optimisation")
+        finite = [v for v, _ in results if np.isfinite(v)]
+        if finite and (max_found is None or max(finite) > max_found):
+            max_found = max(finite)
+    else:
+        note = ""
+    evidence = {"kind": "sampled", "method": METHOD, "samples": int(len(pts)),
+                "feasible_samples": int(feas.sum()), "local_starts": n_local,
+                "max_found": max_found, "exact_checks": tried}
+    notes = ["falsification cannot certify a for-all statement"]
+    if note:
+        notes.append(note)
+    return Decision(status=UNDECIDED, method=METHOD, evidence=evidence, max_found=max_found,
+                    undecided_fraction=1.0, elapsed_s=time.perf_counter() - t0, notes=tuple(notes))
+
+
+def _refuted(ev: dict[str, Any], max_found: float | None, t0: float, how: str) -> Decision:
+    ev["found_by"] = how
+    return Decision(status=REFUTED, method=METHOD, evidence=ev,
+                    max_found=max(ev["lhs_float"], max_found or ev["lhs_float"]),
+                    undecided_fraction=0.0, elapsed_s=time.perf_counter() - t0,
+                    notes=(f"counterexample found by {how}, re-checked exactly",))
