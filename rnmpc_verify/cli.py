@@ -103,7 +103,18 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def _cmd_recheck(args: argparse.Namespace, out: TextIO) -> int:
-    raise RnmpcError("recheck is not available yet in this build")
+    from .certify.evidence import recheck_file
+
+    results = recheck_file(args.evidence)  # CertificateError (malformed) -> exit 2 in main()
+    for r in results:
+        name = f" {r.problem}" if r.problem else ""
+        where = f" at {r.where}" if r.where and r.where != "$" else ""
+        out.write(f"{r.status:<8} {r.kind} ({r.method}){name}{where}: {r.message}\n")
+    n_fail = sum(not r.ok for r in results)
+    n_ver = sum(r.status == "verified" for r in results)
+    out.write(f"{n_ver} verified, {n_fail} failed, {len(results) - n_ver - n_fail} skipped "
+              "(sampling evidence)\n")
+    return EXIT_FAIL if n_fail else EXIT_OK
 
 
 def _cmd_simulate(args: argparse.Namespace, out: TextIO) -> int:
