@@ -1,0 +1,467 @@
+"""The world: a vertical ocean section with a seabed, seamounts, wrecks, and exact geometry on it.
+
+A world is a 10 km x 10 km vertical section (x along track, **z down**, the frame of Eq. 2).
+Solid matter is
+
+* the **seabed**: everything below a piecewise-linear profile ``z = seabed(x)`` sampled on a
+  uniform grid (the smooth, seeded seamount function of :func:`seabed_profile`, sampled once);
+  the sampled polyline *is* the true seabed, so ray casts and distances on it are exact;
+* **wrecks**: closed polygons resting on (slightly embedded in) the seabed;
+* **discs**: circular obstacles (used by analytic tests; none in the named worlds).
+
+Nothing touches the surface (z = 0): building a world whose solid reaches z <= 0 is an error.
+
+Symbols:
+
+=========================  ================================================  ===================
+paper                       meaning                                           code
+=========================  ================================================  ===================
+B(p, R) (12)                AUV collision disc, R = collision radius          ``radius`` argument
+dist(B(p,R), obstacles)     exact clearance of the disc to the true solid     :meth:`World.clearance`
+sonar altimeter (Sec. IV)   range from O_B straight down the body Z axis      :meth:`World.altimeter`
+J(theta) (25)               body-to-inertial rotation, body Z = (sin, cos)    ``model.body_to_inertial``
+=========================  ================================================  ===================
+
+Named worlds (``[world].name``): ``tase2024`` (the paper's scenario, Sec. IV), ``flat`` (a flat
+seabed at the base depth), ``seamounts`` (seeded random seamounts and wrecks).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import SimulationError
+
+if TYPE_CHECKING:
+    from ..design import Design
+
+__all__ = [
+    "Seamount",
+    "World",
+    "seabed_profile",
+    "wreck_polygon",
+    "make_world",
+    "tase2024_world",
+    "flat_world",
+    "seamounts_world",
+    "SECTION_SIZE",
+    "BASE_DEPTH",
+    "SEABED_DX",
+]
+
+#: side of the square vertical section [m]
+SECTION_SIZE = 10_000.0
+#: depth of the abyssal plain of the named worlds [m]
+BASE_DEPTH = 1450.0
+#: grid spacing of the sampled seabed polyline [m]
+SEABED_DX = 2.0
+#: depth by which a wreck's keel is sunk into the seabed so that it rests on it [m]
+WRECK_EMBED = 3.0
+
+
+@dataclass(frozen=True)
+class Seamount:
+    """A Gaussian seamount: the seabed rises by ``height`` at ``x`` with standard width ``width``."""
+
+    x: float
+    height: float
+    width: float
+
+
+def seabed_profile(x: np.ndarray, seamounts: tuple[Seamount, ...], base_depth: float = BASE_DEPTH,
+                   roughness: float = 0.0, seed: int = 0) -> np.ndarray:
+    """Depth of the seabed at ``x``: base depth minus Gaussian seamounts plus seeded roughness.
+
+    The roughness is a sum of six sinusoids of wavelength 60-600 m with random phases whose
+    amplitudes add up to ``roughness`` metres, so the profile stays smooth.
+    """
+    x = np.asarray(x, dtype=float)
+    z = np.full_like(x, base_depth)
+    for s in seamounts:
+        z -= s.height * np.exp(-0.5 * ((x - s.x) / s.width) ** 2)
+    if roughness > 0:
+        rng = np.random.default_rng(seed)
+        wl = rng.uniform(60.0, 600.0, 6)
+        ph = rng.uniform(0.0, 2 * np.pi, 6)
+        amp = rng.dirichlet(np.ones(6)) * roughness
+        for a, lam, p in zip(amp, wl, ph):
+            z += a * np.sin(2 * np.pi * x / lam + p)
+    return z
+
+
+def wreck_polygon(x_center: float, length: float, height: float, seabed_x: np.ndarray,
+                  seabed_z: np.ndarray, superstructure: float | None = None) -> np.ndarray:
+    """Side-view polygon of a wreck resting on the seabed at ``x_center`` (vertices, (n, 2)).
+
+    The keel follows the seabed, sunk ``WRECK_EMBED`` m into it; the deck lies ``height`` m above
+    the seabed at the centre; a bridge of height ``superstructure`` (default height/2) sits
+    just aft of the centre. Vertices run aft-to-bow along the keel, then back along the deck.
+    """
+    if not (length > 0 and height > 0):
+        raise SimulationError(f"a wreck needs length > 0 and height > 0; got {length}, {height}")
+    sup = 0.5 * height if superstructure is None else superstructure
+    half = 0.5 * length
+    bed_c = float(np.interp(x_center, seabed_x, seabed_z))
+    deck = bed_c - height
+    keel_x = np.linspace(x_center - half, x_center + half, 13)
+    keel = np.column_stack([keel_x, np.interp(keel_x, seabed_x, seabed_z) + WRECK_EMBED])
+    bx0, bx1 = x_center - 0.25 * half, x_center + 0.05 * half
+    upper = np.array([
+        [x_center + half + 0.08 * length, deck + 0.15 * height],   # bow overhang
+        [x_center + half, deck],
+        [bx1, deck],
+        [bx1, deck - sup],                                          # bridge
+        [bx0, deck - sup],
+        [bx0, deck],
+        [x_center - half, deck],
+        [x_center - half - 0.03 * length, deck + 0.3 * height],     # stern
+    ])
+    return np.vstack([keel, upper])
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class World:
+    """Solid geometry of a vertical section; every query is exact on the stored geometry.
+
+    ``seabed_x`` must be a uniform, increasing grid. ``polygons`` are (n_i, 2) vertex arrays;
+    ``discs`` are (x, z, r) triples.
+    """
+
+    name: str
+    seabed_x: np.ndarray
+    seabed_z: np.ndarray
+    polygons: tuple[np.ndarray, ...] = ()
+    discs: tuple[tuple[float, float, float], ...] = ()
+    seamounts: tuple[Seamount, ...] = ()
+    bounds: tuple[tuple[float, float], tuple[float, float]] = ((0.0, SECTION_SIZE), (0.0, SECTION_SIZE))
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        sx, sz = np.asarray(self.seabed_x, float), np.asarray(self.seabed_z, float)
+        if not (sx.ndim == 1 and sx.shape == sz.shape and sx.size >= 2):
+            raise SimulationError("seabed_x and seabed_z must be 1-D arrays of the same length >= 2")
+        d = np.diff(sx)
+        if not (np.all(d > 0) and np.allclose(d, d[0], rtol=1e-9, atol=1e-9)):
+            raise SimulationError("seabed_x must be a uniform increasing grid")
+        if not np.all(np.isfinite(sz)):
+            raise SimulationError("seabed_z must be finite")
+        polys = tuple(_ro(p) for p in self.polygons)
+        for i, p in enumerate(polys):
+            if not (p.ndim == 2 and p.shape[1] == 2 and p.shape[0] >= 3):
+                raise SimulationError(f"polygon {i} must be an (n >= 3, 2) vertex array")
+        tops = [float(sz.min())] + [float(p[:, 1].min()) for p in polys] + \
+               [float(z - r) for _, z, r in self.discs]
+        if not (min(tops) > 0):
+            raise SimulationError(f"world {self.name!r}: an obstacle reaches the surface (top at "
+                                  f"z = {min(tops):.3f} m); every obstacle must stay below z = 0")
+        object.__setattr__(self, "seabed_x", _ro(sx))
+        object.__setattr__(self, "seabed_z", _ro(sz))
+        object.__setattr__(self, "polygons", polys)
+        object.__setattr__(self, "discs", tuple((float(a), float(b), float(c)) for a, b, c in self.discs))
+        # polygon edges, stacked: a (M, 2) starts, b (M, 2) ends
+        if polys:
+            ea = np.vstack(polys)
+            eb = np.vstack([np.roll(p, -1, axis=0) for p in polys])
+        else:
+            ea = eb = np.zeros((0, 2))
+        self._cache["edges"] = (_ro(ea), _ro(eb))
+        self._cache["dx"] = float(d[0])
+        self._cache["disc_arr"] = _ro(np.array(self.discs, float).reshape(-1, 3))
+
+    # ------------------------------------------------------------------ seabed helpers
+    def seabed_depth(self, x: np.ndarray | float) -> np.ndarray:
+        """Depth of the (piecewise-linear) seabed at ``x``."""
+        return np.interp(x, self.seabed_x, self.seabed_z)
+
+    def _seabed_slice(self, x_lo: float, x_hi: float) -> tuple[int, int]:
+        """Index range [i0, i1) of grid points whose segments can lie in [x_lo, x_hi]."""
+        x0, dx = float(self.seabed_x[0]), self._cache["dx"]
+        n = self.seabed_x.size
+        i0 = int(max(0, min(n - 1, math.floor((x_lo - x0) / dx))))
+        i1 = int(max(0, min(n, math.ceil((x_hi - x0) / dx) + 2)))
+        return i0, i1
+
+    # ------------------------------------------------------------------ ray casting
+    def ray_cast(self, origin: np.ndarray, directions: np.ndarray, max_range: float) -> np.ndarray:
+        """Distance along each unit direction (n, 2) from ``origin`` to the first solid hit.
+
+        Returns ``inf`` where nothing is hit within ``max_range``. A ray starting inside solid
+        returns 0 for discs and the seabed. Vectorised over beams and candidate segments.
+        """
+        o = np.asarray(origin, float)
+        d = np.asarray(directions, float).reshape(-1, 2)
+        best = np.full(d.shape[0], np.inf)
+        ox, oz = float(o[0]), float(o[1])
+        if oz >= float(self.seabed_depth(ox)):
+            best[:] = 0.0
+            return best
+        i0, i1 = self._seabed_slice(ox - max_range, ox + max_range)
+        sx, sz = self.seabed_x[i0:i1], self.seabed_z[i0:i1]
+        # a seabed segment can be hit only if some part of it is within reach vertically
+        if sx.size >= 2:
+            zmin_seg = np.minimum(sz[:-1], sz[1:])
+            keep = zmin_seg <= oz + max_range
+            if np.any(keep):
+                a = np.column_stack([sx[:-1][keep], sz[:-1][keep]])
+                b = np.column_stack([sx[1:][keep], sz[1:][keep]])
+                best = np.minimum(best, _ray_segments(o, d, a, b))
+        ea, eb = self._cache["edges"]
+        if ea.shape[0]:
+            near = _segment_point_distance(ea, eb, o) <= max_range
+            if np.any(near):
+                best = np.minimum(best, _ray_segments(o, d, ea[near], eb[near]))
+        discs = self._cache["disc_arr"]
+        if discs.shape[0]:
+            best = np.minimum(best, _ray_discs(o, d, discs))
+        best[best > max_range] = np.inf
+        return best
+
+    def fan_cast(self, origin: np.ndarray, first_angle: float, step: float, count: int,
+                 max_range: float) -> np.ndarray:
+        """Ray cast of a uniform fan: beam i points along (cos a_i, -sin a_i), a_i = first - i step.
+
+        Same answers as :meth:`ray_cast`, faster: each candidate segment is tested only against
+        the beams inside the angle it subtends from ``origin`` (plus one beam either side).
+        """
+        o = np.asarray(origin, float)
+        ox, oz = float(o[0]), float(o[1])
+        best = np.full(count, np.inf)
+        if oz >= float(self.seabed_depth(ox)):
+            best[:] = 0.0
+            return best
+        i0, i1 = self._seabed_slice(ox - max_range, ox + max_range)
+        sx, sz = self.seabed_x[i0:i1], self.seabed_z[i0:i1]
+        parts_a, parts_b = [], []
+        if sx.size >= 2:
+            keep = np.minimum(sz[:-1], sz[1:]) <= oz + max_range
+            parts_a.append(np.column_stack([sx[:-1][keep], sz[:-1][keep]]))
+            parts_b.append(np.column_stack([sx[1:][keep], sz[1:][keep]]))
+        ea, eb = self._cache["edges"]
+        if ea.shape[0]:
+            parts_a.append(ea)
+            parts_b.append(eb)
+        if parts_a:
+            a, b = np.vstack(parts_a), np.vstack(parts_b)
+            near = _segment_point_distance(a, b, o) <= max_range
+            a, b = a[near], b[near]
+            if a.shape[0]:
+                best = np.minimum(best, _fan_segments(o, first_angle, step, count, a, b))
+        discs = self._cache["disc_arr"]
+        if discs.shape[0]:
+            ang = first_angle - step * np.arange(count)
+            d = np.column_stack([np.cos(ang), -np.sin(ang)])
+            best = np.minimum(best, _ray_discs(o, d, discs))
+        best[best > max_range] = np.inf
+        return best
+
+    def altimeter(self, state: np.ndarray, max_range: float = 1000.0) -> float | None:
+        """Sonar altimeter: range from O_B down the body Z axis (sin theta, cos theta), Eq. (25).
+
+        ``None`` when nothing is within ``max_range``.
+        """
+        x, z, th = float(state[0]), float(state[1]), float(state[2])
+        r = self.ray_cast(np.array([x, z]), np.array([[math.sin(th), math.cos(th)]]), max_range)[0]
+        return None if not np.isfinite(r) else float(r)
+
+    # ------------------------------------------------------------------ distances
+    def distance(self, p: np.ndarray) -> float:
+        """Signed distance from point ``p`` to the solid: > 0 in water, < 0 inside solid."""
+        px, pz = float(p[0]), float(p[1])
+        gap = float(self.seabed_depth(px)) - pz     # vertical gap: an upper bound on the distance
+        reach = abs(gap) + self._cache["dx"]
+        i0, i1 = self._seabed_slice(px - reach, px + reach)
+        sx, sz = self.seabed_x[i0:i1], self.seabed_z[i0:i1]
+        a = np.column_stack([sx[:-1], sz[:-1]])
+        b = np.column_stack([sx[1:], sz[1:]])
+        dbed = float(np.min(_segment_point_distance(a, b, np.array([px, pz])))) if a.size else abs(gap)
+        best = dbed if gap >= 0 else -dbed
+        for poly in self.polygons:
+            ea = poly
+            eb = np.roll(poly, -1, axis=0)
+            dp = float(np.min(_segment_point_distance(ea, eb, np.array([px, pz]))))
+            if _inside_polygon(poly, px, pz):
+                dp = -dp
+            best = min(best, dp)
+        for cx, cz, r in self.discs:
+            best = min(best, math.hypot(px - cx, pz - cz) - r)
+        return best
+
+    def clearance(self, state: np.ndarray, radius: float) -> float:
+        """Exact clearance of the collision disc B(p, radius) to the solid (negative: overlap)."""
+        return self.distance(np.asarray(state, float)[:2]) - radius
+
+    def top_depth(self, x_lo: float, x_hi: float) -> float:
+        """Shallowest solid depth over x in [x_lo, x_hi] (for plots and scenario checks)."""
+        i0, i1 = self._seabed_slice(x_lo, x_hi)
+        top = float(self.seabed_z[i0:i1].min())
+        for p in self.polygons:
+            m = (p[:, 0] >= x_lo) & (p[:, 0] <= x_hi)
+            if np.any(m):
+                top = min(top, float(p[m, 1].min()))
+        for cx, cz, r in self.discs:
+            if x_lo - r <= cx <= x_hi + r:
+                top = min(top, cz - r)
+        return top
+
+
+# ---------------------------------------------------------------------- vectorised kernels
+
+def _ray_segments(o: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """First hit distance of rays o + t d (n rays) on segments [a_j, b_j] (m segments)."""
+    ex = b[:, 0] - a[:, 0]
+    ez = b[:, 1] - a[:, 1]
+    rx = a[:, 0] - o[0]
+    rz = a[:, 1] - o[1]
+    dx = d[:, 0:1]
+    dz = d[:, 1:2]
+    denom = dx * ez - dz * ex                  # cross(d, e), (n, m)
+    num_t = rx * ez - rz * ex                  # cross(r, e), (m,)
+    num_s = rx * dz - rz * dx                  # cross(r, d), (n, m)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = num_t / denom
+        s = num_s / denom
+    ok = (denom != 0) & (t >= 0) & (s >= 0) & (s <= 1)
+    t = np.where(ok, t, np.inf)
+    return t.min(axis=1) if t.shape[1] else np.full(d.shape[0], np.inf)
+
+
+def _fan_segments(o: np.ndarray, first: float, step: float, count: int, a: np.ndarray,
+                  b: np.ndarray) -> np.ndarray:
+    """First hit distance of each fan beam on segments [a_j, b_j], testing only the beam pairs
+    whose angle lies in the angular interval the segment subtends (exact test on each pair)."""
+    pa = np.arctan2(o[1] - a[:, 1], a[:, 0] - o[0])     # angle in the pitch convention
+    pb = np.arctan2(o[1] - b[:, 1], b[:, 0] - o[0])
+    lo, hi = np.minimum(pa, pb), np.maximum(pa, pb)
+    wraps = hi - lo > np.pi                              # straddles the branch cut: test every beam
+    ilo = np.where(wraps, 0, np.floor((first - hi) / step) - 1)
+    ihi = np.where(wraps, count - 1, np.ceil((first - lo) / step) + 1)
+    ilo = np.clip(ilo, 0, count - 1).astype(np.int64)
+    ihi = np.clip(ihi, -1, count - 1).astype(np.int64)
+    cnt = np.maximum(ihi - ilo + 1, 0)
+    total = int(cnt.sum())
+    best = np.full(count, np.inf)
+    if total == 0:
+        return best
+    seg = np.repeat(np.arange(a.shape[0]), cnt)
+    offs = np.arange(total) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    beam = ilo[seg] + offs
+    ang = first - step * beam
+    dx, dz = np.cos(ang), -np.sin(ang)
+    ex = b[seg, 0] - a[seg, 0]
+    ez = b[seg, 1] - a[seg, 1]
+    rx = a[seg, 0] - o[0]
+    rz = a[seg, 1] - o[1]
+    denom = dx * ez - dz * ex
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (rx * ez - rz * ex) / denom
+        s = (rx * dz - rz * dx) / denom
+    ok = (denom != 0) & (t >= 0) & (s >= 0) & (s <= 1)
+    np.minimum.at(best, beam[ok], t[ok])
+    return best
+
+
+def _ray_discs(o: np.ndarray, d: np.ndarray, discs: np.ndarray) -> np.ndarray:
+    cx = discs[:, 0] - o[0]
+    cz = discs[:, 1] - o[1]
+    r = discs[:, 2]
+    bq = d[:, 0:1] * cx + d[:, 1:2] * cz       # d . (c - o)
+    cq = cx * cx + cz * cz - r * r
+    disc = bq * bq - cq
+    with np.errstate(invalid="ignore"):
+        root = np.sqrt(disc)
+    t1 = bq - root
+    inside = cq <= 0
+    t = np.where(disc >= 0, np.where(inside, 0.0, np.where(t1 >= 0, t1, np.inf)), np.inf)
+    return t.min(axis=1)
+
+
+def _segment_point_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.ndarray:
+    e = b - a
+    w = p - a
+    ee = np.einsum("ij,ij->i", e, e)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.clip(np.einsum("ij,ij->i", w, e) / ee, 0.0, 1.0)
+    s = np.where(ee > 0, s, 0.0)
+    q = a + s[:, None] * e
+    return np.hypot(p[0] - q[:, 0], p[1] - q[:, 1])
+
+
+def _inside_polygon(poly: np.ndarray, px: float, pz: float) -> bool:
+    """Even-odd crossing test."""
+    x0, z0 = poly[:, 0], poly[:, 1]
+    x1, z1 = np.roll(x0, -1), np.roll(z0, -1)
+    crosses = (z0 > pz) != (z1 > pz)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xi = x0 + (pz - z0) * (x1 - x0) / (z1 - z0)
+    return bool(np.count_nonzero(crosses & (px < xi)) % 2)
+
+
+# ---------------------------------------------------------------------- named worlds
+
+def _grid() -> np.ndarray:
+    return np.arange(0.0, SECTION_SIZE + 0.5 * SEABED_DX, SEABED_DX)
+
+
+def flat_world(depth: float = BASE_DEPTH, discs: tuple[tuple[float, float, float], ...] = (),
+               name: str = "flat") -> World:
+    """A flat seabed at ``depth`` (and optional disc obstacles)."""
+    x = _grid()
+    return World(name=name, seabed_x=x, seabed_z=np.full_like(x, depth), discs=discs)
+
+
+#: The paper's scenario (Sec. IV): seamount A before waypoint 1; seamount B on leg 3
+#: (waypoint 2 -> 3) carrying a wreck whose bridge stands above the leg, so the vehicle must
+#: climb. The paper says only "seamounts and shipwrecks are located randomly"; its Fig. 4
+#: times (first seamount before 82 s, wreck at about 155-168 s at 20 m/s) fix the x positions.
+TASE2024_SEAMOUNTS = (
+    Seamount(x=800.0, height=188.0, width=340.0),      # crest at z ~ 1262, 38 m above the leg
+    Seamount(x=3300.0, height=150.0, width=250.0),     # crest at z ~ 1300 under leg 3 (z ~ 1279)
+    Seamount(x=6500.0, height=260.0, width=600.0),     # scenery beyond the mission
+)
+TASE2024_WRECK = dict(x_center=3300.0, length=90.0, height=22.0, superstructure=10.0)
+
+
+def tase2024_world(seed: int = 0) -> World:
+    """The paper's scenario. ``seed`` only changes the seabed roughness (2 m amplitude)."""
+    x = _grid()
+    z = seabed_profile(x, TASE2024_SEAMOUNTS, BASE_DEPTH, roughness=2.0, seed=seed)
+    wreck = wreck_polygon(seabed_x=x, seabed_z=z, **TASE2024_WRECK)
+    return World(name="tase2024", seabed_x=x, seabed_z=z, polygons=(wreck,),
+                 seamounts=TASE2024_SEAMOUNTS)
+
+
+def seamounts_world(seed: int = 0, count: int = 8) -> World:
+    """Seeded random seamounts (heights 60-220 m) along the section, a wreck on every other one."""
+    rng = np.random.default_rng(seed)
+    xs = np.sort(rng.uniform(400.0, SECTION_SIZE - 400.0, count))
+    mounts = tuple(Seamount(float(c), float(rng.uniform(60.0, 220.0)), float(rng.uniform(150.0, 450.0)))
+                   for c in xs)
+    x = _grid()
+    z = seabed_profile(x, mounts, BASE_DEPTH, roughness=3.0, seed=seed)
+    wrecks = tuple(
+        wreck_polygon(m.x + float(rng.uniform(-0.3, 0.3)) * m.width, float(rng.uniform(40.0, 120.0)),
+                      float(rng.uniform(10.0, 25.0)), x, z)
+        for m in mounts[::2])
+    return World(name="seamounts", seabed_x=x, seabed_z=z, polygons=wrecks, seamounts=mounts)
+
+
+def make_world(design: Design) -> World:
+    """The world named by ``[world]`` of a design."""
+    name, seed = design.world.name, design.world.seed
+    if name == "tase2024":
+        return tase2024_world(seed)
+    if name == "flat":
+        return flat_world()
+    if name == "seamounts":
+        return seamounts_world(seed)
+    raise SimulationError(f"unknown world {name!r}; worlds are tase2024, flat, seamounts")
