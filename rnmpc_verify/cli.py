@@ -63,7 +63,19 @@ def build_parser() -> argparse.ArgumentParser:
     _design_arg(sim)
     sim.add_argument("--controller", choices=("rnmpc", "dva"), default="rnmpc")
     sim.add_argument("-o", "--output", required=True, metavar="DIR")
+    sim.add_argument("--disturbance", default=None, metavar="KIND",
+                     choices=("heave_dynamics", "constant", "sinusoid", "bang_bang", "sequence"),
+                     help="override [disturbance].kind")
     sim.set_defaults(handler=_cmd_simulate)
+
+    cmp_ = sub.add_parser("compare", help="RNMPC vs DVA on the design's world with the same "
+                                          "disturbance: metrics table, trajectories, plot")
+    _design_arg(cmp_)
+    cmp_.add_argument("-o", "--output", required=True, metavar="DIR")
+    cmp_.add_argument("--disturbance", default=None, metavar="KIND",
+                      choices=("heave_dynamics", "constant", "sinusoid", "bang_bang", "sequence"),
+                      help="override [disturbance].kind")
+    cmp_.set_defaults(handler=_cmd_compare)
     return parser
 
 
@@ -118,7 +130,101 @@ def _cmd_recheck(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def _cmd_simulate(args: argparse.Namespace, out: TextIO) -> int:
-    raise RnmpcError("simulate is not available yet in this build")
+    """Exit 0 when the run completed with clearance >= d_min and no input or pitch violation,
+    1 otherwise (the files are written either way)."""
+    from pathlib import Path
+
+    from .design import load_design
+    from .report.plots import plot_runs
+    from .sim.closed_loop import compute_metrics, make_controller, simulate
+    from .sim.disturbance import make_disturbance
+    from .sim.world import make_world
+
+    design = load_design(args.file)
+    world = make_world(design)
+    dist = make_disturbance(design, kind=args.disturbance)
+    ctrl = make_controller(design, args.controller)
+    traj = simulate(design, ctrl, world=world, disturbance=dist, name=args.controller)
+    metrics = compute_metrics(traj, design)
+    outdir = Path(args.output)
+    npz, js = traj.save(outdir)
+    (outdir / "metrics.json").write_text(json.dumps(metrics.to_dict(), indent=2) + "\n", encoding="utf-8")
+    png = plot_runs([traj], world, outdir / "trajectory.png", d_min=design.mpc.safe_distance,
+                    pitch_bound=design.limits.pitch_max, arrival_radius=design.mission.arrival_radius,
+                    title=f"{design.name}: {args.controller} on world {world.name}")
+    out.write(_metrics_table([metrics]))
+    out.write(f"wrote {npz}, {js}, {outdir / 'metrics.json'}, {png}\n")
+    ok = (traj.completed and metrics.min_clearance >= design.mpc.safe_distance
+          and metrics.input_violations == 0 and metrics.time_pitch_violation == 0)
+    return EXIT_OK if ok else EXIT_FAIL
+
+
+def _cmd_compare(args: argparse.Namespace, out: TextIO) -> int:
+    """Exit 0 once the comparison is written, whichever way its claims go."""
+    from pathlib import Path
+
+    from .design import load_design
+    from .report.plots import plot_runs
+    from .sim.closed_loop import compare
+    from .sim.disturbance import make_disturbance
+    from .sim.world import make_world
+
+    design = load_design(args.file)
+    world = make_world(design)
+    result = compare(design, world=world, disturbance=make_disturbance(design, kind=args.disturbance))
+    outdir = Path(args.output)
+    outdir.mkdir(parents=True, exist_ok=True)
+    for traj in result.runs:
+        traj.save(outdir / traj.controller)
+    table = _metrics_table(list(result.metrics))
+    claims = "".join(f"claim: {c.claim}: {c.verdict} (margin {c.margin:+.3f})\n" for c in result.claims)
+    (outdir / "comparison.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n", encoding="utf-8")
+    (outdir / "comparison.md").write_text(
+        f"# {design.name}: RNMPC vs DVA on world {world.name}\n\ndisturbance: "
+        f"{result.disturbance['kind']} (amplitude {result.disturbance['amplitude']} m/s, "
+        f"seed {result.disturbance['seed']})\n\n```\n{table}```\n\n{claims}", encoding="utf-8")
+    png = plot_runs(list(result.runs), world, outdir / "comparison.png", d_min=design.mpc.safe_distance,
+                    pitch_bound=design.limits.pitch_max, arrival_radius=design.mission.arrival_radius,
+                    title=f"{design.name}: RNMPC vs DVA, disturbance {result.disturbance['kind']}")
+    out.write(table + claims)
+    out.write(f"wrote {outdir / 'comparison.json'}, {outdir / 'comparison.md'}, {png} and one "
+              f"trajectory per controller under {outdir}\n")
+    return EXIT_OK
+
+
+def _metrics_table(metrics: list[Any]) -> str:
+    """Rows: the metrics of the issue; one column per run."""
+    def f(v: Any, fmt: str = "{:.3f}") -> str:
+        return "-" if v is None else fmt.format(v)
+
+    rows: list[tuple[str, list[str]]] = [
+        ("end", [m.end_reason for m in metrics]),
+        ("completion time [s]", [f(m.completion_time, "{:.1f}") for m in metrics]),
+    ]
+    for i in range(len(metrics[0].closest_approach)):
+        rows.append((f"closest approach wp{i + 1} [m]", [f(m.closest_approach[i], "{:.2f}") for m in metrics]))
+    rows += [
+        ("min clearance [m]", [f(m.min_clearance, "{:.2f}") for m in metrics]),
+        ("d_min [m]", [f(m.d_min, "{:.2f}") for m in metrics]),
+        ("time below d_min [s]", [f(m.time_below_d_min, "{:.2f}") for m in metrics]),
+        ("time in collision [s]", [f(m.time_in_collision, "{:.2f}") for m in metrics]),
+        ("min altimeter [m]", [f(m.min_altimeter, "{:.2f}") for m in metrics]),
+        ("input violations", [str(m.input_violations) for m in metrics]),
+        ("max |pitch| [deg]", [f(m.pitch_max_abs * 57.29577951308232, "{:.2f}") for m in metrics]),
+        ("time |pitch| > bound [s]", [f(m.time_pitch_violation, "{:.2f}") for m in metrics]),
+        ("plans breaking a bound", [str(m.plan_violations) for m in metrics]),
+        ("solve median [ms]", [f(m.solve_median * 1e3) for m in metrics]),
+        ("solve p95 [ms]", [f(m.solve_p95 * 1e3) for m in metrics]),
+        ("solve max [ms]", [f(m.solve_max * 1e3) for m in metrics]),
+        ("steps not ok / failures", [f"{m.failed_steps} / {m.controller_failures}" for m in metrics]),
+        ("control steps", [str(m.steps) for m in metrics]),
+    ]
+    w0 = max(len(r[0]) for r in rows)
+    ws = [max(len(m.controller), *(len(r[1][j]) for r in rows)) for j, m in enumerate(metrics)]
+    head = "  ".join([" " * w0] + [m.controller.rjust(w) for m, w in zip(metrics, ws)])
+    lines = [head] + ["  ".join([name.ljust(w0)] + [v.rjust(w) for v, w in zip(vals, ws)])
+                      for name, vals in rows]
+    return "\n".join(lines) + "\n"
 
 
 # --------------------------------------------------------------------------- entry points

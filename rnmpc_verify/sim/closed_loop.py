@@ -55,7 +55,8 @@ if TYPE_CHECKING:
     from ..design import Design
 
 __all__ = ["SimOptions", "Event", "Trajectory", "Metrics", "simulate", "compute_metrics",
-           "load_trajectory", "safe_command", "ARRAY_DOC", "INPUT_TOL"]
+           "load_trajectory", "safe_command", "ARRAY_DOC", "INPUT_TOL", "CONTROLLERS",
+           "make_controller", "ClaimResult", "Comparison", "compare"]
 
 #: tolerance on the input bounds before an input counts as a violation (absolute)
 INPUT_TOL = 1e-7
@@ -313,7 +314,7 @@ def simulate(design: Design, controller: Controller, *, world: World | None = No
                 progress = float((x_new[:2] - wps[wp]) @ leg) / float(np.hypot(*leg))
                 if dmin_c <= Rd:
                     reach_t[wp] = t + s * h
-                    events.append(Event(reach_t[wp], "waypoint_reached", f"{wp} at {dmin_c:.3f} m"))
+                    events.append(Event(float(reach_t[wp]), "waypoint_reached", f"{wp} at {dmin_c:.3f} m"))
                 elif progress > Rd:
                     events.append(Event(t_next, "waypoint_missed", f"{wp}"))
                 else:
@@ -453,3 +454,92 @@ def compute_metrics(traj: Trajectory, design: Design) -> Metrics:
         controller_failures=int(sum(e.kind == "controller_failure" for e in traj.events)),
         steps=len(traj.status),
     )
+
+
+# ---------------------------------------------------------------------------- controllers, comparison
+
+CONTROLLERS = ("rnmpc", "dva")
+
+
+def make_controller(design: Design, name: str, **kwargs: Any) -> Controller:
+    """``"rnmpc"`` (control/rnmpc.py, Eq. 9) or ``"dva"`` (control/dva.py, Eqs. 37-41)."""
+    if name == "dva":
+        from ..control.dva import DVA
+        return DVA(design)
+    if name == "rnmpc":
+        try:
+            from ..control.rnmpc import RNMPC
+        except ImportError as exc:
+            raise SimulationError(f"the RNMPC controller is not available in this build ({exc}); "
+                                  "use --controller dva") from None
+        return RNMPC(design, **kwargs)
+    raise SimulationError(f"unknown controller {name!r}; controllers are {', '.join(CONTROLLERS)}")
+
+
+@dataclass(frozen=True)
+class ClaimResult:
+    """One part of the paper's comparison claim, with the numbers it compared."""
+
+    claim: str
+    verdict: str          # settings.HOLDS / FAILS
+    margin: float         # > 0: holds with room
+    values: dict
+
+
+@dataclass(frozen=True)
+class Comparison:
+    runs: tuple[Trajectory, ...]
+    metrics: tuple[Metrics, ...]
+    claims: tuple[ClaimResult, ...]
+    disturbance: dict
+    wall_time_s: tuple[float, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"disturbance": self.disturbance,
+                "metrics": {m.controller: m.to_dict() for m in self.metrics},
+                "wall_time_s": {m.controller: w for m, w in zip(self.metrics, self.wall_time_s)},
+                "claims": [c.__dict__ for c in self.claims]}
+
+
+def compare(design: Design, *, disturbance: Disturbance | None = None, world: World | None = None,
+            options: SimOptions | None = None,
+            controllers: tuple[str, ...] = ("rnmpc", "dva")) -> Comparison:
+    """The paper's comparison (Sec. IV): each controller on the same world and disturbance.
+
+    Claims tested (the paper's Fig. 5-6 statements): RNMPC keeps the clearance >= d_min; DVA
+    does not; RNMPC passes closer to every waypoint. Each is a :class:`ClaimResult` with margin.
+    """
+    from ..settings import FAILS, HOLDS
+
+    world = world if world is not None else make_world(design)
+    dist = disturbance if disturbance is not None else make_disturbance(design)
+    runs, mets, walls = [], [], []
+    for name in controllers:
+        ctrl = make_controller(design, name)
+        t0 = time.perf_counter()
+        tr = simulate(design, ctrl, world=world, disturbance=dist, options=options, name=name)
+        walls.append(time.perf_counter() - t0)
+        runs.append(tr)
+        mets.append(compute_metrics(tr, design))
+    claims: list[ClaimResult] = []
+    by = {m.controller: m for m in mets}
+    d_min = design.mpc.safe_distance
+    if "rnmpc" in by:
+        r = by["rnmpc"]
+        mg = r.min_clearance - d_min
+        claims.append(ClaimResult("rnmpc keeps clearance >= d_min", HOLDS if mg >= 0 else FAILS, mg,
+                                  {"min_clearance": r.min_clearance, "d_min": d_min,
+                                   "end_reason": r.end_reason}))
+    if "dva" in by:
+        dv = by["dva"]
+        mg = d_min - dv.min_clearance
+        claims.append(ClaimResult("dva does not keep clearance >= d_min", HOLDS if mg > 0 else FAILS, mg,
+                                  {"min_clearance": dv.min_clearance, "d_min": d_min,
+                                   "end_reason": dv.end_reason}))
+    if "rnmpc" in by and "dva" in by:
+        a, b = np.array(by["rnmpc"].closest_approach), np.array(by["dva"].closest_approach)
+        diff = b - a
+        mg = float(diff.min())
+        claims.append(ClaimResult("rnmpc passes closer to every waypoint", HOLDS if mg > 0 else FAILS, mg,
+                                  {"rnmpc": a.tolist(), "dva": b.tolist(), "dva_minus_rnmpc": diff.tolist()}))
+    return Comparison(tuple(runs), tuple(mets), tuple(claims), dist.describe(), tuple(walls))
