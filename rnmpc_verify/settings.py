@@ -42,3 +42,7 @@ BEAM_COUNT_TOL: Final = 1e-6
 FLIP_STEP_REL: Final = 1e-6
 #: default time budget per for-all condition [s].
 DEFAULT_BUDGET_S: Final = 5.0
+#: a controller's plan counts as satisfying a constraint of Eq. (9) when violated by at most this
+#: (absolute, in the constraint's units: m, m/s, rad); the solvers run at tol_pr 1e-8.
+RNMPC_FEASIBILITY_TOL: Final = 1e-6
+__all__ += ["RNMPC_FEASIBILITY_TOL"]

@@ -1,0 +1,173 @@
+"""Compile CasADi Functions to C once and cache the shared library.
+
+A Function (here: a whole SQP solver, which CasADi can emit as self-contained C) is written to C,
+the source is hashed, and the shared library is built with the system C compiler into
+``$RNMPC_VERIFY_CACHE`` (default ``~/.cache/rnmpc_verify``) under a name carrying the hash. A
+later run with the same source loads the cached library without compiling. Where no C compiler
+is found, or compiling fails, the caller gets the original Function (CasADi's own virtual
+machine evaluates it) and a note saying so: slower, same answers.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+import shutil
+import subprocess
+import tempfile
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["BufferedFunction", "CompiledFunction", "cache_dir", "compile_function", "find_compiler",
+           "casadi_include_dir", "casadi_static_lib"]
+
+_log = logging.getLogger(__name__)
+
+#: -O1: -O2 and -O3 compile slower and were measured no faster on the RNMPC solver (~120 us a
+#: solve either way, within the noise of a loaded machine).
+#: CASADI_MAX_NUM_THREADS: memory slots of a generated function (a buffer holds one for good).
+_CFLAGS = ("-O1", "-fPIC", "-shared", "-DCASADI_MAX_NUM_THREADS=8")
+
+
+@dataclass(frozen=True)
+class CompiledFunction:
+    function: Any              # casadi.Function: the compiled external, or the original on fallback
+    compiled: bool             # True: a C shared library is behind ``function``
+    library: str | None        # path of the shared library, when compiled
+    cached: bool               # True: the library came from the cache (no compile this time)
+    note: str                  # what happened, for an event or a log line
+
+
+def cache_dir() -> Path:
+    """The cache folder: ``$RNMPC_VERIFY_CACHE`` or ``~/.cache/rnmpc_verify``."""
+    env = os.environ.get("RNMPC_VERIFY_CACHE")
+    return Path(env).expanduser() if env else Path.home() / ".cache" / "rnmpc_verify"
+
+
+def find_compiler() -> str | None:
+    """The C compiler to use: ``$CC`` if it resolves, else gcc, cc or clang on PATH."""
+    for cand in (os.environ.get("CC"), "gcc", "cc", "clang"):
+        if cand and shutil.which(cand):
+            return shutil.which(cand)
+    return None
+
+
+def casadi_include_dir() -> Path:
+    """Headers CasADi ships for its solvers (generated QP solvers such as daqp include them)."""
+    import casadi as ca
+
+    return Path(ca.__file__).parent / "include"
+
+
+def casadi_static_lib(name: str) -> Path | None:
+    """A static library shipped inside the CasADi wheel (e.g. ``libdaqpstat.a``), if present."""
+    import casadi as ca
+
+    p = Path(ca.__file__).parent / name
+    return p if p.exists() else None
+
+
+def compile_function(fn: Any, name: str, compiler: str | None = "auto",
+                     include_dirs: tuple[str, ...] = (), link: tuple[str, ...] = ()
+                     ) -> CompiledFunction:
+    """Generate C for ``fn``, compile it (or reuse the cached library) and load it.
+
+    ``compiler``: "auto" finds one (:func:`find_compiler`); None forces CasADi's own evaluation.
+    ``include_dirs``/``link``: extra ``-I`` folders and libraries (paths or ``-l`` flags).
+    Never raises for a missing or failing compiler: the result says what was used.
+    """
+    import casadi as ca
+
+    cc = find_compiler() if compiler == "auto" else compiler
+    if cc is None:
+        note = (f"{name}: no C compiler found (set $CC or install gcc); "
+                "using CasADi's own evaluation (slower, same answers)")
+        _log.warning(note)
+        return CompiledFunction(fn, False, None, False, note)
+
+    with tempfile.TemporaryDirectory(prefix="rnmpc_cg_") as tmp:
+        cname = f"{name}.c"
+        gen = ca.CodeGenerator(cname, {"with_header": False})
+        gen.add(fn)
+        gen.generate(tmp + os.sep)
+        src = Path(tmp, cname).read_bytes()
+        extra = [f"-I{d}" for d in include_dirs]
+        digest = hashlib.sha256(src + ca.__version__.encode()
+                                + " ".join((*_CFLAGS, *extra, *link)).encode()).hexdigest()[:16]
+        out_dir = cache_dir() / "codegen"
+        lib = out_dir / f"{name}_{digest}.so"
+        cached = lib.exists()
+        if not cached:
+            try:
+                out_dir.mkdir(parents=True, exist_ok=True)
+                # build beside the target, then rename: concurrent first uses never see half a file
+                fd, part = tempfile.mkstemp(prefix=lib.name, suffix=".part", dir=out_dir)
+                os.close(fd)
+                proc = subprocess.run([cc, *_CFLAGS, *extra, str(Path(tmp, cname)), "-o", part,
+                                       *link, "-lm"],
+                                      capture_output=True, text=True, timeout=300)
+                if proc.returncode != 0:
+                    os.unlink(part)
+                    note = (f"{name}: C compile failed ({cc}: {proc.stderr.strip()[:300]}); "
+                            "using CasADi's own evaluation")
+                    _log.warning(note)
+                    return CompiledFunction(fn, False, None, False, note)
+                os.replace(part, lib)
+            except (OSError, subprocess.SubprocessError) as exc:
+                note = f"{name}: could not compile into {out_dir} ({exc}); using CasADi's own evaluation"
+                _log.warning(note)
+                return CompiledFunction(fn, False, None, False, note)
+    ext = ca.external(fn.name(), str(lib))
+    how = "loaded from cache" if cached else f"compiled with {Path(cc).name}"
+    return CompiledFunction(ext, True, str(lib), cached, f"{name}: {how}: {lib}")
+
+
+class BufferedFunction:
+    """Evaluate a CasADi Function through its zero-copy buffer interface (``Function.buffer``).
+
+    Converting numpy arrays to CasADi matrices costs about 10 us per argument, more than the
+    compiled solve itself; the buffer reads and writes numpy arrays in place. One buffer holds
+    one of the Function's memory slots for its lifetime, and a generated library has a fixed
+    number of them (``CASADI_MAX_NUM_THREADS``): so a Function gets exactly one BufferedFunction
+    (:meth:`of`), is never called any other way afterwards, and evaluation is serialised by a lock.
+    """
+
+    _registry: dict[int, "BufferedFunction"] = {}
+    _registry_lock = threading.Lock()
+
+    def __init__(self, fn: Any) -> None:
+        self.function = fn
+        self.args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
+        self.outs = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
+        self._buf, self._eval = fn.buffer()
+        for i, a in enumerate(self.args):
+            self._buf.set_arg(i, memoryview(a))
+        for i, o in enumerate(self.outs):
+            self._buf.set_res(i, memoryview(o))
+        self.lock = threading.Lock()
+
+    @classmethod
+    def of(cls, fn: Any) -> "BufferedFunction":
+        """The one BufferedFunction of ``fn`` (created on first use)."""
+        with cls._registry_lock:
+            bf = cls._registry.get(id(fn))
+            if bf is None or bf.function is not fn:
+                bf = cls(fn)
+                cls._registry[id(fn)] = bf
+            return bf
+
+    def __call__(self, *args: np.ndarray) -> tuple[list[np.ndarray], int]:
+        """Evaluate with ``args`` (copied in); returns copies of the outputs and the return code."""
+        with self.lock:
+            for dst, src in zip(self.args, args):
+                if src is None:
+                    dst[:] = 0.0
+                else:
+                    np.copyto(dst, np.ravel(src))
+            self._eval()
+            return [o.copy() for o in self.outs], int(self._buf.ret())
