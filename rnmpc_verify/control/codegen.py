@@ -85,8 +85,10 @@ def compile_function(fn: Any, name: str, compiler: str | None = "auto",
 
     cc = find_compiler() if compiler == "auto" else compiler
     if cc is None:
-        note = (f"{name}: no C compiler found (set $CC or install gcc); "
-                "using CasADi's own evaluation (slower, same answers)")
+        why = "compiling disabled (compiler=None)" if compiler is None else \
+            "none found on PATH (set $CC or install gcc)"
+        note = (f"{name}: no C compiler: {why}; using CasADi's own evaluation "
+                "(slower, same answers)")
         _log.warning(note)
         return CompiledFunction(fn, False, None, False, note)
 
