@@ -39,14 +39,15 @@ import json
 import math
 import time
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import sympy as sp
 
 from ..control.base import Circle, ControlOutput, Controller, Observation
 from ..errors import SimulationError
-from ..model import continuous_numpy
 from .disturbance import Disturbance, make_disturbance
 from .sonar import MultibeamSonar, ObstacleMemory, SonarOptions
 from .world import World, make_world
@@ -198,13 +199,24 @@ def safe_command(design: Design, theta: float) -> np.ndarray:
     return np.array([lim.surge_min, q])
 
 
+@lru_cache(maxsize=None)
+def _scalar_field() -> Any:
+    """x_dot of Eq. (2) lambdified to plain floats (math module) from ``model.continuous()``:
+    the same expression as ``model.continuous_numpy`` without array overhead per plant stage."""
+    from .. import model
+    return sp.lambdify((*model.X_SYM, *model.U_SYM, model.W_SYM), list(model.continuous()), modules="math")
+
+
 def _rk4(x: np.ndarray, u: np.ndarray, w: Disturbance, t: float, h: float) -> np.ndarray:
-    f = continuous_numpy
-    k1 = f(x, u, w(t))
-    k2 = f(x + 0.5 * h * k1, u, w(t + 0.5 * h))
-    k3 = f(x + 0.5 * h * k2, u, w(t + 0.5 * h))
-    k4 = f(x + h * k3, u, w(t + h))
-    return x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+    f = _scalar_field()
+    u0, u1 = float(u[0]), float(u[1])
+    x0, z0, th0 = float(x[0]), float(x[1]), float(x[2])
+    wm = w(t + 0.5 * h)
+    a = f(x0, z0, th0, u0, u1, w(t))
+    b = f(x0 + 0.5 * h * a[0], z0 + 0.5 * h * a[1], th0 + 0.5 * h * a[2], u0, u1, wm)
+    c = f(x0 + 0.5 * h * b[0], z0 + 0.5 * h * b[1], th0 + 0.5 * h * b[2], u0, u1, wm)
+    d = f(x0 + h * c[0], z0 + h * c[1], th0 + h * c[2], u0, u1, w(t + h))
+    return np.array([v + (h / 6.0) * (a[i] + 2 * b[i] + 2 * c[i] + d[i]) for i, v in enumerate((x0, z0, th0))])
 
 
 def _chord_distance(p0: np.ndarray, p1: np.ndarray, c: np.ndarray) -> tuple[float, float]:

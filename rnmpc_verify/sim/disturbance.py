@@ -27,6 +27,7 @@ rudder changes the response is integrated in closed form, so w(t) is exact at an
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -89,8 +90,15 @@ class Disturbance:
             object.__setattr__(self, "_knots_t", tuple(ts))
             object.__setattr__(self, "_knots_delta", tuple(ds))
             object.__setattr__(self, "_knots_w", tuple(ws))
+        # array views for the evaluations (not fields: equality and repr use the tuples)
+        object.__setattr__(self, "_kt", np.asarray(self._knots_t, float))
+        object.__setattr__(self, "_kd", np.asarray(self._knots_delta, float))
+        object.__setattr__(self, "_kw", np.asarray(self._knots_w, float))
+        object.__setattr__(self, "_vals", np.asarray(self.values, float))
 
     def __call__(self, t: float | np.ndarray) -> float | np.ndarray:
+        if isinstance(t, (float, int)):
+            return self._scalar(float(t))
         tt = np.asarray(t, dtype=float)
         a = self.amplitude
         if self.kind == "constant":
@@ -101,19 +109,39 @@ class Disturbance:
             ph = np.mod(tt, self.period)
             w = np.where(ph < 0.5 * self.period, a, -a)
         elif self.kind == "sequence":
-            v = np.asarray(self.values, float)
+            v = self._vals
             k = np.clip(np.floor(tt / self.dt + 1e-12).astype(np.int64), 0, v.size - 1)
             w = v[k]
         else:
-            kt = np.asarray(self._knots_t)
+            kt = self._kt
             if np.any(tt > kt[-1]):
                 raise SimulationError(f"heave_dynamics disturbance is defined up to t = {kt[-1]:.0f} s; "
                                       f"asked for t = {float(np.max(tt)):.1f} s")
             k = np.clip(np.searchsorted(kt, tt, side="right") - 1, 0, len(self._knots_delta) - 1)
-            w_inf = a * np.asarray(self._knots_delta)[k] / RUDDER_MAX
-            w0 = np.asarray(self._knots_w)[k]
+            w_inf = a * self._kd[k] / RUDDER_MAX
+            w0 = self._kw[k]
             w = w_inf + (w0 - w_inf) * np.exp(-(tt - kt[k]) / HEAVE_TIME_CONSTANT)
         return float(w) if np.ndim(t) == 0 else w
+
+    def _scalar(self, t: float) -> float:
+        """The same profile at one time, without array overhead (the plant calls this)."""
+        a = self.amplitude
+        if self.kind == "constant":
+            return a
+        if self.kind == "sinusoid":
+            return a * math.sin(2 * math.pi * t / self.period)
+        if self.kind == "bang_bang":
+            return a if (t % self.period) < 0.5 * self.period else -a
+        if self.kind == "sequence":
+            k = min(max(int(math.floor(t / self.dt + 1e-12)), 0), len(self.values) - 1)
+            return float(self.values[k])
+        kt = self._knots_t
+        if t > kt[-1]:
+            raise SimulationError(f"heave_dynamics disturbance is defined up to t = {kt[-1]:.0f} s; "
+                                  f"asked for t = {t:.1f} s")
+        k = min(max(bisect.bisect_right(kt, t) - 1, 0), len(self._knots_delta) - 1)
+        w_inf = a * self._knots_delta[k] / RUDDER_MAX
+        return w_inf + (self._knots_w[k] - w_inf) * math.exp(-(t - kt[k]) / HEAVE_TIME_CONSTANT)
 
     def rudder(self, t: float | np.ndarray) -> np.ndarray:
         """The random rudder angle driving a ``heave_dynamics`` profile (zeros otherwise)."""

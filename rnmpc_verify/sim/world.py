@@ -175,6 +175,9 @@ class World:
         else:
             ea = eb = np.zeros((0, 2))
         self._cache["edges"] = (_ro(ea), _ro(eb))
+        self._cache["poly_edges"] = tuple((p, _ro(np.roll(p, -1, axis=0)),
+                                           (float(p[:, 0].min()), float(p[:, 0].max()),
+                                            float(p[:, 1].min()), float(p[:, 1].max()))) for p in polys)
         self._cache["dx"] = float(d[0])
         self._cache["disc_arr"] = _ro(np.array(self.discs, float).reshape(-1, 3))
 
@@ -205,7 +208,9 @@ class World:
         if oz >= float(self.seabed_depth(ox)):
             best[:] = 0.0
             return best
-        i0, i1 = self._seabed_slice(ox - max_range, ox + max_range)
+        # only segments within the rays' x extent can be hit
+        i0, i1 = self._seabed_slice(ox + max_range * min(0.0, float(d[:, 0].min())),
+                                    ox + max_range * max(0.0, float(d[:, 0].max())))
         sx, sz = self.seabed_x[i0:i1], self.seabed_z[i0:i1]
         # a seabed segment can be hit only if some part of it is within reach vertically
         if sx.size >= 2:
@@ -215,11 +220,11 @@ class World:
                 a = np.column_stack([sx[:-1][keep], sz[:-1][keep]])
                 b = np.column_stack([sx[1:][keep], sz[1:][keep]])
                 best = np.minimum(best, _ray_segments(o, d, a, b))
-        ea, eb = self._cache["edges"]
-        if ea.shape[0]:
-            near = _segment_point_distance(ea, eb, o) <= max_range
-            if np.any(near):
-                best = np.minimum(best, _ray_segments(o, d, ea[near], eb[near]))
+        for pa, pb, box in self._cache["poly_edges"]:
+            if _box_distance(box, ox, oz) <= max_range:
+                near = _segment_point_distance(pa, pb, o) <= max_range
+                if np.any(near):
+                    best = np.minimum(best, _ray_segments(o, d, pa[near], pb[near]))
         discs = self._cache["disc_arr"]
         if discs.shape[0]:
             best = np.minimum(best, _ray_discs(o, d, discs))
@@ -246,10 +251,10 @@ class World:
             keep = np.minimum(sz[:-1], sz[1:]) <= oz + max_range
             parts_a.append(np.column_stack([sx[:-1][keep], sz[:-1][keep]]))
             parts_b.append(np.column_stack([sx[1:][keep], sz[1:][keep]]))
-        ea, eb = self._cache["edges"]
-        if ea.shape[0]:
-            parts_a.append(ea)
-            parts_b.append(eb)
+        for pa, pb, box in self._cache["poly_edges"]:
+            if _box_distance(box, ox, oz) <= max_range:
+                parts_a.append(pa)
+                parts_b.append(pb)
         if parts_a:
             a, b = np.vstack(parts_a), np.vstack(parts_b)
             near = _segment_point_distance(a, b, o) <= max_range
@@ -285,10 +290,10 @@ class World:
         b = np.column_stack([sx[1:], sz[1:]])
         dbed = float(np.min(_segment_point_distance(a, b, np.array([px, pz])))) if a.size else abs(gap)
         best = dbed if gap >= 0 else -dbed
-        for poly in self.polygons:
-            ea = poly
-            eb = np.roll(poly, -1, axis=0)
-            dp = float(np.min(_segment_point_distance(ea, eb, np.array([px, pz]))))
+        for poly, eb, box in self._cache["poly_edges"]:
+            if _box_distance(box, px, pz) > best:
+                continue            # the box bounds the distance from below: cannot be nearer
+            dp = float(np.min(_segment_point_distance(poly, eb, np.array([px, pz]))))
             if _inside_polygon(poly, px, pz):
                 dp = -dp
             best = min(best, dp)
@@ -368,6 +373,14 @@ def _fan_segments(o: np.ndarray, first: float, step: float, count: int, a: np.nd
     ok = (denom != 0) & (t >= 0) & (s >= 0) & (s <= 1)
     np.minimum.at(best, beam[ok], t[ok])
     return best
+
+
+def _box_distance(box: tuple[float, float, float, float], px: float, pz: float) -> float:
+    """Distance from a point to an axis-aligned box (0 inside): a lower bound for its contents."""
+    x0, x1, z0, z1 = box
+    dx = max(x0 - px, 0.0, px - x1)
+    dz = max(z0 - pz, 0.0, pz - z1)
+    return math.hypot(dx, dz)
 
 
 def _ray_discs(o: np.ndarray, d: np.ndarray, discs: np.ndarray) -> np.ndarray:

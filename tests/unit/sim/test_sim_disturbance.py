@@ -65,3 +65,10 @@ def test_from_design_uses_the_design_section():
     d = make_disturbance(load_preset())
     assert d.kind == "heave_dynamics" and d.amplitude == 2.0 and d.bound == 2.0
     assert make_disturbance(load_preset(), kind="constant")(3.0) == 2.0
+
+
+@pytest.mark.parametrize("kind", ["heave_dynamics", "constant", "sinusoid", "bang_bang", "sequence"])
+def test_scalar_and_array_evaluations_agree(kind):
+    d = Disturbance(kind, 1.3, period=17.0, seed=2, values=(0.3, -1.2, 2.0))
+    t = np.linspace(0.0, 300.0, 3001)
+    np.testing.assert_allclose([d(float(s)) for s in t], d(t), rtol=0, atol=1e-14)
