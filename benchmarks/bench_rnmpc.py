@@ -226,9 +226,11 @@ def main(argv=None) -> int:
     for s in names:
         t = time.perf_counter()
         ctrls[s] = RNMPC(design, solver=s)
-        ctrls[s](seq[0])  # build / compile / load outside the timing
+        notes = ctrls[s].prepare()  # build / compile / load every slot count outside the timing
+        ctrls[s](seq[0])
         ctrls[s].reset()
-        print(f"  {s}: set up in {time.perf_counter() - t:.2f} s")
+        how = "; ".join(n.split(": ")[1] if ": " in n else n for n in notes) or "built"
+        print(f"  {s}: set up in {time.perf_counter() - t:.2f} s ({how})")
     base = OptiIpopt(design, tight)
     rows = {s: Row(s, []) for s in ["opti_ipopt", *names]}
     for _ in range(args.repeat):

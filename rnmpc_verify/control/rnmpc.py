@@ -19,11 +19,14 @@ u*(k|k) (11)                             applied input                          
 ======================================  =========================================  =================================
 
 Transcription: multiple shooting, decision vector ``[x_0, u_0, x_1, u_1, ..., x_N]`` with x_0 fixed
-by its bounds, gaps ``x_{i+1} - f(x_i, u_i) = 0``. Parameters: the target and ``max_circles``
-obstacle slots (centre and r_o + R + d_min); an unused slot has the bounds (-inf, inf), so a
-changing number of circles never rebuilds the solver. Circles that no plan can reach within the
-horizon (each step moves at most u_bar*dt) are dropped first, which changes no feasible set;
-past ``max_circles`` the nearest ones are kept and an event says how many were dropped.
+by its bounds, gaps ``x_{i+1} - f(x_i, u_i) = 0``, objective scaled by 1/(lambda_max (N u_bar dt)^2).
+Parameters: the target and M obstacle slots (centre and r_o + R + d_min); an unused slot has the
+bounds (-inf, inf), so a changing number of circles never rebuilds a solver. Solvers exist for
+M = 2, 4 and ``max_circles`` (built once, at first need or by :meth:`RNMPC.prepare`); each call
+uses the smallest that holds the circles, since idle rows cost QP time. Circles that no plan can
+reach within the horizon (each step moves at most u_bar*dt) are dropped first, which changes no
+feasible set. Past ``max_circles`` the nearest are kept in the solver, the rest are still checked
+in the answer (which may then be rejected), and an event says so.
 
 Choices the paper leaves open, stated where they matter:
 
@@ -34,24 +37,31 @@ Choices the paper leaves open, stated where they matter:
 * A reading whose tightened set is empty (``pitch[i] > theta_bar`` for some i; the preset's
   literal radii are 2, 44, 926, ... against pi/4) is reported as infeasible: every call returns
   status ``"infeasible"``, the safe input and an event naming the radius. Nothing is relaxed.
-* Terminal constraint (22)-(23): ``"on"`` always, ``"off"`` never, ``"auto"`` (default) only when
-  the terminal ingredients are admissible and the target is within reach of the horizon,
+* Terminal constraint (22)-(23): ``"auto"`` (default) enforces it only when the terminal
+  ingredients are admissible and the target is within reach of the horizon,
   ``||p - p_l|| <= N u_bar dt + epsilon``. With the preset the vehicle moves at most 20 m a step
   and N = 5, so a terminal region around a waypoint 1600 m away cannot be reached; enforcing it
-  there would make every solve infeasible. The cone 2|z - z_l| <= |x - x_l| is imposed with
-  x - x_l <= 0 as the two linear inequalities ``x - x_l +- 2(z - z_l) <= 0``.
+  there would make every solve infeasible. (For the preset, eq23 finds no admissible epsilon, so
+  "auto" never enforces it, and says so in an event.) ``"on"`` enforces it always, with eq23's
+  fallback epsilon_f when the ingredients are not admissible (the event says so; "infeasible"
+  when there is no epsilon_f at all); ``"off"`` never. The cone 2|z - z_l| <= |x - x_l| is
+  imposed with x - x_l <= 0 as the two linear rows ``x - x_l +- 2 (z - z_l) <= 0``.
 
-Solvers (``solver=``, measured in ``benchmarks/bench_rnmpc.py``): ``"sqp_qrqp_codegen"`` (default:
+Solvers (``solver=``, measured by ``benchmarks/bench_rnmpc.py``): ``"sqp_qrqp_codegen"`` (default:
 CasADi ``sqpmethod`` with the ``qrqp`` active-set QP, exact Hessian convexified by eigenvalue
 clipping, the whole solver generated as C, compiled and cached by :mod:`.codegen`),
-``"sqp_qrqp"`` (the same in CasADi's virtual machine), ``"ipopt"``, ``"fatrop"``. Every answer
-is checked against all constraints (:func:`check_plan`, tolerance ``RNMPC_FEASIBILITY_TOL``)
-before it is used; an answer that fails the check is not applied. Then the fallback chain:
-``"ipopt_warm"`` (IPOPT from the shifted plan), ``"ipopt_cold"`` (IPOPT from a stop-in-place
-guess; a shifted warm start occasionally leads a local solver to "locally infeasible" where a
-cold start succeeds), then the shifted previous plan (if it still clears every obstacle by the
-untightened distance), then a safe command: slowest surge and pitch up at q_bar until theta_bar.
-Statuses: ``"ok"``, ``"shifted_plan"``, ``"safe_stop"``, ``"infeasible"``.
+``"sqp_daqp_codegen"``, ``"sqp_qrqp"``, ``"sqp_daqp"`` (CasADi's virtual machine), ``"ipopt"``,
+``"fatrop"``. All are called through CasADi's zero-copy buffer interface (converting numpy
+arguments costs more than the compiled solve). Every answer is checked against all constraints
+(:meth:`_Transcription.check`, tolerance ``RNMPC_FEASIBILITY_TOL``) before it is used; an answer
+that fails the check is never applied. The fallback chain (``fallbacks=``): ``"cold"`` (the same
+solver from a stop-in-place guess: a shifted warm start occasionally leads a local solver to
+"locally infeasible" where a cold start succeeds), ``"ipopt_warm"`` (IPOPT from the shifted
+plan), ``"ipopt_cold"`` (IPOPT from the stop-in-place guess); then the shifted previous plan (if
+it still clears every circle by the untightened distance), then a safe command: slowest surge,
+pitch up at q_bar until theta_bar. Statuses: ``"ok"`` (a checked solver answer; ``events`` name
+a fallback solver when one was used), ``"shifted_plan"``, ``"safe_stop"``, ``"infeasible"``.
+``solve_time_s`` is the wall time of the whole call.
 """
 
 from __future__ import annotations
@@ -88,8 +98,8 @@ _log = logging.getLogger(__name__)
 
 SOLVERS = ("sqp_daqp_codegen", "sqp_qrqp_codegen", "sqp_daqp", "sqp_qrqp", "ipopt", "fatrop")
 DEFAULT_SOLVER = "sqp_qrqp_codegen"
-FALLBACKS = ("ipopt_warm", "ipopt_cold")
-DEFAULT_FALLBACKS = ("ipopt_warm", "ipopt_cold")
+FALLBACKS = ("cold", "ipopt_warm", "ipopt_cold")
+DEFAULT_FALLBACKS = ("cold", "ipopt_warm", "ipopt_cold")
 TERMINAL_MODES = ("auto", "on", "off")
 DEFAULT_TERMINAL = "auto"
 DEFAULT_MAX_CIRCLES = 8
@@ -320,7 +330,7 @@ def _sqp_options(qp: str = "qrqp") -> dict[str, Any]:
 
 def _ipopt_options() -> dict[str, Any]:
     return {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
-            "ipopt.max_iter": 300, "ipopt.constr_viol_tol": 1e-8, "ipopt.tol": 1e-8,
+            "ipopt.max_iter": 100, "ipopt.constr_viol_tol": 1e-8, "ipopt.tol": 1e-8,
             "error_on_fail": False}
 
 
@@ -465,12 +475,13 @@ class RNMPC:
         self._shift = 0
         self._terminal_on: bool | None = None
 
-    def force_failures(self, count: int = 1, stage: str = "all") -> None:
-        """Make the next ``count`` calls treat solver ``stage`` (``"all"``, the solver's name or a
-        fallback's) as failed, to exercise the fallbacks in tests."""
+    def force_failures(self, count: int = 1, stage: str | tuple[str, ...] = "all") -> None:
+        """Make the next ``count`` calls treat ``stage`` as failed: ``"all"``, the solver's name,
+        a fallback's name, or a tuple of those. A test hook for the fallback chain."""
         if not (isinstance(count, int) and count >= 1):
             raise ValueError(f"force_failures: count must be a positive integer, got {count!r}")
-        self._forced[stage] = self._forced.get(stage, 0) + count
+        stages = (stage,) if isinstance(stage, str) else tuple(stage)
+        self._forced[stages] = self._forced.get(stages, 0) + count
 
     def __call__(self, obs: Observation) -> ControlOutput:
         t0 = time.perf_counter()
@@ -502,12 +513,14 @@ class RNMPC:
         forced = self._take_forced()
         result = None
         for k, stage in enumerate((self.solver, *self.fallbacks)):
-            if forced is not None and forced in ("all", stage):
+            if forced is not None and ("all" in forced or stage in forced):
                 events.append(f"solve_failed:{stage}: forced failure (test hook)")
                 continue
-            w0 = self._stop_guess(tr, x0) if stage == "ipopt_cold" else self._warm_guess(tr, x0)
-            first = stage == self.solver
-            sol = self._solve(stage, M, w0, p, lbx, ubx, lbg, ubg,
+            cold = stage in ("cold", "ipopt_cold")
+            w0 = self._stop_guess(tr, x0) if cold else self._warm_guess(tr, x0)
+            first = k == 0
+            fn_stage = self.solver if stage == "cold" else stage
+            sol = self._solve(fn_stage, M, w0, p, lbx, ubx, lbg, ubg,
                               self._lam_x if first else None, self._lam_g if first else None)
             if sol is None:
                 events.append(f"solve_failed:{stage}: solver returned non-finite values")
@@ -525,7 +538,8 @@ class RNMPC:
                 continue
             if k > 0:
                 events.append(f"fallback:{stage}")
-            result = (w, lam_x if first else None, lam_g if first else None)
+            keep = fn_stage == self.solver  # multipliers of the primary solver's own problem
+            result = (w, lam_x if keep else None, lam_g if keep else None)
             break
         if result is not None:
             w, lam_x, lam_g = result
@@ -685,7 +699,7 @@ class RNMPC:
         (xs,), _ = self._roller(x0, inputs)  # column-major: inputs (N, 2) row-major = (2, N) cols
         return np.vstack([x0[None, :], xs.reshape(-1, 3)])
 
-    def _take_forced(self) -> str | None:
+    def _take_forced(self) -> tuple[str, ...] | None:
         for stage, n in list(self._forced.items()):
             if n > 0:
                 if n == 1:

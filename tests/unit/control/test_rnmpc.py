@@ -155,13 +155,15 @@ def test_forced_failure_is_an_event_with_fallbacks_and_the_run_continues(design)
     assert c(Observation(10.0, x, 0, TARGET, (HILL,))).status == "ok"
 
 
-def test_forced_primary_failure_falls_back_to_ipopt(design, radii):
-    c = _ctrl(design)
-    c.force_failures(1, stage="sqp_qrqp")
+def test_forced_primary_failure_falls_back_along_the_chain(design, radii):
     obs = Observation(0.0, np.array([200.0, 1300.0, 0.0]), 0, TARGET, (HILL,))
-    out = c(obs)
-    assert out.status == "ok" and "fallback:ipopt_warm" in out.events
-    assert _independent_violation(design, radii, obs, out) <= TOL
+    for forced, used in ((("sqp_qrqp",), "cold"), (("sqp_qrqp", "cold"), "ipopt_warm"),
+                         (("sqp_qrqp", "cold", "ipopt_warm"), "ipopt_cold")):
+        c = _ctrl(design)
+        c.force_failures(1, stage=forced)
+        out = c(obs)
+        assert out.status == "ok" and f"fallback:{used}" in out.events, (forced, out.events)
+        assert _independent_violation(design, radii, obs, out) <= TOL
 
 
 def test_safe_stop_when_nothing_is_feasible(design):
