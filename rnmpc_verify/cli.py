@@ -75,6 +75,8 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--disturbance", default=None, metavar="KIND",
                       choices=("heave_dynamics", "constant", "sinusoid", "bang_bang", "sequence"),
                       help="override [disturbance].kind")
+    cmp_.add_argument("--seeds", type=int, default=1, metavar="N",
+                      help="repeat with N disturbance seeds, [disturbance].seed + 0..N-1 (default 1)")
     cmp_.set_defaults(handler=_cmd_compare)
     return parser
 
@@ -169,27 +171,59 @@ def _cmd_compare(args: argparse.Namespace, out: TextIO) -> int:
     from .sim.disturbance import make_disturbance
     from .sim.world import make_world
 
-    design = load_design(args.file)
-    world = make_world(design)
-    result = compare(design, world=world, disturbance=make_disturbance(design, kind=args.disturbance))
+    if not (args.seeds >= 1):
+        raise RnmpcError(f"--seeds must be >= 1; got {args.seeds}")
+    base = load_design(args.file)
+    world = make_world(base)
     outdir = Path(args.output)
     outdir.mkdir(parents=True, exist_ok=True)
-    for traj in result.runs:
-        traj.save(outdir / traj.controller)
-    table = _metrics_table(list(result.metrics))
-    claims = "".join(f"claim: {c.claim}: {c.verdict} (margin {c.margin:+.3f})\n" for c in result.claims)
-    (outdir / "comparison.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n", encoding="utf-8")
+    seeds = [base.disturbance.seed + i for i in range(args.seeds)]
+    results = []
+    for seed in seeds:
+        design = base if seed == base.disturbance.seed else base.replace("disturbance.seed", seed)
+        res = compare(design, world=world, disturbance=make_disturbance(design, kind=args.disturbance))
+        results.append(res)
+        sub = outdir if len(seeds) == 1 else outdir / f"seed_{seed}"
+        for traj in res.runs:
+            traj.save(sub / traj.controller)
+    first = results[0]
+    table = _metrics_table(list(first.metrics))
+    claims = "".join(f"claim: {c.claim}: {c.verdict} (margin {c.margin:+.3f})\n" for c in first.claims)
+    summary = _seed_table(seeds, results) if len(seeds) > 1 else ""
+    doc = first.to_dict() if len(seeds) == 1 else {
+        "seeds": {str(s): r.to_dict() for s, r in zip(seeds, results)},
+        "claims_held": {c.claim: sum(r.claims[i].verdict == "holds" for r in results)
+                        for i, c in enumerate(first.claims)},
+        "runs": len(seeds)}
+    (outdir / "comparison.json").write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+    dist = first.disturbance
     (outdir / "comparison.md").write_text(
-        f"# {design.name}: RNMPC vs DVA on world {world.name}\n\ndisturbance: "
-        f"{result.disturbance['kind']} (amplitude {result.disturbance['amplitude']} m/s, "
-        f"seed {result.disturbance['seed']})\n\n```\n{table}```\n\n{claims}", encoding="utf-8")
-    png = plot_runs(list(result.runs), world, outdir / "comparison.png", d_min=design.mpc.safe_distance,
-                    pitch_bound=design.limits.pitch_max, arrival_radius=design.mission.arrival_radius,
-                    title=f"{design.name}: RNMPC vs DVA, disturbance {result.disturbance['kind']}")
-    out.write(table + claims)
-    out.write(f"wrote {outdir / 'comparison.json'}, {outdir / 'comparison.md'}, {png} and one "
-              f"trajectory per controller under {outdir}\n")
+        f"# {base.name}: RNMPC vs DVA on world {world.name}\n\ndisturbance: {dist['kind']} "
+        f"(amplitude {dist['amplitude']} m/s, seed {dist['seed']})\n\n```\n{table}```\n\n{claims}"
+        + (f"\n## {len(seeds)} disturbance seeds\n\n```\n{summary}```\n" if summary else ""),
+        encoding="utf-8")
+    png = plot_runs(list(first.runs), world, outdir / "comparison.png", d_min=base.mpc.safe_distance,
+                    pitch_bound=base.limits.pitch_max, arrival_radius=base.mission.arrival_radius,
+                    title=f"{base.name}: RNMPC vs DVA, disturbance {dist['kind']} seed {dist['seed']}")
+    out.write(f"disturbance {dist['kind']} seed {dist['seed']}\n" + table + claims + summary)
+    out.write(f"wrote {outdir / 'comparison.json'}, {outdir / 'comparison.md'}, {png} and the "
+              f"trajectories under {outdir}\n")
     return EXIT_OK
+
+
+def _seed_table(seeds: list[int], results: list[Any]) -> str:
+    """One row per seed: end, min clearance and mean closest approach per controller, claims."""
+    names = [m.controller for m in results[0].metrics]
+    head = "seed  " + "  ".join(f"{n + ' end':>12} {n + ' min clr':>13} {n + ' mean ca':>13}" for n in names)
+    lines = [head + "  claims (H = holds)"]
+    for s, r in zip(seeds, results):
+        cells = "  ".join(f"{m.end_reason:>12} {m.min_clearance:>13.2f} "
+                          f"{sum(m.closest_approach) / len(m.closest_approach):>13.2f}" for m in r.metrics)
+        lines.append(f"{s:>4}  {cells}  {''.join('H' if c.verdict == 'holds' else 'F' for c in r.claims)}")
+    held = [sum(r.claims[i].verdict == "holds" for r in results) for i in range(len(results[0].claims))]
+    for i, c in enumerate(results[0].claims):
+        lines.append(f"claim {i + 1} ({c.claim}): holds in {held[i]} of {len(results)} runs")
+    return "\n".join(lines) + "\n"
 
 
 def _metrics_table(metrics: list[Any]) -> str:
