@@ -162,3 +162,25 @@ def test_memory_keeps_circles_for_memory_time_and_prunes():
     none.add(s)
     assert none.circles_for(0.0, np.array([3250.0, 1240.0, 0.0]), 8.76)
     assert none.circles_for(1.0, np.array([3250.0, 1240.0, 0.0]), 8.76) == ()
+
+
+def test_named_worlds_build_and_stay_below_the_surface():
+    for name in ("tase2024", "flat", "seamounts"):
+        w = make_world(DESIGN.replace("world.name", name))
+        assert w.name == name and float(w.seabed_z.min()) > 0
+        assert all(float(p[:, 1].min()) > 0 for p in w.polygons)
+    a = make_world(DESIGN.replace("world.name", "seamounts"))
+    b = make_world(DESIGN.replace("world.name", "seamounts").replace("world.seed", 1))
+    assert not np.array_equal(a.seabed_z, b.seabed_z)
+
+
+def test_max_circle_radius_bisects_large_circles():
+    world = tase2024_world()
+    state = np.array([600.0, 1250.0, 0.2])
+    big = MultibeamSonar.from_design(DESIGN, SonarOptions(max_circle_radius=None)).scan(world, state)
+    small = MultibeamSonar.from_design(DESIGN, SonarOptions(max_circle_radius=30.0)).scan(world, state)
+    assert max(c.radius for c in big.circles) > 30.0
+    assert len(small.circles) > len(big.circles)
+    # a circle may exceed the limit only when its run can no longer be halved (< 4 beams)
+    for (a, b), c in zip(small.runs, small.circles):
+        assert c.radius <= 30.0 or b - a < 4
