@@ -493,7 +493,24 @@ class RNMPC:
             return ControlOutput(inputs[0].copy(), "infeasible", time.perf_counter() - t0,
                                  plan, inputs, tuple(events))
         tgt = np.asarray(obs.target, dtype=float).reshape(3)
-        relevant, extra = self._select_circles(x0, obs.circles, events)
+        if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(tgt))):
+            # nothing to optimise from: hold the pitch, slowest surge (the pitch-up rule needs theta)
+            lim = self.design.limits
+            N = self.design.mpc.horizon
+            inputs = np.tile([lim.surge_min, 0.0], (N, 1))
+            plan = np.tile(x0, (N + 1, 1))
+            events.append(f"invalid_observation: state {x0.tolist()} / target {tgt.tolist()} "
+                          "not finite; safe command")
+            return ControlOutput(inputs[0].copy(), "safe_stop", time.perf_counter() - t0, plan,
+                                 inputs, tuple(events))
+        circles = obs.circles
+        bad = [c for c in circles if not (math.isfinite(c.x) and math.isfinite(c.z)
+                                          and c.radius >= 0 and math.isfinite(c.radius))]
+        if bad:
+            events.append(f"invalid_circles: dropped {len(bad)} with a non-finite centre or "
+                          f"a negative or non-finite radius, e.g. {bad[0]}")
+            circles = tuple(c for c in circles if c not in bad)
+        relevant, extra = self._select_circles(x0, circles, events)
         M = next(b for b in self.buckets if b >= len(relevant))
         if M != self._bucket:  # multipliers belong to one slot count
             self._lam_x = self._lam_g = None
@@ -550,7 +567,7 @@ class RNMPC:
             self._shift = 0
             return ControlOutput(inputs[0].copy(), "ok", time.perf_counter() - t0, plan,
                                  inputs, tuple(events))
-        shifted = self._shifted_fallback(x0, obs.circles)
+        shifted = self._shifted_fallback(x0, circles)
         if shifted is not None:
             plan, inputs = shifted
             self._shift += 1

@@ -301,3 +301,58 @@ def test_no_compiler_falls_back_and_says_so(design):
     out = c(Observation(0.0, np.array([0.0, 1300.0, 0.0]), 0, TARGET, ()))
     assert out.status == "ok"
     assert any(e.startswith("codegen_unavailable") and "no C compiler" in e for e in out.events)
+
+
+# --------------------------------------------------------------------------- property
+
+from hypothesis import given, strategies as st  # noqa: E402
+
+
+@st.composite
+def _situations(draw):
+    """A state, a target ahead and up to 4 circles around the vehicle, built to be valid."""
+    x = draw(st.floats(0.0, 3000.0))
+    z = draw(st.floats(1100.0, 1500.0))
+    th = draw(st.floats(-0.7, 0.7))
+    tx = x + draw(st.floats(20.0, 1600.0))
+    tz = z + draw(st.floats(-200.0, 200.0))
+    circles = []
+    for _ in range(draw(st.integers(0, 4))):
+        ang = draw(st.floats(-math.pi, math.pi))
+        r = draw(st.floats(2.0, 200.0))
+        gap = draw(st.floats(-10.0, 150.0))  # surface distance from the vehicle's centre
+        circles.append(Circle(x + (r + gap) * math.cos(ang), z + (r + gap) * math.sin(ang), r))
+    return np.array([x, z, th]), (tx, tz, -math.atan((tz - z) / (tx - x))), tuple(circles)
+
+
+@pytest.fixture(scope="module")
+def shared_ctrl(design):
+    return _ctrl(design)
+
+
+@given(_situations())
+def test_property_every_output_is_safe_or_a_declared_fallback(shared_ctrl, design, radii, case):
+    """Property: for any state, target and circles, a call never raises; an "ok" output's input
+    and plan satisfy every constraint (independent re-check); any other output is a declared
+    fallback with an event and an input inside the bounds."""
+    state, target, circles = case
+    shared_ctrl.reset()
+    obs = Observation(0.0, state, 0, target, circles)
+    out = shared_ctrl(obs)
+    lim = design.limits
+    assert lim.surge_min <= out.u[0] <= lim.surge_max
+    assert abs(out.u[1]) <= lim.pitch_rate_max
+    if out.status == "ok":
+        assert _independent_violation(design, radii, obs, out) <= TOL
+    else:
+        assert out.status in ("shifted_plan", "safe_stop") and out.events
+
+
+def test_invalid_observations_give_the_safe_command(design):
+    c = _ctrl(design)
+    out = c(Observation(0.0, np.array([np.nan, 1300.0, 0.0]), 0, TARGET, ()))
+    assert out.status == "safe_stop" and out.events[0].startswith("invalid_observation")
+    assert out.u[0] == design.limits.surge_min
+    bad = Circle(float("nan"), 1300.0, 5.0)
+    out = c(Observation(0.0, np.array([0.0, 1300.0, 0.0]), 0, TARGET, (bad, HILL)))
+    assert out.status == "ok" and any(e.startswith("invalid_circles") for e in out.events)
