@@ -136,7 +136,7 @@ class OptiIpopt:
         self.prev: tuple[np.ndarray, np.ndarray] | None = None
 
     def __call__(self, obs: Observation):
-        ca, d = self.ca, self.design
+        d = self.design
         x0 = np.asarray(obs.state, dtype=float)
         t0 = time.perf_counter()
         cs = sorted(obs.circles, key=lambda c: math.hypot(x0[0] - c.x, x0[1] - c.z) - c.radius)

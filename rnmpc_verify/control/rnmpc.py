@@ -181,10 +181,8 @@ def check_plan(design: Design, plan: np.ndarray, inputs: np.ndarray, state: np.n
 def _terminal_rows_numpy(design: Design, xn: np.ndarray, tgt: np.ndarray, eps_f: float):
     P = np.array(design.mpc.P)
     e = xn - tgt
-    tp = design.terminal.pitch_max
     rows = np.array([e @ P @ e, e[0] + 2 * e[1], e[0] - 2 * e[1], -xn[2] * e[1], e[0], xn[2]])
-    lo = np.array([-_INF] * 5 + [-tp])
-    hi = np.array([eps_f, 0.0, 0.0, 0.0, 0.0, tp])
+    lo, hi = _terminal_rows_bounds(design, eps_f)
     return rows, lo, hi
 
 
@@ -468,7 +466,6 @@ class RNMPC:
     # ---- protocol
     def reset(self) -> None:
         """Forget the previous plan (the next call starts cold)."""
-        self._prev_w: np.ndarray | None = None
         self._prev_inputs: np.ndarray | None = None
         self._lam_x: np.ndarray | None = None
         self._lam_g: np.ndarray | None = None
@@ -562,7 +559,7 @@ class RNMPC:
             w, lam_x, lam_g = result
             plan, inputs = tr.unpack(w)
             inputs = _clip_inputs(inputs, self.design.limits)
-            self._prev_w, self._prev_inputs = w, inputs
+            self._prev_inputs = inputs
             self._lam_x, self._lam_g = lam_x, lam_g
             self._shift = 0
             return ControlOutput(inputs[0].copy(), "ok", time.perf_counter() - t0, plan,
@@ -571,7 +568,7 @@ class RNMPC:
         if shifted is not None:
             plan, inputs = shifted
             self._shift += 1
-            self._prev_w, self._prev_inputs = tr.pack(plan, inputs), inputs
+            self._prev_inputs = inputs
             self._lam_x = self._lam_g = None
             events.append("fallback:shifted_plan")
             return ControlOutput(inputs[0].copy(), "shifted_plan", time.perf_counter() - t0,
@@ -780,7 +777,8 @@ def _roller(dt: float, N: int) -> Any:
     return _ROLLERS[(dt, N)]
 
 
-def _terminal_rows_bounds(design: Design, eps_f: float):
+def _terminal_rows_bounds(design: Design, eps_f: float) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of the terminal rows [V, x-x_l+2(z-z_l), x-x_l-2(z-z_l), -theta(z-z_l), x-x_l, theta]."""
     tp = design.terminal.pitch_max
     lo = np.array([-_INF] * 5 + [-tp])
     hi = np.array([eps_f, 0.0, 0.0, 0.0, 0.0, tp])
