@@ -19,6 +19,36 @@ from .settings import FAILS, HOLDS, INCONCLUSIVE
 
 __version__ = "0.1.0"
 
+# Names whose modules pull in CasADi or the simulator load on first use, so that
+# `rnmpc-verify design show` and `check` do not pay for them.
+_LAZY = {
+    "RNMPC": "rnmpc_verify.control",
+    "DVA": "rnmpc_verify.control",
+    "check_plan": "rnmpc_verify.control",
+    "Observation": "rnmpc_verify.control",
+    "ControlOutput": "rnmpc_verify.control",
+    "Circle": "rnmpc_verify.control",
+    "simulate": "rnmpc_verify.sim",
+    "compare": "rnmpc_verify.sim",
+    "Trajectory": "rnmpc_verify.sim",
+    "make_world": "rnmpc_verify.sim",
+    "make_disturbance": "rnmpc_verify.sim",
+    "MultibeamSonar": "rnmpc_verify.sim",
+    "ForallProblem": "rnmpc_verify.certify",
+    "Decision": "rnmpc_verify.certify",
+    "decide": "rnmpc_verify.certify",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'rnmpc_verify' has no attribute {name!r}")
+
 __all__ = [
     "__version__",
     "model",
@@ -35,4 +65,5 @@ __all__ = [
     "HOLDS",
     "FAILS",
     "INCONCLUSIVE",
+    *_LAZY,
 ]

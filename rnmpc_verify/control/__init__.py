@@ -1,1 +1,8 @@
 """Controllers: the RNMPC of Eq. (9) and the DVA baseline of Eqs. (37)-(41)."""
+
+from .base import Circle, ControlOutput, Controller, Observation
+from .dva import DVA
+from .rnmpc import DEFAULT_SOLVER, RNMPC, SOLVERS, PlanCheck, check_plan
+
+__all__ = ["Circle", "ControlOutput", "Controller", "Observation", "DVA", "RNMPC", "DEFAULT_SOLVER",
+           "SOLVERS", "PlanCheck", "check_plan"]
