@@ -101,6 +101,12 @@ def _is_zero(e: sp.Expr) -> bool:
     e = sp.expand(e)
     if e == 0:
         return True
+    # a nonzero value at a random rational point settles it without a (slow) simplify
+    rng = random.Random(7)
+    for _ in range(3):
+        env = {v: sp.Rational(rng.randint(-97, 97), rng.randint(50, 99)) for v in e.free_symbols}
+        if abs(complex(sp.N(e.xreplace(env), 30))) > 1e-12:
+            return False
     return sp.simplify(e) == 0
 
 
@@ -118,6 +124,18 @@ def _degree_guess(e: sp.Expr, group: Sequence[sp.Symbol], others: Sequence[sp.Sy
             d = round(math.log2(ratio)) if ratio > 0 else None
             return d if d is not None and 0 <= d <= 8 else None
     return None
+
+
+def _numeric_homogeneous(e: sp.Expr, group: Sequence[sp.Symbol], d: int, rng: random.Random) -> bool:
+    """Cheap filter before the symbolic check: e(3 v_E, p) = 3^d e(v_E, p) at two random points."""
+    e = sp.sympify(e)
+    for _ in range(2):
+        env = {v: sp.Rational(rng.randint(-90, 90), rng.randint(60, 97)) for v in e.free_symbols}
+        a = complex(sp.N(e.xreplace(env), 30))
+        b = complex(sp.N(e.xreplace({**env, **{v: 3 * env[v] for v in group if v in env}}), 30))
+        if abs(b - 3 ** d * a) > 1e-9 * (1 + abs(b)):
+            return False
+    return True
 
 
 def verify_homogeneity(problem: ForallProblem, group: Sequence[sp.Symbol], degree: int,
@@ -164,6 +182,9 @@ def find_homogeneity(problem: ForallProblem) -> tuple[tuple[sp.Symbol, ...], int
                 continue
             degs = [_degree_guess(g, group, others, rng) for g in problem.constraints]
             if any(x is None for x in degs):
+                continue
+            exprs = [(problem.objective, d), *zip(problem.constraints, degs)]
+            if not all(_numeric_homogeneous(e, group, k, rng) for e, k in exprs):
                 continue
             if verify_homogeneity(problem, group, d, degs) is None:
                 return tuple(group), d, tuple(int(x) for x in degs)
