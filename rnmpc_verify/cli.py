@@ -215,11 +215,11 @@ def _seed_table(seeds: list[int], results: list[Any]) -> str:
     """One row per seed: end, min clearance and mean closest approach per controller, claims."""
     names = [m.controller for m in results[0].metrics]
     head = "seed  " + "  ".join(f"{n + ' end':>12} {n + ' min clr':>13} {n + ' mean ca':>13}" for n in names)
-    lines = [head + "  claims (H = holds)"]
+    lines = [head + "  claims (H holds, F fails, I inconclusive)"]
     for s, r in zip(seeds, results):
         cells = "  ".join(f"{m.end_reason:>12} {m.min_clearance:>13.2f} "
                           f"{sum(m.closest_approach) / len(m.closest_approach):>13.2f}" for m in r.metrics)
-        lines.append(f"{s:>4}  {cells}  {''.join('H' if c.verdict == 'holds' else 'F' for c in r.claims)}")
+        lines.append(f"{s:>4}  {cells}  {''.join(c.verdict[0].upper() for c in r.claims)}")
     held = [sum(r.claims[i].verdict == "holds" for r in results) for i in range(len(results[0].claims))]
     for i, c in enumerate(results[0].claims):
         lines.append(f"claim {i + 1} ({c.claim}): holds in {held[i]} of {len(results)} runs")

@@ -519,9 +519,10 @@ def compare(design: Design, *, disturbance: Disturbance | None = None, world: Wo
     """The paper's comparison (Sec. IV): each controller on the same world and disturbance.
 
     Claims tested (the paper's Fig. 5-6 statements): RNMPC keeps the clearance >= d_min; DVA
-    does not; RNMPC passes closer to every waypoint. Each is a :class:`ClaimResult` with margin.
+    does not; RNMPC passes closer to every waypoint (inconclusive unless both runs completed).
+    Each is a :class:`ClaimResult` with its margin (> 0: holds with room).
     """
-    from ..settings import FAILS, HOLDS
+    from ..settings import FAILS, HOLDS, INCONCLUSIVE
 
     world = world if world is not None else make_world(design)
     dist = disturbance if disturbance is not None else make_disturbance(design)
@@ -552,6 +553,11 @@ def compare(design: Design, *, disturbance: Disturbance | None = None, world: Wo
         a, b = np.array(by["rnmpc"].closest_approach), np.array(by["dva"].closest_approach)
         diff = b - a
         mg = float(diff.min())
-        claims.append(ClaimResult("rnmpc passes closer to every waypoint", HOLDS if mg > 0 else FAILS, mg,
-                                  {"rnmpc": a.tolist(), "dva": b.tolist(), "dva_minus_rnmpc": diff.tolist()}))
+        # tracking is compared only when both runs reached the end: a waypoint never reached
+        # because of a collision says nothing about tracking precision
+        both = by["rnmpc"].completion_time is not None and by["dva"].completion_time is not None
+        verdict = (HOLDS if mg > 0 else FAILS) if both else INCONCLUSIVE
+        claims.append(ClaimResult("rnmpc passes closer to every waypoint", verdict, mg,
+                                  {"rnmpc": a.tolist(), "dva": b.tolist(), "dva_minus_rnmpc": diff.tolist(),
+                                   "both_completed": both}))
     return Comparison(tuple(runs), tuple(mets), tuple(claims), dist.describe(), tuple(walls))
