@@ -107,7 +107,7 @@ class Event:
     detail: str = ""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compare fields explicitly
 class Trajectory:
     """One closed-loop run. Arrays as in :data:`ARRAY_DOC`; see :meth:`save`."""
 
@@ -498,7 +498,7 @@ class ClaimResult:
     values: dict
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Comparison:
     runs: tuple[Trajectory, ...]
     metrics: tuple[Metrics, ...]

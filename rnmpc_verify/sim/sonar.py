@@ -95,7 +95,7 @@ class SonarOptions:
             raise SimulationError(f"SonarOptions.max_circles must be an integer >= 0; got {self.max_circles}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Scan:
     """One sweep: ranges (``max_range`` for "no return"), hit points, runs and circles."""
 

@@ -129,7 +129,7 @@ def _ro(a: np.ndarray) -> np.ndarray:
     return a
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class World:
     """Solid geometry of a vertical section; every query is exact on the stored geometry.
 
