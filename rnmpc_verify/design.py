@@ -124,10 +124,11 @@ class _Mission(_Section):
 
 
 class _Dva(_Section):
-    gain: FiniteFloat = 0.5
-    lookahead: FiniteFloat = 2.0
-    margin: FiniteFloat = 15.0
-    blend_time: FiniteFloat = 5.0
+    # Defaults are the preset's tuning (see presets/tase2024.toml for how it was chosen).
+    gain: FiniteFloat = 1.0
+    lookahead: FiniteFloat = 1.0
+    margin: FiniteFloat = 40.0
+    blend_time: FiniteFloat = 2.0
     trigger_distance: FiniteFloat = 120.0
 
 
