@@ -113,7 +113,22 @@ def _design_text(data: dict[str, Any]) -> str:
 
 
 def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
-    raise RnmpcError("check is not available yet in this build")
+    from .certify.checklist import run_checklist
+    from .design import load_design
+
+    design = load_design(args.file)
+    readings = ("literal", "structural") if args.reading == "both" else (args.reading,)
+    if args.budget is not None and not (args.budget > 0):
+        raise RnmpcError(f"--budget must be > 0 seconds; got {args.budget}")
+    checklist = run_checklist(design, readings=readings, budget_s=args.budget)
+    doc = checklist.to_json()
+    if args.format == "json":
+        out.write(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    else:
+        from .report.console import render_check
+
+        out.write(render_check(doc))
+    return checklist.exit_code
 
 
 def _cmd_recheck(args: argparse.Namespace, out: TextIO) -> int:

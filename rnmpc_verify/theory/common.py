@@ -18,6 +18,7 @@ gamma = w_bar dt    radius of W (4)                          :func:`gamma_expr`
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -42,6 +43,7 @@ from ..model import DT_SYM as DT  # noqa: E402  (one dt symbol for model and the
 Reading = str
 
 
+@lru_cache(maxsize=None)
 def gamma_expr() -> sp.Expr:
     """gamma = w_bar * dt: sup ||K(x, w) dt|| over |w| <= w_bar, derived from the model (Eq. 4)."""
     from .. import model

@@ -93,5 +93,5 @@ def coefficients(delta: sp.Expr) -> dict[str, sp.Expr]:
     for monom, coef in poly.terms():
         if monom not in names:
             raise ValueError(f"Delta is not a quadratic form in e: term {monom}")
-        out[names[monom]] = sp.simplify(coef)
+        out[names[monom]] = sp.expand(coef)
     return out

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import sympy as sp
 
@@ -129,6 +130,7 @@ def _collision(lo: EpsilonBound, hi: EpsilonBound) -> str:
             f"eps <= {hi.value:.6g}")
 
 
+@lru_cache(maxsize=4096)
 def terminal_parameters(design: Design, reading: str) -> TerminalParameters:
     """The design's eps / eps_f if set, else a choice from the admissible range (see the class)."""
     check_reading(reading)

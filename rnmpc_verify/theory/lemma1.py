@@ -76,6 +76,7 @@ _I = sp.Symbol("i", integer=True, nonnegative=True)
 _LF = sp.Symbol("L_f", positive=True)
 
 
+@lru_cache(maxsize=None)
 def radius_expr() -> sp.Expr:
     """gamma (L_f^i - 1)/(L_f - 1), Eq. (8) / Remark 3."""
     return gamma_expr() * (_LF**_I - 1) / (_LF - 1)
@@ -125,6 +126,14 @@ def disturbance_structure() -> DisturbanceStructure:
                                 sp.simplify(a_norm), g_norm, exact)
 
 
+@lru_cache(maxsize=None)
+def _structural_fns() -> tuple[Any, Any]:
+    """a(dt) = sup ||A_RR|| and gamma_R(w_bar, dt) = w_bar sup ||G_R||, lambdified once."""
+    st = disturbance_structure()
+    return (sp.lambdify((DT,), st.a_norm, modules="math"),
+            sp.lambdify((W_MAX, DT), W_MAX * st.g_norm, modules="math"))
+
+
 def growth(design: Design, reading: str) -> tuple[float, ...]:
     """Amplification of a step-0 state perturbation after i = 0..N steps: L_f^i (literal) or
     a^i with a = sup ||A_RR|| (structural; the perturbation lies in the reached states)."""
@@ -133,10 +142,11 @@ def growth(design: Design, reading: str) -> tuple[float, ...]:
     if reading == "literal":
         lf = lipschitz(design, "literal")
         return tuple(lf**i for i in range(n + 1))
-    a = float(disturbance_structure().a_norm.subs(DT, design.mpc.dt))
+    a = float(_structural_fns()[0](design.mpc.dt))
     return tuple(a**i for i in range(n + 1))
 
 
+@lru_cache(maxsize=4096)
 def tightening_radii(design: Design, reading: str) -> TighteningRadii:
     """The radii by which (9d) tightens the position and pitch constraints at step i = 0..N."""
     check_reading(reading)
@@ -149,15 +159,23 @@ def tightening_radii(design: Design, reading: str) -> TighteningRadii:
         return TighteningRadii("literal", rad, rad, growth(design, "literal"),
                                {"radius": radius_expr(), "L_f": _literal_lf_expr()})
     st = disturbance_structure()
-    a = float(st.a_norm.subs(DT, design.mpc.dt))
-    gam_r = float((W_MAX * st.g_norm).subs({W_MAX: design.limits.heave_max, DT: design.mpc.dt}))
+    a_fn, gam_fn = _structural_fns()
+    a = float(a_fn(design.mpc.dt))
+    gam_r = float(gam_fn(design.limits.heave_max, design.mpc.dt))
     pos = tuple(gam_r * sum(a**j for j in range(i)) for i in range(n + 1))
     th_idx = 2
     pitch = pos if th_idx in st.reached else tuple(0.0 for _ in range(n + 1))
-    j = sp.Symbol("j", integer=True, nonnegative=True)
-    expr = W_MAX * st.g_norm * sp.Sum(st.a_norm**j, (j, 0, _I - 1))
     return TighteningRadii("structural", pos, pitch, growth(design, "structural"),
-                           {"radius": expr, "A_RR": st.a_rr, "G_norm": st.g_norm})
+                           {"radius": _structural_radius_expr(), "A_RR": st.a_rr,
+                            "G_norm": st.g_norm})
+
+
+@lru_cache(maxsize=None)
+def _structural_radius_expr() -> sp.Expr:
+    """w_bar sup||G_R|| sum_{j<i} a^j, the structural radius as an expression."""
+    st = disturbance_structure()
+    j = sp.Symbol("j", integer=True, nonnegative=True)
+    return W_MAX * st.g_norm * sp.Sum(st.a_norm**j, (j, 0, _I - 1))
 
 
 def _literal_lf_expr() -> sp.Expr:

@@ -34,7 +34,7 @@ from ..settings import FAILS, HOLDS
 from .common import ReadingResult, check_reading, mu_workspace
 
 __all__ = ["CostConstants", "cost_constants", "stage_cost", "terminal_cost", "evaluate",
-           "E_SYM", "weight_symbols"]
+           "E_SYM", "weight_symbols", "weight_args", "weight_values"]
 
 E_SYM = sp.symbols("e_x e_z e_theta", real=True)
 
@@ -68,6 +68,21 @@ def _gradients() -> tuple[sp.Matrix, sp.Matrix]:
     return grad_l, grad_v
 
 
+@lru_cache(maxsize=None)
+def weight_args() -> tuple[sp.Symbol, ...]:
+    """The distinct weight symbols (upper triangles of Q, R, P), for lambdify."""
+    q, r, p = weight_symbols()
+    return tuple(m[i, j] for m in (q, r, p) for i in range(m.rows) for j in range(i, m.cols))
+
+
+def weight_values(design: Design) -> tuple[float, ...]:
+    """The design's values for :func:`weight_args` (the upper triangles; files are symmetric)."""
+    out: list[float] = []
+    for m in design.mpc.weights():
+        out += [float(m[i, j]) for i in range(m.shape[0]) for j in range(i, m.shape[1])]
+    return tuple(out)
+
+
 @dataclass(frozen=True)
 class CostConstants:
     reading: str
@@ -88,22 +103,31 @@ class CostConstants:
         return self.lv_per_eps * epsilon
 
 
-def _grad_operator(grad: sp.Matrix, weight_sym: sp.Matrix, weight: np.ndarray) -> np.ndarray:
-    """The matrix M with grad = M e, evaluated at the design's weights (derived, then numeric)."""
-    m = grad.jacobian(sp.Matrix(E_SYM))
-    env = {weight_sym[i, j]: float(weight[i, j]) for i in range(3) for j in range(3)}
-    return np.array(m.subs(env), dtype=float)
+@lru_cache(maxsize=None)
+def _operator_fns() -> tuple[Any, Any]:
+    """M(weights) with grad = M e, for L and V (derived: 2Q and 2P), lambdified once."""
+    q_s, _, p_s = weight_symbols()
+    grad_l, grad_v = _gradients()
+    e = sp.Matrix(E_SYM)
+    ml = sp.lambdify([list(q_s)], grad_l.jacobian(e), modules="numpy")
+    mv = sp.lambdify([list(p_s)], grad_v.jacobian(e), modules="numpy")
+    return ml, mv
 
 
+def _grad_operator(which: int, weight: np.ndarray) -> np.ndarray:
+    return np.array(_operator_fns()[which](list(np.asarray(weight, dtype=float).ravel())),
+                    dtype=float)
+
+
+@lru_cache(maxsize=4096)
 def cost_constants(design: Design, reading: str) -> CostConstants:
     check_reading(reading)
     from .lemma1 import disturbance_structure
 
     qm, _, pm = design.mpc.weights()
-    q_s, _, p_s = weight_symbols()
     grad_l, grad_v = _gradients()
-    gl = _grad_operator(grad_l, q_s, qm)  # = 2 Q
-    gv = _grad_operator(grad_v, p_s, pm)  # = 2 P
+    gl = _grad_operator(0, qm)  # = 2 Q
+    gv = _grad_operator(1, pm)  # = 2 P
     lam_q = np.linalg.eigvalsh(qm)
     lam_p = np.linalg.eigvalsh(pm)
     if reading == "literal":

@@ -66,8 +66,10 @@ def tight_lipschitz_expr() -> sp.Expr:
     eigs = _jacobian_gram_eigs()
     if any(e.free_symbols & set(model.X_SYM) for e in eigs):
         raise RuntimeError("A^T A eigenvalues depend on the state; the sup needs a search")
-    top = sp.Max(*[sp.sqrt(e) for e in eigs])
-    return top.subs(_u, U_MAX)
+    # The branches never cross for a = u dt >= 0 (1 + a^2/2 - a sqrt(a^2+4)/2 <= 1 <=
+    # 1 + a^2/2 + a sqrt(a^2+4)/2), so the largest is the one largest at one sample point.
+    top = max(eigs, key=lambda e: float(e.subs({_u: 1, DT: 1})))
+    return sp.sqrt(top).subs(_u, U_MAX)
 
 
 def lipschitz_exact(design: Design, reading: str) -> sp.Expr:
@@ -79,9 +81,17 @@ def lipschitz_exact(design: Design, reading: str) -> sp.Expr:
     return sp.nsimplify(expr.subs(env)) if reading == "literal" else expr.subs(env)
 
 
+@lru_cache(maxsize=None)
+def _lipschitz_fn(reading: str):  # noqa: ANN202 - a lambdified float function
+    expr = literal_lipschitz_expr() if reading == "literal" else tight_lipschitz_expr()
+    return sp.lambdify((DT, U_MAX, U_MIN), expr, modules="math")
+
+
 def lipschitz(design: Design, reading: str) -> float:
     """L_f of Eq. (7) (literal) or the tight Jacobian bound (structural), as a float."""
-    return float(lipschitz_exact(design, reading))
+    check_reading(reading)
+    return float(_lipschitz_fn(reading)(design.mpc.dt, design.limits.surge_max,
+                                        design.limits.surge_min))
 
 
 def lipschitz_objective(constant: sp.Expr) -> tuple[tuple[sp.Symbol, ...], sp.Expr]:

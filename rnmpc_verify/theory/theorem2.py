@@ -69,6 +69,7 @@ class FeasibilityTerms:
         return self.gamma * self.lv_coef * self.g / room
 
 
+@lru_cache(maxsize=4096)
 def feasibility_terms(design: Design, reading: str) -> FeasibilityTerms:
     check_reading(reading)
     cc = cost_constants(design, reading)

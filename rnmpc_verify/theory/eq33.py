@@ -1,0 +1,66 @@
+"""Eq. (33): the horizon fits the sonar range, N <= R_sonar / (sqrt(u_bar^2 + w_bar^2) dt).
+
+Let v_max denote the largest speed of the vehicle over U and W (``speed_bound``), derived from the
+model as sup ||(x_dot, z_dot)||, R_sonar the sonar range (``sonar.range``, not the collision
+radius), l_B the sonar offset, R the collision radius, d_min the safety distance.
+
+=======================================  ===============================  =======================
+paper                                     meaning                          code
+=======================================  ===============================  =======================
+sqrt(u_bar^2 + w_bar^2)                   sup speed of the plant (2)        :func:`speed_bound`
+R_sonar / (v_max dt)                      steps the sonar range covers      ``n_max``
+=======================================  ===============================  =======================
+
+Literal reading: (33) as printed, margin n_max - N [steps].
+Structural reading: the prediction that the constraints act on is the nominal one, whose speed is
+sup ||J_pos|| = u_bar (the disturbance is not predicted); for a constraint at step N to be
+informed by the sonar, the predicted position plus its keep-out radius R + d_min and the
+structural tightening radius r_{N-1} (:mod:`.lemma1`) must lie within the sonar's view
+l_B + R_sonar of O_B: N u_bar dt + R + d_min + r_{N-1} <= l_B + R_sonar. Margin in steps.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import sympy as sp
+
+from .. import model
+from ..design import Design
+from .common import DT, U_MAX, W_MAX, ReadingResult, check_reading, verdict_of
+from .lemma1 import tightening_radii
+
+__all__ = ["speed_bound", "evaluate"]
+
+
+@lru_cache(maxsize=None)
+def speed_bound(nominal: bool) -> sp.Expr:
+    """sup ||p_dot|| over u in [0, u_bar], |w| <= w_bar: plant (False) or nominal model (True)."""
+    v = model.actuated() if nominal else model.continuous()
+    sq = sp.trigsimp(sp.expand(v[0] ** 2 + v[1] ** 2))  # u^2 + w^2: theta drops out
+    u, w = model.U_SYM[0], model.W_SYM
+    return sp.sqrt(sq.subs({u: U_MAX, w: W_MAX}))
+
+
+def evaluate(design: Design, reading: str) -> ReadingResult:
+    check_reading(reading)
+    env = {U_MAX: design.limits.surge_max, W_MAX: design.limits.heave_max, DT: design.mpc.dt}
+    n = design.mpc.horizon
+    if reading == "literal":
+        vmax = float(speed_bound(False).subs(env))
+        n_max = design.sonar.range / (vmax * design.mpc.dt)
+        values = {"v_max": vmax, "n_max": n_max, "N": n, "sonar_range": design.sonar.range}
+        ineq = {"inequality": "N <= R_sonar/(sqrt(u_bar^2 + w_bar^2) dt)", "lhs": n, "rhs": n_max}
+    else:
+        vmax = float(speed_bound(True).subs(env))
+        r_last = tightening_radii(design, "structural").position[n - 1]
+        reach = design.vehicle.collision_radius + design.mpc.safe_distance + r_last
+        view = design.vehicle.sonar_offset + design.sonar.range
+        n_max = (view - reach) / (vmax * design.mpc.dt)
+        values = {"v_max": vmax, "n_max": n_max, "N": n, "view": view,
+                  "keep_out_reach": reach, "prediction_reach": n * vmax * design.mpc.dt}
+        ineq = {"inequality": "N u_bar dt + R + d_min + r_{N-1} <= l_B + R_sonar",
+                "lhs": n * vmax * design.mpc.dt + reach, "rhs": view}
+    margin = n_max - n
+    return ReadingResult(verdict_of(margin), values, margin, {"kind": "closed_form", **ineq},
+                         {"v_max": speed_bound(reading == "structural")})

@@ -1,0 +1,56 @@
+"""Remark 3, (9d), (13), (32): the tightened sets X_i = X ~ B_i are non-empty and still leave a way
+past the obstacles the sonar can see.
+
+Let r_i^p, r_i^theta denote the position and pitch tightening radii of step i
+(:func:`lemma1.tightening_radii`), theta_bar the pitch bound of X, theta_l the legs' reference
+pitches (Eq. 1), rho_i = R + d_min + r_i^p the tightened keep-out radius around a point obstacle
+(r_o = 0, the smallest circle (29) can give), D = l_B + R_sonar the farthest a point the sonar
+sees can be from O_B.
+
+For every step i = 1..N-1 at which (9d) applies:
+
+* pitch: theta_bar - r_i^theta >= max_l |theta_l| (X_i is non-empty in pitch and still admits the
+  pitch of every leg of the mission; with < 0 it is empty);
+* position: rho_i <= D (an obstacle the sonar has just seen does not already cover the vehicle's
+  own position in X_i; otherwise X_i excludes the vehicle the moment the obstacle appears, since
+  the vehicle may stop (u_under = 0) but not jump). This is necessary, not sufficient, for a path
+  past the obstacle.
+
+Margin: the smaller relative slack, min over i of (theta_bar - r_i^theta - max|theta_l|)/theta_bar
+and (D - rho_i)/D (dimensionless, so the two kinds compare).
+"""
+
+from __future__ import annotations
+
+from ..design import Design
+from .common import ReadingResult, check_reading, verdict_of
+from .lemma1 import tightening_radii
+
+__all__ = ["evaluate"]
+
+
+def evaluate(design: Design, reading: str) -> ReadingResult:
+    check_reading(reading)
+    tr = tightening_radii(design, reading)
+    n = design.mpc.horizon
+    th_bar = design.limits.pitch_max
+    worst_leg = max(abs(v) for v in design.mission.reference_pitches())
+    view = design.vehicle.sonar_offset + design.sonar.range
+    base = design.vehicle.collision_radius + design.mpc.safe_distance
+    pitch_room = [th_bar - tr.pitch[i] for i in range(1, n)]
+    keep_out = [base + tr.position[i] for i in range(1, n)]
+    rel = [(p - worst_leg) / th_bar for p in pitch_room] + [(view - k) / view for k in keep_out]
+    empty_from = next((i for i in range(1, n) if th_bar - tr.pitch[i] < 0), None)
+    margin = min(rel) if rel else 1.0
+    values = {"pitch_bound_tightened": pitch_room, "worst_leg_pitch": worst_leg,
+              "keep_out_radius": keep_out, "sonar_view": view,
+              "pitch_empty_from_step": empty_from,
+              "steps": list(range(1, n)), "margin_units": "relative"}
+    return ReadingResult(verdict_of(margin), values, margin,
+                         {"kind": "closed_form",
+                          "inequality": "theta_bar - r_i >= max|theta_l| and R + d_min + r_i <= "
+                                        "l_B + R_sonar, i = 1..N-1",
+                          "lhs": {"pitch": [tr.pitch[i] for i in range(1, n)],
+                                  "position": keep_out},
+                          "rhs": {"pitch": th_bar - worst_leg, "position": view}},
+                         dict(tr.derivation))
