@@ -38,6 +38,7 @@ __all__ = [
     "box_point",
     "frac_str",
     "parse_frac",
+    "EP",
 ]
 
 # --------------------------------------------------------------------------- serialisation
@@ -241,6 +242,174 @@ class _IvOps:
         return self.iv.mpf([lo, hi])
 
 
+class EP:
+    """Endpoint interval [lo, hi] with exact arb endpoints, every bound rounded outward.
+
+    Slower than arb's midpoint-radius balls but exact where they are not: an endpoint at 0 stays
+    at 0 (x in [-1, 0] gives x * (1 - cos t) <= 0 exactly), and sin/cos are clamped to [-1, 1].
+    Used as the fallback enclosure of the branch and bound.
+    """
+
+    __slots__ = ("lo", "hi")
+
+    def __init__(self, lo: arb, hi: arb) -> None:
+        self.lo = lo
+        self.hi = hi
+
+    @staticmethod
+    def point(x: arb) -> "EP":
+        return EP(x.lower(), x.upper())
+
+    @staticmethod
+    def _c(x: Any) -> "EP":
+        if isinstance(x, EP):
+            return x
+        return EP.point(arb(x))
+
+    def ball(self) -> arb:
+        return self.lo.union(self.hi)
+
+    def lower(self) -> arb:
+        return self.lo
+
+    def upper(self) -> arb:
+        return self.hi
+
+    def __add__(self, o: Any) -> "EP":
+        o = EP._c(o)
+        return EP((self.lo + o.lo).lower(), (self.hi + o.hi).upper())
+
+    __radd__ = __add__
+
+    def __neg__(self) -> "EP":
+        return EP(-self.hi, -self.lo)
+
+    def __sub__(self, o: Any) -> "EP":
+        return self + (-EP._c(o))
+
+    def __rsub__(self, o: Any) -> "EP":
+        return EP._c(o) + (-self)
+
+    def __mul__(self, o: Any) -> "EP":
+        o = EP._c(o)
+        ps = [self.lo * o.lo, self.lo * o.hi, self.hi * o.lo, self.hi * o.hi]
+        lo = ps[0].lower()
+        hi = ps[0].upper()
+        for q in ps[1:]:
+            lo = lo.min(q.lower())
+            hi = hi.max(q.upper())
+        return EP(lo, hi)
+
+    __rmul__ = __mul__
+
+    def recip(self) -> "EP":
+        if self.lo <= 0 <= self.hi:
+            raise ZeroDivisionError("interval contains 0")
+        a, b = 1 / self.hi, 1 / self.lo
+        return EP(a.lower(), b.upper())
+
+    def __truediv__(self, o: Any) -> "EP":
+        return self * EP._c(o).recip()
+
+    def __rtruediv__(self, o: Any) -> "EP":
+        return EP._c(o) * self.recip()
+
+    def __le__(self, o: Any) -> bool:
+        return bool(self.hi <= EP._c(o).lo)
+
+    def __lt__(self, o: Any) -> bool:
+        return bool(self.hi < EP._c(o).lo)
+
+    def __ge__(self, o: Any) -> bool:
+        return bool(self.lo >= EP._c(o).hi)
+
+    def __gt__(self, o: Any) -> bool:
+        return bool(self.lo > EP._c(o).hi)
+
+    def __repr__(self) -> str:
+        return f"[{self.lo.str(10)}, {self.hi.str(10)}]"
+
+
+class _EpOps:
+    """Primitives over :class:`EP` (monotone functions use their endpoints)."""
+
+    name = "endpoint"
+
+    @staticmethod
+    def const(r: Fraction | sp.Rational) -> EP:
+        return EP.point(arb(_q(r)))
+
+    pi = staticmethod(lambda: EP.point(arb.pi()))
+    e = staticmethod(lambda: EP.point(arb(1).exp()))
+
+    @staticmethod
+    def pow_int(x: EP, n: int) -> EP:
+        if n == 0:
+            return EP.point(arb(1))
+        if n < 0:
+            return _EpOps.pow_int(x, -n).recip()
+        if n % 2 == 1:
+            return EP((x.lo ** n).lower(), (x.hi ** n).upper())
+        if x.lo >= 0:
+            return EP((x.lo ** n).lower(), (x.hi ** n).upper())
+        if x.hi <= 0:
+            return EP((x.hi ** n).lower(), (x.lo ** n).upper())
+        m = (-x.lo).max(x.hi)
+        return EP(arb(0), (m ** n).upper())
+
+    @staticmethod
+    def pow_gen(x: EP, y: EP) -> EP:
+        return EP.point((x.ball() ** y.ball()))
+
+    @staticmethod
+    def _mono(f: Callable[[arb], arb], x: EP) -> EP:
+        return EP(f(x.lo).lower(), f(x.hi).upper())
+
+    sqrt = staticmethod(lambda x: _EpOps._mono(lambda v: v.sqrt(), x))
+    atan = staticmethod(lambda x: _EpOps._mono(lambda v: v.atan(), x))
+    exp = staticmethod(lambda x: _EpOps._mono(lambda v: v.exp(), x))
+    log = staticmethod(lambda x: _EpOps._mono(lambda v: v.log(), x))
+
+    @staticmethod
+    def _clamp(b: arb) -> EP:
+        one = arb(1)
+        return EP(b.lower().max(-one), b.upper().min(one))
+
+    @staticmethod
+    def sin(x: EP) -> EP:
+        return _EpOps._clamp(x.ball().sin())
+
+    @staticmethod
+    def cos(x: EP) -> EP:
+        return _EpOps._clamp(x.ball().cos())
+
+    @staticmethod
+    def tan(x: EP) -> EP:
+        return EP.point(x.ball().tan())
+
+    @staticmethod
+    def abs(x: EP) -> EP:
+        if x.lo >= 0:
+            return x
+        if x.hi <= 0:
+            return -x
+        return EP(arb(0), (-x.lo).max(x.hi))
+
+    @staticmethod
+    def max(*xs: EP) -> EP:
+        lo, hi = xs[0].lo, xs[0].hi
+        for y in xs[1:]:
+            lo, hi = lo.max(y.lo), hi.max(y.hi)
+        return EP(lo, hi)
+
+    @staticmethod
+    def min(*xs: EP) -> EP:
+        lo, hi = xs[0].lo, xs[0].hi
+        for y in xs[1:]:
+            lo, hi = lo.min(y.lo), hi.min(y.hi)
+        return EP(lo, hi)
+
+
 _UNARY = {sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.atan: "atan", sp.exp: "exp",
           sp.log: "log", sp.Abs: "abs"}
 
@@ -252,7 +421,7 @@ def compile_interval(exprs: Sequence[sp.Expr], variables: Sequence[sp.Symbol],
     Integer powers use the even-power rule (a square is never negative), so an enclosure near zero
     keeps its sign; every other operation is the backend's own outward-rounded one.
     """
-    ops: Any = _ArbOps if backend == "arb" else _IvOps()
+    ops: Any = {"arb": _ArbOps, "endpoint": _EpOps}.get(backend) or _IvOps()
     exprs = [sp.sympify(e) for e in exprs]
     replacements, reduced = sp.cse(exprs, optimizations=None)
     lines: list[str] = []

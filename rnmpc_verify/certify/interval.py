@@ -43,7 +43,7 @@ import sympy as sp
 from flint import arb, ctx
 
 from ..errors import CertificateError
-from ._expr import arb_const, box_point, compile_interval, frac_str, parse_frac, point_sign, problem_to_json
+from ._expr import EP, arb_const, box_point, compile_interval, frac_str, parse_frac, point_sign, problem_to_json
 from .problem import CERTIFIED, REFUTED, UNDECIDED, Decision, ForallProblem
 
 __all__ = [
@@ -58,6 +58,8 @@ __all__ = [
 METHOD = "interval_bnb"
 #: a box is split at most this many times along one coordinate (width 2**-MAX_DEPTH of the root).
 MAX_DEPTH = 40
+#: working precision of the endpoint-interval fallback [bits].
+EP_PREC = 128
 _HALF = Fraction(1, 2)
 
 
@@ -191,6 +193,39 @@ def find_homogeneity(problem: ForallProblem) -> tuple[tuple[sp.Symbol, ...], int
     return None
 
 
+def tighten_box(problem: ForallProblem) -> ForallProblem:
+    """The problem with its box cut by every constraint of the form c v + d <= 0 (one variable,
+    linear, exact): the same set S, but a box edge now lies exactly on such a constraint, where
+    an enclosure can settle a cell that only touches it. Deterministic, so the re-check redoes it."""
+    box = [(sp.sympify(a), sp.sympify(b)) for a, b in problem.box]
+    vs = list(problem.variables)
+    for g in problem.constraints:
+        g = sp.sympify(g)
+        if len(g.free_symbols) != 1 or g.has(sp.Float):
+            continue
+        (v,) = g.free_symbols
+        if v not in vs or not g.is_polynomial(v):
+            continue
+        poly = sp.Poly(g, v)
+        if poly.degree() != 1:
+            continue
+        c, d = poly.all_coeffs()
+        if not (c.is_number and d.is_number) or c == 0:
+            continue
+        bound = sp.nsimplify(-d / c) if (-d / c).is_Rational else -d / c
+        i = vs.index(v)
+        lo, hi = box[i]
+        if bool(c > 0) and bool(bound < hi) and bool(bound >= lo):
+            box[i] = (lo, bound)
+        elif bool(c < 0) and bool(bound > lo) and bool(bound <= hi):
+            box[i] = (bound, hi)
+    if all(a == b for a, b in zip(box, problem.box)):
+        return problem
+    return ForallProblem(name=problem.name, variables=problem.variables, box=tuple(box),
+                         objective=problem.objective, constraints=problem.constraints,
+                         description=problem.description)
+
+
 # --------------------------------------------------------------------------- the engine
 
 @dataclass
@@ -216,15 +251,36 @@ class IntervalEngine:
                 raise CertificateError(f"{problem.name}: box of {problem.variables[i]} is empty or "
                                        f"not provably ordered: [{problem.box[i][0]}, {problem.box[i][1]}]")
         self.degenerate = [sp.sympify(a) == sp.sympify(b) for a, b in problem.box]
-        # monotonicity test (why: a maximum on the boundary of the box, e.g. at a corner, is never
-        # settled by a plain enclosure): only for variables that no constraint mentions
-        used = set().union(*[sp.sympify(g).free_symbols for g in problem.constraints]) if problem.constraints else set()
+        old = ctx.prec
+        ctx.prec = max(old, EP_PREC)  # constants and box bounds of the fallback at its precision
+        try:
+            self.fn_ep: Callable[..., list[Any]] = compile_interval(
+                [problem.objective, *problem.constraints], problem.variables, "endpoint")
+            self.lo_ep = [arb_const(a) for a, _ in problem.box]
+            self.hi_ep = [arb_const(b) for _, b in problem.box]
+        finally:
+            ctx.prec = old
+        # monotonicity test (why: a maximum on the boundary of the box, e.g. at a corner or on a
+        # constraint's plane, is never settled by an enclosure of the whole cell). Sound with
+        # constraints too: sup over cell & S <= sup over the cell <= sup over the moved face.
         self.mono_vars = [i for i, v in enumerate(problem.variables)
-                          if v not in used and problem.objective.has(v) and not self.degenerate[i]]
-        self.grad: Callable[..., list[arb]] | None = None
+                          if problem.objective.has(v) and not self.degenerate[i]]
+        self.grad: Callable[..., list[Any]] | None = None
         if self.mono_vars:
-            self.grad = compile_interval([sp.diff(problem.objective, problem.variables[i]) for i in self.mono_vars],
-                                         problem.variables, "arb")
+            ctx.prec = max(old, EP_PREC)
+            try:
+                self.grad = compile_interval([sp.diff(problem.objective, problem.variables[i])
+                                              for i in self.mono_vars], problem.variables, "endpoint")
+            finally:
+                ctx.prec = old
+
+    def _ep_args(self, tbox: Sequence[tuple[Fraction, Fraction]]) -> list[EP]:
+        args = []
+        for (t0, t1), lo, hi in zip(tbox, self.lo_ep, self.hi_ep):
+            a = box_point(lo, hi, t0)
+            b = a if t0 == t1 else box_point(lo, hi, t1)
+            args.append(EP(a.lower(), b.upper()))
+        return args
 
     def enclose(self, tbox: Sequence[tuple[Fraction, Fraction]]) -> list[arb]:
         out = []
@@ -237,6 +293,24 @@ class IntervalEngine:
         vals = self.fn(*self.enclose(tbox))
         return vals[0], vals[1:]
 
+    def settle_endpoint(self, tbox: Sequence[tuple[Fraction, Fraction]]) -> str | None:
+        """Second opinion with endpoint intervals at EP_PREC bits ("O" / "C<j>" leaves)."""
+        old = ctx.prec
+        ctx.prec = max(old, EP_PREC)
+        try:
+            try:
+                vals = self.fn_ep(*self._ep_args(tbox))
+            except ZeroDivisionError:
+                return None
+        finally:
+            ctx.prec = old
+        for j, g in enumerate(vals[1:]):
+            if g > 0:
+                return f"C{j}"
+        if vals[0] <= 0:
+            return "O"
+        return None
+
     @staticmethod
     def settle(f: arb, gs: Sequence[arb]) -> str | None:
         for j, g in enumerate(gs):
@@ -246,28 +320,38 @@ class IntervalEngine:
             return "o"
         return None
 
-    def monotone_bound(self, tbox: Sequence[tuple[Fraction, Fraction]]) -> arb | None:
-        """Enclosure of max f over the box after moving every provably monotone coordinate to the
-        end where f is largest (None when no coordinate is monotone)."""
+    def monotone_bound(self, tbox: Sequence[tuple[Fraction, Fraction]]) -> EP | None:
+        """Endpoint enclosure of max f over the cell after moving every coordinate along which f
+        is provably monotone to the end where f is largest (None when none is monotone)."""
         if self.grad is None:
             return None
-        enc = self.enclose(tbox)
-        ds = self.grad(*enc)
-        moved = list(tbox)
-        any_moved = False
-        for i, d in zip(self.mono_vars, ds):
-            t0, t1 = tbox[i]
-            if t0 == t1:
-                continue
-            if d >= 0:
-                moved[i] = (t1, t1)
-                any_moved = True
-            elif d <= 0:
-                moved[i] = (t0, t0)
-                any_moved = True
-        if not any_moved:
-            return None
-        return self.evaluate(moved)[0]
+        old = ctx.prec
+        ctx.prec = max(old, EP_PREC)
+        try:
+            try:
+                ds = self.grad(*self._ep_args(tbox))
+            except ZeroDivisionError:
+                return None
+            moved = list(tbox)
+            any_moved = False
+            for i, d in zip(self.mono_vars, ds):
+                t0, t1 = tbox[i]
+                if t0 == t1:
+                    continue
+                if d >= 0:
+                    moved[i] = (t1, t1)
+                    any_moved = True
+                elif d <= 0:
+                    moved[i] = (t0, t0)
+                    any_moved = True
+            if not any_moved:
+                return None
+            try:
+                return self.fn_ep(*self._ep_args(moved))[0]
+            except ZeroDivisionError:
+                return None
+        finally:
+            ctx.prec = old
 
 
 def _volume(tbox: Sequence[tuple[Fraction, Fraction]], free: Sequence[int]) -> float:
@@ -342,6 +426,7 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
     inconclusive (the undecided boxes and their share of the set are reported)."""
     t_start = time.perf_counter()
     deadline = t_start + budget_s
+    original, problem = problem, tighten_box(problem)
     eng = IntervalEngine(problem)
     n = eng.n
     free_all = [d for d in range(n) if not eng.degenerate[d]]
@@ -382,6 +467,10 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
             if why == "o":
                 sup_bound = max(sup_bound, float(f.upper()))
             continue
+        why = eng.settle_endpoint(tbox)
+        if why is not None:
+            reg.leaves.append(f"{path}/{why}")
+            continue
         mb = eng.monotone_bound(tbox)
         if mb is not None and mb <= 0:
             reg.leaves.append(f"{path}/m")
@@ -395,7 +484,7 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
             if pt is not None:
                 fc = eng.fn(*[arb(x.numerator) / x.denominator for x in pt])[0]
                 if fc > 0:
-                    refuted = counterexample_evidence(problem, pt, METHOD)
+                    refuted = counterexample_evidence(original, pt, METHOD)
                     if refuted is not None:
                         break
         widths = [(tbox[d][1] - tbox[d][0], -d) for d in free]
@@ -432,8 +521,10 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
     evidence = {
         "kind": "certificate" if status == CERTIFIED else "sampled",
         "method": METHOD,
-        "problem": problem_to_json(problem),
+        "problem": problem_to_json(original),
         "precision_bits": int(ctx.prec),
+        "endpoint_precision_bits": EP_PREC,
+        "box_tightened": [[str(a), str(b)] for a, b in problem.box] if problem is not original else None,
         "reduction": None if homog is None else {
             "type": "homogeneous", "variables": [str(v) for v in homog[0]], "degree": homog[1],
             "constraint_degrees": list(homog[2])},
@@ -489,6 +580,7 @@ def _complete(leaves: set[str], paths: list[list[tuple[int, int]]], names: list[
 
 def recheck_certificate(doc: dict[str, Any], problem: ForallProblem) -> tuple[bool, str]:
     """Re-verify an interval certificate from its JSON: homogeneity, coverage and every leaf."""
+    problem = tighten_box(problem)
     n = len(problem.variables)
     eng = IntervalEngine(problem)
     red = doc.get("reduction")
@@ -547,6 +639,8 @@ def recheck_certificate(doc: dict[str, Any], problem: ForallProblem) -> tuple[bo
                 f, gs = eng.evaluate(tbox)
                 if why == "o":
                     ok = bool(f <= 0)
+                elif why == "O" or (why.startswith("C") and why[1:].isdigit()):
+                    ok = eng.settle_endpoint(tbox) == why
                 elif why == "m":
                     mb = eng.monotone_bound(tbox)
                     ok = mb is not None and bool(mb <= 0)

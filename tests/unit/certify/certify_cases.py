@@ -62,6 +62,11 @@ CASES = {
     # sin(theta) - theta <= 0 on [0, 2] (sin t <= t for t >= 0)
     "sin_below_identity": KnownAnswer(ForallProblem("sin_le_id", (th,), ((0, 2),), sp.sin(th) - th),
                                       True, "sin t <= t for t >= 0, equality only at 0"),
+    # -(x - exp(y))^2 <= 0: true, zero on a whole curve; expanded, no enclosure of a cell on the
+    # curve is <= 0, f is not monotone there and it is not polynomial (no SOS): inconclusive
+    "curve_zero": KnownAnswer(ForallProblem("curve_zero", (x, y), ((1, 2), (0, sp.Rational(1, 2))),
+                                            2 * x * sp.exp(y) - x**2 - sp.exp(2 * y)), True,
+                              "-(x - e^y)^2 <= 0, equality on x = e^y"),
     "cos_bound": KnownAnswer(ForallProblem("cos_bound", (th,), ((-sp.pi / 4, sp.pi / 4),),
                                            sp.sqrt(2) / 2 - sp.cos(th) - sp.Rational(1, 100)), True,
                              "cos t >= sqrt(2)/2 on |t| <= pi/4"),

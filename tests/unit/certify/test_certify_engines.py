@@ -19,7 +19,7 @@ from rnmpc_verify.certify.sos import exact_psd, recheck_sos, sos_decide
 from rnmpc_verify.cli import main
 from rnmpc_verify.errors import CertificateError
 
-TRUE = [k for k, c in CASES.items() if c.holds and k != "sin_below_identity"]
+TRUE = [k for k, c in CASES.items() if c.holds and k != "curve_zero"]
 FALSE = [k for k, c in CASES.items() if not c.holds]
 
 
@@ -56,10 +56,10 @@ def test_engines_refute_false_statements_with_exact_violation(key):
         assert recheck_document(json.loads(json.dumps(d.evidence))).status == VERIFIED
 
 
-def test_tight_at_a_point_is_inconclusive_not_wrong():
-    d = interval_decide(CASES["sin_below_identity"].problem, budget_s=0.5)
+def test_zero_on_a_curve_is_inconclusive_not_wrong():
+    d = interval_decide(CASES["curve_zero"].problem, budget_s=0.5)
     assert d.status == UNDECIDED
-    assert 0 < d.undecided_fraction < 0.01
+    assert 0 < d.undecided_fraction < 0.2
 
 
 @pytest.mark.parametrize("key", TRUE)
@@ -139,7 +139,7 @@ def test_mutation_terminal_gain_flips_the_verdict():
 
 
 def test_decide_respects_budget_and_reports_undecided_share():
-    d = decide(CASES["sin_below_identity"].problem, budget_s=1.0)
+    d = decide(CASES["curve_zero"].problem, budget_s=1.0)
     assert d.status == UNDECIDED
     assert d.elapsed_s < 3.0
     assert 0 < d.undecided_fraction < 1
