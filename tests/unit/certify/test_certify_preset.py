@@ -41,3 +41,44 @@ def test_preset_terminal_decrease_over_phi_alone_is_refuted():
     d = decide(probs[0], budget_s=1.0)
     assert d.status == REFUTED
     assert d.evidence["lhs_float"] > 0
+
+
+@pytest.mark.parametrize("rel", [1.0, -1.0])
+def test_mutation_pitch_gain_across_the_deadbeat_boundary_flips_theorem1(rel):
+    """-theta+ (z+ - z_l) <= 0 of Theorem 1 holds at k2 dt = -1 exactly (theta+ = theta_l); a
+    relative step of FLIP_STEP_REL either way makes theta+ != theta_l and it is refuted, with a
+    point that violates in exact arithmetic."""
+    from rnmpc_verify.certify.checklist import forall_problems
+    from rnmpc_verify.design import load_preset
+    from rnmpc_verify.settings import FLIP_STEP_REL
+
+    def verdict(design):
+        (p,) = [p for cid, p in forall_problems(design, "literal")
+                if "theta_l=0]" in p.name and "-theta+" in p.name]
+        return p, decide(p, budget_s=2.0)
+
+    d0 = load_preset()
+    assert verdict(d0)[1].status == CERTIFIED
+    p, d = verdict(d0.replace("terminal.k2", d0.terminal.k2 * (1 + rel * FLIP_STEP_REL)))
+    assert d.status == REFUTED
+    assert recheck_document(json.loads(json.dumps(d.evidence))).status == "verified"
+    import sympy as sp
+
+    env = {v: sp.Rational(d.evidence["point"][str(v)]) for v in p.variables}
+    assert sp.N(p.objective.xreplace(env), 60) > 0
+    assert all(sp.N(g.xreplace(env), 60) <= 0 for g in p.constraints)
+
+
+def test_mutation_pitch_gain_flips_terminal_level():
+    """V(x+) <= eps_f (Theorem 1) is certified for the preset and refuted for k2 = -2.5."""
+    from rnmpc_verify.certify.checklist import forall_problems
+    from rnmpc_verify.design import load_preset
+
+    def status(design):
+        (p,) = [p for cid, p in forall_problems(design, "literal")
+                if "theta_l=0]" in p.name and "V(x+) <= eps_f" in p.name]
+        return decide(p, budget_s=3.0).status
+
+    d0 = load_preset()
+    assert status(d0) == CERTIFIED
+    assert status(d0.replace("terminal.k2", -2.5)) == REFUTED
