@@ -2,7 +2,7 @@
 
 Engines, each usable on its own (all take a :class:`ForallProblem`, return a :class:`Decision`):
 
-* :func:`falsification.falsify` — corner/random sampling and CasADi multi-start maximisation;
+* :func:`falsify.falsify` — corner/random sampling and CasADi multi-start maximisation;
   refutes only with a point re-checked exactly.
 * :func:`interval.interval_decide` — branch and bound with outward-rounded arb arithmetic;
   certifies, refutes (a violating cell) or reports the undecided share of the set.

@@ -154,6 +154,10 @@ def verify_homogeneity(problem: ForallProblem, group: Sequence[sp.Symbol], degre
             return f"the box of {v} must contain 0"
     if len(constraint_degrees) != len(problem.constraints):
         return "one degree per constraint is required"
+    # f(t e) = t^d f(e) says nothing at e = 0 itself: f(0, p) = 0 is checked separately
+    at0 = sp.sympify(problem.objective).xreplace({v: sp.Integer(0) for v in group})
+    if at0.has(sp.nan, sp.zoo, sp.oo, -sp.oo) or not _is_zero(at0):
+        return f"objective is not 0 at {list(group)} = 0"
     t = sp.Dummy("t", positive=True)
     scale = {v: t * v for v in group}
     pairs = [(problem.objective, degree), *zip(problem.constraints, constraint_degrees)]
@@ -215,10 +219,13 @@ def tighten_box(problem: ForallProblem) -> ForallProblem:
         bound = sp.nsimplify(-d / c) if (-d / c).is_Rational else -d / c
         i = vs.index(v)
         lo, hi = box[i]
-        if bool(c > 0) and bool(bound < hi) and bool(bound >= lo):
-            box[i] = (lo, bound)
-        elif bool(c < 0) and bool(bound > lo) and bool(bound <= hi):
-            box[i] = (bound, hi)
+        try:
+            if bool(c > 0) and bool(bound < hi) and bool(bound >= lo):
+                box[i] = (lo, bound)
+            elif bool(c < 0) and bool(bound > lo) and bool(bound <= hi):
+                box[i] = (bound, hi)
+        except TypeError:  # sympy could not order the two numbers: leave the box as it is
+            continue
     if all(a == b for a, b in zip(box, problem.box)):
         return problem
     return ForallProblem(name=problem.name, variables=problem.variables, box=tuple(box),
@@ -271,6 +278,8 @@ class IntervalEngine:
             try:
                 self.grad = compile_interval([sp.diff(problem.objective, problem.variables[i])
                                               for i in self.mono_vars], problem.variables, "endpoint")
+            except CertificateError:  # e.g. d|x|/dx = sign(x): no monotonicity test
+                self.grad = None
             finally:
                 ctx.prec = old
 
