@@ -180,7 +180,7 @@ def falsify(problem: ForallProblem, budget_s: float = 2.0, n_random: int = 4000,
         rand = list(lo + (hi - lo) * rng.random((n_starts - len(top), len(lo))))
         try:
             results = _casadi_starts(problem, np.array(top + rand), deadline)
-        except (TypeError, NotImplementedError) as exc:  # an expression CasADi cannot express
+        except (TypeError, NotImplementedError, RuntimeError) as exc:  # CasADi cannot express or solve it
             results = []
             note = f"local search skipped: {exc}"
         else:
