@@ -96,15 +96,16 @@ def forall_problems(design: Design, reading: str) -> list[tuple[str, ForallProbl
     out: list[tuple[str, ForallProblem]] = []
 
     # Property 1 over X x X x U (the position part of X only enters through differences).
+    # Property 1 in its mean-value form on the box hull of X x U (see property1).
     lf = property1.lipschitz_exact(design, reading)
-    vs, obj = property1.lipschitz_objective(lf)
-    (x0, x1), (z0, z1) = raw["mission"]["workspace"]
-    wx, wz = _q(x1) - _q(x0), _q(z1) - _q(z0)
+    vs, obj, unit = property1.jacobian_objective(lf)
+    one = sp.Integer(1)
     out.append(("property1.lipschitz", ForallProblem(
         name=f"property1.lipschitz[{reading}]", variables=vs,
-        box=((-wx, wx), (-wz, wz), (-th_bar, th_bar), (-th_bar, th_bar), (u_min, u_bar)),
-        objective=obj.subs(model.DT_SYM, dt),
-        description=f"||f(x1,u) - f(x2,u)||^2 <= L_f^2 ||x1 - x2||^2 with L_f = {lf}")))
+        box=((-th_bar, th_bar), (u_min, u_bar), (-one, one), (-one, one), (-one, one)),
+        objective=obj.subs(model.DT_SYM, dt), constraints=unit,
+        description=f"||A(theta,u) v||^2 <= L_f^2 ||v||^2 for ||v|| = 1 (df/dx = A), which "
+                    f"gives ||f(x1,u) - f(x2,u)|| <= L_f ||x1 - x2||, with L_f = {lf}")))
 
     tp = terminal_parameters(design, reading)
     if tp.epsilon is None:
@@ -373,6 +374,7 @@ def run_checklist(design: Design, readings: tuple[str, ...] = READINGS,
         raise ValueError(f"budget_s must be > 0, got {budget_s!r}")
     per: dict[str, dict[str, Any]] = {s.id: {} for s in SPECS}
     terminal: dict[str, Any] = {}
+    seen: dict[Any, Decision] = {}  # identical statements in both readings are decided once
     for r in readings:
         tp = terminal_parameters(design, r)
         terminal[r] = {"epsilon": tp.epsilon, "epsilon_f": tp.epsilon_f,
@@ -389,10 +391,16 @@ def run_checklist(design: Design, readings: tuple[str, ...] = READINGS,
             grouped[cid].append(prob)
         for cid in FORALL_IDS:
             probs = grouped[cid]
-            share = budget / max(len(probs), 1)
-            decisions = [(p, decide(p, budget_s=share)) for p in probs]
-            verdict, margin, evidence = _aggregate(decisions)
             values = _forall_values(design, cid, r, tp)
+            share = budget / max(len(probs), 1)
+            if cid == "property1.lipschitz":
+                # sup ||df/dx|| is derived exactly (property1), which settles (7) in closed form;
+                # the engines get a short budget and decide only if they can do so soundly.
+                share = min(share, PROPERTY1_ENGINE_BUDGET_S)
+            decisions = [(p, _decide_once(p, share, seen)) for p in probs]
+            verdict, margin, evidence = _aggregate(decisions)
+            if cid == "property1.lipschitz" and verdict == INCONCLUSIVE:
+                verdict, margin, evidence = _property1_closed(design, r, evidence)
             values["problems"] = len(probs)
             values["refuted"] = sum(d.status == REFUTED for _, d in decisions)
             values["certified"] = sum(d.status == CERTIFIED for _, d in decisions)
@@ -402,6 +410,31 @@ def run_checklist(design: Design, readings: tuple[str, ...] = READINGS,
             per[cid][r] = res
     conds = tuple(Condition(s, per[s.id]) for s in SPECS)
     return Checklist(design, readings, conds, terminal)
+
+
+PROPERTY1_ENGINE_BUDGET_S = 0.1
+
+
+def _property1_closed(design: Design, reading: str,
+                      engines: dict[str, Any]) -> tuple[str, float, dict[str, Any]]:
+    """(7) by the exact sup of ||df/dx||: holds iff L_f of the reading >= it (margin L_f - sup)."""
+    from ..theory import property1
+
+    ev = property1.tight_is_sup_jacobian_norm(design)
+    lf = property1.lipschitz(design, reading)
+    margin = lf - float(ev["value"])
+    ev = {**ev, "inequality": "sup ||df/dx|| <= L_f", "lhs": ev["value"], "rhs": lf,
+          "engines": engines}
+    return (HOLDS if margin >= 0 else FAILS), margin, ev
+
+
+def _decide_once(problem: ForallProblem, budget_s: float, seen: dict[Any, Decision]) -> Decision:
+    """decide(problem), reusing the decision of a mathematically identical problem (same
+    variables, box, objective and constraints; only the name differs between readings)."""
+    key = (problem.variables, problem.box, problem.objective, problem.constraints)
+    if key not in seen:
+        seen[key] = decide(problem, budget_s=budget_s)
+    return seen[key]
 
 
 def _with_fix(res: Any, fix: list[dict[str, Any]]) -> Any:
@@ -425,7 +458,7 @@ def _forall_values(design: Design, cid: str, reading: str, tp: Any) -> dict[str,
 
 # --------------------------------------------------------------------------- what would make it hold
 
-_REL_TOL = 1e-10
+_REL_TOL = 1e-9
 
 
 def _current(design: Design, param: str, reading: str) -> float | None:
@@ -481,7 +514,7 @@ def _search(design: Design, param: str, reading: str, holds: Any,
 
     Continuous parameters: multipliers 2^k on both sides (k = 1..30),
     nearest first; the first holding grid point is bracketed with the failing neighbour and
-    bisected to a relative width of 1e-10; both ends of the final bracket are evaluated through a
+    bisected to a relative width of 1e-9; both ends of the final bracket are evaluated through a
     re-validated Design, so the reported value is certified to hold and the neighbour to fail.
     Integers (the horizon): every N' from 1 to N + 200, nearest first (exact).
     """

@@ -108,3 +108,31 @@ def lipschitz_objective(constant: sp.Expr) -> tuple[tuple[sp.Symbol, ...], sp.Ex
     lhs = sum(e**2 for e in diff)
     rhs = constant**2 * (dx**2 + dz**2 + (t1 - t2) ** 2)
     return (dx, dz, t1, t2, _u), sp.expand(lhs - rhs)
+
+
+def jacobian_objective(constant: sp.Expr) -> tuple[tuple[sp.Symbol, ...], sp.Expr,
+                                                    tuple[sp.Expr, sp.Expr]]:
+    """Variables (theta, u, v1, v2, v3), ||A(theta,u) v||^2 - L^2 ||v||^2 and the constraints
+    ||v||^2 = 1 (as two inequalities): the mean-value form of (7). The unit sphere, not the
+    ball, keeps the homogeneous form away from its trivial zero at v = 0.
+
+    sup ||A|| <= L on the box hull of X x U implies (7) on X (every segment between two states
+    of X lies in the hull); a violation at a point implies violating pairs nearby (A is the
+    derivative), so the two claims stand or fall together on the hull.
+    """
+    v = sp.Matrix(sp.symbols("v1 v2 v3", real=True))
+    a = model.nominal_map().jacobian(sp.Matrix(model.X_SYM))
+    av = a * v
+    obj = sp.expand(sum(e**2 for e in av) - constant**2 * sum(e**2 for e in v))
+    sq = sp.expand(sum(e**2 for e in v))
+    return (model.X_SYM[2], _u, *v), obj, (sq - 1, 1 - sq)
+
+
+def tight_is_sup_jacobian_norm(design: Design) -> dict[str, object]:
+    """Closed-form evidence that the structural constant is sup ||A||_2 (the tight constant)."""
+    eigs = _jacobian_gram_eigs()
+    return {"kind": "closed_form",
+            "argument": "eigenvalues of A^T A are exact (sympy), state-free, increasing in u^2; "
+                        "sup ||A||_2 is their largest root at u = u_bar",
+            "eigenvalues_A^T_A": [sp.sstr(e) for e in eigs],
+            "value": float(lipschitz_exact(design, "structural"))}

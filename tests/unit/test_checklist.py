@@ -41,7 +41,30 @@ def test_forall_problems_are_exact_and_cover_every_forall_condition(reading: str
             assert float(lo) <= float(hi)
         assert p.objective.free_symbols <= set(p.variables)
     lip = [p for cid, p in probs if cid == "property1.lipschitz"][0]
-    assert lip.box[2] == (-sp.pi / 4, sp.pi / 4)  # exact pitch bound
+    assert lip.box[0] == (-sp.pi / 4, sp.pi / 4)  # exact pitch bound
+
+
+def test_property1_mean_value_form_matches_the_jacobian_norm() -> None:
+    """On the unit sphere, max ||A v||^2 - L^2 = (10 + sqrt(101))^2 - 21^2 < 0 (preset)."""
+    import numpy as np
+
+    p = [p for cid, p in cl.forall_problems(PRESET, "literal")
+         if cid == "property1.lipschitz"][0]
+    f = sp.lambdify(p.variables, p.objective, "numpy")
+    rng = np.random.default_rng(1)
+    v = rng.normal(size=(20000, 3))
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    th = rng.uniform(-np.pi / 4, np.pi / 4, 20000)
+    vals = f(th, 20.0 * np.ones_like(th), v[:, 0], v[:, 1], v[:, 2])
+    top = (10 + math.sqrt(101)) ** 2 - 441
+    assert vals.max() <= top + 1e-9 and vals.max() > top - 1.0
+
+
+def test_property1_closed_form_margin(checked: cl.Checklist) -> None:
+    res = checked.condition("property1.lipschitz").readings
+    assert res["literal"].verdict == HOLDS
+    assert res["literal"].margin == pytest.approx(21 - (10 + math.sqrt(101)), rel=1e-12)
+    assert res["structural"].margin == pytest.approx(0.0, abs=1e-12)  # tight by construction
 
 
 def test_assumption3_fails_on_the_ball_by_hand() -> None:
