@@ -80,7 +80,7 @@ def forall_problems(design: Design, reading: str) -> list[tuple[str, ForallProbl
     exact (decimal file values as rationals, angles as multiples of pi); eps and eps_f are those
     of :func:`theory.eq23.terminal_parameters` (the design's, the chosen, or the fallback).
     """
-    from ..theory import eq20, property1
+    from ..theory import eq20, property1, theorem1
     from ..theory.common import check_reading
     from ..theory.eq23 import terminal_parameters
     from ..theory.lemma1 import tightening_radii
@@ -124,12 +124,10 @@ def forall_problems(design: Design, reading: str) -> list[tuple[str, ForallProbl
     else:
         delta = eq20.decrease_expr(qm, rm, pm)
     delta = delta.subs(gains)
-    e_next = eq20.next_error().subs(gains)
-    th_next = eq20.THETA + k2 * eth * dt
-    v_next = sp.expand((e_next.T * pm * e_next)[0])
     tr = tightening_radii(design, reading)
     r_last = sp.Rational(tr.pitch[design.mpc.horizon - 1])
 
+    claims = theorem1.claims(pm, eps_f, th_t, gains)
     legs = legs_exact(design)
     # Statements monotone (linear) or convex in theta_l are worst at an extreme leg; only the
     # others need every leg.
@@ -142,14 +140,7 @@ def forall_problems(design: Design, reading: str) -> list[tuple[str, ForallProbl
             objective=sp.expand(delta.subs(at)), constraints=(ball,),
             description="V(f(x,kappa)) - V(x) + L(x,kappa) <= 0 on Phi (Eq. 17)")))
         theta = thl + eth
-        in22 = (4 * ez**2 - ex**2, -theta * ez, ex, theta**2 - th_t**2)
-        claims = {
-            "V(x+) <= eps_f": v_next - eps_f,
-            "2|z+ - z_l| <= |x+ - x_l|": 4 * e_next[1] ** 2 - e_next[0] ** 2,
-            "-theta+ (z+ - z_l) <= 0": -th_next * e_next[1],
-            "x+ - x_l <= 0": e_next[0],
-            "|theta+| <= pi/4": th_next**2 - th_t**2,
-        }
+        in22 = theorem1.set22(theta, th_t)
         for label, g in claims.items():
             if label.startswith("|theta+|") and thl not in extremes:
                 continue  # (theta_l + (1 + k2 dt) e_theta)^2 is convex in theta_l
