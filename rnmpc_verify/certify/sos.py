@@ -6,6 +6,7 @@ Claim: ``f(v) <= 0`` on ``S = {v in box : g_j(v) <= 0}``. Symbols:
 meaning                      maths                                           code
 ===========================  ==============================================  ===================
 trig substitution            c = cos(theta), s = sin(theta), c^2 + s^2 = 1   :func:`polynomial_form`
+irrational constant          k in [r_lo, r_hi] (rational, arb-proved)        ``_k<i>``
 valid facts on S             h_k(y) >= 0: -g_j, box products                 ``form.nonneg``
                              (v - lo)(hi - v), c >= c_min, s in [s_lo, s_hi],
                              theta s >= 0 (|theta| <= pi/2)
@@ -43,6 +44,8 @@ __all__ = ["sos_applicable", "sos_decide", "recheck_sos", "polynomial_form", "ex
 METHOD = "sos"
 MAX_VARS = 7
 MAX_DEGREE = 4
+#: Gram-matrix entries an SDP may have per second of budget (measured: 1372 entries in ~2 s).
+SIZE_PER_SECOND = 700
 
 
 @dataclass(frozen=True)
@@ -73,7 +76,8 @@ def _rational_above(x: arb) -> sp.Rational:
 def polynomial_form(problem: ForallProblem) -> PolyForm | None:
     """The problem as polynomials over y, with the facts that hold on S; None when not polynomial."""
     vs = list(problem.variables)
-    exprs = [_rat(problem.objective), *[_rat(g) for g in problem.constraints]]
+    # cos(theta_l + e) -> cos(theta_l) cos(e) - sin(theta_l) sin(e): trig of single variables only
+    exprs = [sp.expand(_rat(e), trig=True) for e in (problem.objective, *problem.constraints)]
     subs: dict[sp.Expr, sp.Symbol] = {}
     new_vars: list[sp.Symbol] = []
     facts: list[tuple[sp.Expr, str]] = []
@@ -87,10 +91,16 @@ def polynomial_form(problem: ForallProblem) -> PolyForm | None:
             trig_of[v] = (c, s)
     exprs = [sp.expand(e.xreplace(subs)) for e in exprs]
     keep = [v for v in vs if any(e.has(v) for e in exprs)]
+    # irrational constants (pi/4, sqrt(101), atan(1/4), ...) become bounded parameters: a
+    # certificate for every value in a rational enclosure covers the actual value
+    consts = _constant_atoms(exprs)
+    kappas = [sp.Symbol(f"_k{i}", real=True) for i in range(len(consts))]
+    if consts:
+        exprs = [e.xreplace(dict(zip(consts, kappas))) for e in exprs]
     for e in exprs:
         if e.has(sp.Abs, sp.sin, sp.cos, sp.tan, sp.exp, sp.log, sp.Max, sp.Min):
             return None
-    y = tuple(keep) + tuple(x for v in vs if v in trig_of for x in trig_of[v])
+    y = tuple(keep) + tuple(x for v in vs if v in trig_of for x in trig_of[v]) + tuple(kappas)
     if not y or len(y) > MAX_VARS:
         return None
     try:
@@ -106,6 +116,9 @@ def polynomial_form(problem: ForallProblem) -> PolyForm | None:
         lo_r = lo if lo.is_Rational else _rational_below(arb_const(lo))
         hi_r = hi if hi.is_Rational else _rational_above(arb_const(hi))
         facts.append(((v - lo_r) * (hi_r - v), f"box of {v}"))
+    for k, value in zip(kappas, consts):
+        enc = arb_const(value)
+        facts.append(((k - _rational_below(enc)) * (_rational_above(enc) - k), f"{k} encloses {value}"))
     for v, (c, s) in trig_of.items():
         lo, hi = (sp.sympify(b) for b in problem.box[vs.index(v)])
         eqs.append(c ** 2 + s ** 2 - 1)
@@ -121,6 +134,23 @@ def polynomial_form(problem: ForallProblem) -> PolyForm | None:
             facts.append((1 - c, f"cos {v} <= 1"))
     nonneg = tuple((sp.Poly(sp.expand(h), *y, domain="QQ"), why) for h, why in facts)
     return PolyForm(y, polys[0], nonneg, tuple(sp.Poly(sp.expand(e), *y, domain="QQ") for e in eqs))
+
+
+def _constant_atoms(exprs: Sequence[sp.Expr]) -> list[sp.Expr]:
+    """The maximal irrational numeric subexpressions, in a deterministic order."""
+    found: dict[str, sp.Expr] = {}
+
+    def walk(e: sp.Expr) -> None:
+        if e.is_number:
+            if not e.is_Rational:
+                found[sp.srepr(e)] = e
+            return
+        for a in e.args:
+            walk(a)
+
+    for e in exprs:
+        walk(e)
+    return [found[k] for k in sorted(found)]
 
 
 def sos_applicable(problem: ForallProblem) -> bool:
@@ -335,12 +365,23 @@ def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
     degs = [form.objective.total_degree(), *[h.total_degree() for h, _ in form.nonneg],
             *[e.total_degree() for e in form.equalities]]
     half = max(1, (max(degs) + 1) // 2)
+    n = len(form.variables)
+    size = len(_monomials(n, half)) ** 2 + sum(
+        len(_monomials(n, (2 * half - h.total_degree()) // 2)) ** 2
+        for h, _ in form.nonneg if 2 * half >= h.total_degree())
+    # an SDP cannot be interrupted: skip it when its size (Gram entries) will not fit the budget
+    if size > SIZE_PER_SECOND * budget_s:
+        return _undecided(f"SDP with {size} Gram entries does not fit a {budget_s:.2g} s budget", t0)
     drop: set[tuple[int, ...]] = set()
     tries = []
+    last = 0.0
     for attempt in range(3):
-        if time.perf_counter() > deadline:
+        left = deadline - time.perf_counter()
+        if left <= 0 or left < 1.5 * last:
             break
+        t_try = time.perf_counter()
         sol = _solve(form, half, drop, deadline)
+        last = time.perf_counter() - t_try
         if sol is None:
             tries.append("SDP infeasible or failed")
             break
