@@ -594,7 +594,77 @@ def _fix_closed(design: Design, cid: str, reading: str) -> list[dict[str, Any]]:
     def margin(d: Design) -> float | None:
         return closed_form(d, cid, reading).margin
 
-    return [_search(design, p, reading, holds, margin) for p in FIX_PARAMETERS]
+    out = []
+    for p in FIX_PARAMETERS:
+        f = _search(design, p, reading, holds, margin)
+        if f.get("value") is not None and p != "mpc.horizon":
+            exact = _exact_boundary(design, cid, reading, p, f["value"])
+            if exact is not None:
+                f["exact_boundary"], f["exact_value"] = sp.sstr(exact), float(exact)
+                f["method"] += "; boundary solved exactly (sympy), bisection agrees"
+        out.append(f)
+    return out
+
+
+def _exact_boundary(design: Design, cid: str, reading: str, param: str,
+                    approx: float) -> sp.Expr | None:
+    """The boundary value of ``param`` solved exactly from the condition's symbolic margin, for
+    the closed forms that expose one (eq33, eq21); the root nearest the bisection's answer,
+    accepted only when the two agree to 1e-6 of the parameter's scale (a float-rounding
+    boundary, e.g. w_bar -> 0 in (33) with N = R_sonar/(u_bar dt), is reported exactly)."""
+    from ..theory import eq21, eq33
+    from ..theory.common import DT, W_MAX
+    from ..theory.lemma2 import weight_symbols
+
+    q = lambda v: sp.Rational(repr(float(v)))  # noqa: E731
+    t = design.terminal
+    values = {W_MAX: q(design.limits.heave_max), DT: q(design.mpc.dt)}
+    if cid == "eq33.horizon":
+        exprs = [eq33.margin_expr(design, reading)]
+    elif cid == "eq21.terminal_gains":
+        theta = closed_form(design, cid, reading).values["theta_worst"]
+        exprs = list(eq21.margin_exprs(design, reading, theta))
+        qs, rs, ps = weight_symbols()
+        for sym, m in ((qs, design.mpc.Q), (rs, design.mpc.R), (ps, design.mpc.P)):
+            for i in range(sym.rows):
+                for j in range(sym.cols):
+                    values[sym[i, j]] = q(m[i][j])
+        values[eq21.K1], values[eq21.K2] = q(t.k1), q(t.k2)
+    else:
+        return None
+    scale = sp.Symbol("s", positive=True)
+    target: dict[str, Any] = {"limits.heave_max": W_MAX, "mpc.dt": DT}
+    if cid == "eq21.terminal_gains":
+        target.update({"terminal.k1": eq21.K1, "terminal.k2": eq21.K2})
+    if param in target:
+        sym = target[param]
+        env = {k: v for k, v in values.items() if k != sym}
+    elif param in ("mpc.Q", "mpc.R", "mpc.P") and cid == "eq21.terminal_gains":
+        sym = scale
+        mats = dict(zip(("mpc.Q", "mpc.R", "mpc.P"), weight_symbols()))
+        env = {k: (v * scale if k in set(mats[param]) else v) for k, v in values.items()}
+    else:
+        return None
+    best: sp.Expr | None = None
+    for e in exprs:
+        e = e.subs(env)
+        if sym not in e.free_symbols:
+            continue
+        free = sp.Dummy("v", real=True)  # the symbol's own assumptions (positive) would hide 0
+        try:
+            roots = sp.solve(sp.Eq(e.subs(sym, free), 0), free)
+        except (NotImplementedError, TypeError):
+            continue
+        for r in roots:
+            rv = complex(sp.N(r))
+            if abs(rv.imag) > 1e-12:
+                continue
+            if best is None or abs(rv.real - approx) < abs(float(sp.N(best)) - approx):
+                best = r
+    scale_ref = max(abs(approx), abs(_current(design, param, reading) or 0.0), 1e-300)
+    if best is None or abs(float(sp.N(best)) - approx) > 1e-6 * scale_ref:
+        return None
+    return sp.nsimplify(best) if best.is_Rational else best
 
 
 def _ball_margins(design: Design, cid: str, reading: str) -> dict[str, float]:

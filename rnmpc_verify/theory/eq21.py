@@ -139,3 +139,10 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
                          {"kind": "closed_form", "inequality": "first <= 0 and second <= 0",
                           "lhs": [f1, f2], "rhs": [0.0, 0.0]},
                          {"first": first, "second": second})
+
+
+def margin_exprs(design: Design, reading: str, theta: float) -> tuple[sp.Expr, sp.Expr]:
+    """(-first, -second) at pitch ``theta`` with k1, k2, dt and the weights symbolic."""
+    first, second, _ = symbolic(reading)
+    th = sp.nsimplify(theta, [sp.pi]) if theta else sp.Integer(0)
+    return (-first.subs(THETA, th), -second.subs(THETA, th))

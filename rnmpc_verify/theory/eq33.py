@@ -64,3 +64,19 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
     margin = n_max - n
     return ReadingResult(verdict_of(margin), values, margin, {"kind": "closed_form", **ineq},
                          {"v_max": speed_bound(reading == "structural")})
+
+
+def margin_expr(design: Design, reading: str) -> sp.Expr:
+    """The margin n_max - N with w_bar, dt kept symbolic and every other value exact."""
+    check_reading(reading)
+    q = lambda v: sp.Rational(repr(float(v)))  # noqa: E731
+    n = design.mpc.horizon
+    if reading == "literal":
+        return q(design.sonar.range) / (speed_bound(False).subs(U_MAX, q(design.limits.surge_max))
+                                        * DT) - n
+    from .lemma1 import _structural_radius_expr, _I
+
+    r_last = _structural_radius_expr().subs(_I, n - 1).doit()
+    view = q(design.vehicle.sonar_offset) + q(design.sonar.range)
+    reach = q(design.vehicle.collision_radius) + q(design.mpc.safe_distance) + r_last
+    return (view - reach) / (q(design.limits.surge_max) * DT) - n

@@ -190,6 +190,19 @@ def test_horizon_fix_is_exact() -> None:
     assert fix["mpc.horizon"]["value"] == 5  # floor(120/sqrt(404)) = 5
     # and the closed form for dt: 120/(6 sqrt(404)) (bisection agrees to 1e-9)
     assert fix["mpc.dt"]["value"] == pytest.approx(120 / (6 * math.sqrt(404)), rel=1e-9)
+    assert sp.simplify(sp.sympify(fix["mpc.dt"]["exact_boundary"]) - 10 / sp.sqrt(101)) == 0
+    assert fix["limits.heave_max"]["exact_value"] == 0.0  # 120/(6*20) = 1 exactly: no room
+
+
+def test_gain_fix_is_the_exact_root() -> None:
+    """(21) first condition with k1 free, at cos(pi/4), dt = 1: (1/2 + r1) k1^2 + k1/sqrt(2) +
+    q1 + q2 = 0; the fix is its root nearest the failing k1 = -0.1."""
+    d = PRESET.replace("terminal.k1", -0.1)
+    fix = {f["parameter"]: f for f in cl._fix_closed(d, "eq21.terminal_gains", "literal")}
+    a, b, c = 0.5 + 1e-4, math.sqrt(2) / 2, 0.12
+    root = (-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)
+    assert fix["terminal.k1"]["exact_value"] == pytest.approx(root, rel=1e-14)
+    assert fix["terminal.k1"]["value"] == pytest.approx(root, rel=1e-8)
 
 
 def test_no_value_can_answers() -> None:
