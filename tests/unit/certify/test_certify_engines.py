@@ -67,7 +67,7 @@ def test_falsification_never_refutes_a_true_statement(key):
     assert falsify(CASES[key].problem, budget_s=1.0).status == UNDECIDED
 
 
-@pytest.mark.parametrize("key", ["disc_tight", "disc_constraint_true"])
+@pytest.mark.parametrize("key", ["disc_tight", "disc_constraint_true", "cos_bound"])
 def test_sos_certificate_is_exact_and_rechecks(key):
     case = CASES[key]
     d = sos_decide(case.problem, budget_s=20.0)

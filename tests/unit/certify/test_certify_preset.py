@@ -82,3 +82,19 @@ def test_mutation_pitch_gain_flips_terminal_level():
     d0 = load_preset()
     assert status(d0) == CERTIFIED
     assert status(d0.replace("terminal.k2", -2.5)) == REFUTED
+
+
+def test_sos_certifies_a_preset_condition_independently_of_intervals():
+    """V(x+) <= eps_f (Theorem 1, theta_l = 0): a degree-4 Putinar certificate after cos/sin
+    substitution, re-checked exactly, agrees with the interval certificate."""
+    from rnmpc_verify.certify.checklist import forall_problems
+    from rnmpc_verify.certify.interval import interval_decide
+    from rnmpc_verify.certify.sos import sos_decide
+    from rnmpc_verify.design import load_preset
+
+    (p,) = [p for cid, p in forall_problems(load_preset(), "literal")
+            if "theta_l=0]" in p.name and "V(x+) <= eps_f" in p.name]
+    s = sos_decide(p, budget_s=20.0)
+    assert s.status == CERTIFIED, s.notes
+    assert recheck_document(json.loads(json.dumps(s.evidence))).status == "verified"
+    assert interval_decide(p, budget_s=5.0).status == CERTIFIED
