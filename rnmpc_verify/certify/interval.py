@@ -363,6 +363,25 @@ class IntervalEngine:
             ctx.prec = old
 
 
+class _Gate:
+    """Adaptive use of the expensive fallbacks: always while they succeed often, else 1 in 16."""
+
+    def __init__(self) -> None:
+        self.tries = 0
+        self.wins = 0
+        self.skipped = 0
+
+    def try_now(self) -> bool:
+        if self.tries < 32 or 16 * (self.wins + 1) >= self.tries:
+            return True
+        self.skipped += 1
+        return self.skipped % 16 == 0
+
+    def record(self, won: bool) -> None:
+        self.tries += 1
+        self.wins += int(won)
+
+
 def _volume(tbox: Sequence[tuple[Fraction, Fraction]], free: Sequence[int]) -> float:
     v = 1.0
     for d in free:
@@ -459,6 +478,7 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
     for ri, reg in enumerate(regions):
         heapq.heappush(heap, (0.0, next(tie), ri, "", reg.root))
     n_boxes = 0
+    gate = _Gate()
     sup_bound = -float("inf")
     refuted: dict[str, Any] | None = None
     tried_points = 0
@@ -476,15 +496,19 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
             if why == "o":
                 sup_bound = max(sup_bound, float(f.upper()))
             continue
-        why = eng.settle_endpoint(tbox)
-        if why is not None:
-            reg.leaves.append(f"{path}/{why}")
-            continue
-        mb = eng.monotone_bound(tbox)
-        if mb is not None and mb <= 0:
-            reg.leaves.append(f"{path}/m")
-            sup_bound = max(sup_bound, float(mb.upper()))
-            continue
+        # the fallbacks cost several arb enclosures each: where they keep failing (a zero set no
+        # test can settle) try them on one cell in 16 only, so plain bisection keeps its pace
+        if gate.try_now():
+            why = eng.settle_endpoint(tbox)
+            if why is None:
+                mb = eng.monotone_bound(tbox)
+                if mb is not None and mb <= 0:
+                    why = "m"
+                    sup_bound = max(sup_bound, float(mb.upper()))
+            gate.record(why is not None)
+            if why is not None:
+                reg.leaves.append(f"{path}/{why}")
+                continue
         ub = float(f.upper())
         # a cell whose every constraint is certainly satisfied and whose centre violates refutes
         if tried_points < 200 and all(g <= 0 for g in gs) and ub > 0:
