@@ -15,8 +15,12 @@ homogeneous reduction      f(t e, p) = t^d f(e, p), g_j(t e, p) =      :func:`fi
 =========================  =========================================  ==========================
 
 A box is *settled* when the enclosure of the objective is certainly ``<= 0`` ("o") or the
-enclosure of some constraint is certainly ``> 0`` (the box is proven outside S, "c<j>"). Boxes are
-never dropped for any other reason, so a certificate is the list of settled leaves of a complete
+enclosure of some constraint is certainly ``> 0`` (the box is proven outside S, "c<j>"); the same
+with endpoint intervals at EP_PREC bits ("O", "C<j>"), which keep an endpoint at exactly 0 and
+clamp sin/cos to [-1, 1]; or when the objective is provably monotone in some coordinates on the
+box and its enclosure on the face where it is largest is ``<= 0`` ("m"; sound with constraints,
+since sup over box & S <= sup over the box). Before bisection the box is cut by every constraint
+``c v + d <= 0`` in a single variable (same set S). Boxes are never dropped for any other reason, so a certificate is the list of settled leaves of a complete
 bisection tree, each leaf named by its bisection path; :func:`recheck_certificate` re-derives every
 leaf's box and enclosure from the JSON alone.
 
@@ -645,7 +649,10 @@ def recheck_certificate(doc: dict[str, Any], problem: ForallProblem) -> tuple[bo
                 required.add((d, 1))
     have = set()
     old = ctx.prec
-    ctx.prec = int(doc.get("precision_bits", 53))
+    prec = int(doc.get("precision_bits", 53))
+    if not 16 <= prec <= 4096:
+        raise CertificateError(f"precision_bits {prec} is outside [16, 4096]")
+    ctx.prec = prec
     count = 0
     try:
         for reg in regions:
