@@ -30,6 +30,8 @@ def _compared(cid: str, res: dict[str, Any]) -> str:
     ev = res.get("evidence", {})
     vals = res.get("values", {})
     if ev.get("kind") == "closed_form" and "lhs" in ev and not isinstance(ev["lhs"], dict):
+        if isinstance(ev["lhs"], list):
+            return ", ".join(f"{_num(a)} <= {_num(b)}" for a, b in zip(ev["lhs"], ev["rhs"]))
         return f"{_num(ev['lhs'])} vs {_num(ev['rhs'])}"
     if cid == "remark3.tightened_sets":
         empty = vals.get("pitch_empty_from_step")
