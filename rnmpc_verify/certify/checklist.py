@@ -338,6 +338,7 @@ def _aggregate(decisions: list[tuple[ForallProblem, Decision]]) -> tuple[str, fl
         verdict, kind, margin = INCONCLUSIVE, "sampled", None
     evidence = {"kind": kind, "problems": [
         {"name": p.name, "description": p.description, "status": d.status, "method": d.method,
+         "notes": list(d.notes),
          "max_found": d.max_found, "sup_bound": d.sup_bound, "elapsed_s": d.elapsed_s,
          "evidence": d.evidence} for p, d in decisions]}
     return verdict, margin, evidence
@@ -365,7 +366,7 @@ def run_checklist(design: Design, readings: tuple[str, ...] = READINGS,
         raise ValueError(f"budget_s must be > 0, got {budget_s!r}")
     per: dict[str, dict[str, Any]] = {s.id: {} for s in SPECS}
     terminal: dict[str, Any] = {}
-    seen: dict[Any, Decision] = {}  # identical statements in both readings are decided once
+    seen: dict[Any, Any] = {}  # identical statements in both readings are decided once
     for r in readings:
         tp = terminal_parameters(design, r)
         terminal[r] = {"epsilon": tp.epsilon, "epsilon_f": tp.epsilon_f,
@@ -419,12 +420,18 @@ def _property1_closed(design: Design, reading: str,
     return (HOLDS if margin >= 0 else FAILS), margin, ev
 
 
-def _decide_once(problem: ForallProblem, budget_s: float, seen: dict[Any, Decision]) -> Decision:
+def _decide_once(problem: ForallProblem, budget_s: float, seen: dict[Any, Any]) -> Decision:
     """decide(problem), reusing the decision of a mathematically identical problem (same
     variables, box, objective and constraints; only the name differs between readings)."""
     key = (problem.variables, problem.box, problem.objective, problem.constraints)
     if key not in seen:
         seen[key] = decide(problem, budget_s=budget_s)
+        seen[("name", key)] = problem.name
+    elif seen[("name", key)] != problem.name:
+        from dataclasses import replace
+
+        first = seen[("name", key)]
+        return replace(seen[key], notes=seen[key].notes + (f"decided as {first} (identical)",))
     return seen[key]
 
 
