@@ -47,7 +47,7 @@ import sympy as sp
 from flint import arb, ctx
 
 from ..errors import CertificateError
-from ._expr import EP, arb_const, box_point, compile_interval, frac_str, parse_frac, point_sign, problem_to_json
+from ._expr import EP, arb_const, box_point, compile_interval, frac_str, point_sign, problem_to_json
 from .problem import CERTIFIED, REFUTED, UNDECIDED, Decision, ForallProblem
 
 __all__ = [

@@ -79,7 +79,6 @@ def polynomial_form(problem: ForallProblem) -> PolyForm | None:
     # cos(theta_l + e) -> cos(theta_l) cos(e) - sin(theta_l) sin(e): trig of single variables only
     exprs = [sp.expand(_rat(e), trig=True) for e in (problem.objective, *problem.constraints)]
     subs: dict[sp.Expr, sp.Symbol] = {}
-    new_vars: list[sp.Symbol] = []
     facts: list[tuple[sp.Expr, str]] = []
     eqs: list[sp.Expr] = []
     trig_of: dict[sp.Symbol, tuple[sp.Symbol, sp.Symbol]] = {}
