@@ -64,7 +64,7 @@ def split(budget: float | None) -> dict[str, float]:
                 cl._fix_closed(design, cid, r)
     t5 = time.perf_counter()
     return {"import": t1 - t0, "closed forms (incl. derivations)": t2 - t1,
-            "for-all problems": t3 - t2, f"decide ({len(seen)} distinct problems)": t4 - t3,
+            "for-all problems": t3 - t2, f"decide ({len(seen) // 2} distinct problems)": t4 - t3,
             "fix search": t5 - t4}
 
 

@@ -30,7 +30,7 @@ from ..settings import FAILS, HOLDS, INCONCLUSIVE, READINGS
 __all__ = [
     "U_MAX", "U_MIN", "Q_MAX", "TH_MAX", "W_MAX", "DT",
     "gamma_expr", "check_reading", "numbers", "Reading", "ReadingResult", "mu_workspace",
-    "verdict_of", "as_rational",
+    "verdict_of", "as_rational", "pythagoras",
 ]
 
 U_MAX = sp.Symbol("u_bar", positive=True)
@@ -43,15 +43,24 @@ from ..model import DT_SYM as DT  # noqa: E402  (one dt symbol for model and the
 Reading = str
 
 
+def pythagoras(expr: sp.Expr) -> sp.Expr:
+    """Expand and replace sin(theta)^2 by 1 - cos(theta)^2 (cheaper than trigsimp, and enough
+    for the norms of the model's columns, which are quadratic in sin and cos of the pitch)."""
+    from .. import model
+
+    th = model.X_SYM[2]
+    return sp.expand(sp.expand(expr).subs(sp.sin(th) ** 2, 1 - sp.cos(th) ** 2))
+
+
 @lru_cache(maxsize=None)
 def gamma_expr() -> sp.Expr:
     """gamma = w_bar * dt: sup ||K(x, w) dt|| over |w| <= w_bar, derived from the model (Eq. 4)."""
     from .. import model
 
     k = model.underactuated() * DT
-    norm = sp.sqrt(sp.trigsimp(sum(e**2 for e in k)))
+    norm = sp.sqrt(pythagoras(sum(e**2 for e in k)))
     # ||K dt|| = |w| dt; its sup over |w| <= w_bar is w_bar dt.
-    return sp.simplify(norm.subs(model.W_SYM, W_MAX))
+    return norm.subs(model.W_SYM, W_MAX)
 
 
 def check_reading(reading: str) -> str:

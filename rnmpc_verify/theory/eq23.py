@@ -89,6 +89,7 @@ def level_coefficients(design: Design, reading: str) -> tuple[float, float]:
     return max(cc.lam_p_max - cc.c, 0.0), upper
 
 
+@lru_cache(maxsize=None)
 def symbolic() -> tuple[sp.Expr, sp.Expr]:
     eps, eps_f, lam, c = sp.symbols("epsilon epsilon_f lambda_P c", positive=True)
     return ((lam - c) * eps**2 - eps_f, eps_f - lam * eps**2)

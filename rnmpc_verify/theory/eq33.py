@@ -27,7 +27,7 @@ import sympy as sp
 
 from .. import model
 from ..design import Design
-from .common import DT, U_MAX, W_MAX, ReadingResult, check_reading, verdict_of
+from .common import DT, U_MAX, W_MAX, ReadingResult, check_reading, pythagoras, verdict_of
 from .lemma1 import tightening_radii
 
 __all__ = ["speed_bound", "evaluate"]
@@ -37,7 +37,7 @@ __all__ = ["speed_bound", "evaluate"]
 def speed_bound(nominal: bool) -> sp.Expr:
     """sup ||p_dot|| over u in [0, u_bar], |w| <= w_bar: plant (False) or nominal model (True)."""
     v = model.actuated() if nominal else model.continuous()
-    sq = sp.trigsimp(sp.expand(v[0] ** 2 + v[1] ** 2))  # u^2 + w^2: theta drops out
+    sq = pythagoras(v[0] ** 2 + v[1] ** 2)  # u^2 + w^2: theta drops out
     u, w = model.U_SYM[0], model.W_SYM
     return sp.sqrt(sq.subs({u: U_MAX, w: W_MAX}))
 

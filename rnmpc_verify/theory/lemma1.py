@@ -38,7 +38,7 @@ from .. import model
 from ..design import Design
 from ..errors import DerivationError
 from ..settings import HOLDS, FAILS
-from .common import DT, W_MAX, ReadingResult, check_reading, gamma_expr
+from .common import DT, W_MAX, ReadingResult, check_reading, gamma_expr, pythagoras
 from .property1 import lipschitz
 
 __all__ = ["TighteningRadii", "tightening_radii", "disturbance_structure", "DisturbanceStructure",
@@ -119,7 +119,7 @@ def disturbance_structure() -> DisturbanceStructure:
                               "reading needs a bound on sup ||A_RR||; use reading='literal'")
     a_norm = sp.sqrt(max((a_rr.T * a_rr).eigenvals(), key=lambda e: float(e.subs(DT, 1))))
     g_r = g.extract(r, [0])
-    g_norm = sp.simplify(sp.sqrt(sp.trigsimp(sum(e**2 for e in g_r))))
+    g_norm = sp.sqrt(pythagoras(sum(e**2 for e in g_r)))
     if g_norm.free_symbols & set(model.X_SYM):
         raise DerivationError(f"||G_R|| = {g_norm} depends on the state; not handled")
     return DisturbanceStructure(tuple(sorted(entered)), tuple(r), tuple(un), sp.ImmutableMatrix(a_rr),

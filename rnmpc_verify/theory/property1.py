@@ -26,7 +26,7 @@ import sympy as sp
 
 from .. import model
 from ..design import Design
-from .common import DT, U_MAX, U_MIN, check_reading
+from .common import DT, U_MAX, U_MIN, check_reading, pythagoras
 
 __all__ = ["literal_lipschitz_expr", "tight_lipschitz_expr", "lipschitz", "lipschitz_exact",
            "lipschitz_objective"]
@@ -38,7 +38,7 @@ _u = model.U_SYM[0]
 def _dj_dtheta_norm() -> sp.Expr:
     """||dJ/dtheta|| = |u| (derived: the actuated part depends on the state only through theta)."""
     dj = model.actuated().diff(model.X_SYM[2])
-    return sp.sqrt(sp.trigsimp(sum(e**2 for e in dj)))
+    return sp.sqrt(pythagoras(sum(e**2 for e in dj)))
 
 
 @lru_cache(maxsize=None)
@@ -52,8 +52,8 @@ def literal_lipschitz_expr() -> sp.Expr:
 @lru_cache(maxsize=None)
 def _jacobian_gram_eigs() -> tuple[sp.Expr, ...]:
     a = model.nominal_map().jacobian(sp.Matrix(model.X_SYM))
-    gram = sp.trigsimp(a.T * a)
-    return tuple(sp.simplify(e) for e in gram.eigenvals())
+    gram = (a.T * a).applyfunc(pythagoras)
+    return tuple(gram.eigenvals())
 
 
 @lru_cache(maxsize=None)
