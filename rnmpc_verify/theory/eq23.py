@@ -45,6 +45,9 @@ __all__ = ["EpsilonBound", "TerminalParameters", "epsilon_bounds", "terminal_par
            "level_coefficients", "evaluate", "symbolic"]
 
 
+FALLBACK_SHRINK = 0.999
+
+
 @dataclass(frozen=True)
 class EpsilonBound:
     """eps >= value (side 'lower') or eps <= value (side 'upper'), from ``source``."""
@@ -69,9 +72,10 @@ class TerminalParameters:
     lowest admissible value beta eps^2 = (lambda_max(P) - c) eps^2, which maximises the margin
     of (34). When only eps_f is set, eps is the midpoint of the interval (23) and (34) allow for
     that eps_f. When no admissible choice exists, ``admissible`` is False, ``reason`` names the
-    two bounds that collide, and eps, eps_f hold a fallback (the largest eps the upper bounds
-    allow, eps_f = beta eps^2) so that a controller can still be built; the theorems do not
-    cover it. None only when even the upper bounds leave no eps > 0.
+    two bounds that collide, and eps, eps_f hold a fallback (``FALLBACK_SHRINK`` = 0.999 of the
+    largest eps the upper bounds allow, strictly inside so that the set statements built on it
+    are not knife-edge; eps_f = beta eps^2) so that a controller can still be built; the theorems
+    do not cover it. None only when even the upper bounds leave no eps > 0.
     """
 
     epsilon: float | None
@@ -170,15 +174,15 @@ def terminal_parameters(design: Design, reading: str) -> TerminalParameters:
         if lo <= hi and hi > 0:
             return TerminalParameters(0.5 * (lo + hi), ef, True, "eps chosen: midpoint of the "
                                       "admissible interval for the design's eps_f", allb, (lo, hi))
-        return TerminalParameters(hi if hi > 0 else None, ef, False, _collision(blo, bhi), allb,
-                                  (lo, hi))
+        return TerminalParameters(FALLBACK_SHRINK * hi if hi > 0 else None, ef, False,
+                                  _collision(blo, bhi), allb, (lo, hi))
 
     if lo <= hi and hi > 0 and math.isfinite(lo):
         eps = 0.5 * (max(lo, 0.0) + hi)
         return TerminalParameters(eps, beta * eps * eps, True,
                                   "chosen: eps = midpoint of the admissible interval, eps_f = "
                                   "(lambda_max(P) - c) eps^2", bounds, (lo, hi))
-    fallback = hi if hi > 0 and math.isfinite(hi) else None
+    fallback = FALLBACK_SHRINK * hi if hi > 0 and math.isfinite(hi) else None
     return TerminalParameters(fallback, beta * fallback**2 if fallback is not None else None,
                               False, _collision(blo, bhi), bounds, (lo, hi))
 

@@ -52,7 +52,7 @@ CASES: dict[str, Case] = {
             "eps_lower_literal": 2 * 2 * 0.5 * 21**4 / 0.06,
             "eps_lower_structural": 2 * 1 * 1 / 0.06,
             "eps_upper": _Q_BAR,
-            "iss_radius_sq_structural": (2 / 0.06) * (2 * _MU * 0.06 * 4 + _Q_BAR * 1.0),
+            "iss_radius_sq_structural": (2 / 0.06) * (2 * _MU * 0.06 * 4 + 0.999 * _Q_BAR),
         },
         why="""L_f = 1 + u_bar dt = 1 + 20 = 21; gamma = w_bar dt = 2. Literal radii
         gamma (21^i - 1)/20: 2, 44, 926, 19448, 408410. Structural: theta is not reached by w, the
@@ -63,8 +63,8 @@ CASES: dict[str, Case] = {
         mu: waypoint (1600, 1300), far corner (10000, 10000), pitch pi/4 + |0|. eps lower bound of
         (34) with eps_f = (lambda_P - c) eps^2: gamma L_v/eps g / c = 2 * 1 * 21^4 / 0.06
         (literal), 2 * 1 * 1 / 0.06 (structural); upper bound q_bar/|k2| = 5 deg in rad. ISS
-        structural: (gamma/c)(L_c * (N-1) + L_v * 1) with L_v = 2 * 0.5 * eps, eps = q_bar (the
-        fallback: the largest eps the upper bounds allow).""",
+        structural: (gamma/c)(L_c * (N-1) + L_v * 1) with L_v = 2 * 0.5 * eps, eps = 0.999 q_bar
+        (the fallback: just inside the largest eps the upper bounds allow).""",
     ),
     "unit": Case(
         "unit", (("limits.surge_max", 1.0), ("limits.heave_max", 0.5), ("mpc.horizon", 3)),

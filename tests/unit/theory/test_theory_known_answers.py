@@ -132,7 +132,7 @@ def test_terminal_interval_preset_is_empty() -> None:
         assert tp.interval[0] == pytest.approx(lo, rel=1e-13)
         assert tp.interval[1] == pytest.approx(ex["eps_upper"], rel=1e-14)
         assert "(34)" in tp.reason and "|q|" in tp.reason  # the two bounds that collide
-        assert tp.epsilon == pytest.approx(ex["eps_upper"])  # fallback: largest allowed eps
+        assert tp.epsilon == pytest.approx(0.999 * ex["eps_upper"], rel=1e-14)  # fallback
         assert eq23.evaluate(PRESET, r).verdict == FAILS
 
 
