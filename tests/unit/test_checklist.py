@@ -151,12 +151,17 @@ FAILING = [
     ("eq21.terminal_gains", "structural", (("terminal.k2", -0.05),)),
     ("eq33.horizon", "literal", (("mpc.horizon", 6),)),
     ("eq33.horizon", "structural", (("mpc.horizon", 6),)),
+    ("lemma2.cost_bounds", "literal", (("mpc.P", [0.05, 0.05, 0.05]),)),
     ("lemma2.cost_bounds", "structural", (("mpc.P", [0.05, 0.05, 0.05]),)),
+    ("eq23.terminal_level", "literal", ()),
     ("eq23.terminal_level", "structural", ()),
     ("theorem2.recursive_feasibility", "literal", ()),
     ("theorem2.recursive_feasibility", "structural", ()),
+    ("theorem3.iss_region", "literal", ()),
     ("theorem3.iss_region", "structural", ()),
 ]
+# lemma1.prediction_error has no boundary to flip: its bound is the exact worst case
+# (structural) or above it (literal) for every design (test_theory_properties).
 
 
 def _design(changes: tuple) -> object:
