@@ -506,16 +506,23 @@ def _variant_or_raise(design: Design, param: str, value: float) -> Design:
     return design.replace(param, float(value))
 
 
-def _search(design: Design, param: str, reading: str, holds: Any,
-            margin: Any) -> dict[str, Any]:
+def _search(design: Design, param: str, reading: str, judge: Any) -> dict[str, Any]:
     """The smallest single change of ``param`` that makes ``holds(design')`` true.
 
     Continuous parameters: multipliers 2^k on both sides (k = 1..30),
     nearest first; the first holding grid point is bracketed with the failing neighbour and
     bisected to a relative width of 1e-9; both ends of the final bracket are evaluated through a
     re-validated Design, so the reported value is certified to hold and the neighbour to fail.
-    Integers (the horizon): every N' from 1 to N + 200, nearest first (exact).
+    Integers (the horizon): every N' from 1 to N + 200, nearest first (exact). A side whose
+    margin stops changing (four grid points equal to 1e-12) is abandoned and its limit reported.
+    ``judge(design) -> (holds, margin)`` evaluates the condition.
     """
+    def holds(d: Design) -> bool:
+        return bool(judge(d)[0])
+
+    def margin(d: Design) -> float | None:
+        return judge(d)[1]
+
     v0 = _current(design, param, reading)
     if v0 is None:
         return {"parameter": param, "value": None,
@@ -553,11 +560,22 @@ def _search(design: Design, param: str, reading: str, holds: Any,
         return {**entry, "value": None,
                 "reason": "no value of this parameter can: the condition does not depend on it"}
     best: tuple[float, float, float] | None = None  # (|log ratio|, hold, fail)
+    saturated: list[str] = []
     for sign in (1, -1):
         prev = v0
+        trail: list[float] = []
         for k in range(1, 31):
             v = base * 2.0 ** (sign * k)
-            if ok(v):
+            good, m = judge(_fast_variant(design, param, v))
+            if m is not None:
+                trail.append(m)
+            # the margin stopped changing: the limit v -> 0 or infinity does not reach 0 either
+            if not good and len(trail) >= 4 and all(
+                    abs(t - trail[-1]) <= 1e-12 * max(abs(trail[-1]), 1e-300) for t in trail[-4:]):
+                saturated.append(f"{'large' if sign > 0 else 'small'} values: margin tends to "
+                                 f"{trail[-1]:.6g}")
+                break
+            if good:
                 lo, hi = prev, v  # lo fails, hi holds
                 for _ in range(200):
                     if abs(hi - lo) <= _REL_TOL * max(abs(hi), abs(lo)):
@@ -574,9 +592,10 @@ def _search(design: Design, param: str, reading: str, holds: Any,
                 break
             prev = v
     if best is None:
+        why = f" ({'; '.join(saturated)})" if saturated else ""
         return {**entry, "value": None,
                 "reason": "no value of this parameter can: none in [v/2^30, v*2^30] makes it "
-                          "hold (searched on a geometric grid)"}
+                          f"hold (searched on a geometric grid){why}"}
     _, hold, fail = best
     d_hold, why = verified(hold)
     if d_hold is None:
@@ -595,15 +614,13 @@ def _search(design: Design, param: str, reading: str, holds: Any,
 
 
 def _fix_closed(design: Design, cid: str, reading: str) -> list[dict[str, Any]]:
-    def holds(d: Design) -> bool:
-        return closed_form(d, cid, reading).verdict == HOLDS
-
-    def margin(d: Design) -> float | None:
-        return closed_form(d, cid, reading).margin
+    def judge(d: Design) -> tuple[bool, float | None]:
+        res = closed_form(d, cid, reading)
+        return res.verdict == HOLDS, res.margin
 
     out = []
     for p in FIX_PARAMETERS:
-        f = _search(design, p, reading, holds, margin)
+        f = _search(design, p, reading, judge)
         if f.get("value") is not None and p != "mpc.horizon":
             exact = _exact_boundary(design, cid, reading, p, f["value"])
             if exact is not None:
@@ -696,13 +713,11 @@ def _ball_margins(design: Design, cid: str, reading: str) -> dict[str, float]:
 def _fix_forall(design: Design, cid: str, reading: str,
                 decisions: list[tuple[ForallProblem, Decision]]) -> list[dict[str, Any]]:
     if cid in ("terminal.input_admissible", "assumption2.terminal_region"):
-        def margin(d: Design) -> float:
-            return min(_ball_margins(d, cid, reading).values())
+        def judge(d: Design) -> tuple[bool, float]:
+            m = min(_ball_margins(d, cid, reading).values())
+            return m >= 0, m
 
-        def holds(d: Design) -> bool:
-            return margin(d) >= 0
-
-        return [_search(design, p, reading, holds, margin) for p in FIX_PARAMETERS]
+        return [_search(design, p, reading, judge) for p in FIX_PARAMETERS]
     if cid == "assumption3.terminal_decrease":
         zz = _decrease_zz(reading)
         q22 = sp.Symbol("q22", real=True)
