@@ -57,11 +57,31 @@ arguments costs more than the compiled solve). Every answer is checked against a
 that fails the check is never applied. The fallback chain (``fallbacks=``): ``"cold"`` (the same
 solver from a stop-in-place guess: a shifted warm start occasionally leads a local solver to
 "locally infeasible" where a cold start succeeds), ``"ipopt_warm"`` (IPOPT from the shifted
-plan), ``"ipopt_cold"`` (IPOPT from the stop-in-place guess); then the shifted previous plan (if
-it still clears every circle by the untightened distance), then a safe command: slowest surge,
-pitch up at q_bar until theta_bar. Statuses: ``"ok"`` (a checked solver answer; ``events`` name
-a fallback solver when one was used), ``"shifted_plan"``, ``"safe_stop"``, ``"infeasible"``.
-``solve_time_s`` is the wall time of the whole call.
+plan), ``"ipopt_cold"`` (IPOPT from the stop-in-place guess); then, with ``soft_fallback=True``,
+the least-violation answer: the same OCP with a slack s >= 0 on every obstacle row, on the
+tightening margin of the pitch rows and on the terminal rows, an L1 penalty ``soft_weight *
+sum(s)`` (exact: with a feasible hard problem it returns the hard answer), dynamics, x_0, input
+bounds and theta_bar hard; solved by IPOPT (built once per slot count, from the warm, then the
+stop-in-place guess) and re-checked (:class:`SoftReport`: the hard parts exactly, each slack
+covering its row, and the true violations recomputed from the plan); then the shifted previous
+plan (if it still clears every circle by the untightened distance), then the safe command of
+:mod:`.safe`: pitch up at q_bar until theta_bar with the slowest surge that climbs against the
+worst heave (not surge_min: a stopped vehicle sinks at w cos(theta); see :mod:`.safe` for this
+deviation from the issue's "pitch-up-and-slow"). Statuses: ``"ok"`` (a checked solver answer;
+``events`` name a fallback solver when one was used), ``"soft"`` (a least-violation answer, never
+reported as "ok": events ``fallback:soft`` and ``soft: ...`` give each constraint's violation
+and slack; :attr:`RNMPC.last_soft` holds the :class:`SoftReport`), ``"shifted_plan"``,
+``"safe_stop"``, ``"infeasible"``. ``solve_time_s`` is the wall time of the whole call.
+
+The soft fallback is off by default because it was measured not to help (preset world, RNMPC
+closed loop, 6 heave_dynamics seeds + constant, bang_bang, sinusoid worst-case heave; with the
+climbing safe command either way): without it 8 of 9 runs complete and 1 collides (constant);
+with it 6 complete, 1 collides (seed 4) and 2 never finish (bang_bang, sinusoid: t_max). The
+least-violation plan under the nominal model, which has no heave, is to stop (u = 0 moves
+nothing, so it eats no more margin) with the pitch left free (it drifts to -theta_bar); the real
+vehicle then hovers in front of the obstacle or sinks at w cos(theta). Accepting soft answers
+only while they keep the untightened distance (``soft_within_margin=True``) was worse (2
+collisions, 2 never finish).
 """
 
 from __future__ import annotations
@@ -80,6 +100,7 @@ from ..model import nominal_casadi, nominal_numpy
 from ..settings import RNMPC_FEASIBILITY_TOL
 from .base import Circle, ControlOutput, Observation
 from .codegen import BufferedFunction, casadi_include_dir, casadi_static_lib, compile_function
+from .safe import safe_command
 
 __all__ = [
     "RNMPC",
@@ -92,6 +113,8 @@ __all__ = [
     "TERMINAL_MODES",
     "DEFAULT_TERMINAL",
     "DEFAULT_MAX_CIRCLES",
+    "DEFAULT_SOFT_WEIGHT",
+    "SoftReport",
 ]
 
 _log = logging.getLogger(__name__)
@@ -103,6 +126,9 @@ DEFAULT_FALLBACKS = ("cold", "ipopt_warm", "ipopt_cold")
 TERMINAL_MODES = ("auto", "on", "off")
 DEFAULT_TERMINAL = "auto"
 DEFAULT_MAX_CIRCLES = 8
+#: L1 weight of the soft fallback's slacks in the scaled objective (whose gradient is O(1) per
+#: metre at the preset's distances): large enough to be exact, small enough for IPOPT
+DEFAULT_SOFT_WEIGHT = 1e3
 _BUCKETS = (2, 4)  # slot counts with their own solver, besides max_circles
 _NT = 6  # terminal rows: V, two cone rows, -theta (z - z_l), x - x_l, theta
 _INF = math.inf
@@ -306,6 +332,151 @@ class _Transcription:
             finite=bool(np.all(np.isfinite(g))), tol=tol)
 
 
+class _SoftTranscription:
+    """Eq. (9) with its obstacle, tightened pitch and terminal rows softened (least violation).
+
+    Decision vector ``[x_0, u_0, ..., x_N, s_obs (N*M), s_pitch (N), s_term (_NT)]``: the
+    hard transcription's layout (so ``ix``/``iu`` and the guesses are the same) followed by the
+    slacks s >= 0. Dynamics, x_0, the input bounds and the untightened pitch bound
+    |theta| <= theta_bar (13) stay hard (only the tightening margin of the pitch rows can be
+    eaten: none for the preset, whose structural pitch radii are 0); each softened row gets its own
+    slack and the objective adds ``weight * sum(s)`` to the scaled cost: an exact (L1) penalty,
+    so when the hard problem is feasible and ``weight`` exceeds its multipliers the answer is
+    the hard one with s = 0 (a test checks this). Rows: the gaps, obstacle rows
+    ``dist - rr - position[i] + s >= 0``, pitch rows ``theta_i + s >= -b_i`` and
+    ``theta_i - s <= b_i``, terminal rows ``row - s <= hi`` and ``row + s >= lo``.
+    """
+
+    def __init__(self, design: Design, position: Sequence[float], pitch: Sequence[float],
+                 max_circles: int, objective_scale: float, weight: float) -> None:
+        import casadi as ca
+
+        mpc, lim = design.mpc, design.limits
+        N, M = mpc.horizon, max_circles
+        self.N, self.M = N, M
+        f = nominal_casadi(mpc.dt)
+        Q, R, P = mpc.weights()
+        X = [ca.SX.sym(f"x{i}", 3) for i in range(N + 1)]
+        U = [ca.SX.sym(f"u{i}", 2) for i in range(N)]
+        s_obs = ca.SX.sym("s_obs", N * M)
+        s_pit = ca.SX.sym("s_pitch", N)
+        s_term = ca.SX.sym("s_term", _NT)
+        p = ca.SX.sym("p", 3 + 3 * M)
+        tgt = p[0:3]
+        parts: list[Any] = []
+        for i in range(N):
+            parts += [X[i], U[i]]
+        parts.append(X[N])
+        n_core = 5 * N + 3
+        w = ca.vertcat(*parts, s_obs, s_pit, s_term)
+        cost = 0
+        g_dyn, g_obs, g_pit = [], [], []
+        for i in range(N):
+            e = X[i] - tgt
+            cost += ca.bilin(ca.DM(Q), e, e) + ca.bilin(ca.DM(R), U[i], U[i])
+            g_dyn.append(X[i + 1] - f(X[i], U[i]))
+        for i in range(1, N + 1):
+            xi = X[i]
+            for m in range(M):
+                c = p[3 + 3 * m: 6 + 3 * m]
+                dist = ca.sqrt((xi[0] - c[0]) ** 2 + (xi[1] - c[1]) ** 2 + 1e-9)
+                g_obs.append(dist - c[2] - float(position[i]) + s_obs[(i - 1) * M + m])
+            g_pit += [xi[2] + s_pit[i - 1], xi[2] - s_pit[i - 1]]
+        e = X[N] - tgt
+        cost += ca.bilin(ca.DM(P), e, e)
+        rows = ca.vertcat(ca.bilin(ca.DM(P), e, e), e[0] + 2 * e[1], e[0] - 2 * e[1],
+                          -X[N][2] * e[1], e[0], X[N][2])
+        g_term = [rows - s_term, rows + s_term]
+        g = ca.vertcat(*g_dyn, *g_obs, *g_pit, *g_term)
+        slack_sum = ca.sum1(s_obs) + ca.sum1(s_pit) + ca.sum1(s_term)
+        self.weight = float(weight)
+        self.nlp = {"x": w, "p": p, "f": objective_scale * cost + self.weight * slack_sum, "g": g}
+        self.nx = int(w.shape[0])
+        self.ng = int(g.shape[0])
+        self.n_core = n_core
+        self.ix = np.array([[5 * i + j for j in range(3)] for i in range(N + 1)])
+        self.iu = np.array([[5 * i + 3 + j for j in range(2)] for i in range(N)])
+        self.is_obs = n_core + np.arange(N * M).reshape(N, M)
+        self.is_pitch = n_core + N * M + np.arange(N)
+        self.is_term = n_core + N * M + N + np.arange(_NT)
+        r = 3 * N
+        self.ig_obs = r + np.arange(N * M).reshape(N, M)
+        r += N * M
+        self.ig_pitch = r + np.arange(2 * N).reshape(N, 2)
+        r += 2 * N
+        self.ig_term_hi = r + np.arange(_NT)
+        self.ig_term_lo = r + _NT + np.arange(_NT)
+        self.gfun = ca.Function("rnmpc_soft_g", [w, p], [g])
+        lbx = np.full(self.nx, -_INF)
+        ubx = np.full(self.nx, _INF)
+        for i in range(N):
+            lbx[self.iu[i]] = (lim.surge_min, -lim.pitch_rate_max)
+            ubx[self.iu[i]] = (lim.surge_max, lim.pitch_rate_max)
+        for i in range(1, N + 1):
+            # the tightening margin may be eaten, the pitch bound (13) itself stays hard
+            lbx[self.ix[i, 2]], ubx[self.ix[i, 2]] = -lim.pitch_max, lim.pitch_max
+        lbx[n_core:] = 0.0
+        self.lbx, self.ubx = lbx, ubx
+        lbg = np.zeros(self.ng)
+        ubg = np.zeros(self.ng)
+        lbg[self.ig_obs] = -_INF  # filled per call for the used slots
+        ubg[self.ig_obs] = _INF
+        b = lim.pitch_max - np.asarray(pitch, dtype=float)[1:N + 1]
+        lbg[self.ig_pitch[:, 0]], ubg[self.ig_pitch[:, 0]] = -b, _INF
+        lbg[self.ig_pitch[:, 1]], ubg[self.ig_pitch[:, 1]] = -_INF, b
+        lbg[self.ig_term_hi], ubg[self.ig_term_hi] = -_INF, _INF  # filled when terminal is on
+        lbg[self.ig_term_lo], ubg[self.ig_term_lo] = -_INF, _INF
+        self.lbg, self.ubg = lbg, ubg
+
+    def guess(self, hard_w: np.ndarray, p: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> np.ndarray:
+        """A hard-layout guess extended by the slacks that make it feasible for the soft rows."""
+        w = np.zeros(self.nx)
+        w[:self.n_core] = hard_w[:self.n_core]
+        (g,), _ = BufferedFunction.of(self.gfun)(w, p)
+        viol = np.maximum(0.0, np.maximum(lbg - g, g - ubg))
+        w[self.is_obs] = viol[self.ig_obs]
+        w[self.is_pitch] = np.max(viol[self.ig_pitch], axis=1)
+        w[self.is_term] = np.maximum(viol[self.ig_term_hi], viol[self.ig_term_lo])
+        return w
+
+    def slacks(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(obstacle (N, M), pitch (N,), terminal (_NT,)) slack values of a soft answer."""
+        return w[self.is_obs], w[self.is_pitch], w[self.is_term]
+
+
+@dataclass(frozen=True)
+class SoftReport:
+    """What a least-violation (soft) answer violates, checked on the plan, and its slacks.
+
+    Violations are re-computed from the plan against the hard constraints (tightened, in their
+    units: m, rad; terminal in the units of its rows), over every circle (also those past the
+    solver's slots); slacks are the solver's own values. ``ok`` is False when the hard parts
+    (x_0, dynamics, input bounds) fail or a slack does not cover its violation: such an answer
+    is never applied.
+    """
+
+    obstacle: float             # worst tightened obstacle-distance violation [m]
+    pitch: float                # worst tightened pitch violation [rad]
+    terminal: float             # worst terminal-row violation (0 when not enforced)
+    obstacle_untightened: float # worst violation of ||p - p_o|| >= R + r_o + d_min alone [m]
+    slack_obstacle: float       # largest obstacle slack [m]
+    slack_pitch: float          # largest pitch slack [rad]
+    slack_terminal: float       # largest terminal slack
+    slack_sum: float            # sum of all slacks (the L1 penalty's argument)
+    initial: float              # |x_hat(k|k) - x_k|
+    dynamics: float             # max gap violation
+    inputs: float               # max input-bound violation (before any clipping)
+    weight: float               # penalty weight
+    ok: bool
+    reason: str                 # why not ok ("" when ok)
+
+    def describe(self) -> str:
+        return (f"violates obstacle {self.obstacle:.3g} m (untightened {self.obstacle_untightened:.3g} m), "
+                f"pitch {self.pitch:.3g} rad, terminal {self.terminal:.3g}; slacks max obstacle "
+                f"{self.slack_obstacle:.3g}, pitch {self.slack_pitch:.3g}, terminal "
+                f"{self.slack_terminal:.3g}, sum {self.slack_sum:.3g} (L1 weight {self.weight:g})")
+
+
 _SOLVER_CACHE: dict[tuple, tuple[Any, str]] = {}
 _TRANSCRIPTIONS: dict[tuple, _Transcription] = {}
 
@@ -392,6 +563,13 @@ class RNMPC:
     terminal : terminal ingredients (``epsilon``, ``epsilon_f``, ``admissible``, ``reason``) to use
         instead of :func:`rnmpc_verify.theory.eq23.terminal_parameters`.
     compiler : "auto" (``$CC``, gcc, cc or clang) or None (never compile: CasADi's own evaluation).
+    soft_fallback : try the least-violation problem (:class:`_SoftTranscription`, IPOPT) after
+        every hard solve failed, before the shifted plan and the safe command. Off by default:
+        measured on the preset scenario it does not help (see the module docstring).
+    soft_weight : its L1 penalty weight (default :data:`DEFAULT_SOFT_WEIGHT`).
+    soft_within_margin : use a soft answer only while its plan keeps the untightened distance
+        R + r_o + d_min (it may eat the tightening margin of Lemma 1, not d_min itself);
+        otherwise it is rejected with an event and the chain goes on.
 
     Each output's ``events`` say what happened beyond a plain solve: a compile or cache load, the
     terminal constraint switching on or off, a rejected or failed solve and the fallback used,
@@ -402,7 +580,9 @@ class RNMPC:
                  terminal_constraint: str = DEFAULT_TERMINAL, solver: str = DEFAULT_SOLVER,
                  fallbacks: Sequence[str] = DEFAULT_FALLBACKS,
                  max_circles: int = DEFAULT_MAX_CIRCLES, tightening: Any = None,
-                 terminal: Any = None, compiler: str | None = "auto") -> None:
+                 terminal: Any = None, compiler: str | None = "auto",
+                 soft_fallback: bool = False, soft_weight: float = DEFAULT_SOFT_WEIGHT,
+                 soft_within_margin: bool = False) -> None:
         if reading not in ("structural", "literal"):
             raise DesignError(f"RNMPC: reading must be 'structural' or 'literal', got {reading!r}")
         if terminal_constraint not in TERMINAL_MODES:
@@ -415,6 +595,13 @@ class RNMPC:
             raise DesignError(f"RNMPC: unknown fallback(s) {bad}; choose from {FALLBACKS}")
         if not (isinstance(max_circles, int) and max_circles >= 1):
             raise DesignError(f"RNMPC: max_circles must be a positive integer, got {max_circles!r}")
+        if not (soft_weight > 0 and math.isfinite(soft_weight)):
+            raise DesignError(f"RNMPC: soft_weight must be a finite number > 0, got {soft_weight!r}")
+        self.soft_fallback = bool(soft_fallback)
+        self.soft_weight = float(soft_weight)
+        self.soft_within_margin = bool(soft_within_margin)
+        #: the :class:`SoftReport` of the latest soft answer (None until one is used)
+        self.last_soft: SoftReport | None = None
         self.design = design
         self.reading = reading
         self.terminal_mode = terminal_constraint
@@ -455,6 +642,7 @@ class RNMPC:
         # solvers for a few slot counts: a QP with 40 idle rows costs ~40% more than one with 10
         self.buckets = tuple(sorted({min(b, max_circles) for b in _BUCKETS} | {max_circles}))
         self._trs: dict[int, _Transcription] = {}
+        self._soft_trs: dict[int, _SoftTranscription] = {}
         self._gfuns: dict[int, BufferedFunction] = {}
         self._bucket = -1
         self._fns: dict[tuple[str, int], BufferedFunction] = {}
@@ -491,10 +679,10 @@ class RNMPC:
                                  plan, inputs, tuple(events))
         tgt = np.asarray(obs.target, dtype=float).reshape(3)
         if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(tgt))):
-            # nothing to optimise from: hold the pitch, slowest surge (the pitch-up rule needs theta)
-            lim = self.design.limits
+            # nothing to optimise from: the safe command at the measured pitch (if it is finite,
+            # else hold the pitch at the slowest surge), held over the horizon
             N = self.design.mpc.horizon
-            inputs = np.tile([lim.surge_min, 0.0], (N, 1))
+            inputs = np.tile(safe_command(self.design, float(x0[2])), (N, 1))
             plan = np.tile(x0, (N + 1, 1))
             events.append(f"invalid_observation: state {x0.tolist()} / target {tgt.tolist()} "
                           "not finite; safe command")
@@ -564,6 +752,20 @@ class RNMPC:
             self._shift = 0
             return ControlOutput(inputs[0].copy(), "ok", time.perf_counter() - t0, plan,
                                  inputs, tuple(events))
+        if self.soft_fallback:
+            if forced is not None and ("all" in forced or "soft" in forced):
+                events.append("solve_failed:soft: forced failure (test hook)")
+            else:
+                soft = self._soft_fallback(tr, M, x0, p, lbg, terminal_on, circles, events)
+                if soft is not None:
+                    plan, inputs, rep = soft
+                    self._prev_inputs = inputs
+                    self._lam_x = self._lam_g = None
+                    self._shift = 0
+                    self.last_soft = rep
+                    events += ["fallback:soft", "soft: least-violation answer, " + rep.describe()]
+                    return ControlOutput(inputs[0].copy(), "soft", time.perf_counter() - t0, plan,
+                                         inputs, tuple(events))
         shifted = self._shifted_fallback(x0, circles)
         if shifted is not None:
             plan, inputs = shifted
@@ -606,18 +808,21 @@ class RNMPC:
     def _transcription(self, M: int) -> _Transcription:
         tr = self._trs.get(M)
         if tr is None:
-            d = self.design
-            scale = 1.0 / (max(np.linalg.eigvalsh(np.array(d.mpc.P)).max(),
-                               np.linalg.eigvalsh(np.array(d.mpc.Q)).max())
-                           * max(self._reach, 1.0) ** 2)
             key = self._key(M)
             tr = _TRANSCRIPTIONS.get(key)
             if tr is None:
-                tr = _Transcription(d, self.position_radii, self.pitch_radii, M, scale)
+                tr = _Transcription(self.design, self.position_radii, self.pitch_radii, M,
+                                    self._objective_scale())
                 _TRANSCRIPTIONS[key] = tr
             self._trs[M] = tr
             self._gfuns[M] = BufferedFunction.of(tr.gfun)
         return tr
+
+    def _objective_scale(self) -> float:
+        d = self.design
+        return 1.0 / (max(np.linalg.eigvalsh(np.array(d.mpc.P)).max(),
+                          np.linalg.eigvalsh(np.array(d.mpc.Q)).max())
+                      * max(self._reach, 1.0) ** 2)
 
     def _key(self, M: int) -> tuple:
         d = self.design
@@ -734,35 +939,121 @@ class RNMPC:
             return None
         return w, lx, lg
 
+    def _soft_transcription(self, M: int) -> _SoftTranscription:
+        st = self._soft_trs.get(M)
+        if st is None:
+            key = self._key(M) + ("soft", self.soft_weight)
+            st = _TRANSCRIPTIONS.get(key)
+            if st is None:
+                st = _SoftTranscription(self.design, self.position_radii, self.pitch_radii, M,
+                                        self._objective_scale(), self.soft_weight)
+                _TRANSCRIPTIONS[key] = st
+            self._soft_trs[M] = st
+        return st
+
+    def _soft_fallback(self, tr, M, x0, p, lbg_hard, terminal_on, circles, events):
+        """The least-violation answer (IPOPT, warm then cold guess), checked; (plan, inputs,
+        report) or None with an event per rejected try."""
+        st = self._soft_transcription(M)
+        key = self._key(M) + ("soft", self.soft_weight)
+        if ("soft", M) not in self._fns:
+            fn, _note = _build_solver(st, "ipopt", key, None)  # built once; IPOPT is not generated
+            self._fns[("soft", M)] = BufferedFunction.of(fn)
+        fn = self._fns[("soft", M)]
+        lbx, ubx = st.lbx.copy(), st.ubx.copy()
+        lbx[st.ix[0]] = x0
+        ubx[st.ix[0]] = x0
+        lbg, ubg = st.lbg.copy(), st.ubg.copy()
+        lbg[st.ig_obs] = lbg_hard[tr.ig_obs]  # used slots: 0, idle slots: -inf
+        if terminal_on:
+            lo, hi = _terminal_rows_bounds(self.design, self._eps_f)
+            ubg[st.ig_term_hi], lbg[st.ig_term_lo] = hi, lo
+        for how, guess in (("warm", self._warm_guess(tr, x0)), ("cold", self._stop_guess(tr, x0))):
+            w0 = st.guess(guess, p, lbg, ubg)
+            try:
+                (w, *_), _ret = fn(w0, p, lbx, ubx, lbg, ubg, None, None)
+            except RuntimeError as exc:
+                events.append(f"soft_failed:{how}: {exc}")
+                continue
+            rep = self._soft_check(st, w, p, lbx, ubx, lbg, ubg, x0, circles, terminal_on)
+            if rep.ok:
+                plan, inputs = w[st.ix], _clip_inputs(w[st.iu], self.design.limits)
+                return plan, inputs, rep
+            events.append(f"soft_rejected:{how}: {rep.reason}")
+        return None
+
+    def _soft_check(self, st, w, p, lbx, ubx, lbg, ubg, x0, circles, terminal_on) -> SoftReport:
+        """Re-check a soft answer: hard parts exactly (x_0, dynamics, input bounds), every soft row
+        covered by its slack, and the true violations of the hard constraints from the plan."""
+        tol = RNMPC_FEASIBILITY_TOL
+        nan = math.nan
+        if not np.all(np.isfinite(w)):
+            return SoftReport(*([nan] * 11), self.soft_weight, False, "non-finite answer")
+        (g,), _ = BufferedFunction.of(st.gfun)(w, p)
+        N = st.N
+        plan, inputs = w[st.ix], w[st.iu]
+        initial = float(np.max(np.abs(plan[0] - x0)))
+        dynamics = float(np.max(np.abs(g[:3 * N])))
+        out = np.maximum(lbx - w, w - ubx)
+        inp = float(max(0.0, np.max(out[st.iu])))
+        bounds = float(max(0.0, np.max(out)))  # slacks >= 0 and |theta| <= theta_bar too
+        rows = float(max(0.0, np.max(np.maximum(lbg - g, g - ubg)[3 * N:])))
+        s_obs, s_pit, s_term = st.slacks(w)
+        eps_f = self._eps_f if terminal_on else None
+        chk = check_plan(self.design, plan, inputs, x0, circles, self.position_radii,
+                         self.pitch_radii, target=p[0:3], epsilon_f=eps_f, tol=tol)
+        zeros = np.zeros(N + 1)
+        raw = check_plan(self.design, plan, inputs, x0, circles, zeros, zeros, tol=tol)
+        why = []
+        if initial > tol or dynamics > tol:
+            why.append(f"x_0/dynamics violated by {max(initial, dynamics):.3g}")
+        if inp > tol:
+            why.append(f"input bounds violated by {inp:.3g}")
+        if bounds > tol:
+            why.append(f"slack or pitch bounds violated by {bounds:.3g}")
+        if rows > tol:
+            why.append(f"a soft row is not covered by its slack (by {rows:.3g})")
+        if self.soft_within_margin and raw.obstacle > tol:
+            why.append(f"it eats past the tightening margin: R + r_o + d_min violated by "
+                       f"{raw.obstacle:.3g} m")
+        return SoftReport(
+            obstacle=chk.obstacle, pitch=chk.pitch, terminal=chk.terminal,
+            obstacle_untightened=raw.obstacle,
+            # IPOPT's interior answer sits ~1e-8 inside s >= 0: reported clipped at 0
+            slack_obstacle=max(0.0, float(np.max(s_obs))) if s_obs.size else 0.0,
+            slack_pitch=max(0.0, float(np.max(s_pit))) if s_pit.size else 0.0,
+            slack_terminal=max(0.0, float(np.max(s_term))),
+            slack_sum=float(np.sum(np.maximum(w[st.n_core:], 0.0))),
+            initial=initial, dynamics=dynamics, inputs=inp, weight=self.soft_weight,
+            ok=not why, reason="; ".join(why))
+
     def _shifted_fallback(self, x0, circles):
         """The previous plan's remaining inputs, re-rolled from x0, padded with the safe command;
         used only while it clears every circle by the untightened distance and the pitch bound."""
         if self._prev_inputs is None or self._shift + 1 >= self.design.mpc.horizon:
             return None
-        N = self.design.mpc.horizon
-        rest = self._prev_inputs[1:]
-        pad = np.tile(self._safe_input(x0), (N - rest.shape[0], 1))
-        inputs = _clip_inputs(np.vstack([rest, pad]), self.design.limits)
-        plan = self._roll(x0, inputs)
+        N, dt = self.design.mpc.horizon, self.design.mpc.dt
+        rest = _clip_inputs(self._prev_inputs[1:], self.design.limits)
+        plan = np.empty((N + 1, 3))
+        inputs = np.empty((N, 2))
+        plan[0] = x0
+        for i in range(N):  # the remaining inputs, then the safe command from the rolled state
+            inputs[i] = rest[i] if i < rest.shape[0] else safe_command(self.design, plan[i, 2])
+            plan[i + 1] = nominal_numpy(plan[i], inputs[i], dt)
         zeros = np.zeros(N + 1)
         chk = check_plan(self.design, plan, inputs, x0, circles, zeros, zeros)
         return (plan, inputs) if chk.ok else None
 
-    def _safe_input(self, x0) -> np.ndarray:
-        lim = self.design.limits
-        q = min(lim.pitch_rate_max,
-                max(-lim.pitch_rate_max, (lim.pitch_max - x0[2]) / self.design.mpc.dt))
-        return np.array([lim.surge_min, q])
-
     def _safe_plan(self, x0):
-        """Slowest surge, pitch up at q_bar until theta_bar: the last-resort command, rolled out."""
+        """:func:`.safe.safe_command` (pitch up at q_bar until theta_bar, the slowest surge that
+        climbs against the worst heave) at each step, rolled out on the nominal model."""
         N = self.design.mpc.horizon
         dt = self.design.mpc.dt
         plan = np.empty((N + 1, 3))
         inputs = np.empty((N, 2))
         plan[0] = x0
         for i in range(N):
-            inputs[i] = self._safe_input(plan[i])
+            inputs[i] = safe_command(self.design, float(plan[i, 2]))
             plan[i + 1] = nominal_numpy(plan[i], inputs[i], dt)
         return plan, inputs
 

@@ -47,6 +47,7 @@ import numpy as np
 import sympy as sp
 
 from ..control.base import Circle, ControlOutput, Controller, Observation
+from ..control.safe import safe_command  # the one rule, shared with the RNMPC's fallback
 from ..errors import SimulationError
 from .disturbance import Disturbance, make_disturbance
 from .sonar import MultibeamSonar, ObstacleMemory, SonarOptions
@@ -190,13 +191,6 @@ def load_trajectory(directory: str | Path, stem: str = "trajectory") -> Trajecto
         events=tuple(Event(e["t"], e["kind"], e["detail"]) for e in meta["events"]),
         end_reason=meta["end_reason"], waypoints=tuple(tuple(p) for p in meta["waypoints"]),
         dt=meta["dt"], info=meta["info"])
-
-
-def safe_command(design: Design, theta: float) -> np.ndarray:
-    """Pitch up at q_bar (until theta_bar) at the slowest surge: the last-resort fallback."""
-    lim = design.limits
-    q = lim.pitch_rate_max if theta < lim.pitch_max - lim.pitch_rate_max * design.mpc.dt else 0.0
-    return np.array([lim.surge_min, q])
 
 
 @lru_cache(maxsize=None)

@@ -15,6 +15,7 @@ import pytest
 from rnmpc_verify.control.base import Circle, ControlOutput, Observation
 from rnmpc_verify.control.codegen import compile_function
 from rnmpc_verify.control.rnmpc import RNMPC, check_plan
+from rnmpc_verify.control.safe import safe_command
 from rnmpc_verify.design import load_preset
 from rnmpc_verify.errors import DesignError
 from rnmpc_verify.model import continuous_numpy, nominal_numpy
@@ -149,7 +150,9 @@ def test_forced_failure_is_an_event_with_fallbacks_and_the_run_continues(design)
         statuses.append(out.status)
     assert statuses[-1] == "safe_stop" and "fallback:safe_stop" in out.events
     lim = design.limits
-    assert out.u[0] == lim.surge_min and 0 < out.u[1] <= lim.pitch_rate_max  # slow, pitch up
+    # the safe command: pitch up, the slowest surge that climbs against the worst heave
+    np.testing.assert_array_equal(out.u, safe_command(design, float(x[2])))
+    assert 0 < out.u[1] <= lim.pitch_rate_max
     # no more forcing: the controller solves again
     x = nominal_numpy(x, out.u, design.mpc.dt)
     assert c(Observation(10.0, x, 0, TARGET, (HILL,))).status == "ok"
@@ -174,6 +177,66 @@ def test_safe_stop_when_nothing_is_feasible(design):
     out = c(obs)
     assert out.status == "safe_stop"
     assert any(e.startswith("solve_rejected:") or e.startswith("solve_failed:") for e in out.events)
+    np.testing.assert_array_equal(out.u, safe_command(design, 0.0))
+    for i in range(design.mpc.horizon):  # the rolled-out safe plan applies the rule at every step
+        np.testing.assert_array_equal(out.plan_inputs[i], safe_command(design, float(out.plan[i, 2])))
+
+
+def _input_bound_violation(design, inputs) -> float:
+    lim = design.limits
+    u = np.asarray(inputs, float).reshape(-1, 2)
+    return float(max(np.max(lim.surge_min - u[:, 0]), np.max(u[:, 0] - lim.surge_max),
+                     np.max(np.abs(u[:, 1]) - lim.pitch_rate_max)))
+
+
+def test_soft_fallback_on_an_infeasible_problem_is_labelled_and_keeps_the_input_bounds(design, radii):
+    c = _ctrl(design, soft_fallback=True)
+    obs = Observation(0.0, np.array([300.0, 1300.0, 0.0]), 0, TARGET, (Circle(300.0, 1330.0, 20.0),))
+    out = c(obs)
+    assert out.status == "soft"  # never an "ok"
+    assert "fallback:soft" in out.events
+    label = [e for e in out.events if e.startswith("soft: least-violation answer")]
+    assert len(label) == 1 and "violates obstacle" in label[0] and "slacks max obstacle" in label[0]
+    rep = c.last_soft
+    assert rep is not None and rep.ok
+    # input bounds exactly, on the applied input and the whole plan
+    assert _input_bound_violation(design, out.u) <= 0.0
+    assert _input_bound_violation(design, out.plan_inputs) <= 0.0
+    # the reported violation is the plan's own (independent re-check), and it is covered by a slack
+    indep = _independent_violation(design, radii, obs, out)
+    assert rep.obstacle > 0.1 and rep.obstacle == pytest.approx(indep, abs=1e-5)
+    assert rep.slack_obstacle >= rep.obstacle - 1e-6
+    assert f"{rep.obstacle:.3g} m" in label[0]
+    # hard parts: x_0 and the dynamics hold
+    assert rep.initial <= 1e-9 and rep.dynamics <= 1e-6
+    # least violation: no worse than the safe command's rolled-out plan
+    safe = _ctrl(design)(obs)
+    assert safe.status == "safe_stop"
+    assert rep.obstacle < _independent_violation(design, radii, obs, safe)
+
+
+def test_soft_fallback_is_the_hard_answer_when_one_exists(design, radii):
+    """Exact penalty: with the hard problem feasible the soft answer has no slack and the plan
+    of the hard solve."""
+    obs = Observation(0.0, np.array([200.0, 1300.0, 0.0]), 0, TARGET, (HILL,))
+    hard = _ctrl(design)(obs)
+    c = _ctrl(design, soft_fallback=True)
+    c.force_failures(1, stage=("sqp_qrqp", "cold", "ipopt_warm", "ipopt_cold"))
+    out = c(obs)
+    assert out.status == "soft" and "fallback:soft" in out.events
+    assert c.last_soft.slack_sum <= 1e-5 and c.last_soft.obstacle <= 1e-6
+    assert _independent_violation(design, radii, obs, out) <= 1e-6
+    np.testing.assert_allclose(out.plan, hard.plan, atol=1e-2)
+
+
+def test_a_failing_soft_fallback_goes_on_down_the_chain(design):
+    c = _ctrl(design, soft_fallback=True)
+    obs = Observation(0.0, np.array([300.0, 1300.0, 0.0]), 0, TARGET, (Circle(300.0, 1330.0, 20.0),))
+    c.force_failures(1, stage="all")
+    out = c(obs)
+    assert out.status == "safe_stop" and "solve_failed:soft: forced failure (test hook)" in out.events
+    with pytest.raises(DesignError, match="soft_weight"):
+        RNMPC(design, soft_weight=float("nan"))
 
 
 def test_warm_start_is_the_shifted_plan(design):
