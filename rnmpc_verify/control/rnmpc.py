@@ -957,7 +957,7 @@ class RNMPC:
         st = self._soft_transcription(M)
         key = self._key(M) + ("soft", self.soft_weight)
         if ("soft", M) not in self._fns:
-            fn, _note = _build_solver(st, "ipopt", key, None)  # built once; IPOPT is not generated
+            fn, _ = _build_solver(st, "ipopt", key, None)  # built once; IPOPT is not generated
             self._fns[("soft", M)] = BufferedFunction.of(fn)
         fn = self._fns[("soft", M)]
         lbx, ubx = st.lbx.copy(), st.ubx.copy()
