@@ -37,6 +37,10 @@ _LAZY = {
     "ForallProblem": "rnmpc_verify.certify",
     "Decision": "rnmpc_verify.certify",
     "decide": "rnmpc_verify.certify",
+    "run_checklist": "rnmpc_verify.certify.checklist",
+    "Checklist": "rnmpc_verify.certify.checklist",
+    "tightening_radii": "rnmpc_verify.theory.lemma1",
+    "terminal_parameters": "rnmpc_verify.theory.eq23",
 }
 
 
