@@ -33,7 +33,7 @@ from typing import Any, Sequence
 
 import numpy as np
 import sympy as sp
-from flint import arb
+from flint import arb, fmpq
 
 from ..errors import CertificateError
 from ._expr import arb_const, frac_str, parse_frac, problem_to_json
@@ -204,14 +204,54 @@ def _acc(out: dict, p: dict, sign: int = 1) -> None:
         out[m] = out.get(m, Fraction(0)) + sign * c
 
 
+def _pd_by_balls(A: list[list[fmpq]]) -> bool:
+    """True when LDL^T in arb balls (256 bits) of the exact matrix has every pivot certainly > 0.
+
+    The balls enclose the exact pivots, so this proves positive definiteness; False proves nothing
+    (the caller then runs the exact LDL^T). Cheap where exact rationals grow huge.
+    """
+    from flint import ctx
+
+    old = ctx.prec
+    ctx.prec = 256
+    try:
+        n = len(A)
+        B = [[arb(x) for x in row] for row in A]
+        for k in range(n):
+            d = B[k][k]
+            if not d > 0:
+                return False
+            row_k = B[k]
+            for i in range(k + 1, n):
+                r = B[i][k] / d
+                row_i = B[i]
+                for j in range(k, n):
+                    row_i[j] -= r * row_k[j]
+        return True
+    finally:
+        ctx.prec = old
+
+
 def exact_psd(G: Sequence[Sequence[Fraction]]) -> bool:
-    """Exact positive semidefiniteness of a symmetric rational matrix (LDL^T with fractions)."""
+    """Exact positive semidefiniteness of a symmetric rational matrix.
+
+    A numerically clearly indefinite matrix is rejected at once (rejecting proves nothing either
+    way, it only declines to certify); a definite one is proved by ball LDL^T; anything else by
+    LDL^T in exact flint rationals.
+    """
     n = len(G)
-    A = [list(map(Fraction, row)) for row in G]
+    A = [[fmpq(int(Fraction(x).numerator), int(Fraction(x).denominator)) for x in row] for row in G]
     for i in range(n):
-        for j in range(n):
+        for j in range(i + 1, n):
             if A[i][j] != A[j][i]:
                 return False
+    if n:
+        M = np.array([[float(Fraction(x)) for x in row] for row in G])
+        scale = 1.0 + float(np.max(np.abs(M)))
+        if float(np.linalg.eigvalsh(M).min()) < -1e-7 * scale:
+            return False
+        if _pd_by_balls(A):
+            return True
     for k in range(n):
         d = A[k][k]
         if d < 0:
@@ -220,11 +260,14 @@ def exact_psd(G: Sequence[Sequence[Fraction]]) -> bool:
             if any(A[k][j] != 0 for j in range(k + 1, n)):
                 return False
             continue
+        row_k = A[k]
         for i in range(k + 1, n):
-            if A[i][k]:
-                r = A[i][k] / d
+            a_ik = A[i][k]
+            if a_ik != 0:
+                r = a_ik / d
+                row_i = A[i]
                 for j in range(k, n):
-                    A[i][j] -= r * A[k][j]
+                    row_i[j] -= r * row_k[j]
     return True
 
 
@@ -322,15 +365,17 @@ def _exact_certificate(form: PolyForm, sol: dict[str, Any]) -> dict[str, Any] | 
     remainder = dict(sol["target"])
     mults = []
     for basis, G, h in sol["blocks"][1:]:
-        shift = Fraction(0)
-        for _ in range(6):
+        # shift by (a bit more than) the numerical negative part so one exact check suffices
+        Gs = (G + G.T) / 2
+        lam = float(np.linalg.eigvalsh(Gs).min()) if len(Gs) else 0.0
+        # (no shift first: a tight certificate has no slack for sigma_0 to absorb one)
+        step = Fraction(max(0.0, -lam) + 1e-9 * (1.0 + float(np.max(np.abs(Gs), initial=0.0)))).limit_denominator(10 ** 12)
+        for shift in (Fraction(0), step, 100 * step, 10 ** 4 * step):
             Gr = _round_mat(G)
-            if shift:
-                for i in range(len(Gr)):
-                    Gr[i][i] += shift
+            for i in range(len(Gr)):
+                Gr[i][i] += shift
             if exact_psd(Gr):
                 break
-            shift = Fraction(1, 10 ** 9) if not shift else shift * 100
         else:
             return None
         _acc(remainder, _mul(_gram_poly(basis, Gr), h), -1)
