@@ -74,14 +74,14 @@ and slack; :attr:`RNMPC.last_soft` holds the :class:`SoftReport`), ``"shifted_pl
 ``"safe_stop"``, ``"infeasible"``. ``solve_time_s`` is the wall time of the whole call.
 
 The soft fallback is off by default because it was measured not to help (preset world, RNMPC
-closed loop, 6 heave_dynamics seeds + constant, bang_bang, sinusoid worst-case heave; with the
-climbing safe command either way): without it 8 of 9 runs complete and 1 collides (constant);
-with it 6 complete, 1 collides (seed 4) and 2 never finish (bang_bang, sinusoid: t_max). The
-least-violation plan under the nominal model, which has no heave, is to stop (u = 0 moves
+closed loop, heave_dynamics seeds 0-5 + constant, bang_bang, sinusoid worst-case heave; with the
+climbing safe command either way): without it all 9 runs complete, none collides (3 dip below
+d_min); with it 6 complete, 1 collides (seed 4) and 2 never finish (bang_bang, sinusoid: t_max).
+The least-violation plan under the nominal model, which has no heave, is to stop (u = 0 moves
 nothing, so it eats no more margin) with the pitch left free (it drifts to -theta_bar); the real
 vehicle then hovers in front of the obstacle or sinks at w cos(theta). Accepting soft answers
-only while they keep the untightened distance (``soft_within_margin=True``) was worse (2
-collisions, 2 never finish).
+only while they keep the untightened distance (``soft_within_margin=True``) was worse still (5
+complete, 2 collide, 2 never finish).
 """
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ and the requirement is u >= (w_bar cos(theta) + c) / sin(theta) once theta > 0, 
 cot(theta) with the margin c. That requirement decreases in theta on (0, 90 deg), and theta moves
 linearly during the hold, so the two ends of the hold bound it; the code takes the larger.
 Where no surge within [u_min, u_bar] climbs (theta <= 0, or too small a pitch: for the preset
-below about 7 deg), the surge is u_min: forward motion cannot buy a climb there, and the
+below about 10 deg), the surge is u_min: forward motion cannot buy a climb there, and the
 slowest surge makes the least progress toward whatever is ahead (for theta <= 0 it also sinks
 least). The coefficients a, b are taken from ``model.continuous()`` with sympy (an error, not a
 guess, if z_dot is not affine in u and w).
@@ -30,7 +30,14 @@ Deviation from the issue's wording ("a safe pitch-up-and-slow command"): "slow" 
 (0 m/s in the preset) is not safe under Assumption 1: a vehicle at rest sinks at w cos(theta)
 whatever its pitch, and the closed-loop runs that collided did exactly that, sinking into the
 seabed while holding the stop for 5 s and more. Here "slow" is the slowest surge that still
-climbs, plus the margin c = ``CLIMB_MARGIN_FRACTION`` * w_bar (0.5 m/s for the preset).
+climbs, plus the margin c = ``CLIMB_MARGIN_FRACTION`` * w_bar (1.5 m/s for the preset).
+
+The margin was measured (preset world, RNMPC closed loop, seeds 0-5 of heave_dynamics plus
+constant, bang_bang and sinusoid heave: 9 runs; c as a fraction of w_bar): 0.05, 0.25, 0.5 and
+1.5 each leave one collision (constant heave); 0.75 and 1.0 complete all 9, with 3 and 4 runs
+dipping below d_min. On 10 held-out seeds (6-15) all of 0.25, 0.75 and 1.0 complete; 0.25 dips
+below d_min in 2 runs, 0.75 and 1.0 in 1. A larger c climbs faster but with more surge, so it
+also closes faster on whatever is ahead: the trade-off is not monotone.
 """
 
 from __future__ import annotations
@@ -48,8 +55,9 @@ from ..errors import DerivationError
 __all__ = ["CLIMB_MARGIN_FRACTION", "SafeCommand", "climb_surge", "depth_rate", "safe_command",
            "safe_command_info"]
 
-#: guaranteed climb rate of the safe command as a fraction of w_bar (0.25: 0.5 m/s for the preset)
-CLIMB_MARGIN_FRACTION = 0.25
+#: guaranteed climb rate of the safe command as a fraction of w_bar (1.5 m/s for the preset); chosen
+#: by a sweep over 0.05-1.5 on the preset's closed loop (see the module docstring)
+CLIMB_MARGIN_FRACTION = 0.75
 
 
 @lru_cache(maxsize=None)

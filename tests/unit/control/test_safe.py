@@ -28,7 +28,7 @@ def test_depth_rate_is_the_models():
                 assert depth_rate(th, u, w) == pytest.approx(_zdot(th, [u, 0.0], w), abs=1e-12)
 
 
-@pytest.mark.parametrize("deg", [7.5, 10.0, 15.0, 20.0, 30.0, 40.0, 45.0])
+@pytest.mark.parametrize("deg", [12.5, 15.0, 20.0, 30.0, 40.0, 45.0])
 def test_climbs_under_the_worst_heave_through_the_whole_hold(deg):
     theta = math.radians(deg)
     cmd = safe_command_info(DESIGN, theta)
