@@ -178,3 +178,19 @@ def test_problem_parsing_rejects_code():
     doc["problem"]["objective"] = "__import__('os').system('true')"
     with pytest.raises(CertificateError):
         recheck_document(doc)
+
+
+def test_decide_reports_progress_by_stage():
+    seen = []
+    d = decide(CASES["curve_zero"].problem, budget_s=0.5, progress=lambda stage, frac: seen.append((stage, frac)))
+    stages = [s for s, _ in seen]
+    assert stages[0] == "falsification" and "interval branch and bound" in stages and stages[-1] == "done"
+    assert all(0 <= f <= 1 for _, f in seen)
+    assert d.evidence["undecided_fraction"] == d.undecided_fraction
+
+
+def test_decide_rejects_a_non_positive_budget():
+    with pytest.raises(ValueError):
+        decide(CASES["disc_false"].problem, budget_s=0.0)
+    with pytest.raises(ValueError):
+        decide(CASES["disc_false"].problem, budget_s=float("nan"))
