@@ -1,0 +1,39 @@
+"""HTML rendering of a :class:`~rnmpc_verify.report.build.Report`: one self-contained file.
+
+Layout only (``templates/report.html.j2``, inline CSS, no scripts, nothing loaded from the
+network). Figures are embedded as base64 PNG when their bytes are given, else referenced by
+their relative path; LaTeX is shown as code.
+"""
+
+from __future__ import annotations
+
+import base64
+from functools import lru_cache
+from typing import Mapping
+
+import jinja2
+
+from .build import Report, _anchor
+
+__all__ = ["render_html"]
+
+
+@lru_cache(maxsize=1)
+def _env() -> jinja2.Environment:
+    env = jinja2.Environment(loader=jinja2.PackageLoader("rnmpc_verify.report", "templates"),
+                             autoescape=True, undefined=jinja2.StrictUndefined)
+    env.filters["anchor"] = _anchor
+    return env
+
+
+def render_html(report: Report, figures: Mapping[str, bytes] | None = None) -> str:
+    """The report as HTML; ``figures`` maps a figure's path to its PNG bytes, to embed it."""
+    figures = figures or {}
+
+    def figure_src(path: str) -> str:
+        data = figures.get(path)
+        if data is None:
+            return path
+        return "data:image/png;base64," + base64.b64encode(data).decode("ascii")
+
+    return _env().get_template("report.html.j2").render(r=report, figure_src=figure_src)
