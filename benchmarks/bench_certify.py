@@ -12,6 +12,7 @@ Usage: python benchmarks/bench_certify.py [--budget SECONDS] [--boxes N]
 from __future__ import annotations
 
 import argparse
+import json
 import random
 import time
 from collections import Counter
@@ -29,15 +30,26 @@ def bench_conditions(budget: float) -> float:
     t0 = time.perf_counter()
     counts: Counter[tuple[str, str]] = Counter()
     slow = []
+    docs = []
     for reading in ("literal", "structural"):
         for cid, problem in forall_problems(design, reading):
             d = decide(problem, budget_s=budget)
             counts[(reading, d.status)] += 1
             slow.append((d.elapsed_s, problem.name, d.status, d.undecided_fraction))
+            docs.append(d.evidence)
     total = time.perf_counter() - t0
+    from rnmpc_verify.certify.evidence import recheck_tree
+
+    t1 = time.perf_counter()
+    results = recheck_tree(json.loads(json.dumps(docs)))
+    t_re = time.perf_counter() - t1
+    size = len(json.dumps(docs))
     print(f"[conditions] budget {budget:g} s per condition; total {total:.2f} s (target 20 s)")
     for (reading, status), n in sorted(counts.items()):
         print(f"  {reading:<10} {status:<12} {n}")
+    print(f"  re-check of the {sum(r.status == 'verified' for r in results)} certificates and "
+          f"counterexamples from JSON ({size / 1e3:.0f} kB): {t_re:.2f} s, "
+          f"{sum(not r.ok for r in results)} failed")
     print("  slowest:")
     for el, name, status, und in sorted(slow, reverse=True)[:6]:
         print(f"    {el:6.2f} s  {status:<12} undecided {und:.2e}  {name}")
@@ -76,12 +88,21 @@ def bench_throughput(n_boxes: int) -> None:
     t = time.perf_counter()
     ri = [f_iv(*x)[0] for x in iv_in]
     t_iv = time.perf_counter() - t
+    from rnmpc_verify.certify._expr import EP
+
+    f_ep = compile_interval([obj], vs, "endpoint")
+    ep_in = [[EP(a.lower(), a.upper()) for a in x] for x in arb_in]
+    t = time.perf_counter()
+    for x in ep_in:
+        f_ep(*x)
+    t_ep = time.perf_counter() - t
     # the two enclosures must overlap (both contain the true range)
     agree = sum(1 for a, i in zip(ra, ri) if float(a.lower()) <= float(i.b) and float(i.a) <= float(a.upper()))
     print(f"[throughput] {problem.name}: {len(boxes)} random boxes, {sp.count_ops(obj)} operations")
     print(f"  arb (python-flint) : {len(boxes) / t_arb:10.0f} boxes/s")
     print(f"  mpmath.iv          : {len(boxes) / t_iv:10.0f} boxes/s")
     print(f"  ratio arb / mpmath : {t_iv / t_arb:10.1f} x   (enclosures overlap on {agree}/{len(boxes)})")
+    print(f"  endpoint fallback  : {len(boxes) / t_ep:10.0f} boxes/s (arb endpoints, used on unsettled cells)")
 
 
 def main() -> None:
