@@ -26,7 +26,8 @@ workspace, or at ``t_max``.
 
 Failures. A controller that raises, returns a non-finite input or a wrongly shaped one is a
 recorded event, never a crash: the input becomes the shifted previous plan, or, when none is
-left, the safe command (slowest surge, pitch up at q_bar until theta_bar).
+left, the safe command of ``control/safe.py`` (pitch up at q_bar until theta_bar with the
+slowest surge that climbs against the worst heave).
 
 Array format (:meth:`Trajectory.save`): ``STEM.npz`` holds the arrays named in
 :data:`ARRAY_DOC` (SI units, radians); ``STEM.json`` holds the scalars, the events, the
