@@ -19,6 +19,7 @@ from __future__ import annotations
 import time
 from typing import Any, Callable
 
+from ..errors import CertificateError
 from .problem import CERTIFIED, REFUTED, UNDECIDED, Decision, ForallProblem
 
 __all__ = ["ForallProblem", "Decision", "decide", "CERTIFIED", "REFUTED", "UNDECIDED"]
@@ -56,7 +57,11 @@ def decide(problem: ForallProblem, budget_s: float = 5.0, progress: Progress | N
     notes.extend(fz.notes[1:])
     use_sos = sos_applicable(problem)
     tick("interval branch and bound")
-    iv = interval_decide(problem, budget_s=max(0.05, left() * (0.6 if use_sos else 1.0)))
+    try:
+        iv = interval_decide(problem, budget_s=max(0.05, left() * (0.6 if use_sos else 1.0)))
+    except CertificateError as exc:  # a function with no interval extension (e.g. sign)
+        iv = Decision(status=UNDECIDED, method="interval_bnb", evidence={"kind": "sampled",
+                      "method": "interval_bnb", "reason": str(exc)}, notes=(f"interval: {exc}",))
     max_found = fz.max_found if iv.max_found is None else iv.max_found
     if iv.status in (CERTIFIED, REFUTED):
         return _finish(iv, t0, notes, max_found=max_found)

@@ -508,7 +508,10 @@ def point_sign(e: sp.Expr, variables: Sequence[sp.Symbol], point: Sequence[Fract
     if val.is_Rational:
         r = sp.Rational(val)
         return (1 if r > 0 else -1 if r < 0 else 0), str(r)
-    fn = compile_interval([e], tuple(variables), "arb")
+    try:
+        fn = compile_interval([e], tuple(variables), "arb")
+    except CertificateError as exc:  # no rigorous evaluation: the sign stays unknown
+        return None, str(exc)
     old = ctx.prec
     try:
         for prec in (64, 256, 1024):
