@@ -78,6 +78,17 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--seeds", type=int, default=1, metavar="N",
                       help="repeat with N disturbance seeds, [disturbance].seed + 0..N-1 (default 1)")
     cmp_.set_defaults(handler=_cmd_compare)
+
+    rep = sub.add_parser("report", help="write the verification report (HTML, Markdown, JSON, "
+                                        "evidence, figures) into DIR, all or nothing")
+    _design_arg(rep)
+    rep.add_argument("-o", "--output", required=True, metavar="DIR")
+    rep.add_argument("--no-sim", action="store_true", help="skip the closed-loop comparison")
+    rep.add_argument("--budget", type=float, default=None, metavar="SECONDS",
+                     help="time budget per for-all condition")
+    rep.add_argument("--seeds", type=int, default=1, metavar="N",
+                     help="compare with N disturbance seeds, [disturbance].seed + 0..N-1 (default 1)")
+    rep.set_defaults(handler=_cmd_report)
     return parser
 
 
@@ -223,6 +234,45 @@ def _cmd_compare(args: argparse.Namespace, out: TextIO) -> int:
     out.write(f"disturbance {dist['kind']} seed {dist['seed']}\n" + table + claims + summary)
     out.write(f"wrote {outdir / 'comparison.json'}, {outdir / 'comparison.md'}, {png} and the "
               f"trajectories under {outdir}\n")
+    return EXIT_OK
+
+
+def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
+    """Exit 0 once the report is written, whatever its verdicts (they are its content); 2 for a bad
+    file or option, 3 for an internal failure. Any failure leaves a previous DIR untouched."""
+    from rich.console import Console
+
+    from .design import load_design
+    from .report.writer import write_report
+
+    if args.budget is not None and not (args.budget > 0):
+        raise RnmpcError(f"--budget must be > 0 seconds; got {args.budget}")
+    if not (args.seeds >= 1):
+        raise RnmpcError(f"--seeds must be >= 1; got {args.seeds}")
+    design = load_design(args.file)
+    console = Console(file=sys.stderr, highlight=False)
+    labels = {"checklist": "checking the conditions", "comparison": "running RNMPC vs DVA",
+              "writing": "writing the report"}
+    status: list[Any] = []
+
+    def on_stage(stage: str, seconds: float | None) -> None:
+        if status:
+            status.pop().stop()
+        if seconds is None:
+            if console.is_terminal:
+                status.append(console.status(labels.get(stage, stage) + " ..."))
+                status[-1].start()
+        elif stage != "writing":
+            console.print(f"{labels.get(stage, stage)}: done in {seconds:.1f} s")
+
+    try:
+        written = write_report(design, args.output, sim=not args.no_sim, budget_s=args.budget,
+                               seeds=args.seeds, on_stage=on_stage)
+    finally:
+        if status:
+            status.pop().stop()
+    out.write(written.report.summary.headline + "\n")
+    out.write("wrote " + ", ".join(str(p) for p in written.files) + "\n")
     return EXIT_OK
 
 

@@ -1,0 +1,269 @@
+"""The verification report: document model, Markdown, HTML, JSON, and ``rnmpc-verify report``.
+
+One real :func:`gather` (checklist with a small budget, plus the RNMPC-vs-DVA comparison) is
+shared by every test; the CLI tests reuse it through a patched ``gather`` so that the writer,
+the renderers and the all-or-nothing replacement run for real without re-running the solvers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import re
+from fractions import Fraction
+from pathlib import Path
+
+import pytest
+
+from rnmpc_verify import load_preset
+from rnmpc_verify.cli import main
+from rnmpc_verify.report import build
+from rnmpc_verify.report.html import render_html
+from rnmpc_verify.report.markdown import render_markdown
+from rnmpc_verify.settings import FAILS, HOLDS, INCONCLUSIVE
+
+VERDICTS = (HOLDS, FAILS, INCONCLUSIVE)
+
+
+@pytest.fixture(scope="module")
+def results() -> build.Results:
+    return build.gather(load_preset(), sim=True, budget_s=0.2, seeds=1)
+
+
+@pytest.fixture(scope="module")
+def doc(results: build.Results) -> dict:
+    return build.report_json(results, figures=[{"path": "figures/comparison.png", "caption": "cap"}],
+                             generated="2026-01-01T00:00:00+00:00")
+
+
+@pytest.fixture(scope="module")
+def report(doc: dict) -> build.Report:
+    return build.build_document(doc)
+
+
+# --------------------------------------------------------------------------- document model
+
+def test_document_has_every_condition_with_both_readings(report: build.Report, results: build.Results) -> None:
+    conds = results.checklist["conditions"]
+    assert [c.id for c in report.conditions] == [c["id"] for c in conds]
+    assert len(conds) == 13
+    for entry, c in zip(report.conditions, conds):
+        assert [e.reading for e in entry.readings] == ["literal", "structural"]
+        for e in entry.readings:
+            assert e.verdict == c["readings"][e.reading]["verdict"]
+            assert e.verdict in VERDICTS
+        assert entry.readings_differ == (len({e.verdict for e in entry.readings}) > 1)
+    for reading, h, f, u in report.summary.counts:
+        assert h + f + u == 13
+        assert h == sum(c["readings"][reading]["verdict"] == HOLDS for c in conds)
+
+
+def test_document_counterexamples_show_point_and_both_sides(report: build.Report) -> None:
+    by = {c.id: c for c in report.conditions}
+    lit = by["assumption3.terminal_decrease"].readings[0]
+    assert lit.verdict == FAILS and lit.counterexamples
+    for x in lit.counterexamples:
+        assert {k for k, _ in x.point} == {"e_x", "e_z", "e_theta"}
+        assert "<= 0" in x.inequality
+        assert float(x.lhs) > float(Fraction(x.rhs))      # the violated inequality: lhs > rhs
+
+
+def test_document_fixes_margins_and_derivations(report: build.Report, results: build.Results) -> None:
+    by = {c.id: c for c in report.conditions}
+    lit = by["remark3.tightened_sets"].readings[0]
+    assert lit.verdict == FAILS
+    raw = {f["parameter"]: f for f in results.checklist["conditions"][2]["readings"]["literal"]["fix"]}
+    shown = {f.parameter: f for f in lit.fixes}
+    assert shown, "a failing closed-form condition has a value that makes it hold"
+    for p, f in shown.items():
+        assert float(f.value) == pytest.approx(raw[p]["value"], rel=1e-5)
+    assert all(params for _, params in lit.no_fix)
+    assert float(lit.margin) == pytest.approx(results.checklist["conditions"][2]["readings"]["literal"]["margin"],
+                                              rel=1e-3)
+    assert any("\\" in tex for _, tex in lit.derivation)      # LaTeX, from the checklist
+    # the values compared, side by side: one cell per reading
+    assert all(len(cells) == 2 for _, cells in by["remark3.tightened_sets"].values)
+
+
+def test_document_comparison(report: build.Report, results: build.Results) -> None:
+    cmp = report.comparison
+    assert cmp is not None and cmp.controllers == ("rnmpc", "dva")
+    first = results.comparisons[0]
+    assert [c.claim for c in cmp.claims] == [c.claim for c in first.claims]
+    assert [c.verdict for c in cmp.claims] == [c.verdict for c in first.claims]
+    rows = dict(cmp.rows)
+    assert rows["min clearance [m]"] == tuple(f"{m.min_clearance:.2f}" for m in first.metrics)
+    assert report.figures == (build.Figure("figures/comparison.png", "cap"),)
+
+
+def test_json_round_trips(doc: dict, report: build.Report) -> None:
+    text = json.dumps(doc, allow_nan=False)            # strict JSON: no NaN / inf
+    back = json.loads(text)
+    assert back == doc
+    assert build.build_document(back) == report         # the document model rebuilds from report.json
+    assert back["report"]["version"] and back["report"]["design"] == "tase2024"
+    assert set(back["report"]["timings_s"]) == {"checklist", "comparison", "total"}
+    assert back["checklist"]["conditions"][0]["id"] == "property1.lipschitz"
+
+
+def test_build_document_rejects_other_json() -> None:
+    from rnmpc_verify.errors import RnmpcError
+
+    with pytest.raises(RnmpcError, match="not a report document"):
+        build.build_document({"design": {}, "conditions": []})
+
+
+# --------------------------------------------------------------------------- renderers
+
+def _sections(text: str, ids: list[str], marker: str) -> dict[str, str]:
+    """The text of each condition's section, from its heading to the next."""
+    starts = [(text.index(marker.format(cid)), cid) for cid in ids]
+    starts.sort()
+    out = {}
+    for (pos, cid), nxt in zip(starts, [p for p, _ in starts[1:]] + [len(text)]):
+        out[cid] = text[pos:nxt]
+    return out
+
+
+def test_markdown_has_every_condition_and_its_verdicts(report: build.Report) -> None:
+    md = render_markdown(report)
+    ids = [c.id for c in report.conditions]
+    secs = _sections(md, ids, '</a>`{}`')
+    for c in report.conditions:
+        row = re.search(r"\| \[`" + re.escape(c.id) + r"`\].*", md)
+        assert row, c.id
+        assert re.findall(r"\*\*(holds|fails|inconclusive)\*\*", row.group(0)) == [e.verdict for e in c.readings]
+        verdict_line = re.search(r"\| verdict \|(.*)", secs[c.id])
+        assert verdict_line, c.id
+        assert re.findall(r"\*\*(\w+)\*\*", verdict_line.group(1)) == [e.verdict for e in c.readings]
+    assert "## Closed loop: RNMPC vs DVA" in md and "](figures/comparison.png)" in md
+
+
+def test_html_has_every_condition_and_its_verdicts_and_no_network(report: build.Report) -> None:
+    html = render_html(report, {"figures/comparison.png": b"\x89PNG fake"})
+    ids = [c.id for c in report.conditions]
+    for c in report.conditions:
+        sec = html[html.index(f'<section class="cond" id="{c.anchor}">'):]
+        sec = sec[:sec.index("</section>")]
+        assert f"<code>{c.id}</code>" in sec
+        got = re.findall(r'<h4>(\w+) <span class="v v-(\w+)">', sec)
+        assert got == [(e.reading, e.verdict) for e in c.readings]
+    assert len(ids) == 13
+    assert 'src="data:image/png;base64,' in html
+    # nothing is loaded from the network: no external src/href/import/url()
+    assert not re.search(r'(src|href)\s*=\s*"(https?:)?//', html)
+    assert "@import" not in html and not re.search(r"url\(\s*['\"]?(https?:)?//", html)
+    assert "<script" not in html
+
+
+def test_html_escapes_text(report: build.Report) -> None:
+    html = render_html(report)
+    # inequalities contain "<=": they must arrive escaped, not as tags
+    assert "&lt;=" in html
+    assert 'src="figures/comparison.png"' in html      # no bytes given: referenced relatively
+
+
+# --------------------------------------------------------------------------- CLI
+
+@pytest.fixture()
+def cached_gather(monkeypatch: pytest.MonkeyPatch, results: build.Results) -> list[dict]:
+    """``gather`` returns the module's results (no solver re-run); records how it was called."""
+    calls: list[dict] = []
+
+    def fake(design, *, sim=True, budget_s=None, seeds=1, on_stage=build._noop):  # noqa: ANN001, ANN202
+        calls.append({"sim": sim, "budget_s": budget_s, "seeds": seeds})
+        on_stage("checklist", None)
+        on_stage("checklist", 0.0)
+        if not sim:
+            return dataclasses.replace(results, comparisons=(), seeds=(), world=None,
+                                       options={"sim": False, "budget_s": budget_s, "seeds": 0})
+        return results
+
+    monkeypatch.setattr(build, "gather", fake)
+    return calls
+
+
+def _run(argv: list[str]) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    code = main(argv, out=out, err=err)
+    return code, out.getvalue(), err.getvalue()
+
+
+def test_cli_writes_every_file(tmp_path: Path, cached_gather: list[dict],
+                               capsys: pytest.CaptureFixture[str]) -> None:
+    from rnmpc_verify.certify.evidence import recheck_file
+
+    d = tmp_path / "rep"
+    code, out, err = _run(["report", "-o", str(d), "--budget", "0.5"])
+    assert code == 0, err
+    assert cached_gather == [{"sim": True, "budget_s": 0.5, "seeds": 1}]
+    for name in ("report.html", "report.md", "report.json", "evidence.json", "figures/comparison.png"):
+        assert (d / name).is_file() and (d / name).stat().st_size > 0, name
+    assert (d / "figures/comparison.png").read_bytes()[:4] == b"\x89PNG"
+    assert "data:image/png;base64," in (d / "report.html").read_text()
+    doc = json.loads((d / "report.json").read_text())
+    assert json.loads((d / "evidence.json").read_text()) == doc["checklist"]
+    assert build.build_document(doc).summary.headline in out
+    assert "wrote" in out and str(d / "report.html") in out
+    assert "checking the conditions: done" in capsys.readouterr().err      # rich progress, stderr
+    results = recheck_file(d / "evidence.json")           # the evidence re-checks
+    assert results and not any(not r.ok for r in results)
+    assert [p.name for p in tmp_path.iterdir()] == ["rep"]  # no temporary directory left beside
+
+
+def test_cli_no_sim_replaces_previous_report(tmp_path: Path, cached_gather: list[dict]) -> None:
+    d = tmp_path / "rep"
+    assert _run(["report", "-o", str(d)])[0] == 0
+    code, _, err = _run(["report", "-o", str(d), "--no-sim"])
+    assert code == 0, err
+    assert cached_gather[-1]["sim"] is False
+    assert not (d / "figures").exists()                  # the old report is gone, not merged
+    assert json.loads((d / "report.json").read_text())["comparison"] is None
+    assert "Not run." in (d / "report.md").read_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
+
+
+def test_cli_failure_leaves_previous_report_untouched(tmp_path: Path, cached_gather: list[dict],
+                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    d = tmp_path / "rep"
+    assert _run(["report", "-o", str(d)])[0] == 0
+    before = {p.relative_to(d): p.read_bytes() for p in d.rglob("*") if p.is_file()}
+
+    def boom(doc):  # noqa: ANN001, ANN202
+        raise RuntimeError("builder exploded")
+
+    monkeypatch.setattr(build, "build_document", boom)
+    code, out, err = _run(["report", "-o", str(d)])
+    assert code == 3
+    assert err.count("\n") == 1 and "builder exploded" in err and "Traceback" not in err
+    after = {p.relative_to(d): p.read_bytes() for p in d.rglob("*") if p.is_file()}
+    assert after == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]   # the partial directory is removed
+
+
+def test_cli_refuses_a_directory_that_is_not_a_report(tmp_path: Path, cached_gather: list[dict]) -> None:
+    d = tmp_path / "mine"
+    d.mkdir()
+    (d / "notes.txt").write_text("keep me")
+    code, _, err = _run(["report", "-o", str(d)])
+    assert code == 2 and "not replaced" in err and err.count("\n") == 1
+    assert (d / "notes.txt").read_text() == "keep me" and cached_gather == []
+
+
+@pytest.mark.parametrize("argv, msg", [
+    (["--budget", "0"], "--budget must be > 0"),
+    (["--budget", "nan"], "--budget must be > 0"),
+    (["--seeds", "0"], "--seeds must be >= 1"),
+])
+def test_cli_bad_options_exit_2(tmp_path: Path, cached_gather: list[dict], argv: list[str], msg: str) -> None:
+    code, _, err = _run(["report", "-o", str(tmp_path / "r"), *argv])
+    assert code == 2 and msg in err
+    assert not (tmp_path / "r").exists()
+
+
+def test_cli_bad_design_file_exit_2(tmp_path: Path) -> None:
+    code, _, err = _run(["report", str(tmp_path / "missing.toml"), "-o", str(tmp_path / "r")])
+    assert code == 2 and "design error" in err
+    assert not (tmp_path / "r").exists()
+
