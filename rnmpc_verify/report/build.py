@@ -236,6 +236,7 @@ class Summary:
     counts: tuple[tuple[str, int, int, int], ...]    # (reading, holds, fails, inconclusive)
     rows: tuple[SummaryRow, ...]
     headline: str
+    all_hold: bool
 
 
 @dataclass(frozen=True)
@@ -460,7 +461,7 @@ def _summary(conds: Sequence[ConditionEntry], readings: Sequence[str]) -> Summar
     all_hold = all(h == n for _, h, _, _ in counts)
     head = ("Every condition holds in every reading: " if all_hold
             else "The paper's guarantees are not established for this design: ") + "; ".join(parts) + "."
-    return Summary(tuple(readings), tuple(counts), rows, head)
+    return Summary(tuple(readings), tuple(counts), rows, head, all_hold)
 
 
 def _terminal(tp: Mapping[str, Any], readings: Sequence[str]) -> tuple[TerminalEntry, ...]:
