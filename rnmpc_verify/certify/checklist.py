@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any
+from typing import Any, Callable
 
 import sympy as sp
 
@@ -345,13 +345,19 @@ def _aggregate(decisions: list[tuple[ForallProblem, Decision]]) -> tuple[str, fl
 
 
 def run_checklist(design: Design, readings: tuple[str, ...] = READINGS,
-                  budget_s: float | None = None, fixes: bool = True) -> Checklist:
+                  budget_s: float | None = None, fixes: bool = True,
+                  progress: Callable[[str], None] | None = None) -> Checklist:
     """Check every condition of the paper for ``design`` in each of ``readings``.
 
     ``budget_s`` is the time budget per for-all condition (split over its problems), default
     :data:`settings.DEFAULT_BUDGET_S`. ``fixes`` computes the "what would make it hold" answer
-    for every failing condition.
+    for every failing condition. ``progress(message)`` is called before each stage of the long
+    work (each for-all problem and each fix search), for a display.
     """
+    def tell(message: str) -> None:
+        if progress is not None:
+            progress(message)
+
     from ..settings import DEFAULT_BUDGET_S
     from ..theory.common import ReadingResult, check_reading
     from ..theory.eq23 import terminal_parameters
@@ -376,6 +382,7 @@ def run_checklist(design: Design, readings: tuple[str, ...] = READINGS,
         for cid in CLOSED_FORM_IDS:
             res = closed_form(design, cid, r)
             if fixes and res.verdict != HOLDS:
+                tell(f"[{r}] {cid}: what would make it hold")
                 res = _with_fix(res, _fix_closed(design, cid, r))
             per[cid][r] = res
         grouped: dict[str, list[ForallProblem]] = {cid: [] for cid in FORALL_IDS}
@@ -389,7 +396,10 @@ def run_checklist(design: Design, readings: tuple[str, ...] = READINGS,
                 # sup ||df/dx|| is derived exactly (property1), which settles (7) in closed form;
                 # the engines get a short budget and decide only if they can do so soundly.
                 share = min(share, PROPERTY1_ENGINE_BUDGET_S)
-            decisions = [(p, _decide_once(p, share, seen)) for p in probs]
+            decisions = []
+            for i, p in enumerate(probs, 1):
+                tell(f"[{r}] {cid}: problem {i}/{len(probs)} (budget {share:.2g} s)")
+                decisions.append((p, _decide_once(p, share, seen)))
             verdict, margin, evidence = _aggregate(decisions)
             if cid == "property1.lipschitz" and verdict == INCONCLUSIVE:
                 verdict, margin, evidence = _property1_closed(design, r, evidence)
@@ -398,6 +408,7 @@ def run_checklist(design: Design, readings: tuple[str, ...] = READINGS,
             values["certified"] = sum(d.status == CERTIFIED for _, d in decisions)
             res = ReadingResult(verdict, values, margin, evidence)
             if fixes and verdict == FAILS:
+                tell(f"[{r}] {cid}: what would make it hold")
                 res = _with_fix(res, _fix_forall(design, cid, r, decisions))
             per[cid][r] = res
     conds = tuple(Condition(s, per[s.id]) for s in SPECS)
