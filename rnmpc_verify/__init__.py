@@ -38,6 +38,8 @@ _LAZY = {
     "Decision": "rnmpc_verify.certify",
     "decide": "rnmpc_verify.certify",
     "run_checklist": "rnmpc_verify.certify.checklist",
+    "recheck_file": "rnmpc_verify.certify.evidence",
+    "RecheckResult": "rnmpc_verify.certify.evidence",
     "Checklist": "rnmpc_verify.certify.checklist",
     "tightening_radii": "rnmpc_verify.theory.lemma1",
     "terminal_parameters": "rnmpc_verify.theory.eq23",
