@@ -8,10 +8,11 @@ traceback). Each command's handler only parses, calls the API and prints what it
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import sys
-from typing import Any, Callable, Sequence, TextIO
+from typing import Any, Callable, Iterator, Sequence, TextIO
 
 from .errors import DesignError, RnmpcError
 
@@ -123,6 +124,20 @@ def _design_text(data: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+@contextlib.contextmanager
+def _progress(title: str) -> Iterator[Callable[[str], None] | None]:
+    """A transient rich status line on stderr while long work runs; nothing when stderr is
+    not a terminal (pipes, CI), so machine-read output stays clean."""
+    if not sys.stderr.isatty():
+        yield None
+        return
+    from rich.console import Console
+    from rich.markup import escape
+
+    with Console(stderr=True).status(f"{title}: starting") as status:
+        yield lambda message: status.update(escape(f"{title}: {message}"))
+
+
 def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
     from .certify.checklist import run_checklist
     from .design import load_design
@@ -131,7 +146,9 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
     readings = ("literal", "structural") if args.reading == "both" else (args.reading,)
     if args.budget is not None and not (args.budget > 0):
         raise RnmpcError(f"--budget must be > 0 seconds; got {args.budget}")
-    checklist = run_checklist(design, readings=readings, budget_s=args.budget)
+    with _progress("check") as progress:
+        checklist = run_checklist(design, readings=readings, budget_s=args.budget,
+                                  progress=progress)
     doc = checklist.to_json()
     if args.format == "json":
         out.write(json.dumps(doc, indent=2, allow_nan=False) + "\n")
@@ -251,8 +268,8 @@ def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
         raise RnmpcError(f"--seeds must be >= 1; got {args.seeds}")
     design = load_design(args.file)
     console = Console(file=sys.stderr, highlight=False)
-    labels = {"checklist": "checking the conditions", "comparison": "running RNMPC vs DVA",
-              "writing": "writing the report"}
+    labels = {"checklist": "checking the conditions", "recheck": "re-checking the evidence",
+              "comparison": "running RNMPC vs DVA", "writing": "writing the report"}
     status: list[Any] = []
 
     def on_stage(stage: str, seconds: float | None) -> None:

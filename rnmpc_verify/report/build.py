@@ -63,6 +63,7 @@ class Results:
     world: World | None          # the world the comparison ran on
     timings_s: dict[str, float]
     options: dict[str, Any]
+    recheck: dict[str, Any] = field(default_factory=dict)   # verified / failed / skipped counts
 
 
 def _noop(stage: str, seconds: float | None) -> None:
@@ -86,6 +87,17 @@ def gather(design: Design, *, sim: bool = True, budget_s: float | None = None, s
     checklist = run_checklist(design, budget_s=budget_s).to_json()
     timings["checklist"] = time.perf_counter() - t0
     on_stage("checklist", timings["checklist"])
+    # re-check every certificate and counterexample exactly, as `rnmpc-verify recheck` would
+    from ..certify.evidence import recheck_tree
+
+    on_stage("recheck", None)
+    t0 = time.perf_counter()
+    rc = recheck_tree(checklist)
+    timings["recheck"] = time.perf_counter() - t0
+    on_stage("recheck", timings["recheck"])
+    recheck = {"verified": sum(r.status == "verified" for r in rc), "failed": sum(not r.ok for r in rc),
+               "skipped": sum(r.ok and r.status != "verified" for r in rc),
+               "failures": [f"{r.problem or r.kind} at {r.where}: {r.message}" for r in rc if not r.ok]}
     comparisons: list[Comparison] = []
     seed_list: tuple[int, ...] = ()
     world = None
@@ -105,7 +117,7 @@ def gather(design: Design, *, sim: bool = True, budget_s: float | None = None, s
         on_stage("comparison", timings["comparison"])
     timings["total"] = time.perf_counter() - t_all
     return Results(design, checklist, tuple(comparisons), seed_list, world, timings,
-                   {"sim": sim, "budget_s": budget_s, "seeds": seeds if sim else 0})
+                   {"sim": sim, "budget_s": budget_s, "seeds": seeds if sim else 0}, recheck)
 
 
 def _finite(obj: Any) -> Any:
@@ -140,6 +152,7 @@ def report_json(results: Results, *, figures: Sequence[Mapping[str, str]] = (),
         "source": d.to_dict().get("source"),
         "options": dict(results.options),
         "timings_s": dict(results.timings_s),
+        "recheck": dict(results.recheck),
         "figures": [dict(f) for f in figures],
     }
     return _finite({"report": meta, "checklist": results.checklist, "comparison": comparison})
@@ -295,6 +308,8 @@ class Report:
     design_table: tuple[tuple[str, str, str], ...]   # (section, key, value)
     evidence_file: str = "evidence.json"
     notes: tuple[str, ...] = field(default=())
+    recheck: str = ""                 # the exact re-check of the evidence, in one line
+    recheck_failures: tuple[str, ...] = ()
 
 
 # --------------------------------------------------------------------------- formatting
@@ -586,6 +601,9 @@ def build_document(doc: Mapping[str, Any]) -> Report:
     if not opts.get("sim", True):
         notes.append("The closed-loop comparison was not run (--no-sim).")
     figures = tuple(Figure(str(f["path"]), str(f.get("caption", ""))) for f in meta.get("figures", []))
+    rc = meta.get("recheck") or {}
+    recheck = (f"{rc.get('verified', 0)} verified, {rc.get('failed', 0)} failed, {rc.get('skipped', 0)} "
+               "skipped (sampling evidence)") if rc else "not re-checked"
     design = chk.get("design") or {}
     return Report(
         title=f"Verification report: {meta.get('design', design.get('name', '?'))}",
@@ -594,4 +612,5 @@ def build_document(doc: Mapping[str, Any]) -> Report:
         timings=timings, options=options, summary=_summary(conds, readings), conditions=conds,
         terminal=_terminal(chk.get("terminal_parameters") or {}, readings),
         comparison=_comparison(doc.get("comparison")), figures=figures,
-        design_table=_design_table(design), notes=tuple(notes))
+        design_table=_design_table(design), notes=tuple(notes), recheck=recheck,
+        recheck_failures=tuple(str(x) for x in rc.get("failures", [])))

@@ -103,7 +103,10 @@ def test_json_round_trips(doc: dict, report: build.Report) -> None:
     assert back == doc
     assert build.build_document(back) == report         # the document model rebuilds from report.json
     assert back["report"]["version"] and back["report"]["design"] == "tase2024"
-    assert set(back["report"]["timings_s"]) == {"checklist", "comparison", "total"}
+    assert set(back["report"]["timings_s"]) == {"checklist", "recheck", "comparison", "total"}
+    rc = back["report"]["recheck"]
+    assert rc["failed"] == 0 and rc["verified"] > 0 and not rc["failures"]
+    assert report.recheck.startswith(f"{rc['verified']} verified, 0 failed")
     assert back["checklist"]["conditions"][0]["id"] == "property1.lipschitz"
 
 
