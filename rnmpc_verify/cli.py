@@ -258,6 +258,7 @@ def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
     """Exit 0 once the report is written, whatever its verdicts (they are its content); 2 for a bad
     file or option, 3 for an internal failure. Any failure leaves a previous DIR untouched."""
     from rich.console import Console
+    from rich.markup import escape
 
     from .design import load_design
     from .report.writer import write_report
@@ -282,9 +283,13 @@ def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
         elif stage != "writing":
             console.print(f"{labels.get(stage, stage)}: done in {seconds:.1f} s")
 
+    def progress(message: str) -> None:
+        if status:
+            status[-1].update(escape(f"{labels['checklist']}: {message}"))
+
     try:
         written = write_report(design, args.output, sim=not args.no_sim, budget_s=args.budget,
-                               seeds=args.seeds, on_stage=on_stage)
+                               seeds=args.seeds, on_stage=on_stage, progress=progress)
     finally:
         if status:
             status.pop().stop()

@@ -71,8 +71,12 @@ def _noop(stage: str, seconds: float | None) -> None:
 
 
 def gather(design: Design, *, sim: bool = True, budget_s: float | None = None, seeds: int = 1,
-           on_stage: Stage = _noop) -> Results:
-    """Run the checklist and (``sim``) the comparison for seeds ``[disturbance].seed + 0..seeds-1``."""
+           on_stage: Stage = _noop, progress: Callable[[str], None] | None = None) -> Results:
+    """Run the checklist and (``sim``) the comparison for seeds ``[disturbance].seed + 0..seeds-1``.
+
+    ``on_stage(stage, None)`` / ``on_stage(stage, seconds)`` mark each stage's start and end;
+    ``progress(message)`` is the checklist's finer progress (each for-all problem, each fix).
+    """
     from ..certify.checklist import run_checklist
     from ..errors import RnmpcError
 
@@ -84,7 +88,7 @@ def gather(design: Design, *, sim: bool = True, budget_s: float | None = None, s
     t_all = time.perf_counter()
     on_stage("checklist", None)
     t0 = time.perf_counter()
-    checklist = run_checklist(design, budget_s=budget_s).to_json()
+    checklist = run_checklist(design, budget_s=budget_s, progress=progress).to_json()
     timings["checklist"] = time.perf_counter() - t0
     on_stage("checklist", timings["checklist"])
     # re-check every certificate and counterexample exactly, as `rnmpc-verify recheck` would

@@ -23,7 +23,7 @@ import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 from . import build
 
@@ -76,7 +76,8 @@ def _swap_in(tmp: Path, outdir: Path) -> None:
 
 def write_report(design: Design, outdir: str | Path, *, sim: bool = True,
                  budget_s: float | None = None, seeds: int = 1,
-                 on_stage: build.Stage = build._noop) -> ReportFiles:
+                 on_stage: build.Stage = build._noop,
+                 progress: Callable[[str], None] | None = None) -> ReportFiles:
     """Gather, build and render the report of ``design`` into ``outdir`` (see the module doc)."""
     from .html import render_html
     from .markdown import render_markdown
@@ -89,7 +90,8 @@ def write_report(design: Design, outdir: str | Path, *, sim: bool = True,
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o777 & ~umask)   # mkdtemp makes it 0700; the report is an ordinary directory
-        results = build.gather(design, sim=sim, budget_s=budget_s, seeds=seeds, on_stage=on_stage)
+        results = build.gather(design, sim=sim, budget_s=budget_s, seeds=seeds, on_stage=on_stage,
+                               progress=progress)
         on_stage("writing", None)
         figures = []
         if results.comparisons:

@@ -174,7 +174,7 @@ def cached_gather(monkeypatch: pytest.MonkeyPatch, results: build.Results) -> li
     """``gather`` returns the module's results (no solver re-run); records how it was called."""
     calls: list[dict] = []
 
-    def fake(design, *, sim=True, budget_s=None, seeds=1, on_stage=build._noop):  # noqa: ANN001, ANN202
+    def fake(design, *, sim=True, budget_s=None, seeds=1, on_stage=build._noop, progress=None):  # noqa: ANN001, ANN202
         calls.append({"sim": sim, "budget_s": budget_s, "seeds": seeds})
         on_stage("checklist", None)
         on_stage("checklist", 0.0)
