@@ -46,6 +46,10 @@ class ReportFiles:
 def _check_target(outdir: Path) -> None:
     from ..errors import RnmpcError
 
+    cwd = Path.cwd().resolve()
+    if outdir == cwd or outdir in cwd.parents:
+        raise RnmpcError(f"-o {outdir}: is the current directory or holds it; the report directory "
+                         "is replaced as a whole, so choose a subdirectory such as -o report")
     if outdir.exists() and not outdir.is_dir():
         raise RnmpcError(f"-o {outdir}: exists and is not a directory; choose another path")
     if outdir.is_dir() and any(outdir.iterdir()) and not (outdir / "report.json").is_file():
@@ -82,7 +86,8 @@ def write_report(design: Design, outdir: str | Path, *, sim: bool = True,
     from .html import render_html
     from .markdown import render_markdown
 
-    outdir = Path(outdir)
+    shown = Path(outdir)
+    outdir = shown.resolve()
     _check_target(outdir)
     outdir.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=outdir.parent, prefix=f".{outdir.name}.partial-"))
@@ -119,7 +124,7 @@ def write_report(design: Design, outdir: str | Path, *, sim: bool = True,
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    files = tuple(outdir / f for f in REPORT_FILES) + tuple(outdir / f["path"] for f in figures)
+    files = tuple(shown / f for f in REPORT_FILES) + tuple(shown / f["path"] for f in figures)
     on_stage("writing", 0.0)
-    return ReportFiles(outdir, files, report)
+    return ReportFiles(shown, files, report)
 

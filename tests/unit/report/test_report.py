@@ -254,6 +254,14 @@ def test_cli_refuses_a_directory_that_is_not_a_report(tmp_path: Path, cached_gat
     assert (d / "notes.txt").read_text() == "keep me" and cached_gather == []
 
 
+def test_cli_refuses_the_current_directory(tmp_path: Path, cached_gather: list[dict],
+                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    code, _, err = _run(["report", "-o", "."])
+    assert code == 2 and "subdirectory" in err
+    assert list(tmp_path.iterdir()) == [] and cached_gather == []
+
+
 @pytest.mark.parametrize("argv, msg", [
     (["--budget", "0"], "--budget must be > 0"),
     (["--budget", "nan"], "--budget must be > 0"),
