@@ -39,6 +39,7 @@ _LAZY = {
     "decide": "rnmpc_verify.certify",
     "run_checklist": "rnmpc_verify.certify.checklist",
     "recheck_file": "rnmpc_verify.certify.evidence",
+    "write_report": "rnmpc_verify.report.writer",
     "RecheckResult": "rnmpc_verify.certify.evidence",
     "Checklist": "rnmpc_verify.certify.checklist",
     "tightening_radii": "rnmpc_verify.theory.lemma1",

@@ -319,6 +319,9 @@ class Design:
                 "gamma": self.gamma,
                 "beam_count": self.beam_count,
                 "step_length_max": self.limits.surge_max * self.mpc.dt,
+                # A simulated disturbance larger than w_bar is allowed (to break the bounds on
+                # purpose); this flag says whether Assumption 1 holds for it.
+                "disturbance_within_assumption1": self.disturbance.amplitude <= self.limits.heave_max,
             },
         }
 

@@ -15,4 +15,4 @@ def test_ci_runs_the_readme_test_command() -> None:
     main_job, tests = _readme_commands()
     ci_lines = [ln.strip() for ln in (ROOT / ".ci" / "run").read_text().splitlines()]
     assert tests in ci_lines
-    assert "pytest" in tests and "rnmpc-verify check" in main_job
+    assert "pytest" in tests and "rnmpc-verify report" in main_job
