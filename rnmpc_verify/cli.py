@@ -120,7 +120,7 @@ def _design_text(data: dict[str, Any]) -> str:
             shown = val
             if isinstance(val, float) and key.startswith(("pitch", "half_swath", "beam_step")):
                 shown = f"{val:.6g} rad ({math.degrees(val):.6g} deg)"
-            lines.append(f"  {key:<22} {shown}")
+            lines.append(f"  {key:<{max(22, len(key))}} {shown}")
     return "\n".join(lines) + "\n"
 
 

@@ -404,7 +404,9 @@ def _path(loc: tuple[Any, ...]) -> str:
 
 
 def _first_error(exc: ValidationError, data: dict[str, Any]) -> tuple[str, str]:
-    err = exc.errors()[0]
+    errors = exc.errors()
+    # A misspelt key also makes its correct spelling "missing": report the typo, with its hint.
+    err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
     loc = tuple(err["loc"])
     path = _path(loc)
     kind = err["type"]

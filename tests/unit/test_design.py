@@ -128,6 +128,8 @@ MALFORMED = [
     pytest.param(_set("mpc.Q", [0.06, "a", 0.06]), r"\[mpc\]\.Q\[1\] must be a number", id="Q-string"),
     pytest.param(_set("mpc.dtt", 1.0), r"\[mpc\]\.dtt: unknown key .*did you mean 'dt'", id="typo-key"),
     pytest.param(_set("sonnar", {}), r"sonnar: unknown key .*did you mean 'sonar'", id="typo-section"),
+    pytest.param(lambda d: d["mpc"].__setitem__("dtt", d["mpc"].pop("dt")),
+                 r"\[mpc\]\.dtt: unknown key .*did you mean 'dt'", id="typo-reported-before-missing"),
     pytest.param(_set("mission.workspace", [[0.0, 0.0], [0.0, 10000.0]]),
                  r"\[mission\]\.workspace\[0\] must have x_min < x_max", id="empty-workspace"),
     pytest.param(_set("mission.start", [-5.0, 1300.0, 0.0]), r"\[mission\]\.start must lie inside",
