@@ -46,3 +46,7 @@ DEFAULT_BUDGET_S: Final = 5.0
 #: (absolute, in the constraint's units: m, m/s, rad); the solvers run at tol_pr 1e-8.
 RNMPC_FEASIBILITY_TOL: Final = 1e-6
 __all__ += ["RNMPC_FEASIBILITY_TOL"]
+#: a property check (rnmpc_verify.testing) counts a step as violating its bound when the residual
+#: is below -PROPERTY_CHECK_TOL * max(1, radius, error): round-off of the plant and prediction only.
+PROPERTY_CHECK_TOL: Final = 1e-9
+__all__ += ["PROPERTY_CHECK_TOL"]
