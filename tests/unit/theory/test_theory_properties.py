@@ -2,20 +2,15 @@
 
 from __future__ import annotations
 
-import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from rnmpc_verify import load_preset, model
+from rnmpc_verify import testing as rt
 from rnmpc_verify.settings import HOLDS
 from rnmpc_verify.theory import eq23, lemma1, property1, theorem2
 
-PRESET = load_preset()
-
-designs = st.builds(
-    lambda u, w, dt, n: (PRESET.replace("limits.surge_max", u).replace("limits.heave_max", w)
-                         .replace("mpc.dt", dt).replace("mpc.horizon", n)),
-    st.floats(0.5, 30.0), st.floats(0.0, 5.0), st.floats(0.05, 2.0), st.integers(1, 8))
+# surge_max, heave_max, dt, horizon varied around the preset within their valid ranges
+designs = rt.designs()
 
 
 @given(designs)
@@ -27,22 +22,22 @@ def test_literal_bounds_dominate_structural(d) -> None:  # noqa: ANN001
         assert a >= b - 1e-9 * max(1.0, b)
 
 
-@given(designs, st.integers(0, 2**32 - 1))
-def test_structural_radius_bounds_a_simulated_plant(d, seed: int) -> None:  # noqa: ANN001
+@st.composite
+def _plant_cases(draw):  # noqa: ANN001, ANN202
+    d = draw(designs)
+    n = d.mpc.horizon
+    return d, draw(rt.initial_states(d)), draw(rt.input_sequences(d, n)), draw(rt.disturbance_sequences(d, n))
+
+
+@given(_plant_cases())
+def test_structural_radius_bounds_a_simulated_plant(case) -> None:  # noqa: ANN001
     """Property: with the same inputs, the disturbed plant stays within the structural radius of
     the nominal prediction at every step (random inputs in U, disturbances |w| <= w_bar)."""
-    rng = np.random.default_rng(seed)
-    n, dt, wbar = d.mpc.horizon, d.mpc.dt, d.limits.heave_max
+    d, x0, u, w = case
+    chk = rt.prediction_error_check(d, x0, u, w, "structural")
     radii = lemma1.tightening_radii(d, "structural").position
-    x = np.array([100.0, 1300.0, rng.uniform(-0.7, 0.7)])
-    xh = x.copy()
-    for i in range(n):
-        u = np.array([rng.uniform(0, d.limits.surge_max),
-                      rng.uniform(-d.limits.pitch_rate_max, d.limits.pitch_rate_max)])
-        w = wbar * rng.uniform(-1, 1)
-        x = x + dt * model.continuous_numpy(x, u, w)
-        xh = model.nominal_numpy(xh, u, dt)
-        assert np.linalg.norm(x - xh) <= radii[i + 1] * (1 + 1e-12) + 1e-9
+    for i, err in enumerate(chk.euler.error_position[1:]):  # the Euler plant of Eq. (4)
+        assert err <= radii[i + 1] * (1 + 1e-12) + 1e-9
 
 
 @given(designs)
