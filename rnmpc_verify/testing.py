@@ -4,7 +4,7 @@ Point the strategies at your design file and let hypothesis drive the plant and 
 
 .. code-block:: python
 
-    from hypothesis import given
+    from hypothesis import given, settings
     from rnmpc_verify import load_design
     from rnmpc_verify import testing as rt
 
@@ -16,10 +16,16 @@ Point the strategies at your design file and let hypothesis drive the plant and 
         chk = rt.prediction_error_check(MINE, x0, inputs, heave, "structural")
         assert chk.euler.holds, chk.euler.violations   # the Euler plant of Eq. (4)
 
-    @given(rt.disturbance_sequences(MINE, 40))
-    def test_my_rnmpc_keeps_d_min_for_40_s(heave):
-        chk = rt.closed_loop_check(MINE, heave, t_max=40.0)
-        assert chk.holds, (chk.margin_clearance, chk.margin_input, chk.end_reason)
+    @settings(max_examples=20, deadline=None)
+    @given(rt.disturbance_sequences(MINE, 45, segments=3))
+    def test_my_rnmpc_keeps_d_min_for_45_s(heave):
+        chk = rt.closed_loop_check(MINE, heave, t_max=45.0)
+        assert chk.holds, (chk.margin_clearance, chk.worst_clearance_time, chk.end_reason)
+
+For the preset (``load_design(None)``) the first test passes and the second fails: hypothesis
+finds w = +w_bar held (Assumption 1 holds) under which the clearance over the first seamount
+drops to about 6.66 m, below d_min = 7 m. :func:`designs` varies the design itself
+(``@given(rt.designs(base=MINE, vary=("mpc.dt", "limits.heave_max")))``).
 
 Every strategy builds valid values by construction (no ``assume``): :func:`designs` draws
 variants of a design with parameters inside their valid ranges (every draw is a validated
@@ -68,8 +74,12 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 import sympy as sp
-from hypothesis import strategies as st
-from hypothesis.errors import InvalidArgument
+
+try:
+    from hypothesis import strategies as st
+    from hypothesis.errors import InvalidArgument
+except ImportError as exc:  # hypothesis is a test dependency, not a runtime one
+    raise ImportError("rnmpc_verify.testing needs hypothesis: pip install 'rnmpc-verify[test]'") from exc
 
 from . import model
 from .design import Design, load_preset

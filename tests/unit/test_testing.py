@@ -193,3 +193,15 @@ def test_sequence_disturbance_holds_each_value_for_dt(v) -> None:  # noqa: ANN00
     dist = rt.sequence_disturbance(PRESET, [v, -v])
     assert dist(0.0) == v and dist(PRESET.mpc.dt * 1.5) == -v and dist(100.0) == -v
     assert dist.bound == PRESET.limits.heave_max
+
+
+def test_the_module_docstring_example_runs() -> None:
+    """The documented example, pointed at the preset: the Lemma 1 test passes as written."""
+    doc = rt.__doc__
+    code = doc[doc.index(".. code-block:: python") + len(".. code-block:: python"):doc.index("For the preset")]
+    code = "\n".join(line[4:] for line in code.splitlines())
+    code = code.replace('load_design("my_auv.toml")', "load_design(None)")
+    ns: dict = {}
+    exec(compile(code, "testing-docstring", "exec"), ns)  # noqa: S102 - our own docstring
+    settings(max_examples=10)(ns["test_lemma1_bounds_my_prediction_error"])()
+    assert callable(ns["test_my_rnmpc_keeps_d_min_for_45_s"])
