@@ -190,10 +190,11 @@ def _design_draw(draw: Any, base: Design, vary: tuple[str, ...],
         spec = _KEYS[key]
         lo, hi, xlo, xhi = _range(d, key, ranges)
         if spec.integer:
-            ilo = int(math.floor(lo)) + (1 if xlo and float(math.floor(lo)) == lo else 0)
-            ilo = max(ilo, int(math.ceil(lo)))
-            ihi = int(math.floor(hi)) if math.isfinite(hi) else ilo + 10
-            v: Any = draw(st.integers(ilo, max(ilo, ihi)))
+            ilo = math.ceil(lo) + (1 if xlo and lo == math.ceil(lo) else 0)
+            ihi = (math.floor(hi) - (1 if xhi and hi == math.floor(hi) else 0)) if math.isfinite(hi) else ilo + 10
+            if ihi < ilo:
+                raise InvalidArgument(f"designs: no integer value of {key} in [{lo}, {hi}]; widen the range")
+            v: Any = draw(st.integers(int(ilo), int(ihi)))
         else:
             v = draw(st.floats(lo, hi, exclude_min=xlo and lo != hi, exclude_max=xhi and lo != hi,
                                allow_nan=False, allow_infinity=False))

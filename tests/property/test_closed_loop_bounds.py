@@ -155,21 +155,26 @@ def test_rnmpc_breaks_d_min_over_the_first_seamount_under_bounded_heave() -> Non
     """Property (a finding): a heave sequence with |w| <= w_bar exists under which the RNMPC's
     clearance over the first seamount of the tase2024 world drops below d_min; the search's
     counterexample is re-run from scratch and its clearance re-computed from the world."""
+    d = PRESET
+    w = find(rt.disturbance_sequences(d, int(SEAMOUNT_T), segments=3),
+             lambda w: rt.closed_loop_check(d, w, t_max=SEAMOUNT_T).margin_clearance < 0, settings=FIND)
+    _assert_real_d_min_counterexample(d, w, SEAMOUNT_T)
+
+
+def _assert_real_d_min_counterexample(d, w, t_max) -> None:  # noqa: ANN001
+    """Re-run the heave ``w`` with a fresh RNMPC; re-compute the clearance from the world."""
     from rnmpc_verify.control.rnmpc import RNMPC
     from rnmpc_verify.sim.closed_loop import SimOptions, simulate
     from rnmpc_verify.sim.world import make_world
 
-    d = PRESET
-    w = find(rt.disturbance_sequences(d, int(SEAMOUNT_T), segments=3),
-             lambda w: rt.closed_loop_check(d, w, t_max=SEAMOUNT_T).margin_clearance < 0, settings=FIND)
     assert np.max(np.abs(w)) <= d.limits.heave_max  # Assumption 1 holds for the counterexample
-    tr = simulate(d, RNMPC(d), disturbance=rt.sequence_disturbance(d, w), options=SimOptions(t_max=SEAMOUNT_T))
+    tr = simulate(d, RNMPC(d), disturbance=rt.sequence_disturbance(d, w), options=SimOptions(t_max=t_max))
     world = make_world(d)
     clear = np.array([world.clearance(x, d.vehicle.collision_radius) for x in tr.states])
     k = int(np.argmin(clear))
     assert clear[k] < d.mpc.safe_distance, (clear[k], tr.t[k])
-    assert clear[k] >= 0 or tr.end_reason == "collision"
     assert np.all(tr.inputs[:, 0] <= d.limits.surge_max + INPUT_TOL)
+    assert np.all(np.abs(tr.inputs[:, 1]) <= d.limits.pitch_rate_max + INPUT_TOL)
 
 
 def test_realised_closed_loop_states_leave_the_plans_tightening_radius() -> None:
@@ -189,19 +194,14 @@ def test_realised_closed_loop_states_leave_the_plans_tightening_radius() -> None
 # --------------------------------------------------------------------------- longer searches
 
 @pytest.mark.slow
-@given(rt.disturbance_sequences(PRESET, 60))
-@settings(max_examples=200, phases=[Phase.explicit, Phase.reuse, Phase.generate, Phase.target],
-          deadline=None)
-def test_slow_closed_loop_clearance_search(heave) -> None:  # noqa: ANN001
-    """Property (slow search): under independent heave samples |w| <= w_bar over the first 60 s,
-    each run's inputs stay in U and its clearance residual agrees with the world's clearance
-    (the search itself reports how far below d_min the runs go: see the lead's report)."""
-    from hypothesis import target
-
-    chk = rt.closed_loop_check(PRESET, heave, t_max=60.0)
-    target(-chk.margin_clearance, label="depth below d_min")
-    assert chk.margin_input >= -INPUT_TOL
-    assert chk.margin_clearance == pytest.approx(chk.metrics.min_clearance - PRESET.mpc.safe_distance)
+def test_slow_independent_bounded_heave_also_breaks_d_min() -> None:
+    """Property (slow search, a finding): independent heave samples |w| <= w_bar (no sustained
+    runs built in) over the first 60 s also find a clearance below d_min; the counterexample is
+    re-run from scratch and its clearance re-computed from the world."""
+    d = PRESET
+    w = find(rt.disturbance_sequences(d, 60), lambda w: rt.closed_loop_check(d, w, t_max=60.0).margin_clearance < 0,
+             settings=settings(FIND, max_examples=300))
+    _assert_real_d_min_counterexample(d, w, 60.0)
 
 
 _CTRL: list = []

@@ -205,3 +205,9 @@ def test_the_module_docstring_example_runs() -> None:
     exec(compile(code, "testing-docstring", "exec"), ns)  # noqa: S102 - our own docstring
     settings(max_examples=10)(ns["test_lemma1_bounds_my_prediction_error"])()
     assert callable(ns["test_my_rnmpc_keeps_d_min_for_45_s"])
+
+
+@given(rt.designs(vary=(), ranges={"mpc.horizon": (3, 4), "terminal.k1": (-2.0, -0.5)}))
+def test_ranges_add_their_keys_and_integers_stay_integers(d) -> None:  # noqa: ANN001
+    assert d.mpc.horizon in (3, 4) and isinstance(d.mpc.horizon, int)
+    assert -2.0 <= d.terminal.k1 <= -0.5 and d.mpc.dt == PRESET.mpc.dt
