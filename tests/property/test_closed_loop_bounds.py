@@ -127,7 +127,7 @@ def test_beyond_assumption1_the_structural_bound_breaks() -> None:
 
 
 def test_continuous_plant_leaves_the_lemma1_radius_under_assumption1() -> None:
-    """Property (a finding): the continuous plant the closed loop integrates is NOT bounded by
+    """Property: (a finding) the continuous plant the closed loop integrates is NOT bounded by
     Lemma 1, even with |w| <= w_bar and inputs in U; a counterexample is found and re-computed
     with an independent RK4. Lemma 1 holds for the Euler plant (4) only."""
     d = PRESET
@@ -152,7 +152,7 @@ def test_continuous_plant_leaves_the_lemma1_radius_under_assumption1() -> None:
 
 
 def test_rnmpc_breaks_d_min_over_the_first_seamount_under_bounded_heave() -> None:
-    """Property (a finding): a heave sequence with |w| <= w_bar exists under which the RNMPC's
+    """Property: (a finding) a heave sequence with |w| <= w_bar exists under which the RNMPC's
     clearance over the first seamount of the tase2024 world drops below d_min; the search's
     counterexample is re-run from scratch and its clearance re-computed from the world."""
     d = PRESET
@@ -178,7 +178,7 @@ def _assert_real_d_min_counterexample(d, w, t_max) -> None:  # noqa: ANN001
 
 
 def test_realised_closed_loop_states_leave_the_plans_tightening_radius() -> None:
-    """Property (a finding): in closed loop the RNMPC re-plans every step, so the realised state
+    """Property: (a finding) in closed loop the RNMPC re-plans every step, so the realised state
     x_{k+i} is not within the structural radius of the plan made at k (Lemma 1 assumes the same
     inputs); the worst (k, i) of the default heave run is re-computed from the trajectory."""
     pc = rt.plan_containment_check(PRESET, None, t_max=SEAMOUNT_T)
@@ -195,7 +195,7 @@ def test_realised_closed_loop_states_leave_the_plans_tightening_radius() -> None
 
 @pytest.mark.slow
 def test_slow_independent_bounded_heave_also_breaks_d_min() -> None:
-    """Property (slow search, a finding): independent heave samples |w| <= w_bar (no sustained
+    """Property: (slow search, a finding) independent heave samples |w| <= w_bar (no sustained
     runs built in) over the first 60 s also find a clearance below d_min; the counterexample is
     re-run from scratch and its clearance re-computed from the world."""
     d = PRESET
