@@ -58,8 +58,8 @@ Structural reading (separate position and pitch tightenings): min(position_i - |
 pitch_i - |e_theta,i|). A step violates the bound when its residual is below
 ``-PROPERTY_CHECK_TOL * max(1, radius_i, error_i)`` (round-off only).
 
-What the checks measured on the preset (reported, not assumed): the Euler plant stays inside
-both readings' radii for every admissible sequence; the continuous plant the closed loop
+What the checks measured on the preset (sampled, not certified): the Euler plant stays inside
+both readings' radii for every admissible sequence drawn; the continuous plant the closed loop
 simulates does not: with q = +-q_bar and w = -+w_bar the zero-order-hold pitch drift adds
 about u_bar q_bar dt^2 / 2 (0.87 m) along the heave direction in every step, so the error after
 one step is 2.87 m against gamma = 2 m (Lemma 1 covers Eq. 4, not the sampled Eq. 2).
