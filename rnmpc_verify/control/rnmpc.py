@@ -214,8 +214,15 @@ def _terminal_rows_numpy(design: Design, xn: np.ndarray, tgt: np.ndarray, eps_f:
 
 # --------------------------------------------------------------------------- the transcription
 
-class _Transcription:
-    """The NLP of Eq. (9) as CasADi expressions, with index maps (built once per configuration)."""
+class _Ocp:
+    """The parts of Eq. (9) that both transcriptions share, each formula written once.
+
+    Symbols ``x{i}`` (3), ``u{i}`` (2) and the parameter ``p`` = [x_l, then per slot m the
+    centre and r_o + R + d_min]; the scaled cost (10); the gaps x_{i+1} - f(x_i, u_i) (9c);
+    the obstacle clearances dist(x_i, slot m) - rr_m - position[i] (31) for i = 1..N; the
+    ``_NT`` terminal rows (22)-(23) at x_N; the core layout ``[x_0, u_0, ..., x_N]`` with its
+    index maps and box. The transcriptions order these rows and add their own.
+    """
 
     def __init__(self, design: Design, position: Sequence[float], pitch: Sequence[float],
                  max_circles: int, objective_scale: float) -> None:
@@ -223,76 +230,102 @@ class _Transcription:
 
         mpc, lim = design.mpc, design.limits
         N, M = mpc.horizon, max_circles
-        self.N, self.M = N, M
+        self.N, self.M, self.limits = N, M, lim
         f = nominal_casadi(mpc.dt)
         Q, R, P = mpc.weights()
         X = [ca.SX.sym(f"x{i}", 3) for i in range(N + 1)]
         U = [ca.SX.sym(f"u{i}", 2) for i in range(N)]
         p = ca.SX.sym("p", 3 + 3 * M)
         tgt = p[0:3]
-        parts: list[Any] = []
+        self.X, self.U, self.p = X, U, p
+        self.core: list[Any] = []
         for i in range(N):
-            parts += [X[i], U[i]]
-        parts.append(X[N])
-        w = ca.vertcat(*parts)
+            self.core += [X[i], U[i]]
+        self.core.append(X[N])
+        self.n_core = 5 * N + 3
         cost = 0
-        g: list[Any] = []
-        eq: list[bool] = []
-        obs_rows: list[list[int]] = []
-        row = 0
-
-        def obstacles(xi: Any, i: int) -> None:
-            nonlocal row
+        for i in range(N):
+            e = X[i] - tgt
+            cost += ca.bilin(ca.DM(Q), e, e) + ca.bilin(ca.DM(R), U[i], U[i])
+        e = X[N] - tgt
+        cost += ca.bilin(ca.DM(P), e, e)
+        self.cost = objective_scale * cost
+        self.gaps = [X[i + 1] - f(X[i], U[i]) for i in range(N)]
+        self.clearance: list[list[Any]] = []  # [i - 1][m] for step i = 1..N, slot m
+        for i in range(1, N + 1):
             rows = []
             for m in range(M):
                 c = p[3 + 3 * m: 6 + 3 * m]
                 # distance form (metres) scales better than the squared form; 1e-9 keeps sqrt smooth
-                dist = ca.sqrt((xi[0] - c[0]) ** 2 + (xi[1] - c[1]) ** 2 + 1e-9)
-                g.append(dist - c[2] - float(position[i]))
-                eq.append(False)
-                rows.append(row)
-                row += 1
-            obs_rows.append(rows)
+                dist = ca.sqrt((X[i][0] - c[0]) ** 2 + (X[i][1] - c[1]) ** 2 + 1e-9)
+                rows.append(dist - c[2] - float(position[i]))
+            self.clearance.append(rows)
+        self.terminal = ca.vertcat(ca.bilin(ca.DM(P), e, e), e[0] + 2 * e[1], e[0] - 2 * e[1],
+                                   -X[N][2] * e[1], e[0], X[N][2])
+        self.ix = np.array([[5 * i + j for j in range(3)] for i in range(N + 1)])
+        self.iu = np.array([[5 * i + 3 + j for j in range(2)] for i in range(N)])
+        #: theta_bar - pitch[i], i = 1..N: the tightened pitch bound (9d)
+        self.tightened_pitch = lim.pitch_max - np.asarray(pitch, dtype=float)[1:N + 1]
+
+    def box(self, nx: int, pitch_bound: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of a decision vector of length ``nx``: the input set U (14) on every u_i and
+        |theta_i| <= ``pitch_bound[i - 1]`` for i = 1..N; everything else free."""
+        lim = self.limits
+        lbx = np.full(nx, -_INF)
+        ubx = np.full(nx, _INF)
+        for i in range(self.N):
+            lbx[self.iu[i]] = (lim.surge_min, -lim.pitch_rate_max)
+            ubx[self.iu[i]] = (lim.surge_max, lim.pitch_rate_max)
+        for i in range(1, self.N + 1):
+            b = float(pitch_bound[i - 1])
+            lbx[self.ix[i, 2]] = -b
+            ubx[self.ix[i, 2]] = b
+        return lbx, ubx
+
+
+class _Transcription:
+    """The NLP of Eq. (9) as CasADi expressions, with index maps (built once per configuration)."""
+
+    def __init__(self, design: Design, position: Sequence[float], pitch: Sequence[float],
+                 max_circles: int, objective_scale: float) -> None:
+        import casadi as ca
+
+        ocp = _Ocp(design, position, pitch, max_circles, objective_scale)
+        N, M = ocp.N, ocp.M
+        self.N, self.M = N, M
+        w = ca.vertcat(*ocp.core)
+        g: list[Any] = []
+        eq: list[bool] = []
+        obs_rows: list[list[int]] = []
+
+        def obstacles(i: int) -> None:
+            obs_rows.append(list(range(len(eq), len(eq) + M)))
+            g.extend(ocp.clearance[i - 1])
+            eq.extend([False] * M)
 
         # row order per stage: the gap x_{i+1} - f(x_i, u_i), then the constraints on x_i
         # (the stage-wise layout fatrop's manual structure expects; the others do not care)
         for i in range(N):
-            e = X[i] - tgt
-            cost += ca.bilin(ca.DM(Q), e, e) + ca.bilin(ca.DM(R), U[i], U[i])
-            g.append(X[i + 1] - f(X[i], U[i]))
+            g.append(ocp.gaps[i])
             eq += [True] * 3
-            row += 3
             if i >= 1:
-                obstacles(X[i], i)
-        obstacles(X[N], N)
-        e = X[N] - tgt
-        cost += ca.bilin(ca.DM(P), e, e)
-        g.append(ca.vertcat(ca.bilin(ca.DM(P), e, e), e[0] + 2 * e[1], e[0] - 2 * e[1],
-                            -X[N][2] * e[1], e[0], X[N][2]))
+                obstacles(i)
+        obstacles(N)
+        term_rows = list(range(len(eq), len(eq) + _NT))
+        g.append(ocp.terminal)
         eq += [False] * _NT
-        term_rows = list(range(row, row + _NT))
         dyn_rows = [r for r in range(len(eq)) if eq[r]]
-        self.nlp = {"x": w, "p": p, "f": objective_scale * cost, "g": ca.vertcat(*g)}
+        self.nlp = {"x": w, "p": ocp.p, "f": ocp.cost, "g": ca.vertcat(*g)}
         self.equality = eq
         self.nx = int(w.shape[0])
         self.ng = int(self.nlp["g"].shape[0])
-        self.ix = np.array([[5 * i + j for j in range(3)] for i in range(N + 1)])
-        self.iu = np.array([[5 * i + 3 + j for j in range(2)] for i in range(N)])
+        self.ix, self.iu = ocp.ix, ocp.iu
         self.ig_obs = np.array(obs_rows, dtype=int).reshape(N, M)  # row of (step i+1, slot m)
         self.ig_term = np.array(term_rows)
         self.ig_dyn = np.array(dyn_rows)
-        self.gfun = ca.Function("rnmpc_g", [w, p], [self.nlp["g"]])
+        self.gfun = ca.Function("rnmpc_g", [w, ocp.p], [self.nlp["g"]])
         # constant bounds; x_0 and the slot/terminal rows are filled per call
-        lbx = np.full(self.nx, -_INF)
-        ubx = np.full(self.nx, _INF)
-        for i in range(N):
-            lbx[self.iu[i]] = (lim.surge_min, -lim.pitch_rate_max)
-            ubx[self.iu[i]] = (lim.surge_max, lim.pitch_rate_max)
-        for i in range(1, N + 1):
-            b = lim.pitch_max - float(pitch[i])
-            lbx[self.ix[i, 2]] = -b
-            ubx[self.ix[i, 2]] = b
-        self.lbx, self.ubx = lbx, ubx
+        self.lbx, self.ubx = ocp.box(self.nx, ocp.tightened_pitch)
         self.lbg = np.zeros(self.ng)
         self.ubg = np.zeros(self.ng)
         self.lbg[self.ig_obs] = -_INF
@@ -351,51 +384,28 @@ class _SoftTranscription:
                  max_circles: int, objective_scale: float, weight: float) -> None:
         import casadi as ca
 
-        mpc, lim = design.mpc, design.limits
-        N, M = mpc.horizon, max_circles
+        ocp = _Ocp(design, position, pitch, max_circles, objective_scale)
+        N, M = ocp.N, ocp.M
         self.N, self.M = N, M
-        f = nominal_casadi(mpc.dt)
-        Q, R, P = mpc.weights()
-        X = [ca.SX.sym(f"x{i}", 3) for i in range(N + 1)]
-        U = [ca.SX.sym(f"u{i}", 2) for i in range(N)]
         s_obs = ca.SX.sym("s_obs", N * M)
         s_pit = ca.SX.sym("s_pitch", N)
         s_term = ca.SX.sym("s_term", _NT)
-        p = ca.SX.sym("p", 3 + 3 * M)
-        tgt = p[0:3]
-        parts: list[Any] = []
-        for i in range(N):
-            parts += [X[i], U[i]]
-        parts.append(X[N])
-        n_core = 5 * N + 3
-        w = ca.vertcat(*parts, s_obs, s_pit, s_term)
-        cost = 0
-        g_dyn, g_obs, g_pit = [], [], []
-        for i in range(N):
-            e = X[i] - tgt
-            cost += ca.bilin(ca.DM(Q), e, e) + ca.bilin(ca.DM(R), U[i], U[i])
-            g_dyn.append(X[i + 1] - f(X[i], U[i]))
+        n_core = ocp.n_core
+        w = ca.vertcat(*ocp.core, s_obs, s_pit, s_term)
+        g_obs, g_pit = [], []
         for i in range(1, N + 1):
-            xi = X[i]
             for m in range(M):
-                c = p[3 + 3 * m: 6 + 3 * m]
-                dist = ca.sqrt((xi[0] - c[0]) ** 2 + (xi[1] - c[1]) ** 2 + 1e-9)
-                g_obs.append(dist - c[2] - float(position[i]) + s_obs[(i - 1) * M + m])
-            g_pit += [xi[2] + s_pit[i - 1], xi[2] - s_pit[i - 1]]
-        e = X[N] - tgt
-        cost += ca.bilin(ca.DM(P), e, e)
-        rows = ca.vertcat(ca.bilin(ca.DM(P), e, e), e[0] + 2 * e[1], e[0] - 2 * e[1],
-                          -X[N][2] * e[1], e[0], X[N][2])
-        g_term = [rows - s_term, rows + s_term]
-        g = ca.vertcat(*g_dyn, *g_obs, *g_pit, *g_term)
+                g_obs.append(ocp.clearance[i - 1][m] + s_obs[(i - 1) * M + m])
+            g_pit += [ocp.X[i][2] + s_pit[i - 1], ocp.X[i][2] - s_pit[i - 1]]
+        g_term = [ocp.terminal - s_term, ocp.terminal + s_term]
+        g = ca.vertcat(*ocp.gaps, *g_obs, *g_pit, *g_term)
         slack_sum = ca.sum1(s_obs) + ca.sum1(s_pit) + ca.sum1(s_term)
         self.weight = float(weight)
-        self.nlp = {"x": w, "p": p, "f": objective_scale * cost + self.weight * slack_sum, "g": g}
+        self.nlp = {"x": w, "p": ocp.p, "f": ocp.cost + self.weight * slack_sum, "g": g}
         self.nx = int(w.shape[0])
         self.ng = int(g.shape[0])
         self.n_core = n_core
-        self.ix = np.array([[5 * i + j for j in range(3)] for i in range(N + 1)])
-        self.iu = np.array([[5 * i + 3 + j for j in range(2)] for i in range(N)])
+        self.ix, self.iu = ocp.ix, ocp.iu
         self.is_obs = n_core + np.arange(N * M).reshape(N, M)
         self.is_pitch = n_core + N * M + np.arange(N)
         self.is_term = n_core + N * M + N + np.arange(_NT)
@@ -406,22 +416,16 @@ class _SoftTranscription:
         r += 2 * N
         self.ig_term_hi = r + np.arange(_NT)
         self.ig_term_lo = r + _NT + np.arange(_NT)
-        self.gfun = ca.Function("rnmpc_soft_g", [w, p], [g])
-        lbx = np.full(self.nx, -_INF)
-        ubx = np.full(self.nx, _INF)
-        for i in range(N):
-            lbx[self.iu[i]] = (lim.surge_min, -lim.pitch_rate_max)
-            ubx[self.iu[i]] = (lim.surge_max, lim.pitch_rate_max)
-        for i in range(1, N + 1):
-            # the tightening margin may be eaten, the pitch bound (13) itself stays hard
-            lbx[self.ix[i, 2]], ubx[self.ix[i, 2]] = -lim.pitch_max, lim.pitch_max
+        self.gfun = ca.Function("rnmpc_soft_g", [w, ocp.p], [g])
+        # the tightening margin may be eaten, the pitch bound (13) itself stays hard
+        lbx, ubx = ocp.box(self.nx, np.full(N, ocp.limits.pitch_max))
         lbx[n_core:] = 0.0
         self.lbx, self.ubx = lbx, ubx
         lbg = np.zeros(self.ng)
         ubg = np.zeros(self.ng)
         lbg[self.ig_obs] = -_INF  # filled per call for the used slots
         ubg[self.ig_obs] = _INF
-        b = lim.pitch_max - np.asarray(pitch, dtype=float)[1:N + 1]
+        b = ocp.tightened_pitch
         lbg[self.ig_pitch[:, 0]], ubg[self.ig_pitch[:, 0]] = -b, _INF
         lbg[self.ig_pitch[:, 1]], ubg[self.ig_pitch[:, 1]] = -_INF, b
         lbg[self.ig_term_hi], ubg[self.ig_term_hi] = -_INF, _INF  # filled when terminal is on
