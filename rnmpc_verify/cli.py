@@ -37,6 +37,13 @@ def _design_arg(p: argparse.ArgumentParser) -> None:
                    help="design file (TOML); default: the embedded preset tase2024")
 
 
+def _disturbance_arg(p: argparse.ArgumentParser) -> None:
+    from .design import DISTURBANCE_KINDS
+
+    p.add_argument("--disturbance", default=None, metavar="KIND", choices=DISTURBANCE_KINDS,
+                   help="override [disturbance].kind")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="rnmpc-verify", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
@@ -64,18 +71,14 @@ def build_parser() -> argparse.ArgumentParser:
     _design_arg(sim)
     sim.add_argument("--controller", choices=("rnmpc", "dva"), default="rnmpc")
     sim.add_argument("-o", "--output", required=True, metavar="DIR")
-    sim.add_argument("--disturbance", default=None, metavar="KIND",
-                     choices=("heave_dynamics", "constant", "sinusoid", "bang_bang", "sequence"),
-                     help="override [disturbance].kind")
+    _disturbance_arg(sim)
     sim.set_defaults(handler=_cmd_simulate)
 
     cmp_ = sub.add_parser("compare", help="RNMPC vs DVA on the design's world with the same "
                                           "disturbance: metrics table, trajectories, plot")
     _design_arg(cmp_)
     cmp_.add_argument("-o", "--output", required=True, metavar="DIR")
-    cmp_.add_argument("--disturbance", default=None, metavar="KIND",
-                      choices=("heave_dynamics", "constant", "sinusoid", "bang_bang", "sequence"),
-                      help="override [disturbance].kind")
+    _disturbance_arg(cmp_)
     cmp_.add_argument("--seeds", type=int, default=1, metavar="N",
                       help="repeat with N disturbance seeds, [disturbance].seed + 0..N-1 (default 1)")
     cmp_.set_defaults(handler=_cmd_compare)

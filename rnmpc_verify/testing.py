@@ -431,7 +431,7 @@ def _as_heave(heave: Any, n: int, dt: float, who: str) -> tuple[Callable[[float]
 def _rollouts(design: Design, x0: np.ndarray, inputs: np.ndarray, w_fn: Callable[[float], float],
               w_samples: np.ndarray, substeps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Nominal (Eq. 6), Euler plant (Eq. 4) and continuous plant (Eq. 2) from x0 under the same inputs."""
-    from .sim.closed_loop import _rk4  # the closed loop's own integrator: the plant its runs see
+    from .sim.closed_loop import rk4_step  # the closed loop's own integrator: the plant its runs see
 
     dt = design.mpc.dt
     n = inputs.shape[0]
@@ -445,7 +445,7 @@ def _rollouts(design: Design, x0: np.ndarray, inputs: np.ndarray, w_fn: Callable
         xe = ex[-1]
         ex.append(np.array(eul(xe[0], xe[1], xe[2], u[0], u[1], float(w_samples[i]), dt), dtype=float))
         for j in range(substeps):
-            xc = _rk4(xc, u, w_fn, i * dt + j * h, h)
+            xc = rk4_step(xc, u, w_fn, i * dt + j * h, h)
         cx.append(xc.copy())
     return np.array(nom), np.array(ex), np.array(cx)
 

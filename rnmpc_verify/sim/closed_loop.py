@@ -57,7 +57,7 @@ from .world import World, make_world
 if TYPE_CHECKING:
     from ..design import Design
 
-__all__ = ["SimOptions", "Event", "Trajectory", "Metrics", "simulate", "compute_metrics",
+__all__ = ["SimOptions", "rk4_step", "Event", "Trajectory", "Metrics", "simulate", "compute_metrics",
            "load_trajectory", "safe_command", "ARRAY_DOC", "INPUT_TOL", "CONTROLLERS",
            "make_controller", "ClaimResult", "Comparison", "compare"]
 
@@ -202,7 +202,7 @@ def _scalar_field() -> Any:
     return sp.lambdify((*model.X_SYM, *model.U_SYM, model.W_SYM), list(model.continuous()), modules="math")
 
 
-def _rk4(x: np.ndarray, u: np.ndarray, w: Disturbance, t: float, h: float) -> np.ndarray:
+def rk4_step(x: np.ndarray, u: np.ndarray, w: Disturbance, t: float, h: float) -> np.ndarray:
     f = _scalar_field()
     u0, u1 = float(u[0]), float(u[1])
     x0, z0, th0 = float(x[0]), float(x[1]), float(x[2])
@@ -313,7 +313,7 @@ def simulate(design: Design, controller: Controller, *, world: World | None = No
         # ---------------------------------------------------------------- plant over [t, t+dt)
         for j in range(opt.substeps):
             t_next = (k * opt.substeps + j + 1) * h
-            x_new = _rk4(x, u, dist, t, h)
+            x_new = rk4_step(x, u, dist, t, h)
             # waypoint: closest approach of this chord (continuous check)
             while wp < len(wps):
                 dmin_c, s = _chord_distance(x[:2], x_new[:2], wps[wp])
