@@ -203,6 +203,7 @@ def _scalar_field() -> Any:
 
 
 def rk4_step(x: np.ndarray, u: np.ndarray, w: Disturbance, t: float, h: float) -> np.ndarray:
+    """One RK4 step of length h of the continuous plant (Eq. 2) with heave w(t), input held."""
     f = _scalar_field()
     u0, u1 = float(u[0]), float(u[1])
     x0, z0, th0 = float(x[0]), float(x[1]), float(x[2])
