@@ -1,0 +1,194 @@
+"""Run a campaign on ``dask.distributed``: a LocalCluster (one single-threaded worker process per
+core) by default, or an existing scheduler given its address; the same code either way.
+
+Faults. A scheduler that does not answer within :data:`CONNECT_TIMEOUT_S` is an
+:class:`~rnmpc_verify.errors.RnmpcError` (exit 2). A worker that dies while running a row has the
+row re-run elsewhere by the scheduler (up to dask's ``allowed-failures``); the row records how
+many times that happened (``retries``, from the scheduler's ``suspicious`` count of the task) and a
+``worker_lost`` event. A row whose task fails for good (``KilledWorker`` or an exception outside
+the run) is an error row, never a lost one. Ctrl-C (KeyboardInterrupt) stops submitting, writes
+every finished row into ``rows.parquet`` and re-raises; ``--resume`` runs the rows still missing.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable, Iterable
+
+from ..errors import RnmpcError
+from .rows import error_row, run_row
+from .scenario import DISTRIBUTION, Scenario, draw_scenario
+from .specs import specifications, waypoint_time_bounds
+from .store import FORMAT, META_FILE, CampaignStore, load_meta, load_rows
+
+if TYPE_CHECKING:
+    from ..design import Design
+
+__all__ = ["CampaignPlan", "plan_campaign", "connect", "execute", "CampaignRun", "CONNECT_TIMEOUT_S",
+           "RowTask"]
+
+#: seconds to wait for a scheduler given by address
+CONNECT_TIMEOUT_S = 5.0
+_ADDRESS = re.compile(r"^(tcp|tls|inproc|ws|wss|ucx)://[^\s/]+(:\d+)?$|^[A-Za-z0-9_.\-\[\]:]+:\d+$")
+
+RowTask = Callable[..., dict]
+
+
+@dataclass(frozen=True)
+class CampaignPlan:
+    """What a campaign runs: the rows to run and the metadata written to ``campaign.json``."""
+
+    directory: Path
+    meta: dict[str, Any]
+    scenarios: tuple[tuple[int, Scenario], ...]     # (row, scenario) still to run
+    done: int                                       # rows already in the directory
+
+
+def _meta(design: Design, n: int, seed: int, controllers: tuple[str, ...], reading: str) -> dict[str, Any]:
+    import hashlib
+
+    raw = design.raw
+    sha = hashlib.sha256(json.dumps(raw, sort_keys=True).encode()).hexdigest()
+    return {
+        "format": FORMAT, "campaign_id": f"{design.name}-{seed}-{sha[:12]}",
+        "design_name": design.name, "design_sha256": sha, "design_raw": raw,
+        "seed": int(seed), "scenarios": int(n), "controllers": list(controllers), "reading": reading,
+        "distribution": DISTRIBUTION,
+        "specifications": [{"name": s.name, "formula": s.formula, "meaning": s.meaning}
+                           for s in specifications(design, reading)],
+        "waypoint_time_bounds_s": list(waypoint_time_bounds(design)),
+        "rows": "row = scenario index * len(controllers) + controller position; falsifier rows follow",
+    }
+
+
+def plan_campaign(design: Design, directory: str | Path, *, scenarios: int, seed: int,
+                  controllers: tuple[str, ...], reading: str = "structural",
+                  resume: bool = False) -> CampaignPlan:
+    """Check the target directory and list the rows to run (all of them, or the missing ones)."""
+    d = Path(directory)
+    meta = _meta(design, scenarios, seed, controllers, reading)
+    done_rows: set[int] = set()
+    if resume:
+        old = load_meta(d)
+        for key in ("design_sha256", "seed", "controllers", "reading"):
+            if old[key] != meta[key]:
+                raise RnmpcError(f"--resume {d}: the campaign there has {key} = {old[key]!r}, not "
+                                 f"{meta[key]!r}; resume with the same arguments")
+        if scenarios < old["scenarios"]:
+            raise RnmpcError(f"--resume {d}: the campaign there has {old['scenarios']} scenarios; "
+                             f"--scenarios {scenarios} would drop some")
+        meta = {**old, "scenarios": int(scenarios)}
+        done_rows = {int(r["row"]) for r in load_rows(d)}
+    elif d.exists() and (not d.is_dir() or any(d.iterdir())):
+        raise RnmpcError(f"-o {d}: exists and is not empty; choose a new directory, or add --resume to "
+                         "continue the campaign there")
+    todo = []
+    for i in range(scenarios):
+        for j, c in enumerate(controllers):
+            row = i * len(controllers) + j
+            if row not in done_rows:
+                todo.append((row, draw_scenario(design, seed, i, c)))
+    return CampaignPlan(d, meta, tuple(todo), len(done_rows))
+
+
+def connect(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
+    """(client, cluster): a new LocalCluster (cluster is None for an existing scheduler)."""
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        if not _ADDRESS.match(scheduler):
+            raise RnmpcError(f"--scheduler {scheduler!r}: not a scheduler address (e.g. tcp://host:8786)")
+        try:
+            return Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s", set_as_default=False), None
+        except (OSError, TimeoutError) as exc:
+            raise RnmpcError(f"--scheduler {scheduler}: no scheduler answered within "
+                             f"{CONNECT_TIMEOUT_S:.0f} s ({type(exc).__name__})") from None
+    n = workers if workers is not None else (os.cpu_count() or 1)
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.ERROR)
+    try:
+        return Client(cluster, set_as_default=False), cluster
+    except BaseException:
+        cluster.close()
+        raise
+
+
+def _suspicious(key: str, dask_scheduler: Any = None) -> int:
+    ts = dask_scheduler.tasks.get(key)
+    return 0 if ts is None else int(ts.suspicious)
+
+
+@dataclass
+class CampaignRun:
+    """What :func:`execute` did (mutable while it runs; returned at the end)."""
+
+    rows_written: int = 0
+    errors: int = 0
+    retried: int = 0
+    wall_s: float = 0.0
+    run_s: list[float] = field(default_factory=list)
+
+    @property
+    def scenarios_per_s(self) -> float:
+        return self.rows_written / self.wall_s if self.wall_s > 0 else math.nan
+
+
+def execute(plan: CampaignPlan, client: Any, *, task: RowTask = run_row,
+            progress: Callable[[int, int], None] | None = None,
+            extra: Iterable[tuple[int, Scenario]] = ()) -> CampaignRun:
+    """Run the plan's rows (and ``extra`` rows) on ``client``, streaming them to ``plan.directory``."""
+    from distributed import as_completed
+
+    d = plan.directory
+    d.mkdir(parents=True, exist_ok=True)
+    (d / META_FILE).write_text(json.dumps(plan.meta, indent=1) + "\n", encoding="utf-8")
+    store = CampaignStore(d)
+    meta = plan.meta
+    rows = list(plan.scenarios) + list(extra)
+    by_key: dict[str, tuple[int, Scenario]] = {}
+    futures = []
+    for row, scn in rows:
+        key = f"row-{meta['campaign_id']}-{row}-{time.time_ns()}"
+        by_key[key] = (row, scn)
+        futures.append(client.submit(task, meta["campaign_id"], row, meta["design_raw"], scn.to_row(),
+                                     meta["reading"], key=key, pure=False))
+    run = CampaignRun()
+    t0 = time.perf_counter()
+    total = plan.done + len(rows)
+    try:
+        for fut in as_completed(futures, loop=client.loop):
+            row, scn = by_key[fut.key]
+            lost = client.run_on_scheduler(_suspicious, fut.key)
+            try:
+                res = fut.result()
+            except Exception as exc:  # noqa: BLE001 - KilledWorker etc.: an error row, never a lost one
+                res = error_row(meta["campaign_id"], row, scn, f"{type(exc).__name__}: {exc}", retries=lost)
+            if lost:
+                ev = json.loads(res["events_json"])
+                ev["counts"]["worker_lost"] = ev["counts"].get("worker_lost", 0) + lost
+                ev["first"].insert(0, {"t": 0.0, "kind": "worker_lost",
+                                       "detail": f"a worker died running this row {lost} time(s); re-run"})
+                res = {**res, "retries": lost, "events_json": json.dumps(ev), "n_events": res["n_events"] + lost}
+                run.retried += 1
+            run.errors += int(bool(res["error"]))
+            store.append(res)
+            fut.release()
+            run.rows_written += 1
+            run.run_s.append(float(res["wall_s"]))
+            if progress is not None:
+                progress(plan.done + run.rows_written, total)
+    finally:
+        for f in futures:
+            if not f.done():
+                f.cancel()
+        run.wall_s = time.perf_counter() - t0
+        store.consolidate()
+    return run

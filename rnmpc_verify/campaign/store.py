@@ -1,0 +1,108 @@
+"""A campaign directory: metadata, rows streamed to Parquet, resumption.
+
+Layout of ``DIR``::
+
+    campaign.json          what was run: design (raw file dict), seed, scenario count, controllers,
+                           reading, the specifications and the scenario distribution
+    rows/part-NNNNNN.parquet   rows as they finished, each part written whole and renamed into
+                               place (a crash loses at most the rows of one flush interval)
+    rows.parquet           every row, one file, rewritten (atomically) at the end and on Ctrl-C
+
+:func:`load_rows` reads ``rows.parquet`` and the parts, keeping one row per row index (a part
+that survived a consolidation repeats rows; the first copy wins, they are identical).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+from ..errors import RnmpcError
+
+__all__ = ["CampaignStore", "load_rows", "load_meta", "ROWS_FILE", "META_FILE", "FORMAT"]
+
+ROWS_FILE = "rows.parquet"
+META_FILE = "campaign.json"
+FORMAT = "rnmpc-verify campaign v1"
+
+
+def load_meta(directory: str | Path) -> dict[str, Any]:
+    path = Path(directory) / META_FILE
+    try:
+        meta = json.loads(path.read_text("utf-8"))
+    except (OSError, ValueError) as exc:
+        raise RnmpcError(f"{directory}: not a campaign directory ({path}: {exc})") from None
+    if not (isinstance(meta, dict) and meta.get("format") == FORMAT):
+        raise RnmpcError(f"{path}: not a campaign metadata file (format {meta.get('format')!r})")
+    return meta
+
+
+def load_rows(directory: str | Path) -> list[dict[str, Any]]:
+    """Every finished row of the campaign in ``directory``, sorted by row index, no duplicates."""
+    import pyarrow.parquet as pq
+
+    d = Path(directory)
+    files = ([d / ROWS_FILE] if (d / ROWS_FILE).is_file() else []) + sorted((d / "rows").glob("part-*.parquet"))
+    seen: dict[int, dict[str, Any]] = {}
+    for f in files:
+        try:
+            table = pq.read_table(f)
+        except Exception as exc:  # noqa: BLE001 - any unreadable file is named, never a traceback
+            raise RnmpcError(f"{f}: not a readable Parquet file ({type(exc).__name__}: {exc})") from None
+        for row in table.to_pylist():
+            seen.setdefault(int(row["row"]), row)
+    return [seen[k] for k in sorted(seen)]
+
+
+class CampaignStore:
+    """Appends rows to ``DIR/rows/`` (flushing at most every ``flush_s`` seconds) and
+    consolidates them into ``DIR/rows.parquet``."""
+
+    def __init__(self, directory: str | Path, flush_s: float = 2.0) -> None:
+        self.dir = Path(directory)
+        (self.dir / "rows").mkdir(parents=True, exist_ok=True)
+        self.flush_s = flush_s
+        self._buf: list[dict[str, Any]] = []
+        self._last = time.monotonic()
+        parts = sorted((self.dir / "rows").glob("part-*.parquet"))
+        self._next = 1 + max((int(p.stem.split("-")[1]) for p in parts), default=0)
+
+    def append(self, row: dict[str, Any]) -> None:
+        self._buf.append(row)
+        if time.monotonic() - self._last >= self.flush_s:
+            self.flush()
+
+    def flush(self) -> None:
+        if not self._buf:
+            return
+        path = self.dir / "rows" / f"part-{self._next:06d}.parquet"
+        _write_atomic(self._buf, path)
+        self._next += 1
+        self._buf = []
+        self._last = time.monotonic()
+
+    def consolidate(self) -> Path:
+        """Write every row into ``rows.parquet`` (atomically), then drop the parts."""
+        self.flush()
+        rows = load_rows(self.dir)
+        target = self.dir / ROWS_FILE
+        if rows:
+            _write_atomic(rows, target)
+        for p in sorted((self.dir / "rows").glob("part-*.parquet")):
+            p.unlink()
+        return target
+
+
+def _write_atomic(rows: list[dict[str, Any]], path: Path) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from .rows import row_schema
+
+    table = pa.Table.from_pylist(rows, schema=row_schema())
+    tmp = path.with_name(f".{path.name}.tmp")
+    pq.write_table(table, tmp)
+    os.replace(tmp, path)
