@@ -72,7 +72,14 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--controller", choices=("rnmpc", "dva"), default="rnmpc")
     sim.add_argument("-o", "--output", required=True, metavar="DIR")
     _disturbance_arg(sim)
+    from .campaign.cli import add_campaign_arguments, add_from_arguments, cmd_campaign
+    add_from_arguments(sim)
     sim.set_defaults(handler=_cmd_simulate)
+
+    camp = sub.add_parser("campaign", help="many closed loops over random scenarios on dask: STL "
+                                           "robustness, violation bounds, falsification, Parquet rows")
+    add_campaign_arguments(camp)
+    camp.set_defaults(handler=cmd_campaign)
 
     cmp_ = sub.add_parser("compare", help="RNMPC vs DVA on the design's world with the same "
                                           "disturbance: metrics table, trajectories, plot")
@@ -92,6 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="time budget per for-all condition")
     rep.add_argument("--seeds", type=int, default=1, metavar="N",
                      help="compare with N disturbance seeds, [disturbance].seed + 0..N-1 (default 1)")
+    rep.add_argument("--campaign", default=None, metavar="DIR", help="add the campaign in DIR to the report")
     rep.set_defaults(handler=_cmd_report)
     return parser
 
@@ -188,6 +196,9 @@ def _cmd_simulate(args: argparse.Namespace, out: TextIO) -> int:
     from .sim.disturbance import make_disturbance
     from .sim.world import make_world
 
+    if args.from_dir is not None or args.row is not None:
+        from .campaign.cli import cmd_simulate_from
+        return cmd_simulate_from(args, out)
     design = load_design(args.file)
     world = make_world(design)
     dist = make_disturbance(design, kind=args.disturbance)
@@ -292,7 +303,8 @@ def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
 
     try:
         written = write_report(design, args.output, sim=not args.no_sim, budget_s=args.budget,
-                               seeds=args.seeds, on_stage=on_stage, progress=progress)
+                               seeds=args.seeds, on_stage=on_stage, progress=progress,
+                               campaign=args.campaign)
     finally:
         if status:
             status.pop().stop()

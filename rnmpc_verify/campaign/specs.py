@@ -12,7 +12,7 @@ Let d_min denote ``mpc.safe_distance``, theta_bar ``limits.pitch_max``, U = [u_m
 name               formula (signals in brackets)                                        grid
 =================  ==================================================================  ============
 ``clearance``      always [clearance] >= d_min    (Eq. 31)                              plant steps
-``pitch``          always abs([theta]) <= theta_bar    (Eq. 13)                         plant steps
+``pitch``          always abs([theta]) <= theta_bar + tol    (Eq. 13)                   plant steps
 ``inputs``         always [u]/s_u >= u_min/s_u and [u]/s_u <= u_bar/s_u and             control
                    abs([q]/q_bar) <= 1, s_u = u_bar - u_min (Eq. 14; each term scaled
                    by its range so the robustness is a fraction of the range)
@@ -60,7 +60,8 @@ __all__ = ["SPEC_NAMES", "SpecDefinition", "SpecResult", "specifications", "wayp
            "evaluate_specs", "stl_robustness", "INPUT_SPEC_TOL"]
 
 SPEC_NAMES = ("clearance", "pitch", "inputs", "waypoints", "lemma1_euler", "lemma1_continuous")
-#: tolerance on the input bounds (the closed loop's own INPUT_TOL, absolute) [m/s, rad/s]
+#: tolerance on the input and pitch bounds (the closed loop's own INPUT_TOL, absolute)
+#: [m/s, rad/s, rad]: the solver meets a bound it is pushed against only to round-off
 INPUT_SPEC_TOL = 1e-7
 
 
@@ -110,8 +111,8 @@ def specifications(design: Design, reading: str = "structural") -> tuple[SpecDef
     return (
         SpecDefinition("clearance", f"always(clearance >= {_fmt(design.mpc.safe_distance)})",
                        ("clearance",), 0.0, "clearance >= d_min at every plant step (Eq. 31)"),
-        SpecDefinition("pitch", f"always(abs(theta) <= {_fmt(lim.pitch_max)})", ("theta",), 0.0,
-                       "|theta| <= theta_bar at every plant step (Eq. 13)"),
+        SpecDefinition("pitch", f"always(abs(theta) <= {_fmt(lim.pitch_max + tol)})", ("theta",), 0.0,
+                       "|theta| <= theta_bar at every plant step (Eq. 13), to the loop's INPUT_TOL"),
         SpecDefinition("inputs",
                        f"always((un >= {_fmt((lim.surge_min - tol) / su)}) and "
                        f"(un <= {_fmt((lim.surge_max + tol) / su)}) and "

@@ -81,8 +81,10 @@ def _swap_in(tmp: Path, outdir: Path) -> None:
 def write_report(design: Design, outdir: str | Path, *, sim: bool = True,
                  budget_s: float | None = None, seeds: int = 1,
                  on_stage: build.Stage = build._noop,
-                 progress: Callable[[str], None] | None = None) -> ReportFiles:
-    """Gather, build and render the report of ``design`` into ``outdir`` (see the module doc)."""
+                 progress: Callable[[str], None] | None = None,
+                 campaign: str | Path | None = None) -> ReportFiles:
+    """Gather, build and render the report of ``design`` into ``outdir`` (see the module doc);
+    ``campaign``: a campaign directory whose section (``campaign.report``) is appended."""
     from .html import render_html
     from .markdown import render_markdown
 
@@ -95,6 +97,11 @@ def write_report(design: Design, outdir: str | Path, *, sim: bool = True,
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o777 & ~umask)   # mkdtemp makes it 0700; the report is an ordinary directory
+        section = None
+        if campaign is not None:        # first, so that a bad campaign DIR fails before the long work
+            from ..campaign import report as camp
+
+            section = camp.campaign_section(campaign, tmp / "figures")
         results = build.gather(design, sim=sim, budget_s=budget_s, seeds=seeds, on_stage=on_stage,
                                progress=progress)
         on_stage("writing", None)
@@ -103,7 +110,7 @@ def write_report(design: Design, outdir: str | Path, *, sim: bool = True,
             from .plots import plot_runs
 
             first, dist = results.comparisons[0], results.comparisons[0].disturbance
-            (tmp / "figures").mkdir()
+            (tmp / "figures").mkdir(exist_ok=True)
             caption = (f"{design.name}: RNMPC vs DVA on world {results.world.name}, disturbance "
                        f"{dist.get('kind')} seed {dist.get('seed')}: section, clearance against "
                        "d_min, pitch against its bound")
@@ -114,17 +121,25 @@ def write_report(design: Design, outdir: str | Path, *, sim: bool = True,
                             f"{dist.get('seed')}")
             figures.append({"path": FIGURE, "caption": caption})
         doc = build.report_json(results, figures=figures)
+        if section is not None:
+            doc["campaign"] = section.to_json()
         _dump(tmp / "evidence.json", results.checklist, indent=None)
         _dump(tmp / "report.json", doc, indent=1)
         report = build.build_document(doc)
-        (tmp / "report.md").write_text(render_markdown(report), encoding="utf-8")
-        pngs = {f["path"]: (tmp / f["path"]).read_bytes() for f in figures}
-        (tmp / "report.html").write_text(render_html(report, pngs), encoding="utf-8")
+        extra = tuple(f.path for f in section.figures) if section is not None else ()
+        pngs = {p: (tmp / p).read_bytes() for p in [f["path"] for f in figures] + list(extra)}
+        md, page = render_markdown(report), render_html(report, pngs)
+        if section is not None:
+            md += camp.render_markdown(section)
+            page = page.replace("</body>", camp.render_html(section, pngs) + "</body>", 1)
+        (tmp / "report.md").write_text(md, encoding="utf-8")
+        (tmp / "report.html").write_text(page, encoding="utf-8")
         _swap_in(tmp, outdir)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    files = tuple(shown / f for f in REPORT_FILES) + tuple(shown / f["path"] for f in figures)
+    files = tuple(shown / f for f in REPORT_FILES) + tuple(shown / f["path"] for f in figures) + \
+        tuple(shown / p for p in extra)
     on_stage("writing", 0.0)
     return ReportFiles(shown, files, report)
 

@@ -1,0 +1,257 @@
+"""The campaign section of the report: statistics per specification, the falsifier's worst case,
+throughput, and three figures (robustness histograms, the worst runs' trajectories, min clearance
+against heave amplitude).
+
+:func:`campaign_section` computes (it re-runs the worst rows from their parameters, which is what
+a row promises) and writes the figures; :func:`render_markdown` and :func:`render_html` only render
+the frozen :class:`CampaignSection`.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..errors import RnmpcError
+
+__all__ = ["CampaignSection", "StatLine", "CampaignFigure", "campaign_section", "render_markdown",
+           "render_html", "FIGURES"]
+
+FIGURES = ("campaign_robustness.png", "campaign_worst.png", "campaign_clearance_heave.png")
+
+
+@dataclass(frozen=True)
+class StatLine:
+    controller: str
+    spec: str
+    n: int
+    violations: int
+    cp_upper: str
+    worst: str
+    statement: str
+
+
+@dataclass(frozen=True)
+class CampaignFigure:
+    path: str          # relative to the report directory
+    caption: str
+
+
+@dataclass(frozen=True)
+class CampaignSection:
+    title: str
+    campaign_id: str
+    rows: int
+    errors: int
+    retried: int
+    confidence: float
+    distribution: tuple[tuple[str, str], ...]
+    specifications: tuple[tuple[str, str, str], ...]     # name, formula, meaning
+    statistics: tuple[StatLine, ...]
+    falsifier: tuple[tuple[str, str], ...]
+    throughput: str
+    worst_rows: tuple[tuple[str, str], ...]             # (row, what it shows)
+    figures: tuple[CampaignFigure, ...]
+
+    def to_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _num(v: Any, f: str = "{:+.4g}") -> str:
+    if v is None or (isinstance(v, str) and v in ("nan", "inf", "-inf")):
+        return str(v) if v is not None else "-"
+    return "-" if isinstance(v, float) and math.isnan(v) else f.format(float(v))
+
+
+def campaign_section(directory: str | Path, figures_dir: str | Path, *, rel: str = "figures",
+                     confidence: float = 0.95, worst: int = 3) -> CampaignSection:
+    """Build the section of the campaign in ``directory``; figures go to ``figures_dir``."""
+    from .cli import summarize
+    from .store import load_meta, load_rows
+
+    meta = load_meta(directory)            # a bad DIR fails here, before any work
+    rows = load_rows(directory)
+    if not rows:
+        raise RnmpcError(f"--campaign {directory}: the campaign has no finished rows yet")
+    s = summarize(directory, confidence=confidence)
+    figdir = Path(figures_dir)
+    figdir.mkdir(parents=True, exist_ok=True)
+    stats = tuple(StatLine(st["controller"], st["spec"], st["n"], st["violations"],
+                           "-" if st["n"] == 0 else _num(st["cp_upper"], "{:.4f}"),
+                           "-" if st["n"] == 0 else _num(st["worst_robustness"]), st["statement"])
+                  for st in s["statistics"])
+    f = s.get("falsifier")
+    fals: tuple[tuple[str, str], ...] = ()
+    if f:
+        fals = (("method", f"CMA-ES over {f['segments']} piecewise-constant heave segments of "
+                           f"{f['segment_s']:.1f} s within +-w_bar, {f['budget']} simulations"),
+                ("specification", f["spec"]), ("min robustness found", _num(f["best_robustness"])),
+                ("counterexample row", f"{f['best_row']} (re-simulated: {_num(f['resimulated_robustness'])}, "
+                                       f"trajectory reproduced: {f['reproduced']})"),
+                ("heave per segment [m/s]", ", ".join(f"{v:+.3f}" for v in f["best_values"])))
+    tp = s.get("throughput") or {}
+    thr = (f"{tp['rows']} rows in {tp['wall_s']:.1f} s: {tp['scenarios_per_s']:.3f} scenarios/s"
+           if tp.get("scenarios_per_s") not in (None, "nan") else "not recorded")
+    picks = _worst_rows(rows, worst)
+    figs = (
+        CampaignFigure(f"{rel}/{FIGURES[0]}", "STL robustness of every i.i.d. row per specification "
+                                              "(< 0: violated); lemma1 rows without a plan are left out"),
+        CampaignFigure(f"{rel}/{FIGURES[1]}", "the worst rows (lowest clearance robustness) and the "
+                                              "falsifier's counterexample, re-simulated from their rows"),
+        CampaignFigure(f"{rel}/{FIGURES[2]}", "min clearance against the heave profile's peak |w|, per "
+                                              "heave kind; the line is d_min"),
+    )
+    _plot_histograms(rows, figdir / FIGURES[0])
+    shown = _plot_worst(meta, picks, figdir / FIGURES[1])
+    _plot_clearance_heave(rows, meta, figdir / FIGURES[2])
+    return CampaignSection(
+        title=f"Campaign {meta['campaign_id']}", campaign_id=meta["campaign_id"], rows=s["rows"],
+        errors=s["errors"], retried=s["retried_rows"], confidence=confidence,
+        distribution=tuple((k, str(v)) for k, v in meta["distribution"].items()),
+        specifications=tuple((d["name"], d["formula"], d["meaning"]) for d in meta["specifications"]),
+        statistics=stats, falsifier=fals, throughput=thr, worst_rows=shown, figures=figs)
+
+
+def _worst_rows(rows: list[dict], n: int) -> list[dict]:
+    iid = sorted((r for r in rows if r["source"] == "random" and math.isfinite(r["rob_clearance"])),
+                 key=lambda r: r["rob_clearance"])
+    return iid[:n] + [r for r in rows if r["source"] == "falsify"][:1]
+
+
+# --------------------------------------------------------------------------- figures
+
+def _plt() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _plot_histograms(rows: list[dict], path: Path) -> None:
+    from .specs import SPEC_NAMES
+
+    plt = _plt()
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
+    iid = [r for r in rows if r["source"] == "random"]
+    for ax, spec in zip(axes.flat, SPEC_NAMES):
+        for ctrl in sorted({r["controller"] for r in iid}):
+            v = np.array([r[f"rob_{spec}"] for r in iid if r["controller"] == ctrl], float)
+            v = v[np.isfinite(v)]
+            if v.size:
+                ax.hist(v, bins=min(30, max(5, v.size // 4)), alpha=0.6, label=f"{ctrl} ({v.size})")
+        ax.axvline(0.0, color="k", lw=1)
+        ax.set_title(spec)
+        ax.set_xlabel("robustness")
+        ax.legend(fontsize=8)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def _plot_worst(meta: Mapping[str, Any], picks: list[dict], path: Path) -> tuple[tuple[str, str], ...]:
+    from ..design import design_from_dict
+    from .rows import run_scenario
+    from .scenario import Scenario, build
+
+    plt = _plt()
+    design = design_from_dict(meta["design_raw"], source="campaign")
+    fig, (ax, axc) = plt.subplots(2, 1, figsize=(12, 8), constrained_layout=True)
+    shown = []
+    for r in picks:
+        scn = Scenario.from_row(r)
+        traj, met, _ = run_scenario(design, scn)
+        _, world, _ = build(design, scn)
+        lbl = f"row {r['row']} ({r['source']}, {r['controller']}, {scn.heave_kind})"
+        line, = ax.plot(traj.states[:, 0], traj.states[:, 1], lw=1.2, label=lbl)
+        sx = (traj.states[:, 0].min() - 100, traj.states[:, 0].max() + 100)
+        m = (world.seabed_x >= sx[0]) & (world.seabed_x <= sx[1])
+        ax.plot(world.seabed_x[m], world.seabed_z[m], color=line.get_color(), lw=0.6, ls="--")
+        for poly in world.polygons:
+            if poly[:, 0].max() < sx[0] or poly[:, 0].min() > sx[1]:
+                continue             # off this run's stretch of the section
+            ax.fill(poly[:, 0], poly[:, 1], color=line.get_color(), alpha=0.3)
+        axc.plot(traj.t, traj.clearance, color=line.get_color(), lw=1)
+        shown.append((str(r["row"]), f"{lbl}: min clearance {met.min_clearance:.2f} m, clearance "
+                                     f"robustness {r['rob_clearance']:+.3f}"))
+    wps = np.array(design.mission.waypoints, float)
+    ax.plot(wps[:, 0], wps[:, 1], "k+", ms=10)
+    ax.invert_yaxis()
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("z [m, down] (dashed: each row's seabed)")
+    ax.legend(fontsize=8)
+    axc.axhline(design.mpc.safe_distance, color="k", lw=1, ls=":")
+    axc.set_xlabel("t [s]")
+    axc.set_ylabel("clearance [m]")
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return tuple(shown)
+
+
+def _plot_clearance_heave(rows: list[dict], meta: Mapping[str, Any], path: Path) -> None:
+    plt = _plt()
+    d_min = float(meta["design_raw"]["mpc"]["safe_distance"])
+    fig, ax = plt.subplots(figsize=(8, 5), constrained_layout=True)
+    for kind in sorted({r["scn_heave_kind"] for r in rows}):
+        sel = [r for r in rows if r["scn_heave_kind"] == kind and math.isfinite(r["min_clearance"])]
+        ax.scatter([r["heave_peak"] for r in sel], [r["min_clearance"] for r in sel], s=14, label=kind)
+    ax.axhline(d_min, color="k", lw=1, ls=":")
+    ax.set_xlabel("heave peak |w| [m/s]")
+    ax.set_ylabel("min clearance [m]")
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+# --------------------------------------------------------------------------- rendering
+
+def render_markdown(sec: CampaignSection) -> str:
+    out = [f"\n## {sec.title}\n", f"{sec.rows} rows, {sec.errors} without an answer (counted as violations), "
+           f"{sec.retried} retried after a worker loss. Throughput: {sec.throughput}.\n",
+           f"### Violation bounds (one-sided Clopper-Pearson, confidence {sec.confidence})\n",
+           "| controller | specification | N | violations | CP upper | worst robustness | statement |",
+           "|---|---|---|---|---|---|---|"]
+    out += [f"| {s.controller} | {s.spec} | {s.n} | {s.violations} | {s.cp_upper} | {s.worst} | {s.statement} |"
+            for s in sec.statistics]
+    out.append("\nThe bounds hold for this distribution of scenarios:\n")
+    out += [f"- **{k}**: {v}" for k, v in sec.distribution]
+    out.append("\n### Specifications (STL, rtamt)\n")
+    out += [f"- `{n}`: `{f}` — {m}" for n, f, m in sec.specifications]
+    if sec.falsifier:
+        out.append("\n### Falsifier's worst case\n")
+        out += [f"- {k}: {v}" for k, v in sec.falsifier]
+    out.append("\n### Worst runs\n")
+    out += [f"- {v}" for _, v in sec.worst_rows]
+    out.append("")
+    out += [f"![{f.caption}]({f.path})\n\n*{f.caption}*\n" for f in sec.figures]
+    return "\n".join(out) + "\n"
+
+
+def render_html(sec: CampaignSection, pngs: Mapping[str, bytes]) -> str:
+    e = html.escape
+    rows = "".join(f"<tr><td>{e(s.controller)}</td><td>{e(s.spec)}</td><td>{s.n}</td><td>{s.violations}</td>"
+                   f"<td>{e(s.cp_upper)}</td><td>{e(s.worst)}</td><td>{e(s.statement)}</td></tr>"
+                   for s in sec.statistics)
+    dist = "".join(f"<li><b>{e(k)}</b>: {e(v)}</li>" for k, v in sec.distribution)
+    specs = "".join(f"<li><code>{e(n)}</code>: <code>{e(f)}</code> — {e(m)}</li>" for n, f, m in sec.specifications)
+    fals = "".join(f"<li>{e(k)}: {e(v)}</li>" for k, v in sec.falsifier)
+    worst = "".join(f"<li>{e(v)}</li>" for _, v in sec.worst_rows)
+    figs = "".join(
+        f'<figure><img alt="{e(f.caption)}" src="data:image/png;base64,'
+        f'{base64.b64encode(pngs[f.path]).decode()}"><figcaption>{e(f.caption)}</figcaption></figure>'
+        for f in sec.figures if f.path in pngs)
+    return (f'<section id="campaign"><h2>{e(sec.title)}</h2><p>{sec.rows} rows, {sec.errors} without an '
+            f"answer (counted as violations), {sec.retried} retried after a worker loss. Throughput: "
+            f"{e(sec.throughput)}.</p><h3>Violation bounds (one-sided Clopper-Pearson, confidence "
+            f"{sec.confidence})</h3><table><tr><th>controller</th><th>specification</th><th>N</th>"
+            f"<th>violations</th><th>CP upper</th><th>worst robustness</th><th>statement</th></tr>{rows}"
+            f"</table><p>The bounds hold for this distribution of scenarios:</p><ul>{dist}</ul>"
+            f"<h3>Specifications (STL, rtamt)</h3><ul>{specs}</ul>"
+            + (f"<h3>Falsifier's worst case</h3><ul>{fals}</ul>" if fals else "")
+            + f"<h3>Worst runs</h3><ul>{worst}</ul>{figs}</section>")
