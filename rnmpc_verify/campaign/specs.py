@@ -149,6 +149,11 @@ def stl_robustness(formula: str, signals: dict[str, np.ndarray], period: float) 
     if len(n) != 1 or 0 in n:
         raise SimulationError(f"STL signals must be non-empty and of one length; got {sorted(n)}")
     count = n.pop()
+    if count == 1:
+        # rtamt 0.4 fails on one sample; a repeated sample leaves min/max (always, eventually,
+        # and their nesting) unchanged
+        signals = {k: np.repeat(np.asarray(v, float), 2) for k, v in signals.items()}
+        count = 2
     spec = _parsed(formula, names, float(period))
     data: dict[str, Any] = {"time": [round(i * period, 9) for i in range(count)]}
     for s in names:
