@@ -1,0 +1,61 @@
+"""Benchmark of campaign throughput (a script that prints figures; never a timed test).
+
+Runs the same M random scenarios of the preset (or FILE) on a LocalCluster with 1 worker, then
+with 2 workers, each into a fresh directory, and prints scenarios/s of each and the scaling
+ratio (goal: >= 4 scenarios/s on 2 cores, scaling >= 1.8x). Cluster start-up is excluded: the
+clock runs from the first submission to the last row on disk. On a machine shared with other
+work the ratio measures the share of the cores this process got, which the output states.
+
+Usage: python benchmarks/bench_campaign.py [FILE] [--scenarios M] [--controller rnmpc|dva]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+
+def run(design, m: int, controller: str, workers: int, seed: int) -> tuple[float, float]:
+    """(scenarios/s, CPU load average over the run) for ``workers`` workers."""
+    from rnmpc_verify.campaign.runner import connect, execute, plan_campaign
+
+    with tempfile.TemporaryDirectory() as tmp:
+        plan = plan_campaign(design, Path(tmp) / "c", scenarios=m, seed=seed, controllers=(controller,))
+        client, cluster = connect(None, workers)
+        try:
+            client.submit(sum, [1]).result()          # workers up before the clock starts
+            res = execute(plan, client)
+        finally:
+            client.close()
+            cluster.close()
+    return res.scenarios_per_s, os.getloadavg()[0]
+
+
+def main() -> None:
+    from rnmpc_verify.design import load_design
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("file", nargs="?", default=None)
+    ap.add_argument("--scenarios", type=int, default=8)
+    ap.add_argument("--controller", choices=("rnmpc", "dva"), default="rnmpc")
+    ap.add_argument("--seed", type=int, default=0)
+    a = ap.parse_args()
+    design = load_design(a.file)
+    t0 = time.perf_counter()
+    one, load1 = run(design, a.scenarios, a.controller, 1, a.seed)
+    two, load2 = run(design, a.scenarios, a.controller, 2, a.seed)
+    print(f"campaign throughput, {design.name}, {a.controller}, {a.scenarios} scenarios (seed {a.seed}), "
+          f"{os.cpu_count()} cores")
+    print(f"{'workers':>8} {'scenarios/s':>12} {'load avg (1 min)':>17}")
+    print(f"{1:>8} {one:>12.3f} {load1:>17.2f}")
+    print(f"{2:>8} {two:>12.3f} {load2:>17.2f}")
+    print(f"scaling 1 -> 2 workers: {two / one:.2f}x (goal >= 1.8x); 2-worker throughput "
+          f"{two:.3f} scenarios/s (goal >= 4); a load average above {os.cpu_count()} means other work "
+          f"shared the cores; total {time.perf_counter() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()

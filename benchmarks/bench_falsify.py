@@ -1,0 +1,110 @@
+"""Benchmark of the falsifier (a script that prints figures; never a timed test).
+
+CMA-ES (``campaign.falsify``, method "cma") against uniform random search at an equal simulation
+budget, and PSY-TaLiRo (``psy-taliro``: its DualAnnealing and UniformRandom optimizers over the
+same K heave values) as a peer where it is installed: the minimum clearance robustness found
+after n simulations, the median over the seeds, side by side. Every method scores a candidate
+with the same closed-loop run (``campaign.rows.run_row``), so the numbers are comparable.
+
+Default mission: the preset's start to x = 900 m over its first seamount (the crest that a held
+w = +w_bar takes the RNMPC below d_min over), 150 s, K = 6 segments of 25 s.
+
+Usage: python benchmarks/bench_falsify.py [--budget B] [--seeds S] [--segments K] [--full]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+
+
+def _psy_taliro(design, budget: int, segments: int, seed: int, optimizer: str) -> list[float] | None:
+    """Robustness of each PSY-TaLiRo evaluation in order, or None when it is not installed."""
+    try:
+        import staliro
+        from staliro.optimizers import DualAnnealing, UniformRandom
+    except ImportError:
+        return None
+    from rnmpc_verify.campaign.falsify import piecewise_scenario
+    from rnmpc_verify.campaign.rows import run_row
+    from rnmpc_verify.campaign.specs import waypoint_time_bounds
+
+    seg = sum(waypoint_time_bounds(design)) / segments
+    wb = design.limits.heave_max
+    names = [f"x{j}" for j in range(segments)]
+    hist: list[float] = []
+
+    @staliro.costfunc
+    def cost(inputs):
+        x = np.array([inputs.static[n] for n in names], float)
+        scn = piecewise_scenario(design, x * wb, seg, "rnmpc", len(hist), seed)
+        v = float(run_row("bench", -1, design.raw, scn.to_row())["rob_clearance"])
+        v = math.inf if math.isnan(v) else v
+        hist.append(v)
+        return v
+
+    opt = DualAnnealing() if optimizer == "dual_annealing" else UniformRandom()
+    opts = staliro.TestOptions(static_inputs={n: (-1.0, 1.0) for n in names}, iterations=budget, runs=1,
+                               seed=seed + 1)
+    staliro.staliro(cost, opt, opts)
+    return hist[:budget]
+
+
+def _ours(design, budget: int, segments: int, seed: int, method: str) -> list[float]:
+    from rnmpc_verify.campaign.falsify import falsify
+
+    return list(falsify(design, spec="clearance", segments=segments, budget=budget, seed=seed,
+                        method=method).history)
+
+
+def main() -> None:
+    from rnmpc_verify.design import load_preset
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--budget", type=int, default=16)
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--segments", type=int, default=6)
+    ap.add_argument("--full", action="store_true", help="the preset's whole mission (slow)")
+    a = ap.parse_args()
+    design = load_preset()
+    if not a.full:
+        design = design.replace("mission.waypoints", [[900.0, 1300.0]])
+    methods = {"cma-es (ours)": lambda s: _ours(design, a.budget, a.segments, s, "cma"),
+               "uniform random (ours)": lambda s: _ours(design, a.budget, a.segments, s, "random"),
+               "psy-taliro dual annealing": lambda s: _psy_taliro(design, a.budget, a.segments, s,
+                                                                  "dual_annealing"),
+               "psy-taliro uniform random": lambda s: _psy_taliro(design, a.budget, a.segments, s, "uniform")}
+    curves: dict[str, np.ndarray] = {}
+    secs: dict[str, float] = {}
+    missing = []
+    for name, fn in methods.items():
+        t0 = time.perf_counter()
+        runs = []
+        for s in range(a.seeds):
+            h = fn(s)
+            if h is None:
+                break
+            runs.append(np.minimum.accumulate(np.array(h, float)))
+        if not runs:
+            missing.append(name)
+            continue
+        curves[name] = np.median(np.vstack(runs), axis=0)
+        secs[name] = time.perf_counter() - t0
+    marks = sorted({max(1, a.budget * q // 4) for q in (1, 2, 3, 4)})
+    print(f"falsification of clearance >= d_min, {design.name} {'full mission' if a.full else 'to x = 900 m'}, "
+          f"RNMPC, K = {a.segments} heave segments in [-w_bar, w_bar], budget {a.budget} simulations, "
+          f"median over {a.seeds} seeds of the min robustness found after n simulations [m] "
+          f"(< 0: a counterexample)")
+    w = max(len(n) for n in curves) if curves else 10
+    print(" " * w + "".join(f"{'n=' + str(n):>10}" for n in marks) + f"{'wall [s]':>10}")
+    for name, c in curves.items():
+        print(f"{name:<{w}}" + "".join(f"{c[n - 1]:>+10.3f}" for n in marks) + f"{secs[name]:>10.0f}")
+    for name in missing:
+        print(f"{name}: not installed (pip install psy-taliro)")
+
+
+if __name__ == "__main__":
+    main()
