@@ -30,7 +30,7 @@ from .store import FORMAT, META_FILE, CampaignStore, load_meta, load_rows
 if TYPE_CHECKING:
     from ..design import Design
 
-__all__ = ["CampaignPlan", "plan_campaign", "connect", "execute", "CampaignRun", "CONNECT_TIMEOUT_S",
+__all__ = ["CampaignPlan", "campaign_metadata", "plan_campaign", "connect", "execute", "CampaignRun", "CONNECT_TIMEOUT_S",
            "RowTask"]
 
 #: seconds to wait for a scheduler given by address
@@ -50,7 +50,7 @@ class CampaignPlan:
     done: int                                       # rows already in the directory
 
 
-def _meta(design: Design, n: int, seed: int, controllers: tuple[str, ...], reading: str) -> dict[str, Any]:
+def campaign_metadata(design: Design, n: int, seed: int, controllers: tuple[str, ...], reading: str) -> dict[str, Any]:
     import hashlib
 
     raw = design.raw
@@ -72,7 +72,7 @@ def plan_campaign(design: Design, directory: str | Path, *, scenarios: int, seed
                   resume: bool = False) -> CampaignPlan:
     """Check the target directory and list the rows to run (all of them, or the missing ones)."""
     d = Path(directory)
-    meta = _meta(design, scenarios, seed, controllers, reading)
+    meta = campaign_metadata(design, scenarios, seed, controllers, reading)
     done_rows: set[int] = set()
     if resume:
         old = load_meta(d)
