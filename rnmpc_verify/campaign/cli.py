@@ -7,6 +7,7 @@ arguments exit 2 through :class:`~rnmpc_verify.errors.RnmpcError`).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 from pathlib import Path
@@ -86,9 +87,12 @@ def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
             run = execute(plan, client, progress=lambda k, n: bar.update(task, completed=k, total=n))
         fals = _falsify(design, plan, client, controllers[0], args) if args.falsify else None
     finally:
-        client.close()
+        # on Ctrl-C the workers may be gone already: closing must not mask the interrupt
+        with contextlib.suppress(Exception):
+            client.close()
         if cluster is not None:
-            cluster.close()
+            with contextlib.suppress(Exception):
+                cluster.close()
     summary = summarize(plan.directory, confidence=args.confidence,
                         throughput={"rows": run.rows_written, "wall_s": run.wall_s,
                                     "scenarios_per_s": run.scenarios_per_s,

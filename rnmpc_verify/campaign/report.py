@@ -239,7 +239,8 @@ def render_html(sec: CampaignSection, pngs: Mapping[str, bytes]) -> str:
                    f"<td>{e(s.cp_upper)}</td><td>{e(s.worst)}</td><td>{e(s.statement)}</td></tr>"
                    for s in sec.statistics)
     dist = "".join(f"<li><b>{e(k)}</b>: {e(v)}</li>" for k, v in sec.distribution)
-    specs = "".join(f"<li><code>{e(n)}</code>: <code>{e(f)}</code> — {e(m)}</li>" for n, f, m in sec.specifications)
+    specs = "".join(f"<li><code>{e(n)}</code>: <code>{e(f)}</code> — {e(m)}</li>"
+                    for n, f, m in sec.specifications)
     fals = "".join(f"<li>{e(k)}: {e(v)}</li>" for k, v in sec.falsifier)
     worst = "".join(f"<li>{e(v)}</li>" for _, v in sec.worst_rows)
     figs = "".join(

@@ -30,8 +30,8 @@ from .store import FORMAT, META_FILE, CampaignStore, load_meta, load_rows
 if TYPE_CHECKING:
     from ..design import Design
 
-__all__ = ["CampaignPlan", "campaign_metadata", "plan_campaign", "connect", "execute", "CampaignRun", "CONNECT_TIMEOUT_S",
-           "RowTask"]
+__all__ = ["CampaignPlan", "campaign_metadata", "plan_campaign", "connect", "execute", "CampaignRun",
+           "CONNECT_TIMEOUT_S", "RowTask"]
 
 #: seconds to wait for a scheduler given by address
 CONNECT_TIMEOUT_S = 5.0
@@ -50,13 +50,17 @@ class CampaignPlan:
     done: int                                       # rows already in the directory
 
 
-def campaign_metadata(design: Design, n: int, seed: int, controllers: tuple[str, ...], reading: str) -> dict[str, Any]:
+def campaign_metadata(design: Design, n: int, seed: int, controllers: tuple[str, ...],
+                      reading: str) -> dict[str, Any]:
+    """What ``campaign.json`` holds (see :mod:`.store`)."""
     import hashlib
+
+    from .. import __version__
 
     raw = design.raw
     sha = hashlib.sha256(json.dumps(raw, sort_keys=True).encode()).hexdigest()
     return {
-        "format": FORMAT, "campaign_id": f"{design.name}-{seed}-{sha[:12]}",
+        "format": FORMAT, "version": __version__, "campaign_id": f"{design.name}-{seed}-{sha[:12]}",
         "design_name": design.name, "design_sha256": sha, "design_raw": raw,
         "seed": int(seed), "scenarios": int(n), "controllers": list(controllers), "reading": reading,
         "distribution": DISTRIBUTION,
@@ -76,10 +80,13 @@ def plan_campaign(design: Design, directory: str | Path, *, scenarios: int, seed
     done_rows: set[int] = set()
     if resume:
         old = load_meta(d)
-        for key in ("design_sha256", "seed", "controllers", "reading"):
-            if old[key] != meta[key]:
-                raise RnmpcError(f"--resume {d}: the campaign there has {key} = {old[key]!r}, not "
-                                 f"{meta[key]!r}; resume with the same arguments")
+        # rows scored by other specifications would not be one sample: refuse to mix them
+        for key in ("design_sha256", "seed", "controllers", "reading", "specifications"):
+            if old.get(key) != meta[key]:
+                what = ("other STL specifications (another toolkit version?)" if key == "specifications"
+                        else f"{key} = {old.get(key)!r}, not {meta[key]!r}")
+                raise RnmpcError(f"--resume {d}: the campaign there has {what}; resume with the same "
+                                 "arguments")
         if scenarios < old["scenarios"]:
             raise RnmpcError(f"--resume {d}: the campaign there has {old['scenarios']} scenarios; "
                              f"--scenarios {scenarios} would drop some")

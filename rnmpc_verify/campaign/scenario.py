@@ -187,8 +187,8 @@ def heave_disturbance(design: Design, scn: Scenario) -> Disturbance:
     if k == "heave_dynamics":
         return Disturbance("heave_dynamics", scn.heave_amplitude, dt=dt, seed=scn.heave_seed, bound=wb)
     if k == "held":
-        return Disturbance("sequence", scn.heave_amplitude, dt=dt, values=(scn.heave_sign * scn.heave_amplitude,),
-                           bound=wb)
+        return Disturbance("sequence", scn.heave_amplitude, dt=dt,
+                           values=(scn.heave_sign * scn.heave_amplitude,), bound=wb)
     if k == "bang_bang":
         return Disturbance("bang_bang", scn.heave_amplitude, period=scn.heave_period, dt=dt, bound=wb)
     if k == "resonant":

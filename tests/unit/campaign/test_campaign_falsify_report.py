@@ -39,7 +39,8 @@ def small_campaign(short_design, tmp_path_factory):
     store = CampaignStore(d)
     (d / META_FILE).write_text(json.dumps(meta))
     for i in range(3):
-        store.append(run_row(meta["campaign_id"], i, short_design.raw, draw_scenario(short_design, 5, i, "dva").to_row()))
+        scn = draw_scenario(short_design, 5, i, "dva")
+        store.append(run_row(meta["campaign_id"], i, short_design.raw, scn.to_row()))
     store.consolidate()
     return d
 
