@@ -6,7 +6,8 @@ what "holds" means numerically.
 
 from __future__ import annotations
 
-from typing import Final, Literal
+from enum import StrEnum
+from typing import Final
 
 __all__ = [
     "HOLDS",
@@ -16,6 +17,9 @@ __all__ = [
     "VERDICTS",
     "READINGS",
     "Reading",
+    "EvidenceKind",
+    "EVIDENCE_KINDS",
+    "FIX_CHECK_BUDGET_S",
     "MODEL_AGREEMENT_TOL",
     "PD_EIG_TOL",
     "BEAM_COUNT_TOL",
@@ -23,14 +27,37 @@ __all__ = [
     "DEFAULT_BUDGET_S",
 ]
 
-HOLDS: Final = "holds"
-FAILS: Final = "fails"
-INCONCLUSIVE: Final = "inconclusive"
-Verdict = Literal["holds", "fails", "inconclusive"]
-VERDICTS: Final = (HOLDS, FAILS, INCONCLUSIVE)
 
-READINGS: Final = ("literal", "structural")
-Reading = Literal["literal", "structural"]
+class Verdict(StrEnum):
+    """A condition's answer in one reading (a str: JSON writes the value)."""
+
+    HOLDS = "holds"
+    FAILS = "fails"
+    INCONCLUSIVE = "inconclusive"
+
+
+class Reading(StrEnum):
+    """literal: the formulas as printed; structural: bounds from the model's structure."""
+
+    LITERAL = "literal"
+    STRUCTURAL = "structural"
+
+
+class EvidenceKind(StrEnum):
+    """What backs a verdict: only the first three can settle a for-all statement."""
+
+    CLOSED_FORM = "closed_form"
+    CERTIFICATE = "certificate"
+    COUNTEREXAMPLE = "counterexample"
+    SAMPLED = "sampled"
+
+
+HOLDS: Final = Verdict.HOLDS
+FAILS: Final = Verdict.FAILS
+INCONCLUSIVE: Final = Verdict.INCONCLUSIVE
+VERDICTS: Final = tuple(Verdict)
+READINGS: Final = tuple(Reading)
+EVIDENCE_KINDS: Final = tuple(EvidenceKind)
 
 #: numpy, CasADi and sympy evaluations of the same model must agree to this (absolute).
 MODEL_AGREEMENT_TOL: Final = 1e-12
@@ -42,6 +69,9 @@ BEAM_COUNT_TOL: Final = 1e-6
 FLIP_STEP_REL: Final = 1e-6
 #: default time budget per for-all condition [s].
 DEFAULT_BUDGET_S: Final = 5.0
+#: budget per for-all condition when an offered fix's variant is re-checked for what it breaks
+#: (only refutations count there, and those are exact whatever the budget) [s].
+FIX_CHECK_BUDGET_S: Final = 0.05
 #: a controller's plan counts as satisfying a constraint of Eq. (9) when violated by at most this
 #: (absolute, in the constraint's units: m, m/s, rad); the solvers run at tol_pr 1e-8.
 RNMPC_FEASIBILITY_TOL: Final = 1e-6

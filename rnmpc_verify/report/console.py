@@ -25,29 +25,17 @@ def _num(v: Any) -> str:
     return str(v)
 
 
-def _compared(cid: str, res: dict[str, Any]) -> str:
-    """The numbers the condition compared, in one short phrase."""
+def _compared(res: dict[str, Any]) -> str:
+    """Why the verdict is what it is: the condition's one-line summary (the numbers compared
+    where a document carries none)."""
+    if res.get("summary"):
+        return str(res["summary"])
     ev = res.get("evidence", {})
     vals = res.get("values", {})
     if ev.get("kind") == "closed_form" and "lhs" in ev and not isinstance(ev["lhs"], dict):
         if isinstance(ev["lhs"], list):
             return ", ".join(f"{_num(a)} <= {_num(b)}" for a, b in zip(ev["lhs"], ev["rhs"]))
         return f"{_num(ev['lhs'])} vs {_num(ev['rhs'])}"
-    if cid == "remark3.tightened_sets":
-        empty = vals.get("pitch_empty_from_step")
-        pitch = vals.get("pitch_bound_tightened", [])
-        return (f"pitch bound {', '.join(_num(p) for p in pitch[:3])}"
-                + (f"; X_i empty in pitch from i={empty}" if empty else ""))
-    if cid == "lemma1.prediction_error":
-        b = vals.get("bound_position", [])
-        return "radii " + ", ".join(_num(x) for x in b[1:5])
-    if cid == "eq23.terminal_level":
-        lo, hi = vals.get("interval", [None, None])
-        return f"eps in [{_num(lo)}, {_num(hi)}]"
-    if cid == "lemma2.cost_bounds":
-        return f"c={_num(vals.get('c'))} L_c={_num(vals.get('L_c'))} L_v={_num(vals.get('L_v'))}"
-    if cid == "property1.lipschitz":
-        return f"L_f={_num(vals.get('L_f'))} (tight {_num(vals.get('L_f_tight'))})"
     if "problems" in vals:
         return (f"{vals.get('refuted', 0)} refuted, {vals.get('certified', 0)} certified "
                 f"of {vals['problems']} ({ev.get('kind', '?')})")
@@ -73,7 +61,7 @@ def render_check(doc: dict[str, Any], width: int = 100) -> str:
                 continue
             row += f" {_MARK.get(res['verdict'], res['verdict']):<9} {_num(res.get('margin')):>10}"
         first = c["readings"].get(readings[0], {})
-        row += "  " + _compared(c["id"], first)
+        row += "  " + _compared(first)
         lines.append(row)
     lines.append("")
     for r in readings:

@@ -95,3 +95,80 @@ def coefficients(delta: sp.Expr) -> dict[str, sp.Expr]:
             raise ValueError(f"Delta is not a quadratic form in e: term {monom}")
         out[names[monom]] = sp.expand(coef)
     return out
+
+
+# --------------------------------------------------------------------------- the condition
+
+from dataclasses import dataclass  # noqa: E402
+from typing import Any  # noqa: E402
+
+from .condition import ForallCondition, ReadingContext, FIX_PARAMETERS  # noqa: E402
+
+
+@lru_cache(maxsize=None)
+def decrease_zz(reading: str) -> sp.Expr:
+    """The e_z^2 coefficient of Delta (20) in the reading, with symbolic weights and gains."""
+    from .lemma2 import weight_symbols
+
+    q, r, p = weight_symbols()
+    if reading == "literal":
+        delta = printed_expr((q[0, 0], q[1, 1], q[2, 2]), (r[0, 0], r[1, 1]))
+    else:
+        delta = decrease_expr(q, r, p)
+    return coefficients(delta)["zz"]
+
+
+def _zz_is_q22(reading: str) -> bool:
+    """Exactly: the e_z^2 coefficient of (20) is Q[1][1] whatever k1, k2, dt, P, R, theta."""
+    q22 = sp.Symbol("q22", real=True)
+    zz = decrease_zz(reading)
+    return zz.free_symbols <= {q22} and sp.simplify(zz - q22) == 0
+
+
+_ZZ_REASON = ("the e_z^2 coefficient of (20) is Q[1][1] > 0 whatever k1, k2, dt, P, R, eps "
+              "(e_z enters the nominal error update only additively), so Delta = Q[1][1] e^2 > 0 "
+              "at x = x_l + (0, e, 0) for every e != 0 in Phi")
+
+
+@dataclass(frozen=True)
+class _Assumption3(ForallCondition):
+    """(17) on Phi with the derived (structural) or printed (literal) Delta of (20), one problem
+    per distinct leg pitch theta_l."""
+
+    def problems(self, ctx: ReadingContext) -> list:
+        from ..certify.problem import ForallProblem
+        from .exact import matrix_exact, terminal_frame
+
+        fr = terminal_frame(ctx)
+        if fr is None:
+            return []
+        qm, rm, pm = (matrix_exact(m) for m in (ctx.design.mpc.Q, ctx.design.mpc.R,
+                                                 ctx.design.mpc.P))
+        if ctx.reading == "literal":
+            delta = printed_expr((qm[0, 0], qm[1, 1], qm[2, 2]), (rm[0, 0], rm[1, 1]))
+        else:
+            delta = decrease_expr(qm, rm, pm)
+        delta = delta.subs(fr.gains)
+        return [ForallProblem(
+            name=f"{self.id}[{ctx.reading}, theta_l={sp.sstr(thl)}]", variables=fr.variables,
+            box=fr.box, objective=sp.expand(delta.subs({THETA: thl + fr.variables[2]})),
+            constraints=(fr.ball,),
+            description="V(f(x,kappa)) - V(x) + L(x,kappa) <= 0 on Phi (Eq. 17)")
+            for thl in fr.legs]
+
+    def no_fix_reason(self, ctx: ReadingContext) -> str | None:
+        return f"no value of this parameter can: {_ZZ_REASON}" if _zz_is_q22(ctx.reading) else None
+
+    def no_design_can(self, ctx: ReadingContext) -> dict[str, Any] | None:
+        if ctx.terminal.epsilon is None or not _zz_is_q22(ctx.reading):
+            return None
+        return {"reason": f"no design can: {_ZZ_REASON}; Q is positive definite",
+                "obligation": "proofs/test_proof_eq20_21.py::"
+                              "test_assumption3_fails_on_the_ball_phi_off_the_cone"}
+
+
+CONDITION = _Assumption3(
+    "assumption3.terminal_decrease", "Terminal decrease on Phi", "(17), (20)",
+    "V(f(x,kappa(x))) - V(x) + L(x,kappa(x)) <= 0 for all x in Phi",
+    depends_on=("eq21.terminal_gains",), fix_parameters=FIX_PARAMETERS)
+__all__ += ["CONDITION", "decrease_zz"]

@@ -146,3 +146,59 @@ def margin_exprs(design: Design, reading: str, theta: float) -> tuple[sp.Expr, s
     first, second, _ = symbolic(reading)
     th = sp.nsimplify(theta, [sp.pi]) if theta else sp.Integer(0)
     return (-first.subs(THETA, th), -second.subs(THETA, th))
+
+
+# --------------------------------------------------------------------------- the condition
+
+from dataclasses import dataclass  # noqa: E402
+
+from .condition import Condition, ReadingContext, num  # noqa: E402
+from .exact import exact_decimal  # noqa: E402
+
+_SCALE = sp.Symbol("s", positive=True)
+
+
+@dataclass(frozen=True)
+class _Eq21(Condition):
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        return evaluate(ctx.design, ctx.reading)
+
+    def boundary(self, ctx: ReadingContext, param: str) -> tuple[list[sp.Expr], sp.Symbol] | None:
+        """(21)'s margins at the worst pitch with every value exact but ``param`` (a gain, dt, or
+        a scale s of one weight matrix)."""
+        d = ctx.design
+        exprs = margin_exprs(d, ctx.reading, ctx.result(self).values["theta_worst"])
+        qs, rs, ps = weight_symbols()
+        values: dict[sp.Symbol, sp.Expr] = {DT: exact_decimal(d.mpc.dt),
+                                            K1: exact_decimal(d.terminal.k1),
+                                            K2: exact_decimal(d.terminal.k2)}
+        mats = {"mpc.Q": (qs, d.mpc.Q), "mpc.R": (rs, d.mpc.R), "mpc.P": (ps, d.mpc.P)}
+        for key, (sym, m) in mats.items():
+            f = _SCALE if key == param else 1
+            for i in range(sym.rows):
+                for j in range(sym.cols):
+                    values[sym[i, j]] = f * exact_decimal(m[i][j])
+        target = {"mpc.dt": DT, "terminal.k1": K1, "terminal.k2": K2}
+        if param in target:
+            values.pop(target[param])
+            return [e.subs(values) for e in exprs], target[param]
+        if param in mats:
+            return [e.subs(values) for e in exprs], _SCALE
+        return None
+
+    def summary(self, result: ReadingResult) -> str:
+        v = result.values
+        deg = 180 / math.pi * v["theta_worst"]
+        why = (f"first {num(v['first_at_worst_pitch'])}, second {num(v['second'])} at the worst "
+               f"pitch {num(deg)} deg (both must be <= 0)")
+        if not v.get("sign_ok"):
+            return why + "; k1, k2 < 0 of (19) fails"
+        if v.get("cross_terms_in_e_theta"):
+            return why + "; e_theta cross terms that (21) does not cover"
+        return why
+
+
+CONDITION = _Eq21(
+    "eq21.terminal_gains", "Terminal gain conditions at the worst pitch", "(21)",
+    "both conditions of (21) <= 0 for |theta| <= pi/4, and k1, k2 < 0")
+__all__ += ["CONDITION", "margin_exprs"]

@@ -135,7 +135,6 @@ def _collision(lo: EpsilonBound, hi: EpsilonBound) -> str:
             f"eps <= {hi.value:.6g}")
 
 
-@lru_cache(maxsize=4096)
 def terminal_parameters(design: Design, reading: str) -> TerminalParameters:
     """The design's eps / eps_f if set, else a choice from the admissible range (see the class)."""
     check_reading(reading)
@@ -209,3 +208,28 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
     return ReadingResult(verdict, values, margin,
                          {"kind": "closed_form", "argument": tp.reason},
                          {"(23) lower": symbolic()[0], "(23) upper": symbolic()[1]})
+
+
+# --------------------------------------------------------------------------- the condition
+
+from .condition import Condition, ReadingContext, num  # noqa: E402
+
+
+@dataclass(frozen=True)
+class _Eq23(Condition):
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        return evaluate(ctx.design, ctx.reading)
+
+    def summary(self, result: ReadingResult) -> str:
+        v = result.values
+        lo, hi = v["interval"]
+        if result.verdict == HOLDS:
+            return f"eps = {num(v['epsilon'])} in the admissible [{num(lo)}, {num(hi)}]"
+        return str(v.get("reason") or f"eps interval [{num(lo)}, {num(hi)}] is empty")
+
+
+CONDITION = _Eq23(
+    "eq23.terminal_level", "Admissible eps, eps_f", "(23), (34)",
+    "(lambda_P - c) eps^2 <= eps_f <= lambda_P eps^2 with (34) and Assumption 2",
+    depends_on=("lemma2.cost_bounds",))
+__all__ += ["CONDITION"]

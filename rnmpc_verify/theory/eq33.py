@@ -80,3 +80,41 @@ def margin_expr(design: Design, reading: str) -> sp.Expr:
     view = q(design.vehicle.sonar_offset) + q(design.sonar.range)
     reach = q(design.vehicle.collision_radius) + q(design.mpc.safe_distance) + r_last
     return (view - reach) / (q(design.limits.surge_max) * DT) - n
+
+
+# --------------------------------------------------------------------------- the condition
+
+from dataclasses import dataclass  # noqa: E402
+
+from ..settings import HOLDS  # noqa: E402
+from .condition import Condition, ReadingContext, num  # noqa: E402
+
+
+@dataclass(frozen=True)
+class _Eq33(Condition):
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        return evaluate(ctx.design, ctx.reading)
+
+    def boundary(self, ctx: ReadingContext, param: str) -> tuple[list[sp.Expr], sp.Symbol] | None:
+        """The margin of (33) with every value exact but w_bar or dt."""
+        from .exact import exact_decimal
+
+        d = ctx.design
+        target = {"limits.heave_max": W_MAX, "mpc.dt": DT}
+        if param not in target:
+            return None
+        values = {W_MAX: exact_decimal(d.limits.heave_max), DT: exact_decimal(d.mpc.dt)}
+        values.pop(target[param])
+        return [margin_expr(d, ctx.reading).subs(values)], target[param]
+
+    def summary(self, result: ReadingResult) -> str:
+        v = result.values
+        rel = "<=" if result.verdict == HOLDS else ">"
+        return (f"N = {v['N']} {rel} {num(v['n_max'])} steps that the sonar range covers "
+                f"at {num(v['v_max'])} m/s")
+
+
+CONDITION = _Eq33(
+    "eq33.horizon", "Horizon within the sonar range", "(33)",
+    "N <= R_sonar / (sqrt(u_bar^2 + w_bar^2) dt)")
+__all__ += ["CONDITION", "margin_expr"]

@@ -146,7 +146,6 @@ def growth(design: Design, reading: str) -> tuple[float, ...]:
     return tuple(a**i for i in range(n + 1))
 
 
-@lru_cache(maxsize=4096)
 def tightening_radii(design: Design, reading: str) -> TighteningRadii:
     """The radii by which (9d) tightens the position and pitch constraints at step i = 0..N."""
     check_reading(reading)
@@ -210,3 +209,27 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
                               "and w = w_bar, so sup ||e_i|| = i*gamma exactly"},
         derivation=dict(mine.derivation),
     )
+
+
+# --------------------------------------------------------------------------- the condition
+
+from .condition import Condition, ReadingContext, num  # noqa: E402
+
+
+@dataclass(frozen=True)
+class _Lemma1(Condition):
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        return evaluate(ctx.design, ctx.reading)
+
+    def summary(self, result: ReadingResult) -> str:
+        if result.verdict == HOLDS:
+            return (f"the step-i radius is at least the exact worst drift at every step "
+                    f"(smallest room {num(result.margin)})")
+        return f"the radius is below the exact worst drift by {num(-(result.margin or 0))}"
+
+
+CONDITION = _Lemma1(
+    "lemma1.prediction_error", "Prediction-error bound", "(8)",
+    "the step-i radius bounds the worst drift of the plant from the prediction",
+    depends_on=("property1.lipschitz",))
+__all__ += ["CONDITION"]

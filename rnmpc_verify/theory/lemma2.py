@@ -119,7 +119,6 @@ def _grad_operator(which: int, weight: np.ndarray) -> np.ndarray:
                     dtype=float)
 
 
-@lru_cache(maxsize=4096)
 def cost_constants(design: Design, reading: str) -> CostConstants:
     check_reading(reading)
     from .lemma1 import disturbance_structure
@@ -162,3 +161,27 @@ def evaluate(design: Design, reading: str, epsilon: float | None) -> ReadingResu
                           "argument": "L - c||e||^2 = e^T (Q - cI) e + u^T R u >= 0 iff c <= "
                                       "lambda_min(Q); ||dL/dx|| = ||2Qe|| <= 2 ||Q|| mu"},
                          dict(cc.derivation))
+
+
+# --------------------------------------------------------------------------- the condition
+
+from .condition import Condition, ReadingContext, num  # noqa: E402
+
+
+@dataclass(frozen=True)
+class _Lemma2(Condition):
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        return evaluate(ctx.design, ctx.reading, ctx.terminal.epsilon)
+
+    def summary(self, result: ReadingResult) -> str:
+        v = result.values
+        order = v.get("sub_margins", {}).get("eigen_order")
+        state = "holds" if result.verdict == HOLDS else "fails"
+        return (f"c = lambda_min(Q) = {num(v.get('c'))}; lambda(P) - lambda_max(Q) = "
+                f"{num(order)} ({state}); L_c = {num(v.get('L_c'))}")
+
+
+CONDITION = _Lemma2(
+    "lemma2.cost_bounds", "Cost lower bound and Lipschitz constants", "(15), (16)",
+    "c = lambda_min(Q) > 0, mu finite, lambda(Q) < lambda(P)")
+__all__ += ["CONDITION"]

@@ -136,3 +136,65 @@ def tight_is_sup_jacobian_norm(design: Design) -> dict[str, object]:
                         "sup ||A||_2 is their largest root at u = u_bar",
             "eigenvalues_A^T_A": [sp.sstr(e) for e in eigs],
             "value": float(lipschitz_exact(design, "structural"))}
+
+
+# --------------------------------------------------------------------------- the condition
+
+from dataclasses import dataclass  # noqa: E402
+
+from ..settings import FAILS, HOLDS, INCONCLUSIVE  # noqa: E402
+from .common import ReadingResult  # noqa: E402
+from .condition import ForallCondition, ReadingContext, num  # noqa: E402
+
+
+@dataclass(frozen=True)
+class _Property1(ForallCondition):
+    """(7) over X x X x U, in its mean-value form on the box hull of X x U; when the engines
+    leave it open, the exact sup ||df/dx|| (:func:`tight_is_sup_jacobian_norm`) settles it."""
+
+    def problems(self, ctx: ReadingContext) -> list:
+        from ..certify.problem import ForallProblem
+        from .exact import exact_decimal, exact_deg
+
+        raw = ctx.design.raw
+        th_bar = exact_deg(raw["limits"]["pitch_max_deg"])
+        lim = ctx.design.limits
+        lf = lipschitz_exact(ctx.design, ctx.reading)
+        vs, obj, unit = jacobian_objective(lf)
+        one = sp.Integer(1)
+        return [ForallProblem(
+            name=f"{self.id}[{ctx.reading}]", variables=vs,
+            box=((-th_bar, th_bar), (exact_decimal(lim.surge_min), exact_decimal(lim.surge_max)),
+                 (-one, one), (-one, one), (-one, one)),
+            objective=obj.subs(model.DT_SYM, exact_decimal(ctx.design.mpc.dt)), constraints=unit,
+            description=f"||A(theta,u) v||^2 <= L_f^2 ||v||^2 for ||v|| = 1 (df/dx = A), which "
+                        f"gives ||f(x1,u) - f(x2,u)|| <= L_f ||x1 - x2||, with L_f = {lf}")]
+
+    def values(self, ctx: ReadingContext) -> dict:
+        return {"L_f": ctx.lipschitz, "L_f_literal": lipschitz(ctx.design, "literal"),
+                "L_f_tight": lipschitz(ctx.design, "structural")}
+
+    def conclude(self, ctx: ReadingContext, verdict: str, margin: float | None,
+                 evidence: dict, counts: dict) -> ReadingResult:
+        if verdict == INCONCLUSIVE:
+            ev = tight_is_sup_jacobian_norm(ctx.design)
+            margin = ctx.lipschitz - float(ev["value"])
+            evidence = {**ev, "inequality": "sup ||df/dx|| <= L_f", "lhs": ev["value"],
+                        "rhs": ctx.lipschitz, "engines": evidence}
+            verdict = HOLDS if margin >= 0 else FAILS
+        return ReadingResult(verdict, {**self.values(ctx), **counts}, margin, evidence)
+
+    def summary(self, result: ReadingResult) -> str:
+        v = result.values
+        if result.evidence.get("kind") == "closed_form":
+            rel = "covers" if result.verdict == HOLDS else "is below"
+            return (f"L_f = {num(v.get('L_f'))} {rel} the exact sup ||df/dx|| = "
+                    f"{num(v.get('L_f_tight'))}")
+        return super().summary(result)
+
+
+CONDITION = _Property1(
+    "property1.lipschitz", "Lipschitz constant of the nominal map", "(7)",
+    "||f(x1,u) - f(x2,u)|| <= L_f ||x1 - x2|| for all x1, x2 in X, u in U",
+    engine_budget_s=0.1)
+__all__ += ["CONDITION", "jacobian_objective", "tight_is_sup_jacobian_norm"]

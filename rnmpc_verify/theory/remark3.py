@@ -54,3 +54,41 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
                                   "position": keep_out},
                           "rhs": {"pitch": th_bar - worst_leg, "position": view}},
                          dict(tr.derivation))
+
+
+# --------------------------------------------------------------------------- the condition
+
+from dataclasses import dataclass  # noqa: E402
+
+from ..settings import HOLDS  # noqa: E402
+from .condition import Condition, ReadingContext, num  # noqa: E402
+
+
+@dataclass(frozen=True)
+class _Remark3(Condition):
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        return evaluate(ctx.design, ctx.reading)
+
+    def summary(self, result: ReadingResult) -> str:
+        v = result.values
+        empty = v.get("pitch_empty_from_step")
+        if empty:
+            return f"X_i is empty in pitch from step {empty}: the radius exceeds theta_bar"
+        pitch = min(v.get("pitch_bound_tightened") or [float("inf")])
+        keep = max(v.get("keep_out_radius") or [0.0])
+        if result.verdict == HOLDS:
+            return (f"every X_i admits the legs' pitch and the keep-out radius "
+                    f"{num(keep)} m stays inside the sonar view {num(v.get('sonar_view'))} m")
+        if pitch < v.get("worst_leg_pitch", 0.0):
+            return (f"the tightened pitch bound {num(pitch)} rad is below the steepest leg "
+                    f"{num(v.get('worst_leg_pitch'))} rad")
+        return (f"the keep-out radius {num(keep)} m reaches past the sonar view "
+                f"{num(v.get('sonar_view'))} m")
+
+
+CONDITION = _Remark3(
+    "remark3.tightened_sets", "Tightened sets non-empty, passable", "Remark 3, (9d), (13), (32)",
+    "X_i = X ~ B_i, i = 1..N-1: pitch bound admits every leg's pitch; the keep-out "
+    "of an obstacle just seen by the sonar does not cover the vehicle",
+    depends_on=("lemma1.prediction_error",))
+__all__ += ["CONDITION"]

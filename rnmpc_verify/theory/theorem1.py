@@ -53,3 +53,48 @@ def claims(p: sp.Matrix, eps_f: sp.Expr, theta_t: sp.Expr,
         "x+ - x_l <= 0": e_next[0],
         "|theta+| <= pi/4": th_next**2 - theta_t**2,
     }
+
+
+# --------------------------------------------------------------------------- the condition
+
+from dataclasses import dataclass  # noqa: E402
+
+from .condition import ForallCondition, ReadingContext  # noqa: E402
+
+
+@dataclass(frozen=True)
+class _Theorem1(ForallCondition):
+    """Each claim of :func:`claims` on Phi and (22), one problem per leg pitch theta_l (the
+    pitch claim, convex in theta_l, only at the extreme legs)."""
+
+    def problems(self, ctx: ReadingContext) -> list:
+        from ..certify.problem import ForallProblem
+        from .exact import exact_deg, matrix_exact, terminal_frame
+
+        fr = terminal_frame(ctx)
+        if fr is None:
+            return []
+        th_t = exact_deg(ctx.design.raw["terminal"]["pitch_max_deg"])
+        got = claims(matrix_exact(ctx.design.mpc.P), fr.eps_f, th_t, fr.gains)
+        out = []
+        for thl in fr.legs:
+            theta = thl + fr.variables[2]
+            in22 = set22(theta, th_t)
+            tag = f"[{ctx.reading}, theta_l={sp.sstr(thl)}]"
+            for label, g in got.items():
+                if label.startswith("|theta+|") and thl not in fr.extremes:
+                    continue  # (theta_l + (1 + k2 dt) e_theta)^2 is convex in theta_l
+                out.append(ForallProblem(
+                    name=f"{self.id}{tag}: {label}", variables=fr.variables, box=fr.box,
+                    objective=sp.expand(g.subs({THETA: theta})), constraints=(fr.ball, *in22),
+                    description=f"x in Phi and (22) => {label} at x+ = f(x, kappa(x)) "
+                                "(Theorem 1)"))
+        return out
+
+
+CONDITION = _Theorem1(
+    "theorem1.terminal_invariance", "kappa maps Phi and (22) into X_terminal",
+    "Theorem 1, (22), (23)",
+    "x in Phi with (22) => f(x,kappa(x)) in {V <= eps_f} and satisfies (22)",
+    depends_on=("assumption3.terminal_decrease", "eq23.terminal_level"))
+__all__ += ["CONDITION"]

@@ -69,7 +69,6 @@ class FeasibilityTerms:
         return self.gamma * self.lv_coef * self.g / room
 
 
-@lru_cache(maxsize=4096)
 def feasibility_terms(design: Design, reading: str) -> FeasibilityTerms:
     check_reading(reading)
     cc = cost_constants(design, reading)
@@ -99,3 +98,34 @@ def evaluate(design: Design, reading: str, epsilon: float | None,
                           "inequality": "gamma <= (alpha - eps_f)/(L_v g_{N-1})",
                           "lhs": ft.gamma, "rhs": m + ft.gamma},
                          {"(34)": symbolic()})
+
+
+# --------------------------------------------------------------------------- the condition
+
+from ..settings import HOLDS  # noqa: E402
+from .condition import Condition, ReadingContext, num  # noqa: E402
+
+
+@dataclass(frozen=True)
+class _Theorem2(Condition):
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        tp = ctx.terminal
+        return evaluate(ctx.design, ctx.reading, tp.epsilon, tp.epsilon_f)
+
+    def summary(self, result: ReadingResult) -> str:
+        v = result.values
+        if result.margin is None:
+            return "no admissible eps, eps_f to evaluate (34) at"
+        rel = "<=" if result.verdict == HOLDS else ">"
+        return (f"gamma = {num(v['gamma'])} {rel} (alpha - eps_f)/(L_v L_f^(N-1)) = "
+                f"{num(v.get('rhs'))} at eps = {num(v['epsilon'])}; (34) needs eps >= "
+                f"{num(v['epsilon_lower_bound'])}")
+
+
+CONDITION = _Theorem2(
+    "theorem2.recursive_feasibility", "Recursive feasibility", "(34)",
+    "gamma <= (lambda_P eps^2 - eps_f) / (L_v L_f^{N-1})",
+    depends_on=("lemma1.prediction_error", "lemma2.cost_bounds", "eq23.terminal_level",
+                "assumption2.terminal_region", "terminal.input_admissible",
+                "theorem1.terminal_invariance"))
+__all__ += ["CONDITION"]

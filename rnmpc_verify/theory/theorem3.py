@@ -66,3 +66,34 @@ def evaluate(design: Design, reading: str, epsilon: float | None) -> ReadingResu
                          {"kind": "closed_form", "inequality": "rho_D <= R_d",
                           "lhs": v["radius"], "rhs": rd},
                          {"rho_D^2": symbolic()})
+
+
+# --------------------------------------------------------------------------- the condition
+
+from dataclasses import dataclass  # noqa: E402
+
+from ..settings import HOLDS  # noqa: E402
+from .condition import Condition, ReadingContext, num  # noqa: E402
+
+
+@dataclass(frozen=True)
+class _Theorem3(Condition):
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        return evaluate(ctx.design, ctx.reading, ctx.terminal.epsilon)
+
+    def summary(self, result: ReadingResult) -> str:
+        v = result.values
+        if result.margin is None:
+            return "no eps: the ISS region cannot be sized"
+        rel = "<=" if result.verdict == HOLDS else ">"
+        tail = "; D is larger than the workspace bound mu (vacuous)" if v.get("vacuous") else ""
+        return (f"rho_D = {num(v['radius'])} m {rel} arrival radius R_d = "
+                f"{num(v['arrival_radius'])} m{tail}")
+
+
+CONDITION = _Theorem3(
+    "theorem3.iss_region", "ISS region within the arrival radius", "(35)",
+    "radius of D = {||x - x_l||^2 <= (gamma/c)[L_c S + L_v L_f^{N-1}]} <= R_d",
+    depends_on=("theorem2.recursive_feasibility", "assumption3.terminal_decrease",
+                "lemma2.cost_bounds"))
+__all__ += ["CONDITION"]

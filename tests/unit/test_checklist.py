@@ -15,10 +15,26 @@ import sympy as sp
 from rnmpc_verify import load_preset
 from rnmpc_verify.certify import checklist as cl
 from rnmpc_verify.certify.problem import ForallProblem
+from rnmpc_verify.certify.fixsearch import FixSearch, variant_design
+from rnmpc_verify.errors import DesignError
 from rnmpc_verify.settings import FAILS, FLIP_STEP_REL, HOLDS, VERDICTS
-from rnmpc_verify.theory import eq20, eq23
+from rnmpc_verify.theory import assumption2, eq20, eq23, registry
+from rnmpc_verify.theory.condition import FIX_PARAMETERS, ReadingContext
 
 PRESET = load_preset()
+
+
+def _fixes(design, cid: str, reading: str) -> list[dict]:
+    """The fix search alone (no re-check of what a fix breaks)."""
+    search = FixSearch(design, {}, lambda variant, only: {})
+    return search.fixes(registry.get(cid), ReadingContext(design, reading))
+
+
+def _variant(design, param: str, value: float):
+    try:
+        return variant_design(design, param, value)
+    except DesignError:
+        return None
 
 
 @pytest.fixture(scope="module")
@@ -175,15 +191,15 @@ def _design(changes: tuple) -> object:
 def test_fix_flips_the_verdict(cid: str, reading: str, changes: tuple) -> None:
     d = _design(changes)
     assert cl.closed_form(d, cid, reading).verdict == FAILS
-    fixes = cl._fix_closed(d, cid, reading)
-    assert {f["parameter"] for f in fixes} == set(cl.FIX_PARAMETERS)
+    fixes = _fixes(d, cid, reading)
+    assert {f["parameter"] for f in fixes} == set(FIX_PARAMETERS)
     found = [f for f in fixes if f.get("value") is not None and f["parameter"] != "mpc.horizon"]
     assert found, f"no continuous fix found for {cid}"
     for f in found:
         b, fail = f["value"], f["failing_neighbour"]
         side = 1.0 if b > fail else -1.0  # holds on this side of the boundary
-        inside = cl._variant(d, f["parameter"], b * (1 + side * FLIP_STEP_REL * math.copysign(1, b)))
-        outside = cl._variant(d, f["parameter"], b * (1 - side * FLIP_STEP_REL * math.copysign(1, b)))
+        inside = _variant(d, f["parameter"], b * (1 + side * FLIP_STEP_REL * math.copysign(1, b)))
+        outside = _variant(d, f["parameter"], b * (1 - side * FLIP_STEP_REL * math.copysign(1, b)))
         assert inside is not None and outside is not None
         assert cl.closed_form(inside, cid, reading).verdict == HOLDS, f
         assert cl.closed_form(outside, cid, reading).verdict == FAILS, f
@@ -191,7 +207,7 @@ def test_fix_flips_the_verdict(cid: str, reading: str, changes: tuple) -> None:
 
 def test_horizon_fix_is_exact() -> None:
     d = PRESET.replace("mpc.horizon", 6)
-    fix = {f["parameter"]: f for f in cl._fix_closed(d, "eq33.horizon", "literal")}
+    fix = {f["parameter"]: f for f in _fixes(d, "eq33.horizon", "literal")}
     assert fix["mpc.horizon"]["value"] == 5  # floor(120/sqrt(404)) = 5
     # and the closed form for dt: 120/(6 sqrt(404)) (bisection agrees to 1e-9)
     assert fix["mpc.dt"]["value"] == pytest.approx(120 / (6 * math.sqrt(404)), rel=1e-9)
@@ -203,7 +219,7 @@ def test_gain_fix_is_the_exact_root() -> None:
     """(21) first condition with k1 free, at cos(pi/4), dt = 1: (1/2 + r1) k1^2 + k1/sqrt(2) +
     q1 + q2 = 0; the fix is its root nearest the failing k1 = -0.1."""
     d = PRESET.replace("terminal.k1", -0.1)
-    fix = {f["parameter"]: f for f in cl._fix_closed(d, "eq21.terminal_gains", "literal")}
+    fix = {f["parameter"]: f for f in _fixes(d, "eq21.terminal_gains", "literal")}
     a, b, c = 0.5 + 1e-4, math.sqrt(2) / 2, 0.12
     root = (-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)
     assert fix["terminal.k1"]["exact_value"] == pytest.approx(root, rel=1e-14)
@@ -211,19 +227,19 @@ def test_gain_fix_is_the_exact_root() -> None:
 
 
 def test_no_value_can_answers() -> None:
-    fixes = cl._fix_closed(PRESET, "remark3.tightened_sets", "literal")
+    fixes = _fixes(PRESET, "remark3.tightened_sets", "literal")
     by = {f["parameter"]: f for f in fixes}
     assert by["terminal.k1"]["value"] is None
     assert "does not depend" in by["terminal.k1"]["reason"]
-    res = cl._fix_forall(PRESET, "assumption3.terminal_decrease", "literal", [])
+    res = _fixes(PRESET, "assumption3.terminal_decrease", "literal")
     assert all(f["value"] is None and "Q[1][1] > 0" in f["reason"] for f in res)
-    zz = cl._decrease_zz("structural")
+    zz = eq20.decrease_zz("structural")
     assert sp.simplify(zz - sp.Symbol("q22", real=True)) == 0
 
 
 def test_input_admissible_fix_uses_exact_ball_sup() -> None:
     eps = eq23.terminal_parameters(PRESET, "literal").epsilon
-    m = cl._ball_margins(PRESET, "terminal.input_admissible", "literal")
+    m = assumption2.ball_margins(ReadingContext(PRESET, "literal"), "terminal.input_admissible")
     assert m["|q| <= q_bar"] == pytest.approx(5 * math.pi / 180 - eps, abs=1e-15)
     assert m["u >= u_under"] == pytest.approx(-eps)  # u = k1 e_x < 0 somewhere on any ball
     assert eq20.kappa()[0] == eq20.K1 * eq20.E_SYM[0]

@@ -1,0 +1,268 @@
+"""What would make a failing condition hold: the smallest change of one design key.
+
+Each condition declares the keys a fix may vary (``Condition.fix_parameters``), the exact
+reason when none can help (``no_fix_reason``) and its margin on a design (``fix_judge``). Every
+design the search tries is a real, validated Design (``Design.replace``), so the search stops at
+the design rules and says where; an evaluation that leaves the float range stops it too. Each
+value offered is then re-checked: the conditions that held on the design are evaluated again on
+the variant (:data:`settings.FIX_CHECK_BUDGET_S` per for-all condition; a refutation is exact
+whatever the budget), and the fix lists those it breaks (``breaks``) and those the short budget
+could not settle again (``unsettled``).
+
+A fix is data: ``{"parameter", "from", "value", ..., "edit": {"param", "action": "set",
+"value"} | {"param", "action": "scale", "factor"}}``; renderers put it into words.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable
+
+import sympy as sp
+
+from ..design import Design
+from ..errors import DesignError
+from ..settings import FAILS, HOLDS, INCONCLUSIVE
+from ..theory.condition import Condition, ReadingContext
+
+__all__ = ["FixSearch", "WEIGHTS", "exact_root", "variant_design"]
+
+WEIGHTS = ("mpc.Q", "mpc.R", "mpc.P")
+REL_TOL = 1e-9          # bisection stops at this relative bracket width
+GRID_STEPS = 30         # multipliers 2^k, k = 1..GRID_STEPS, on each side
+HORIZON_EXTRA = 200     # horizons 1..N + HORIZON_EXTRA are tried
+_NUMERIC = (OverflowError, ZeroDivisionError, ValueError, FloatingPointError)
+
+Recheck = Callable[[Design, set], dict]
+
+
+class FixSearch:
+    """The fix search of one checklist run: variants and their contexts are built once and
+    shared by every condition's search; ``per`` holds the run's results (what held)."""
+
+    def __init__(self, design: Design, per: dict[str, dict[str, Any]], recheck: Recheck) -> None:
+        self.design = design
+        self.held = {(cid, r) for cid, rs in per.items() for r, res in rs.items()
+                     if res.verdict == HOLDS}
+        self._recheck = recheck
+        self._variants: dict[tuple[str, float], Design | str] = {}
+        self._contexts: dict[tuple[str, float, str], ReadingContext] = {}
+        self._checked: dict[tuple[str, float], dict[str, Any]] = {}
+
+    # ---- variants
+    def variant(self, param: str, value: float) -> Design | str:
+        """The validated design with ``param`` set (weights: scaled by ``value``), or why not."""
+        key = (param, value)
+        if key not in self._variants:
+            try:
+                self._variants[key] = variant_design(self.design, param, value)
+            except DesignError as exc:
+                self._variants[key] = str(exc)
+        return self._variants[key]
+
+    def judge(self, cond: Condition, reading: str, param: str, value: float,
+              ) -> tuple[bool, float | None] | str:
+        """(holds, margin) on the variant, or a string saying why it could not be evaluated."""
+        d = self.variant(param, value)
+        if isinstance(d, str):
+            return f"not a valid design: {d}"
+        key = (param, value, reading)
+        if key not in self._contexts:
+            self._contexts[key] = ReadingContext(d, reading)
+        try:
+            got = cond.fix_judge(self._contexts[key])
+        except _NUMERIC as exc:
+            return f"not representable in floats ({type(exc).__name__}: {exc})"
+        return got if got is not None else "no margin"
+
+    # ---- the search
+    def fixes(self, cond: Condition, ctx: ReadingContext) -> list[dict[str, Any]]:
+        reason = cond.no_fix_reason(ctx)
+        if reason is not None:
+            return [{"parameter": p, "value": None, "reason": reason} for p in cond.fix_parameters]
+        if not cond.fix_parameters or cond.fix_judge(ctx) is None:
+            return [{"parameter": None, "value": None,
+                     "reason": "a statement over a set: a single-parameter fix needs the "
+                               "certificate engines (not computed)"}]
+        out = []
+        for p in cond.fix_parameters:
+            f = self._search(cond, ctx, p)
+            if f.get("value") is not None:
+                if p != "mpc.horizon":
+                    self._exact(cond, ctx, p, f)
+                f.update(self.check(p, f["value"]))
+            out.append(f)
+        return out
+
+    def _search(self, cond: Condition, ctx: ReadingContext, param: str) -> dict[str, Any]:
+        """The change of ``param`` nearest (in log ratio) the current value that makes it hold.
+
+        Integers (the horizon): every N' in 1..N + 200, nearest first (exact). Continuous keys:
+        multipliers 2^k on both sides, nearest first; a side stops at the first design that is
+        invalid or not representable (reported in ``stopped``) or when its margin stops changing;
+        the first holding grid point is bracketed with the failing neighbour and bisected to a
+        relative width of 1e-9; both ends are validated designs, evaluated.
+        """
+        v0 = _current(ctx, param)
+        if v0 is None:
+            return {"parameter": param, "value": None,
+                    "reason": "the design leaves it unset and no admissible value exists"}
+        entry: dict[str, Any] = {"parameter": param, "from": v0}
+        r = ctx.reading
+
+        def ok(v: float) -> bool:
+            got = self.judge(cond, r, param, v)
+            return not isinstance(got, str) and got[0]
+
+        if param == "mpc.horizon":
+            n0 = int(v0)
+            for k in range(1, n0 + HORIZON_EXTRA + 1):
+                for n in (n0 - k, n0 + k):
+                    if n >= 1 and ok(n):
+                        return {**entry, "value": n, "method": "exhaustive over integers",
+                                "change": n - n0, "edit": _edit(param, n)}
+            return {**entry, "value": None,
+                    "reason": f"no horizon in 1..{n0 + HORIZON_EXTRA} makes it hold"}
+        base = v0 if v0 != 0 else 1e-6
+        m0 = cond.fix_judge(ctx)[1]  # type: ignore[index]
+        probe = [self.judge(cond, r, param, base * f) for f in (0.5, 2.0, 1 / 16, 16)]
+        if m0 is not None and all(not isinstance(p, str) and p[1] == m0 for p in probe):
+            return {**entry, "value": None,
+                    "reason": "no value of this parameter can: the condition does not depend on it"}
+        best: tuple[float, float, float] | None = None  # (|log ratio|, hold, fail)
+        stopped: list[str] = []
+        for sign in (1, -1):
+            side = "large" if sign > 0 else "small"
+            prev, trail = v0, []
+            for k in range(1, GRID_STEPS + 1):
+                v = base * 2.0 ** (sign * k)
+                got = self.judge(cond, r, param, v)
+                if isinstance(got, str):
+                    stopped.append(f"{side} values: stopped at {v:.6g}, {got}")
+                    break
+                good, m = got
+                if m is not None:
+                    trail.append(m)
+                if not good and len(trail) >= 4 and all(
+                        abs(t - trail[-1]) <= 1e-12 * max(abs(trail[-1]), 1e-300)
+                        for t in trail[-4:]):
+                    stopped.append(f"{side} values: margin tends to {trail[-1]:.6g}")
+                    break
+                if good:
+                    hold, fail = self._bisect(cond, r, param, prev, v, ok)
+                    score = abs(math.log(abs(hold / v0))) if v0 != 0 else abs(hold)
+                    if best is None or score < best[0]:
+                        best = (score, hold, fail)
+                    break
+                prev = v
+        if best is None:
+            why = f" ({'; '.join(stopped)})" if stopped else ""
+            return {**entry, "value": None, "stopped": stopped,
+                    "reason": "no value of this parameter can: none in [v/2^30, v*2^30] makes it "
+                              f"hold (searched on a geometric grid){why}"}
+        _, hold, fail = best
+        got = self.judge(cond, r, param, hold)
+        out = {**entry, "value": hold, "failing_neighbour": fail,
+               "relative_change": (hold - v0) / v0 if v0 else None,
+               "margin_at_value": None if isinstance(got, str) else got[1],
+               "method": "bisection on a geometric bracket; both ends validated and evaluated",
+               "edit": _edit(param, hold)}
+        if stopped:
+            out["stopped"] = stopped
+        if param in WEIGHTS:
+            out["meaning"] = f"scale {param} by {hold:.12g}"
+        return out
+
+    def _bisect(self, cond: Condition, r: str, param: str, lo: float, hi: float,
+                ok: Callable[[float], bool]) -> tuple[float, float]:
+        """(holding end, failing end) of a bracket narrowed to REL_TOL (lo fails, hi holds)."""
+        for _ in range(200):
+            if abs(hi - lo) <= REL_TOL * max(abs(hi), abs(lo)):
+                break
+            mid = 0.5 * (lo + hi)
+            if ok(mid):
+                hi = mid
+            else:
+                lo = mid
+        return hi, lo
+
+    def _exact(self, cond: Condition, ctx: ReadingContext, param: str, f: dict[str, Any]) -> None:
+        got = cond.boundary(ctx, param)
+        if got is None:
+            return
+        root = exact_root(got[0], got[1], f["value"], max(abs(f["value"]), abs(f["from"] or 0)))
+        if root is not None:
+            f["exact_boundary"], f["exact_value"] = sp.sstr(root), float(root)
+            f["method"] += "; boundary solved exactly (sympy), bisection agrees"
+
+    # ---- what an offered fix costs
+    def check(self, param: str, value: float) -> dict[str, Any]:
+        """The conditions that held on the design, evaluated again on the variant."""
+        key = (param, value)
+        if key not in self._checked:
+            d = self.variant(param, value)
+            if isinstance(d, str):
+                self._checked[key] = {"breaks": None, "unsettled": None, "check": d}
+            else:
+                per = self._recheck(d, self.held)
+                worse = [(cid, r, res) for cid, rs in per.items() for r, res in rs.items()]
+                self._checked[key] = {
+                    "breaks": [{"id": cid, "reading": r, "margin": res.margin}
+                               for cid, r, res in worse if res.verdict == FAILS],
+                    "unsettled": [{"id": cid, "reading": r, **({"error": res.values["error"]}
+                                                               if "error" in res.values else {})}
+                                  for cid, r, res in worse if res.verdict == INCONCLUSIVE],
+                    "check": f"{len(self.held)} (condition, reading) pairs that held were "
+                             "evaluated again on the variant"}
+        return dict(self._checked[key])
+
+
+def _current(ctx: ReadingContext, param: str) -> float | None:
+    if param in WEIGHTS:
+        return 1.0
+    if param == "terminal.epsilon":
+        return ctx.terminal.epsilon
+    section, key = param.split(".")
+    return float(getattr(getattr(ctx.design, section), key))
+
+
+def variant_design(design: Design, param: str, value: float) -> Design:
+    """``design`` with ``param`` set to ``value`` (weights: scaled by it), validated."""
+    if param in WEIGHTS:
+        raw = design.raw["mpc"][param.split(".")[1]]
+        scaled = [[value * x for x in row] if isinstance(row, list) else value * row
+                  for row in raw]
+        return design.replace(param, scaled)
+    if param == "mpc.horizon":
+        return design.replace(param, int(value))
+    return design.replace(param, float(value))
+
+
+def _edit(param: str, value: float) -> dict[str, Any]:
+    if param in WEIGHTS:
+        return {"param": param, "action": "scale", "factor": value}
+    return {"param": param, "action": "set", "value": value}
+
+
+def exact_root(exprs: list[sp.Expr], sym: sp.Symbol, approx: float,
+               scale: float) -> sp.Expr | None:
+    """The real root of one of ``exprs`` (in ``sym``) nearest ``approx``, accepted only when
+    within 1e-6 * ``scale`` of it (the bisection and the exact solve must agree)."""
+    best: sp.Expr | None = None
+    for e in exprs:
+        if sym not in e.free_symbols:
+            continue
+        free = sp.Dummy("v", real=True)  # the symbol's own assumptions (positive) would hide 0
+        try:
+            roots = sp.solve(sp.Eq(e.subs(sym, free), 0), free)
+        except (NotImplementedError, TypeError):
+            continue
+        for rt in roots:
+            rv = complex(sp.N(rt))
+            if abs(rv.imag) > 1e-12:
+                continue
+            if best is None or abs(rv.real - approx) < abs(float(sp.N(best)) - approx):
+                best = rt
+    if best is None or abs(float(sp.N(best)) - approx) > 1e-6 * max(scale, 1e-300):
+        return None
+    return sp.nsimplify(best) if best.is_Rational else best

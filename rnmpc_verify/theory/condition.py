@@ -1,0 +1,200 @@
+"""What every condition of the paper provides, and the derived quantities it reads.
+
+A :class:`Condition` is one result of the paper (its id, title, equation, dependencies and
+readings) with its checks: :meth:`Condition.evaluate` for a closed form, or
+:meth:`ForallCondition.problems` for the for-all statements it poses (exact sympy data, built
+from the design alone, so that a re-check can rebuild them), the design keys a fix search may
+vary, and a one-line :meth:`Condition.summary` of a result. Each theory module defines its
+conditions near its end; :mod:`.registry` lists them in the order of the JSON contract.
+
+:class:`ReadingContext` computes each derived quantity of a design in one reading once:
+L_f (7), the radii of (8) and Remark 3, the cost constants of (15)-(16), the terms of (34) and
+the terminal parameters eps, eps_f of (23). Conditions read them from it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import sympy as sp
+
+from ..design import Design
+from ..settings import FAILS, HOLDS, READINGS
+from .common import ReadingResult, check_reading
+
+if TYPE_CHECKING:
+    from ..certify.problem import ForallProblem
+    from .eq23 import TerminalParameters
+    from .lemma1 import TighteningRadii
+    from .lemma2 import CostConstants
+    from .theorem2 import FeasibilityTerms
+
+__all__ = ["ReadingContext", "Condition", "ForallCondition", "FIX_PARAMETERS", "num"]
+
+#: the design keys a single-parameter fix may vary (weights: scaled as a whole).
+FIX_PARAMETERS = ("limits.heave_max", "mpc.dt", "mpc.horizon", "terminal.epsilon",
+                  "terminal.k1", "terminal.k2", "mpc.Q", "mpc.R", "mpc.P")
+
+
+def num(v: Any) -> str:
+    """A number for a one-line summary (4 significant digits; None as '-')."""
+    if v is None:
+        return "-"
+    try:
+        return f"{float(v):.4g}"
+    except (TypeError, ValueError):
+        return str(v)
+
+
+class ReadingContext:
+    """A design in one reading, with its derived quantities computed once (on first use)."""
+
+    def __init__(self, design: Design, reading: str) -> None:
+        self.design = design
+        self.reading = check_reading(reading)
+        self._results: dict[str, ReadingResult] = {}
+
+    @cached_property
+    def lipschitz(self) -> float:
+        """L_f of (7) in this reading."""
+        from .property1 import lipschitz
+
+        return lipschitz(self.design, self.reading)
+
+    @cached_property
+    def radii(self) -> TighteningRadii:
+        """The tightening radii of (8) / Remark 3."""
+        from .lemma1 import tightening_radii
+
+        return tightening_radii(self.design, self.reading)
+
+    @cached_property
+    def cost(self) -> CostConstants:
+        """c, L_c, L_v, lambda(P) of (15)-(16)."""
+        from .lemma2 import cost_constants
+
+        return cost_constants(self.design, self.reading)
+
+    @cached_property
+    def feasibility(self) -> FeasibilityTerms:
+        """The terms of (34)."""
+        from .theorem2 import feasibility_terms
+
+        return feasibility_terms(self.design, self.reading)
+
+    @cached_property
+    def terminal(self) -> TerminalParameters:
+        """eps, eps_f of (22)-(23): the design's, a choice, or the fallback."""
+        from .eq23 import terminal_parameters
+
+        return terminal_parameters(self.design, self.reading)
+
+    @property
+    def gamma(self) -> float:
+        """gamma = w_bar dt, Eq. (4)."""
+        return self.design.gamma
+
+    def terminal_json(self) -> dict[str, Any]:
+        tp = self.terminal
+        return {"epsilon": tp.epsilon, "epsilon_f": tp.epsilon_f, "admissible": tp.admissible,
+                "reason": tp.reason, "interval": list(tp.interval) if tp.interval else None,
+                "bounds": [b.to_json() for b in tp.bounds]}
+
+    def result(self, cond: Condition) -> ReadingResult:
+        """``cond.evaluate(self)``, once per context (closed forms)."""
+        if cond.id not in self._results:
+            self._results[cond.id] = cond.evaluate(self)
+        return self._results[cond.id]
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One result of the paper, decided in closed form (override :meth:`evaluate`).
+
+    ``fix_parameters`` are the design keys a single-parameter fix search may vary;
+    :meth:`no_fix_reason` says why none can help where that is known exactly, and
+    :meth:`no_design_can` flags a condition that no design of the paper's formulation satisfies.
+    """
+
+    id: str
+    title: str
+    equation: str
+    statement: str
+    depends_on: tuple[str, ...] = ()
+    readings: tuple[str, ...] = READINGS
+    fix_parameters: tuple[str, ...] = FIX_PARAMETERS
+
+    forall: ClassVar[bool] = False
+
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        raise NotImplementedError(f"{self.id} has no closed form")
+
+    def fix_judge(self, ctx: ReadingContext) -> tuple[bool, float | None] | None:
+        """(holds, margin) of the condition on ``ctx``'s design, for the fix search; None when
+        only the certificate engines can tell."""
+        res = ctx.result(self)
+        return res.verdict == HOLDS, res.margin
+
+    def no_fix_reason(self, ctx: ReadingContext) -> str | None:
+        """Why no value of any fix parameter can make it hold (an exact argument), or None."""
+        return None
+
+    def boundary(self, ctx: ReadingContext, param: str) -> tuple[list[sp.Expr], sp.Symbol] | None:
+        """Margin expressions with every value exact except ``param``'s symbol (for an exact
+        fix), or None."""
+        return None
+
+    def no_design_can(self, ctx: ReadingContext) -> dict[str, Any] | None:
+        """{"reason", "obligation"} when no design of the paper's formulation satisfies it."""
+        return None
+
+    def summary(self, result: ReadingResult) -> str:
+        """One line: why the verdict is what it is."""
+        ev = result.evidence
+        if "inequality" in ev and not isinstance(ev.get("lhs"), (dict, list)):
+            return (f"{ev['inequality']}: {num(ev.get('lhs'))} vs {num(ev.get('rhs'))} "
+                    f"(margin {num(result.margin)})")
+        return f"{result.verdict}: {ev.get('kind', '?')}, margin {num(result.margin)}"
+
+
+@dataclass(frozen=True)
+class ForallCondition(Condition):
+    """A condition stated as for-all problems over a set (decided by the certificate engines).
+
+    ``engine_budget_s`` caps the engines' time per problem (a closed form may settle it in
+    :meth:`conclude`); ``fix_parameters`` is empty unless :meth:`fix_judge` has an exact margin.
+    """
+
+    fix_parameters: tuple[str, ...] = ()
+    engine_budget_s: float | None = None
+
+    forall: ClassVar[bool] = True
+
+    def problems(self, ctx: ReadingContext) -> list[ForallProblem]:
+        raise NotImplementedError
+
+    def values(self, ctx: ReadingContext) -> dict[str, Any]:
+        tp = ctx.terminal
+        return {"epsilon": tp.epsilon, "epsilon_f": tp.epsilon_f}
+
+    def conclude(self, ctx: ReadingContext, verdict: str, margin: float | None,
+                 evidence: dict[str, Any], counts: dict[str, int]) -> ReadingResult:
+        """The reading's result from the engines' aggregate verdict (override to add a closed
+        form that settles what the engines leave open)."""
+        return ReadingResult(verdict, {**self.values(ctx), **counts}, margin, evidence)
+
+    def fix_judge(self, ctx: ReadingContext) -> tuple[bool, float | None] | None:
+        return None
+
+    def summary(self, result: ReadingResult) -> str:
+        v = result.values
+        n, ref, cert = v.get("problems", 0), v.get("refuted", 0), v.get("certified", 0)
+        if result.verdict == FAILS:
+            return f"refuted: a counterexample violates {ref} of {n} statements"
+        if result.verdict == HOLDS:
+            return f"certified: all {n} statements proved on the whole set"
+        if not n:
+            return "no statement could be posed: " + str(result.evidence.get("note", ""))
+        return f"undecided: {cert} of {n} statements certified, none refuted, within the budget"
