@@ -175,15 +175,42 @@ class FixSearch:
 
     def _bisect(self, cond: Condition, r: str, param: str, lo: float, hi: float,
                 ok: Callable[[float], bool]) -> tuple[float, float]:
-        """(holding end, failing end) of a bracket narrowed to REL_TOL (lo fails, hi holds)."""
+        """(holding end, failing end) of a bracket narrowed to REL_TOL (lo fails, hi holds).
+
+        The next point is the Illinois (regula falsi) estimate from the margins at the ends
+        where they are finite and of the right signs, else the midpoint; a step that does not
+        halve the bracket is followed by a midpoint step. Only the verdict moves an end.
+        """
+        def margin(v: float) -> float | None:
+            got = self.judge(cond, r, param, v)
+            m = None if isinstance(got, str) else got[1]
+            return m if m is not None and math.isfinite(m) else None
+
+        m_lo, m_hi = margin(lo), margin(hi)
+        width, last = abs(hi - lo), 0
         for _ in range(200):
             if abs(hi - lo) <= REL_TOL * max(abs(hi), abs(lo)):
                 break
             mid = 0.5 * (lo + hi)
-            if ok(mid):
-                hi = mid
+            if m_lo is not None and m_hi is not None and m_lo < 0 <= m_hi and width > 0:
+                guess = lo + (hi - lo) * (-m_lo) / (m_hi - m_lo)
+                if min(lo, hi) < guess < max(lo, hi):
+                    mid = guess
+            moved_hi = ok(mid)
+            m_mid = margin(mid)
+            if moved_hi:
+                hi, m_hi = mid, m_mid
+                if last == 1 and m_lo is not None:
+                    m_lo *= 0.5  # Illinois: the stale end's weight halves
+                last = 1
             else:
-                lo = mid
+                lo, m_lo = mid, m_mid
+                if last == -1 and m_hi is not None:
+                    m_hi *= 0.5
+                last = -1
+            if abs(hi - lo) > 0.5 * width:
+                m_lo = m_hi = None  # no halving: the next step is a midpoint
+            width = abs(hi - lo)
         return hi, lo
 
     def _exact(self, cond: Condition, ctx: ReadingContext, param: str, f: dict[str, Any]) -> None:
