@@ -22,7 +22,17 @@ from typing import Any, Callable
 from ..errors import CertificateError
 from .problem import CERTIFIED, REFUTED, UNDECIDED, Decision, ForallProblem
 
-__all__ = ["ForallProblem", "Decision", "decide", "CERTIFIED", "REFUTED", "UNDECIDED"]
+__all__ = ["ForallProblem", "Decision", "decide", "CERTIFIED", "REFUTED", "UNDECIDED",
+           "run_checklist"]
+
+
+def __getattr__(name: str) -> Any:
+    # the checklist imports the theory modules; load it only when asked for
+    if name == "run_checklist":
+        from .checklist import run_checklist
+
+        return run_checklist
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 Progress = Callable[[str, float], None]
 

@@ -9,8 +9,9 @@ statement over a set is a :class:`ForallProblem` of its condition, decided only 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Any, Callable
+from typing import Any
 
 from ..design import Design
 from ..settings import FAILS, FIX_CHECK_BUDGET_S, HOLDS, INCONCLUSIVE, READINGS, EvidenceKind

@@ -16,7 +16,8 @@ A fix is data: ``{"parameter", "from", "value", ..., "edit": {"param", "action":
 from __future__ import annotations
 
 import math
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import sympy as sp
 

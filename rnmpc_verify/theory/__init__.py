@@ -19,6 +19,15 @@ eq23            the eps / eps_f interval (23) with (34) and Assumption 2; ``term
 eq33            the horizon bound (33)
 theorem2        recursive feasibility (34)
 theorem3        the ISS region (35)
+assumption2     Phi inside X and X_{N-1}, kappa(Phi) inside U (Assumption 2, (14), (19))
 common          parameter symbols, ``ReadingResult``
+exact           exact design values (decimals, angles, legs) and the frame of Phi
+condition       ``Condition`` / ``ForallCondition`` and ``ReadingContext`` (derived values once)
+registry        the conditions in the order of the JSON contract
 =============  =========================================================================
+
+Each result module ends with its ``Condition`` (``CONDITION``; :mod:`.assumption2` has two):
+id, title, equation, dependencies, the closed form or the for-all problems it poses, the design
+keys a fix may vary, and a one-line summary of a result. :mod:`.registry` lists them; the
+checklist, the console, the report and the re-check iterate it.
 """

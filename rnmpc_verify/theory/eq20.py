@@ -102,7 +102,7 @@ def coefficients(delta: sp.Expr) -> dict[str, sp.Expr]:
 from dataclasses import dataclass  # noqa: E402
 from typing import Any  # noqa: E402
 
-from .condition import ForallCondition, ReadingContext, FIX_PARAMETERS  # noqa: E402
+from .condition import FIX_PARAMETERS, ForallCondition, ReadingContext  # noqa: E402
 
 
 @lru_cache(maxsize=None)

@@ -33,7 +33,7 @@ def legs_exact(design: Design) -> tuple[sp.Expr, ...]:
     raw = design.raw["mission"]
     pts = [raw["start"][:2], *raw["waypoints"]]
     out: list[sp.Expr] = []
-    for (x0, z0), (x1, z1) in zip(pts, pts[1:]):
+    for (x0, z0), (x1, z1) in zip(pts, pts[1:], strict=False):
         th = -sp.atan((exact_decimal(z1) - exact_decimal(z0))
                       / (exact_decimal(x1) - exact_decimal(x0)))
         if th not in out:

@@ -7,11 +7,23 @@ the duration of a ``with`` block (a second formulation, or a test's dummy condit
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import Iterator
 
-from . import (assumption2, eq20, eq21, eq23, eq33, lemma1, lemma2, property1, remark3,
-               theorem1, theorem2, theorem3)
+from . import (
+    assumption2,
+    eq20,
+    eq21,
+    eq23,
+    eq33,
+    lemma1,
+    lemma2,
+    property1,
+    remark3,
+    theorem1,
+    theorem2,
+    theorem3,
+)
 from .condition import Condition
 
 __all__ = ["conditions", "get", "ids", "registered", "register", "unregister"]

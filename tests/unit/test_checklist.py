@@ -14,8 +14,8 @@ import sympy as sp
 
 from rnmpc_verify import load_preset
 from rnmpc_verify.certify import checklist as cl
-from rnmpc_verify.certify.problem import ForallProblem
 from rnmpc_verify.certify.fixsearch import FixSearch, variant_design
+from rnmpc_verify.certify.problem import ForallProblem
 from rnmpc_verify.errors import DesignError
 from rnmpc_verify.settings import FAILS, FLIP_STEP_REL, HOLDS, VERDICTS
 from rnmpc_verify.theory import assumption2, eq20, eq23, registry

@@ -177,7 +177,7 @@ def test_a_registered_condition_reaches_check_json_report_and_recheck(tmp_path: 
 
         rec = io.StringIO()
         assert main(["recheck", str(evidence)], rec, io.StringIO()) == 0
-        assert f"verified certificate" in rec.getvalue()
+        assert "verified certificate" in rec.getvalue()
         assert f"{DUMMY.id}[literal]" in rec.getvalue()
 
         outdir = tmp_path / "report"
