@@ -20,10 +20,10 @@ from ..theory.common import ReadingResult, check_reading
 from ..theory.condition import Condition as ConditionSpec
 from ..theory.condition import ReadingContext
 from ..theory.exact import exact_deg, legs_exact
-from . import decide
-from .problem import CERTIFIED, REFUTED, Decision, ForallProblem
+from .aggregate import aggregate, decide_once
+from .problem import CERTIFIED, REFUTED, ForallProblem
 
-__all__ = ["run_checklist", "Checklist", "Condition", "ConditionSpec", "forall_problems",
+__all__ = ["run_checklist", "verdicts", "Checklist", "Condition", "ConditionSpec", "forall_problems",
            "closed_form", "FORALL_IDS", "SPECS", "legs_exact", "exact_deg"]
 
 SPECS = registry.conditions()   # the built-in conditions (the registry may hold more)
@@ -115,43 +115,6 @@ def _clean(obj: Any) -> Any:
     return str(obj)
 
 
-def _aggregate(decisions: list[tuple[ForallProblem, Decision]]) -> tuple[str, float | None,
-                                                                          dict[str, Any]]:
-    """Refuted if any problem is, holds if all are certified (margin -max sup), else open."""
-    if not decisions:
-        return INCONCLUSIVE, None, {"kind": EvidenceKind.SAMPLED, "problems": [],
-                                    "note": "no problem could be stated (no eps)"}
-    refuted = [d for _, d in decisions if d.status == REFUTED]
-    certified = [d for _, d in decisions if d.status == CERTIFIED]
-    margin: float | None = None
-    if refuted:
-        verdict, kind = FAILS, EvidenceKind.COUNTEREXAMPLE
-        found = [d.max_found for d in refuted if d.max_found is not None]
-        margin = -max(found) if found else None
-    elif len(certified) == len(decisions):
-        verdict, kind = HOLDS, EvidenceKind.CERTIFICATE
-        sups = [d.sup_bound for d in certified if d.sup_bound is not None]
-        margin = -max(sups) if len(sups) == len(certified) else None
-    else:
-        verdict, kind = INCONCLUSIVE, EvidenceKind.SAMPLED
-    return verdict, margin, {"kind": kind, "problems": [
-        {"name": p.name, "description": p.description, "status": d.status, "method": d.method,
-         "notes": list(d.notes), "max_found": d.max_found, "sup_bound": d.sup_bound,
-         "elapsed_s": d.elapsed_s, "evidence": d.evidence} for p, d in decisions]}
-
-
-def _decide_once(problem: ForallProblem, budget_s: float, seen: dict[Any, Any]) -> Decision:
-    """decide(problem), reusing the decision of a mathematically identical problem (same
-    variables, box, objective and constraints; only the name differs between readings)."""
-    key = (problem.variables, problem.box, problem.objective, problem.constraints)
-    if key not in seen:
-        seen[key] = (decide(problem, budget_s=budget_s), problem.name)
-    d, first = seen[key]
-    if first != problem.name:
-        return replace(d, notes=d.notes + (f"decided as {first} (identical)",))
-    return d
-
-
 Tell = Callable[[str], None]
 
 
@@ -166,8 +129,8 @@ def _evaluate(cond: ConditionSpec, ctx: ReadingContext, budget: float, seen: dic
     decisions = []
     for i, p in enumerate(probs, 1):
         tell(f"[{ctx.reading}] {cond.id}: problem {i}/{len(probs)} (budget {share:.2g} s)")
-        decisions.append((p, _decide_once(p, share, seen)))
-    verdict, margin, evidence = _aggregate(decisions)
+        decisions.append((p, decide_once(p, share, seen)))
+    verdict, margin, evidence = aggregate(decisions)
     counts = {"problems": len(probs), "refuted": sum(d.status == REFUTED for _, d in decisions),
               "certified": sum(d.status == CERTIFIED for _, d in decisions)}
     return cond.conclude(ctx, verdict, margin, evidence, counts)

@@ -4,6 +4,7 @@ up in ``check`` (text and JSON), the report and ``recheck`` with no other edit."
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 from dataclasses import dataclass
@@ -113,19 +114,35 @@ def test_flags_appear_once_per_condition_and_never_on_a_holding_one() -> None:
 # ------------------------------------------------------------------ fixes as data
 
 def test_each_offered_fix_says_what_it_changes_and_what_it_breaks() -> None:
-    """The eps fix for Theorem 2 (structural) breaks Phi in X, which held before."""
     ck = cl.run_checklist(PRESET, readings=("structural",), budget_s=0.05)
     res = ck.condition("theorem2.recursive_feasibility").readings["structural"]
-    fix = {f["parameter"]: f for f in res.fix}
-    eps = fix["terminal.epsilon"]
+    eps = {f["parameter"]: f for f in res.fix}["terminal.epsilon"]
+    assert eps["value"] == pytest.approx(100 / 3, rel=1e-6)  # (34): eps >= 33.33
     assert eps["edit"] == {"param": "terminal.epsilon", "action": "set", "value": eps["value"]}
-    assert {"id": "assumption2.terminal_region", "reading": "structural"}.items() <= \
-        eps["breaks"][0].items()
     for f in res.fix:
         if f.get("value") is not None:
-            assert "breaks" in f and "unsettled" in f, f
+            assert isinstance(f["breaks"], list) and isinstance(f["unsettled"], list), f
     lem = ck.condition("lemma2.cost_bounds").readings["structural"]
     assert lem.verdict == HOLDS and not lem.fix
+
+
+def test_a_fix_that_breaks_a_holding_condition_says_so() -> None:
+    """eps = 33.34 satisfies (34) but puts pitches of 33 rad into Phi: Phi in X (which held)
+    is refuted on the variant, by a sampled point re-checked exactly (no timing involved)."""
+    from rnmpc_verify.certify.fixsearch import FixSearch
+
+    held = cl.run_checklist(PRESET, readings=("structural",), budget_s=0.05, fixes=False)
+    per = {c.id: dict(c.readings) for c in held.conditions}
+    region = per["assumption2.terminal_region"]["structural"]
+    per["assumption2.terminal_region"]["structural"] = dataclasses.replace(region, verdict=HOLDS)
+
+    def recheck(variant, only):
+        return cl.verdicts(variant, ("structural",), 0.05, {}, lambda m: None, only)[0]
+
+    got = FixSearch(PRESET, per, recheck).check("terminal.epsilon", 33.34)
+    assert [(b["id"], b["reading"]) for b in got["breaks"]] == [
+        ("assumption2.terminal_region", "structural")]
+    assert got["breaks"][0]["margin"] < 0
 
 
 def test_a_weight_fix_is_a_scale() -> None:

@@ -1,0 +1,50 @@
+"""The verdict of a for-all condition from the decisions of its problems, and the memo that
+decides a mathematically identical problem once (the two readings often pose the same one)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+from ..settings import FAILS, HOLDS, INCONCLUSIVE, EvidenceKind
+from . import decide
+from .problem import CERTIFIED, REFUTED, Decision, ForallProblem
+
+__all__ = ["aggregate", "decide_once"]
+
+
+def aggregate(decisions: list[tuple[ForallProblem, Decision]]) -> tuple[str, float | None,
+                                                                          dict[str, Any]]:
+    """Refuted if any problem is, holds if all are certified (margin -max sup), else open."""
+    if not decisions:
+        return INCONCLUSIVE, None, {"kind": EvidenceKind.SAMPLED, "problems": [],
+                                    "note": "no problem could be stated (no eps)"}
+    refuted = [d for _, d in decisions if d.status == REFUTED]
+    certified = [d for _, d in decisions if d.status == CERTIFIED]
+    margin: float | None = None
+    if refuted:
+        verdict, kind = FAILS, EvidenceKind.COUNTEREXAMPLE
+        found = [d.max_found for d in refuted if d.max_found is not None]
+        margin = -max(found) if found else None
+    elif len(certified) == len(decisions):
+        verdict, kind = HOLDS, EvidenceKind.CERTIFICATE
+        sups = [d.sup_bound for d in certified if d.sup_bound is not None]
+        margin = -max(sups) if len(sups) == len(certified) else None
+    else:
+        verdict, kind = INCONCLUSIVE, EvidenceKind.SAMPLED
+    return verdict, margin, {"kind": kind, "problems": [
+        {"name": p.name, "description": p.description, "status": d.status, "method": d.method,
+         "notes": list(d.notes), "max_found": d.max_found, "sup_bound": d.sup_bound,
+         "elapsed_s": d.elapsed_s, "evidence": d.evidence} for p, d in decisions]}
+
+
+def decide_once(problem: ForallProblem, budget_s: float, seen: dict[Any, Any]) -> Decision:
+    """decide(problem), reusing the decision of a mathematically identical problem (same
+    variables, box, objective and constraints; only the name differs between readings)."""
+    key = (problem.variables, problem.box, problem.objective, problem.constraints)
+    if key not in seen:
+        seen[key] = (decide(problem, budget_s=budget_s), problem.name)
+    d, first = seen[key]
+    if first != problem.name:
+        return replace(d, notes=d.notes + (f"decided as {first} (identical)",))
+    return d
