@@ -3,6 +3,7 @@ decides a mathematically identical problem once (the two readings often pose the
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -38,12 +39,14 @@ def aggregate(decisions: list[tuple[ForallProblem, Decision]]) -> tuple[str, flo
          "elapsed_s": d.elapsed_s, "evidence": d.evidence} for p, d in decisions]}
 
 
-def decide_once(problem: ForallProblem, budget_s: float, seen: dict[Any, Any]) -> Decision:
-    """decide(problem), reusing the decision of a mathematically identical problem (same
-    variables, box, objective and constraints; only the name differs between readings)."""
+def decide_once(problem: ForallProblem, budget_s: float, seen: dict[Any, Any],
+                decider: Callable[..., Decision] = decide) -> Decision:
+    """``decider(problem)`` (the engine chain :func:`decide` unless a caller substitutes one),
+    reusing the decision of a mathematically identical problem (same variables, box, objective
+    and constraints; only the name differs between readings)."""
     key = (problem.variables, problem.box, problem.objective, problem.constraints)
     if key not in seen:
-        seen[key] = (decide(problem, budget_s=budget_s), problem.name)
+        seen[key] = (decider(problem, budget_s=budget_s), problem.name)
     d, first = seen[key]
     if first != problem.name:
         return replace(d, notes=d.notes + (f"decided as {first} (identical)",))

@@ -20,6 +20,7 @@ from ..theory.common import ReadingResult, check_reading
 from ..theory.condition import Condition as ConditionSpec
 from ..theory.condition import ReadingContext
 from ..theory.exact import exact_deg, legs_exact
+from . import decide  # looked up at call time: tests substitute a deterministic decider
 from .aggregate import aggregate, decide_once
 from .problem import CERTIFIED, REFUTED, ForallProblem
 
@@ -129,7 +130,7 @@ def _evaluate(cond: ConditionSpec, ctx: ReadingContext, budget: float, seen: dic
     decisions = []
     for i, p in enumerate(probs, 1):
         tell(f"[{ctx.reading}] {cond.id}: problem {i}/{len(probs)} (budget {share:.2g} s)")
-        decisions.append((p, decide_once(p, share, seen)))
+        decisions.append((p, decide_once(p, share, seen, decide)))
     verdict, margin, evidence = aggregate(decisions)
     counts = {"problems": len(probs), "refuted": sum(d.status == REFUTED for _, d in decisions),
               "certified": sum(d.status == CERTIFIED for _, d in decisions)}
