@@ -178,24 +178,25 @@ DUMMY = _Dummy("dummy.square_bound", "A dummy condition", "(0)", "x^2 <= 2 on [-
 def test_a_registered_condition_reaches_check_json_report_and_recheck(tmp_path: Path) -> None:
     with registry.registered(DUMMY):
         out = io.StringIO()
-        rc = main(["check", "--format", "json", "--budget", "0.05"], out, io.StringIO())
+        rc = main(["check", "--format", "json", "--reading", "structural", "--budget", "0.05"],
+                  out, io.StringIO())
         assert rc == 1
         doc = json.loads(out.getvalue())
         (c,) = [c for c in doc["conditions"] if c["id"] == DUMMY.id]
         assert doc["conditions"][-1] is c
         assert {r["verdict"] for r in c["readings"].values()} == {HOLDS}
-        assert c["readings"]["literal"]["summary"] == "dummy summary: holds"
+        assert c["readings"]["structural"]["summary"] == "dummy summary: holds"
         evidence = tmp_path / "check.json"
         evidence.write_text(out.getvalue())
 
         text = io.StringIO()
-        main(["check", "--budget", "0.05"], text, io.StringIO())
+        main(["check", "--reading", "structural", "--budget", "0.05"], text, io.StringIO())
         assert DUMMY.id in text.getvalue() and "dummy summary: holds" in text.getvalue()
 
         rec = io.StringIO()
         assert main(["recheck", str(evidence)], rec, io.StringIO()) == 0
         assert "verified certificate" in rec.getvalue()
-        assert f"{DUMMY.id}[literal]" in rec.getvalue()
+        assert f"{DUMMY.id}[structural]" in rec.getvalue()
 
         outdir = tmp_path / "report"
         assert main(["report", "--no-sim", "--budget", "0.05", "-o", str(outdir)],
@@ -205,3 +206,36 @@ def test_a_registered_condition_reaches_check_json_report_and_recheck(tmp_path: 
         assert DUMMY.id in (outdir / "report.html").read_text()
         assert DUMMY.id in (outdir / "report.md").read_text()
     assert DUMMY.id not in registry.ids()
+
+
+# ------------------------------------------------------------------ where the search stops
+
+@dataclass(frozen=True)
+class _Needs(ForallCondition):
+    """Holds once surge_min >= 100 (never valid: surge_min <= surge_max = 20); its margin
+    overflows for heave_max above 1e3."""
+
+    fix_parameters: tuple[str, ...] = ("limits.surge_min", "limits.heave_max")
+
+    def fix_judge(self, ctx: ReadingContext):
+        if ctx.design.limits.heave_max > 1e3:
+            raise OverflowError("(34, 'Numerical result out of range')")
+        lim = ctx.design.limits
+        m = lim.surge_min - 100.0 - 1.0 / lim.heave_max
+        return m >= 0, m
+
+
+def test_the_search_stops_at_the_design_rules_and_the_float_range() -> None:
+    from rnmpc_verify.certify.fixsearch import FixSearch
+
+    cond = _Needs("dummy.needs", "needs", "(0)", "surge_min >= 100")
+    fixes = FixSearch(PRESET, {}, lambda v, o: {}).fixes(cond, ReadingContext(PRESET, "literal"))
+    by = {f["parameter"]: f for f in fixes}
+    surge = by["limits.surge_min"]
+    assert surge["value"] is None
+    assert any("large values: stopped at" in s and "not a valid design" in s and "surge_min" in s
+               for s in surge["stopped"]), surge
+    heave = by["limits.heave_max"]
+    assert heave["value"] is None
+    assert any("large values: stopped at" in s and "not representable" in s
+               for s in heave["stopped"]), heave
