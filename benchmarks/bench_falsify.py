@@ -94,7 +94,8 @@ def main() -> None:
         curves[name] = np.median(np.vstack(runs), axis=0)
         secs[name] = time.perf_counter() - t0
     marks = sorted({max(1, a.budget * q // 4) for q in (1, 2, 3, 4)})
-    print(f"falsification of clearance >= d_min, {design.name} {'full mission' if a.full else 'to x = 900 m'}, "
+    where = "full mission" if a.full else "to x = 900 m"
+    print(f"falsification of clearance >= d_min, {design.name} {where}, "
           f"RNMPC, K = {a.segments} heave segments in [-w_bar, w_bar], budget {a.budget} simulations, "
           f"median over {a.seeds} seeds of the min robustness found after n simulations [m] "
           f"(< 0: a counterexample)")

@@ -32,7 +32,8 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
     where.add_argument("--workers", type=int, default=None, metavar="K",
                        help="LocalCluster worker processes (default: one per core)")
     where.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                       help="an existing dask scheduler, e.g. tcp://host:8786 (its workers need rnmpc-verify)")
+                       help="an existing dask scheduler, e.g. tcp://host:8786 (its workers need "
+                            "rnmpc-verify)")
     p.add_argument("--resume", action="store_true", help="continue the campaign in DIR")
     p.add_argument("--confidence", type=float, default=0.95, help="confidence of the bounds (default 0.95)")
     p.add_argument("--falsify", type=int, default=40, metavar="RUNS",
@@ -62,8 +63,14 @@ def _check_args(args: argparse.Namespace) -> None:
 
 def _progress_bar() -> Any:
     from rich.console import Console
-    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
-                               TimeRemainingColumn)
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                     TextColumn("ETA"), TimeRemainingColumn(), console=Console(stderr=True), transient=False)
@@ -193,7 +200,8 @@ def render_summary(s: dict[str, Any]) -> str:
     f = s.get("falsifier")
     if f:
         lines.append(f"falsifier (CMA-ES, {f['budget']} runs, {f['segments']} heave segments): min "
-                     f"{f['spec']} robustness {f['best_robustness']:+.4g}, re-simulated as row {f['best_row']} "
+                     f"{f['spec']} robustness {f['best_robustness']:+.4g}, re-simulated as row "
+                     f"{f['best_row']} "
                      f"({f['resimulated_robustness']:+.4g}, trajectory reproduced: {f['reproduced']})")
     return "\n".join(lines) + "\n"
 

@@ -15,8 +15,9 @@ default) and returns their rows in order.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -87,7 +88,8 @@ def falsify(design: Design, *, controller: str = "rnmpc", spec: str = "clearance
             popsize: int | None = None) -> FalsifyResult:
     """Minimise ``spec``'s robustness over piecewise-constant heave (module doc) in ``budget`` runs."""
     if spec not in SPEC_NAMES:
-        raise RnmpcError(f"falsify: unknown specification {spec!r}; specifications are {', '.join(SPEC_NAMES)}")
+        raise RnmpcError(f"falsify: unknown specification {spec!r}; specifications are "
+                         f"{', '.join(SPEC_NAMES)}")
     if method not in METHODS:
         raise RnmpcError(f"falsify: method must be one of {', '.join(METHODS)}; got {method!r}")
     if not (isinstance(segments, int) and segments >= 1 and isinstance(budget, int) and budget >= 1):
@@ -107,7 +109,7 @@ def falsify(design: Design, *, controller: str = "rnmpc", spec: str = "clearance
         counter[0] += len(scns)
         rows = mapper(scns)
         scores = [_score(r, spec) for r in rows]
-        for s, r, sc in zip(scores, rows, scns):
+        for s, r, sc in zip(scores, rows, scns, strict=True):
             hist.append(s)
             if best is None or s < best[0]:
                 best = (s, sc.heave_values, r)

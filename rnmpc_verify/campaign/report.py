@@ -12,9 +12,10 @@ from __future__ import annotations
 import base64
 import html
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -141,7 +142,7 @@ def _plot_histograms(rows: list[dict], path: Path) -> None:
     plt = _plt()
     fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
     iid = [r for r in rows if r["source"] == "random"]
-    for ax, spec in zip(axes.flat, SPEC_NAMES):
+    for ax, spec in zip(axes.flat, SPEC_NAMES, strict=True):
         for ctrl in sorted({r["controller"] for r in iid}):
             v = np.array([r[f"rob_{spec}"] for r in iid if r["controller"] == ctrl], float)
             v = v[np.isfinite(v)]
@@ -217,7 +218,8 @@ def render_markdown(sec: CampaignSection) -> str:
            f"### Violation bounds (one-sided Clopper-Pearson, confidence {sec.confidence})\n",
            "| controller | specification | N | violations | CP upper | worst robustness | statement |",
            "|---|---|---|---|---|---|---|"]
-    out += [f"| {s.controller} | {s.spec} | {s.n} | {s.violations} | {s.cp_upper} | {s.worst} | {s.statement} |"
+    out += [f"| {s.controller} | {s.spec} | {s.n} | {s.violations} | {s.cp_upper} | {s.worst} | "
+            f"{s.statement} |"
             for s in sec.statistics]
     out.append("\nThe bounds hold for this distribution of scenarios:\n")
     out += [f"- **{k}**: {v}" for k, v in sec.distribution]

@@ -40,8 +40,9 @@ ROBUSTNESS_COLUMNS = tuple(f"rob_{n}" for n in SPEC_NAMES)
 @lru_cache(maxsize=1)
 def row_schema() -> Any:
     """The Parquet schema of a row (one schema for every part, so parts concatenate)."""
-    import pyarrow as pa
     from dataclasses import fields
+
+    import pyarrow as pa
 
     cols: list[tuple[str, Any]] = [("campaign_id", pa.string()), ("row", pa.int64())]
     for f in fields(Scenario):

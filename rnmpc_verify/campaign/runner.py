@@ -17,9 +17,10 @@ import math
 import os
 import re
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Iterable
+from typing import TYPE_CHECKING, Any
 
 from ..errors import RnmpcError
 from .rows import error_row, run_row
@@ -183,7 +184,8 @@ def execute(plan: CampaignPlan, client: Any, *, task: RowTask = run_row,
                 ev["counts"]["worker_lost"] = ev["counts"].get("worker_lost", 0) + lost
                 ev["first"].insert(0, {"t": 0.0, "kind": "worker_lost",
                                        "detail": f"a worker died running this row {lost} time(s); re-run"})
-                res = {**res, "retries": lost, "events_json": json.dumps(ev), "n_events": res["n_events"] + lost}
+                res = {**res, "retries": lost, "events_json": json.dumps(ev),
+                       "n_events": res["n_events"] + lost}
                 run.retried += 1
             run.errors += int(bool(res["error"]))
             store.append(res)

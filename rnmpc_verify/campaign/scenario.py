@@ -111,7 +111,7 @@ def _path_depth(design: Design) -> tuple[np.ndarray, np.ndarray]:
 def _world_ok(design: Design, world: World) -> bool:
     R, d_min = design.vehicle.collision_radius, design.mpc.safe_distance
     xs, zs = _path_depth(design)
-    return all(world.distance(np.array([x, z])) >= R + d_min + 20.0 for x, z in zip(xs, zs))
+    return all(world.distance(np.array([x, z])) >= R + d_min + 20.0 for x, z in zip(xs, zs, strict=True))
 
 
 def draw_scenario(design: Design, seed: int, index: int, controller: str) -> Scenario:
@@ -129,7 +129,7 @@ def draw_scenario(design: Design, seed: int, index: int, controller: str) -> Sce
         crest = np.interp(mx, xs, zs) + rng.uniform(-40.0, 80.0, n)
         height = np.clip(base - np.maximum(crest, 20.0), 1.0, None)
         wx, wl, wh = [], [], []
-        for c, w in zip(mx, width):
+        for c, w in zip(mx, width, strict=True):
             if rng.uniform() < 0.5:
                 wx.append(float(c + rng.uniform(-0.3, 0.3) * w))
                 wl.append(float(rng.uniform(40.0, 120.0)))
@@ -170,10 +170,11 @@ def _world(scn: Scenario) -> World:
     from ..sim.world import SEABED_DX, SECTION_SIZE, Seamount, seabed_profile, wreck_polygon
 
     x = np.arange(0.0, SECTION_SIZE + 0.5 * SEABED_DX, SEABED_DX)
-    mounts = tuple(Seamount(a, b, c) for a, b, c in zip(scn.mounts_x, scn.mounts_height, scn.mounts_width))
+    mounts = tuple(Seamount(a, b, c) for a, b, c in
+                   zip(scn.mounts_x, scn.mounts_height, scn.mounts_width, strict=True))
     z = seabed_profile(x, mounts, scn.base_depth, roughness=2.0, seed=scn.roughness_seed)
     wrecks = tuple(wreck_polygon(c, L, H, x, z) for c, L, H in zip(scn.wrecks_x, scn.wrecks_length,
-                                                                   scn.wrecks_height))
+                                                                   scn.wrecks_height, strict=True))
     return World(name=f"random-{scn.seed}-{scn.index}", seabed_x=x, seabed_z=z, polygons=wrecks,
                  seamounts=mounts)
 

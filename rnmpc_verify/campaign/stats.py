@@ -24,8 +24,9 @@ is left out of that specification's N and said so.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 __all__ = ["clopper_pearson_upper", "scenario_epsilon", "SpecStatistics", "campaign_statistics",
            "DEFAULT_CONFIDENCE"]

@@ -45,7 +45,8 @@ def load_rows(directory: str | Path) -> list[dict[str, Any]]:
     import pyarrow.parquet as pq
 
     d = Path(directory)
-    files = ([d / ROWS_FILE] if (d / ROWS_FILE).is_file() else []) + sorted((d / "rows").glob("part-*.parquet"))
+    files = [d / ROWS_FILE] if (d / ROWS_FILE).is_file() else []
+    files += sorted((d / "rows").glob("part-*.parquet"))
     seen: dict[int, dict[str, Any]] = {}
     for f in files:
         try:

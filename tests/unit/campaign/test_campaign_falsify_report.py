@@ -16,7 +16,8 @@ def test_falsifier_keeps_the_best_candidate_within_the_bound(short_design, metho
     wb = short_design.limits.heave_max
     assert max(abs(v) for v in res.best_values) <= wb
     again = run_row("t", 0, short_design.raw, Scenario.from_row(res.best_row).to_row())
-    assert again["rob_clearance"] == res.best_robustness and again["traj_sha256"] == res.best_row["traj_sha256"]
+    assert again["rob_clearance"] == res.best_robustness
+    assert again["traj_sha256"] == res.best_row["traj_sha256"]
 
 
 def test_falsifier_rejects_bad_arguments(short_design):
@@ -52,7 +53,7 @@ def test_report_section_says_what_the_rows_say(small_campaign, tmp_path):
     sec = campaign_section(small_campaign, tmp_path / "figures")
     s = summarize(small_campaign)
     assert sec.rows == 3 and len(sec.statistics) == len(s["statistics"])
-    for line, st in zip(sec.statistics, s["statistics"]):
+    for line, st in zip(sec.statistics, s["statistics"], strict=True):
         assert (line.spec, line.n, line.violations) == (st["spec"], st["n"], st["violations"])
     for f in sec.figures:
         assert (tmp_path / f.path).is_file()

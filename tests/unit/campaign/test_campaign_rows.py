@@ -3,8 +3,6 @@
 import json
 import math
 
-import pytest
-
 from rnmpc_verify.campaign.rows import ROBUSTNESS_COLUMNS, run_row
 from rnmpc_verify.campaign.scenario import draw_scenario
 from rnmpc_verify.control import ControlOutput

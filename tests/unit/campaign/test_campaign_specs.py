@@ -5,8 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from rnmpc_verify.campaign.specs import (SPEC_NAMES, evaluate_specs, specifications, stl_robustness,
-                                         waypoint_time_bounds)
+from rnmpc_verify.campaign.specs import (
+    SPEC_NAMES,
+    evaluate_specs,
+    specifications,
+    stl_robustness,
+    waypoint_time_bounds,
+)
 
 
 def test_always_is_the_minimum_margin():
