@@ -2,7 +2,11 @@
 
 ``main(argv) -> int`` never raises: a user error prints one line on stderr and returns 2; an
 unexpected failure prints one line and returns 3 (set ``RNMPC_VERIFY_DEBUG=1`` for the
-traceback). Each command's handler only parses, calls the API and prints what it returns.
+traceback). Each command is one entry of :data:`COMMANDS`: a function adding its arguments and a
+handler of a few lines that calls the API and prints what it returns. The shared options
+(design file, ``-o DIR``, ``--budget``, ``--seeds``, ``--disturbance``) are added by the
+``*_arg`` helpers, which check their values once, while parsing; a command with ``-o`` has its
+directory checked (:func:`rnmpc_verify.report.writer.check_output_dir`) before any work.
 """
 
 from __future__ import annotations
@@ -12,13 +16,37 @@ import contextlib
 import json
 import os
 import sys
+from dataclasses import dataclass
 from typing import Any, Callable, Iterator, Sequence, TextIO
 
 from .errors import DesignError, RnmpcError
 
-__all__ = ["main", "run", "build_parser"]
+__all__ = ["main", "run", "build_parser", "COMMANDS", "Command", "EXIT_OK", "EXIT_FAIL",
+           "EXIT_USAGE", "EXIT_INTERNAL"]
 
 EXIT_OK, EXIT_FAIL, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
+
+DESCRIPTION = """\
+Checks whether the theorems of the robust NMPC of Yu, Qiao & Shen (IEEE T-ASE 2024) for an
+underactuated AUV hold for a design's numbers: the Lipschitz constant and prediction-error
+bound, the tightened sets, the cost bounds, the terminal gains, set and level, recursive
+feasibility and the ISS region, each in the literal and the structural reading, with a margin,
+a re-checkable certificate or counterexample, and the smallest single change that would make a
+failing condition hold. It also runs the controller in closed loop against the DVA baseline.
+"""
+
+EPILOG = """\
+exit status:
+  0  check: every condition holds; other commands: done
+  1  check: a condition fails or is inconclusive; recheck: evidence rejected;
+     simulate: the run broke a bound
+  2  bad design file, bad option or an output directory that cannot be written
+  3  internal error (RNMPC_VERIFY_DEBUG=1 shows the traceback)
+
+FILE is a TOML design file; without it the embedded preset tase2024 (the paper's Sec. IV) is used.
+"""
+
+Handler = Callable[[argparse.Namespace, TextIO], int]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -27,108 +55,78 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         raise _UsageError(f"{self.prog}: {message}")
 
+    def exit(self, status: int = 0, message: str | None = None) -> None:  # type: ignore[override]
+        if message:
+            sys.stderr.write(message)
+        raise _Exit(status)
+
 
 class _UsageError(Exception):
     pass
 
 
-def _design_arg(p: argparse.ArgumentParser) -> None:
-    p.add_argument("file", nargs="?", default=None,
+class _Exit(Exception):
+    def __init__(self, status: int) -> None:
+        super().__init__(status)
+        self.status = status
+
+
+# --------------------------------------------------------------------------- shared options
+
+def _checked(check: Callable[[Any], Any], convert: Callable[[str], Any]) -> Callable[[str], Any]:
+    """An argparse ``type`` that converts and then applies the API's own check."""
+    def parse(text: str) -> Any:
+        try:
+            value = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        try:
+            return check(value)
+        except RnmpcError as exc:
+            raise argparse.ArgumentTypeError(str(exc).removeprefix("rnmpc-verify: ")) from None
+    return parse
+
+
+def design_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", nargs="?", default=None, metavar="FILE",
                    help="design file (TOML); default: the embedded preset tase2024")
 
 
-def _disturbance_arg(p: argparse.ArgumentParser) -> None:
+def output_arg(p: argparse.ArgumentParser, marker: str) -> None:
+    """``-o DIR``, checked before the handler runs; ``marker`` is the file a previous output of
+    the command holds (such a DIR is replaced, any other non-empty DIR refused)."""
+    p.add_argument("-o", "--output", required=True, metavar="DIR",
+                   help=f"output directory, replaced as a whole (new, empty, or holding {marker})")
+    p.set_defaults(output_marker=marker)
+
+
+def budget_arg(p: argparse.ArgumentParser) -> None:
+    from .report.build import check_budget
+
+    p.add_argument("--budget", type=_checked(check_budget, float), default=None, metavar="SECONDS",
+                   help="time budget per for-all condition (> 0)")
+
+
+def seeds_arg(p: argparse.ArgumentParser, what: str) -> None:
+    from .report.build import check_seeds
+
+    p.add_argument("--seeds", type=_checked(check_seeds, int), default=1, metavar="N",
+                   help=f"{what} with N disturbance seeds, [disturbance].seed + 0..N-1 (default 1)")
+
+
+def disturbance_arg(p: argparse.ArgumentParser) -> None:
     from .design import DISTURBANCE_KINDS
 
     p.add_argument("--disturbance", default=None, metavar="KIND", choices=DISTURBANCE_KINDS,
-                   help="override [disturbance].kind")
+                   help="override [disturbance].kind: " + ", ".join(DISTURBANCE_KINDS))
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="rnmpc-verify", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
-
-    design = sub.add_parser("design", help="inspect design files")
-    dsub = design.add_subparsers(dest="design_command", parser_class=_Parser, metavar="ACTION")
-    show = dsub.add_parser("show", help="print the normalised design with derived quantities")
-    _design_arg(show)
-    show.add_argument("--format", choices=("text", "json"), default="text")
-    show.set_defaults(handler=_cmd_design_show)
-
-    check = sub.add_parser("check", help="check every theorem condition of the paper for a design")
-    _design_arg(check)
-    check.add_argument("--reading", choices=("literal", "structural", "both"), default="both")
-    check.add_argument("--format", choices=("text", "json"), default="text")
-    check.add_argument("--budget", type=float, default=None, metavar="SECONDS",
-                       help="time budget per for-all condition")
-    check.set_defaults(handler=_cmd_check)
-
-    recheck = sub.add_parser("recheck", help="re-verify a certificate or counterexample JSON file")
-    recheck.add_argument("evidence", help="evidence JSON written by check")
-    recheck.set_defaults(handler=_cmd_recheck)
-
-    sim = sub.add_parser("simulate", help="run one closed loop and write its trajectory and plot")
-    _design_arg(sim)
-    sim.add_argument("--controller", choices=("rnmpc", "dva"), default="rnmpc")
-    sim.add_argument("-o", "--output", required=True, metavar="DIR")
-    _disturbance_arg(sim)
-    sim.set_defaults(handler=_cmd_simulate)
-
-    cmp_ = sub.add_parser("compare", help="RNMPC vs DVA on the design's world with the same "
-                                          "disturbance: metrics table, trajectories, plot")
-    _design_arg(cmp_)
-    cmp_.add_argument("-o", "--output", required=True, metavar="DIR")
-    _disturbance_arg(cmp_)
-    cmp_.add_argument("--seeds", type=int, default=1, metavar="N",
-                      help="repeat with N disturbance seeds, [disturbance].seed + 0..N-1 (default 1)")
-    cmp_.set_defaults(handler=_cmd_compare)
-
-    rep = sub.add_parser("report", help="write the verification report (HTML, Markdown, JSON, "
-                                        "evidence, figures) into DIR, all or nothing")
-    _design_arg(rep)
-    rep.add_argument("-o", "--output", required=True, metavar="DIR")
-    rep.add_argument("--no-sim", action="store_true", help="skip the closed-loop comparison")
-    rep.add_argument("--budget", type=float, default=None, metavar="SECONDS",
-                     help="time budget per for-all condition")
-    rep.add_argument("--seeds", type=int, default=1, metavar="N",
-                     help="compare with N disturbance seeds, [disturbance].seed + 0..N-1 (default 1)")
-    rep.set_defaults(handler=_cmd_report)
-    return parser
-
-
-# --------------------------------------------------------------------------- handlers
-# Each handler: (args, stdout) -> exit code. Errors propagate to main() as RnmpcError.
-
-def _cmd_design_show(args: argparse.Namespace, out: TextIO) -> int:
-    from .design import load_design
-
-    design = load_design(args.file)
-    data = design.to_dict()
-    if args.format == "json":
-        out.write(json.dumps(data, indent=2) + "\n")
-        return EXIT_OK
-    out.write(_design_text(data))
-    return EXIT_OK
-
-
-def _design_text(data: dict[str, Any]) -> str:
-    import math
-
-    lines = [f"design {data['name']}  ({data['source']})"]
-    for section, values in data.items():
-        if not isinstance(values, dict):
-            continue
-        lines.append(f"[{section}]")
-        for key, val in values.items():
-            shown = val
-            if isinstance(val, float) and key.startswith(("pitch", "half_swath", "beam_step")):
-                shown = f"{val:.6g} rad ({math.degrees(val):.6g} deg)"
-            lines.append(f"  {key:<{max(22, len(key))}} {shown}")
-    return "\n".join(lines) + "\n"
+def format_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--format", choices=("text", "json"), default="text")
 
 
 @contextlib.contextmanager
-def _progress(title: str) -> Iterator[Callable[[str], None] | None]:
+def progress(title: str) -> Iterator[Callable[[str], None] | None]:
     """A transient rich status line on stderr while long work runs; nothing when stderr is
     not a terminal (pipes, CI), so machine-read output stays clean."""
     if not sys.stderr.isatty():
@@ -141,25 +139,58 @@ def _progress(title: str) -> Iterator[Callable[[str], None] | None]:
         yield lambda message: status.update(escape(f"{title}: {message}"))
 
 
+def _write_json(out: TextIO, doc: Any) -> None:
+    out.write(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+
+
+# --------------------------------------------------------------------------- commands
+
+def _args_design_show(p: argparse.ArgumentParser) -> None:
+    design_arg(p)
+    format_arg(p)
+
+
+def _cmd_design_show(args: argparse.Namespace, out: TextIO) -> int:
+    from .design import load_design
+    from .report.tables import design_rows, render, rich_table
+
+    data = load_design(args.file).to_dict()
+    if args.format == "json":
+        _write_json(out, data)
+    else:
+        out.write(render(f"design {data['name']}  ({data['source']})",
+                         rich_table(["section", "key", "value"], design_rows(data))))
+    return EXIT_OK
+
+
+def _args_check(p: argparse.ArgumentParser) -> None:
+    design_arg(p)
+    p.add_argument("--reading", choices=("literal", "structural", "both"), default="both")
+    format_arg(p)
+    budget_arg(p)
+
+
 def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
     from .certify.checklist import run_checklist
     from .design import load_design
+    from .report.console import render_check
 
     design = load_design(args.file)
     readings = ("literal", "structural") if args.reading == "both" else (args.reading,)
-    if args.budget is not None and not (args.budget > 0):
-        raise RnmpcError(f"--budget must be > 0 seconds; got {args.budget}")
-    with _progress("check") as progress:
-        checklist = run_checklist(design, readings=readings, budget_s=args.budget,
-                                  progress=progress)
+    with progress("check") as tick:
+        checklist = run_checklist(design, readings=readings, budget_s=args.budget, progress=tick)
     doc = checklist.to_json()
     if args.format == "json":
-        out.write(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+        _write_json(out, doc)
     else:
-        from .report.console import render_check
-
         out.write(render_check(doc))
     return checklist.exit_code
+
+
+def _args_recheck(p: argparse.ArgumentParser) -> None:
+    p.add_argument("evidence", metavar="EVIDENCE.json",
+                   help="a check document: DIR/evidence.json written by 'rnmpc-verify report', or "
+                        "the output of 'rnmpc-verify check --format json' saved to a file")
 
 
 def _cmd_recheck(args: argparse.Namespace, out: TextIO) -> int:
@@ -177,100 +208,83 @@ def _cmd_recheck(args: argparse.Namespace, out: TextIO) -> int:
     return EXIT_FAIL if n_fail else EXIT_OK
 
 
+def _args_simulate(p: argparse.ArgumentParser) -> None:
+    design_arg(p)
+    p.add_argument("--controller", choices=("rnmpc", "dva"), default="rnmpc")
+    output_arg(p, "metrics.json")
+    disturbance_arg(p)
+
+
 def _cmd_simulate(args: argparse.Namespace, out: TextIO) -> int:
     """Exit 0 when the run completed with clearance >= d_min and no input or pitch violation,
     1 otherwise (the files are written either way)."""
-    from pathlib import Path
-
     from .design import load_design
-    from .report.plots import plot_runs
-    from .sim.closed_loop import compute_metrics, make_controller, simulate
-    from .sim.disturbance import make_disturbance
-    from .sim.world import make_world
+    from .report.runs import metrics_table, write_run
+    from .report.tables import render
 
-    design = load_design(args.file)
-    world = make_world(design)
-    dist = make_disturbance(design, kind=args.disturbance)
-    ctrl = make_controller(design, args.controller)
-    traj = simulate(design, ctrl, world=world, disturbance=dist, name=args.controller)
-    metrics = compute_metrics(traj, design)
-    outdir = Path(args.output)
-    npz, js = traj.save(outdir)
-    (outdir / "metrics.json").write_text(json.dumps(metrics.to_dict(), indent=2) + "\n", encoding="utf-8")
-    png = plot_runs([traj], world, outdir / "trajectory.png", d_min=design.mpc.safe_distance,
-                    pitch_bound=design.limits.pitch_max, arrival_radius=design.mission.arrival_radius,
-                    title=f"{design.name}: {args.controller} on world {world.name}")
-    out.write(_metrics_table([metrics]))
-    out.write(f"wrote {npz}, {js}, {outdir / 'metrics.json'}, {png}\n")
-    ok = (traj.completed and metrics.min_clearance >= design.mpc.safe_distance
-          and metrics.input_violations == 0 and metrics.time_pitch_violation == 0)
-    return EXIT_OK if ok else EXIT_FAIL
+    written = write_run(load_design(args.file), args.output, controller=args.controller,
+                        disturbance=args.disturbance)
+    out.write(render(metrics_table([written.metrics])))
+    out.write("wrote " + ", ".join(str(p) for p in written.files) + "\n")
+    return EXIT_OK if written.ok else EXIT_FAIL
+
+
+def _args_compare(p: argparse.ArgumentParser) -> None:
+    design_arg(p)
+    output_arg(p, "comparison.json")
+    disturbance_arg(p)
+    seeds_arg(p, "repeat")
 
 
 def _cmd_compare(args: argparse.Namespace, out: TextIO) -> int:
     """Exit 0 once the comparison is written, whichever way its claims go."""
-    from pathlib import Path
-
     from .design import load_design
-    from .report.plots import plot_runs
-    from .sim.closed_loop import compare
-    from .sim.disturbance import make_disturbance
-    from .sim.world import make_world
+    from .report.runs import metrics_table, seed_table, write_comparison
+    from .report.sections import claim_sentence
+    from .report.tables import render
 
-    if not (args.seeds >= 1):
-        raise RnmpcError(f"--seeds must be >= 1; got {args.seeds}")
-    base = load_design(args.file)
-    world = make_world(base)
-    outdir = Path(args.output)
-    outdir.mkdir(parents=True, exist_ok=True)
-    seeds = [base.disturbance.seed + i for i in range(args.seeds)]
-    results = []
-    for seed in seeds:
-        design = base if seed == base.disturbance.seed else base.replace("disturbance.seed", seed)
-        res = compare(design, world=world, disturbance=make_disturbance(design, kind=args.disturbance))
-        results.append(res)
-        sub = outdir if len(seeds) == 1 else outdir / f"seed_{seed}"
-        for traj in res.runs:
-            traj.save(sub / traj.controller)
-    first = results[0]
-    table = _metrics_table(list(first.metrics))
-    claims = "".join(f"claim: {c.claim}: {c.verdict} (margin {c.margin:+.3f})\n" for c in first.claims)
-    summary = _seed_table(seeds, results) if len(seeds) > 1 else ""
-    doc = first.to_dict() if len(seeds) == 1 else {
-        "seeds": {str(s): r.to_dict() for s, r in zip(seeds, results)},
-        "claims_held": {c.claim: sum(r.claims[i].verdict == "holds" for r in results)
-                        for i, c in enumerate(first.claims)},
-        "runs": len(seeds)}
-    (outdir / "comparison.json").write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
-    dist = first.disturbance
-    (outdir / "comparison.md").write_text(
-        f"# {base.name}: RNMPC vs DVA on world {world.name}\n\ndisturbance: {dist['kind']} "
-        f"(amplitude {dist['amplitude']} m/s, seed {dist['seed']})\n\n```\n{table}```\n\n{claims}"
-        + (f"\n## {len(seeds)} disturbance seeds\n\n```\n{summary}```\n" if summary else ""),
-        encoding="utf-8")
-    png = plot_runs(list(first.runs), world, outdir / "comparison.png", d_min=base.mpc.safe_distance,
-                    pitch_bound=base.limits.pitch_max, arrival_radius=base.mission.arrival_radius,
-                    title=f"{base.name}: RNMPC vs DVA, disturbance {dist['kind']} seed {dist['seed']}")
-    out.write(f"disturbance {dist['kind']} seed {dist['seed']}\n" + table + claims + summary)
-    out.write(f"wrote {outdir / 'comparison.json'}, {outdir / 'comparison.md'}, {png} and the "
-              f"trajectories under {outdir}\n")
+    w = write_comparison(load_design(args.file), args.output, seeds=args.seeds,
+                         disturbance=args.disturbance)
+    first = w.runs[0]
+    dist = first["disturbance"]
+    claims = [claim_sentence(c) for c in first["claims"]]
+    more = [seed_table(w.seeds, w.runs)] if len(w.seeds) > 1 else []
+    out.write(render(f"disturbance {dist['kind']} seed {dist['seed']}",
+                     metrics_table(list(first["metrics"].values())), *claims, *more))
+    out.write(f"wrote {', '.join(str(p) for p in w.files)} and the trajectories under {w.directory}\n")
     return EXIT_OK
+
+
+def _args_report(p: argparse.ArgumentParser) -> None:
+    design_arg(p)
+    output_arg(p, "report.json")
+    p.add_argument("--no-sim", action="store_true", help="skip the closed-loop comparison")
+    budget_arg(p)
+    seeds_arg(p, "compare")
 
 
 def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
     """Exit 0 once the report is written, whatever its verdicts (they are its content); 2 for a bad
     file or option, 3 for an internal failure. Any failure leaves a previous DIR untouched."""
-    from rich.console import Console
-    from rich.markup import escape
-
     from .design import load_design
     from .report.writer import write_report
 
-    if args.budget is not None and not (args.budget > 0):
-        raise RnmpcError(f"--budget must be > 0 seconds; got {args.budget}")
-    if not (args.seeds >= 1):
-        raise RnmpcError(f"--seeds must be >= 1; got {args.seeds}")
     design = load_design(args.file)
+    with _stages() as (on_stage, tick):
+        written = write_report(design, args.output, sim=not args.no_sim, budget_s=args.budget,
+                               seeds=args.seeds, on_stage=on_stage, progress=tick)
+    out.write(written.report.summary.headline + "\n")
+    out.write("wrote " + ", ".join(str(p) for p in written.files) + "\n")
+    return EXIT_OK
+
+
+@contextlib.contextmanager
+def _stages() -> Iterator[tuple[Callable[[str, float | None], None], Callable[[str], None]]]:
+    """``(on_stage, progress)`` for a long job: a rich status line per stage on a terminal, and
+    one "done in" line per finished stage on stderr."""
+    from rich.console import Console
+    from rich.markup import escape
+
     console = Console(file=sys.stderr, highlight=False)
     labels = {"checklist": "checking the conditions", "recheck": "re-checking the evidence",
               "comparison": "running RNMPC vs DVA", "writing": "writing the report"}
@@ -286,84 +300,93 @@ def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
         elif stage != "writing":
             console.print(f"{labels.get(stage, stage)}: done in {seconds:.1f} s")
 
-    def progress(message: str) -> None:
+    def tick(message: str) -> None:
         if status:
             status[-1].update(escape(f"{labels['checklist']}: {message}"))
 
     try:
-        written = write_report(design, args.output, sim=not args.no_sim, budget_s=args.budget,
-                               seeds=args.seeds, on_stage=on_stage, progress=progress)
+        yield on_stage, tick
     finally:
         if status:
             status.pop().stop()
-    out.write(written.report.summary.headline + "\n")
-    out.write("wrote " + ", ".join(str(p) for p in written.files) + "\n")
-    return EXIT_OK
 
 
-def _seed_table(seeds: list[int], results: list[Any]) -> str:
-    """One row per seed: end, min clearance and mean closest approach per controller, claims."""
-    names = [m.controller for m in results[0].metrics]
-    head = "seed  " + "  ".join(f"{n + ' end':>12} {n + ' min clr':>13} {n + ' mean ca':>13}" for n in names)
-    lines = [head + "  claims (H holds, F fails, I inconclusive)"]
-    for s, r in zip(seeds, results):
-        cells = "  ".join(f"{m.end_reason:>12} {m.min_clearance:>13.2f} "
-                          f"{sum(m.closest_approach) / len(m.closest_approach):>13.2f}" for m in r.metrics)
-        lines.append(f"{s:>4}  {cells}  {''.join(c.verdict[0].upper() for c in r.claims)}")
-    held = [sum(r.claims[i].verdict == "holds" for r in results) for i in range(len(results[0].claims))]
-    for i, c in enumerate(results[0].claims):
-        lines.append(f"claim {i + 1} ({c.claim}): holds in {held[i]} of {len(results)} runs")
-    return "\n".join(lines) + "\n"
+@dataclass(frozen=True)
+class Command:
+    """One command: its name (``"design show"`` for a sub-action), help, arguments, handler."""
+
+    name: str
+    help: str
+    add_args: Callable[[argparse.ArgumentParser], None]
+    handler: Handler
 
 
-def _metrics_table(metrics: list[Any]) -> str:
-    """Rows: the metrics of the issue; one column per run."""
-    def f(v: Any, fmt: str = "{:.3f}") -> str:
-        return "-" if v is None else fmt.format(v)
-
-    rows: list[tuple[str, list[str]]] = [
-        ("end", [m.end_reason for m in metrics]),
-        ("completion time [s]", [f(m.completion_time, "{:.1f}") for m in metrics]),
-    ]
-    for i in range(len(metrics[0].closest_approach)):
-        rows.append((f"closest approach wp{i + 1} [m]", [f(m.closest_approach[i], "{:.2f}") for m in metrics]))
-    rows += [
-        ("min clearance [m]", [f(m.min_clearance, "{:.2f}") for m in metrics]),
-        ("d_min [m]", [f(m.d_min, "{:.2f}") for m in metrics]),
-        ("time below d_min [s]", [f(m.time_below_d_min, "{:.2f}") for m in metrics]),
-        ("time in collision [s]", [f(m.time_in_collision, "{:.2f}") for m in metrics]),
-        ("min altimeter [m]", [f(m.min_altimeter, "{:.2f}") for m in metrics]),
-        ("input violations", [str(m.input_violations) for m in metrics]),
-        ("max |pitch| [deg]", [f(m.pitch_max_abs * 57.29577951308232, "{:.2f}") for m in metrics]),
-        ("time |pitch| > bound [s]", [f(m.time_pitch_violation, "{:.2f}") for m in metrics]),
-        ("plans breaking a bound", [str(m.plan_violations) for m in metrics]),
-        ("solve median [ms]", [f(m.solve_median * 1e3) for m in metrics]),
-        ("solve p95 [ms]", [f(m.solve_p95 * 1e3) for m in metrics]),
-        ("solve max [ms]", [f(m.solve_max * 1e3) for m in metrics]),
-        ("steps not ok / failures", [f"{m.failed_steps} / {m.controller_failures}" for m in metrics]),
-        ("control steps", [str(m.steps) for m in metrics]),
-    ]
-    w0 = max(len(r[0]) for r in rows)
-    ws = [max(len(m.controller), *(len(r[1][j]) for r in rows)) for j, m in enumerate(metrics)]
-    head = "  ".join([" " * w0] + [m.controller.rjust(w) for m, w in zip(metrics, ws)])
-    lines = [head] + ["  ".join([name.ljust(w0)] + [v.rjust(w) for v, w in zip(vals, ws)])
-                      for name, vals in rows]
-    return "\n".join(lines) + "\n"
+COMMANDS: tuple[Command, ...] = (
+    Command("design show", "print the normalised design (SI units, radians) with derived quantities",
+            _args_design_show, _cmd_design_show),
+    Command("check", "check every theorem condition of the paper for a design", _args_check, _cmd_check),
+    Command("recheck", "re-verify the certificates and counterexamples of a check document",
+            _args_recheck, _cmd_recheck),
+    Command("simulate", "run one closed loop and write its trajectory, metrics and plot",
+            _args_simulate, _cmd_simulate),
+    Command("compare", "RNMPC vs DVA on the design's world with the same disturbance: metrics, "
+                       "the paper's claims, trajectories, plot", _args_compare, _cmd_compare),
+    Command("report", "write the verification report (HTML, Markdown, JSON, evidence, figures) "
+                      "into DIR, all or nothing", _args_report, _cmd_report),
+)
 
 
 # --------------------------------------------------------------------------- entry points
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="rnmpc-verify", description=DESCRIPTION, epilog=EPILOG,
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="store_true", help="print the version and exit")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+    groups: dict[str, Any] = {}
+    for cmd in COMMANDS:
+        head, _, action = cmd.name.partition(" ")
+        if action:     # "design show": a sub-action of a command group
+            if head not in groups:
+                group = sub.add_parser(head, help=f"{head} commands")
+                groups[head] = group.add_subparsers(dest=f"{head}_command", parser_class=_Parser,
+                                                    metavar="ACTION")
+            p = groups[head].add_parser(action, help=cmd.help, description=cmd.help)
+        else:
+            p = sub.add_parser(head, help=cmd.help, description=cmd.help)
+        cmd.add_args(p)
+        p.set_defaults(handler=cmd.handler)
+    return parser
+
+
+def _dispatch(argv: list[str], out: TextIO) -> int:
+    parser = build_parser()
+    with contextlib.redirect_stdout(out):          # --help goes to ``out``
+        args = parser.parse_args(argv)
+    if args.version:
+        from . import __version__
+
+        out.write(f"rnmpc-verify {__version__}\n")
+        return EXIT_OK
+    handler: Handler | None = getattr(args, "handler", None)
+    if handler is None:
+        parser.print_help(out)
+        return EXIT_USAGE
+    if getattr(args, "output_marker", None):       # an unwritable -o costs no work
+        from .report.writer import check_output_dir
+
+        check_output_dir(args.output, args.output_marker)
+    return handler(args, out)
+
 
 def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
          err: TextIO | None = None) -> int:
     out = out or sys.stdout
     err = err or sys.stderr
     try:
-        args = build_parser().parse_args(list(sys.argv[1:] if argv is None else argv))
-        handler: Callable[[argparse.Namespace, TextIO], int] | None = getattr(args, "handler", None)
-        if handler is None:
-            build_parser().print_help(out)
-            return EXIT_USAGE
-        return handler(args, out)
+        return _dispatch(list(sys.argv[1:] if argv is None else argv), out)
+    except _Exit as exc:
+        return exc.status
     except _UsageError as exc:
         err.write(f"{exc}\n")
         return EXIT_USAGE
@@ -371,7 +394,7 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
         err.write(f"rnmpc-verify: design error: {exc}\n")
         return EXIT_USAGE
     except RnmpcError as exc:
-        err.write(f"rnmpc-verify: error: {exc}\n")
+        err.write(f"rnmpc-verify: {_user_message(exc)}\n")
         return EXIT_USAGE
     except KeyboardInterrupt:
         err.write("rnmpc-verify: interrupted\n")
@@ -379,9 +402,19 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
     except Exception as exc:  # noqa: BLE001 - the CLI promises no traceback
         if os.environ.get("RNMPC_VERIFY_DEBUG"):
             raise
-        err.write(f"rnmpc-verify: internal error: {type(exc).__name__}: {exc} "
+        err.write(f"rnmpc-verify: internal error: {type(exc).__name__}: {_one_line(exc)} "
                   "(set RNMPC_VERIFY_DEBUG=1 for the traceback)\n")
         return EXIT_INTERNAL
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _user_message(exc: RnmpcError) -> str:
+    """``cannot write DIR: reason`` as it is; anything else as ``error: ...``."""
+    text = _one_line(exc)
+    return text if text.startswith("cannot write ") else f"error: {text}"
 
 
 def run() -> None:

@@ -1,105 +1,97 @@
-"""The readable table of ``rnmpc-verify check``: one row per condition, a column per reading.
+"""The readable tables of ``rnmpc-verify check``: one row per condition, a column per reading
+(its verdict above its margin), and the one-line "why".
 
-Renders a :class:`~rnmpc_verify.certify.checklist.Checklist`'s JSON document (so the text and
-``--format json`` show the same numbers); computes nothing.
+Renders a check document (the JSON of ``check --format json``, so the text and the JSON show the
+same numbers) with rich: every column wraps, so nothing is cut at any terminal width. Numbers
+are decimals; the exact values stay in the JSON. Computes nothing.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Mapping, Sequence
+
+from .tables import (fix_breaks, fix_text, fmt, is_fix, no_design_can, render, rich_table,
+                     terminal_width, why)
 
 __all__ = ["render_check"]
 
 _MARK = {"holds": "HOLDS", "fails": "FAILS", "inconclusive": "INCONCL"}
 
 
-def _num(v: Any) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, str):
-        return v
-    if isinstance(v, bool):
-        return str(v)
-    if isinstance(v, (int, float)):
-        return f"{v:.4g}"
-    return str(v)
+def _margin(m: Any) -> str:
+    """A margin in decimals; exactly 0 is marked tight (the bound is met with no room)."""
+    return "0 (tight)" if isinstance(m, (int, float)) and not isinstance(m, bool) and m == 0 else fmt(m)
 
 
-def _compared(cid: str, res: dict[str, Any]) -> str:
-    """The numbers the condition compared, in one short phrase."""
-    ev = res.get("evidence", {})
-    vals = res.get("values", {})
-    if ev.get("kind") == "closed_form" and "lhs" in ev and not isinstance(ev["lhs"], dict):
-        if isinstance(ev["lhs"], list):
-            return ", ".join(f"{_num(a)} <= {_num(b)}" for a, b in zip(ev["lhs"], ev["rhs"]))
-        return f"{_num(ev['lhs'])} vs {_num(ev['rhs'])}"
-    if cid == "remark3.tightened_sets":
-        empty = vals.get("pitch_empty_from_step")
-        pitch = vals.get("pitch_bound_tightened", [])
-        return (f"pitch bound {', '.join(_num(p) for p in pitch[:3])}"
-                + (f"; X_i empty in pitch from i={empty}" if empty else ""))
-    if cid == "lemma1.prediction_error":
-        b = vals.get("bound_position", [])
-        return "radii " + ", ".join(_num(x) for x in b[1:5])
-    if cid == "eq23.terminal_level":
-        lo, hi = vals.get("interval", [None, None])
-        return f"eps in [{_num(lo)}, {_num(hi)}]"
-    if cid == "lemma2.cost_bounds":
-        return f"c={_num(vals.get('c'))} L_c={_num(vals.get('L_c'))} L_v={_num(vals.get('L_v'))}"
-    if cid == "property1.lipschitz":
-        return f"L_f={_num(vals.get('L_f'))} (tight {_num(vals.get('L_f_tight'))})"
-    if "problems" in vals:
-        return (f"{vals.get('refuted', 0)} refuted, {vals.get('certified', 0)} certified "
-                f"of {vals['problems']} ({ev.get('kind', '?')})")
-    return ""
-
-
-def render_check(doc: dict[str, Any], width: int = 100) -> str:
-    """The check document as a text table, then each failure's fixes and the terminal choice."""
-    readings = doc.get("readings", ["literal", "structural"])
-    d = doc["design"]
-    lines = [f"rnmpc-verify check: design {d['name']} ({d['source']}); readings: "
-             f"{', '.join(readings)}", ""]
-    head = f"{'condition':<31} {'eq.':<14}"
-    for r in readings:
-        head += f" {r:<9} {'margin':>10}"
-    lines += [head + "  compared", "-" * min(width + 40, len(head) + 40)]
+def _rows(doc: Mapping[str, Any], readings: Sequence[str]) -> list[list[str]]:
+    rows = []
     for c in doc["conditions"]:
-        row = f"{c['id']:<31} {c['equation'][:14]:<14}"
+        row = [f"{c['id']}\n{c.get('equation', '')}"]
         for r in readings:
             res = c["readings"].get(r)
-            if res is None:
-                row += f" {'':<9} {'':>10}"
-                continue
-            row += f" {_MARK.get(res['verdict'], res['verdict']):<9} {_num(res.get('margin')):>10}"
-        first = c["readings"].get(readings[0], {})
-        row += "  " + _compared(c["id"], first)
-        lines.append(row)
-    lines.append("")
-    for r in readings:
-        tp = doc.get("terminal_parameters", {}).get(r)
-        if tp:
-            lines.append(f"terminal parameters [{r}]: eps={_num(tp['epsilon'])} "
-                         f"eps_f={_num(tp['epsilon_f'])} admissible={tp['admissible']}: "
-                         f"{tp['reason']}")
-    fixes = []
+            row.append("" if res is None else
+                       f"{_MARK.get(res['verdict'], res['verdict'])}\n{_margin(res.get('margin'))}")
+        first = c["readings"].get(readings[0]) or next(iter(c["readings"].values()), {})
+        reason = no_design_can(c)
+        row.append(why(first) + (f" [no design can: {reason}]" if reason else ""))
+        rows.append(row)
+    return rows
+
+
+def _fix_rows(doc: Mapping[str, Any], readings: Sequence[str]) -> list[list[str]]:
+    rows = []
+    design = doc.get("design") or {}
     for c in doc["conditions"]:
         for r in readings:
             res = c["readings"].get(r)
             if not res or not res.get("fix"):
                 continue
-            found = [f for f in res["fix"] if f.get("value") is not None]
+            found = [f for f in res["fix"] if is_fix(f)]
             if found:
-                parts = [f"{f['parameter']} {_num(f.get('from'))} -> {_num(f['value'])}"
-                         for f in found]
-                fixes.append(f"  {c['id']} [{r}]: " + "; ".join(parts))
+                for f in found:
+                    breaks = fix_breaks(f)
+                    rows.append([f"{c['id']} [{r}]", fix_text(f, design),
+                                 ("breaks " + ", ".join(breaks)) if breaks else
+                                 ("breaks nothing" if "breaks" in f
+                                  else "not checked against the other conditions")])
             else:
-                reasons = {f.get("reason", "") for f in res["fix"]}
-                fixes.append(f"  {c['id']} [{r}]: no single-parameter change: "
-                             + " | ".join(sorted(reasons))[:200])
+                reasons = sorted({str(f.get("reason", "")) for f in res["fix"] if f.get("reason")})
+                rows.append([f"{c['id']} [{r}]", "no single-parameter change",
+                             " | ".join(fmt(x) for x in reasons)])
+    return rows
+
+
+def render_check(doc: Mapping[str, Any], width: int | None = None) -> str:
+    """The check document as wrapped tables: verdicts, then each failure's fixes, then the
+    terminal choice. ``width`` columns (default: the terminal's)."""
+    readings = list(doc.get("readings") or ["literal", "structural"])
+    d = doc["design"]
+    head = (f"rnmpc-verify check: design {d['name']} ({d['source']}); readings: "
+            f"{', '.join(readings)}")
+    width = width or terminal_width()
+    # ids stay on one line when the other columns can still wrap in what is left (a column's
+    # minimum may not push the table past the width: rich would crop it)
+    id_len = max((len(str(c["id"])) for c in doc["conditions"]), default=10)
+    n_cols = len(readings) + 2
+    why_room = width - (3 * n_cols + 1) - id_len - 11 * len(readings)
+    keep = why_room >= 12
+    table = rich_table(["condition, equation", *readings, "why"], _rows(doc, readings), lines=True,
+                       min_widths={0: id_len} if keep else None,
+                       max_widths={**{1 + i: 11 for i in range(len(readings))},
+                                   **({n_cols - 1: why_room} if keep else {})})
+    items: list[Any] = [head, table]
+    for r in readings:
+        tp = (doc.get("terminal_parameters") or {}).get(r)
+        if tp:
+            items.append(f"terminal parameters [{r}]: eps={fmt(tp.get('epsilon'))} "
+                         f"eps_f={fmt(tp.get('epsilon_f'))} admissible={tp.get('admissible')}: "
+                         f"{fmt(str(tp.get('reason', '')))}")
+    fixes = _fix_rows(doc, readings)
     if fixes:
-        lines += ["", "what would make it hold (smallest single-parameter change):", *fixes]
+        items += ["", rich_table(["condition [reading]", "what would make it hold", "what it breaks, or why none can"],
+                                 fixes, lines=True,
+                                 title="what would make it hold (smallest single-parameter change)")]
     verdicts = [res["verdict"] for c in doc["conditions"] for res in c["readings"].values()]
-    lines += ["", f"{verdicts.count('holds')} hold, {verdicts.count('fails')} fail, "
-                  f"{verdicts.count('inconclusive')} inconclusive"]
-    return "\n".join(lines) + "\n"
+    items.append(f"{verdicts.count('holds')} hold, {verdicts.count('fails')} fail, "
+                 f"{verdicts.count('inconclusive')} inconclusive")
+    return render(*items, width=width)

@@ -2,7 +2,9 @@
 
 Layout only (``templates/report.html.j2``, inline CSS, no scripts, nothing loaded from the
 network). Figures are embedded as base64 PNG when their bytes are given, else referenced by
-their relative path; LaTeX is shown as code.
+their relative path. Formulas are presentation MathML (browsers lay it out natively), passed
+through :func:`~rnmpc_verify.report.formulas.safe_mathml`; where none is available the LaTeX
+source is shown as code.
 """
 
 from __future__ import annotations
@@ -13,7 +15,9 @@ from typing import Mapping
 
 import jinja2
 
-from .build import Report, _anchor
+from .entries import Report
+from .formulas import safe_mathml
+from .sections import anchor
 
 __all__ = ["render_html"]
 
@@ -22,7 +26,8 @@ __all__ = ["render_html"]
 def _env() -> jinja2.Environment:
     env = jinja2.Environment(loader=jinja2.PackageLoader("rnmpc_verify.report", "templates"),
                              autoescape=True, undefined=jinja2.StrictUndefined)
-    env.filters["anchor"] = _anchor
+    env.filters["anchor"] = anchor
+    env.filters["mathml"] = safe_mathml
     return env
 
 

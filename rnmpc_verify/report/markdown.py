@@ -9,7 +9,7 @@ from functools import lru_cache
 
 import jinja2
 
-from .build import Report
+from .entries import Report
 
 __all__ = ["render_markdown"]
 

@@ -17,20 +17,23 @@ The reference report for the paper's parameters: ``rnmpc-verify report -o report
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
 import os
 import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING, Callable, Iterator
 
+from ..errors import RnmpcError
 from . import build
 
 if TYPE_CHECKING:
     from ..design import Design
 
-__all__ = ["write_report", "ReportFiles", "REPORT_FILES"]
+__all__ = ["write_report", "ReportFiles", "REPORT_FILES", "check_output_dir", "output_dir"]
 
 REPORT_FILES = ("report.html", "report.md", "report.json", "evidence.json")
 FIGURE = "figures/comparison.png"
@@ -43,18 +46,77 @@ class ReportFiles:
     report: build.Report
 
 
-def _check_target(outdir: Path) -> None:
-    from ..errors import RnmpcError
+_ERRNO_WORDS = {errno.EROFS: "read-only file system", errno.EACCES: "permission denied",
+                errno.EPERM: "operation not permitted", errno.ENOSPC: "no space left on device",
+                errno.ENOENT: "no such file or directory", errno.ENOTDIR: "not a directory",
+                errno.EDQUOT: "disk quota exceeded"}
 
+
+def _cannot(shown: str | Path, why: str) -> RnmpcError:
+    return RnmpcError(f"cannot write {shown}: {why}")
+
+
+def check_output_dir(path: str | Path, marker: str) -> Path:
+    """Validate an output directory before any work; return it absolute.
+
+    Every command that writes calls this first, so an unwritable ``-o`` costs nothing: the parent
+    must exist and accept a new entry (probed by creating and removing a hidden directory there,
+    which is what the writer does), and DIR must be absent, empty, or a previous output of the
+    same command (it holds ``marker``), since it is replaced as a whole. Raises
+    :class:`RnmpcError` ``cannot write DIR: <reason>`` (exit 2 in the CLI).
+    """
+    shown = path
+    outdir = Path(os.path.abspath(path))
     cwd = Path.cwd().resolve()
-    if outdir == cwd or outdir in cwd.parents:
-        raise RnmpcError(f"-o {outdir}: is the current directory or holds it; the report directory "
-                         "is replaced as a whole, so choose a subdirectory such as -o report")
-    if outdir.exists() and not outdir.is_dir():
-        raise RnmpcError(f"-o {outdir}: exists and is not a directory; choose another path")
-    if outdir.is_dir() and any(outdir.iterdir()) and not (outdir / "report.json").is_file():
-        raise RnmpcError(f"-o {outdir}: the directory holds files but no report.json; it is not "
-                         "replaced (choose an empty or new directory, or a previous report's)")
+    if outdir.resolve() == cwd or outdir.resolve() in cwd.parents:
+        raise _cannot(shown, "it is the current directory or holds it; the output directory is "
+                             "replaced as a whole, so choose a subdirectory such as -o out")
+    parent = outdir.parent
+    if not parent.exists():
+        raise _cannot(shown, f"its parent {parent} does not exist")
+    if not parent.is_dir():
+        raise _cannot(shown, f"{parent} is a file, not a directory")
+    if outdir.exists() or outdir.is_symlink():
+        if not outdir.is_dir():
+            raise _cannot(shown, "a file is in the way (it exists and is not a directory)")
+        try:
+            entries = any(outdir.iterdir())
+        except OSError as exc:
+            raise _cannot(shown, _ERRNO_WORDS.get(exc.errno or 0, str(exc))) from None
+        if entries and not (outdir / marker).is_file():
+            raise _cannot(shown, f"the directory holds files but no {marker}, so it is not "
+                                 "replaced (choose an empty or new directory, or a previous output)")
+    try:
+        probe = tempfile.mkdtemp(dir=parent, prefix=f".{outdir.name}.probe-")
+        os.rmdir(probe)
+    except OSError as exc:
+        raise _cannot(shown, _ERRNO_WORDS.get(exc.errno or 0, (exc.strerror or str(exc)).lower())) from None
+    return outdir
+
+
+@contextlib.contextmanager
+def output_dir(path: str | Path, marker: str) -> Iterator[Path]:
+    """Write into a temporary sibling of ``path`` and move it into place only on success.
+
+    ``with output_dir("DIR", "metrics.json") as tmp: ...`` validates DIR
+    (:func:`check_output_dir`), yields the temporary directory, and on a clean exit replaces DIR
+    with it (a previous DIR is moved aside first and removed after). Any exception removes the
+    temporary directory and leaves a previous DIR as it was: nothing is half-written.
+    """
+    outdir = check_output_dir(path, marker)
+    try:
+        tmp = Path(tempfile.mkdtemp(dir=outdir.parent, prefix=f".{outdir.name}.partial-"))
+    except OSError as exc:
+        raise _cannot(path, _ERRNO_WORDS.get(exc.errno or 0, str(exc))) from None
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o777 & ~umask)   # mkdtemp makes it 0700; the output is an ordinary directory
+        yield tmp
+        _swap_in(tmp, outdir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
 
 
 def _dump(path: Path, doc: object, indent: int | None) -> None:
@@ -80,33 +142,26 @@ def _swap_in(tmp: Path, outdir: Path) -> None:
 
 def write_report(design: Design, outdir: str | Path, *, sim: bool = True,
                  budget_s: float | None = None, seeds: int = 1,
-                 on_stage: build.Stage = build._noop,
+                 on_stage: build.Stage = build.no_stage,
                  progress: Callable[[str], None] | None = None) -> ReportFiles:
     """Gather, build and render the report of ``design`` into ``outdir`` (see the module doc)."""
     from .html import render_html
     from .markdown import render_markdown
 
     shown = Path(outdir)
-    outdir = shown.resolve()
-    _check_target(outdir)
-    outdir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=outdir.parent, prefix=f".{outdir.name}.partial-"))
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o777 & ~umask)   # mkdtemp makes it 0700; the report is an ordinary directory
+    figures: list[dict[str, str]] = []
+    with output_dir(shown, "report.json") as tmp:      # checks DIR before any work
         results = build.gather(design, sim=sim, budget_s=budget_s, seeds=seeds, on_stage=on_stage,
                                progress=progress)
         on_stage("writing", None)
-        figures = []
         if results.comparisons:
             from .plots import plot_runs
 
             first, dist = results.comparisons[0], results.comparisons[0].disturbance
             (tmp / "figures").mkdir()
             caption = (f"{design.name}: RNMPC vs DVA on world {results.world.name}, disturbance "
-                       f"{dist.get('kind')} seed {dist.get('seed')}: section, clearance against "
-                       "d_min, pitch against its bound")
+                       f"{dist.get('kind')} seed {dist.get('seed')}: section (equal axes), "
+                       "clearance against d_min, pitch against its bound")
             plot_runs(list(first.runs), results.world, tmp / FIGURE,
                       d_min=design.mpc.safe_distance, pitch_bound=design.limits.pitch_max,
                       arrival_radius=design.mission.arrival_radius,
@@ -120,11 +175,6 @@ def write_report(design: Design, outdir: str | Path, *, sim: bool = True,
         (tmp / "report.md").write_text(render_markdown(report), encoding="utf-8")
         pngs = {f["path"]: (tmp / f["path"]).read_bytes() for f in figures}
         (tmp / "report.html").write_text(render_html(report, pngs), encoding="utf-8")
-        _swap_in(tmp, outdir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     files = tuple(shown / f for f in REPORT_FILES) + tuple(shown / f["path"] for f in figures)
     on_stage("writing", 0.0)
     return ReportFiles(shown, files, report)
-

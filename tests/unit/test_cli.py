@@ -26,7 +26,9 @@ def test_design_show_json_equals_api() -> None:
 def test_design_show_text_prints_preset() -> None:
     code, out, _ = run(["design", "show"])
     assert code == 0
-    assert "tase2024" in out and "beam_count             512" in out and "gamma                  2.0" in out
+    rows = {tuple(c.strip() for c in line.split("│")[1:4]) for line in out.splitlines()}
+    assert "tase2024" in out and ("derived", "beam_count", "512") in rows
+    assert any(r[1] == "gamma" and r[2] == "2" for r in rows)
 
 
 def test_bad_file_exits_2_with_one_line(tmp_path) -> None:

@@ -1,8 +1,6 @@
 """The verification report: document model, Markdown, HTML, JSON, and ``rnmpc-verify report``.
 
-One real :func:`gather` (checklist with a small budget, plus the RNMPC-vs-DVA comparison) is
-shared by every test; the CLI tests reuse it through a patched ``gather`` so that the writer,
-the renderers and the all-or-nothing replacement run for real without re-running the solvers.
+The shared :func:`gather` and the patched ``cached_gather`` are in ``conftest.py``.
 """
 
 from __future__ import annotations
@@ -24,11 +22,6 @@ from rnmpc_verify.report.markdown import render_markdown
 from rnmpc_verify.settings import FAILS, HOLDS, INCONCLUSIVE
 
 VERDICTS = (HOLDS, FAILS, INCONCLUSIVE)
-
-
-@pytest.fixture(scope="module")
-def results() -> build.Results:
-    return build.gather(load_preset(), sim=True, budget_s=0.2, seeds=1)
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +57,7 @@ def test_document_counterexamples_show_point_and_both_sides(report: build.Report
     lit = by["assumption3.terminal_decrease"].readings[0]
     assert lit.verdict == FAILS and lit.counterexamples
     for x in lit.counterexamples:
-        assert {k for k, _ in x.point} == {"e_x", "e_z", "e_theta"}
+        assert {k for k, _, _ in x.point} == {"e_x", "e_z", "e_theta"}
         assert "<= 0" in x.inequality
         assert float(x.lhs) > float(Fraction(x.rhs))      # the violated inequality: lhs > rhs
 
@@ -81,7 +74,7 @@ def test_document_fixes_margins_and_derivations(report: build.Report, results: b
     assert all(params for _, params in lit.no_fix)
     assert float(lit.margin) == pytest.approx(results.checklist["conditions"][2]["readings"]["literal"]["margin"],
                                               rel=1e-3)
-    assert any("\\" in tex for _, tex in lit.derivation)      # LaTeX, from the checklist
+    assert any("\\" in f.latex for f in lit.derivation)      # LaTeX, from the checklist
     # the values compared, side by side: one cell per reading
     assert all(len(cells) == 2 for _, cells in by["remark3.tightened_sets"].values)
 
@@ -168,24 +161,6 @@ def test_html_escapes_text(report: build.Report) -> None:
 
 
 # --------------------------------------------------------------------------- CLI
-
-@pytest.fixture()
-def cached_gather(monkeypatch: pytest.MonkeyPatch, results: build.Results) -> list[dict]:
-    """``gather`` returns the module's results (no solver re-run); records how it was called."""
-    calls: list[dict] = []
-
-    def fake(design, *, sim=True, budget_s=None, seeds=1, on_stage=build._noop, progress=None):  # noqa: ANN001, ANN202
-        calls.append({"sim": sim, "budget_s": budget_s, "seeds": seeds})
-        on_stage("checklist", None)
-        on_stage("checklist", 0.0)
-        if not sim:
-            return dataclasses.replace(results, comparisons=(), seeds=(), world=None,
-                                       options={"sim": False, "budget_s": budget_s, "seeds": 0})
-        return results
-
-    monkeypatch.setattr(build, "gather", fake)
-    return calls
-
 
 def _run(argv: list[str]) -> tuple[int, str, str]:
     out, err = io.StringIO(), io.StringIO()

@@ -1,0 +1,61 @@
+"""The report document (``report.json``), a versioned pydantic model.
+
+``report.json`` holds what the report shows, so that the HTML and Markdown can be rebuilt from it
+alone: the checklist document unchanged under ``checklist`` (what ``rnmpc-verify recheck``
+re-verifies), the closed-loop comparison under ``comparison``, the derivations as presentation
+MathML under ``formulas`` (condition id -> reading -> name -> MathML), and the metadata under
+``report``. Readers validate with :meth:`ReportDocument.model_validate`; a document of another
+``schema_version`` is refused by name.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal, Optional
+
+from pydantic import BaseModel, ConfigDict, Field
+
+__all__ = ["ReportDocument", "ReportMeta", "FigureRef", "RecheckSummary", "REPORT_SCHEMA_VERSION"]
+
+REPORT_SCHEMA_VERSION = "rnmpc-verify-report/2"
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class FigureRef(_Strict):
+    path: str = Field(description="relative to the report directory")
+    caption: str = ""
+
+
+class RecheckSummary(_Strict):
+    """The exact re-check of every certificate and counterexample when the report was written."""
+
+    verified: int = 0
+    failed: int = 0
+    skipped: int = 0
+    failures: list[str] = Field(default_factory=list)
+
+
+class ReportMeta(_Strict):
+    tool: Literal["rnmpc-verify"] = "rnmpc-verify"
+    version: str
+    generated: str = Field(description="ISO 8601 time the report was written (UTC)")
+    design: str
+    source: Optional[str] = None
+    options: dict[str, Any] = Field(default_factory=dict)
+    timings_s: dict[str, float] = Field(default_factory=dict)
+    recheck: RecheckSummary = Field(default_factory=RecheckSummary)
+    figures: list[FigureRef] = Field(default_factory=list)
+
+
+class ReportDocument(_Strict):
+    """``report.json``: see the module docstring."""
+
+    schema_version: Literal["rnmpc-verify-report/2"] = REPORT_SCHEMA_VERSION
+    report: ReportMeta
+    checklist: dict[str, Any] = Field(description="the check document (check --format json)")
+    comparison: Optional[dict[str, Any]] = Field(
+        default=None, description="RNMPC vs DVA: world, seeds and one run per seed; null: not run")
+    formulas: dict[str, dict[str, dict[str, str]]] = Field(
+        default_factory=dict, description="condition id -> reading -> name -> presentation MathML")

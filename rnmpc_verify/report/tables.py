@@ -1,0 +1,234 @@
+"""The tables every output shares: metrics, design, seeds, fixes; and their rich rendering.
+
+The rows are plain tuples of display strings, built once here from JSON-ready dicts (what
+``Metrics.to_dict()``, ``Design.to_dict()`` and the checklist document hold), so the terminal,
+the Markdown and the HTML show the same cells. :func:`rich_table` lays rows out for a terminal:
+every column wraps (``overflow="fold"``), so a narrow terminal shows every character of every
+cell on more lines instead of cutting it.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from typing import Any, Callable, Mapping, Sequence
+
+from rich import box
+from rich.console import Console, RenderableType
+from rich.table import Table
+
+from .formulas import decimal_text
+
+__all__ = [
+    "fmt", "why", "no_design_can", "metric_rows", "design_rows", "seed_cells", "fix_text", "fix_breaks", "is_fix",
+    "rich_table", "render", "terminal_width", "MAX_LIST",
+]
+
+MAX_LIST = 6              # items of a list value shown before "..."
+_DEG = 180.0 / math.pi
+_ANGLE_KEYS = ("pitch", "half_swath", "beam_step")
+
+
+def fmt(v: Any, digits: int = 4) -> str:
+    """A value as a short display string: decimals (never raw rationals), lists cut after
+    :data:`MAX_LIST` items. Exact values stay in the JSON documents."""
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if v == 0:
+            return "0"
+        if not math.isfinite(v):
+            return str(v)
+        return f"{v:.{digits}g}"
+    if isinstance(v, str):
+        return decimal_text(v, digits)
+    if isinstance(v, (list, tuple)):
+        items = [fmt(x, digits) for x in v[:MAX_LIST]]
+        more = f", ... ({len(v)} in all)" if len(v) > MAX_LIST else ""
+        return "[" + ", ".join(items) + more + "]"
+    if isinstance(v, dict):
+        if {"side", "value", "source"} <= set(v):
+            return f"{v['side']} {fmt(v['value'], digits)} ({v['source']})"
+        return "; ".join(f"{k}={fmt(x, digits)}" for k, x in v.items())
+    return str(v)
+
+
+# --------------------------------------------------------------------------- rows
+
+def metric_rows(ms: Sequence[Mapping[str, Any]]) -> tuple[tuple[str, tuple[str, ...]], ...]:
+    """The closed-loop metrics, one row per metric and one cell per run (``Metrics.to_dict()``)."""
+    def col(key: str, f: Callable[[Any], str]) -> tuple[str, ...]:
+        return tuple(f(m.get(key)) for m in ms)
+
+    def num(d: int, scale: float = 1.0) -> Callable[[Any], str]:
+        return lambda v: "-" if not isinstance(v, (int, float)) else f"{v * scale:.{d}f}"
+
+    n_wp = max(len(m.get("closest_approach") or []) for m in ms)
+    rows: list[tuple[str, tuple[str, ...]]] = [
+        ("end", col("end_reason", str)),
+        ("completion time [s]", col("completion_time", num(1))),
+    ]
+    for i in range(n_wp):
+        rows.append((f"closest approach wp{i + 1} [m]",
+                     tuple(num(2)((list(m.get("closest_approach") or []) + [None] * n_wp)[i]) for m in ms)))
+    rows += [
+        ("min clearance [m]", col("min_clearance", num(2))),
+        ("d_min [m]", col("d_min", num(2))),
+        ("time below d_min [s]", col("time_below_d_min", num(2))),
+        ("time in collision [s]", col("time_in_collision", num(2))),
+        ("min altimeter [m]", col("min_altimeter", num(2))),
+        ("input violations", col("input_violations", str)),
+        ("max |pitch| [deg]", col("pitch_max_abs", num(2, _DEG))),
+        ("time |pitch| > bound [s]", col("time_pitch_violation", num(2))),
+        ("plans breaking a bound", col("plan_violations", str)),
+        ("solve median [ms]", col("solve_median", num(3, 1e3))),
+        ("solve p95 [ms]", col("solve_p95", num(3, 1e3))),
+        ("solve max [ms]", col("solve_max", num(3, 1e3))),
+        ("steps not ok / failures", tuple(f"{m.get('failed_steps')} / {m.get('controller_failures')}"
+                                          for m in ms)),
+        ("control steps", col("steps", str)),
+    ]
+    return tuple(rows)
+
+
+def design_rows(d: Mapping[str, Any]) -> tuple[tuple[str, str, str], ...]:
+    """(section, key, value) for every key of ``Design.to_dict()``; angles also in degrees."""
+    rows = []
+    for section, values in d.items():
+        if not isinstance(values, dict):
+            continue
+        for k, v in values.items():
+            shown = fmt(v, 6)
+            if isinstance(v, float) and k.startswith(_ANGLE_KEYS):
+                shown = f"{v:.6g} rad ({v * _DEG:.6g} deg)"
+            rows.append((section, k, shown))
+    return tuple(rows)
+
+
+def seed_cells(metrics: Mapping[str, Mapping[str, Any]]) -> tuple[tuple[str, str, str], ...]:
+    """Per controller of one seed's run: (end, min clearance, mean closest approach)."""
+    cells = []
+    for m in metrics.values():
+        ca = [v for v in m.get("closest_approach") or [] if isinstance(v, (int, float))]
+        cells.append((str(m.get("end_reason")), fmt(m.get("min_clearance")),
+                      fmt(sum(ca) / len(ca)) if ca else "-"))
+    return tuple(cells)
+
+
+# --------------------------------------------------------------------------- conditions
+
+def why(res: Mapping[str, Any]) -> str:
+    """One reading's one-line "why": its ``summary`` when the checklist gives one, else the two
+    sides it compared, or how its for-all problems were decided."""
+    if res.get("summary"):
+        return fmt(str(res["summary"]))
+    ev = res.get("evidence") or {}
+    lhs, rhs = ev.get("lhs"), ev.get("rhs")
+    if lhs is not None and rhs is not None and not isinstance(lhs, dict):
+        if isinstance(lhs, list) and isinstance(rhs, list):
+            return ", ".join(f"{fmt(a)} <= {fmt(b)}" for a, b in zip(lhs, rhs))
+        return f"{fmt(lhs)} vs {fmt(rhs)}"
+    vals = res.get("values") or {}
+    if "problems" in vals:
+        return (f"{vals.get('refuted', 0)} refuted, {vals.get('certified', 0)} certified "
+                f"of {vals['problems']} for-all problems ({ev.get('kind', '?')})")
+    shown = [f"{k}={fmt(v)}" for k, v in vals.items() if not isinstance(v, (list, dict))][:3]
+    return "; ".join(shown)
+
+
+def no_design_can(c: Mapping[str, Any]) -> str | None:
+    """The reason no design can satisfy condition ``c`` (checklist key ``no_design_can``), or None."""
+    ndc = c.get("no_design_can")
+    if isinstance(ndc, Mapping):
+        return str(ndc.get("reason") or "no design can satisfy it")
+    return None
+
+
+# --------------------------------------------------------------------------- fixes
+
+def _param(f: Mapping[str, Any]) -> str | None:
+    p = f.get("param", f.get("parameter"))
+    return None if p is None else str(p)
+
+
+def is_fix(f: Mapping[str, Any]) -> bool:
+    """True when the entry proposes a change (as opposed to saying why no value can help)."""
+    if f.get("action") in ("scale", "set"):
+        return f.get("factor") is not None or f.get("value") is not None
+    return _param(f) is not None and f.get("value") is not None
+
+
+def _is_array(design: Mapping[str, Any], param: str) -> bool:
+    section, _, key = param.partition(".")
+    return isinstance((design.get(section) or {}).get(key), list)
+
+
+def fix_text(f: Mapping[str, Any], design: Mapping[str, Any] | None = None) -> str:
+    """What a proposed fix does, in words: "scale mpc.Q by 7.16", "set mpc.Q[1][1] to 0.5",
+    "set mpc.dt to 0.02954 (now 1)".
+
+    Two forms are read: the data form ``{"param", "action": "scale"|"set", "factor" |
+    "index"/"value", "breaks"}`` and the older ``{"parameter", "from", "value"}``, where a vector
+    or matrix parameter's ``from`` of 1 means ``value`` is a factor on the whole array.
+    """
+    p = _param(f) or "?"
+    action = f.get("action")
+    if action == "scale":
+        return f"scale {p} by {fmt(f.get('factor'))}"
+    if action == "set":
+        idx = f.get("index")
+        where = p + ("".join(f"[{i}]" for i in idx) if isinstance(idx, (list, tuple))
+                     else f"[{idx}]" if idx is not None else "")
+        now = f" (now {fmt(f.get('from'))})" if f.get("from") is not None else ""
+        return f"set {where} to {fmt(f.get('value'))}{now}"
+    if design is not None and _is_array(design, p) and f.get("from") in (1, 1.0):
+        return f"scale {p} by {fmt(f.get('value'))}"
+    now = f" (now {fmt(f.get('from'))})" if f.get("from") is not None else ""
+    return f"set {p} to {fmt(f.get('value'))}{now}"
+
+
+def fix_breaks(f: Mapping[str, Any]) -> tuple[str, ...]:
+    """The condition ids a fix makes fail that held before (empty when not reported)."""
+    b = f.get("breaks")
+    return tuple(str(x) for x in b) if isinstance(b, (list, tuple)) else ()
+
+
+# --------------------------------------------------------------------------- rich rendering
+
+def rich_table(columns: Sequence[str], rows: Sequence[Sequence[str]], *, title: str | None = None,
+               numeric: Sequence[int] = (), lines: bool = False,
+               max_widths: Mapping[int, int] | None = None,
+               min_widths: Mapping[int, int] | None = None) -> Table:
+    """A rich table whose every column wraps and folds (no cell is ever cut); ``max_widths``
+    caps some columns so that the free text columns get the room, ``min_widths`` keeps
+    identifiers on one line."""
+    t = Table(title=title, box=box.SQUARE, show_lines=lines, title_justify="left", expand=False)
+    for i, name in enumerate(columns):
+        t.add_column(name, overflow="fold", no_wrap=False, max_width=(max_widths or {}).get(i),
+                     min_width=(min_widths or {}).get(i),
+                     justify="right" if i in numeric else "left")
+    for row in rows:
+        t.add_row(*row)
+    return t
+
+
+def render(*items: RenderableType | str, width: int | None = None) -> str:
+    """Render tables and text to a plain string, ``width`` columns wide (default: the terminal's,
+    or 80 when not a terminal)."""
+    buf = io.StringIO()
+    console = Console(file=buf, width=width or terminal_width(), color_system=None,
+                      highlight=False, markup=False, emoji=False, soft_wrap=False)
+    for item in items:
+        console.print(item)
+    return buf.getvalue()
+
+
+def terminal_width() -> int:
+    """The terminal's width in columns (COLUMNS, else the terminal, else 80), at least 40."""
+    import shutil
+
+    return max(40, shutil.get_terminal_size((80, 24)).columns)

@@ -1,0 +1,97 @@
+"""``report.html`` in a real browser: headless Chromium at 1400 px and 420 px.
+
+The report is written by ``rnmpc-verify report`` (solvers replaced by the session's results, see
+``conftest.py``) and opened, unmodified, in an iframe of the given width inside a small probe
+page (an iframe gives a true viewport of any width; a headless window has a minimum width). The
+probe's script reads the laid-out page and prints its findings into the DOM, which Chromium
+dumps (``--dump-dom``). Asserted: no horizontal overflow of the page, every image decoded, every
+internal link resolves, and every formula is MathML that the browser lays out (non-zero width).
+"""
+
+from __future__ import annotations
+
+import html
+import io
+import json
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from rnmpc_verify.cli import main
+
+CHROMIUM = next((p for p in map(shutil.which, ("chromium", "chromium-browser", "google-chrome")) if p),
+                None)
+pytestmark = pytest.mark.skipif(
+    CHROMIUM is None, reason="Chromium is not installed (Debian package chromium; .ci/run installs it)")
+
+PROBE = """<!DOCTYPE html><html><head><meta charset="utf-8"></head><body style="margin:0">
+<iframe id="f" src="report.html" style="width:%(w)dpx;height:900px;border:0"></iframe>
+<pre id="probe-result">pending</pre>
+<script>
+document.getElementById('f').addEventListener('load', () => {
+  const w = document.getElementById('f').contentWindow, d = w.document, de = d.documentElement;
+  const visible = e => e.closest('details:not([open])') === null;
+  const r = {
+    viewport: w.innerWidth, scrollWidth: de.scrollWidth, clientWidth: de.clientWidth,
+    bodyScrollWidth: d.body.scrollWidth,
+    images: [...d.images].map(i => ({complete: i.complete, width: i.naturalWidth})),
+    links: [...d.querySelectorAll('a[href^="#"]')].map(a => a.getAttribute('href').slice(1)),
+    missing: [...d.querySelectorAll('a[href^="#"]')].map(a => a.getAttribute('href').slice(1))
+             .filter(id => !d.getElementById(id)),
+    formulas: d.querySelectorAll('.formula').length,
+    formulasWithoutMath: [...d.querySelectorAll('.formula')].filter(f => !f.querySelector('math'))
+                         .map(f => f.textContent.slice(0, 80)),
+    math: d.querySelectorAll('math').length,
+    mathUnrendered: [...d.querySelectorAll('math')].filter(visible)
+                    .filter(m => m.getBoundingClientRect().width === 0).length,
+    mathVisible: [...d.querySelectorAll('math')].filter(visible).length,
+  };
+  document.getElementById('probe-result').textContent = JSON.stringify(r);
+});
+</script></body></html>"""
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory: pytest.TempPathFactory, results) -> Path:  # noqa: ANN001
+    from rnmpc_verify.report import build
+
+    d = tmp_path_factory.mktemp("browser") / "rep"
+    real = build.gather
+    build.gather = lambda design, **kw: results        # the session's results, no solver re-run
+    try:
+        code = main(["report", "-o", str(d)], out=io.StringIO(), err=io.StringIO())
+    finally:
+        build.gather = real
+    assert code == 0
+    return d
+
+
+def _probe(report_dir: Path, width: int) -> dict:
+    (report_dir / f"probe{width}.html").write_text(PROBE % {"w": width}, encoding="utf-8")
+    proc = subprocess.run(
+        [CHROMIUM, "--headless=new", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
+         "--allow-file-access-from-files", f"--window-size={width + 100},1000",
+         "--virtual-time-budget=5000", "--dump-dom", (report_dir / f"probe{width}.html").as_uri()],
+        capture_output=True, text=True, timeout=120)
+    m = re.search(r'<pre id="probe-result">([^<]*)</pre>', proc.stdout)
+    assert m and m.group(1) != "pending", f"the probe did not run: {proc.stderr[-2000:]}"
+    return json.loads(html.unescape(m.group(1)))
+
+
+@pytest.mark.parametrize("width", [1400, 420])
+def test_report_in_chromium(report_dir: Path, width: int) -> None:
+    r = _probe(report_dir, width)
+    assert r["viewport"] == width
+    # no horizontal overflow of the page: wide tables scroll inside their own box
+    assert r["scrollWidth"] <= r["clientWidth"], r
+    assert r["bodyScrollWidth"] <= r["clientWidth"], r
+    # every image decoded
+    assert r["images"] and all(i["complete"] and i["width"] > 0 for i in r["images"]), r["images"]
+    # every internal link resolves (summary -> cards, depends-on, what a fix breaks)
+    assert len(r["links"]) >= 13 and r["missing"] == [], r["missing"]
+    # MathML where formulas are, laid out by the browser
+    assert r["formulas"] > 0 and r["formulasWithoutMath"] == [], r["formulasWithoutMath"]
+    assert r["math"] >= r["formulas"] and r["mathVisible"] > 0 and r["mathUnrendered"] == 0, r
