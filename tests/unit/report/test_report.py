@@ -5,16 +5,15 @@ The shared :func:`gather` and the patched ``cached_gather`` are in ``conftest.py
 
 from __future__ import annotations
 
-import dataclasses
 import io
 import json
 import re
 from fractions import Fraction
+from html import escape as html_escape
 from pathlib import Path
 
 import pytest
 
-from rnmpc_verify import load_preset
 from rnmpc_verify.cli import main
 from rnmpc_verify.report import build
 from rnmpc_verify.report.html import render_html
@@ -253,3 +252,118 @@ def test_cli_bad_design_file_exit_2(tmp_path: Path) -> None:
     assert code == 2 and "design error" in err
     assert not (tmp_path / "r").exists()
 
+
+
+# --------------------------------------------------------------------------- at a glance
+
+def _with(doc: dict, cid: str, **changes) -> dict:  # noqa: ANN003
+    """A deep copy of ``doc`` with condition ``cid`` changed (keys as the registry adds them)."""
+    new = json.loads(json.dumps(doc))
+    for c in new["checklist"]["conditions"]:
+        if c["id"] == cid:
+            for k, v in changes.items():
+                if k == "readings":
+                    for r in c["readings"].values():
+                        r.update(v)
+                else:
+                    c[k] = v
+    return new
+
+
+def test_summary_why_column_from_each_condition(doc: dict) -> None:
+    new = _with(doc, "eq33.horizon", readings={"summary": "N = 5 <= 5.97 steps fit in the sonar range"})
+    rep = build.build_document(new)
+    row = next(r for r in rep.summary.rows if r.id == "eq33.horizon")
+    assert row.why == "N = 5 <= 5.97 steps fit in the sonar range"
+    html, md = render_html(rep), render_markdown(rep)
+    assert '<td class="why">N = 5 &lt;= 5.97 steps fit in the sonar range' in html
+    assert re.search(r"\| \[`eq33\.horizon`\].*\| N = 5 <= 5\.97 steps fit in the sonar range \|", md)
+    # before the registry's summaries land, every row still has a why (the numbers compared)
+    assert all(r.why for r in build.build_document(doc).summary.rows)
+
+
+def test_no_design_can_is_flagged_with_its_reason(doc: dict, report: build.Report) -> None:
+    reason = "the e_z^2 coefficient of (20) is Q[1][1] > 0 for every design"
+    new = _with(doc, "assumption3.terminal_decrease",
+                no_design_can={"reason": reason, "obligation": "proofs/assumption3.py::ez_term"})
+    rep = build.build_document(new)
+    c = next(c for c in rep.conditions if c.id == "assumption3.terminal_decrease")
+    assert c.no_design_can == reason and c.obligation.endswith("ez_term")
+    html = render_html(rep)
+    sec = html[html.index(f'id="{c.anchor}"'):]
+    card = sec[:sec.index("</section>")]
+    assert "no design can satisfy it" in card and html_escape(reason) in card
+    row = next(r for r in rep.summary.rows if r.id == c.id)
+    assert row.no_design_can == reason and "no design can" in render_markdown(rep)
+    # absent (or null) means no flag: the report never claims it on its own
+    assert not any(c.no_design_can for c in report.conditions)
+    assert "no design can satisfy it" not in render_html(report).split('<h2 id="conditions">')[1]
+
+
+def test_margins_relative_absolute_and_tight(doc: dict, report: build.Report) -> None:
+    by = {c.id: c for c in report.conditions}
+    th3 = by["theorem3.iss_region"].readings[0]          # lhs rho_D vs rhs R_d = 5
+    res = doc["checklist"]["conditions"][-1]["readings"]["literal"]
+    want = 100 * res["margin"] / abs(res["evidence"]["rhs"])
+    assert th3.relative == f"{want:+.3g}% of the bound" and th3.margin == f"{res['margin']:+.4g}"
+    # a margin of exactly 0 is marked tight, nowhere else
+    tight = [(c.id, e.reading) for c in report.conditions for e in c.readings if e.tight]
+    zero = [(c["id"], r) for c in doc["checklist"]["conditions"] for r, v in c["readings"].items()
+            if v.get("margin") == 0]
+    assert tight == zero and zero, "the preset has tight margins (Lemma 1, structural Property 1)"
+    html = render_html(report)
+    assert html.count('<span class="tight">tight</span>') >= 2 * len(zero)
+    row = next(r for r in report.summary.rows if r.id == "theorem3.iss_region")
+    assert "% of the bound" in row.margins[0] and f"({th3.margin})" in row.margins[0]
+
+
+def test_formulas_are_mathml(report: build.Report, doc: dict) -> None:
+    assert doc["formulas"], "the derivations' MathML travels in report.json"
+    html = render_html(report)
+    n = sum(1 for c in report.conditions for e in c.readings for f in e.derivation if f.mathml)
+    assert n > 0 and html.count('<math xmlns="http://www.w3.org/1998/Math/MathML"') >= n
+    assert "<mfrac>" in html
+
+
+def test_counterexamples_simplified_in_decimals_with_exact_point(report: build.Report) -> None:
+    by = {c.id: c for c in report.conditions}
+    xs = [x for e in by["assumption3.terminal_decrease"].readings for x in e.counterexamples]
+    assert xs
+    for x in xs:
+        assert not re.search(r"\d{5,}/\d{5,}", x.inequality), x.inequality       # decimals
+        assert x.inequality_mathml.startswith("<math")
+        assert re.search(r"\d/\d|^0$|^-?\d+$", " ".join(exact for _, _, exact in x.point))  # exact
+        for _, dec, exact in x.point:
+            assert float(dec) == pytest.approx(float(Fraction(exact)), rel=1e-5, abs=1e-12)
+
+
+def test_claims_read_as_claims(report: build.Report) -> None:
+    cmp = report.comparison
+    assert cmp is not None
+    for c in cmp.claims:
+        assert c.sentence.startswith("the paper says ") and "does not" not in c.sentence
+        assert c.outcome in ("confirmed", "refuted", "not decided") and c.outcome in c.sentence
+    dva = next(c for c in cmp.claims if c.claim.startswith("dva"))
+    assert "the DVA loses clearance" in dva.sentence and " m " in dva.sentence + " "
+
+
+def test_report_document_is_versioned(doc: dict) -> None:
+    from rnmpc_verify.documents.report import REPORT_SCHEMA_VERSION, ReportDocument
+    from rnmpc_verify.errors import RnmpcError
+
+    assert doc["schema_version"] == REPORT_SCHEMA_VERSION
+    assert ReportDocument.model_validate(doc).schema_version == REPORT_SCHEMA_VERSION
+    assert "schema_version" in ReportDocument.model_json_schema()["properties"]
+    old = dict(doc, schema_version="rnmpc-verify-report/1")
+    with pytest.raises(RnmpcError, match="schema_version"):
+        build.build_document(old)
+    with pytest.raises(RnmpcError, match="not a report document"):
+        build.build_document(dict(doc, surprise=1))
+
+
+def test_formulas_from_a_file_cannot_inject_markup(doc: dict) -> None:
+    cid = doc["checklist"]["conditions"][1]["id"]
+    new = json.loads(json.dumps(doc))
+    new["formulas"] = {cid: {"literal": {"radius": '<math><mi>x</mi></math><script>alert(1)</script>'}}}
+    html = render_html(build.build_document(new))
+    assert "<script" not in html
