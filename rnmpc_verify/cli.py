@@ -16,13 +16,23 @@ import contextlib
 import json
 import os
 import sys
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Iterator, Sequence, TextIO
+from typing import Any, TextIO
 
 from .errors import DesignError, RnmpcError
 
-__all__ = ["main", "run", "build_parser", "COMMANDS", "Command", "EXIT_OK", "EXIT_FAIL",
-           "EXIT_USAGE", "EXIT_INTERNAL"]
+__all__ = [
+    "main",
+    "run",
+    "build_parser",
+    "COMMANDS",
+    "Command",
+    "EXIT_OK",
+    "EXIT_FAIL",
+    "EXIT_USAGE",
+    "EXIT_INTERNAL",
+]
 
 EXIT_OK, EXIT_FAIL, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 3
 
@@ -73,8 +83,10 @@ class _Exit(Exception):
 
 # --------------------------------------------------------------------------- shared options
 
+
 def _checked(check: Callable[[Any], Any], convert: Callable[[str], Any]) -> Callable[[str], Any]:
     """An argparse ``type`` that converts and then applies the API's own check."""
+
     def parse(text: str) -> Any:
         try:
             value = convert(text)
@@ -84,41 +96,67 @@ def _checked(check: Callable[[Any], Any], convert: Callable[[str], Any]) -> Call
             return check(value)
         except RnmpcError as exc:
             raise argparse.ArgumentTypeError(str(exc).removeprefix("rnmpc-verify: ")) from None
+
     return parse
 
 
 def design_arg(p: argparse.ArgumentParser) -> None:
-    p.add_argument("file", nargs="?", default=None, metavar="FILE",
-                   help="design file (TOML); default: the embedded preset tase2024")
+    p.add_argument(
+        "file",
+        nargs="?",
+        default=None,
+        metavar="FILE",
+        help="design file (TOML); default: the embedded preset tase2024",
+    )
 
 
 def output_arg(p: argparse.ArgumentParser, marker: str) -> None:
     """``-o DIR``, checked before the handler runs; ``marker`` is the file a previous output of
     the command holds (such a DIR is replaced, any other non-empty DIR refused)."""
-    p.add_argument("-o", "--output", required=True, metavar="DIR",
-                   help=f"output directory, replaced as a whole (new, empty, or holding {marker})")
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        metavar="DIR",
+        help=f"output directory, replaced as a whole (new, empty, or holding {marker})",
+    )
     p.set_defaults(output_marker=marker)
 
 
 def budget_arg(p: argparse.ArgumentParser) -> None:
     from .report.build import check_budget
 
-    p.add_argument("--budget", type=_checked(check_budget, float), default=None, metavar="SECONDS",
-                   help="time budget per for-all condition (> 0)")
+    p.add_argument(
+        "--budget",
+        type=_checked(check_budget, float),
+        default=None,
+        metavar="SECONDS",
+        help="time budget per for-all condition (> 0)",
+    )
 
 
 def seeds_arg(p: argparse.ArgumentParser, what: str) -> None:
     from .report.build import check_seeds
 
-    p.add_argument("--seeds", type=_checked(check_seeds, int), default=1, metavar="N",
-                   help=f"{what} with N disturbance seeds, [disturbance].seed + 0..N-1 (default 1)")
+    p.add_argument(
+        "--seeds",
+        type=_checked(check_seeds, int),
+        default=1,
+        metavar="N",
+        help=f"{what} with N disturbance seeds, [disturbance].seed + 0..N-1 (default 1)",
+    )
 
 
 def disturbance_arg(p: argparse.ArgumentParser) -> None:
     from .design import DISTURBANCE_KINDS
 
-    p.add_argument("--disturbance", default=None, metavar="KIND", choices=DISTURBANCE_KINDS,
-                   help="override [disturbance].kind: " + ", ".join(DISTURBANCE_KINDS))
+    p.add_argument(
+        "--disturbance",
+        default=None,
+        metavar="KIND",
+        choices=DISTURBANCE_KINDS,
+        help="override [disturbance].kind: " + ", ".join(DISTURBANCE_KINDS),
+    )
 
 
 def format_arg(p: argparse.ArgumentParser) -> None:
@@ -145,6 +183,7 @@ def _write_json(out: TextIO, doc: Any) -> None:
 
 # --------------------------------------------------------------------------- commands
 
+
 def _args_design_show(p: argparse.ArgumentParser) -> None:
     design_arg(p)
     format_arg(p)
@@ -158,8 +197,12 @@ def _cmd_design_show(args: argparse.Namespace, out: TextIO) -> int:
     if args.format == "json":
         _write_json(out, data)
     else:
-        out.write(render(f"design {data['name']}  ({data['source']})",
-                         rich_table(["section", "key", "value"], design_rows(data))))
+        out.write(
+            render(
+                f"design {data['name']}  ({data['source']})",
+                rich_table(["section", "key", "value"], design_rows(data)),
+            )
+        )
     return EXIT_OK
 
 
@@ -188,9 +231,12 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def _args_recheck(p: argparse.ArgumentParser) -> None:
-    p.add_argument("evidence", metavar="EVIDENCE.json",
-                   help="a check document: DIR/evidence.json written by 'rnmpc-verify report', or "
-                        "the output of 'rnmpc-verify check --format json' saved to a file")
+    p.add_argument(
+        "evidence",
+        metavar="EVIDENCE.json",
+        help="a check document: DIR/evidence.json written by 'rnmpc-verify report', or "
+        "the output of 'rnmpc-verify check --format json' saved to a file",
+    )
 
 
 def _cmd_recheck(args: argparse.Namespace, out: TextIO) -> int:
@@ -203,8 +249,9 @@ def _cmd_recheck(args: argparse.Namespace, out: TextIO) -> int:
         out.write(f"{r.status:<8} {r.kind} ({r.method}){name}{where}: {r.message}\n")
     n_fail = sum(not r.ok for r in results)
     n_ver = sum(r.status == "verified" for r in results)
-    out.write(f"{n_ver} verified, {n_fail} failed, {len(results) - n_ver - n_fail} skipped "
-              "(sampling evidence)\n")
+    out.write(
+        f"{n_ver} verified, {n_fail} failed, {len(results) - n_ver - n_fail} skipped (sampling evidence)\n"
+    )
     return EXIT_FAIL if n_fail else EXIT_OK
 
 
@@ -222,8 +269,9 @@ def _cmd_simulate(args: argparse.Namespace, out: TextIO) -> int:
     from .report.runs import metrics_table, write_run
     from .report.tables import render
 
-    written = write_run(load_design(args.file), args.output, controller=args.controller,
-                        disturbance=args.disturbance)
+    written = write_run(
+        load_design(args.file), args.output, controller=args.controller, disturbance=args.disturbance
+    )
     out.write(render(metrics_table([written.metrics])))
     out.write("wrote " + ", ".join(str(p) for p in written.files) + "\n")
     return EXIT_OK if written.ok else EXIT_FAIL
@@ -243,14 +291,19 @@ def _cmd_compare(args: argparse.Namespace, out: TextIO) -> int:
     from .report.sections import claim_sentence
     from .report.tables import render
 
-    w = write_comparison(load_design(args.file), args.output, seeds=args.seeds,
-                         disturbance=args.disturbance)
+    w = write_comparison(load_design(args.file), args.output, seeds=args.seeds, disturbance=args.disturbance)
     first = w.runs[0]
     dist = first["disturbance"]
     claims = [claim_sentence(c) for c in first["claims"]]
     more = [seed_table(w.seeds, w.runs)] if len(w.seeds) > 1 else []
-    out.write(render(f"disturbance {dist['kind']} seed {dist['seed']}",
-                     metrics_table(list(first["metrics"].values())), *claims, *more))
+    out.write(
+        render(
+            f"disturbance {dist['kind']} seed {dist['seed']}",
+            metrics_table(list(first["metrics"].values())),
+            *claims,
+            *more,
+        )
+    )
     out.write(f"wrote {', '.join(str(p) for p in w.files)} and the trajectories under {w.directory}\n")
     return EXIT_OK
 
@@ -271,8 +324,15 @@ def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
 
     design = load_design(args.file)
     with _stages() as (on_stage, tick):
-        written = write_report(design, args.output, sim=not args.no_sim, budget_s=args.budget,
-                               seeds=args.seeds, on_stage=on_stage, progress=tick)
+        written = write_report(
+            design,
+            args.output,
+            sim=not args.no_sim,
+            budget_s=args.budget,
+            seeds=args.seeds,
+            on_stage=on_stage,
+            progress=tick,
+        )
     out.write(written.report.summary.headline + "\n")
     out.write("wrote " + ", ".join(str(p) for p in written.files) + "\n")
     return EXIT_OK
@@ -286,8 +346,12 @@ def _stages() -> Iterator[tuple[Callable[[str, float | None], None], Callable[[s
     from rich.markup import escape
 
     console = Console(file=sys.stderr, highlight=False)
-    labels = {"checklist": "checking the conditions", "recheck": "re-checking the evidence",
-              "comparison": "running RNMPC vs DVA", "writing": "writing the report"}
+    labels = {
+        "checklist": "checking the conditions",
+        "recheck": "re-checking the evidence",
+        "comparison": "running RNMPC vs DVA",
+        "writing": "writing the report",
+    }
     status: list[Any] = []
 
     def on_stage(stage: str, seconds: float | None) -> None:
@@ -322,35 +386,62 @@ class Command:
 
 
 COMMANDS: tuple[Command, ...] = (
-    Command("design show", "print the normalised design (SI units, radians) with derived quantities",
-            _args_design_show, _cmd_design_show),
+    Command(
+        "design show",
+        "print the normalised design (SI units, radians) with derived quantities",
+        _args_design_show,
+        _cmd_design_show,
+    ),
     Command("check", "check every theorem condition of the paper for a design", _args_check, _cmd_check),
-    Command("recheck", "re-verify the certificates and counterexamples of a check document",
-            _args_recheck, _cmd_recheck),
-    Command("simulate", "run one closed loop and write its trajectory, metrics and plot",
-            _args_simulate, _cmd_simulate),
-    Command("compare", "RNMPC vs DVA on the design's world with the same disturbance: metrics, "
-                       "the paper's claims, trajectories, plot", _args_compare, _cmd_compare),
-    Command("report", "write the verification report (HTML, Markdown, JSON, evidence, figures) "
-                      "into DIR, all or nothing", _args_report, _cmd_report),
+    Command(
+        "recheck",
+        "re-verify the certificates and counterexamples of a check document",
+        _args_recheck,
+        _cmd_recheck,
+    ),
+    Command(
+        "simulate",
+        "run one closed loop and write its trajectory, metrics and plot",
+        _args_simulate,
+        _cmd_simulate,
+    ),
+    Command(
+        "compare",
+        "RNMPC vs DVA on the design's world with the same disturbance: metrics, "
+        "the paper's claims, trajectories, plot",
+        _args_compare,
+        _cmd_compare,
+    ),
+    Command(
+        "report",
+        "write the verification report (HTML, Markdown, JSON, evidence, figures) into DIR, all or nothing",
+        _args_report,
+        _cmd_report,
+    ),
 )
 
 
 # --------------------------------------------------------------------------- entry points
 
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="rnmpc-verify", description=DESCRIPTION, epilog=EPILOG,
-                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = _Parser(
+        prog="rnmpc-verify",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("--version", action="store_true", help="print the version and exit")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
     groups: dict[str, Any] = {}
     for cmd in COMMANDS:
         head, _, action = cmd.name.partition(" ")
-        if action:     # "design show": a sub-action of a command group
+        if action:  # "design show": a sub-action of a command group
             if head not in groups:
                 group = sub.add_parser(head, help=f"{head} commands")
-                groups[head] = group.add_subparsers(dest=f"{head}_command", parser_class=_Parser,
-                                                    metavar="ACTION")
+                groups[head] = group.add_subparsers(
+                    dest=f"{head}_command", parser_class=_Parser, metavar="ACTION"
+                )
             p = groups[head].add_parser(action, help=cmd.help, description=cmd.help)
         else:
             p = sub.add_parser(head, help=cmd.help, description=cmd.help)
@@ -361,7 +452,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _dispatch(argv: list[str], out: TextIO) -> int:
     parser = build_parser()
-    with contextlib.redirect_stdout(out):          # --help goes to ``out``
+    with contextlib.redirect_stdout(out):  # --help goes to ``out``
         args = parser.parse_args(argv)
     if args.version:
         from . import __version__
@@ -372,15 +463,14 @@ def _dispatch(argv: list[str], out: TextIO) -> int:
     if handler is None:
         parser.print_help(out)
         return EXIT_USAGE
-    if getattr(args, "output_marker", None):       # an unwritable -o costs no work
+    if getattr(args, "output_marker", None):  # an unwritable -o costs no work
         from .report.writer import check_output_dir
 
         check_output_dir(args.output, args.output_marker)
     return handler(args, out)
 
 
-def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
-         err: TextIO | None = None) -> int:
+def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: TextIO | None = None) -> int:
     out = out or sys.stdout
     err = err or sys.stderr
     try:
@@ -402,8 +492,10 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None,
     except Exception as exc:  # noqa: BLE001 - the CLI promises no traceback
         if os.environ.get("RNMPC_VERIFY_DEBUG"):
             raise
-        err.write(f"rnmpc-verify: internal error: {type(exc).__name__}: {_one_line(exc)} "
-                  "(set RNMPC_VERIFY_DEBUG=1 for the traceback)\n")
+        err.write(
+            f"rnmpc-verify: internal error: {type(exc).__name__}: {_one_line(exc)} "
+            "(set RNMPC_VERIFY_DEBUG=1 for the traceback)\n"
+        )
         return EXIT_INTERNAL
 
 

@@ -10,13 +10,13 @@ MathML under ``formulas`` (condition id -> reading -> name -> MathML), and the m
 
 from __future__ import annotations
 
-from typing import Any, Literal, Optional
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
 __all__ = ["ReportDocument", "ReportMeta", "FigureRef", "RecheckSummary", "REPORT_SCHEMA_VERSION"]
 
-REPORT_SCHEMA_VERSION = "rnmpc-verify-report/2"
+REPORT_SCHEMA_VERSION: Literal["rnmpc-verify-report/2"] = "rnmpc-verify-report/2"
 
 
 class _Strict(BaseModel):
@@ -42,7 +42,7 @@ class ReportMeta(_Strict):
     version: str
     generated: str = Field(description="ISO 8601 time the report was written (UTC)")
     design: str
-    source: Optional[str] = None
+    source: str | None = None
     options: dict[str, Any] = Field(default_factory=dict)
     timings_s: dict[str, float] = Field(default_factory=dict)
     recheck: RecheckSummary = Field(default_factory=RecheckSummary)
@@ -55,7 +55,9 @@ class ReportDocument(_Strict):
     schema_version: Literal["rnmpc-verify-report/2"] = REPORT_SCHEMA_VERSION
     report: ReportMeta
     checklist: dict[str, Any] = Field(description="the check document (check --format json)")
-    comparison: Optional[dict[str, Any]] = Field(
-        default=None, description="RNMPC vs DVA: world, seeds and one run per seed; null: not run")
+    comparison: dict[str, Any] | None = Field(
+        default=None, description="RNMPC vs DVA: world, seeds and one run per seed; null: not run"
+    )
     formulas: dict[str, dict[str, dict[str, str]]] = Field(
-        default_factory=dict, description="condition id -> reading -> name -> presentation MathML")
+        default_factory=dict, description="condition id -> reading -> name -> presentation MathML"
+    )

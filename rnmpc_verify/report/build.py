@@ -27,13 +27,27 @@ from __future__ import annotations
 import datetime as _dt
 import math
 import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 from ..documents.report import REPORT_SCHEMA_VERSION, ReportDocument
-from .entries import (ClaimEntry, ComparisonSection, ConditionEntry, Counterexample, Figure, Fix,
-                      Formula, ProblemLine, ReadingEntry, Report, SeedRow, Summary, SummaryRow,
-                      TerminalEntry)
+from .entries import (
+    ClaimEntry,
+    ComparisonSection,
+    ConditionEntry,
+    Counterexample,
+    Figure,
+    Fix,
+    Formula,
+    ProblemLine,
+    ReadingEntry,
+    Report,
+    SeedRow,
+    Summary,
+    SummaryRow,
+    TerminalEntry,
+)
 from .sections import anchor, build_document
 
 if TYPE_CHECKING:
@@ -42,14 +56,34 @@ if TYPE_CHECKING:
     from ..sim.world import World
 
 __all__ = [
-    "Results", "gather", "report_json", "build_document", "check_budget", "check_seeds",
-    "seed_designs", "no_stage", "anchor", "Stage", "REPORT_SCHEMA_VERSION",
-    "Report", "Summary", "SummaryRow", "ConditionEntry", "ReadingEntry", "Counterexample",
-    "ProblemLine", "Fix", "Formula", "TerminalEntry", "ComparisonSection", "ClaimEntry", "SeedRow",
+    "Results",
+    "gather",
+    "report_json",
+    "build_document",
+    "check_budget",
+    "check_seeds",
+    "seed_designs",
+    "no_stage",
+    "anchor",
+    "Stage",
+    "REPORT_SCHEMA_VERSION",
+    "Report",
+    "Summary",
+    "SummaryRow",
+    "ConditionEntry",
+    "ReadingEntry",
+    "Counterexample",
+    "ProblemLine",
+    "Fix",
+    "Formula",
+    "TerminalEntry",
+    "ComparisonSection",
+    "ClaimEntry",
+    "SeedRow",
     "Figure",
 ]
 
-Stage = Callable[[str, "float | None"], None]   # (stage, None) on start, (stage, seconds) on end
+Stage = Callable[[str, "float | None"], None]  # (stage, None) on start, (stage, seconds) on end
 
 
 def no_stage(stage: str, seconds: float | None) -> None:
@@ -85,6 +119,7 @@ def seed_designs(design: Design, seeds: int) -> Iterator[tuple[int, Design]]:
 
 # --------------------------------------------------------------------------- gathering
 
+
 @dataclass(frozen=True, eq=False)
 class Results:
     """What the report reports: the checklist document and the comparisons (one per seed)."""
@@ -93,10 +128,10 @@ class Results:
     checklist: dict[str, Any]
     comparisons: tuple[Comparison, ...]
     seeds: tuple[int, ...]
-    world: World | None          # the world the comparison ran on
+    world: World | None  # the world the comparison ran on
     timings_s: dict[str, float]
     options: dict[str, Any]
-    recheck: dict[str, Any] = field(default_factory=dict)   # verified / failed / skipped counts
+    recheck: dict[str, Any] = field(default_factory=dict)  # verified / failed / skipped counts
     formulas: dict[str, dict[str, dict[str, str]]] = field(default_factory=dict)
 
 
@@ -111,15 +146,21 @@ def derivation_mathml(checklist: Any) -> dict[str, dict[str, dict[str, str]]]:
     for cond in getattr(checklist, "conditions", ()):
         for reading, res in (getattr(cond, "readings", None) or {}).items():
             exprs = getattr(res, "derivation", None) or {}
-            shown = {str(k): mathml(v) for k, v in exprs.items()
-                     if isinstance(v, (sp.Basic, sp.MatrixBase))}
+            shown = {str(k): mathml(v) for k, v in exprs.items() if isinstance(v, (sp.Basic, sp.MatrixBase))}
             if shown:
                 out.setdefault(str(cond.id), {})[str(reading)] = shown
     return out
 
 
-def gather(design: Design, *, sim: bool = True, budget_s: float | None = None, seeds: int = 1,
-           on_stage: Stage = no_stage, progress: Callable[[str], None] | None = None) -> Results:
+def gather(
+    design: Design,
+    *,
+    sim: bool = True,
+    budget_s: float | None = None,
+    seeds: int = 1,
+    on_stage: Stage = no_stage,
+    progress: Callable[[str], None] | None = None,
+) -> Results:
     """Run the checklist and (``sim``) the comparison for seeds ``[disturbance].seed + 0..seeds-1``.
 
     ``on_stage(stage, None)`` / ``on_stage(stage, seconds)`` mark each stage's start and end;
@@ -145,9 +186,12 @@ def gather(design: Design, *, sim: bool = True, budget_s: float | None = None, s
     checklist = live.to_json()
     # re-check every certificate and counterexample exactly, as `rnmpc-verify recheck` would
     rc = stage("recheck", lambda: recheck_tree(checklist))
-    recheck = {"verified": sum(r.status == "verified" for r in rc), "failed": sum(not r.ok for r in rc),
-               "skipped": sum(r.ok and r.status != "verified" for r in rc),
-               "failures": [f"{r.problem or r.kind} at {r.where}: {r.message}" for r in rc if not r.ok]}
+    recheck = {
+        "verified": sum(r.status == "verified" for r in rc),
+        "failed": sum(not r.ok for r in rc),
+        "skipped": sum(r.ok and r.status != "verified" for r in rc),
+        "failures": [f"{r.problem or r.kind} at {r.where}: {r.message}" for r in rc if not r.ok],
+    }
     comparisons: list[Comparison] = []
     seed_list: tuple[int, ...] = ()
     world = None
@@ -159,12 +203,22 @@ def gather(design: Design, *, sim: bool = True, budget_s: float | None = None, s
         world = make_world(design)
         variants = list(seed_designs(design, seeds))
         seed_list = tuple(s for s, _ in variants)
-        comparisons = stage("comparison", lambda: [
-            compare(d, world=world, disturbance=make_disturbance(d)) for _, d in variants])
+        comparisons = stage(
+            "comparison",
+            lambda: [compare(d, world=world, disturbance=make_disturbance(d)) for _, d in variants],
+        )
     timings["total"] = time.perf_counter() - t_all
-    return Results(design, checklist, tuple(comparisons), seed_list, world, timings,
-                   {"sim": sim, "budget_s": budget_s, "seeds": seeds if sim else 0}, recheck,
-                   derivation_mathml(live))
+    return Results(
+        design,
+        checklist,
+        tuple(comparisons),
+        seed_list,
+        world,
+        timings,
+        {"sim": sim, "budget_s": budget_s, "seeds": seeds if sim else 0},
+        recheck,
+        derivation_mathml(live),
+    )
 
 
 def _finite(obj: Any) -> Any:
@@ -175,25 +229,29 @@ def _finite(obj: Any) -> Any:
         return [_finite(v) for v in obj]
     if isinstance(obj, float) and not math.isfinite(obj):
         return str(obj)
-    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):   # numpy scalar
+    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):  # numpy scalar
         return _finite(obj.item())
     return obj
 
 
-def report_json(results: Results, *, figures: Sequence[Mapping[str, str]] = (),
-                generated: str | None = None) -> dict[str, Any]:
+def report_json(
+    results: Results, *, figures: Sequence[Mapping[str, str]] = (), generated: str | None = None
+) -> dict[str, Any]:
     """The report document as strict JSON (no NaN/inf), validated by :class:`ReportDocument`."""
     from .. import __version__
 
     d = results.design
     comparison = None
     if results.comparisons:
-        comparison = {"world": results.world.name if results.world is not None else None,
-                      "seeds": list(results.seeds), "runs": [c.to_dict() for c in results.comparisons]}
+        comparison = {
+            "world": results.world.name if results.world is not None else None,
+            "seeds": list(results.seeds),
+            "runs": [c.to_dict() for c in results.comparisons],
+        }
     meta = {
         "tool": "rnmpc-verify",
         "version": __version__,
-        "generated": generated or _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "generated": generated or _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "design": d.name,
         "source": d.to_dict().get("source"),
         "options": dict(results.options),
@@ -201,8 +259,14 @@ def report_json(results: Results, *, figures: Sequence[Mapping[str, str]] = (),
         "recheck": dict(results.recheck),
         "figures": [dict(f) for f in figures],
     }
-    doc = _finite({"schema_version": REPORT_SCHEMA_VERSION, "report": meta,
-                   "checklist": results.checklist, "comparison": comparison,
-                   "formulas": results.formulas})
-    ReportDocument.model_validate(doc)      # the contract, checked where the document is made
+    doc = _finite(
+        {
+            "schema_version": REPORT_SCHEMA_VERSION,
+            "report": meta,
+            "checklist": results.checklist,
+            "comparison": comparison,
+            "formulas": results.formulas,
+        }
+    )
+    ReportDocument.model_validate(doc)  # the contract, checked where the document is made
     return doc

@@ -8,10 +8,10 @@ are decimals; the exact values stay in the JSON. Computes nothing.
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
-from .tables import (fix_breaks, fix_text, fmt, is_fix, no_design_can, render, rich_table,
-                     terminal_width, why)
+from .tables import fix_breaks, fix_text, fmt, is_fix, no_design_can, render, rich_table, terminal_width, why
 
 __all__ = ["render_check"]
 
@@ -29,9 +29,12 @@ def _rows(doc: Mapping[str, Any], readings: Sequence[str]) -> list[list[str]]:
         row = [f"{c['id']}\n{c.get('equation', '')}"]
         for r in readings:
             res = c["readings"].get(r)
-            row.append("" if res is None else
-                       f"{_MARK.get(res['verdict'], res['verdict'])}\n{_margin(res.get('margin'))}")
-        first = c["readings"].get(readings[0]) or next(iter(c["readings"].values()), {})
+            row.append(
+                ""
+                if res is None
+                else f"{_MARK.get(res['verdict'], res['verdict'])}\n{_margin(res.get('margin'))}"
+            )
+        first: Mapping[str, Any] = c["readings"].get(readings[0]) or next(iter(c["readings"].values()), {})
         reason = no_design_can(c)
         row.append(why(first) + (f" [no design can: {reason}]" if reason else ""))
         rows.append(row)
@@ -50,14 +53,24 @@ def _fix_rows(doc: Mapping[str, Any], readings: Sequence[str]) -> list[list[str]
             if found:
                 for f in found:
                     breaks = fix_breaks(f)
-                    rows.append([f"{c['id']} [{r}]", fix_text(f, design),
-                                 ("breaks " + ", ".join(breaks)) if breaks else
-                                 ("breaks nothing" if "breaks" in f
-                                  else "not checked against the other conditions")])
+                    rows.append(
+                        [
+                            f"{c['id']} [{r}]",
+                            fix_text(f, design),
+                            ("breaks " + ", ".join(breaks))
+                            if breaks
+                            else (
+                                "breaks nothing"
+                                if "breaks" in f
+                                else "not checked against the other conditions"
+                            ),
+                        ]
+                    )
             else:
                 reasons = sorted({str(f.get("reason", "")) for f in res["fix"] if f.get("reason")})
-                rows.append([f"{c['id']} [{r}]", "no single-parameter change",
-                             " | ".join(fmt(x) for x in reasons)])
+                rows.append(
+                    [f"{c['id']} [{r}]", "no single-parameter change", " | ".join(fmt(x) for x in reasons)]
+                )
     return rows
 
 
@@ -66,8 +79,7 @@ def render_check(doc: Mapping[str, Any], width: int | None = None) -> str:
     terminal choice. ``width`` columns (default: the terminal's)."""
     readings = list(doc.get("readings") or ["literal", "structural"])
     d = doc["design"]
-    head = (f"rnmpc-verify check: design {d['name']} ({d['source']}); readings: "
-            f"{', '.join(readings)}")
+    head = f"rnmpc-verify check: design {d['name']} ({d['source']}); readings: {', '.join(readings)}"
     width = width or terminal_width()
     # ids stay on one line when the other columns can still wrap in what is left (a column's
     # minimum may not push the table past the width: rich would crop it)
@@ -75,23 +87,36 @@ def render_check(doc: Mapping[str, Any], width: int | None = None) -> str:
     n_cols = len(readings) + 2
     why_room = width - (3 * n_cols + 1) - id_len - 11 * len(readings)
     keep = why_room >= 12
-    table = rich_table(["condition, equation", *readings, "why"], _rows(doc, readings), lines=True,
-                       min_widths={0: id_len} if keep else None,
-                       max_widths={**{1 + i: 11 for i in range(len(readings))},
-                                   **({n_cols - 1: why_room} if keep else {})})
+    table = rich_table(
+        ["condition, equation", *readings, "why"],
+        _rows(doc, readings),
+        lines=True,
+        min_widths={0: id_len} if keep else None,
+        max_widths={**{1 + i: 11 for i in range(len(readings))}, **({n_cols - 1: why_room} if keep else {})},
+    )
     items: list[Any] = [head, table]
     for r in readings:
         tp = (doc.get("terminal_parameters") or {}).get(r)
         if tp:
-            items.append(f"terminal parameters [{r}]: eps={fmt(tp.get('epsilon'))} "
-                         f"eps_f={fmt(tp.get('epsilon_f'))} admissible={tp.get('admissible')}: "
-                         f"{fmt(str(tp.get('reason', '')))}")
+            items.append(
+                f"terminal parameters [{r}]: eps={fmt(tp.get('epsilon'))} "
+                f"eps_f={fmt(tp.get('epsilon_f'))} admissible={tp.get('admissible')}: "
+                f"{fmt(str(tp.get('reason', '')))}"
+            )
     fixes = _fix_rows(doc, readings)
     if fixes:
-        items += ["", rich_table(["condition [reading]", "what would make it hold", "what it breaks, or why none can"],
-                                 fixes, lines=True,
-                                 title="what would make it hold (smallest single-parameter change)")]
+        items += [
+            "",
+            rich_table(
+                ["condition [reading]", "what would make it hold", "what it breaks, or why none can"],
+                fixes,
+                lines=True,
+                title="what would make it hold (smallest single-parameter change)",
+            ),
+        ]
     verdicts = [res["verdict"] for c in doc["conditions"] for res in c["readings"].values()]
-    items.append(f"{verdicts.count('holds')} hold, {verdicts.count('fails')} fail, "
-                 f"{verdicts.count('inconclusive')} inconclusive")
+    items.append(
+        f"{verdicts.count('holds')} hold, {verdicts.count('fails')} fail, "
+        f"{verdicts.count('inconclusive')} inconclusive"
+    )
     return render(*items, width=width)

@@ -11,14 +11,26 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 __all__ = [
-    "Figure", "Fix", "Counterexample", "ProblemLine", "Formula", "ReadingEntry", "ConditionEntry",
-    "SummaryRow", "Summary", "TerminalEntry", "ClaimEntry", "SeedRow", "ComparisonSection", "Report",
+    "Figure",
+    "Fix",
+    "Counterexample",
+    "ProblemLine",
+    "Formula",
+    "ReadingEntry",
+    "ConditionEntry",
+    "SummaryRow",
+    "Summary",
+    "TerminalEntry",
+    "ClaimEntry",
+    "SeedRow",
+    "ComparisonSection",
+    "Report",
 ]
 
 
 @dataclass(frozen=True)
 class Figure:
-    path: str       # relative to the report directory
+    path: str  # relative to the report directory
     caption: str
 
 
@@ -27,20 +39,20 @@ class Fix:
     """One "what would make it hold" answer: a change and what it does to the other conditions."""
 
     parameter: str
-    text: str                 # what it does: "scale mpc.Q by 7.16", "set mpc.dt to 0.02954 (now 1)"
+    text: str  # what it does: "scale mpc.Q by 7.16", "set mpc.dt to 0.02954 (now 1)"
     current: str
     value: str
-    change: str               # relative change, e.g. "-97.4%" or "x 7.16e+07"
-    note: str                 # how the value was found
-    breaks: tuple[str, ...]   # conditions that held before and fail with the change
-    breaks_known: bool        # False: the checklist did not re-run the others on the change
+    change: str  # relative change, e.g. "-97.4%" or "x 7.16e+07"
+    note: str  # how the value was found
+    breaks: tuple[str, ...]  # conditions that held before and fail with the change
+    breaks_known: bool  # False: the checklist did not re-run the others on the change
 
 
 @dataclass(frozen=True)
 class Formula:
     name: str
     latex: str
-    mathml: str               # presentation MathML ("" when the expression was not available)
+    mathml: str  # presentation MathML ("" when the expression was not available)
 
 
 @dataclass(frozen=True)
@@ -53,13 +65,13 @@ class Counterexample:
     """
 
     problem: str
-    point: tuple[tuple[str, str, str], ...]    # (name, decimal, exact)
+    point: tuple[tuple[str, str, str], ...]  # (name, decimal, exact)
     inequality: str
     inequality_mathml: str
     exact_inequality: str
     lhs: str
     rhs: str
-    constraints: tuple[str, ...]     # the constraints of the set at the point (value <= 0: inside)
+    constraints: tuple[str, ...]  # the constraints of the set at the point (value <= 0: inside)
     found_by: str
 
 
@@ -68,7 +80,7 @@ class ProblemLine:
     """One for-all problem a condition was decided by."""
 
     name: str
-    status: str        # certified | refuted | inconclusive
+    status: str  # certified | refuted | inconclusive
     method: str
     max_found: str
     sup_bound: str
@@ -79,11 +91,11 @@ class ProblemLine:
 class ReadingEntry:
     reading: str
     verdict: str
-    margin: str                  # absolute, signed
-    relative: str                # the margin relative to its bound ("" when the bound is 0 or unknown)
+    margin: str  # absolute, signed
+    relative: str  # the margin relative to its bound ("" when the bound is 0 or unknown)
     unit: str
-    tight: bool                  # margin exactly 0
-    why: str                     # the one-line summary
+    tight: bool  # margin exactly 0
+    why: str  # the one-line summary
     evidence_kind: str
     inequality: str
     lhs: str
@@ -91,10 +103,10 @@ class ReadingEntry:
     argument: str
     derivation: tuple[Formula, ...]
     counterexamples: tuple[Counterexample, ...]
-    more_counterexamples: int                   # not shown here (all are in evidence.json)
+    more_counterexamples: int  # not shown here (all are in evidence.json)
     problems: tuple[ProblemLine, ...]
-    fixes: tuple[Fix, ...]                               # a change that makes it hold
-    no_fix: tuple[tuple[str, tuple[str, ...]], ...]      # (why none can, the parameters)
+    fixes: tuple[Fix, ...]  # a change that makes it hold
+    no_fix: tuple[tuple[str, tuple[str, ...]], ...]  # (why none can, the parameters)
 
 
 @dataclass(frozen=True)
@@ -106,10 +118,10 @@ class ConditionEntry:
     statement: str
     depends_on: tuple[str, ...]
     readings: tuple[ReadingEntry, ...]
-    values: tuple[tuple[str, tuple[str, ...]], ...]   # (name, one value per reading), side by side
+    values: tuple[tuple[str, tuple[str, ...]], ...]  # (name, one value per reading), side by side
     readings_differ: bool
-    no_design_can: str = ""        # why no design can satisfy it ("" when a design can, or unknown)
-    obligation: str = ""           # the proof obligation that shows it
+    no_design_can: str = ""  # why no design can satisfy it ("" when a design can, or unknown)
+    obligation: str = ""  # the proof obligation that shows it
 
 
 @dataclass(frozen=True)
@@ -118,8 +130,8 @@ class SummaryRow:
     anchor: str
     title: str
     equation: str
-    verdicts: tuple[str, ...]     # one per reading
-    margins: tuple[str, ...]      # "relative (absolute unit)" per reading
+    verdicts: tuple[str, ...]  # one per reading
+    margins: tuple[str, ...]  # "relative (absolute unit)" per reading
     tight: tuple[bool, ...]
     why: str
     no_design_can: str
@@ -128,7 +140,7 @@ class SummaryRow:
 @dataclass(frozen=True)
 class Summary:
     readings: tuple[str, ...]
-    counts: tuple[tuple[str, int, int, int], ...]    # (reading, holds, fails, inconclusive)
+    counts: tuple[tuple[str, int, int, int], ...]  # (reading, holds, fails, inconclusive)
     rows: tuple[SummaryRow, ...]
     headline: str
     all_hold: bool
@@ -143,14 +155,14 @@ class TerminalEntry:
     epsilon_f: str
     admissible: bool
     reason: str
-    bounds: tuple[tuple[str, str, str], ...]    # (side, value, source)
+    bounds: tuple[tuple[str, str, str], ...]  # (side, value, source)
 
 
 @dataclass(frozen=True)
 class ClaimEntry:
     claim: str
-    sentence: str       # "the paper says ...: confirmed|refuted, <the numbers>"
-    outcome: str        # confirmed | refuted | not decided
+    sentence: str  # "the paper says ...: confirmed|refuted, <the numbers>"
+    outcome: str  # confirmed | refuted | not decided
     verdict: str
     margin: str
     values: tuple[tuple[str, str], ...]
@@ -159,8 +171,8 @@ class ClaimEntry:
 @dataclass(frozen=True)
 class SeedRow:
     seed: int
-    cells: tuple[tuple[str, str, str], ...]     # per controller: (end, min clearance, mean closest)
-    claims: tuple[str, ...]                     # verdict per claim
+    cells: tuple[tuple[str, str, str], ...]  # per controller: (end, min clearance, mean closest)
+    claims: tuple[str, ...]  # verdict per claim
 
 
 @dataclass(frozen=True)
@@ -168,10 +180,10 @@ class ComparisonSection:
     world: str
     disturbance: str
     controllers: tuple[str, ...]
-    rows: tuple[tuple[str, tuple[str, ...]], ...]   # (metric, one cell per controller)
+    rows: tuple[tuple[str, tuple[str, ...]], ...]  # (metric, one cell per controller)
     claims: tuple[ClaimEntry, ...]
-    seed_rows: tuple[SeedRow, ...]                   # only with more than one seed
-    claims_held: tuple[tuple[str, int, int], ...]    # (claim, runs where it holds, runs)
+    seed_rows: tuple[SeedRow, ...]  # only with more than one seed
+    claims_held: tuple[tuple[str, int, int], ...]  # (claim, runs where it holds, runs)
     wall_time: tuple[tuple[str, str], ...]
 
 
@@ -189,9 +201,9 @@ class Report:
     terminal: tuple[TerminalEntry, ...]
     comparison: ComparisonSection | None
     figures: tuple[Figure, ...]
-    design_table: tuple[tuple[str, str, str], ...]   # (section, key, value)
+    design_table: tuple[tuple[str, str, str], ...]  # (section, key, value)
     evidence_file: str = "evidence.json"
     notes: tuple[str, ...] = field(default=())
-    recheck: str = ""                 # the exact re-check of the evidence, in one line
+    recheck: str = ""  # the exact re-check of the evidence, in one line
     recheck_failures: tuple[str, ...] = ()
     schema_version: str = ""

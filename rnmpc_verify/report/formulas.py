@@ -18,24 +18,38 @@ from __future__ import annotations
 import ast
 import operator
 import re
+from collections.abc import Callable
 from functools import lru_cache
-from typing import Any, Callable
+from typing import Any
 
 import sympy as sp
 
 __all__ = ["parse", "decimal_text", "simplified", "mathml", "safe_mathml", "inequality_parts", "MAX_TEXT"]
 
-MAX_TEXT = 4000           # characters: longer text is shown as given, never parsed
-MAX_OPS = 400             # sympy operations: larger expressions are not simplified
+MAX_TEXT = 4000  # characters: longer text is shown as given, never parsed
+MAX_OPS = 400  # sympy operations: larger expressions are not simplified
 _FUNCS: dict[str, Callable[..., Any]] = {
-    "sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "atan": sp.atan, "asin": sp.asin,
-    "acos": sp.acos, "exp": sp.exp, "log": sp.log, "sqrt": sp.sqrt, "Abs": sp.Abs,
-    "Max": sp.Max, "Min": sp.Min, "sign": sp.sign,
+    "sin": sp.sin,
+    "cos": sp.cos,
+    "tan": sp.tan,
+    "atan": sp.atan,
+    "asin": sp.asin,
+    "acos": sp.acos,
+    "exp": sp.exp,
+    "log": sp.log,
+    "sqrt": sp.sqrt,
+    "Abs": sp.Abs,
+    "Max": sp.Max,
+    "Min": sp.Min,
+    "sign": sp.sign,
 }
 _CONSTS = {"pi": sp.pi, "E": sp.E, "oo": sp.oo}
 _BINOPS: dict[type, Callable[[Any, Any], Any]] = {
-    ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
-    ast.Div: operator.truediv, ast.Pow: operator.pow,
+    ast.Add: operator.add,
+    ast.Sub: operator.sub,
+    ast.Mult: operator.mul,
+    ast.Div: operator.truediv,
+    ast.Pow: operator.pow,
 }
 _RATIONAL = re.compile(r"(?<![\w.])(-?\d+)/(\d+)(?![\w.])")
 
@@ -47,8 +61,11 @@ class _Refused(ValueError):
 def _build(node: ast.AST) -> Any:
     if isinstance(node, ast.Expression):
         return _build(node.body)
-    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
-            and not isinstance(node.value, bool):
+    if (
+        isinstance(node, ast.Constant)
+        and isinstance(node.value, (int, float))
+        and not isinstance(node.value, bool)
+    ):
         return sp.Integer(node.value) if isinstance(node.value, int) else sp.Float(node.value)
     if isinstance(node, ast.Name):
         if node.id in _CONSTS:
@@ -59,8 +76,12 @@ def _build(node: ast.AST) -> Any:
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
         v = _build(node.operand)
         return -v if isinstance(node.op, ast.USub) else v
-    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in _FUNCS \
-            and not node.keywords:
+    if (
+        isinstance(node, ast.Call)
+        and isinstance(node.func, ast.Name)
+        and node.func.id in _FUNCS
+        and not node.keywords
+    ):
         return _FUNCS[node.func.id](*(_build(a) for a in node.args))
     raise _Refused(type(node).__name__)
 
@@ -99,8 +120,9 @@ def simplified(e: sp.Expr, digits: int = 4) -> sp.Expr:
             e = sp.trigsimp(sp.expand(e)) if e.has(sp.sin, sp.cos) else sp.expand(e)
         except (TypeError, ValueError, RecursionError):  # keep the expression as it came
             pass
-    return e.xreplace({n: sp.Float(n, digits) for n in e.atoms(sp.Number)
-                       if not n.is_Integer or abs(int(n)) >= 10**digits})
+    return e.xreplace(
+        {n: sp.Float(n, digits) for n in e.atoms(sp.Number) if not n.is_Integer or abs(int(n)) >= 10**digits}
+    )
 
 
 def mathml(e: Any) -> str:
@@ -121,10 +143,14 @@ def inequality_parts(text: str) -> tuple[sp.Expr, str, sp.Expr] | None:
     return None
 
 
-_TAGS = frozenset("math mrow mi mn mo ms msup msub msubsup mfrac msqrt mroot mfenced mtable mtr mtd "
-                  "mtext mspace mover munder munderover mstyle mpadded mphantom semantics".split())
-_ATTRS = frozenset("xmlns display mathvariant fence separators open close stretchy linethickness "
-                   "columnalign lspace rspace form accent".split())
+_TAGS = frozenset(
+    "math mrow mi mn mo ms msup msub msubsup mfrac msqrt mroot mfenced mtable mtr mtd "
+    "mtext mspace mover munder munderover mstyle mpadded mphantom semantics".split()
+)
+_ATTRS = frozenset(
+    "xmlns display mathvariant fence separators open close stretchy linethickness "
+    "columnalign lspace rspace form accent".split()
+)
 _TAG = re.compile(r"<(/?)([A-Za-z][\w:-]*)((?:\s+[\w:-]+\s*=\s*\"[^\"<>]*\")*)\s*(/?)>")
 _ATTR = re.compile(r"([\w:-]+)\s*=")
 

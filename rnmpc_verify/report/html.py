@@ -10,8 +10,8 @@ source is shown as code.
 from __future__ import annotations
 
 import base64
+from collections.abc import Mapping
 from functools import lru_cache
-from typing import Mapping
 
 import jinja2
 
@@ -24,8 +24,11 @@ __all__ = ["render_html"]
 
 @lru_cache(maxsize=1)
 def _env() -> jinja2.Environment:
-    env = jinja2.Environment(loader=jinja2.PackageLoader("rnmpc_verify.report", "templates"),
-                             autoescape=True, undefined=jinja2.StrictUndefined)
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader("rnmpc_verify.report", "templates"),
+        autoescape=True,
+        undefined=jinja2.StrictUndefined,
+    )
     env.filters["anchor"] = anchor
     env.filters["mathml"] = safe_mathml
     return env

@@ -8,8 +8,9 @@ against d_min, and the pitch against theta_bar.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -17,7 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Circle as CirclePatch  # noqa: E402
-from matplotlib.patches import Polygon  # noqa: E402
+from matplotlib.patches import Patch, Polygon  # noqa: E402
 
 if TYPE_CHECKING:
     from ..sim.closed_loop import Trajectory
@@ -28,9 +29,17 @@ __all__ = ["plot_runs"]
 _COLOURS = ("tab:blue", "tab:red", "tab:green", "tab:purple")
 
 
-def plot_runs(runs: Sequence[Trajectory], world: World, path: str | Path, *,
-              d_min: float, pitch_bound: float, arrival_radius: float,
-              title: str | None = None, circle_samples: int = 12) -> Path:
+def plot_runs(
+    runs: Sequence[Trajectory],
+    world: World,
+    path: str | Path,
+    *,
+    d_min: float,
+    pitch_bound: float,
+    arrival_radius: float,
+    title: str | None = None,
+    circle_samples: int = 12,
+) -> Path:
     """Write a PNG with the section, clearance and pitch of ``runs``; returns the path."""
     if not runs:
         raise ValueError("plot_runs needs at least one trajectory")
@@ -47,9 +56,10 @@ def plot_runs(runs: Sequence[Trajectory], world: World, path: str | Path, *,
     fig = plt.figure(figsize=(12, 5.2 + 12 * aspect), constrained_layout=True)
     gs = fig.add_gridspec(3, 1, height_ratios=[max(0.6, 10 * aspect), 1, 1])
     ax, axc, axp = fig.add_subplot(gs[0]), fig.add_subplot(gs[1]), fig.add_subplot(gs[2])
-    ax.fill_between(world.seabed_x[m], world.seabed_z[m], z_bot, color="sandybrown", alpha=0.8,
-                    label="seabed", lw=0)
-    shapes = [Polygon(poly, closed=True) for poly in world.polygons]
+    ax.fill_between(
+        world.seabed_x[m], world.seabed_z[m], z_bot, color="sandybrown", alpha=0.8, label="seabed", lw=0
+    )
+    shapes: list[Patch] = [Polygon(poly, closed=True) for poly in world.polygons]
     shapes += [CirclePatch((cx, cz), r) for cx, cz, r in world.discs]
     for i, shape in enumerate(shapes):
         shape.set(color="dimgray", alpha=0.9, label="obstacles" if i == 0 else None)
@@ -60,9 +70,17 @@ def plot_runs(runs: Sequence[Trajectory], world: World, path: str | Path, *,
         labelled = False
         for k in ks[:: max(1, len(ks) // circle_samples)]:
             for c in first.circles_at(int(k)):
-                ax.add_patch(CirclePatch((c.x, c.z), c.radius, fill=False, ec=_COLOURS[0], lw=0.5,
-                                         alpha=0.35, label=None if labelled else
-                                         f"obstacle circles seen by {first.controller} (sampled)"))
+                ax.add_patch(
+                    CirclePatch(
+                        (c.x, c.z),
+                        c.radius,
+                        fill=False,
+                        ec=_COLOURS[0],
+                        lw=0.5,
+                        alpha=0.35,
+                        label=None if labelled else f"obstacle circles seen by {first.controller} (sampled)",
+                    )
+                )
                 labelled = True
     for i, r in enumerate(runs):
         ax.plot(r.states[:, 0], r.states[:, 1], color=_COLOURS[i % 4], lw=1.4, label=r.controller)
@@ -70,10 +88,18 @@ def plot_runs(runs: Sequence[Trajectory], world: World, path: str | Path, *,
     ax.plot(*np.vstack([start, wps]).T, "k--", lw=0.7, label="legs")
     ax.plot(wps[:, 0], wps[:, 1], "k+", ms=7, label="waypoints")
     for i, (wx, wz) in enumerate(wps):
-        ax.add_patch(CirclePatch((wx, wz), arrival_radius, fill=False, ec="k", lw=0.8,
-                                 label=f"arrival circles (R_d = {arrival_radius:g} m)" if i == 0 else None))
+        ax.add_patch(
+            CirclePatch(
+                (wx, wz),
+                arrival_radius,
+                fill=False,
+                ec="k",
+                lw=0.8,
+                label=f"arrival circles (R_d = {arrival_radius:g} m)" if i == 0 else None,
+            )
+        )
     ax.set_xlim(x_lo, x_hi)
-    ax.set_ylim(z_bot, z_top)               # z down
+    ax.set_ylim(z_bot, z_top)  # z down
     ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z (depth) [m]")
@@ -90,7 +116,9 @@ def plot_runs(runs: Sequence[Trajectory], world: World, path: str | Path, *,
     axc.legend(loc="upper right", fontsize=8)
 
     for i, r in enumerate(runs):
-        axp.plot(r.t, np.degrees(r.states[:, 2]), color=_COLOURS[i % 4], lw=1.0, label=f"{r.controller} pitch")
+        axp.plot(
+            r.t, np.degrees(r.states[:, 2]), color=_COLOURS[i % 4], lw=1.0, label=f"{r.controller} pitch"
+        )
     for s in (1, -1):
         axp.axhline(s * np.degrees(pitch_bound), color="k", ls="--", lw=0.8)
     axp.set_ylabel("pitch [deg]")

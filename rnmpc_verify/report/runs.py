@@ -20,16 +20,15 @@ from .writer import output_dir
 if TYPE_CHECKING:
     from ..design import Design
 
-__all__ = ["RunFiles", "ComparisonFiles", "write_run", "write_comparison", "metrics_table",
-           "seed_table"]
+__all__ = ["RunFiles", "ComparisonFiles", "write_run", "write_comparison", "metrics_table", "seed_table"]
 
 
 @dataclass(frozen=True)
 class RunFiles:
     directory: Path
     files: tuple[Path, ...]
-    metrics: dict[str, Any]       # Metrics.to_dict()
-    ok: bool                      # completed, clearance >= d_min, no input or pitch violation
+    metrics: dict[str, Any]  # Metrics.to_dict()
+    ok: bool  # completed, clearance >= d_min, no input or pitch violation
 
 
 @dataclass(frozen=True)
@@ -37,31 +36,42 @@ class ComparisonFiles:
     directory: Path
     files: tuple[Path, ...]
     seeds: tuple[int, ...]
-    runs: tuple[dict[str, Any], ...]     # Comparison.to_dict() per seed
+    runs: tuple[dict[str, Any], ...]  # Comparison.to_dict() per seed
     world: str
 
 
 def metrics_table(metrics: list[dict[str, Any]]) -> Any:
     """The metrics of some runs as a rich table: one row per metric, one column per run."""
     rows = metric_rows(metrics)
-    return rich_table(["metric", *(str(m.get("controller")) for m in metrics)],
-                      [[name, *cells] for name, cells in rows],
-                      numeric=tuple(range(1, len(metrics) + 1)))
+    return rich_table(
+        ["metric", *(str(m.get("controller")) for m in metrics)],
+        [[name, *cells] for name, cells in rows],
+        numeric=tuple(range(1, len(metrics) + 1)),
+    )
 
 
 def seed_table(seeds: tuple[int, ...], runs: tuple[dict[str, Any], ...]) -> Any:
     """One row per seed: end, min clearance and mean closest approach per controller, claims."""
     names = list(runs[0]["metrics"])
-    cols = ["seed", *(f"{n} {what}" for n in names for what in ("end", "min clearance [m]",
-                                                                 "mean closest [m]")),
-            "claims (H holds, F fails, I inconclusive)"]
-    rows = [[str(s), *(x for cell in seed_cells(r["metrics"]) for x in cell),
-             "".join(str(c["verdict"])[0].upper() for c in r["claims"])] for s, r in zip(seeds, runs)]
+    cols = [
+        "seed",
+        *(f"{n} {what}" for n in names for what in ("end", "min clearance [m]", "mean closest [m]")),
+        "claims (H holds, F fails, I inconclusive)",
+    ]
+    rows = [
+        [
+            str(s),
+            *(x for cell in seed_cells(r["metrics"]) for x in cell),
+            "".join(str(c["verdict"])[0].upper() for c in r["claims"]),
+        ]
+        for s, r in zip(seeds, runs, strict=True)
+    ]
     return rich_table(cols, rows)
 
 
-def write_run(design: Design, outdir: str | Path, *, controller: str = "rnmpc",
-              disturbance: str | None = None) -> RunFiles:
+def write_run(
+    design: Design, outdir: str | Path, *, controller: str = "rnmpc", disturbance: str | None = None
+) -> RunFiles:
     """One closed loop of ``controller`` into ``outdir``: trajectory (.npz + .json),
     metrics.json and trajectory.png."""
     from ..sim.closed_loop import compute_metrics, make_controller, simulate
@@ -72,23 +82,38 @@ def write_run(design: Design, outdir: str | Path, *, controller: str = "rnmpc",
     shown = Path(outdir)
     with output_dir(shown, "metrics.json") as tmp:
         world = make_world(design)
-        traj = simulate(design, make_controller(design, controller), world=world,
-                        disturbance=make_disturbance(design, kind=disturbance), name=controller)
+        traj = simulate(
+            design,
+            make_controller(design, controller),
+            world=world,
+            disturbance=make_disturbance(design, kind=disturbance),
+            name=controller,
+        )
         metrics = compute_metrics(traj, design)
         traj.save(tmp)
-        (tmp / "metrics.json").write_text(json.dumps(metrics.to_dict(), indent=2) + "\n",
-                                          encoding="utf-8")
-        plot_runs([traj], world, tmp / "trajectory.png", d_min=design.mpc.safe_distance,
-                  pitch_bound=design.limits.pitch_max, arrival_radius=design.mission.arrival_radius,
-                  title=f"{design.name}: {controller} on world {world.name}")
-    ok = (traj.completed and metrics.min_clearance >= design.mpc.safe_distance
-          and metrics.input_violations == 0 and metrics.time_pitch_violation == 0)
+        (tmp / "metrics.json").write_text(json.dumps(metrics.to_dict(), indent=2) + "\n", encoding="utf-8")
+        plot_runs(
+            [traj],
+            world,
+            tmp / "trajectory.png",
+            d_min=design.mpc.safe_distance,
+            pitch_bound=design.limits.pitch_max,
+            arrival_radius=design.mission.arrival_radius,
+            title=f"{design.name}: {controller} on world {world.name}",
+        )
+    ok = (
+        traj.completed
+        and metrics.min_clearance >= design.mpc.safe_distance
+        and metrics.input_violations == 0
+        and metrics.time_pitch_violation == 0
+    )
     names = ("trajectory.npz", "trajectory.json", "metrics.json", "trajectory.png")
     return RunFiles(shown, tuple(shown / n for n in names), metrics.to_dict(), bool(ok))
 
 
-def write_comparison(design: Design, outdir: str | Path, *, seeds: int = 1,
-                     disturbance: str | None = None) -> ComparisonFiles:
+def write_comparison(
+    design: Design, outdir: str | Path, *, seeds: int = 1, disturbance: str | None = None
+) -> ComparisonFiles:
     """RNMPC vs DVA on the design's world and the same disturbance, for ``seeds`` disturbance
     seeds: comparison.json, comparison.md, comparison.png and each run's trajectory."""
     from ..sim.closed_loop import compare
@@ -109,24 +134,44 @@ def write_comparison(design: Design, outdir: str | Path, *, seeds: int = 1,
                 traj.save((tmp if seeds == 1 else tmp / f"seed_{seed}") / traj.controller)
         runs = tuple(r.to_dict() for r in results)
         first = runs[0]
-        doc = first if seeds == 1 else {
-            "seeds": {str(s): r for s, r in zip(seed_list, runs)},
-            "claims_held": {c["claim"]: sum(r["claims"][i]["verdict"] == "holds" for r in runs)
-                            for i, c in enumerate(first["claims"])},
-            "runs": len(seed_list)}
+        doc = (
+            first
+            if seeds == 1
+            else {
+                "seeds": {str(s): r for s, r in zip(seed_list, runs, strict=True)},
+                "claims_held": {
+                    c["claim"]: sum(r["claims"][i]["verdict"] == "holds" for r in runs)
+                    for i, c in enumerate(first["claims"])
+                },
+                "runs": len(seed_list),
+            }
+        )
         (tmp / "comparison.json").write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
         dist = first["disturbance"]
         table = render(metrics_table(list(first["metrics"].values())), width=100)
         claims = "".join(f"- {claim_sentence(c)}\n" for c in first["claims"])
-        more = (f"\n## {len(seed_list)} disturbance seeds\n\n```\n"
-                f"{render(seed_table(tuple(seed_list), runs), width=140)}```\n") if seeds > 1 else ""
+        more = (
+            (
+                f"\n## {len(seed_list)} disturbance seeds\n\n```\n"
+                f"{render(seed_table(tuple(seed_list), runs), width=140)}```\n"
+            )
+            if seeds > 1
+            else ""
+        )
         (tmp / "comparison.md").write_text(
             f"# {design.name}: RNMPC vs DVA on world {world.name}\n\ndisturbance: {dist['kind']} "
             f"(amplitude {dist['amplitude']} m/s, seed {dist['seed']})\n\n```\n{table}```\n\n"
-            f"{claims}{more}", encoding="utf-8")
-        plot_runs(list(results[0].runs), world, tmp / "comparison.png",
-                  d_min=design.mpc.safe_distance, pitch_bound=design.limits.pitch_max,
-                  arrival_radius=design.mission.arrival_radius,
-                  title=f"{design.name}: RNMPC vs DVA, disturbance {dist['kind']} seed {dist['seed']}")
+            f"{claims}{more}",
+            encoding="utf-8",
+        )
+        plot_runs(
+            list(results[0].runs),
+            world,
+            tmp / "comparison.png",
+            d_min=design.mpc.safe_distance,
+            pitch_bound=design.limits.pitch_max,
+            arrival_radius=design.mission.arrival_radius,
+            title=f"{design.name}: RNMPC vs DVA, disturbance {dist['kind']} seed {dist['seed']}",
+        )
     files = tuple(shown / n for n in ("comparison.json", "comparison.md", "comparison.png"))
     return ComparisonFiles(shown, files, tuple(seed_list), runs, world.name)

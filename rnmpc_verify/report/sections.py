@@ -10,17 +10,40 @@ and the paper's claims phrased as claims. Nothing here runs a checker or a solve
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
-from .entries import (ClaimEntry, ComparisonSection, ConditionEntry, Counterexample, Figure, Fix,
-                      Formula, ProblemLine, ReadingEntry, Report, SeedRow, Summary, SummaryRow,
-                      TerminalEntry)
-from .tables import (design_rows, fix_breaks, fix_text, fmt, is_fix, metric_rows, no_design_can,
-                     seed_cells, why)
+from .entries import (
+    ClaimEntry,
+    ComparisonSection,
+    ConditionEntry,
+    Counterexample,
+    Figure,
+    Fix,
+    Formula,
+    ProblemLine,
+    ReadingEntry,
+    Report,
+    SeedRow,
+    Summary,
+    SummaryRow,
+    TerminalEntry,
+)
+from .tables import (
+    design_rows,
+    fix_breaks,
+    fix_text,
+    fmt,
+    is_fix,
+    metric_rows,
+    no_design_can,
+    seed_cells,
+    why,
+)
 
 __all__ = ["build_document", "anchor", "margin_text", "claim_sentence", "MAX_COUNTEREXAMPLES"]
 
-MAX_COUNTEREXAMPLES = 4   # per reading; the rest are counted, and all of them are in evidence.json
+MAX_COUNTEREXAMPLES = 4  # per reading; the rest are counted, and all of them are in evidence.json
 
 
 def anchor(cid: str) -> str:
@@ -83,13 +106,22 @@ def _counterexample(ev: Mapping[str, Any], name: str) -> Counterexample:
         rel = {"<=": sp.Le, ">=": sp.Ge, "<": sp.Lt, ">": sp.Gt, "==": sp.Eq}[op]
         ls, rs = simplified(lhs), simplified(rhs)
         shown, ml = f"{sp.sstr(ls)} {op} {sp.sstr(rs)}", mathml(rel(ls, rs, evaluate=False))
-    cons = tuple(f"{fmt(str(c.get('constraint', '?')))}  (value {fmt(_as_float(c.get('value')))})"
-                 for c in ev.get("constraints_at_point", []) if isinstance(c, dict))
+    cons = tuple(
+        f"{fmt(str(c.get('constraint', '?')))}  (value {fmt(_as_float(c.get('value')))})"
+        for c in ev.get("constraints_at_point", [])
+        if isinstance(c, dict)
+    )
     return Counterexample(
-        problem=name or str((ev.get("problem") or {}).get("name", "")), point=point,
-        inequality=shown, inequality_mathml=ml, exact_inequality=text,
-        lhs=fmt(_as_float(ev.get("lhs_float", ev.get("lhs"))), 6), rhs=fmt(_as_float(ev.get("rhs")), 6),
-        constraints=cons, found_by=str(ev.get("found_by", ev.get("method", ""))))
+        problem=name or str((ev.get("problem") or {}).get("name", "")),
+        point=point,
+        inequality=shown,
+        inequality_mathml=ml,
+        exact_inequality=text,
+        lhs=fmt(_as_float(ev.get("lhs_float", ev.get("lhs"))), 6),
+        rhs=fmt(_as_float(ev.get("rhs")), 6),
+        constraints=cons,
+        found_by=str(ev.get("found_by", ev.get("method", ""))),
+    )
 
 
 def _as_float(v: Any) -> Any:
@@ -106,12 +138,18 @@ def _as_float(v: Any) -> Any:
 
 def _problems(evidence: Mapping[str, Any]) -> list[ProblemLine]:
     probs = evidence.get("problems") or (evidence.get("engines") or {}).get("problems") or []
-    return [ProblemLine(name=str(p.get("name", "")), status=str(p.get("status", "")),
-                        method=str(p.get("method", "")), max_found=fmt(p.get("max_found")),
-                        sup_bound=fmt(p.get("sup_bound")),
-                        elapsed=f"{p['elapsed_s']:.2f} s" if isinstance(p.get("elapsed_s"), (int, float))
-                        else "-")
-            for p in probs if isinstance(p, dict)]
+    return [
+        ProblemLine(
+            name=str(p.get("name", "")),
+            status=str(p.get("status", "")),
+            method=str(p.get("method", "")),
+            max_found=fmt(p.get("max_found")),
+            sup_bound=fmt(p.get("sup_bound")),
+            elapsed=f"{p['elapsed_s']:.2f} s" if isinstance(p.get("elapsed_s"), (int, float)) else "-",
+        )
+        for p in probs
+        if isinstance(p, dict)
+    ]
 
 
 def _fixes(fixes: Sequence[Mapping[str, Any]], design: Mapping[str, Any]) -> list[Fix]:
@@ -121,15 +159,28 @@ def _fixes(fixes: Sequence[Mapping[str, Any]], design: Mapping[str, Any]) -> lis
             continue
         rel, cur, val = f.get("relative_change"), f.get("from"), f.get("value", f.get("factor"))
         change = "-"
-        if isinstance(cur, (int, float)) and isinstance(val, (int, float)) and cur != 0 and val != 0 \
-                and not 0.01 <= val / cur <= 100:
-            change = f"x {val / cur:.3g}"      # a percentage would round to -100%
+        if (
+            isinstance(cur, (int, float))
+            and isinstance(val, (int, float))
+            and cur != 0
+            and val != 0
+            and not 0.01 <= val / cur <= 100
+        ):
+            change = f"x {val / cur:.3g}"  # a percentage would round to -100%
         elif isinstance(rel, (int, float)):
             change = f"{rel * 100:+.4g}%"
-        out.append(Fix(parameter=str(f.get("param", f.get("parameter")) or "-"),
-                       text=fix_text(f, design), current=fmt(cur, 6), value=fmt(val, 6),
-                       change=change, note=str(f.get("method") or ""), breaks=fix_breaks(f),
-                       breaks_known="breaks" in f))
+        out.append(
+            Fix(
+                parameter=str(f.get("param", f.get("parameter")) or "-"),
+                text=fix_text(f, design),
+                current=fmt(cur, 6),
+                value=fmt(val, 6),
+                change=change,
+                note=str(f.get("method") or ""),
+                breaks=fix_breaks(f),
+                breaks_known="breaks" in f,
+            )
+        )
     return out
 
 
@@ -144,53 +195,75 @@ def _no_fix(fixes: Sequence[Mapping[str, Any]]) -> tuple[tuple[str, tuple[str, .
     return tuple((w, tuple(ps)) for w, ps in none_can.items())
 
 
-def _reading(name: str, res: Mapping[str, Any], formulas: Mapping[str, str],
-             design: Mapping[str, Any]) -> ReadingEntry:
+def _reading(
+    name: str, res: Mapping[str, Any], formulas: Mapping[str, str], design: Mapping[str, Any]
+) -> ReadingEntry:
     ev = res.get("evidence") or {}
     cex = _counterexamples(ev)
     lhs, rhs = ev.get("lhs"), ev.get("rhs")
-    if isinstance(lhs, dict) and isinstance(rhs, dict):   # several inequalities: name each side
+    if isinstance(lhs, dict) and isinstance(rhs, dict):  # several inequalities: name each side
         lhs_s = "; ".join(f"{k}: {fmt(v)}" for k, v in lhs.items())
         rhs_s = "; ".join(f"{k}: {fmt(v)}" for k, v in rhs.items())
     else:
         lhs_s, rhs_s = fmt(lhs, 6), fmt(rhs, 6)
     unit = str(res.get("unit") or (res.get("values") or {}).get("margin_units") or "")
     absolute, relative, tight = margin_text(res.get("margin"), rhs, "" if unit == "relative" else unit)
-    if unit == "relative":       # the checklist already divided by the bound
+    if unit == "relative":  # the checklist already divided by the bound
         absolute, relative = absolute, f"{absolute} (relative to the bound)"
     fixes = list(res.get("fix") or [])
     return ReadingEntry(
-        reading=name, verdict=str(res.get("verdict", "")), margin=absolute, relative=relative,
-        unit=unit, tight=tight, why=why(res), evidence_kind=str(ev.get("kind", "-")),
+        reading=name,
+        verdict=str(res.get("verdict", "")),
+        margin=absolute,
+        relative=relative,
+        unit=unit,
+        tight=tight,
+        why=why(res),
+        evidence_kind=str(ev.get("kind", "-")),
         inequality=fmt(str(ev.get("inequality", ""))),
-        lhs=lhs_s if lhs is not None else "", rhs=rhs_s if rhs is not None else "",
+        lhs=lhs_s if lhs is not None else "",
+        rhs=rhs_s if rhs is not None else "",
         argument=fmt(str(ev.get("argument", ""))),
-        derivation=tuple(Formula(str(k), str(v), formulas.get(str(k), ""))
-                         for k, v in (res.get("derivation") or {}).items()),
+        derivation=tuple(
+            Formula(str(k), str(v), formulas.get(str(k), ""))
+            for k, v in (res.get("derivation") or {}).items()
+        ),
         counterexamples=tuple(cex[:MAX_COUNTEREXAMPLES]),
         more_counterexamples=max(0, len(cex) - MAX_COUNTEREXAMPLES),
-        problems=tuple(_problems(ev)), fixes=tuple(_fixes(fixes, design)), no_fix=_no_fix(fixes))
+        problems=tuple(_problems(ev)),
+        fixes=tuple(_fixes(fixes, design)),
+        no_fix=_no_fix(fixes),
+    )
 
 
-def _condition(c: Mapping[str, Any], readings: Sequence[str], formulas: Mapping[str, Any],
-               design: Mapping[str, Any]) -> ConditionEntry:
+def _condition(
+    c: Mapping[str, Any], readings: Sequence[str], formulas: Mapping[str, Any], design: Mapping[str, Any]
+) -> ConditionEntry:
     rs = c.get("readings", {})
     cf = formulas.get(str(c["id"])) or {}
     entries = tuple(_reading(r, rs[r], cf.get(r) or {}, design) for r in readings if r in rs)
     keys: list[str] = []
     for r in readings:
-        for k in (rs.get(r, {}).get("values") or {}):
+        for k in rs.get(r, {}).get("values") or {}:
             if k not in keys:
                 keys.append(k)
-    values = tuple((k, tuple(fmt((rs.get(r, {}).get("values") or {}).get(k)) for r in readings))
-                   for k in keys)
+    values = tuple(
+        (k, tuple(fmt((rs.get(r, {}).get("values") or {}).get(k)) for r in readings)) for k in keys
+    )
     ndc = c.get("no_design_can") if isinstance(c.get("no_design_can"), Mapping) else {}
-    return ConditionEntry(id=str(c["id"]), anchor=anchor(str(c["id"])), title=str(c.get("title", "")),
-                          equation=str(c.get("equation", "")), statement=fmt(str(c.get("statement", ""))),
-                          depends_on=tuple(c.get("depends_on", [])), readings=entries,
-                          values=values, readings_differ=len({e.verdict for e in entries}) > 1,
-                          no_design_can=no_design_can(c) or "",
-                          obligation=str(ndc.get("obligation") or ""))
+    return ConditionEntry(
+        id=str(c["id"]),
+        anchor=anchor(str(c["id"])),
+        title=str(c.get("title", "")),
+        equation=str(c.get("equation", "")),
+        statement=fmt(str(c.get("statement", ""))),
+        depends_on=tuple(c.get("depends_on", [])),
+        readings=entries,
+        values=values,
+        readings_differ=len({e.verdict for e in entries}) > 1,
+        no_design_can=no_design_can(c) or "",
+        obligation=str((ndc or {}).get("obligation") or ""),
+    )
 
 
 def _summary(conds: Sequence[ConditionEntry], readings: Sequence[str]) -> Summary:
@@ -204,17 +277,34 @@ def _summary(conds: Sequence[ConditionEntry], readings: Sequence[str]) -> Summar
     for c in conds:
         whys = [e.why for e in c.readings if e.why]
         text = whys[0] if len(set(whys)) <= 1 else "; ".join(f"{e.reading}: {e.why}" for e in c.readings)
-        rows.append(SummaryRow(c.id, c.anchor, c.title, c.equation,
-                               tuple(e.verdict for e in c.readings),
-                               tuple(" ".join(x for x in (e.relative, f"({e.margin})" if e.relative
-                                                          else e.margin) if x) for e in c.readings),
-                               tuple(e.tight for e in c.readings), text if whys else "",
-                               c.no_design_can))
+        rows.append(
+            SummaryRow(
+                c.id,
+                c.anchor,
+                c.title,
+                c.equation,
+                tuple(e.verdict for e in c.readings),
+                tuple(
+                    " ".join(x for x in (e.relative, f"({e.margin})" if e.relative else e.margin) if x)
+                    for e in c.readings
+                ),
+                tuple(e.tight for e in c.readings),
+                text if whys else "",
+                c.no_design_can,
+            )
+        )
     n = len(conds)
     parts = [f"{h} of {n} hold in the {r} reading ({f} fail, {u} inconclusive)" for r, h, f, u in counts]
     all_hold = all(h == n for _, h, _, _ in counts)
-    head = ("Every condition holds in every reading: " if all_hold
-            else "The paper's guarantees are not established for this design: ") + "; ".join(parts) + "."
+    head = (
+        (
+            "Every condition holds in every reading: "
+            if all_hold
+            else "The paper's guarantees are not established for this design: "
+        )
+        + "; ".join(parts)
+        + "."
+    )
     return Summary(tuple(readings), tuple(counts), tuple(rows), head, all_hold)
 
 
@@ -224,11 +314,19 @@ def _terminal(tp: Mapping[str, Any], readings: Sequence[str]) -> tuple[TerminalE
         t = tp.get(r)
         if not isinstance(t, dict):
             continue
-        out.append(TerminalEntry(
-            reading=r, epsilon=fmt(t.get("epsilon"), 6), epsilon_f=fmt(t.get("epsilon_f"), 6),
-            admissible=bool(t.get("admissible")), reason=fmt(str(t.get("reason", ""))),
-            bounds=tuple((str(b.get("side")), fmt(b.get("value"), 6), fmt(str(b.get("source"))))
-                         for b in t.get("bounds", []))))
+        out.append(
+            TerminalEntry(
+                reading=r,
+                epsilon=fmt(t.get("epsilon"), 6),
+                epsilon_f=fmt(t.get("epsilon_f"), 6),
+                admissible=bool(t.get("admissible")),
+                reason=fmt(str(t.get("reason", ""))),
+                bounds=tuple(
+                    (str(b.get("side")), fmt(b.get("value"), 6), fmt(str(b.get("source"))))
+                    for b in t.get("bounds", [])
+                ),
+            )
+        )
     return tuple(out)
 
 
@@ -244,20 +342,26 @@ def claim_sentence(c: Mapping[str, Any]) -> str:
     clr, dmin = _number(v.get("min_clearance")), _number(v.get("d_min"))
     who = claim.split(" ", 1)[0].upper()
     if clr is not None and dmin is not None:
-        kept = f"{who} kept {clr:.3g} m >= {dmin:.3g} m" if clr >= dmin else \
-            f"{who} came to {clr:.3g} m < {dmin:.3g} m"
-        says = (f"the {who} loses clearance (comes closer than d_min)" if "does not keep" in claim
-                else f"the {who} keeps clearance >= d_min")
+        kept = (
+            f"{who} kept {clr:.3g} m >= {dmin:.3g} m"
+            if clr >= dmin
+            else f"{who} came to {clr:.3g} m < {dmin:.3g} m"
+        )
+        says = (
+            f"the {who} loses clearance (comes closer than d_min)"
+            if "does not keep" in claim
+            else f"the {who} keeps clearance >= d_min"
+        )
         return f"the paper says {says}: {word}, {kept}"
     diff = v.get("dva_minus_rnmpc")
     if isinstance(diff, list) and diff:
         nums = [x for x in (_number(d) for d in diff) if x is not None]
-        detail = (f"smallest advantage of the RNMPC over the waypoints {min(nums):+.3g} m"
-                  if nums else "")
+        detail = f"smallest advantage of the RNMPC over the waypoints {min(nums):+.3g} m" if nums else ""
         if verdict == "inconclusive" and v.get("both_completed") is False:
             detail = "a run did not reach every waypoint, so tracking is not compared"
-        return f"the paper says the RNMPC passes closer to every waypoint than the DVA: {word}" + \
-            (f", {detail}" if detail else "")
+        return f"the paper says the RNMPC passes closer to every waypoint than the DVA: {word}" + (
+            f", {detail}" if detail else ""
+        )
     return f"the paper says: {claim}: {word}"
 
 
@@ -268,23 +372,50 @@ def _comparison(cmp: Mapping[str, Any] | None) -> ComparisonSection | None:
     first = runs[0]
     ctrls = tuple(first["metrics"].keys())
     dist = first.get("disturbance", {})
-    claims = tuple(ClaimEntry(str(c["claim"]), claim_sentence(c),
-                              _WORD.get(str(c["verdict"]), str(c["verdict"])), str(c["verdict"]),
-                              margin_text(c.get("margin"))[0],
-                              tuple((str(k), fmt(v)) for k, v in (c.get("values") or {}).items()))
-                   for c in first.get("claims", []))
-    seed_rows = tuple(SeedRow(int(s), seed_cells(r["metrics"]), tuple(str(c["verdict"]) for c in r["claims"]))
-                      for s, r in zip(seeds, runs)) if len(runs) > 1 else ()
-    held = tuple((str(c["claim"]), sum(r["claims"][i]["verdict"] == "holds" for r in runs), len(runs))
-                 for i, c in enumerate(first.get("claims", [])))
-    wall = tuple((str(k), f"{v:.2f} s") for k, v in (first.get("wall_time_s") or {}).items()
-                 if isinstance(v, (int, float)))
-    disturbance = (f"{dist.get('kind', '?')} (amplitude {fmt(dist.get('amplitude'))} m/s, period "
-                   f"{fmt(dist.get('period'))} s, seed {fmt(dist.get('seed'))}"
-                   + (f"; seeds {seeds[0]}..{seeds[-1]}" if len(runs) > 1 else "") + ")")
-    return ComparisonSection(world=str(cmp.get("world")), disturbance=disturbance, controllers=ctrls,
-                             rows=metric_rows([first["metrics"][c] for c in ctrls]), claims=claims,
-                             seed_rows=seed_rows, claims_held=held, wall_time=wall)
+    claims = tuple(
+        ClaimEntry(
+            str(c["claim"]),
+            claim_sentence(c),
+            _WORD.get(str(c["verdict"]), str(c["verdict"])),
+            str(c["verdict"]),
+            margin_text(c.get("margin"))[0],
+            tuple((str(k), fmt(v)) for k, v in (c.get("values") or {}).items()),
+        )
+        for c in first.get("claims", [])
+    )
+    seed_rows = (
+        tuple(
+            SeedRow(int(s), seed_cells(r["metrics"]), tuple(str(c["verdict"]) for c in r["claims"]))
+            for s, r in zip(seeds, runs, strict=False)
+        )
+        if len(runs) > 1
+        else ()
+    )
+    held = tuple(
+        (str(c["claim"]), sum(r["claims"][i]["verdict"] == "holds" for r in runs), len(runs))
+        for i, c in enumerate(first.get("claims", []))
+    )
+    wall = tuple(
+        (str(k), f"{v:.2f} s")
+        for k, v in (first.get("wall_time_s") or {}).items()
+        if isinstance(v, (int, float))
+    )
+    disturbance = (
+        f"{dist.get('kind', '?')} (amplitude {fmt(dist.get('amplitude'))} m/s, period "
+        f"{fmt(dist.get('period'))} s, seed {fmt(dist.get('seed'))}"
+        + (f"; seeds {seeds[0]}..{seeds[-1]}" if len(runs) > 1 else "")
+        + ")"
+    )
+    return ComparisonSection(
+        world=str(cmp.get("world")),
+        disturbance=disturbance,
+        controllers=ctrls,
+        rows=metric_rows([first["metrics"][c] for c in ctrls]),
+        claims=claims,
+        seed_rows=seed_rows,
+        claims_held=held,
+        wall_time=wall,
+    )
 
 
 def build_document(doc: Mapping[str, Any]) -> Report:
@@ -295,8 +426,10 @@ def build_document(doc: Mapping[str, Any]) -> Report:
     from ..errors import RnmpcError
 
     if not isinstance(doc, Mapping) or "checklist" not in doc or "report" not in doc:
-        raise RnmpcError("not a report document: expected the keys 'report' and 'checklist' "
-                         "(a report.json written by rnmpc-verify report)")
+        raise RnmpcError(
+            "not a report document: expected the keys 'report' and 'checklist' "
+            "(a report.json written by rnmpc-verify report)"
+        )
     try:
         model = ReportDocument.model_validate(doc)
     except ValidationError as exc:
@@ -310,14 +443,21 @@ def build_document(doc: Mapping[str, Any]) -> Report:
     rc = meta.recheck
     notes = [] if meta.options.get("sim", True) else ["The closed-loop comparison was not run (--no-sim)."]
     return Report(
-        title=f"Verification report: {meta.design}", design=meta.design, source=str(meta.source),
-        version=meta.version, generated=meta.generated,
+        title=f"Verification report: {meta.design}",
+        design=meta.design,
+        source=str(meta.source),
+        version=meta.version,
+        generated=meta.generated,
         timings=tuple((k, f"{v:.1f} s") for k, v in meta.timings_s.items()),
         options=tuple((k, fmt(v)) for k, v in meta.options.items()),
-        summary=_summary(conds, readings), conditions=conds,
+        summary=_summary(conds, readings),
+        conditions=conds,
         terminal=_terminal(chk.get("terminal_parameters") or {}, readings),
         comparison=_comparison(model.comparison),
         figures=tuple(Figure(f.path, f.caption) for f in meta.figures),
-        design_table=design_rows(design), notes=tuple(notes),
+        design_table=design_rows(design),
+        notes=tuple(notes),
         recheck=f"{rc.verified} verified, {rc.failed} failed, {rc.skipped} skipped (sampling evidence)",
-        recheck_failures=tuple(rc.failures), schema_version=model.schema_version)
+        recheck_failures=tuple(rc.failures),
+        schema_version=model.schema_version,
+    )

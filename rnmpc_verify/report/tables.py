@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import io
 import math
-from typing import Any, Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 from rich import box
 from rich.console import Console, RenderableType
@@ -20,11 +21,22 @@ from rich.table import Table
 from .formulas import decimal_text
 
 __all__ = [
-    "fmt", "why", "no_design_can", "metric_rows", "design_rows", "seed_cells", "fix_text", "fix_breaks", "is_fix",
-    "rich_table", "render", "terminal_width", "MAX_LIST",
+    "fmt",
+    "why",
+    "no_design_can",
+    "metric_rows",
+    "design_rows",
+    "seed_cells",
+    "fix_text",
+    "fix_breaks",
+    "is_fix",
+    "rich_table",
+    "render",
+    "terminal_width",
+    "MAX_LIST",
 ]
 
-MAX_LIST = 6              # items of a list value shown before "..."
+MAX_LIST = 6  # items of a list value shown before "..."
 _DEG = 180.0 / math.pi
 _ANGLE_KEYS = ("pitch", "half_swath", "beam_step")
 
@@ -59,8 +71,10 @@ def fmt(v: Any, digits: int = 4) -> str:
 
 # --------------------------------------------------------------------------- rows
 
+
 def metric_rows(ms: Sequence[Mapping[str, Any]]) -> tuple[tuple[str, tuple[str, ...]], ...]:
     """The closed-loop metrics, one row per metric and one cell per run (``Metrics.to_dict()``)."""
+
     def col(key: str, f: Callable[[Any], str]) -> tuple[str, ...]:
         return tuple(f(m.get(key)) for m in ms)
 
@@ -73,8 +87,12 @@ def metric_rows(ms: Sequence[Mapping[str, Any]]) -> tuple[tuple[str, tuple[str, 
         ("completion time [s]", col("completion_time", num(1))),
     ]
     for i in range(n_wp):
-        rows.append((f"closest approach wp{i + 1} [m]",
-                     tuple(num(2)((list(m.get("closest_approach") or []) + [None] * n_wp)[i]) for m in ms)))
+        rows.append(
+            (
+                f"closest approach wp{i + 1} [m]",
+                tuple(num(2)((list(m.get("closest_approach") or []) + [None] * n_wp)[i]) for m in ms),
+            )
+        )
     rows += [
         ("min clearance [m]", col("min_clearance", num(2))),
         ("d_min [m]", col("d_min", num(2))),
@@ -88,8 +106,10 @@ def metric_rows(ms: Sequence[Mapping[str, Any]]) -> tuple[tuple[str, tuple[str, 
         ("solve median [ms]", col("solve_median", num(3, 1e3))),
         ("solve p95 [ms]", col("solve_p95", num(3, 1e3))),
         ("solve max [ms]", col("solve_max", num(3, 1e3))),
-        ("steps not ok / failures", tuple(f"{m.get('failed_steps')} / {m.get('controller_failures')}"
-                                          for m in ms)),
+        (
+            "steps not ok / failures",
+            tuple(f"{m.get('failed_steps')} / {m.get('controller_failures')}" for m in ms),
+        ),
         ("control steps", col("steps", str)),
     ]
     return tuple(rows)
@@ -114,12 +134,14 @@ def seed_cells(metrics: Mapping[str, Mapping[str, Any]]) -> tuple[tuple[str, str
     cells = []
     for m in metrics.values():
         ca = [v for v in m.get("closest_approach") or [] if isinstance(v, (int, float))]
-        cells.append((str(m.get("end_reason")), fmt(m.get("min_clearance")),
-                      fmt(sum(ca) / len(ca)) if ca else "-"))
+        cells.append(
+            (str(m.get("end_reason")), fmt(m.get("min_clearance")), fmt(sum(ca) / len(ca)) if ca else "-")
+        )
     return tuple(cells)
 
 
 # --------------------------------------------------------------------------- conditions
+
 
 def why(res: Mapping[str, Any]) -> str:
     """One reading's one-line "why": its ``summary`` when the checklist gives one, else the two
@@ -130,12 +152,14 @@ def why(res: Mapping[str, Any]) -> str:
     lhs, rhs = ev.get("lhs"), ev.get("rhs")
     if lhs is not None and rhs is not None and not isinstance(lhs, dict):
         if isinstance(lhs, list) and isinstance(rhs, list):
-            return ", ".join(f"{fmt(a)} <= {fmt(b)}" for a, b in zip(lhs, rhs))
+            return ", ".join(f"{fmt(a)} <= {fmt(b)}" for a, b in zip(lhs, rhs, strict=False))
         return f"{fmt(lhs)} vs {fmt(rhs)}"
     vals = res.get("values") or {}
     if "problems" in vals:
-        return (f"{vals.get('refuted', 0)} refuted, {vals.get('certified', 0)} certified "
-                f"of {vals['problems']} for-all problems ({ev.get('kind', '?')})")
+        return (
+            f"{vals.get('refuted', 0)} refuted, {vals.get('certified', 0)} certified "
+            f"of {vals['problems']} for-all problems ({ev.get('kind', '?')})"
+        )
     shown = [f"{k}={fmt(v)}" for k, v in vals.items() if not isinstance(v, (list, dict))][:3]
     return "; ".join(shown)
 
@@ -149,6 +173,7 @@ def no_design_can(c: Mapping[str, Any]) -> str | None:
 
 
 # --------------------------------------------------------------------------- fixes
+
 
 def _param(f: Mapping[str, Any]) -> str | None:
     p = f.get("param", f.get("parameter"))
@@ -181,8 +206,13 @@ def fix_text(f: Mapping[str, Any], design: Mapping[str, Any] | None = None) -> s
         return f"scale {p} by {fmt(f.get('factor'))}"
     if action == "set":
         idx = f.get("index")
-        where = p + ("".join(f"[{i}]" for i in idx) if isinstance(idx, (list, tuple))
-                     else f"[{idx}]" if idx is not None else "")
+        where = p + (
+            "".join(f"[{i}]" for i in idx)
+            if isinstance(idx, (list, tuple))
+            else f"[{idx}]"
+            if idx is not None
+            else ""
+        )
         now = f" (now {fmt(f.get('from'))})" if f.get("from") is not None else ""
         return f"set {where} to {fmt(f.get('value'))}{now}"
     if design is not None and _is_array(design, p) and f.get("from") in (1, 1.0):
@@ -199,18 +229,30 @@ def fix_breaks(f: Mapping[str, Any]) -> tuple[str, ...]:
 
 # --------------------------------------------------------------------------- rich rendering
 
-def rich_table(columns: Sequence[str], rows: Sequence[Sequence[str]], *, title: str | None = None,
-               numeric: Sequence[int] = (), lines: bool = False,
-               max_widths: Mapping[int, int] | None = None,
-               min_widths: Mapping[int, int] | None = None) -> Table:
+
+def rich_table(
+    columns: Sequence[str],
+    rows: Sequence[Sequence[str]],
+    *,
+    title: str | None = None,
+    numeric: Sequence[int] = (),
+    lines: bool = False,
+    max_widths: Mapping[int, int] | None = None,
+    min_widths: Mapping[int, int] | None = None,
+) -> Table:
     """A rich table whose every column wraps and folds (no cell is ever cut); ``max_widths``
     caps some columns so that the free text columns get the room, ``min_widths`` keeps
     identifiers on one line."""
     t = Table(title=title, box=box.SQUARE, show_lines=lines, title_justify="left", expand=False)
     for i, name in enumerate(columns):
-        t.add_column(name, overflow="fold", no_wrap=False, max_width=(max_widths or {}).get(i),
-                     min_width=(min_widths or {}).get(i),
-                     justify="right" if i in numeric else "left")
+        t.add_column(
+            name,
+            overflow="fold",
+            no_wrap=False,
+            max_width=(max_widths or {}).get(i),
+            min_width=(min_widths or {}).get(i),
+            justify="right" if i in numeric else "left",
+        )
     for row in rows:
         t.add_row(*row)
     return t
@@ -220,8 +262,15 @@ def render(*items: RenderableType | str, width: int | None = None) -> str:
     """Render tables and text to a plain string, ``width`` columns wide (default: the terminal's,
     or 80 when not a terminal)."""
     buf = io.StringIO()
-    console = Console(file=buf, width=width or terminal_width(), color_system=None,
-                      highlight=False, markup=False, emoji=False, soft_wrap=False)
+    console = Console(
+        file=buf,
+        width=width or terminal_width(),
+        color_system=None,
+        highlight=False,
+        markup=False,
+        emoji=False,
+        soft_wrap=False,
+    )
     for item in items:
         console.print(item)
     return buf.getvalue()

@@ -23,9 +23,10 @@ import json
 import os
 import shutil
 import tempfile
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable, Iterator
+from typing import TYPE_CHECKING
 
 from ..errors import RnmpcError
 from . import build
@@ -46,10 +47,15 @@ class ReportFiles:
     report: build.Report
 
 
-_ERRNO_WORDS = {errno.EROFS: "read-only file system", errno.EACCES: "permission denied",
-                errno.EPERM: "operation not permitted", errno.ENOSPC: "no space left on device",
-                errno.ENOENT: "no such file or directory", errno.ENOTDIR: "not a directory",
-                errno.EDQUOT: "disk quota exceeded"}
+_ERRNO_WORDS = {
+    errno.EROFS: "read-only file system",
+    errno.EACCES: "permission denied",
+    errno.EPERM: "operation not permitted",
+    errno.ENOSPC: "no space left on device",
+    errno.ENOENT: "no such file or directory",
+    errno.ENOTDIR: "not a directory",
+    errno.EDQUOT: "disk quota exceeded",
+}
 
 
 def _cannot(shown: str | Path, why: str) -> RnmpcError:
@@ -69,8 +75,11 @@ def check_output_dir(path: str | Path, marker: str) -> Path:
     outdir = Path(os.path.abspath(path))
     cwd = Path.cwd().resolve()
     if outdir.resolve() == cwd or outdir.resolve() in cwd.parents:
-        raise _cannot(shown, "it is the current directory or holds it; the output directory is "
-                             "replaced as a whole, so choose a subdirectory such as -o out")
+        raise _cannot(
+            shown,
+            "it is the current directory or holds it; the output directory is "
+            "replaced as a whole, so choose a subdirectory such as -o out",
+        )
     parent = outdir.parent
     if not parent.exists():
         raise _cannot(shown, f"its parent {parent} does not exist")
@@ -84,8 +93,11 @@ def check_output_dir(path: str | Path, marker: str) -> Path:
         except OSError as exc:
             raise _cannot(shown, _ERRNO_WORDS.get(exc.errno or 0, str(exc))) from None
         if entries and not (outdir / marker).is_file():
-            raise _cannot(shown, f"the directory holds files but no {marker}, so it is not "
-                                 "replaced (choose an empty or new directory, or a previous output)")
+            raise _cannot(
+                shown,
+                f"the directory holds files but no {marker}, so it is not "
+                "replaced (choose an empty or new directory, or a previous output)",
+            )
     try:
         probe = tempfile.mkdtemp(dir=parent, prefix=f".{outdir.name}.probe-")
         os.rmdir(probe)
@@ -111,7 +123,7 @@ def output_dir(path: str | Path, marker: str) -> Iterator[Path]:
     try:
         umask = os.umask(0)
         os.umask(umask)
-        os.chmod(tmp, 0o777 & ~umask)   # mkdtemp makes it 0700; the output is an ordinary directory
+        os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it 0700; the output is an ordinary directory
         yield tmp
         _swap_in(tmp, outdir)
     except BaseException:
@@ -140,33 +152,46 @@ def _swap_in(tmp: Path, outdir: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
-def write_report(design: Design, outdir: str | Path, *, sim: bool = True,
-                 budget_s: float | None = None, seeds: int = 1,
-                 on_stage: build.Stage = build.no_stage,
-                 progress: Callable[[str], None] | None = None) -> ReportFiles:
+def write_report(
+    design: Design,
+    outdir: str | Path,
+    *,
+    sim: bool = True,
+    budget_s: float | None = None,
+    seeds: int = 1,
+    on_stage: build.Stage = build.no_stage,
+    progress: Callable[[str], None] | None = None,
+) -> ReportFiles:
     """Gather, build and render the report of ``design`` into ``outdir`` (see the module doc)."""
     from .html import render_html
     from .markdown import render_markdown
 
     shown = Path(outdir)
     figures: list[dict[str, str]] = []
-    with output_dir(shown, "report.json") as tmp:      # checks DIR before any work
-        results = build.gather(design, sim=sim, budget_s=budget_s, seeds=seeds, on_stage=on_stage,
-                               progress=progress)
+    with output_dir(shown, "report.json") as tmp:  # checks DIR before any work
+        results = build.gather(
+            design, sim=sim, budget_s=budget_s, seeds=seeds, on_stage=on_stage, progress=progress
+        )
         on_stage("writing", None)
-        if results.comparisons:
+        if results.comparisons and results.world is not None:
             from .plots import plot_runs
 
             first, dist = results.comparisons[0], results.comparisons[0].disturbance
             (tmp / "figures").mkdir()
-            caption = (f"{design.name}: RNMPC vs DVA on world {results.world.name}, disturbance "
-                       f"{dist.get('kind')} seed {dist.get('seed')}: section (equal axes), "
-                       "clearance against d_min, pitch against its bound")
-            plot_runs(list(first.runs), results.world, tmp / FIGURE,
-                      d_min=design.mpc.safe_distance, pitch_bound=design.limits.pitch_max,
-                      arrival_radius=design.mission.arrival_radius,
-                      title=f"{design.name}: RNMPC vs DVA, disturbance {dist.get('kind')} seed "
-                            f"{dist.get('seed')}")
+            caption = (
+                f"{design.name}: RNMPC vs DVA on world {results.world.name}, disturbance "
+                f"{dist.get('kind')} seed {dist.get('seed')}: section (equal axes), "
+                "clearance against d_min, pitch against its bound"
+            )
+            plot_runs(
+                list(first.runs),
+                results.world,
+                tmp / FIGURE,
+                d_min=design.mpc.safe_distance,
+                pitch_bound=design.limits.pitch_max,
+                arrival_radius=design.mission.arrival_radius,
+                title=f"{design.name}: RNMPC vs DVA, disturbance {dist.get('kind')} seed {dist.get('seed')}",
+            )
             figures.append({"path": FIGURE, "caption": caption})
         doc = build.report_json(results, figures=figures)
         _dump(tmp / "evidence.json", results.checklist, indent=None)

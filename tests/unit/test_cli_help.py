@@ -23,9 +23,18 @@ def test_version() -> None:
 def test_top_level_help_says_what_and_exit_codes() -> None:
     code, out, err = _run(["--help"])
     assert code == 0 and err == ""
-    assert "`" not in out                                   # no literal backticks
-    for words in ("Yu, Qiao & Shen", "literal and the structural reading", "certificate or counterexample",
-                  "exit status:", "  0 ", "  1 ", "  2 ", "  3 ", "--version"):
+    assert "`" not in out  # no literal backticks
+    for words in (
+        "Yu, Qiao & Shen",
+        "literal and the structural reading",
+        "certificate or counterexample",
+        "exit status:",
+        "  0 ",
+        "  1 ",
+        "  2 ",
+        "  3 ",
+        "--version",
+    ):
         assert words in out, words
     for cmd in ("check", "recheck", "report", "simulate", "compare", "design"):
         assert f"    {cmd}" in out
@@ -44,12 +53,15 @@ def test_recheck_help_names_where_evidence_comes_from() -> None:
     assert "check --format json" in text and "written by check" not in text and "`" not in out
 
 
-@pytest.mark.parametrize("argv, msg", [
-    (["check", "--budget", "-1"], "--budget must be > 0"),
-    (["check", "--budget", "abc"], "expected a number, got 'abc'"),
-    (["compare", "-o", "x", "--seeds", "0"], "--seeds must be >= 1"),
-    (["report", "-o", "x", "--seeds", "1.5"], "expected a number"),
-])
+@pytest.mark.parametrize(
+    "argv, msg",
+    [
+        (["check", "--budget", "-1"], "--budget must be > 0"),
+        (["check", "--budget", "abc"], "expected a number, got 'abc'"),
+        (["compare", "-o", "x", "--seeds", "0"], "--seeds must be >= 1"),
+        (["report", "-o", "x", "--seeds", "1.5"], "expected a number"),
+    ],
+)
 def test_budget_and_seeds_checked_once_while_parsing(argv: list[str], msg: str) -> None:
     code, out, err = _run(argv)
     assert code == 2 and out == "" and msg in err and err.count("\n") == 1
@@ -71,7 +83,7 @@ def test_adding_a_command_is_one_entry(monkeypatch: pytest.MonkeyPatch) -> None:
     assert "hello" in build_parser().format_help()
     code, out, _ = _run(["hello", "d.toml", "-o", "somewhere"])
     assert (code, out) == (0, "hello d.toml -> somewhere\n")
-    code, _, err = _run(["hello", "-o", "/no/such/dir"])       # its -o is checked like the others
+    code, _, err = _run(["hello", "-o", "/no/such/dir"])  # its -o is checked like the others
     assert code == 2 and "cannot write /no/such/dir" in err
 
 
@@ -80,6 +92,9 @@ def test_handlers_are_thin() -> None:
     import inspect
 
     for cmd in COMMANDS:
-        lines = [ln for ln in inspect.getsource(cmd.handler).splitlines()
-                 if ln.strip() and not ln.strip().startswith(("#", '"""', "from ", "import "))]
+        lines = [
+            ln
+            for ln in inspect.getsource(cmd.handler).splitlines()
+            if ln.strip() and not ln.strip().startswith(("#", '"""', "from ", "import "))
+        ]
         assert len(lines) <= 20, (cmd.name, len(lines))

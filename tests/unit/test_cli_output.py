@@ -50,8 +50,9 @@ def _assert_refused(argv: list[str], target: str, reason: str) -> None:
     code, out, err = _run([*argv, "-o", target])
     assert code == 2, err
     assert out == "" and err.count("\n") == 1 and "Traceback" not in err
-    assert err == f"rnmpc-verify: cannot write {target}: {reason}\n" or \
-        (err.startswith(f"rnmpc-verify: cannot write {target}: ") and reason in err), err
+    assert err == f"rnmpc-verify: cannot write {target}: {reason}\n" or (
+        err.startswith(f"rnmpc-verify: cannot write {target}: ") and reason in err
+    ), err
 
 
 @pytest.mark.parametrize("argv", COMMANDS)
@@ -81,11 +82,17 @@ def test_proc_path(argv: list[str], no_work: None) -> None:
 
 
 @pytest.mark.parametrize("argv", COMMANDS)
-@pytest.mark.parametrize("code_, words", [(errno.EROFS, "read-only file system"),
-                                          (errno.EACCES, "permission denied"),
-                                          (errno.ENOSPC, "no space left on device")])
-def test_errno_reasons(argv: list[str], code_: int, words: str, tmp_path: Path, no_work: None,
-                       monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize(
+    "code_, words",
+    [
+        (errno.EROFS, "read-only file system"),
+        (errno.EACCES, "permission denied"),
+        (errno.ENOSPC, "no space left on device"),
+    ],
+)
+def test_errno_reasons(
+    argv: list[str], code_: int, words: str, tmp_path: Path, no_work: None, monkeypatch: pytest.MonkeyPatch
+) -> None:
     def refuse(*a, **k):  # noqa: ANN002, ANN003, ANN202
         raise OSError(code_, os.strerror(code_))
 
@@ -142,7 +149,7 @@ def test_output_dir_is_all_or_nothing(tmp_path: Path) -> None:
             (tmp / "half").write_text("written")
             raise RuntimeError("failed half way")
     assert sorted(p.name for p in d.iterdir()) == ["m.json"] and (d / "m.json").read_text() == "1"
-    assert [p.name for p in tmp_path.iterdir()] == ["out"]      # no temporary sibling left
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]  # no temporary sibling left
 
 
 def test_simulate_failure_leaves_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -27,8 +27,13 @@ def cached_gather(monkeypatch: pytest.MonkeyPatch, results: build.Results) -> li
         on_stage("checklist", None)
         on_stage("checklist", 0.0)
         if not sim:
-            return dataclasses.replace(results, comparisons=(), seeds=(), world=None,
-                                       options={"sim": False, "budget_s": budget_s, "seeds": 0})
+            return dataclasses.replace(
+                results,
+                comparisons=(),
+                seeds=(),
+                world=None,
+                options={"sim": False, "budget_s": budget_s, "seeds": 0},
+            )
         return results
 
     monkeypatch.setattr(build, "gather", fake)

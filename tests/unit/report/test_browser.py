@@ -22,10 +22,10 @@ import pytest
 
 from rnmpc_verify.cli import main
 
-CHROMIUM = next((p for p in map(shutil.which, ("chromium", "chromium-browser", "google-chrome")) if p),
-                None)
+CHROMIUM = next((p for p in map(shutil.which, ("chromium", "chromium-browser", "google-chrome")) if p), None)
 pytestmark = pytest.mark.skipif(
-    CHROMIUM is None, reason="Chromium is not installed (Debian package chromium; .ci/run installs it)")
+    CHROMIUM is None, reason="Chromium is not installed (Debian package chromium; .ci/run installs it)"
+)
 
 PROBE = """<!DOCTYPE html><html><head><meta charset="utf-8"></head><body style="margin:0">
 <iframe id="f" src="report.html" style="width:%(w)dpx;height:900px;border:0"></iframe>
@@ -60,7 +60,7 @@ def report_dir(tmp_path_factory: pytest.TempPathFactory, results) -> Path:  # no
 
     d = tmp_path_factory.mktemp("browser") / "rep"
     real = build.gather
-    build.gather = lambda design, **kw: results        # the session's results, no solver re-run
+    build.gather = lambda design, **kw: results  # the session's results, no solver re-run
     try:
         code = main(["report", "-o", str(d)], out=io.StringIO(), err=io.StringIO())
     finally:
@@ -72,10 +72,22 @@ def report_dir(tmp_path_factory: pytest.TempPathFactory, results) -> Path:  # no
 def _probe(report_dir: Path, width: int) -> dict:
     (report_dir / f"probe{width}.html").write_text(PROBE % {"w": width}, encoding="utf-8")
     proc = subprocess.run(
-        [CHROMIUM, "--headless=new", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
-         "--allow-file-access-from-files", f"--window-size={width + 100},1000",
-         "--virtual-time-budget=5000", "--dump-dom", (report_dir / f"probe{width}.html").as_uri()],
-        capture_output=True, text=True, timeout=120)
+        [
+            CHROMIUM,
+            "--headless=new",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--hide-scrollbars",
+            "--allow-file-access-from-files",
+            f"--window-size={width + 100},1000",
+            "--virtual-time-budget=5000",
+            "--dump-dom",
+            (report_dir / f"probe{width}.html").as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     m = re.search(r'<pre id="probe-result">([^<]*)</pre>', proc.stdout)
     assert m and m.group(1) != "pending", f"the probe did not run: {proc.stderr[-2000:]}"
     return json.loads(html.unescape(m.group(1)))

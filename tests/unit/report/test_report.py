@@ -25,8 +25,11 @@ VERDICTS = (HOLDS, FAILS, INCONCLUSIVE)
 
 @pytest.fixture(scope="module")
 def doc(results: build.Results) -> dict:
-    return build.report_json(results, figures=[{"path": "figures/comparison.png", "caption": "cap"}],
-                             generated="2026-01-01T00:00:00+00:00")
+    return build.report_json(
+        results,
+        figures=[{"path": "figures/comparison.png", "caption": "cap"}],
+        generated="2026-01-01T00:00:00+00:00",
+    )
 
 
 @pytest.fixture(scope="module")
@@ -36,11 +39,14 @@ def report(doc: dict) -> build.Report:
 
 # --------------------------------------------------------------------------- document model
 
-def test_document_has_every_condition_with_both_readings(report: build.Report, results: build.Results) -> None:
+
+def test_document_has_every_condition_with_both_readings(
+    report: build.Report, results: build.Results
+) -> None:
     conds = results.checklist["conditions"]
     assert [c.id for c in report.conditions] == [c["id"] for c in conds]
     assert len(conds) == 13
-    for entry, c in zip(report.conditions, conds):
+    for entry, c in zip(report.conditions, conds, strict=True):
         assert [e.reading for e in entry.readings] == ["literal", "structural"]
         for e in entry.readings:
             assert e.verdict == c["readings"][e.reading]["verdict"]
@@ -58,7 +64,7 @@ def test_document_counterexamples_show_point_and_both_sides(report: build.Report
     for x in lit.counterexamples:
         assert {k for k, _, _ in x.point} == {"e_x", "e_z", "e_theta"}
         assert "<= 0" in x.inequality
-        assert float(x.lhs) > float(Fraction(x.rhs))      # the violated inequality: lhs > rhs
+        assert float(x.lhs) > float(Fraction(x.rhs))  # the violated inequality: lhs > rhs
 
 
 def test_document_fixes_margins_and_derivations(report: build.Report, results: build.Results) -> None:
@@ -71,9 +77,10 @@ def test_document_fixes_margins_and_derivations(report: build.Report, results: b
     for p, f in shown.items():
         assert float(f.value) == pytest.approx(raw[p]["value"], rel=1e-5)
     assert all(params for _, params in lit.no_fix)
-    assert float(lit.margin) == pytest.approx(results.checklist["conditions"][2]["readings"]["literal"]["margin"],
-                                              rel=1e-3)
-    assert any("\\" in f.latex for f in lit.derivation)      # LaTeX, from the checklist
+    assert float(lit.margin) == pytest.approx(
+        results.checklist["conditions"][2]["readings"]["literal"]["margin"], rel=1e-3
+    )
+    assert any("\\" in f.latex for f in lit.derivation)  # LaTeX, from the checklist
     # the values compared, side by side: one cell per reading
     assert all(len(cells) == 2 for _, cells in by["remark3.tightened_sets"].values)
 
@@ -90,10 +97,10 @@ def test_document_comparison(report: build.Report, results: build.Results) -> No
 
 
 def test_json_round_trips(doc: dict, report: build.Report) -> None:
-    text = json.dumps(doc, allow_nan=False)            # strict JSON: no NaN / inf
+    text = json.dumps(doc, allow_nan=False)  # strict JSON: no NaN / inf
     back = json.loads(text)
     assert back == doc
-    assert build.build_document(back) == report         # the document model rebuilds from report.json
+    assert build.build_document(back) == report  # the document model rebuilds from report.json
     assert back["report"]["version"] and back["report"]["design"] == "tase2024"
     assert set(back["report"]["timings_s"]) == {"checklist", "recheck", "comparison", "total"}
     rc = back["report"]["recheck"]
@@ -111,12 +118,13 @@ def test_build_document_rejects_other_json() -> None:
 
 # --------------------------------------------------------------------------- renderers
 
+
 def _sections(text: str, ids: list[str], marker: str) -> dict[str, str]:
     """The text of each condition's section, from its heading to the next."""
     starts = [(text.index(marker.format(cid)), cid) for cid in ids]
     starts.sort()
     out = {}
-    for (pos, cid), nxt in zip(starts, [p for p, _ in starts[1:]] + [len(text)]):
+    for (pos, cid), nxt in zip(starts, [p for p, _ in starts[1:]] + [len(text)], strict=True):
         out[cid] = text[pos:nxt]
     return out
 
@@ -124,11 +132,13 @@ def _sections(text: str, ids: list[str], marker: str) -> dict[str, str]:
 def test_markdown_has_every_condition_and_its_verdicts(report: build.Report) -> None:
     md = render_markdown(report)
     ids = [c.id for c in report.conditions]
-    secs = _sections(md, ids, '</a>`{}`')
+    secs = _sections(md, ids, "</a>`{}`")
     for c in report.conditions:
         row = re.search(r"\| \[`" + re.escape(c.id) + r"`\].*", md)
         assert row, c.id
-        assert re.findall(r"\*\*(holds|fails|inconclusive)\*\*", row.group(0)) == [e.verdict for e in c.readings]
+        assert re.findall(r"\*\*(holds|fails|inconclusive)\*\*", row.group(0)) == [
+            e.verdict for e in c.readings
+        ]
         verdict_line = re.search(r"\| verdict \|(.*)", secs[c.id])
         assert verdict_line, c.id
         assert re.findall(r"\*\*(\w+)\*\*", verdict_line.group(1)) == [e.verdict for e in c.readings]
@@ -139,8 +149,8 @@ def test_html_has_every_condition_and_its_verdicts_and_no_network(report: build.
     html = render_html(report, {"figures/comparison.png": b"\x89PNG fake"})
     ids = [c.id for c in report.conditions]
     for c in report.conditions:
-        sec = html[html.index(f'<section class="cond" id="{c.anchor}">'):]
-        sec = sec[:sec.index("</section>")]
+        sec = html[html.index(f'<section class="cond" id="{c.anchor}">') :]
+        sec = sec[: sec.index("</section>")]
         assert f"<code>{c.id}</code>" in sec
         got = re.findall(r'<h4>(\w+) <span class="v v-(\w+)">', sec)
         assert got == [(e.reading, e.verdict) for e in c.readings]
@@ -156,10 +166,11 @@ def test_html_escapes_text(report: build.Report) -> None:
     html = render_html(report)
     # inequalities contain "<=": they must arrive escaped, not as tags
     assert "&lt;=" in html
-    assert 'src="figures/comparison.png"' in html      # no bytes given: referenced relatively
+    assert 'src="figures/comparison.png"' in html  # no bytes given: referenced relatively
 
 
 # --------------------------------------------------------------------------- CLI
+
 
 def _run(argv: list[str]) -> tuple[int, str, str]:
     out, err = io.StringIO(), io.StringIO()
@@ -167,8 +178,9 @@ def _run(argv: list[str]) -> tuple[int, str, str]:
     return code, out.getvalue(), err.getvalue()
 
 
-def test_cli_writes_every_file(tmp_path: Path, cached_gather: list[dict],
-                               capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_writes_every_file(
+    tmp_path: Path, cached_gather: list[dict], capsys: pytest.CaptureFixture[str]
+) -> None:
     from rnmpc_verify.certify.evidence import recheck_file
 
     d = tmp_path / "rep"
@@ -183,8 +195,8 @@ def test_cli_writes_every_file(tmp_path: Path, cached_gather: list[dict],
     assert json.loads((d / "evidence.json").read_text()) == doc["checklist"]
     assert build.build_document(doc).summary.headline in out
     assert "wrote" in out and str(d / "report.html") in out
-    assert "checking the conditions: done" in capsys.readouterr().err      # rich progress, stderr
-    results = recheck_file(d / "evidence.json")           # the evidence re-checks
+    assert "checking the conditions: done" in capsys.readouterr().err  # rich progress, stderr
+    results = recheck_file(d / "evidence.json")  # the evidence re-checks
     assert results and not any(not r.ok for r in results)
     assert [p.name for p in tmp_path.iterdir()] == ["rep"]  # no temporary directory left beside
 
@@ -195,14 +207,15 @@ def test_cli_no_sim_replaces_previous_report(tmp_path: Path, cached_gather: list
     code, _, err = _run(["report", "-o", str(d), "--no-sim"])
     assert code == 0, err
     assert cached_gather[-1]["sim"] is False
-    assert not (d / "figures").exists()                  # the old report is gone, not merged
+    assert not (d / "figures").exists()  # the old report is gone, not merged
     assert json.loads((d / "report.json").read_text())["comparison"] is None
     assert "Not run." in (d / "report.md").read_text()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
 
 
-def test_cli_failure_leaves_previous_report_untouched(tmp_path: Path, cached_gather: list[dict],
-                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+def test_cli_failure_leaves_previous_report_untouched(
+    tmp_path: Path, cached_gather: list[dict], monkeypatch: pytest.MonkeyPatch
+) -> None:
     d = tmp_path / "rep"
     assert _run(["report", "-o", str(d)])[0] == 0
     before = {p.relative_to(d): p.read_bytes() for p in d.rglob("*") if p.is_file()}
@@ -216,7 +229,7 @@ def test_cli_failure_leaves_previous_report_untouched(tmp_path: Path, cached_gat
     assert err.count("\n") == 1 and "builder exploded" in err and "Traceback" not in err
     after = {p.relative_to(d): p.read_bytes() for p in d.rglob("*") if p.is_file()}
     assert after == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]   # the partial directory is removed
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]  # the partial directory is removed
 
 
 def test_cli_refuses_a_directory_that_is_not_a_report(tmp_path: Path, cached_gather: list[dict]) -> None:
@@ -228,19 +241,23 @@ def test_cli_refuses_a_directory_that_is_not_a_report(tmp_path: Path, cached_gat
     assert (d / "notes.txt").read_text() == "keep me" and cached_gather == []
 
 
-def test_cli_refuses_the_current_directory(tmp_path: Path, cached_gather: list[dict],
-                                           monkeypatch: pytest.MonkeyPatch) -> None:
+def test_cli_refuses_the_current_directory(
+    tmp_path: Path, cached_gather: list[dict], monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.chdir(tmp_path)
     code, _, err = _run(["report", "-o", "."])
     assert code == 2 and "subdirectory" in err
     assert list(tmp_path.iterdir()) == [] and cached_gather == []
 
 
-@pytest.mark.parametrize("argv, msg", [
-    (["--budget", "0"], "--budget must be > 0"),
-    (["--budget", "nan"], "--budget must be > 0"),
-    (["--seeds", "0"], "--seeds must be >= 1"),
-])
+@pytest.mark.parametrize(
+    "argv, msg",
+    [
+        (["--budget", "0"], "--budget must be > 0"),
+        (["--budget", "nan"], "--budget must be > 0"),
+        (["--seeds", "0"], "--seeds must be >= 1"),
+    ],
+)
 def test_cli_bad_options_exit_2(tmp_path: Path, cached_gather: list[dict], argv: list[str], msg: str) -> None:
     code, _, err = _run(["report", "-o", str(tmp_path / "r"), *argv])
     assert code == 2 and msg in err
@@ -253,8 +270,8 @@ def test_cli_bad_design_file_exit_2(tmp_path: Path) -> None:
     assert not (tmp_path / "r").exists()
 
 
-
 # --------------------------------------------------------------------------- at a glance
+
 
 def _with(doc: dict, cid: str, **changes) -> dict:  # noqa: ANN003
     """A deep copy of ``doc`` with condition ``cid`` changed (keys as the registry adds them)."""
@@ -284,14 +301,17 @@ def test_summary_why_column_from_each_condition(doc: dict) -> None:
 
 def test_no_design_can_is_flagged_with_its_reason(doc: dict, report: build.Report) -> None:
     reason = "the e_z^2 coefficient of (20) is Q[1][1] > 0 for every design"
-    new = _with(doc, "assumption3.terminal_decrease",
-                no_design_can={"reason": reason, "obligation": "proofs/assumption3.py::ez_term"})
+    new = _with(
+        doc,
+        "assumption3.terminal_decrease",
+        no_design_can={"reason": reason, "obligation": "proofs/assumption3.py::ez_term"},
+    )
     rep = build.build_document(new)
     c = next(c for c in rep.conditions if c.id == "assumption3.terminal_decrease")
     assert c.no_design_can == reason and c.obligation.endswith("ez_term")
     html = render_html(rep)
-    sec = html[html.index(f'id="{c.anchor}"'):]
-    card = sec[:sec.index("</section>")]
+    sec = html[html.index(f'id="{c.anchor}"') :]
+    card = sec[: sec.index("</section>")]
     assert "no design can satisfy it" in card and html_escape(reason) in card
     row = next(r for r in rep.summary.rows if r.id == c.id)
     assert row.no_design_can == reason and "no design can" in render_markdown(rep)
@@ -302,14 +322,18 @@ def test_no_design_can_is_flagged_with_its_reason(doc: dict, report: build.Repor
 
 def test_margins_relative_absolute_and_tight(doc: dict, report: build.Report) -> None:
     by = {c.id: c for c in report.conditions}
-    th3 = by["theorem3.iss_region"].readings[0]          # lhs rho_D vs rhs R_d = 5
+    th3 = by["theorem3.iss_region"].readings[0]  # lhs rho_D vs rhs R_d = 5
     res = doc["checklist"]["conditions"][-1]["readings"]["literal"]
     want = 100 * res["margin"] / abs(res["evidence"]["rhs"])
     assert th3.relative == f"{want:+.3g}% of the bound" and th3.margin == f"{res['margin']:+.4g}"
     # a margin of exactly 0 is marked tight, nowhere else
     tight = [(c.id, e.reading) for c in report.conditions for e in c.readings if e.tight]
-    zero = [(c["id"], r) for c in doc["checklist"]["conditions"] for r, v in c["readings"].items()
-            if v.get("margin") == 0]
+    zero = [
+        (c["id"], r)
+        for c in doc["checklist"]["conditions"]
+        for r, v in c["readings"].items()
+        if v.get("margin") == 0
+    ]
     assert tight == zero and zero, "the preset has tight margins (Lemma 1, structural Property 1)"
     html = render_html(report)
     assert html.count('<span class="tight">tight</span>') >= 2 * len(zero)
@@ -330,7 +354,7 @@ def test_counterexamples_simplified_in_decimals_with_exact_point(report: build.R
     xs = [x for e in by["assumption3.terminal_decrease"].readings for x in e.counterexamples]
     assert xs
     for x in xs:
-        assert not re.search(r"\d{5,}/\d{5,}", x.inequality), x.inequality       # decimals
+        assert not re.search(r"\d{5,}/\d{5,}", x.inequality), x.inequality  # decimals
         assert x.inequality_mathml.startswith("<math")
         assert re.search(r"\d/\d|^0$|^-?\d+$", " ".join(exact for _, _, exact in x.point))  # exact
         for _, dec, exact in x.point:
@@ -364,6 +388,6 @@ def test_report_document_is_versioned(doc: dict) -> None:
 def test_formulas_from_a_file_cannot_inject_markup(doc: dict) -> None:
     cid = doc["checklist"]["conditions"][1]["id"]
     new = json.loads(json.dumps(doc))
-    new["formulas"] = {cid: {"literal": {"radius": '<math><mi>x</mi></math><script>alert(1)</script>'}}}
+    new["formulas"] = {cid: {"literal": {"radius": "<math><mi>x</mi></math><script>alert(1)</script>"}}}
     html = render_html(build.build_document(new))
     assert "<script" not in html

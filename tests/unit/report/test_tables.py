@@ -9,8 +9,7 @@ import re
 import pytest
 
 from rnmpc_verify.report.console import render_check
-from rnmpc_verify.report.tables import (design_rows, fix_breaks, fix_text, fmt, is_fix, render,
-                                        rich_table)
+from rnmpc_verify.report.tables import design_rows, fix_breaks, fix_text, fmt, is_fix, render, rich_table
 
 RATIONAL = re.compile(r"\d{6,}/\d{6,}")
 
@@ -55,44 +54,91 @@ def _squash(s: str) -> str:
 
 @pytest.mark.parametrize("width", [80, 120])
 def test_rich_table_wraps_and_loses_nothing(width: int) -> None:
-    rows = [["theorem2.recursive_feasibility", "Theorem 1, (22), (23)",
-             "no value of this parameter can: none in [v/2^30, v*2^30] makes it hold (searched on a "
-             "geometric grid) (large values: margin tends to -19.98)"],
-            ["x" * 70, "short", "a_very_long_identifier_without_spaces_" * 3]]
+    rows = [
+        [
+            "theorem2.recursive_feasibility",
+            "Theorem 1, (22), (23)",
+            "no value of this parameter can: none in [v/2^30, v*2^30] makes it hold (searched on a "
+            "geometric grid) (large values: margin tends to -19.98)",
+        ],
+        ["x" * 70, "short", "a_very_long_identifier_without_spaces_" * 3],
+    ]
     text = render(rich_table(["id", "eq.", "why"], rows, lines=True), width=width)
     assert max(map(len, text.splitlines())) <= width
     got = _cells(text, 3)
     assert got[0] == ["id", "eq.", "why"]
-    for want, have in zip(rows, got[1:]):
+    for want, have in zip(rows, got[1:], strict=True):
         assert [_squash(c) for c in have] == [_squash(c) for c in want]
 
 
 def _check_doc() -> dict:
     """A check document with long text, raw rationals and both forms of fixes."""
-    long_reason = ("no value of this parameter can: the e_z^2 coefficient of (20) is Q[1][1] > 0 "
-                   "whatever k1, k2, dt, P, R, eps (e_z enters the nominal error update only additively)")
+    long_reason = (
+        "no value of this parameter can: the e_z^2 coefficient of (20) is Q[1][1] > 0 "
+        "whatever k1, k2, dt, P, R, eps (e_z enters the nominal error update only additively)"
+    )
     cond = lambda cid, verdict, margin, fix, **kw: {  # noqa: E731
-        "id": cid, "title": cid, "equation": "Theorem 1, (22), (23)", "statement": "", "depends_on": [],
-        "readings": {r: {"verdict": verdict, "values": {}, "margin": margin, "fix": fix,
-                         "evidence": {"kind": "closed_form", "lhs": "-8575860843164467/140737488355328 + pi/6",
-                                      "rhs": 0.5}, **kw} for r in ("literal", "structural")}}
+        "id": cid,
+        "title": cid,
+        "equation": "Theorem 1, (22), (23)",
+        "statement": "",
+        "depends_on": [],
+        "readings": {
+            r: {
+                "verdict": verdict,
+                "values": {},
+                "margin": margin,
+                "fix": fix,
+                "evidence": {
+                    "kind": "closed_form",
+                    "lhs": "-8575860843164467/140737488355328 + pi/6",
+                    "rhs": 0.5,
+                },
+                **kw,
+            }
+            for r in ("literal", "structural")
+        },
+    }
     return {
         "design": {"name": "d", "source": "test", "mpc": {"Q": [0.06, 0.06, 0.06], "dt": 1.0}},
-        "readings": ["literal", "structural"], "terminal_parameters": {},
+        "readings": ["literal", "structural"],
+        "terminal_parameters": {},
         "conditions": [
-            cond("theorem1.terminal_invariance", "fails", -0.00518,
-                 [{"parameter": "mpc.Q", "from": 1.0, "value": 7.162},
-                  {"parameter": "mpc.dt", "from": 1.0, "value": 0.02954}]),
-            cond("theorem2.recursive_feasibility", "fails", -2.0,
-                 [{"param": "terminal.epsilon", "action": "set", "from": 0.08718, "value": 33.33,
-                   "breaks": ["terminal.input_admissible"]},
-                  {"param": "mpc.Q", "action": "set", "index": [1, 1], "value": 0.5, "breaks": []},
-                  {"param": "mpc.R", "action": "scale", "factor": 3.0, "breaks": []}]),
-            cond("assumption3.terminal_decrease", "fails", -0.0006,
-                 [{"parameter": "mpc.dt", "value": None, "reason": long_reason}],
-                 summary="Delta V + L > 0 at x_l + (0, e, 0): the e_z^2 term is Q[1][1] e^2"),
+            cond(
+                "theorem1.terminal_invariance",
+                "fails",
+                -0.00518,
+                [
+                    {"parameter": "mpc.Q", "from": 1.0, "value": 7.162},
+                    {"parameter": "mpc.dt", "from": 1.0, "value": 0.02954},
+                ],
+            ),
+            cond(
+                "theorem2.recursive_feasibility",
+                "fails",
+                -2.0,
+                [
+                    {
+                        "param": "terminal.epsilon",
+                        "action": "set",
+                        "from": 0.08718,
+                        "value": 33.33,
+                        "breaks": ["terminal.input_admissible"],
+                    },
+                    {"param": "mpc.Q", "action": "set", "index": [1, 1], "value": 0.5, "breaks": []},
+                    {"param": "mpc.R", "action": "scale", "factor": 3.0, "breaks": []},
+                ],
+            ),
+            cond(
+                "assumption3.terminal_decrease",
+                "fails",
+                -0.0006,
+                [{"parameter": "mpc.dt", "value": None, "reason": long_reason}],
+                summary="Delta V + L > 0 at x_l + (0, e, 0): the e_z^2 term is Q[1][1] e^2",
+            ),
             cond("lemma1.prediction_error", "holds", 0.0, []),
-        ]}
+        ],
+    }
 
 
 @pytest.mark.parametrize("width", [80, 120])
@@ -100,21 +146,28 @@ def test_check_text_fits_and_keeps_every_word(width: int) -> None:
     doc = _check_doc()
     text = render_check(doc, width=width)
     assert max(map(len, text.splitlines())) <= width
-    assert not RATIONAL.search(text)                         # decimals, not raw rationals
-    assert "-60.41" in text                                  # -8575860843164467/140737488355328 + pi/6
+    assert not RATIONAL.search(text)  # decimals, not raw rationals
+    assert "-60.41" in text  # -8575860843164467/140737488355328 + pi/6
     verdicts, fixes = _tables(text)
     cells = [_squash(c) for row in verdicts + fixes for c in row]
     flat = "".join(cells)
-    for c, row in zip(doc["conditions"], verdicts[1:]):
+    for c, row in zip(doc["conditions"], verdicts[1:], strict=True):
         assert c["id"] in text and _squash(row[0]) == _squash(c["id"] + c["equation"])
     # the words of every reason and summary survive the wrapping, whole, in their cell
     reason = doc["conditions"][2]["readings"]["literal"]["fix"][0]["reason"]
     assert _squash(reason) in cells
     assert _squash(doc["conditions"][2]["readings"]["literal"]["summary"]) in cells
     # fixes in words, what they break
-    for words in ("scalempc.Qby7.162", "setmpc.dtto0.02954(now1)", "setterminal.epsilonto33.33(now0.08718)",
-                  "breaksterminal.input_admissible", "setmpc.Q[1][1]to0.5", "scalempc.Rby3",
-                  "breaksnothing", "notcheckedagainsttheotherconditions"):
+    for words in (
+        "scalempc.Qby7.162",
+        "setmpc.dtto0.02954(now1)",
+        "setterminal.epsilonto33.33(now0.08718)",
+        "breaksterminal.input_admissible",
+        "setmpc.Q[1][1]to0.5",
+        "scalempc.Rby3",
+        "breaksnothing",
+        "notcheckedagainsttheotherconditions",
+    ):
         assert words in flat, words
     assert "0 (tight)" in text
 
@@ -123,7 +176,9 @@ def test_fix_text_forms() -> None:
     design = {"mpc": {"Q": [[1, 0], [0, 1]], "dt": 1.0}}
     assert fix_text({"parameter": "mpc.Q", "from": 1.0, "value": 7.1623}, design) == "scale mpc.Q by 7.162"
     assert fix_text({"parameter": "mpc.dt", "from": 1.0, "value": 0.5}, design) == "set mpc.dt to 0.5 (now 1)"
-    assert fix_text({"param": "mpc.Q", "action": "set", "index": [1, 1], "value": 2.0}) == "set mpc.Q[1][1] to 2"
+    assert (
+        fix_text({"param": "mpc.Q", "action": "set", "index": [1, 1], "value": 2.0}) == "set mpc.Q[1][1] to 2"
+    )
     assert fix_text({"param": "mpc.Q", "action": "scale", "factor": 7.16}) == "scale mpc.Q by 7.16"
     assert fix_breaks({"breaks": ["a", "b"]}) == ("a", "b") and fix_breaks({}) == ()
     assert not is_fix({"parameter": "mpc.dt", "value": None, "reason": "none"})
@@ -132,8 +187,10 @@ def test_fix_text_forms() -> None:
 
 def test_fmt_shows_decimals() -> None:
     assert fmt("-8575860843164467/140737488355328 + pi/6") == "-60.41"
-    assert fmt("e_z**2 - 39462558133348917753480739575025/5192296858534827628530496329220096 <= 0") \
+    assert (
+        fmt("e_z**2 - 39462558133348917753480739575025/5192296858534827628530496329220096 <= 0")
         == "e_z**2 - 0.0076 <= 0"
+    )
     assert fmt(["1/3", 0.25]) == "[0.3333, 0.25]"
     assert fmt("plain words stay") == "plain words stay"
 
