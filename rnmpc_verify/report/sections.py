@@ -60,15 +60,21 @@ def _number(v: Any) -> float | None:
 def margin_text(margin: Any, bound: Any = None, unit: str = "") -> tuple[str, str, bool]:
     """(absolute, relative, tight) display of a margin against the bound it was measured from.
 
-    ``relative`` is margin / |bound| as a percentage ("" when the bound is 0 or not a number);
-    ``tight`` is True only for a margin of exactly 0.
+    ``relative`` is margin / |bound|: a percentage, or a multiple once it passes 10 times the
+    bound ("" when the bound is 0 or not a number); ``tight`` is True only for a margin of
+    exactly 0. A ``unit`` of "relative" says the checklist already divided by the bound.
     """
     m = _number(margin)
     if m is None:
         return fmt(margin), "", False
+    if unit == "relative":
+        return ("0" if m == 0 else f"{m:+.4g}") + " (relative to the bound)", "", m == 0
     absolute = ("0" if m == 0 else f"{m:+.4g}") + (f" {unit}" if unit else "")
     b = _number(bound)
-    relative = f"{100 * m / abs(b):+.3g}% of the bound" if b not in (None, 0.0) else ""
+    if b is None or b == 0.0:
+        return absolute, "", m == 0
+    ratio = m / abs(b)
+    relative = f"{ratio:+.3g} x the bound" if abs(ratio) >= 10 else f"{100 * ratio:+.3g}% of the bound"
     return absolute, relative, m == 0
 
 
@@ -191,7 +197,8 @@ def _no_fix(fixes: Sequence[Mapping[str, Any]]) -> tuple[tuple[str, tuple[str, .
             continue
         reason = fmt(str(f.get("reason") or "no value found"))
         why_not = reason.removeprefix("no value of this parameter can: ")
-        none_can.setdefault(why_not, []).append(str(f.get("param", f.get("parameter")) or "any"))
+        param = f.get("param", f.get("parameter"))
+        none_can.setdefault(why_not, []).extend([str(param)] if param else [])
     return tuple((w, tuple(ps)) for w, ps in none_can.items())
 
 
@@ -207,9 +214,7 @@ def _reading(
     else:
         lhs_s, rhs_s = fmt(lhs, 6), fmt(rhs, 6)
     unit = str(res.get("unit") or (res.get("values") or {}).get("margin_units") or "")
-    absolute, relative, tight = margin_text(res.get("margin"), rhs, "" if unit == "relative" else unit)
-    if unit == "relative":  # the checklist already divided by the bound
-        absolute, relative = absolute, f"{absolute} (relative to the bound)"
+    absolute, relative, tight = margin_text(res.get("margin"), rhs, unit)
     fixes = list(res.get("fix") or [])
     return ReadingEntry(
         reading=name,

@@ -77,10 +77,11 @@ def test_document_fixes_margins_and_derivations(report: build.Report, results: b
     for p, f in shown.items():
         assert float(f.value) == pytest.approx(raw[p]["value"], rel=1e-5)
     assert all(params for _, params in lit.no_fix)
-    assert float(lit.margin) == pytest.approx(
+    assert float(lit.margin.split()[0]) == pytest.approx(
         results.checklist["conditions"][2]["readings"]["literal"]["margin"], rel=1e-3
     )
     assert any("\\" in f.latex for f in lit.derivation)  # LaTeX, from the checklist
+    assert lit.margin.endswith("(relative to the bound)")  # remark3 names its margin relative
     # the values compared, side by side: one cell per reading
     assert all(len(cells) == 2 for _, cells in by["remark3.tightened_sets"].values)
 
@@ -322,10 +323,15 @@ def test_no_design_can_is_flagged_with_its_reason(doc: dict, report: build.Repor
 
 def test_margins_relative_absolute_and_tight(doc: dict, report: build.Report) -> None:
     by = {c.id: c for c in report.conditions}
-    th3 = by["theorem3.iss_region"].readings[0]  # lhs rho_D vs rhs R_d = 5
-    res = doc["checklist"]["conditions"][-1]["readings"]["literal"]
-    want = 100 * res["margin"] / abs(res["evidence"]["rhs"])
-    assert th3.relative == f"{want:+.3g}% of the bound" and th3.margin == f"{res['margin']:+.4g}"
+    raw = {c["id"]: c["readings"]["literal"] for c in doc["checklist"]["conditions"]}
+    for cid in ("eq33.horizon", "theorem3.iss_region"):  # lhs vs a numeric bound rhs
+        e, res = by[cid].readings[0], raw[cid]
+        ratio = res["margin"] / abs(res["evidence"]["rhs"])
+        want = f"{ratio:+.3g} x the bound" if abs(ratio) >= 10 else f"{100 * ratio:+.3g}% of the bound"
+        assert e.relative == want and e.margin == f"{res['margin']:+.4g}", cid
+    assert by["theorem3.iss_region"].readings[0].relative.endswith("x the bound")  # -4.3e3 x
+    assert by["eq33.horizon"].readings[0].relative.endswith("% of the bound")
+    th3 = by["theorem3.iss_region"].readings[0]
     # a margin of exactly 0 is marked tight, nowhere else
     tight = [(c.id, e.reading) for c in report.conditions for e in c.readings if e.tight]
     zero = [
@@ -338,7 +344,7 @@ def test_margins_relative_absolute_and_tight(doc: dict, report: build.Report) ->
     html = render_html(report)
     assert html.count('<span class="tight">tight</span>') >= 2 * len(zero)
     row = next(r for r in report.summary.rows if r.id == "theorem3.iss_region")
-    assert "% of the bound" in row.margins[0] and f"({th3.margin})" in row.margins[0]
+    assert "x the bound" in row.margins[0] and f"({th3.margin})" in row.margins[0]
 
 
 def test_formulas_are_mathml(report: build.Report, doc: dict) -> None:
