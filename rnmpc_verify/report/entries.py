@@ -65,7 +65,7 @@ class Counterexample:
     """
 
     problem: str
-    point: tuple[tuple[str, str, str], ...]  # (name, decimal, exact)
+    point: tuple[tuple[str, str, str], ...]  # (name, decimal, exact; "" when the decimal reads the same)
     inequality: str
     inequality_mathml: str
     exact_inequality: str

@@ -113,11 +113,25 @@ def decimal_text(text: str, digits: int = 4) -> str:
     return _RATIONAL.sub(lambda m: _num(int(m.group(1)) / int(m.group(2)), digits), text)
 
 
+def _pythagoras(e: sp.Expr) -> sp.Expr:
+    """``sin(a)**2`` replaced by ``1 - cos(a)**2`` and expanded: sums such as
+    ``x**2 sin(t)**2/2 + x**2 cos(t)**2/2`` collapse to ``x**2/2`` (``trigsimp`` does this too,
+    but takes a second per expression)."""
+    return sp.expand(
+        e.replace(
+            lambda t: t.is_Pow and t.base.func == sp.sin and t.exp.is_Integer and t.exp >= 2,
+            lambda t: (
+                (1 - sp.cos(t.base.args[0]) ** 2) ** (t.exp // 2) * sp.sin(t.base.args[0]) ** (t.exp % 2)
+            ),
+        )
+    )
+
+
 def simplified(e: sp.Expr, digits: int = 4) -> sp.Expr:
-    """``e`` simplified (trigonometric identities) with its numbers rounded to ``digits``."""
+    """``e`` simplified (expanded, sin^2 + cos^2 = 1) with its numbers rounded to ``digits``."""
     if sp.count_ops(e) <= MAX_OPS:
         try:
-            e = sp.trigsimp(sp.expand(e)) if e.has(sp.sin, sp.cos) else sp.expand(e)
+            e = _pythagoras(e) if e.has(sp.sin) else sp.expand(e)
         except (TypeError, ValueError, RecursionError):  # keep the expression as it came
             pass
     return e.xreplace(

@@ -78,15 +78,16 @@ def margin_text(margin: Any, bound: Any = None, unit: str = "") -> tuple[str, st
     return absolute, relative, m == 0
 
 
-def _counterexamples(evidence: Mapping[str, Any]) -> list[Counterexample]:
-    """Every counterexample in a reading's evidence, direct or inside its problems."""
-    found: list[Counterexample] = []
+def _counterexamples(evidence: Mapping[str, Any]) -> list[tuple[Mapping[str, Any], str]]:
+    """Every counterexample in a reading's evidence, direct or inside its problems (raw; only
+    those shown are formatted)."""
+    found: list[tuple[Mapping[str, Any], str]] = []
 
     def visit(ev: Any, name: str) -> None:
         if not isinstance(ev, dict):
             return
         if ev.get("kind") == "counterexample" and "point" in ev:
-            found.append(_counterexample(ev, name))
+            found.append((ev, name))
             return
         for p in ev.get("problems", []) or []:
             if isinstance(p, dict):
@@ -103,7 +104,9 @@ def _counterexample(ev: Mapping[str, Any], name: str) -> Counterexample:
 
     exact = dict(ev.get("point") or {})
     floats = dict(ev.get("point_float") or {})
-    point = tuple((str(k), fmt(floats.get(k, _as_float(v)), 6), str(v)) for k, v in exact.items())
+    shown_pt = [(str(k), fmt(floats.get(k, _as_float(v)), 6), str(v)) for k, v in exact.items()]
+    # the exact value beside the decimal, unless they read the same ("0")
+    point = tuple((k, d, "" if e == d else e) for k, d, e in shown_pt)
     text = str(ev.get("inequality", ""))
     shown, ml = fmt(text, 4), ""
     parts = inequality_parts(text)
@@ -233,7 +236,7 @@ def _reading(
             Formula(str(k), str(v), formulas.get(str(k), ""))
             for k, v in (res.get("derivation") or {}).items()
         ),
-        counterexamples=tuple(cex[:MAX_COUNTEREXAMPLES]),
+        counterexamples=tuple(_counterexample(ev, n) for ev, n in cex[:MAX_COUNTEREXAMPLES]),
         more_counterexamples=max(0, len(cex) - MAX_COUNTEREXAMPLES),
         problems=tuple(_problems(ev)),
         fixes=tuple(_fixes(fixes, design)),
