@@ -2,8 +2,8 @@
 
 from .base import Circle, ControlOutput, Controller, Observation
 from .dva import DVA
-from .rnmpc import DEFAULT_SOLVER, RNMPC, SOLVERS, PlanCheck, SoftReport, check_plan
+from .rnmpc import DEFAULT_SOLVER, RNMPC, SOLVERS, PlanCheck, SoftReport, SolverSet, check_plan
 from .safe import safe_command
 
 __all__ = ["Circle", "ControlOutput", "Controller", "Observation", "DVA", "RNMPC", "DEFAULT_SOLVER",
-           "SOLVERS", "PlanCheck", "SoftReport", "check_plan", "safe_command"]
+           "SOLVERS", "PlanCheck", "SoftReport", "SolverSet", "check_plan", "safe_command"]

@@ -43,6 +43,9 @@ class ControlOutput:
     plan: np.ndarray | None = None            # predicted states (N+1, 3), plan[0] = state
     plan_inputs: np.ndarray | None = None     # planned inputs (N, 2)
     events: tuple[str, ...] = field(default_factory=tuple)
+    stage: str = ""                           # what produced u: the solver, a fallback, "safe_stop", ...
+    solves: int = 0                           # solver calls made in this call
+    solver_time_s: float = 0.0                # their summed wall time [s]
 
 
 class Controller(Protocol):

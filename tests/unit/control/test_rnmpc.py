@@ -16,6 +16,7 @@ from rnmpc_verify.control.base import Circle, ControlOutput, Observation
 from rnmpc_verify.control.codegen import compile_function
 from rnmpc_verify.control.rnmpc import RNMPC, check_plan
 from rnmpc_verify.control.safe import safe_command
+from rnmpc_verify.control.solvers import Solve, SolverSet
 from rnmpc_verify.design import load_preset
 from rnmpc_verify.errors import DesignError
 from rnmpc_verify.model import continuous_numpy, nominal_numpy
@@ -33,6 +34,26 @@ def design():
 @pytest.fixture(scope="module")
 def radii(design):
     return tightening_radii(design, "structural")
+
+
+class FailingSolvers(SolverSet):
+    """A solver set whose solves of the armed chain stages fail: failures are injected here,
+    the production controller has no test hook. ``arm("all")``, ``arm("sqp_qrqp", "cold")``,
+    ``arm("soft")`` (both soft tries); ``arm()`` disarms."""
+
+    def __init__(self, compiler=None):
+        super().__init__(compiler)
+        self.armed: frozenset[str] = frozenset()
+        self.seen: list[tuple[str, np.ndarray]] = []   # (stage, initial guess) of every solve
+
+    def arm(self, *stages: str) -> None:
+        self.armed = frozenset(stages)
+
+    def solve(self, stage, kind, problem, key, w0, *rest):
+        self.seen.append((stage, np.array(w0, copy=True)))
+        if "all" in self.armed or stage in self.armed or stage.split(":")[0] in self.armed:
+            return Solve(None, None, None, "injected failure", 0.0)
+        return super().solve(stage, kind, problem, key, w0, *rest)
 
 
 def _ctrl(design, **kw) -> RNMPC:
@@ -129,12 +150,13 @@ def test_check_plan_reports_each_violation(design, radii):
 
 
 def test_forced_failure_is_an_event_with_fallbacks_and_the_run_continues(design):
-    c = _ctrl(design)
+    fs = FailingSolvers()
+    c = _ctrl(design, solvers=fs)
     log = _run(c, [HILL], 3)
     prev = log[-1][1]
     x = log[-1][0].state.copy()
     x = nominal_numpy(x, prev.u, design.mpc.dt)
-    c.force_failures(1)
+    fs.arm("all")
     out = c(Observation(3.0, x, 0, TARGET, (HILL,)))
     assert out.status == "shifted_plan"
     assert any(e.startswith("solve_failed:sqp_qrqp") for e in out.events)
@@ -145,7 +167,6 @@ def test_forced_failure_is_an_event_with_fallbacks_and_the_run_continues(design)
     statuses = []
     for k in range(design.mpc.horizon):
         x = nominal_numpy(x, out.u, design.mpc.dt)
-        c.force_failures(1)
         out = c(Observation(4.0 + k, x, 0, TARGET, (HILL,)))
         statuses.append(out.status)
     assert statuses[-1] == "safe_stop" and "fallback:safe_stop" in out.events
@@ -153,7 +174,8 @@ def test_forced_failure_is_an_event_with_fallbacks_and_the_run_continues(design)
     # the safe command: pitch up, the slowest surge that climbs against the worst heave
     np.testing.assert_array_equal(out.u, safe_command(design, float(x[2])))
     assert 0 < out.u[1] <= lim.pitch_rate_max
-    # no more forcing: the controller solves again
+    # no more injected failures: the controller solves again
+    fs.arm()
     x = nominal_numpy(x, out.u, design.mpc.dt)
     assert c(Observation(10.0, x, 0, TARGET, (HILL,))).status == "ok"
 
@@ -162,8 +184,9 @@ def test_forced_primary_failure_falls_back_along_the_chain(design, radii):
     obs = Observation(0.0, np.array([200.0, 1300.0, 0.0]), 0, TARGET, (HILL,))
     for forced, used in ((("sqp_qrqp",), "cold"), (("sqp_qrqp", "cold"), "ipopt_warm"),
                          (("sqp_qrqp", "cold", "ipopt_warm"), "ipopt_cold")):
-        c = _ctrl(design)
-        c.force_failures(1, stage=forced)
+        fs = FailingSolvers()
+        fs.arm(*forced)
+        c = _ctrl(design, solvers=fs)
         out = c(obs)
         assert out.status == "ok" and f"fallback:{used}" in out.events, (forced, out.events)
         assert _independent_violation(design, radii, obs, out) <= TOL
@@ -220,8 +243,9 @@ def test_soft_fallback_is_the_hard_answer_when_one_exists(design, radii):
     of the hard solve."""
     obs = Observation(0.0, np.array([200.0, 1300.0, 0.0]), 0, TARGET, (HILL,))
     hard = _ctrl(design)(obs)
-    c = _ctrl(design, soft_fallback=True)
-    c.force_failures(1, stage=("sqp_qrqp", "cold", "ipopt_warm", "ipopt_cold"))
+    fs = FailingSolvers()
+    fs.arm("sqp_qrqp", "cold", "ipopt_warm", "ipopt_cold")
+    c = _ctrl(design, soft_fallback=True, solvers=fs)
     out = c(obs)
     assert out.status == "soft" and "fallback:soft" in out.events
     assert c.last_soft.slack_sum <= 1e-5 and c.last_soft.obstacle <= 1e-6
@@ -230,25 +254,22 @@ def test_soft_fallback_is_the_hard_answer_when_one_exists(design, radii):
 
 
 def test_a_failing_soft_fallback_goes_on_down_the_chain(design):
-    c = _ctrl(design, soft_fallback=True)
+    fs = FailingSolvers()
+    fs.arm("all")
+    c = _ctrl(design, soft_fallback=True, solvers=fs)
     obs = Observation(0.0, np.array([300.0, 1300.0, 0.0]), 0, TARGET, (Circle(300.0, 1330.0, 20.0),))
-    c.force_failures(1, stage="all")
     out = c(obs)
-    assert out.status == "safe_stop" and "solve_failed:soft: forced failure (test hook)" in out.events
+    assert out.status == "safe_stop" and out.stage == "safe_stop"
+    assert "soft_failed:warm: injected failure" in out.events
+    assert "soft_failed:cold: injected failure" in out.events
     with pytest.raises(DesignError, match="soft_weight"):
         RNMPC(design, soft_weight=float("nan"))
 
 
 def test_warm_start_is_the_shifted_plan(design):
-    c = _ctrl(design)
-    seen = []
-    orig = c._solve
-
-    def spy(stage, M, w0, *rest):
-        seen.append((stage, w0.copy()))
-        return orig(stage, M, w0, *rest)
-
-    c._solve = spy
+    fs = FailingSolvers()
+    c = _ctrl(design, solvers=fs)
+    seen = fs.seen
     log = _run(c, [HILL], 2)
     first, second = log[0][1], log[1][1]
     tr = c._trs[c._bucket]
@@ -262,7 +283,7 @@ def test_warm_start_is_the_shifted_plan(design):
     again = cold(log[1][0])
     np.testing.assert_allclose(again.u, second.u, atol=1e-5)
     c.reset()
-    _, guess_u = tr.unpack(c._warm_guess(tr, log[1][0].state))
+    _, guess_u = tr.unpack(c.warm_guess(tr, log[1][0].state))
     np.testing.assert_allclose(guess_u, np.tile([design.limits.surge_max, 0.0], (design.mpc.horizon, 1)))
 
 
@@ -355,7 +376,8 @@ def test_compiled_solver_matches_and_is_cached(design, tmp_path, monkeypatch):
     cg_ctrl = RNMPC(design, solver="sqp_qrqp_codegen")
     cg = cg_ctrl(obs)
     assert cg.status == "ok"
-    assert cg_ctrl._function("sqp_qrqp_codegen", cg_ctrl._bucket).function.class_name() == "External"
+    fn = cg_ctrl.solvers.function("sqp_qrqp_codegen", cg_ctrl._transcription(2), cg_ctrl.config_key(2))
+    assert fn.function.class_name() == "External"
     np.testing.assert_allclose(cg.plan, vm.plan, atol=1e-6)
 
 

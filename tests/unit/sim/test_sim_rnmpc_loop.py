@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from rnmpc_verify.design import load_preset
+from rnmpc_verify.control.solvers import Solve, SolverSet
 from rnmpc_verify.sim.closed_loop import SimOptions, compute_metrics, simulate
 
 rnmpc = pytest.importorskip("rnmpc_verify.control.rnmpc")
@@ -46,9 +47,38 @@ def test_rnmpc_honours_its_constraints_over_the_first_seamount():
     assert m.input_violations == 0 and m.controller_failures == 0
 
 
-def test_forced_rnmpc_failure_is_an_event_and_the_run_continues():
-    ctrl = rnmpc.RNMPC(DESIGN)
-    ctrl.force_failures(2, "all")
+class _FailFirstCalls(SolverSet):
+    """Every solve of the controller's first ``calls`` calls fails (an injected solver failure)."""
+
+    def __init__(self, calls: int):
+        super().__init__("auto")
+        self.calls = calls
+
+    def solve(self, stage, kind, problem, key, *args):
+        if self.calls > 0:
+            return Solve(None, None, None, "injected failure", 0.0)
+        return super().solve(stage, kind, problem, key, *args)
+
+
+class _Counting:
+    """Wraps a controller: decrements the solver set's failing-call budget after each call."""
+
+    def __init__(self, ctrl, fails):
+        self.ctrl, self.fails = ctrl, fails
+
+    def reset(self):
+        self.ctrl.reset()
+
+    def __call__(self, obs):
+        try:
+            return self.ctrl(obs)
+        finally:
+            self.fails.calls -= 1
+
+
+def test_injected_rnmpc_failure_is_an_event_and_the_run_continues():
+    fails = _FailFirstCalls(2)
+    ctrl = _Counting(rnmpc.RNMPC(DESIGN, solvers=fails), fails)
     tr = simulate(DESIGN, ctrl, options=SimOptions(t_max=6.0), name="rnmpc")
     assert tr.t_ctrl.size == 6
     assert tr.status[0] != "ok" and tr.status[1] != "ok" and tr.status[2] == "ok"

@@ -1,0 +1,240 @@
+"""The fallback chain of the RNMPC (Eq. 9): what is applied when the primary solve's answer fails its check.
+
+Order: the primary solver from the shifted warm start; then ``fallbacks`` (``"cold"``: the same
+solver from a stop-in-place guess; ``"ipopt_warm"``, ``"ipopt_cold"``); then, with
+``soft_fallback``, the least-violation answer (:class:`SoftReport`); then the shifted previous
+plan (while it clears every circle by the untightened distance R + r_o + d_min); then the safe
+command of :mod:`.safe`. Every solver answer is checked against all constraints before use
+(:meth:`.transcription.Transcription.check`, tolerance ``RNMPC_FEASIBILITY_TOL``); an answer that
+fails its check is never applied.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Sequence
+
+import numpy as np
+
+from ..model import nominal_numpy
+from ..settings import RNMPC_FEASIBILITY_TOL
+from .base import Circle
+from .codegen import BufferedFunction
+from .safe import safe_command
+from .transcription import SoftTranscription, Transcription, check_plan, terminal_bounds
+
+if TYPE_CHECKING:
+    from .rnmpc import RNMPC
+
+__all__ = ["FALLBACKS", "DEFAULT_FALLBACKS", "SoftReport", "Answer", "hard_chain", "soft_fallback",
+           "shifted_plan", "safe_plan", "clip_inputs"]
+
+FALLBACKS = ("cold", "ipopt_warm", "ipopt_cold")
+DEFAULT_FALLBACKS = ("cold", "ipopt_warm", "ipopt_cold")
+
+
+@dataclass(frozen=True, eq=False)
+class Answer:
+    """A checked solver answer of the hard chain."""
+
+    w: np.ndarray
+    lam_x: np.ndarray | None      # multipliers, kept only for the primary solver's own problem
+    lam_g: np.ndarray | None
+    stage: str                    # the chain stage that produced it
+    solves: int                   # solver calls made for it (with the failed ones before)
+    solve_s: float                # their summed wall time [s]
+
+
+def hard_chain(ctl: RNMPC, tr: Transcription, M: int, x0: np.ndarray, p: np.ndarray,
+               lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray,
+               terminal_on: bool, extra: Sequence[Circle], events: list[str]
+               ) -> tuple[Answer | None, int, float]:
+    """The primary solver, then each of ``ctl.fallbacks``, until one answer passes the check.
+
+    Returns (answer or None, solver calls made, their wall time); an event per failed or rejected
+    try and ``fallback:STAGE`` when a fallback's answer is used.
+    """
+    key = ctl.config_key(M)
+    solves, spent = 0, 0.0
+    for k, stage in enumerate((ctl.solver, *ctl.fallbacks)):
+        cold = stage in ("cold", "ipopt_cold")
+        w0 = ctl.stop_guess(tr, x0) if cold else ctl.warm_guess(tr, x0)
+        first = k == 0
+        kind = ctl.solver if stage == "cold" else ("ipopt" if stage.startswith("ipopt") else stage)
+        sol = ctl.solvers.solve(stage, kind, tr, key, w0, p, lbx, ubx, lbg, ubg,
+                                ctl.lam_x if first else None, ctl.lam_g if first else None)
+        solves, spent = solves + 1, spent + sol.time_s
+        if sol.w is None or not np.all(np.isfinite(sol.w)):
+            events.append(f"solve_failed:{stage}: solver returned non-finite values")
+            continue
+        chk = tr.check(ctl.gfun(M), sol.w, p, lbx, ubx, lbg, ubg, x0, terminal_on,
+                       RNMPC_FEASIBILITY_TOL)
+        if chk.ok and extra:
+            plan, inputs = tr.unpack(sol.w)
+            chk = check_plan(ctl.design, plan, inputs, x0, extra, ctl.position_radii,
+                             ctl.pitch_radii)
+        if not chk.ok:
+            name, val = chk.worst()
+            events.append(f"solve_rejected:{stage}: {name} violated by {val:.3g}")
+            continue
+        if k > 0:
+            events.append(f"fallback:{stage}")
+        keep = kind == ctl.solver  # multipliers of the primary solver's own problem
+        return (Answer(sol.w, sol.lam_x if keep else None, sol.lam_g if keep else None, stage,
+                       solves, spent), solves, spent)
+    return None, solves, spent
+
+
+
+@dataclass(frozen=True)
+class SoftReport:
+    """What a least-violation (soft) answer violates, checked on the plan, and its slacks.
+
+    Violations are re-computed from the plan against the hard constraints (tightened, in their
+    units: m, rad; terminal in the units of its rows), over every circle (also those past the
+    solver's slots); slacks are the solver's own values. ``ok`` is False when the hard parts
+    (x_0, dynamics, input bounds) fail or a slack does not cover its violation: such an answer
+    is never applied.
+    """
+
+    obstacle: float             # worst tightened obstacle-distance violation [m]
+    pitch: float                # worst tightened pitch violation [rad]
+    terminal: float             # worst terminal-row violation (0 when not enforced)
+    obstacle_untightened: float # worst violation of ||p - p_o|| >= R + r_o + d_min alone [m]
+    slack_obstacle: float       # largest obstacle slack [m]
+    slack_pitch: float          # largest pitch slack [rad]
+    slack_terminal: float       # largest terminal slack
+    slack_sum: float            # sum of all slacks (the L1 penalty's argument)
+    initial: float              # |x_hat(k|k) - x_k|
+    dynamics: float             # max gap violation
+    inputs: float               # max input-bound violation (before any clipping)
+    weight: float               # penalty weight
+    ok: bool
+    reason: str                 # why not ok ("" when ok)
+
+    def describe(self) -> str:
+        return (f"violates obstacle {self.obstacle:.3g} m (untightened {self.obstacle_untightened:.3g} m), "
+                f"pitch {self.pitch:.3g} rad, terminal {self.terminal:.3g}; slacks max obstacle "
+                f"{self.slack_obstacle:.3g}, pitch {self.slack_pitch:.3g}, terminal "
+                f"{self.slack_terminal:.3g}, sum {self.slack_sum:.3g} (L1 weight {self.weight:g})")
+
+
+
+
+def soft_fallback(ctl: RNMPC, tr: Transcription, M: int, x0: np.ndarray, p: np.ndarray,
+                  lbg_hard: np.ndarray, terminal_on: bool, circles: Sequence[Circle],
+                  events: list[str]) -> tuple[np.ndarray, np.ndarray, SoftReport] | None:
+    """The least-violation answer (IPOPT, warm then cold guess), checked; (plan, inputs,
+    report) or None with an event per rejected try."""
+    st = ctl.soft_problem(M)
+    key = ctl.config_key(M) + ("soft", ctl.soft_weight)
+    lbx, ubx = st.lbx.copy(), st.ubx.copy()
+    lbx[st.ix[0]] = x0
+    ubx[st.ix[0]] = x0
+    lbg, ubg = st.lbg.copy(), st.ubg.copy()
+    lbg[st.ig_obs] = lbg_hard[tr.ig_obs]  # used slots: 0, idle slots: -inf
+    if terminal_on:
+        lo, hi = terminal_bounds(ctl.design, ctl.epsilon_f)
+        ubg[st.ig_term_hi], lbg[st.ig_term_lo] = hi, lo
+    for how, guess in (("warm", ctl.warm_guess(tr, x0)), ("cold", ctl.stop_guess(tr, x0))):
+        w0 = st.guess(guess, p, lbg, ubg)
+        sol = ctl.solvers.solve(f"soft:{how}", "ipopt", st, key, w0, p, lbx, ubx, lbg, ubg, None, None)
+        if sol.w is None:
+            events.append(f"soft_failed:{how}: {sol.failure}")
+            continue
+        rep = _soft_check(ctl, st, sol.w, p, lbx, ubx, lbg, ubg, x0, circles, terminal_on)
+        if rep.ok:
+            plan, inputs = sol.w[st.ix], clip_inputs(sol.w[st.iu], ctl.design.limits)
+            return plan, inputs, rep
+        events.append(f"soft_rejected:{how}: {rep.reason}")
+    return None
+
+
+def _soft_check(ctl: RNMPC, st: SoftTranscription, w: np.ndarray, p: np.ndarray, lbx: np.ndarray,
+                ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, x0: np.ndarray,
+                circles: Sequence[Circle], terminal_on: bool) -> SoftReport:
+    """Re-check a soft answer: hard parts exactly (x_0, dynamics, input bounds), every soft row
+    covered by its slack, and the true violations of the hard constraints from the plan."""
+    tol = RNMPC_FEASIBILITY_TOL
+    nan = math.nan
+    if not np.all(np.isfinite(w)):
+        return SoftReport(*([nan] * 11), ctl.soft_weight, False, "non-finite answer")
+    (g,), _ = BufferedFunction.of(st.gfun)(w, p)
+    N = st.N
+    plan, inputs = w[st.ix], w[st.iu]
+    initial = float(np.max(np.abs(plan[0] - x0)))
+    dynamics = float(np.max(np.abs(g[:3 * N])))
+    out = np.maximum(lbx - w, w - ubx)
+    inp = float(max(0.0, np.max(out[st.iu])))
+    bounds = float(max(0.0, np.max(out)))  # slacks >= 0 and |theta| <= theta_bar too
+    rows = float(max(0.0, np.max(np.maximum(lbg - g, g - ubg)[3 * N:])))
+    s_obs, s_pit, s_term = st.slacks(w)
+    eps_f = ctl.epsilon_f if terminal_on else None
+    chk = check_plan(ctl.design, plan, inputs, x0, circles, ctl.position_radii,
+                     ctl.pitch_radii, target=p[0:3], epsilon_f=eps_f, tol=tol)
+    zeros = np.zeros(N + 1)
+    raw = check_plan(ctl.design, plan, inputs, x0, circles, zeros, zeros, tol=tol)
+    why = []
+    if initial > tol or dynamics > tol:
+        why.append(f"x_0/dynamics violated by {max(initial, dynamics):.3g}")
+    if inp > tol:
+        why.append(f"input bounds violated by {inp:.3g}")
+    if bounds > tol:
+        why.append(f"slack or pitch bounds violated by {bounds:.3g}")
+    if rows > tol:
+        why.append(f"a soft row is not covered by its slack (by {rows:.3g})")
+    if ctl.soft_within_margin and raw.obstacle > tol:
+        why.append(f"it eats past the tightening margin: R + r_o + d_min violated by "
+                   f"{raw.obstacle:.3g} m")
+    return SoftReport(
+        obstacle=chk.obstacle, pitch=chk.pitch, terminal=chk.terminal,
+        obstacle_untightened=raw.obstacle,
+        # IPOPT's interior answer sits ~1e-8 inside s >= 0: reported clipped at 0
+        slack_obstacle=max(0.0, float(np.max(s_obs))) if s_obs.size else 0.0,
+        slack_pitch=max(0.0, float(np.max(s_pit))) if s_pit.size else 0.0,
+        slack_terminal=max(0.0, float(np.max(s_term))),
+        slack_sum=float(np.sum(np.maximum(w[st.n_core:], 0.0))),
+        initial=initial, dynamics=dynamics, inputs=inp, weight=ctl.soft_weight,
+        ok=not why, reason="; ".join(why))
+
+
+def shifted_plan(design: Any, prev_inputs: np.ndarray | None, shift: int, x0: np.ndarray,
+                 circles: Sequence[Circle]) -> tuple[np.ndarray, np.ndarray] | None:
+    """The previous plan's remaining inputs, re-rolled from x0, padded with the safe command;
+    used only while it clears every circle by the untightened distance and the pitch bound."""
+    if prev_inputs is None or shift + 1 >= design.mpc.horizon:
+        return None
+    N, dt = design.mpc.horizon, design.mpc.dt
+    rest = clip_inputs(prev_inputs[1:], design.limits)
+    plan = np.empty((N + 1, 3))
+    inputs = np.empty((N, 2))
+    plan[0] = x0
+    for i in range(N):  # the remaining inputs, then the safe command from the rolled state
+        inputs[i] = rest[i] if i < rest.shape[0] else safe_command(design, plan[i, 2])
+        plan[i + 1] = nominal_numpy(plan[i], inputs[i], dt)
+    zeros = np.zeros(N + 1)
+    chk = check_plan(design, plan, inputs, x0, circles, zeros, zeros)
+    return (plan, inputs) if chk.ok else None
+
+
+def safe_plan(design: Any, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`.safe.safe_command` (pitch up at q_bar until theta_bar, the slowest surge that
+    climbs against the worst heave) at each step, rolled out on the nominal model."""
+    N = design.mpc.horizon
+    dt = design.mpc.dt
+    plan = np.empty((N + 1, 3))
+    inputs = np.empty((N, 2))
+    plan[0] = x0
+    for i in range(N):
+        inputs[i] = safe_command(design, float(plan[i, 2]))
+        plan[i + 1] = nominal_numpy(plan[i], inputs[i], dt)
+    return plan, inputs
+
+
+def clip_inputs(inputs: np.ndarray, lim: Any) -> np.ndarray:
+    """Inputs clipped into U (14): a checked answer may sit within the tolerance outside it."""
+    out = np.array(inputs, dtype=float, copy=True)
+    out[:, 0] = np.clip(out[:, 0], lim.surge_min, lim.surge_max)
+    out[:, 1] = np.clip(out[:, 1], -lim.pitch_rate_max, lim.pitch_rate_max)
+    return out

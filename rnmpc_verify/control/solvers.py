@@ -1,0 +1,213 @@
+"""Solver factory and bounded caches for the transcriptions of Eq. (9).
+
+Solvers (``kind``): ``"sqp_qrqp_codegen"`` (default: CasADi ``sqpmethod`` with the ``qrqp``
+active-set QP, exact Hessian convexified by eigenvalue clipping, the whole solver generated as C,
+compiled and cached by :mod:`.codegen`), ``"sqp_daqp_codegen"``, ``"sqp_qrqp"``, ``"sqp_daqp"``
+(CasADi's virtual machine), ``"ipopt"``, ``"fatrop"``. All are called through CasADi's zero-copy
+buffer interface (:class:`.codegen.BufferedFunction`).
+
+:class:`SolverSet` owns the solver Functions of one controller (one per kind and slot count) and
+is the one place a solve happens: a test injects a failing solver by handing the controller a
+:class:`SolverSet` whose :meth:`SolverSet.solve` fails (the production class has no test hook).
+
+Caches are bounded (least recently used out): the solver Functions and the transcriptions are
+keyed on the configuration (weights, limits, radii, slot count), so a sweep over many designs in
+one process keeps at most ``SOLVER_CACHE_SIZE`` solvers and ``TRANSCRIPTION_CACHE_SIZE``
+transcriptions alive.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections import OrderedDict
+from dataclasses import dataclass
+from typing import Any, Callable, Generic, Hashable, TypeVar
+
+import numpy as np
+
+from ..errors import DesignError
+from ..model import nominal_casadi
+from .codegen import BufferedFunction, casadi_include_dir, casadi_static_lib, compile_function
+from .transcription import TERMINAL_ROWS, SoftTranscription, Transcription
+
+__all__ = ["SOLVERS", "DEFAULT_SOLVER", "SOLVER_CACHE_SIZE", "TRANSCRIPTION_CACHE_SIZE", "LruCache",
+           "Solve", "SolverSet", "build_solver", "sqp_options", "ipopt_options", "transcription",
+           "soft_transcription", "roller"]
+
+_log = logging.getLogger(__name__)
+
+SOLVERS = ("sqp_daqp_codegen", "sqp_qrqp_codegen", "sqp_daqp", "sqp_qrqp", "ipopt", "fatrop")
+DEFAULT_SOLVER = "sqp_qrqp_codegen"
+#: solver Functions kept per process (a configuration uses one per kind and slot count: ~6)
+SOLVER_CACHE_SIZE = 64
+#: transcriptions kept per process
+TRANSCRIPTION_CACHE_SIZE = 32
+
+K = TypeVar("K", bound=Hashable)
+V = TypeVar("V")
+
+
+class LruCache(Generic[K, V]):
+    """A dict with at most ``maxsize`` entries; the least recently used goes first."""
+
+    def __init__(self, maxsize: int) -> None:
+        if not (isinstance(maxsize, int) and maxsize >= 1):
+            raise ValueError(f"LruCache: maxsize must be a positive integer, got {maxsize!r}")
+        self.maxsize = maxsize
+        self._d: OrderedDict[K, V] = OrderedDict()
+
+    def get_or_make(self, key: K, make: Callable[[], V]) -> V:
+        if key in self._d:
+            self._d.move_to_end(key)
+            return self._d[key]
+        value = make()
+        self._d[key] = value
+        while len(self._d) > self.maxsize:
+            self._d.popitem(last=False)
+        return value
+
+    def __len__(self) -> int:
+        return len(self._d)
+
+    def __contains__(self, key: object) -> bool:
+        return key in self._d
+
+
+_SOLVERS: LruCache[tuple, tuple[Any, str]] = LruCache(SOLVER_CACHE_SIZE)
+_TRANSCRIPTIONS: LruCache[tuple, Any] = LruCache(TRANSCRIPTION_CACHE_SIZE)
+_ROLLERS: LruCache[tuple[float, int], Any] = LruCache(16)
+
+
+def transcription(key: tuple, make: Callable[[], Transcription]) -> Transcription:
+    """The hard transcription of a configuration ``key`` (built once, cached)."""
+    return _TRANSCRIPTIONS.get_or_make(key, make)
+
+
+def soft_transcription(key: tuple, make: Callable[[], SoftTranscription]) -> SoftTranscription:
+    """The soft transcription of a configuration ``key`` (built once, cached)."""
+    return _TRANSCRIPTIONS.get_or_make(key + ("soft",), make)
+
+
+def roller(dt: float, N: int) -> Any:
+    """``x0[3], U[2, N] -> X[3, N]``: N steps of the nominal map of Eq. (5)."""
+    return _ROLLERS.get_or_make((dt, N), lambda: nominal_casadi(dt).mapaccum(N))
+
+
+def sqp_options(qp: str = "qrqp") -> dict[str, Any]:
+    qopts: dict[str, Any] = {"error_on_fail": False}
+    if qp == "qrqp":
+        qopts |= {"print_iter": False, "print_header": False, "print_info": False}
+    return {
+        "qpsol": qp,
+        "qpsol_options": qopts,
+        "convexify_strategy": "eigen-clip",
+        "max_iter": 40,
+        "tol_pr": 1e-8,
+        "tol_du": 1e-6,
+        "print_header": False, "print_iteration": False, "print_status": False,
+        "print_time": False, "error_on_fail": False,
+    }
+
+
+def ipopt_options() -> dict[str, Any]:
+    return {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
+            "ipopt.max_iter": 100, "ipopt.constr_viol_tol": 1e-8, "ipopt.tol": 1e-8,
+            "error_on_fail": False}
+
+
+def build_solver(tr: Transcription | SoftTranscription, kind: str, key: tuple,
+                 compiler: str | None) -> tuple[Any, str]:
+    """A solver Function for ``kind``, built once per process and configuration; (function, note)."""
+    return _SOLVERS.get_or_make(key + (kind, compiler), lambda: _make_solver(tr, kind, compiler))
+
+
+def _make_solver(tr: Any, kind: str, compiler: str | None) -> tuple[Any, str]:
+    import casadi as ca
+
+    note = ""
+    if kind.startswith("sqp_"):
+        qp = kind.split("_")[1]
+        name = f"rnmpc_sqp_{qp}"
+        fn = ca.nlpsol(name, "sqpmethod", tr.nlp, sqp_options(qp))
+        if kind.endswith("_codegen"):
+            inc: tuple[str, ...] = ()
+            link: tuple[str, ...] = ()
+            if qp == "daqp":
+                # the generated daqp solver includes daqp's headers and links its static library,
+                # both shipped in the CasADi wheel; the .so is then self-contained
+                lib = casadi_static_lib("libdaqpstat.a")
+                inc, link = (str(casadi_include_dir()),), ((str(lib),) if lib else ("-ldaqp",))
+            res = compile_function(fn, name, compiler=compiler, include_dirs=inc, link=link)
+            fn, note = res.function, res.note
+            if not res.compiled:
+                note = "codegen_unavailable: " + note
+    elif kind == "ipopt":
+        fn = ca.nlpsol("rnmpc_ipopt", "ipopt", tr.nlp, ipopt_options())
+    elif kind == "fatrop":
+        # fatrop needs the stage structure spelled out: rows per stage are the gap, then the
+        # stage's own constraints (see Transcription); x_N carries the terminal rows too
+        fn = ca.nlpsol("rnmpc_fatrop", "fatrop", tr.nlp,
+                       {"structure_detection": "manual", "N": tr.N, "nx": [3] * (tr.N + 1),
+                        "nu": [2] * tr.N + [0],
+                        "ng": [0] + [tr.M] * (tr.N - 1) + [tr.M + TERMINAL_ROWS],
+                        "equality": tr.equality, "fatrop.print_level": 0, "print_time": False,
+                        "error_on_fail": False, "fatrop.tol": 1e-8})
+    else:
+        raise DesignError(f"RNMPC: unknown solver {kind!r}; choose one of {SOLVERS}")
+    return fn, note
+
+
+@dataclass(frozen=True, eq=False)
+class Solve:
+    """One solver call: the answer (still to be checked) or why there is none."""
+
+    w: np.ndarray | None          # decision vector, None on failure
+    lam_x: np.ndarray | None
+    lam_g: np.ndarray | None
+    failure: str | None           # None: an answer came back
+    time_s: float                 # wall time of the call [s]
+
+
+class SolverSet:
+    """The solver Functions of one controller, by (kind, key), and the one place a solve runs.
+
+    ``solve(stage, kind, problem, key, *args)``: ``stage`` names the step of the fallback chain
+    (``"sqp_qrqp_codegen"``, ``"cold"``, ``"ipopt_warm"``, ``"ipopt_cold"``, ``"soft:warm"``,
+    ``"soft:cold"``), ``kind`` the solver. A CasADi error is a failed solve, never a crash.
+    """
+
+    def __init__(self, compiler: str | None = "auto") -> None:
+        self.compiler = compiler
+        self._fns: dict[tuple, BufferedFunction] = {}
+        #: notes of builds since the last :meth:`take_notes` (compiles, cache loads, fallbacks)
+        self.notes: list[str] = []
+
+    def function(self, kind: str, problem: Any, key: tuple) -> BufferedFunction:
+        """The buffered solver for ``kind`` on ``problem`` (built, compiled or loaded once)."""
+        bf = self._fns.get((kind, key))
+        if bf is None:
+            # IPOPT is never generated: the compiler matters only for *_codegen
+            fn, note = build_solver(problem, kind, key, self.compiler if kind.endswith("_codegen") else None)
+            bf = BufferedFunction.of(fn)
+            self._fns[(kind, key)] = bf
+            if note:
+                _log.info(note)
+                self.notes.append(note)
+        return bf
+
+    def take_notes(self) -> list[str]:
+        notes, self.notes = self.notes, []
+        return notes
+
+    def solve(self, stage: str, kind: str, problem: Any, key: tuple, w0: np.ndarray, p: np.ndarray,
+              lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray,
+              lam_x: np.ndarray | None, lam_g: np.ndarray | None) -> Solve:
+        fn = self.function(kind, problem, key)
+        t0 = time.perf_counter()
+        try:
+            (w, _f, _g, lx, lg, _lp), _ret = fn(w0, p, lbx, ubx, lbg, ubg, lam_x, lam_g)
+        except RuntimeError as exc:
+            _log.debug("RNMPC %s raised: %s", stage, exc)
+            return Solve(None, None, None, f"{exc}", time.perf_counter() - t0)
+        return Solve(w, lx, lg, None, time.perf_counter() - t0)

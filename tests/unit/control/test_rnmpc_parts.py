@@ -1,0 +1,52 @@
+"""The parts of the RNMPC split: one terminal-row definition for numpy and CasADi, bounded caches."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rnmpc_verify.control import solvers
+from rnmpc_verify.control.solvers import LruCache
+from rnmpc_verify.control.transcription import Ocp, terminal_bounds, terminal_rows
+from rnmpc_verify.design import load_preset
+
+
+def test_terminal_rows_agree_between_numpy_and_the_nlp():
+    import casadi as ca
+
+    d = load_preset()
+    N = d.mpc.horizon
+    ocp = Ocp(d, np.zeros(N + 1), np.zeros(N + 1), 2, 1.0)
+    fn = ca.Function("t", [ocp.X[N], ocp.p], [ocp.terminal])
+    P = np.array(d.mpc.P)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        xn, tgt = rng.normal(size=3) * 50, rng.normal(size=3) * 50
+        p = np.concatenate([tgt, np.zeros(6)])
+        sym = np.array(fn(xn, p)).ravel()
+        e = xn - tgt
+        num = np.array(terminal_rows(xn, e, lambda v: v @ P @ v))
+        np.testing.assert_allclose(sym, num, rtol=1e-13, atol=1e-12)
+    lo, hi = terminal_bounds(d, 2.0)
+    assert lo.shape == hi.shape == (6,) and hi[0] == 2.0 and hi[5] == d.terminal.pitch_max
+
+
+def test_lru_cache_is_bounded_and_keeps_the_recent():
+    c: LruCache[int, int] = LruCache(3)
+    made = []
+    for k in (1, 2, 3, 1, 4):
+        c.get_or_make(k, lambda k=k: made.append(k) or k * 10)
+    assert len(c) == 3 and 2 not in c and 1 in c and made == [1, 2, 3, 4]
+    with pytest.raises(ValueError):
+        LruCache(0)
+
+
+def test_module_caches_are_bounded():
+    assert solvers._SOLVERS.maxsize == solvers.SOLVER_CACHE_SIZE
+    assert solvers._TRANSCRIPTIONS.maxsize == solvers.TRANSCRIPTION_CACHE_SIZE
+
+
+def test_the_controller_has_no_test_hook():
+    from rnmpc_verify.control.rnmpc import RNMPC
+
+    assert not hasattr(RNMPC, "force_failures")
