@@ -27,11 +27,13 @@ from .transcription import SoftTranscription, Transcription, check_plan, termina
 if TYPE_CHECKING:
     from .rnmpc import RNMPC
 
-__all__ = ["FALLBACKS", "DEFAULT_FALLBACKS", "SoftReport", "Answer", "hard_chain", "soft_fallback",
+__all__ = ["FALLBACKS", "DEFAULT_FALLBACKS", "FALLBACK_STAGES", "SoftReport", "Answer", "hard_chain", "soft_fallback",
            "shifted_plan", "safe_plan", "clip_inputs"]
 
 FALLBACKS = ("cold", "ipopt_warm", "ipopt_cold")
 DEFAULT_FALLBACKS = ("cold", "ipopt_warm", "ipopt_cold")
+#: every ``ControlOutput.stage`` that is not the primary solver's own answer
+FALLBACK_STAGES = (*FALLBACKS, "soft", "shifted_plan", "safe_stop", "infeasible")
 
 
 @dataclass(frozen=True, eq=False)
