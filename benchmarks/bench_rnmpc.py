@@ -1,6 +1,13 @@
 """RNMPC solve time per step: the solver configurations side by side, against an Opti + IPOPT baseline.
 
 Run:  python benchmarks/bench_rnmpc.py [--design FILE] [--repeat 3] [--solvers a,b,...]
+                                       [--sequence synthetic|real_loop|both]
+      python benchmarks/bench_rnmpc.py --record-real-loop   (rewrites the recorded sequence)
+
+Two observation sequences. ``real_loop``: the observations the default RNMPC saw in the preset's
+closed loop (``simulate`` on the paper's world: RK4 plant, multibeam sonar, obstacle memory,
+default heave), recorded once into ``benchmarks/data/real_loop_observations.json`` (replayed
+call by call: the default controller, reset first, makes exactly the calls it made in the loop).
 
 Self-contained (it does not use the closed-loop or sonar modules): a synthetic sequence of
 observations along the preset mission is recorded first, by running the default RNMPC against a
@@ -24,10 +31,13 @@ answer applied as returned.
 from __future__ import annotations
 
 import argparse
+import importlib.util
+import json
 import math
 import sys
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -37,6 +47,59 @@ from rnmpc_verify.design import load_design
 from rnmpc_verify.model import continuous_numpy, nominal_casadi, nominal_numpy
 
 CHECK_TOL = 1e-6
+REAL_LOOP = Path(__file__).with_name("data") / "real_loop_observations.json"
+#: the goals of the real-loop latency (one controller call)
+GOAL_P95_S, GOAL_MAX_S = 1e-3, 10e-3
+
+
+class _Recorder:
+    """A controller wrapper that keeps every observation it is called with."""
+
+    def __init__(self, ctrl) -> None:
+        self.ctrl, self.seen = ctrl, []
+
+    def reset(self) -> None:
+        self.ctrl.reset()
+
+    def __call__(self, obs):
+        self.seen.append(obs)
+        return self.ctrl(obs)
+
+
+def record_real_loop(path: Path = REAL_LOOP) -> list[Observation]:
+    """Run the preset's closed loop with the default RNMPC and write the observations it saw."""
+    from rnmpc_verify.design import load_preset
+    from rnmpc_verify.sim import simulate
+
+    design = load_preset()
+    rec = _Recorder(RNMPC(design))
+    simulate(design, rec, name="rnmpc")
+    rows = [{"t": o.t, "state": [float(v) for v in o.state], "waypoint_index": o.waypoint_index,
+             "target": list(o.target), "altitude": o.altitude,
+             "circles": [[c.x, c.z, c.radius] for c in o.circles]} for o in rec.seen]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"design": design.name, "source": "simulate(load_preset(), RNMPC(design))",
+                                "observations": rows}, separators=(",", ":")) + "\n", encoding="utf-8")
+    return rec.seen
+
+
+def load_real_loop(path: Path = REAL_LOOP) -> list[Observation]:
+    doc = json.loads(path.read_text("utf-8"))
+    return [Observation(r["t"], np.array(r["state"]), r["waypoint_index"], tuple(r["target"]),
+                        tuple(Circle(*c) for c in r["circles"]), r["altitude"]) for r in doc["observations"]]
+
+
+def acados_status() -> str | None:
+    """None when acados can be used here, else why not (the benchmark then skips it)."""
+    if importlib.util.find_spec("acados") is None:
+        return ("acados is not installed. `pip install comma-deps-acados` (0.2.2.post92, tried on "
+                "this machine, CPython 3.11) installs, but it overwrites the installed casadi (3.8.2) "
+                "with the slim casadi it vendors (built for CPython 3.12, no IPOPT plugin: "
+                "nlpsol('ipopt') fails with 'Plugin ipopt is not found'), and uninstalling it leaves "
+                "casadi broken until casadi is reinstalled; so this benchmark neither installs nor "
+                "runs it. Skipped")
+    return ("acados is importable, but the peer (full SQP and SQP-RTI on Eq. 9) is not written in "
+            "this benchmark yet. Skipped")
 
 
 def scenario_circles(design) -> list[Circle]:
@@ -203,37 +266,33 @@ class Row:
     fallbacks: int = 0
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--design", default=None, help="design file (default: the tase2024 preset)")
-    ap.add_argument("--repeat", type=int, default=3, help="passes over the observation sequence")
-    ap.add_argument("--solvers", default=",".join(SOLVERS),
-                    help=f"RNMPC solver configurations to time (default: all of {SOLVERS})")
-    args = ap.parse_args(argv)
-    design = load_design(args.design)
-    from rnmpc_verify.theory.lemma1 import tightening_radii
+#: extra RNMPC configurations timed beside the solvers: name -> constructor keywords
+VARIANTS = {"sqp_qrqp_codegen/no_ipopt": {"solver": "sqp_qrqp_codegen", "fallbacks": ("cold",)}}
 
-    tight = tightening_radii(design, "structural")
-    t = time.perf_counter()
-    seq = record(design)
-    n_circ = [len(o.circles) for o in seq]
-    print(f"design {design.name}: {len(seq)} observations recorded in {time.perf_counter() - t:.1f} s "
-          f"(final waypoint index {seq[-1].waypoint_index}); circles visible per step: "
-          f"max {max(n_circ)}, steps with any {sum(1 for n in n_circ if n)}")
 
-    names = [s.strip() for s in args.solvers.split(",") if s.strip()]
+def make_controllers(design, names: list[str], variants: list[str]) -> dict:
     ctrls = {}
-    for s in names:
+    for s in names + variants:
         t = time.perf_counter()
-        ctrls[s] = RNMPC(design, solver=s)
+        ctrls[s] = RNMPC(design, **VARIANTS.get(s, {"solver": s}))
         notes = ctrls[s].prepare()  # build / compile / load every slot count outside the timing
-        ctrls[s](seq[0])
-        ctrls[s].reset()
         how = "; ".join(n.split(": ")[1] if ": " in n else n for n in notes) or "built"
         print(f"  {s}: set up in {time.perf_counter() - t:.2f} s ({how})")
-    base = OptiIpopt(design, tight)
-    rows = {s: Row(s, []) for s in ["opti_ipopt", *names]}
-    for _ in range(args.repeat):
+    return ctrls
+
+
+def warm_up(ctrls: dict, seq: list[Observation]) -> None:
+    """One pass outside the timing, so that every solver (the IPOPT fallbacks too) is built."""
+    for c in ctrls.values():
+        c.reset()
+        for obs in seq:
+            c(obs)
+
+
+def run_interleaved(design, tight, seq, ctrls: dict, base, repeat: int) -> dict[str, Row]:
+    """Every configuration on every observation, in turn, ``repeat`` passes; each keeps its own warm start."""
+    rows = {s: Row(s, []) for s in ["opti_ipopt", *ctrls]}
+    for _ in range(repeat):
         base.prev = None
         for c in ctrls.values():
             c.reset()
@@ -255,16 +314,75 @@ def main(argv=None) -> int:
                     r.violating += violation(design, tight, obs, out.u, out.plan, out.plan_inputs) > CHECK_TOL
                 else:  # a fallback output: its input must still respect the bounds
                     r.violating += violation(design, tight, obs, out.u, None, None) > CHECK_TOL
-    base_med = float(np.median(rows["opti_ipopt"].times))
-    print(f"\n{len(seq)} steps x {args.repeat} passes, interleaved; times are one controller call [ms]")
-    print(f"{'configuration':24s} {'median':>8s} {'p95':>8s} {'max':>8s} {'failed':>7s} "
-          f"{'violating':>9s} {'fallback':>8s} {'speed-up':>9s}")
+    return rows
+
+
+def print_table(label: str, rows: dict[str, Row], steps: int, repeat: int, goals: bool) -> None:
+    base = np.array(rows["opti_ipopt"].times)
+    dflt = np.array(rows[DEFAULT_SOLVER].times) if DEFAULT_SOLVER in rows else base
+    print(f"\n{label}: {steps} steps x {repeat} passes, interleaved; one controller call [ms]; "
+          "ratios: baseline (opti_ipopt) / this, and default / this, measured in this run")
+    print(f"{'configuration':28s} {'median':>8s} {'p95':>8s} {'max':>8s} {'failed':>6s} {'unsafe':>6s} "
+          f"{'fallbk':>6s} {'med vs base':>11s} {'p95 vs dflt':>11s} {'max vs dflt':>11s}")
     for r in rows.values():
-        ts = np.array(r.times) * 1e3
-        med = float(np.median(ts))
+        ts = np.array(r.times)
+        med, p95, mx = float(np.median(ts)), float(np.percentile(ts, 95)), float(ts.max())
         tag = " (default)" if r.name == DEFAULT_SOLVER else ""
-        print(f"{r.name + tag:24s} {med:8.3f} {np.percentile(ts, 95):8.3f} {ts.max():8.2f} "
-              f"{r.failed:7d} {r.violating:9d} {r.fallbacks:8d} {base_med * 1e3 / med:8.1f}x")
+        print(f"{r.name + tag:28s} {med * 1e3:8.3f} {p95 * 1e3:8.3f} {mx * 1e3:8.2f} {r.failed:6d} "
+              f"{r.violating:6d} {r.fallbacks:6d} {np.median(base) / med:10.1f}x "
+              f"{np.percentile(dflt, 95) / p95:10.2f}x {dflt.max() / mx:10.2f}x")
+        if goals and r.name != "opti_ipopt":
+            ok = p95 <= GOAL_P95_S and mx <= GOAL_MAX_S and r.violating == 0
+            print(f"{'':28s} goal p95 <= {GOAL_P95_S * 1e3:.0f} ms, max <= {GOAL_MAX_S * 1e3:.0f} ms, "
+                  f"0 unsafe: {'MET' if ok else 'NOT MET'}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--design", default=None, help="design file (default: the tase2024 preset)")
+    ap.add_argument("--repeat", type=int, default=3, help="passes over the observation sequence")
+    ap.add_argument("--solvers", default=",".join(SOLVERS),
+                    help=f"RNMPC solver configurations to time (default: all of {SOLVERS})")
+    ap.add_argument("--variants", default=",".join(VARIANTS),
+                    help=f"extra configurations (default: {', '.join(VARIANTS)}; '' for none)")
+    ap.add_argument("--sequence", choices=("synthetic", "real_loop", "both"), default="both")
+    ap.add_argument("--record-real-loop", action="store_true",
+                    help=f"re-record {REAL_LOOP.name} from the preset's closed loop and exit")
+    args = ap.parse_args(argv)
+    if args.record_real_loop:
+        seq = record_real_loop()
+        print(f"wrote {REAL_LOOP} ({len(seq)} observations)")
+        return 0
+    design = load_design(args.design)
+    from rnmpc_verify.theory.lemma1 import tightening_radii
+
+    tight = tightening_radii(design, "structural")
+    seqs = {}
+    if args.sequence in ("synthetic", "both"):
+        t = time.perf_counter()
+        seqs["synthetic"] = record(design)
+        n_circ = [len(o.circles) for o in seqs["synthetic"]]
+        print(f"design {design.name}: synthetic sequence, {len(n_circ)} observations recorded in "
+              f"{time.perf_counter() - t:.1f} s; circles per step: max {max(n_circ)}, steps with any "
+              f"{sum(1 for n in n_circ if n)}")
+    if args.sequence in ("real_loop", "both"):
+        if args.design is not None:
+            print("real_loop: the recorded sequence is the preset's; skipped for another design")
+        else:
+            seqs["real_loop"] = load_real_loop()
+            n_circ = [len(o.circles) for o in seqs["real_loop"]]
+            print(f"real_loop sequence: {len(n_circ)} observations from {REAL_LOOP.name}; circles per "
+                  f"step: max {max(n_circ)}, steps with any {sum(1 for n in n_circ if n)}")
+    why = acados_status()
+    print(f"acados (full SQP, SQP-RTI): {why}" if why else "acados: available")
+    names = [s.strip() for s in args.solvers.split(",") if s.strip()]
+    variants = [s.strip() for s in args.variants.split(",") if s.strip()]
+    ctrls = make_controllers(design, names, variants)
+    base = OptiIpopt(design, tight)
+    for label, seq in seqs.items():
+        warm_up(ctrls, seq)
+        rows = run_interleaved(design, tight, seq, ctrls, base, args.repeat)
+        print_table(label, rows, len(seq), args.repeat, goals=label == "real_loop")
     return 0
 
 

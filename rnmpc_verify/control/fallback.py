@@ -27,13 +27,68 @@ from .transcription import SoftTranscription, Transcription, check_plan, termina
 if TYPE_CHECKING:
     from .rnmpc import RNMPC
 
-__all__ = ["FALLBACKS", "DEFAULT_FALLBACKS", "FALLBACK_STAGES", "SoftReport", "Answer", "hard_chain", "soft_fallback",
-           "shifted_plan", "safe_plan", "clip_inputs"]
+__all__ = ["FALLBACKS", "DEFAULT_FALLBACKS", "FALLBACK_STAGES", "SoftReport", "Answer", "hard_chain",
+           "soft_fallback", "shifted_plan", "safe_plan", "clip_inputs", "STEP1_MARGIN",
+           "step1_infeasible"]
 
 FALLBACKS = ("cold", "ipopt_warm", "ipopt_cold")
 DEFAULT_FALLBACKS = ("cold", "ipopt_warm", "ipopt_cold")
 #: every ``ControlOutput.stage`` that is not the primary solver's own answer
 FALLBACK_STAGES = (*FALLBACKS, "soft", "shifted_plan", "safe_stop", "infeasible")
+
+
+#: a step-1 certificate needs every input to violate some row by more than this [m]; far above
+#: the check's tolerances (RNMPC_FEASIBILITY_TOL on x_0, the dynamics, the rows and the bounds)
+STEP1_MARGIN = 1e-3
+
+
+def step1_infeasible(design: Any, x0: np.ndarray, circles: Sequence[tuple[float, float, float]],
+                     position1: float) -> str | None:
+    """A certificate that no input passes the check: every u_0 puts x_1 inside a tightened circle.
+
+    Under the forward-Euler map of Eq. (5) the position of x_1 = f(x_0, u_0) is affine in the
+    surge alone, p(u) = p_0 + u v (checked numerically here; no certificate otherwise), so the
+    step-1 obstacle rows of (31), sqrt(|p - p_o|^2 + 1e-9) >= rr + position[1], fail for u in an
+    open interval per circle (the roots of a quadratic). When those intervals, each shrunk by
+    1e-9 m/s, cover [u_min - STEP1_MARGIN, u_bar + STEP1_MARGIN] with the rows violated by more
+    than STEP1_MARGIN, every plan breaks (31) at i = 1 and no solver answer can pass the check.
+    ``circles``: (x, z, rr) with rr = r_o + R + d_min. Returns the reason, or None.
+    """
+    lim, dt = design.limits, design.mpc.dt
+    if not circles:
+        return None
+    p0 = nominal_numpy(x0, np.array([0.0, 0.0]), dt)[:2]
+    v = nominal_numpy(x0, np.array([1.0, 0.0]), dt)[:2] - p0
+    pu = nominal_numpy(x0, np.array([lim.surge_max, 0.0]), dt)[:2]
+    if not np.all(np.abs(pu - (p0 + lim.surge_max * v)) <= 1e-9 * (1.0 + np.abs(pu))):
+        return None  # not affine in u: no certificate
+    vv = float(v @ v)
+    ivs = []
+    for cx, cz, rr in circles:
+        rho2 = (rr + position1 - STEP1_MARGIN) ** 2 - 1e-9
+        if not (rr + position1 - STEP1_MARGIN > 0 and rho2 > 0):
+            continue
+        w = p0 - np.array([cx, cz])
+        b, c = float(v @ w), float(w @ w) - rho2
+        if vv == 0.0:
+            if c < 0:
+                ivs.append((-math.inf, math.inf))
+            continue
+        disc = b * b - vv * c
+        if disc > 0:
+            r = math.sqrt(disc)
+            ivs.append(((-b - r) / vv + 1e-9, (-b + r) / vv - 1e-9))
+    lo, hi = lim.surge_min - STEP1_MARGIN, lim.surge_max + STEP1_MARGIN
+    cur = lo
+    while True:  # sweep: the point cur must lie strictly inside some interval
+        ends = [bb for aa, bb in ivs if aa < cur]
+        reach = max(ends, default=-math.inf)
+        if not (reach > cur):
+            return None
+        if reach > hi:
+            return (f"every surge in [{lim.surge_min:g}, {lim.surge_max:g}] m/s puts x_1 inside a "
+                    f"tightened circle (31) by more than {STEP1_MARGIN:g} m")
+        cur = reach
 
 
 @dataclass(frozen=True, eq=False)

@@ -102,7 +102,7 @@ from ..errors import DesignError
 from .base import Circle, ControlOutput, Observation
 from .codegen import BufferedFunction
 from .fallback import (DEFAULT_FALLBACKS, FALLBACKS, SoftReport, clip_inputs, hard_chain, safe_plan,
-                       shifted_plan, soft_fallback)
+                       shifted_plan, soft_fallback, step1_infeasible)
 from .safe import safe_command
 from .solvers import DEFAULT_SOLVER, SOLVERS, SolverSet, roller, soft_transcription, transcription
 from .transcription import PlanCheck, SoftTranscription, Transcription, check_plan, terminal_bounds
@@ -281,8 +281,15 @@ class RNMPC:
         lbx, ubx = tr.lbx.copy(), tr.ubx.copy()
         lbx[tr.ix[0]] = x0
         ubx[tr.ix[0]] = x0
-        ans, solves, spent = hard_chain(self, tr, M, x0, p, lbx, ubx, lbg, ubg, terminal_on, extra,
-                                        events)
+        checked = ([(c.x, c.z, rr) for _, c, rr in relevant]
+                   + [(c.x, c.z, c.radius + self._rr_base) for c in extra])
+        why = step1_infeasible(self.design, x0, checked, float(self.position_radii[1]))
+        if why is None:
+            ans, solves, spent = hard_chain(self, tr, M, x0, p, lbx, ubx, lbg, ubg, terminal_on,
+                                            extra, events)
+        else:  # certified: no answer could pass the check, so no solver is called
+            ans, solves, spent = None, 0, 0.0
+            events.append(f"infeasible_step1: {why}; solvers skipped")
 
         def out(u_plan: np.ndarray, u_in: np.ndarray, status: str, stage: str) -> ControlOutput:
             return ControlOutput(u_in[0].copy(), status, time.perf_counter() - t0, u_plan, u_in,

@@ -179,6 +179,14 @@ class World:
                                            (float(p[:, 0].min()), float(p[:, 0].max()),
                                             float(p[:, 1].min()), float(p[:, 1].max()))) for p in polys)
         self._cache["dx"] = float(d[0])
+        # seabed segments [a_j, b_j], stacked once (per-query stacking dominated the queries' time)
+        self._cache["bed_a"] = _ro(np.column_stack([sx[:-1], sz[:-1]]))
+        self._cache["bed_b"] = _ro(np.column_stack([sx[1:], sz[1:]]))
+        self._cache["bed_zmin"] = _ro(np.minimum(sz[:-1], sz[1:]))
+        e = self._cache["bed_b"] - self._cache["bed_a"]
+        self._cache["bed_e"] = _ro(e)
+        self._cache["bed_ee"] = _ro(np.einsum("ij,ij->i", e, e))
+        self._cache["bed_list"] = (sx.tolist(), sz.tolist())  # plain floats for the scalar ray march
         self._cache["disc_arr"] = _ro(np.array(self.discs, float).reshape(-1, 3))
 
     # ------------------------------------------------------------------ seabed helpers
@@ -211,14 +219,14 @@ class World:
         # only segments within the rays' x extent can be hit
         i0, i1 = self._seabed_slice(ox + max_range * min(0.0, float(d[:, 0].min())),
                                     ox + max_range * max(0.0, float(d[:, 0].max())))
-        sx, sz = self.seabed_x[i0:i1], self.seabed_z[i0:i1]
-        # a seabed segment can be hit only if some part of it is within reach vertically
-        if sx.size >= 2:
-            zmin_seg = np.minimum(sz[:-1], sz[1:])
-            keep = zmin_seg <= oz + max_range
+        # segments i0 .. i1 - 2 join the grid points i0 .. i1 - 1
+        if i1 - i0 >= 2:
+            j = slice(i0, i1 - 1)
+            # a seabed segment can be hit only if some part of it is within reach vertically
+            keep = self._cache["bed_zmin"][j] <= oz + max_range
             if np.any(keep):
-                a = np.column_stack([sx[:-1][keep], sz[:-1][keep]])
-                b = np.column_stack([sx[1:][keep], sz[1:][keep]])
+                a = self._cache["bed_a"][j][keep]
+                b = self._cache["bed_b"][j][keep]
                 best = np.minimum(best, _ray_segments(o, d, a, b))
         for pa, pb, box in self._cache["poly_edges"]:
             if _box_distance(box, ox, oz) <= max_range:
@@ -245,12 +253,12 @@ class World:
             best[:] = 0.0
             return best
         i0, i1 = self._seabed_slice(ox - max_range, ox + max_range)
-        sx, sz = self.seabed_x[i0:i1], self.seabed_z[i0:i1]
         parts_a, parts_b = [], []
-        if sx.size >= 2:
-            keep = np.minimum(sz[:-1], sz[1:]) <= oz + max_range
-            parts_a.append(np.column_stack([sx[:-1][keep], sz[:-1][keep]]))
-            parts_b.append(np.column_stack([sx[1:][keep], sz[1:][keep]]))
+        if i1 - i0 >= 2:
+            j = slice(i0, i1 - 1)
+            keep = self._cache["bed_zmin"][j] <= oz + max_range
+            parts_a.append(self._cache["bed_a"][j][keep])
+            parts_b.append(self._cache["bed_b"][j][keep])
         for pa, pb, box in self._cache["poly_edges"]:
             if _box_distance(box, ox, oz) <= max_range:
                 parts_a.append(pa)
@@ -275,8 +283,30 @@ class World:
         ``None`` when nothing is within ``max_range``.
         """
         x, z, th = float(state[0]), float(state[1]), float(state[2])
-        r = self.ray_cast(np.array([x, z]), np.array([[math.sin(th), math.cos(th)]]), max_range)[0]
-        return None if not np.isfinite(r) else float(r)
+        r = self._altimeter_ray(x, z, math.sin(th), math.cos(th), max_range)
+        return None if not math.isfinite(r) else float(r)
+
+    def _altimeter_ray(self, ox: float, oz: float, dx: float, dz: float, max_range: float) -> float:
+        """:meth:`ray_cast` of the one ray (dx, dz), dz > 0, with the same arithmetic per segment.
+
+        The seabed is a graph z(x) and the ray starts above it, so along the ray x moves one way
+        and the first seabed segment hit in that order is the nearest: the march stops there
+        (after also testing the next segment, which shares the hit's end point). A polygon is
+        tested only if its box is nearer than that hit (the box distance bounds its hits from below).
+        """
+        if not (dz > 0) or oz >= float(self.seabed_depth(ox)):
+            return float(self.ray_cast(np.array([ox, oz]), np.array([[dx, dz]]), max_range)[0])
+        best = _march_seabed(self._cache["bed_list"], self._cache["dx"], ox, oz, dx, dz, max_range)
+        o = np.array([ox, oz])
+        for pa, pb, box in self._cache["poly_edges"]:
+            if _box_distance(box, ox, oz) <= min(best, max_range):
+                near = _segment_point_distance(pa, pb, o) <= max_range
+                if np.any(near):
+                    best = min(best, float(_ray_segments(o, np.array([[dx, dz]]), pa[near], pb[near])[0]))
+        discs = self._cache["disc_arr"]
+        if discs.shape[0]:
+            best = min(best, float(_ray_discs(o, np.array([[dx, dz]]), discs)[0]))
+        return best if best <= max_range else math.inf
 
     # ------------------------------------------------------------------ distances
     def distance(self, p: np.ndarray) -> float:
@@ -285,10 +315,10 @@ class World:
         gap = float(self.seabed_depth(px)) - pz     # vertical gap: an upper bound on the distance
         reach = abs(gap) + self._cache["dx"]
         i0, i1 = self._seabed_slice(px - reach, px + reach)
-        sx, sz = self.seabed_x[i0:i1], self.seabed_z[i0:i1]
-        a = np.column_stack([sx[:-1], sz[:-1]])
-        b = np.column_stack([sx[1:], sz[1:]])
-        dbed = float(np.min(_segment_point_distance(a, b, np.array([px, pz])))) if a.size else abs(gap)
+        j = slice(i0, max(i0, i1 - 1))
+        a = self._cache["bed_a"][j]
+        dbed = (float(np.min(_point_distance_pre(a, self._cache["bed_e"][j], self._cache["bed_ee"][j],
+                                                 px, pz))) if a.size else abs(gap))
         best = dbed if gap >= 0 else -dbed
         for poly, eb, box in self._cache["poly_edges"]:
             if _box_distance(box, px, pz) > best:
@@ -407,6 +437,57 @@ def _segment_point_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.n
     s = np.where(ee > 0, s, 0.0)
     q = a + s[:, None] * e
     return np.hypot(p[0] - q[:, 0], p[1] - q[:, 1])
+
+
+def _point_distance_pre(a: np.ndarray, e: np.ndarray, ee: np.ndarray, px: float, pz: float) -> np.ndarray:
+    """:func:`_segment_point_distance` with e = b - a and ee = e . e computed once (same arithmetic)."""
+    p = np.array([px, pz])
+    w = p - a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.clip(np.einsum("ij,ij->i", w, e) / ee, 0.0, 1.0)
+    s = np.where(ee > 0, s, 0.0)
+    q = a + s[:, None] * e
+    return np.hypot(p[0] - q[:, 0], p[1] - q[:, 1])
+
+
+def _march_seabed(bed: tuple[list[float], list[float]], step: float, ox: float, oz: float, dx: float,
+                  dz: float, max_range: float) -> float:
+    """First hit of the ray o + t d (dz > 0, o above the seabed) on the seabed polyline, marching
+    segment by segment from the one under o in the direction of dx; inf when none within
+    ``max_range``. Per segment the arithmetic of :func:`_ray_segments`, in Python floats."""
+    sx, sz = bed
+    n = len(sx)
+    i = int(max(0, min(n - 2, math.floor((ox - sx[0]) / step))))
+    di = 1 if dx > 0 else -1
+    x_far = ox + max_range * dx  # the ray's x at max_range
+    first = -1.0
+    j = max(0, i - 1)  # a start on a grid point may need the segment before (rounding)
+    stop = n - 1 if di > 0 else -1
+    if dx == 0.0:
+        cand: range | list[int] = [k for k in (i - 1, i, i + 1) if 0 <= k < n - 1]
+    else:
+        cand = range(j if di > 0 else min(n - 2, i + 1), stop, di)
+    best = math.inf
+    for k in cand:
+        ax, az, bx, bz = sx[k], sz[k], sx[k + 1], sz[k + 1]
+        if dx != 0.0 and (ax > x_far if di > 0 else bx < x_far):
+            break  # beyond max_range along x
+        ex, ez = bx - ax, bz - az
+        rx, rz = ax - ox, az - oz
+        denom = dx * ez - dz * ex
+        if denom == 0:
+            continue
+        t = (rx * ez - rz * ex) / denom
+        s = (rx * dz - rz * dx) / denom
+        if t >= 0 and s >= 0 and s <= 1:
+            if t < best:
+                best = t
+            if first >= 0:
+                break  # the segment after the first hit was tested too
+            first = t
+        elif first >= 0:
+            break
+    return best
 
 
 def _inside_polygon(poly: np.ndarray, px: float, pz: float) -> bool:
