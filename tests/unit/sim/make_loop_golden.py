@@ -20,6 +20,8 @@ from rnmpc_verify.sim import compute_metrics, make_controller, make_disturbance,
 
 GOLDEN = Path(__file__).with_name("loop_golden.json")
 FIRST = 40
+#: the controller events that record the fallback chain
+CHAIN = ("fallback:", "solve_failed:", "solve_rejected:", "infeasible_step1:")
 #: metrics that depend only on the trajectory (not on wall-clock solve times)
 KEYS = ("end_reason", "completion_time", "min_clearance", "time_below_d_min", "min_altimeter",
         "pitch_max_abs", "failed_steps", "controller_failures", "steps", "closest_approach")
@@ -35,7 +37,7 @@ def run(design, name: str) -> dict:
             "t_end": float(tr.t[-1]),
             # the fallback chain's events (compile and cache notes vary from run to run)
             "chain": [[e.t, e.detail] for e in tr.events if e.kind == "controller"
-                      and e.detail.startswith(("fallback:", "solve_failed:", "solve_rejected:"))]}
+                      and e.detail.startswith(CHAIN)]}
 
 
 def record() -> dict:
