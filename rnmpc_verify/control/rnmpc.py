@@ -222,6 +222,7 @@ class RNMPC:
         self._soft_trs: dict[int, SoftTranscription] = {}
         self._gfuns: dict[int, BufferedFunction] = {}
         self._bucket = -1
+        self._keys: dict[int, tuple] = {}
         self._roller: BufferedFunction | None = None
         self.reset()
 
@@ -379,10 +380,14 @@ class RNMPC:
                       * max(self._reach, 1.0) ** 2)
 
     def config_key(self, M: int) -> tuple:
-        """What a transcription and its solvers depend on (the cache key)."""
-        d = self.design
-        return (repr(d.mpc), repr(d.limits), repr(d.terminal), tuple(self.position_radii),
-                tuple(self.pitch_radii), M)
+        """What a transcription and its solvers depend on (the cache key; built once per M)."""
+        key = self._keys.get(M)
+        if key is None:
+            d = self.design
+            key = (repr(d.mpc), repr(d.limits), repr(d.terminal), tuple(self.position_radii),
+                   tuple(self.pitch_radii), M)
+            self._keys[M] = key
+        return key
 
     def _select_circles(self, x0, circles, events):
         """The circles that can bind within the horizon, nearest first; those past max_circles."""

@@ -199,7 +199,8 @@ def test_safe_stop_when_nothing_is_feasible(design):
     # step 1 keeps theta = 0: sqrt(u^2 + 30^2) >= 20 + 8.76 + 7 + 2 needs u >= 22.9 > u_bar
     out = c(obs)
     assert out.status == "safe_stop"
-    assert any(e.startswith("solve_rejected:") or e.startswith("solve_failed:") for e in out.events)
+    # ... which the step-1 certificate proves, so no solver is called
+    assert any(e.startswith("infeasible_step1:") for e in out.events) and out.solves == 0
     np.testing.assert_array_equal(out.u, safe_command(design, 0.0))
     for i in range(design.mpc.horizon):  # the rolled-out safe plan applies the rule at every step
         np.testing.assert_array_equal(out.plan_inputs[i], safe_command(design, float(out.plan[i, 2])))
