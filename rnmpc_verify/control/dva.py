@@ -1,9 +1,8 @@
 """The DVA (dynamic virtual AUV) guidance baseline of Sec. IV, Eqs. (37)-(41): a **reconstruction**.
 
 The paper defines the symbols of (38)-(40) only by reference to its [9], which is not at hand;
-this module follows the reading of DIGEST.md section 4 (after the "dynamic virtual ship" line of
-work), chosen because it reproduces the printed "+ pi/2" and the pass-over behaviour. Its
-tuning is the ``[dva]`` section of the design (the paper gives none: "tuned to the best we can").
+this module follows a reconstruction (after the "dynamic virtual ship" line of work), chosen
+because it reproduces the printed "+ pi/2" and the pass-over behaviour. Its tuning is the ``[dva]`` section of the design (the paper gives none: "tuned to the best we can").
 
 =====================  ===================================================================  ====================
 paper                   meaning (reconstructed where marked)                                 code
@@ -19,7 +18,7 @@ delta(t) (39)           1/2 + 1/2 sin(pi (t - t_c)/t_s - pi/2)                  
 theta_d (40)            (1 - delta) theta_d1 + delta theta_d2 on [t_c, t_c + t_s)             :meth:`DVA.__call__`
 t_s                     blend duration                                                        ``dva.blend_time``
 q (41)                  q = -k (theta - theta_d), saturated at q_bar. The paper prints       ``dva.gain``
-                        q = k1 (theta - theta_d) with k1 > 0, which diverges (DIGEST 3.7)
+                        q = k1 (theta - theta_d) with k1 > 0, which diverges (a sign slip)
 =====================  ===================================================================  ====================
 
 Mode switching (the trigger is not given by the paper; this rule is a reconstruction):

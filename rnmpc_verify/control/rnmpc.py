@@ -1,6 +1,6 @@
 """The robust NMPC of Eq. (9) in CasADi, with a checked fast solve and a fallback chain.
 
-Symbols (DIGEST.md section 1; the model comes from :mod:`rnmpc_verify.model`, never retyped):
+Symbols (the paper's notation; the model comes from :mod:`rnmpc_verify.model`, never retyped):
 
 ======================================  =========================================  =================================
 paper                                    meaning                                    code

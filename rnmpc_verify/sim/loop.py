@@ -18,7 +18,7 @@ Timing. The controller runs at t_k = k dt on the state x(t_k); the sonar scans a
 after its due time; the controller gets the obstacle circles of :class:`ObstacleMemory`.
 
 Waypoints. The active waypoint switches when the straight chord of a plant step passes within
-R_d of it (continuous check, DIGEST.md section 3 item 9). The vehicle cannot turn back
+R_d of it (a continuous check: the paper does not say when R_d is tested). The vehicle cannot turn back
 (u >= 0, |theta| < 90 deg), so a waypoint is also given up - recorded as *missed* - once the
 vehicle is more than R_d past it along its leg. The run ends when the last waypoint is reached
 or missed, on collision (clearance < 0, unless ``stop_on_collision=False``), on leaving the

@@ -2,7 +2,8 @@
 
 Let h denote the plant step (``mpc.dt / substeps``). The input is held over each step (zero-order
 hold of Eq. 11). :func:`chord_distance` gives the closest approach of a plant step's straight
-chord to a point (the continuous waypoint check, DIGEST.md section 3 item 9).
+chord to a point (the continuous waypoint check: the paper gives the switch radius R_d, not when
+it is tested).
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ dist >= d_min (30)-(31)         disc-disc clearance                         :fun
 With J(theta) = [[cos, sin], [-sin, cos]] (``model.body_to_inertial``), beam i points along
 (cos(theta + beta_i), -sin(theta + beta_i)) from the sonar head p + l_B (cos theta, -sin theta).
 
-**Choices the paper leaves open** (DIGEST.md section 3 item 12), as :class:`SonarOptions`:
+**Choices the paper leaves open** (it is silent on each), as :class:`SonarOptions`:
 
 * *splitting*: a run of contiguous valid beams is one obstacle (the paper); by default it is
   also split where two neighbouring hit points are more than ``split_distance`` = 10 m apart
