@@ -2,7 +2,8 @@
 
 The paper defines the symbols of (38)-(40) only by reference to its [9], which is not at hand;
 this module follows a reconstruction (after the "dynamic virtual ship" line of work), chosen
-because it reproduces the printed "+ pi/2" and the pass-over behaviour. Its tuning is the ``[dva]`` section of the design (the paper gives none: "tuned to the best we can").
+because it reproduces the printed "+ pi/2" and the pass-over behaviour. Its tuning is the
+``[dva]`` section of the design (the paper gives none: "tuned to the best we can").
 
 =====================  ===================================================================  ====================
 paper                   meaning (reconstructed where marked)                                 code
