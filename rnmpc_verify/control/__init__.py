@@ -1,6 +1,6 @@
 """Controllers: the RNMPC of Eq. (9) and the DVA baseline of Eqs. (37)-(41)."""
 
-from .base import Circle, ControlOutput, Controller, Observation
+from .base import Circle, Controller, ControlOutput, Observation
 from .dva import DVA
 from .rnmpc import DEFAULT_SOLVER, RNMPC, SOLVERS, PlanCheck, SoftReport, SolverSet, check_plan
 from .safe import safe_command

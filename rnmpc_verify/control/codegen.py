@@ -139,7 +139,7 @@ class BufferedFunction:
     (:meth:`of`), is never called any other way afterwards, and evaluation is serialised by a lock.
     """
 
-    _registry: dict[int, "BufferedFunction"] = {}
+    _registry: dict[int, BufferedFunction] = {}
     _registry_lock = threading.Lock()
 
     def __init__(self, fn: Any) -> None:
@@ -154,7 +154,7 @@ class BufferedFunction:
         self.lock = threading.Lock()
 
     @classmethod
-    def of(cls, fn: Any) -> "BufferedFunction":
+    def of(cls, fn: Any) -> BufferedFunction:
         """The one BufferedFunction of ``fn`` (created on first use)."""
         with cls._registry_lock:
             bf = cls._registry.get(id(fn))
@@ -166,7 +166,7 @@ class BufferedFunction:
     def __call__(self, *args: np.ndarray) -> tuple[list[np.ndarray], int]:
         """Evaluate with ``args`` (copied in); returns copies of the outputs and the return code."""
         with self.lock:
-            for dst, src in zip(self.args, args):
+            for dst, src in zip(self.args, args, strict=False):
                 if src is None:
                     dst[:] = 0.0
                 else:

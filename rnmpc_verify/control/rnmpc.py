@@ -47,14 +47,16 @@ Choices the paper leaves open, stated where they matter:
   when there is no epsilon_f at all); ``"off"`` never. The cone 2|z - z_l| <= |x - x_l| is
   imposed with x - x_l <= 0 as the two linear rows ``x - x_l +- 2 (z - z_l) <= 0``.
 
-Solvers (``solver=``, :mod:`.solvers`, measured by ``benchmarks/bench_rnmpc.py``): ``"sqp_qrqp_codegen"`` (default:
+Solvers (``solver=``, :mod:`.solvers`, measured by ``benchmarks/bench_rnmpc.py``):
+``"sqp_qrqp_codegen"`` (default:
 CasADi ``sqpmethod`` with the ``qrqp`` active-set QP, exact Hessian convexified by eigenvalue
 clipping, the whole solver generated as C, compiled and cached by :mod:`.codegen`),
 ``"sqp_daqp_codegen"``, ``"sqp_qrqp"``, ``"sqp_daqp"`` (CasADi's virtual machine), ``"ipopt"``,
 ``"fatrop"``. All are called through CasADi's zero-copy buffer interface (converting numpy
 arguments costs more than the compiled solve). Every answer is checked against all constraints
 (:meth:`.transcription.Transcription.check`, tolerance ``RNMPC_FEASIBILITY_TOL``) before it is used; an answer
-that fails the check is never applied. The fallback chain (``fallbacks=``, :mod:`.fallback`): ``"cold"`` (the same
+that fails the check is never applied. The fallback chain (``fallbacks=``, :mod:`.fallback`):
+``"cold"`` (the same
 solver from a stop-in-place guess: a shifted warm start occasionally leads a local solver to
 "locally infeasible" where a cold start succeeds), ``"ipopt_warm"`` (IPOPT from the shifted
 plan), ``"ipopt_cold"`` (IPOPT from the stop-in-place guess); then, with ``soft_fallback=True``,
@@ -93,7 +95,8 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -101,8 +104,17 @@ from ..design import Design
 from ..errors import DesignError
 from .base import Circle, ControlOutput, Observation
 from .codegen import BufferedFunction
-from .fallback import (DEFAULT_FALLBACKS, FALLBACKS, SoftReport, clip_inputs, hard_chain, safe_plan,
-                       shifted_plan, soft_fallback, step1_infeasible)
+from .fallback import (
+    DEFAULT_FALLBACKS,
+    FALLBACKS,
+    SoftReport,
+    clip_inputs,
+    hard_chain,
+    safe_plan,
+    shifted_plan,
+    soft_fallback,
+    step1_infeasible,
+)
 from .safe import safe_command
 from .solvers import DEFAULT_SOLVER, SOLVERS, SolverSet, roller, soft_transcription, transcription
 from .transcription import PlanCheck, SoftTranscription, Transcription, check_plan, terminal_bounds

@@ -43,9 +43,9 @@ also closes faster on whatever is ahead: the trade-off is not monotone.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
-from typing import Callable
+from functools import cache
 
 import numpy as np
 
@@ -60,7 +60,7 @@ __all__ = ["CLIMB_MARGIN_FRACTION", "SafeCommand", "climb_surge", "depth_rate", 
 CLIMB_MARGIN_FRACTION = 0.75
 
 
-@lru_cache(maxsize=None)
+@cache
 def _depth_rate_terms() -> tuple[Callable[[float, float], float], Callable[[float], float]]:
     """(a, b) with z_dot = a(theta, w) + b(theta) u, from ``model.continuous()`` (Eq. 2)."""
     import sympy as sp

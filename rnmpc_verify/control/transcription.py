@@ -12,14 +12,16 @@ CasADi (the NLP's rows) and numpy (:func:`check_plan`).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
 from ..design import Design
 from ..model import nominal_casadi, nominal_numpy
 from ..settings import RNMPC_FEASIBILITY_TOL
+from .base import Circle
 from .codegen import BufferedFunction
 
 __all__ = ["PlanCheck", "check_plan", "terminal_rows", "terminal_bounds", "TERMINAL_ROWS", "Ocp",

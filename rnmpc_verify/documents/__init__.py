@@ -1,1 +1,1 @@
-"""Typed, versioned documents (pydantic models with a ``schema_version``) that the toolkit writes and reads."""
+"""Typed, versioned documents (pydantic models with a ``schema_version``) the toolkit writes and reads."""

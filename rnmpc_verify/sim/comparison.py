@@ -60,7 +60,7 @@ class Comparison:
     def to_dict(self) -> dict[str, Any]:
         return {"disturbance": self.disturbance,
                 "metrics": {m.controller: m.to_dict() for m in self.metrics},
-                "wall_time_s": {m.controller: w for m, w in zip(self.metrics, self.wall_time_s)},
+                "wall_time_s": {m.controller: w for m, w in zip(self.metrics, self.wall_time_s, strict=True)},
                 "claims": [c.__dict__ for c in self.claims]}
 
 

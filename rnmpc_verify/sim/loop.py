@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..control.base import ControlOutput, Controller, Observation
+from ..control.base import Controller, ControlOutput, Observation
 from ..control.safe import safe_command  # the one rule, shared with the RNMPC's fallback
 from ..errors import SimulationError
 from .disturbance import Disturbance, make_disturbance
@@ -174,7 +174,8 @@ class _Run:
             progress = float((x_new[:2] - wps[wp]) @ leg) / float(np.hypot(*leg))
             if dmin_c <= self.Rd:
                 self.reach_t[wp] = self.t + s * self.h
-                self.events.append(Event(float(self.reach_t[wp]), "waypoint_reached", f"{wp} at {dmin_c:.3f} m"))
+                self.events.append(Event(float(self.reach_t[wp]), "waypoint_reached",
+                                         f"{wp} at {dmin_c:.3f} m"))
             elif progress > self.Rd:
                 self.events.append(Event(t_next, "waypoint_missed", f"{wp}"))
             else:
@@ -196,7 +197,8 @@ class _Run:
                 self.next_scan += self.scan_period
             c_now = world.clearance(x, self.R)
             a_now = world.altimeter(x, opt.altimeter_range)
-            self.ts.append(t), self.xs.append(x.copy()), self.ws.append(float(self.dist(t))), self.cl.append(c_now)
+            self.ts.append(t), self.xs.append(x.copy()), self.ws.append(float(self.dist(t)))
+            self.cl.append(c_now)
             self.alt.append(np.nan if a_now is None else a_now), self.wpi.append(min(self.wp, len(wps) - 1))
             if self.wp >= len(wps):
                 self.end_reason = "completed" if np.all(np.isfinite(self.reach_t)) else "last_waypoint_missed"

@@ -123,9 +123,11 @@ def solver_stats(traj: Trajectory) -> SolverStats:
     by: dict[str, int] = {}
     for s in stages:
         by[s or "unknown"] = by.get(s or "unknown", 0) + 1
-    primary = sum(1 for s, st in zip(stages, traj.status) if s and st == "ok" and s not in FALLBACK_STAGES)
+    primary = sum(1 for s, st in zip(stages, traj.status, strict=True)
+                  if s and st == "ok" and s not in FALLBACK_STAGES)
     fallback = sum(1 for s in stages if s in FALLBACK_STAGES)
-    fails = sum(1 for e in traj.events if e.kind == "controller" and e.detail.startswith(SOLVER_FAILURE_PREFIXES))
+    fails = sum(1 for e in traj.events
+                if e.kind == "controller" and e.detail.startswith(SOLVER_FAILURE_PREFIXES))
     return SolverStats(
         calls=len(traj.status), solve_time_median_s=float(np.median(solve)),
         solve_time_p95_s=float(np.percentile(solve, 95)), solve_time_max_s=float(np.max(solve)),

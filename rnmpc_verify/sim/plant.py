@@ -44,7 +44,8 @@ def rk4_step(x: np.ndarray, u: np.ndarray, w: Disturbance, t: float, h: float) -
     b = f(x0 + 0.5 * h * a[0], z0 + 0.5 * h * a[1], th0 + 0.5 * h * a[2], u0, u1, wm)
     c = f(x0 + 0.5 * h * b[0], z0 + 0.5 * h * b[1], th0 + 0.5 * h * b[2], u0, u1, wm)
     d = f(x0 + h * c[0], z0 + h * c[1], th0 + h * c[2], u0, u1, w(t + h))
-    return np.array([v + (h / 6.0) * (a[i] + 2 * b[i] + 2 * c[i] + d[i]) for i, v in enumerate((x0, z0, th0))])
+    return np.array([v + (h / 6.0) * (a[i] + 2 * b[i] + 2 * c[i] + d[i])
+                     for i, v in enumerate((x0, z0, th0))])
 
 
 def chord_distance(p0: np.ndarray, p1: np.ndarray, c: np.ndarray) -> tuple[float, float]:

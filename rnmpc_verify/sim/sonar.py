@@ -79,7 +79,8 @@ class SonarOptions:
 
     def __post_init__(self) -> None:
         if self.split_distance is not None and not (self.split_distance > 0):
-            raise SimulationError(f"SonarOptions.split_distance must be > 0 or None; got {self.split_distance}")
+            raise SimulationError("SonarOptions.split_distance must be > 0 or None; "
+                                  f"got {self.split_distance}")
         if self.max_circle_radius is not None and not (self.max_circle_radius > 0):
             raise SimulationError(f"SonarOptions.max_circle_radius must be > 0 or None; "
                                   f"got {self.max_circle_radius}")
@@ -169,13 +170,13 @@ def obstacle_runs(valid: np.ndarray, points: np.ndarray,
     starts = np.flatnonzero(edges == 1)
     stops = np.flatnonzero(edges == -1)
     out: list[tuple[int, int]] = []
-    for a, b in zip(starts, stops):
+    for a, b in zip(starts, stops, strict=True):
         pieces = [(int(a), int(b))]
         if options.split_distance is not None and b - a >= 2:
             gaps = np.hypot(*np.diff(points[a:b], axis=0).T)
             cuts = np.flatnonzero(gaps > options.split_distance) + 1 + a
             bounds = [int(a), *map(int, cuts), int(b)]
-            pieces = list(zip(bounds[:-1], bounds[1:]))
+            pieces = list(zip(bounds[:-1], bounds[1:], strict=True))
         for a2, b2 in pieces:
             if b2 - a2 >= 2:
                 out.extend(_bisect(a2, b2, points, options))
@@ -201,7 +202,8 @@ def covering_circle(points: np.ndarray, level_tol: float = 1e-9) -> Circle:
     """
     p = np.asarray(points, float)
     if not (p.ndim == 2 and p.shape[1] == 2 and p.shape[0] >= 2 and np.all(np.isfinite(p))):
-        raise SimulationError(f"covering_circle needs >= 2 finite points as an (n, 2) array; got shape {p.shape}")
+        raise SimulationError("covering_circle needs >= 2 finite points as an (n, 2) array; "
+                              f"got shape {p.shape}")
     (xa, za), (xe, ze) = p[0], p[-1]
     dz = ze - za
     if abs(dz) <= level_tol:
@@ -250,7 +252,8 @@ class ObstacleMemory:
         return prune_circles(pool, state, radius, o.max_circles)
 
 
-def prune_circles(pool: list[Circle], state: np.ndarray, radius: float, max_circles: int) -> tuple[Circle, ...]:
+def prune_circles(pool: list[Circle], state: np.ndarray, radius: float,
+                  max_circles: int) -> tuple[Circle, ...]:
     """Drop duplicates and circles inside another; keep the ``max_circles`` nearest by gap."""
     if not pool:
         return ()

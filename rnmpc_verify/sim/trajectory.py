@@ -6,7 +6,6 @@ validated on reading); the arrays are those of :data:`ARRAY_DOC`.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any

@@ -88,7 +88,7 @@ def seabed_profile(x: np.ndarray, seamounts: tuple[Seamount, ...], base_depth: f
         wl = rng.uniform(60.0, 600.0, 6)
         ph = rng.uniform(0.0, 2 * np.pi, 6)
         amp = rng.dirichlet(np.ones(6)) * roughness
-        for a, lam, p in zip(amp, wl, ph):
+        for a, lam, p in zip(amp, wl, ph, strict=True):
             z += a * np.sin(2 * np.pi * x / lam + p)
     return z
 
