@@ -56,7 +56,10 @@ def step1_infeasible(design: Any, x0: np.ndarray, circles: Sequence[tuple[float,
     ``circles``: (x, z, rr) with rr = r_o + R + d_min. Returns the reason, or None.
     """
     lim, dt = design.limits, design.mpc.dt
-    if not circles:
+    # necessary: p(u_min - margin), within (|u_min| + margin) |v| <= 2 dt (|u_min| + margin) of
+    # x_0 (|v| = dt for Eq. 5), lies in a circle; a cheap pre-test (skipping it only costs speed)
+    near = 2.0 * dt * (abs(lim.surge_min) + STEP1_MARGIN) + position1
+    if not any(math.hypot(x0[0] - cx, x0[1] - cz) < rr + near for cx, cz, rr in circles):
         return None
     p0 = nominal_numpy(x0, np.array([0.0, 0.0]), dt)[:2]
     v = nominal_numpy(x0, np.array([1.0, 0.0]), dt)[:2] - p0
