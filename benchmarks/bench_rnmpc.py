@@ -267,7 +267,12 @@ class Row:
 
 
 #: extra RNMPC configurations timed beside the solvers: name -> constructor keywords
-VARIANTS = {"sqp_qrqp_codegen/no_ipopt": {"solver": "sqp_qrqp_codegen", "fallbacks": ("cold",)}}
+VARIANTS = {
+    # the chain before the step-1 certificate: every call runs the solvers
+    "sqp_qrqp_codegen/no_certificate": {"solver": "sqp_qrqp_codegen", "step1_certificate": False},
+    # no IPOPT fallbacks: faster, but measured to lose safety under bang-bang heave (see the closing note)
+    "sqp_qrqp_codegen/no_ipopt": {"solver": "sqp_qrqp_codegen", "fallbacks": ("cold",)},
+}
 
 
 def make_controllers(design, names: list[str], variants: list[str]) -> dict:

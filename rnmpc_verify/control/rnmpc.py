@@ -171,6 +171,9 @@ class RNMPC:
     Each output's ``events`` say what happened beyond a plain solve: a compile or cache load, the
     terminal constraint switching on or off, a rejected or failed solve and the fallback used,
     circles past ``max_circles``, an infeasible tightening.
+    step1_certificate : skip the solvers when :func:`.fallback.step1_infeasible` proves that no
+        input keeps x_1 out of the tightened circles (no answer could pass the check; an
+        ``infeasible_step1`` event says so). On by default; off: every call runs the chain.
     solvers : the :class:`.solvers.SolverSet` that runs every solve (default: a new one with
         ``compiler``); tests hand in one that fails on purpose.
     """
@@ -182,11 +185,13 @@ class RNMPC:
                  max_circles: int = DEFAULT_MAX_CIRCLES, tightening: Any = None,
                  terminal: Any = None, compiler: str | None = "auto",
                  soft_fallback: bool = False, soft_weight: float = DEFAULT_SOFT_WEIGHT,
-                 soft_within_margin: bool = False, solvers: SolverSet | None = None) -> None:
+                 soft_within_margin: bool = False, solvers: SolverSet | None = None,
+                 step1_certificate: bool = True) -> None:
         _validate(terminal_constraint, solver, fallbacks, max_circles, soft_weight, reading)
         self.soft_fallback = bool(soft_fallback)
         self.soft_weight = float(soft_weight)
         self.soft_within_margin = bool(soft_within_margin)
+        self.step1_certificate = bool(step1_certificate)
         #: the :class:`SoftReport` of the latest soft answer (None until one is used)
         self.last_soft: SoftReport | None = None
         self.design = design
@@ -296,7 +301,8 @@ class RNMPC:
         ubx[tr.ix[0]] = x0
         checked = ([(c.x, c.z, rr) for _, c, rr in relevant]
                    + [(c.x, c.z, c.radius + self._rr_base) for c in extra])
-        why = step1_infeasible(self.design, x0, checked, float(self.position_radii[1]))
+        why = (step1_infeasible(self.design, x0, checked, float(self.position_radii[1]))
+               if self.step1_certificate else None)
         if why is None:
             ans, solves, spent = hard_chain(self, tr, M, x0, p, lbx, ubx, lbg, ubg, terminal_on,
                                             extra, events)

@@ -80,3 +80,14 @@ def test_no_certificate_where_some_input_is_feasible(theta):
     x0 = np.array([0.0, 1300.0, theta])
     c = Circle(60.0, 1300.0, 5.0)   # ahead, but stopping (u = 0) keeps x_1 clear
     assert step1_infeasible(DESIGN, x0, [(c.x, c.z, _rr(c))], 2.0) is None
+
+
+def test_the_certificate_can_be_turned_off():
+    x0 = np.array([300.0, 1300.0, 0.0])
+    obs = Observation(0.0, x0, 0, TARGET, (Circle(300.0, 1330.0, 20.0),))
+    on = RNMPC(DESIGN, solver="sqp_qrqp", compiler=None)(obs)
+    off = RNMPC(DESIGN, solver="sqp_qrqp", compiler=None, step1_certificate=False)(obs)
+    assert on.solves == 0 and off.solves == 4
+    assert on.status == off.status == "safe_stop"
+    np.testing.assert_array_equal(on.u, off.u)
+    np.testing.assert_array_equal(on.plan, off.plan)
