@@ -17,6 +17,7 @@ import shutil
 import subprocess
 import tempfile
 import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,6 +32,9 @@ _log = logging.getLogger(__name__)
 #: -O1: -O2 and -O3 compile slower and were measured no faster on the RNMPC solver (~120 us a
 #: solve either way, within the noise of a loaded machine).
 #: CASADI_MAX_NUM_THREADS: memory slots of a generated function (a buffer holds one for good).
+#: buffered Functions kept by :meth:`BufferedFunction.of` (bounded: solvers come and go with designs)
+REGISTRY_SIZE = 256
+
 _CFLAGS = ("-O1", "-fPIC", "-shared", "-DCASADI_MAX_NUM_THREADS=8")
 
 
@@ -139,7 +143,9 @@ class BufferedFunction:
     (:meth:`of`), is never called any other way afterwards, and evaluation is serialised by a lock.
     """
 
-    _registry: dict[int, BufferedFunction] = {}
+    #: one buffer per Function, the most recent ``REGISTRY_SIZE`` kept (an evicted one lives on
+    #: with whoever holds it; a later :meth:`of` then makes a second buffer: one more memory slot)
+    _registry: OrderedDict[int, BufferedFunction] = OrderedDict()
     _registry_lock = threading.Lock()
 
     def __init__(self, fn: Any) -> None:
@@ -161,6 +167,10 @@ class BufferedFunction:
             if bf is None or bf.function is not fn:
                 bf = cls(fn)
                 cls._registry[id(fn)] = bf
+                while len(cls._registry) > REGISTRY_SIZE:
+                    cls._registry.popitem(last=False)
+            else:
+                cls._registry.move_to_end(id(fn))
             return bf
 
     def __call__(self, *args: np.ndarray) -> tuple[list[np.ndarray], int]:

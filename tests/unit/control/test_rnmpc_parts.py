@@ -50,3 +50,18 @@ def test_the_controller_has_no_test_hook():
     from rnmpc_verify.control.rnmpc import RNMPC
 
     assert not hasattr(RNMPC, "force_failures")
+
+
+def test_the_buffer_registry_is_bounded(monkeypatch):
+    import casadi as ca
+
+    from rnmpc_verify.control import codegen
+
+    monkeypatch.setattr(codegen, "REGISTRY_SIZE", 4)
+    x = ca.SX.sym("x")
+    fns = [ca.Function(f"f{i}", [x], [x * i]) for i in range(7)]
+    bufs = [codegen.BufferedFunction.of(f) for f in fns]
+    assert len(codegen.BufferedFunction._registry) <= 4
+    assert codegen.BufferedFunction.of(fns[-1]) is bufs[-1]          # recent ones are kept
+    (y,), _ = bufs[2](np.array([3.0]))                                 # an evicted one still works
+    assert y[0] == 6.0
