@@ -1,1 +1,1 @@
-"""Typed, versioned documents the toolkit writes and reads (pydantic models with ``schema_version``)."""
+"""Typed, versioned documents (pydantic models with a ``schema_version``) the toolkit writes and reads."""
