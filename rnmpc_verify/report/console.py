@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from .tables import fix_breaks, fix_text, fmt, is_fix, no_design_can, render, rich_table, terminal_width, why
+from .tables import fix_cost, fix_text, fmt, is_fix, no_design_can, render, rich_table, terminal_width, why
 
 __all__ = ["render_check"]
 
@@ -52,24 +52,11 @@ def _fix_rows(doc: Mapping[str, Any], readings: Sequence[str]) -> list[list[str]
             found = [f for f in res["fix"] if is_fix(f)]
             if found:
                 for f in found:
-                    breaks = fix_breaks(f)
-                    rows.append(
-                        [
-                            f"{c['id']} [{r}]",
-                            fix_text(f, design),
-                            ("breaks " + ", ".join(breaks))
-                            if breaks
-                            else (
-                                "breaks nothing"
-                                if "breaks" in f
-                                else "not checked against the other conditions"
-                            ),
-                        ]
-                    )
+                    rows.append([f"{c['id']}\n[{r}]", fix_text(f, design), fix_cost(f)])
             else:
                 reasons = sorted({str(f.get("reason", "")) for f in res["fix"] if f.get("reason")})
                 rows.append(
-                    [f"{c['id']} [{r}]", "no single-parameter change", " | ".join(fmt(x) for x in reasons)]
+                    [f"{c['id']}\n[{r}]", "no single-parameter change", " | ".join(fmt(x) for x in reasons)]
                 )
     return rows
 
@@ -104,6 +91,7 @@ def render_check(doc: Mapping[str, Any], width: int | None = None) -> str:
                 f"{fmt(str(tp.get('reason', '')))}"
             )
     fixes = _fix_rows(doc, readings)
+    room = width - id_len - 10  # for the two text columns once the ids fit on one line
     if fixes:
         items += [
             "",
@@ -112,6 +100,8 @@ def render_check(doc: Mapping[str, Any], width: int | None = None) -> str:
                 fixes,
                 lines=True,
                 title="what would make it hold (smallest single-parameter change)",
+                min_widths={0: id_len} if room >= 36 else None,
+                max_widths={1: room // 2, 2: room - room // 2} if room >= 36 else None,
             ),
         ]
     verdicts = [res["verdict"] for c in doc["conditions"] for res in c["readings"].values()]

@@ -44,8 +44,10 @@ class Fix:
     value: str
     change: str  # relative change, e.g. "-97.4%" or "x 7.16e+07"
     note: str  # how the value was found
-    breaks: tuple[str, ...]  # conditions that held before and fail with the change
+    breaks: tuple[tuple[str, str], ...]  # (id, reading) that held before and fail with the change
+    unsettled: tuple[tuple[str, str], ...]  # (id, reading) the short re-check could not settle
     breaks_known: bool  # False: the checklist did not re-run the others on the change
+    cost: str  # all of it in words
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,10 @@ from .entries import (
 from .tables import (
     design_rows,
     fix_breaks,
+    fix_checked,
+    fix_cost,
     fix_text,
+    fix_unsettled,
     fmt,
     is_fix,
     metric_rows,
@@ -187,7 +190,9 @@ def _fixes(fixes: Sequence[Mapping[str, Any]], design: Mapping[str, Any]) -> lis
                 change=change,
                 note=str(f.get("method") or ""),
                 breaks=fix_breaks(f),
-                breaks_known="breaks" in f,
+                unsettled=fix_unsettled(f),
+                breaks_known=fix_checked(f),
+                cost=fix_cost(f),
             )
         )
     return out

@@ -168,22 +168,31 @@ def no_design_can(c: Mapping[str, Any]) -> str | None:
     """The reason no design can satisfy condition ``c`` (checklist key ``no_design_can``), or None."""
     ndc = c.get("no_design_can")
     if isinstance(ndc, Mapping):
-        return str(ndc.get("reason") or "no design can satisfy it")
+        reason = fmt(str(ndc.get("reason") or "no design can satisfy it"))
+        return reason.removeprefix("no design can: ")  # the renderers label it already
     return None
 
 
 # --------------------------------------------------------------------------- fixes
 
 
+def _edit(f: Mapping[str, Any]) -> Mapping[str, Any]:
+    """The change itself: the fix's ``edit`` (the checklist's data form), else the fix."""
+    e = f.get("edit")
+    return e if isinstance(e, Mapping) else f
+
+
 def _param(f: Mapping[str, Any]) -> str | None:
-    p = f.get("param", f.get("parameter"))
+    e = _edit(f)
+    p = e.get("param", e.get("parameter", f.get("parameter")))
     return None if p is None else str(p)
 
 
 def is_fix(f: Mapping[str, Any]) -> bool:
     """True when the entry proposes a change (as opposed to saying why no value can help)."""
-    if f.get("action") in ("scale", "set"):
-        return f.get("factor") is not None or f.get("value") is not None
+    e = _edit(f)
+    if e.get("action") in ("scale", "set"):
+        return e.get("factor") is not None or e.get("value") is not None
     return _param(f) is not None and f.get("value") is not None
 
 
@@ -196,35 +205,68 @@ def fix_text(f: Mapping[str, Any], design: Mapping[str, Any] | None = None) -> s
     """What a proposed fix does, in words: "scale mpc.Q by 7.16", "set mpc.Q[1][1] to 0.5",
     "set mpc.dt to 0.02954 (now 1)".
 
-    Two forms are read: the data form ``{"param", "action": "scale"|"set", "factor" |
-    "index"/"value", "breaks"}`` and the older ``{"parameter", "from", "value"}``, where a vector
-    or matrix parameter's ``from`` of 1 means ``value`` is a factor on the whole array.
+    Read from the fix's ``edit`` (``{"param", "action": "scale"|"set", "factor" |
+    "index"/"value"}``), or from a fix without one (``{"parameter", "from", "value"}``, where a
+    vector or matrix parameter's ``from`` of 1 means ``value`` is a factor on the whole array).
     """
+    e = _edit(f)
     p = _param(f) or "?"
-    action = f.get("action")
+    now = f" (now {fmt(f.get('from'))})" if f.get("from") is not None else ""
+    action = e.get("action")
     if action == "scale":
-        return f"scale {p} by {fmt(f.get('factor'))}"
+        return f"scale {p} by {fmt(e.get('factor'))}"
     if action == "set":
-        idx = f.get("index")
+        idx = e.get("index")
         where = p + (
             "".join(f"[{i}]" for i in idx)
             if isinstance(idx, (list, tuple))
-            else f"[{idx}]"
-            if idx is not None
             else ""
+            if idx is None
+            else f"[{idx}]"
         )
-        now = f" (now {fmt(f.get('from'))})" if f.get("from") is not None else ""
-        return f"set {where} to {fmt(f.get('value'))}{now}"
+        return f"set {where} to {fmt(e.get('value'))}" + ("" if idx is not None else now)
     if design is not None and _is_array(design, p) and f.get("from") in (1, 1.0):
         return f"scale {p} by {fmt(f.get('value'))}"
-    now = f" (now {fmt(f.get('from'))})" if f.get("from") is not None else ""
     return f"set {p} to {fmt(f.get('value'))}{now}"
 
 
-def fix_breaks(f: Mapping[str, Any]) -> tuple[str, ...]:
-    """The condition ids a fix makes fail that held before (empty when not reported)."""
-    b = f.get("breaks")
-    return tuple(str(x) for x in b) if isinstance(b, (list, tuple)) else ()
+def _pairs(items: Any) -> tuple[tuple[str, str], ...]:
+    out = []
+    for x in items if isinstance(items, (list, tuple)) else ():
+        if isinstance(x, Mapping):
+            out.append((str(x.get("id", "?")), str(x.get("reading") or "")))
+        else:
+            out.append((str(x), ""))
+    return tuple(out)
+
+
+def fix_breaks(f: Mapping[str, Any]) -> tuple[tuple[str, str], ...]:
+    """(condition id, reading) of what held before and fails with the fix (empty when none, or
+    when not checked: see :func:`fix_checked`)."""
+    return _pairs(f.get("breaks"))
+
+
+def fix_unsettled(f: Mapping[str, Any]) -> tuple[tuple[str, str], ...]:
+    """(condition id, reading) of what held before and the short re-check could not settle."""
+    return _pairs(f.get("unsettled"))
+
+
+def fix_checked(f: Mapping[str, Any]) -> bool:
+    """True when the checklist re-ran the conditions that held on the changed design."""
+    return isinstance(f.get("breaks"), list)
+
+
+def fix_cost(f: Mapping[str, Any]) -> str:
+    """What the fix costs, in words: what it breaks, what is left unsettled."""
+    if not fix_checked(f):
+        why = f.get("check")
+        return "not checked against the other conditions" + (f" ({why})" if why else "")
+    label = ", ".join
+    breaks, unsettled = fix_breaks(f), fix_unsettled(f)
+    text = ("breaks " + label(f"{i} [{r}]" if r else i for i, r in breaks)) if breaks else "breaks nothing"
+    if unsettled:
+        text += "; not settled again: " + label(f"{i} [{r}]" if r else i for i, r in unsettled)
+    return text
 
 
 # --------------------------------------------------------------------------- rich rendering

@@ -316,9 +316,16 @@ def test_no_design_can_is_flagged_with_its_reason(doc: dict, report: build.Repor
     assert "no design can satisfy it" in card and html_escape(reason) in card
     row = next(r for r in rep.summary.rows if r.id == c.id)
     assert row.no_design_can == reason and "no design can" in render_markdown(rep)
-    # absent (or null) means no flag: the report never claims it on its own
-    assert not any(c.no_design_can for c in report.conditions)
-    assert "no design can satisfy it" not in render_html(report).split('<h2 id="conditions">')[1]
+    # flagged exactly where the checklist says so (absent or null: no flag; the report never
+    # claims it on its own)
+    said = {c["id"] for c in doc["checklist"]["conditions"] if c.get("no_design_can")}
+    assert {c.id for c in report.conditions if c.no_design_can} == said
+    cleared = json.loads(json.dumps(doc))
+    for c in cleared["checklist"]["conditions"]:
+        c["no_design_can"] = None
+    rep = build.build_document(cleared)
+    assert not any(c.no_design_can for c in rep.conditions)
+    assert "no design can satisfy it" not in render_html(rep).split('<h2 id="conditions">')[1]
 
 
 def test_margins_relative_absolute_and_tight(doc: dict, report: build.Report) -> None:

@@ -118,15 +118,22 @@ def _check_doc() -> dict:
                 "fails",
                 -2.0,
                 [
-                    {
-                        "param": "terminal.epsilon",
-                        "action": "set",
+                    {  # the checklist's form: the change under "edit", breaks per (id, reading)
+                        "parameter": "terminal.epsilon",
                         "from": 0.08718,
                         "value": 33.33,
-                        "breaks": ["terminal.input_admissible"],
+                        "edit": {"param": "terminal.epsilon", "action": "set", "value": 33.33},
+                        "breaks": [{"id": "terminal.input_admissible", "reading": "literal", "margin": -1.0}],
+                        "unsettled": [{"id": "assumption2.terminal_region", "reading": "structural"}],
                     },
                     {"param": "mpc.Q", "action": "set", "index": [1, 1], "value": 0.5, "breaks": []},
-                    {"param": "mpc.R", "action": "scale", "factor": 3.0, "breaks": []},
+                    {
+                        "parameter": "mpc.R",
+                        "from": 1.0,
+                        "value": 3.0,
+                        "breaks": [],
+                        "edit": {"param": "mpc.R", "action": "scale", "factor": 3.0},
+                    },
                 ],
             ),
             cond(
@@ -146,6 +153,10 @@ def test_check_text_fits_and_keeps_every_word(width: int) -> None:
     doc = _check_doc()
     text = render_check(doc, width=width)
     assert max(map(len, text.splitlines())) <= width
+    # no table was cropped at the width: every row ends with its border
+    assert all(
+        ln.rstrip().endswith(("│", "┐", "┤", "┘")) for ln in text.splitlines() if ln and ln[0] in "│┌├└"
+    )
     assert not RATIONAL.search(text)  # decimals, not raw rationals
     assert "-60.41" in text  # -8575860843164467/140737488355328 + pi/6
     verdicts, fixes = _tables(text)
@@ -162,7 +173,7 @@ def test_check_text_fits_and_keeps_every_word(width: int) -> None:
         "scalempc.Qby7.162",
         "setmpc.dtto0.02954(now1)",
         "setterminal.epsilonto33.33(now0.08718)",
-        "breaksterminal.input_admissible",
+        "breaksterminal.input_admissible[literal];notsettledagain:assumption2.terminal_region[structural]",
         "setmpc.Q[1][1]to0.5",
         "scalempc.Rby3",
         "breaksnothing",
@@ -180,7 +191,8 @@ def test_fix_text_forms() -> None:
         fix_text({"param": "mpc.Q", "action": "set", "index": [1, 1], "value": 2.0}) == "set mpc.Q[1][1] to 2"
     )
     assert fix_text({"param": "mpc.Q", "action": "scale", "factor": 7.16}) == "scale mpc.Q by 7.16"
-    assert fix_breaks({"breaks": ["a", "b"]}) == ("a", "b") and fix_breaks({}) == ()
+    assert fix_breaks({"breaks": ["a", {"id": "b", "reading": "literal"}]}) == (("a", ""), ("b", "literal"))
+    assert fix_breaks({}) == ()
     assert not is_fix({"parameter": "mpc.dt", "value": None, "reason": "none"})
     assert is_fix({"param": "mpc.Q", "action": "scale", "factor": 2.0})
 
