@@ -74,7 +74,7 @@ def margin_text(margin: Any, bound: Any = None, unit: str = "") -> tuple[str, st
         return ("0" if m == 0 else f"{m:+.4g}") + " (relative to the bound)", "", m == 0
     absolute = ("0" if m == 0 else f"{m:+.4g}") + (f" {unit}" if unit else "")
     b = _number(bound)
-    if b is None or b == 0.0:
+    if b is None or b == 0.0 or m == 0:  # a tight margin is marked tight, not "+0%"
         return absolute, "", m == 0
     ratio = m / abs(b)
     relative = f"{ratio:+.3g} x the bound" if abs(ratio) >= 10 else f"{100 * ratio:+.3g}% of the bound"
