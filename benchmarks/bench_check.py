@@ -33,39 +33,42 @@ def whole_process(runs: int, budget: float | None) -> list[float]:
 
 def split(budget: float | None) -> dict[str, float]:
     t0 = time.perf_counter()
-    from rnmpc_verify.certify import checklist as cl
+    from rnmpc_verify.certify.aggregate import decide_once
+    from rnmpc_verify.certify.fixsearch import FixSearch
     from rnmpc_verify.design import load_preset
     from rnmpc_verify.settings import DEFAULT_BUDGET_S
+    from rnmpc_verify.theory import registry
+    from rnmpc_verify.theory.condition import ReadingContext
 
     t1 = time.perf_counter()
     design = load_preset()
-    for r in ("literal", "structural"):
-        for cid in cl.CLOSED_FORM_IDS:
-            cl.closed_form(design, cid, r)
+    ctxs = {r: ReadingContext(design, r) for r in ("literal", "structural")}
+    closed = [c for c in registry.conditions() if not c.forall]
+    forall = [c for c in registry.conditions() if c.forall]
+    for ctx in ctxs.values():
+        for c in closed:
+            ctx.result(c)
     t2 = time.perf_counter()
-    probs = {r: cl.forall_problems(design, r) for r in ("literal", "structural")}
+    probs = {(c, r): c.problems(ctx) for r, ctx in ctxs.items() for c in forall}
     t3 = time.perf_counter()
     seen: dict = {}
     b = DEFAULT_BUDGET_S if budget is None else budget
-    for r, ps in probs.items():
-        by: dict[str, list] = {}
-        for cid, p in ps:
-            by.setdefault(cid, []).append(p)
-        for cid, group in by.items():
-            share = b / len(group)
-            if cid == "property1.lipschitz":
-                share = min(share, cl.PROPERTY1_ENGINE_BUDGET_S)
-            for p in group:
-                cl._decide_once(p, share, seen)
+    for (c, _), group in probs.items():
+        share = b / max(len(group), 1)
+        if c.engine_budget_s is not None:
+            share = min(share, c.engine_budget_s)
+        for p in group:
+            decide_once(p, share, seen)
     t4 = time.perf_counter()
-    for r in ("literal", "structural"):
-        for cid in cl.CLOSED_FORM_IDS:
-            if cl.closed_form(design, cid, r).verdict != "holds":
-                cl._fix_closed(design, cid, r)
+    search = FixSearch(design, {}, lambda variant, only: {})  # the search alone, no re-check
+    for ctx in ctxs.values():
+        for c in closed:
+            if ctx.result(c).verdict != "holds":
+                search.fixes(c, ctx)
     t5 = time.perf_counter()
     return {"import": t1 - t0, "closed forms (incl. derivations)": t2 - t1,
-            "for-all problems": t3 - t2, f"decide ({len(seen) // 2} distinct problems)": t4 - t3,
-            "fix search": t5 - t4}
+            "for-all problems": t3 - t2, f"decide ({len(seen)} distinct problems)": t4 - t3,
+            "fix search (closed forms, without the re-check of each fix)": t5 - t4}
 
 
 def main() -> None:
