@@ -14,9 +14,12 @@ the terminal parameters eps, eps_f of (23). Conditions read them from it.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
-from functools import cached_property
-from typing import TYPE_CHECKING, Any, ClassVar
+from functools import cached_property, wraps
+from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
 
 import sympy as sp
 
@@ -31,7 +34,8 @@ if TYPE_CHECKING:
     from .lemma2 import CostConstants
     from .theorem2 import FeasibilityTerms
 
-__all__ = ["ReadingContext", "Condition", "ForallCondition", "FIX_PARAMETERS", "num"]
+__all__ = ["ReadingContext", "Condition", "ForallCondition", "FIX_PARAMETERS", "num",
+           "per_context"]
 
 #: the design keys a single-parameter fix may vary (weights: scaled as a whole).
 FIX_PARAMETERS = ("limits.heave_max", "mpc.dt", "mpc.horizon", "terminal.epsilon",
@@ -48,48 +52,88 @@ def num(v: Any) -> str:
         return str(v)
 
 
+_ACTIVE: ContextVar[ReadingContext | None] = ContextVar("rnmpc_verify_reading_context",
+                                                        default=None)
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def per_context(fn: F) -> F:
+    """Memoise ``fn(design, reading)`` in the :class:`ReadingContext` that is computing, for
+    that context's own Design object only; outside a context every call computes (no cache
+    outlives its context)."""
+    @wraps(fn)
+    def wrapper(design: Design, reading: str, *args: Any, **kwargs: Any) -> Any:
+        ctx = _ACTIVE.get()
+        if ctx is None or args or kwargs or design is not ctx.design:
+            return fn(design, reading, *args, **kwargs)
+        key = (fn.__module__, fn.__qualname__, reading)
+        if key not in ctx._memo:
+            ctx._memo[key] = fn(design, reading)
+        return ctx._memo[key]
+    return wrapper  # type: ignore[return-value]
+
+
 class ReadingContext:
-    """A design in one reading, with its derived quantities computed once (on first use)."""
+    """A design in one reading, with its derived quantities computed once (on first use).
+
+    While it computes (a property, :meth:`result`, :meth:`active`), the theory functions marked
+    :func:`per_context` (radii, cost constants, the terms of (34), eps and eps_f) are computed
+    once for its design, however often the closed forms call each other.
+    """
 
     def __init__(self, design: Design, reading: str) -> None:
         self.design = design
         self.reading = check_reading(reading)
         self._results: dict[str, ReadingResult] = {}
+        self._memo: dict[tuple[str, str, str], Any] = {}
+
+    @contextmanager
+    def active(self) -> Iterator[ReadingContext]:
+        token = _ACTIVE.set(self)
+        try:
+            yield self
+        finally:
+            _ACTIVE.reset(token)
 
     @cached_property
     def lipschitz(self) -> float:
         """L_f of (7) in this reading."""
         from .property1 import lipschitz
 
-        return lipschitz(self.design, self.reading)
+        with self.active():
+            return lipschitz(self.design, self.reading)
 
     @cached_property
     def radii(self) -> TighteningRadii:
         """The tightening radii of (8) / Remark 3."""
         from .lemma1 import tightening_radii
 
-        return tightening_radii(self.design, self.reading)
+        with self.active():
+            return tightening_radii(self.design, self.reading)
 
     @cached_property
     def cost(self) -> CostConstants:
         """c, L_c, L_v, lambda(P) of (15)-(16)."""
         from .lemma2 import cost_constants
 
-        return cost_constants(self.design, self.reading)
+        with self.active():
+            return cost_constants(self.design, self.reading)
 
     @cached_property
     def feasibility(self) -> FeasibilityTerms:
         """The terms of (34)."""
         from .theorem2 import feasibility_terms
 
-        return feasibility_terms(self.design, self.reading)
+        with self.active():
+            return feasibility_terms(self.design, self.reading)
 
     @cached_property
     def terminal(self) -> TerminalParameters:
         """eps, eps_f of (22)-(23): the design's, a choice, or the fallback."""
         from .eq23 import terminal_parameters
 
-        return terminal_parameters(self.design, self.reading)
+        with self.active():
+            return terminal_parameters(self.design, self.reading)
 
     @property
     def gamma(self) -> float:
@@ -105,7 +149,8 @@ class ReadingContext:
     def result(self, cond: Condition) -> ReadingResult:
         """``cond.evaluate(self)``, once per context (closed forms)."""
         if cond.id not in self._results:
-            self._results[cond.id] = cond.evaluate(self)
+            with self.active():
+                self._results[cond.id] = cond.evaluate(self)
         return self._results[cond.id]
 
 

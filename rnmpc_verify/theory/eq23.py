@@ -38,6 +38,7 @@ import sympy as sp
 from ..design import Design
 from ..settings import FAILS, HOLDS
 from .common import ReadingResult, check_reading
+from .condition import per_context
 from .lemma2 import cost_constants
 from .theorem2 import feasibility_terms
 
@@ -135,6 +136,7 @@ def _collision(lo: EpsilonBound, hi: EpsilonBound) -> str:
             f"eps <= {hi.value:.6g}")
 
 
+@per_context
 def terminal_parameters(design: Design, reading: str) -> TerminalParameters:
     """The design's eps / eps_f if set, else a choice from the admissible range (see the class)."""
     check_reading(reading)

@@ -39,6 +39,7 @@ from ..design import Design
 from ..errors import DerivationError
 from ..settings import HOLDS, FAILS
 from .common import DT, W_MAX, ReadingResult, check_reading, gamma_expr, pythagoras
+from .condition import per_context
 from .property1 import lipschitz
 
 __all__ = ["TighteningRadii", "tightening_radii", "disturbance_structure", "DisturbanceStructure",
@@ -146,6 +147,7 @@ def growth(design: Design, reading: str) -> tuple[float, ...]:
     return tuple(a**i for i in range(n + 1))
 
 
+@per_context
 def tightening_radii(design: Design, reading: str) -> TighteningRadii:
     """The radii by which (9d) tightens the position and pitch constraints at step i = 0..N."""
     check_reading(reading)

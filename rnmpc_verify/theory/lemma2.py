@@ -32,6 +32,7 @@ from .. import model
 from ..design import Design
 from ..settings import FAILS, HOLDS
 from .common import ReadingResult, check_reading, mu_workspace
+from .condition import per_context
 
 __all__ = ["CostConstants", "cost_constants", "stage_cost", "terminal_cost", "evaluate",
            "E_SYM", "weight_symbols", "weight_args", "weight_values"]
@@ -119,6 +120,7 @@ def _grad_operator(which: int, weight: np.ndarray) -> np.ndarray:
                     dtype=float)
 
 
+@per_context
 def cost_constants(design: Design, reading: str) -> CostConstants:
     check_reading(reading)
     from .lemma1 import disturbance_structure

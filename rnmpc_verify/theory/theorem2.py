@@ -28,6 +28,7 @@ import sympy as sp
 
 from ..design import Design
 from .common import ReadingResult, check_reading, verdict_of
+from .condition import per_context
 from .lemma1 import tightening_radii
 from .lemma2 import cost_constants
 
@@ -69,6 +70,7 @@ class FeasibilityTerms:
         return self.gamma * self.lv_coef * self.g / room
 
 
+@per_context
 def feasibility_terms(design: Design, reading: str) -> FeasibilityTerms:
     check_reading(reading)
     cc = cost_constants(design, reading)
