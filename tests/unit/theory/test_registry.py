@@ -239,3 +239,18 @@ def test_the_search_stops_at_the_design_rules_and_the_float_range() -> None:
     assert heave["value"] is None
     assert any("large values: stopped at" in s and "not representable" in s
                for s in heave["stopped"]), heave
+
+
+def test_per_context_memo_lives_in_its_context_only() -> None:
+    """Inside a context, eps/eps_f of its own Design are computed once; another Design, or any
+    call outside the context, computes afresh (no cache outlives the context)."""
+    from rnmpc_verify.theory import eq23
+
+    ctx = ReadingContext(PRESET, "literal")
+    other = PRESET.replace("mpc.dt", 0.5)
+    with ctx.active():
+        a = eq23.terminal_parameters(PRESET, "literal")
+        assert eq23.terminal_parameters(PRESET, "literal") is a
+        assert eq23.terminal_parameters(other, "literal") != a
+    assert eq23.terminal_parameters(PRESET, "literal") is not a
+    assert eq23.terminal_parameters(PRESET, "literal") == a
