@@ -18,7 +18,7 @@ from ..settings import FAILS, FIX_CHECK_BUDGET_S, HOLDS, INCONCLUSIVE, READINGS,
 from ..theory import registry
 from ..theory.common import ReadingResult, check_reading
 from ..theory.condition import Condition as ConditionSpec
-from ..theory.condition import ReadingContext
+from ..theory.condition import ForallCondition, ReadingContext
 from ..theory.exact import exact_deg, legs_exact
 from . import decide  # looked up at call time: tests substitute a deterministic decider
 from .aggregate import aggregate, decide_once
@@ -34,7 +34,8 @@ FORALL_IDS = tuple(c.id for c in SPECS if c.forall)
 def forall_problems(design: Design, reading: str) -> list[tuple[str, ForallProblem]]:
     """(condition id, problem) for every for-all condition of the registry in ``reading``."""
     ctx = ReadingContext(design, reading)
-    return [(c.id, p) for c in registry.conditions() if c.forall and reading in c.readings
+    return [(c.id, p) for c in registry.conditions()
+            if isinstance(c, ForallCondition) and reading in c.readings
             for p in c.problems(ctx)]
 
 
@@ -121,7 +122,7 @@ Tell = Callable[[str], None]
 
 def _evaluate(cond: ConditionSpec, ctx: ReadingContext, budget: float, seen: dict[Any, Any],
               tell: Tell) -> ReadingResult:
-    if not cond.forall:
+    if not isinstance(cond, ForallCondition):
         return ctx.result(cond)
     probs = cond.problems(ctx)
     share = budget / max(len(probs), 1)

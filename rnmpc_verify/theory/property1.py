@@ -141,6 +141,7 @@ def tight_is_sup_jacobian_norm(design: Design) -> dict[str, object]:
 # --------------------------------------------------------------------------- the condition
 
 from dataclasses import dataclass  # noqa: E402
+from typing import cast  # noqa: E402
 
 from ..settings import FAILS, HOLDS, INCONCLUSIVE  # noqa: E402
 from .common import ReadingResult  # noqa: E402
@@ -178,7 +179,7 @@ class _Property1(ForallCondition):
                  evidence: dict, counts: dict) -> ReadingResult:
         if verdict == INCONCLUSIVE:
             ev = tight_is_sup_jacobian_norm(ctx.design)
-            margin = ctx.lipschitz - float(ev["value"])
+            margin = ctx.lipschitz - cast(float, ev["value"])
             evidence = {**ev, "inequality": "sup ||df/dx|| <= L_f", "lhs": ev["value"],
                         "rhs": ctx.lipschitz, "engines": evidence}
             verdict = HOLDS if margin >= 0 else FAILS
