@@ -346,6 +346,159 @@ def sequence_disturbance(design: Design, values: Sequence[float]) -> Any:
                        bound=design.limits.heave_max)
 
 
+# =========================================================================== the whole design space
+
+#: Every scalar rule of :func:`rnmpc_verify.design.design_from_dict`, as (valid lo, valid hi,
+#: lo excluded, hi excluded), and the decades :func:`any_design` reaches inside it (log-uniform
+#: magnitudes; a closed end is also drawn exactly). tests/property/test_every_design.py checks each
+#: end against the validator, so a rule changed there fails here.
+ANY_DESIGN_RULES: dict[str, tuple[float, float, bool, bool]] = {
+    "vehicle.collision_radius": (0.0, _INF, True, False),
+    "vehicle.sonar_offset": (0.0, _INF, False, False),
+    "limits.surge_max": (0.0, _INF, True, False),
+    "limits.pitch_rate_max_deg": (0.0, _INF, True, False),
+    "limits.pitch_max_deg": (0.0, 90.0, True, True),
+    "limits.heave_max": (0.0, _INF, False, False),
+    "mpc.dt": (0.0, _INF, True, False),
+    "mpc.horizon": (1, _INF, False, False),
+    "mpc.safe_distance": (0.0, _INF, False, False),
+    "terminal.pitch_max_deg": (0.0, 90.0, True, True),
+    "terminal.epsilon": (0.0, _INF, True, False),
+    "terminal.epsilon_f": (0.0, _INF, True, False),
+    "terminal.k1": (-_INF, _INF, False, False),
+    "terminal.k2": (-_INF, _INF, False, False),
+    "sonar.half_swath_deg": (0.0, 180.0, True, True),
+    "sonar.range": (0.0, _INF, True, False),
+    "sonar.rate_hz": (0.0, _INF, True, False),
+    "mission.arrival_radius": (0.0, _INF, True, False),
+}
+#: the decades drawn for each unbounded magnitude (10**lo .. 10**hi); horizon: 1 .. 200
+ANY_DESIGN_DECADES: dict[str, tuple[float, float]] = {
+    "vehicle.collision_radius": (-3, 4), "vehicle.sonar_offset": (-3, 3),
+    "limits.surge_max": (-4, 4), "limits.pitch_rate_max_deg": (-4, 4),
+    "limits.heave_max": (-9, 3), "mpc.dt": (-3, 1), "mpc.safe_distance": (-3, 3),
+    "terminal.epsilon": (-9, 6), "terminal.epsilon_f": (-12, 9),
+    "terminal.k1": (-9, 6), "terminal.k2": (-9, 6), "sonar.range": (-2, 5),
+    "sonar.rate_hz": (-3, 3), "mission.arrival_radius": (-4, 5), "weights": (-9, 9),
+}
+ANY_DESIGN_MAX_HORIZON = 200
+#: smallest angle drawn [deg] (a subnormal angle in degrees is 0 in radians)
+ANY_DESIGN_MIN_ANGLE_DEG = 1e-6
+
+
+def _magnitude(key: str) -> st.SearchStrategy[float]:
+    """A value of ``key`` inside its rule: log-uniform over its decades, the closed end exactly."""
+    vlo, vhi, xlo, xhi = ANY_DESIGN_RULES[key]
+    if vhi < _INF:  # an angle in (0, hi): uniform, its open upper end approached
+        return st.floats(ANY_DESIGN_MIN_ANGLE_DEG, vhi, exclude_max=xhi)
+    a, b = ANY_DESIGN_DECADES[key]
+    mags = st.floats(a, b).map(lambda e: float(10.0**e))
+    if vlo == -_INF:  # a gain: either sign, and 0
+        return st.one_of(st.just(0.0), mags.map(lambda v: -v), mags)
+    return st.one_of(st.just(vlo), mags) if not xlo else mags
+
+
+def _weight(n: int) -> st.SearchStrategy[Any]:
+    """A positive-definite weight: a diagonal list, or a full symmetric matrix
+    D^(1/2) (I + C/n) D^(1/2) with |C_ij| <= 0.9 (diagonally dominant, so PD by construction)."""
+    a, b = ANY_DESIGN_DECADES["weights"]
+    diag = st.lists(st.floats(a, b).map(lambda e: float(10.0**e)), min_size=n, max_size=n)
+
+    @st.composite
+    def full(draw: Any) -> list[list[float]]:
+        s = float(10.0 ** draw(st.floats(a + 3, b - 3)))
+        d = [s * float(10.0 ** draw(st.floats(-3, 3))) for _ in range(n)]
+        m = [[0.0] * n for _ in range(n)]
+        for i in range(n):
+            m[i][i] = d[i]
+            for j in range(i + 1, n):
+                m[i][j] = m[j][i] = draw(st.floats(-0.9, 0.9)) * math.sqrt(d[i] * d[j]) / n
+        return m
+
+    return st.one_of(diag, full())
+
+
+@st.composite
+def _mission(draw: Any, pitch_max_deg: float) -> dict[str, Any]:
+    """Workspace, start and waypoints obeying the mission rules: inside the box, strictly ahead
+    in x, no leg steeper than ``pitch_max_deg`` (kept 0.1 % inside, so round-off cannot cross)."""
+    x0 = draw(st.floats(-1e4, 1e4))
+    z0 = draw(st.floats(-1e4, 1e4))
+    wx = float(10.0 ** draw(st.floats(0, 5)))
+    wz = float(10.0 ** draw(st.floats(0, 5)))
+    x1, z1 = x0 + wx, z0 + wz
+    n = draw(st.integers(1, 5))
+    xs = sorted(set(draw(st.lists(st.floats(0.0, 1.0), min_size=n + 1, max_size=n + 1))))
+    if len(xs) < 2:
+        xs = [0.0, 1.0]
+    pts = [[x0 + wx * xs[0], z0 + wz * draw(st.floats(0.0, 1.0))]]
+    slope_max = 0.999 * math.tan(math.radians(pitch_max_deg))
+    for xf in xs[1:]:
+        x = x0 + wx * xf
+        if not (x > pts[-1][0]):
+            continue
+        dz = draw(st.floats(-1.0, 1.0)) * slope_max * (x - pts[-1][0])
+        z = min(max(pts[-1][1] + dz, z0), z1)
+        pts.append([x, z])
+    if len(pts) < 2:  # rounding merged every x: one level leg across the box
+        pts.append([x1, pts[0][1]])
+    start_pitch = draw(st.floats(-1.0, 1.0)) * pitch_max_deg
+    return {"start": [pts[0][0], pts[0][1], start_pitch], "waypoints": pts[1:],
+            "arrival_radius": draw(_magnitude("mission.arrival_radius")),
+            "workspace": [[x0, x1], [z0, z1]]}
+
+
+@st.composite
+def _any_design_draw(draw: Any) -> Design:
+    from .design import design_from_dict
+
+    m = _magnitude
+    surge_max = draw(m("limits.surge_max"))
+    pitch_max = draw(m("limits.pitch_max_deg"))
+    half_swath = draw(m("sonar.half_swath_deg"))
+    terminal: dict[str, Any] = {"k1": draw(m("terminal.k1")), "k2": draw(m("terminal.k2")),
+                                "pitch_max_deg": draw(m("terminal.pitch_max_deg"))}
+    for key in ("epsilon", "epsilon_f"):
+        if draw(st.booleans()):
+            terminal[key] = draw(m(f"terminal.{key}"))
+    data = {
+        "name": "any_design",
+        "vehicle": {"collision_radius": draw(m("vehicle.collision_radius")),
+                    "sonar_offset": draw(m("vehicle.sonar_offset"))},
+        "limits": {"surge_min": draw(st.one_of(st.just(0.0), st.just(surge_max),
+                                               st.floats(0.0, 1.0).map(lambda f: f * surge_max))),
+                   "surge_max": surge_max,
+                   "pitch_rate_max_deg": draw(m("limits.pitch_rate_max_deg")),
+                   "pitch_max_deg": pitch_max, "heave_max": draw(m("limits.heave_max"))},
+        "mpc": {"dt": draw(m("mpc.dt")), "horizon": draw(st.integers(1, ANY_DESIGN_MAX_HORIZON)),
+                "Q": draw(_weight(3)), "R": draw(_weight(2)), "P": draw(_weight(3)),
+                "safe_distance": draw(m("mpc.safe_distance"))},
+        "terminal": terminal,
+        "sonar": {"half_swath_deg": half_swath,
+                  "beam_step_deg": draw(st.floats(1e-3, 1.0)) * 2 * half_swath,
+                  "range": draw(m("sonar.range")), "rate_hz": draw(m("sonar.rate_hz"))},
+        "mission": draw(_mission(pitch_max)),
+    }
+    return design_from_dict(data, source="any_design")
+
+
+def any_design() -> st.SearchStrategy[Design]:
+    """Valid designs drawn from the whole design space of the file rules, not around a base.
+
+    Every key the checklist reads is drawn: magnitudes log-uniform over wide decades
+    (:data:`ANY_DESIGN_DECADES`: dt 1e-3..10 s, heave 0 and 1e-9..1e3, gains 0 and +-1e-9..1e6,
+    eps 1e-9..1e6, surge and pitch rate 1e-4..1e4, weights 1e-9..1e9, horizon 1..200), angles
+    anywhere in their open ranges, weights diagonal or full PD matrices, missions of 1 to 5 legs
+    obeying the leg rules. Built constructively (no ``assume``); every draw is validated by
+    :func:`~rnmpc_verify.design.design_from_dict`.
+    """
+    return _any_design_draw()
+
+
+__all__ += ["any_design", "ANY_DESIGN_RULES", "ANY_DESIGN_DECADES", "ANY_DESIGN_MAX_HORIZON",
+            "ANY_DESIGN_MIN_ANGLE_DEG"]
+
+
 # =========================================================================== prediction error
 
 @lru_cache(maxsize=None)
