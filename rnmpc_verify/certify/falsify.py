@@ -34,8 +34,11 @@ def _bounds(problem: ForallProblem) -> tuple[np.ndarray, np.ndarray]:
 
 def _numeric(problem: ForallProblem) -> tuple[Any, list[Any]]:
     vs = problem.variables
-    f = sp.lambdify(vs, problem.objective, "numpy")
-    gs = [sp.lambdify(vs, g, "numpy") for g in problem.constraints]
+    # Constants as floats first: numpy cannot take sqrt of an int beyond int64 (an exact
+    # irrational coefficient such as sqrt(a^2 + 4) with a a long decimal), nor a huge rational.
+    # Only proposals come from here; every counterexample is re-checked exactly.
+    f = sp.lambdify(vs, problem.objective.evalf(17), "numpy")
+    gs = [sp.lambdify(vs, g.evalf(17), "numpy") for g in problem.constraints]
     return f, gs
 
 
