@@ -27,6 +27,7 @@ theorem3.iss_region                (35)                        closed form (:mod
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any, Callable
@@ -83,6 +84,7 @@ def forall_problems(design: Design, reading: str) -> list[tuple[str, ForallProbl
     from ..theory import eq20, property1, theorem1
     from ..theory.common import check_reading
     from ..theory.eq23 import terminal_parameters
+    from ..theory.common import exact_q
     from ..theory.lemma1 import tightening_radii
 
     check_reading(reading)
@@ -125,7 +127,17 @@ def forall_problems(design: Design, reading: str) -> list[tuple[str, ForallProbl
         delta = eq20.decrease_expr(qm, rm, pm)
     delta = delta.subs(gains)
     tr = tightening_radii(design, reading)
-    r_last = sp.Rational(tr.pitch[design.mpc.horizon - 1])
+    # The exact radius can have thousands of digits (L_f^i of a binary dt), which the engines
+    # and printers cannot take: the float at or above it (a stronger statement, so a
+    # certificate stays sound), or beyond the float range 2^1100 (a weaker statement, still
+    # false at e = 0, its margin still -inf).
+    q_last = tr.exact_pitch[design.mpc.horizon - 1]
+    f_last = tr.pitch[design.mpc.horizon - 1]
+    capped = not math.isfinite(f_last)
+    if capped:
+        r_last = sp.Integer(2) ** 1100
+    else:
+        r_last = sp.Rational(f_last if exact_q(f_last) >= q_last else math.nextafter(f_last, math.inf))
 
     claims = theorem1.claims(pm, eps_f, th_t, gains)
     legs = legs_exact(design)
@@ -157,7 +169,9 @@ def forall_problems(design: Design, reading: str) -> list[tuple[str, ForallProbl
                          f"{'+' if sign > 0 else '-'}theta <= {sp.sstr(bound)}",
                     variables=e_vars, box=box, objective=sign * theta - bound,
                     constraints=(ball,),
-                    description=f"{label}: |theta_l + e_theta| <= {sp.sstr(bound)} on Phi")))
+                    description=f"{label}: |theta_l + e_theta| <= {sp.sstr(bound)} on Phi"
+                                + (" (r_{N-1} > 2^1100, capped there: a weaker statement)"
+                                   if capped and "N-1" in label else ""))))
     law = eq20.kappa().subs(gains)
     for label, g in (("u >= u_under", u_min - law[0]), ("u <= u_bar", law[0] - u_bar),
                      ("|q| <= q_bar", law[1] ** 2 - q_bar**2)):

@@ -18,10 +18,12 @@ gamma = w_bar dt    radius of W (4)                          :func:`gamma_expr`
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 from functools import lru_cache
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
+import flint
 import sympy as sp
 
 from ..design import Design
@@ -30,7 +32,7 @@ from ..settings import FAILS, HOLDS, INCONCLUSIVE, READINGS
 __all__ = [
     "U_MAX", "U_MIN", "Q_MAX", "TH_MAX", "W_MAX", "DT",
     "gamma_expr", "check_reading", "numbers", "Reading", "ReadingResult", "mu_workspace",
-    "verdict_of", "as_rational", "pythagoras",
+    "verdict_of", "as_rational", "pythagoras", "exact_q", "to_float", "sqrt_float", "sign_q",
 ]
 
 U_MAX = sp.Symbol("u_bar", positive=True)
@@ -94,6 +96,49 @@ def mu_workspace(design: Design) -> float:
 def as_rational(v: float) -> sp.Rational:
     """The exact binary value of a float (a box bound that re-checks exactly)."""
     return sp.Rational(v)
+
+
+def exact_q(v: Any) -> flint.fmpq:
+    """The exact value of a float (its binary value), int, Fraction or sympy Rational as an fmpq:
+    exact arithmetic with unbounded exponents for the powers L_f^i and the radii of (8)."""
+    if isinstance(v, flint.fmpq):
+        return v
+    if isinstance(v, sp.Rational):
+        return flint.fmpq(int(v.p), int(v.q))
+    f = Fraction(v)
+    return flint.fmpq(f.numerator, f.denominator)
+
+
+def sign_q(q: flint.fmpq) -> int:
+    return (q > 0) - (q < 0)
+
+
+def to_float(q: flint.fmpq) -> float:
+    """The float nearest to ``q`` with its sign kept: beyond the float range -> +-inf, a non-zero
+    value below the smallest subnormal -> +-5e-324 (so a verdict read from the float's sign is
+    the exact one)."""
+    p, d = int(q.p), int(q.q)
+    try:
+        v = p / d  # correctly rounded for any size of p, d
+    except OverflowError:
+        return math.inf if p > 0 else -math.inf
+    if v == 0.0 and p != 0:
+        return 5e-324 if p > 0 else -5e-324
+    return v
+
+
+def sqrt_float(q: flint.fmpq) -> float:
+    """sqrt(q) for q >= 0 as a float (log domain where q itself is beyond the float range)."""
+    v = to_float(q)
+    if math.isfinite(v) and v > 1e-300:
+        return math.sqrt(v)
+    p, d = int(q.p), int(q.q)
+    if p == 0:
+        return 0.0
+    try:
+        return math.exp(0.5 * (math.log(p) - math.log(d)))
+    except OverflowError:
+        return math.inf
 
 
 def verdict_of(margin: float | None) -> str:

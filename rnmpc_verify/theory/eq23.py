@@ -160,9 +160,10 @@ def terminal_parameters(design: Design, reading: str) -> TerminalParameters:
 
     if t.epsilon_f is not None:
         ef = t.epsilon_f
-        k = ft.gamma * ft.lv_coef * ft.g
+        k = ft.lower_root_coefficient()  # gamma L_v/eps g, exact product (0 when gamma = 0)
         # (34): alpha eps^2 - k eps - eps_f >= 0;  (23): eps in [sqrt(ef/upper), sqrt(ef/beta)]
-        r34 = (k + math.sqrt(k * k + 4 * ft.alpha_coef * ef)) / (2 * ft.alpha_coef)
+        # hypot: k^2 alone may overflow where the root does not
+        r34 = (k + math.hypot(k, 2 * math.sqrt(ft.alpha_coef * ef))) / (2 * ft.alpha_coef)
         lows = [EpsilonBound("lower", r34, "(34) with the design's eps_f"),
                 EpsilonBound("lower", math.sqrt(ef / upper), "(23): eps_f <= lambda_P eps^2")]
         highs = [b for b in bounds if b.side == "upper"]

@@ -28,6 +28,7 @@ same pitch), A_RR = I, so the position radius is i*gamma and the pitch radius is
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -38,8 +39,8 @@ from .. import model
 from ..design import Design
 from ..errors import DerivationError
 from ..settings import HOLDS, FAILS
-from .common import DT, W_MAX, ReadingResult, check_reading, gamma_expr, pythagoras
-from .property1 import lipschitz
+from .common import (DT, U_MAX, U_MIN, W_MAX, ReadingResult, check_reading, exact_q, gamma_expr,
+                     pythagoras, to_float)
 
 __all__ = ["TighteningRadii", "tightening_radii", "disturbance_structure", "DisturbanceStructure",
            "growth", "evaluate", "radius_expr"]
@@ -54,6 +55,11 @@ class TighteningRadii:
     pitch: tuple[float, ...]
     growth: tuple[float, ...]  # sensitivity factor of a step-0 perturbation after i steps (L_f^i)
     derivation: dict[str, Any]
+    # The same numbers exactly (flint.fmpq): L_f^i overflows a float for large L_f and N, where
+    # the float fields read +-inf (common.to_float); margins and verdicts are taken from these.
+    exact_position: tuple[Any, ...] = ()
+    exact_pitch: tuple[Any, ...] = ()
+    exact_growth: tuple[Any, ...] = ()
 
     def latex(self) -> dict[str, str]:
         return {k: sp.latex(v) for k, v in self.derivation.items() if isinstance(v, sp.Basic)}
@@ -126,48 +132,56 @@ def disturbance_structure() -> DisturbanceStructure:
                                 sp.simplify(a_norm), g_norm, exact)
 
 
-@lru_cache(maxsize=None)
-def _structural_fns() -> tuple[Any, Any]:
-    """a(dt) = sup ||A_RR|| and gamma_R(w_bar, dt) = w_bar sup ||G_R||, lambdified once."""
-    st = disturbance_structure()
-    return (sp.lambdify((DT,), st.a_norm, modules="math"),
-            sp.lambdify((W_MAX, DT), W_MAX * st.g_norm, modules="math"))
-
-
 def growth(design: Design, reading: str) -> tuple[float, ...]:
     """Amplification of a step-0 state perturbation after i = 0..N steps: L_f^i (literal) or
-    a^i with a = sup ||A_RR|| (structural; the perturbation lies in the reached states)."""
-    check_reading(reading)
-    n = design.mpc.horizon
-    if reading == "literal":
-        lf = lipschitz(design, "literal")
-        return tuple(lf**i for i in range(n + 1))
-    a = float(_structural_fns()[0](design.mpc.dt))
-    return tuple(a**i for i in range(n + 1))
+    a^i with a = sup ||A_RR|| (structural; the perturbation lies in the reached states); +inf
+    where it exceeds the float range (exactly: ``tightening_radii(...).exact_growth``)."""
+    return tightening_radii(design, reading).growth
+
+
+def _exact_at(expr: sp.Expr, env: dict[sp.Symbol, float]) -> Any:
+    """expr at the design's values taken exactly; a non-rational value is rounded up to the next
+    float (the radii are upper bounds, so rounding up keeps them sound)."""
+    v = expr.subs({k: sp.Rational(x) for k, x in env.items()})
+    if v.is_Rational:
+        return exact_q(v)
+    return exact_q(math.nextafter(float(sp.N(v, 30)), math.inf))
+
+
+def _series(gam: Any, a: Any, n: int) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
+    """(gam * sum_{j<i} a^j, a^i) for i = 0..N, exactly (no division: a = 1 needs no case)."""
+    rad, pw = [exact_q(0)], [exact_q(1)]
+    acc = exact_q(0)
+    for _ in range(n):
+        acc += pw[-1]
+        pw.append(pw[-1] * a)
+        rad.append(gam * acc)
+    return tuple(rad), tuple(pw)
 
 
 @lru_cache(maxsize=4096)
 def tightening_radii(design: Design, reading: str) -> TighteningRadii:
-    """The radii by which (9d) tightens the position and pitch constraints at step i = 0..N."""
+    """The radii by which (9d) tightens the position and pitch constraints at step i = 0..N,
+    computed exactly (see :class:`TighteningRadii`), and as floats."""
     check_reading(reading)
     n = design.mpc.horizon
-    gam = design.gamma
+    lim, dt = design.limits, design.mpc.dt
+    flt = lambda qs: tuple(to_float(q) for q in qs)  # noqa: E731
     if reading == "literal":
-        lf = lipschitz(design, "literal")
-        rad = tuple(0.0 if i == 0 else gam * (lf**i - 1) / (lf - 1) if lf != 1 else gam * i
-                    for i in range(n + 1))
-        return TighteningRadii("literal", rad, rad, growth(design, "literal"),
-                               {"radius": radius_expr(), "L_f": _literal_lf_expr()})
+        lf = _exact_at(_literal_lf_expr(), {DT: dt, U_MAX: lim.surge_max, U_MIN: lim.surge_min})
+        rad, pw = _series(exact_q(lim.heave_max) * exact_q(dt), lf, n)
+        return TighteningRadii("literal", flt(rad), flt(rad), flt(pw),
+                               {"radius": radius_expr(), "L_f": _literal_lf_expr()},
+                               rad, rad, pw)
     st = disturbance_structure()
-    a_fn, gam_fn = _structural_fns()
-    a = float(a_fn(design.mpc.dt))
-    gam_r = float(gam_fn(design.limits.heave_max, design.mpc.dt))
-    pos = tuple(gam_r * sum(a**j for j in range(i)) for i in range(n + 1))
+    a = _exact_at(st.a_norm, {DT: dt})
+    gam_r = _exact_at(W_MAX * st.g_norm, {W_MAX: lim.heave_max, DT: dt})
+    pos, pw = _series(gam_r, a, n)
     th_idx = 2
-    pitch = pos if th_idx in st.reached else tuple(0.0 for _ in range(n + 1))
-    return TighteningRadii("structural", pos, pitch, growth(design, "structural"),
+    pitch = pos if th_idx in st.reached else tuple(exact_q(0) for _ in range(n + 1))
+    return TighteningRadii("structural", flt(pos), flt(pitch), flt(pw),
                            {"radius": _structural_radius_expr(), "A_RR": st.a_rr,
-                            "G_norm": st.g_norm})
+                            "G_norm": st.g_norm}, pos, pitch, pw)
 
 
 @lru_cache(maxsize=None)
@@ -195,11 +209,13 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
     mine = tightening_radii(design, reading)
     sup = tightening_radii(design, "structural")
     n = design.mpc.horizon
-    gaps = [min(mine.position[i] - sup.position[i], mine.pitch[i] - sup.pitch[i])
-            for i in range(1, n + 1)]
-    margin = min(gaps) if gaps else 0.0
+    # exact gaps: two radii beyond the float range still compare (inf - inf would be NaN)
+    gaps = [min(mine.exact_position[i] - sup.exact_position[i],
+                mine.exact_pitch[i] - sup.exact_pitch[i]) for i in range(1, n + 1)]
+    margin_q = min(gaps) if gaps else exact_q(0)
+    margin = to_float(margin_q)
     return ReadingResult(
-        verdict=HOLDS if margin >= 0 else FAILS,
+        verdict=HOLDS if margin_q >= 0 else FAILS,
         values={"bound_position": list(mine.position), "bound_pitch": list(mine.pitch),
                 "sup_error_position": list(sup.position), "sup_error_pitch": list(sup.pitch),
                 "gamma": design.gamma},

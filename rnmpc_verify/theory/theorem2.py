@@ -23,11 +23,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import sympy as sp
 
 from ..design import Design
-from .common import ReadingResult, check_reading, verdict_of
+from .common import ReadingResult, check_reading, exact_q, to_float, verdict_of
 from .lemma1 import tightening_radii
 from .lemma2 import cost_constants
 
@@ -45,7 +46,12 @@ def symbolic() -> sp.Expr:
 
 @dataclass(frozen=True)
 class FeasibilityTerms:
-    """(34) as alpha_coef eps^2 - eps_f >= gamma * lv_coef * eps * g."""
+    """(34) as alpha_coef eps^2 - eps_f >= gamma * lv_coef * eps * g.
+
+    ``g`` (L_f^{N-1}) may exceed the float range (then +inf); ``exact_g`` and ``exact_gamma``
+    hold the exact values (flint.fmpq), from which :meth:`margin` and
+    :meth:`epsilon_lower_bound` are computed, so 0 * inf or x / inf never decide a sign.
+    """
 
     reading: str
     gamma: float
@@ -53,20 +59,39 @@ class FeasibilityTerms:
     lv_coef: float  # L_v = lv_coef * eps
     g: float  # L_f^{N-1} or its structural counterpart
     beta_coef: float  # lower end of (23): eps_f >= beta_coef eps^2
+    exact_gamma: Any = None
+    exact_g: Any = None
+
+    def _exact(self) -> tuple[Any, Any]:
+        gam = self.exact_gamma if self.exact_gamma is not None else exact_q(self.gamma)
+        return gam, (self.exact_g if self.exact_g is not None else exact_q(self.g))
+
+    def margin_exact(self, eps: float, eps_f: float) -> Any:
+        """(alpha - eps_f) / (L_v g) - gamma exactly (None when L_v g is not > 0)."""
+        gam, g = self._exact()
+        e = exact_q(eps)
+        denom = exact_q(self.lv_coef) * e * g
+        if not (denom > 0):
+            return None
+        return (exact_q(self.alpha_coef) * e * e - exact_q(eps_f)) / denom - gam
 
     def margin(self, eps: float, eps_f: float) -> float:
         """(alpha - eps_f) / (L_v g) - gamma: positive when (34) holds with room [m]."""
-        denom = self.lv_coef * eps * self.g
-        if not (denom > 0):
-            return float("-inf")
-        return (self.alpha_coef * eps * eps - eps_f) / denom - self.gamma
+        m = self.margin_exact(eps, eps_f)
+        return float("-inf") if m is None else to_float(m)
 
     def epsilon_lower_bound(self) -> float:
         """Smallest eps for which (34) can hold with eps_f at its lowest value beta_coef eps^2."""
-        room = self.alpha_coef - self.beta_coef
+        room = exact_q(self.alpha_coef) - exact_q(self.beta_coef)
         if not (room > 0):
             return float("inf")
-        return self.gamma * self.lv_coef * self.g / room
+        gam, g = self._exact()
+        return to_float(gam * exact_q(self.lv_coef) * g / room)
+
+    def lower_root_coefficient(self) -> float:
+        """gamma * lv_coef * g, exactly rounded (0 when gamma = 0, whatever g)."""
+        gam, g = self._exact()
+        return to_float(gam * exact_q(self.lv_coef) * g)
 
 
 @lru_cache(maxsize=4096)
@@ -78,7 +103,8 @@ def feasibility_terms(design: Design, reading: str) -> FeasibilityTerms:
     alpha = cc.lam_p_max if reading == "literal" else cc.lam_p_min
     gamma = tr.position[1]  # one step of disturbance: gamma (literal), gamma_R (structural)
     return FeasibilityTerms(reading, gamma, alpha, cc.lv_per_eps, tr.growth[n - 1],
-                            max(cc.lam_p_max - cc.c, 0.0))
+                            max(cc.lam_p_max - cc.c, 0.0), tr.exact_position[1],
+                            tr.exact_growth[n - 1])
 
 
 def evaluate(design: Design, reading: str, epsilon: float | None,
@@ -92,10 +118,12 @@ def evaluate(design: Design, reading: str, epsilon: float | None,
         return ReadingResult("inconclusive", values, None,
                              {"kind": "closed_form", "argument": "no admissible eps, eps_f"},
                              {"(34)": symbolic()})
-    m = ft.margin(epsilon, epsilon_f)
-    values["rhs"] = m + ft.gamma
+    mq = ft.margin_exact(epsilon, epsilon_f)
+    m = float("-inf") if mq is None else to_float(mq)
+    rhs = float("-inf") if mq is None else to_float(mq + ft._exact()[0])
+    values["rhs"] = rhs
     return ReadingResult(verdict_of(m), values, m,
                          {"kind": "closed_form",
                           "inequality": "gamma <= (alpha - eps_f)/(L_v g_{N-1})",
-                          "lhs": ft.gamma, "rhs": m + ft.gamma},
+                          "lhs": ft.gamma, "rhs": rhs},
                          {"(34)": symbolic()})

@@ -22,11 +22,12 @@ Literal reading: as printed. Structural reading: gamma_R, g_j = a^j and the rest
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import sympy as sp
 
 from ..design import Design
-from .common import ReadingResult, check_reading, verdict_of
+from .common import ReadingResult, check_reading, exact_q, sign_q, sqrt_float, to_float, verdict_of
 from .lemma1 import tightening_radii
 from .lemma2 import cost_constants
 
@@ -41,24 +42,42 @@ def symbolic() -> sp.Expr:
 
 
 def radius(design: Design, reading: str, epsilon: float | None) -> dict[str, float]:
+    """rho_D and its parts; computed exactly (L_f^{N-1} may exceed the float range), floats for
+    display (+inf beyond the range). ``exact_radius_sq`` is the flint.fmpq rho_D^2 (None without
+    eps)."""
     check_reading(reading)
     cc = cost_constants(design, reading)
     tr = tightening_radii(design, reading)
     n = design.mpc.horizon
-    g = tr.growth
-    s = sum(g[j] for j in range(n - 1))
-    lv = cc.L_v(epsilon) if epsilon is not None else float("nan")
-    gamma = tr.position[1]
-    rsq = gamma / cc.c * (cc.L_c * s + lv * g[n - 1]) if cc.c > 0 else float("inf")
-    return {"radius_sq": rsq, "radius": math.sqrt(rsq) if rsq >= 0 else float("nan"),
-            "gamma": gamma, "c": cc.c, "L_c": cc.L_c, "L_v": lv, "S": s, "g_N_minus_1": g[n - 1],
-            "mu": cc.mu}
+    g = tr.exact_growth
+    s = sum(g[:n - 1], exact_q(0))
+    gamma = tr.exact_position[1]
+    rsq: Any = None
+    if epsilon is not None:
+        lv = exact_q(cc.lv_per_eps) * exact_q(epsilon)
+        lc = exact_q(cc.lc_per_mu) * exact_q(cc.mu)
+        rsq = gamma / exact_q(cc.c) * (lc * s + lv * g[n - 1])  # c = lambda_min(Q) > 0 (PD)
+    nan = float("nan")
+    return {"radius_sq": to_float(rsq) if rsq is not None else nan,
+            "radius": sqrt_float(rsq) if rsq is not None else nan,
+            "gamma": to_float(gamma), "c": cc.c, "L_c": cc.L_c,
+            "L_v": cc.L_v(epsilon) if epsilon is not None else nan, "S": to_float(s),
+            "g_N_minus_1": to_float(g[n - 1]), "mu": cc.mu, "exact_radius_sq": rsq}
 
 
 def evaluate(design: Design, reading: str, epsilon: float | None) -> ReadingResult:
     v = radius(design, reading, epsilon)
     rd = design.mission.arrival_radius
-    margin = rd - v["radius"] if epsilon is not None else None
+    rsq = v.pop("exact_radius_sq")
+    margin = None
+    if rsq is not None:
+        # the sign from rho_D^2 <= R_d^2, exactly; the float difference only sizes it
+        sign = sign_q(exact_q(rd) * exact_q(rd) - rsq)
+        margin = rd - v["radius"]
+        if sign == 0:
+            margin = 0.0
+        elif (margin > 0) != (sign > 0):  # within round-off of the bound
+            margin = math.copysign(5e-324, sign)
     v.update({"arrival_radius": rd, "epsilon": epsilon,
               "vacuous": bool(v["radius"] >= v["mu"]) if epsilon is not None else None,
               "inside_Phi": bool(epsilon is not None and v["radius"] <= epsilon)})
