@@ -129,13 +129,13 @@ def forall_problems(design: Design, reading: str) -> list[tuple[str, ForallProbl
     tr = tightening_radii(design, reading)
     # The exact radius can have thousands of digits (L_f^i of a binary dt), which the engines
     # and printers cannot take: the float at or above it (a stronger statement, so a
-    # certificate stays sound), or beyond the float range 2^1100 (a weaker statement, still
-    # false at e = 0, its margin still -inf).
+    # certificate stays sound), or beyond the float range 2^1000 (a weaker statement, still
+    # false at e = 0, so refuted; its margin is then only a bound, the true one is below).
     q_last = tr.exact_pitch[design.mpc.horizon - 1]
     f_last = tr.pitch[design.mpc.horizon - 1]
     capped = not math.isfinite(f_last)
     if capped:
-        r_last = sp.Integer(2) ** 1100
+        r_last = sp.Integer(2) ** 1000
     else:
         r_last = sp.Rational(f_last if exact_q(f_last) >= q_last else math.nextafter(f_last, math.inf))
 
@@ -170,7 +170,8 @@ def forall_problems(design: Design, reading: str) -> list[tuple[str, ForallProbl
                     variables=e_vars, box=box, objective=sign * theta - bound,
                     constraints=(ball,),
                     description=f"{label}: |theta_l + e_theta| <= {sp.sstr(bound)} on Phi"
-                                + (" (r_{N-1} > 2^1100, capped there: a weaker statement)"
+                                + (" (r_{N-1} beyond the float range, capped at 2^1000: a "
+                                   "weaker statement; its margin is an upper bound)"
                                    if capped and "N-1" in label else ""))))
     law = eq20.kappa().subs(gains)
     for label, g in (("u >= u_under", u_min - law[0]), ("u <= u_bar", law[0] - u_bar),
