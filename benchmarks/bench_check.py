@@ -4,7 +4,13 @@ Target: under 3 s per run on the 2-core machine, excluding first-import caches (
 writes __pycache__ and is reported separately). Also prints the in-process split: import,
 closed forms, for-all problems and their decisions, and the "what would make it hold" search.
 
-Usage: python benchmarks/bench_check.py [--runs N] [--budget SECONDS]
+Random designs (``--designs N``, default 200; 0 skips): ``check``'s work in-process
+(run_checklist with fixes at the budget, then the JSON document) on N designs drawn by
+:func:`rnmpc_verify.testing.any_design` from a fixed seed; prints p50, p95 and max (goal: p95 <= 5 s,
+max <= 10 s) and the slowest designs' stage split. Interpreter start and import are excluded
+(measured by the whole-process runs above).
+
+Usage: python benchmarks/bench_check.py [--runs N] [--budget SECONDS] [--designs N] [--seed S]
 """
 
 from __future__ import annotations
@@ -68,11 +74,67 @@ def split(budget: float | None) -> dict[str, float]:
             "fix search": t5 - t4}
 
 
+def random_designs(n: int, seed: int) -> list:
+    """n designs of any_design(), the same ones for the same seed."""
+    from hypothesis import HealthCheck, Phase, given, settings
+    from hypothesis import seed as hseed
+
+    from rnmpc_verify.testing import any_design
+
+    out: list = []
+
+    @hseed(seed)
+    @settings(max_examples=n, database=None, phases=[Phase.generate],
+              suppress_health_check=list(HealthCheck), deadline=None)
+    @given(any_design())
+    def collect(d) -> None:
+        if len(out) < n:
+            out.append(d)
+
+    collect()
+    return out
+
+
+def percentile(sorted_times: list[float], q: float) -> float:
+    """Nearest-rank percentile (q in [0, 1]) of sorted times."""
+    k = max(0, min(len(sorted_times) - 1, int(-(-q * len(sorted_times) // 1)) - 1))
+    return sorted_times[k]
+
+
+def over_designs(n: int, seed: int, budget: float | None) -> None:
+    from rnmpc_verify.certify.checklist import run_checklist
+
+    designs = random_designs(n, seed)
+    rows = []
+    for i, d in enumerate(designs):
+        t0 = time.perf_counter()
+        chk = run_checklist(d, budget_s=budget)
+        chk.to_json()
+        rows.append((time.perf_counter() - t0, i, d))
+    times = sorted(t for t, _, _ in rows)
+    print(f"check in-process (run_checklist with fixes + JSON), {len(times)} designs of "
+          f"any_design(), budget {budget or 'default'}:")
+    print(f"  p50 {percentile(times, 0.5):.2f} s, p95 {percentile(times, 0.95):.2f} s, "
+          f"max {times[-1]:.2f} s  (goal: p95 <= 5 s, max <= 10 s)")
+    print(f"  load average at the end: {os.getloadavg()[0]:.2f} (the machine is shared)")
+    for t, i, d in sorted(rows, key=lambda r: r[0], reverse=True)[:3]:
+        print(f"  slowest #{i}: {t:.2f} s  N={d.mpc.horizon} dt={d.mpc.dt:.4g} "
+              f"u_bar={d.limits.surge_max:.4g} w_bar={d.limits.heave_max:.4g} "
+              f"k1={d.terminal.k1:.4g} k2={d.terminal.k2:.4g}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--budget", type=float, default=None)
+    ap.add_argument("--designs", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--skip-preset", action="store_true", help="only the random designs")
     args = ap.parse_args()
+    if args.designs > 0:
+        over_designs(args.designs, args.seed, args.budget)
+    if args.skip_preset:
+        return
     first = whole_process(1, args.budget)[0]
     times = whole_process(args.runs, args.budget)
     print(f"rnmpc-verify check (preset, budget {args.budget or 'default'}), whole process:")

@@ -117,13 +117,9 @@ def to_float(q: flint.fmpq) -> float:
     """The float nearest to ``q`` with its sign kept: beyond the float range -> +-inf, a non-zero
     value below the smallest subnormal -> +-5e-324 (so a verdict read from the float's sign is
     the exact one)."""
-    p, d = int(q.p), int(q.q)
-    try:
-        v = p / d  # correctly rounded for any size of p, d
-    except OverflowError:
-        return math.inf if p > 0 else -math.inf
-    if v == 0.0 and p != 0:
-        return 5e-324 if p > 0 else -5e-324
+    v = float(flint.arb(q).mid())  # +-inf beyond the range; arb has unbounded exponents
+    if v == 0.0 and q != 0:
+        return 5e-324 if q > 0 else -5e-324
     return v
 
 

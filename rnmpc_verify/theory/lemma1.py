@@ -139,24 +139,49 @@ def growth(design: Design, reading: str) -> tuple[float, ...]:
     return tightening_radii(design, reading).growth
 
 
+@lru_cache(maxsize=None)
+def _rational_fn(expr: sp.Expr, args: tuple[sp.Symbol, ...]) -> Any:
+    """expr lambdified for exact (fmpq) arguments; None when it is not a rational function."""
+    if any(not (e.is_Integer or e.is_Symbol) for p in expr.atoms(sp.Pow) for e in p.args[1:]):
+        return None
+    if expr.atoms(sp.Function) - expr.atoms(sp.Max, sp.Min):
+        return None
+    return sp.lambdify(args, expr, modules=[{"Max": max, "Min": min}])
+
+
 def _exact_at(expr: sp.Expr, env: dict[sp.Symbol, float]) -> Any:
     """expr at the design's values taken exactly; a non-rational value is rounded up to the next
     float (the radii are upper bounds, so rounding up keeps them sound)."""
+    args = tuple(env)
+    fn = _rational_fn(expr, args)
+    if fn is not None:  # fast path: a rational function, evaluated in fmpq
+        return exact_q(fn(*(exact_q(env[k]) for k in args)))
     v = expr.subs({k: sp.Rational(x) for k, x in env.items()})
     if v.is_Rational:
         return exact_q(v)
     return exact_q(math.nextafter(float(sp.N(v, 30)), math.inf))
 
 
-def _series(gam: Any, a: Any, n: int) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
-    """(gam * sum_{j<i} a^j, a^i) for i = 0..N, exactly (no division: a = 1 needs no case)."""
-    rad, pw = [exact_q(0)], [exact_q(1)]
-    acc = exact_q(0)
-    for _ in range(n):
-        acc += pw[-1]
-        pw.append(pw[-1] * a)
-        rad.append(gam * acc)
-    return tuple(rad), tuple(pw)
+_SERIES: dict[tuple[Any, Any], tuple[list[Any], list[Any], list[float], list[float]]] = {}
+
+
+def _series(gam: Any, a: Any, n: int) -> tuple[tuple[Any, ...], tuple[Any, ...],
+                                                tuple[float, ...], tuple[float, ...]]:
+    """(gam * sum_{j<i} a^j, a^i) for i = 0..N, exactly (no division: a = 1 needs no case), and
+    as floats. Kept per (gam, a) and extended, since the horizon search asks N' = 1..N+200."""
+    key = (gam, a)
+    if key not in _SERIES:
+        if len(_SERIES) > 512:
+            _SERIES.clear()
+        _SERIES[key] = ([exact_q(0)], [exact_q(1)], [0.0], [1.0])
+    rad, pw, rad_f, pw_f = _SERIES[key]
+    while len(rad) <= n:
+        i = len(rad)
+        rad.append(rad[-1] + gam * pw[i - 1])
+        pw.append(pw[i - 1] * a)
+        rad_f.append(to_float(rad[-1]))
+        pw_f.append(to_float(pw[-1]))
+    return tuple(rad[:n + 1]), tuple(pw[:n + 1]), tuple(rad_f[:n + 1]), tuple(pw_f[:n + 1])
 
 
 @lru_cache(maxsize=4096)
@@ -166,20 +191,21 @@ def tightening_radii(design: Design, reading: str) -> TighteningRadii:
     check_reading(reading)
     n = design.mpc.horizon
     lim, dt = design.limits, design.mpc.dt
-    flt = lambda qs: tuple(to_float(q) for q in qs)  # noqa: E731
     if reading == "literal":
         lf = _exact_at(_literal_lf_expr(), {DT: dt, U_MAX: lim.surge_max, U_MIN: lim.surge_min})
-        rad, pw = _series(exact_q(lim.heave_max) * exact_q(dt), lf, n)
-        return TighteningRadii("literal", flt(rad), flt(rad), flt(pw),
+        rad, pw, rad_f, pw_f = _series(exact_q(lim.heave_max) * exact_q(dt), lf, n)
+        return TighteningRadii("literal", rad_f, rad_f, pw_f,
                                {"radius": radius_expr(), "L_f": _literal_lf_expr()},
                                rad, rad, pw)
     st = disturbance_structure()
     a = _exact_at(st.a_norm, {DT: dt})
     gam_r = _exact_at(W_MAX * st.g_norm, {W_MAX: lim.heave_max, DT: dt})
-    pos, pw = _series(gam_r, a, n)
+    pos, pw, pos_f, pw_f = _series(gam_r, a, n)
     th_idx = 2
-    pitch = pos if th_idx in st.reached else tuple(exact_q(0) for _ in range(n + 1))
-    return TighteningRadii("structural", flt(pos), flt(pitch), flt(pw),
+    reached = th_idx in st.reached
+    pitch = pos if reached else tuple(exact_q(0) for _ in range(n + 1))
+    pitch_f = pos_f if reached else tuple(0.0 for _ in range(n + 1))
+    return TighteningRadii("structural", pos_f, pitch_f, pw_f,
                            {"radius": _structural_radius_expr(), "A_RR": st.a_rr,
                             "G_norm": st.g_norm}, pos, pitch, pw)
 
