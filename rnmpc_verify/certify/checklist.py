@@ -587,11 +587,18 @@ def _search(design: Design, param: str, reading: str, judge: Any) -> dict[str, A
                 "reason": "no value of this parameter can: the condition does not depend on it"}
     best: tuple[float, float, float] | None = None  # (|log ratio|, hold, fail)
     saturated: list[str] = []
+    reached: dict[int, float] = {}  # the last grid point evaluated on each side
     for sign in (1, -1):
         prev = v0
         trail: list[float] = []
+        reached[sign] = prev
         for k in range(1, 31):
             v = base * 2.0 ** (sign * k)
+            if not (math.isfinite(v) and v != 0.0):  # stay inside the floats; say where
+                saturated.append(f"{'large' if sign > 0 else 'small'} values: stopped at "
+                                 f"{prev:.6g}, the next grid point is not a finite non-zero float")
+                break
+            reached[sign] = v
             good, m = judge(_fast_variant(design, param, v))
             if m is not None:
                 trail.append(m)
@@ -611,7 +618,6 @@ def _search(design: Design, param: str, reading: str, judge: Any) -> dict[str, A
                         hi = mid
                     else:
                         lo = mid
-                import math
                 score = abs(math.log(abs(hi / v0))) if v0 != 0 else abs(hi)
                 if best is None or score < best[0]:
                     best = (score, hi, lo)
@@ -621,7 +627,8 @@ def _search(design: Design, param: str, reading: str, judge: Any) -> dict[str, A
         why = f" ({'; '.join(saturated)})" if saturated else ""
         return {**entry, "value": None,
                 "reason": "no value of this parameter can: none in [v/2^30, v*2^30] makes it "
-                          f"hold (searched on a geometric grid){why}"}
+                          f"hold (searched on a geometric grid){why}",
+                "searched": sorted(reached.values())}
     _, hold, fail = best
     d_hold, why = verified(hold)
     if d_hold is None:
