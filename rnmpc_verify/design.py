@@ -62,6 +62,7 @@ __all__ = [
     "PRESETS",
     "DISTURBANCE_KINDS",
     "WORLD_NAMES",
+    "MAX_MAGNITUDE",
 ]
 
 PRESETS = ("tase2024",)
@@ -473,9 +474,31 @@ def _matrix(value: list[Any], n: int, path: str) -> Matrix:
     return tuple(tuple(float(x) for x in row) for row in m)
 
 
+#: largest magnitude of a number in a design file. "Finite" alone let through values whose
+#: squares and products (k1^2 dt^2, u_bar^2 dt^2, 2 Q, ...) leave the float range, so the
+#: theorems' closed forms could not be evaluated; 1e30 keeps products of ten of them finite.
+MAX_MAGNITUDE = 1e30
+_INT_KEYS = {("mpc", "horizon"), ("disturbance", "seed"), ("world", "seed")}
+
+
+def _check_magnitudes(node: Any, loc: tuple[Any, ...]) -> None:
+    if isinstance(node, dict):
+        for k, v in node.items():
+            _check_magnitudes(v, (*loc, k))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            _check_magnitudes(v, (*loc, i))
+    elif isinstance(node, (int, float)) and not isinstance(node, bool) and loc[:2] not in _INT_KEYS:
+        # non-finite values are named by the checks below ("must be finite")
+        _check(not math.isfinite(node) or abs(node) <= MAX_MAGNITUDE, _path(loc),
+               f"must be at most {MAX_MAGNITUDE:g} in magnitude (products of design values must "
+               f"stay within the float range); got {node!r}")
+
+
 def _build(f: _File, data: dict[str, Any], source: str) -> Design:
     v, lim, mpc, ter, son, mis = f.vehicle, f.limits, f.mpc, f.terminal, f.sonar, f.mission
     _check(len(f.name.strip()) > 0, "name", "must not be empty")
+    _check_magnitudes(data, ())
 
     _check(v.collision_radius > 0, "[vehicle].collision_radius", f"must be > 0; got {v.collision_radius}")
     _check(v.sonar_offset >= 0, "[vehicle].sonar_offset", f"must be >= 0; got {v.sonar_offset}")

@@ -82,7 +82,7 @@ except ImportError as exc:  # hypothesis is a test dependency, not a runtime one
     raise ImportError("rnmpc_verify.testing needs hypothesis: pip install 'rnmpc-verify[test]'") from exc
 
 from . import model
-from .design import Design, load_preset
+from .design import MAX_MAGNITUDE, Design, load_preset
 from .errors import SimulationError
 from .settings import PROPERTY_CHECK_TOL, READINGS
 
@@ -351,26 +351,27 @@ def sequence_disturbance(design: Design, values: Sequence[float]) -> Any:
 #: Every scalar rule of :func:`rnmpc_verify.design.design_from_dict`, as (valid lo, valid hi,
 #: lo excluded, hi excluded), and the decades :func:`any_design` reaches inside it (log-uniform
 #: magnitudes; a closed end is also drawn exactly). tests/property/test_every_design.py checks each
-#: end against the validator, so a rule changed there fails here.
+#: end against the validator, so a rule changed there fails here. Every number is also at most
+#: :data:`~rnmpc_verify.design.MAX_MAGNITUDE` in magnitude (the horizon excepted).
 ANY_DESIGN_RULES: dict[str, tuple[float, float, bool, bool]] = {
-    "vehicle.collision_radius": (0.0, _INF, True, False),
-    "vehicle.sonar_offset": (0.0, _INF, False, False),
-    "limits.surge_max": (0.0, _INF, True, False),
-    "limits.pitch_rate_max_deg": (0.0, _INF, True, False),
+    "vehicle.collision_radius": (0.0, MAX_MAGNITUDE, True, False),
+    "vehicle.sonar_offset": (0.0, MAX_MAGNITUDE, False, False),
+    "limits.surge_max": (0.0, MAX_MAGNITUDE, True, False),
+    "limits.pitch_rate_max_deg": (0.0, MAX_MAGNITUDE, True, False),
     "limits.pitch_max_deg": (0.0, 90.0, True, True),
-    "limits.heave_max": (0.0, _INF, False, False),
-    "mpc.dt": (0.0, _INF, True, False),
-    "mpc.horizon": (1, _INF, False, False),
-    "mpc.safe_distance": (0.0, _INF, False, False),
+    "limits.heave_max": (0.0, MAX_MAGNITUDE, False, False),
+    "mpc.dt": (0.0, MAX_MAGNITUDE, True, False),
+    "mpc.horizon": (1, _INF, False, False),  # an int: no magnitude rule
+    "mpc.safe_distance": (0.0, MAX_MAGNITUDE, False, False),
     "terminal.pitch_max_deg": (0.0, 90.0, True, True),
-    "terminal.epsilon": (0.0, _INF, True, False),
-    "terminal.epsilon_f": (0.0, _INF, True, False),
-    "terminal.k1": (-_INF, _INF, False, False),
-    "terminal.k2": (-_INF, _INF, False, False),
+    "terminal.epsilon": (0.0, MAX_MAGNITUDE, True, False),
+    "terminal.epsilon_f": (0.0, MAX_MAGNITUDE, True, False),
+    "terminal.k1": (-MAX_MAGNITUDE, MAX_MAGNITUDE, False, False),
+    "terminal.k2": (-MAX_MAGNITUDE, MAX_MAGNITUDE, False, False),
     "sonar.half_swath_deg": (0.0, 180.0, True, True),
-    "sonar.range": (0.0, _INF, True, False),
-    "sonar.rate_hz": (0.0, _INF, True, False),
-    "mission.arrival_radius": (0.0, _INF, True, False),
+    "sonar.range": (0.0, MAX_MAGNITUDE, True, False),
+    "sonar.rate_hz": (0.0, MAX_MAGNITUDE, True, False),
+    "mission.arrival_radius": (0.0, MAX_MAGNITUDE, True, False),
 }
 #: the decades drawn for each unbounded magnitude (10**lo .. 10**hi); horizon: 1 .. 200
 ANY_DESIGN_DECADES: dict[str, tuple[float, float]] = {
@@ -389,11 +390,11 @@ ANY_DESIGN_MIN_ANGLE_DEG = 1e-6
 def _magnitude(key: str) -> st.SearchStrategy[float]:
     """A value of ``key`` inside its rule: log-uniform over its decades, the closed end exactly."""
     vlo, vhi, xlo, xhi = ANY_DESIGN_RULES[key]
-    if vhi < _INF:  # an angle in (0, hi): uniform, its open upper end approached
+    if vhi <= 180.0:  # an angle in (0, hi): uniform, its open upper end approached
         return st.floats(ANY_DESIGN_MIN_ANGLE_DEG, vhi, exclude_max=xhi)
     a, b = ANY_DESIGN_DECADES[key]
     mags = st.floats(a, b).map(lambda e: float(10.0**e))
-    if vlo == -_INF:  # a gain: either sign, and 0
+    if vlo < 0:  # a gain: either sign, and 0
         return st.one_of(st.just(0.0), mags.map(lambda v: -v), mags)
     return st.one_of(st.just(vlo), mags) if not xlo else mags
 
