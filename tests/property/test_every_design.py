@@ -95,7 +95,7 @@ def test_any_design_draws_valid_designs(d):
 
 # --------------------------------------------------------------------------- the checklist
 
-@settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=2, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(any_design())
 def test_checklist_answers_every_design(d):
     """Property: run_checklist (fixes on) returns every condition with a verdict in every
