@@ -196,3 +196,19 @@ def test_nightly_thousands_of_designs(d, readings):
     """Property: over RNMPC_NIGHTLY_DESIGNS (2000) designs, fixes off unless
     RNMPC_NIGHTLY_FIXES=1, run_checklist never raises and gives every verdict."""
     _assert_all_verdicts(run_checklist(d, readings=readings, budget_s=0.2, fixes=NIGHTLY_FIXES))
+
+
+@pytest.mark.parametrize("key, value", [("mpc.dt", 1e30), ("limits.surge_max", 1e30),
+                                        ("mpc.Q", [1e30, 1e30, 1e30]), ("terminal.k1", -1e30)])
+def test_regression_largest_magnitudes_get_answers(key, value):
+    """At the magnitude bound every verdict is given (dt = 1e300 raised OverflowError in eq21,
+    surge_max = 1e300 in property1, Q = 1e300 LinAlgError; those are now rejected)."""
+    _assert_all_verdicts(run_checklist(PRESET.replace(key, value), budget_s=0.2, fixes=False))
+
+
+@pytest.mark.parametrize("key, value", [("mpc.dt", 1e300), ("limits.surge_max", 1e31),
+                                        ("mpc.Q", [1e300, 1.0, 1.0])])
+def test_beyond_the_magnitude_bound_is_a_design_error(key, value):
+    """A number beyond design.MAX_MAGNITUDE is a DesignError naming the key (exit 2)."""
+    with pytest.raises(DesignError, match="at most 1e\\+30"):
+        PRESET.replace(key, value)
