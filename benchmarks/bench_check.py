@@ -106,16 +106,23 @@ def over_designs(n: int, seed: int, budget: float | None) -> None:
 
     designs = random_designs(n, seed)
     rows = []
+    cpu = []
     for i, d in enumerate(designs):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         chk = run_checklist(d, budget_s=budget)
         chk.to_json()
         rows.append((time.perf_counter() - t0, i, d))
+        cpu.append(time.process_time() - c0)
     times = sorted(t for t, _, _ in rows)
+    cpu.sort()
     print(f"check in-process (run_checklist with fixes + JSON), {len(times)} designs of "
           f"any_design(), budget {budget or 'default'}:")
-    print(f"  p50 {percentile(times, 0.5):.2f} s, p95 {percentile(times, 0.95):.2f} s, "
+    print(f"  wall: p50 {percentile(times, 0.5):.2f} s, p95 {percentile(times, 0.95):.2f} s, "
           f"max {times[-1]:.2f} s  (goal: p95 <= 5 s, max <= 10 s)")
+    # the for-all budgets are wall-clock, so on a loaded machine the CPU time is the fairer
+    # figure for the rest of the work
+    print(f"  CPU:  p50 {percentile(cpu, 0.5):.2f} s, p95 {percentile(cpu, 0.95):.2f} s, "
+          f"max {cpu[-1]:.2f} s")
     print(f"  load average at the end: {os.getloadavg()[0]:.2f} (the machine is shared)")
     for t, i, d in sorted(rows, key=lambda r: r[0], reverse=True)[:3]:
         print(f"  slowest #{i}: {t:.2f} s  N={d.mpc.horizon} dt={d.mpc.dt:.4g} "
