@@ -94,7 +94,15 @@ def _stationary(terms: list[Any], values: tuple[float, ...]) -> list[float]:
             for _ in range(2 - ci - sj):
                 p = npp.polymul(p, one_t2)
             total = npp.polyadd(total, p)
-    total = np.trim_zeros(np.asarray(total, dtype=float), "b")
+    total = np.asarray(total, dtype=float)
+    if not np.all(np.isfinite(total)):  # cannot happen for finite weights within the bounds
+        return [float(v) for v in np.linspace(-np.pi / 2, np.pi / 2, 2001)]
+    # A coefficient negligible against the largest only moves roots to |t| = |tan(theta/2)|
+    # far beyond 1, outside |theta| <= theta_T < pi/2; dividing by a subnormal leading one
+    # (a full P with a 1e-313 entry) overflowed np.roots.
+    scale = float(np.max(np.abs(total))) if total.size else 0.0
+    total = np.where(np.abs(total) <= 1e-13 * scale, 0.0, total)
+    total = np.trim_zeros(total, "b")
     if total.size <= 1:
         return []
     roots = np.roots(total[::-1])

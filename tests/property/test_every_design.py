@@ -212,3 +212,21 @@ def test_beyond_the_magnitude_bound_is_a_design_error(key, value):
     """A number beyond design.MAX_MAGNITUDE is a DesignError naming the key (exit 2)."""
     with pytest.raises(DesignError, match="at most 1e\\+30"):
         PRESET.replace(key, value)
+
+
+def test_regression_subnormal_weight_entry_in_eq21():
+    """A full P with a 7e-313 entry made the leading coefficient of (21)'s stationary-point
+    polynomial subnormal; np.roots divided by it (LinAlgError: infs or NaNs). Found by the
+    nightly run."""
+    from rnmpc_verify.theory import eq21
+
+    p = [[7.287571229018989e-06, 7.06503855334e-313, -0.0006200514613056996],
+         [7.06503855334e-313, 0.0012450875950552284, 0.00771666738152585],
+         [-0.0006200514613056996, 0.00771666738152585, 3.2430581770701106]]
+    d = PRESET.replace("mpc.P", p).replace("terminal.k1", -59.74949998802915)
+    res = eq21.evaluate(d, "structural")
+    assert res.verdict in VERDICTS and not math.isnan(res.margin)
+    # the worst pitch is one of the end points here (the first condition is monotone in theta)
+    assert abs(res.values["theta_worst"]) == pytest.approx(d.terminal.pitch_max, rel=1e-12) \
+        or res.values["theta_worst"] == 0.0
+    _assert_all_verdicts(run_checklist(d, budget_s=0.2, fixes=False))
