@@ -41,6 +41,7 @@ from ..errors import DerivationError
 from ..settings import HOLDS, FAILS
 from .common import (DT, U_MAX, U_MIN, W_MAX, ReadingResult, check_reading, exact_q, gamma_expr,
                      pythagoras, to_float)
+from .condition import per_context
 
 __all__ = ["TighteningRadii", "tightening_radii", "disturbance_structure", "DisturbanceStructure",
            "growth", "evaluate", "radius_expr"]
@@ -184,6 +185,7 @@ def _series(gam: Any, a: Any, n: int) -> tuple[tuple[Any, ...], tuple[Any, ...],
     return tuple(rad[:n + 1]), tuple(pw[:n + 1]), tuple(rad_f[:n + 1]), tuple(pw_f[:n + 1])
 
 
+@per_context
 def tightening_radii(design: Design, reading: str) -> TighteningRadii:
     """The radii by which (9d) tightens the position and pitch constraints at step i = 0..N,
     computed exactly (see :class:`TighteningRadii`), and as floats."""

@@ -29,6 +29,7 @@ import sympy as sp
 
 from ..design import Design
 from .common import ReadingResult, check_reading, exact_q, to_float, verdict_of
+from .condition import per_context
 from .lemma1 import tightening_radii
 from .lemma2 import cost_constants
 
@@ -94,6 +95,7 @@ class FeasibilityTerms:
         return to_float(gam * exact_q(self.lv_coef) * g)
 
 
+@per_context
 def feasibility_terms(design: Design, reading: str) -> FeasibilityTerms:
     check_reading(reading)
     cc = cost_constants(design, reading)
