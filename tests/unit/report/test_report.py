@@ -1,22 +1,19 @@
 """The verification report: document model, Markdown, HTML, JSON, and ``rnmpc-verify report``.
 
-One real :func:`gather` (checklist with a small budget, plus the RNMPC-vs-DVA comparison) is
-shared by every test; the CLI tests reuse it through a patched ``gather`` so that the writer,
-the renderers and the all-or-nothing replacement run for real without re-running the solvers.
+The shared :func:`gather` and the patched ``cached_gather`` are in ``conftest.py``.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import io
 import json
 import re
 from fractions import Fraction
+from html import escape as html_escape
 from pathlib import Path
 
 import pytest
 
-from rnmpc_verify import load_preset
 from rnmpc_verify.cli import main
 from rnmpc_verify.report import build
 from rnmpc_verify.report.html import render_html
@@ -27,14 +24,12 @@ VERDICTS = (HOLDS, FAILS, INCONCLUSIVE)
 
 
 @pytest.fixture(scope="module")
-def results() -> build.Results:
-    return build.gather(load_preset(), sim=True, budget_s=0.2, seeds=1)
-
-
-@pytest.fixture(scope="module")
 def doc(results: build.Results) -> dict:
-    return build.report_json(results, figures=[{"path": "figures/comparison.png", "caption": "cap"}],
-                             generated="2026-01-01T00:00:00+00:00")
+    return build.report_json(
+        results,
+        figures=[{"path": "figures/comparison.png", "caption": "cap"}],
+        generated="2026-01-01T00:00:00+00:00",
+    )
 
 
 @pytest.fixture(scope="module")
@@ -44,11 +39,14 @@ def report(doc: dict) -> build.Report:
 
 # --------------------------------------------------------------------------- document model
 
-def test_document_has_every_condition_with_both_readings(report: build.Report, results: build.Results) -> None:
+
+def test_document_has_every_condition_with_both_readings(
+    report: build.Report, results: build.Results
+) -> None:
     conds = results.checklist["conditions"]
     assert [c.id for c in report.conditions] == [c["id"] for c in conds]
     assert len(conds) == 13
-    for entry, c in zip(report.conditions, conds):
+    for entry, c in zip(report.conditions, conds, strict=True):
         assert [e.reading for e in entry.readings] == ["literal", "structural"]
         for e in entry.readings:
             assert e.verdict == c["readings"][e.reading]["verdict"]
@@ -64,9 +62,9 @@ def test_document_counterexamples_show_point_and_both_sides(report: build.Report
     lit = by["assumption3.terminal_decrease"].readings[0]
     assert lit.verdict == FAILS and lit.counterexamples
     for x in lit.counterexamples:
-        assert {k for k, _ in x.point} == {"e_x", "e_z", "e_theta"}
+        assert {k for k, _, _ in x.point} == {"e_x", "e_z", "e_theta"}
         assert "<= 0" in x.inequality
-        assert float(x.lhs) > float(Fraction(x.rhs))      # the violated inequality: lhs > rhs
+        assert float(x.lhs) > float(Fraction(x.rhs))  # the violated inequality: lhs > rhs
 
 
 def test_document_fixes_margins_and_derivations(report: build.Report, results: build.Results) -> None:
@@ -79,9 +77,11 @@ def test_document_fixes_margins_and_derivations(report: build.Report, results: b
     for p, f in shown.items():
         assert float(f.value) == pytest.approx(raw[p]["value"], rel=1e-5)
     assert all(params for _, params in lit.no_fix)
-    assert float(lit.margin) == pytest.approx(results.checklist["conditions"][2]["readings"]["literal"]["margin"],
-                                              rel=1e-3)
-    assert any("\\" in tex for _, tex in lit.derivation)      # LaTeX, from the checklist
+    assert float(lit.margin.split()[0]) == pytest.approx(
+        results.checklist["conditions"][2]["readings"]["literal"]["margin"], rel=1e-3
+    )
+    assert any("\\" in f.latex for f in lit.derivation)  # LaTeX, from the checklist
+    assert lit.margin.endswith("(relative to the bound)")  # remark3 names its margin relative
     # the values compared, side by side: one cell per reading
     assert all(len(cells) == 2 for _, cells in by["remark3.tightened_sets"].values)
 
@@ -98,10 +98,10 @@ def test_document_comparison(report: build.Report, results: build.Results) -> No
 
 
 def test_json_round_trips(doc: dict, report: build.Report) -> None:
-    text = json.dumps(doc, allow_nan=False)            # strict JSON: no NaN / inf
+    text = json.dumps(doc, allow_nan=False)  # strict JSON: no NaN / inf
     back = json.loads(text)
     assert back == doc
-    assert build.build_document(back) == report         # the document model rebuilds from report.json
+    assert build.build_document(back) == report  # the document model rebuilds from report.json
     assert back["report"]["version"] and back["report"]["design"] == "tase2024"
     assert set(back["report"]["timings_s"]) == {"checklist", "recheck", "comparison", "total"}
     rc = back["report"]["recheck"]
@@ -119,12 +119,13 @@ def test_build_document_rejects_other_json() -> None:
 
 # --------------------------------------------------------------------------- renderers
 
+
 def _sections(text: str, ids: list[str], marker: str) -> dict[str, str]:
     """The text of each condition's section, from its heading to the next."""
     starts = [(text.index(marker.format(cid)), cid) for cid in ids]
     starts.sort()
     out = {}
-    for (pos, cid), nxt in zip(starts, [p for p, _ in starts[1:]] + [len(text)]):
+    for (pos, cid), nxt in zip(starts, [p for p, _ in starts[1:]] + [len(text)], strict=True):
         out[cid] = text[pos:nxt]
     return out
 
@@ -132,11 +133,13 @@ def _sections(text: str, ids: list[str], marker: str) -> dict[str, str]:
 def test_markdown_has_every_condition_and_its_verdicts(report: build.Report) -> None:
     md = render_markdown(report)
     ids = [c.id for c in report.conditions]
-    secs = _sections(md, ids, '</a>`{}`')
+    secs = _sections(md, ids, "</a>`{}`")
     for c in report.conditions:
         row = re.search(r"\| \[`" + re.escape(c.id) + r"`\].*", md)
         assert row, c.id
-        assert re.findall(r"\*\*(holds|fails|inconclusive)\*\*", row.group(0)) == [e.verdict for e in c.readings]
+        assert re.findall(r"\*\*(holds|fails|inconclusive)\*\*", row.group(0)) == [
+            e.verdict for e in c.readings
+        ]
         verdict_line = re.search(r"\| verdict \|(.*)", secs[c.id])
         assert verdict_line, c.id
         assert re.findall(r"\*\*(\w+)\*\*", verdict_line.group(1)) == [e.verdict for e in c.readings]
@@ -147,8 +150,8 @@ def test_html_has_every_condition_and_its_verdicts_and_no_network(report: build.
     html = render_html(report, {"figures/comparison.png": b"\x89PNG fake"})
     ids = [c.id for c in report.conditions]
     for c in report.conditions:
-        sec = html[html.index(f'<section class="cond" id="{c.anchor}">'):]
-        sec = sec[:sec.index("</section>")]
+        sec = html[html.index(f'<section class="cond" id="{c.anchor}">') :]
+        sec = sec[: sec.index("</section>")]
         assert f"<code>{c.id}</code>" in sec
         got = re.findall(r'<h4>(\w+) <span class="v v-(\w+)">', sec)
         assert got == [(e.reading, e.verdict) for e in c.readings]
@@ -164,27 +167,10 @@ def test_html_escapes_text(report: build.Report) -> None:
     html = render_html(report)
     # inequalities contain "<=": they must arrive escaped, not as tags
     assert "&lt;=" in html
-    assert 'src="figures/comparison.png"' in html      # no bytes given: referenced relatively
+    assert 'src="figures/comparison.png"' in html  # no bytes given: referenced relatively
 
 
 # --------------------------------------------------------------------------- CLI
-
-@pytest.fixture()
-def cached_gather(monkeypatch: pytest.MonkeyPatch, results: build.Results) -> list[dict]:
-    """``gather`` returns the module's results (no solver re-run); records how it was called."""
-    calls: list[dict] = []
-
-    def fake(design, *, sim=True, budget_s=None, seeds=1, on_stage=build._noop, progress=None):  # noqa: ANN001, ANN202
-        calls.append({"sim": sim, "budget_s": budget_s, "seeds": seeds})
-        on_stage("checklist", None)
-        on_stage("checklist", 0.0)
-        if not sim:
-            return dataclasses.replace(results, comparisons=(), seeds=(), world=None,
-                                       options={"sim": False, "budget_s": budget_s, "seeds": 0})
-        return results
-
-    monkeypatch.setattr(build, "gather", fake)
-    return calls
 
 
 def _run(argv: list[str]) -> tuple[int, str, str]:
@@ -193,8 +179,9 @@ def _run(argv: list[str]) -> tuple[int, str, str]:
     return code, out.getvalue(), err.getvalue()
 
 
-def test_cli_writes_every_file(tmp_path: Path, cached_gather: list[dict],
-                               capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_writes_every_file(
+    tmp_path: Path, cached_gather: list[dict], capsys: pytest.CaptureFixture[str]
+) -> None:
     from rnmpc_verify.certify.evidence import recheck_file
 
     d = tmp_path / "rep"
@@ -209,8 +196,8 @@ def test_cli_writes_every_file(tmp_path: Path, cached_gather: list[dict],
     assert json.loads((d / "evidence.json").read_text()) == doc["checklist"]
     assert build.build_document(doc).summary.headline in out
     assert "wrote" in out and str(d / "report.html") in out
-    assert "checking the conditions: done" in capsys.readouterr().err      # rich progress, stderr
-    results = recheck_file(d / "evidence.json")           # the evidence re-checks
+    assert "checking the conditions: done" in capsys.readouterr().err  # rich progress, stderr
+    results = recheck_file(d / "evidence.json")  # the evidence re-checks
     assert results and not any(not r.ok for r in results)
     assert [p.name for p in tmp_path.iterdir()] == ["rep"]  # no temporary directory left beside
 
@@ -221,14 +208,15 @@ def test_cli_no_sim_replaces_previous_report(tmp_path: Path, cached_gather: list
     code, _, err = _run(["report", "-o", str(d), "--no-sim"])
     assert code == 0, err
     assert cached_gather[-1]["sim"] is False
-    assert not (d / "figures").exists()                  # the old report is gone, not merged
+    assert not (d / "figures").exists()  # the old report is gone, not merged
     assert json.loads((d / "report.json").read_text())["comparison"] is None
     assert "Not run." in (d / "report.md").read_text()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
 
 
-def test_cli_failure_leaves_previous_report_untouched(tmp_path: Path, cached_gather: list[dict],
-                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+def test_cli_failure_leaves_previous_report_untouched(
+    tmp_path: Path, cached_gather: list[dict], monkeypatch: pytest.MonkeyPatch
+) -> None:
     d = tmp_path / "rep"
     assert _run(["report", "-o", str(d)])[0] == 0
     before = {p.relative_to(d): p.read_bytes() for p in d.rglob("*") if p.is_file()}
@@ -242,7 +230,7 @@ def test_cli_failure_leaves_previous_report_untouched(tmp_path: Path, cached_gat
     assert err.count("\n") == 1 and "builder exploded" in err and "Traceback" not in err
     after = {p.relative_to(d): p.read_bytes() for p in d.rglob("*") if p.is_file()}
     assert after == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]   # the partial directory is removed
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]  # the partial directory is removed
 
 
 def test_cli_refuses_a_directory_that_is_not_a_report(tmp_path: Path, cached_gather: list[dict]) -> None:
@@ -254,19 +242,23 @@ def test_cli_refuses_a_directory_that_is_not_a_report(tmp_path: Path, cached_gat
     assert (d / "notes.txt").read_text() == "keep me" and cached_gather == []
 
 
-def test_cli_refuses_the_current_directory(tmp_path: Path, cached_gather: list[dict],
-                                           monkeypatch: pytest.MonkeyPatch) -> None:
+def test_cli_refuses_the_current_directory(
+    tmp_path: Path, cached_gather: list[dict], monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.chdir(tmp_path)
     code, _, err = _run(["report", "-o", "."])
     assert code == 2 and "subdirectory" in err
     assert list(tmp_path.iterdir()) == [] and cached_gather == []
 
 
-@pytest.mark.parametrize("argv, msg", [
-    (["--budget", "0"], "--budget must be > 0"),
-    (["--budget", "nan"], "--budget must be > 0"),
-    (["--seeds", "0"], "--seeds must be >= 1"),
-])
+@pytest.mark.parametrize(
+    "argv, msg",
+    [
+        (["--budget", "0"], "--budget must be > 0"),
+        (["--budget", "nan"], "--budget must be > 0"),
+        (["--seeds", "0"], "--seeds must be >= 1"),
+    ],
+)
 def test_cli_bad_options_exit_2(tmp_path: Path, cached_gather: list[dict], argv: list[str], msg: str) -> None:
     code, _, err = _run(["report", "-o", str(tmp_path / "r"), *argv])
     assert code == 2 and msg in err
@@ -278,3 +270,137 @@ def test_cli_bad_design_file_exit_2(tmp_path: Path) -> None:
     assert code == 2 and "design error" in err
     assert not (tmp_path / "r").exists()
 
+
+# --------------------------------------------------------------------------- at a glance
+
+
+def _with(doc: dict, cid: str, **changes) -> dict:  # noqa: ANN003
+    """A deep copy of ``doc`` with condition ``cid`` changed (keys as the registry adds them)."""
+    new = json.loads(json.dumps(doc))
+    for c in new["checklist"]["conditions"]:
+        if c["id"] == cid:
+            for k, v in changes.items():
+                if k == "readings":
+                    for r in c["readings"].values():
+                        r.update(v)
+                else:
+                    c[k] = v
+    return new
+
+
+def test_summary_why_column_from_each_condition(doc: dict) -> None:
+    new = _with(doc, "eq33.horizon", readings={"summary": "N = 5 <= 5.97 steps fit in the sonar range"})
+    rep = build.build_document(new)
+    row = next(r for r in rep.summary.rows if r.id == "eq33.horizon")
+    assert row.why == "N = 5 <= 5.97 steps fit in the sonar range"
+    html, md = render_html(rep), render_markdown(rep)
+    assert '<td class="why">N = 5 &lt;= 5.97 steps fit in the sonar range' in html
+    assert re.search(r"\| \[`eq33\.horizon`\].*\| N = 5 <= 5\.97 steps fit in the sonar range \|", md)
+    # before the registry's summaries land, every row still has a why (the numbers compared)
+    assert all(r.why for r in build.build_document(doc).summary.rows)
+
+
+def test_no_design_can_is_flagged_with_its_reason(doc: dict, report: build.Report) -> None:
+    reason = "the e_z^2 coefficient of (20) is Q[1][1] > 0 for every design"
+    new = _with(
+        doc,
+        "assumption3.terminal_decrease",
+        no_design_can={"reason": reason, "obligation": "proofs/assumption3.py::ez_term"},
+    )
+    rep = build.build_document(new)
+    c = next(c for c in rep.conditions if c.id == "assumption3.terminal_decrease")
+    assert c.no_design_can == reason and c.obligation.endswith("ez_term")
+    html = render_html(rep)
+    sec = html[html.index(f'id="{c.anchor}"') :]
+    card = sec[: sec.index("</section>")]
+    assert "no design can satisfy it" in card and html_escape(reason) in card
+    row = next(r for r in rep.summary.rows if r.id == c.id)
+    assert row.no_design_can == reason and "no design can" in render_markdown(rep)
+    # flagged exactly where the checklist says so (absent or null: no flag; the report never
+    # claims it on its own)
+    said = {c["id"] for c in doc["checklist"]["conditions"] if c.get("no_design_can")}
+    assert {c.id for c in report.conditions if c.no_design_can} == said
+    cleared = json.loads(json.dumps(doc))
+    for c in cleared["checklist"]["conditions"]:
+        c["no_design_can"] = None
+    rep = build.build_document(cleared)
+    assert not any(c.no_design_can for c in rep.conditions)
+    assert "no design can satisfy it" not in render_html(rep).split('<h2 id="conditions">')[1]
+
+
+def test_margins_relative_absolute_and_tight(doc: dict, report: build.Report) -> None:
+    by = {c.id: c for c in report.conditions}
+    raw = {c["id"]: c["readings"]["literal"] for c in doc["checklist"]["conditions"]}
+    for cid in ("eq33.horizon", "theorem3.iss_region"):  # lhs vs a numeric bound rhs
+        e, res = by[cid].readings[0], raw[cid]
+        ratio = res["margin"] / abs(res["evidence"]["rhs"])
+        want = f"{ratio:+.3g} x the bound" if abs(ratio) >= 10 else f"{100 * ratio:+.3g}% of the bound"
+        assert e.relative == want and e.margin == f"{res['margin']:+.4g}", cid
+    assert by["theorem3.iss_region"].readings[0].relative.endswith("x the bound")  # -4.3e3 x
+    assert by["eq33.horizon"].readings[0].relative.endswith("% of the bound")
+    th3 = by["theorem3.iss_region"].readings[0]
+    # a margin of exactly 0 is marked tight, nowhere else
+    tight = [(c.id, e.reading) for c in report.conditions for e in c.readings if e.tight]
+    zero = [
+        (c["id"], r)
+        for c in doc["checklist"]["conditions"]
+        for r, v in c["readings"].items()
+        if v.get("margin") == 0
+    ]
+    assert tight == zero and zero, "the preset has tight margins (Lemma 1, structural Property 1)"
+    html = render_html(report)
+    assert html.count('<span class="tight">tight</span>') >= 2 * len(zero)
+    row = next(r for r in report.summary.rows if r.id == "theorem3.iss_region")
+    assert "x the bound" in row.margins[0] and f"({th3.margin})" in row.margins[0]
+
+
+def test_formulas_are_mathml(report: build.Report, doc: dict) -> None:
+    assert doc["formulas"], "the derivations' MathML travels in report.json"
+    html = render_html(report)
+    n = sum(1 for c in report.conditions for e in c.readings for f in e.derivation if f.mathml)
+    assert n > 0 and html.count('<math xmlns="http://www.w3.org/1998/Math/MathML"') >= n
+    assert "<mfrac>" in html
+
+
+def test_counterexamples_simplified_in_decimals_with_exact_point(report: build.Report) -> None:
+    by = {c.id: c for c in report.conditions}
+    xs = [x for e in by["assumption3.terminal_decrease"].readings for x in e.counterexamples]
+    assert xs
+    for x in xs:
+        assert not re.search(r"\d{5,}/\d{5,}", x.inequality), x.inequality  # decimals
+        assert x.inequality_mathml.startswith("<math")
+        assert re.search(r"\d/\d|^0$|^-?\d+$", " ".join(exact for _, _, exact in x.point))  # exact
+        for _, dec, exact in x.point:
+            assert float(dec) == pytest.approx(float(Fraction(exact or dec)), rel=1e-5, abs=1e-12)
+
+
+def test_claims_read_as_claims(report: build.Report) -> None:
+    cmp = report.comparison
+    assert cmp is not None
+    for c in cmp.claims:
+        assert c.sentence.startswith("the paper says ") and "does not" not in c.sentence
+        assert c.outcome in ("confirmed", "refuted", "not decided") and c.outcome in c.sentence
+    dva = next(c for c in cmp.claims if c.claim.startswith("dva"))
+    assert "the DVA loses clearance" in dva.sentence and " m " in dva.sentence + " "
+
+
+def test_report_document_is_versioned(doc: dict) -> None:
+    from rnmpc_verify.documents.report import REPORT_SCHEMA_VERSION, ReportDocument
+    from rnmpc_verify.errors import RnmpcError
+
+    assert doc["schema_version"] == REPORT_SCHEMA_VERSION
+    assert ReportDocument.model_validate(doc).schema_version == REPORT_SCHEMA_VERSION
+    assert "schema_version" in ReportDocument.model_json_schema()["properties"]
+    old = dict(doc, schema_version="rnmpc-verify-report/1")
+    with pytest.raises(RnmpcError, match="schema_version"):
+        build.build_document(old)
+    with pytest.raises(RnmpcError, match="not a report document"):
+        build.build_document(dict(doc, surprise=1))
+
+
+def test_formulas_from_a_file_cannot_inject_markup(doc: dict) -> None:
+    cid = doc["checklist"]["conditions"][1]["id"]
+    new = json.loads(json.dumps(doc))
+    new["formulas"] = {cid: {"literal": {"radius": "<math><mi>x</mi></math><script>alert(1)</script>"}}}
+    html = render_html(build.build_document(new))
+    assert "<script" not in html

@@ -1,0 +1,1 @@
+"""Typed, versioned documents (pydantic models with a ``schema_version``) the toolkit writes and reads."""
