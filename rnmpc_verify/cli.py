@@ -260,6 +260,9 @@ def _args_simulate(p: argparse.ArgumentParser) -> None:
     p.add_argument("--controller", choices=("rnmpc", "dva"), default="rnmpc")
     output_arg(p, "metrics.json")
     disturbance_arg(p)
+    from .campaign.cli import add_from_arguments
+
+    add_from_arguments(p)  # --from DIR --row K: one campaign row
 
 
 def _cmd_simulate(args: argparse.Namespace, out: TextIO) -> int:
@@ -268,6 +271,11 @@ def _cmd_simulate(args: argparse.Namespace, out: TextIO) -> int:
     from .design import load_design
     from .report.runs import metrics_table, write_run
     from .report.tables import render
+
+    if args.from_dir is not None or args.row is not None:
+        from .campaign.cli import cmd_simulate_from
+
+        return cmd_simulate_from(args, out)
 
     written = write_run(
         load_design(args.file), args.output, controller=args.controller, disturbance=args.disturbance
@@ -314,6 +322,7 @@ def _args_report(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-sim", action="store_true", help="skip the closed-loop comparison")
     budget_arg(p)
     seeds_arg(p, "compare")
+    p.add_argument("--campaign", default=None, metavar="DIR", help="add the campaign in DIR to the report")
 
 
 def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
@@ -332,6 +341,7 @@ def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
             seeds=args.seeds,
             on_stage=on_stage,
             progress=tick,
+            campaign=args.campaign,
         )
     out.write(written.report.summary.headline + "\n")
     out.write("wrote " + ", ".join(str(p) for p in written.files) + "\n")
@@ -373,6 +383,18 @@ def _stages() -> Iterator[tuple[Callable[[str, float | None], None], Callable[[s
     finally:
         if status:
             status.pop().stop()
+
+
+def _args_campaign(p: argparse.ArgumentParser) -> None:
+    from .campaign.cli import add_campaign_arguments
+
+    add_campaign_arguments(p)
+
+
+def _cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
+    from .campaign.cli import cmd_campaign
+
+    return cmd_campaign(args, out)
 
 
 @dataclass(frozen=True)
@@ -417,6 +439,13 @@ COMMANDS: tuple[Command, ...] = (
         "write the verification report (HTML, Markdown, JSON, evidence, figures) into DIR, all or nothing",
         _args_report,
         _cmd_report,
+    ),
+    Command(
+        "campaign",
+        "many closed loops over random scenarios on dask: STL robustness, violation bounds, "
+        "falsification, Parquet rows",
+        _args_campaign,
+        _cmd_campaign,
     ),
 )
 
