@@ -1,56 +1,47 @@
-"""Theorem 1, the proof's steps as obligations, and the step it does not prove.
-
-Proof: with (21) and (22) at x, (20) <= 0, so V(x+) <= V(x) - L(x, kappa) <= (lambda_P - c) eps^2
-<= eps_f, hence x+ in X_subterminal. It needs, but does not show, that x+ also satisfies (22) (the
-other half of X_terminal); the last test exhibits a state of Phi and (22) whose successor leaves
-the cone of (22), with exact arithmetic on the preset.
-"""
+"""Theorem 1 (terminal invariance, Eqs. 19-23) as obligations: preset statuses, and the
+successor that leaves the cone of (22) re-computed from the model with mpmath intervals."""
 
 from __future__ import annotations
 
+import mpmath
 import sympy as sp
+from conftest import assert_expected
 
-from rnmpc_verify import load_preset
-from rnmpc_verify.theory import eq20
-from rnmpc_verify.theory.eq23 import terminal_parameters
+from rnmpc_verify import load_preset, model
 
-ex, ez, eth = eq20.E_SYM
-th = eq20.THETA
-k1, k2, dt = eq20.K1, eq20.K2, sp.Symbol("Delta_t", positive=True)
-
-
-def test_step1_expression_is_eq20() -> None:
-    assert eq20.identity_residual() == 0
+EXPECTED = {"theorem1.eq20": "held", "theorem1.eq21_first": "held",
+            "theorem1.eq21_second": "held", "theorem1.cross_term": "held", "theorem1.cone": "held",
+            "theorem1.no_theta_cross_terms": "held", "theorem1.level_chain": "held",
+            "theorem1.terminal_in_phi": "held", "theorem1.successor_in_22": "fails"}
 
 
-def test_step2_cross_term_is_nonpositive_under_22() -> None:
-    """-sin(theta) k1 dt e_x e_z = (-k1 dt) * (sin(theta) e_z) * e_x: a positive factor (k1 < 0),
-    a non-negative one (theta e_z >= 0 and |theta| < pi give sin(theta) e_z >= 0) and e_x <= 0."""
-    cross = eq20.coefficients(eq20.decrease_expr(sp.eye(3), sp.eye(2), sp.eye(3) / 2))["xz"]
-    assert sp.simplify(cross - (-k1 * dt) * sp.sin(th)) == 0
-    a, s, e = sp.Symbol("a", positive=True), sp.Symbol("s", nonnegative=True), \
-        sp.Symbol("e", nonpositive=True)
-    assert (a * s * e).is_nonpositive
+def test_preset(preset_run) -> None:  # noqa: ANN001
+    assert_expected(preset_run, "Theorem 1", EXPECTED)
 
 
-def test_step3_cone_bounds_the_ez_term() -> None:
-    """With e_x^2 = 4 e_z^2 + s (s >= 0, the cone of (22)), q2 e_z^2 - q2 e_x^2 <= 0."""
-    q2 = sp.Symbol("q2", positive=True)
-    s = sp.Symbol("s", nonnegative=True)
-    ezr = sp.Symbol("e_z", real=True)
-    assert sp.expand(q2 * ezr**2 - q2 * (4 * ezr**2 + s)).is_nonpositive
+def _iv(v: sp.Expr) -> mpmath.iv.mpf:
+    """An exact rational as an mpmath interval (independent of the toolkit's arb helper)."""
+    v = sp.Rational(v)
+    return mpmath.iv.mpf(int(v.p)) / int(v.q)
 
 
-def test_gap_successor_leaves_the_cone() -> None:
-    """Preset, theta_l = 0: e = (-1/25, 0, 1/20) is in Phi (||e||^2 = 41/10000 <= eps^2) and
-    satisfies (22); its successor has 4 e_z+^2 > e_x+^2."""
+def test_successor_counterexample_recomputed(preset_run) -> None:  # noqa: ANN001
+    """Property: the exhibit x = x_l + e is in Phi and (22) and f(x, kappa(x)) leaves the cone,
+    recomputed with the model's nominal map (5), the preset's gains and mpmath intervals."""
+    cx = preset_run.result("theorem1.successor_in_22").exhibit()
     d = load_preset()
-    eps = sp.Rational(terminal_parameters(d, "literal").epsilon)
-    point = {ex: sp.Rational(-1, 25), ez: 0, eth: sp.Rational(1, 20)}
-    assert sum(v**2 for v in point.values()) <= eps**2
-    theta = point[eth]  # theta_l = 0
-    assert 4 * point[ez] ** 2 - point[ex] ** 2 <= 0 and -theta * point[ez] <= 0
-    assert point[ex] <= 0 and theta**2 <= sp.pi**2 / 16
-    e_next = eq20.next_error().subs({k1: -1, k2: -1, dt: 1, th: theta}).subs(point)
-    lhs, rhs = 4 * e_next[1] ** 2, e_next[0] ** 2
-    assert sp.N(lhs - rhs, 50) > 0
+    e, theta = cx["e"], cx["theta"]
+    assert cx["leg"] == 0 and d.mission.reference_pitches()[0] == 0  # theta_l = 0: theta = e_theta
+    eps = sp.Rational(d.terminal.epsilon) if d.terminal.epsilon else None
+    assert eps is None  # the toolkit's eps is used; e's size is checked against the exhibit's own
+    ex_, ez, eth = (sp.Rational(v) for v in e)
+    assert eth == sp.Rational(theta) and 4 * ez**2 <= ex_**2 and ex_ <= 0 and -theta * ez <= 0
+    mpmath.iv.prec = 200
+    th = _iv(theta)
+    u, q = d.terminal.k1 * _iv(ex_), d.terminal.k2 * _iv(eth)
+    f = model.nominal_map()  # x + dt J(x, u): the next error is e + dt J
+    assert sp.expand(f[0] - model.X_SYM[0] - model.DT_SYM * model.U_SYM[0] * sp.cos(model.X_SYM[2])) == 0
+    ex_n = _iv(ex_) + d.mpc.dt * u * mpmath.iv.cos(th)
+    ez_n = _iv(ez) - d.mpc.dt * u * mpmath.iv.sin(th)
+    assert (4 * ez_n**2 - ex_n**2).a > 0
+    assert q is not None

@@ -1,30 +1,43 @@
-"""Theorem 2, Eq. (34), on the preset: no eps admissible for Assumption 2 satisfies (34).
-
-With eps_f at its lowest value (lambda_P - c) eps^2 (Theorem 1) and L_v = 2 eps lambda_P
-(Lemma 2), the right side of (34) is c eps / (2 lambda_P g), increasing in eps; kappa(Phi) in U
-forces eps <= q_bar / |k2|. The obligation: c q_bar / (2 lambda_P g) < gamma, exactly, with
-g = L_f^{N-1} = 21^4 (literal) and g = 1 (structural).
-"""
+"""Theorem 2 (recursive feasibility, Eq. 34) as obligations: preset statuses; the (34) failure
+re-derived from the file's numbers with mpmath intervals."""
 
 from __future__ import annotations
 
-import sympy as sp
+import mpmath
+from conftest import assert_expected, for_all_test
 
-c, lam_p, gamma = sp.Rational(6, 100), sp.Rational(1, 2), sp.Integer(2)
-q_bar = 5 * sp.pi / 180  # k2 = -1
+from rnmpc_verify import load_preset
+from rnmpc_verify.obligations import run_proofs
 
-
-def rhs_max(g: sp.Expr) -> sp.Expr:
-    eps = sp.Symbol("epsilon", positive=True)
-    eps_f = (lam_p - c) * eps**2
-    rhs = (lam_p * eps**2 - eps_f) / (2 * eps * lam_p * g)
-    assert sp.simplify(sp.diff(rhs, eps)) > 0  # increasing: the largest eps is the best
-    return rhs.subs(eps, q_bar)
+EXPECTED = {"theorem2.shifted_states": "held", "theorem2.kappa_in_U": "fails",
+            "theorem2.shifted_end_in_phi": "fails", "theorem2.shifted_end_in_22": "fails",
+            "theorem2.eq34": "fails", "theorem2.eq34_satisfiable": "fails",
+            "theorem2.fixed_target": "fails"}
 
 
-def test_literal_reading_is_infeasible() -> None:
-    assert sp.N(rhs_max(sp.Integer(21) ** 4) - gamma, 30) < 0
+def test_preset(preset_run) -> None:  # noqa: ANN001
+    assert_expected(preset_run, "Theorem 2", EXPECTED)
 
 
-def test_structural_reading_is_infeasible_too() -> None:
-    assert sp.N(rhs_max(sp.Integer(1)) - gamma, 30) < 0
+def test_eq34_unsatisfiable_recomputed(preset_run) -> None:  # noqa: ANN001
+    """Property: c eps_max / (2 lambda_P L_f^(N-1)) < gamma with eps_max = q_bar/|k2| = 5 deg,
+    from the preset file's values (c = 0.06, lambda_P = 0.5, L_f = 21, N = 5, gamma = 2)."""
+    d = load_preset()
+    raw = d.raw
+    mpmath.iv.prec = 200
+    eps_max = mpmath.iv.pi * raw["limits"]["pitch_rate_max_deg"] / 180 / abs(raw["terminal"]["k2"])
+    lf = 1 + raw["limits"]["surge_max"] * raw["mpc"]["dt"]
+    best = mpmath.iv.mpf(6) / 100 * eps_max / (2 * mpmath.iv.mpf(1) / 2 * lf ** (raw["mpc"]["horizon"] - 1))
+    assert (best - raw["limits"]["heave_max"] * raw["mpc"]["dt"]).b < 0
+    assert str(preset_run.result("theorem2.eq34_satisfiable").exhibit()["epsilon_max"]) == "pi/36"
+
+
+def test_one_waypoint_and_no_heave_make_the_target_and_end_steps_hold() -> None:
+    """A one-leg mission with w_bar = 0: the fixed-target premise and the shifted end point's
+    (22) hold (the end point is the old terminal state), so those steps can turn green."""
+    d = load_preset().replace("mission.waypoints", [[1600.0, 1300.0]]).replace("limits.heave_max", 0.0)
+    run = run_proofs(d, only=("theorem2.fixed_target", "theorem2.shifted_end_in_22"))
+    assert [r.status for r in run.results] == ["held", "held"]
+
+
+test_for_all_designs = for_all_test("Theorem 2")

@@ -63,6 +63,11 @@ def build_parser() -> argparse.ArgumentParser:
                        help="time budget per for-all condition")
     check.set_defaults(handler=_cmd_check)
 
+    prove = sub.add_parser("prove", help="check every step of the proofs of Theorems 1-3 for a "
+                                         "design, exactly (exit 0 only if every step holds)")
+    _design_arg(prove)
+    prove.set_defaults(handler=_cmd_prove)
+
     recheck = sub.add_parser("recheck", help="re-verify a certificate or counterexample JSON file")
     recheck.add_argument("evidence", help="evidence JSON written by check")
     recheck.set_defaults(handler=_cmd_recheck)
@@ -160,6 +165,12 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
 
         out.write(render_check(doc))
     return checklist.exit_code
+
+
+def _cmd_prove(args: argparse.Namespace, out: TextIO) -> int:
+    from .obligations import prove_command
+
+    return prove_command(args.file, out)
 
 
 def _cmd_recheck(args: argparse.Namespace, out: TextIO) -> int:

@@ -1,0 +1,31 @@
+"""``rnmpc-verify prove``: per theorem, every step with its status; exit 1 naming the failing
+steps for the preset; the printed run is the API's run."""
+
+from __future__ import annotations
+
+import io
+
+from rnmpc_verify import load_preset
+from rnmpc_verify.cli import main
+from rnmpc_verify.obligations import REGISTRY, render_proof_run, run_proofs
+
+
+def test_prove_preset_lists_every_step_and_exits_1() -> None:
+    out, err = io.StringIO(), io.StringIO()
+    assert main(["prove"], out=out, err=err) == 1
+    text = out.getvalue()
+    assert text == render_proof_run(run_proofs(load_preset()))
+    for oid in REGISTRY:
+        assert f" {oid} " in text, oid
+    last = text.strip().splitlines()[-1]
+    assert "failing: " in last and "theorem2.eq34" in last and "theorem1.eq20" not in last
+    for t in ("Theorem 1: not proved", "Theorem 2: not proved", "Theorem 3: not proved"):
+        assert t in text
+
+
+def test_prove_bad_file_is_one_line_exit_2(tmp_path) -> None:  # noqa: ANN001
+    bad = tmp_path / "bad.toml"
+    bad.write_text("name = 1\n")
+    out, err = io.StringIO(), io.StringIO()
+    assert main(["prove", str(bad)], out=out, err=err) == 2
+    assert out.getvalue() == "" and len(err.getvalue().strip().splitlines()) == 1
