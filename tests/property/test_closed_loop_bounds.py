@@ -1,11 +1,11 @@
 """Property tests that drive the plant and the closed loop to confirm or break the paper's bounds.
 
 Confirmed: Lemma 1 (both readings) bounds the Euler plant (4) for every admissible input and
-heave sequence; the RNMPC's outputs lie in U. Broken, with re-computed counterexamples: the
-structural bound beyond Assumption 1 (|w| up to 1.5 w_bar); the same bound for the continuous
-plant the closed loop simulates (the zero-order-hold pitch drift, under Assumption 1); the RNMPC's
-clearance >= d_min over the first seamount of the tase2024 world under bounded heave; realised
-closed-loop states against the plan made i steps earlier (re-planning is not Lemma 1's setting).
+heave sequence. Broken, with re-computed counterexamples: the structural bound beyond
+Assumption 1 (|w| up to 1.5 w_bar); the same bound for the continuous plant the closed loop
+simulates (the zero-order-hold pitch drift, under Assumption 1). The controller's own claims in
+closed loop (feasibility, terminal invariance, the tube, arrival, clearance) are in
+test_closed_loop_properties.py.
 """
 
 from __future__ import annotations
@@ -20,15 +20,9 @@ from hypothesis import strategies as st
 from rnmpc_verify import load_preset, model
 from rnmpc_verify import testing as rt
 from rnmpc_verify.settings import PROPERTY_CHECK_TOL, READINGS
-from rnmpc_verify.sim.closed_loop import INPUT_TOL
 
 PRESET = load_preset()
 N = PRESET.mpc.horizon
-SEAMOUNT_T = 45.0  # [s]: the first seamount (x = 800 m) is passed at about t = 35-40 s
-# closed loops cost ~0.7 s each: a fraction of the profile's examples (nightly still scales)
-FEW = max(3, settings.default.max_examples // 6)
-# no shrinking for closed-loop properties: each shrink step is a whole run
-LOOP = settings(max_examples=FEW, phases=[Phase.explicit, Phase.reuse, Phase.generate], deadline=None)
 FIND = settings(max_examples=60, phases=[Phase.generate], database=None, derandomize=True, deadline=None)
 
 
@@ -81,34 +75,6 @@ def test_lemma1_bounds_the_euler_plant_in_both_readings(case) -> None:  # noqa: 
         assert chk.euler.holds, (reading, chk.euler.violations, chk.radius_position)
 
 
-@given(rt.observations(PRESET, max_circles=3))
-@settings(max_examples=max(10, settings.default.max_examples))
-def test_rnmpc_outputs_are_in_U(obs) -> None:  # noqa: ANN001
-    """Property: whatever the state, target and obstacle circles (overlapping the vehicle or not),
-    the RNMPC's applied input and every planned input lie in U (14)."""
-    ctrl = _rnmpc()
-    ctrl.reset()
-    out = ctrl(obs)
-    lim = PRESET.limits
-    for u in [np.asarray(out.u, float), *np.asarray(out.plan_inputs, float)]:
-        assert lim.surge_min - INPUT_TOL <= u[0] <= lim.surge_max + INPUT_TOL, (out.status, u)
-        assert abs(u[1]) <= lim.pitch_rate_max + INPUT_TOL, (out.status, u)
-
-
-@given(rt.disturbance_sequences(PRESET, int(SEAMOUNT_T)))
-@LOOP
-def test_closed_loop_inputs_stay_in_U_and_replayed_plans_hold_lemma1(heave) -> None:  # noqa: ANN001
-    """Property: over the first seamount under bounded heave, every applied input is in U, and
-    every RNMPC plan's own inputs, replayed on the Euler plant from the state it was made at
-    under the run's heave, stay within the structural radius (Lemma 1 in situ)."""
-    pc = rt.plan_containment_check(PRESET, heave, t_max=SEAMOUNT_T)
-    chk = rt.closed_loop_check(PRESET, heave, t_max=SEAMOUNT_T)
-    assert chk.margin_input >= -INPUT_TOL
-    assert len(pc.plan_steps) >= 10
-    tol = PROPERTY_CHECK_TOL * (1 + max(pc.radius_position))
-    assert pc.margin_replay_euler >= -tol, pc.worst("replay_euler")
-
-
 # --------------------------------------------------------------------------- broken, re-computed
 
 def test_beyond_assumption1_the_structural_bound_breaks() -> None:
@@ -151,66 +117,18 @@ def test_continuous_plant_leaves_the_lemma1_radius_under_assumption1() -> None:
     assert excess == pytest.approx(half, rel=0.01)
 
 
-def test_rnmpc_breaks_d_min_over_the_first_seamount_under_bounded_heave() -> None:
-    """Property: (a finding) a heave sequence with |w| <= w_bar exists under which the RNMPC's
-    clearance over the first seamount of the tase2024 world drops below d_min; the search's
-    counterexample is re-run from scratch and its clearance re-computed from the world."""
-    d = PRESET
-    w = find(rt.disturbance_sequences(d, int(SEAMOUNT_T), segments=3),
-             lambda w: rt.closed_loop_check(d, w, t_max=SEAMOUNT_T).margin_clearance < 0, settings=FIND)
-    _assert_real_d_min_counterexample(d, w, SEAMOUNT_T)
-
-
-def _assert_real_d_min_counterexample(d, w, t_max) -> None:  # noqa: ANN001
-    """Re-run the heave ``w`` with a fresh RNMPC; re-compute the clearance from the world."""
-    from rnmpc_verify.control.rnmpc import RNMPC
-    from rnmpc_verify.sim.closed_loop import SimOptions, simulate
-    from rnmpc_verify.sim.world import make_world
-
-    assert np.max(np.abs(w)) <= d.limits.heave_max  # Assumption 1 holds for the counterexample
-    tr = simulate(d, RNMPC(d), disturbance=rt.sequence_disturbance(d, w), options=SimOptions(t_max=t_max))
-    world = make_world(d)
-    clear = np.array([world.clearance(x, d.vehicle.collision_radius) for x in tr.states])
-    k = int(np.argmin(clear))
-    assert clear[k] < d.mpc.safe_distance, (clear[k], tr.t[k])
-    assert np.all(tr.inputs[:, 0] <= d.limits.surge_max + INPUT_TOL)
-    assert np.all(np.abs(tr.inputs[:, 1]) <= d.limits.pitch_rate_max + INPUT_TOL)
-
-
-def test_realised_closed_loop_states_leave_the_plans_tightening_radius() -> None:
-    """Property: (a finding) in closed loop the RNMPC re-plans every step, so the realised state
-    x_{k+i} is not within the structural radius of the plan made at k (Lemma 1 assumes the same
-    inputs); the worst (k, i) of the default heave run is re-computed from the trajectory."""
-    pc = rt.plan_containment_check(PRESET, None, t_max=SEAMOUNT_T)
-    assert pc.margin_closed_loop < 0
-    k, i = pc.worst("closed_loop")
-    tr = pc.trajectory
-    e = tr.states_ctrl[k + i] - tr.plans[k, i]
-    resid = min(pc.radius_position[i] - float(np.hypot(e[0], e[1])), pc.radius_pitch[i] - abs(float(e[2])))
-    assert resid < 0
-    assert math.isclose(resid, pc.margin_closed_loop, rel_tol=1e-9, abs_tol=1e-12)
-
-
 # --------------------------------------------------------------------------- longer searches
 
 @pytest.mark.slow
 def test_slow_independent_bounded_heave_also_breaks_d_min() -> None:
     """Property: (slow search, a finding) independent heave samples |w| <= w_bar (no sustained
     runs built in) over the first 60 s also find a clearance below d_min; the counterexample is
-    re-run from scratch and its clearance re-computed from the world."""
+    re-integrated independently and its clearance re-computed from the world's geometry."""
     d = PRESET
-    w = find(rt.disturbance_sequences(d, 60), lambda w: rt.closed_loop_check(d, w, t_max=60.0).margin_clearance < 0,
+    w = find(rt.disturbance_sequences(d, 60),
+             lambda w: not rt.closed_loop_properties(d, w, t_max=60.0, legs=0).clearance.holds,
              settings=settings(FIND, max_examples=300))
-    _assert_real_d_min_counterexample(d, w, 60.0)
-
-
-_CTRL: list = []
-
-
-def _rnmpc():  # noqa: ANN202
-    """One RNMPC for the preset, built once (its solver is compiled and cached on first use)."""
-    if not _CTRL:
-        from rnmpc_verify.control.rnmpc import RNMPC
-
-        _CTRL.append(RNMPC(PRESET))
-    return _CTRL[0]
+    p = rt.closed_loop_properties(d, w, t_max=60.0, legs=0)
+    r = rt.recheck_independently(d, p)
+    assert np.max(np.abs(w)) <= d.limits.heave_max
+    assert r.margin_clearance < 0 and r.agrees(p.clearance.margin)

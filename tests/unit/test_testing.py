@@ -47,8 +47,8 @@ def test_default_design_draws_stay_in_their_factor_ranges(d) -> None:  # noqa: A
 @given(rt.designs(ranges={"mpc.dt": (0.5, 0.5), "limits.pitch_max_deg": (0.0, 30.0)}))
 def test_ranges_override_and_are_clipped_to_valid(d) -> None:  # noqa: ANN001
     assert d.mpc.dt == 0.5
-    # the preset's steepest leg is atan(100/1700) ~ 3.37 deg: pitch_max may not go below it
-    assert math.radians(3.36) < d.limits.pitch_max <= math.radians(30.0)
+    # the preset's steepest leg is atan(50/200) ~ 14.04 deg: pitch_max may not go below it
+    assert math.radians(14.03) < d.limits.pitch_max <= math.radians(30.0)
 
 
 def test_design_strategy_arguments_are_validated() -> None:
@@ -211,3 +211,77 @@ def test_the_module_docstring_example_runs() -> None:
 def test_ranges_add_their_keys_and_integers_stay_integers(d) -> None:  # noqa: ANN001
     assert d.mpc.horizon in (3, 4) and isinstance(d.mpc.horizon, int)
     assert -2.0 <= d.terminal.k1 <= -0.5 and d.mpc.dt == PRESET.mpc.dt
+
+
+# --------------------------------------------------------------------------- the package split
+
+def test_runtime_checks_import_and_run_without_hypothesis() -> None:
+    """With hypothesis blocked, rnmpc_verify.testing imports, its checks run, and a strategy
+    name raises an ImportError that names hypothesis."""
+    import subprocess
+    import sys
+    import textwrap
+
+    code = textwrap.dedent("""
+        import sys
+        class Block:
+            def find_spec(self, name, path=None, target=None):
+                if name == "hypothesis" or name.startswith("hypothesis."):
+                    raise ImportError("hypothesis blocked for this test")
+        sys.meta_path.insert(0, Block())
+        from rnmpc_verify import load_preset
+        from rnmpc_verify import testing as rt
+        d = load_preset()
+        chk = rt.prediction_error_check(d, [100.0, 1300.0, 0.0], [[20.0, 0.0]] * 5, [2.0] * 5)
+        assert chk.euler.holds
+        t = rt.terminal_invariance(d, [[1600.0, 1300.0, 0.0]], [[1600.0, 1300.0, 0.0]])
+        assert t.checked == (0,) and t.holds
+        try:
+            rt.designs
+        except ImportError as exc:
+            assert "hypothesis" in str(exc)
+        else:
+            raise SystemExit("designs resolved without hypothesis")
+        assert "hypothesis" not in sys.modules
+        print("ok")
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]
+
+
+_SLOPE = math.degrees(max(abs(p) for p in PRESET.mission.reference_pitches()))
+
+
+@settings(max_examples=3, deadline=None)
+@given(rt.designs(vary=(), ranges={"limits.pitch_max_deg": (0.0, _SLOPE + 1e-5)}))
+def test_design_bounds_come_from_the_design_validation(d) -> None:  # noqa: ANN001
+    """The lower end of pitch_max_deg is the design's own rule (the steepest leg, atan(50/200)
+    ~ 14.04 deg), found by asking the validator: a range reaching only 1e-5 deg above it still
+    has valid draws (a copied rule with a margin would leave none), every draw is at or above
+    it, and a value just below it is rejected by Design.replace."""
+    from rnmpc_verify import DesignError
+
+    assert _SLOPE == pytest.approx(math.degrees(math.atan(50 / 200)))
+    assert _SLOPE - 1e-12 <= math.degrees(d.limits.pitch_max) <= _SLOPE + 1e-5
+    with pytest.raises(DesignError):
+        PRESET.replace("limits.pitch_max_deg", _SLOPE - 1e-6)
+
+
+def test_geometric_clearance_matches_the_world() -> None:
+    """Known answer: the independent distance from the stored geometry equals World.clearance."""
+    from rnmpc_verify.sim import make_world
+
+    w = make_world(PRESET)
+    rng = np.random.default_rng(0)
+    for x, z in zip(rng.uniform(0, 5000, 40), rng.uniform(1000, 1500, 40)):
+        s = np.array([x, z, 0.0])
+        assert rt.geometric_clearance(w, s, 8.76) == pytest.approx(w.clearance(s, 8.76), abs=1e-9)
+    s = np.array([3300.0, 1295.0, 0.0])  # in the wreck: negative
+    assert rt.geometric_clearance(w, s, 0.0) == pytest.approx(w.clearance(s, 0.0), abs=1e-9)
+
+
+def test_terminal_invariance_known_answers() -> None:
+    """At x = x_l the successor is x_l (in X_terminal); a state outside Phi is not checked."""
+    tgt = np.array([1600.0, 1300.0, 0.0])
+    t = rt.terminal_invariance(PRESET, [tgt, tgt + [0.0, 5.0, 0.0]], [tgt, tgt])
+    assert t.checked == (0,) and t.residual[0] == 0.0 and t.holds  # the rows of (22) are tight at e = 0

@@ -1,68 +1,6 @@
-"""Hypothesis strategies and closed-loop property checks, for your own design's tests.
-
-Point the strategies at your design file and let hypothesis drive the plant and the controller:
-
-.. code-block:: python
-
-    from hypothesis import given, settings
-    from rnmpc_verify import load_design
-    from rnmpc_verify import testing as rt
-
-    MINE = load_design("my_auv.toml")
-    N = MINE.mpc.horizon
-
-    @given(rt.initial_states(MINE), rt.input_sequences(MINE, N), rt.disturbance_sequences(MINE, N))
-    def test_lemma1_bounds_my_prediction_error(x0, inputs, heave):
-        chk = rt.prediction_error_check(MINE, x0, inputs, heave, "structural")
-        assert chk.euler.holds, chk.euler.violations   # the Euler plant of Eq. (4)
-
-    @settings(max_examples=20, deadline=None)
-    @given(rt.disturbance_sequences(MINE, 45, segments=3))
-    def test_my_rnmpc_keeps_d_min_for_45_s(heave):
-        chk = rt.closed_loop_check(MINE, heave, t_max=45.0)
-        assert chk.holds, (chk.margin_clearance, chk.worst_clearance_time, chk.end_reason)
-
-For the preset (``load_design(None)``) the first test passes and the second fails: hypothesis
-finds w = +w_bar held (Assumption 1 holds) under which the clearance over the first seamount
-drops to about 6.66 m, below d_min = 7 m. :func:`designs` varies the design itself
-(``@given(rt.designs(base=MINE, vary=("mpc.dt", "limits.heave_max")))``).
-
-Every strategy builds valid values by construction (no ``assume``): :func:`designs` draws
-variants of a design with parameters inside their valid ranges (every draw is a validated
-:class:`~rnmpc_verify.design.Design`), :func:`input_sequences` draws inputs inside U (14),
-:func:`disturbance_sequences` draws heave samples with |w| <= w_bar (Assumption 1) or within a
-``bound`` you give (above w_bar breaks the assumption on purpose), :func:`initial_states` and
-:func:`observations` draw states and controller observations. The bounds themselves are drawn
-often (worst cases sit on them). The checks return frozen dataclasses with per-step residuals
-(positive: the bound holds with that room), never bare booleans, so a failing test shows the
-numbers.
-
-Symbols (the model comes from :mod:`rnmpc_verify.model`, the radii from
-:func:`rnmpc_verify.theory.lemma1.tightening_radii`; nothing is retyped):
-
-=====================================  ==========================================  ==================================
-paper                                   meaning                                     code
-=====================================  ==========================================  ==================================
-x_{k+1} = x_k + (J + K) dt  (4)         Euler plant with heave w_k                  ``PredictionErrorCheck.euler``
-x_dot = J + K  (2), RK4 sub-steps       the closed loop's plant (zero-order hold)   ``PredictionErrorCheck.continuous``
-x_hat(k+i|k) = f(x_hat, u)  (5)-(6)     nominal prediction, same inputs             (computed in the checks)
-gamma (L_f^i - 1)/(L_f - 1)  (8)        Lemma 1 radius, literal reading             ``radius_position`` (= pitch)
-i gamma / 0  (structural)               position / pitch radius, structural         ``radius_position``, ``radius_pitch``
-U = {u_min <= u <= u_bar, |q|<=q_bar}   input set (14)                              :func:`input_sequences`
-|w| <= w_bar  (Assumption 1)            heave bound                                 :func:`disturbance_sequences`
-dist >= d_min  (31)                     clearance of the collision disc             ``ClosedLoopCheck.clearance_residual``
-=====================================  ==========================================  ==================================
-
-Residual of a prediction step i. Literal reading (a 3-D ball, Remark 3): radius_i - ||e_i||.
-Structural reading (separate position and pitch tightenings): min(position_i - ||e_pos,i||,
-pitch_i - |e_theta,i|). A step violates the bound when its residual is below
-``-PROPERTY_CHECK_TOL * max(1, radius_i, error_i)`` (round-off only).
-
-What the checks measured on the preset (sampled, not certified): the Euler plant stays inside
-both readings' radii for every admissible sequence drawn; the continuous plant the closed loop
-simulates does not: with q = +-q_bar and w = -+w_bar the zero-order-hold pitch drift adds
-about u_bar q_bar dt^2 / 2 (0.87 m) along the heave direction in every step, so the error after
-one step is 2.87 m against gamma = 2 m (Lemma 1 covers Eq. 4, not the sampled Eq. 2).
+"""Runtime property checks: Lemma 1 on one sequence, a closed loop against d_min and U, realised
+states against earlier plans. Each returns a frozen result with per-step residuals. No
+hypothesis needed (see :mod:`.strategies` for the generators).
 """
 
 from __future__ import annotations
@@ -75,275 +13,27 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import sympy as sp
 
-try:
-    from hypothesis import strategies as st
-    from hypothesis.errors import InvalidArgument
-except ImportError as exc:  # hypothesis is a test dependency, not a runtime one
-    raise ImportError("rnmpc_verify.testing needs hypothesis: pip install 'rnmpc-verify[test]'") from exc
+from .. import model
+from ..design import Design
+from ..errors import SimulationError
+from ..settings import PROPERTY_CHECK_TOL, READINGS
 
-from . import model
-from .design import Design, load_preset
-from .errors import SimulationError
-from .settings import PROPERTY_CHECK_TOL, READINGS
-
-__all__ = [
-    "VARIABLE_KEYS",
-    "DEFAULT_VARY",
-    "designs",
-    "input_sequences",
-    "disturbance_sequences",
-    "initial_states",
-    "observations",
-    "sequence_disturbance",
-    "PlantError",
-    "PredictionErrorCheck",
-    "prediction_error_check",
-    "PlanContainmentCheck",
-    "plan_containment_check",
-    "ClosedLoopCheck",
-    "closed_loop_check",
-]
-
-
-# =========================================================================== strategies
-
-@dataclass(frozen=True)
-class _Key:
-    """How one file key of a design is varied: a factor range around the base value, intersected
-    with the key's valid range (which may depend on the design drawn so far)."""
-
-    factor: tuple[float, float]
-    valid: Callable[[Design], tuple[float, float, bool, bool]]  # lo, hi, exclude lo, exclude hi
-    integer: bool = False
-    matrix: bool = False  # a weight: scaled as a whole by a positive factor (stays PD)
-
-
-def _leg_slope_deg(d: Design) -> float:
-    """The steepest leg pitch of the mission [deg]: pitch_max_deg may not go below it."""
-    pts = [d.mission.start[:2], *d.mission.waypoints]
-    slopes = [math.degrees(math.atan(abs(z1 - z0) / (x1 - x0))) for (x0, z0), (x1, z1) in zip(pts, pts[1:])]
-    return max([abs(math.degrees(d.mission.start[2])), *slopes])
-
-
-_INF = math.inf
-_KEYS: dict[str, _Key] = {
-    "limits.surge_max": _Key((0.025, 1.5), lambda d: (d.limits.surge_min, _INF, d.limits.surge_min == 0, False)),
-    "limits.surge_min": _Key((0.0, 1.0), lambda d: (0.0, d.limits.surge_max, False, False)),
-    "limits.heave_max": _Key((0.0, 2.5), lambda d: (0.0, _INF, False, False)),
-    "limits.pitch_rate_max_deg": _Key((0.2, 3.0), lambda d: (0.0, _INF, True, False)),
-    "limits.pitch_max_deg": _Key((0.5, 1.5), lambda d: (_leg_slope_deg(d), 90.0, _leg_slope_deg(d) == 0, True)),
-    "mpc.dt": _Key((0.05, 2.0), lambda d: (0.0, _INF, True, False)),
-    "mpc.horizon": _Key((0.2, 2.0), lambda d: (1, _INF, False, False), integer=True),
-    "mpc.safe_distance": _Key((0.0, 2.0), lambda d: (0.0, _INF, False, False)),
-    "vehicle.collision_radius": _Key((0.25, 2.0), lambda d: (0.0, _INF, True, False)),
-    "mpc.Q": _Key((0.1, 10.0), lambda d: (0.0, _INF, True, False), matrix=True),
-    "mpc.R": _Key((0.1, 10.0), lambda d: (0.0, _INF, True, False), matrix=True),
-    "mpc.P": _Key((0.1, 10.0), lambda d: (0.0, _INF, True, False), matrix=True),
-    "terminal.k1": _Key((0.25, 4.0), lambda d: (-_INF, _INF, False, False)),
-    "terminal.k2": _Key((0.25, 4.0), lambda d: (-_INF, _INF, False, False)),
-}
-#: the file keys :func:`designs` can vary
-VARIABLE_KEYS: tuple[str, ...] = tuple(_KEYS)
-#: the keys varied by default: those Lemma 1, Property 1 and (33) depend on
-DEFAULT_VARY: tuple[str, ...] = ("limits.surge_max", "limits.heave_max", "mpc.dt", "mpc.horizon")
-
-
-def _raw_value(d: Design, key: str) -> Any:
-    node: Any = d.raw
-    for part in key.split("."):
-        node = node[part]
-    return node
-
-
-def _scaled_matrix(value: Any, s: float) -> Any:
-    return [_scaled_matrix(v, s) for v in value] if isinstance(value, list) else float(value) * s
-
-
-def _range(d: Design, key: str, ranges: dict[str, tuple[float, float]]) -> tuple[float, float, bool, bool]:
-    spec = _KEYS[key]
-    vlo, vhi, xlo, xhi = spec.valid(d)
-    if key in ranges:
-        lo, hi = ranges[key]
-    else:
-        base = float(_raw_value(d, key)) if not spec.matrix else 1.0
-        a, b = sorted((base * spec.factor[0], base * spec.factor[1]))
-        lo, hi = a, b
-    if lo > vlo or (lo == vlo and not xlo):
-        xlo = False
-    else:
-        lo = vlo
-    if hi < vhi or (hi == vhi and not xhi):
-        xhi = False
-    else:
-        hi = vhi
-    if not (lo < hi or (lo == hi and not (xlo or xhi))):
-        raise InvalidArgument(f"designs: no valid value of {key} in the requested range {ranges.get(key)} "
-                              f"(valid: {'(' if xlo else '['}{vlo}, {vhi}{')' if xhi else ']'}); widen it")
-    return lo, hi, xlo, xhi
-
-
-@st.composite
-def _design_draw(draw: Any, base: Design, vary: tuple[str, ...],
-                 ranges: dict[str, tuple[float, float]]) -> Design:
-    d = base
-    for key in vary:
-        spec = _KEYS[key]
-        lo, hi, xlo, xhi = _range(d, key, ranges)
-        if spec.integer:
-            ilo = math.ceil(lo) + (1 if xlo and lo == math.ceil(lo) else 0)
-            ihi = (math.floor(hi) - (1 if xhi and hi == math.floor(hi) else 0)) if math.isfinite(hi) else ilo + 10
-            if ihi < ilo:
-                raise InvalidArgument(f"designs: no integer value of {key} in [{lo}, {hi}]; widen the range")
-            v: Any = draw(st.integers(int(ilo), int(ihi)))
-        else:
-            v = draw(st.floats(lo, hi, exclude_min=xlo and lo != hi, exclude_max=xhi and lo != hi,
-                               allow_nan=False, allow_infinity=False))
-        if spec.matrix:
-            v = _scaled_matrix(_raw_value(d, key), v)
-        d = d.replace(key, v)
-    return d
-
-
-def designs(base: Design | None = None, vary: Sequence[str] = DEFAULT_VARY,
-            ranges: dict[str, tuple[float, float]] | None = None) -> st.SearchStrategy[Design]:
-    """Valid variants of ``base`` (default: the preset ``tase2024``).
-
-    Each key of ``vary`` (file key names, see :data:`VARIABLE_KEYS`) is drawn, in order, from its
-    factor range around the base value (surge_max x[0.025, 1.5], heave_max x[0, 2.5], dt
-    x[0.05, 2], horizon x[0.2, 2], weights Q/R/P scaled as a whole by x[0.1, 10], ...) or from
-    ``ranges[key] = (lo, hi)`` in file units, intersected with the key's valid range given the
-    design drawn so far (e.g. surge_max >= surge_min, pitch_max_deg above the steepest leg and
-    below 90). Every draw is re-validated by :meth:`Design.replace`.
-    """
-    base = base if base is not None else load_preset()
-    if not isinstance(base, Design):
-        raise InvalidArgument(f"designs: base must be a Design (load_design(...)); got {type(base).__name__}")
-    vary = tuple(vary)
-    bad = [k for k in vary if k not in _KEYS]
-    if bad:
-        raise InvalidArgument(f"designs: cannot vary {bad}; variable keys are {', '.join(VARIABLE_KEYS)}")
-    ranges = dict(ranges or {})
-    for k, r in ranges.items():
-        if k not in _KEYS:
-            raise InvalidArgument(f"designs: ranges names unknown key {k!r}; variable keys are "
-                                  f"{', '.join(VARIABLE_KEYS)}")
-        lo, hi = r
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
-            raise InvalidArgument(f"designs: ranges[{k!r}] must be finite (lo, hi) with lo <= hi; got {r}")
-        if k not in vary:
-            vary = vary + (k,)
-        _range(base, k, ranges)  # an empty intersection fails now, not at the first draw
-    return _design_draw(base, vary, ranges)
-
-
-def _bounded(lo: float, hi: float) -> st.SearchStrategy[float]:
-    """A float in [lo, hi], the endpoints drawn often (worst cases sit on the bounds)."""
-    if lo == hi:
-        return st.just(float(lo))
-    return st.one_of(st.sampled_from((float(lo), float(hi))),
-                     st.floats(lo, hi, allow_nan=False, allow_infinity=False))
-
-
-def _check_design(d: Any, who: str) -> None:
-    if not isinstance(d, Design):
-        raise InvalidArgument(f"{who}: design must be a Design (load_design(...)); got {type(d).__name__}")
-
-
-def _check_n(n: Any, who: str) -> None:
-    if not (isinstance(n, int) and not isinstance(n, bool) and n >= 1):
-        raise InvalidArgument(f"{who}: n must be an integer >= 1; got {n!r}")
-
-
-def input_sequences(design: Design, n: int) -> st.SearchStrategy[np.ndarray]:
-    """Input sequences ``(n, 2)`` = [u, q] inside U (14): u_min <= u <= u_bar, |q| <= q_bar."""
-    _check_design(design, "input_sequences")
-    _check_n(n, "input_sequences")
-    lim = design.limits
-    step = st.tuples(_bounded(lim.surge_min, lim.surge_max),
-                     _bounded(-lim.pitch_rate_max, lim.pitch_rate_max))
-    return st.lists(step, min_size=n, max_size=n).map(lambda v: np.array(v, dtype=float).reshape(n, 2))
-
-
-def disturbance_sequences(design: Design, n: int, bound: float | None = None,
-                          segments: int | None = None) -> st.SearchStrategy[np.ndarray]:
-    """Heave samples ``(n,)`` with |w_k| <= ``bound`` (default w_bar: Assumption 1 by construction).
-
-    A ``bound`` above w_bar breaks Assumption 1 on purpose (to see a bound fail). With
-    ``segments``, the sequence is piecewise constant with at most that many runs (a sustained
-    heave, which is what drives a closed loop off its plan, is then a likely draw).
-    """
-    _check_design(design, "disturbance_sequences")
-    _check_n(n, "disturbance_sequences")
-    b = design.limits.heave_max if bound is None else bound
-    if not (isinstance(b, (int, float)) and math.isfinite(b) and b >= 0):
-        raise InvalidArgument(f"disturbance_sequences: bound must be a finite number >= 0; got {bound!r}")
-    value = _bounded(-float(b), float(b))
-    if segments is None:
-        return st.lists(value, min_size=n, max_size=n).map(lambda v: np.array(v, dtype=float))
-    if not (isinstance(segments, int) and segments >= 1):
-        raise InvalidArgument(f"disturbance_sequences: segments must be an integer >= 1; got {segments!r}")
-    return st.builds(_piecewise, st.lists(value, min_size=1, max_size=min(segments, n)),
-                     st.lists(st.integers(1, n), min_size=min(segments, n), max_size=min(segments, n)),
-                     st.just(n))
-
-
-def _piecewise(values: list[float], lengths: list[int], n: int) -> np.ndarray:
-    """Runs of ``values`` with the given lengths, the last run filling up to n samples."""
-    out: list[float] = []
-    for v, m in zip(values, lengths):
-        out += [v] * m
-    out += [values[-1]] * max(0, n - len(out))
-    return np.array(out[:n], dtype=float)
-
-
-def initial_states(design: Design) -> st.SearchStrategy[np.ndarray]:
-    """States [x, z, theta] in the workspace with |theta| <= theta_bar (13)."""
-    _check_design(design, "initial_states")
-    (x0, x1), (z0, z1) = design.mission.workspace
-    tb = design.limits.pitch_max
-    return st.tuples(st.floats(x0, x1), st.floats(z0, z1), _bounded(-tb, tb)).map(
-        lambda v: np.array(v, dtype=float))
-
-
-@st.composite
-def _observation_draw(draw: Any, design: Design, max_circles: int) -> Any:
-    from .control.base import Circle, Observation
-
-    x = draw(initial_states(design))
-    refs = design.mission.reference_pitches()
-    wp = draw(st.integers(0, len(design.mission.waypoints) - 1))
-    tx, tz = design.mission.waypoints[wp]
-    reach = design.mpc.horizon * design.limits.surge_max * design.mpc.dt + design.vehicle.collision_radius
-    circles = []
-    for _ in range(draw(st.integers(0, max_circles))):
-        ang = draw(st.floats(-math.pi, math.pi))
-        dist = draw(st.floats(0.0, 2.0 * reach + 50.0))
-        r = draw(st.floats(0.5, 150.0))
-        circles.append(Circle(float(x[0] + dist * math.cos(ang)), float(x[1] + dist * math.sin(ang)), r))
-    return Observation(t=0.0, state=x, waypoint_index=wp, target=(float(tx), float(tz), float(refs[wp])),
-                       circles=tuple(circles))
-
-
-def observations(design: Design, max_circles: int = 3) -> st.SearchStrategy[Any]:
-    """Controller observations: a state from :func:`initial_states`, a waypoint of the mission as
-    target (with its Eq. 1 pitch), and up to ``max_circles`` obstacle circles within reach of the
-    horizon, overlapping the vehicle or not (a controller must answer inside U either way)."""
-    _check_design(design, "observations")
-    if not (isinstance(max_circles, int) and max_circles >= 0):
-        raise InvalidArgument(f"observations: max_circles must be an integer >= 0; got {max_circles!r}")
-    return _observation_draw(design, max_circles)
+__all__ = ["sequence_disturbance", "PlantError", "PredictionErrorCheck", "prediction_error_check",
+           "ClosedLoopCheck", "closed_loop_check", "PlanContainmentCheck", "plan_containment_check",
+           "run_closed_loop"]
 
 
 def sequence_disturbance(design: Design, values: Sequence[float]) -> Any:
     """The heave samples ``values`` as a :class:`~rnmpc_verify.sim.disturbance.Disturbance`
     (kind ``sequence``, each held for dt, the last held on), w_bar recorded as its bound."""
-    from .sim.disturbance import Disturbance
+    from ..sim.disturbance import Disturbance
 
     v = tuple(float(w) for w in np.asarray(values, dtype=float).reshape(-1))
     if not v or not all(math.isfinite(w) for w in v):
         raise SimulationError(f"a heave sequence needs at least one finite value; got {values!r}")
     return Disturbance(kind="sequence", amplitude=max(abs(w) for w in v), dt=design.mpc.dt, values=v,
                        bound=design.limits.heave_max)
+
 
 
 # =========================================================================== prediction error
@@ -431,7 +121,7 @@ def _as_heave(heave: Any, n: int, dt: float, who: str) -> tuple[Callable[[float]
 def _rollouts(design: Design, x0: np.ndarray, inputs: np.ndarray, w_fn: Callable[[float], float],
               w_samples: np.ndarray, substeps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Nominal (Eq. 6), Euler plant (Eq. 4) and continuous plant (Eq. 2) from x0 under the same inputs."""
-    from .sim.closed_loop import rk4_step  # the closed loop's own integrator: the plant its runs see
+    from ..sim.closed_loop import rk4_step  # the closed loop's own integrator: the plant its runs see
 
     dt = design.mpc.dt
     n = inputs.shape[0]
@@ -471,7 +161,7 @@ def _plant_error(name: str, states: np.ndarray, nom: np.ndarray, reading: str, p
 
 def _radii(design: Design, reading: str, n: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """Lemma 1 radii for i = 0..n (n may exceed the horizon: the closed form is extended)."""
-    from .theory import lemma1
+    from ..theory import lemma1
 
     if reading not in READINGS:
         raise SimulationError(f"reading must be one of {', '.join(READINGS)}; got {reading!r}")
@@ -523,7 +213,7 @@ def prediction_error_check(design: Design, x0: Any, inputs: Any, heave: Any, rea
 # =========================================================================== closed loop
 
 def _as_disturbance(design: Design, disturbance: Any) -> Any:
-    from .sim.disturbance import Disturbance, make_disturbance
+    from ..sim.disturbance import Disturbance, make_disturbance
 
     if disturbance is None:
         return make_disturbance(design)
@@ -532,9 +222,16 @@ def _as_disturbance(design: Design, disturbance: Any) -> Any:
     return sequence_disturbance(design, disturbance)
 
 
+def run_closed_loop(design: Design, disturbance: Any = None, controller: Any = "rnmpc",
+                    t_max: float | None = None, world: Any = None, options: Any = None
+                    ) -> tuple[Any, Any, Any]:
+    """One closed-loop run: (trajectory, the Disturbance used, the SimOptions used)."""
+    return _run(design, disturbance, controller, t_max, world, options)
+
+
 def _run(design: Design, disturbance: Any, controller: Any, t_max: float | None, world: Any,
          options: Any) -> tuple[Any, Any, Any]:
-    from .sim.closed_loop import SimOptions, make_controller, simulate
+    from ..sim.closed_loop import SimOptions, make_controller, simulate
 
     dist = _as_disturbance(design, disturbance)
     ctrl = make_controller(design, controller) if isinstance(controller, str) else controller
@@ -582,7 +279,7 @@ class ClosedLoopCheck:
     @property
     def holds(self) -> bool:
         """Clearance >= d_min at every sample and every applied input in U (within INPUT_TOL)."""
-        from .sim.closed_loop import INPUT_TOL
+        from ..sim.closed_loop import INPUT_TOL
 
         return self.margin_clearance >= 0 and self.margin_input >= -INPUT_TOL
 
@@ -601,7 +298,7 @@ def closed_loop_check(design: Design, disturbance: Any = None, controller: Any =
     under ``disturbance`` (a Disturbance, heave samples held for dt each, or None: ``[disturbance]``)
     on ``world`` (default ``[world]``) up to ``t_max`` (default: the mission's), and return the
     clearance and input residuals of :func:`~rnmpc_verify.sim.simulate` and its metrics."""
-    from .sim.closed_loop import compute_metrics
+    from ..sim.closed_loop import compute_metrics
 
     tr, dist, _ = _run(design, disturbance, controller, t_max, world, options)
     d_min = design.mpc.safe_distance
