@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from conftest import assert_expected, for_all_test
+from proof_helpers import assert_expected, for_all_test
 
 EXPECTED = {"lemma1.plant_split": "held", "lemma1.recursion": "held"}
 

@@ -3,7 +3,7 @@ that fails."""
 
 from __future__ import annotations
 
-from conftest import assert_expected, for_all_test
+from proof_helpers import assert_expected, for_all_test
 
 from rnmpc_verify import load_preset
 from rnmpc_verify.obligations import run_proofs

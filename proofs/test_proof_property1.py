@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from conftest import assert_expected, for_all_test
+from proof_helpers import assert_expected, for_all_test
 
 EXPECTED = {"property1.difference": "held", "property1.increment_norm": "held",
             "property1.chord_arc": "held", "property1.constant": "held"}

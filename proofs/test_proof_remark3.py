@@ -4,7 +4,7 @@ pi/4), re-checked here with mpmath intervals; the radii step holds for every des
 from __future__ import annotations
 
 import mpmath
-from conftest import assert_expected, for_all_test
+from proof_helpers import assert_expected, for_all_test
 
 EXPECTED = {"remark3.radii_step": "held", "remark3.nonempty": "fails"}
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import mpmath
 import sympy as sp
-from conftest import assert_expected
+from proof_helpers import assert_expected
 
 from rnmpc_verify import load_preset, model
 
@@ -32,16 +32,19 @@ def test_successor_counterexample_recomputed(preset_run) -> None:  # noqa: ANN00
     d = load_preset()
     e, theta = cx["e"], cx["theta"]
     assert cx["leg"] == 0 and d.mission.reference_pitches()[0] == 0  # theta_l = 0: theta = e_theta
-    eps = sp.Rational(d.terminal.epsilon) if d.terminal.epsilon else None
-    assert eps is None  # the toolkit's eps is used; e's size is checked against the exhibit's own
+    from rnmpc_verify.theory.eq23 import terminal_parameters
+
+    eps = sp.Rational(terminal_parameters(d, "literal").epsilon)  # the toolkit's eps (5 deg)
     ex_, ez, eth = (sp.Rational(v) for v in e)
+    assert ex_**2 + ez**2 + eth**2 <= eps**2  # in Phi
     assert eth == sp.Rational(theta) and 4 * ez**2 <= ex_**2 and ex_ <= 0 and -theta * ez <= 0
     mpmath.iv.prec = 200
     th = _iv(theta)
-    u, q = d.terminal.k1 * _iv(ex_), d.terminal.k2 * _iv(eth)
-    f = model.nominal_map()  # x + dt J(x, u): the next error is e + dt J
-    assert sp.expand(f[0] - model.X_SYM[0] - model.DT_SYM * model.U_SYM[0] * sp.cos(model.X_SYM[2])) == 0
+    u = d.terminal.k1 * _iv(ex_)  # kappa's surge (19)
+    f = model.nominal_map()  # x + dt J(x, u) of (5): the next error is e + dt J
+    xs, zs, ths = model.X_SYM
+    assert sp.expand(f[0] - xs - model.DT_SYM * model.U_SYM[0] * sp.cos(ths)) == 0
+    assert sp.expand(f[1] - zs + model.DT_SYM * model.U_SYM[0] * sp.sin(ths)) == 0
     ex_n = _iv(ex_) + d.mpc.dt * u * mpmath.iv.cos(th)
     ez_n = _iv(ez) - d.mpc.dt * u * mpmath.iv.sin(th)
-    assert (4 * ez_n**2 - ex_n**2).a > 0
-    assert q is not None
+    assert (4 * ez_n**2 - ex_n**2).a > 0  # x+ off the cone of (22), certainly

@@ -4,7 +4,7 @@ re-derived from the file's numbers with mpmath intervals."""
 from __future__ import annotations
 
 import mpmath
-from conftest import assert_expected, for_all_test
+from proof_helpers import assert_expected, for_all_test
 
 from rnmpc_verify import load_preset
 from rnmpc_verify.obligations import run_proofs

@@ -4,7 +4,7 @@ terminal bracket's value in the chain's situation re-derived by hand (q2 (w dt)^
 from __future__ import annotations
 
 import sympy as sp
-from conftest import assert_expected, for_all_test
+from proof_helpers import assert_expected, for_all_test
 
 EXPECTED = {"theorem3.bookkeeping": "held", "theorem3.stage_domain": "fails",
             "theorem3.terminal_bracket": "fails", "theorem3.coefficient": "held"}

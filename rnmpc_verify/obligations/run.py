@@ -48,6 +48,15 @@ class ProofRun:
     def exit_code(self) -> int:
         return 0 if self.holds else 1
 
+    def to_dict(self) -> dict[str, object]:
+        """Plain JSON types (exact values as strings), for a report's proof section."""
+        return {"design": self.design_name, "holds": self.holds, "failing": list(self.failing),
+                "steps": [{"id": r.id, "theorem": r.theorem, "equation": r.equation,
+                           "title": r.title, "status": r.status, "reason": r.reason,
+                           "missing_premise": r.missing_premise,
+                           "counterexample": {k: str(v) for k, v in r.counterexample}}
+                          for r in self.results]}
+
 
 def run_proofs(design: Design, only: tuple[str, ...] | None = None) -> ProofRun:
     """Check every registered obligation (or those of ``only``) for ``design``, exactly."""

@@ -89,8 +89,7 @@ def _in_22(ex: Exact, e: tuple[sp.Expr, sp.Expr, sp.Expr], theta: sp.Expr) -> bo
 
 @obligation("theorem1.cross_term", "Theorem 1", "(20), (22)")
 def t1_cross(ex: Exact) -> Outcome:
-    """|theta| <= theta_T < pi and theta e_z >= 0 give sin(theta) e_z >= 0; with k1 < 0, e_x <= 0
-    the e_x e_z term of Delta is <= 0."""
+    """On (22) the e_x e_z term -sin(theta) k1 dt e_x e_z of (20) is <= 0 (k1 < 0, theta_T < pi)."""
     cross = coefficient(delta(ex), "xz")
     a = sp.simplify(cross / sp.sin(_TH))
     if _TH in a.free_symbols:
@@ -185,8 +184,7 @@ def _successor(ex: Exact, e: tuple[sp.Expr, ...], theta: sp.Expr) -> sp.Matrix:
 
 @obligation("theorem1.successor_in_22", "Theorem 1", "(22), (23)")
 def t1_successor(ex: Exact) -> Outcome:
-    """x+ = f(x, kappa(x)) satisfies (22) again whenever x is in Phi and (22) (the half of
-    X_terminal the proof does not show)."""
+    """x in Phi and (22) => x+ = f(x, kappa(x)) satisfies (22), the half of X_terminal (23)."""
     eps = ex.epsilon
     if eps is None:
         return not_applicable("no eps exists for the design (eq23)")

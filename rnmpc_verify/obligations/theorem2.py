@@ -37,8 +37,7 @@ def shifted_end(ex: Exact) -> tuple[sp.Expr, tuple[sp.Expr, sp.Expr, sp.Expr]] |
 
 @obligation("theorem2.shifted_states", "Theorem 2", "(18), Remark 3", for_all=True)
 def t2_shifted(ex: Exact) -> Outcome:
-    """x^(k+i|k) - x^(k+i|k-1) = K dt carried by f with the same inputs: ||delta_i|| <= gamma <=
-    L_f^i gamma = r_{i+1} - r_i, so the shifted states lie in X_i."""
+    """Shifted states differ from the old plan's by K dt carried by f: <= L_f^i gamma, in X_i (18)."""
     kdt = model.euler_step() - model.nominal_map()
     if sp.expand(kdt - model.underactuated() * model.DT_SYM) != sp.zeros(3, 1):
         return fails("x_k - f(x_{k-1}, u) is not K dt", "the plant (4)")
@@ -69,7 +68,7 @@ def t2_kappa(ex: Exact) -> Outcome:
                      {"e": (0, 0, sp.sign(k2) * eps)})
     low = -abs(k1) * eps
     if low >= ex.u_min:
-        return held(f"|u| <= |k1| eps, |q| <= |k2| eps inside U, and -|k1| eps >= u_min")
+        return held("|u| <= |k1| eps, |q| <= |k2| eps inside U, and -|k1| eps >= u_min")
     e = (-sp.sign(k1) * eps, 0, 0) if k1 != 0 else (0, 0, 0)
     return fails(f"e = {e} in Phi gives u = k1 e_x = {low} < u_min = {ex.u_min}",
                  "kappa(Phi) in U: u >= u_min (the sign half of (22), x - x_l <= 0, is not "
@@ -84,9 +83,7 @@ def t2_end_phi(ex: Exact) -> Outcome:
         return not_applicable("no eps, eps_f exist for the design (eq23)")
     lam = ex.lam_min(ex.P)
     if ex.gamma > eps:
-        sit = shifted_end(ex)
-        assert sit is not None
-        theta, _ = sit
+        theta = ex.leg_pitches()[0]
         e = model.underactuated().subs({_TH: theta, model.W_SYM: ex.w_max}) * ex.dt
         return fails(f"x_T = x_l (in X_terminal) and delta = K dt at w = w_bar give ||e|| = "
                      f"gamma = {ex.gamma} > eps = {eps}: the point leaves Phi, where (16) and "
@@ -145,8 +142,7 @@ def t2_eq34(ex: Exact) -> Outcome:
 
 @obligation("theorem2.eq34_satisfiable", "Theorem 2", "(23), (34)")
 def t2_sat(ex: Exact) -> Outcome:
-    """Some eps admissible for Assumption 2 (kappa(Phi) in U, Phi in X) with eps_f >= (lambda_P -
-    c) eps^2 satisfies (34): the best right side c eps/(2 lambda_P L_f^{N-1}) at the largest eps."""
+    """Some eps admissible for Assumption 2, with eps_f in (23), satisfies (34)."""
     lam, c = ex.lam_max(ex.P), ex.lam_min(ex.Q)
     caps = [ex.theta_bar - max(abs(t) for t in ex.leg_pitches())]
     if ex.k2 != 0:
@@ -160,7 +156,8 @@ def t2_sat(ex: Exact) -> Outcome:
             return fails("cannot order the bounds on eps", "a decidable bound")
         if s < 0:
             e_max = cap
-    # with eps_f at its lowest value the right side is c eps / (2 lambda_P g): increasing in eps
+    # eps_f at its lowest (23) value (lambda_P - c) eps^2 makes the right side c eps/(2 lambda_P g),
+    # increasing in eps: the largest admissible eps is the best case
     best = c * e_max / (2 * lam * ex.L_f ** (ex.N - 1))
     s = arb_sign(best - ex.gamma)
     if s is None:

@@ -25,8 +25,7 @@ _I = sp.Symbol("i", integer=True, nonnegative=True)
 
 @obligation("theorem3.bookkeeping", "Theorem 3", "(36)", for_all=True)
 def t3_book(ex: Exact) -> Outcome:
-    """J~(k) - J*(k-1) regroups exactly into the chain's stage increments, left-over stage, bracket
-    and V mismatch (stages paired by the shift (18), V(x^(k+N-1|k)) added and subtracted)."""
+    """J~(k) - J*(k-1) regroups exactly into the chain's terms after (36) (stages paired by (18))."""
     n = ex.N
     a = sp.symbols(f"A0:{n}")  # L(x^(k+i|k), u~(k+i|k))
     b = sp.symbols(f"B0:{n}")  # L(x^(k-1+j|k-1), u*(k-1+j|k-1))

@@ -10,7 +10,6 @@ test_closed_loop_properties.py.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
@@ -19,7 +18,7 @@ from hypothesis import strategies as st
 
 from rnmpc_verify import load_preset, model
 from rnmpc_verify import testing as rt
-from rnmpc_verify.settings import PROPERTY_CHECK_TOL, READINGS
+from rnmpc_verify.settings import READINGS
 
 PRESET = load_preset()
 N = PRESET.mpc.horizon
