@@ -32,12 +32,15 @@ def test_eq34_unsatisfiable_recomputed(preset_run) -> None:  # noqa: ANN001
     assert str(preset_run.result("theorem2.eq34_satisfiable").exhibit()["epsilon_max"]) == "pi/36"
 
 
-def test_one_waypoint_and_no_heave_make_the_target_and_end_steps_hold() -> None:
-    """A one-leg mission with w_bar = 0: the fixed-target premise and the shifted end point's
-    (22) hold (the end point is the old terminal state), so those steps can turn green."""
+def test_no_heave_makes_the_shifted_end_point_step_hold() -> None:
+    """w_bar = 0: the shifted end point is the old terminal state, so (22) holds there and the
+    step turns green; the fixed-target premise still fails (X changes with the sonar)."""
     d = load_preset().replace("mission.waypoints", [[1600.0, 1300.0]]).replace("limits.heave_max", 0.0)
     run = run_proofs(d, only=("theorem2.fixed_target", "theorem2.shifted_end_in_22"))
-    assert [r.status for r in run.results] == ["held", "held"]
+    by = {r.id: r for r in run.results}
+    assert by["theorem2.shifted_end_in_22"].status == "held"
+    assert by["theorem2.fixed_target"].status == "fails" and "sonar" in by["theorem2.fixed_target"].reason
+    assert "switches" not in by["theorem2.fixed_target"].reason
 
 
 test_for_all_designs = for_all_test("Theorem 2")

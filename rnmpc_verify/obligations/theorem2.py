@@ -117,7 +117,8 @@ def t2_end_22(ex: Exact) -> Outcome:
                          "not cover the candidate's last step",
                          "X_terminal robust to one disturbance step (an inner set, as [26] has "
                          "with alpha_v < alpha)", {"e": e, "theta": theta})
-    return held("the exhibit satisfies (22); the worst case is bounded by the other steps")
+    return fails("the exhibit tried satisfies (22), but nothing in the proof shows it for every "
+                 "shifted end point", "X_terminal robust to one disturbance step")
 
 
 def _rhs(ex: Exact, eps: sp.Expr, eps_f: sp.Expr) -> sp.Expr:
@@ -142,7 +143,7 @@ def t2_eq34(ex: Exact) -> Outcome:
 
 @obligation("theorem2.eq34_satisfiable", "Theorem 2", "(23), (34)")
 def t2_sat(ex: Exact) -> Outcome:
-    """Some eps admissible for Assumption 2, with eps_f in (23), satisfies (34)."""
+    """(34) holds for some eps within Assumption 2's magnitude bounds and eps_f in (23)."""
     lam, c = ex.lam_max(ex.P), ex.lam_min(ex.Q)
     caps = [ex.theta_bar - max(abs(t) for t in ex.leg_pitches())]
     if ex.k2 != 0:
@@ -163,7 +164,8 @@ def t2_sat(ex: Exact) -> Outcome:
     if s is None:
         return fails("sign undecided at the working precision", "a decidable bound")
     if s >= 0:
-        return held(f"at eps = {e_max}: c eps/(2 lambda_P L_f^(N-1)) >= gamma = {ex.gamma}")
+        return held(f"at eps = {e_max} (the largest eps with |kappa| within U's magnitudes and "
+                    f"Phi within theta_bar): c eps/(2 lambda_P L_f^(N-1)) >= gamma = {ex.gamma}")
     return fails(f"even at the largest admissible eps = {e_max} the right side is "
                  f"{float(to_arb(best).mid()):.6g} < gamma = {ex.gamma}: no eps satisfies (34)",
                  "gamma <= c eps_max / (2 lambda_P L_f^(N-1))",
@@ -172,11 +174,12 @@ def t2_sat(ex: Exact) -> Outcome:
 
 @obligation("theorem2.fixed_target", "Theorem 2", "premise of [26]")
 def t2_target(ex: Exact) -> Outcome:
-    """[26] proves feasibility for one fixed target x_l (and a fixed X): the mission has one leg."""
+    """[26] proves feasibility for a fixed target x_l and a fixed X; here x_l and X change."""
     n = len(ex.waypoints)
-    if n == 1:
-        return held("one waypoint: x_l is fixed along the mission")
-    return fails(f"x_l switches {n - 1} times (at each waypoint reached): the candidate (18) is "
-                 "built for the old target and no step bounds its cost or terminal set for the "
-                 "new one", "a fixed x_l, or an argument across the switch",
+    why = ["X changes while the vehicle moves: the sonar adds obstacle circles (26)-(29) to (32), "
+           "and a candidate feasible for the old X need not be for the new one"]
+    if n > 1:
+        why.insert(0, f"x_l switches {n - 1} times (at each waypoint reached): the candidate (18) "
+                      "is built for the old target")
+    return fails("; ".join(why), "a fixed x_l and X, or an argument across each change",
                  {"waypoints": n})

@@ -62,7 +62,9 @@ def t3_domain(ex: Exact) -> Outcome:
                             f"{float(to_arb(mu2).mid()):.6g}: (9) has no workspace constraint",
                             "predictions kept where ||x - x_l|| <= mu (a workspace row in X)",
                             {"state": (x, z, th), "x_hat_1": (xn, zn, th)})
-    return held("no one-step prediction from the workspace leaves the mu-ball")
+    return fails("(9) has no workspace constraint, so nothing keeps the predictions within mu of "
+                 "x_l (no exhibit among the workspace corners)",
+                 "predictions kept where ||x - x_l|| <= mu (a workspace row in X)")
 
 
 @obligation("theorem3.terminal_bracket", "Theorem 3", "(17), (36)")
@@ -73,7 +75,18 @@ def t3_bracket(ex: Exact) -> Outcome:
         if ex.epsilon is None:
             return fails("no eps exists for the design: Phi and (17) are undefined",
                          "Assumption 2 (an admissible eps)")
-        return held("gamma = 0: x^(k+N-1|k) is the old terminal state, in X_terminal")
+        # gamma = 0: x^(k+N-1|k) is the old terminal state, in Phi and (22), where the bracket
+        # is (20) <= 0 exactly when Theorem 1's steps for (20) <= 0 hold
+        from . import theorem1 as t1
+
+        steps = (t1.t1_eq20, t1.t1_first, t1.t1_second, t1.t1_cross, t1.t1_cone,
+                 t1.t1_theta_cross)
+        bad = [f.__name__ for f in steps if f(ex).status != "held"]
+        if not bad:
+            return held("gamma = 0: the shifted end point is the old terminal state, in Phi and "
+                        "(22), where Theorem 1's steps give (20) <= 0")
+        return fails(f"gamma = 0, but (20) <= 0 on Phi and (22) is not shown ({', '.join(bad)})",
+                     "Theorem 1's steps for (20) <= 0")
     theta, e = sit
     from ..theory.lemma2 import E_SYM
 
@@ -88,7 +101,9 @@ def t3_bracket(ex: Exact) -> Outcome:
                      {"e": e, "theta": theta, "bracket": sp.nsimplify(val)})
     if s is None:
         return fails("sign of the bracket undecided", "a decidable bound")
-    return held("the bracket is <= 0 at the chain's exhibit")
+    return fails("the bracket is <= 0 at the exhibit tried, but (17) is not shown at every "
+                 "shifted end point (they need not satisfy (22))",
+                 "(17) on all of Phi (Assumption 3)")
 
 
 @obligation("theorem3.coefficient", "Theorem 3", "(35)", for_all=True)
