@@ -16,13 +16,15 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, Phase, example, find, given, settings
 from hypothesis import strategies as st
+from hypothesis.errors import NoSuchExample
 
 from rnmpc_verify import load_preset
 from rnmpc_verify import testing as rt
 
 PRESET = load_preset()
 T_LEG = 100.0  # [s]: the first waypoint (1600 m at 20 m/s) and the first seamount
-FEW = max(2, settings.default.max_examples // 12)  # ci: 2 runs, nightly: ~80
+# runs per property: ci and dev 2 (about 1.5 s each on an idle machine), nightly 250
+FEW = 250 if settings.default.max_examples >= 1000 else 2
 LOOP = settings(max_examples=FEW, phases=[Phase.explicit, Phase.reuse, Phase.generate],
                 deadline=None, suppress_health_check=[HealthCheck.too_slow])
 HEAVE = rt.disturbance_sequences(PRESET, int(T_LEG), segments=3)
@@ -244,3 +246,32 @@ def test_beyond_assumption1_the_independent_recheck_still_agrees(heave) -> None:
     r = _replay(p)
     if abs(p.clearance.margin) > r.max_state_gap + 1e-6:
         assert (r.margin_clearance >= 0) == p.clearance.holds
+
+
+# --------------------------------------------------------------------------- searches (slow)
+
+_CLAIMS = {"clearance": lambda p: p.clearance.holds, "feasibility": lambda p: p.feasibility.holds,
+           "tube": lambda p: p.tube.holds, "arrival": lambda p: p.arrival.holds}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("claim", sorted(_CLAIMS))
+@pytest.mark.parametrize("strategy", ["within", "beyond"])
+def test_slow_search_and_shrink(claim: str, strategy: str) -> None:
+    """Property: (slow) hypothesis searches HEAVE (|w| <= w_bar) or BEYOND (1.5 w_bar) for a run
+    breaking ``claim`` and shrinks it; the smallest is re-checked independently and printed
+    (the @example regressions above were found this way)."""
+    strat = HEAVE if strategy == "within" else BEYOND
+    try:
+        w = find(strat, lambda w: not _CLAIMS[claim](run(w)),
+                 settings=settings(max_examples=max(12, FEW), database=None, deadline=None,
+                                   derandomize=True))
+    except NoSuchExample:
+        print(f"{claim} ({strategy}): no counterexample within {max(12, FEW)} examples")
+        return
+    p = run(w)
+    r = _replay(p)
+    assert not _CLAIMS[claim](p)
+    runs = [(float(v), int(np.sum(np.asarray(w) == v))) for v in dict.fromkeys(map(float, w))]
+    print(f"{claim} ({strategy}): smallest counterexample, heave runs {runs}; "
+          f"clearance margin {r.margin_clearance:.4f} m")
