@@ -29,3 +29,14 @@ def test_prove_bad_file_is_one_line_exit_2(tmp_path) -> None:  # noqa: ANN001
     out, err = io.StringIO(), io.StringIO()
     assert main(["prove", str(bad)], out=out, err=err) == 2
     assert out.getvalue() == "" and len(err.getvalue().strip().splitlines()) == 1
+
+
+def test_proof_run_document_is_plain_json() -> None:
+    """The run as a document (for a report's proof section): JSON types, one entry per step,
+    failing ids as in the run."""
+    import json
+
+    run = run_proofs(load_preset())
+    doc = json.loads(json.dumps(run.to_dict()))
+    assert [s["id"] for s in doc["steps"]] == [r.id for r in run.results]
+    assert doc["failing"] == list(run.failing) and doc["holds"] is False
