@@ -26,7 +26,7 @@ __all__ = ["sequence_disturbance", "PlantError", "PredictionErrorCheck", "predic
 def sequence_disturbance(design: Design, values: Sequence[float]) -> Any:
     """The heave samples ``values`` as a :class:`~rnmpc_verify.sim.disturbance.Disturbance`
     (kind ``sequence``, each held for dt, the last held on), w_bar recorded as its bound."""
-    from ..sim.disturbance import Disturbance
+    from ..sim import Disturbance
 
     v = tuple(float(w) for w in np.asarray(values, dtype=float).reshape(-1))
     if not v or not all(math.isfinite(w) for w in v):
@@ -121,7 +121,7 @@ def _as_heave(heave: Any, n: int, dt: float, who: str) -> tuple[Callable[[float]
 def _rollouts(design: Design, x0: np.ndarray, inputs: np.ndarray, w_fn: Callable[[float], float],
               w_samples: np.ndarray, substeps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Nominal (Eq. 6), Euler plant (Eq. 4) and continuous plant (Eq. 2) from x0 under the same inputs."""
-    from ..sim.closed_loop import rk4_step  # the closed loop's own integrator: the plant its runs see
+    from ..sim import rk4_step  # the closed loop's own integrator: the plant its runs see
 
     dt = design.mpc.dt
     n = inputs.shape[0]
@@ -213,7 +213,7 @@ def prediction_error_check(design: Design, x0: Any, inputs: Any, heave: Any, rea
 # =========================================================================== closed loop
 
 def _as_disturbance(design: Design, disturbance: Any) -> Any:
-    from ..sim.disturbance import Disturbance, make_disturbance
+    from ..sim import Disturbance, make_disturbance
 
     if disturbance is None:
         return make_disturbance(design)
@@ -231,7 +231,7 @@ def run_closed_loop(design: Design, disturbance: Any = None, controller: Any = "
 
 def _run(design: Design, disturbance: Any, controller: Any, t_max: float | None, world: Any,
          options: Any) -> tuple[Any, Any, Any]:
-    from ..sim.closed_loop import SimOptions, make_controller, simulate
+    from ..sim import SimOptions, make_controller, simulate
 
     dist = _as_disturbance(design, disturbance)
     ctrl = make_controller(design, controller) if isinstance(controller, str) else controller
@@ -257,8 +257,8 @@ class ClosedLoopCheck:
     heave_bound: float                      # w_bar
     end_reason: str
     statuses: tuple[str, ...]
-    metrics: Any                            # sim.closed_loop.Metrics
-    trajectory: Any = field(repr=False)     # sim.closed_loop.Trajectory
+    metrics: Any                            # sim.Metrics
+    trajectory: Any = field(repr=False)     # sim.Trajectory
 
     @property
     def margin_clearance(self) -> float:
@@ -279,7 +279,7 @@ class ClosedLoopCheck:
     @property
     def holds(self) -> bool:
         """Clearance >= d_min at every sample and every applied input in U (within INPUT_TOL)."""
-        from ..sim.closed_loop import INPUT_TOL
+        from ..sim import INPUT_TOL
 
         return self.margin_clearance >= 0 and self.margin_input >= -INPUT_TOL
 
@@ -294,11 +294,11 @@ def _input_residual(design: Design, u: np.ndarray) -> np.ndarray:
 
 def closed_loop_check(design: Design, disturbance: Any = None, controller: Any = "rnmpc",
                       t_max: float | None = None, world: Any = None, options: Any = None) -> ClosedLoopCheck:
-    """Run ``controller`` (a name of ``sim.closed_loop.CONTROLLERS`` or a Controller) in closed loop
+    """Run ``controller`` (a name of ``sim.CONTROLLERS`` or a Controller) in closed loop
     under ``disturbance`` (a Disturbance, heave samples held for dt each, or None: ``[disturbance]``)
     on ``world`` (default ``[world]``) up to ``t_max`` (default: the mission's), and return the
     clearance and input residuals of :func:`~rnmpc_verify.sim.simulate` and its metrics."""
-    from ..sim.closed_loop import compute_metrics
+    from ..sim import compute_metrics
 
     tr, dist, _ = _run(design, disturbance, controller, t_max, world, options)
     d_min = design.mpc.safe_distance
