@@ -86,7 +86,9 @@ from .independent import IndependentReplay, geometric_clearance, replay_plant
 
 #: the names that need hypothesis, served from :mod:`.strategies` on first use
 _STRATEGIES = ("VARIABLE_KEYS", "DEFAULT_VARY", "designs", "input_sequences",
-               "disturbance_sequences", "initial_states", "observations")
+               "disturbance_sequences", "initial_states", "observations", "any_design",
+               "ANY_DESIGN_RULES", "ANY_DESIGN_DECADES", "ANY_DESIGN_MAX_HORIZON",
+               "ANY_DESIGN_MIN_ANGLE_DEG")
 
 __all__ = [
     *_STRATEGIES,

@@ -74,7 +74,7 @@ class _Region(_BallCondition):
         if fr is None:
             return []
         th_bar = exact_deg(ctx.design.raw["limits"]["pitch_max_deg"])
-        r_last = sp.Rational(ctx.radii.pitch[ctx.design.mpc.horizon - 1])
+        r_last, capped = _radius_for_problem(ctx)
         out = []
         for thl in fr.legs:
             theta = thl + fr.variables[2]
@@ -88,8 +88,32 @@ class _Region(_BallCondition):
                              f"{'+' if sign > 0 else '-'}theta <= {sp.sstr(bound)}",
                         variables=fr.variables, box=fr.box, objective=sign * theta - bound,
                         constraints=(fr.ball,),
-                        description=f"{label}: |theta_l + e_theta| <= {sp.sstr(bound)} on Phi"))
+                        description=f"{label}: |theta_l + e_theta| <= {sp.sstr(bound)} on Phi"
+                                    + (" (r_{N-1} beyond the float range, capped at 2^1000: a "
+                                       "weaker statement; its margin is an upper bound)"
+                                       if capped and "N-1" in label else "")))
         return out
+
+
+def _radius_for_problem(ctx: ReadingContext) -> tuple[sp.Expr, bool]:
+    """r_{N-1} for the for-all problem, and whether it was capped.
+
+    The exact radius can have thousands of digits (L_f^i of a binary dt), which the engines
+    and printers cannot take: the float at or above it (a stronger statement, so a certificate
+    stays sound), or, beyond the float range, 2^1000 (a weaker statement, still false at e = 0,
+    so refuted; its margin is then only a bound, the true one is below).
+    """
+    import math
+
+    from .common import exact_q
+
+    n = ctx.design.mpc.horizon
+    f_last = ctx.radii.pitch[n - 1]
+    if not math.isfinite(f_last):
+        return sp.Integer(2) ** 1000, True
+    q_last = ctx.radii.exact_pitch[n - 1]
+    return sp.Rational(f_last if exact_q(f_last) >= q_last
+                       else math.nextafter(f_last, math.inf)), False
 
 
 @dataclass(frozen=True)
