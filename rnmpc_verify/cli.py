@@ -49,7 +49,7 @@ EPILOG = """\
 exit status:
   0  check: every condition holds; other commands: done
   1  check: a condition fails or is inconclusive; recheck: evidence rejected;
-     simulate: the run broke a bound
+     simulate: the run broke a bound; prove: a step of a proof fails or does not apply
   2  bad design file, bad option or an output directory that cannot be written
   3  internal error (RNMPC_VERIFY_DEBUG=1 shows the traceback)
 
@@ -228,6 +228,16 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
     else:
         out.write(render_check(doc))
     return checklist.exit_code
+
+
+def _args_prove(p: argparse.ArgumentParser) -> None:
+    design_arg(p)
+
+
+def _cmd_prove(args: argparse.Namespace, out: TextIO) -> int:
+    from .obligations import prove_command
+
+    return prove_command(args.file, out)
 
 
 def _args_recheck(p: argparse.ArgumentParser) -> None:
@@ -415,6 +425,13 @@ COMMANDS: tuple[Command, ...] = (
         _cmd_design_show,
     ),
     Command("check", "check every theorem condition of the paper for a design", _args_check, _cmd_check),
+    Command(
+        "prove",
+        "check every step of the proofs of Theorems 1-3 for a design, exactly (exit 0 only if "
+        "every step holds)",
+        _args_prove,
+        _cmd_prove,
+    ),
     Command(
         "recheck",
         "re-verify the certificates and counterexamples of a check document",
