@@ -7,12 +7,14 @@ counterexamples to the unqualified claims (:mod:`rnmpc_verify.theory.impossibili
 2. kappa(Phi) in U fails whenever u_under >= 0 and k1 != 0; with k1 = 0 (which (19) excludes)
    and u_under = 0 it holds (a counterexample design to the claim as worded in the issue).
 3. Held heave w = +w_bar > 0: the position drifts at a rate delta > 0 along a fixed direction,
-   for the continuous model (2) and the Euler model (4), exactly when theta_bar < theta* =
+   for the continuous model (2) and the Euler model (4), whenever theta_bar < theta* =
    (pi - atan2(w_bar, u_under) + atan2(w_bar, u_bar)) / 2; the preset's pi/4 is inside (theta* =
    pi/4 + atan(1/10)/2 = 47.86 deg). The issue's chain is right for theta_bar < pi/4 but at
    theta_bar = pi/4 its coefficient is 0, so it proves no growth there: its step "coefficient >= 0,
    so x grows linearly" is wrong at the preset's value; the tilted direction closes it. Above
-   theta* explicit cycles keep the state bounded under the held heave.
+   theta* (theta_bar > theta*: no direction c has c . x_dot > 0 for every admissible input)
+   explicit cycles of a counterexample design keep the state bounded under the held heave;
+   theta_bar = theta* itself is not covered.
 """
 
 from __future__ import annotations

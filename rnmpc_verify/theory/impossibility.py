@@ -107,8 +107,8 @@ def phase(u: sp.Expr) -> sp.Expr:
 
 
 def drift_threshold(u_min: sp.Expr = UMIN, u_max: sp.Expr = UMAX) -> sp.Expr:
-    """theta* = (pi - beta(u_under) + beta(u_bar)) / 2: the held heave forces a drift iff
-    theta_bar < theta* (the interval of psi where every admissible velocity has a positive
+    """theta* = (pi - beta(u_under) + beta(u_bar)) / 2: the held heave forces a drift when
+    theta_bar < theta*; above it no direction works (the interval of psi where every admissible velocity has a positive
     component along c has length pi - beta(u_under) + beta(u_bar), and psi sweeps 2 theta_bar)."""
     return (sp.pi - phase(u_min) + phase(u_max)) / 2
 
