@@ -43,6 +43,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, FiniteFloat, StrictInt, StrictStr, ValidationError
 
 from .errors import DesignError
+from .pathfollow.spec import Formulation, FormulationSection, build_formulation
 from .settings import BEAM_COUNT_TOL, PD_EIG_TOL
 
 __all__ = [
@@ -156,6 +157,7 @@ class _File(_Section):
     dva: _Dva = _Dva()
     disturbance: _Disturbance = _Disturbance()
     world: _World = _World()
+    formulation: FormulationSection = FormulationSection()
 
 
 _SECTIONS = tuple(k for k in _File.model_fields if k != "name")
@@ -264,6 +266,7 @@ class Design:
     world: WorldSpec
     source: str  # preset name or file path, for reports
     raw_toml: tuple[tuple[str, Any], ...]  # the file's content in file units, for replace()
+    formulation: Formulation = Formulation()  # [formulation]; the paper's RNMPC by default
 
     # ---- derived quantities
     @property
@@ -315,6 +318,8 @@ class Design:
             "dva": sec(self.dva),
             "disturbance": sec(self.disturbance),
             "world": sec(self.world),
+            # only a non-default formulation is listed, so paper designs keep their documents
+            **({"formulation": self.formulation.to_dict()} if self.formulation.path_following else {}),
             "derived": {
                 "gamma": self.gamma,
                 "beam_count": self.beam_count,
@@ -587,4 +592,5 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
         world=WorldSpec(w.name, w.seed),
         source=source,
         raw_toml=_freeze(copy.deepcopy(data)),
+        formulation=build_formulation(f.formulation, lim.surge_min, lim.surge_max, lim.pitch_max_deg, _check),
     )

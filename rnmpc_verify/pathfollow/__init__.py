@@ -1,0 +1,1 @@
+"""Path-following formulation of the RNMPC (issue 11)."""
