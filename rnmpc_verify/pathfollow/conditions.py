@@ -1,0 +1,205 @@
+"""The conditions of the path-following formulation: the analogues of Theorems 1-3.
+
+Let T be the terminal set of :mod:`.synthesis`, D = [-gamma, gamma] x {0} with gamma = dt w_bar
+the heave step on xi = (e, psi), e_bar the cross-track corridor of the OCP (|e| <= e_bar), N the
+horizon, r_i the tightening of |e| at prediction step i.
+
+=====================================  ==========================================  ===========
+id                                      statement                                    evidence
+=====================================  ==========================================  ===========
+pathfollow.terminal_ingredients         the certified claims of :mod:`.certificates`  certificates
+pathfollow.recursive_feasibility        per leg: u_r in U, f(T) in T ~ D, |K xi| <=   certificates
+                                        q_bar and |theta_l + psi| <= theta_bar on T,   + closed form
+                                        T in X_{N-1}: e_ext <= e_bar - r_{N-1}
+pathfollow.iss                          |e_k| <= e_bar for k >= 1, and Delta J <=       closed form
+                                        -L + sigma: J decreases outside
+                                        D_pf = {q_e e^2 + q_psi psi^2 <= sigma}
+=====================================  ==========================================  ===========
+
+Readings: ``structural`` uses the tightening this formulation's error map gives (r_i = i gamma:
+the heave enters e additively and psi is exact, :func:`.dynamics.prediction_error_growth`);
+``literal`` uses Remark 3's radii gamma (L_f^i - 1)/(L_f - 1) with L_f = 1 + u_bar dt.
+Recursive feasibility follows [26]'s shifted candidate: the shifted plan from the measured state
+differs from the old prediction by the same d in e at every step (the e-map does not depend on
+e), so it meets X_i when the old plan met X_{i+1} = X_i shrunk by gamma, and its last state lies
+in T ~ D plus d, inside T, where the terminal law keeps it admissible and maps it into T ~ D.
+Obstacle keep-outs are not part of these conditions (they change with every sonar detection,
+as for the paper's Theorem 2).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..certify import CERTIFIED, REFUTED, decide
+from ..certify.checklist import exact_deg, legs_exact
+from ..design import Design
+from ..settings import FAILS, HOLDS, INCONCLUSIVE
+from ..theory.common import ReadingResult, check_reading
+from .certificates import forall_problems, rational, sector_fact
+from .synthesis import TerminalIngredients, stage_weights, synthesize
+
+__all__ = ["Certified", "certify_terminal", "tightening", "recursive_feasibility", "iss",
+           "terminal_ingredients", "CONDITION_IDS"]
+
+CONDITION_IDS = ("pathfollow.terminal_ingredients", "pathfollow.recursive_feasibility",
+                 "pathfollow.iss")
+#: time budget per for-all claim [s] (the SOS certificates take well under a second).
+BUDGET_S = 3.0
+
+
+@dataclass(frozen=True)
+class Certified:
+    """The ingredients and the decision on every claim (label -> (status, sup_bound, max_found,
+    evidence))."""
+
+    ingredients: TerminalIngredients
+    claims: tuple[tuple[str, str, float | None, float | None, dict[str, Any]], ...]
+    sector_fact_holds: bool
+
+    def status(self, label: str) -> str:
+        got = [c[1] for c in self.claims if c[0] == label]
+        if not got:
+            return INCONCLUSIVE
+        if any(s == REFUTED for s in got):
+            return REFUTED
+        return CERTIFIED if all(s == CERTIFIED for s in got) else INCONCLUSIVE
+
+    @property
+    def decrease_certified(self) -> bool:
+        """decrease_sector certified, T within the sector, and the sector fact proven."""
+        return (self.status("decrease_sector") == CERTIFIED and self.status("sector") == CERTIFIED
+                and self.sector_fact_holds and self.status("decrease") != REFUTED)
+
+
+_CACHE: dict[str, Certified] = {}
+
+
+def certify_terminal(design: Design, budget_s: float = BUDGET_S) -> Certified:
+    """Synthesize (where the file leaves it) and certify every claim of :mod:`.certificates`."""
+    key = repr(design.raw_toml)
+    if key in _CACHE:
+        return _CACHE[key]
+    ti = synthesize(design)
+    raw = design.raw["limits"]
+    probs = forall_problems(design, ti, legs_exact(design), exact_deg(raw["pitch_max_deg"]),
+                            exact_deg(raw["pitch_rate_max_deg"]))
+    out = []
+    for label, p in probs:
+        d = decide(p, budget_s=budget_s)
+        out.append((label, d.status, d.sup_bound, d.max_found, {"problem": p.name, **d.evidence}))
+    fact = sector_fact(rational(ti.sector))
+    res = Certified(ti, tuple(out), fact.holds)
+    _CACHE[key] = res
+    return res
+
+
+def tightening(design: Design, reading: str) -> tuple[float, ...]:
+    """r_i, i = 0..N: the |e| tightening at prediction step i (see the module's readings)."""
+    check_reading(reading)
+    g = design.limits.heave_max * design.mpc.dt
+    n = design.mpc.horizon
+    if reading == "structural":
+        return tuple(i * g for i in range(n + 1))
+    lf = 1 + design.limits.surge_max * design.mpc.dt
+    return tuple(g * (lf**i - 1) / (lf - 1) for i in range(n + 1))
+
+
+def corridor(design: Design, cert: Certified) -> float:
+    """e_bar: the design's, or the smallest that holds T in X_{N-1} in the structural reading."""
+    c = design.formulation.corridor
+    return c if c is not None else cert.ingredients.extents[0] + tightening(design, "structural")[-2]
+
+
+def _claims_json(cert: Certified, labels: tuple[str, ...]) -> list[dict[str, Any]]:
+    return [{"claim": c[0], "status": c[1], "sup_bound": c[2], "max_found": c[3]}
+            for c in cert.claims if c[0] in labels]
+
+
+def terminal_ingredients(design: Design, reading: str) -> ReadingResult:
+    """pathfollow.terminal_ingredients: every claim on the nonlinear map certified."""
+    check_reading(reading)
+    cert = certify_terminal(design)
+    ti = cert.ingredients
+    labels = ("invariance", "pitch_rate", "sector", "pitch", "decrease_sector")
+    states = [cert.status(lb) for lb in labels]
+    verdict = (FAILS if REFUTED in states or cert.status("decrease") == REFUTED
+               else HOLDS if all(s == CERTIFIED for s in states) and cert.decrease_certified
+               else INCONCLUSIVE)
+    e_ext, p_ext = ti.extents
+    q_bar = design.limits.pitch_rate_max
+    rate = [c for c in cert.claims if c[0] == "pitch_rate"][0]
+    q_max = math.sqrt(max(0.0, q_bar**2 + rate[2])) if rate[2] is not None and rate[2] <= 0 else None
+    values = {"cruise_speed": ti.cruise_speed, "gain": list(ti.gain),
+              "terminal_set": [list(r) for r in ti.terminal_set],
+              "terminal_cost": [list(r) for r in ti.terminal_cost],
+              "cross_track_extent": e_ext, "pitch_error_extent_deg": math.degrees(p_ext),
+              "sector_deg": math.degrees(ti.sector), "synthesized": list(ti.synthesized),
+              "sdp_lambda": ti.lam, "sdp_mu": ti.mu, "claims": _claims_json(cert, labels + ("decrease",)),
+              "pitch_rate_certified_max_deg_s": None if q_max is None else math.degrees(q_max),
+              "pitch_rate_max_deg_s": math.degrees(q_bar), "sector_fact_holds": cert.sector_fact_holds}
+    margin = (math.degrees(q_bar - q_max) if q_max is not None else None)
+    values["margin_units"] = "deg/s of pitch rate left on T (certified)"
+    evidence = {"kind": "certificate" if verdict == HOLDS else "sampled", "method": "pathfollow",
+                "certificates": [c[4] for c in cert.claims]}
+    return ReadingResult(verdict, values, margin if verdict != INCONCLUSIVE else None, evidence)
+
+
+def recursive_feasibility(design: Design, reading: str) -> ReadingResult:
+    """pathfollow.recursive_feasibility, per leg (the pitch claims cover the extreme legs)."""
+    cert = certify_terminal(design)
+    ti = cert.ingredients
+    r = tightening(design, reading)
+    n = design.mpc.horizon
+    e_bar = corridor(design, cert)
+    e_ext = ti.extents[0]
+    room = e_bar - r[n - 1] - e_ext  # T in X_{N-1}
+    u_ok = design.limits.surge_min <= ti.cruise_speed <= design.limits.surge_max
+    labels = ("invariance", "pitch_rate", "pitch", "sector")
+    states = {lb: cert.status(lb) for lb in labels}
+    legs = [math.degrees(t) for t in design.mission.reference_pitches()]
+    values = {"legs_deg": legs, "corridor": e_bar, "tightening": list(r), "cross_track_extent": e_ext,
+              "room_in_X_N_minus_1": room, "cruise_speed_in_U": u_ok,
+              "claims": _claims_json(cert, labels), "margin_units": "m of corridor left around T"}
+    if REFUTED in states.values() or not u_ok or room < 0:
+        verdict = FAILS
+    elif all(s == CERTIFIED for s in states.values()):
+        verdict = HOLDS
+    else:
+        verdict = INCONCLUSIVE
+    kind = "certificate" if verdict == HOLDS else ("closed_form" if room < 0 or not u_ok else "sampled")
+    evidence = {"kind": kind, "inequality": "e_ext + r_{N-1} <= e_bar", "lhs": e_ext + r[n - 1],
+                "rhs": e_bar, "certificates": [c[4] for c in cert.claims if c[0] in labels]}
+    return ReadingResult(verdict, values, room if verdict != INCONCLUSIVE else None, evidence)
+
+
+def iss(design: Design, reading: str) -> ReadingResult:
+    """pathfollow.iss: |e_k| <= e_bar for k >= 1 under recursive feasibility, and the ISS-Lyapunov
+    decrease Delta J <= -L + sigma (sigma -> 0 with gamma) with
+    sigma = (N-1) q_e (2 e_bar gamma + gamma^2) + 2 gamma max_T |(P_V xi)_e| + (P_V)_ee gamma^2."""
+    rf = recursive_feasibility(design, reading)
+    cert = certify_terminal(design)
+    ti = cert.ingredients
+    q_e, _, _ = stage_weights(design)
+    g = design.limits.heave_max * design.mpc.dt
+    n = design.mpc.horizon
+    e_bar = corridor(design, cert)
+    pv = np.array(ti.terminal_cost)
+    qt = np.linalg.inv(np.array(ti.terminal_set))
+    support = float(math.sqrt(pv[0] @ qt @ pv[0]))  # max over T of |(P_V xi)_e|
+    sigma = (n - 1) * q_e * (2 * e_bar * g + g * g) + 2 * g * support + pv[0, 0] * g * g
+    e_d = math.sqrt(sigma / q_e)
+    values = {"cross_track_bound": e_bar, "sigma": float(sigma), "decrease_region_cross_track": e_d,
+              "decrease_region_inside_corridor": bool(e_d <= e_bar),
+              "recursive_feasibility": rf.verdict, "decrease_certified": cert.decrease_certified,
+              "margin_units": "m of corridor left around T (the bound |e| <= e_bar rests on it)"}
+    ok = rf.verdict == HOLDS and cert.decrease_certified
+    verdict = HOLDS if ok else (FAILS if rf.verdict == FAILS or cert.status("decrease") == REFUTED
+                                else INCONCLUSIVE)
+    evidence = {"kind": "closed_form", "inequality": "|e_k| <= e_bar (k >= 1); Delta J <= -L + sigma",
+                "lhs": e_d, "rhs": e_bar}
+    return ReadingResult(verdict, values, rf.margin if verdict == HOLDS else None, evidence)
