@@ -41,7 +41,8 @@ from ..design import Design
 from ..settings import FAILS, HOLDS, INCONCLUSIVE
 from ..theory.common import ReadingResult, check_reading
 from .certificates import forall_problems, rational, sector_fact
-from .synthesis import TerminalIngredients, stage_weights, synthesize
+from ..errors import SolverError
+from .synthesis import TerminalIngredients, partial_ingredients, stage_weights, synthesize
 
 __all__ = ["Certified", "certify_terminal", "tightening", "recursive_feasibility", "iss",
            "terminal_ingredients", "CONDITION_IDS"]
@@ -60,6 +61,7 @@ class Certified:
     ingredients: TerminalIngredients
     claims: tuple[tuple[str, str, float | None, float | None, dict[str, Any]], ...]
     sector_fact_holds: bool
+    blocking: str | None = None  # why a synthesis step found nothing (its claims stay undecided)
 
     def status(self, label: str) -> str:
         got = [c[1] for c in self.claims if c[0] == label]
@@ -77,6 +79,8 @@ class Certified:
 
 
 _CACHE: dict[str, Certified] = {}
+_ID = ((1.0, 0.0), (0.0, 1.0))
+_NONE = TerminalIngredients(0.0, (0.0, 0.0), _ID, _ID, 0.0, None, None, ())
 
 
 def certify_terminal(design: Design, budget_s: float = BUDGET_S) -> Certified:
@@ -84,16 +88,25 @@ def certify_terminal(design: Design, budget_s: float = BUDGET_S) -> Certified:
     key = repr(design.raw_toml)
     if key in _CACHE:
         return _CACHE[key]
-    ti = synthesize(design)
+    try:
+        ti, blocking = synthesize(design), None
+    except SolverError as exc:
+        ti, blocking = partial_ingredients(design), str(exc)
+        if ti is None:
+            res = Certified(_NONE, (), False, blocking)
+            _CACHE[key] = res
+            return res
     raw = design.raw["limits"]
     probs = forall_problems(design, ti, legs_exact(design), exact_deg(raw["pitch_max_deg"]),
                             exact_deg(raw["pitch_rate_max_deg"]))
     out = []
     for label, p in probs:
+        if blocking is not None and label.startswith("decrease"):
+            continue  # no terminal cost to certify
         d = decide(p, budget_s=budget_s)
         out.append((label, d.status, d.sup_bound, d.max_found, {"problem": p.name, **d.evidence}))
     fact = sector_fact(rational(ti.sector))
-    res = Certified(ti, tuple(out), fact.holds)
+    res = Certified(ti, tuple(out), fact.holds, blocking)
     _CACHE[key] = res
     return res
 
@@ -120,6 +133,10 @@ def _claims_json(cert: Certified, labels: tuple[str, ...]) -> list[dict[str, Any
             for c in cert.claims if c[0] in labels]
 
 
+def _refuted_evidence(cert: Certified, labels: tuple[str, ...]) -> dict[str, Any] | None:
+    return next((c[4] for c in cert.claims if c[0] in labels and c[1] == REFUTED), None)
+
+
 def terminal_ingredients(design: Design, reading: str) -> ReadingResult:
     """pathfollow.terminal_ingredients: every claim on the nonlinear map certified."""
     check_reading(reading)
@@ -127,26 +144,35 @@ def terminal_ingredients(design: Design, reading: str) -> ReadingResult:
     ti = cert.ingredients
     labels = ("invariance", "pitch_rate", "sector", "pitch", "decrease_sector")
     states = [cert.status(lb) for lb in labels]
-    verdict = (FAILS if REFUTED in states or cert.status("decrease") == REFUTED
+    refuted = _refuted_evidence(cert, labels + ("decrease",))
+    verdict = (FAILS if refuted is not None
                else HOLDS if all(s == CERTIFIED for s in states) and cert.decrease_certified
-               else INCONCLUSIVE)
-    e_ext, p_ext = ti.extents
+               and cert.blocking is None else INCONCLUSIVE)
     q_bar = design.limits.pitch_rate_max
-    rate = [c for c in cert.claims if c[0] == "pitch_rate"][0]
-    q_max = math.sqrt(max(0.0, q_bar**2 + rate[2])) if rate[2] is not None and rate[2] <= 0 else None
-    values = {"cruise_speed": ti.cruise_speed, "gain": list(ti.gain),
-              "terminal_set": [list(r) for r in ti.terminal_set],
-              "terminal_cost": [list(r) for r in ti.terminal_cost],
-              "cross_track_extent": e_ext, "pitch_error_extent_deg": math.degrees(p_ext),
-              "sector_deg": math.degrees(ti.sector), "synthesized": list(ti.synthesized),
-              "sdp_lambda": ti.lam, "sdp_mu": ti.mu, "claims": _claims_json(cert, labels + ("decrease",)),
-              "pitch_rate_certified_max_deg_s": None if q_max is None else math.degrees(q_max),
-              "pitch_rate_max_deg_s": math.degrees(q_bar), "sector_fact_holds": cert.sector_fact_holds}
-    margin = (math.degrees(q_bar - q_max) if q_max is not None else None)
+    rate = next((c for c in cert.claims if c[0] == "pitch_rate"), None)
+    q_max = (math.sqrt(max(0.0, q_bar**2 + rate[2]))
+             if rate is not None and rate[1] == CERTIFIED and rate[2] is not None else None)
+    values: dict[str, Any] = {"blocking": cert.blocking, "claims": _claims_json(cert, labels + ("decrease",)),
+                              "pitch_rate_max_deg_s": math.degrees(q_bar),
+                              "sector_fact_holds": cert.sector_fact_holds}
+    if cert.claims:
+        e_ext, p_ext = ti.extents
+        values.update({
+            "cruise_speed": ti.cruise_speed, "gain": list(ti.gain),
+            "terminal_set": [list(r) for r in ti.terminal_set],
+            "terminal_cost": [list(r) for r in ti.terminal_cost],
+            "cross_track_extent": e_ext, "pitch_error_extent_deg": math.degrees(p_ext),
+            "sector_deg": math.degrees(ti.sector), "synthesized": list(ti.synthesized),
+            "sdp_lambda": ti.lam, "sdp_mu": ti.mu,
+            "pitch_rate_certified_max_deg_s": None if q_max is None else math.degrees(q_max)})
     values["margin_units"] = "deg/s of pitch rate left on T (certified)"
-    evidence = {"kind": "certificate" if verdict == HOLDS else "sampled", "method": "pathfollow",
-                "certificates": [c[4] for c in cert.claims]}
-    return ReadingResult(verdict, values, margin if verdict != INCONCLUSIVE else None, evidence)
+    if verdict == FAILS:
+        evidence = refuted
+    else:
+        evidence = {"kind": "certificate" if verdict == HOLDS else "sampled", "method": "pathfollow",
+                    "certificates": [c[4] for c in cert.claims]}
+    margin = math.degrees(q_bar - q_max) if verdict == HOLDS and q_max is not None else None
+    return ReadingResult(verdict, values, margin, evidence)
 
 
 def recursive_feasibility(design: Design, reading: str) -> ReadingResult:
@@ -165,15 +191,18 @@ def recursive_feasibility(design: Design, reading: str) -> ReadingResult:
     values = {"legs_deg": legs, "corridor": e_bar, "tightening": list(r), "cross_track_extent": e_ext,
               "room_in_X_N_minus_1": room, "cruise_speed_in_U": u_ok,
               "claims": _claims_json(cert, labels), "margin_units": "m of corridor left around T"}
-    if REFUTED in states.values() or not u_ok or room < 0:
+    if REFUTED in states.values() or not u_ok or (cert.claims and room < 0):
         verdict = FAILS
-    elif all(s == CERTIFIED for s in states.values()):
+    elif cert.claims and all(s == CERTIFIED for s in states.values()):
         verdict = HOLDS
     else:
         verdict = INCONCLUSIVE
-    kind = "certificate" if verdict == HOLDS else ("closed_form" if room < 0 or not u_ok else "sampled")
-    evidence = {"kind": kind, "inequality": "e_ext + r_{N-1} <= e_bar", "lhs": e_ext + r[n - 1],
-                "rhs": e_bar, "certificates": [c[4] for c in cert.claims if c[0] in labels]}
+    values["blocking"] = cert.blocking
+    refuted = _refuted_evidence(cert, labels)
+    kind = "certificate" if verdict == HOLDS else ("closed_form" if verdict == FAILS else "sampled")
+    evidence = refuted if refuted is not None else {
+        "kind": kind, "inequality": "e_ext + r_{N-1} <= e_bar", "lhs": e_ext + r[n - 1],
+        "rhs": e_bar, "certificates": [c[4] for c in cert.claims if c[0] in labels]}
     return ReadingResult(verdict, values, room if verdict != INCONCLUSIVE else None, evidence)
 
 

@@ -35,7 +35,8 @@ from ..design import Design
 from ..errors import SolverError
 
 __all__ = ["TerminalIngredients", "synthesize", "stage_weights", "leg_pitch_bound",
-           "SYNTH_SLACK", "DEFAULT_SECTOR_DEG", "cross_track_cap"]
+           "SYNTH_SLACK", "DEFAULT_SECTOR_DEG", "cross_track_cap",
+           "partial_ingredients"]
 
 #: relative safety factor of the synthesis (heave x (1 + s), q_bar and psi bound x (1 - s)).
 SYNTH_SLACK = 0.03
@@ -162,6 +163,18 @@ def _decrease_sdp(design: Design, u_r: float, gain: np.ndarray, sector: float) -
 def _sym(m: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]]:
     s = (m + m.T) / 2
     return ((float(s[0, 0]), float(s[0, 1])), (float(s[1, 0]), float(s[1, 1])))
+
+
+def partial_ingredients(design: Design) -> TerminalIngredients | None:
+    """The file's own (u_r, K, P_T) when it gives them, with a placeholder cost (identity, not
+    certified): lets the claims that need no terminal cost be decided when no cost exists."""
+    fm = design.formulation
+    if fm.gain is None or fm.terminal_set is None:
+        return None
+    u_r = fm.cruise_speed if fm.cruise_speed is not None else design.limits.surge_max
+    sector = fm.sector if fm.sector is not None else math.radians(DEFAULT_SECTOR_DEG)
+    return TerminalIngredients(float(u_r), fm.gain, fm.terminal_set, ((1.0, 0.0), (0.0, 1.0)),
+                               float(sector), None, None, ())
 
 
 def synthesize(design: Design) -> TerminalIngredients:
