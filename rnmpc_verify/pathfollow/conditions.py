@@ -44,11 +44,11 @@ from .certificates import forall_problems, rational, sector_fact
 from ..errors import SolverError
 from .synthesis import TerminalIngredients, partial_ingredients, stage_weights, synthesize
 
-__all__ = ["Certified", "certify_terminal", "tightening", "recursive_feasibility", "iss",
+__all__ = ["Certified", "certify_terminal", "tightening", "recursive_feasibility", "iss", "leg_switch",
            "terminal_ingredients", "CONDITION_IDS"]
 
 CONDITION_IDS = ("pathfollow.terminal_ingredients", "pathfollow.recursive_feasibility",
-                 "pathfollow.iss")
+                 "pathfollow.iss", "pathfollow.leg_switch")
 #: time budget per for-all claim [s] (the SOS certificates take well under a second).
 BUDGET_S = 3.0
 
@@ -232,3 +232,74 @@ def iss(design: Design, reading: str) -> ReadingResult:
     evidence = {"kind": "closed_form", "inequality": "|e_k| <= e_bar (k >= 1); Delta J <= -L + sigma",
                 "lhs": e_d, "rhs": e_bar}
     return ReadingResult(verdict, values, rf.margin if verdict == HOLDS else None, evidence)
+
+
+#: time budget of the interval engine per leg-switch claim [s]. These claims go to
+#: :func:`certify.interval.interval_decide` directly: decide's SOS applicability test expands the
+#: nested candidate plan symbolically and does not finish on it.
+SWITCH_BUDGET_S = 6.0
+
+
+def _switch_pair(design: Design, cert: Certified, j: int, e_bar: float,
+                 radii: tuple[float, ...]) -> dict[str, Any]:
+    from ..certify.interval import interval_decide
+    from .legswitch import entry_step, switch_point, switch_problems
+
+    th = design.mission.reference_pitches()
+    out: dict[str, Any] = {"pair": [j, j + 1], "delta_deg": math.degrees(th[j + 1] - th[j])}
+    if th[j + 1] == th[j]:
+        return {**out, "status": CERTIFIED, "reason": "collinear legs: T is the same set"}
+    ti = cert.ingredients
+    s_sw = switch_point(design, ti, j, e_bar, radii)
+    m = None if s_sw is None else entry_step(design, ti, j, s_sw)
+    if s_sw is None or m is None:
+        return {**out, "status": INCONCLUSIVE, "switch_point": s_sw,
+                "reason": "no switching point where the candidate plan passes every sampled state"}
+    raw = design.raw["limits"]
+    claims = []
+    for p in switch_problems(design, ti, j, s_sw, e_bar, radii, exact_deg(raw["pitch_max_deg"]),
+                             exact_deg(raw["pitch_rate_max_deg"]), m):
+        d = interval_decide(p, budget_s=SWITCH_BUDGET_S)
+        claims.append({"claim": p.name, "status": d.status, "sup_bound": d.sup_bound,
+                       "evidence": d.evidence})
+    status = (CERTIFIED if all(c["status"] == CERTIFIED for c in claims)
+              else REFUTED if any(c["status"] == REFUTED for c in claims) else INCONCLUSIVE)
+    return {**out, "status": status, "switch_point": s_sw, "entry_step": m, "claims": claims}
+
+
+def leg_switch(design: Design, reading: str) -> ReadingResult:
+    """pathfollow.leg_switch: for every consecutive pair, the switch at s >= s_sw meets only
+    states from which leg l+1's OCP is feasible (:mod:`.legswitch`).
+
+    A refuted claim refutes the candidate plan only, not the switch (another plan may exist):
+    the verdict is then inconclusive. It fails outright, in closed form, when a tightened
+    corridor e_bar - r_k (k < N) is empty: leg l+1's OCP then has no plan at all.
+    """
+    check_reading(reading)
+    cert = certify_terminal(design)
+    radii = tightening(design, reading)
+    n = design.mpc.horizon
+    e_bar = corridor(design, cert)
+    empty = [k for k in range(1, n) if not (e_bar - radii[k] > 0)]
+    values: dict[str, Any] = {"corridor": e_bar, "tightening": list(radii), "blocking": cert.blocking,
+                              "margin_units": "smallest certified room, normalised (1 - g/bound)"}
+    if empty:
+        values["empty_corridor_steps"] = empty
+        k = empty[0]
+        return ReadingResult(FAILS, values, e_bar - radii[k], {
+            "kind": "closed_form", "inequality": f"e_bar - r_{k} > 0", "lhs": e_bar - radii[k],
+            "rhs": 0.0})
+    if not cert.claims or cert.status("invariance") != CERTIFIED:
+        values["reason"] = "the terminal set is not certified"
+        return ReadingResult(INCONCLUSIVE, values, None, {"kind": "sampled", "method": "pathfollow"})
+    pairs = [_switch_pair(design, cert, j, e_bar, radii)
+             for j in range(len(design.mission.reference_pitches()) - 1)]
+    values["pairs"] = [{k: v for k, v in p.items() if k != "claims"} |
+                       {"claims": [{k: v for k, v in c.items() if k != "evidence"}
+                                   for c in p.get("claims", [])]} for p in pairs]
+    ok = all(p["status"] == CERTIFIED for p in pairs)
+    bounds = [c["sup_bound"] for p in pairs for c in p.get("claims", []) if c["sup_bound"] is not None]
+    margin = -max(bounds) if ok and bounds else None
+    evidence = {"kind": "certificate" if ok else "sampled", "method": "pathfollow.leg_switch",
+                "certificates": [c["evidence"] for p in pairs for c in p.get("claims", [])]}
+    return ReadingResult(HOLDS if ok else INCONCLUSIVE, values, margin, evidence)
