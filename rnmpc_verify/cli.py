@@ -93,6 +93,14 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--seeds", type=int, default=1, metavar="N",
                      help="compare with N disturbance seeds, [disturbance].seed + 0..N-1 (default 1)")
     rep.set_defaults(handler=_cmd_report)
+
+    fix = sub.add_parser("repair", help="the nearest path-following design whose conditions hold "
+                                        "(repaired.toml, check.json, changes.json in DIR)")
+    _design_arg(fix)
+    fix.add_argument("-o", "--output", required=True, metavar="DIR")
+    fix.add_argument("--budget", type=float, default=None, metavar="SECONDS",
+                     help="time budget per for-all condition of the final check")
+    fix.set_defaults(handler=_cmd_repair)
     return parser
 
 
@@ -160,6 +168,13 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
 
         out.write(render_check(doc))
     return checklist.exit_code
+
+
+def _cmd_repair(args: argparse.Namespace, out: TextIO) -> int:
+    from .pathfollow.repair import run_cli
+
+    with _progress("repair") as progress:
+        return run_cli(args.file, args.output, args.budget, out, progress)
 
 
 def _cmd_recheck(args: argparse.Namespace, out: TextIO) -> int:

@@ -34,7 +34,8 @@ FORALL_IDS = tuple(c.id for c in SPECS if c.forall)
 def forall_problems(design: Design, reading: str) -> list[tuple[str, ForallProblem]]:
     """(condition id, problem) for every for-all condition of the registry in ``reading``."""
     ctx = ReadingContext(design, reading)
-    return [(c.id, p) for c in registry.conditions() if c.forall and reading in c.readings
+    return [(c.id, p) for c in registry.conditions(design.formulation.kind)
+            if c.forall and reading in c.readings
             for p in c.problems(ctx)]
 
 
@@ -141,10 +142,11 @@ def verdicts(design: Design, readings: tuple[str, ...], budget: float, seen: dic
              tell: Tell, only: set[tuple[str, str]] | None = None,
              ) -> tuple[dict[str, dict[str, ReadingResult]], dict[str, ReadingContext]]:
     """Every registered condition (or the (id, reading) pairs in ``only``) on ``design``."""
-    per: dict[str, dict[str, ReadingResult]] = {c.id: {} for c in registry.conditions()}
+    kind = design.formulation.kind
+    per: dict[str, dict[str, ReadingResult]] = {c.id: {} for c in registry.conditions(kind)}
     ctxs = {r: ReadingContext(design, r) for r in readings}
     for r in readings:
-        for cond in registry.conditions():
+        for cond in registry.conditions(kind):
             if r in cond.readings and (only is None or (cond.id, r) in only):
                 if only is None:
                     per[cond.id][r] = _evaluate(cond, ctxs[r], budget, seen, tell)
@@ -184,13 +186,13 @@ def run_checklist(design: Design, readings: tuple[str, ...] = READINGS,
             return verdicts(variant, readings, FIX_CHECK_BUDGET_S, seen, lambda m: None, only)[0]
 
         search = FixSearch(design, per, recheck)
-        for cond in registry.conditions():
+        for cond in registry.conditions(design.formulation.kind):
             for r, res in per[cond.id].items():
                 if res.verdict == FAILS or (not cond.forall and res.verdict != HOLDS):
                     tell(f"[{r}] {cond.id}: what would make it hold")
                     per[cond.id][r] = replace(res, fix=tuple(search.fixes(cond, ctxs[r])))
     conds = []
-    for cond in registry.conditions():
+    for cond in registry.conditions(design.formulation.kind):
         flags = [cond.no_design_can(ctxs[r]) for r in per[cond.id]]
         held = any(res.verdict == HOLDS for res in per[cond.id].values())
         flag = flags[0] if flags and all(flags) and not held else None

@@ -125,6 +125,7 @@ class Condition:
     depends_on: tuple[str, ...] = ()
     readings: tuple[str, ...] = READINGS
     fix_parameters: tuple[str, ...] = FIX_PARAMETERS
+    formulation: str = "paper"  # the [formulation] kind whose designs it applies to
 
     forall: ClassVar[bool] = False
 

@@ -24,6 +24,7 @@ from . import (
     theorem2,
     theorem3,
 )
+from ..pathfollow import registered as pathfollow_registered
 from .condition import Condition
 
 __all__ = ["conditions", "get", "ids", "registered", "register", "unregister"]
@@ -42,30 +43,33 @@ _CONDITIONS: list[Condition] = [
     eq33.CONDITION,
     theorem2.CONDITION,
     theorem3.CONDITION,
+    *pathfollow_registered.CONDITIONS,
 ]
 
 
-def conditions() -> tuple[Condition, ...]:
-    """Every registered condition, in contract order (extra ones last)."""
-    return tuple(_CONDITIONS)
+def conditions(formulation: str = "paper") -> tuple[Condition, ...]:
+    """Every registered condition of a formulation (a design's ``formulation.kind``), in
+    contract order (extra ones last)."""
+    return tuple(c for c in _CONDITIONS if c.formulation == formulation)
 
 
-def ids() -> tuple[str, ...]:
-    return tuple(c.id for c in _CONDITIONS)
+def ids(formulation: str = "paper") -> tuple[str, ...]:
+    return tuple(c.id for c in conditions(formulation))
 
 
 def get(cid: str) -> Condition:
     for c in _CONDITIONS:
         if c.id == cid:
             return c
-    raise KeyError(f"no condition {cid!r}; conditions are {', '.join(ids())}")
+    raise KeyError(f"no condition {cid!r}; conditions are {', '.join(c.id for c in _CONDITIONS)}")
 
 
 def register(cond: Condition) -> None:
     """Append ``cond`` (its id must be new, its dependencies registered)."""
-    if cond.id in ids():
+    every = [c.id for c in _CONDITIONS]
+    if cond.id in every:
         raise ValueError(f"condition {cond.id!r} is already registered")
-    missing = [d for d in cond.depends_on if d not in ids()]
+    missing = [d for d in cond.depends_on if d not in every]
     if missing:
         raise ValueError(f"{cond.id}: unknown dependencies {missing}")
     _CONDITIONS.append(cond)

@@ -1,0 +1,68 @@
+"""The path-following formulation's conditions, as registry entries (``formulation =
+"path_following"``): the analogues of Theorems 1-3 (:mod:`.conditions` has the statements).
+
+This module only declares them; the work is imported when a condition is evaluated, so the
+registry can list them without loading the solvers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from ..theory.common import ReadingResult
+from ..theory.condition import Condition, ReadingContext, num
+
+__all__ = ["CONDITIONS", "PathFollowingCondition"]
+
+
+@dataclass(frozen=True)
+class PathFollowingCondition(Condition):
+    """A closed-form entry whose evaluation is :mod:`.conditions`' function of the same name."""
+
+    function: str = ""
+    formulation: str = "path_following"
+    fix_parameters: tuple[str, ...] = ()  # repair (rnmpc-verify repair) is the fix
+
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        from . import conditions
+
+        return getattr(conditions, self.function)(ctx.design, ctx.reading)
+
+    def summary(self, result: ReadingResult) -> str:
+        v: dict[str, Any] = result.values
+        if v.get("blocking"):
+            return f"{result.verdict}: {v['blocking']}"
+        return f"{result.verdict}: {result.evidence.get('kind', '?')}, margin {num(result.margin)}"
+
+
+# The formulation's own tightening is the structural bound r_i = i gamma (issue 11: "the
+# constraint tightening uses this formulation's structural error bound"); the paper prints none
+# for it, so the literal reading does not apply to the conditions that use the tightening
+# (conditions.tightening still computes Remark 3's radii for comparison).
+_STRUCTURAL = ("structural",)
+
+CONDITIONS = (
+    PathFollowingCondition(
+        "pathfollow.terminal_ingredients", "Terminal set, law and cost on the nonlinear error map",
+        "issue 11 (analogue of (17), (19), Theorem 1)",
+        "T = {xi^T P_T xi <= 1} robustly invariant under |w| <= w_bar, |K xi| <= q_bar, "
+        "|theta_l + psi| <= theta_bar on every leg, V(xi+) - V(xi) + L <= 0 on T",
+        function="terminal_ingredients"),
+    PathFollowingCondition(
+        "pathfollow.recursive_feasibility", "Recursive feasibility on every leg",
+        "issue 11 (analogue of Theorem 2, (34))",
+        "u_r in U, f(T) in T ~ D, T inside the tightened X_{N-1}: e_ext + r_{N-1} <= e_bar",
+        depends_on=("pathfollow.terminal_ingredients",), readings=_STRUCTURAL,
+        function="recursive_feasibility"),
+    PathFollowingCondition(
+        "pathfollow.iss", "ISS of (e, psi) with a cross-track bound",
+        "issue 11 (analogue of Theorem 3, (35))",
+        "|e_k| <= e_bar for k >= 1 and Delta J <= -L + sigma(gamma)",
+        depends_on=("pathfollow.recursive_feasibility",), readings=_STRUCTURAL, function="iss"),
+    PathFollowingCondition(
+        "pathfollow.leg_switch", "Leg switch for every consecutive pair", "issue 11",
+        "the switch from leg l to l+1 meets only states where leg l+1's OCP is feasible",
+        depends_on=("pathfollow.recursive_feasibility",), readings=_STRUCTURAL,
+        function="leg_switch"),
+)

@@ -1,0 +1,178 @@
+"""``rnmpc-verify repair``: from a design, the nearest path-following design whose conditions hold.
+
+Same vehicle, sonar, mission, weights and limits; the changes, each with its reason, are:
+the formulation (``[formulation] kind = "path_following"``), a cross-track corridor e_bar and,
+where needed, a lower cruise speed u_r, chosen from :data:`CORRIDORS` x cruise speeds in that
+order (smallest corridor first: the tightest cross-track bound), screened by the synthesis and
+the sampled leg switch; the synthesized terminal ingredients are written into the file, so the
+check certifies exactly those numbers. The chosen design is then checked in full; nothing is
+reported as repaired unless every condition holds. Otherwise the blocking condition is named.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from ..design import Design
+from ..errors import RnmpcError, SolverError
+
+__all__ = ["RepairResult", "repair", "write_repair", "to_toml", "CORRIDORS", "SPEED_FACTORS"]
+
+#: corridors tried [m], and cruise speeds as fractions of u_bar, in order.
+CORRIDORS = (25.0, 30.0, 35.0)
+SPEED_FACTORS = (1.0, 0.9, 0.8)
+
+
+@dataclass(frozen=True)
+class RepairResult:
+    design: Design | None
+    changes: tuple[dict[str, Any], ...]
+    checklist: Any | None  # certify.checklist.Checklist of the repaired design
+    blocking: str | None = None
+    tried: tuple[dict[str, Any], ...] = field(default_factory=tuple)
+
+    @property
+    def ok(self) -> bool:
+        return self.checklist is not None and self.checklist.exit_code == 0
+
+
+def _screen(d: Design) -> tuple[Any, str | None]:
+    """(ingredients, None) when the synthesis and the sampled leg switch pass, else a reason."""
+    from .conditions import tightening
+    from .legswitch import entry_step, switch_point
+    from .synthesis import synthesize
+
+    try:
+        ti = synthesize(d)
+    except SolverError as exc:
+        return None, f"pathfollow.terminal_ingredients: {exc}"
+    radii = tightening(d, "structural")
+    for j in range(len(d.mission.reference_pitches()) - 1):
+        s = switch_point(d, ti, j, d.formulation.corridor, radii)
+        if s is None or entry_step(d, ti, j, s) is None:
+            return None, (f"pathfollow.leg_switch: legs {j}->{j + 1}: no switching point where the "
+                          f"candidate plan meets every sampled state")
+    return ti, None
+
+
+def _num(v: float) -> float:
+    return float(f"{v:.12g}")  # the decimals the certificates use (certificates.rational)
+
+
+def repair(design: Design, progress: Callable[[str], None] | None = None,
+           budget_s: float | None = None) -> RepairResult:
+    from ..certify.checklist import run_checklist
+
+    tell = progress or (lambda m: None)
+    base, changes = design, []
+    if not design.formulation.path_following:
+        base = base.replace("formulation.kind", "path_following")
+        changes.append({"key": "formulation.kind", "from": "paper", "to": "path_following",
+                        "reason": "no paper-form design can: (17) fails on every Phi and, under "
+                                  "held heave with theta_bar < theta*, no compact set around a "
+                                  "waypoint is kept (proofs/test_proof_impossibility.py); "
+                                  "following the leg needs no point to be held"})
+    tried = []
+    u_bar = design.limits.surge_max
+    for corr in CORRIDORS:
+        for f in SPEED_FACTORS:
+            u_r = u_bar * f
+            if u_r < design.limits.surge_min:
+                continue
+            cand = base.replace("formulation.corridor", corr).replace("formulation.cruise_speed", u_r)
+            tell(f"repair: corridor {corr} m, cruise speed {u_r:.4g} m/s")
+            ti, why = _screen(cand)
+            tried.append({"corridor": corr, "cruise_speed": u_r, "blocked_by": why})
+            if ti is None:
+                continue
+            fixed = (cand.replace("formulation.gain", [_num(g) for g in ti.gain])
+                     .replace("formulation.terminal_set", [[_num(v) for v in r] for r in ti.terminal_set])
+                     .replace("formulation.terminal_cost", [[_num(v) for v in r] for r in ti.terminal_cost]))
+            tell("repair: full check of the candidate")
+            cl = run_checklist(fixed, budget_s=budget_s, fixes=False, progress=tell)
+            ch = changes + [
+                {"key": "formulation.corridor", "from": None, "to": corr,
+                 "reason": "the OCP's cross-track constraint |e| <= e_bar: the terminal set must "
+                           "fit inside it less the tightening (N-1) w_bar dt; the smallest tried "
+                           "that lets every leg switch"},
+                {"key": "formulation.cruise_speed", "from": None, "to": u_r,
+                 "reason": "terminal surge u_r (u_bar unless a slower one is needed)"},
+                {"key": "formulation.gain / terminal_set / terminal_cost", "from": None,
+                 "to": "synthesized", "reason": "SDP over the sector inclusion; written so that "
+                                                "check certifies these exact numbers"}]
+            if cl.exit_code == 0:
+                return RepairResult(fixed, tuple(ch), cl, None, tuple(tried))
+            bad = [c for c in cl.conditions if any(r.verdict != "holds" for r in c.readings.values())]
+            tried[-1]["blocked_by"] = ", ".join(c.spec.id for c in bad) + " (full check)"
+    last = next((t["blocked_by"] for t in reversed(tried) if t["blocked_by"]), "no candidate tried")
+    return RepairResult(None, tuple(changes), None, f"no repair found; blocking: {last}", tuple(tried))
+
+
+def to_toml(raw: dict[str, Any]) -> str:
+    """A design's file-unit dictionary as TOML (the types a design holds: str, numbers, lists)."""
+    def val(v: Any) -> str:
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, (int, float)):
+            if isinstance(v, float) and not math.isfinite(v):
+                raise RnmpcError(f"cannot write a non-finite number {v!r}")
+            return repr(v)
+        if isinstance(v, str):
+            return json.dumps(v)
+        if isinstance(v, list):
+            return "[" + ", ".join(val(x) for x in v) + "]"
+        raise RnmpcError(f"cannot write {type(v).__name__} to TOML")
+
+    lines = [f"{k} = {val(v)}" for k, v in raw.items() if not isinstance(v, dict)]
+    for k, sec in raw.items():
+        if isinstance(sec, dict):
+            lines.append(f"\n[{k}]")
+            lines += [f"{kk} = {val(vv)}" for kk, vv in sec.items()]
+    return "\n".join(lines) + "\n"
+
+
+def write_repair(res: RepairResult, out_dir: str | Path) -> list[Path]:
+    """Write repaired.toml, check.json (the checklist document, its evidence inline) and
+    changes.json into ``out_dir``; every file is written whole (temp file, then rename)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files: dict[str, str] = {"changes.json": json.dumps(
+        {"repaired": res.ok, "blocking": res.blocking, "changes": list(res.changes),
+         "tried": list(res.tried)}, indent=2, default=str) + "\n"}
+    if res.design is not None and res.checklist is not None:
+        files["repaired.toml"] = to_toml(res.design.raw)
+        files["check.json"] = json.dumps(res.checklist.to_json(), indent=2, allow_nan=False) + "\n"
+    written = []
+    for name, text in files.items():
+        tmp = out / f".{name}.tmp"
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, out / name)
+        written.append(out / name)
+    return written
+
+
+def run_cli(file: str | None, out_dir: str, budget_s: float | None, out: Any,
+            progress: Callable[[str], None] | None = None) -> int:
+    """The ``repair`` command: 0 when the repaired design's check holds everywhere, 1 when no
+    repair was found (changes.json names the blocking condition); bad input raises (exit 2)."""
+    from ..design import load_design
+
+    design = load_design(file)
+    if budget_s is not None and not (budget_s > 0):
+        raise RnmpcError(f"--budget must be > 0 seconds; got {budget_s}")
+    res = repair(design, progress=progress, budget_s=budget_s)
+    written = write_repair(res, out_dir)
+    for c in res.changes:
+        out.write(f"change {c['key']}: {c['from']!r} -> {c['to']!r}  ({c['reason']})\n")
+    if res.ok:
+        out.write(f"repaired: every condition of {out_dir}/repaired.toml holds "
+                  f"(rnmpc-verify check {out_dir}/repaired.toml)\n")
+    else:
+        out.write(f"not repaired: {res.blocking}\n")
+    out.write("wrote " + ", ".join(str(p) for p in written) + "\n")
+    return 0 if res.ok else 1
