@@ -123,7 +123,8 @@ class _Input(_BallCondition):
         return {"reason": "no design can: u = k1 e_x < 0 <= u_under at e = (-sign(k1) eps, 0, 0) "
                           "in Phi for every eps > 0 and k1 != 0 (and (21) needs k1 < 0); the "
                           "paper's x - x_l <= 0 of (22) is not part of Phi",
-                "obligation": None}
+                "obligation": "proofs/test_proof_impossibility.py::"
+                              "test_input_admissibility_fails_for_every_nonzero_gain"}
 
 
 REGION = _Region(

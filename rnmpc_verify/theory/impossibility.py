@@ -31,17 +31,21 @@ For theta_bar > theta* the held heave keeps the state bounded along explicit cyc
 
 from __future__ import annotations
 
-from typing import Sequence
+import math
+from typing import TYPE_CHECKING, Any, Sequence
 
 import sympy as sp
 
 from .. import model
 
+if TYPE_CHECKING:
+    from ..design import Design
+
 __all__ = [
     "EPS", "UMIN", "UMAX", "WBAR", "THBAR", "ALPHA", "PSI",
     "assumption3_witness", "surge_range_on_phi", "velocity_along", "phase", "drift_threshold",
     "drift_direction", "drift_rate", "issue_chain_rate", "euler_increment_along",
-    "continuous_cycle", "euler_cycle",
+    "continuous_cycle", "euler_cycle", "held_heave_drift",
 ]
 
 EPS = sp.Symbol("epsilon", positive=True)
@@ -172,3 +176,25 @@ def euler_cycle(pitches: Sequence[sp.Expr], surges: Sequence[sp.Expr], w_bar: sp
                        model.U_SYM[0]: surges[k], model.U_SYM[1]: q}) - x
         total += step
     return total.applyfunc(sp.simplify)
+
+
+def held_heave_drift(design: "Design") -> dict[str, Any] | None:
+    """{"reason", "obligation", ...} when the design lies strictly inside the drift region
+    (w_bar > 0, theta_bar < theta*), else None (the boundary theta_bar = theta* is not covered)."""
+    lim = design.limits
+    if not (lim.heave_max > 0):
+        return None
+    w, umin, umax = (sp.Rational(repr(float(v))) for v in (lim.heave_max, lim.surge_min, lim.surge_max))
+    th = sp.Rational(repr(float(design.raw["limits"]["pitch_max_deg"]))) * sp.pi / 180
+    ts = drift_threshold(umin, umax).subs(WBAR, w)
+    gap = sp.N(ts - th, 50)
+    if not (gap > sp.Float(10) ** -40):
+        return None
+    rate = drift_rate(th, umin, umax, w).subs(WBAR, w)
+    return {"reason": f"no design can: under held heave w = +w_bar the position drifts by at least "
+                      f"{float(sp.N(rate, 15)):.4g} m/s along a fixed direction whatever the inputs "
+                      f"(theta_bar = {float(th) * 180 / math.pi:.6g} deg < theta* = "
+                      f"{float(ts) * 180 / math.pi:.6g} deg), so no compact set around x_l is kept "
+                      f"and ISS with respect to x_l cannot hold",
+            "obligation": "proofs/test_proof_impossibility.py::"
+                          "test_drift_below_threshold_continuous_and_euler"}

@@ -81,6 +81,13 @@ class _Theorem3(Condition):
     def evaluate(self, ctx: ReadingContext) -> ReadingResult:
         return evaluate(ctx.design, ctx.reading, ctx.terminal.epsilon)
 
+    def no_design_can(self, ctx: ReadingContext) -> dict | None:
+        """Held heave w = +w_bar > 0 with theta_bar < theta*: the position drifts, so no ISS
+        with respect to x_l (proofs/test_proof_impossibility.py, :mod:`.impossibility`)."""
+        from .impossibility import held_heave_drift
+
+        return held_heave_drift(ctx.design)
+
     def summary(self, result: ReadingResult) -> str:
         v = result.values
         if result.margin is None:
