@@ -237,7 +237,7 @@ def iss(design: Design, reading: str) -> ReadingResult:
 #: time budget of the interval engine per leg-switch claim [s]. These claims go to
 #: :func:`certify.interval.interval_decide` directly: decide's SOS applicability test expands the
 #: nested candidate plan symbolically and does not finish on it.
-SWITCH_BUDGET_S = 6.0
+SWITCH_BUDGET_S = 60.0
 
 
 def _switch_pair(design: Design, cert: Certified, j: int, e_bar: float,
