@@ -3,13 +3,14 @@ region of leg l+1 (the OCP of leg l+1 has a feasible plan from every such state)
 
 Let Delta = theta_{l+1} - theta_l, T_l the terminal set in leg l's frame, s_sw < 0 the switching
 point (along-track, before waypoint l), and the switching rule: switch at the first sample with
-s >= s_sw. Then s in [s_sw, s_sw + (u_r + w_bar) dt) and, in leg l+1's frame
+s >= s_sw. The RNMPC of leg l may use any surge up to u_bar, so s advances by at most
+(u_bar + w_bar) dt per step: s in [s_sw, s_sw + (u_bar + w_bar) dt) and, in leg l+1's frame
 (:func:`.dynamics.switch_map`), e' = e cos Delta + s sin Delta, psi' = psi - Delta.
 
 =================================  ===============================================  ===========
 symbol                              meaning                                          code
 =================================  ===============================================  ===========
-sigma in [0, 1]                     where in the window: s = s_sw + sigma (u_r + w_bar) dt
+sigma in [0, 1]                     where in the window: s = s_sw + sigma (u_bar + w_bar) dt
 candidate                           q_k = sat_{q_bar}(K xi'_k), u = u_r, N steps (nominal)  :func:`candidate`
 corridor                            |e'_k| <= e_bar - r_k, k = 1..N                   in ``objective``
 pitch                               |theta_{l+1} + psi'_k| <= theta_bar, k = 1..N-1    in ``objective``
@@ -100,7 +101,7 @@ def switch_point(design: Design, ti: TerminalIngredients, j: int, e_bar: float,
     th = design.mission.reference_pitches()
     delta = th[j + 1] - th[j]
     xi = _sample_terminal(np.array(ti.terminal_set), 4000, seed=j)
-    win = (ti.cruise_speed + design.limits.heave_max) * design.mpc.dt
+    win = (design.limits.surge_max + design.limits.heave_max) * design.mpc.dt
     rng = np.random.default_rng(100 + j)
     frac = rng.uniform(size=len(xi))
     frac[:200], frac[200:400] = 0.0, 1.0
@@ -131,7 +132,7 @@ def switch_problems(design: Design, ti: TerminalIngredients, j: int, s_sw: float
     pt = sp.Matrix([[rational(v) for v in row] for row in ti.terminal_set])
     exact = TerminalIngredients(rational(ti.cruise_speed), tuple(rational(g) for g in ti.gain),  # type: ignore[arg-type]
                                 ti.terminal_set, ti.terminal_cost, ti.sector, None, None, ())
-    win = (rational(ti.cruise_speed) + rational(design.limits.heave_max)) * dt
+    win = (rational(design.limits.surge_max) + rational(design.limits.heave_max)) * dt
     s = rational(s_sw) + SIGMA * win
     e0 = _E * sp.cos(delta) + s * sp.sin(delta)
     traj = candidate(e0, _PSI - delta, exact, q_bar, dt, steps, sp.sin,
@@ -156,7 +157,7 @@ def switch_problems(design: Design, ti: TerminalIngredients, j: int, s_sw: float
         name=f"pathfollow.leg_switch[{j}->{j + 1}]: {label}", variables=(_E, _PSI, SIGMA),
         box=((-be, be), (-bp, bp), (sp.Integer(0), sp.Integer(1))), objective=g,
         constraints=(in_t,),
-        description=f"xi in T at s in [s_sw, s_sw + (u_r + w_bar) dt), s_sw = {s_sw}: the "
+        description=f"xi in T at s in [s_sw, s_sw + (u_bar + w_bar) dt), s_sw = {s_sw}: the "
                     f"saturated terminal law's plan meets {label} for leg {j + 1}")
         for label, g in parts]
 
@@ -168,7 +169,7 @@ def entry_step(design: Design, ti: TerminalIngredients, j: int, s_sw: float) -> 
     delta = th[j + 1] - th[j]
     pt = np.array(ti.terminal_set)
     xi = _sample_terminal(pt, 4000, seed=j)
-    win = (ti.cruise_speed + design.limits.heave_max) * design.mpc.dt
+    win = (design.limits.surge_max + design.limits.heave_max) * design.mpc.dt
     s = s_sw + np.random.default_rng(200 + j).uniform(size=len(xi)) * win
     gamma = design.limits.heave_max * design.mpc.dt
     traj = candidate(xi[:, 0] * math.cos(delta) + s * math.sin(delta), xi[:, 1] - delta, ti,
