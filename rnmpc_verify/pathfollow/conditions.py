@@ -49,8 +49,9 @@ __all__ = ["Certified", "certify_terminal", "tightening", "recursive_feasibility
 
 CONDITION_IDS = ("pathfollow.terminal_ingredients", "pathfollow.recursive_feasibility",
                  "pathfollow.iss", "pathfollow.leg_switch")
-#: time budget per for-all claim [s] (the SOS certificates take well under a second).
-BUDGET_S = 3.0
+#: time budget per for-all claim [s] (the SOS certificates take under a second on an idle core;
+#: decide gives the interval engine 60% first).
+BUDGET_S = 5.0
 
 
 @dataclass(frozen=True)
