@@ -102,7 +102,9 @@ def test_flags_appear_once_per_condition_and_never_on_a_holding_one() -> None:
     ck = cl.run_checklist(PRESET, budget_s=0.05, fixes=False)
     doc = ck.to_json()
     flagged = {c["id"] for c in doc["conditions"] if c["no_design_can"]}
-    assert flagged == {"assumption3.terminal_decrease", "terminal.input_admissible"}
+    # theorem3: held heave drifts the position (theta_bar < theta*, proofs/test_proof_impossibility.py)
+    assert flagged == {"assumption3.terminal_decrease", "terminal.input_admissible",
+                       "theorem3.iss_region"}
     for c in doc["conditions"]:
         if c["no_design_can"]:
             assert all(r["verdict"] != HOLDS for r in c["readings"].values())
@@ -239,3 +241,18 @@ def test_the_search_stops_at_the_design_rules_and_the_float_range() -> None:
     assert heave["value"] is None
     assert any("large values: stopped at" in s and "not representable" in s
                for s in heave["stopped"]), heave
+
+
+def test_per_context_memo_lives_in_its_context_only() -> None:
+    """Inside a context, eps/eps_f of its own Design are computed once; another Design, or any
+    call outside the context, computes afresh (no cache outlives the context)."""
+    from rnmpc_verify.theory import eq23
+
+    ctx = ReadingContext(PRESET, "literal")
+    other = PRESET.replace("mpc.dt", 0.5)
+    with ctx.active():
+        a = eq23.terminal_parameters(PRESET, "literal")
+        assert eq23.terminal_parameters(PRESET, "literal") is a
+        assert eq23.terminal_parameters(other, "literal") != a
+    assert eq23.terminal_parameters(PRESET, "literal") is not a
+    assert eq23.terminal_parameters(PRESET, "literal") == a
