@@ -358,6 +358,21 @@ def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
     return EXIT_OK
 
 
+def _args_repair(p: argparse.ArgumentParser) -> None:
+    design_arg(p)
+    output_arg(p, "changes.json")
+    budget_arg(p)
+
+
+def _cmd_repair(args: argparse.Namespace, out: TextIO) -> int:
+    """Exit 0 when the repaired design's check holds everywhere, 1 when no repair was found
+    (changes.json names the blocking condition), 2 for a bad file or option."""
+    from .pathfollow.repair import run_cli
+
+    with progress("repair") as tick:
+        return run_cli(args.file, args.output, args.budget, out, tick)
+
+
 @contextlib.contextmanager
 def _stages() -> Iterator[tuple[Callable[[str, float | None], None], Callable[[str], None]]]:
     """``(on_stage, progress)`` for a long job: a rich status line per stage on a terminal, and
@@ -450,6 +465,13 @@ COMMANDS: tuple[Command, ...] = (
         "the paper's claims, trajectories, plot",
         _args_compare,
         _cmd_compare,
+    ),
+    Command(
+        "repair",
+        "the nearest path-following design whose conditions hold: repaired.toml, check.json, "
+        "changes.json in DIR",
+        _args_repair,
+        _cmd_repair,
     ),
     Command(
         "report",

@@ -102,7 +102,9 @@ def test_flags_appear_once_per_condition_and_never_on_a_holding_one() -> None:
     ck = cl.run_checklist(PRESET, budget_s=0.05, fixes=False)
     doc = ck.to_json()
     flagged = {c["id"] for c in doc["conditions"] if c["no_design_can"]}
-    assert flagged == {"assumption3.terminal_decrease", "terminal.input_admissible"}
+    # theorem3: held heave drifts the position (theta_bar < theta*, proofs/test_proof_impossibility.py)
+    assert flagged == {"assumption3.terminal_decrease", "terminal.input_admissible",
+                       "theorem3.iss_region"}
     for c in doc["conditions"]:
         if c["no_design_can"]:
             assert all(r["verdict"] != HOLDS for r in c["readings"].values())
