@@ -66,6 +66,9 @@ def build_parser() -> argparse.ArgumentParser:
     recheck = sub.add_parser("recheck", help="re-verify a certificate or counterexample JSON file")
     recheck.add_argument("evidence", help="evidence JSON written by check")
     recheck.set_defaults(handler=_cmd_recheck)
+    schema = sub.add_parser("schema", help="print the JSON Schema of a document kind")
+    schema.add_argument("kind", choices=("design", "check", "report", "trajectory"))
+    schema.set_defaults(handler=_cmd_schema)
 
     sim = sub.add_parser("simulate", help="run one closed loop and write its trajectory and plot")
     _design_arg(sim)
@@ -163,18 +166,18 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
 
 
 def _cmd_recheck(args: argparse.Namespace, out: TextIO) -> int:
-    from .certify.evidence import recheck_file
+    from .kernel import recheck_path
 
-    results = recheck_file(args.evidence)  # CertificateError (malformed) -> exit 2 in main()
-    for r in results:
-        name = f" {r.problem}" if r.problem else ""
-        where = f" at {r.where}" if r.where and r.where != "$" else ""
-        out.write(f"{r.status:<8} {r.kind} ({r.method}){name}{where}: {r.message}\n")
-    n_fail = sum(not r.ok for r in results)
-    n_ver = sum(r.status == "verified" for r in results)
-    out.write(f"{n_ver} verified, {n_fail} failed, {len(results) - n_ver - n_fail} skipped "
-              "(sampling evidence)\n")
-    return EXIT_FAIL if n_fail else EXIT_OK
+    report = recheck_path(args.evidence)  # CertificateError (malformed, a limit) -> exit 2
+    out.write(report.render())
+    return report.exit_code
+
+
+def _cmd_schema(args: argparse.Namespace, out: TextIO) -> int:
+    from .documents import schema_text
+
+    out.write(schema_text(args.kind))  # DocumentError (model not present yet) -> exit 2
+    return EXIT_OK
 
 
 def _cmd_simulate(args: argparse.Namespace, out: TextIO) -> int:

@@ -47,6 +47,7 @@ from .settings import BEAM_COUNT_TOL, PD_EIG_TOL
 
 __all__ = [
     "Design",
+    "DesignFileModel",
     "Vehicle",
     "Limits",
     "Mpc",
@@ -159,6 +160,8 @@ class _File(_Section):
 
 
 _SECTIONS = tuple(k for k in _File.model_fields if k != "name")
+#: the design file's pydantic model (documents.design publishes its JSON Schema).
+DesignFileModel = _File
 
 
 # --------------------------------------------------------------------------- the Design

@@ -289,7 +289,10 @@ class Checklist:
         return 0 if ok else 1
 
     def to_json(self) -> dict[str, Any]:
-        return _clean({"design": self.design.to_dict(), "readings": list(self.readings),
+        from ..documents.check import document_header
+
+        return _clean({**document_header(self.design),
+                       "design": self.design.to_dict(), "readings": list(self.readings),
                        "terminal_parameters": self.terminal,
                        "conditions": [c.to_json() for c in self.conditions]})
 

@@ -1,0 +1,68 @@
+"""The check document (``rnmpc-verify check --format json``), a versioned pydantic model.
+
+Besides the conditions it carries what a re-check needs to rebuild every claim: the design file
+itself (file units, as validated), the sha256 of its canonical JSON, the schema version and the
+toolkit version that wrote it.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from .serial import sha256_of
+
+__all__ = ["SCHEMA_VERSION", "ReadingDoc", "ConditionDoc", "CheckDocument", "MODEL",
+           "document_header"]
+
+SCHEMA_VERSION = "1"
+
+
+class _Doc(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class ReadingDoc(_Doc):
+    """One condition in one reading."""
+
+    verdict: Literal["holds", "fails", "inconclusive"]
+    values: dict[str, Any]
+    margin: float | str | None
+    evidence: dict[str, Any]
+    fix: list[Any]
+    derivation: dict[str, str]
+
+
+class ConditionDoc(_Doc):
+    id: str = Field(max_length=200)
+    title: str
+    equation: str
+    statement: str
+    depends_on: list[str]
+    readings: dict[str, ReadingDoc]
+
+
+class CheckDocument(_Doc):
+    """Every condition of the paper for one design, with the design it was computed for."""
+
+    schema_version: Literal["1"]
+    toolkit_version: str = Field(max_length=64)
+    design_sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
+    design_file: dict[str, Any]
+    design: dict[str, Any]
+    readings: list[str]
+    terminal_parameters: dict[str, Any]
+    conditions: list[ConditionDoc]
+
+
+MODEL = CheckDocument
+
+
+def document_header(design: Any) -> dict[str, Any]:
+    """The fields that bind a check document to its design and to the toolkit that wrote it."""
+    from .. import __version__
+
+    raw = design.raw
+    return {"schema_version": SCHEMA_VERSION, "toolkit_version": __version__,
+            "design_sha256": sha256_of(raw), "design_file": raw}

@@ -1,0 +1,14 @@
+"""The trusted checking kernel: grammar, exact arithmetic, certificate checks, claim binding.
+
+Small on purpose and independent of the code that produces evidence: it imports no solver and
+no certificate engine, evaluates nothing it parses, and rebuilds every claim from the design
+(:mod:`.claims`) before it looks at a proof (:mod:`.certs`, :mod:`.sos_check`).
+"""
+
+from __future__ import annotations
+
+from .recheck import (REJECTED, UNVERIFIED, VERIFIED, Line, RecheckReport,
+                      recheck_check_document, recheck_path)
+
+__all__ = ["recheck_check_document", "recheck_path", "RecheckReport", "Line", "VERIFIED",
+           "REJECTED", "UNVERIFIED"]

@@ -1,0 +1,338 @@
+"""Exact and outward-rounded arithmetic over the kernel's expression trees (:mod:`.expr`).
+
+* :func:`enclose` — an enclosure of a tree over a box, in one of two interval types over
+  python-flint ``arb`` (both outward rounded): ``"ball"`` (arb midpoint-radius balls) and
+  ``"ep"`` (endpoint intervals whose ends are exact arb numbers: an end at 0 stays at 0, and
+  sin/cos are clamped to [-1, 1]). Every operation first proves its argument inside the domain
+  where it is defined and continuous (a divisor, tan's cosine away from 0, log's argument > 0,
+  sqrt's >= 0) and every result finite; otherwise :class:`Undefined` is raised. So an
+  enclosure that comes back proves each subexpression defined and continuous on the whole box,
+  which is what the monotonicity argument of a branch-and-bound leaf needs.
+* :func:`exact_value` — the exact rational value of a tree at a rational point (None when the
+  value is not rational by the grammar, e.g. it involves sin or pi).
+* :func:`sign_at` — the certain sign at a rational point: exact, else arb at rising precision.
+* :func:`polynomial` — a tree as a dict monomial -> Fraction (rational polynomials only).
+* :func:`float_up` / :func:`float_down` — directed conversion of an exact arb number to float.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+from typing import Any, Mapping, Sequence
+
+from flint import arb, ctx, fmpq
+
+from ..errors import CertificateError
+
+__all__ = ["Undefined", "NotPolynomial", "enclose", "exact_value", "sign_at", "polynomial",
+           "float_up", "float_down", "arb_of", "const_enclosure", "MAX_TERMS"]
+
+#: terms of one expanded polynomial.
+MAX_TERMS = 20_000
+
+
+class Undefined(CertificateError):
+    """An operation could not be proved defined and continuous on the box."""
+
+
+class NotPolynomial(Exception):
+    """The tree is not a polynomial with rational coefficients in the given variables."""
+
+
+def arb_of(q: Fraction) -> arb:
+    return arb(fmpq(q.numerator, q.denominator))
+
+
+def _dyadic(x: Any) -> Fraction:
+    man, exp = x.man_exp()
+    return Fraction(int(man)) * (Fraction(2) ** int(exp))
+
+
+def float_up(x: arb) -> float:
+    """The least float >= every point of the ball x (``float(arb)`` rounds to nearest, which is
+    not a bound): from the exact midpoint and radius."""
+    if not x.is_finite():
+        return math.inf
+    exact = _dyadic(x.mid().mid()) + _dyadic(x.rad().mid())
+    f = float(exact)
+    return math.nextafter(f, math.inf) if Fraction(f) < exact else f
+
+
+def float_down(x: arb) -> float:
+    return -float_up(-x)
+
+
+def _finite(x: arb) -> arb:
+    if not x.is_finite():
+        raise Undefined("an enclosure is not finite (a pole or an undefined value on the box)")
+    return x
+
+
+# --------------------------------------------------------------------------- balls
+
+def _b_nonzero(x: arb) -> arb:
+    if not (x > 0 or x < 0):
+        raise Undefined("a divisor is not proved nonzero on the box")
+    return x
+
+
+def _b_pow(x: arb, e: Fraction) -> arb:
+    if e.denominator == 2:
+        if not (x >= 0 if e > 0 else x > 0):
+            raise Undefined("a square root's argument is not proved >= 0 on the box")
+        r = x.sqrt()
+        return _b_pow(r, Fraction(e.numerator)) if e.numerator != 1 else r
+    n = int(e)
+    if n == 0:
+        return arb(1)
+    if n < 0:
+        return 1 / _b_nonzero(_b_pow(x, Fraction(-n)))
+    if n % 2 == 0:  # an even power is never negative (keeps the sign next to 0)
+        return (x.abs_lower() ** n).union(x.abs_upper() ** n)
+    return x ** n
+
+
+def _b_fn(name: str, x: arb) -> arb:
+    if name == "sin":
+        return x.sin()
+    if name == "cos":
+        return x.cos()
+    if name == "tan":
+        _b_nonzero(x.cos())
+        return x.tan()
+    if name == "atan":
+        return x.atan()
+    if name == "exp":
+        return x.exp()
+    if name == "log":
+        if not x > 0:
+            raise Undefined("a logarithm's argument is not proved > 0 on the box")
+        return x.log()
+    if name == "Abs":
+        return x.abs_lower().union(x.abs_upper())
+    raise Undefined(f"no enclosure for {name}")
+
+
+# --------------------------------------------------------------------------- endpoint intervals
+
+EP = tuple  # (lo, hi): exact arb numbers, lo <= hi
+
+
+def _ep(lo: arb, hi: arb) -> EP:
+    return (_finite(lo.lower()), _finite(hi.upper()))
+
+
+def _ep_mul(a: EP, b: EP) -> EP:
+    ps = [a[0] * b[0], a[0] * b[1], a[1] * b[0], a[1] * b[1]]
+    lo, hi = ps[0].lower(), ps[0].upper()
+    for p in ps[1:]:
+        lo, hi = lo.min(p.lower()), hi.max(p.upper())
+    return _ep(lo, hi)
+
+
+def _ep_recip(a: EP) -> EP:
+    if not (a[0] > 0 or a[1] < 0):
+        raise Undefined("a divisor is not proved nonzero on the box")
+    return _ep(1 / a[1], 1 / a[0])
+
+
+def _ep_pow(a: EP, e: Fraction) -> EP:
+    lo, hi = a
+    if e.denominator == 2:
+        if not (lo >= 0 if e > 0 else lo > 0):
+            raise Undefined("a square root's argument is not proved >= 0 on the box")
+        r = _ep(lo.sqrt(), hi.sqrt())
+        return _ep_pow(r, Fraction(e.numerator)) if e.numerator != 1 else r
+    n = int(e)
+    if n == 0:
+        return (arb(1), arb(1))
+    if n < 0:
+        return _ep_recip(_ep_pow(a, Fraction(-n)))
+    if n % 2 == 1 or lo >= 0:
+        return _ep(lo ** n, hi ** n)
+    if hi <= 0:
+        return _ep(hi ** n, lo ** n)
+    return _ep(arb(0), (-lo).max(hi) ** n)
+
+
+def _ep_fn(name: str, a: EP) -> EP:
+    lo, hi = a
+    if name in ("sin", "cos", "tan"):
+        b = _b_fn(name, lo.union(hi))
+        if name == "tan":
+            return _ep(b, b)
+        one = arb(1)
+        return _ep(b.lower().max(-one), b.upper().min(one))
+    if name == "log" and not lo > 0:
+        raise Undefined("a logarithm's argument is not proved > 0 on the box")
+    if name in ("atan", "exp", "log"):  # increasing: the ends map to the ends
+        return _ep(_b_fn(name, lo), _b_fn(name, hi))
+    if name == "Abs":
+        if lo >= 0:
+            return a
+        if hi <= 0:
+            return (-hi, -lo)
+        return (arb(0), (-lo).max(hi))
+    raise Undefined(f"no enclosure for {name}")
+
+
+# --------------------------------------------------------------------------- the evaluator
+
+def const_enclosure(t: tuple) -> arb:
+    """A ball enclosing a constant tree (a box bound such as pi/4)."""
+    return enclose(t, {}, "ball")
+
+
+def enclose(t: tuple, env: Mapping[str, Any], mode: str = "ball") -> Any:
+    """Enclosure of ``t`` over ``env`` (name -> arb ball, or (lo, hi) in mode "ep")."""
+    head = t[0]
+    ep = mode == "ep"
+    if head == "S":
+        try:
+            return env[t[1]]
+        except KeyError:
+            raise CertificateError(f"expression uses {t[1]!r}, which is not a problem variable") \
+                from None
+    if head == "Q":
+        b = arb_of(t[1])
+        return _ep(b, b) if ep else b
+    if head == "pi" or head == "E":
+        b = arb.pi() if head == "pi" else arb(1).exp()
+        return _ep(b, b) if ep else b
+    kids = [enclose(c, env, mode) for c in t[1:]]
+    if head == "Add":
+        out = kids[0]
+        for k in kids[1:]:
+            out = _ep(out[0] + k[0], out[1] + k[1]) if ep else out + k
+    elif head == "Mul":
+        out = kids[0]
+        for k in kids[1:]:
+            out = _ep_mul(out, k) if ep else out * k
+    elif head == "Pow":
+        ex = t[2]
+        if ex[0] == "Q":
+            out = _ep_pow(kids[0], ex[1]) if ep else _b_pow(kids[0], ex[1])
+        else:  # constant exponent: x^y = exp(y log x), x > 0
+            base = kids[0][0].union(kids[0][1]) if ep else kids[0]
+            yb = kids[1][0].union(kids[1][1]) if ep else kids[1]
+            if not base > 0:
+                raise Undefined("a power's base is not proved > 0 on the box")
+            b = (yb * base.log()).exp()
+            out = _ep(b, b) if ep else b
+    elif head in ("Max", "Min"):
+        out = kids[0]
+        for k in kids[1:]:
+            if ep:
+                out = (out[0].max(k[0]), out[1].max(k[1])) if head == "Max" else \
+                    (out[0].min(k[0]), out[1].min(k[1]))
+            else:
+                out = out.max(k) if head == "Max" else out.min(k)
+    else:
+        out = _ep_fn(head, kids[0]) if ep else _b_fn(head, kids[0])
+    return out if ep else _finite(out)
+
+
+def exact_value(t: tuple, env: Mapping[str, Fraction]) -> Fraction | None:
+    """The exact value at a rational point, or None when it is not rational by the grammar."""
+    head = t[0]
+    if head == "S":
+        return env[t[1]]
+    if head == "Q":
+        return t[1]
+    if head in ("Add", "Mul", "Pow"):
+        vals = [exact_value(c, env) for c in t[1:]]
+        if any(v is None for v in vals):
+            return None
+        if head == "Add":
+            return sum(vals, Fraction(0))  # type: ignore[arg-type]
+        if head == "Mul":
+            out = Fraction(1)
+            for v in vals:
+                out *= v  # type: ignore[operator]
+            return out
+        base, e = vals
+        if e.denominator != 1:  # type: ignore[union-attr]
+            return None
+        if base == 0 and e < 0:  # type: ignore[operator]
+            raise Undefined("division by zero at the point")
+        return base ** int(e)  # type: ignore[operator,arg-type]
+    if head in ("Max", "Min", "Abs"):
+        vals = [exact_value(c, env) for c in t[1:]]
+        if any(v is None for v in vals):
+            return None
+        return max(vals) if head == "Max" else min(vals) if head == "Min" else abs(vals[0])  # type: ignore
+    return None
+
+
+def sign_at(t: tuple, names: Sequence[str], point: Sequence[Fraction]) -> tuple[int | None, Fraction | None, arb | None]:
+    """(certain sign or None, exact value or None, enclosure or None) of ``t`` at ``point``."""
+    env = dict(zip(names, point))
+    v = exact_value(t, env)
+    if v is not None:
+        return (1 if v > 0 else -1 if v < 0 else 0), v, None
+    old = ctx.prec
+    x = None
+    try:
+        for prec in (64, 256, 1024):
+            ctx.prec = prec
+            try:
+                x = enclose(t, {n: arb_of(p) for n, p in env.items()}, "ball")
+            except Undefined:
+                return None, None, None
+            if x > 0:
+                return 1, None, x
+            if x < 0:
+                return -1, None, x
+            if x.is_exact() and x.is_zero():
+                return 0, Fraction(0), None
+        return None, None, x
+    finally:
+        ctx.prec = old
+
+
+def polynomial(t: tuple, names: Sequence[str]) -> dict[tuple[int, ...], Fraction]:
+    """``t`` as {exponents: coefficient} over ``names``; NotPolynomial when it is not one."""
+    index = {n: i for i, n in enumerate(names)}
+    n = len(names)
+
+    def mul(p: dict, q: dict) -> dict:
+        out: dict = {}
+        for a, x in p.items():
+            for b, y in q.items():
+                m = tuple(i + j for i, j in zip(a, b))
+                out[m] = out.get(m, Fraction(0)) + x * y
+        if len(out) > MAX_TERMS:
+            from .expr import LimitError
+            raise LimitError(f"a polynomial has more than {MAX_TERMS} terms")
+        return {m: c for m, c in out.items() if c}
+
+    def go(u: tuple) -> dict:
+        head = u[0]
+        if head == "Q":
+            return {(0,) * n: u[1]} if u[1] else {}
+        if head == "S":
+            if u[1] not in index:
+                raise NotPolynomial(u[1])
+            e = [0] * n
+            e[index[u[1]]] = 1
+            return {tuple(e): Fraction(1)}
+        if head == "Add":
+            out: dict = {}
+            for c in u[1:]:
+                for m, x in go(c).items():
+                    out[m] = out.get(m, Fraction(0)) + x
+            return {m: c for m, c in out.items() if c}
+        if head == "Mul":
+            out = {(0,) * n: Fraction(1)}
+            for c in u[1:]:
+                out = mul(out, go(c))
+            return out
+        if head == "Pow" and u[2][0] == "Q" and u[2][1].denominator == 1 and u[2][1] >= 0:
+            base, out = go(u[1]), {(0,) * n: Fraction(1)}
+            for _ in range(int(u[2][1])):
+                out = mul(out, base)
+            return out
+        raise NotPolynomial(head)
+
+    return go(t)

@@ -1,0 +1,358 @@
+"""Checks of the two kinds of proof a document may carry, against a claim the kernel rebuilt.
+
+Claim: ``objective(v) <= 0`` for every v of the box with every constraint ``<= 0``.
+
+* Interval branch and bound (``interval_bnb``): the root box is the claim's box cut by every
+  constraint ``c v + d <= 0`` in one variable with rational c, d (:func:`tightened_box`, the same
+  set S; the engine calls this function too). Optionally the claim is reduced to faces of a
+  group E of variables in which every expression is a polynomial positively homogeneous of the
+  stated degree (checked exactly, coefficient by coefficient). Each region's leaves must form a
+  complete bisection tree of its root; each leaf's cell is enclosed outward from its exact
+  rational corners and settled by one reason: ``o``/``O`` objective <= 0 on the cell, ``c<j>``/
+  ``C<j>`` constraint j > 0 on the cell (no point of S), ``m`` the objective is proved defined,
+  continuous and monotone (a defined, continuous partial derivative of certain sign) in some
+  coordinates, and <= 0 on the face where it is largest. Enclosures are tried as arb balls and
+  as endpoint intervals, at the document's precision and higher; each is a proof on its own.
+* Counterexample: an exact rational point in the box, every constraint certainly <= 0 and the
+  objective certainly > 0 (exact rational arithmetic, else arb).
+
+A proved upper bound of the objective over S comes back with every certificate (for the
+margin): the largest proved upper bound over the leaves, rounded up to a float.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any, Sequence
+
+from flint import arb, ctx
+
+from ..errors import CertificateError
+from .arith import (NotPolynomial, Undefined, arb_of, const_enclosure, enclose, float_up,
+                    polynomial, sign_at)
+from .expr import LimitError, parse_rational
+
+__all__ = ["Verdict", "tightened_box", "check_interval", "check_counterexample",
+           "homogeneous_ok", "MAX_LEAVES", "MAX_PATH"]
+
+#: leaves of one interval certificate.
+MAX_LEAVES = 20_000
+#: bisection steps of one leaf path.
+MAX_PATH = 400
+_HALF = Fraction(1, 2)
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Outcome of one check: ``ok``, why, and the proved bounds it yields."""
+
+    ok: bool
+    message: str
+    sup_bound: float | None = None        # certificate: sup objective over S <= this
+    lhs: tuple[arb, arb] | None = None    # counterexample: the objective lies in [lo, hi]
+
+
+def _le(a: tuple, b: tuple) -> bool | None:
+    """Certain truth of a <= b for constant trees (exact for rationals), None when unknown."""
+    if a[0] == "Q" and b[0] == "Q":
+        return a[1] <= b[1]
+    d = const_enclosure(b) - const_enclosure(a)
+    return True if d >= 0 else False if d < 0 else None
+
+
+def tightened_box(names: Sequence[str], box: Sequence[tuple[tuple, tuple]],
+                  constraints: Sequence[tuple]) -> list[tuple[tuple, tuple]]:
+    """The box cut by every constraint c v + d <= 0 in one variable (c, d rational, c != 0)."""
+    out = list(box)
+    for g in constraints:
+        from .expr import variables_of
+
+        vs = variables_of(g)
+        if len(vs) != 1:
+            continue
+        (v,) = vs
+        if v not in names:
+            continue
+        try:
+            p = polynomial(g, [v])
+        except NotPolynomial:
+            continue
+        if not p or max(m[0] for m in p) != 1:
+            continue
+        c, d = p.get((1,), Fraction(0)), p.get((0,), Fraction(0))
+        bound = ("Q", -d / c)
+        i = list(names).index(v)
+        lo, hi = out[i]
+        if c > 0 and _le(bound, hi) is True and _le(hi, bound) is False and _le(lo, bound):
+            out[i] = (lo, bound)
+        elif c < 0 and _le(lo, bound) is True and _le(bound, lo) is False and _le(bound, hi):
+            out[i] = (bound, hi)
+    return out
+
+
+def homogeneous_ok(exprs: Sequence[tuple], degrees: Sequence[int], names: Sequence[str],
+                   group: Sequence[str]) -> str | None:
+    """None when every expression is a polynomial whose monomials all have the stated degree in
+    ``group`` (positively homogeneous, exactly), else the reason."""
+    gi = [list(names).index(g) for g in group]
+    for e, d in zip(exprs, degrees):
+        try:
+            p = polynomial(e, list(names))
+        except NotPolynomial:
+            return "the kernel verifies homogeneity of rational polynomials only"
+        if any(sum(m[i] for i in gi) != d for m in p):
+            return f"an expression is not homogeneous of degree {d} in {list(group)}"
+    return None
+
+
+# --------------------------------------------------------------------------- leaves
+
+def _parse_path(path: str, n: int, where: str) -> list[tuple[int, int]]:
+    out: list[tuple[int, int]] = []
+    i = 0
+    while i < len(path):
+        ch = path[i]
+        if ch == "[":
+            j = path.find("]", i)
+            body = path[i + 1:j] if j > 0 else ""
+            d, _, s = body.partition(".")
+            if not (d.isdigit() and s in ("0", "1") and len(d) < 4 and 13 <= int(d)):
+                raise CertificateError(f"{where}: bad step {path[i:i + 12]!r} in a leaf path")
+            out.append((int(d), int(s)))
+            i = j + 1
+        else:
+            k = ord(ch) - 97
+            if not 0 <= k < 26:
+                raise CertificateError(f"{where}: bad character {ch!r} in a leaf path")
+            out.append((k // 2, k % 2))
+            i += 1
+    if any(d >= n for d, _ in out):
+        raise CertificateError(f"{where}: a leaf path splits a coordinate the claim has not")
+    return out
+
+
+def _complete(steps_of: dict[str, list[tuple[int, int]]]) -> str | None:
+    """None when the leaves are exactly the leaves of one bisection tree from the root."""
+    split: dict[tuple, int] = {}
+    for steps in steps_of.values():
+        for k, (d, _) in enumerate(steps):
+            node = tuple(steps[:k])
+            if split.setdefault(node, d) != d:
+                return f"node {node} is split along two coordinates"
+    leaves = {tuple(s) for s in steps_of.values()}
+    stack: list[tuple] = [()]
+    while stack:
+        node = stack.pop()
+        if node in leaves:
+            if node in split:
+                return "a leaf is also split further"
+            continue
+        if node not in split:
+            return f"the tree has a gap below {len(node)} steps"
+        d = split[node]
+        stack.extend((node + ((d, 0),), node + ((d, 1),)))
+    return None
+
+
+class _Cells:
+    """Cells of one region in absolute coordinates, enclosed at a given precision."""
+
+    def __init__(self, root: Sequence[tuple[tuple, tuple]]) -> None:
+        self.root = root
+
+    def env(self, names: Sequence[str], tbox: Sequence[tuple[Fraction, Fraction]], mode: str) -> dict:
+        out = {}
+        for n, (lo_t, hi_t), (t0, t1) in zip(names, self.root, tbox):
+            lo, hi = const_enclosure(lo_t), const_enclosure(hi_t)
+            a = lo if t0 == 0 else hi if t0 == 1 else lo + arb_of(t0) * (hi - lo)
+            b = lo if t1 == 0 else hi if t1 == 1 else lo + arb_of(t1) * (hi - lo)
+            out[n] = (a.lower(), b.upper()) if mode == "ep" else a.union(b)
+        return out
+
+
+def _upper(x: Any) -> arb:
+    return x[1] if isinstance(x, tuple) else x.upper()
+
+
+def _settle(claim: Any, cells: _Cells, tbox: list, why: str, grads: list | None,
+            precs: Sequence[int]) -> float | None:
+    """A proved upper bound of the objective on the cell (-inf for a cell outside S) when the
+    leaf's reason re-checks at one of ``precs``; None when it does not. Every enclosure that
+    proves the reason is a valid bound, so the least of them is returned."""
+    old = ctx.prec
+    best: float | None = None
+    try:
+        for prec in precs:
+            ctx.prec = prec
+            for mode in ("ball", "ep"):
+                try:
+                    env = cells.env(claim.names, tbox, mode)
+                    b: float | None = None
+                    if why[0] in "cC":
+                        g = enclose(claim.constraints[int(why[1:])], env, mode)
+                        if (g[0] > 0) if mode == "ep" else (g > 0):
+                            return -math.inf
+                    elif why in ("o", "O"):
+                        f = enclose(claim.objective, env, mode)
+                        if _upper(f) <= 0:
+                            b = float_up(_upper(f))
+                    elif why == "m" and grads is not None and mode == "ep":
+                        b = _monotone(claim, cells, tbox, grads)
+                    if b is not None:
+                        best = b if best is None else min(best, b)
+                except Undefined:
+                    continue
+        return best
+    finally:
+        ctx.prec = old
+
+
+def _monotone(claim: Any, cells: _Cells, tbox: list, grads: list) -> float | None:
+    env = cells.env(claim.names, tbox, "ep")
+    enclose(claim.objective, env, "ep")  # the objective itself defined and continuous on the cell
+    moved = list(tbox)
+    any_moved = False
+    for i, g in grads:
+        t0, t1 = tbox[i]
+        if t0 == t1:
+            continue
+        d = enclose(g, env, "ep")  # Undefined unless defined and continuous on the cell
+        if d[0] >= 0:
+            moved[i], any_moved = (t1, t1), True
+        elif d[1] <= 0:
+            moved[i], any_moved = (t0, t0), True
+    if not any_moved:
+        return None
+    f = enclose(claim.objective, cells.env(claim.names, moved, "ep"), "ep")
+    return float_up(f[1]) if f[1] <= 0 else None
+
+
+def _int_field(doc: dict, key: str, lo: int, hi: int, default: int, where: str) -> int:
+    v = doc.get(key, default)
+    if type(v) is not int or not lo <= v <= hi:
+        raise LimitError(f"{where}.{key}: an integer in [{lo}, {hi}]")
+    return v
+
+
+def check_interval(doc: dict[str, Any], claim: Any, where: str) -> Verdict:
+    """Re-check an interval certificate against ``claim`` (see the module docstring)."""
+    names, n = list(claim.names), len(claim.names)
+    prec = _int_field(doc, "precision_bits", 16, 4096, 53, where)
+    ep_prec = _int_field(doc, "endpoint_precision_bits", 16, 4096, 128, where)
+    precs = sorted({prec, max(prec, ep_prec), 4 * max(prec, ep_prec)})
+    root = tightened_box(names, claim.box, claim.constraints)
+    for lo, hi in root:
+        if _le(lo, hi) is not True:
+            return Verdict(False, "the claim's box is empty or not provably ordered")
+    fixed_coord = [lo == hi for lo, hi in root]
+    regions, red = doc.get("regions"), doc.get("reduction")
+    if not isinstance(regions, list) or not regions:
+        return Verdict(False, "no regions")
+    required: set[tuple[int, int]] = set()
+    if red is None:
+        if len(regions) != 1 or not isinstance(regions[0], dict) or regions[0].get("fixed") is not None:
+            return Verdict(False, "without a reduction the certificate has one region, the whole box")
+    else:
+        if not isinstance(red, dict) or red.get("type") != "homogeneous":
+            return Verdict(False, "unknown reduction")
+        group, deg, cdeg = red.get("variables"), red.get("degree"), red.get("constraint_degrees")
+        if not (isinstance(group, list) and all(g in names for g in group) and group and
+                type(deg) is int and 1 <= deg <= 8 and isinstance(cdeg, list) and
+                len(cdeg) == len(claim.constraints) and all(type(x) is int and 0 <= x <= 8 for x in cdeg)):
+            return Verdict(False, "the reduction names unknown variables or bad degrees")
+        why = homogeneous_ok([claim.objective, *claim.constraints], [deg, *cdeg], names, group)
+        if why is not None:
+            return Verdict(False, f"homogeneous reduction does not hold: {why}")
+        for g in group:
+            d = names.index(g)
+            lo, hi = root[d]
+            zero = ("Q", Fraction(0))
+            if _le(lo, zero) is not True or _le(zero, hi) is not True:
+                return Verdict(False, f"the box of {g} does not contain 0")
+            for side, strict in ((0, _le(zero, lo)), (1, _le(hi, zero))):
+                if strict is None:
+                    return Verdict(False, f"cannot decide whether a face of {g} is needed")
+                if not strict:
+                    required.add((d, side))
+    grads = claim.gradients()
+    total, sup, have = 0, -math.inf, set()
+    for k, reg in enumerate(regions):
+        w = f"{where}.regions[{k}]"
+        if not isinstance(reg, dict) or not isinstance(reg.get("leaves"), list):
+            raise CertificateError(f"{w}: a region is an object with a list of leaves")
+        fixed = reg.get("fixed")
+        base = [(Fraction(0), Fraction(0)) if fixed_coord[d] else (Fraction(0), Fraction(1))
+                for d in range(n)]
+        if fixed is not None:
+            if not (isinstance(fixed, list) and len(fixed) == 2 and
+                    all(type(x) is int for x in fixed) and (fixed[0], fixed[1]) in required):
+                return Verdict(False, f"region {k} is not a face the reduction needs")
+            base[fixed[0]] = (Fraction(fixed[1]),) * 2
+            have.add((fixed[0], fixed[1]))
+        total += len(reg["leaves"])
+        if total > MAX_LEAVES:
+            raise LimitError(f"{where}.regions: more than {MAX_LEAVES} leaves")
+        steps_of: dict[str, list[tuple[int, int]]] = {}
+        reasons: dict[str, str] = {}
+        for item in reg["leaves"]:
+            if not isinstance(item, str) or len(item) > MAX_PATH + 16:
+                raise LimitError(f"{w}.leaves: a leaf is a string 'path/reason' of at most "
+                                 f"{MAX_PATH} steps")
+            path, _, why = item.rpartition("/")
+            if path in steps_of:
+                return Verdict(False, f"{w}: leaf {path!r} appears twice")
+            if not (why in ("o", "O", "m") or (why[:1] in ("c", "C") and why[1:].isdigit() and
+                                                int(why[1:]) < len(claim.constraints))):
+                return Verdict(False, f"{w}: leaf {path!r} has an unknown reason {why[:12]!r}")
+            steps_of[path] = _parse_path(path, n, w)
+            reasons[path] = why
+        gap = _complete(steps_of)
+        if gap is not None:
+            return Verdict(False, f"{w}: the leaves do not cover the box: {gap}")
+        for path, steps in steps_of.items():
+            tbox = list(base)
+            for d, side in steps:
+                a, b = tbox[d]
+                if a == b:
+                    return Verdict(False, f"{w}: leaf {path!r} splits a fixed coordinate")
+                m = (a + b) * _HALF
+                tbox[d] = (a, m) if side == 0 else (m, b)
+            bound = _settle(claim, _Cells(root), tbox, reasons[path], grads, precs)
+            if bound is None:
+                return Verdict(False, f"{w}: leaf {path!r} ({reasons[path]}) does not re-check")
+            sup = max(sup, bound)
+    if required - have:
+        return Verdict(False, f"faces {sorted(required - have)} of the reduction are missing")
+    if red is not None:
+        sup = max(sup, 0.0)  # f = 0 at e = 0
+    return Verdict(True, f"{total} interval leaves re-checked" +
+                   ("" if red is None else f" on {len(regions)} faces of a homogeneous reduction"),
+                   sup_bound=sup)
+
+
+def check_counterexample(doc: dict[str, Any], claim: Any, where: str) -> Verdict:
+    """Re-check a counterexample point against ``claim`` exactly."""
+    names = list(claim.names)
+    pt = doc.get("point")
+    if not isinstance(pt, dict) or sorted(pt) != sorted(names):
+        raise CertificateError(f"{where}.point: gives every variable {names} exactly")
+    point = [parse_rational(pt[v], f"{where}.point.{v}") for v in names]
+    for v, p, (lo, hi) in zip(names, point, claim.box):
+        if _le(lo, ("Q", p)) is not True or _le(("Q", p), hi) is not True:
+            return Verdict(False, f"the point's {v} is not certainly in the box")
+    shown = doc.get("point_float")
+    if shown is not None and (not isinstance(shown, dict) or
+                              any(shown.get(v) != float(p) for v, p in zip(names, point))):
+        return Verdict(False, "point_float is not the point")
+    for j, g in enumerate(claim.constraints):
+        s, _, _ = sign_at(g, names, point)
+        if s is None or s > 0:
+            return Verdict(False, f"constraint {j} is not certainly <= 0 at the point")
+    s, exact, ball = sign_at(claim.objective, names, point)
+    if s is None or s <= 0:
+        return Verdict(False, "the objective is not certainly > 0 at the point")
+    lhs = (arb_of(exact), arb_of(exact)) if exact is not None else (ball.lower(), ball.upper())
+    text = str(exact) if exact is not None else ball.str(20, radius=True)
+    return Verdict(True, f"violated: objective = {text} > 0 at the point", lhs=lhs)

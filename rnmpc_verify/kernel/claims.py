@@ -1,0 +1,174 @@
+"""Claim binding: what a design claims, rebuilt by the toolkit's theory, never read from a document.
+
+:func:`rebuild` is the one adapter between the kernel and the code that states conditions: for
+a validated design and a reading it lists every condition (in the order of the JSON contract)
+with its rebuilt reading — the closed form's result, or each for-all problem as a
+:class:`Claim` (variables, box, constraints, objective as kernel trees). The theory is sympy
+only; nothing here imports a solver or a certificate engine. :func:`exact_margin` re-derives
+the closed forms whose margin can sit at exactly 0 (Eq. 7 and Eq. 8) in exact arithmetic.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import sympy as sp
+
+from .expr import parse
+
+__all__ = ["Claim", "RebuiltCondition", "rebuild", "problem_json", "tree_of", "exact_margin",
+           "CLAIM_TEXT"]
+
+CLAIM_TEXT = "objective <= 0 for every point of the box where every constraint is <= 0"
+
+
+def tree_of(e: Any, field_name: str = "expression") -> tuple:
+    """The kernel tree of a sympy expression (through its srepr text and the grammar)."""
+    return parse(sp.srepr(sp.sympify(e)), field_name)
+
+
+def problem_json(p: Any) -> dict[str, Any]:
+    """A for-all problem exactly: symbols, box bounds and expressions as ``srepr`` strings."""
+    return {
+        "name": p.name,
+        "description": p.description,
+        "claim": CLAIM_TEXT,
+        "variables": [sp.srepr(v) for v in p.variables],
+        "box": [[sp.srepr(sp.sympify(a)), sp.srepr(sp.sympify(b))] for a, b in p.box],
+        "objective": sp.srepr(sp.sympify(p.objective)),
+        "constraints": [sp.srepr(sp.sympify(g)) for g in p.constraints],
+        "readable": {
+            "variables": [str(v) for v in p.variables],
+            "box": [[str(a), str(b)] for a, b in p.box],
+            "objective": str(p.objective),
+            "constraints": [str(g) for g in p.constraints],
+        },
+    }
+
+
+@dataclass
+class Claim:
+    """One rebuilt for-all problem: the sympy statement and its kernel trees."""
+
+    problem: Any
+    json: dict[str, Any]
+    names: tuple[str, ...]
+    box: tuple[tuple[tuple, tuple], ...]
+    objective: tuple
+    constraints: tuple[tuple, ...]
+    _grads: Any = field(default=False, repr=False)
+
+    @property
+    def name(self) -> str:
+        return self.problem.name
+
+    @staticmethod
+    def of(problem: Any, memo: dict | None = None) -> "Claim":
+        """The claim of ``problem``; ``memo`` shares the work between identical statements
+        (the readings state many of the same problems under two names)."""
+        key = (problem.variables, problem.box, problem.objective, problem.constraints)
+        if memo is not None and key in memo:
+            c = memo[key]
+            j = dict(c.json, name=problem.name, description=problem.description)
+            return Claim(problem, j, c.names, c.box, c.objective, c.constraints)
+        j = problem_json(problem)
+        c = Claim(problem, j, tuple(str(v) for v in problem.variables),
+                  tuple((parse(a), parse(b)) for a, b in j["box"]), parse(j["objective"]),
+                  tuple(parse(g) for g in j["constraints"]))
+        if memo is not None:
+            memo[key] = c
+        return c
+
+    def gradients(self) -> list[tuple[int, tuple]] | None:
+        """(index, tree of d objective / d v) for each variable, None when one is outside the
+        grammar (e.g. the derivative of Abs): then no monotonicity argument is accepted."""
+        if self._grads is False:
+            out: list[tuple[int, tuple]] | None = []
+            for i, v in enumerate(self.problem.variables):
+                if not self.problem.objective.has(v):
+                    continue
+                try:
+                    out.append((i, tree_of(sp.diff(self.problem.objective, v))))  # type: ignore
+                except Exception:  # noqa: BLE001 - outside the grammar: no monotone test
+                    out = None
+                    break
+            self._grads = out
+        return self._grads
+
+
+@dataclass(frozen=True)
+class RebuiltCondition:
+    """One condition in one reading, as the toolkit states it for the design."""
+
+    id: str
+    spec: dict[str, Any]                  # title, equation, statement, depends_on
+    closed: Any = None                    # closed form: theory.common.ReadingResult
+    claims: tuple[Claim, ...] = ()        # for-all: one Claim per problem
+    values: dict[str, Any] = field(default_factory=dict)  # for-all: closed-form numbers
+
+
+def rebuild(design: Any, reading: str, memo: dict | None = None) -> list[RebuiltCondition]:
+    """Every condition of ``reading`` for ``design``, in the order of the JSON contract
+    (``memo``: see :meth:`Claim.of`)."""
+    from ..certify import checklist as cl
+    from ..theory import property1
+    from ..theory.eq23 import terminal_parameters
+
+    problems: dict[str, list[Any]] = {cid: [] for cid in cl.FORALL_IDS}
+    for cid, prob in cl.forall_problems(design, reading):
+        problems[cid].append(prob)
+    tp = terminal_parameters(design, reading)
+    out = []
+    for s in cl.SPECS:
+        spec = {"title": s.title, "equation": s.equation, "statement": s.statement,
+                "depends_on": list(s.depends_on)}
+        if s.id not in cl.FORALL_IDS:
+            out.append(RebuiltCondition(s.id, spec, closed=cl.closed_form(design, s.id, reading)))
+            continue
+        if s.id == "property1.lipschitz":
+            values: dict[str, Any] = {"L_f": property1.lipschitz(design, reading),
+                                      "L_f_literal": property1.lipschitz(design, "literal"),
+                                      "L_f_tight": property1.lipschitz(design, "structural")}
+        else:
+            values = {"epsilon": tp.epsilon, "epsilon_f": tp.epsilon_f}
+            if s.id in ("assumption2.terminal_region", "terminal.input_admissible"):
+                values["epsilon_bounds"] = [b.to_json() for b in tp.bounds]
+        out.append(RebuiltCondition(s.id, spec, claims=tuple(Claim.of(p, memo) for p in problems[s.id]),
+                                    values=values))
+    return out
+
+
+def exact_margin(design: Any, cid: str, reading: str) -> sp.Expr | None:
+    """The margin of a closed form as an exact real number, where the kernel derives one.
+
+    (7): L_f of the reading minus sup ||df/dx|| (the structural constant is that supremum).
+    (8): min over steps i = 1..N of the reading's radius minus the exact worst-case error,
+    gamma_R sum_{j<i} a^j (position; pitch 0 when the disturbance does not reach theta).
+    """
+    from ..theory import lemma1, property1
+    from ..theory.common import DT, W_MAX
+
+    if cid == "property1.lipschitz":
+        return property1.lipschitz_exact(design, reading) - \
+            property1.lipschitz_exact(design, "structural")
+    if cid != "lemma1.prediction_error":
+        return None
+    q = lambda v: sp.Rational(repr(float(v)))  # noqa: E731 - a file decimal, exactly
+    env = {DT: q(design.mpc.dt), W_MAX: q(design.limits.heave_max)}
+    st = lemma1.disturbance_structure()
+    a = sp.nsimplify(st.a_norm.subs(env))
+    gam_r = sp.nsimplify((W_MAX * st.g_norm).subs(env))
+    n = design.mpc.horizon
+    sup_pos = [gam_r * sum((a ** j for j in range(i)), sp.Integer(0)) for i in range(n + 1)]
+    sup_pitch = sup_pos if 2 in st.reached else [sp.Integer(0)] * (n + 1)
+    if reading == "literal":
+        lf = sp.nsimplify(property1.lipschitz_exact(design, "literal"))
+        gam = env[W_MAX] * env[DT]
+        mine = [sp.Integer(0) if i == 0 else (gam * (lf ** i - 1) / (lf - 1) if lf != 1 else gam * i)
+                for i in range(n + 1)]
+        mine_pitch = mine
+    else:
+        mine, mine_pitch = sup_pos, sup_pitch
+    gaps = [sp.Min(mine[i] - sup_pos[i], mine_pitch[i] - sup_pitch[i]) for i in range(1, n + 1)]
+    return sp.Min(*gaps) if gaps else sp.Integer(0)

@@ -1,0 +1,223 @@
+"""The kernel's expression grammar: sympy ``srepr`` text read by ``ast.parse``, never evaluated.
+
+Grammar (every other Python construct is refused)::
+
+    expr   := Add(expr, ...) | Mul(expr, ...) | Pow(expr, expr) | Max(expr, ...) | Min(expr, ...)
+            | sin(expr) | cos(expr) | tan(expr) | atan(expr) | exp(expr) | log(expr) | Abs(expr)
+            | Integer(int) | Rational(int, int) | Float('decimal', precision=53)
+            | Symbol('name', real=True) | pi | E
+
+The tree it returns is made of tuples: ``("S", name)``, ``("Q", Fraction)``, ``("pi",)``,
+``("E",)``, ``(head, child, ...)``. Variables carry no assumption beyond ``real``: a symbol with
+any other assumption is refused, so nothing can be simplified on the strength of one. Every
+limit below is checked before any arithmetic, and breaking one raises :class:`LimitError`
+naming the field; anything else malformed raises :class:`GrammarError`.
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+from fractions import Fraction
+from typing import Any
+
+from ..errors import CertificateError
+
+__all__ = ["GrammarError", "LimitError", "parse", "parse_rational", "node_count", "variables_of",
+           "to_sympy", "MAX_TEXT", "MAX_DEPTH", "MAX_NODES", "MAX_INT_BITS", "MAX_EXPONENT", "FUNCTIONS"]
+
+#: characters in one expression string.
+MAX_TEXT = 200_000
+#: nesting depth of one expression tree.
+MAX_DEPTH = 60
+#: nodes in one expression tree.
+MAX_NODES = 20_000
+#: bits of any integer (numerator, denominator, coordinate).
+MAX_INT_BITS = 2048
+#: largest |n| of an integer exponent (a half-integer exponent: |2 n|).
+MAX_EXPONENT = 64
+#: digits of one rational literal "p" or "p/q" (bounds MAX_INT_BITS before conversion).
+_MAX_DIGITS = 620
+
+FUNCTIONS = ("sin", "cos", "tan", "atan", "exp", "log", "Abs")
+_NARY = ("Add", "Mul", "Max", "Min")
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,63}\Z")
+_DECIMAL = re.compile(r"-?\d{1,40}(\.\d{0,40})?(e-?\d{1,3})?\Z")
+_RATIONAL = re.compile(r"-?\d{1,%d}(/\d{1,%d})?\Z" % (_MAX_DIGITS, _MAX_DIGITS))
+
+
+class GrammarError(CertificateError):
+    """Text that is not in the grammar (malformed input: exit 2)."""
+
+
+class LimitError(CertificateError):
+    """Input over a size limit (exit 2); the message names the field and the limit."""
+
+
+def _int(value: Any, field: str) -> int:
+    if type(value) is not int:
+        raise GrammarError(f"{field}: expected an integer literal")
+    if value.bit_length() > MAX_INT_BITS:
+        raise LimitError(f"{field}: integer of {value.bit_length()} bits is over the limit "
+                         f"of {MAX_INT_BITS}")
+    return value
+
+
+def _literal_int(node: ast.AST, field: str) -> int:
+    neg = isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub)
+    inner = node.operand if neg else node  # type: ignore[attr-defined]
+    if not (isinstance(inner, ast.Constant) and type(inner.value) is int):
+        raise GrammarError(f"{field}: expected an integer literal")
+    v = _int(inner.value, field)
+    return -v if neg else v
+
+
+def _string(node: ast.AST, field: str) -> str:
+    if not (isinstance(node, ast.Constant) and type(node.value) is str):
+        raise GrammarError(f"{field}: expected a string literal")
+    return node.value
+
+
+class _Reader:
+    def __init__(self, field: str) -> None:
+        self.field = field
+        self.nodes = 0
+
+    def read(self, node: ast.AST, depth: int) -> tuple:
+        self.nodes += 1
+        if self.nodes > MAX_NODES:
+            raise LimitError(f"{self.field}: more than {MAX_NODES} nodes")
+        if depth > MAX_DEPTH:
+            raise LimitError(f"{self.field}: nested deeper than {MAX_DEPTH}")
+        f = self.field
+        if isinstance(node, ast.Name):
+            if node.id == "pi":
+                return ("pi",)
+            if node.id == "E":
+                return ("E",)
+            raise GrammarError(f"{f}: unknown name {node.id[:40]!r}")
+        if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)):
+            raise GrammarError(f"{f}: {type(node).__name__} is not in the expression grammar")
+        head, args, kw = node.func.id, node.args, node.keywords
+        if head == "Symbol":
+            if len(args) != 1 or [(k.arg, type(k.value), getattr(k.value, "value", None))
+                                  for k in kw] != [("real", ast.Constant, True)]:
+                raise GrammarError(f"{f}: a symbol is Symbol('name', real=True) and carries no "
+                                   "other assumption")
+            name = _string(args[0], f)
+            if not _NAME.match(name):
+                raise GrammarError(f"{f}: symbol name {name[:40]!r} is not an identifier")
+            return ("S", name)
+        if head == "Integer" and len(args) == 1 and not kw:
+            return ("Q", Fraction(_literal_int(args[0], f)))
+        if head == "Rational" and len(args) == 2 and not kw:
+            p, q = _literal_int(args[0], f), _literal_int(args[1], f)
+            if q <= 0:
+                raise GrammarError(f"{f}: a rational's denominator must be positive")
+            return ("Q", Fraction(p, q))
+        if head == "Float":
+            if len(args) != 1 or [(k.arg, getattr(k.value, "value", None)) for k in kw] != \
+                    [("precision", 53)]:
+                raise GrammarError(f"{f}: a float is Float('decimal', precision=53)")
+            text = _string(args[0], f)
+            if not _DECIMAL.match(text):
+                raise LimitError(f"{f}: float literal {text[:40]!r} is not a bounded decimal")
+            x = float(text)
+            if x != x or x in (float("inf"), float("-inf")):
+                raise LimitError(f"{f}: float literal {text[:40]!r} is not finite")
+            return ("Q", Fraction(x))  # the exact binary value the 53-bit float denotes
+        if kw:
+            raise GrammarError(f"{f}: {head[:40]} takes no keyword arguments")
+        if head in _NARY and len(args) >= 2:
+            return (head, *(self.read(a, depth + 1) for a in args))
+        if head in FUNCTIONS and len(args) == 1:
+            return (head, self.read(args[0], depth + 1))
+        if head == "Pow" and len(args) == 2:
+            base = self.read(args[0], depth + 1)
+            ex = self.read(args[1], depth + 1)
+            if ex[0] == "Q":
+                e = ex[1]
+                if e.denominator not in (1, 2) or abs(e.numerator) > 2 * MAX_EXPONENT or \
+                        (e.denominator == 1 and abs(e.numerator) > MAX_EXPONENT):
+                    raise LimitError(f"{f}: exponent {str(e)[:40]} is over the limit "
+                                     f"(|n| <= {MAX_EXPONENT}, n integer or half-integer)")
+            elif _has_symbol(ex):
+                raise GrammarError(f"{f}: a variable exponent is not in the grammar")
+            return ("Pow", base, ex)
+        raise GrammarError(f"{f}: {head[:40]} with {len(args)} arguments is not in the grammar")
+
+
+def _has_symbol(t: tuple) -> bool:
+    return t[0] == "S" or any(isinstance(c, tuple) and _has_symbol(c) for c in t[1:])
+
+
+def parse(text: Any, field: str = "expression") -> tuple:
+    """The tree of one srepr string (see the module's grammar), within every limit."""
+    if not isinstance(text, str):
+        raise GrammarError(f"{field}: an expression is a string, got {type(text).__name__}")
+    if len(text) > MAX_TEXT:
+        raise LimitError(f"{field}: {len(text)} characters is over the limit of {MAX_TEXT}")
+    depth = level = 0
+    for ch in text:  # before ast.parse, whose own recursion is not ours to bound
+        if ch == "(":
+            level += 1
+            depth = max(depth, level)
+        elif ch == ")":
+            level -= 1
+    if depth > MAX_DEPTH:
+        raise LimitError(f"{field}: nested deeper than {MAX_DEPTH}")
+    try:
+        tree = ast.parse(text, mode="eval")
+    except (SyntaxError, ValueError, MemoryError, RecursionError) as exc:
+        raise GrammarError(f"{field}: not an expression of the grammar ({type(exc).__name__})") \
+            from None
+    return _Reader(field).read(tree.body, 0)
+
+
+def parse_rational(text: Any, field: str) -> Fraction:
+    """An exact rational written "p" or "p/q" (decimal digits only, bounded size)."""
+    if not isinstance(text, str) or not _RATIONAL.match(text):
+        shown = text[:40] if isinstance(text, str) else type(text).__name__
+        raise LimitError(f"{field}: {shown!r} is not a bounded rational 'p' or 'p/q'")
+    num, _, den = text.partition("/")
+    q = int(den) if den else 1
+    if q == 0:
+        raise GrammarError(f"{field}: zero denominator")
+    v = Fraction(int(num), q)
+    _int(v.numerator, field)
+    _int(v.denominator, field)
+    return v
+
+
+def node_count(t: tuple) -> int:
+    return 1 + sum(node_count(c) for c in t[1:] if isinstance(c, tuple))
+
+
+def variables_of(t: tuple) -> set[str]:
+    if t[0] == "S":
+        return {t[1]}
+    out: set[str] = set()
+    for c in t[1:]:
+        if isinstance(c, tuple):
+            out |= variables_of(c)
+    return out
+
+
+def to_sympy(t: tuple) -> Any:
+    """The sympy expression of a tree (built from whitelisted constructors, within the limits)."""
+    import sympy as sp
+
+    head = t[0]
+    if head == "S":
+        return sp.Symbol(t[1], real=True)
+    if head == "Q":
+        return sp.Rational(t[1].numerator, t[1].denominator)
+    if head == "pi":
+        return sp.pi
+    if head == "E":
+        return sp.E
+    kids = [to_sympy(c) for c in t[1:]]
+    ctor = {"Add": sp.Add, "Mul": sp.Mul, "Pow": sp.Pow, "Max": sp.Max, "Min": sp.Min,
+            "sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "atan": sp.atan, "exp": sp.exp,
+            "log": sp.log, "Abs": sp.Abs}[head]
+    return ctor(*kids)

@@ -1,0 +1,398 @@
+"""``recheck``: a check document re-verified claim by claim, trusting nothing it states.
+
+1. The document's shape is validated (:class:`documents.check.CheckDocument`); its design file is
+   validated as a Design and must hash to ``design_sha256``.
+2. For every reading and condition the claim is rebuilt from that design (:mod:`.claims`) and
+   compared with the document canonically: spec, values, margin, closed-form evidence, and
+   every for-all problem's name, variables, box, constraints and objective.
+3. The verdict is re-derived: holds needs a checked certificate for every problem, fails a
+   checked counterexample; a margin is accepted only where proved (a certificate's bound, a
+   counterexample's exact value, an exact closed form; a floating-point closed form only when
+   its margin is clear of rounding).
+
+Limits and malformed input raise :class:`~rnmpc_verify.errors.CertificateError` (exit 2);
+every other failure is a rejected line naming the condition (exit 1).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..errors import CertificateError, DesignError
+from .certs import Verdict, check_counterexample, check_interval
+from .claims import Claim, RebuiltCondition, exact_margin, rebuild, tree_of
+from .expr import LimitError, parse
+
+__all__ = ["Line", "RecheckReport", "recheck_check_document", "recheck_path", "MAX_FILE_BYTES",
+           "VERIFIED", "REJECTED", "UNVERIFIED"]
+
+#: size of a document file.
+MAX_FILE_BYTES = 32 * 2 ** 20
+VERIFIED, REJECTED, UNVERIFIED = "verified", "rejected", "unverified"
+#: a floating-point closed-form margin this close to 0 does not settle a verdict.
+FLOAT_MARGIN_GUARD = 1e-9
+
+
+@dataclass(frozen=True)
+class Line:
+    """One (condition, reading): what was rebuilt and what was verified."""
+
+    condition: str
+    reading: str
+    status: str
+    rebuilt: str
+    message: str
+
+
+@dataclass(frozen=True)
+class RecheckReport:
+    lines: tuple[Line, ...]
+    notes: tuple[str, ...] = ()
+
+    @property
+    def exit_code(self) -> int:
+        """0 when every claim was bound and verified, else 1."""
+        return 0 if self.lines and all(x.status == VERIFIED for x in self.lines) else 1
+
+    def render(self) -> str:
+        out = [f"{x.status:<10} {x.condition}[{x.reading}]: rebuilt {x.rebuilt}; {x.message}"
+               for x in self.lines]
+        out += list(self.notes)
+        n = sum(x.status == VERIFIED for x in self.lines)
+        out.append(f"{n} of {len(self.lines)} claims bound and verified, "
+                   f"{sum(x.status == REJECTED for x in self.lines)} rejected")
+        return "\n".join(out) + "\n"
+
+
+class _Reject(Exception):
+    pass
+
+
+def _same(doc_value: Any, rebuilt: Any, what: str) -> None:
+    from ..documents.serial import to_jsonable
+
+    if doc_value != json.loads(json.dumps(to_jsonable(rebuilt))):
+        raise _Reject(f"{what} differs from the rebuilt claim")
+
+
+def recheck_path(path: str | Path) -> RecheckReport:
+    """Re-check the check document in file ``path``."""
+    p = Path(path)
+    try:
+        size = p.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise LimitError(f"{p}: {size} bytes is over the limit of {MAX_FILE_BYTES}")
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise CertificateError(f"cannot read {p}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise CertificateError(f"{p} is not UTF-8 text") from None
+    try:
+        data = json.loads(text)
+    except (ValueError, RecursionError) as exc:
+        raise CertificateError(f"{p} is not JSON: {str(exc)[:120]}") from None
+    return recheck_check_document(data)
+
+
+def _validate(doc: Any) -> Any:
+    from pydantic import ValidationError
+
+    from ..documents.check import CheckDocument
+
+    if not isinstance(doc, dict):
+        raise CertificateError("a check document is a JSON object")
+    if "conditions" not in doc or "schema_version" not in doc:
+        raise CertificateError("not a check document (rnmpc-verify check --format json); an "
+                               "evidence document alone states its own claim, nothing binds it")
+    try:
+        return CheckDocument.model_validate(doc)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        loc = ".".join(str(x) for x in err["loc"])
+        raise CertificateError(f"{loc}: {err['msg']}") from None
+
+
+def recheck_check_document(doc: Any) -> RecheckReport:
+    """Re-check a check document (a parsed JSON object); see the module docstring."""
+    from .. import __version__
+    from ..design import design_from_dict
+    from ..documents.serial import sha256_of
+    from ..settings import READINGS
+
+    model = _validate(doc)
+    notes = []
+    if model.toolkit_version != __version__:
+        notes.append(f"written by version {model.toolkit_version}, re-checked by {__version__}: "
+                     "accepted only where its claims rebuild identically")
+    try:
+        source = doc["design"].get("source")
+        design = design_from_dict(doc["design_file"], source=source if isinstance(source, str)
+                                  else "the document's design_file")
+    except DesignError as exc:
+        raise CertificateError(f"design_file: {exc}") from None
+    readings = doc["readings"]
+    if not readings or len(set(readings)) != len(readings) or not set(readings) <= set(READINGS):
+        raise CertificateError(f"readings: a non-empty list of distinct readings of {READINGS}")
+    if sha256_of(doc["design_file"]) != doc["design_sha256"]:
+        return RecheckReport((Line("design", "-", REJECTED, "the design's sha256",
+                                   "design_sha256 is not the hash of design_file"),), tuple(notes))
+    lines: list[Line] = []
+    try:
+        _same(doc["design"], design.to_dict(), "design")
+    except _Reject as exc:
+        lines.append(Line("design", "-", REJECTED, "the design's normalised form", str(exc)))
+    memo: dict = {}
+    rebuilt = {r: rebuild(design, r, memo) for r in readings}
+    ids = [c.id for c in rebuilt[readings[0]]]
+    got = [c["id"] for c in doc["conditions"]]
+    if got != ids:
+        missing = sorted(set(ids) - set(got)) or sorted(set(got) - set(ids)) or ["order"]
+        lines.append(Line("conditions", "-", REJECTED, f"{len(ids)} conditions",
+                          f"the document's conditions are not the registry's ({missing[0]})"))
+        return RecheckReport(tuple(lines), tuple(notes))
+    _check_terminal(doc, design, readings, lines)
+    for k, cdoc in enumerate(doc["conditions"]):
+        if sorted(cdoc["readings"]) != sorted(readings):
+            lines.append(Line(cdoc["id"], "-", REJECTED, "readings",
+                              "the condition's readings are not the document's"))
+            continue
+        for r in readings:
+            rc = rebuilt[r][k]
+            lines.append(_one(design, rc, r, cdoc, cdoc["readings"][r], f"conditions[{k}]"))
+    return RecheckReport(tuple(lines), tuple(notes))
+
+
+def _check_terminal(doc: dict, design: Any, readings: list[str], lines: list[Line]) -> None:
+    from ..theory.eq23 import terminal_parameters
+
+    for r in readings:
+        tp = terminal_parameters(design, r)
+        exp = {"epsilon": tp.epsilon, "epsilon_f": tp.epsilon_f, "admissible": tp.admissible,
+               "reason": tp.reason, "interval": list(tp.interval) if tp.interval else None,
+               "bounds": [b.to_json() for b in tp.bounds]}
+        try:
+            _same(doc["terminal_parameters"].get(r), exp, "terminal_parameters")
+        except _Reject as exc:
+            lines.append(Line("terminal_parameters", r, REJECTED, "eps, eps_f (23)", str(exc)))
+
+
+def _one(design: Any, rc: RebuiltCondition, reading: str, cdoc: dict, rdoc: dict, where: str) -> Line:
+    what = "closed form" if rc.closed is not None else f"{len(rc.claims)} for-all problem(s)"
+    try:
+        for key, value in rc.spec.items():
+            _same(cdoc[key], value, key)
+        if rc.closed is not None:
+            status, msg = _closed(design, rc, reading, rdoc)
+        else:
+            status, msg = _forall(design, rc, reading, rdoc, f"{where}.readings.{reading}")
+    except _Reject as exc:
+        return Line(rc.id, reading, REJECTED, what, str(exc))
+    return Line(rc.id, reading, status, what, msg)
+
+
+def _verdict_of_sign(sign: int) -> str:
+    return "holds" if sign >= 0 else "fails"
+
+
+def _exact_sign(e: Any) -> int | None:
+    import sympy as sp
+
+    from flint import ctx
+
+    from .arith import Undefined, const_enclosure
+
+    if e == 0:
+        return 0
+    t = tree_of(sp.sympify(e), "margin")
+    old = ctx.prec
+    try:
+        for prec in (64, 256, 1024):
+            ctx.prec = prec
+            try:
+                x = const_enclosure(t)
+            except Undefined:
+                return None
+            if x > 0:
+                return 1
+            if x < 0:
+                return -1
+        return None
+    finally:
+        ctx.prec = old
+
+
+def _closed(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict) -> tuple[str, str]:
+    res = rc.closed
+    for key, value in (("verdict", res.verdict), ("values", res.values), ("margin", res.margin),
+                       ("evidence", res.evidence), ("derivation", res.latex())):
+        _same(rdoc[key], value, key)
+    return _settle_closed(design, rc.id, reading, res.verdict, res.margin)
+
+
+def _settle_closed(design: Any, cid: str, reading: str, verdict: str, margin: Any) -> tuple[str, str]:
+    exact = exact_margin(design, cid, reading)
+    if exact is not None:
+        s = _exact_sign(exact)
+        if s is None:
+            return UNVERIFIED, "the exact margin's sign could not be settled"
+        if _verdict_of_sign(s) != verdict:
+            raise _Reject(f"verdict {verdict} but the exact margin is {'< 0' if s < 0 else '>= 0'}")
+        return VERIFIED, f"{verdict}: exact margin {'= 0 exactly' if s == 0 else '> 0' if s > 0 else '< 0'}"
+    if margin is None or (isinstance(margin, float) and math.isnan(margin)):
+        if verdict != "inconclusive":
+            raise _Reject(f"verdict {verdict} without a margin")
+        return VERIFIED, "inconclusive: nothing is claimed"
+    if abs(margin) <= FLOAT_MARGIN_GUARD:
+        return UNVERIFIED, (f"floating-point margin {margin!r} is within rounding of 0 and no "
+                            "exact derivation exists: not settled")
+    if _verdict_of_sign(1 if margin > 0 else -1) != verdict:
+        raise _Reject(f"verdict {verdict} but the margin is {margin!r}")
+    return VERIFIED, f"{verdict}: margin {margin:.6g}, re-derived by the theory in floating point"
+
+
+def _check_problem_text(p: Any, where: str) -> None:
+    """Every expression of an embedded problem through the grammar and its limits."""
+    if not isinstance(p, dict):
+        raise CertificateError(f"{where}: a problem is an object")
+    for k in ("variables", "constraints"):
+        if not isinstance(p.get(k), list) or len(p[k]) > 64:
+            raise LimitError(f"{where}.{k}: a list of at most 64 expressions")
+        for i, t in enumerate(p[k]):
+            parse(t, f"{where}.{k}[{i}]")
+    parse(p.get("objective"), f"{where}.objective")
+    box = p.get("box")
+    if not isinstance(box, list) or len(box) > 64:
+        raise LimitError(f"{where}.box: a list of at most 64 intervals")
+    for i, iv in enumerate(box):
+        if not isinstance(iv, list) or len(iv) != 2:
+            raise CertificateError(f"{where}.box[{i}]: an interval is [lo, hi]")
+        parse(iv[0], f"{where}.box[{i}]")
+        parse(iv[1], f"{where}.box[{i}]")
+
+
+def _verify_evidence(ev: Any, claim: Claim, where: str) -> tuple[str, Verdict | None]:
+    """(status the evidence proves, the check's verdict); _Reject when it does not check."""
+    from .sos_check import recheck_sos
+
+    if not isinstance(ev, dict) or ev.get("kind") not in ("certificate", "counterexample", "sampled"):
+        raise CertificateError(f"{where}: evidence kind must be certificate, counterexample or sampled")
+    if ev["kind"] == "sampled":
+        return "inconclusive", None
+    if "problem" not in ev:
+        raise CertificateError(f"{where}: a {ev['kind']} carries its problem")
+    _check_problem_text(ev["problem"], f"{where}.problem")
+    # name and description are the entry's (compared there): an identical statement of the
+    # other reading is decided once and embedded under its first name
+    if {k: v for k, v in ev["problem"].items() if k not in ("name", "description")} != \
+            {k: v for k, v in claim.json.items() if k not in ("name", "description")}:
+        raise _Reject(f"problem {claim.name!r}: the embedded problem is not the rebuilt claim")
+    if ev["kind"] == "counterexample":
+        v = check_counterexample(ev, claim, where)
+        status = "refuted"
+    elif ev.get("method") == "interval_bnb":
+        v = check_interval(ev, claim, where)
+        status = "certified"
+    elif ev.get("method") == "sos":
+        ok, msg = recheck_sos(ev, claim.problem, where)
+        v, status = Verdict(ok, msg, sup_bound=0.0), "certified"
+    else:
+        raise CertificateError(f"{where}.method: no checker for {str(ev.get('method'))[:40]!r}")
+    if not v.ok:
+        raise _Reject(f"problem {claim.name!r}: {v.message}")
+    return status, v
+
+
+#: a counterexample's float value (max_found, lhs_float) is its exact value rounded; the
+#: engine rounds through a 20-digit text, so a few ulps of slack (relative) are allowed.
+VALUE_REL_TOL = 1e-12
+
+
+def _near(x: Any, lo: Any, hi: Any) -> bool:
+    from .arith import float_down, float_up
+
+    if not isinstance(x, (int, float)) or isinstance(x, bool):
+        return False
+    a, b = float_down(lo), float_up(hi)
+    slack = VALUE_REL_TOL * max(abs(a), abs(b))
+    return a - slack <= x <= b + slack
+
+
+def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: str) -> tuple[str, str]:
+    ev = rdoc["evidence"]
+    closed = ev.get("kind") == "closed_form"
+    entries = (ev.get("engines") or {}).get("problems") if closed else ev.get("problems")
+    if not isinstance(entries, list) or len(entries) != len(rc.claims):
+        raise _Reject(f"the evidence lists {len(entries) if isinstance(entries, list) else 'no'} "
+                      f"problems; the claim has {len(rc.claims)}")
+    statuses, sups, founds = [], [], []
+    for i, (entry, claim) in enumerate(zip(entries, rc.claims)):
+        w = f"{where}.evidence.problems[{i}]"
+        if not isinstance(entry, dict):
+            raise CertificateError(f"{w}: an object")
+        if entry.get("name") != claim.name or entry.get("description") != claim.problem.description:
+            raise _Reject(f"problem {i} is named {str(entry.get('name'))[:80]!r}; the rebuilt "
+                          f"claim is {claim.name!r}")
+        status, v = _verify_evidence(entry.get("evidence"), claim, f"{w}.evidence")
+        if entry.get("status") != status:
+            raise _Reject(f"problem {claim.name!r} says {str(entry.get('status'))[:20]!r}; its "
+                          f"evidence proves {status}")
+        if status == "certified":
+            sb = entry.get("sup_bound")
+            if not isinstance(sb, (int, float)) or isinstance(sb, bool) or sb < v.sup_bound:  # type: ignore
+                raise _Reject(f"problem {claim.name!r}: sup_bound {sb!r} is below the proved "
+                              f"bound {v.sup_bound!r}")
+            sups.append(float(sb))
+        elif status == "refuted":
+            mf = entry.get("max_found")
+            if not _near(mf, *v.lhs):  # type: ignore[misc]
+                raise _Reject(f"problem {claim.name!r}: max_found {mf!r} is not the "
+                              "counterexample's value")
+            if not _near(entry["evidence"].get("lhs_float"), *v.lhs):  # type: ignore[misc]
+                raise _Reject(f"problem {claim.name!r}: lhs_float is not the counterexample's value")
+            founds.append(float(mf))
+        statuses.append(status)
+    if "refuted" in statuses:
+        verdict, margin = "fails", -max(founds)
+    elif statuses and all(s == "certified" for s in statuses):
+        verdict, margin = "holds", -max(sups) if sups else None
+    else:
+        verdict, margin = "inconclusive", None
+    kinds = {"fails": "counterexample", "holds": "certificate", "inconclusive": "sampled"}
+    values = dict(rc.values, problems=len(rc.claims), refuted=statuses.count("refuted"),
+                  certified=statuses.count("certified"))
+    _same(rdoc["values"], values, "values")
+    _same(rdoc["derivation"], {}, "derivation")
+    if closed:
+        if verdict != "inconclusive" or rc.id != "property1.lipschitz":
+            raise _Reject("closed-form evidence where the engines decided the claim")
+        return _property1(design, reading, rdoc, ev)
+    if ev.get("kind") != kinds[verdict]:
+        raise _Reject(f"evidence kind {str(ev.get('kind'))[:20]!r}; the problems prove {verdict}")
+    if rdoc["verdict"] != verdict:
+        raise _Reject(f"verdict {rdoc['verdict']}; the evidence proves {verdict}")
+    from ..documents.serial import to_jsonable
+
+    if rdoc["margin"] != to_jsonable(margin):
+        raise _Reject(f"margin {rdoc['margin']!r}; the evidence proves {margin!r}")
+    n = {s: statuses.count(s) for s in set(statuses)}
+    return VERIFIED, f"{verdict}: " + ", ".join(f"{k} {v}" for k, v in sorted(n.items())) + \
+        " (every certificate and counterexample re-checked)"
+
+
+def _property1(design: Any, reading: str, rdoc: dict, ev: dict) -> tuple[str, str]:
+    """(7) by the exact sup ||df/dx|| when the engines left it open."""
+    from ..theory import property1
+
+    ref = property1.tight_is_sup_jacobian_norm(design)
+    lf = property1.lipschitz(design, reading)
+    margin = lf - float(ref["value"])
+    rest = {k: v for k, v in ev.items() if k != "engines"}
+    _same(rest, {**ref, "inequality": "sup ||df/dx|| <= L_f", "lhs": ref["value"], "rhs": lf},
+          "evidence")
+    _same(rdoc["margin"], margin, "margin")
+    status, msg = _settle_closed(design, "property1.lipschitz", reading, rdoc["verdict"], margin)
+    return status, msg + " (engines inconclusive; their problem re-bound)"

@@ -1,0 +1,303 @@
+"""Putinar/SOS certificates: the polynomial form of a claim and the exact re-check.
+
+Claim: f <= 0 on S = {v in box : g_j(v) <= 0}. :func:`polynomial_form` restates it over
+polynomial variables y (cos/sin of a variable become fresh symbols c, s with c^2 + s^2 = 1;
+irrational constants become bounded parameters k in an arb-proved rational enclosure) with the
+facts h_k(y) >= 0 that hold on S. A certificate is -f = sigma_0 + sum_k sigma_k h_k + sum_e lam_e e
+with every sigma = m^T G m and G PSD; :func:`recheck_sos` checks the identity and every G in
+exact rationals. The facts are derived here, from the rebuilt claim, never read from a
+document; the engine (``certify.sos``) imports this module, so both sides use one definition.
+Fresh symbols are ``sympy.Dummy`` objects, which no problem variable can equal.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any, Sequence
+
+import sympy as sp
+from flint import arb, ctx, fmpq
+
+from ..errors import CertificateError
+from .expr import LimitError, parse_rational
+
+__all__ = ["PolyForm", "polynomial_form", "exact_psd", "monomials", "pdict", "gram_poly",
+           "poly_mul", "poly_acc", "recheck_sos", "MAX_VARS", "MAX_DEGREE", "MAX_BASIS"]
+
+MAX_VARS = 7
+MAX_DEGREE = 4
+#: monomials in one Gram basis of a document.
+MAX_BASIS = 400
+
+
+@dataclass(frozen=True)
+class PolyForm:
+    variables: tuple[sp.Symbol, ...]        # polynomial variables y
+    objective: sp.Poly                      # f(y), rational coefficients
+    nonneg: tuple[tuple[sp.Poly, str], ...]  # (h_k, why it holds on S)
+    equalities: tuple[sp.Poly, ...]          # e(y) = 0 on S
+
+
+def _rat(e: sp.Expr) -> sp.Expr:
+    e = sp.sympify(e)
+    return e.xreplace({f: sp.Rational(f) for f in e.atoms(sp.Float)})
+
+
+def _rational_below(x: arb) -> sp.Rational:
+    """A rational certainly < x (arb-proved)."""
+    r = Fraction(float(x.lower())) - Fraction(1, 10 ** 12)
+    r = r.limit_denominator(10 ** 9) - Fraction(1, 10 ** 9)
+    if not (arb(fmpq(r.numerator, r.denominator)) < x):
+        raise CertificateError("could not bound a trig value by a rational")
+    return sp.Rational(r.numerator, r.denominator)
+
+
+def _rational_above(x: arb) -> sp.Rational:
+    return -_rational_below(-x)
+
+
+def _arb_const(e: sp.Expr) -> arb:
+    from .arith import const_enclosure
+    from .expr import parse
+
+    return const_enclosure(parse(sp.srepr(sp.sympify(e))))
+
+
+def _constant_atoms(exprs: Sequence[sp.Expr]) -> list[sp.Expr]:
+    """The maximal irrational numeric subexpressions, in a deterministic order."""
+    found: dict[str, sp.Expr] = {}
+
+    def walk(e: sp.Expr) -> None:
+        if e.is_number:
+            if not e.is_Rational:
+                found[sp.srepr(e)] = e
+            return
+        for a in e.args:
+            walk(a)
+
+    for e in exprs:
+        walk(e)
+    return [found[k] for k in sorted(found)]
+
+
+def polynomial_form(problem: Any) -> PolyForm | None:
+    """The claim as polynomials over y, with the facts that hold on S; None when not polynomial.
+
+    ``problem`` has ``variables``, ``box``, ``objective``, ``constraints`` (sympy)."""
+    vs = list(problem.variables)
+    # cos(theta_l + e) -> cos(theta_l) cos(e) - sin(theta_l) sin(e): trig of single variables only
+    exprs = [sp.expand(_rat(e), trig=True) for e in (problem.objective, *problem.constraints)]
+    subs: dict[sp.Expr, sp.Symbol] = {}
+    trig_of: dict[sp.Symbol, tuple[sp.Symbol, sp.Symbol]] = {}
+    for v in vs:
+        if any(e.has(sp.sin(v)) or e.has(sp.cos(v)) for e in exprs):
+            c, s = sp.Dummy(f"cos_{v}", real=True), sp.Dummy(f"sin_{v}", real=True)
+            subs[sp.cos(v)] = c
+            subs[sp.sin(v)] = s
+            trig_of[v] = (c, s)
+    exprs = [sp.expand(e.xreplace(subs)) for e in exprs]
+    keep = [v for v in vs if any(e.has(v) for e in exprs)]
+    consts = _constant_atoms(exprs)
+    kappas = [sp.Dummy(f"k{i}", real=True) for i in range(len(consts))]
+    if consts:
+        exprs = [e.xreplace(dict(zip(consts, kappas))) for e in exprs]
+    for e in exprs:
+        if e.has(sp.Abs, sp.sin, sp.cos, sp.tan, sp.exp, sp.log, sp.Max, sp.Min, sp.atan):
+            return None
+    y = tuple(keep) + tuple(x for v in vs if v in trig_of for x in trig_of[v]) + tuple(kappas)
+    if not y or len(y) > MAX_VARS:
+        return None
+    try:
+        polys = [sp.Poly(e, *y, domain="QQ") for e in exprs]
+    except (sp.PolynomialError, sp.CoercionFailed, sp.GeneratorsError):
+        return None
+    if any(p.total_degree() > MAX_DEGREE for p in polys):
+        return None
+    facts: list[tuple[sp.Expr, str]] = [(-p.as_expr(), f"constraint {j}")
+                                        for j, p in enumerate(polys[1:])]
+    for v in keep:
+        lo, hi = (sp.sympify(b) for b in problem.box[vs.index(v)])
+        lo_r = lo if lo.is_Rational else _rational_below(_arb_const(lo))
+        hi_r = hi if hi.is_Rational else _rational_above(_arb_const(hi))
+        facts.append(((v - lo_r) * (hi_r - v), f"box of {v}"))
+    for k, value in zip(kappas, consts):
+        enc = _arb_const(value)
+        facts.append(((k - _rational_below(enc)) * (_rational_above(enc) - k), f"k encloses {value}"))
+    eqs = []
+    for v, (c, s) in trig_of.items():
+        lo, hi = (sp.sympify(b) for b in problem.box[vs.index(v)])
+        eqs.append(c ** 2 + s ** 2 - 1)
+        if bool(lo >= -sp.pi / 2) and bool(hi <= sp.pi / 2):
+            cmin = _rational_below(_arb_const(sp.cos(lo)).min(_arb_const(sp.cos(hi))))
+            facts.append((c - max(cmin, sp.Integer(0)), f"cos {v} >= min(cos lo, cos hi)"))
+            s_lo = _rational_below(_arb_const(sp.sin(lo)))
+            s_hi = _rational_above(_arb_const(sp.sin(hi)))
+            facts.append(((s - s_lo) * (s_hi - s), f"sin {v} between sin lo and sin hi"))
+            if v in keep:
+                facts.append((v * s, f"{v} and sin {v} have the same sign"))
+        else:
+            facts.append((1 - c, f"cos {v} <= 1"))
+    nonneg = tuple((sp.Poly(sp.expand(h), *y, domain="QQ"), why) for h, why in facts)
+    return PolyForm(y, polys[0], nonneg, tuple(sp.Poly(sp.expand(e), *y, domain="QQ") for e in eqs))
+
+
+# --------------------------------------------------------------------------- exact algebra
+
+def monomials(n: int, deg: int) -> list[tuple[int, ...]]:
+    out = []
+    for d in range(deg + 1):
+        for c in itertools.combinations_with_replacement(range(n), d):
+            e = [0] * n
+            for i in c:
+                e[i] += 1
+            out.append(tuple(e))
+    return out
+
+
+def _add(a: tuple[int, ...], b: tuple[int, ...]) -> tuple[int, ...]:
+    return tuple(x + y for x, y in zip(a, b))
+
+
+def pdict(p: sp.Poly) -> dict[tuple[int, ...], Fraction]:
+    return {m: Fraction(int(c.p), int(c.q)) for m, c in p.terms()}
+
+
+def gram_poly(basis: Sequence[tuple[int, ...]], G: Sequence[Sequence[Fraction]]) -> dict:
+    out: dict[tuple[int, ...], Fraction] = {}
+    for i, a in enumerate(basis):
+        for j, b in enumerate(basis):
+            if G[i][j]:
+                m = _add(a, b)
+                out[m] = out.get(m, Fraction(0)) + G[i][j]
+    return out
+
+
+def poly_mul(p: dict, q: dict) -> dict:
+    out: dict = {}
+    for a, x in p.items():
+        for b, y in q.items():
+            m = _add(a, b)
+            out[m] = out.get(m, Fraction(0)) + x * y
+    return {m: c for m, c in out.items() if c}
+
+
+def poly_acc(out: dict, p: dict, sign: int = 1) -> None:
+    for m, c in p.items():
+        out[m] = out.get(m, Fraction(0)) + sign * c
+
+
+def _pd_by_balls(A: list[list[fmpq]]) -> bool:
+    """True when LDL^T in arb balls (256 bits) has every pivot certainly > 0 (proves PD)."""
+    old = ctx.prec
+    ctx.prec = 256
+    try:
+        n = len(A)
+        B = [[arb(x) for x in row] for row in A]
+        for k in range(n):
+            d = B[k][k]
+            if not d > 0:
+                return False
+            for i in range(k + 1, n):
+                r = B[i][k] / d
+                for j in range(k, n):
+                    B[i][j] -= r * B[k][j]
+        return True
+    finally:
+        ctx.prec = old
+
+
+def exact_psd(G: Sequence[Sequence[Fraction]]) -> bool:
+    """Exact positive semidefiniteness of a symmetric rational matrix (ball LDL^T, then exact)."""
+    n = len(G)
+    A = [[fmpq(Fraction(x).numerator, Fraction(x).denominator) for x in row] for row in G]
+    if any(A[i][j] != A[j][i] for i in range(n) for j in range(i + 1, n)):
+        return False
+    if n and _pd_by_balls(A):
+        return True
+    for k in range(n):
+        d = A[k][k]
+        if d < 0:
+            return False
+        if d == 0:
+            if any(A[k][j] != 0 for j in range(k + 1, n)):
+                return False
+            continue
+        for i in range(k + 1, n):
+            if A[i][k] != 0:
+                r = A[i][k] / d
+                for j in range(k, n):
+                    A[i][j] -= r * A[k][j]
+    return True
+
+
+# --------------------------------------------------------------------------- re-check
+
+def _read_basis(raw: Any, n: int, field: str) -> list[tuple[int, ...]]:
+    if not isinstance(raw, list) or len(raw) > MAX_BASIS:
+        raise LimitError(f"{field}: a basis is a list of at most {MAX_BASIS} monomials")
+    out = []
+    for m in raw:
+        if not (isinstance(m, list) and len(m) == n and
+                all(type(x) is int and 0 <= x <= 2 * MAX_DEGREE for x in m)):
+            raise LimitError(f"{field}: a monomial is {n} exponents in [0, {2 * MAX_DEGREE}]")
+        out.append(tuple(m))
+    return out
+
+
+def _read_gram(block: Any, n: int, field: str) -> tuple[list[tuple[int, ...]], list[list[Fraction]]]:
+    if not isinstance(block, dict):
+        raise CertificateError(f"{field}: a Gram block is an object")
+    basis = _read_basis(block.get("basis"), n, f"{field}.basis")
+    rows = block.get("gram")
+    if not (isinstance(rows, list) and len(rows) == len(basis) and
+            all(isinstance(r, list) and len(r) == len(basis) for r in rows)):
+        raise CertificateError(f"{field}.gram: the Gram matrix does not match its basis")
+    G = [[parse_rational(x, f"{field}.gram") for x in r] for r in rows]
+    return basis, G
+
+
+def recheck_sos(doc: dict[str, Any], problem: Any, where: str) -> tuple[bool, str]:
+    """Exact re-check: -f == sigma0 + sum sigma_k h_k + sum lam_e e, every Gram matrix PSD."""
+    form = polynomial_form(problem)
+    if form is None:
+        return False, "the claim is not polynomial after the cos/sin substitution"
+    n = len(form.variables)
+    half = doc.get("half_degree")
+    if type(half) is not int or not 1 <= half <= MAX_DEGREE:
+        raise LimitError(f"{where}.half_degree: an integer in [1, {MAX_DEGREE}]")
+    mults, eqm = doc.get("multipliers"), doc.get("equality_multipliers", [])
+    if not isinstance(mults, list) or not isinstance(eqm, list):
+        raise CertificateError(f"{where}: multipliers must be lists")
+    facts = [h for h, _ in form.nonneg if (2 * half - h.total_degree()) // 2 >= 0]
+    if len(mults) != len(facts):
+        return False, f"expected {len(facts)} multipliers, found {len(mults)}"
+    if len(eqm) != len(form.equalities):
+        return False, "one multiplier per equality is required"
+    total: dict = {}
+    b0, G0 = _read_gram(doc.get("sigma0"), n, f"{where}.sigma0")
+    if not exact_psd(G0):
+        return False, "sigma0's Gram matrix is not PSD"
+    poly_acc(total, gram_poly(b0, G0))
+    for k, (block, h) in enumerate(zip(mults, facts)):
+        b, G = _read_gram(block, n, f"{where}.multipliers[{k}]")
+        if not exact_psd(G):
+            return False, f"multiplier {k}'s Gram matrix is not PSD"
+        poly_acc(total, poly_mul(gram_poly(b, G), pdict(h)))
+    for k, (block, e) in enumerate(zip(eqm, form.equalities)):
+        f = f"{where}.equality_multipliers[{k}]"
+        if not isinstance(block, dict):
+            raise CertificateError(f"{f}: an object")
+        ms = _read_basis(block.get("monomials"), n, f"{f}.monomials")
+        cs = block.get("coeffs")
+        if not isinstance(cs, list) or len(cs) != len(ms):
+            raise CertificateError(f"{f}.coeffs: one coefficient per monomial")
+        lam = {m: parse_rational(c, f"{f}.coeffs") for m, c in zip(ms, cs)}
+        poly_acc(total, poly_mul({m: c for m, c in lam.items() if c}, pdict(e)))
+    poly_acc(total, {m: -c for m, c in pdict(form.objective).items()}, -1)
+    bad = {m: c for m, c in total.items() if c}
+    if bad:
+        return False, f"the identity fails: {len(bad)} coefficients differ"
+    return True, (f"-objective = SOS + sum of SOS x {len(mults)} valid facts + equality terms, "
+                  "identity and PSD checked exactly")
