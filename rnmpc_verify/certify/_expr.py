@@ -4,7 +4,7 @@ Every engine and the re-checker go through this module, so that what a certifica
 what ``recheck`` verifies are computed by the same (small) code:
 
 * :func:`problem_to_json` / :func:`problem_from_json` — the problem as ``srepr`` strings and exact
-  box bounds; parsing uses a whitelist of sympy constructors, never a bare ``eval``.
+  box bounds; reading goes through the kernel's grammar (``kernel.expr``), never ``eval``.
 * :func:`compile_interval` — one sympy expression list turned, once, into a Python function over
   interval values: python-flint ``arb`` balls (outward rounded, the sound backend) or mpmath's
   ``iv`` intervals (used only as the benchmark's reference).
@@ -43,54 +43,32 @@ __all__ = [
 
 # --------------------------------------------------------------------------- serialisation
 
-_SAFE = {name: getattr(sp, name) for name in (
-    "Symbol", "Dummy", "Integer", "Rational", "Float", "Add", "Mul", "Pow", "sin", "cos", "tan",
-    "atan", "exp", "log", "Abs", "Max", "Min", "sqrt", "pi", "E",
-    "Tuple", "oo", "S")}
-_SAFE["true"] = True
-_SAFE["false"] = False
-
-
-def _parse(text: str) -> sp.Expr:
-    if not isinstance(text, str) or "__" in text or "lambda" in text:
-        raise CertificateError(f"expression {text!r} is not a sympy srepr string")
-    try:
-        return eval(text, {"__builtins__": {}}, dict(_SAFE))  # noqa: S307 - whitelisted names only
-    except Exception as exc:  # noqa: BLE001 - any parse failure is a malformed document
-        raise CertificateError(f"cannot parse expression {text[:80]!r}: {exc}") from exc
-
-
 def problem_to_json(p: ForallProblem) -> dict[str, Any]:
     """The problem, exactly: symbols, box bounds and expressions as ``srepr`` strings."""
-    return {
-        "name": p.name,
-        "description": p.description,
-        "claim": "objective <= 0 for every point of the box where every constraint is <= 0",
-        "variables": [sp.srepr(v) for v in p.variables],
-        "box": [[sp.srepr(sp.sympify(a)), sp.srepr(sp.sympify(b))] for a, b in p.box],
-        "objective": sp.srepr(sp.sympify(p.objective)),
-        "constraints": [sp.srepr(sp.sympify(g)) for g in p.constraints],
-        "readable": {
-            "variables": [str(v) for v in p.variables],
-            "box": [[str(a), str(b)] for a, b in p.box],
-            "objective": str(p.objective),
-            "constraints": [str(g) for g in p.constraints],
-        },
-    }
+    from ..kernel.claims import problem_json
+
+    return problem_json(p)
 
 
 def problem_from_json(doc: dict[str, Any]) -> ForallProblem:
+    """The problem a JSON section states, read with the kernel's grammar (never evaluated)."""
+    from ..kernel.expr import parse, to_sympy
+
+    if not isinstance(doc, dict):
+        raise CertificateError("problem section must be an object")
     try:
-        variables = tuple(_parse(v) for v in doc["variables"])
-        box = tuple((_parse(a), _parse(b)) for a, b in doc["box"])
-        objective = _parse(doc["objective"])
-        constraints = tuple(_parse(g) for g in doc.get("constraints", []))
+        variables = tuple(to_sympy(parse(v, "problem.variables")) for v in doc["variables"])
+        box = tuple((to_sympy(parse(a, "problem.box")), to_sympy(parse(b, "problem.box")))
+                    for a, b in doc["box"])
+        objective = to_sympy(parse(doc["objective"], "problem.objective"))
+        constraints = tuple(to_sympy(parse(g, "problem.constraints"))
+                            for g in doc.get("constraints", []))
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, CertificateError):
             raise
         raise CertificateError(f"problem section malformed: {exc!r}") from exc
     if not all(isinstance(v, sp.Symbol) for v in variables):
-        raise CertificateError("problem variables must be sympy Symbols")
+        raise CertificateError("problem variables must be symbols")
     try:
         return ForallProblem(name=str(doc.get("name", "")), variables=variables, box=box,
                              objective=objective, constraints=constraints,

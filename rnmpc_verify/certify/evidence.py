@@ -17,7 +17,7 @@ sampled            any                  nothing to re-check (sampling proves not
 
 :func:`recheck_document` takes one document; :func:`recheck_tree` walks any JSON value (a whole
 ``check --format json`` output included) and re-checks every evidence document inside it.
-Only sympy and python-flint are used: no optimiser, no SDP solver.
+The checks are the kernel's (:mod:`rnmpc_verify.kernel`): no optimiser, no SDP solver, no eval.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from ..errors import CertificateError
-from ._expr import parse_frac, problem_from_json
+from ._expr import problem_from_json
 
 __all__ = ["RecheckResult", "recheck_document", "recheck_tree", "recheck_file", "iter_evidence",
            "VERIFIED", "FAILED", "SKIPPED"]
@@ -55,51 +55,36 @@ class RecheckResult:
 
 
 def recheck_document(doc: dict[str, Any], where: str = "") -> RecheckResult:
-    """Re-verify one evidence document. Raises CertificateError when it is malformed."""
+    """Re-verify one evidence document against the problem it states itself, with the kernel.
+
+    Nothing binds that problem to a condition: this checks a proof, not a claim (``rnmpc-verify
+    recheck`` binds claims). Raises CertificateError when the document is malformed."""
+    from ..kernel.claims import Claim
+    from ..kernel.recheck import Rejected, verify_evidence
+
+    w = where or "document"
     if not isinstance(doc, dict):
-        raise CertificateError(f"{where or 'document'}: evidence must be a JSON object")
+        raise CertificateError(f"{w}: evidence must be a JSON object")
     kind = doc.get("kind")
     method = str(doc.get("method", ""))
     if kind not in _KINDS:
-        raise CertificateError(f"{where or 'document'}: kind {kind!r} is not one of {_KINDS}")
+        raise CertificateError(f"{w}: kind {kind!r} is not one of {_KINDS}")
     if kind == "sampled":
         return RecheckResult(SKIPPED, kind, method, _name(doc), "sampling evidence proves nothing; "
                              "nothing to re-check", where)
     if "problem" not in doc:
-        raise CertificateError(f"{where or 'document'}: a {kind} must carry its problem")
-    problem = problem_from_json(doc["problem"])
-    if kind == "counterexample":
-        ok, msg = _recheck_counterexample(doc, problem)
-    elif method == "interval_bnb":
-        from .interval import recheck_certificate
-
-        ok, msg = recheck_certificate(doc, problem)
-    elif method == "sos":
-        from .sos import recheck_sos
-
-        ok, msg = recheck_sos(doc, problem)
-    else:
-        raise CertificateError(f"{where or 'document'}: no re-checker for certificate method {method!r}")
-    return RecheckResult(VERIFIED if ok else FAILED, kind, method, problem.name, msg, where)
+        raise CertificateError(f"{w}: a {kind} must carry its problem")
+    claim = Claim.stated(doc["problem"], problem_from_json(doc["problem"]))
+    try:
+        _, v = verify_evidence(doc, claim, w)
+    except Rejected as exc:
+        return RecheckResult(FAILED, kind, method, claim.name, str(exc), where)
+    return RecheckResult(VERIFIED, kind, method, claim.name, v.message if v else "", where)
 
 
 def _name(doc: dict[str, Any]) -> str:
     p = doc.get("problem")
     return str(p.get("name", "")) if isinstance(p, dict) else ""
-
-
-def _recheck_counterexample(doc: dict[str, Any], problem: Any) -> tuple[bool, str]:
-    from .interval import counterexample_evidence
-
-    pt_doc = doc.get("point")
-    names = [str(v) for v in problem.variables]
-    if not isinstance(pt_doc, dict) or set(pt_doc) != set(names):
-        raise CertificateError(f"counterexample point must give every variable {names} exactly")
-    point: list[Fraction] = [parse_frac(pt_doc[n]) for n in names]
-    ev = counterexample_evidence(problem, point, str(doc.get("method", "")))
-    if ev is None:
-        return False, "the point is not certainly in the set with a certain violation"
-    return True, f"{ev['inequality']} is violated: lhs = {ev['lhs']} > 0 at {ev['point']}"
 
 
 def iter_evidence(obj: Any, where: str = "$") -> Iterator[tuple[str, dict[str, Any]]]:

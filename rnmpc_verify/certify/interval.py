@@ -47,7 +47,8 @@ import sympy as sp
 from flint import arb, ctx
 
 from ..errors import CertificateError
-from ._expr import EP, arb_const, box_point, compile_interval, frac_str, point_sign, problem_to_json
+from ..kernel.arith import float_up
+from ._expr import arb_const, box_point, compile_interval, frac_str, point_sign, problem_to_json
 from .problem import CERTIFIED, REFUTED, UNDECIDED, Decision, ForallProblem
 
 __all__ = [
@@ -69,36 +70,6 @@ _HALF = Fraction(1, 2)
 
 def _split_char(dim: int, side: int) -> str:
     return chr(97 + 2 * dim + side) if dim < 13 else f"[{dim}.{side}]"
-
-
-def _parse_path(path: str) -> list[tuple[int, int]]:
-    out: list[tuple[int, int]] = []
-    i = 0
-    while i < len(path):
-        ch = path[i]
-        if ch == "[":
-            j = path.index("]", i)
-            d, s = path[i + 1:j].split(".")
-            out.append((int(d), int(s)))
-            i = j + 1
-        else:
-            k = ord(ch) - 97
-            if not 0 <= k < 26:
-                raise CertificateError(f"bad character {ch!r} in leaf path {path!r}")
-            out.append((k // 2, k % 2))
-            i += 1
-    return out
-
-
-def _box_from_path(root: list[tuple[Fraction, Fraction]], steps: Sequence[tuple[int, int]]) -> list[tuple[Fraction, Fraction]]:
-    box = list(root)
-    for d, side in steps:
-        a, b = box[d]
-        if a == b:
-            raise CertificateError(f"leaf splits coordinate {d}, which is fixed in its region")
-        m = (a + b) * _HALF
-        box[d] = (a, m) if side == 0 else (m, b)
-    return box
 
 
 # --------------------------------------------------------------------------- homogeneity
@@ -149,6 +120,15 @@ def verify_homogeneity(problem: ForallProblem, group: Sequence[sp.Symbol], degre
     """None when the objective/constraints are positively homogeneous as claimed, else the reason."""
     if not degree >= 1:
         return f"objective degree {degree} must be >= 1"
+    from ..kernel.certs import homogeneous_ok
+    from ..kernel.claims import tree_of
+
+    why = homogeneous_ok([tree_of(e) for e in (problem.objective, *problem.constraints)],
+                         [int(degree), *map(int, constraint_degrees)],
+                         [str(v) for v in problem.variables], [str(v) for v in group]) \
+        if len(constraint_degrees) == len(problem.constraints) else "one degree per constraint"
+    if why is not None:  # what the kernel cannot verify is not used
+        return why
     vs = list(problem.variables)
     for v in group:
         if v not in vs:
@@ -202,37 +182,21 @@ def find_homogeneity(problem: ForallProblem) -> tuple[tuple[sp.Symbol, ...], int
 
 
 def tighten_box(problem: ForallProblem) -> ForallProblem:
-    """The problem with its box cut by every constraint of the form c v + d <= 0 (one variable,
-    linear, exact): the same set S, but a box edge now lies exactly on such a constraint, where
-    an enclosure can settle a cell that only touches it. Deterministic, so the re-check redoes it."""
-    box = [(sp.sympify(a), sp.sympify(b)) for a, b in problem.box]
-    vs = list(problem.variables)
-    for g in problem.constraints:
-        g = sp.sympify(g)
-        if len(g.free_symbols) != 1 or g.has(sp.Float):
-            continue
-        (v,) = g.free_symbols
-        if v not in vs or not g.is_polynomial(v):
-            continue
-        poly = sp.Poly(g, v)
-        if poly.degree() != 1:
-            continue
-        c, d = poly.all_coeffs()
-        if not (c.is_number and d.is_number) or c == 0:
-            continue
-        bound = sp.nsimplify(-d / c) if (-d / c).is_Rational else -d / c
-        i = vs.index(v)
-        lo, hi = box[i]
-        try:
-            if bool(c > 0) and bool(bound < hi) and bool(bound >= lo):
-                box[i] = (lo, bound)
-            elif bool(c < 0) and bool(bound > lo) and bool(bound <= hi):
-                box[i] = (bound, hi)
-        except TypeError:  # sympy could not order the two numbers: leave the box as it is
-            continue
-    if all(a == b for a, b in zip(box, problem.box)):
+    """The problem with its box cut by every constraint c v + d <= 0 in one variable with
+    rational c, d: the same set S, but a box edge now lies exactly on such a constraint, where
+    an enclosure can settle a cell that only touches it. The rule is the kernel's
+    (:func:`kernel.certs.tightened_box`), so the re-check derives the same root box."""
+    from ..kernel.certs import tightened_box
+    from ..kernel.claims import tree_of
+    from ..kernel.expr import to_sympy
+
+    trees = [(tree_of(a), tree_of(b)) for a, b in problem.box]
+    cut = tightened_box([str(v) for v in problem.variables], trees,
+                        [tree_of(g) for g in problem.constraints])
+    if cut == trees:
         return problem
-    return ForallProblem(name=problem.name, variables=problem.variables, box=tuple(box),
+    box = tuple((to_sympy(a), to_sympy(b)) for a, b in cut)
+    return ForallProblem(name=problem.name, variables=problem.variables, box=box,
                          objective=problem.objective, constraints=problem.constraints,
                          description=problem.description)
 
@@ -262,38 +226,12 @@ class IntervalEngine:
                 raise CertificateError(f"{problem.name}: box of {problem.variables[i]} is empty or "
                                        f"not provably ordered: [{problem.box[i][0]}, {problem.box[i][1]}]")
         self.degenerate = [sp.sympify(a) == sp.sympify(b) for a, b in problem.box]
-        old = ctx.prec
-        ctx.prec = max(old, EP_PREC)  # constants and box bounds of the fallback at its precision
-        try:
-            self.fn_ep: Callable[..., list[Any]] = compile_interval(
-                [problem.objective, *problem.constraints], problem.variables, "endpoint")
-            self.lo_ep = [arb_const(a) for a, _ in problem.box]
-            self.hi_ep = [arb_const(b) for _, b in problem.box]
-        finally:
-            ctx.prec = old
-        # monotonicity test (why: a maximum on the boundary of the box, e.g. at a corner or on a
-        # constraint's plane, is never settled by an enclosure of the whole cell). Sound with
-        # constraints too: sup over cell & S <= sup over the cell <= sup over the moved face.
-        self.mono_vars = [i for i, v in enumerate(problem.variables)
-                          if problem.objective.has(v) and not self.degenerate[i]]
-        self.grad: Callable[..., list[Any]] | None = None
-        if self.mono_vars:
-            ctx.prec = max(old, EP_PREC)
-            try:
-                self.grad = compile_interval([sp.diff(problem.objective, problem.variables[i])
-                                              for i in self.mono_vars], problem.variables, "endpoint")
-            except CertificateError:  # e.g. d|x|/dx = sign(x): no monotonicity test
-                self.grad = None
-            finally:
-                ctx.prec = old
+        # the fallbacks (endpoint intervals, monotonicity) are the kernel's own leaf checks:
+        # every subexpression proved defined and continuous on the cell, or no leaf
+        from ..kernel.claims import Claim, tree_of
 
-    def _ep_args(self, tbox: Sequence[tuple[Fraction, Fraction]]) -> list[EP]:
-        args = []
-        for (t0, t1), lo, hi in zip(tbox, self.lo_ep, self.hi_ep):
-            a = box_point(lo, hi, t0)
-            b = a if t0 == t1 else box_point(lo, hi, t1)
-            args.append(EP(a.lower(), b.upper()))
-        return args
+        self.claim = Claim.of(problem)
+        self.root = [(tree_of(a), tree_of(b)) for a, b in problem.box]
 
     def enclose(self, tbox: Sequence[tuple[Fraction, Fraction]]) -> list[arb]:
         out = []
@@ -306,23 +244,16 @@ class IntervalEngine:
         vals = self.fn(*self.enclose(tbox))
         return vals[0], vals[1:]
 
-    def settle_endpoint(self, tbox: Sequence[tuple[Fraction, Fraction]]) -> str | None:
-        """Second opinion with endpoint intervals at EP_PREC bits ("O" / "C<j>" leaves)."""
-        old = ctx.prec
-        ctx.prec = max(old, EP_PREC)
-        try:
-            try:
-                vals = self.fn_ep(*self._ep_args(tbox))
-            except ZeroDivisionError:
-                return None
-        finally:
-            ctx.prec = old
-        for j, g in enumerate(vals[1:]):
-            if g > 0:
-                return f"C{j}"
-        if vals[0] <= 0:
-            return "O"
-        return None
+    def settle_endpoint(self, tbox: Sequence[tuple[Fraction, Fraction]]) -> tuple[str, float] | None:
+        """Second opinion with endpoint intervals at EP_PREC bits ("C<j>" / "O" leaves, and the
+        proved bound of the objective on the cell)."""
+        from ..kernel.certs import settle_leaf
+
+        for j in range(len(self.problem.constraints)):
+            if settle_leaf(self.claim, self.root, list(tbox), f"C{j}", (EP_PREC,)) is not None:
+                return f"C{j}", -float("inf")
+        b = settle_leaf(self.claim, self.root, list(tbox), "O", (EP_PREC,))
+        return None if b is None else ("O", b)
 
     @staticmethod
     def settle(f: arb, gs: Sequence[arb]) -> str | None:
@@ -333,38 +264,13 @@ class IntervalEngine:
             return "o"
         return None
 
-    def monotone_bound(self, tbox: Sequence[tuple[Fraction, Fraction]]) -> EP | None:
-        """Endpoint enclosure of max f over the cell after moving every coordinate along which f
-        is provably monotone to the end where f is largest (None when none is monotone)."""
-        if self.grad is None:
-            return None
-        old = ctx.prec
-        ctx.prec = max(old, EP_PREC)
-        try:
-            try:
-                ds = self.grad(*self._ep_args(tbox))
-            except ZeroDivisionError:
-                return None
-            moved = list(tbox)
-            any_moved = False
-            for i, d in zip(self.mono_vars, ds):
-                t0, t1 = tbox[i]
-                if t0 == t1:
-                    continue
-                if d >= 0:
-                    moved[i] = (t1, t1)
-                    any_moved = True
-                elif d <= 0:
-                    moved[i] = (t0, t0)
-                    any_moved = True
-            if not any_moved:
-                return None
-            try:
-                return self.fn_ep(*self._ep_args(moved))[0]
-            except ZeroDivisionError:
-                return None
-        finally:
-            ctx.prec = old
+    def monotone_bound(self, tbox: Sequence[tuple[Fraction, Fraction]]) -> float | None:
+        """Proved bound of max f over the cell by monotonicity (the kernel's "m" leaf: the
+        objective and the partial derivatives used proved defined and continuous on the cell,
+        each used partial of certain sign), or None."""
+        from ..kernel.certs import settle_leaf
+
+        return settle_leaf(self.claim, self.root, list(tbox), "m", (EP_PREC,))
 
 
 class _Gate:
@@ -498,17 +404,21 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
         if why is not None:
             reg.leaves.append(f"{path}/{why}")
             if why == "o":
-                sup_bound = max(sup_bound, float(f.upper()))
+                sup_bound = max(sup_bound, float_up(f))
             continue
         # the fallbacks cost several arb enclosures each: where they keep failing (a zero set no
         # test can settle) try them on one cell in 16 only, so plain bisection keeps its pace
         if gate.try_now():
-            why = eng.settle_endpoint(tbox)
-            if why is None:
+            settled = eng.settle_endpoint(tbox)
+            why = None
+            if settled is not None:
+                why = settled[0]
+                sup_bound = max(sup_bound, settled[1])
+            else:
                 mb = eng.monotone_bound(tbox)
-                if mb is not None and mb <= 0:
+                if mb is not None:
                     why = "m"
-                    sup_bound = max(sup_bound, float(mb.upper()))
+                    sup_bound = max(sup_bound, mb)
             gate.record(why is not None)
             if why is not None:
                 reg.leaves.append(f"{path}/{why}")
@@ -588,112 +498,10 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
 
 # --------------------------------------------------------------------------- re-check
 
-def _complete(leaves: set[str], paths: list[list[tuple[int, int]]], names: list[str]) -> str | None:
-    """None when the leaf paths form a complete bisection tree from the root, else the gap."""
-    by_prefix: dict[str, str] = {}
-    for name, steps in zip(names, paths):
-        prefix = ""
-        for d, s in steps:
-            nxt = prefix + _split_char(d, s)
-            c = _split_char(d, 0)
-            if prefix in by_prefix and by_prefix[prefix] != c:
-                return f"node {prefix!r} is split along two coordinates"
-            by_prefix[prefix] = c
-            prefix = nxt
-    stack = [""]
-    while stack:
-        p = stack.pop()
-        if p in leaves:
-            if p in by_prefix:
-                return f"leaf {p!r} is also split further"
-            continue
-        if p not in by_prefix:
-            return f"the tree has a gap at {p!r}"
-        c0 = by_prefix[p]
-        d = (ord(c0) - 97) // 2 if not c0.startswith("[") else int(c0[1:].split(".")[0])
-        stack.extend((p + _split_char(d, 0), p + _split_char(d, 1)))
-    return None
-
-
 def recheck_certificate(doc: dict[str, Any], problem: ForallProblem) -> tuple[bool, str]:
-    """Re-verify an interval certificate from its JSON: homogeneity, coverage and every leaf."""
-    problem = tighten_box(problem)
-    n = len(problem.variables)
-    eng = IntervalEngine(problem)
-    red = doc.get("reduction")
-    base = [(Fraction(0), Fraction(1)) if not eng.degenerate[d] else (Fraction(0), Fraction(0)) for d in range(n)]
-    regions = doc.get("regions")
-    if not isinstance(regions, list) or not regions and red is None:
-        return False, "no regions"
-    required: set[tuple[int, int]] = set()
-    if red is None:
-        if len(regions) != 1 or regions[0].get("fixed") is not None:
-            return False, "without a reduction the certificate must have one region, the whole box"
-    else:
-        if red.get("type") != "homogeneous":
-            return False, f"unknown reduction {red.get('type')!r}"
-        names = [str(v) for v in problem.variables]
-        try:
-            group = [problem.variables[names.index(v)] for v in red["variables"]]
-        except ValueError:
-            return False, "reduction names an unknown variable"
-        why = verify_homogeneity(problem, group, int(red["degree"]), [int(x) for x in red["constraint_degrees"]])
-        if why is not None:
-            return False, f"homogeneous reduction does not hold: {why}"
-        for v in group:
-            d = problem.variables.index(v)
-            lo, hi = (sp.sympify(x) for x in problem.box[d])
-            if bool(lo < 0):
-                required.add((d, 0))
-            if bool(hi > 0):
-                required.add((d, 1))
-    have = set()
-    old = ctx.prec
-    prec = int(doc.get("precision_bits", 53))
-    if not 16 <= prec <= 4096:
-        raise CertificateError(f"precision_bits {prec} is outside [16, 4096]")
-    ctx.prec = prec
-    count = 0
-    try:
-        for reg in regions:
-            fixed = reg.get("fixed")
-            root = list(base)
-            if fixed is not None:
-                d, side = int(fixed[0]), int(fixed[1])
-                if red is None or (d, side) not in required:
-                    return False, f"region fixed at {fixed} is not a face the reduction needs"
-                root[d] = (Fraction(side), Fraction(side))
-                have.add((d, side))
-            leaf_list = reg.get("leaves", [])
-            names_, paths, reasons = [], [], []
-            for item in leaf_list:
-                path, _, why = str(item).rpartition("/")
-                names_.append(path)
-                paths.append(_parse_path(path))
-                reasons.append(why)
-            gap = _complete(set(names_), paths, names_)
-            if gap is not None:
-                return False, f"region {fixed}: {gap}"
-            for path, steps, why in zip(names_, paths, reasons):
-                tbox = _box_from_path(root, steps)
-                f, gs = eng.evaluate(tbox)
-                if why == "o":
-                    ok = bool(f <= 0)
-                elif why == "O" or (why.startswith("C") and why[1:].isdigit()):
-                    ok = eng.settle_endpoint(tbox) == why
-                elif why == "m":
-                    mb = eng.monotone_bound(tbox)
-                    ok = mb is not None and bool(mb <= 0)
-                elif why.startswith("c") and why[1:].isdigit() and int(why[1:]) < len(gs):
-                    ok = bool(gs[int(why[1:])] > 0)
-                else:
-                    return False, f"leaf {path!r}: unknown reason {why!r}"
-                if not ok:
-                    return False, f"leaf {path!r} ({why}) does not re-check: objective {f}, constraints {gs}"
-                count += 1
-    finally:
-        ctx.prec = old
-    if required - have:
-        return False, f"faces {sorted(required - have)} are missing"
-    return True, f"{count} interval leaves re-checked" + ("" if red is None else
-                                                         f" on {len(regions)} faces of a homogeneous reduction")
+    """Re-verify an interval certificate of ``problem`` with the kernel (``kernel.certs``)."""
+    from ..kernel.certs import check_interval
+    from ..kernel.claims import Claim
+
+    v = check_interval(doc, Claim.of(problem), "certificate")
+    return v.ok, v.message

@@ -25,131 +25,25 @@ re-checker, never read from the document. Rational bounds on cos/sin are proven 
 
 from __future__ import annotations
 
-import itertools
 import time
-from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any, Sequence
 
 import numpy as np
 import sympy as sp
-from flint import arb, fmpq
 
 from ..errors import CertificateError
-from ._expr import arb_const, frac_str, parse_frac, problem_to_json
+from ..kernel.sos_check import (MAX_DEGREE, MAX_VARS, PolyForm, exact_psd, gram_poly, monomials,  # noqa: F401 - MAX_* re-exported
+                                pdict, poly_acc, poly_mul, polynomial_form)
+from ..kernel.sos_check import recheck_sos as _kernel_recheck
+from ._expr import frac_str, problem_to_json
 from .problem import CERTIFIED, UNDECIDED, Decision, ForallProblem
 
 __all__ = ["sos_applicable", "sos_decide", "recheck_sos", "polynomial_form", "exact_psd"]
 
 METHOD = "sos"
-MAX_VARS = 7
-MAX_DEGREE = 4
 #: Gram-matrix entries an SDP may have per second of budget (measured: 1372 entries in ~2 s).
 SIZE_PER_SECOND = 700
-
-
-@dataclass(frozen=True)
-class PolyForm:
-    variables: tuple[sp.Symbol, ...]        # polynomial variables y
-    objective: sp.Poly                      # f(y), rational coefficients
-    nonneg: tuple[tuple[sp.Poly, str], ...]  # (h_k, why it holds on S)
-    equalities: tuple[sp.Poly, ...]          # e(y) = 0 on S
-
-
-def _rat(e: sp.Expr) -> sp.Expr:
-    return sp.sympify(e).xreplace({f: sp.Rational(f) for f in sp.sympify(e).atoms(sp.Float)})
-
-
-def _rational_below(x: arb) -> sp.Rational:
-    """A rational certainly < x (arb-proved)."""
-    r = Fraction(float(x.lower())) - Fraction(1, 10 ** 12)
-    r = r.limit_denominator(10 ** 9) - Fraction(1, 10 ** 9)
-    if not (arb(r.numerator) / r.denominator < x):
-        raise CertificateError("could not bound a trig value by a rational")
-    return sp.Rational(r.numerator, r.denominator)
-
-
-def _rational_above(x: arb) -> sp.Rational:
-    return -_rational_below(-x)
-
-
-def polynomial_form(problem: ForallProblem) -> PolyForm | None:
-    """The problem as polynomials over y, with the facts that hold on S; None when not polynomial."""
-    vs = list(problem.variables)
-    # cos(theta_l + e) -> cos(theta_l) cos(e) - sin(theta_l) sin(e): trig of single variables only
-    exprs = [sp.expand(_rat(e), trig=True) for e in (problem.objective, *problem.constraints)]
-    subs: dict[sp.Expr, sp.Symbol] = {}
-    facts: list[tuple[sp.Expr, str]] = []
-    eqs: list[sp.Expr] = []
-    trig_of: dict[sp.Symbol, tuple[sp.Symbol, sp.Symbol]] = {}
-    for v in vs:
-        if any(e.has(sp.sin(v)) or e.has(sp.cos(v)) for e in exprs):
-            c, s = sp.Symbol(f"cos_{v}", real=True), sp.Symbol(f"sin_{v}", real=True)
-            subs[sp.cos(v)] = c
-            subs[sp.sin(v)] = s
-            trig_of[v] = (c, s)
-    exprs = [sp.expand(e.xreplace(subs)) for e in exprs]
-    keep = [v for v in vs if any(e.has(v) for e in exprs)]
-    # irrational constants (pi/4, sqrt(101), atan(1/4), ...) become bounded parameters: a
-    # certificate for every value in a rational enclosure covers the actual value
-    consts = _constant_atoms(exprs)
-    kappas = [sp.Symbol(f"_k{i}", real=True) for i in range(len(consts))]
-    if consts:
-        exprs = [e.xreplace(dict(zip(consts, kappas))) for e in exprs]
-    for e in exprs:
-        if e.has(sp.Abs, sp.sin, sp.cos, sp.tan, sp.exp, sp.log, sp.Max, sp.Min):
-            return None
-    y = tuple(keep) + tuple(x for v in vs if v in trig_of for x in trig_of[v]) + tuple(kappas)
-    if not y or len(y) > MAX_VARS:
-        return None
-    try:
-        polys = [sp.Poly(e, *y, domain="QQ") for e in exprs]
-    except (sp.PolynomialError, sp.CoercionFailed, sp.GeneratorsError):
-        return None
-    if any(p.total_degree() > MAX_DEGREE for p in polys):
-        return None
-    for j, p in enumerate(polys[1:]):
-        facts.append((-p.as_expr(), f"constraint {j}"))
-    for v in keep:
-        lo, hi = (sp.sympify(b) for b in problem.box[vs.index(v)])
-        lo_r = lo if lo.is_Rational else _rational_below(arb_const(lo))
-        hi_r = hi if hi.is_Rational else _rational_above(arb_const(hi))
-        facts.append(((v - lo_r) * (hi_r - v), f"box of {v}"))
-    for k, value in zip(kappas, consts):
-        enc = arb_const(value)
-        facts.append(((k - _rational_below(enc)) * (_rational_above(enc) - k), f"{k} encloses {value}"))
-    for v, (c, s) in trig_of.items():
-        lo, hi = (sp.sympify(b) for b in problem.box[vs.index(v)])
-        eqs.append(c ** 2 + s ** 2 - 1)
-        if bool(lo >= -sp.pi / 2) and bool(hi <= sp.pi / 2):
-            cmin = _rational_below(arb_const(sp.cos(lo)).min(arb_const(sp.cos(hi))))
-            facts.append((c - max(cmin, sp.Integer(0)), f"cos {v} >= min(cos lo, cos hi)"))
-            s_lo = _rational_below(arb_const(sp.sin(lo)))
-            s_hi = _rational_above(arb_const(sp.sin(hi)))
-            facts.append(((s - s_lo) * (s_hi - s), f"sin {v} between sin lo and sin hi"))
-            if v in keep:
-                facts.append((v * s, f"{v} and sin {v} have the same sign"))
-        else:
-            facts.append((1 - c, f"cos {v} <= 1"))
-    nonneg = tuple((sp.Poly(sp.expand(h), *y, domain="QQ"), why) for h, why in facts)
-    return PolyForm(y, polys[0], nonneg, tuple(sp.Poly(sp.expand(e), *y, domain="QQ") for e in eqs))
-
-
-def _constant_atoms(exprs: Sequence[sp.Expr]) -> list[sp.Expr]:
-    """The maximal irrational numeric subexpressions, in a deterministic order."""
-    found: dict[str, sp.Expr] = {}
-
-    def walk(e: sp.Expr) -> None:
-        if e.is_number:
-            if not e.is_Rational:
-                found[sp.srepr(e)] = e
-            return
-        for a in e.args:
-            walk(a)
-
-    for e in exprs:
-        walk(e)
-    return [found[k] for k in sorted(found)]
 
 
 def sos_applicable(problem: ForallProblem) -> bool:
@@ -159,116 +53,13 @@ def sos_applicable(problem: ForallProblem) -> bool:
         return False
 
 
-# --------------------------------------------------------------------------- monomials and exact algebra
+# --------------------------------------------------------------------------- exact algebra (the kernel's)
 
-def _monomials(n: int, deg: int) -> list[tuple[int, ...]]:
-    out = []
-    for d in range(deg + 1):
-        for c in itertools.combinations_with_replacement(range(n), d):
-            e = [0] * n
-            for i in c:
-                e[i] += 1
-            out.append(tuple(e))
-    return out
+_monomials, _pdict, _gram_poly, _mul, _acc = monomials, pdict, gram_poly, poly_mul, poly_acc
 
 
 def _add(a: tuple[int, ...], b: tuple[int, ...]) -> tuple[int, ...]:
     return tuple(x + y for x, y in zip(a, b))
-
-
-def _pdict(p: sp.Poly) -> dict[tuple[int, ...], Fraction]:
-    return {m: Fraction(int(c.p), int(c.q)) for m, c in p.terms()}
-
-
-def _gram_poly(basis: Sequence[tuple[int, ...]], G: Sequence[Sequence[Fraction]]) -> dict[tuple[int, ...], Fraction]:
-    out: dict[tuple[int, ...], Fraction] = {}
-    for i, a in enumerate(basis):
-        for j, b in enumerate(basis):
-            if G[i][j]:
-                m = _add(a, b)
-                out[m] = out.get(m, Fraction(0)) + G[i][j]
-    return out
-
-
-def _mul(p: dict, q: dict) -> dict:
-    out: dict = {}
-    for a, x in p.items():
-        for b, y in q.items():
-            m = _add(a, b)
-            out[m] = out.get(m, Fraction(0)) + x * y
-    return {m: c for m, c in out.items() if c}
-
-
-def _acc(out: dict, p: dict, sign: int = 1) -> None:
-    for m, c in p.items():
-        out[m] = out.get(m, Fraction(0)) + sign * c
-
-
-def _pd_by_balls(A: list[list[fmpq]]) -> bool:
-    """True when LDL^T in arb balls (256 bits) of the exact matrix has every pivot certainly > 0.
-
-    The balls enclose the exact pivots, so this proves positive definiteness; False proves nothing
-    (the caller then runs the exact LDL^T). Cheap where exact rationals grow huge.
-    """
-    from flint import ctx
-
-    old = ctx.prec
-    ctx.prec = 256
-    try:
-        n = len(A)
-        B = [[arb(x) for x in row] for row in A]
-        for k in range(n):
-            d = B[k][k]
-            if not d > 0:
-                return False
-            row_k = B[k]
-            for i in range(k + 1, n):
-                r = B[i][k] / d
-                row_i = B[i]
-                for j in range(k, n):
-                    row_i[j] -= r * row_k[j]
-        return True
-    finally:
-        ctx.prec = old
-
-
-def exact_psd(G: Sequence[Sequence[Fraction]]) -> bool:
-    """Exact positive semidefiniteness of a symmetric rational matrix.
-
-    A numerically clearly indefinite matrix is rejected at once (rejecting proves nothing either
-    way, it only declines to certify); a definite one is proved by ball LDL^T; anything else by
-    LDL^T in exact flint rationals.
-    """
-    n = len(G)
-    A = [[fmpq(int(Fraction(x).numerator), int(Fraction(x).denominator)) for x in row] for row in G]
-    for i in range(n):
-        for j in range(i + 1, n):
-            if A[i][j] != A[j][i]:
-                return False
-    if n:
-        M = np.array([[float(Fraction(x)) for x in row] for row in G])
-        scale = 1.0 + float(np.max(np.abs(M)))
-        if float(np.linalg.eigvalsh(M).min()) < -1e-7 * scale:
-            return False
-        if _pd_by_balls(A):
-            return True
-    for k in range(n):
-        d = A[k][k]
-        if d < 0:
-            return False
-        if d == 0:
-            if any(A[k][j] != 0 for j in range(k + 1, n)):
-                return False
-            continue
-        row_k = A[k]
-        for i in range(k + 1, n):
-            a_ik = A[i][k]
-            if a_ik != 0:
-                r = a_ik / d
-                row_i = A[i]
-                for j in range(k, n):
-                    row_i[j] -= r * row_k[j]
-    return True
 
 
 def _round_mat(M: np.ndarray, den: int = 10 ** 9) -> list[list[Fraction]]:
@@ -457,58 +248,6 @@ def _undecided(reason: str, t0: float) -> Decision:
 
 # --------------------------------------------------------------------------- re-check
 
-def _read_gram(block: dict[str, Any], n: int) -> tuple[list[tuple[int, ...]], list[list[Fraction]]]:
-    basis = [tuple(int(x) for x in m) for m in block["basis"]]
-    if any(len(m) != n or min(m, default=0) < 0 for m in basis):
-        raise CertificateError("monomial exponent has the wrong length or is negative")
-    G = [[parse_frac(x) for x in row] for row in block["gram"]]
-    if len(G) != len(basis) or any(len(r) != len(basis) for r in G):
-        raise CertificateError("Gram matrix does not match its basis")
-    return basis, G
-
-
 def recheck_sos(doc: dict[str, Any], problem: ForallProblem) -> tuple[bool, str]:
-    """Exact re-check: -f == sigma0 + sum sigma_k h_k + sum lam_e e, every Gram matrix PSD."""
-    form = polynomial_form(problem)
-    if form is None:
-        return False, "the problem is not polynomial after the cos/sin substitution"
-    n = len(form.variables)
-    try:
-        mults = doc["multipliers"]
-        if len(mults) > len(form.nonneg):
-            return False, "more multipliers than valid facts"
-        total: dict = {}
-        b0, G0 = _read_gram(doc["sigma0"], n)
-        if not exact_psd(G0):
-            return False, "sigma0's Gram matrix is not PSD"
-        _acc(total, _gram_poly(b0, G0))
-        # multipliers pair with the facts of degree <= 2 * half_degree, in order
-        half = int(doc["half_degree"])
-        facts = [h for h, _ in form.nonneg if (2 * half - h.total_degree()) // 2 >= 0]
-        if len(mults) != len(facts):
-            return False, f"expected {len(facts)} multipliers, found {len(mults)}"
-        for block, h in zip(mults, facts):
-            b, G = _read_gram(block, n)
-            if not exact_psd(G):
-                return False, "a multiplier's Gram matrix is not PSD"
-            _acc(total, _mul(_gram_poly(b, G), _pdict(h)))
-        eqm = doc.get("equality_multipliers", [])
-        if len(eqm) != len(form.equalities):
-            return False, "one multiplier per equality is required"
-        for block, e in zip(eqm, form.equalities):
-            ms = [tuple(int(x) for x in m) for m in block["monomials"]]
-            cs = [parse_frac(c) for c in block["coeffs"]]
-            _acc(total, _mul({m: c for m, c in zip(ms, cs) if c}, _pdict(e)))
-    except (KeyError, TypeError, ValueError) as exc:
-        if isinstance(exc, CertificateError):
-            raise
-        raise CertificateError(f"sos certificate malformed: {exc!r}") from exc
-    target = {m: -c for m, c in _pdict(form.objective).items()}
-    diff = dict(total)
-    _acc(diff, target, -1)
-    bad = {m: c for m, c in diff.items() if c}
-    if bad:
-        m, c = next(iter(bad.items()))
-        return False, f"the identity fails: {len(bad)} coefficients differ (e.g. monomial {m}: {c})"
-    return True, (f"-objective = SOS + sum of SOS x {len(mults)} valid facts + equality terms, "
-                  "identity and PSD checked exactly")
+    """Exact re-check by the kernel: -f == sigma0 + sum sigma_k h_k + sum lam_e e, Grams PSD."""
+    return _kernel_recheck(doc, problem, "certificate")

@@ -34,7 +34,7 @@ from .arith import (NotPolynomial, Undefined, arb_of, const_enclosure, enclose, 
                     polynomial, sign_at)
 from .expr import LimitError, parse_rational
 
-__all__ = ["Verdict", "tightened_box", "check_interval", "check_counterexample",
+__all__ = ["Verdict", "tightened_box", "check_interval", "check_counterexample", "settle_leaf",
            "homogeneous_ok", "MAX_LEAVES", "MAX_PATH"]
 
 #: leaves of one interval certificate.
@@ -92,18 +92,43 @@ def tightened_box(names: Sequence[str], box: Sequence[tuple[tuple, tuple]],
     return out
 
 
+def _hdeg(t: tuple, group: frozenset[str]) -> int | None:
+    """The degree of positive homogeneity of ``t`` in ``group``, read off its structure: e(s v_E)
+    = s^d e(v_E) for every s > 0 (None when the structure does not show one). Sums and Max/Min
+    need equal degrees, products add them, Abs keeps it (|s a| = s |a|), an integer power
+    n >= 0 multiplies it, and every other function needs an argument free of the group."""
+    head = t[0]
+    if head == "S":
+        return 1 if t[1] in group else 0
+    if head in ("Q", "pi", "E"):
+        return 0
+    kids = [_hdeg(c, group) for c in t[1:]]
+    if any(k is None for k in kids):
+        return None
+    if head in ("Add", "Max", "Min"):
+        return kids[0] if len(set(kids)) == 1 else None
+    if head == "Mul":
+        return sum(kids)  # type: ignore[arg-type]
+    if head == "Pow":
+        e = t[2]
+        if kids[0] == 0:
+            return 0
+        if e[0] == "Q" and e[1].denominator == 1 and e[1] >= 0:
+            return kids[0] * int(e[1])  # type: ignore[operator]
+        return None
+    if head == "Abs":
+        return kids[0]
+    return 0 if kids[0] == 0 else None
+
+
 def homogeneous_ok(exprs: Sequence[tuple], degrees: Sequence[int], names: Sequence[str],
                    group: Sequence[str]) -> str | None:
-    """None when every expression is a polynomial whose monomials all have the stated degree in
-    ``group`` (positively homogeneous, exactly), else the reason."""
-    gi = [list(names).index(g) for g in group]
+    """None when every expression is positively homogeneous of its stated degree in ``group``
+    by :func:`_hdeg` (so an objective of degree >= 1 is 0 at v_E = 0), else the reason."""
+    g = frozenset(group)
     for e, d in zip(exprs, degrees):
-        try:
-            p = polynomial(e, list(names))
-        except NotPolynomial:
-            return "the kernel verifies homogeneity of rational polynomials only"
-        if any(sum(m[i] for i in gi) != d for m in p):
-            return f"an expression is not homogeneous of degree {d} in {list(group)}"
+        if _hdeg(e, g) != d:
+            return f"an expression is not structurally homogeneous of degree {d} in {sorted(g)}"
     return None
 
 
@@ -207,6 +232,13 @@ def _settle(claim: Any, cells: _Cells, tbox: list, why: str, grads: list | None,
         return best
     finally:
         ctx.prec = old
+
+
+def settle_leaf(claim: Any, root: Sequence[tuple[tuple, tuple]], tbox: list, why: str,
+                precs: Sequence[int]) -> float | None:
+    """The proved bound of one leaf (see :func:`_settle`); the engine settles its fallback
+    leaves with this, so what it certifies is what the kernel re-checks."""
+    return _settle(claim, _Cells(root), tbox, why, claim.gradients() if why == "m" else None, precs)
 
 
 def _monotone(claim: Any, cells: _Cells, tbox: list, grads: list) -> float | None:

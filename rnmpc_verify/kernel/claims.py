@@ -80,6 +80,15 @@ class Claim:
             memo[key] = c
         return c
 
+    @staticmethod
+    def stated(j: dict[str, Any], problem: Any) -> "Claim":
+        """The claim a document states itself (``problem`` read from ``j`` by the grammar):
+        for checking a proof alone, where nothing binds it to a condition."""
+        return Claim(problem, j, tuple(str(v) for v in problem.variables),
+                     tuple((parse(a, "problem.box"), parse(b, "problem.box")) for a, b in j["box"]),
+                     parse(j["objective"], "problem.objective"),
+                     tuple(parse(g, "problem.constraints") for g in j["constraints"]))
+
     def gradients(self) -> list[tuple[int, tuple]] | None:
         """(index, tree of d objective / d v) for each variable, None when one is outside the
         grammar (e.g. the derivative of Abs): then no monotonicity argument is accepted."""

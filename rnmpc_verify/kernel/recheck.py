@@ -27,7 +27,9 @@ from .certs import Verdict, check_counterexample, check_interval
 from .claims import Claim, RebuiltCondition, exact_margin, rebuild, tree_of
 from .expr import LimitError, parse
 
-__all__ = ["Line", "RecheckReport", "recheck_check_document", "recheck_path", "MAX_FILE_BYTES",
+__all__ = ["Line", "RecheckReport", "Rejected", "recheck_check_document", "recheck_path",
+           "verify_evidence",
+           "MAX_FILE_BYTES",
            "VERIFIED", "REJECTED", "UNVERIFIED"]
 
 #: size of a document file.
@@ -68,7 +70,9 @@ class RecheckReport:
         return "\n".join(out) + "\n"
 
 
-class _Reject(Exception):
+class Rejected(Exception):
+    """A claim or proof that does not re-check (exit 1); the message says why."""
+
     pass
 
 
@@ -76,7 +80,7 @@ def _same(doc_value: Any, rebuilt: Any, what: str) -> None:
     from ..documents.serial import to_jsonable
 
     if doc_value != json.loads(json.dumps(to_jsonable(rebuilt))):
-        raise _Reject(f"{what} differs from the rebuilt claim")
+        raise Rejected(f"{what} differs from the rebuilt claim")
 
 
 def recheck_path(path: str | Path) -> RecheckReport:
@@ -143,7 +147,7 @@ def recheck_check_document(doc: Any) -> RecheckReport:
     lines: list[Line] = []
     try:
         _same(doc["design"], design.to_dict(), "design")
-    except _Reject as exc:
+    except Rejected as exc:
         lines.append(Line("design", "-", REJECTED, "the design's normalised form", str(exc)))
     memo: dict = {}
     rebuilt = {r: rebuild(design, r, memo) for r in readings}
@@ -176,7 +180,7 @@ def _check_terminal(doc: dict, design: Any, readings: list[str], lines: list[Lin
                "bounds": [b.to_json() for b in tp.bounds]}
         try:
             _same(doc["terminal_parameters"].get(r), exp, "terminal_parameters")
-        except _Reject as exc:
+        except Rejected as exc:
             lines.append(Line("terminal_parameters", r, REJECTED, "eps, eps_f (23)", str(exc)))
 
 
@@ -189,7 +193,7 @@ def _one(design: Any, rc: RebuiltCondition, reading: str, cdoc: dict, rdoc: dict
             status, msg = _closed(design, rc, reading, rdoc)
         else:
             status, msg = _forall(design, rc, reading, rdoc, f"{where}.readings.{reading}")
-    except _Reject as exc:
+    except Rejected as exc:
         return Line(rc.id, reading, REJECTED, what, str(exc))
     return Line(rc.id, reading, status, what, msg)
 
@@ -240,17 +244,17 @@ def _settle_closed(design: Any, cid: str, reading: str, verdict: str, margin: An
         if s is None:
             return UNVERIFIED, "the exact margin's sign could not be settled"
         if _verdict_of_sign(s) != verdict:
-            raise _Reject(f"verdict {verdict} but the exact margin is {'< 0' if s < 0 else '>= 0'}")
+            raise Rejected(f"verdict {verdict} but the exact margin is {'< 0' if s < 0 else '>= 0'}")
         return VERIFIED, f"{verdict}: exact margin {'= 0 exactly' if s == 0 else '> 0' if s > 0 else '< 0'}"
     if margin is None or (isinstance(margin, float) and math.isnan(margin)):
         if verdict != "inconclusive":
-            raise _Reject(f"verdict {verdict} without a margin")
+            raise Rejected(f"verdict {verdict} without a margin")
         return VERIFIED, "inconclusive: nothing is claimed"
     if abs(margin) <= FLOAT_MARGIN_GUARD:
         return UNVERIFIED, (f"floating-point margin {margin!r} is within rounding of 0 and no "
                             "exact derivation exists: not settled")
     if _verdict_of_sign(1 if margin > 0 else -1) != verdict:
-        raise _Reject(f"verdict {verdict} but the margin is {margin!r}")
+        raise Rejected(f"verdict {verdict} but the margin is {margin!r}")
     return VERIFIED, f"{verdict}: margin {margin:.6g}, re-derived by the theory in floating point"
 
 
@@ -274,8 +278,8 @@ def _check_problem_text(p: Any, where: str) -> None:
         parse(iv[1], f"{where}.box[{i}]")
 
 
-def _verify_evidence(ev: Any, claim: Claim, where: str) -> tuple[str, Verdict | None]:
-    """(status the evidence proves, the check's verdict); _Reject when it does not check."""
+def verify_evidence(ev: Any, claim: Claim, where: str) -> tuple[str, Verdict | None]:
+    """(status the evidence proves, the check's verdict); Rejected when it does not check."""
     from .sos_check import recheck_sos
 
     if not isinstance(ev, dict) or ev.get("kind") not in ("certificate", "counterexample", "sampled"):
@@ -289,7 +293,7 @@ def _verify_evidence(ev: Any, claim: Claim, where: str) -> tuple[str, Verdict | 
     # other reading is decided once and embedded under its first name
     if {k: v for k, v in ev["problem"].items() if k not in ("name", "description")} != \
             {k: v for k, v in claim.json.items() if k not in ("name", "description")}:
-        raise _Reject(f"problem {claim.name!r}: the embedded problem is not the rebuilt claim")
+        raise Rejected(f"problem {claim.name!r}: the embedded problem is not the rebuilt claim")
     if ev["kind"] == "counterexample":
         v = check_counterexample(ev, claim, where)
         status = "refuted"
@@ -302,7 +306,7 @@ def _verify_evidence(ev: Any, claim: Claim, where: str) -> tuple[str, Verdict | 
     else:
         raise CertificateError(f"{where}.method: no checker for {str(ev.get('method'))[:40]!r}")
     if not v.ok:
-        raise _Reject(f"problem {claim.name!r}: {v.message}")
+        raise Rejected(f"problem {claim.name!r}: {v.message}")
     return status, v
 
 
@@ -326,7 +330,7 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
     closed = ev.get("kind") == "closed_form"
     entries = (ev.get("engines") or {}).get("problems") if closed else ev.get("problems")
     if not isinstance(entries, list) or len(entries) != len(rc.claims):
-        raise _Reject(f"the evidence lists {len(entries) if isinstance(entries, list) else 'no'} "
+        raise Rejected(f"the evidence lists {len(entries) if isinstance(entries, list) else 'no'} "
                       f"problems; the claim has {len(rc.claims)}")
     statuses, sups, founds = [], [], []
     for i, (entry, claim) in enumerate(zip(entries, rc.claims)):
@@ -334,25 +338,25 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
         if not isinstance(entry, dict):
             raise CertificateError(f"{w}: an object")
         if entry.get("name") != claim.name or entry.get("description") != claim.problem.description:
-            raise _Reject(f"problem {i} is named {str(entry.get('name'))[:80]!r}; the rebuilt "
+            raise Rejected(f"problem {i} is named {str(entry.get('name'))[:80]!r}; the rebuilt "
                           f"claim is {claim.name!r}")
-        status, v = _verify_evidence(entry.get("evidence"), claim, f"{w}.evidence")
+        status, v = verify_evidence(entry.get("evidence"), claim, f"{w}.evidence")
         if entry.get("status") != status:
-            raise _Reject(f"problem {claim.name!r} says {str(entry.get('status'))[:20]!r}; its "
+            raise Rejected(f"problem {claim.name!r} says {str(entry.get('status'))[:20]!r}; its "
                           f"evidence proves {status}")
         if status == "certified":
             sb = entry.get("sup_bound")
             if not isinstance(sb, (int, float)) or isinstance(sb, bool) or sb < v.sup_bound:  # type: ignore
-                raise _Reject(f"problem {claim.name!r}: sup_bound {sb!r} is below the proved "
+                raise Rejected(f"problem {claim.name!r}: sup_bound {sb!r} is below the proved "
                               f"bound {v.sup_bound!r}")
             sups.append(float(sb))
         elif status == "refuted":
             mf = entry.get("max_found")
             if not _near(mf, *v.lhs):  # type: ignore[misc]
-                raise _Reject(f"problem {claim.name!r}: max_found {mf!r} is not the "
+                raise Rejected(f"problem {claim.name!r}: max_found {mf!r} is not the "
                               "counterexample's value")
             if not _near(entry["evidence"].get("lhs_float"), *v.lhs):  # type: ignore[misc]
-                raise _Reject(f"problem {claim.name!r}: lhs_float is not the counterexample's value")
+                raise Rejected(f"problem {claim.name!r}: lhs_float is not the counterexample's value")
             founds.append(float(mf))
         statuses.append(status)
     if "refuted" in statuses:
@@ -368,16 +372,16 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
     _same(rdoc["derivation"], {}, "derivation")
     if closed:
         if verdict != "inconclusive" or rc.id != "property1.lipschitz":
-            raise _Reject("closed-form evidence where the engines decided the claim")
+            raise Rejected("closed-form evidence where the engines decided the claim")
         return _property1(design, reading, rdoc, ev)
     if ev.get("kind") != kinds[verdict]:
-        raise _Reject(f"evidence kind {str(ev.get('kind'))[:20]!r}; the problems prove {verdict}")
+        raise Rejected(f"evidence kind {str(ev.get('kind'))[:20]!r}; the problems prove {verdict}")
     if rdoc["verdict"] != verdict:
-        raise _Reject(f"verdict {rdoc['verdict']}; the evidence proves {verdict}")
+        raise Rejected(f"verdict {rdoc['verdict']}; the evidence proves {verdict}")
     from ..documents.serial import to_jsonable
 
     if rdoc["margin"] != to_jsonable(margin):
-        raise _Reject(f"margin {rdoc['margin']!r}; the evidence proves {margin!r}")
+        raise Rejected(f"margin {rdoc['margin']!r}; the evidence proves {margin!r}")
     n = {s: statuses.count(s) for s in set(statuses)}
     return VERIFIED, f"{verdict}: " + ", ".join(f"{k} {v}" for k, v in sorted(n.items())) + \
         " (every certificate and counterexample re-checked)"

@@ -155,14 +155,13 @@ def test_recheck_tree_and_cli(tmp_path, capsys):
     results = recheck_tree(check_like)
     assert [r.status for r in results] == [VERIFIED, VERIFIED]
     import io
-    out = io.StringIO()
-    assert main(["recheck", str(good)], out=out, err=io.StringIO()) == 0
-    assert out.getvalue().count("verified ") == 2
+    # an evidence document alone states its own claim: the CLI binds claims, so it refuses it
+    err = io.StringIO()
+    assert main(["recheck", str(good)], out=io.StringIO(), err=err) == 2
+    assert "not a check document" in err.getvalue()
     bad_doc = copy.deepcopy(check_like)
     bad_doc["conditions"][0]["readings"]["structural"]["evidence"]["point"] = {"x": "0", "y": "0"}
-    bad = tmp_path / "bad.json"
-    bad.write_text(json.dumps(bad_doc))
-    assert main(["recheck", str(bad)], out=io.StringIO(), err=io.StringIO()) == 1
+    assert [r.status for r in recheck_tree(bad_doc)] == [VERIFIED, FAILED]
     junk = tmp_path / "junk.json"
     junk.write_text("{not json")
     err = io.StringIO()
