@@ -47,7 +47,7 @@ class CheckDocument(_Doc):
     """Every condition of the paper for one design, with the design it was computed for."""
 
     schema_version: Literal["1"]
-    toolkit_version: str = Field(max_length=64)
+    toolkit_version: str = Field(pattern=r"^\d{1,4}(\.\d{1,4}){0,3}([a-z]+\d{0,4})?$")
     design_sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
     design_file: dict[str, Any]
     design: dict[str, Any]

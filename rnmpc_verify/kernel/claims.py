@@ -10,22 +10,38 @@ the closed forms whose margin can sit at exactly 0 (Eq. 7 and Eq. 8) in exact ar
 
 from __future__ import annotations
 
+from collections import OrderedDict
+from fractions import Fraction
 from dataclasses import dataclass, field
 from typing import Any
 
 import sympy as sp
 
+from ..errors import CertificateError
+
 from .expr import parse
 
-__all__ = ["Claim", "RebuiltCondition", "rebuild", "problem_json", "tree_of", "exact_margin",
+__all__ = ["basic", "Claim", "RebuiltCondition", "rebuild", "rebuild_cached", "problem_json", "tree_of", "exact_margin",
            "CLAIM_TEXT"]
 
 CLAIM_TEXT = "objective <= 0 for every point of the box where every constraint is <= 0"
 
 
+def basic(x: Any) -> Any:
+    """A sympy number or expression from the theory (a Python int or Fraction converted; no
+    string is ever turned into an expression)."""
+    if isinstance(x, sp.Basic):
+        return x
+    if isinstance(x, Fraction):
+        return sp.Rational(x.numerator, x.denominator)
+    if isinstance(x, int) and not isinstance(x, bool):
+        return sp.Integer(x)
+    raise CertificateError(f"not a sympy expression: {type(x).__name__}")
+
+
 def tree_of(e: Any, field_name: str = "expression") -> tuple:
     """The kernel tree of a sympy expression (through its srepr text and the grammar)."""
-    return parse(sp.srepr(sp.sympify(e)), field_name)
+    return parse(sp.srepr(basic(e)), field_name)
 
 
 def problem_json(p: Any) -> dict[str, Any]:
@@ -35,9 +51,9 @@ def problem_json(p: Any) -> dict[str, Any]:
         "description": p.description,
         "claim": CLAIM_TEXT,
         "variables": [sp.srepr(v) for v in p.variables],
-        "box": [[sp.srepr(sp.sympify(a)), sp.srepr(sp.sympify(b))] for a, b in p.box],
-        "objective": sp.srepr(sp.sympify(p.objective)),
-        "constraints": [sp.srepr(sp.sympify(g)) for g in p.constraints],
+        "box": [[sp.srepr(basic(a)), sp.srepr(basic(b))] for a, b in p.box],
+        "objective": sp.srepr(basic(p.objective)),
+        "constraints": [sp.srepr(basic(g)) for g in p.constraints],
         "readable": {
             "variables": [str(v) for v in p.variables],
             "box": [[str(a), str(b)] for a, b in p.box],
@@ -115,6 +131,25 @@ class RebuiltCondition:
     closed: Any = None                    # closed form: theory.common.ReadingResult
     claims: tuple[Claim, ...] = ()        # for-all: one Claim per problem
     values: dict[str, Any] = field(default_factory=dict)  # for-all: closed-form numbers
+
+
+#: rebuilt claims of the last few designs, keyed by the sha256 of the design file, the reading
+#: and the toolkit version (a pure function of those; bounded).
+_REBUILT: "OrderedDict[tuple[str, str, str], list[RebuiltCondition]]" = OrderedDict()
+_REBUILT_MAX = 4
+
+
+def rebuild_cached(design: Any, sha: str, reading: str, memo: dict | None = None) -> list[RebuiltCondition]:
+    """:func:`rebuild`, remembered for the last few (design sha256, reading) pairs."""
+    from .. import __version__
+
+    key = (sha, reading, __version__)
+    if key not in _REBUILT:
+        _REBUILT[key] = rebuild(design, reading, memo)
+        while len(_REBUILT) > _REBUILT_MAX:
+            _REBUILT.popitem(last=False)
+    _REBUILT.move_to_end(key)
+    return _REBUILT[key]
 
 
 def rebuild(design: Any, reading: str, memo: dict | None = None) -> list[RebuiltCondition]:

@@ -18,13 +18,14 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from ..errors import CertificateError, DesignError
 from .certs import Verdict, check_counterexample, check_interval
-from .claims import Claim, RebuiltCondition, exact_margin, rebuild, tree_of
+from .claims import Claim, RebuiltCondition, exact_margin, rebuild_cached, tree_of
 from .expr import LimitError, parse
 
 __all__ = ["Line", "RecheckReport", "Rejected", "recheck_check_document", "recheck_path",
@@ -32,6 +33,7 @@ __all__ = ["Line", "RecheckReport", "Rejected", "recheck_check_document", "reche
            "MAX_FILE_BYTES",
            "VERIFIED", "REJECTED", "UNVERIFIED"]
 
+_SOURCE = re.compile(r"[\w ./\\:+-]{1,512}\Z")
 #: size of a document file.
 MAX_FILE_BYTES = 32 * 2 ** 20
 VERIFIED, REJECTED, UNVERIFIED = "verified", "rejected", "unverified"
@@ -134,8 +136,10 @@ def recheck_check_document(doc: Any) -> RecheckReport:
                      "accepted only where its claims rebuild identically")
     try:
         source = doc["design"].get("source")
-        design = design_from_dict(doc["design_file"], source=source if isinstance(source, str)
-                                  else "the document's design_file")
+        if not (isinstance(source, str) and _SOURCE.match(source)):
+            raise CertificateError("design.source: a preset name or a file path of at most 512 "
+                                   "letters, digits, spaces and . / \\ : _ - + characters")
+        design = design_from_dict(doc["design_file"], source=source)
     except DesignError as exc:
         raise CertificateError(f"design_file: {exc}") from None
     readings = doc["readings"]
@@ -150,7 +154,7 @@ def recheck_check_document(doc: Any) -> RecheckReport:
     except Rejected as exc:
         lines.append(Line("design", "-", REJECTED, "the design's normalised form", str(exc)))
     memo: dict = {}
-    rebuilt = {r: rebuild(design, r, memo) for r in readings}
+    rebuilt = {r: rebuild_cached(design, doc["design_sha256"], r, memo) for r in readings}
     ids = [c.id for c in rebuilt[readings[0]]]
     got = [c["id"] for c in doc["conditions"]]
     if got != ids:
@@ -211,7 +215,7 @@ def _exact_sign(e: Any) -> int | None:
 
     if e == 0:
         return 0
-    t = tree_of(sp.sympify(e), "margin")
+    t = tree_of(e, "margin")
     old = ctx.prec
     try:
         for prec in (64, 256, 1024):

@@ -21,6 +21,7 @@ import sympy as sp
 from flint import arb, ctx, fmpq
 
 from ..errors import CertificateError
+from .claims import basic
 from .expr import LimitError, parse_rational
 
 __all__ = ["PolyForm", "polynomial_form", "exact_psd", "monomials", "pdict", "gram_poly",
@@ -41,7 +42,7 @@ class PolyForm:
 
 
 def _rat(e: sp.Expr) -> sp.Expr:
-    e = sp.sympify(e)
+    e = basic(e)
     return e.xreplace({f: sp.Rational(f) for f in e.atoms(sp.Float)})
 
 
@@ -62,7 +63,7 @@ def _arb_const(e: sp.Expr) -> arb:
     from .arith import const_enclosure
     from .expr import parse
 
-    return const_enclosure(parse(sp.srepr(sp.sympify(e))))
+    return const_enclosure(parse(sp.srepr(basic(e))))
 
 
 def _constant_atoms(exprs: Sequence[sp.Expr]) -> list[sp.Expr]:
@@ -118,7 +119,7 @@ def polynomial_form(problem: Any) -> PolyForm | None:
     facts: list[tuple[sp.Expr, str]] = [(-p.as_expr(), f"constraint {j}")
                                         for j, p in enumerate(polys[1:])]
     for v in keep:
-        lo, hi = (sp.sympify(b) for b in problem.box[vs.index(v)])
+        lo, hi = (basic(b) for b in problem.box[vs.index(v)])
         lo_r = lo if lo.is_Rational else _rational_below(_arb_const(lo))
         hi_r = hi if hi.is_Rational else _rational_above(_arb_const(hi))
         facts.append(((v - lo_r) * (hi_r - v), f"box of {v}"))
@@ -127,7 +128,7 @@ def polynomial_form(problem: Any) -> PolyForm | None:
         facts.append(((k - _rational_below(enc)) * (_rational_above(enc) - k), f"k encloses {value}"))
     eqs = []
     for v, (c, s) in trig_of.items():
-        lo, hi = (sp.sympify(b) for b in problem.box[vs.index(v)])
+        lo, hi = (basic(b) for b in problem.box[vs.index(v)])
         eqs.append(c ** 2 + s ** 2 - 1)
         if bool(lo >= -sp.pi / 2) and bool(hi <= sp.pi / 2):
             cmin = _rational_below(_arb_const(sp.cos(lo)).min(_arb_const(sp.cos(hi))))
