@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import sympy as sp
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rnmpc_verify.certify.falsify import falsify
@@ -125,3 +125,87 @@ def test_homogeneous_reduction_is_sound(p):
             assert _exactly_violates(p, d.evidence["point"]), d.evidence
     if iv.status == CERTIFIED:
         assert _dense_max3(p) <= 1e-9
+
+
+# --------------------------------------------------------------------------- poles, discontinuities
+
+z = sp.Symbol("z", real=True)
+
+
+@st.composite
+def singular_statements(draw):
+    """Objectives with poles and discontinuities (tan, 1/z, sqrt near 0, Abs, Piecewise,
+    atan o tan) on a random box, often one that contains the singular point."""
+    lo = sp.Rational(draw(st.integers(-40, 40)), 20)
+    hi = lo + sp.Rational(draw(st.integers(1, 40)), 20)
+    atoms = [sp.tan(z), 1 / z, sp.sqrt(z - lo), sp.Abs(z - sp.Rational(1, 3)),
+             sp.Piecewise((z, z < 1), (z - 2, True)), sp.atan(sp.tan(z)), 1 / (z - sp.pi / 2),
+             sp.tan(z) ** 2 + 1]
+    picks = draw(st.lists(st.sampled_from(atoms), min_size=1, max_size=3))
+    obj = sum(sp.Rational(draw(st.integers(-4, 4)), 2) * a for a in picks)
+    obj = obj - sp.Rational(draw(st.integers(-20, 20)), 4)
+    return ForallProblem("singular", (z,), ((lo, hi),), obj)
+
+
+def _exact_samples_never_violate(p: ForallProblem, n: int = 10_000) -> bool:
+    """n rational points of the box (both ends included), each evaluated exactly or in arb
+    by the kernel: none where the objective is certainly > 0. Points where it is undefined
+    (a pole) are not points of the claim."""
+    from fractions import Fraction
+
+    from rnmpc_verify.kernel.arith import Undefined, sign_at
+    from rnmpc_verify.kernel.claims import tree_of
+
+    try:
+        t = tree_of(p.objective)
+    except Exception:  # noqa: BLE001 - outside the grammar (Piecewise): evaluate with sympy
+        t = None
+    lo, hi = (Fraction(int(b.p), int(b.q)) for b in p.box[0])
+    for k in range(n + 1):
+        pt = lo + (hi - lo) * Fraction(k, n)
+        if t is not None:
+            try:
+                s, _, _ = sign_at(t, ["z"], [pt])
+            except Undefined:
+                continue
+            if s == 1:
+                return False
+        else:
+            v = p.objective.xreplace({z: sp.Rational(pt.numerator, pt.denominator)})
+            if v.is_real and v.is_finite and bool(sp.N(v, 30) > 0):
+                return False
+    return True
+
+
+@settings(max_examples=max(4, settings().max_examples // 5))
+@given(singular_statements())
+def test_certified_survives_exact_samples_across_poles(p):
+    """Property: whatever the chain or the interval engine alone certifies on a box with poles
+    or jumps survives 10 000 exact samples (a fifth of the profile's examples: each is slow)."""
+    from rnmpc_verify.certify import decide
+    from rnmpc_verify.errors import CertificateError
+
+    try:
+        iv = interval_decide(p, budget_s=0.3)
+    except CertificateError:  # no interval extension (Piecewise): nothing certified
+        iv = None
+    for d in (iv, decide(p, budget_s=0.6)):
+        if d is not None and d.status == CERTIFIED:
+            assert _exact_samples_never_violate(p), (p.objective, p.box, d.method)
+
+
+def test_issue_attacks_are_not_certified():
+    """tan(x) <= 0 and atan(tan x) - 1.5707963 <= 0 on [3/2, 17/10] (a pole inside), and
+    cos(x) - cos_x <= 0 with a problem variable named like the SOS substitution."""
+    from rnmpc_verify.certify import decide
+
+    w = sp.Symbol("x", real=True)
+    box = ((sp.Rational(3, 2), sp.Rational(17, 10)),)
+    for obj in (sp.tan(w), sp.atan(sp.tan(w)) - sp.Rational(15707963, 10 ** 7)):
+        p = ForallProblem("pole", (w,), box, obj)
+        assert interval_decide(p, budget_s=1.0).status != CERTIFIED
+        assert decide(p, budget_s=1.0).status != CERTIFIED
+    cx = sp.Symbol("cos_x", real=True)
+    p = ForallProblem("capture", (w, cx), ((-1, 1), (-5, 5)), sp.cos(w) - cx)
+    assert sos_decide(p, budget_s=3.0).status != CERTIFIED
+    assert decide(p, budget_s=1.0).status != CERTIFIED
