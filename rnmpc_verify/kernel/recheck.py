@@ -130,6 +130,7 @@ def recheck_check_document(doc: Any) -> RecheckReport:
     from ..settings import READINGS
 
     model = _validate(doc)
+    _prescan(doc)
     notes = []
     if model.toolkit_version != __version__:
         notes.append(f"written by version {model.toolkit_version}, re-checked by {__version__}: "
@@ -172,6 +173,29 @@ def recheck_check_document(doc: Any) -> RecheckReport:
             rc = rebuilt[r][k]
             lines.append(_one(design, rc, r, cdoc, cdoc["readings"][r], f"conditions[{k}]"))
     return RecheckReport(tuple(lines), tuple(notes))
+
+
+def _prescan(doc: dict) -> None:
+    """Every embedded expression and point through the grammar's limits before any rebuilding:
+    a size bomb is refused (exit 2) at the cost of reading it."""
+    from .expr import parse_rational
+
+    for k, c in enumerate(doc["conditions"]):
+        for r, rd in c["readings"].items():
+            ev = rd["evidence"]
+            entries = (ev.get("engines") or {}).get("problems") if ev.get("kind") == "closed_form" \
+                else ev.get("problems")
+            for i, e in enumerate(entries if isinstance(entries, list) else []):
+                sub = e.get("evidence") if isinstance(e, dict) else None
+                if not isinstance(sub, dict):
+                    continue
+                w = f"conditions[{k}].readings.{r}.evidence.problems[{i}].evidence"
+                if "problem" in sub:
+                    _check_problem_text(sub["problem"], f"{w}.problem")
+                pt = sub.get("point")
+                if isinstance(pt, dict):
+                    for v, x in pt.items():
+                        parse_rational(x, f"{w}.point.{str(v)[:40]}")
 
 
 def _check_terminal(doc: dict, design: Any, readings: list[str], lines: list[Line]) -> None:

@@ -311,3 +311,32 @@ def test_a_refined_honest_certificate_still_verifies(doc: dict, tmp_path: Path) 
     _leaves(lambda ls: ["a/o", "b/o"])(doc)
     rc, out, err = recheck_main(doc, tmp_path)
     assert rc == 0, out + err
+
+
+@pytest.mark.parametrize("name", ["Pow(10, 10**9)", "payload 1 in objective",
+                                  *(pytest.param(n, marks=pytest.mark.slow) for n in (
+                                      "Integer(10**10**10)", "coordinate 1e1000000000",
+                                      "Pow(x, 10**18)"))])
+def test_bomb_in_a_real_process_under_2gb(name: str, doc: dict, tmp_path: Path) -> None:
+    """The same rejections in a separate interpreter limited to 2 GB of address space and 10 s
+    of re-check (the interpreter's start is not counted)."""
+    import resource
+    import subprocess
+    import sys
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (2 * 2 ** 30, 2 * 2 ** 30))
+
+    Path(CANARY).unlink(missing_ok=True)
+    MUTATIONS[name][1](doc)
+    f = tmp_path / "doc.json"
+    f.write_text(json.dumps(doc))
+    code = ("import sys, time; from rnmpc_verify.cli import main; t = time.perf_counter(); "
+            f"rc = main(['recheck', {str(f)!r}]); "
+            "print('elapsed', time.perf_counter() - t, file=sys.stderr); sys.exit(rc)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, preexec_fn=limit)
+    assert out.returncode in (1, 2), out.stderr[-2000:]
+    elapsed = float(out.stderr.strip().splitlines()[-1].split()[-1])
+    assert elapsed < 10.0 and "Traceback" not in out.stderr
+    assert not Path(CANARY).exists()
