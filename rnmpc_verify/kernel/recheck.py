@@ -374,6 +374,8 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
                           f"evidence proves {status}")
         if status == "certified":
             sb = entry.get("sup_bound")
+            if sb == "-inf":  # the serializer's spelling: every leaf lies outside S
+                sb = -math.inf
             if not isinstance(sb, (int, float)) or isinstance(sb, bool) or sb < v.sup_bound:  # type: ignore
                 raise Rejected(f"problem {claim.name!r}: sup_bound {sb!r} is below the proved "
                               f"bound {v.sup_bound!r}")
