@@ -30,8 +30,7 @@ def main() -> None:
     args = ap.parse_args()
     from rnmpc_verify.certify.checklist import run_checklist
     from rnmpc_verify.design import load_preset
-    from rnmpc_verify.kernel import recheck_check_document
-    from rnmpc_verify.kernel import claims
+    from rnmpc_verify.kernel import claims, recheck_check_document
 
     doc = json.loads(json.dumps(run_checklist(load_preset()).to_json()))
     t0 = time.perf_counter()

@@ -19,8 +19,9 @@ number the design file denotes after parsing; nothing is rounded silently.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable, Sequence
 from fractions import Fraction
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import sympy as sp
 from flint import arb, ctx, fmpq
@@ -235,11 +236,11 @@ class EP:
         self.hi = hi
 
     @staticmethod
-    def point(x: arb) -> "EP":
+    def point(x: arb) -> EP:
         return EP(x.lower(), x.upper())
 
     @staticmethod
-    def _c(x: Any) -> "EP":
+    def _c(x: Any) -> EP:
         if isinstance(x, EP):
             return x
         return EP.point(arb(x))
@@ -253,22 +254,22 @@ class EP:
     def upper(self) -> arb:
         return self.hi
 
-    def __add__(self, o: Any) -> "EP":
+    def __add__(self, o: Any) -> EP:
         o = EP._c(o)
         return EP((self.lo + o.lo).lower(), (self.hi + o.hi).upper())
 
     __radd__ = __add__
 
-    def __neg__(self) -> "EP":
+    def __neg__(self) -> EP:
         return EP(-self.hi, -self.lo)
 
-    def __sub__(self, o: Any) -> "EP":
+    def __sub__(self, o: Any) -> EP:
         return self + (-EP._c(o))
 
-    def __rsub__(self, o: Any) -> "EP":
+    def __rsub__(self, o: Any) -> EP:
         return EP._c(o) + (-self)
 
-    def __mul__(self, o: Any) -> "EP":
+    def __mul__(self, o: Any) -> EP:
         o = EP._c(o)
         ps = [self.lo * o.lo, self.lo * o.hi, self.hi * o.lo, self.hi * o.hi]
         lo = ps[0].lower()
@@ -280,16 +281,16 @@ class EP:
 
     __rmul__ = __mul__
 
-    def recip(self) -> "EP":
+    def recip(self) -> EP:
         if self.lo <= 0 <= self.hi:
             raise ZeroDivisionError("interval contains 0")
         a, b = 1 / self.hi, 1 / self.lo
         return EP(a.lower(), b.upper())
 
-    def __truediv__(self, o: Any) -> "EP":
+    def __truediv__(self, o: Any) -> EP:
         return self * EP._c(o).recip()
 
-    def __rtruediv__(self, o: Any) -> "EP":
+    def __rtruediv__(self, o: Any) -> EP:
         return EP._c(o) * self.recip()
 
     def __le__(self, o: Any) -> bool:
@@ -337,7 +338,7 @@ class _EpOps:
 
     @staticmethod
     def pow_gen(x: EP, y: EP) -> EP:
-        return EP.point((x.ball() ** y.ball()))
+        return EP.point(x.ball() ** y.ball())
 
     @staticmethod
     def _mono(f: Callable[[arb], arb], x: EP) -> EP:

@@ -93,30 +93,12 @@ class Checklist:
 
     def to_json(self) -> dict[str, Any]:
         from ..documents.check import document_header
+        from ..documents.serial import to_jsonable
 
-        return _clean({**document_header(self.design),
+        return to_jsonable({**document_header(self.design),
                        "design": self.design.to_dict(), "readings": list(self.readings),
                        "terminal_parameters": self.terminal,
                        "conditions": [c.to_json() for c in self.conditions]})
-
-
-def _clean(obj: Any) -> Any:
-    """JSON-ready: tuples to lists, numpy scalars to floats, non-finite floats to strings."""
-    import math
-
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, bool) or obj is None or isinstance(obj, (str, int)):
-        return obj
-    if isinstance(obj, float) or hasattr(obj, "__float__"):
-        try:
-            v = float(obj)
-        except (TypeError, ValueError):
-            return str(obj)
-        return v if math.isfinite(v) else ("inf" if v > 0 else "-inf" if v < 0 else "nan")
-    return str(obj)
 
 
 Tell = Callable[[str], None]

@@ -23,10 +23,10 @@ The checks are the kernel's (:mod:`rnmpc_verify.kernel`): no optimiser, no SDP s
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
 from dataclasses import dataclass
-from fractions import Fraction
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from ..errors import CertificateError
 from ._expr import problem_from_json

@@ -39,9 +39,10 @@ import heapq
 import itertools
 import random
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import sympy as sp
 from flint import arb, ctx

@@ -26,15 +26,25 @@ re-checker, never read from the document. Rational bounds on cos/sin are proven 
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from fractions import Fraction
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
-import sympy as sp
 
 from ..errors import CertificateError
-from ..kernel.sos_check import (MAX_DEGREE, MAX_VARS, PolyForm, exact_psd, gram_poly, monomials,  # noqa: F401 - MAX_* re-exported
-                                pdict, poly_acc, poly_mul, polynomial_form)
+from ..kernel.sos_check import (  # noqa: F401 - MAX_* re-exported
+    MAX_DEGREE,
+    MAX_VARS,
+    PolyForm,
+    exact_psd,
+    gram_poly,
+    monomials,
+    pdict,
+    poly_acc,
+    poly_mul,
+    polynomial_form,
+)
 from ..kernel.sos_check import recheck_sos as _kernel_recheck
 from ._expr import frac_str, problem_to_json
 from .problem import CERTIFIED, UNDECIDED, Decision, ForallProblem

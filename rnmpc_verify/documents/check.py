@@ -32,6 +32,7 @@ class ReadingDoc(_Doc):
     evidence: dict[str, Any]
     fix: list[Any]
     derivation: dict[str, str]
+    summary: str
 
 
 class ConditionDoc(_Doc):
@@ -41,6 +42,7 @@ class ConditionDoc(_Doc):
     statement: str
     depends_on: list[str]
     readings: dict[str, ReadingDoc]
+    no_design_can: dict[str, Any] | None = None
 
 
 class CheckDocument(_Doc):

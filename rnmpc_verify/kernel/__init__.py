@@ -7,8 +7,7 @@ no certificate engine, evaluates nothing it parses, and rebuilds every claim fro
 
 from __future__ import annotations
 
-from .recheck import (REJECTED, UNVERIFIED, VERIFIED, Line, RecheckReport,
-                      recheck_check_document, recheck_path)
+from .recheck import REJECTED, UNVERIFIED, VERIFIED, Line, RecheckReport, recheck_check_document, recheck_path
 
 __all__ = ["recheck_check_document", "recheck_path", "RecheckReport", "Line", "VERIFIED",
            "REJECTED", "UNVERIFIED"]

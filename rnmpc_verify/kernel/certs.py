@@ -23,15 +23,15 @@ margin): the largest proved upper bound over the leaves, rounded up to a float.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any, Sequence
+from typing import Any
 
 from flint import arb, ctx
 
 from ..errors import CertificateError
-from .arith import (NotPolynomial, Undefined, arb_of, const_enclosure, enclose, float_up,
-                    polynomial, sign_at)
+from .arith import NotPolynomial, Undefined, arb_of, const_enclosure, enclose, float_up, polynomial, sign_at
 from .expr import LimitError, parse_rational
 
 __all__ = ["Verdict", "tightened_box", "check_interval", "check_counterexample", "settle_leaf",

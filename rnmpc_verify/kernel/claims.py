@@ -11,14 +11,13 @@ the closed forms whose margin can sit at exactly 0 (Eq. 7 and Eq. 8) in exact ar
 from __future__ import annotations
 
 from collections import OrderedDict
-from fractions import Fraction
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import Any
 
 import sympy as sp
 
 from ..errors import CertificateError
-
 from .expr import parse
 
 __all__ = ["basic", "Claim", "RebuiltCondition", "rebuild", "rebuild_cached", "problem_json", "tree_of", "exact_margin",
@@ -80,7 +79,7 @@ class Claim:
         return self.problem.name
 
     @staticmethod
-    def of(problem: Any, memo: dict | None = None) -> "Claim":
+    def of(problem: Any, memo: dict | None = None) -> Claim:
         """The claim of ``problem``; ``memo`` shares the work between identical statements
         (the readings state many of the same problems under two names)."""
         key = (problem.variables, problem.box, problem.objective, problem.constraints)
@@ -97,7 +96,7 @@ class Claim:
         return c
 
     @staticmethod
-    def stated(j: dict[str, Any], problem: Any) -> "Claim":
+    def stated(j: dict[str, Any], problem: Any) -> Claim:
         """The claim a document states itself (``problem`` read from ``j`` by the grammar):
         for checking a proof alone, where nothing binds it to a condition."""
         return Claim(problem, j, tuple(str(v) for v in problem.variables),
@@ -124,26 +123,28 @@ class Claim:
 
 @dataclass(frozen=True)
 class RebuiltCondition:
-    """One condition in one reading, as the toolkit states it for the design."""
+    """One registered condition in one reading, as the toolkit states it for the design."""
 
     id: str
+    cond: Any                             # theory.condition.Condition (the registry's)
+    ctx: Any                              # theory.condition.ReadingContext
     spec: dict[str, Any]                  # title, equation, statement, depends_on
     closed: Any = None                    # closed form: theory.common.ReadingResult
     claims: tuple[Claim, ...] = ()        # for-all: one Claim per problem
-    values: dict[str, Any] = field(default_factory=dict)  # for-all: closed-form numbers
 
 
-#: rebuilt claims of the last few designs, keyed by the sha256 of the design file, the reading
-#: and the toolkit version (a pure function of those; bounded).
-_REBUILT: "OrderedDict[tuple[str, str, str], list[RebuiltCondition]]" = OrderedDict()
+#: rebuilt claims of the last few designs, keyed by the sha256 of the design file, the reading,
+#: the toolkit version and the registry's ids (a pure function of those; bounded).
+_REBUILT: OrderedDict[tuple[Any, ...], list[RebuiltCondition]] = OrderedDict()
 _REBUILT_MAX = 4
 
 
 def rebuild_cached(design: Any, sha: str, reading: str, memo: dict | None = None) -> list[RebuiltCondition]:
     """:func:`rebuild`, remembered for the last few (design sha256, reading) pairs."""
     from .. import __version__
+    from ..theory import registry
 
-    key = (sha, reading, __version__)
+    key = (sha, reading, __version__, registry.ids())
     if key not in _REBUILT:
         _REBUILT[key] = rebuild(design, reading, memo)
         while len(_REBUILT) > _REBUILT_MAX:
@@ -153,33 +154,23 @@ def rebuild_cached(design: Any, sha: str, reading: str, memo: dict | None = None
 
 
 def rebuild(design: Any, reading: str, memo: dict | None = None) -> list[RebuiltCondition]:
-    """Every condition of ``reading`` for ``design``, in the order of the JSON contract
-    (``memo``: see :meth:`Claim.of`)."""
-    from ..certify import checklist as cl
-    from ..theory import property1
-    from ..theory.eq23 import terminal_parameters
+    """Every registered condition of ``reading`` for ``design``, in the registry's order (a
+    newly registered condition is bound with no edit here)."""
+    from ..theory import registry
+    from ..theory.condition import ReadingContext
 
-    problems: dict[str, list[Any]] = {cid: [] for cid in cl.FORALL_IDS}
-    for cid, prob in cl.forall_problems(design, reading):
-        problems[cid].append(prob)
-    tp = terminal_parameters(design, reading)
+    ctx = ReadingContext(design, reading)
     out = []
-    for s in cl.SPECS:
-        spec = {"title": s.title, "equation": s.equation, "statement": s.statement,
-                "depends_on": list(s.depends_on)}
-        if s.id not in cl.FORALL_IDS:
-            out.append(RebuiltCondition(s.id, spec, closed=cl.closed_form(design, s.id, reading)))
+    for cond in registry.conditions():
+        if reading not in cond.readings:
             continue
-        if s.id == "property1.lipschitz":
-            values: dict[str, Any] = {"L_f": property1.lipschitz(design, reading),
-                                      "L_f_literal": property1.lipschitz(design, "literal"),
-                                      "L_f_tight": property1.lipschitz(design, "structural")}
+        spec = {"title": cond.title, "equation": cond.equation, "statement": cond.statement,
+                "depends_on": list(cond.depends_on)}
+        if cond.forall:
+            claims = tuple(Claim.of(p, memo) for p in cond.problems(ctx))
+            out.append(RebuiltCondition(cond.id, cond, ctx, spec, claims=claims))
         else:
-            values = {"epsilon": tp.epsilon, "epsilon_f": tp.epsilon_f}
-            if s.id in ("assumption2.terminal_region", "terminal.input_admissible"):
-                values["epsilon_bounds"] = [b.to_json() for b in tp.bounds]
-        out.append(RebuiltCondition(s.id, spec, claims=tuple(Claim.of(p, memo) for p in problems[s.id]),
-                                    values=values))
+            out.append(RebuiltCondition(cond.id, cond, ctx, spec, closed=ctx.result(cond)))
     return out
 
 

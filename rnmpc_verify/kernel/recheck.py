@@ -155,8 +155,9 @@ def recheck_check_document(doc: Any) -> RecheckReport:
     except Rejected as exc:
         lines.append(Line("design", "-", REJECTED, "the design's normalised form", str(exc)))
     memo: dict = {}
-    rebuilt = {r: rebuild_cached(design, doc["design_sha256"], r, memo) for r in readings}
-    ids = [c.id for c in rebuilt[readings[0]]]
+    rebuilt = {r: {c.id: c for c in rebuild_cached(design, doc["design_sha256"], r, memo)}
+               for r in readings}
+    ids = list(dict.fromkeys(cid for r in readings for cid in rebuilt[r]))
     got = [c["id"] for c in doc["conditions"]]
     if got != ids:
         missing = sorted(set(ids) - set(got)) or sorted(set(got) - set(ids)) or ["order"]
@@ -165,13 +166,22 @@ def recheck_check_document(doc: Any) -> RecheckReport:
         return RecheckReport(tuple(lines), tuple(notes))
     _check_terminal(doc, design, readings, lines)
     for k, cdoc in enumerate(doc["conditions"]):
-        if sorted(cdoc["readings"]) != sorted(readings):
+        mine = [r for r in readings if cdoc["id"] in rebuilt[r]]
+        if sorted(cdoc["readings"]) != sorted(mine):
             lines.append(Line(cdoc["id"], "-", REJECTED, "readings",
-                              "the condition's readings are not the document's"))
+                              "the condition's readings are not the registry's"))
             continue
-        for r in readings:
-            rc = rebuilt[r][k]
-            lines.append(_one(design, rc, r, cdoc, cdoc["readings"][r], f"conditions[{k}]"))
+        for r in mine:
+            lines.append(_one(design, rebuilt[r][cdoc["id"]], r, cdoc, cdoc["readings"][r],
+                              f"conditions[{k}]"))
+        conds = [rebuilt[r][cdoc["id"]] for r in mine]
+        flags = [c.cond.no_design_can(c.ctx) for c in conds]
+        held = any(cdoc["readings"][r]["verdict"] == "holds" for r in mine)
+        try:
+            _same(cdoc.get("no_design_can"), flags[0] if flags and all(flags) and not held
+                  else None, "no_design_can")
+        except Rejected as exc:
+            lines.append(Line(cdoc["id"], "-", REJECTED, "no_design_can", str(exc)))
     return RecheckReport(tuple(lines), tuple(notes))
 
 
@@ -231,7 +241,6 @@ def _verdict_of_sign(sign: int) -> str:
 
 
 def _exact_sign(e: Any) -> int | None:
-    import sympy as sp
 
     from flint import ctx
 
@@ -259,10 +268,15 @@ def _exact_sign(e: Any) -> int | None:
 
 def _closed(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict) -> tuple[str, str]:
     res = rc.closed
-    for key, value in (("verdict", res.verdict), ("values", res.values), ("margin", res.margin),
-                       ("evidence", res.evidence), ("derivation", res.latex())):
-        _same(rdoc[key], value, key)
+    _same_result(rdoc, res, rc.cond)
     return _settle_closed(design, rc.id, reading, res.verdict, res.margin)
+
+
+def _same_result(rdoc: dict, res: Any, cond: Any) -> None:
+    for key, value in (("verdict", res.verdict), ("values", res.values), ("margin", res.margin),
+                       ("evidence", res.evidence), ("derivation", res.latex()),
+                       ("summary", cond.summary(res))):
+        _same(rdoc.get(key), value, key)
 
 
 def _settle_closed(design: Any, cid: str, reading: str, verdict: str, margin: Any) -> tuple[str, str]:
@@ -396,37 +410,17 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
     else:
         verdict, margin = "inconclusive", None
     kinds = {"fails": "counterexample", "holds": "certificate", "inconclusive": "sampled"}
-    values = dict(rc.values, problems=len(rc.claims), refuted=statuses.count("refuted"),
-                  certified=statuses.count("certified"))
-    _same(rdoc["values"], values, "values")
-    _same(rdoc["derivation"], {}, "derivation")
-    if closed:
-        if verdict != "inconclusive" or rc.id != "property1.lipschitz":
-            raise Rejected("closed-form evidence where the engines decided the claim")
-        return _property1(design, reading, rdoc, ev)
-    if ev.get("kind") != kinds[verdict]:
+    counts = {"problems": len(rc.claims), "refuted": statuses.count("refuted"),
+              "certified": statuses.count("certified")}
+    engines = ev.get("engines") if closed else ev
+    if not isinstance(engines, dict) or engines.get("kind") != kinds[verdict]:
         raise Rejected(f"evidence kind {str(ev.get('kind'))[:20]!r}; the problems prove {verdict}")
-    if rdoc["verdict"] != verdict:
-        raise Rejected(f"verdict {rdoc['verdict']}; the evidence proves {verdict}")
-    from ..documents.serial import to_jsonable
-
-    if rdoc["margin"] != to_jsonable(margin):
-        raise Rejected(f"margin {rdoc['margin']!r}; the evidence proves {margin!r}")
+    res = rc.cond.conclude(rc.ctx, verdict, margin, engines, counts)
+    _same_result(rdoc, res, rc.cond)
     n = {s: statuses.count(s) for s in set(statuses)}
-    return VERIFIED, f"{verdict}: " + ", ".join(f"{k} {v}" for k, v in sorted(n.items())) + \
+    how = ", ".join(f"{k} {v}" for k, v in sorted(n.items())) + \
         " (every certificate and counterexample re-checked)"
-
-
-def _property1(design: Any, reading: str, rdoc: dict, ev: dict) -> tuple[str, str]:
-    """(7) by the exact sup ||df/dx|| when the engines left it open."""
-    from ..theory import property1
-
-    ref = property1.tight_is_sup_jacobian_norm(design)
-    lf = property1.lipschitz(design, reading)
-    margin = lf - float(ref["value"])
-    rest = {k: v for k, v in ev.items() if k != "engines"}
-    _same(rest, {**ref, "inequality": "sup ||df/dx|| <= L_f", "lhs": ref["value"], "rhs": lf},
-          "evidence")
-    _same(rdoc["margin"], margin, "margin")
-    status, msg = _settle_closed(design, "property1.lipschitz", reading, rdoc["verdict"], margin)
-    return status, msg + " (engines inconclusive; their problem re-bound)"
+    if res.evidence.get("kind") == "closed_form":  # a closed form settled what the engines left
+        status, msg = _settle_closed(design, rc.id, reading, res.verdict, res.margin)
+        return status, f"{msg}; engines: {how}"
+    return VERIFIED, f"{verdict}: {how}"

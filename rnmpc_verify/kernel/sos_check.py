@@ -13,9 +13,10 @@ Fresh symbols are ``sympy.Dummy`` objects, which no problem variable can equal.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any, Sequence
+from typing import Any
 
 import sympy as sp
 from flint import arb, ctx, fmpq

@@ -6,14 +6,13 @@ with exit 1 or 2 within 10 s, never an internal error, and no payload runs.
 
 from __future__ import annotations
 
-import copy
 import json
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import pytest
-
 from kernel_docs import cond, problems, recheck_main
 
 CANARY = "/tmp/rnmpc_kernel_canary"

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import copy
 import json
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import pytest
-
 from kernel_docs import cond, recheck_main
 
 CID, READING = "assumption2.terminal_region", "structural"

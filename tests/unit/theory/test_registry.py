@@ -195,8 +195,8 @@ def test_a_registered_condition_reaches_check_json_report_and_recheck(tmp_path: 
 
         rec = io.StringIO()
         assert main(["recheck", str(evidence)], rec, io.StringIO()) == 0
-        assert "verified certificate" in rec.getvalue()
-        assert f"{DUMMY.id}[structural]" in rec.getvalue()
+        assert f"verified   {DUMMY.id}[structural]" in rec.getvalue()
+        assert "holds: certified 1" in rec.getvalue()
 
         outdir = tmp_path / "report"
         assert main(["report", "--no-sim", "--budget", "0.05", "-o", str(outdir)],
