@@ -212,7 +212,7 @@ def enclose(t: tuple, env: Mapping[str, Any], mode: str = "ball") -> Any:
             out = _ep_mul(out, k) if ep else out * k
     elif head == "Pow":
         ex = t[2]
-        if ex[0] == "Q":
+        if ex[0] == "Q" and ex[1].denominator in (1, 2):
             out = _ep_pow(kids[0], ex[1]) if ep else _b_pow(kids[0], ex[1])
         else:  # constant exponent: x^y = exp(y log x), x > 0
             base = kids[0][0].union(kids[0][1]) if ep else kids[0]
@@ -266,7 +266,8 @@ def exact_value(t: tuple, env: Mapping[str, Fraction]) -> Fraction | None:
     return None
 
 
-def sign_at(t: tuple, names: Sequence[str], point: Sequence[Fraction]) -> tuple[int | None, Fraction | None, arb | None]:
+def sign_at(t: tuple, names: Sequence[str], point: Sequence[Fraction],
+            ) -> tuple[int | None, Fraction | None, arb | None]:
     """(certain sign or None, exact value or None, enclosure or None) of ``t`` at ``point``."""
     env = dict(zip(names, point))
     v = exact_value(t, env)

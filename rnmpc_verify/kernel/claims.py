@@ -20,7 +20,8 @@ import sympy as sp
 from ..errors import CertificateError
 from .expr import parse
 
-__all__ = ["basic", "Claim", "RebuiltCondition", "rebuild", "rebuild_cached", "problem_json", "tree_of", "exact_margin",
+__all__ = ["basic", "Claim", "RebuiltCondition", "rebuild", "rebuild_cached", "problem_json",
+           "tree_of", "exact_margin",
            "CLAIM_TEXT"]
 
 CLAIM_TEXT = "objective <= 0 for every point of the box where every constraint is <= 0"
@@ -174,12 +175,34 @@ def rebuild(design: Any, reading: str, memo: dict | None = None) -> list[Rebuilt
     return out
 
 
-def exact_margin(design: Any, cid: str, reading: str) -> sp.Expr | None:
+def _boundary_margin(rc: RebuiltCondition) -> sp.Expr | None:
+    """The condition's own exact margin expressions (``Condition.boundary``, every value exact
+    but one parameter's), at the design's exact value of that parameter; their minimum."""
+    from ..theory.exact import exact_decimal
+
+    design = rc.ctx.design
+    for param in rc.cond.fix_parameters:
+        got = rc.cond.boundary(rc.ctx, param)
+        if got is None:
+            continue
+        exprs, sym = got
+        sec, key = param.split(".")
+        raw = getattr(getattr(design, sec), key)
+        value = exact_decimal(raw) if isinstance(raw, (int, float)) else sp.Integer(1)  # a scale
+        vals = [e.subs(sym, value) for e in exprs]
+        return sp.Min(*vals) if len(vals) > 1 else vals[0]
+    return None
+
+
+def exact_margin(design: Any, cid: str, reading: str,
+                 rc: RebuiltCondition | None = None) -> sp.Expr | None:
     """The margin of a closed form as an exact real number, where the kernel derives one.
 
     (7): L_f of the reading minus sup ||df/dx|| (the structural constant is that supremum).
     (8): min over steps i = 1..N of the reading's radius minus the exact worst-case error,
     gamma_R sum_{j<i} a^j (position; pitch 0 when the disturbance does not reach theta).
+    Any other condition: its own exact margin expressions where it has them
+    (:func:`_boundary_margin`), else None.
     """
     from ..theory import lemma1, property1
     from ..theory.common import DT, W_MAX
@@ -188,7 +211,7 @@ def exact_margin(design: Any, cid: str, reading: str) -> sp.Expr | None:
         return property1.lipschitz_exact(design, reading) - \
             property1.lipschitz_exact(design, "structural")
     if cid != "lemma1.prediction_error":
-        return None
+        return None if rc is None else _boundary_margin(rc)
     q = lambda v: sp.Rational(repr(float(v)))  # noqa: E731 - a file decimal, exactly
     env = {DT: q(design.mpc.dt), W_MAX: q(design.limits.heave_max)}
     st = lemma1.disturbance_structure()

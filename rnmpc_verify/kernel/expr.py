@@ -5,6 +5,7 @@ Grammar (every other Python construct is refused)::
     expr   := Add(expr, ...) | Mul(expr, ...) | Pow(expr, expr) | Max(expr, ...) | Min(expr, ...)
             | sin(expr) | cos(expr) | tan(expr) | atan(expr) | exp(expr) | log(expr) | Abs(expr)
             | Integer(int) | Rational(int, int) | Float('decimal', precision=53)
+    (a variable exponent is refused; a constant one is bounded: |n| <= MAX_EXPONENT)
             | Symbol('name', real=True) | pi | E
 
 The tree it returns is made of tuples: ``("S", name)``, ``("Q", Fraction)``, ``("pi",)``,
@@ -43,7 +44,7 @@ FUNCTIONS = ("sin", "cos", "tan", "atan", "exp", "log", "Abs")
 _NARY = ("Add", "Mul", "Max", "Min")
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,63}\Z")
 _DECIMAL = re.compile(r"-?\d{1,40}(\.\d{0,40})?(e-?\d{1,3})?\Z")
-_RATIONAL = re.compile(r"-?\d{1,%d}(/\d{1,%d})?\Z" % (_MAX_DIGITS, _MAX_DIGITS))
+_RATIONAL = re.compile(rf"-?\d{{1,{_MAX_DIGITS}}}(/\d{{1,{_MAX_DIGITS}}})?\Z")
 
 
 class GrammarError(CertificateError):
@@ -137,10 +138,10 @@ class _Reader:
             ex = self.read(args[1], depth + 1)
             if ex[0] == "Q":
                 e = ex[1]
-                if e.denominator not in (1, 2) or abs(e.numerator) > 2 * MAX_EXPONENT or \
-                        (e.denominator == 1 and abs(e.numerator) > MAX_EXPONENT):
+                if (e.denominator == 1 and abs(e.numerator) > MAX_EXPONENT) or \
+                        (e.denominator > 1 and (abs(e) > MAX_EXPONENT or e.denominator >= 2 ** 64)):
                     raise LimitError(f"{f}: exponent {str(e)[:40]} is over the limit "
-                                     f"(|n| <= {MAX_EXPONENT}, n integer or half-integer)")
+                                     f"(|n| <= {MAX_EXPONENT}, denominator < 2^64)")
             elif _has_symbol(ex):
                 raise GrammarError(f"{f}: a variable exponent is not in the grammar")
             return ("Pow", base, ex)

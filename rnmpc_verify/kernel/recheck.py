@@ -33,7 +33,9 @@ __all__ = ["Line", "RecheckReport", "Rejected", "recheck_check_document", "reche
            "MAX_FILE_BYTES",
            "VERIFIED", "REJECTED", "UNVERIFIED"]
 
-_SOURCE = re.compile(r"[\w ./\\:+-]{1,512}\Z")
+#: a design's provenance text (never evaluated): a path, a preset, "... with key=value" edits;
+#: no quotes or parentheses, so no call can be spelled in it.
+_SOURCE = re.compile(r"[\w ./\\:+=,\[\]-]{1,512}\Z")
 #: size of a document file.
 MAX_FILE_BYTES = 32 * 2 ** 20
 VERIFIED, REJECTED, UNVERIFIED = "verified", "rejected", "unverified"
@@ -139,7 +141,7 @@ def recheck_check_document(doc: Any) -> RecheckReport:
         source = doc["design"].get("source")
         if not (isinstance(source, str) and _SOURCE.match(source)):
             raise CertificateError("design.source: a preset name or a file path of at most 512 "
-                                   "letters, digits, spaces and . / \\ : _ - + characters")
+                                   "letters, digits, spaces and . / \\ : _ - + = , [ ] characters")
         design = design_from_dict(doc["design_file"], source=source)
     except DesignError as exc:
         raise CertificateError(f"design_file: {exc}") from None
@@ -269,7 +271,7 @@ def _exact_sign(e: Any) -> int | None:
 def _closed(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict) -> tuple[str, str]:
     res = rc.closed
     _same_result(rdoc, res, rc.cond)
-    return _settle_closed(design, rc.id, reading, res.verdict, res.margin)
+    return _settle_closed(design, rc.id, reading, res.verdict, res.margin, rc)
 
 
 def _same_result(rdoc: dict, res: Any, cond: Any) -> None:
@@ -279,8 +281,9 @@ def _same_result(rdoc: dict, res: Any, cond: Any) -> None:
         _same(rdoc.get(key), value, key)
 
 
-def _settle_closed(design: Any, cid: str, reading: str, verdict: str, margin: Any) -> tuple[str, str]:
-    exact = exact_margin(design, cid, reading)
+def _settle_closed(design: Any, cid: str, reading: str, verdict: str, margin: Any,
+                   rc: RebuiltCondition | None = None) -> tuple[str, str]:
+    exact = exact_margin(design, cid, reading, rc)
     if exact is not None:
         s = _exact_sign(exact)
         if s is None:
@@ -421,6 +424,6 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
     how = ", ".join(f"{k} {v}" for k, v in sorted(n.items())) + \
         " (every certificate and counterexample re-checked)"
     if res.evidence.get("kind") == "closed_form":  # a closed form settled what the engines left
-        status, msg = _settle_closed(design, rc.id, reading, res.verdict, res.margin)
+        status, msg = _settle_closed(design, rc.id, reading, res.verdict, res.margin, rc)
         return status, f"{msg}; engines: {how}"
     return VERIFIED, f"{verdict}: {how}"
