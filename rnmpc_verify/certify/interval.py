@@ -346,10 +346,23 @@ def counterexample_evidence(problem: ForallProblem, point: Sequence[Fraction], m
         "point_float": {str(v): float(p) for v, p in zip(vs, point)},
         "inequality": f"{problem.objective} <= 0",
         "lhs": txt,
-        "lhs_float": _float_of(txt),
+        "lhs_float": _value_float(problem, point, txt),
         "rhs": "0",
         "constraints_at_point": cons,
     }
+
+
+def _value_float(problem: ForallProblem, point: Sequence[Fraction], txt: str) -> float:
+    """The objective's value at the point as a float: the exact rational rounded, else the
+    midpoint of the kernel's enclosure (why: the text of a wide ball keeps too few digits)."""
+    from ..kernel.arith import sign_at
+    from ..kernel.claims import tree_of
+
+    _, exact, ball = sign_at(tree_of(problem.objective), [str(v) for v in problem.variables],
+                             list(point))
+    if exact is not None:
+        return float(exact)
+    return float(ball.mid()) if ball is not None else _float_of(txt)
 
 
 def _float_of(txt: str) -> float:

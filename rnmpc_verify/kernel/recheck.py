@@ -283,9 +283,13 @@ def _same_result(rdoc: dict, res: Any, cond: Any) -> None:
 
 def _settle_closed(design: Any, cid: str, reading: str, verdict: str, margin: Any,
                    rc: RebuiltCondition | None = None) -> tuple[str, str]:
-    exact = exact_margin(design, cid, reading, rc)
+    try:
+        exact = exact_margin(design, cid, reading, rc)
+    except (ValueError, TypeError, ArithmeticError):  # the theory's expression would not settle
+        exact = None
     if exact is not None:
-        s = _exact_sign(exact)
+        signs = [_exact_sign(e) for e in exact]
+        s = None if not signs or None in signs else min(signs)  # type: ignore[type-var]
         if s is None:
             return UNVERIFIED, "the exact margin's sign could not be settled"
         if _verdict_of_sign(s) != verdict:
@@ -370,6 +374,15 @@ def _near(x: Any, lo: Any, hi: Any) -> bool:
     return a - slack <= x <= b + slack
 
 
+def _at_least(x: Any, lo: Any) -> bool:
+    from .arith import float_down
+
+    if not isinstance(x, (int, float)) or isinstance(x, bool) or not math.isfinite(x):
+        return False
+    a = float_down(lo)
+    return x >= a - VALUE_REL_TOL * abs(a)
+
+
 def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: str) -> tuple[str, str]:
     ev = rdoc["evidence"]
     closed = ev.get("kind") == "closed_form"
@@ -399,8 +412,10 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
             sups.append(float(sb))
         elif status == "refuted":
             mf = entry.get("max_found")
-            if not _near(mf, *v.lhs):  # type: ignore[misc]
-                raise Rejected(f"problem {claim.name!r}: max_found {mf!r} is not the "
+            # max_found may exceed the point's value (the largest value the search saw); it
+            # may not be below what the counterexample proves
+            if not _at_least(mf, v.lhs[0]):  # type: ignore[index]
+                raise Rejected(f"problem {claim.name!r}: max_found {mf!r} is below the "
                               "counterexample's value")
             if not _near(entry["evidence"].get("lhs_float"), *v.lhs):  # type: ignore[misc]
                 raise Rejected(f"problem {claim.name!r}: lhs_float is not the counterexample's value")

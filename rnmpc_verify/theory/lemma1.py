@@ -153,8 +153,9 @@ def tightening_radii(design: Design, reading: str) -> TighteningRadii:
     gam = design.gamma
     if reading == "literal":
         lf = lipschitz(design, "literal")
-        rad = tuple(0.0 if i == 0 else gam * (lf**i - 1) / (lf - 1) if lf != 1 else gam * i
-                    for i in range(n + 1))
+        # gamma sum_{j<i} L_f^j = gamma (L_f^i - 1)/(L_f - 1), summed: exact at i = 1 (why: the
+        # quotient rounds gamma (L_f - 1)/(L_f - 1) below gamma, a false "fails" against i gamma)
+        rad = tuple(gam * sum(lf**j for j in range(i)) for i in range(n + 1))
         return TighteningRadii("literal", rad, rad, growth(design, "literal"),
                                {"radius": radius_expr(), "L_f": _literal_lf_expr()})
     st = disturbance_structure()

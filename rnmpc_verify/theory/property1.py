@@ -178,7 +178,11 @@ class _Property1(ForallCondition):
                  evidence: dict, counts: dict) -> ReadingResult:
         if verdict == INCONCLUSIVE:
             ev = tight_is_sup_jacobian_norm(ctx.design)
-            margin = ctx.lipschitz - float(ev["value"])
+            # exact (why: both constants are the same sympy number in the structural reading,
+            # and a float difference of two roundings of it can come out -1e-15: "fails")
+            diff = lipschitz_exact(ctx.design, ctx.reading) - \
+                lipschitz_exact(ctx.design, "structural")
+            margin = 0.0 if diff == 0 else float(sp.N(diff, 30))
             evidence = {**ev, "inequality": "sup ||df/dx|| <= L_f", "lhs": ev["value"],
                         "rhs": ctx.lipschitz, "engines": evidence}
             verdict = HOLDS if margin >= 0 else FAILS
