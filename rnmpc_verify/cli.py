@@ -250,19 +250,22 @@ def _args_recheck(p: argparse.ArgumentParser) -> None:
 
 
 def _cmd_recheck(args: argparse.Namespace, out: TextIO) -> int:
-    from .certify.evidence import recheck_file
+    from .kernel import recheck_path
 
-    results = recheck_file(args.evidence)  # CertificateError (malformed) -> exit 2 in main()
-    for r in results:
-        name = f" {r.problem}" if r.problem else ""
-        where = f" at {r.where}" if r.where and r.where != "$" else ""
-        out.write(f"{r.status:<8} {r.kind} ({r.method}){name}{where}: {r.message}\n")
-    n_fail = sum(not r.ok for r in results)
-    n_ver = sum(r.status == "verified" for r in results)
-    out.write(
-        f"{n_ver} verified, {n_fail} failed, {len(results) - n_ver - n_fail} skipped (sampling evidence)\n"
-    )
-    return EXIT_FAIL if n_fail else EXIT_OK
+    report = recheck_path(args.evidence)  # CertificateError (malformed, a limit) -> exit 2
+    out.write(report.render())
+    return report.exit_code
+
+
+def _args_schema(p: argparse.ArgumentParser) -> None:
+    p.add_argument("kind", choices=("design", "check", "report", "trajectory"))
+
+
+def _cmd_schema(args: argparse.Namespace, out: TextIO) -> int:
+    from .documents import schema_text
+
+    out.write(schema_text(args.kind))  # DocumentError (model not present yet) -> exit 2
+    return EXIT_OK
 
 
 def _args_simulate(p: argparse.ArgumentParser) -> None:
@@ -449,10 +452,11 @@ COMMANDS: tuple[Command, ...] = (
     ),
     Command(
         "recheck",
-        "re-verify the certificates and counterexamples of a check document",
+        "rebuild every claim of a check document from its design and re-verify its proofs",
         _args_recheck,
         _cmd_recheck,
     ),
+    Command("schema", "print the JSON Schema of a document kind", _args_schema, _cmd_schema),
     Command(
         "simulate",
         "run one closed loop and write its trajectory, metrics and plot",

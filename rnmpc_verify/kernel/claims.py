@@ -1,0 +1,235 @@
+"""Claim binding: what a design claims, rebuilt by the toolkit's theory, never read from a document.
+
+:func:`rebuild` is the one adapter between the kernel and the code that states conditions: for
+a validated design and a reading it lists every condition (in the order of the JSON contract)
+with its rebuilt reading — the closed form's result, or each for-all problem as a
+:class:`Claim` (variables, box, constraints, objective as kernel trees). The theory is sympy
+only; nothing here imports a solver or a certificate engine. :func:`exact_margin` re-derives
+the closed forms whose margin can sit at exactly 0 (Eq. 7 and Eq. 8) in exact arithmetic.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any
+
+import sympy as sp
+
+from ..errors import CertificateError
+from .expr import parse
+
+__all__ = ["basic", "Claim", "RebuiltCondition", "rebuild", "rebuild_cached", "problem_json",
+           "tree_of", "exact_margin",
+           "CLAIM_TEXT"]
+
+CLAIM_TEXT = "objective <= 0 for every point of the box where every constraint is <= 0"
+
+
+def basic(x: Any) -> Any:
+    """A sympy number or expression from the theory (a Python int or Fraction converted; no
+    string is ever turned into an expression)."""
+    if isinstance(x, sp.Basic):
+        return x
+    if isinstance(x, Fraction):
+        return sp.Rational(x.numerator, x.denominator)
+    if isinstance(x, int) and not isinstance(x, bool):
+        return sp.Integer(x)
+    raise CertificateError(f"not a sympy expression: {type(x).__name__}")
+
+
+def tree_of(e: Any, field_name: str = "expression") -> tuple:
+    """The kernel tree of a sympy expression (through its srepr text and the grammar)."""
+    return parse(sp.srepr(basic(e)), field_name)
+
+
+def problem_json(p: Any) -> dict[str, Any]:
+    """A for-all problem exactly: symbols, box bounds and expressions as ``srepr`` strings."""
+    return {
+        "name": p.name,
+        "description": p.description,
+        "claim": CLAIM_TEXT,
+        "variables": [sp.srepr(v) for v in p.variables],
+        "box": [[sp.srepr(basic(a)), sp.srepr(basic(b))] for a, b in p.box],
+        "objective": sp.srepr(basic(p.objective)),
+        "constraints": [sp.srepr(basic(g)) for g in p.constraints],
+        "readable": {
+            "variables": [str(v) for v in p.variables],
+            "box": [[str(a), str(b)] for a, b in p.box],
+            "objective": str(p.objective),
+            "constraints": [str(g) for g in p.constraints],
+        },
+    }
+
+
+@dataclass
+class Claim:
+    """One rebuilt for-all problem: the sympy statement and its kernel trees."""
+
+    problem: Any
+    json: dict[str, Any]
+    names: tuple[str, ...]
+    box: tuple[tuple[tuple, tuple], ...]
+    objective: tuple
+    constraints: tuple[tuple, ...]
+    _grads: Any = field(default=False, repr=False)
+
+    @property
+    def name(self) -> str:
+        return self.problem.name
+
+    @staticmethod
+    def of(problem: Any, memo: dict | None = None) -> Claim:
+        """The claim of ``problem``; ``memo`` shares the work between identical statements
+        (the readings state many of the same problems under two names)."""
+        key = (problem.variables, problem.box, problem.objective, problem.constraints)
+        if memo is not None and key in memo:
+            c = memo[key]
+            j = dict(c.json, name=problem.name, description=problem.description)
+            return Claim(problem, j, c.names, c.box, c.objective, c.constraints)
+        j = problem_json(problem)
+        c = Claim(problem, j, tuple(str(v) for v in problem.variables),
+                  tuple((parse(a), parse(b)) for a, b in j["box"]), parse(j["objective"]),
+                  tuple(parse(g) for g in j["constraints"]))
+        if memo is not None:
+            memo[key] = c
+        return c
+
+    @staticmethod
+    def stated(j: dict[str, Any], problem: Any) -> Claim:
+        """The claim a document states itself (``problem`` read from ``j`` by the grammar):
+        for checking a proof alone, where nothing binds it to a condition."""
+        return Claim(problem, j, tuple(str(v) for v in problem.variables),
+                     tuple((parse(a, "problem.box"), parse(b, "problem.box")) for a, b in j["box"]),
+                     parse(j["objective"], "problem.objective"),
+                     tuple(parse(g, "problem.constraints") for g in j["constraints"]))
+
+    def gradients(self) -> list[tuple[int, tuple]] | None:
+        """(index, tree of d objective / d v) for each variable, None when one is outside the
+        grammar (e.g. the derivative of Abs): then no monotonicity argument is accepted."""
+        if self._grads is False:
+            out: list[tuple[int, tuple]] | None = []
+            for i, v in enumerate(self.problem.variables):
+                if not self.problem.objective.has(v):
+                    continue
+                try:
+                    out.append((i, tree_of(sp.diff(self.problem.objective, v))))  # type: ignore
+                except Exception:  # noqa: BLE001 - outside the grammar: no monotone test
+                    out = None
+                    break
+            self._grads = out
+        return self._grads
+
+
+@dataclass(frozen=True)
+class RebuiltCondition:
+    """One registered condition in one reading, as the toolkit states it for the design."""
+
+    id: str
+    cond: Any                             # theory.condition.Condition (the registry's)
+    ctx: Any                              # theory.condition.ReadingContext
+    spec: dict[str, Any]                  # title, equation, statement, depends_on
+    closed: Any = None                    # closed form: theory.common.ReadingResult
+    claims: tuple[Claim, ...] = ()        # for-all: one Claim per problem
+
+
+#: rebuilt claims of the last few designs, keyed by the sha256 of the design file, the reading,
+#: the toolkit version and the registry's ids (a pure function of those; bounded).
+_REBUILT: OrderedDict[tuple[Any, ...], list[RebuiltCondition]] = OrderedDict()
+_REBUILT_MAX = 4
+
+
+def rebuild_cached(design: Any, sha: str, reading: str, memo: dict | None = None) -> list[RebuiltCondition]:
+    """:func:`rebuild`, remembered for the last few (design sha256, reading) pairs."""
+    from .. import __version__
+    from ..theory import registry
+
+    key = (sha, reading, __version__, registry.ids())
+    if key not in _REBUILT:
+        _REBUILT[key] = rebuild(design, reading, memo)
+        while len(_REBUILT) > _REBUILT_MAX:
+            _REBUILT.popitem(last=False)
+    _REBUILT.move_to_end(key)
+    return _REBUILT[key]
+
+
+def rebuild(design: Any, reading: str, memo: dict | None = None) -> list[RebuiltCondition]:
+    """Every registered condition of ``reading`` for ``design``, in the registry's order (a
+    newly registered condition is bound with no edit here)."""
+    from ..theory import registry
+    from ..theory.condition import ReadingContext
+
+    ctx = ReadingContext(design, reading)
+    out = []
+    for cond in registry.conditions():
+        if reading not in cond.readings:
+            continue
+        spec = {"title": cond.title, "equation": cond.equation, "statement": cond.statement,
+                "depends_on": list(cond.depends_on)}
+        if cond.forall:
+            claims = tuple(Claim.of(p, memo) for p in cond.problems(ctx))
+            out.append(RebuiltCondition(cond.id, cond, ctx, spec, claims=claims))
+        else:
+            out.append(RebuiltCondition(cond.id, cond, ctx, spec, closed=ctx.result(cond)))
+    return out
+
+
+def _boundary_margin(rc: RebuiltCondition) -> list[sp.Expr] | None:
+    """The condition's own exact margin expressions (``Condition.boundary``, every value exact
+    but one parameter's), at the design's exact value of that parameter."""
+    from ..theory.exact import exact_decimal
+
+    design = rc.ctx.design
+    for param in rc.cond.fix_parameters:
+        got = rc.cond.boundary(rc.ctx, param)
+        if got is None:
+            continue
+        exprs, sym = got
+        sec, key = param.split(".")
+        raw = getattr(getattr(design, sec), key)
+        value = exact_decimal(raw) if isinstance(raw, (int, float)) else sp.Integer(1)  # a scale
+        return [e.subs(sym, value) for e in exprs]
+    return None
+
+
+def exact_margin(design: Any, cid: str, reading: str,
+                 rc: RebuiltCondition | None = None) -> list[sp.Expr] | None:
+    """The margin of a closed form as exact real numbers (the margin is their minimum), where
+    the kernel derives one; None otherwise.
+
+    (7): L_f of the reading minus sup ||df/dx|| (the structural constant is that supremum).
+    (8): for each step i = 1..N, the reading's radius minus the exact worst-case error,
+    gamma_R sum_{j<i} a^j (position; pitch 0 when the disturbance does not reach theta).
+    Any other condition: its own exact margin expressions where it has them
+    (:func:`_boundary_margin`).
+    """
+    from ..theory import lemma1, property1
+    from ..theory.common import DT, U_MAX, U_MIN, W_MAX
+
+    q = lambda v: sp.Rational(repr(float(v)))  # noqa: E731 - a file decimal, exactly
+    env = {DT: q(design.mpc.dt), W_MAX: q(design.limits.heave_max),
+           U_MAX: q(design.limits.surge_max), U_MIN: q(design.limits.surge_min)}
+
+    def lf(r: str) -> sp.Expr:
+        e = property1.literal_lipschitz_expr() if r == "literal" else property1.tight_lipschitz_expr()
+        return e.subs(env)
+
+    if cid == "property1.lipschitz":
+        return [lf(reading) - lf("structural")]
+    if cid != "lemma1.prediction_error":
+        return None if rc is None else _boundary_margin(rc)
+    st = lemma1.disturbance_structure()
+    a = st.a_norm.subs(env)
+    gam_r = (W_MAX * st.g_norm).subs(env)
+    n = design.mpc.horizon
+    sup_pos = [gam_r * sum((a ** j for j in range(i)), sp.Integer(0)) for i in range(n + 1)]
+    sup_pitch = sup_pos if 2 in st.reached else [sp.Integer(0)] * (n + 1)
+    if reading == "literal":
+        lit, gam = lf("literal"), env[W_MAX] * env[DT]
+        mine = [sp.Integer(0) if i == 0 else (gam * (lit ** i - 1) / (lit - 1) if lit != 1 else gam * i)
+                for i in range(n + 1)]
+        mine_pitch = mine
+    else:
+        mine, mine_pitch = sup_pos, sup_pitch
+    return [g for i in range(1, n + 1) for g in (mine[i] - sup_pos[i], mine_pitch[i] - sup_pitch[i])]
