@@ -29,8 +29,9 @@ are generated from these expressions once, at the boundary, and cached.
 
 from __future__ import annotations
 
-from functools import lru_cache
-from typing import Any, Callable
+from collections.abc import Callable
+from functools import cache
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -102,12 +103,12 @@ def reference_pitch(x_prev: float, z_prev: float, x_next: float, z_next: float) 
 
 # --------------------------------------------------------------------------- numeric callables
 
-@lru_cache(maxsize=None)
+@cache
 def _numpy_nominal() -> Callable[..., Any]:
     return sp.lambdify((*X_SYM, *U_SYM, DT_SYM), list(nominal_map()), modules="numpy")
 
 
-@lru_cache(maxsize=None)
+@cache
 def _numpy_continuous() -> Callable[..., Any]:
     return sp.lambdify((*X_SYM, *U_SYM, W_SYM), list(continuous()), modules="numpy")
 
@@ -172,7 +173,7 @@ def sympy_to_casadi(expr: sp.Expr, env: dict[sp.Symbol, Any]) -> Any:
     return go(sp.sympify(expr))
 
 
-@lru_cache(maxsize=None)
+@cache
 def nominal_casadi(dt: float) -> Any:
     """CasADi Function ``f(x[3], u[2]) -> x_next[3]`` of Eq. (5) for a fixed dt."""
     import casadi as ca

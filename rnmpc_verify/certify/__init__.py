@@ -17,7 +17,8 @@ Every certificate or counterexample is a self-contained JSON document that
 from __future__ import annotations
 
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from ..errors import CertificateError
 from .problem import CERTIFIED, REFUTED, UNDECIDED, Decision, ForallProblem

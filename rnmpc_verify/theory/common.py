@@ -18,10 +18,11 @@ gamma = w_bar dt    radius of W (4)                          :func:`gamma_expr`
 from __future__ import annotations
 
 import math
-from fractions import Fraction
-from functools import lru_cache
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from fractions import Fraction
+from functools import cache
+from typing import Any
 
 import flint
 import sympy as sp
@@ -54,7 +55,7 @@ def pythagoras(expr: sp.Expr) -> sp.Expr:
     return sp.expand(sp.expand(expr).subs(sp.sin(th) ** 2, 1 - sp.cos(th) ** 2))
 
 
-@lru_cache(maxsize=None)
+@cache
 def gamma_expr() -> sp.Expr:
     """gamma = w_bar * dt: sup ||K(x, w) dt|| over |w| <= w_bar, derived from the model (Eq. 4)."""
     from .. import model

@@ -19,7 +19,7 @@ is the exact difference (zero for that P), so the claim is checked, not assumed.
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
@@ -40,7 +40,7 @@ def kappa() -> sp.Matrix:
     return k * sp.Matrix(E_SYM)
 
 
-@lru_cache(maxsize=None)
+@cache
 def next_error() -> sp.Matrix:
     """e+ = f(x, kappa(x)) - x_l in terms of (e, theta), from the model's nominal map (5)."""
     xs, zs, th = model.X_SYM
@@ -74,7 +74,7 @@ def printed_expr(q: tuple[sp.Expr, sp.Expr, sp.Expr], r: tuple[sp.Expr, sp.Expr]
             - sp.sin(THETA) * K1 * dt * ex * ez + q2 * ez**2)
 
 
-@lru_cache(maxsize=None)
+@cache
 def identity_residual() -> sp.Expr:
     """derived(P = I/2, Q, R diagonal) - printed, simplified; zero iff (20) is right."""
     qd = sp.symbols("q1 q2 q3", real=True)
@@ -105,7 +105,7 @@ from typing import Any  # noqa: E402
 from .condition import FIX_PARAMETERS, ForallCondition, ReadingContext  # noqa: E402
 
 
-@lru_cache(maxsize=None)
+@cache
 def decrease_zz(reading: str) -> sp.Expr:
     """The e_z^2 coefficient of Delta (20) in the reading, with symbolic weights and gains."""
     from .lemma2 import weight_symbols

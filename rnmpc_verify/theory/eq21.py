@@ -28,7 +28,7 @@ inconclusive.
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from functools import cache
 from typing import Any
 
 import numpy as np
@@ -43,7 +43,7 @@ from .lemma2 import weight_args, weight_symbols, weight_values
 __all__ = ["evaluate", "symbolic"]
 
 
-@lru_cache(maxsize=None)
+@cache
 def symbolic(reading: str) -> tuple[sp.Expr, sp.Expr, dict[str, sp.Expr]]:
     """(first, second, coefficients) as expressions in the weights, gains, dt and theta."""
     q, r, p = weight_symbols()
@@ -58,7 +58,7 @@ def symbolic(reading: str) -> tuple[sp.Expr, sp.Expr, dict[str, sp.Expr]]:
 _C, _S = sp.symbols("c s", real=True)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _compiled(reading: str) -> tuple[Any, ...]:
     """Lambdified first/second/cross terms, and first as a polynomial in (cos, sin) whose
     coefficients are lambdified (for the exact stationary points, see :func:`_worst`)."""

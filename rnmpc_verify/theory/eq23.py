@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
@@ -94,7 +94,7 @@ def level_coefficients(design: Design, reading: str) -> tuple[float, float]:
     return max(cc.lam_p_max - cc.c, 0.0), upper
 
 
-@lru_cache(maxsize=None)
+@cache
 def symbolic() -> tuple[sp.Expr, sp.Expr]:
     eps, eps_f, lam, c = sp.symbols("epsilon epsilon_f lambda_P c", positive=True)
     return ((lam - c) * eps**2 - eps_f, eps_f - lam * eps**2)

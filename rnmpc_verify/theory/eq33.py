@@ -21,7 +21,7 @@ l_B + R_sonar of O_B: N u_bar dt + R + d_min + r_{N-1} <= l_B + R_sonar. Margin 
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
@@ -33,7 +33,7 @@ from .lemma1 import tightening_radii
 __all__ = ["speed_bound", "evaluate"]
 
 
-@lru_cache(maxsize=None)
+@cache
 def speed_bound(nominal: bool) -> sp.Expr:
     """sup ||p_dot|| over u in [0, u_bar], |w| <= w_bar: plant (False) or nominal model (True)."""
     v = model.actuated() if nominal else model.continuous()
@@ -74,7 +74,7 @@ def margin_expr(design: Design, reading: str) -> sp.Expr:
     if reading == "literal":
         return q(design.sonar.range) / (speed_bound(False).subs(U_MAX, q(design.limits.surge_max))
                                         * DT) - n
-    from .lemma1 import _structural_radius_expr, _I
+    from .lemma1 import _I, _structural_radius_expr
 
     r_last = _structural_radius_expr().subs(_I, n - 1).doit()
     view = q(design.vehicle.sonar_offset) + q(design.sonar.range)

@@ -32,7 +32,8 @@ For theta_bar > theta* the held heave keeps the state bounded along explicit cyc
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any, Sequence
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import sympy as sp
 
@@ -178,7 +179,7 @@ def euler_cycle(pitches: Sequence[sp.Expr], surges: Sequence[sp.Expr], w_bar: sp
     return total.applyfunc(sp.simplify)
 
 
-def held_heave_drift(design: "Design") -> dict[str, Any] | None:
+def held_heave_drift(design: Design) -> dict[str, Any] | None:
     """{"reason", "obligation", ...} when the design lies strictly inside the drift region
     (w_bar > 0, theta_bar < theta*), else None (the boundary theta_bar = theta* is not covered)."""
     lim = design.limits

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from typing import Any
 
 import sympy as sp
@@ -38,9 +38,19 @@ import sympy as sp
 from .. import model
 from ..design import Design
 from ..errors import DerivationError
-from ..settings import HOLDS, FAILS
-from .common import (DT, U_MAX, U_MIN, W_MAX, ReadingResult, check_reading, exact_q, gamma_expr,
-                     pythagoras, to_float)
+from ..settings import FAILS, HOLDS
+from .common import (
+    DT,
+    U_MAX,
+    U_MIN,
+    W_MAX,
+    ReadingResult,
+    check_reading,
+    exact_q,
+    gamma_expr,
+    pythagoras,
+    to_float,
+)
 from .condition import per_context
 
 __all__ = ["TighteningRadii", "tightening_radii", "disturbance_structure", "DisturbanceStructure",
@@ -83,13 +93,13 @@ _I = sp.Symbol("i", integer=True, nonnegative=True)
 _LF = sp.Symbol("L_f", positive=True)
 
 
-@lru_cache(maxsize=None)
+@cache
 def radius_expr() -> sp.Expr:
     """gamma (L_f^i - 1)/(L_f - 1), Eq. (8) / Remark 3."""
     return gamma_expr() * (_LF**_I - 1) / (_LF - 1)
 
 
-@lru_cache(maxsize=None)
+@cache
 def disturbance_structure() -> DisturbanceStructure:
     """Derive the disturbance structure of the model (see the module docstring)."""
     xs = sp.Matrix(model.X_SYM)
@@ -140,7 +150,7 @@ def growth(design: Design, reading: str) -> tuple[float, ...]:
     return tightening_radii(design, reading).growth
 
 
-@lru_cache(maxsize=None)
+@cache
 def _rational_fn(expr: sp.Expr, args: tuple[sp.Symbol, ...]) -> Any:
     """expr lambdified for exact (fmpq) arguments; None when it is not a rational function."""
     if any(not (e.is_Integer or e.is_Symbol) for p in expr.atoms(sp.Pow) for e in p.args[1:]):
@@ -211,7 +221,7 @@ def tightening_radii(design: Design, reading: str) -> TighteningRadii:
                             "G_norm": st.g_norm}, pos, pitch, pw)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _structural_radius_expr() -> sp.Expr:
     """w_bar sup||G_R|| sum_{j<i} a^j, the structural radius as an expression."""
     st = disturbance_structure()

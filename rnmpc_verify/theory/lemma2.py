@@ -22,7 +22,7 @@ sup |dL/dx . d| / ||d|| over such d, i.e. 2 mu sigma_max(Q[:, reached]) (and lik
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from typing import Any
 
 import numpy as np
@@ -40,7 +40,7 @@ __all__ = ["CostConstants", "cost_constants", "stage_cost", "terminal_cost", "ev
 E_SYM = sp.symbols("e_x e_z e_theta", real=True)
 
 
-@lru_cache(maxsize=None)
+@cache
 def weight_symbols() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     """Symmetric symbolic Q (3x3), R (2x2), P (3x3)."""
     def sym(name: str, n: int) -> sp.Matrix:
@@ -59,7 +59,7 @@ def terminal_cost(p: sp.Matrix, e: sp.Matrix) -> sp.Expr:
     return sp.expand((e.T * p * e)[0])
 
 
-@lru_cache(maxsize=None)
+@cache
 def _gradients() -> tuple[sp.Matrix, sp.Matrix]:
     q, r, p = weight_symbols()
     e = sp.Matrix(E_SYM)
@@ -69,7 +69,7 @@ def _gradients() -> tuple[sp.Matrix, sp.Matrix]:
     return grad_l, grad_v
 
 
-@lru_cache(maxsize=None)
+@cache
 def weight_args() -> tuple[sp.Symbol, ...]:
     """The distinct weight symbols (upper triangles of Q, R, P), for lambdify."""
     q, r, p = weight_symbols()
@@ -104,7 +104,7 @@ class CostConstants:
         return self.lv_per_eps * epsilon
 
 
-@lru_cache(maxsize=None)
+@cache
 def _operator_fns() -> tuple[Any, Any]:
     """M(weights) with grad = M e, for L and V (derived: 2Q and 2P), lambdified once."""
     q_s, _, p_s = weight_symbols()

@@ -20,7 +20,7 @@ theorem needs no convexity of X); the for-all claim itself goes through the cert
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
@@ -34,14 +34,14 @@ __all__ = ["literal_lipschitz_expr", "tight_lipschitz_expr", "lipschitz", "lipsc
 _u = model.U_SYM[0]
 
 
-@lru_cache(maxsize=None)
+@cache
 def _dj_dtheta_norm() -> sp.Expr:
     """||dJ/dtheta|| = |u| (derived: the actuated part depends on the state only through theta)."""
     dj = model.actuated().diff(model.X_SYM[2])
     return sp.sqrt(pythagoras(sum(e**2 for e in dj)))
 
 
-@lru_cache(maxsize=None)
+@cache
 def literal_lipschitz_expr() -> sp.Expr:
     """L_f = 1 + dt * sup_{u in [u_under, u_bar]} ||dJ/dtheta||, Eq. (7)."""
     norm = _dj_dtheta_norm()
@@ -49,14 +49,14 @@ def literal_lipschitz_expr() -> sp.Expr:
     return 1 + DT * sp.Max(norm.subs(_u, U_MAX), norm.subs(_u, U_MIN))
 
 
-@lru_cache(maxsize=None)
+@cache
 def _jacobian_gram_eigs() -> tuple[sp.Expr, ...]:
     a = model.nominal_map().jacobian(sp.Matrix(model.X_SYM))
     gram = (a.T * a).applyfunc(pythagoras)
     return tuple(gram.eigenvals())
 
 
-@lru_cache(maxsize=None)
+@cache
 def tight_lipschitz_expr() -> sp.Expr:
     """sup ||A||_2 over |u| <= u_bar: sqrt of the largest eigenvalue of A^T A at u = u_bar.
 
@@ -81,7 +81,7 @@ def lipschitz_exact(design: Design, reading: str) -> sp.Expr:
     return sp.nsimplify(expr.subs(env)) if reading == "literal" else expr.subs(env)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _lipschitz_fn(reading: str):  # noqa: ANN202 - a lambdified float function
     expr = literal_lipschitz_expr() if reading == "literal" else tight_lipschitz_expr()
     return sp.lambdify((DT, U_MAX, U_MIN), expr, modules="math")
@@ -143,7 +143,6 @@ def tight_is_sup_jacobian_norm(design: Design) -> dict[str, object]:
 # --------------------------------------------------------------------------- the condition
 
 from dataclasses import dataclass  # noqa: E402
-from typing import cast  # noqa: E402
 
 from ..settings import FAILS, HOLDS, INCONCLUSIVE  # noqa: E402
 from .common import ReadingResult  # noqa: E402

@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from contextlib import contextmanager
 
+from ..pathfollow import registered as pathfollow_registered
 from . import (
     assumption2,
     eq20,
@@ -24,7 +25,6 @@ from . import (
     theorem2,
     theorem3,
 )
-from ..pathfollow import registered as pathfollow_registered
 from .condition import Condition
 
 __all__ = ["conditions", "get", "ids", "registered", "register", "unregister"]

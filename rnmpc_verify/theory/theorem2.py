@@ -22,7 +22,7 @@ gamma_R = w_bar sup ||G_R|| (:mod:`.lemma1`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from typing import Any
 
 import sympy as sp
@@ -39,7 +39,7 @@ EPS, EPS_F, GAMMA, LAM_P, LV, LF, N = sp.symbols("epsilon epsilon_f gamma lambda
                                                  positive=True)
 
 
-@lru_cache(maxsize=None)
+@cache
 def symbolic() -> sp.Expr:
     """The printed inequality (34) as residual rhs - gamma >= 0."""
     return (LAM_P * EPS**2 - EPS_F) / (LV * LF ** (N - 1)) - GAMMA
