@@ -226,7 +226,7 @@ class Mission:
         """theta_l of Eq. (1) for each leg; the first leg starts at the start position."""
         pts = [self.start[:2], *self.waypoints]
         return tuple(
-            0.0 - math.atan((z1 - z0) / (x1 - x0)) for (x0, z0), (x1, z1) in zip(pts, pts[1:])
+            0.0 - math.atan((z1 - z0) / (x1 - x0)) for (x0, z0), (x1, z1) in zip(pts, pts[1:], strict=False)
         )
 
 

@@ -480,7 +480,7 @@ def point_sign(e: sp.Expr, variables: Sequence[sp.Symbol], point: Sequence[Fract
     Returns ``(sign, value_text)``; ``value_text`` is the exact value when rational, otherwise an
     arb enclosure that the sign was read from.
     """
-    env = {v: sp.Rational(p.numerator, p.denominator) for v, p in zip(variables, point)}
+    env = {v: sp.Rational(p.numerator, p.denominator) for v, p in zip(variables, point, strict=False)}
     e = sp.sympify(e)
     e_exact = e.xreplace({f: sp.Rational(f) for f in e.atoms(sp.Float)})
     val = e_exact.xreplace(env)

@@ -50,7 +50,7 @@ def sample_points(problem: ForallProblem, n_random: int, seed: int = 0) -> tuple
     rng = np.random.default_rng(seed)
     parts = []
     if n <= 10:
-        parts.append(np.array(list(itertools.product(*zip(lo, hi)))))
+        parts.append(np.array(list(itertools.product(*zip(lo, hi, strict=False)))))
     mid = (lo + hi) / 2
     faces = []
     for i in range(n):
@@ -74,7 +74,7 @@ def sample_points(problem: ForallProblem, n_random: int, seed: int = 0) -> tuple
 def _clip_rational(problem: ForallProblem, x: Sequence[float]) -> list[Fraction]:
     """Exact rational point inside the box nearest to the float point ``x``."""
     out = []
-    for xi, (a, b) in zip(x, problem.box):
+    for xi, (a, b) in zip(x, problem.box, strict=False):
         a, b = sp.sympify(a), sp.sympify(b)
         r = Fraction(float(xi))
         rs = sp.Rational(r.numerator, r.denominator)

@@ -145,7 +145,7 @@ def verify_homogeneity(problem: ForallProblem, group: Sequence[sp.Symbol], degre
         return f"objective is not 0 at {list(group)} = 0"
     t = sp.Dummy("t", positive=True)
     scale = {v: t * v for v in group}
-    pairs = [(problem.objective, degree), *zip(problem.constraints, constraint_degrees)]
+    pairs = [(problem.objective, degree), *zip(problem.constraints, constraint_degrees, strict=False)]
     for e, d in pairs:
         if not (int(d) >= 0):
             return f"degree {d} must be >= 0"
@@ -158,7 +158,7 @@ def verify_homogeneity(problem: ForallProblem, group: Sequence[sp.Symbol], degre
 def find_homogeneity(problem: ForallProblem) -> tuple[tuple[sp.Symbol, ...], int, tuple[int, ...]] | None:
     """The largest variable group in which the problem is positively homogeneous (or None)."""
     vs = list(problem.variables)
-    cand = [v for v, (lo, hi) in zip(vs, problem.box) if sp.sympify(lo) <= 0 <= sp.sympify(hi)
+    cand = [v for v, (lo, hi) in zip(vs, problem.box, strict=False) if sp.sympify(lo) <= 0 <= sp.sympify(hi)
             and problem.objective.has(v)]
     rng = random.Random(1)
     tried = 0
@@ -174,7 +174,7 @@ def find_homogeneity(problem: ForallProblem) -> tuple[tuple[sp.Symbol, ...], int
             degs = [_degree_guess(g, group, others, rng) for g in problem.constraints]
             if any(x is None for x in degs):
                 continue
-            exprs = [(problem.objective, d), *zip(problem.constraints, degs)]
+            exprs = [(problem.objective, d), *zip(problem.constraints, degs, strict=False)]
             if not all(_numeric_homogeneous(e, group, k, rng) for e, k in exprs):
                 continue
             if verify_homogeneity(problem, group, d, degs) is None:
@@ -222,7 +222,7 @@ class IntervalEngine:
             [problem.objective, *problem.constraints], problem.variables, "arb")
         self.lo = [arb_const(a) for a, _ in problem.box]
         self.hi = [arb_const(b) for _, b in problem.box]
-        for i, (a, b) in enumerate(zip(self.lo, self.hi)):
+        for i, (a, b) in enumerate(zip(self.lo, self.hi, strict=False)):
             if not (a <= b):
                 raise CertificateError(f"{problem.name}: box of {problem.variables[i]} is empty or "
                                        f"not provably ordered: [{problem.box[i][0]}, {problem.box[i][1]}]")
@@ -236,7 +236,7 @@ class IntervalEngine:
 
     def enclose(self, tbox: Sequence[tuple[Fraction, Fraction]]) -> list[arb]:
         out = []
-        for (t0, t1), lo, hi in zip(tbox, self.lo, self.hi):
+        for (t0, t1), lo, hi in zip(tbox, self.lo, self.hi, strict=False):
             a = box_point(lo, hi, t0)
             out.append(a if t0 == t1 else a.union(box_point(lo, hi, t1)))
         return out
@@ -304,7 +304,7 @@ def _volume(tbox: Sequence[tuple[Fraction, Fraction]], free: Sequence[int]) -> f
 def _point_of(problem: ForallProblem, tbox: Sequence[tuple[Fraction, Fraction]]) -> list[Fraction] | None:
     """An exact rational point near the centre of ``tbox`` (None when a bound is irrational there)."""
     pt: list[Fraction] = []
-    for (t0, t1), (lo, hi) in zip(tbox, problem.box):
+    for (t0, t1), (lo, hi) in zip(tbox, problem.box, strict=False):
         lo, hi = sp.sympify(lo), sp.sympify(hi)
         t = (t0 + t1) * _HALF
         if lo.is_Rational and hi.is_Rational:
@@ -325,7 +325,7 @@ def _point_of(problem: ForallProblem, tbox: Sequence[tuple[Fraction, Fraction]])
 def counterexample_evidence(problem: ForallProblem, point: Sequence[Fraction], method: str) -> dict[str, Any] | None:
     """Counterexample evidence when ``point`` is certainly in S and certainly violates the claim."""
     vs = problem.variables
-    for v, p, (lo, hi) in zip(vs, point, problem.box):
+    for v, p, (lo, hi) in zip(vs, point, problem.box, strict=False):
         pr = sp.Rational(p.numerator, p.denominator)
         if not (bool(pr >= sp.sympify(lo)) and bool(pr <= sp.sympify(hi))):
             return None
@@ -342,8 +342,8 @@ def counterexample_evidence(problem: ForallProblem, point: Sequence[Fraction], m
         "kind": "counterexample",
         "method": method,
         "problem": problem_to_json(problem),
-        "point": {str(v): frac_str(p) for v, p in zip(vs, point)},
-        "point_float": {str(v): float(p) for v, p in zip(vs, point)},
+        "point": {str(v): frac_str(p) for v, p in zip(vs, point, strict=False)},
+        "point_float": {str(v): float(p) for v, p in zip(vs, point, strict=False)},
         "inequality": f"{problem.objective} <= 0",
         "lhs": txt,
         "lhs_float": _value_float(problem, point, txt),

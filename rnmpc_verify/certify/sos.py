@@ -69,7 +69,7 @@ _monomials, _pdict, _gram_poly, _mul, _acc = monomials, pdict, gram_poly, poly_m
 
 
 def _add(a: tuple[int, ...], b: tuple[int, ...]) -> tuple[int, ...]:
-    return tuple(x + y for x, y in zip(a, b))
+    return tuple(x + y for x, y in zip(a, b, strict=False))
 
 
 def _round_mat(M: np.ndarray, den: int = 10 ** 9) -> list[list[Fraction]]:
@@ -183,7 +183,7 @@ def _exact_certificate(form: PolyForm, sol: dict[str, Any]) -> dict[str, Any] | 
         mults.append({"basis": [list(m) for m in basis], "gram": [[frac_str(x) for x in r] for r in Gr]})
     eqm = []
     for ms, lam, e in sol["eqs"]:
-        lr = {m: Fraction(float(x)).limit_denominator(10 ** 9) for m, x in zip(ms, lam)}
+        lr = {m: Fraction(float(x)).limit_denominator(10 ** 9) for m, x in zip(ms, lam, strict=False)}
         _acc(remainder, _mul({m: c for m, c in lr.items() if c}, e), -1)
         eqm.append({"monomials": [list(m) for m in ms], "coeffs": [frac_str(lr[m]) for m in ms]})
     remainder = {m: c for m, c in remainder.items() if c}
@@ -243,7 +243,7 @@ def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
         tries.append(f"rounding failed (t = {sol['t']:.2e})")
         # facial reduction, lite: monomials whose diagonal vanishes cannot carry an exact PSD Gram
         basis0, G0, _ = sol["blocks"][0]
-        small = {m for m, d in zip(basis0, np.diag(G0)) if d < 1e-6}
+        small = {m for m, d in zip(basis0, np.diag(G0), strict=False) if d < 1e-6}
         if not small - drop:
             break
         drop |= small

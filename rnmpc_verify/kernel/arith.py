@@ -269,7 +269,7 @@ def exact_value(t: tuple, env: Mapping[str, Fraction]) -> Fraction | None:
 def sign_at(t: tuple, names: Sequence[str], point: Sequence[Fraction],
             ) -> tuple[int | None, Fraction | None, arb | None]:
     """(certain sign or None, exact value or None, enclosure or None) of ``t`` at ``point``."""
-    env = dict(zip(names, point))
+    env = dict(zip(names, point, strict=False))
     v = exact_value(t, env)
     if v is not None:
         return (1 if v > 0 else -1 if v < 0 else 0), v, None
@@ -302,7 +302,7 @@ def polynomial(t: tuple, names: Sequence[str]) -> dict[tuple[int, ...], Fraction
         out: dict = {}
         for a, x in p.items():
             for b, y in q.items():
-                m = tuple(i + j for i, j in zip(a, b))
+                m = tuple(i + j for i, j in zip(a, b, strict=False))
                 out[m] = out.get(m, Fraction(0)) + x * y
         if len(out) > MAX_TERMS:
             from .expr import LimitError

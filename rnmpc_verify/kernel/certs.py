@@ -126,7 +126,7 @@ def homogeneous_ok(exprs: Sequence[tuple], degrees: Sequence[int], names: Sequen
     """None when every expression is positively homogeneous of its stated degree in ``group``
     by :func:`_hdeg` (so an objective of degree >= 1 is 0 at v_E = 0), else the reason."""
     g = frozenset(group)
-    for e, d in zip(exprs, degrees):
+    for e, d in zip(exprs, degrees, strict=False):
         if _hdeg(e, g) != d:
             return f"an expression is not structurally homogeneous of degree {d} in {sorted(g)}"
     return None
@@ -189,7 +189,7 @@ class _Cells:
 
     def env(self, names: Sequence[str], tbox: Sequence[tuple[Fraction, Fraction]], mode: str) -> dict:
         out = {}
-        for n, (lo_t, hi_t), (t0, t1) in zip(names, self.root, tbox):
+        for n, (lo_t, hi_t), (t0, t1) in zip(names, self.root, tbox, strict=False):
             lo, hi = const_enclosure(lo_t), const_enclosure(hi_t)
             a = lo if t0 == 0 else hi if t0 == 1 else lo + arb_of(t0) * (hi - lo)
             b = lo if t1 == 0 else hi if t1 == 1 else lo + arb_of(t1) * (hi - lo)
@@ -371,12 +371,12 @@ def check_counterexample(doc: dict[str, Any], claim: Any, where: str) -> Verdict
     if not isinstance(pt, dict) or sorted(pt) != sorted(names):
         raise CertificateError(f"{where}.point: gives every variable {names} exactly")
     point = [parse_rational(pt[v], f"{where}.point.{v}") for v in names]
-    for v, p, (lo, hi) in zip(names, point, claim.box):
+    for v, p, (lo, hi) in zip(names, point, claim.box, strict=False):
         if _le(lo, ("Q", p)) is not True or _le(("Q", p), hi) is not True:
             return Verdict(False, f"the point's {v} is not certainly in the box")
     shown = doc.get("point_float")
     if shown is not None and (not isinstance(shown, dict) or
-                              any(shown.get(v) != float(p) for v, p in zip(names, point))):
+                              any(shown.get(v) != float(p) for v, p in zip(names, point, strict=False))):
         return Verdict(False, "point_float is not the point")
     for j, g in enumerate(claim.constraints):
         s, _, _ = sign_at(g, names, point)

@@ -391,7 +391,7 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
         raise Rejected(f"the evidence lists {len(entries) if isinstance(entries, list) else 'no'} "
                       f"problems; the claim has {len(rc.claims)}")
     statuses, sups, founds = [], [], []
-    for i, (entry, claim) in enumerate(zip(entries, rc.claims)):
+    for i, (entry, claim) in enumerate(zip(entries, rc.claims, strict=False)):
         w = f"{where}.evidence.problems[{i}]"
         if not isinstance(entry, dict):
             raise CertificateError(f"{w}: an object")

@@ -104,7 +104,7 @@ def polynomial_form(problem: Any) -> PolyForm | None:
     consts = _constant_atoms(exprs)
     kappas = [sp.Dummy(f"k{i}", real=True) for i in range(len(consts))]
     if consts:
-        exprs = [e.xreplace(dict(zip(consts, kappas))) for e in exprs]
+        exprs = [e.xreplace(dict(zip(consts, kappas, strict=False))) for e in exprs]
     for e in exprs:
         if e.has(sp.Abs, sp.sin, sp.cos, sp.tan, sp.exp, sp.log, sp.Max, sp.Min, sp.atan):
             return None
@@ -124,7 +124,7 @@ def polynomial_form(problem: Any) -> PolyForm | None:
         lo_r = lo if lo.is_Rational else _rational_below(_arb_const(lo))
         hi_r = hi if hi.is_Rational else _rational_above(_arb_const(hi))
         facts.append(((v - lo_r) * (hi_r - v), f"box of {v}"))
-    for k, value in zip(kappas, consts):
+    for k, value in zip(kappas, consts, strict=False):
         enc = _arb_const(value)
         facts.append(((k - _rational_below(enc)) * (_rational_above(enc) - k), f"k encloses {value}"))
     eqs = []
@@ -159,7 +159,7 @@ def monomials(n: int, deg: int) -> list[tuple[int, ...]]:
 
 
 def _add(a: tuple[int, ...], b: tuple[int, ...]) -> tuple[int, ...]:
-    return tuple(x + y for x, y in zip(a, b))
+    return tuple(x + y for x, y in zip(a, b, strict=False))
 
 
 def pdict(p: sp.Poly) -> dict[tuple[int, ...], Fraction]:
@@ -282,12 +282,12 @@ def recheck_sos(doc: dict[str, Any], problem: Any, where: str) -> tuple[bool, st
     if not exact_psd(G0):
         return False, "sigma0's Gram matrix is not PSD"
     poly_acc(total, gram_poly(b0, G0))
-    for k, (block, h) in enumerate(zip(mults, facts)):
+    for k, (block, h) in enumerate(zip(mults, facts, strict=False)):
         b, G = _read_gram(block, n, f"{where}.multipliers[{k}]")
         if not exact_psd(G):
             return False, f"multiplier {k}'s Gram matrix is not PSD"
         poly_acc(total, poly_mul(gram_poly(b, G), pdict(h)))
-    for k, (block, e) in enumerate(zip(eqm, form.equalities)):
+    for k, (block, e) in enumerate(zip(eqm, form.equalities, strict=False)):
         f = f"{where}.equality_multipliers[{k}]"
         if not isinstance(block, dict):
             raise CertificateError(f"{f}: an object")
@@ -295,7 +295,7 @@ def recheck_sos(doc: dict[str, Any], problem: Any, where: str) -> tuple[bool, st
         cs = block.get("coeffs")
         if not isinstance(cs, list) or len(cs) != len(ms):
             raise CertificateError(f"{f}.coeffs: one coefficient per monomial")
-        lam = {m: parse_rational(c, f"{f}.coeffs") for m, c in zip(ms, cs)}
+        lam = {m: parse_rational(c, f"{f}.coeffs") for m, c in zip(ms, cs, strict=False)}
         poly_acc(total, poly_mul({m: c for m, c in lam.items() if c}, pdict(e)))
     poly_acc(total, {m: -c for m, c in pdict(form.objective).items()}, -1)
     bad = {m: c for m, c in total.items() if c}

@@ -87,7 +87,7 @@ def mu_workspace(design: Design) -> float:
     (x0, x1), (z0, z1) = design.mission.workspace
     th = design.limits.pitch_max
     best = 0.0
-    for (xl, zl), thl in zip(design.mission.waypoints, design.mission.reference_pitches()):
+    for (xl, zl), thl in zip(design.mission.waypoints, design.mission.reference_pitches(), strict=False):
         dx = max(abs(xl - x0), abs(x1 - xl))
         dz = max(abs(zl - z0), abs(z1 - zl))
         best = max(best, math.sqrt(dx * dx + dz * dz + (th + abs(thl)) ** 2))
