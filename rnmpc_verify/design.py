@@ -4,28 +4,28 @@ The file's contract is in ``shared/DESIGN.md``. Units are SI; a key ending in ``
 degrees and becomes radians on load (its name loses the suffix). The paper uses some symbols
 twice, so the code gives them two names:
 
-======================  ==========================================  ==========================
-paper                    meaning                                     code
-======================  ==========================================  ==========================
-R (Eqs. 12, 30-32)       AUV collision radius                         ``vehicle.collision_radius``
-R (sonar model, 33)      sonar range                                  ``sonar.range``
-l_B (24b)                sonar offset ahead of O_B                    ``vehicle.sonar_offset``
-u_bar, q_bar (14)        surge and pitch-rate bounds                  ``limits.surge_max``, ``limits.pitch_rate_max``
-theta_bar (13)           pitch bound of X                             ``limits.pitch_max``
-w_bar (Assumption 1)     heave-velocity bound                         ``limits.heave_max``
-gamma = w_bar*dt (4)     disturbance bound of W                       ``Design.gamma``
-Delta t, N               sample time, horizon                         ``mpc.dt``, ``mpc.horizon``
-Q, R, P (10)             stage / input / terminal weights             ``mpc.Q``, ``mpc.R``, ``mpc.P``
-d_min (31)               safety distance                              ``mpc.safe_distance``
-k1, k2 (19)              terminal-controller gains                    ``terminal.k1``, ``terminal.k2``
-k1 (41)                  DVA pitch gain (a different k1)              ``dva.gain``
-gamma (38)               DVA bearing angle (a different gamma)        (computed in control/dva.py)
-|theta| <= pi/4 (22)     terminal-region pitch bound                  ``terminal.pitch_max``
-epsilon, epsilon_f (23)  terminal radius and level                    ``terminal.epsilon``, ``terminal.epsilon_f``
-beta, Delta beta         half swath, beam spacing                     ``sonar.half_swath``, ``sonar.beam_step``
-2 beta/Delta beta + 1    beam count                                   ``Design.beam_count``
-R_d                      waypoint arrival radius                      ``mission.arrival_radius``
-======================  ==========================================  ==========================
+=======================  ===================================== ==========================
+paper                    meaning                               code
+=======================  ===================================== ==========================
+R (Eqs. 12, 30-32)       AUV collision radius                  ``vehicle.collision_radius``
+R (sonar model, 33)      sonar range                           ``sonar.range``
+l_B (24b)                sonar offset ahead of O_B             ``vehicle.sonar_offset``
+u_bar, q_bar (14)        surge and pitch-rate bounds           ``limits.surge_max``, ``limits.pitch_rate_max``
+theta_bar (13)           pitch bound of X                      ``limits.pitch_max``
+w_bar (Assumption 1)     heave-velocity bound                  ``limits.heave_max``
+gamma = w_bar*dt (4)     disturbance bound of W                ``Design.gamma``
+Delta t, N               sample time, horizon                  ``mpc.dt``, ``mpc.horizon``
+Q, R, P (10)             stage / input / terminal weights      ``mpc.Q``, ``mpc.R``, ``mpc.P``
+d_min (31)               safety distance                       ``mpc.safe_distance``
+k1, k2 (19)              terminal-controller gains             ``terminal.k1``, ``terminal.k2``
+k1 (41)                  DVA pitch gain (a different k1)       ``dva.gain``
+gamma (38)               DVA bearing angle (a different gamma) (computed in control/dva.py)
+|theta| <= pi/4 (22)     terminal-region pitch bound           ``terminal.pitch_max``
+epsilon, epsilon_f (23)  terminal radius and level             ``terminal.epsilon``, ``terminal.epsilon_f``
+beta, Delta beta         half swath, beam spacing              ``sonar.half_swath``, ``sonar.beam_step``
+2 beta/Delta beta + 1    beam count                            ``Design.beam_count``
+R_d                      waypoint arrival radius               ``mission.arrival_radius``
+=======================  ===================================== ==========================
 """
 
 from __future__ import annotations

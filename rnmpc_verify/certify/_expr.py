@@ -474,7 +474,8 @@ def box_point(lo: arb, hi: arb, t: Fraction) -> arb:
     return lo + tq * (hi - lo)
 
 
-def point_sign(e: sp.Expr, variables: Sequence[sp.Symbol], point: Sequence[Fraction]) -> tuple[int | None, str]:
+def point_sign(e: sp.Expr, variables: Sequence[sp.Symbol],
+               point: Sequence[Fraction]) -> tuple[int | None, str]:
     """Certain sign of ``e`` at the exact rational ``point`` (None when it cannot be settled).
 
     Returns ``(sign, value_text)``; ``value_text`` is the exact value when rational, otherwise an

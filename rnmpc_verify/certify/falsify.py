@@ -43,7 +43,8 @@ def _numeric(problem: ForallProblem) -> tuple[Any, list[Any]]:
     return f, gs
 
 
-def sample_points(problem: ForallProblem, n_random: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def sample_points(problem: ForallProblem, n_random: int,
+                  seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Corners, face centres and uniform samples: ``(points, objective, max constraint)``."""
     lo, hi = _bounds(problem)
     n = len(lo)
@@ -98,7 +99,8 @@ def _rational_inside(bound: sp.Expr, up: bool) -> Fraction:
     return r
 
 
-def exact_candidates(problem: ForallProblem, x: np.ndarray, anchor: np.ndarray | None) -> list[list[Fraction]]:
+def exact_candidates(problem: ForallProblem, x: np.ndarray,
+                     anchor: np.ndarray | None) -> list[list[Fraction]]:
     """Rational versions of ``x``: as is, rounded, and pulled slightly toward an interior ``anchor``
     (an optimiser's point often sits exactly on a constraint, where the exact sign can go either way)."""
     cands = [_clip_rational(problem, x)]
@@ -109,7 +111,8 @@ def exact_candidates(problem: ForallProblem, x: np.ndarray, anchor: np.ndarray |
     return cands
 
 
-def _casadi_starts(problem: ForallProblem, starts: np.ndarray, deadline: float) -> list[tuple[float, np.ndarray]]:
+def _casadi_starts(problem: ForallProblem, starts: np.ndarray,
+                   deadline: float) -> list[tuple[float, np.ndarray]]:
     import casadi as ca
 
     from ..model import sympy_to_casadi
@@ -119,7 +122,8 @@ def _casadi_starts(problem: ForallProblem, starts: np.ndarray, deadline: float) 
     v = ca.SX.sym("v", n)
     env = {s: v[i] for i, s in enumerate(problem.variables)}
     f = sympy_to_casadi(problem.objective, env)
-    g = ca.vertcat(*[sympy_to_casadi(c, env) for c in problem.constraints]) if problem.constraints else ca.SX(0, 1)
+    g = (ca.vertcat(*[sympy_to_casadi(c, env) for c in problem.constraints])
+         if problem.constraints else ca.SX(0, 1))
     nlp = {"x": v, "f": -f, "g": g}
     opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": 200,
             "ipopt.tol": 1e-10}

@@ -20,7 +20,8 @@ with endpoint intervals at EP_PREC bits ("O", "C<j>"), which keep an endpoint at
 clamp sin/cos to [-1, 1]; or when the objective is provably monotone in some coordinates on the
 box and its enclosure on the face where it is largest is ``<= 0`` ("m"; sound with constraints,
 since sup over box & S <= sup over the box). Before bisection the box is cut by every constraint
-``c v + d <= 0`` in a single variable (same set S). Boxes are never dropped for any other reason, so a certificate is the list of settled leaves of a complete
+``c v + d <= 0`` in a single variable (same set S). Boxes are never dropped for any other reason,
+so a certificate is the list of settled leaves of a complete
 bisection tree, each leaf named by its bisection path; :func:`recheck_certificate` re-derives every
 leaf's box and enclosure from the JSON alone.
 
@@ -88,7 +89,8 @@ def _is_zero(e: sp.Expr) -> bool:
     return sp.simplify(e) == 0
 
 
-def _degree_guess(e: sp.Expr, group: Sequence[sp.Symbol], others: Sequence[sp.Symbol], rng: random.Random) -> int | None:
+def _degree_guess(e: sp.Expr, group: Sequence[sp.Symbol], others: Sequence[sp.Symbol],
+                  rng: random.Random) -> int | None:
     """Numerical guess of the positive-homogeneity degree of ``e`` in ``group`` (None: not homogeneous)."""
     if not (e.free_symbols & set(group)):
         return 0
@@ -308,7 +310,8 @@ def _point_of(problem: ForallProblem, tbox: Sequence[tuple[Fraction, Fraction]])
         lo, hi = sp.sympify(lo), sp.sympify(hi)
         t = (t0 + t1) * _HALF
         if lo.is_Rational and hi.is_Rational:
-            v = sp.Rational(lo) + sp.Rational(t.numerator, t.denominator) * (sp.Rational(hi) - sp.Rational(lo))
+            v = (sp.Rational(lo)
+                 + sp.Rational(t.numerator, t.denominator) * (sp.Rational(hi) - sp.Rational(lo)))
             pt.append(Fraction(int(v.p), int(v.q)))
         else:
             # rational inside the cell: rounding the real centre to 1e-12 stays inside unless the cell is tiny
@@ -322,10 +325,11 @@ def _point_of(problem: ForallProblem, tbox: Sequence[tuple[Fraction, Fraction]])
     return pt
 
 
-def counterexample_evidence(problem: ForallProblem, point: Sequence[Fraction], method: str) -> dict[str, Any] | None:
+def counterexample_evidence(problem: ForallProblem, point: Sequence[Fraction],
+                            method: str) -> dict[str, Any] | None:
     """Counterexample evidence when ``point`` is certainly in S and certainly violates the claim."""
     vs = problem.variables
-    for v, p, (lo, hi) in zip(vs, point, problem.box, strict=False):
+    for _v, p, (lo, hi) in zip(vs, point, problem.box, strict=False):
         pr = sp.Rational(p.numerator, p.denominator)
         if not (bool(pr >= sp.sympify(lo)) and bool(pr <= sp.sympify(hi))):
             return None
@@ -383,7 +387,8 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
     n = eng.n
     free_all = [d for d in range(n) if not eng.degenerate[d]]
     homog = find_homogeneity(problem) if reduce else None
-    base = [(Fraction(0), Fraction(1)) if not eng.degenerate[d] else (Fraction(0), Fraction(0)) for d in range(n)]
+    base = [(Fraction(0), Fraction(1)) if not eng.degenerate[d] else (Fraction(0), Fraction(0))
+            for d in range(n)]
     regions: list[_Region] = []
     if homog is None:
         regions.append(_Region(None, base, [], []))

@@ -170,7 +170,8 @@ def _exact_certificate(form: PolyForm, sol: dict[str, Any]) -> dict[str, Any] | 
         Gs = (G + G.T) / 2
         lam = float(np.linalg.eigvalsh(Gs).min()) if len(Gs) else 0.0
         # (no shift first: a tight certificate has no slack for sigma_0 to absorb one)
-        step = Fraction(max(0.0, -lam) + 1e-9 * (1.0 + float(np.max(np.abs(Gs), initial=0.0)))).limit_denominator(10 ** 12)
+        excess = max(0.0, -lam) + 1e-9 * (1.0 + float(np.max(np.abs(Gs), initial=0.0)))
+        step = Fraction(excess).limit_denominator(10 ** 12)
         for shift in (Fraction(0), step, 100 * step, 10 ** 4 * step):
             Gr = _round_mat(G)
             for i in range(len(Gr)):
@@ -220,7 +221,7 @@ def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
     drop: set[tuple[int, ...]] = set()
     tries = []
     last = 0.0
-    for attempt in range(3):
+    for _attempt in range(3):
         left = deadline - time.perf_counter()
         if left <= 0 or left < 1.5 * last:
             break

@@ -113,8 +113,9 @@ def phase(u: sp.Expr) -> sp.Expr:
 
 def drift_threshold(u_min: sp.Expr = UMIN, u_max: sp.Expr = UMAX) -> sp.Expr:
     """theta* = (pi - beta(u_under) + beta(u_bar)) / 2: the held heave forces a drift when
-    theta_bar < theta*; above it no direction works (the interval of psi where every admissible velocity has a positive
-    component along c has length pi - beta(u_under) + beta(u_bar), and psi sweeps 2 theta_bar)."""
+    theta_bar < theta*; above it no direction works (the interval of psi where every admissible
+    velocity has a positive component along c has length pi - beta(u_under) + beta(u_bar),
+    and psi sweeps 2 theta_bar)."""
     return (sp.pi - phase(u_min) + phase(u_max)) / 2
 
 
@@ -142,7 +143,7 @@ def issue_chain_rate(theta_bar: sp.Expr = THBAR) -> sp.Expr:
 
 
 def continuous_cycle(phi: sp.Expr, q_bar: sp.Expr, u_hi: sp.Expr, w_bar: sp.Expr,
-                     t_hi: sp.Expr, t_lo: sp.Expr, u_lo: sp.Expr = sp.Integer(0)) -> sp.Matrix:
+                     t_hi: sp.Expr, t_lo: sp.Expr, u_lo: sp.Expr = sp.S.Zero) -> sp.Matrix:
     """Net (x, z) displacement over one cycle of (2) under w = +w_bar held, integrated exactly:
     theta = +phi for t_hi with u = u_hi, a ramp to -phi at rate q_bar with u = u_lo, theta = -phi
     for t_lo with u = u_lo, a ramp back with u = u_lo."""
