@@ -458,7 +458,7 @@ def compile_interval(exprs: Sequence[sp.Expr], variables: Sequence[sp.Symbol],
     env: dict[str, Any] = {"_ops": ops, **consts}
     exec(compile(src, "<certify-interval>", "exec"), env)  # noqa: S102 - generated from the sympy tree
     fn = env["_fn"]
-    fn.source = src  # type: ignore[attr-defined]
+    fn.source = src
     return fn
 
 

@@ -72,7 +72,7 @@ def sample_points(problem: ForallProblem, n_random: int,
     return pts, vals, gmax
 
 
-def _clip_rational(problem: ForallProblem, x: Sequence[float]) -> list[Fraction]:
+def _clip_rational(problem: ForallProblem, x: Sequence[float] | np.ndarray) -> list[Fraction]:
     """Exact rational point inside the box nearest to the float point ``x``."""
     out = []
     for xi, (a, b) in zip(x, problem.box, strict=False):
@@ -125,7 +125,7 @@ def _casadi_starts(problem: ForallProblem, starts: np.ndarray,
     g = (ca.vertcat(*[sympy_to_casadi(c, env) for c in problem.constraints])
          if problem.constraints else ca.SX(0, 1))
     nlp = {"x": v, "f": -f, "g": g}
-    opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": 200,
+    opts: dict[str, Any] = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": 200,
             "ipopt.tol": 1e-10}
     solver = ca.nlpsol("falsify", "ipopt", nlp, opts)
     ng = len(problem.constraints)

@@ -51,7 +51,7 @@ from flint import arb, ctx
 from ..errors import CertificateError
 from ..kernel.arith import float_up
 from ._expr import arb_const, box_point, compile_interval, frac_str, point_sign, problem_to_json
-from .problem import CERTIFIED, REFUTED, UNDECIDED, Decision, ForallProblem
+from .problem import CERTIFIED, REFUTED, UNDECIDED, Decision, ForallProblem, Status
 
 __all__ = [
     "interval_decide",
@@ -173,9 +173,10 @@ def find_homogeneity(problem: ForallProblem) -> tuple[tuple[sp.Symbol, ...], int
             d = _degree_guess(problem.objective, group, others, rng)
             if d is None or d < 1:
                 continue
-            degs = [_degree_guess(g, group, others, rng) for g in problem.constraints]
-            if any(x is None for x in degs):
+            guesses = [_degree_guess(g, group, others, rng) for g in problem.constraints]
+            if any(x is None for x in guesses):
                 continue
+            degs = [x for x in guesses if x is not None]  # all of them, narrowed to int
             exprs = [(problem.objective, d), *zip(problem.constraints, degs, strict=False)]
             if not all(_numeric_homogeneous(e, group, k, rng) for e, k in exprs):
                 continue
@@ -480,7 +481,7 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
         reg.undecided.append((path, float("inf"), _volume(tbox, free)))
     und = sum(v for reg in regions for _, _, v in reg.undecided) / max(len(regions), 1)
     ub_und = max((u for reg in regions for _, u, _ in reg.undecided), default=-float("inf"))
-    status = CERTIFIED if not any(reg.undecided for reg in regions) else UNDECIDED
+    status: Status = CERTIFIED if not any(reg.undecided for reg in regions) else UNDECIDED
     if homog is not None:
         # f(0) = 0 by homogeneity: the supremum over S is at least 0 wherever e = 0 is feasible
         sup_bound = max(sup_bound, 0.0)

@@ -9,15 +9,16 @@ Every engine (sampling, falsification, interval branch-and-bound, SOS) takes one
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Final, Literal
 
 import sympy as sp
 
 __all__ = ["ForallProblem", "Decision", "CERTIFIED", "REFUTED", "UNDECIDED", "Status"]
 
-CERTIFIED = "certified"
-REFUTED = "refuted"
-UNDECIDED = "inconclusive"
+# Final so that mypy reads each as its Literal, the type of Decision.status
+CERTIFIED: Final = "certified"
+REFUTED: Final = "refuted"
+UNDECIDED: Final = "inconclusive"
 Status = Literal["certified", "refuted", "inconclusive"]
 
 

@@ -105,7 +105,8 @@ def _solve(form: PolyForm, half: int, drop: set[tuple[int, ...]], deadline: floa
     n = len(form.variables)
     target = {m: -c for m, c in _pdict(form.objective).items()}  # -f
     basis0 = [m for m in _monomials(n, half) if m not in drop]
-    blocks = []  # (basis, variable, poly h or None)
+    # (basis, variable, poly h or None)
+    blocks: list[tuple[list[tuple[int, ...]], Any, dict[tuple[int, ...], Fraction] | None]] = []
     G0 = cp.Variable((len(basis0), len(basis0)), PSD=True)
     blocks.append((basis0, G0, None))
     for h, _ in form.nonneg:
@@ -113,8 +114,8 @@ def _solve(form: PolyForm, half: int, drop: set[tuple[int, ...]], deadline: floa
         k = (2 * half - dh) // 2
         if k < 0:
             continue
-        b = _monomials(n, k)
-        blocks.append((b, cp.Variable((len(b), len(b)), PSD=True), _pdict(h)))
+        bk = _monomials(n, k)
+        blocks.append((bk, cp.Variable((len(bk), len(bk)), PSD=True), _pdict(h)))
     eq_terms = []
     for e in form.equalities:
         ms = _monomials(n, 2 * half - e.total_degree())
@@ -156,6 +157,8 @@ def _solve(form: PolyForm, half: int, drop: set[tuple[int, ...]], deadline: floa
     except (cp.SolverError, ValueError):
         return None
     if prob.status not in ("optimal", "optimal_inaccurate") or time.perf_counter() > deadline:
+        return None
+    if t.value is None:  # an optimal status always carries a value; no value, no certificate
         return None
     return {"blocks": [(b, np.array(G.value), h) for b, G, h in blocks],
             "eqs": [(ms, np.array(lam.value), e) for ms, lam, e in eq_terms], "t": float(t.value),
