@@ -422,7 +422,7 @@ def _first_error(exc: ValidationError, data: dict[str, Any]) -> tuple[str, str]:
     if kind == "extra_forbidden":
         parent_model: type[BaseModel] = _File
         for part in loc[:-1]:
-            ann = parent_model.model_fields[part].annotation
+            ann = parent_model.model_fields[str(part)].annotation  # extra_forbidden: str keys
             parent_model = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else parent_model
         valid = list(parent_model.model_fields)
         hint = _suggest(str(loc[-1]), valid)

@@ -11,13 +11,13 @@ Let K denote the number of control calls, T the number of plant samples, N the h
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any, Final, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
 __all__ = ["SCHEMA_VERSION", "ARRAY_DOC", "EventDoc", "SolverStats", "TrajectoryDocument"]
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION: Final = 1
 
 ARRAY_DOC = {
     "t": "plant time [s], (T,)",

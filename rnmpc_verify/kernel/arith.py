@@ -246,7 +246,7 @@ def exact_value(t: tuple, env: Mapping[str, Fraction]) -> Fraction | None:
         if any(v is None for v in vals):
             return None
         if head == "Add":
-            return sum(vals, Fraction(0))  # type: ignore[arg-type]
+            return sum((v for v in vals if v is not None), Fraction(0))
         if head == "Mul":
             out = Fraction(1)
             for v in vals:

@@ -385,6 +385,10 @@ def check_counterexample(doc: dict[str, Any], claim: Any, where: str) -> Verdict
     s, exact, ball = sign_at(claim.objective, names, point)
     if s is None or s <= 0:
         return Verdict(False, "the objective is not certainly > 0 at the point")
-    lhs = (arb_of(exact), arb_of(exact)) if exact is not None else (ball.lower(), ball.upper())
-    text = str(exact) if exact is not None else ball.str(20, radius=True)
+    if exact is not None:
+        lhs, text = (arb_of(exact), arb_of(exact)), str(exact)
+    elif ball is not None:
+        lhs, text = (ball.lower(), ball.upper()), ball.str(20, radius=True)
+    else:  # sign_at gives a sign only with a value or an enclosure
+        return Verdict(False, "the objective has no value at the point")
     return Verdict(True, f"violated: objective = {text} > 0 at the point", lhs=lhs)

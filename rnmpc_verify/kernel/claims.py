@@ -158,7 +158,7 @@ def rebuild(design: Any, reading: str, memo: dict | None = None) -> list[Rebuilt
     """Every registered condition of ``reading`` for ``design``, in the registry's order (a
     newly registered condition is bound with no edit here)."""
     from ..theory import registry
-    from ..theory.condition import ReadingContext
+    from ..theory.condition import ForallCondition, ReadingContext
 
     ctx = ReadingContext(design, reading)
     out = []
@@ -167,7 +167,7 @@ def rebuild(design: Any, reading: str, memo: dict | None = None) -> list[Rebuilt
             continue
         spec = {"title": cond.title, "equation": cond.equation, "statement": cond.statement,
                 "depends_on": list(cond.depends_on)}
-        if cond.forall:
+        if isinstance(cond, ForallCondition):  # the conditions whose ``forall`` is set
             claims = tuple(Claim.of(p, memo) for p in cond.problems(ctx))
             out.append(RebuiltCondition(cond.id, cond, ctx, spec, claims=claims))
         else:

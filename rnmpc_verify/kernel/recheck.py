@@ -403,24 +403,29 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
             raise Rejected(f"problem {claim.name!r} says {str(entry.get('status'))[:20]!r}; its "
                           f"evidence proves {status}")
         if status == "certified":
+            if v is None or v.sup_bound is None:
+                raise Rejected(f"problem {claim.name!r}: the certificate proves no bound")
             sb = entry.get("sup_bound")
             if sb == "-inf":  # the serializer's spelling: every leaf lies outside S
                 sb = -math.inf
-            if not isinstance(sb, (int, float)) or isinstance(sb, bool) or sb < v.sup_bound:  # type: ignore
+            if not isinstance(sb, (int, float)) or isinstance(sb, bool) or sb < v.sup_bound:
                 raise Rejected(f"problem {claim.name!r}: sup_bound {sb!r} is below the proved "
                               f"bound {v.sup_bound!r}")
             sups.append(float(sb))
         elif status == "refuted":
+            if v is None or v.lhs is None:
+                raise Rejected(f"problem {claim.name!r}: the counterexample proves no value")
             mf = entry.get("max_found")
             # max_found may exceed the point's value (the largest value the search saw); it
             # may not be below what the counterexample proves
-            if not _at_least(mf, v.lhs[0]):  # type: ignore[index]
+            if not isinstance(mf, (int, float)) or not _at_least(mf, v.lhs[0]):
                 raise Rejected(f"problem {claim.name!r}: max_found {mf!r} is below the "
                               "counterexample's value")
-            if not _near(entry["evidence"].get("lhs_float"), *v.lhs):  # type: ignore[misc]
+            if not _near(entry["evidence"].get("lhs_float"), *v.lhs):
                 raise Rejected(f"problem {claim.name!r}: lhs_float is not the counterexample's value")
             founds.append(float(mf))
         statuses.append(status)
+    margin: float | None
     if "refuted" in statuses:
         verdict, margin = "fails", -max(founds)
     elif statuses and all(s == "certified" for s in statuses):
