@@ -79,14 +79,14 @@ def _stationary(terms: list[Any], values: tuple[float, ...]) -> list[float]:
 
     one_t2 = [1.0, 0.0, 1.0]
     c_num, s_num = [1.0, 0.0, -1.0], [0.0, 2.0]  # cos = (1-t^2)/(1+t^2), sin = 2t/(1+t^2)
-    total = [0.0]
+    total = np.array([0.0])
     for (i, j), cf in terms:
         a = float(cf(*values))
         # d/dtheta c^i s^j = -i c^(i-1) s^(j+1) + j c^(i+1) s^(j-1); scale to (1+t^2)^2
         for coef, ci, sj in ((-i, i - 1, j + 1), (j, i + 1, j - 1)):
             if coef == 0 or ci < 0 or sj < 0:
                 continue
-            p = [a * coef]
+            p = np.array([a * coef])
             for _ in range(ci):
                 p = npp.polymul(p, c_num)
             for _ in range(sj):
@@ -131,7 +131,7 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
     f1, th_w = _worst(f_first, terms, design)
     f2, _ = _worst(f_second, [], design)
     k1, k2 = design.terminal.k1, design.terminal.k2
-    values = {"first_at_worst_pitch": f1, "second": f2, "theta_worst": th_w,
+    values: dict[str, Any] = {"first_at_worst_pitch": f1, "second": f2, "theta_worst": th_w,
               "cos_theta_worst": math.cos(th_w), "k1": k1, "k2": k2}
     margin = min(-f1, -f2)
     verdict = HOLDS if (margin >= 0 and k1 < 0 and k2 < 0) else FAILS

@@ -198,7 +198,8 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
     lo, hi = tp.interval if tp.interval else (float("nan"), float("nan"))
     if design.terminal.epsilon is not None:
         eps = design.terminal.epsilon
-        eps_f = tp.epsilon_f
+        # terminal_parameters sets eps_f whenever the design sets eps (to beta eps^2 if unset)
+        eps_f = tp.epsilon_f if tp.epsilon_f is not None else beta * eps * eps
         gaps = [(eps - b.value) if b.side == "lower" else (b.value - eps) for b in tp.bounds]
         gaps += [eps_f - beta * eps * eps, upper * eps * eps - eps_f]
         margin = min(gaps)

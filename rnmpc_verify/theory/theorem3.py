@@ -41,7 +41,7 @@ def symbolic() -> sp.Expr:
     return GAMMA / C * (LC * (LF ** (N - 1) - 1) / (LF - 1) + LV * LF ** (N - 1))
 
 
-def radius(design: Design, reading: str, epsilon: float | None) -> dict[str, float]:
+def radius(design: Design, reading: str, epsilon: float | None) -> dict[str, Any]:
     """rho_D and its parts; computed exactly (L_f^{N-1} may exceed the float range), floats for
     display (+inf beyond the range). ``exact_radius_sq`` is the flint.fmpq rho_D^2 (None without
     eps)."""
