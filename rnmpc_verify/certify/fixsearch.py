@@ -125,7 +125,7 @@ class FixSearch:
             return {**entry, "value": None,
                     "reason": f"no horizon in 1..{n0 + HORIZON_EXTRA} makes it hold"}
         base = v0 if v0 != 0 else 1e-6
-        m0 = cond.fix_judge(ctx)[1]  # type: ignore[index]
+        m0 = cond.fix_judge(ctx)[1]  # type: ignore[index]  # the caller ruled None out
         probe = [self.judge(cond, r, param, base * f) for f in (0.5, 2.0, 1 / 16, 16)]
         if m0 is not None and all(not isinstance(p, str) and p[1] == m0 for p in probe):
             return {**entry, "value": None,

@@ -243,26 +243,28 @@ def exact_value(t: tuple, env: Mapping[str, Fraction]) -> Fraction | None:
         return t[1]
     if head in ("Add", "Mul", "Pow"):
         vals = [exact_value(c, env) for c in t[1:]]
-        if any(v is None for v in vals):
+        nums = [v for v in vals if v is not None]
+        if len(nums) != len(vals):
             return None
         if head == "Add":
-            return sum((v for v in vals if v is not None), Fraction(0))
+            return sum(nums, Fraction(0))
         if head == "Mul":
             out = Fraction(1)
-            for v in vals:
-                out *= v  # type: ignore[operator]
+            for v in nums:
+                out *= v
             return out
-        base, e = vals
-        if e.denominator != 1:  # type: ignore[union-attr]
+        base, e = nums
+        if e.denominator != 1:
             return None
-        if base == 0 and e < 0:  # type: ignore[operator]
+        if base == 0 and e < 0:
             raise Undefined("division by zero at the point")
-        return base ** int(e)  # type: ignore[operator,arg-type]
+        return base ** int(e)
     if head in ("Max", "Min", "Abs"):
         vals = [exact_value(c, env) for c in t[1:]]
-        if any(v is None for v in vals):
+        nums = [v for v in vals if v is not None]
+        if len(nums) != len(vals):
             return None
-        return max(vals) if head == "Max" else min(vals) if head == "Min" else abs(vals[0])  # type: ignore
+        return max(nums) if head == "Max" else min(nums) if head == "Min" else abs(nums[0])
     return None
 
 

@@ -102,19 +102,20 @@ def _hdeg(t: tuple, group: frozenset[str]) -> int | None:
         return 1 if t[1] in group else 0
     if head in ("Q", "pi", "E"):
         return 0
-    kids = [_hdeg(c, group) for c in t[1:]]
-    if any(k is None for k in kids):
+    maybe = [_hdeg(c, group) for c in t[1:]]
+    kids = [k for k in maybe if k is not None]
+    if len(kids) != len(maybe):
         return None
     if head in ("Add", "Max", "Min"):
         return kids[0] if len(set(kids)) == 1 else None
     if head == "Mul":
-        return sum(kids)  # type: ignore[arg-type]
+        return sum(kids)
     if head == "Pow":
         e = t[2]
         if kids[0] == 0:
             return 0
         if e[0] == "Q" and e[1].denominator == 1 and e[1] >= 0:
-            return kids[0] * int(e[1])  # type: ignore[operator]
+            return kids[0] * int(e[1])
         return None
     if head == "Abs":
         return kids[0]

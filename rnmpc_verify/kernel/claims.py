@@ -109,12 +109,13 @@ class Claim:
         """(index, tree of d objective / d v) for each variable, None when one is outside the
         grammar (e.g. the derivative of Abs): then no monotonicity argument is accepted."""
         if self._grads is False:
-            out: list[tuple[int, tuple]] | None = []
+            grads: list[tuple[int, tuple]] = []
+            out: list[tuple[int, tuple]] | None = grads
             for i, v in enumerate(self.problem.variables):
                 if not self.problem.objective.has(v):
                     continue
                 try:
-                    out.append((i, tree_of(sp.diff(self.problem.objective, v))))  # type: ignore
+                    grads.append((i, tree_of(sp.diff(self.problem.objective, v))))
                 except Exception:  # noqa: BLE001 - outside the grammar: no monotone test
                     out = None
                     break

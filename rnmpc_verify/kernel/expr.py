@@ -66,7 +66,7 @@ def _int(value: Any, field: str) -> int:
 
 def _literal_int(node: ast.AST, field: str) -> int:
     neg = isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub)
-    inner = node.operand if neg else node  # type: ignore[attr-defined]
+    inner = node.operand if isinstance(node, ast.UnaryOp) and neg else node
     if not (isinstance(inner, ast.Constant) and type(inner.value) is int):
         raise GrammarError(f"{field}: expected an integer literal")
     v = _int(inner.value, field)

@@ -289,7 +289,7 @@ def _settle_closed(design: Any, cid: str, reading: str, verdict: str, margin: An
         exact = None
     if exact is not None:
         signs = [_exact_sign(e) for e in exact]
-        s = None if not signs or None in signs else min(signs)  # type: ignore[type-var]
+        s = None if not signs or None in signs else min(signs)  # type: ignore[type-var]  # None ruled out just before
         if s is None:
             return UNVERIFIED, "the exact margin's sign could not be settled"
         if _verdict_of_sign(s) != verdict:

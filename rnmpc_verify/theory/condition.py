@@ -70,7 +70,7 @@ def per_context(fn: F) -> F:
         if key not in ctx._memo:
             ctx._memo[key] = fn(design, reading)
         return ctx._memo[key]
-    return wrapper  # type: ignore[return-value]
+    return wrapper  # type: ignore[return-value]  # wraps keeps fn's signature; F is fn's type
 
 
 class ReadingContext:
