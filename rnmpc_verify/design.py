@@ -613,7 +613,8 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
             workspace=((x0, x1), (z0, z1)),
         ),
         dva=Dva(d.gain, d.lookahead, d.margin, d.blend_time, d.trigger_distance),
-        disturbance=DisturbanceSpec(dist.kind, dist.seed, amplitude, dist.period,  # type: ignore[arg-type]  # kind checked in DISTURBANCE_KINDS
+        # kind: a str checked against DISTURBANCE_KINDS above, the spec's Literal
+        disturbance=DisturbanceSpec(dist.kind, dist.seed, amplitude, dist.period,  # type: ignore[arg-type]
                                     tuple(dist.values)),
         world=WorldSpec(w.name, w.seed),
         source=source,
