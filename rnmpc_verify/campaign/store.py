@@ -45,17 +45,29 @@ def load_rows(directory: str | Path) -> list[dict[str, Any]]:
     import pyarrow.parquet as pq
 
     d = Path(directory)
-    files = [d / ROWS_FILE] if (d / ROWS_FILE).is_file() else []
-    files += sorted((d / "rows").glob("part-*.parquet"))
-    seen: dict[int, dict[str, Any]] = {}
-    for f in files:
+    for _ in range(20):
+        # A running campaign may consolidate while this reads: a part that vanished is already in
+        # rows.parquet (replaced atomically before the parts are dropped), so list again.
+        files = [d / ROWS_FILE] if (d / ROWS_FILE).is_file() else []
+        files += sorted((d / "rows").glob("part-*.parquet"))
+        seen: dict[int, dict[str, Any]] = {}
         try:
-            table = pq.read_table(f)
-        except Exception as exc:  # noqa: BLE001 - any unreadable file is named, never a traceback
-            raise RnmpcError(f"{f}: not a readable Parquet file ({type(exc).__name__}: {exc})") from None
-        for row in table.to_pylist():
-            seen.setdefault(int(row["row"]), row)
-    return [seen[k] for k in sorted(seen)]
+            for f in files:
+                for row in _read_table(pq, f).to_pylist():
+                    seen.setdefault(int(row["row"]), row)
+        except FileNotFoundError:
+            continue
+        return [seen[k] for k in sorted(seen)]
+    raise RnmpcError(f"{d}: its row files kept changing while being read")
+
+
+def _read_table(pq: Any, f: Path) -> Any:
+    try:
+        return pq.read_table(f)
+    except FileNotFoundError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - any unreadable file is named, never a traceback
+        raise RnmpcError(f"{f}: not a readable Parquet file ({type(exc).__name__}: {exc})") from None
 
 
 class CampaignStore:
