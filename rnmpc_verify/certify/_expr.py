@@ -458,7 +458,7 @@ def compile_interval(exprs: Sequence[sp.Expr], variables: Sequence[sp.Symbol],
     env: dict[str, Any] = {"_ops": ops, **consts}
     exec(compile(src, "<certify-interval>", "exec"), env)  # noqa: S102 - generated from the sympy tree
     fn = env["_fn"]
-    fn.source = src  # type: ignore[attr-defined]
+    fn.source = src
     return fn
 
 
@@ -474,13 +474,14 @@ def box_point(lo: arb, hi: arb, t: Fraction) -> arb:
     return lo + tq * (hi - lo)
 
 
-def point_sign(e: sp.Expr, variables: Sequence[sp.Symbol], point: Sequence[Fraction]) -> tuple[int | None, str]:
+def point_sign(e: sp.Expr, variables: Sequence[sp.Symbol],
+               point: Sequence[Fraction]) -> tuple[int | None, str]:
     """Certain sign of ``e`` at the exact rational ``point`` (None when it cannot be settled).
 
     Returns ``(sign, value_text)``; ``value_text`` is the exact value when rational, otherwise an
     arb enclosure that the sign was read from.
     """
-    env = {v: sp.Rational(p.numerator, p.denominator) for v, p in zip(variables, point)}
+    env = {v: sp.Rational(p.numerator, p.denominator) for v, p in zip(variables, point, strict=False)}
     e = sp.sympify(e)
     e_exact = e.xreplace({f: sp.Rational(f) for f in e.atoms(sp.Float)})
     val = e_exact.xreplace(env)

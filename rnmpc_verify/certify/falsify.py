@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import itertools
 import time
+from collections.abc import Sequence
 from fractions import Fraction
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -42,14 +43,15 @@ def _numeric(problem: ForallProblem) -> tuple[Any, list[Any]]:
     return f, gs
 
 
-def sample_points(problem: ForallProblem, n_random: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def sample_points(problem: ForallProblem, n_random: int,
+                  seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Corners, face centres and uniform samples: ``(points, objective, max constraint)``."""
     lo, hi = _bounds(problem)
     n = len(lo)
     rng = np.random.default_rng(seed)
     parts = []
     if n <= 10:
-        parts.append(np.array(list(itertools.product(*zip(lo, hi)))))
+        parts.append(np.array(list(itertools.product(*zip(lo, hi, strict=False)))))
     mid = (lo + hi) / 2
     faces = []
     for i in range(n):
@@ -70,10 +72,10 @@ def sample_points(problem: ForallProblem, n_random: int, seed: int = 0) -> tuple
     return pts, vals, gmax
 
 
-def _clip_rational(problem: ForallProblem, x: Sequence[float]) -> list[Fraction]:
+def _clip_rational(problem: ForallProblem, x: Sequence[float] | np.ndarray) -> list[Fraction]:
     """Exact rational point inside the box nearest to the float point ``x``."""
     out = []
-    for xi, (a, b) in zip(x, problem.box):
+    for xi, (a, b) in zip(x, problem.box, strict=False):
         a, b = sp.sympify(a), sp.sympify(b)
         r = Fraction(float(xi))
         rs = sp.Rational(r.numerator, r.denominator)
@@ -97,7 +99,8 @@ def _rational_inside(bound: sp.Expr, up: bool) -> Fraction:
     return r
 
 
-def exact_candidates(problem: ForallProblem, x: np.ndarray, anchor: np.ndarray | None) -> list[list[Fraction]]:
+def exact_candidates(problem: ForallProblem, x: np.ndarray,
+                     anchor: np.ndarray | None) -> list[list[Fraction]]:
     """Rational versions of ``x``: as is, rounded, and pulled slightly toward an interior ``anchor``
     (an optimiser's point often sits exactly on a constraint, where the exact sign can go either way)."""
     cands = [_clip_rational(problem, x)]
@@ -108,7 +111,8 @@ def exact_candidates(problem: ForallProblem, x: np.ndarray, anchor: np.ndarray |
     return cands
 
 
-def _casadi_starts(problem: ForallProblem, starts: np.ndarray, deadline: float) -> list[tuple[float, np.ndarray]]:
+def _casadi_starts(problem: ForallProblem, starts: np.ndarray,
+                   deadline: float) -> list[tuple[float, np.ndarray]]:
     import casadi as ca
 
     from ..model import sympy_to_casadi
@@ -118,9 +122,10 @@ def _casadi_starts(problem: ForallProblem, starts: np.ndarray, deadline: float) 
     v = ca.SX.sym("v", n)
     env = {s: v[i] for i, s in enumerate(problem.variables)}
     f = sympy_to_casadi(problem.objective, env)
-    g = ca.vertcat(*[sympy_to_casadi(c, env) for c in problem.constraints]) if problem.constraints else ca.SX(0, 1)
+    g = (ca.vertcat(*[sympy_to_casadi(c, env) for c in problem.constraints])
+         if problem.constraints else ca.SX(0, 1))
     nlp = {"x": v, "f": -f, "g": g}
-    opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": 200,
+    opts: dict[str, Any] = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": 200,
             "ipopt.tol": 1e-10}
     solver = ca.nlpsol("falsify", "ipopt", nlp, opts)
     ng = len(problem.constraints)

@@ -20,7 +20,8 @@ with endpoint intervals at EP_PREC bits ("O", "C<j>"), which keep an endpoint at
 clamp sin/cos to [-1, 1]; or when the objective is provably monotone in some coordinates on the
 box and its enclosure on the face where it is largest is ``<= 0`` ("m"; sound with constraints,
 since sup over box & S <= sup over the box). Before bisection the box is cut by every constraint
-``c v + d <= 0`` in a single variable (same set S). Boxes are never dropped for any other reason, so a certificate is the list of settled leaves of a complete
+``c v + d <= 0`` in a single variable (same set S). Boxes are never dropped for any other reason,
+so a certificate is the list of settled leaves of a complete
 bisection tree, each leaf named by its bisection path; :func:`recheck_certificate` re-derives every
 leaf's box and enclosure from the JSON alone.
 
@@ -50,7 +51,7 @@ from flint import arb, ctx
 from ..errors import CertificateError
 from ..kernel.arith import float_up
 from ._expr import arb_const, box_point, compile_interval, frac_str, point_sign, problem_to_json
-from .problem import CERTIFIED, REFUTED, UNDECIDED, Decision, ForallProblem
+from .problem import CERTIFIED, REFUTED, UNDECIDED, Decision, ForallProblem, Status
 
 __all__ = [
     "interval_decide",
@@ -88,7 +89,8 @@ def _is_zero(e: sp.Expr) -> bool:
     return sp.simplify(e) == 0
 
 
-def _degree_guess(e: sp.Expr, group: Sequence[sp.Symbol], others: Sequence[sp.Symbol], rng: random.Random) -> int | None:
+def _degree_guess(e: sp.Expr, group: Sequence[sp.Symbol], others: Sequence[sp.Symbol],
+                  rng: random.Random) -> int | None:
     """Numerical guess of the positive-homogeneity degree of ``e`` in ``group`` (None: not homogeneous)."""
     if not (e.free_symbols & set(group)):
         return 0
@@ -145,7 +147,7 @@ def verify_homogeneity(problem: ForallProblem, group: Sequence[sp.Symbol], degre
         return f"objective is not 0 at {list(group)} = 0"
     t = sp.Dummy("t", positive=True)
     scale = {v: t * v for v in group}
-    pairs = [(problem.objective, degree), *zip(problem.constraints, constraint_degrees)]
+    pairs = [(problem.objective, degree), *zip(problem.constraints, constraint_degrees, strict=False)]
     for e, d in pairs:
         if not (int(d) >= 0):
             return f"degree {d} must be >= 0"
@@ -158,7 +160,7 @@ def verify_homogeneity(problem: ForallProblem, group: Sequence[sp.Symbol], degre
 def find_homogeneity(problem: ForallProblem) -> tuple[tuple[sp.Symbol, ...], int, tuple[int, ...]] | None:
     """The largest variable group in which the problem is positively homogeneous (or None)."""
     vs = list(problem.variables)
-    cand = [v for v, (lo, hi) in zip(vs, problem.box) if sp.sympify(lo) <= 0 <= sp.sympify(hi)
+    cand = [v for v, (lo, hi) in zip(vs, problem.box, strict=False) if sp.sympify(lo) <= 0 <= sp.sympify(hi)
             and problem.objective.has(v)]
     rng = random.Random(1)
     tried = 0
@@ -171,10 +173,11 @@ def find_homogeneity(problem: ForallProblem) -> tuple[tuple[sp.Symbol, ...], int
             d = _degree_guess(problem.objective, group, others, rng)
             if d is None or d < 1:
                 continue
-            degs = [_degree_guess(g, group, others, rng) for g in problem.constraints]
-            if any(x is None for x in degs):
+            guesses = [_degree_guess(g, group, others, rng) for g in problem.constraints]
+            if any(x is None for x in guesses):
                 continue
-            exprs = [(problem.objective, d), *zip(problem.constraints, degs)]
+            degs = [x for x in guesses if x is not None]  # all of them, narrowed to int
+            exprs = [(problem.objective, d), *zip(problem.constraints, degs, strict=False)]
             if not all(_numeric_homogeneous(e, group, k, rng) for e, k in exprs):
                 continue
             if verify_homogeneity(problem, group, d, degs) is None:
@@ -222,7 +225,7 @@ class IntervalEngine:
             [problem.objective, *problem.constraints], problem.variables, "arb")
         self.lo = [arb_const(a) for a, _ in problem.box]
         self.hi = [arb_const(b) for _, b in problem.box]
-        for i, (a, b) in enumerate(zip(self.lo, self.hi)):
+        for i, (a, b) in enumerate(zip(self.lo, self.hi, strict=False)):
             if not (a <= b):
                 raise CertificateError(f"{problem.name}: box of {problem.variables[i]} is empty or "
                                        f"not provably ordered: [{problem.box[i][0]}, {problem.box[i][1]}]")
@@ -236,7 +239,7 @@ class IntervalEngine:
 
     def enclose(self, tbox: Sequence[tuple[Fraction, Fraction]]) -> list[arb]:
         out = []
-        for (t0, t1), lo, hi in zip(tbox, self.lo, self.hi):
+        for (t0, t1), lo, hi in zip(tbox, self.lo, self.hi, strict=False):
             a = box_point(lo, hi, t0)
             out.append(a if t0 == t1 else a.union(box_point(lo, hi, t1)))
         return out
@@ -304,11 +307,12 @@ def _volume(tbox: Sequence[tuple[Fraction, Fraction]], free: Sequence[int]) -> f
 def _point_of(problem: ForallProblem, tbox: Sequence[tuple[Fraction, Fraction]]) -> list[Fraction] | None:
     """An exact rational point near the centre of ``tbox`` (None when a bound is irrational there)."""
     pt: list[Fraction] = []
-    for (t0, t1), (lo, hi) in zip(tbox, problem.box):
+    for (t0, t1), (lo, hi) in zip(tbox, problem.box, strict=False):
         lo, hi = sp.sympify(lo), sp.sympify(hi)
         t = (t0 + t1) * _HALF
         if lo.is_Rational and hi.is_Rational:
-            v = sp.Rational(lo) + sp.Rational(t.numerator, t.denominator) * (sp.Rational(hi) - sp.Rational(lo))
+            v = (sp.Rational(lo)
+                 + sp.Rational(t.numerator, t.denominator) * (sp.Rational(hi) - sp.Rational(lo)))
             pt.append(Fraction(int(v.p), int(v.q)))
         else:
             # rational inside the cell: rounding the real centre to 1e-12 stays inside unless the cell is tiny
@@ -322,10 +326,11 @@ def _point_of(problem: ForallProblem, tbox: Sequence[tuple[Fraction, Fraction]])
     return pt
 
 
-def counterexample_evidence(problem: ForallProblem, point: Sequence[Fraction], method: str) -> dict[str, Any] | None:
+def counterexample_evidence(problem: ForallProblem, point: Sequence[Fraction],
+                            method: str) -> dict[str, Any] | None:
     """Counterexample evidence when ``point`` is certainly in S and certainly violates the claim."""
     vs = problem.variables
-    for v, p, (lo, hi) in zip(vs, point, problem.box):
+    for _v, p, (lo, hi) in zip(vs, point, problem.box, strict=False):
         pr = sp.Rational(p.numerator, p.denominator)
         if not (bool(pr >= sp.sympify(lo)) and bool(pr <= sp.sympify(hi))):
             return None
@@ -342,8 +347,8 @@ def counterexample_evidence(problem: ForallProblem, point: Sequence[Fraction], m
         "kind": "counterexample",
         "method": method,
         "problem": problem_to_json(problem),
-        "point": {str(v): frac_str(p) for v, p in zip(vs, point)},
-        "point_float": {str(v): float(p) for v, p in zip(vs, point)},
+        "point": {str(v): frac_str(p) for v, p in zip(vs, point, strict=False)},
+        "point_float": {str(v): float(p) for v, p in zip(vs, point, strict=False)},
         "inequality": f"{problem.objective} <= 0",
         "lhs": txt,
         "lhs_float": _value_float(problem, point, txt),
@@ -383,7 +388,8 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
     n = eng.n
     free_all = [d for d in range(n) if not eng.degenerate[d]]
     homog = find_homogeneity(problem) if reduce else None
-    base = [(Fraction(0), Fraction(1)) if not eng.degenerate[d] else (Fraction(0), Fraction(0)) for d in range(n)]
+    base = [(Fraction(0), Fraction(1)) if not eng.degenerate[d] else (Fraction(0), Fraction(0))
+            for d in range(n)]
     regions: list[_Region] = []
     if homog is None:
         regions.append(_Region(None, base, [], []))
@@ -475,7 +481,7 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
         reg.undecided.append((path, float("inf"), _volume(tbox, free)))
     und = sum(v for reg in regions for _, _, v in reg.undecided) / max(len(regions), 1)
     ub_und = max((u for reg in regions for _, u, _ in reg.undecided), default=-float("inf"))
-    status = CERTIFIED if not any(reg.undecided for reg in regions) else UNDECIDED
+    status: Status = CERTIFIED if not any(reg.undecided for reg in regions) else UNDECIDED
     if homog is not None:
         # f(0) = 0 by homogeneity: the supremum over S is at least 0 wherever e = 0 is feasible
         sup_bound = max(sup_bound, 0.0)

@@ -69,7 +69,7 @@ _monomials, _pdict, _gram_poly, _mul, _acc = monomials, pdict, gram_poly, poly_m
 
 
 def _add(a: tuple[int, ...], b: tuple[int, ...]) -> tuple[int, ...]:
-    return tuple(x + y for x, y in zip(a, b))
+    return tuple(x + y for x, y in zip(a, b, strict=False))
 
 
 def _round_mat(M: np.ndarray, den: int = 10 ** 9) -> list[list[Fraction]]:
@@ -105,7 +105,8 @@ def _solve(form: PolyForm, half: int, drop: set[tuple[int, ...]], deadline: floa
     n = len(form.variables)
     target = {m: -c for m, c in _pdict(form.objective).items()}  # -f
     basis0 = [m for m in _monomials(n, half) if m not in drop]
-    blocks = []  # (basis, variable, poly h or None)
+    # (basis, variable, poly h or None)
+    blocks: list[tuple[list[tuple[int, ...]], Any, dict[tuple[int, ...], Fraction] | None]] = []
     G0 = cp.Variable((len(basis0), len(basis0)), PSD=True)
     blocks.append((basis0, G0, None))
     for h, _ in form.nonneg:
@@ -113,8 +114,8 @@ def _solve(form: PolyForm, half: int, drop: set[tuple[int, ...]], deadline: floa
         k = (2 * half - dh) // 2
         if k < 0:
             continue
-        b = _monomials(n, k)
-        blocks.append((b, cp.Variable((len(b), len(b)), PSD=True), _pdict(h)))
+        bk = _monomials(n, k)
+        blocks.append((bk, cp.Variable((len(bk), len(bk)), PSD=True), _pdict(h)))
     eq_terms = []
     for e in form.equalities:
         ms = _monomials(n, 2 * half - e.total_degree())
@@ -157,6 +158,8 @@ def _solve(form: PolyForm, half: int, drop: set[tuple[int, ...]], deadline: floa
         return None
     if prob.status not in ("optimal", "optimal_inaccurate") or time.perf_counter() > deadline:
         return None
+    if t.value is None:  # an optimal status always carries a value; no value, no certificate
+        return None
     return {"blocks": [(b, np.array(G.value), h) for b, G, h in blocks],
             "eqs": [(ms, np.array(lam.value), e) for ms, lam, e in eq_terms], "t": float(t.value),
             "target": target}
@@ -170,7 +173,8 @@ def _exact_certificate(form: PolyForm, sol: dict[str, Any]) -> dict[str, Any] | 
         Gs = (G + G.T) / 2
         lam = float(np.linalg.eigvalsh(Gs).min()) if len(Gs) else 0.0
         # (no shift first: a tight certificate has no slack for sigma_0 to absorb one)
-        step = Fraction(max(0.0, -lam) + 1e-9 * (1.0 + float(np.max(np.abs(Gs), initial=0.0)))).limit_denominator(10 ** 12)
+        excess = max(0.0, -lam) + 1e-9 * (1.0 + float(np.max(np.abs(Gs), initial=0.0)))
+        step = Fraction(excess).limit_denominator(10 ** 12)
         for shift in (Fraction(0), step, 100 * step, 10 ** 4 * step):
             Gr = _round_mat(G)
             for i in range(len(Gr)):
@@ -183,7 +187,7 @@ def _exact_certificate(form: PolyForm, sol: dict[str, Any]) -> dict[str, Any] | 
         mults.append({"basis": [list(m) for m in basis], "gram": [[frac_str(x) for x in r] for r in Gr]})
     eqm = []
     for ms, lam, e in sol["eqs"]:
-        lr = {m: Fraction(float(x)).limit_denominator(10 ** 9) for m, x in zip(ms, lam)}
+        lr = {m: Fraction(float(x)).limit_denominator(10 ** 9) for m, x in zip(ms, lam, strict=False)}
         _acc(remainder, _mul({m: c for m, c in lr.items() if c}, e), -1)
         eqm.append({"monomials": [list(m) for m in ms], "coeffs": [frac_str(lr[m]) for m in ms]})
     remainder = {m: c for m, c in remainder.items() if c}
@@ -220,7 +224,7 @@ def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
     drop: set[tuple[int, ...]] = set()
     tries = []
     last = 0.0
-    for attempt in range(3):
+    for _attempt in range(3):
         left = deadline - time.perf_counter()
         if left <= 0 or left < 1.5 * last:
             break
@@ -243,7 +247,7 @@ def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
         tries.append(f"rounding failed (t = {sol['t']:.2e})")
         # facial reduction, lite: monomials whose diagonal vanishes cannot carry an exact PSD Gram
         basis0, G0, _ = sol["blocks"][0]
-        small = {m for m, d in zip(basis0, np.diag(G0)) if d < 1e-6}
+        small = {m for m, d in zip(basis0, np.diag(G0), strict=False) if d < 1e-6}
         if not small - drop:
             break
         drop |= small

@@ -109,12 +109,13 @@ class Claim:
         """(index, tree of d objective / d v) for each variable, None when one is outside the
         grammar (e.g. the derivative of Abs): then no monotonicity argument is accepted."""
         if self._grads is False:
-            out: list[tuple[int, tuple]] | None = []
+            grads: list[tuple[int, tuple]] = []
+            out: list[tuple[int, tuple]] | None = grads
             for i, v in enumerate(self.problem.variables):
                 if not self.problem.objective.has(v):
                     continue
                 try:
-                    out.append((i, tree_of(sp.diff(self.problem.objective, v))))  # type: ignore
+                    grads.append((i, tree_of(sp.diff(self.problem.objective, v))))
                 except Exception:  # noqa: BLE001 - outside the grammar: no monotone test
                     out = None
                     break
@@ -158,7 +159,7 @@ def rebuild(design: Any, reading: str, memo: dict | None = None) -> list[Rebuilt
     """Every registered condition of ``reading`` for ``design``, in the registry's order (a
     newly registered condition is bound with no edit here)."""
     from ..theory import registry
-    from ..theory.condition import ReadingContext
+    from ..theory.condition import ForallCondition, ReadingContext
 
     ctx = ReadingContext(design, reading)
     out = []
@@ -167,7 +168,7 @@ def rebuild(design: Any, reading: str, memo: dict | None = None) -> list[Rebuilt
             continue
         spec = {"title": cond.title, "equation": cond.equation, "statement": cond.statement,
                 "depends_on": list(cond.depends_on)}
-        if cond.forall:
+        if isinstance(cond, ForallCondition):  # the conditions whose ``forall`` is set
             claims = tuple(Claim.of(p, memo) for p in cond.problems(ctx))
             out.append(RebuiltCondition(cond.id, cond, ctx, spec, claims=claims))
         else:

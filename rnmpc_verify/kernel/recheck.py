@@ -289,7 +289,7 @@ def _settle_closed(design: Any, cid: str, reading: str, verdict: str, margin: An
         exact = None
     if exact is not None:
         signs = [_exact_sign(e) for e in exact]
-        s = None if not signs or None in signs else min(signs)  # type: ignore[type-var]
+        s = None if not signs or None in signs else min(signs)  # type: ignore[type-var]  # None ruled out just before
         if s is None:
             return UNVERIFIED, "the exact margin's sign could not be settled"
         if _verdict_of_sign(s) != verdict:
@@ -391,7 +391,7 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
         raise Rejected(f"the evidence lists {len(entries) if isinstance(entries, list) else 'no'} "
                       f"problems; the claim has {len(rc.claims)}")
     statuses, sups, founds = [], [], []
-    for i, (entry, claim) in enumerate(zip(entries, rc.claims)):
+    for i, (entry, claim) in enumerate(zip(entries, rc.claims, strict=False)):
         w = f"{where}.evidence.problems[{i}]"
         if not isinstance(entry, dict):
             raise CertificateError(f"{w}: an object")
@@ -403,24 +403,29 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
             raise Rejected(f"problem {claim.name!r} says {str(entry.get('status'))[:20]!r}; its "
                           f"evidence proves {status}")
         if status == "certified":
+            if v is None or v.sup_bound is None:
+                raise Rejected(f"problem {claim.name!r}: the certificate proves no bound")
             sb = entry.get("sup_bound")
             if sb == "-inf":  # the serializer's spelling: every leaf lies outside S
                 sb = -math.inf
-            if not isinstance(sb, (int, float)) or isinstance(sb, bool) or sb < v.sup_bound:  # type: ignore
+            if not isinstance(sb, (int, float)) or isinstance(sb, bool) or sb < v.sup_bound:
                 raise Rejected(f"problem {claim.name!r}: sup_bound {sb!r} is below the proved "
                               f"bound {v.sup_bound!r}")
             sups.append(float(sb))
         elif status == "refuted":
+            if v is None or v.lhs is None:
+                raise Rejected(f"problem {claim.name!r}: the counterexample proves no value")
             mf = entry.get("max_found")
             # max_found may exceed the point's value (the largest value the search saw); it
             # may not be below what the counterexample proves
-            if not _at_least(mf, v.lhs[0]):  # type: ignore[index]
+            if not isinstance(mf, (int, float)) or not _at_least(mf, v.lhs[0]):
                 raise Rejected(f"problem {claim.name!r}: max_found {mf!r} is below the "
                               "counterexample's value")
-            if not _near(entry["evidence"].get("lhs_float"), *v.lhs):  # type: ignore[misc]
+            if not _near(entry["evidence"].get("lhs_float"), *v.lhs):
                 raise Rejected(f"problem {claim.name!r}: lhs_float is not the counterexample's value")
             founds.append(float(mf))
         statuses.append(status)
+    margin: float | None
     if "refuted" in statuses:
         verdict, margin = "fails", -max(founds)
     elif statuses and all(s == "certified" for s in statuses):

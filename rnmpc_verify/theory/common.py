@@ -18,10 +18,11 @@ gamma = w_bar dt    radius of W (4)                          :func:`gamma_expr`
 from __future__ import annotations
 
 import math
-from fractions import Fraction
-from functools import lru_cache
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from fractions import Fraction
+from functools import cache
+from typing import Any
 
 import flint
 import sympy as sp
@@ -54,7 +55,7 @@ def pythagoras(expr: sp.Expr) -> sp.Expr:
     return sp.expand(sp.expand(expr).subs(sp.sin(th) ** 2, 1 - sp.cos(th) ** 2))
 
 
-@lru_cache(maxsize=None)
+@cache
 def gamma_expr() -> sp.Expr:
     """gamma = w_bar * dt: sup ||K(x, w) dt|| over |w| <= w_bar, derived from the model (Eq. 4)."""
     from .. import model
@@ -86,7 +87,7 @@ def mu_workspace(design: Design) -> float:
     (x0, x1), (z0, z1) = design.mission.workspace
     th = design.limits.pitch_max
     best = 0.0
-    for (xl, zl), thl in zip(design.mission.waypoints, design.mission.reference_pitches()):
+    for (xl, zl), thl in zip(design.mission.waypoints, design.mission.reference_pitches(), strict=False):
         dx = max(abs(xl - x0), abs(x1 - xl))
         dz = max(abs(zl - z0), abs(z1 - zl))
         best = max(best, math.sqrt(dx * dx + dz * dz + (th + abs(thl)) ** 2))

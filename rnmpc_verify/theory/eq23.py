@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
@@ -94,7 +94,7 @@ def level_coefficients(design: Design, reading: str) -> tuple[float, float]:
     return max(cc.lam_p_max - cc.c, 0.0), upper
 
 
-@lru_cache(maxsize=None)
+@cache
 def symbolic() -> tuple[sp.Expr, sp.Expr]:
     eps, eps_f, lam, c = sp.symbols("epsilon epsilon_f lambda_P c", positive=True)
     return ((lam - c) * eps**2 - eps_f, eps_f - lam * eps**2)
@@ -198,7 +198,8 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
     lo, hi = tp.interval if tp.interval else (float("nan"), float("nan"))
     if design.terminal.epsilon is not None:
         eps = design.terminal.epsilon
-        eps_f = tp.epsilon_f
+        # terminal_parameters sets eps_f whenever the design sets eps (to beta eps^2 if unset)
+        eps_f = tp.epsilon_f if tp.epsilon_f is not None else beta * eps * eps
         gaps = [(eps - b.value) if b.side == "lower" else (b.value - eps) for b in tp.bounds]
         gaps += [eps_f - beta * eps * eps, upper * eps * eps - eps_f]
         margin = min(gaps)
