@@ -5,22 +5,22 @@ this module follows a reconstruction (after the "dynamic virtual ship" line of w
 because it reproduces the printed "+ pi/2" and the pass-over behaviour. Its tuning is the
 ``[dva]`` section of the design (the paper gives none: "tuned to the best we can").
 
-=====================  ===================================================================  ====================
-paper                   meaning (reconstructed where marked)                                 code
-=====================  ===================================================================  ====================
-theta_d (37)            waypoint mode, line of sight to the waypoint                         :meth:`DVA.track_law`
-theta_d (38)            avoidance mode: gamma + pi/2 - arctan(e / (l_s R0))                   :meth:`DVA.avoid_law`
-R0 [recon]              avoidance radius = obstacle circle radius + margin                   ``r + dva.margin``
-e [recon]               radial error ||p - c|| - R0 (> 0 outside)                              ``e``
-l_s [recon]             look-ahead ratio (look-ahead distance l_s R0)                         ``dva.lookahead``
-gamma (38) [recon]      bearing to the circle centre, pitch convention:                       ``bearing``
-                        atan2(-(z_c - z), x_c - x)  (not the disturbance bound gamma)
-delta(t) (39)           1/2 + 1/2 sin(pi (t - t_c)/t_s - pi/2)                                :func:`blend`
-theta_d (40)            (1 - delta) theta_d1 + delta theta_d2 on [t_c, t_c + t_s)             :meth:`DVA.__call__`
-t_s                     blend duration                                                        ``dva.blend_time``
-q (41)                  q = -k (theta - theta_d), saturated at q_bar. The paper prints       ``dva.gain``
-                        q = k1 (theta - theta_d) with k1 > 0, which diverges (a sign slip)
-=====================  ===================================================================  ====================
+==================  ==================================================================  =====================
+paper               meaning (reconstructed where marked)                                code
+==================  ==================================================================  =====================
+theta_d (37)        waypoint mode, line of sight to the waypoint                        :meth:`DVA.track_law`
+theta_d (38)        avoidance mode: gamma + pi/2 - arctan(e / (l_s R0))                 :meth:`DVA.avoid_law`
+R0 [recon]          avoidance radius = obstacle circle radius + margin                  ``r + dva.margin``
+e [recon]           radial error ||p - c|| - R0 (> 0 outside)                           ``e``
+l_s [recon]         look-ahead ratio (look-ahead distance l_s R0)                       ``dva.lookahead``
+gamma (38) [recon]  bearing to the circle centre, pitch convention:                     ``bearing``
+                    atan2(-(z_c - z), x_c - x)  (not the disturbance bound gamma)
+delta(t) (39)       1/2 + 1/2 sin(pi (t - t_c)/t_s - pi/2)                              :func:`blend`
+theta_d (40)        (1 - delta) theta_d1 + delta theta_d2 on [t_c, t_c + t_s)           :meth:`DVA.__call__`
+t_s                 blend duration                                                      ``dva.blend_time``
+q (41)              q = -k (theta - theta_d), saturated at q_bar. The paper prints      ``dva.gain``
+                    q = k1 (theta - theta_d) with k1 > 0, which diverges (a sign slip)
+==================  ==================================================================  =====================
 
 Mode switching (the trigger is not given by the paper; this rule is a reconstruction):
 *track -> avoid* when an obstacle circle whose disc gap is within ``dva.trigger_distance``

@@ -2,24 +2,35 @@
 
 Symbols (the paper's notation; the model comes from :mod:`rnmpc_verify.model`, never retyped):
 
-======================================  =========================================  =================================
-paper                                    meaning                                    code
-======================================  =========================================  =================================
-x_hat(k+i|k), u(k+i|k) (6), (9)          predicted states / inputs, i = 0..N         ``plan`` (N+1, 3), ``plan_inputs`` (N, 2)
-f(x, u) (5), (9c)                        nominal prediction model                   :func:`rnmpc_verify.model.nominal_casadi`
-x_l = [x_l, z_l, theta_l] (10a)          target of the active leg                   ``Observation.target``
-L = ||x - x_l||_Q^2 + ||u||_R^2 (10a)    stage cost                                 ``Q``, ``R`` of ``design.mpc``
-V = ||x(k+N|k) - x_l||_P^2 (10b)         terminal cost                              ``P``
-U (14)                                   surge in [u_min, u_bar], |q| <= q_bar      ``limits.surge_min/max``, ``limits.pitch_rate_max``
-|theta| <= theta_bar (13)                pitch bound                                ``limits.pitch_max``
-X_i = X ~ B_i (Remark 3), (9d)           tightened state set                        radii from :func:`rnmpc_verify.theory.lemma1.tightening_radii`
-||p - p_o|| >= R + r_o + d_min (31)      obstacle-distance constraint               ``collision_radius``, ``Circle.radius``, ``safe_distance``
-X_terminal (22)-(23), (9f)               terminal set                               ``terminal_constraint``; epsilon_f from :func:`rnmpc_verify.theory.eq23.terminal_parameters`
-u*(k|k) (11)                             applied input                              ``ControlOutput.u``
-======================================  =========================================  =================================
+===================================  ===================  ====================================================
+paper                                meaning              code
+===================================  ===================  ====================================================
+x_hat(k+i|k), u(k+i|k) (6), (9)      predicted states /   ``plan`` (N+1, 3), ``plan_inputs`` (N, 2)
+                                     inputs, i = 0..N
+f(x, u) (5), (9c)                    nominal prediction   :func:`rnmpc_verify.model.nominal_casadi`
+                                     model
+x_l = [x_l, z_l, theta_l] (10a)      target of the        ``Observation.target``
+                                     active leg
+L (10a)                              stage cost ||x -     ``Q``, ``R`` of ``design.mpc``
+                                     x_l||_Q^2 +
+                                     ||u||_R^2
+V = ||x(k+N|k) - x_l||_P^2 (10b)     terminal cost        ``P``
+U (14)                               surge in [u_min,     ``limits.surge_min/max``, ``limits.pitch_rate_max``
+                                     u_bar], |q| <=
+                                     q_bar
+|theta| <= theta_bar (13)            pitch bound          ``limits.pitch_max``
+X_i = X ~ B_i (Remark 3), (9d)       tightened state set  radii from
+                                                          :func:`rnmpc_verify.theory.lemma1.tightening_radii`
+||p - p_o|| >= R + r_o + d_min (31)  obstacle-distance    ``collision_radius``, ``Circle.radius``,
+                                     constraint           ``safe_distance``
+X_terminal (22)-(23), (9f)           terminal set         ``terminal_constraint``; epsilon_f from
+                                                          :func:`rnmpc_verify.theory.eq23.terminal_parameters`
+u*(k|k) (11)                         applied input        ``ControlOutput.u``
+===================================  ===================  ====================================================
 
-Transcription (:mod:`.transcription`): multiple shooting, decision vector ``[x_0, u_0, x_1, u_1, ..., x_N]`` with x_0 fixed
-by its bounds, gaps ``x_{i+1} - f(x_i, u_i) = 0``, objective scaled by 1/(lambda_max (N u_bar dt)^2).
+Transcription (:mod:`.transcription`): multiple shooting, decision vector
+``[x_0, u_0, x_1, u_1, ..., x_N]`` with x_0 fixed by its bounds, gaps ``x_{i+1} - f(x_i, u_i) = 0``,
+objective scaled by 1/(lambda_max (N u_bar dt)^2).
 Parameters: the target and M obstacle slots (centre and r_o + R + d_min); an unused slot has the
 bounds (-inf, inf), so a changing number of circles never rebuilds a solver. Solvers exist for
 M = 2, 4 and ``max_circles`` (built once, at first need or by :meth:`RNMPC.prepare`); each call

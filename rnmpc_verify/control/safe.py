@@ -2,15 +2,16 @@
 
 Symbols (the model comes from :mod:`rnmpc_verify.model`, never retyped):
 
-==============================  ==============================================  =========================
-paper                            meaning                                         code
-==============================  ==============================================  =========================
-z_dot (2)                        depth rate: a(theta, w) + b(theta) u            ``model.continuous()[1]``
-w_bar (Assumption 1)             heave bound |w| <= w_bar                        ``limits.heave_max``
-u_min, u_bar (14)                surge bounds                                    ``limits.surge_min/max``
-q_bar (14), theta_bar (13)       pitch-rate and pitch bounds                     ``limits.pitch_rate_max``, ``pitch_max``
-c                                guaranteed climb rate (a margin, m/s)           ``climb_margin``
-==============================  ==============================================  =========================
+==============================  ========================================  ====================================
+paper                           meaning                                   code
+==============================  ========================================  ====================================
+z_dot (2)                       depth rate: a(theta, w) + b(theta) u      ``model.continuous()[1]``
+w_bar (Assumption 1)            heave bound |w| <= w_bar                  ``limits.heave_max``
+u_min, u_bar (14)               surge bounds                              ``limits.surge_min/max``
+q_bar (14), theta_bar (13)      pitch-rate and pitch bounds               ``limits.pitch_rate_max``,
+                                                                          ``pitch_max``
+c                               guaranteed climb rate (a margin, m/s)     ``climb_margin``
+==============================  ========================================  ====================================
 
 The rule. The pitch rate is q_bar until theta_bar (exactly reached: q = (theta_bar - theta)/dt
 on the last step). The surge is the smallest u in [u_min, u_bar] with z_dot <= -c for every

@@ -14,12 +14,14 @@ exact reason or an exact counterexample, and the premise that is missing), ``not
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any, Callable
+from typing import Any
 
 import sympy as sp
-from flint import arb, ctx as _flint_ctx, fmpq
+from flint import arb, fmpq
+from flint import ctx as _flint_ctx
 
 from ..design import Design
 
@@ -198,7 +200,7 @@ class Exact:
     def leg_pitches(self) -> tuple[sp.Expr, ...]:
         """theta_l = -atan((z_l - z_{l-1}) / (x_l - x_{l-1})) of Eq. (1), exact."""
         pts = [self.start[:2], *self.waypoints]
-        return tuple(-sp.atan((b[1] - a[1]) / (b[0] - a[0])) for a, b in zip(pts, pts[1:]))
+        return tuple(-sp.atan((b[1] - a[1]) / (b[0] - a[0])) for a, b in zip(pts, pts[1:], strict=False))
 
     @cached_property
     def terminal(self) -> Any:

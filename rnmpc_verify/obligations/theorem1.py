@@ -188,7 +188,7 @@ def t1_successor(ex: Exact) -> Outcome:
     eps = ex.epsilon
     if eps is None:
         return not_applicable("no eps exists for the design (eq23)")
-    for l, th_l in enumerate(ex.leg_pitches()):
+    for leg, th_l in enumerate(ex.leg_pitches()):
         for frac in (sp.Rational(1, 2), sp.Rational(1, 4), sp.Rational(-1, 4), sp.Rational(1, 16)):
             e_th = frac * eps
             theta = th_l + e_th
@@ -202,10 +202,10 @@ def t1_successor(ex: Exact) -> Outcome:
             n = _successor(ex, e, theta)
             g = 4 * n[1] ** 2 - n[0] ** 2
             if arb_sign(g) == 1:
-                return fails(f"x in Phi and (22) on leg {l}, but x+ has 4 e_z+^2 - e_x+^2 = "
+                return fails(f"x in Phi and (22) on leg {leg}, but x+ has 4 e_z+^2 - e_x+^2 = "
                              f"{float(to_arb(g).mid()):.6g} > 0 (arb-certain): x+ leaves the "
                              "cone of (22), so x+ is not in X_terminal",
                              "an argument that kappa keeps (22) invariant",
-                             {"leg": l, "e": e, "theta": theta})
+                             {"leg": leg, "e": e, "theta": theta})
     return fails("the proof gives no argument that x+ satisfies (22); no counterexample among "
                  "the exhibits tried", "an argument that kappa keeps (22) invariant")

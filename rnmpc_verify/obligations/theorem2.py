@@ -109,7 +109,7 @@ def t2_end_22(ex: Exact) -> Outcome:
     theta, e = sit
     g = (4 * e[1] ** 2 - e[0] ** 2, -theta * e[1], e[0], theta**2 - ex.theta_t**2)
     names = ("2|e_z| <= |e_x|", "-theta e_z <= 0", "e_x <= 0", "|theta| <= theta_T")
-    for name, gi in zip(names, g):
+    for name, gi in zip(names, g, strict=False):
         if arb_sign(gi) == 1:
             return fails(f"old plan ends at x_l (in X_terminal) on leg 1; one heave step "
                          f"w dt = {min(ex.gamma, ex.epsilon / 2)} moves it to e = K dt, which "

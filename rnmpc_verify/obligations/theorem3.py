@@ -41,7 +41,7 @@ def t3_book(ex: Exact) -> Outcome:
 def t3_domain(ex: Exact) -> Outcome:
     """(15) bounds each stage increment only where ||x^ - x_l|| <= mu; the OCP keeps x^ there."""
     (x0, x1), (z0, z1) = ex.workspace
-    legs = list(zip(ex.waypoints, ex.leg_pitches()))
+    legs = list(zip(ex.waypoints, ex.leg_pitches(), strict=False))
     mu2 = None
     for (xl, zl), thl in legs:  # mu^2 of the workspace: the toolkit's mu, recomputed exactly
         dx, dz = max(abs(xl - x0), abs(x1 - xl)), max(abs(zl - z0), abs(z1 - zl))

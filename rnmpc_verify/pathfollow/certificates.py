@@ -38,8 +38,8 @@ from dataclasses import dataclass
 import sympy as sp
 from flint import arb
 
-from ..design import Design
 from ..certify.problem import ForallProblem
+from ..design import Design
 from .synthesis import TerminalIngredients, stage_weights
 
 __all__ = ["E", "PSI", "D", "SIN", "forall_problems", "sector_fact", "SectorFact", "rational"]

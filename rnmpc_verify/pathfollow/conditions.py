@@ -38,10 +38,10 @@ import numpy as np
 from ..certify import CERTIFIED, REFUTED, decide
 from ..certify.checklist import exact_deg, legs_exact
 from ..design import Design
+from ..errors import SolverError
 from ..settings import FAILS, HOLDS, INCONCLUSIVE
 from ..theory.common import ReadingResult, check_reading
 from .certificates import forall_problems, rational, sector_fact
-from ..errors import SolverError
 from .synthesis import TerminalIngredients, partial_ingredients, stage_weights, synthesize
 
 __all__ = ["Certified", "certify_terminal", "tightening", "recursive_feasibility", "iss", "leg_switch",

@@ -24,7 +24,7 @@ trajectories keep psi equal and their (e, s) differ by the sum of the heave term
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
@@ -44,7 +44,7 @@ def frame(theta_l: sp.Expr = THETA_L) -> tuple[sp.Matrix, sp.Matrix]:
             sp.Matrix([sp.sin(theta_l), sp.cos(theta_l)]))
 
 
-@lru_cache(maxsize=None)
+@cache
 def continuous_error() -> sp.Matrix:
     """(e_dot, s_dot, psi_dot) from the model's (2), with theta = theta_l + psi."""
     t, n = frame()
@@ -54,7 +54,7 @@ def continuous_error() -> sp.Matrix:
     return out.applyfunc(lambda ex: sp.simplify(sp.expand_trig(ex)))
 
 
-@lru_cache(maxsize=None)
+@cache
 def euler_error() -> sp.Matrix:
     """(e+, s+, psi+) of the Euler model (4) in the leg frame: the state (x, z) = p_l + e n + s t,
     theta = theta_l + psi, stepped by :func:`rnmpc_verify.model.euler_step` and projected back."""

@@ -48,7 +48,7 @@ def leg_pitches_exact(design: Design) -> tuple[sp.Expr, ...]:
     raw = design.raw["mission"]
     pts = [raw["start"][:2], *raw["waypoints"]]
     return tuple(-sp.atan((rational(z1) - rational(z0)) / (rational(x1) - rational(x0)))
-                 for (x0, z0), (x1, z1) in zip(pts, pts[1:]))
+                 for (x0, z0), (x1, z1) in zip(pts, pts[1:], strict=False))
 
 
 def _sample_terminal(pt: np.ndarray, n: int, seed: int) -> np.ndarray:

@@ -23,8 +23,9 @@ that :mod:`rnmpc_verify.design` can import it without the solvers.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, FiniteFloat, StrictStr
@@ -88,7 +89,8 @@ def _matrix2(value: list[Any], path: str, check: Check) -> Matrix2:
         m = np.array(value, dtype=float)
         check(bool(m[0, 1] == m[1, 0]), path, f"must be symmetric; got {value!r}")
     eig = np.linalg.eigvalsh(m)
-    check(bool(np.all(eig > 0)), path, f"must be positive definite; eigenvalues are {[float(e) for e in eig]}")
+    check(bool(np.all(eig > 0)), path,
+          f"must be positive definite; eigenvalues are {[float(e) for e in eig]}")
     return ((float(m[0, 0]), float(m[0, 1])), (float(m[1, 0]), float(m[1, 1])))
 
 
@@ -117,7 +119,8 @@ def build_formulation(sec: FormulationSection, surge_min: float, surge_max: floa
         check(len(sec.gain) == 2, "[formulation].gain", f"must be [k_e, k_psi]; got {sec.gain}")
         gain = (float(sec.gain[0]), float(sec.gain[1]))
     pt = None if sec.terminal_set is None else _matrix2(sec.terminal_set, "[formulation].terminal_set", check)
-    pv = None if sec.terminal_cost is None else _matrix2(sec.terminal_cost, "[formulation].terminal_cost", check)
+    pv = (None if sec.terminal_cost is None
+          else _matrix2(sec.terminal_cost, "[formulation].terminal_cost", check))
     if sec.corridor is not None:
         check(sec.corridor > 0, "[formulation].corridor", f"must be > 0; got {sec.corridor}")
     sector = None

@@ -46,18 +46,23 @@ numbers.
 Symbols (the model comes from :mod:`rnmpc_verify.model`, the radii from
 :func:`rnmpc_verify.theory.lemma1.tightening_radii`; nothing is retyped):
 
-=====================================  ==========================================  ==================================
-paper                                   meaning                                     code
-=====================================  ==========================================  ==================================
-x_{k+1} = x_k + (J + K) dt  (4)         Euler plant with heave w_k                  ``PredictionErrorCheck.euler``
-x_dot = J + K  (2), RK4 sub-steps       the closed loop's plant (zero-order hold)   ``PredictionErrorCheck.continuous``
-x_hat(k+i|k) = f(x_hat, u)  (5)-(6)     nominal prediction, same inputs             (computed in the checks)
-gamma (L_f^i - 1)/(L_f - 1)  (8)        Lemma 1 radius, literal reading             ``radius_position`` (= pitch)
-i gamma / 0  (structural)               position / pitch radius, structural         ``radius_position``, ``radius_pitch``
-U = {u_min <= u <= u_bar, |q|<=q_bar}   input set (14)                              :func:`input_sequences`
-|w| <= w_bar  (Assumption 1)            heave bound                                 :func:`disturbance_sequences`
-dist >= d_min  (31)                     clearance of the collision disc             ``ClosedLoopCheck.clearance_residual``
-=====================================  ==========================================  ==================================
+=====================================  ==============================  ======================================
+paper                                  meaning                         code
+=====================================  ==============================  ======================================
+x_{k+1} = x_k + (J + K) dt  (4)        Euler plant with heave w_k      ``PredictionErrorCheck.euler``
+x_dot = J + K  (2), RK4 sub-steps      the closed loop's plant (zero-  ``PredictionErrorCheck.continuous``
+                                       order hold)
+x_hat(k+i|k) = f(x_hat, u)  (5)-(6)    nominal prediction, same        (computed in the checks)
+                                       inputs
+gamma (L_f^i - 1)/(L_f - 1)  (8)       Lemma 1 radius, literal         ``radius_position`` (= pitch)
+                                       reading
+i gamma / 0  (structural)              position / pitch radius,        ``radius_position``, ``radius_pitch``
+                                       structural
+U = {u_min <= u <= u_bar, |q|<=q_bar}  input set (14)                  :func:`input_sequences`
+|w| <= w_bar  (Assumption 1)           heave bound                     :func:`disturbance_sequences`
+dist >= d_min  (31)                    clearance of the collision      ``ClosedLoopCheck.clearance_residual``
+                                       disc
+=====================================  ==============================  ======================================
 
 Residual of a prediction step i. Literal reading (a 3-D ball, Remark 3): radius_i - ||e_i||.
 Structural reading (separate position and pitch tightenings): min(position_i - ||e_pos,i||,
@@ -75,13 +80,33 @@ from __future__ import annotations
 
 from typing import Any
 
-from .checks import (ClosedLoopCheck, PlanContainmentCheck, PlantError, PredictionErrorCheck,
-                     closed_loop_check, plan_containment_check, prediction_error_check,
-                     run_closed_loop, sequence_disturbance)
-from .closed_loop import (ARRIVAL_TIME_FACTOR, ArrivalCheck, ClearanceCheck, ClosedLoopProperties,
-                          FeasibilityCheck, TerminalCheck, TubeCheck, arrival, clearance,
-                          closed_loop_properties, recheck_independently, recursive_feasibility,
-                          terminal_invariance, tube_containment)
+from .checks import (
+    ClosedLoopCheck,
+    PlanContainmentCheck,
+    PlantError,
+    PredictionErrorCheck,
+    closed_loop_check,
+    plan_containment_check,
+    prediction_error_check,
+    run_closed_loop,
+    sequence_disturbance,
+)
+from .closed_loop import (
+    ARRIVAL_TIME_FACTOR,
+    ArrivalCheck,
+    ClearanceCheck,
+    ClosedLoopProperties,
+    FeasibilityCheck,
+    TerminalCheck,
+    TubeCheck,
+    arrival,
+    clearance,
+    closed_loop_properties,
+    recheck_independently,
+    recursive_feasibility,
+    terminal_invariance,
+    tube_containment,
+)
 from .independent import IndependentReplay, geometric_clearance, replay_plant
 
 #: the names that need hypothesis, served from :mod:`.strategies` on first use

@@ -6,9 +6,10 @@ hypothesis needed (see :mod:`.strategies` for the generators).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from functools import lru_cache
-from typing import Any, Callable, Sequence
+from functools import cache
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -38,7 +39,7 @@ def sequence_disturbance(design: Design, values: Sequence[float]) -> Any:
 
 # =========================================================================== prediction error
 
-@lru_cache(maxsize=None)
+@cache
 def _euler_fn() -> Callable[..., Any]:
     """Eq. (4), lambdified once from ``model.euler_step()``."""
     return sp.lambdify((*model.X_SYM, *model.U_SYM, model.W_SYM, model.DT_SYM), list(model.euler_step()),
@@ -69,7 +70,8 @@ class PlantError:
     @property
     def violations(self) -> tuple[tuple[int, float], ...]:
         """(step, residual) of every step beyond the round-off allowance."""
-        return tuple((i, r) for i, (r, t) in enumerate(zip(self.residual, self.tolerance)) if r < -t)
+        pairs = zip(self.residual, self.tolerance, strict=False)
+        return tuple((i, r) for i, (r, t) in enumerate(pairs) if r < -t)
 
     @property
     def holds(self) -> bool:
@@ -107,7 +109,8 @@ def _as_heave(heave: Any, n: int, dt: float, who: str) -> tuple[Callable[[float]
     else:
         samples = np.asarray(heave, dtype=float).reshape(-1)
         if samples.size < n:
-            raise SimulationError(f"{who}: heave needs at least {n} samples (one per input); got {samples.size}")
+            raise SimulationError(
+                f"{who}: heave needs at least {n} samples (one per input); got {samples.size}")
         samples = samples[:n]
         vals = samples
 

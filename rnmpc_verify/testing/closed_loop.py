@@ -5,18 +5,21 @@ checked solver answer), kappa(x) = [k1 (x - x_l), k2 (theta - theta_l)] the loca
 r_i the tightening radii of the controller's reading, Phi = {||x - x_l|| <= eps}, X_terminal of
 (22)-(23), R_d the arrival radius and D the ISS region (35).
 
-========================================  ===============================================  ==========================
-claim                                      residual (> 0: holds with room)                  code
-========================================  ===============================================  ==========================
-Theorem 2: the shifted plan (18),          -(worst violation of (9) by the candidate built   :func:`recursive_feasibility`
-completed by kappa, is feasible at k       from u*(.|k-1) at x_k), per step
-Theorem 1: x in Phi and (22) => f(x,       min(eps_f - V(x+), -(22) rows at x+)              :func:`terminal_invariance`
-kappa(x)) in X_terminal
-tightening premise (Remark 3, Lemma 1)     r_i - ||x_{k+i} - x^(k+i|k)|| per plan, per i      :func:`tube_containment`
-Theorem 3 / mission: R_d of each           bound_l - t_reach_l; rho_D - min ||x - x_l||      :func:`arrival`
-waypoint in order within a time bound
-clearance >= d_min (31)                    clearance - d_min per plant sample                :func:`clearance`
-========================================  ===============================================  ==========================
+================================  ==========================================  =============================
+claim                             residual (> 0: holds with room)             code
+================================  ==========================================  =============================
+Theorem 2: the shifted plan       -(worst violation of (9) by the candidate   :func:`recursive_feasibility`
+(18), completed by kappa, is      built from u*(.|k-1) at x_k), per step
+feasible at k
+Theorem 1: x in Phi and (22) =>   min(eps_f - V(x+), -(22) rows at x+)        :func:`terminal_invariance`
+f(x, kappa(x)) in X_terminal
+tightening premise (Remark 3,     r_i - ||x_{k+i} - x^(k+i|k)|| per plan,     :func:`tube_containment`
+Lemma 1)                          per i
+Theorem 3 / mission: R_d of each  bound_l - t_reach_l;                        :func:`arrival`
+waypoint in order within a time   rho_D - min ||x - x_l||
+bound
+clearance >= d_min (31)           clearance - d_min per plant sample          :func:`clearance`
+================================  ==========================================  =============================
 
 :func:`closed_loop_properties` runs the closed loop once and evaluates every property on the
 same trajectory. :func:`recheck_independently` re-integrates the run with another integrator and
@@ -77,7 +80,7 @@ class FeasibilityCheck:
     def infeasible(self) -> tuple[tuple[int, float, str, tuple[float, float, float]], ...]:
         """(step, residual, constraint, state) of every step whose candidate is infeasible."""
         return tuple((k, r, c, s) for k, r, c, s in zip(self.steps, self.residual,
-                                                        self.worst_constraint, self.states)
+                                                        self.worst_constraint, self.states, strict=False)
                      if r < -self.tol)
 
     @property
@@ -118,7 +121,7 @@ def recursive_feasibility(design: Design, tr: Any, reading: str = "structural") 
         steps.append(k), res.append(-float(val)), worst.append(name)
         states.append(tuple(map(float, x))), switched.append(bool(wp[k] != wp[k - 1]))
     ok = sum(s == "ok" for s in tr.status)
-    fb = sum(1 for s, ev in zip(tr.status, _events_per_step(tr)) if s != "ok" or ev)
+    fb = sum(1 for s, ev in zip(tr.status, _events_per_step(tr), strict=False) if s != "ok" or ev)
     return FeasibilityCheck(tuple(steps), tuple(res), tuple(worst), tuple(states),
                             tuple(switched), ok, fb, RNMPC_FEASIBILITY_TOL)
 
@@ -172,7 +175,8 @@ def terminal_invariance(design: Design, states: Any, targets: Any,
     checked, res, worst = [], [], []
     if eps is not None and eps_f is not None:
         pm, dt = np.array(design.mpc.P, float), design.mpc.dt
-        for j, (x, tgt) in enumerate(zip(np.asarray(states, float), np.asarray(targets, float))):
+        pairs = zip(np.asarray(states, float), np.asarray(targets, float), strict=False)
+        for j, (x, tgt) in enumerate(pairs):
             e = x - tgt
             if not (e @ e <= eps * eps and np.all(_rows22(design, x, tgt) <= 0)):
                 continue
@@ -275,9 +279,9 @@ def arrival(design: Design, tr: Any, legs: int | None = None) -> ArrivalCheck:
     n_dt = design.mpc.horizon * design.mpc.dt
     bound = tuple(float(ARRIVAL_TIME_FACTOR * c / design.limits.surge_max + n_dt) for c in cum[:legs])
     reach = [None if not np.isfinite(v) else float(v) for v in tr.waypoint_reach_t[:legs]]
-    res = tuple((b - r) if r is not None else -math.inf for b, r in zip(bound, reach))
+    res = tuple((b - r) if r is not None else -math.inf for b, r in zip(bound, reach, strict=False))
     done = [r for r in reach if r is not None]
-    in_order = all(a <= b for a, b in zip(done, done[1:])) and \
+    in_order = all(a <= b for a, b in zip(done, done[1:], strict=False)) and \
         all(reach[i] is not None for i in range(len(done)))
     eps = terminal_parameters(design, "structural").epsilon
     rho = radius(design, "structural", eps)["radius"] if eps is not None else math.inf
@@ -285,12 +289,12 @@ def arrival(design: Design, tr: Any, legs: int | None = None) -> ArrivalCheck:
     d_res: list[float] = []
     if rho_d is not None:
         ref = design.mission.reference_pitches()
-        for l in range(legs):
-            sel = np.asarray(tr.waypoint) == l
+        for leg in range(legs):
+            sel = np.asarray(tr.waypoint) == leg
             if not np.any(sel):
                 d_res.append(-math.inf)
                 continue
-            e = np.asarray(tr.states)[sel] - np.array([wps[l, 0], wps[l, 1], ref[l]])
+            e = np.asarray(tr.states)[sel] - np.array([wps[leg, 0], wps[leg, 1], ref[leg]])
             d_res.append(float(rho_d - np.min(np.linalg.norm(e, axis=1))))
     return ArrivalCheck(tuple(reach), bound, res, bool(in_order), legs, rho_d, tuple(d_res))
 

@@ -8,8 +8,9 @@ its rules. This module needs hypothesis; the checks of :mod:`.checks` do not.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 from hypothesis import strategies as st
@@ -227,7 +228,7 @@ def disturbance_sequences(design: Design, n: int, bound: float | None = None,
 def _piecewise(values: list[float], lengths: list[int], n: int) -> np.ndarray:
     """Runs of ``values`` with the given lengths, the last run filling up to n samples."""
     out: list[float] = []
-    for v, m in zip(values, lengths):
+    for v, m in zip(values, lengths, strict=False):
         out += [v] * m
     out += [values[-1]] * max(0, n - len(out))
     return np.array(out[:n], dtype=float)
