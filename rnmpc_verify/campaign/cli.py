@@ -10,6 +10,7 @@ import argparse
 import contextlib
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -137,7 +138,7 @@ def _falsify(design: Any, plan: Any, client: Any, controller: str, args: argpars
         return json.loads(path.read_text("utf-8"))     # a resumed campaign keeps its falsifier
     meta = plan.meta
 
-    def map_rows(scns: list[Scenario]) -> list[dict]:
+    def map_rows(scns: Sequence[Scenario]) -> list[dict]:
         futs = [client.submit(run_row, meta["campaign_id"], -1, meta["design_raw"], s.to_row(),
                               meta["reading"], pure=False) for s in scns]
         return client.gather(futs)

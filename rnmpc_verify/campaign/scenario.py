@@ -90,7 +90,7 @@ class Scenario:
 
     @classmethod
     def from_row(cls, row: dict[str, Any]) -> Scenario:
-        kw = {}
+        kw: dict[str, Any] = {}  # Scenario fields by name
         for f in fields(cls):
             key = f.name if f.name in _PLAIN else f"scn_{f.name}"
             if key not in row:

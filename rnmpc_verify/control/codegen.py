@@ -103,7 +103,9 @@ def compile_function(fn: Any, name: str, compiler: str | None = "auto",
         gen.generate(tmp + os.sep)
         src = Path(tmp, cname).read_bytes()
         extra = [f"-I{d}" for d in include_dirs]
-        digest = hashlib.sha256(src + ca.__version__.encode()
+        # casadi sets __version__ at import; its typing does not declare it
+        version: str = ca.__version__  # type: ignore[attr-defined]
+        digest = hashlib.sha256(src + version.encode()
                                 + " ".join((*_CFLAGS, *extra, *link)).encode()).hexdigest()[:16]
         out_dir = cache_dir() / "codegen"
         lib = out_dir / f"{name}_{digest}.so"
@@ -154,9 +156,9 @@ class BufferedFunction:
         self.outs = [np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())]
         self._buf, self._eval = fn.buffer()
         for i, a in enumerate(self.args):
-            self._buf.set_arg(i, memoryview(a))
+            self._buf.set_arg(i, a.data)  # a.data is the array's memoryview
         for i, o in enumerate(self.outs):
-            self._buf.set_res(i, memoryview(o))
+            self._buf.set_res(i, o.data)
         self.lock = threading.Lock()
 
     @classmethod
@@ -173,8 +175,9 @@ class BufferedFunction:
                 cls._registry.move_to_end(id(fn))
             return bf
 
-    def __call__(self, *args: np.ndarray) -> tuple[list[np.ndarray], int]:
-        """Evaluate with ``args`` (copied in); returns copies of the outputs and the return code."""
+    def __call__(self, *args: np.ndarray | None) -> tuple[list[np.ndarray], int]:
+        """Evaluate with ``args`` (copied in; None is zeros); returns copies of the outputs and the
+        return code."""
         with self.lock:
             for dst, src in zip(self.args, args, strict=False):
                 if src is None:

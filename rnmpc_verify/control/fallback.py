@@ -220,7 +220,10 @@ def _soft_check(ctl: RNMPC, st: SoftTranscription, w: np.ndarray, p: np.ndarray,
     tol = RNMPC_FEASIBILITY_TOL
     nan = math.nan
     if not np.all(np.isfinite(w)):
-        return SoftReport(*([nan] * 11), ctl.soft_weight, False, "non-finite answer")
+        return SoftReport(obstacle=nan, pitch=nan, terminal=nan, obstacle_untightened=nan,
+                          slack_obstacle=nan, slack_pitch=nan, slack_terminal=nan, slack_sum=nan,
+                          initial=nan, dynamics=nan, inputs=nan, weight=ctl.soft_weight, ok=False,
+                          reason="non-finite answer")
     (g,), _ = BufferedFunction.of(st.gfun)(w, p)
     N = st.N
     plan, inputs = w[st.ix], w[st.iu]

@@ -82,8 +82,9 @@ class PlanCheck:
 
 
 def check_plan(design: Design, plan: np.ndarray, inputs: np.ndarray, state: np.ndarray,
-               circles: Sequence[Circle], position_radii: Sequence[float],
-               pitch_radii: Sequence[float], target: Sequence[float] | None = None,
+               circles: Sequence[Circle], position_radii: Sequence[float] | np.ndarray,
+               pitch_radii: Sequence[float] | np.ndarray,
+               target: Sequence[float] | np.ndarray | None = None,
                epsilon_f: float | None = None, tol: float = RNMPC_FEASIBILITY_TOL) -> PlanCheck:
     """Check a plan against every constraint of Eq. (9), all ``circles`` (not only the solver's slots).
 
@@ -139,7 +140,8 @@ class Ocp:
     index maps and box. The transcriptions order these rows and add their own.
     """
 
-    def __init__(self, design: Design, position: Sequence[float], pitch: Sequence[float],
+    def __init__(self, design: Design, position: Sequence[float] | np.ndarray,
+                 pitch: Sequence[float] | np.ndarray,
                  max_circles: int, objective_scale: float) -> None:
         import casadi as ca
 
@@ -158,7 +160,7 @@ class Ocp:
             self.core += [X[i], U[i]]
         self.core.append(X[N])
         self.n_core = 5 * N + 3
-        cost = 0
+        cost: Any = 0  # becomes a casadi SX
         for i in range(N):
             e = X[i] - tgt
             cost += ca.bilin(ca.DM(Q), e, e) + ca.bilin(ca.DM(R), U[i], U[i])
@@ -200,7 +202,8 @@ class Ocp:
 class Transcription:
     """The NLP of Eq. (9) as CasADi expressions, with index maps (built once per configuration)."""
 
-    def __init__(self, design: Design, position: Sequence[float], pitch: Sequence[float],
+    def __init__(self, design: Design, position: Sequence[float] | np.ndarray,
+                 pitch: Sequence[float] | np.ndarray,
                  max_circles: int, objective_scale: float) -> None:
         import casadi as ca
 
@@ -294,7 +297,8 @@ class SoftTranscription:
     ``theta_i - s <= b_i``, terminal rows ``row - s <= hi`` and ``row + s >= lo``.
     """
 
-    def __init__(self, design: Design, position: Sequence[float], pitch: Sequence[float],
+    def __init__(self, design: Design, position: Sequence[float] | np.ndarray,
+                 pitch: Sequence[float] | np.ndarray,
                  max_circles: int, objective_scale: float, weight: float) -> None:
         import casadi as ca
 

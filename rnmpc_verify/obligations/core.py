@@ -137,7 +137,8 @@ def to_arb(v: Any) -> arb:
         return to_arb(v.base).sqrt()
     if v.is_Pow and v.exp.is_Rational:
         return to_arb(v.base) ** to_arb(v.exp)
-    fns = {sp.sin: arb.sin, sp.cos: arb.cos, sp.atan: arb.atan, sp.Abs: abs}
+    fns: dict[Any, Callable[[Any], Any]] = {sp.sin: arb.sin, sp.cos: arb.cos, sp.atan: arb.atan,
+                                             sp.Abs: abs}
     for f, g in fns.items():
         if isinstance(v, f):
             return g(to_arb(v.args[0]))

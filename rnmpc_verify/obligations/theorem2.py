@@ -111,8 +111,10 @@ def t2_end_22(ex: Exact) -> Outcome:
     names = ("2|e_z| <= |e_x|", "-theta e_z <= 0", "e_x <= 0", "|theta| <= theta_T")
     for name, gi in zip(names, g, strict=False):
         if arb_sign(gi) == 1:
+            eps = ex.epsilon
+            assert eps is not None  # shifted_end returned a situation, so eps exists
             return fails(f"old plan ends at x_l (in X_terminal) on leg 1; one heave step "
-                         f"w dt = {min(ex.gamma, ex.epsilon / 2)} moves it to e = K dt, which "
+                         f"w dt = {min(ex.gamma, eps / 2)} moves it to e = K dt, which "
                          f"breaks {name} ({float(to_arb(gi).mid()):.6g} > 0): Theorem 1 does "
                          "not cover the candidate's last step",
                          "X_terminal robust to one disturbance step (an inner set, as [26] has "

@@ -89,6 +89,8 @@ def certify_terminal(design: Design, budget_s: float = BUDGET_S) -> Certified:
     key = repr(design.raw_toml)
     if key in _CACHE:
         return _CACHE[key]
+    ti: TerminalIngredients | None
+    blocking: str | None
     try:
         ti, blocking = synthesize(design), None
     except SolverError as exc:
@@ -167,7 +169,7 @@ def terminal_ingredients(design: Design, reading: str) -> ReadingResult:
             "sdp_lambda": ti.lam, "sdp_mu": ti.mu,
             "pitch_rate_certified_max_deg_s": None if q_max is None else math.degrees(q_max)})
     values["margin_units"] = "deg/s of pitch rate left on T (certified)"
-    if verdict == FAILS:
+    if refuted is not None:  # exactly when verdict == FAILS
         evidence = refuted
     else:
         evidence = {"kind": "certificate" if verdict == HOLDS else "sampled", "method": "pathfollow",

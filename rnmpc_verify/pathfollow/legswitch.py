@@ -130,7 +130,7 @@ def switch_problems(design: Design, ti: TerminalIngredients, j: int, s_sw: float
     n = design.mpc.horizon
     gamma = rational(design.limits.heave_max) * dt
     pt = sp.Matrix([[rational(v) for v in row] for row in ti.terminal_set])
-    exact = TerminalIngredients(rational(ti.cruise_speed), tuple(rational(g) for g in ti.gain),  # type: ignore[arg-type]
+    exact = TerminalIngredients(rational(ti.cruise_speed), tuple(rational(g) for g in ti.gain),
                                 ti.terminal_set, ti.terminal_cost, ti.sector, None, None, ())
     win = (rational(design.limits.surge_max) + rational(design.limits.heave_max)) * dt
     s = rational(s_sw) + SIGMA * win

@@ -53,8 +53,10 @@ def _screen(d: Design) -> tuple[Any, str | None]:
     except SolverError as exc:
         return None, f"pathfollow.terminal_ingredients: {exc}"
     radii = tightening(d, "structural")
+    e_bar = d.formulation.corridor
+    assert e_bar is not None  # every candidate sets formulation.corridor
     for j in range(len(d.mission.reference_pitches()) - 1):
-        s = switch_point(d, ti, j, d.formulation.corridor, radii)
+        s = switch_point(d, ti, j, e_bar, radii)
         if s is None or entry_step(d, ti, j, s) is None:
             return None, (f"pathfollow.leg_switch: legs {j}->{j + 1}: no switching point where the "
                           f"candidate plan meets every sampled state")
@@ -70,7 +72,8 @@ def repair(design: Design, progress: Callable[[str], None] | None = None,
     from ..certify.checklist import run_checklist
 
     tell = progress or (lambda m: None)
-    base, changes = design, []
+    base = design
+    changes: list[dict[str, Any]] = []
     if not design.formulation.path_following:
         base = base.replace("formulation.kind", "path_following")
         changes.append({"key": "formulation.kind", "from": "paper", "to": "path_following",

@@ -125,7 +125,9 @@ def _invariance_sdp(design: Design, u_r: float, sector: float, lam: float
         return None
     if prob.status != "optimal" or qs.value is None:
         return None
-    return float(prob.value), np.array(qs.value), np.array(y.value), float(mu.value)
+    mu_value = mu.value
+    assert mu_value is not None  # set by the optimal solve
+    return float(prob.value), np.array(qs.value), np.array(y.value), float(mu_value)
 
 
 def _decrease_sdp(design: Design, u_r: float, gain: np.ndarray, sector: float) -> np.ndarray | None:

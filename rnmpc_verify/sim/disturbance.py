@@ -30,6 +30,7 @@ from __future__ import annotations
 import bisect
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -90,11 +91,23 @@ class Disturbance:
             object.__setattr__(self, "_knots_t", tuple(ts))
             object.__setattr__(self, "_knots_delta", tuple(ds))
             object.__setattr__(self, "_knots_w", tuple(ws))
-        # array views for the evaluations (not fields: equality and repr use the tuples)
-        object.__setattr__(self, "_kt", np.asarray(self._knots_t, float))
-        object.__setattr__(self, "_kd", np.asarray(self._knots_delta, float))
-        object.__setattr__(self, "_kw", np.asarray(self._knots_w, float))
-        object.__setattr__(self, "_vals", np.asarray(self.values, float))
+
+    # array views for the evaluations (not fields: equality and repr use the tuples)
+    @cached_property
+    def _kt(self) -> np.ndarray:
+        return np.asarray(self._knots_t, float)
+
+    @cached_property
+    def _kd(self) -> np.ndarray:
+        return np.asarray(self._knots_delta, float)
+
+    @cached_property
+    def _kw(self) -> np.ndarray:
+        return np.asarray(self._knots_w, float)
+
+    @cached_property
+    def _vals(self) -> np.ndarray:
+        return np.asarray(self.values, float)
 
     def __call__(self, t: float | np.ndarray) -> float | np.ndarray:
         if isinstance(t, (float, int)):

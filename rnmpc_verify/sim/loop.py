@@ -140,6 +140,7 @@ class _Run:
             self.events.append(Event(t, "controller_failure", f"{err}; fallback {status}"))
             solve_t, plan, pu, stage = elapsed, None, None, status
         else:
+            assert out is not None  # u is only set from out
             status = out.status
             solve_t = out.solve_time_s if out.solve_time_s > 0 else elapsed
             plan, pu, stage = out.plan, out.plan_inputs, out.stage
@@ -155,8 +156,12 @@ class _Run:
         if viol > INPUT_TOL:
             self.events.append(Event(t, "input_violation", f"u = {u.tolist()} exceeds U by {viol:.3g}"))
         c = self.ctrl
-        c["t"].append(t), c["x"].append(x.copy()), c["u"].append(u.copy()), c["status"].append(status)
-        c["solve"].append(solve_t), c["stage"].append(stage)
+        c["t"].append(t)
+        c["x"].append(x.copy())
+        c["u"].append(u.copy())
+        c["status"].append(status)
+        c["solve"].append(solve_t)
+        c["stage"].append(stage)
         c["solves"].append(0 if out is None else out.solves)
         c["solver_time"].append(0.0 if out is None else out.solver_time_s)
         c["plan"].append(None if plan is None else np.asarray(plan, float))
@@ -197,9 +202,12 @@ class _Run:
                 self.next_scan += self.scan_period
             c_now = world.clearance(x, self.R)
             a_now = world.altimeter(x, opt.altimeter_range)
-            self.ts.append(t), self.xs.append(x.copy()), self.ws.append(float(self.dist(t)))
+            self.ts.append(t)
+            self.xs.append(x.copy())
+            self.ws.append(float(self.dist(t)))
             self.cl.append(c_now)
-            self.alt.append(np.nan if a_now is None else a_now), self.wpi.append(min(self.wp, len(wps) - 1))
+            self.alt.append(np.nan if a_now is None else a_now)
+            self.wpi.append(min(self.wp, len(wps) - 1))
             if self.wp >= len(wps):
                 self.end_reason = "completed" if np.all(np.isfinite(self.reach_t)) else "last_waypoint_missed"
                 return True

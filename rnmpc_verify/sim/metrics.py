@@ -135,4 +135,5 @@ def solver_stats(traj: Trajectory) -> SolverStats:
         solver_time_s=float(np.sum(traj.solver_time)) if traj.solver_time.size else 0.0,
         primary_steps=primary, fallback_steps=fallback, steps_by_stage=by,
         solver_failure_events=fails,
-        controller_failures=int(sum(e.kind == "controller_failure" for e in traj.events)))
+        controller_failures=int(sum(e.kind == "controller_failure" for e in traj.events)),
+        iterations=None)  # the documented default: not available through the compiled solvers

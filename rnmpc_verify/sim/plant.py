@@ -9,6 +9,7 @@ it is tested).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from functools import lru_cache
 from typing import TYPE_CHECKING, Any
 
@@ -34,7 +35,8 @@ def _scalar_field() -> Any:
     return sp.lambdify((*model.X_SYM, *model.U_SYM, model.W_SYM), list(model.continuous()), modules="math")
 
 
-def rk4_step(x: np.ndarray, u: np.ndarray, w: Disturbance, t: float, h: float) -> np.ndarray:
+def rk4_step(x: np.ndarray, u: np.ndarray, w: Disturbance | Callable[[float], float], t: float,
+             h: float) -> np.ndarray:
     """One RK4 step of length h of the continuous plant (Eq. 2) with heave w(t), input held."""
     f = _scalar_field()
     u0, u1 = float(u[0]), float(u[1])

@@ -82,7 +82,7 @@ class Trajectory:
         return TrajectoryDocument(
             toolkit_version=__version__, controller=self.controller, world=self.world,
             design_name=self.design_name, end_reason=self.end_reason, completed=self.completed,
-            dt=self.dt, waypoints=[tuple(p) for p in self.waypoints],
+            dt=self.dt, waypoints=[(x, z) for x, z in self.waypoints],
             status_names=sorted(set(self.status)), stage_names=sorted(set(self.stage)),
             events=[EventDoc(t=e.t, kind=e.kind, detail=e.detail) for e in self.events],
             solver=self.solver_stats(), info=_plain(self.info))
@@ -132,7 +132,7 @@ def load_trajectory(directory: str | Path, stem: str = "trajectory") -> Trajecto
         raise SimulationError(f"trajectory {d / stem}.json: {where}: {first['msg']}") from None
     except (OSError, ValueError, KeyError) as exc:
         raise SimulationError(f"cannot read trajectory {d / stem}.{{npz,json}}: {exc}") from None
-    coded = {}
+    coded: dict[str, Any] = {}  # Trajectory fields by name (tuples of names)
     for key, (attr, names_key) in _CODED.items():
         names = getattr(doc, names_key)
         codes = arr[key]
@@ -143,5 +143,5 @@ def load_trajectory(directory: str | Path, stem: str = "trajectory") -> Trajecto
         controller=doc.controller, world=doc.world, design_name=doc.design_name,
         **{k: arr[k] for k in ARRAY_DOC if k not in _CODED}, **coded,
         events=tuple(Event(e.t, e.kind, e.detail) for e in doc.events),
-        end_reason=doc.end_reason, waypoints=tuple(tuple(p) for p in doc.waypoints),
+        end_reason=doc.end_reason, waypoints=tuple((x, z) for x, z in doc.waypoints),
         dt=doc.dt, info=doc.info)

@@ -158,7 +158,8 @@ def _plant_error(name: str, states: np.ndarray, nom: np.ndarray, reading: str, p
             rp, rt = float(pos[i] - ep[i]), float(pit[i] - eth[i])
             res.append(min(rp, rt))
             tol.append(_tol(pos[i], ep[i]) if rp <= rt else _tol(pit[i], eth[i]))
-    return PlantError(name, tuple(tuple(map(float, s)) for s in states), tuple(map(float, ep)),
+    rows = tuple((float(s[0]), float(s[1]), float(s[2])) for s in states)
+    return PlantError(name, rows, tuple(map(float, ep)),
                       tuple(map(float, eth)), tuple(map(float, en)), tuple(res), tuple(tol))
 
 
@@ -207,7 +208,8 @@ def prediction_error_check(design: Design, x0: Any, inputs: Any, heave: Any, rea
     if callable(heave):  # the RK4 stages see w between samples too
         h = design.mpc.dt / substeps
         peak = max(peak, max(abs(float(w_fn(k * h / 2))) for k in range(2 * n * substeps + 1)))
-    return PredictionErrorCheck(reading, pos, pit, tuple(tuple(map(float, s)) for s in nom),
+    nominal = tuple((float(s[0]), float(s[1]), float(s[2])) for s in nom)
+    return PredictionErrorCheck(reading, pos, pit, nominal,
                                 _plant_error("euler", ex, nom, reading, pos, pit),
                                 _plant_error("continuous", cx, nom, reading, pos, pit),
                                 peak, design.limits.heave_max, substeps)

@@ -118,8 +118,11 @@ def recursive_feasibility(design: Design, tr: Any, reading: str = "structural") 
         chk = check_plan(design, np.array(plan), np.array(inputs), x, tr.circles_at(k),
                          rad.position, rad.pitch, target=tgt[k], epsilon_f=eps_f)
         name, val = chk.worst()
-        steps.append(k), res.append(-float(val)), worst.append(name)
-        states.append(tuple(map(float, x))), switched.append(bool(wp[k] != wp[k - 1]))
+        steps.append(k)
+        res.append(-float(val))
+        worst.append(name)
+        states.append((float(x[0]), float(x[1]), float(x[2])))
+        switched.append(bool(wp[k] != wp[k - 1]))
     ok = sum(s == "ok" for s in tr.status)
     fb = sum(1 for s, ev in zip(tr.status, _events_per_step(tr), strict=False) if s != "ok" or ev)
     return FeasibilityCheck(tuple(steps), tuple(res), tuple(worst), tuple(states),
@@ -185,7 +188,9 @@ def terminal_invariance(design: Design, states: Any, targets: Any,
                            x[2] + dt * u[1]])
             en = xn - tgt
             r = np.concatenate([[eps_f - en @ pm @ en], -_rows22(design, xn, tgt)])
-            checked.append(j), res.append(float(r.min())), worst.append(_ROWS[int(r.argmin())])
+            checked.append(j)
+            res.append(float(r.min()))
+            worst.append(_ROWS[int(r.argmin())])
     return TerminalCheck(eps, eps_f, tuple(checked), tuple(res), tuple(worst))
 
 
@@ -242,7 +247,8 @@ def tube_containment(design: Design, tr: Any, reading: str = "structural") -> Tu
             else:
                 row.append(float(min(rad.position[i] - math.hypot(e[0], e[1]),
                                      rad.pitch[i] - abs(e[2]))))
-        steps.append(k), rows.append(tuple(row))
+        steps.append(k)
+        rows.append(tuple(row))
     return TubeCheck(reading, tuple(steps), tuple(rows))
 
 
