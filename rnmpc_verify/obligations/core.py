@@ -14,12 +14,14 @@ exact reason or an exact counterexample, and the premise that is missing), ``not
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any, Callable
+from typing import Any
 
 import sympy as sp
-from flint import arb, ctx as _flint_ctx, fmpq
+from flint import arb, fmpq
+from flint import ctx as _flint_ctx
 
 from ..design import Design
 
@@ -135,7 +137,8 @@ def to_arb(v: Any) -> arb:
         return to_arb(v.base).sqrt()
     if v.is_Pow and v.exp.is_Rational:
         return to_arb(v.base) ** to_arb(v.exp)
-    fns = {sp.sin: arb.sin, sp.cos: arb.cos, sp.atan: arb.atan, sp.Abs: abs}
+    fns: dict[Any, Callable[[Any], Any]] = {sp.sin: arb.sin, sp.cos: arb.cos, sp.atan: arb.atan,
+                                             sp.Abs: abs}
     for f, g in fns.items():
         if isinstance(v, f):
             return g(to_arb(v.args[0]))
@@ -198,7 +201,7 @@ class Exact:
     def leg_pitches(self) -> tuple[sp.Expr, ...]:
         """theta_l = -atan((z_l - z_{l-1}) / (x_l - x_{l-1})) of Eq. (1), exact."""
         pts = [self.start[:2], *self.waypoints]
-        return tuple(-sp.atan((b[1] - a[1]) / (b[0] - a[0])) for a, b in zip(pts, pts[1:]))
+        return tuple(-sp.atan((b[1] - a[1]) / (b[0] - a[0])) for a, b in zip(pts, pts[1:], strict=False))
 
     @cached_property
     def terminal(self) -> Any:

@@ -6,9 +6,10 @@ hypothesis needed (see :mod:`.strategies` for the generators).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from functools import lru_cache
-from typing import Any, Callable, Sequence
+from functools import cache
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -38,7 +39,7 @@ def sequence_disturbance(design: Design, values: Sequence[float]) -> Any:
 
 # =========================================================================== prediction error
 
-@lru_cache(maxsize=None)
+@cache
 def _euler_fn() -> Callable[..., Any]:
     """Eq. (4), lambdified once from ``model.euler_step()``."""
     return sp.lambdify((*model.X_SYM, *model.U_SYM, model.W_SYM, model.DT_SYM), list(model.euler_step()),
@@ -69,7 +70,8 @@ class PlantError:
     @property
     def violations(self) -> tuple[tuple[int, float], ...]:
         """(step, residual) of every step beyond the round-off allowance."""
-        return tuple((i, r) for i, (r, t) in enumerate(zip(self.residual, self.tolerance)) if r < -t)
+        pairs = zip(self.residual, self.tolerance, strict=False)
+        return tuple((i, r) for i, (r, t) in enumerate(pairs) if r < -t)
 
     @property
     def holds(self) -> bool:
@@ -107,7 +109,8 @@ def _as_heave(heave: Any, n: int, dt: float, who: str) -> tuple[Callable[[float]
     else:
         samples = np.asarray(heave, dtype=float).reshape(-1)
         if samples.size < n:
-            raise SimulationError(f"{who}: heave needs at least {n} samples (one per input); got {samples.size}")
+            raise SimulationError(
+                f"{who}: heave needs at least {n} samples (one per input); got {samples.size}")
         samples = samples[:n]
         vals = samples
 
@@ -155,7 +158,8 @@ def _plant_error(name: str, states: np.ndarray, nom: np.ndarray, reading: str, p
             rp, rt = float(pos[i] - ep[i]), float(pit[i] - eth[i])
             res.append(min(rp, rt))
             tol.append(_tol(pos[i], ep[i]) if rp <= rt else _tol(pit[i], eth[i]))
-    return PlantError(name, tuple(tuple(map(float, s)) for s in states), tuple(map(float, ep)),
+    rows = tuple((float(s[0]), float(s[1]), float(s[2])) for s in states)
+    return PlantError(name, rows, tuple(map(float, ep)),
                       tuple(map(float, eth)), tuple(map(float, en)), tuple(res), tuple(tol))
 
 
@@ -204,7 +208,8 @@ def prediction_error_check(design: Design, x0: Any, inputs: Any, heave: Any, rea
     if callable(heave):  # the RK4 stages see w between samples too
         h = design.mpc.dt / substeps
         peak = max(peak, max(abs(float(w_fn(k * h / 2))) for k in range(2 * n * substeps + 1)))
-    return PredictionErrorCheck(reading, pos, pit, tuple(tuple(map(float, s)) for s in nom),
+    nominal = tuple((float(s[0]), float(s[1]), float(s[2])) for s in nom)
+    return PredictionErrorCheck(reading, pos, pit, nominal,
                                 _plant_error("euler", ex, nom, reading, pos, pit),
                                 _plant_error("continuous", cx, nom, reading, pos, pit),
                                 peak, design.limits.heave_max, substeps)
