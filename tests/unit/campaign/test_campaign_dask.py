@@ -19,7 +19,7 @@ from rnmpc_verify.cli import main
 
 cloudpickle.register_pickle_by_value(sys.modules[__name__])   # the crash wrapper runs on the workers
 
-N = 5
+N = 40   # enough rows that a Ctrl-C sent after the first part file lands mid-campaign on a fast machine
 
 
 def _cli(*args: str) -> list[str]:
