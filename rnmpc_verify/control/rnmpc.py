@@ -12,9 +12,9 @@ L = ||x - x_l||_Q^2 + ||u||_R^2 (10a)    stage cost                             
 V = ||x(k+N|k) - x_l||_P^2 (10b)         terminal cost                              ``P``
 U (14)                                   surge in [u_min, u_bar], |q| <= q_bar      ``limits.surge_min/max``, ``limits.pitch_rate_max``
 |theta| <= theta_bar (13)                pitch bound                                ``limits.pitch_max``
-X_i = X ~ B_i (Remark 3), (9d)           tightened state set                        radii from :func:`rnmpc_verify.theory.lemma1.tightening_radii`
+X_i = X ~ B_i (Remark 3), (9d)           tightened state set                        radii from ``ReadingContext(design, reading).radii`` (Lemma 1)
 ||p - p_o|| >= R + r_o + d_min (31)      obstacle-distance constraint               ``collision_radius``, ``Circle.radius``, ``safe_distance``
-X_terminal (22)-(23), (9f)               terminal set                               ``terminal_constraint``; epsilon_f from :func:`rnmpc_verify.theory.eq23.terminal_parameters`
+X_terminal (22)-(23), (9f)               terminal set                               ``terminal_constraint``; epsilon_f from ``ReadingContext(...).terminal`` (Eq. 23)
 u*(k|k) (11)                             applied input                              ``ControlOutput.u``
 ======================================  =========================================  =================================
 
@@ -156,9 +156,9 @@ class RNMPC:
     fallbacks : the solvers tried, in order, when the first answer fails its check.
     max_circles : obstacle slots in the NLP; more reachable circles than this keeps the nearest.
     tightening : a ``TighteningRadii`` (``position``, ``pitch`` for i = 0..N) to use instead of
-        :func:`rnmpc_verify.theory.lemma1.tightening_radii` (tests, sensitivity studies).
+        ``ReadingContext(design, reading).radii`` (tests, sensitivity studies).
     terminal : terminal ingredients (``epsilon``, ``epsilon_f``, ``admissible``, ``reason``) to use
-        instead of :func:`rnmpc_verify.theory.eq23.terminal_parameters`.
+        instead of ``ReadingContext(design, reading).terminal``.
     compiler : "auto" (``$CC``, gcc, cc or clang) or None (never compile: CasADi's own evaluation).
     soft_fallback : try the least-violation problem (:class:`.transcription.SoftTranscription`, IPOPT) after
         every hard solve failed, before the shifted plan and the safe command. Off by default:
@@ -203,12 +203,12 @@ class RNMPC:
         self.compiler = compiler
         self.solvers = solvers if solvers is not None else SolverSet(compiler)
         N = design.mpc.horizon
-        if tightening is None:
-            from ..theory.lemma1 import tightening_radii
-            tightening = tightening_radii(design, reading)
-        if terminal is None:
-            from ..theory.eq23 import terminal_parameters
-            terminal = terminal_parameters(design, reading)
+        if tightening is None or terminal is None:
+            # one context, as the checklist uses: radii and eps/eps_f computed once, consistently
+            from ..theory.condition import ReadingContext
+            ctx = ReadingContext(design, reading)
+            tightening = ctx.radii if tightening is None else tightening
+            terminal = ctx.terminal if terminal is None else terminal
         self.tightening = tightening
         self.terminal = terminal
         pos = np.asarray(tightening.position, dtype=float)

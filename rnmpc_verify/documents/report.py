@@ -29,7 +29,9 @@ class FigureRef(_Strict):
 
 
 class RecheckSummary(_Strict):
-    """The exact re-check of every certificate and counterexample when the report was written."""
+    """The kernel's bound re-check of the check document when the report was written, in claims
+    (condition, reading): verified, failed (rejected), skipped (unverified); failures names each
+    rejection."""
 
     verified: int = 0
     failed: int = 0

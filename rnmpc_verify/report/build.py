@@ -2,8 +2,8 @@
 
 Three steps, each a plain function (computation never renders, renderers never compute):
 
-* :func:`gather` runs the checklist (``certify.checklist.run_checklist``), re-checks its evidence
-  exactly, and, unless told not to, the closed-loop comparison (``sim.compare``, RNMPC vs DVA) for
+* :func:`gather` runs the checklist (``certify.checklist.run_checklist``), re-checks the check
+  document it yields with the kernel's bound re-check (:func:`bound_recheck`), and, unless told not to, the closed-loop comparison (``sim.compare``, RNMPC vs DVA) for
   one or more disturbance seeds; it returns :class:`Results` (the live objects, trajectories
   included, for the plots; the derivations as presentation MathML).
 * :func:`report_json` turns :class:`Results` into the report document
@@ -57,6 +57,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "Results",
+    "bound_recheck",
     "gather",
     "report_json",
     "build_document",
@@ -131,7 +132,7 @@ class Results:
     world: World | None  # the world the comparison ran on
     timings_s: dict[str, float]
     options: dict[str, Any]
-    recheck: dict[str, Any] = field(default_factory=dict)  # verified / failed / skipped counts
+    recheck: dict[str, Any] = field(default_factory=dict)  # bound_recheck of the checklist document
     formulas: dict[str, dict[str, dict[str, str]]] = field(default_factory=dict)
 
 
@@ -167,7 +168,6 @@ def gather(
     ``progress(message)`` is the checklist's finer progress (each for-all problem, each fix).
     """
     from ..certify.checklist import run_checklist
-    from ..certify.evidence import recheck_tree
 
     check_budget(budget_s)
     check_seeds(seeds)
@@ -184,14 +184,8 @@ def gather(
 
     live = stage("checklist", lambda: run_checklist(design, budget_s=budget_s, progress=progress))
     checklist = live.to_json()
-    # re-check every certificate and counterexample exactly, as `rnmpc-verify recheck` would
-    rc = stage("recheck", lambda: recheck_tree(checklist))
-    recheck = {
-        "verified": sum(r.status == "verified" for r in rc),
-        "failed": sum(not r.ok for r in rc),
-        "skipped": sum(r.ok and r.status != "verified" for r in rc),
-        "failures": [f"{r.problem or r.kind} at {r.where}: {r.message}" for r in rc if not r.ok],
-    }
+    # the very document evidence.json holds, re-checked as `rnmpc-verify recheck` does
+    recheck = stage("recheck", lambda: bound_recheck(checklist))
     comparisons: list[Comparison] = []
     seed_list: tuple[int, ...] = ()
     world = None
@@ -219,6 +213,30 @@ def gather(
         recheck,
         derivation_mathml(live),
     )
+
+
+def bound_recheck(check_doc: Any) -> dict[str, Any]:
+    """The kernel's bound re-check of a check document (``rnmpc-verify recheck``'s API): every
+    claim rebuilt from the document's own design and its certificate or counterexample verified
+    against the rebuilt claim. Counts are claims (condition, reading): ``verified``, ``failed``
+    (rejected), ``skipped`` (unverified: inconclusive, nothing proved either way); ``failures``
+    names each rejection. A document the kernel refuses outright (malformed, over a limit) is
+    itself a rejection, never a crash."""
+    from ..errors import CertificateError
+    from ..kernel import REJECTED, UNVERIFIED, VERIFIED, recheck_check_document
+
+    try:
+        rep = recheck_check_document(check_doc)
+    except CertificateError as exc:
+        return {"verified": 0, "failed": 1, "skipped": 0, "failures": [f"document refused: {exc}"]}
+    lines = rep.lines
+    return {
+        "verified": sum(x.status == VERIFIED for x in lines),
+        "failed": sum(x.status == REJECTED for x in lines),
+        "skipped": sum(x.status == UNVERIFIED for x in lines),
+        "failures": [f"{x.condition}[{x.reading}]: rebuilt {x.rebuilt}; {x.message}"
+                     for x in lines if x.status == REJECTED],
+    }
 
 
 def _finite(obj: Any) -> Any:

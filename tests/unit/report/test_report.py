@@ -106,7 +106,8 @@ def test_json_round_trips(doc: dict, report: build.Report) -> None:
     assert set(back["report"]["timings_s"]) == {"checklist", "recheck", "comparison", "total"}
     rc = back["report"]["recheck"]
     assert rc["failed"] == 0 and rc["verified"] > 0 and not rc["failures"]
-    assert report.recheck.startswith(f"{rc['verified']} verified, 0 failed")
+    assert report.recheck.startswith(f"{rc['verified']} of ")
+    assert ", 0 rejected" in report.recheck
     assert back["checklist"]["conditions"][0]["id"] == "property1.lipschitz"
 
 
@@ -182,7 +183,7 @@ def _run(argv: list[str]) -> tuple[int, str, str]:
 def test_cli_writes_every_file(
     tmp_path: Path, cached_gather: list[dict], capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from rnmpc_verify.certify.evidence import recheck_file
+    from rnmpc_verify.kernel import recheck_path
 
     d = tmp_path / "rep"
     code, out, err = _run(["report", "-o", str(d), "--budget", "0.5"])
@@ -197,8 +198,9 @@ def test_cli_writes_every_file(
     assert build.build_document(doc).summary.headline in out
     assert "wrote" in out and str(d / "report.html") in out
     assert "checking the conditions: done" in capsys.readouterr().err  # rich progress, stderr
-    results = recheck_file(d / "evidence.json")  # the evidence re-checks
-    assert results and not any(not r.ok for r in results)
+    bound = recheck_path(d / "evidence.json")  # `rnmpc-verify recheck` agrees with the report
+    assert doc["report"]["recheck"] == build.bound_recheck(doc["checklist"])
+    assert bound.lines and not any(x.status == "rejected" for x in bound.lines)
     assert [p.name for p in tmp_path.iterdir()] == ["rep"]  # no temporary directory left beside
 
 
@@ -404,3 +406,46 @@ def test_formulas_from_a_file_cannot_inject_markup(doc: dict) -> None:
     new["formulas"] = {cid: {"literal": {"radius": "<math><mi>x</mi></math><script>alert(1)</script>"}}}
     html = render_html(build.build_document(new))
     assert "<script" not in html
+
+
+def test_report_recheck_is_the_bound_recheck(doc: dict) -> None:
+    """The report's counts are the kernel's bound re-check of the very check document it writes:
+    every claim rebuilt from the design, none rejected, and they add up to the kernel's lines."""
+    from rnmpc_verify.kernel import VERIFIED, recheck_check_document
+
+    rep = recheck_check_document(doc["checklist"])
+    rc = doc["report"]["recheck"]
+    assert rc["failed"] == 0 and not rc["failures"]
+    assert rc["verified"] == sum(x.status == VERIFIED for x in rep.lines) > 0
+    assert rc["verified"] + rc["skipped"] == len(rep.lines)
+    # an unverified claim is one the document itself leaves inconclusive, never a proved one
+    by = {(c["id"], r): rd["verdict"] for c in doc["checklist"]["conditions"]
+          for r, rd in c["readings"].items()}
+    for x in rep.lines:
+        if x.status != VERIFIED:
+            assert by.get((x.condition, x.reading)) == "inconclusive", x
+
+
+def test_tampered_check_document_is_reported_rejected(doc: dict) -> None:
+    """A check document whose claim no longer matches its design (a proof of something else) is
+    counted as a rejection by the same function, and the report says so."""
+    import copy
+
+    bad = copy.deepcopy(doc["checklist"])
+    first = next(c for c in bad["conditions"]
+                 if any(rd["verdict"] == "holds" for rd in c["readings"].values()))
+    reading = next(r for r, rd in first["readings"].items() if rd["verdict"] == "holds")
+    first["readings"][reading]["margin"] = 1e6  # claims far more room than proved
+    rc = build.bound_recheck(bad)
+    assert rc["failed"] >= 1 and any(first["id"] in f for f in rc["failures"])
+    tampered = copy.deepcopy(doc)
+    tampered["checklist"], tampered["report"]["recheck"] = bad, rc
+    shown = build.build_document(tampered)
+    assert f", {rc['failed']} rejected" in shown.recheck and shown.recheck_failures
+    # a document the kernel refuses outright is a rejection too, never a crash
+    refused = build.bound_recheck({"conditions": []})
+    assert refused["failed"] == 1 and refused["verified"] == 0
+    # a design edited under the document's claims: the hash no longer binds them
+    moved = copy.deepcopy(doc["checklist"])
+    moved["design_sha256"] = "0" * 64
+    assert build.bound_recheck(moved)["failed"] >= 1 and build.bound_recheck(moved)["verified"] == 0
