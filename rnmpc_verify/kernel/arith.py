@@ -243,33 +243,35 @@ def exact_value(t: tuple, env: Mapping[str, Fraction]) -> Fraction | None:
         return t[1]
     if head in ("Add", "Mul", "Pow"):
         vals = [exact_value(c, env) for c in t[1:]]
-        if any(v is None for v in vals):
+        nums = [v for v in vals if v is not None]
+        if len(nums) != len(vals):
             return None
         if head == "Add":
-            return sum(vals, Fraction(0))  # type: ignore[arg-type]
+            return sum(nums, Fraction(0))
         if head == "Mul":
             out = Fraction(1)
-            for v in vals:
-                out *= v  # type: ignore[operator]
+            for v in nums:
+                out *= v
             return out
-        base, e = vals
-        if e.denominator != 1:  # type: ignore[union-attr]
+        base, e = nums
+        if e.denominator != 1:
             return None
-        if base == 0 and e < 0:  # type: ignore[operator]
+        if base == 0 and e < 0:
             raise Undefined("division by zero at the point")
-        return base ** int(e)  # type: ignore[operator,arg-type]
+        return base ** int(e)
     if head in ("Max", "Min", "Abs"):
         vals = [exact_value(c, env) for c in t[1:]]
-        if any(v is None for v in vals):
+        nums = [v for v in vals if v is not None]
+        if len(nums) != len(vals):
             return None
-        return max(vals) if head == "Max" else min(vals) if head == "Min" else abs(vals[0])  # type: ignore
+        return max(nums) if head == "Max" else min(nums) if head == "Min" else abs(nums[0])
     return None
 
 
 def sign_at(t: tuple, names: Sequence[str], point: Sequence[Fraction],
             ) -> tuple[int | None, Fraction | None, arb | None]:
     """(certain sign or None, exact value or None, enclosure or None) of ``t`` at ``point``."""
-    env = dict(zip(names, point))
+    env = dict(zip(names, point, strict=False))
     v = exact_value(t, env)
     if v is not None:
         return (1 if v > 0 else -1 if v < 0 else 0), v, None
@@ -302,7 +304,7 @@ def polynomial(t: tuple, names: Sequence[str]) -> dict[tuple[int, ...], Fraction
         out: dict = {}
         for a, x in p.items():
             for b, y in q.items():
-                m = tuple(i + j for i, j in zip(a, b))
+                m = tuple(i + j for i, j in zip(a, b, strict=False))
                 out[m] = out.get(m, Fraction(0)) + x * y
         if len(out) > MAX_TERMS:
             from .expr import LimitError

@@ -102,19 +102,20 @@ def _hdeg(t: tuple, group: frozenset[str]) -> int | None:
         return 1 if t[1] in group else 0
     if head in ("Q", "pi", "E"):
         return 0
-    kids = [_hdeg(c, group) for c in t[1:]]
-    if any(k is None for k in kids):
+    maybe = [_hdeg(c, group) for c in t[1:]]
+    kids = [k for k in maybe if k is not None]
+    if len(kids) != len(maybe):
         return None
     if head in ("Add", "Max", "Min"):
         return kids[0] if len(set(kids)) == 1 else None
     if head == "Mul":
-        return sum(kids)  # type: ignore[arg-type]
+        return sum(kids)
     if head == "Pow":
         e = t[2]
         if kids[0] == 0:
             return 0
         if e[0] == "Q" and e[1].denominator == 1 and e[1] >= 0:
-            return kids[0] * int(e[1])  # type: ignore[operator]
+            return kids[0] * int(e[1])
         return None
     if head == "Abs":
         return kids[0]
@@ -126,7 +127,7 @@ def homogeneous_ok(exprs: Sequence[tuple], degrees: Sequence[int], names: Sequen
     """None when every expression is positively homogeneous of its stated degree in ``group``
     by :func:`_hdeg` (so an objective of degree >= 1 is 0 at v_E = 0), else the reason."""
     g = frozenset(group)
-    for e, d in zip(exprs, degrees):
+    for e, d in zip(exprs, degrees, strict=False):
         if _hdeg(e, g) != d:
             return f"an expression is not structurally homogeneous of degree {d} in {sorted(g)}"
     return None
@@ -189,7 +190,7 @@ class _Cells:
 
     def env(self, names: Sequence[str], tbox: Sequence[tuple[Fraction, Fraction]], mode: str) -> dict:
         out = {}
-        for n, (lo_t, hi_t), (t0, t1) in zip(names, self.root, tbox):
+        for n, (lo_t, hi_t), (t0, t1) in zip(names, self.root, tbox, strict=False):
             lo, hi = const_enclosure(lo_t), const_enclosure(hi_t)
             a = lo if t0 == 0 else hi if t0 == 1 else lo + arb_of(t0) * (hi - lo)
             b = lo if t1 == 0 else hi if t1 == 1 else lo + arb_of(t1) * (hi - lo)
@@ -371,12 +372,12 @@ def check_counterexample(doc: dict[str, Any], claim: Any, where: str) -> Verdict
     if not isinstance(pt, dict) or sorted(pt) != sorted(names):
         raise CertificateError(f"{where}.point: gives every variable {names} exactly")
     point = [parse_rational(pt[v], f"{where}.point.{v}") for v in names]
-    for v, p, (lo, hi) in zip(names, point, claim.box):
+    for v, p, (lo, hi) in zip(names, point, claim.box, strict=False):
         if _le(lo, ("Q", p)) is not True or _le(("Q", p), hi) is not True:
             return Verdict(False, f"the point's {v} is not certainly in the box")
     shown = doc.get("point_float")
     if shown is not None and (not isinstance(shown, dict) or
-                              any(shown.get(v) != float(p) for v, p in zip(names, point))):
+                              any(shown.get(v) != float(p) for v, p in zip(names, point, strict=False))):
         return Verdict(False, "point_float is not the point")
     for j, g in enumerate(claim.constraints):
         s, _, _ = sign_at(g, names, point)
@@ -385,6 +386,10 @@ def check_counterexample(doc: dict[str, Any], claim: Any, where: str) -> Verdict
     s, exact, ball = sign_at(claim.objective, names, point)
     if s is None or s <= 0:
         return Verdict(False, "the objective is not certainly > 0 at the point")
-    lhs = (arb_of(exact), arb_of(exact)) if exact is not None else (ball.lower(), ball.upper())
-    text = str(exact) if exact is not None else ball.str(20, radius=True)
+    if exact is not None:
+        lhs, text = (arb_of(exact), arb_of(exact)), str(exact)
+    elif ball is not None:
+        lhs, text = (ball.lower(), ball.upper()), ball.str(20, radius=True)
+    else:  # sign_at gives a sign only with a value or an enclosure
+        return Verdict(False, "the objective has no value at the point")
     return Verdict(True, f"violated: objective = {text} > 0 at the point", lhs=lhs)
