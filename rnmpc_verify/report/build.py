@@ -3,7 +3,8 @@
 Three steps, each a plain function (computation never renders, renderers never compute):
 
 * :func:`gather` runs the checklist (``certify.checklist.run_checklist``), re-checks the check
-  document it yields with the kernel's bound re-check (:func:`bound_recheck`), and, unless told not to, the closed-loop comparison (``sim.compare``, RNMPC vs DVA) for
+  document it yields with the kernel's bound re-check (:func:`bound_recheck`), and, unless told
+  not to, the closed-loop comparison (``sim.compare``, RNMPC vs DVA) for
   one or more disturbance seeds; it returns :class:`Results` (the live objects, trajectories
   included, for the plots; the derivations as presentation MathML).
 * :func:`report_json` turns :class:`Results` into the report document
