@@ -2,32 +2,7 @@
 
 Symbols (the paper's notation; the model comes from :mod:`rnmpc_verify.model`, never retyped):
 
-===================================  ===================  ====================================================
-paper                                meaning              code
-===================================  ===================  ====================================================
-x_hat(k+i|k), u(k+i|k) (6), (9)      predicted states /   ``plan`` (N+1, 3), ``plan_inputs`` (N, 2)
-                                     inputs, i = 0..N
-f(x, u) (5), (9c)                    nominal prediction   :func:`rnmpc_verify.model.nominal_casadi`
-                                     model
-x_l = [x_l, z_l, theta_l] (10a)      target of the        ``Observation.target``
-                                     active leg
-L (10a)                              stage cost ||x -     ``Q``, ``R`` of ``design.mpc``
-                                     x_l||_Q^2 +
-                                     ||u||_R^2
-V = ||x(k+N|k) - x_l||_P^2 (10b)     terminal cost        ``P``
-U (14)                               surge in [u_min,     ``limits.surge_min/max``, ``limits.pitch_rate_max``
-                                     u_bar], |q| <=
-                                     q_bar
-|theta| <= theta_bar (13)            pitch bound          ``limits.pitch_max``
-X_i = X ~ B_i (Remark 3), (9d)       tightened state set  radii from
-                                                          :func:`rnmpc_verify.theory.lemma1.tightening_radii`
-||p - p_o|| >= R + r_o + d_min (31)  obstacle-distance    ``collision_radius``, ``Circle.radius``,
-                                     constraint           ``safe_distance``
-X_terminal (22)-(23), (9f)           terminal set         ``terminal_constraint``; epsilon_f from
-                                                          :func:`rnmpc_verify.theory.eq23.terminal_parameters`
-u*(k|k) (11)                         applied input        ``ControlOutput.u``
-===================================  ===================  ====================================================
-
+===================================  ===================  =============================================
 Transcription (:mod:`.transcription`): multiple shooting, decision vector
 ``[x_0, u_0, x_1, u_1, ..., x_N]`` with x_0 fixed by its bounds, gaps ``x_{i+1} - f(x_i, u_i) = 0``,
 objective scaled by 1/(lambda_max (N u_bar dt)^2).
@@ -167,9 +142,9 @@ class RNMPC:
     fallbacks : the solvers tried, in order, when the first answer fails its check.
     max_circles : obstacle slots in the NLP; more reachable circles than this keeps the nearest.
     tightening : a ``TighteningRadii`` (``position``, ``pitch`` for i = 0..N) to use instead of
-        :func:`rnmpc_verify.theory.lemma1.tightening_radii` (tests, sensitivity studies).
+        ``ReadingContext(design, reading).radii`` (tests, sensitivity studies).
     terminal : terminal ingredients (``epsilon``, ``epsilon_f``, ``admissible``, ``reason``) to use
-        instead of :func:`rnmpc_verify.theory.eq23.terminal_parameters`.
+        instead of ``ReadingContext(design, reading).terminal``.
     compiler : "auto" (``$CC``, gcc, cc or clang) or None (never compile: CasADi's own evaluation).
     soft_fallback : try the least-violation problem (:class:`.transcription.SoftTranscription`, IPOPT) after
         every hard solve failed, before the shifted plan and the safe command. Off by default:
@@ -214,12 +189,12 @@ class RNMPC:
         self.compiler = compiler
         self.solvers = solvers if solvers is not None else SolverSet(compiler)
         N = design.mpc.horizon
-        if tightening is None:
-            from ..theory.lemma1 import tightening_radii
-            tightening = tightening_radii(design, reading)
-        if terminal is None:
-            from ..theory.eq23 import terminal_parameters
-            terminal = terminal_parameters(design, reading)
+        if tightening is None or terminal is None:
+            # one context, as the checklist uses: radii and eps/eps_f computed once, consistently
+            from ..theory.condition import ReadingContext
+            ctx = ReadingContext(design, reading)
+            tightening = ctx.radii if tightening is None else tightening
+            terminal = ctx.terminal if terminal is None else terminal
         self.tightening = tightening
         self.terminal = terminal
         pos = np.asarray(tightening.position, dtype=float)
