@@ -56,6 +56,7 @@ def __getattr__(name: str):
         return value
     raise AttributeError(f"module 'rnmpc_verify' has no attribute {name!r}")
 
+
 __all__ = [
     "__version__",
     "model",

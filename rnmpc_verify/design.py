@@ -78,6 +78,7 @@ Matrix = tuple[tuple[float, ...], ...]
 # pydantic checks structure and types (strict: no "1" for 1.0, no bool for a number);
 # the semantic checks below name the key path themselves.
 
+
 class _Section(BaseModel):
     model_config = ConfigDict(strict=True, extra="forbid", frozen=True)
 
@@ -168,6 +169,7 @@ DesignFileModel = _File
 
 
 # --------------------------------------------------------------------------- the Design
+
 
 @dataclass(frozen=True)
 class Vehicle:
@@ -306,6 +308,7 @@ class Design:
 
     def to_dict(self) -> dict[str, Any]:
         """The normalised design (SI, radians) with derived quantities, JSON-ready."""
+
         def sec(obj: Any) -> dict[str, Any]:
             return {k: _jsonable(v) for k, v in obj.__dict__.items()}
 
@@ -317,8 +320,7 @@ class Design:
             "mpc": sec(self.mpc),
             "terminal": sec(self.terminal),
             "sonar": sec(self.sonar),
-            "mission": {**sec(self.mission),
-                        "reference_pitches": list(self.mission.reference_pitches())},
+            "mission": {**sec(self.mission), "reference_pitches": list(self.mission.reference_pitches())},
             "dva": sec(self.dva),
             "disturbance": sec(self.disturbance),
             "world": sec(self.world),
@@ -358,6 +360,7 @@ def _thaw(obj: Any) -> Any:
 
 
 # --------------------------------------------------------------------------- loading
+
 
 def load_preset(name: str = "tase2024") -> Design:
     """The embedded preset ``name`` (the paper's Section IV parameters for ``tase2024``)."""
@@ -457,8 +460,7 @@ def _check(cond: bool, path: str, message: str) -> None:
 
 def _matrix(value: list[Any], n: int, path: str) -> Matrix:
     def num(v: Any, where: str) -> float:
-        _check(isinstance(v, (int, float)) and not isinstance(v, bool), where,
-               f"must be a number; got {v!r}")
+        _check(isinstance(v, (int, float)) and not isinstance(v, bool), where, f"must be a number; got {v!r}")
         _check(math.isfinite(v), where, f"must be finite; got {v!r}")
         return float(v)
 
@@ -468,17 +470,22 @@ def _matrix(value: list[Any], n: int, path: str) -> Matrix:
     elif len(value) == n and all(isinstance(r, list) for r in value):
         rows = []
         for i, row in enumerate(value):
-            _check(len(row) == n, f"{path}[{i}]", f"must have {n} entries (an {n}x{n} matrix); "
-                                                  f"got {len(row)}")
+            _check(
+                len(row) == n, f"{path}[{i}]", f"must have {n} entries (an {n}x{n} matrix); got {len(row)}"
+            )
             rows.append([num(v, f"{path}[{i}][{j}]") for j, v in enumerate(row)])
         m = np.array(rows)
         _check(np.allclose(m, m.T, rtol=0, atol=1e-12), path, f"must be symmetric; got {rows}")
     else:
-        raise DesignError(f"{path} must be a diagonal list of {n} numbers or an {n}x{n} matrix; "
-                          f"got {value!r}", key=path)
+        raise DesignError(
+            f"{path} must be a diagonal list of {n} numbers or an {n}x{n} matrix; got {value!r}", key=path
+        )
     eig = np.linalg.eigvalsh(m)
-    _check(bool(np.all(eig > PD_EIG_TOL)), path,
-           f"must be positive definite; eigenvalues are {[float(e) for e in eig]}")
+    _check(
+        bool(np.all(eig > PD_EIG_TOL)),
+        path,
+        f"must be positive definite; eigenvalues are {[float(e) for e in eig]}",
+    )
     return tuple(tuple(float(x) for x in row) for row in m)
 
 
@@ -498,9 +505,12 @@ def _check_magnitudes(node: Any, loc: tuple[Any, ...]) -> None:
             _check_magnitudes(v, (*loc, i))
     elif isinstance(node, (int, float)) and not isinstance(node, bool) and loc[:2] not in _INT_KEYS:
         # non-finite values are named by the checks below ("must be finite")
-        _check(not math.isfinite(node) or abs(node) <= MAX_MAGNITUDE, _path(loc),
-               f"must be at most {MAX_MAGNITUDE:g} in magnitude (products of design values must "
-               f"stay within the float range); got {node!r}")
+        _check(
+            not math.isfinite(node) or abs(node) <= MAX_MAGNITUDE,
+            _path(loc),
+            f"must be at most {MAX_MAGNITUDE:g} in magnitude (products of design values must "
+            f"stay within the float range); got {node!r}",
+        )
 
 
 def _build(f: _File, data: dict[str, Any], source: str) -> Design:
@@ -513,12 +523,21 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
 
     _check(lim.surge_min >= 0, "[limits].surge_min", f"must be >= 0; got {lim.surge_min}")
     _check(lim.surge_max > 0, "[limits].surge_max", f"must be > 0; got {lim.surge_max}")
-    _check(lim.surge_min <= lim.surge_max, "[limits].surge_min",
-           f"must be <= [limits].surge_max ({lim.surge_max}); got {lim.surge_min}")
-    _check(lim.pitch_rate_max_deg > 0, "[limits].pitch_rate_max_deg",
-           f"must be > 0; got {lim.pitch_rate_max_deg}")
-    _check(0 < lim.pitch_max_deg < 90, "[limits].pitch_max_deg",
-           f"must lie in (0, 90) degrees (no Euler singularity, Eq. 13); got {lim.pitch_max_deg}")
+    _check(
+        lim.surge_min <= lim.surge_max,
+        "[limits].surge_min",
+        f"must be <= [limits].surge_max ({lim.surge_max}); got {lim.surge_min}",
+    )
+    _check(
+        lim.pitch_rate_max_deg > 0,
+        "[limits].pitch_rate_max_deg",
+        f"must be > 0; got {lim.pitch_rate_max_deg}",
+    )
+    _check(
+        0 < lim.pitch_max_deg < 90,
+        "[limits].pitch_max_deg",
+        f"must lie in (0, 90) degrees (no Euler singularity, Eq. 13); got {lim.pitch_max_deg}",
+    )
     _check(lim.heave_max >= 0, "[limits].heave_max", f"must be >= 0; got {lim.heave_max}")
 
     _check(mpc.dt > 0, "[mpc].dt", f"must be > 0; got {mpc.dt}")
@@ -528,23 +547,35 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
     P = _matrix(mpc.P, 3, "[mpc].P")
     _check(mpc.safe_distance >= 0, "[mpc].safe_distance", f"must be >= 0; got {mpc.safe_distance}")
 
-    _check(0 < ter.pitch_max_deg < 90, "[terminal].pitch_max_deg",
-           f"must lie in (0, 90) degrees; got {ter.pitch_max_deg}")
+    _check(
+        0 < ter.pitch_max_deg < 90,
+        "[terminal].pitch_max_deg",
+        f"must lie in (0, 90) degrees; got {ter.pitch_max_deg}",
+    )
     if ter.epsilon is not None:
         _check(ter.epsilon > 0, "[terminal].epsilon", f"must be > 0; got {ter.epsilon}")
     if ter.epsilon_f is not None:
         _check(ter.epsilon_f > 0, "[terminal].epsilon_f", f"must be > 0; got {ter.epsilon_f}")
 
-    _check(0 < son.half_swath_deg < 180, "[sonar].half_swath_deg",
-           f"must lie in (0, 180) degrees; got {son.half_swath_deg}")
-    _check(0 < son.beam_step_deg <= 2 * son.half_swath_deg, "[sonar].beam_step_deg",
-           f"must lie in (0, 2*half_swath_deg = {2 * son.half_swath_deg}]; got {son.beam_step_deg}")
+    _check(
+        0 < son.half_swath_deg < 180,
+        "[sonar].half_swath_deg",
+        f"must lie in (0, 180) degrees; got {son.half_swath_deg}",
+    )
+    _check(
+        0 < son.beam_step_deg <= 2 * son.half_swath_deg,
+        "[sonar].beam_step_deg",
+        f"must lie in (0, 2*half_swath_deg = {2 * son.half_swath_deg}]; got {son.beam_step_deg}",
+    )
     _check(son.range > 0, "[sonar].range", f"must be > 0; got {son.range}")
     _check(son.rate_hz > 0, "[sonar].rate_hz", f"must be > 0; got {son.rate_hz}")
 
     ws = mis.workspace
-    _check(len(ws) == 2 and all(len(r) == 2 for r in ws), "[mission].workspace",
-           f"must be [[x_min, x_max], [z_min, z_max]]; got {ws}")
+    _check(
+        len(ws) == 2 and all(len(r) == 2 for r in ws),
+        "[mission].workspace",
+        f"must be [[x_min, x_max], [z_min, z_max]]; got {ws}",
+    )
     (x0, x1), (z0, z1) = ws
     _check(x0 < x1, "[mission].workspace[0]", f"must have x_min < x_max (non-empty); got {ws[0]}")
     _check(z0 < z1, "[mission].workspace[1]", f"must have z_min < z_max (non-empty); got {ws[1]}")
@@ -553,11 +584,14 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
         return x0 <= p[0] <= x1 and z0 <= p[1] <= z1
 
     _check(len(mis.start) == 3, "[mission].start", f"must be [x, z, pitch_deg]; got {mis.start}")
-    _check(inside(mis.start), "[mission].start",
-           f"must lie inside [mission].workspace {ws}; got {mis.start[:2]}")
-    _check(abs(mis.start[2]) <= lim.pitch_max_deg, "[mission].start[2]",
-           f"(pitch) must satisfy |pitch| <= [limits].pitch_max_deg = {lim.pitch_max_deg}; "
-           f"got {mis.start[2]}")
+    _check(
+        inside(mis.start), "[mission].start", f"must lie inside [mission].workspace {ws}; got {mis.start[:2]}"
+    )
+    _check(
+        abs(mis.start[2]) <= lim.pitch_max_deg,
+        "[mission].start[2]",
+        f"(pitch) must satisfy |pitch| <= [limits].pitch_max_deg = {lim.pitch_max_deg}; got {mis.start[2]}",
+    )
     _check(len(mis.waypoints) >= 1, "[mission].waypoints", "must hold at least one waypoint")
     prev = mis.start[:2]
     seen: list[list[float]] = []
@@ -566,13 +600,19 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
         _check(len(wp) == 2, path, f"must be [x, z]; got {wp}")
         _check(inside(wp), path, f"must lie inside [mission].workspace {ws}; got {wp}")
         _check(wp not in seen, path, f"repeats waypoint {seen.index(wp) if wp in seen else ''}: {wp}")
-        _check(wp[0] > prev[0], path,
-               f"must lie ahead of the previous point in x (x = {prev[0]}): the vehicle has "
-               f"u >= 0 and |pitch| < 90 deg, and Eq. (1) needs x_l != x_(l-1); got {wp}")
+        _check(
+            wp[0] > prev[0],
+            path,
+            f"must lie ahead of the previous point in x (x = {prev[0]}): the vehicle has "
+            f"u >= 0 and |pitch| < 90 deg, and Eq. (1) needs x_l != x_(l-1); got {wp}",
+        )
         slope = math.degrees(math.atan(abs(wp[1] - prev[1]) / (wp[0] - prev[0])))
-        _check(slope <= lim.pitch_max_deg, path,
-               f"makes a leg of pitch {slope:.3f} deg (Eq. 1), steeper than "
-               f"[limits].pitch_max_deg = {lim.pitch_max_deg}; got {wp}")
+        _check(
+            slope <= lim.pitch_max_deg,
+            path,
+            f"makes a leg of pitch {slope:.3f} deg (Eq. 1), steeper than "
+            f"[limits].pitch_max_deg = {lim.pitch_max_deg}; got {wp}",
+        )
         seen.append(wp)
         prev = wp
     _check(mis.arrival_radius > 0, "[mission].arrival_radius", f"must be > 0; got {mis.arrival_radius}")
@@ -583,26 +623,36 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
         _check(val > 0, f"[dva].{key}", f"must be > 0; got {val}")
     _check(d.margin >= 0, "[dva].margin", f"must be >= 0; got {d.margin}")
 
-    _check(dist.kind in DISTURBANCE_KINDS, "[disturbance].kind",
-           f"must be one of {', '.join(DISTURBANCE_KINDS)}{_suggest(dist.kind, DISTURBANCE_KINDS)}; "
-           f"got {dist.kind!r}")
+    _check(
+        dist.kind in DISTURBANCE_KINDS,
+        "[disturbance].kind",
+        f"must be one of {', '.join(DISTURBANCE_KINDS)}{_suggest(dist.kind, DISTURBANCE_KINDS)}; "
+        f"got {dist.kind!r}",
+    )
     _check(dist.seed >= 0, "[disturbance].seed", f"must be >= 0; got {dist.seed}")
     amplitude = lim.heave_max if dist.amplitude is None else dist.amplitude
     _check(amplitude >= 0, "[disturbance].amplitude", f"must be >= 0; got {amplitude}")
     _check(dist.period > 0, "[disturbance].period", f"must be > 0; got {dist.period}")
     if dist.kind == "sequence":
-        _check(len(dist.values) > 0, "[disturbance].values",
-               "must hold at least one sample when kind = \"sequence\"")
-    _check(w.name in WORLD_NAMES, "[world].name",
-           f"must be one of {', '.join(WORLD_NAMES)}{_suggest(w.name, WORLD_NAMES)}; got {w.name!r}")
+        _check(
+            len(dist.values) > 0,
+            "[disturbance].values",
+            'must hold at least one sample when kind = "sequence"',
+        )
+    _check(
+        w.name in WORLD_NAMES,
+        "[world].name",
+        f"must be one of {', '.join(WORLD_NAMES)}{_suggest(w.name, WORLD_NAMES)}; got {w.name!r}",
+    )
     _check(w.seed >= 0, "[world].seed", f"must be >= 0; got {w.seed}")
 
     rad = math.radians
     return Design(
         name=f.name,
         vehicle=Vehicle(v.collision_radius, v.sonar_offset),
-        limits=Limits(lim.surge_min, lim.surge_max, rad(lim.pitch_rate_max_deg),
-                      rad(lim.pitch_max_deg), lim.heave_max),
+        limits=Limits(
+            lim.surge_min, lim.surge_max, rad(lim.pitch_rate_max_deg), rad(lim.pitch_max_deg), lim.heave_max
+        ),
         mpc=Mpc(mpc.dt, mpc.horizon, Q, R, P, mpc.safe_distance),
         terminal=Terminal(ter.k1, ter.k2, rad(ter.pitch_max_deg), ter.epsilon, ter.epsilon_f),
         sonar=Sonar(rad(son.half_swath_deg), rad(son.beam_step_deg), son.range, son.rate_hz),
@@ -614,8 +664,13 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
         ),
         dva=Dva(d.gain, d.lookahead, d.margin, d.blend_time, d.trigger_distance),
         # kind: a str checked against DISTURBANCE_KINDS above, the spec's Literal
-        disturbance=DisturbanceSpec(dist.kind, dist.seed, amplitude, dist.period,  # type: ignore[arg-type]
-                                    tuple(dist.values)),
+        disturbance=DisturbanceSpec(
+            dist.kind,  # type: ignore[arg-type]
+            dist.seed,
+            amplitude,
+            dist.period,
+            tuple(dist.values),
+        ),
         world=WorldSpec(w.name, w.seed),
         source=source,
         raw_toml=_freeze(copy.deepcopy(data)),

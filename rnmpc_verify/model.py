@@ -103,6 +103,7 @@ def reference_pitch(x_prev: float, z_prev: float, x_next: float, z_next: float) 
 
 # --------------------------------------------------------------------------- numeric callables
 
+
 @cache
 def _numpy_nominal() -> Callable[..., Any]:
     return sp.lambdify((*X_SYM, *U_SYM, DT_SYM), list(nominal_map()), modules="numpy")
@@ -125,8 +126,9 @@ def continuous_numpy(x: np.ndarray, u: np.ndarray, w: Any) -> np.ndarray:
     """x_dot of Eq. (2) with heave ``w``; broadcasting as :func:`nominal_numpy`."""
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float)
-    out = _numpy_continuous()(x[..., 0], x[..., 1], x[..., 2], u[..., 0], u[..., 1],
-                              np.asarray(w, dtype=float))
+    out = _numpy_continuous()(
+        x[..., 0], x[..., 1], x[..., 2], u[..., 0], u[..., 1], np.asarray(w, dtype=float)
+    )
     return np.stack(np.broadcast_arrays(*out), axis=-1)
 
 
@@ -137,8 +139,16 @@ def sympy_to_casadi(expr: sp.Expr, env: dict[sp.Symbol, Any]) -> Any:
     """
     import casadi as ca
 
-    unary = {sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.atan: ca.atan,
-             sp.exp: ca.exp, sp.log: ca.log, sp.Abs: ca.fabs, sp.tanh: ca.tanh}
+    unary = {
+        sp.sin: ca.sin,
+        sp.cos: ca.cos,
+        sp.tan: ca.tan,
+        sp.atan: ca.atan,
+        sp.exp: ca.exp,
+        sp.log: ca.log,
+        sp.Abs: ca.fabs,
+        sp.tanh: ca.tanh,
+    }
 
     def go(e: sp.Expr) -> Any:
         if e in env:

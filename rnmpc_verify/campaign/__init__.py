@@ -15,7 +15,25 @@ from .specs import SPEC_NAMES, evaluate_specs, specifications
 from .stats import SpecStatistics, campaign_statistics, clopper_pearson_upper, scenario_epsilon
 from .store import load_meta, load_rows
 
-__all__ = ["FalsifyResult", "falsify", "run_row", "CampaignPlan", "CampaignRun", "connect", "execute",
-           "plan_campaign", "DISTRIBUTION", "Scenario", "draw_scenario", "SPEC_NAMES", "evaluate_specs",
-           "specifications", "SpecStatistics", "campaign_statistics", "clopper_pearson_upper",
-           "scenario_epsilon", "load_meta", "load_rows"]
+__all__ = [
+    "FalsifyResult",
+    "falsify",
+    "run_row",
+    "CampaignPlan",
+    "CampaignRun",
+    "connect",
+    "execute",
+    "plan_campaign",
+    "DISTRIBUTION",
+    "Scenario",
+    "draw_scenario",
+    "SPEC_NAMES",
+    "evaluate_specs",
+    "specifications",
+    "SpecStatistics",
+    "campaign_statistics",
+    "clopper_pearson_upper",
+    "scenario_epsilon",
+    "load_meta",
+    "load_rows",
+]

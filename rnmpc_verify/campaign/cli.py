@@ -16,32 +16,57 @@ from typing import Any, TextIO
 
 from ..errors import RnmpcError
 
-__all__ = ["add_campaign_arguments", "cmd_campaign", "add_from_arguments", "cmd_simulate_from",
-           "summarize", "render_summary"]
+__all__ = [
+    "add_campaign_arguments",
+    "cmd_campaign",
+    "add_from_arguments",
+    "cmd_simulate_from",
+    "summarize",
+    "render_summary",
+]
 
 SUMMARY_FILE = "summary.json"
 FALSIFY_FILE = "falsify.json"
 
 
 def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("file", nargs="?", default=None,
-                   help="design file (TOML); default: the embedded preset tase2024")
+    p.add_argument(
+        "file", nargs="?", default=None, help="design file (TOML); default: the embedded preset tase2024"
+    )
     p.add_argument("--scenarios", type=int, required=True, metavar="N", help="number of random scenarios")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="campaign seed (default 0)")
     p.add_argument("--controller", choices=("rnmpc", "dva", "both"), default="rnmpc")
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, default=None, metavar="K",
-                       help="LocalCluster worker processes (default: one per core)")
-    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                       help="an existing dask scheduler, e.g. tcp://host:8786 (its workers need "
-                            "rnmpc-verify)")
+    where.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="K",
+        help="LocalCluster worker processes (default: one per core)",
+    )
+    where.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="an existing dask scheduler, e.g. tcp://host:8786 (its workers need rnmpc-verify)",
+    )
     p.add_argument("--resume", action="store_true", help="continue the campaign in DIR")
     p.add_argument("--confidence", type=float, default=0.95, help="confidence of the bounds (default 0.95)")
-    p.add_argument("--falsify", type=int, default=40, metavar="RUNS",
-                   help="CMA-ES falsifier budget in simulations (default 40; 0 skips it)")
+    p.add_argument(
+        "--falsify",
+        type=int,
+        default=40,
+        metavar="RUNS",
+        help="CMA-ES falsifier budget in simulations (default 40; 0 skips it)",
+    )
     p.add_argument("--falsify-spec", default="clearance", help="specification the falsifier minimises")
-    p.add_argument("--segments", type=int, default=12, metavar="K",
-                   help="piecewise-constant heave segments of the falsifier (default 12)")
+    p.add_argument(
+        "--segments",
+        type=int,
+        default=12,
+        metavar="K",
+        help="piecewise-constant heave segments of the falsifier (default 12)",
+    )
     p.add_argument("-o", "--output", required=True, metavar="DIR")
 
 
@@ -73,8 +98,16 @@ def _progress_bar() -> Any:
         TimeRemainingColumn,
     )
 
-    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                    TextColumn("ETA"), TimeRemainingColumn(), console=Console(stderr=True), transient=False)
+    return Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+        console=Console(stderr=True),
+        transient=False,
+    )
 
 
 def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
@@ -86,8 +119,14 @@ def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
     _check_args(args)
     design = load_design(args.file)
     controllers = ("rnmpc", "dva") if args.controller == "both" else (args.controller,)
-    plan = plan_campaign(design, args.output, scenarios=args.scenarios, seed=args.seed,
-                         controllers=controllers, resume=args.resume)
+    plan = plan_campaign(
+        design,
+        args.output,
+        scenarios=args.scenarios,
+        seed=args.seed,
+        controllers=controllers,
+        resume=args.resume,
+    )
     client, cluster = connect(args.scheduler, args.workers)
     try:
         with _progress_bar() as bar:
@@ -101,12 +140,18 @@ def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
         if cluster is not None:
             with contextlib.suppress(Exception):
                 cluster.close()
-    summary = summarize(plan.directory, confidence=args.confidence,
-                        throughput={"rows": run.rows_written, "wall_s": run.wall_s,
-                                    "scenarios_per_s": run.scenarios_per_s,
-                                    "workers": args.workers if args.scheduler is None else None,
-                                    "scheduler": args.scheduler},
-                        falsifier=fals)
+    summary = summarize(
+        plan.directory,
+        confidence=args.confidence,
+        throughput={
+            "rows": run.rows_written,
+            "wall_s": run.wall_s,
+            "scenarios_per_s": run.scenarios_per_s,
+            "workers": args.workers if args.scheduler is None else None,
+            "scheduler": args.scheduler,
+        },
+        falsifier=fals,
+    )
     (plan.directory / SUMMARY_FILE).write_text(json.dumps(_clean(summary), indent=1) + "\n", "utf-8")
     out.write(render_summary(summary))
     out.write(f"wrote {plan.directory / 'rows.parquet'}, {plan.directory / SUMMARY_FILE}\n")
@@ -135,28 +180,49 @@ def _falsify(design: Any, plan: Any, client: Any, controller: str, args: argpars
     path = plan.directory / FALSIFY_FILE
     rows = load_rows(plan.directory)
     if path.is_file() and any(r["source"] == "falsify" for r in rows):
-        return json.loads(path.read_text("utf-8"))     # a resumed campaign keeps its falsifier
+        return json.loads(path.read_text("utf-8"))  # a resumed campaign keeps its falsifier
     meta = plan.meta
 
     def map_rows(scns: Sequence[Scenario]) -> list[dict]:
-        futs = [client.submit(run_row, meta["campaign_id"], -1, meta["design_raw"], s.to_row(),
-                              meta["reading"], pure=False) for s in scns]
+        futs = [
+            client.submit(
+                run_row, meta["campaign_id"], -1, meta["design_raw"], s.to_row(), meta["reading"], pure=False
+            )
+            for s in scns
+        ]
         return client.gather(futs)
 
-    res = falsify(design, controller=controller, spec=args.falsify_spec, segments=args.segments,
-                  budget=args.falsify, seed=args.seed, method="cma", map_rows=map_rows)
+    res = falsify(
+        design,
+        controller=controller,
+        spec=args.falsify_spec,
+        segments=args.segments,
+        budget=args.falsify,
+        seed=args.seed,
+        method="cma",
+        map_rows=map_rows,
+    )
     row = len(meta["controllers"]) * int(meta["scenarios"]) + sum(r["source"] == "falsify" for r in rows)
     best = Scenario.from_row(res.best_row)
     execute(CampaignPlan(plan.directory, meta, ((row, best),), len(rows)), client)
     again = next(r for r in load_rows(plan.directory) if int(r["row"]) == row)
-    doc = {**res.to_dict(), "best_row": row, "resimulated_robustness": again[f"rob_{res.spec}"],
-           "reproduced": again["traj_sha256"] == res.best_row["traj_sha256"]}
+    doc = {
+        **res.to_dict(),
+        "best_row": row,
+        "resimulated_robustness": again[f"rob_{res.spec}"],
+        "reproduced": again["traj_sha256"] == res.best_row["traj_sha256"],
+    }
     path.write_text(json.dumps(_clean(doc), indent=1) + "\n", "utf-8")
     return doc
 
 
-def summarize(directory: str | Path, *, confidence: float = 0.95, throughput: dict | None = None,
-              falsifier: dict | None = None) -> dict[str, Any]:
+def summarize(
+    directory: str | Path,
+    *,
+    confidence: float = 0.95,
+    throughput: dict | None = None,
+    falsifier: dict | None = None,
+) -> dict[str, Any]:
     """The campaign's statistics per controller and specification (see :mod:`.stats`)."""
     from dataclasses import asdict
 
@@ -172,46 +238,68 @@ def summarize(directory: str | Path, *, confidence: float = 0.95, throughput: di
         falsifier = json.loads((d / FALSIFY_FILE).read_text("utf-8"))
     old = json.loads((d / SUMMARY_FILE).read_text("utf-8")) if (d / SUMMARY_FILE).is_file() else {}
     stats = campaign_statistics(rows, SPEC_NAMES, distribution_text(), confidence)
-    return {"campaign_id": meta["campaign_id"], "design": meta["design_name"], "seed": meta["seed"],
-            "scenarios": meta["scenarios"], "rows": len(rows),
-            "errors": sum(bool(r["error"]) for r in rows),
-            "retried_rows": sum(int(r["retries"]) > 0 for r in rows),
-            "confidence": confidence, "distribution": meta["distribution"],
-            "specifications": meta["specifications"],
-            "statistics": [asdict(s) for s in stats],
-            "throughput": throughput or old.get("throughput"), "falsifier": falsifier}
+    return {
+        "campaign_id": meta["campaign_id"],
+        "design": meta["design_name"],
+        "seed": meta["seed"],
+        "scenarios": meta["scenarios"],
+        "rows": len(rows),
+        "errors": sum(bool(r["error"]) for r in rows),
+        "retried_rows": sum(int(r["retries"]) > 0 for r in rows),
+        "confidence": confidence,
+        "distribution": meta["distribution"],
+        "specifications": meta["specifications"],
+        "statistics": [asdict(s) for s in stats],
+        "throughput": throughput or old.get("throughput"),
+        "falsifier": falsifier,
+    }
 
 
 def render_summary(s: dict[str, Any]) -> str:
-    lines = [f"campaign {s['campaign_id']}: {s['rows']} rows ({s['errors']} without an answer, "
-             f"{s['retried_rows']} retried after a worker loss)",
-             f"{'controller':<10} {'specification':<18} {'N':>5} {'k':>4} {'CP upper':>9} "
-             f"{'worst rob.':>11}  statement"]
+    lines = [
+        f"campaign {s['campaign_id']}: {s['rows']} rows ({s['errors']} without an answer, "
+        f"{s['retried_rows']} retried after a worker loss)",
+        f"{'controller':<10} {'specification':<18} {'N':>5} {'k':>4} {'CP upper':>9} "
+        f"{'worst rob.':>11}  statement",
+    ]
     for st in s["statistics"]:
         cp = "-" if st["n"] == 0 else f"{st['cp_upper']:.4f}"
         wr = "-" if st["worst_robustness"] is None or st["n"] == 0 else f"{st['worst_robustness']:+.4g}"
-        lines.append(f"{st['controller']:<10} {st['spec']:<18} {st['n']:>5} {st['violations']:>4} {cp:>9} "
-                     f"{wr:>11}  {st['statement']}")
-    lines.append(f"bounds: one-sided Clopper-Pearson at confidence {s['confidence']}, over the distribution "
-                 "in campaign.json ('distribution')")
+        lines.append(
+            f"{st['controller']:<10} {st['spec']:<18} {st['n']:>5} {st['violations']:>4} {cp:>9} "
+            f"{wr:>11}  {st['statement']}"
+        )
+    lines.append(
+        f"bounds: one-sided Clopper-Pearson at confidence {s['confidence']}, over the distribution "
+        "in campaign.json ('distribution')"
+    )
     tp = s.get("throughput") or {}
     if tp.get("scenarios_per_s") is not None:
-        lines.append(f"throughput: {tp['rows']} rows in {tp['wall_s']:.1f} s = {tp['scenarios_per_s']:.3f} "
-                     "scenarios/s")
+        lines.append(
+            f"throughput: {tp['rows']} rows in {tp['wall_s']:.1f} s = {tp['scenarios_per_s']:.3f} scenarios/s"
+        )
     f = s.get("falsifier")
     if f:
-        lines.append(f"falsifier (CMA-ES, {f['budget']} runs, {f['segments']} heave segments): min "
-                     f"{f['spec']} robustness {f['best_robustness']:+.4g}, re-simulated as row "
-                     f"{f['best_row']} "
-                     f"({f['resimulated_robustness']:+.4g}, trajectory reproduced: {f['reproduced']})")
+        lines.append(
+            f"falsifier (CMA-ES, {f['budget']} runs, {f['segments']} heave segments): min "
+            f"{f['spec']} robustness {f['best_robustness']:+.4g}, re-simulated as row "
+            f"{f['best_row']} "
+            f"({f['resimulated_robustness']:+.4g}, trajectory reproduced: {f['reproduced']})"
+        )
     return "\n".join(lines) + "\n"
 
 
 # --------------------------------------------------------------------------- simulate --from
 
+
 def add_from_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--from", dest="from_dir", default=None, metavar="DIR",
-                   help="re-run one row of the campaign in DIR (with --row)")
+    p.add_argument(
+        "--from",
+        dest="from_dir",
+        default=None,
+        metavar="DIR",
+        help="re-run one row of the campaign in DIR (with --row)",
+    )
     p.add_argument("--row", type=int, default=None, metavar="K", help="row index of --from DIR")
 
 
@@ -226,13 +314,17 @@ def cmd_simulate_from(args: argparse.Namespace, out: TextIO) -> int:
     if args.row is None:
         raise RnmpcError("simulate --from DIR needs --row K")
     if args.file is not None or args.disturbance is not None or args.from_dir is None:
-        raise RnmpcError("simulate --from DIR --row K takes the design, world and heave from the "
-                         "campaign row; drop FILE and --disturbance")
+        raise RnmpcError(
+            "simulate --from DIR --row K takes the design, world and heave from the "
+            "campaign row; drop FILE and --disturbance"
+        )
     meta = load_meta(args.from_dir)
     rows = {int(r["row"]): r for r in load_rows(args.from_dir)}
     if args.row not in rows:
-        raise RnmpcError(f"--row {args.row}: the campaign in {args.from_dir} has no such row "
-                         f"({len(rows)} rows{', ' + str(min(rows)) + '..' + str(max(rows)) if rows else ''})")
+        raise RnmpcError(
+            f"--row {args.row}: the campaign in {args.from_dir} has no such row "
+            f"({len(rows)} rows{', ' + str(min(rows)) + '..' + str(max(rows)) if rows else ''})"
+        )
     row = rows[args.row]
     design = design_from_dict(meta["design_raw"], source=f"campaign {meta['campaign_id']}")
     traj, met, _ = run_scenario(design, Scenario.from_row(row))
@@ -241,8 +333,10 @@ def cmd_simulate_from(args: argparse.Namespace, out: TextIO) -> int:
     npz, js = traj.save(outdir)
     (outdir / "metrics.json").write_text(json.dumps(met.to_dict(), indent=2) + "\n", encoding="utf-8")
     same = digest == row["traj_sha256"]
-    out.write(f"row {args.row}: {row['controller']} {row['scn_heave_kind']} heave, end {traj.end_reason}, "
-              f"min clearance {met.min_clearance:.3f} m (row: {row['min_clearance']:.3f} m)\n")
+    out.write(
+        f"row {args.row}: {row['controller']} {row['scn_heave_kind']} heave, end {traj.end_reason}, "
+        f"min clearance {met.min_clearance:.3f} m (row: {row['min_clearance']:.3f} m)\n"
+    )
     out.write(f"trajectory sha256 {digest[:16]}... {'matches' if same else 'DIFFERS FROM'} the row's\n")
     out.write(f"wrote {npz}, {js}, {outdir / 'metrics.json'}\n")
     return 0 if same else 1

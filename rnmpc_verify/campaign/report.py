@@ -21,8 +21,15 @@ import numpy as np
 
 from ..errors import RnmpcError
 
-__all__ = ["CampaignSection", "StatLine", "CampaignFigure", "campaign_section", "render_markdown",
-           "render_html", "FIGURES"]
+__all__ = [
+    "CampaignSection",
+    "StatLine",
+    "CampaignFigure",
+    "campaign_section",
+    "render_markdown",
+    "render_html",
+    "FIGURES",
+]
 
 FIGURES = ("campaign_robustness.png", "campaign_worst.png", "campaign_clearance_heave.png")
 
@@ -40,7 +47,7 @@ class StatLine:
 
 @dataclass(frozen=True)
 class CampaignFigure:
-    path: str          # relative to the report directory
+    path: str  # relative to the report directory
     caption: str
 
 
@@ -53,11 +60,11 @@ class CampaignSection:
     retried: int
     confidence: float
     distribution: tuple[tuple[str, str], ...]
-    specifications: tuple[tuple[str, str, str], ...]     # name, formula, meaning
+    specifications: tuple[tuple[str, str, str], ...]  # name, formula, meaning
     statistics: tuple[StatLine, ...]
     falsifier: tuple[tuple[str, str], ...]
     throughput: str
-    worst_rows: tuple[tuple[str, str], ...]             # (row, what it shows)
+    worst_rows: tuple[tuple[str, str], ...]  # (row, what it shows)
     figures: tuple[CampaignFigure, ...]
 
     def to_json(self) -> dict[str, Any]:
@@ -70,62 +77,108 @@ def _num(v: Any, f: str = "{:+.4g}") -> str:
     return "-" if isinstance(v, float) and math.isnan(v) else f.format(float(v))
 
 
-def campaign_section(directory: str | Path, figures_dir: str | Path, *, rel: str = "figures",
-                     confidence: float = 0.95, worst: int = 3) -> CampaignSection:
+def campaign_section(
+    directory: str | Path,
+    figures_dir: str | Path,
+    *,
+    rel: str = "figures",
+    confidence: float = 0.95,
+    worst: int = 3,
+) -> CampaignSection:
     """Build the section of the campaign in ``directory``; figures go to ``figures_dir``."""
     from .cli import summarize
     from .store import load_meta, load_rows
 
-    meta = load_meta(directory)            # a bad DIR fails here, before any work
+    meta = load_meta(directory)  # a bad DIR fails here, before any work
     rows = load_rows(directory)
     if not rows:
         raise RnmpcError(f"--campaign {directory}: the campaign has no finished rows yet")
     s = summarize(directory, confidence=confidence)
     figdir = Path(figures_dir)
     figdir.mkdir(parents=True, exist_ok=True)
-    stats = tuple(StatLine(st["controller"], st["spec"], st["n"], st["violations"],
-                           "-" if st["n"] == 0 else _num(st["cp_upper"], "{:.4f}"),
-                           "-" if st["n"] == 0 else _num(st["worst_robustness"]), st["statement"])
-                  for st in s["statistics"])
+    stats = tuple(
+        StatLine(
+            st["controller"],
+            st["spec"],
+            st["n"],
+            st["violations"],
+            "-" if st["n"] == 0 else _num(st["cp_upper"], "{:.4f}"),
+            "-" if st["n"] == 0 else _num(st["worst_robustness"]),
+            st["statement"],
+        )
+        for st in s["statistics"]
+    )
     f = s.get("falsifier")
     fals: tuple[tuple[str, str], ...] = ()
     if f:
-        fals = (("method", f"CMA-ES over {f['segments']} piecewise-constant heave segments of "
-                           f"{f['segment_s']:.1f} s within +-w_bar, {f['budget']} simulations"),
-                ("specification", f["spec"]), ("min robustness found", _num(f["best_robustness"])),
-                ("counterexample row", f"{f['best_row']} (re-simulated: {_num(f['resimulated_robustness'])}, "
-                                       f"trajectory reproduced: {f['reproduced']})"),
-                ("heave per segment [m/s]", ", ".join(f"{v:+.3f}" for v in f["best_values"])))
+        fals = (
+            (
+                "method",
+                f"CMA-ES over {f['segments']} piecewise-constant heave segments of "
+                f"{f['segment_s']:.1f} s within +-w_bar, {f['budget']} simulations",
+            ),
+            ("specification", f["spec"]),
+            ("min robustness found", _num(f["best_robustness"])),
+            (
+                "counterexample row",
+                f"{f['best_row']} (re-simulated: {_num(f['resimulated_robustness'])}, "
+                f"trajectory reproduced: {f['reproduced']})",
+            ),
+            ("heave per segment [m/s]", ", ".join(f"{v:+.3f}" for v in f["best_values"])),
+        )
     tp = s.get("throughput") or {}
-    thr = (f"{tp['rows']} rows in {tp['wall_s']:.1f} s: {tp['scenarios_per_s']:.3f} scenarios/s"
-           if tp.get("scenarios_per_s") not in (None, "nan") else "not recorded")
+    thr = (
+        f"{tp['rows']} rows in {tp['wall_s']:.1f} s: {tp['scenarios_per_s']:.3f} scenarios/s"
+        if tp.get("scenarios_per_s") not in (None, "nan")
+        else "not recorded"
+    )
     picks = _worst_rows(rows, worst)
     figs = (
-        CampaignFigure(f"{rel}/{FIGURES[0]}", "STL robustness of every i.i.d. row per specification "
-                                              "(< 0: violated); lemma1 rows without a plan are left out"),
-        CampaignFigure(f"{rel}/{FIGURES[1]}", "the worst rows (lowest clearance robustness) and the "
-                                              "falsifier's counterexample, re-simulated from their rows"),
-        CampaignFigure(f"{rel}/{FIGURES[2]}", "min clearance against the heave profile's peak |w|, per "
-                                              "heave kind; the line is d_min"),
+        CampaignFigure(
+            f"{rel}/{FIGURES[0]}",
+            "STL robustness of every i.i.d. row per specification "
+            "(< 0: violated); lemma1 rows without a plan are left out",
+        ),
+        CampaignFigure(
+            f"{rel}/{FIGURES[1]}",
+            "the worst rows (lowest clearance robustness) and the "
+            "falsifier's counterexample, re-simulated from their rows",
+        ),
+        CampaignFigure(
+            f"{rel}/{FIGURES[2]}",
+            "min clearance against the heave profile's peak |w|, per heave kind; the line is d_min",
+        ),
     )
     _plot_histograms(rows, figdir / FIGURES[0])
     shown = _plot_worst(meta, picks, figdir / FIGURES[1])
     _plot_clearance_heave(rows, meta, figdir / FIGURES[2])
     return CampaignSection(
-        title=f"Campaign {meta['campaign_id']}", campaign_id=meta["campaign_id"], rows=s["rows"],
-        errors=s["errors"], retried=s["retried_rows"], confidence=confidence,
+        title=f"Campaign {meta['campaign_id']}",
+        campaign_id=meta["campaign_id"],
+        rows=s["rows"],
+        errors=s["errors"],
+        retried=s["retried_rows"],
+        confidence=confidence,
         distribution=tuple((k, str(v)) for k, v in meta["distribution"].items()),
         specifications=tuple((d["name"], d["formula"], d["meaning"]) for d in meta["specifications"]),
-        statistics=stats, falsifier=fals, throughput=thr, worst_rows=shown, figures=figs)
+        statistics=stats,
+        falsifier=fals,
+        throughput=thr,
+        worst_rows=shown,
+        figures=figs,
+    )
 
 
 def _worst_rows(rows: list[dict], n: int) -> list[dict]:
-    iid = sorted((r for r in rows if r["source"] == "random" and math.isfinite(r["rob_clearance"])),
-                 key=lambda r: r["rob_clearance"])
+    iid = sorted(
+        (r for r in rows if r["source"] == "random" and math.isfinite(r["rob_clearance"])),
+        key=lambda r: r["rob_clearance"],
+    )
     return iid[:n] + [r for r in rows if r["source"] == "falsify"][:1]
 
 
 # --------------------------------------------------------------------------- figures
+
 
 def _plt() -> Any:
     import matplotlib
@@ -170,17 +223,22 @@ def _plot_worst(meta: Mapping[str, Any], picks: list[dict], path: Path) -> tuple
         traj, met, _ = run_scenario(design, scn)
         _, world, _ = build(design, scn)
         lbl = f"row {r['row']} ({r['source']}, {r['controller']}, {scn.heave_kind})"
-        line, = ax.plot(traj.states[:, 0], traj.states[:, 1], lw=1.2, label=lbl)
+        (line,) = ax.plot(traj.states[:, 0], traj.states[:, 1], lw=1.2, label=lbl)
         sx = (traj.states[:, 0].min() - 100, traj.states[:, 0].max() + 100)
         m = (world.seabed_x >= sx[0]) & (world.seabed_x <= sx[1])
         ax.plot(world.seabed_x[m], world.seabed_z[m], color=line.get_color(), lw=0.6, ls="--")
         for poly in world.polygons:
             if poly[:, 0].max() < sx[0] or poly[:, 0].min() > sx[1]:
-                continue             # off this run's stretch of the section
+                continue  # off this run's stretch of the section
             ax.fill(poly[:, 0], poly[:, 1], color=line.get_color(), alpha=0.3)
         axc.plot(traj.t, traj.clearance, color=line.get_color(), lw=1)
-        shown.append((str(r["row"]), f"{lbl}: min clearance {met.min_clearance:.2f} m, clearance "
-                                     f"robustness {r['rob_clearance']:+.3f}"))
+        shown.append(
+            (
+                str(r["row"]),
+                f"{lbl}: min clearance {met.min_clearance:.2f} m, clearance "
+                f"robustness {r['rob_clearance']:+.3f}",
+            )
+        )
     wps = np.array(design.mission.waypoints, float)
     ax.plot(wps[:, 0], wps[:, 1], "k+", ms=10)
     ax.invert_yaxis()
@@ -212,15 +270,20 @@ def _plot_clearance_heave(rows: list[dict], meta: Mapping[str, Any], path: Path)
 
 # --------------------------------------------------------------------------- rendering
 
+
 def render_markdown(sec: CampaignSection) -> str:
-    out = [f"\n## {sec.title}\n", f"{sec.rows} rows, {sec.errors} without an answer (counted as violations), "
-           f"{sec.retried} retried after a worker loss. Throughput: {sec.throughput}.\n",
-           f"### Violation bounds (one-sided Clopper-Pearson, confidence {sec.confidence})\n",
-           "| controller | specification | N | violations | CP upper | worst robustness | statement |",
-           "|---|---|---|---|---|---|---|"]
-    out += [f"| {s.controller} | {s.spec} | {s.n} | {s.violations} | {s.cp_upper} | {s.worst} | "
-            f"{s.statement} |"
-            for s in sec.statistics]
+    out = [
+        f"\n## {sec.title}\n",
+        f"{sec.rows} rows, {sec.errors} without an answer (counted as violations), "
+        f"{sec.retried} retried after a worker loss. Throughput: {sec.throughput}.\n",
+        f"### Violation bounds (one-sided Clopper-Pearson, confidence {sec.confidence})\n",
+        "| controller | specification | N | violations | CP upper | worst robustness | statement |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    out += [
+        f"| {s.controller} | {s.spec} | {s.n} | {s.violations} | {s.cp_upper} | {s.worst} | {s.statement} |"
+        for s in sec.statistics
+    ]
     out.append("\nThe bounds hold for this distribution of scenarios:\n")
     out += [f"- **{k}**: {v}" for k, v in sec.distribution]
     out.append("\n### Specifications (STL, rtamt)\n")
@@ -237,24 +300,31 @@ def render_markdown(sec: CampaignSection) -> str:
 
 def render_html(sec: CampaignSection, pngs: Mapping[str, bytes]) -> str:
     e = html.escape
-    rows = "".join(f"<tr><td>{e(s.controller)}</td><td>{e(s.spec)}</td><td>{s.n}</td><td>{s.violations}</td>"
-                   f"<td>{e(s.cp_upper)}</td><td>{e(s.worst)}</td><td>{e(s.statement)}</td></tr>"
-                   for s in sec.statistics)
+    rows = "".join(
+        f"<tr><td>{e(s.controller)}</td><td>{e(s.spec)}</td><td>{s.n}</td><td>{s.violations}</td>"
+        f"<td>{e(s.cp_upper)}</td><td>{e(s.worst)}</td><td>{e(s.statement)}</td></tr>"
+        for s in sec.statistics
+    )
     dist = "".join(f"<li><b>{e(k)}</b>: {e(v)}</li>" for k, v in sec.distribution)
-    specs = "".join(f"<li><code>{e(n)}</code>: <code>{e(f)}</code> — {e(m)}</li>"
-                    for n, f, m in sec.specifications)
+    specs = "".join(
+        f"<li><code>{e(n)}</code>: <code>{e(f)}</code> — {e(m)}</li>" for n, f, m in sec.specifications
+    )
     fals = "".join(f"<li>{e(k)}: {e(v)}</li>" for k, v in sec.falsifier)
     worst = "".join(f"<li>{e(v)}</li>" for _, v in sec.worst_rows)
     figs = "".join(
         f'<figure><img alt="{e(f.caption)}" src="data:image/png;base64,'
         f'{base64.b64encode(pngs[f.path]).decode()}"><figcaption>{e(f.caption)}</figcaption></figure>'
-        for f in sec.figures if f.path in pngs)
-    return (f'<section id="campaign"><h2>{e(sec.title)}</h2><p>{sec.rows} rows, {sec.errors} without an '
-            f"answer (counted as violations), {sec.retried} retried after a worker loss. Throughput: "
-            f"{e(sec.throughput)}.</p><h3>Violation bounds (one-sided Clopper-Pearson, confidence "
-            f"{sec.confidence})</h3><table><tr><th>controller</th><th>specification</th><th>N</th>"
-            f"<th>violations</th><th>CP upper</th><th>worst robustness</th><th>statement</th></tr>{rows}"
-            f"</table><p>The bounds hold for this distribution of scenarios:</p><ul>{dist}</ul>"
-            f"<h3>Specifications (STL, rtamt)</h3><ul>{specs}</ul>"
-            + (f"<h3>Falsifier's worst case</h3><ul>{fals}</ul>" if fals else "")
-            + f"<h3>Worst runs</h3><ul>{worst}</ul>{figs}</section>")
+        for f in sec.figures
+        if f.path in pngs
+    )
+    return (
+        f'<section id="campaign"><h2>{e(sec.title)}</h2><p>{sec.rows} rows, {sec.errors} without an '
+        f"answer (counted as violations), {sec.retried} retried after a worker loss. Throughput: "
+        f"{e(sec.throughput)}.</p><h3>Violation bounds (one-sided Clopper-Pearson, confidence "
+        f"{sec.confidence})</h3><table><tr><th>controller</th><th>specification</th><th>N</th>"
+        f"<th>violations</th><th>CP upper</th><th>worst robustness</th><th>statement</th></tr>{rows}"
+        f"</table><p>The bounds hold for this distribution of scenarios:</p><ul>{dist}</ul>"
+        f"<h3>Specifications (STL, rtamt)</h3><ul>{specs}</ul>"
+        + (f"<h3>Falsifier's worst case</h3><ul>{fals}</ul>" if fals else "")
+        + f"<h3>Worst runs</h3><ul>{worst}</ul>{figs}</section>"
+    )

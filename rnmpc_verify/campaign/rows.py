@@ -29,8 +29,15 @@ from .specs import SPEC_NAMES, evaluate_specs
 if TYPE_CHECKING:
     from ..sim import Trajectory
 
-__all__ = ["run_row", "run_scenario", "row_schema", "trajectory_digest", "error_row", "EVENTS_KEPT",
-           "ROBUSTNESS_COLUMNS"]
+__all__ = [
+    "run_row",
+    "run_scenario",
+    "row_schema",
+    "trajectory_digest",
+    "error_row",
+    "EVENTS_KEPT",
+    "ROBUSTNESS_COLUMNS",
+]
 
 #: how many events a row keeps verbatim (all are counted per kind)
 EVENTS_KEPT = 40
@@ -47,17 +54,38 @@ def row_schema() -> Any:
     cols: list[tuple[str, Any]] = [("campaign_id", pa.string()), ("row", pa.int64())]
     for f in fields(Scenario):
         name = f.name if f.name in ("index", "seed", "controller", "source") else f"scn_{f.name}"
-        typ = (pa.list_(pa.float64()) if f.type.startswith("tuple") else
-               pa.int64() if f.type == "int" else pa.float64() if f.type == "float" else pa.string())
+        typ = (
+            pa.list_(pa.float64())
+            if f.type.startswith("tuple")
+            else pa.int64()
+            if f.type == "int"
+            else pa.float64()
+            if f.type == "float"
+            else pa.string()
+        )
         cols.append((name, typ))
     cols += [(c, pa.float64()) for c in ROBUSTNESS_COLUMNS]
-    cols += [("min_clearance", pa.float64()), ("completed", pa.bool_()), ("end_reason", pa.string()),
-             ("completion_time", pa.float64()), ("heave_peak", pa.float64()), ("steps", pa.int64()),
-             ("solve_median", pa.float64()), ("solve_p95", pa.float64()), ("solve_max", pa.float64()),
-             ("failed_steps", pa.int64()), ("controller_failures", pa.int64()), ("n_events", pa.int64()),
-             ("events_json", pa.string()), ("metrics_json", pa.string()), ("retries", pa.int64()),
-             ("worker", pa.string()), ("wall_s", pa.float64()), ("error", pa.string()),
-             ("traj_sha256", pa.string())]
+    cols += [
+        ("min_clearance", pa.float64()),
+        ("completed", pa.bool_()),
+        ("end_reason", pa.string()),
+        ("completion_time", pa.float64()),
+        ("heave_peak", pa.float64()),
+        ("steps", pa.int64()),
+        ("solve_median", pa.float64()),
+        ("solve_p95", pa.float64()),
+        ("solve_max", pa.float64()),
+        ("failed_steps", pa.int64()),
+        ("controller_failures", pa.int64()),
+        ("n_events", pa.int64()),
+        ("events_json", pa.string()),
+        ("metrics_json", pa.string()),
+        ("retries", pa.int64()),
+        ("worker", pa.string()),
+        ("wall_s", pa.float64()),
+        ("error", pa.string()),
+        ("traj_sha256", pa.string()),
+    ]
     return pa.schema(cols)
 
 
@@ -96,24 +124,50 @@ def run_scenario(design: Any, scn: Scenario) -> tuple[Trajectory, Any, Any]:
 
 
 def _base(campaign_id: str, row: int, scn: Scenario) -> dict[str, Any]:
-    return {"campaign_id": campaign_id, "row": int(row), **scn.to_row(),
-            "worker": f"{socket.gethostname()}:{os.getpid()}"}
+    return {
+        "campaign_id": campaign_id,
+        "row": int(row),
+        **scn.to_row(),
+        "worker": f"{socket.gethostname()}:{os.getpid()}",
+    }
 
 
-def error_row(campaign_id: str, row: int, scn: Scenario, error: str, wall_s: float = 0.0,
-              retries: int = 0) -> dict[str, Any]:
+def error_row(
+    campaign_id: str, row: int, scn: Scenario, error: str, wall_s: float = 0.0, retries: int = 0
+) -> dict[str, Any]:
     """The row of a run that produced no trajectory (robustness NaN; counted as a violation)."""
     n, ev = _events((), [{"t": 0.0, "kind": "run_error", "detail": error}])
-    return {**_base(campaign_id, row, scn), **{c: math.nan for c in ROBUSTNESS_COLUMNS},
-            "min_clearance": math.nan, "completed": False, "end_reason": "error", "completion_time": math.nan,
-            "heave_peak": math.nan, "steps": 0, "solve_median": math.nan, "solve_p95": math.nan,
-            "solve_max": math.nan, "failed_steps": 0, "controller_failures": 0, "n_events": n,
-            "events_json": ev, "metrics_json": "{}", "retries": int(retries), "wall_s": float(wall_s),
-            "error": error, "traj_sha256": ""}
+    return {
+        **_base(campaign_id, row, scn),
+        **{c: math.nan for c in ROBUSTNESS_COLUMNS},
+        "min_clearance": math.nan,
+        "completed": False,
+        "end_reason": "error",
+        "completion_time": math.nan,
+        "heave_peak": math.nan,
+        "steps": 0,
+        "solve_median": math.nan,
+        "solve_p95": math.nan,
+        "solve_max": math.nan,
+        "failed_steps": 0,
+        "controller_failures": 0,
+        "n_events": n,
+        "events_json": ev,
+        "metrics_json": "{}",
+        "retries": int(retries),
+        "wall_s": float(wall_s),
+        "error": error,
+        "traj_sha256": "",
+    }
 
 
-def run_row(campaign_id: str, row: int, design_raw: dict[str, Any], scn_row: dict[str, Any],
-            reading: str = "structural") -> dict[str, Any]:
+def run_row(
+    campaign_id: str,
+    row: int,
+    design_raw: dict[str, Any],
+    scn_row: dict[str, Any],
+    reading: str = "structural",
+) -> dict[str, Any]:
     """Run and score one scenario; never raises for a failing run (see the module doc)."""
     from ..design import design_from_dict
 
@@ -126,14 +180,30 @@ def run_row(campaign_id: str, row: int, design_raw: dict[str, Any], scn_row: dic
     except Exception as exc:  # noqa: BLE001 - a failing run is a row with its error, never a lost run
         return error_row(campaign_id, row, scn, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)
     n, ev = _events(traj.events, [])
-    mdict = {k: _finite_or_none(v) for k, v in met.to_dict().items()
-             if isinstance(v, (int, float, str, bool)) or v is None}
-    return {**_base(campaign_id, row, scn), **{f"rob_{s.name}": s.robustness for s in specs},
-            "min_clearance": met.min_clearance, "completed": bool(traj.completed),
-            "end_reason": traj.end_reason,
-            "completion_time": math.nan if met.completion_time is None else float(met.completion_time),
-            "heave_peak": float(dist.peak()), "steps": int(met.steps),
-            "solve_median": met.solve_median, "solve_p95": met.solve_p95, "solve_max": met.solve_max,
-            "failed_steps": int(met.failed_steps), "controller_failures": int(met.controller_failures),
-            "n_events": n, "events_json": ev, "metrics_json": json.dumps(mdict), "retries": 0,
-            "wall_s": time.perf_counter() - t0, "error": "", "traj_sha256": trajectory_digest(traj)}
+    mdict = {
+        k: _finite_or_none(v)
+        for k, v in met.to_dict().items()
+        if isinstance(v, (int, float, str, bool)) or v is None
+    }
+    return {
+        **_base(campaign_id, row, scn),
+        **{f"rob_{s.name}": s.robustness for s in specs},
+        "min_clearance": met.min_clearance,
+        "completed": bool(traj.completed),
+        "end_reason": traj.end_reason,
+        "completion_time": math.nan if met.completion_time is None else float(met.completion_time),
+        "heave_peak": float(dist.peak()),
+        "steps": int(met.steps),
+        "solve_median": met.solve_median,
+        "solve_p95": met.solve_p95,
+        "solve_max": met.solve_max,
+        "failed_steps": int(met.failed_steps),
+        "controller_failures": int(met.controller_failures),
+        "n_events": n,
+        "events_json": ev,
+        "metrics_json": json.dumps(mdict),
+        "retries": 0,
+        "wall_s": time.perf_counter() - t0,
+        "error": "",
+        "traj_sha256": trajectory_digest(traj),
+    }

@@ -31,8 +31,16 @@ from .store import FORMAT, META_FILE, CampaignStore, load_meta, load_rows
 if TYPE_CHECKING:
     from ..design import Design
 
-__all__ = ["CampaignPlan", "campaign_metadata", "plan_campaign", "connect", "execute", "CampaignRun",
-           "CONNECT_TIMEOUT_S", "RowTask"]
+__all__ = [
+    "CampaignPlan",
+    "campaign_metadata",
+    "plan_campaign",
+    "connect",
+    "execute",
+    "CampaignRun",
+    "CONNECT_TIMEOUT_S",
+    "RowTask",
+]
 
 #: seconds to wait for a scheduler given by address
 CONNECT_TIMEOUT_S = 5.0
@@ -47,12 +55,13 @@ class CampaignPlan:
 
     directory: Path
     meta: dict[str, Any]
-    scenarios: tuple[tuple[int, Scenario], ...]     # (row, scenario) still to run
-    done: int                                       # rows already in the directory
+    scenarios: tuple[tuple[int, Scenario], ...]  # (row, scenario) still to run
+    done: int  # rows already in the directory
 
 
-def campaign_metadata(design: Design, n: int, seed: int, controllers: tuple[str, ...],
-                      reading: str) -> dict[str, Any]:
+def campaign_metadata(
+    design: Design, n: int, seed: int, controllers: tuple[str, ...], reading: str
+) -> dict[str, Any]:
     """What ``campaign.json`` holds (see :mod:`.store`)."""
     import hashlib
 
@@ -61,20 +70,36 @@ def campaign_metadata(design: Design, n: int, seed: int, controllers: tuple[str,
     raw = design.raw
     sha = hashlib.sha256(json.dumps(raw, sort_keys=True).encode()).hexdigest()
     return {
-        "format": FORMAT, "version": __version__, "campaign_id": f"{design.name}-{seed}-{sha[:12]}",
-        "design_name": design.name, "design_sha256": sha, "design_raw": raw,
-        "seed": int(seed), "scenarios": int(n), "controllers": list(controllers), "reading": reading,
+        "format": FORMAT,
+        "version": __version__,
+        "campaign_id": f"{design.name}-{seed}-{sha[:12]}",
+        "design_name": design.name,
+        "design_sha256": sha,
+        "design_raw": raw,
+        "seed": int(seed),
+        "scenarios": int(n),
+        "controllers": list(controllers),
+        "reading": reading,
         "distribution": DISTRIBUTION,
-        "specifications": [{"name": s.name, "formula": s.formula, "meaning": s.meaning}
-                           for s in specifications(design, reading)],
+        "specifications": [
+            {"name": s.name, "formula": s.formula, "meaning": s.meaning}
+            for s in specifications(design, reading)
+        ],
         "waypoint_time_bounds_s": list(waypoint_time_bounds(design)),
         "rows": "row = scenario index * len(controllers) + controller position; falsifier rows follow",
     }
 
 
-def plan_campaign(design: Design, directory: str | Path, *, scenarios: int, seed: int,
-                  controllers: tuple[str, ...], reading: str = "structural",
-                  resume: bool = False) -> CampaignPlan:
+def plan_campaign(
+    design: Design,
+    directory: str | Path,
+    *,
+    scenarios: int,
+    seed: int,
+    controllers: tuple[str, ...],
+    reading: str = "structural",
+    resume: bool = False,
+) -> CampaignPlan:
     """Check the target directory and list the rows to run (all of them, or the missing ones)."""
     d = Path(directory)
     meta = campaign_metadata(design, scenarios, seed, controllers, reading)
@@ -84,18 +109,26 @@ def plan_campaign(design: Design, directory: str | Path, *, scenarios: int, seed
         # rows scored by other specifications would not be one sample: refuse to mix them
         for key in ("design_sha256", "seed", "controllers", "reading", "specifications"):
             if old.get(key) != meta[key]:
-                what = ("other STL specifications (another toolkit version?)" if key == "specifications"
-                        else f"{key} = {old.get(key)!r}, not {meta[key]!r}")
-                raise RnmpcError(f"--resume {d}: the campaign there has {what}; resume with the same "
-                                 "arguments")
+                what = (
+                    "other STL specifications (another toolkit version?)"
+                    if key == "specifications"
+                    else f"{key} = {old.get(key)!r}, not {meta[key]!r}"
+                )
+                raise RnmpcError(
+                    f"--resume {d}: the campaign there has {what}; resume with the same arguments"
+                )
         if scenarios < old["scenarios"]:
-            raise RnmpcError(f"--resume {d}: the campaign there has {old['scenarios']} scenarios; "
-                             f"--scenarios {scenarios} would drop some")
+            raise RnmpcError(
+                f"--resume {d}: the campaign there has {old['scenarios']} scenarios; "
+                f"--scenarios {scenarios} would drop some"
+            )
         meta = {**old, "scenarios": int(scenarios)}
         done_rows = {int(r["row"]) for r in load_rows(d)}
     elif d.exists() and (not d.is_dir() or any(d.iterdir())):
-        raise RnmpcError(f"-o {d}: exists and is not empty; choose a new directory, or add --resume to "
-                         "continue the campaign there")
+        raise RnmpcError(
+            f"-o {d}: exists and is not empty; choose a new directory, or add --resume to "
+            "continue the campaign there"
+        )
     todo = []
     for i in range(scenarios):
         for j, c in enumerate(controllers):
@@ -117,11 +150,14 @@ def connect(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
         try:
             return Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s", set_as_default=False), None
         except (OSError, TimeoutError) as exc:
-            raise RnmpcError(f"--scheduler {scheduler}: no scheduler answered within "
-                             f"{CONNECT_TIMEOUT_S:.0f} s ({type(exc).__name__})") from None
+            raise RnmpcError(
+                f"--scheduler {scheduler}: no scheduler answered within "
+                f"{CONNECT_TIMEOUT_S:.0f} s ({type(exc).__name__})"
+            ) from None
     n = workers if workers is not None else (os.cpu_count() or 1)
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR)
+    cluster = LocalCluster(
+        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR
+    )
     try:
         return Client(cluster, set_as_default=False), cluster
     except BaseException:
@@ -149,9 +185,14 @@ class CampaignRun:
         return self.rows_written / self.wall_s if self.wall_s > 0 else math.nan
 
 
-def execute(plan: CampaignPlan, client: Any, *, task: RowTask = run_row,
-            progress: Callable[[int, int], None] | None = None,
-            extra: Iterable[tuple[int, Scenario]] = ()) -> CampaignRun:
+def execute(
+    plan: CampaignPlan,
+    client: Any,
+    *,
+    task: RowTask = run_row,
+    progress: Callable[[int, int], None] | None = None,
+    extra: Iterable[tuple[int, Scenario]] = (),
+) -> CampaignRun:
     """Run the plan's rows (and ``extra`` rows) on ``client``, streaming them to ``plan.directory``."""
     from distributed import as_completed
 
@@ -166,8 +207,18 @@ def execute(plan: CampaignPlan, client: Any, *, task: RowTask = run_row,
     for row, scn in rows:
         key = f"row-{meta['campaign_id']}-{row}-{time.time_ns()}"
         by_key[key] = (row, scn)
-        futures.append(client.submit(task, meta["campaign_id"], row, meta["design_raw"], scn.to_row(),
-                                     meta["reading"], key=key, pure=False))
+        futures.append(
+            client.submit(
+                task,
+                meta["campaign_id"],
+                row,
+                meta["design_raw"],
+                scn.to_row(),
+                meta["reading"],
+                key=key,
+                pure=False,
+            )
+        )
     run = CampaignRun()
     t0 = time.perf_counter()
     total = plan.done + len(rows)
@@ -182,10 +233,20 @@ def execute(plan: CampaignPlan, client: Any, *, task: RowTask = run_row,
             if lost:
                 ev = json.loads(res["events_json"])
                 ev["counts"]["worker_lost"] = ev["counts"].get("worker_lost", 0) + lost
-                ev["first"].insert(0, {"t": 0.0, "kind": "worker_lost",
-                                       "detail": f"a worker died running this row {lost} time(s); re-run"})
-                res = {**res, "retries": lost, "events_json": json.dumps(ev),
-                       "n_events": res["n_events"] + lost}
+                ev["first"].insert(
+                    0,
+                    {
+                        "t": 0.0,
+                        "kind": "worker_lost",
+                        "detail": f"a worker died running this row {lost} time(s); re-run",
+                    },
+                )
+                res = {
+                    **res,
+                    "retries": lost,
+                    "events_json": json.dumps(ev),
+                    "n_events": res["n_events"] + lost,
+                }
                 run.retried += 1
             run.errors += int(bool(res["error"]))
             store.append(res)

@@ -24,26 +24,33 @@ if TYPE_CHECKING:
     from ..design import Design
     from ..sim import Disturbance, World
 
-__all__ = ["Scenario", "HEAVE_KINDS", "DISTRIBUTION", "draw_scenario", "build", "heave_disturbance",
-           "distribution_text"]
+__all__ = [
+    "Scenario",
+    "HEAVE_KINDS",
+    "DISTRIBUTION",
+    "draw_scenario",
+    "build",
+    "heave_disturbance",
+    "distribution_text",
+]
 
 #: heave processes and their probabilities in a random scenario
 HEAVE_KINDS = {"heave_dynamics": 0.4, "held": 0.2, "bang_bang": 0.2, "resonant": 0.2}
 
 DISTRIBUTION = {
     "world": "1-4 Gaussian seamounts (count uniform), centres uniform on the mission's x-span "
-             "[x_start + 400 m, x_last_waypoint] inside the workspace, widths U(150, 450) m, crest depth "
-             "z_path(x) + U(-40, +80) m (negative: the crest stands above the path), base depth "
-             "max(z_path) + U(100, 200) m, 2 m seeded roughness; on each seamount with probability 1/2 "
-             "a wreck of length U(40, 120) m and height U(10, 25) m at centre +- 0.3 width; worlds whose "
-             "seabed or wreck comes within R + d_min + 20 m of the start or a waypoint are redrawn",
+    "[x_start + 400 m, x_last_waypoint] inside the workspace, widths U(150, 450) m, crest depth "
+    "z_path(x) + U(-40, +80) m (negative: the crest stands above the path), base depth "
+    "max(z_path) + U(100, 200) m, 2 m seeded roughness; on each seamount with probability 1/2 "
+    "a wreck of length U(40, 120) m and height U(10, 25) m at centre +- 0.3 width; worlds whose "
+    "seabed or wreck comes within R + d_min + 20 m of the start or a waypoint are redrawn",
     "heave": "heave_dynamics (p 0.4, the paper's Fig. 3 process, amplitude U(0, w_bar], random seed); "
-             "held (p 0.2, w = +w_bar or -w_bar for the whole run); bang_bang (p 0.2, +-w_bar square "
-             "wave, period U(10, 120) s); resonant (p 0.2, w_bar sinusoid, period log-uniform in "
-             "[2 dt, 4 N dt]: from the controller's Nyquist period to four horizons, where the "
-             "prediction cannot follow the heave); |w| <= w_bar always (Assumption 1)",
+    "held (p 0.2, w = +w_bar or -w_bar for the whole run); bang_bang (p 0.2, +-w_bar square "
+    "wave, period U(10, 120) s); resonant (p 0.2, w_bar sinusoid, period log-uniform in "
+    "[2 dt, 4 N dt]: from the controller's Nyquist period to four horizons, where the "
+    "prediction cannot follow the heave); |w| <= w_bar always (Assumption 1)",
     "initial_state": "the mission start with depth offset U(-20, 20) m and pitch U(-10, 10) deg "
-                     "(clipped to 0.9 theta_bar)",
+    "(clipped to 0.9 theta_bar)",
     "independence": "scenarios are i.i.d. draws (row index i uses numpy default_rng([seed, i]))",
 }
 
@@ -71,22 +78,24 @@ class Scenario:
     wrecks_height: tuple[float, ...]
     base_depth: float
     roughness_seed: int
-    heave_kind: str            # one of HEAVE_KINDS, or "piecewise" (falsifier)
-    heave_amplitude: float     # sup |w| of the profile [m/s]
-    heave_sign: float          # held: +1 or -1
-    heave_period: float        # bang_bang / resonant [s]
-    heave_seed: int            # heave_dynamics
-    heave_values: tuple[float, ...]   # piecewise: segment values [m/s]
-    heave_segment: float       # piecewise: segment length [s]
-    start_dz: float            # [m]
-    start_pitch: float         # [rad]
-    source: str = "random"     # "random" (i.i.d., counted in the statistics) or "falsify"
+    heave_kind: str  # one of HEAVE_KINDS, or "piecewise" (falsifier)
+    heave_amplitude: float  # sup |w| of the profile [m/s]
+    heave_sign: float  # held: +1 or -1
+    heave_period: float  # bang_bang / resonant [s]
+    heave_seed: int  # heave_dynamics
+    heave_values: tuple[float, ...]  # piecewise: segment values [m/s]
+    heave_segment: float  # piecewise: segment length [s]
+    start_dz: float  # [m]
+    start_pitch: float  # [rad]
+    source: str = "random"  # "random" (i.i.d., counted in the statistics) or "falsify"
     world_kind: str = "random"  # "random" (the mounts above) or "design" (the design's [world])
 
     def to_row(self) -> dict[str, Any]:
         d = asdict(self)
-        return {f"scn_{k}" if k not in _PLAIN else k:
-                (list(v) if isinstance(v, tuple) else v) for k, v in d.items()}
+        return {
+            f"scn_{k}" if k not in _PLAIN else k: (list(v) if isinstance(v, tuple) else v)
+            for k, v in d.items()
+        }
 
     @classmethod
     def from_row(cls, row: dict[str, Any]) -> Scenario:
@@ -135,23 +144,40 @@ def draw_scenario(design: Design, seed: int, index: int, controller: str) -> Sce
                 wl.append(float(rng.uniform(40.0, 120.0)))
                 wh.append(float(rng.uniform(10.0, 25.0)))
         scn = Scenario(
-            index=int(index), seed=int(seed), controller=controller,
-            mounts_x=tuple(map(float, mx)), mounts_height=tuple(map(float, height)),
-            mounts_width=tuple(map(float, width)), wrecks_x=tuple(wx), wrecks_length=tuple(wl),
-            wrecks_height=tuple(wh), base_depth=float(base), roughness_seed=int(rng.integers(2**31)),
-            heave_kind="", heave_amplitude=0.0, heave_sign=1.0, heave_period=0.0, heave_seed=0,
-            heave_values=(), heave_segment=0.0, start_dz=0.0, start_pitch=0.0)
+            index=int(index),
+            seed=int(seed),
+            controller=controller,
+            mounts_x=tuple(map(float, mx)),
+            mounts_height=tuple(map(float, height)),
+            mounts_width=tuple(map(float, width)),
+            wrecks_x=tuple(wx),
+            wrecks_length=tuple(wl),
+            wrecks_height=tuple(wh),
+            base_depth=float(base),
+            roughness_seed=int(rng.integers(2**31)),
+            heave_kind="",
+            heave_amplitude=0.0,
+            heave_sign=1.0,
+            heave_period=0.0,
+            heave_seed=0,
+            heave_values=(),
+            heave_segment=0.0,
+            start_dz=0.0,
+            start_pitch=0.0,
+        )
         if _world_ok(design, _world(scn)):
             break
     else:
-        raise SimulationError(f"no admissible random world for scenario {index} in 100 draws: the "
-                              "mission leaves no room for seamounts below its path")
+        raise SimulationError(
+            f"no admissible random world for scenario {index} in 100 draws: the "
+            "mission leaves no room for seamounts below its path"
+        )
     kinds = list(HEAVE_KINDS)
     kind = kinds[int(rng.choice(len(kinds), p=list(HEAVE_KINDS.values())))]
     wb, dt, N = lim.heave_max, design.mpc.dt, design.mpc.horizon
     amp, sign, period, hseed = wb, 1.0, 0.0, 0
     if kind == "heave_dynamics":
-        amp = float(wb * (1.0 - rng.uniform()))           # U(0, w_bar]
+        amp = float(wb * (1.0 - rng.uniform()))  # U(0, w_bar]
         hseed = int(rng.integers(2**31))
     elif kind == "held":
         sign = float(rng.choice([-1.0, 1.0]))
@@ -160,9 +186,18 @@ def draw_scenario(design: Design, seed: int, index: int, controller: str) -> Sce
     else:
         period = float(math.exp(rng.uniform(math.log(2 * dt), math.log(4 * N * dt))))
     pitch = float(np.clip(math.radians(rng.uniform(-10.0, 10.0)), -0.9 * lim.pitch_max, 0.9 * lim.pitch_max))
-    return Scenario(**{**asdict(scn), "heave_kind": kind, "heave_amplitude": amp, "heave_sign": sign,
-                       "heave_period": period, "heave_seed": hseed,
-                       "start_dz": float(rng.uniform(-20.0, 20.0)), "start_pitch": pitch})
+    return Scenario(
+        **{
+            **asdict(scn),
+            "heave_kind": kind,
+            "heave_amplitude": amp,
+            "heave_sign": sign,
+            "heave_period": period,
+            "heave_seed": hseed,
+            "start_dz": float(rng.uniform(-20.0, 20.0)),
+            "start_pitch": pitch,
+        }
+    )
 
 
 def _world(scn: Scenario) -> World:
@@ -170,13 +205,17 @@ def _world(scn: Scenario) -> World:
     from ..sim.world import SEABED_DX, SECTION_SIZE, Seamount, seabed_profile, wreck_polygon
 
     x = np.arange(0.0, SECTION_SIZE + 0.5 * SEABED_DX, SEABED_DX)
-    mounts = tuple(Seamount(a, b, c) for a, b, c in
-                   zip(scn.mounts_x, scn.mounts_height, scn.mounts_width, strict=True))
+    mounts = tuple(
+        Seamount(a, b, c) for a, b, c in zip(scn.mounts_x, scn.mounts_height, scn.mounts_width, strict=True)
+    )
     z = seabed_profile(x, mounts, scn.base_depth, roughness=2.0, seed=scn.roughness_seed)
-    wrecks = tuple(wreck_polygon(c, L, H, x, z) for c, L, H in zip(scn.wrecks_x, scn.wrecks_length,
-                                                                   scn.wrecks_height, strict=True))
-    return World(name=f"random-{scn.seed}-{scn.index}", seabed_x=x, seabed_z=z, polygons=wrecks,
-                 seamounts=mounts)
+    wrecks = tuple(
+        wreck_polygon(c, L, H, x, z)
+        for c, L, H in zip(scn.wrecks_x, scn.wrecks_length, scn.wrecks_height, strict=True)
+    )
+    return World(
+        name=f"random-{scn.seed}-{scn.index}", seabed_x=x, seabed_z=z, polygons=wrecks, seamounts=mounts
+    )
 
 
 def heave_disturbance(design: Design, scn: Scenario) -> Disturbance:
@@ -188,15 +227,17 @@ def heave_disturbance(design: Design, scn: Scenario) -> Disturbance:
     if k == "heave_dynamics":
         return Disturbance("heave_dynamics", scn.heave_amplitude, dt=dt, seed=scn.heave_seed, bound=wb)
     if k == "held":
-        return Disturbance("sequence", scn.heave_amplitude, dt=dt,
-                           values=(scn.heave_sign * scn.heave_amplitude,), bound=wb)
+        return Disturbance(
+            "sequence", scn.heave_amplitude, dt=dt, values=(scn.heave_sign * scn.heave_amplitude,), bound=wb
+        )
     if k == "bang_bang":
         return Disturbance("bang_bang", scn.heave_amplitude, period=scn.heave_period, dt=dt, bound=wb)
     if k == "resonant":
         return Disturbance("sinusoid", scn.heave_amplitude, period=scn.heave_period, dt=dt, bound=wb)
     if k == "piecewise":
-        return Disturbance("sequence", scn.heave_amplitude, dt=scn.heave_segment, values=scn.heave_values,
-                           bound=wb)
+        return Disturbance(
+            "sequence", scn.heave_amplitude, dt=scn.heave_segment, values=scn.heave_values, bound=wb
+        )
     raise SimulationError(f"unknown heave kind {k!r} in a campaign row")
 
 
@@ -205,8 +246,9 @@ def build(design: Design, scn: Scenario) -> tuple[Design, World, Disturbance]:
     from ..sim import make_world
 
     x0, z0, _ = design.mission.start
-    start_design = design.replace("mission.start", [float(x0), float(z0 + scn.start_dz),
-                                                    math.degrees(scn.start_pitch)])
+    start_design = design.replace(
+        "mission.start", [float(x0), float(z0 + scn.start_dz), math.degrees(scn.start_pitch)]
+    )
     if scn.world_kind == "design":
         world = make_world(design)
     elif scn.world_kind == "random":

@@ -56,8 +56,16 @@ if TYPE_CHECKING:
     from ..design import Design
     from ..sim import Disturbance, Trajectory
 
-__all__ = ["SPEC_NAMES", "SpecDefinition", "SpecResult", "specifications", "waypoint_time_bounds",
-           "evaluate_specs", "stl_robustness", "INPUT_SPEC_TOL"]
+__all__ = [
+    "SPEC_NAMES",
+    "SpecDefinition",
+    "SpecResult",
+    "specifications",
+    "waypoint_time_bounds",
+    "evaluate_specs",
+    "stl_robustness",
+    "INPUT_SPEC_TOL",
+]
 
 SPEC_NAMES = ("clearance", "pitch", "inputs", "waypoints", "lemma1_euler", "lemma1_continuous")
 #: tolerance on the input and pitch bounds (the closed loop's own INPUT_TOL, absolute)
@@ -72,14 +80,14 @@ class SpecDefinition:
     name: str
     formula: str
     signals: tuple[str, ...]
-    period: float           # sampling period of its signals [s]
+    period: float  # sampling period of its signals [s]
     meaning: str
 
 
 @dataclass(frozen=True)
 class SpecResult:
     name: str
-    robustness: float       # at t = 0; > 0 satisfied, < 0 violated
+    robustness: float  # at t = 0; > 0 satisfied, < 0 violated
     satisfied: bool
 
 
@@ -102,30 +110,60 @@ def specifications(design: Design, reading: str = "structural") -> tuple[SpecDef
     tol = INPUT_SPEC_TOL
     bounds = [math.floor((T - dt) / dt + 1e-9) * dt for T in waypoint_time_bounds(design)]
     if min(bounds) < 0:
-        raise SimulationError(f"a waypoint time bound {min(waypoint_time_bounds(design)):.3g} s is "
-                              f"shorter than one control interval dt = {dt} s")
+        raise SimulationError(
+            f"a waypoint time bound {min(waypoint_time_bounds(design)):.3g} s is "
+            f"shorter than one control interval dt = {dt} s"
+        )
     nested = ""
     for i in reversed(range(len(bounds))):
         inner = f" and {nested}" if nested else ""
         nested = f"eventually[0:{_fmt(bounds[i])}](d{i} <= {_fmt(mis.arrival_radius)}{inner})"
     return (
-        SpecDefinition("clearance", f"always(clearance >= {_fmt(design.mpc.safe_distance)})",
-                       ("clearance",), 0.0, "clearance >= d_min at every plant step (Eq. 31)"),
-        SpecDefinition("pitch", f"always(abs(theta) <= {_fmt(lim.pitch_max + tol)})", ("theta",), 0.0,
-                       "|theta| <= theta_bar at every plant step (Eq. 13), to the loop's INPUT_TOL"),
-        SpecDefinition("inputs",
-                       f"always((un >= {_fmt((lim.surge_min - tol) / su)}) and "
-                       f"(un <= {_fmt((lim.surge_max + tol) / su)}) and "
-                       f"(abs(qn) <= {_fmt((lim.pitch_rate_max + tol) / lim.pitch_rate_max)}))",
-                       ("un", "qn"), dt,
-                       "every applied input in U (Eq. 14), u scaled by u_bar - u_min, q by q_bar"),
-        SpecDefinition("waypoints", nested, tuple(f"d{i}" for i in range(len(bounds))), dt,
-                       "each waypoint within R_d, in order, leg i within T_i = 2 L_i/u_bar + 60 s/n"),
-        SpecDefinition("lemma1_euler", "always(r >= 0)", ("r",), dt,
-                       f"Lemma 1 ({reading}): the Euler plant (Eq. 4) stays within the radius of Eq. 8"),
-        SpecDefinition("lemma1_continuous", "always(r >= 0)", ("r",), dt,
-                       f"Lemma 1's radius ({reading}) against the continuous plant (Eq. 2), which "
-                       "the lemma does not cover"),
+        SpecDefinition(
+            "clearance",
+            f"always(clearance >= {_fmt(design.mpc.safe_distance)})",
+            ("clearance",),
+            0.0,
+            "clearance >= d_min at every plant step (Eq. 31)",
+        ),
+        SpecDefinition(
+            "pitch",
+            f"always(abs(theta) <= {_fmt(lim.pitch_max + tol)})",
+            ("theta",),
+            0.0,
+            "|theta| <= theta_bar at every plant step (Eq. 13), to the loop's INPUT_TOL",
+        ),
+        SpecDefinition(
+            "inputs",
+            f"always((un >= {_fmt((lim.surge_min - tol) / su)}) and "
+            f"(un <= {_fmt((lim.surge_max + tol) / su)}) and "
+            f"(abs(qn) <= {_fmt((lim.pitch_rate_max + tol) / lim.pitch_rate_max)}))",
+            ("un", "qn"),
+            dt,
+            "every applied input in U (Eq. 14), u scaled by u_bar - u_min, q by q_bar",
+        ),
+        SpecDefinition(
+            "waypoints",
+            nested,
+            tuple(f"d{i}" for i in range(len(bounds))),
+            dt,
+            "each waypoint within R_d, in order, leg i within T_i = 2 L_i/u_bar + 60 s/n",
+        ),
+        SpecDefinition(
+            "lemma1_euler",
+            "always(r >= 0)",
+            ("r",),
+            dt,
+            f"Lemma 1 ({reading}): the Euler plant (Eq. 4) stays within the radius of Eq. 8",
+        ),
+        SpecDefinition(
+            "lemma1_continuous",
+            "always(r >= 0)",
+            ("r",),
+            dt,
+            f"Lemma 1's radius ({reading}) against the continuous plant (Eq. 2), which "
+            "the lemma does not cover",
+        ),
     )
 
 
@@ -163,6 +201,7 @@ def stl_robustness(formula: str, signals: dict[str, np.ndarray], period: float) 
 
 # --------------------------------------------------------------------------- signals
 
+
 def _waypoint_signals(traj: Trajectory, substeps: int) -> dict[str, np.ndarray]:
     """d_i at each control sample: closest approach of that interval's plant chords to waypoint i."""
     p = traj.states[:, :2]
@@ -185,8 +224,9 @@ def _waypoint_signals(traj: Trajectory, substeps: int) -> dict[str, np.ndarray]:
     return out
 
 
-def _lemma1_signals(design: Design, traj: Trajectory, dist: Disturbance, reading: str,
-                    substeps: int) -> tuple[np.ndarray, np.ndarray]:
+def _lemma1_signals(
+    design: Design, traj: Trajectory, dist: Disturbance, reading: str, substeps: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Residuals r_E (Euler plant) and r_C (continuous plant) per checked plan (see module doc)."""
     from .. import model
     from ..theory.lemma1 import tightening_radii
@@ -194,14 +234,18 @@ def _lemma1_signals(design: Design, traj: Trajectory, dist: Disturbance, reading
     N, dt = design.mpc.horizon, design.mpc.dt
     rad = tightening_radii(design, reading)
     pos, pit = np.array(rad.position), np.array(rad.pitch)
-    ok = [k for k in range(traj.t_ctrl.size)
-          if traj.status[k] == "ok" and traj.plan_inputs.shape[1] >= N
-          and np.all(np.isfinite(traj.plan_inputs[k, :N]))]
+    ok = [
+        k
+        for k in range(traj.t_ctrl.size)
+        if traj.status[k] == "ok"
+        and traj.plan_inputs.shape[1] >= N
+        and np.all(np.isfinite(traj.plan_inputs[k, :N]))
+    ]
     if not ok:
         return np.zeros(0), np.zeros(0)
     ks = np.array(ok)
     x0 = traj.states_ctrl[ks].astype(float)
-    U = traj.plan_inputs[ks, :N].astype(float)              # (M, N, 2)
+    U = traj.plan_inputs[ks, :N].astype(float)  # (M, N, 2)
     tk = traj.t_ctrl[ks].astype(float)
     nom, eul, con = [x0], [x0], [x0]
     h = dt / substeps
@@ -211,8 +255,8 @@ def _lemma1_signals(design: Design, traj: Trajectory, dist: Disturbance, reading
         nom.append(model.nominal_numpy(nom[-1], u, dt))
         w = np.asarray(dist(tk + i * dt), float)
         xe = eul[-1]
-        eul.append(xe + dt * model.continuous_numpy(xe, u, w))     # Eq. (4)
-        for j in range(substeps):                                   # Eq. (2), RK4 as the loop
+        eul.append(xe + dt * model.continuous_numpy(xe, u, w))  # Eq. (4)
+        for j in range(substeps):  # Eq. (2), RK4 as the loop
             t = tk + i * dt + j * h
             wm = np.asarray(dist(t + 0.5 * h), float)
             a = model.continuous_numpy(xc, u, np.asarray(dist(t), float))
@@ -224,9 +268,9 @@ def _lemma1_signals(design: Design, traj: Trajectory, dist: Disturbance, reading
     nom_a = np.stack(nom, axis=1)
 
     def resid(states: list[np.ndarray]) -> np.ndarray:
-        e = np.stack(states, axis=1)[:, 1:] - nom_a[:, 1:]           # (M, N, 3)
+        e = np.stack(states, axis=1)[:, 1:] - nom_a[:, 1:]  # (M, N, 3)
         ep, eth, en = np.hypot(e[..., 0], e[..., 1]), np.abs(e[..., 2]), np.linalg.norm(e, axis=-1)
-        p_i, t_i = pos[1: N + 1], pit[1: N + 1]
+        p_i, t_i = pos[1 : N + 1], pit[1 : N + 1]
         if reading == "literal":
             r = p_i - en + PROPERTY_CHECK_TOL * np.maximum(1.0, np.maximum(p_i, en))
         else:
@@ -238,8 +282,9 @@ def _lemma1_signals(design: Design, traj: Trajectory, dist: Disturbance, reading
     return resid(eul), resid(con)
 
 
-def evaluate_specs(design: Design, traj: Trajectory, dist: Disturbance,
-                   reading: str = "structural") -> tuple[SpecResult, ...]:
+def evaluate_specs(
+    design: Design, traj: Trajectory, dist: Disturbance, reading: str = "structural"
+) -> tuple[SpecResult, ...]:
     """Robustness of every specification of :func:`specifications` on one run."""
     substeps = int(traj.info.get("substeps", 20))
     lim = design.limits
@@ -250,8 +295,10 @@ def evaluate_specs(design: Design, traj: Trajectory, dist: Disturbance,
     sig: dict[str, tuple[dict[str, np.ndarray], float]] = {
         "clearance": ({"clearance": traj.clearance}, h),
         "pitch": ({"theta": traj.states[:, 2]}, h),
-        "inputs": ({"un": inputs[:, 0] / (lim.surge_max - lim.surge_min),
-                    "qn": inputs[:, 1] / lim.pitch_rate_max}, design.mpc.dt),
+        "inputs": (
+            {"un": inputs[:, 0] / (lim.surge_max - lim.surge_min), "qn": inputs[:, 1] / lim.pitch_rate_max},
+            design.mpc.dt,
+        ),
         "waypoints": (_waypoint_signals(traj, substeps), design.mpc.dt),
         "lemma1_euler": ({"r": r_e}, design.mpc.dt),
         "lemma1_continuous": ({"r": r_c}, design.mpc.dt),
@@ -260,7 +307,7 @@ def evaluate_specs(design: Design, traj: Trajectory, dist: Disturbance,
     for name in SPEC_NAMES:
         signals, period = sig[name]
         if name.startswith("lemma1") and signals["r"].size == 0:
-            rob = math.inf   # no solver plan to check: the lemma is not exercised
+            rob = math.inf  # no solver plan to check: the lemma is not exercised
         elif name == "waypoints" and traj.t_ctrl.size == 0:
             rob = -math.inf
         else:

@@ -28,8 +28,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["clopper_pearson_upper", "scenario_epsilon", "SpecStatistics", "campaign_statistics",
-           "DEFAULT_CONFIDENCE"]
+__all__ = [
+    "clopper_pearson_upper",
+    "scenario_epsilon",
+    "SpecStatistics",
+    "campaign_statistics",
+    "DEFAULT_CONFIDENCE",
+]
 
 DEFAULT_CONFIDENCE = 0.95
 
@@ -68,21 +73,25 @@ def scenario_epsilon(k: int, n: int, beta: float) -> float:
 class SpecStatistics:
     controller: str
     spec: str
-    n: int                    # i.i.d. rows that exercise the specification
-    violations: int           # robustness < 0 or no answer
-    no_answer: int            # error rows among the violations
-    not_exercised: int        # rows with robustness +inf (left out of n)
+    n: int  # i.i.d. rows that exercise the specification
+    violations: int  # robustness < 0 or no answer
+    no_answer: int  # error rows among the violations
+    not_exercised: int  # rows with robustness +inf (left out of n)
     worst_robustness: float
     worst_row: int | None
     confidence: float
-    cp_upper: float           # Clopper-Pearson one-sided upper bound on P(violation)
+    cp_upper: float  # Clopper-Pearson one-sided upper bound on P(violation)
     scenario_eps: float
     statement: str
     distribution: str
 
 
-def campaign_statistics(rows: Sequence[dict[str, Any]], specs: Sequence[str], distribution: str,
-                        confidence: float = DEFAULT_CONFIDENCE) -> tuple[SpecStatistics, ...]:
+def campaign_statistics(
+    rows: Sequence[dict[str, Any]],
+    specs: Sequence[str],
+    distribution: str,
+    confidence: float = DEFAULT_CONFIDENCE,
+) -> tuple[SpecStatistics, ...]:
     """Per controller and specification, over the i.i.d. rows (falsifier rows are excluded)."""
     beta = 1.0 - confidence
     iid = [r for r in rows if r.get("source") == "random"]
@@ -93,20 +102,37 @@ def campaign_statistics(rows: Sequence[dict[str, Any]], specs: Sequence[str], di
             vals = [(float(r[f"rob_{s}"]), int(r["row"])) for r in mine]
             used = [(v, k) for v, k in vals if not (math.isinf(v) and v > 0)]
             n = len(used)
-            bad = sum(1 for v, _ in used if not (v >= 0))     # NaN (no answer) counts as a violation
+            bad = sum(1 for v, _ in used if not (v >= 0))  # NaN (no answer) counts as a violation
             nan = sum(1 for v, _ in used if math.isnan(v))
             finite = [(v, k) for v, k in used if not math.isnan(v)]
             worst = min(finite) if finite else (math.nan, None)
             if n:
                 cp = clopper_pearson_upper(bad, n, confidence)
                 eps = scenario_epsilon(bad, n, beta)
-                text = (f"N = {n} i.i.d. scenarios, k = {bad} violation(s): with confidence "
-                        f"{1 - beta:.3g}, P(violation) <= {eps:.4g} (scenario approach, a fixed controller)")
+                text = (
+                    f"N = {n} i.i.d. scenarios, k = {bad} violation(s): with confidence "
+                    f"{1 - beta:.3g}, P(violation) <= {eps:.4g} (scenario approach, a fixed controller)"
+                )
                 if bad == 0:
                     text += f"; N >= ln(1/beta)/eps holds for eps = {math.log(1 / beta) / n:.4g}"
             else:
                 cp = eps = math.nan
                 text = "not exercised by any run (no claim)"
-            out.append(SpecStatistics(ctrl, s, n, bad, nan, len(vals) - n, worst[0], worst[1], confidence,
-                                      cp, eps, text, distribution))
+            out.append(
+                SpecStatistics(
+                    ctrl,
+                    s,
+                    n,
+                    bad,
+                    nan,
+                    len(vals) - n,
+                    worst[0],
+                    worst[1],
+                    confidence,
+                    cp,
+                    eps,
+                    text,
+                    distribution,
+                )
+            )
     return tuple(out)

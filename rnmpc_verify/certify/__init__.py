@@ -23,8 +23,7 @@ from typing import Any
 from ..errors import CertificateError
 from .problem import CERTIFIED, REFUTED, UNDECIDED, Decision, ForallProblem
 
-__all__ = ["ForallProblem", "Decision", "decide", "CERTIFIED", "REFUTED", "UNDECIDED",
-           "run_checklist"]
+__all__ = ["ForallProblem", "Decision", "decide", "CERTIFIED", "REFUTED", "UNDECIDED", "run_checklist"]
 
 
 def __getattr__(name: str) -> Any:
@@ -34,6 +33,7 @@ def __getattr__(name: str) -> Any:
 
         return run_checklist
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 Progress = Callable[[str, float], None]
 
@@ -71,8 +71,12 @@ def decide(problem: ForallProblem, budget_s: float = 5.0, progress: Progress | N
     try:
         iv = interval_decide(problem, budget_s=max(0.05, left() * (0.6 if use_sos else 1.0)))
     except CertificateError as exc:  # a function with no interval extension (e.g. sign)
-        iv = Decision(status=UNDECIDED, method="interval_bnb", evidence={"kind": "sampled",
-                      "method": "interval_bnb", "reason": str(exc)}, notes=(f"interval: {exc}",))
+        iv = Decision(
+            status=UNDECIDED,
+            method="interval_bnb",
+            evidence={"kind": "sampled", "method": "interval_bnb", "reason": str(exc)},
+            notes=(f"interval: {exc}",),
+        )
     max_found = fz.max_found if iv.max_found is None else iv.max_found
     if iv.status in (CERTIFIED, REFUTED):
         return _finish(iv, t0, notes, max_found=max_found)
@@ -89,22 +93,33 @@ def decide(problem: ForallProblem, budget_s: float = 5.0, progress: Progress | N
         "kind": "sampled",
         "method": "chain",
         "falsification": fz.evidence,
-        "interval": {k: iv.evidence.get(k) for k in ("boxes_processed", "undecided_count",
-                                                      "undecided_fraction", "reduction")},
+        "interval": {
+            k: iv.evidence.get(k)
+            for k in ("boxes_processed", "undecided_count", "undecided_fraction", "reduction")
+        },
         "undecided_boxes": iv.evidence.get("undecided", [])[:50],
         "sos": None if sos is None else sos.evidence.get("reason", sos.status),
         "max_found": max_found,
         "undecided_fraction": iv.undecided_fraction,
     }
-    return Decision(status=UNDECIDED, method="chain", evidence=evidence, sup_bound=iv.sup_bound,
-                    max_found=max_found, undecided_fraction=iv.undecided_fraction,
-                    elapsed_s=time.perf_counter() - t0,
-                    notes=tuple(notes) + (f"{100 * iv.undecided_fraction:.3g}% of the set undecided",))
+    return Decision(
+        status=UNDECIDED,
+        method="chain",
+        evidence=evidence,
+        sup_bound=iv.sup_bound,
+        max_found=max_found,
+        undecided_fraction=iv.undecided_fraction,
+        elapsed_s=time.perf_counter() - t0,
+        notes=tuple(notes) + (f"{100 * iv.undecided_fraction:.3g}% of the set undecided",),
+    )
 
 
 def _finish(d: Decision, t0: float, notes: list[str], max_found: float | None = None) -> Decision:
     from dataclasses import replace
 
-    return replace(d, elapsed_s=time.perf_counter() - t0,
-                   max_found=d.max_found if d.max_found is not None else max_found,
-                   notes=tuple(notes) + d.notes)
+    return replace(
+        d,
+        elapsed_s=time.perf_counter() - t0,
+        max_found=d.max_found if d.max_found is not None else max_found,
+        notes=tuple(notes) + d.notes,
+    )

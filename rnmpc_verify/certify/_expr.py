@@ -44,6 +44,7 @@ __all__ = [
 
 # --------------------------------------------------------------------------- serialisation
 
+
 def problem_to_json(p: ForallProblem) -> dict[str, Any]:
     """The problem, exactly: symbols, box bounds and expressions as ``srepr`` strings."""
     from ..kernel.claims import problem_json
@@ -59,11 +60,11 @@ def problem_from_json(doc: dict[str, Any]) -> ForallProblem:
         raise CertificateError("problem section must be an object")
     try:
         variables = tuple(to_sympy(parse(v, "problem.variables")) for v in doc["variables"])
-        box = tuple((to_sympy(parse(a, "problem.box")), to_sympy(parse(b, "problem.box")))
-                    for a, b in doc["box"])
+        box = tuple(
+            (to_sympy(parse(a, "problem.box")), to_sympy(parse(b, "problem.box"))) for a, b in doc["box"]
+        )
         objective = to_sympy(parse(doc["objective"], "problem.objective"))
-        constraints = tuple(to_sympy(parse(g, "problem.constraints"))
-                            for g in doc.get("constraints", []))
+        constraints = tuple(to_sympy(parse(g, "problem.constraints")) for g in doc.get("constraints", []))
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, CertificateError):
             raise
@@ -71,9 +72,14 @@ def problem_from_json(doc: dict[str, Any]) -> ForallProblem:
     if not all(isinstance(v, sp.Symbol) for v in variables):
         raise CertificateError("problem variables must be symbols")
     try:
-        return ForallProblem(name=str(doc.get("name", "")), variables=variables, box=box,
-                             objective=objective, constraints=constraints,
-                             description=str(doc.get("description", "")))
+        return ForallProblem(
+            name=str(doc.get("name", "")),
+            variables=variables,
+            box=box,
+            objective=objective,
+            constraints=constraints,
+            description=str(doc.get("description", "")),
+        )
     except ValueError as exc:
         raise CertificateError(str(exc)) from exc
 
@@ -91,9 +97,12 @@ def parse_frac(s: Any) -> Fraction:
 
 # --------------------------------------------------------------------------- interval compilation
 
+
 def _q(r: sp.Rational | Fraction) -> fmpq:
-    return fmpq(int(r.numerator if isinstance(r, Fraction) else r.p),
-                int(r.denominator if isinstance(r, Fraction) else r.q))
+    return fmpq(
+        int(r.numerator if isinstance(r, Fraction) else r.p),
+        int(r.denominator if isinstance(r, Fraction) else r.q),
+    )
 
 
 def arb_const(e: sp.Expr) -> arb:
@@ -126,12 +135,12 @@ class _ArbOps:
             return 1 / _ArbOps.pow_int(x, -n)
         if n % 2 == 0:
             lo, hi = x.abs_lower(), x.abs_upper()
-            return (lo ** n).union(hi ** n)
-        return x ** n
+            return (lo**n).union(hi**n)
+        return x**n
 
     @staticmethod
     def pow_gen(x: arb, y: arb) -> arb:
-        return x ** y
+        return x**y
 
     sqrt = staticmethod(lambda x: x.sqrt())
     sin = staticmethod(lambda x: x.sin())
@@ -181,10 +190,10 @@ class _IvOps:
         return self.iv.e
 
     def pow_int(self, x: Any, n: int) -> Any:
-        return x ** n
+        return x**n
 
     def pow_gen(self, x: Any, y: Any) -> Any:
-        return x ** y
+        return x**y
 
     def sqrt(self, x: Any) -> Any:
         return self.iv.sqrt(x)
@@ -328,13 +337,13 @@ class _EpOps:
         if n < 0:
             return _EpOps.pow_int(x, -n).recip()
         if n % 2 == 1:
-            return EP((x.lo ** n).lower(), (x.hi ** n).upper())
+            return EP((x.lo**n).lower(), (x.hi**n).upper())
         if x.lo >= 0:
-            return EP((x.lo ** n).lower(), (x.hi ** n).upper())
+            return EP((x.lo**n).lower(), (x.hi**n).upper())
         if x.hi <= 0:
-            return EP((x.hi ** n).lower(), (x.lo ** n).upper())
+            return EP((x.hi**n).lower(), (x.lo**n).upper())
         m = (-x.lo).max(x.hi)
-        return EP(arb(0), (m ** n).upper())
+        return EP(arb(0), (m**n).upper())
 
     @staticmethod
     def pow_gen(x: EP, y: EP) -> EP:
@@ -389,12 +398,20 @@ class _EpOps:
         return EP(lo, hi)
 
 
-_UNARY = {sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.atan: "atan", sp.exp: "exp",
-          sp.log: "log", sp.Abs: "abs"}
+_UNARY = {
+    sp.sin: "sin",
+    sp.cos: "cos",
+    sp.tan: "tan",
+    sp.atan: "atan",
+    sp.exp: "exp",
+    sp.log: "log",
+    sp.Abs: "abs",
+}
 
 
-def compile_interval(exprs: Sequence[sp.Expr], variables: Sequence[sp.Symbol],
-                     backend: str = "arb") -> Callable[..., list[Any]]:
+def compile_interval(
+    exprs: Sequence[sp.Expr], variables: Sequence[sp.Symbol], backend: str = "arb"
+) -> Callable[..., list[Any]]:
     """Compile ``exprs`` into ``fn(*intervals) -> [interval, ...]`` (common subexpressions shared).
 
     Integer powers use the even-power rule (a square is never negative), so an enclosure near zero
@@ -453,8 +470,12 @@ def compile_interval(exprs: Sequence[sp.Expr], variables: Sequence[sp.Symbol],
         names[sym] = name
     outs = [go(e) for e in reduced]
     args = ", ".join(f"v{i}" for i in range(len(variables)))
-    src = f"def _fn({args}):\n" + "\n".join(lines) + ("\n" if lines else "") + \
-        f"    return [{', '.join(outs)}]\n"
+    src = (
+        f"def _fn({args}):\n"
+        + "\n".join(lines)
+        + ("\n" if lines else "")
+        + f"    return [{', '.join(outs)}]\n"
+    )
     env: dict[str, Any] = {"_ops": ops, **consts}
     exec(compile(src, "<certify-interval>", "exec"), env)  # noqa: S102 - generated from the sympy tree
     fn = env["_fn"]
@@ -463,6 +484,7 @@ def compile_interval(exprs: Sequence[sp.Expr], variables: Sequence[sp.Symbol],
 
 
 # --------------------------------------------------------------------------- exact points
+
 
 def box_point(lo: arb, hi: arb, t: Fraction) -> arb:
     """Enclosure of lo + t (hi - lo); exact endpoints when t is 0 or 1."""
@@ -474,8 +496,9 @@ def box_point(lo: arb, hi: arb, t: Fraction) -> arb:
     return lo + tq * (hi - lo)
 
 
-def point_sign(e: sp.Expr, variables: Sequence[sp.Symbol],
-               point: Sequence[Fraction]) -> tuple[int | None, str]:
+def point_sign(
+    e: sp.Expr, variables: Sequence[sp.Symbol], point: Sequence[Fraction]
+) -> tuple[int | None, str]:
     """Certain sign of ``e`` at the exact rational ``point`` (None when it cannot be settled).
 
     Returns ``(sign, value_text)``; ``value_text`` is the exact value when rational, otherwise an

@@ -14,12 +14,14 @@ from .problem import CERTIFIED, REFUTED, Decision, ForallProblem
 __all__ = ["aggregate", "decide_once"]
 
 
-def aggregate(decisions: list[tuple[ForallProblem, Decision]]) -> tuple[str, float | None,
-                                                                          dict[str, Any]]:
+def aggregate(decisions: list[tuple[ForallProblem, Decision]]) -> tuple[str, float | None, dict[str, Any]]:
     """Refuted if any problem is, holds if all are certified (margin -max sup), else open."""
     if not decisions:
-        return INCONCLUSIVE, None, {"kind": EvidenceKind.SAMPLED, "problems": [],
-                                    "note": "no problem could be stated (no eps)"}
+        return (
+            INCONCLUSIVE,
+            None,
+            {"kind": EvidenceKind.SAMPLED, "problems": [], "note": "no problem could be stated (no eps)"},
+        )
     refuted = [d for _, d in decisions if d.status == REFUTED]
     certified = [d for _, d in decisions if d.status == CERTIFIED]
     margin: float | None = None
@@ -33,14 +35,32 @@ def aggregate(decisions: list[tuple[ForallProblem, Decision]]) -> tuple[str, flo
         margin = -max(sups) if len(sups) == len(certified) else None
     else:
         verdict, kind = INCONCLUSIVE, EvidenceKind.SAMPLED
-    return verdict, margin, {"kind": kind, "problems": [
-        {"name": p.name, "description": p.description, "status": d.status, "method": d.method,
-         "notes": list(d.notes), "max_found": d.max_found, "sup_bound": d.sup_bound,
-         "elapsed_s": d.elapsed_s, "evidence": d.evidence} for p, d in decisions]}
+    return (
+        verdict,
+        margin,
+        {
+            "kind": kind,
+            "problems": [
+                {
+                    "name": p.name,
+                    "description": p.description,
+                    "status": d.status,
+                    "method": d.method,
+                    "notes": list(d.notes),
+                    "max_found": d.max_found,
+                    "sup_bound": d.sup_bound,
+                    "elapsed_s": d.elapsed_s,
+                    "evidence": d.evidence,
+                }
+                for p, d in decisions
+            ],
+        },
+    )
 
 
-def decide_once(problem: ForallProblem, budget_s: float, seen: dict[Any, Any],
-                decider: Callable[..., Decision] = decide) -> Decision:
+def decide_once(
+    problem: ForallProblem, budget_s: float, seen: dict[Any, Any], decider: Callable[..., Decision] = decide
+) -> Decision:
     """``decider(problem)`` (the engine chain :func:`decide` unless a caller substitutes one),
     reusing the decision of a mathematically identical problem (same variables, box, objective
     and constraints; only the name differs between readings)."""

@@ -24,19 +24,33 @@ from . import decide  # looked up at call time: tests substitute a deterministic
 from .aggregate import aggregate, decide_once
 from .problem import CERTIFIED, REFUTED, ForallProblem
 
-__all__ = ["run_checklist", "verdicts", "Checklist", "Condition", "ConditionSpec", "forall_problems",
-           "closed_form", "FORALL_IDS", "SPECS", "legs_exact", "exact_deg"]
+__all__ = [
+    "run_checklist",
+    "verdicts",
+    "Checklist",
+    "Condition",
+    "ConditionSpec",
+    "forall_problems",
+    "closed_form",
+    "FORALL_IDS",
+    "SPECS",
+    "legs_exact",
+    "exact_deg",
+]
 
-SPECS = registry.conditions()   # the built-in conditions (the registry may hold more)
+SPECS = registry.conditions()  # the built-in conditions (the registry may hold more)
 FORALL_IDS = tuple(c.id for c in SPECS if c.forall)
 
 
 def forall_problems(design: Design, reading: str) -> list[tuple[str, ForallProblem]]:
     """(condition id, problem) for every for-all condition of the registry in ``reading``."""
     ctx = ReadingContext(design, reading)
-    return [(c.id, p) for c in registry.conditions(design.formulation.kind)
-            if isinstance(c, ForallCondition) and reading in c.readings
-            for p in c.problems(ctx)]
+    return [
+        (c.id, p)
+        for c in registry.conditions(design.formulation.kind)
+        if isinstance(c, ForallCondition) and reading in c.readings
+        for p in c.problems(ctx)
+    ]
 
 
 def closed_form(design: Design, cid: str, reading: str) -> ReadingResult:
@@ -61,14 +75,26 @@ class Condition:
         return self.spec.id
 
     def to_json(self) -> dict[str, Any]:
-        return {"id": self.spec.id, "title": self.spec.title, "equation": self.spec.equation,
-                "statement": self.spec.statement, "depends_on": list(self.spec.depends_on),
-                "readings": {r: {"verdict": res.verdict, "values": res.values,
-                                 "margin": res.margin, "evidence": res.evidence,
-                                 "fix": list(res.fix), "derivation": res.latex(),
-                                 "summary": self.spec.summary(res)}
-                             for r, res in self.readings.items()},
-                "no_design_can": self.no_design_can}
+        return {
+            "id": self.spec.id,
+            "title": self.spec.title,
+            "equation": self.spec.equation,
+            "statement": self.spec.statement,
+            "depends_on": list(self.spec.depends_on),
+            "readings": {
+                r: {
+                    "verdict": res.verdict,
+                    "values": res.values,
+                    "margin": res.margin,
+                    "evidence": res.evidence,
+                    "fix": list(res.fix),
+                    "derivation": res.latex(),
+                    "summary": self.spec.summary(res),
+                }
+                for r, res in self.readings.items()
+            },
+            "no_design_can": self.no_design_can,
+        }
 
 
 @dataclass(frozen=True)
@@ -96,17 +122,23 @@ class Checklist:
         from ..documents.check import document_header
         from ..documents.serial import to_jsonable
 
-        return to_jsonable({**document_header(self.design),
-                       "design": self.design.to_dict(), "readings": list(self.readings),
-                       "terminal_parameters": self.terminal,
-                       "conditions": [c.to_json() for c in self.conditions]})
+        return to_jsonable(
+            {
+                **document_header(self.design),
+                "design": self.design.to_dict(),
+                "readings": list(self.readings),
+                "terminal_parameters": self.terminal,
+                "conditions": [c.to_json() for c in self.conditions],
+            }
+        )
 
 
 Tell = Callable[[str], None]
 
 
-def _evaluate(cond: ConditionSpec, ctx: ReadingContext, budget: float, seen: dict[Any, Any],
-              tell: Tell) -> ReadingResult:
+def _evaluate(
+    cond: ConditionSpec, ctx: ReadingContext, budget: float, seen: dict[Any, Any], tell: Tell
+) -> ReadingResult:
     if not isinstance(cond, ForallCondition):
         return ctx.result(cond)
     probs = cond.problems(ctx)
@@ -118,14 +150,22 @@ def _evaluate(cond: ConditionSpec, ctx: ReadingContext, budget: float, seen: dic
         tell(f"[{ctx.reading}] {cond.id}: problem {i}/{len(probs)} (budget {share:.2g} s)")
         decisions.append((p, decide_once(p, share, seen, decide)))
     verdict, margin, evidence = aggregate(decisions)
-    counts = {"problems": len(probs), "refuted": sum(d.status == REFUTED for _, d in decisions),
-              "certified": sum(d.status == CERTIFIED for _, d in decisions)}
+    counts = {
+        "problems": len(probs),
+        "refuted": sum(d.status == REFUTED for _, d in decisions),
+        "certified": sum(d.status == CERTIFIED for _, d in decisions),
+    }
     return cond.conclude(ctx, verdict, margin, evidence, counts)
 
 
-def verdicts(design: Design, readings: tuple[str, ...], budget: float, seen: dict[Any, Any],
-             tell: Tell, only: set[tuple[str, str]] | None = None,
-             ) -> tuple[dict[str, dict[str, ReadingResult]], dict[str, ReadingContext]]:
+def verdicts(
+    design: Design,
+    readings: tuple[str, ...],
+    budget: float,
+    seen: dict[Any, Any],
+    tell: Tell,
+    only: set[tuple[str, str]] | None = None,
+) -> tuple[dict[str, dict[str, ReadingResult]], dict[str, ReadingContext]]:
     """Every registered condition (or the (id, reading) pairs in ``only``) on ``design``."""
     kind = design.formulation.kind
     per: dict[str, dict[str, ReadingResult]] = {c.id: {} for c in registry.conditions(kind)}
@@ -139,14 +179,19 @@ def verdicts(design: Design, readings: tuple[str, ...], budget: float, seen: dic
                 try:  # a fix's variant: a failure to evaluate leaves it unsettled, said so
                     per[cond.id][r] = _evaluate(cond, ctxs[r], budget, seen, tell)
                 except Exception as exc:  # noqa: BLE001
-                    per[cond.id][r] = ReadingResult(INCONCLUSIVE, {"error": repr(exc)}, None,
-                                                    {"kind": EvidenceKind.SAMPLED})
+                    per[cond.id][r] = ReadingResult(
+                        INCONCLUSIVE, {"error": repr(exc)}, None, {"kind": EvidenceKind.SAMPLED}
+                    )
     return per, ctxs
 
 
-def run_checklist(design: Design, readings: tuple[str, ...] = READINGS,
-                  budget_s: float | None = None, fixes: bool = True,
-                  progress: Callable[[str], None] | None = None) -> Checklist:
+def run_checklist(
+    design: Design,
+    readings: tuple[str, ...] = READINGS,
+    budget_s: float | None = None,
+    fixes: bool = True,
+    progress: Callable[[str], None] | None = None,
+) -> Checklist:
     """Check every registered condition for ``design`` in each of ``readings``.
 
     ``budget_s`` is the time budget per for-all condition (split over its problems), default
@@ -167,6 +212,7 @@ def run_checklist(design: Design, readings: tuple[str, ...] = READINGS,
     seen: dict[Any, Any] = {}  # identical statements in both readings are decided once
     per, ctxs = verdicts(design, readings, budget, seen, tell)
     if fixes:
+
         def recheck(variant: Design, only: set[tuple[str, str]]) -> dict[str, dict[str, Any]]:
             return verdicts(variant, readings, FIX_CHECK_BUDGET_S, seen, lambda m: None, only)[0]
 
@@ -182,5 +228,4 @@ def run_checklist(design: Design, readings: tuple[str, ...] = READINGS,
         held = any(res.verdict == HOLDS for res in per[cond.id].values())
         flag = flags[0] if flags and all(flags) and not held else None
         conds.append(Condition(cond, per[cond.id], flag))
-    return Checklist(design, readings, tuple(conds),
-                     {r: ctxs[r].terminal_json() for r in readings})
+    return Checklist(design, readings, tuple(conds), {r: ctxs[r].terminal_json() for r in readings})

@@ -31,8 +31,16 @@ from typing import Any
 from ..errors import CertificateError
 from ._expr import problem_from_json
 
-__all__ = ["RecheckResult", "recheck_document", "recheck_tree", "recheck_file", "iter_evidence",
-           "VERIFIED", "FAILED", "SKIPPED"]
+__all__ = [
+    "RecheckResult",
+    "recheck_document",
+    "recheck_tree",
+    "recheck_file",
+    "iter_evidence",
+    "VERIFIED",
+    "FAILED",
+    "SKIPPED",
+]
 
 VERIFIED, FAILED, SKIPPED = "verified", "failed", "skipped"
 _KINDS = ("certificate", "counterexample", "sampled")
@@ -70,8 +78,9 @@ def recheck_document(doc: dict[str, Any], where: str = "") -> RecheckResult:
     if kind not in _KINDS:
         raise CertificateError(f"{w}: kind {kind!r} is not one of {_KINDS}")
     if kind == "sampled":
-        return RecheckResult(SKIPPED, kind, method, _name(doc), "sampling evidence proves nothing; "
-                             "nothing to re-check", where)
+        return RecheckResult(
+            SKIPPED, kind, method, _name(doc), "sampling evidence proves nothing; nothing to re-check", where
+        )
     if "problem" not in doc:
         raise CertificateError(f"{w}: a {kind} must carry its problem")
     claim = Claim.stated(doc["problem"], problem_from_json(doc["problem"]))
@@ -104,8 +113,10 @@ def recheck_tree(obj: Any) -> list[RecheckResult]:
     """Re-check every evidence document in ``obj``; CertificateError when there is none."""
     found = list(iter_evidence(obj))
     if not found:
-        raise CertificateError("no evidence document found (expected an object with kind "
-                               "certificate | counterexample | sampled, or a check --format json output)")
+        raise CertificateError(
+            "no evidence document found (expected an object with kind "
+            "certificate | counterexample | sampled, or a check --format json output)"
+        )
     return [recheck_document(doc, where) for where, doc in found]
 
 
@@ -119,6 +130,8 @@ def recheck_file(path: str | Path) -> list[RecheckResult]:
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise CertificateError(f"{p} is not JSON: {exc.msg} at line {exc.lineno}; "
-                               "pass a file written by check --format json or by the certify API") from exc
+        raise CertificateError(
+            f"{p} is not JSON: {exc.msg} at line {exc.lineno}; "
+            "pass a file written by check --format json or by the certify API"
+        ) from exc
     return recheck_tree(data)

@@ -43,8 +43,9 @@ def _numeric(problem: ForallProblem) -> tuple[Any, list[Any]]:
     return f, gs
 
 
-def sample_points(problem: ForallProblem, n_random: int,
-                  seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def sample_points(
+    problem: ForallProblem, n_random: int, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Corners, face centres and uniform samples: ``(points, objective, max constraint)``."""
     lo, hi = _bounds(problem)
     n = len(lo)
@@ -92,27 +93,32 @@ def _rational_inside(bound: sp.Expr, up: bool) -> Fraction:
         return Fraction(int(bound.p), int(bound.q))
     v = float(sp.N(bound, 30))
     r = Fraction(v)
-    step = Fraction(1, 2 ** 50) * max(1, abs(int(v)) + 1)
-    while (bool(sp.Rational(r.numerator, r.denominator) < bound)) if up else \
-            (bool(sp.Rational(r.numerator, r.denominator) > bound)):
+    step = Fraction(1, 2**50) * max(1, abs(int(v)) + 1)
+    while (
+        (bool(sp.Rational(r.numerator, r.denominator) < bound))
+        if up
+        else (bool(sp.Rational(r.numerator, r.denominator) > bound))
+    ):
         r = r + step if up else r - step
     return r
 
 
-def exact_candidates(problem: ForallProblem, x: np.ndarray,
-                     anchor: np.ndarray | None) -> list[list[Fraction]]:
+def exact_candidates(
+    problem: ForallProblem, x: np.ndarray, anchor: np.ndarray | None
+) -> list[list[Fraction]]:
     """Rational versions of ``x``: as is, rounded, and pulled slightly toward an interior ``anchor``
     (an optimiser's point often sits exactly on a constraint, where the exact sign can go either way)."""
     cands = [_clip_rational(problem, x)]
-    cands.append(_clip_rational(problem, [float(Fraction(float(v)).limit_denominator(10 ** 9)) for v in x]))
+    cands.append(_clip_rational(problem, [float(Fraction(float(v)).limit_denominator(10**9)) for v in x]))
     if anchor is not None:
         for lam in (1e-9, 1e-6, 1e-3, 1e-2):
             cands.append(_clip_rational(problem, (1 - lam) * x + lam * anchor))
     return cands
 
 
-def _casadi_starts(problem: ForallProblem, starts: np.ndarray,
-                   deadline: float) -> list[tuple[float, np.ndarray]]:
+def _casadi_starts(
+    problem: ForallProblem, starts: np.ndarray, deadline: float
+) -> list[tuple[float, np.ndarray]]:
     import casadi as ca
 
     from ..model import sympy_to_casadi
@@ -122,11 +128,19 @@ def _casadi_starts(problem: ForallProblem, starts: np.ndarray,
     v = ca.SX.sym("v", n)
     env = {s: v[i] for i, s in enumerate(problem.variables)}
     f = sympy_to_casadi(problem.objective, env)
-    g = (ca.vertcat(*[sympy_to_casadi(c, env) for c in problem.constraints])
-         if problem.constraints else ca.SX(0, 1))
+    g = (
+        ca.vertcat(*[sympy_to_casadi(c, env) for c in problem.constraints])
+        if problem.constraints
+        else ca.SX(0, 1)
+    )
     nlp = {"x": v, "f": -f, "g": g}
-    opts: dict[str, Any] = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes", "ipopt.max_iter": 200,
-            "ipopt.tol": 1e-10}
+    opts: dict[str, Any] = {
+        "ipopt.print_level": 0,
+        "print_time": 0,
+        "ipopt.sb": "yes",
+        "ipopt.max_iter": 200,
+        "ipopt.tol": 1e-10,
+    }
     solver = ca.nlpsol("falsify", "ipopt", nlp, opts)
     ng = len(problem.constraints)
     out = []
@@ -152,8 +166,14 @@ def _casadi_starts(problem: ForallProblem, starts: np.ndarray,
     return res
 
 
-def falsify(problem: ForallProblem, budget_s: float = 2.0, n_random: int = 4000, n_starts: int = 8,
-            seed: int = 0, local: bool = True) -> Decision:
+def falsify(
+    problem: ForallProblem,
+    budget_s: float = 2.0,
+    n_random: int = 4000,
+    n_starts: int = 8,
+    seed: int = 0,
+    local: bool = True,
+) -> Decision:
     """Search for a violation; refuted only with an exactly re-checked point."""
     t0 = time.perf_counter()
     deadline = t0 + budget_s
@@ -184,7 +204,7 @@ def falsify(problem: ForallProblem, budget_s: float = 2.0, n_random: int = 4000,
     if local and time.perf_counter() < deadline:
         rng = np.random.default_rng(seed + 1)
         lo, hi = _bounds(problem)
-        top = [pts[k] for k in order[:max(1, n_starts // 2)] if np.isfinite(score[k])]
+        top = [pts[k] for k in order[: max(1, n_starts // 2)] if np.isfinite(score[k])]
         rand = list(lo + (hi - lo) * rng.random((n_starts - len(top), len(lo))))
         try:
             results = _casadi_starts(problem, np.array(top + rand), deadline)
@@ -205,19 +225,37 @@ def falsify(problem: ForallProblem, budget_s: float = 2.0, n_random: int = 4000,
             max_found = max(finite)
     else:
         note = ""
-    evidence = {"kind": "sampled", "method": METHOD, "samples": int(len(pts)),
-                "feasible_samples": int(feas.sum()), "local_starts": n_local,
-                "max_found": max_found, "exact_checks": tried}
+    evidence = {
+        "kind": "sampled",
+        "method": METHOD,
+        "samples": int(len(pts)),
+        "feasible_samples": int(feas.sum()),
+        "local_starts": n_local,
+        "max_found": max_found,
+        "exact_checks": tried,
+    }
     notes = ["falsification cannot certify a for-all statement"]
     if note:
         notes.append(note)
-    return Decision(status=UNDECIDED, method=METHOD, evidence=evidence, max_found=max_found,
-                    undecided_fraction=1.0, elapsed_s=time.perf_counter() - t0, notes=tuple(notes))
+    return Decision(
+        status=UNDECIDED,
+        method=METHOD,
+        evidence=evidence,
+        max_found=max_found,
+        undecided_fraction=1.0,
+        elapsed_s=time.perf_counter() - t0,
+        notes=tuple(notes),
+    )
 
 
 def _refuted(ev: dict[str, Any], max_found: float | None, t0: float, how: str) -> Decision:
     ev["found_by"] = how
-    return Decision(status=REFUTED, method=METHOD, evidence=ev,
-                    max_found=max(ev["lhs_float"], max_found or ev["lhs_float"]),
-                    undecided_fraction=0.0, elapsed_s=time.perf_counter() - t0,
-                    notes=(f"counterexample found by {how}, re-checked exactly",))
+    return Decision(
+        status=REFUTED,
+        method=METHOD,
+        evidence=ev,
+        max_found=max(ev["lhs_float"], max_found or ev["lhs_float"]),
+        undecided_fraction=0.0,
+        elapsed_s=time.perf_counter() - t0,
+        notes=(f"counterexample found by {how}, re-checked exactly",),
+    )

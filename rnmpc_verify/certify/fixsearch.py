@@ -29,9 +29,9 @@ from ..theory.condition import Condition, ReadingContext
 __all__ = ["FixSearch", "WEIGHTS", "exact_root", "variant_design"]
 
 WEIGHTS = ("mpc.Q", "mpc.R", "mpc.P")
-REL_TOL = 1e-9          # bisection stops at this relative bracket width
-GRID_STEPS = 30         # multipliers 2^k, k = 1..GRID_STEPS, on each side
-HORIZON_EXTRA = 200     # horizons 1..N + HORIZON_EXTRA are tried
+REL_TOL = 1e-9  # bisection stops at this relative bracket width
+GRID_STEPS = 30  # multipliers 2^k, k = 1..GRID_STEPS, on each side
+HORIZON_EXTRA = 200  # horizons 1..N + HORIZON_EXTRA are tried
 _NUMERIC = (OverflowError, ZeroDivisionError, ValueError, FloatingPointError)
 
 Recheck = Callable[[Design, set], dict]
@@ -43,8 +43,7 @@ class FixSearch:
 
     def __init__(self, design: Design, per: dict[str, dict[str, Any]], recheck: Recheck) -> None:
         self.design = design
-        self.held = {(cid, r) for cid, rs in per.items() for r, res in rs.items()
-                     if res.verdict == HOLDS}
+        self.held = {(cid, r) for cid, rs in per.items() for r, res in rs.items() if res.verdict == HOLDS}
         self._recheck = recheck
         self._variants: dict[tuple[str, float], Design | str] = {}
         self._contexts: dict[tuple[str, float, str], ReadingContext] = {}
@@ -61,8 +60,13 @@ class FixSearch:
                 self._variants[key] = str(exc)
         return self._variants[key]
 
-    def judge(self, cond: Condition, reading: str, param: str, value: float,
-              ) -> tuple[bool, float | None] | str:
+    def judge(
+        self,
+        cond: Condition,
+        reading: str,
+        param: str,
+        value: float,
+    ) -> tuple[bool, float | None] | str:
         """(holds, margin) on the variant, or a string saying why it could not be evaluated."""
         d = self.variant(param, value)
         if isinstance(d, str):
@@ -82,9 +86,14 @@ class FixSearch:
         if reason is not None:
             return [{"parameter": p, "value": None, "reason": reason} for p in cond.fix_parameters]
         if not cond.fix_parameters or cond.fix_judge(ctx) is None:
-            return [{"parameter": None, "value": None,
-                     "reason": "a statement over a set: a single-parameter fix needs the "
-                               "certificate engines (not computed)"}]
+            return [
+                {
+                    "parameter": None,
+                    "value": None,
+                    "reason": "a statement over a set: a single-parameter fix needs the "
+                    "certificate engines (not computed)",
+                }
+            ]
         out = []
         for p in cond.fix_parameters:
             f = self._search(cond, ctx, p)
@@ -106,8 +115,11 @@ class FixSearch:
         """
         v0 = _current(ctx, param)
         if v0 is None:
-            return {"parameter": param, "value": None,
-                    "reason": "the design leaves it unset and no admissible value exists"}
+            return {
+                "parameter": param,
+                "value": None,
+                "reason": "the design leaves it unset and no admissible value exists",
+            }
         entry: dict[str, Any] = {"parameter": param, "from": v0}
         r = ctx.reading
 
@@ -120,16 +132,23 @@ class FixSearch:
             for k in range(1, n0 + HORIZON_EXTRA + 1):
                 for n in (n0 - k, n0 + k):
                     if n >= 1 and ok(n):
-                        return {**entry, "value": n, "method": "exhaustive over integers",
-                                "change": n - n0, "edit": _edit(param, n)}
-            return {**entry, "value": None,
-                    "reason": f"no horizon in 1..{n0 + HORIZON_EXTRA} makes it hold"}
+                        return {
+                            **entry,
+                            "value": n,
+                            "method": "exhaustive over integers",
+                            "change": n - n0,
+                            "edit": _edit(param, n),
+                        }
+            return {**entry, "value": None, "reason": f"no horizon in 1..{n0 + HORIZON_EXTRA} makes it hold"}
         base = v0 if v0 != 0 else 1e-6
         m0 = cond.fix_judge(ctx)[1]  # type: ignore[index]  # the caller ruled None out
         probe = [self.judge(cond, r, param, base * f) for f in (0.5, 2.0, 1 / 16, 16)]
         if m0 is not None and all(not isinstance(p, str) and p[1] == m0 for p in probe):
-            return {**entry, "value": None,
-                    "reason": "no value of this parameter can: the condition does not depend on it"}
+            return {
+                **entry,
+                "value": None,
+                "reason": "no value of this parameter can: the condition does not depend on it",
+            }
         best: tuple[float, float, float] | None = None  # (|log ratio|, hold, fail)
         stopped: list[str] = []
         for sign in (1, -1):
@@ -144,9 +163,11 @@ class FixSearch:
                 good, m = got
                 if m is not None:
                     trail.append(m)
-                if not good and len(trail) >= 4 and all(
-                        abs(t - trail[-1]) <= 1e-12 * max(abs(trail[-1]), 1e-300)
-                        for t in trail[-4:]):
+                if (
+                    not good
+                    and len(trail) >= 4
+                    and all(abs(t - trail[-1]) <= 1e-12 * max(abs(trail[-1]), 1e-300) for t in trail[-4:])
+                ):
                     stopped.append(f"{side} values: margin tends to {trail[-1]:.6g}")
                     break
                 if good:
@@ -158,30 +179,40 @@ class FixSearch:
                 prev = v
         if best is None:
             why = f" ({'; '.join(stopped)})" if stopped else ""
-            return {**entry, "value": None, "stopped": stopped,
-                    "reason": "no value of this parameter can: none in [v/2^30, v*2^30] makes it "
-                              f"hold (searched on a geometric grid){why}"}
+            return {
+                **entry,
+                "value": None,
+                "stopped": stopped,
+                "reason": "no value of this parameter can: none in [v/2^30, v*2^30] makes it "
+                f"hold (searched on a geometric grid){why}",
+            }
         _, hold, fail = best
         got = self.judge(cond, r, param, hold)
-        out = {**entry, "value": hold, "failing_neighbour": fail,
-               "relative_change": (hold - v0) / v0 if v0 else None,
-               "margin_at_value": None if isinstance(got, str) else got[1],
-               "method": "bisection on a geometric bracket; both ends validated and evaluated",
-               "edit": _edit(param, hold)}
+        out = {
+            **entry,
+            "value": hold,
+            "failing_neighbour": fail,
+            "relative_change": (hold - v0) / v0 if v0 else None,
+            "margin_at_value": None if isinstance(got, str) else got[1],
+            "method": "bisection on a geometric bracket; both ends validated and evaluated",
+            "edit": _edit(param, hold),
+        }
         if stopped:
             out["stopped"] = stopped
         if param in WEIGHTS:
             out["meaning"] = f"scale {param} by {hold:.12g}"
         return out
 
-    def _bisect(self, cond: Condition, r: str, param: str, lo: float, hi: float,
-                ok: Callable[[float], bool]) -> tuple[float, float]:
+    def _bisect(
+        self, cond: Condition, r: str, param: str, lo: float, hi: float, ok: Callable[[float], bool]
+    ) -> tuple[float, float]:
         """(holding end, failing end) of a bracket narrowed to REL_TOL (lo fails, hi holds).
 
         The next point is the Illinois (regula falsi) estimate from the margins at the ends
         where they are finite and of the right signs, else the midpoint; a step that does not
         halve the bracket is followed by a midpoint step. Only the verdict moves an end.
         """
+
         def margin(v: float) -> float | None:
             got = self.judge(cond, r, param, v)
             m = None if isinstance(got, str) else got[1]
@@ -235,13 +266,23 @@ class FixSearch:
                 per = self._recheck(d, self.held)
                 worse = [(cid, r, res) for cid, rs in per.items() for r, res in rs.items()]
                 self._checked[key] = {
-                    "breaks": [{"id": cid, "reading": r, "margin": res.margin}
-                               for cid, r, res in worse if res.verdict == FAILS],
-                    "unsettled": [{"id": cid, "reading": r, **({"error": res.values["error"]}
-                                                               if "error" in res.values else {})}
-                                  for cid, r, res in worse if res.verdict == INCONCLUSIVE],
+                    "breaks": [
+                        {"id": cid, "reading": r, "margin": res.margin}
+                        for cid, r, res in worse
+                        if res.verdict == FAILS
+                    ],
+                    "unsettled": [
+                        {
+                            "id": cid,
+                            "reading": r,
+                            **({"error": res.values["error"]} if "error" in res.values else {}),
+                        }
+                        for cid, r, res in worse
+                        if res.verdict == INCONCLUSIVE
+                    ],
                     "check": f"{len(self.held)} (condition, reading) pairs that held were "
-                             "evaluated again on the variant"}
+                    "evaluated again on the variant",
+                }
         return dict(self._checked[key])
 
 
@@ -258,8 +299,7 @@ def variant_design(design: Design, param: str, value: float) -> Design:
     """``design`` with ``param`` set to ``value`` (weights: scaled by it), validated."""
     if param in WEIGHTS:
         raw = design.raw["mpc"][param.split(".")[1]]
-        scaled = [[value * x for x in row] if isinstance(row, list) else value * row
-                  for row in raw]
+        scaled = [[value * x for x in row] if isinstance(row, list) else value * row for row in raw]
         return design.replace(param, scaled)
     if param == "mpc.horizon":
         return design.replace(param, int(value))
@@ -272,8 +312,7 @@ def _edit(param: str, value: float) -> dict[str, Any]:
     return {"param": param, "action": "set", "value": value}
 
 
-def exact_root(exprs: list[sp.Expr], sym: sp.Symbol, approx: float,
-               scale: float) -> sp.Expr | None:
+def exact_root(exprs: list[sp.Expr], sym: sp.Symbol, approx: float, scale: float) -> sp.Expr | None:
     """The real root of one of ``exprs`` (in ``sym``) nearest ``approx``, accepted only when
     within 1e-6 * ``scale`` of it (the bisection and the exact solve must agree)."""
     best: sp.Expr | None = None

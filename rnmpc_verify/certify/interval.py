@@ -76,6 +76,7 @@ def _split_char(dim: int, side: int) -> str:
 
 # --------------------------------------------------------------------------- homogeneity
 
+
 def _is_zero(e: sp.Expr) -> bool:
     e = sp.expand(e)
     if e == 0:
@@ -89,8 +90,9 @@ def _is_zero(e: sp.Expr) -> bool:
     return sp.simplify(e) == 0
 
 
-def _degree_guess(e: sp.Expr, group: Sequence[sp.Symbol], others: Sequence[sp.Symbol],
-                  rng: random.Random) -> int | None:
+def _degree_guess(
+    e: sp.Expr, group: Sequence[sp.Symbol], others: Sequence[sp.Symbol], rng: random.Random
+) -> int | None:
     """Numerical guess of the positive-homogeneity degree of ``e`` in ``group`` (None: not homogeneous)."""
     if not (e.free_symbols & set(group)):
         return 0
@@ -100,6 +102,7 @@ def _degree_guess(e: sp.Expr, group: Sequence[sp.Symbol], others: Sequence[sp.Sy
         v2 = complex(sp.N(e.xreplace({**env, **{v: 2 * env[v] for v in group}}), 30))
         if abs(v1) > 1e-9:
             import math
+
             ratio = abs(v2 / v1)
             d = round(math.log2(ratio)) if ratio > 0 else None
             return d if d is not None and 0 <= d <= 8 else None
@@ -113,23 +116,30 @@ def _numeric_homogeneous(e: sp.Expr, group: Sequence[sp.Symbol], d: int, rng: ra
         env = {v: sp.Rational(rng.randint(-90, 90), rng.randint(60, 97)) for v in e.free_symbols}
         a = complex(sp.N(e.xreplace(env), 30))
         b = complex(sp.N(e.xreplace({**env, **{v: 3 * env[v] for v in group if v in env}}), 30))
-        if abs(b - 3 ** d * a) > 1e-9 * (1 + abs(b)):
+        if abs(b - 3**d * a) > 1e-9 * (1 + abs(b)):
             return False
     return True
 
 
-def verify_homogeneity(problem: ForallProblem, group: Sequence[sp.Symbol], degree: int,
-                       constraint_degrees: Sequence[int]) -> str | None:
+def verify_homogeneity(
+    problem: ForallProblem, group: Sequence[sp.Symbol], degree: int, constraint_degrees: Sequence[int]
+) -> str | None:
     """None when the objective/constraints are positively homogeneous as claimed, else the reason."""
     if not degree >= 1:
         return f"objective degree {degree} must be >= 1"
     from ..kernel.certs import homogeneous_ok
     from ..kernel.claims import tree_of
 
-    why = homogeneous_ok([tree_of(e) for e in (problem.objective, *problem.constraints)],
-                         [int(degree), *map(int, constraint_degrees)],
-                         [str(v) for v in problem.variables], [str(v) for v in group]) \
-        if len(constraint_degrees) == len(problem.constraints) else "one degree per constraint"
+    why = (
+        homogeneous_ok(
+            [tree_of(e) for e in (problem.objective, *problem.constraints)],
+            [int(degree), *map(int, constraint_degrees)],
+            [str(v) for v in problem.variables],
+            [str(v) for v in group],
+        )
+        if len(constraint_degrees) == len(problem.constraints)
+        else "one degree per constraint"
+    )
     if why is not None:  # what the kernel cannot verify is not used
         return why
     vs = list(problem.variables)
@@ -160,8 +170,11 @@ def verify_homogeneity(problem: ForallProblem, group: Sequence[sp.Symbol], degre
 def find_homogeneity(problem: ForallProblem) -> tuple[tuple[sp.Symbol, ...], int, tuple[int, ...]] | None:
     """The largest variable group in which the problem is positively homogeneous (or None)."""
     vs = list(problem.variables)
-    cand = [v for v, (lo, hi) in zip(vs, problem.box, strict=False) if sp.sympify(lo) <= 0 <= sp.sympify(hi)
-            and problem.objective.has(v)]
+    cand = [
+        v
+        for v, (lo, hi) in zip(vs, problem.box, strict=False)
+        if sp.sympify(lo) <= 0 <= sp.sympify(hi) and problem.objective.has(v)
+    ]
     rng = random.Random(1)
     tried = 0
     for size in range(len(cand), 0, -1):
@@ -195,17 +208,22 @@ def tighten_box(problem: ForallProblem) -> ForallProblem:
     from ..kernel.expr import to_sympy
 
     trees = [(tree_of(a), tree_of(b)) for a, b in problem.box]
-    cut = tightened_box([str(v) for v in problem.variables], trees,
-                        [tree_of(g) for g in problem.constraints])
+    cut = tightened_box([str(v) for v in problem.variables], trees, [tree_of(g) for g in problem.constraints])
     if cut == trees:
         return problem
     box = tuple((to_sympy(a), to_sympy(b)) for a, b in cut)
-    return ForallProblem(name=problem.name, variables=problem.variables, box=box,
-                         objective=problem.objective, constraints=problem.constraints,
-                         description=problem.description)
+    return ForallProblem(
+        name=problem.name,
+        variables=problem.variables,
+        box=box,
+        objective=problem.objective,
+        constraints=problem.constraints,
+        description=problem.description,
+    )
 
 
 # --------------------------------------------------------------------------- the engine
+
 
 @dataclass
 class _Region:
@@ -222,13 +240,16 @@ class IntervalEngine:
         self.problem = problem
         self.n = len(problem.variables)
         self.fn: Callable[..., list[arb]] = compile_interval(
-            [problem.objective, *problem.constraints], problem.variables, "arb")
+            [problem.objective, *problem.constraints], problem.variables, "arb"
+        )
         self.lo = [arb_const(a) for a, _ in problem.box]
         self.hi = [arb_const(b) for _, b in problem.box]
         for i, (a, b) in enumerate(zip(self.lo, self.hi, strict=False)):
             if not (a <= b):
-                raise CertificateError(f"{problem.name}: box of {problem.variables[i]} is empty or "
-                                       f"not provably ordered: [{problem.box[i][0]}, {problem.box[i][1]}]")
+                raise CertificateError(
+                    f"{problem.name}: box of {problem.variables[i]} is empty or "
+                    f"not provably ordered: [{problem.box[i][0]}, {problem.box[i][1]}]"
+                )
         self.degenerate = [sp.sympify(a) == sp.sympify(b) for a, b in problem.box]
         # the fallbacks (endpoint intervals, monotonicity) are the kernel's own leaf checks:
         # every subexpression proved defined and continuous on the cell, or no leaf
@@ -311,13 +332,14 @@ def _point_of(problem: ForallProblem, tbox: Sequence[tuple[Fraction, Fraction]])
         lo, hi = sp.sympify(lo), sp.sympify(hi)
         t = (t0 + t1) * _HALF
         if lo.is_Rational and hi.is_Rational:
-            v = (sp.Rational(lo)
-                 + sp.Rational(t.numerator, t.denominator) * (sp.Rational(hi) - sp.Rational(lo)))
+            v = sp.Rational(lo) + sp.Rational(t.numerator, t.denominator) * (
+                sp.Rational(hi) - sp.Rational(lo)
+            )
             pt.append(Fraction(int(v.p), int(v.q)))
         else:
             # rational inside the cell: rounding the real centre to 1e-12 stays inside unless the cell is tiny
             c = float(sp.N(lo + (hi - lo) * sp.Rational(t.numerator, t.denominator), 30))
-            r = Fraction(c).limit_denominator(10 ** 12)
+            r = Fraction(c).limit_denominator(10**12)
             a = float(sp.N(lo + (hi - lo) * sp.Rational(t0.numerator, t0.denominator), 30))
             b = float(sp.N(lo + (hi - lo) * sp.Rational(t1.numerator, t1.denominator), 30))
             if not (a <= float(r) <= b):
@@ -326,8 +348,9 @@ def _point_of(problem: ForallProblem, tbox: Sequence[tuple[Fraction, Fraction]])
     return pt
 
 
-def counterexample_evidence(problem: ForallProblem, point: Sequence[Fraction],
-                            method: str) -> dict[str, Any] | None:
+def counterexample_evidence(
+    problem: ForallProblem, point: Sequence[Fraction], method: str
+) -> dict[str, Any] | None:
     """Counterexample evidence when ``point`` is certainly in S and certainly violates the claim."""
     vs = problem.variables
     for _v, p, (lo, hi) in zip(vs, point, problem.box, strict=False):
@@ -363,8 +386,7 @@ def _value_float(problem: ForallProblem, point: Sequence[Fraction], txt: str) ->
     from ..kernel.arith import sign_at
     from ..kernel.claims import tree_of
 
-    _, exact, ball = sign_at(tree_of(problem.objective), [str(v) for v in problem.variables],
-                             list(point))
+    _, exact, ball = sign_at(tree_of(problem.objective), [str(v) for v in problem.variables], list(point))
     if exact is not None:
         return float(exact)
     return float(ball.mid()) if ball is not None else _float_of(txt)
@@ -377,8 +399,9 @@ def _float_of(txt: str) -> float:
         return float(arb(txt.split("+/-")[0].strip(" [")).mid()) if "+/-" in txt else float(txt)
 
 
-def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: int = 400_000,
-                    reduce: bool = True) -> Decision:
+def interval_decide(
+    problem: ForallProblem, budget_s: float = 5.0, max_boxes: int = 400_000, reduce: bool = True
+) -> Decision:
     """Branch and bound within ``budget_s`` seconds: certified, refuted (a cell centre violates) or
     inconclusive (the undecided boxes and their share of the set are reported)."""
     t_start = time.perf_counter()
@@ -388,8 +411,9 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
     n = eng.n
     free_all = [d for d in range(n) if not eng.degenerate[d]]
     homog = find_homogeneity(problem) if reduce else None
-    base = [(Fraction(0), Fraction(1)) if not eng.degenerate[d] else (Fraction(0), Fraction(0))
-            for d in range(n)]
+    base = [
+        (Fraction(0), Fraction(1)) if not eng.degenerate[d] else (Fraction(0), Fraction(0)) for d in range(n)
+    ]
     regions: list[_Region] = []
     if homog is None:
         regions.append(_Region(None, base, [], []))
@@ -459,7 +483,7 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
             reg.undecided.append((path, ub, _volume(tbox, free)))
             continue
         w, negd = max(widths)
-        if w <= Fraction(1, 2 ** MAX_DEPTH):
+        if w <= Fraction(1, 2**MAX_DEPTH):
             reg.undecided.append((path, ub, _volume(tbox, free)))
             continue
         d = -negd
@@ -472,9 +496,15 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
             heapq.heappush(heap, (-_volume(child, free), next(tie), ri, path + _split_char(d, side), child))
     elapsed = time.perf_counter() - t_start
     if refuted is not None:
-        return Decision(status=REFUTED, method=METHOD, evidence=refuted,
-                        max_found=refuted["lhs_float"], undecided_fraction=0.0, elapsed_s=elapsed,
-                        notes=(f"interval search hit a violating cell after {n_boxes} boxes",))
+        return Decision(
+            status=REFUTED,
+            method=METHOD,
+            evidence=refuted,
+            max_found=refuted["lhs_float"],
+            undecided_fraction=0.0,
+            elapsed_s=elapsed,
+            notes=(f"interval search hit a violating cell after {n_boxes} boxes",),
+        )
     for _, _, ri, path, tbox in heap:
         reg = regions[ri]
         free = [d for d in free_all if reg.fixed is None or d != reg.fixed[0]]
@@ -492,14 +522,24 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
         "precision_bits": int(ctx.prec),
         "endpoint_precision_bits": EP_PREC,
         "box_tightened": [[str(a), str(b)] for a, b in problem.box] if problem is not original else None,
-        "reduction": None if homog is None else {
-            "type": "homogeneous", "variables": [str(v) for v in homog[0]], "degree": homog[1],
-            "constraint_degrees": list(homog[2])},
-        "regions": [{"fixed": None if r.fixed is None else [r.fixed[0], r.fixed[1]],
-                     "leaves": r.leaves} for r in regions],
+        "reduction": None
+        if homog is None
+        else {
+            "type": "homogeneous",
+            "variables": [str(v) for v in homog[0]],
+            "degree": homog[1],
+            "constraint_degrees": list(homog[2]),
+        },
+        "regions": [
+            {"fixed": None if r.fixed is None else [r.fixed[0], r.fixed[1]], "leaves": r.leaves}
+            for r in regions
+        ],
         "boxes_processed": n_boxes,
-        "undecided": [{"region": ri, "path": p, "upper_bound": (u if u != float("inf") else None)}
-                      for ri, r in enumerate(regions) for p, u, _ in r.undecided[:200]],
+        "undecided": [
+            {"region": ri, "path": p, "upper_bound": (u if u != float("inf") else None)}
+            for ri, r in enumerate(regions)
+            for p, u, _ in r.undecided[:200]
+        ],
         "undecided_count": sum(len(r.undecided) for r in regions),
         "undecided_fraction": und,
     }
@@ -507,16 +547,23 @@ def interval_decide(problem: ForallProblem, budget_s: float = 5.0, max_boxes: in
         evidence["note"] = "partial interval proof: the listed boxes were not settled"
     notes = [f"{n_boxes} boxes in {elapsed:.2f} s"]
     if homog is not None:
-        notes.append(f"homogeneous of degree {homog[1]} in {', '.join(map(str, homog[0]))}: "
-                     f"{len(regions)} faces")
+        notes.append(
+            f"homogeneous of degree {homog[1]} in {', '.join(map(str, homog[0]))}: {len(regions)} faces"
+        )
     return Decision(
-        status=status, method=METHOD, evidence=evidence,
+        status=status,
+        method=METHOD,
+        evidence=evidence,
         sup_bound=(sup_bound if status == CERTIFIED else max(sup_bound, ub_und)),
-        max_found=None, undecided_fraction=(0.0 if status == CERTIFIED else und),
-        elapsed_s=elapsed, notes=tuple(notes))
+        max_found=None,
+        undecided_fraction=(0.0 if status == CERTIFIED else und),
+        elapsed_s=elapsed,
+        notes=tuple(notes),
+    )
 
 
 # --------------------------------------------------------------------------- re-check
+
 
 def recheck_certificate(doc: dict[str, Any], problem: ForallProblem) -> tuple[bool, str]:
     """Re-verify an interval certificate of ``problem`` with the kernel (``kernel.certs``)."""

@@ -35,8 +35,9 @@ class ForallProblem:
 
     def __post_init__(self) -> None:
         if len(self.box) != len(self.variables):
-            raise ValueError(f"{self.name}: box has {len(self.box)} intervals for "
-                             f"{len(self.variables)} variables")
+            raise ValueError(
+                f"{self.name}: box has {len(self.box)} intervals for {len(self.variables)} variables"
+            )
 
 
 @dataclass(frozen=True)

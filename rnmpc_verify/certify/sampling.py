@@ -13,7 +13,8 @@ from .problem import Decision, ForallProblem
 __all__ = ["sample_decide"]
 
 
-def sample_decide(problem: ForallProblem, budget_s: float = 5.0, n_random: int = 20000,
-                  seed: int = 0) -> Decision:
+def sample_decide(
+    problem: ForallProblem, budget_s: float = 5.0, n_random: int = 20000, seed: int = 0
+) -> Decision:
     """Sample ``problem``: refuted (exactly re-checked point) or inconclusive."""
     return falsify(problem, budget_s=budget_s, n_random=n_random, seed=seed, local=False)

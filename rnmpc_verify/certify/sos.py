@@ -72,14 +72,15 @@ def _add(a: tuple[int, ...], b: tuple[int, ...]) -> tuple[int, ...]:
     return tuple(x + y for x, y in zip(a, b, strict=False))
 
 
-def _round_mat(M: np.ndarray, den: int = 10 ** 9) -> list[list[Fraction]]:
+def _round_mat(M: np.ndarray, den: int = 10**9) -> list[list[Fraction]]:
     n = M.shape[0]
     S = (M + M.T) / 2
     return [[Fraction(float(S[i, j])).limit_denominator(den) for j in range(n)] for i in range(n)]
 
 
-def _project(basis: Sequence[tuple[int, ...]], G: list[list[Fraction]],
-             target: dict[tuple[int, ...], Fraction]) -> list[list[Fraction]] | None:
+def _project(
+    basis: Sequence[tuple[int, ...]], G: list[list[Fraction]], target: dict[tuple[int, ...], Fraction]
+) -> list[list[Fraction]] | None:
     """Exact orthogonal projection of G onto {G : m^T G m = target} (None if a term is unreachable)."""
     classes: dict[tuple[int, ...], list[tuple[int, int]]] = {}
     for i, a in enumerate(basis):
@@ -98,6 +99,7 @@ def _project(basis: Sequence[tuple[int, ...]], G: list[list[Fraction]],
 
 
 # --------------------------------------------------------------------------- the SDP
+
 
 def _solve(form: PolyForm, half: int, drop: set[tuple[int, ...]], deadline: float) -> dict[str, Any] | None:
     import cvxpy as cp
@@ -160,9 +162,12 @@ def _solve(form: PolyForm, half: int, drop: set[tuple[int, ...]], deadline: floa
         return None
     if t.value is None:  # an optimal status always carries a value; no value, no certificate
         return None
-    return {"blocks": [(b, np.array(G.value), h) for b, G, h in blocks],
-            "eqs": [(ms, np.array(lam.value), e) for ms, lam, e in eq_terms], "t": float(t.value),
-            "target": target}
+    return {
+        "blocks": [(b, np.array(G.value), h) for b, G, h in blocks],
+        "eqs": [(ms, np.array(lam.value), e) for ms, lam, e in eq_terms],
+        "t": float(t.value),
+        "target": target,
+    }
 
 
 def _exact_certificate(form: PolyForm, sol: dict[str, Any]) -> dict[str, Any] | None:
@@ -174,8 +179,8 @@ def _exact_certificate(form: PolyForm, sol: dict[str, Any]) -> dict[str, Any] | 
         lam = float(np.linalg.eigvalsh(Gs).min()) if len(Gs) else 0.0
         # (no shift first: a tight certificate has no slack for sigma_0 to absorb one)
         excess = max(0.0, -lam) + 1e-9 * (1.0 + float(np.max(np.abs(Gs), initial=0.0)))
-        step = Fraction(excess).limit_denominator(10 ** 12)
-        for shift in (Fraction(0), step, 100 * step, 10 ** 4 * step):
+        step = Fraction(excess).limit_denominator(10**12)
+        for shift in (Fraction(0), step, 100 * step, 10**4 * step):
             Gr = _round_mat(G)
             for i in range(len(Gr)):
                 Gr[i][i] += shift
@@ -187,7 +192,7 @@ def _exact_certificate(form: PolyForm, sol: dict[str, Any]) -> dict[str, Any] | 
         mults.append({"basis": [list(m) for m in basis], "gram": [[frac_str(x) for x in r] for r in Gr]})
     eqm = []
     for ms, lam, e in sol["eqs"]:
-        lr = {m: Fraction(float(x)).limit_denominator(10 ** 9) for m, x in zip(ms, lam, strict=False)}
+        lr = {m: Fraction(float(x)).limit_denominator(10**9) for m, x in zip(ms, lam, strict=False)}
         _acc(remainder, _mul({m: c for m, c in lr.items() if c}, e), -1)
         eqm.append({"monomials": [list(m) for m in ms], "coeffs": [frac_str(lr[m]) for m in ms]})
     remainder = {m: c for m, c in remainder.items() if c}
@@ -195,8 +200,11 @@ def _exact_certificate(form: PolyForm, sol: dict[str, Any]) -> dict[str, Any] | 
     H = _project(basis0, _round_mat(G0), remainder)
     if H is None or not exact_psd(H):
         return None
-    return {"sigma0": {"basis": [list(m) for m in basis0], "gram": [[frac_str(x) for x in r] for r in H]},
-            "multipliers": mults, "equality_multipliers": eqm}
+    return {
+        "sigma0": {"basis": [list(m) for m in basis0], "gram": [[frac_str(x) for x in r] for r in H]},
+        "multipliers": mults,
+        "equality_multipliers": eqm,
+    }
 
 
 def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
@@ -211,13 +219,18 @@ def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
         why = "objective or constraints are not polynomial after the cos/sin substitution"
     if form is None:
         return _undecided(why, t0)
-    degs = [form.objective.total_degree(), *[h.total_degree() for h, _ in form.nonneg],
-            *[e.total_degree() for e in form.equalities]]
+    degs = [
+        form.objective.total_degree(),
+        *[h.total_degree() for h, _ in form.nonneg],
+        *[e.total_degree() for e in form.equalities],
+    ]
     half = max(1, (max(degs) + 1) // 2)
     n = len(form.variables)
     size = len(_monomials(n, half)) ** 2 + sum(
         len(_monomials(n, (2 * half - h.total_degree()) // 2)) ** 2
-        for h, _ in form.nonneg if 2 * half >= h.total_degree())
+        for h, _ in form.nonneg
+        if 2 * half >= h.total_degree()
+    )
     # an SDP cannot be interrupted: skip it when its size (Gram entries) will not fit the budget
     if size > SIZE_PER_SECOND * budget_s:
         return _undecided(f"SDP with {size} Gram entries does not fit a {budget_s:.2g} s budget", t0)
@@ -236,14 +249,24 @@ def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
             break
         cert = _exact_certificate(form, sol)
         if cert is not None:
-            evidence = {"kind": "certificate", "method": METHOD, "problem": problem_to_json(problem),
-                        "polynomial_variables": [str(v) for v in form.variables],
-                        "half_degree": half,
-                        "facts": [[str(h.as_expr()), w] for h, w in form.nonneg],
-                        **cert}
-            return Decision(status=CERTIFIED, method=METHOD, evidence=evidence, sup_bound=0.0,
-                            undecided_fraction=0.0, elapsed_s=time.perf_counter() - t0,
-                            notes=(f"Putinar certificate of degree {2 * half}, re-checked exactly",))
+            evidence = {
+                "kind": "certificate",
+                "method": METHOD,
+                "problem": problem_to_json(problem),
+                "polynomial_variables": [str(v) for v in form.variables],
+                "half_degree": half,
+                "facts": [[str(h.as_expr()), w] for h, w in form.nonneg],
+                **cert,
+            }
+            return Decision(
+                status=CERTIFIED,
+                method=METHOD,
+                evidence=evidence,
+                sup_bound=0.0,
+                undecided_fraction=0.0,
+                elapsed_s=time.perf_counter() - t0,
+                notes=(f"Putinar certificate of degree {2 * half}, re-checked exactly",),
+            )
         tries.append(f"rounding failed (t = {sol['t']:.2e})")
         # facial reduction, lite: monomials whose diagonal vanishes cannot carry an exact PSD Gram
         basis0, G0, _ = sol["blocks"][0]
@@ -255,12 +278,18 @@ def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
 
 
 def _undecided(reason: str, t0: float) -> Decision:
-    return Decision(status=UNDECIDED, method=METHOD,
-                    evidence={"kind": "sampled", "method": METHOD, "reason": reason},
-                    undecided_fraction=1.0, elapsed_s=time.perf_counter() - t0, notes=(f"sos: {reason}",))
+    return Decision(
+        status=UNDECIDED,
+        method=METHOD,
+        evidence={"kind": "sampled", "method": METHOD, "reason": reason},
+        undecided_fraction=1.0,
+        elapsed_s=time.perf_counter() - t0,
+        notes=(f"sos: {reason}",),
+    )
 
 
 # --------------------------------------------------------------------------- re-check
+
 
 def recheck_sos(doc: dict[str, Any], problem: ForallProblem) -> tuple[bool, str]:
     """Exact re-check by the kernel: -f == sigma0 + sum sigma_k h_k + sum lam_e e, Grams PSD."""

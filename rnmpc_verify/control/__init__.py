@@ -5,5 +5,18 @@ from .dva import DVA
 from .rnmpc import DEFAULT_SOLVER, RNMPC, SOLVERS, PlanCheck, SoftReport, SolverSet, check_plan
 from .safe import safe_command
 
-__all__ = ["Circle", "ControlOutput", "Controller", "Observation", "DVA", "RNMPC", "DEFAULT_SOLVER",
-           "SOLVERS", "PlanCheck", "SoftReport", "SolverSet", "check_plan", "safe_command"]
+__all__ = [
+    "Circle",
+    "ControlOutput",
+    "Controller",
+    "Observation",
+    "DVA",
+    "RNMPC",
+    "DEFAULT_SOLVER",
+    "SOLVERS",
+    "PlanCheck",
+    "SoftReport",
+    "SolverSet",
+    "check_plan",
+    "safe_command",
+]

@@ -27,25 +27,25 @@ class Circle:
 
 @dataclass(frozen=True)
 class Observation:
-    t: float                                  # time [s]
-    state: np.ndarray                         # measured [x, z, theta]
-    waypoint_index: int                       # index of the active waypoint in the mission
-    target: tuple[float, float, float]        # x_l = [x_l, z_l, theta_l] of Eq. (10a)
-    circles: tuple[Circle, ...] = ()          # obstacle circles currently known
-    altitude: float | None = None             # altimeter range to the seabed [m], None: no return
+    t: float  # time [s]
+    state: np.ndarray  # measured [x, z, theta]
+    waypoint_index: int  # index of the active waypoint in the mission
+    target: tuple[float, float, float]  # x_l = [x_l, z_l, theta_l] of Eq. (10a)
+    circles: tuple[Circle, ...] = ()  # obstacle circles currently known
+    altitude: float | None = None  # altimeter range to the seabed [m], None: no return
 
 
 @dataclass(frozen=True)
 class ControlOutput:
-    u: np.ndarray                             # applied input [surge, pitch rate]
-    status: str                               # "ok" or the fallback used ("shifted_plan", "safe_stop", ...)
+    u: np.ndarray  # applied input [surge, pitch rate]
+    status: str  # "ok" or the fallback used ("shifted_plan", "safe_stop", ...)
     solve_time_s: float = 0.0
-    plan: np.ndarray | None = None            # predicted states (N+1, 3), plan[0] = state
-    plan_inputs: np.ndarray | None = None     # planned inputs (N, 2)
+    plan: np.ndarray | None = None  # predicted states (N+1, 3), plan[0] = state
+    plan_inputs: np.ndarray | None = None  # planned inputs (N, 2)
     events: tuple[str, ...] = field(default_factory=tuple)
-    stage: str = ""                           # what produced u: the solver, a fallback, "safe_stop", ...
-    solves: int = 0                           # solver calls made in this call
-    solver_time_s: float = 0.0                # their summed wall time [s]
+    stage: str = ""  # what produced u: the solver, a fallback, "safe_stop", ...
+    solves: int = 0  # solver calls made in this call
+    solver_time_s: float = 0.0  # their summed wall time [s]
 
 
 class Controller(Protocol):

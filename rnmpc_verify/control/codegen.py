@@ -24,8 +24,15 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["BufferedFunction", "CompiledFunction", "cache_dir", "compile_function", "find_compiler",
-           "casadi_include_dir", "casadi_static_lib"]
+__all__ = [
+    "BufferedFunction",
+    "CompiledFunction",
+    "cache_dir",
+    "compile_function",
+    "find_compiler",
+    "casadi_include_dir",
+    "casadi_static_lib",
+]
 
 _log = logging.getLogger(__name__)
 
@@ -40,11 +47,11 @@ _CFLAGS = ("-O1", "-fPIC", "-shared", "-DCASADI_MAX_NUM_THREADS=8")
 
 @dataclass(frozen=True)
 class CompiledFunction:
-    function: Any              # casadi.Function: the compiled external, or the original on fallback
-    compiled: bool             # True: a C shared library is behind ``function``
-    library: str | None        # path of the shared library, when compiled
-    cached: bool               # True: the library came from the cache (no compile this time)
-    note: str                  # what happened, for an event or a log line
+    function: Any  # casadi.Function: the compiled external, or the original on fallback
+    compiled: bool  # True: a C shared library is behind ``function``
+    library: str | None  # path of the shared library, when compiled
+    cached: bool  # True: the library came from the cache (no compile this time)
+    note: str  # what happened, for an event or a log line
 
 
 def cache_dir() -> Path:
@@ -76,9 +83,13 @@ def casadi_static_lib(name: str) -> Path | None:
     return p if p.exists() else None
 
 
-def compile_function(fn: Any, name: str, compiler: str | None = "auto",
-                     include_dirs: tuple[str, ...] = (), link: tuple[str, ...] = ()
-                     ) -> CompiledFunction:
+def compile_function(
+    fn: Any,
+    name: str,
+    compiler: str | None = "auto",
+    include_dirs: tuple[str, ...] = (),
+    link: tuple[str, ...] = (),
+) -> CompiledFunction:
     """Generate C for ``fn``, compile it (or reuse the cached library) and load it.
 
     ``compiler``: "auto" finds one (:func:`find_compiler`); None forces CasADi's own evaluation.
@@ -89,10 +100,12 @@ def compile_function(fn: Any, name: str, compiler: str | None = "auto",
 
     cc = find_compiler() if compiler == "auto" else compiler
     if cc is None:
-        why = "compiling disabled (compiler=None)" if compiler is None else \
-            "none found on PATH (set $CC or install gcc)"
-        note = (f"{name}: no C compiler: {why}; using CasADi's own evaluation "
-                "(slower, same answers)")
+        why = (
+            "compiling disabled (compiler=None)"
+            if compiler is None
+            else "none found on PATH (set $CC or install gcc)"
+        )
+        note = f"{name}: no C compiler: {why}; using CasADi's own evaluation (slower, same answers)"
         _log.warning(note)
         return CompiledFunction(fn, False, None, False, note)
 
@@ -105,8 +118,9 @@ def compile_function(fn: Any, name: str, compiler: str | None = "auto",
         extra = [f"-I{d}" for d in include_dirs]
         # casadi sets __version__ at import; its typing does not declare it
         version: str = ca.__version__  # type: ignore[attr-defined]
-        digest = hashlib.sha256(src + version.encode()
-                                + " ".join((*_CFLAGS, *extra, *link)).encode()).hexdigest()[:16]
+        digest = hashlib.sha256(
+            src + version.encode() + " ".join((*_CFLAGS, *extra, *link)).encode()
+        ).hexdigest()[:16]
         out_dir = cache_dir() / "codegen"
         lib = out_dir / f"{name}_{digest}.so"
         cached = lib.exists()
@@ -116,13 +130,18 @@ def compile_function(fn: Any, name: str, compiler: str | None = "auto",
                 # build beside the target, then rename: concurrent first uses never see half a file
                 fd, part = tempfile.mkstemp(prefix=lib.name, suffix=".part", dir=out_dir)
                 os.close(fd)
-                proc = subprocess.run([cc, *_CFLAGS, *extra, str(Path(tmp, cname)), "-o", part,
-                                       *link, "-lm"],
-                                      capture_output=True, text=True, timeout=300)
+                proc = subprocess.run(
+                    [cc, *_CFLAGS, *extra, str(Path(tmp, cname)), "-o", part, *link, "-lm"],
+                    capture_output=True,
+                    text=True,
+                    timeout=300,
+                )
                 if proc.returncode != 0:
                     os.unlink(part)
-                    note = (f"{name}: C compile failed ({cc}: {proc.stderr.strip()[:300]}); "
-                            "using CasADi's own evaluation")
+                    note = (
+                        f"{name}: C compile failed ({cc}: {proc.stderr.strip()[:300]}); "
+                        "using CasADi's own evaluation"
+                    )
                     _log.warning(note)
                     return CompiledFunction(fn, False, None, False, note)
                 os.replace(part, lib)

@@ -76,7 +76,7 @@ class DVA:
         self.mode = "track"
         self.prev_mode = "track"
         self.t_c = -math.inf
-        self.circle: Circle | None = None     # the circle being avoided (kept for the blend back)
+        self.circle: Circle | None = None  # the circle being avoided (kept for the blend back)
 
     # ------------------------------------------------------------------ laws
     @staticmethod
@@ -97,8 +97,9 @@ class DVA:
             return self.avoid_law(state, self.circle)
         return self.track_law(state, target)
 
-    def blocking(self, state: np.ndarray, target: tuple[float, float, float],
-                 circles: tuple[Circle, ...]) -> Circle | None:
+    def blocking(
+        self, state: np.ndarray, target: tuple[float, float, float], circles: tuple[Circle, ...]
+    ) -> Circle | None:
         """The nearest circle within trigger distance that comes within R0 of the line of sight."""
         p = np.asarray(state[:2], float)
         g = np.array(target[:2], float)
@@ -133,11 +134,11 @@ class DVA:
         dlt = blend(obs.t, self.t_c, self.blend_time)
         if dlt < 1.0:
             th_old = self._law(self.prev_mode, x, obs.target)
-            th_d = (1.0 - dlt) * th_old + dlt * th_new                      # (40)
+            th_d = (1.0 - dlt) * th_old + dlt * th_new  # (40)
         else:
             th_d = th_new
         th_d = min(self.theta_bar, max(-self.theta_bar, th_d))
-        q = min(self.q_bar, max(-self.q_bar, -self.gain * (x[2] - th_d)))   # (41), sign corrected
+        q = min(self.q_bar, max(-self.q_bar, -self.gain * (x[2] - th_d)))  # (41), sign corrected
         u = np.array([self.u_cruise, q])
         return ControlOutput(u=u, status="ok", solve_time_s=time.perf_counter() - t0, events=tuple(events))
 

@@ -28,9 +28,20 @@ from .transcription import SoftTranscription, Transcription, check_plan, termina
 if TYPE_CHECKING:
     from .rnmpc import RNMPC
 
-__all__ = ["FALLBACKS", "DEFAULT_FALLBACKS", "FALLBACK_STAGES", "SoftReport", "Answer", "hard_chain",
-           "soft_fallback", "shifted_plan", "safe_plan", "clip_inputs", "STEP1_MARGIN",
-           "step1_infeasible"]
+__all__ = [
+    "FALLBACKS",
+    "DEFAULT_FALLBACKS",
+    "FALLBACK_STAGES",
+    "SoftReport",
+    "Answer",
+    "hard_chain",
+    "soft_fallback",
+    "shifted_plan",
+    "safe_plan",
+    "clip_inputs",
+    "STEP1_MARGIN",
+    "step1_infeasible",
+]
 
 FALLBACKS = ("cold", "ipopt_warm", "ipopt_cold")
 DEFAULT_FALLBACKS = ("cold", "ipopt_warm", "ipopt_cold")
@@ -43,8 +54,9 @@ FALLBACK_STAGES = (*FALLBACKS, "soft", "shifted_plan", "safe_stop", "infeasible"
 STEP1_MARGIN = 1e-3
 
 
-def step1_infeasible(design: Any, x0: np.ndarray, circles: Sequence[tuple[float, float, float]],
-                     position1: float) -> str | None:
+def step1_infeasible(
+    design: Any, x0: np.ndarray, circles: Sequence[tuple[float, float, float]], position1: float
+) -> str | None:
     """A certificate that no input passes the check: every u_0 puts x_1 inside a tightened circle.
 
     Under the forward-Euler map of Eq. (5) the position of x_1 = f(x_0, u_0) is affine in the
@@ -90,8 +102,10 @@ def step1_infeasible(design: Any, x0: np.ndarray, circles: Sequence[tuple[float,
         if not (reach > cur):
             return None
         if reach > hi:
-            return (f"every surge in [{lim.surge_min:g}, {lim.surge_max:g}] m/s puts x_1 inside a "
-                    f"tightened circle (31) by more than {STEP1_MARGIN:g} m")
+            return (
+                f"every surge in [{lim.surge_min:g}, {lim.surge_max:g}] m/s puts x_1 inside a "
+                f"tightened circle (31) by more than {STEP1_MARGIN:g} m"
+            )
         cur = reach
 
 
@@ -100,17 +114,27 @@ class Answer:
     """A checked solver answer of the hard chain."""
 
     w: np.ndarray
-    lam_x: np.ndarray | None      # multipliers, kept only for the primary solver's own problem
+    lam_x: np.ndarray | None  # multipliers, kept only for the primary solver's own problem
     lam_g: np.ndarray | None
-    stage: str                    # the chain stage that produced it
-    solves: int                   # solver calls made for it (with the failed ones before)
-    solve_s: float                # their summed wall time [s]
+    stage: str  # the chain stage that produced it
+    solves: int  # solver calls made for it (with the failed ones before)
+    solve_s: float  # their summed wall time [s]
 
 
-def hard_chain(ctl: RNMPC, tr: Transcription, M: int, x0: np.ndarray, p: np.ndarray,
-               lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray,
-               terminal_on: bool, extra: Sequence[Circle], events: list[str]
-               ) -> tuple[Answer | None, int, float]:
+def hard_chain(
+    ctl: RNMPC,
+    tr: Transcription,
+    M: int,
+    x0: np.ndarray,
+    p: np.ndarray,
+    lbx: np.ndarray,
+    ubx: np.ndarray,
+    lbg: np.ndarray,
+    ubg: np.ndarray,
+    terminal_on: bool,
+    extra: Sequence[Circle],
+    events: list[str],
+) -> tuple[Answer | None, int, float]:
     """The primary solver, then each of ``ctl.fallbacks``, until one answer passes the check.
 
     Returns (answer or None, solver calls made, their wall time); an event per failed or rejected
@@ -123,18 +147,28 @@ def hard_chain(ctl: RNMPC, tr: Transcription, M: int, x0: np.ndarray, p: np.ndar
         w0 = ctl.stop_guess(tr, x0) if cold else ctl.warm_guess(tr, x0)
         first = k == 0
         kind = ctl.solver if stage == "cold" else ("ipopt" if stage.startswith("ipopt") else stage)
-        sol = ctl.solvers.solve(stage, kind, tr, key, w0, p, lbx, ubx, lbg, ubg,
-                                ctl.lam_x if first else None, ctl.lam_g if first else None)
+        sol = ctl.solvers.solve(
+            stage,
+            kind,
+            tr,
+            key,
+            w0,
+            p,
+            lbx,
+            ubx,
+            lbg,
+            ubg,
+            ctl.lam_x if first else None,
+            ctl.lam_g if first else None,
+        )
         solves, spent = solves + 1, spent + sol.time_s
         if sol.w is None or not np.all(np.isfinite(sol.w)):
             events.append(f"solve_failed:{stage}: solver returned non-finite values")
             continue
-        chk = tr.check(ctl.gfun(M), sol.w, p, lbx, ubx, lbg, ubg, x0, terminal_on,
-                       RNMPC_FEASIBILITY_TOL)
+        chk = tr.check(ctl.gfun(M), sol.w, p, lbx, ubx, lbg, ubg, x0, terminal_on, RNMPC_FEASIBILITY_TOL)
         if chk.ok and extra:
             plan, inputs = tr.unpack(sol.w)
-            chk = check_plan(ctl.design, plan, inputs, x0, extra, ctl.position_radii,
-                             ctl.pitch_radii)
+            chk = check_plan(ctl.design, plan, inputs, x0, extra, ctl.position_radii, ctl.pitch_radii)
         if not chk.ok:
             name, val = chk.worst()
             events.append(f"solve_rejected:{stage}: {name} violated by {val:.3g}")
@@ -142,10 +176,12 @@ def hard_chain(ctl: RNMPC, tr: Transcription, M: int, x0: np.ndarray, p: np.ndar
         if k > 0:
             events.append(f"fallback:{stage}")
         keep = kind == ctl.solver  # multipliers of the primary solver's own problem
-        return (Answer(sol.w, sol.lam_x if keep else None, sol.lam_g if keep else None, stage,
-                       solves, spent), solves, spent)
+        return (
+            Answer(sol.w, sol.lam_x if keep else None, sol.lam_g if keep else None, stage, solves, spent),
+            solves,
+            spent,
+        )
     return None, solves, spent
-
 
 
 @dataclass(frozen=True)
@@ -159,33 +195,41 @@ class SoftReport:
     is never applied.
     """
 
-    obstacle: float             # worst tightened obstacle-distance violation [m]
-    pitch: float                # worst tightened pitch violation [rad]
-    terminal: float             # worst terminal-row violation (0 when not enforced)
-    obstacle_untightened: float # worst violation of ||p - p_o|| >= R + r_o + d_min alone [m]
-    slack_obstacle: float       # largest obstacle slack [m]
-    slack_pitch: float          # largest pitch slack [rad]
-    slack_terminal: float       # largest terminal slack
-    slack_sum: float            # sum of all slacks (the L1 penalty's argument)
-    initial: float              # |x_hat(k|k) - x_k|
-    dynamics: float             # max gap violation
-    inputs: float               # max input-bound violation (before any clipping)
-    weight: float               # penalty weight
+    obstacle: float  # worst tightened obstacle-distance violation [m]
+    pitch: float  # worst tightened pitch violation [rad]
+    terminal: float  # worst terminal-row violation (0 when not enforced)
+    obstacle_untightened: float  # worst violation of ||p - p_o|| >= R + r_o + d_min alone [m]
+    slack_obstacle: float  # largest obstacle slack [m]
+    slack_pitch: float  # largest pitch slack [rad]
+    slack_terminal: float  # largest terminal slack
+    slack_sum: float  # sum of all slacks (the L1 penalty's argument)
+    initial: float  # |x_hat(k|k) - x_k|
+    dynamics: float  # max gap violation
+    inputs: float  # max input-bound violation (before any clipping)
+    weight: float  # penalty weight
     ok: bool
-    reason: str                 # why not ok ("" when ok)
+    reason: str  # why not ok ("" when ok)
 
     def describe(self) -> str:
-        return (f"violates obstacle {self.obstacle:.3g} m (untightened {self.obstacle_untightened:.3g} m), "
-                f"pitch {self.pitch:.3g} rad, terminal {self.terminal:.3g}; slacks max obstacle "
-                f"{self.slack_obstacle:.3g}, pitch {self.slack_pitch:.3g}, terminal "
-                f"{self.slack_terminal:.3g}, sum {self.slack_sum:.3g} (L1 weight {self.weight:g})")
+        return (
+            f"violates obstacle {self.obstacle:.3g} m (untightened {self.obstacle_untightened:.3g} m), "
+            f"pitch {self.pitch:.3g} rad, terminal {self.terminal:.3g}; slacks max obstacle "
+            f"{self.slack_obstacle:.3g}, pitch {self.slack_pitch:.3g}, terminal "
+            f"{self.slack_terminal:.3g}, sum {self.slack_sum:.3g} (L1 weight {self.weight:g})"
+        )
 
 
-
-
-def soft_fallback(ctl: RNMPC, tr: Transcription, M: int, x0: np.ndarray, p: np.ndarray,
-                  lbg_hard: np.ndarray, terminal_on: bool, circles: Sequence[Circle],
-                  events: list[str]) -> tuple[np.ndarray, np.ndarray, SoftReport] | None:
+def soft_fallback(
+    ctl: RNMPC,
+    tr: Transcription,
+    M: int,
+    x0: np.ndarray,
+    p: np.ndarray,
+    lbg_hard: np.ndarray,
+    terminal_on: bool,
+    circles: Sequence[Circle],
+    events: list[str],
+) -> tuple[np.ndarray, np.ndarray, SoftReport] | None:
     """The least-violation answer (IPOPT, warm then cold guess), checked; (plan, inputs,
     report) or None with an event per rejected try."""
     st = ctl.soft_problem(M)
@@ -212,31 +256,63 @@ def soft_fallback(ctl: RNMPC, tr: Transcription, M: int, x0: np.ndarray, p: np.n
     return None
 
 
-def _soft_check(ctl: RNMPC, st: SoftTranscription, w: np.ndarray, p: np.ndarray, lbx: np.ndarray,
-                ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, x0: np.ndarray,
-                circles: Sequence[Circle], terminal_on: bool) -> SoftReport:
+def _soft_check(
+    ctl: RNMPC,
+    st: SoftTranscription,
+    w: np.ndarray,
+    p: np.ndarray,
+    lbx: np.ndarray,
+    ubx: np.ndarray,
+    lbg: np.ndarray,
+    ubg: np.ndarray,
+    x0: np.ndarray,
+    circles: Sequence[Circle],
+    terminal_on: bool,
+) -> SoftReport:
     """Re-check a soft answer: hard parts exactly (x_0, dynamics, input bounds), every soft row
     covered by its slack, and the true violations of the hard constraints from the plan."""
     tol = RNMPC_FEASIBILITY_TOL
     nan = math.nan
     if not np.all(np.isfinite(w)):
-        return SoftReport(obstacle=nan, pitch=nan, terminal=nan, obstacle_untightened=nan,
-                          slack_obstacle=nan, slack_pitch=nan, slack_terminal=nan, slack_sum=nan,
-                          initial=nan, dynamics=nan, inputs=nan, weight=ctl.soft_weight, ok=False,
-                          reason="non-finite answer")
+        return SoftReport(
+            obstacle=nan,
+            pitch=nan,
+            terminal=nan,
+            obstacle_untightened=nan,
+            slack_obstacle=nan,
+            slack_pitch=nan,
+            slack_terminal=nan,
+            slack_sum=nan,
+            initial=nan,
+            dynamics=nan,
+            inputs=nan,
+            weight=ctl.soft_weight,
+            ok=False,
+            reason="non-finite answer",
+        )
     (g,), _ = BufferedFunction.of(st.gfun)(w, p)
     N = st.N
     plan, inputs = w[st.ix], w[st.iu]
     initial = float(np.max(np.abs(plan[0] - x0)))
-    dynamics = float(np.max(np.abs(g[:3 * N])))
+    dynamics = float(np.max(np.abs(g[: 3 * N])))
     out = np.maximum(lbx - w, w - ubx)
     inp = float(max(0.0, np.max(out[st.iu])))
     bounds = float(max(0.0, np.max(out)))  # slacks >= 0 and |theta| <= theta_bar too
-    rows = float(max(0.0, np.max(np.maximum(lbg - g, g - ubg)[3 * N:])))
+    rows = float(max(0.0, np.max(np.maximum(lbg - g, g - ubg)[3 * N :])))
     s_obs, s_pit, s_term = st.slacks(w)
     eps_f = ctl.epsilon_f if terminal_on else None
-    chk = check_plan(ctl.design, plan, inputs, x0, circles, ctl.position_radii,
-                     ctl.pitch_radii, target=p[0:3], epsilon_f=eps_f, tol=tol)
+    chk = check_plan(
+        ctl.design,
+        plan,
+        inputs,
+        x0,
+        circles,
+        ctl.position_radii,
+        ctl.pitch_radii,
+        target=p[0:3],
+        epsilon_f=eps_f,
+        tol=tol,
+    )
     zeros = np.zeros(N + 1)
     raw = check_plan(ctl.design, plan, inputs, x0, circles, zeros, zeros, tol=tol)
     why = []
@@ -249,22 +325,29 @@ def _soft_check(ctl: RNMPC, st: SoftTranscription, w: np.ndarray, p: np.ndarray,
     if rows > tol:
         why.append(f"a soft row is not covered by its slack (by {rows:.3g})")
     if ctl.soft_within_margin and raw.obstacle > tol:
-        why.append(f"it eats past the tightening margin: R + r_o + d_min violated by "
-                   f"{raw.obstacle:.3g} m")
+        why.append(f"it eats past the tightening margin: R + r_o + d_min violated by {raw.obstacle:.3g} m")
     return SoftReport(
-        obstacle=chk.obstacle, pitch=chk.pitch, terminal=chk.terminal,
+        obstacle=chk.obstacle,
+        pitch=chk.pitch,
+        terminal=chk.terminal,
         obstacle_untightened=raw.obstacle,
         # IPOPT's interior answer sits ~1e-8 inside s >= 0: reported clipped at 0
         slack_obstacle=max(0.0, float(np.max(s_obs))) if s_obs.size else 0.0,
         slack_pitch=max(0.0, float(np.max(s_pit))) if s_pit.size else 0.0,
         slack_terminal=max(0.0, float(np.max(s_term))),
-        slack_sum=float(np.sum(np.maximum(w[st.n_core:], 0.0))),
-        initial=initial, dynamics=dynamics, inputs=inp, weight=ctl.soft_weight,
-        ok=not why, reason="; ".join(why))
+        slack_sum=float(np.sum(np.maximum(w[st.n_core :], 0.0))),
+        initial=initial,
+        dynamics=dynamics,
+        inputs=inp,
+        weight=ctl.soft_weight,
+        ok=not why,
+        reason="; ".join(why),
+    )
 
 
-def shifted_plan(design: Any, prev_inputs: np.ndarray | None, shift: int, x0: np.ndarray,
-                 circles: Sequence[Circle]) -> tuple[np.ndarray, np.ndarray] | None:
+def shifted_plan(
+    design: Any, prev_inputs: np.ndarray | None, shift: int, x0: np.ndarray, circles: Sequence[Circle]
+) -> tuple[np.ndarray, np.ndarray] | None:
     """The previous plan's remaining inputs, re-rolled from x0, padded with the safe command;
     used only while it clears every circle by the untightened distance and the pitch bound."""
     if prev_inputs is None or shift + 1 >= design.mpc.horizon:

@@ -77,6 +77,7 @@ Modules: :mod:`.transcription` (the NLP and the plan check), :mod:`.solvers` (so
 bounded caches, the one place a solve runs), :mod:`.fallback` (the chain), this module (the
 controller: circles, parameters, warm starts, the terminal switch).
 """
+
 from __future__ import annotations
 
 import math
@@ -164,15 +165,23 @@ class RNMPC:
         ``compiler``); tests hand in one that fails on purpose.
     """
 
-
-    def __init__(self, design: Design, reading: str = "structural",
-                 terminal_constraint: str = DEFAULT_TERMINAL, solver: str = DEFAULT_SOLVER,
-                 fallbacks: Sequence[str] = DEFAULT_FALLBACKS,
-                 max_circles: int = DEFAULT_MAX_CIRCLES, tightening: Any = None,
-                 terminal: Any = None, compiler: str | None = "auto",
-                 soft_fallback: bool = False, soft_weight: float = DEFAULT_SOFT_WEIGHT,
-                 soft_within_margin: bool = False, solvers: SolverSet | None = None,
-                 step1_certificate: bool = True) -> None:
+    def __init__(
+        self,
+        design: Design,
+        reading: str = "structural",
+        terminal_constraint: str = DEFAULT_TERMINAL,
+        solver: str = DEFAULT_SOLVER,
+        fallbacks: Sequence[str] = DEFAULT_FALLBACKS,
+        max_circles: int = DEFAULT_MAX_CIRCLES,
+        tightening: Any = None,
+        terminal: Any = None,
+        compiler: str | None = "auto",
+        soft_fallback: bool = False,
+        soft_weight: float = DEFAULT_SOFT_WEIGHT,
+        soft_within_margin: bool = False,
+        solvers: SolverSet | None = None,
+        step1_certificate: bool = True,
+    ) -> None:
         _validate(terminal_constraint, solver, fallbacks, max_circles, soft_weight, reading)
         self.soft_fallback = bool(soft_fallback)
         self.soft_weight = float(soft_weight)
@@ -192,6 +201,7 @@ class RNMPC:
         if tightening is None or terminal is None:
             # one context, as the checklist uses: radii and eps/eps_f computed once, consistently
             from ..theory.condition import ReadingContext
+
             ctx = ReadingContext(design, reading)
             tightening = ctx.radii if tightening is None else tightening
             terminal = ctx.terminal if terminal is None else terminal
@@ -200,18 +210,26 @@ class RNMPC:
         pos = np.asarray(tightening.position, dtype=float)
         pit = np.asarray(tightening.pitch, dtype=float)
         if pos.shape != (N + 1,) or pit.shape != (N + 1,):
-            raise DesignError(f"RNMPC: tightening radii must have N + 1 = {N + 1} entries, got "
-                              f"{pos.shape} and {pit.shape}")
+            raise DesignError(
+                f"RNMPC: tightening radii must have N + 1 = {N + 1} entries, got {pos.shape} and {pit.shape}"
+            )
         self.position_radii = pos
         self.pitch_radii = pit
         self.infeasible_reason = self._emptiness(pos, pit)
         eps_f = getattr(terminal, "epsilon_f", None)
         eps = getattr(terminal, "epsilon", None)
-        self._terminal_ok = (bool(getattr(terminal, "admissible", False)) and eps_f is not None
-                             and eps is not None and math.isfinite(eps_f) and math.isfinite(eps))
+        self._terminal_ok = (
+            bool(getattr(terminal, "admissible", False))
+            and eps_f is not None
+            and eps is not None
+            and math.isfinite(eps_f)
+            and math.isfinite(eps)
+        )
         if terminal_constraint == "on" and self.infeasible_reason is None and eps_f is None:
-            self.infeasible_reason = ("terminal constraint (22)-(23) requested but no epsilon_f "
-                                      f"exists: {getattr(terminal, 'reason', '')}")
+            self.infeasible_reason = (
+                "terminal constraint (22)-(23) requested but no epsilon_f "
+                f"exists: {getattr(terminal, 'reason', '')}"
+            )
         self._eps = float(eps) if eps is not None else math.nan
         #: epsilon_f of (23) enforced when the terminal constraint is on (NaN: none)
         self.epsilon_f = float(eps_f) if eps_f is not None else math.nan
@@ -246,8 +264,15 @@ class RNMPC:
         if self.infeasible_reason is not None:
             plan, inputs = safe_plan(self.design, x0)
             events.append(f"infeasible: {self.infeasible_reason}")
-            return ControlOutput(inputs[0].copy(), "infeasible", time.perf_counter() - t0,
-                                 plan, inputs, tuple(events), stage="infeasible")
+            return ControlOutput(
+                inputs[0].copy(),
+                "infeasible",
+                time.perf_counter() - t0,
+                plan,
+                inputs,
+                tuple(events),
+                stage="infeasible",
+            )
         tgt = np.asarray(obs.target, dtype=float).reshape(3)
         if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(tgt))):
             # nothing to optimise from: the safe command at the measured pitch (if it is finite,
@@ -255,21 +280,35 @@ class RNMPC:
             N = self.design.mpc.horizon
             inputs = np.tile(safe_command(self.design, float(x0[2])), (N, 1))
             plan = np.tile(x0, (N + 1, 1))
-            events.append(f"invalid_observation: state {x0.tolist()} / target {tgt.tolist()} "
-                          "not finite; safe command")
-            return ControlOutput(inputs[0].copy(), "safe_stop", time.perf_counter() - t0, plan,
-                                 inputs, tuple(events), stage="safe_stop")
+            events.append(
+                f"invalid_observation: state {x0.tolist()} / target {tgt.tolist()} not finite; safe command"
+            )
+            return ControlOutput(
+                inputs[0].copy(),
+                "safe_stop",
+                time.perf_counter() - t0,
+                plan,
+                inputs,
+                tuple(events),
+                stage="safe_stop",
+            )
         circles = obs.circles
-        bad = [c for c in circles if not (math.isfinite(c.x) and math.isfinite(c.z)
-                                          and c.radius >= 0 and math.isfinite(c.radius))]
+        bad = [
+            c
+            for c in circles
+            if not (math.isfinite(c.x) and math.isfinite(c.z) and c.radius >= 0 and math.isfinite(c.radius))
+        ]
         if bad:
-            events.append(f"invalid_circles: dropped {len(bad)} with a non-finite centre or "
-                          f"a negative or non-finite radius, e.g. {bad[0]}")
+            events.append(
+                f"invalid_circles: dropped {len(bad)} with a non-finite centre or "
+                f"a negative or non-finite radius, e.g. {bad[0]}"
+            )
             circles = tuple(c for c in circles if c not in bad)
         return self._solve_or_fall_back(t0, x0, tgt, circles, events)
 
-    def _solve_or_fall_back(self, t0: float, x0: np.ndarray, tgt: np.ndarray,
-                            circles: tuple[Circle, ...], events: list[str]) -> ControlOutput:
+    def _solve_or_fall_back(
+        self, t0: float, x0: np.ndarray, tgt: np.ndarray, circles: tuple[Circle, ...], events: list[str]
+    ) -> ControlOutput:
         relevant, extra = self._select_circles(x0, circles, events)
         M = next(b for b in self.buckets if b >= len(relevant))
         if M != self._bucket:  # multipliers belong to one slot count
@@ -285,20 +324,34 @@ class RNMPC:
         lbx, ubx = tr.lbx.copy(), tr.ubx.copy()
         lbx[tr.ix[0]] = x0
         ubx[tr.ix[0]] = x0
-        checked = ([(c.x, c.z, rr) for _, c, rr in relevant]
-                   + [(c.x, c.z, c.radius + self._rr_base) for c in extra])
-        why = (step1_infeasible(self.design, x0, checked, float(self.position_radii[1]))
-               if self.step1_certificate else None)
+        checked = [(c.x, c.z, rr) for _, c, rr in relevant] + [
+            (c.x, c.z, c.radius + self._rr_base) for c in extra
+        ]
+        why = (
+            step1_infeasible(self.design, x0, checked, float(self.position_radii[1]))
+            if self.step1_certificate
+            else None
+        )
         if why is None:
-            ans, solves, spent = hard_chain(self, tr, M, x0, p, lbx, ubx, lbg, ubg, terminal_on,
-                                            extra, events)
+            ans, solves, spent = hard_chain(
+                self, tr, M, x0, p, lbx, ubx, lbg, ubg, terminal_on, extra, events
+            )
         else:  # certified: no answer could pass the check, so no solver is called
             ans, solves, spent = None, 0, 0.0
             events.append(f"infeasible_step1: {why}; solvers skipped")
 
         def out(u_plan: np.ndarray, u_in: np.ndarray, status: str, stage: str) -> ControlOutput:
-            return ControlOutput(u_in[0].copy(), status, time.perf_counter() - t0, u_plan, u_in,
-                                 tuple(events), stage=stage, solves=solves, solver_time_s=spent)
+            return ControlOutput(
+                u_in[0].copy(),
+                status,
+                time.perf_counter() - t0,
+                u_plan,
+                u_in,
+                tuple(events),
+                stage=stage,
+                solves=solves,
+                solver_time_s=spent,
+            )
 
         if ans is not None:
             plan, inputs = tr.unpack(ans.w)
@@ -340,8 +393,10 @@ class RNMPC:
             return f"{self.reading} tightening radii are not finite: position {pos}, pitch {pit}"
         for i in range(1, N + 1):
             if pit[i] > theta_bar:
-                return (f"{self.reading} reading: tightened pitch set X_{i} is empty "
-                        f"(radius {pit[i]:.6g} > theta_bar = {theta_bar:.6g} rad)")
+                return (
+                    f"{self.reading} reading: tightened pitch set X_{i} is empty "
+                    f"(radius {pit[i]:.6g} > theta_bar = {theta_bar:.6g} rad)"
+                )
         return None
 
     def prepare(self) -> tuple[str, ...]:
@@ -356,8 +411,12 @@ class RNMPC:
     def _transcription(self, M: int) -> Transcription:
         tr = self._trs.get(M)
         if tr is None:
-            tr = transcription(self.config_key(M), lambda: Transcription(
-                self.design, self.position_radii, self.pitch_radii, M, self._objective_scale()))
+            tr = transcription(
+                self.config_key(M),
+                lambda: Transcription(
+                    self.design, self.position_radii, self.pitch_radii, M, self._objective_scale()
+                ),
+            )
             self._trs[M] = tr
             self._gfuns[M] = BufferedFunction.of(tr.gfun)
         return tr
@@ -371,25 +430,40 @@ class RNMPC:
         """The soft transcription with M slots (built once per configuration)."""
         st = self._soft_trs.get(M)
         if st is None:
-            st = soft_transcription(self.config_key(M) + (self.soft_weight,), lambda: SoftTranscription(
-                self.design, self.position_radii, self.pitch_radii, M, self._objective_scale(),
-                self.soft_weight))
+            st = soft_transcription(
+                self.config_key(M) + (self.soft_weight,),
+                lambda: SoftTranscription(
+                    self.design,
+                    self.position_radii,
+                    self.pitch_radii,
+                    M,
+                    self._objective_scale(),
+                    self.soft_weight,
+                ),
+            )
             self._soft_trs[M] = st
         return st
 
     def _objective_scale(self) -> float:
         d = self.design
-        return 1.0 / (max(np.linalg.eigvalsh(np.array(d.mpc.P)).max(),
-                          np.linalg.eigvalsh(np.array(d.mpc.Q)).max())
-                      * max(self._reach, 1.0) ** 2)
+        return 1.0 / (
+            max(np.linalg.eigvalsh(np.array(d.mpc.P)).max(), np.linalg.eigvalsh(np.array(d.mpc.Q)).max())
+            * max(self._reach, 1.0) ** 2
+        )
 
     def config_key(self, M: int) -> tuple:
         """What a transcription and its solvers depend on (the cache key; built once per M)."""
         key = self._keys.get(M)
         if key is None:
             d = self.design
-            key = (repr(d.mpc), repr(d.limits), repr(d.terminal), tuple(self.position_radii),
-                   tuple(self.pitch_radii), M)
+            key = (
+                repr(d.mpc),
+                repr(d.limits),
+                repr(d.terminal),
+                tuple(self.position_radii),
+                tuple(self.pitch_radii),
+                M,
+            )
             self._keys[M] = key
         return key
 
@@ -407,9 +481,11 @@ class RNMPC:
         relevant.sort(key=lambda t: t[0])
         extra: tuple[Circle, ...] = ()
         if len(relevant) > M:
-            events.append(f"circle_slots_full: {len(relevant)} reachable circles, the nearest "
-                          f"{M} constrain the solver, the rest only the check of its answer; "
-                          "raise max_circles to constrain all")
+            events.append(
+                f"circle_slots_full: {len(relevant)} reachable circles, the nearest "
+                f"{M} constrain the solver, the rest only the check of its answer; "
+                "raise max_circles to constrain all"
+            )
             extra = tuple(c for _, c, _ in relevant[M:])
             relevant = relevant[:M]
         return relevant, extra
@@ -422,11 +498,11 @@ class RNMPC:
         for m in range(M):
             if m < len(relevant):
                 _, c, rr = relevant[m]
-                p[3 + 3 * m: 6 + 3 * m] = (c.x, c.z, rr)
+                p[3 + 3 * m : 6 + 3 * m] = (c.x, c.z, rr)
                 lbg[tr.ig_obs[:, m]] = 0.0
             else:
                 # an unused slot: far away, and its rows are free (-inf, inf)
-                p[3 + 3 * m: 6 + 3 * m] = (x0[0] + 1e5, x0[1], 0.0)
+                p[3 + 3 * m : 6 + 3 * m] = (x0[0] + 1e5, x0[1], 0.0)
         return p, lbg, ubg
 
     def _terminal_decision(self, x0, tgt, events) -> bool:
@@ -441,8 +517,7 @@ class RNMPC:
         else:
             dist = math.hypot(x0[0] - tgt[0], x0[1] - tgt[1])
             on = dist <= self._reach + self._eps
-            why = (f"target {dist:.1f} m away, horizon reach {self._reach:.1f} m + epsilon "
-                   f"{self._eps:.3g} m")
+            why = f"target {dist:.1f} m away, horizon reach {self._reach:.1f} m + epsilon {self._eps:.3g} m"
         if on != self._terminal_on:
             events.append(f"terminal_constraint:{'on' if on else 'off'} ({why})")
             self._terminal_on = on
@@ -472,13 +547,20 @@ class RNMPC:
         return np.vstack([x0[None, :], xs.reshape(-1, 3)])
 
 
-def _validate(terminal_constraint: str, solver: str, fallbacks: Sequence[str], max_circles: int,
-              soft_weight: float, reading: str) -> None:
+def _validate(
+    terminal_constraint: str,
+    solver: str,
+    fallbacks: Sequence[str],
+    max_circles: int,
+    soft_weight: float,
+    reading: str,
+) -> None:
     if reading not in ("structural", "literal"):
         raise DesignError(f"RNMPC: reading must be 'structural' or 'literal', got {reading!r}")
     if terminal_constraint not in TERMINAL_MODES:
-        raise DesignError(f"RNMPC: terminal_constraint must be one of {TERMINAL_MODES}, "
-                          f"got {terminal_constraint!r}")
+        raise DesignError(
+            f"RNMPC: terminal_constraint must be one of {TERMINAL_MODES}, got {terminal_constraint!r}"
+        )
     if solver not in SOLVERS:
         raise DesignError(f"RNMPC: solver must be one of {SOLVERS}, got {solver!r}")
     bad = [f for f in fallbacks if f not in FALLBACKS]

@@ -53,8 +53,14 @@ import numpy as np
 from ..design import Design
 from ..errors import DerivationError
 
-__all__ = ["CLIMB_MARGIN_FRACTION", "SafeCommand", "climb_surge", "depth_rate", "safe_command",
-           "safe_command_info"]
+__all__ = [
+    "CLIMB_MARGIN_FRACTION",
+    "SafeCommand",
+    "climb_surge",
+    "depth_rate",
+    "safe_command",
+    "safe_command_info",
+]
 
 #: guaranteed climb rate of the safe command as a fraction of w_bar (1.5 m/s for the preset); chosen
 #: by a sweep over 0.05-1.5 on the preset's closed loop (see the module docstring)
@@ -75,12 +81,16 @@ def _depth_rate_terms() -> tuple[Callable[[float, float], float], Callable[[floa
     b = sp.diff(zdot, u)
     a = sp.simplify(zdot - b * u)
     if sp.diff(b, u) != 0 or sp.diff(a, w, 2) != 0:
-        raise DerivationError(f"safe command: z_dot = {zdot} is not affine in u and w; the climb "
-                              "rule needs a(theta, w) + b(theta) u with a affine in w")
+        raise DerivationError(
+            f"safe command: z_dot = {zdot} is not affine in u and w; the climb "
+            "rule needs a(theta, w) + b(theta) u with a affine in w"
+        )
     extra = (a.free_symbols | b.free_symbols) - {th, w}
     if extra:
-        raise DerivationError(f"safe command: z_dot = {zdot} depends on {sorted(map(str, extra))}; "
-                              "the climb rule expects a function of theta, w and u only")
+        raise DerivationError(
+            f"safe command: z_dot = {zdot} depends on {sorted(map(str, extra))}; "
+            "the climb rule expects a function of theta, w and u only"
+        )
     return (sp.lambdify((th, w), a, modules="math"), sp.lambdify((th,), b, modules="math"))
 
 
@@ -117,11 +127,11 @@ def climb_surge(design: Design, theta: float, climb_margin: float | None = None)
 class SafeCommand:
     """The safe command and what it guarantees over one hold interval."""
 
-    u: np.ndarray           # [surge, pitch rate]
-    climbs: bool            # z_dot <= -climb_margin for every |w| <= w_bar during the whole hold
-    required_surge: float   # the climb surge over the hold (inf: none within the surge bounds)
-    climb_margin: float     # c [m/s]
-    theta_end: float        # pitch at the end of the hold [rad]
+    u: np.ndarray  # [surge, pitch rate]
+    climbs: bool  # z_dot <= -climb_margin for every |w| <= w_bar during the whole hold
+    required_surge: float  # the climb surge over the hold (inf: none within the surge bounds)
+    climb_margin: float  # c [m/s]
+    theta_end: float  # pitch at the end of the hold [rad]
 
 
 def safe_command_info(design: Design, theta: float, climb_margin: float | None = None) -> SafeCommand:

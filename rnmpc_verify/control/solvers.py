@@ -32,9 +32,21 @@ from ..model import nominal_casadi
 from .codegen import BufferedFunction, casadi_include_dir, casadi_static_lib, compile_function
 from .transcription import TERMINAL_ROWS, SoftTranscription, Transcription
 
-__all__ = ["SOLVERS", "DEFAULT_SOLVER", "SOLVER_CACHE_SIZE", "TRANSCRIPTION_CACHE_SIZE", "LruCache",
-           "Solve", "SolverSet", "build_solver", "sqp_options", "ipopt_options", "transcription",
-           "soft_transcription", "roller"]
+__all__ = [
+    "SOLVERS",
+    "DEFAULT_SOLVER",
+    "SOLVER_CACHE_SIZE",
+    "TRANSCRIPTION_CACHE_SIZE",
+    "LruCache",
+    "Solve",
+    "SolverSet",
+    "build_solver",
+    "sqp_options",
+    "ipopt_options",
+    "transcription",
+    "soft_transcription",
+    "roller",
+]
 
 _log = logging.getLogger(__name__)
 
@@ -106,19 +118,29 @@ def sqp_options(qp: str = "qrqp") -> dict[str, Any]:
         "max_iter": 40,
         "tol_pr": 1e-8,
         "tol_du": 1e-6,
-        "print_header": False, "print_iteration": False, "print_status": False,
-        "print_time": False, "error_on_fail": False,
+        "print_header": False,
+        "print_iteration": False,
+        "print_status": False,
+        "print_time": False,
+        "error_on_fail": False,
     }
 
 
 def ipopt_options() -> dict[str, Any]:
-    return {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
-            "ipopt.max_iter": 100, "ipopt.constr_viol_tol": 1e-8, "ipopt.tol": 1e-8,
-            "error_on_fail": False}
+    return {
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "print_time": False,
+        "ipopt.max_iter": 100,
+        "ipopt.constr_viol_tol": 1e-8,
+        "ipopt.tol": 1e-8,
+        "error_on_fail": False,
+    }
 
 
-def build_solver(tr: Transcription | SoftTranscription, kind: str, key: tuple,
-                 compiler: str | None) -> tuple[Any, str]:
+def build_solver(
+    tr: Transcription | SoftTranscription, kind: str, key: tuple, compiler: str | None
+) -> tuple[Any, str]:
     """A solver Function for ``kind``, built once per process and configuration; (function, note)."""
     return _SOLVERS.get_or_make(key + (kind, compiler), lambda: _make_solver(tr, kind, compiler))
 
@@ -148,12 +170,23 @@ def _make_solver(tr: Any, kind: str, compiler: str | None) -> tuple[Any, str]:
     elif kind == "fatrop":
         # fatrop needs the stage structure spelled out: rows per stage are the gap, then the
         # stage's own constraints (see Transcription); x_N carries the terminal rows too
-        fn = ca.nlpsol("rnmpc_fatrop", "fatrop", tr.nlp,
-                       {"structure_detection": "manual", "N": tr.N, "nx": [3] * (tr.N + 1),
-                        "nu": [2] * tr.N + [0],
-                        "ng": [0] + [tr.M] * (tr.N - 1) + [tr.M + TERMINAL_ROWS],
-                        "equality": tr.equality, "fatrop.print_level": 0, "print_time": False,
-                        "error_on_fail": False, "fatrop.tol": 1e-8})
+        fn = ca.nlpsol(
+            "rnmpc_fatrop",
+            "fatrop",
+            tr.nlp,
+            {
+                "structure_detection": "manual",
+                "N": tr.N,
+                "nx": [3] * (tr.N + 1),
+                "nu": [2] * tr.N + [0],
+                "ng": [0] + [tr.M] * (tr.N - 1) + [tr.M + TERMINAL_ROWS],
+                "equality": tr.equality,
+                "fatrop.print_level": 0,
+                "print_time": False,
+                "error_on_fail": False,
+                "fatrop.tol": 1e-8,
+            },
+        )
     else:
         raise DesignError(f"RNMPC: unknown solver {kind!r}; choose one of {SOLVERS}")
     return fn, note
@@ -163,11 +196,11 @@ def _make_solver(tr: Any, kind: str, compiler: str | None) -> tuple[Any, str]:
 class Solve:
     """One solver call: the answer (still to be checked) or why there is none."""
 
-    w: np.ndarray | None          # decision vector, None on failure
+    w: np.ndarray | None  # decision vector, None on failure
     lam_x: np.ndarray | None
     lam_g: np.ndarray | None
-    failure: str | None           # None: an answer came back
-    time_s: float                 # wall time of the call [s]
+    failure: str | None  # None: an answer came back
+    time_s: float  # wall time of the call [s]
 
 
 class SolverSet:
@@ -201,9 +234,21 @@ class SolverSet:
         notes, self.notes = self.notes, []
         return notes
 
-    def solve(self, stage: str, kind: str, problem: Any, key: tuple, w0: np.ndarray, p: np.ndarray,
-              lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray,
-              lam_x: np.ndarray | None, lam_g: np.ndarray | None) -> Solve:
+    def solve(
+        self,
+        stage: str,
+        kind: str,
+        problem: Any,
+        key: tuple,
+        w0: np.ndarray,
+        p: np.ndarray,
+        lbx: np.ndarray,
+        ubx: np.ndarray,
+        lbg: np.ndarray,
+        ubg: np.ndarray,
+        lam_x: np.ndarray | None,
+        lam_g: np.ndarray | None,
+    ) -> Solve:
         fn = self.function(kind, problem, key)
         t0 = time.perf_counter()
         try:

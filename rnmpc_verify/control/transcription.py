@@ -24,8 +24,16 @@ from ..settings import RNMPC_FEASIBILITY_TOL
 from .base import Circle
 from .codegen import BufferedFunction
 
-__all__ = ["PlanCheck", "check_plan", "terminal_rows", "terminal_bounds", "TERMINAL_ROWS", "Ocp",
-           "Transcription", "SoftTranscription"]
+__all__ = [
+    "PlanCheck",
+    "check_plan",
+    "terminal_rows",
+    "terminal_bounds",
+    "TERMINAL_ROWS",
+    "Ocp",
+    "Transcription",
+    "SoftTranscription",
+]
 
 #: terminal rows: V, two cone rows, -theta (z - z_l), x - x_l, theta
 TERMINAL_ROWS = 6
@@ -51,26 +59,29 @@ def terminal_bounds(design: Design, eps_f: float) -> tuple[np.ndarray, np.ndarra
     hi = np.array([eps_f, 0.0, 0.0, 0.0, 0.0, tp])
     return lo, hi
 
+
 # --------------------------------------------------------------------------- the plan check
+
 
 @dataclass(frozen=True)
 class PlanCheck:
     """Worst violation of each constraint of Eq. (9) by a plan (0 when satisfied; units as the constraint)."""
 
-    initial: float       # |x_hat(k|k) - x_k| (9b)
-    dynamics: float      # max |x_hat(i+1) - f(x_hat(i), u(i))| (9c)
-    surge: float         # max violation of surge_min <= u <= surge_max (14) [m/s]
-    pitch_rate: float    # max violation of |q| <= q_bar (14) [rad/s]
-    pitch: float         # max violation of the tightened |theta_i| <= theta_bar - pitch[i] (9d) [rad]
-    obstacle: float      # max violation of the tightened (31) over all circles and steps [m]
-    terminal: float      # max violation of (22)-(23) when enforced, else 0
-    finite: bool         # every number of the plan is finite
+    initial: float  # |x_hat(k|k) - x_k| (9b)
+    dynamics: float  # max |x_hat(i+1) - f(x_hat(i), u(i))| (9c)
+    surge: float  # max violation of surge_min <= u <= surge_max (14) [m/s]
+    pitch_rate: float  # max violation of |q| <= q_bar (14) [rad/s]
+    pitch: float  # max violation of the tightened |theta_i| <= theta_bar - pitch[i] (9d) [rad]
+    obstacle: float  # max violation of the tightened (31) over all circles and steps [m]
+    terminal: float  # max violation of (22)-(23) when enforced, else 0
+    finite: bool  # every number of the plan is finite
     tol: float
 
     @property
     def ok(self) -> bool:
-        worst = max(self.initial, self.dynamics, self.surge, self.pitch_rate, self.pitch,
-                    self.obstacle, self.terminal)
+        worst = max(
+            self.initial, self.dynamics, self.surge, self.pitch_rate, self.pitch, self.obstacle, self.terminal
+        )
         return bool(self.finite and worst <= self.tol)
 
     def worst(self) -> tuple[str, float]:
@@ -81,11 +92,18 @@ class PlanCheck:
         return names[i], float(vals[i])
 
 
-def check_plan(design: Design, plan: np.ndarray, inputs: np.ndarray, state: np.ndarray,
-               circles: Sequence[Circle], position_radii: Sequence[float] | np.ndarray,
-               pitch_radii: Sequence[float] | np.ndarray,
-               target: Sequence[float] | np.ndarray | None = None,
-               epsilon_f: float | None = None, tol: float = RNMPC_FEASIBILITY_TOL) -> PlanCheck:
+def check_plan(
+    design: Design,
+    plan: np.ndarray,
+    inputs: np.ndarray,
+    state: np.ndarray,
+    circles: Sequence[Circle],
+    position_radii: Sequence[float] | np.ndarray,
+    pitch_radii: Sequence[float] | np.ndarray,
+    target: Sequence[float] | np.ndarray | None = None,
+    epsilon_f: float | None = None,
+    tol: float = RNMPC_FEASIBILITY_TOL,
+) -> PlanCheck:
     """Check a plan against every constraint of Eq. (9), all ``circles`` (not only the solver's slots).
 
     ``position_radii``/``pitch_radii`` are the tightening radii for i = 0..N (zeros: untightened).
@@ -104,14 +122,18 @@ def check_plan(design: Design, plan: np.ndarray, inputs: np.ndarray, state: np.n
     u, q = inputs[:, 0], inputs[:, 1]
     surge = float(max(0.0, np.max(lim.surge_min - u), np.max(u - lim.surge_max)))
     rate = float(max(0.0, np.max(np.abs(q) - lim.pitch_rate_max)))
-    th_bound = lim.pitch_max - np.asarray(pitch_radii, dtype=float)[1:n + 1]
+    th_bound = lim.pitch_max - np.asarray(pitch_radii, dtype=float)[1 : n + 1]
     pitch = float(max(0.0, np.max(np.abs(plan[1:, 2]) - th_bound)))
     obstacle = 0.0
     if circles:
         c = np.array([[ci.x, ci.z, ci.radius] for ci in circles], dtype=float)
         d = np.hypot(plan[1:, None, 0] - c[None, :, 0], plan[1:, None, 1] - c[None, :, 1])
-        need = (c[None, :, 2] + veh.collision_radius + mpc.safe_distance
-                + np.asarray(position_radii, dtype=float)[1:n + 1, None])
+        need = (
+            c[None, :, 2]
+            + veh.collision_radius
+            + mpc.safe_distance
+            + np.asarray(position_radii, dtype=float)[1 : n + 1, None]
+        )
         obstacle = float(max(0.0, np.max(need - d)))
     terminal = 0.0
     if epsilon_f is not None:
@@ -126,9 +148,8 @@ def check_plan(design: Design, plan: np.ndarray, inputs: np.ndarray, state: np.n
     return PlanCheck(initial, dynamics, surge, rate, pitch, obstacle, terminal, True, tol)
 
 
-
-
 # --------------------------------------------------------------------------- the transcription
+
 
 class Ocp:
     """The parts of Eq. (9) that both transcriptions share, each formula written once.
@@ -140,9 +161,14 @@ class Ocp:
     index maps and box. The transcriptions order these rows and add their own.
     """
 
-    def __init__(self, design: Design, position: Sequence[float] | np.ndarray,
-                 pitch: Sequence[float] | np.ndarray,
-                 max_circles: int, objective_scale: float) -> None:
+    def __init__(
+        self,
+        design: Design,
+        position: Sequence[float] | np.ndarray,
+        pitch: Sequence[float] | np.ndarray,
+        max_circles: int,
+        objective_scale: float,
+    ) -> None:
         import casadi as ca
 
         mpc, lim = design.mpc, design.limits
@@ -172,7 +198,7 @@ class Ocp:
         for i in range(1, N + 1):
             rows = []
             for m in range(M):
-                c = p[3 + 3 * m: 6 + 3 * m]
+                c = p[3 + 3 * m : 6 + 3 * m]
                 # distance form (metres) scales better than the squared form; 1e-9 keeps sqrt smooth
                 dist = ca.sqrt((X[i][0] - c[0]) ** 2 + (X[i][1] - c[1]) ** 2 + 1e-9)
                 rows.append(dist - c[2] - float(position[i]))
@@ -181,7 +207,7 @@ class Ocp:
         self.ix = np.array([[5 * i + j for j in range(3)] for i in range(N + 1)])
         self.iu = np.array([[5 * i + 3 + j for j in range(2)] for i in range(N)])
         #: theta_bar - pitch[i], i = 1..N: the tightened pitch bound (9d)
-        self.tightened_pitch = lim.pitch_max - np.asarray(pitch, dtype=float)[1:N + 1]
+        self.tightened_pitch = lim.pitch_max - np.asarray(pitch, dtype=float)[1 : N + 1]
 
     def box(self, nx: int, pitch_bound: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of a decision vector of length ``nx``: the input set U (14) on every u_i and
@@ -202,9 +228,14 @@ class Ocp:
 class Transcription:
     """The NLP of Eq. (9) as CasADi expressions, with index maps (built once per configuration)."""
 
-    def __init__(self, design: Design, position: Sequence[float] | np.ndarray,
-                 pitch: Sequence[float] | np.ndarray,
-                 max_circles: int, objective_scale: float) -> None:
+    def __init__(
+        self,
+        design: Design,
+        position: Sequence[float] | np.ndarray,
+        pitch: Sequence[float] | np.ndarray,
+        max_circles: int,
+        objective_scale: float,
+    ) -> None:
         import casadi as ca
 
         ocp = Ocp(design, position, pitch, max_circles, objective_scale)
@@ -259,9 +290,19 @@ class Transcription:
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return w[self.ix], w[self.iu]
 
-    def check(self, gfun: BufferedFunction, w: np.ndarray, p: np.ndarray, lbx: np.ndarray,
-              ubx: np.ndarray, lbg: np.ndarray, ubg: np.ndarray, x0: np.ndarray,
-              terminal_on: bool, tol: float) -> PlanCheck:
+    def check(
+        self,
+        gfun: BufferedFunction,
+        w: np.ndarray,
+        p: np.ndarray,
+        lbx: np.ndarray,
+        ubx: np.ndarray,
+        lbg: np.ndarray,
+        ubg: np.ndarray,
+        x0: np.ndarray,
+        terminal_on: bool,
+        tol: float,
+    ) -> PlanCheck:
         """:class:`PlanCheck` of a solver's answer: g re-evaluated at ``w``, rows grouped by constraint."""
         if not np.all(np.isfinite(w)):
             return PlanCheck(_INF, _INF, _INF, _INF, _INF, _INF, _INF, False, tol)
@@ -274,12 +315,16 @@ class Transcription:
             t = self.ig_term
             term = float(max(0.0, np.max(lbg[t] - g[t]), np.max(g[t] - ubg[t])))
         return PlanCheck(
-            initial=float(np.max(np.abs(w[self.ix[0]] - x0))), dynamics=dyn,
+            initial=float(np.max(np.abs(w[self.ix[0]] - x0))),
+            dynamics=dyn,
             surge=float(max(0.0, np.max(lo[self.iu[:, 0]]))),
             pitch_rate=float(max(0.0, np.max(lo[self.iu[:, 1]]))),
             pitch=float(max(0.0, np.max(lo[self.ix[1:, 2]]))),
-            obstacle=float(max(0.0, np.max(obs))), terminal=term,
-            finite=bool(np.all(np.isfinite(g))), tol=tol)
+            obstacle=float(max(0.0, np.max(obs))),
+            terminal=term,
+            finite=bool(np.all(np.isfinite(g))),
+            tol=tol,
+        )
 
 
 class SoftTranscription:
@@ -297,9 +342,15 @@ class SoftTranscription:
     ``theta_i - s <= b_i``, terminal rows ``row - s <= hi`` and ``row + s >= lo``.
     """
 
-    def __init__(self, design: Design, position: Sequence[float] | np.ndarray,
-                 pitch: Sequence[float] | np.ndarray,
-                 max_circles: int, objective_scale: float, weight: float) -> None:
+    def __init__(
+        self,
+        design: Design,
+        position: Sequence[float] | np.ndarray,
+        pitch: Sequence[float] | np.ndarray,
+        max_circles: int,
+        objective_scale: float,
+        weight: float,
+    ) -> None:
         import casadi as ca
 
         ocp = Ocp(design, position, pitch, max_circles, objective_scale)
@@ -353,7 +404,7 @@ class SoftTranscription:
     def guess(self, hard_w: np.ndarray, p: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> np.ndarray:
         """A hard-layout guess extended by the slacks that make it feasible for the soft rows."""
         w = np.zeros(self.nx)
-        w[:self.n_core] = hard_w[:self.n_core]
+        w[: self.n_core] = hard_w[: self.n_core]
         (g,), _ = BufferedFunction.of(self.gfun)(w, p)
         viol = np.maximum(0.0, np.maximum(lbg - g, g - ubg))
         w[self.is_obs] = viol[self.ig_obs]
@@ -364,4 +415,3 @@ class SoftTranscription:
     def slacks(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(obstacle (N, M), pitch (N,), terminal (_NT,)) slack values of a soft answer."""
         return w[self.is_obs], w[self.is_pitch], w[self.is_term]
-

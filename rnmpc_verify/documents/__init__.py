@@ -33,8 +33,9 @@ def model_for(kind: str) -> Any:
     except ModuleNotFoundError as exc:
         if exc.name != name:
             raise
-        raise DocumentError(f"schema: the {kind} document model is not present yet "
-                            f"(rnmpc_verify/documents/{kind}.py)") from None
+        raise DocumentError(
+            f"schema: the {kind} document model is not present yet (rnmpc_verify/documents/{kind}.py)"
+        ) from None
     model = getattr(mod, "MODEL", None) or getattr(mod, f"{kind.capitalize()}Document", None)
     if model is None or not hasattr(model, "model_json_schema"):
         raise DocumentError(f"schema: rnmpc_verify/documents/{kind}.py defines no MODEL")

@@ -13,8 +13,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from .serial import sha256_of
 
-__all__ = ["SCHEMA_VERSION", "ReadingDoc", "ConditionDoc", "CheckDocument", "MODEL",
-           "document_header"]
+__all__ = ["SCHEMA_VERSION", "ReadingDoc", "ConditionDoc", "CheckDocument", "MODEL", "document_header"]
 
 SCHEMA_VERSION = "1"
 
@@ -66,5 +65,9 @@ def document_header(design: Any) -> dict[str, Any]:
     from .. import __version__
 
     raw = design.raw
-    return {"schema_version": SCHEMA_VERSION, "toolkit_version": __version__,
-            "design_sha256": sha256_of(raw), "design_file": raw}
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "toolkit_version": __version__,
+        "design_sha256": sha256_of(raw),
+        "design_file": raw,
+    }

@@ -64,11 +64,13 @@ class SolverStats(_Doc):
     fallback_steps: int = Field(description="calls whose applied input came from a fallback")
     steps_by_stage: dict[str, int] = Field(description="calls per stage that produced the input")
     solver_failure_events: int = Field(
-        description="solve_failed / solve_rejected / soft_failed / soft_rejected events")
+        description="solve_failed / solve_rejected / soft_failed / soft_rejected events"
+    )
     controller_failures: int = Field(description="calls that raised or returned an invalid input")
     iterations: int | None = Field(
-        None, description="solver iterations; None: not available through the compiled solvers' "
-                          "buffer interface")
+        None,
+        description="solver iterations; None: not available through the compiled solvers' buffer interface",
+    )
 
 
 class TrajectoryDocument(_Doc):

@@ -9,5 +9,12 @@ from __future__ import annotations
 
 from .recheck import REJECTED, UNVERIFIED, VERIFIED, Line, RecheckReport, recheck_check_document, recheck_path
 
-__all__ = ["recheck_check_document", "recheck_path", "RecheckReport", "Line", "VERIFIED",
-           "REJECTED", "UNVERIFIED"]
+__all__ = [
+    "recheck_check_document",
+    "recheck_path",
+    "RecheckReport",
+    "Line",
+    "VERIFIED",
+    "REJECTED",
+    "UNVERIFIED",
+]

@@ -26,8 +26,19 @@ from flint import arb, ctx, fmpq
 
 from ..errors import CertificateError
 
-__all__ = ["Undefined", "NotPolynomial", "enclose", "exact_value", "sign_at", "polynomial",
-           "float_up", "float_down", "arb_of", "const_enclosure", "MAX_TERMS"]
+__all__ = [
+    "Undefined",
+    "NotPolynomial",
+    "enclose",
+    "exact_value",
+    "sign_at",
+    "polynomial",
+    "float_up",
+    "float_down",
+    "arb_of",
+    "const_enclosure",
+    "MAX_TERMS",
+]
 
 #: terms of one expanded polynomial.
 MAX_TERMS = 20_000
@@ -72,6 +83,7 @@ def _finite(x: arb) -> arb:
 
 # --------------------------------------------------------------------------- balls
 
+
 def _b_nonzero(x: arb) -> arb:
     if not (x > 0 or x < 0):
         raise Undefined("a divisor is not proved nonzero on the box")
@@ -91,7 +103,7 @@ def _b_pow(x: arb, e: Fraction) -> arb:
         return 1 / _b_nonzero(_b_pow(x, Fraction(-n)))
     if n % 2 == 0:  # an even power is never negative (keeps the sign next to 0)
         return (x.abs_lower() ** n).union(x.abs_upper() ** n)
-    return x ** n
+    return x**n
 
 
 def _b_fn(name: str, x: arb) -> arb:
@@ -151,9 +163,9 @@ def _ep_pow(a: EP, e: Fraction) -> EP:
     if n < 0:
         return _ep_recip(_ep_pow(a, Fraction(-n)))
     if n % 2 == 1 or lo >= 0:
-        return _ep(lo ** n, hi ** n)
+        return _ep(lo**n, hi**n)
     if hi <= 0:
-        return _ep(hi ** n, lo ** n)
+        return _ep(hi**n, lo**n)
     return _ep(arb(0), (-lo).max(hi) ** n)
 
 
@@ -180,6 +192,7 @@ def _ep_fn(name: str, a: EP) -> EP:
 
 # --------------------------------------------------------------------------- the evaluator
 
+
 def const_enclosure(t: tuple) -> arb:
     """A ball enclosing a constant tree (a box bound such as pi/4)."""
     return enclose(t, {}, "ball")
@@ -193,8 +206,7 @@ def enclose(t: tuple, env: Mapping[str, Any], mode: str = "ball") -> Any:
         try:
             return env[t[1]]
         except KeyError:
-            raise CertificateError(f"expression uses {t[1]!r}, which is not a problem variable") \
-                from None
+            raise CertificateError(f"expression uses {t[1]!r}, which is not a problem variable") from None
     if head == "Q":
         b = arb_of(t[1])
         return _ep(b, b) if ep else b
@@ -225,8 +237,11 @@ def enclose(t: tuple, env: Mapping[str, Any], mode: str = "ball") -> Any:
         out = kids[0]
         for k in kids[1:]:
             if ep:
-                out = (out[0].max(k[0]), out[1].max(k[1])) if head == "Max" else \
-                    (out[0].min(k[0]), out[1].min(k[1]))
+                out = (
+                    (out[0].max(k[0]), out[1].max(k[1]))
+                    if head == "Max"
+                    else (out[0].min(k[0]), out[1].min(k[1]))
+                )
             else:
                 out = out.max(k) if head == "Max" else out.min(k)
     else:
@@ -268,8 +283,11 @@ def exact_value(t: tuple, env: Mapping[str, Fraction]) -> Fraction | None:
     return None
 
 
-def sign_at(t: tuple, names: Sequence[str], point: Sequence[Fraction],
-            ) -> tuple[int | None, Fraction | None, arb | None]:
+def sign_at(
+    t: tuple,
+    names: Sequence[str],
+    point: Sequence[Fraction],
+) -> tuple[int | None, Fraction | None, arb | None]:
     """(certain sign or None, exact value or None, enclosure or None) of ``t`` at ``point``."""
     env = dict(zip(names, point, strict=False))
     v = exact_value(t, env)
@@ -308,6 +326,7 @@ def polynomial(t: tuple, names: Sequence[str]) -> dict[tuple[int, ...], Fraction
                 out[m] = out.get(m, Fraction(0)) + x * y
         if len(out) > MAX_TERMS:
             from .expr import LimitError
+
             raise LimitError(f"a polynomial has more than {MAX_TERMS} terms")
         return {m: c for m, c in out.items() if c}
 

@@ -34,8 +34,16 @@ from ..errors import CertificateError
 from .arith import NotPolynomial, Undefined, arb_of, const_enclosure, enclose, float_up, polynomial, sign_at
 from .expr import LimitError, parse_rational
 
-__all__ = ["Verdict", "tightened_box", "check_interval", "check_counterexample", "settle_leaf",
-           "homogeneous_ok", "MAX_LEAVES", "MAX_PATH"]
+__all__ = [
+    "Verdict",
+    "tightened_box",
+    "check_interval",
+    "check_counterexample",
+    "settle_leaf",
+    "homogeneous_ok",
+    "MAX_LEAVES",
+    "MAX_PATH",
+]
 
 #: leaves of one interval certificate.
 MAX_LEAVES = 20_000
@@ -50,8 +58,8 @@ class Verdict:
 
     ok: bool
     message: str
-    sup_bound: float | None = None        # certificate: sup objective over S <= this
-    lhs: tuple[arb, arb] | None = None    # counterexample: the objective lies in [lo, hi]
+    sup_bound: float | None = None  # certificate: sup objective over S <= this
+    lhs: tuple[arb, arb] | None = None  # counterexample: the objective lies in [lo, hi]
 
 
 def _le(a: tuple, b: tuple) -> bool | None:
@@ -62,8 +70,9 @@ def _le(a: tuple, b: tuple) -> bool | None:
     return True if d >= 0 else False if d < 0 else None
 
 
-def tightened_box(names: Sequence[str], box: Sequence[tuple[tuple, tuple]],
-                  constraints: Sequence[tuple]) -> list[tuple[tuple, tuple]]:
+def tightened_box(
+    names: Sequence[str], box: Sequence[tuple[tuple, tuple]], constraints: Sequence[tuple]
+) -> list[tuple[tuple, tuple]]:
     """The box cut by every constraint c v + d <= 0 in one variable (c, d rational, c != 0)."""
     out = list(box)
     for g in constraints:
@@ -122,8 +131,9 @@ def _hdeg(t: tuple, group: frozenset[str]) -> int | None:
     return 0 if kids[0] == 0 else None
 
 
-def homogeneous_ok(exprs: Sequence[tuple], degrees: Sequence[int], names: Sequence[str],
-                   group: Sequence[str]) -> str | None:
+def homogeneous_ok(
+    exprs: Sequence[tuple], degrees: Sequence[int], names: Sequence[str], group: Sequence[str]
+) -> str | None:
     """None when every expression is positively homogeneous of its stated degree in ``group``
     by :func:`_hdeg` (so an objective of degree >= 1 is 0 at v_E = 0), else the reason."""
     g = frozenset(group)
@@ -135,6 +145,7 @@ def homogeneous_ok(exprs: Sequence[tuple], degrees: Sequence[int], names: Sequen
 
 # --------------------------------------------------------------------------- leaves
 
+
 def _parse_path(path: str, n: int, where: str) -> list[tuple[int, int]]:
     out: list[tuple[int, int]] = []
     i = 0
@@ -142,10 +153,10 @@ def _parse_path(path: str, n: int, where: str) -> list[tuple[int, int]]:
         ch = path[i]
         if ch == "[":
             j = path.find("]", i)
-            body = path[i + 1:j] if j > 0 else ""
+            body = path[i + 1 : j] if j > 0 else ""
             d, _, s = body.partition(".")
             if not (d.isdigit() and s in ("0", "1") and len(d) < 4 and 13 <= int(d)):
-                raise CertificateError(f"{where}: bad step {path[i:i + 12]!r} in a leaf path")
+                raise CertificateError(f"{where}: bad step {path[i : i + 12]!r} in a leaf path")
             out.append((int(d), int(s)))
             i = j + 1
         else:
@@ -202,8 +213,9 @@ def _upper(x: Any) -> arb:
     return x[1] if isinstance(x, tuple) else x.upper()
 
 
-def _settle(claim: Any, cells: _Cells, tbox: list, why: str, grads: list | None,
-            precs: Sequence[int]) -> float | None:
+def _settle(
+    claim: Any, cells: _Cells, tbox: list, why: str, grads: list | None, precs: Sequence[int]
+) -> float | None:
     """A proved upper bound of the objective on the cell (-inf for a cell outside S) when the
     leaf's reason re-checks at one of ``precs``; None when it does not. Every enclosure that
     proves the reason is a valid bound, so the least of them is returned."""
@@ -235,8 +247,9 @@ def _settle(claim: Any, cells: _Cells, tbox: list, why: str, grads: list | None,
         ctx.prec = old
 
 
-def settle_leaf(claim: Any, root: Sequence[tuple[tuple, tuple]], tbox: list, why: str,
-                precs: Sequence[int]) -> float | None:
+def settle_leaf(
+    claim: Any, root: Sequence[tuple[tuple, tuple]], tbox: list, why: str, precs: Sequence[int]
+) -> float | None:
     """The proved bound of one leaf (see :func:`_settle`); the engine settles its fallback
     leaves with this, so what it certifies is what the kernel re-checks."""
     return _settle(claim, _Cells(root), tbox, why, claim.gradients() if why == "m" else None, precs)
@@ -291,9 +304,16 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str) -> Verdict:
         if not isinstance(red, dict) or red.get("type") != "homogeneous":
             return Verdict(False, "unknown reduction")
         group, deg, cdeg = red.get("variables"), red.get("degree"), red.get("constraint_degrees")
-        if not (isinstance(group, list) and all(g in names for g in group) and group and
-                type(deg) is int and 1 <= deg <= 8 and isinstance(cdeg, list) and
-                len(cdeg) == len(claim.constraints) and all(type(x) is int and 0 <= x <= 8 for x in cdeg)):
+        if not (
+            isinstance(group, list)
+            and all(g in names for g in group)
+            and group
+            and type(deg) is int
+            and 1 <= deg <= 8
+            and isinstance(cdeg, list)
+            and len(cdeg) == len(claim.constraints)
+            and all(type(x) is int and 0 <= x <= 8 for x in cdeg)
+        ):
             return Verdict(False, "the reduction names unknown variables or bad degrees")
         why = homogeneous_ok([claim.objective, *claim.constraints], [deg, *cdeg], names, group)
         if why is not None:
@@ -316,11 +336,16 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str) -> Verdict:
         if not isinstance(reg, dict) or not isinstance(reg.get("leaves"), list):
             raise CertificateError(f"{w}: a region is an object with a list of leaves")
         fixed = reg.get("fixed")
-        base = [(Fraction(0), Fraction(0)) if fixed_coord[d] else (Fraction(0), Fraction(1))
-                for d in range(n)]
+        base = [
+            (Fraction(0), Fraction(0)) if fixed_coord[d] else (Fraction(0), Fraction(1)) for d in range(n)
+        ]
         if fixed is not None:
-            if not (isinstance(fixed, list) and len(fixed) == 2 and
-                    all(type(x) is int for x in fixed) and (fixed[0], fixed[1]) in required):
+            if not (
+                isinstance(fixed, list)
+                and len(fixed) == 2
+                and all(type(x) is int for x in fixed)
+                and (fixed[0], fixed[1]) in required
+            ):
                 return Verdict(False, f"region {k} is not a face the reduction needs")
             base[fixed[0]] = (Fraction(fixed[1]),) * 2
             have.add((fixed[0], fixed[1]))
@@ -331,13 +356,14 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str) -> Verdict:
         reasons: dict[str, str] = {}
         for item in reg["leaves"]:
             if not isinstance(item, str) or len(item) > MAX_PATH + 16:
-                raise LimitError(f"{w}.leaves: a leaf is a string 'path/reason' of at most "
-                                 f"{MAX_PATH} steps")
+                raise LimitError(f"{w}.leaves: a leaf is a string 'path/reason' of at most {MAX_PATH} steps")
             path, _, why = item.rpartition("/")
             if path in steps_of:
                 return Verdict(False, f"{w}: leaf {path!r} appears twice")
-            if not (why in ("o", "O", "m") or (why[:1] in ("c", "C") and why[1:].isdigit() and
-                                                int(why[1:]) < len(claim.constraints))):
+            if not (
+                why in ("o", "O", "m")
+                or (why[:1] in ("c", "C") and why[1:].isdigit() and int(why[1:]) < len(claim.constraints))
+            ):
                 return Verdict(False, f"{w}: leaf {path!r} has an unknown reason {why[:12]!r}")
             steps_of[path] = _parse_path(path, n, w)
             reasons[path] = why
@@ -360,9 +386,12 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str) -> Verdict:
         return Verdict(False, f"faces {sorted(required - have)} of the reduction are missing")
     if red is not None:
         sup = max(sup, 0.0)  # f = 0 at e = 0
-    return Verdict(True, f"{total} interval leaves re-checked" +
-                   ("" if red is None else f" on {len(regions)} faces of a homogeneous reduction"),
-                   sup_bound=sup)
+    return Verdict(
+        True,
+        f"{total} interval leaves re-checked"
+        + ("" if red is None else f" on {len(regions)} faces of a homogeneous reduction"),
+        sup_bound=sup,
+    )
 
 
 def check_counterexample(doc: dict[str, Any], claim: Any, where: str) -> Verdict:
@@ -376,8 +405,10 @@ def check_counterexample(doc: dict[str, Any], claim: Any, where: str) -> Verdict
         if _le(lo, ("Q", p)) is not True or _le(("Q", p), hi) is not True:
             return Verdict(False, f"the point's {v} is not certainly in the box")
     shown = doc.get("point_float")
-    if shown is not None and (not isinstance(shown, dict) or
-                              any(shown.get(v) != float(p) for v, p in zip(names, point, strict=False))):
+    if shown is not None and (
+        not isinstance(shown, dict)
+        or any(shown.get(v) != float(p) for v, p in zip(names, point, strict=False))
+    ):
         return Verdict(False, "point_float is not the point")
     for j, g in enumerate(claim.constraints):
         s, _, _ = sign_at(g, names, point)

@@ -20,9 +20,17 @@ import sympy as sp
 from ..errors import CertificateError
 from .expr import parse
 
-__all__ = ["basic", "Claim", "RebuiltCondition", "rebuild", "rebuild_cached", "problem_json",
-           "tree_of", "exact_margin",
-           "CLAIM_TEXT"]
+__all__ = [
+    "basic",
+    "Claim",
+    "RebuiltCondition",
+    "rebuild",
+    "rebuild_cached",
+    "problem_json",
+    "tree_of",
+    "exact_margin",
+    "CLAIM_TEXT",
+]
 
 CLAIM_TEXT = "objective <= 0 for every point of the box where every constraint is <= 0"
 
@@ -89,9 +97,14 @@ class Claim:
             j = dict(c.json, name=problem.name, description=problem.description)
             return Claim(problem, j, c.names, c.box, c.objective, c.constraints)
         j = problem_json(problem)
-        c = Claim(problem, j, tuple(str(v) for v in problem.variables),
-                  tuple((parse(a), parse(b)) for a, b in j["box"]), parse(j["objective"]),
-                  tuple(parse(g) for g in j["constraints"]))
+        c = Claim(
+            problem,
+            j,
+            tuple(str(v) for v in problem.variables),
+            tuple((parse(a), parse(b)) for a, b in j["box"]),
+            parse(j["objective"]),
+            tuple(parse(g) for g in j["constraints"]),
+        )
         if memo is not None:
             memo[key] = c
         return c
@@ -100,10 +113,14 @@ class Claim:
     def stated(j: dict[str, Any], problem: Any) -> Claim:
         """The claim a document states itself (``problem`` read from ``j`` by the grammar):
         for checking a proof alone, where nothing binds it to a condition."""
-        return Claim(problem, j, tuple(str(v) for v in problem.variables),
-                     tuple((parse(a, "problem.box"), parse(b, "problem.box")) for a, b in j["box"]),
-                     parse(j["objective"], "problem.objective"),
-                     tuple(parse(g, "problem.constraints") for g in j["constraints"]))
+        return Claim(
+            problem,
+            j,
+            tuple(str(v) for v in problem.variables),
+            tuple((parse(a, "problem.box"), parse(b, "problem.box")) for a, b in j["box"]),
+            parse(j["objective"], "problem.objective"),
+            tuple(parse(g, "problem.constraints") for g in j["constraints"]),
+        )
 
     def gradients(self) -> list[tuple[int, tuple]] | None:
         """(index, tree of d objective / d v) for each variable, None when one is outside the
@@ -128,11 +145,11 @@ class RebuiltCondition:
     """One registered condition in one reading, as the toolkit states it for the design."""
 
     id: str
-    cond: Any                             # theory.condition.Condition (the registry's)
-    ctx: Any                              # theory.condition.ReadingContext
-    spec: dict[str, Any]                  # title, equation, statement, depends_on
-    closed: Any = None                    # closed form: theory.common.ReadingResult
-    claims: tuple[Claim, ...] = ()        # for-all: one Claim per problem
+    cond: Any  # theory.condition.Condition (the registry's)
+    ctx: Any  # theory.condition.ReadingContext
+    spec: dict[str, Any]  # title, equation, statement, depends_on
+    closed: Any = None  # closed form: theory.common.ReadingResult
+    claims: tuple[Claim, ...] = ()  # for-all: one Claim per problem
 
 
 #: rebuilt claims of the last few designs, keyed by the sha256 of the design file, the reading,
@@ -166,8 +183,12 @@ def rebuild(design: Any, reading: str, memo: dict | None = None) -> list[Rebuilt
     for cond in registry.conditions():
         if reading not in cond.readings:
             continue
-        spec = {"title": cond.title, "equation": cond.equation, "statement": cond.statement,
-                "depends_on": list(cond.depends_on)}
+        spec = {
+            "title": cond.title,
+            "equation": cond.equation,
+            "statement": cond.statement,
+            "depends_on": list(cond.depends_on),
+        }
         if isinstance(cond, ForallCondition):  # the conditions whose ``forall`` is set
             claims = tuple(Claim.of(p, memo) for p in cond.problems(ctx))
             out.append(RebuiltCondition(cond.id, cond, ctx, spec, claims=claims))
@@ -194,8 +215,9 @@ def _boundary_margin(rc: RebuiltCondition) -> list[sp.Expr] | None:
     return None
 
 
-def exact_margin(design: Any, cid: str, reading: str,
-                 rc: RebuiltCondition | None = None) -> list[sp.Expr] | None:
+def exact_margin(
+    design: Any, cid: str, reading: str, rc: RebuiltCondition | None = None
+) -> list[sp.Expr] | None:
     """The margin of a closed form as exact real numbers (the margin is their minimum), where
     the kernel derives one; None otherwise.
 
@@ -209,8 +231,12 @@ def exact_margin(design: Any, cid: str, reading: str,
     from ..theory.common import DT, U_MAX, U_MIN, W_MAX
 
     q = lambda v: sp.Rational(repr(float(v)))  # noqa: E731 - a file decimal, exactly
-    env = {DT: q(design.mpc.dt), W_MAX: q(design.limits.heave_max),
-           U_MAX: q(design.limits.surge_max), U_MIN: q(design.limits.surge_min)}
+    env = {
+        DT: q(design.mpc.dt),
+        W_MAX: q(design.limits.heave_max),
+        U_MAX: q(design.limits.surge_max),
+        U_MIN: q(design.limits.surge_min),
+    }
 
     def lf(r: str) -> sp.Expr:
         e = property1.literal_lipschitz_expr() if r == "literal" else property1.tight_lipschitz_expr()
@@ -224,12 +250,14 @@ def exact_margin(design: Any, cid: str, reading: str,
     a = st.a_norm.subs(env)
     gam_r = (W_MAX * st.g_norm).subs(env)
     n = design.mpc.horizon
-    sup_pos = [gam_r * sum((a ** j for j in range(i)), sp.Integer(0)) for i in range(n + 1)]
+    sup_pos = [gam_r * sum((a**j for j in range(i)), sp.Integer(0)) for i in range(n + 1)]
     sup_pitch = sup_pos if 2 in st.reached else [sp.Integer(0)] * (n + 1)
     if reading == "literal":
         lit, gam = lf("literal"), env[W_MAX] * env[DT]
-        mine = [sp.Integer(0) if i == 0 else (gam * (lit ** i - 1) / (lit - 1) if lit != 1 else gam * i)
-                for i in range(n + 1)]
+        mine = [
+            sp.Integer(0) if i == 0 else (gam * (lit**i - 1) / (lit - 1) if lit != 1 else gam * i)
+            for i in range(n + 1)
+        ]
         mine_pitch = mine
     else:
         mine, mine_pitch = sup_pos, sup_pitch

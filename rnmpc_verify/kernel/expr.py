@@ -24,8 +24,21 @@ from typing import Any
 
 from ..errors import CertificateError
 
-__all__ = ["GrammarError", "LimitError", "parse", "parse_rational", "node_count", "variables_of",
-           "to_sympy", "MAX_TEXT", "MAX_DEPTH", "MAX_NODES", "MAX_INT_BITS", "MAX_EXPONENT", "FUNCTIONS"]
+__all__ = [
+    "GrammarError",
+    "LimitError",
+    "parse",
+    "parse_rational",
+    "node_count",
+    "variables_of",
+    "to_sympy",
+    "MAX_TEXT",
+    "MAX_DEPTH",
+    "MAX_NODES",
+    "MAX_INT_BITS",
+    "MAX_EXPONENT",
+    "FUNCTIONS",
+]
 
 #: characters in one expression string.
 MAX_TEXT = 200_000
@@ -59,8 +72,7 @@ def _int(value: Any, field: str) -> int:
     if type(value) is not int:
         raise GrammarError(f"{field}: expected an integer literal")
     if value.bit_length() > MAX_INT_BITS:
-        raise LimitError(f"{field}: integer of {value.bit_length()} bits is over the limit "
-                         f"of {MAX_INT_BITS}")
+        raise LimitError(f"{field}: integer of {value.bit_length()} bits is over the limit of {MAX_INT_BITS}")
     return value
 
 
@@ -101,10 +113,12 @@ class _Reader:
             raise GrammarError(f"{f}: {type(node).__name__} is not in the expression grammar")
         head, args, kw = node.func.id, node.args, node.keywords
         if head == "Symbol":
-            if len(args) != 1 or [(k.arg, type(k.value), getattr(k.value, "value", None))
-                                  for k in kw] != [("real", ast.Constant, True)]:
-                raise GrammarError(f"{f}: a symbol is Symbol('name', real=True) and carries no "
-                                   "other assumption")
+            if len(args) != 1 or [(k.arg, type(k.value), getattr(k.value, "value", None)) for k in kw] != [
+                ("real", ast.Constant, True)
+            ]:
+                raise GrammarError(
+                    f"{f}: a symbol is Symbol('name', real=True) and carries no other assumption"
+                )
             name = _string(args[0], f)
             if not _NAME.match(name):
                 raise GrammarError(f"{f}: symbol name {name[:40]!r} is not an identifier")
@@ -117,8 +131,9 @@ class _Reader:
                 raise GrammarError(f"{f}: a rational's denominator must be positive")
             return ("Q", Fraction(p, q))
         if head == "Float":
-            if len(args) != 1 or [(k.arg, getattr(k.value, "value", None)) for k in kw] != \
-                    [("precision", 53)]:
+            if len(args) != 1 or [(k.arg, getattr(k.value, "value", None)) for k in kw] != [
+                ("precision", 53)
+            ]:
                 raise GrammarError(f"{f}: a float is Float('decimal', precision=53)")
             text = _string(args[0], f)
             if not _DECIMAL.match(text):
@@ -138,10 +153,13 @@ class _Reader:
             ex = self.read(args[1], depth + 1)
             if ex[0] == "Q":
                 e = ex[1]
-                if (e.denominator == 1 and abs(e.numerator) > MAX_EXPONENT) or \
-                        (e.denominator > 1 and (abs(e) > MAX_EXPONENT or e.denominator >= 2 ** 64)):
-                    raise LimitError(f"{f}: exponent {str(e)[:40]} is over the limit "
-                                     f"(|n| <= {MAX_EXPONENT}, denominator < 2^64)")
+                if (e.denominator == 1 and abs(e.numerator) > MAX_EXPONENT) or (
+                    e.denominator > 1 and (abs(e) > MAX_EXPONENT or e.denominator >= 2**64)
+                ):
+                    raise LimitError(
+                        f"{f}: exponent {str(e)[:40]} is over the limit "
+                        f"(|n| <= {MAX_EXPONENT}, denominator < 2^64)"
+                    )
             elif _has_symbol(ex):
                 raise GrammarError(f"{f}: a variable exponent is not in the grammar")
             return ("Pow", base, ex)
@@ -170,8 +188,7 @@ def parse(text: Any, field: str = "expression") -> tuple:
     try:
         tree = ast.parse(text, mode="eval")
     except (SyntaxError, ValueError, MemoryError, RecursionError) as exc:
-        raise GrammarError(f"{field}: not an expression of the grammar ({type(exc).__name__})") \
-            from None
+        raise GrammarError(f"{field}: not an expression of the grammar ({type(exc).__name__})") from None
     return _Reader(field).read(tree.body, 0)
 
 
@@ -218,7 +235,18 @@ def to_sympy(t: tuple) -> Any:
     if head == "E":
         return sp.E
     kids = [to_sympy(c) for c in t[1:]]
-    ctor = {"Add": sp.Add, "Mul": sp.Mul, "Pow": sp.Pow, "Max": sp.Max, "Min": sp.Min,
-            "sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "atan": sp.atan, "exp": sp.exp,
-            "log": sp.log, "Abs": sp.Abs}[head]
+    ctor = {
+        "Add": sp.Add,
+        "Mul": sp.Mul,
+        "Pow": sp.Pow,
+        "Max": sp.Max,
+        "Min": sp.Min,
+        "sin": sp.sin,
+        "cos": sp.cos,
+        "tan": sp.tan,
+        "atan": sp.atan,
+        "exp": sp.exp,
+        "log": sp.log,
+        "Abs": sp.Abs,
+    }[head]
     return ctor(*kids)

@@ -28,16 +28,24 @@ from .certs import Verdict, check_counterexample, check_interval
 from .claims import Claim, RebuiltCondition, exact_margin, rebuild_cached, tree_of
 from .expr import LimitError, parse
 
-__all__ = ["Line", "RecheckReport", "Rejected", "recheck_check_document", "recheck_path",
-           "verify_evidence",
-           "MAX_FILE_BYTES",
-           "VERIFIED", "REJECTED", "UNVERIFIED"]
+__all__ = [
+    "Line",
+    "RecheckReport",
+    "Rejected",
+    "recheck_check_document",
+    "recheck_path",
+    "verify_evidence",
+    "MAX_FILE_BYTES",
+    "VERIFIED",
+    "REJECTED",
+    "UNVERIFIED",
+]
 
 #: a design's provenance text (never evaluated): a path, a preset, "... with key=value" edits;
 #: no quotes or parentheses, so no call can be spelled in it.
 _SOURCE = re.compile(r"[\w ./\\:+=,\[\]-]{1,512}\Z")
 #: size of a document file.
-MAX_FILE_BYTES = 32 * 2 ** 20
+MAX_FILE_BYTES = 32 * 2**20
 VERIFIED, REJECTED, UNVERIFIED = "verified", "rejected", "unverified"
 #: a floating-point closed-form margin this close to 0 does not settle a verdict.
 FLOAT_MARGIN_GUARD = 1e-9
@@ -65,12 +73,15 @@ class RecheckReport:
         return 0 if self.lines and all(x.status == VERIFIED for x in self.lines) else 1
 
     def render(self) -> str:
-        out = [f"{x.status:<10} {x.condition}[{x.reading}]: rebuilt {x.rebuilt}; {x.message}"
-               for x in self.lines]
+        out = [
+            f"{x.status:<10} {x.condition}[{x.reading}]: rebuilt {x.rebuilt}; {x.message}" for x in self.lines
+        ]
         out += list(self.notes)
         n = sum(x.status == VERIFIED for x in self.lines)
-        out.append(f"{n} of {len(self.lines)} claims bound and verified, "
-                   f"{sum(x.status == REJECTED for x in self.lines)} rejected")
+        out.append(
+            f"{n} of {len(self.lines)} claims bound and verified, "
+            f"{sum(x.status == REJECTED for x in self.lines)} rejected"
+        )
         return "\n".join(out) + "\n"
 
 
@@ -114,8 +125,10 @@ def _validate(doc: Any) -> Any:
     if not isinstance(doc, dict):
         raise CertificateError("a check document is a JSON object")
     if "conditions" not in doc or "schema_version" not in doc:
-        raise CertificateError("not a check document (rnmpc-verify check --format json); an "
-                               "evidence document alone states its own claim, nothing binds it")
+        raise CertificateError(
+            "not a check document (rnmpc-verify check --format json); an "
+            "evidence document alone states its own claim, nothing binds it"
+        )
     try:
         return CheckDocument.model_validate(doc)
     except ValidationError as exc:
@@ -135,13 +148,17 @@ def recheck_check_document(doc: Any) -> RecheckReport:
     _prescan(doc)
     notes = []
     if model.toolkit_version != __version__:
-        notes.append(f"written by version {model.toolkit_version}, re-checked by {__version__}: "
-                     "accepted only where its claims rebuild identically")
+        notes.append(
+            f"written by version {model.toolkit_version}, re-checked by {__version__}: "
+            "accepted only where its claims rebuild identically"
+        )
     try:
         source = doc["design"].get("source")
         if not (isinstance(source, str) and _SOURCE.match(source)):
-            raise CertificateError("design.source: a preset name or a file path of at most 512 "
-                                   "letters, digits, spaces and . / \\ : _ - + = , [ ] characters")
+            raise CertificateError(
+                "design.source: a preset name or a file path of at most 512 "
+                "letters, digits, spaces and . / \\ : _ - + = , [ ] characters"
+            )
         design = design_from_dict(doc["design_file"], source=source)
     except DesignError as exc:
         raise CertificateError(f"design_file: {exc}") from None
@@ -149,39 +166,60 @@ def recheck_check_document(doc: Any) -> RecheckReport:
     if not readings or len(set(readings)) != len(readings) or not set(readings) <= set(READINGS):
         raise CertificateError(f"readings: a non-empty list of distinct readings of {READINGS}")
     if sha256_of(doc["design_file"]) != doc["design_sha256"]:
-        return RecheckReport((Line("design", "-", REJECTED, "the design's sha256",
-                                   "design_sha256 is not the hash of design_file"),), tuple(notes))
+        return RecheckReport(
+            (
+                Line(
+                    "design",
+                    "-",
+                    REJECTED,
+                    "the design's sha256",
+                    "design_sha256 is not the hash of design_file",
+                ),
+            ),
+            tuple(notes),
+        )
     lines: list[Line] = []
     try:
         _same(doc["design"], design.to_dict(), "design")
     except Rejected as exc:
         lines.append(Line("design", "-", REJECTED, "the design's normalised form", str(exc)))
     memo: dict = {}
-    rebuilt = {r: {c.id: c for c in rebuild_cached(design, doc["design_sha256"], r, memo)}
-               for r in readings}
+    rebuilt = {r: {c.id: c for c in rebuild_cached(design, doc["design_sha256"], r, memo)} for r in readings}
     ids = list(dict.fromkeys(cid for r in readings for cid in rebuilt[r]))
     got = [c["id"] for c in doc["conditions"]]
     if got != ids:
         missing = sorted(set(ids) - set(got)) or sorted(set(got) - set(ids)) or ["order"]
-        lines.append(Line("conditions", "-", REJECTED, f"{len(ids)} conditions",
-                          f"the document's conditions are not the registry's ({missing[0]})"))
+        lines.append(
+            Line(
+                "conditions",
+                "-",
+                REJECTED,
+                f"{len(ids)} conditions",
+                f"the document's conditions are not the registry's ({missing[0]})",
+            )
+        )
         return RecheckReport(tuple(lines), tuple(notes))
     _check_terminal(doc, design, readings, lines)
     for k, cdoc in enumerate(doc["conditions"]):
         mine = [r for r in readings if cdoc["id"] in rebuilt[r]]
         if sorted(cdoc["readings"]) != sorted(mine):
-            lines.append(Line(cdoc["id"], "-", REJECTED, "readings",
-                              "the condition's readings are not the registry's"))
+            lines.append(
+                Line(cdoc["id"], "-", REJECTED, "readings", "the condition's readings are not the registry's")
+            )
             continue
         for r in mine:
-            lines.append(_one(design, rebuilt[r][cdoc["id"]], r, cdoc, cdoc["readings"][r],
-                              f"conditions[{k}]"))
+            lines.append(
+                _one(design, rebuilt[r][cdoc["id"]], r, cdoc, cdoc["readings"][r], f"conditions[{k}]")
+            )
         conds = [rebuilt[r][cdoc["id"]] for r in mine]
         flags = [c.cond.no_design_can(c.ctx) for c in conds]
         held = any(cdoc["readings"][r]["verdict"] == "holds" for r in mine)
         try:
-            _same(cdoc.get("no_design_can"), flags[0] if flags and all(flags) and not held
-                  else None, "no_design_can")
+            _same(
+                cdoc.get("no_design_can"),
+                flags[0] if flags and all(flags) and not held else None,
+                "no_design_can",
+            )
         except Rejected as exc:
             lines.append(Line(cdoc["id"], "-", REJECTED, "no_design_can", str(exc)))
     return RecheckReport(tuple(lines), tuple(notes))
@@ -195,8 +233,11 @@ def _prescan(doc: dict) -> None:
     for k, c in enumerate(doc["conditions"]):
         for r, rd in c["readings"].items():
             ev = rd["evidence"]
-            entries = (ev.get("engines") or {}).get("problems") if ev.get("kind") == "closed_form" \
+            entries = (
+                (ev.get("engines") or {}).get("problems")
+                if ev.get("kind") == "closed_form"
                 else ev.get("problems")
+            )
             for i, e in enumerate(entries if isinstance(entries, list) else []):
                 sub = e.get("evidence") if isinstance(e, dict) else None
                 if not isinstance(sub, dict):
@@ -215,9 +256,14 @@ def _check_terminal(doc: dict, design: Any, readings: list[str], lines: list[Lin
 
     for r in readings:
         tp = terminal_parameters(design, r)
-        exp = {"epsilon": tp.epsilon, "epsilon_f": tp.epsilon_f, "admissible": tp.admissible,
-               "reason": tp.reason, "interval": list(tp.interval) if tp.interval else None,
-               "bounds": [b.to_json() for b in tp.bounds]}
+        exp = {
+            "epsilon": tp.epsilon,
+            "epsilon_f": tp.epsilon_f,
+            "admissible": tp.admissible,
+            "reason": tp.reason,
+            "interval": list(tp.interval) if tp.interval else None,
+            "bounds": [b.to_json() for b in tp.bounds],
+        }
         try:
             _same(doc["terminal_parameters"].get(r), exp, "terminal_parameters")
         except Rejected as exc:
@@ -275,14 +321,20 @@ def _closed(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict) -> tupl
 
 
 def _same_result(rdoc: dict, res: Any, cond: Any) -> None:
-    for key, value in (("verdict", res.verdict), ("values", res.values), ("margin", res.margin),
-                       ("evidence", res.evidence), ("derivation", res.latex()),
-                       ("summary", cond.summary(res))):
+    for key, value in (
+        ("verdict", res.verdict),
+        ("values", res.values),
+        ("margin", res.margin),
+        ("evidence", res.evidence),
+        ("derivation", res.latex()),
+        ("summary", cond.summary(res)),
+    ):
         _same(rdoc.get(key), value, key)
 
 
-def _settle_closed(design: Any, cid: str, reading: str, verdict: str, margin: Any,
-                   rc: RebuiltCondition | None = None) -> tuple[str, str]:
+def _settle_closed(
+    design: Any, cid: str, reading: str, verdict: str, margin: Any, rc: RebuiltCondition | None = None
+) -> tuple[str, str]:
     try:
         exact = exact_margin(design, cid, reading, rc)
     except (ValueError, TypeError, ArithmeticError):  # the theory's expression would not settle
@@ -300,8 +352,10 @@ def _settle_closed(design: Any, cid: str, reading: str, verdict: str, margin: An
             raise Rejected(f"verdict {verdict} without a margin")
         return VERIFIED, "inconclusive: nothing is claimed"
     if abs(margin) <= FLOAT_MARGIN_GUARD:
-        return UNVERIFIED, (f"floating-point margin {margin!r} is within rounding of 0 and no "
-                            "exact derivation exists: not settled")
+        return UNVERIFIED, (
+            f"floating-point margin {margin!r} is within rounding of 0 and no "
+            "exact derivation exists: not settled"
+        )
     if _verdict_of_sign(1 if margin > 0 else -1) != verdict:
         raise Rejected(f"verdict {verdict} but the margin is {margin!r}")
     return VERIFIED, f"{verdict}: margin {margin:.6g}, re-derived by the theory in floating point"
@@ -340,8 +394,9 @@ def verify_evidence(ev: Any, claim: Claim, where: str) -> tuple[str, Verdict | N
     _check_problem_text(ev["problem"], f"{where}.problem")
     # name and description are the entry's (compared there): an identical statement of the
     # other reading is decided once and embedded under its first name
-    if {k: v for k, v in ev["problem"].items() if k not in ("name", "description")} != \
-            {k: v for k, v in claim.json.items() if k not in ("name", "description")}:
+    if {k: v for k, v in ev["problem"].items() if k not in ("name", "description")} != {
+        k: v for k, v in claim.json.items() if k not in ("name", "description")
+    }:
         raise Rejected(f"problem {claim.name!r}: the embedded problem is not the rebuilt claim")
     if ev["kind"] == "counterexample":
         v = check_counterexample(ev, claim, where)
@@ -388,20 +443,24 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
     closed = ev.get("kind") == "closed_form"
     entries = (ev.get("engines") or {}).get("problems") if closed else ev.get("problems")
     if not isinstance(entries, list) or len(entries) != len(rc.claims):
-        raise Rejected(f"the evidence lists {len(entries) if isinstance(entries, list) else 'no'} "
-                      f"problems; the claim has {len(rc.claims)}")
+        raise Rejected(
+            f"the evidence lists {len(entries) if isinstance(entries, list) else 'no'} "
+            f"problems; the claim has {len(rc.claims)}"
+        )
     statuses, sups, founds = [], [], []
     for i, (entry, claim) in enumerate(zip(entries, rc.claims, strict=False)):
         w = f"{where}.evidence.problems[{i}]"
         if not isinstance(entry, dict):
             raise CertificateError(f"{w}: an object")
         if entry.get("name") != claim.name or entry.get("description") != claim.problem.description:
-            raise Rejected(f"problem {i} is named {str(entry.get('name'))[:80]!r}; the rebuilt "
-                          f"claim is {claim.name!r}")
+            raise Rejected(
+                f"problem {i} is named {str(entry.get('name'))[:80]!r}; the rebuilt claim is {claim.name!r}"
+            )
         status, v = verify_evidence(entry.get("evidence"), claim, f"{w}.evidence")
         if entry.get("status") != status:
-            raise Rejected(f"problem {claim.name!r} says {str(entry.get('status'))[:20]!r}; its "
-                          f"evidence proves {status}")
+            raise Rejected(
+                f"problem {claim.name!r} says {str(entry.get('status'))[:20]!r}; its evidence proves {status}"
+            )
         if status == "certified":
             if v is None or v.sup_bound is None:
                 raise Rejected(f"problem {claim.name!r}: the certificate proves no bound")
@@ -409,8 +468,9 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
             if sb == "-inf":  # the serializer's spelling: every leaf lies outside S
                 sb = -math.inf
             if not isinstance(sb, (int, float)) or isinstance(sb, bool) or sb < v.sup_bound:
-                raise Rejected(f"problem {claim.name!r}: sup_bound {sb!r} is below the proved "
-                              f"bound {v.sup_bound!r}")
+                raise Rejected(
+                    f"problem {claim.name!r}: sup_bound {sb!r} is below the proved bound {v.sup_bound!r}"
+                )
             sups.append(float(sb))
         elif status == "refuted":
             if v is None or v.lhs is None:
@@ -419,8 +479,9 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
             # max_found may exceed the point's value (the largest value the search saw); it
             # may not be below what the counterexample proves
             if not isinstance(mf, (int, float)) or not _at_least(mf, v.lhs[0]):
-                raise Rejected(f"problem {claim.name!r}: max_found {mf!r} is below the "
-                              "counterexample's value")
+                raise Rejected(
+                    f"problem {claim.name!r}: max_found {mf!r} is below the counterexample's value"
+                )
             if not _near(entry["evidence"].get("lhs_float"), *v.lhs):
                 raise Rejected(f"problem {claim.name!r}: lhs_float is not the counterexample's value")
             founds.append(float(mf))
@@ -433,16 +494,21 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
     else:
         verdict, margin = "inconclusive", None
     kinds = {"fails": "counterexample", "holds": "certificate", "inconclusive": "sampled"}
-    counts = {"problems": len(rc.claims), "refuted": statuses.count("refuted"),
-              "certified": statuses.count("certified")}
+    counts = {
+        "problems": len(rc.claims),
+        "refuted": statuses.count("refuted"),
+        "certified": statuses.count("certified"),
+    }
     engines = ev.get("engines") if closed else ev
     if not isinstance(engines, dict) or engines.get("kind") != kinds[verdict]:
         raise Rejected(f"evidence kind {str(ev.get('kind'))[:20]!r}; the problems prove {verdict}")
     res = rc.cond.conclude(rc.ctx, verdict, margin, engines, counts)
     _same_result(rdoc, res, rc.cond)
     n = {s: statuses.count(s) for s in set(statuses)}
-    how = ", ".join(f"{k} {v}" for k, v in sorted(n.items())) + \
-        " (every certificate and counterexample re-checked)"
+    how = (
+        ", ".join(f"{k} {v}" for k, v in sorted(n.items()))
+        + " (every certificate and counterexample re-checked)"
+    )
     if res.evidence.get("kind") == "closed_form":  # a closed form settled what the engines left
         status, msg = _settle_closed(design, rc.id, reading, res.verdict, res.margin, rc)
         return status, f"{msg}; engines: {how}"

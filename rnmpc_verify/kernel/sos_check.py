@@ -25,8 +25,20 @@ from ..errors import CertificateError
 from .claims import basic
 from .expr import LimitError, parse_rational
 
-__all__ = ["PolyForm", "polynomial_form", "exact_psd", "monomials", "pdict", "gram_poly",
-           "poly_mul", "poly_acc", "recheck_sos", "MAX_VARS", "MAX_DEGREE", "MAX_BASIS"]
+__all__ = [
+    "PolyForm",
+    "polynomial_form",
+    "exact_psd",
+    "monomials",
+    "pdict",
+    "gram_poly",
+    "poly_mul",
+    "poly_acc",
+    "recheck_sos",
+    "MAX_VARS",
+    "MAX_DEGREE",
+    "MAX_BASIS",
+]
 
 MAX_VARS = 7
 MAX_DEGREE = 4
@@ -36,10 +48,10 @@ MAX_BASIS = 400
 
 @dataclass(frozen=True)
 class PolyForm:
-    variables: tuple[sp.Symbol, ...]        # polynomial variables y
-    objective: sp.Poly                      # f(y), rational coefficients
+    variables: tuple[sp.Symbol, ...]  # polynomial variables y
+    objective: sp.Poly  # f(y), rational coefficients
     nonneg: tuple[tuple[sp.Poly, str], ...]  # (h_k, why it holds on S)
-    equalities: tuple[sp.Poly, ...]          # e(y) = 0 on S
+    equalities: tuple[sp.Poly, ...]  # e(y) = 0 on S
 
 
 def _rat(e: sp.Expr) -> sp.Expr:
@@ -49,8 +61,8 @@ def _rat(e: sp.Expr) -> sp.Expr:
 
 def _rational_below(x: arb) -> sp.Rational:
     """A rational certainly < x (arb-proved)."""
-    r = Fraction(float(x.lower())) - Fraction(1, 10 ** 12)
-    r = r.limit_denominator(10 ** 9) - Fraction(1, 10 ** 9)
+    r = Fraction(float(x.lower())) - Fraction(1, 10**12)
+    r = r.limit_denominator(10**9) - Fraction(1, 10**9)
     if not (arb(fmpq(r.numerator, r.denominator)) < x):
         raise CertificateError("could not bound a trig value by a rational")
     return sp.Rational(r.numerator, r.denominator)
@@ -117,8 +129,7 @@ def polynomial_form(problem: Any) -> PolyForm | None:
         return None
     if any(p.total_degree() > MAX_DEGREE for p in polys):
         return None
-    facts: list[tuple[sp.Expr, str]] = [(-p.as_expr(), f"constraint {j}")
-                                        for j, p in enumerate(polys[1:])]
+    facts: list[tuple[sp.Expr, str]] = [(-p.as_expr(), f"constraint {j}") for j, p in enumerate(polys[1:])]
     for v in keep:
         lo, hi = (basic(b) for b in problem.box[vs.index(v)])
         lo_r = lo if lo.is_Rational else _rational_below(_arb_const(lo))
@@ -130,7 +141,7 @@ def polynomial_form(problem: Any) -> PolyForm | None:
     eqs = []
     for v, (c, s) in trig_of.items():
         lo, hi = (basic(b) for b in problem.box[vs.index(v)])
-        eqs.append(c ** 2 + s ** 2 - 1)
+        eqs.append(c**2 + s**2 - 1)
         if bool(lo >= -sp.pi / 2) and bool(hi <= sp.pi / 2):
             cmin = _rational_below(_arb_const(sp.cos(lo)).min(_arb_const(sp.cos(hi))))
             facts.append((c - max(cmin, sp.Integer(0)), f"cos {v} >= min(cos lo, cos hi)"))
@@ -146,6 +157,7 @@ def polynomial_form(problem: Any) -> PolyForm | None:
 
 
 # --------------------------------------------------------------------------- exact algebra
+
 
 def monomials(n: int, deg: int) -> list[tuple[int, ...]]:
     out = []
@@ -236,13 +248,17 @@ def exact_psd(G: Sequence[Sequence[Fraction]]) -> bool:
 
 # --------------------------------------------------------------------------- re-check
 
+
 def _read_basis(raw: Any, n: int, field: str) -> list[tuple[int, ...]]:
     if not isinstance(raw, list) or len(raw) > MAX_BASIS:
         raise LimitError(f"{field}: a basis is a list of at most {MAX_BASIS} monomials")
     out = []
     for m in raw:
-        if not (isinstance(m, list) and len(m) == n and
-                all(type(x) is int and 0 <= x <= 2 * MAX_DEGREE for x in m)):
+        if not (
+            isinstance(m, list)
+            and len(m) == n
+            and all(type(x) is int and 0 <= x <= 2 * MAX_DEGREE for x in m)
+        ):
             raise LimitError(f"{field}: a monomial is {n} exponents in [0, {2 * MAX_DEGREE}]")
         out.append(tuple(m))
     return out
@@ -253,8 +269,11 @@ def _read_gram(block: Any, n: int, field: str) -> tuple[list[tuple[int, ...]], l
         raise CertificateError(f"{field}: a Gram block is an object")
     basis = _read_basis(block.get("basis"), n, f"{field}.basis")
     rows = block.get("gram")
-    if not (isinstance(rows, list) and len(rows) == len(basis) and
-            all(isinstance(r, list) and len(r) == len(basis) for r in rows)):
+    if not (
+        isinstance(rows, list)
+        and len(rows) == len(basis)
+        and all(isinstance(r, list) and len(r) == len(basis) for r in rows)
+    ):
         raise CertificateError(f"{field}.gram: the Gram matrix does not match its basis")
     G = [[parse_rational(x, f"{field}.gram") for x in r] for r in rows]
     return basis, G
@@ -301,5 +320,7 @@ def recheck_sos(doc: dict[str, Any], problem: Any, where: str) -> tuple[bool, st
     bad = {m: c for m, c in total.items() if c}
     if bad:
         return False, f"the identity fails: {len(bad)} coefficients differ"
-    return True, (f"-objective = SOS + sum of SOS x {len(mults)} valid facts + equality terms, "
-                  "identity and PSD checked exactly")
+    return True, (
+        f"-objective = SOS + sum of SOS x {len(mults)} valid facts + equality terms, "
+        "identity and PSD checked exactly"
+    )

@@ -25,9 +25,24 @@ from flint import ctx as _flint_ctx
 
 from ..design import Design
 
-__all__ = ["HELD", "FAILS", "NOT_APPLICABLE", "STATUSES", "Outcome", "ObligationResult",
-           "Obligation", "REGISTRY", "obligation", "Exact", "held", "fails", "not_applicable",
-           "to_arb", "arb_sign", "ARB_PREC"]
+__all__ = [
+    "HELD",
+    "FAILS",
+    "NOT_APPLICABLE",
+    "STATUSES",
+    "Outcome",
+    "ObligationResult",
+    "Obligation",
+    "REGISTRY",
+    "obligation",
+    "Exact",
+    "held",
+    "fails",
+    "not_applicable",
+    "to_arb",
+    "arb_sign",
+    "ARB_PREC",
+]
 
 HELD, FAILS, NOT_APPLICABLE = "held", "fails", "not_applicable"
 STATUSES = (HELD, FAILS, NOT_APPLICABLE)
@@ -93,9 +108,11 @@ class ObligationResult:
 REGISTRY: dict[str, Obligation] = {}
 
 
-def obligation(oid: str, theorem: str, equation: str, *, for_all: bool = False
-               ) -> Callable[[Callable[[Exact], Outcome]], Callable[[Exact], Outcome]]:
+def obligation(
+    oid: str, theorem: str, equation: str, *, for_all: bool = False
+) -> Callable[[Callable[[Exact], Outcome]], Callable[[Exact], Outcome]]:
     """Register ``fn`` as obligation ``oid``; its docstring's first line is the title."""
+
     def deco(fn: Callable[[Exact], Outcome]) -> Callable[[Exact], Outcome]:
         if oid in REGISTRY:
             raise ValueError(f"obligation {oid!r} registered twice")
@@ -103,10 +120,12 @@ def obligation(oid: str, theorem: str, equation: str, *, for_all: bool = False
         title = " ".join(doc.split())
         REGISTRY[oid] = Obligation(oid, theorem, equation, title, for_all, fn)
         return fn
+
     return deco
 
 
 # --------------------------------------------------------------------------- exact numbers
+
 
 def _rat(v: Any) -> sp.Rational:
     """A file value as the exact decimal it was written as (0.06 -> 3/50)."""
@@ -137,8 +156,7 @@ def to_arb(v: Any) -> arb:
         return to_arb(v.base).sqrt()
     if v.is_Pow and v.exp.is_Rational:
         return to_arb(v.base) ** to_arb(v.exp)
-    fns: dict[Any, Callable[[Any], Any]] = {sp.sin: arb.sin, sp.cos: arb.cos, sp.atan: arb.atan,
-                                             sp.Abs: abs}
+    fns: dict[Any, Callable[[Any], Any]] = {sp.sin: arb.sin, sp.cos: arb.cos, sp.atan: arb.atan, sp.Abs: abs}
     for f, g in fns.items():
         if isinstance(v, f):
             return g(to_arb(v.args[0]))
@@ -188,13 +206,13 @@ class Exact:
         self.k1 = _rat(ter["k1"])
         self.k2 = _rat(ter["k2"])
         q, r, p = design.mpc.weights()
-        self.Q, self.R, self.P = (sp.Matrix(m.shape[0], m.shape[1],
-                                            lambda i, j, m=m: _rat(m[i, j])) for m in (q, r, p))
+        self.Q, self.R, self.P = (
+            sp.Matrix(m.shape[0], m.shape[1], lambda i, j, m=m: _rat(m[i, j])) for m in (q, r, p)
+        )
         self.gamma = self.w_max * self.dt
         self.L_f = 1 + self.u_max * self.dt
         mis = raw["mission"]
-        self.start = (_rat(mis["start"][0]), _rat(mis["start"][1]),
-                      _rat(mis["start"][2]) * sp.pi / 180)
+        self.start = (_rat(mis["start"][0]), _rat(mis["start"][1]), _rat(mis["start"][2]) * sp.pi / 180)
         self.waypoints = tuple((_rat(a), _rat(b)) for a, b in mis["waypoints"])
         self.workspace = tuple((_rat(a), _rat(b)) for a, b in mis["workspace"])
 

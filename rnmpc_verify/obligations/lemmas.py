@@ -29,11 +29,13 @@ def _psd_exact(m: sp.Matrix) -> bool:
     from itertools import combinations
 
     n = m.rows
-    return all(m.extract(list(s), list(s)).det() >= 0
-               for k in range(1, n + 1) for s in combinations(range(n), k))
+    return all(
+        m.extract(list(s), list(s)).det() >= 0 for k in range(1, n + 1) for s in combinations(range(n), k)
+    )
 
 
 # --------------------------------------------------------------------------- Property 1
+
 
 @obligation("property1.difference", "Property 1", "(7)", for_all=True)
 def p1_difference(ex: Exact) -> Outcome:
@@ -75,23 +77,29 @@ def p1_constant(ex: Exact) -> Outcome:
     """|u| <= u_bar on U, so ||f(x1,u) - f(x2,u)|| <= (1 + u_bar dt)||x1 - x2|| = L_f ||.||."""
     # the step uses |u| <= u_bar for every u in U = [u_min, u_bar]
     if ex.u_min >= -ex.u_max:
-        return held(f"U's surge lies in [{ex.u_min}, {ex.u_max}], |u| <= u_bar = {ex.u_max}; "
-                    f"L_f = 1 + u_bar dt = {ex.L_f}")
-    return fails(f"u = u_min = {ex.u_min} has |u| > u_bar", "|u| <= u_bar on U",
-                 {"u": ex.u_min})
+        return held(
+            f"U's surge lies in [{ex.u_min}, {ex.u_max}], |u| <= u_bar = {ex.u_max}; "
+            f"L_f = 1 + u_bar dt = {ex.L_f}"
+        )
+    return fails(f"u = u_min = {ex.u_min} has |u| > u_bar", "|u| <= u_bar on U", {"u": ex.u_min})
 
 
 # --------------------------------------------------------------------------- Lemma 1
+
 
 @obligation("lemma1.plant_split", "Lemma 1", "(4), (8)", for_all=True)
 def l1_split(ex: Exact) -> Outcome:
     """x_{k+1} = f(x_k, u_k) + K(x_k, w_k) dt with ||K dt|| = |w| dt <= gamma under Assumption 1."""
     diff = sp.expand(model.euler_step() - model.nominal_map() - model.underactuated() * model.DT_SYM)
-    norm = sp.expand(sp.trigsimp(sum(e**2 for e in model.underactuated() * model.DT_SYM))
-                     - (model.W_SYM * model.DT_SYM) ** 2)
+    norm = sp.expand(
+        sp.trigsimp(sum(e**2 for e in model.underactuated() * model.DT_SYM))
+        - (model.W_SYM * model.DT_SYM) ** 2
+    )
     if diff == sp.zeros(3, 1) and norm == 0:
-        return held(f"the split is an identity and ||K dt||^2 = w^2 dt^2; sup over |w| <= "
-                    f"{ex.w_max} is gamma^2 = {ex.gamma ** 2}")
+        return held(
+            f"the split is an identity and ||K dt||^2 = w^2 dt^2; sup over |w| <= "
+            f"{ex.w_max} is gamma^2 = {ex.gamma**2}"
+        )
     return fails(f"residuals {diff.T}, {norm}", "Eq. (4) = (5) + K dt")
 
 
@@ -104,12 +112,12 @@ def l1_recursion(ex: Exact) -> Outcome:
     r = g * (lf**_I - 1) / (lf - 1)
     step = sp.simplify(r.subs(_I, _I + 1) - lf * r - g)
     if r.subs(_I, 0) == 0 and step == 0:
-        return held(f"r_0 = 0 and r_(i+1) - L_f r_i - gamma = 0 for every i (L_f = {lf}, "
-                    f"gamma = {g})")
+        return held(f"r_0 = 0 and r_(i+1) - L_f r_i - gamma = 0 for every i (L_f = {lf}, gamma = {g})")
     return fails(f"residual {step}", "the recursion of (8)")
 
 
 # --------------------------------------------------------------------------- Lemma 2
+
 
 @obligation("lemma2.zero_at_target", "Lemma 2", "(10)", for_all=True)
 def l2_zero(ex: Exact) -> Outcome:
@@ -144,8 +152,10 @@ def _lipschitz(ex: Exact, m: sp.Matrix, name: str) -> Outcome:
         return fails(f"{name}(e1) - {name}(e2) != (e1 + e2)^T M (e1 - e2)", "M symmetric")
     eigs = ex.eigenvalues(m)
     if all(abs(e) <= lam for e in eigs):
-        return held(f"{name}(e1) - {name}(e2) = (e1+e2)^T M (e1-e2), |.| <= lambda_max = {lam} "
-                    "times ||e1+e2|| ||e1-e2|| (Lagrange's identity, |eig| <= lambda_max)")
+        return held(
+            f"{name}(e1) - {name}(e2) = (e1+e2)^T M (e1-e2), |.| <= lambda_max = {lam} "
+            "times ||e1+e2|| ||e1-e2|| (Lagrange's identity, |eig| <= lambda_max)"
+        )
     return fails(f"an eigenvalue of M exceeds lambda_max in modulus: {eigs}", "M >= 0")
 
 
@@ -172,6 +182,7 @@ def l2_order(ex: Exact) -> Outcome:
 
 # --------------------------------------------------------------------------- Remark 3
 
+
 @obligation("remark3.radii_step", "Remark 3", "B_i", for_all=True)
 def r3_step(ex: Exact) -> Outcome:
     """r_{i+1} - r_i = L_f^i gamma: X_{i+1} (+) B(L_f^i gamma) lies in X_i (triangle inequality)."""
@@ -192,11 +203,13 @@ def r3_nonempty(ex: Exact) -> Outcome:
         r = g * sum(lf**j for j in range(i))
         s = arb_sign(ex.theta_bar - r)
         if s is None:
-            return fails(f"sign of theta_bar - r_{i} undecided at the working precision",
-                         "a decidable bound")
+            return fails(f"sign of theta_bar - r_{i} undecided at the working precision", "a decidable bound")
         if s < 0:
-            return fails(f"r_{i} = {r} > theta_bar = {ex.theta_bar}: no pitch theta has "
-                         f"|theta + t| <= theta_bar for all |t| <= r_{i}, so X_{i} is empty and "
-                         "(9d) has no feasible point",
-                         "gamma (L_f^i - 1)/(L_f - 1) <= theta_bar", {"i": i, "r_i": r})
+            return fails(
+                f"r_{i} = {r} > theta_bar = {ex.theta_bar}: no pitch theta has "
+                f"|theta + t| <= theta_bar for all |t| <= r_{i}, so X_{i} is empty and "
+                "(9d) has no feasible point",
+                "gamma (L_f^i - 1)/(L_f - 1) <= theta_bar",
+                {"i": i, "r_i": r},
+            )
     return held(f"r_N = {g * sum(lf**j for j in range(ex.N))} <= theta_bar")

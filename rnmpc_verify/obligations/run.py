@@ -50,12 +50,24 @@ class ProofRun:
 
     def to_dict(self) -> dict[str, object]:
         """Plain JSON types (exact values as strings), for a report's proof section."""
-        return {"design": self.design_name, "holds": self.holds, "failing": list(self.failing),
-                "steps": [{"id": r.id, "theorem": r.theorem, "equation": r.equation,
-                           "title": r.title, "status": r.status, "reason": r.reason,
-                           "missing_premise": r.missing_premise,
-                           "counterexample": {k: str(v) for k, v in r.counterexample}}
-                          for r in self.results]}
+        return {
+            "design": self.design_name,
+            "holds": self.holds,
+            "failing": list(self.failing),
+            "steps": [
+                {
+                    "id": r.id,
+                    "theorem": r.theorem,
+                    "equation": r.equation,
+                    "title": r.title,
+                    "status": r.status,
+                    "reason": r.reason,
+                    "missing_premise": r.missing_premise,
+                    "counterexample": {k: str(v) for k, v in r.counterexample},
+                }
+                for r in self.results
+            ],
+        }
 
 
 def run_proofs(design: Design, only: tuple[str, ...] | None = None) -> ProofRun:
@@ -69,8 +81,18 @@ def run_proofs(design: Design, only: tuple[str, ...] | None = None) -> ProofRun:
             if ob.theorem != theorem or (only is not None and ob.id not in only):
                 continue
             o = ob.check(ex)
-            out.append(ObligationResult(ob.id, ob.theorem, ob.equation, ob.title, o.status,
-                                        o.reason, o.missing_premise, o.counterexample))
+            out.append(
+                ObligationResult(
+                    ob.id,
+                    ob.theorem,
+                    ob.equation,
+                    ob.title,
+                    o.status,
+                    o.reason,
+                    o.missing_premise,
+                    o.counterexample,
+                )
+            )
     return ProofRun(design.name, tuple(out))
 
 
@@ -89,11 +111,12 @@ def render_proof_run(run: ProofRun) -> str:
             if r.missing_premise:
                 lines.append(f"      missing premise: {r.missing_premise}")
             if r.counterexample:
-                lines.append("      counterexample: " + ", ".join(f"{k} = {v}"
-                                                               for k, v in r.counterexample))
+                lines.append("      counterexample: " + ", ".join(f"{k} = {v}" for k, v in r.counterexample))
     n_held = sum(r.status == HELD for r in run.results)
-    lines.append(f"{n_held} of {len(run.results)} steps hold"
-                 + (f"; failing: {', '.join(run.failing)}" if run.failing else ""))
+    lines.append(
+        f"{n_held} of {len(run.results)} steps hold"
+        + (f"; failing: {', '.join(run.failing)}" if run.failing else "")
+    )
     return "\n".join(lines) + "\n"
 
 

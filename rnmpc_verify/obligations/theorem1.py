@@ -43,15 +43,16 @@ def t1_eq20(ex: Exact) -> Outcome:
     res = pythagoras(delta(ex) - printed)
     if res == 0:
         return held("derived minus printed reduces to 0 (sin^2 = 1 - cos^2)")
-    return fails(f"derived - printed = {sp.factor(res)} (not identically 0)",
-                 "P = diag(1/2, 1/2, 1/2) and diagonal Q, R (the form (20) is computed for)")
+    return fails(
+        f"derived - printed = {sp.factor(res)} (not identically 0)",
+        "P = diag(1/2, 1/2, 1/2) and diagonal Q, R (the form (20) is computed for)",
+    )
 
 
 def _first(ex: Exact, cos: sp.Expr) -> sp.Expr:
     """First condition of (21) at cos(theta) = ``cos``."""
     k1, dt = ex.k1, ex.dt
-    return (sp.Rational(1, 2) * k1**2 * dt**2 + ex.Q[0, 0] + ex.R[0, 0] * k1**2 + cos * dt * k1
-            + ex.Q[1, 1])
+    return sp.Rational(1, 2) * k1**2 * dt**2 + ex.Q[0, 0] + ex.R[0, 0] * k1**2 + cos * dt * k1 + ex.Q[1, 1]
 
 
 @obligation("theorem1.eq21_first", "Theorem 1", "(21) first")
@@ -64,9 +65,11 @@ def t1_first(ex: Exact) -> Outcome:
         if s is None:
             return fails(f"sign at cos = {cos} undecided", "a decidable bound")
         if s > 0:
-            return fails(f"first = {sp.nsimplify(val)} > 0 at cos(theta) = {cos}",
-                         "gains k1 making (21) hold at the worst pitch of (22)",
-                         {"cos_theta": cos, "first": val})
+            return fails(
+                f"first = {sp.nsimplify(val)} > 0 at cos(theta) = {cos}",
+                "gains k1 making (21) hold at the worst pitch of (22)",
+                {"cos_theta": cos, "first": val},
+            )
     return held(f"first <= 0 at both ends cos = {sp.cos(ex.theta_t)} and 1 of its affine range")
 
 
@@ -93,22 +96,24 @@ def t1_cross(ex: Exact) -> Outcome:
     cross = coefficient(delta(ex), "xz")
     a = sp.simplify(cross / sp.sin(_TH))
     if _TH in a.free_symbols:
-        return fails(f"the e_x e_z coefficient {cross} is not a multiple of sin(theta)",
-                     "diagonal P")
+        return fails(f"the e_x e_z coefficient {cross} is not a multiple of sin(theta)", "diagonal P")
     if not (arb_sign(sp.pi - ex.theta_t) == 1):
-        return fails("theta_T >= pi: sin(theta) may have the opposite sign of theta",
-                     "theta_T < pi")
+        return fails("theta_T >= pi: sin(theta) may have the opposite sign of theta", "theta_T < pi")
     # on (22): sin(theta) e_z >= 0 (same sign as theta e_z), e_x <= 0: cross = a sin e_z e_x
     if a >= 0:
-        return held(f"coefficient = {a} sin(theta) with {a} >= 0; sin(theta) e_z >= 0 and "
-                    "e_x <= 0 on (22), so the term is <= 0")
+        return held(
+            f"coefficient = {a} sin(theta) with {a} >= 0; sin(theta) e_z >= 0 and "
+            "e_x <= 0 on (22), so the term is <= 0"
+        )
     t = (ex.epsilon or sp.Rational(1, 10)) / 4
     e = (-2 * t, t, sp.Integer(0))
     theta = ex.theta_t
     val = cross.subs({_TH: theta, _EX: e[0], _EZ: e[1]})
-    return fails(f"coefficient = {a} sin(theta) with {a} < 0: at the exhibit the term is "
-                 f"{val} > 0", "k1 < 0 (Eq. 19): -k1 dt > 0",
-                 {"e": e, "theta": theta, "term": val, "in_22": _in_22(ex, e, theta)})
+    return fails(
+        f"coefficient = {a} sin(theta) with {a} < 0: at the exhibit the term is {val} > 0",
+        "k1 < 0 (Eq. 19): -k1 dt > 0",
+        {"e": e, "theta": theta, "term": val, "in_22": _in_22(ex, e, theta)},
+    )
 
 
 @obligation("theorem1.cone", "Theorem 1", "(21), (22)")
@@ -116,8 +121,9 @@ def t1_cone(ex: Exact) -> Outcome:
     """On the cone 2|e_z| <= |e_x| of (22), q2 e_z^2 <= q2 e_x^2 (q2 >= 0): (21) absorbs q2 e_z^2."""
     q2 = coefficient(delta(ex), "zz")
     if sp.expand(q2 - ex.Q[1, 1]) != 0:
-        return fails(f"the e_z^2 coefficient of Delta is {q2}, not q2 = {ex.Q[1, 1]}",
-                     "the e_z^2 term of (20)")
+        return fails(
+            f"the e_z^2 coefficient of Delta is {q2}, not q2 = {ex.Q[1, 1]}", "the e_z^2 term of (20)"
+        )
     s = sp.Symbol("s", nonnegative=True)
     ezr = sp.Symbol("e_z", real=True)
     # e_x^2 = 4 e_z^2 + s on the cone: q2 e_z^2 - q2 e_x^2 = -q2 (3 e_z^2 + s)
@@ -134,8 +140,9 @@ def t1_theta_cross(ex: Exact) -> Outcome:
     bad = {n: coefficient(d, n) for n in ("xt", "zt") if coefficient(d, n) != 0}
     if not bad:
         return held("the e_x e_theta and e_z e_theta coefficients are 0")
-    return fails(f"Delta has e_theta cross terms {bad}", "diagonal weights Q, R, P",
-                 {k: v for k, v in bad.items()})
+    return fails(
+        f"Delta has e_theta cross terms {bad}", "diagonal weights Q, R, P", {k: v for k, v in bad.items()}
+    )
 
 
 @obligation("theorem1.level_chain", "Theorem 1", "(23)")
@@ -145,21 +152,30 @@ def t1_level(ex: Exact) -> Outcome:
     if eps is None or eps_f is None:
         return not_applicable("no eps, eps_f exist for the design (eq23): Phi is undefined")
     e_next = eq20.next_error().subs(ex.subs())
-    ident = sp.expand(terminal_cost(ex.P, e_next) - terminal_cost(ex.P, _E)
-                      + stage_cost(ex.Q, ex.R, _E, eq20.kappa().subs(ex.subs())) - delta(ex))
+    ident = sp.expand(
+        terminal_cost(ex.P, e_next)
+        - terminal_cost(ex.P, _E)
+        + stage_cost(ex.Q, ex.R, _E, eq20.kappa().subs(ex.subs()))
+        - delta(ex)
+    )
     if ident != 0:
         return fails(f"V(x+) - V(x) + L - Delta = {ident}", "the definition of Delta (17)")
     lam_p, c = ex.lam_max(ex.P), ex.lam_min(ex.Q)
     beta = lam_p - c
     if not (beta >= 0):
-        return fails(f"lambda_P - c = {beta} < 0: (lambda_P - c)||e||^2 <= (lambda_P - c) eps^2 "
-                     "reverses", "lambda_P >= c")
+        return fails(
+            f"lambda_P - c = {beta} < 0: (lambda_P - c)||e||^2 <= (lambda_P - c) eps^2 reverses",
+            "lambda_P >= c",
+        )
     lower = beta * eps**2
     if lower <= eps_f:
         return held(f"V - L <= (lambda_P - c)||e||^2 <= {beta} eps^2 = {lower} <= eps_f = {eps_f}")
-    return fails(f"(lambda_P - c) eps^2 = {lower} > eps_f = {eps_f} (exact binary values of the "
-                 f"floats; excess {lower - eps_f})", "eps_f >= (lambda_P - c) eps^2 (23)",
-                 {"epsilon": eps, "epsilon_f": eps_f})
+    return fails(
+        f"(lambda_P - c) eps^2 = {lower} > eps_f = {eps_f} (exact binary values of the "
+        f"floats; excess {lower - eps_f})",
+        "eps_f >= (lambda_P - c) eps^2 (23)",
+        {"epsilon": eps, "epsilon_f": eps_f},
+    )
 
 
 @obligation("theorem1.terminal_in_phi", "Theorem 1", "(23), Assumption 2")
@@ -171,15 +187,19 @@ def t1_inside(ex: Exact) -> Outcome:
     lam = ex.lam_min(ex.P)
     if eps_f <= lam * eps**2:
         return held(f"eps_f = {eps_f} <= lambda_min(P) eps^2 = {lam * eps**2}")
-    return fails(f"eps_f = {eps_f} > lambda_min(P) eps^2 = {lam * eps**2}: a point of "
-                 "{V <= eps_f} along P's smallest eigenvector lies outside Phi",
-                 "eps_f <= lambda_min(P) eps^2 (the printed lambda_P eps^2 suffices only for "
-                 "P = lambda I)")
+    return fails(
+        f"eps_f = {eps_f} > lambda_min(P) eps^2 = {lam * eps**2}: a point of "
+        "{V <= eps_f} along P's smallest eigenvector lies outside Phi",
+        "eps_f <= lambda_min(P) eps^2 (the printed lambda_P eps^2 suffices only for P = lambda I)",
+    )
 
 
 def _successor(ex: Exact, e: tuple[sp.Expr, ...], theta: sp.Expr) -> sp.Matrix:
-    return eq20.next_error().subs(ex.subs()).subs(
-        {_EX: e[0], _EZ: e[1], _ETH: e[2], _TH: theta}, simultaneous=True)
+    return (
+        eq20.next_error()
+        .subs(ex.subs())
+        .subs({_EX: e[0], _EZ: e[1], _ETH: e[2], _TH: theta}, simultaneous=True)
+    )
 
 
 @obligation("theorem1.successor_in_22", "Theorem 1", "(22), (23)")
@@ -202,10 +222,14 @@ def t1_successor(ex: Exact) -> Outcome:
             n = _successor(ex, e, theta)
             g = 4 * n[1] ** 2 - n[0] ** 2
             if arb_sign(g) == 1:
-                return fails(f"x in Phi and (22) on leg {leg}, but x+ has 4 e_z+^2 - e_x+^2 = "
-                             f"{float(to_arb(g).mid()):.6g} > 0 (arb-certain): x+ leaves the "
-                             "cone of (22), so x+ is not in X_terminal",
-                             "an argument that kappa keeps (22) invariant",
-                             {"leg": leg, "e": e, "theta": theta})
-    return fails("the proof gives no argument that x+ satisfies (22); no counterexample among "
-                 "the exhibits tried", "an argument that kappa keeps (22) invariant")
+                return fails(
+                    f"x in Phi and (22) on leg {leg}, but x+ has 4 e_z+^2 - e_x+^2 = "
+                    f"{float(to_arb(g).mid()):.6g} > 0 (arb-certain): x+ leaves the "
+                    "cone of (22), so x+ is not in X_terminal",
+                    "an argument that kappa keeps (22) invariant",
+                    {"leg": leg, "e": e, "theta": theta},
+                )
+    return fails(
+        "the proof gives no argument that x+ satisfies (22); no counterexample among the exhibits tried",
+        "an argument that kappa keeps (22) invariant",
+    )

@@ -48,8 +48,10 @@ def t2_shifted(ex: Exact) -> Outcome:
         return fails(f"f(x + delta, u) - f(x, u) = {moved.T}, not delta", "f affine in position")
     if not (ex.L_f >= 1):
         return fails(f"L_f = {ex.L_f} < 1", "L_f >= 1")
-    return held("K dt has no pitch part and f carries a position offset unchanged, so "
-                f"||delta_i|| = ||K dt|| <= gamma = {ex.gamma} <= L_f^i gamma")
+    return held(
+        "K dt has no pitch part and f carries a position offset unchanged, so "
+        f"||delta_i|| = ||K dt|| <= gamma = {ex.gamma} <= L_f^i gamma"
+    )
 
 
 @obligation("theorem2.kappa_in_U", "Theorem 2", "(14), (19), Assumption 2")
@@ -61,18 +63,24 @@ def t2_kappa(ex: Exact) -> Outcome:
     k1, k2 = ex.k1, ex.k2
     # over ||e|| <= eps: u = k1 e_x ranges over [-|k1| eps, |k1| eps], q over [-|k2| eps, |k2| eps]
     if not (abs(k1) * eps <= ex.u_max):
-        return fails(f"|k1| eps = {abs(k1) * eps} > u_bar", "eps <= u_bar/|k1|",
-                     {"e": (sp.sign(k1) * eps, 0, 0)})
+        return fails(
+            f"|k1| eps = {abs(k1) * eps} > u_bar", "eps <= u_bar/|k1|", {"e": (sp.sign(k1) * eps, 0, 0)}
+        )
     if arb_sign(ex.q_max - abs(k2) * eps) == -1:
-        return fails(f"|k2| eps = {abs(k2) * eps} > q_bar = {ex.q_max}", "eps <= q_bar/|k2|",
-                     {"e": (0, 0, sp.sign(k2) * eps)})
+        return fails(
+            f"|k2| eps = {abs(k2) * eps} > q_bar = {ex.q_max}",
+            "eps <= q_bar/|k2|",
+            {"e": (0, 0, sp.sign(k2) * eps)},
+        )
     low = -abs(k1) * eps
     if low >= ex.u_min:
         return held("|u| <= |k1| eps, |q| <= |k2| eps inside U, and -|k1| eps >= u_min")
     e = (-sp.sign(k1) * eps, 0, 0) if k1 != 0 else (0, 0, 0)
-    return fails(f"e = {e} in Phi gives u = k1 e_x = {low} < u_min = {ex.u_min}",
-                 "kappa(Phi) in U: u >= u_min (the sign half of (22), x - x_l <= 0, is not "
-                 "part of Phi)", {"e": e, "u": low})
+    return fails(
+        f"e = {e} in Phi gives u = k1 e_x = {low} < u_min = {ex.u_min}",
+        "kappa(Phi) in U: u >= u_min (the sign half of (22), x - x_l <= 0, is not part of Phi)",
+        {"e": e, "u": low},
+    )
 
 
 @obligation("theorem2.shifted_end_in_phi", "Theorem 2", "(16), Assumption 2")
@@ -85,17 +93,21 @@ def t2_end_phi(ex: Exact) -> Outcome:
     if ex.gamma > eps:
         theta = ex.leg_pitches()[0]
         e = model.underactuated().subs({_TH: theta, model.W_SYM: ex.w_max}) * ex.dt
-        return fails(f"x_T = x_l (in X_terminal) and delta = K dt at w = w_bar give ||e|| = "
-                     f"gamma = {ex.gamma} > eps = {eps}: the point leaves Phi, where (16) and "
-                     "kappa's admissibility no longer apply",
-                     "gamma <= eps - sup_{X_subterminal} ||e|| (no such margin in (34))",
-                     {"e": tuple(e), "theta": theta})
+        return fails(
+            f"x_T = x_l (in X_terminal) and delta = K dt at w = w_bar give ||e|| = "
+            f"gamma = {ex.gamma} > eps = {eps}: the point leaves Phi, where (16) and "
+            "kappa's admissibility no longer apply",
+            "gamma <= eps - sup_{X_subterminal} ||e|| (no such margin in (34))",
+            {"e": tuple(e), "theta": theta},
+        )
     # sup ||x_T - x_l|| over {V <= eps_f} is sqrt(eps_f/lambda_min(P)): compare squares
     room = eps - ex.gamma
     if eps_f / lam <= room**2:
-        return held(f"sqrt(eps_f/lambda_min(P)) + gamma <= eps: {eps_f / lam} <= {room ** 2}")
-    return fails(f"sup ||x_T - x_l|| + gamma = sqrt({eps_f / lam}) + {ex.gamma} > eps = {eps}",
-                 "a margin eps - sqrt(eps_f/lambda_min(P)) >= gamma")
+        return held(f"sqrt(eps_f/lambda_min(P)) + gamma <= eps: {eps_f / lam} <= {room**2}")
+    return fails(
+        f"sup ||x_T - x_l|| + gamma = sqrt({eps_f / lam}) + {ex.gamma} > eps = {eps}",
+        "a margin eps - sqrt(eps_f/lambda_min(P)) >= gamma",
+    )
 
 
 @obligation("theorem2.shifted_end_in_22", "Theorem 2", "(22), Theorem 1")
@@ -113,14 +125,18 @@ def t2_end_22(ex: Exact) -> Outcome:
         if arb_sign(gi) == 1:
             eps = ex.epsilon
             assert eps is not None  # shifted_end returned a situation, so eps exists
-            return fails(f"old plan ends at x_l (in X_terminal) on leg 1; one heave step "
-                         f"w dt = {min(ex.gamma, eps / 2)} moves it to e = K dt, which "
-                         f"breaks {name} ({float(to_arb(gi).mid()):.6g} > 0): Theorem 1 does "
-                         "not cover the candidate's last step",
-                         "X_terminal robust to one disturbance step (an inner set, as [26] has "
-                         "with alpha_v < alpha)", {"e": e, "theta": theta})
-    return fails("the exhibit tried satisfies (22), but nothing in the proof shows it for every "
-                 "shifted end point", "X_terminal robust to one disturbance step")
+            return fails(
+                f"old plan ends at x_l (in X_terminal) on leg 1; one heave step "
+                f"w dt = {min(ex.gamma, eps / 2)} moves it to e = K dt, which "
+                f"breaks {name} ({float(to_arb(gi).mid()):.6g} > 0): Theorem 1 does "
+                "not cover the candidate's last step",
+                "X_terminal robust to one disturbance step (an inner set, as [26] has with alpha_v < alpha)",
+                {"e": e, "theta": theta},
+            )
+    return fails(
+        "the exhibit tried satisfies (22), but nothing in the proof shows it for every shifted end point",
+        "X_terminal robust to one disturbance step",
+    )
 
 
 def _rhs(ex: Exact, eps: sp.Expr, eps_f: sp.Expr) -> sp.Expr:
@@ -138,9 +154,11 @@ def t2_eq34(ex: Exact) -> Outcome:
     rhs = _rhs(ex, eps, eps_f)
     if ex.gamma <= rhs:
         return held(f"gamma = {ex.gamma} <= {rhs}")
-    return fails(f"gamma = {ex.gamma} > right side {float(rhs):.6g} (exact {rhs})",
-                 "a disturbance bound within the terminal margin (34)",
-                 {"epsilon": eps, "epsilon_f": eps_f})
+    return fails(
+        f"gamma = {ex.gamma} > right side {float(rhs):.6g} (exact {rhs})",
+        "a disturbance bound within the terminal margin (34)",
+        {"epsilon": eps, "epsilon_f": eps_f},
+    )
 
 
 @obligation("theorem2.eq34_satisfiable", "Theorem 2", "(23), (34)")
@@ -166,22 +184,30 @@ def t2_sat(ex: Exact) -> Outcome:
     if s is None:
         return fails("sign undecided at the working precision", "a decidable bound")
     if s >= 0:
-        return held(f"at eps = {e_max} (the largest eps with |kappa| within U's magnitudes and "
-                    f"Phi within theta_bar): c eps/(2 lambda_P L_f^(N-1)) >= gamma = {ex.gamma}")
-    return fails(f"even at the largest admissible eps = {e_max} the right side is "
-                 f"{float(to_arb(best).mid()):.6g} < gamma = {ex.gamma}: no eps satisfies (34)",
-                 "gamma <= c eps_max / (2 lambda_P L_f^(N-1))",
-                 {"epsilon_max": e_max, "rhs_max": best})
+        return held(
+            f"at eps = {e_max} (the largest eps with |kappa| within U's magnitudes and "
+            f"Phi within theta_bar): c eps/(2 lambda_P L_f^(N-1)) >= gamma = {ex.gamma}"
+        )
+    return fails(
+        f"even at the largest admissible eps = {e_max} the right side is "
+        f"{float(to_arb(best).mid()):.6g} < gamma = {ex.gamma}: no eps satisfies (34)",
+        "gamma <= c eps_max / (2 lambda_P L_f^(N-1))",
+        {"epsilon_max": e_max, "rhs_max": best},
+    )
 
 
 @obligation("theorem2.fixed_target", "Theorem 2", "premise of [26]")
 def t2_target(ex: Exact) -> Outcome:
     """[26] proves feasibility for a fixed target x_l and a fixed X; here x_l and X change."""
     n = len(ex.waypoints)
-    why = ["X changes while the vehicle moves: the sonar adds obstacle circles (26)-(29) to (32), "
-           "and a candidate feasible for the old X need not be for the new one"]
+    why = [
+        "X changes while the vehicle moves: the sonar adds obstacle circles (26)-(29) to (32), "
+        "and a candidate feasible for the old X need not be for the new one"
+    ]
     if n > 1:
-        why.insert(0, f"x_l switches {n - 1} times (at each waypoint reached): the candidate (18) "
-                      "is built for the old target")
-    return fails("; ".join(why), "a fixed x_l and X, or an argument across each change",
-                 {"waypoints": n})
+        why.insert(
+            0,
+            f"x_l switches {n - 1} times (at each waypoint reached): the candidate (18) "
+            "is built for the old target",
+        )
+    return fails("; ".join(why), "a fixed x_l and X, or an argument across each change", {"waypoints": n})

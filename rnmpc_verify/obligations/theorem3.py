@@ -30,8 +30,7 @@ def t3_book(ex: Exact) -> Outcome:
     a = sp.symbols(f"A0:{n}")  # L(x^(k+i|k), u~(k+i|k))
     b = sp.symbols(f"B0:{n}")  # L(x^(k-1+j|k-1), u*(k-1+j|k-1))
     v_new, v_old, v_mid = sp.symbols("V_new V_old V_mid")
-    chain = (sum(a[i] - b[i + 1] for i in range(n - 1)) - b[0] + a[n - 1]
-             + (v_new - v_mid) + (v_mid - v_old))
+    chain = sum(a[i] - b[i + 1] for i in range(n - 1)) - b[0] + a[n - 1] + (v_new - v_mid) + (v_mid - v_old)
     if sp.expand(sum(a) + v_new - sum(b) - v_old - chain) == 0:
         return held(f"the regrouping is an identity for N = {n}")
     return fails("the regrouping does not reduce", "the shift (18)")
@@ -61,10 +60,13 @@ def t3_domain(ex: Exact) -> Outcome:
                             f"{float(to_arb(e2).mid()):.6g} > mu^2 = "
                             f"{float(to_arb(mu2).mid()):.6g}: (9) has no workspace constraint",
                             "predictions kept where ||x - x_l|| <= mu (a workspace row in X)",
-                            {"state": (x, z, th), "x_hat_1": (xn, zn, th)})
-    return fails("(9) has no workspace constraint, so nothing keeps the predictions within mu of "
-                 "x_l (no exhibit among the workspace corners)",
-                 "predictions kept where ||x - x_l|| <= mu (a workspace row in X)")
+                            {"state": (x, z, th), "x_hat_1": (xn, zn, th)},
+                        )
+    return fails(
+        "(9) has no workspace constraint, so nothing keeps the predictions within mu of "
+        "x_l (no exhibit among the workspace corners)",
+        "predictions kept where ||x - x_l|| <= mu (a workspace row in X)",
+    )
 
 
 @obligation("theorem3.terminal_bracket", "Theorem 3", "(17), (36)")
@@ -73,37 +75,46 @@ def t3_bracket(ex: Exact) -> Outcome:
     sit = shifted_end(ex)
     if sit is None:
         if ex.epsilon is None:
-            return fails("no eps exists for the design: Phi and (17) are undefined",
-                         "Assumption 2 (an admissible eps)")
+            return fails(
+                "no eps exists for the design: Phi and (17) are undefined", "Assumption 2 (an admissible eps)"
+            )
         # gamma = 0: x^(k+N-1|k) is the old terminal state, in Phi and (22), where the bracket
         # is (20) <= 0 exactly when Theorem 1's steps for (20) <= 0 hold
         from . import theorem1 as t1
 
-        steps = (t1.t1_eq20, t1.t1_first, t1.t1_second, t1.t1_cross, t1.t1_cone,
-                 t1.t1_theta_cross)
+        steps = (t1.t1_eq20, t1.t1_first, t1.t1_second, t1.t1_cross, t1.t1_cone, t1.t1_theta_cross)
         bad = [f.__name__ for f in steps if f(ex).status != "held"]
         if not bad:
-            return held("gamma = 0: the shifted end point is the old terminal state, in Phi and "
-                        "(22), where Theorem 1's steps give (20) <= 0")
-        return fails(f"gamma = 0, but (20) <= 0 on Phi and (22) is not shown ({', '.join(bad)})",
-                     "Theorem 1's steps for (20) <= 0")
+            return held(
+                "gamma = 0: the shifted end point is the old terminal state, in Phi and "
+                "(22), where Theorem 1's steps give (20) <= 0"
+            )
+        return fails(
+            f"gamma = 0, but (20) <= 0 on Phi and (22) is not shown ({', '.join(bad)})",
+            "Theorem 1's steps for (20) <= 0",
+        )
     theta, e = sit
     from ..theory.lemma2 import E_SYM
 
-    val = delta(ex).subs({E_SYM[0]: e[0], E_SYM[1]: e[1], E_SYM[2]: e[2], eq20.THETA: theta},
-                         simultaneous=True)
+    val = delta(ex).subs(
+        {E_SYM[0]: e[0], E_SYM[1]: e[1], E_SYM[2]: e[2], eq20.THETA: theta}, simultaneous=True
+    )
     s = arb_sign(val)
     if s == 1:
-        return fails(f"in the chain's own situation (old plan ends at x_l, one heave step) the "
-                     f"bracket equals Delta(e) = {float(to_arb(val).mid()):.6g} > 0: (17) fails "
-                     "at the shifted end point, which is in Phi but off the cone of (22)",
-                     "(17) on all of Phi (Assumption 3); (20) gives it only on (22)",
-                     {"e": e, "theta": theta, "bracket": sp.nsimplify(val)})
+        return fails(
+            f"in the chain's own situation (old plan ends at x_l, one heave step) the "
+            f"bracket equals Delta(e) = {float(to_arb(val).mid()):.6g} > 0: (17) fails "
+            "at the shifted end point, which is in Phi but off the cone of (22)",
+            "(17) on all of Phi (Assumption 3); (20) gives it only on (22)",
+            {"e": e, "theta": theta, "bracket": sp.nsimplify(val)},
+        )
     if s is None:
         return fails("sign of the bracket undecided", "a decidable bound")
-    return fails("the bracket is <= 0 at the exhibit tried, but (17) is not shown at every "
-                 "shifted end point (they need not satisfy (22))",
-                 "(17) on all of Phi (Assumption 3)")
+    return fails(
+        "the bracket is <= 0 at the exhibit tried, but (17) is not shown at every "
+        "shifted end point (they need not satisfy (22))",
+        "(17) on all of Phi (Assumption 3)",
+    )
 
 
 @obligation("theorem3.coefficient", "Theorem 3", "(35)", for_all=True)
@@ -115,8 +126,9 @@ def t3_coef(ex: Exact) -> Outcome:
     lc, lv, c = sp.symbols("L_c L_v c", positive=True)
     n = ex.N
     lhs = sum(lc * lf**i * ex.gamma for i in range(n - 1)) + lv * lf ** (n - 1) * ex.gamma
-    printed = th3.symbolic().subs({th3.GAMMA: ex.gamma, th3.LF: lf, th3.N: n, th3.LC: lc,
-                                   th3.LV: lv, th3.C: c})
+    printed = th3.symbolic().subs(
+        {th3.GAMMA: ex.gamma, th3.LF: lf, th3.N: n, th3.LC: lc, th3.LV: lv, th3.C: c}
+    )
     if sp.simplify(lhs - c * printed) == 0:
         return held(f"identity for N = {n}, L_f = {lf}: sum L_f^i = {(lf ** (n - 1) - 1) / (lf - 1)}")
     return fails(f"residual {sp.simplify(lhs - c * printed)}", "the geometric sum")

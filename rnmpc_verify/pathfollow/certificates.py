@@ -80,8 +80,9 @@ def _bound(x: float) -> sp.Rational:
     return sp.Rational(math.ceil(x * 1.02 * 10**6) + 1, 10**6)
 
 
-def forall_problems(design: Design, ti: TerminalIngredients, legs: tuple[sp.Expr, ...],
-                    th_bar: sp.Expr, q_bar: sp.Expr) -> list[tuple[str, ForallProblem]]:
+def forall_problems(
+    design: Design, ti: TerminalIngredients, legs: tuple[sp.Expr, ...], th_bar: sp.Expr, q_bar: sp.Expr
+) -> list[tuple[str, ForallProblem]]:
     """(label, problem) for every claim of the module table."""
     dt = rational(design.mpc.dt)
     ur = rational(ti.cruise_speed)
@@ -102,34 +103,87 @@ def forall_problems(design: Design, ti: TerminalIngredients, legs: tuple[sp.Expr
     nxt = sp.Matrix([E - dt * ur * sp.sin(PSI) + D, PSI + dt * q_law])
     box2 = ((-be, be), (-bp, bp))
     out: list[tuple[str, ForallProblem]] = []
-    out.append(("invariance", ForallProblem(
-        name="pathfollow.invariance", variables=(E, PSI, D), box=(*box2, (-dt * w_bar, dt * w_bar)),
-        objective=sp.expand((nxt.T * pt * nxt)[0] - 1), constraints=(in_t, in_sector),
-        description="xi in T, |d| <= dt w_bar => xi+ in T (robust invariance; f(T) in T ~ D)")))
-    out.append(("pitch_rate", ForallProblem(
-        name="pathfollow.pitch_rate", variables=(E, PSI), box=box2,
-        objective=sp.expand(q_law**2 - q_bar**2), constraints=(in_t,),
-        description="|K xi| <= q_bar on T")))
-    out.append(("sector", ForallProblem(
-        name="pathfollow.sector", variables=(E, PSI), box=box2, objective=PSI**2 - psi_s**2,
-        constraints=(in_t,), description="|psi| <= psi_s on T (the inclusion's sector)")))
+    out.append(
+        (
+            "invariance",
+            ForallProblem(
+                name="pathfollow.invariance",
+                variables=(E, PSI, D),
+                box=(*box2, (-dt * w_bar, dt * w_bar)),
+                objective=sp.expand((nxt.T * pt * nxt)[0] - 1),
+                constraints=(in_t, in_sector),
+                description="xi in T, |d| <= dt w_bar => xi+ in T (robust invariance; f(T) in T ~ D)",
+            ),
+        )
+    )
+    out.append(
+        (
+            "pitch_rate",
+            ForallProblem(
+                name="pathfollow.pitch_rate",
+                variables=(E, PSI),
+                box=box2,
+                objective=sp.expand(q_law**2 - q_bar**2),
+                constraints=(in_t,),
+                description="|K xi| <= q_bar on T",
+            ),
+        )
+    )
+    out.append(
+        (
+            "sector",
+            ForallProblem(
+                name="pathfollow.sector",
+                variables=(E, PSI),
+                box=box2,
+                objective=PSI**2 - psi_s**2,
+                constraints=(in_t,),
+                description="|psi| <= psi_s on T (the inclusion's sector)",
+            ),
+        )
+    )
     for sign, thl in ((1, max(legs, key=float)), (-1, min(legs, key=float))):
-        out.append(("pitch", ForallProblem(
-            name=f"pathfollow.pitch[{'+' if sign > 0 else '-'}, theta_l={sp.sstr(thl)}]",
-            variables=(E, PSI), box=box2, objective=sign * (thl + PSI) - th_bar, constraints=(in_t,),
-            description="|theta_l + psi| <= theta_bar on T (linear in theta_l: extreme legs)")))
+        out.append(
+            (
+                "pitch",
+                ForallProblem(
+                    name=f"pathfollow.pitch[{'+' if sign > 0 else '-'}, theta_l={sp.sstr(thl)}]",
+                    variables=(E, PSI),
+                    box=box2,
+                    objective=sign * (thl + PSI) - th_bar,
+                    constraints=(in_t,),
+                    description="|theta_l + psi| <= theta_bar on T (linear in theta_l: extreme legs)",
+                ),
+            )
+        )
     nominal = nxt.subs(D, 0)
-    dec = ((nominal.T * pv * nominal)[0] - (xi.T * pv * xi)[0]
-           + q_e * E**2 + q_p * PSI**2 + r_q * q_law**2)
-    out.append(("decrease", ForallProblem(
-        name="pathfollow.decrease", variables=(E, PSI), box=box2, objective=sp.expand(dec),
-        constraints=(in_t, in_sector),
-        description="V(xi+) - V(xi) + L(xi, K xi) <= 0 on T, w = 0 (sector fact: see sector_fact)")))
+    dec = (nominal.T * pv * nominal)[0] - (xi.T * pv * xi)[0] + q_e * E**2 + q_p * PSI**2 + r_q * q_law**2
+    out.append(
+        (
+            "decrease",
+            ForallProblem(
+                name="pathfollow.decrease",
+                variables=(E, PSI),
+                box=box2,
+                objective=sp.expand(dec),
+                constraints=(in_t, in_sector),
+                description="V(xi+) - V(xi) + L(xi, K xi) <= 0 on T, w = 0 (sector fact: see sector_fact)",
+            ),
+        )
+    )
     sec = -(SIN - fact.sigma_s * PSI) * (PSI - SIN)
-    out.append(("decrease_sector", ForallProblem(
-        name="pathfollow.decrease_sector", variables=(E, PSI, SIN),
-        box=(*box2, (-psi_s, psi_s)), objective=sp.expand(dec.subs(s, SIN)),
-        constraints=(sp.expand(sec),),
-        description="V - V + L <= 0 for every s with (s - sigma_s psi)(psi - s) >= 0 (all e): "
-                    "with the sector fact, the decrease on T of the nonlinear map")))
+    out.append(
+        (
+            "decrease_sector",
+            ForallProblem(
+                name="pathfollow.decrease_sector",
+                variables=(E, PSI, SIN),
+                box=(*box2, (-psi_s, psi_s)),
+                objective=sp.expand(dec.subs(s, SIN)),
+                constraints=(sp.expand(sec),),
+                description="V - V + L <= 0 for every s with (s - sigma_s psi)(psi - s) >= 0 (all e): "
+                "with the sector fact, the decrease on T of the nonlinear map",
+            ),
+        )
+    )
     return out

@@ -44,11 +44,23 @@ from ..theory.common import ReadingResult, check_reading
 from .certificates import forall_problems, rational, sector_fact
 from .synthesis import TerminalIngredients, partial_ingredients, stage_weights, synthesize
 
-__all__ = ["Certified", "certify_terminal", "tightening", "recursive_feasibility", "iss", "leg_switch",
-           "terminal_ingredients", "CONDITION_IDS"]
+__all__ = [
+    "Certified",
+    "certify_terminal",
+    "tightening",
+    "recursive_feasibility",
+    "iss",
+    "leg_switch",
+    "terminal_ingredients",
+    "CONDITION_IDS",
+]
 
-CONDITION_IDS = ("pathfollow.terminal_ingredients", "pathfollow.recursive_feasibility",
-                 "pathfollow.iss", "pathfollow.leg_switch")
+CONDITION_IDS = (
+    "pathfollow.terminal_ingredients",
+    "pathfollow.recursive_feasibility",
+    "pathfollow.iss",
+    "pathfollow.leg_switch",
+)
 #: time budget per for-all claim [s] (the SOS certificates take under a second on an idle core;
 #: decide gives the interval engine 60% first).
 BUDGET_S = 5.0
@@ -75,8 +87,12 @@ class Certified:
     @property
     def decrease_certified(self) -> bool:
         """decrease_sector certified, T within the sector, and the sector fact proven."""
-        return (self.status("decrease_sector") == CERTIFIED and self.status("sector") == CERTIFIED
-                and self.sector_fact_holds and self.status("decrease") != REFUTED)
+        return (
+            self.status("decrease_sector") == CERTIFIED
+            and self.status("sector") == CERTIFIED
+            and self.sector_fact_holds
+            and self.status("decrease") != REFUTED
+        )
 
 
 _CACHE: dict[str, Certified] = {}
@@ -100,8 +116,9 @@ def certify_terminal(design: Design, budget_s: float = BUDGET_S) -> Certified:
             _CACHE[key] = res
             return res
     raw = design.raw["limits"]
-    probs = forall_problems(design, ti, legs_exact(design), exact_deg(raw["pitch_max_deg"]),
-                            exact_deg(raw["pitch_rate_max_deg"]))
+    probs = forall_problems(
+        design, ti, legs_exact(design), exact_deg(raw["pitch_max_deg"]), exact_deg(raw["pitch_rate_max_deg"])
+    )
     out = []
     for label, p in probs:
         if blocking is not None and label.startswith("decrease"):
@@ -132,8 +149,11 @@ def corridor(design: Design, cert: Certified) -> float:
 
 
 def _claims_json(cert: Certified, labels: tuple[str, ...]) -> list[dict[str, Any]]:
-    return [{"claim": c[0], "status": c[1], "sup_bound": c[2], "max_found": c[3]}
-            for c in cert.claims if c[0] in labels]
+    return [
+        {"claim": c[0], "status": c[1], "sup_bound": c[2], "max_found": c[3]}
+        for c in cert.claims
+        if c[0] in labels
+    ]
 
 
 def _refuted_evidence(cert: Certified, labels: tuple[str, ...]) -> dict[str, Any] | None:
@@ -148,32 +168,52 @@ def terminal_ingredients(design: Design, reading: str) -> ReadingResult:
     labels = ("invariance", "pitch_rate", "sector", "pitch", "decrease_sector")
     states = [cert.status(lb) for lb in labels]
     refuted = _refuted_evidence(cert, labels + ("decrease",))
-    verdict = (FAILS if refuted is not None
-               else HOLDS if all(s == CERTIFIED for s in states) and cert.decrease_certified
-               and cert.blocking is None else INCONCLUSIVE)
+    verdict = (
+        FAILS
+        if refuted is not None
+        else HOLDS
+        if all(s == CERTIFIED for s in states) and cert.decrease_certified and cert.blocking is None
+        else INCONCLUSIVE
+    )
     q_bar = design.limits.pitch_rate_max
     rate = next((c for c in cert.claims if c[0] == "pitch_rate"), None)
-    q_max = (math.sqrt(max(0.0, q_bar**2 + rate[2]))
-             if rate is not None and rate[1] == CERTIFIED and rate[2] is not None else None)
-    values: dict[str, Any] = {"blocking": cert.blocking, "claims": _claims_json(cert, labels + ("decrease",)),
-                              "pitch_rate_max_deg_s": math.degrees(q_bar),
-                              "sector_fact_holds": cert.sector_fact_holds}
+    q_max = (
+        math.sqrt(max(0.0, q_bar**2 + rate[2]))
+        if rate is not None and rate[1] == CERTIFIED and rate[2] is not None
+        else None
+    )
+    values: dict[str, Any] = {
+        "blocking": cert.blocking,
+        "claims": _claims_json(cert, labels + ("decrease",)),
+        "pitch_rate_max_deg_s": math.degrees(q_bar),
+        "sector_fact_holds": cert.sector_fact_holds,
+    }
     if cert.claims:
         e_ext, p_ext = ti.extents
-        values.update({
-            "cruise_speed": ti.cruise_speed, "gain": list(ti.gain),
-            "terminal_set": [list(r) for r in ti.terminal_set],
-            "terminal_cost": [list(r) for r in ti.terminal_cost],
-            "cross_track_extent": e_ext, "pitch_error_extent_deg": math.degrees(p_ext),
-            "sector_deg": math.degrees(ti.sector), "synthesized": list(ti.synthesized),
-            "sdp_lambda": ti.lam, "sdp_mu": ti.mu,
-            "pitch_rate_certified_max_deg_s": None if q_max is None else math.degrees(q_max)})
+        values.update(
+            {
+                "cruise_speed": ti.cruise_speed,
+                "gain": list(ti.gain),
+                "terminal_set": [list(r) for r in ti.terminal_set],
+                "terminal_cost": [list(r) for r in ti.terminal_cost],
+                "cross_track_extent": e_ext,
+                "pitch_error_extent_deg": math.degrees(p_ext),
+                "sector_deg": math.degrees(ti.sector),
+                "synthesized": list(ti.synthesized),
+                "sdp_lambda": ti.lam,
+                "sdp_mu": ti.mu,
+                "pitch_rate_certified_max_deg_s": None if q_max is None else math.degrees(q_max),
+            }
+        )
     values["margin_units"] = "deg/s of pitch rate left on T (certified)"
     if refuted is not None:  # exactly when verdict == FAILS
         evidence = refuted
     else:
-        evidence = {"kind": "certificate" if verdict == HOLDS else "sampled", "method": "pathfollow",
-                    "certificates": [c[4] for c in cert.claims]}
+        evidence = {
+            "kind": "certificate" if verdict == HOLDS else "sampled",
+            "method": "pathfollow",
+            "certificates": [c[4] for c in cert.claims],
+        }
     margin = math.degrees(q_bar - q_max) if verdict == HOLDS and q_max is not None else None
     return ReadingResult(verdict, values, margin, evidence)
 
@@ -191,9 +231,16 @@ def recursive_feasibility(design: Design, reading: str) -> ReadingResult:
     labels = ("invariance", "pitch_rate", "pitch", "sector")
     states = {lb: cert.status(lb) for lb in labels}
     legs = [math.degrees(t) for t in design.mission.reference_pitches()]
-    values = {"legs_deg": legs, "corridor": e_bar, "tightening": list(r), "cross_track_extent": e_ext,
-              "room_in_X_N_minus_1": room, "cruise_speed_in_U": u_ok,
-              "claims": _claims_json(cert, labels), "margin_units": "m of corridor left around T"}
+    values = {
+        "legs_deg": legs,
+        "corridor": e_bar,
+        "tightening": list(r),
+        "cross_track_extent": e_ext,
+        "room_in_X_N_minus_1": room,
+        "cruise_speed_in_U": u_ok,
+        "claims": _claims_json(cert, labels),
+        "margin_units": "m of corridor left around T",
+    }
     if REFUTED in states.values() or not u_ok or (cert.claims and room < 0):
         verdict = FAILS
     elif cert.claims and all(s == CERTIFIED for s in states.values()):
@@ -203,9 +250,17 @@ def recursive_feasibility(design: Design, reading: str) -> ReadingResult:
     values["blocking"] = cert.blocking
     refuted = _refuted_evidence(cert, labels)
     kind = "certificate" if verdict == HOLDS else ("closed_form" if verdict == FAILS else "sampled")
-    evidence = refuted if refuted is not None else {
-        "kind": kind, "inequality": "e_ext + r_{N-1} <= e_bar", "lhs": e_ext + r[n - 1],
-        "rhs": e_bar, "certificates": [c[4] for c in cert.claims if c[0] in labels]}
+    evidence = (
+        refuted
+        if refuted is not None
+        else {
+            "kind": kind,
+            "inequality": "e_ext + r_{N-1} <= e_bar",
+            "lhs": e_ext + r[n - 1],
+            "rhs": e_bar,
+            "certificates": [c[4] for c in cert.claims if c[0] in labels],
+        }
+    )
     return ReadingResult(verdict, values, room if verdict != INCONCLUSIVE else None, evidence)
 
 
@@ -225,15 +280,27 @@ def iss(design: Design, reading: str) -> ReadingResult:
     support = float(math.sqrt(pv[0] @ qt @ pv[0]))  # max over T of |(P_V xi)_e|
     sigma = (n - 1) * q_e * (2 * e_bar * g + g * g) + 2 * g * support + pv[0, 0] * g * g
     e_d = math.sqrt(sigma / q_e)
-    values = {"cross_track_bound": e_bar, "sigma": float(sigma), "decrease_region_cross_track": e_d,
-              "decrease_region_inside_corridor": bool(e_d <= e_bar),
-              "recursive_feasibility": rf.verdict, "decrease_certified": cert.decrease_certified,
-              "margin_units": "m of corridor left around T (the bound |e| <= e_bar rests on it)"}
+    values = {
+        "cross_track_bound": e_bar,
+        "sigma": float(sigma),
+        "decrease_region_cross_track": e_d,
+        "decrease_region_inside_corridor": bool(e_d <= e_bar),
+        "recursive_feasibility": rf.verdict,
+        "decrease_certified": cert.decrease_certified,
+        "margin_units": "m of corridor left around T (the bound |e| <= e_bar rests on it)",
+    }
     ok = rf.verdict == HOLDS and cert.decrease_certified
-    verdict = HOLDS if ok else (FAILS if rf.verdict == FAILS or cert.status("decrease") == REFUTED
-                                else INCONCLUSIVE)
-    evidence = {"kind": "closed_form", "inequality": "|e_k| <= e_bar (k >= 1); Delta J <= -L + sigma",
-                "lhs": e_d, "rhs": e_bar}
+    verdict = (
+        HOLDS
+        if ok
+        else (FAILS if rf.verdict == FAILS or cert.status("decrease") == REFUTED else INCONCLUSIVE)
+    )
+    evidence = {
+        "kind": "closed_form",
+        "inequality": "|e_k| <= e_bar (k >= 1); Delta J <= -L + sigma",
+        "lhs": e_d,
+        "rhs": e_bar,
+    }
     return ReadingResult(verdict, values, rf.margin if verdict == HOLDS else None, evidence)
 
 
@@ -243,8 +310,9 @@ def iss(design: Design, reading: str) -> ReadingResult:
 SWITCH_BUDGET_S = 60.0
 
 
-def _switch_pair(design: Design, cert: Certified, j: int, e_bar: float,
-                 radii: tuple[float, ...]) -> dict[str, Any]:
+def _switch_pair(
+    design: Design, cert: Certified, j: int, e_bar: float, radii: tuple[float, ...]
+) -> dict[str, Any]:
     from ..certify.interval import interval_decide
     from .legswitch import entry_step, switch_point, switch_problems
 
@@ -256,17 +324,34 @@ def _switch_pair(design: Design, cert: Certified, j: int, e_bar: float,
     s_sw = switch_point(design, ti, j, e_bar, radii)
     m = None if s_sw is None else entry_step(design, ti, j, s_sw)
     if s_sw is None or m is None:
-        return {**out, "status": INCONCLUSIVE, "switch_point": s_sw,
-                "reason": "no switching point where the candidate plan passes every sampled state"}
+        return {
+            **out,
+            "status": INCONCLUSIVE,
+            "switch_point": s_sw,
+            "reason": "no switching point where the candidate plan passes every sampled state",
+        }
     raw = design.raw["limits"]
     claims = []
-    for p in switch_problems(design, ti, j, s_sw, e_bar, radii, exact_deg(raw["pitch_max_deg"]),
-                             exact_deg(raw["pitch_rate_max_deg"]), m):
+    for p in switch_problems(
+        design,
+        ti,
+        j,
+        s_sw,
+        e_bar,
+        radii,
+        exact_deg(raw["pitch_max_deg"]),
+        exact_deg(raw["pitch_rate_max_deg"]),
+        m,
+    ):
         d = interval_decide(p, budget_s=SWITCH_BUDGET_S)
-        claims.append({"claim": p.name, "status": d.status, "sup_bound": d.sup_bound,
-                       "evidence": d.evidence})
-    status = (CERTIFIED if all(c["status"] == CERTIFIED for c in claims)
-              else REFUTED if any(c["status"] == REFUTED for c in claims) else INCONCLUSIVE)
+        claims.append({"claim": p.name, "status": d.status, "sup_bound": d.sup_bound, "evidence": d.evidence})
+    status = (
+        CERTIFIED
+        if all(c["status"] == CERTIFIED for c in claims)
+        else REFUTED
+        if any(c["status"] == REFUTED for c in claims)
+        else INCONCLUSIVE
+    )
     return {**out, "status": status, "switch_point": s_sw, "entry_step": m, "claims": claims}
 
 
@@ -284,25 +369,39 @@ def leg_switch(design: Design, reading: str) -> ReadingResult:
     n = design.mpc.horizon
     e_bar = corridor(design, cert)
     empty = [k for k in range(1, n) if not (e_bar - radii[k] > 0)]
-    values: dict[str, Any] = {"corridor": e_bar, "tightening": list(radii), "blocking": cert.blocking,
-                              "margin_units": "smallest certified room, normalised (1 - g/bound)"}
+    values: dict[str, Any] = {
+        "corridor": e_bar,
+        "tightening": list(radii),
+        "blocking": cert.blocking,
+        "margin_units": "smallest certified room, normalised (1 - g/bound)",
+    }
     if empty:
         values["empty_corridor_steps"] = empty
         k = empty[0]
-        return ReadingResult(FAILS, values, e_bar - radii[k], {
-            "kind": "closed_form", "inequality": f"e_bar - r_{k} > 0", "lhs": e_bar - radii[k],
-            "rhs": 0.0})
+        return ReadingResult(
+            FAILS,
+            values,
+            e_bar - radii[k],
+            {"kind": "closed_form", "inequality": f"e_bar - r_{k} > 0", "lhs": e_bar - radii[k], "rhs": 0.0},
+        )
     if not cert.claims or cert.status("invariance") != CERTIFIED:
         values["reason"] = "the terminal set is not certified"
         return ReadingResult(INCONCLUSIVE, values, None, {"kind": "sampled", "method": "pathfollow"})
-    pairs = [_switch_pair(design, cert, j, e_bar, radii)
-             for j in range(len(design.mission.reference_pitches()) - 1)]
-    values["pairs"] = [{k: v for k, v in p.items() if k != "claims"} |
-                       {"claims": [{k: v for k, v in c.items() if k != "evidence"}
-                                   for c in p.get("claims", [])]} for p in pairs]
+    pairs = [
+        _switch_pair(design, cert, j, e_bar, radii)
+        for j in range(len(design.mission.reference_pitches()) - 1)
+    ]
+    values["pairs"] = [
+        {k: v for k, v in p.items() if k != "claims"}
+        | {"claims": [{k: v for k, v in c.items() if k != "evidence"} for c in p.get("claims", [])]}
+        for p in pairs
+    ]
     ok = all(p["status"] == CERTIFIED for p in pairs)
     bounds = [c["sup_bound"] for p in pairs for c in p.get("claims", []) if c["sup_bound"] is not None]
     margin = -max(bounds) if ok and bounds else None
-    evidence = {"kind": "certificate" if ok else "sampled", "method": "pathfollow.leg_switch",
-                "certificates": [c["evidence"] for p in pairs for c in p.get("claims", [])]}
+    evidence = {
+        "kind": "certificate" if ok else "sampled",
+        "method": "pathfollow.leg_switch",
+        "certificates": [c["evidence"] for p in pairs for c in p.get("claims", [])],
+    }
     return ReadingResult(HOLDS if ok else INCONCLUSIVE, values, margin, evidence)

@@ -30,8 +30,18 @@ import sympy as sp
 
 from .. import model
 
-__all__ = ["E", "S", "PSI", "THETA_L", "frame", "continuous_error", "euler_error",
-           "hand_derivation_residual", "switch_map", "prediction_error_growth"]
+__all__ = [
+    "E",
+    "S",
+    "PSI",
+    "THETA_L",
+    "frame",
+    "continuous_error",
+    "euler_error",
+    "hand_derivation_residual",
+    "switch_map",
+    "prediction_error_growth",
+]
 
 E, S, PSI = sp.symbols("e s psi", real=True)
 THETA_L = sp.Symbol("theta_l", real=True)
@@ -40,8 +50,7 @@ _XL, _ZL = sp.symbols("x_l z_l", real=True)
 
 def frame(theta_l: sp.Expr = THETA_L) -> tuple[sp.Matrix, sp.Matrix]:
     """(t, n): the leg's unit tangent and normal in x-z-down coordinates."""
-    return (sp.Matrix([sp.cos(theta_l), -sp.sin(theta_l)]),
-            sp.Matrix([sp.sin(theta_l), sp.cos(theta_l)]))
+    return (sp.Matrix([sp.cos(theta_l), -sp.sin(theta_l)]), sp.Matrix([sp.sin(theta_l), sp.cos(theta_l)]))
 
 
 @cache
@@ -60,8 +69,9 @@ def euler_error() -> sp.Matrix:
     theta = theta_l + psi, stepped by :func:`rnmpc_verify.model.euler_step` and projected back."""
     t, n = frame()
     p = sp.Matrix([_XL, _ZL]) + E * n + S * t
-    step = model.euler_step().subs({model.X_SYM[0]: p[0], model.X_SYM[1]: p[1],
-                                    model.X_SYM[2]: THETA_L + PSI}, simultaneous=True)
+    step = model.euler_step().subs(
+        {model.X_SYM[0]: p[0], model.X_SYM[1]: p[1], model.X_SYM[2]: THETA_L + PSI}, simultaneous=True
+    )
     dp = step[:2, 0] - sp.Matrix([_XL, _ZL])
     out = sp.Matrix([(n.T * dp)[0], (t.T * dp)[0], step[2] - THETA_L])
     return out.applyfunc(lambda ex: sp.simplify(sp.expand_trig(sp.expand(ex))))

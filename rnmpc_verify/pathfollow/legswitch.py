@@ -47,8 +47,10 @@ def leg_pitches_exact(design: Design) -> tuple[sp.Expr, ...]:
     """theta_l of Eq. (1) for every leg (not deduplicated), exact."""
     raw = design.raw["mission"]
     pts = [raw["start"][:2], *raw["waypoints"]]
-    return tuple(-sp.atan((rational(z1) - rational(z0)) / (rational(x1) - rational(x0)))
-                 for (x0, z0), (x1, z1) in zip(pts, pts[1:], strict=False))
+    return tuple(
+        -sp.atan((rational(z1) - rational(z0)) / (rational(x1) - rational(x0)))
+        for (x0, z0), (x1, z1) in zip(pts, pts[1:], strict=False)
+    )
 
 
 def _sample_terminal(pt: np.ndarray, n: int, seed: int) -> np.ndarray:
@@ -61,8 +63,9 @@ def _sample_terminal(pt: np.ndarray, n: int, seed: int) -> np.ndarray:
     return (r * z) @ np.linalg.inv(np.linalg.cholesky(pt))
 
 
-def candidate(e: Any, psi: Any, ti: TerminalIngredients, q_bar: Any, dt: Any, steps: int,
-              sin: Any, clip: Any) -> list[tuple[Any, Any]]:
+def candidate(
+    e: Any, psi: Any, ti: TerminalIngredients, q_bar: Any, dt: Any, steps: int, sin: Any, clip: Any
+) -> list[tuple[Any, Any]]:
     """The candidate plan's nominal states xi'_1..xi'_N from xi'_0 (numpy or sympy alike)."""
     ke, kp = ti.gain
     out = []
@@ -73,15 +76,22 @@ def candidate(e: Any, psi: Any, ti: TerminalIngredients, q_bar: Any, dt: Any, st
     return out
 
 
-def _feasible(design: Design, ti: TerminalIngredients, delta: float, theta_next: float,
-              e_bar: float, radii: tuple[float, ...], s: np.ndarray, xi: np.ndarray) -> np.ndarray:
+def _feasible(
+    design: Design,
+    ti: TerminalIngredients,
+    delta: float,
+    theta_next: float,
+    e_bar: float,
+    radii: tuple[float, ...],
+    s: np.ndarray,
+    xi: np.ndarray,
+) -> np.ndarray:
     dt, n = design.mpc.dt, design.mpc.horizon
     gamma = design.limits.heave_max * dt
     pt = np.array(ti.terminal_set)
     e0 = xi[:, 0] * math.cos(delta) + s * math.sin(delta)
     p0 = xi[:, 1] - delta
-    traj = candidate(e0, p0, ti, design.limits.pitch_rate_max, dt, n, np.sin,
-                     lambda v, b: np.clip(v, -b, b))
+    traj = candidate(e0, p0, ti, design.limits.pitch_rate_max, dt, n, np.sin, lambda v, b: np.clip(v, -b, b))
     ok = np.ones(len(s), bool)
     for k, (e, p) in enumerate(traj, start=1):
         ok &= np.abs(e) <= e_bar - radii[k]
@@ -94,8 +104,9 @@ def _feasible(design: Design, ti: TerminalIngredients, delta: float, theta_next:
     return ok
 
 
-def switch_point(design: Design, ti: TerminalIngredients, j: int, e_bar: float,
-                 radii: tuple[float, ...]) -> float | None:
+def switch_point(
+    design: Design, ti: TerminalIngredients, j: int, e_bar: float, radii: tuple[float, ...]
+) -> float | None:
     """s_sw for the switch from leg j to j+1: the centre of the longest stretch of candidate
     points where every sampled state of the window passes (None when none does)."""
     th = design.mission.reference_pitches()
@@ -106,8 +117,10 @@ def switch_point(design: Design, ti: TerminalIngredients, j: int, e_bar: float,
     frac = rng.uniform(size=len(xi))
     frac[:200], frac[200:400] = 0.0, 1.0
     grid = np.arange(-300.0, 0.0 + 1e-9, 5.0)
-    good = [bool(np.all(_feasible(design, ti, delta, th[j + 1], e_bar, radii, s0 + frac * win, xi)))
-            for s0 in grid]
+    good = [
+        bool(np.all(_feasible(design, ti, delta, th[j + 1], e_bar, radii, s0 + frac * win, xi)))
+        for s0 in grid
+    ]
     best, run = (0, 0), (0, 0)
     for i, g in enumerate(good):
         run = (run[0], i + 1) if g and run[1] == i else ((i, i + 1) if g else run)
@@ -118,9 +131,17 @@ def switch_point(design: Design, ti: TerminalIngredients, j: int, e_bar: float,
     return float(grid[(best[0] + best[1] - 1) // 2])
 
 
-def switch_problems(design: Design, ti: TerminalIngredients, j: int, s_sw: float, e_bar: float,
-                    radii: tuple[float, ...], th_bar: sp.Expr, q_bar: sp.Expr, steps: int
-                    ) -> list[ForallProblem]:
+def switch_problems(
+    design: Design,
+    ti: TerminalIngredients,
+    j: int,
+    s_sw: float,
+    e_bar: float,
+    radii: tuple[float, ...],
+    th_bar: sp.Expr,
+    q_bar: sp.Expr,
+    steps: int,
+) -> list[ForallProblem]:
     """The certified form of the switch from leg j to j+1: one problem per constraint of the
     candidate plan up to ``steps`` (its entry into T ~ D, see :func:`entry_step`), each
     "g/bound - 1 <= 0"."""
@@ -130,15 +151,31 @@ def switch_problems(design: Design, ti: TerminalIngredients, j: int, s_sw: float
     n = design.mpc.horizon
     gamma = rational(design.limits.heave_max) * dt
     pt = sp.Matrix([[rational(v) for v in row] for row in ti.terminal_set])
-    exact = TerminalIngredients(rational(ti.cruise_speed), tuple(rational(g) for g in ti.gain),
-                                ti.terminal_set, ti.terminal_cost, ti.sector, None, None, ())
+    exact = TerminalIngredients(
+        rational(ti.cruise_speed),
+        tuple(rational(g) for g in ti.gain),
+        ti.terminal_set,
+        ti.terminal_cost,
+        ti.sector,
+        None,
+        None,
+        (),
+    )
     win = (rational(design.limits.surge_max) + rational(design.limits.heave_max)) * dt
     s = rational(s_sw) + SIGMA * win
     e0 = _E * sp.cos(delta) + s * sp.sin(delta)
-    traj = candidate(e0, _PSI - delta, exact, q_bar, dt, steps, sp.sin,
-                     # sat_b(v) = (|v + b| - |v - b|)/2: Abs has an interval extension, and no
-                     # symbolic Max/Min (whose sympy derivatives do not finish) enters the problem
-                     lambda v, b: (sp.Abs(v + b) - sp.Abs(v - b)) / 2)
+    traj = candidate(
+        e0,
+        _PSI - delta,
+        exact,
+        q_bar,
+        dt,
+        steps,
+        sp.sin,
+        # sat_b(v) = (|v + b| - |v - b|)/2: Abs has an interval extension, and no
+        # symbolic Max/Min (whose sympy derivatives do not finish) enters the problem
+        lambda v, b: (sp.Abs(v + b) - sp.Abs(v - b)) / 2,
+    )
     parts = []
     for k, (e, p) in enumerate(traj, start=1):
         parts.append((f"corridor at step {k}", e**2 / rational(e_bar - radii[k]) ** 2 - 1))
@@ -153,13 +190,18 @@ def switch_problems(design: Design, ti: TerminalIngredients, j: int, s_sw: float
     be = sp.Rational(math.ceil(e_ext * 1.02 * 10**6) + 1, 10**6)
     bp = sp.Rational(math.ceil(p_ext * 1.02 * 10**6) + 1, 10**6)
     in_t = sp.expand((xi.T * pt * xi)[0] - 1)
-    return [ForallProblem(
-        name=f"pathfollow.leg_switch[{j}->{j + 1}]: {label}", variables=(_E, _PSI, SIGMA),
-        box=((-be, be), (-bp, bp), (sp.Integer(0), sp.Integer(1))), objective=g,
-        constraints=(in_t,),
-        description=f"xi in T at s in [s_sw, s_sw + (u_bar + w_bar) dt), s_sw = {s_sw}: the "
-                    f"saturated terminal law's plan meets {label} for leg {j + 1}")
-        for label, g in parts]
+    return [
+        ForallProblem(
+            name=f"pathfollow.leg_switch[{j}->{j + 1}]: {label}",
+            variables=(_E, _PSI, SIGMA),
+            box=((-be, be), (-bp, bp), (sp.Integer(0), sp.Integer(1))),
+            objective=g,
+            constraints=(in_t,),
+            description=f"xi in T at s in [s_sw, s_sw + (u_bar + w_bar) dt), s_sw = {s_sw}: the "
+            f"saturated terminal law's plan meets {label} for leg {j + 1}",
+        )
+        for label, g in parts
+    ]
 
 
 def entry_step(design: Design, ti: TerminalIngredients, j: int, s_sw: float) -> int | None:
@@ -172,9 +214,16 @@ def entry_step(design: Design, ti: TerminalIngredients, j: int, s_sw: float) -> 
     win = (design.limits.surge_max + design.limits.heave_max) * design.mpc.dt
     s = s_sw + np.random.default_rng(200 + j).uniform(size=len(xi)) * win
     gamma = design.limits.heave_max * design.mpc.dt
-    traj = candidate(xi[:, 0] * math.cos(delta) + s * math.sin(delta), xi[:, 1] - delta, ti,
-                     design.limits.pitch_rate_max, design.mpc.dt, design.mpc.horizon, np.sin,
-                     lambda v, b: np.clip(v, -b, b))
+    traj = candidate(
+        xi[:, 0] * math.cos(delta) + s * math.sin(delta),
+        xi[:, 1] - delta,
+        ti,
+        design.limits.pitch_rate_max,
+        design.mpc.dt,
+        design.mpc.horizon,
+        np.sin,
+        lambda v, b: np.clip(v, -b, b),
+    )
     for k, (e, p) in enumerate(traj, start=1):
         ok = np.ones(len(s), bool)
         for sg in (1, -1):

@@ -44,25 +44,38 @@ _STRUCTURAL = ("structural",)
 
 CONDITIONS = (
     PathFollowingCondition(
-        "pathfollow.terminal_ingredients", "Terminal set, law and cost on the nonlinear error map",
+        "pathfollow.terminal_ingredients",
+        "Terminal set, law and cost on the nonlinear error map",
         "issue 11 (analogue of (17), (19), Theorem 1)",
         "T = {xi^T P_T xi <= 1} robustly invariant under |w| <= w_bar, |K xi| <= q_bar, "
         "|theta_l + psi| <= theta_bar on every leg, V(xi+) - V(xi) + L <= 0 on T",
-        function="terminal_ingredients"),
+        function="terminal_ingredients",
+    ),
     PathFollowingCondition(
-        "pathfollow.recursive_feasibility", "Recursive feasibility on every leg",
+        "pathfollow.recursive_feasibility",
+        "Recursive feasibility on every leg",
         "issue 11 (analogue of Theorem 2, (34))",
         "u_r in U, f(T) in T ~ D, T inside the tightened X_{N-1}: e_ext + r_{N-1} <= e_bar",
-        depends_on=("pathfollow.terminal_ingredients",), readings=_STRUCTURAL,
-        function="recursive_feasibility"),
+        depends_on=("pathfollow.terminal_ingredients",),
+        readings=_STRUCTURAL,
+        function="recursive_feasibility",
+    ),
     PathFollowingCondition(
-        "pathfollow.iss", "ISS of (e, psi) with a cross-track bound",
+        "pathfollow.iss",
+        "ISS of (e, psi) with a cross-track bound",
         "issue 11 (analogue of Theorem 3, (35))",
         "|e_k| <= e_bar for k >= 1 and Delta J <= -L + sigma(gamma)",
-        depends_on=("pathfollow.recursive_feasibility",), readings=_STRUCTURAL, function="iss"),
+        depends_on=("pathfollow.recursive_feasibility",),
+        readings=_STRUCTURAL,
+        function="iss",
+    ),
     PathFollowingCondition(
-        "pathfollow.leg_switch", "Leg switch for every consecutive pair", "issue 11",
+        "pathfollow.leg_switch",
+        "Leg switch for every consecutive pair",
+        "issue 11",
         "the switch from leg l to l+1 meets only states where leg l+1's OCP is feasible",
-        depends_on=("pathfollow.recursive_feasibility",), readings=_STRUCTURAL,
-        function="leg_switch"),
+        depends_on=("pathfollow.recursive_feasibility",),
+        readings=_STRUCTURAL,
+        function="leg_switch",
+    ),
 )

@@ -58,8 +58,10 @@ def _screen(d: Design) -> tuple[Any, str | None]:
     for j in range(len(d.mission.reference_pitches()) - 1):
         s = switch_point(d, ti, j, e_bar, radii)
         if s is None or entry_step(d, ti, j, s) is None:
-            return None, (f"pathfollow.leg_switch: legs {j}->{j + 1}: no switching point where the "
-                          f"candidate plan meets every sampled state")
+            return None, (
+                f"pathfollow.leg_switch: legs {j}->{j + 1}: no switching point where the "
+                f"candidate plan meets every sampled state"
+            )
     return ti, None
 
 
@@ -67,8 +69,9 @@ def _num(v: float) -> float:
     return float(f"{v:.12g}")  # the decimals the certificates use (certificates.rational)
 
 
-def repair(design: Design, progress: Callable[[str], None] | None = None,
-           budget_s: float | None = None) -> RepairResult:
+def repair(
+    design: Design, progress: Callable[[str], None] | None = None, budget_s: float | None = None
+) -> RepairResult:
     from ..certify.checklist import run_checklist
 
     tell = progress or (lambda m: None)
@@ -76,11 +79,17 @@ def repair(design: Design, progress: Callable[[str], None] | None = None,
     changes: list[dict[str, Any]] = []
     if not design.formulation.path_following:
         base = base.replace("formulation.kind", "path_following")
-        changes.append({"key": "formulation.kind", "from": "paper", "to": "path_following",
-                        "reason": "no paper-form design can: (17) fails on every Phi and, under "
-                                  "held heave with theta_bar < theta*, no compact set around a "
-                                  "waypoint is kept (proofs/test_proof_impossibility.py); "
-                                  "following the leg needs no point to be held"})
+        changes.append(
+            {
+                "key": "formulation.kind",
+                "from": "paper",
+                "to": "path_following",
+                "reason": "no paper-form design can: (17) fails on every Phi and, under "
+                "held heave with theta_bar < theta*, no compact set around a "
+                "waypoint is kept (proofs/test_proof_impossibility.py); "
+                "following the leg needs no point to be held",
+            }
+        )
     tried = []
     u_bar = design.limits.surge_max
     for corr in CORRIDORS:
@@ -94,21 +103,36 @@ def repair(design: Design, progress: Callable[[str], None] | None = None,
             tried.append({"corridor": corr, "cruise_speed": u_r, "blocked_by": why})
             if ti is None:
                 continue
-            fixed = (cand.replace("formulation.gain", [_num(g) for g in ti.gain])
-                     .replace("formulation.terminal_set", [[_num(v) for v in r] for r in ti.terminal_set])
-                     .replace("formulation.terminal_cost", [[_num(v) for v in r] for r in ti.terminal_cost]))
+            fixed = (
+                cand.replace("formulation.gain", [_num(g) for g in ti.gain])
+                .replace("formulation.terminal_set", [[_num(v) for v in r] for r in ti.terminal_set])
+                .replace("formulation.terminal_cost", [[_num(v) for v in r] for r in ti.terminal_cost])
+            )
             tell("repair: full check of the candidate")
             cl = run_checklist(fixed, budget_s=budget_s, fixes=False, progress=tell)
             ch = changes + [
-                {"key": "formulation.corridor", "from": None, "to": corr,
-                 "reason": "the OCP's cross-track constraint |e| <= e_bar: the terminal set must "
-                           "fit inside it less the tightening (N-1) w_bar dt; the smallest tried "
-                           "that lets every leg switch"},
-                {"key": "formulation.cruise_speed", "from": None, "to": u_r,
-                 "reason": "terminal surge u_r (u_bar unless a slower one is needed)"},
-                {"key": "formulation.gain / terminal_set / terminal_cost", "from": None,
-                 "to": "synthesized", "reason": "SDP over the sector inclusion; written so that "
-                                                "check certifies these exact numbers"}]
+                {
+                    "key": "formulation.corridor",
+                    "from": None,
+                    "to": corr,
+                    "reason": "the OCP's cross-track constraint |e| <= e_bar: the terminal set must "
+                    "fit inside it less the tightening (N-1) w_bar dt; the smallest tried "
+                    "that lets every leg switch",
+                },
+                {
+                    "key": "formulation.cruise_speed",
+                    "from": None,
+                    "to": u_r,
+                    "reason": "terminal surge u_r (u_bar unless a slower one is needed)",
+                },
+                {
+                    "key": "formulation.gain / terminal_set / terminal_cost",
+                    "from": None,
+                    "to": "synthesized",
+                    "reason": "SDP over the sector inclusion; written so that "
+                    "check certifies these exact numbers",
+                },
+            ]
             if cl.exit_code == 0:
                 return RepairResult(fixed, tuple(ch), cl, None, tuple(tried))
             bad = [c for c in cl.conditions if any(r.verdict != "holds" for r in c.readings.values())]
@@ -119,6 +143,7 @@ def repair(design: Design, progress: Callable[[str], None] | None = None,
 
 def to_toml(raw: dict[str, Any]) -> str:
     """A design's file-unit dictionary as TOML (the types a design holds: str, numbers, lists)."""
+
     def val(v: Any) -> str:
         if isinstance(v, bool):
             return "true" if v else "false"
@@ -145,9 +170,19 @@ def write_repair(res: RepairResult, out_dir: str | Path) -> list[Path]:
     changes.json into ``out_dir``; every file is written whole (temp file, then rename)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    files: dict[str, str] = {"changes.json": json.dumps(
-        {"repaired": res.ok, "blocking": res.blocking, "changes": list(res.changes),
-         "tried": list(res.tried)}, indent=2, default=str) + "\n"}
+    files: dict[str, str] = {
+        "changes.json": json.dumps(
+            {
+                "repaired": res.ok,
+                "blocking": res.blocking,
+                "changes": list(res.changes),
+                "tried": list(res.tried),
+            },
+            indent=2,
+            default=str,
+        )
+        + "\n"
+    }
     if res.design is not None and res.checklist is not None:
         files["repaired.toml"] = to_toml(res.design.raw)
         files["check.json"] = json.dumps(res.checklist.to_json(), indent=2, allow_nan=False) + "\n"
@@ -160,8 +195,13 @@ def write_repair(res: RepairResult, out_dir: str | Path) -> list[Path]:
     return written
 
 
-def run_cli(file: str | None, out_dir: str, budget_s: float | None, out: Any,
-            progress: Callable[[str], None] | None = None) -> int:
+def run_cli(
+    file: str | None,
+    out_dir: str,
+    budget_s: float | None,
+    out: Any,
+    progress: Callable[[str], None] | None = None,
+) -> int:
     """The ``repair`` command: 0 when the repaired design's check holds everywhere, 1 when no
     repair was found (changes.json names the blocking condition); bad input raises (exit 2)."""
     from ..design import load_design
@@ -174,8 +214,10 @@ def run_cli(file: str | None, out_dir: str, budget_s: float | None, out: Any,
     for c in res.changes:
         out.write(f"change {c['key']}: {c['from']!r} -> {c['to']!r}  ({c['reason']})\n")
     if res.ok:
-        out.write(f"repaired: every condition of {out_dir}/repaired.toml holds "
-                  f"(rnmpc-verify check {out_dir}/repaired.toml)\n")
+        out.write(
+            f"repaired: every condition of {out_dir}/repaired.toml holds "
+            f"(rnmpc-verify check {out_dir}/repaired.toml)\n"
+        )
     else:
         out.write(f"not repaired: {res.blocking}\n")
     out.write("wrote " + ", ".join(str(p) for p in written) + "\n")

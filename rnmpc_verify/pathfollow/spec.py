@@ -83,19 +83,24 @@ def _matrix2(value: list[Any], path: str, check: Check) -> Matrix2:
     if len(value) == 2 and all(ok_num(v) for v in value):
         m = np.diag([float(v) for v in value])
     else:
-        check(len(value) == 2 and all(isinstance(r, list) and len(r) == 2 and all(ok_num(v) for v in r)
-                                      for r in value), path,
-              f"must be a diagonal list of 2 numbers or a 2x2 matrix of finite numbers; got {value!r}")
+        check(
+            len(value) == 2
+            and all(isinstance(r, list) and len(r) == 2 and all(ok_num(v) for v in r) for r in value),
+            path,
+            f"must be a diagonal list of 2 numbers or a 2x2 matrix of finite numbers; got {value!r}",
+        )
         m = np.array(value, dtype=float)
         check(bool(m[0, 1] == m[1, 0]), path, f"must be symmetric; got {value!r}")
     eig = np.linalg.eigvalsh(m)
-    check(bool(np.all(eig > 0)), path,
-          f"must be positive definite; eigenvalues are {[float(e) for e in eig]}")
+    check(
+        bool(np.all(eig > 0)), path, f"must be positive definite; eigenvalues are {[float(e) for e in eig]}"
+    )
     return ((float(m[0, 0]), float(m[0, 1])), (float(m[1, 0]), float(m[1, 1])))
 
 
-def build_formulation(sec: FormulationSection, surge_min: float, surge_max: float,
-                      pitch_max_deg: float, check: Check) -> Formulation:
+def build_formulation(
+    sec: FormulationSection, surge_min: float, surge_max: float, pitch_max_deg: float, check: Check
+) -> Formulation:
     """Semantic checks of ``[formulation]`` (``check(cond, key_path, message)`` raises)."""
     hint = ""
     if sec.kind not in FORMULATION_KINDS:
@@ -103,29 +108,44 @@ def build_formulation(sec: FormulationSection, surge_min: float, surge_max: floa
 
         close = difflib.get_close_matches(sec.kind, FORMULATION_KINDS, n=1, cutoff=0.6)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
-    check(sec.kind in FORMULATION_KINDS, "[formulation].kind",
-          f"must be one of {', '.join(FORMULATION_KINDS)}{hint}; got {sec.kind!r}")
+    check(
+        sec.kind in FORMULATION_KINDS,
+        "[formulation].kind",
+        f"must be one of {', '.join(FORMULATION_KINDS)}{hint}; got {sec.kind!r}",
+    )
     if sec.kind == "paper":
         for key in _PF_KEYS:
-            check(getattr(sec, key) is None, f"[formulation].{key}",
-                  'applies only to kind = "path_following"; remove it or set kind')
+            check(
+                getattr(sec, key) is None,
+                f"[formulation].{key}",
+                'applies only to kind = "path_following"; remove it or set kind',
+            )
         return Formulation()
     u_r = sec.cruise_speed
     if u_r is not None:
-        check(u_r > 0 and surge_min <= u_r <= surge_max, "[formulation].cruise_speed",
-              f"must be > 0 and lie in [surge_min, surge_max] = [{surge_min}, {surge_max}]; got {u_r}")
+        check(
+            u_r > 0 and surge_min <= u_r <= surge_max,
+            "[formulation].cruise_speed",
+            f"must be > 0 and lie in [surge_min, surge_max] = [{surge_min}, {surge_max}]; got {u_r}",
+        )
     gain = None
     if sec.gain is not None:
         check(len(sec.gain) == 2, "[formulation].gain", f"must be [k_e, k_psi]; got {sec.gain}")
         gain = (float(sec.gain[0]), float(sec.gain[1]))
     pt = None if sec.terminal_set is None else _matrix2(sec.terminal_set, "[formulation].terminal_set", check)
-    pv = (None if sec.terminal_cost is None
-          else _matrix2(sec.terminal_cost, "[formulation].terminal_cost", check))
+    pv = (
+        None
+        if sec.terminal_cost is None
+        else _matrix2(sec.terminal_cost, "[formulation].terminal_cost", check)
+    )
     if sec.corridor is not None:
         check(sec.corridor > 0, "[formulation].corridor", f"must be > 0; got {sec.corridor}")
     sector = None
     if sec.sector_deg is not None:
-        check(0 < sec.sector_deg < pitch_max_deg, "[formulation].sector_deg",
-              f"must lie in (0, [limits].pitch_max_deg = {pitch_max_deg}); got {sec.sector_deg}")
+        check(
+            0 < sec.sector_deg < pitch_max_deg,
+            "[formulation].sector_deg",
+            f"must lie in (0, [limits].pitch_max_deg = {pitch_max_deg}); got {sec.sector_deg}",
+        )
         sector = math.radians(sec.sector_deg)
     return Formulation("path_following", u_r, gain, pt, pv, sec.corridor, sector)

@@ -34,9 +34,16 @@ import numpy as np
 from ..design import Design
 from ..errors import SolverError
 
-__all__ = ["TerminalIngredients", "synthesize", "stage_weights", "leg_pitch_bound",
-           "SYNTH_SLACK", "DEFAULT_SECTOR_DEG", "cross_track_cap",
-           "partial_ingredients"]
+__all__ = [
+    "TerminalIngredients",
+    "synthesize",
+    "stage_weights",
+    "leg_pitch_bound",
+    "SYNTH_SLACK",
+    "DEFAULT_SECTOR_DEG",
+    "cross_track_cap",
+    "partial_ingredients",
+]
 
 #: relative safety factor of the synthesis (heave x (1 + s), q_bar and psi bound x (1 - s)).
 SYNTH_SLACK = 0.03
@@ -90,8 +97,9 @@ def cross_track_cap(design: Design) -> float | None:
     return None if c is None else c - (design.mpc.horizon - 1) * design.mpc.dt * design.limits.heave_max
 
 
-def _invariance_sdp(design: Design, u_r: float, sector: float, lam: float
-                    ) -> tuple[float, np.ndarray, np.ndarray, float] | None:
+def _invariance_sdp(
+    design: Design, u_r: float, sector: float, lam: float
+) -> tuple[float, np.ndarray, np.ndarray, float] | None:
     import cvxpy as cp
 
     dt = design.mpc.dt
@@ -106,13 +114,19 @@ def _invariance_sdp(design: Design, u_r: float, sector: float, lam: float
     cons = []
     for a in _vertices(dt, u_r, sector):
         aq = a @ qs + b @ y
-        m = cp.bmat([[lam * qs, np.zeros((2, 1)), aq.T],
-                     [np.zeros((1, 2)), cp.reshape(mu, (1, 1), order="C"), ev.T],
-                     [aq, ev, qs]])
+        m = cp.bmat(
+            [
+                [lam * qs, np.zeros((2, 1)), aq.T],
+                [np.zeros((1, 2)), cp.reshape(mu, (1, 1), order="C"), ev.T],
+                [aq, ev, qs],
+            ]
+        )
         cons.append((m + m.T) / 2 >> 0)
-    cons += [lam + mu * d_bar**2 <= 1,
-             cp.bmat([[np.array([[q_bar**2]]), y], [y.T, qs]]) >> 0,
-             qs[1, 1] <= psi_max**2]
+    cons += [
+        lam + mu * d_bar**2 <= 1,
+        cp.bmat([[np.array([[q_bar**2]]), y], [y.T, qs]]) >> 0,
+        qs[1, 1] <= psi_max**2,
+    ]
     cap = cross_track_cap(design)
     if cap is not None:
         if not (cap > 0):
@@ -175,8 +189,9 @@ def partial_ingredients(design: Design) -> TerminalIngredients | None:
         return None
     u_r = fm.cruise_speed if fm.cruise_speed is not None else design.limits.surge_max
     sector = fm.sector if fm.sector is not None else math.radians(DEFAULT_SECTOR_DEG)
-    return TerminalIngredients(float(u_r), fm.gain, fm.terminal_set, ((1.0, 0.0), (0.0, 1.0)),
-                               float(sector), None, None, ())
+    return TerminalIngredients(
+        float(u_r), fm.gain, fm.terminal_set, ((1.0, 0.0), (0.0, 1.0)), float(sector), None, None, ()
+    )
 
 
 def synthesize(design: Design) -> TerminalIngredients:
@@ -204,7 +219,8 @@ def synthesize(design: Design) -> TerminalIngredients:
                 f"no robustly invariant ellipsoid for |w| <= {design.limits.heave_max} with "
                 f"|q| <= {math.degrees(design.limits.pitch_rate_max):.4g} deg/s at u_r = {u_r} "
                 f"and dt = {design.mpc.dt} (inclusion sector {math.degrees(sector):.4g} deg, "
-                f"cross-track cap {cross_track_cap(design)} m)")
+                f"cross-track cap {cross_track_cap(design)} m)"
+            )
         lam, (_, qs, y, mu) = best[0], best[1]
         gain = (y @ np.linalg.inv(qs)).ravel()
         pt = np.linalg.inv(qs)
@@ -217,5 +233,13 @@ def synthesize(design: Design) -> TerminalIngredients:
             raise SolverError(f"no terminal cost with V(xi+) - V(xi) + L <= 0 for K = {list(gain)}")
         pv = got
         chosen.append("terminal_cost")
-    return TerminalIngredients(float(u_r), (float(gain[0]), float(gain[1])), _sym(pt), _sym(pv),
-                               float(sector), lam, mu, tuple(chosen))
+    return TerminalIngredients(
+        float(u_r),
+        (float(gain[0]), float(gain[1])),
+        _sym(pt),
+        _sym(pv),
+        float(sector),
+        lam,
+        mu,
+        tuple(chosen),
+    )

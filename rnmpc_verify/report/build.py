@@ -235,8 +235,11 @@ def bound_recheck(check_doc: Any) -> dict[str, Any]:
         "verified": sum(x.status == VERIFIED for x in lines),
         "failed": sum(x.status == REJECTED for x in lines),
         "skipped": sum(x.status == UNVERIFIED for x in lines),
-        "failures": [f"{x.condition}[{x.reading}]: rebuilt {x.rebuilt}; {x.message}"
-                     for x in lines if x.status == REJECTED],
+        "failures": [
+            f"{x.condition}[{x.reading}]: rebuilt {x.rebuilt}; {x.message}"
+            for x in lines
+            if x.status == REJECTED
+        ],
     }
 
 

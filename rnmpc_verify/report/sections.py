@@ -470,8 +470,10 @@ def build_document(doc: Mapping[str, Any]) -> Report:
         figures=tuple(Figure(f.path, f.caption) for f in meta.figures),
         design_table=design_rows(design),
         notes=tuple(notes),
-        recheck=(f"{rc.verified} of {rc.verified + rc.failed + rc.skipped} claims rebuilt from the design "
-                 f"and verified, {rc.failed} rejected, {rc.skipped} unverified (inconclusive)"),
+        recheck=(
+            f"{rc.verified} of {rc.verified + rc.failed + rc.skipped} claims rebuilt from the design "
+            f"and verified, {rc.failed} rejected, {rc.skipped} unverified (inconclusive)"
+        ),
         recheck_failures=tuple(rc.failures),
         schema_version=model.schema_version,
     )

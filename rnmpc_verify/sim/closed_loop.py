@@ -12,6 +12,22 @@ from .metrics import Metrics, compute_metrics, solver_stats
 from .plant import INPUT_TOL, rk4_step
 from .trajectory import ARRAY_DOC, Event, Trajectory, load_trajectory
 
-__all__ = ["SimOptions", "rk4_step", "Event", "Trajectory", "Metrics", "simulate", "compute_metrics",
-           "load_trajectory", "safe_command", "ARRAY_DOC", "INPUT_TOL", "CONTROLLERS",
-           "make_controller", "ClaimResult", "Comparison", "compare", "solver_stats"]
+__all__ = [
+    "SimOptions",
+    "rk4_step",
+    "Event",
+    "Trajectory",
+    "Metrics",
+    "simulate",
+    "compute_metrics",
+    "load_trajectory",
+    "safe_command",
+    "ARRAY_DOC",
+    "INPUT_TOL",
+    "CONTROLLERS",
+    "make_controller",
+    "ClaimResult",
+    "Comparison",
+    "compare",
+    "solver_stats",
+]

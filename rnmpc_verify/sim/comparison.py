@@ -28,13 +28,15 @@ def make_controller(design: Design, name: str, **kwargs: Any) -> Controller:
     """``"rnmpc"`` (control/rnmpc.py, Eq. 9) or ``"dva"`` (control/dva.py, Eqs. 37-41)."""
     if name == "dva":
         from ..control.dva import DVA
+
         return DVA(design)
     if name == "rnmpc":
         try:
             from ..control.rnmpc import RNMPC
         except ImportError as exc:
-            raise SimulationError(f"the RNMPC controller is not available in this build ({exc}); "
-                                  "use --controller dva") from None
+            raise SimulationError(
+                f"the RNMPC controller is not available in this build ({exc}); use --controller dva"
+            ) from None
         return RNMPC(design, **kwargs)
     raise SimulationError(f"unknown controller {name!r}; controllers are {', '.join(CONTROLLERS)}")
 
@@ -44,8 +46,8 @@ class ClaimResult:
     """One part of the paper's comparison claim, with the numbers it compared."""
 
     claim: str
-    verdict: str          # settings.HOLDS / FAILS
-    margin: float         # > 0: holds with room
+    verdict: str  # settings.HOLDS / FAILS
+    margin: float  # > 0: holds with room
     values: dict
 
 
@@ -58,15 +60,22 @@ class Comparison:
     wall_time_s: tuple[float, ...]
 
     def to_dict(self) -> dict[str, Any]:
-        return {"disturbance": self.disturbance,
-                "metrics": {m.controller: m.to_dict() for m in self.metrics},
-                "wall_time_s": {m.controller: w for m, w in zip(self.metrics, self.wall_time_s, strict=True)},
-                "claims": [c.__dict__ for c in self.claims]}
+        return {
+            "disturbance": self.disturbance,
+            "metrics": {m.controller: m.to_dict() for m in self.metrics},
+            "wall_time_s": {m.controller: w for m, w in zip(self.metrics, self.wall_time_s, strict=True)},
+            "claims": [c.__dict__ for c in self.claims],
+        }
 
 
-def compare(design: Design, *, disturbance: Disturbance | None = None, world: World | None = None,
-            options: SimOptions | None = None,
-            controllers: tuple[str, ...] = ("rnmpc", "dva")) -> Comparison:
+def compare(
+    design: Design,
+    *,
+    disturbance: Disturbance | None = None,
+    world: World | None = None,
+    options: SimOptions | None = None,
+    controllers: tuple[str, ...] = ("rnmpc", "dva"),
+) -> Comparison:
     """The paper's comparison (Sec. IV): each controller on the same world and disturbance.
 
     Claims tested (the paper's Fig. 5-6 statements): RNMPC keeps the clearance >= d_min; DVA
@@ -91,15 +100,25 @@ def compare(design: Design, *, disturbance: Disturbance | None = None, world: Wo
     if "rnmpc" in by:
         r = by["rnmpc"]
         mg = r.min_clearance - d_min
-        claims.append(ClaimResult("rnmpc keeps clearance >= d_min", HOLDS if mg >= 0 else FAILS, mg,
-                                  {"min_clearance": r.min_clearance, "d_min": d_min,
-                                   "end_reason": r.end_reason}))
+        claims.append(
+            ClaimResult(
+                "rnmpc keeps clearance >= d_min",
+                HOLDS if mg >= 0 else FAILS,
+                mg,
+                {"min_clearance": r.min_clearance, "d_min": d_min, "end_reason": r.end_reason},
+            )
+        )
     if "dva" in by:
         dv = by["dva"]
         mg = d_min - dv.min_clearance
-        claims.append(ClaimResult("dva does not keep clearance >= d_min", HOLDS if mg > 0 else FAILS, mg,
-                                  {"min_clearance": dv.min_clearance, "d_min": d_min,
-                                   "end_reason": dv.end_reason}))
+        claims.append(
+            ClaimResult(
+                "dva does not keep clearance >= d_min",
+                HOLDS if mg > 0 else FAILS,
+                mg,
+                {"min_clearance": dv.min_clearance, "d_min": d_min, "end_reason": dv.end_reason},
+            )
+        )
     if "rnmpc" in by and "dva" in by:
         a, b = np.array(by["rnmpc"].closest_approach), np.array(by["dva"].closest_approach)
         diff = b - a
@@ -108,7 +127,17 @@ def compare(design: Design, *, disturbance: Disturbance | None = None, world: Wo
         # because of a collision says nothing about tracking precision
         both = by["rnmpc"].completion_time is not None and by["dva"].completion_time is not None
         verdict = (HOLDS if mg > 0 else FAILS) if both else INCONCLUSIVE
-        claims.append(ClaimResult("rnmpc passes closer to every waypoint", verdict, mg,
-                                  {"rnmpc": a.tolist(), "dva": b.tolist(), "dva_minus_rnmpc": diff.tolist(),
-                                   "both_completed": both}))
+        claims.append(
+            ClaimResult(
+                "rnmpc passes closer to every waypoint",
+                verdict,
+                mg,
+                {
+                    "rnmpc": a.tolist(),
+                    "dva": b.tolist(),
+                    "dva_minus_rnmpc": diff.tolist(),
+                    "both_completed": both,
+                },
+            )
+        )
     return Comparison(tuple(runs), tuple(mets), tuple(claims), dist.describe(), tuple(walls))

@@ -40,8 +40,7 @@ from ..errors import SimulationError
 if TYPE_CHECKING:
     from ..design import Design
 
-__all__ = ["Disturbance", "make_disturbance", "HEAVE_TIME_CONSTANT", "RUDDER_MAX",
-           "RUDDER_HOLD"]
+__all__ = ["Disturbance", "make_disturbance", "HEAVE_TIME_CONSTANT", "RUDDER_MAX", "RUDDER_HOLD"]
 
 #: heave response time constant of the reconstructed Fig. 3 dynamics [s]
 HEAVE_TIME_CONSTANT = 3.0
@@ -63,7 +62,7 @@ class Disturbance:
     dt: float = 1.0
     values: tuple[float, ...] = ()
     seed: int = 0
-    bound: float | None = None        # w_bar of Assumption 1, for the record
+    bound: float | None = None  # w_bar of Assumption 1, for the record
     # heave_dynamics schedule: switch times t_k, rudder angles, and w at each t_k
     _knots_t: tuple[float, ...] = ()
     _knots_delta: tuple[float, ...] = ()
@@ -71,8 +70,10 @@ class Disturbance:
 
     def __post_init__(self) -> None:
         if self.kind not in ("heave_dynamics", "constant", "sinusoid", "bang_bang", "sequence"):
-            raise SimulationError(f"unknown disturbance kind {self.kind!r}; kinds are heave_dynamics, "
-                                  "constant, sinusoid, bang_bang, sequence")
+            raise SimulationError(
+                f"unknown disturbance kind {self.kind!r}; kinds are heave_dynamics, "
+                "constant, sinusoid, bang_bang, sequence"
+            )
         if not (self.amplitude >= 0 and math.isfinite(self.amplitude)):
             raise SimulationError(f"disturbance amplitude must be finite and >= 0; got {self.amplitude}")
         if not (self.period > 0 and self.dt > 0):
@@ -128,8 +129,10 @@ class Disturbance:
         else:
             kt = self._kt
             if np.any(tt > kt[-1]):
-                raise SimulationError(f"heave_dynamics disturbance is defined up to t = {kt[-1]:.0f} s; "
-                                      f"asked for t = {float(np.max(tt)):.1f} s")
+                raise SimulationError(
+                    f"heave_dynamics disturbance is defined up to t = {kt[-1]:.0f} s; "
+                    f"asked for t = {float(np.max(tt)):.1f} s"
+                )
             k = np.clip(np.searchsorted(kt, tt, side="right") - 1, 0, len(self._knots_delta) - 1)
             w_inf = a * self._kd[k] / RUDDER_MAX
             w0 = self._kw[k]
@@ -150,8 +153,9 @@ class Disturbance:
             return float(self.values[k])
         kt = self._knots_t
         if t > kt[-1]:
-            raise SimulationError(f"heave_dynamics disturbance is defined up to t = {kt[-1]:.0f} s; "
-                                  f"asked for t = {t:.1f} s")
+            raise SimulationError(
+                f"heave_dynamics disturbance is defined up to t = {kt[-1]:.0f} s; asked for t = {t:.1f} s"
+            )
         k = min(max(bisect.bisect_right(kt, t) - 1, 0), len(self._knots_delta) - 1)
         w_inf = a * self._knots_delta[k] / RUDDER_MAX
         return w_inf + (self._knots_w[k] - w_inf) * math.exp(-(t - kt[k]) / HEAVE_TIME_CONSTANT)
@@ -170,19 +174,34 @@ class Disturbance:
         if self.kind == "sequence":
             return float(np.max(np.abs(self.values)))
         if self.kind == "heave_dynamics":
-            return max(max(abs(w) for w in self._knots_w),
-                       self.amplitude * max(abs(d) for d in self._knots_delta) / RUDDER_MAX)
+            return max(
+                max(abs(w) for w in self._knots_w),
+                self.amplitude * max(abs(d) for d in self._knots_delta) / RUDDER_MAX,
+            )
         return self.amplitude
 
     def describe(self) -> dict:
-        return {"kind": self.kind, "amplitude": self.amplitude, "period": self.period, "dt": self.dt,
-                "seed": self.seed, "values": list(self.values), "bound": self.bound, "peak": self.peak()}
+        return {
+            "kind": self.kind,
+            "amplitude": self.amplitude,
+            "period": self.period,
+            "dt": self.dt,
+            "seed": self.seed,
+            "values": list(self.values),
+            "bound": self.bound,
+            "peak": self.peak(),
+        }
 
 
 def make_disturbance(design: Design, kind: str | None = None, amplitude: float | None = None) -> Disturbance:
     """The disturbance of ``[disturbance]``, optionally with another kind or amplitude."""
     spec = design.disturbance
-    return Disturbance(kind=kind or spec.kind,
-                       amplitude=spec.amplitude if amplitude is None else amplitude,
-                       period=spec.period, dt=design.mpc.dt, values=spec.values, seed=spec.seed,
-                       bound=design.limits.heave_max)
+    return Disturbance(
+        kind=kind or spec.kind,
+        amplitude=spec.amplitude if amplitude is None else amplitude,
+        period=spec.period,
+        dt=design.mpc.dt,
+        values=spec.values,
+        seed=spec.seed,
+        bound=design.limits.heave_max,
+    )

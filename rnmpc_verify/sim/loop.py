@@ -57,10 +57,10 @@ __all__ = ["SimOptions", "simulate"]
 class SimOptions:
     """Closed-loop settings (documented defaults)."""
 
-    substeps: int = 20                 # plant RK4 steps per control interval
-    t_max: float | None = None         # default: 2 x path length / surge_max + 60 s
+    substeps: int = 20  # plant RK4 steps per control interval
+    t_max: float | None = None  # default: 2 x path length / surge_max + 60 s
     stop_on_collision: bool = True
-    altimeter_range: float = 1000.0    # [m]
+    altimeter_range: float = 1000.0  # [m]
     sonar: SonarOptions = field(default_factory=SonarOptions)
 
     def __post_init__(self) -> None:
@@ -75,8 +75,9 @@ class SimOptions:
 class _Run:
     """The state of one closed-loop run and the logs it fills (arrays are built at the end)."""
 
-    def __init__(self, design: Design, controller: Controller, world: World, dist: Disturbance,
-                 opt: SimOptions) -> None:
+    def __init__(
+        self, design: Design, controller: Controller, world: World, dist: Disturbance, opt: SimOptions
+    ) -> None:
         self.design, self.controller, self.world, self.dist, self.opt = design, controller, world, dist, opt
         self.sonar = MultibeamSonar.from_design(design, opt.sonar)
         self.memory = ObstacleMemory(opt.sonar)
@@ -98,8 +99,10 @@ class _Run:
         self.cl, self.wpi = [world.clearance(x, self.R)], [0]
         a0 = world.altimeter(x, opt.altimeter_range)
         self.alt = [np.nan if a0 is None else a0]
-        self.ctrl: dict[str, list] = {k: [] for k in ("t", "x", "u", "status", "solve", "plan", "plan_u",
-                                                      "stage", "solves", "solver_time")}
+        self.ctrl: dict[str, list] = {
+            k: []
+            for k in ("t", "x", "u", "status", "solve", "plan", "plan_u", "stage", "solves", "solver_time")
+        }
         self.circ: list[tuple[float, float, float, float]] = []
         self.memory.add(self.sonar.scan(world, x, 0.0))
         self.next_scan = self.scan_period
@@ -113,10 +116,14 @@ class _Run:
         design, x, t = self.design, self.x, self.t
         circles = self.memory.circles_for(t, x, self.R)
         wp = self.wp
-        obs = Observation(t=t, state=x.copy(), waypoint_index=wp,
-                          target=(float(self.wps[wp, 0]), float(self.wps[wp, 1]), float(self.theta_ref[wp])),
-                          circles=circles,
-                          altitude=None if not np.isfinite(self.alt[-1]) else float(self.alt[-1]))
+        obs = Observation(
+            t=t,
+            state=x.copy(),
+            waypoint_index=wp,
+            target=(float(self.wps[wp, 0]), float(self.wps[wp, 1]), float(self.theta_ref[wp])),
+            circles=circles,
+            altitude=None if not np.isfinite(self.alt[-1]) else float(self.alt[-1]),
+        )
         t0 = time.perf_counter()
         out: ControlOutput | None
         try:
@@ -179,8 +186,9 @@ class _Run:
             progress = float((x_new[:2] - wps[wp]) @ leg) / float(np.hypot(*leg))
             if dmin_c <= self.Rd:
                 self.reach_t[wp] = self.t + s * self.h
-                self.events.append(Event(float(self.reach_t[wp]), "waypoint_reached",
-                                         f"{wp} at {dmin_c:.3f} m"))
+                self.events.append(
+                    Event(float(self.reach_t[wp]), "waypoint_reached", f"{wp} at {dmin_c:.3f} m")
+                )
             elif progress > self.Rd:
                 self.events.append(Event(t_next, "waypoint_missed", f"{wp}"))
             else:
@@ -224,26 +232,54 @@ class _Run:
     def trajectory(self, name: str) -> Trajectory:
         design, c, mis = self.design, self.ctrl, self.design.mission
         return Trajectory(
-            controller=name, world=self.world.name, design_name=design.name,
-            t=np.array(self.ts), states=np.array(self.xs), disturbance=np.array(self.ws),
-            clearance=np.array(self.cl), altimeter=np.array(self.alt),
-            waypoint=np.array(self.wpi, dtype=np.int64), t_ctrl=np.array(c["t"]),
-            states_ctrl=np.array(c["x"]).reshape(-1, 3), inputs=np.array(c["u"]).reshape(-1, 2),
-            solve_time=np.array(c["solve"]), status=tuple(c["status"]), plans=_pad(c["plan"], 3),
-            plan_inputs=_pad(c["plan_u"], 2), circles=np.array(self.circ, float).reshape(-1, 4),
-            waypoint_reach_t=self.reach_t, events=tuple(self.events), end_reason=self.end_reason,
-            waypoints=tuple(map(tuple, self.wps.tolist())), dt=design.mpc.dt,
-            info={"substeps": self.opt.substeps, "t_max": self.t_max,
-                  "sonar_options": self.opt.sonar.__dict__, "disturbance": self.dist.describe(),
-                  "collision_radius": self.R, "safe_distance": design.mpc.safe_distance,
-                  "arrival_radius": self.Rd, "limits": design.limits.__dict__, "start": list(mis.start)},
-            stage=tuple(c["stage"]), solves=np.array(c["solves"], dtype=np.int64),
-            solver_time=np.array(c["solver_time"], dtype=float))
+            controller=name,
+            world=self.world.name,
+            design_name=design.name,
+            t=np.array(self.ts),
+            states=np.array(self.xs),
+            disturbance=np.array(self.ws),
+            clearance=np.array(self.cl),
+            altimeter=np.array(self.alt),
+            waypoint=np.array(self.wpi, dtype=np.int64),
+            t_ctrl=np.array(c["t"]),
+            states_ctrl=np.array(c["x"]).reshape(-1, 3),
+            inputs=np.array(c["u"]).reshape(-1, 2),
+            solve_time=np.array(c["solve"]),
+            status=tuple(c["status"]),
+            plans=_pad(c["plan"], 3),
+            plan_inputs=_pad(c["plan_u"], 2),
+            circles=np.array(self.circ, float).reshape(-1, 4),
+            waypoint_reach_t=self.reach_t,
+            events=tuple(self.events),
+            end_reason=self.end_reason,
+            waypoints=tuple(map(tuple, self.wps.tolist())),
+            dt=design.mpc.dt,
+            info={
+                "substeps": self.opt.substeps,
+                "t_max": self.t_max,
+                "sonar_options": self.opt.sonar.__dict__,
+                "disturbance": self.dist.describe(),
+                "collision_radius": self.R,
+                "safe_distance": design.mpc.safe_distance,
+                "arrival_radius": self.Rd,
+                "limits": design.limits.__dict__,
+                "start": list(mis.start),
+            },
+            stage=tuple(c["stage"]),
+            solves=np.array(c["solves"], dtype=np.int64),
+            solver_time=np.array(c["solver_time"], dtype=float),
+        )
 
 
-def simulate(design: Design, controller: Controller, *, world: World | None = None,
-             disturbance: Disturbance | None = None, options: SimOptions | None = None,
-             name: str | None = None) -> Trajectory:
+def simulate(
+    design: Design,
+    controller: Controller,
+    *,
+    world: World | None = None,
+    disturbance: Disturbance | None = None,
+    options: SimOptions | None = None,
+    name: str | None = None,
+) -> Trajectory:
     """Run ``controller`` in closed loop on ``world`` (default: ``[world]``) under ``disturbance``
     (default: ``[disturbance]``) and return the :class:`Trajectory`."""
     opt = options or SimOptions()

@@ -31,28 +31,28 @@ class Metrics:
 
     controller: str
     end_reason: str
-    completion_time: float | None          # [s], None when a waypoint was not reached
-    closest_approach: tuple[float, ...]    # per waypoint [m], over the whole run
-    reach_time: tuple[float | None, ...]   # per waypoint [s]
+    completion_time: float | None  # [s], None when a waypoint was not reached
+    closest_approach: tuple[float, ...]  # per waypoint [m], over the whole run
+    reach_time: tuple[float | None, ...]  # per waypoint [s]
     arrival_radius: float
-    min_clearance: float                   # [m]
-    d_min: float                           # [m]
-    time_below_d_min: float                # [s] with clearance < d_min
-    time_in_collision: float               # [s] with clearance < 0
-    min_altimeter: float | None            # [m] from O_B along body Z
-    input_violations: int                  # control steps with u outside U (beyond INPUT_TOL)
-    max_input_violation: float             # [m/s or rad/s]
-    pitch_max_abs: float                   # [rad]
-    pitch_bound: float                     # theta_bar [rad]
-    time_pitch_violation: float            # [s] with |theta| > theta_bar
-    plan_violations: int                   # calls whose own plan breaks a bound (see below)
-    solve_median: float                    # [s]
+    min_clearance: float  # [m]
+    d_min: float  # [m]
+    time_below_d_min: float  # [s] with clearance < d_min
+    time_in_collision: float  # [s] with clearance < 0
+    min_altimeter: float | None  # [m] from O_B along body Z
+    input_violations: int  # control steps with u outside U (beyond INPUT_TOL)
+    max_input_violation: float  # [m/s or rad/s]
+    pitch_max_abs: float  # [rad]
+    pitch_bound: float  # theta_bar [rad]
+    time_pitch_violation: float  # [s] with |theta| > theta_bar
+    plan_violations: int  # calls whose own plan breaks a bound (see below)
+    solve_median: float  # [s]
     solve_p95: float
     solve_max: float
-    failed_steps: int                      # outputs with status != "ok"
-    controller_failures: int               # raised / invalid outputs (fallback applied)
+    failed_steps: int  # outputs with status != "ok"
+    controller_failures: int  # raised / invalid outputs (fallback applied)
     steps: int
-    solver: SolverStats | None = None      # what the solver did (None: not computed)
+    solver: SolverStats | None = None  # what the solver did (None: not computed)
 
     def to_dict(self) -> dict[str, Any]:
         d = dict(self.__dict__)
@@ -97,16 +97,25 @@ def compute_metrics(traj: Trajectory, design: Design) -> Metrics:
     alt = traj.altimeter[np.isfinite(traj.altimeter)]
     solve = traj.solve_time if traj.solve_time.size else np.zeros(1)
     return Metrics(
-        controller=traj.controller, end_reason=traj.end_reason,
+        controller=traj.controller,
+        end_reason=traj.end_reason,
         completion_time=reach[-1] if traj.completed else None,
-        closest_approach=tuple(closest), reach_time=reach, arrival_radius=design.mission.arrival_radius,
-        min_clearance=float(np.min(traj.clearance)), d_min=design.mpc.safe_distance,
-        time_below_d_min=float(np.sum(dtf[below])), time_in_collision=float(np.sum(dtf[coll])),
+        closest_approach=tuple(closest),
+        reach_time=reach,
+        arrival_radius=design.mission.arrival_radius,
+        min_clearance=float(np.min(traj.clearance)),
+        d_min=design.mpc.safe_distance,
+        time_below_d_min=float(np.sum(dtf[below])),
+        time_in_collision=float(np.sum(dtf[coll])),
         min_altimeter=float(alt.min()) if alt.size else None,
-        input_violations=int(np.sum(viol > INPUT_TOL)), max_input_violation=float(viol.max(initial=0.0)),
-        pitch_max_abs=float(np.max(np.abs(traj.states[:, 2]))), pitch_bound=lim.pitch_max,
-        time_pitch_violation=float(np.sum(dtf[pitch_bad])), plan_violations=plan_bad,
-        solve_median=float(np.median(solve)), solve_p95=float(np.percentile(solve, 95)),
+        input_violations=int(np.sum(viol > INPUT_TOL)),
+        max_input_violation=float(viol.max(initial=0.0)),
+        pitch_max_abs=float(np.max(np.abs(traj.states[:, 2]))),
+        pitch_bound=lim.pitch_max,
+        time_pitch_violation=float(np.sum(dtf[pitch_bad])),
+        plan_violations=plan_bad,
+        solve_median=float(np.median(solve)),
+        solve_p95=float(np.percentile(solve, 95)),
         solve_max=float(np.max(solve)),
         failed_steps=int(sum(s != "ok" for s in traj.status)),
         controller_failures=int(sum(e.kind == "controller_failure" for e in traj.events)),
@@ -123,17 +132,24 @@ def solver_stats(traj: Trajectory) -> SolverStats:
     by: dict[str, int] = {}
     for s in stages:
         by[s or "unknown"] = by.get(s or "unknown", 0) + 1
-    primary = sum(1 for s, st in zip(stages, traj.status, strict=True)
-                  if s and st == "ok" and s not in FALLBACK_STAGES)
+    primary = sum(
+        1 for s, st in zip(stages, traj.status, strict=True) if s and st == "ok" and s not in FALLBACK_STAGES
+    )
     fallback = sum(1 for s in stages if s in FALLBACK_STAGES)
-    fails = sum(1 for e in traj.events
-                if e.kind == "controller" and e.detail.startswith(SOLVER_FAILURE_PREFIXES))
+    fails = sum(
+        1 for e in traj.events if e.kind == "controller" and e.detail.startswith(SOLVER_FAILURE_PREFIXES)
+    )
     return SolverStats(
-        calls=len(traj.status), solve_time_median_s=float(np.median(solve)),
-        solve_time_p95_s=float(np.percentile(solve, 95)), solve_time_max_s=float(np.max(solve)),
+        calls=len(traj.status),
+        solve_time_median_s=float(np.median(solve)),
+        solve_time_p95_s=float(np.percentile(solve, 95)),
+        solve_time_max_s=float(np.max(solve)),
         solver_calls=int(np.sum(traj.solves)) if traj.solves.size else 0,
         solver_time_s=float(np.sum(traj.solver_time)) if traj.solver_time.size else 0.0,
-        primary_steps=primary, fallback_steps=fallback, steps_by_stage=by,
+        primary_steps=primary,
+        fallback_steps=fallback,
+        steps_by_stage=by,
         solver_failure_events=fails,
         controller_failures=int(sum(e.kind == "controller_failure" for e in traj.events)),
-        iterations=None)  # the documented default: not available through the compiled solvers
+        iterations=None,
+    )  # the documented default: not available through the compiled solvers

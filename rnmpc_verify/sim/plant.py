@@ -32,11 +32,13 @@ def _scalar_field() -> Any:
     """x_dot of Eq. (2) lambdified to plain floats (math module) from ``model.continuous()``:
     the same expression as ``model.continuous_numpy`` without array overhead per plant stage."""
     from .. import model
+
     return sp.lambdify((*model.X_SYM, *model.U_SYM, model.W_SYM), list(model.continuous()), modules="math")
 
 
-def rk4_step(x: np.ndarray, u: np.ndarray, w: Disturbance | Callable[[float], float], t: float,
-             h: float) -> np.ndarray:
+def rk4_step(
+    x: np.ndarray, u: np.ndarray, w: Disturbance | Callable[[float], float], t: float, h: float
+) -> np.ndarray:
     """One RK4 step of length h of the continuous plant (Eq. 2) with heave w(t), input held."""
     f = _scalar_field()
     u0, u1 = float(u[0]), float(u[1])
@@ -46,8 +48,9 @@ def rk4_step(x: np.ndarray, u: np.ndarray, w: Disturbance | Callable[[float], fl
     b = f(x0 + 0.5 * h * a[0], z0 + 0.5 * h * a[1], th0 + 0.5 * h * a[2], u0, u1, wm)
     c = f(x0 + 0.5 * h * b[0], z0 + 0.5 * h * b[1], th0 + 0.5 * h * b[2], u0, u1, wm)
     d = f(x0 + h * c[0], z0 + h * c[1], th0 + h * c[2], u0, u1, w(t + h))
-    return np.array([v + (h / 6.0) * (a[i] + 2 * b[i] + 2 * c[i] + d[i])
-                     for i, v in enumerate((x0, z0, th0))])
+    return np.array(
+        [v + (h / 6.0) * (a[i] + 2 * b[i] + 2 * c[i] + d[i]) for i, v in enumerate((x0, z0, th0))]
+    )
 
 
 def chord_distance(p0: np.ndarray, p1: np.ndarray, c: np.ndarray) -> tuple[float, float]:

@@ -79,11 +79,13 @@ class SonarOptions:
 
     def __post_init__(self) -> None:
         if self.split_distance is not None and not (self.split_distance > 0):
-            raise SimulationError("SonarOptions.split_distance must be > 0 or None; "
-                                  f"got {self.split_distance}")
+            raise SimulationError(
+                f"SonarOptions.split_distance must be > 0 or None; got {self.split_distance}"
+            )
         if self.max_circle_radius is not None and not (self.max_circle_radius > 0):
-            raise SimulationError(f"SonarOptions.max_circle_radius must be > 0 or None; "
-                                  f"got {self.max_circle_radius}")
+            raise SimulationError(
+                f"SonarOptions.max_circle_radius must be > 0 or None; got {self.max_circle_radius}"
+            )
         if not (self.level_tol >= 0):
             raise SimulationError(f"SonarOptions.level_tol must be >= 0; got {self.level_tol}")
         if self.memory not in ("time", "none"):
@@ -102,34 +104,50 @@ class Scan:
 
     t: float
     state: np.ndarray
-    ranges: np.ndarray          # (n,), max_range where nothing returned
-    valid: np.ndarray           # (n,) bool, ranges < max_range
-    points: np.ndarray          # (n, 2) inertial hit points (NaN where not valid)
-    runs: tuple[tuple[int, int], ...]   # [start, stop) beam index ranges, each >= 2 beams
+    ranges: np.ndarray  # (n,), max_range where nothing returned
+    valid: np.ndarray  # (n,) bool, ranges < max_range
+    points: np.ndarray  # (n, 2) inertial hit points (NaN where not valid)
+    runs: tuple[tuple[int, int], ...]  # [start, stop) beam index ranges, each >= 2 beams
     circles: tuple[Circle, ...]
 
 
 class MultibeamSonar:
     """A forward-looking multibeam sonar in the vertical plane, mounted l_B ahead of O_B."""
 
-    def __init__(self, half_swath: float, beam_step: float, max_range: float, offset: float,
-                 rate_hz: float, beam_count: int | None = None,
-                 options: SonarOptions | None = None) -> None:
+    def __init__(
+        self,
+        half_swath: float,
+        beam_step: float,
+        max_range: float,
+        offset: float,
+        rate_hz: float,
+        beam_count: int | None = None,
+        options: SonarOptions | None = None,
+    ) -> None:
         if not (half_swath > 0 and beam_step > 0 and max_range > 0 and rate_hz > 0 and offset >= 0):
-            raise SimulationError("sonar needs half_swath, beam_step, range, rate_hz > 0 and offset >= 0; "
-                                  f"got {half_swath}, {beam_step}, {max_range}, {rate_hz}, {offset}")
+            raise SimulationError(
+                "sonar needs half_swath, beam_step, range, rate_hz > 0 and offset >= 0; "
+                f"got {half_swath}, {beam_step}, {max_range}, {rate_hz}, {offset}"
+            )
         n = beam_count if beam_count is not None else int(math.floor(2 * half_swath / beam_step + 1e-6)) + 1
         self.half_swath, self.beam_step, self.max_range = half_swath, beam_step, max_range
         self.offset, self.rate_hz = offset, rate_hz
         self.options = options or SonarOptions()
-        self.angles = half_swath - np.arange(n) * beam_step      # (24a), beam 0 on top
+        self.angles = half_swath - np.arange(n) * beam_step  # (24a), beam 0 on top
         self.beam_count = n
 
     @classmethod
     def from_design(cls, design: Design, options: SonarOptions | None = None) -> MultibeamSonar:
         s = design.sonar
-        return cls(s.half_swath, s.beam_step, s.range, design.vehicle.sonar_offset, s.rate_hz,
-                   design.beam_count, options)
+        return cls(
+            s.half_swath,
+            s.beam_step,
+            s.range,
+            design.vehicle.sonar_offset,
+            s.rate_hz,
+            design.beam_count,
+            options,
+        )
 
     def head(self, state: np.ndarray) -> np.ndarray:
         """Sonar head position p + J(theta) [l_B, 0]."""
@@ -157,8 +175,9 @@ class MultibeamSonar:
         return Scan(t, state.copy(), ranges, valid, pts, runs, circles)
 
 
-def obstacle_runs(valid: np.ndarray, points: np.ndarray,
-                  options: SonarOptions = SonarOptions()) -> tuple[tuple[int, int], ...]:
+def obstacle_runs(
+    valid: np.ndarray, points: np.ndarray, options: SonarOptions = SonarOptions()
+) -> tuple[tuple[int, int], ...]:
     """Index ranges [a, a+b) of obstacles: runs of >= 2 contiguous valid beams, then split.
 
     Single valid beams (b = 1) are ignored, as in the paper.
@@ -202,17 +221,18 @@ def covering_circle(points: np.ndarray, level_tol: float = 1e-9) -> Circle:
     """
     p = np.asarray(points, float)
     if not (p.ndim == 2 and p.shape[1] == 2 and p.shape[0] >= 2 and np.all(np.isfinite(p))):
-        raise SimulationError("covering_circle needs >= 2 finite points as an (n, 2) array; "
-                              f"got shape {p.shape}")
+        raise SimulationError(
+            f"covering_circle needs >= 2 finite points as an (n, 2) array; got shape {p.shape}"
+        )
     (xa, za), (xe, ze) = p[0], p[-1]
     dz = ze - za
     if abs(dz) <= level_tol:
-        xo, zo = 0.5 * (xa + xe), za                                   # (26)
+        xo, zo = 0.5 * (xa + xe), za  # (26)
     else:
-        xo = xa if za < ze else xe                                     # (27)
+        xo = xa if za < ze else xe  # (27)
         # (28) rearranged: z_e^2 - z_a^2 = dz (z_e + z_a) avoids cancellation at depth
         zo = ((xo - xe) ** 2 - (xo - xa) ** 2) / (2.0 * dz) + 0.5 * (ze + za)
-    r = float(np.max(np.hypot(p[:, 0] - xo, p[:, 1] - zo)))           # (29)
+    r = float(np.max(np.hypot(p[:, 0] - xo, p[:, 1] - zo)))  # (29)
     return Circle(float(xo), float(zo), r)
 
 
@@ -252,8 +272,9 @@ class ObstacleMemory:
         return prune_circles(pool, state, radius, o.max_circles)
 
 
-def prune_circles(pool: list[Circle], state: np.ndarray, radius: float,
-                  max_circles: int) -> tuple[Circle, ...]:
+def prune_circles(
+    pool: list[Circle], state: np.ndarray, radius: float, max_circles: int
+) -> tuple[Circle, ...]:
     """Drop duplicates and circles inside another; keep the ``max_circles`` nearest by gap."""
     if not pool:
         return ()
@@ -269,4 +290,3 @@ def prune_circles(pool: list[Circle], state: np.ndarray, radius: float,
     gap = np.hypot(k[:, 0] - state[0], k[:, 1] - state[1]) - k[:, 2] - radius
     order = np.argsort(gap, kind="stable")[:max_circles]
     return tuple(Circle(float(k[i, 0]), float(k[i, 1]), float(k[i, 2])) for i in order)
-

@@ -57,7 +57,7 @@ class Trajectory:
     waypoints: tuple[tuple[float, float], ...]
     dt: float
     info: dict = field(default_factory=dict)
-    stage: tuple[str, ...] = ()                               # what produced each input ("" unknown)
+    stage: tuple[str, ...] = ()  # what produced each input ("" unknown)
     solves: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     solver_time: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
@@ -73,6 +73,7 @@ class Trajectory:
     def solver_stats(self) -> SolverStats:
         """The run's :class:`SolverStats` (from the per-call arrays and the events)."""
         from .metrics import solver_stats
+
         return solver_stats(self)
 
     def document(self) -> TrajectoryDocument:
@@ -80,12 +81,20 @@ class Trajectory:
         from .. import __version__
 
         return TrajectoryDocument(
-            toolkit_version=__version__, controller=self.controller, world=self.world,
-            design_name=self.design_name, end_reason=self.end_reason, completed=self.completed,
-            dt=self.dt, waypoints=[(x, z) for x, z in self.waypoints],
-            status_names=sorted(set(self.status)), stage_names=sorted(set(self.stage)),
+            toolkit_version=__version__,
+            controller=self.controller,
+            world=self.world,
+            design_name=self.design_name,
+            end_reason=self.end_reason,
+            completed=self.completed,
+            dt=self.dt,
+            waypoints=[(x, z) for x, z in self.waypoints],
+            status_names=sorted(set(self.status)),
+            stage_names=sorted(set(self.stage)),
             events=[EventDoc(t=e.t, kind=e.kind, detail=e.detail) for e in self.events],
-            solver=self.solver_stats(), info=_plain(self.info))
+            solver=self.solver_stats(),
+            info=_plain(self.info),
+        )
 
     def save(self, directory: str | Path, stem: str = "trajectory") -> tuple[Path, Path]:
         """Write ``STEM.npz`` (arrays) and ``STEM.json`` (the :class:`TrajectoryDocument`)."""
@@ -140,8 +149,14 @@ def load_trajectory(directory: str | Path, stem: str = "trajectory") -> Trajecto
             raise SimulationError(f"trajectory {d / stem}.npz: {key} indexes past {names_key}")
         coded[attr] = tuple(names[i] for i in codes)
     return Trajectory(
-        controller=doc.controller, world=doc.world, design_name=doc.design_name,
-        **{k: arr[k] for k in ARRAY_DOC if k not in _CODED}, **coded,
+        controller=doc.controller,
+        world=doc.world,
+        design_name=doc.design_name,
+        **{k: arr[k] for k in ARRAY_DOC if k not in _CODED},
+        **coded,
         events=tuple(Event(e.t, e.kind, e.detail) for e in doc.events),
-        end_reason=doc.end_reason, waypoints=tuple((x, z) for x, z in doc.waypoints),
-        dt=doc.dt, info=doc.info)
+        end_reason=doc.end_reason,
+        waypoints=tuple((x, z) for x, z in doc.waypoints),
+        dt=doc.dt,
+        info=doc.info,
+    )

@@ -72,8 +72,13 @@ class Seamount:
     width: float
 
 
-def seabed_profile(x: np.ndarray, seamounts: tuple[Seamount, ...], base_depth: float = BASE_DEPTH,
-                   roughness: float = 0.0, seed: int = 0) -> np.ndarray:
+def seabed_profile(
+    x: np.ndarray,
+    seamounts: tuple[Seamount, ...],
+    base_depth: float = BASE_DEPTH,
+    roughness: float = 0.0,
+    seed: int = 0,
+) -> np.ndarray:
     """Depth of the seabed at ``x``: base depth minus Gaussian seamounts plus seeded roughness.
 
     The roughness is a sum of six sinusoids of wavelength 60-600 m with random phases whose
@@ -93,8 +98,14 @@ def seabed_profile(x: np.ndarray, seamounts: tuple[Seamount, ...], base_depth: f
     return z
 
 
-def wreck_polygon(x_center: float, length: float, height: float, seabed_x: np.ndarray,
-                  seabed_z: np.ndarray, superstructure: float | None = None) -> np.ndarray:
+def wreck_polygon(
+    x_center: float,
+    length: float,
+    height: float,
+    seabed_x: np.ndarray,
+    seabed_z: np.ndarray,
+    superstructure: float | None = None,
+) -> np.ndarray:
     """Side-view polygon of a wreck resting on the seabed at ``x_center`` (vertices, (n, 2)).
 
     The keel follows the seabed, sunk ``WRECK_EMBED`` m into it; the deck lies ``height`` m above
@@ -110,16 +121,18 @@ def wreck_polygon(x_center: float, length: float, height: float, seabed_x: np.nd
     keel_x = np.linspace(x_center - half, x_center + half, 13)
     keel = np.column_stack([keel_x, np.interp(keel_x, seabed_x, seabed_z) + WRECK_EMBED])
     bx0, bx1 = x_center - 0.25 * half, x_center + 0.05 * half
-    upper = np.array([
-        [x_center + half + 0.08 * length, deck + 0.15 * height],   # bow overhang
-        [x_center + half, deck],
-        [bx1, deck],
-        [bx1, deck - sup],                                          # bridge
-        [bx0, deck - sup],
-        [bx0, deck],
-        [x_center - half, deck],
-        [x_center - half - 0.03 * length, deck + 0.3 * height],     # stern
-    ])
+    upper = np.array(
+        [
+            [x_center + half + 0.08 * length, deck + 0.15 * height],  # bow overhang
+            [x_center + half, deck],
+            [bx1, deck],
+            [bx1, deck - sup],  # bridge
+            [bx0, deck - sup],
+            [bx0, deck],
+            [x_center - half, deck],
+            [x_center - half - 0.03 * length, deck + 0.3 * height],  # stern
+        ]
+    )
     return np.vstack([keel, upper])
 
 
@@ -159,11 +172,16 @@ class World:
         for i, p in enumerate(polys):
             if not (p.ndim == 2 and p.shape[1] == 2 and p.shape[0] >= 3):
                 raise SimulationError(f"polygon {i} must be an (n >= 3, 2) vertex array")
-        tops = [float(sz.min())] + [float(p[:, 1].min()) for p in polys] + \
-               [float(z - r) for _, z, r in self.discs]
+        tops = (
+            [float(sz.min())]
+            + [float(p[:, 1].min()) for p in polys]
+            + [float(z - r) for _, z, r in self.discs]
+        )
         if not (min(tops) > 0):
-            raise SimulationError(f"world {self.name!r}: an obstacle reaches the surface (top at "
-                                  f"z = {min(tops):.3f} m); every obstacle must stay below z = 0")
+            raise SimulationError(
+                f"world {self.name!r}: an obstacle reaches the surface (top at "
+                f"z = {min(tops):.3f} m); every obstacle must stay below z = 0"
+            )
         object.__setattr__(self, "seabed_x", _ro(sx))
         object.__setattr__(self, "seabed_z", _ro(sz))
         object.__setattr__(self, "polygons", polys)
@@ -175,9 +193,14 @@ class World:
         else:
             ea = eb = np.zeros((0, 2))
         self._cache["edges"] = (_ro(ea), _ro(eb))
-        self._cache["poly_edges"] = tuple((p, _ro(np.roll(p, -1, axis=0)),
-                                           (float(p[:, 0].min()), float(p[:, 0].max()),
-                                            float(p[:, 1].min()), float(p[:, 1].max()))) for p in polys)
+        self._cache["poly_edges"] = tuple(
+            (
+                p,
+                _ro(np.roll(p, -1, axis=0)),
+                (float(p[:, 0].min()), float(p[:, 0].max()), float(p[:, 1].min()), float(p[:, 1].max())),
+            )
+            for p in polys
+        )
         self._cache["dx"] = float(d[0])
         # seabed segments [a_j, b_j], stacked once (per-query stacking dominated the queries' time)
         self._cache["bed_a"] = _ro(np.column_stack([sx[:-1], sz[:-1]]))
@@ -217,8 +240,9 @@ class World:
             best[:] = 0.0
             return best
         # only segments within the rays' x extent can be hit
-        i0, i1 = self._seabed_slice(ox + max_range * min(0.0, float(d[:, 0].min())),
-                                    ox + max_range * max(0.0, float(d[:, 0].max())))
+        i0, i1 = self._seabed_slice(
+            ox + max_range * min(0.0, float(d[:, 0].min())), ox + max_range * max(0.0, float(d[:, 0].max()))
+        )
         # segments i0 .. i1 - 2 join the grid points i0 .. i1 - 1
         if i1 - i0 >= 2:
             j = slice(i0, i1 - 1)
@@ -239,8 +263,9 @@ class World:
         best[best > max_range] = np.inf
         return best
 
-    def fan_cast(self, origin: np.ndarray, first_angle: float, step: float, count: int,
-                 max_range: float) -> np.ndarray:
+    def fan_cast(
+        self, origin: np.ndarray, first_angle: float, step: float, count: int, max_range: float
+    ) -> np.ndarray:
         """Ray cast of a uniform fan: beam i points along (cos a_i, -sin a_i), a_i = first - i step.
 
         Same answers as :meth:`ray_cast`, faster: each candidate segment is tested only against
@@ -312,17 +337,20 @@ class World:
     def distance(self, p: np.ndarray) -> float:
         """Signed distance from point ``p`` to the solid: > 0 in water, < 0 inside solid."""
         px, pz = float(p[0]), float(p[1])
-        gap = float(self.seabed_depth(px)) - pz     # vertical gap: an upper bound on the distance
+        gap = float(self.seabed_depth(px)) - pz  # vertical gap: an upper bound on the distance
         reach = abs(gap) + self._cache["dx"]
         i0, i1 = self._seabed_slice(px - reach, px + reach)
         j = slice(i0, max(i0, i1 - 1))
         a = self._cache["bed_a"][j]
-        dbed = (float(np.min(_point_distance_pre(a, self._cache["bed_e"][j], self._cache["bed_ee"][j],
-                                                 px, pz))) if a.size else abs(gap))
+        dbed = (
+            float(np.min(_point_distance_pre(a, self._cache["bed_e"][j], self._cache["bed_ee"][j], px, pz)))
+            if a.size
+            else abs(gap)
+        )
         best = dbed if gap >= 0 else -dbed
         for poly, eb, box in self._cache["poly_edges"]:
             if _box_distance(box, px, pz) > best:
-                continue            # the box bounds the distance from below: cannot be nearer
+                continue  # the box bounds the distance from below: cannot be nearer
             dp = float(np.min(_segment_point_distance(poly, eb, np.array([px, pz]))))
             if _inside_polygon(poly, px, pz):
                 dp = -dp
@@ -351,6 +379,7 @@ class World:
 
 # ---------------------------------------------------------------------- vectorised kernels
 
+
 def _ray_segments(o: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """First hit distance of rays o + t d (n rays) on segments [a_j, b_j] (m segments)."""
     ex = b[:, 0] - a[:, 0]
@@ -359,9 +388,9 @@ def _ray_segments(o: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray) ->
     rz = a[:, 1] - o[1]
     dx = d[:, 0:1]
     dz = d[:, 1:2]
-    denom = dx * ez - dz * ex                  # cross(d, e), (n, m)
-    num_t = rx * ez - rz * ex                  # cross(r, e), (m,)
-    num_s = rx * dz - rz * dx                  # cross(r, d), (n, m)
+    denom = dx * ez - dz * ex  # cross(d, e), (n, m)
+    num_t = rx * ez - rz * ex  # cross(r, e), (m,)
+    num_s = rx * dz - rz * dx  # cross(r, d), (n, m)
     with np.errstate(divide="ignore", invalid="ignore"):
         t = num_t / denom
         s = num_s / denom
@@ -370,14 +399,15 @@ def _ray_segments(o: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray) ->
     return t.min(axis=1) if t.shape[1] else np.full(d.shape[0], np.inf)
 
 
-def _fan_segments(o: np.ndarray, first: float, step: float, count: int, a: np.ndarray,
-                  b: np.ndarray) -> np.ndarray:
+def _fan_segments(
+    o: np.ndarray, first: float, step: float, count: int, a: np.ndarray, b: np.ndarray
+) -> np.ndarray:
     """First hit distance of each fan beam on segments [a_j, b_j], testing only the beam pairs
     whose angle lies in the angular interval the segment subtends (exact test on each pair)."""
-    pa = np.arctan2(o[1] - a[:, 1], a[:, 0] - o[0])     # angle in the pitch convention
+    pa = np.arctan2(o[1] - a[:, 1], a[:, 0] - o[0])  # angle in the pitch convention
     pb = np.arctan2(o[1] - b[:, 1], b[:, 0] - o[0])
     lo, hi = np.minimum(pa, pb), np.maximum(pa, pb)
-    wraps = hi - lo > np.pi                              # straddles the branch cut: test every beam
+    wraps = hi - lo > np.pi  # straddles the branch cut: test every beam
     ilo = np.where(wraps, 0, np.floor((first - hi) / step) - 1)
     ihi = np.where(wraps, count - 1, np.ceil((first - lo) / step) + 1)
     ilo = np.clip(ilo, 0, count - 1).astype(np.int64)
@@ -417,7 +447,7 @@ def _ray_discs(o: np.ndarray, d: np.ndarray, discs: np.ndarray) -> np.ndarray:
     cx = discs[:, 0] - o[0]
     cz = discs[:, 1] - o[1]
     r = discs[:, 2]
-    bq = d[:, 0:1] * cx + d[:, 1:2] * cz       # d . (c - o)
+    bq = d[:, 0:1] * cx + d[:, 1:2] * cz  # d . (c - o)
     cq = cx * cx + cz * cz - r * r
     disc = bq * bq - cq
     with np.errstate(invalid="ignore"):
@@ -450,8 +480,15 @@ def _point_distance_pre(a: np.ndarray, e: np.ndarray, ee: np.ndarray, px: float,
     return np.hypot(p[0] - q[:, 0], p[1] - q[:, 1])
 
 
-def _march_seabed(bed: tuple[list[float], list[float]], step: float, ox: float, oz: float, dx: float,
-                  dz: float, max_range: float) -> float:
+def _march_seabed(
+    bed: tuple[list[float], list[float]],
+    step: float,
+    ox: float,
+    oz: float,
+    dx: float,
+    dz: float,
+    max_range: float,
+) -> float:
     """First hit of the ray o + t d (dz > 0, o above the seabed) on the seabed polyline, marching
     segment by segment from the one under o in the direction of dx; inf when none within
     ``max_range``. Per segment the arithmetic of :func:`_ray_segments`, in Python floats."""
@@ -502,12 +539,14 @@ def _inside_polygon(poly: np.ndarray, px: float, pz: float) -> bool:
 
 # ---------------------------------------------------------------------- named worlds
 
+
 def _grid() -> np.ndarray:
     return np.arange(0.0, SECTION_SIZE + 0.5 * SEABED_DX, SEABED_DX)
 
 
-def flat_world(depth: float = BASE_DEPTH, discs: tuple[tuple[float, float, float], ...] = (),
-               name: str = "flat") -> World:
+def flat_world(
+    depth: float = BASE_DEPTH, discs: tuple[tuple[float, float, float], ...] = (), name: str = "flat"
+) -> World:
     """A flat seabed at ``depth`` (and optional disc obstacles)."""
     x = _grid()
     return World(name=name, seabed_x=x, seabed_z=np.full_like(x, depth), discs=discs)
@@ -518,9 +557,9 @@ def flat_world(depth: float = BASE_DEPTH, discs: tuple[tuple[float, float, float
 #: climb. The paper says only "seamounts and shipwrecks are located randomly"; its Fig. 4
 #: times (first seamount before 82 s, wreck at about 155-168 s at 20 m/s) fix the x positions.
 TASE2024_SEAMOUNTS = (
-    Seamount(x=800.0, height=188.0, width=340.0),      # crest at z ~ 1262, 38 m above the leg
-    Seamount(x=3300.0, height=150.0, width=250.0),     # crest at z ~ 1300 under leg 3 (z ~ 1279)
-    Seamount(x=6500.0, height=260.0, width=600.0),     # scenery beyond the mission
+    Seamount(x=800.0, height=188.0, width=340.0),  # crest at z ~ 1262, 38 m above the leg
+    Seamount(x=3300.0, height=150.0, width=250.0),  # crest at z ~ 1300 under leg 3 (z ~ 1279)
+    Seamount(x=6500.0, height=260.0, width=600.0),  # scenery beyond the mission
 )
 TASE2024_WRECK = dict(x_center=3300.0, length=90.0, height=22.0, superstructure=10.0)
 
@@ -530,22 +569,28 @@ def tase2024_world(seed: int = 0) -> World:
     x = _grid()
     z = seabed_profile(x, TASE2024_SEAMOUNTS, BASE_DEPTH, roughness=2.0, seed=seed)
     wreck = wreck_polygon(seabed_x=x, seabed_z=z, **TASE2024_WRECK)
-    return World(name="tase2024", seabed_x=x, seabed_z=z, polygons=(wreck,),
-                 seamounts=TASE2024_SEAMOUNTS)
+    return World(name="tase2024", seabed_x=x, seabed_z=z, polygons=(wreck,), seamounts=TASE2024_SEAMOUNTS)
 
 
 def seamounts_world(seed: int = 0, count: int = 8) -> World:
     """Seeded random seamounts (heights 60-220 m) along the section, a wreck on every other one."""
     rng = np.random.default_rng(seed)
     xs = np.sort(rng.uniform(400.0, SECTION_SIZE - 400.0, count))
-    mounts = tuple(Seamount(float(c), float(rng.uniform(60.0, 220.0)), float(rng.uniform(150.0, 450.0)))
-                   for c in xs)
+    mounts = tuple(
+        Seamount(float(c), float(rng.uniform(60.0, 220.0)), float(rng.uniform(150.0, 450.0))) for c in xs
+    )
     x = _grid()
     z = seabed_profile(x, mounts, BASE_DEPTH, roughness=3.0, seed=seed)
     wrecks = tuple(
-        wreck_polygon(m.x + float(rng.uniform(-0.3, 0.3)) * m.width, float(rng.uniform(40.0, 120.0)),
-                      float(rng.uniform(10.0, 25.0)), x, z)
-        for m in mounts[::2])
+        wreck_polygon(
+            m.x + float(rng.uniform(-0.3, 0.3)) * m.width,
+            float(rng.uniform(40.0, 120.0)),
+            float(rng.uniform(10.0, 25.0)),
+            x,
+            z,
+        )
+        for m in mounts[::2]
+    )
     return World(name="seamounts", seabed_x=x, seabed_z=z, polygons=wrecks, seamounts=mounts)
 
 

@@ -110,20 +110,49 @@ from .closed_loop import (
 from .independent import IndependentReplay, geometric_clearance, replay_plant
 
 #: the names that need hypothesis, served from :mod:`.strategies` on first use
-_STRATEGIES = ("VARIABLE_KEYS", "DEFAULT_VARY", "designs", "input_sequences",
-               "disturbance_sequences", "initial_states", "observations", "any_design",
-               "ANY_DESIGN_RULES", "ANY_DESIGN_DECADES", "ANY_DESIGN_MAX_HORIZON",
-               "ANY_DESIGN_MIN_ANGLE_DEG")
+_STRATEGIES = (
+    "VARIABLE_KEYS",
+    "DEFAULT_VARY",
+    "designs",
+    "input_sequences",
+    "disturbance_sequences",
+    "initial_states",
+    "observations",
+    "any_design",
+    "ANY_DESIGN_RULES",
+    "ANY_DESIGN_DECADES",
+    "ANY_DESIGN_MAX_HORIZON",
+    "ANY_DESIGN_MIN_ANGLE_DEG",
+)
 
 __all__ = [
     *_STRATEGIES,
-    "sequence_disturbance", "PlantError", "PredictionErrorCheck", "prediction_error_check",
-    "PlanContainmentCheck", "plan_containment_check", "ClosedLoopCheck", "closed_loop_check",
+    "sequence_disturbance",
+    "PlantError",
+    "PredictionErrorCheck",
+    "prediction_error_check",
+    "PlanContainmentCheck",
+    "plan_containment_check",
+    "ClosedLoopCheck",
+    "closed_loop_check",
     "run_closed_loop",
-    "FeasibilityCheck", "recursive_feasibility", "TerminalCheck", "terminal_invariance",
-    "TubeCheck", "tube_containment", "ArrivalCheck", "arrival", "ARRIVAL_TIME_FACTOR",
-    "ClearanceCheck", "clearance", "ClosedLoopProperties", "closed_loop_properties",
-    "recheck_independently", "IndependentReplay", "replay_plant", "geometric_clearance",
+    "FeasibilityCheck",
+    "recursive_feasibility",
+    "TerminalCheck",
+    "terminal_invariance",
+    "TubeCheck",
+    "tube_containment",
+    "ArrivalCheck",
+    "arrival",
+    "ARRIVAL_TIME_FACTOR",
+    "ClearanceCheck",
+    "clearance",
+    "ClosedLoopProperties",
+    "closed_loop_properties",
+    "recheck_independently",
+    "IndependentReplay",
+    "replay_plant",
+    "geometric_clearance",
 ]
 
 
@@ -132,7 +161,8 @@ def __getattr__(name: str) -> Any:
         try:
             from . import strategies
         except ImportError as exc:  # hypothesis is a test dependency, not a runtime one
-            raise ImportError(f"rnmpc_verify.testing.{name} needs hypothesis: "
-                              "pip install 'rnmpc-verify[testing]'") from exc
+            raise ImportError(
+                f"rnmpc_verify.testing.{name} needs hypothesis: pip install 'rnmpc-verify[testing]'"
+            ) from exc
         return getattr(strategies, name)
     raise AttributeError(f"module 'rnmpc_verify.testing' has no attribute {name!r}")

@@ -19,9 +19,17 @@ from ..design import Design
 from ..errors import SimulationError
 from ..settings import PROPERTY_CHECK_TOL, READINGS
 
-__all__ = ["sequence_disturbance", "PlantError", "PredictionErrorCheck", "prediction_error_check",
-           "ClosedLoopCheck", "closed_loop_check", "PlanContainmentCheck", "plan_containment_check",
-           "run_closed_loop"]
+__all__ = [
+    "sequence_disturbance",
+    "PlantError",
+    "PredictionErrorCheck",
+    "prediction_error_check",
+    "ClosedLoopCheck",
+    "closed_loop_check",
+    "PlanContainmentCheck",
+    "plan_containment_check",
+    "run_closed_loop",
+]
 
 
 def sequence_disturbance(design: Design, values: Sequence[float]) -> Any:
@@ -32,18 +40,24 @@ def sequence_disturbance(design: Design, values: Sequence[float]) -> Any:
     v = tuple(float(w) for w in np.asarray(values, dtype=float).reshape(-1))
     if not v or not all(math.isfinite(w) for w in v):
         raise SimulationError(f"a heave sequence needs at least one finite value; got {values!r}")
-    return Disturbance(kind="sequence", amplitude=max(abs(w) for w in v), dt=design.mpc.dt, values=v,
-                       bound=design.limits.heave_max)
-
+    return Disturbance(
+        kind="sequence",
+        amplitude=max(abs(w) for w in v),
+        dt=design.mpc.dt,
+        values=v,
+        bound=design.limits.heave_max,
+    )
 
 
 # =========================================================================== prediction error
 
+
 @cache
 def _euler_fn() -> Callable[..., Any]:
     """Eq. (4), lambdified once from ``model.euler_step()``."""
-    return sp.lambdify((*model.X_SYM, *model.U_SYM, model.W_SYM, model.DT_SYM), list(model.euler_step()),
-                       modules="math")
+    return sp.lambdify(
+        (*model.X_SYM, *model.U_SYM, model.W_SYM, model.DT_SYM), list(model.euler_step()), modules="math"
+    )
 
 
 def _tol(radius: float, error: float) -> float:
@@ -54,13 +68,13 @@ def _tol(radius: float, error: float) -> float:
 class PlantError:
     """One plant's deviation from the nominal prediction, step i = 0..n, against the radii."""
 
-    plant: str                          # "euler" (Eq. 4) or "continuous" (Eq. 2, RK4 sub-steps)
-    states: tuple[tuple[float, float, float], ...]   # plant states x_i, i = 0..n
-    error_position: tuple[float, ...]   # ||p_i - p_hat_i|| [m]
-    error_pitch: tuple[float, ...]      # |theta_i - theta_hat_i| [rad]
-    error_norm: tuple[float, ...]       # ||x_i - x_hat_i|| (mixed units, as the paper's ball)
-    residual: tuple[float, ...]         # the reading's radius minus error (see the module docstring)
-    tolerance: tuple[float, ...]        # round-off allowance per step
+    plant: str  # "euler" (Eq. 4) or "continuous" (Eq. 2, RK4 sub-steps)
+    states: tuple[tuple[float, float, float], ...]  # plant states x_i, i = 0..n
+    error_position: tuple[float, ...]  # ||p_i - p_hat_i|| [m]
+    error_pitch: tuple[float, ...]  # |theta_i - theta_hat_i| [rad]
+    error_norm: tuple[float, ...]  # ||x_i - x_hat_i|| (mixed units, as the paper's ball)
+    residual: tuple[float, ...]  # the reading's radius minus error (see the module docstring)
+    tolerance: tuple[float, ...]  # round-off allowance per step
 
     @property
     def margin(self) -> float:
@@ -88,8 +102,8 @@ class PredictionErrorCheck:
     nominal: tuple[tuple[float, float, float], ...]  # x_hat_i of Eq. (6)
     euler: PlantError
     continuous: PlantError
-    heave_peak: float                   # max |w| the plants saw [m/s]
-    heave_bound: float                  # w_bar [m/s]
+    heave_peak: float  # max |w| the plants saw [m/s]
+    heave_bound: float  # w_bar [m/s]
     substeps: int
 
     @property
@@ -110,19 +124,27 @@ def _as_heave(heave: Any, n: int, dt: float, who: str) -> tuple[Callable[[float]
         samples = np.asarray(heave, dtype=float).reshape(-1)
         if samples.size < n:
             raise SimulationError(
-                f"{who}: heave needs at least {n} samples (one per input); got {samples.size}")
+                f"{who}: heave needs at least {n} samples (one per input); got {samples.size}"
+            )
         samples = samples[:n]
         vals = samples
 
         def fn(t: float) -> float:
             return float(vals[min(max(int(math.floor(t / dt + 1e-12)), 0), n - 1)])
+
     if not np.all(np.isfinite(samples)):
         raise SimulationError(f"{who}: heave samples must be finite; got {samples.tolist()}")
     return fn, samples
 
 
-def _rollouts(design: Design, x0: np.ndarray, inputs: np.ndarray, w_fn: Callable[[float], float],
-              w_samples: np.ndarray, substeps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _rollouts(
+    design: Design,
+    x0: np.ndarray,
+    inputs: np.ndarray,
+    w_fn: Callable[[float], float],
+    w_samples: np.ndarray,
+    substeps: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Nominal (Eq. 6), Euler plant (Eq. 4) and continuous plant (Eq. 2) from x0 under the same inputs."""
     from ..sim import rk4_step  # the closed loop's own integrator: the plant its runs see
 
@@ -143,8 +165,9 @@ def _rollouts(design: Design, x0: np.ndarray, inputs: np.ndarray, w_fn: Callable
     return np.array(nom), np.array(ex), np.array(cx)
 
 
-def _plant_error(name: str, states: np.ndarray, nom: np.ndarray, reading: str, pos: Sequence[float],
-                 pit: Sequence[float]) -> PlantError:
+def _plant_error(
+    name: str, states: np.ndarray, nom: np.ndarray, reading: str, pos: Sequence[float], pit: Sequence[float]
+) -> PlantError:
     e = states - nom
     ep = np.hypot(e[:, 0], e[:, 1])
     eth = np.abs(e[:, 2])
@@ -159,8 +182,15 @@ def _plant_error(name: str, states: np.ndarray, nom: np.ndarray, reading: str, p
             res.append(min(rp, rt))
             tol.append(_tol(pos[i], ep[i]) if rp <= rt else _tol(pit[i], eth[i]))
     rows = tuple((float(s[0]), float(s[1]), float(s[2])) for s in states)
-    return PlantError(name, rows, tuple(map(float, ep)),
-                      tuple(map(float, eth)), tuple(map(float, en)), tuple(res), tuple(tol))
+    return PlantError(
+        name,
+        rows,
+        tuple(map(float, ep)),
+        tuple(map(float, eth)),
+        tuple(map(float, en)),
+        tuple(res),
+        tuple(tol),
+    )
 
 
 def _radii(design: Design, reading: str, n: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -182,13 +212,15 @@ def _validate_state_inputs(x0: Any, inputs: Any, who: str) -> tuple[np.ndarray, 
     if x.shape != (3,) or not np.all(np.isfinite(x)):
         raise SimulationError(f"{who}: x0 must be 3 finite numbers [x, z, theta]; got {x0!r}")
     if u.ndim != 2 or u.shape[1] != 2 or u.shape[0] < 1 or not np.all(np.isfinite(u)):
-        raise SimulationError(f"{who}: inputs must be a finite (n, 2) array of [u, q] with n >= 1; "
-                              f"got shape {u.shape}")
+        raise SimulationError(
+            f"{who}: inputs must be a finite (n, 2) array of [u, q] with n >= 1; got shape {u.shape}"
+        )
     return x, u
 
 
-def prediction_error_check(design: Design, x0: Any, inputs: Any, heave: Any, reading: str = "structural",
-                           substeps: int = 20) -> PredictionErrorCheck:
+def prediction_error_check(
+    design: Design, x0: Any, inputs: Any, heave: Any, reading: str = "structural", substeps: int = 20
+) -> PredictionErrorCheck:
     """Lemma 1 on one sequence: drive the Euler plant (4) and the continuous plant (2) (RK4,
     ``substeps`` per dt, zero-order-hold inputs, as the closed loop) from ``x0`` with ``inputs``
     ``(n, 2)`` and ``heave`` (n samples held for dt each, or a callable w(t)); compare each with
@@ -209,13 +241,21 @@ def prediction_error_check(design: Design, x0: Any, inputs: Any, heave: Any, rea
         h = design.mpc.dt / substeps
         peak = max(peak, max(abs(float(w_fn(k * h / 2))) for k in range(2 * n * substeps + 1)))
     nominal = tuple((float(s[0]), float(s[1]), float(s[2])) for s in nom)
-    return PredictionErrorCheck(reading, pos, pit, nominal,
-                                _plant_error("euler", ex, nom, reading, pos, pit),
-                                _plant_error("continuous", cx, nom, reading, pos, pit),
-                                peak, design.limits.heave_max, substeps)
+    return PredictionErrorCheck(
+        reading,
+        pos,
+        pit,
+        nominal,
+        _plant_error("euler", ex, nom, reading, pos, pit),
+        _plant_error("continuous", cx, nom, reading, pos, pit),
+        peak,
+        design.limits.heave_max,
+        substeps,
+    )
 
 
 # =========================================================================== closed loop
+
 
 def _as_disturbance(design: Design, disturbance: Any) -> Any:
     from ..sim import Disturbance, make_disturbance
@@ -227,15 +267,21 @@ def _as_disturbance(design: Design, disturbance: Any) -> Any:
     return sequence_disturbance(design, disturbance)
 
 
-def run_closed_loop(design: Design, disturbance: Any = None, controller: Any = "rnmpc",
-                    t_max: float | None = None, world: Any = None, options: Any = None
-                    ) -> tuple[Any, Any, Any]:
+def run_closed_loop(
+    design: Design,
+    disturbance: Any = None,
+    controller: Any = "rnmpc",
+    t_max: float | None = None,
+    world: Any = None,
+    options: Any = None,
+) -> tuple[Any, Any, Any]:
     """One closed-loop run: (trajectory, the Disturbance used, the SimOptions used)."""
     return _run(design, disturbance, controller, t_max, world, options)
 
 
-def _run(design: Design, disturbance: Any, controller: Any, t_max: float | None, world: Any,
-         options: Any) -> tuple[Any, Any, Any]:
+def _run(
+    design: Design, disturbance: Any, controller: Any, t_max: float | None, world: Any, options: Any
+) -> tuple[Any, Any, Any]:
     from ..sim import SimOptions, make_controller, simulate
 
     dist = _as_disturbance(design, disturbance)
@@ -253,17 +299,17 @@ def _run(design: Design, disturbance: Any, controller: Any, t_max: float | None,
 class ClosedLoopCheck:
     """One closed-loop run against d_min (31) and U (14), residual per sample (> 0: room)."""
 
-    t: tuple[float, ...]                    # plant sample times [s]
-    clearance_residual: tuple[float, ...]   # clearance - d_min at each plant sample [m]
-    t_ctrl: tuple[float, ...]               # control sample times [s]
-    input_residual: tuple[float, ...]       # min(u - u_min, u_bar - u, q_bar - |q|) per control step
+    t: tuple[float, ...]  # plant sample times [s]
+    clearance_residual: tuple[float, ...]  # clearance - d_min at each plant sample [m]
+    t_ctrl: tuple[float, ...]  # control sample times [s]
+    input_residual: tuple[float, ...]  # min(u - u_min, u_bar - u, q_bar - |q|) per control step
     d_min: float
-    heave_peak: float                       # sup |w| of the disturbance [m/s]
-    heave_bound: float                      # w_bar
+    heave_peak: float  # sup |w| of the disturbance [m/s]
+    heave_bound: float  # w_bar
     end_reason: str
     statuses: tuple[str, ...]
-    metrics: Any                            # sim.Metrics
-    trajectory: Any = field(repr=False)     # sim.Trajectory
+    metrics: Any  # sim.Metrics
+    trajectory: Any = field(repr=False)  # sim.Trajectory
 
     @property
     def margin_clearance(self) -> float:
@@ -293,12 +339,19 @@ def _input_residual(design: Design, u: np.ndarray) -> np.ndarray:
     lim = design.limits
     if u.size == 0:
         return np.zeros(0)
-    return np.minimum.reduce([u[:, 0] - lim.surge_min, lim.surge_max - u[:, 0],
-                              lim.pitch_rate_max - np.abs(u[:, 1])])
+    return np.minimum.reduce(
+        [u[:, 0] - lim.surge_min, lim.surge_max - u[:, 0], lim.pitch_rate_max - np.abs(u[:, 1])]
+    )
 
 
-def closed_loop_check(design: Design, disturbance: Any = None, controller: Any = "rnmpc",
-                      t_max: float | None = None, world: Any = None, options: Any = None) -> ClosedLoopCheck:
+def closed_loop_check(
+    design: Design,
+    disturbance: Any = None,
+    controller: Any = "rnmpc",
+    t_max: float | None = None,
+    world: Any = None,
+    options: Any = None,
+) -> ClosedLoopCheck:
     """Run ``controller`` (a name of ``sim.CONTROLLERS`` or a Controller) in closed loop
     under ``disturbance`` (a Disturbance, heave samples held for dt each, or None: ``[disturbance]``)
     on ``world`` (default ``[world]``) up to ``t_max`` (default: the mission's), and return the
@@ -308,12 +361,18 @@ def closed_loop_check(design: Design, disturbance: Any = None, controller: Any =
     tr, dist, _ = _run(design, disturbance, controller, t_max, world, options)
     d_min = design.mpc.safe_distance
     return ClosedLoopCheck(
-        t=tuple(map(float, tr.t)), clearance_residual=tuple(map(float, tr.clearance - d_min)),
+        t=tuple(map(float, tr.t)),
+        clearance_residual=tuple(map(float, tr.clearance - d_min)),
         t_ctrl=tuple(map(float, tr.t_ctrl)),
         input_residual=tuple(map(float, _input_residual(design, tr.inputs))),
-        d_min=d_min, heave_peak=float(dist.peak()), heave_bound=design.limits.heave_max,
-        end_reason=tr.end_reason, statuses=tuple(tr.status), metrics=compute_metrics(tr, design),
-        trajectory=tr)
+        d_min=d_min,
+        heave_peak=float(dist.peak()),
+        heave_bound=design.limits.heave_max,
+        end_reason=tr.end_reason,
+        statuses=tuple(tr.status),
+        metrics=compute_metrics(tr, design),
+        trajectory=tr,
+    )
 
 
 @dataclass(frozen=True, eq=False)  # holds the trajectory (arrays)
@@ -332,7 +391,7 @@ class PlanContainmentCheck:
     reading: str
     radius_position: tuple[float, ...]
     radius_pitch: tuple[float, ...]
-    plan_steps: tuple[int, ...]              # control steps k whose plan was checked
+    plan_steps: tuple[int, ...]  # control steps k whose plan was checked
     closed_loop: tuple[tuple[float, ...], ...]
     replay_euler: tuple[tuple[float, ...], ...]
     replay_continuous: tuple[tuple[float, ...], ...]
@@ -372,9 +431,16 @@ class PlanContainmentCheck:
         return None if row is None else (self.plan_steps[row[0]], row[1])
 
 
-def plan_containment_check(design: Design, disturbance: Any = None, controller: Any = "rnmpc",
-                           t_max: float | None = 30.0, reading: str = "structural", world: Any = None,
-                           options: Any = None, trajectory: Any = None) -> PlanContainmentCheck:
+def plan_containment_check(
+    design: Design,
+    disturbance: Any = None,
+    controller: Any = "rnmpc",
+    t_max: float | None = 30.0,
+    reading: str = "structural",
+    world: Any = None,
+    options: Any = None,
+    trajectory: Any = None,
+) -> PlanContainmentCheck:
     """Run a short closed loop (or take ``trajectory`` with its ``disturbance``) and compare each
     realised state with the plan made i steps earlier against the Lemma 1 radius of ``reading``
     (see :class:`PlanContainmentCheck`)."""
@@ -395,21 +461,36 @@ def plan_containment_check(design: Design, disturbance: Any = None, controller: 
 
     for k in range(K):
         plan, pu = tr.plans[k], tr.plan_inputs[k]
-        if tr.status[k] != "ok" or plan.shape[0] < N + 1 or not np.all(np.isfinite(plan[: N + 1])) \
-                or not np.all(np.isfinite(pu[:N])):
+        if (
+            tr.status[k] != "ok"
+            or plan.shape[0] < N + 1
+            or not np.all(np.isfinite(plan[: N + 1]))
+            or not np.all(np.isfinite(pu[:N]))
+        ):
             continue
         steps.append(k)
         tk = float(tr.t_ctrl[k])
         cl = [resid(tr.states_ctrl[k + i] - plan[i], i) if k + i < K else math.nan for i in range(1, N + 1)]
-        w_fn = (lambda t, tk=tk: float(dist(tk + t)))  # noqa: E731 - the run's heave from t_k
+        w_fn = lambda t, tk=tk: float(dist(tk + t))  # noqa: E731 - the run's heave from t_k
         samples = np.array([w_fn(i * dt) for i in range(N)])
-        nom, ex, cx = _rollouts(design, tr.states_ctrl[k].copy(), np.asarray(pu[:N], float), w_fn,
-                                samples, substeps)
+        nom, ex, cx = _rollouts(
+            design, tr.states_ctrl[k].copy(), np.asarray(pu[:N], float), w_fn, samples, substeps
+        )
         cl_rows.append(tuple(cl))
         # replays against the exact nominal rollout of the plan's inputs (Lemma 1 compares with
         # Eq. 6, and the solver's plan satisfies (9c) only to its tolerance)
         re_rows.append(tuple(resid(ex[i] - nom[i], i) for i in range(1, N + 1)))
         rc_rows.append(tuple(resid(cx[i] - nom[i], i) for i in range(1, N + 1)))
-    return PlanContainmentCheck(reading, pos, pit, tuple(steps), tuple(cl_rows), tuple(re_rows),
-                                tuple(rc_rows), float(dist.peak()), design.limits.heave_max,
-                                tr.end_reason, tr)
+    return PlanContainmentCheck(
+        reading,
+        pos,
+        pit,
+        tuple(steps),
+        tuple(cl_rows),
+        tuple(re_rows),
+        tuple(rc_rows),
+        float(dist.peak()),
+        design.limits.heave_max,
+        tr.end_reason,
+        tr,
+    )

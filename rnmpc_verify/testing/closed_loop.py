@@ -36,10 +36,22 @@ import numpy as np
 
 from ..design import Design
 
-__all__ = ["FeasibilityCheck", "recursive_feasibility", "TerminalCheck", "terminal_invariance",
-           "TubeCheck", "tube_containment", "ArrivalCheck", "arrival", "ClearanceCheck",
-           "clearance", "ClosedLoopProperties", "closed_loop_properties", "recheck_independently",
-           "ARRIVAL_TIME_FACTOR"]
+__all__ = [
+    "FeasibilityCheck",
+    "recursive_feasibility",
+    "TerminalCheck",
+    "terminal_invariance",
+    "TubeCheck",
+    "tube_containment",
+    "ArrivalCheck",
+    "arrival",
+    "ClearanceCheck",
+    "clearance",
+    "ClosedLoopProperties",
+    "closed_loop_properties",
+    "recheck_independently",
+    "ARRIVAL_TIME_FACTOR",
+]
 
 #: the arrival bound: waypoint l within this factor of (path length to l) / u_bar, plus N dt
 ARRIVAL_TIME_FACTOR = 1.5
@@ -62,6 +74,7 @@ def _kappa(design: Design, x: np.ndarray, tgt: np.ndarray) -> np.ndarray:
 
 # --------------------------------------------------------------------------- Theorem 2
 
+
 @dataclass(frozen=True)
 class FeasibilityCheck:
     """Theorem 2 in closed loop: the candidate (18) at every step k whose step k-1 was a solver
@@ -71,17 +84,19 @@ class FeasibilityCheck:
     residual: tuple[float, ...]
     worst_constraint: tuple[str, ...]
     states: tuple[tuple[float, float, float], ...]
-    target_switched: tuple[bool, ...]   # x_l changed between k-1 and k ([26] assumes it fixed)
-    solver_steps: int                   # control steps answered by the solver ("ok")
-    fallback_steps: int                 # steps with a fallback solver, shifted plan or safe input
+    target_switched: tuple[bool, ...]  # x_l changed between k-1 and k ([26] assumes it fixed)
+    solver_steps: int  # control steps answered by the solver ("ok")
+    fallback_steps: int  # steps with a fallback solver, shifted plan or safe input
     tol: float
 
     @property
     def infeasible(self) -> tuple[tuple[int, float, str, tuple[float, float, float]], ...]:
         """(step, residual, constraint, state) of every step whose candidate is infeasible."""
-        return tuple((k, r, c, s) for k, r, c, s in zip(self.steps, self.residual,
-                                                        self.worst_constraint, self.states, strict=False)
-                     if r < -self.tol)
+        return tuple(
+            (k, r, c, s)
+            for k, r, c, s in zip(self.steps, self.residual, self.worst_constraint, self.states, strict=False)
+            if r < -self.tol
+        )
 
     @property
     def holds(self) -> bool:
@@ -109,14 +124,32 @@ def recursive_feasibility(design: Design, tr: Any, reading: str = "structural") 
         x = np.asarray(tr.states_ctrl[k], float)
         plan, inputs = [x], []
         for i in range(n):
-            u = (np.asarray(tr.plan_inputs[k - 1][i + 1], float) if i < n - 1
-                 else _kappa(design, plan[-1], tgt[k]))
+            u = (
+                np.asarray(tr.plan_inputs[k - 1][i + 1], float)
+                if i < n - 1
+                else _kappa(design, plan[-1], tgt[k])
+            )
             inputs.append(u)
-            plan.append(np.array([plan[-1][0] + dt * u[0] * math.cos(plan[-1][2]),
-                                  plan[-1][1] - dt * u[0] * math.sin(plan[-1][2]),
-                                  plan[-1][2] + dt * u[1]]))
-        chk = check_plan(design, np.array(plan), np.array(inputs), x, tr.circles_at(k),
-                         rad.position, rad.pitch, target=tgt[k], epsilon_f=eps_f)
+            plan.append(
+                np.array(
+                    [
+                        plan[-1][0] + dt * u[0] * math.cos(plan[-1][2]),
+                        plan[-1][1] - dt * u[0] * math.sin(plan[-1][2]),
+                        plan[-1][2] + dt * u[1],
+                    ]
+                )
+            )
+        chk = check_plan(
+            design,
+            np.array(plan),
+            np.array(inputs),
+            x,
+            tr.circles_at(k),
+            rad.position,
+            rad.pitch,
+            target=tgt[k],
+            epsilon_f=eps_f,
+        )
         name, val = chk.worst()
         steps.append(k)
         res.append(-float(val))
@@ -125,8 +158,9 @@ def recursive_feasibility(design: Design, tr: Any, reading: str = "structural") 
         switched.append(bool(wp[k] != wp[k - 1]))
     ok = sum(s == "ok" for s in tr.status)
     fb = sum(1 for s, ev in zip(tr.status, _events_per_step(tr), strict=False) if s != "ok" or ev)
-    return FeasibilityCheck(tuple(steps), tuple(res), tuple(worst), tuple(states),
-                            tuple(switched), ok, fb, RNMPC_FEASIBILITY_TOL)
+    return FeasibilityCheck(
+        tuple(steps), tuple(res), tuple(worst), tuple(states), tuple(switched), ok, fb, RNMPC_FEASIBILITY_TOL
+    )
 
 
 def _events_per_step(tr: Any) -> list[bool]:
@@ -140,6 +174,7 @@ def _events_per_step(tr: Any) -> list[bool]:
 
 
 # --------------------------------------------------------------------------- Theorem 1
+
 
 @dataclass(frozen=True)
 class TerminalCheck:
@@ -157,18 +192,21 @@ class TerminalCheck:
         return all(r >= -1e-12 for r in self.residual)
 
 
-_ROWS = ("V(x+) <= eps_f", "2|z+ - z_l| <= |x+ - x_l|", "-theta+ (z+ - z_l) <= 0",
-         "x+ - x_l <= 0", "|theta+| <= theta_T")
+_ROWS = (
+    "V(x+) <= eps_f",
+    "2|z+ - z_l| <= |x+ - x_l|",
+    "-theta+ (z+ - z_l) <= 0",
+    "x+ - x_l <= 0",
+    "|theta+| <= theta_T",
+)
 
 
 def _rows22(design: Design, x: np.ndarray, tgt: np.ndarray) -> np.ndarray:
     e = x - tgt
-    return np.array([4 * e[1] ** 2 - e[0] ** 2, -x[2] * e[1], e[0],
-                     x[2] ** 2 - design.terminal.pitch_max**2])
+    return np.array([4 * e[1] ** 2 - e[0] ** 2, -x[2] * e[1], e[0], x[2] ** 2 - design.terminal.pitch_max**2])
 
 
-def terminal_invariance(design: Design, states: Any, targets: Any,
-                        reading: str = "literal") -> TerminalCheck:
+def terminal_invariance(design: Design, states: Any, targets: Any, reading: str = "literal") -> TerminalCheck:
     """For each state x (with its target x_l) in Phi and (22), step the nominal model (5) under
     kappa once and check x+ against X_terminal (22)-(23) with eq23's eps, eps_f."""
     from ..theory.eq23 import terminal_parameters
@@ -184,8 +222,9 @@ def terminal_invariance(design: Design, states: Any, targets: Any,
             if not (e @ e <= eps * eps and np.all(_rows22(design, x, tgt) <= 0)):
                 continue
             u = _kappa(design, x, tgt)
-            xn = np.array([x[0] + dt * u[0] * math.cos(x[2]), x[1] - dt * u[0] * math.sin(x[2]),
-                           x[2] + dt * u[1]])
+            xn = np.array(
+                [x[0] + dt * u[0] * math.cos(x[2]), x[1] - dt * u[0] * math.sin(x[2]), x[2] + dt * u[1]]
+            )
             en = xn - tgt
             r = np.concatenate([[eps_f - en @ pm @ en], -_rows22(design, xn, tgt)])
             checked.append(j)
@@ -195,6 +234,7 @@ def terminal_invariance(design: Design, states: Any, targets: Any,
 
 
 # --------------------------------------------------------------------------- tightening premise
+
 
 @dataclass(frozen=True)
 class TubeCheck:
@@ -245,8 +285,7 @@ def tube_containment(design: Design, tr: Any, reading: str = "structural") -> Tu
             if reading == "literal":
                 row.append(float(rad.position[i] - np.linalg.norm(e)))
             else:
-                row.append(float(min(rad.position[i] - math.hypot(e[0], e[1]),
-                                     rad.pitch[i] - abs(e[2]))))
+                row.append(float(min(rad.position[i] - math.hypot(e[0], e[1]), rad.pitch[i] - abs(e[2]))))
         steps.append(k)
         rows.append(tuple(row))
     return TubeCheck(reading, tuple(steps), tuple(rows))
@@ -254,22 +293,22 @@ def tube_containment(design: Design, tr: Any, reading: str = "structural") -> Tu
 
 # --------------------------------------------------------------------------- arrival, clearance
 
+
 @dataclass(frozen=True)
 class ArrivalCheck:
     """Waypoints reached in order within their time bounds, and the ISS region D entered."""
 
     reach_time: tuple[float | None, ...]
     bound: tuple[float, ...]
-    residual: tuple[float, ...]         # bound - reach time (-inf: not reached)
+    residual: tuple[float, ...]  # bound - reach time (-inf: not reached)
     in_order: bool
-    legs: int                           # waypoints the run was asked to reach
-    rho_D: float | None                 # radius of D (structural, finite) or None
-    d_residual: tuple[float, ...]       # rho_D - min ||x - x_l|| while tracking l
+    legs: int  # waypoints the run was asked to reach
+    rho_D: float | None  # radius of D (structural, finite) or None
+    d_residual: tuple[float, ...]  # rho_D - min ||x - x_l|| while tracking l
 
     @property
     def holds(self) -> bool:
-        return self.in_order and all(r >= 0 for r in self.residual) and \
-            all(r >= 0 for r in self.d_residual)
+        return self.in_order and all(r >= 0 for r in self.residual) and all(r >= 0 for r in self.d_residual)
 
 
 def arrival(design: Design, tr: Any, legs: int | None = None) -> ArrivalCheck:
@@ -287,8 +326,9 @@ def arrival(design: Design, tr: Any, legs: int | None = None) -> ArrivalCheck:
     reach = [None if not np.isfinite(v) else float(v) for v in tr.waypoint_reach_t[:legs]]
     res = tuple((b - r) if r is not None else -math.inf for b, r in zip(bound, reach, strict=False))
     done = [r for r in reach if r is not None]
-    in_order = all(a <= b for a, b in zip(done, done[1:], strict=False)) and \
-        all(reach[i] is not None for i in range(len(done)))
+    in_order = all(a <= b for a, b in zip(done, done[1:], strict=False)) and all(
+        reach[i] is not None for i in range(len(done))
+    )
     eps = terminal_parameters(design, "structural").epsilon
     rho = radius(design, "structural", eps)["radius"] if eps is not None else math.inf
     rho_d = float(rho) if math.isfinite(rho) else None
@@ -327,11 +367,13 @@ class ClearanceCheck:
 
 def clearance(design: Design, tr: Any) -> ClearanceCheck:
     """clearance >= d_min (31) along the run."""
-    return ClearanceCheck(tuple(map(float, tr.t)),
-                          tuple(map(float, np.asarray(tr.clearance) - design.mpc.safe_distance)))
+    return ClearanceCheck(
+        tuple(map(float, tr.t)), tuple(map(float, np.asarray(tr.clearance) - design.mpc.safe_distance))
+    )
 
 
 # --------------------------------------------------------------------------- one run, every check
+
 
 @dataclass(frozen=True, eq=False)  # holds the trajectory
 class ClosedLoopProperties:
@@ -352,10 +394,16 @@ class ClosedLoopProperties:
         return self.heave_peak <= self.heave_bound
 
 
-def closed_loop_properties(design: Design, disturbance: Any = None, t_max: float | None = None,
-                           controller: Any = "rnmpc", reading: str = "structural",
-                           legs: int | None = None, world: Any = None,
-                           options: Any = None) -> ClosedLoopProperties:
+def closed_loop_properties(
+    design: Design,
+    disturbance: Any = None,
+    t_max: float | None = None,
+    controller: Any = "rnmpc",
+    reading: str = "structural",
+    legs: int | None = None,
+    world: Any = None,
+    options: Any = None,
+) -> ClosedLoopProperties:
     """Run the closed loop once (heave samples held for dt, a Disturbance, or None: the design's)
     and evaluate every property on that trajectory; ``legs`` limits the arrival check to the
     first waypoints (a short run)."""
@@ -364,9 +412,16 @@ def closed_loop_properties(design: Design, disturbance: Any = None, t_max: float
     tr, dist, _ = run_closed_loop(design, disturbance, controller, t_max, world, options)
     _, tgt = _targets(design, tr)
     return ClosedLoopProperties(
-        recursive_feasibility(design, tr, reading), terminal_invariance(design, tr.states_ctrl, tgt),
-        tube_containment(design, tr, reading), arrival(design, tr, legs), clearance(design, tr),
-        float(dist.peak()), design.limits.heave_max, tr, dist)
+        recursive_feasibility(design, tr, reading),
+        terminal_invariance(design, tr.states_ctrl, tgt),
+        tube_containment(design, tr, reading),
+        arrival(design, tr, legs),
+        clearance(design, tr),
+        float(dist.peak()),
+        design.limits.heave_max,
+        tr,
+        dist,
+    )
 
 
 def recheck_independently(design: Design, props: ClosedLoopProperties, world: Any = None) -> Any:

@@ -23,8 +23,8 @@ class IndependentReplay:
 
     t: np.ndarray
     states: np.ndarray
-    clearance_residual: np.ndarray      # geometric clearance - d_min [m]
-    max_state_gap: float                # max |replayed - simulated| over the run (position) [m]
+    clearance_residual: np.ndarray  # geometric clearance - d_min [m]
+    max_state_gap: float  # max |replayed - simulated| over the run (position) [m]
 
     def agrees(self, margin: float, slack: float = 1e-6) -> bool:
         """A clearance margin of the run matches the re-check's up to the state gap (the
@@ -106,8 +106,9 @@ def replay_plant(design: Design, trajectory: Any, disturbance: Any, world: Any) 
         if sel.size == 0:
             break
         u, q = (float(v) for v in tr.inputs[k])
-        sol = solve_ivp(rhs, (t0, float(sel[-1])), x, method="DOP853", t_eval=sel, rtol=1e-10,
-                        atol=1e-10, args=(u, q, t1))
+        sol = solve_ivp(
+            rhs, (t0, float(sel[-1])), x, method="DOP853", t_eval=sel, rtol=1e-10, atol=1e-10, args=(u, q, t1)
+        )
         out.extend(sol.y.T)
         x = sol.y[:, -1]
     states = np.array(out[: len(t_all)])

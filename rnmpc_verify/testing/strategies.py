@@ -21,8 +21,15 @@ from ..errors import DesignError
 
 _INF = math.inf
 
-__all__ = ["VARIABLE_KEYS", "DEFAULT_VARY", "designs", "input_sequences", "disturbance_sequences",
-           "initial_states", "observations"]
+__all__ = [
+    "VARIABLE_KEYS",
+    "DEFAULT_VARY",
+    "designs",
+    "input_sequences",
+    "disturbance_sequences",
+    "initial_states",
+    "observations",
+]
 
 
 @dataclass(frozen=True)
@@ -115,21 +122,27 @@ def _range(d: Design, key: str, ranges: dict[str, tuple[float, float]]) -> tuple
         lo, hi = sorted((base * spec.factor[0], base * spec.factor[1]))
     if spec.integer:
         lo, hi = float(math.ceil(lo)), float(math.floor(hi))
-    inside = [v for v in (base, lo, hi, 0.5 * (lo + hi)) if lo <= v <= hi
-              and (not spec.integer or v == math.floor(v))]
+    inside = [
+        v
+        for v in (base, lo, hi, 0.5 * (lo + hi))
+        if lo <= v <= hi and (not spec.integer or v == math.floor(v))
+    ]
     good = next((v for v in inside if _valid(d, key, v)), None)
     if good is None:
-        raise InvalidArgument(f"designs: no valid value of {key} in the requested range "
-                              f"{ranges.get(key, (lo, hi))} (the design's validation rejects "
-                              "its ends and its middle); widen it")
+        raise InvalidArgument(
+            f"designs: no valid value of {key} in the requested range "
+            f"{ranges.get(key, (lo, hi))} (the design's validation rejects "
+            "its ends and its middle); widen it"
+        )
     lo = lo if _valid(d, key, lo) else _boundary(d, key, good, lo)
     hi = hi if _valid(d, key, hi) else _boundary(d, key, good, hi)
     return lo, hi
 
 
 @st.composite
-def _design_draw(draw: Any, base: Design, vary: tuple[str, ...],
-                 ranges: dict[str, tuple[float, float]]) -> Design:
+def _design_draw(
+    draw: Any, base: Design, vary: tuple[str, ...], ranges: dict[str, tuple[float, float]]
+) -> Design:
     d = base
     for key in vary:
         lo, hi = _range(d, key, ranges)
@@ -141,8 +154,11 @@ def _design_draw(draw: Any, base: Design, vary: tuple[str, ...],
     return d
 
 
-def designs(base: Design | None = None, vary: Sequence[str] = DEFAULT_VARY,
-            ranges: dict[str, tuple[float, float]] | None = None) -> st.SearchStrategy[Design]:
+def designs(
+    base: Design | None = None,
+    vary: Sequence[str] = DEFAULT_VARY,
+    ranges: dict[str, tuple[float, float]] | None = None,
+) -> st.SearchStrategy[Design]:
     """Valid variants of ``base`` (default: the preset ``tase2024``).
 
     Each key of ``vary`` (file key names, see :data:`VARIABLE_KEYS`) is drawn, in order, from its
@@ -163,8 +179,9 @@ def designs(base: Design | None = None, vary: Sequence[str] = DEFAULT_VARY,
     ranges = dict(ranges or {})
     for k, r in ranges.items():
         if k not in _KEYS:
-            raise InvalidArgument(f"designs: ranges names unknown key {k!r}; variable keys are "
-                                  f"{', '.join(VARIABLE_KEYS)}")
+            raise InvalidArgument(
+                f"designs: ranges names unknown key {k!r}; variable keys are {', '.join(VARIABLE_KEYS)}"
+            )
         lo, hi = r
         if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
             raise InvalidArgument(f"designs: ranges[{k!r}] must be finite (lo, hi) with lo <= hi; got {r}")
@@ -178,8 +195,9 @@ def _bounded(lo: float, hi: float) -> st.SearchStrategy[float]:
     """A float in [lo, hi], the endpoints drawn often (worst cases sit on the bounds)."""
     if lo == hi:
         return st.just(float(lo))
-    return st.one_of(st.sampled_from((float(lo), float(hi))),
-                     st.floats(lo, hi, allow_nan=False, allow_infinity=False))
+    return st.one_of(
+        st.sampled_from((float(lo), float(hi))), st.floats(lo, hi, allow_nan=False, allow_infinity=False)
+    )
 
 
 def _check_design(d: Any, who: str) -> None:
@@ -197,13 +215,15 @@ def input_sequences(design: Design, n: int) -> st.SearchStrategy[np.ndarray]:
     _check_design(design, "input_sequences")
     _check_n(n, "input_sequences")
     lim = design.limits
-    step = st.tuples(_bounded(lim.surge_min, lim.surge_max),
-                     _bounded(-lim.pitch_rate_max, lim.pitch_rate_max))
+    step = st.tuples(
+        _bounded(lim.surge_min, lim.surge_max), _bounded(-lim.pitch_rate_max, lim.pitch_rate_max)
+    )
     return st.lists(step, min_size=n, max_size=n).map(lambda v: np.array(v, dtype=float).reshape(n, 2))
 
 
-def disturbance_sequences(design: Design, n: int, bound: float | None = None,
-                          segments: int | None = None) -> st.SearchStrategy[np.ndarray]:
+def disturbance_sequences(
+    design: Design, n: int, bound: float | None = None, segments: int | None = None
+) -> st.SearchStrategy[np.ndarray]:
     """Heave samples ``(n,)`` with |w_k| <= ``bound`` (default w_bar: Assumption 1 by construction).
 
     A ``bound`` above w_bar breaks Assumption 1 on purpose (to see a bound fail). With
@@ -220,9 +240,12 @@ def disturbance_sequences(design: Design, n: int, bound: float | None = None,
         return st.lists(value, min_size=n, max_size=n).map(lambda v: np.array(v, dtype=float))
     if not (isinstance(segments, int) and segments >= 1):
         raise InvalidArgument(f"disturbance_sequences: segments must be an integer >= 1; got {segments!r}")
-    return st.builds(_piecewise, st.lists(value, min_size=1, max_size=min(segments, n)),
-                     st.lists(st.integers(1, n), min_size=min(segments, n), max_size=min(segments, n)),
-                     st.just(n))
+    return st.builds(
+        _piecewise,
+        st.lists(value, min_size=1, max_size=min(segments, n)),
+        st.lists(st.integers(1, n), min_size=min(segments, n), max_size=min(segments, n)),
+        st.just(n),
+    )
 
 
 def _piecewise(values: list[float], lengths: list[int], n: int) -> np.ndarray:
@@ -240,7 +263,8 @@ def initial_states(design: Design) -> st.SearchStrategy[np.ndarray]:
     (x0, x1), (z0, z1) = design.mission.workspace
     tb = design.limits.pitch_max
     return st.tuples(st.floats(x0, x1), st.floats(z0, z1), _bounded(-tb, tb)).map(
-        lambda v: np.array(v, dtype=float))
+        lambda v: np.array(v, dtype=float)
+    )
 
 
 @st.composite
@@ -258,8 +282,13 @@ def _observation_draw(draw: Any, design: Design, max_circles: int) -> Any:
         dist = draw(st.floats(0.0, 2.0 * reach + 50.0))
         r = draw(st.floats(0.5, 150.0))
         circles.append(Circle(float(x[0] + dist * math.cos(ang)), float(x[1] + dist * math.sin(ang)), r))
-    return Observation(t=0.0, state=x, waypoint_index=wp, target=(float(tx), float(tz), float(refs[wp])),
-                       circles=tuple(circles))
+    return Observation(
+        t=0.0,
+        state=x,
+        waypoint_index=wp,
+        target=(float(tx), float(tz), float(refs[wp])),
+        circles=tuple(circles),
+    )
 
 
 def observations(design: Design, max_circles: int = 3) -> st.SearchStrategy[Any]:
@@ -301,12 +330,21 @@ ANY_DESIGN_RULES: dict[str, tuple[float, float, bool, bool]] = {
 }
 #: the decades drawn for each unbounded magnitude (10**lo .. 10**hi); horizon: 1 .. 200
 ANY_DESIGN_DECADES: dict[str, tuple[float, float]] = {
-    "vehicle.collision_radius": (-3, 4), "vehicle.sonar_offset": (-3, 3),
-    "limits.surge_max": (-4, 4), "limits.pitch_rate_max_deg": (-4, 4),
-    "limits.heave_max": (-9, 3), "mpc.dt": (-3, 1), "mpc.safe_distance": (-3, 3),
-    "terminal.epsilon": (-9, 6), "terminal.epsilon_f": (-12, 9),
-    "terminal.k1": (-9, 6), "terminal.k2": (-9, 6), "sonar.range": (-2, 5),
-    "sonar.rate_hz": (-3, 3), "mission.arrival_radius": (-4, 5), "weights": (-9, 9),
+    "vehicle.collision_radius": (-3, 4),
+    "vehicle.sonar_offset": (-3, 3),
+    "limits.surge_max": (-4, 4),
+    "limits.pitch_rate_max_deg": (-4, 4),
+    "limits.heave_max": (-9, 3),
+    "mpc.dt": (-3, 1),
+    "mpc.safe_distance": (-3, 3),
+    "terminal.epsilon": (-9, 6),
+    "terminal.epsilon_f": (-12, 9),
+    "terminal.k1": (-9, 6),
+    "terminal.k2": (-9, 6),
+    "sonar.range": (-2, 5),
+    "sonar.rate_hz": (-3, 3),
+    "mission.arrival_radius": (-4, 5),
+    "weights": (-9, 9),
 }
 ANY_DESIGN_MAX_HORIZON = 200
 #: smallest angle drawn [deg] (a subnormal angle in degrees is 0 in radians)
@@ -370,9 +408,12 @@ def _mission(draw: Any, pitch_max_deg: float) -> dict[str, Any]:
     if len(pts) < 2:  # rounding merged every x: one level leg across the box
         pts.append([x1, pts[0][1]])
     start_pitch = draw(st.floats(-1.0, 1.0)) * pitch_max_deg
-    return {"start": [pts[0][0], pts[0][1], start_pitch], "waypoints": pts[1:],
-            "arrival_radius": draw(_magnitude("mission.arrival_radius")),
-            "workspace": [[x0, x1], [z0, z1]]}
+    return {
+        "start": [pts[0][0], pts[0][1], start_pitch],
+        "waypoints": pts[1:],
+        "arrival_radius": draw(_magnitude("mission.arrival_radius")),
+        "workspace": [[x0, x1], [z0, z1]],
+    }
 
 
 @st.composite
@@ -383,27 +424,44 @@ def _any_design_draw(draw: Any) -> Design:
     surge_max = draw(m("limits.surge_max"))
     pitch_max = draw(m("limits.pitch_max_deg"))
     half_swath = draw(m("sonar.half_swath_deg"))
-    terminal: dict[str, Any] = {"k1": draw(m("terminal.k1")), "k2": draw(m("terminal.k2")),
-                                "pitch_max_deg": draw(m("terminal.pitch_max_deg"))}
+    terminal: dict[str, Any] = {
+        "k1": draw(m("terminal.k1")),
+        "k2": draw(m("terminal.k2")),
+        "pitch_max_deg": draw(m("terminal.pitch_max_deg")),
+    }
     for key in ("epsilon", "epsilon_f"):
         if draw(st.booleans()):
             terminal[key] = draw(m(f"terminal.{key}"))
     data = {
         "name": "any_design",
-        "vehicle": {"collision_radius": draw(m("vehicle.collision_radius")),
-                    "sonar_offset": draw(m("vehicle.sonar_offset"))},
-        "limits": {"surge_min": draw(st.one_of(st.just(0.0), st.just(surge_max),
-                                               st.floats(0.0, 1.0).map(lambda f: f * surge_max))),
-                   "surge_max": surge_max,
-                   "pitch_rate_max_deg": draw(m("limits.pitch_rate_max_deg")),
-                   "pitch_max_deg": pitch_max, "heave_max": draw(m("limits.heave_max"))},
-        "mpc": {"dt": draw(m("mpc.dt")), "horizon": draw(st.integers(1, ANY_DESIGN_MAX_HORIZON)),
-                "Q": draw(_weight(3)), "R": draw(_weight(2)), "P": draw(_weight(3)),
-                "safe_distance": draw(m("mpc.safe_distance"))},
+        "vehicle": {
+            "collision_radius": draw(m("vehicle.collision_radius")),
+            "sonar_offset": draw(m("vehicle.sonar_offset")),
+        },
+        "limits": {
+            "surge_min": draw(
+                st.one_of(st.just(0.0), st.just(surge_max), st.floats(0.0, 1.0).map(lambda f: f * surge_max))
+            ),
+            "surge_max": surge_max,
+            "pitch_rate_max_deg": draw(m("limits.pitch_rate_max_deg")),
+            "pitch_max_deg": pitch_max,
+            "heave_max": draw(m("limits.heave_max")),
+        },
+        "mpc": {
+            "dt": draw(m("mpc.dt")),
+            "horizon": draw(st.integers(1, ANY_DESIGN_MAX_HORIZON)),
+            "Q": draw(_weight(3)),
+            "R": draw(_weight(2)),
+            "P": draw(_weight(3)),
+            "safe_distance": draw(m("mpc.safe_distance")),
+        },
         "terminal": terminal,
-        "sonar": {"half_swath_deg": half_swath,
-                  "beam_step_deg": draw(st.floats(1e-3, 1.0)) * 2 * half_swath,
-                  "range": draw(m("sonar.range")), "rate_hz": draw(m("sonar.rate_hz"))},
+        "sonar": {
+            "half_swath_deg": half_swath,
+            "beam_step_deg": draw(st.floats(1e-3, 1.0)) * 2 * half_swath,
+            "range": draw(m("sonar.range")),
+            "rate_hz": draw(m("sonar.rate_hz")),
+        },
         "mission": draw(_mission(pitch_max)),
     }
     return design_from_dict(data, source="any_design")
@@ -422,5 +480,10 @@ def any_design() -> st.SearchStrategy[Design]:
     return _any_design_draw()
 
 
-__all__ += ["any_design", "ANY_DESIGN_RULES", "ANY_DESIGN_DECADES", "ANY_DESIGN_MAX_HORIZON",
-            "ANY_DESIGN_MIN_ANGLE_DEG"]
+__all__ += [
+    "any_design",
+    "ANY_DESIGN_RULES",
+    "ANY_DESIGN_DECADES",
+    "ANY_DESIGN_MAX_HORIZON",
+    "ANY_DESIGN_MIN_ANGLE_DEG",
+]

@@ -38,13 +38,14 @@ def ball_margins(ctx: ReadingContext, cid: str) -> dict[str, float]:
     d: Design = ctx.design
     t, lim = d.terminal, d.limits
     if cid == INPUT.id:
-        return {"u >= u_under": -abs(t.k1) * eps - lim.surge_min,
-                "u <= u_bar": lim.surge_max - abs(t.k1) * eps,
-                "|q| <= q_bar": lim.pitch_rate_max - abs(t.k2) * eps}
+        return {
+            "u >= u_under": -abs(t.k1) * eps - lim.surge_min,
+            "u <= u_bar": lim.surge_max - abs(t.k1) * eps,
+            "|q| <= q_bar": lim.pitch_rate_max - abs(t.k2) * eps,
+        }
     worst = max(abs(v) for v in d.mission.reference_pitches())
     r = ctx.radii.pitch[d.mpc.horizon - 1]
-    return {"Phi in X": lim.pitch_max - worst - eps,
-            "Phi in X_{N-1}": lim.pitch_max - r - worst - eps}
+    return {"Phi in X": lim.pitch_max - worst - eps, "Phi in X_{N-1}": lim.pitch_max - r - worst - eps}
 
 
 @dataclass(frozen=True)
@@ -52,8 +53,7 @@ class _BallCondition(ForallCondition):
     fix_parameters: tuple[str, ...] = FIX_PARAMETERS
 
     def values(self, ctx: ReadingContext) -> dict[str, Any]:
-        return {**super().values(ctx),
-                "epsilon_bounds": [b.to_json() for b in ctx.terminal.bounds]}
+        return {**super().values(ctx), "epsilon_bounds": [b.to_json() for b in ctx.terminal.bounds]}
 
     def fix_judge(self, ctx: ReadingContext) -> tuple[bool, float | None]:
         m = min(ball_margins(ctx, self.id).values())
@@ -83,15 +83,23 @@ class _Region(_BallCondition):
                 for sign in (1, -1):
                     if thl != (fr.extremes[0] if sign > 0 else fr.extremes[-1]):
                         continue  # linear in theta_l: the extreme leg is the worst
-                    out.append(ForallProblem(
-                        name=f"{self.id}{tag}: {label}, "
-                             f"{'+' if sign > 0 else '-'}theta <= {sp.sstr(bound)}",
-                        variables=fr.variables, box=fr.box, objective=sign * theta - bound,
-                        constraints=(fr.ball,),
-                        description=f"{label}: |theta_l + e_theta| <= {sp.sstr(bound)} on Phi"
-                                    + (" (r_{N-1} beyond the float range, capped at 2^1000: a "
-                                       "weaker statement; its margin is an upper bound)"
-                                       if capped and "N-1" in label else "")))
+                    out.append(
+                        ForallProblem(
+                            name=f"{self.id}{tag}: {label}, "
+                            f"{'+' if sign > 0 else '-'}theta <= {sp.sstr(bound)}",
+                            variables=fr.variables,
+                            box=fr.box,
+                            objective=sign * theta - bound,
+                            constraints=(fr.ball,),
+                            description=f"{label}: |theta_l + e_theta| <= {sp.sstr(bound)} on Phi"
+                            + (
+                                " (r_{N-1} beyond the float range, capped at 2^1000: a "
+                                "weaker statement; its margin is an upper bound)"
+                                if capped and "N-1" in label
+                                else ""
+                            ),
+                        )
+                    )
         return out
 
 
@@ -112,8 +120,7 @@ def _radius_for_problem(ctx: ReadingContext) -> tuple[sp.Expr, bool]:
     if not math.isfinite(f_last):
         return sp.Integer(2) ** 1000, True
     q_last = ctx.radii.exact_pitch[n - 1]
-    return sp.Rational(f_last if exact_q(f_last) >= q_last
-                       else math.nextafter(f_last, math.inf)), False
+    return sp.Rational(f_last if exact_q(f_last) >= q_last else math.nextafter(f_last, math.inf)), False
 
 
 @dataclass(frozen=True)
@@ -130,12 +137,21 @@ class _Input(_BallCondition):
         u_bar, u_min = exact_decimal(lim.surge_max), exact_decimal(lim.surge_min)
         q_bar = exact_deg(ctx.design.raw["limits"]["pitch_rate_max_deg"])
         law = kappa().subs(fr.gains)
-        return [ForallProblem(
-            name=f"{self.id}[{ctx.reading}]: {label}", variables=fr.variables, box=fr.box,
-            objective=sp.expand(g), constraints=(fr.ball,),
-            description=f"kappa(Phi) in U: {label} for every x in Phi")
-            for label, g in (("u >= u_under", u_min - law[0]), ("u <= u_bar", law[0] - u_bar),
-                             ("|q| <= q_bar", law[1] ** 2 - q_bar**2))]
+        return [
+            ForallProblem(
+                name=f"{self.id}[{ctx.reading}]: {label}",
+                variables=fr.variables,
+                box=fr.box,
+                objective=sp.expand(g),
+                constraints=(fr.ball,),
+                description=f"kappa(Phi) in U: {label} for every x in Phi",
+            )
+            for label, g in (
+                ("u >= u_under", u_min - law[0]),
+                ("u <= u_bar", law[0] - u_bar),
+                ("|q| <= q_bar", law[1] ** 2 - q_bar**2),
+            )
+        ]
 
     def no_design_can(self, ctx: ReadingContext) -> dict[str, Any] | None:
         """u = k1 e_x takes the value -|k1| eps < 0 <= u_under at e = (-sign(k1) eps, 0, 0) in
@@ -144,17 +160,25 @@ class _Input(_BallCondition):
         eps = ctx.terminal.epsilon
         if eps is None or not (eps > 0) or d.terminal.k1 == 0 or not (d.limits.surge_min >= 0):
             return None
-        return {"reason": "no design can: u = k1 e_x < 0 <= u_under at e = (-sign(k1) eps, 0, 0) "
-                          "in Phi for every eps > 0 and k1 != 0 (and (21) needs k1 < 0); the "
-                          "paper's x - x_l <= 0 of (22) is not part of Phi",
-                "obligation": "proofs/test_proof_impossibility.py::"
-                              "test_input_admissibility_fails_for_every_nonzero_gain"}
+        return {
+            "reason": "no design can: u = k1 e_x < 0 <= u_under at e = (-sign(k1) eps, 0, 0) "
+            "in Phi for every eps > 0 and k1 != 0 (and (21) needs k1 < 0); the "
+            "paper's x - x_l <= 0 of (22) is not part of Phi",
+            "obligation": "proofs/test_proof_impossibility.py::"
+            "test_input_admissibility_fails_for_every_nonzero_gain",
+        }
 
 
 REGION = _Region(
-    "assumption2.terminal_region", "Phi inside X and X_{N-1}", "Assumption 2, [26]",
+    "assumption2.terminal_region",
+    "Phi inside X and X_{N-1}",
+    "Assumption 2, [26]",
     "every state of Phi satisfies the pitch bound of X and of X_{N-1}",
-    depends_on=("remark3.tightened_sets",))
+    depends_on=("remark3.tightened_sets",),
+)
 INPUT = _Input(
-    "terminal.input_admissible", "kappa(Phi) inside U", "(14), (19)",
-    "u_under <= k1 e_x <= u_bar and |k2 e_theta| <= q_bar for all x in Phi")
+    "terminal.input_admissible",
+    "kappa(Phi) inside U",
+    "(14), (19)",
+    "u_under <= k1 e_x <= u_bar and |k2 e_theta| <= q_bar for all x in Phi",
+)

@@ -31,9 +31,25 @@ from ..design import Design
 from ..settings import FAILS, HOLDS, INCONCLUSIVE, READINGS
 
 __all__ = [
-    "U_MAX", "U_MIN", "Q_MAX", "TH_MAX", "W_MAX", "DT",
-    "gamma_expr", "check_reading", "numbers", "Reading", "ReadingResult", "mu_workspace",
-    "verdict_of", "as_rational", "pythagoras", "exact_q", "to_float", "sqrt_float", "sign_q",
+    "U_MAX",
+    "U_MIN",
+    "Q_MAX",
+    "TH_MAX",
+    "W_MAX",
+    "DT",
+    "gamma_expr",
+    "check_reading",
+    "numbers",
+    "Reading",
+    "ReadingResult",
+    "mu_workspace",
+    "verdict_of",
+    "as_rational",
+    "pythagoras",
+    "exact_q",
+    "to_float",
+    "sqrt_float",
+    "sign_q",
 ]
 
 U_MAX = sp.Symbol("u_bar", positive=True)
@@ -75,8 +91,14 @@ def check_reading(reading: str) -> str:
 def numbers(design: Design) -> dict[sp.Symbol, float]:
     """The design's values for the shared parameter symbols."""
     lim = design.limits
-    return {U_MAX: lim.surge_max, U_MIN: lim.surge_min, Q_MAX: lim.pitch_rate_max,
-            TH_MAX: lim.pitch_max, W_MAX: lim.heave_max, DT: design.mpc.dt}
+    return {
+        U_MAX: lim.surge_max,
+        U_MIN: lim.surge_min,
+        Q_MAX: lim.pitch_rate_max,
+        TH_MAX: lim.pitch_max,
+        W_MAX: lim.heave_max,
+        DT: design.mpc.dt,
+    }
 
 
 def mu_workspace(design: Design) -> float:
@@ -163,8 +185,7 @@ class ReadingResult:
 
     def latex(self) -> dict[str, str]:
         """Each derived expression as LaTeX (for the report renderer)."""
-        return {k: sp.latex(v) if isinstance(v, sp.Basic) else str(v)
-                for k, v in self.derivation.items()}
+        return {k: sp.latex(v) if isinstance(v, sp.Basic) else str(v) for k, v in self.derivation.items()}
 
 
 def lambdified(args: tuple[sp.Symbol, ...], expr: sp.Expr) -> Callable[..., float]:

@@ -34,12 +34,20 @@ if TYPE_CHECKING:
     from .lemma2 import CostConstants
     from .theorem2 import FeasibilityTerms
 
-__all__ = ["ReadingContext", "Condition", "ForallCondition", "FIX_PARAMETERS", "num",
-           "per_context"]
+__all__ = ["ReadingContext", "Condition", "ForallCondition", "FIX_PARAMETERS", "num", "per_context"]
 
 #: the design keys a single-parameter fix may vary (weights: scaled as a whole).
-FIX_PARAMETERS = ("limits.heave_max", "mpc.dt", "mpc.horizon", "terminal.epsilon",
-                  "terminal.k1", "terminal.k2", "mpc.Q", "mpc.R", "mpc.P")
+FIX_PARAMETERS = (
+    "limits.heave_max",
+    "mpc.dt",
+    "mpc.horizon",
+    "terminal.epsilon",
+    "terminal.k1",
+    "terminal.k2",
+    "mpc.Q",
+    "mpc.R",
+    "mpc.P",
+)
 
 
 def num(v: Any) -> str:
@@ -52,8 +60,7 @@ def num(v: Any) -> str:
         return str(v)
 
 
-_ACTIVE: ContextVar[ReadingContext | None] = ContextVar("rnmpc_verify_reading_context",
-                                                        default=None)
+_ACTIVE: ContextVar[ReadingContext | None] = ContextVar("rnmpc_verify_reading_context", default=None)
 F = TypeVar("F", bound=Callable[..., Any])
 
 
@@ -61,6 +68,7 @@ def per_context(fn: F) -> F:
     """Memoise ``fn(design, reading)`` in the :class:`ReadingContext` that is computing, for
     that context's own Design object only; outside a context every call computes (no cache
     outlives its context)."""
+
     @wraps(fn)
     def wrapper(design: Design, reading: str, *args: Any, **kwargs: Any) -> Any:
         ctx = _ACTIVE.get()
@@ -70,6 +78,7 @@ def per_context(fn: F) -> F:
         if key not in ctx._memo:
             ctx._memo[key] = fn(design, reading)
         return ctx._memo[key]
+
     return wrapper  # type: ignore[return-value]  # wraps keeps fn's signature; F is fn's type
 
 
@@ -142,9 +151,14 @@ class ReadingContext:
 
     def terminal_json(self) -> dict[str, Any]:
         tp = self.terminal
-        return {"epsilon": tp.epsilon, "epsilon_f": tp.epsilon_f, "admissible": tp.admissible,
-                "reason": tp.reason, "interval": list(tp.interval) if tp.interval else None,
-                "bounds": [b.to_json() for b in tp.bounds]}
+        return {
+            "epsilon": tp.epsilon,
+            "epsilon_f": tp.epsilon_f,
+            "admissible": tp.admissible,
+            "reason": tp.reason,
+            "interval": list(tp.interval) if tp.interval else None,
+            "bounds": [b.to_json() for b in tp.bounds],
+        }
 
     def result(self, cond: Condition) -> ReadingResult:
         """``cond.evaluate(self)``, once per context (closed forms)."""
@@ -200,8 +214,10 @@ class Condition:
         """One line: why the verdict is what it is."""
         ev = result.evidence
         if "inequality" in ev and not isinstance(ev.get("lhs"), (dict, list)):
-            return (f"{ev['inequality']}: {num(ev.get('lhs'))} vs {num(ev.get('rhs'))} "
-                    f"(margin {num(result.margin)})")
+            return (
+                f"{ev['inequality']}: {num(ev.get('lhs'))} vs {num(ev.get('rhs'))} "
+                f"(margin {num(result.margin)})"
+            )
         return f"{result.verdict}: {ev.get('kind', '?')}, margin {num(result.margin)}"
 
 
@@ -225,8 +241,14 @@ class ForallCondition(Condition):
         tp = ctx.terminal
         return {"epsilon": tp.epsilon, "epsilon_f": tp.epsilon_f}
 
-    def conclude(self, ctx: ReadingContext, verdict: str, margin: float | None,
-                 evidence: dict[str, Any], counts: dict[str, int]) -> ReadingResult:
+    def conclude(
+        self,
+        ctx: ReadingContext,
+        verdict: str,
+        margin: float | None,
+        evidence: dict[str, Any],
+        counts: dict[str, int],
+    ) -> ReadingResult:
         """The reading's result from the engines' aggregate verdict (override to add a closed
         form that settles what the engines leave open)."""
         return ReadingResult(verdict, {**self.values(ctx), **counts}, margin, evidence)

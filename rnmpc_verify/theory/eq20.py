@@ -26,8 +26,17 @@ import sympy as sp
 from .. import model
 from .lemma2 import E_SYM, stage_cost, terminal_cost
 
-__all__ = ["K1", "K2", "THETA", "kappa", "next_error", "decrease_expr", "printed_expr",
-           "identity_residual", "coefficients"]
+__all__ = [
+    "K1",
+    "K2",
+    "THETA",
+    "kappa",
+    "next_error",
+    "decrease_expr",
+    "printed_expr",
+    "identity_residual",
+    "coefficients",
+]
 
 K1, K2 = sp.symbols("k1 k2", real=True)
 THETA = model.X_SYM[2]
@@ -58,20 +67,23 @@ def next_error() -> sp.Matrix:
 def decrease_expr(q: sp.Matrix, r: sp.Matrix, p: sp.Matrix) -> sp.Expr:
     """Delta = V(e+) - V(e) + L(e, kappa), derived (Eq. 17's left side)."""
     e = sp.Matrix(E_SYM)
-    return sp.expand(terminal_cost(p, next_error()) - terminal_cost(p, e)
-                     + stage_cost(q, r, e, kappa()))
+    return sp.expand(terminal_cost(p, next_error()) - terminal_cost(p, e) + stage_cost(q, r, e, kappa()))
 
 
-def printed_expr(q: tuple[sp.Expr, sp.Expr, sp.Expr], r: tuple[sp.Expr, sp.Expr],
-                 dt: sp.Expr = model.DT_SYM) -> sp.Expr:
+def printed_expr(
+    q: tuple[sp.Expr, sp.Expr, sp.Expr], r: tuple[sp.Expr, sp.Expr], dt: sp.Expr = model.DT_SYM
+) -> sp.Expr:
     """Eq. (20) exactly as printed (q_i, r_i the diagonal weights)."""
     q1, q2, q3 = q
     r1, r2 = r
     ex, ez, eth = E_SYM
     half = sp.Rational(1, 2)
-    return ((half * K1**2 * dt**2 + q1 + r1 * K1**2 + sp.cos(THETA) * dt * K1) * ex**2
-            + (half * K2**2 * dt**2 + q3 + r2 * K2**2 + dt * K2) * eth**2
-            - sp.sin(THETA) * K1 * dt * ex * ez + q2 * ez**2)
+    return (
+        (half * K1**2 * dt**2 + q1 + r1 * K1**2 + sp.cos(THETA) * dt * K1) * ex**2
+        + (half * K2**2 * dt**2 + q3 + r2 * K2**2 + dt * K2) * eth**2
+        - sp.sin(THETA) * K1 * dt * ex * ez
+        + q2 * ez**2
+    )
 
 
 @cache
@@ -87,8 +99,14 @@ def coefficients(delta: sp.Expr) -> dict[str, sp.Expr]:
     """Coefficients of e_x^2, e_z^2, e_theta^2 and the cross terms of Delta (a quadratic form)."""
     ex, ez, eth = E_SYM
     poly = sp.Poly(delta, ex, ez, eth)
-    names = {(2, 0, 0): "xx", (0, 2, 0): "zz", (0, 0, 2): "tt", (1, 1, 0): "xz",
-             (1, 0, 1): "xt", (0, 1, 1): "zt"}
+    names = {
+        (2, 0, 0): "xx",
+        (0, 2, 0): "zz",
+        (0, 0, 2): "tt",
+        (1, 1, 0): "xz",
+        (1, 0, 1): "xt",
+        (0, 1, 1): "zt",
+    }
     out = {v: sp.Integer(0) for v in names.values()}
     for monom, coef in poly.terms():
         if monom not in names:
@@ -125,9 +143,11 @@ def _zz_is_q22(reading: str) -> bool:
     return zz.free_symbols <= {q22} and sp.simplify(zz - q22) == 0
 
 
-_ZZ_REASON = ("the e_z^2 coefficient of (20) is Q[1][1] > 0 whatever k1, k2, dt, P, R, eps "
-              "(e_z enters the nominal error update only additively), so Delta = Q[1][1] e^2 > 0 "
-              "at x = x_l + (0, e, 0) for every e != 0 in Phi")
+_ZZ_REASON = (
+    "the e_z^2 coefficient of (20) is Q[1][1] > 0 whatever k1, k2, dt, P, R, eps "
+    "(e_z enters the nominal error update only additively), so Delta = Q[1][1] e^2 > 0 "
+    "at x = x_l + (0, e, 0) for every e != 0 in Phi"
+)
 
 
 @dataclass(frozen=True)
@@ -142,19 +162,23 @@ class _Assumption3(ForallCondition):
         fr = terminal_frame(ctx)
         if fr is None:
             return []
-        qm, rm, pm = (matrix_exact(m) for m in (ctx.design.mpc.Q, ctx.design.mpc.R,
-                                                 ctx.design.mpc.P))
+        qm, rm, pm = (matrix_exact(m) for m in (ctx.design.mpc.Q, ctx.design.mpc.R, ctx.design.mpc.P))
         if ctx.reading == "literal":
             delta = printed_expr((qm[0, 0], qm[1, 1], qm[2, 2]), (rm[0, 0], rm[1, 1]))
         else:
             delta = decrease_expr(qm, rm, pm)
         delta = delta.subs(fr.gains)
-        return [ForallProblem(
-            name=f"{self.id}[{ctx.reading}, theta_l={sp.sstr(thl)}]", variables=fr.variables,
-            box=fr.box, objective=sp.expand(delta.subs({THETA: thl + fr.variables[2]})),
-            constraints=(fr.ball,),
-            description="V(f(x,kappa)) - V(x) + L(x,kappa) <= 0 on Phi (Eq. 17)")
-            for thl in fr.legs]
+        return [
+            ForallProblem(
+                name=f"{self.id}[{ctx.reading}, theta_l={sp.sstr(thl)}]",
+                variables=fr.variables,
+                box=fr.box,
+                objective=sp.expand(delta.subs({THETA: thl + fr.variables[2]})),
+                constraints=(fr.ball,),
+                description="V(f(x,kappa)) - V(x) + L(x,kappa) <= 0 on Phi (Eq. 17)",
+            )
+            for thl in fr.legs
+        ]
 
     def no_fix_reason(self, ctx: ReadingContext) -> str | None:
         return f"no value of this parameter can: {_ZZ_REASON}" if _zz_is_q22(ctx.reading) else None
@@ -162,13 +186,18 @@ class _Assumption3(ForallCondition):
     def no_design_can(self, ctx: ReadingContext) -> dict[str, Any] | None:
         if ctx.terminal.epsilon is None or not _zz_is_q22(ctx.reading):
             return None
-        return {"reason": f"no design can: {_ZZ_REASON}; Q is positive definite",
-                "obligation": "proofs/test_proof_eq20_21.py::"
-                              "test_assumption3_fails_on_the_ball_phi_off_the_cone"}
+        return {
+            "reason": f"no design can: {_ZZ_REASON}; Q is positive definite",
+            "obligation": "proofs/test_proof_eq20_21.py::test_assumption3_fails_on_the_ball_phi_off_the_cone",
+        }
 
 
 CONDITION = _Assumption3(
-    "assumption3.terminal_decrease", "Terminal decrease on Phi", "(17), (20)",
+    "assumption3.terminal_decrease",
+    "Terminal decrease on Phi",
+    "(17), (20)",
     "V(f(x,kappa(x))) - V(x) + L(x,kappa(x)) <= 0 for all x in Phi",
-    depends_on=("eq21.terminal_gains",), fix_parameters=FIX_PARAMETERS)
+    depends_on=("eq21.terminal_gains",),
+    fix_parameters=FIX_PARAMETERS,
+)
 __all__ += ["CONDITION", "decrease_zz"]

@@ -131,22 +131,41 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
     f1, th_w = _worst(f_first, terms, design)
     f2, _ = _worst(f_second, [], design)
     k1, k2 = design.terminal.k1, design.terminal.k2
-    values: dict[str, Any] = {"first_at_worst_pitch": f1, "second": f2, "theta_worst": th_w,
-              "cos_theta_worst": math.cos(th_w), "k1": k1, "k2": k2}
+    values: dict[str, Any] = {
+        "first_at_worst_pitch": f1,
+        "second": f2,
+        "theta_worst": th_w,
+        "cos_theta_worst": math.cos(th_w),
+        "k1": k1,
+        "k2": k2,
+    }
     margin = min(-f1, -f2)
     verdict = HOLDS if (margin >= 0 and k1 < 0 and k2 < 0) else FAILS
     if reading == "structural":
-        off = [name for name, fn in (("xt", f_xt), ("zt", f_zt))
-               if any(abs(float(fn(*_args(design, th)))) > 0
-                      for th in (-design.terminal.pitch_max, 0.0, design.terminal.pitch_max))]
+        off = [
+            name
+            for name, fn in (("xt", f_xt), ("zt", f_zt))
+            if any(
+                abs(float(fn(*_args(design, th)))) > 0
+                for th in (-design.terminal.pitch_max, 0.0, design.terminal.pitch_max)
+            )
+        ]
         values["cross_terms_in_e_theta"] = off
         if off:
             verdict = INCONCLUSIVE if verdict == HOLDS else verdict
     values["sign_ok"] = bool(k1 < 0 and k2 < 0)
-    return ReadingResult(verdict, values, margin,
-                         {"kind": "closed_form", "inequality": "first <= 0 and second <= 0",
-                          "lhs": [f1, f2], "rhs": [0.0, 0.0]},
-                         {"first": first, "second": second})
+    return ReadingResult(
+        verdict,
+        values,
+        margin,
+        {
+            "kind": "closed_form",
+            "inequality": "first <= 0 and second <= 0",
+            "lhs": [f1, f2],
+            "rhs": [0.0, 0.0],
+        },
+        {"first": first, "second": second},
+    )
 
 
 def margin_exprs(design: Design, reading: str, theta: float) -> tuple[sp.Expr, sp.Expr]:
@@ -177,9 +196,11 @@ class _Eq21(Condition):
         d = ctx.design
         exprs = margin_exprs(d, ctx.reading, ctx.result(self).values["theta_worst"])
         qs, rs, ps = weight_symbols()
-        values: dict[sp.Symbol, sp.Expr] = {DT: exact_decimal(d.mpc.dt),
-                                            K1: exact_decimal(d.terminal.k1),
-                                            K2: exact_decimal(d.terminal.k2)}
+        values: dict[sp.Symbol, sp.Expr] = {
+            DT: exact_decimal(d.mpc.dt),
+            K1: exact_decimal(d.terminal.k1),
+            K2: exact_decimal(d.terminal.k2),
+        }
         mats = {"mpc.Q": (qs, d.mpc.Q), "mpc.R": (rs, d.mpc.R), "mpc.P": (ps, d.mpc.P)}
         for key, (sym, m) in mats.items():
             f = _SCALE if key == param else 1
@@ -197,8 +218,10 @@ class _Eq21(Condition):
     def summary(self, result: ReadingResult) -> str:
         v = result.values
         deg = 180 / math.pi * v["theta_worst"]
-        why = (f"first {num(v['first_at_worst_pitch'])}, second {num(v['second'])} at the worst "
-               f"pitch {num(deg)} deg (both must be <= 0)")
+        why = (
+            f"first {num(v['first_at_worst_pitch'])}, second {num(v['second'])} at the worst "
+            f"pitch {num(deg)} deg (both must be <= 0)"
+        )
         if not v.get("sign_ok"):
             return why + "; k1, k2 < 0 of (19) fails"
         if v.get("cross_terms_in_e_theta"):
@@ -207,6 +230,9 @@ class _Eq21(Condition):
 
 
 CONDITION = _Eq21(
-    "eq21.terminal_gains", "Terminal gain conditions at the worst pitch", "(21)",
-    "both conditions of (21) <= 0 for |theta| <= pi/4, and k1, k2 < 0")
+    "eq21.terminal_gains",
+    "Terminal gain conditions at the worst pitch",
+    "(21)",
+    "both conditions of (21) <= 0 for |theta| <= pi/4, and k1, k2 < 0",
+)
 __all__ += ["CONDITION", "margin_exprs"]

@@ -42,8 +42,15 @@ from .condition import per_context
 from .lemma2 import cost_constants
 from .theorem2 import feasibility_terms
 
-__all__ = ["EpsilonBound", "TerminalParameters", "epsilon_bounds", "terminal_parameters",
-           "level_coefficients", "evaluate", "symbolic"]
+__all__ = [
+    "EpsilonBound",
+    "TerminalParameters",
+    "epsilon_bounds",
+    "terminal_parameters",
+    "level_coefficients",
+    "evaluate",
+    "symbolic",
+]
 
 
 FALLBACK_SHRINK = 0.999
@@ -107,21 +114,36 @@ def epsilon_bounds(design: Design, reading: str) -> tuple[EpsilonBound, ...]:
     lim = design.limits
     ft = feasibility_terms(design, reading)
     beta, upper = level_coefficients(design, reading)
-    out = [EpsilonBound("lower", ft.epsilon_lower_bound(),
-                        "(34) with eps_f = (lambda_P - c) eps^2, the lowest value (23) allows")]
+    out = [
+        EpsilonBound(
+            "lower",
+            ft.epsilon_lower_bound(),
+            "(34) with eps_f = (lambda_P - c) eps^2, the lowest value (23) allows",
+        )
+    ]
     if beta > upper:
-        out.append(EpsilonBound("upper", 0.0, f"(23) empty: lower coefficient {beta:.6g} > "
-                                              f"upper coefficient {upper:.6g}"))
+        out.append(
+            EpsilonBound(
+                "upper", 0.0, f"(23) empty: lower coefficient {beta:.6g} > upper coefficient {upper:.6g}"
+            )
+        )
     # kappa of (19): u = k1 e_x, q = k2 e_theta; sup over ||e|| <= eps is |k| eps.
     if t.k2 != 0:
-        out.append(EpsilonBound("upper", lim.pitch_rate_max / abs(t.k2),
-                                "kappa(Phi) in U: |q| = |k2 e_theta| <= q_bar"))
+        out.append(
+            EpsilonBound(
+                "upper", lim.pitch_rate_max / abs(t.k2), "kappa(Phi) in U: |q| = |k2 e_theta| <= q_bar"
+            )
+        )
     if t.k1 != 0:
-        out.append(EpsilonBound("upper", lim.surge_max / abs(t.k1),
-                                "kappa(Phi) in U: |u| = |k1 e_x| <= u_bar"))
+        out.append(
+            EpsilonBound("upper", lim.surge_max / abs(t.k1), "kappa(Phi) in U: |u| = |k1 e_x| <= u_bar")
+        )
     worst_leg = max(abs(v) for v in design.mission.reference_pitches())
-    out.append(EpsilonBound("upper", lim.pitch_max - worst_leg,
-                            "Phi in X: |theta_l + e_theta| <= theta_bar on every leg"))
+    out.append(
+        EpsilonBound(
+            "upper", lim.pitch_max - worst_leg, "Phi in X: |theta_l + e_theta| <= theta_bar on every leg"
+        )
+    )
     return tuple(out)
 
 
@@ -132,8 +154,7 @@ def _interval(bounds: tuple[EpsilonBound, ...]) -> tuple[float, float, EpsilonBo
 
 
 def _collision(lo: EpsilonBound, hi: EpsilonBound) -> str:
-    return (f"no eps: {lo.source} needs eps >= {lo.value:.6g}, but {hi.source} needs "
-            f"eps <= {hi.value:.6g}")
+    return f"no eps: {lo.source} needs eps >= {lo.value:.6g}, but {hi.source} needs eps <= {hi.value:.6g}"
 
 
 @per_context
@@ -151,13 +172,17 @@ def terminal_parameters(design: Design, reading: str) -> TerminalParameters:
         eps_f = t.epsilon_f if t.epsilon_f is not None else beta * eps * eps
         bad = [b.source for b in bounds[1:] if not b.ok(eps)]
         if not (beta * eps * eps <= eps_f <= upper * eps * eps):
-            bad.append(f"(23): eps_f = {eps_f:.6g} outside [{beta * eps * eps:.6g}, "
-                       f"{upper * eps * eps:.6g}]")
+            bad.append(f"(23): eps_f = {eps_f:.6g} outside [{beta * eps * eps:.6g}, {upper * eps * eps:.6g}]")
         if ft.margin(eps, eps_f) < 0:
             bad.append(f"(34): margin {ft.margin(eps, eps_f):.6g} < 0")
-        return TerminalParameters(eps, eps_f, not bad,
-                                  "design values" + ("; violates " + "; ".join(bad) if bad else ""),
-                                  bounds, (lo, hi))
+        return TerminalParameters(
+            eps,
+            eps_f,
+            not bad,
+            "design values" + ("; violates " + "; ".join(bad) if bad else ""),
+            bounds,
+            (lo, hi),
+        )
 
     if t.epsilon_f is not None:
         ef = t.epsilon_f
@@ -165,28 +190,47 @@ def terminal_parameters(design: Design, reading: str) -> TerminalParameters:
         # (34): alpha eps^2 - k eps - eps_f >= 0;  (23): eps in [sqrt(ef/upper), sqrt(ef/beta)]
         # hypot: k^2 alone may overflow where the root does not
         r34 = (k + math.hypot(k, 2 * math.sqrt(ft.alpha_coef * ef))) / (2 * ft.alpha_coef)
-        lows = [EpsilonBound("lower", r34, "(34) with the design's eps_f"),
-                EpsilonBound("lower", math.sqrt(ef / upper), "(23): eps_f <= lambda_P eps^2")]
+        lows = [
+            EpsilonBound("lower", r34, "(34) with the design's eps_f"),
+            EpsilonBound("lower", math.sqrt(ef / upper), "(23): eps_f <= lambda_P eps^2"),
+        ]
         highs = [b for b in bounds if b.side == "upper"]
         if beta > 0:
-            highs.append(EpsilonBound("upper", math.sqrt(ef / beta),
-                                      "(23): (lambda_P - c) eps^2 <= eps_f"))
+            highs.append(EpsilonBound("upper", math.sqrt(ef / beta), "(23): (lambda_P - c) eps^2 <= eps_f"))
         allb = tuple(lows + highs)
         lo, hi, blo, bhi = _interval(allb)
         if lo <= hi and hi > 0:
-            return TerminalParameters(0.5 * (lo + hi), ef, True, "eps chosen: midpoint of the "
-                                      "admissible interval for the design's eps_f", allb, (lo, hi))
-        return TerminalParameters(FALLBACK_SHRINK * hi if hi > 0 else None, ef, False,
-                                  _collision(blo, bhi), allb, (lo, hi))
+            return TerminalParameters(
+                0.5 * (lo + hi),
+                ef,
+                True,
+                "eps chosen: midpoint of the admissible interval for the design's eps_f",
+                allb,
+                (lo, hi),
+            )
+        return TerminalParameters(
+            FALLBACK_SHRINK * hi if hi > 0 else None, ef, False, _collision(blo, bhi), allb, (lo, hi)
+        )
 
     if lo <= hi and hi > 0 and math.isfinite(lo):
         eps = 0.5 * (max(lo, 0.0) + hi)
-        return TerminalParameters(eps, beta * eps * eps, True,
-                                  "chosen: eps = midpoint of the admissible interval, eps_f = "
-                                  "(lambda_max(P) - c) eps^2", bounds, (lo, hi))
+        return TerminalParameters(
+            eps,
+            beta * eps * eps,
+            True,
+            "chosen: eps = midpoint of the admissible interval, eps_f = (lambda_max(P) - c) eps^2",
+            bounds,
+            (lo, hi),
+        )
     fallback = FALLBACK_SHRINK * hi if hi > 0 and math.isfinite(hi) else None
-    return TerminalParameters(fallback, beta * fallback**2 if fallback is not None else None,
-                              False, _collision(blo, bhi), bounds, (lo, hi))
+    return TerminalParameters(
+        fallback,
+        beta * fallback**2 if fallback is not None else None,
+        False,
+        _collision(blo, bhi),
+        bounds,
+        (lo, hi),
+    )
 
 
 def evaluate(design: Design, reading: str) -> ReadingResult:
@@ -205,13 +249,23 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
         margin = min(gaps)
     else:
         margin = hi - lo
-    values = {"epsilon": tp.epsilon, "epsilon_f": tp.epsilon_f, "interval": [lo, hi],
-              "lower_coef": beta, "upper_coef": upper,
-              "bounds": [b.to_json() for b in tp.bounds], "reason": tp.reason}
+    values = {
+        "epsilon": tp.epsilon,
+        "epsilon_f": tp.epsilon_f,
+        "interval": [lo, hi],
+        "lower_coef": beta,
+        "upper_coef": upper,
+        "bounds": [b.to_json() for b in tp.bounds],
+        "reason": tp.reason,
+    }
     verdict = HOLDS if tp.admissible and margin >= 0 else FAILS
-    return ReadingResult(verdict, values, margin,
-                         {"kind": "closed_form", "argument": tp.reason},
-                         {"(23) lower": symbolic()[0], "(23) upper": symbolic()[1]})
+    return ReadingResult(
+        verdict,
+        values,
+        margin,
+        {"kind": "closed_form", "argument": tp.reason},
+        {"(23) lower": symbolic()[0], "(23) upper": symbolic()[1]},
+    )
 
 
 # --------------------------------------------------------------------------- the condition
@@ -233,7 +287,10 @@ class _Eq23(Condition):
 
 
 CONDITION = _Eq23(
-    "eq23.terminal_level", "Admissible eps, eps_f", "(23), (34)",
+    "eq23.terminal_level",
+    "Admissible eps, eps_f",
+    "(23), (34)",
     "(lambda_P - c) eps^2 <= eps_f <= lambda_P eps^2 with (34) and Assumption 2",
-    depends_on=("lemma2.cost_bounds",))
+    depends_on=("lemma2.cost_bounds",),
+)
 __all__ += ["CONDITION"]

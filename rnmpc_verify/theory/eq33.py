@@ -57,13 +57,27 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
         reach = design.vehicle.collision_radius + design.mpc.safe_distance + r_last
         view = design.vehicle.sonar_offset + design.sonar.range
         n_max = (view - reach) / (vmax * design.mpc.dt)
-        values = {"v_max": vmax, "n_max": n_max, "N": n, "view": view,
-                  "keep_out_reach": reach, "prediction_reach": n * vmax * design.mpc.dt}
-        ineq = {"inequality": "N u_bar dt + R + d_min + r_{N-1} <= l_B + R_sonar",
-                "lhs": n * vmax * design.mpc.dt + reach, "rhs": view}
+        values = {
+            "v_max": vmax,
+            "n_max": n_max,
+            "N": n,
+            "view": view,
+            "keep_out_reach": reach,
+            "prediction_reach": n * vmax * design.mpc.dt,
+        }
+        ineq = {
+            "inequality": "N u_bar dt + R + d_min + r_{N-1} <= l_B + R_sonar",
+            "lhs": n * vmax * design.mpc.dt + reach,
+            "rhs": view,
+        }
     margin = n_max - n
-    return ReadingResult(verdict_of(margin), values, margin, {"kind": "closed_form", **ineq},
-                         {"v_max": speed_bound(reading == "structural")})
+    return ReadingResult(
+        verdict_of(margin),
+        values,
+        margin,
+        {"kind": "closed_form", **ineq},
+        {"v_max": speed_bound(reading == "structural")},
+    )
 
 
 def margin_expr(design: Design, reading: str) -> sp.Expr:
@@ -72,8 +86,7 @@ def margin_expr(design: Design, reading: str) -> sp.Expr:
     q = lambda v: sp.Rational(repr(float(v)))  # noqa: E731
     n = design.mpc.horizon
     if reading == "literal":
-        return q(design.sonar.range) / (speed_bound(False).subs(U_MAX, q(design.limits.surge_max))
-                                        * DT) - n
+        return q(design.sonar.range) / (speed_bound(False).subs(U_MAX, q(design.limits.surge_max)) * DT) - n
     from .lemma1 import _I, _structural_radius_expr
 
     r_last = _structural_radius_expr().subs(_I, n - 1).doit()
@@ -110,11 +123,12 @@ class _Eq33(Condition):
     def summary(self, result: ReadingResult) -> str:
         v = result.values
         rel = "<=" if result.verdict == HOLDS else ">"
-        return (f"N = {v['N']} {rel} {num(v['n_max'])} steps that the sonar range covers "
-                f"at {num(v['v_max'])} m/s")
+        return (
+            f"N = {v['N']} {rel} {num(v['n_max'])} steps that the sonar range covers at {num(v['v_max'])} m/s"
+        )
 
 
 CONDITION = _Eq33(
-    "eq33.horizon", "Horizon within the sonar range", "(33)",
-    "N <= R_sonar / (sqrt(u_bar^2 + w_bar^2) dt)")
+    "eq33.horizon", "Horizon within the sonar range", "(33)", "N <= R_sonar / (sqrt(u_bar^2 + w_bar^2) dt)"
+)
 __all__ += ["CONDITION", "margin_expr"]

@@ -14,8 +14,7 @@ from ..design import Design
 if TYPE_CHECKING:
     from .condition import ReadingContext
 
-__all__ = ["exact_deg", "exact_decimal", "legs_exact", "matrix_exact", "TerminalFrame",
-           "terminal_frame"]
+__all__ = ["exact_deg", "exact_decimal", "legs_exact", "matrix_exact", "TerminalFrame", "terminal_frame"]
 
 
 def exact_deg(deg: float) -> sp.Expr:
@@ -34,8 +33,7 @@ def legs_exact(design: Design) -> tuple[sp.Expr, ...]:
     pts = [raw["start"][:2], *raw["waypoints"]]
     out: list[sp.Expr] = []
     for (x0, z0), (x1, z1) in zip(pts, pts[1:], strict=False):
-        th = -sp.atan((exact_decimal(z1) - exact_decimal(z0))
-                      / (exact_decimal(x1) - exact_decimal(x0)))
+        th = -sp.atan((exact_decimal(z1) - exact_decimal(z0)) / (exact_decimal(x1) - exact_decimal(x0)))
         if th not in out:
             out.append(th)
     return tuple(out)
@@ -75,8 +73,16 @@ def terminal_frame(ctx: ReadingContext) -> TerminalFrame | None:
     legs = legs_exact(ctx.design)
     t = ctx.design.terminal
     return TerminalFrame(
-        variables=(ex, ez, eth), eps=eps, eps_f=sp.Rational(tp.epsilon_f),
-        box=((-eps, eps),) * 3, ball=ex**2 + ez**2 + eth**2 - eps**2,
-        gains={K1: exact_decimal(t.k1), K2: exact_decimal(t.k2),
-               model.DT_SYM: exact_decimal(ctx.design.mpc.dt)},
-        legs=legs, extremes=tuple(dict.fromkeys((max(legs, key=float), min(legs, key=float)))))
+        variables=(ex, ez, eth),
+        eps=eps,
+        eps_f=sp.Rational(tp.epsilon_f),
+        box=((-eps, eps),) * 3,
+        ball=ex**2 + ez**2 + eth**2 - eps**2,
+        gains={
+            K1: exact_decimal(t.k1),
+            K2: exact_decimal(t.k2),
+            model.DT_SYM: exact_decimal(ctx.design.mpc.dt),
+        },
+        legs=legs,
+        extremes=tuple(dict.fromkeys((max(legs, key=float), min(legs, key=float)))),
+    )

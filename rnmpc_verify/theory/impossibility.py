@@ -43,10 +43,25 @@ if TYPE_CHECKING:
     from ..design import Design
 
 __all__ = [
-    "EPS", "UMIN", "UMAX", "WBAR", "THBAR", "ALPHA", "PSI",
-    "assumption3_witness", "surge_range_on_phi", "velocity_along", "phase", "drift_threshold",
-    "drift_direction", "drift_rate", "issue_chain_rate", "euler_increment_along",
-    "continuous_cycle", "euler_cycle", "held_heave_drift",
+    "EPS",
+    "UMIN",
+    "UMAX",
+    "WBAR",
+    "THBAR",
+    "ALPHA",
+    "PSI",
+    "assumption3_witness",
+    "surge_range_on_phi",
+    "velocity_along",
+    "phase",
+    "drift_threshold",
+    "drift_direction",
+    "drift_rate",
+    "issue_chain_rate",
+    "euler_increment_along",
+    "continuous_cycle",
+    "euler_cycle",
+    "held_heave_drift",
 ]
 
 EPS = sp.Symbol("epsilon", positive=True)
@@ -131,8 +146,11 @@ def drift_rate(theta_bar: sp.Expr, u_min: sp.Expr, u_max: sp.Expr, w_bar: sp.Exp
     is at an end of the psi interval and an end of the (linear) u interval.
     """
     alpha = drift_direction(u_min, u_max)
-    vals = [u * sp.sin(alpha - th) + WBAR * sp.cos(alpha - th)
-            for u in (u_min, u_max) for th in (-theta_bar, theta_bar)]
+    vals = [
+        u * sp.sin(alpha - th) + WBAR * sp.cos(alpha - th)
+        for u in (u_min, u_max)
+        for th in (-theta_bar, theta_bar)
+    ]
     return sp.Min(*[v.subs(WBAR, w_bar) for v in vals])
 
 
@@ -142,8 +160,15 @@ def issue_chain_rate(theta_bar: sp.Expr = THBAR) -> sp.Expr:
     return WBAR * (sp.cos(theta_bar) ** 2 / sp.sin(theta_bar) - sp.sin(theta_bar))
 
 
-def continuous_cycle(phi: sp.Expr, q_bar: sp.Expr, u_hi: sp.Expr, w_bar: sp.Expr,
-                     t_hi: sp.Expr, t_lo: sp.Expr, u_lo: sp.Expr = sp.S.Zero) -> sp.Matrix:
+def continuous_cycle(
+    phi: sp.Expr,
+    q_bar: sp.Expr,
+    u_hi: sp.Expr,
+    w_bar: sp.Expr,
+    t_hi: sp.Expr,
+    t_lo: sp.Expr,
+    u_lo: sp.Expr = sp.S.Zero,
+) -> sp.Matrix:
     """Net (x, z) displacement over one cycle of (2) under w = +w_bar held, integrated exactly:
     theta = +phi for t_hi with u = u_hi, a ramp to -phi at rate q_bar with u = u_lo, theta = -phi
     for t_lo with u = u_lo, a ramp back with u = u_lo."""
@@ -156,15 +181,14 @@ def continuous_cycle(phi: sp.Expr, q_bar: sp.Expr, u_hi: sp.Expr, w_bar: sp.Expr
     def ramp(a: sp.Expr, b: sp.Expr) -> sp.Matrix:
         dur = sp.Abs(b - a) / q_bar
         path = a + (b - a) * t / dur
-        return v.subs({model.U_SYM[0]: u_lo}).subs(th, path).applyfunc(
-            lambda e: sp.integrate(e, (t, 0, dur)))
+        return v.subs({model.U_SYM[0]: u_lo}).subs(th, path).applyfunc(lambda e: sp.integrate(e, (t, 0, dur)))
 
-    return sp.simplify(hold(phi, u_hi, t_hi) + ramp(phi, -phi) + hold(-phi, u_lo, t_lo)
-                       + ramp(-phi, phi))
+    return sp.simplify(hold(phi, u_hi, t_hi) + ramp(phi, -phi) + hold(-phi, u_lo, t_lo) + ramp(-phi, phi))
 
 
-def euler_cycle(pitches: Sequence[sp.Expr], surges: Sequence[sp.Expr], w_bar: sp.Expr,
-                dt: sp.Expr) -> sp.Matrix:
+def euler_cycle(
+    pitches: Sequence[sp.Expr], surges: Sequence[sp.Expr], w_bar: sp.Expr, dt: sp.Expr
+) -> sp.Matrix:
     """Net (x, z, theta) displacement of the Euler model (4) over a cycle of steps with the given
     pitches and surges, w = +w_bar held (the pitch rate of step k is (theta_{k+1} - theta_k)/dt,
     cyclically)."""
@@ -174,8 +198,18 @@ def euler_cycle(pitches: Sequence[sp.Expr], surges: Sequence[sp.Expr], w_bar: sp
     for k in range(n):
         q = (pitches[(k + 1) % n] - pitches[k]) / dt
         x = sp.Matrix([0, 0, pitches[k]])
-        step = f.subs({model.X_SYM[0]: 0, model.X_SYM[1]: 0, model.X_SYM[2]: pitches[k],
-                       model.U_SYM[0]: surges[k], model.U_SYM[1]: q}) - x
+        step = (
+            f.subs(
+                {
+                    model.X_SYM[0]: 0,
+                    model.X_SYM[1]: 0,
+                    model.X_SYM[2]: pitches[k],
+                    model.U_SYM[0]: surges[k],
+                    model.U_SYM[1]: q,
+                }
+            )
+            - x
+        )
         total += step
     return total.applyfunc(sp.simplify)
 
@@ -193,10 +227,11 @@ def held_heave_drift(design: Design) -> dict[str, Any] | None:
     if not (gap > sp.Float(10) ** -40):
         return None
     rate = drift_rate(th, umin, umax, w).subs(WBAR, w)
-    return {"reason": f"no design can: under held heave w = +w_bar the position drifts by at least "
-                      f"{float(sp.N(rate, 15)):.4g} m/s along a fixed direction whatever the inputs "
-                      f"(theta_bar = {float(th) * 180 / math.pi:.6g} deg < theta* = "
-                      f"{float(ts) * 180 / math.pi:.6g} deg), so no compact set around x_l is kept "
-                      f"and ISS with respect to x_l cannot hold",
-            "obligation": "proofs/test_proof_impossibility.py::"
-                          "test_drift_below_threshold_continuous_and_euler"}
+    return {
+        "reason": f"no design can: under held heave w = +w_bar the position drifts by at least "
+        f"{float(sp.N(rate, 15)):.4g} m/s along a fixed direction whatever the inputs "
+        f"(theta_bar = {float(th) * 180 / math.pi:.6g} deg < theta* = "
+        f"{float(ts) * 180 / math.pi:.6g} deg), so no compact set around x_l is kept "
+        f"and ISS with respect to x_l cannot hold",
+        "obligation": "proofs/test_proof_impossibility.py::test_drift_below_threshold_continuous_and_euler",
+    }

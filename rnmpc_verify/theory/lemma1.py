@@ -53,8 +53,15 @@ from .common import (
 )
 from .condition import per_context
 
-__all__ = ["TighteningRadii", "tightening_radii", "disturbance_structure", "DisturbanceStructure",
-           "growth", "evaluate", "radius_expr"]
+__all__ = [
+    "TighteningRadii",
+    "tightening_radii",
+    "disturbance_structure",
+    "DisturbanceStructure",
+    "growth",
+    "evaluate",
+    "radius_expr",
+]
 
 
 @dataclass(frozen=True)
@@ -122,25 +129,37 @@ def disturbance_structure() -> DisturbanceStructure:
     un = sorted(set(range(3)) - reached)
     a_rr = a.extract(r, r)
     reached_syms = [model.X_SYM[i] for i in r]
-    affine = all(sp.simplify(sp.diff(nominal[i], s1, s2)) == 0
-                 for i in r for s1 in reached_syms for s2 in reached_syms)
+    affine = all(
+        sp.simplify(sp.diff(nominal[i], s1, s2)) == 0 for i in r for s1 in reached_syms for s2 in reached_syms
+    )
     state_free = not (a_rr.free_symbols & set(reached_syms))
     exact = affine and state_free
     if not exact:
-        raise DerivationError("the reached rows of f are not affine in the reached states with a "
-                              "state-free block; the structural bound would not be exact; use "
-                              "reading='literal'")
+        raise DerivationError(
+            "the reached rows of f are not affine in the reached states with a "
+            "state-free block; the structural bound would not be exact; use "
+            "reading='literal'"
+        )
     if a_rr.free_symbols & (set(model.X_SYM) | set(model.U_SYM)):
         # a state- or input-dependent block would need a sup over the sets; not the AUV's case
-        raise DerivationError(f"A_RR = {a_rr} depends on the state or input; the structural "
-                              "reading needs a bound on sup ||A_RR||; use reading='literal'")
+        raise DerivationError(
+            f"A_RR = {a_rr} depends on the state or input; the structural "
+            "reading needs a bound on sup ||A_RR||; use reading='literal'"
+        )
     a_norm = sp.sqrt(max((a_rr.T * a_rr).eigenvals(), key=lambda e: float(e.subs(DT, 1))))
     g_r = g.extract(r, [0])
     g_norm = sp.sqrt(pythagoras(sum(e**2 for e in g_r)))
     if g_norm.free_symbols & set(model.X_SYM):
         raise DerivationError(f"||G_R|| = {g_norm} depends on the state; not handled")
-    return DisturbanceStructure(tuple(sorted(entered)), tuple(r), tuple(un), sp.ImmutableMatrix(a_rr),
-                                sp.simplify(a_norm), g_norm, exact)
+    return DisturbanceStructure(
+        tuple(sorted(entered)),
+        tuple(r),
+        tuple(un),
+        sp.ImmutableMatrix(a_rr),
+        sp.simplify(a_norm),
+        g_norm,
+        exact,
+    )
 
 
 def growth(design: Design, reading: str) -> tuple[float, ...]:
@@ -176,8 +195,9 @@ def _exact_at(expr: sp.Expr, env: dict[sp.Symbol, float]) -> Any:
 _SERIES: dict[tuple[Any, Any], tuple[list[Any], list[Any], list[float], list[float]]] = {}
 
 
-def _series(gam: Any, a: Any, n: int) -> tuple[tuple[Any, ...], tuple[Any, ...],
-                                                tuple[float, ...], tuple[float, ...]]:
+def _series(
+    gam: Any, a: Any, n: int
+) -> tuple[tuple[Any, ...], tuple[Any, ...], tuple[float, ...], tuple[float, ...]]:
     """(gam * sum_{j<i} a^j, a^i) for i = 0..N, exactly (no division: a = 1 needs no case), and
     as floats. Kept per (gam, a) and extended, since the horizon search asks N' = 1..N+200."""
     key = (gam, a)
@@ -192,7 +212,7 @@ def _series(gam: Any, a: Any, n: int) -> tuple[tuple[Any, ...], tuple[Any, ...],
         pw.append(pw[i - 1] * a)
         rad_f.append(to_float(rad[-1]))
         pw_f.append(to_float(pw[-1]))
-    return tuple(rad[:n + 1]), tuple(pw[:n + 1]), tuple(rad_f[:n + 1]), tuple(pw_f[:n + 1])
+    return tuple(rad[: n + 1]), tuple(pw[: n + 1]), tuple(rad_f[: n + 1]), tuple(pw_f[: n + 1])
 
 
 @per_context
@@ -205,9 +225,9 @@ def tightening_radii(design: Design, reading: str) -> TighteningRadii:
     if reading == "literal":
         lf = _exact_at(_literal_lf_expr(), {DT: dt, U_MAX: lim.surge_max, U_MIN: lim.surge_min})
         rad, pw, rad_f, pw_f = _series(exact_q(lim.heave_max) * exact_q(dt), lf, n)
-        return TighteningRadii("literal", rad_f, rad_f, pw_f,
-                               {"radius": radius_expr(), "L_f": _literal_lf_expr()},
-                               rad, rad, pw)
+        return TighteningRadii(
+            "literal", rad_f, rad_f, pw_f, {"radius": radius_expr(), "L_f": _literal_lf_expr()}, rad, rad, pw
+        )
     st = disturbance_structure()
     a = _exact_at(st.a_norm, {DT: dt})
     gam_r = _exact_at(W_MAX * st.g_norm, {W_MAX: lim.heave_max, DT: dt})
@@ -216,9 +236,16 @@ def tightening_radii(design: Design, reading: str) -> TighteningRadii:
     reached = th_idx in st.reached
     pitch = pos if reached else tuple(exact_q(0) for _ in range(n + 1))
     pitch_f = pos_f if reached else tuple(0.0 for _ in range(n + 1))
-    return TighteningRadii("structural", pos_f, pitch_f, pw_f,
-                           {"radius": _structural_radius_expr(), "A_RR": st.a_rr,
-                            "G_norm": st.g_norm}, pos, pitch, pw)
+    return TighteningRadii(
+        "structural",
+        pos_f,
+        pitch_f,
+        pw_f,
+        {"radius": _structural_radius_expr(), "A_RR": st.a_rr, "G_norm": st.g_norm},
+        pos,
+        pitch,
+        pw,
+    )
 
 
 @cache
@@ -247,20 +274,28 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
     sup = tightening_radii(design, "structural")
     n = design.mpc.horizon
     # exact gaps: two radii beyond the float range still compare (inf - inf would be NaN)
-    gaps = [min(mine.exact_position[i] - sup.exact_position[i],
-                mine.exact_pitch[i] - sup.exact_pitch[i]) for i in range(1, n + 1)]
+    gaps = [
+        min(mine.exact_position[i] - sup.exact_position[i], mine.exact_pitch[i] - sup.exact_pitch[i])
+        for i in range(1, n + 1)
+    ]
     margin_q = min(gaps) if gaps else exact_q(0)
     margin = to_float(margin_q)
     return ReadingResult(
         verdict=HOLDS if margin_q >= 0 else FAILS,
-        values={"bound_position": list(mine.position), "bound_pitch": list(mine.pitch),
-                "sup_error_position": list(sup.position), "sup_error_pitch": list(sup.pitch),
-                "gamma": design.gamma},
+        values={
+            "bound_position": list(mine.position),
+            "bound_pitch": list(mine.pitch),
+            "sup_error_position": list(sup.position),
+            "sup_error_pitch": list(sup.pitch),
+            "gamma": design.gamma,
+        },
         margin=margin,
-        evidence={"kind": "closed_form",
-                  "argument": "theta evolves identically under the same inputs; the position "
-                              "error adds dt*w*(sin, cos) per step, collinear at constant pitch "
-                              "and w = w_bar, so sup ||e_i|| = i*gamma exactly"},
+        evidence={
+            "kind": "closed_form",
+            "argument": "theta evolves identically under the same inputs; the position "
+            "error adds dt*w*(sin, cos) per step, collinear at constant pitch "
+            "and w = w_bar, so sup ||e_i|| = i*gamma exactly",
+        },
         derivation=dict(mine.derivation),
     )
 
@@ -277,13 +312,18 @@ class _Lemma1(Condition):
 
     def summary(self, result: ReadingResult) -> str:
         if result.verdict == HOLDS:
-            return (f"the step-i radius is at least the exact worst drift at every step "
-                    f"(smallest room {num(result.margin)})")
+            return (
+                f"the step-i radius is at least the exact worst drift at every step "
+                f"(smallest room {num(result.margin)})"
+            )
         return f"the radius is below the exact worst drift by {num(-(result.margin or 0))}"
 
 
 CONDITION = _Lemma1(
-    "lemma1.prediction_error", "Prediction-error bound", "(8)",
+    "lemma1.prediction_error",
+    "Prediction-error bound",
+    "(8)",
     "the step-i radius bounds the worst drift of the plant from the prediction",
-    depends_on=("property1.lipschitz",))
+    depends_on=("property1.lipschitz",),
+)
 __all__ += ["CONDITION"]

@@ -34,8 +34,17 @@ from ..settings import FAILS, HOLDS
 from .common import ReadingResult, check_reading, mu_workspace
 from .condition import per_context
 
-__all__ = ["CostConstants", "cost_constants", "stage_cost", "terminal_cost", "evaluate",
-           "E_SYM", "weight_symbols", "weight_args", "weight_values"]
+__all__ = [
+    "CostConstants",
+    "cost_constants",
+    "stage_cost",
+    "terminal_cost",
+    "evaluate",
+    "E_SYM",
+    "weight_symbols",
+    "weight_args",
+    "weight_values",
+]
 
 E_SYM = sp.symbols("e_x e_z e_theta", real=True)
 
@@ -43,9 +52,10 @@ E_SYM = sp.symbols("e_x e_z e_theta", real=True)
 @cache
 def weight_symbols() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     """Symmetric symbolic Q (3x3), R (2x2), P (3x3)."""
+
     def sym(name: str, n: int) -> sp.Matrix:
-        return sp.Matrix(n, n, lambda i, j: sp.Symbol(f"{name}{min(i, j) + 1}{max(i, j) + 1}",
-                                                      real=True))
+        return sp.Matrix(n, n, lambda i, j: sp.Symbol(f"{name}{min(i, j) + 1}{max(i, j) + 1}", real=True))
+
     return sym("q", 3), sym("r", 2), sym("p", 3)
 
 
@@ -116,8 +126,7 @@ def _operator_fns() -> tuple[Any, Any]:
 
 
 def _grad_operator(which: int, weight: np.ndarray) -> np.ndarray:
-    return np.array(_operator_fns()[which](list(np.asarray(weight, dtype=float).ravel())),
-                    dtype=float)
+    return np.array(_operator_fns()[which](list(np.asarray(weight, dtype=float).ravel())), dtype=float)
 
 
 @per_context
@@ -139,9 +148,17 @@ def cost_constants(design: Design, reading: str) -> CostConstants:
         # |grad . d| over unit d in the reached directions, sup over ||e|| <= 1
         lc = float(np.linalg.norm(gl[:, cols], 2))
         lv = float(np.linalg.norm(gv[:, cols], 2))
-    return CostConstants(reading, float(lam_q[0]), float(lam_q[-1]), float(lam_p[-1]),
-                         float(lam_p[0]), mu_workspace(design), lc, lv,
-                         {"grad_L": grad_l, "grad_V": grad_v})
+    return CostConstants(
+        reading,
+        float(lam_q[0]),
+        float(lam_q[-1]),
+        float(lam_p[-1]),
+        float(lam_p[0]),
+        mu_workspace(design),
+        lc,
+        lv,
+        {"grad_L": grad_l, "grad_V": grad_v},
+    )
 
 
 def evaluate(design: Design, reading: str, epsilon: float | None) -> ReadingResult:
@@ -154,15 +171,29 @@ def evaluate(design: Design, reading: str, epsilon: float | None) -> ReadingResu
     lam_p = cc.lam_p_max if reading == "literal" else cc.lam_p_min
     parts = {"c_positive": cc.c, "eigen_order": lam_p - cc.lam_q_max}
     margin = min(parts.values())
-    values = {"c": cc.c, "lambda_max_Q": cc.lam_q_max, "lambda_max_P": cc.lam_p_max,
-              "lambda_min_P": cc.lam_p_min, "mu": cc.mu, "L_c": cc.L_c,
-              "L_v": cc.L_v(epsilon) if epsilon is not None else None,
-              "L_v_per_epsilon": cc.lv_per_eps, "epsilon": epsilon, "sub_margins": parts}
-    return ReadingResult(HOLDS if margin > 0 else FAILS, values, margin,
-                         {"kind": "closed_form",
-                          "argument": "L - c||e||^2 = e^T (Q - cI) e + u^T R u >= 0 iff c <= "
-                                      "lambda_min(Q); ||dL/dx|| = ||2Qe|| <= 2 ||Q|| mu"},
-                         dict(cc.derivation))
+    values = {
+        "c": cc.c,
+        "lambda_max_Q": cc.lam_q_max,
+        "lambda_max_P": cc.lam_p_max,
+        "lambda_min_P": cc.lam_p_min,
+        "mu": cc.mu,
+        "L_c": cc.L_c,
+        "L_v": cc.L_v(epsilon) if epsilon is not None else None,
+        "L_v_per_epsilon": cc.lv_per_eps,
+        "epsilon": epsilon,
+        "sub_margins": parts,
+    }
+    return ReadingResult(
+        HOLDS if margin > 0 else FAILS,
+        values,
+        margin,
+        {
+            "kind": "closed_form",
+            "argument": "L - c||e||^2 = e^T (Q - cI) e + u^T R u >= 0 iff c <= "
+            "lambda_min(Q); ||dL/dx|| = ||2Qe|| <= 2 ||Q|| mu",
+        },
+        dict(cc.derivation),
+    )
 
 
 # --------------------------------------------------------------------------- the condition
@@ -179,11 +210,16 @@ class _Lemma2(Condition):
         v = result.values
         order = v.get("sub_margins", {}).get("eigen_order")
         state = "holds" if result.verdict == HOLDS else "fails"
-        return (f"c = lambda_min(Q) = {num(v.get('c'))}; lambda(P) - lambda_max(Q) = "
-                f"{num(order)} ({state}); L_c = {num(v.get('L_c'))}")
+        return (
+            f"c = lambda_min(Q) = {num(v.get('c'))}; lambda(P) - lambda_max(Q) = "
+            f"{num(order)} ({state}); L_c = {num(v.get('L_c'))}"
+        )
 
 
 CONDITION = _Lemma2(
-    "lemma2.cost_bounds", "Cost lower bound and Lipschitz constants", "(15), (16)",
-    "c = lambda_min(Q) > 0, mu finite, lambda(Q) < lambda(P)")
+    "lemma2.cost_bounds",
+    "Cost lower bound and Lipschitz constants",
+    "(15), (16)",
+    "c = lambda_min(Q) > 0, mu finite, lambda(Q) < lambda(P)",
+)
 __all__ += ["CONDITION"]

@@ -28,8 +28,13 @@ from .. import model
 from ..design import Design
 from .common import DT, U_MAX, U_MIN, check_reading, pythagoras
 
-__all__ = ["literal_lipschitz_expr", "tight_lipschitz_expr", "lipschitz", "lipschitz_exact",
-           "lipschitz_objective"]
+__all__ = [
+    "literal_lipschitz_expr",
+    "tight_lipschitz_expr",
+    "lipschitz",
+    "lipschitz_exact",
+    "lipschitz_objective",
+]
 
 _u = model.U_SYM[0]
 
@@ -76,8 +81,11 @@ def lipschitz_exact(design: Design, reading: str) -> sp.Expr:
     """L_f for the design as an exact sympy number (dt, u_bar taken as exact decimals)."""
     check_reading(reading)
     expr = literal_lipschitz_expr() if reading == "literal" else tight_lipschitz_expr()
-    env = {DT: sp.Rational(repr(design.mpc.dt)), U_MAX: sp.Rational(repr(design.limits.surge_max)),
-           U_MIN: sp.Rational(repr(design.limits.surge_min))}
+    env = {
+        DT: sp.Rational(repr(design.mpc.dt)),
+        U_MAX: sp.Rational(repr(design.limits.surge_max)),
+        U_MIN: sp.Rational(repr(design.limits.surge_min)),
+    }
     return sp.nsimplify(expr.subs(env)) if reading == "literal" else expr.subs(env)
 
 
@@ -90,8 +98,7 @@ def _lipschitz_fn(reading: str):  # noqa: ANN202 - a lambdified float function
 def lipschitz(design: Design, reading: str) -> float:
     """L_f of Eq. (7) (literal) or the tight Jacobian bound (structural), as a float."""
     check_reading(reading)
-    return float(_lipschitz_fn(reading)(design.mpc.dt, design.limits.surge_max,
-                                        design.limits.surge_min))
+    return float(_lipschitz_fn(reading)(design.mpc.dt, design.limits.surge_max, design.limits.surge_min))
 
 
 def lipschitz_objective(constant: sp.Expr) -> tuple[tuple[sp.Symbol, ...], sp.Expr]:
@@ -110,8 +117,7 @@ def lipschitz_objective(constant: sp.Expr) -> tuple[tuple[sp.Symbol, ...], sp.Ex
     return (dx, dz, t1, t2, _u), sp.expand(lhs - rhs)
 
 
-def jacobian_objective(constant: sp.Expr) -> tuple[tuple[sp.Symbol, ...], sp.Expr,
-                                                    tuple[sp.Expr, sp.Expr]]:
+def jacobian_objective(constant: sp.Expr) -> tuple[tuple[sp.Symbol, ...], sp.Expr, tuple[sp.Expr, sp.Expr]]:
     """Variables (theta, u, v1, v2, v3), ||A(theta,u) v||^2 - L^2 ||v||^2 and the constraints
     ||v||^2 = 1 (as two inequalities): the mean-value form of (7). The unit sphere, not the
     ball, keeps the homogeneous form away from its trivial zero at v = 0.
@@ -131,13 +137,15 @@ def jacobian_objective(constant: sp.Expr) -> tuple[tuple[sp.Symbol, ...], sp.Exp
 def tight_is_sup_jacobian_norm(design: Design) -> dict[str, object]:
     """Closed-form evidence that the structural constant is sup ||A||_2 (the tight constant)."""
     eigs = _jacobian_gram_eigs()
-    return {"kind": "closed_form",
-            "argument": "eigenvalues of A^T A are exact (sympy), state-free, increasing in u^2; "
-                        "sup ||A||_2 is their largest root at u = u_bar",
-            "eigenvalues_A^T_A": [sp.sstr(e) for e in eigs],
-            # the same float as the structural L_f (an exact-decimal evaluation differed from
-            # it by round-off, and the structural reading, which *is* this sup, read as failing)
-            "value": lipschitz(design, "structural")}
+    return {
+        "kind": "closed_form",
+        "argument": "eigenvalues of A^T A are exact (sympy), state-free, increasing in u^2; "
+        "sup ||A||_2 is their largest root at u = u_bar",
+        "eigenvalues_A^T_A": [sp.sstr(e) for e in eigs],
+        # the same float as the structural L_f (an exact-decimal evaluation differed from
+        # it by round-off, and the structural reading, which *is* this sup, read as failing)
+        "value": lipschitz(design, "structural"),
+    }
 
 
 # --------------------------------------------------------------------------- the condition
@@ -164,29 +172,47 @@ class _Property1(ForallCondition):
         lf = lipschitz_exact(ctx.design, ctx.reading)
         vs, obj, unit = jacobian_objective(lf)
         one = sp.Integer(1)
-        return [ForallProblem(
-            name=f"{self.id}[{ctx.reading}]", variables=vs,
-            box=((-th_bar, th_bar), (exact_decimal(lim.surge_min), exact_decimal(lim.surge_max)),
-                 (-one, one), (-one, one), (-one, one)),
-            objective=obj.subs(model.DT_SYM, exact_decimal(ctx.design.mpc.dt)), constraints=unit,
-            description=f"||A(theta,u) v||^2 <= L_f^2 ||v||^2 for ||v|| = 1 (df/dx = A), which "
-                        f"gives ||f(x1,u) - f(x2,u)|| <= L_f ||x1 - x2||, with L_f = {lf}")]
+        return [
+            ForallProblem(
+                name=f"{self.id}[{ctx.reading}]",
+                variables=vs,
+                box=(
+                    (-th_bar, th_bar),
+                    (exact_decimal(lim.surge_min), exact_decimal(lim.surge_max)),
+                    (-one, one),
+                    (-one, one),
+                    (-one, one),
+                ),
+                objective=obj.subs(model.DT_SYM, exact_decimal(ctx.design.mpc.dt)),
+                constraints=unit,
+                description=f"||A(theta,u) v||^2 <= L_f^2 ||v||^2 for ||v|| = 1 (df/dx = A), which "
+                f"gives ||f(x1,u) - f(x2,u)|| <= L_f ||x1 - x2||, with L_f = {lf}",
+            )
+        ]
 
     def values(self, ctx: ReadingContext) -> dict:
-        return {"L_f": ctx.lipschitz, "L_f_literal": lipschitz(ctx.design, "literal"),
-                "L_f_tight": lipschitz(ctx.design, "structural")}
+        return {
+            "L_f": ctx.lipschitz,
+            "L_f_literal": lipschitz(ctx.design, "literal"),
+            "L_f_tight": lipschitz(ctx.design, "structural"),
+        }
 
-    def conclude(self, ctx: ReadingContext, verdict: str, margin: float | None,
-                 evidence: dict, counts: dict) -> ReadingResult:
+    def conclude(
+        self, ctx: ReadingContext, verdict: str, margin: float | None, evidence: dict, counts: dict
+    ) -> ReadingResult:
         if verdict == INCONCLUSIVE:
             ev = tight_is_sup_jacobian_norm(ctx.design)
             # exact (why: both constants are the same sympy number in the structural reading,
             # and a float difference of two roundings of it can come out -1e-15: "fails")
-            diff = lipschitz_exact(ctx.design, ctx.reading) - \
-                lipschitz_exact(ctx.design, "structural")
+            diff = lipschitz_exact(ctx.design, ctx.reading) - lipschitz_exact(ctx.design, "structural")
             margin = 0.0 if diff == 0 else float(sp.N(diff, 30))
-            evidence = {**ev, "inequality": "sup ||df/dx|| <= L_f", "lhs": ev["value"],
-                        "rhs": ctx.lipschitz, "engines": evidence}
+            evidence = {
+                **ev,
+                "inequality": "sup ||df/dx|| <= L_f",
+                "lhs": ev["value"],
+                "rhs": ctx.lipschitz,
+                "engines": evidence,
+            }
             verdict = HOLDS if margin >= 0 else FAILS
         return ReadingResult(verdict, {**self.values(ctx), **counts}, margin, evidence)
 
@@ -194,13 +220,15 @@ class _Property1(ForallCondition):
         v = result.values
         if result.evidence.get("kind") == "closed_form":
             rel = "covers" if result.verdict == HOLDS else "is below"
-            return (f"L_f = {num(v.get('L_f'))} {rel} the exact sup ||df/dx|| = "
-                    f"{num(v.get('L_f_tight'))}")
+            return f"L_f = {num(v.get('L_f'))} {rel} the exact sup ||df/dx|| = {num(v.get('L_f_tight'))}"
         return super().summary(result)
 
 
 CONDITION = _Property1(
-    "property1.lipschitz", "Lipschitz constant of the nominal map", "(7)",
+    "property1.lipschitz",
+    "Lipschitz constant of the nominal map",
+    "(7)",
     "||f(x1,u) - f(x2,u)|| <= L_f ||x1 - x2|| for all x1, x2 in X, u in U",
-    engine_budget_s=0.1)
+    engine_budget_s=0.1,
+)
 __all__ += ["CONDITION", "jacobian_objective", "tight_is_sup_jacobian_norm"]

@@ -35,7 +35,7 @@ _CONDITIONS: list[Condition] = [
     remark3.CONDITION,
     lemma2.CONDITION,
     eq21.CONDITION,
-    eq20.CONDITION,          # assumption3.terminal_decrease
+    eq20.CONDITION,  # assumption3.terminal_decrease
     theorem1.CONDITION,
     assumption2.REGION,
     assumption2.INPUT,

@@ -42,18 +42,27 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
     rel = [(p - worst_leg) / th_bar for p in pitch_room] + [(view - k) / view for k in keep_out]
     empty_from = next((i for i in range(1, n) if th_bar - tr.pitch[i] < 0), None)
     margin = min(rel) if rel else 1.0
-    values = {"pitch_bound_tightened": pitch_room, "worst_leg_pitch": worst_leg,
-              "keep_out_radius": keep_out, "sonar_view": view,
-              "pitch_empty_from_step": empty_from,
-              "steps": list(range(1, n)), "margin_units": "relative"}
-    return ReadingResult(verdict_of(margin), values, margin,
-                         {"kind": "closed_form",
-                          "inequality": "theta_bar - r_i >= max|theta_l| and R + d_min + r_i <= "
-                                        "l_B + R_sonar, i = 1..N-1",
-                          "lhs": {"pitch": [tr.pitch[i] for i in range(1, n)],
-                                  "position": keep_out},
-                          "rhs": {"pitch": th_bar - worst_leg, "position": view}},
-                         dict(tr.derivation))
+    values = {
+        "pitch_bound_tightened": pitch_room,
+        "worst_leg_pitch": worst_leg,
+        "keep_out_radius": keep_out,
+        "sonar_view": view,
+        "pitch_empty_from_step": empty_from,
+        "steps": list(range(1, n)),
+        "margin_units": "relative",
+    }
+    return ReadingResult(
+        verdict_of(margin),
+        values,
+        margin,
+        {
+            "kind": "closed_form",
+            "inequality": "theta_bar - r_i >= max|theta_l| and R + d_min + r_i <= l_B + R_sonar, i = 1..N-1",
+            "lhs": {"pitch": [tr.pitch[i] for i in range(1, n)], "position": keep_out},
+            "rhs": {"pitch": th_bar - worst_leg, "position": view},
+        },
+        dict(tr.derivation),
+    )
 
 
 # --------------------------------------------------------------------------- the condition
@@ -77,18 +86,24 @@ class _Remark3(Condition):
         pitch = min(v.get("pitch_bound_tightened") or [float("inf")])
         keep = max(v.get("keep_out_radius") or [0.0])
         if result.verdict == HOLDS:
-            return (f"every X_i admits the legs' pitch and the keep-out radius "
-                    f"{num(keep)} m stays inside the sonar view {num(v.get('sonar_view'))} m")
+            return (
+                f"every X_i admits the legs' pitch and the keep-out radius "
+                f"{num(keep)} m stays inside the sonar view {num(v.get('sonar_view'))} m"
+            )
         if pitch < v.get("worst_leg_pitch", 0.0):
-            return (f"the tightened pitch bound {num(pitch)} rad is below the steepest leg "
-                    f"{num(v.get('worst_leg_pitch'))} rad")
-        return (f"the keep-out radius {num(keep)} m reaches past the sonar view "
-                f"{num(v.get('sonar_view'))} m")
+            return (
+                f"the tightened pitch bound {num(pitch)} rad is below the steepest leg "
+                f"{num(v.get('worst_leg_pitch'))} rad"
+            )
+        return f"the keep-out radius {num(keep)} m reaches past the sonar view {num(v.get('sonar_view'))} m"
 
 
 CONDITION = _Remark3(
-    "remark3.tightened_sets", "Tightened sets non-empty, passable", "Remark 3, (9d), (13), (32)",
+    "remark3.tightened_sets",
+    "Tightened sets non-empty, passable",
+    "Remark 3, (9d), (13), (32)",
     "X_i = X ~ B_i, i = 1..N-1: pitch bound admits every leg's pitch; the keep-out "
     "of an obstacle just seen by the sonar does not cover the vehicle",
-    depends_on=("lemma1.prediction_error",))
+    depends_on=("lemma1.prediction_error",),
+)
 __all__ += ["CONDITION"]

@@ -39,8 +39,9 @@ def set22(theta: sp.Expr, theta_t: sp.Expr) -> tuple[sp.Expr, ...]:
     return (4 * ez**2 - ex**2, -theta * ez, ex, theta**2 - theta_t**2)
 
 
-def claims(p: sp.Matrix, eps_f: sp.Expr, theta_t: sp.Expr,
-           subs: dict[sp.Symbol, sp.Expr]) -> dict[str, sp.Expr]:
+def claims(
+    p: sp.Matrix, eps_f: sp.Expr, theta_t: sp.Expr, subs: dict[sp.Symbol, sp.Expr]
+) -> dict[str, sp.Expr]:
     """Theorem 1's conclusions at x+ (each g <= 0), with gains / dt substituted by ``subs``."""
     _, _, eth = E_SYM
     e_next = next_error().subs(subs)
@@ -84,17 +85,24 @@ class _Theorem1(ForallCondition):
             for label, g in got.items():
                 if label.startswith("|theta+|") and thl not in fr.extremes:
                     continue  # (theta_l + (1 + k2 dt) e_theta)^2 is convex in theta_l
-                out.append(ForallProblem(
-                    name=f"{self.id}{tag}: {label}", variables=fr.variables, box=fr.box,
-                    objective=sp.expand(g.subs({THETA: theta})), constraints=(fr.ball, *in22),
-                    description=f"x in Phi and (22) => {label} at x+ = f(x, kappa(x)) "
-                                "(Theorem 1)"))
+                out.append(
+                    ForallProblem(
+                        name=f"{self.id}{tag}: {label}",
+                        variables=fr.variables,
+                        box=fr.box,
+                        objective=sp.expand(g.subs({THETA: theta})),
+                        constraints=(fr.ball, *in22),
+                        description=f"x in Phi and (22) => {label} at x+ = f(x, kappa(x)) (Theorem 1)",
+                    )
+                )
         return out
 
 
 CONDITION = _Theorem1(
-    "theorem1.terminal_invariance", "kappa maps Phi and (22) into X_terminal",
+    "theorem1.terminal_invariance",
+    "kappa maps Phi and (22) into X_terminal",
     "Theorem 1, (22), (23)",
     "x in Phi with (22) => f(x,kappa(x)) in {V <= eps_f} and satisfies (22)",
-    depends_on=("assumption3.terminal_decrease", "eq23.terminal_level"))
+    depends_on=("assumption3.terminal_decrease", "eq23.terminal_level"),
+)
 __all__ += ["CONDITION"]

@@ -35,8 +35,7 @@ from .lemma2 import cost_constants
 
 __all__ = ["FeasibilityTerms", "feasibility_terms", "evaluate", "symbolic"]
 
-EPS, EPS_F, GAMMA, LAM_P, LV, LF, N = sp.symbols("epsilon epsilon_f gamma lambda_P L_v L_f N",
-                                                 positive=True)
+EPS, EPS_F, GAMMA, LAM_P, LV, LF, N = sp.symbols("epsilon epsilon_f gamma lambda_P L_v L_f N", positive=True)
 
 
 @cache
@@ -103,31 +102,54 @@ def feasibility_terms(design: Design, reading: str) -> FeasibilityTerms:
     n = design.mpc.horizon
     alpha = cc.lam_p_max if reading == "literal" else cc.lam_p_min
     gamma = tr.position[1]  # one step of disturbance: gamma (literal), gamma_R (structural)
-    return FeasibilityTerms(reading, gamma, alpha, cc.lv_per_eps, tr.growth[n - 1],
-                            max(cc.lam_p_max - cc.c, 0.0), tr.exact_position[1],
-                            tr.exact_growth[n - 1])
+    return FeasibilityTerms(
+        reading,
+        gamma,
+        alpha,
+        cc.lv_per_eps,
+        tr.growth[n - 1],
+        max(cc.lam_p_max - cc.c, 0.0),
+        tr.exact_position[1],
+        tr.exact_growth[n - 1],
+    )
 
 
-def evaluate(design: Design, reading: str, epsilon: float | None,
-             epsilon_f: float | None) -> ReadingResult:
+def evaluate(design: Design, reading: str, epsilon: float | None, epsilon_f: float | None) -> ReadingResult:
     """theorem2.recursive_feasibility for the given (or chosen) eps, eps_f."""
     ft = feasibility_terms(design, reading)
-    values = {"gamma": ft.gamma, "alpha_coef": ft.alpha_coef, "L_v_per_epsilon": ft.lv_coef,
-              "growth_N_minus_1": ft.g, "epsilon": epsilon, "epsilon_f": epsilon_f,
-              "epsilon_lower_bound": ft.epsilon_lower_bound()}
+    values = {
+        "gamma": ft.gamma,
+        "alpha_coef": ft.alpha_coef,
+        "L_v_per_epsilon": ft.lv_coef,
+        "growth_N_minus_1": ft.g,
+        "epsilon": epsilon,
+        "epsilon_f": epsilon_f,
+        "epsilon_lower_bound": ft.epsilon_lower_bound(),
+    }
     if epsilon is None or epsilon_f is None:
-        return ReadingResult("inconclusive", values, None,
-                             {"kind": "closed_form", "argument": "no admissible eps, eps_f"},
-                             {"(34)": symbolic()})
+        return ReadingResult(
+            "inconclusive",
+            values,
+            None,
+            {"kind": "closed_form", "argument": "no admissible eps, eps_f"},
+            {"(34)": symbolic()},
+        )
     mq = ft.margin_exact(epsilon, epsilon_f)
     m = float("-inf") if mq is None else to_float(mq)
     rhs = float("-inf") if mq is None else to_float(mq + ft._exact()[0])
     values["rhs"] = rhs
-    return ReadingResult(verdict_of(m), values, m,
-                         {"kind": "closed_form",
-                          "inequality": "gamma <= (alpha - eps_f)/(L_v g_{N-1})",
-                          "lhs": ft.gamma, "rhs": rhs},
-                         {"(34)": symbolic()})
+    return ReadingResult(
+        verdict_of(m),
+        values,
+        m,
+        {
+            "kind": "closed_form",
+            "inequality": "gamma <= (alpha - eps_f)/(L_v g_{N-1})",
+            "lhs": ft.gamma,
+            "rhs": rhs,
+        },
+        {"(34)": symbolic()},
+    )
 
 
 # --------------------------------------------------------------------------- the condition
@@ -147,15 +169,25 @@ class _Theorem2(Condition):
         if result.margin is None:
             return "no admissible eps, eps_f to evaluate (34) at"
         rel = "<=" if result.verdict == HOLDS else ">"
-        return (f"gamma = {num(v['gamma'])} {rel} (alpha - eps_f)/(L_v L_f^(N-1)) = "
-                f"{num(v.get('rhs'))} at eps = {num(v['epsilon'])}; (34) needs eps >= "
-                f"{num(v['epsilon_lower_bound'])}")
+        return (
+            f"gamma = {num(v['gamma'])} {rel} (alpha - eps_f)/(L_v L_f^(N-1)) = "
+            f"{num(v.get('rhs'))} at eps = {num(v['epsilon'])}; (34) needs eps >= "
+            f"{num(v['epsilon_lower_bound'])}"
+        )
 
 
 CONDITION = _Theorem2(
-    "theorem2.recursive_feasibility", "Recursive feasibility", "(34)",
+    "theorem2.recursive_feasibility",
+    "Recursive feasibility",
+    "(34)",
     "gamma <= (lambda_P eps^2 - eps_f) / (L_v L_f^{N-1})",
-    depends_on=("lemma1.prediction_error", "lemma2.cost_bounds", "eq23.terminal_level",
-                "assumption2.terminal_region", "terminal.input_admissible",
-                "theorem1.terminal_invariance"))
+    depends_on=(
+        "lemma1.prediction_error",
+        "lemma2.cost_bounds",
+        "eq23.terminal_level",
+        "assumption2.terminal_region",
+        "terminal.input_admissible",
+        "theorem1.terminal_invariance",
+    ),
+)
 __all__ += ["CONDITION"]

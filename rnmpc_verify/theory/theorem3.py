@@ -50,7 +50,7 @@ def radius(design: Design, reading: str, epsilon: float | None) -> dict[str, Any
     tr = tightening_radii(design, reading)
     n = design.mpc.horizon
     g = tr.exact_growth
-    s = sum(g[:n - 1], exact_q(0))
+    s = sum(g[: n - 1], exact_q(0))
     gamma = tr.exact_position[1]
     rsq: Any = None
     if epsilon is not None:
@@ -58,11 +58,18 @@ def radius(design: Design, reading: str, epsilon: float | None) -> dict[str, Any
         lc = exact_q(cc.lc_per_mu) * exact_q(cc.mu)
         rsq = gamma / exact_q(cc.c) * (lc * s + lv * g[n - 1])  # c = lambda_min(Q) > 0 (PD)
     nan = float("nan")
-    return {"radius_sq": to_float(rsq) if rsq is not None else nan,
-            "radius": sqrt_float(rsq) if rsq is not None else nan,
-            "gamma": to_float(gamma), "c": cc.c, "L_c": cc.L_c,
-            "L_v": cc.L_v(epsilon) if epsilon is not None else nan, "S": to_float(s),
-            "g_N_minus_1": to_float(g[n - 1]), "mu": cc.mu, "exact_radius_sq": rsq}
+    return {
+        "radius_sq": to_float(rsq) if rsq is not None else nan,
+        "radius": sqrt_float(rsq) if rsq is not None else nan,
+        "gamma": to_float(gamma),
+        "c": cc.c,
+        "L_c": cc.L_c,
+        "L_v": cc.L_v(epsilon) if epsilon is not None else nan,
+        "S": to_float(s),
+        "g_N_minus_1": to_float(g[n - 1]),
+        "mu": cc.mu,
+        "exact_radius_sq": rsq,
+    }
 
 
 def evaluate(design: Design, reading: str, epsilon: float | None) -> ReadingResult:
@@ -78,13 +85,21 @@ def evaluate(design: Design, reading: str, epsilon: float | None) -> ReadingResu
             margin = 0.0
         elif (margin > 0) != (sign > 0):  # within round-off of the bound
             margin = math.copysign(5e-324, sign)
-    v.update({"arrival_radius": rd, "epsilon": epsilon,
-              "vacuous": bool(v["radius"] >= v["mu"]) if epsilon is not None else None,
-              "inside_Phi": bool(epsilon is not None and v["radius"] <= epsilon)})
-    return ReadingResult(verdict_of(margin), v, margin,
-                         {"kind": "closed_form", "inequality": "rho_D <= R_d",
-                          "lhs": v["radius"], "rhs": rd},
-                         {"rho_D^2": symbolic()})
+    v.update(
+        {
+            "arrival_radius": rd,
+            "epsilon": epsilon,
+            "vacuous": bool(v["radius"] >= v["mu"]) if epsilon is not None else None,
+            "inside_Phi": bool(epsilon is not None and v["radius"] <= epsilon),
+        }
+    )
+    return ReadingResult(
+        verdict_of(margin),
+        v,
+        margin,
+        {"kind": "closed_form", "inequality": "rho_D <= R_d", "lhs": v["radius"], "rhs": rd},
+        {"rho_D^2": symbolic()},
+    )
 
 
 # --------------------------------------------------------------------------- the condition
@@ -113,13 +128,14 @@ class _Theorem3(Condition):
             return "no eps: the ISS region cannot be sized"
         rel = "<=" if result.verdict == HOLDS else ">"
         tail = "; D is larger than the workspace bound mu (vacuous)" if v.get("vacuous") else ""
-        return (f"rho_D = {num(v['radius'])} m {rel} arrival radius R_d = "
-                f"{num(v['arrival_radius'])} m{tail}")
+        return f"rho_D = {num(v['radius'])} m {rel} arrival radius R_d = {num(v['arrival_radius'])} m{tail}"
 
 
 CONDITION = _Theorem3(
-    "theorem3.iss_region", "ISS region within the arrival radius", "(35)",
+    "theorem3.iss_region",
+    "ISS region within the arrival radius",
+    "(35)",
     "radius of D = {||x - x_l||^2 <= (gamma/c)[L_c S + L_v L_f^{N-1}]} <= R_d",
-    depends_on=("theorem2.recursive_feasibility", "assumption3.terminal_decrease",
-                "lemma2.cost_bounds"))
+    depends_on=("theorem2.recursive_feasibility", "assumption3.terminal_decrease", "lemma2.cost_bounds"),
+)
 __all__ += ["CONDITION"]
