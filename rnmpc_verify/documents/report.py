@@ -63,3 +63,10 @@ class ReportDocument(_Strict):
     formulas: dict[str, dict[str, dict[str, str]]] = Field(
         default_factory=dict, description="condition id -> reading -> name -> presentation MathML"
     )
+    proofs: dict[str, Any] | None = Field(
+        default=None,
+        description="the proof run of `rnmpc-verify prove` (obligations.ProofRun.to_dict); null: not run",
+    )
+    campaign: dict[str, Any] | None = Field(
+        default=None, description="the campaign section (campaign.report); null: no --campaign"
+    )

@@ -165,6 +165,8 @@ def write_report(
 ) -> ReportFiles:
     """Gather, build and render the report of ``design`` into ``outdir`` (see the module doc);
     ``campaign``: a campaign directory whose section (``campaign.report``) is appended."""
+    from ..obligations import run_proofs
+    from . import proofs as proof_section
     from .html import render_html
     from .markdown import render_markdown
 
@@ -203,6 +205,8 @@ def write_report(
             )
             figures.append({"path": FIGURE, "caption": caption})
         doc = build.report_json(results, figures=figures)
+        proofs = run_proofs(design)  # the run `prove` prints: the section and report.json share it
+        doc["proofs"] = proofs.to_dict()
         if section is not None:
             doc["campaign"] = section.to_json()
         _dump(tmp / "evidence.json", results.checklist, indent=None)
@@ -210,6 +214,8 @@ def write_report(
         report = build.build_document(doc)
         pngs = {p: (tmp / p).read_bytes() for p in [f["path"] for f in figures] + list(extra)}
         md, page = render_markdown(report), render_html(report, pngs)
+        md += proof_section.render_markdown(proofs)
+        page = page.replace("</body>", proof_section.render_html(proofs) + "</body>", 1)
         if section is not None:
             md += camp.render_markdown(section)
             page = page.replace("</body>", camp.render_html(section, pngs) + "</body>", 1)
