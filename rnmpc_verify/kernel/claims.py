@@ -219,46 +219,11 @@ def exact_margin(
     design: Any, cid: str, reading: str, rc: RebuiltCondition | None = None
 ) -> list[sp.Expr] | None:
     """The margin of a closed form as exact real numbers (the margin is their minimum), where
-    the kernel derives one; None otherwise.
-
-    (7): L_f of the reading minus sup ||df/dx|| (the structural constant is that supremum).
-    (8): for each step i = 1..N, the reading's radius minus the exact worst-case error,
-    gamma_R sum_{j<i} a^j (position; pitch 0 when the disturbance does not reach theta).
-    Any other condition: its own exact margin expressions where it has them
-    (:func:`_boundary_margin`).
-    """
-    from ..theory import lemma1, property1
-    from ..theory.common import DT, U_MAX, U_MIN, W_MAX
-
-    q = lambda v: sp.Rational(repr(float(v)))  # noqa: E731 - a file decimal, exactly
-    env = {
-        DT: q(design.mpc.dt),
-        W_MAX: q(design.limits.heave_max),
-        U_MAX: q(design.limits.surge_max),
-        U_MIN: q(design.limits.surge_min),
-    }
-
-    def lf(r: str) -> sp.Expr:
-        e = property1.literal_lipschitz_expr() if r == "literal" else property1.tight_lipschitz_expr()
-        return e.subs(env)
-
-    if cid == "property1.lipschitz":
-        return [lf(reading) - lf("structural")]
-    if cid != "lemma1.prediction_error":
-        return None if rc is None else _boundary_margin(rc)
-    st = lemma1.disturbance_structure()
-    a = st.a_norm.subs(env)
-    gam_r = (W_MAX * st.g_norm).subs(env)
-    n = design.mpc.horizon
-    sup_pos = [gam_r * sum((a**j for j in range(i)), sp.Integer(0)) for i in range(n + 1)]
-    sup_pitch = sup_pos if 2 in st.reached else [sp.Integer(0)] * (n + 1)
-    if reading == "literal":
-        lit, gam = lf("literal"), env[W_MAX] * env[DT]
-        mine = [
-            sp.Integer(0) if i == 0 else (gam * (lit**i - 1) / (lit - 1) if lit != 1 else gam * i)
-            for i in range(n + 1)
-        ]
-        mine_pitch = mine
-    else:
-        mine, mine_pitch = sup_pos, sup_pitch
-    return [g for i in range(1, n + 1) for g in (mine[i] - sup_pos[i], mine_pitch[i] - sup_pitch[i])]
+    one is derived; None otherwise: the condition's own exact margins
+    (``Condition.exact_margins``, e.g. (7) and (8)), else its exact boundary expressions
+    (:func:`_boundary_margin`). ``design``, ``cid`` and ``reading`` name the claim; ``rc`` is its
+    rebuilt form (None: nothing exact is derived)."""
+    if rc is None:
+        return None
+    got = rc.cond.exact_margins(rc.ctx)
+    return got if got is not None else _boundary_margin(rc)

@@ -206,6 +206,11 @@ class Condition:
         fix), or None."""
         return None
 
+    def exact_margins(self, ctx: ReadingContext) -> list[sp.Expr] | None:
+        """The margin as exact real numbers (the margin is their minimum), for the re-check
+        kernel to settle the verdict's sign exactly; None: not derived here."""
+        return None
+
     def no_design_can(self, ctx: ReadingContext) -> dict[str, Any] | None:
         """{"reason", "obligation"} when no design of the paper's formulation satisfies it."""
         return None

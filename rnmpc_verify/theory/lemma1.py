@@ -310,6 +310,31 @@ class _Lemma1(Condition):
     def evaluate(self, ctx: ReadingContext) -> ReadingResult:
         return evaluate(ctx.design, ctx.reading)
 
+    def exact_margins(self, ctx: ReadingContext) -> list[sp.Expr]:
+        """(8): for each step i = 1..N, the reading's radius minus the exact worst-case error
+        gamma_R sum_{j<i} a^j (position; pitch 0 when the disturbance does not reach theta)."""
+        from .common import DT, W_MAX
+        from .property1 import exact_env, exact_lipschitz
+
+        design = ctx.design
+        st = disturbance_structure()
+        env = exact_env(design)
+        a = st.a_norm.subs(env)
+        gam_r = (W_MAX * st.g_norm).subs(env)
+        n = design.mpc.horizon
+        sup_pos = [gam_r * sum((a**j for j in range(i)), sp.Integer(0)) for i in range(n + 1)]
+        sup_pitch = sup_pos if 2 in st.reached else [sp.Integer(0)] * (n + 1)
+        if ctx.reading == "literal":
+            lit, gam = exact_lipschitz(design, "literal"), env[W_MAX] * env[DT]
+            mine = [
+                sp.Integer(0) if i == 0 else (gam * (lit**i - 1) / (lit - 1) if lit != 1 else gam * i)
+                for i in range(n + 1)
+            ]
+            mine_pitch = mine
+        else:
+            mine, mine_pitch = sup_pos, sup_pitch
+        return [g for i in range(1, n + 1) for g in (mine[i] - sup_pos[i], mine_pitch[i] - sup_pitch[i])]
+
     def summary(self, result: ReadingResult) -> str:
         if result.verdict == HOLDS:
             return (

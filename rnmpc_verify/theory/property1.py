@@ -157,10 +157,33 @@ from .common import ReadingResult  # noqa: E402
 from .condition import ForallCondition, ReadingContext, num  # noqa: E402
 
 
+def exact_env(design: Design) -> dict[sp.Symbol, sp.Expr]:
+    """The file decimals (7)-(8) depend on, as the exact rationals they denote."""
+    from .common import DT, U_MAX, U_MIN, W_MAX
+
+    q = lambda v: sp.Rational(repr(float(v)))  # noqa: E731 - a file decimal, exactly
+    return {
+        DT: q(design.mpc.dt),
+        W_MAX: q(design.limits.heave_max),
+        U_MAX: q(design.limits.surge_max),
+        U_MIN: q(design.limits.surge_min),
+    }
+
+
+def exact_lipschitz(design: Design, reading: str) -> sp.Expr:
+    """L_f of (7) in ``reading`` at the design's exact values (structural: sup ||df/dx||)."""
+    e = literal_lipschitz_expr() if reading == "literal" else tight_lipschitz_expr()
+    return e.subs(exact_env(design))
+
+
 @dataclass(frozen=True)
 class _Property1(ForallCondition):
     """(7) over X x X x U, in its mean-value form on the box hull of X x U; when the engines
     leave it open, the exact sup ||df/dx|| (:func:`tight_is_sup_jacobian_norm`) settles it."""
+
+    def exact_margins(self, ctx: ReadingContext) -> list[sp.Expr]:
+        """(7): L_f of the reading minus sup ||df/dx|| (the structural constant is that sup)."""
+        return [exact_lipschitz(ctx.design, ctx.reading) - exact_lipschitz(ctx.design, "structural")]
 
     def problems(self, ctx: ReadingContext) -> list:
         from ..certify.problem import ForallProblem
