@@ -10,7 +10,7 @@ statement over a set is a :class:`ForallProblem` of its condition, decided only 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from typing import Any
 
 from ..design import Design
@@ -23,6 +23,7 @@ from ..theory.exact import exact_deg, legs_exact
 from . import decide  # looked up at call time: tests substitute a deterministic decider
 from .aggregate import aggregate, decide_once
 from .problem import CERTIFIED, REFUTED, ForallProblem
+from .results import Checklist, Condition
 
 __all__ = [
     "run_checklist",
@@ -59,78 +60,6 @@ def closed_form(design: Design, cid: str, reading: str) -> ReadingResult:
     if cond.forall:
         raise KeyError(f"{cid} is not a closed-form condition")
     return cond.evaluate(ReadingContext(design, reading))
-
-
-@dataclass(frozen=True)
-class Condition:
-    """One condition's results: its spec, one :class:`ReadingResult` per reading, and the flag
-    (``no_design_can``) when no design of the paper's formulation satisfies it."""
-
-    spec: ConditionSpec
-    readings: dict[str, Any]
-    no_design_can: dict[str, Any] | None = None
-
-    @property
-    def id(self) -> str:
-        return self.spec.id
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "id": self.spec.id,
-            "title": self.spec.title,
-            "equation": self.spec.equation,
-            "statement": self.spec.statement,
-            "depends_on": list(self.spec.depends_on),
-            "readings": {
-                r: {
-                    "verdict": res.verdict,
-                    "values": res.values,
-                    "margin": res.margin,
-                    "evidence": res.evidence,
-                    "fix": list(res.fix),
-                    "derivation": res.latex(),
-                    "summary": self.spec.summary(res),
-                }
-                for r, res in self.readings.items()
-            },
-            "no_design_can": self.no_design_can,
-        }
-
-
-@dataclass(frozen=True)
-class Checklist:
-    """Every condition of the paper for one design, in the requested readings."""
-
-    design: Design
-    readings: tuple[str, ...]
-    conditions: tuple[Condition, ...]
-    terminal: dict[str, Any] = field(default_factory=dict)
-
-    def condition(self, cid: str) -> Condition:
-        for c in self.conditions:
-            if c.id == cid:
-                return c
-        raise KeyError(cid)
-
-    @property
-    def exit_code(self) -> int:
-        """0 when every condition holds in every reading checked, else 1."""
-        ok = all(res.verdict == HOLDS for c in self.conditions for res in c.readings.values())
-        return 0 if ok else 1
-
-    def to_json(self) -> dict[str, Any]:
-        from ..documents.check import document_header
-        from ..documents.serial import to_jsonable
-
-        return to_jsonable(
-            {
-                **document_header(self.design),
-                "design": self.design.to_dict(),
-                "readings": list(self.readings),
-                "terminal_parameters": self.terminal,
-                "conditions": [c.to_json() for c in self.conditions],
-            }
-        )
 
 
 Tell = Callable[[str], None]
