@@ -36,6 +36,7 @@ symbolically, both here and in the re-check.
 
 from __future__ import annotations
 
+import functools
 import heapq
 import itertools
 import random
@@ -85,9 +86,29 @@ def _is_zero(e: sp.Expr) -> bool:
     rng = random.Random(7)
     for _ in range(3):
         env = {v: sp.Rational(rng.randint(-97, 97), rng.randint(50, 99)) for v in e.free_symbols}
-        if abs(complex(sp.N(e.xreplace(env), 30))) > 1e-12:
+        x = _value(e, env)
+        if x is None or abs(x) > 1e-12:
             return False
     return sp.simplify(e) == 0
+
+
+@functools.lru_cache(maxsize=64)
+def _compiled(e: sp.Expr, variables: tuple[sp.Symbol, ...]) -> Callable[..., list[arb]]:
+    return compile_interval([e], variables, "arb")
+
+
+def _value(e: sp.Expr, env: dict[sp.Symbol, sp.Rational]) -> float | None:
+    """e at a rational point, through its compiled arb enclosure (None where it is not finite).
+
+    Why not ``sp.N(e.xreplace(env))``: xreplace rebuilds every node, and sympy's Max/Min
+    constructors then compare their numeric arguments by evalf, which takes minutes on nested
+    Max/Min (the homogeneity search made decide overrun its budget by that much)."""
+    vs = tuple(sorted(e.free_symbols, key=str))
+    try:
+        ball = _compiled(e, vs)(*(arb(int(env[v].p)) / int(env[v].q) for v in vs))[0]
+    except (CertificateError, ZeroDivisionError, ValueError):
+        return None
+    return float(ball.mid()) if ball.is_finite() else None
 
 
 def _degree_guess(
@@ -98,8 +119,10 @@ def _degree_guess(
         return 0
     for _ in range(4):
         env = {v: sp.Rational(rng.randint(-90, 90), rng.randint(60, 97)) for v in (*group, *others)}
-        v1 = complex(sp.N(e.xreplace(env), 30))
-        v2 = complex(sp.N(e.xreplace({**env, **{v: 2 * env[v] for v in group}}), 30))
+        v1 = _value(e, env)
+        v2 = _value(e, {**env, **{v: 2 * env[v] for v in group}})
+        if v1 is None or v2 is None:
+            return None
         if abs(v1) > 1e-9:
             import math
 
@@ -114,9 +137,9 @@ def _numeric_homogeneous(e: sp.Expr, group: Sequence[sp.Symbol], d: int, rng: ra
     e = sp.sympify(e)
     for _ in range(2):
         env = {v: sp.Rational(rng.randint(-90, 90), rng.randint(60, 97)) for v in e.free_symbols}
-        a = complex(sp.N(e.xreplace(env), 30))
-        b = complex(sp.N(e.xreplace({**env, **{v: 3 * env[v] for v in group if v in env}}), 30))
-        if abs(b - 3**d * a) > 1e-9 * (1 + abs(b)):
+        a = _value(e, env)
+        b = _value(e, {**env, **{v: 3 * env[v] for v in group if v in env}})
+        if a is None or b is None or abs(b - 3**d * a) > 1e-9 * (1 + abs(b)):
             return False
     return True
 

@@ -31,6 +31,7 @@ from fractions import Fraction
 from typing import Any
 
 import numpy as np
+import sympy as sp
 
 from ..errors import CertificateError
 from ..kernel.sos_check import (  # noqa: F401 - MAX_* re-exported
@@ -56,7 +57,22 @@ METHOD = "sos"
 SIZE_PER_SECOND = 700
 
 
+#: functions polynomial_form never turns into polynomials (expansion keeps them).
+_NOT_POLY = (sp.Abs, sp.Max, sp.Min, sp.tan, sp.exp, sp.log, sp.atan)
+
+
+def _surely_not_polynomial(e: sp.Expr) -> bool:
+    """A function polynomial_form refuses after its trig expansion, or a sin/cos of an argument
+    that holds one (nested trig stays trig): decided on the tree, before the expansion, which
+    is exponential in the nesting and did not finish on nested Max/Min plans."""
+    if e.has(*_NOT_POLY):
+        return True
+    return any(a.has(sp.sin, sp.cos) for f in e.atoms(sp.sin, sp.cos) for a in f.args)
+
+
 def sos_applicable(problem: ForallProblem) -> bool:
+    if any(_surely_not_polynomial(sp.sympify(e)) for e in (problem.objective, *problem.constraints)):
+        return False
     try:
         return polynomial_form(problem) is not None
     except CertificateError:
@@ -212,7 +228,7 @@ def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
     t0 = time.perf_counter()
     deadline = t0 + budget_s
     try:
-        form = polynomial_form(problem)
+        form = polynomial_form(problem) if sos_applicable(problem) else None
     except CertificateError as exc:
         form, why = None, str(exc)
     else:

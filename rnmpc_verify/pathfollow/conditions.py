@@ -304,44 +304,35 @@ def iss(design: Design, reading: str) -> ReadingResult:
     return ReadingResult(verdict, values, rf.margin if verdict == HOLDS else None, evidence)
 
 
-#: time budget of the interval engine per leg-switch claim [s]. These claims go to
-#: :func:`certify.interval.interval_decide` directly: decide's SOS applicability test expands the
-#: nested candidate plan symbolically and does not finish on it.
-SWITCH_BUDGET_S = 60.0
+#: time budget of the interval engine per leg-switch claim [s] (the claims take 1-10 s on an
+#: idle core). They go to :func:`certify.interval.interval_decide` directly: no SOS form exists
+#: for the plan's nested sin and Max/Min.
+SWITCH_BUDGET_S = 30.0
 
 
 def _switch_pair(
     design: Design, cert: Certified, j: int, e_bar: float, radii: tuple[float, ...]
 ) -> dict[str, Any]:
     from ..certify.interval import interval_decide
-    from .legswitch import entry_step, switch_point, switch_problems
+    from .legswitch import plan_switch, switch_problems
 
     th = design.mission.reference_pitches()
     out: dict[str, Any] = {"pair": [j, j + 1], "delta_deg": math.degrees(th[j + 1] - th[j])}
     if th[j + 1] == th[j]:
         return {**out, "status": CERTIFIED, "reason": "collinear legs: T is the same set"}
     ti = cert.ingredients
-    s_sw = switch_point(design, ti, j, e_bar, radii)
-    m = None if s_sw is None else entry_step(design, ti, j, s_sw)
-    if s_sw is None or m is None:
+    plan = plan_switch(design, ti, j, e_bar, radii)
+    if plan is None:
         return {
             **out,
             "status": INCONCLUSIVE,
-            "switch_point": s_sw,
-            "reason": "no switching point where the candidate plan passes every sampled state",
+            "switch_point": None,
+            "reason": "no switching point where the saturated law's plan passes every sampled state",
         }
     raw = design.raw["limits"]
     claims = []
     for p in switch_problems(
-        design,
-        ti,
-        j,
-        s_sw,
-        e_bar,
-        radii,
-        exact_deg(raw["pitch_max_deg"]),
-        exact_deg(raw["pitch_rate_max_deg"]),
-        m,
+        design, ti, plan, e_bar, radii, exact_deg(raw["pitch_max_deg"]), exact_deg(raw["pitch_rate_max_deg"])
     ):
         d = interval_decide(p, budget_s=SWITCH_BUDGET_S)
         claims.append({"claim": p.name, "status": d.status, "sup_bound": d.sup_bound, "evidence": d.evidence})
@@ -352,7 +343,7 @@ def _switch_pair(
         if any(c["status"] == REFUTED for c in claims)
         else INCONCLUSIVE
     )
-    return {**out, "status": status, "switch_point": s_sw, "entry_step": m, "claims": claims}
+    return {**out, **plan.to_json(), "status": status, "claims": claims}
 
 
 def leg_switch(design: Design, reading: str) -> ReadingResult:

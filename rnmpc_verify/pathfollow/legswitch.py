@@ -11,22 +11,34 @@ s >= s_sw. The RNMPC of leg l may use any surge up to u_bar, so s advances by at
 symbol                              meaning                                          code
 =================================  ===============================================  ===========
 sigma in [0, 1]                     where in the window: s = s_sw + sigma (u_bar + w_bar) dt
-candidate                           q_k = sat_{q_bar}(K xi'_k), u = u_r, N steps (nominal)  :func:`candidate`
-corridor                            |e'_k| <= e_bar - r_k, k = 1..N                   in ``objective``
-pitch                               |theta_{l+1} + psi'_k| <= theta_bar, k = 1..N-1    in ``objective``
-terminal                            xi'_m + (+-gamma, 0) in T (xi'_m in T ~ D), m <= N  in ``objective``
+candidate plan                      u = u_r; q_k the saturated law sat(K xi'_k), written  :func:`candidate`
+                                    per step as +-q_bar, K xi or the clip (nominal)
+entry step m                        m <= N, xi'_m in T ~ D                          :class:`SwitchPlan`
+corridor                            |e'_k| <= e_bar - r_k, k = 1..m                    in ``objective``
+pitch                               |theta_{l+1} + psi'_k| <= theta_bar, k = 1..m, k < N  in ``objective``
+rate                                |K xi'_k| <= q_bar on the "K" steps               in ``objective``
+terminal                            xi'_m + (+-gamma, 0) in T (xi'_m in T ~ D)          in ``objective``
 =================================  ===============================================  ===========
+
+From step m on the plan is the terminal law inside T ~ D, which keeps it there, admissible and
+inside X_{N-1} (the certified invariance, rate, pitch claims and T in X_{N-1} of
+:func:`.conditions.recursive_feasibility`). The clip is written only on the steps where the law
+saturates on part of the sampled set: a step saturated everywhere holds +-q_bar (an admissible
+input whatever the state), a step saturated nowhere is the law with its rate claim. So every claim
+stays a short expression (the clip (|v + b| - |v - b|)/2 on every step repeats v twice per step
+and grows geometrically with N: over 10^6 characters at N = 5).
 
 One ForallProblem per constraint of the plan and consecutive pair, each normalised
 (g / bound - 1), over (e, psi, sigma) with xi in T_l: all certified means the candidate plan is
 feasible for every state the switch can meet, so leg l+1's RNMPC starts feasible and recursive
-feasibility (:func:`.conditions.recursive_feasibility`) carries on. s_sw is chosen by sampling
-(the centre of the sampled feasible stretch); only the certificate makes the claim.
+feasibility carries on. (s_sw and the modes) are chosen by sampling (deterministic seeds); only the
+certificates make the claim.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -37,7 +49,7 @@ from ..design import Design
 from .certificates import rational
 from .synthesis import TerminalIngredients
 
-__all__ = ["leg_pitches_exact", "switch_point", "switch_problems", "candidate", "entry_step", "SIGMA"]
+__all__ = ["leg_pitches_exact", "SwitchPlan", "plan_switch", "switch_problems", "candidate", "SIGMA"]
 
 SIGMA = sp.Symbol("sigma", real=True)
 _E, _PSI = sp.symbols("e psi", real=True)
@@ -63,128 +75,159 @@ def _sample_terminal(pt: np.ndarray, n: int, seed: int) -> np.ndarray:
     return (r * z) @ np.linalg.inv(np.linalg.cholesky(pt))
 
 
+
+
+@dataclass(frozen=True)
+class SwitchPlan:
+    """The switch from leg j to j+1: switching point s_sw [m], the input mode of each step
+    before the entry step m into T ~ D (chosen by sampling; the certificates make the claim)."""
+
+    j: int
+    s_sw: float
+    modes: tuple[str, ...]  # per step i < m: "+" / "-" (q = +-q_bar), "K" (law), "S" (clipped law)
+
+    @property
+    def m(self) -> int:
+        return len(self.modes)
+
+    def to_json(self) -> dict[str, Any]:
+        return {"pair": [self.j, self.j + 1], "switch_point": self.s_sw, "modes": "".join(self.modes)}
+
+
 def candidate(
-    e: Any, psi: Any, ti: TerminalIngredients, q_bar: Any, dt: Any, steps: int, sin: Any, clip: Any
+    e: Any, psi: Any, gain: tuple[Any, Any], u_r: Any, q_bar: Any, dt: Any, modes: Any, clip: Any, sin: Any
 ) -> list[tuple[Any, Any]]:
-    """The candidate plan's nominal states xi'_1..xi'_N from xi'_0 (numpy or sympy alike)."""
-    ke, kp = ti.gain
-    out = []
-    for _ in range(steps):
-        q = clip(ke * e + kp * psi, q_bar)
-        e, psi = e - dt * ti.cruise_speed * sin(psi), psi + dt * q
+    """xi'_0..xi'_len(modes) from xi'_0 = (e, psi) (numpy or sympy alike); the input at step i
+    is +-q_bar, K xi'_i or clip(K xi'_i, q_bar) as modes[i] says."""
+    ke, kp = gain
+    out = [(e, psi)]
+    for mode in modes:
+        v = ke * e + kp * psi
+        q = q_bar if mode == "+" else -q_bar if mode == "-" else v if mode == "K" else clip(v, q_bar)
+        e, psi = e - dt * u_r * sin(psi), psi + dt * q
         out.append((e, psi))
     return out
 
 
-def _feasible(
+def _window(design: Design) -> float:
+    return (design.limits.surge_max + design.limits.heave_max) * design.mpc.dt
+
+
+def _np_clip(v: Any, b: float) -> Any:
+    return np.clip(v, -b, b)
+
+
+def _sampled_plan(
     design: Design,
     ti: TerminalIngredients,
-    delta: float,
-    theta_next: float,
+    j: int,
     e_bar: float,
     radii: tuple[float, ...],
     s: np.ndarray,
     xi: np.ndarray,
-) -> np.ndarray:
-    dt, n = design.mpc.dt, design.mpc.horizon
-    gamma = design.limits.heave_max * dt
-    pt = np.array(ti.terminal_set)
-    e0 = xi[:, 0] * math.cos(delta) + s * math.sin(delta)
-    p0 = xi[:, 1] - delta
-    traj = candidate(e0, p0, ti, design.limits.pitch_rate_max, dt, n, np.sin, lambda v, b: np.clip(v, -b, b))
-    ok = np.ones(len(s), bool)
-    for k, (e, p) in enumerate(traj, start=1):
-        ok &= np.abs(e) <= e_bar - radii[k]
-        if k < n:
-            ok &= np.abs(theta_next + p) <= design.limits.pitch_max
-    e, p = traj[-1]
-    for sg in (1, -1):
-        v = np.stack([e + sg * gamma, p], axis=1)
-        ok &= np.einsum("ij,jk,ik->i", v, pt, v) <= 1
-    return ok
-
-
-def switch_point(
-    design: Design, ti: TerminalIngredients, j: int, e_bar: float, radii: tuple[float, ...]
-) -> float | None:
-    """s_sw for the switch from leg j to j+1: the centre of the longest stretch of candidate
-    points where every sampled state of the window passes (None when none does)."""
+) -> tuple[str, ...] | None:
+    """The saturated law's plan from every sample, as modes up to its entry into T ~ D (every
+    sample passing every constraint on the way), or None."""
     th = design.mission.reference_pitches()
     delta = th[j + 1] - th[j]
-    xi = _sample_terminal(np.array(ti.terminal_set), 4000, seed=j)
-    win = (design.limits.surge_max + design.limits.heave_max) * design.mpc.dt
+    dt, n = design.mpc.dt, design.mpc.horizon
+    gamma = design.limits.heave_max * dt
+    q_bar = design.limits.pitch_rate_max
+    pt = np.array(ti.terminal_set)
+    ke, kp = ti.gain
+    e, p = xi[:, 0] * math.cos(delta) + s * math.sin(delta), xi[:, 1] - delta
+    modes: list[str] = []
+    for k in range(1, n + 1):
+        v = ke * e + kp * p
+        modes.append("+" if np.all(v >= q_bar) else "-" if np.all(v <= -q_bar) else
+                     "K" if np.all(np.abs(v) <= q_bar) else "S")
+        e, p = e - dt * ti.cruise_speed * np.sin(p), p + dt * np.clip(v, -q_bar, q_bar)
+        if not np.all(np.abs(e) <= e_bar - radii[k]):
+            return None
+        if k < n and not np.all(np.abs(th[j + 1] + p) <= design.limits.pitch_max):
+            return None
+        if all(
+            bool(np.all(np.einsum("ij,jk,ik->i", w, pt, w) <= 1))
+            for w in (np.stack([e + sg * gamma, p], axis=1) for sg in (1, -1))
+        ):
+            return tuple(modes)
+    return None
+
+
+def plan_switch(
+    design: Design, ti: TerminalIngredients, j: int, e_bar: float, radii: tuple[float, ...]
+) -> SwitchPlan | None:
+    """The plan for the switch from leg j to j+1: s_sw on a 5 m grid in [-300, 0], the centre of
+    the longest stretch where the saturated law's plan passes from every sampled state of the
+    window; None when none does."""
+    xi = _sample_terminal(np.array(ti.terminal_set), 3000, seed=j)
     rng = np.random.default_rng(100 + j)
     frac = rng.uniform(size=len(xi))
-    frac[:200], frac[200:400] = 0.0, 1.0
+    frac[:150], frac[150:300] = 0.0, 1.0
+    s_of = lambda s0: s0 + frac * _window(design)  # noqa: E731
     grid = np.arange(-300.0, 0.0 + 1e-9, 5.0)
-    good = [
-        bool(np.all(_feasible(design, ti, delta, th[j + 1], e_bar, radii, s0 + frac * win, xi)))
-        for s0 in grid
-    ]
+    ok = [_sampled_plan(design, ti, j, e_bar, radii, s_of(s0), xi) is not None for s0 in grid]
     best, run = (0, 0), (0, 0)
-    for i, g in enumerate(good):
+    for i, g in enumerate(ok):
         run = (run[0], i + 1) if g and run[1] == i else ((i, i + 1) if g else run)
         if g and run[1] - run[0] > best[1] - best[0]:
             best = run
     if best[1] == best[0]:
         return None
-    return float(grid[(best[0] + best[1] - 1) // 2])
+    s_sw = float(grid[(best[0] + best[1] - 1) // 2])
+    modes = _sampled_plan(design, ti, j, e_bar, radii, s_of(s_sw), xi)
+    return None if modes is None else SwitchPlan(j, s_sw, modes)
 
 
 def switch_problems(
     design: Design,
     ti: TerminalIngredients,
-    j: int,
-    s_sw: float,
+    plan: SwitchPlan,
     e_bar: float,
     radii: tuple[float, ...],
     th_bar: sp.Expr,
     q_bar: sp.Expr,
-    steps: int,
 ) -> list[ForallProblem]:
-    """The certified form of the switch from leg j to j+1: one problem per constraint of the
-    candidate plan up to ``steps`` (its entry into T ~ D, see :func:`entry_step`), each
-    "g/bound - 1 <= 0"."""
+    """The certified form of ``plan``: one problem per constraint of the candidate plan up to
+    its entry step m, each "g/bound - 1 <= 0" (see the module table)."""
+    j, m = plan.j, plan.m
     th = leg_pitches_exact(design)
     delta = th[j + 1] - th[j]
+    cd, sd = (sp.radsimp(sp.expand_trig(f(delta))) for f in (sp.cos, sp.sin))
     dt = rational(design.mpc.dt)
     n = design.mpc.horizon
     gamma = rational(design.limits.heave_max) * dt
     pt = sp.Matrix([[rational(v) for v in row] for row in ti.terminal_set])
-    exact = TerminalIngredients(
-        rational(ti.cruise_speed),
-        tuple(rational(g) for g in ti.gain),
-        ti.terminal_set,
-        ti.terminal_cost,
-        ti.sector,
-        None,
-        None,
-        (),
-    )
+    gain = (rational(ti.gain[0]), rational(ti.gain[1]))
     win = (rational(design.limits.surge_max) + rational(design.limits.heave_max)) * dt
-    s = rational(s_sw) + SIGMA * win
-    e0 = _E * sp.cos(delta) + s * sp.sin(delta)
+    s = rational(plan.s_sw) + SIGMA * win
     traj = candidate(
-        e0,
+        _E * cd + s * sd,
         _PSI - delta,
-        exact,
+        gain,
+        rational(ti.cruise_speed),
         q_bar,
         dt,
-        steps,
+        plan.modes,
+        # clip_b(v) = min(max(v, -b), b): v once (the Abs form repeats it twice per step)
+        lambda v, b: sp.Min(sp.Max(v, -b), b),
         sp.sin,
-        # sat_b(v) = (|v + b| - |v - b|)/2: Abs has an interval extension, and no
-        # symbolic Max/Min (whose sympy derivatives do not finish) enters the problem
-        lambda v, b: (sp.Abs(v + b) - sp.Abs(v - b)) / 2,
     )
     parts = []
-    for k, (e, p) in enumerate(traj, start=1):
+    for k in range(1, m + 1):
+        e_prev, p_prev = traj[k - 1]
+        if plan.modes[k - 1] == "K":
+            parts.append((f"rate at step {k - 1}", (gain[0] * e_prev + gain[1] * p_prev) ** 2 / q_bar**2 - 1))
+        e, p = traj[k]
         parts.append((f"corridor at step {k}", e**2 / rational(e_bar - radii[k]) ** 2 - 1))
-        if k < min(n, steps + 1):
+        if k < n:
             parts.append((f"pitch at step {k}", (th[j + 1] + p) ** 2 / th_bar**2 - 1))
-    e, p = traj[-1]
+    e, p = traj[m]
+    a, b, c = pt[0, 0], pt[0, 1], pt[1, 1]
     for sg in (1, -1):
-        v = sp.Matrix([e + sg * gamma, p])
-        parts.append((f"xi_N {'+' if sg > 0 else '-'} (gamma, 0) in T", (v.T * pt * v)[0] - 1))
+        # v^T P_T v as a (v_1 + b/a v_2)^2 + (c - b^2/a) v_2^2 (exact; e once, psi twice)
+        form = a * (e + sg * gamma + b / a * p) ** 2 + (c - b**2 / a) * p**2
+        parts.append((f"xi_{m} {'+' if sg > 0 else '-'} (gamma, 0) in T", form - 1))
     xi = sp.Matrix([_E, _PSI])
     e_ext, p_ext = ti.extents
     be = sp.Rational(math.ceil(e_ext * 1.02 * 10**6) + 1, 10**6)
@@ -197,38 +240,8 @@ def switch_problems(
             box=((-be, be), (-bp, bp), (sp.Integer(0), sp.Integer(1))),
             objective=g,
             constraints=(in_t,),
-            description=f"xi in T at s in [s_sw, s_sw + (u_bar + w_bar) dt), s_sw = {s_sw}: the "
-            f"saturated terminal law's plan meets {label} for leg {j + 1}",
+            description=f"xi in T at s in [s_sw, s_sw + (u_bar + w_bar) dt), s_sw = {plan.s_sw}: the "
+            f"plan (inputs {''.join(plan.modes)}: +-q_bar, law K, clipped law) meets {label} for leg {j + 1}",
         )
         for label, g in parts
     ]
-
-
-def entry_step(design: Design, ti: TerminalIngredients, j: int, s_sw: float) -> int | None:
-    """The first step m <= N at which every sampled state of the window has the candidate's xi'_m
-    in T ~ D (after it the terminal law keeps the plan in T ~ D, inside X_{N-1}); None if none."""
-    th = design.mission.reference_pitches()
-    delta = th[j + 1] - th[j]
-    pt = np.array(ti.terminal_set)
-    xi = _sample_terminal(pt, 4000, seed=j)
-    win = (design.limits.surge_max + design.limits.heave_max) * design.mpc.dt
-    s = s_sw + np.random.default_rng(200 + j).uniform(size=len(xi)) * win
-    gamma = design.limits.heave_max * design.mpc.dt
-    traj = candidate(
-        xi[:, 0] * math.cos(delta) + s * math.sin(delta),
-        xi[:, 1] - delta,
-        ti,
-        design.limits.pitch_rate_max,
-        design.mpc.dt,
-        design.mpc.horizon,
-        np.sin,
-        lambda v, b: np.clip(v, -b, b),
-    )
-    for k, (e, p) in enumerate(traj, start=1):
-        ok = np.ones(len(s), bool)
-        for sg in (1, -1):
-            v = np.stack([e + sg * gamma, p], axis=1)
-            ok &= np.einsum("ij,jk,ik->i", v, pt, v) <= 1
-        if ok.all():
-            return k
-    return None

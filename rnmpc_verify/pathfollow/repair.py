@@ -45,7 +45,7 @@ class RepairResult:
 def _screen(d: Design) -> tuple[Any, str | None]:
     """(ingredients, None) when the synthesis and the sampled leg switch pass, else a reason."""
     from .conditions import tightening
-    from .legswitch import entry_step, switch_point
+    from .legswitch import plan_switch
     from .synthesis import synthesize
 
     try:
@@ -55,12 +55,12 @@ def _screen(d: Design) -> tuple[Any, str | None]:
     radii = tightening(d, "structural")
     e_bar = d.formulation.corridor
     assert e_bar is not None  # every candidate sets formulation.corridor
-    for j in range(len(d.mission.reference_pitches()) - 1):
-        s = switch_point(d, ti, j, e_bar, radii)
-        if s is None or entry_step(d, ti, j, s) is None:
+    th = d.mission.reference_pitches()
+    for j in range(len(th) - 1):
+        if th[j + 1] != th[j] and plan_switch(d, ti, j, e_bar, radii) is None:
             return None, (
                 f"pathfollow.leg_switch: legs {j}->{j + 1}: no switching point where the "
-                f"candidate plan meets every sampled state"
+                f"saturated law's plan meets every sampled state"
             )
     return ti, None
 
