@@ -74,6 +74,8 @@ def _evaluate(
     share = budget / max(len(probs), 1)
     if cond.engine_budget_s is not None:
         share = min(share, cond.engine_budget_s)
+    # a condition of many problems may ask for a per-problem floor (path following's)
+    share = max(share, getattr(cond, "problem_budget_s", 0.0))
     decisions = []
     for i, p in enumerate(probs, 1):
         tell(f"[{ctx.reading}] {cond.id}: problem {i}/{len(probs)} (budget {share:.2g} s)")

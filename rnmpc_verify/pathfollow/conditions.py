@@ -23,6 +23,13 @@ Recursive feasibility follows [26]'s shifted candidate: the shifted plan from th
 differs from the old prediction by the same d in e at every step (the e-map does not depend on
 e), so it meets X_i when the old plan met X_{i+1} = X_i shrunk by gamma, and its last state lies
 in T ~ D plus d, inside T, where the terminal law keeps it admissible and maps it into T ~ D.
+Each condition is a for-all condition of the registry: :func:`problems` states its claims from
+the design alone (the file's terminal ingredients, else the SDP's; the switching plans by seeded
+sampling), the checklist decides them, and the function of the condition's name concludes from
+the decided problems (``engines``: the aggregate evidence, one entry per problem). ``recheck``
+rebuilds the same problems from the document's design, verifies each certificate, and concludes
+again, so no path-following number is read from a document.
+
 Obstacle keep-outs are not part of these conditions (they change with every sonar detection,
 as for the paper's Theorem 2).
 """
@@ -34,25 +41,31 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import sympy as sp
 
-from ..certify import CERTIFIED, REFUTED, decide
-from ..certify.checklist import exact_deg, legs_exact
+from ..certify import CERTIFIED, REFUTED
+from ..certify.problem import ForallProblem
 from ..design import Design
 from ..errors import SolverError
 from ..settings import FAILS, HOLDS, INCONCLUSIVE
 from ..theory.common import ReadingResult, check_reading
-from .certificates import forall_problems, rational, sector_fact
+from ..theory.exact import exact_deg, legs_exact
+from .certificates import PSI, forall_problems, rational, sector_fact
 from .synthesis import TerminalIngredients, partial_ingredients, stage_weights, synthesize
 
 __all__ = [
-    "Certified",
-    "certify_terminal",
+    "Terminal",
+    "terminal",
+    "problems",
     "tightening",
+    "corridor",
     "recursive_feasibility",
     "iss",
     "leg_switch",
     "terminal_ingredients",
     "CONDITION_IDS",
+    "PROBLEM_BUDGET_S",
+    "evaluate",
 ]
 
 CONDITION_IDS = (
@@ -61,74 +74,129 @@ CONDITION_IDS = (
     "pathfollow.iss",
     "pathfollow.leg_switch",
 )
-#: time budget per for-all claim [s] (the SOS certificates take under a second on an idle core;
-#: decide gives the interval engine 60% first).
-BUDGET_S = 5.0
+#: engine time per for-all problem [s] (the SOS certificates of the terminal claims take under a
+#: second and the leg-switch claims 1-10 s of interval B&B on an idle core).
+PROBLEM_BUDGET_S = 20.0
 
 
 @dataclass(frozen=True)
-class Certified:
-    """The ingredients and the decision on every claim (label -> (status, sup_bound, max_found,
-    evidence))."""
+class Terminal:
+    """The terminal ingredients and their labelled problems (``blocking``: why a synthesis step
+    found nothing; the claims it leaves out are not stated)."""
 
-    ingredients: TerminalIngredients
-    claims: tuple[tuple[str, str, float | None, float | None, dict[str, Any]], ...]
-    sector_fact_holds: bool
-    blocking: str | None = None  # why a synthesis step found nothing (its claims stay undecided)
+    ingredients: TerminalIngredients | None
+    problems: tuple[tuple[str, ForallProblem], ...]
+    blocking: str | None
 
-    def status(self, label: str) -> str:
-        got = [c[1] for c in self.claims if c[0] == label]
-        if not got:
-            return INCONCLUSIVE
-        if any(s == REFUTED for s in got):
-            return REFUTED
-        return CERTIFIED if all(s == CERTIFIED for s in got) else INCONCLUSIVE
-
-    @property
-    def decrease_certified(self) -> bool:
-        """decrease_sector certified, T within the sector, and the sector fact proven."""
-        return (
-            self.status("decrease_sector") == CERTIFIED
-            and self.status("sector") == CERTIFIED
-            and self.sector_fact_holds
-            and self.status("decrease") != REFUTED
-        )
+    def of(self, *labels: str) -> list[ForallProblem]:
+        return [p for lb, p in self.problems if lb in labels]
 
 
-_CACHE: dict[str, Certified] = {}
-_ID = ((1.0, 0.0), (0.0, 1.0))
-_NONE = TerminalIngredients(0.0, (0.0, 0.0), _ID, _ID, 0.0, None, None, ())
+_CACHE: dict[str, Terminal] = {}
+_SWITCH: dict[str, tuple[list[dict[str, Any]], list[ForallProblem]]] = {}
 
 
-def certify_terminal(design: Design, budget_s: float = BUDGET_S) -> Certified:
-    """Synthesize (where the file leaves it) and certify every claim of :mod:`.certificates`."""
+def _sector_problem(psi_s: sp.Rational) -> ForallProblem:
+    fact = sector_fact(psi_s)
+    return ForallProblem(
+        name="pathfollow.sector_fact",
+        variables=(PSI,),
+        # a box of width 1e-9 from psi_s (a point box is not provably ordered in arb); the
+        # claim on it includes psi = psi_s
+        box=((psi_s, psi_s + sp.Rational(1, 10**9)),),
+        objective=fact.sigma_s * PSI - sp.sin(PSI),
+        constraints=(),
+        description="sigma_s psi_s <= sin(psi_s): with sin(psi)/psi decreasing on (0, pi), "
+        "(sin psi - sigma_s psi)(psi - sin psi) >= 0 on |psi| <= psi_s (the sector constraint)",
+    )
+
+
+def terminal(design: Design) -> Terminal:
+    """The design's terminal ingredients (the file's, the rest synthesized) and their claims."""
     key = repr(design.raw_toml)
     if key in _CACHE:
         return _CACHE[key]
     ti: TerminalIngredients | None
-    blocking: str | None
     try:
         ti, blocking = synthesize(design), None
     except SolverError as exc:
         ti, blocking = partial_ingredients(design), str(exc)
-        if ti is None:
-            res = Certified(_NONE, (), False, blocking)
-            _CACHE[key] = res
-            return res
-    raw = design.raw["limits"]
-    probs = forall_problems(
-        design, ti, legs_exact(design), exact_deg(raw["pitch_max_deg"]), exact_deg(raw["pitch_rate_max_deg"])
-    )
-    out = []
-    for label, p in probs:
-        if blocking is not None and label.startswith("decrease"):
-            continue  # no terminal cost to certify
-        d = decide(p, budget_s=budget_s)
-        out.append((label, d.status, d.sup_bound, d.max_found, {"problem": p.name, **d.evidence}))
-    fact = sector_fact(rational(ti.sector))
-    res = Certified(ti, tuple(out), fact.holds, blocking)
+    probs: list[tuple[str, ForallProblem]] = []
+    if ti is not None:
+        raw = design.raw["limits"]
+        probs = [
+            (lb, p)
+            for lb, p in forall_problems(
+                design,
+                ti,
+                legs_exact(design),
+                exact_deg(raw["pitch_max_deg"]),
+                exact_deg(raw["pitch_rate_max_deg"]),
+            )
+            if blocking is None or not lb.startswith("decrease")  # no terminal cost to certify
+        ]
+        if blocking is None:
+            probs.append(("sector_fact", _sector_problem(rational(ti.sector))))
+    res = Terminal(ti, tuple(probs), blocking)
     _CACHE[key] = res
     return res
+
+
+_RF = ("invariance", "pitch_rate", "pitch", "sector")
+_TI = (*_RF, "decrease_sector", "decrease", "sector_fact")
+_ISS = (*_RF, "decrease_sector", "decrease", "sector_fact")
+
+
+def problems(design: Design, cid: str, reading: str) -> list[ForallProblem]:
+    """The for-all problems of condition ``cid`` (one of :data:`CONDITION_IDS`)."""
+    check_reading(reading)
+    t = terminal(design)
+    if cid == "pathfollow.terminal_ingredients":
+        return t.of(*_TI)
+    if cid == "pathfollow.recursive_feasibility":
+        return t.of(*_RF)
+    if cid == "pathfollow.iss":
+        return t.of(*_ISS)
+    if cid == "pathfollow.leg_switch":
+        return _switch(design, reading)[1]
+    raise KeyError(cid)
+
+
+def _status(engines: dict[str, Any], t: Terminal, label: str) -> str:
+    """The decided status of the labelled claims (all certified, any refuted, else undecided)."""
+    names = {p.name for p in t.of(label)}
+    got = [e["status"] for e in engines.get("problems", []) if e.get("name") in names]
+    if not got:
+        return INCONCLUSIVE
+    if REFUTED in got:
+        return REFUTED
+    return CERTIFIED if all(x == CERTIFIED for x in got) else INCONCLUSIVE
+
+
+def _entries(engines: dict[str, Any], t: Terminal, labels: tuple[str, ...]) -> list[dict[str, Any]]:
+    lab = {p.name: lb for lb, p in t.problems if lb in labels}
+    return [
+        {
+            "claim": lab[e["name"]],
+            "status": e["status"],
+            "sup_bound": e.get("sup_bound"),
+            "max_found": e.get("max_found"),
+        }
+        for e in engines.get("problems", [])
+        if e.get("name") in lab
+    ]
+
+
+def _decrease_certified(engines: dict[str, Any], t: Terminal) -> bool:
+    """decrease_sector certified, T within the sector, the sector fact proven, decrease not refuted."""
+    return (
+        all(_status(engines, t, lb) == CERTIFIED for lb in ("decrease_sector", "sector", "sector_fact"))
+        and _status(engines, t, "decrease") != REFUTED
+    )
+
+
+def _refuted(engines: dict[str, Any], t: Terminal, labels: tuple[str, ...]) -> bool:
+    return any(_status(engines, t, lb) == REFUTED for lb in labels)
 
 
 def tightening(design: Design, reading: str) -> tuple[float, ...]:
@@ -142,211 +210,200 @@ def tightening(design: Design, reading: str) -> tuple[float, ...]:
     return tuple(g * (lf**i - 1) / (lf - 1) for i in range(n + 1))
 
 
-def corridor(design: Design, cert: Certified) -> float:
+def corridor(design: Design, ti: TerminalIngredients | None) -> float:
     """e_bar: the design's, or the smallest that holds T in X_{N-1} in the structural reading."""
     c = design.formulation.corridor
-    return c if c is not None else cert.ingredients.extents[0] + tightening(design, "structural")[-2]
+    if c is not None or ti is None:
+        return float("nan") if c is None else c
+    return ti.extents[0] + tightening(design, "structural")[-2]
 
 
-def _claims_json(cert: Certified, labels: tuple[str, ...]) -> list[dict[str, Any]]:
-    return [
-        {"claim": c[0], "status": c[1], "sup_bound": c[2], "max_found": c[3]}
-        for c in cert.claims
-        if c[0] in labels
-    ]
-
-
-def _refuted_evidence(cert: Certified, labels: tuple[str, ...]) -> dict[str, Any] | None:
-    return next((c[4] for c in cert.claims if c[0] in labels and c[1] == REFUTED), None)
-
-
-def terminal_ingredients(design: Design, reading: str) -> ReadingResult:
-    """pathfollow.terminal_ingredients: every claim on the nonlinear map certified."""
-    check_reading(reading)
-    cert = certify_terminal(design)
-    ti = cert.ingredients
-    labels = ("invariance", "pitch_rate", "sector", "pitch", "decrease_sector")
-    states = [cert.status(lb) for lb in labels]
-    refuted = _refuted_evidence(cert, labels + ("decrease",))
-    verdict = (
-        FAILS
-        if refuted is not None
-        else HOLDS
-        if all(s == CERTIFIED for s in states) and cert.decrease_certified and cert.blocking is None
-        else INCONCLUSIVE
-    )
-    q_bar = design.limits.pitch_rate_max
-    rate = next((c for c in cert.claims if c[0] == "pitch_rate"), None)
-    q_max = (
-        math.sqrt(max(0.0, q_bar**2 + rate[2]))
-        if rate is not None and rate[1] == CERTIFIED and rate[2] is not None
-        else None
-    )
-    values: dict[str, Any] = {
-        "blocking": cert.blocking,
-        "claims": _claims_json(cert, labels + ("decrease",)),
-        "pitch_rate_max_deg_s": math.degrees(q_bar),
-        "sector_fact_holds": cert.sector_fact_holds,
+def _ingredient_values(ti: TerminalIngredients) -> dict[str, Any]:
+    e_ext, p_ext = ti.extents
+    return {
+        "cruise_speed": ti.cruise_speed,
+        "gain": list(ti.gain),
+        "terminal_set": [list(r) for r in ti.terminal_set],
+        "terminal_cost": [list(r) for r in ti.terminal_cost],
+        "cross_track_extent": e_ext,
+        "pitch_error_extent_deg": math.degrees(p_ext),
+        "sector_deg": math.degrees(ti.sector),
+        "synthesized": list(ti.synthesized),
+        "sdp_lambda": ti.lam,
+        "sdp_mu": ti.mu,
     }
-    if cert.claims:
-        e_ext, p_ext = ti.extents
-        values.update(
-            {
-                "cruise_speed": ti.cruise_speed,
-                "gain": list(ti.gain),
-                "terminal_set": [list(r) for r in ti.terminal_set],
-                "terminal_cost": [list(r) for r in ti.terminal_cost],
-                "cross_track_extent": e_ext,
-                "pitch_error_extent_deg": math.degrees(p_ext),
-                "sector_deg": math.degrees(ti.sector),
-                "synthesized": list(ti.synthesized),
-                "sdp_lambda": ti.lam,
-                "sdp_mu": ti.mu,
-                "pitch_rate_certified_max_deg_s": None if q_max is None else math.degrees(q_max),
-            }
-        )
-    values["margin_units"] = "deg/s of pitch rate left on T (certified)"
-    if refuted is not None:  # exactly when verdict == FAILS
-        evidence = refuted
-    else:
-        evidence = {
-            "kind": "certificate" if verdict == HOLDS else "sampled",
-            "method": "pathfollow",
-            "certificates": [c[4] for c in cert.claims],
-        }
+
+
+def terminal_ingredients(
+    design: Design, reading: str, engines: dict[str, Any], margin: float | None = None
+) -> ReadingResult:
+    """pathfollow.terminal_ingredients: every claim on the nonlinear map certified (the nonlinear
+    ``decrease`` itself is only searched for counterexamples: decrease_sector, sector and the
+    sector fact imply it)."""
+    check_reading(reading)
+    t = terminal(design)
+    labels = ("invariance", "pitch_rate", "sector", "pitch", "decrease_sector", "sector_fact")
+    ok = all(_status(engines, t, lb) == CERTIFIED for lb in labels) and _decrease_certified(engines, t)
+    refuted = _refuted(engines, t, ("invariance", "pitch_rate", "sector", "pitch", "decrease"))
+    verdict = FAILS if refuted else HOLDS if ok and t.blocking is None else INCONCLUSIVE
+    q_bar = design.limits.pitch_rate_max
+    rate = [e for e in _entries(engines, t, ("pitch_rate",)) if e["status"] == CERTIFIED]
+    q_max = None
+    if rate and rate[0]["sup_bound"] is not None:
+        q_max = math.sqrt(max(0.0, q_bar**2 + _num(rate[0]["sup_bound"])))
+    values: dict[str, Any] = {
+        "blocking": t.blocking,
+        "claims": _entries(engines, t, _TI),
+        "pitch_rate_max_deg_s": math.degrees(q_bar),
+        "margin_units": "deg/s of pitch rate left on T (certified)",
+    }
+    if t.ingredients is not None:
+        values.update(_ingredient_values(t.ingredients))
+        values["pitch_rate_certified_max_deg_s"] = None if q_max is None else math.degrees(q_max)
     margin = math.degrees(q_bar - q_max) if verdict == HOLDS and q_max is not None else None
-    return ReadingResult(verdict, values, margin, evidence)
+    if verdict == FAILS:  # a real counterexample on the nonlinear map
+        margin = None
+    return ReadingResult(verdict, values, margin, engines)
 
 
-def recursive_feasibility(design: Design, reading: str) -> ReadingResult:
-    """pathfollow.recursive_feasibility, per leg (the pitch claims cover the extreme legs)."""
-    cert = certify_terminal(design)
-    ti = cert.ingredients
+def _room(design: Design, t: Terminal, reading: str) -> tuple[float, float, tuple[float, ...]]:
     r = tightening(design, reading)
+    e_bar = corridor(design, t.ingredients)
+    e_ext = t.ingredients.extents[0] if t.ingredients is not None else float("nan")
+    return e_bar - r[design.mpc.horizon - 1] - e_ext, e_bar, r
+
+
+def recursive_feasibility(
+    design: Design, reading: str, engines: dict[str, Any], margin: float | None = None
+) -> ReadingResult:
+    """pathfollow.recursive_feasibility, per leg (the pitch claims cover the extreme legs)."""
+    t = terminal(design)
+    room, e_bar, r = _room(design, t, reading)
     n = design.mpc.horizon
-    e_bar = corridor(design, cert)
-    e_ext = ti.extents[0]
-    room = e_bar - r[n - 1] - e_ext  # T in X_{N-1}
-    u_ok = design.limits.surge_min <= ti.cruise_speed <= design.limits.surge_max
-    labels = ("invariance", "pitch_rate", "pitch", "sector")
-    states = {lb: cert.status(lb) for lb in labels}
-    legs = [math.degrees(t) for t in design.mission.reference_pitches()]
+    u_r = t.ingredients.cruise_speed if t.ingredients is not None else float("nan")
+    u_ok = bool(design.limits.surge_min <= u_r <= design.limits.surge_max)
     values = {
-        "legs_deg": legs,
+        "legs_deg": [math.degrees(x) for x in design.mission.reference_pitches()],
         "corridor": e_bar,
         "tightening": list(r),
-        "cross_track_extent": e_ext,
+        "cross_track_extent": e_bar - r[n - 1] - room,
         "room_in_X_N_minus_1": room,
         "cruise_speed_in_U": u_ok,
-        "claims": _claims_json(cert, labels),
+        "claims": _entries(engines, t, _RF),
+        "blocking": t.blocking,
         "margin_units": "m of corridor left around T",
     }
-    if REFUTED in states.values() or not u_ok or (cert.claims and room < 0):
-        verdict = FAILS
-    elif cert.claims and all(s == CERTIFIED for s in states.values()):
-        verdict = HOLDS
-    else:
-        verdict = INCONCLUSIVE
-    values["blocking"] = cert.blocking
-    refuted = _refuted_evidence(cert, labels)
-    kind = "certificate" if verdict == HOLDS else ("closed_form" if verdict == FAILS else "sampled")
-    evidence = (
-        refuted
-        if refuted is not None
-        else {
-            "kind": kind,
-            "inequality": "e_ext + r_{N-1} <= e_bar",
-            "lhs": e_ext + r[n - 1],
-            "rhs": e_bar,
-            "certificates": [c[4] for c in cert.claims if c[0] in labels],
-        }
-    )
-    return ReadingResult(verdict, values, room if verdict != INCONCLUSIVE else None, evidence)
+    certified = t.ingredients is not None and all(_status(engines, t, lb) == CERTIFIED for lb in _RF)
+    closed = {"inequality": "e_ext + r_{N-1} <= e_bar", "lhs": e_bar - room, "rhs": e_bar, "engines": engines}
+    if _refuted(engines, t, _RF):
+        return ReadingResult(FAILS, values, None, engines)
+    if t.ingredients is not None and (not u_ok or room < 0):
+        return ReadingResult(FAILS, values, room, {"kind": "closed_form", **closed})
+    if certified:
+        return ReadingResult(HOLDS, values, room, {"kind": "closed_form", **closed})
+    return ReadingResult(INCONCLUSIVE, values, None, engines)
 
 
-def iss(design: Design, reading: str) -> ReadingResult:
+def iss(design: Design, reading: str, engines: dict[str, Any], margin: float | None = None) -> ReadingResult:
     """pathfollow.iss: |e_k| <= e_bar for k >= 1 under recursive feasibility, and the ISS-Lyapunov
     decrease Delta J <= -L + sigma (sigma -> 0 with gamma) with
     sigma = (N-1) q_e (2 e_bar gamma + gamma^2) + 2 gamma max_T |(P_V xi)_e| + (P_V)_ee gamma^2."""
-    rf = recursive_feasibility(design, reading)
-    cert = certify_terminal(design)
-    ti = cert.ingredients
+    t = terminal(design)
+    rf = recursive_feasibility(design, reading, engines, margin)
+    values: dict[str, Any] = {
+        "recursive_feasibility": rf.verdict,
+        "decrease_certified": _decrease_certified(engines, t),
+        "blocking": t.blocking,
+        "margin_units": "m of corridor left around T (the bound |e| <= e_bar rests on it)",
+    }
+    if t.ingredients is None:
+        return ReadingResult(INCONCLUSIVE, values, None, engines)
+    ti = t.ingredients
     q_e, _, _ = stage_weights(design)
     g = design.limits.heave_max * design.mpc.dt
     n = design.mpc.horizon
-    e_bar = corridor(design, cert)
+    e_bar = corridor(design, ti)
     pv = np.array(ti.terminal_cost)
     qt = np.linalg.inv(np.array(ti.terminal_set))
     support = float(math.sqrt(pv[0] @ qt @ pv[0]))  # max over T of |(P_V xi)_e|
     sigma = (n - 1) * q_e * (2 * e_bar * g + g * g) + 2 * g * support + pv[0, 0] * g * g
     e_d = math.sqrt(sigma / q_e)
-    values = {
-        "cross_track_bound": e_bar,
-        "sigma": float(sigma),
-        "decrease_region_cross_track": e_d,
-        "decrease_region_inside_corridor": bool(e_d <= e_bar),
-        "recursive_feasibility": rf.verdict,
-        "decrease_certified": cert.decrease_certified,
-        "margin_units": "m of corridor left around T (the bound |e| <= e_bar rests on it)",
-    }
-    ok = rf.verdict == HOLDS and cert.decrease_certified
-    verdict = (
-        HOLDS
-        if ok
-        else (FAILS if rf.verdict == FAILS or cert.status("decrease") == REFUTED else INCONCLUSIVE)
+    values.update(
+        {
+            "cross_track_bound": e_bar,
+            "sigma": float(sigma),
+            "decrease_region_cross_track": e_d,
+            "decrease_region_inside_corridor": bool(e_d <= e_bar),
+        }
     )
-    evidence = {
-        "kind": "closed_form",
-        "inequality": "|e_k| <= e_bar (k >= 1); Delta J <= -L + sigma",
-        "lhs": e_d,
-        "rhs": e_bar,
-    }
-    return ReadingResult(verdict, values, rf.margin if verdict == HOLDS else None, evidence)
+    if rf.verdict == HOLDS and values["decrease_certified"]:
+        closed = {"inequality": "|e_k| <= e_bar (k >= 1); Delta J <= -L + sigma", "lhs": e_d, "rhs": e_bar}
+        return ReadingResult(HOLDS, values, rf.margin, {"kind": "closed_form", **closed, "engines": engines})
+    if rf.verdict == FAILS:
+        return ReadingResult(FAILS, values, rf.margin, rf.evidence)
+    if _status(engines, t, "decrease") == REFUTED:
+        return ReadingResult(FAILS, values, None, engines)
+    return ReadingResult(INCONCLUSIVE, values, None, engines)
 
 
-#: time budget of the interval engine per leg-switch claim [s] (the claims take 1-10 s on an
-#: idle core). They go to :func:`certify.interval.interval_decide` directly: no SOS form exists
-#: for the plan's nested sin and Max/Min.
-SWITCH_BUDGET_S = 30.0
-
-
-def _switch_pair(
-    design: Design, cert: Certified, j: int, e_bar: float, radii: tuple[float, ...]
-) -> dict[str, Any]:
-    from ..certify.interval import interval_decide
+def _switch(design: Design, reading: str) -> tuple[list[dict[str, Any]], list[ForallProblem]]:
+    """(per pair: its plan or why there is none, the problems): the terminal set's invariance
+    (the plan ends in it) and every pair's switch claims (:mod:`.legswitch`)."""
     from .legswitch import plan_switch, switch_problems
 
+    key = repr(design.raw_toml) + reading
+    if key in _SWITCH:
+        return _SWITCH[key]
+    t = terminal(design)
+    radii = tightening(design, reading)
+    e_bar = corridor(design, t.ingredients)
+    n = design.mpc.horizon
+    pairs: list[dict[str, Any]] = []
+    probs: list[ForallProblem] = []
     th = design.mission.reference_pitches()
-    out: dict[str, Any] = {"pair": [j, j + 1], "delta_deg": math.degrees(th[j + 1] - th[j])}
-    if th[j + 1] == th[j]:
-        return {**out, "status": CERTIFIED, "reason": "collinear legs: T is the same set"}
-    ti = cert.ingredients
-    plan = plan_switch(design, ti, j, e_bar, radii)
-    if plan is None:
-        return {
-            **out,
-            "status": INCONCLUSIVE,
-            "switch_point": None,
-            "reason": "no switching point where the saturated law's plan passes every sampled state",
-        }
-    raw = design.raw["limits"]
-    claims = []
-    for p in switch_problems(
-        design, ti, plan, e_bar, radii, exact_deg(raw["pitch_max_deg"]), exact_deg(raw["pitch_rate_max_deg"])
-    ):
-        d = interval_decide(p, budget_s=SWITCH_BUDGET_S)
-        claims.append({"claim": p.name, "status": d.status, "sup_bound": d.sup_bound, "evidence": d.evidence})
-    status = (
-        CERTIFIED
-        if all(c["status"] == CERTIFIED for c in claims)
-        else REFUTED
-        if any(c["status"] == REFUTED for c in claims)
-        else INCONCLUSIVE
-    )
-    return {**out, **plan.to_json(), "status": status, "claims": claims}
+    empty = [k for k in range(1, n) if not (e_bar - radii[k] > 0)]
+    if t.ingredients is not None and not empty and t.of("invariance"):
+        probs += t.of("invariance")
+        raw = design.raw["limits"]
+        for j in range(len(th) - 1):
+            info: dict[str, Any] = {"pair": [j, j + 1], "delta_deg": math.degrees(th[j + 1] - th[j])}
+            if th[j + 1] == th[j]:
+                pairs.append({**info, "reason": "collinear legs: T is the same set", "claims": []})
+                continue
+            plan = plan_switch(design, t.ingredients, j, e_bar, radii)
+            if plan is None:
+                pairs.append(
+                    {
+                        **info,
+                        "reason": "no switching point where the saturated law's plan passes every "
+                        "sampled state",
+                        "claims": [],
+                    }
+                )
+                continue
+            ps = switch_problems(
+                design,
+                t.ingredients,
+                plan,
+                e_bar,
+                radii,
+                exact_deg(raw["pitch_max_deg"]),
+                exact_deg(raw["pitch_rate_max_deg"]),
+            )
+            pairs.append({**info, **plan.to_json(), "claims": [p.name for p in ps]})
+            probs += ps
+    _SWITCH[key] = (pairs, probs)
+    return pairs, probs
 
 
-def leg_switch(design: Design, reading: str) -> ReadingResult:
+def _num(x: Any) -> float:
+    """A sup bound as a float (the document spells -inf as a string)."""
+    return -math.inf if x == "-inf" else float(x)
+
+
+def leg_switch(
+    design: Design, reading: str, engines: dict[str, Any], margin: float | None = None
+) -> ReadingResult:
     """pathfollow.leg_switch: for every consecutive pair, the switch at s >= s_sw meets only
     states from which leg l+1's OCP is feasible (:mod:`.legswitch`).
 
@@ -355,44 +412,59 @@ def leg_switch(design: Design, reading: str) -> ReadingResult:
     corridor e_bar - r_k (k < N) is empty: leg l+1's OCP then has no plan at all.
     """
     check_reading(reading)
-    cert = certify_terminal(design)
+    t = terminal(design)
     radii = tightening(design, reading)
     n = design.mpc.horizon
-    e_bar = corridor(design, cert)
+    e_bar = corridor(design, t.ingredients)
     empty = [k for k in range(1, n) if not (e_bar - radii[k] > 0)]
     values: dict[str, Any] = {
         "corridor": e_bar,
         "tightening": list(radii),
-        "blocking": cert.blocking,
+        "blocking": t.blocking,
         "margin_units": "smallest certified room, normalised (1 - g/bound)",
     }
     if empty:
         values["empty_corridor_steps"] = empty
         k = empty[0]
-        return ReadingResult(
-            FAILS,
-            values,
-            e_bar - radii[k],
-            {"kind": "closed_form", "inequality": f"e_bar - r_{k} > 0", "lhs": e_bar - radii[k], "rhs": 0.0},
-        )
-    if not cert.claims or cert.status("invariance") != CERTIFIED:
-        values["reason"] = "the terminal set is not certified"
-        return ReadingResult(INCONCLUSIVE, values, None, {"kind": "sampled", "method": "pathfollow"})
-    pairs = [
-        _switch_pair(design, cert, j, e_bar, radii)
-        for j in range(len(design.mission.reference_pitches()) - 1)
-    ]
-    values["pairs"] = [
-        {k: v for k, v in p.items() if k != "claims"}
-        | {"claims": [{k: v for k, v in c.items() if k != "evidence"} for c in p.get("claims", [])]}
-        for p in pairs
-    ]
-    ok = all(p["status"] == CERTIFIED for p in pairs)
-    bounds = [c["sup_bound"] for p in pairs for c in p.get("claims", []) if c["sup_bound"] is not None]
-    margin = -max(bounds) if ok and bounds else None
-    evidence = {
-        "kind": "certificate" if ok else "sampled",
-        "method": "pathfollow.leg_switch",
-        "certificates": [c["evidence"] for p in pairs for c in p.get("claims", [])],
+        closed = {"inequality": f"e_bar - r_{k} > 0", "lhs": e_bar - radii[k], "rhs": 0.0, "engines": engines}
+        return ReadingResult(FAILS, values, e_bar - radii[k], {"kind": "closed_form", **closed})
+    pairs, _ = _switch(design, reading)
+    status = {e["name"]: e["status"] for e in engines.get("problems", [])}
+    inv = t.of("invariance")
+    if not inv or status.get(inv[0].name) != CERTIFIED:
+        values["reason"] = "the terminal set's invariance is not certified"
+    out = []
+    for p in pairs:
+        st = [status.get(c, INCONCLUSIVE) for c in p["claims"]]
+        ok = p.get("reason", "").startswith("collinear") or (bool(st) and all(x == CERTIFIED for x in st))
+        verdict = CERTIFIED if ok else REFUTED if REFUTED in st else INCONCLUSIVE
+        out.append({**{k: v for k, v in p.items() if k != "claims"}, "status": verdict, "claims": len(st)})
+    values["pairs"] = out
+    if "reason" not in values and all(p["status"] == CERTIFIED for p in out):
+        # the smallest normalised room over the switch claims (their certified sup bounds)
+        names = {c for p in pairs for c in p["claims"]}
+        sups = [_num(e.get("sup_bound")) for e in engines.get("problems", []) if e["name"] in names]
+        room = -max(sups) if sups and math.isfinite(max(sups)) else None
+        return ReadingResult(HOLDS, values, room, engines)
+    return ReadingResult(INCONCLUSIVE, values, None, engines)
+
+
+def evaluate(design: Design, cid: str, reading: str, budget_s: float = PROBLEM_BUDGET_S) -> ReadingResult:
+    """Condition ``cid`` decided on its own (what the checklist does for it): each problem by
+    :func:`certify.decide` within ``budget_s``, then the condition's conclusion."""
+    from ..certify import decide
+    from ..certify.aggregate import aggregate, decide_once
+    from ..theory import registry
+    from ..theory.condition import ReadingContext
+
+    cond = registry.get(cid)
+    ctx = ReadingContext(design, reading)
+    seen: dict[Any, Any] = {}
+    decisions = [(p, decide_once(p, budget_s, seen, decide)) for p in cond.problems(ctx)]
+    verdict, margin, engines = aggregate(decisions)
+    counts = {
+        "problems": len(decisions),
+        "refuted": sum(d.status == REFUTED for _, d in decisions),
+        "certified": sum(d.status == CERTIFIED for _, d in decisions),
     }
-    return ReadingResult(HOLDS if ok else INCONCLUSIVE, values, margin, evidence)
+    return cond.conclude(ctx, verdict, margin, engines, counts)

@@ -75,8 +75,6 @@ def _sample_terminal(pt: np.ndarray, n: int, seed: int) -> np.ndarray:
     return (r * z) @ np.linalg.inv(np.linalg.cholesky(pt))
 
 
-
-
 @dataclass(frozen=True)
 class SwitchPlan:
     """The switch from leg j to j+1: switching point s_sw [m], the input mode of each step
@@ -139,8 +137,15 @@ def _sampled_plan(
     modes: list[str] = []
     for k in range(1, n + 1):
         v = ke * e + kp * p
-        modes.append("+" if np.all(v >= q_bar) else "-" if np.all(v <= -q_bar) else
-                     "K" if np.all(np.abs(v) <= q_bar) else "S")
+        modes.append(
+            "+"
+            if np.all(v >= q_bar)
+            else "-"
+            if np.all(v <= -q_bar)
+            else "K"
+            if np.all(np.abs(v) <= q_bar)
+            else "S"
+        )
         e, p = e - dt * ti.cruise_speed * np.sin(p), p + dt * np.clip(v, -q_bar, q_bar)
         if not np.all(np.abs(e) <= e_bar - radii[k]):
             return None

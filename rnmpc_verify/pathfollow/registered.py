@@ -1,33 +1,55 @@
 """The path-following formulation's conditions, as registry entries (``formulation =
 "path_following"``): the analogues of Theorems 1-3 (:mod:`.conditions` has the statements).
 
-This module only declares them; the work is imported when a condition is evaluated, so the
-registry can list them without loading the solvers.
+Each is a for-all condition: its problems are rebuilt from the design (so ``recheck`` binds
+them like the paper's), and :mod:`.conditions`' function of the same name concludes from the
+decided problems. This module only declares them; the work is imported when one is evaluated.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..theory.common import ReadingResult
-from ..theory.condition import Condition, ReadingContext, num
+from ..theory.condition import ForallCondition, ReadingContext, num
+
+if TYPE_CHECKING:
+    from ..certify.problem import ForallProblem
 
 __all__ = ["CONDITIONS", "PathFollowingCondition"]
 
 
 @dataclass(frozen=True)
-class PathFollowingCondition(Condition):
-    """A closed-form entry whose evaluation is :mod:`.conditions`' function of the same name."""
+class PathFollowingCondition(ForallCondition):
+    """A for-all entry whose problems are :func:`.conditions.problems` and whose conclusion is
+    :mod:`.conditions`' function of the same name."""
 
     function: str = ""
     formulation: str = "path_following"
     fix_parameters: tuple[str, ...] = ()  # repair (rnmpc-verify repair) is the fix
+    #: engine time per problem [s]; the checklist gives at least this much (its per-condition
+    #: budget is sized for the paper's few problems)
+    problem_budget_s: float = 20.0
 
-    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+    def problems(self, ctx: ReadingContext) -> list[ForallProblem]:
         from . import conditions
 
-        return getattr(conditions, self.function)(ctx.design, ctx.reading)
+        return conditions.problems(ctx.design, self.id, ctx.reading)
+
+    def conclude(
+        self,
+        ctx: ReadingContext,
+        verdict: str,
+        margin: float | None,
+        evidence: dict[str, Any],
+        counts: dict[str, int],
+    ) -> ReadingResult:
+        from . import conditions
+
+        res: ReadingResult = getattr(conditions, self.function)(ctx.design, ctx.reading, evidence, margin)
+        res.values.update(counts)
+        return res
 
     def summary(self, result: ReadingResult) -> str:
         v: dict[str, Any] = result.values

@@ -164,16 +164,18 @@ def _decrease_sdp(design: Design, u_r: float, gain: np.ndarray, sector: float) -
     # (s - sigma_s psi)(psi - s) = -sigma_s psi^2 + (1 + sigma_s) psi s - s^2
     h = np.array([[0.0, 0, 0], [0, -s_min, (1 + s_min) / 2], [0, (1 + s_min) / 2, -1.0]])
     f = m.T @ pv @ m - n.T @ pv @ n + lq + t1 * h
-    eta = 1e-6 * max(q_e, q_p)
-    cons = [(f + f.T) / 2 << -eta * np.eye(3), pv >> 0]
-    prob = cp.Problem(cp.Minimize(cp.trace(pv)), cons)
-    try:
-        prob.solve(solver=cp.CLARABEL)
-    except cp.SolverError:
-        return None
-    if prob.status != "optimal" or pv.value is None:
-        return None
-    return np.array(pv.value)
+    # room below 0 for the exact certificate (SOS rounding, interval faces); the tiny eta only
+    # when no roomier cost exists
+    for eta in (1e-2 * min(q_e, q_p), 1e-6 * max(q_e, q_p)):
+        cons = [(f + f.T) / 2 << -eta * np.eye(3), pv >> 0]
+        prob = cp.Problem(cp.Minimize(cp.trace(pv)), cons)
+        try:
+            prob.solve(solver=cp.CLARABEL)
+        except cp.SolverError:
+            continue
+        if prob.status == "optimal" and pv.value is not None:
+            return np.array(pv.value)
+    return None
 
 
 def _sym(m: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]]:

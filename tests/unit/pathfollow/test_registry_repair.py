@@ -32,13 +32,12 @@ def test_registry_lists_each_formulation_separately() -> None:
 def test_an_empty_tightened_corridor_fails_the_leg_switch_in_closed_form() -> None:
     """corridor 3 m < r_2 = 4 m: leg l+1's OCP has no plan at all; no synthesis claim is made."""
     d = load_preset().replace("formulation.kind", "path_following").replace("formulation.corridor", 3.0)
-    ctx = ReadingContext(d, "structural")
-    res = registry.get("pathfollow.leg_switch").evaluate(ctx)
+    res = cond.evaluate(d, "pathfollow.leg_switch", "structural")
     assert res.verdict == FAILS and res.evidence["kind"] == "closed_form"
     assert res.values["empty_corridor_steps"][0] == 2
-    ti = registry.get("pathfollow.terminal_ingredients").evaluate(ctx)
+    ti = cond.evaluate(d, "pathfollow.terminal_ingredients", "structural")
     assert ti.verdict != HOLDS and "no robustly invariant ellipsoid" in ti.values["blocking"]
-    assert cond.recursive_feasibility(d, "structural").verdict != HOLDS
+    assert cond.evaluate(d, "pathfollow.recursive_feasibility", "structural").verdict != HOLDS
 
 
 def test_theorem3_flag_cites_the_obligation() -> None:
