@@ -163,7 +163,7 @@ def rebuild_cached(design: Any, sha: str, reading: str, memo: dict | None = None
     from .. import __version__
     from ..theory import registry
 
-    key = (sha, reading, __version__, registry.ids())
+    key = (sha, reading, __version__, registry.ids(design.formulation.kind))
     if key not in _REBUILT:
         _REBUILT[key] = rebuild(design, reading, memo)
         while len(_REBUILT) > _REBUILT_MAX:
@@ -180,7 +180,7 @@ def rebuild(design: Any, reading: str, memo: dict | None = None) -> list[Rebuilt
 
     ctx = ReadingContext(design, reading)
     out = []
-    for cond in registry.conditions():
+    for cond in registry.conditions(design.formulation.kind):  # the design's formulation's
         if reading not in cond.readings:
             continue
         spec = {

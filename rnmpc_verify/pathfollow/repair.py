@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..design import Design
+from ..design import Design, design_from_dict
 from ..errors import RnmpcError, SolverError
 
 __all__ = ["RepairResult", "repair", "write_repair", "to_toml", "CORRIDORS", "SPEED_FACTORS"]
@@ -69,6 +69,59 @@ def _num(v: float) -> float:
     return float(f"{v:.12g}")  # the decimals the certificates use (certificates.rational)
 
 
+def _changes(
+    fixed: Design, corr: float, u_r: float, u_bar: float, tried: list[dict[str, Any]]
+) -> list[dict[str, Any]]:
+    """Each change of the chosen candidate with its reason (what blocked the smaller steps)."""
+    narrower = sorted({(t["corridor"], str(t["blocked_by"])) for t in tried if t["corridor"] < corr})
+    faster = [
+        (t["cruise_speed"], t["blocked_by"])
+        for t in tried
+        if t["corridor"] == corr and t["cruise_speed"] > u_r
+    ]
+    fm = fixed.raw["formulation"]
+    why_c = (
+        "; narrower corridors tried: " + "; ".join(f"{c} m ({b})" for c, b in narrower) if narrower else ""
+    )
+    why_u = (
+        "; faster speeds at this corridor: " + "; ".join(f"{u:.4g} m/s ({b})" for u, b in faster)
+        if faster
+        else ""
+    )
+    return [
+        {
+            "key": "formulation.corridor",
+            "from": None,
+            "to": corr,
+            "reason": "the OCP's cross-track constraint |e| <= e_bar: the terminal set must fit inside it "
+            "less the tightening (N-1) w_bar dt, and every leg switch's plan inside it less r_k; the "
+            "smallest tried that lets every condition hold" + why_c,
+        },
+        {
+            "key": "formulation.cruise_speed",
+            "from": None,
+            "to": u_r,
+            "reason": (
+                "u_bar: the terminal surge needs no slowing"
+                if u_r == u_bar
+                else "terminal surge u_r below u_bar = " + f"{u_bar:.4g} m/s"
+            )
+            + why_u,
+        },
+        *(
+            {
+                "key": f"formulation.{k}",
+                "from": None,
+                "to": fm[k],
+                "reason": "synthesized by the SDP over the sector inclusion (robust invariance under "
+                "|w| <= w_bar, |K xi| <= q_bar, pitch on every leg, nominal decrease); written "
+                "into the file so that check certifies exactly these decimals",
+            }
+            for k in ("gain", "terminal_set", "terminal_cost")
+        ),
+    ]
+
+
 def repair(
     design: Design, progress: Callable[[str], None] | None = None, budget_s: float | None = None
 ) -> RepairResult:
@@ -103,36 +156,16 @@ def repair(
             tried.append({"corridor": corr, "cruise_speed": u_r, "blocked_by": why})
             if ti is None:
                 continue
-            fixed = (
+            fixed = design_from_dict(
                 cand.replace("formulation.gain", [_num(g) for g in ti.gain])
                 .replace("formulation.terminal_set", [[_num(v) for v in r] for r in ti.terminal_set])
                 .replace("formulation.terminal_cost", [[_num(v) for v in r] for r in ti.terminal_cost])
+                .raw,
+                source="repaired.toml",  # the file repair writes (a provenance recheck accepts)
             )
             tell("repair: full check of the candidate")
             cl = run_checklist(fixed, budget_s=budget_s, fixes=False, progress=tell)
-            ch = changes + [
-                {
-                    "key": "formulation.corridor",
-                    "from": None,
-                    "to": corr,
-                    "reason": "the OCP's cross-track constraint |e| <= e_bar: the terminal set must "
-                    "fit inside it less the tightening (N-1) w_bar dt; the smallest tried "
-                    "that lets every leg switch",
-                },
-                {
-                    "key": "formulation.cruise_speed",
-                    "from": None,
-                    "to": u_r,
-                    "reason": "terminal surge u_r (u_bar unless a slower one is needed)",
-                },
-                {
-                    "key": "formulation.gain / terminal_set / terminal_cost",
-                    "from": None,
-                    "to": "synthesized",
-                    "reason": "SDP over the sector inclusion; written so that "
-                    "check certifies these exact numbers",
-                },
-            ]
+            ch = changes + _changes(fixed, corr, u_r, u_bar, tried)
             if cl.exit_code == 0:
                 return RepairResult(fixed, tuple(ch), cl, None, tuple(tried))
             bad = [c for c in cl.conditions if any(r.verdict != "holds" for r in c.readings.values())]

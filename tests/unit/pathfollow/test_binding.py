@@ -15,6 +15,7 @@ import pytest
 
 from rnmpc_verify import load_preset
 from rnmpc_verify.certify import UNDECIDED, Decision, decide
+from rnmpc_verify.design import design_from_dict
 from rnmpc_verify.documents.serial import sha256_of
 from rnmpc_verify.kernel.recheck import REJECTED, VERIFIED, recheck_check_document
 
@@ -27,13 +28,16 @@ def _cheap(problem, budget_s=5.0, progress=None):  # noqa: ANN001, ANN202
 
 @pytest.fixture(scope="module")
 def doc():
-    import rnmpc_verify.certify as certify
+    import rnmpc_verify.certify.checklist as checklist
     from rnmpc_verify.certify.checklist import run_checklist
 
+    # two collinear legs: the switch is trivial, so the document is quick to make
     d = (load_preset().replace("formulation.kind", "path_following")
+         .replace("mission.waypoints", [[1600.0, 1300.0], [3000.0, 1300.0]])
          .replace("formulation.corridor", 30.0).replace("formulation.cruise_speed", 16.0))
+    d = design_from_dict(d.raw, source="pf.toml")
     mp = pytest.MonkeyPatch()
-    mp.setattr(certify, "decide", _cheap)
+    mp.setattr(checklist, "decide", _cheap)
     try:
         cl = run_checklist(d, fixes=False)
     finally:
@@ -46,6 +50,9 @@ def _pf_lines(report):  # noqa: ANN001, ANN202
 
 
 def test_untampered_document_rechecks(doc) -> None:
+    ti = _cond(doc, "pathfollow.terminal_ingredients")["readings"]["structural"]
+    assert ti["verdict"] == "inconclusive"  # the cheap decider left claims open: nothing claimed
+    assert any(e["status"] == "certified" for e in ti["evidence"]["problems"])
     rep = recheck_check_document(copy.deepcopy(doc))
     lines = _pf_lines(rep)
     assert lines and all(x.status == VERIFIED for x in lines), [x for x in lines if x.status != VERIFIED]
