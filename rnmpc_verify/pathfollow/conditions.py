@@ -51,6 +51,7 @@ from ..settings import FAILS, HOLDS, INCONCLUSIVE
 from ..theory.common import ReadingResult, check_reading
 from ..theory.exact import exact_deg, legs_exact
 from .certificates import PSI, forall_problems, rational, sector_fact
+from .registered import PROBLEM_BUDGET_S
 from .synthesis import TerminalIngredients, partial_ingredients, stage_weights, synthesize
 
 __all__ = [
@@ -74,9 +75,6 @@ CONDITION_IDS = (
     "pathfollow.iss",
     "pathfollow.leg_switch",
 )
-#: engine time per for-all problem [s] (the SOS certificates of the terminal claims take under a
-#: second and the leg-switch claims 1-10 s of interval B&B on an idle core).
-PROBLEM_BUDGET_S = 20.0
 
 
 @dataclass(frozen=True)
@@ -94,6 +92,7 @@ class Terminal:
 
 _CACHE: dict[str, Terminal] = {}
 _SWITCH: dict[str, tuple[list[dict[str, Any]], list[ForallProblem]]] = {}
+_SEEN: dict[Any, Any] = {}  # evaluate's decisions, by statement (identical ones decided once)
 
 
 def _sector_problem(psi_s: sp.Rational) -> ForallProblem:
@@ -455,12 +454,15 @@ def evaluate(design: Design, cid: str, reading: str, budget_s: float = PROBLEM_B
     from ..certify import decide
     from ..certify.aggregate import aggregate, decide_once
     from ..theory import registry
-    from ..theory.condition import ReadingContext
+    from ..theory.condition import ForallCondition, ReadingContext
 
     cond = registry.get(cid)
+    if not isinstance(cond, ForallCondition):
+        raise KeyError(f"{cid} is not a for-all condition")
     ctx = ReadingContext(design, reading)
-    seen: dict[Any, Any] = {}
-    decisions = [(p, decide_once(p, budget_s, seen, decide)) for p in cond.problems(ctx)]
+    if len(_SEEN) > 256:
+        _SEEN.clear()
+    decisions = [(p, decide_once(p, budget_s, _SEEN, decide)) for p in cond.problems(ctx)]
     verdict, margin, engines = aggregate(decisions)
     counts = {
         "problems": len(decisions),

@@ -17,7 +17,12 @@ from ..theory.condition import ForallCondition, ReadingContext, num
 if TYPE_CHECKING:
     from ..certify.problem import ForallProblem
 
-__all__ = ["CONDITIONS", "PathFollowingCondition"]
+__all__ = ["CONDITIONS", "PathFollowingCondition", "PROBLEM_BUDGET_S"]
+
+#: engine time per for-all problem [s], wall clock: the terminal claims take about a second
+#: (SOS) and the leg-switch claims 1-10 s (interval B&B) on an idle core, several times that on
+#: a loaded machine; a claim that cannot be decided costs the whole budget.
+PROBLEM_BUDGET_S = 60.0
 
 
 @dataclass(frozen=True)
@@ -30,7 +35,7 @@ class PathFollowingCondition(ForallCondition):
     fix_parameters: tuple[str, ...] = ()  # repair (rnmpc-verify repair) is the fix
     #: engine time per problem [s]; the checklist gives at least this much (its per-condition
     #: budget is sized for the paper's few problems)
-    problem_budget_s: float = 20.0
+    problem_budget_s: float = PROBLEM_BUDGET_S
 
     def problems(self, ctx: ReadingContext) -> list[ForallProblem]:
         from . import conditions

@@ -26,3 +26,22 @@ def test_preset_switch_holds_only_with_every_claim_certified() -> None:
     every = [e["status"] for e in r.evidence["problems"]]
     assert (r.verdict == HOLDS) == (bool(every) and all(s == "certified" for s in every)
                                     and all(p["status"] == "certified" for p in r.values["pairs"]))
+
+
+def test_preset_repair_writes_a_design_whose_evidence_rechecks(tmp_path) -> None:
+    """rnmpc-verify repair on the preset: repaired.toml holds everywhere, check.json re-checks
+    with the path-following claims rebuilt from the design, and every change has its reason."""
+    import json
+
+    from rnmpc_verify.kernel.recheck import VERIFIED, recheck_path
+    from rnmpc_verify.pathfollow.repair import repair, write_repair
+
+    res = repair(load_preset())
+    assert res.ok and res.checklist.exit_code == 0
+    write_repair(res, tmp_path)
+    changes = json.loads((tmp_path / "changes.json").read_text())
+    assert changes["repaired"] is True and all(c["reason"] for c in changes["changes"])
+    rep = recheck_path(tmp_path / "check.json")
+    pf = [x for x in rep.lines if x.condition.startswith("pathfollow.")]
+    assert rep.exit_code == 0 and len(pf) == 5 and all(x.status == VERIFIED for x in pf)
+    assert all("for-all problem" in x.rebuilt for x in pf)

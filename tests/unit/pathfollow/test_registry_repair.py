@@ -79,6 +79,7 @@ def test_cli_repair(tmp_path) -> None:
     assert main(["repair", str(bad), "-o", str(tmp_path / "o")], out=out, err=err) == 1
     assert "not repaired: no repair found; blocking: pathfollow.terminal_ingredients" in out.getvalue()
     assert not (tmp_path / "o" / "repaired.toml").exists()
-    (tmp_path / "typo.toml").write_text(to_toml(raw).replace("[formulation]", "") + "\n[formulation]\nkind = \"pathfollowing\"\n")
+    typo = to_toml(raw).replace("[formulation]", "") + '\n[formulation]\nkind = "pathfollowing"\n'
+    (tmp_path / "typo.toml").write_text(typo)
     assert main(["repair", str(tmp_path / "typo.toml"), "-o", str(tmp_path / "p")], out=out, err=err) == 2
     assert "did you mean 'path_following'" in err.getvalue()
