@@ -39,10 +39,12 @@ Progress = Callable[[str, float], None]
 
 
 def decide(problem: ForallProblem, budget_s: float = 5.0, progress: Progress | None = None) -> Decision:
-    """Decide ``problem`` within about ``budget_s`` seconds.
+    """Decide ``problem`` with a work budget of ``budget_s`` seconds at nominal speed.
 
+    The budget buys counts of work (:mod:`rnmpc_verify.certify.work`), so the decision is the same
+    on a loaded or a slow machine; the wall clock only caps it at ``WALL_CAP * budget_s``.
     Order: falsification (a tenth of the budget, at most 2 s), then interval branch and bound,
-    then SOS when the problem is polynomial after the cos/sin substitution and time is left.
+    then SOS when the problem is polynomial after the cos/sin substitution and budget is left.
     ``progress(stage, fraction_of_budget_used)`` is called between stages (for a display).
     """
     from .falsify import falsify
@@ -52,24 +54,26 @@ def decide(problem: ForallProblem, budget_s: float = 5.0, progress: Progress | N
     if not (budget_s > 0):
         raise ValueError(f"budget_s must be > 0, got {budget_s!r}")
     t0 = time.perf_counter()
-
-    def left() -> float:
-        return budget_s - (time.perf_counter() - t0)
+    # the shares are work, not wall time (certify/work.py): the answer does not depend on load
+    f_share = min(0.1 * budget_s, 2.0)
+    spent = f_share
 
     def tick(stage: str) -> None:
         if progress is not None:
-            progress(stage, min(1.0, (time.perf_counter() - t0) / budget_s))
+            progress(stage, min(1.0, spent / budget_s))
 
     notes: list[str] = []
     tick("falsification")
-    fz = falsify(problem, budget_s=min(0.1 * budget_s, 2.0))
+    fz = falsify(problem, budget_s=f_share)
     if fz.status == REFUTED:
         return _finish(fz, t0, notes)
     notes.extend(fz.notes[1:])
     use_sos = sos_applicable(problem)
     tick("interval branch and bound")
     try:
-        iv = interval_decide(problem, budget_s=max(0.05, left() * (0.6 if use_sos else 1.0)))
+        iv_share = max(0.05, (budget_s - f_share) * (0.6 if use_sos else 1.0))
+        spent += iv_share
+        iv = interval_decide(problem, budget_s=iv_share)
     except CertificateError as exc:  # a function with no interval extension (e.g. sign)
         iv = Decision(
             status=UNDECIDED,
@@ -82,9 +86,10 @@ def decide(problem: ForallProblem, budget_s: float = 5.0, progress: Progress | N
         return _finish(iv, t0, notes, max_found=max_found)
     notes.extend(iv.notes)
     sos: Decision | None = None
-    if use_sos and left() > 0.05:
+    if use_sos and budget_s - spent > 0.05:
         tick("SOS")
-        sos = sos_decide(problem, budget_s=left())
+        sos = sos_decide(problem, budget_s=budget_s - spent)
+        spent = budget_s
         if sos.status == CERTIFIED:
             return _finish(sos, t0, notes, max_found=max_found)
         notes.extend(sos.notes)

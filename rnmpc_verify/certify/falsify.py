@@ -21,6 +21,7 @@ import sympy as sp
 
 from .interval import counterexample_evidence
 from .problem import REFUTED, UNDECIDED, Decision, ForallProblem
+from .work import Wall, local_starts
 
 __all__ = ["falsify", "sample_points", "exact_candidates"]
 
@@ -116,9 +117,7 @@ def exact_candidates(
     return cands
 
 
-def _casadi_starts(
-    problem: ForallProblem, starts: np.ndarray, deadline: float
-) -> list[tuple[float, np.ndarray]]:
+def _casadi_starts(problem: ForallProblem, starts: np.ndarray, wall: Wall) -> list[tuple[float, np.ndarray]]:
     import casadi as ca
 
     from ..model import sympy_to_casadi
@@ -145,7 +144,7 @@ def _casadi_starts(
     ng = len(problem.constraints)
     out = []
     for x0 in starts:
-        if time.perf_counter() > deadline:
+        if wall.over():
             break
         try:
             sol = solver(x0=x0, lbx=lo, ubx=hi, lbg=-np.inf * np.ones(ng), ubg=np.zeros(ng))
@@ -174,9 +173,12 @@ def falsify(
     seed: int = 0,
     local: bool = True,
 ) -> Decision:
-    """Search for a violation; refuted only with an exactly re-checked point."""
+    """Search for a violation; refuted only with an exactly re-checked point.
+
+    The work is fixed (``n_random`` samples, ``n_starts`` local starts), so the answer does not
+    depend on load; the wall clock caps the starts at ``WALL_CAP * budget_s``."""
     t0 = time.perf_counter()
-    deadline = t0 + budget_s
+    wall = Wall(budget_s)
     pts, vals, gmax = sample_points(problem, n_random, seed)
     feas = gmax <= 0
     score = np.where(feas, vals, -np.inf)
@@ -201,13 +203,14 @@ def falsify(
             if ev is not None:
                 return _refuted(ev, max_found, t0, "sampling")
     n_local = 0
-    if local and time.perf_counter() < deadline:
+    n_starts = min(n_starts, local_starts(budget_s))
+    if local and n_starts > 0 and not wall.over():
         rng = np.random.default_rng(seed + 1)
         lo, hi = _bounds(problem)
         top = [pts[k] for k in order[: max(1, n_starts // 2)] if np.isfinite(score[k])]
         rand = list(lo + (hi - lo) * rng.random((n_starts - len(top), len(lo))))
         try:
-            results = _casadi_starts(problem, np.array(top + rand), deadline)
+            results = _casadi_starts(problem, np.array(top + rand), wall)
         except (TypeError, NotImplementedError, RuntimeError) as exc:  # CasADi cannot express or solve it
             results = []
             note = f"local search skipped: {exc}"

@@ -52,6 +52,7 @@ from ..errors import CertificateError
 from ..kernel.arith import float_up
 from ._expr import arb_const, box_point, compile_interval, frac_str, point_sign, problem_to_json
 from .problem import CERTIFIED, REFUTED, UNDECIDED, Decision, ForallProblem, Status
+from .work import Wall, boxes
 
 __all__ = [
     "interval_decide",
@@ -402,10 +403,13 @@ def _float_of(txt: str) -> float:
 def interval_decide(
     problem: ForallProblem, budget_s: float = 5.0, max_boxes: int = 400_000, reduce: bool = True
 ) -> Decision:
-    """Branch and bound within ``budget_s`` seconds: certified, refuted (a cell centre violates) or
-    inconclusive (the undecided boxes and their share of the set are reported)."""
+    """Branch and bound over at most ``work.boxes(budget_s)`` cells (and ``max_boxes``): certified,
+    refuted (a cell centre violates) or inconclusive (the undecided boxes and their share of the set
+    are reported). The cell count, not the wall clock, ends the search, so the answer is the same
+    under any load; the wall clock only caps it at ``WALL_CAP * budget_s``."""
     t_start = time.perf_counter()
-    deadline = t_start + budget_s
+    wall = Wall(budget_s)
+    max_boxes = min(max_boxes, boxes(budget_s))
     original, problem = problem, tighten_box(problem)
     eng = IntervalEngine(problem)
     n = eng.n
@@ -437,7 +441,7 @@ def interval_decide(
     refuted: dict[str, Any] | None = None
     tried_points = 0
     while heap:
-        if time.perf_counter() > deadline or n_boxes >= max_boxes:
+        if n_boxes >= max_boxes or wall.over():
             break
         _, _, ri, path, tbox = heapq.heappop(heap)
         reg = regions[ri]
@@ -510,6 +514,7 @@ def interval_decide(
         free = [d for d in free_all if reg.fixed is None or d != reg.fixed[0]]
         reg.undecided.append((path, float("inf"), _volume(tbox, free)))
     und = sum(v for reg in regions for _, _, v in reg.undecided) / max(len(regions), 1)
+    wall_note = (f"stopped by the wall-clock cap after {n_boxes} of {max_boxes} cells",) if wall.hit else ()
     ub_und = max((u for reg in regions for _, u, _ in reg.undecided), default=-float("inf"))
     status: Status = CERTIFIED if not any(reg.undecided for reg in regions) else UNDECIDED
     if homog is not None:
@@ -545,7 +550,7 @@ def interval_decide(
     }
     if status == UNDECIDED:
         evidence["note"] = "partial interval proof: the listed boxes were not settled"
-    notes = [f"{n_boxes} boxes in {elapsed:.2f} s"]
+    notes = [f"{n_boxes} boxes in {elapsed:.2f} s", *wall_note]
     if homog is not None:
         notes.append(
             f"homogeneous of degree {homog[1]} in {', '.join(map(str, homog[0]))}: {len(regions)} faces"

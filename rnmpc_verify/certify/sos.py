@@ -48,12 +48,11 @@ from ..kernel.sos_check import (  # noqa: F401 - MAX_* re-exported
 from ..kernel.sos_check import recheck_sos as _kernel_recheck
 from ._expr import frac_str, problem_to_json
 from .problem import CERTIFIED, UNDECIDED, Decision, ForallProblem
+from .work import Wall, sdp_entries
 
 __all__ = ["sos_applicable", "sos_decide", "recheck_sos", "polynomial_form", "exact_psd"]
 
 METHOD = "sos"
-#: Gram-matrix entries an SDP may have per second of budget (measured: 1372 entries in ~2 s).
-SIZE_PER_SECOND = 700
 
 
 def sos_applicable(problem: ForallProblem) -> bool:
@@ -101,7 +100,7 @@ def _project(
 # --------------------------------------------------------------------------- the SDP
 
 
-def _solve(form: PolyForm, half: int, drop: set[tuple[int, ...]], deadline: float) -> dict[str, Any] | None:
+def _solve(form: PolyForm, half: int, drop: set[tuple[int, ...]], wall: Wall) -> dict[str, Any] | None:
     import cvxpy as cp
 
     n = len(form.variables)
@@ -158,7 +157,7 @@ def _solve(form: PolyForm, half: int, drop: set[tuple[int, ...]], deadline: floa
             prob.solve(solver=cp.CLARABEL)
     except (cp.SolverError, ValueError):
         return None
-    if prob.status not in ("optimal", "optimal_inaccurate") or time.perf_counter() > deadline:
+    if prob.status not in ("optimal", "optimal_inaccurate") or wall.over():
         return None
     if t.value is None:  # an optimal status always carries a value; no value, no certificate
         return None
@@ -210,7 +209,7 @@ def _exact_certificate(form: PolyForm, sol: dict[str, Any]) -> dict[str, Any] | 
 def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
     """Certified when an exactly re-checked Putinar certificate is found, else inconclusive."""
     t0 = time.perf_counter()
-    deadline = t0 + budget_s
+    wall = Wall(budget_s)
     try:
         form = polynomial_form(problem)
     except CertificateError as exc:
@@ -232,18 +231,15 @@ def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
         if 2 * half >= h.total_degree()
     )
     # an SDP cannot be interrupted: skip it when its size (Gram entries) will not fit the budget
-    if size > SIZE_PER_SECOND * budget_s:
+    if size > sdp_entries(budget_s):
         return _undecided(f"SDP with {size} Gram entries does not fit a {budget_s:.2g} s budget", t0)
     drop: set[tuple[int, ...]] = set()
     tries = []
-    last = 0.0
-    for _attempt in range(3):
-        left = deadline - time.perf_counter()
-        if left <= 0 or left < 1.5 * last:
+    # each solve costs its size in work (certify/work.py), so how many are tried does not depend on load
+    for attempt in range(3):
+        if (attempt + 1) * size > sdp_entries(budget_s) or wall.over():
             break
-        t_try = time.perf_counter()
-        sol = _solve(form, half, drop, deadline)
-        last = time.perf_counter() - t_try
+        sol = _solve(form, half, drop, wall)
         if sol is None:
             tries.append("SDP infeasible or failed")
             break
