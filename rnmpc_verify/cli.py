@@ -131,7 +131,8 @@ def budget_arg(p: argparse.ArgumentParser) -> None:
         type=_checked(check_budget, float),
         default=None,
         metavar="SECONDS",
-        help="time budget per for-all condition (> 0)",
+        help="work budget per for-all condition, in seconds at nominal speed (> 0); "
+        "spent as counted work, so any machine gives the same answer",
     )
 
 
