@@ -122,8 +122,8 @@ def over_designs(n: int, seed: int, budget: float | None) -> None:
           f"any_design(), budget {budget or 'default'}:")
     print(f"  wall: p50 {percentile(times, 0.5):.2f} s, p95 {percentile(times, 0.95):.2f} s, "
           f"max {times[-1]:.2f} s  (goal: p95 <= 5 s, max <= 10 s)")
-    # the for-all budgets are wall-clock, so on a loaded machine the CPU time is the fairer
-    # figure for the rest of the work
+    # the for-all budgets are work (certify/work.py), so the answers do not depend on load, but
+    # the wall time does: on a shared machine the CPU time is the fairer figure
     print(f"  CPU:  p50 {percentile(cpu, 0.5):.2f} s, p95 {percentile(cpu, 0.95):.2f} s, "
           f"max {cpu[-1]:.2f} s")
     print(f"  load average at the end: {os.getloadavg()[0]:.2f} (the machine is shared)")
