@@ -19,10 +19,10 @@ if TYPE_CHECKING:
 
 __all__ = ["CONDITIONS", "PathFollowingCondition", "PROBLEM_BUDGET_S"]
 
-#: engine time per for-all problem [s], wall clock: the terminal claims take about a second
-#: (SOS) and the leg-switch claims 1-10 s (interval B&B) on an idle core, several times that on
-#: a loaded machine; a claim that cannot be decided costs the whole budget.
-PROBLEM_BUDGET_S = 60.0
+#: engine work budget per for-all problem [s at nominal rates, certify.work]: the leg-switch
+#: claims settle in under 4000 cells (2 s) and decrease_sector's SOS needs the SDP share after
+#: the interval's; a claim that cannot be decided costs the whole budget.
+PROBLEM_BUDGET_S = 20.0
 
 
 @dataclass(frozen=True)
