@@ -12,8 +12,11 @@ pathfollow.recursive_feasibility        per leg: u_r in U, f(T) in T ~ D, |K xi|
                                         q_bar and |theta_l + psi| <= theta_bar on T,   + closed form
                                         T in X_{N-1}: e_ext <= e_bar - r_{N-1}
 pathfollow.iss                          |e_k| <= e_bar for k >= 1, and Delta J <=       closed form
-                                        -L + sigma: J decreases outside
+                                        -L + sigma: J decreases outside               + certificates
                                         D_pf = {q_e e^2 + q_psi psi^2 <= sigma}
+pathfollow.leg_switch                   every consecutive pair: the plan from T_l at   certificates
+                                        the switching point is feasible for leg l+1
+                                        (:mod:`.legswitch`)
 =====================================  ==========================================  ===========
 
 Readings: ``structural`` uses the tightening this formulation's error map gives (r_i = i gamma:
@@ -23,6 +26,7 @@ Recursive feasibility follows [26]'s shifted candidate: the shifted plan from th
 differs from the old prediction by the same d in e at every step (the e-map does not depend on
 e), so it meets X_i when the old plan met X_{i+1} = X_i shrunk by gamma, and its last state lies
 in T ~ D plus d, inside T, where the terminal law keeps it admissible and maps it into T ~ D.
+
 Each condition is a for-all condition of the registry: :func:`problems` states its claims from
 the design alone (the file's terminal ingredients, else the SDP's; the switching plans by seeded
 sampling), the checklist decides them, and the function of the condition's name concludes from
