@@ -64,9 +64,12 @@ def _surely_not_polynomial(e: sp.Expr) -> bool:
     """A function polynomial_form refuses after its trig expansion, or a sin/cos of an argument
     that holds one (nested trig stays trig): decided on the tree, before the expansion, which
     is exponential in the nesting and did not finish on nested Max/Min plans."""
-    if e.has(*_NOT_POLY):
+    # constants such as atan(1/17) are fine: polynomial_form makes them parameters
+    if any(f.free_symbols for f in e.atoms(*_NOT_POLY)):
         return True
-    return any(a.has(sp.sin, sp.cos) for f in e.atoms(sp.sin, sp.cos) for a in f.args)
+    return any(
+        g.free_symbols for f in e.atoms(sp.sin, sp.cos) for a in f.args for g in a.atoms(sp.sin, sp.cos)
+    )
 
 
 def sos_applicable(problem: ForallProblem) -> bool:

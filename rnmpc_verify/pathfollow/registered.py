@@ -100,7 +100,8 @@ CONDITIONS = (
         "pathfollow.leg_switch",
         "Leg switch for every consecutive pair",
         "issue 11",
-        "the switch from leg l to l+1 meets only states where leg l+1's OCP is feasible",
+        "from every state of T_l met in the switching window of leg l, leg l+1's OCP has a "
+        "feasible plan (the state is in T_l there: the rule's premise, not proved here)",
         depends_on=("pathfollow.recursive_feasibility",),
         readings=_STRUCTURAL,
         function="leg_switch",
