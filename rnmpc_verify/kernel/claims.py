@@ -4,8 +4,8 @@
 a validated design and a reading it lists every condition (in the order of the JSON contract)
 with its rebuilt reading — the closed form's result, or each for-all problem as a
 :class:`Claim` (variables, box, constraints, objective as kernel trees). The theory is sympy
-only; nothing here imports a solver or a certificate engine. :func:`exact_margin` re-derives
-the closed forms whose margin can sit at exactly 0 (Eq. 7 and Eq. 8) in exact arithmetic.
+only; nothing here imports a solver or a certificate engine. :func:`exact_margin` gives a closed
+form's margin as exact terms, for :mod:`.margins` to settle in outward-rounded arithmetic.
 """
 
 from __future__ import annotations
@@ -197,33 +197,7 @@ def rebuild(design: Any, reading: str, memo: dict | None = None) -> list[Rebuilt
     return out
 
 
-def _boundary_margin(rc: RebuiltCondition) -> list[sp.Expr] | None:
-    """The condition's own exact margin expressions (``Condition.boundary``, every value exact
-    but one parameter's), at the design's exact value of that parameter."""
-    from ..theory.exact import exact_decimal
-
-    design = rc.ctx.design
-    for param in rc.cond.fix_parameters:
-        got = rc.cond.boundary(rc.ctx, param)
-        if got is None:
-            continue
-        exprs, sym = got
-        sec, key = param.split(".")
-        raw = getattr(getattr(design, sec), key)
-        value = exact_decimal(raw) if isinstance(raw, (int, float)) else sp.Integer(1)  # a scale
-        return [e.subs(sym, value) for e in exprs]
-    return None
-
-
-def exact_margin(
-    design: Any, cid: str, reading: str, rc: RebuiltCondition | None = None
-) -> list[sp.Expr] | None:
-    """The margin of a closed form as exact real numbers (the margin is their minimum), where
-    one is derived; None otherwise: the condition's own exact margins
-    (``Condition.exact_margins``, e.g. (7) and (8)), else its exact boundary expressions
-    (:func:`_boundary_margin`). ``design``, ``cid`` and ``reading`` name the claim; ``rc`` is its
-    rebuilt form (None: nothing exact is derived)."""
-    if rc is None:
-        return None
-    got = rc.cond.exact_margins(rc.ctx)
-    return got if got is not None else _boundary_margin(rc)
+def exact_margin(rc: RebuiltCondition | None) -> list[Any] | None:
+    """The condition's own exact margin terms (``Condition.exact_margins``: sympy constants or
+    ``theory.exact_terms.Margin``), None where none is derived or nothing is rebuilt."""
+    return None if rc is None else rc.cond.exact_margins(rc.ctx)

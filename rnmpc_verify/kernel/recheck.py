@@ -7,8 +7,8 @@
    every for-all problem's name, variables, box, constraints and objective.
 3. The verdict is re-derived: holds needs a checked certificate for every problem, fails a
    checked counterexample; a margin is accepted only where proved (a certificate's bound, a
-   counterexample's exact value, an exact closed form; a floating-point closed form only when
-   its margin is clear of rounding).
+   counterexample's exact value); a closed form's verdict is proved from its exact margin terms
+   (:mod:`.margins`), never by a float comparison.
 
 Limits and malformed input raise :class:`~rnmpc_verify.errors.CertificateError` (exit 2);
 every other failure is a rejected line naming the condition (exit 1).
@@ -25,7 +25,7 @@ from typing import Any
 
 from ..errors import CertificateError, DesignError
 from .certs import Verdict, check_counterexample, check_interval
-from .claims import Claim, RebuiltCondition, exact_margin, rebuild_cached, tree_of
+from .claims import Claim, RebuiltCondition, exact_margin, rebuild_cached
 from .expr import LimitError, parse
 
 __all__ = [
@@ -47,8 +47,6 @@ _SOURCE = re.compile(r"[\w ./\\:+=,\[\]-]{1,512}\Z")
 #: size of a document file.
 MAX_FILE_BYTES = 32 * 2**20
 VERIFIED, REJECTED, UNVERIFIED = "verified", "rejected", "unverified"
-#: a floating-point closed-form margin this close to 0 does not settle a verdict.
-FLOAT_MARGIN_GUARD = 1e-9
 
 
 @dataclass(frozen=True)
@@ -284,40 +282,10 @@ def _one(design: Any, rc: RebuiltCondition, reading: str, cdoc: dict, rdoc: dict
     return Line(rc.id, reading, status, what, msg)
 
 
-def _verdict_of_sign(sign: int) -> str:
-    return "holds" if sign >= 0 else "fails"
-
-
-def _exact_sign(e: Any) -> int | None:
-
-    from flint import ctx
-
-    from .arith import Undefined, const_enclosure
-
-    if e == 0:
-        return 0
-    t = tree_of(e, "margin")
-    old = ctx.prec
-    try:
-        for prec in (64, 256, 1024):
-            ctx.prec = prec
-            try:
-                x = const_enclosure(t)
-            except Undefined:
-                return None
-            if x > 0:
-                return 1
-            if x < 0:
-                return -1
-        return None
-    finally:
-        ctx.prec = old
-
-
 def _closed(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict) -> tuple[str, str]:
     res = rc.closed
     _same_result(rdoc, res, rc.cond)
-    return _settle_closed(design, rc.id, reading, res.verdict, res.margin, rc)
+    return _settle_closed(res.verdict, rc)
 
 
 def _same_result(rdoc: dict, res: Any, cond: Any) -> None:
@@ -332,33 +300,22 @@ def _same_result(rdoc: dict, res: Any, cond: Any) -> None:
         _same(rdoc.get(key), value, key)
 
 
-def _settle_closed(
-    design: Any, cid: str, reading: str, verdict: str, margin: Any, rc: RebuiltCondition | None = None
-) -> tuple[str, str]:
-    try:
-        exact = exact_margin(design, cid, reading, rc)
-    except (ValueError, TypeError, ArithmeticError):  # the theory's expression would not settle
-        exact = None
-    if exact is not None:
-        signs = [_exact_sign(e) for e in exact]
-        s = None if not signs or None in signs else min(signs)  # type: ignore[type-var]  # None ruled out just before
-        if s is None:
-            return UNVERIFIED, "the exact margin's sign could not be settled"
-        if _verdict_of_sign(s) != verdict:
-            raise Rejected(f"verdict {verdict} but the exact margin is {'< 0' if s < 0 else '>= 0'}")
-        return VERIFIED, f"{verdict}: exact margin {'= 0 exactly' if s == 0 else '> 0' if s > 0 else '< 0'}"
-    if margin is None or (isinstance(margin, float) and math.isnan(margin)):
-        if verdict != "inconclusive":
-            raise Rejected(f"verdict {verdict} without a margin")
+def _settle_closed(verdict: str, rc: RebuiltCondition) -> tuple[str, str]:
+    """The rebuilt verdict against what the exact margin terms prove (:mod:`.margins`):
+    inconclusive claims nothing; holds or fails needs the terms to prove it."""
+    from .margins import settle
+
+    if verdict == "inconclusive":
         return VERIFIED, "inconclusive: nothing is claimed"
-    if abs(margin) <= FLOAT_MARGIN_GUARD:
-        return UNVERIFIED, (
-            f"floating-point margin {margin!r} is within rounding of 0 and no "
-            "exact derivation exists: not settled"
-        )
-    if _verdict_of_sign(1 if margin > 0 else -1) != verdict:
-        raise Rejected(f"verdict {verdict} but the margin is {margin!r}")
-    return VERIFIED, f"{verdict}: margin {margin:.6g}, re-derived by the theory in floating point"
+    terms = exact_margin(rc)
+    if terms is None:
+        return UNVERIFIED, f"{verdict}: no exact margin is derived for this closed form: not settled"
+    proved, how = settle(terms)
+    if proved is None:
+        return UNVERIFIED, f"{verdict}: {how}: not settled"
+    if proved != verdict:
+        raise Rejected(f"verdict {verdict}, but exactly it {proved}: {how}")
+    return VERIFIED, f"{verdict}: {how}"
 
 
 def _check_problem_text(p: Any, where: str) -> None:
@@ -510,6 +467,6 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
         + " (every certificate and counterexample re-checked)"
     )
     if res.evidence.get("kind") == "closed_form":  # a closed form settled what the engines left
-        status, msg = _settle_closed(design, rc.id, reading, res.verdict, res.margin, rc)
+        status, msg = _settle_closed(res.verdict, rc)
         return status, f"{msg}; engines: {how}"
     return VERIFIED, f"{verdict}: {how}"

@@ -215,6 +215,33 @@ class _Eq21(Condition):
             return [e.subs(values) for e in exprs], _SCALE
         return None
 
+    def exact_margins(self, ctx: ReadingContext) -> list[Any]:
+        """-first >= 0 and -second >= 0 at every pitch |theta| <= theta_T (an infimum over the
+        interval, not at the float argmax), and k1, k2 < 0, with every value exact."""
+        from .exact import exact_deg
+        from .exact_terms import Margin
+
+        d = ctx.design
+        qs, rs, ps = weight_symbols()
+        values: dict[sp.Symbol, sp.Expr] = {
+            DT: exact_decimal(d.mpc.dt),
+            K1: exact_decimal(d.terminal.k1),
+            K2: exact_decimal(d.terminal.k2),
+        }
+        for sym, m in ((qs, d.mpc.Q), (rs, d.mpc.R), (ps, d.mpc.P)):
+            cells = [(i, j) for i in range(sym.rows) for j in range(sym.cols)]
+            values.update({sym[i, j]: exact_decimal(m[i][j]) for i, j in cells})
+        th_t = exact_deg(d.raw["terminal"]["pitch_max_deg"])
+        out = []
+        for e, label in zip(symbolic(ctx.reading)[:2], ("first", "second"), strict=True):
+            e = -e.subs(values)
+            over = (THETA, -th_t, th_t) if THETA in e.free_symbols else None
+            out.append(Margin(e, over=over, label=f"(21) {label} <= 0 for |theta| <= theta_T"))
+        return out + [
+            Margin(-values[K1], strict=True, label="k1 < 0"),
+            Margin(-values[K2], strict=True, label="k2 < 0"),
+        ]
+
     def summary(self, result: ReadingResult) -> str:
         v = result.values
         deg = 180 / math.pi * v["theta_worst"]

@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cache
+from typing import Any
 
 import sympy as sp
 
@@ -277,6 +278,37 @@ from .condition import Condition, ReadingContext, num  # noqa: E402
 class _Eq23(Condition):
     def evaluate(self, ctx: ReadingContext) -> ReadingResult:
         return evaluate(ctx.design, ctx.reading)
+
+    def exact_margins(self, ctx: ReadingContext) -> list[Any]:
+        """The verdict's inequalities, exactly: every bound on eps and (23), (34) at a design's
+        eps; else a non-empty eps interval (every upper bound >= every lower bound, and > 0)."""
+        from .exact_terms import Margin, chosen, epsilon_bounds, feasibility
+
+        d, r = ctx.design, ctx.reading
+        ft = feasibility(d, r)
+        lows, highs, out = epsilon_bounds(d, r)
+        room = Margin(ft.alpha - ft.beta, strict=True, label="(34) bounds eps: alpha > beta")
+        if d.terminal.epsilon is not None:
+            eps, eps_f = chosen(ctx) or (sp.Rational(d.terminal.epsilon), sp.Integer(0))
+            out += [room, *(Margin(h - eps, label="eps <= upper bound") for h in highs)]
+            out += [Margin(eps - lo, label="eps >= (34) bound") for lo in lows] if ft.alpha != ft.beta else []
+            out += [
+                Margin(eps_f - ft.beta * eps**2, label="(23) lower"),
+                Margin(ft.alpha * eps**2 - eps_f, label="(23) upper"),
+                *ft.margins(eps, eps_f),
+            ]
+            return out
+        if d.terminal.epsilon_f is not None:
+            ef = sp.Rational(d.terminal.epsilon_f)
+            k = ft.gamma * ft.lv_coef * ft.g
+            lows = [(k + sp.sqrt(k**2 + 4 * ft.alpha * ef)) / (2 * ft.alpha), sp.sqrt(ef / ft.alpha)]
+            highs = highs + ([sp.sqrt(ef / ft.beta)] if ft.beta != 0 else [])
+        else:
+            out.append(room)
+            if ft.alpha == ft.beta:
+                return out
+        out += [Margin(h, strict=True, label="upper bound > 0") for h in highs]
+        return out + [Margin(h - lo, label="upper bound >= lower bound") for h in highs for lo in lows]
 
     def summary(self, result: ReadingResult) -> str:
         v = result.values

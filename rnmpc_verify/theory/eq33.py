@@ -108,6 +108,14 @@ class _Eq33(Condition):
     def evaluate(self, ctx: ReadingContext) -> ReadingResult:
         return evaluate(ctx.design, ctx.reading)
 
+    def exact_margins(self, ctx: ReadingContext) -> list[sp.Expr]:
+        """n_max - N of (33) with every value exact."""
+        from .exact import exact_decimal
+
+        d = ctx.design
+        env = {W_MAX: exact_decimal(d.limits.heave_max), DT: exact_decimal(d.mpc.dt)}
+        return [margin_expr(d, ctx.reading).subs(env)]
+
     def boundary(self, ctx: ReadingContext, param: str) -> tuple[list[sp.Expr], sp.Symbol] | None:
         """The margin of (33) with every value exact but w_bar or dt."""
         from .exact import exact_decimal

@@ -206,6 +206,16 @@ class _Lemma2(Condition):
     def evaluate(self, ctx: ReadingContext) -> ReadingResult:
         return evaluate(ctx.design, ctx.reading, ctx.terminal.epsilon)
 
+    def exact_margins(self, ctx: ReadingContext) -> list[Any]:
+        """c = lambda_min(Q) > 0 and lambda(P) - lambda_max(Q) > 0 (both strict), exactly."""
+        from .exact_terms import Margin, cost
+
+        cc = cost(ctx.design, ctx.reading)
+        return [
+            Margin(cc.c, strict=True, label="c > 0"),
+            Margin(cc.alpha(ctx.reading) - cc.lam_q_max, strict=True, label="lambda(Q) < lambda(P)"),
+        ]
+
     def summary(self, result: ReadingResult) -> str:
         v = result.values
         order = v.get("sub_margins", {}).get("eigen_order")

@@ -69,14 +69,35 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
 
 from dataclasses import dataclass  # noqa: E402
 
+import sympy as sp  # noqa: E402
+
 from ..settings import HOLDS  # noqa: E402
 from .condition import Condition, ReadingContext, num  # noqa: E402
+from .exact_terms import Margin  # noqa: E402
 
 
 @dataclass(frozen=True)
 class _Remark3(Condition):
     def evaluate(self, ctx: ReadingContext) -> ReadingResult:
         return evaluate(ctx.design, ctx.reading)
+
+    def exact_margins(self, ctx: ReadingContext) -> list[Margin]:
+        """theta_bar - r_i^theta - max|theta_l| >= 0 and l_B + R_sonar - (R + d_min + r_i^p) >= 0,
+        i = 1..N-1 (the relative margins times their positive denominators)."""
+        from .exact import exact_decimal as q
+        from .exact import exact_deg
+        from .exact_terms import radii, worst_leg
+
+        d = ctx.design
+        tr = radii(d, ctx.reading)
+        th_bar = exact_deg(d.raw["limits"]["pitch_max_deg"])
+        view = q(d.vehicle.sonar_offset) + q(d.sonar.range)
+        base = q(d.vehicle.collision_radius) + q(d.mpc.safe_distance)
+        wl = worst_leg(d)
+        out = [Margin(sp.Integer(1), label="no step i = 1..N-1 to tighten")] if d.mpc.horizon < 2 else []
+        for i in range(1, d.mpc.horizon):
+            out += [Margin(th_bar - tr.pitch[i] - wl), Margin(view - base - tr.position[i])]
+        return out
 
     def summary(self, result: ReadingResult) -> str:
         v = result.values

@@ -164,6 +164,13 @@ class _Theorem2(Condition):
         tp = ctx.terminal
         return evaluate(ctx.design, ctx.reading, tp.epsilon, tp.epsilon_f)
 
+    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
+        """(34) at the chosen eps, eps_f, exactly (None without them: inconclusive)."""
+        from .exact_terms import chosen, feasibility
+
+        got = chosen(ctx)
+        return None if got is None else feasibility(ctx.design, ctx.reading).margins(*got)
+
     def summary(self, result: ReadingResult) -> str:
         v = result.values
         if result.margin is None:

@@ -115,6 +115,22 @@ class _Theorem3(Condition):
     def evaluate(self, ctx: ReadingContext) -> ReadingResult:
         return evaluate(ctx.design, ctx.reading, ctx.terminal.epsilon)
 
+    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
+        """R_d^2 - rho_D^2 >= 0 with rho_D^2 = (gamma/c)[L_c S + L_v g_{N-1}], exactly (None
+        without eps: inconclusive)."""
+        from .exact import exact_decimal
+        from .exact_terms import Margin, cost, mu, radii
+
+        eps = ctx.terminal.epsilon
+        if eps is None:
+            return None
+        d = ctx.design
+        cc, tr, n = cost(d, ctx.reading), radii(d, ctx.reading), d.mpc.horizon
+        s = sum(tr.growth[: n - 1], sp.Integer(0))
+        lv = cc.lv_per_eps * sp.Rational(eps)
+        rsq = tr.position[1] / cc.c * (cc.lc_per_mu * mu(d) * s + lv * tr.growth[n - 1])
+        return [Margin(exact_decimal(d.mission.arrival_radius) ** 2 - rsq, label="rho_D <= R_d")]
+
     def no_design_can(self, ctx: ReadingContext) -> dict | None:
         """Held heave w = +w_bar > 0 with theta_bar < theta*: the position drifts, so no ISS
         with respect to x_l (proofs/test_proof_impossibility.py, :mod:`.impossibility`)."""

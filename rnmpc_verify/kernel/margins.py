@@ -1,0 +1,139 @@
+"""A closed form's verdict settled from its exact margin terms, in outward-rounded arithmetic.
+
+A term (``Condition.exact_margins``: a sympy constant, or ``theory.exact_terms.Margin``) holds
+when its value is >= 0 (> 0 when strict); the condition holds when every term does and fails
+when one does not. A term's sign is proved: a rational value exactly, any other constant by an
+arb enclosure at rising precision (an eigenvalue ``CRootOf`` enclosed by sympy's exact real-root
+isolation), an infimum over an interval by bisection (every piece's enclosure > 0, or one
+piece's < 0). A value that is exactly 0 is proved so only where it reduces to the rational 0;
+a sign that cannot be proved leaves the verdict unsettled. No float decides anything here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import sympy as sp
+from flint import arb, ctx, fmpq
+
+from .arith import Undefined, enclose
+from .claims import tree_of
+
+__all__ = ["Term", "term_sign", "settle", "PRECISIONS", "MAX_PIECES"]
+
+#: working precisions (bits) of the enclosures, tried in turn.
+PRECISIONS = (64, 256, 1024)
+#: pieces of an interval bisected before an infimum's sign is given up.
+MAX_PIECES = 4096
+
+
+@dataclass(frozen=True)
+class Term:
+    """A margin term: the expression, strict or not, the interval of an infimum, a label."""
+
+    value: Any
+    strict: bool = False
+    over: tuple[Any, Any, Any] | None = None
+    label: str = ""
+
+    @staticmethod
+    def of(x: Any) -> Term:
+        if isinstance(x, sp.Basic):
+            return Term(x)
+        return Term(x.value, bool(x.strict), x.over, str(x.label))
+
+
+def _root_ball(r: Any, prec: int) -> arb:
+    """An arb ball around a real ``CRootOf`` from its exact isolating interval."""
+    ivs = sp.Poly(r.poly.as_expr(), r.poly.gen).intervals(eps=sp.Rational(1, 2 ** (prec - 8)))
+    real = [iv for iv, mult in ivs for _ in range(mult)]
+    if r.index >= len(real):  # not a real root (a symmetric matrix has none)
+        raise Undefined("an eigenvalue is not real")
+    a, b = (fmpq(int(v.p), int(v.q)) for v in real[r.index])
+    return arb(a).union(arb(b))
+
+
+def _tree(e: sp.Expr) -> tuple[tuple, dict[str, Any]]:
+    roots = sorted(e.atoms(sp.CRootOf), key=sp.default_sort_key)
+    names = {r: sp.Symbol(f"rootof{i}", real=True) for i, r in enumerate(roots)}
+    return tree_of(e.xreplace(names), "margin"), {str(names[r]): r for r in roots}
+
+
+def _const_sign(e: sp.Expr) -> int | None:
+    if e.is_Rational:
+        return (int(e.p) > 0) - (int(e.p) < 0)
+    t, roots = _tree(e)
+    for prec in PRECISIONS:
+        ctx.prec = prec
+        try:
+            x = enclose(t, {n: _root_ball(r, prec) for n, r in roots.items()}, "ball")
+        except Undefined:
+            return None
+        if x > 0 or x < 0:
+            return 1 if x > 0 else -1
+    return None
+
+
+def _inf_sign(e: sp.Expr, over: tuple[Any, Any, Any]) -> int | None:
+    """+1: e > 0 on the whole interval; -1: e < 0 at some point of it; None: not proved."""
+    sym, lo_e, hi_e = over
+    t, roots = _tree(e.xreplace({sym: sp.Symbol("over_var", real=True)}))
+    for prec in PRECISIONS[:2]:
+        ctx.prec = prec
+        try:
+            env = {n: _root_ball(r, prec) for n, r in roots.items()}
+            lo, hi = (enclose(tree_of(b, "margin"), {}, "ball") for b in (lo_e, hi_e))
+        except Undefined:
+            return None
+        pieces, todo = 0, [(lo, hi)]
+        while todo and pieces < MAX_PIECES:
+            a, b = todo.pop()
+            pieces += 1
+            try:
+                x = enclose(t, {**env, "over_var": a.union(b)}, "ball")
+            except Undefined:
+                x = None
+            if x is not None and x > 0:
+                continue
+            if x is not None and x < 0:  # the piece meets the interval (it holds an inner point)
+                return -1
+            m = arb(a.union(b).mid())
+            todo += [(a, m), (m, b)]
+        if not todo:
+            return 1
+    return None
+
+
+def term_sign(term: Term) -> int | None:
+    """The proved sign of a term's value (0: exactly 0), None when it is not proved."""
+    old = ctx.prec
+    try:
+        e = sp.Integer(term.value) if isinstance(term.value, int) else term.value
+        if term.over is not None and term.over[0] in e.free_symbols:
+            return _inf_sign(e, term.over)
+        return _const_sign(e)
+    except (Undefined, ValueError, TypeError, ArithmeticError):  # outside the grammar or its limits
+        return None
+    finally:
+        ctx.prec = old
+
+
+def settle(terms: list[Any]) -> tuple[str | None, str]:
+    """(the verdict the terms prove, "holds" / "fails", or None; what was proved)."""
+    if not terms:
+        return None, "no exact margin term"
+    unsettled, zeros = [], 0
+    for x in terms:
+        term = Term.of(x)
+        s = term_sign(term)
+        name = term.label or "a margin term"
+        if s is None:
+            unsettled.append(name)
+        elif s < 0 or (s == 0 and term.strict):
+            return "fails", f"{name}: exact value {'= 0' if s == 0 else '< 0'}"
+        zeros += s == 0
+    if unsettled:
+        return None, f"the sign of {unsettled[0]} could not be proved"
+    how = f">= 0, {zeros} = 0 exactly" if zeros else "> 0"
+    return "holds", f"every exact term {how} ({len(terms)} terms)"
