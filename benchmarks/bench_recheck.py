@@ -3,7 +3,9 @@
 1. The preset's check document (``check --format json``) re-checked by the kernel: every claim
    rebuilt and every proof verified. Printed: the first re-check in the process (it pays for the
    theory's one-time sympy derivations) and the median of the next ones (claims rebuilt once
-   per design and remembered), and a fresh interpreter's whole re-check; target <= 2 s.
+   per design and remembered), and a fresh interpreter's whole re-check (``python -c``, wall and
+   CPU time, interpreter start included), target <= 2 s, beside the same run of a baseline
+   checkout (``--baseline``, default /work/main) with their ratio.
 2. The kernel's size: lines of ``rnmpc_verify/kernel/*.py`` (aim: about 1 500).
 
 Usage: python benchmarks/bench_recheck.py [--repeat N]
@@ -13,7 +15,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import resource
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -24,9 +31,27 @@ def kernel_lines() -> dict[str, int]:
     return {p.name: len(p.read_text().splitlines()) for p in sorted(Path(k.__file__).parent.glob("*.py"))}
 
 
+def _fresh(root: Path, doc: str) -> tuple[float, float]:
+    """(wall, cpu) seconds of ``python -c 'recheck_path(doc)'`` with ``root`` first on the path."""
+    code = ("from rnmpc_verify.kernel import recheck_path; import sys; "
+            f"sys.exit(recheck_path({doc!r}).exit_code)")
+    env = dict(os.environ, PYTHONPATH=str(root))
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if out.returncode != 0:
+        raise SystemExit(f"re-check in {root} exited {out.returncode}: {out.stderr[-400:]}")
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--fresh", type=int, default=3, help="fresh-interpreter runs per tree")
+    ap.add_argument("--baseline", default="/work/main",
+                    help="another checkout of the package to time in the same run (skipped if absent)")
     args = ap.parse_args()
     from rnmpc_verify.certify.checklist import run_checklist
     from rnmpc_verify.design import load_preset
@@ -46,18 +71,25 @@ def main() -> None:
         t0 = time.perf_counter()
         recheck_check_document(doc)
         fresh.append(time.perf_counter() - t0)
-    import subprocess
-    import sys
-    import tempfile
-
     with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
         json.dump(doc, f)
-    code = ("import time; t = time.perf_counter(); from rnmpc_verify.kernel import recheck_path; "
-            f"r = recheck_path({f.name!r}); print(r.exit_code, time.perf_counter() - t)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-    rc, cold = out.stdout.split()
-    print(f"a fresh interpreter (imports and the theory's derivations included): {float(cold):.2f} s, "
-          f"exit {rc}")
+    trees = {"this tree": Path(__file__).resolve().parents[1]}
+    if args.baseline and Path(args.baseline, "rnmpc_verify").is_dir():
+        trees["baseline " + args.baseline] = Path(args.baseline).resolve()
+    got: dict[str, list[tuple[float, float]]] = {k: [] for k in trees}
+    for _ in range(args.fresh):  # interleaved, so both see the same machine load
+        for name, root in trees.items():
+            got[name].append(_fresh(root, f.name))
+    print(f"load average {os.getloadavg()[0]:.2f} (2 cores shared: wall times vary with it)")
+    for name, runs in got.items():
+        wall, cpu = statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs)
+        ratio = ""
+        if name != "this tree":
+            mine = got["this tree"]
+            ratio = (f"; this tree / baseline: wall {statistics.median(r[0] for r in mine) / wall:.2f}, "
+                     f"cpu {statistics.median(r[1] for r in mine) / cpu:.2f}")
+        print(f"a fresh interpreter's re-check ({name}; imports and the theory's derivations "
+              f"included): wall {wall:.2f} s, cpu {cpu:.2f} s (median of {len(runs)}){ratio}")
     lines = kernel_lines()
     print(f"recheck of the preset's evidence ({len(rep.lines)} claims): first in process "
           f"{first:.2f} s; claims rebuilt {statistics.median(fresh):.2f} s; claims remembered "

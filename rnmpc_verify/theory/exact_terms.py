@@ -14,7 +14,7 @@ Remark 3 (:mod:`.lemma1`), c, L_c, L_v of (15)-(16) (:mod:`.lemma2`), the terms 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 from typing import TYPE_CHECKING
 
 import sympy as sp
@@ -61,8 +61,9 @@ class Margin:
 
 def eig(m: sp.Matrix, k: int) -> sp.Expr:
     """The k-th smallest eigenvalue of an exact symmetric matrix (k = -1: the largest)."""
-    n = m.rows
-    return sp.CRootOf(m.charpoly(_X).as_expr(), k % n)
+    if m.is_diagonal():  # the diagonal itself (why: a charpoly costs ~20 ms each)
+        return sorted(m[i, i] for i in range(m.rows))[k]
+    return sp.CRootOf(m.charpoly(_X).as_expr(), k % m.rows)
 
 
 def sigma_max(m: sp.Matrix) -> sp.Expr:
@@ -135,7 +136,12 @@ class ExactCost:
 
 
 def cost(design: Design, reading: str) -> ExactCost:
-    q, p = matrix_exact(design.mpc.Q), matrix_exact(design.mpc.P)
+    return _cost(design.mpc.Q, design.mpc.P, reading)
+
+
+@lru_cache(maxsize=64)
+def _cost(qf: tuple[tuple[float, ...], ...], pf: tuple[tuple[float, ...], ...], reading: str) -> ExactCost:
+    q, p = matrix_exact(qf), matrix_exact(pf)
     gl, gv = 2 * q, 2 * p  # the gradients' operators, grad L = 2 Q e, grad V = 2 P e
     if reading != "literal":  # |grad . d| over unit d in the reached directions
         cols = list(_reached())

@@ -120,8 +120,11 @@ def _operator_fns() -> tuple[Any, Any]:
     q_s, _, p_s = weight_symbols()
     grad_l, grad_v = _gradients()
     e = sp.Matrix(E_SYM)
-    ml = sp.lambdify([list(q_s)], grad_l.jacobian(e), modules="numpy")
-    mv = sp.lambdify([list(p_s)], grad_v.jacobian(e), modules="numpy")
+    # math with a list matrix (why: lambdify's numpy namespace imports numpy.f2py and
+    # numpy.testing, ~0.4 s of a fresh re-check); _grad_operator makes the array
+    mods = [{"ImmutableDenseMatrix": list}, "math"]
+    ml = sp.lambdify([list(q_s)], grad_l.jacobian(e), modules=mods)
+    mv = sp.lambdify([list(p_s)], grad_v.jacobian(e), modules=mods)
     return ml, mv
 
 

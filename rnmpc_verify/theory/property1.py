@@ -58,7 +58,11 @@ def literal_lipschitz_expr() -> sp.Expr:
 def _jacobian_gram_eigs() -> tuple[sp.Expr, ...]:
     a = model.nominal_map().jacobian(sp.Matrix(model.X_SYM))
     gram = (a.T * a).applyfunc(pythagoras)
-    return tuple(gram.eigenvals())
+    # the roots of the characteristic polynomial (why: the same eigenvalues, in the same
+    # order, in half the time of gram.eigenvals(), a one-time cost of every fresh re-check)
+    lam = sp.Dummy("lambda")
+    roots = sp.roots(sp.Poly(gram.charpoly(lam).as_expr(), lam))
+    return tuple(roots if sum(roots.values()) == gram.rows else gram.eigenvals())
 
 
 @cache
