@@ -6,6 +6,8 @@ maximises ``objective`` over S. Floating-point optimisers only *propose* points:
 counterexample only after it is turned into exact rationals inside the box and re-checked by
 :func:`interval.counterexample_evidence` (exact rational arithmetic, or arb balls whose sign is
 certain). A search that finds nothing leaves the condition inconclusive, never certified.
+A refutation reports the counterexample's own value as ``max_found``, rounded down (a proved
+lower bound of the violation), never a float seen elsewhere in the search.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import sympy as sp
 from .interval import counterexample_evidence
 from .problem import REFUTED, UNDECIDED, Decision, ForallProblem
 
-__all__ = ["falsify", "sample_points", "exact_candidates"]
+__all__ = ["falsify", "sample_points", "exact_candidates", "proved_value"]
 
 METHOD = "falsification"
 
@@ -199,7 +201,7 @@ def falsify(
         if np.isfinite(score[k]) and score[k] > 0:
             ev = attempt(pts[k])
             if ev is not None:
-                return _refuted(ev, max_found, t0, "sampling")
+                return _refuted(problem, ev, t0, "sampling")
     n_local = 0
     if local and time.perf_counter() < deadline:
         rng = np.random.default_rng(seed + 1)
@@ -219,7 +221,7 @@ def falsify(
             if val > 0:
                 ev = attempt(x)
                 if ev is not None:
-                    return _refuted(ev, max(val, max_found or val), t0, "local optimisation")
+                    return _refuted(problem, ev, t0, "local optimisation")
         finite = [v for v, _ in results if np.isfinite(v)]
         if finite and (max_found is None or max(finite) > max_found):
             max_found = max(finite)
@@ -248,13 +250,31 @@ def falsify(
     )
 
 
-def _refuted(ev: dict[str, Any], max_found: float | None, t0: float, how: str) -> Decision:
+def proved_value(problem: ForallProblem, ev: dict[str, Any]) -> float:
+    """The objective at a counterexample's exact point, rounded down: the exact rational, else
+    the lower end of its arb enclosure (the violation is at least this)."""
+    from ..kernel.arith import float_down, sign_at
+    from ..kernel.claims import tree_of
+    from ..kernel.expr import parse_rational
+
+    names = [str(v) for v in problem.variables]
+    point = [parse_rational(ev["point"][n], f"point.{n}") for n in names]
+    _, exact, ball = sign_at(tree_of(problem.objective), names, point)
+    if exact is not None:
+        f = float(exact)
+        return float(np.nextafter(f, -np.inf)) if Fraction(f) > exact else f
+    if ball is None:  # cannot happen: counterexample_evidence proved the sign the same way
+        raise ValueError("the counterexample's value has no enclosure")
+    return float_down(ball.lower())
+
+
+def _refuted(problem: ForallProblem, ev: dict[str, Any], t0: float, how: str) -> Decision:
     ev["found_by"] = how
     return Decision(
         status=REFUTED,
         method=METHOD,
         evidence=ev,
-        max_found=max(ev["lhs_float"], max_found or ev["lhs_float"]),
+        max_found=proved_value(problem, ev),
         undecided_fraction=0.0,
         elapsed_s=time.perf_counter() - t0,
         notes=(f"counterexample found by {how}, re-checked exactly",),

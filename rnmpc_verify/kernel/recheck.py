@@ -372,27 +372,21 @@ def verify_evidence(ev: Any, claim: Claim, where: str) -> tuple[str, Verdict | N
 
 
 #: a counterexample's float value (max_found, lhs_float) is its exact value rounded; the
-#: engine rounds through a 20-digit text, so a few ulps of slack (relative) are allowed.
+#: engine's enclosure may differ from the kernel's by a few ulps (relative), allowed below
+#: (and above for lhs_float, which is rounded to nearest).
 VALUE_REL_TOL = 1e-12
 
 
-def _near(x: Any, lo: Any, hi: Any) -> bool:
+def _near(x: Any, lo: Any, hi: Any, above: bool = True) -> bool:
+    """x within [lo, hi] to a relative VALUE_REL_TOL (below only, where ``above`` is False:
+    then x may not exceed the enclosure's upward-rounded top)."""
     from .arith import float_down, float_up
-
-    if not isinstance(x, (int, float)) or isinstance(x, bool):
-        return False
-    a, b = float_down(lo), float_up(hi)
-    slack = VALUE_REL_TOL * max(abs(a), abs(b))
-    return a - slack <= x <= b + slack
-
-
-def _at_least(x: Any, lo: Any) -> bool:
-    from .arith import float_down
 
     if not isinstance(x, (int, float)) or isinstance(x, bool) or not math.isfinite(x):
         return False
-    a = float_down(lo)
-    return x >= a - VALUE_REL_TOL * abs(a)
+    a, b = float_down(lo), float_up(hi)
+    slack = VALUE_REL_TOL * max(abs(a), abs(b))
+    return a - slack <= x <= (b + slack if above else b)
 
 
 def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: str) -> tuple[str, str]:
@@ -433,11 +427,11 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
             if v is None or v.lhs is None:
                 raise Rejected(f"problem {claim.name!r}: the counterexample proves no value")
             mf = entry.get("max_found")
-            # max_found may exceed the point's value (the largest value the search saw); it
-            # may not be below what the counterexample proves
-            if not isinstance(mf, (int, float)) or not _at_least(mf, v.lhs[0]):
+            # the violation reported is the counterexample's own, proved value: never above
+            # its enclosure (a float seen elsewhere in a search proves nothing)
+            if not _near(mf, *v.lhs, above=False):
                 raise Rejected(
-                    f"problem {claim.name!r}: max_found {mf!r} is below the counterexample's value"
+                    f"problem {claim.name!r}: max_found {str(mf)[:40]} is not the counterexample's value"
                 )
             if not _near(entry["evidence"].get("lhs_float"), *v.lhs):
                 raise Rejected(f"problem {claim.name!r}: lhs_float is not the counterexample's value")

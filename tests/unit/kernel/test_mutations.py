@@ -85,6 +85,15 @@ def _refute_on_big_ball(d: dict) -> None:
     r["evidence"]["kind"] = "counterexample"
 
 
+def _overstate(d: dict) -> None:
+    """A refuted problem's max_found (and the margin) raised one part in 1e9 above what its
+    counterexample proves: a violation the point does not show."""
+    r = cond(d, "terminal.input_admissible")["readings"]["literal"]
+    p = next(p for p in r["evidence"]["problems"] if p["status"] == "refuted")
+    p["max_found"] *= 1 + 1e-9
+    r["margin"] = -p["max_found"]
+
+
 def _rename_problem(d: dict) -> None:
     a = problems(d, "terminal.input_admissible", "structural")
     b = problems(d, "assumption2.terminal_region", "structural")
@@ -209,6 +218,7 @@ MUTATIONS: dict[str, tuple[str, Callable[[dict], None]]] = {
     # moved counterexamples
     "point moved to the origin": ("counterexample", _point(lambda e: e.__setitem__("point", {k: "0" for k in e["point"]}))),
     "point moved outside the box": ("counterexample", _point(lambda e: e["point"].__setitem__("e_x", "1"))),
+    "max_found above the counterexample's value": ("counterexample", _overstate),
     "point_float edited": ("counterexample", _point(lambda e: e["point_float"].__setitem__("e_x", 0.5))),
     "lhs_float edited": ("counterexample", _point(lambda e: e.__setitem__("lhs_float", 5.0))),
     # swapped readings
