@@ -33,6 +33,7 @@ __all__ = [
     "exact_value",
     "sign_at",
     "polynomial",
+    "poly_mul",
     "float_up",
     "float_down",
     "arb_of",
@@ -313,22 +314,24 @@ def sign_at(
         ctx.prec = old
 
 
+def poly_mul(p: dict, q: dict) -> dict:
+    """The product of two polynomials {exponents: coefficient} (at most MAX_TERMS terms)."""
+    out: dict = {}
+    for a, x in p.items():
+        for b, y in q.items():
+            m = tuple(i + j for i, j in zip(a, b, strict=False))
+            out[m] = out.get(m, Fraction(0)) + x * y
+    if len(out) > MAX_TERMS:
+        from .expr import LimitError
+
+        raise LimitError(f"a polynomial has more than {MAX_TERMS} terms")
+    return {m: c for m, c in out.items() if c}
+
+
 def polynomial(t: tuple, names: Sequence[str]) -> dict[tuple[int, ...], Fraction]:
     """``t`` as {exponents: coefficient} over ``names``; NotPolynomial when it is not one."""
     index = {n: i for i, n in enumerate(names)}
     n = len(names)
-
-    def mul(p: dict, q: dict) -> dict:
-        out: dict = {}
-        for a, x in p.items():
-            for b, y in q.items():
-                m = tuple(i + j for i, j in zip(a, b, strict=False))
-                out[m] = out.get(m, Fraction(0)) + x * y
-        if len(out) > MAX_TERMS:
-            from .expr import LimitError
-
-            raise LimitError(f"a polynomial has more than {MAX_TERMS} terms")
-        return {m: c for m, c in out.items() if c}
 
     def go(u: tuple) -> dict:
         head = u[0]
@@ -349,12 +352,12 @@ def polynomial(t: tuple, names: Sequence[str]) -> dict[tuple[int, ...], Fraction
         if head == "Mul":
             out = {(0,) * n: Fraction(1)}
             for c in u[1:]:
-                out = mul(out, go(c))
+                out = poly_mul(out, go(c))
             return out
         if head == "Pow" and u[2][0] == "Q" and u[2][1].denominator == 1 and u[2][1] >= 0:
             base, out = go(u[1]), {(0,) * n: Fraction(1)}
             for _ in range(int(u[2][1])):
-                out = mul(out, base)
+                out = poly_mul(out, base)
             return out
         raise NotPolynomial(head)
 

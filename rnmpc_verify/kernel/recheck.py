@@ -250,19 +250,11 @@ def _prescan(doc: dict) -> None:
 
 
 def _check_terminal(doc: dict, design: Any, readings: list[str], lines: list[Line]) -> None:
-    from ..theory.eq23 import terminal_parameters
+    from ..theory.condition import ReadingContext
 
     for r in readings:
-        tp = terminal_parameters(design, r)
-        exp = {
-            "epsilon": tp.epsilon,
-            "epsilon_f": tp.epsilon_f,
-            "admissible": tp.admissible,
-            "reason": tp.reason,
-            "interval": list(tp.interval) if tp.interval else None,
-            "bounds": [b.to_json() for b in tp.bounds],
-        }
         try:
+            exp = ReadingContext(design, r).terminal_json()
             _same(doc["terminal_parameters"].get(r), exp, "terminal_parameters")
         except Rejected as exc:
             lines.append(Line("terminal_parameters", r, REJECTED, "eps, eps_f (23)", str(exc)))

@@ -22,7 +22,8 @@ import sympy as sp
 from flint import arb, ctx, fmpq
 
 from ..errors import CertificateError
-from .claims import basic
+from .arith import poly_mul
+from .claims import basic, tree_of
 from .expr import LimitError, parse_rational
 
 __all__ = [
@@ -74,9 +75,8 @@ def _rational_above(x: arb) -> sp.Rational:
 
 def _arb_const(e: sp.Expr) -> arb:
     from .arith import const_enclosure
-    from .expr import parse
 
-    return const_enclosure(parse(sp.srepr(basic(e))))
+    return const_enclosure(tree_of(e))
 
 
 def _constant_atoms(exprs: Sequence[sp.Expr]) -> list[sp.Expr]:
@@ -186,15 +186,6 @@ def gram_poly(basis: Sequence[tuple[int, ...]], G: Sequence[Sequence[Fraction]])
                 m = _add(a, b)
                 out[m] = out.get(m, Fraction(0)) + G[i][j]
     return out
-
-
-def poly_mul(p: dict, q: dict) -> dict:
-    out: dict = {}
-    for a, x in p.items():
-        for b, y in q.items():
-            m = _add(a, b)
-            out[m] = out.get(m, Fraction(0)) + x * y
-    return {m: c for m, c in out.items() if c}
 
 
 def poly_acc(out: dict, p: dict, sign: int = 1) -> None:

@@ -11,14 +11,13 @@ from typing import Any
 import mpmath
 import pytest
 import sympy as sp
+from kernel_docs import cond
 
 from rnmpc_verify.design import load_preset
 from rnmpc_verify.kernel import recheck_check_document
-from rnmpc_verify.kernel.margins import settle, term_sign, Term
+from rnmpc_verify.kernel.margins import Term, settle, term_sign
 from rnmpc_verify.theory import registry
 from rnmpc_verify.theory.condition import ReadingContext
-
-from kernel_docs import cond
 
 mpmath.mp.dps = 60
 TINY = mpmath.mpf("1e-12")
@@ -191,6 +190,5 @@ def test_a_verdict_the_exact_terms_contradict_is_rejected(honest: dict, cid: str
         r["verdict"], r["summary"] = res.verdict, c.summary(res)
     rep = recheck_check_document(doc)
     claims._REBUILT.clear()
-    mine = [x for x in rep.lines if x.condition == cid]
-    assert mine and all(x.status == "rejected" and "exactly it" in x.message for x in mine if x.reading != "-")
-    assert any(x.reading != "-" for x in mine), rep.render()
+    mine = [x for x in rep.lines if x.condition == cid and x.reading != "-"]
+    assert mine and all(x.status == "rejected" and "exactly it" in x.message for x in mine), rep.render()
