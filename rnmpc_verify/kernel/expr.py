@@ -29,7 +29,6 @@ __all__ = [
     "LimitError",
     "parse",
     "parse_rational",
-    "node_count",
     "variables_of",
     "to_sympy",
     "MAX_TEXT",
@@ -205,10 +204,6 @@ def parse_rational(text: Any, field: str) -> Fraction:
     _int(v.numerator, field)
     _int(v.denominator, field)
     return v
-
-
-def node_count(t: tuple) -> int:
-    return 1 + sum(node_count(c) for c in t[1:] if isinstance(c, tuple))
 
 
 def variables_of(t: tuple) -> set[str]:
