@@ -203,7 +203,7 @@ def falsify(
         if np.isfinite(score[k]) and score[k] > 0:
             ev = attempt(pts[k])
             if ev is not None:
-                return _refuted(problem, ev, t0, "sampling")
+                return _refuted(ev, t0, "sampling")
     n_local = 0
     n_starts = min(n_starts, local_starts(budget_s))
     if local and n_starts > 0 and not wall.over():
@@ -224,7 +224,7 @@ def falsify(
             if val > 0:
                 ev = attempt(x)
                 if ev is not None:
-                    return _refuted(problem, ev, t0, "local optimisation")
+                    return _refuted(ev, t0, "local optimisation")
         finite = [v for v, _ in results if np.isfinite(v)]
         if finite and (max_found is None or max(finite) > max_found):
             max_found = max(finite)
@@ -253,31 +253,34 @@ def falsify(
     )
 
 
-def proved_value(problem: ForallProblem, ev: dict[str, Any]) -> float:
-    """The objective at a counterexample's exact point, rounded down: the exact rational, else
-    the lower end of its arb enclosure (the violation is at least this)."""
-    from ..kernel.arith import float_down, sign_at
-    from ..kernel.claims import tree_of
-    from ..kernel.expr import parse_rational
+def proved_value(ev: dict[str, Any]) -> float:
+    """The objective at a counterexample's exact point, rounded down, from the value its check
+    proved (``lhs``): the exact rational, else the lower end of its arb ball (an enclosure, so
+    the violation is at least this)."""
+    from flint import arb, ctx
 
-    names = [str(v) for v in problem.variables]
-    point = [parse_rational(ev["point"][n], f"point.{n}") for n in names]
-    _, exact, ball = sign_at(tree_of(problem.objective), names, point)
-    if exact is not None:
-        f = float(exact)
-        return float(np.nextafter(f, -np.inf)) if Fraction(f) > exact else f
-    if ball is None:  # cannot happen: counterexample_evidence proved the sign the same way
-        raise ValueError("the counterexample's value has no enclosure")
-    return float_down(ball.lower())
+    from ..kernel.arith import float_down
+
+    txt = ev["lhs"]
+    if "+/-" not in txt:
+        q = Fraction(txt)
+        f = float(q)
+        return float(np.nextafter(f, -np.inf)) if Fraction(f) > q else f
+    old = ctx.prec
+    try:
+        ctx.prec = 128  # the text's digits, read outward
+        return float_down(arb(txt).lower())
+    finally:
+        ctx.prec = old
 
 
-def _refuted(problem: ForallProblem, ev: dict[str, Any], t0: float, how: str) -> Decision:
+def _refuted(ev: dict[str, Any], t0: float, how: str) -> Decision:
     ev["found_by"] = how
     return Decision(
         status=REFUTED,
         method=METHOD,
         evidence=ev,
-        max_found=proved_value(problem, ev),
+        max_found=proved_value(ev),
         undecided_fraction=0.0,
         elapsed_s=time.perf_counter() - t0,
         notes=(f"counterexample found by {how}, re-checked exactly",),

@@ -387,7 +387,11 @@ def _value_float(problem: ForallProblem, point: Sequence[Fraction], txt: str) ->
     from ..kernel.arith import sign_at
     from ..kernel.claims import tree_of
 
-    _, exact, ball = sign_at(tree_of(problem.objective), [str(v) for v in problem.variables], list(point))
+    try:
+        t = tree_of(problem.objective)
+    except CertificateError:  # outside the kernel's grammar (e.g. Piecewise): the text's value
+        return _float_of(txt)
+    _, exact, ball = sign_at(t, [str(v) for v in problem.variables], list(point))
     if exact is not None:
         return float(exact)
     return float(ball.mid()) if ball is not None else _float_of(txt)

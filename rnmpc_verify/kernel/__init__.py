@@ -2,7 +2,8 @@
 
 Small on purpose and independent of the code that produces evidence: it imports no solver and
 no certificate engine, evaluates nothing it parses, and rebuilds every claim from the design
-(:mod:`.claims`) before it looks at a proof (:mod:`.certs`, :mod:`.sos_check`).
+(:mod:`.claims`) before it looks at a proof (:mod:`.certs`, :mod:`.sos_check`); a closed form's
+verdict is proved from its exact margin terms (:mod:`.margins`).
 """
 
 from __future__ import annotations

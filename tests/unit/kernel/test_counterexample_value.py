@@ -32,7 +32,7 @@ def test_max_found_is_the_counterexamples_value_rounded_down() -> None:
         d = falsify(p, budget_s=0.5, local=False)
         assert d.status == REFUTED, p.name
         exact, ball = _value(p, d.evidence["point"])
-        assert d.max_found == proved_value(p, d.evidence)
+        assert d.max_found == proved_value(d.evidence)
         if exact is not None:
             assert Fraction(d.max_found) <= exact < Fraction(d.max_found) + abs(exact) * Fraction(1, 2**50)
         else:
