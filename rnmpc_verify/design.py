@@ -521,7 +521,7 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
         _check(
             slope <= lim.pitch_max_deg,
             path,
-            f"makes a leg of pitch {slope:.3f} deg (Eq. 1), steeper than "
+            f"makes a leg of pitch {slope:.6g} deg (Eq. 1), steeper than "
             f"[limits].pitch_max_deg = {lim.pitch_max_deg}; got {wp}",
         )
         seen.append(wp)

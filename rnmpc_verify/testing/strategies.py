@@ -386,7 +386,8 @@ def _weight(n: int) -> st.SearchStrategy[Any]:
 @st.composite
 def _mission(draw: Any, pitch_max_deg: float) -> dict[str, Any]:
     """Workspace, start and waypoints obeying the mission rules: inside the box, strictly ahead
-    in x, no leg steeper than ``pitch_max_deg`` (kept 0.1 % inside, so round-off cannot cross)."""
+    in x, no leg steeper than ``pitch_max_deg`` (kept 0.1 % inside, and each leg re-checked with the
+    validator's formula after rounding)."""
     x0 = draw(st.floats(-1e4, 1e4))
     z0 = draw(st.floats(-1e4, 1e4))
     wx = float(10.0 ** draw(st.floats(0, 5)))
@@ -404,6 +405,10 @@ def _mission(draw: Any, pitch_max_deg: float) -> dict[str, Any]:
             continue
         dz = draw(st.floats(-1.0, 1.0)) * slope_max * (x - pts[-1][0])
         z = min(max(pts[-1][1] + dz, z0), z1)
+        # the rounded z can make a nearly flat, short leg steeper than the rule (the validator's
+        # own formula decides); a level leg is always valid
+        if math.degrees(math.atan(abs(z - pts[-1][1]) / (x - pts[-1][0]))) > pitch_max_deg:
+            z = pts[-1][1]
         pts.append([x, z])
     if len(pts) < 2:  # rounding merged every x: one level leg across the box
         pts.append([x1, pts[0][1]])

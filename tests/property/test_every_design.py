@@ -21,6 +21,7 @@ from rnmpc_verify.certify.checklist import SPECS, run_checklist
 from rnmpc_verify.errors import DesignError
 from rnmpc_verify.settings import READINGS, VERDICTS
 from rnmpc_verify.testing import ANY_DESIGN_RULES, any_design
+from rnmpc_verify.testing.strategies import _mission
 
 PRESET = load_preset()
 # A flat mission, so that tiny pitch bounds are valid (no leg is steeper than them).
@@ -94,6 +95,16 @@ def test_any_design_draws_valid_designs(d):
 
 
 # --------------------------------------------------------------------------- the checklist
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.sampled_from([1e-6, 1e-4, 0.01]), st.data())
+def test_missions_obey_tiny_pitch_limits(limit, data):
+    """Property: the mission strategy obeys the leg rule after round-off, even at pitch limits of
+    1e-6 deg (the nightly run once drew a short leg that rounding made steeper than 1e-6 deg)."""
+    mission = data.draw(_mission(limit))
+    raw = {**PRESET.raw, "mission": mission, "limits": {**PRESET.raw["limits"], "pitch_max_deg": limit}}
+    design_from_dict(raw, source="test")  # raises DesignError if a leg breaks the rule
+
 
 @settings(max_examples=2, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(any_design())
