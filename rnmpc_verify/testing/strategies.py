@@ -29,6 +29,7 @@ __all__ = [
     "disturbance_sequences",
     "initial_states",
     "observations",
+    "next_height",
 ]
 
 
@@ -383,6 +384,17 @@ def _weight(n: int) -> st.SearchStrategy[Any]:
     return st.one_of(diag, full())
 
 
+def next_height(
+    prev: list[float], x: float, dz: float, zs: tuple[float, float], pitch_max_deg: float
+) -> float:
+    """The next waypoint's z: ``prev``'s plus ``dz``, inside ``zs``; level when round-off of the sum
+    would make the leg steeper than ``pitch_max_deg`` (decided by the validator's own formula)."""
+    z = min(max(prev[1] + dz, zs[0]), zs[1])
+    if math.degrees(math.atan(abs(z - prev[1]) / (x - prev[0]))) > pitch_max_deg:
+        return prev[1]
+    return z
+
+
 @st.composite
 def _mission(draw: Any, pitch_max_deg: float) -> dict[str, Any]:
     """Workspace, start and waypoints obeying the mission rules: inside the box, strictly ahead
@@ -404,12 +416,7 @@ def _mission(draw: Any, pitch_max_deg: float) -> dict[str, Any]:
         if not (x > pts[-1][0]):
             continue
         dz = draw(st.floats(-1.0, 1.0)) * slope_max * (x - pts[-1][0])
-        z = min(max(pts[-1][1] + dz, z0), z1)
-        # the rounded z can make a nearly flat, short leg steeper than the rule (the validator's
-        # own formula decides); a level leg is always valid
-        if math.degrees(math.atan(abs(z - pts[-1][1]) / (x - pts[-1][0]))) > pitch_max_deg:
-            z = pts[-1][1]
-        pts.append([x, z])
+        pts.append([x, next_height(pts[-1], x, dz, (z0, z1), pitch_max_deg)])
     if len(pts) < 2:  # rounding merged every x: one level leg across the box
         pts.append([x1, pts[0][1]])
     start_pitch = draw(st.floats(-1.0, 1.0)) * pitch_max_deg

@@ -21,7 +21,7 @@ from rnmpc_verify.certify.checklist import SPECS, run_checklist
 from rnmpc_verify.errors import DesignError
 from rnmpc_verify.settings import READINGS, VERDICTS
 from rnmpc_verify.testing import ANY_DESIGN_RULES, any_design
-from rnmpc_verify.testing.strategies import _mission
+from rnmpc_verify.testing.strategies import _mission, next_height
 
 PRESET = load_preset()
 # A flat mission, so that tiny pitch bounds are valid (no leg is steeper than them).
@@ -104,6 +104,17 @@ def test_missions_obey_tiny_pitch_limits(limit, data):
     mission = data.draw(_mission(limit))
     raw = {**PRESET.raw, "mission": mission, "limits": {**PRESET.raw["limits"], "pitch_max_deg": limit}}
     design_from_dict(raw, source="test")  # raises DesignError if a leg breaks the rule
+
+
+def test_regression_rounded_leg_is_not_steeper_than_a_tiny_limit():
+    """The nightly run's kind of draw: z ~ -168.69 m, a 1.2e-6 m leg at a 1e-6 deg limit, so
+    dz ~ 2e-14 m; z + dz rounds to one ulp(168) ~ 2.8e-14 m, a pitch of 1.36e-6 deg."""
+    x = 5745.458044670062
+    prev = [x - 1.2e-6, -168.6906413129339]
+    slope_max = 0.999 * math.tan(math.radians(1e-6))
+    for f in (1.0, 0.9, 0.7, 0.6, -0.6, -0.9):
+        z = next_height(prev, x, f * slope_max * (x - prev[0]), (-200.0, 0.0), 1e-6)
+        assert math.degrees(math.atan(abs(z - prev[1]) / (x - prev[0]))) <= 1e-6
 
 
 @settings(max_examples=2, deadline=None, suppress_health_check=[HealthCheck.too_slow])
