@@ -421,7 +421,7 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
             mf = entry.get("max_found")
             # the violation reported is the counterexample's own, proved value: never above
             # its enclosure (a float seen elsewhere in a search proves nothing)
-            if not _near(mf, *v.lhs, above=False):
+            if not (isinstance(mf, (int, float)) and _near(mf, *v.lhs, above=False)):
                 raise Rejected(
                     f"problem {claim.name!r}: max_found {str(mf)[:40]} is not the counterexample's value"
                 )

@@ -206,9 +206,11 @@ class Condition:
         fix), or None."""
         return None
 
-    def exact_margins(self, ctx: ReadingContext) -> list[sp.Expr] | None:
-        """The margin as exact real numbers (the margin is their minimum), for the re-check
-        kernel to settle the verdict's sign exactly; None: not derived here."""
+    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
+        """The verdict's inequalities as exact terms: sympy constants (holds needs >= 0) or
+        :class:`.exact_terms.Margin` (strict, or an infimum over an interval); the condition
+        holds when every term does. The re-check kernel proves each sign in arb; None: not
+        derived, so the kernel leaves a holds/fails verdict unverified."""
         return None
 
     def no_design_can(self, ctx: ReadingContext) -> dict[str, Any] | None:
