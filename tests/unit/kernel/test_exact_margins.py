@@ -5,7 +5,7 @@ verdict the exact terms contradict is rejected."""
 from __future__ import annotations
 
 import copy
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import mpmath
@@ -17,7 +17,8 @@ from rnmpc_verify.design import load_preset
 from rnmpc_verify.kernel import recheck_check_document
 from rnmpc_verify.kernel.margins import Term, settle, term_sign
 from rnmpc_verify.theory import registry
-from rnmpc_verify.theory.condition import ReadingContext
+from rnmpc_verify.theory.common import ReadingResult
+from rnmpc_verify.theory.condition import Condition, ReadingContext
 
 mpmath.mp.dps = 60
 TINY = mpmath.mpf("1e-12")
@@ -192,3 +193,33 @@ def test_a_verdict_the_exact_terms_contradict_is_rejected(honest: dict, cid: str
     claims._REBUILT.clear()
     mine = [x for x in rep.lines if x.condition == cid and x.reading != "-"]
     assert mine and all(x.status == "rejected" and "exactly it" in x.message for x in mine), rep.render()
+
+
+@dataclass(frozen=True)
+class _FloatOnly(Condition):
+    """A closed form that states a float margin and derives no exact terms."""
+
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        return ReadingResult("holds", {"x": 0.5}, 0.5, {"kind": "closed_form", "argument": "a float"})
+
+
+def test_a_closed_form_without_exact_terms_is_not_verified(tmp_path) -> None:
+    """A float margin of 0.5, however clear of rounding, verifies nothing: the line is
+    unverified and the exit status 1."""
+    import io
+    import json as js
+
+    from rnmpc_verify.cli import main
+
+    cond_ = _FloatOnly("dummy.float_only", "Float only", "(0)", "0.5 >= 0",
+                       depends_on=("property1.lipschitz",))
+    with registry.registered(cond_):
+        out = io.StringIO()
+        main(["check", "--format", "json", "--reading", "structural", "--budget", "0.05"], out, io.StringIO())
+        f = tmp_path / "check.json"
+        f.write_text(out.getvalue())
+        assert js.loads(out.getvalue())["conditions"][-1]["id"] == cond_.id
+        rec = io.StringIO()
+        assert main(["recheck", str(f)], rec, io.StringIO()) == 1
+    line = next(x for x in rec.getvalue().splitlines() if cond_.id in x)
+    assert line.startswith("unverified") and "no exact margin" in line, line
