@@ -6,6 +6,8 @@ maximises ``objective`` over S. Floating-point optimisers only *propose* points:
 counterexample only after it is turned into exact rationals inside the box and re-checked by
 :func:`interval.counterexample_evidence` (exact rational arithmetic, or arb balls whose sign is
 certain). A search that finds nothing leaves the condition inconclusive, never certified.
+A refutation reports the counterexample's own value as ``max_found``, rounded down (a proved
+lower bound of the violation), never a float seen elsewhere in the search.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from .interval import counterexample_evidence
 from .problem import REFUTED, UNDECIDED, Decision, ForallProblem
 from .work import Wall, local_starts
 
-__all__ = ["falsify", "sample_points", "exact_candidates"]
+__all__ = ["falsify", "sample_points", "exact_candidates", "proved_value"]
 
 METHOD = "falsification"
 
@@ -201,7 +203,7 @@ def falsify(
         if np.isfinite(score[k]) and score[k] > 0:
             ev = attempt(pts[k])
             if ev is not None:
-                return _refuted(ev, max_found, t0, "sampling")
+                return _refuted(ev, t0, "sampling")
     n_local = 0
     n_starts = min(n_starts, local_starts(budget_s))
     if local and n_starts > 0 and not wall.over():
@@ -222,7 +224,7 @@ def falsify(
             if val > 0:
                 ev = attempt(x)
                 if ev is not None:
-                    return _refuted(ev, max(val, max_found or val), t0, "local optimisation")
+                    return _refuted(ev, t0, "local optimisation")
         finite = [v for v, _ in results if np.isfinite(v)]
         if finite and (max_found is None or max(finite) > max_found):
             max_found = max(finite)
@@ -251,13 +253,34 @@ def falsify(
     )
 
 
-def _refuted(ev: dict[str, Any], max_found: float | None, t0: float, how: str) -> Decision:
+def proved_value(ev: dict[str, Any]) -> float:
+    """The objective at a counterexample's exact point, rounded down, from the value its check
+    proved (``lhs``): the exact rational, else the lower end of its arb ball (an enclosure, so
+    the violation is at least this)."""
+    from flint import arb, ctx
+
+    from ..kernel.arith import float_down
+
+    txt = ev["lhs"]
+    if "+/-" not in txt:
+        q = Fraction(txt)
+        f = float(q)
+        return float(np.nextafter(f, -np.inf)) if Fraction(f) > q else f
+    old = ctx.prec
+    try:
+        ctx.prec = 128  # the text's digits, read outward
+        return float_down(arb(txt).lower())
+    finally:
+        ctx.prec = old
+
+
+def _refuted(ev: dict[str, Any], t0: float, how: str) -> Decision:
     ev["found_by"] = how
     return Decision(
         status=REFUTED,
         method=METHOD,
         evidence=ev,
-        max_found=max(ev["lhs_float"], max_found or ev["lhs_float"]),
+        max_found=proved_value(ev),
         undecided_fraction=0.0,
         elapsed_s=time.perf_counter() - t0,
         notes=(f"counterexample found by {how}, re-checked exactly",),

@@ -120,8 +120,11 @@ def _operator_fns() -> tuple[Any, Any]:
     q_s, _, p_s = weight_symbols()
     grad_l, grad_v = _gradients()
     e = sp.Matrix(E_SYM)
-    ml = sp.lambdify([list(q_s)], grad_l.jacobian(e), modules="numpy")
-    mv = sp.lambdify([list(p_s)], grad_v.jacobian(e), modules="numpy")
+    # math with a list matrix (why: lambdify's numpy namespace imports numpy.f2py and
+    # numpy.testing, ~0.4 s of a fresh re-check); _grad_operator makes the array
+    mods = [{"ImmutableDenseMatrix": list}, "math"]
+    ml = sp.lambdify([list(q_s)], grad_l.jacobian(e), modules=mods)
+    mv = sp.lambdify([list(p_s)], grad_v.jacobian(e), modules=mods)
     return ml, mv
 
 
@@ -205,6 +208,16 @@ from .condition import Condition, ReadingContext, num  # noqa: E402
 class _Lemma2(Condition):
     def evaluate(self, ctx: ReadingContext) -> ReadingResult:
         return evaluate(ctx.design, ctx.reading, ctx.terminal.epsilon)
+
+    def exact_margins(self, ctx: ReadingContext) -> list[Any]:
+        """c = lambda_min(Q) > 0 and lambda(P) - lambda_max(Q) > 0 (both strict), exactly."""
+        from .exact_terms import Margin, cost
+
+        cc = cost(ctx.design, ctx.reading)
+        return [
+            Margin(cc.c, strict=True, label="c > 0"),
+            Margin(cc.alpha(ctx.reading) - cc.lam_q_max, strict=True, label="lambda(Q) < lambda(P)"),
+        ]
 
     def summary(self, result: ReadingResult) -> str:
         v = result.values
