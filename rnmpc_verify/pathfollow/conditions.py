@@ -71,6 +71,7 @@ __all__ = [
     "CONDITION_IDS",
     "PROBLEM_BUDGET_S",
     "evaluate",
+    "exact_margins",
 ]
 
 CONDITION_IDS = (
@@ -474,3 +475,42 @@ def evaluate(design: Design, cid: str, reading: str, budget_s: float = PROBLEM_B
         "certified": sum(d.status == CERTIFIED for _, d in decisions),
     }
     return cond.conclude(ctx, verdict, margin, engines, counts)
+
+
+def _exact_tightening(design: Design, reading: str) -> list[sp.Expr]:
+    g = rational(design.limits.heave_max) * rational(design.mpc.dt)
+    n = design.mpc.horizon
+    if reading == "structural":
+        return [i * g for i in range(n + 1)]
+    lf = 1 + rational(design.limits.surge_max) * rational(design.mpc.dt)
+    return [g * (lf**i - 1) / (lf - 1) for i in range(n + 1)]
+
+
+def exact_margins(design: Design, cid: str, reading: str) -> list[Any] | None:
+    """The closed-form part of ``cid``'s verdict as exact terms, for the kernel to settle in arb:
+    recursive feasibility and ISS rest on e_bar - r_{N-1} - e_ext >= 0 and u_min <= u_r <= u_bar
+    (e_ext = sqrt((P_T^-1)_ee) of the rational P_T the certificates use); the leg switch fails
+    in closed form on e_bar - r_k > 0. None where no closed form decides (or no T exists)."""
+    from ..theory.exact_terms import Margin
+
+    ti = terminal(design).ingredients
+    r = _exact_tightening(design, reading)
+    n = design.mpc.horizon
+    c_raw = design.formulation.corridor
+    if ti is None:  # only the design's own corridor can be judged
+        if cid == "pathfollow.leg_switch" and c_raw is not None:
+            return [Margin(rational(c_raw) - r[k], strict=True, label=f"e_bar - r_{k}") for k in range(1, n)]
+        return None
+    (a, b), (_, c) = ((rational(v) for v in row) for row in ti.terminal_set)
+    e_ext = sp.sqrt(c / (a * c - b**2))
+    e_bar = e_ext + r[n - 1] if c_raw is None else rational(c_raw)
+    if cid in ("pathfollow.recursive_feasibility", "pathfollow.iss"):
+        u_r = rational(ti.cruise_speed)
+        return [
+            Margin(e_bar - r[n - 1] - e_ext, label="e_bar - r_{N-1} - e_ext"),
+            Margin(u_r - rational(design.limits.surge_min), label="u_r - u_min"),
+            Margin(rational(design.limits.surge_max) - u_r, label="u_bar - u_r"),
+        ]
+    if cid == "pathfollow.leg_switch":
+        return [Margin(e_bar - r[k], strict=True, label=f"e_bar - r_{k}") for k in range(1, n)]
+    return None

@@ -56,6 +56,11 @@ class PathFollowingCondition(ForallCondition):
         res.values.update(counts)
         return res
 
+    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
+        from . import conditions
+
+        return conditions.exact_margins(ctx.design, self.id, ctx.reading)
+
     def summary(self, result: ReadingResult) -> str:
         v: dict[str, Any] = result.values
         if v.get("blocking"):

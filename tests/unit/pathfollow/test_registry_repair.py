@@ -35,6 +35,10 @@ def test_an_empty_tightened_corridor_fails_the_leg_switch_in_closed_form() -> No
     res = cond.evaluate(d, "pathfollow.leg_switch", "structural")
     assert res.verdict == FAILS and res.evidence["kind"] == "closed_form"
     assert res.values["empty_corridor_steps"][0] == 2
+    # the kernel settles the closed form exactly: e_bar - r_2 = 3 - 4 < 0
+    from rnmpc_verify.kernel.margins import settle
+    terms = cond.exact_margins(d, "pathfollow.leg_switch", "structural")
+    assert settle(terms)[0] == FAILS
     ti = cond.evaluate(d, "pathfollow.terminal_ingredients", "structural")
     assert ti.verdict != HOLDS and "no robustly invariant ellipsoid" in ti.values["blocking"]
     assert cond.evaluate(d, "pathfollow.recursive_feasibility", "structural").verdict != HOLDS
