@@ -164,3 +164,46 @@ def _inside_polygon(poly: np.ndarray, px: float, pz: float) -> bool:
     with np.errstate(divide="ignore", invalid="ignore"):
         xi = x0 + (pz - z0) * (x1 - x0) / (z1 - z0)
     return bool(np.count_nonzero(crosses & (px < xi)) % 2)
+
+
+def _points_distance_pre(a: np.ndarray, e: np.ndarray, ee: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """:func:`_point_distance_pre` for n points ``p`` (n, 2) at once: (n, m), the same arithmetic
+    per (point, segment) pair (the same einsum over rows of two, the same clip and hypot)."""
+    n, m = p.shape[0], a.shape[0]
+    w = (p[:, None, :] - a[None, :, :]).reshape(n * m, 2)
+    et = np.broadcast_to(e, (n, m, 2)).reshape(n * m, 2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.clip(np.einsum("ij,ij->i", w, et).reshape(n, m) / ee, 0.0, 1.0)
+    s = np.where(ee > 0, s, 0.0)
+    qx = a[:, 0] + s * e[:, 0]
+    qz = a[:, 1] + s * e[:, 1]
+    return np.hypot(p[:, 0:1] - qx, p[:, 1:2] - qz)
+
+
+def _rays_segments(o: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """First hit of each ray o_k + t d_k (k = 1..n, one origin per ray) on segments [a_j, b_j]:
+    :func:`_ray_segments` with per-ray origins, the same arithmetic per (ray, segment) pair."""
+    ex = b[:, 0] - a[:, 0]
+    ez = b[:, 1] - a[:, 1]
+    rx = a[:, 0] - o[:, 0:1]
+    rz = a[:, 1] - o[:, 1:2]
+    dx = d[:, 0:1]
+    dz = d[:, 1:2]
+    denom = dx * ez - dz * ex
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (rx * ez - rz * ex) / denom
+        s = (rx * dz - rz * dx) / denom
+    ok = (denom != 0) & (t >= 0) & (s >= 0) & (s <= 1)
+    t = np.where(ok, t, np.inf)
+    return t.min(axis=1) if t.shape[1] else np.full(d.shape[0], np.inf)
+
+
+def _inside_polygons(poly: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """:func:`_inside_polygon` for n points ``p`` (n, 2): the same crossings, per point."""
+    x0, z0 = poly[:, 0], poly[:, 1]
+    x1, z1 = np.roll(x0, -1), np.roll(z0, -1)
+    pz = p[:, 1:2]
+    crosses = (z0 > pz) != (z1 > pz)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xi = x0 + (pz - z0) * (x1 - x0) / (z1 - z0)
+    return np.count_nonzero(crosses & (p[:, 0:1] < xi), axis=1) % 2 == 1

@@ -199,22 +199,30 @@ class _Run:
         """The plant over [t_k, t_k + dt): RK4 substeps, waypoints, scans, clearance; True: the run ends."""
         opt, world, wps = self.opt, self.world, self.wps
         (x_lo, x_hi), (z_lo, z_hi) = self.design.mission.workspace
+        # the interval's states depend on u and w(t) alone, so the clearance and the altimeter
+        # run once over all of them (World.clearances/altimeters: the same numbers, vectorised)
+        xs, x, t = [], self.x, self.t
+        for j in range(opt.substeps):
+            x = rk4_step(x, u, self.dist, t, self.h)
+            t = (k * opt.substeps + j + 1) * self.h
+            xs.append(x)
+        cls = world.clearances(np.array(xs), self.R)
+        alts = world.altimeters(np.array(xs), opt.altimeter_range)
         for j in range(opt.substeps):
             t_next = (k * opt.substeps + j + 1) * self.h
-            x_new = rk4_step(self.x, u, self.dist, self.t, self.h)
+            x_new = xs[j]
             self._waypoints(x_new, t_next)
             self.x, self.t = x_new, t_next
             x, t = x_new, t_next
             if t + 1e-9 >= self.next_scan:
                 self.memory.add(self.sonar.scan(world, x, t))
                 self.next_scan += self.scan_period
-            c_now = world.clearance(x, self.R)
-            a_now = world.altimeter(x, opt.altimeter_range)
+            c_now = float(cls[j])
             self.ts.append(t)
             self.xs.append(x.copy())
             self.ws.append(float(self.dist(t)))
             self.cl.append(c_now)
-            self.alt.append(np.nan if a_now is None else a_now)
+            self.alt.append(float(alts[j]))
             self.wpi.append(min(self.wp, len(wps) - 1))
             if self.wp >= len(wps):
                 self.end_reason = "completed" if np.all(np.isfinite(self.reach_t)) else "last_waypoint_missed"

@@ -281,12 +281,19 @@ def prune_circles(
     arr = np.unique(np.array([(c.x, c.z, c.radius) for c in pool]), axis=0)
     # largest first, so a contained circle meets its container before it is kept
     arr = arr[np.argsort(-arr[:, 2], kind="stable")]
-    kept: list[np.ndarray] = []
-    for c in arr:
-        if any(math.hypot(c[0] - k[0], c[1] - k[1]) + c[2] <= k[2] for k in kept):
-            continue
-        kept.append(c)
-    k = np.array(kept)
+    # inside[i, j]: circle i lies in circle j, by math.hypot(...) + r_i <= r_j as before; the
+    # matrix is built with np.hypot and the pairs near the threshold re-decided with math.hypot
+    dxy = np.hypot(arr[:, None, 0] - arr[None, :, 0], arr[:, None, 1] - arr[None, :, 1])
+    lhs = dxy + arr[:, None, 2]
+    inside = lhs <= arr[None, :, 2]
+    near = np.abs(lhs - arr[None, :, 2]) <= 1e-9 * (1.0 + np.abs(lhs))
+    for i, j in zip(*np.nonzero(near), strict=True):
+        ci, cj = arr[i], arr[j]
+        inside[i, j] = math.hypot(ci[0] - cj[0], ci[1] - cj[1]) + ci[2] <= cj[2]
+    keep = np.zeros(arr.shape[0], bool)
+    for i in range(arr.shape[0]):
+        keep[i] = not np.any(inside[i, :i] & keep[:i])
+    k = arr[keep]
     gap = np.hypot(k[:, 0] - state[0], k[:, 1] - state[1]) - k[:, 2] - radius
     order = np.argsort(gap, kind="stable")[:max_circles]
     return tuple(Circle(float(k[i, 0]), float(k[i, 1]), float(k[i, 2])) for i in order)

@@ -39,10 +39,13 @@ from .geometry import (
     _box_distance,
     _fan_segments,
     _inside_polygon,
+    _inside_polygons,
     _march_seabed,
     _point_distance_pre,
+    _points_distance_pre,
     _ray_discs,
     _ray_segments,
+    _rays_segments,
     _segment_point_distance,
 )
 
@@ -321,6 +324,46 @@ class World:
         r = self._altimeter_ray(x, z, math.sin(th), math.cos(th), max_range)
         return None if not math.isfinite(r) else float(r)
 
+    def altimeters(self, states: np.ndarray, max_range: float = 1000.0) -> np.ndarray:
+        """:meth:`altimeter` of each row of ``states`` (n, 3), NaN for None, the same numbers.
+
+        The seabed part is one vectorised ray cast of all n rays over the union of their seabed
+        segments (with the per-pair arithmetic of the march of :meth:`_altimeter_ray`; the extra
+        segments lie beyond each ray's first hit or outside its x-extent); rays that start in
+        solid or point up, wrecks and discs go through the per-ray code.
+        """
+        S = np.asarray(states, float).reshape(-1, 3)
+        n = S.shape[0]
+        out = np.full(n, np.nan)
+        if n == 0:
+            return out
+        ox, oz = S[:, 0], S[:, 1]
+        # the scalar path takes math.sin/math.cos of the pitch: use the same values
+        dx = np.array([math.sin(float(v)) for v in S[:, 2]])
+        dz = np.array([math.cos(float(v)) for v in S[:, 2]])
+        easy = (dz > 0) & (oz < np.interp(ox, self.seabed_x, self.seabed_z))
+        best = np.full(n, np.inf)
+        if np.any(easy):
+            xe = ox[easy] + max_range * dx[easy]
+            i0, i1 = self._seabed_slice(
+                float(min(ox[easy].min(), xe.min())) - self._cache["dx"],
+                float(max(ox[easy].max(), xe.max())) + self._cache["dx"],
+            )
+            j = slice(i0, max(i0, i1 - 1))
+            a, b = self._cache["bed_a"][j], self._cache["bed_b"][j]
+            if a.shape[0]:
+                o = np.column_stack([ox[easy], oz[easy]])
+                d = np.column_stack([dx[easy], dz[easy]])
+                best[easy] = _rays_segments(o, d, a, b)
+        for k in range(n):
+            x, z, sx, cz = float(ox[k]), float(oz[k]), float(dx[k]), float(dz[k])
+            if easy[k]:
+                r = self._ray_solids(x, z, sx, cz, max_range, float(best[k]))
+            else:
+                r = self._altimeter_ray(x, z, sx, cz, max_range)
+            out[k] = r if math.isfinite(r) else np.nan
+        return out
+
     def _altimeter_ray(self, ox: float, oz: float, dx: float, dz: float, max_range: float) -> float:
         """:meth:`ray_cast` of the one ray (dx, dz), dz > 0, with the same arithmetic per segment.
 
@@ -332,6 +375,10 @@ class World:
         if not (dz > 0) or oz >= float(self.seabed_depth(ox)):
             return float(self.ray_cast(np.array([ox, oz]), np.array([[dx, dz]]), max_range)[0])
         best = _march_seabed(self._cache["bed_list"], self._cache["dx"], ox, oz, dx, dz, max_range)
+        return self._ray_solids(ox, oz, dx, dz, max_range, best)
+
+    def _ray_solids(self, ox: float, oz: float, dx: float, dz: float, max_range: float, best: float) -> float:
+        """The one ray's hit: min(best, first hit on the wrecks and discs), inf past max_range."""
         o = np.array([ox, oz])
         for pa, pb, box in self._cache["poly_edges"]:
             if _box_distance(box, ox, oz) <= min(best, max_range):
@@ -357,7 +404,10 @@ class World:
             if a.size
             else abs(gap)
         )
-        best = dbed if gap >= 0 else -dbed
+        return self._solids_distance(px, pz, dbed if gap >= 0 else -dbed)
+
+    def _solids_distance(self, px: float, pz: float, best: float) -> float:
+        """min(best, signed distance to the wrecks and discs) at (px, pz)."""
         for poly, eb, box in self._cache["poly_edges"]:
             if _box_distance(box, px, pz) > best:
                 continue  # the box bounds the distance from below: cannot be nearer
@@ -372,6 +422,42 @@ class World:
     def clearance(self, state: np.ndarray, radius: float) -> float:
         """Exact clearance of the collision disc B(p, radius) to the solid (negative: overlap)."""
         return self.distance(np.asarray(state, float)[:2]) - radius
+
+    def clearances(self, states: np.ndarray, radius: float) -> np.ndarray:
+        """:meth:`clearance` of each row of ``states`` (n, >= 2), the same numbers, in one pass.
+
+        The seabed part runs once over the union of the points' segment slices (a superset of
+        each point's own: the extra segments lie beyond its vertical gap, so they never give its
+        minimum), with the per-pair arithmetic of :meth:`distance`; wrecks and discs as there.
+        """
+        P = np.ascontiguousarray(np.asarray(states, float)[:, :2])
+        if P.shape[0] == 0:
+            return np.zeros(0)
+        px, pz = P[:, 0], P[:, 1]
+        gap = np.interp(px, self.seabed_x, self.seabed_z) - pz
+        reach = np.abs(gap) + self._cache["dx"]
+        i0 = min(self._seabed_slice(float(x - r), float(x + r))[0] for x, r in zip(px, reach, strict=True))
+        i1 = max(self._seabed_slice(float(x - r), float(x + r))[1] for x, r in zip(px, reach, strict=True))
+        j = slice(i0, max(i0, i1 - 1))
+        a = self._cache["bed_a"][j]
+        if a.size:
+            dbed = _points_distance_pre(a, self._cache["bed_e"][j], self._cache["bed_ee"][j], P).min(axis=1)
+        else:
+            dbed = np.abs(gap)
+        out = np.where(gap >= 0, dbed, -dbed)
+        for poly, eb, box in self._cache["poly_edges"]:
+            x0, x1, z0, z1 = box
+            bd = np.hypot(np.maximum(np.maximum(x0 - px, 0.0), px - x1), np.maximum(np.maximum(z0 - pz, 0.0), pz - z1))
+            sel = np.flatnonzero(bd <= out)  # the box bounds the distance from below
+            if sel.size:
+                e = eb - poly
+                dp = _points_distance_pre(poly, e, np.einsum("ij,ij->i", e, e), P[sel]).min(axis=1)
+                dp = np.where(_inside_polygons(poly, P[sel]), -dp, dp)
+                out[sel] = np.minimum(out[sel], dp)
+        for k in range(P.shape[0] if self.discs else 0):
+            for cx, cz, r in self.discs:
+                out[k] = min(out[k], math.hypot(px[k] - cx, pz[k] - cz) - r)
+        return out - radius
 
     def top_depth(self, x_lo: float, x_hi: float) -> float:
         """Shallowest solid depth over x in [x_lo, x_hi] (for plots and scenario checks)."""
