@@ -114,12 +114,23 @@ def _finite_or_none(v: Any) -> Any:
     return None if isinstance(v, float) and not math.isfinite(v) else v
 
 
-def run_scenario(design: Any, scn: Scenario) -> tuple[Trajectory, Any, Any]:
-    """(trajectory, metrics, disturbance) of the scenario's closed loop (no scoring)."""
+def run_scenario(
+    design: Any, scn: Scenario, notes: list[str] | None = None
+) -> tuple[Trajectory, Any, Any]:
+    """(trajectory, metrics, disturbance) of the scenario's closed loop (no scoring).
+
+    The controller's solvers are built (compiled or loaded) before the run, so a first-use build
+    is not timed as a controller call; what the build did is appended to ``notes``.
+    """
     from ..sim import compute_metrics, make_controller, simulate
 
     d, world, dist = build(design, scn)
-    traj = simulate(d, make_controller(d, scn.controller), world=world, disturbance=dist, name=scn.controller)
+    ctrl = make_controller(d, scn.controller)
+    prepare = getattr(ctrl, "prepare", None)
+    built = prepare() if prepare is not None else ()
+    if notes is not None:
+        notes.extend(built)
+    traj = simulate(d, ctrl, world=world, disturbance=dist, name=scn.controller)
     return traj, compute_metrics(traj, d), dist
 
 
@@ -175,11 +186,12 @@ def run_row(
     scn = Scenario.from_row(scn_row)
     try:
         design = design_from_dict(design_raw, source="campaign")
-        traj, met, dist = run_scenario(design, scn)
+        notes: list[str] = []
+        traj, met, dist = run_scenario(design, scn, notes)
         specs = evaluate_specs(design, traj, dist, reading)
     except Exception as exc:  # noqa: BLE001 - a failing run is a row with its error, never a lost run
         return error_row(campaign_id, row, scn, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)
-    n, ev = _events(traj.events, [])
+    n, ev = _events(traj.events, [{"t": 0.0, "kind": "solver_build", "detail": x} for x in notes])
     mdict = {
         k: _finite_or_none(v)
         for k, v in met.to_dict().items()

@@ -78,3 +78,51 @@ def test_altimeter_sees_a_wreck_before_the_seabed():
     top = float(poly[:, 1].min())
     a = w.altimeter(np.array([x, top - 30.0, 0.0]))
     assert a is not None and a < float(w.seabed_depth(x)) - (top - 30.0) - 1.0
+
+
+@pytest.mark.parametrize("name", sorted(WORLDS))
+@pytest.mark.parametrize("rng", [1000.0, 25.0])
+def test_batched_clearance_and_altimeter_equal_the_per_point_queries_bit_for_bit(name, rng):
+    """The closed loop calls ``clearances``/``altimeters`` once per control interval; each number
+    must be the per-point query's, exactly (the loop golden depends on it)."""
+    w = WORLDS[name]()
+    s = _states(600, 3)
+    # control-interval-like batches (20 nearby states) and scattered ones
+    near = s[:30, None, :] + np.linspace(0.0, 19.0, 20)[None, :, None] * np.array([1.0, 0.05, 0.0])
+    for batch in [*near, *np.array_split(s, 12)]:
+        c = w.clearances(batch, 8.76)
+        a = w.altimeters(batch, rng)
+        for k, st in enumerate(batch):
+            assert c[k] == w.clearance(st, 8.76), st
+            one = w.altimeter(st, rng)
+            assert (np.isnan(a[k]) and one is None) or a[k] == one, st
+
+
+def test_prune_circles_keeps_the_same_circles_as_the_pairwise_loop():
+    """The containment matrix decides as the loop it replaced, including touching circles."""
+    from rnmpc_verify.control.base import Circle
+    from rnmpc_verify.sim.sonar import prune_circles
+
+    def loop(pool, state, radius, mx):
+        arr = np.unique(np.array([(c.x, c.z, c.radius) for c in pool]), axis=0)
+        arr = arr[np.argsort(-arr[:, 2], kind="stable")]
+        kept: list = []
+        for c in arr:
+            if not any(math.hypot(c[0] - k[0], c[1] - k[1]) + c[2] <= k[2] for k in kept):
+                kept.append(c)
+        k = np.array(kept)
+        gap = np.hypot(k[:, 0] - state[0], k[:, 1] - state[1]) - k[:, 2] - radius
+        return tuple(Circle(*map(float, k[i])) for i in np.argsort(gap, kind="stable")[:mx])
+
+    g = np.random.default_rng(1)
+    for t in range(400):
+        n = int(g.integers(1, 40))
+        c = np.column_stack([g.uniform(0, 100, n), g.uniform(0, 100, n), g.uniform(0.1, 30, n)])
+        if t % 2:  # internally tangent circles: the containment test at equality
+            for i in range(1, n):
+                j, ang = int(g.integers(0, i)), g.uniform(0, 6.3)
+                r = c[j, 2] * g.uniform(0, 1)
+                c[i] = (c[j, 0] + (c[j, 2] - r) * math.cos(ang), c[j, 1] + (c[j, 2] - r) * math.sin(ang), r)
+        pool = [Circle(*map(float, r)) for r in np.vstack([c, c[: n // 3]])]
+        st = g.uniform(0, 100, 3)
+        assert prune_circles(pool, st, 8.0, 8) == loop(pool, st, 8.0, 8)
