@@ -67,6 +67,13 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
         metavar="K",
         help="piecewise-constant heave segments of the falsifier (default 12)",
     )
+    p.add_argument(
+        "--falsify-mounts",
+        type=int,
+        default=0,
+        metavar="M",
+        help="seamounts the falsifier varies with the heave (0..8; default 0: the design's world)",
+    )
     p.add_argument("-o", "--output", required=True, metavar="DIR")
 
 
@@ -81,6 +88,8 @@ def _check_args(args: argparse.Namespace) -> None:
         raise RnmpcError(f"--confidence must be in (0, 1); got {args.confidence}")
     if not (args.falsify >= 0):
         raise RnmpcError(f"--falsify must be >= 0; got {args.falsify}")
+    if not (0 <= args.falsify_mounts <= 8):
+        raise RnmpcError(f"--falsify-mounts must be in 0..8; got {args.falsify_mounts}")
     if not (args.segments >= 1):
         raise RnmpcError(f"--segments must be >= 1; got {args.segments}")
     if args.falsify_spec not in SPEC_NAMES:
@@ -201,6 +210,7 @@ def _falsify(design: Any, plan: Any, client: Any, controller: str, args: argpars
         seed=args.seed,
         method="cma",
         map_rows=map_rows,
+        world_mounts=args.falsify_mounts,
     )
     row = len(meta["controllers"]) * int(meta["scenarios"]) + sum(r["source"] == "falsify" for r in rows)
     best = Scenario.from_row(res.best_row)
@@ -286,6 +296,7 @@ def render_summary(s: dict[str, Any]) -> str:
             f"{f['best_row']} "
             f"({f['resimulated_robustness']:+.4g}, trajectory reproduced: {f['reproduced']})"
         )
+        lines += [f"  searched {k}: {v}" for k, v in (f.get("search_space") or {}).items()]
     return "\n".join(lines) + "\n"
 
 

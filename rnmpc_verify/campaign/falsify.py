@@ -4,6 +4,14 @@ specification's robustness, with CMA-ES (``cma``) or, as the baseline, uniform r
 Search space: w(t) piecewise constant over K segments of length T_seg = t_max / K (t_max the
 closed loop's horizon, the sum of the waypoint time bounds of :mod:`.specs`), each value
 w_bar * x_j with x in [-1, 1]^K, on the design's own world (``[world]``) from the mission start.
+With ``world_mounts = m > 0`` the world varies too: it is the campaign's random world family
+(:mod:`.scenario`) with m Gaussian seamounts and no wreck, each given by three more coordinates
+in [-1, 1] mapped affinely onto the campaign distribution's bounds (:func:`search_space` states
+them): centre x in [x_start + 400 m, x_last_waypoint], crest depth z_path(x) + [-40, +80] m,
+width [150, 450] m; base depth max(z_path) + 150 m (the middle of the campaign's U(100, 200)),
+2 m roughness of seed 0. A world that the campaign would redraw (seabed within R + d_min + 20 m
+of the start or a waypoint) is not simulated: its row is an error row (robustness NaN, scored
++inf) and it counts against the budget like any candidate.
 Each candidate is one closed-loop simulation scored by :func:`.rows.run_row`, so a candidate is
 exactly a campaign row (``source = "falsify"``). A candidate whose run fails to answer (NaN) scores
 +inf for the search (it is not a counterexample) and is recorded as such.
@@ -22,14 +30,22 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import RnmpcError
-from .rows import run_row
-from .scenario import Scenario
+from .rows import error_row, run_row
+from .scenario import Scenario, path_depth, world_admissible
 from .specs import SPEC_NAMES, waypoint_time_bounds
 
 if TYPE_CHECKING:
     from ..design import Design
 
-__all__ = ["FalsifyResult", "falsify", "piecewise_scenario", "local_map", "METHODS"]
+__all__ = [
+    "FalsifyResult",
+    "falsify",
+    "piecewise_scenario",
+    "local_map",
+    "search_space",
+    "world_from_unit",
+    "METHODS",
+]
 
 METHODS = ("cma", "random")
 MapRows = Callable[[Sequence[Scenario]], list[dict]]
@@ -48,6 +64,9 @@ class FalsifyResult:
     best_robustness: float
     best_values: tuple[float, ...]  # heave per segment [m/s]
     best_row: dict  # the best candidate's campaign row
+    world_mounts: int = 0  # seamounts varied with the heave (0: the design's world)
+    search_space: tuple[tuple[str, str], ...] = ()  # (parameter, bounds) as stated in the output
+    best_world: tuple[tuple[float, float, float], ...] = ()  # (x, height, width) per seamount
 
     @property
     def best_so_far(self) -> tuple[float, ...]:
@@ -66,25 +85,88 @@ class FalsifyResult:
             "best_robustness": self.best_robustness,
             "best_values": list(self.best_values),
             "best_row": self.best_row.get("row"),
+            "world_mounts": self.world_mounts,
+            "search_space": dict(self.search_space),
+            "best_world": [list(m) for m in self.best_world],
         }
 
 
+#: the bounds of the world coordinates (the campaign distribution's, :mod:`.scenario`)
+MOUNT_X_MARGIN = 400.0  # [m] after the start
+CREST_OFFSET = (-40.0, 80.0)  # [m] crest depth minus path depth
+MOUNT_WIDTH = (150.0, 450.0)  # [m]
+BASE_BELOW_PATH = 150.0  # [m] base depth minus the deepest path point
+
+
+def _affine(u: float, lo: float, hi: float) -> float:
+    return lo + 0.5 * (float(np.clip(u, -1.0, 1.0)) + 1.0) * (hi - lo)
+
+
+def world_from_unit(
+    design: Design, coords: Sequence[float]
+) -> tuple[tuple[float, float, float], ...] | tuple[()]:
+    """Seamounts (x, height, width) from 3 coordinates in [-1, 1] each (the module's mapping)."""
+    xs, zs = path_depth(design)
+    (x_lo, x_hi), (_, z_hi) = design.mission.workspace
+    lo, hi = max(x_lo, float(xs[0]) + MOUNT_X_MARGIN), min(x_hi, float(xs[-1]))
+    base = min(float(zs.max()) + BASE_BELOW_PATH, z_hi)
+    out = []
+    for j in range(len(coords) // 3):
+        a, b, c = coords[3 * j : 3 * j + 3]
+        x = _affine(a, lo, hi) if hi > lo else 0.5 * (lo + hi)
+        crest = float(np.interp(x, xs, zs)) + _affine(b, *CREST_OFFSET)
+        out.append((x, max(base - max(crest, 20.0), 1.0), _affine(c, *MOUNT_WIDTH)))
+    return tuple(sorted(out))
+
+
+def search_space(design: Design, segments: int, world_mounts: int = 0) -> tuple[tuple[str, str], ...]:
+    """What the falsifier searches over, with the bounds, as (parameter, bounds) lines."""
+    wb = design.limits.heave_max
+    seg = sum(waypoint_time_bounds(design)) / segments
+    out = [("heave", f"{segments} piecewise-constant values in [-{wb:g}, +{wb:g}] m/s, {seg:.1f} s each")]
+    if world_mounts <= 0:
+        return (*out, ("world", f"the design's own world ({design.world.name}), fixed"))
+    xs, zs = path_depth(design)
+    (x_lo, x_hi), (_, z_hi) = design.mission.workspace
+    lo, hi = max(x_lo, float(xs[0]) + MOUNT_X_MARGIN), min(x_hi, float(xs[-1]))
+    base = min(float(zs.max()) + BASE_BELOW_PATH, z_hi)
+    out.append(
+        (
+            "world",
+            f"{world_mounts} Gaussian seamounts, no wreck: centre x in [{lo:g}, {hi:g}] m, crest depth "
+            f"z_path(x) + [{CREST_OFFSET[0]:+g}, {CREST_OFFSET[1]:+g}] m, width [{MOUNT_WIDTH[0]:g}, "
+            f"{MOUNT_WIDTH[1]:g}] m; base depth {base:g} m; 2 m roughness (seed 0); worlds within "
+            "R + d_min + 20 m of the start or a waypoint are not simulated (scored +inf)",
+        )
+    )
+    return tuple(out)
+
+
 def piecewise_scenario(
-    design: Design, values: Sequence[float], segment_s: float, controller: str, index: int, seed: int
+    design: Design,
+    values: Sequence[float],
+    segment_s: float,
+    controller: str,
+    index: int,
+    seed: int,
+    mounts: Sequence[tuple[float, float, float]] = (),
 ) -> Scenario:
-    """A falsifier candidate: the design's world and start, heave ``values`` held ``segment_s`` each."""
+    """A falsifier candidate: the design's start, heave ``values`` held ``segment_s`` each, on the
+    design's world, or with ``mounts`` (x, height, width) on that random world (module doc)."""
     vals = tuple(float(v) for v in values)
+    _, zs = path_depth(design)
+    z_hi = design.mission.workspace[1][1]
     return Scenario(
         index=int(index),
         seed=int(seed),
         controller=controller,
-        mounts_x=(),
-        mounts_height=(),
-        mounts_width=(),
+        mounts_x=tuple(float(m[0]) for m in mounts),
+        mounts_height=tuple(float(m[1]) for m in mounts),
+        mounts_width=tuple(float(m[2]) for m in mounts),
         wrecks_x=(),
         wrecks_length=(),
         wrecks_height=(),
-        base_depth=0.0,
+        base_depth=min(float(zs.max()) + BASE_BELOW_PATH, z_hi) if mounts else 0.0,
         roughness_seed=0,
         heave_kind="piecewise",
         heave_amplitude=float(max(abs(v) for v in vals)),
@@ -96,7 +178,7 @@ def piecewise_scenario(
         start_dz=0.0,
         start_pitch=0.0,
         source="falsify",
-        world_kind="design",
+        world_kind="random" if mounts else "design",
     )
 
 
@@ -122,8 +204,10 @@ def falsify(
     method: str = "cma",
     map_rows: MapRows | None = None,
     popsize: int | None = None,
+    world_mounts: int = 0,
 ) -> FalsifyResult:
-    """Minimise ``spec``'s robustness over piecewise-constant heave (module doc) in ``budget`` runs."""
+    """Minimise ``spec``'s robustness over piecewise-constant heave, and with ``world_mounts`` > 0
+    over that many seamounts too (module doc), in ``budget`` candidates."""
     if spec not in SPEC_NAMES:
         raise RnmpcError(
             f"falsify: unknown specification {spec!r}; specifications are {', '.join(SPEC_NAMES)}"
@@ -132,39 +216,59 @@ def falsify(
         raise RnmpcError(f"falsify: method must be one of {', '.join(METHODS)}; got {method!r}")
     if not (isinstance(segments, int) and segments >= 1 and isinstance(budget, int) and budget >= 1):
         raise RnmpcError(f"falsify: segments and budget must be integers >= 1; got {segments}, {budget}")
+    if not (isinstance(world_mounts, int) and 0 <= world_mounts <= 8):
+        raise RnmpcError(f"falsify: world_mounts must be an integer in 0..8; got {world_mounts!r}")
     mapper = map_rows or local_map(design)
     wb = design.limits.heave_max
     seg = sum(waypoint_time_bounds(design)) / segments
-    pop = popsize or max(4, 4 + int(3 * math.log(segments)))
+    dim = segments + 3 * world_mounts
+    pop = popsize or max(4, 4 + int(3 * math.log(dim)))
     hist: list[float] = []
-    best: tuple[float, tuple[float, ...], dict] | None = None
+    best: tuple[float, Scenario, dict] | None = None
     counter = [0]
 
     def evaluate(xs: Sequence[np.ndarray]) -> list[float]:
         nonlocal best
         scns = [
-            piecewise_scenario(design, np.clip(x, -1, 1) * wb, seg, controller, counter[0] + i, seed)
+            piecewise_scenario(
+                design,
+                np.clip(x[:segments], -1, 1) * wb,
+                seg,
+                controller,
+                counter[0] + i,
+                seed,
+                world_from_unit(design, x[segments:]),
+            )
             for i, x in enumerate(xs)
         ]
         counter[0] += len(scns)
-        rows = mapper(scns)
+        ok = [not sc.mounts_x or world_admissible(design, sc) for sc in scns]
+        simulated = iter(mapper([sc for sc, k in zip(scns, ok, strict=True) if k]))
+        rows = [
+            next(simulated)
+            if k
+            else error_row(
+                "falsify", -1, sc, "inadmissible world: solid within R + d_min + 20 m of the path's points"
+            )
+            for sc, k in zip(scns, ok, strict=True)
+        ]
         scores = [_score(r, spec) for r in rows]
         for s, r, sc in zip(scores, rows, scns, strict=True):
             hist.append(s)
             if best is None or s < best[0]:
-                best = (s, sc.heave_values, r)
+                best = (s, sc, r)
         return scores
 
     rng = np.random.default_rng(seed)
     if method == "random":
         while len(hist) < budget:
             n = min(pop, budget - len(hist))
-            evaluate(list(rng.uniform(-1.0, 1.0, (n, segments))))
+            evaluate(list(rng.uniform(-1.0, 1.0, (n, dim))))
     else:
         import cma
 
         es = cma.CMAEvolutionStrategy(
-            np.zeros(segments),
+            np.zeros(dim),
             0.5,
             {"bounds": [-1.0, 1.0], "popsize": pop, "seed": int(seed) + 1, "verbose": -9},
         )
@@ -176,6 +280,7 @@ def falsify(
                 break
             es.tell(xs, [s if math.isfinite(s) else 1e9 for s in evaluate(xs)])
     assert best is not None  # budget >= 1
+    b = best[1]
     return FalsifyResult(
         method,
         spec,
@@ -186,6 +291,9 @@ def falsify(
         int(seed),
         tuple(hist),
         best[0],
-        tuple(best[1]),
+        tuple(b.heave_values),
         best[2],
+        world_mounts,
+        search_space(design, segments, world_mounts),
+        tuple(zip(b.mounts_x, b.mounts_height, b.mounts_width, strict=True)),
     )

@@ -115,7 +115,9 @@ def campaign_section(
             (
                 "method",
                 f"CMA-ES over {f['segments']} piecewise-constant heave segments of "
-                f"{f['segment_s']:.1f} s within +-w_bar, {f['budget']} simulations",
+                f"{f['segment_s']:.1f} s within +-w_bar"
+                + (f" and {f['world_mounts']} seamounts" if f.get("world_mounts") else "")
+                + f", {f['budget']} candidates",
             ),
             ("specification", f["spec"]),
             ("min robustness found", _num(f["best_robustness"])),
@@ -125,6 +127,17 @@ def campaign_section(
                 f"trajectory reproduced: {f['reproduced']})",
             ),
             ("heave per segment [m/s]", ", ".join(f"{v:+.3f}" for v in f["best_values"])),
+            *((f"search space: {k}", v) for k, v in (f.get("search_space") or {}).items()),
+            *(
+                (
+                    (
+                        "worst world's seamounts (x, height, width) [m]",
+                        "; ".join(f"({x:.0f}, {h:.0f}, {w:.0f})" for x, h, w in f["best_world"]),
+                    ),
+                )
+                if f.get("best_world")
+                else ()
+            ),
         )
     tp = s.get("throughput") or {}
     thr = (

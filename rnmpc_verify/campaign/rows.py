@@ -114,9 +114,7 @@ def _finite_or_none(v: Any) -> Any:
     return None if isinstance(v, float) and not math.isfinite(v) else v
 
 
-def run_scenario(
-    design: Any, scn: Scenario, notes: list[str] | None = None
-) -> tuple[Trajectory, Any, Any]:
+def run_scenario(design: Any, scn: Scenario, notes: list[str] | None = None) -> tuple[Trajectory, Any, Any]:
     """(trajectory, metrics, disturbance) of the scenario's closed loop (no scoring).
 
     The controller's solvers are built (compiled or loaded) before the run, so a first-use build

@@ -29,6 +29,8 @@ __all__ = [
     "HEAVE_KINDS",
     "DISTRIBUTION",
     "draw_scenario",
+    "path_depth",
+    "world_admissible",
     "build",
     "heave_disturbance",
     "distribution_text",
@@ -111,7 +113,7 @@ class Scenario:
         return cls(**kw)
 
 
-def _path_depth(design: Design) -> tuple[np.ndarray, np.ndarray]:
+def path_depth(design: Design) -> tuple[np.ndarray, np.ndarray]:
     mis = design.mission
     pts = np.vstack([np.array(mis.start[:2]), np.array(mis.waypoints, float)])
     return pts[:, 0], pts[:, 1]
@@ -119,15 +121,21 @@ def _path_depth(design: Design) -> tuple[np.ndarray, np.ndarray]:
 
 def _world_ok(design: Design, world: World) -> bool:
     R, d_min = design.vehicle.collision_radius, design.mpc.safe_distance
-    xs, zs = _path_depth(design)
+    xs, zs = path_depth(design)
     return all(world.distance(np.array([x, z])) >= R + d_min + 20.0 for x, z in zip(xs, zs, strict=True))
+
+
+def world_admissible(design: Design, scn: Scenario) -> bool:
+    """Whether the scenario's random world keeps R + d_min + 20 m from the start and every
+    waypoint (the campaign redraws a world that does not)."""
+    return _world_ok(design, _world(scn))
 
 
 def draw_scenario(design: Design, seed: int, index: int, controller: str) -> Scenario:
     """Scenario ``index`` of a campaign with ``seed`` (see :data:`DISTRIBUTION`)."""
     rng = np.random.default_rng([int(seed), int(index)])
     lim, mis = design.limits, design.mission
-    xs, zs = _path_depth(design)
+    xs, zs = path_depth(design)
     (x_lo, x_hi), (z_lo, z_hi) = mis.workspace
     lo, hi = max(x_lo, xs[0] + 400.0), min(x_hi, float(xs[-1]))
     for _ in range(100):

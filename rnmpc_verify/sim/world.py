@@ -447,7 +447,9 @@ class World:
         out = np.where(gap >= 0, dbed, -dbed)
         for poly, eb, box in self._cache["poly_edges"]:
             x0, x1, z0, z1 = box
-            bd = np.hypot(np.maximum(np.maximum(x0 - px, 0.0), px - x1), np.maximum(np.maximum(z0 - pz, 0.0), pz - z1))
+            bd = np.hypot(
+                np.maximum(np.maximum(x0 - px, 0.0), px - x1), np.maximum(np.maximum(z0 - pz, 0.0), pz - z1)
+            )
             sel = np.flatnonzero(bd <= out)  # the box bounds the distance from below
             if sel.size:
                 e = eb - poly

@@ -20,6 +20,53 @@ def test_falsifier_keeps_the_best_candidate_within_the_bound(short_design, metho
     assert again["traj_sha256"] == res.best_row["traj_sha256"]
 
 
+@pytest.mark.parametrize("method", ["cma", "random"])
+def test_falsifier_varies_the_world_within_the_stated_bounds(short_design, method):
+    """Property: with world_mounts the candidates' seamounts stay inside the bounds the output
+    states, a world the campaign would redraw is never simulated, and the best row reproduces."""
+    from rnmpc_verify.campaign.falsify import CREST_OFFSET, MOUNT_WIDTH, world_from_unit
+    from rnmpc_verify.campaign.scenario import path_depth
+
+    res = falsify(short_design, controller="dva", segments=2, budget=6, seed=2, method=method, world_mounts=2)
+    space = dict(res.search_space)
+    assert "2 Gaussian seamounts" in space["world"] and "heave" in space
+    xs, zs = path_depth(short_design)
+    assert len(res.best_world) == 2 or res.best_row["error"].startswith("inadmissible")
+    for x, _h, w in res.best_world:
+        assert xs[0] + 400.0 <= x <= xs[-1] and MOUNT_WIDTH[0] <= w <= MOUNT_WIDTH[1]
+    # the corners of the cube map onto the bounds
+    lo = world_from_unit(short_design, [-1.0, -1.0, -1.0])[0]
+    hi = world_from_unit(short_design, [1.0, 1.0, 1.0])[0]
+    assert (lo[0], lo[2], hi[0], hi[2]) == (xs[0] + 400.0, MOUNT_WIDTH[0], xs[-1], MOUNT_WIDTH[1])
+    assert CREST_OFFSET == (-40.0, 80.0)
+    if not res.best_row["error"]:
+        again = run_row("t", 0, short_design.raw, Scenario.from_row(res.best_row).to_row())
+        assert again["traj_sha256"] == res.best_row["traj_sha256"]
+        assert again["rob_clearance"] == res.best_robustness
+
+
+def test_falsifier_does_not_simulate_an_inadmissible_world(short_design):
+    """A world the campaign would redraw never reaches the simulator: its row is an error row
+    scored +inf, and it counts against the budget."""
+    from rnmpc_verify.campaign.falsify import piecewise_scenario, world_from_unit
+    from rnmpc_verify.campaign.scenario import world_admissible
+
+    # the crest 40 m above the path at the waypoint: the seabed stands on the waypoint
+    bad = piecewise_scenario(short_design, [0.0], 10.0, "dva", 0, 0, world_from_unit(short_design, [1, -1, 1]))
+    assert bad.world_kind == "random" and not world_admissible(short_design, bad)
+    sent = []
+
+    def mapper(scns):
+        assert all(world_admissible(short_design, s) for s in scns)
+        sent.extend(scns)
+        return [{"rob_clearance": 1.0, "row": -1} for _ in scns]
+
+    res = falsify(short_design, controller="dva", segments=1, budget=24, seed=0, method="random",
+                  world_mounts=1, map_rows=mapper)
+    n_inf = sum(h == float("inf") for h in res.history)
+    assert len(res.history) == 24 and n_inf + len(sent) == 24 and n_inf > 0 and sent
+
+
 def test_falsifier_rejects_bad_arguments(short_design):
     with pytest.raises(RnmpcError, match="unknown specification"):
         falsify(short_design, spec="nope")
