@@ -103,8 +103,8 @@ def _affine(u: float, lo: float, hi: float) -> float:
 
 
 def world_from_unit(
-    design: Design, coords: Sequence[float]
-) -> tuple[tuple[float, float, float], ...] | tuple[()]:
+    design: Design, coords: Sequence[float] | np.ndarray
+) -> tuple[tuple[float, float, float], ...]:
     """Seamounts (x, height, width) from 3 coordinates in [-1, 1] each (the module's mapping)."""
     xs, zs = path_depth(design)
     (x_lo, x_hi), (_, z_hi) = design.mission.workspace
