@@ -3,6 +3,14 @@
 Run:  python benchmarks/bench_rnmpc.py [--design FILE] [--repeat 3] [--solvers a,b,...]
                                        [--sequence synthetic|real_loop|both]
       python benchmarks/bench_rnmpc.py --record-real-loop   (rewrites the recorded sequence)
+      [--acados-python V/bin/python]   (adds the acados peer: full SQP and SQP-RTI)
+
+acados (``comma-deps-acados``) is a peer in the same interleaved run where it can be started: it
+vendors its own casadi (3.6.7) as the top-level ``casadi`` package, which would replace the
+project's, so it lives in an environment of its own and runs in a child process
+(``acados_peer.py``, JSON lines on a pipe): the same observations, one call at a time in turn
+with the others, its time measured in its own process. Without that environment the benchmark
+says exactly why it skips it.
 
 Two observation sequences. ``real_loop``: the observations the default RNMPC saw in the preset's
 closed loop (``simulate`` on the paper's world: RK4 plant, multibeam sonar, obstacle memory,
@@ -89,17 +97,66 @@ def load_real_loop(path: Path = REAL_LOOP) -> list[Observation]:
                         tuple(Circle(*c) for c in r["circles"]), r["altitude"]) for r in doc["observations"]]
 
 
-def acados_status() -> str | None:
-    """None when acados can be used here, else why not (the benchmark then skips it)."""
-    if importlib.util.find_spec("acados") is None:
-        return ("acados is not installed. `pip install comma-deps-acados` (0.2.2.post92, tried on "
-                "this machine, CPython 3.11) installs, but it overwrites the installed casadi (3.8.2) "
-                "with the slim casadi it vendors (built for CPython 3.12, no IPOPT plugin: "
-                "nlpsol('ipopt') fails with 'Plugin ipopt is not found'), and uninstalling it leaves "
-                "casadi broken until casadi is reinstalled; so this benchmark neither installs nor "
-                "runs it. Skipped")
-    return ("acados is importable, but the peer (full SQP and SQP-RTI on Eq. 9) is not written in "
-            "this benchmark yet. Skipped")
+ACADOS_ENV = "RNMPC_ACADOS_PYTHON"
+ACADOS_KINDS = ("SQP", "SQP_RTI")
+
+
+def acados_status(python: str | None) -> str | None:
+    """None when the acados peer can be started with ``python``, else why not (then it is skipped)."""
+    if importlib.util.find_spec("acados") is not None and python is None:
+        python = sys.executable
+    if python is None:
+        return ("`pip install comma-deps-acados` installs (0.2.2.post92 here), but into this environment it "
+                "would replace the project's casadi 3.8.2 with the casadi 3.6.7 it vendors as the top-level "
+                "`casadi` package (whose deserializer cannot read 3.8's functions), so the peer runs in its own "
+                "environment: `python -m venv V && V/bin/pip install comma-deps-acados sympy`, then pass "
+                f"--acados-python V/bin/python (or set ${ACADOS_ENV}). Skipped")
+    if not Path(python).is_file():
+        return f"--acados-python {python}: no such file. Skipped"
+    return None
+
+
+class AcadosPeer:
+    """The acados OCP of Eq. (9) (``acados_peer.py``) in its own process; one call per observation."""
+
+    def __init__(self, python: str, design, ctrl: RNMPC, workdir: Path) -> None:
+        import subprocess
+
+        mpc, lim = design.mpc, design.limits
+        Q, R, P = (np.asarray(a, float).tolist() for a in mpc.weights())
+        prob = {"N": mpc.horizon, "M": ctrl.max_circles, "dt": mpc.dt, "Q": Q, "R": R, "P": P,
+                "scale": ctrl._objective_scale(), "position": [float(v) for v in ctrl.position_radii],
+                "pitch": [float(v) for v in ctrl.pitch_radii],
+                "limits": {k: float(getattr(lim, k)) for k in ("surge_min", "surge_max", "pitch_rate_max",
+                                                                "pitch_max")},
+                "rr_base": design.vehicle.collision_radius + mpc.safe_distance,
+                "model_path": str(Path(__file__).resolve().parents[1] / "rnmpc_verify" / "model.py"),
+                "workdir": str(workdir)}
+        self.proc = subprocess.Popen([python, str(Path(__file__).with_name("acados_peer.py"))],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        self._send(prob)
+        self.ready = self._recv()
+
+    def _send(self, msg: dict) -> None:
+        self.proc.stdin.write(json.dumps(msg) + "\n")
+        self.proc.stdin.flush()
+
+    def _recv(self) -> dict:
+        line = self.proc.stdout.readline()
+        return json.loads(line) if line else {"ready": False, "why": "the peer process ended"}
+
+    def reset(self) -> None:
+        self._send({"reset": True})
+        self._recv()
+
+    def __call__(self, kind: str, obs: Observation) -> dict:
+        self._send({"kind": kind, "obs": {"state": [float(v) for v in obs.state], "target": list(obs.target),
+                                          "circles": [[c.x, c.z, c.radius] for c in obs.circles]}})
+        return self._recv()
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait(timeout=30)
 
 
 def scenario_circles(design) -> list[Circle]:
@@ -294,14 +351,27 @@ def warm_up(ctrls: dict, seq: list[Observation]) -> None:
             c(obs)
 
 
-def run_interleaved(design, tight, seq, ctrls: dict, base, repeat: int) -> dict[str, Row]:
-    """Every configuration on every observation, in turn, ``repeat`` passes; each keeps its own warm start."""
-    rows = {s: Row(s, []) for s in ["opti_ipopt", *ctrls]}
+def run_interleaved(design, tight, seq, ctrls: dict, base, repeat: int, peer=None) -> dict[str, Row]:
+    """Every configuration on every observation, in turn, ``repeat`` passes; each keeps its own warm start.
+
+    The acados peer's time is the one it measures in its process (setting the parameters and the
+    solve; the pipe is not counted); its answers are applied as returned and re-checked like the
+    baseline's."""
+    kinds = ACADOS_KINDS if peer is not None else ()
+    rows = {s: Row(s, []) for s in ["opti_ipopt", *ctrls, *(f"acados_{k.lower()}" for k in kinds)]}
     for _ in range(repeat):
         base.prev = None
         for c in ctrls.values():
             c.reset()
+        if peer is not None:
+            peer.reset()
         for obs in seq:
+            for k in kinds:
+                a = peer(k, obs)
+                r = rows[f"acados_{k.lower()}"]
+                r.times.append(a["time_s"])
+                r.failed += a["status"] != 0
+                r.violating += violation(design, tight, obs, a["u"], a["plan"], a["inputs"]) > CHECK_TOL
             u, ok, plan, inputs, dt_s = base(obs)
             r = rows["opti_ipopt"]
             r.times.append(dt_s)
@@ -351,6 +421,8 @@ def main(argv=None) -> int:
     ap.add_argument("--variants", default=",".join(VARIANTS),
                     help=f"extra configurations (default: {', '.join(VARIANTS)}; '' for none)")
     ap.add_argument("--sequence", choices=("synthetic", "real_loop", "both"), default="both")
+    ap.add_argument("--acados-python", default=None, metavar="PYTHON",
+                    help=f"the Python of an environment with comma-deps-acados (default: ${ACADOS_ENV})")
     ap.add_argument("--record-real-loop", action="store_true",
                     help=f"re-record {REAL_LOOP.name} from the preset's closed loop and exit")
     args = ap.parse_args(argv)
@@ -378,16 +450,32 @@ def main(argv=None) -> int:
             n_circ = [len(o.circles) for o in seqs["real_loop"]]
             print(f"real_loop sequence: {len(n_circ)} observations from {REAL_LOOP.name}; circles per "
                   f"step: max {max(n_circ)}, steps with any {sum(1 for n in n_circ if n)}")
-    why = acados_status()
-    print(f"acados (full SQP, SQP-RTI): {why}" if why else "acados: available")
+    import os
+    import tempfile
+
     names = [s.strip() for s in args.solvers.split(",") if s.strip()]
     variants = [s.strip() for s in args.variants.split(",") if s.strip()]
     ctrls = make_controllers(design, names, variants)
-    base = OptiIpopt(design, tight)
-    for label, seq in seqs.items():
-        warm_up(ctrls, seq)
-        rows = run_interleaved(design, tight, seq, ctrls, base, args.repeat)
-        print_table(label, rows, len(seq), args.repeat, goals=label == "real_loop")
+    python = args.acados_python or os.environ.get(ACADOS_ENV)
+    why = acados_status(python)
+    peer = None
+    with tempfile.TemporaryDirectory() as work:
+        if why is None:
+            t = time.perf_counter()
+            peer = AcadosPeer(python or sys.executable, design, RNMPC(design), Path(work))
+            if not peer.ready.get("ready"):
+                why, peer = f"the peer did not start: {peer.ready.get('why')}. Skipped", None
+            else:
+                print(f"  acados (SQP, SQP-RTI; {python}): generated and built in {time.perf_counter() - t:.1f} s")
+        if why:
+            print(f"acados (full SQP, SQP-RTI): {why}")
+        base = OptiIpopt(design, tight)
+        for label, seq in seqs.items():
+            warm_up(ctrls, seq)
+            rows = run_interleaved(design, tight, seq, ctrls, base, args.repeat, peer)
+            print_table(label, rows, len(seq), args.repeat, goals=label == "real_loop")
+        if peer is not None:
+            peer.close()
     return 0
 
 

@@ -44,3 +44,24 @@ def test_rows_are_deterministic(short_design):
     a, b = run_row("t", 0, short_design.raw, scn), run_row("t", 0, short_design.raw, scn)
     assert a["traj_sha256"] == b["traj_sha256"] and a["rob_clearance"] == b["rob_clearance"]
     assert isinstance(ControlOutput, type)
+
+
+def test_a_failing_rnmpc_solver_is_an_event_in_the_row(short_design, monkeypatch):
+    """The RNMPC's own solves fail (no answer): each failure is an event of the row, the fallback
+    chain applies its safe command, and the row is written like any other."""
+    from rnmpc_verify.control.solvers import Solve, SolverSet
+
+    calls = []
+
+    def failing(self, stage, *args):
+        calls.append(stage)
+        return Solve(None, None, None, "forced failure", 0.0)
+
+    monkeypatch.setattr(SolverSet, "solve", failing)
+    scn = draw_scenario(short_design, 0, 1, "rnmpc").to_row()
+    row = run_row("t", 1, short_design.raw, scn)
+    assert calls and row["error"] == "" and row["failed_steps"] == row["steps"] > 0
+    ev = json.loads(row["events_json"])
+    assert ev["counts"]["controller_status"] == row["steps"]
+    assert any(e["detail"].startswith("solve_failed:") for e in ev["first"])
+    assert all(not math.isnan(row[c]) for c in ROBUSTNESS_COLUMNS)
