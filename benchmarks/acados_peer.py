@@ -114,7 +114,7 @@ def build(prob: dict, kind: str, workdir: Path):
 def solve(solver, prob: dict, obs: dict) -> dict:
     N, M = prob["N"], prob["M"]
     x0 = np.array(obs["state"], float)
-    t0 = time.perf_counter()
+    c0, t0 = time.thread_time(), time.perf_counter()
     rr_base = prob["rr_base"]
     cs = sorted(obs["circles"], key=lambda c: math.hypot(x0[0] - c[0], x0[1] - c[1]) - c[2])[:M]
     slots = np.zeros(3 * M)
@@ -143,8 +143,9 @@ def solve(solver, prob: dict, obs: dict) -> dict:
         solver.reset()  # a failed answer must not be the next call's initial guess
     plan = np.array([solver.get(i, "x") for i in range(N + 1)])
     inputs = np.array([solver.get(i, "u") for i in range(N)])
+    el, cpu = time.perf_counter() - t0, time.thread_time() - c0
     return {"u": inputs[0].tolist(), "plan": plan.tolist(), "inputs": inputs.tolist(), "status": int(status),
-            "time_s": time.perf_counter() - t0}
+            "time_s": el, "cpu_s": cpu}
 
 
 def main() -> int:

@@ -44,7 +44,7 @@ import json
 import math
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -318,6 +318,7 @@ def violation(design, tightening, obs: Observation, u, plan, inputs) -> float:
 class Row:
     name: str
     times: list
+    cpu: list = field(default_factory=list)  # CPU time of the calling thread per call [s]
     failed: int = 0
     violating: int = 0
     fallbacks: int = 0
@@ -370,19 +371,23 @@ def run_interleaved(design, tight, seq, ctrls: dict, base, repeat: int, peer=Non
                 a = peer(k, obs)
                 r = rows[f"acados_{k.lower()}"]
                 r.times.append(a["time_s"])
+                r.cpu.append(a["cpu_s"])
                 r.failed += a["status"] != 0
                 r.violating += violation(design, tight, obs, a["u"], a["plan"], a["inputs"]) > CHECK_TOL
+            c0 = time.thread_time()
             u, ok, plan, inputs, dt_s = base(obs)
             r = rows["opti_ipopt"]
             r.times.append(dt_s)
+            r.cpu.append(time.thread_time() - c0)
             r.failed += not ok
             r.violating += violation(design, tight, obs, u, plan, inputs) > CHECK_TOL
             for s, c in ctrls.items():
-                t0 = time.perf_counter()
+                c0, t0 = time.thread_time(), time.perf_counter()
                 out = c(obs)
                 el = time.perf_counter() - t0
                 r = rows[s]
                 r.times.append(el)
+                r.cpu.append(time.thread_time() - c0)
                 r.failed += out.status != "ok"
                 r.fallbacks += any(e.startswith("fallback:") for e in out.events)
                 if out.status == "ok":
@@ -393,23 +398,30 @@ def run_interleaved(design, tight, seq, ctrls: dict, base, repeat: int, peer=Non
 
 
 def print_table(label: str, rows: dict[str, Row], steps: int, repeat: int, goals: bool) -> None:
+    import os
+
     base = np.array(rows["opti_ipopt"].times)
     dflt = np.array(rows[DEFAULT_SOLVER].times) if DEFAULT_SOLVER in rows else base
-    print(f"\n{label}: {steps} steps x {repeat} passes, interleaved; one controller call [ms]; "
-          "ratios: baseline (opti_ipopt) / this, and default / this, measured in this run")
-    print(f"{'configuration':28s} {'median':>8s} {'p95':>8s} {'max':>8s} {'failed':>6s} {'unsafe':>6s} "
-          f"{'fallbk':>6s} {'med vs base':>11s} {'p95 vs dflt':>11s} {'max vs dflt':>11s}")
+    print(f"\n{label}: {steps} steps x {repeat} passes, interleaved; one controller call [ms], wall and "
+          "CPU time of the calling thread (CPU time leaves out the time other processes held the core); "
+          "ratios: baseline (opti_ipopt) / this, and default / this, measured in this run; load average "
+          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
+    print(f"{'configuration':32s} {'median':>8s} {'p95':>8s} {'max':>8s} {'cpu p95':>8s} {'cpu max':>8s} "
+          f"{'failed':>6s} {'unsafe':>6s} {'fallbk':>6s} {'med vs base':>11s} {'p95 vs dflt':>11s} "
+          f"{'max vs dflt':>11s}")
     for r in rows.values():
-        ts = np.array(r.times)
+        ts, cs = np.array(r.times), np.array(r.cpu)
         med, p95, mx = float(np.median(ts)), float(np.percentile(ts, 95)), float(ts.max())
+        cp95, cmx = float(np.percentile(cs, 95)), float(cs.max())
         tag = " (default)" if r.name == DEFAULT_SOLVER else ""
-        print(f"{r.name + tag:28s} {med * 1e3:8.3f} {p95 * 1e3:8.3f} {mx * 1e3:8.2f} {r.failed:6d} "
-              f"{r.violating:6d} {r.fallbacks:6d} {np.median(base) / med:10.1f}x "
+        print(f"{r.name + tag:32s} {med * 1e3:8.3f} {p95 * 1e3:8.3f} {mx * 1e3:8.2f} {cp95 * 1e3:8.3f} "
+              f"{cmx * 1e3:8.2f} {r.failed:6d} {r.violating:6d} {r.fallbacks:6d} {np.median(base) / med:10.1f}x "
               f"{np.percentile(dflt, 95) / p95:10.2f}x {dflt.max() / mx:10.2f}x")
         if goals and r.name != "opti_ipopt":
             ok = p95 <= GOAL_P95_S and mx <= GOAL_MAX_S and r.violating == 0
-            print(f"{'':28s} goal p95 <= {GOAL_P95_S * 1e3:.0f} ms, max <= {GOAL_MAX_S * 1e3:.0f} ms, "
-                  f"0 unsafe: {'MET' if ok else 'NOT MET'}")
+            cpu_ok = cp95 <= GOAL_P95_S and cmx <= GOAL_MAX_S and r.violating == 0
+            print(f"{'':32s} goal p95 <= {GOAL_P95_S * 1e3:.0f} ms, max <= {GOAL_MAX_S * 1e3:.0f} ms, "
+                  f"0 unsafe: {'MET' if ok else 'NOT MET'} (wall), {'MET' if cpu_ok else 'NOT MET'} (CPU)")
 
 
 def main(argv=None) -> int:
