@@ -4,7 +4,8 @@ Runs the same M random scenarios of the preset (or FILE) on a LocalCluster with 
 with 2 workers, each into a fresh directory, and prints scenarios/s of each and the scaling
 ratio (goal: >= 4 scenarios/s on 2 cores, scaling >= 1.8x). Cluster start-up is excluded: the
 clock runs from the first submission to the last row on disk. On a machine shared with other
-work the ratio measures the share of the cores this process got, which the output states.
+work the ratio measures the share of the cores this process got, which the output states; the
+workers' CPU seconds per scenario (their process time over the run) do not depend on that share.
 
 Usage: python benchmarks/bench_campaign.py [FILE] [--scenarios M] [--controller rnmpc|dva]
 """
@@ -18,8 +19,13 @@ import time
 from pathlib import Path
 
 
-def run(design, m: int, controller: str, workers: int, seed: int) -> tuple[float, float]:
-    """(scenarios/s, CPU load average over the run) for ``workers`` workers."""
+def _cpu() -> float:
+    return time.process_time()
+
+
+def run(design, m: int, controller: str, workers: int, seed: int) -> tuple[float, float, float]:
+    """(scenarios/s, CPU load average over the run, worker CPU seconds per scenario) for ``workers``
+    workers. The CPU seconds are the workers' process time over the run (all their threads)."""
     from rnmpc_verify.campaign.runner import connect, execute, plan_campaign
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -27,11 +33,14 @@ def run(design, m: int, controller: str, workers: int, seed: int) -> tuple[float
         client, cluster = connect(None, workers)
         try:
             client.submit(sum, [1]).result()          # workers up before the clock starts
+            c0 = client.run(_cpu)
             res = execute(plan, client)
+            c1 = client.run(_cpu)
         finally:
             client.close()
             cluster.close()
-    return res.scenarios_per_s, os.getloadavg()[0]
+    cpu = sum(c1[w] - c0[w] for w in c1 if w in c0)
+    return res.scenarios_per_s, os.getloadavg()[0], cpu / max(res.rows_written, 1)
 
 
 def main() -> None:
@@ -45,16 +54,18 @@ def main() -> None:
     a = ap.parse_args()
     design = load_design(a.file)
     t0 = time.perf_counter()
-    one, load1 = run(design, a.scenarios, a.controller, 1, a.seed)
-    two, load2 = run(design, a.scenarios, a.controller, 2, a.seed)
+    one, load1, cpu1 = run(design, a.scenarios, a.controller, 1, a.seed)
+    two, load2, cpu2 = run(design, a.scenarios, a.controller, 2, a.seed)
     print(f"campaign throughput, {design.name}, {a.controller}, {a.scenarios} scenarios (seed {a.seed}), "
           f"{os.cpu_count()} cores")
-    print(f"{'workers':>8} {'scenarios/s':>12} {'load avg (1 min)':>17}")
-    print(f"{1:>8} {one:>12.3f} {load1:>17.2f}")
-    print(f"{2:>8} {two:>12.3f} {load2:>17.2f}")
+    print(f"{'workers':>8} {'scenarios/s':>12} {'load avg (1 min)':>17} {'worker CPU s/scenario':>22}")
+    print(f"{1:>8} {one:>12.3f} {load1:>17.2f} {cpu1:>22.3f}")
+    print(f"{2:>8} {two:>12.3f} {load2:>17.2f} {cpu2:>22.3f}")
     print(f"scaling 1 -> 2 workers: {two / one:.2f}x (goal >= 1.8x); 2-worker throughput "
           f"{two:.3f} scenarios/s (goal >= 4); a load average above {os.cpu_count()} means other work "
           f"shared the cores; total {time.perf_counter() - t0:.0f} s")
+    print(f"CPU bound: 2 workers on 2 idle cores could run at most 2 / {cpu2:.3f} = {2 / cpu2:.2f} "
+          f"scenarios/s (the CPU time measured per scenario; not a measured throughput)")
 
 
 if __name__ == "__main__":

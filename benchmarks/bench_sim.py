@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import statistics
 import time
 
@@ -78,11 +79,11 @@ def bench_scenario(name: str) -> dict:
     if hasattr(ctrl, "prepare"):
         ctrl.prepare()                      # build (and compile) outside the timing
     simulate(design, ctrl, name=name)       # one warm-up run: every fallback solver built
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     traj = simulate(design, ctrl, name=name)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     m = compute_metrics(traj, design)
-    return {"wall_s": wall, "sim_s": float(traj.t[-1]), "end": traj.end_reason,
+    return {"wall_s": wall, "cpu_s": cpu, "sim_s": float(traj.t[-1]), "end": traj.end_reason,
             "ctrl_s": float(np.sum(traj.solve_time)), "m": m}
 
 
@@ -91,6 +92,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=50)
     ap.add_argument("--controllers", default="rnmpc,dva")
     a = ap.parse_args()
+    print(f"machine: {os.cpu_count()} cores, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     s = bench_scan(a.repeats)
     ok = "meets" if s["median_s"] < SCAN_TARGET_S else "MISSES"
     print(f"scan ({s['beams']} beams): median {s['median_s'] * 1e3:.3f} ms, p95 {s['p95_s'] * 1e3:.3f} ms "
@@ -105,8 +107,10 @@ def main() -> None:
         ok = "meets" if r["wall_s"] <= SCENARIO_TARGET_S else "MISSES"
         m = r["m"]
         st = m.solver
-        print(f"paper scenario, {name}: {r['wall_s']:.2f} s wall for {r['sim_s']:.1f} s simulated ({r['end']}), "
-              f"controller {r['ctrl_s']:.2f} s of it -> {ok} the <= {SCENARIO_TARGET_S:g} s target; "
+        print(f"paper scenario, {name}: {r['wall_s']:.2f} s wall ({r['cpu_s']:.2f} s CPU) for {r['sim_s']:.1f} s "
+              f"simulated ({r['end']}), controller {r['ctrl_s']:.2f} s (wall) of it -> {ok} the <= "
+              f"{SCENARIO_TARGET_S:g} s target (wall; CPU: "
+              f"{'meets' if r['cpu_s'] <= SCENARIO_TARGET_S else 'MISSES'}); "
               f"call median {m.solve_median * 1e3:.3f} ms, p95 {m.solve_p95 * 1e3:.3f} ms, "
               f"max {m.solve_max * 1e3:.1f} ms; steps primary/fallback {st.primary_steps}/{st.fallback_steps} "
               f"{st.steps_by_stage}")
