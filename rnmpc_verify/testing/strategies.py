@@ -29,6 +29,7 @@ __all__ = [
     "disturbance_sequences",
     "initial_states",
     "observations",
+    "next_height",
 ]
 
 
@@ -383,10 +384,22 @@ def _weight(n: int) -> st.SearchStrategy[Any]:
     return st.one_of(diag, full())
 
 
+def next_height(
+    prev: list[float], x: float, dz: float, zs: tuple[float, float], pitch_max_deg: float
+) -> float:
+    """The next waypoint's z: ``prev``'s plus ``dz``, inside ``zs``; level when round-off of the sum
+    would make the leg steeper than ``pitch_max_deg`` (decided by the validator's own formula)."""
+    z = min(max(prev[1] + dz, zs[0]), zs[1])
+    if math.degrees(math.atan(abs(z - prev[1]) / (x - prev[0]))) > pitch_max_deg:
+        return prev[1]
+    return z
+
+
 @st.composite
 def _mission(draw: Any, pitch_max_deg: float) -> dict[str, Any]:
     """Workspace, start and waypoints obeying the mission rules: inside the box, strictly ahead
-    in x, no leg steeper than ``pitch_max_deg`` (kept 0.1 % inside, so round-off cannot cross)."""
+    in x, no leg steeper than ``pitch_max_deg`` (kept 0.1 % inside, and each leg re-checked with the
+    validator's formula after rounding)."""
     x0 = draw(st.floats(-1e4, 1e4))
     z0 = draw(st.floats(-1e4, 1e4))
     wx = float(10.0 ** draw(st.floats(0, 5)))
@@ -403,8 +416,7 @@ def _mission(draw: Any, pitch_max_deg: float) -> dict[str, Any]:
         if not (x > pts[-1][0]):
             continue
         dz = draw(st.floats(-1.0, 1.0)) * slope_max * (x - pts[-1][0])
-        z = min(max(pts[-1][1] + dz, z0), z1)
-        pts.append([x, z])
+        pts.append([x, next_height(pts[-1], x, dz, (z0, z1), pitch_max_deg)])
     if len(pts) < 2:  # rounding merged every x: one level leg across the box
         pts.append([x1, pts[0][1]])
     start_pitch = draw(st.floats(-1.0, 1.0)) * pitch_max_deg
