@@ -30,6 +30,7 @@ __all__ = [
     "terminal_rows",
     "terminal_bounds",
     "TERMINAL_ROWS",
+    "Shooting",
     "Ocp",
     "Transcription",
     "SoftTranscription",
@@ -151,63 +152,53 @@ def check_plan(
 # --------------------------------------------------------------------------- the transcription
 
 
-class Ocp:
-    """The parts of Eq. (9) that both transcriptions share, each formula written once.
+class Shooting:
+    """The multiple-shooting skeleton both formulations share (paper form, path following).
 
-    Symbols ``x{i}`` (3), ``u{i}`` (2) and the parameter ``p`` = [x_l, then per slot m the
-    centre and r_o + R + d_min]; the scaled cost (10); the gaps x_{i+1} - f(x_i, u_i) (9c);
-    the obstacle clearances dist(x_i, slot m) - rr_m - position[i] (31) for i = 1..N; the
-    ``_NT`` terminal rows (22)-(23) at x_N; the core layout ``[x_0, u_0, ..., x_N]`` with its
-    index maps and box. The transcriptions order these rows and add their own.
+    Symbols ``x{i}`` (3), ``u{i}`` (2), i = 0..N, and the parameter ``p`` = [3 target values, then
+    per obstacle slot m the centre and r_o + R + d_min]; the core layout ``[x_0, u_0, ..., x_N]``
+    with its index maps; the gaps x_{i+1} - f(x_i, u_i) (9c) of the nominal Euler model (5); the
+    obstacle clearances dist(x_i, slot m) - rr_m - position[i] (31) for i = 1..N; the box of U (14)
+    and of the pitch. What the target means and the cost are the formulation's.
     """
 
-    def __init__(
-        self,
-        design: Design,
-        position: Sequence[float] | np.ndarray,
-        pitch: Sequence[float] | np.ndarray,
-        max_circles: int,
-        objective_scale: float,
-    ) -> None:
+    def __init__(self, design: Design, max_circles: int) -> None:
         import casadi as ca
 
         mpc, lim = design.mpc, design.limits
         N, M = mpc.horizon, max_circles
         self.N, self.M, self.limits = N, M, lim
-        f = nominal_casadi(mpc.dt)
-        Q, R, P = mpc.weights()
+        self.f = nominal_casadi(mpc.dt)
         X = [ca.SX.sym(f"x{i}", 3) for i in range(N + 1)]
         U = [ca.SX.sym(f"u{i}", 2) for i in range(N)]
         p = ca.SX.sym("p", 3 + 3 * M)
-        tgt = p[0:3]
         self.X, self.U, self.p = X, U, p
         self.core: list[Any] = []
         for i in range(N):
             self.core += [X[i], U[i]]
         self.core.append(X[N])
         self.n_core = 5 * N + 3
-        cost: Any = 0  # becomes a casadi SX
-        for i in range(N):
-            e = X[i] - tgt
-            cost += ca.bilin(ca.DM(Q), e, e) + ca.bilin(ca.DM(R), U[i], U[i])
-        e = X[N] - tgt
-        cost += ca.bilin(ca.DM(P), e, e)
-        self.cost = objective_scale * cost
-        self.gaps = [X[i + 1] - f(X[i], U[i]) for i in range(N)]
-        self.clearance: list[list[Any]] = []  # [i - 1][m] for step i = 1..N, slot m
-        for i in range(1, N + 1):
-            rows = []
-            for m in range(M):
-                c = p[3 + 3 * m : 6 + 3 * m]
-                # distance form (metres) scales better than the squared form; 1e-9 keeps sqrt smooth
-                dist = ca.sqrt((X[i][0] - c[0]) ** 2 + (X[i][1] - c[1]) ** 2 + 1e-9)
-                rows.append(dist - c[2] - float(position[i]))
-            self.clearance.append(rows)
-        self.terminal = ca.vertcat(*terminal_rows(X[N], e, lambda v: ca.bilin(ca.DM(P), v, v)))
         self.ix = np.array([[5 * i + j for j in range(3)] for i in range(N + 1)])
         self.iu = np.array([[5 * i + 3 + j for j in range(2)] for i in range(N)])
-        #: theta_bar - pitch[i], i = 1..N: the tightened pitch bound (9d)
-        self.tightened_pitch = lim.pitch_max - np.asarray(pitch, dtype=float)[1 : N + 1]
+
+    def dynamics_gaps(self) -> list[Any]:
+        """x_{i+1} - f(x_i, u_i), i = 0..N-1 (9c)."""
+        return [self.X[i + 1] - self.f(self.X[i], self.U[i]) for i in range(self.N)]
+
+    def clearance_rows(self, position: Sequence[float] | np.ndarray) -> list[list[Any]]:
+        """[i - 1][m]: dist(x_i, slot m) - rr_m - position[i] (31), step i = 1..N, slot m."""
+        import casadi as ca
+
+        p, out = self.p, []
+        for i in range(1, self.N + 1):
+            rows = []
+            for m in range(self.M):
+                c = p[3 + 3 * m : 6 + 3 * m]
+                # distance form (metres) scales better than the squared form; 1e-9 keeps sqrt smooth
+                dist = ca.sqrt((self.X[i][0] - c[0]) ** 2 + (self.X[i][1] - c[1]) ** 2 + 1e-9)
+                rows.append(dist - c[2] - float(position[i]))
+            out.append(rows)
+        return out
 
     def box(self, nx: int, pitch_bound: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of a decision vector of length ``nx``: the input set U (14) on every u_i and
@@ -223,6 +214,42 @@ class Ocp:
             lbx[self.ix[i, 2]] = -b
             ubx[self.ix[i, 2]] = b
         return lbx, ubx
+
+
+class Ocp(Shooting):
+    """The parts of Eq. (9) that both paper-form transcriptions share, each formula written once.
+
+    On :class:`Shooting` (target p[0:3] = x_l (10a)): the scaled cost (10); the gaps (9c); the
+    obstacle clearances (31); the ``_NT`` terminal rows (22)-(23) at x_N. The transcriptions
+    order these rows and add their own.
+    """
+
+    def __init__(
+        self,
+        design: Design,
+        position: Sequence[float] | np.ndarray,
+        pitch: Sequence[float] | np.ndarray,
+        max_circles: int,
+        objective_scale: float,
+    ) -> None:
+        import casadi as ca
+
+        super().__init__(design, max_circles)
+        N, lim, X, U = self.N, self.limits, self.X, self.U
+        Q, R, P = design.mpc.weights()
+        tgt = self.p[0:3]
+        cost: Any = 0  # becomes a casadi SX
+        for i in range(N):
+            e = X[i] - tgt
+            cost += ca.bilin(ca.DM(Q), e, e) + ca.bilin(ca.DM(R), U[i], U[i])
+        e = X[N] - tgt
+        cost += ca.bilin(ca.DM(P), e, e)
+        self.cost = objective_scale * cost
+        self.gaps = self.dynamics_gaps()
+        self.clearance = self.clearance_rows(position)
+        self.terminal = ca.vertcat(*terminal_rows(X[N], e, lambda v: ca.bilin(ca.DM(P), v, v)))
+        #: theta_bar - pitch[i], i = 1..N: the tightened pitch bound (9d)
+        self.tightened_pitch = lim.pitch_max - np.asarray(pitch, dtype=float)[1 : N + 1]
 
 
 class Transcription:
