@@ -25,11 +25,16 @@ CONTROLLERS = ("rnmpc", "dva")
 
 
 def make_controller(design: Design, name: str, **kwargs: Any) -> Controller:
-    """``"rnmpc"`` (control/rnmpc.py, Eq. 9) or ``"dva"`` (control/dva.py, Eqs. 37-41)."""
+    """``"rnmpc"`` (control/rnmpc.py, Eq. 9; control/pathfollow.py when ``[formulation] kind =
+    "path_following"``) or ``"dva"`` (control/dva.py, Eqs. 37-41)."""
     if name == "dva":
         from ..control.dva import DVA
 
         return DVA(design)
+    if name == "rnmpc" and design.formulation.path_following:
+        from ..control.pathfollow import PathFollowingRNMPC  # issue 11: same name, its own OCP
+
+        return PathFollowingRNMPC(design, **kwargs)
     if name == "rnmpc":
         try:
             from ..control.rnmpc import RNMPC

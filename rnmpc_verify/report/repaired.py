@@ -1,0 +1,249 @@
+"""The report's side-by-side section: the paper formulation against the repaired (path-following)
+design (issue 11, Part 4), on the same world under the same heave.
+
+Let e be the cross-track error n . (p - p_l) to the leg a controller follows (the loop's active
+leg for the paper formulation; for the path-following one, the leg of its switching rule,
+``control.pathfollow.follow_leg``, replayed on the logged states), e_bar the corridor whose
+|e_k| <= e_bar (k >= 1) ``pathfollow.iss`` certifies, and d_min the safety distance (31).
+
+===========================  ==============================================  ==================
+row                           meaning                                          code
+===========================  ==============================================  ==================
+min clearance                 min over plant samples of clearance [m]          ``Metrics``
+completion time               time of the last waypoint, None if one missed    ``Metrics``
+cross-track bound             e_bar when ``pathfollow.iss`` holds, else None    :func:`iss_bound`
+max |e| (control samples)     max_k>=1 |e_k|: what the bound speaks of          :func:`cross_track`
+max |e| (plant samples)       the same between samples                          :func:`cross_track`
+solve time p50 / p95 / max    wall time per controller call [s]                 ``solver_stats``
+===========================  ==============================================  ==================
+
+Computation (:func:`repaired_section`) returns a frozen :class:`RepairedSection`; the two
+renderers only format it. The default heave is the property suite's worst case: w = +w_bar held.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..design import Design
+
+__all__ = [
+    "FormulationRun",
+    "RepairedSection",
+    "repaired_section",
+    "cross_track",
+    "iss_bound",
+    "render_markdown",
+    "render_html",
+]
+
+TITLE = "Paper formulation vs repaired (path following)"
+
+
+@dataclass(frozen=True)
+class FormulationRun:
+    """One closed-loop run of one formulation, the numbers of the table."""
+
+    label: str  # "paper" or "repaired"
+    design: str  # design name
+    formulation: str  # "paper" or "path_following"
+    end_reason: str
+    min_clearance: float  # [m]
+    d_min: float  # [m]
+    time_below_d_min: float  # [s]
+    completion_time: float | None  # [s]
+    cross_track_bound: float | None  # [m], certified (None: no certified bound)
+    bound_source: str  # which condition gave it, or why there is none
+    max_cross_track_ctrl: float  # [m], control samples k >= 1
+    max_cross_track_plant: float  # [m], every plant sample
+    solve_p50: float  # [s]
+    solve_p95: float
+    solve_max: float
+    steps: int
+    statuses: dict[str, int]  # status -> control steps
+
+    @property
+    def keeps_d_min(self) -> bool:
+        return bool(self.min_clearance >= self.d_min)
+
+    @property
+    def within_bound(self) -> bool | None:
+        b = self.cross_track_bound
+        return None if b is None else bool(self.max_cross_track_ctrl <= b)
+
+
+@dataclass(frozen=True)
+class RepairedSection:
+    disturbance: dict[str, Any]
+    world: str
+    runs: tuple[FormulationRun, FormulationRun]  # (paper, repaired)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "disturbance": self.disturbance,
+            "world": self.world,
+            "runs": [
+                {**r.__dict__, "keeps_d_min": r.keeps_d_min, "within_bound": r.within_bound}
+                for r in self.runs
+            ],
+        }
+
+
+def _legs_followed(design: Design, traj: Any) -> np.ndarray:
+    """The leg followed at each control sample (see the module docstring)."""
+    idx = np.minimum(np.searchsorted(traj.t, traj.t_ctrl, side="left"), len(traj.t) - 1)
+    wp = np.asarray(traj.waypoint)[idx].astype(int)
+    if not design.formulation.path_following:
+        return wp
+    from ..control.pathfollow import Legs, follow_leg, path_setup
+
+    legs, sw = Legs.of(design), path_setup(design, "structural").switch_points
+    out, leg = np.empty(len(wp), dtype=int), 0
+    for k, x in enumerate(traj.states_ctrl):
+        leg = follow_leg(legs, sw, leg, int(wp[k]), x)
+        out[k] = leg
+    return out
+
+
+def cross_track(design: Design, traj: Any) -> tuple[float, float]:
+    """(max_k>=1 |e_k| at control samples, max |e| at every plant sample) [m]."""
+    from ..control.pathfollow import Legs
+
+    legs = Legs.of(design)
+    followed = _legs_followed(design, traj)
+    if len(followed) == 0:
+        return math.nan, math.nan
+    e_ctrl = [abs(legs.errors(x, int(lg))[0]) for x, lg in zip(traj.states_ctrl, followed, strict=True)]
+    # plant sample j lies in the hold of the last control sample at or before it
+    k = np.clip(np.searchsorted(traj.t_ctrl, traj.t, side="right") - 1, 0, len(followed) - 1)
+    e_plant = [abs(legs.errors(x, int(followed[kk]))[0]) for x, kk in zip(traj.states, k, strict=True)]
+    return float(max(e_ctrl[1:], default=math.nan)), float(max(e_plant))
+
+
+def iss_bound(design: Design) -> tuple[float | None, str]:
+    """(e_bar, source) when the design's ISS condition holds (structural reading), else (None, why)."""
+    if not design.formulation.path_following:
+        return None, "none: the paper formulation's Theorem 3 (ISS about x_l) cannot hold (issue 11, Part 1)"
+    from ..pathfollow.conditions import iss
+
+    res = iss(design, "structural")
+    if res.verdict != "holds":
+        return None, f"none: pathfollow.iss is {res.verdict}"
+    return float(res.values["cross_track_bound"]), "pathfollow.iss (structural): |e_k| <= e_bar, k >= 1"
+
+
+def _run(label: str, design: Design, world: Any, dist: Any, options: Any) -> FormulationRun:
+    from ..sim import compute_metrics, make_controller, simulate
+
+    tr = simulate(design, make_controller(design, "rnmpc"), world=world, disturbance=dist, options=options)
+    m = compute_metrics(tr, design)
+    e_ctrl, e_plant = cross_track(design, tr)
+    bound, source = iss_bound(design)
+    st = m.solver
+    counts: dict[str, int] = {}
+    for s in tr.status:
+        counts[s] = counts.get(s, 0) + 1
+    return FormulationRun(
+        label=label,
+        design=design.name,
+        formulation=design.formulation.kind,
+        end_reason=m.end_reason,
+        min_clearance=float(m.min_clearance),
+        d_min=float(m.d_min),
+        time_below_d_min=float(m.time_below_d_min),
+        completion_time=m.completion_time,
+        cross_track_bound=bound,
+        bound_source=source,
+        max_cross_track_ctrl=e_ctrl,
+        max_cross_track_plant=e_plant,
+        solve_p50=float(st.solve_time_median_s) if st else float(m.solve_median),
+        solve_p95=float(st.solve_time_p95_s) if st else float(m.solve_p95),
+        solve_max=float(st.solve_time_max_s) if st else float(m.solve_max),
+        steps=int(m.steps),
+        statuses=counts,
+    )
+
+
+def repaired_section(
+    paper: Design, repaired: Design, *, disturbance: Any = None, options: Any = None
+) -> RepairedSection:
+    """Both formulations in closed loop on ``paper``'s world under ``disturbance`` (default: the
+    constant heave +w_bar of ``paper``), one :class:`FormulationRun` each."""
+    from ..errors import DesignError
+    from ..sim.disturbance import make_disturbance
+    from ..sim.world import make_world
+
+    if not repaired.formulation.path_following:
+        raise DesignError(f"--repaired: {repaired.name} is not a path-following design ([formulation] kind)")
+    world = make_world(paper)
+    dist = (
+        disturbance
+        if disturbance is not None
+        else make_disturbance(paper, kind="constant", amplitude=paper.limits.heave_max)
+    )
+    runs = (
+        _run("paper", paper, world, dist, options),
+        _run("repaired", repaired, world, dist, options),
+    )
+    return RepairedSection(dist.describe(), world.name, runs)
+
+
+# --------------------------------------------------------------------------- rendering only
+
+
+def _rows(sec: RepairedSection) -> list[tuple[str, str, str]]:
+    def num(v: float | None, unit: str, nd: int = 2) -> str:
+        return "n/a" if v is None or not math.isfinite(v) else f"{v:.{nd}f} {unit}".strip()
+
+    p, r = sec.runs
+    rows = [
+        ("formulation", p.formulation, r.formulation),
+        ("end of run", p.end_reason, r.end_reason),
+        ("min clearance (d_min)", *(f"{num(x.min_clearance, 'm')} ({x.d_min:g} m)" for x in (p, r))),
+        ("keeps d_min", *("yes" if x.keeps_d_min else "no" for x in (p, r))),
+        ("time below d_min", *(num(x.time_below_d_min, "s", 1) for x in (p, r))),
+        ("completion time", *(num(x.completion_time, "s", 1) for x in (p, r))),
+        ("cross-track bound (certified)", *(num(x.cross_track_bound, "m") for x in (p, r))),
+        ("max cross-track, control samples", *(num(x.max_cross_track_ctrl, "m") for x in (p, r))),
+        ("max cross-track, plant samples", *(num(x.max_cross_track_plant, "m") for x in (p, r))),
+        (
+            "solve time p50 / p95 / max",
+            *(
+                f"{x.solve_p50 * 1e3:.1f} / {x.solve_p95 * 1e3:.1f} / {x.solve_max * 1e3:.1f} ms"
+                for x in (p, r)
+            ),
+        ),
+        ("steps by status", *(", ".join(f"{k} {v}" for k, v in sorted(x.statuses.items())) for x in (p, r))),
+    ]
+    return [(a, b, c) for a, b, c in rows]
+
+
+def _intro(sec: RepairedSection) -> str:
+    d = sec.disturbance
+    p, r = sec.runs
+    return (
+        f"World {sec.world}, heave {d.get('kind')} amplitude {d.get('amplitude')} m/s "
+        f"(peak {d.get('peak')}). Paper design {p.design}, repaired design {r.design}. "
+        f"Cross-track bound: paper {p.bound_source}; repaired {r.bound_source}."
+    )
+
+
+def render_markdown(sec: RepairedSection) -> str:
+    out = [f"\n## {TITLE}\n", _intro(sec) + "\n", "| | paper | repaired |", "|---|---|---|"]
+    out += ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in _rows(sec)]
+    return "\n".join(out) + "\n"
+
+
+def render_html(sec: RepairedSection) -> str:
+    e = html.escape
+    body = "".join(f"<tr><th>{e(a)}</th><td>{e(b)}</td><td>{e(c)}</td></tr>" for a, b, c in _rows(sec))
+    return (
+        f'<section id="repaired"><h2>{e(TITLE)}</h2><p>{e(_intro(sec))}</p>'
+        f'<div style="overflow-x:auto"><table><thead><tr><th></th><th>paper</th><th>repaired</th>'
+        f"</tr></thead><tbody>{body}</tbody></table></div></section>"
+    )
