@@ -1,0 +1,75 @@
+"""The decisive run of issue 11, Part 4: held worst-case heave w = +w_bar over the first seamount.
+
+On the preset world the paper formulation's RNMPC dips to 6.66 m < d_min = 7 m over the first
+seamount (the property suite's counterexample). The claim under test: the repaired
+(path-following) design keeps clearance >= d_min there. Both runs cover the first leg (100 s,
+as the property suite's). Measured when this was written (repaired candidate of
+``test_pathfollow.candidate``: corridor 30 m, u_r = 16 m/s): the repaired design does **not**
+keep d_min: 4.888 m at t = 46 s, x = 757 m, where the seamount rises about 55 m above the leg,
+outside its 30 m corridor, so the corridor OCP is infeasible there and the rejoin and the safe
+command take over. The test states the claim and is expected to fail on it (strict), like the
+property suite's counterexamples: it starts to fail the day the claim holds (XPASS) or the
+paper's counterexample is no longer reproduced.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_pathfollow import candidate
+
+from rnmpc_verify.design import load_design, load_preset
+from rnmpc_verify.sim import SimOptions, compute_metrics, make_controller, simulate
+from rnmpc_verify.sim.disturbance import make_disturbance
+
+T_LEG = 100.0  # [s]: the first leg and the first seamount
+REPAIRED = Path(__file__).resolve().parents[3] / "rnmpc_verify" / "presets" / "tase2024_repaired.toml"
+
+
+class DMinBroken(AssertionError):
+    """The repaired design's run goes below d_min."""
+
+
+def _held(design):  # noqa: ANN001, ANN202
+    dist = make_disturbance(design, kind="constant", amplitude=design.limits.heave_max)
+    tr = simulate(design, make_controller(design, "rnmpc"), disturbance=dist, options=SimOptions(t_max=T_LEG))
+    return tr, compute_metrics(tr, design)
+
+
+def repaired_design():  # noqa: ANN201
+    """The repair command's preset output when it is there, else the candidate built like it."""
+    return load_design(str(REPAIRED)) if REPAIRED.exists() else candidate()
+
+
+@pytest.mark.slow
+def test_paper_formulation_breaks_d_min_under_held_heave() -> None:
+    """The premise: the paper formulation goes below d_min over the first seamount."""
+    d = load_preset()
+    tr, m = _held(d)
+    assert float(np.max(np.abs(tr.disturbance))) <= d.limits.heave_max  # Assumption 1 holds
+    assert m.min_clearance < d.mpc.safe_distance
+    assert m.min_clearance == pytest.approx(6.6567, abs=5e-3)  # measured; the property suite's 6.66 m
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    raises=DMinBroken,
+    strict=True,
+    reason="measured: the repaired design (corridor 30 m, u_r 16 m/s) dips to 4.89 m < d_min = 7 m "
+    "over the first seamount under held +w_bar: the seamount blocks its corridor",
+)
+def test_repaired_design_keeps_d_min_under_held_heave() -> None:
+    """Property: under w = +w_bar held, the repaired design keeps clearance >= d_min on the first leg."""
+    d = repaired_design()
+    assert d.formulation.path_following
+    tr, m = _held(d)
+    assert float(np.max(np.abs(tr.disturbance))) <= d.limits.heave_max
+    if m.min_clearance < d.mpc.safe_distance:
+        i = int(np.argmin(tr.clearance))
+        raise DMinBroken(
+            f"min clearance {m.min_clearance:.4f} m < d_min = {d.mpc.safe_distance} m "
+            f"at t = {tr.t[i]:.2f} s, "
+            f"x = {tr.states[i].tolist()}"
+        )
