@@ -336,6 +336,13 @@ def _args_report(p: argparse.ArgumentParser) -> None:
     budget_arg(p)
     seeds_arg(p, "compare")
     p.add_argument("--campaign", default=None, metavar="DIR", help="add the campaign in DIR to the report")
+    p.add_argument(
+        "--repaired",
+        default=None,
+        metavar="FILE",
+        help="add the paper formulation vs this path-following design (e.g. repair's repaired.toml), "
+        "both in closed loop under held heave +w_bar",
+    )
 
 
 def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
@@ -355,6 +362,7 @@ def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
             on_stage=on_stage,
             progress=tick,
             campaign=args.campaign,
+            repaired=args.repaired,
         )
     out.write(written.report.summary.headline + "\n")
     out.write("wrote " + ", ".join(str(p) for p in written.files) + "\n")

@@ -70,3 +70,7 @@ class ReportDocument(_Strict):
     campaign: dict[str, Any] | None = Field(
         default=None, description="the campaign section (campaign.report); null: no --campaign"
     )
+    repaired: dict[str, Any] | None = Field(
+        default=None,
+        description="paper formulation vs repaired design (report.repaired); null: no --repaired",
+    )

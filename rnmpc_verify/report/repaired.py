@@ -84,11 +84,17 @@ class RepairedSection:
     runs: tuple[FormulationRun, FormulationRun]  # (paper, repaired)
 
     def to_json(self) -> dict[str, Any]:
+        """Strict JSON: a number that is not finite (no control step to measure) becomes null."""
+
+        def clean(v: Any) -> Any:
+            return None if isinstance(v, float) and not math.isfinite(v) else v
+
         return {
             "disturbance": self.disturbance,
             "world": self.world,
             "runs": [
-                {**r.__dict__, "keeps_d_min": r.keeps_d_min, "within_bound": r.within_bound}
+                {k: clean(v) for k, v in r.__dict__.items()}
+                | {"keeps_d_min": r.keeps_d_min, "within_bound": r.within_bound}
                 for r in self.runs
             ],
         }

@@ -162,9 +162,11 @@ def write_report(
     on_stage: build.Stage = build.no_stage,
     progress: Callable[[str], None] | None = None,
     campaign: str | Path | None = None,
+    repaired: str | Path | None = None,
 ) -> ReportFiles:
     """Gather, build and render the report of ``design`` into ``outdir`` (see the module doc);
-    ``campaign``: a campaign directory whose section (``campaign.report``) is appended."""
+    ``campaign``: a campaign directory whose section (``campaign.report``) is appended;
+    ``repaired``: a path-following design file, compared with ``design`` (:mod:`.repaired`)."""
     from ..obligations import run_proofs
     from . import proofs as proof_section
     from .html import render_html
@@ -180,6 +182,7 @@ def write_report(
 
             section = camp.campaign_section(campaign, tmp / "figures")
             extra = tuple(f.path for f in section.figures)
+        rep_design = _repaired_design(repaired) if repaired is not None else None  # before the long work
         results = build.gather(
             design, sim=sim, budget_s=budget_s, seeds=seeds, on_stage=on_stage, progress=progress
         )
@@ -209,6 +212,13 @@ def write_report(
         doc["proofs"] = proofs.to_dict()
         if section is not None:
             doc["campaign"] = section.to_json()
+        rsec = None
+        if rep_design is not None:
+            from . import repaired as rep
+
+            on_stage("repaired", None)
+            rsec = rep.repaired_section(design, rep_design)
+            doc["repaired"] = rsec.to_json()
         _dump(tmp / "evidence.json", results.checklist, indent=None)
         _dump(tmp / "report.json", doc, indent=1)
         report = build.build_document(doc)
@@ -219,9 +229,25 @@ def write_report(
         if section is not None:
             md += camp.render_markdown(section)
             page = page.replace("</body>", camp.render_html(section, pngs) + "</body>", 1)
+        if rsec is not None:
+            md += rep.render_markdown(rsec)
+            page = page.replace("</body>", rep.render_html(rsec) + "</body>", 1)
         (tmp / "report.md").write_text(md, encoding="utf-8")
         (tmp / "report.html").write_text(page, encoding="utf-8")
     files = tuple(shown / f for f in REPORT_FILES) + tuple(shown / f["path"] for f in figures)
     files += tuple(shown / p for p in extra)
     on_stage("writing", 0.0)
     return ReportFiles(shown, files, report)
+
+
+def _repaired_design(path: str | Path) -> Design:
+    """The ``--repaired`` design, loaded and checked to be path-following (DesignError: exit 2)."""
+    from ..design import load_design
+    from ..errors import DesignError
+
+    d = load_design(str(path))
+    if not d.formulation.path_following:
+        raise DesignError(
+            f'--repaired {path}: [formulation] kind must be "path_following"; got {d.formulation.kind!r}'
+        )
+    return d
