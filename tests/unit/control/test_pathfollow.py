@@ -199,3 +199,28 @@ def test_leg_switch_rule(design) -> None:
     ctrl = _ctrl(design)
     out = ctrl(_obs(after))
     assert ctrl.leg == 1 and any(e.startswith("leg_switch: 0 -> 1") for e in out.events)
+
+
+def test_closed_loop_outputs_are_checked_or_fallbacks(design) -> None:
+    """Property: in closed loop on the preset world under held +w_bar (25 s, up to the first
+    seamount's slope), every "ok" output meets every row and every "rejoin" output the obstacle,
+    U and theta_bar rows, by the independent re-check, against the circles the controller had."""
+    from rnmpc_verify.sim import SimOptions, simulate
+    from rnmpc_verify.sim.disturbance import make_disturbance
+
+    ctrl = _ctrl(design)
+    dist = make_disturbance(design, kind="constant", amplitude=design.limits.heave_max)
+    tr = simulate(design, ctrl, disturbance=dist, options=SimOptions(t_max=26.0))
+    assert tr.states_ctrl[-1, 0] < 1000.0  # leg 0 throughout
+    seen = set(tr.status)
+    assert "ok" in seen and seen <= {"ok", "rejoin", "shifted_plan", "safe_stop"}
+    for k, status in enumerate(tr.status):
+        circles = tuple(Circle(x, z, r) for kk, x, z, r in tr.circles if int(kk) == k)
+        plan, inputs = tr.plans[k][: design.mpc.horizon + 1], tr.plan_inputs[k][: design.mpc.horizon]
+        if status == "ok":
+            assert independent_violation(design, ctrl, tr.states_ctrl[k], plan, inputs, circles) <= TOL, k
+        elif status == "rejoin":  # corridor and terminal free: check the rest with a huge corridor
+            free = design.replace("formulation.corridor", 1e9)
+            loose = free.replace("formulation.terminal_set", [[1e-12, 0.0], [0.0, 1e-12]])
+            assert independent_violation(loose, ctrl, tr.states_ctrl[k], plan, inputs, circles) <= TOL, k
+        assert np.allclose(tr.inputs[k], inputs[0]), k
