@@ -11,6 +11,8 @@ row                           meaning                                          c
 ===========================  ==============================================  ==================
 min clearance                 min over plant samples of clearance [m]          ``Metrics``
 completion time               time of the last waypoint, None if one missed    ``Metrics``
+                              (R_d; a path follower may pass a waypoint
+                              farther than R_d: then see the end of the run)
 cross-track bound             e_bar when ``pathfollow.iss`` holds, else None    :func:`iss_bound`
 max |e| (control samples)     max_k>=1 |e_k|: what the bound speaks of          :func:`cross_track`
 max |e| (plant samples)       the same between samples                          :func:`cross_track`
@@ -53,6 +55,7 @@ class FormulationRun:
     design: str  # design name
     formulation: str  # "paper" or "path_following"
     end_reason: str
+    end_time: float  # [s], when the run ended (end_reason)
     min_clearance: float  # [m]
     d_min: float  # [m]
     time_below_d_min: float  # [s]
@@ -159,6 +162,7 @@ def _run(label: str, design: Design, world: Any, dist: Any, options: Any) -> For
         design=design.name,
         formulation=design.formulation.kind,
         end_reason=m.end_reason,
+        end_time=float(tr.t[-1]),
         min_clearance=float(m.min_clearance),
         d_min=float(m.d_min),
         time_below_d_min=float(m.time_below_d_min),
@@ -209,7 +213,7 @@ def _rows(sec: RepairedSection) -> list[tuple[str, str, str]]:
     p, r = sec.runs
     rows = [
         ("formulation", p.formulation, r.formulation),
-        ("end of run", p.end_reason, r.end_reason),
+        ("end of run", *(f"{x.end_reason} at {x.end_time:.1f} s" for x in (p, r))),
         ("min clearance (d_min)", *(f"{num(x.min_clearance, 'm')} ({x.d_min:g} m)" for x in (p, r))),
         ("keeps d_min", *("yes" if x.keeps_d_min else "no" for x in (p, r))),
         ("time below d_min", *(num(x.time_below_d_min, "s", 1) for x in (p, r))),

@@ -5,9 +5,12 @@ seamount (the property suite's counterexample). The claim under test: the repair
 (path-following) design keeps clearance >= d_min there. Both runs cover the first leg (100 s,
 as the property suite's). Measured when this was written (repaired candidate of
 ``test_pathfollow.candidate``: corridor 30 m, u_r = 16 m/s): the repaired design does **not**
-keep d_min: 4.888 m at t = 46 s, x = 757 m, where the seamount rises about 55 m above the leg,
-outside its 30 m corridor, so the corridor OCP is infeasible there and the rejoin and the safe
-command take over. The test states the claim and is expected to fail on it (strict), like the
+keep d_min: 4.888 m at t = 46 s, x = 757 m. The seamount rises about 55 m above the leg, outside
+the 30 m corridor, and to climb in time the plan needs more pitch than the terminal set allows
+(|psi| <= 9.7 deg on T, reached within N = 5 steps at q_bar = 5 deg/s): from t = 24 s the corridor
+OCP has no answer, and the rejoin (corridor and terminal rows free, its cost still pulling toward
+the leg), the shifted plan and the safe command alternate over the slope. Wider corridors do not
+fix it (measured the same way: 70 m, u_r = 20: 2.22 m; 100 m, u_r = 20: 5.39 m). The test states the claim and is expected to fail on it (strict), like the
 property suite's counterexamples: it starts to fail the day the claim holds (XPASS) or the
 paper's counterexample is no longer reproduced.
 """

@@ -48,7 +48,7 @@ def _section() -> rep.RepairedSection:
     # renderer input only: the renderers format whatever they are given
     def run(label: str, form: str, clearance: float, done: float | None, bound: float | None):  # noqa: ANN202
         return rep.FormulationRun(
-            label, "d", form, "completed", clearance, 7.0, 1.5, done, bound, "src", 12.5, 13.0,
+            label, "d", form, "completed", 230.0, clearance, 7.0, 1.5, done, bound, "src", 12.5, 13.0,
             0.001, 0.002, 0.25, 100, {"ok": 98, "safe_stop": 2},
         )  # fmt: skip
 
