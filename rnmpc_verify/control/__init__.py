@@ -1,7 +1,9 @@
-"""Controllers: the RNMPC of Eq. (9) and the DVA baseline of Eqs. (37)-(41)."""
+"""Controllers: the RNMPC of Eq. (9), its path-following form (issue 11) and the DVA baseline of
+Eqs. (37)-(41)."""
 
 from .base import Circle, Controller, ControlOutput, Observation
 from .dva import DVA
+from .pathfollow import PathFollowingRNMPC
 from .rnmpc import DEFAULT_SOLVER, RNMPC, SOLVERS, PlanCheck, SoftReport, SolverSet, check_plan
 from .safe import safe_command
 
@@ -12,6 +14,7 @@ __all__ = [
     "Observation",
     "DVA",
     "RNMPC",
+    "PathFollowingRNMPC",
     "DEFAULT_SOLVER",
     "SOLVERS",
     "PlanCheck",
