@@ -13,7 +13,7 @@ OCP                             :mod:`.pathfollow_ocp` (shared skeleton         
                                 :class:`.transcription.Shooting`)
 terminal ingredients            the file's (u_r, K, P_T, P_V), else synthesized  ``pathfollow.synthesis``
 leg switch (legswitch)          switch from leg l to l+1 at the first sample     :func:`follow_leg`
-                                with s >= s_sw(l), s_sw of ``switch_point``;
+                                with s >= s_sw(l), s_sw of ``plan_switch``;
                                 never before the loop's own waypoint index
 fallbacks                       the paper controller's chain (checked answers    :mod:`.fallback`
                                 only); then the rejoin (below); then the
@@ -115,8 +115,8 @@ _SETUPS: dict[tuple[str, str], PathSetup] = {}
 
 def path_setup(design: Design, reading: str = "structural") -> PathSetup:
     """The ingredients, corridor, radii and switching points of a path-following design (cached)."""
-    from ..pathfollow.conditions import Certified, corridor, tightening
-    from ..pathfollow.legswitch import switch_point
+    from ..pathfollow.conditions import corridor, tightening
+    from ..pathfollow.legswitch import plan_switch
     from ..pathfollow.synthesis import synthesize
 
     key = (repr(design.raw_toml), reading)
@@ -130,7 +130,7 @@ def path_setup(design: Design, reading: str = "structural") -> PathSetup:
         res = PathSetup(None, math.nan, radii, (), f"no terminal ingredients: {exc}")
         _SETUPS[key] = res
         return res
-    e_bar = corridor(design, Certified(ti, (), False))
+    e_bar = corridor(design, ti)
     empty = [i for i in range(1, n) if not (e_bar - radii[i] > 0)]
     reason = (
         f"{reading} reading: tightened corridor X_{empty[0]} is empty "
@@ -140,9 +140,8 @@ def path_setup(design: Design, reading: str = "structural") -> PathSetup:
     )
     sw: tuple[float | None, ...] = ()
     if reason is None:
-        sw = tuple(
-            switch_point(design, ti, j, e_bar, radii) for j in range(len(design.mission.waypoints) - 1)
-        )
+        plans = [plan_switch(design, ti, j, e_bar, radii) for j in range(len(design.mission.waypoints) - 1)]
+        sw = tuple(None if pl is None else pl.s_sw for pl in plans)
     res = PathSetup(ti, float(e_bar), tuple(float(r) for r in radii), sw, reason)
     _SETUPS[key] = res
     return res

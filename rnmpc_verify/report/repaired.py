@@ -138,9 +138,9 @@ def iss_bound(design: Design) -> tuple[float | None, str]:
     """(e_bar, source) when the design's ISS condition holds (structural reading), else (None, why)."""
     if not design.formulation.path_following:
         return None, "none: the paper formulation's Theorem 3 (ISS about x_l) cannot hold (issue 11, Part 1)"
-    from ..pathfollow.conditions import iss
+    from ..pathfollow.conditions import evaluate
 
-    res = iss(design, "structural")
+    res = evaluate(design, "pathfollow.iss", "structural")  # decided as the checklist does
     if res.verdict != "holds":
         return None, f"none: pathfollow.iss is {res.verdict}"
     return float(res.values["cross_track_bound"]), "pathfollow.iss (structural): |e_k| <= e_bar, k >= 1"

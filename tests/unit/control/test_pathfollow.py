@@ -46,9 +46,20 @@ def candidate(corridor: float = 30.0, cruise: float = 16.0) -> Design:
     )
 
 
+def repaired() -> Design:
+    """The preset's repaired design as ``rnmpc-verify repair`` wrote it
+    (``presets/tase2024_repaired.toml``), else the candidate built the same way."""
+    from importlib import resources
+
+    from rnmpc_verify.design import load_design
+
+    f = resources.files("rnmpc_verify.presets").joinpath("tase2024_repaired.toml")
+    return load_design(str(f)) if f.is_file() else candidate()
+
+
 @pytest.fixture(scope="module")
 def design() -> Design:
-    return candidate()
+    return repaired()
 
 
 class FailingSolvers(SolverSet):

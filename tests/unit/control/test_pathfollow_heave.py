@@ -2,33 +2,33 @@
 
 On the preset world the paper formulation's RNMPC dips to 6.66 m < d_min = 7 m over the first
 seamount (the property suite's counterexample). The claim under test: the repaired
-(path-following) design keeps clearance >= d_min there. Both runs cover the first leg (100 s,
-as the property suite's). Measured when this was written (repaired candidate of
-``test_pathfollow.candidate``: corridor 30 m, u_r = 16 m/s): the repaired design does **not**
-keep d_min: 4.888 m at t = 46 s, x = 757 m. The seamount rises about 55 m above the leg, outside
-the 30 m corridor, and to climb in time the plan needs more pitch than the terminal set allows
-(|psi| <= 9.7 deg on T, reached within N = 5 steps at q_bar = 5 deg/s): from t = 24 s the corridor
-OCP has no answer, and the rejoin (corridor and terminal rows free, its cost still pulling toward
-the leg), the shifted plan and the safe command alternate over the slope. Wider corridors do not
-fix it (measured the same way: 70 m, u_r = 20: 2.22 m; 100 m, u_r = 20: 5.39 m). The test states the claim and is expected to fail on it (strict), like the
-property suite's counterexamples: it starts to fail the day the claim holds (XPASS) or the
-paper's counterexample is no longer reproduced.
+(path-following) design keeps clearance >= d_min there. Both runs cover the first leg (100 s, as
+the property suite's).
+
+Measured when this was written, with ``presets/tase2024_repaired.toml`` (corridor 30 m,
+u_r = 16 m/s, as ``rnmpc-verify repair`` wrote it): the repaired design does **not** keep d_min:
+4.888 m at t = 46 s, x = 757 m. The seamount rises about 55 m above the leg, outside the 30 m
+corridor, and climbing in time needs more pitch than the terminal set allows (|psi| <= 9.7 deg
+on T, to be reached within N = 5 steps at q_bar = 5 deg/s): from t = 24 s the corridor OCP has no
+answer, and the rejoin (corridor and terminal rows free, its cost still pulling toward the leg),
+the shifted plan and the safe command alternate over the slope. Wider corridors do not fix it
+(measured the same way: 70 m with u_r = 20 m/s: 2.22 m; 100 m with u_r = 20 m/s: 5.39 m).
+
+The test states the claim and is expected to fail on it (strict), like the property suite's
+counterexamples: it fails the day the claim holds (XPASS) or the run stops reproducing the dip.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
-from test_pathfollow import candidate
+from test_pathfollow import repaired
 
-from rnmpc_verify.design import load_design, load_preset
+from rnmpc_verify.design import load_preset
 from rnmpc_verify.sim import SimOptions, compute_metrics, make_controller, simulate
 from rnmpc_verify.sim.disturbance import make_disturbance
 
 T_LEG = 100.0  # [s]: the first leg and the first seamount
-REPAIRED = Path(__file__).resolve().parents[3] / "rnmpc_verify" / "presets" / "tase2024_repaired.toml"
 
 
 class DMinBroken(AssertionError):
@@ -39,11 +39,6 @@ def _held(design):  # noqa: ANN001, ANN202
     dist = make_disturbance(design, kind="constant", amplitude=design.limits.heave_max)
     tr = simulate(design, make_controller(design, "rnmpc"), disturbance=dist, options=SimOptions(t_max=T_LEG))
     return tr, compute_metrics(tr, design)
-
-
-def repaired_design():  # noqa: ANN201
-    """The repair command's preset output when it is there, else the candidate built like it."""
-    return load_design(str(REPAIRED)) if REPAIRED.exists() else candidate()
 
 
 @pytest.mark.slow
@@ -65,7 +60,7 @@ def test_paper_formulation_breaks_d_min_under_held_heave() -> None:
 )
 def test_repaired_design_keeps_d_min_under_held_heave() -> None:
     """Property: under w = +w_bar held, the repaired design keeps clearance >= d_min on the first leg."""
-    d = repaired_design()
+    d = repaired()
     assert d.formulation.path_following
     tr, m = _held(d)
     assert float(np.max(np.abs(tr.disturbance))) <= d.limits.heave_max

@@ -17,7 +17,7 @@ from rnmpc_verify.sim import SimOptions, make_controller, simulate
 from rnmpc_verify.sim.disturbance import make_disturbance
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "control"))
-from test_pathfollow import candidate  # noqa: E402
+from test_pathfollow import repaired  # noqa: E402
 
 
 def _held_run(design, t_max: float):  # noqa: ANN001, ANN202
@@ -30,7 +30,7 @@ def _held_run(design, t_max: float):  # noqa: ANN001, ANN202
 def test_cross_track_on_the_level_first_leg_is_the_depth_error(which: str) -> None:
     """On the first leg (level, z = 1300 m) e = z - 1300: the section's cross-track is checked
     against that closed form, sample by sample, for both formulations."""
-    d = load_preset() if which == "paper" else candidate()
+    d = load_preset() if which == "paper" else repaired()
     tr = _held_run(d, 12.0)
     assert np.all(tr.states[:, 0] < 1000.0)  # still on the first leg, before any switch point
     e_ctrl, e_plant = rep.cross_track(d, tr)
