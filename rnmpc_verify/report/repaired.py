@@ -222,6 +222,10 @@ def _rows(sec: RepairedSection) -> list[tuple[str, str, str]]:
         ("max cross-track, control samples", *(num(x.max_cross_track_ctrl, "m") for x in (p, r))),
         ("max cross-track, plant samples", *(num(x.max_cross_track_plant, "m") for x in (p, r))),
         (
+            "max cross-track within the bound",
+            *("n/a" if x.within_bound is None else "yes" if x.within_bound else "no" for x in (p, r)),
+        ),
+        (
             "solve time p50 / p95 / max",
             *(
                 f"{x.solve_p50 * 1e3:.1f} / {x.solve_p95 * 1e3:.1f} / {x.solve_max * 1e3:.1f} ms"
@@ -239,7 +243,9 @@ def _intro(sec: RepairedSection) -> str:
     return (
         f"World {sec.world}, heave {d.get('kind')} amplitude {d.get('amplitude')} m/s "
         f"(peak {d.get('peak')}). Paper design {p.design}, repaired design {r.design}. "
-        f"Cross-track bound: paper {p.bound_source}; repaired {r.bound_source}."
+        f"Cross-track bound: paper {p.bound_source}; repaired {r.bound_source}. The certified bound "
+        "speaks of runs whose corridor OCP stays feasible; an obstacle that blocks the corridor "
+        "forces rejoin, shifted-plan and safe-command steps (counted below), which it does not cover."
     )
 
 

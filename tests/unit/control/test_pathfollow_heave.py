@@ -71,3 +71,31 @@ def test_repaired_design_keeps_d_min_under_held_heave() -> None:
             f"at t = {tr.t[i]:.2f} s, "
             f"x = {tr.states[i].tolist()}"
         )
+
+
+@pytest.mark.parametrize(
+    "heave",
+    [
+        pytest.param(+1.0, id="held +w_bar"),
+        pytest.param(-1.0, id="held -w_bar", marks=pytest.mark.slow),
+    ],
+)
+def test_certified_cross_track_bound_holds_where_no_obstacle_blocks_the_corridor(heave: float) -> None:
+    """Property: with no obstacle (world "flat"), under held heave of either sign, every call is
+    a checked corridor answer ("ok") and |e_k| <= e_bar for k >= 1, the bound pathfollow.iss
+    certifies (its ``cross_track_bound`` is the corridor), over the whole mission, leg switches
+    included."""
+    from rnmpc_verify.report.repaired import cross_track
+
+    d = repaired().replace("world.name", "flat")
+    n = 400  # [s] checked
+    dist = make_disturbance(
+        d.replace("disturbance.values", [heave * 2.0]).replace("disturbance.kind", "sequence")
+    )
+    assert float(np.max(np.abs(dist(np.arange(n, dtype=float))))) == d.limits.heave_max
+    ctrl = make_controller(d, "rnmpc", solver="sqp_qrqp", compiler=None)
+    tr = simulate(d, ctrl, disturbance=dist)
+    assert tr.end_reason in ("completed", "last_waypoint_missed")
+    assert set(tr.status) == {"ok"}
+    e_ctrl, _ = cross_track(d, tr)
+    assert 0 < e_ctrl <= d.formulation.corridor

@@ -66,6 +66,7 @@ def test_renderers_show_every_row_and_json_is_strict() -> None:
         assert row in md and row in page
     assert "6.66 m (7 m)" in md and "7.50 m (7 m)" in md
     assert "| keeps d_min | no | yes |" in md
+    assert "| max cross-track within the bound | n/a | yes |" in md
     assert "1.0 / 2.0 / 250.0 ms" in md
     doc = sec.to_json()
     json.dumps(doc, allow_nan=False)
