@@ -12,8 +12,11 @@ pathfollow.recursive_feasibility        per leg: u_r in U, f(T) in T ~ D, |K xi|
                                         q_bar and |theta_l + psi| <= theta_bar on T,   + closed form
                                         T in X_{N-1}: e_ext <= e_bar - r_{N-1}
 pathfollow.iss                          |e_k| <= e_bar for k >= 1, and Delta J <=       closed form
-                                        -L + sigma: J decreases outside
+                                        -L + sigma: J decreases outside               + certificates
                                         D_pf = {q_e e^2 + q_psi psi^2 <= sigma}
+pathfollow.leg_switch                   every consecutive pair: the plan from T_l at   certificates
+                                        the switching point is feasible for leg l+1
+                                        (:mod:`.legswitch`)
 =====================================  ==========================================  ===========
 
 Readings: ``structural`` uses the tightening this formulation's error map gives (r_i = i gamma:
@@ -23,6 +26,7 @@ Recursive feasibility follows [26]'s shifted candidate: the shifted plan from th
 differs from the old prediction by the same d in e at every step (the e-map does not depend on
 e), so it meets X_i when the old plan met X_{i+1} = X_i shrunk by gamma, and its last state lies
 in T ~ D plus d, inside T, where the terminal law keeps it admissible and maps it into T ~ D.
+
 Each condition is a for-all condition of the registry: :func:`problems` states its claims from
 the design alone (the file's terminal ingredients, else the SDP's; the switching plans by seeded
 sampling), the checklist decides them, and the function of the condition's name concludes from
@@ -51,6 +55,7 @@ from ..settings import FAILS, HOLDS, INCONCLUSIVE
 from ..theory.common import ReadingResult, check_reading
 from ..theory.exact import exact_deg, legs_exact
 from .certificates import PSI, forall_problems, rational, sector_fact
+from .registered import PROBLEM_BUDGET_S
 from .synthesis import TerminalIngredients, partial_ingredients, stage_weights, synthesize
 
 __all__ = [
@@ -74,9 +79,6 @@ CONDITION_IDS = (
     "pathfollow.iss",
     "pathfollow.leg_switch",
 )
-#: engine time per for-all problem [s] (the SOS certificates of the terminal claims take under a
-#: second and the leg-switch claims 1-10 s of interval B&B on an idle core).
-PROBLEM_BUDGET_S = 20.0
 
 
 @dataclass(frozen=True)
@@ -94,6 +96,7 @@ class Terminal:
 
 _CACHE: dict[str, Terminal] = {}
 _SWITCH: dict[str, tuple[list[dict[str, Any]], list[ForallProblem]]] = {}
+_SEEN: dict[Any, Any] = {}  # evaluate's decisions, by statement (identical ones decided once)
 
 
 def _sector_problem(psi_s: sp.Rational) -> ForallProblem:
@@ -455,12 +458,15 @@ def evaluate(design: Design, cid: str, reading: str, budget_s: float = PROBLEM_B
     from ..certify import decide
     from ..certify.aggregate import aggregate, decide_once
     from ..theory import registry
-    from ..theory.condition import ReadingContext
+    from ..theory.condition import ForallCondition, ReadingContext
 
     cond = registry.get(cid)
+    if not isinstance(cond, ForallCondition):
+        raise KeyError(f"{cid} is not a for-all condition")
     ctx = ReadingContext(design, reading)
-    seen: dict[Any, Any] = {}
-    decisions = [(p, decide_once(p, budget_s, seen, decide)) for p in cond.problems(ctx)]
+    if len(_SEEN) > 256:
+        _SEEN.clear()
+    decisions = [(p, decide_once(p, budget_s, _SEEN, decide)) for p in cond.problems(ctx)]
     verdict, margin, engines = aggregate(decisions)
     counts = {
         "problems": len(decisions),

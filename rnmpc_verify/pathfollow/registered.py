@@ -17,7 +17,12 @@ from ..theory.condition import ForallCondition, ReadingContext, num
 if TYPE_CHECKING:
     from ..certify.problem import ForallProblem
 
-__all__ = ["CONDITIONS", "PathFollowingCondition"]
+__all__ = ["CONDITIONS", "PathFollowingCondition", "PROBLEM_BUDGET_S"]
+
+#: engine work budget per for-all problem [s at nominal rates, certify.work]: the leg-switch
+#: claims settle in under 4000 cells (2 s) and decrease_sector's SOS needs the SDP share after
+#: the interval's; a claim that cannot be decided costs the whole budget.
+PROBLEM_BUDGET_S = 20.0
 
 
 @dataclass(frozen=True)
@@ -30,7 +35,7 @@ class PathFollowingCondition(ForallCondition):
     fix_parameters: tuple[str, ...] = ()  # repair (rnmpc-verify repair) is the fix
     #: engine time per problem [s]; the checklist gives at least this much (its per-condition
     #: budget is sized for the paper's few problems)
-    problem_budget_s: float = 20.0
+    problem_budget_s: float = PROBLEM_BUDGET_S
 
     def problems(self, ctx: ReadingContext) -> list[ForallProblem]:
         from . import conditions
