@@ -51,13 +51,22 @@ def held(values: list[float], length: int) -> list[float]:
     return (out + [out[-1]] * length)[:length]
 
 
-#: the two plant integrations may differ by the closed loop's RK4 error (mm); more is a bug
-STATE_GAP = 0.05  # [m]
+#: the two plant integrations may differ by the closed loop's RK4 error (mm) ...
+STATE_GAP = 0.005  # [m]
+#: ... plus, per jump of a sample-and-hold heave, about h |jump| / 6 (simulate's RK4 evaluates
+#: w at the end of its last sub-step; replay_plant's docstring), h = dt / 20; more is a bug
+SUBSTEP = PRESET.mpc.dt / 20
+
+
+def _gap_bound(p: rt.ClosedLoopProperties) -> float:
+    w = np.array([float(p.disturbance(t)) for t in p.trajectory.t_ctrl])
+    return STATE_GAP + 1.1 * SUBSTEP / 6 * float(np.abs(np.diff(w)).sum())
 
 
 def _replay(p: rt.ClosedLoopProperties) -> rt.IndependentReplay:
     r = rt.recheck_independently(PRESET, p)
-    assert r.max_state_gap < STATE_GAP, f"the plant integrations disagree by {r.max_state_gap} m"
+    bound = _gap_bound(p)
+    assert r.max_state_gap < bound, f"the plant integrations disagree by {r.max_state_gap} m > {bound} m"
     assert r.agrees(p.clearance.margin)
     return r
 
