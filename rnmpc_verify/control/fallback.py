@@ -26,6 +26,8 @@ from .safe import safe_command
 from .transcription import SoftTranscription, Transcription, check_plan, terminal_bounds
 
 if TYPE_CHECKING:
+    from .pathfollow import PathFollowingRNMPC
+    from .pathfollow_ocp import PathTranscription
     from .rnmpc import RNMPC
 
 __all__ = [
@@ -122,8 +124,8 @@ class Answer:
 
 
 def hard_chain(
-    ctl: RNMPC,
-    tr: Transcription,
+    ctl: RNMPC | PathFollowingRNMPC,
+    tr: Transcription | PathTranscription,
     M: int,
     x0: np.ndarray,
     p: np.ndarray,
@@ -144,7 +146,9 @@ def hard_chain(
     solves, spent = 0, 0.0
     for k, stage in enumerate((ctl.solver, *ctl.fallbacks)):
         cold = stage in ("cold", "ipopt_cold")
-        w0 = ctl.stop_guess(tr, x0) if cold else ctl.warm_guess(tr, x0)
+        # ctl and tr come in pairs (each controller passes its own transcription), which a union
+        # type cannot say
+        w0 = ctl.stop_guess(tr, x0) if cold else ctl.warm_guess(tr, x0)  # type: ignore[arg-type]
         first = k == 0
         kind = ctl.solver if stage == "cold" else ("ipopt" if stage.startswith("ipopt") else stage)
         sol = ctl.solvers.solve(

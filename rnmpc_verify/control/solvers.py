@@ -59,6 +59,7 @@ TRANSCRIPTION_CACHE_SIZE = 32
 
 K = TypeVar("K", bound=Hashable)
 V = TypeVar("V")
+T = TypeVar("T")  # a transcription (paper or path-following form)
 
 
 class LruCache(Generic[K, V]):
@@ -92,7 +93,7 @@ _TRANSCRIPTIONS: LruCache[tuple, Any] = LruCache(TRANSCRIPTION_CACHE_SIZE)
 _ROLLERS: LruCache[tuple[float, int], Any] = LruCache(16)
 
 
-def transcription(key: tuple, make: Callable[[], Transcription]) -> Transcription:
+def transcription(key: tuple, make: Callable[[], T]) -> T:
     """The hard transcription of a configuration ``key`` (built once, cached)."""
     return _TRANSCRIPTIONS.get_or_make(key, make)
 
