@@ -137,7 +137,12 @@ def cross_track(design: Design, traj: Any) -> tuple[float, float]:
 def iss_bound(design: Design) -> tuple[float | None, str]:
     """(e_bar, source) when the design's ISS condition holds (structural reading), else (None, why)."""
     if not design.formulation.path_following:
-        return None, "none: the paper formulation's Theorem 3 (ISS about x_l) cannot hold (issue 11, Part 1)"
+        return (
+            None,
+            "none: the paper formulation's Theorem 3 (ISS about x_l) cannot hold "
+            "(proofs/test_proof_impossibility.py: no compact set around a waypoint is kept "
+            "under held heave)",
+        )
     from ..pathfollow.conditions import evaluate
 
     res = evaluate(design, "pathfollow.iss", "structural")  # decided as the checklist does
