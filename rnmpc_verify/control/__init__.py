@@ -1,4 +1,4 @@
-"""Controllers: the RNMPC of Eq. (9), its path-following form (issue 11) and the DVA baseline of
+"""Controllers: the RNMPC of Eq. (9), its path-following form and the DVA baseline of
 Eqs. (37)-(41)."""
 
 from .base import Circle, Controller, ControlOutput, Observation

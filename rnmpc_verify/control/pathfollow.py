@@ -1,4 +1,4 @@
-"""The RNMPC in path-following form (issue 11, Part 4): follow each leg, not a point.
+"""The RNMPC in path-following form: follow each leg, not a point.
 
 Let leg l run from waypoint l-1 (the start for l = 0) to waypoint l, with pitch theta_l (Eq. 1),
 xi = (e, psi) its cross-track and pitch error (:mod:`rnmpc_verify.pathfollow.dynamics`),

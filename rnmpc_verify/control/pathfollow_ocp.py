@@ -1,4 +1,4 @@
-"""The OCP of the path-following RNMPC (issue 11, Part 4) on the shared multiple-shooting skeleton.
+"""The OCP of the path-following RNMPC on the shared multiple-shooting skeleton.
 
 The followed leg ends at waypoint p_l = (x_l, z_l) with pitch theta_l (Eq. 1); its tangent and
 normal are those of :func:`rnmpc_verify.pathfollow.dynamics.frame`, t = (cos theta_l, -sin

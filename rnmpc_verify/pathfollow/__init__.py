@@ -1,4 +1,4 @@
-"""The path-following formulation of the RNMPC (issue 11): follow each leg, not a point.
+"""The path-following formulation of the RNMPC: follow each leg, not a point.
 
 ==============  ==========================================================================
 module           content

@@ -15,7 +15,7 @@ e_dot            -u sin psi + w cos psi (derived)            :func:`continuous_e
 switch map       (e, s, psi) of leg l in leg l+1's frame     :func:`switch_map`
 ==============  ==========================================  ===========================
 
-The hand derivation of issue 11 (e_dot = -u sin psi + w cos psi, psi_dot = q, s_dot = u cos psi
+The hand derivation (e_dot = -u sin psi + w cos psi, psi_dot = q, s_dot = u cos psi
 + w sin psi) is checked against the model by :func:`hand_derivation_residual` (zero).
 The heave enters e only, and psi is exact given q: with the same inputs, two Euler
 trajectories keep psi equal and their (e, s) differ by the sum of the heave terms alone
@@ -78,7 +78,7 @@ def euler_error() -> sp.Matrix:
 
 
 def hand_derivation_residual() -> sp.Matrix:
-    """derived - hand (issue 11) for (e_dot, s_dot, psi_dot); zero when the hand form is right."""
+    """derived - hand for (e_dot, s_dot, psi_dot); zero when the hand form is right."""
     u, q, w = model.U_SYM[0], model.U_SYM[1], model.W_SYM
     hand = sp.Matrix([-u * sp.sin(PSI) + w * sp.cos(PSI), u * sp.cos(PSI) + w * sp.sin(PSI), q])
     return (continuous_error() - hand).applyfunc(sp.simplify)

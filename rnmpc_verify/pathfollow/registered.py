@@ -68,8 +68,8 @@ class PathFollowingCondition(ForallCondition):
         return f"{result.verdict}: {result.evidence.get('kind', '?')}, margin {num(result.margin)}"
 
 
-# The formulation's own tightening is the structural bound r_i = i gamma (issue 11: "the
-# constraint tightening uses this formulation's structural error bound"); the paper prints none
+# The formulation's own tightening is the structural bound r_i = i gamma (the constraint
+# tightening uses this formulation's structural error bound); the paper prints none
 # for it, so the literal reading does not apply to the conditions that use the tightening
 # (conditions.tightening still computes Remark 3's radii for comparison).
 _STRUCTURAL = ("structural",)
@@ -78,7 +78,7 @@ CONDITIONS = (
     PathFollowingCondition(
         "pathfollow.terminal_ingredients",
         "Terminal set, law and cost on the nonlinear error map",
-        "issue 11 (analogue of (17), (19), Theorem 1)",
+        "path following (analogue of (17), (19), Theorem 1)",
         "T = {xi^T P_T xi <= 1} robustly invariant under |w| <= w_bar, |K xi| <= q_bar, "
         "|theta_l + psi| <= theta_bar on every leg, V(xi+) - V(xi) + L <= 0 on T",
         function="terminal_ingredients",
@@ -86,7 +86,7 @@ CONDITIONS = (
     PathFollowingCondition(
         "pathfollow.recursive_feasibility",
         "Recursive feasibility on every leg",
-        "issue 11 (analogue of Theorem 2, (34))",
+        "path following (analogue of Theorem 2, (34))",
         "u_r in U, f(T) in T ~ D, T inside the tightened X_{N-1}: e_ext + r_{N-1} <= e_bar",
         depends_on=("pathfollow.terminal_ingredients",),
         readings=_STRUCTURAL,
@@ -95,7 +95,7 @@ CONDITIONS = (
     PathFollowingCondition(
         "pathfollow.iss",
         "ISS of (e, psi) with a cross-track bound",
-        "issue 11 (analogue of Theorem 3, (35))",
+        "path following (analogue of Theorem 3, (35))",
         "|e_k| <= e_bar for k >= 1 and Delta J <= -L + sigma(gamma)",
         depends_on=("pathfollow.recursive_feasibility",),
         readings=_STRUCTURAL,
@@ -104,7 +104,7 @@ CONDITIONS = (
     PathFollowingCondition(
         "pathfollow.leg_switch",
         "Leg switch for every consecutive pair",
-        "issue 11",
+        "path following (switch of legs, Eq. (1))",
         "from every state of T_l met in the switching window of leg l, leg l+1's OCP has a "
         "feasible plan (the state is in T_l there: the rule's premise, not proved here)",
         depends_on=("pathfollow.recursive_feasibility",),

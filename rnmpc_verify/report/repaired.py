@@ -1,5 +1,5 @@
 """The report's side-by-side section: the paper formulation against the repaired (path-following)
-design (issue 11, Part 4), on the same world under the same heave.
+design, on the same world under the same heave.
 
 Let e be the cross-track error n . (p - p_l) to the leg a controller follows (the loop's active
 leg for the paper formulation; for the path-following one, the leg of its switching rule,

@@ -32,7 +32,7 @@ def make_controller(design: Design, name: str, **kwargs: Any) -> Controller:
 
         return DVA(design)
     if name == "rnmpc" and design.formulation.path_following:
-        from ..control.pathfollow import PathFollowingRNMPC  # issue 11: same name, its own OCP
+        from ..control.pathfollow import PathFollowingRNMPC  # same name, its own OCP
 
         return PathFollowingRNMPC(design, **kwargs)
     if name == "rnmpc":
