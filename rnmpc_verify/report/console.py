@@ -82,7 +82,9 @@ def render_check(doc: Mapping[str, Any], width: int | None = None) -> str:
         max_widths={**{1 + i: 11 for i in range(len(readings))}, **({n_cols - 1: why_room} if keep else {})},
     )
     items: list[Any] = [head, table]
-    for r in readings:
+    # eps and eps_f of (23) are the paper formulation's; a path-following design has its own set
+    paper = ((doc.get("design") or {}).get("formulation") or {}).get("kind", "paper") == "paper"
+    for r in readings if paper else ():
         tp = (doc.get("terminal_parameters") or {}).get(r)
         if tp:
             items.append(
