@@ -21,9 +21,8 @@ clamp sin/cos to [-1, 1]; or when the objective is provably monotone in some coo
 box and its enclosure on the face where it is largest is ``<= 0`` ("m"; sound with constraints,
 since sup over box & S <= sup over the box). Before bisection the box is cut by every constraint
 ``c v + d <= 0`` in a single variable (same set S). Boxes are never dropped for any other reason,
-so a certificate is the list of settled leaves of a complete
-bisection tree, each leaf named by its bisection path; :func:`recheck_certificate` re-derives every
-leaf's box and enclosure from the JSON alone.
+so a certificate is the list of settled leaves of a complete bisection tree, each named by its
+path; :func:`recheck_certificate` re-derives every leaf's box and enclosure from the JSON alone.
 
 Homogeneous reduction (why): the terminal-decrease condition (Eq. 20) is a quadratic form in the
 errors, so it is *zero* at e = 0 and no interval enclosure of a box around the origin is ``<= 0``.
@@ -541,7 +540,6 @@ def interval_decide(
         free = [d for d in free_all if reg.fixed is None or d != reg.fixed[0]]
         reg.undecided.append((path, float("inf"), _volume(tbox, free)))
     und = sum(v for reg in regions for _, _, v in reg.undecided) / max(len(regions), 1)
-    wall_note = (f"stopped by the wall-clock cap after {n_boxes} of {max_boxes} cells",) if wall.hit else ()
     ub_und = max((u for reg in regions for _, u, _ in reg.undecided), default=-float("inf"))
     status: Status = CERTIFIED if not any(reg.undecided for reg in regions) else UNDECIDED
     if homog is not None:
@@ -577,7 +575,8 @@ def interval_decide(
     }
     if status == UNDECIDED:
         evidence["note"] = "partial interval proof: the listed boxes were not settled"
-    notes = [f"{n_boxes} boxes in {elapsed:.2f} s", *wall_note]
+    notes = [f"{n_boxes} boxes in {elapsed:.2f} s"]
+    notes += [f"stopped by the wall-clock cap after {n_boxes} of {max_boxes} cells"] if wall.hit else []
     if homog is not None:
         notes.append(
             f"homogeneous of degree {homog[1]} in {', '.join(map(str, homog[0]))}: {len(regions)} faces"
