@@ -31,6 +31,7 @@ if TYPE_CHECKING:
     from .rnmpc import RNMPC
 
 __all__ = [
+    "certified_chain",
     "FALLBACKS",
     "DEFAULT_FALLBACKS",
     "FALLBACK_STAGES",
@@ -121,6 +122,35 @@ class Answer:
     stage: str  # the chain stage that produced it
     solves: int  # solver calls made for it (with the failed ones before)
     solve_s: float  # their summed wall time [s]
+
+
+def certified_chain(
+    ctl: RNMPC | PathFollowingRNMPC,
+    tr: Transcription | PathTranscription,
+    M: int,
+    x0: np.ndarray,
+    p: np.ndarray,
+    lbg: np.ndarray,
+    ubg: np.ndarray,
+    terminal_on: bool,
+    relevant: Sequence[tuple[Any, Circle, float]],
+    extra: Sequence[Circle],
+    events: list[str],
+) -> tuple[Answer | None, int, float]:
+    """x_0 fixed in the bounds, then :func:`hard_chain`, unless :func:`step1_infeasible` proves that
+    no answer could pass the check (then no solver is called and the event says why)."""
+    lbx, ubx = tr.lbx.copy(), tr.ubx.copy()
+    lbx[tr.ix[0]] = x0
+    ubx[tr.ix[0]] = x0
+    rr_base = ctl.design.vehicle.collision_radius + ctl.design.mpc.safe_distance
+    checked = [(c.x, c.z, rr) for _, c, rr in relevant] + [(c.x, c.z, c.radius + rr_base) for c in extra]
+    why = None
+    if ctl.step1_certificate:
+        why = step1_infeasible(ctl.design, x0, checked, float(ctl.position_radii[1]))
+    if why is not None:
+        events.append(f"infeasible_step1: {why}; solvers skipped")
+        return None, 0, 0.0
+    return hard_chain(ctl, tr, M, x0, p, lbx, ubx, lbg, ubg, terminal_on, extra, events)
 
 
 def hard_chain(

@@ -54,11 +54,10 @@ from .codegen import BufferedFunction
 from .fallback import (
     DEFAULT_FALLBACKS,
     FALLBACKS,
+    certified_chain,
     clip_inputs,
-    hard_chain,
     safe_plan,
     shifted_plan,
-    step1_infeasible,
 )
 from .pathfollow_ocp import PathPlanCheck, PathTranscription
 from .safe import safe_command
@@ -276,30 +275,16 @@ class PathFollowingRNMPC:
                 lbg[tr.ig_obs[:, m]] = 0.0
             else:  # an unused slot: far away, its rows free
                 p[3 + 3 * m : 6 + 3 * m] = (x0[0] + 1e5, x0[1], 0.0)
-        lbx, ubx = tr.lbx.copy(), tr.ubx.copy()
-        lbx[tr.ix[0]] = x0
-        ubx[tr.ix[0]] = x0
-        checked = [(c.x, c.z, rr) for _, c, rr in relevant] + [
-            (c.x, c.z, c.radius + self._rr_base) for c in extra
-        ]
-        why = (
-            step1_infeasible(self.design, x0, checked, float(self.position_radii[1]))
-            if self.step1_certificate
-            else None
-        )
-        if why is None:
-            ans, solves, spent = hard_chain(self, tr, M, x0, p, lbx, ubx, lbg, ubg, True, extra, events)
-        else:
-            ans, solves, spent = None, 0, 0.0
-            events.append(f"infeasible_step1: {why}; solvers skipped")
+        ans, solves, spent = certified_chain(self, tr, M, x0, p, lbg, ubg, True, relevant, extra, events)
         status = "ok"
-        if ans is None and why is None:
-            # the corridor OCP has no checked answer: rejoin with the corridor and terminal rows
-            # free (obstacles, U and theta_bar stay hard); outside the certified guarantee
+        if ans is None and solves > 0:
+            # the corridor OCP has no checked answer (no solver runs where step 1 is proved
+            # infeasible): rejoin with the corridor and terminal rows free (obstacles, U and
+            # theta_bar stay hard); outside the certified guarantee
             lbg[tr.ig_corr], ubg[tr.ig_corr] = -math.inf, math.inf
             lbg[tr.ig_term], ubg[tr.ig_term] = -math.inf, math.inf
             events.append("rejoin: corridor and terminal rows relaxed")
-            ans, n2, t2 = hard_chain(self, tr, M, x0, p, lbx, ubx, lbg, ubg, True, extra, events)
+            ans, n2, t2 = certified_chain(self, tr, M, x0, p, lbg, ubg, True, relevant, extra, events)
             solves, spent, status = solves + n2, spent + t2, "rejoin"
         if ans is not None:
             plan, inputs = tr.unpack(ans.w)

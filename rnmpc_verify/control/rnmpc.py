@@ -95,12 +95,11 @@ from .fallback import (
     DEFAULT_FALLBACKS,
     FALLBACKS,
     SoftReport,
+    certified_chain,
     clip_inputs,
-    hard_chain,
     safe_plan,
     shifted_plan,
     soft_fallback,
-    step1_infeasible,
 )
 from .safe import safe_command
 from .solvers import DEFAULT_SOLVER, SOLVERS, SolverSet, roller, soft_transcription, transcription
@@ -321,24 +320,9 @@ class RNMPC:
         terminal_on = self._terminal_decision(x0, tgt, events)
         if terminal_on:
             lbg[tr.ig_term], ubg[tr.ig_term] = terminal_bounds(self.design, self.epsilon_f)
-        lbx, ubx = tr.lbx.copy(), tr.ubx.copy()
-        lbx[tr.ix[0]] = x0
-        ubx[tr.ix[0]] = x0
-        checked = [(c.x, c.z, rr) for _, c, rr in relevant] + [
-            (c.x, c.z, c.radius + self._rr_base) for c in extra
-        ]
-        why = (
-            step1_infeasible(self.design, x0, checked, float(self.position_radii[1]))
-            if self.step1_certificate
-            else None
+        ans, solves, spent = certified_chain(
+            self, tr, M, x0, p, lbg, ubg, terminal_on, relevant, extra, events
         )
-        if why is None:
-            ans, solves, spent = hard_chain(
-                self, tr, M, x0, p, lbx, ubx, lbg, ubg, terminal_on, extra, events
-            )
-        else:  # certified: no answer could pass the check, so no solver is called
-            ans, solves, spent = None, 0, 0.0
-            events.append(f"infeasible_step1: {why}; solvers skipped")
 
         def out(u_plan: np.ndarray, u_in: np.ndarray, status: str, stage: str) -> ControlOutput:
             return ControlOutput(
