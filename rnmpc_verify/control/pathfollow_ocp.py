@@ -39,7 +39,7 @@ import numpy as np
 
 from ..design import Design
 from .codegen import BufferedFunction
-from .transcription import Shooting
+from .transcription import PlanLayout, Shooting
 
 __all__ = ["PathPlanCheck", "PathTranscription", "TERMINAL_ROWS_PF"]
 
@@ -76,7 +76,7 @@ class PathPlanCheck:
         return self._NAMES[i], float(vals[i])
 
 
-class PathTranscription:
+class PathTranscription(PlanLayout):
     """The NLP of the module table as CasADi expressions, with index maps (built once per
     configuration). Row order per stage: the gap, then the stage's corridor and obstacle rows."""
 
@@ -152,15 +152,6 @@ class PathTranscription:
         room = corridor - np.asarray(radii, dtype=float)[1:N]
         self.lbg[self.ig_corr], self.ubg[self.ig_corr] = -room, room
         self.lbg[self.ig_term], self.ubg[self.ig_term] = -_INF, 1.0
-
-    def pack(self, plan: np.ndarray, inputs: np.ndarray) -> np.ndarray:
-        w = np.empty(self.nx)
-        w[self.ix.ravel()] = plan.ravel()
-        w[self.iu.ravel()] = inputs.ravel()
-        return w
-
-    def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return w[self.ix], w[self.iu]
 
     def check(
         self,

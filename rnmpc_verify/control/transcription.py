@@ -25,6 +25,7 @@ from .base import Circle
 from .codegen import BufferedFunction
 
 __all__ = [
+    "PlanLayout",
     "PlanCheck",
     "check_plan",
     "terminal_rows",
@@ -252,7 +253,24 @@ class Ocp(Shooting):
         self.tightened_pitch = lim.pitch_max - np.asarray(pitch, dtype=float)[1 : N + 1]
 
 
-class Transcription:
+class PlanLayout:
+    """Where the plan's states and inputs sit in a decision vector (``nx``, ``ix``, ``iu``)."""
+
+    nx: int
+    ix: np.ndarray
+    iu: np.ndarray
+
+    def pack(self, plan: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+        w = np.empty(self.nx)
+        w[self.ix.ravel()] = plan.ravel()
+        w[self.iu.ravel()] = inputs.ravel()
+        return w
+
+    def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return w[self.ix], w[self.iu]
+
+
+class Transcription(PlanLayout):
     """The NLP of Eq. (9) as CasADi expressions, with index maps (built once per configuration)."""
 
     def __init__(
@@ -307,15 +325,6 @@ class Transcription:
         self.ubg[self.ig_obs] = _INF
         self.lbg[self.ig_term] = -_INF
         self.ubg[self.ig_term] = _INF
-
-    def pack(self, plan: np.ndarray, inputs: np.ndarray) -> np.ndarray:
-        w = np.empty(self.nx)
-        w[self.ix.ravel()] = plan.ravel()
-        w[self.iu.ravel()] = inputs.ravel()
-        return w
-
-    def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return w[self.ix], w[self.iu]
 
     def check(
         self,
