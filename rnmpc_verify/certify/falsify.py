@@ -36,13 +36,24 @@ def _bounds(problem: ForallProblem) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
+def float_constants(e: sp.Basic) -> sp.Basic:
+    """``e`` with every constant subexpression a Float (17 digits), Min/Max/Piecewise arguments
+    included, which ``evalf`` leaves exact: numpy cannot take sqrt of an int beyond int64 (an
+    exact irrational coefficient such as sqrt(a^2 + 4) with a a long decimal), nor a huge
+    rational."""
+    if isinstance(e, sp.Expr) and not e.free_symbols and e.is_number and not e.is_Float:
+        v = e.evalf(17)
+        return v if v.is_Float else e
+    if e.is_Atom or not e.args:
+        return e
+    return e.func(*(float_constants(a) for a in e.args))
+
+
 def _numeric(problem: ForallProblem) -> tuple[Any, list[Any]]:
     vs = problem.variables
-    # Constants as floats first: numpy cannot take sqrt of an int beyond int64 (an exact
-    # irrational coefficient such as sqrt(a^2 + 4) with a a long decimal), nor a huge rational.
     # Only proposals come from here; every counterexample is re-checked exactly.
-    f = sp.lambdify(vs, problem.objective.evalf(17), "numpy")
-    gs = [sp.lambdify(vs, g.evalf(17), "numpy") for g in problem.constraints]
+    f = sp.lambdify(vs, float_constants(problem.objective), "numpy")
+    gs = [sp.lambdify(vs, float_constants(g), "numpy") for g in problem.constraints]
     return f, gs
 
 

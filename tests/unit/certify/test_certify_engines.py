@@ -193,3 +193,24 @@ def test_decide_rejects_a_non_positive_budget():
         decide(CASES["disc_false"].problem, budget_s=0.0)
     with pytest.raises(ValueError):
         decide(CASES["disc_false"].problem, budget_s=float("nan"))
+
+
+def test_falsifier_takes_huge_exact_constants_inside_min_and_max() -> None:
+    """A leg-switch claim on legs with millimetre waypoints: sqrt of a 75-bit integer inside a
+    Min/Max clip inside sin, which ``evalf`` leaves exact and numpy cannot take (a crash on a
+    valid design before the fix). The counterexample found is still re-checked exactly."""
+    from rnmpc_verify.certify.problem import ForallProblem
+
+    x = sp.Symbol("x", real=True)
+    c = sp.sqrt(sp.Integer(22492541181119558448605)) / 10**11  # ~1.4998
+    clip = sp.sin(sp.Min(sp.Rational(1, 2), sp.Max(-sp.Rational(1, 2), c * x)))
+    p = ForallProblem(
+        name="clip",
+        variables=(x,),
+        box=((sp.Integer(-1), sp.Integer(1)),),
+        objective=clip - sp.Rational(1, 4),
+        constraints=(),
+    )
+    fz = falsify(p, budget_s=1.0)
+    assert fz.status == REFUTED
+    assert fz.evidence["kind"] == "counterexample"
