@@ -34,8 +34,10 @@ the decided problems (``engines``: the aggregate evidence, one entry per problem
 rebuilds the same problems from the document's design, verifies each certificate, and concludes
 again, so no path-following number is read from a document.
 
-Obstacle keep-outs are not part of these conditions (they change with every sonar detection,
-as for the paper's Theorem 2).
+The sonar's obstacle keep-outs are not part of these conditions (they change with every
+detection, as for the paper's Theorem 2). What keeps d_min is the cross-track bound together with
+the chart: :mod:`.terrain` (``pathfollow.terrain_clearance``) checks that every position the legs
+let the vehicle take, and every prediction, is far enough from the solid of ``[world]``.
 """
 
 from __future__ import annotations

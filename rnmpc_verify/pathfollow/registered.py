@@ -12,17 +12,21 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from ..theory.common import ReadingResult
-from ..theory.condition import ForallCondition, ReadingContext, num
+from ..theory.condition import Condition, ForallCondition, ReadingContext, num
 
 if TYPE_CHECKING:
     from ..certify.problem import ForallProblem
 
-__all__ = ["CONDITIONS", "PathFollowingCondition", "PROBLEM_BUDGET_S"]
+__all__ = ["CONDITIONS", "PathFollowingCondition", "TerrainCondition", "PROBLEM_BUDGET_S"]
 
 #: engine work budget per for-all problem [s at nominal rates, certify.work]: the leg-switch
 #: claims settle in under 4000 cells (2 s) and decrease_sector's SOS needs the SDP share after
 #: the interval's; a claim that cannot be decided costs the whole budget.
 PROBLEM_BUDGET_S = 20.0
+#: the leg-switch claims' budget: on the preset's lifted legs (terrain.lift_legs) a pitch change of
+#: ~11 deg met by the clipped law on every step enters T ~ D with ~1e-6 of room; 20 s of work did
+#: not settle those claims, 80 s did (measured)
+SWITCH_BUDGET_S = 100.0
 
 
 @dataclass(frozen=True)
@@ -68,6 +72,36 @@ class PathFollowingCondition(ForallCondition):
         return f"{result.verdict}: {result.evidence.get('kind', '?')}, margin {num(result.margin)}"
 
 
+@dataclass(frozen=True)
+class TerrainCondition(Condition):
+    """The closed-form entry of :mod:`.terrain`: every leg's reach clear of the charted solid."""
+
+    formulation: str = "path_following"
+    fix_parameters: tuple[str, ...] = ()  # repair lifts the legs
+
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        from . import terrain
+
+        res: ReadingResult = terrain.evaluate(ctx.design, ctx.reading)
+        return res
+
+    def fix_judge(self, ctx: ReadingContext) -> tuple[bool, float | None] | None:
+        return None
+
+    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
+        from . import terrain
+
+        return terrain.exact_margins(ctx.design, ctx.reading)
+
+    def summary(self, result: ReadingResult) -> str:
+        v: dict[str, Any] = result.values
+        if v.get("blocking"):
+            return f"{result.verdict}: {v['blocking']}"
+        bad = [leg["leg"] for leg in v.get("legs", []) if leg["status"] != "clear"]
+        where = f"; legs {bad} not clear" if bad else ""
+        return f"{result.verdict}: rho = {num(v.get('rho'))} m, margin {num(result.margin)} m{where}"
+
+
 # The formulation's own tightening is the structural bound r_i = i gamma (the constraint
 # tightening uses this formulation's structural error bound); the paper prints none
 # for it, so the literal reading does not apply to the conditions that use the tightening
@@ -110,5 +144,16 @@ CONDITIONS = (
         depends_on=("pathfollow.recursive_feasibility",),
         readings=_STRUCTURAL,
         function="leg_switch",
+        problem_budget_s=SWITCH_BUDGET_S,
+    ),
+    TerrainCondition(
+        "pathfollow.terrain_clearance",
+        "Every leg's corridor clear of the charted solid",
+        "path following (analogue of the keep-out (12), on the chart of [world])",
+        "dist(S_l, solid) >= e_bar + v_max dt + R + d_min for every leg l, S_l the leg's line over "
+        "every along-track position its samples and predictions take (premise: no falling back "
+        "behind the point of entry, not proved here)",
+        depends_on=("pathfollow.iss", "pathfollow.leg_switch"),
+        readings=_STRUCTURAL,
     ),
 )

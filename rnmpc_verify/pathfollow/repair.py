@@ -22,11 +22,16 @@ from typing import Any
 from ..design import Design, design_from_dict
 from ..errors import RnmpcError, SolverError
 
-__all__ = ["RepairResult", "repair", "write_repair", "to_toml", "CORRIDORS", "SPEED_FACTORS"]
+__all__ = ["RepairResult", "repair", "write_repair", "to_toml", "CORRIDORS", "SPEED_FACTORS", "RAMPS_DEG"]
 
 #: corridors tried [m], and cruise speeds as fractions of u_bar, in order.
 CORRIDORS = (25.0, 30.0, 35.0)
 SPEED_FACTORS = (1.0, 0.9, 0.8)
+#: ramp angles to the leg [deg] tried, in order, where a leg must be lifted over the charted solid
+#: (terrain.lift_legs); the shortest new leg [m]; the clearance the plan keeps beyond rho [m].
+RAMPS_DEG = (15.0, 20.0, 10.0)
+MIN_LEG = 150.0
+LIFT_PAD = 2.0
 
 
 @dataclass(frozen=True)
@@ -122,6 +127,78 @@ def _changes(
     ]
 
 
+def _with_ingredients(cand: Design, ti: Any) -> Design:
+    return design_from_dict(
+        cand.replace("formulation.gain", [_num(g) for g in ti.gain])
+        .replace("formulation.terminal_set", [[_num(v) for v in r] for r in ti.terminal_set])
+        .replace("formulation.terminal_cost", [[_num(v) for v in r] for r in ti.terminal_cost])
+        .raw,
+        source="repaired.toml",  # the file repair writes (a provenance recheck accepts)
+    )
+
+
+def _terrain(d: Design) -> Any:
+    from .terrain import evaluate
+
+    return evaluate(d, "structural")
+
+
+def _lifted(fixed: Design, tell: Callable[[str], None]) -> tuple[Design | None, dict[str, Any] | None, str]:
+    """``fixed`` itself when every leg's reach is clear of the chart; else the legs lifted over
+    what blocks them (ramps of :data:`RAMPS_DEG`), re-synthesized and clear, with the change;
+    else (None, None, why)."""
+    from .terrain import lift_legs
+
+    res = _terrain(fixed)
+    if res.verdict == "holds":
+        return fixed, None, ""
+    v = res.values
+    if "legs" not in v:
+        return None, None, f"pathfollow.terrain_clearance: {v.get('blocking')}"
+    bad = [leg for leg in v["legs"] if leg["status"] != "clear"]
+    lim, dt, n = fixed.limits, fixed.mpc.dt, fixed.mpc.horizon
+    w = (lim.surge_max + lim.heave_max) * dt
+    reaches = (w + n * lim.surge_max * dt, w + v["corridor"] + 100.0)  # |s_sw| <= 100 m assumed; checked
+    why = "no lift tried"
+    for ramp in RAMPS_DEG:
+        tell(f"repair: lifting legs {[b['leg'] for b in bad]} over the chart, ramps of {ramp:g} deg")
+        wps = lift_legs(fixed, v["rho"], ramp, MIN_LEG, reaches, pad=LIFT_PAD)
+        if wps is None:
+            why = f"ramps of {ramp:g} deg would start before a leg does or end after it"
+            continue
+        cand = fixed.replace("mission.waypoints", [[round(x, 3), round(z, 3)] for x, z in wps])
+        ti, why_s = _screen(cand)
+        if ti is None:
+            why = f"ramps of {ramp:g} deg: {why_s}"
+            continue
+        out = _with_ingredients(cand, ti)
+        res2 = _terrain(out)
+        if res2.verdict != "holds":
+            why = f"ramps of {ramp:g} deg: pathfollow.terrain_clearance {res2.verdict} (margin {res2.margin})"
+            continue
+        blocked = "; ".join(
+            f"leg {b['leg']} {tuple(b['from'])}->{tuple(b['to'])}: margin {b['margin']:.2f} m, nearest solid "
+            f"({b['nearest_solid'][0]:.1f}, {b['nearest_solid'][1]:.1f})"
+            for b in bad
+            if b["nearest_solid"] is not None
+        )
+        th = out.mission.reference_pitches()
+        steep = max(abs(math.degrees(b - a)) for a, b in zip(th, th[1:], strict=False))
+        change = {
+            "key": "mission.waypoints",
+            "from": [list(p) for p in fixed.raw["mission"]["waypoints"]],
+            "to": out.raw["mission"]["waypoints"],
+            "reason": f"a certified cross-track bound keeps d_min only where every position the legs let "
+            f"the vehicle take is rho = {v['rho']:.2f} m from the charted solid of [world] "
+            f"(pathfollow.terrain_clearance); blocked: {blocked}. Each blocked part is lifted over it "
+            f"(terrain.lift_legs: ramps of at most {ramp:g} deg to the leg, a stretch parallel to it, "
+            f"a ramp back; the largest pitch change is now {steep:.2f} deg); every original "
+            f"waypoint is kept; terrain margin now {res2.margin:.2f} m",
+        }
+        return out, change, ""
+    return None, None, f"pathfollow.terrain_clearance: legs {[b['leg'] for b in bad]} blocked; {why}"
+
+
 def repair(
     design: Design, progress: Callable[[str], None] | None = None, budget_s: float | None = None
 ) -> RepairResult:
@@ -156,16 +233,14 @@ def repair(
             tried.append({"corridor": corr, "cruise_speed": u_r, "blocked_by": why})
             if ti is None:
                 continue
-            fixed = design_from_dict(
-                cand.replace("formulation.gain", [_num(g) for g in ti.gain])
-                .replace("formulation.terminal_set", [[_num(v) for v in r] for r in ti.terminal_set])
-                .replace("formulation.terminal_cost", [[_num(v) for v in r] for r in ti.terminal_cost])
-                .raw,
-                source="repaired.toml",  # the file repair writes (a provenance recheck accepts)
-            )
+            lifted, lift, why = _lifted(_with_ingredients(cand, ti), tell)
+            if lifted is None:
+                tried[-1]["blocked_by"] = why
+                continue
+            fixed = lifted
             tell("repair: full check of the candidate")
             cl = run_checklist(fixed, budget_s=budget_s, fixes=False, progress=tell)
-            ch = changes + _changes(fixed, corr, u_r, u_bar, tried)
+            ch = changes + _changes(fixed, corr, u_r, u_bar, tried) + ([lift] if lift else [])
             if cl.exit_code == 0:
                 return RepairResult(fixed, tuple(ch), cl, None, tuple(tried))
             bad = [c for c in cl.conditions if any(r.verdict != "holds" for r in c.readings.values())]

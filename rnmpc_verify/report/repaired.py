@@ -16,6 +16,10 @@ completion time               time of the last waypoint, None if one missed    `
 cross-track bound             e_bar when ``pathfollow.iss`` holds, else None    :func:`iss_bound`
 max |e| (control samples)     max_k>=1 |e_k|: what the bound speaks of          :func:`cross_track`
 max |e| (plant samples)       the same between samples                          :func:`cross_track`
+terrain clearance             ``pathfollow.terrain_clearance`` on the chart     :func:`terrain_clearance`
+along-track premise slack     min over control samples of how far s_k stays     :func:`along_track_slack`
+                              inside the along-track range that condition
+                              assumes (< 0: the premise failed on this run)
 solve time p50 / p95 / max    wall time per controller call [s]                 ``solver_stats``
 ===========================  ==============================================  ==================
 
@@ -40,6 +44,8 @@ __all__ = [
     "repaired_section",
     "cross_track",
     "iss_bound",
+    "terrain_clearance",
+    "along_track_slack",
     "render_markdown",
     "render_html",
 ]
@@ -64,6 +70,8 @@ class FormulationRun:
     bound_source: str  # which condition gave it, or why there is none
     max_cross_track_ctrl: float  # [m], control samples k >= 1
     max_cross_track_plant: float  # [m], every plant sample
+    terrain: str  # pathfollow.terrain_clearance's verdict and margin, or why none applies
+    premise_slack: float | None  # [m], along_track_slack (None: paper formulation)
     solve_p50: float  # [s]
     solve_p95: float
     solve_max: float
@@ -134,6 +142,42 @@ def cross_track(design: Design, traj: Any) -> tuple[float, float]:
     return float(max(e_ctrl[1:], default=math.nan)), float(max(e_plant))
 
 
+def along_track_slack(design: Design, traj: Any) -> float:
+    """min over control samples k of the room between s_k and the along-track range that
+    ``pathfollow.terrain_clearance`` assumes on the leg followed (terrain.reach: s_k >=
+    -(L_l + back_l), s_k <= s_sw(l) + W, s measured from the leg's end) [m]; nan when the
+    design has no switching plan."""
+    from ..control.pathfollow import Legs
+    from ..pathfollow.conditions import corridor, terminal
+    from ..pathfollow.terrain import leg_points, reach, switch_points
+
+    sw = switch_points(design, "structural")
+    if sw is None:
+        return math.nan
+    reaches = reach(design, corridor(design, terminal(design).ingredients), sw)
+    pts = leg_points(design)
+    lengths = [math.dist(a, b) for a, b in zip(pts, pts[1:], strict=False)]
+    lim = design.limits
+    ahead = [r[1] - design.mpc.horizon * lim.surge_max * design.mpc.dt for r in reaches]  # s_sw + W
+    legs = Legs.of(design)
+    out = math.inf
+    for x, lg in zip(traj.states_ctrl, _legs_followed(design, traj), strict=True):
+        s = legs.errors(x, int(lg))[1]
+        out = min(out, s + lengths[lg] + reaches[lg][0], ahead[lg] - s)
+    return float(out)
+
+
+def terrain_clearance(design: Design) -> str:
+    """``pathfollow.terrain_clearance`` of a path-following design, as one line."""
+    if not design.formulation.path_following:
+        return "n/a: the paper formulation has no cross-track bound to clear the chart with"
+    from ..pathfollow.terrain import evaluate
+
+    res = evaluate(design, "structural")
+    m = "n/a" if res.margin is None else f"{res.margin:.2f} m"
+    return f"{res.verdict} (margin {m}, rho {res.values.get('rho', math.nan):.2f} m)"
+
+
 def iss_bound(design: Design) -> tuple[float | None, str]:
     """(e_bar, source) when the design's ISS condition holds (structural reading), else (None, why)."""
     if not design.formulation.path_following:
@@ -176,6 +220,8 @@ def _run(label: str, design: Design, world: Any, dist: Any, options: Any) -> For
         bound_source=source,
         max_cross_track_ctrl=e_ctrl,
         max_cross_track_plant=e_plant,
+        terrain=terrain_clearance(design),
+        premise_slack=along_track_slack(design, tr) if design.formulation.path_following else None,
         solve_p50=float(st.solve_time_median_s) if st else float(m.solve_median),
         solve_p95=float(st.solve_time_p95_s) if st else float(m.solve_p95),
         solve_max=float(st.solve_time_max_s) if st else float(m.solve_max),
@@ -230,6 +276,8 @@ def _rows(sec: RepairedSection) -> list[tuple[str, str, str]]:
             "max cross-track within the bound",
             *("n/a" if x.within_bound is None else "yes" if x.within_bound else "no" for x in (p, r)),
         ),
+        ("terrain clearance (certified)", p.terrain, r.terrain),
+        ("along-track premise slack (measured)", *(num(x.premise_slack, "m") for x in (p, r))),
         (
             "solve time p50 / p95 / max",
             *(
@@ -249,8 +297,11 @@ def _intro(sec: RepairedSection) -> str:
         f"World {sec.world}, heave {d.get('kind')} amplitude {d.get('amplitude')} m/s "
         f"(peak {d.get('peak')}). Paper design {p.design}, repaired design {r.design}. "
         f"Cross-track bound: paper {p.bound_source}; repaired {r.bound_source}. The certified bound "
-        "speaks of runs whose corridor OCP stays feasible; an obstacle that blocks the corridor "
-        "forces rejoin, shifted-plan and safe-command steps (counted below), which it does not cover."
+        "speaks of runs whose corridor OCP stays feasible; with the terrain clearance it keeps d_min: "
+        "every position the legs let the vehicle take, and every prediction, is rho from the charted "
+        "solid (given the along-track premise, measured here). An obstacle that blocks the corridor "
+        "forces rejoin, shifted-plan and safe-command steps (counted below), which the bound does not "
+        "cover."
     )
 
 

@@ -81,11 +81,12 @@ def _obs(x, wp: int = 0, circles=()) -> Observation:  # noqa: ANN001
     )
 
 
-def independent_violation(design: Design, ctrl: PathFollowingRNMPC, x0, plan, inputs, circles=()) -> float:  # noqa: ANN001
+def independent_violation(design: Design, ctrl: PathFollowingRNMPC, x0, plan, inputs, circles=(), leg=None) -> float:  # noqa: ANN001, E501
     """Worst violation of every row of the OCP, recomputed from the design in numpy (the leg
-    frame from ``pathfollow.dynamics.frame`` via sympy, not the controller's formulas)."""
+    frame from ``pathfollow.dynamics.frame`` via sympy, not the controller's formulas), on
+    ``leg`` (default: the controller's current one)."""
     lim, fm, N = design.limits, design.formulation, design.mpc.horizon
-    leg = ctrl.leg
+    leg = ctrl.leg if leg is None else leg
     th = float(design.mission.reference_pitches()[leg])
     t_sym, n_sym = dynamics.frame(sp.Float(th))
     n_vec = np.array([float(v) for v in n_sym])
@@ -213,25 +214,32 @@ def test_leg_switch_rule(design) -> None:
 
 
 def test_closed_loop_outputs_are_checked_or_fallbacks(design) -> None:
-    """Property: in closed loop on the preset world under held +w_bar (25 s, up to the first
-    seamount's slope), every "ok" output meets every row and every "rejoin" output the obstacle,
-    U and theta_bar rows, by the independent re-check, against the circles the controller had."""
+    """Property: in closed loop on the preset world under held +w_bar (25 s: the first level leg,
+    its switch and the ramp over the first seamount), every "ok" output meets every row and every
+    "rejoin" output the obstacle, U and theta_bar rows, by the independent re-check on the leg the
+    switching rule gives at that step (replayed), against the circles the controller had."""
     from rnmpc_verify.sim import SimOptions, simulate
     from rnmpc_verify.sim.disturbance import make_disturbance
 
     ctrl = _ctrl(design)
     dist = make_disturbance(design, kind="constant", amplitude=design.limits.heave_max)
     tr = simulate(design, ctrl, disturbance=dist, options=SimOptions(t_max=26.0))
-    assert tr.states_ctrl[-1, 0] < 1000.0  # leg 0 throughout
+    legs, sw = Legs.of(design), path_setup(design).switch_points
+    idx = np.minimum(np.searchsorted(tr.t, tr.t_ctrl, side="left"), len(tr.t) - 1)
+    followed, leg = [], 0
+    for k, x in enumerate(tr.states_ctrl):
+        leg = follow_leg(legs, sw, leg, int(np.asarray(tr.waypoint)[idx[k]]), x)
+        followed.append(leg)
+    assert followed[0] == 0 and len(set(followed)) >= 2  # a leg switch inside the run
     seen = set(tr.status)
     assert "ok" in seen and seen <= {"ok", "rejoin", "shifted_plan", "safe_stop"}
     for k, status in enumerate(tr.status):
         circles = tuple(Circle(x, z, r) for kk, x, z, r in tr.circles if int(kk) == k)
         plan, inputs = tr.plans[k][: design.mpc.horizon + 1], tr.plan_inputs[k][: design.mpc.horizon]
         if status == "ok":
-            assert independent_violation(design, ctrl, tr.states_ctrl[k], plan, inputs, circles) <= TOL, k
+            assert independent_violation(design, ctrl, tr.states_ctrl[k], plan, inputs, circles, followed[k]) <= TOL, k
         elif status == "rejoin":  # corridor and terminal free: check the rest with a huge corridor
             free = design.replace("formulation.corridor", 1e9)
             loose = free.replace("formulation.terminal_set", [[1e-12, 0.0], [0.0, 1e-12]])
-            assert independent_violation(loose, ctrl, tr.states_ctrl[k], plan, inputs, circles) <= TOL, k
+            assert independent_violation(loose, ctrl, tr.states_ctrl[k], plan, inputs, circles, followed[k]) <= TOL, k
         assert np.allclose(tr.inputs[k], inputs[0]), k

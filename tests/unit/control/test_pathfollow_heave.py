@@ -1,21 +1,18 @@
-"""The decisive run of issue 11, Part 4: held worst-case heave w = +w_bar over the first seamount.
+"""The decisive run of issue 11, Part 4: held worst-case heave w = +w_bar over the seamounts.
 
 On the preset world the paper formulation's RNMPC dips to 6.66 m < d_min = 7 m over the first
 seamount (the property suite's counterexample). The claim under test: the repaired
-(path-following) design keeps clearance >= d_min there. Both runs cover the first leg (100 s, as
-the property suite's).
+(path-following) design keeps clearance >= d_min there, as its certified conditions say it must:
+|e_k| <= e_bar (``pathfollow.iss``) and every position within e_bar + v_max dt of a leg's reach
+is rho from the charted solid (``pathfollow.terrain_clearance``), given the along-track premise,
+which these runs measure.
 
-Measured when this was written, with ``presets/tase2024_repaired.toml`` (corridor 30 m,
-u_r = 16 m/s, as ``rnmpc-verify repair`` wrote it): the repaired design does **not** keep d_min:
-4.888 m at t = 46 s, x = 757 m. The seamount rises about 55 m above the leg, outside the 30 m
-corridor, and climbing in time needs more pitch than the terminal set allows (|psi| <= 9.7 deg
-on T, to be reached within N = 5 steps at q_bar = 5 deg/s): from t = 24 s the corridor OCP has no
-answer, and the rejoin (corridor and terminal rows free, its cost still pulling toward the leg),
-the shifted plan and the safe command alternate over the slope. Wider corridors do not fix it
-(measured the same way: 70 m with u_r = 20 m/s: 2.22 m; 100 m with u_r = 20 m/s: 5.39 m).
-
-The test states the claim and is expected to fail on it (strict), like the property suite's
-counterexamples: it fails the day the claim holds (XPASS) or the run stops reproducing the dip.
+History: the first repaired design kept the paper's legs (corridor 30 m, u_r = 16 m/s) and dipped
+to 4.888 m at t = 46 s, x = 757 m: the seamount rises 38 m above the leg, inside every corridor
+the terminal set allows. ``rnmpc-verify repair`` now lifts the blocked parts of legs 0 and 2 over
+the chart (``pathfollow.terrain.lift_legs``); measured with ``presets/tase2024_repaired.toml``:
+min clearance 54.76 m under +w_bar and 62.88 m under -w_bar over the whole mission, every call
+a checked corridor answer, max |e_k| 10.46 m <= e_bar = 30 m, along-track premise slack >= 22 m.
 """
 
 from __future__ import annotations
@@ -51,26 +48,35 @@ def test_paper_formulation_breaks_d_min_under_held_heave() -> None:
     assert m.min_clearance == pytest.approx(6.6567, abs=5e-3)  # measured; the property suite's 6.66 m
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(
-    raises=DMinBroken,
-    strict=True,
-    reason="measured: the repaired design (corridor 30 m, u_r 16 m/s) dips to 4.89 m < d_min = 7 m "
-    "over the first seamount under held +w_bar: the seamount blocks its corridor",
-)
-def test_repaired_design_keeps_d_min_under_held_heave() -> None:
-    """Property: under w = +w_bar held, the repaired design keeps clearance >= d_min on the first leg."""
+@pytest.mark.parametrize("heave", [pytest.param(+1.0, id="held +w_bar"), pytest.param(-1.0, id="held -w_bar")])
+def test_repaired_design_keeps_d_min_under_held_heave(heave: float) -> None:
+    """Property: under w = +-w_bar held for the whole mission, the repaired design keeps
+    clearance >= d_min, every call is a checked corridor answer, |e_k| <= e_bar for k >= 1, and
+    the along-track premise of the terrain condition holds on the run."""
+    from rnmpc_verify.pathfollow.terrain import evaluate
+    from rnmpc_verify.report.repaired import along_track_slack, cross_track
+
     d = repaired()
     assert d.formulation.path_following
-    tr, m = _held(d)
-    assert float(np.max(np.abs(tr.disturbance))) <= d.limits.heave_max
+    assert evaluate(d, "structural").verdict == "holds"
+    dist = make_disturbance(
+        d.replace("disturbance.values", [heave * d.limits.heave_max]).replace("disturbance.kind", "sequence")
+    )
+    ctrl = make_controller(d, "rnmpc", solver="sqp_qrqp", compiler=None)
+    tr = simulate(d, ctrl, disturbance=dist)
+    m = compute_metrics(tr, d)
+    assert float(np.max(np.abs(tr.disturbance))) == d.limits.heave_max  # held at the bound
+    assert tr.end_reason in ("completed", "last_waypoint_missed") and tr.states[-1, 0] > 3990.0
+    assert set(tr.status) == {"ok"}
     if m.min_clearance < d.mpc.safe_distance:
         i = int(np.argmin(tr.clearance))
         raise DMinBroken(
             f"min clearance {m.min_clearance:.4f} m < d_min = {d.mpc.safe_distance} m "
-            f"at t = {tr.t[i]:.2f} s, "
-            f"x = {tr.states[i].tolist()}"
+            f"at t = {tr.t[i]:.2f} s, x = {tr.states[i].tolist()}"
         )
+    e_ctrl, _ = cross_track(d, tr)
+    assert 0 < e_ctrl <= d.formulation.corridor
+    assert along_track_slack(d, tr) >= 0
 
 
 @pytest.mark.parametrize(

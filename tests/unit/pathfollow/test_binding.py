@@ -56,7 +56,10 @@ def test_untampered_document_rechecks(doc) -> None:
     rep = recheck_check_document(copy.deepcopy(doc))
     lines = _pf_lines(rep)
     assert lines and all(x.status == VERIFIED for x in lines), [x for x in lines if x.status != VERIFIED]
-    assert all("for-all problem" in x.rebuilt for x in lines)  # rebuilt from the design, not read
+    # rebuilt from the design, not read: the for-all claims, and the terrain's closed form
+    assert all("for-all problem" in x.rebuilt for x in lines if x.condition != "pathfollow.terrain_clearance")
+    terrain = [x for x in lines if x.condition == "pathfollow.terrain_clearance"]
+    assert len(terrain) == 1 and "closed form" in terrain[0].rebuilt, terrain
 
 
 def _cond(doc, cid):  # noqa: ANN001, ANN202

@@ -31,8 +31,9 @@ def test_cross_track_on_the_level_first_leg_is_the_depth_error(which: str) -> No
     """On the first leg (level, z = 1300 m) e = z - 1300: the section's cross-track is checked
     against that closed form, sample by sample, for both formulations."""
     d = load_preset() if which == "paper" else repaired()
-    tr = _held_run(d, 12.0)
-    assert np.all(tr.states[:, 0] < 1000.0)  # still on the first leg, before any switch point
+    tr = _held_run(d, 6.0)
+    # still on the first leg, before any switch point (the repaired first leg ends at x = 185.6 m)
+    assert np.all(tr.states[:, 0] < (1000.0 if which == "paper" else 150.0))
     e_ctrl, e_plant = rep.cross_track(d, tr)
     assert e_ctrl == pytest.approx(float(np.max(np.abs(tr.states_ctrl[1:, 1] - 1300.0))), abs=1e-9)
     assert e_plant == pytest.approx(float(np.max(np.abs(tr.states[:, 1] - 1300.0))), abs=1e-9)
@@ -49,6 +50,7 @@ def _section() -> rep.RepairedSection:
     def run(label: str, form: str, clearance: float, done: float | None, bound: float | None):  # noqa: ANN202
         return rep.FormulationRun(
             label, "d", form, "completed", 230.0, clearance, 7.0, 1.5, done, bound, "src", 12.5, 13.0,
+            "holds (margin 2.00 m, rho 65.86 m)" if bound else "n/a", 40.25 if bound else None,
             0.001, 0.002, 0.25, 100, {"ok": 98, "safe_stop": 2},
         )  # fmt: skip
 
@@ -68,6 +70,8 @@ def test_renderers_show_every_row_and_json_is_strict() -> None:
     assert "| keeps d_min | no | yes |" in md
     assert "| max cross-track within the bound | n/a | yes |" in md
     assert "1.0 / 2.0 / 250.0 ms" in md
+    assert "| terrain clearance (certified) | n/a | holds (margin 2.00 m, rho 65.86 m) |" in md
+    assert "| along-track premise slack (measured) | n/a | 40.25 m |" in md
     doc = sec.to_json()
     json.dumps(doc, allow_nan=False)
     assert [r["keeps_d_min"] for r in doc["runs"]] == [False, True]

@@ -1,0 +1,140 @@
+"""pathfollow.terrain_clearance: exact distances of each leg's reach to the charted solid, the
+verdict at and around an exact tie, and the leg plan over what blocks the paper's legs."""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction as F
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rnmpc_verify.design import load_design
+from rnmpc_verify.kernel.margins import settle
+from rnmpc_verify.pathfollow import terrain
+from rnmpc_verify.pathfollow.terrain import Segment, clearance
+from rnmpc_verify.sim.world import World, flat_world, make_world
+from rnmpc_verify.theory.condition import ReadingContext
+
+PRESET = Path(__file__).parents[3] / "rnmpc_verify" / "presets" / "tase2024_repaired.toml"
+PAPER_LEGS = [[1600.0, 1300.0], [2100.0, 1350.0], [3800.0, 1250.0], [4000.0, 1300.0]]
+
+
+def repaired():  # noqa: ANN201
+    return load_design(str(PRESET))
+
+
+def seg(a: tuple[float, float], b: tuple[float, float]) -> Segment:
+    return Segment(0, (F(a[0]), F(a[1])), (F(b[0]), F(b[1])), a, b)
+
+
+def d2(world: World, s: Segment) -> F:
+    cl = clearance(repaired(), [s], 30.0, world)
+    return cl.squared[0]
+
+
+def test_distances_are_exact_on_known_geometry() -> None:
+    flat = flat_world(depth=1450.0)
+    assert d2(flat, seg((100.0, 1400.0), (200.0, 1400.0))) == 50**2
+    assert d2(flat, seg((100.0, 1350.0), (200.0, 1420.0))) == 30**2  # sloped: its deep end
+    assert d2(flat, seg((100.0, 1300.0), (200.0, 1460.0))) == 0  # crosses the seabed
+    assert d2(flat, seg((100.0, 1500.0), (200.0, 1500.0))) == 0  # wholly below it
+    box = np.array([[0.0, 1000.0], [500.0, 1000.0], [500.0, 1400.0], [0.0, 1400.0]])
+    boxed = World("box", flat.seabed_x, flat.seabed_z, polygons=(box,))
+    assert d2(boxed, seg((100.0, 1300.0), (200.0, 1300.0))) == 0  # wholly inside a polygon
+    assert d2(boxed, seg((540.0, 1300.0), (640.0, 1300.0))) == 40**2  # its vertical side
+    assert d2(boxed, seg((530.0, 990.0), (640.0, 960.0))) == 30**2 + 10**2  # its corner
+
+
+def test_far_solid_is_a_lower_bound_never_an_overstatement() -> None:
+    """Beyond rho the distance is capped (not measured): the margin only ever understates."""
+    cl = clearance(repaired(), [seg((100.0, 100.0), (200.0, 100.0))], 30.0, flat_world(depth=1450.0))
+    assert cl.squared[0] <= 1350**2
+    assert cl.squared[0] > F(float(cl.rho)) ** 2
+
+
+def test_discs_enter_as_their_own_terms() -> None:
+    w = flat_world(depth=1450.0, discs=((150.0, 1250.0, 10.0),))
+    cl = clearance(repaired(), [seg((100.0, 1300.0), (200.0, 1300.0))], 30.0, w)
+    assert cl.discs[0] == ((F(50**2), F(10)),)
+    assert float(cl.leg_margins(0)[1]) == pytest.approx(50 - 10 - float(cl.rho), abs=1e-12)
+
+
+def test_exact_distance_matches_the_world_sampled_along_the_paper_legs() -> None:
+    """An independent check: the simulator's own clearance of points along S_l (radius 0)."""
+    d = repaired().replace("mission.waypoints", PAPER_LEGS)
+    w = make_world(d)
+    segs = terrain.leg_segments(d, 30.0, (None, None, None))
+    cl = clearance(d, segs, 30.0, w)
+    for s, sq in zip(segs, cl.squared, strict=True):
+        t = np.linspace(0.0, 1.0, 20001)
+        a, b = np.array([float(v) for v in s.a]), np.array([float(v) for v in s.b])
+        pts = a + t[:, None] * (b - a)
+        sampled = float(np.min(w.clearances(pts, 0.0)))
+        exact = math.sqrt(sq)
+        step = float(np.linalg.norm(b - a)) / 20000
+        if exact < float(cl.rho):  # measured (not capped)
+            assert max(sampled, 0.0) >= exact - 1e-6
+            assert max(sampled, 0.0) <= exact + step
+
+
+def test_the_paper_legs_are_blocked_by_the_seamount_and_the_wreck() -> None:
+    d = repaired().replace("mission.waypoints", PAPER_LEGS)
+    res = terrain.evaluate(d, "structural")
+    assert res.verdict == "fails"
+    status = {leg["leg"]: leg["status"] for leg in res.values["legs"]}
+    assert status == {0: "blocked", 1: "clear", 2: "blocked", 3: "clear"}
+    got, how = settle(terrain.exact_margins(d, "structural"))
+    assert got == "fails", how
+
+
+def test_the_repaired_legs_are_clear_and_the_kernel_proves_it() -> None:
+    d = repaired()
+    res = terrain.evaluate(d, "structural")
+    assert res.verdict == "holds"
+    assert 0 < res.margin < 10  # the lift keeps a pad, not a guess
+    got, how = settle(terrain.exact_margins(d, "structural"))
+    assert got == "holds", how
+
+
+def _tie(dz: str):  # noqa: ANN202
+    """Level legs over the flat seabed at exactly rho (w_bar = 0: rho is rational) plus dz."""
+    z = float(F("1450") - F("65.76") + F(dz))  # rho = e_bar + u_bar dt + R + d_min
+    d = repaired().replace("world.name", "flat").replace("limits.heave_max", 0.0)
+    d = d.replace("disturbance.amplitude", 0.0)
+    return d.replace("mission.start", [0.0, z, 0.0]).replace("mission.waypoints", [[1600.0, z], [4000.0, z]])
+
+
+@pytest.mark.parametrize(("dz", "want"), [("0", "holds"), ("-1e-9", "holds"), ("1e-9", "fails")])
+def test_exact_tie_and_its_neighbours(dz: str, want: str) -> None:
+    """Clearance exactly rho holds (>=), exactly; 1e-9 m deeper fails; no float decides it."""
+    d = _tie(dz)
+    res = terrain.evaluate(d, "structural")
+    assert res.values["rho"] == pytest.approx(65.76, abs=1e-12)
+    assert res.verdict == want
+    got, _ = settle(terrain.exact_margins(d, "structural"))
+    assert got == want
+    if dz == "0":
+        assert res.margin == 0.0
+
+
+def test_condition_is_registered_for_path_following_designs_only() -> None:
+    from rnmpc_verify.theory import registry
+
+    assert "pathfollow.terrain_clearance" in registry.ids("path_following")
+    assert "pathfollow.terrain_clearance" not in registry.ids("paper")
+    c = registry.get("pathfollow.terrain_clearance")
+    assert c.summary(c.evaluate(ReadingContext(repaired(), "structural"))).startswith("holds")
+
+
+def test_lift_keeps_every_waypoint_and_ramps_by_the_angle() -> None:
+    d = repaired().replace("mission.waypoints", PAPER_LEGS)
+    wps = terrain.lift_legs(d, 65.86, 15.0, 150.0, (122.0, 152.0), pad=2.0)
+    assert wps is not None
+    for p in PAPER_LEGS:
+        assert tuple(p) in wps
+    th = np.degrees(d.replace("mission.waypoints", [list(p) for p in wps]).mission.reference_pitches())
+    steps = np.abs(np.diff(th))
+    assert np.all((np.abs(steps - 15.0) < 1e-6) | (steps < 20.0))
+    assert terrain.lift_legs(d, 65.86, 3.0, 150.0, (122.0, 152.0)) is None  # too shallow to fit
