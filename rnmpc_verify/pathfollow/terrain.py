@@ -239,8 +239,8 @@ def clearance(design: Design, segments: list[Segment], e_bar: float, world: Any 
                 best = (s2, near)
         d2 = best[0] if best[1] is not None else reach_q**2
         d2 = min(d2, reach_q**2)
-        if d2 > 0 and _in_solid(seg.a, sx, sz, polys):
-            d2 = Fraction(0)  # the whole segment lies in the solid (it meets no boundary)
+        if d2 > 0 and any(_in_solid(q, sx, sz, polys) for q in _probes(seg, sx[0], sx[-1])):
+            d2 = Fraction(0)  # the segment lies in the solid (it meets no boundary)
         discs.append(
             tuple((_point_seg((_r(xc), _r(zc)), seg.a, seg.b)[0], _r(rc)) for xc, zc, rc in world.discs)
         )
@@ -248,6 +248,22 @@ def clearance(design: Design, segments: list[Segment], e_bar: float, world: Any 
         measured = best[1] is not None and d2 < reach_q**2
         where.append((float(best[1][0]), float(best[1][1])) if measured and best[1] is not None else None)
     return Clearance(tuple(squared), tuple(discs), rho, tuple(where))
+
+
+def _probes(seg: Segment, x_lo: Fraction, x_hi: Fraction) -> list[Pt]:
+    """Points of a segment that meets no solid boundary, one per region it may lie in: its end
+    (for the polygons) and the middle of its part over the seabed grid, where the seabed solid
+    ends in a vertical side that is no listed edge."""
+    (ax, az), (bx, bz) = seg.a, seg.b
+    out = [seg.a]
+    if ax == bx:
+        return out + ([seg.a] if x_lo <= ax <= x_hi else [])
+    t0, t1 = sorted(((x_lo - ax) / (bx - ax), (x_hi - ax) / (bx - ax)))
+    t0, t1 = max(t0, Fraction(0)), min(t1, Fraction(1))
+    if t0 <= t1:
+        t = (t0 + t1) / 2
+        out.append((ax + t * (bx - ax), az + t * (bz - az)))
+    return out
 
 
 def _in_solid(q: Pt, sx: list[Fraction], sz: list[Fraction], polys: list[list[Pt]]) -> bool:

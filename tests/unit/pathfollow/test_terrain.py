@@ -40,6 +40,9 @@ def test_distances_are_exact_on_known_geometry() -> None:
     assert d2(flat, seg((100.0, 1350.0), (200.0, 1420.0))) == 30**2  # sloped: its deep end
     assert d2(flat, seg((100.0, 1300.0), (200.0, 1460.0))) == 0  # crosses the seabed
     assert d2(flat, seg((100.0, 1500.0), (200.0, 1500.0))) == 0  # wholly below it
+    # from outside the section into it under the seabed: no listed edge is crossed (the solid's
+    # side at x = 0 is none), yet it lies in the solid
+    assert d2(flat, seg((-50.0, 1500.0), (50.0, 1500.0))) == 0
     box = np.array([[0.0, 1000.0], [500.0, 1000.0], [500.0, 1400.0], [0.0, 1400.0]])
     boxed = World("box", flat.seabed_x, flat.seabed_z, polygons=(box,))
     assert d2(boxed, seg((100.0, 1300.0), (200.0, 1300.0))) == 0  # wholly inside a polygon
@@ -138,3 +141,11 @@ def test_lift_keeps_every_waypoint_and_ramps_by_the_angle() -> None:
     steps = np.abs(np.diff(th))
     assert np.all((np.abs(steps - 15.0) < 1e-6) | (steps < 20.0))
     assert terrain.lift_legs(d, 65.86, 3.0, 150.0, (122.0, 152.0)) is None  # too shallow to fit
+
+
+def test_the_reach_uses_the_switching_points_the_controller_uses() -> None:
+    """S_l is sized by s_sw(l); a controller switching elsewhere would leave it."""
+    from rnmpc_verify.control.pathfollow import path_setup
+
+    d = repaired()
+    assert terrain.switch_points(d, "structural") == path_setup(d, "structural").switch_points
