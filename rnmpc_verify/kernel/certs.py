@@ -214,11 +214,18 @@ def _upper(x: Any) -> arb:
 
 
 def _settle(
-    claim: Any, cells: _Cells, tbox: list, why: str, grads: list | None, precs: Sequence[int]
+    claim: Any,
+    cells: _Cells,
+    tbox: list,
+    why: str,
+    grads: list | None,
+    precs: Sequence[int],
+    need: float = -math.inf,
 ) -> float | None:
     """A proved upper bound of the objective on the cell (-inf for a cell outside S) when the
     leaf's reason re-checks at one of ``precs``; None when it does not. Every enclosure that
-    proves the reason is a valid bound, so the least of them is returned."""
+    proves the reason is a valid bound: the first one <= ``need`` is returned, else the least
+    of them (why: the others cost time and tighten nothing the caller needs)."""
     old = ctx.prec
     best: float | None = None
     try:
@@ -240,6 +247,8 @@ def _settle(
                         b = _monotone(claim, cells, tbox, grads)
                     if b is not None:
                         best = b if best is None else min(best, b)
+                        if best <= need:
+                            return best
                 except Undefined:
                     continue
         return best
@@ -282,8 +291,9 @@ def _int_field(doc: dict, key: str, lo: int, hi: int, default: int, where: str) 
     return v
 
 
-def check_interval(doc: dict[str, Any], claim: Any, where: str) -> Verdict:
-    """Re-check an interval certificate against ``claim`` (see the module docstring)."""
+def check_interval(doc: dict[str, Any], claim: Any, where: str, need: float = -math.inf) -> Verdict:
+    """Re-check an interval certificate against ``claim`` (see the module docstring). A leaf's
+    bound is tightened only until it is <= ``need`` (the bound the caller must prove)."""
     names, n = list(claim.names), len(claim.names)
     prec = _int_field(doc, "precision_bits", 16, 4096, 53, where)
     ep_prec = _int_field(doc, "endpoint_precision_bits", 16, 4096, 128, where)
@@ -329,7 +339,6 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str) -> Verdict:
                     return Verdict(False, f"cannot decide whether a face of {g} is needed")
                 if not strict:
                     required.add((d, side))
-    grads = claim.gradients()
     total, sup, have = 0, -math.inf, set()
     for k, reg in enumerate(regions):
         w = f"{where}.regions[{k}]"
@@ -378,7 +387,9 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str) -> Verdict:
                     return Verdict(False, f"{w}: leaf {path!r} splits a fixed coordinate")
                 m = (a + b) * _HALF
                 tbox[d] = (a, m) if side == 0 else (m, b)
-            bound = _settle(claim, _Cells(root), tbox, reasons[path], grads, precs)
+            why = reasons[path]
+            grads = claim.gradients() if why == "m" else None
+            bound = _settle(claim, _Cells(root), tbox, why, grads, precs, need)
             if bound is None:
                 return Verdict(False, f"{w}: leaf {path!r} ({reasons[path]}) does not re-check")
             sup = max(sup, bound)

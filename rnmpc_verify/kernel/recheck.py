@@ -330,8 +330,9 @@ def _check_problem_text(p: Any, where: str) -> None:
         parse(iv[1], f"{where}.box[{i}]")
 
 
-def verify_evidence(ev: Any, claim: Claim, where: str) -> tuple[str, Verdict | None]:
-    """(status the evidence proves, the check's verdict); Rejected when it does not check."""
+def verify_evidence(ev: Any, claim: Claim, where: str, need: float = -math.inf) -> tuple[str, Verdict | None]:
+    """(status the evidence proves, the check's verdict); Rejected when it does not check.
+    ``need``: the sup bound a certificate must prove (its leaves are not tightened below it)."""
     from .sos_check import recheck_sos
 
     if not isinstance(ev, dict) or ev.get("kind") not in ("certificate", "counterexample", "sampled"):
@@ -351,7 +352,7 @@ def verify_evidence(ev: Any, claim: Claim, where: str) -> tuple[str, Verdict | N
         v = check_counterexample(ev, claim, where)
         status = "refuted"
     elif ev.get("method") == "interval_bnb":
-        v = check_interval(ev, claim, where)
+        v = check_interval(ev, claim, where, need)
         status = "certified"
     elif ev.get("method") == "sos":
         ok, msg = recheck_sos(ev, claim.problem, where)
@@ -369,12 +370,24 @@ def verify_evidence(ev: Any, claim: Claim, where: str) -> tuple[str, Verdict | N
 VALUE_REL_TOL = 1e-12
 
 
+def _number(x: Any) -> float | None:
+    """x as a float when it is a JSON number a float holds (not NaN, not a bool), else None."""
+    if not isinstance(x, (int, float)) or isinstance(x, bool):
+        return None
+    try:
+        f = float(x)
+    except OverflowError:
+        return None
+    return None if math.isnan(f) else f
+
+
 def _near(x: Any, lo: Any, hi: Any, above: bool = True) -> bool:
     """x within [lo, hi] to a relative VALUE_REL_TOL (below only, where ``above`` is False:
     then x may not exceed the enclosure's upward-rounded top)."""
     from .arith import float_down, float_up
 
-    if not isinstance(x, (int, float)) or isinstance(x, bool) or not math.isfinite(x):
+    x = _number(x)
+    if x is None or not math.isfinite(x):
         return False
     a, b = float_down(lo), float_up(hi)
     slack = VALUE_REL_TOL * max(abs(a), abs(b))
@@ -399,7 +412,11 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
             raise Rejected(
                 f"problem {i} is named {str(entry.get('name'))[:80]!r}; the rebuilt claim is {claim.name!r}"
             )
-        status, v = verify_evidence(entry.get("evidence"), claim, f"{w}.evidence")
+        sb = entry.get("sup_bound")
+        sb = -math.inf if sb == "-inf" else _number(sb)  # "-inf": every leaf lies outside S
+        status, v = verify_evidence(
+            entry.get("evidence"), claim, f"{w}.evidence", -math.inf if sb is None else sb
+        )
         if entry.get("status") != status:
             raise Rejected(
                 f"problem {claim.name!r} says {str(entry.get('status'))[:20]!r}; its evidence proves {status}"
@@ -407,14 +424,12 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
         if status == "certified":
             if v is None or v.sup_bound is None:
                 raise Rejected(f"problem {claim.name!r}: the certificate proves no bound")
-            sb = entry.get("sup_bound")
-            if sb == "-inf":  # the serializer's spelling: every leaf lies outside S
-                sb = -math.inf
-            if not isinstance(sb, (int, float)) or isinstance(sb, bool) or sb < v.sup_bound:
+            if sb is None or sb < v.sup_bound:
                 raise Rejected(
-                    f"problem {claim.name!r}: sup_bound {sb!r} is below the proved bound {v.sup_bound!r}"
+                    f"problem {claim.name!r}: sup_bound {str(entry.get('sup_bound'))[:40]} is not a "
+                    f"number >= the proved bound {v.sup_bound!r}"
                 )
-            sups.append(float(sb))
+            sups.append(sb)
         elif status == "refuted":
             if v is None or v.lhs is None:
                 raise Rejected(f"problem {claim.name!r}: the counterexample proves no value")

@@ -46,6 +46,7 @@ __all__ = [
     "verdict_of",
     "as_rational",
     "pythagoras",
+    "is_zero",
     "exact_q",
     "to_float",
     "sqrt_float",
@@ -69,6 +70,26 @@ def pythagoras(expr: sp.Expr) -> sp.Expr:
 
     th = model.X_SYM[2]
     return sp.expand(sp.expand(expr).subs(sp.sin(th) ** 2, 1 - sp.cos(th) ** 2))
+
+
+def is_zero(expr: sp.Expr) -> bool:
+    """expr == 0 identically. Exact and complete, without sp.simplify, for a polynomial with
+    rational coefficients in the symbols and sin, cos of the pitch: after :func:`pythagoras`
+    it reads p0(c) + s p1(c), zero for every pitch only when p0 = p1 = 0 (s = +-sqrt(1 - c^2)).
+    Anything else is left to sp.simplify (why: its first call imports sympy.physics.units, a
+    fixed cost of every fresh re-check)."""
+    from .. import model
+
+    th = model.X_SYM[2]
+    r = pythagoras(expr)
+    gens = (sp.sin(th), sp.cos(th), *sorted(r.free_symbols, key=str))
+    try:
+        p = sp.Poly(r, *gens)
+    except sp.PolynomialError:
+        p = None
+    if p is not None and p.domain in (sp.ZZ, sp.QQ) and p.degree(gens[0]) <= 1:
+        return p.is_zero
+    return sp.simplify(expr) == 0
 
 
 @cache

@@ -24,6 +24,7 @@ from functools import cache
 import sympy as sp
 
 from .. import model
+from .common import is_zero
 from .lemma2 import E_SYM, stage_cost, terminal_cost
 
 __all__ = [
@@ -140,7 +141,7 @@ def _zz_is_q22(reading: str) -> bool:
     """Exactly: the e_z^2 coefficient of (20) is Q[1][1] whatever k1, k2, dt, P, R, theta."""
     q22 = sp.Symbol("q22", real=True)
     zz = decrease_zz(reading)
-    return zz.free_symbols <= {q22} and sp.simplify(zz - q22) == 0
+    return zz.free_symbols <= {q22} and is_zero(zz - q22)
 
 
 _ZZ_REASON = (

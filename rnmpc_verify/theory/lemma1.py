@@ -48,6 +48,7 @@ from .common import (
     check_reading,
     exact_q,
     gamma_expr,
+    is_zero,
     pythagoras,
     to_float,
 )
@@ -112,17 +113,18 @@ def disturbance_structure() -> DisturbanceStructure:
     xs = sp.Matrix(model.X_SYM)
     plant = model.euler_step()
     nominal = model.nominal_map()
-    g = plant.diff(model.W_SYM)
-    if sp.simplify(plant - nominal - g * model.W_SYM) != sp.zeros(3, 1):
+    # elementwise (Matrix.diff would import sympy's array expressions: a fixed cost of a re-check)
+    g = plant.applyfunc(lambda e: e.diff(model.W_SYM))
+    if not all(is_zero(e) for e in plant - nominal - g * model.W_SYM):
         raise DerivationError("the plant is not nominal + G w; the structural reading needs that")
     a = nominal.jacobian(xs)
-    entered = {i for i in range(3) if sp.simplify(g[i]) != 0}
+    entered = {i for i in range(3) if not is_zero(g[i])}
     reached = set(entered)
     grew = True
     while grew:
         grew = False
         for j in range(3):
-            if j not in reached and any(sp.simplify(a[j, i]) != 0 for i in reached):
+            if j not in reached and any(not is_zero(a[j, i]) for i in reached):
                 reached.add(j)
                 grew = True
     r = sorted(reached)
@@ -130,7 +132,7 @@ def disturbance_structure() -> DisturbanceStructure:
     a_rr = a.extract(r, r)
     reached_syms = [model.X_SYM[i] for i in r]
     affine = all(
-        sp.simplify(sp.diff(nominal[i], s1, s2)) == 0 for i in r for s1 in reached_syms for s2 in reached_syms
+        is_zero(sp.diff(nominal[i], s1, s2)) for i in r for s1 in reached_syms for s2 in reached_syms
     )
     state_free = not (a_rr.free_symbols & set(reached_syms))
     exact = affine and state_free
@@ -156,7 +158,7 @@ def disturbance_structure() -> DisturbanceStructure:
         tuple(r),
         tuple(un),
         sp.ImmutableMatrix(a_rr),
-        sp.simplify(a_norm),
+        a_norm if a_norm.is_Number else sp.simplify(a_norm),
         g_norm,
         exact,
     )

@@ -42,7 +42,8 @@ _u = model.U_SYM[0]
 @cache
 def _dj_dtheta_norm() -> sp.Expr:
     """||dJ/dtheta|| = |u| (derived: the actuated part depends on the state only through theta)."""
-    dj = model.actuated().diff(model.X_SYM[2])
+    # elementwise (Matrix.diff would import sympy's array expressions: a fixed cost of a re-check)
+    dj = model.actuated().applyfunc(lambda e: e.diff(model.X_SYM[2]))
     return sp.sqrt(pythagoras(sum(e**2 for e in dj)))
 
 
@@ -58,10 +59,10 @@ def literal_lipschitz_expr() -> sp.Expr:
 def _jacobian_gram_eigs() -> tuple[sp.Expr, ...]:
     a = model.nominal_map().jacobian(sp.Matrix(model.X_SYM))
     gram = (a.T * a).applyfunc(pythagoras)
-    # the roots of the characteristic polynomial (why: the same eigenvalues, in the same
-    # order, in half the time of gram.eigenvals(), a one-time cost of every fresh re-check)
-    lam = sp.Dummy("lambda")
-    roots = sp.roots(sp.Poly(gram.charpoly(lam).as_expr(), lam))
+    # the roots of the characteristic polynomial, whose entries are reduced by the exact
+    # sin^2 = 1 - cos^2 rewrite instead of simplify (why: the same eigenvalues, in the same
+    # order, as gram.eigenvals(), in 1/30 of its time, a one-time cost of every fresh re-check)
+    roots = sp.roots(gram.charpoly(sp.Dummy("lambda"), simplify=pythagoras))
     return tuple(roots if sum(roots.values()) == gram.rows else gram.eigenvals())
 
 
