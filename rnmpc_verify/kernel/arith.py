@@ -17,6 +17,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from fractions import Fraction
@@ -108,17 +109,11 @@ def _b_pow(x: arb, e: Fraction) -> arb:
 
 
 def _b_fn(name: str, x: arb) -> arb:
-    if name == "sin":
-        return x.sin()
-    if name == "cos":
-        return x.cos()
+    if name in ("sin", "cos", "atan", "exp"):  # defined and continuous everywhere
+        return getattr(x, name)()
     if name == "tan":
         _b_nonzero(x.cos())
         return x.tan()
-    if name == "atan":
-        return x.atan()
-    if name == "exp":
-        return x.exp()
     if name == "log":
         if not x > 0:
             raise Undefined("a logarithm's argument is not proved > 0 on the box")
@@ -194,6 +189,19 @@ def _ep_fn(name: str, a: EP) -> EP:
 # --------------------------------------------------------------------------- the evaluator
 
 
+#: the n-ary heads, folded pairwise: (head, endpoint mode) -> the pair's enclosure.
+_FOLD = {
+    ("Add", False): lambda a, b: a + b,
+    ("Add", True): lambda a, b: _ep(a[0] + b[0], a[1] + b[1]),
+    ("Mul", False): lambda a, b: a * b,
+    ("Mul", True): _ep_mul,
+    ("Max", False): lambda a, b: a.max(b),
+    ("Max", True): lambda a, b: (a[0].max(b[0]), a[1].max(b[1])),
+    ("Min", False): lambda a, b: a.min(b),
+    ("Min", True): lambda a, b: (a[0].min(b[0]), a[1].min(b[1])),
+}
+
+
 def const_enclosure(t: tuple) -> arb:
     """A ball enclosing a constant tree (a box bound such as pi/4)."""
     return enclose(t, {}, "ball")
@@ -215,14 +223,8 @@ def enclose(t: tuple, env: Mapping[str, Any], mode: str = "ball") -> Any:
         b = arb.pi() if head == "pi" else arb(1).exp()
         return _ep(b, b) if ep else b
     kids = [enclose(c, env, mode) for c in t[1:]]
-    if head == "Add":
-        out = kids[0]
-        for k in kids[1:]:
-            out = _ep(out[0] + k[0], out[1] + k[1]) if ep else out + k
-    elif head == "Mul":
-        out = kids[0]
-        for k in kids[1:]:
-            out = _ep_mul(out, k) if ep else out * k
+    if (head, ep) in _FOLD:
+        out = functools.reduce(_FOLD[head, ep], kids)
     elif head == "Pow":
         ex = t[2]
         if ex[0] == "Q" and ex[1].denominator in (1, 2):
@@ -234,17 +236,6 @@ def enclose(t: tuple, env: Mapping[str, Any], mode: str = "ball") -> Any:
                 raise Undefined("a power's base is not proved > 0 on the box")
             b = (yb * base.log()).exp()
             out = _ep(b, b) if ep else b
-    elif head in ("Max", "Min"):
-        out = kids[0]
-        for k in kids[1:]:
-            if ep:
-                out = (
-                    (out[0].max(k[0]), out[1].max(k[1]))
-                    if head == "Max"
-                    else (out[0].min(k[0]), out[1].min(k[1]))
-                )
-            else:
-                out = out.max(k) if head == "Max" else out.min(k)
     else:
         out = _ep_fn(head, kids[0]) if ep else _b_fn(head, kids[0])
     return out if ep else _finite(out)
@@ -257,31 +248,23 @@ def exact_value(t: tuple, env: Mapping[str, Fraction]) -> Fraction | None:
         return env[t[1]]
     if head == "Q":
         return t[1]
-    if head in ("Add", "Mul", "Pow"):
-        vals = [exact_value(c, env) for c in t[1:]]
-        nums = [v for v in vals if v is not None]
-        if len(nums) != len(vals):
-            return None
-        if head == "Add":
-            return sum(nums, Fraction(0))
-        if head == "Mul":
-            out = Fraction(1)
-            for v in nums:
-                out *= v
-            return out
-        base, e = nums
+    if head not in ("Add", "Mul", "Pow", "Max", "Min", "Abs"):
+        return None
+    vals = [exact_value(c, env) for c in t[1:]]
+    if None in vals:
+        return None
+    if head == "Add":
+        return sum(vals, Fraction(0))
+    if head == "Mul":
+        return math.prod(vals, start=Fraction(1))
+    if head == "Pow":
+        base, e = vals
         if e.denominator != 1:
             return None
         if base == 0 and e < 0:
             raise Undefined("division by zero at the point")
         return base ** int(e)
-    if head in ("Max", "Min", "Abs"):
-        vals = [exact_value(c, env) for c in t[1:]]
-        nums = [v for v in vals if v is not None]
-        if len(nums) != len(vals):
-            return None
-        return max(nums) if head == "Max" else min(nums) if head == "Min" else abs(nums[0])
-    return None
+    return max(vals) if head == "Max" else min(vals) if head == "Min" else abs(vals[0])
 
 
 def sign_at(

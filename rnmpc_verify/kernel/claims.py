@@ -53,21 +53,23 @@ def tree_of(e: Any, field_name: str = "expression") -> tuple:
 
 
 def problem_json(p: Any) -> dict[str, Any]:
-    """A for-all problem exactly: symbols, box bounds and expressions as ``srepr`` strings."""
+    """A for-all problem exactly: symbols, box bounds and expressions as ``srepr`` strings
+    (and as ``str``, for a reader)."""
+
+    def form(text: Any) -> dict[str, Any]:
+        return {
+            "variables": [text(basic(v)) for v in p.variables],
+            "box": [[text(basic(a)), text(basic(b))] for a, b in p.box],
+            "objective": text(basic(p.objective)),
+            "constraints": [text(basic(g)) for g in p.constraints],
+        }
+
     return {
         "name": p.name,
         "description": p.description,
         "claim": CLAIM_TEXT,
-        "variables": [sp.srepr(v) for v in p.variables],
-        "box": [[sp.srepr(basic(a)), sp.srepr(basic(b))] for a, b in p.box],
-        "objective": sp.srepr(basic(p.objective)),
-        "constraints": [sp.srepr(basic(g)) for g in p.constraints],
-        "readable": {
-            "variables": [str(v) for v in p.variables],
-            "box": [[str(a), str(b)] for a, b in p.box],
-            "objective": str(p.objective),
-            "constraints": [str(g) for g in p.constraints],
-        },
+        **form(sp.srepr),
+        "readable": form(str),
     }
 
 
@@ -96,23 +98,15 @@ class Claim:
             c = memo[key]
             j = dict(c.json, name=problem.name, description=problem.description)
             return Claim(problem, j, c.names, c.box, c.objective, c.constraints)
-        j = problem_json(problem)
-        c = Claim(
-            problem,
-            j,
-            tuple(str(v) for v in problem.variables),
-            tuple((parse(a), parse(b)) for a, b in j["box"]),
-            parse(j["objective"]),
-            tuple(parse(g) for g in j["constraints"]),
-        )
+        c = Claim.stated(problem_json(problem), problem)
         if memo is not None:
             memo[key] = c
         return c
 
     @staticmethod
     def stated(j: dict[str, Any], problem: Any) -> Claim:
-        """The claim a document states itself (``problem`` read from ``j`` by the grammar):
-        for checking a proof alone, where nothing binds it to a condition."""
+        """The claim of ``problem`` whose JSON is ``j``; a document's own statement (``problem``
+        read from ``j`` by the grammar) where a proof is checked alone, bound to no condition."""
         return Claim(
             problem,
             j,

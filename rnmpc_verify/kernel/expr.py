@@ -159,20 +159,31 @@ class _Reader:
                         f"{f}: exponent {str(e)[:40]} is over the limit "
                         f"(|n| <= {MAX_EXPONENT}, denominator < 2^64)"
                     )
-            elif _has_symbol(ex):
+            elif variables_of(ex):
                 raise GrammarError(f"{f}: a variable exponent is not in the grammar")
             return ("Pow", base, ex)
         raise GrammarError(f"{f}: {head[:40]} with {len(args)} arguments is not in the grammar")
 
 
-def _has_symbol(t: tuple) -> bool:
-    return t[0] == "S" or any(isinstance(c, tuple) and _has_symbol(c) for c in t[1:])
+#: trees of texts read before (a tree is a pure function of its text, limits included; a
+#: document repeats its problems in the prescan, the evidence and the rebuilt claims).
+_READ: dict[str, tuple] = {}
+_READ_MAX = 8192
 
 
 def parse(text: Any, field: str = "expression") -> tuple:
     """The tree of one srepr string (see the module's grammar), within every limit."""
     if not isinstance(text, str):
         raise GrammarError(f"{field}: an expression is a string, got {type(text).__name__}")
+    tree = _READ.get(text)
+    if tree is None:
+        tree = _parse(text, field)
+        if len(_READ) < _READ_MAX:
+            _READ[text] = tree
+    return tree
+
+
+def _parse(text: str, field: str) -> tuple:
     if len(text) > MAX_TEXT:
         raise LimitError(f"{field}: {len(text)} characters is over the limit of {MAX_TEXT}")
     depth = level = 0
@@ -229,19 +240,6 @@ def to_sympy(t: tuple) -> Any:
         return sp.pi
     if head == "E":
         return sp.E
-    kids = [to_sympy(c) for c in t[1:]]
-    ctor = {
-        "Add": sp.Add,
-        "Mul": sp.Mul,
-        "Pow": sp.Pow,
-        "Max": sp.Max,
-        "Min": sp.Min,
-        "sin": sp.sin,
-        "cos": sp.cos,
-        "tan": sp.tan,
-        "atan": sp.atan,
-        "exp": sp.exp,
-        "log": sp.log,
-        "Abs": sp.Abs,
-    }[head]
-    return ctor(*kids)
+    if head not in ("Pow", *_NARY, *FUNCTIONS):
+        raise GrammarError(f"{str(head)[:40]} is not a head of the grammar")
+    return getattr(sp, head)(*(to_sympy(c) for c in t[1:]))  # each head names its sympy class

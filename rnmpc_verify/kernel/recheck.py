@@ -164,46 +164,27 @@ def recheck_check_document(doc: Any) -> RecheckReport:
     if not readings or len(set(readings)) != len(readings) or not set(readings) <= set(READINGS):
         raise CertificateError(f"readings: a non-empty list of distinct readings of {READINGS}")
     if sha256_of(doc["design_file"]) != doc["design_sha256"]:
-        return RecheckReport(
-            (
-                Line(
-                    "design",
-                    "-",
-                    REJECTED,
-                    "the design's sha256",
-                    "design_sha256 is not the hash of design_file",
-                ),
-            ),
-            tuple(notes),
-        )
+        bad = _rejected("design", "the design's sha256", "design_sha256 is not the hash of design_file")
+        return RecheckReport((bad,), tuple(notes))
     lines: list[Line] = []
     try:
         _same(doc["design"], design.to_dict(), "design")
     except Rejected as exc:
-        lines.append(Line("design", "-", REJECTED, "the design's normalised form", str(exc)))
+        lines.append(_rejected("design", "the design's normalised form", str(exc)))
     memo: dict = {}
     rebuilt = {r: {c.id: c for c in rebuild_cached(design, doc["design_sha256"], r, memo)} for r in readings}
     ids = list(dict.fromkeys(cid for r in readings for cid in rebuilt[r]))
     got = [c["id"] for c in doc["conditions"]]
     if got != ids:
         missing = sorted(set(ids) - set(got)) or sorted(set(got) - set(ids)) or ["order"]
-        lines.append(
-            Line(
-                "conditions",
-                "-",
-                REJECTED,
-                f"{len(ids)} conditions",
-                f"the document's conditions are not the registry's ({missing[0]})",
-            )
-        )
+        why = f"the document's conditions are not the registry's ({missing[0]})"
+        lines.append(_rejected("conditions", f"{len(ids)} conditions", why))
         return RecheckReport(tuple(lines), tuple(notes))
-    _check_terminal(doc, design, readings, lines)
+    _check_terminal(doc, design, rebuilt, lines)
     for k, cdoc in enumerate(doc["conditions"]):
         mine = [r for r in readings if cdoc["id"] in rebuilt[r]]
         if sorted(cdoc["readings"]) != sorted(mine):
-            lines.append(
-                Line(cdoc["id"], "-", REJECTED, "readings", "the condition's readings are not the registry's")
-            )
+            lines.append(_rejected(cdoc["id"], "readings", "the condition's readings are not the registry's"))
             continue
         for r in mine:
             lines.append(
@@ -219,7 +200,7 @@ def recheck_check_document(doc: Any) -> RecheckReport:
                 "no_design_can",
             )
         except Rejected as exc:
-            lines.append(Line(cdoc["id"], "-", REJECTED, "no_design_can", str(exc)))
+            lines.append(_rejected(cdoc["id"], "no_design_can", str(exc)))
     return RecheckReport(tuple(lines), tuple(notes))
 
 
@@ -230,12 +211,7 @@ def _prescan(doc: dict) -> None:
 
     for k, c in enumerate(doc["conditions"]):
         for r, rd in c["readings"].items():
-            ev = rd["evidence"]
-            entries = (
-                (ev.get("engines") or {}).get("problems")
-                if ev.get("kind") == "closed_form"
-                else ev.get("problems")
-            )
+            entries = _entries(rd["evidence"])
             for i, e in enumerate(entries if isinstance(entries, list) else []):
                 sub = e.get("evidence") if isinstance(e, dict) else None
                 if not isinstance(sub, dict):
@@ -249,13 +225,25 @@ def _prescan(doc: dict) -> None:
                         parse_rational(x, f"{w}.point.{str(v)[:40]}")
 
 
-def _check_terminal(doc: dict, design: Any, readings: list[str], lines: list[Line]) -> None:
+def _entries(ev: dict) -> Any:
+    """The problem entries of a reading's evidence (a closed form's under its engines)."""
+    holder = ev.get("engines") if ev.get("kind") == "closed_form" else ev
+    return holder.get("problems") if isinstance(holder, dict) else None
+
+
+def _rejected(what: str, rebuilt: str, why: str) -> Line:
+    return Line(what, "-", REJECTED, rebuilt, why)
+
+
+def _check_terminal(doc: dict, design: Any, rebuilt: dict[str, dict], lines: list[Line]) -> None:
+    """eps, eps_f of each reading, as the context its claims were rebuilt in states them
+    (computed once there); a reading with no rebuilt condition gets a context of its own."""
     from ..theory.condition import ReadingContext
 
-    for r in readings:
+    for r, conds in rebuilt.items():
+        ctx = next((c.ctx for c in conds.values()), None) or ReadingContext(design, r)
         try:
-            exp = ReadingContext(design, r).terminal_json()
-            _same(doc["terminal_parameters"].get(r), exp, "terminal_parameters")
+            _same(doc["terminal_parameters"].get(r), ctx.terminal_json(), "terminal_parameters")
         except Rejected as exc:
             lines.append(Line("terminal_parameters", r, REJECTED, "eps, eps_f (23)", str(exc)))
 
@@ -266,18 +254,13 @@ def _one(design: Any, rc: RebuiltCondition, reading: str, cdoc: dict, rdoc: dict
         for key, value in rc.spec.items():
             _same(cdoc[key], value, key)
         if rc.closed is not None:
-            status, msg = _closed(design, rc, reading, rdoc)
+            _same_result(rdoc, rc.closed, rc.cond)
+            status, msg = _settle_closed(rc.closed.verdict, rc)
         else:
             status, msg = _forall(design, rc, reading, rdoc, f"{where}.readings.{reading}")
     except Rejected as exc:
         return Line(rc.id, reading, REJECTED, what, str(exc))
     return Line(rc.id, reading, status, what, msg)
-
-
-def _closed(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict) -> tuple[str, str]:
-    res = rc.closed
-    _same_result(rdoc, res, rc.cond)
-    return _settle_closed(res.verdict, rc)
 
 
 def _same_result(rdoc: dict, res: Any, cond: Any) -> None:
@@ -397,7 +380,7 @@ def _near(x: Any, lo: Any, hi: Any, above: bool = True) -> bool:
 def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: str) -> tuple[str, str]:
     ev = rdoc["evidence"]
     closed = ev.get("kind") == "closed_form"
-    entries = (ev.get("engines") or {}).get("problems") if closed else ev.get("problems")
+    entries = _entries(ev)
     if not isinstance(entries, list) or len(entries) != len(rc.claims):
         raise Rejected(
             f"the evidence lists {len(entries) if isinstance(entries, list) else 'no'} "

@@ -193,48 +193,40 @@ def poly_acc(out: dict, p: dict, sign: int = 1) -> None:
         out[m] = out.get(m, Fraction(0)) + sign * c
 
 
-def _pd_by_balls(A: list[list[fmpq]]) -> bool:
-    """True when LDL^T in arb balls (256 bits) has every pivot certainly > 0 (proves PD)."""
-    old = ctx.prec
-    ctx.prec = 256
-    try:
-        n = len(A)
-        B = [[arb(x) for x in row] for row in A]
-        for k in range(n):
-            d = B[k][k]
-            if not d > 0:
-                return False
-            for i in range(k + 1, n):
-                r = B[i][k] / d
-                for j in range(k, n):
-                    B[i][j] -= r * B[k][j]
-        return True
-    finally:
-        ctx.prec = old
+def _ldl_ok(A: list[list[Any]], zero_pivots: bool) -> bool:
+    """LDL^T of a symmetric A in place: True when every pivot is (certainly) > 0, or, with
+    ``zero_pivots`` (exact entries), 0 with the rest of its row 0; either proves A PSD."""
+    n = len(A)
+    for k in range(n):
+        d = A[k][k]
+        if not d > 0:
+            if zero_pivots and d == 0 and all(A[k][j] == 0 for j in range(k + 1, n)):
+                continue
+            return False
+        for i in range(k + 1, n):
+            if A[i][k] == 0:  # exactly 0 (a ball only when it is the exact point 0)
+                continue
+            r = A[i][k] / d
+            for j in range(k, n):
+                A[i][j] -= r * A[k][j]
+    return True
 
 
 def exact_psd(G: Sequence[Sequence[Fraction]]) -> bool:
-    """Exact positive semidefiniteness of a symmetric rational matrix (ball LDL^T, then exact)."""
+    """Exact positive semidefiniteness of a symmetric rational matrix: LDL^T in arb balls at
+    256 bits (every pivot certainly > 0 proves it PD), else exactly."""
     n = len(G)
     A = [[fmpq(Fraction(x).numerator, Fraction(x).denominator) for x in row] for row in G]
     if any(A[i][j] != A[j][i] for i in range(n) for j in range(i + 1, n)):
         return False
-    if n and _pd_by_balls(A):
-        return True
-    for k in range(n):
-        d = A[k][k]
-        if d < 0:
-            return False
-        if d == 0:
-            if any(A[k][j] != 0 for j in range(k + 1, n)):
-                return False
-            continue
-        for i in range(k + 1, n):
-            if A[i][k] != 0:
-                r = A[i][k] / d
-                for j in range(k, n):
-                    A[i][j] -= r * A[k][j]
-    return True
+    old = ctx.prec
+    ctx.prec = 256
+    try:
+        if n and _ldl_ok([[arb(x) for x in row] for row in A], False):
+            return True
+    finally:
+        ctx.prec = old
+    return _ldl_ok(A, True)
 
 
 # --------------------------------------------------------------------------- re-check

@@ -9,7 +9,6 @@ from typing import Any
 
 import pytest
 import sympy as sp
-
 from kernel_docs import problems, recheck_main
 
 
@@ -96,3 +95,22 @@ def test_a_max_found_no_float_holds_is_rejected(doc: dict, tmp_path: Any) -> Non
     p["max_found"] = 10**400
     rc, out, _ = recheck_main(doc, tmp_path)
     assert rc == 1 and "max_found" in out, out
+
+
+def test_a_reading_with_no_rebuilt_condition_is_rejected_not_a_crash(
+    honest: dict, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """eps, eps_f come from the context the claims were rebuilt in; a reading the registry
+    states nothing for still gets its own context (a StopIteration there once crashed)."""
+    from rnmpc_verify.kernel import recheck
+
+    real = recheck.rebuild_cached
+    monkeypatch.setattr(
+        recheck,
+        "rebuild_cached",
+        lambda d, sha, r, memo=None: [] if r == "structural" else real(d, sha, r, memo),
+    )
+    rep = recheck.recheck_check_document(honest)
+    assert rep.exit_code == 1
+    assert any(x.rebuilt == "readings" and x.status == recheck.REJECTED for x in rep.lines)
+    assert not any(x.condition == "terminal_parameters" for x in rep.lines)  # both readings bound
