@@ -33,12 +33,17 @@ def kernel_lines() -> dict[str, int]:
 
 def _fresh(root: Path, doc: str) -> tuple[float, float]:
     """(wall, cpu) seconds of ``python -c 'recheck_path(doc)'`` with ``root`` first on the path."""
-    code = ("from rnmpc_verify.kernel import recheck_path; import sys; "
+    code = ("import rnmpc_verify, sys; from rnmpc_verify.kernel import recheck_path; "
+            f"assert rnmpc_verify.__file__.startswith({str(root)!r}), rnmpc_verify.__file__; "
             f"sys.exit(recheck_path({doc!r}).exit_code)")
     env = dict(os.environ, PYTHONPATH=str(root))
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    # cwd=root: ``python -c`` puts the working directory first on sys.path, before PYTHONPATH
+    # (from this repository's root, the baseline would time this tree)
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=root, timeout=300
+    )
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if out.returncode != 0:
@@ -55,7 +60,7 @@ def main() -> None:
     args = ap.parse_args()
     from rnmpc_verify.certify.checklist import run_checklist
     from rnmpc_verify.design import load_preset
-    from rnmpc_verify.kernel import claims, recheck_check_document
+    from rnmpc_verify.kernel import claims, expr, recheck_check_document
 
     doc = json.loads(json.dumps(run_checklist(load_preset()).to_json()))
     t0 = time.perf_counter()
@@ -67,7 +72,8 @@ def main() -> None:
         t0 = time.perf_counter()
         recheck_check_document(doc)
         warm.append(time.perf_counter() - t0)
-        claims._REBUILT.clear()  # rebuild the claims, theory caches warm
+        claims._REBUILT.clear()  # rebuild the claims and re-read every text, theory caches warm
+        expr._READ.clear()
         t0 = time.perf_counter()
         recheck_check_document(doc)
         fresh.append(time.perf_counter() - t0)
@@ -88,8 +94,9 @@ def main() -> None:
             mine = got["this tree"]
             ratio = (f"; this tree / baseline: wall {statistics.median(r[0] for r in mine) / wall:.2f}, "
                      f"cpu {statistics.median(r[1] for r in mine) / cpu:.2f}")
+        target = "" if name != "this tree" else f" [target <= 2 s: {'met' if wall <= 2 else 'NOT met'}]"
         print(f"a fresh interpreter's re-check ({name}; imports and the theory's derivations "
-              f"included): wall {wall:.2f} s, cpu {cpu:.2f} s (median of {len(runs)}){ratio}")
+              f"included): wall {wall:.2f} s, cpu {cpu:.2f} s (median of {len(runs)}){ratio}{target}")
     lines = kernel_lines()
     print(f"recheck of the preset's evidence ({len(rep.lines)} claims): first in process "
           f"{first:.2f} s; claims rebuilt {statistics.median(fresh):.2f} s; claims remembered "
