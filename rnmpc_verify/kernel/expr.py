@@ -166,9 +166,10 @@ class _Reader:
 
 
 #: trees of texts read before (a tree is a pure function of its text, limits included; a
-#: document repeats its problems in the prescan, the evidence and the rebuilt claims).
+#: document repeats its problems in the prescan, the evidence and the rebuilt claims); at most
+#: _READ_MAX texts of at most _READ_CHARS characters each, so it stays small.
 _READ: dict[str, tuple] = {}
-_READ_MAX = 8192
+_READ_MAX, _READ_CHARS = 4096, 8192
 
 
 def parse(text: Any, field: str = "expression") -> tuple:
@@ -178,7 +179,7 @@ def parse(text: Any, field: str = "expression") -> tuple:
     tree = _READ.get(text)
     if tree is None:
         tree = _parse(text, field)
-        if len(_READ) < _READ_MAX:
+        if len(_READ) < _READ_MAX and len(text) <= _READ_CHARS:
             _READ[text] = tree
     return tree
 
