@@ -291,6 +291,42 @@ def _int_field(doc: dict, key: str, lo: int, hi: int, default: int, where: str) 
     return v
 
 
+def _faces(red: Any, claim: Any, names: list[str], root: list) -> set[tuple[int, int]] | str:
+    """The faces (coordinate, side) a homogeneous reduction must settle, or why it is refused:
+    the degrees checked structurally (:func:`homogeneous_ok`), every group box holding 0; a
+    face where the box ends at 0 itself is not needed."""
+    if not isinstance(red, dict) or red.get("type") != "homogeneous":
+        return "unknown reduction"
+    group, deg, cdeg = red.get("variables"), red.get("degree"), red.get("constraint_degrees")
+    if not (
+        isinstance(group, list)
+        and all(g in names for g in group)
+        and group
+        and type(deg) is int
+        and 1 <= deg <= 8
+        and isinstance(cdeg, list)
+        and len(cdeg) == len(claim.constraints)
+        and all(type(x) is int and 0 <= x <= 8 for x in cdeg)
+    ):
+        return "the reduction names unknown variables or bad degrees"
+    why = homogeneous_ok([claim.objective, *claim.constraints], [deg, *cdeg], names, group)
+    if why is not None:
+        return f"homogeneous reduction does not hold: {why}"
+    required: set[tuple[int, int]] = set()
+    zero = ("Q", Fraction(0))
+    for g in group:
+        d = names.index(g)
+        lo, hi = root[d]
+        if _le(lo, zero) is not True or _le(zero, hi) is not True:
+            return f"the box of {g} does not contain 0"
+        for side, strict in ((0, _le(zero, lo)), (1, _le(hi, zero))):
+            if strict is None:
+                return f"cannot decide whether a face of {g} is needed"
+            if not strict:
+                required.add((d, side))
+    return required
+
+
 def check_interval(doc: dict[str, Any], claim: Any, where: str, need: float = -math.inf) -> Verdict:
     """Re-check an interval certificate against ``claim`` (see the module docstring). A leaf's
     bound is tightened only until it is <= ``need`` (the bound the caller must prove)."""
@@ -306,39 +342,15 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str, need: float = -m
     regions, red = doc.get("regions"), doc.get("reduction")
     if not isinstance(regions, list) or not regions:
         return Verdict(False, "no regions")
-    required: set[tuple[int, int]] = set()
     if red is None:
         if len(regions) != 1 or not isinstance(regions[0], dict) or regions[0].get("fixed") is not None:
             return Verdict(False, "without a reduction the certificate has one region, the whole box")
+        required: set[tuple[int, int]] = set()
     else:
-        if not isinstance(red, dict) or red.get("type") != "homogeneous":
-            return Verdict(False, "unknown reduction")
-        group, deg, cdeg = red.get("variables"), red.get("degree"), red.get("constraint_degrees")
-        if not (
-            isinstance(group, list)
-            and all(g in names for g in group)
-            and group
-            and type(deg) is int
-            and 1 <= deg <= 8
-            and isinstance(cdeg, list)
-            and len(cdeg) == len(claim.constraints)
-            and all(type(x) is int and 0 <= x <= 8 for x in cdeg)
-        ):
-            return Verdict(False, "the reduction names unknown variables or bad degrees")
-        why = homogeneous_ok([claim.objective, *claim.constraints], [deg, *cdeg], names, group)
-        if why is not None:
-            return Verdict(False, f"homogeneous reduction does not hold: {why}")
-        for g in group:
-            d = names.index(g)
-            lo, hi = root[d]
-            zero = ("Q", Fraction(0))
-            if _le(lo, zero) is not True or _le(zero, hi) is not True:
-                return Verdict(False, f"the box of {g} does not contain 0")
-            for side, strict in ((0, _le(zero, lo)), (1, _le(hi, zero))):
-                if strict is None:
-                    return Verdict(False, f"cannot decide whether a face of {g} is needed")
-                if not strict:
-                    required.add((d, side))
+        faces = _faces(red, claim, names, root)
+        if isinstance(faces, str):
+            return Verdict(False, faces)
+        required = faces
     total, sup, have = 0, -math.inf, set()
     for k, reg in enumerate(regions):
         w = f"{where}.regions[{k}]"
