@@ -30,14 +30,16 @@ def test_is_zero_exact_on_trig_polynomials_and_falls_back() -> None:
     assert not is_zero(sp.sqrt(2) * s)
 
 
-def test_gram_eigenvalues_are_the_matrix_eigenvalues() -> None:
+def test_tight_lipschitz_from_the_charpoly_is_the_eigenvalue_one() -> None:
     from rnmpc_verify import model
     from rnmpc_verify.theory import property1
-    from rnmpc_verify.theory.common import pythagoras
+    from rnmpc_verify.theory.common import DT, U_MAX, pythagoras
 
     a = model.nominal_map().jacobian(sp.Matrix(model.X_SYM))
-    gram = (a.T * a).applyfunc(pythagoras)
-    assert property1._jacobian_gram_eigs() == tuple(gram.eigenvals())
+    eigs = (a.T * a).applyfunc(pythagoras).eigenvals()  # the former route
+    u = model.U_SYM[0]
+    top = max(eigs, key=lambda e: float(e.subs({u: 1, DT: 1})))
+    assert property1.tight_lipschitz_expr() == sp.sqrt(top).subs(u, U_MAX)
 
 
 def test_disturbance_structure_as_simplify_derives_it() -> None:
