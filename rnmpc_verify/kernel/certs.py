@@ -215,11 +215,18 @@ def _upper(x: Any) -> arb:
 
 
 def _settle(
-    claim: Any, cells: _Cells, tbox: list, why: str, grads: list | None, precs: Sequence[int]
+    claim: Any,
+    cells: _Cells,
+    tbox: list,
+    why: str,
+    grads: list | None,
+    precs: Sequence[int],
+    need: float = -math.inf,
 ) -> float | None:
     """A proved upper bound of the objective on the cell (-inf for a cell outside S) when the
     leaf's reason re-checks at one of ``precs``; None when it does not. Every enclosure that
-    proves the reason is a valid bound, so the least of them is returned."""
+    proves the reason is a valid bound: the first one <= ``need`` is returned, else the least
+    of them (why: the others cost time and tighten nothing the caller needs)."""
     old = ctx.prec
     best: float | None = None
     try:
@@ -241,6 +248,8 @@ def _settle(
                         b = _monotone(claim, cells, tbox, grads)
                     if b is not None:
                         best = b if best is None else min(best, b)
+                        if best <= need:
+                            return best
                 except Undefined:
                     continue
         return best
@@ -283,8 +292,45 @@ def _int_field(doc: dict, key: str, lo: int, hi: int, default: int, where: str) 
     return v
 
 
-def check_interval(doc: dict[str, Any], claim: Any, where: str) -> Verdict:
-    """Re-check an interval certificate against ``claim`` (see the module docstring)."""
+def _faces(red: Any, claim: Any, names: list[str], root: list) -> set[tuple[int, int]] | str:
+    """The faces (coordinate, side) a homogeneous reduction must settle, or why it is refused:
+    the degrees checked structurally (:func:`homogeneous_ok`), every group box holding 0; a
+    face where the box ends at 0 itself is not needed."""
+    if not isinstance(red, dict) or red.get("type") != "homogeneous":
+        return "unknown reduction"
+    group, deg, cdeg = red.get("variables"), red.get("degree"), red.get("constraint_degrees")
+    if not (
+        isinstance(group, list)
+        and all(g in names for g in group)
+        and group
+        and type(deg) is int
+        and 1 <= deg <= 8
+        and isinstance(cdeg, list)
+        and len(cdeg) == len(claim.constraints)
+        and all(type(x) is int and 0 <= x <= 8 for x in cdeg)
+    ):
+        return "the reduction names unknown variables or bad degrees"
+    why = homogeneous_ok([claim.objective, *claim.constraints], [deg, *cdeg], names, group)
+    if why is not None:
+        return f"homogeneous reduction does not hold: {why}"
+    required: set[tuple[int, int]] = set()
+    zero = ("Q", Fraction(0))
+    for g in group:
+        d = names.index(g)
+        lo, hi = root[d]
+        if _le(lo, zero) is not True or _le(zero, hi) is not True:
+            return f"the box of {g} does not contain 0"
+        for side, strict in ((0, _le(zero, lo)), (1, _le(hi, zero))):
+            if strict is None:
+                return f"cannot decide whether a face of {g} is needed"
+            if not strict:
+                required.add((d, side))
+    return required
+
+
+def check_interval(doc: dict[str, Any], claim: Any, where: str, need: float = -math.inf) -> Verdict:
+    """Re-check an interval certificate against ``claim`` (see the module docstring). A leaf's
+    bound is tightened only until it is <= ``need`` (the bound the caller must prove)."""
     names, n = list(claim.names), len(claim.names)
     prec = _int_field(doc, "precision_bits", 16, 4096, 53, where)
     ep_prec = _int_field(doc, "endpoint_precision_bits", 16, 4096, 128, where)
@@ -297,40 +343,15 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str) -> Verdict:
     regions, red = doc.get("regions"), doc.get("reduction")
     if not isinstance(regions, list) or not regions:
         return Verdict(False, "no regions")
-    required: set[tuple[int, int]] = set()
     if red is None:
         if len(regions) != 1 or not isinstance(regions[0], dict) or regions[0].get("fixed") is not None:
             return Verdict(False, "without a reduction the certificate has one region, the whole box")
+        required: set[tuple[int, int]] = set()
     else:
-        if not isinstance(red, dict) or red.get("type") != "homogeneous":
-            return Verdict(False, "unknown reduction")
-        group, deg, cdeg = red.get("variables"), red.get("degree"), red.get("constraint_degrees")
-        if not (
-            isinstance(group, list)
-            and all(g in names for g in group)
-            and group
-            and type(deg) is int
-            and 1 <= deg <= 8
-            and isinstance(cdeg, list)
-            and len(cdeg) == len(claim.constraints)
-            and all(type(x) is int and 0 <= x <= 8 for x in cdeg)
-        ):
-            return Verdict(False, "the reduction names unknown variables or bad degrees")
-        why = homogeneous_ok([claim.objective, *claim.constraints], [deg, *cdeg], names, group)
-        if why is not None:
-            return Verdict(False, f"homogeneous reduction does not hold: {why}")
-        for g in group:
-            d = names.index(g)
-            lo, hi = root[d]
-            zero = ("Q", Fraction(0))
-            if _le(lo, zero) is not True or _le(zero, hi) is not True:
-                return Verdict(False, f"the box of {g} does not contain 0")
-            for side, strict in ((0, _le(zero, lo)), (1, _le(hi, zero))):
-                if strict is None:
-                    return Verdict(False, f"cannot decide whether a face of {g} is needed")
-                if not strict:
-                    required.add((d, side))
-    grads = claim.gradients()
+        faces = _faces(red, claim, names, root)
+        if isinstance(faces, str):
+            return Verdict(False, faces)
+        required = faces
     total, sup, have = 0, -math.inf, set()
     for k, reg in enumerate(regions):
         w = f"{where}.regions[{k}]"
@@ -379,7 +400,9 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str) -> Verdict:
                     return Verdict(False, f"{w}: leaf {path!r} splits a fixed coordinate")
                 m = (a + b) * _HALF
                 tbox[d] = (a, m) if side == 0 else (m, b)
-            bound = _settle(claim, _Cells(root), tbox, reasons[path], grads, precs)
+            why = reasons[path]
+            grads = claim.gradients() if why == "m" else None
+            bound = _settle(claim, _Cells(root), tbox, why, grads, precs, need)
             if bound is None:
                 return Verdict(False, f"{w}: leaf {path!r} ({reasons[path]}) does not re-check")
             sup = max(sup, bound)

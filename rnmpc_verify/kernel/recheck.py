@@ -164,46 +164,27 @@ def recheck_check_document(doc: Any) -> RecheckReport:
     if not readings or len(set(readings)) != len(readings) or not set(readings) <= set(READINGS):
         raise CertificateError(f"readings: a non-empty list of distinct readings of {READINGS}")
     if sha256_of(doc["design_file"]) != doc["design_sha256"]:
-        return RecheckReport(
-            (
-                Line(
-                    "design",
-                    "-",
-                    REJECTED,
-                    "the design's sha256",
-                    "design_sha256 is not the hash of design_file",
-                ),
-            ),
-            tuple(notes),
-        )
+        bad = _rejected("design", "the design's sha256", "design_sha256 is not the hash of design_file")
+        return RecheckReport((bad,), tuple(notes))
     lines: list[Line] = []
     try:
         _same(doc["design"], design.to_dict(), "design")
     except Rejected as exc:
-        lines.append(Line("design", "-", REJECTED, "the design's normalised form", str(exc)))
+        lines.append(_rejected("design", "the design's normalised form", str(exc)))
     memo: dict = {}
     rebuilt = {r: {c.id: c for c in rebuild_cached(design, doc["design_sha256"], r, memo)} for r in readings}
     ids = list(dict.fromkeys(cid for r in readings for cid in rebuilt[r]))
     got = [c["id"] for c in doc["conditions"]]
     if got != ids:
         missing = sorted(set(ids) - set(got)) or sorted(set(got) - set(ids)) or ["order"]
-        lines.append(
-            Line(
-                "conditions",
-                "-",
-                REJECTED,
-                f"{len(ids)} conditions",
-                f"the document's conditions are not the registry's ({missing[0]})",
-            )
-        )
+        why = f"the document's conditions are not the registry's ({missing[0]})"
+        lines.append(_rejected("conditions", f"{len(ids)} conditions", why))
         return RecheckReport(tuple(lines), tuple(notes))
-    _check_terminal(doc, design, readings, lines)
+    _check_terminal(doc, design, rebuilt, lines)
     for k, cdoc in enumerate(doc["conditions"]):
         mine = [r for r in readings if cdoc["id"] in rebuilt[r]]
         if sorted(cdoc["readings"]) != sorted(mine):
-            lines.append(
-                Line(cdoc["id"], "-", REJECTED, "readings", "the condition's readings are not the registry's")
-            )
+            lines.append(_rejected(cdoc["id"], "readings", "the condition's readings are not the registry's"))
             continue
         for r in mine:
             lines.append(
@@ -219,7 +200,7 @@ def recheck_check_document(doc: Any) -> RecheckReport:
                 "no_design_can",
             )
         except Rejected as exc:
-            lines.append(Line(cdoc["id"], "-", REJECTED, "no_design_can", str(exc)))
+            lines.append(_rejected(cdoc["id"], "no_design_can", str(exc)))
     return RecheckReport(tuple(lines), tuple(notes))
 
 
@@ -230,12 +211,7 @@ def _prescan(doc: dict) -> None:
 
     for k, c in enumerate(doc["conditions"]):
         for r, rd in c["readings"].items():
-            ev = rd["evidence"]
-            entries = (
-                (ev.get("engines") or {}).get("problems")
-                if ev.get("kind") == "closed_form"
-                else ev.get("problems")
-            )
+            entries = _entries(rd["evidence"])
             for i, e in enumerate(entries if isinstance(entries, list) else []):
                 sub = e.get("evidence") if isinstance(e, dict) else None
                 if not isinstance(sub, dict):
@@ -249,13 +225,25 @@ def _prescan(doc: dict) -> None:
                         parse_rational(x, f"{w}.point.{str(v)[:40]}")
 
 
-def _check_terminal(doc: dict, design: Any, readings: list[str], lines: list[Line]) -> None:
+def _entries(ev: dict) -> Any:
+    """The problem entries of a reading's evidence (a closed form's under its engines)."""
+    holder = ev.get("engines") if ev.get("kind") == "closed_form" else ev
+    return holder.get("problems") if isinstance(holder, dict) else None
+
+
+def _rejected(what: str, rebuilt: str, why: str) -> Line:
+    return Line(what, "-", REJECTED, rebuilt, why)
+
+
+def _check_terminal(doc: dict, design: Any, rebuilt: dict[str, dict], lines: list[Line]) -> None:
+    """eps, eps_f of each reading, as the context its claims were rebuilt in states them
+    (computed once there); a reading with no rebuilt condition gets a context of its own."""
     from ..theory.condition import ReadingContext
 
-    for r in readings:
+    for r, conds in rebuilt.items():
+        ctx = next((c.ctx for c in conds.values()), None) or ReadingContext(design, r)
         try:
-            exp = ReadingContext(design, r).terminal_json()
-            _same(doc["terminal_parameters"].get(r), exp, "terminal_parameters")
+            _same(doc["terminal_parameters"].get(r), ctx.terminal_json(), "terminal_parameters")
         except Rejected as exc:
             lines.append(Line("terminal_parameters", r, REJECTED, "eps, eps_f (23)", str(exc)))
 
@@ -266,18 +254,13 @@ def _one(design: Any, rc: RebuiltCondition, reading: str, cdoc: dict, rdoc: dict
         for key, value in rc.spec.items():
             _same(cdoc[key], value, key)
         if rc.closed is not None:
-            status, msg = _closed(design, rc, reading, rdoc)
+            _same_result(rdoc, rc.closed, rc.cond)
+            status, msg = _settle_closed(rc.closed.verdict, rc)
         else:
             status, msg = _forall(design, rc, reading, rdoc, f"{where}.readings.{reading}")
     except Rejected as exc:
         return Line(rc.id, reading, REJECTED, what, str(exc))
     return Line(rc.id, reading, status, what, msg)
-
-
-def _closed(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict) -> tuple[str, str]:
-    res = rc.closed
-    _same_result(rdoc, res, rc.cond)
-    return _settle_closed(res.verdict, rc)
 
 
 def _same_result(rdoc: dict, res: Any, cond: Any) -> None:
@@ -330,8 +313,9 @@ def _check_problem_text(p: Any, where: str) -> None:
         parse(iv[1], f"{where}.box[{i}]")
 
 
-def verify_evidence(ev: Any, claim: Claim, where: str) -> tuple[str, Verdict | None]:
-    """(status the evidence proves, the check's verdict); Rejected when it does not check."""
+def verify_evidence(ev: Any, claim: Claim, where: str, need: float = -math.inf) -> tuple[str, Verdict | None]:
+    """(status the evidence proves, the check's verdict); Rejected when it does not check.
+    ``need``: the sup bound a certificate must prove (its leaves are not tightened below it)."""
     from .sos_check import recheck_sos
 
     if not isinstance(ev, dict) or ev.get("kind") not in ("certificate", "counterexample", "sampled"):
@@ -351,7 +335,7 @@ def verify_evidence(ev: Any, claim: Claim, where: str) -> tuple[str, Verdict | N
         v = check_counterexample(ev, claim, where)
         status = "refuted"
     elif ev.get("method") == "interval_bnb":
-        v = check_interval(ev, claim, where)
+        v = check_interval(ev, claim, where, need)
         status = "certified"
     elif ev.get("method") == "sos":
         ok, msg = recheck_sos(ev, claim.problem, where)
@@ -369,12 +353,24 @@ def verify_evidence(ev: Any, claim: Claim, where: str) -> tuple[str, Verdict | N
 VALUE_REL_TOL = 1e-12
 
 
+def _number(x: Any) -> float | None:
+    """x as a float when it is a JSON number a float holds (not NaN, not a bool), else None."""
+    if not isinstance(x, (int, float)) or isinstance(x, bool):
+        return None
+    try:
+        f = float(x)
+    except OverflowError:
+        return None
+    return None if math.isnan(f) else f
+
+
 def _near(x: Any, lo: Any, hi: Any, above: bool = True) -> bool:
     """x within [lo, hi] to a relative VALUE_REL_TOL (below only, where ``above`` is False:
     then x may not exceed the enclosure's upward-rounded top)."""
     from .arith import float_down, float_up
 
-    if not isinstance(x, (int, float)) or isinstance(x, bool) or not math.isfinite(x):
+    x = _number(x)
+    if x is None or not math.isfinite(x):
         return False
     a, b = float_down(lo), float_up(hi)
     slack = VALUE_REL_TOL * max(abs(a), abs(b))
@@ -384,7 +380,7 @@ def _near(x: Any, lo: Any, hi: Any, above: bool = True) -> bool:
 def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: str) -> tuple[str, str]:
     ev = rdoc["evidence"]
     closed = ev.get("kind") == "closed_form"
-    entries = (ev.get("engines") or {}).get("problems") if closed else ev.get("problems")
+    entries = _entries(ev)
     if not isinstance(entries, list) or len(entries) != len(rc.claims):
         raise Rejected(
             f"the evidence lists {len(entries) if isinstance(entries, list) else 'no'} "
@@ -399,7 +395,11 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
             raise Rejected(
                 f"problem {i} is named {str(entry.get('name'))[:80]!r}; the rebuilt claim is {claim.name!r}"
             )
-        status, v = verify_evidence(entry.get("evidence"), claim, f"{w}.evidence")
+        sb = entry.get("sup_bound")
+        sb = -math.inf if sb == "-inf" else _number(sb)  # "-inf": every leaf lies outside S
+        status, v = verify_evidence(
+            entry.get("evidence"), claim, f"{w}.evidence", -math.inf if sb is None else sb
+        )
         if entry.get("status") != status:
             raise Rejected(
                 f"problem {claim.name!r} says {str(entry.get('status'))[:20]!r}; its evidence proves {status}"
@@ -407,14 +407,12 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
         if status == "certified":
             if v is None or v.sup_bound is None:
                 raise Rejected(f"problem {claim.name!r}: the certificate proves no bound")
-            sb = entry.get("sup_bound")
-            if sb == "-inf":  # the serializer's spelling: every leaf lies outside S
-                sb = -math.inf
-            if not isinstance(sb, (int, float)) or isinstance(sb, bool) or sb < v.sup_bound:
+            if sb is None or sb < v.sup_bound:
                 raise Rejected(
-                    f"problem {claim.name!r}: sup_bound {sb!r} is below the proved bound {v.sup_bound!r}"
+                    f"problem {claim.name!r}: sup_bound {str(entry.get('sup_bound'))[:40]} is not a "
+                    f"number >= the proved bound {v.sup_bound!r}"
                 )
-            sups.append(float(sb))
+            sups.append(sb)
         elif status == "refuted":
             if v is None or v.lhs is None:
                 raise Rejected(f"problem {claim.name!r}: the counterexample proves no value")
