@@ -250,8 +250,9 @@ def exact_value(t: tuple, env: Mapping[str, Fraction]) -> Fraction | None:
         return t[1]
     if head not in ("Add", "Mul", "Pow", "Max", "Min", "Abs"):
         return None
-    vals = [exact_value(c, env) for c in t[1:]]
-    if None in vals:
+    got = [exact_value(c, env) for c in t[1:]]
+    vals = [v for v in got if v is not None]
+    if len(vals) != len(got):
         return None
     if head == "Add":
         return sum(vals, Fraction(0))
