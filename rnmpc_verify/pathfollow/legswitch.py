@@ -115,6 +115,13 @@ def _np_clip(v: Any, b: float) -> Any:
     return np.clip(v, -b, b)
 
 
+#: the sampled room (1 - max over the samples of xi'^T P_T xi' at +-gamma) the plan's entry step
+#: should leave: the first step with this much is taken, else the roomiest. Why: a thin entry makes
+#: the interval certificate huge (the preset's lifted legs entered at step 3 with 0.014 of room:
+#: 36 624 leaves; at step 4, 0.27).
+ENTRY_ROOM = 0.2
+
+
 def _sampled_plan(
     design: Design,
     ti: TerminalIngredients,
@@ -124,8 +131,9 @@ def _sampled_plan(
     s: np.ndarray,
     xi: np.ndarray,
 ) -> tuple[str, ...] | None:
-    """The saturated law's plan from every sample, as modes up to its entry into T ~ D (every
-    sample passing every constraint on the way), or None."""
+    """The saturated law's plan from every sample, as modes up to its entry step m into T ~ D
+    (every sample passing every constraint on the way; m the first step with
+    :data:`ENTRY_ROOM`, else the roomiest entry before a constraint fails), or None."""
     th = design.mission.reference_pitches()
     delta = th[j + 1] - th[j]
     dt, n = design.mpc.dt, design.mpc.horizon
@@ -135,6 +143,7 @@ def _sampled_plan(
     ke, kp = ti.gain
     e, p = xi[:, 0] * math.cos(delta) + s * math.sin(delta), xi[:, 1] - delta
     modes: list[str] = []
+    best: tuple[float, int] | None = None  # (room, m)
     for k in range(1, n + 1):
         v = ke * e + kp * p
         modes.append(
@@ -148,15 +157,18 @@ def _sampled_plan(
         )
         e, p = e - dt * ti.cruise_speed * np.sin(p), p + dt * np.clip(v, -q_bar, q_bar)
         if not np.all(np.abs(e) <= e_bar - radii[k]):
-            return None
+            break
         if k < n and not np.all(np.abs(th[j + 1] + p) <= design.limits.pitch_max):
-            return None
-        if all(
-            bool(np.all(np.einsum("ij,jk,ik->i", w, pt, w) <= 1))
+            break
+        room = 1.0 - max(
+            float(np.max(np.einsum("ij,jk,ik->i", w, pt, w)))
             for w in (np.stack([e + sg * gamma, p], axis=1) for sg in (1, -1))
-        ):
-            return tuple(modes)
-    return None
+        )
+        if room >= 0 and (best is None or room > best[0]):
+            best = (room, k)
+        if room >= ENTRY_ROOM:
+            break
+    return None if best is None else tuple(modes[: best[1]])
 
 
 def plan_switch(

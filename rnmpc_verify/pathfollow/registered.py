@@ -23,9 +23,9 @@ __all__ = ["CONDITIONS", "PathFollowingCondition", "TerrainCondition", "PROBLEM_
 #: claims settle in under 4000 cells (2 s) and decrease_sector's SOS needs the SDP share after
 #: the interval's; a claim that cannot be decided costs the whole budget.
 PROBLEM_BUDGET_S = 20.0
-#: the leg-switch claims' budget: on the preset's lifted legs (terrain.lift_legs) a pitch change of
-#: ~11 deg met by the clipped law on every step enters T ~ D with ~1e-6 of room; 20 s of work did
-#: not settle those claims, 80 s did (measured)
+#: the leg-switch claims' budget, for a plan that enters T ~ D with little room (no step with
+#: legswitch.ENTRY_ROOM): on the preset's lifted legs an entry at step 3 with 0.014 of sampled room
+#: was not settled by 20 s of work and was by 80 s (measured; entering at step 4 it needs ~1 600 cells)
 SWITCH_BUDGET_S = 100.0
 
 

@@ -5,25 +5,32 @@ Let e_bar be the corridor (|e_k| <= e_bar for k >= 1, :func:`.conditions.iss`), 
 radius, d_min the safety distance of (12), v_max = sqrt(u_bar^2 + w_bar^2) the plant's speed bound
 (:func:`..theory.eq33.speed_bound`), W = (u_bar + w_bar) dt the switching window, s_sw(l) <= 0 the
 switching point of the pair (l, l+1) (:func:`.legswitch.plan_switch`; 0 where none), and N the
-horizon. While the vehicle follows leg l (length L_l, frame of Eq. 1) its samples have
-|e| <= e_bar, and along-track s <= L_l + s_sw(l) + W (it switches at the first sample with
-s >= s_sw(l), and s advances at most W a step). It entered the leg within |s_sw(l-1)| + W + e_bar
-of waypoint l-1, so s >= -(|s_sw(l-1)| + W + e_bar) while it does not fall back behind that
-point: a **premise**, not proved (the conditions bound (e, psi), not progress; u may be u_min),
-checked on the closed-loop runs. Between samples it moves at most v_max dt; its (nominal)
-predictions reach at most N u_bar dt further along the leg. So every position it takes lies
-within h = e_bar + v_max dt of the **leg segment**
+horizon, R_d the arrival radius. While the vehicle follows leg l (length L_l, frame of Eq. 1)
+its samples have |e| <= e_bar, and along-track s <= L_l + s_sw(l) + W (it switches at the first
+sample with s >= s_sw(l), and s advances at most W a step; on the last leg the loop ends the run
+within R_d + v_max dt past the waypoint). It entered the leg within |s_sw(l-1)| + W + e_bar of
+waypoint l-1 (or, where the loop's waypoint index moved it on, within R_d + v_max dt), so
+s >= -back_l while it does not fall back behind that point: a **premise**, not proved (the
+conditions bound (e, psi), not progress; u may be u_min), checked on the closed-loop runs.
+Between samples it moves at most v_max dt; its (nominal) predictions reach at most N u_bar dt
+further along the leg. So every position it takes lies within h = e_bar + v_max dt of the
+**leg segment**
 
-    S_l = leg l's line for s in [-(|s_sw(l-1)| + W + e_bar), L_l + s_sw(l) + W + N u_bar dt],
+    S_l = leg l's line for s in [-back_l, L_l + s_sw(l) + W + N u_bar dt],
 
 and its disc of radius R keeps d_min (a prediction, within e_bar - r_i of S_l, keeps
 d_min + r_i + v_max dt from the solid) when
 
     dist(S_l, solid) >= rho = e_bar + v_max dt + R + d_min     for every leg l.
 
-The solid is the world of ``[world]`` as the simulator holds it (the seabed polyline, the wreck
-polygons, the discs): a chart, which the controller itself never reads (it sees the sonar).
-Every distance is exact: the segment ends and the solid's vertices are rationals, the squared
+No reach is claimed (the condition is inconclusive, :func:`unbounded`) where R_d > |s_sw(l)| (the
+loop would switch before the certified window) or a leg is no longer than back_l + |s_sw(l)| (the
+rule may skip it, entering the next leg elsewhere).
+
+The solid is the world of ``[world]`` as the simulator holds it (the seabed polyline, level at
+its end depths beyond the grid, the wreck polygons, the discs): a chart, which the controller
+itself never reads (it sees the sonar). Every distance is exact: the segment ends are the binary
+floats the loop follows, rho's terms the larger of each file decimal and its float, the squared
 distance of two segments is rational, and the margin sqrt(D^2) - rho is settled in arb.
 
 :func:`lift_legs` plans the legs over what blocks them (floats; only the exact check decides).
@@ -53,6 +60,7 @@ __all__ = [
     "evaluate",
     "exact_margins",
     "switch_points",
+    "unbounded",
     "CONDITION_ID",
     "MEASURED",
 ]
@@ -106,7 +114,9 @@ def _r(v: float) -> Fraction:
 
 
 def _dec(v: float) -> Fraction:
-    return Fraction(repr(float(v)))  # the decimal the design file holds (theory.exact.exact_decimal)
+    """The larger of the decimal the design file holds and the binary float the loop runs on (rho
+    grows with each of its terms, so this only ever asks for more clearance)."""
+    return max(Fraction(repr(float(v))), Fraction(float(v)))
 
 
 def _up(v: float) -> Fraction:
@@ -120,16 +130,42 @@ def leg_points(design: Design) -> list[tuple[float, float]]:
 
 
 def reach(design: Design, e_bar: float, switch_points: tuple[float | None, ...]) -> list[tuple[float, float]]:
-    """(back, forward) along-track reach of S_l beyond each leg's ends [m]."""
+    """(back, forward) along-track reach of S_l beyond each leg's ends [m] (module docstring):
+    the loop also moves to leg l once the vehicle passes within R_d of waypoint l - 1 (or R_d
+    beyond it), and ends the run so on the last leg, so R_d + v_max dt bounds those entries."""
     lim, dt, n = design.limits, design.mpc.dt, design.mpc.horizon
     w = (lim.surge_max + lim.heave_max) * dt
+    by_loop = design.mission.arrival_radius + math.hypot(lim.surge_max, lim.heave_max) * dt
     legs = len(design.mission.waypoints)
     sw = [0.0 if s is None else min(0.0, float(s)) for s in switch_points] + [0.0] * legs
     out = []
     for j in range(legs):
-        back = (abs(sw[j - 1]) if j > 0 else 0.0) + w + e_bar
-        out.append((back, sw[j] + w + n * lim.surge_max * dt))
+        back = max((abs(sw[j - 1]) if j > 0 else 0.0) + w + e_bar, by_loop if j > 0 else 0.0)
+        ahead = max(sw[j] + w, by_loop if j == legs - 1 else -math.inf)
+        out.append((back, ahead + n * lim.surge_max * dt))
     return out
+
+
+def unbounded(design: Design, e_bar: float, switch_points: tuple[float | None, ...]) -> str | None:
+    """Why the reach does not bound a leg, or None: the loop's arrival radius reaches past a
+    switching point (it would switch before the certified window), or a leg is short enough
+    that the rule may skip it (entered at s >= s_sw(l): then it enters the next one elsewhere)."""
+    pts = leg_points(design)
+    r_d = design.mission.arrival_radius
+    for j, ((back, _), s) in enumerate(zip(reach(design, e_bar, switch_points), switch_points, strict=False)):
+        s_sw = 0.0 if s is None else min(0.0, float(s))
+        if r_d > abs(s_sw) and s is not None:
+            return (
+                f"leg {j}: the arrival radius R_d = {r_d:g} m exceeds |s_sw| = {abs(s_sw):g} m, "
+                "so the loop may switch legs before the certified switching window"
+            )
+        length = math.dist(pts[j], pts[j + 1])
+        if not length > back + abs(s_sw):
+            return (
+                f"leg {j} ({length:.3f} m) is not longer than its entry reach {back:.3f} m plus "
+                f"|s_sw| = {abs(s_sw):g} m: the switching rule may skip it"
+            )
+    return None
 
 
 def leg_segments(design: Design, e_bar: float, switch_points: tuple[float | None, ...]) -> list[Segment]:
@@ -139,7 +175,7 @@ def leg_segments(design: Design, e_bar: float, switch_points: tuple[float | None
     for j, ((back, fwd), p0, p1) in enumerate(
         zip(reach(design, e_bar, switch_points), pts, pts[1:], strict=False)
     ):
-        a, b = (_dec(p0[0]), _dec(p0[1])), (_dec(p1[0]), _dec(p1[1]))
+        a, b = (_r(p0[0]), _r(p0[1])), (_r(p1[0]), _r(p1[1]))  # the floats the loop follows
         length = math.dist(p0, p1)
         t0, t1 = (
             -_up(back / length),
@@ -232,6 +268,13 @@ def clearance(design: Design, segments: list[Segment], e_bar: float, world: Any 
         i1 = min(len(sx) - 1, int(np.searchsorted(xs_f, float(hi) + reach_f)) + 1)
         best: tuple[Fraction, Pt | None] = (Fraction(-1), None)
         edges = [((sx[i], sz[i]), (sx[i + 1], sz[i + 1])) for i in range(i0, i1)]
+        # beyond the grid the seabed goes on level at its end depths (World.distance interpolates
+        # with np.interp, which clamps): those half-lines are edges too, as far as S_l reaches
+        far = Fraction(math.ceil(float(abs(lo) + abs(hi) + abs(sx[0]) + abs(sx[-1])))) + reach_q + 1
+        if lo - reach_q < sx[0]:
+            edges.append(((sx[0] - far, sz[0]), (sx[0], sz[0])))
+        if hi + reach_q > sx[-1]:
+            edges.append(((sx[-1], sz[-1]), (sx[-1] + far, sz[-1])))
         edges += [(p[i - 1], p[i]) for p in polys for i in range(len(p))]
         for c, d in edges:
             s2, near = _seg_seg(seg.a, seg.b, c, d)
@@ -239,7 +282,7 @@ def clearance(design: Design, segments: list[Segment], e_bar: float, world: Any 
                 best = (s2, near)
         d2 = best[0] if best[1] is not None else reach_q**2
         d2 = min(d2, reach_q**2)
-        if d2 > 0 and any(_in_solid(q, sx, sz, polys) for q in _probes(seg, sx[0], sx[-1])):
+        if d2 > 0 and _in_solid(seg.a, sx, sz, polys):
             d2 = Fraction(0)  # the segment lies in the solid (it meets no boundary)
         discs.append(
             tuple((_point_seg((_r(xc), _r(zc)), seg.a, seg.b)[0], _r(rc)) for xc, zc, rc in world.discs)
@@ -250,29 +293,17 @@ def clearance(design: Design, segments: list[Segment], e_bar: float, world: Any 
     return Clearance(tuple(squared), tuple(discs), rho, tuple(where))
 
 
-def _probes(seg: Segment, x_lo: Fraction, x_hi: Fraction) -> list[Pt]:
-    """Points of a segment that meets no solid boundary, one per region it may lie in: its end
-    (for the polygons) and the middle of its part over the seabed grid, where the seabed solid
-    ends in a vertical side that is no listed edge."""
-    (ax, az), (bx, bz) = seg.a, seg.b
-    out = [seg.a]
-    if ax == bx:
-        return out + ([seg.a] if x_lo <= ax <= x_hi else [])
-    t0, t1 = sorted(((x_lo - ax) / (bx - ax), (x_hi - ax) / (bx - ax)))
-    t0, t1 = max(t0, Fraction(0)), min(t1, Fraction(1))
-    if t0 <= t1:
-        t = (t0 + t1) / 2
-        out.append((ax + t * (bx - ax), az + t * (bz - az)))
-    return out
-
-
 def _in_solid(q: Pt, sx: list[Fraction], sz: list[Fraction], polys: list[list[Pt]]) -> bool:
-    if sx[0] <= q[0] <= sx[-1]:
+    """q in the solid: below the seabed (level beyond the grid, as np.interp holds it) or in a
+    polygon."""
+    if q[0] <= sx[0]:
+        bed = sz[0]
+    elif q[0] >= sx[-1]:
+        bed = sz[-1]
+    else:
         i = min(len(sx) - 2, max(0, bisect.bisect_right(sx, q[0]) - 1))
         bed = sz[i] + (sz[i + 1] - sz[i]) * (q[0] - sx[i]) / (sx[i + 1] - sx[i])
-        if q[1] >= bed:  # z down: below the seabed
-            return True
-    return any(_inside_polygon(q, p) for p in polys)
+    return q[1] >= bed or any(_inside_polygon(q, p) for p in polys)  # z down: below the seabed
 
 
 def lift_legs(
@@ -437,6 +468,10 @@ def evaluate(design: Design, reading: str) -> Any:
     if cl is None or sw is None:
         values["blocking"] = "no corridor, terminal set or leg switch to bound the positions by"
         return ReadingResult(INCONCLUSIVE, values, None, {"kind": "closed_form"})
+    why = unbounded(design, e_bar, sw)
+    if why is not None:
+        values["blocking"] = why
+        return ReadingResult(INCONCLUSIVE, values, None, {"kind": "closed_form"})
     pts = leg_points(design)
     legs = []
     signs = []
@@ -479,8 +514,8 @@ def exact_margins(design: Design, reading: str) -> list[Any] | None:
     exactly d_min keeps d_min): the kernel settles them in arb, and a 0 only where it is exact."""
     from ..theory.exact_terms import Margin
 
-    _, cl, _ = _clearance_of(design, reading)
-    if cl is None:
+    e_bar, cl, sw = _clearance_of(design, reading)
+    if cl is None or sw is None or unbounded(design, e_bar, sw) is not None:
         return None
     return [
         Margin(m, label=f"leg {j}: dist(S_l, solid) - rho")

@@ -40,9 +40,11 @@ def test_distances_are_exact_on_known_geometry() -> None:
     assert d2(flat, seg((100.0, 1350.0), (200.0, 1420.0))) == 30**2  # sloped: its deep end
     assert d2(flat, seg((100.0, 1300.0), (200.0, 1460.0))) == 0  # crosses the seabed
     assert d2(flat, seg((100.0, 1500.0), (200.0, 1500.0))) == 0  # wholly below it
-    # from outside the section into it under the seabed: no listed edge is crossed (the solid's
-    # side at x = 0 is none), yet it lies in the solid
+    # beyond the grid the simulator's seabed goes on level (np.interp clamps): into the section
+    # under it, wholly outside under it, and above its level extension
     assert d2(flat, seg((-50.0, 1500.0), (50.0, 1500.0))) == 0
+    assert d2(flat, seg((-100.0, 1500.0), (-10.0, 1500.0))) == 0
+    assert d2(flat, seg((10050.0, 1400.0), (10100.0, 1400.0))) == 50**2
     box = np.array([[0.0, 1000.0], [500.0, 1000.0], [500.0, 1400.0], [0.0, 1400.0]])
     boxed = World("box", flat.seabed_x, flat.seabed_z, polygons=(box,))
     assert d2(boxed, seg((100.0, 1300.0), (200.0, 1300.0))) == 0  # wholly inside a polygon
@@ -101,11 +103,13 @@ def test_the_repaired_legs_are_clear_and_the_kernel_proves_it() -> None:
     assert got == "holds", how
 
 
-def _tie(dz: str):  # noqa: ANN202
-    """Level legs over the flat seabed at exactly rho (w_bar = 0: rho is rational) plus dz."""
-    z = float(F("1450") - F("65.76") + F(dz))  # rho = e_bar + u_bar dt + R + d_min
+def _tie(dz: str, radius: float = 8.75):  # noqa: ANN202
+    """Level legs over the flat seabed at exactly rho (w_bar = 0 and R = 8.75: rho = 65.75 is
+    rational and every number a binary float) plus dz."""
+    rho = F("30") + F("20") + F(repr(radius)) + F("7")  # e_bar + u_bar dt + R + d_min
+    z = float(F("1450") - rho + F(dz))
     d = repaired().replace("world.name", "flat").replace("limits.heave_max", 0.0)
-    d = d.replace("disturbance.amplitude", 0.0)
+    d = d.replace("disturbance.amplitude", 0.0).replace("vehicle.collision_radius", radius)
     return d.replace("mission.start", [0.0, z, 0.0]).replace("mission.waypoints", [[1600.0, z], [4000.0, z]])
 
 
@@ -114,12 +118,53 @@ def test_exact_tie_and_its_neighbours(dz: str, want: str) -> None:
     """Clearance exactly rho holds (>=), exactly; 1e-9 m deeper fails; no float decides it."""
     d = _tie(dz)
     res = terrain.evaluate(d, "structural")
-    assert res.values["rho"] == pytest.approx(65.76, abs=1e-12)
+    assert res.values["rho"] == 65.75
     assert res.verdict == want
     got, _ = settle(terrain.exact_margins(d, "structural"))
     assert got == want
     if dz == "0":
         assert res.margin == 0.0
+
+
+def test_a_decimal_tie_is_decided_on_the_floats_the_loop_follows() -> None:
+    """R = 8.76: rho = 65.76 exactly, and the legs at z = 1450 - 65.76 as the file says; but the
+    float of 1384.24 lies 9.1e-15 m deeper, and that is the leg the vehicle follows: fails."""
+    d = _tie("0", radius=8.76)
+    assert F(d.mission.waypoints[0][1]) > F("1384.24")
+    assert terrain.evaluate(d, "structural").verdict == "fails"
+    assert settle(terrain.exact_margins(d, "structural"))[0] == "fails"
+
+
+def test_a_leg_past_the_grid_is_measured_against_the_level_seabed_there() -> None:
+    """A hostile reviewer's design: one leg from x = 10 000 m down to 10 600 m over the flat
+    world's level extension (the simulator's seabed beyond the grid), which collides in closed
+    loop; the condition must not hold."""
+    d = (
+        repaired()
+        .replace("world.name", "flat")
+        .replace("mission.workspace", [[0.0, 11000.0], [0.0, 10000.0]])
+        .replace("mission.waypoints", [[10600.0, 1450.0]])
+        .replace("mission.start", [10000.0, 1300.0, 0.0])
+    )
+    res = terrain.evaluate(d, "structural")
+    assert res.verdict == "fails", res.values
+
+
+def test_no_reach_is_claimed_where_the_loop_switches_outside_the_window() -> None:
+    """R_d = 95 m > |s_sw|: the loop's waypoint index moves the vehicle to the next leg before
+    the certified switching point (measured: it entered leg 1 92 m before its start)."""
+    d = repaired().replace("mission.arrival_radius", 95.0)
+    res = terrain.evaluate(d, "structural")
+    assert res.verdict == "inconclusive" and "arrival radius" in res.values["blocking"]
+    assert terrain.exact_margins(d, "structural") is None
+
+
+def test_no_reach_is_claimed_for_a_leg_the_rule_may_skip() -> None:
+    wps = [list(p) for p in repaired().mission.waypoints]
+    wps.insert(1, [wps[0][0] + 40.0, wps[0][1] - 10.0])  # a 41 m leg: shorter than its reach
+    res = terrain.evaluate(repaired().replace("mission.waypoints", wps), "structural")
+    assert res.verdict == "inconclusive", res.values.get("blocking")
+    assert "skip" in res.values["blocking"] or "arrival" in res.values["blocking"]
 
 
 def test_condition_is_registered_for_path_following_designs_only() -> None:
