@@ -45,9 +45,9 @@ __all__ = [
     "MAX_PATH",
 ]
 
-#: leaves of one interval certificate (the repaired preset's thinnest leg-switch claims, ~1e-6
-#: of room, need up to 36 624).
-MAX_LEAVES = 50_000
+#: leaves of one interval certificate (the repaired preset's largest needs 1 566; a plan that
+#: entered T ~ D thinly needed 36 624, and such a document is rejected, not trusted).
+MAX_LEAVES = 20_000
 #: bisection steps of one leaf path.
 MAX_PATH = 400
 _HALF = Fraction(1, 2)
