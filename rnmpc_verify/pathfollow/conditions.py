@@ -387,6 +387,19 @@ def _switch(design: Design, reading: str) -> tuple[list[dict[str, Any]], list[Fo
                     }
                 )
                 continue
+            r_d = design.mission.arrival_radius
+            if r_d > abs(plan.s_sw):
+                pairs.append(
+                    {
+                        **info,
+                        **plan.to_json(),
+                        "reason": f"the arrival radius R_d = {r_d:g} m exceeds |s_sw| = "
+                        f"{abs(plan.s_sw):g} m: the loop's waypoint index may switch legs before "
+                        "the switching window",
+                        "claims": [],
+                    }
+                )
+                continue
             ps = switch_problems(
                 design,
                 t.ingredients,

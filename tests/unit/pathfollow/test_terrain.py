@@ -194,3 +194,16 @@ def test_the_reach_uses_the_switching_points_the_controller_uses() -> None:
 
     d = repaired()
     assert terrain.switch_points(d, "structural") == path_setup(d, "structural").switch_points
+
+
+def test_the_leg_switch_claims_nothing_where_the_loop_switches_outside_the_window() -> None:
+    """The same R_d = 95 m: the loop leaves the leg before s_sw, where no switch claim speaks."""
+    from rnmpc_verify.pathfollow import conditions
+
+    d = repaired().replace("mission.arrival_radius", 95.0)
+    assert conditions.problems(d, "pathfollow.leg_switch", "structural") == conditions.problems(
+        d, "pathfollow.terminal_ingredients", "structural"
+    )[:1]  # the invariance claim only: no pair's claims
+    res = conditions.evaluate(d, "pathfollow.leg_switch", "structural", budget_s=0.5)
+    assert res.verdict == "inconclusive"
+    assert all("arrival radius" in p["reason"] for p in res.values["pairs"])
