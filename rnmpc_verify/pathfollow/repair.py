@@ -1,11 +1,13 @@
 """``rnmpc-verify repair``: from a design, the nearest path-following design whose conditions hold.
 
-Same vehicle, sonar, mission, weights and limits; the changes, each with its reason, are:
-the formulation (``[formulation] kind = "path_following"``), a cross-track corridor e_bar and,
-where needed, a lower cruise speed u_r, chosen from :data:`CORRIDORS` x cruise speeds in that
-order (smallest corridor first: the tightest cross-track bound), screened by the synthesis and
-the sampled leg switch; the synthesized terminal ingredients are written into the file, so the
-check certifies exactly those numbers. The chosen design is then checked in full; nothing is
+Same vehicle, sonar, weights and limits, and every waypoint of the mission; the changes, each
+with its reason, are: the formulation (``[formulation] kind = "path_following"``), a cross-track
+corridor e_bar and, where needed, a lower cruise speed u_r, chosen from :data:`CORRIDORS` x cruise
+speeds in that order (smallest corridor first: the tightest cross-track bound), screened by the
+synthesis and the sampled leg switch; the synthesized terminal ingredients are written into the
+file, so the check certifies exactly those numbers; and, where a leg's reach meets the charted
+solid (``pathfollow.terrain_clearance``), waypoints inserted to lift it over (:func:`_lifted`,
+ramps of :data:`RAMPS_DEG` in that order). The chosen design is then checked in full; nothing is
 reported as repaired unless every condition holds. Otherwise the blocking condition is named.
 """
 
