@@ -16,8 +16,11 @@ import json
 import math
 import os
 import re
+import signal
+import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -260,5 +263,24 @@ def execute(
             if not f.done():
                 f.cancel()
         run.wall_s = time.perf_counter() - t0
-        store.consolidate()
+        with _sigint_deferred():
+            store.consolidate()
     return run
+
+
+@contextmanager
+def _sigint_deferred() -> Iterator[None]:
+    """Ctrl-C waits until the block is done, then interrupts (why: a Ctrl-C that lands while the
+    finished rows are being consolidated would leave no rows.parquet; outside the main thread,
+    where no handler can be set, the block runs as it is)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    got: list[int] = []
+    old = signal.signal(signal.SIGINT, lambda sig, frame: got.append(sig))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+    if got:
+        raise KeyboardInterrupt

@@ -19,7 +19,7 @@ from rnmpc_verify.cli import main
 
 cloudpickle.register_pickle_by_value(sys.modules[__name__])   # the crash wrapper runs on the workers
 
-N = 40   # enough rows that a Ctrl-C sent after the first part file lands mid-campaign on a fast machine
+N = 80   # enough rows that a Ctrl-C sent after the first part file lands mid-campaign on a fast machine
 
 
 def _cli(*args: str) -> list[str]:
@@ -125,3 +125,18 @@ def test_a_non_empty_directory_is_refused(short_toml, tmp_path, capsys):
     (tmp_path / "c" / "keep.txt").write_text("x")
     assert main(["campaign", str(short_toml), "--scenarios", "2", "-o", str(tmp_path / "c")]) == 2
     assert "--resume" in capsys.readouterr().err
+
+
+def test_a_ctrl_c_during_the_final_write_waits_for_it():
+    """A Ctrl-C that lands while the finished rows are consolidated interrupts after the write,
+    not in it (it used to leave no rows.parquet: the Ctrl-C test's fixture, now and then)."""
+    from rnmpc_verify.campaign import runner
+
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        with runner._sigint_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)
+            done.append("written")
+    assert done == ["written"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
