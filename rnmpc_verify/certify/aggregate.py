@@ -5,13 +5,17 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..settings import FAILS, HOLDS, INCONCLUSIVE, EvidenceKind
 from . import decide
 from .problem import CERTIFIED, REFUTED, Decision, ForallProblem
 
-__all__ = ["aggregate", "decide_once"]
+if TYPE_CHECKING:
+    from ..theory.common import ReadingResult
+    from ..theory.condition import ForallCondition, ReadingContext
+
+__all__ = ["aggregate", "decide_once", "decide_condition"]
 
 
 def aggregate(decisions: list[tuple[ForallProblem, Decision]]) -> tuple[str, float | None, dict[str, Any]]:
@@ -71,3 +75,29 @@ def decide_once(
     if first != problem.name:
         return replace(d, notes=d.notes + (f"decided as {first} (identical)",))
     return d
+
+
+def decide_condition(
+    cond: ForallCondition,
+    ctx: ReadingContext,
+    probs: list[ForallProblem],
+    share: float,
+    seen: dict[Any, Any],
+    decider: Callable[..., Decision],
+    tell: Callable[[str], None] | None = None,
+) -> ReadingResult:
+    """A for-all condition in one reading from its problems ``probs``: each decided once
+    (:func:`decide_once`) with ``share`` seconds of work, the decisions aggregated and counted,
+    the condition's conclusion."""
+    decisions = []
+    for i, p in enumerate(probs, 1):
+        if tell is not None:
+            tell(f"[{ctx.reading}] {cond.id}: problem {i}/{len(probs)} (budget {share:.2g} s)")
+        decisions.append((p, decide_once(p, share, seen, decider)))
+    verdict, margin, evidence = aggregate(decisions)
+    counts = {
+        "problems": len(probs),
+        "refuted": sum(d.status == REFUTED for _, d in decisions),
+        "certified": sum(d.status == CERTIFIED for _, d in decisions),
+    }
+    return cond.conclude(ctx, verdict, margin, evidence, counts)

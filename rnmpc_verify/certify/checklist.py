@@ -21,8 +21,8 @@ from ..theory.condition import Condition as ConditionSpec
 from ..theory.condition import ForallCondition, ReadingContext
 from ..theory.exact import exact_deg, legs_exact
 from . import decide  # looked up at call time: tests substitute a deterministic decider
-from .aggregate import aggregate, decide_once
-from .problem import CERTIFIED, REFUTED, ForallProblem
+from .aggregate import decide_condition
+from .problem import ForallProblem
 from .results import Checklist, Condition
 
 __all__ = [
@@ -76,17 +76,7 @@ def _evaluate(
         share = min(share, cond.engine_budget_s)
     # a condition of many problems may ask for a per-problem floor (path following's)
     share = max(share, getattr(cond, "problem_budget_s", 0.0))
-    decisions = []
-    for i, p in enumerate(probs, 1):
-        tell(f"[{ctx.reading}] {cond.id}: problem {i}/{len(probs)} (budget {share:.2g} s)")
-        decisions.append((p, decide_once(p, share, seen, decide)))
-    verdict, margin, evidence = aggregate(decisions)
-    counts = {
-        "problems": len(probs),
-        "refuted": sum(d.status == REFUTED for _, d in decisions),
-        "certified": sum(d.status == CERTIFIED for _, d in decisions),
-    }
-    return cond.conclude(ctx, verdict, margin, evidence, counts)
+    return decide_condition(cond, ctx, probs, share, seen, decide, tell)
 
 
 def verdicts(

@@ -8,6 +8,7 @@ and the input is a fallback.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -46,6 +47,31 @@ class ControlOutput:
     stage: str = ""  # what produced u: the solver, a fallback, "safe_stop", ...
     solves: int = 0  # solver calls made in this call
     solver_time_s: float = 0.0  # their summed wall time [s]
+
+    @classmethod
+    def of(
+        cls,
+        t0: float,
+        plan: np.ndarray,
+        inputs: np.ndarray,
+        status: str,
+        stage: str,
+        events: list[str],
+        solves: int = 0,
+        spent: float = 0.0,
+    ) -> ControlOutput:
+        """The output of a call that began at ``t0`` (perf_counter) and applies ``inputs[0]``."""
+        return cls(
+            inputs[0].copy(),
+            status,
+            time.perf_counter() - t0,
+            plan,
+            inputs,
+            tuple(events),
+            stage=stage,
+            solves=solves,
+            solver_time_s=spent,
+        )
 
 
 class Controller(Protocol):

@@ -233,12 +233,12 @@ class PathFollowingRNMPC:
         if self.infeasible_reason is not None:
             plan, inputs = safe_plan(self.design, x0)
             events.append(f"infeasible: {self.infeasible_reason}")
-            return _output(t0, plan, inputs, "infeasible", "infeasible", events)
+            return ControlOutput.of(t0, plan, inputs, "infeasible", "infeasible", events)
         if not np.all(np.isfinite(x0)):
             N = self.design.mpc.horizon
             inputs = np.tile(safe_command(self.design, float(x0[2])), (N, 1))
             events.append(f"invalid_observation: state {x0.tolist()} not finite; safe command")
-            return _output(t0, np.tile(x0, (N + 1, 1)), inputs, "safe_stop", "safe_stop", events)
+            return ControlOutput.of(t0, np.tile(x0, (N + 1, 1)), inputs, "safe_stop", "safe_stop", events)
         leg = follow_leg(self.legs, self.setup.switch_points, self.leg, obs.waypoint_index, x0)
         if leg != self.leg:
             s = self.legs.errors(x0, self.leg)[1]
@@ -292,7 +292,7 @@ class PathFollowingRNMPC:
             self._prev_inputs, self._shift = inputs, 0
             self.lam_x, self.lam_g = ans.lam_x, ans.lam_g
             stage = ans.stage if status == "ok" else f"rejoin:{ans.stage}"
-            return _output(t0, plan, inputs, status, stage, events, solves, spent)
+            return ControlOutput.of(t0, plan, inputs, status, stage, events, solves, spent)
         shifted = shifted_plan(self.design, self._prev_inputs, self._shift, x0, circles)
         self.lam_x = self.lam_g = None
         if shifted is not None:
@@ -300,11 +300,11 @@ class PathFollowingRNMPC:
             self._shift += 1
             self._prev_inputs = inputs
             events.append("fallback:shifted_plan")
-            return _output(t0, plan, inputs, "shifted_plan", "shifted_plan", events, solves, spent)
+            return ControlOutput.of(t0, plan, inputs, "shifted_plan", "shifted_plan", events, solves, spent)
         plan, inputs = safe_plan(self.design, x0)
         self._prev_inputs, self._shift = None, 0
         events.append("fallback:safe_stop")
-        return _output(t0, plan, inputs, "safe_stop", "safe_stop", events, solves, spent)
+        return ControlOutput.of(t0, plan, inputs, "safe_stop", "safe_stop", events, solves, spent)
 
     # ---- pieces the fallback chain uses (the names of .rnmpc.RNMPC)
     def config_key(self, M: int) -> tuple:
@@ -405,26 +405,3 @@ class PathFollowingRNMPC:
             "solver, the rest only the check of its answer"
         )
         return relevant[:M], tuple(c for _, c, _ in relevant[M:])
-
-
-def _output(
-    t0: float,
-    plan: np.ndarray,
-    inputs: np.ndarray,
-    status: str,
-    stage: str,
-    events: list[str],
-    solves: int = 0,
-    spent: float = 0.0,
-) -> ControlOutput:
-    return ControlOutput(
-        inputs[0].copy(),
-        status,
-        time.perf_counter() - t0,
-        plan,
-        inputs,
-        tuple(events),
-        stage=stage,
-        solves=solves,
-        solver_time_s=spent,
-    )

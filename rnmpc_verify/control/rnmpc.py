@@ -263,15 +263,7 @@ class RNMPC:
         if self.infeasible_reason is not None:
             plan, inputs = safe_plan(self.design, x0)
             events.append(f"infeasible: {self.infeasible_reason}")
-            return ControlOutput(
-                inputs[0].copy(),
-                "infeasible",
-                time.perf_counter() - t0,
-                plan,
-                inputs,
-                tuple(events),
-                stage="infeasible",
-            )
+            return ControlOutput.of(t0, plan, inputs, "infeasible", "infeasible", events)
         tgt = np.asarray(obs.target, dtype=float).reshape(3)
         if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(tgt))):
             # nothing to optimise from: the safe command at the measured pitch (if it is finite,
@@ -282,15 +274,7 @@ class RNMPC:
             events.append(
                 f"invalid_observation: state {x0.tolist()} / target {tgt.tolist()} not finite; safe command"
             )
-            return ControlOutput(
-                inputs[0].copy(),
-                "safe_stop",
-                time.perf_counter() - t0,
-                plan,
-                inputs,
-                tuple(events),
-                stage="safe_stop",
-            )
+            return ControlOutput.of(t0, plan, inputs, "safe_stop", "safe_stop", events)
         circles = obs.circles
         bad = [
             c
@@ -325,17 +309,7 @@ class RNMPC:
         )
 
         def out(u_plan: np.ndarray, u_in: np.ndarray, status: str, stage: str) -> ControlOutput:
-            return ControlOutput(
-                u_in[0].copy(),
-                status,
-                time.perf_counter() - t0,
-                u_plan,
-                u_in,
-                tuple(events),
-                stage=stage,
-                solves=solves,
-                solver_time_s=spent,
-            )
+            return ControlOutput.of(t0, u_plan, u_in, status, stage, events, solves, spent)
 
         if ans is not None:
             plan, inputs = tr.unpack(ans.w)

@@ -472,7 +472,7 @@ def evaluate(design: Design, cid: str, reading: str, budget_s: float = PROBLEM_B
     """Condition ``cid`` decided on its own (what the checklist does for it): each problem by
     :func:`certify.decide` within ``budget_s``, then the condition's conclusion."""
     from ..certify import decide
-    from ..certify.aggregate import aggregate, decide_once
+    from ..certify.aggregate import decide_condition
     from ..theory import registry
     from ..theory.condition import ForallCondition, ReadingContext
 
@@ -482,14 +482,7 @@ def evaluate(design: Design, cid: str, reading: str, budget_s: float = PROBLEM_B
     ctx = ReadingContext(design, reading)
     if len(_SEEN) > 256:
         _SEEN.clear()
-    decisions = [(p, decide_once(p, budget_s, _SEEN, decide)) for p in cond.problems(ctx)]
-    verdict, margin, engines = aggregate(decisions)
-    counts = {
-        "problems": len(decisions),
-        "refuted": sum(d.status == REFUTED for _, d in decisions),
-        "certified": sum(d.status == CERTIFIED for _, d in decisions),
-    }
-    return cond.conclude(ctx, verdict, margin, engines, counts)
+    return decide_condition(cond, ctx, cond.problems(ctx), budget_s, _SEEN, decide)
 
 
 def _exact_tightening(design: Design, reading: str) -> list[sp.Expr]:
