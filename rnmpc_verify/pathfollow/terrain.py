@@ -422,35 +422,11 @@ def _clearance_of(
 
 
 def _sign(term: sp.Expr) -> int | None:
-    """The sign of an exact margin term: 0 where sympy has made it exactly 0 (a perfect square
-    D^2 = rho^2), else proved in arb (None where the ball holds 0)."""
-    from flint import arb, ctx
+    """The proved sign of an exact margin term (0 only where it is exactly 0), as the re-check
+    kernel settles it."""
+    from ..kernel.margins import Term, term_sign
 
-    if term == 0:
-        return 0
-
-    old = ctx.prec
-    ctx.prec = 256
-    try:
-        v = _arb(term, arb)
-    finally:
-        ctx.prec = old
-    return 1 if v > 0 else -1 if v < 0 else None
-
-
-def _arb(e: sp.Expr, arb: Any) -> Any:
-    if isinstance(e, sp.Rational):
-        return arb(int(e.p)) / int(e.q)
-    if isinstance(e, sp.Add):
-        return sum((_arb(a, arb) for a in e.args), arb(0))
-    if isinstance(e, sp.Mul):
-        out = arb(1)
-        for a in e.args:
-            out *= _arb(a, arb)
-        return out
-    if isinstance(e, sp.Pow) and e.exp == sp.Rational(1, 2):
-        return _arb(e.base, arb).sqrt()
-    raise TypeError(f"not a margin term: {e}")
+    return term_sign(Term(term))
 
 
 def evaluate(design: Design, reading: str) -> Any:
