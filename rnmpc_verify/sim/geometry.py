@@ -64,6 +64,44 @@ def _fan_segments(
     return best
 
 
+def _fans_segments(
+    o: np.ndarray, first: np.ndarray, step: float, count: int, a: np.ndarray, b: np.ndarray, io: np.ndarray
+) -> np.ndarray:
+    """:func:`_fan_segments` of m fans at once: segment j belongs to the fan from o[io[j]] starting
+    at first[io[j]]; (m, count), the same arithmetic per (beam, segment) pair."""
+    m = o.shape[0]
+    ox, oz, fj = o[io, 0], o[io, 1], first[io]
+    pa = np.arctan2(oz - a[:, 1], a[:, 0] - ox)
+    pb = np.arctan2(oz - b[:, 1], b[:, 0] - ox)
+    lo, hi = np.minimum(pa, pb), np.maximum(pa, pb)
+    wraps = hi - lo > np.pi
+    ilo = np.where(wraps, 0, np.floor((fj - hi) / step) - 1)
+    ihi = np.where(wraps, count - 1, np.ceil((fj - lo) / step) + 1)
+    ilo = np.clip(ilo, 0, count - 1).astype(np.int64)
+    ihi = np.clip(ihi, -1, count - 1).astype(np.int64)
+    cnt = np.maximum(ihi - ilo + 1, 0)
+    total = int(cnt.sum())
+    best = np.full(m * count, np.inf)
+    if total == 0:
+        return best.reshape(m, count)
+    seg = np.repeat(np.arange(a.shape[0]), cnt)
+    offs = np.arange(total) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    beam = ilo[seg] + offs
+    ang = fj[seg] - step * beam
+    dx, dz = np.cos(ang), -np.sin(ang)
+    ex = b[seg, 0] - a[seg, 0]
+    ez = b[seg, 1] - a[seg, 1]
+    rx = a[seg, 0] - ox[seg]
+    rz = a[seg, 1] - oz[seg]
+    denom = dx * ez - dz * ex
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (rx * ez - rz * ex) / denom
+        s = (rx * dz - rz * dx) / denom
+    ok = (denom != 0) & (t >= 0) & (s >= 0) & (s <= 1)
+    np.minimum.at(best, io[seg[ok]] * count + beam[ok], t[ok])
+    return best.reshape(m, count)
+
+
 def _box_distance(box: tuple[float, float, float, float], px: float, pz: float) -> float:
     """Distance from a point to an axis-aligned box (0 inside): a lower bound for its contents."""
     x0, x1, z0, z1 = box
@@ -96,6 +134,18 @@ def _segment_point_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.n
     s = np.where(ee > 0, s, 0.0)
     q = a + s[:, None] * e
     return np.hypot(p[0] - q[:, 0], p[1] - q[:, 1])
+
+
+def _segments_points_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """:func:`_segment_point_distance` with one point per segment (p: (m, 2)), the same arithmetic."""
+    e = b - a
+    w = p - a
+    ee = np.einsum("ij,ij->i", e, e)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.clip(np.einsum("ij,ij->i", w, e) / ee, 0.0, 1.0)
+    s = np.where(ee > 0, s, 0.0)
+    q = a + s[:, None] * e
+    return np.hypot(p[:, 0] - q[:, 0], p[:, 1] - q[:, 1])
 
 
 def _point_distance_pre(a: np.ndarray, e: np.ndarray, ee: np.ndarray, px: float, pz: float) -> np.ndarray:

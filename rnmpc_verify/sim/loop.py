@@ -42,7 +42,7 @@ from ..control.base import Controller, ControlOutput, Observation
 from ..control.safe import safe_command  # the one rule, shared with the RNMPC's fallback
 from ..errors import SimulationError
 from .disturbance import Disturbance, make_disturbance
-from .plant import INPUT_TOL, chord_distance, input_violation, rk4_step
+from .plant import INPUT_TOL, chord_distances, input_violation, rk4_steps
 from .sonar import MultibeamSonar, ObstacleMemory, SonarOptions
 from .trajectory import Event, Trajectory
 from .world import World, make_world
@@ -90,12 +90,17 @@ class _Run:
         self.t_max = opt.t_max if opt.t_max is not None else 2.0 * path_len / lim.surge_max + 60.0
         self.h = design.mpc.dt / opt.substeps
         self.scan_period = 1.0 / design.sonar.rate_hz
-        self.x = np.array(mis.start, float)
+        self.x_list: tuple[float, float, float] = tuple(float(v) for v in mis.start)  # type: ignore[assignment]
+        # the waypoints and legs as plain floats for the per-step check; |leg| as np.hypot gave it
+        self.wp_list = [(float(a), float(b)) for a, b in self.wps]
+        self.legs = [(float(a), float(b)) for a, b in self.wps - self.legs_from]
+        self.leg_len = [float(np.hypot(*leg)) for leg in self.wps - self.legs_from]
+        self.w = dist._scalar if isinstance(dist, Disturbance) else dist
         self.wp = 0
         self.reach_t = np.full(len(self.wps), np.nan)
         self.events: list[Event] = []
         x = self.x
-        self.ts, self.xs, self.ws = [0.0], [x.copy()], [float(dist(0.0))]
+        self.ts, self.xs, self.ws = [0.0], [self.x_list], [float(dist(0.0))]
         self.cl, self.wpi = [world.clearance(x, self.R)], [0]
         a0 = world.altimeter(x, opt.altimeter_range)
         self.alt = [np.nan if a0 is None else a0]
@@ -176,14 +181,15 @@ class _Run:
         self.circ.extend((k, ci.x, ci.z, ci.radius) for ci in circles)
         return u
 
-    def _waypoints(self, x_new: np.ndarray, t_next: float) -> None:
+    def _waypoints(self, x_new: tuple[float, float, float], t_next: float) -> None:
         """Advance the active waypoint over the chord x -> x_new (reached or missed)."""
-        wps, x = self.wps, self.x
+        wps, (x0, z0) = self.wp_list, self.x_list[:2]
         while self.wp < len(wps):
             wp = self.wp
-            dmin_c, s = chord_distance(x[:2], x_new[:2], wps[wp])
-            leg = wps[wp] - self.legs_from[wp]
-            progress = float((x_new[:2] - wps[wp]) @ leg) / float(np.hypot(*leg))
+            wx, wz = wps[wp]
+            dmin_c, s = chord_distances(x0, z0, x_new[0], x_new[1], wx, wz)
+            lx, lz = self.legs[wp]
+            progress = ((x_new[0] - wx) * lx + (x_new[1] - wz) * lz) / self.leg_len[wp]
             if dmin_c <= self.Rd:
                 self.reach_t[wp] = self.t + s * self.h
                 self.events.append(
@@ -197,34 +203,38 @@ class _Run:
 
     def plant(self, k: int, u: np.ndarray) -> bool:
         """The plant over [t_k, t_k + dt): RK4 substeps, waypoints, scans, clearance; True: the run ends."""
-        opt, world, wps = self.opt, self.world, self.wps
+        opt, world, n_wp = self.opt, self.world, len(self.wp_list)
         (x_lo, x_hi), (z_lo, z_hi) = self.design.mission.workspace
-        # the interval's states depend on u and w(t) alone, so the clearance and the altimeter
-        # run once over all of them (World.clearances/altimeters: the same numbers, vectorised)
-        xs, x, t = [], self.x, self.t
-        for j in range(opt.substeps):
-            x = rk4_step(x, u, self.dist, t, self.h)
-            t = (k * opt.substeps + j + 1) * self.h
-            xs.append(x)
-        cls = world.clearances(np.array(xs), self.R)
-        alts = world.altimeters(np.array(xs), opt.altimeter_range)
-        for j in range(opt.substeps):
-            t_next = (k * opt.substeps + j + 1) * self.h
-            x_new = xs[j]
-            self._waypoints(x_new, t_next)
-            self.x, self.t = x_new, t_next
-            x, t = x_new, t_next
+        # the interval's states depend on u and w(t) alone, so the clearances, the altimeters and
+        # the sonar's scans run once over all of them (the same numbers, vectorised): the scans of
+        # an interval reach the controller only at its next sample
+        n = opt.substeps
+        t_next = [(k * n + j + 1) * self.h for j in range(n)]
+        xs = rk4_steps(self.x_list, u, self.dist, [self.t, *t_next[:-1]], self.h)
+        arr = np.array(xs)
+        cls = world.clearances(arr, self.R).tolist()
+        alts = world.altimeters(arr, opt.altimeter_range).tolist()
+        scan_at, due = [], self.next_scan
+        for j in range(n):
+            if t_next[j] + 1e-9 >= due:
+                scan_at.append(j)
+                due += self.scan_period
+        scans = iter(self.sonar.scans(world, arr[scan_at], [t_next[j] for j in scan_at]))
+        for j in range(n):
+            t, x = t_next[j], xs[j]
+            self._waypoints(x, t)
+            self.x_list, self.t = x, t
             if t + 1e-9 >= self.next_scan:
-                self.memory.add(self.sonar.scan(world, x, t))
+                self.memory.add(next(scans))
                 self.next_scan += self.scan_period
-            c_now = float(cls[j])
+            c_now = cls[j]
             self.ts.append(t)
-            self.xs.append(x.copy())
-            self.ws.append(float(self.dist(t)))
+            self.xs.append(x)
+            self.ws.append(float(self.w(t)))
             self.cl.append(c_now)
-            self.alt.append(float(alts[j]))
-            self.wpi.append(min(self.wp, len(wps) - 1))
-            if self.wp >= len(wps):
+            self.alt.append(alts[j])
+            self.wpi.append(min(self.wp, n_wp - 1))
+            if self.wp >= n_wp:
                 self.end_reason = "completed" if np.all(np.isfinite(self.reach_t)) else "last_waypoint_missed"
                 return True
             if c_now < 0 and opt.stop_on_collision:
@@ -232,10 +242,15 @@ class _Run:
                 self.end_reason = "collision"
                 return True
             if not (x_lo <= x[0] <= x_hi and z_lo <= x[1] <= z_hi):
-                self.events.append(Event(t, "left_workspace", f"at {x[:2].tolist()}"))
+                self.events.append(Event(t, "left_workspace", f"at {list(x[:2])}"))
                 self.end_reason = "left_workspace"
                 return True
         return False
+
+    @property
+    def x(self) -> np.ndarray:
+        """The plant state now (a new array)."""
+        return np.array(self.x_list)
 
     def trajectory(self, name: str) -> Trajectory:
         design, c, mis = self.design, self.ctrl, self.design.mission

@@ -21,7 +21,7 @@ from .disturbance import Disturbance
 if TYPE_CHECKING:
     from ..design import Design
 
-__all__ = ["INPUT_TOL", "rk4_step", "chord_distance", "input_violation"]
+__all__ = ["INPUT_TOL", "rk4_step", "rk4_steps", "chord_distance", "chord_distances", "input_violation"]
 
 #: tolerance on the input bounds before an input counts as a violation (absolute)
 INPUT_TOL = 1e-7
@@ -40,17 +40,34 @@ def rk4_step(
     x: np.ndarray, u: np.ndarray, w: Disturbance | Callable[[float], float], t: float, h: float
 ) -> np.ndarray:
     """One RK4 step of length h of the continuous plant (Eq. 2) with heave w(t), input held."""
+    return np.array(rk4_steps(x, u, w, [t], h)[0])
+
+
+def rk4_steps(
+    x: np.ndarray, u: np.ndarray, w: Disturbance | Callable[[float], float], ts: list[float], h: float
+) -> list[tuple[float, float, float]]:
+    """RK4 steps of length h, input held: the first from x at ts[0], each next one from the
+    previous step's end at the next ts (a control interval's substeps in one call, in plain
+    floats; each step is :func:`rk4_step`'s arithmetic)."""
     f = _scalar_field()
+    if isinstance(w, Disturbance):
+        w = w._scalar  # the profile at a float, without the array dispatch of __call__
     u0, u1 = float(u[0]), float(u[1])
     x0, z0, th0 = float(x[0]), float(x[1]), float(x[2])
-    wm = w(t + 0.5 * h)
-    a = f(x0, z0, th0, u0, u1, w(t))
-    b = f(x0 + 0.5 * h * a[0], z0 + 0.5 * h * a[1], th0 + 0.5 * h * a[2], u0, u1, wm)
-    c = f(x0 + 0.5 * h * b[0], z0 + 0.5 * h * b[1], th0 + 0.5 * h * b[2], u0, u1, wm)
-    d = f(x0 + h * c[0], z0 + h * c[1], th0 + h * c[2], u0, u1, w(t + h))
-    return np.array(
-        [v + (h / 6.0) * (a[i] + 2 * b[i] + 2 * c[i] + d[i]) for i, v in enumerate((x0, z0, th0))]
-    )
+    out = []
+    for t in ts:
+        wm = w(t + 0.5 * h)
+        a = f(x0, z0, th0, u0, u1, w(t))
+        b = f(x0 + 0.5 * h * a[0], z0 + 0.5 * h * a[1], th0 + 0.5 * h * a[2], u0, u1, wm)
+        c = f(x0 + 0.5 * h * b[0], z0 + 0.5 * h * b[1], th0 + 0.5 * h * b[2], u0, u1, wm)
+        d = f(x0 + h * c[0], z0 + h * c[1], th0 + h * c[2], u0, u1, w(t + h))
+        x0, z0, th0 = (
+            x0 + (h / 6.0) * (a[0] + 2 * b[0] + 2 * c[0] + d[0]),
+            z0 + (h / 6.0) * (a[1] + 2 * b[1] + 2 * c[1] + d[1]),
+            th0 + (h / 6.0) * (a[2] + 2 * b[2] + 2 * c[2] + d[2]),
+        )
+        out.append((x0, z0, th0))
+    return out
 
 
 def chord_distance(p0: np.ndarray, p1: np.ndarray, c: np.ndarray) -> tuple[float, float]:
@@ -60,6 +77,15 @@ def chord_distance(p0: np.ndarray, p1: np.ndarray, c: np.ndarray) -> tuple[float
     s = 0.0 if ee == 0 else min(1.0, max(0.0, float((c - p0) @ e) / ee))
     q = p0 + s * e
     return float(math.hypot(*(c - q))), s
+
+
+def chord_distances(x0: float, z0: float, x1: float, z1: float, cx: float, cz: float) -> tuple[float, float]:
+    """:func:`chord_distance` of the chord (x0, z0) -> (x1, z1) to (cx, cz), in plain floats (the
+    closed loop calls it on every plant step): the same arithmetic, term by term."""
+    ex, ez = x1 - x0, z1 - z0
+    ee = ex * ex + ez * ez
+    s = 0.0 if ee == 0 else min(1.0, max(0.0, ((cx - x0) * ex + (cz - z0) * ez) / ee))
+    return math.hypot(cx - (x0 + s * ex), cz - (z0 + s * ez)), s
 
 
 def input_violation(design: Design, u: np.ndarray) -> float:

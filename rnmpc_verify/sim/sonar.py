@@ -174,6 +174,31 @@ class MultibeamSonar:
         circles = tuple(covering_circle(pts[a:b], self.options.level_tol) for a, b in runs)
         return Scan(t, state.copy(), ranges, valid, pts, runs, circles)
 
+    def scans(self, world: World, states: np.ndarray, ts: list[float]) -> list[Scan]:
+        """:meth:`scan` at each row of ``states`` (m, 3) and time ``ts[i]``, the same scans, with
+        the m fans cast in one pass (:meth:`World.fan_casts`)."""
+        S = np.asarray(states, float).reshape(-1, 3)
+        if S.shape[0] == 0:
+            return []
+        heads = np.array([self.head(st) for st in S])
+        th = S[:, 2]
+        r = world.fan_casts(heads, th + self.half_swath, self.beam_step, self.beam_count, self.max_range)
+        a = th[:, None] + self.angles[None, :]
+        dx, dz = np.cos(a), -np.sin(a)
+        out = []
+        for i in range(S.shape[0]):
+            ri = r[i]
+            valid = ri < self.max_range
+            ranges = np.where(valid, ri, self.max_range)
+            pts = np.full((ri.size, 2), np.nan)
+            rv = ri[valid]
+            pts[valid, 0] = heads[i, 0] + rv * dx[i, valid]
+            pts[valid, 1] = heads[i, 1] + rv * dz[i, valid]
+            runs = obstacle_runs(valid, pts, self.options)
+            circles = tuple(covering_circle(pts[a0:b0], self.options.level_tol) for a0, b0 in runs)
+            out.append(Scan(float(ts[i]), S[i].copy(), ranges, valid, pts, runs, circles))
+        return out
+
 
 def obstacle_runs(
     valid: np.ndarray, points: np.ndarray, options: SonarOptions = SonarOptions()
@@ -183,18 +208,23 @@ def obstacle_runs(
     Single valid beams (b = 1) are ignored, as in the paper.
     """
     v = np.asarray(valid, bool)
-    if v.size == 0:
+    if v.size == 0 or not v.any():
         return ()
     edges = np.diff(np.concatenate([[0], v.astype(np.int8), [0]]))
-    starts = np.flatnonzero(edges == 1)
-    stops = np.flatnonzero(edges == -1)
+    starts = np.flatnonzero(edges == 1).tolist()
+    stops = np.flatnonzero(edges == -1).tolist()
+    cut = None
+    if options.split_distance is not None:
+        # the neighbour gaps of the whole fan once (NaN next to an invalid beam: never a cut)
+        step = np.diff(points, axis=0)
+        with np.errstate(invalid="ignore"):
+            cut = np.hypot(step[:, 0], step[:, 1]) > options.split_distance
     out: list[tuple[int, int]] = []
     for a, b in zip(starts, stops, strict=True):
-        pieces = [(int(a), int(b))]
-        if options.split_distance is not None and b - a >= 2:
-            gaps = np.hypot(*np.diff(points[a:b], axis=0).T)
-            cuts = np.flatnonzero(gaps > options.split_distance) + 1 + a
-            bounds = [int(a), *map(int, cuts), int(b)]
+        pieces = [(a, b)]
+        if cut is not None and b - a >= 2:
+            cuts = np.flatnonzero(cut[a : b - 1]) + 1 + a
+            bounds = [a, *cuts.tolist(), b]
             pieces = list(zip(bounds[:-1], bounds[1:], strict=True))
         for a2, b2 in pieces:
             if b2 - a2 >= 2:
@@ -290,10 +320,12 @@ def prune_circles(
     for i, j in zip(*np.nonzero(near), strict=True):
         ci, cj = arr[i], arr[j]
         inside[i, j] = math.hypot(ci[0] - cj[0], ci[1] - cj[1]) + ci[2] <= cj[2]
-    keep = np.zeros(arr.shape[0], bool)
-    for i in range(arr.shape[0]):
-        keep[i] = not np.any(inside[i, :i] & keep[:i])
-    k = arr[keep]
+    rows = inside.tolist()
+    kept: list[int] = []
+    for i in range(arr.shape[0]):  # greedy, largest first: kept unless inside a kept one
+        if not any(rows[i][j] for j in kept):
+            kept.append(i)
+    k = arr[kept]
     gap = np.hypot(k[:, 0] - state[0], k[:, 1] - state[1]) - k[:, 2] - radius
     order = np.argsort(gap, kind="stable")[:max_circles]
     return tuple(Circle(float(k[i, 0]), float(k[i, 1]), float(k[i, 2])) for i in order)

@@ -38,6 +38,7 @@ from ..errors import SimulationError
 from .geometry import (
     _box_distance,
     _fan_segments,
+    _fans_segments,
     _inside_polygon,
     _inside_polygons,
     _march_seabed,
@@ -47,6 +48,7 @@ from .geometry import (
     _ray_segments,
     _rays_segments,
     _segment_point_distance,
+    _segments_points_distance,
 )
 
 if TYPE_CHECKING:
@@ -315,6 +317,52 @@ class World:
         best[best > max_range] = np.inf
         return best
 
+    def fan_casts(
+        self, origins: np.ndarray, first_angles: np.ndarray, step: float, count: int, max_range: float
+    ) -> np.ndarray:
+        """:meth:`fan_cast` from each of m origins (m, 2), fan i starting at ``first_angles[i]``:
+        (m, count), the same numbers, in one pass (the closed loop casts a control interval's
+        scans together). Each origin keeps its own candidate segments; the per-(beam, segment)
+        arithmetic is :meth:`fan_cast`'s, run over all origins' pairs at once."""
+        org = np.asarray(origins, float).reshape(-1, 2)
+        first = np.asarray(first_angles, float).reshape(-1)
+        m = org.shape[0]
+        best = np.full((m, count), np.inf)
+        parts_a, parts_b, parts_o = [], [], []
+        for i in range(m):
+            ox, oz = float(org[i, 0]), float(org[i, 1])
+            if oz >= float(self.seabed_depth(ox)):
+                best[i] = 0.0
+                continue
+            i0, i1 = self._seabed_slice(ox - max_range, ox + max_range)
+            n0 = len(parts_a)
+            if i1 - i0 >= 2:
+                j = slice(i0, i1 - 1)
+                keep = self._cache["bed_zmin"][j] <= oz + max_range
+                parts_a.append(self._cache["bed_a"][j][keep])
+                parts_b.append(self._cache["bed_b"][j][keep])
+            for pa, pb, box in self._cache["poly_edges"]:
+                if _box_distance(box, ox, oz) <= max_range:
+                    parts_a.append(pa)
+                    parts_b.append(pb)
+            parts_o.extend(np.full(parts_a[k].shape[0], i, np.int64) for k in range(n0, len(parts_a)))
+        if parts_a:
+            a, b, io = np.vstack(parts_a), np.vstack(parts_b), np.concatenate(parts_o)
+            near = _segments_points_distance(a, b, org[io]) <= max_range
+            a, b, io = a[near], b[near], io[near]
+            if a.shape[0]:
+                best = np.minimum(best, _fans_segments(org, first, step, count, a, b, io))
+        discs = self._cache["disc_arr"]
+        if discs.shape[0]:
+            for i in range(m):
+                if float(org[i, 1]) >= float(self.seabed_depth(float(org[i, 0]))):
+                    continue
+                ang = first[i] - step * np.arange(count)
+                d = np.column_stack([np.cos(ang), -np.sin(ang)])
+                best[i] = np.minimum(best[i], _ray_discs(org[i], d, discs))
+        best[best > max_range] = np.inf
+        return best
+
     def altimeter(self, state: np.ndarray, max_range: float = 1000.0) -> float | None:
         """Sonar altimeter: range from O_B down the body Z axis (sin theta, cos theta), Eq. (25).
 
@@ -355,7 +403,20 @@ class World:
                 o = np.column_stack([ox[easy], oz[easy]])
                 d = np.column_stack([dx[easy], dz[easy]])
                 best[easy] = _rays_segments(o, d, a, b)
-        for k in range(n):
+        # an easy ray needs the per-ray code only near a wreck (its box nearer than the seabed
+        # hit; np.hypot and math.hypot may differ in the last bit, hence the margin) or a disc
+        thr = np.minimum(best, max_range)
+        slow = ~easy
+        if self.discs:
+            slow[:] = True
+        for _, _, (x0, x1, z0, z1) in self._cache["poly_edges"]:
+            bd = np.hypot(
+                np.maximum(np.maximum(x0 - ox, 0.0), ox - x1), np.maximum(np.maximum(z0 - oz, 0.0), oz - z1)
+            )
+            slow |= bd * (1.0 - 1e-12) <= thr
+        fast = ~slow
+        out[fast] = np.where(best[fast] <= max_range, best[fast], np.nan)
+        for k in np.flatnonzero(slow).tolist():
             x, z, sx, cz = float(ox[k]), float(oz[k]), float(dx[k]), float(dz[k])
             if easy[k]:
                 r = self._ray_solids(x, z, sx, cz, max_range, float(best[k]))
@@ -436,8 +497,10 @@ class World:
         px, pz = P[:, 0], P[:, 1]
         gap = np.interp(px, self.seabed_x, self.seabed_z) - pz
         reach = np.abs(gap) + self._cache["dx"]
-        i0 = min(self._seabed_slice(float(x - r), float(x + r))[0] for x, r in zip(px, reach, strict=True))
-        i1 = max(self._seabed_slice(float(x - r), float(x + r))[1] for x, r in zip(px, reach, strict=True))
+        # the union of the points' slices: _seabed_slice is monotone in each bound, so the
+        # lowest start is the start of the lowest x - reach (and the highest end likewise)
+        i0 = self._seabed_slice(float(np.min(px - reach)), 0.0)[0]
+        i1 = self._seabed_slice(0.0, float(np.max(px + reach)))[1]
         j = slice(i0, max(i0, i1 - 1))
         a = self._cache["bed_a"][j]
         if a.size:
