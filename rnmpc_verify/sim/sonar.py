@@ -184,19 +184,19 @@ class MultibeamSonar:
         th = S[:, 2]
         r = world.fan_casts(heads, th + self.half_swath, self.beam_step, self.beam_count, self.max_range)
         a = th[:, None] + self.angles[None, :]
-        dx, dz = np.cos(a), -np.sin(a)
+        valid = r < self.max_range
+        ranges = np.where(valid, r, self.max_range)
+        # the hit points of every fan at once: o + r d where valid (as :meth:`scan`), NaN elsewhere
+        with np.errstate(invalid="ignore"):
+            px = np.where(valid, heads[:, 0:1] + r * np.cos(a), np.nan)
+            pz = np.where(valid, heads[:, 1:2] + r * -np.sin(a), np.nan)
+        pts_all = np.stack([px, pz], axis=-1)
         out = []
         for i in range(S.shape[0]):
-            ri = r[i]
-            valid = ri < self.max_range
-            ranges = np.where(valid, ri, self.max_range)
-            pts = np.full((ri.size, 2), np.nan)
-            rv = ri[valid]
-            pts[valid, 0] = heads[i, 0] + rv * dx[i, valid]
-            pts[valid, 1] = heads[i, 1] + rv * dz[i, valid]
-            runs = obstacle_runs(valid, pts, self.options)
+            pts = pts_all[i]
+            runs = obstacle_runs(valid[i], pts, self.options)
             circles = tuple(covering_circle(pts[a0:b0], self.options.level_tol) for a0, b0 in runs)
-            out.append(Scan(float(ts[i]), S[i].copy(), ranges, valid, pts, runs, circles))
+            out.append(Scan(float(ts[i]), S[i].copy(), ranges[i], valid[i], pts, runs, circles))
         return out
 
 
@@ -320,12 +320,15 @@ def prune_circles(
     for i, j in zip(*np.nonzero(near), strict=True):
         ci, cj = arr[i], arr[j]
         inside[i, j] = math.hypot(ci[0] - cj[0], ci[1] - cj[1]) + ci[2] <= cj[2]
-    rows = inside.tolist()
-    kept: list[int] = []
-    for i in range(arr.shape[0]):  # greedy, largest first: kept unless inside a kept one
-        if not any(rows[i][j] for j in kept):
-            kept.append(i)
-    k = arr[kept]
+    # greedy, largest first: a circle is kept unless it lies in a kept one before it (the pairs
+    # with inside[i, j], j < i, are few: each circle looks only at its own containers)
+    holders: list[list[int]] = [[] for _ in range(arr.shape[0])]
+    for i, j in zip(*np.nonzero(np.tril(inside, -1)), strict=True):
+        holders[int(i)].append(int(j))
+    keep: list[bool] = []
+    for hs in holders:
+        keep.append(not any(keep[j] for j in hs))
+    k = arr[np.array(keep, bool)]
     gap = np.hypot(k[:, 0] - state[0], k[:, 1] - state[1]) - k[:, 2] - radius
     order = np.argsort(gap, kind="stable")[:max_circles]
     return tuple(Circle(float(k[i, 0]), float(k[i, 1]), float(k[i, 2])) for i in order)
