@@ -1,9 +1,14 @@
 """Run a campaign on ``dask.distributed``: a LocalCluster (one single-threaded worker process per
 core) by default, or an existing scheduler given its address; the same code either way.
 
+Batches. Dask runs batches of rows (:func:`run_batch`, :func:`batch_size`: about four per worker,
+at most :data:`MAX_BATCH` rows), not single runs: a worker runs a batch's rows one after the other
+with the same per-row task, so the rows are the unbatched rows (the digests too), and a finished
+batch's rows are streamed to disk together.
+
 Faults. A scheduler that does not answer within :data:`CONNECT_TIMEOUT_S` is an
 :class:`~rnmpc_verify.errors.RnmpcError` (exit 2). A worker that dies while running a row has the
-row re-run elsewhere by the scheduler (up to dask's ``allowed-failures``); the row records how
+row's batch re-run elsewhere by the scheduler (up to dask's ``allowed-failures``); the row records how
 many times that happened (``retries``, from the scheduler's ``suspicious`` count of the task) and a
 ``worker_lost`` event. A row whose task fails for good (``KilledWorker`` or an exception outside
 the run) is an error row, never a lost one. Ctrl-C (KeyboardInterrupt) stops submitting, writes
@@ -43,10 +48,15 @@ __all__ = [
     "CampaignRun",
     "CONNECT_TIMEOUT_S",
     "RowTask",
+    "run_batch",
+    "batch_size",
+    "MAX_BATCH",
 ]
 
 #: seconds to wait for a scheduler given by address
 CONNECT_TIMEOUT_S = 5.0
+#: the most rows one dask task runs
+MAX_BATCH = 8
 _ADDRESS = re.compile(r"^(tcp|tls|inproc|ws|wss|ucx)://[^\s/]+(:\d+)?$|^[A-Za-z0-9_.\-\[\]:]+:\d+$")
 
 RowTask = Callable[..., dict]
@@ -188,6 +198,23 @@ class CampaignRun:
         return self.rows_written / self.wall_s if self.wall_s > 0 else math.nan
 
 
+def run_batch(
+    task: RowTask, campaign_id: str, design_raw: dict, rows: list[tuple[int, dict]], reading: str
+) -> list[dict]:
+    """The rows of one batch, one after the other in this worker (``task`` per row, as unbatched:
+    the same rows); what dask runs, so that the scheduler and the client handle one task and one
+    result per batch rather than per run."""
+    return [task(campaign_id, row, design_raw, scn_row, reading) for row, scn_row in rows]
+
+
+def batch_size(rows: int, workers: int) -> int:
+    """Rows per dask task: about four batches per worker (so the last batches still balance the
+    load), at most :data:`MAX_BATCH` (a finished batch is what reaches the disk)."""
+    if workers < 1:
+        return 1
+    return max(1, min(MAX_BATCH, rows // (4 * workers)))
+
+
 def execute(
     plan: CampaignPlan,
     client: Any,
@@ -195,8 +222,10 @@ def execute(
     task: RowTask = run_row,
     progress: Callable[[int, int], None] | None = None,
     extra: Iterable[tuple[int, Scenario]] = (),
+    batch: int | None = None,
 ) -> CampaignRun:
-    """Run the plan's rows (and ``extra`` rows) on ``client``, streaming them to ``plan.directory``."""
+    """Run the plan's rows (and ``extra`` rows) on ``client`` in batches of ``batch`` rows (default
+    :func:`batch_size` for the client's workers), streaming them to ``plan.directory``."""
     from distributed import as_completed
 
     d = plan.directory
@@ -205,18 +234,23 @@ def execute(
     store = CampaignStore(d)
     meta = plan.meta
     rows = list(plan.scenarios) + list(extra)
-    by_key: dict[str, tuple[int, Scenario]] = {}
+    if batch is None:
+        batch = batch_size(len(rows), len(client.nthreads()))
+    if not (isinstance(batch, int) and batch >= 1):
+        raise RnmpcError(f"campaign batch size must be an integer >= 1; got {batch!r}")
+    by_key: dict[str, list[tuple[int, Scenario]]] = {}
     futures = []
-    for row, scn in rows:
-        key = f"row-{meta['campaign_id']}-{row}-{time.time_ns()}"
-        by_key[key] = (row, scn)
+    for i in range(0, len(rows), batch):
+        part = rows[i : i + batch]
+        key = f"rows-{meta['campaign_id']}-{part[0][0]}-{len(part)}-{time.time_ns()}"
+        by_key[key] = part
         futures.append(
             client.submit(
+                run_batch,
                 task,
                 meta["campaign_id"],
-                row,
                 meta["design_raw"],
-                scn.to_row(),
+                [(row, scn.to_row()) for row, scn in part],
                 meta["reading"],
                 key=key,
                 pure=False,
@@ -227,37 +261,24 @@ def execute(
     total = plan.done + len(rows)
     try:
         for fut in as_completed(futures, loop=client.loop):
-            row, scn = by_key[fut.key]
+            part = by_key[fut.key]
             lost = client.run_on_scheduler(_suspicious, fut.key)
             try:
-                res = fut.result()
-            except Exception as exc:  # noqa: BLE001 - KilledWorker etc.: an error row, never a lost one
-                res = error_row(meta["campaign_id"], row, scn, f"{type(exc).__name__}: {exc}", retries=lost)
-            if lost:
-                ev = json.loads(res["events_json"])
-                ev["counts"]["worker_lost"] = ev["counts"].get("worker_lost", 0) + lost
-                ev["first"].insert(
-                    0,
-                    {
-                        "t": 0.0,
-                        "kind": "worker_lost",
-                        "detail": f"a worker died running this row {lost} time(s); re-run",
-                    },
-                )
-                res = {
-                    **res,
-                    "retries": lost,
-                    "events_json": json.dumps(ev),
-                    "n_events": res["n_events"] + lost,
-                }
-                run.retried += 1
-            run.errors += int(bool(res["error"]))
-            store.append(res)
+                results = fut.result()
+            except Exception as exc:  # noqa: BLE001 - KilledWorker etc.: error rows, never lost ones
+                why = f"{type(exc).__name__}: {exc}"
+                results = [error_row(meta["campaign_id"], row, scn, why, retries=lost) for row, scn in part]
+            for res in results:
+                if lost:
+                    res = _lost(res, lost)
+                    run.retried += 1
+                run.errors += int(bool(res["error"]))
+                store.append(res)
+                run.rows_written += 1
+                run.run_s.append(float(res["wall_s"]))
+                if progress is not None:
+                    progress(plan.done + run.rows_written, total)
             fut.release()
-            run.rows_written += 1
-            run.run_s.append(float(res["wall_s"]))
-            if progress is not None:
-                progress(plan.done + run.rows_written, total)
     finally:
         for f in futures:
             if not f.done():
@@ -266,6 +287,17 @@ def execute(
         with _sigint_deferred():
             store.consolidate()
     return run
+
+
+def _lost(res: dict, lost: int) -> dict:
+    """The row of a batch whose worker died ``lost`` times before the batch finished elsewhere."""
+    ev = json.loads(res["events_json"])
+    ev["counts"]["worker_lost"] = ev["counts"].get("worker_lost", 0) + lost
+    ev["first"].insert(
+        0,
+        {"t": 0.0, "kind": "worker_lost", "detail": f"a worker died running this row {lost} time(s); re-run"},
+    )
+    return {**res, "retries": lost, "events_json": json.dumps(ev), "n_events": res["n_events"] + lost}
 
 
 @contextmanager

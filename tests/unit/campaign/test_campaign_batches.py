@@ -1,0 +1,53 @@
+"""Dask runs batches of rows, not single runs; the rows are the unbatched rows, digests included."""
+
+import json
+
+import pytest
+
+from rnmpc_verify.campaign.rows import run_row
+from rnmpc_verify.campaign.runner import MAX_BATCH, batch_size, connect, execute, plan_campaign
+from rnmpc_verify.campaign.store import load_rows
+from rnmpc_verify.errors import RnmpcError
+
+#: what differs between two runs of the same row: where it ran and the wall-clock times
+_WALL = ("wall_s", "worker", "solve_median", "solve_p95", "solve_max")
+
+
+def _content(row: dict) -> dict:
+    """The row without its wall-clock columns, NaN as a string (so that equal rows compare equal)."""
+    out = {k: ("nan" if v != v else v) for k, v in row.items() if k not in _WALL}
+    out["metrics_json"] = {k: v for k, v in json.loads(row["metrics_json"]).items() if k not in _WALL}
+    return out
+
+
+def test_batch_size_gives_each_worker_about_four_batches_and_at_most_max_batch():
+    assert batch_size(3, 2) == 1
+    assert batch_size(80, 2) == MAX_BATCH
+    assert batch_size(24, 2) == 3
+    assert batch_size(10_000, 2) == MAX_BATCH
+    assert batch_size(5, 0) == 1        # no worker reported yet: one row per task
+
+
+@pytest.mark.slow
+def test_batched_rows_equal_the_unbatched_rows(short_design, tmp_path):
+    n = 5
+    plan = plan_campaign(short_design, tmp_path / "b", scenarios=n, seed=4, controllers=("dva", "rnmpc"))
+    one = plan_campaign(short_design, tmp_path / "one", scenarios=n, seed=4, controllers=("dva", "rnmpc"))
+    client, cluster = connect(None, 2)
+    try:
+        run = execute(plan, client, batch=3)                    # 10 rows in batches of 3, 3, 3, 1
+        execute(one, client, batch=1)
+        with pytest.raises(RnmpcError, match="batch size"):
+            execute(one, client, batch=0)
+    finally:
+        client.close()
+        cluster.close()
+    assert run.rows_written == 2 * n and run.errors == 0
+    batched = {int(r["row"]): r for r in load_rows(tmp_path / "b")}
+    single = {int(r["row"]): r for r in load_rows(tmp_path / "one")}
+    assert sorted(batched) == sorted(single) == list(range(2 * n))
+    meta = plan.meta
+    for row, scn in plan.scenarios:
+        here = run_row(meta["campaign_id"], row, meta["design_raw"], scn.to_row(), meta["reading"])
+        assert _content(batched[row]) == _content(single[row]) == _content(here), row
+        assert batched[row]["traj_sha256"] and batched[row]["traj_sha256"] == here["traj_sha256"]
