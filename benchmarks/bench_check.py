@@ -3,6 +3,8 @@
 Target: under 3 s per run on the 2-core machine, excluding first-import caches (the first run
 writes __pycache__ and is reported separately). Also prints the in-process split: import,
 closed forms, for-all problems and their decisions, and the "what would make it hold" search.
+Every figure is CPU time (user + sys; the child's for the whole-process runs) beside wall time,
+with the load average: on the shared machine the wall time measures the share of the cores.
 
 Random designs (``--designs N``, default 200; 0 skips): ``check``'s work in-process
 (run_checklist with fixes at the budget, then the JSON document) on N designs drawn by
@@ -22,59 +24,65 @@ import subprocess
 import sys
 import time
 
+from _measure import Span, load_average, machine_line
 
-def whole_process(runs: int, budget: float | None) -> list[float]:
+
+def whole_process(runs: int, budget: float | None) -> list[Span]:
+    """``runs`` fresh ``check`` processes: wall and CPU (the child's user + sys) of each."""
     cmd = [sys.executable, "-m", "rnmpc_verify.cli", "check"]
     if budget is not None:
         cmd += ["--budget", str(budget)]
-    times = []
+    spans = []
     for _ in range(runs):
-        t0 = time.perf_counter()
-        proc = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ))
-        times.append(time.perf_counter() - t0)
+        with Span() as sp:
+            proc = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ))
+        spans.append(sp)
         if proc.returncode not in (0, 1):
             raise SystemExit(f"check failed ({proc.returncode}): {proc.stderr}")
-    return times
+    return spans
 
 
-def split(budget: float | None) -> dict[str, float]:
-    t0 = time.perf_counter()
-    from rnmpc_verify.certify.aggregate import decide_once
-    from rnmpc_verify.certify.fixsearch import FixSearch
-    from rnmpc_verify.design import load_preset
-    from rnmpc_verify.settings import DEFAULT_BUDGET_S
-    from rnmpc_verify.theory import registry
-    from rnmpc_verify.theory.condition import ReadingContext
-
-    t1 = time.perf_counter()
-    design = load_preset()
-    ctxs = {r: ReadingContext(design, r) for r in ("literal", "structural")}
-    closed = [c for c in registry.conditions() if not c.forall]
-    forall = [c for c in registry.conditions() if c.forall]
-    for ctx in ctxs.values():
-        for c in closed:
-            ctx.result(c)
-    t2 = time.perf_counter()
-    probs = {(c, r): c.problems(ctx) for r, ctx in ctxs.items() for c in forall}
-    t3 = time.perf_counter()
+def split(budget: float | None) -> dict[str, Span]:
+    """check's work in this process, stage by stage: (wall, CPU) of each."""
+    out: dict[str, Span] = {}
+    with Span() as sp:
+        from rnmpc_verify.certify.aggregate import decide_once
+        from rnmpc_verify.certify.fixsearch import FixSearch
+        from rnmpc_verify.design import load_preset
+        from rnmpc_verify.settings import DEFAULT_BUDGET_S
+        from rnmpc_verify.theory import registry
+        from rnmpc_verify.theory.condition import ReadingContext
+    out["import"] = sp
+    with Span() as sp:
+        design = load_preset()
+        ctxs = {r: ReadingContext(design, r) for r in ("literal", "structural")}
+        closed = [c for c in registry.conditions() if not c.forall]
+        forall = [c for c in registry.conditions() if c.forall]
+        for ctx in ctxs.values():
+            for c in closed:
+                ctx.result(c)
+    out["closed forms (incl. derivations)"] = sp
+    with Span() as sp:
+        probs = {(c, r): c.problems(ctx) for r, ctx in ctxs.items() for c in forall}
+    out["for-all problems"] = sp
     seen: dict = {}
     b = DEFAULT_BUDGET_S if budget is None else budget
-    for (c, _), group in probs.items():
-        share = b / max(len(group), 1)
-        if c.engine_budget_s is not None:
-            share = min(share, c.engine_budget_s)
-        for p in group:
-            decide_once(p, share, seen)
-    t4 = time.perf_counter()
-    search = FixSearch(design, {}, lambda variant, only: {})  # the search alone, no re-check
-    for ctx in ctxs.values():
-        for c in closed:
-            if ctx.result(c).verdict != "holds":
-                search.fixes(c, ctx)
-    t5 = time.perf_counter()
-    return {"import": t1 - t0, "closed forms (incl. derivations)": t2 - t1,
-            "for-all problems": t3 - t2, f"decide ({len(seen)} distinct problems)": t4 - t3,
-            "fix search (closed forms, without the re-check of each fix)": t5 - t4}
+    with Span() as sp:
+        for (c, _), group in probs.items():
+            share = b / max(len(group), 1)
+            if c.engine_budget_s is not None:
+                share = min(share, c.engine_budget_s)
+            for p in group:
+                decide_once(p, share, seen)
+    out[f"decide ({len(seen)} distinct problems)"] = sp
+    with Span() as sp:
+        search = FixSearch(design, {}, lambda variant, only: {})  # the search alone, no re-check
+        for ctx in ctxs.values():
+            for c in closed:
+                if ctx.result(c).verdict != "holds":
+                    search.fixes(c, ctx)
+    out["fix search (closed forms, without the re-check of each fix)"] = sp
+    return out
 
 
 def random_designs(n: int, seed: int) -> list:
@@ -126,7 +134,7 @@ def over_designs(n: int, seed: int, budget: float | None) -> None:
     # the wall time does: on a shared machine the CPU time is the fairer figure
     print(f"  CPU:  p50 {percentile(cpu, 0.5):.2f} s, p95 {percentile(cpu, 0.95):.2f} s, "
           f"max {cpu[-1]:.2f} s")
-    print(f"  load average at the end: {os.getloadavg()[0]:.2f} (the machine is shared)")
+    print(f"  {load_average()} at the end (the machine is shared)")
     for t, i, d in sorted(rows, key=lambda r: r[0], reverse=True)[:3]:
         print(f"  slowest #{i}: {t:.2f} s  N={d.mpc.horizon} dt={d.mpc.dt:.4g} "
               f"u_bar={d.limits.surge_max:.4g} w_bar={d.limits.heave_max:.4g} "
@@ -145,16 +153,21 @@ def main() -> None:
         over_designs(args.designs, args.seed, args.budget)
     if args.skip_preset:
         return
+    print(machine_line())
     first = whole_process(1, args.budget)[0]
-    times = whole_process(args.runs, args.budget)
+    spans = whole_process(args.runs, args.budget)
+    wall = [sp.wall for sp in spans]
+    cpu = [sp.cpu for sp in spans]
     print(f"rnmpc-verify check (preset, budget {args.budget or 'default'}), whole process:")
-    print(f"  first run (writes import caches): {first:.2f} s")
-    print(f"  next {args.runs} runs: median {statistics.median(times):.2f} s, "
-          f"min {min(times):.2f} s, max {max(times):.2f} s  (target < 3 s)")
-    print(f"  load average at the end: {os.getloadavg()[0]:.2f} (the machine is shared)")
-    print("in-process split of one run:")
-    for k, v in split(args.budget).items():
-        print(f"  {k:<40} {v:6.2f} s")
+    print(f"  first run (writes import caches): {first}")
+    print(f"  next {args.runs} runs: CPU median {statistics.median(cpu):.2f} s (min {min(cpu):.2f}, "
+          f"max {max(cpu):.2f}); wall median {statistics.median(wall):.2f} s (min {min(wall):.2f}, "
+          f"max {max(wall):.2f})  (target < 3 s)")
+    print(f"  {load_average()} at the end (the machine is shared)")
+    print("in-process split of one run (CPU, wall):")
+    for k, sp in split(args.budget).items():
+        print(f"  {k:<62} {sp.cpu:6.2f} s CPU {sp.wall:6.2f} s wall")
+    print(f"  {load_average()}")
 
 
 if __name__ == "__main__":

@@ -5,22 +5,25 @@
 * the altimeter and the clearance per plant step: the altimeter's seabed march against the
   general ray cast (``World.ray_cast``, the code it replaced) on the states of a DVA run of the
   paper's scenario, interleaved in the same run; the answers are compared too;
-* the whole paper scenario (about 210 s simulated): target <= 0.5 s wall, per controller, with
-  the controller's share (sum of its call times) and its solver statistics.
+* the whole paper scenario (about 210 s simulated): target <= 0.5 s of CPU, per controller, with
+  the controller's share (the CPU time of its calls) and the simulator's (the rest), and its solver
+  statistics.
+
+Every figure is CPU time (user + sys) beside wall time, with the load average (the machine is shared).
 
 Run: ``python benchmarks/bench_sim.py [--repeats N] [--controllers rnmpc,dva]``. Timings on a
-shared machine are noisy; the medians are what the targets compare.
+shared machine are noisy; the medians of the CPU times are what the targets compare.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import os
 import statistics
 import time
 
 import numpy as np
+from _measure import Span, load_average, machine_line
 
 from rnmpc_verify.design import load_preset
 from rnmpc_verify.sim import compute_metrics, make_controller, simulate
@@ -37,16 +40,26 @@ def bench_scan(repeats: int) -> dict:
     sonar = MultibeamSonar.from_design(design)
     poses = [(450, 1300, 0.0), (600, 1270, 0.3), (760, 1245, 0.1), (3150, 1265, 0.1), (3250, 1240, 0.0),
              (3320, 1240, -0.2), (2000, 1340, 0.0)]
-    times, valid = [], []
+    times, cpus, valid = [], [], []
     for p in poses:
         s = np.array(p, float)
         valid.append(int(sonar.scan(world, s).valid.sum()))
         for _ in range(repeats):
-            t0 = time.perf_counter()
-            sonar.scan(world, s)
-            times.append(time.perf_counter() - t0)
+            with Span() as sp:
+                sonar.scan(world, s)
+            times.append(sp.wall)
+            cpus.append(sp.cpu)
+    # the closed loop casts a control interval's scans together (MultibeamSonar.scans)
+    batch = np.array([np.array(p, float) + [4.0 * k, 0.0, 0.0]
+                      for p in poses for k in range(5)])
+    per = []
+    for _ in range(max(1, repeats // 5)):
+        with Span() as sp:
+            sonar.scans(world, batch, [0.0] * len(batch))
+        per.append(sp.cpu / len(batch))
     return {"beams": sonar.beam_count, "median_s": statistics.median(times),
-            "p95_s": float(np.percentile(times, 95)), "valid_beams_per_pose": valid}
+            "p95_s": float(np.percentile(times, 95)), "cpu_median_s": statistics.median(cpus),
+            "batched_cpu_s": statistics.median(per), "valid_beams_per_pose": valid}
 
 
 def bench_geometry() -> dict:
@@ -57,18 +70,25 @@ def bench_geometry() -> dict:
     fast, general, dist, mismatch = [], [], [], 0
     for s in states:
         d = np.array([[math.sin(s[2]), math.cos(s[2])]])
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         a = world.altimeter(s, 1000.0)
-        t1 = time.perf_counter()
+        t1 = time.process_time()
         r = world.ray_cast(s[:2], d, 1000.0)[0]
-        t2 = time.perf_counter()
+        t2 = time.process_time()
         world.clearance(s, design.vehicle.collision_radius)
-        t3 = time.perf_counter()
+        t3 = time.process_time()
         fast.append(t1 - t0), general.append(t2 - t1), dist.append(t3 - t2)
         ref = None if not np.isfinite(r) else float(r)
         mismatch += not ((a is None and ref is None) or (a is not None and ref is not None
                                                         and math.isclose(a, ref, rel_tol=1e-12, abs_tol=1e-12)))
-    return {"states": len(states), "alt_fast_s": statistics.median(fast),
+    # the closed loop's form: 20 plant states at once (World.altimeters, World.clearances)
+    batches = [states[i : i + 20] for i in range(0, len(states) - 19, 20)]
+    with Span() as sp:
+        for b in batches:
+            world.altimeters(b, 1000.0)
+            world.clearances(b, design.vehicle.collision_radius)
+    per_state = sp.cpu / max(1, 20 * len(batches))
+    return {"states": len(states), "batched_s": per_state, "alt_fast_s": statistics.median(fast),
             "alt_general_s": statistics.median(general), "clearance_s": statistics.median(dist),
             "mismatch": mismatch}
 
@@ -79,12 +99,29 @@ def bench_scenario(name: str) -> dict:
     if hasattr(ctrl, "prepare"):
         ctrl.prepare()                      # build (and compile) outside the timing
     simulate(design, ctrl, name=name)       # one warm-up run: every fallback solver built
-    c0, t0 = time.process_time(), time.perf_counter()
-    traj = simulate(design, ctrl, name=name)
-    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    timed = _Timed(ctrl)
+    with Span() as sp:
+        traj = simulate(design, timed, name=name)
     m = compute_metrics(traj, design)
-    return {"wall_s": wall, "cpu_s": cpu, "sim_s": float(traj.t[-1]), "end": traj.end_reason,
-            "ctrl_s": float(np.sum(traj.solve_time)), "m": m}
+    return {"wall_s": sp.wall, "cpu_s": sp.cpu, "sim_s": float(traj.t[-1]), "end": traj.end_reason,
+            "ctrl_s": float(np.sum(traj.solve_time)), "ctrl_cpu_s": timed.cpu, "m": m, "load": load_average()}
+
+
+class _Timed:
+    """The controller with the CPU time of its calls counted (the rest of a run is the simulator's)."""
+
+    def __init__(self, ctrl) -> None:
+        self.ctrl, self.cpu = ctrl, 0.0
+
+    def reset(self) -> None:
+        self.ctrl.reset()
+
+    def __call__(self, obs):
+        c0 = time.process_time()
+        try:
+            return self.ctrl(obs)
+        finally:
+            self.cpu += time.process_time() - c0
 
 
 def main() -> None:
@@ -92,28 +129,33 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=50)
     ap.add_argument("--controllers", default="rnmpc,dva")
     a = ap.parse_args()
-    print(f"machine: {os.cpu_count()} cores, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(machine_line())
     s = bench_scan(a.repeats)
     ok = "meets" if s["median_s"] < SCAN_TARGET_S else "MISSES"
-    print(f"scan ({s['beams']} beams): median {s['median_s'] * 1e3:.3f} ms, p95 {s['p95_s'] * 1e3:.3f} ms "
-          f"-> {ok} the < {SCAN_TARGET_S * 1e3:.0f} ms target; valid beams per pose {s['valid_beams_per_pose']}")
+    print(f"scan ({s['beams']} beams): median {s['median_s'] * 1e3:.3f} ms wall, "
+          f"{s['cpu_median_s'] * 1e3:.3f} ms CPU, p95 {s['p95_s'] * 1e3:.3f} ms wall -> {ok} the < "
+          f"{SCAN_TARGET_S * 1e3:.0f} ms target; batched as the loop does (5 per interval): "
+          f"{s['batched_cpu_s'] * 1e3:.3f} ms CPU per scan; valid beams per pose {s['valid_beams_per_pose']}")
     g = bench_geometry()
-    print(f"geometry over {g['states']} states of the paper's route: altimeter {g['alt_fast_s'] * 1e6:.1f} us "
-          f"(general ray cast {g['alt_general_s'] * 1e6:.1f} us: {g['alt_general_s'] / g['alt_fast_s']:.1f}x), "
-          f"clearance {g['clearance_s'] * 1e6:.1f} us; answers differing beyond 1e-12: {g['mismatch']}")
+    print(f"geometry over {g['states']} states of the paper's route (CPU): altimeter "
+          f"{g['alt_fast_s'] * 1e6:.1f} us (general ray cast {g['alt_general_s'] * 1e6:.1f} us: "
+          f"{g['alt_general_s'] / g['alt_fast_s']:.1f}x), "
+          f"clearance {g['clearance_s'] * 1e6:.1f} us; both batched 20 states at a time as the loop does: "
+          f"{g['batched_s'] * 1e6:.1f} us per state; answers differing beyond 1e-12: {g['mismatch']}")
     for name in a.controllers.split(","):
         name = name.strip()
         r = bench_scenario(name)
-        ok = "meets" if r["wall_s"] <= SCENARIO_TARGET_S else "MISSES"
         m = r["m"]
         st = m.solver
-        print(f"paper scenario, {name}: {r['wall_s']:.2f} s wall ({r['cpu_s']:.2f} s CPU) for {r['sim_s']:.1f} s "
-              f"simulated ({r['end']}), controller {r['ctrl_s']:.2f} s (wall) of it -> {ok} the <= "
-              f"{SCENARIO_TARGET_S:g} s target (wall; CPU: "
-              f"{'meets' if r['cpu_s'] <= SCENARIO_TARGET_S else 'MISSES'}); "
+        sim_cpu = r["cpu_s"] - r["ctrl_cpu_s"]
+        print(f"paper scenario, {name}: {r['cpu_s']:.2f} s CPU ({r['wall_s']:.2f} s wall) for "
+              f"{r['sim_s']:.1f} s simulated ({r['end']}): controller {r['ctrl_cpu_s']:.2f} s CPU, "
+              f"simulator {sim_cpu:.2f} s CPU "
+              f"-> {'meets' if r['cpu_s'] <= SCENARIO_TARGET_S else 'MISSES'} the <= {SCENARIO_TARGET_S:g} s "
+              f"CPU target (simulator alone: {'meets' if sim_cpu <= SCENARIO_TARGET_S else 'misses'}); "
               f"call median {m.solve_median * 1e3:.3f} ms, p95 {m.solve_p95 * 1e3:.3f} ms, "
-              f"max {m.solve_max * 1e3:.1f} ms; steps primary/fallback {st.primary_steps}/{st.fallback_steps} "
-              f"{st.steps_by_stage}")
+              f"max {m.solve_max * 1e3:.1f} ms (wall); steps primary/fallback {st.primary_steps}/"
+              f"{st.fallback_steps} {st.steps_by_stage}; {r['load']}")
 
 
 if __name__ == "__main__":
