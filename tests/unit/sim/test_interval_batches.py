@@ -35,7 +35,8 @@ def _rk4_reference(x, u, w, t, h):
     b = f(x0 + 0.5 * h * a[0], z0 + 0.5 * h * a[1], th0 + 0.5 * h * a[2], u0, u1, wm)
     c = f(x0 + 0.5 * h * b[0], z0 + 0.5 * h * b[1], th0 + 0.5 * h * b[2], u0, u1, wm)
     d = f(x0 + h * c[0], z0 + h * c[1], th0 + h * c[2], u0, u1, w(t + h))
-    return np.array([v + (h / 6.0) * (a[i] + 2 * b[i] + 2 * c[i] + d[i]) for i, v in enumerate((x0, z0, th0))])
+    return np.array([v + (h / 6.0) * (a[i] + 2 * b[i] + 2 * c[i] + d[i])
+                     for i, v in enumerate((x0, z0, th0))])
 
 
 @pytest.mark.parametrize("kind", ["heave_dynamics", "sinusoid", "bang_bang"])
@@ -69,8 +70,10 @@ def test_chord_distances_equal_the_array_form():
 def _poses(g: np.random.Generator, m: int) -> np.ndarray:
     x0, z0 = g.uniform(0, 10_000), g.uniform(900, 1470)
     if g.uniform() < 0.5:  # near a seamount, the wreck or a disc, where the fans see solid
-        x0, z0 = g.choice([800.0, 3300.0, 3250.0, 500.0, 2500.0]) + g.uniform(-100, 100), g.uniform(1200, 1440)
-    s = np.column_stack([x0 + 4.0 * np.arange(m), z0 + g.uniform(-1, 1) * np.arange(m), g.uniform(-1.5, 1.5, m)])
+        x0 = g.choice([800.0, 3300.0, 3250.0, 500.0, 2500.0]) + g.uniform(-100, 100)
+        z0 = g.uniform(1200, 1440)
+    k = np.arange(m)
+    s = np.column_stack([x0 + 4.0 * k, z0 + g.uniform(-1, 1) * k, g.uniform(-1.5, 1.5, m)])
     if g.uniform() < 0.2:
         s[:, 2] = 0.0
     return s
@@ -95,7 +98,8 @@ def test_fan_casts_equal_one_fan_cast_per_origin(name):
 
 
 @pytest.mark.parametrize("name", sorted(WORLDS))
-@pytest.mark.parametrize("options", [SonarOptions(), SonarOptions(split_distance=None, max_circle_radius=15.0)])
+@pytest.mark.parametrize("options", [SonarOptions(),
+                                     SonarOptions(split_distance=None, max_circle_radius=15.0)])
 def test_scans_equal_one_scan_per_state(name, options):
     w = WORLDS[name]()
     son = MultibeamSonar.from_design(DESIGN, options)
