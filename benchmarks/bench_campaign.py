@@ -18,6 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from _measure import load_average, machine_line
+
 
 def _cpu() -> float:
     return time.process_time()
@@ -53,6 +55,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args()
     design = load_design(a.file)
+    print(machine_line())
     t0 = time.perf_counter()
     one, load1, cpu1 = run(design, a.scenarios, a.controller, 1, a.seed)
     two, load2, cpu2 = run(design, a.scenarios, a.controller, 2, a.seed)
@@ -63,7 +66,7 @@ def main() -> None:
     print(f"{2:>8} {two:>12.3f} {load2:>17.2f} {cpu2:>22.3f}")
     print(f"scaling 1 -> 2 workers: {two / one:.2f}x (goal >= 1.8x); 2-worker throughput "
           f"{two:.3f} scenarios/s (goal >= 4); a load average above {os.cpu_count()} means other work "
-          f"shared the cores; total {time.perf_counter() - t0:.0f} s")
+          f"shared the cores; total {time.perf_counter() - t0:.0f} s wall; {load_average()} at the end")
     print(f"CPU bound: 2 workers on 2 idle cores could run at most 2 / {cpu2:.3f} = {2 / cpu2:.2f} "
           f"scenarios/s (the CPU time measured per scenario; not a measured throughput)")
 

@@ -18,6 +18,7 @@ import time
 from collections import Counter
 from fractions import Fraction
 
+from _measure import load_average
 from flint import arb
 
 
@@ -27,7 +28,7 @@ def bench_conditions(budget: float) -> float:
     from rnmpc_verify.design import load_preset
 
     design = load_preset()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     counts: Counter[tuple[str, str]] = Counter()
     slow = []
     docs = []
@@ -37,18 +38,19 @@ def bench_conditions(budget: float) -> float:
             counts[(reading, d.status)] += 1
             slow.append((d.elapsed_s, problem.name, d.status, d.undecided_fraction))
             docs.append(d.evidence)
-    total = time.perf_counter() - t0
+    total, total_cpu = time.perf_counter() - t0, time.process_time() - c0
     from rnmpc_verify.certify.evidence import recheck_tree
 
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), time.process_time()
     results = recheck_tree(json.loads(json.dumps(docs)))
-    t_re = time.perf_counter() - t1
+    t_re, c_re = time.perf_counter() - t1, time.process_time() - c1
     size = len(json.dumps(docs))
-    print(f"[conditions] budget {budget:g} s per condition; total {total:.2f} s (target 20 s)")
+    print(f"[conditions] budget {budget:g} s per condition; total {total_cpu:.2f} s CPU, {total:.2f} s wall "
+          f"(target 20 s); {load_average()}")
     for (reading, status), n in sorted(counts.items()):
         print(f"  {reading:<10} {status:<12} {n}")
     print(f"  re-check of the {sum(r.status == 'verified' for r in results)} certificates and "
-          f"counterexamples from JSON ({size / 1e3:.0f} kB): {t_re:.2f} s, "
+          f"counterexamples from JSON ({size / 1e3:.0f} kB): {c_re:.2f} s CPU, {t_re:.2f} s wall, "
           f"{sum(not r.ok for r in results)} failed")
     print("  slowest:")
     for el, name, status, und in sorted(slow, reverse=True)[:6]:
@@ -82,23 +84,24 @@ def bench_throughput(n_boxes: int) -> None:
 
     arb_in = [[arb(float(a)).union(arb(float(b))) for a, b in box] for box in boxes]
     iv_in = [[mpmath.iv.mpf([float(a), float(b)]) for a, b in box] for box in boxes]
-    t = time.perf_counter()
+    t = time.process_time()
     ra = [f_arb(*x)[0] for x in arb_in]
-    t_arb = time.perf_counter() - t
-    t = time.perf_counter()
+    t_arb = time.process_time() - t
+    t = time.process_time()
     ri = [f_iv(*x)[0] for x in iv_in]
-    t_iv = time.perf_counter() - t
+    t_iv = time.process_time() - t
     from rnmpc_verify.certify._expr import EP
 
     f_ep = compile_interval([obj], vs, "endpoint")
     ep_in = [[EP(a.lower(), a.upper()) for a in x] for x in arb_in]
-    t = time.perf_counter()
+    t = time.process_time()
     for x in ep_in:
         f_ep(*x)
-    t_ep = time.perf_counter() - t
+    t_ep = time.process_time() - t
     # the two enclosures must overlap (both contain the true range)
     agree = sum(1 for a, i in zip(ra, ri) if float(a.lower()) <= float(i.b) and float(i.a) <= float(a.upper()))
-    print(f"[throughput] {problem.name}: {len(boxes)} random boxes, {sp.count_ops(obj)} operations")
+    print(f"[throughput] {problem.name}: {len(boxes)} random boxes, {sp.count_ops(obj)} operations "
+          f"(boxes per CPU second; {load_average()})")
     print(f"  arb (python-flint) : {len(boxes) / t_arb:10.0f} boxes/s")
     print(f"  mpmath.iv          : {len(boxes) / t_iv:10.0f} boxes/s")
     print(f"  ratio arb / mpmath : {t_iv / t_arb:10.1f} x   (enclosures overlap on {agree}/{len(boxes)})")

@@ -91,9 +91,10 @@ def main() -> None:
                                                                   "uniform", m)}
     curves: dict[str, np.ndarray] = {}
     secs: dict[str, float] = {}
+    cpus: dict[str, float] = {}
     missing = []
     for name, fn in methods.items():
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         runs = []
         for s in range(a.seeds):
             h = fn(s)
@@ -105,6 +106,7 @@ def main() -> None:
             continue
         curves[name] = np.median(np.vstack(runs), axis=0)
         secs[name] = time.perf_counter() - t0
+        cpus[name] = time.process_time() - c0
     marks = sorted({max(1, a.budget * q // 4) for q in (1, 2, 3, 4)})
     where = "full mission" if a.full else "to x = 900 m"
     print(f"falsification of clearance >= d_min, {design.name} {where}, "
@@ -118,9 +120,10 @@ def main() -> None:
     print(f"  machine: {os.cpu_count()} cores, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} "
           "at the end")
     w = max(len(n) for n in curves) if curves else 10
-    print(" " * w + "".join(f"{'n=' + str(n):>10}" for n in marks) + f"{'wall [s]':>10}")
+    print(" " * w + "".join(f"{'n=' + str(n):>10}" for n in marks) + f"{'CPU [s]':>10}{'wall [s]':>10}")
     for name, c in curves.items():
-        print(f"{name:<{w}}" + "".join(f"{c[n - 1]:>+10.3f}" for n in marks) + f"{secs[name]:>10.0f}")
+        print(f"{name:<{w}}" + "".join(f"{c[n - 1]:>+10.3f}" for n in marks)
+              + f"{cpus[name]:>10.0f}{secs[name]:>10.0f}")
     for name in missing:
         print(f"{name}: not installed (pip install psy-taliro)")
 

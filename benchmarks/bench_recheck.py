@@ -24,6 +24,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from _measure import Span, load_average
+
 
 def kernel_lines() -> dict[str, int]:
     import rnmpc_verify.kernel as k
@@ -63,20 +65,19 @@ def main() -> None:
     from rnmpc_verify.kernel import claims, expr, recheck_check_document
 
     doc = json.loads(json.dumps(run_checklist(load_preset()).to_json()))
-    t0 = time.perf_counter()
-    rep = recheck_check_document(doc)
-    first = time.perf_counter() - t0
+    with Span() as first:
+        rep = recheck_check_document(doc)
     assert rep.exit_code == 0, rep.render()
     warm, fresh = [], []
     for _ in range(args.repeat):
-        t0 = time.perf_counter()
-        recheck_check_document(doc)
-        warm.append(time.perf_counter() - t0)
+        with Span() as sp:
+            recheck_check_document(doc)
+        warm.append(sp)
         claims._REBUILT.clear()  # rebuild the claims and re-read every text, theory caches warm
         expr._READ.clear()
-        t0 = time.perf_counter()
-        recheck_check_document(doc)
-        fresh.append(time.perf_counter() - t0)
+        with Span() as sp:
+            recheck_check_document(doc)
+        fresh.append(sp)
     with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
         json.dump(doc, f)
     trees = {"this tree": Path(__file__).resolve().parents[1]}
@@ -86,7 +87,7 @@ def main() -> None:
     for _ in range(args.fresh):  # interleaved, so both see the same machine load
         for name, root in trees.items():
             got[name].append(_fresh(root, f.name))
-    print(f"load average {os.getloadavg()[0]:.2f} (2 cores shared: wall times vary with it)")
+    print(f"{load_average()} (shared cores: wall times vary with it, CPU times much less)")
     for name, runs in got.items():
         wall, cpu = statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs)
         ratio = ""
@@ -98,9 +99,12 @@ def main() -> None:
         print(f"a fresh interpreter's re-check ({name}; imports and the theory's derivations "
               f"included): wall {wall:.2f} s, cpu {cpu:.2f} s (median of {len(runs)}){ratio}{target}")
     lines = kernel_lines()
-    print(f"recheck of the preset's evidence ({len(rep.lines)} claims): first in process "
-          f"{first:.2f} s; claims rebuilt {statistics.median(fresh):.2f} s; claims remembered "
-          f"{statistics.median(warm):.2f} s (median of {args.repeat})")
+    med = {k: (statistics.median(sp.cpu for sp in v), statistics.median(sp.wall for sp in v))
+           for k, v in (("fresh", fresh), ("warm", warm))}
+    print(f"recheck of the preset's evidence ({len(rep.lines)} claims), CPU (wall): first in process "
+          f"{first.cpu:.2f} s ({first.wall:.2f} s); claims rebuilt {med['fresh'][0]:.2f} s "
+          f"({med['fresh'][1]:.2f} s); claims remembered {med['warm'][0]:.2f} s ({med['warm'][1]:.2f} s) "
+          f"(median of {args.repeat})")
     print(f"kernel: {sum(lines.values())} lines ({', '.join(f'{k} {v}' for k, v in lines.items())})")
 
 
