@@ -187,15 +187,16 @@ class MultibeamSonar:
         valid = r < self.max_range
         ranges = np.where(valid, r, self.max_range)
         # the hit points of every fan at once: o + r d where valid (as :meth:`scan`), NaN elsewhere
-        with np.errstate(invalid="ignore"):
-            px = np.where(valid, heads[:, 0:1] + r * np.cos(a), np.nan)
-            pz = np.where(valid, heads[:, 1:2] + r * -np.sin(a), np.nan)
-        pts_all = np.stack([px, pz], axis=-1)
+        pts_all = np.full((*r.shape, 2), np.nan)
+        fan, beam = np.nonzero(valid)
+        rv, av = r[fan, beam], a[fan, beam]
+        pts_all[fan, beam, 0] = heads[fan, 0] + rv * np.cos(av)
+        pts_all[fan, beam, 1] = heads[fan, 1] + rv * -np.sin(av)
         out = []
-        for i in range(S.shape[0]):
+        tol = self.options.level_tol
+        for i, runs in enumerate(_fan_runs(valid, pts_all, self.options)):
             pts = pts_all[i]
-            runs = obstacle_runs(valid[i], pts, self.options)
-            circles = tuple(covering_circle(pts[a0:b0], self.options.level_tol) for a0, b0 in runs)
+            circles = tuple(_covering_circle(pts[a0:b0], tol) for a0, b0 in runs)
             out.append(Scan(float(ts[i]), S[i].copy(), ranges[i], valid[i], pts, runs, circles))
         return out
 
@@ -208,28 +209,40 @@ def obstacle_runs(
     Single valid beams (b = 1) are ignored, as in the paper.
     """
     v = np.asarray(valid, bool)
-    if v.size == 0 or not v.any():
+    if v.size == 0:
         return ()
-    edges = np.diff(np.concatenate([[0], v.astype(np.int8), [0]]))
-    starts = np.flatnonzero(edges == 1).tolist()
-    stops = np.flatnonzero(edges == -1).tolist()
+    return _fan_runs(v[None, :], np.asarray(points, float)[None, :, :], options)[0]
+
+
+def _fan_runs(
+    valid: np.ndarray, points: np.ndarray, options: SonarOptions
+) -> list[tuple[tuple[int, int], ...]]:
+    """:func:`obstacle_runs` of m fans at once: ``valid`` (m, n), ``points`` (m, n, 2)."""
+    m, n = valid.shape
+    out: list[list[tuple[int, int]]] = [[] for _ in range(m)]
+    if not valid.any():
+        return [()] * m
+    pad = np.zeros((m, n + 2), np.int8)
+    pad[:, 1:-1] = valid
+    edges = np.diff(pad, axis=1)
+    fans, starts = np.nonzero(edges == 1)  # row-major: each fan's runs in beam order
+    stops = np.nonzero(edges == -1)[1]
     cut = None
     if options.split_distance is not None:
-        # the neighbour gaps of the whole fan once (NaN next to an invalid beam: never a cut)
-        step = np.diff(points, axis=0)
+        # the neighbour gaps of every fan once (NaN next to an invalid beam: never a cut)
+        step = np.diff(points, axis=1)
         with np.errstate(invalid="ignore"):
-            cut = np.hypot(step[:, 0], step[:, 1]) > options.split_distance
-    out: list[tuple[int, int]] = []
-    for a, b in zip(starts, stops, strict=True):
+            cut = np.hypot(step[..., 0], step[..., 1]) > options.split_distance
+    for f, a, b in zip(fans.tolist(), starts.tolist(), stops.tolist(), strict=True):
         pieces = [(a, b)]
         if cut is not None and b - a >= 2:
-            cuts = np.flatnonzero(cut[a : b - 1]) + 1 + a
+            cuts = np.flatnonzero(cut[f, a : b - 1]) + 1 + a
             bounds = [a, *cuts.tolist(), b]
             pieces = list(zip(bounds[:-1], bounds[1:], strict=True))
         for a2, b2 in pieces:
             if b2 - a2 >= 2:
-                out.extend(_bisect(a2, b2, points, options))
-    return tuple(out)
+                out[f].extend(_bisect(a2, b2, points[f], options))
+    return [tuple(r) for r in out]
 
 
 def _bisect(a: int, b: int, points: np.ndarray, options: SonarOptions) -> list[tuple[int, int]]:
@@ -254,6 +267,11 @@ def covering_circle(points: np.ndarray, level_tol: float = 1e-9) -> Circle:
         raise SimulationError(
             f"covering_circle needs >= 2 finite points as an (n, 2) array; got shape {p.shape}"
         )
+    return _covering_circle(p, level_tol)
+
+
+def _covering_circle(p: np.ndarray, level_tol: float) -> Circle:
+    """:func:`covering_circle` of a run's points known to be >= 2 finite rows (a scan's runs)."""
     (xa, za), (xe, ze) = p[0], p[-1]
     dz = ze - za
     if abs(dz) <= level_tol:

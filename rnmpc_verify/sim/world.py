@@ -226,6 +226,16 @@ class World:
         self._cache["bed_ee"] = _ro(np.einsum("ij,ij->i", e, e))
         self._cache["bed_list"] = (sx.tolist(), sz.tolist())  # plain floats for the scalar ray march
         self._cache["disc_arr"] = _ro(np.array(self.discs, float).reshape(-1, 3))
+        # every candidate segment of a fan, stacked once: the seabed's, then each polygon's edges
+        # (rows [start, stop) per polygon), so that a batch of fans gathers its segments in one go
+        nb = sx.size - 1
+        self._cache["seg_a"] = _ro(np.vstack([self._cache["bed_a"], ea]))
+        self._cache["seg_b"] = _ro(np.vstack([self._cache["bed_b"], eb]))
+        starts = np.cumsum([0, *(p.shape[0] for p in polys)])
+        self._cache["poly_rows"] = tuple(
+            (box, np.arange(nb + starts[k], nb + starts[k + 1]))
+            for k, (_, _, box) in enumerate(self._cache["poly_edges"])
+        )
 
     # ------------------------------------------------------------------ seabed helpers
     def seabed_depth(self, x: np.ndarray | float) -> np.ndarray:
@@ -322,41 +332,40 @@ class World:
     ) -> np.ndarray:
         """:meth:`fan_cast` from each of m origins (m, 2), fan i starting at ``first_angles[i]``:
         (m, count), the same numbers, in one pass (the closed loop casts a control interval's
-        scans together). Each origin keeps its own candidate segments; the per-(beam, segment)
-        arithmetic is :meth:`fan_cast`'s, run over all origins' pairs at once."""
+        scans together). Each origin keeps its own candidate segments (the order in which they are
+        tested does not matter: each beam keeps the least hit); the per-(beam, segment) arithmetic
+        is :meth:`fan_cast`'s, run over all origins' pairs at once."""
         org = np.asarray(origins, float).reshape(-1, 2)
         first = np.asarray(first_angles, float).reshape(-1)
         m = org.shape[0]
         best = np.full((m, count), np.inf)
-        parts_a, parts_b, parts_o = [], [], []
+        solid = org[:, 1] >= np.interp(org[:, 0], self.seabed_x, self.seabed_z)
+        rows, owner = [], []
+        zmin = self._cache["bed_zmin"]
         for i in range(m):
-            ox, oz = float(org[i, 0]), float(org[i, 1])
-            if oz >= float(self.seabed_depth(ox)):
+            if solid[i]:
                 best[i] = 0.0
                 continue
+            ox, oz = float(org[i, 0]), float(org[i, 1])
             i0, i1 = self._seabed_slice(ox - max_range, ox + max_range)
-            n0 = len(parts_a)
             if i1 - i0 >= 2:
-                j = slice(i0, i1 - 1)
-                keep = self._cache["bed_zmin"][j] <= oz + max_range
-                parts_a.append(self._cache["bed_a"][j][keep])
-                parts_b.append(self._cache["bed_b"][j][keep])
-            for pa, pb, box in self._cache["poly_edges"]:
+                rows.append(np.flatnonzero(zmin[i0 : i1 - 1] <= oz + max_range) + i0)
+            for box, prow in self._cache["poly_rows"]:
                 if _box_distance(box, ox, oz) <= max_range:
-                    parts_a.append(pa)
-                    parts_b.append(pb)
-            parts_o.extend(np.full(parts_a[k].shape[0], i, np.int64) for k in range(n0, len(parts_a)))
-        if parts_a:
-            a, b, io = np.vstack(parts_a), np.vstack(parts_b), np.concatenate(parts_o)
+                    rows.append(prow)
+            owner.extend([i] * (len(rows) - len(owner)))
+        if rows:
+            sizes = [r.size for r in rows]
+            idx = np.concatenate(rows)
+            io = np.repeat(np.array(owner, np.int64), sizes)
+            a, b = self._cache["seg_a"][idx], self._cache["seg_b"][idx]
             near = _segments_points_distance(a, b, org[io]) <= max_range
             a, b, io = a[near], b[near], io[near]
             if a.shape[0]:
                 best = np.minimum(best, _fans_segments(org, first, step, count, a, b, io))
         discs = self._cache["disc_arr"]
         if discs.shape[0]:
-            for i in range(m):
-                if float(org[i, 1]) >= float(self.seabed_depth(float(org[i, 0]))):
-                    continue
+            for i in np.flatnonzero(~solid).tolist():
                 ang = first[i] - step * np.arange(count)
                 d = np.column_stack([np.cos(ang), -np.sin(ang)])
                 best[i] = np.minimum(best[i], _ray_discs(org[i], d, discs))
