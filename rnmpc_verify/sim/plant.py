@@ -44,7 +44,11 @@ def rk4_step(
 
 
 def rk4_steps(
-    x: np.ndarray, u: np.ndarray, w: Disturbance | Callable[[float], float], ts: list[float], h: float
+    x: np.ndarray | tuple[float, float, float],
+    u: np.ndarray,
+    w: Disturbance | Callable[[float], float],
+    ts: list[float],
+    h: float,
 ) -> list[tuple[float, float, float]]:
     """RK4 steps of length h, input held: the first from x at ts[0], each next one from the
     previous step's end at the next ts (a control interval's substeps in one call, in plain

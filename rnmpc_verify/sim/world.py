@@ -340,7 +340,8 @@ class World:
         m = org.shape[0]
         best = np.full((m, count), np.inf)
         solid = org[:, 1] >= np.interp(org[:, 0], self.seabed_x, self.seabed_z)
-        rows, owner = [], []
+        rows: list[np.ndarray] = []
+        owner: list[int] = []
         zmin = self._cache["bed_zmin"]
         for i in range(m):
             if solid[i]:
