@@ -15,7 +15,10 @@ d_min (31)                safety distance                                       
 
 Timing. The controller runs at t_k = k dt on the state x(t_k); the sonar scans at its own rate
 (5 Hz in the preset: 5 scans per control interval), each scan at the first plant step at or
-after its due time; the controller gets the obstacle circles of :class:`ObstacleMemory`.
+after its due time; the controller gets the obstacle circles of :class:`ObstacleMemory`. An interval's
+plant states depend on its input and w(t) alone, so its scans, clearances and altimeters are computed
+together once its substeps are integrated (the same numbers as step by step: the scans reach the
+controller only at its next sample).
 
 Waypoints. The active waypoint switches when the straight chord of a plant step passes within
 R_d of it (a continuous check: the paper does not say when R_d is tested). The vehicle cannot turn back

@@ -1,7 +1,9 @@
 """The plant of the closed loop: the continuous kinematics of Eq. (2) with heave w(t), integrated by RK4.
 
 Let h denote the plant step (``mpc.dt / substeps``). The input is held over each step (zero-order
-hold of Eq. 11). :func:`chord_distance` gives the closest approach of a plant step's straight
+hold of Eq. 11). :func:`rk4_steps` integrates a control interval's substeps in one call, in plain
+floats (the disturbance evaluated by its own closed form, no array dispatch per stage).
+:func:`chord_distance` gives the closest approach of a plant step's straight
 chord to a point (the continuous waypoint check: the paper gives the switch radius R_d, not when
 it is tested).
 """
