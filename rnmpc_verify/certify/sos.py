@@ -119,23 +119,78 @@ def _project(
 # --------------------------------------------------------------------------- the SDP
 
 
-def _solve(form: PolyForm, half: int, drop: set[tuple[int, ...]], wall: Wall) -> dict[str, Any] | None:
+def _fact_polys(form: PolyForm, half: int) -> list[dict[tuple[int, ...], Fraction]]:
+    """The facts a certificate of half degree ``half`` multiplies (the kernel's order): h_0 = 1
+    (sigma_0), then every h_k whose degree fits 2 * half."""
+    one: dict[tuple[int, ...], Fraction] = {(0,) * len(form.variables): Fraction(1)}
+    return [one, *(_pdict(h) for h, _ in form.nonneg if 2 * half >= h.total_degree())]
+
+
+def _full_bases(form: PolyForm, half: int) -> list[list[tuple[int, ...]]]:
+    n = len(form.variables)
+    degs = [0, *(h.total_degree() for h, _ in form.nonneg if 2 * half >= h.total_degree())]
+    return [_monomials(n, (2 * half - d) // 2) for d in degs]
+
+
+def facial_reduction(form: PolyForm, half: int) -> list[list[tuple[int, ...]]]:
+    """The Gram bases (sigma_0's, then each fact's) after exact facial reduction.
+
+    A coefficient of the identity -f = sum_k m_k^T G_k m_k h_k + ... that -f lacks, and that only
+    diagonal entries G_k[m, m] reach, each with a positive coefficient of h_k and no equality
+    multiplier beside them, forces every such entry to 0 (the G_k are PSD); a PSD matrix with a
+    zero diagonal entry has that row and column zero, so m leaves basis k. Repeated to a fixed
+    point (the diagonal-consistency step of Permenter & Parrilo's partial facial reduction), in
+    exact arithmetic: which monomials go does not depend on a solver's digits. Without it every
+    feasible Gram matrix of a homogeneous claim is singular (the constant monomial of sigma_0
+    must vanish), so the SDP's optimum sits at t = 0 and rounding fails or succeeds by luck.
+    """
+    target = {m: -c for m, c in _pdict(form.objective).items() if c}
+    facts = _fact_polys(form, half)
+    bases = _full_bases(form, half)
+    n = len(form.variables)
+    free: set[tuple[int, ...]] = set()  # monomials an equality multiplier reaches
+    for e in form.equalities:
+        for a in _monomials(n, 2 * half - e.total_degree()):
+            free |= {_add(a, me) for me in _pdict(e)}
+    while True:
+        # monomial -> [(block, basis monomial) of a diagonal cell] or None once an off-diagonal
+        # cell or a non-positive coefficient reaches it
+        reach: dict[tuple[int, ...], list[tuple[int, tuple[int, ...]]] | None] = {}
+        for k, (basis, h) in enumerate(zip(bases, facts, strict=True)):
+            for i, a in enumerate(basis):
+                for j in range(i, len(basis)):
+                    ab = _add(a, basis[j])
+                    for mh, ch in h.items():
+                        m = _add(ab, mh)
+                        if i != j or ch < 0:
+                            reach[m] = None
+                        elif reach.get(m, []) is not None:
+                            reach.setdefault(m, []).append((k, a))
+        gone: set[tuple[int, tuple[int, ...]]] = set()
+        for m, cells in reach.items():
+            if cells is not None and m not in free and m not in target:
+                gone |= set(cells)
+        if not gone:
+            return bases
+        bases = [[a for a in basis if (k, a) not in gone] for k, basis in enumerate(bases)]
+
+
+def _solve(
+    form: PolyForm, half: int, bases: list[list[tuple[int, ...]]], wall: Wall
+) -> dict[str, Any] | None:
     import cvxpy as cp
 
     n = len(form.variables)
     target = {m: -c for m, c in _pdict(form.objective).items()}  # -f
-    basis0 = [m for m in _monomials(n, half) if m not in drop]
-    # (basis, variable, poly h or None)
+    facts = _fact_polys(form, half)
+    # (basis, variable or None for an empty basis, poly h or None for sigma_0)
     blocks: list[tuple[list[tuple[int, ...]], Any, dict[tuple[int, ...], Fraction] | None]] = []
-    G0 = cp.Variable((len(basis0), len(basis0)), PSD=True)
-    blocks.append((basis0, G0, None))
-    for h, _ in form.nonneg:
-        dh = h.total_degree()
-        k = (2 * half - dh) // 2
-        if k < 0:
-            continue
-        bk = _monomials(n, k)
-        blocks.append((bk, cp.Variable((len(bk), len(bk)), PSD=True), _pdict(h)))
+    for k, (basis, h) in enumerate(zip(bases, facts, strict=True)):
+        G = cp.Variable((len(basis), len(basis)), PSD=True) if basis else None
+        blocks.append((basis, G, None if k == 0 else h))
+    basis0, G0 = bases[0], blocks[0][1]
+    if G0 is None:
+        return None
     eq_terms = []
     for e in form.equalities:
         ms = _monomials(n, 2 * half - e.total_degree())
@@ -146,6 +201,8 @@ def _solve(form: PolyForm, half: int, drop: set[tuple[int, ...]], wall: Wall) ->
         coeff[m] = coeff[m] + expr if m in coeff else expr
 
     for basis, G, h in blocks:
+        if G is None:
+            continue
         for i, a in enumerate(basis):
             for j, b in enumerate(basis):
                 ab = _add(a, b)
@@ -181,7 +238,7 @@ def _solve(form: PolyForm, half: int, drop: set[tuple[int, ...]], wall: Wall) ->
     if t.value is None:  # an optimal status always carries a value; no value, no certificate
         return None
     return {
-        "blocks": [(b, np.array(G.value), h) for b, G, h in blocks],
+        "blocks": [(b, np.zeros((0, 0)) if G is None else np.array(G.value), h) for b, G, h in blocks],
         "eqs": [(ms, np.array(lam.value), e) for ms, lam, e in eq_terms],
         "t": float(t.value),
         "target": target,
@@ -243,22 +300,17 @@ def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
         *[e.total_degree() for e in form.equalities],
     ]
     half = max(1, (max(degs) + 1) // 2)
-    n = len(form.variables)
-    size = len(_monomials(n, half)) ** 2 + sum(
-        len(_monomials(n, (2 * half - h.total_degree()) // 2)) ** 2
-        for h, _ in form.nonneg
-        if 2 * half >= h.total_degree()
-    )
+    bases = facial_reduction(form, half)
+    size = sum(len(b) ** 2 for b in bases)
     # an SDP cannot be interrupted: skip it when its size (Gram entries) will not fit the budget
     if size > sdp_entries(budget_s):
         return _undecided(f"SDP with {size} Gram entries does not fit a {budget_s:.2g} s budget", t0)
-    drop: set[tuple[int, ...]] = set()
     tries = []
     # each solve costs its size in work (certify/work.py), so how many are tried does not depend on load
     for attempt in range(3):
         if (attempt + 1) * size > sdp_entries(budget_s) or wall.over():
             break
-        sol = _solve(form, half, drop, wall)
+        sol = _solve(form, half, bases, wall)
         if sol is None:
             tries.append("SDP infeasible or failed")
             break
@@ -283,12 +335,13 @@ def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
                 notes=(f"Putinar certificate of degree {2 * half}, re-checked exactly",),
             )
         tries.append(f"rounding failed (t = {sol['t']:.2e})")
-        # facial reduction, lite: monomials whose diagonal vanishes cannot carry an exact PSD Gram
+        # what the exact reduction left: monomials whose diagonal the solver drives to 0 cannot
+        # carry an exact PSD Gram matrix (numerical facial reduction, a second try)
         basis0, G0, _ = sol["blocks"][0]
         small = {m for m, d in zip(basis0, np.diag(G0), strict=False) if d < 1e-6}
-        if not small - drop:
+        if not small or small == set(basis0):
             break
-        drop |= small
+        bases = [[m for m in basis0 if m not in small], *bases[1:]]
     return _undecided("; ".join(tries) or "time budget spent", t0)
 
 

@@ -139,9 +139,14 @@ def test_mutation_terminal_gain_flips_the_verdict():
 
 
 def test_decide_respects_budget_and_reports_undecided_share():
+    """The budget is counted work (certify/work.py), never a time: the interval search stops at the
+    cells its share buys (no SOS here: the problem is not polynomial, so it gets the 0.9 s after
+    falsification's 0.1 s)."""
+    from rnmpc_verify.certify.work import boxes
+
     d = decide(CASES["curve_zero"].problem, budget_s=1.0)
     assert d.status == UNDECIDED
-    assert d.elapsed_s < 3.0
+    assert 0 < d.evidence["interval"]["boxes_processed"] <= boxes(0.9)
     assert 0 < d.undecided_fraction < 1
     assert d.evidence["kind"] == "sampled"
 
