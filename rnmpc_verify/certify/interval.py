@@ -428,7 +428,8 @@ def interval_decide(
     }
     if status == UNDECIDED:
         evidence["note"] = "partial interval proof: the listed boxes were not settled"
-    notes = [f"{n_boxes} boxes in {elapsed:.2f} s"]
+    # the count, not the seconds: notes go into the check document, which is the same on any load
+    notes = [f"{n_boxes} of {max_boxes} boxes"]
     notes += [f"stopped by the wall-clock cap after {n_boxes} of {max_boxes} cells"] if wall.hit else []
     if homog is not None:
         notes.append(

@@ -5,7 +5,9 @@ the source is hashed, and the shared library is built with the system C compiler
 ``$RNMPC_VERIFY_CACHE`` (default ``~/.cache/rnmpc_verify``) under a name carrying the hash. A
 later run with the same source loads the cached library without compiling. Where no C compiler
 is found, or compiling fails, the caller gets the original Function (CasADi's own virtual
-machine evaluates it) and a note saying so: slower, same answers.
+machine evaluates it) and a note saying so: slower, and equal only up to rounding. A compile that
+runs past :data:`COMPILE_TIMEOUT_S` stops the run with a :class:`~rnmpc_verify.errors.SolverError`
+instead: which evaluator runs must not depend on the machine's load.
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from ..errors import SolverError
 
 __all__ = [
     "BufferedFunction",
@@ -43,6 +47,8 @@ _log = logging.getLogger(__name__)
 REGISTRY_SIZE = 256
 
 _CFLAGS = ("-O1", "-fPIC", "-shared", "-DCASADI_MAX_NUM_THREADS=8")
+#: a hang guard for the C compiler [s]: past it the run stops and says so (never a silent fallback)
+COMPILE_TIMEOUT_S = 300.0
 
 
 @dataclass(frozen=True)
@@ -130,12 +136,22 @@ def compile_function(
                 # build beside the target, then rename: concurrent first uses never see half a file
                 fd, part = tempfile.mkstemp(prefix=lib.name, suffix=".part", dir=out_dir)
                 os.close(fd)
-                proc = subprocess.run(
-                    [cc, *_CFLAGS, *extra, str(Path(tmp, cname)), "-o", part, *link, "-lm"],
-                    capture_output=True,
-                    text=True,
-                    timeout=300,
-                )
+                try:
+                    proc = subprocess.run(
+                        [cc, *_CFLAGS, *extra, str(Path(tmp, cname)), "-o", part, *link, "-lm"],
+                        capture_output=True,
+                        text=True,
+                        timeout=COMPILE_TIMEOUT_S,
+                    )
+                except subprocess.TimeoutExpired as exc:
+                    # the clock may stop a run, never pick its answers: falling back to the virtual
+                    # machine here would make the trajectory depend on how loaded the machine was
+                    os.unlink(part)
+                    raise SolverError(
+                        f"{name}: compiling with {cc} ran past {COMPILE_TIMEOUT_S:g} s; stopped rather "
+                        "than switching to CasADi's own evaluation mid-run (rerun, or pass compiler=None "
+                        "to use CasADi's evaluation throughout)"
+                    ) from exc
                 if proc.returncode != 0:
                     os.unlink(part)
                     note = (

@@ -83,8 +83,18 @@ def test_newest_allowed_versions_give_the_golden_answers(tmp_path):
     moved = {n: (str(pins.get(n)), v) for n, v in now.items() if n in pins and str(pins[n]) != v}
     order = sorted(moved, key=lambda n: (n not in NUMERIC, n))
     run = subprocess.run(
-        [str(py), "-m", "pytest", "-q", "-p", "no:cacheprovider", "-m", "",
-         "tests/golden", "tests/unit/sim/test_loop_golden.py"],
+        [
+            str(py),
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "-m",
+            "",
+            "tests/golden",
+            "tests/unit/sim/test_loop_golden.py",
+        ],
         cwd=ROOT,
         capture_output=True,
         text=True,

@@ -65,3 +65,35 @@ def test_the_buffer_registry_is_bounded(monkeypatch):
     assert codegen.BufferedFunction.of(fns[-1]) is bufs[-1]          # recent ones are kept
     (y,), _ = bufs[2](np.array([3.0]))                                 # an evicted one still works
     assert y[0] == 6.0
+
+
+def test_a_compile_past_its_hang_guard_stops_instead_of_switching_evaluator(monkeypatch, tmp_path):
+    """Determinism by work: a C compile slowed past COMPILE_TIMEOUT_S (a loaded machine) used to hand
+    back CasADi's own evaluation, whose last digits may differ from the compiled solver's; now the run
+    stops and says so. A compile that fails outright still falls back (that is the environment, not
+    the clock)."""
+    import subprocess
+
+    import casadi as ca
+
+    from rnmpc_verify.control import codegen
+    from rnmpc_verify.errors import SolverError
+
+    monkeypatch.setenv("RNMPC_VERIFY_CACHE", str(tmp_path))
+    x = ca.SX.sym("x")
+    fn = ca.Function("twice", [x], [2 * x])
+
+    def slow(cmd, **kw):  # noqa: ANN001, ANN003, ANN202
+        raise subprocess.TimeoutExpired(cmd, kw.get("timeout"))
+
+    monkeypatch.setattr(codegen.subprocess, "run", slow)
+    with pytest.raises(SolverError, match="ran past"):
+        codegen.compile_function(fn, "twice", compiler="/bin/true")
+    assert not list((tmp_path / "codegen").glob("*.part"))
+
+    def failing(cmd, **kw):  # noqa: ANN001, ANN003, ANN202
+        return subprocess.CompletedProcess(cmd, 1, "", "boom")
+
+    monkeypatch.setattr(codegen.subprocess, "run", failing)
+    res = codegen.compile_function(fn, "twice", compiler="/bin/true")
+    assert not res.compiled and "C compile failed" in res.note
