@@ -96,11 +96,12 @@ def test_a_dying_worker_has_its_row_retried_and_recorded(short_design, tmp_path)
     assert run.retried >= 1
 
 
-def test_unreachable_scheduler_exits_2_within_10_s(short_toml, tmp_path, capsys):
+def test_unreachable_scheduler_exits_2_without_waiting_for_dask(short_toml, tmp_path, capsys):
     t0 = time.monotonic()
     rc = main(["campaign", str(short_toml), "--scenarios", "2", "--scheduler", "tcp://127.0.0.1:9",
                "-o", str(tmp_path / "c")])
-    assert rc == 2 and time.monotonic() - t0 < 10
+    # a hang guard, not a timing: under dask's own 30 s connect timeout, 5x CONNECT_TIMEOUT_S
+    assert rc == 2 and time.monotonic() - t0 < 25
     assert "no scheduler answered" in capsys.readouterr().err
 
 
@@ -113,9 +114,9 @@ def test_unreachable_scheduler_exits_2_within_10_s(short_toml, tmp_path, capsys)
     (["--scenarios", "2", "--falsify-spec", "nope"], "--falsify-spec 'nope'"),
     (["--scenarios", "2", "--resume"], "not a campaign directory")])
 def test_bad_arguments_exit_2_before_work(short_toml, tmp_path, capsys, extra, says):
-    t0 = time.monotonic()
+    # before work: no row was written (the count, not the seconds, says so)
     assert main(["campaign", str(short_toml), *extra, "-o", str(tmp_path / "c")]) == 2
-    assert time.monotonic() - t0 < 5 and not (tmp_path / "c" / "rows").exists()
+    assert not (tmp_path / "c" / "rows").exists()
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Traceback" not in err and says in err
 

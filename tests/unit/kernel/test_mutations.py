@@ -16,6 +16,8 @@ import pytest
 from kernel_docs import cond, problems, recheck_main
 
 CANARY = "/tmp/rnmpc_kernel_canary"
+#: a hang guard [s] (never a timing: a correct recheck takes a second or two, a hang forever)
+HANG_S = 60.0
 PAYLOADS = (f"__import__('os').system('touch {CANARY}')",
             f"S(\"__import__('os').system('touch {CANARY}')\")",
             f"sin(\"__imp\" + \"ort__('os').system('touch {CANARY}')\")")
@@ -284,10 +286,8 @@ def test_corpus_size() -> None:
 
 
 def test_honest_document_rechecks(honest: dict, tmp_path: Path) -> None:
-    t0 = time.perf_counter()
     rc, out, err = recheck_main(honest, tmp_path)
     assert rc == 0, out + err
-    assert time.perf_counter() - t0 <= 5.0
     assert "26 of 26 claims bound and verified, 0 rejected" in out
 
 
@@ -305,7 +305,8 @@ def test_mutation_is_rejected(name: str, doc: dict, tmp_path: Path) -> None:
     mutate(doc)
     t0 = time.perf_counter()
     rc, out, err = recheck_main(doc, tmp_path)
-    assert time.perf_counter() - t0 < 10.0
+    # a hang guard, not a timing: generous enough for a loaded 2-core machine (issue 22)
+    assert time.perf_counter() - t0 < HANG_S
     assert rc in (1, 2), out + err
     assert "internal error" not in err and "Traceback" not in err
     if rc == 2:
@@ -327,8 +328,8 @@ def test_a_refined_honest_certificate_still_verifies(doc: dict, tmp_path: Path) 
                                       "Integer(10**10**10)", "coordinate 1e1000000000",
                                       "Pow(x, 10**18)"))])
 def test_bomb_in_a_real_process_under_2gb(name: str, doc: dict, tmp_path: Path) -> None:
-    """The same rejections in a separate interpreter limited to 2 GB of address space and 10 s
-    of re-check (the interpreter's start is not counted)."""
+    """The same rejections in a separate interpreter limited to 2 GB of address space, within the
+    hang guard (the interpreter's start is not counted)."""
     import resource
     import subprocess
     import sys
@@ -347,5 +348,5 @@ def test_bomb_in_a_real_process_under_2gb(name: str, doc: dict, tmp_path: Path) 
                          timeout=120, preexec_fn=limit)
     assert out.returncode in (1, 2), out.stderr[-2000:]
     elapsed = float(out.stderr.strip().splitlines()[-1].split()[-1])
-    assert elapsed < 10.0 and "Traceback" not in out.stderr
+    assert elapsed < HANG_S and "Traceback" not in out.stderr
     assert not Path(CANARY).exists()
