@@ -49,7 +49,7 @@ from ..kernel.sos_check import (  # noqa: F401 - MAX_* re-exported
 from ..kernel.sos_check import recheck_sos as _kernel_recheck
 from ._expr import frac_str, problem_to_json
 from .problem import CERTIFIED, UNDECIDED, Decision, ForallProblem
-from .work import Wall, sdp_entries
+from .work import WALL_CAP, Wall, sdp_entries
 
 __all__ = ["sos_applicable", "sos_decide", "recheck_sos", "polynomial_form", "exact_psd"]
 
@@ -175,9 +175,7 @@ def facial_reduction(form: PolyForm, half: int) -> list[list[tuple[int, ...]]]:
         bases = [[a for a in basis if (k, a) not in gone] for k, basis in enumerate(bases)]
 
 
-def _solve(
-    form: PolyForm, half: int, bases: list[list[tuple[int, ...]]], wall: Wall
-) -> dict[str, Any] | None:
+def _solve(form: PolyForm, half: int, bases: list[list[tuple[int, ...]]]) -> dict[str, Any] | None:
     import cvxpy as cp
 
     n = len(form.variables)
@@ -233,7 +231,7 @@ def _solve(
             prob.solve(solver=cp.CLARABEL)
     except (cp.SolverError, ValueError):
         return None
-    if prob.status not in ("optimal", "optimal_inaccurate") or wall.over():
+    if prob.status not in ("optimal", "optimal_inaccurate"):
         return None
     if t.value is None:  # an optimal status always carries a value; no value, no certificate
         return None
@@ -308,11 +306,22 @@ def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
     tries = []
     # each solve costs its size in work (certify/work.py), so how many are tried does not depend on load
     for attempt in range(3):
-        if (attempt + 1) * size > sdp_entries(budget_s) or wall.over():
+        if (attempt + 1) * size > sdp_entries(budget_s):
             break
-        sol = _solve(form, half, bases, wall)
+        if wall.over():
+            tries.append(
+                f"stopped by the wall-clock cap ({WALL_CAP:g} x the budget) before SDP {attempt + 1}"
+            )
+            break
+        sol = _solve(form, half, bases)
         if sol is None:
             tries.append("SDP infeasible or failed")
+            break
+        if wall.over():
+            # a solve that ran past the cap is not used: the answer must not depend on the machine
+            tries.append(
+                f"stopped by the wall-clock cap ({WALL_CAP:g} x the budget) during SDP {attempt + 1}"
+            )
             break
         cert = _exact_certificate(form, sol)
         if cert is not None:

@@ -8,7 +8,6 @@ import sympy as sp
 
 from rnmpc_verify.certify import sos
 from rnmpc_verify.certify.problem import CERTIFIED, ForallProblem
-from rnmpc_verify.certify.work import Wall
 
 x, y = sp.symbols("x y", real=True)
 
@@ -42,7 +41,7 @@ def test_homogeneous_claim_is_certified_with_room():
     """Without the reduction the SDP's optimum is t = 0 (sigma_0's constant entry must vanish)."""
     p = _homogeneous()
     form = sos.polynomial_form(p)
-    sol = sos._solve(form, 1, sos.facial_reduction(form, 1), Wall(100.0))
+    sol = sos._solve(form, 1, sos.facial_reduction(form, 1))
     assert sol is not None and sol["t"] > 1e-3
     d = sos.sos_decide(p, budget_s=5.0)
     assert d.status == CERTIFIED
@@ -82,7 +81,7 @@ def test_a_solver_answer_perturbed_by_1e7_gives_the_same_certificate(repaired_de
     relative to the entry) still rounds to an exactly checked certificate: no flip between runs or
     library versions whose last digits differ."""
     form = sos.polynomial_form(repaired_decrease_sector)
-    sol = sos._solve(form, 1, sos.facial_reduction(form, 1), Wall(100.0))
+    sol = sos._solve(form, 1, sos.facial_reduction(form, 1))
     assert sol is not None
     rng = np.random.default_rng(22)
     for _ in range(10):
@@ -90,3 +89,16 @@ def test_a_solver_answer_perturbed_by_1e7_gives_the_same_certificate(repaired_de
         assert cert is not None
         doc = {"half_degree": 1, **cert}
         assert sos.recheck_sos(doc, repaired_decrease_sector)[0]
+
+
+def test_the_wall_cap_stops_an_sos_decision_and_says_so(monkeypatch):
+    """The clock may stop an SOS decision, never decide it: past the cap the answer is inconclusive
+    with a note that says the cap stopped it (it said 'SDP infeasible or failed')."""
+    from rnmpc_verify.certify import work
+
+    real = work.time.perf_counter
+    t0 = real()
+    monkeypatch.setattr(work.time, "perf_counter", lambda: t0 + 1e6 * (real() - t0))
+    d = sos.sos_decide(_homogeneous(), budget_s=5.0)
+    assert d.status != CERTIFIED
+    assert any("wall-clock cap" in n for n in d.notes), d.notes
