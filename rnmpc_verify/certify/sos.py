@@ -162,10 +162,11 @@ def facial_reduction(form: PolyForm, half: int) -> list[list[tuple[int, ...]]]:
                     ab = _add(a, basis[j])
                     for mh, ch in h.items():
                         m = _add(ab, mh)
+                        cells = reach.get(m, [])
                         if i != j or ch < 0:
                             reach[m] = None
-                        elif reach.get(m, []) is not None:
-                            reach.setdefault(m, []).append((k, a))
+                        elif cells is not None:
+                            reach[m] = [*cells, (k, a)]
         gone: set[tuple[int, tuple[int, ...]]] = set()
         for m, cells in reach.items():
             if cells is not None and m not in free and m not in target:
@@ -183,9 +184,9 @@ def _solve(form: PolyForm, half: int, bases: list[list[tuple[int, ...]]]) -> dic
     facts = _fact_polys(form, half)
     # (basis, variable or None for an empty basis, poly h or None for sigma_0)
     blocks: list[tuple[list[tuple[int, ...]], Any, dict[tuple[int, ...], Fraction] | None]] = []
-    for k, (basis, h) in enumerate(zip(bases, facts, strict=True)):
+    for k, (basis, fact) in enumerate(zip(bases, facts, strict=True)):
         G = cp.Variable((len(basis), len(basis)), PSD=True) if basis else None
-        blocks.append((basis, G, None if k == 0 else h))
+        blocks.append((basis, G, None if k == 0 else fact))
     basis0, G0 = bases[0], blocks[0][1]
     if G0 is None:
         return None
