@@ -6,6 +6,8 @@ import io
 import json
 import tomllib
 
+import pytest
+
 from rnmpc_verify import load_preset
 from rnmpc_verify.cli import main
 from rnmpc_verify.design import design_from_dict
@@ -87,3 +89,19 @@ def test_cli_repair(tmp_path) -> None:
     (tmp_path / "typo.toml").write_text(typo)
     assert main(["repair", str(tmp_path / "typo.toml"), "-o", str(tmp_path / "p")], out=out, err=err) == 2
     assert "did you mean 'path_following'" in err.getvalue()
+
+
+@pytest.mark.slow
+def test_repair_of_the_preset_writes_the_committed_repaired_preset(tmp_path) -> None:
+    """Issue 22: on a fresh install (the lock applied) repair chose a 35 m corridor, because the 30 m
+    candidate's decrease certificate sat at t ~ 0 and failed to round. The preset's repair must write
+    rnmpc_verify/presets/tase2024_repaired.toml byte for byte, or the committed file is not its output."""
+    from pathlib import Path
+
+    import rnmpc_verify
+
+    res = repair(load_preset())
+    assert res.ok, res.blocking
+    write_repair(res, tmp_path)
+    committed = Path(rnmpc_verify.__file__).parent / "presets" / "tase2024_repaired.toml"
+    assert (tmp_path / "repaired.toml").read_bytes() == committed.read_bytes()
