@@ -42,7 +42,7 @@ def decide(problem: ForallProblem, budget_s: float = 5.0, progress: Progress | N
     """Decide ``problem`` with a work budget of ``budget_s`` seconds at nominal speed.
 
     The budget buys counts of work (:mod:`rnmpc_verify.certify.work`), so the decision is the same
-    on a loaded or a slow machine; the wall clock only caps it at ``WALL_CAP * budget_s``.
+    on a loaded or a slow machine; the wall clock only caps it at ``max(WALL_CAP * budget_s, WALL_FLOOR_S)``.
     Order: falsification (a tenth of the budget, at most 2 s), then interval branch and bound,
     then SOS when the problem is polynomial after the cos/sin substitution and budget is left.
     ``progress(stage, fraction_of_budget_used)`` is called between stages (for a display).

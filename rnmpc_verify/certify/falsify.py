@@ -189,7 +189,7 @@ def falsify(
     """Search for a violation; refuted only with an exactly re-checked point.
 
     The work is fixed (``n_random`` samples, ``n_starts`` local starts), so the answer does not
-    depend on load; the wall clock caps the starts at ``WALL_CAP * budget_s``."""
+    depend on load; the wall clock caps the starts at ``max(WALL_CAP * budget_s, WALL_FLOOR_S)``."""
     t0 = time.perf_counter()
     wall = Wall(budget_s)
     pts, vals, gmax = sample_points(problem, n_random, seed)

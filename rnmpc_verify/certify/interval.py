@@ -285,7 +285,7 @@ def interval_decide(
     """Branch and bound over at most ``work.boxes(budget_s)`` cells (and ``max_boxes``): certified,
     refuted (a cell centre violates) or inconclusive (the undecided boxes and their share of the set
     are reported). The cell count, not the wall clock, ends the search, so the answer is the same
-    under any load; the wall clock only caps it at ``WALL_CAP * budget_s``."""
+    under any load; the wall clock only caps it at ``max(WALL_CAP * budget_s, WALL_FLOOR_S)``."""
     t_start = time.perf_counter()
     wall = Wall(budget_s)
     max_boxes = min(max_boxes, boxes(budget_s))

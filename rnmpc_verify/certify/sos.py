@@ -49,7 +49,7 @@ from ..kernel.sos_check import (  # noqa: F401 - MAX_* re-exported
 from ..kernel.sos_check import recheck_sos as _kernel_recheck
 from ._expr import frac_str, problem_to_json
 from .problem import CERTIFIED, UNDECIDED, Decision, ForallProblem
-from .work import WALL_CAP, Wall, sdp_entries
+from .work import Wall, sdp_entries
 
 __all__ = ["sos_applicable", "sos_decide", "recheck_sos", "polynomial_form", "exact_psd"]
 
@@ -310,9 +310,7 @@ def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
         if (attempt + 1) * size > sdp_entries(budget_s):
             break
         if wall.over():
-            tries.append(
-                f"stopped by the wall-clock cap ({WALL_CAP:g} x the budget) before SDP {attempt + 1}"
-            )
+            tries.append(f"stopped by the wall-clock cap (certify/work.py) before SDP {attempt + 1}")
             break
         sol = _solve(form, half, bases)
         if sol is None:
@@ -320,9 +318,7 @@ def sos_decide(problem: ForallProblem, budget_s: float = 5.0) -> Decision:
             break
         if wall.over():
             # a solve that ran past the cap is not used: the answer must not depend on the machine
-            tries.append(
-                f"stopped by the wall-clock cap ({WALL_CAP:g} x the budget) during SDP {attempt + 1}"
-            )
+            tries.append(f"stopped by the wall-clock cap (certify/work.py) during SDP {attempt + 1}")
             break
         cert = _exact_certificate(form, sol)
         if cert is not None:

@@ -5,8 +5,8 @@ verdict, margin and evidence on every machine, so a document re-checks and a gol
 golden. A budget of ``b`` seconds is therefore converted, at nominal rates measured on the 2-core
 reference machine, into a number of branch-and-bound cells and SDP Gram entries; falsification
 does a fixed number of samples and local starts. The wall clock only caps a run at
-:data:`WALL_CAP` times its budget, a safety net for a machine far slower than nominal (a run that
-reaches it says so in its notes).
+:data:`WALL_CAP` times its budget (at least :data:`WALL_FLOOR_S`), a safety net for a machine far
+slower than nominal (a run that reaches it says so in its notes).
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ __all__ = [
     "SDP_ENTRIES_PER_SECOND",
     "STARTS_PER_SECOND",
     "WALL_CAP",
+    "WALL_FLOOR_S",
     "boxes",
     "local_starts",
     "sdp_entries",
@@ -32,8 +33,12 @@ BOXES_PER_SECOND: Final = 2000
 SDP_ENTRIES_PER_SECOND: Final = 700
 #: local optimisation starts per second of budget a falsification may run (one IPOPT start ~25 ms).
 STARTS_PER_SECOND: Final = 40
-#: the wall clock stops a decision only past this multiple of its budget.
+#: the wall clock stops a decision only past this multiple of its budget ...
 WALL_CAP: Final = 30.0
+#: ... and never before this many seconds: a problem's share of a condition's budget can be a
+#: fraction of a second, and 30 times that passes on a loaded 2-core machine before the counted work
+#: is done (the check then differed from a quiet run's). The cap is a hang guard, not a budget.
+WALL_FLOOR_S: Final = 120.0
 
 
 def boxes(budget_s: float) -> int:
@@ -52,10 +57,11 @@ def sdp_entries(budget_s: float) -> float:
 
 
 class Wall:
-    """The safety cap: ``Wall(b).over()`` is true once WALL_CAP * b seconds have passed."""
+    """The safety cap: ``Wall(b).over()`` is true once max(WALL_CAP * b, WALL_FLOOR_S) seconds have
+    passed (read from the module at construction, so a test may lower either)."""
 
     def __init__(self, budget_s: float) -> None:
-        self.deadline = time.perf_counter() + WALL_CAP * budget_s
+        self.deadline = time.perf_counter() + max(WALL_CAP * budget_s, WALL_FLOOR_S)
         self.hit = False
 
     def over(self) -> bool:

@@ -50,6 +50,23 @@ def _strip_times(obj):  # noqa: ANN001, ANN202
     return obj
 
 
+def _leaves(obj, path=""):  # noqa: ANN001, ANN202
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _leaves(v, f"{path}/{k}")
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            yield from _leaves(v, f"{path}/{i}")
+    else:
+        yield path, obj
+
+
+def _first_differences(a: str, b: str, n: int = 8) -> list[str]:
+    la, lb = dict(_leaves(json.loads(a))), dict(_leaves(json.loads(b)))
+    keys = sorted(set(la) | set(lb))
+    return [f"{k}: {la.get(k)!r} != {lb.get(k)!r}" for k in keys if la.get(k) != lb.get(k)][:n]
+
+
 def _check_bytes(preset: str) -> tuple[int, str]:
     cmd = [sys.executable, "-m", "rnmpc_verify.cli", "check", preset, "--format", "json"]
     out = subprocess.run(cmd, cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=3600)
@@ -97,4 +114,5 @@ def test_check_is_the_same_with_every_core_busy(preset):
     quiet = _check_bytes(preset)
     with cpu_hog():
         loaded = _check_bytes(preset)
-    assert loaded == quiet
+    assert loaded[0] == quiet[0]
+    assert loaded[1] == quiet[1], _first_differences(quiet[1], loaded[1])

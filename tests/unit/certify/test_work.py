@@ -62,3 +62,16 @@ def test_the_wall_cap_stops_a_far_slower_machine_and_says_so(monkeypatch):
     assert d.status == "inconclusive"
     assert d.evidence["boxes_processed"] < work.boxes(0.05)
     assert any("wall-clock cap" in n for n in d.notes)
+
+
+def test_the_wall_cap_of_a_small_share_is_a_hang_guard(monkeypatch):
+    """A problem's share can be 0.05 s; 30 times that (1.5 s) passed on a loaded 2-core machine before
+    the counted work was done, and the check differed from a quiet run's (issue 22). The cap never
+    comes before WALL_FLOOR_S."""
+    now = [1000.0]
+    monkeypatch.setattr(work.time, "perf_counter", lambda: now[0])
+    wall = work.Wall(0.05)
+    now[0] += 60.0
+    assert not wall.over()
+    now[0] += work.WALL_FLOOR_S
+    assert wall.over() and wall.hit
