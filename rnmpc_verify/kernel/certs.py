@@ -23,6 +23,7 @@ margin): the largest proved upper bound over the leaves, rounded up to a float.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -32,7 +33,7 @@ from flint import arb, ctx
 
 from ..errors import CertificateError
 from .arith import NotPolynomial, Undefined, arb_of, const_enclosure, enclose, float_up, polynomial, sign_at
-from .expr import LimitError, parse_rational
+from .expr import LimitError, distinct_names, parse_rational
 
 __all__ = [
     "Verdict",
@@ -51,6 +52,8 @@ MAX_LEAVES = 20_000
 #: bisection steps of one leaf path.
 MAX_PATH = 400
 _HALF = Fraction(1, 2)
+#: a coordinate or constraint index: ASCII digits only (``int`` also reads '²' or '٣').
+_DIGITS = re.compile(r"[0-9]+", re.ASCII)
 
 
 @dataclass(frozen=True)
@@ -156,7 +159,7 @@ def _parse_path(path: str, n: int, where: str) -> list[tuple[int, int]]:
             j = path.find("]", i)
             body = path[i + 1 : j] if j > 0 else ""
             d, _, s = body.partition(".")
-            if not (d.isdigit() and s in ("0", "1") and len(d) < 4 and 13 <= int(d)):
+            if not (_DIGITS.fullmatch(d) and s in ("0", "1") and len(d) < 4 and 13 <= int(d)):
                 raise CertificateError(f"{where}: bad step {path[i : i + 12]!r} in a leaf path")
             out.append((int(d), int(s)))
             i = j + 1
@@ -331,7 +334,8 @@ def _faces(red: Any, claim: Any, names: list[str], root: list) -> set[tuple[int,
 def check_interval(doc: dict[str, Any], claim: Any, where: str, need: float = -math.inf) -> Verdict:
     """Re-check an interval certificate against ``claim`` (see the module docstring). A leaf's
     bound is tightened only until it is <= ``need`` (the bound the caller must prove)."""
-    names, n = list(claim.names), len(claim.names)
+    names = distinct_names(claim.names, f"{where}.problem.variables")
+    n = len(names)
     prec = _int_field(doc, "precision_bits", 16, 4096, 53, where)
     ep_prec = _int_field(doc, "endpoint_precision_bits", 16, 4096, 128, where)
     precs = sorted({prec, max(prec, ep_prec), 4 * max(prec, ep_prec)})
@@ -384,7 +388,12 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str, need: float = -m
                 return Verdict(False, f"{w}: leaf {path!r} appears twice")
             if not (
                 why in ("o", "O", "m")
-                or (why[:1] in ("c", "C") and why[1:].isdigit() and int(why[1:]) < len(claim.constraints))
+                or (
+                    why[:1] in ("c", "C")
+                    and _DIGITS.fullmatch(why[1:])
+                    and len(why) < 8
+                    and int(why[1:]) < len(claim.constraints)
+                )
             ):
                 return Verdict(False, f"{w}: leaf {path!r} has an unknown reason {why[:12]!r}")
             steps_of[path] = _parse_path(path, n, w)
@@ -420,7 +429,7 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str, need: float = -m
 
 def check_counterexample(doc: dict[str, Any], claim: Any, where: str) -> Verdict:
     """Re-check a counterexample point against ``claim`` exactly."""
-    names = list(claim.names)
+    names = distinct_names(claim.names, f"{where}.problem.variables")
     pt = doc.get("point")
     if not isinstance(pt, dict) or sorted(pt) != sorted(names):
         raise CertificateError(f"{where}.point: gives every variable {names} exactly")

@@ -30,6 +30,7 @@ __all__ = [
     "parse",
     "parse_rational",
     "variables_of",
+    "distinct_names",
     "to_sympy",
     "MAX_TEXT",
     "MAX_DEPTH",
@@ -55,8 +56,8 @@ _MAX_DIGITS = 620
 FUNCTIONS = ("sin", "cos", "tan", "atan", "exp", "log", "Abs")
 _NARY = ("Add", "Mul", "Max", "Min")
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,63}\Z")
-_DECIMAL = re.compile(r"-?\d{1,40}(\.\d{0,40})?(e-?\d{1,3})?\Z")
-_RATIONAL = re.compile(rf"-?\d{{1,{_MAX_DIGITS}}}(/\d{{1,{_MAX_DIGITS}}})?\Z")
+_DECIMAL = re.compile(r"-?[0-9]{1,40}(\.[0-9]{0,40})?(e-?[0-9]{1,3})?\Z")
+_RATIONAL = re.compile(rf"-?[0-9]{{1,{_MAX_DIGITS}}}(/[0-9]{{1,{_MAX_DIGITS}}})?\Z")
 
 
 class GrammarError(CertificateError):
@@ -216,6 +217,16 @@ def parse_rational(text: Any, field: str) -> Fraction:
     _int(v.numerator, field)
     _int(v.denominator, field)
     return v
+
+
+def distinct_names(names: Any, field: str) -> list[str]:
+    """``names`` as a list, each once: a cell or a point maps a name to one value, so a name
+    listed twice would let its second box stand for the first (GrammarError)."""
+    out = [str(v) for v in names]
+    if len(set(out)) != len(out):
+        twice = next(v for v in out if out.count(v) > 1)
+        raise GrammarError(f"{field}: {twice[:40]!r} is listed twice")
+    return out
 
 
 def variables_of(t: tuple) -> set[str]:

@@ -97,22 +97,11 @@ def _same(doc_value: Any, rebuilt: Any, what: str) -> None:
 
 
 def recheck_path(path: str | Path) -> RecheckReport:
-    """Re-check the check document in file ``path``."""
-    p = Path(path)
-    try:
-        size = p.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise LimitError(f"{p}: {size} bytes is over the limit of {MAX_FILE_BYTES}")
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise CertificateError(f"cannot read {p}: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise CertificateError(f"{p} is not UTF-8 text") from None
-    try:
-        data = json.loads(text)
-    except (ValueError, RecursionError) as exc:
-        raise CertificateError(f"{p} is not JSON: {str(exc)[:120]}") from None
-    return recheck_check_document(data)
+    """Re-check the check document in file ``path`` (a regular file within the size limit,
+    JSON with no duplicate key and bounded nesting: :mod:`rnmpc_verify.documents.files`)."""
+    from ..documents.files import load_json
+
+    return recheck_check_document(load_json(path, CertificateError, MAX_FILE_BYTES))
 
 
 def _validate(doc: Any) -> Any:
@@ -120,8 +109,12 @@ def _validate(doc: Any) -> Any:
 
     from ..documents.check import CheckDocument
 
+    from ..documents.files import MAX_JSON_DEPTH, json_depth
+
     if not isinstance(doc, dict):
         raise CertificateError("a check document is a JSON object")
+    if json_depth(doc) > MAX_JSON_DEPTH:
+        raise LimitError(f"the document is nested deeper than {MAX_JSON_DEPTH}")
     if "conditions" not in doc or "schema_version" not in doc:
         raise CertificateError(
             "not a check document (rnmpc-verify check --format json); an "

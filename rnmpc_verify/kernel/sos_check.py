@@ -24,7 +24,7 @@ from flint import arb, ctx, fmpq
 from ..errors import CertificateError
 from .arith import poly_mul
 from .claims import basic, tree_of
-from .expr import LimitError, parse_rational
+from .expr import LimitError, distinct_names, parse_rational
 
 __all__ = [
     "PolyForm",
@@ -264,6 +264,7 @@ def _read_gram(block: Any, n: int, field: str) -> tuple[list[tuple[int, ...]], l
 
 def recheck_sos(doc: dict[str, Any], problem: Any, where: str) -> tuple[bool, str]:
     """Exact re-check: -f == sigma0 + sum sigma_k h_k + sum lam_e e, every Gram matrix PSD."""
+    distinct_names(problem.variables, f"{where}.problem.variables")
     form = polynomial_form(problem)
     if form is None:
         return False, "the claim is not polynomial after the cos/sin substitution"
