@@ -89,6 +89,7 @@ def json_depth(obj: Any) -> int:
 
 def parse_json(text: str, error: type[RnmpcError], where: str, max_depth: int = MAX_JSON_DEPTH) -> Any:
     """``text`` as JSON: no duplicate key, no NaN or infinity literal, nested at most ``max_depth``."""
+
     def constant(name: str) -> Any:
         raise ValueError(f"{name} is not a JSON number")
 

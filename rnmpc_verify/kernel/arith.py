@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import functools
 import math
+import sys
 from collections.abc import Mapping, Sequence
 from fractions import Fraction
 from typing import Any
@@ -26,6 +27,7 @@ from typing import Any
 from flint import arb, ctx, fmpq
 
 from ..errors import CertificateError
+from .expr import MAX_VALUE_BITS, value_bits
 
 __all__ = [
     "Undefined",
@@ -40,10 +42,14 @@ __all__ = [
     "arb_of",
     "const_enclosure",
     "MAX_TERMS",
+    "MAX_DEGREE",
+    "degree_bound",
 ]
 
 #: terms of one expanded polynomial.
 MAX_TERMS = 20_000
+#: total degree of a polynomial the kernel expands (a tree's degree is bounded before that).
+MAX_DEGREE = 64
 
 
 class Undefined(CertificateError):
@@ -58,17 +64,25 @@ def arb_of(q: Fraction) -> arb:
     return arb(fmpq(q.numerator, q.denominator))
 
 
-def _dyadic(x: Any) -> Fraction:
-    man, exp = x.man_exp()
-    return Fraction(int(man)) * (Fraction(2) ** int(exp))
+#: binary exponents a float can hold (with margin): outside them a bound is the extreme float.
+_FLOAT_TOP, _FLOAT_BOTTOM = 1025, -1080
 
 
 def float_up(x: arb) -> float:
     """The least float >= every point of the ball x (``float(arb)`` rounds to nearest, which is
-    not a bound): from the exact midpoint and radius."""
+    not a bound), from its exact upper end; a magnitude past the float range (either way) gives
+    the extreme float on the safe side, never an OverflowError."""
     if not x.is_finite():
         return math.inf
-    exact = _dyadic(x.mid().mid()) + _dyadic(x.rad().mid())
+    man, exp = (int(v) for v in x.upper().man_exp())
+    if man == 0:
+        return 0.0
+    size = exp + man.bit_length()  # 2^(size-1) <= |upper| < 2^size
+    if size > _FLOAT_TOP:
+        return math.inf if man > 0 else -sys.float_info.max
+    if size < _FLOAT_BOTTOM:
+        return math.ulp(0.0) if man > 0 else -0.0
+    exact = Fraction(man) * (Fraction(2) ** exp)
     f = float(exact)
     return math.nextafter(f, math.inf) if Fraction(f) < exact else f
 
@@ -242,7 +256,14 @@ def enclose(t: tuple, env: Mapping[str, Any], mode: str = "ball") -> Any:
 
 
 def exact_value(t: tuple, env: Mapping[str, Fraction]) -> Fraction | None:
-    """The exact value at a rational point, or None when it is not rational by the grammar."""
+    """The exact value at a rational point, or None when it is not rational by the grammar or
+    its size could pass MAX_VALUE_BITS (bounded before it is computed; arb encloses it then)."""
+    sizes = {n: q.numerator.bit_length() + q.denominator.bit_length() for n, q in env.items()}
+    bits = value_bits(t, sizes)
+    return None if bits is None or bits > MAX_VALUE_BITS else _exact(t, env)
+
+
+def _exact(t: tuple, env: Mapping[str, Fraction]) -> Fraction | None:
     head = t[0]
     if head == "S":
         return env[t[1]]
@@ -250,7 +271,7 @@ def exact_value(t: tuple, env: Mapping[str, Fraction]) -> Fraction | None:
         return t[1]
     if head not in ("Add", "Mul", "Pow", "Max", "Min", "Abs"):
         return None
-    got = [exact_value(c, env) for c in t[1:]]
+    got = [_exact(c, env) for c in t[1:]]
     vals = [v for v in got if v is not None]
     if len(vals) != len(got):
         return None
@@ -299,7 +320,12 @@ def sign_at(
 
 
 def poly_mul(p: dict, q: dict) -> dict:
-    """The product of two polynomials {exponents: coefficient} (at most MAX_TERMS terms)."""
+    """The product of two polynomials {exponents: coefficient} (at most MAX_TERMS terms, and at
+    most 50 MAX_TERMS term products: refused before they are formed)."""
+    if len(p) * len(q) > 50 * MAX_TERMS:
+        from .expr import LimitError
+
+        raise LimitError(f"a product of polynomials of {len(p)} and {len(q)} terms is over the limit")
     out: dict = {}
     for a, x in p.items():
         for b, y in q.items():
@@ -312,8 +338,41 @@ def poly_mul(p: dict, q: dict) -> dict:
     return {m: c for m, c in out.items() if c}
 
 
-def polynomial(t: tuple, names: Sequence[str]) -> dict[tuple[int, ...], Fraction]:
-    """``t`` as {exponents: coefficient} over ``names``; NotPolynomial when it is not one."""
+def degree_bound(t: tuple) -> int | None:
+    """An upper bound of the total degree of ``t`` read off its structure (a sum: the largest,
+    a product: the sum, a power n >= 0: n times), None when it is not a polynomial's tree."""
+    head = t[0]
+    if head == "Q":
+        return 0
+    if head == "S":
+        return 1
+    if head == "Pow":
+        e = t[2]
+        if not (e[0] == "Q" and e[1].denominator == 1 and e[1] >= 0):
+            return None
+        b = degree_bound(t[1])
+        return None if b is None else b * int(e[1])
+    if head not in ("Add", "Mul"):
+        return None
+    got = [degree_bound(c) for c in t[1:]]
+    kids = [k for k in got if k is not None]
+    if len(kids) != len(got):
+        return None
+    return max(kids) if head == "Add" else sum(kids)
+
+
+def polynomial(
+    t: tuple, names: Sequence[str], max_degree: int = MAX_DEGREE
+) -> dict[tuple[int, ...], Fraction]:
+    """``t`` as {exponents: coefficient} over ``names``; NotPolynomial when it is not one, or
+    when its degree may pass ``max_degree`` or its coefficients MAX_VALUE_BITS (both bounded
+    from the tree before anything is expanded)."""
+    deg = degree_bound(t)
+    if deg is None or deg > max_degree:
+        raise NotPolynomial(f"degree {deg} over {max_degree}" if deg is not None else t[0])
+    bits = value_bits(t, {})
+    if bits is None or bits > MAX_VALUE_BITS:
+        raise NotPolynomial("coefficients over the bit limit")
     index = {n: i for i, n in enumerate(names)}
     n = len(names)
 

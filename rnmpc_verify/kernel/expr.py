@@ -5,8 +5,13 @@ Grammar (every other Python construct is refused)::
     expr   := Add(expr, ...) | Mul(expr, ...) | Pow(expr, expr) | Max(expr, ...) | Min(expr, ...)
             | sin(expr) | cos(expr) | tan(expr) | atan(expr) | exp(expr) | log(expr) | Abs(expr)
             | Integer(int) | Rational(int, int) | Float('decimal', precision=53)
-    (a variable exponent is refused; a constant one is bounded: |n| <= MAX_EXPONENT)
             | Symbol('name', real=True) | pi | E
+
+A variable exponent is refused; a constant one is bounded, |n| <= MAX_EXPONENT, whether it is a
+literal or a rational-valued subexpression (``Pow(b, Mul(Integer(a), Integer(c)))`` is folded
+exactly first, within the bit limit). The exact value of a tree is bounded before anything
+computes it (:func:`value_bits`: the constant parts within MAX_VALUE_BITS at parse time; a
+value at a point is computed exactly only within that bound, else enclosed in arb).
 
 The tree it returns is made of tuples: ``("S", name)``, ``("Q", Fraction)``, ``("pi",)``,
 ``("E",)``, ``(head, child, ...)``. Variables carry no assumption beyond ``real``: a symbol with
@@ -37,6 +42,8 @@ __all__ = [
     "MAX_NODES",
     "MAX_INT_BITS",
     "MAX_EXPONENT",
+    "MAX_VALUE_BITS",
+    "value_bits",
     "FUNCTIONS",
 ]
 
@@ -50,6 +57,8 @@ MAX_NODES = 20_000
 MAX_INT_BITS = 2048
 #: largest |n| of an integer exponent (a half-integer exponent: |2 n|).
 MAX_EXPONENT = 64
+#: bits (numerator and denominator) of an exact value the kernel computes or lets sympy fold.
+MAX_VALUE_BITS = 1 << 20
 #: digits of one rational literal "p" or "p/q" (bounds MAX_INT_BITS before conversion).
 _MAX_DIGITS = 620
 
@@ -151,17 +160,17 @@ class _Reader:
         if head == "Pow" and len(args) == 2:
             base = self.read(args[0], depth + 1)
             ex = self.read(args[1], depth + 1)
-            if ex[0] == "Q":
-                e = ex[1]
-                if (e.denominator == 1 and abs(e.numerator) > MAX_EXPONENT) or (
-                    e.denominator > 1 and (abs(e) > MAX_EXPONENT or e.denominator >= 2**64)
-                ):
-                    raise LimitError(
-                        f"{f}: exponent {str(e)[:40]} is over the limit "
-                        f"(|n| <= {MAX_EXPONENT}, denominator < 2^64)"
-                    )
-            elif variables_of(ex):
+            if variables_of(ex):
                 raise GrammarError(f"{f}: a variable exponent is not in the grammar")
+            e = _fold(ex, f)
+            if e is not None and (
+                (e.denominator == 1 and abs(e.numerator) > MAX_EXPONENT)
+                or (e.denominator > 1 and (abs(e) > MAX_EXPONENT or e.denominator >= 2**64))
+            ):
+                raise LimitError(
+                    f"{f}: exponent {str(e)[:40]} is over the limit "
+                    f"(|n| <= {MAX_EXPONENT}, denominator < 2^64)"
+                )
             return ("Pow", base, ex)
         raise GrammarError(f"{f}: {head[:40]} with {len(args)} arguments is not in the grammar")
 
@@ -201,7 +210,78 @@ def _parse(text: str, field: str) -> tuple:
         tree = ast.parse(text, mode="eval")
     except (SyntaxError, ValueError, MemoryError, RecursionError) as exc:
         raise GrammarError(f"{field}: not an expression of the grammar ({type(exc).__name__})") from None
-    return _Reader(field).read(tree.body, 0)
+    out = _Reader(field).read(tree.body, 0)
+    bits = value_bits(out, {})
+    if bits is not None and bits > MAX_VALUE_BITS:  # what sympy or the exact evaluation would build
+        raise LimitError(f"{field}: its exact value may need {bits} bits, over the limit of {MAX_VALUE_BITS}")
+    return out
+
+
+def _qbits(q: Fraction) -> int:
+    return q.numerator.bit_length() + q.denominator.bit_length()
+
+
+def value_bits(t: tuple, var_bits: dict[str, int]) -> int | None:
+    """An upper bound of the bits (numerator and denominator) of the exact value of ``t``, a
+    variable ``v`` counted as ``var_bits[v]`` bits (1 when not given); None when the value is not
+    rational by the grammar (pi, E, a function, a non-integer power). Checked before any exact
+    arithmetic: a sum of fractions needs at most the sum of their sizes and one bit per term, a
+    product the sum, an integer power |n| times its base's."""
+    head = t[0]
+    if head == "Q":
+        return _qbits(t[1])
+    if head == "S":
+        return max(1, var_bits.get(t[1], 1))
+    if head == "Pow":
+        b = value_bits(t[1], var_bits)
+        ex = t[2]
+        if b is None or ex[0] != "Q" or ex[1].denominator != 1:
+            return None if ex[0] == "Q" else (None if b is None else b * MAX_EXPONENT)
+        return b * max(1, abs(ex[1].numerator))
+    if head not in ("Add", "Mul", "Max", "Min", "Abs"):
+        return None
+    kids = [value_bits(c, var_bits) for c in t[1:]]
+    known = [k for k in kids if k is not None]
+    if len(known) != len(kids):
+        return None
+    if head in ("Max", "Min", "Abs"):
+        return max(known)
+    return sum(known) + (len(known) if head == "Add" else 0)
+
+
+def _fold(t: tuple, field: str) -> Fraction | None:
+    """The exact value of a constant tree, None when it is not rational by the grammar (its size
+    bounded by :func:`value_bits` before it is computed)."""
+    bits = value_bits(t, {})
+    if bits is None or variables_of(t):
+        return None
+    if bits > MAX_VALUE_BITS:
+        raise LimitError(f"{field}: an exponent's exact value may need {bits} bits, over {MAX_VALUE_BITS}")
+
+    def go(u: tuple) -> Fraction | None:
+        head = u[0]
+        if head == "Q":
+            return u[1]
+        got = [go(c) for c in u[1:]]
+        vals = [v for v in got if v is not None]
+        if len(vals) != len(got):
+            return None
+        if head == "Add":
+            return sum(vals, Fraction(0))
+        if head == "Mul":
+            out = Fraction(1)
+            for v in vals:
+                out *= v
+            return out
+        if head == "Pow":
+            if vals[1].denominator != 1:
+                return None  # b^(p/q): not rational by the grammar
+            if vals[0] == 0 and vals[1] < 0:
+                raise GrammarError(f"{field}: division by zero in an exponent")
+            return vals[0] ** int(vals[1])
+        return max(vals) if head == "Max" else min(vals) if head == "Min" else abs(vals[0])
+
+    return go(t)
 
 
 def parse_rational(text: Any, field: str) -> Fraction:

@@ -108,7 +108,6 @@ def _validate(doc: Any) -> Any:
     from pydantic import ValidationError
 
     from ..documents.check import CheckDocument
-
     from ..documents.files import MAX_JSON_DEPTH, json_depth
 
     if not isinstance(doc, dict):

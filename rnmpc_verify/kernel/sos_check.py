@@ -39,12 +39,19 @@ __all__ = [
     "MAX_VARS",
     "MAX_DEGREE",
     "MAX_BASIS",
+    "MAX_GRAM_WORK",
+    "MAX_GRAM_ENTRY_BITS",
 ]
 
 MAX_VARS = 7
 MAX_DEGREE = 4
 #: monomials in one Gram basis of a document.
 MAX_BASIS = 400
+#: the exact PSD check's cost: the sum over a certificate's Gram matrices of size^3 (the honest
+#: certificates of the presets are a few 36 x 36 blocks at most).
+MAX_GRAM_WORK = 2 * 64**3
+#: bits (numerator and denominator) of one Gram entry.
+MAX_GRAM_ENTRY_BITS = 1024
 
 
 @dataclass(frozen=True)
@@ -96,11 +103,62 @@ def _constant_atoms(exprs: Sequence[sp.Expr]) -> list[sp.Expr]:
     return [found[k] for k in sorted(found)]
 
 
+#: the structural bounds an expression must meet before it is expanded (:func:`_expansion`).
+_MAX_DEGREE_BOUND, _MAX_TERMS_BOUND = 4 * MAX_DEGREE, 20_000
+
+
+def _expansion(e: sp.Expr) -> tuple[int, int] | None:
+    """(degree, terms) bounds of ``e`` expanded (trig of k v counted as degree |k| in cos v,
+    sin v), read off its structure before sympy expands anything; None when it is not
+    polynomial in that sense or passes the bounds (then no expansion is tried)."""
+    if e.is_number:
+        return 0, 1
+    if e.is_Symbol:
+        return 1, 1
+    if isinstance(e, (sp.sin, sp.cos)):
+        k = 0
+        for part in sp.Add.make_args(e.args[0]):
+            if part.is_number:
+                continue
+            c, rest = part.as_coeff_Mul()
+            if not (rest.is_Symbol and c.is_Integer):
+                return None
+            k += abs(int(c))
+        return (k, 2**k) if k <= _MAX_DEGREE_BOUND else None
+    if e.is_Pow:
+        n = e.exp
+        if not (n.is_Integer and 0 <= n <= _MAX_DEGREE_BOUND):
+            return None
+        b = _expansion(e.base)
+        return None if b is None else _capped(b[0] * int(n), b[1] ** int(n))
+    if e.is_Add or e.is_Mul:
+        kids = [_expansion(a) for a in e.args]
+        if any(k is None for k in kids):
+            return None
+        ds, ts = [k[0] for k in kids], [k[1] for k in kids]  # type: ignore[index]
+        if e.is_Add:
+            return _capped(max(ds), sum(ts))
+        terms = 1
+        for t in ts:
+            terms = min(terms * t, _MAX_TERMS_BOUND + 1)
+        return _capped(sum(ds), terms)
+    return None
+
+
+def _capped(deg: int, terms: int) -> tuple[int, int] | None:
+    return (deg, terms) if deg <= _MAX_DEGREE_BOUND and terms <= _MAX_TERMS_BOUND else None
+
+
 def polynomial_form(problem: Any) -> PolyForm | None:
-    """The claim as polynomials over y, with the facts that hold on S; None when not polynomial.
+    """The claim as polynomials over y, with the facts that hold on S; None when not polynomial
+    or when its structure bounds the expansion past the limits (checked before expanding).
 
     ``problem`` has ``variables``, ``box``, ``objective``, ``constraints`` (sympy)."""
     vs = list(problem.variables)
+    if len(set(vs)) != len(vs) or any(
+        _expansion(_rat(e)) is None for e in (problem.objective, *problem.constraints)
+    ):
+        return None
     # cos(theta_l + e) -> cos(theta_l) cos(e) - sin(theta_l) sin(e): trig of single variables only
     exprs = [sp.expand(_rat(e), trig=True) for e in (problem.objective, *problem.constraints)]
     subs: dict[sp.Expr, sp.Symbol] = {}
@@ -247,10 +305,17 @@ def _read_basis(raw: Any, n: int, field: str) -> list[tuple[int, ...]]:
     return out
 
 
-def _read_gram(block: Any, n: int, field: str) -> tuple[list[tuple[int, ...]], list[list[Fraction]]]:
+def _read_gram(
+    block: Any, n: int, field: str, degree: int
+) -> tuple[list[tuple[int, ...]], list[list[Fraction]]]:
+    """A Gram block whose basis is distinct monomials of degree <= ``degree`` (so its size is
+    bounded by the number of such monomials), its entries rationals of at most
+    MAX_GRAM_ENTRY_BITS bits."""
     if not isinstance(block, dict):
         raise CertificateError(f"{field}: a Gram block is an object")
     basis = _read_basis(block.get("basis"), n, f"{field}.basis")
+    if len(set(basis)) != len(basis) or any(sum(m) > degree for m in basis):
+        raise LimitError(f"{field}.basis: distinct monomials of degree at most {degree}")
     rows = block.get("gram")
     if not (
         isinstance(rows, list)
@@ -259,7 +324,14 @@ def _read_gram(block: Any, n: int, field: str) -> tuple[list[tuple[int, ...]], l
     ):
         raise CertificateError(f"{field}.gram: the Gram matrix does not match its basis")
     G = [[parse_rational(x, f"{field}.gram") for x in r] for r in rows]
+    big = max((_bits(x) for r in G for x in r), default=0)
+    if big > MAX_GRAM_ENTRY_BITS:
+        raise LimitError(f"{field}.gram: an entry of {big} bits is over the limit of {MAX_GRAM_ENTRY_BITS}")
     return basis, G
+
+
+def _bits(q: Fraction) -> int:
+    return q.numerator.bit_length() + q.denominator.bit_length()
 
 
 def recheck_sos(doc: dict[str, Any], problem: Any, where: str) -> tuple[bool, str]:
@@ -281,15 +353,19 @@ def recheck_sos(doc: dict[str, Any], problem: Any, where: str) -> tuple[bool, st
     if len(eqm) != len(form.equalities):
         return False, "one multiplier per equality is required"
     total: dict = {}
-    b0, G0 = _read_gram(doc.get("sigma0"), n, f"{where}.sigma0")
-    if not exact_psd(G0):
-        return False, "sigma0's Gram matrix is not PSD"
-    poly_acc(total, gram_poly(b0, G0))
+    blocks = [(*_read_gram(doc.get("sigma0"), n, f"{where}.sigma0", half), "sigma0", None)]
     for k, (block, h) in enumerate(zip(mults, facts, strict=False)):
-        b, G = _read_gram(block, n, f"{where}.multipliers[{k}]")
-        if not exact_psd(G):
-            return False, f"multiplier {k}'s Gram matrix is not PSD"
-        poly_acc(total, poly_mul(gram_poly(b, G), pdict(h)))
+        room = (2 * half - h.total_degree()) // 2
+        blocks.append((*_read_gram(block, n, f"{where}.multipliers[{k}]", room), f"multiplier {k}'s", h))
+    work = sum(len(b) ** 3 for b, _, _, _ in blocks)
+    if work > MAX_GRAM_WORK:  # the cost of the exact LDL^T, refused before it starts
+        raise LimitError(
+            f"{where}: Gram matrices of sizes {sorted(len(b) for b, _, _, _ in blocks)[-3:]} "
+            f"(sum of size^3 {work}) are over the limit of {MAX_GRAM_WORK}"
+        )
+    for b, G, _, h in blocks:
+        sigma = gram_poly(b, G)
+        poly_acc(total, sigma if h is None else poly_mul(sigma, pdict(h)))
     for k, (block, e) in enumerate(zip(eqm, form.equalities, strict=False)):
         f = f"{where}.equality_multipliers[{k}]"
         if not isinstance(block, dict):
@@ -304,6 +380,9 @@ def recheck_sos(doc: dict[str, Any], problem: Any, where: str) -> tuple[bool, st
     bad = {m: c for m, c in total.items() if c}
     if bad:
         return False, f"the identity fails: {len(bad)} coefficients differ"
+    for _, G, what, _ in blocks:  # the identity first: it is the cheaper check
+        if not exact_psd(G):
+            return False, f"{what} Gram matrix is not PSD"
     return True, (
         f"-objective = SOS + sum of SOS x {len(mults)} valid facts + equality terms, "
         "identity and PSD checked exactly"
