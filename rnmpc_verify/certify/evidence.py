@@ -16,13 +16,18 @@ sampled            any                  nothing to re-check (sampling proves not
 =================  ===================  ====================================================
 
 :func:`recheck_document` takes one document; :func:`recheck_tree` walks any JSON value (a whole
-``check --format json`` output included) and re-checks every evidence document inside it.
-The checks are the kernel's (:mod:`rnmpc_verify.kernel`): no optimiser, no SDP solver, no eval.
+``check --format json`` output included) and re-checks every evidence document inside it;
+:func:`check_proofs_file` reads a file for it. The checks are the kernel's
+(:mod:`rnmpc_verify.kernel`): no optimiser, no SDP solver, no eval.
+
+These are proof-only checks: each proof is checked against the problem it states itself, and
+nothing binds that problem to a condition of a design, so a result here says that a proof is
+valid, never that a verdict is. The bound re-check of a check document, claim by claim, is
+``rnmpc_verify.recheck_file`` (:func:`rnmpc_verify.kernel.recheck_path`, ``rnmpc-verify recheck``).
 """
 
 from __future__ import annotations
 
-import json
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,7 +40,7 @@ __all__ = [
     "RecheckResult",
     "recheck_document",
     "recheck_tree",
-    "recheck_file",
+    "check_proofs_file",
     "iter_evidence",
     "VERIFIED",
     "FAILED",
@@ -120,18 +125,10 @@ def recheck_tree(obj: Any) -> list[RecheckResult]:
     return [recheck_document(doc, where) for where, doc in found]
 
 
-def recheck_file(path: str | Path) -> list[RecheckResult]:
-    """Re-check an evidence file: one document, a list of them, or a whole check JSON output."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise CertificateError(f"cannot read evidence file {p}: {exc.strerror}") from exc
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise CertificateError(
-            f"{p} is not JSON: {exc.msg} at line {exc.lineno}; "
-            "pass a file written by check --format json or by the certify API"
-        ) from exc
-    return recheck_tree(data)
+def check_proofs_file(path: str | Path) -> list[RecheckResult]:
+    """Check every proof in an evidence file (one document, a list of them, or a whole check
+    JSON output) against the problem it states itself. Proof-only: it binds no proof to a
+    condition and so counts no verdict (``rnmpc_verify.recheck_file`` does)."""
+    from ..documents.files import load_json
+
+    return recheck_tree(load_json(path, CertificateError))

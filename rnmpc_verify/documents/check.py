@@ -48,13 +48,18 @@ class CheckDocument(_Doc):
     """Every condition of the paper for one design, with the design it was computed for."""
 
     schema_version: Literal["1"]
-    toolkit_version: str = Field(pattern=r"^\d{1,4}(\.\d{1,4}){0,3}([a-z]+\d{0,4})?$")
+    toolkit_version: str = Field(pattern=r"^[0-9]{1,4}(\.[0-9]{1,4}){0,3}([a-z]+[0-9]{0,4})?$")
     design_sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
     design_file: dict[str, Any]
     design: dict[str, Any]
     readings: list[str]
     terminal_parameters: dict[str, Any]
     conditions: list[ConditionDoc]
+    fix_status: Literal["advice"] = Field(
+        "advice",
+        description="each reading's `fix` is the writer's advice: recheck rebuilds no fix, and "
+        "prints 'fixes: not verified'",
+    )
 
 
 MODEL = CheckDocument
@@ -70,4 +75,5 @@ def document_header(design: Any) -> dict[str, Any]:
         "toolkit_version": __version__,
         "design_sha256": sha256_of(raw),
         "design_file": raw,
+        "fix_status": "advice",
     }

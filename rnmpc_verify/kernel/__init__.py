@@ -10,9 +10,13 @@ from __future__ import annotations
 
 from .recheck import REJECTED, UNVERIFIED, VERIFIED, Line, RecheckReport, recheck_check_document, recheck_path
 
+#: the public API's name for :func:`recheck_path`: the bound re-check of a check document file.
+recheck_file = recheck_path
+
 __all__ = [
     "recheck_check_document",
     "recheck_path",
+    "recheck_file",
     "RecheckReport",
     "Line",
     "VERIFIED",

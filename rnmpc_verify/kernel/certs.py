@@ -44,6 +44,9 @@ __all__ = [
     "homogeneous_ok",
     "MAX_LEAVES",
     "MAX_PATH",
+    "MAX_WORK",
+    "Work",
+    "tree_size",
 ]
 
 #: leaves of one interval certificate (the repaired preset's largest needs 1 566; a plan that
@@ -51,6 +54,11 @@ __all__ = [
 MAX_LEAVES = 20_000
 #: bisection steps of one leaf path.
 MAX_PATH = 400
+#: enclosure work of one document's certificates (:class:`Work`): one unit costs about 2 us, so
+#: a document at the limit is refused within seconds.
+MAX_WORK = 4_000_000
+#: the precision one unit of work pays for.
+WORK_PRECISION = 1024
 _HALF = Fraction(1, 2)
 #: a coordinate or constraint index: ASCII digits only (``int`` also reads '²' or '٣').
 _DIGITS = re.compile(r"[0-9]+", re.ASCII)
@@ -217,6 +225,30 @@ def _upper(x: Any) -> arb:
     return x[1] if isinstance(x, tuple) else x.upper()
 
 
+class Work:
+    """Enclosure work a re-check may spend, in units of one expression node enclosed once at up
+    to WORK_PRECISION bits (a wider precision counts in proportion): a document is refused with
+    a LimitError once its certificates need more (what a leaf costs is counted before it is
+    enclosed, so the refusal comes within the bound)."""
+
+    def __init__(self, units: int = MAX_WORK) -> None:
+        self.limit = self.left = units
+
+    def spend(self, units: int, where: str) -> None:
+        self.left -= units
+        if self.left < 0:
+            raise LimitError(
+                f"{where}: the certificates need more than {self.limit} units of enclosure work "
+                "(leaves x expression nodes x precision / "
+                f"{WORK_PRECISION} bits, every retry counted)"
+            )
+
+
+def tree_size(t: tuple) -> int:
+    """Nodes of an expression tree."""
+    return 1 + sum(tree_size(c) for c in t[1:] if isinstance(c, tuple))
+
+
 def _settle(
     claim: Any,
     cells: _Cells,
@@ -225,6 +257,7 @@ def _settle(
     grads: list | None,
     precs: Sequence[int],
     need: float = -math.inf,
+    work: tuple[Work, int, str] | None = None,
 ) -> float | None:
     """A proved upper bound of the objective on the cell (-inf for a cell outside S) when the
     leaf's reason re-checks at one of ``precs``; None when it does not. Every enclosure that
@@ -236,6 +269,8 @@ def _settle(
         for prec in precs:
             ctx.prec = prec
             for mode in ("ball", "ep"):
+                if work is not None:  # (budget, nodes this reason encloses, where)
+                    work[0].spend(work[1] * max(1, -(-prec // WORK_PRECISION)), work[2])
                 try:
                     env = cells.env(claim.names, tbox, mode)
                     b: float | None = None
@@ -331,9 +366,13 @@ def _faces(red: Any, claim: Any, names: list[str], root: list) -> set[tuple[int,
     return required
 
 
-def check_interval(doc: dict[str, Any], claim: Any, where: str, need: float = -math.inf) -> Verdict:
+def check_interval(
+    doc: dict[str, Any], claim: Any, where: str, need: float = -math.inf, work: Work | None = None
+) -> Verdict:
     """Re-check an interval certificate against ``claim`` (see the module docstring). A leaf's
-    bound is tightened only until it is <= ``need`` (the bound the caller must prove)."""
+    bound is tightened only until it is <= ``need`` (the bound the caller must prove); the
+    enclosures are paid from ``work`` (a fresh :class:`Work` when None)."""
+    work = Work() if work is None else work
     names = distinct_names(claim.names, f"{where}.problem.variables")
     n = len(names)
     prec = _int_field(doc, "precision_bits", 16, 4096, 53, where)
@@ -356,6 +395,20 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str, need: float = -m
         if isinstance(faces, str):
             return Verdict(False, faces)
         required = faces
+    n_obj = tree_size(claim.objective)
+    n_con = [tree_size(g) for g in claim.constraints]
+    n_mono: list[int] = []
+
+    def cost(why: str) -> int:
+        """Nodes one enclosure of this leaf's reason evaluates."""
+        if why[0] in "cC":
+            return n_con[int(why[1:])]
+        if why == "m":  # the objective twice and every gradient once
+            if not n_mono:
+                n_mono.append(2 * n_obj + sum(tree_size(g) for _, g in claim.gradients() or []))
+            return n_mono[0]
+        return n_obj
+
     total, sup, have = 0, -math.inf, set()
     for k, reg in enumerate(regions):
         w = f"{where}.regions[{k}]"
@@ -411,7 +464,7 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str, need: float = -m
                 tbox[d] = (a, m) if side == 0 else (m, b)
             why = reasons[path]
             grads = claim.gradients() if why == "m" else None
-            bound = _settle(claim, _Cells(root), tbox, why, grads, precs, need)
+            bound = _settle(claim, _Cells(root), tbox, why, grads, precs, need, (work, cost(why), w))
             if bound is None:
                 return Verdict(False, f"{w}: leaf {path!r} ({reasons[path]}) does not re-check")
             sup = max(sup, bound)

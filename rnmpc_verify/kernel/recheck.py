@@ -19,12 +19,12 @@ from __future__ import annotations
 import json
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ..errors import CertificateError, DesignError
-from .certs import Verdict, check_counterexample, check_interval
+from .certs import Verdict, Work, check_counterexample, check_interval
 from .claims import Claim, RebuiltCondition, exact_margin, rebuild_cached
 from .expr import LimitError, parse
 
@@ -163,6 +163,9 @@ def recheck_check_document(doc: Any) -> RecheckReport:
         _same(doc["design"], design.to_dict(), "design")
     except Rejected as exc:
         lines.append(_rejected("design", "the design's normalised form", str(exc)))
+    source_line, source_note = _check_source(source, doc["design_sha256"])
+    lines += [source_line] if source_line else []
+    notes += [source_note] if source_note else []
     memo: dict = {}
     rebuilt = {r: {c.id: c for c in rebuild_cached(design, doc["design_sha256"], r, memo)} for r in readings}
     ids = list(dict.fromkeys(cid for r in readings for cid in rebuilt[r]))
@@ -173,15 +176,18 @@ def recheck_check_document(doc: Any) -> RecheckReport:
         lines.append(_rejected("conditions", f"{len(ids)} conditions", why))
         return RecheckReport(tuple(lines), tuple(notes))
     _check_terminal(doc, design, rebuilt, lines)
+    session, opened = _Session(), []
     for k, cdoc in enumerate(doc["conditions"]):
         mine = [r for r in readings if cdoc["id"] in rebuilt[r]]
         if sorted(cdoc["readings"]) != sorted(mine):
             lines.append(_rejected(cdoc["id"], "readings", "the condition's readings are not the registry's"))
             continue
         for r in mine:
-            lines.append(
-                _one(design, rebuilt[r][cdoc["id"]], r, cdoc, cdoc["readings"][r], f"conditions[{k}]")
+            line, open_ = _one(
+                design, rebuilt[r][cdoc["id"]], r, cdoc, cdoc["readings"][r], f"conditions[{k}]", session
             )
+            opened.append((len(lines), open_))
+            lines.append(line)
         conds = [rebuilt[r][cdoc["id"]] for r in mine]
         flags = [c.cond.no_design_can(c.ctx) for c in conds]
         held = any(cdoc["readings"][r]["verdict"] == "holds" for r in mine)
@@ -193,28 +199,70 @@ def recheck_check_document(doc: Any) -> RecheckReport:
             )
         except Rejected as exc:
             lines.append(_rejected(cdoc["id"], "no_design_can", str(exc)))
-    return RecheckReport(tuple(lines), tuple(notes))
+    _refuted_elsewhere(lines, opened, session)
+    return RecheckReport(tuple(lines), tuple(notes + _fix_notes(doc)))
+
+
+def _check_source(source: str, sha: str) -> tuple[Line | None, str | None]:
+    """design.source against the design: a preset's name is checked (the design file must be
+    that preset's); any other text is the writer's label, said so."""
+    from ..design import PRESETS, load_preset
+    from ..documents.serial import sha256_of
+
+    name = source.removeprefix("preset:") if source.startswith("preset:") else None
+    if name is not None and name in PRESETS:
+        if sha256_of(load_preset(name).raw) != sha:
+            why = f"design.source says preset {name!r}, but design_file is not that preset"
+            return _rejected("design", "design.source", why), None
+        return None, None
+    return None, (
+        f"design.source {source[:80]!r}: the writer's label, not verified "
+        "(the design itself is bound by design_sha256)"
+    )
+
+
+def _fix_notes(doc: dict) -> list[str]:
+    """Fixes are the writer's advice (``fix_status``): none is rebuilt, so none is verified."""
+    n = sum(len(rd["fix"]) for c in doc["conditions"] for rd in c["readings"].values())
+    if not n:
+        return []
+    return [f"fixes: not verified ({n} offered as advice; recheck rebuilds no fix: read them as suggestions)"]
 
 
 def _prescan(doc: dict) -> None:
-    """Every embedded expression and point through the grammar's limits before any rebuilding:
-    a size bomb is refused (exit 2) at the cost of reading it."""
+    """Every embedded expression and point through the grammar's limits, every evidence object
+    through its known keys (:mod:`.shape`), and the work its certificates state through the
+    work limit, before any rebuilding: a size bomb is refused (exit 2) at the cost of reading it."""
+    from .certs import MAX_WORK, tree_size
     from .expr import parse_rational
+    from .shape import check_entry, nominal_work
 
+    work = 0
     for k, c in enumerate(doc["conditions"]):
         for r, rd in c["readings"].items():
+            holder = rd["evidence"].get("engines") if rd["evidence"].get("kind") == "closed_form" else None
+            if isinstance(holder, dict) and set(holder) - {"kind", "problems"}:
+                raise CertificateError(f"conditions[{k}].readings.{r}.evidence.engines: unknown keys")
             entries = _entries(rd["evidence"])
             for i, e in enumerate(entries if isinstance(entries, list) else []):
-                sub = e.get("evidence") if isinstance(e, dict) else None
-                if not isinstance(sub, dict):
-                    continue
-                w = f"conditions[{k}].readings.{r}.evidence.problems[{i}].evidence"
+                w = f"conditions[{k}].readings.{r}.evidence.problems[{i}]"
+                check_entry(e, w)
+                sub, w = e["evidence"], f"{w}.evidence"
                 if "problem" in sub:
                     _check_problem_text(sub["problem"], f"{w}.problem")
+                    if sub.get("method") == "interval_bnb":
+                        p = sub["problem"]
+                        nodes = sum(tree_size(parse(t)) for t in [p["objective"], *p["constraints"]])
+                        work += nominal_work(sub, nodes)
                 pt = sub.get("point")
                 if isinstance(pt, dict):
                     for v, x in pt.items():
                         parse_rational(x, f"{w}.point.{str(v)[:40]}")
+    if work > MAX_WORK:
+        raise LimitError(
+            f"the interval certificates state {work} units of enclosure work (leaves x expression "
+            f"nodes x precision), over the limit of {MAX_WORK}"
+        )
 
 
 def _entries(ev: dict) -> Any:
@@ -240,8 +288,28 @@ def _check_terminal(doc: dict, design: Any, rebuilt: dict[str, dict], lines: lis
             lines.append(Line("terminal_parameters", r, REJECTED, "eps, eps_f (23)", str(exc)))
 
 
-def _one(design: Any, rc: RebuiltCondition, reading: str, cdoc: dict, rdoc: dict, where: str) -> Line:
+@dataclass
+class _Session:
+    """What one document's re-check shares between its claims: the enclosure work left, and
+    the statements its own counterexamples refute (statement -> the refuted problem's name)."""
+
+    work: Work = field(default_factory=Work)
+    refuted: dict[str, str] = field(default_factory=dict)
+
+
+def _statement(claim: Claim) -> str:
+    """A problem's statement, its names left out (the readings state many problems twice)."""
+    return json.dumps(
+        {k: v for k, v in claim.json.items() if k not in ("name", "description")}, sort_keys=True
+    )
+
+
+def _one(
+    design: Any, rc: RebuiltCondition, reading: str, cdoc: dict, rdoc: dict, where: str, session: _Session
+) -> tuple[Line, list[tuple[str, str]]]:
+    """The line of one claim, and the (statement, name) of each of its problems it leaves open."""
     what = "closed form" if rc.closed is not None else f"{len(rc.claims)} for-all problem(s)"
+    open_: list[tuple[str, str]] = []
     try:
         for key, value in rc.spec.items():
             _same(cdoc[key], value, key)
@@ -249,10 +317,25 @@ def _one(design: Any, rc: RebuiltCondition, reading: str, cdoc: dict, rdoc: dict
             _same_result(rdoc, rc.closed, rc.cond)
             status, msg = _settle_closed(rc.closed.verdict, rc)
         else:
-            status, msg = _forall(design, rc, reading, rdoc, f"{where}.readings.{reading}")
+            status, msg, open_ = _forall(design, rc, reading, rdoc, f"{where}.readings.{reading}", session)
     except Rejected as exc:
-        return Line(rc.id, reading, REJECTED, what, str(exc))
-    return Line(rc.id, reading, status, what, msg)
+        return Line(rc.id, reading, REJECTED, what, str(exc)), []
+    return Line(rc.id, reading, status, what, msg), open_
+
+
+def _refuted_elsewhere(lines: list[Line], opened: list[tuple[int, list]], session: _Session) -> None:
+    """A problem the document leaves open although its own counterexample (under another
+    reading or name) refutes the same statement: the claim that holds is "fails", so the
+    line is rejected, never verified (an honest document decides such a twin once)."""
+    for i, keys in opened:
+        hit = next(((name, session.refuted[k]) for k, name in keys if k in session.refuted), None)
+        if hit is not None and lines[i].status != REJECTED:
+            x = lines[i]
+            why = (
+                f"problem {hit[0]!r} is left inconclusive, but the document's own counterexample "
+                f"to {hit[1]!r} refutes the same statement: the claim fails"
+            )
+            lines[i] = Line(x.condition, x.reading, REJECTED, x.rebuilt, why)
 
 
 def _same_result(rdoc: dict, res: Any, cond: Any) -> None:
@@ -305,14 +388,30 @@ def _check_problem_text(p: Any, where: str) -> None:
         parse(iv[1], f"{where}.box[{i}]")
 
 
-def verify_evidence(ev: Any, claim: Claim, where: str, need: float = -math.inf) -> tuple[str, Verdict | None]:
+def verify_evidence(
+    ev: Any, claim: Claim, where: str, need: float = -math.inf, work: Work | None = None
+) -> tuple[str, Verdict | None]:
     """(status the evidence proves, the check's verdict); Rejected when it does not check.
-    ``need``: the sup bound a certificate must prove (its leaves are not tightened below it)."""
+    ``need``: the sup bound a certificate must prove (its leaves are not tightened below it);
+    ``work``: the enclosure work it may spend (a document shares one budget)."""
     from .sos_check import recheck_sos
 
     if not isinstance(ev, dict) or ev.get("kind") not in ("certificate", "counterexample", "sampled"):
         raise CertificateError(f"{where}: evidence kind must be certificate, counterexample or sampled")
     if ev["kind"] == "sampled":
+        if "point" in ev:  # a counterexample relabelled "sampled": what does its point prove?
+            _check_problem_text(ev.get("problem"), f"{where}.problem")
+            same = {k: v for k, v in ev["problem"].items() if k not in ("name", "description")} == {
+                k: v for k, v in claim.json.items() if k not in ("name", "description")
+            }
+            if same and check_counterexample(ev, claim, where).ok:
+                raise Rejected(
+                    f"problem {claim.name!r} is left inconclusive, but its own evidence's point "
+                    "is a counterexample: the claim fails"
+                )
+            from .shape import check_evidence
+
+            check_evidence(ev, where)  # unknown keys: refused
         return "inconclusive", None
     if "problem" not in ev:
         raise CertificateError(f"{where}: a {ev['kind']} carries its problem")
@@ -327,7 +426,7 @@ def verify_evidence(ev: Any, claim: Claim, where: str, need: float = -math.inf) 
         v = check_counterexample(ev, claim, where)
         status = "refuted"
     elif ev.get("method") == "interval_bnb":
-        v = check_interval(ev, claim, where, need)
+        v = check_interval(ev, claim, where, need, work)
         status = "certified"
     elif ev.get("method") == "sos":
         ok, msg = recheck_sos(ev, claim.problem, where)
@@ -369,7 +468,9 @@ def _near(x: Any, lo: Any, hi: Any, above: bool = True) -> bool:
     return a - slack <= x <= (b + slack if above else b)
 
 
-def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: str) -> tuple[str, str]:
+def _forall(
+    design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: str, session: _Session
+) -> tuple[str, str, list[tuple[str, str]]]:
     ev = rdoc["evidence"]
     closed = ev.get("kind") == "closed_form"
     entries = _entries(ev)
@@ -390,7 +491,7 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
         sb = entry.get("sup_bound")
         sb = -math.inf if sb == "-inf" else _number(sb)  # "-inf": every leaf lies outside S
         status, v = verify_evidence(
-            entry.get("evidence"), claim, f"{w}.evidence", -math.inf if sb is None else sb
+            entry.get("evidence"), claim, f"{w}.evidence", -math.inf if sb is None else sb, session.work
         )
         if entry.get("status") != status:
             raise Rejected(
@@ -418,6 +519,7 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
             if not _near(entry["evidence"].get("lhs_float"), *v.lhs):
                 raise Rejected(f"problem {claim.name!r}: lhs_float is not the counterexample's value")
             founds.append(float(mf))
+            session.refuted.setdefault(_statement(claim), claim.name)
         statuses.append(status)
     margin: float | None
     if "refuted" in statuses:
@@ -442,7 +544,8 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
         ", ".join(f"{k} {v}" for k, v in sorted(n.items()))
         + " (every certificate and counterexample re-checked)"
     )
+    open_ = [(_statement(c), c.name) for c, s in zip(rc.claims, statuses, strict=True) if s == "inconclusive"]
     if res.evidence.get("kind") == "closed_form":  # a closed form settled what the engines left
         status, msg = _settle_closed(res.verdict, rc)
-        return status, f"{msg}; engines: {how}"
-    return VERIFIED, f"{verdict}: {how}"
+        return status, f"{msg}; engines: {how}", open_
+    return VERIFIED, f"{verdict}: {how}", open_
