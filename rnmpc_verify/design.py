@@ -70,6 +70,8 @@ __all__ = [
 ]
 
 PRESETS = ("tase2024",)
+#: size of a design file (the presets are about 2 kB).
+MAX_DESIGN_BYTES = 1 << 20
 DISTURBANCE_KINDS = ("heave_dynamics", "constant", "sinusoid", "bang_bang", "sequence")
 WORLD_NAMES = ("tase2024", "flat", "seamounts")
 
@@ -288,15 +290,13 @@ def load_design(path: str | Path | None = None) -> Design:
         return load_preset()
     if str(path) in PRESETS:
         return load_preset(str(path))
+    from .documents.files import read_text
+
     p = Path(path)
-    try:
-        text = p.read_text("utf-8")
-    except FileNotFoundError:
-        raise DesignError(f"design file {str(p)!r} does not exist") from None
-    except IsADirectoryError:
-        raise DesignError(f"design file {str(p)!r} is a directory") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DesignError(f"cannot read design file {str(p)!r}: {exc}") from None
+    if not p.exists() and not p.is_symlink():
+        raise DesignError(f"design file {str(p)!r} does not exist")
+    # a regular file within the limit only: a FIFO, device or socket is refused before reading
+    text = read_text(p, MAX_DESIGN_BYTES, DesignError, "design file")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -13,6 +13,8 @@ lower bound of the violation), never a float seen elsewhere in the search.
 from __future__ import annotations
 
 import itertools
+import math
+import sys
 import time
 from collections.abc import Sequence
 from fractions import Fraction
@@ -275,6 +277,8 @@ def proved_value(ev: dict[str, Any]) -> float:
     txt = ev["lhs"]
     if "+/-" not in txt:
         q = Fraction(txt)
+        if abs(q) > sys.float_info.max:  # past the float range: the largest float below q
+            return sys.float_info.max if q > 0 else -math.inf
         f = float(q)
         return float(np.nextafter(f, -np.inf)) if Fraction(f) > q else f
     old = ctx.prec

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import heapq
 import itertools
+import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -267,7 +268,9 @@ def _value_float(problem: ForallProblem, point: Sequence[Fraction], txt: str) ->
     except CertificateError:  # outside the kernel's grammar (e.g. Piecewise): the text's value
         return _float_of(txt)
     _, exact, ball = sign_at(t, [str(v) for v in problem.variables], list(point))
-    if exact is not None:
+    if exact is not None:  # past the float range: the largest float of its sign, as kernel.arith rounds
+        if abs(exact) > sys.float_info.max:
+            return sys.float_info.max if exact > 0 else -sys.float_info.max
         return float(exact)
     return float(ball.mid()) if ball is not None else _float_of(txt)
 
