@@ -54,11 +54,13 @@ __all__ = [
 MAX_LEAVES = 20_000
 #: bisection steps of one leaf path.
 MAX_PATH = 400
-#: enclosure work of one document's certificates (:class:`Work`): one unit costs about 2 us, so
-#: a document at the limit is refused within seconds.
-MAX_WORK = 4_000_000
-#: the precision one unit of work pays for.
-WORK_PRECISION = 1024
+#: enclosure work of one document's certificates (:class:`Work`), about 3 times what the
+#: repaired preset's document states (33 million units: 28 523 leaves of expressions of about
+#: 1 170 nodes) and spends (28 million); one unit costs about 1.5 us.
+MAX_WORK = 100_000_000
+#: the precision one unit of work pays for (the engines' endpoint precision): a leaf enclosed
+#: at 4 096 bits costs 32 units per node.
+WORK_PRECISION = 128
 _HALF = Fraction(1, 2)
 #: a coordinate or constraint index: ASCII digits only (``int`` also reads '²' or '٣').
 _DIGITS = re.compile(r"[0-9]+", re.ASCII)

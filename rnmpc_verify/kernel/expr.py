@@ -55,7 +55,8 @@ MAX_DEPTH = 60
 MAX_NODES = 20_000
 #: bits of any integer (numerator, denominator, coordinate).
 MAX_INT_BITS = 2048
-#: largest |n| of an integer exponent (a half-integer exponent: |2 n|).
+#: largest |n| of an integer exponent, and of a rational one's value and denominator (sympy's
+#: root extraction of an integer runs for minutes on a denominator near 2^48).
 MAX_EXPONENT = 64
 #: bits (numerator and denominator) of an exact value the kernel computes or lets sympy fold.
 MAX_VALUE_BITS = 1 << 20
@@ -165,11 +166,11 @@ class _Reader:
             e = _fold(ex, f)
             if e is not None and (
                 (e.denominator == 1 and abs(e.numerator) > MAX_EXPONENT)
-                or (e.denominator > 1 and (abs(e) > MAX_EXPONENT or e.denominator >= 2**64))
+                or (e.denominator > 1 and (abs(e) > MAX_EXPONENT or e.denominator > MAX_EXPONENT))
             ):
                 raise LimitError(
                     f"{f}: exponent {str(e)[:40]} is over the limit "
-                    f"(|n| <= {MAX_EXPONENT}, denominator < 2^64)"
+                    f"(|n| <= {MAX_EXPONENT}, denominator <= {MAX_EXPONENT})"
                 )
             return ("Pow", base, ex)
         raise GrammarError(f"{f}: {head[:40]} with {len(args)} arguments is not in the grammar")

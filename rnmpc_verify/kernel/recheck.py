@@ -236,6 +236,7 @@ def _prescan(doc: dict) -> None:
     from .certs import MAX_WORK, tree_size
     from .expr import parse_rational
     from .shape import check_entry, nominal_work
+    from .sos_check import gram_work
 
     work = 0
     for k, c in enumerate(doc["conditions"]):
@@ -254,6 +255,8 @@ def _prescan(doc: dict) -> None:
                         p = sub["problem"]
                         nodes = sum(tree_size(parse(t)) for t in [p["objective"], *p["constraints"]])
                         work += nominal_work(sub, nodes)
+                    elif sub.get("method") == "sos":
+                        gram_work(sub, w)
                 pt = sub.get("point")
                 if isinstance(pt, dict):
                     for v, x in pt.items():

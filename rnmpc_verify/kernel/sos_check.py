@@ -40,6 +40,7 @@ __all__ = [
     "MAX_DEGREE",
     "MAX_BASIS",
     "MAX_GRAM_WORK",
+    "gram_work",
     "MAX_GRAM_ENTRY_BITS",
 ]
 
@@ -332,6 +333,22 @@ def _read_gram(
 
 def _bits(q: Fraction) -> int:
     return q.numerator.bit_length() + q.denominator.bit_length()
+
+
+def gram_work(doc: dict[str, Any], where: str) -> int:
+    """The exact PSD check's cost an SOS certificate states (sum of size^3 of its Gram
+    matrices, read off the lengths of its bases), refused past MAX_GRAM_WORK before anything is
+    read (the same bound :func:`recheck_sos` applies to what it reads)."""
+    mults = doc.get("multipliers")
+    blocks = [doc.get("sigma0"), *(mults if isinstance(mults, list) else [])]
+    sizes = [len(b["basis"]) for b in blocks if isinstance(b, dict) and isinstance(b.get("basis"), list)]
+    work = sum(n**3 for n in sizes)
+    if work > MAX_GRAM_WORK:
+        raise LimitError(
+            f"{where}: Gram matrices of sizes {sorted(sizes)[-3:]} (sum of size^3 {work}) "
+            f"are over the limit of {MAX_GRAM_WORK}"
+        )
+    return work
 
 
 def recheck_sos(doc: dict[str, Any], problem: Any, where: str) -> tuple[bool, str]:

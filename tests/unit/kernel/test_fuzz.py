@@ -1,0 +1,260 @@
+"""Fuzzing the trusted kernel: mutated honest check documents, and random expression trees.
+
+Property (documents): whatever a mutation does to an honest check document, ``recheck`` answers
+with exit 0, 1 or 2 (never an internal error) and returns (a generous hang guard, never a
+timing assertion). The default run draws a few documents (the ``ci`` size); the ``nightly``
+test draws 10 000. Each test prints its counts of exit codes.
+
+Property (expressions): every tree of the grammar, hostile sizes included, is parsed, enclosed,
+evaluated exactly, expanded and re-checked as a one-leaf certificate with only the kernel's own
+errors (exit 2) or a verdict (exit 0 or 1), and returns.
+"""
+
+from __future__ import annotations
+
+import collections
+import copy
+import json
+from fractions import Fraction
+from typing import Any
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from test_hostile_documents import hang_guard
+
+from rnmpc_verify.errors import CertificateError
+
+HOSTILE_ATOMS = [
+    "²³",
+    "①",
+    "٣",
+    "-inf",
+    "nan",
+    "",
+    "x" * 5000,
+    10**400,
+    -(10**400),
+    1e308,
+    -1e-320,
+    True,
+    None,
+    "Pow(Symbol('x', real=True), Mul(Integer(1000000), Integer(1000000)))",
+    "Integer(" + "9" * 700 + ")",
+    "[²³.0]a/o",
+    "a/c①",
+    "/o",
+]
+JSON = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(max_size=20),
+    lambda kids: st.lists(kids, max_size=4) | st.dictionaries(st.text(max_size=8), kids, max_size=4),
+    max_leaves=12,
+)
+VALUES = st.sampled_from(HOSTILE_ATOMS) | JSON
+
+
+def _paths(obj: Any, here: tuple = ()) -> list[tuple]:
+    out = [here]
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            out += _paths(v, here + (k,))
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            out += _paths(v, here + (i,))
+    return out
+
+
+_PATHS: dict[int, list[tuple]] = {}
+
+
+@st.composite
+def mutated(draw: st.DrawFn, honest: dict) -> tuple[dict, str]:
+    """``honest`` with one to three mutations at random places: a value replaced, a key or an
+    element removed, an element repeated, a number nudged."""
+    doc = copy.deepcopy(honest)
+    paths = _PATHS.setdefault(id(honest), _paths(honest))
+    done = []
+    for _ in range(draw(st.integers(1, 3))):
+        path = paths[draw(st.integers(0, len(paths) - 1))]
+        parent: Any = doc
+        try:
+            for k in path[:-1]:
+                parent = parent[k]
+            if path:
+                parent[path[-1]]
+        except (KeyError, IndexError, TypeError):
+            continue  # an earlier mutation removed it
+        op = draw(st.sampled_from(["replace", "remove", "repeat", "nudge"]))
+        if not path:
+            op = "replace"
+        key = path[-1] if path else None
+        if op == "replace":
+            value = draw(VALUES)
+            if path:
+                parent[key] = value
+            else:
+                doc = value
+        elif op == "remove":
+            del parent[key]
+        elif op == "repeat" and isinstance(parent, list):
+            parent.insert(key, copy.deepcopy(parent[key]))
+        elif op == "nudge" and isinstance(parent[key], (int, float)) and not isinstance(parent[key], bool):
+            parent[key] = parent[key] * (1 + draw(st.sampled_from([1e-15, -1e-9, 1.0]))) + 1e-300
+        done.append(f"{op} {'.'.join(map(str, path))[:80]}")
+    return doc, "; ".join(done)
+
+
+def _exit_code(doc: Any) -> int:
+    from rnmpc_verify.kernel import recheck_check_document
+
+    try:
+        return recheck_check_document(json.loads(json.dumps(doc))).exit_code
+    except CertificateError:
+        return 2
+
+
+def _fuzz(honest: dict, data: st.DataObject, counts: collections.Counter) -> None:
+    doc, what = data.draw(mutated(honest), label="mutation")
+    with hang_guard(120):
+        rc = _exit_code(doc)
+    counts[rc] += 1
+    assert rc in (0, 1, 2), what
+
+
+_SLOW = [HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.function_scoped_fixture]
+
+
+def _run_fuzz(honest: dict, n: int) -> collections.Counter:
+    counts: collections.Counter = collections.Counter()
+
+    @settings(max_examples=n, deadline=None, suppress_health_check=_SLOW)
+    @given(data=st.data())
+    def run(data: st.DataObject) -> None:
+        _fuzz(honest, data, counts)
+
+    run()
+    return counts
+
+
+def test_recheck_of_a_mutated_document_is_exit_0_1_or_2(honest: dict) -> None:
+    """Property: see the module docstring (the ci size: 15 documents)."""
+    counts = _run_fuzz(honest, 15)
+    print(f"recheck fuzz (ci): {sum(counts.values())} documents, exit codes {dict(sorted(counts.items()))}")
+    assert sum(counts.values()) >= 10 and set(counts) <= {0, 1, 2}
+
+
+@pytest.mark.slow
+@pytest.mark.nightly
+def test_recheck_fuzz_nightly(honest: dict) -> None:
+    """Property: see the module docstring (10 000 documents)."""
+    counts = _run_fuzz(honest, 10_000)
+    print(
+        f"recheck fuzz (nightly): {sum(counts.values())} documents, exit codes {dict(sorted(counts.items()))}"
+    )
+    assert sum(counts.values()) >= 10_000 and set(counts) <= {0, 1, 2}
+
+
+# --------------------------------------------------------------------------- expression trees
+
+NAMES = ("x", "y")
+LEAF = (
+    st.sampled_from([f"Symbol('{n}', real=True)" for n in NAMES] + ["pi", "E"])
+    | st.integers(-(2**70), 2**70).map(lambda n: f"Integer({n})")
+    | st.sampled_from([2**2047 - 1, 10**300, -(10**600)]).map(lambda n: f"Integer({n})")
+    | st.tuples(st.integers(-1000, 1000), st.integers(1, 2**80)).map(lambda t: f"Rational({t[0]}, {t[1]})")
+    | st.floats(-1e300, 1e300, allow_nan=False).map(lambda f: f"Float('{f!r}', precision=53)")
+)
+
+
+def _node(kids: st.SearchStrategy[str]) -> st.SearchStrategy[str]:
+    nary = st.tuples(st.sampled_from(["Add", "Mul", "Max", "Min"]), st.lists(kids, min_size=2, max_size=6))
+    unary = st.tuples(
+        st.sampled_from(["sin", "cos", "tan", "atan", "exp", "log", "Abs"]), kids.map(lambda k: [k])
+    )
+    exponent = LEAF | st.integers(-70, 70).map(lambda n: f"Integer({n})") | kids
+    power = st.tuples(st.just("Pow"), st.tuples(kids, exponent).map(list))
+    many = st.tuples(st.just("Mul"), st.lists(kids, min_size=50, max_size=400))
+    return (nary | unary | power | many).map(lambda t: f"{t[0]}({', '.join(t[1])})")
+
+
+TREES = st.recursive(LEAF, _node, max_leaves=60)
+
+
+def _one_leaf_certificate(text: str) -> dict:
+    variables = [f"Symbol('{n}', real=True)" for n in NAMES]
+    box = [["Integer(-1)", "Rational(1, 2)"], ["Integer(0)", "Integer(2)"]]
+    problem = {"name": "p", "description": "d", "claim": "c", "variables": variables, "box": box}
+    problem |= {"objective": text, "constraints": []}
+    regions = [{"fixed": None, "leaves": ["/o"]}]
+    return {"kind": "certificate", "method": "interval_bnb", "problem": problem, "regions": regions}
+
+
+def _tree_exit(text: str) -> int:
+    from flint import arb, ctx
+
+    from rnmpc_verify.certify.evidence import recheck_document
+    from rnmpc_verify.kernel.arith import NotPolynomial, Undefined, enclose, exact_value, polynomial, sign_at
+    from rnmpc_verify.kernel.expr import parse, to_sympy
+
+    try:
+        t = parse(text)
+    except CertificateError:
+        return 2
+    point = [Fraction(-1, 3), Fraction(2**2000 + 1, 2**1999)]
+    exact_value(t, dict(zip(NAMES, point, strict=True)))
+    sign_at(t, list(NAMES), point)
+    old = ctx.prec
+    try:
+        for prec in (53, 1024):
+            ctx.prec = prec
+            for mode, env in (
+                ("ball", {"x": arb(0, 1), "y": arb(1, 1)}),
+                ("ep", {"x": (arb(-1), arb(1)), "y": (arb(0), arb(2))}),
+            ):
+                try:
+                    enclose(t, env, mode)
+                except Undefined:
+                    pass
+    finally:
+        ctx.prec = old
+    try:
+        polynomial(t, list(NAMES))
+    except (NotPolynomial, CertificateError):
+        pass
+    to_sympy(t)
+    try:
+        return 0 if recheck_document(_one_leaf_certificate(text)).status == "verified" else 1
+    except CertificateError:
+        return 2
+
+
+def _run_trees(n: int) -> collections.Counter:
+    counts: collections.Counter = collections.Counter()
+
+    @settings(max_examples=n, deadline=None, suppress_health_check=_SLOW)
+    @given(text=TREES)
+    def run(text: str) -> None:
+        with hang_guard(60):
+            rc = _tree_exit(text)
+        counts[rc] += 1
+        assert rc in (0, 1, 2)
+
+    run()
+    return counts
+
+
+def test_every_expression_tree_terminates_with_exit_0_1_or_2() -> None:
+    """Property: see the module docstring (the kernel's own errors only, and it returns)."""
+    counts = _run_trees(60)
+    print(f"expression trees (ci): {sum(counts.values())} trees, exit codes {dict(sorted(counts.items()))}")
+    assert sum(counts.values()) >= 30
+
+
+@pytest.mark.slow
+@pytest.mark.nightly
+def test_expression_trees_nightly() -> None:
+    counts = _run_trees(5_000)
+    print(
+        f"expression trees (nightly): {sum(counts.values())} trees, exit codes {dict(sorted(counts.items()))}"
+    )
+    assert sum(counts.values()) >= 5_000
