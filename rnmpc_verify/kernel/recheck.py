@@ -10,8 +10,18 @@
    counterexample's exact value); a closed form's verdict is proved from its exact margin terms
    (:mod:`.margins`), never by a float comparison.
 
-Limits and malformed input raise :class:`~rnmpc_verify.errors.CertificateError` (exit 2);
-every other failure is a rejected line naming the condition (exit 1).
+4. What it reads but cannot rebuild is bound or said to be unbound: an evidence object has the
+   keys of its kind only (:mod:`.shape`); a problem left inconclusive whose statement the
+   document's own counterexample refutes is rejected; ``design.source`` naming a preset must be
+   that preset, any other source is noted as a label; fixes are the writer's advice and the
+   report says "fixes: not verified".
+
+The file is read through one guard (:mod:`rnmpc_verify.documents.files`: a regular file within
+MAX_FILE_BYTES, no duplicate key, nesting bounded) and every cost is bounded before it is paid:
+the enclosure work the certificates state (:class:`.certs.Work`), Gram sizes, exact sizes and
+exponents (:mod:`.expr`). Limits and malformed input raise
+:class:`~rnmpc_verify.errors.CertificateError` (exit 2); every other failure is a rejected line
+naming the condition (exit 1).
 """
 
 from __future__ import annotations
