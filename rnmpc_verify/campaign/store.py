@@ -14,7 +14,6 @@ that survived a consolidation repeats rows; the first copy wins, they are identi
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from pathlib import Path
@@ -30,11 +29,13 @@ FORMAT = "rnmpc-verify campaign v1"
 
 
 def load_meta(directory: str | Path) -> dict[str, Any]:
+    from ..documents.files import load_json
+
     path = Path(directory) / META_FILE
-    try:
-        meta = json.loads(path.read_text("utf-8"))
-    except (OSError, ValueError) as exc:
-        raise RnmpcError(f"{directory}: not a campaign directory ({path}: {exc})") from None
+    try:  # a regular file within the size limit, no duplicate key, bounded nesting (one guard)
+        meta = load_json(path, RnmpcError, allow_nan=True)
+    except RnmpcError as exc:
+        raise RnmpcError(f"{directory}: not a campaign directory ({exc})") from None
     if not (isinstance(meta, dict) and meta.get("format") == FORMAT):
         raise RnmpcError(f"{path}: not a campaign metadata file (format {meta.get('format')!r})")
     return meta

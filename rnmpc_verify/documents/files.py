@@ -87,10 +87,15 @@ def json_depth(obj: Any) -> int:
     return depth
 
 
-def parse_json(text: str, error: type[RnmpcError], where: str, max_depth: int = MAX_JSON_DEPTH) -> Any:
-    """``text`` as JSON: no duplicate key, no NaN or infinity literal, nested at most ``max_depth``."""
+def parse_json(
+    text: str, error: type[RnmpcError], where: str, max_depth: int = MAX_JSON_DEPTH, allow_nan: bool = False
+) -> Any:
+    """``text`` as JSON: no duplicate key, nested at most ``max_depth``, and no NaN or infinity
+    literal unless ``allow_nan`` (files Python's ``json.dumps`` wrote by default may hold them)."""
 
     def constant(name: str) -> Any:
+        if allow_nan:
+            return float(name)
         raise ValueError(f"{name} is not a JSON number")
 
     try:
@@ -106,6 +111,8 @@ def parse_json(text: str, error: type[RnmpcError], where: str, max_depth: int = 
     return data
 
 
-def load_json(path: str | Path, error: type[RnmpcError], limit: int = MAX_DOCUMENT_BYTES) -> Any:
+def load_json(
+    path: str | Path, error: type[RnmpcError], limit: int = MAX_DOCUMENT_BYTES, allow_nan: bool = False
+) -> Any:
     """The JSON document in file ``path``: :func:`read_text` then :func:`parse_json`."""
-    return parse_json(read_text(path, limit, error, "document"), error, str(path))
+    return parse_json(read_text(path, limit, error, "document"), error, str(path), allow_nan=allow_nan)

@@ -130,9 +130,12 @@ def _plain(o: Any) -> Any:
 
 def load_trajectory(directory: str | Path, stem: str = "trajectory") -> Trajectory:
     """Read a trajectory written by :meth:`Trajectory.save` (the document is validated)."""
+    from ..documents.files import load_json
+
     d = Path(directory)
     try:
-        doc = TrajectoryDocument.model_validate_json((d / f"{stem}.json").read_text("utf-8"))
+        # a regular file within the size limit, no duplicate key, bounded nesting (one guard)
+        doc = TrajectoryDocument.model_validate(load_json(d / f"{stem}.json", SimulationError))
         with np.load(d / f"{stem}.npz") as npz:
             arr = {k: npz[k] for k in ARRAY_DOC}
     except ValidationError as exc:
