@@ -482,6 +482,26 @@ def check_interval(
     )
 
 
+def _float(q: Fraction) -> float | None:
+    try:
+        return float(q)
+    except OverflowError:
+        return None
+
+
+def _nth(texts: Any, j: int) -> Any:
+    return texts[j] if isinstance(texts, list) and j < len(texts) else None
+
+
+def _shows(entry: Any, j: int, text: str | None, exact: Fraction | None) -> bool:
+    """A constraints_at_point entry states constraint j, its text and (when exact) its value."""
+    if not isinstance(entry, dict) or entry.get("index") != j:
+        return False
+    if text is not None and entry.get("constraint") != f"{text} <= 0":
+        return False
+    return exact is None or entry.get("value") == str(exact)
+
+
 def check_counterexample(doc: dict[str, Any], claim: Any, where: str) -> Verdict:
     """Re-check a counterexample point against ``claim`` exactly."""
     names = distinct_names(claim.names, f"{where}.problem.variables")
@@ -495,16 +515,35 @@ def check_counterexample(doc: dict[str, Any], claim: Any, where: str) -> Verdict
     shown = doc.get("point_float")
     if shown is not None and (
         not isinstance(shown, dict)
-        or any(shown.get(v) != float(p) for v, p in zip(names, point, strict=False))
+        or any(shown.get(v) != _float(p) for v, p in zip(names, point, strict=False))
     ):
         return Verdict(False, "point_float is not the point")
+    readable = claim.json.get("readable") if isinstance(claim.json.get("readable"), dict) else {}
+    shown_cons = doc.get("constraints_at_point", [])
+    if not isinstance(shown_cons, list) or len(shown_cons) not in (0, len(claim.constraints)):
+        return Verdict(False, "constraints_at_point does not list the claim's constraints")
     for j, g in enumerate(claim.constraints):
-        s, _, _ = sign_at(g, names, point)
+        s, exact_g, _ = sign_at(g, names, point)
         if s is None or s > 0:
             return Verdict(False, f"constraint {j} is not certainly <= 0 at the point")
+        if shown_cons and not _shows(shown_cons[j], j, _nth(readable.get("constraints"), j), exact_g):
+            return Verdict(
+                False, f"constraints_at_point[{j}] is not constraint {j} and its value at the point"
+            )
     s, exact, ball = sign_at(claim.objective, names, point)
     if s is None or s <= 0:
         return Verdict(False, "the objective is not certainly > 0 at the point")
+    # what a reader sees beside the proof: the inequality, its right side, the exact value
+    text_ok = doc.get("inequality") in (
+        None,
+        f"{readable['objective']} <= 0" if "objective" in readable else None,
+    )
+    if (
+        not text_ok
+        or doc.get("rhs", "0") != "0"
+        or (exact is not None and doc.get("lhs", str(exact)) != str(exact))
+    ):
+        return Verdict(False, "the counterexample's inequality, lhs or rhs is not the claim's and its value")
     if exact is not None:
         lhs, text = (arb_of(exact), arb_of(exact)), str(exact)
     elif ball is not None:

@@ -156,6 +156,26 @@ def test_a_fails_downgraded_to_inconclusive_is_not_verified(honest: dict) -> Non
     assert rep.exit_code == 1 and {"theorem1.terminal_invariance", "terminal.input_admissible"} <= bad
 
 
+@pytest.mark.parametrize(
+    "edit",
+    [
+        lambda ev: ev.update(lhs="1" + "0" * 100),
+        lambda ev: ev.update(inequality="the vehicle hits the seafloor <= 0"),
+        lambda ev: ev.update(rhs="-1"),
+        lambda ev: ev["constraints_at_point"][0].update(value="-1000"),
+        lambda ev: ev["constraints_at_point"][0].update(constraint="nothing <= 0"),
+    ],
+)
+def test_what_a_counterexample_shows_is_its_own(doc: dict, tmp_path: Path, edit: Any) -> None:
+    """The inequality, lhs, rhs and constraint values a reader sees beside a counterexample
+    were never compared with the point: each edit now rejects the claim."""
+    entry = problems(doc, "terminal.input_admissible", "literal")[0]
+    assert entry["status"] == "refuted" and entry["evidence"]["constraints_at_point"]
+    edit(entry["evidence"])
+    rc, out, _ = recheck_main(doc, tmp_path)
+    assert rc == 1 and "terminal.input_admissible[literal]" in out.split("rejected", 1)[-1], out
+
+
 def test_public_recheck_file_binds_claims(doc: dict, tmp_path: Path) -> None:
     """rv.recheck_file verified the proofs of a document with forged verdicts ("58 verified");
     now it is the bound re-check, and the proof-only walk says so in its name."""
