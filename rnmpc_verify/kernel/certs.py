@@ -23,6 +23,7 @@ margin): the largest proved upper bound over the leaves, rounded up to a float.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -32,7 +33,7 @@ from flint import arb, ctx
 
 from ..errors import CertificateError
 from .arith import NotPolynomial, Undefined, arb_of, const_enclosure, enclose, float_up, polynomial, sign_at
-from .expr import LimitError, parse_rational
+from .expr import LimitError, distinct_names, parse_rational
 
 __all__ = [
     "Verdict",
@@ -43,6 +44,9 @@ __all__ = [
     "homogeneous_ok",
     "MAX_LEAVES",
     "MAX_PATH",
+    "MAX_WORK",
+    "Work",
+    "tree_size",
 ]
 
 #: leaves of one interval certificate (the repaired preset's largest needs 1 566; a plan that
@@ -50,7 +54,16 @@ __all__ = [
 MAX_LEAVES = 20_000
 #: bisection steps of one leaf path.
 MAX_PATH = 400
+#: enclosure work of one document's certificates (:class:`Work`), about 3 times what the
+#: repaired preset's document states (33 million units: 28 523 leaves of expressions of about
+#: 1 170 nodes) and spends (28 million); one unit costs about 1.5 us.
+MAX_WORK = 100_000_000
+#: the precision one unit of work pays for (the engines' endpoint precision): a leaf enclosed
+#: at 4 096 bits costs 32 units per node.
+WORK_PRECISION = 128
 _HALF = Fraction(1, 2)
+#: a coordinate or constraint index: ASCII digits only (``int`` also reads '²' or '٣').
+_DIGITS = re.compile(r"[0-9]+", re.ASCII)
 
 
 @dataclass(frozen=True)
@@ -156,7 +169,7 @@ def _parse_path(path: str, n: int, where: str) -> list[tuple[int, int]]:
             j = path.find("]", i)
             body = path[i + 1 : j] if j > 0 else ""
             d, _, s = body.partition(".")
-            if not (d.isdigit() and s in ("0", "1") and len(d) < 4 and 13 <= int(d)):
+            if not (_DIGITS.fullmatch(d) and s in ("0", "1") and len(d) < 4 and 13 <= int(d)):
                 raise CertificateError(f"{where}: bad step {path[i : i + 12]!r} in a leaf path")
             out.append((int(d), int(s)))
             i = j + 1
@@ -214,6 +227,30 @@ def _upper(x: Any) -> arb:
     return x[1] if isinstance(x, tuple) else x.upper()
 
 
+class Work:
+    """Enclosure work a re-check may spend, in units of one expression node enclosed once at up
+    to WORK_PRECISION bits (a wider precision counts in proportion): a document is refused with
+    a LimitError once its certificates need more (what a leaf costs is counted before it is
+    enclosed, so the refusal comes within the bound)."""
+
+    def __init__(self, units: int = MAX_WORK) -> None:
+        self.limit = self.left = units
+
+    def spend(self, units: int, where: str) -> None:
+        self.left -= units
+        if self.left < 0:
+            raise LimitError(
+                f"{where}: the certificates need more than {self.limit} units of enclosure work "
+                "(leaves x expression nodes x precision / "
+                f"{WORK_PRECISION} bits, every retry counted)"
+            )
+
+
+def tree_size(t: tuple) -> int:
+    """Nodes of an expression tree."""
+    return 1 + sum(tree_size(c) for c in t[1:] if isinstance(c, tuple))
+
+
 def _settle(
     claim: Any,
     cells: _Cells,
@@ -222,6 +259,7 @@ def _settle(
     grads: list | None,
     precs: Sequence[int],
     need: float = -math.inf,
+    work: tuple[Work, int, str] | None = None,
 ) -> float | None:
     """A proved upper bound of the objective on the cell (-inf for a cell outside S) when the
     leaf's reason re-checks at one of ``precs``; None when it does not. Every enclosure that
@@ -233,6 +271,8 @@ def _settle(
         for prec in precs:
             ctx.prec = prec
             for mode in ("ball", "ep"):
+                if work is not None:  # (budget, nodes this reason encloses, where)
+                    work[0].spend(work[1] * max(1, -(-prec // WORK_PRECISION)), work[2])
                 try:
                     env = cells.env(claim.names, tbox, mode)
                     b: float | None = None
@@ -328,10 +368,15 @@ def _faces(red: Any, claim: Any, names: list[str], root: list) -> set[tuple[int,
     return required
 
 
-def check_interval(doc: dict[str, Any], claim: Any, where: str, need: float = -math.inf) -> Verdict:
+def check_interval(
+    doc: dict[str, Any], claim: Any, where: str, need: float = -math.inf, work: Work | None = None
+) -> Verdict:
     """Re-check an interval certificate against ``claim`` (see the module docstring). A leaf's
-    bound is tightened only until it is <= ``need`` (the bound the caller must prove)."""
-    names, n = list(claim.names), len(claim.names)
+    bound is tightened only until it is <= ``need`` (the bound the caller must prove); the
+    enclosures are paid from ``work`` (a fresh :class:`Work` when None)."""
+    work = Work() if work is None else work
+    names = distinct_names(claim.names, f"{where}.problem.variables")
+    n = len(names)
     prec = _int_field(doc, "precision_bits", 16, 4096, 53, where)
     ep_prec = _int_field(doc, "endpoint_precision_bits", 16, 4096, 128, where)
     precs = sorted({prec, max(prec, ep_prec), 4 * max(prec, ep_prec)})
@@ -352,6 +397,20 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str, need: float = -m
         if isinstance(faces, str):
             return Verdict(False, faces)
         required = faces
+    n_obj = tree_size(claim.objective)
+    n_con = [tree_size(g) for g in claim.constraints]
+    n_mono: list[int] = []
+
+    def cost(why: str) -> int:
+        """Nodes one enclosure of this leaf's reason evaluates."""
+        if why[0] in "cC":
+            return n_con[int(why[1:])]
+        if why == "m":  # the objective twice and every gradient once
+            if not n_mono:
+                n_mono.append(2 * n_obj + sum(tree_size(g) for _, g in claim.gradients() or []))
+            return n_mono[0]
+        return n_obj
+
     total, sup, have = 0, -math.inf, set()
     for k, reg in enumerate(regions):
         w = f"{where}.regions[{k}]"
@@ -384,7 +443,12 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str, need: float = -m
                 return Verdict(False, f"{w}: leaf {path!r} appears twice")
             if not (
                 why in ("o", "O", "m")
-                or (why[:1] in ("c", "C") and why[1:].isdigit() and int(why[1:]) < len(claim.constraints))
+                or (
+                    why[:1] in ("c", "C")
+                    and _DIGITS.fullmatch(why[1:])
+                    and len(why) < 8
+                    and int(why[1:]) < len(claim.constraints)
+                )
             ):
                 return Verdict(False, f"{w}: leaf {path!r} has an unknown reason {why[:12]!r}")
             steps_of[path] = _parse_path(path, n, w)
@@ -402,7 +466,7 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str, need: float = -m
                 tbox[d] = (a, m) if side == 0 else (m, b)
             why = reasons[path]
             grads = claim.gradients() if why == "m" else None
-            bound = _settle(claim, _Cells(root), tbox, why, grads, precs, need)
+            bound = _settle(claim, _Cells(root), tbox, why, grads, precs, need, (work, cost(why), w))
             if bound is None:
                 return Verdict(False, f"{w}: leaf {path!r} ({reasons[path]}) does not re-check")
             sup = max(sup, bound)
@@ -418,9 +482,29 @@ def check_interval(doc: dict[str, Any], claim: Any, where: str, need: float = -m
     )
 
 
+def _float(q: Fraction) -> float | None:
+    try:
+        return float(q)
+    except OverflowError:
+        return None
+
+
+def _nth(texts: Any, j: int) -> Any:
+    return texts[j] if isinstance(texts, list) and j < len(texts) else None
+
+
+def _shows(entry: Any, j: int, text: str | None, exact: Fraction | None) -> bool:
+    """A constraints_at_point entry states constraint j, its text and (when exact) its value."""
+    if not isinstance(entry, dict) or entry.get("index") != j:
+        return False
+    if text is not None and entry.get("constraint") != f"{text} <= 0":
+        return False
+    return exact is None or entry.get("value") == str(exact)
+
+
 def check_counterexample(doc: dict[str, Any], claim: Any, where: str) -> Verdict:
     """Re-check a counterexample point against ``claim`` exactly."""
-    names = list(claim.names)
+    names = distinct_names(claim.names, f"{where}.problem.variables")
     pt = doc.get("point")
     if not isinstance(pt, dict) or sorted(pt) != sorted(names):
         raise CertificateError(f"{where}.point: gives every variable {names} exactly")
@@ -431,16 +515,35 @@ def check_counterexample(doc: dict[str, Any], claim: Any, where: str) -> Verdict
     shown = doc.get("point_float")
     if shown is not None and (
         not isinstance(shown, dict)
-        or any(shown.get(v) != float(p) for v, p in zip(names, point, strict=False))
+        or any(shown.get(v) != _float(p) for v, p in zip(names, point, strict=False))
     ):
         return Verdict(False, "point_float is not the point")
+    readable = claim.json.get("readable") if isinstance(claim.json.get("readable"), dict) else {}
+    shown_cons = doc.get("constraints_at_point", [])
+    if not isinstance(shown_cons, list) or len(shown_cons) not in (0, len(claim.constraints)):
+        return Verdict(False, "constraints_at_point does not list the claim's constraints")
     for j, g in enumerate(claim.constraints):
-        s, _, _ = sign_at(g, names, point)
+        s, exact_g, _ = sign_at(g, names, point)
         if s is None or s > 0:
             return Verdict(False, f"constraint {j} is not certainly <= 0 at the point")
+        if shown_cons and not _shows(shown_cons[j], j, _nth(readable.get("constraints"), j), exact_g):
+            return Verdict(
+                False, f"constraints_at_point[{j}] is not constraint {j} and its value at the point"
+            )
     s, exact, ball = sign_at(claim.objective, names, point)
     if s is None or s <= 0:
         return Verdict(False, "the objective is not certainly > 0 at the point")
+    # what a reader sees beside the proof: the inequality, its right side, the exact value
+    text_ok = doc.get("inequality") in (
+        None,
+        f"{readable['objective']} <= 0" if "objective" in readable else None,
+    )
+    if (
+        not text_ok
+        or doc.get("rhs", "0") != "0"
+        or (exact is not None and doc.get("lhs", str(exact)) != str(exact))
+    ):
+        return Verdict(False, "the counterexample's inequality, lhs or rhs is not the claim's and its value")
     if exact is not None:
         lhs, text = (arb_of(exact), arb_of(exact)), str(exact)
     elif ball is not None:
