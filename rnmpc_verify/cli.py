@@ -123,12 +123,28 @@ def output_arg(p: argparse.ArgumentParser, marker: str) -> None:
     p.set_defaults(output_marker=marker)
 
 
+#: the largest --budget [s]: the work it buys is counted in integers, and beyond this a run is
+#: a hang, not an answer.
+MAX_BUDGET_S = 1e6
+
+
+def _budget(text: str) -> float:
+    """--budget's number: finite and at most :data:`MAX_BUDGET_S` ("inf" or 1e400 overflowed
+    the work count)."""
+    import math
+
+    value = float(text)
+    if not math.isfinite(value) or value > MAX_BUDGET_S:
+        raise argparse.ArgumentTypeError(f"--budget must be a finite number of seconds <= {MAX_BUDGET_S:g}; got {text!r}")
+    return value
+
+
 def budget_arg(p: argparse.ArgumentParser) -> None:
     from .report.build import check_budget
 
     p.add_argument(
         "--budget",
-        type=_checked(check_budget, float),
+        type=_checked(check_budget, _budget),
         default=None,
         metavar="SECONDS",
         help="work budget per for-all condition, in seconds at nominal speed (> 0); "

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
 import sympy as sp
 
 from ..design import Design
-from ..settings import FAILS, HOLDS, READINGS
+from ..settings import FAILS, HOLDS, INCONCLUSIVE, READINGS
 from .common import ReadingResult, check_reading
 
 if TYPE_CHECKING:
@@ -34,7 +34,15 @@ if TYPE_CHECKING:
     from .lemma2 import CostConstants
     from .theorem2 import FeasibilityTerms
 
-__all__ = ["ReadingContext", "Condition", "ForallCondition", "FIX_PARAMETERS", "num", "per_context"]
+__all__ = [
+    "ReadingContext",
+    "Condition",
+    "ForallCondition",
+    "FIX_PARAMETERS",
+    "num",
+    "per_context",
+    "settled",
+]
 
 #: the design keys a single-parameter fix may vary (weights: scaled as a whole).
 FIX_PARAMETERS = (
@@ -94,6 +102,7 @@ class ReadingContext:
         self.design = design
         self.reading = check_reading(reading)
         self._results: dict[str, ReadingResult] = {}
+        self._floats: dict[str, ReadingResult] = {}
         self._memo: dict[tuple[str, str, str], Any] = {}
 
     @contextmanager
@@ -160,12 +169,59 @@ class ReadingContext:
             "bounds": [b.to_json() for b in tp.bounds],
         }
 
-    def result(self, cond: Condition) -> ReadingResult:
-        """``cond.evaluate(self)``, once per context (closed forms)."""
-        if cond.id not in self._results:
+    def float_result(self, cond: Condition) -> ReadingResult:
+        """``cond.evaluate(self)`` as the floats decide it, once per context (the fix search
+        bisects on it: its resolution, 1e-9 relative, is far coarser than a tie)."""
+        if cond.id not in self._floats:
             with self.active():
-                self._results[cond.id] = cond.evaluate(self)
+                self._floats[cond.id] = cond.evaluate(self)
+        return self._floats[cond.id]
+
+    def result(self, cond: Condition) -> ReadingResult:
+        """A closed form's result, once per context, its verdict settled from its exact margin
+        terms (:func:`settled`)."""
+        if cond.id not in self._results:
+            res = self.float_result(cond)
+            with self.active():
+                self._results[cond.id] = settled(cond, self, res)
         return self._results[cond.id]
+
+
+#: what an exact margin's construction or settlement may raise on an extreme design (its
+#: verdict is then inconclusive, with the reason).
+_EXACT_ERRORS = (ArithmeticError, ValueError, TypeError, RecursionError, MemoryError)
+
+
+def settled(cond: Condition, ctx: ReadingContext, res: ReadingResult) -> ReadingResult:
+    """``res`` with a closed form's verdict as its exact margin terms prove it.
+
+    A float margin can round a value of -2e-16 to 0.0 (a false "holds") or a tie to a
+    negative float: a closed form's holds / fails is therefore what the terms
+    (:meth:`Condition.exact_margins`) prove when the re-check kernel settles them in
+    outward-rounded arithmetic (:func:`..kernel.margins.settle`), the very test ``recheck``
+    applies. Where the floats and the terms agree, ``res`` is returned unchanged; where the
+    terms prove the other verdict it is theirs; where they prove neither (no term derived, a
+    sign not proved within the kernel's precisions) the verdict is inconclusive. Either way
+    ``values["exact_verdict"]`` says why. An inconclusive result claims nothing and is kept.
+    """
+    from dataclasses import replace
+
+    from ..kernel.margins import settle
+
+    if res.verdict not in (HOLDS, FAILS) or res.evidence.get("kind") != "closed_form":
+        return res
+    try:
+        terms = cond.exact_margins(ctx)
+        proved, how = (None, "no exact margin is derived") if terms is None else settle(terms)
+    except _EXACT_ERRORS as exc:
+        proved, how = None, f"its exact margin could not be built ({type(exc).__name__})"
+    if proved == res.verdict:
+        return res
+    if proved is None:
+        note = f"inconclusive: the floats say {res.verdict}, but exactly {how}"
+        return replace(res, verdict=INCONCLUSIVE, values={**res.values, "exact_verdict": note})
+    note = f"{proved}: the floats say {res.verdict} (round-off at the boundary); exactly {how}"
+    return replace(res, verdict=proved, values={**res.values, "exact_verdict": note})
 
 
 @dataclass(frozen=True)
@@ -189,12 +245,15 @@ class Condition:
     forall: ClassVar[bool] = False
 
     def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        """The closed form in floats; callers read :meth:`ReadingContext.result`, whose verdict
+        is settled exactly (:func:`settled`)."""
         raise NotImplementedError(f"{self.id} has no closed form")
 
     def fix_judge(self, ctx: ReadingContext) -> tuple[bool, float | None] | None:
-        """(holds, margin) of the condition on ``ctx``'s design, for the fix search; None when
-        only the certificate engines can tell."""
-        res = ctx.result(self)
+        """(holds, margin) of the condition on ``ctx``'s design, for the fix search (in floats:
+        the value it offers is then settled exactly); None when only the certificate engines
+        can tell."""
+        res = ctx.float_result(self)
         return res.verdict == HOLDS, res.margin
 
     def no_fix_reason(self, ctx: ReadingContext) -> str | None:

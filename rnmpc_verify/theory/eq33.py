@@ -98,6 +98,7 @@ def margin_expr(design: Design, reading: str) -> sp.Expr:
 # --------------------------------------------------------------------------- the condition
 
 from dataclasses import dataclass  # noqa: E402
+from typing import Any  # noqa: E402
 
 from ..settings import HOLDS  # noqa: E402
 from .condition import Condition, ReadingContext, num  # noqa: E402
@@ -108,13 +109,14 @@ class _Eq33(Condition):
     def evaluate(self, ctx: ReadingContext) -> ReadingResult:
         return evaluate(ctx.design, ctx.reading)
 
-    def exact_margins(self, ctx: ReadingContext) -> list[sp.Expr]:
+    def exact_margins(self, ctx: ReadingContext) -> list[Any]:
         """n_max - N of (33) with every value exact."""
         from .exact import exact_decimal
+        from .exact_terms import Margin
 
         d = ctx.design
         env = {W_MAX: exact_decimal(d.limits.heave_max), DT: exact_decimal(d.mpc.dt)}
-        return [margin_expr(d, ctx.reading).subs(env)]
+        return [Margin(margin_expr(d, ctx.reading).subs(env), label="(33): n_max - N")]
 
     def boundary(self, ctx: ReadingContext, param: str) -> tuple[list[sp.Expr], sp.Symbol] | None:
         """The margin of (33) with every value exact but w_bar or dt."""

@@ -159,7 +159,7 @@ from dataclasses import dataclass  # noqa: E402
 
 from ..settings import FAILS, HOLDS, INCONCLUSIVE  # noqa: E402
 from .common import ReadingResult  # noqa: E402
-from .condition import ForallCondition, ReadingContext, num  # noqa: E402
+from .condition import ForallCondition, ReadingContext, num, settled  # noqa: E402
 
 
 def exact_env(design: Design) -> dict[sp.Symbol, sp.Expr]:
@@ -242,6 +242,8 @@ class _Property1(ForallCondition):
                 "engines": evidence,
             }
             verdict = HOLDS if margin >= 0 else FAILS
+            res = ReadingResult(verdict, {**self.values(ctx), **counts}, margin, evidence)
+            return settled(self, ctx, res)  # a float of a 1e-400 difference is a signed 0
         return ReadingResult(verdict, {**self.values(ctx), **counts}, margin, evidence)
 
     def summary(self, result: ReadingResult) -> str:
