@@ -135,7 +135,9 @@ def _budget(text: str) -> float:
 
     value = float(text)
     if not math.isfinite(value) or value > MAX_BUDGET_S:
-        raise argparse.ArgumentTypeError(f"--budget must be a finite number of seconds <= {MAX_BUDGET_S:g}; got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"--budget must be a finite number of seconds <= {MAX_BUDGET_S:g}; got {text!r}"
+        )
     return value
 
 

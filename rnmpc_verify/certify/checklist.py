@@ -59,7 +59,7 @@ def closed_form(design: Design, cid: str, reading: str) -> ReadingResult:
     cond = registry.get(cid)
     if cond.forall:
         raise KeyError(f"{cid} is not a closed-form condition")
-    return cond.evaluate(ReadingContext(design, reading))
+    return ReadingContext(design, reading).result(cond)  # its verdict settled exactly
 
 
 Tell = Callable[[str], None]

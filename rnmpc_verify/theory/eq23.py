@@ -158,6 +158,28 @@ def _collision(lo: EpsilonBound, hi: EpsilonBound) -> str:
     return f"no eps: {lo.source} needs eps >= {lo.value:.6g}, but {hi.source} needs eps <= {hi.value:.6g}"
 
 
+def _lowest_level(design: Design, reading: str, eps: float, beta: float) -> float:
+    """eps_f = (lambda_max(P) - c) eps^2 of (23), as the float at or above the exact value.
+
+    The float product beta * eps * eps can round below the exact beta eps^2 (eps = 1/64 - 1 ulp),
+    and (23)'s lower end then fails exactly although the floats say it holds: the float is
+    raised ulp by ulp until the kernel proves eps_f - beta eps^2 >= 0 (a few steps at most).
+    """
+    from ..kernel.margins import Term, term_sign
+    from .exact_terms import cost
+
+    f = beta * eps * eps
+    if not (math.isfinite(f) and f > 0):
+        return f
+    exact = cost(design, reading).beta * sp.Rational(eps) ** 2
+    for _ in range(8):
+        s = term_sign(Term(sp.Rational(f) - exact))
+        if s is not None and s >= 0:
+            return f
+        f = math.nextafter(f, math.inf)
+    return f
+
+
 @per_context
 def terminal_parameters(design: Design, reading: str) -> TerminalParameters:
     """The design's eps / eps_f if set, else a choice from the admissible range (see the class)."""
@@ -170,7 +192,7 @@ def terminal_parameters(design: Design, reading: str) -> TerminalParameters:
 
     if t.epsilon is not None:
         eps = t.epsilon
-        eps_f = t.epsilon_f if t.epsilon_f is not None else beta * eps * eps
+        eps_f = t.epsilon_f if t.epsilon_f is not None else _lowest_level(design, reading, eps, beta)
         bad = [b.source for b in bounds[1:] if not b.ok(eps)]
         if not (beta * eps * eps <= eps_f <= upper * eps * eps):
             bad.append(f"(23): eps_f = {eps_f:.6g} outside [{beta * eps * eps:.6g}, {upper * eps * eps:.6g}]")
@@ -217,7 +239,7 @@ def terminal_parameters(design: Design, reading: str) -> TerminalParameters:
         eps = 0.5 * (max(lo, 0.0) + hi)
         return TerminalParameters(
             eps,
-            beta * eps * eps,
+            _lowest_level(design, reading, eps, beta),
             True,
             "chosen: eps = midpoint of the admissible interval, eps_f = (lambda_max(P) - c) eps^2",
             bounds,
@@ -226,7 +248,7 @@ def terminal_parameters(design: Design, reading: str) -> TerminalParameters:
     fallback = FALLBACK_SHRINK * hi if hi > 0 and math.isfinite(hi) else None
     return TerminalParameters(
         fallback,
-        beta * fallback**2 if fallback is not None else None,
+        _lowest_level(design, reading, fallback, beta) if fallback is not None else None,
         False,
         _collision(blo, bhi),
         bounds,
