@@ -33,6 +33,7 @@ from __future__ import annotations
 import copy
 import difflib
 import math
+import sys
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -67,6 +68,12 @@ __all__ = [
     "DISTURBANCE_KINDS",
     "WORLD_NAMES",
     "MAX_MAGNITUDE",
+    "MIN_MAGNITUDE",
+    "MAX_HORIZON",
+    "MAX_WAYPOINTS",
+    "MAX_SEQUENCE",
+    "MAX_BEAMS",
+    "MAX_SEED",
 ]
 
 PRESETS = ("tase2024",)
@@ -372,7 +379,7 @@ def _check(cond: bool, path: str, message: str) -> None:
 def _matrix(value: list[Any], n: int, path: str) -> Matrix:
     def num(v: Any, where: str) -> float:
         _check(isinstance(v, (int, float)) and not isinstance(v, bool), where, f"must be a number; got {v!r}")
-        _check(math.isfinite(v), where, f"must be finite; got {v!r}")
+        _check(isinstance(v, int) or math.isfinite(v), where, f"must be finite; got {v!r}")
         return float(v)
 
     if len(value) == n and all(not isinstance(v, list) for v in value):
@@ -404,6 +411,22 @@ def _matrix(value: list[Any], n: int, path: str) -> Matrix:
 #: squares and products (k1^2 dt^2, u_bar^2 dt^2, 2 Q, ...) leave the float range, so the
 #: theorems' closed forms could not be evaluated; 1e30 keeps products of ten of them finite.
 MAX_MAGNITUDE = 1e30
+#: smallest non-zero magnitude of a number in a design file: the smallest normal float. A
+#: subnormal value (5e-324) has lost most of its 53 bits, and the computation divides by steps
+#: and rates (2 beta / delta beta, R / (v dt), 1 / rate): a division by it overflows or, where
+#: it rounds to 0 in radians, divides by zero.
+MIN_MAGNITUDE = sys.float_info.min
+#: largest horizon N: the fix search builds N + 200 horizons' exact radii (N = 500 took 1 GB,
+#: N = 100000 grew to 23.8 GB, N = 10^6 aborted in GNU MP); the paper's N is 5.
+MAX_HORIZON = 200
+#: most waypoints: each leg poses its own for-all problems and exact terms.
+MAX_WAYPOINTS = 256
+#: most samples of a "sequence" disturbance.
+MAX_SEQUENCE = 100_000
+#: most sonar beams 2 beta / delta beta + 1 (the paper's sonar has 512): every scan casts each.
+MAX_BEAMS = 65_536
+#: largest seed: numpy's generators take any integer, a seed is kept as a 64-bit one in rows.
+MAX_SEED = 2**63 - 1
 _INT_KEYS = {("mpc", "horizon"), ("disturbance", "seed"), ("world", "seed")}
 
 
@@ -415,13 +438,28 @@ def _check_magnitudes(node: Any, loc: tuple[Any, ...]) -> None:
         for i, v in enumerate(node):
             _check_magnitudes(v, (*loc, i))
     elif isinstance(node, (int, float)) and not isinstance(node, bool) and loc[:2] not in _INT_KEYS:
+        # an int compares with the float bounds exactly (float() of a 400-digit one overflows);
         # non-finite values are named by the checks below ("must be finite")
+        finite = isinstance(node, int) or math.isfinite(node)
         _check(
-            not math.isfinite(node) or abs(node) <= MAX_MAGNITUDE,
+            not finite or abs(node) <= MAX_MAGNITUDE,
             _path(loc),
             f"must be at most {MAX_MAGNITUDE:g} in magnitude (products of design values must "
-            f"stay within the float range); got {node!r}",
+            f"stay within the float range); got {_short(node)}",
         )
+        _check(
+            not finite or node == 0 or abs(node) >= MIN_MAGNITUDE,
+            _path(loc),
+            f"must be 0 or at least {MIN_MAGNITUDE:.17g} in magnitude (a subnormal float has lost "
+            f"its precision, and steps and rates are divided by); got {node!r}",
+        )
+
+
+def _short(v: Any) -> str:
+    """A number for an error line (a 400-digit integer is shown by its digit count)."""
+    if isinstance(v, int) and abs(v) > 10**30:
+        return f"an integer of {len(str(abs(v)))} digits"
+    return repr(v)
 
 
 def _build(f: _File, data: dict[str, Any], source: str) -> Design:
@@ -452,7 +490,13 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
     _check(lim.heave_max >= 0, "[limits].heave_max", f"must be >= 0; got {lim.heave_max}")
 
     _check(mpc.dt > 0, "[mpc].dt", f"must be > 0; got {mpc.dt}")
-    _check(mpc.horizon >= 1, "[mpc].horizon", f"must be an integer >= 1; got {mpc.horizon}")
+    _check(mpc.horizon >= 1, "[mpc].horizon", f"must be an integer >= 1; got {_short(mpc.horizon)}")
+    _check(
+        mpc.horizon <= MAX_HORIZON,
+        "[mpc].horizon",
+        f"must be at most {MAX_HORIZON} (the exact radii and the fix search's horizons must fit "
+        f"in memory); got {_short(mpc.horizon)}",
+    )
     Q = _matrix(mpc.Q, 3, "[mpc].Q")
     R = _matrix(mpc.R, 2, "[mpc].R")
     P = _matrix(mpc.P, 3, "[mpc].P")
@@ -477,6 +521,13 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
         0 < son.beam_step_deg <= 2 * son.half_swath_deg,
         "[sonar].beam_step_deg",
         f"must lie in (0, 2*half_swath_deg = {2 * son.half_swath_deg}]; got {son.beam_step_deg}",
+    )
+    beams = 2 * son.half_swath_deg / son.beam_step_deg + 1
+    _check(
+        beams <= MAX_BEAMS,
+        "[sonar].beam_step_deg",
+        f"makes 2*half_swath_deg/beam_step_deg + 1 = {beams:.6g} beams, more than {MAX_BEAMS} "
+        f"(every scan casts each); got {son.beam_step_deg}",
     )
     _check(son.range > 0, "[sonar].range", f"must be > 0; got {son.range}")
     _check(son.rate_hz > 0, "[sonar].rate_hz", f"must be > 0; got {son.rate_hz}")
@@ -504,6 +555,11 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
         f"(pitch) must satisfy |pitch| <= [limits].pitch_max_deg = {lim.pitch_max_deg}; got {mis.start[2]}",
     )
     _check(len(mis.waypoints) >= 1, "[mission].waypoints", "must hold at least one waypoint")
+    _check(
+        len(mis.waypoints) <= MAX_WAYPOINTS,
+        "[mission].waypoints",
+        f"must hold at most {MAX_WAYPOINTS} waypoints; got {len(mis.waypoints)}",
+    )
     prev = mis.start[:2]
     seen: list[list[float]] = []
     for i, wp in enumerate(mis.waypoints):
@@ -540,10 +596,19 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
         f"must be one of {', '.join(DISTURBANCE_KINDS)}{_suggest(dist.kind, DISTURBANCE_KINDS)}; "
         f"got {dist.kind!r}",
     )
-    _check(dist.seed >= 0, "[disturbance].seed", f"must be >= 0; got {dist.seed}")
+    _check(
+        0 <= dist.seed <= MAX_SEED,
+        "[disturbance].seed",
+        f"must lie in [0, 2^63 - 1]; got {_short(dist.seed)}",
+    )
     amplitude = lim.heave_max if dist.amplitude is None else dist.amplitude
     _check(amplitude >= 0, "[disturbance].amplitude", f"must be >= 0; got {amplitude}")
     _check(dist.period > 0, "[disturbance].period", f"must be > 0; got {dist.period}")
+    _check(
+        len(dist.values) <= MAX_SEQUENCE,
+        "[disturbance].values",
+        f"must hold at most {MAX_SEQUENCE} samples; got {len(dist.values)}",
+    )
     if dist.kind == "sequence":
         _check(
             len(dist.values) > 0,
@@ -555,7 +620,7 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
         "[world].name",
         f"must be one of {', '.join(WORLD_NAMES)}{_suggest(w.name, WORLD_NAMES)}; got {w.name!r}",
     )
-    _check(w.seed >= 0, "[world].seed", f"must be >= 0; got {w.seed}")
+    _check(0 <= w.seed <= MAX_SEED, "[world].seed", f"must lie in [0, 2^63 - 1]; got {_short(w.seed)}")
 
     rad = math.radians
     return Design(

@@ -50,7 +50,10 @@ from .world import World, make_world
 if TYPE_CHECKING:
     from ..design import Design
 
-__all__ = ["SimOptions", "simulate"]
+__all__ = ["SimOptions", "simulate", "MAX_STEPS"]
+
+#: most control steps of one closed loop (t_max / dt).
+MAX_STEPS = 100_000
 
 
 @dataclass(frozen=True)
@@ -88,6 +91,12 @@ class _Run:
         self.theta_ref = mis.reference_pitches()
         path_len = float(np.sum(np.hypot(*(self.wps - self.legs_from).T)))
         self.t_max = opt.t_max if opt.t_max is not None else 2.0 * path_len / lim.surge_max + 60.0
+        steps = self.t_max / design.mpc.dt
+        if not (steps <= MAX_STEPS):  # a dt of 1e-300 is a valid design, not a runnable loop
+            raise SimulationError(
+                f"[mpc].dt = {design.mpc.dt!r} makes {steps:.3g} control steps within t_max = "
+                f"{self.t_max:.6g} s, more than the {MAX_STEPS} a closed loop runs"
+            )
         self.h = design.mpc.dt / opt.substeps
         self.scan_period = 1.0 / design.sonar.rate_hz
         self.x = np.array(mis.start, float)
