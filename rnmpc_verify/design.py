@@ -33,7 +33,6 @@ from __future__ import annotations
 import copy
 import difflib
 import math
-import sys
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -411,11 +410,15 @@ def _matrix(value: list[Any], n: int, path: str) -> Matrix:
 #: squares and products (k1^2 dt^2, u_bar^2 dt^2, 2 Q, ...) leave the float range, so the
 #: theorems' closed forms could not be evaluated; 1e30 keeps products of ten of them finite.
 MAX_MAGNITUDE = 1e30
-#: smallest non-zero magnitude of a number in a design file: the smallest normal float. A
-#: subnormal value (5e-324) has lost most of its 53 bits, and the computation divides by steps
-#: and rates (2 beta / delta beta, R / (v dt), 1 / rate): a division by it overflows or, where
-#: it rounds to 0 in radians, divides by zero.
-MIN_MAGNITUDE = sys.float_info.min
+#: smallest non-zero magnitude of a number in a design file, 2^-256 (about 8.6e-78). Below
+#: the smallest normal float (2.2e-308) a value has lost its precision and the computation's
+#: divisions by steps and rates overflow or divide by zero (a 5e-324 beam step); and every
+#: statement ``check`` writes must re-check: the exact binary value of a float of magnitude
+#: 2^-k has a (52 + k)-bit denominator, and the posed problems hold products of up to six
+#: such values (eps^2, q_bar^2, (k1 dt)^2 eps^2), which must fit the re-check kernel's
+#: 2048-bit integers (eps = 1e-300 gave a 2099-bit one, and recheck refused check's own
+#: document; eps, q_bar, dt and u_bar all at 2.5e-181 a 2401-bit one).
+MIN_MAGNITUDE = 2.0**-256
 #: largest horizon N: the fix search builds N + 200 horizons' exact radii (N = 500 took 1 GB,
 #: N = 100000 grew to 23.8 GB, N = 10^6 aborted in GNU MP); the paper's N is 5.
 MAX_HORIZON = 200
@@ -450,8 +453,9 @@ def _check_magnitudes(node: Any, loc: tuple[Any, ...]) -> None:
         _check(
             not finite or node == 0 or abs(node) >= MIN_MAGNITUDE,
             _path(loc),
-            f"must be 0 or at least {MIN_MAGNITUDE:.17g} in magnitude (a subnormal float has lost "
-            f"its precision, and steps and rates are divided by); got {node!r}",
+            f"must be 0 or at least 2^-256 = {MIN_MAGNITUDE:.6g} in magnitude (the exact values of "
+            f"the statements check poses, products of up to six design values, must fit the "
+            f"re-check kernel's 2048-bit integers; a subnormal step divides by zero); got {node!r}",
         )
 
 

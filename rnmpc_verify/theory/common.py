@@ -51,6 +51,7 @@ __all__ = [
     "to_float",
     "sqrt_float",
     "sign_q",
+    "exact_subs",
 ]
 
 U_MAX = sp.Symbol("u_bar", positive=True)
@@ -70,6 +71,17 @@ def pythagoras(expr: sp.Expr) -> sp.Expr:
 
     th = model.X_SYM[2]
     return sp.expand(sp.expand(expr).subs(sp.sin(th) ** 2, 1 - sp.cos(th) ** 2))
+
+
+def exact_subs(expr: sp.Expr, env: Any) -> sp.Expr:
+    """``expr.subs(env)`` for exact values; where sympy's evaluation of a radical fails (1.14's
+    factor cache raises ValueError on the 2000-bit radicand of sqrt(u^2 + 4) at u = 1e-300),
+    the same substitution unevaluated: an equal number, which the kernel encloses alike."""
+    try:
+        return expr.subs(env)
+    except ValueError:
+        with sp.evaluate(False):
+            return expr.subs(env)
 
 
 def is_zero(expr: sp.Expr) -> bool:

@@ -21,13 +21,14 @@ l_B + R_sonar of O_B: N u_bar dt + R + d_min + r_{N-1} <= l_B + R_sonar. Margin 
 
 from __future__ import annotations
 
+import math
 from functools import cache
 
 import sympy as sp
 
 from .. import model
 from ..design import Design
-from .common import DT, U_MAX, W_MAX, ReadingResult, check_reading, pythagoras, verdict_of
+from .common import DT, U_MAX, W_MAX, ReadingResult, check_reading, exact_subs, pythagoras, verdict_of
 from .lemma1 import tightening_radii
 
 __all__ = ["speed_bound", "evaluate"]
@@ -42,13 +43,21 @@ def speed_bound(nominal: bool) -> sp.Expr:
     return sp.sqrt(sq.subs({u: U_MAX, w: W_MAX}))
 
 
+def _ratio(a: float, b: float) -> float:
+    """a / b for b >= 0 a product of positive values: +-inf where b underflowed to 0 (u_bar dt
+    = 1e-362; the exact margin settles the verdict)."""
+    if b == 0:
+        return math.copysign(math.inf, a) if a != 0 else 0.0
+    return a / b
+
+
 def evaluate(design: Design, reading: str) -> ReadingResult:
     check_reading(reading)
     env = {U_MAX: design.limits.surge_max, W_MAX: design.limits.heave_max, DT: design.mpc.dt}
     n = design.mpc.horizon
     if reading == "literal":
         vmax = float(speed_bound(False).subs(env))
-        n_max = design.sonar.range / (vmax * design.mpc.dt)
+        n_max = _ratio(design.sonar.range, vmax * design.mpc.dt)
         values = {"v_max": vmax, "n_max": n_max, "N": n, "sonar_range": design.sonar.range}
         ineq = {"inequality": "N <= R_sonar/(sqrt(u_bar^2 + w_bar^2) dt)", "lhs": n, "rhs": n_max}
     else:
@@ -56,7 +65,7 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
         r_last = tightening_radii(design, "structural").position[n - 1]
         reach = design.vehicle.collision_radius + design.mpc.safe_distance + r_last
         view = design.vehicle.sonar_offset + design.sonar.range
-        n_max = (view - reach) / (vmax * design.mpc.dt)
+        n_max = _ratio(view - reach, vmax * design.mpc.dt)
         values = {
             "v_max": vmax,
             "n_max": n_max,
@@ -116,7 +125,7 @@ class _Eq33(Condition):
 
         d = ctx.design
         env = {W_MAX: exact_decimal(d.limits.heave_max), DT: exact_decimal(d.mpc.dt)}
-        return [Margin(margin_expr(d, ctx.reading).subs(env), label="(33): n_max - N")]
+        return [Margin(exact_subs(margin_expr(d, ctx.reading), env), label="(33): n_max - N")]
 
     def boundary(self, ctx: ReadingContext, param: str) -> tuple[list[sp.Expr], sp.Symbol] | None:
         """The margin of (33) with every value exact but w_bar or dt."""

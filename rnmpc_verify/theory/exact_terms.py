@@ -91,7 +91,7 @@ def _geometric(gam: sp.Expr, a: sp.Expr, n: int) -> tuple[tuple[sp.Expr, ...], t
 def radii(design: Design, reading: str) -> ExactRadii:
     """The radii of (8) (literal: gamma (L_f^i - 1)/(L_f - 1)) or of the structural bound
     (gamma_R sum_{j<i} a^j; pitch 0 when the disturbance does not reach theta), exactly."""
-    from .common import DT, W_MAX
+    from .common import DT, W_MAX, exact_subs
     from .lemma1 import disturbance_structure
     from .property1 import exact_env, exact_lipschitz
 
@@ -101,7 +101,7 @@ def radii(design: Design, reading: str) -> ExactRadii:
         pos, pw = _geometric(env[W_MAX] * env[DT], exact_lipschitz(design, "literal"), n)
         return ExactRadii(pos, pos, pw)
     st = disturbance_structure()
-    pos, pw = _geometric((W_MAX * st.g_norm).subs(env), st.a_norm.subs(env), n)
+    pos, pw = _geometric(exact_subs(W_MAX * st.g_norm, env), exact_subs(st.a_norm, env), n)
     pitch = pos if 2 in st.reached else tuple(sp.Integer(0) for _ in pos)
     return ExactRadii(pos, pitch, pw)
 

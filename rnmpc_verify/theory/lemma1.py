@@ -315,14 +315,14 @@ class _Lemma1(Condition):
     def exact_margins(self, ctx: ReadingContext) -> list[sp.Expr]:
         """(8): for each step i = 1..N, the reading's radius minus the exact worst-case error
         gamma_R sum_{j<i} a^j (position; pitch 0 when the disturbance does not reach theta)."""
-        from .common import DT, W_MAX
+        from .common import DT, W_MAX, exact_subs
         from .property1 import exact_env, exact_lipschitz
 
         design = ctx.design
         st = disturbance_structure()
         env = exact_env(design)
-        a = st.a_norm.subs(env)
-        gam_r = (W_MAX * st.g_norm).subs(env)
+        a = exact_subs(st.a_norm, env)
+        gam_r = exact_subs(W_MAX * st.g_norm, env)
         n = design.mpc.horizon
         sup_pos = [gam_r * sum((a**j for j in range(i)), sp.Integer(0)) for i in range(n + 1)]
         sup_pitch = sup_pos if 2 in st.reached else [sp.Integer(0)] * (n + 1)

@@ -26,7 +26,7 @@ import sympy as sp
 
 from .. import model
 from ..design import Design
-from .common import DT, U_MAX, U_MIN, check_reading, pythagoras
+from .common import DT, U_MAX, U_MIN, check_reading, exact_subs, pythagoras
 
 __all__ = [
     "literal_lipschitz_expr",
@@ -91,7 +91,7 @@ def lipschitz_exact(design: Design, reading: str) -> sp.Expr:
         U_MAX: sp.Rational(repr(design.limits.surge_max)),
         U_MIN: sp.Rational(repr(design.limits.surge_min)),
     }
-    return sp.nsimplify(expr.subs(env)) if reading == "literal" else expr.subs(env)
+    return sp.nsimplify(exact_subs(expr, env)) if reading == "literal" else exact_subs(expr, env)
 
 
 @cache
@@ -178,7 +178,7 @@ def exact_env(design: Design) -> dict[sp.Symbol, sp.Expr]:
 def exact_lipschitz(design: Design, reading: str) -> sp.Expr:
     """L_f of (7) in ``reading`` at the design's exact values (structural: sup ||df/dx||)."""
     e = literal_lipschitz_expr() if reading == "literal" else tight_lipschitz_expr()
-    return e.subs(exact_env(design))
+    return exact_subs(e, exact_env(design))
 
 
 @dataclass(frozen=True)
@@ -197,8 +197,11 @@ class _Property1(ForallCondition):
         raw = ctx.design.raw
         th_bar = exact_deg(raw["limits"]["pitch_max_deg"])
         lim = ctx.design.limits
-        lf = lipschitz_exact(ctx.design, ctx.reading)
-        vs, obj, unit = jacobian_objective(lf)
+        try:
+            lf = lipschitz_exact(ctx.design, ctx.reading)
+            vs, obj, unit = jacobian_objective(lf)
+        except ValueError:  # sympy's radical evaluation failed (:func:`.common.exact_subs`)
+            return []
         one = sp.Integer(1)
         return [
             ForallProblem(
@@ -232,7 +235,13 @@ class _Property1(ForallCondition):
             ev = tight_is_sup_jacobian_norm(ctx.design)
             # exact (why: both constants are the same sympy number in the structural reading,
             # and a float difference of two roundings of it can come out -1e-15: "fails")
-            diff = lipschitz_exact(ctx.design, ctx.reading) - lipschitz_exact(ctx.design, "structural")
+            try:
+                diff = lipschitz_exact(ctx.design, ctx.reading) - lipschitz_exact(ctx.design, "structural")
+            except ValueError as exc:  # sympy's radical evaluation failed: nothing is claimed
+                note = f"the exact L_f could not be built (sympy: {type(exc).__name__})"
+                return ReadingResult(
+                    verdict, {**self.values(ctx), **counts, "exact_verdict": note}, None, evidence
+                )
             margin = 0.0 if diff == 0 else float(sp.N(diff, 30))
             evidence = {
                 **ev,
