@@ -16,7 +16,7 @@ import numpy as np
 from hypothesis import strategies as st
 from hypothesis.errors import InvalidArgument
 
-from ..design import MAX_MAGNITUDE, Design, load_preset
+from ..design import MAX_MAGNITUDE, MIN_MAGNITUDE, Design, load_preset
 from ..errors import DesignError
 
 _INF = math.inf
@@ -151,6 +151,8 @@ def _design_draw(
             v: float = float(draw(st.integers(int(lo), int(hi))))
         else:
             v = draw(st.floats(lo, hi, allow_nan=False, allow_infinity=False))
+            if 0 < abs(v) < MIN_MAGNITUDE:  # the rules take 0 or a magnitude >= MIN_MAGNITUDE
+                v = 0.0 if lo <= 0.0 <= hi else math.copysign(MIN_MAGNITUDE, v)
         d = d.replace(key, _file_value(d, key, v))
     return d
 
@@ -428,6 +430,19 @@ def _mission(draw: Any, pitch_max_deg: float) -> dict[str, Any]:
     }
 
 
+def _snap_tiny(node: Any) -> Any:
+    """``node`` with every number of magnitude in (0, MIN_MAGNITUDE) set to 0 (a fraction of a
+    drawn value, e.g. an off-diagonal weight or a start pitch, may be 1e-310; the rules take 0
+    or a magnitude >= MIN_MAGNITUDE)."""
+    if isinstance(node, dict):
+        return {k: _snap_tiny(v) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_snap_tiny(v) for v in node]
+    if isinstance(node, float) and 0 < abs(node) < MIN_MAGNITUDE:
+        return 0.0
+    return node
+
+
 @st.composite
 def _any_design_draw(draw: Any) -> Design:
     from ..design import design_from_dict
@@ -476,7 +491,7 @@ def _any_design_draw(draw: Any) -> Design:
         },
         "mission": draw(_mission(pitch_max)),
     }
-    return design_from_dict(data, source="any_design")
+    return design_from_dict(_snap_tiny(data), source="any_design")
 
 
 def any_design() -> st.SearchStrategy[Design]:

@@ -76,7 +76,10 @@ EDGE_VALUES = [
 
 def _set(raw: dict, key: str, value: object) -> None:
     if key == "mission.waypoint_x":  # the first leg's length: the first waypoint's x
-        raw["mission"]["waypoints"][0][0] = raw["mission"]["start"][0] + value
+        try:
+            raw["mission"]["waypoints"][0][0] = raw["mission"]["start"][0] + value
+        except OverflowError:  # a 400-digit integer: the value itself
+            raw["mission"]["waypoints"][0][0] = value
         return
     sec, leaf = key.split(".")
     old = raw[sec].get(leaf)

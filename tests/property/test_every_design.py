@@ -239,13 +239,19 @@ def test_beyond_the_magnitude_bound_is_a_design_error(key, value):
 def test_regression_subnormal_weight_entry_in_eq21():
     """A full P with a 7e-313 entry made the leading coefficient of (21)'s stationary-point
     polynomial subnormal; np.roots divided by it (LinAlgError: infs or NaNs). Found by the
-    nightly run."""
+    nightly run. A subnormal entry is now refused by name (below design.MIN_MAGNITUDE); the
+    smallest accepted one is answered."""
+    from rnmpc_verify.design import MIN_MAGNITUDE
     from rnmpc_verify.theory import eq21
 
-    p = [[7.287571229018989e-06, 7.06503855334e-313, -0.0006200514613056996],
-         [7.06503855334e-313, 0.0012450875950552284, 0.00771666738152585],
-         [-0.0006200514613056996, 0.00771666738152585, 3.2430581770701106]]
-    d = PRESET.replace("mpc.P", p).replace("terminal.k1", -59.74949998802915)
+    def full(tiny: float) -> list:
+        return [[7.287571229018989e-06, tiny, -0.0006200514613056996],
+                [tiny, 0.0012450875950552284, 0.00771666738152585],
+                [-0.0006200514613056996, 0.00771666738152585, 3.2430581770701106]]
+
+    with pytest.raises(DesignError, match=r"\[mpc\]\.P\[0\]\[1\] must be 0 or at least"):
+        PRESET.replace("mpc.P", full(7.06503855334e-313))
+    d = PRESET.replace("mpc.P", full(MIN_MAGNITUDE)).replace("terminal.k1", -59.74949998802915)
     res = eq21.evaluate(d, "structural")
     assert res.verdict in VERDICTS and not math.isnan(res.margin)
     # the worst pitch is one of the end points here (the first condition is monotone in theta)

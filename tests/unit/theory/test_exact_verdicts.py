@@ -177,7 +177,7 @@ def test_the_reported_eq33_tie_fails():
 def test_eq21_needs_both_gains_negative():
     """(19)'s k1, k2 < 0 is part of (21)'s verdict: with k2 >= 0 the second condition cannot
     hold (q3 > 0), and the exact terms say fails too."""
-    for k2 in (0.0, 5e-324, 1.0):
+    for k2 in (0.0, 2.0**-256, 1.0):
         res = ReadingContext(_design([("terminal.k2", k2)]), "literal").result(
             registry.get("eq21.terminal_gains")
         )
