@@ -181,6 +181,11 @@ def test_a_verdict_the_exact_terms_contradict_is_rejected(honest: dict, cid: str
         return replace(res, verdict="holds" if res.verdict == "fails" else "fails")
 
     monkeypatch.setattr(cls, "evaluate", flipped)
+    # the producer settles its verdicts exactly too (theory.condition.settled): bypassed here,
+    # so that the kernel alone stands between the wrong verdict and "verified"
+    from rnmpc_verify.theory import condition as condition_module
+
+    monkeypatch.setattr(condition_module, "settled", lambda cond, ctx, res: res)
     from rnmpc_verify.kernel import claims
 
     claims._REBUILT.clear()
