@@ -83,3 +83,81 @@ def test_a_rational_zero_is_exactly_zero_and_fails_only_a_strict_term() -> None:
     assert term_sign(Term(sp.Integer(0))) == 0
     assert settle([Term(sp.Integer(0))])[0] == "holds"
     assert settle([Term(sp.Integer(0), strict=True)])[0] == "fails"
+
+
+# --------------------------------------------------------------------------- mutmut's survivors
+# (``.ci/mutation margins``; the equivalent ones are recorded in tests/mutation/equivalent.md)
+
+Y = sp.Symbol("y")
+#: the real root of y^3 - y - 1 (the plastic number, 1.3247...): sympy keeps it a CRootOf
+PLASTIC = sp.CRootOf(Y**3 - Y - 1, 0)
+
+
+def test_an_eigenvalue_inside_an_infimum_is_enclosed() -> None:
+    """Mutants: the roots' balls of an infimum term built from the wrong arguments (None for the
+    root, or for the precision). An eigenvalue (a CRootOf) enters the infimum terms of (21)
+    and the like; its ball must come from its isolating interval: 1.3247... - x > 0 on [0, 1]."""
+    assert isinstance(PLASTIC, sp.CRootOf)
+    assert term_sign(_over(PLASTIC - X)) == 1
+    assert term_sign(_over(X - PLASTIC)) == -1
+
+
+def test_a_complex_root_has_no_sign() -> None:
+    """Mutant: ``r.index > len(real)`` for ``>=``. A CRootOf whose index is past the real roots
+    is not real (the cubic has one real root: index 1 is complex); its sign is not proved, and
+    the kernel must say so, not raise (an IndexError escaping term_sign)."""
+    assert term_sign(Term(sp.CRootOf(Y**3 - Y - 1, 1) - 1)) is None
+
+
+def test_an_enclosure_that_is_exactly_zero_is_not_a_sign() -> None:
+    """Mutants: ``x >= 0 or x < 0`` / ``x > 0 or x <= 0`` as the test that a constant's ball
+    has a sign. 0 * pi (unevaluated: not sympy's rational 0) has the exact ball 0, which is
+    >= 0 and <= 0; the mutants then return -1 ('fails' for a term whose value is 0, which holds
+    a >= 0 condition). Only the rational 0 is proved 0."""
+    zero = sp.Mul(0, sp.pi, evaluate=False)
+    assert not zero.is_Rational
+    assert term_sign(Term(zero)) is None
+
+
+def test_a_piece_undefined_at_first_is_split_not_given_up() -> None:
+    """Mutant: an Undefined piece marked with ``x = ""`` instead of None. sqrt(x (x - 1) + 1/2)
+    is defined on [0, 1] (the argument is >= 1/4), but its enclosure over the whole interval
+    is not ([-1/2, 1/2] under the root); the piece must be split like any undecided one, and
+    the pieces prove the term > 0."""
+    assert term_sign(_over(sp.sqrt(X * (X - 1) + sp.Rational(1, 2)))) == 1
+
+
+def test_an_infimum_touching_zero_is_not_positive() -> None:
+    """Mutant: a piece accepted when its ball is >= 0 (not > 0). x on [0, 1] has the ball
+    [0, 1]: x >= 0 there, but x = 0 at x = 0, so a strict term x > 0 does not hold; the mutant
+    proves it > 0 and the strict term 'holds'."""
+    got, _ = settle([_over(X, strict=True)])
+    assert got != "holds"
+    assert term_sign(_over(X)) != 1
+
+
+def test_an_infimum_that_is_zero_everywhere_does_not_fail() -> None:
+    """Mutant: a piece taken as a counterexample when its ball is <= 0 (not < 0). min(x, 0) is 0
+    on [0, 1], so a >= 0 term holds there; the mutant finds the ball [0, 0] <= 0 and fails it."""
+    e = sp.Min(X, 0)
+    assert term_sign(_over(e)) != -1
+    assert settle([_over(e)])[0] != "fails"
+
+
+def test_python_integers_are_exact_terms() -> None:
+    """Mutants: an ``int`` value not turned into a sympy Integer (or turned from None). Callers
+    build Term(0) and the like from plain ints: -2 < 0, 0 = 0 and 3 > 0 exactly, never an exception."""
+    assert [term_sign(Term(v)) for v in (-2, 0, 3)] == [-1, 0, 1]
+
+
+def test_what_settle_says_it_proved() -> None:
+    """Mutants of settle's account (the zero count starting at 1, counting the wrong terms,
+    '= 0' for '< 0', the default name): the text is the evidence a reader checks, so it must
+    say what was proved -- how many terms, how many exactly 0, which one failed and how."""
+    assert settle([]) == (None, "no exact margin term")
+    assert settle([Term(1), Term(2)]) == ("holds", "every exact term > 0 (2 terms)")
+    assert settle([Term(0), Term(1), Term(0)]) == ("holds", "every exact term >= 0, 2 = 0 exactly (3 terms)")
+    assert settle([Term(-1)]) == ("fails", "a margin term: exact value < 0")
+    assert settle([Term(1), Term(0, strict=True, label="k")]) == ("fails", "k: exact value = 0")
+    got, how = settle([Term(DENESTED_ZERO)])
+    assert got is None and how == "the sign of a margin term could not be proved"

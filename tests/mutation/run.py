@@ -1,0 +1,132 @@
+"""Mutation testing of the kernel, the terrain and leg-switch code, the theory and the proof
+obligations with mutmut 3 (``.ci/mutation [GROUP ...]``; the nightly profile, never the default
+test run).
+
+Each group of ``groups.toml`` runs on a scratch copy of the work tree (tracked and untracked,
+not ignored, files), with ``[tool.mutmut]`` of pyproject.toml narrowed to the group's modules
+and targeted tests, so a mutant runs in seconds. The score of a group is
+(killed + timed out) / (mutants - those recorded as equivalent in ``equivalent.md``); a mutant
+that survives and is not recorded there is a finding: kill it with a test that says why it is
+wrong, or record why it is equivalent.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import tomllib
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+NAME = re.compile(r"`(rnmpc_verify\.[\w.]+__mutmut_\d+)`")
+
+
+def _toml_value(v: object) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"no TOML form for {v!r}")
+
+
+def _narrow(pyproject: Path, mutate: list[str], tests: list[str]) -> None:
+    """Replace the [tool.mutmut] table (the file's last) by the group's."""
+    text = pyproject.read_text("utf-8")
+    cfg = dict(tomllib.loads(text)["tool"]["mutmut"])
+    cfg["only_mutate"], cfg["pytest_add_cli_args_test_selection"] = mutate, tests
+    head = text[: text.index("[tool.mutmut]")]
+    body = "".join(f"{k} = {_toml_value(v)}\n" for k, v in cfg.items())
+    pyproject.write_text(head + "[tool.mutmut]\n" + body, "utf-8")
+
+
+def _copy_tree(dest: Path) -> None:
+    files = subprocess.run(
+        ["git", "ls-files", "-co", "--exclude-standard", "-z"], cwd=ROOT, check=True, capture_output=True
+    ).stdout.split(b"\0")
+    for f in files:
+        if not f:
+            continue
+        src = ROOT / os.fsdecode(f)
+        if src.is_file():
+            (dest / os.fsdecode(f)).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / os.fsdecode(f))
+
+
+def equivalent() -> set[str]:
+    return set(NAME.findall((HERE / "equivalent.md").read_text("utf-8")))
+
+
+def run_group(name: str, spec: dict, work: Path, children: int) -> dict:
+    dest = work / name
+    shutil.rmtree(dest, ignore_errors=True)
+    dest.mkdir(parents=True)
+    _copy_tree(dest)
+    _narrow(dest / "pyproject.toml", spec["mutate"], spec["tests"])
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the copy, not the tree
+    exe = Path(sys.executable).with_name("mutmut")
+    with open(dest / "mutmut.log", "w") as log:
+        subprocess.run(
+            ["nice", "-n", "10", str(exe), "run", "--max-children", str(children)],
+            cwd=dest, env=env, stdout=log, stderr=subprocess.STDOUT, check=False,
+        )
+    subprocess.run([str(exe), "export-cicd-stats"], cwd=dest, env=env, capture_output=True, check=False)
+    stats = json.loads((dest / "mutants" / "mutmut-cicd-stats.json").read_text())
+    res = subprocess.run([str(exe), "results", "--all", "true"], cwd=dest, env=env,
+                         capture_output=True, text=True, check=False).stdout
+    status = dict(
+        (m.group(1), m.group(2)) for m in re.finditer(r"^\s*(\S+): (.+)$", res, re.M)
+    )
+    eq = equivalent()
+    live = sorted(n for n, s in status.items() if s in ("survived", "no tests"))
+    recorded = [n for n in live if n in eq]
+    unexplained = [n for n in live if n not in eq]
+    detected = stats["killed"] + stats["timeout"]
+    scored = stats["total"] - len(recorded)
+    return {
+        "group": name,
+        "modules": spec["mutate"],
+        **stats,
+        "equivalent": len(recorded),
+        "score": detected / scored if scored else 1.0,
+        "unexplained_survivors": unexplained,
+        "work": str(dest),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    groups = tomllib.loads((HERE / "groups.toml").read_text("utf-8"))
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("groups", nargs="*", help=f"groups to run (default: all of {', '.join(groups)})")
+    ap.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "rnmpc-mutation")
+    ap.add_argument("--max-children", type=int, default=1)
+    ap.add_argument("--target", type=float, default=0.95, help="exit 1 below this score")
+    a = ap.parse_args(argv)
+    unknown = [g for g in a.groups if g not in groups]
+    if unknown:
+        print(f"unknown group {unknown[0]!r}; groups are {', '.join(groups)}", file=sys.stderr)
+        return 2
+    out = [run_group(g, groups[g], a.work, a.max_children) for g in (a.groups or groups)]
+    (a.work / "summary.json").write_text(json.dumps(out, indent=2))
+    print(f"{'group':<12} {'mutants':>7} {'killed':>6} {'timeout':>7} {'survived':>8} {'no tests':>8} "
+          f"{'equiv.':>6} {'score':>7}")
+    for r in out:
+        print(f"{r['group']:<12} {r['total']:>7} {r['killed']:>6} {r['timeout']:>7} {r['survived']:>8} "
+              f"{r['no_tests']:>8} {r['equivalent']:>6} {100 * r['score']:>6.1f}%")
+        for n in r["unexplained_survivors"]:
+            print(f"  survived, not recorded as equivalent: {n}  (mutmut show {n}, in {r['work']})")
+    return 0 if all(r["score"] >= a.target for r in out) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
