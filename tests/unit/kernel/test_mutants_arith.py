@@ -1,0 +1,283 @@
+"""The kernel's arithmetic (``kernel.arith``) against exact ranges: every enclosure contains the
+true range of its expression over the box (soundness) and, where the operation is monotone or
+its range is known in closed form, not much more (a mutant that widens a bound, or swaps ends,
+loses proofs the certificates rely on); every operation outside its domain is Undefined, never
+bounded. Written to kill mutmut's mutants of arith.py (``.ci/mutation arith``); each group of
+cases says why the mutated forms are wrong.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction as F
+
+import mpmath
+import pytest
+import sympy as sp
+from flint import arb, ctx
+
+from rnmpc_verify.errors import CertificateError
+from rnmpc_verify.kernel import arith
+from rnmpc_verify.kernel.arith import (
+    NotPolynomial,
+    Undefined,
+    arb_of,
+    const_enclosure,
+    enclose,
+    exact_value,
+    float_down,
+    float_up,
+    poly_mul,
+    polynomial,
+    sign_at,
+)
+from rnmpc_verify.kernel.claims import tree_of
+
+x, y = sp.symbols("x y", real=True)
+mpmath.mp.dps = 40
+TOL = 1e-12
+
+
+def _env(box: tuple[F, F], mode: str) -> dict:
+    lo, hi = arb_of(box[0]), arb_of(box[1])
+    return {"x": (lo, hi) if mode == "ep" else lo.union(hi)}
+
+
+def _ends(v: object, mode: str) -> tuple[float, float]:
+    if mode == "ep":
+        lo, hi = v  # type: ignore[misc]
+        return float(lo.lower()), float(hi.upper())
+    return float(v.lower()), float(v.upper())  # type: ignore[attr-defined]
+
+
+def _range(e: sp.Expr, box: tuple[F, F]) -> tuple[float, float]:
+    """The true range over the box, from a fine grid, the ends and the cases' kinks 0 and 1
+    (mpmath, 40 digits)."""
+    f = sp.lambdify(x, e, "mpmath")
+    a, b = mpmath.mpf(box[0].numerator) / box[0].denominator, mpmath.mpf(box[1].numerator) / box[1].denominator
+    pts = [a + (b - a) * k / 100 for k in range(101)] + [mpmath.mpf(v) for v in (0, 1) if a <= v <= b]
+    vals = [f(p) for p in pts]
+    return float(min(vals)), float(max(vals))
+
+
+#: (expression, box, slack): the enclosure in each mode lies within slack (absolute) of the range
+#: (1e-12 where the enclosure of a monotone or closed-form operation is its range)
+CASES = [
+    (x**2, (F(-1), F(2)), TOL),  # an even power across 0: [0, 4], never below 0
+    (x**2, (F(-3), F(-1)), TOL),  # all negative: the ends swap, [1, 9]
+    (x**2, (F(1), F(3)), TOL),
+    (x**4, (F(-2), F(1)), TOL),
+    (x**3, (F(-1), F(2)), TOL),  # odd: the ends map to the ends
+    (1 / x, (F(1), F(2)), TOL),
+    (1 / x, (F(-2), F(-1)), TOL),
+    (x**-2, (F(1), F(2)), TOL),
+    (x**-3, (F(-5), F(-4)), TOL),
+    (sp.sqrt(x), (F(1), F(4)), TOL),
+    (sp.sqrt(x), (F(0), F(4)), TOL),  # sqrt's argument >= 0 is enough (ep: the end 0 is exact)
+    (x ** sp.Rational(3, 2), (F(1), F(4)), TOL),
+    (x ** sp.Rational(-1, 2), (F(1), F(4)), TOL),
+    (x ** sp.Rational(1, 3), (F(1), F(8)), 1e-7),  # a general power: exp(y log x), as a ball
+    (sp.exp(x), (F(-1), F(2)), TOL),
+    (sp.atan(x), (F(-1), F(2)), TOL),
+    (sp.log(x), (F(1, 2), F(3)), TOL),
+    (sp.sin(x), (F(0), F(1)), 1e-7),  # through a ball
+    (sp.cos(x), (F(0), F(1)), 1e-7),  # through a ball
+    (sp.tan(x), (F(0), F(1)), 1e-7),  # through a ball
+    (sp.Abs(x), (F(-1), F(2)), TOL),
+    (sp.Abs(x), (F(-3), F(-1)), TOL),
+    (sp.Abs(x), (F(1), F(3)), TOL),
+    (sp.Max(x, 1), (F(0), F(2)), TOL),
+    (sp.Min(x, 1), (F(0), F(2)), TOL),
+    (3 * x - 1, (F(-1), F(2)), TOL),
+    (x + sp.pi, (F(0), F(1)), TOL),
+    (x * sp.E, (F(0), F(1)), TOL),
+]
+
+
+@pytest.mark.parametrize("mode", ["ball", "ep"])
+@pytest.mark.parametrize(("e", "box", "slack"), CASES, ids=[f"{c[0]}@{c[1][0]},{c[1][1]}" for c in CASES])
+def test_each_operation_encloses_its_range_and_not_more(e: sp.Expr, box: tuple[F, F], slack: float, mode: str) -> None:
+    """Mutants of an operation's enclosure (a wrong end, a swapped min/max, a dropped sign rule,
+    a wrong constant): the result must contain the true range over the box (else a certificate
+    proves a false bound) and, in endpoint mode, lie within 1e-12 of it (1e-7 where it goes
+    through a ball): a monotone or closed-form operation is enclosed by its range, and a wider
+    one loses the proofs the certificates need. A ball (mid-radius) may be wider, never by
+    more than 1.5 times the range's width on each side."""
+    if mode == "ball" and box[0] == 0 and e.has(sp.sqrt(x)):
+        pytest.skip("a ball's radius is rounded up: its end 0 is not kept (the ep mode's point)")
+    lo, hi = _ends(enclose(tree_of(e), _env(box, mode), mode), mode)
+    t_lo, t_hi = _range(e, box)
+    if mode == "ball":  # mid-radius: a power of a wide ball is wider than the range; not 4 times
+        slack = 1.5 * (t_hi - t_lo) + 1e-7 * (1 + max(abs(t_lo), abs(t_hi)))
+    assert lo <= t_lo + 1e-15 and hi >= t_hi - 1e-15, (lo, hi, t_lo, t_hi)
+    assert lo >= t_lo - slack and hi <= t_hi + slack, (lo, hi, t_lo, t_hi)
+
+
+@pytest.mark.parametrize("mode", ["ball", "ep"])
+def test_an_even_power_next_to_zero_keeps_its_sign(mode: str) -> None:
+    """Mutants of the even-power rule: x^2 over [-1, 1] is >= 0 exactly (its lower end is 0, not
+    a negative number from x * x = [-1, 1]); a certificate of x^2 + c >= 0 at c = 0 needs it.
+    As a ball it is within a radius rounding of that."""
+    v = enclose(tree_of(x**2), _env((F(-1), F(1)), mode), mode)
+    if mode == "ep":
+        assert v[0] >= 0
+    else:  # the union of 0 and 1 as a ball: its radius rounded up, the lower end -1e-9, not -1
+        assert v.lower() > -1e-8 and v.upper() < 1 + 1e-8
+
+
+def test_an_endpoint_interval_keeps_an_end_at_zero_exact() -> None:
+    """ep mode's point: an end at 0 stays exactly 0 through products and powers."""
+    lo, hi = enclose(tree_of(x * x**2), {"x": (arb(0), arb(2))}, "ep")
+    assert lo == 0 and hi == 8
+    lo, hi = enclose(tree_of(sp.Abs(x)), {"x": (arb(-2), arb(0))}, "ep")
+    assert lo == 0 and hi == 2
+
+
+def test_sin_and_cos_are_clamped_to_minus_one_one() -> None:
+    """ep mode clamps sin and cos to [-1, 1] (a ball over a wide interval is wider than that)."""
+    for f in (sp.sin, sp.cos):
+        lo, hi = enclose(tree_of(f(x)), {"x": (arb(-10), arb(10))}, "ep")
+        assert lo == -1 and hi == 1
+
+
+UNDEFINED = [
+    (1 / x, (F(-1), F(1))),  # a divisor across 0
+    (x**-2, (F(-1), F(1))),
+    (sp.sqrt(x), (F(-1), F(4))),  # sqrt of a negative
+    (x ** sp.Rational(-1, 2), (F(0), F(4))),  # 1/sqrt needs > 0
+    (sp.log(x), (F(0), F(1))),  # log at 0
+    (sp.log(x), (F(-1), F(1))),
+    (sp.tan(x), (F(1), F(2))),  # tan's pole pi/2
+    (x ** sp.Rational(1, 3), (F(0), F(1))),  # exp(y log x) needs x > 0
+]
+
+
+@pytest.mark.parametrize("mode", ["ball", "ep"])
+@pytest.mark.parametrize(("e", "box"), UNDEFINED, ids=[f"{c[0]}@{c[1][0]},{c[1][1]}" for c in UNDEFINED])
+def test_an_operation_outside_its_domain_is_undefined(e: sp.Expr, box: tuple[F, F], mode: str) -> None:
+    """Mutants of a domain check (> for >=, a dropped check): outside the domain where the
+    operation is defined and continuous the enclosure is refused, never a bound (a branch-and-
+    bound leaf relies on continuity)."""
+    with pytest.raises(Undefined):
+        enclose(tree_of(e), _env(box, mode), mode)
+
+
+def test_a_name_outside_the_problem_is_refused() -> None:
+    with pytest.raises(CertificateError, match="'y'"):
+        enclose(tree_of(x + y), {"x": arb(1)}, "ball")
+
+
+def test_a_non_finite_enclosure_is_undefined() -> None:
+    """exp of a huge number is not a finite float bound: refused, not returned as inf."""
+    with pytest.raises(Undefined):
+        enclose(tree_of(1 / x), {"x": arb(0)}, "ball")
+    with pytest.raises(Undefined):
+        arith._finite(arb("inf"))  # noqa: SLF001
+
+
+def test_constants() -> None:
+    assert const_enclosure(tree_of(sp.pi)).contains(arb.pi())
+    assert abs(float(const_enclosure(tree_of(sp.E))) - math.e) < 1e-15
+    assert const_enclosure(tree_of(sp.Rational(1, 3))).contains(arb(1) / 3)
+
+
+# --------------------------------------------------------------------------- exact values
+
+
+def test_exact_value_is_rational_or_none() -> None:
+    """Mutants of exact_value: the value at a rational point is exact (sums, products, integer
+    powers, max, min, abs) and None where the grammar gives no rational (sin, a root)."""
+    env = {"x": F(-3, 2), "y": F(2)}
+    cases = {
+        x + y: F(1, 2),
+        x * y: F(-3),
+        x**2: F(9, 4),
+        x**-1: F(-2, 3),
+        sp.Max(x, y): F(2),
+        sp.Min(x, y): F(-3, 2),
+        sp.Abs(x): F(3, 2),
+        3 * x - y + 7: F(1, 2),
+    }
+    for e, v in cases.items():
+        assert exact_value(tree_of(e), env) == v, e
+    for e in (sp.sin(x), sp.sqrt(y), x + sp.pi, sp.sqrt(y) * x):
+        assert exact_value(tree_of(e), env) is None, e
+    with pytest.raises(Undefined):
+        exact_value(tree_of(1 / x), {"x": F(0)})
+    assert exact_value(tree_of(x**0), {"x": F(0)}) == 1
+
+
+def test_sign_at_a_point() -> None:
+    """Mutants of sign_at: exact where rational (with the value), else proved by arb at rising
+    precision (with the enclosure), None where undefined; the context precision is restored."""
+    old = ctx.prec
+    t = tree_of(x**2 - 2)
+    assert sign_at(t, ["x"], [F(3, 2)]) == (1, F(1, 4), None)
+    assert sign_at(t, ["x"], [F(1)]) == (-1, F(-1), None)
+    assert sign_at(tree_of(x**2 - 1), ["x"], [F(1)]) == (0, F(0), None)
+    s, v, b = sign_at(tree_of(sp.sqrt(x) - 1), ["x"], [F(2)])
+    assert s == 1 and v is None and b is not None and b > 0
+    s, v, b = sign_at(tree_of(sp.sqrt(x) - 2), ["x"], [F(2)])
+    assert s == -1 and v is None and b is not None and b < 0
+    # sqrt(2) - p/q with |.| < 1e-30: 64 bits do not decide, 256 do
+    q = F(14142135623730950488016887242096, 10**31)
+    assert sign_at(tree_of(sp.sqrt(x) - sp.Rational(q.numerator, q.denominator)), ["x"], [F(2)])[0] == 1
+    assert sign_at(tree_of(sp.sqrt(x)), ["x"], [F(-1)]) == (None, None, None)
+    assert ctx.prec == old
+
+
+def test_sign_at_an_exact_irrational_zero() -> None:
+    """A non-rational form whose enclosure is exactly 0 (0 * pi) is 0; one that only contains 0
+    at every precision (sqrt 2 + sqrt 3 - sqrt(5 + 2 sqrt 6) as balls) is not decided."""
+    assert sign_at(tree_of(sp.Mul(x, sp.pi, evaluate=False)), ["x"], [F(0)]) == (0, F(0), None)
+    s, v, _ = sign_at(tree_of(sp.sqrt(x) + sp.sqrt(3) - sp.sqrt(5 + 2 * sp.sqrt(6))), ["x"], [F(2)])
+    assert s is None and v is None
+
+
+# --------------------------------------------------------------------------- polynomials
+
+
+def test_polynomial_coefficients() -> None:
+    """Mutants of polynomial / poly_mul: the exact coefficient dict, zero terms dropped."""
+    p = polynomial(tree_of((x + 2 * y) ** 2 - 4 * x * y + sp.Rational(1, 3)), ["x", "y"])
+    assert p == {(2, 0): 1, (0, 2): 4, (0, 0): F(1, 3)}
+    assert polynomial(tree_of(x - x), ["x"]) == {}
+    assert polynomial(tree_of(sp.Integer(0)), ["x"]) == {}
+    assert polynomial(tree_of(x**0 * 5), ["x"]) == {(0,): 5}
+    assert polynomial(tree_of(y), ["x", "y"]) == {(0, 1): 1}
+    assert poly_mul({(1,): F(2)}, {(1,): F(3), (0,): F(-1)}) == {(2,): 6, (1,): -2}
+    assert poly_mul({(1,): F(1), (0,): F(1)}, {(1,): F(1), (0,): F(-1)}) == {(2,): 1, (0,): -1}
+
+
+@pytest.mark.parametrize("e", [sp.sin(x), x**-1, sp.sqrt(x), x * y])
+def test_not_a_polynomial(e: sp.Expr) -> None:
+    with pytest.raises(NotPolynomial):
+        polynomial(tree_of(e), ["x"])
+
+
+def test_a_polynomial_past_the_term_limit_is_refused() -> None:
+    from rnmpc_verify.kernel.expr import LimitError
+
+    n = int(math.isqrt(arith.MAX_TERMS)) + 2
+    a = {(i, 0): F(1) for i in range(n)}
+    b = {(0, j): F(1) for j in range(n)}
+    with pytest.raises(LimitError):
+        poly_mul(a, b)
+    k = int(math.isqrt(arith.MAX_TERMS))
+    assert len(poly_mul({(i, 0): F(1) for i in range(k)}, {(0, j): F(1) for j in range(k)})) == k * k
+
+
+# --------------------------------------------------------------------------- directed floats
+
+
+def test_float_up_is_the_least_float_above_the_ball() -> None:
+    """Mutants of float_up / float_down: the bound is a float >= every point of the ball and the
+    least such float (its predecessor is below the ball's top); exact floats stay themselves;
+    a non-finite ball is +inf (up) and -inf (down)."""
+    for b in (arb(1) / 3, arb(2).sqrt(), -arb(2).sqrt(), arb(F(1, 10).numerator) / 10):
+        up, down = float_up(b), float_down(b)
+        assert arb(up) >= b.upper() and arb(math.nextafter(up, -math.inf)) < b.upper()
+        assert arb(down) <= b.lower() and arb(math.nextafter(down, math.inf)) > b.lower()
+    assert float_up(arb(3)) == 3.0 and float_down(arb(3)) == 3.0
+    assert float_up(arb("inf")) == math.inf and float_down(arb("inf")) == -math.inf
+    assert float_up(arb_of(F(1, 4))) == 0.25
