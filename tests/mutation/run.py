@@ -5,7 +5,8 @@ test run).
 Each group of ``groups.toml`` runs on a scratch copy of the work tree (tracked and untracked,
 not ignored, files), with ``[tool.mutmut]`` of pyproject.toml narrowed to the group's modules
 and targeted tests, so a mutant runs in seconds. The score of a group is
-(killed + timed out) / (mutants - those recorded as equivalent in ``equivalent.md``); a mutant
+(killed + timed out) / (mutants checked - those recorded as equivalent in ``equivalent.md``)
+(``--minutes`` stops a group early: its unchecked mutants are reported, not scored); a mutant
 that survives and is not recorded there is a finding: kill it with a test that says why it is
 wrong, or record why it is equivalent.
 """
@@ -17,6 +18,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -67,7 +69,10 @@ def equivalent() -> set[str]:
     return set(NAME.findall((HERE / "equivalent.md").read_text("utf-8")))
 
 
-def run_group(name: str, spec: dict, work: Path, children: int) -> dict:
+STATUSES = ("killed", "timeout", "survived", "no tests", "not checked", "suspicious", "skipped", "segfault")
+
+
+def run_group(name: str, spec: dict, work: Path, children: int, minutes: float | None) -> dict:
     dest = work / name
     shutil.rmtree(dest, ignore_errors=True)
     dest.mkdir(parents=True)
@@ -76,23 +81,31 @@ def run_group(name: str, spec: dict, work: Path, children: int) -> dict:
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the copy, not the tree
     exe = Path(sys.executable).with_name("mutmut")
     with open(dest / "mutmut.log", "w") as log:
-        subprocess.run(
+        proc = subprocess.Popen(
             ["nice", "-n", "10", str(exe), "run", "--max-children", str(children)],
-            cwd=dest, env=env, stdout=log, stderr=subprocess.STDOUT, check=False,
+            cwd=dest,
+            env=env,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
         )
-    subprocess.run([str(exe), "export-cicd-stats"], cwd=dest, env=env, capture_output=True, check=False)
-    stats = json.loads((dest / "mutants" / "mutmut-cicd-stats.json").read_text())
-    res = subprocess.run([str(exe), "results", "--all", "true"], cwd=dest, env=env,
-                         capture_output=True, text=True, check=False).stdout
-    status = dict(
-        (m.group(1), m.group(2)) for m in re.finditer(r"^\s*(\S+): (.+)$", res, re.M)
-    )
+        try:
+            proc.wait(timeout=None if minutes is None else 60 * minutes)
+        except subprocess.TimeoutExpired:  # a partial run: the unchecked mutants are counted so
+            os.killpg(proc.pid, signal.SIGTERM)
+            proc.wait()
+    res = subprocess.run(
+        [str(exe), "results", "--all", "true"], cwd=dest, env=env, capture_output=True, text=True, check=False
+    ).stdout
+    status = dict((m.group(1), m.group(2).strip()) for m in re.finditer(r"^\s*(\S+): (.+)$", res, re.M))
+    stats = {k: sum(v == k for v in status.values()) for k in STATUSES}
+    stats["total"] = len(status)
     eq = equivalent()
     live = sorted(n for n, s in status.items() if s in ("survived", "no tests"))
     recorded = [n for n in live if n in eq]
     unexplained = [n for n in live if n not in eq]
     detected = stats["killed"] + stats["timeout"]
-    scored = stats["total"] - len(recorded)
+    scored = stats["total"] - stats["not checked"] - stats["skipped"] - len(recorded)
     return {
         "group": name,
         "modules": spec["mutate"],
@@ -111,18 +124,32 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "rnmpc-mutation")
     ap.add_argument("--max-children", type=int, default=1)
     ap.add_argument("--target", type=float, default=0.95, help="exit 1 below this score")
+    ap.add_argument(
+        "--minutes",
+        type=float,
+        default=None,
+        help="stop each group after this long (a partial score: its unchecked mutants are counted)",
+    )
     a = ap.parse_args(argv)
     unknown = [g for g in a.groups if g not in groups]
     if unknown:
         print(f"unknown group {unknown[0]!r}; groups are {', '.join(groups)}", file=sys.stderr)
         return 2
-    out = [run_group(g, groups[g], a.work, a.max_children) for g in (a.groups or groups)]
+    out = []
+    for g in a.groups or groups:
+        out.append(run_group(g, groups[g], a.work, a.max_children, a.minutes))
+        (a.work / "summary.json").write_text(json.dumps(out, indent=2))
     (a.work / "summary.json").write_text(json.dumps(out, indent=2))
-    print(f"{'group':<12} {'mutants':>7} {'killed':>6} {'timeout':>7} {'survived':>8} {'no tests':>8} "
-          f"{'equiv.':>6} {'score':>7}")
+    print(
+        f"{'group':<12} {'mutants':>7} {'checked':>7} {'killed':>6} {'timeout':>7} {'survived':>8} "
+        f"{'no tests':>8} {'equiv.':>6} {'score':>7}"
+    )
     for r in out:
-        print(f"{r['group']:<12} {r['total']:>7} {r['killed']:>6} {r['timeout']:>7} {r['survived']:>8} "
-              f"{r['no_tests']:>8} {r['equivalent']:>6} {100 * r['score']:>6.1f}%")
+        checked = r["total"] - r["not checked"] - r["skipped"]
+        print(
+            f"{r['group']:<12} {r['total']:>7} {checked:>7} {r['killed']:>6} {r['timeout']:>7} "
+            f"{r['survived']:>8} {r['no tests']:>8} {r['equivalent']:>6} {100 * r['score']:>6.1f}%"
+        )
         for n in r["unexplained_survivors"]:
             print(f"  survived, not recorded as equivalent: {n}  (mutmut show {n}, in {r['work']})")
     return 0 if all(r["score"] >= a.target for r in out) else 1

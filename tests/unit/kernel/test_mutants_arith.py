@@ -54,7 +54,10 @@ def _range(e: sp.Expr, box: tuple[F, F]) -> tuple[float, float]:
     """The true range over the box, from a fine grid, the ends and the cases' kinks 0 and 1
     (mpmath, 40 digits)."""
     f = sp.lambdify(x, e, "mpmath")
-    a, b = mpmath.mpf(box[0].numerator) / box[0].denominator, mpmath.mpf(box[1].numerator) / box[1].denominator
+    a, b = (
+        mpmath.mpf(box[0].numerator) / box[0].denominator,
+        mpmath.mpf(box[1].numerator) / box[1].denominator,
+    )
     pts = [a + (b - a) * k / 100 for k in range(101)] + [mpmath.mpf(v) for v in (0, 1) if a <= v <= b]
     vals = [f(p) for p in pts]
     return float(min(vals)), float(max(vals))
@@ -96,7 +99,9 @@ CASES = [
 
 @pytest.mark.parametrize("mode", ["ball", "ep"])
 @pytest.mark.parametrize(("e", "box", "slack"), CASES, ids=[f"{c[0]}@{c[1][0]},{c[1][1]}" for c in CASES])
-def test_each_operation_encloses_its_range_and_not_more(e: sp.Expr, box: tuple[F, F], slack: float, mode: str) -> None:
+def test_each_operation_encloses_its_range_and_not_more(
+    e: sp.Expr, box: tuple[F, F], slack: float, mode: str
+) -> None:
     """Mutants of an operation's enclosure (a wrong end, a swapped min/max, a dropped sign rule,
     a wrong constant): the result must contain the true range over the box (else a certificate
     proves a false bound) and, in endpoint mode, lie within 1e-12 of it (1e-7 where it goes

@@ -39,8 +39,10 @@ def test_the_exact_pitches_are_the_legs_of_eq1(setup) -> None:  # noqa: ANN001
     for e, f in zip(exact, floats, strict=False):
         assert abs(float(e) - f) < 1e-15
     (x0, z0), (x1, z1) = d.raw["mission"]["start"][:2], d.raw["mission"]["waypoints"][0]
-    assert exact[0] == -sp.atan((sp.Rational(repr(float(z1))) - sp.Rational(repr(float(z0))))
-                                / (sp.Rational(repr(float(x1))) - sp.Rational(repr(float(x0)))))
+    assert exact[0] == -sp.atan(
+        (sp.Rational(repr(float(z1))) - sp.Rational(repr(float(z0))))
+        / (sp.Rational(repr(float(x1))) - sp.Rational(repr(float(x0))))
+    )
 
 
 def test_the_candidate_steps_each_input_mode() -> None:
@@ -87,8 +89,17 @@ def _resimulate(d, ti, plan, e_bar, radii, n_samples: int = 400):  # noqa: ANN00
     w = (d.limits.surge_max + d.limits.heave_max) * d.mpc.dt
     s = plan.s_sw + sigma * w
     e0, p0 = xi[:, 0] * math.cos(delta) + s * math.sin(delta), xi[:, 1] - delta
-    traj = legswitch.candidate(e0, p0, ti.gain, ti.cruise_speed, d.limits.pitch_rate_max, d.mpc.dt,
-                               plan.modes, lambda v, b: np.clip(v, -b, b), np.sin)
+    traj = legswitch.candidate(
+        e0,
+        p0,
+        ti.gain,
+        ti.cruise_speed,
+        d.limits.pitch_rate_max,
+        d.mpc.dt,
+        plan.modes,
+        lambda v, b: np.clip(v, -b, b),
+        np.sin,
+    )
     return xi, sigma, traj, th[plan.j + 1]
 
 
@@ -129,7 +140,9 @@ def test_each_claim_is_its_constraint_normalised(setup, j: int) -> None:  # noqa
     probs = legswitch.switch_problems(d, ti, plan, e_bar, radii, th_bar, q_bar)
     n, m = d.mpc.horizon, plan.m
     want = [f"rate at step {k - 1}" for k in range(1, m + 1) if plan.modes[k - 1] == "K"]
-    want += [f"corridor at step {k}" for k in range(1, m + 1)] + [f"pitch at step {k}" for k in range(1, min(m, n - 1) + 1)]
+    want += [f"corridor at step {k}" for k in range(1, m + 1)] + [
+        f"pitch at step {k}" for k in range(1, min(m, n - 1) + 1)
+    ]
     want += [f"xi_{m} + (gamma, 0) in T", f"xi_{m} - (gamma, 0) in T"]
     labels = [p.name.split(": ", 1)[1] for p in probs]
     assert sorted(labels) == sorted(want)
