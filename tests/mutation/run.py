@@ -66,7 +66,18 @@ def _copy_tree(dest: Path) -> None:
 
 
 def equivalent() -> set[str]:
-    return set(NAME.findall((HERE / "equivalent.md").read_text("utf-8")))
+    """The names recorded as equivalent (or as work limits); those after a line that starts with
+    "Not equivalent" (up to the next heading) are findings, which stay in the score."""
+    names: set[str] = set()
+    finding = False
+    for line in (HERE / "equivalent.md").read_text("utf-8").splitlines():
+        if line.startswith("#"):
+            finding = False
+        elif line.startswith("Not equivalent"):
+            finding = True
+        if not finding:
+            names.update(NAME.findall(line))
+    return names
 
 
 STATUSES = ("killed", "timeout", "survived", "no tests", "not checked", "suspicious", "skipped", "segfault")

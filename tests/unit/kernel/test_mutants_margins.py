@@ -128,11 +128,15 @@ def test_a_piece_undefined_at_first_is_split_not_given_up() -> None:
 
 
 def test_an_infimum_touching_zero_is_not_positive() -> None:
-    """Mutant: a piece accepted when its ball is >= 0 (not > 0). x on [0, 1] has the ball
-    [0, 1]: x >= 0 there, but x = 0 at x = 0, so a strict term x > 0 does not hold; the mutant
-    proves it > 0 and the strict term 'holds'."""
-    got, _ = settle([_over(X, strict=True)])
+    """Mutant: a piece accepted when its ball is >= 0 (not > 0). 0 * x (unevaluated) on [0, 1]
+    has the exact ball 0 on every piece: >= 0, but the value is 0, so a strict term 0 * x > 0
+    does not hold; the mutant accepts every piece, proves it > 0 and the strict term 'holds'.
+    (x itself on [0, 1] touches 0 at x = 0 and is not proved > 0 either.)"""
+    zero = sp.Mul(0, X, evaluate=False)
+    assert X in zero.free_symbols
+    got, _ = settle([_over(zero, strict=True)])
     assert got != "holds"
+    assert term_sign(_over(zero)) != 1
     assert term_sign(_over(X)) != 1
 
 
