@@ -83,14 +83,22 @@ def equivalent() -> set[str]:
 STATUSES = ("killed", "timeout", "survived", "no tests", "not checked", "suspicious", "skipped", "segfault")
 
 
-def run_group(name: str, spec: dict, work: Path, children: int, minutes: float | None) -> dict:
+def run_group(
+    name: str, spec: dict, work: Path, children: int, minutes: float | None, rescore: bool = False
+) -> dict:
     dest = work / name
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the copy, not the tree
+    exe = Path(sys.executable).with_name("mutmut")
+    if not rescore:
+        _mutate(dest, spec, env, exe, children, minutes)
+    return _score(name, spec, dest, env, exe)
+
+
+def _mutate(dest: Path, spec: dict, env: dict, exe: Path, children: int, minutes: float | None) -> None:
     shutil.rmtree(dest, ignore_errors=True)
     dest.mkdir(parents=True)
     _copy_tree(dest)
     _narrow(dest / "pyproject.toml", spec["mutate"], spec["tests"])
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the copy, not the tree
-    exe = Path(sys.executable).with_name("mutmut")
     with open(dest / "mutmut.log", "w") as log:
         proc = subprocess.Popen(
             ["nice", "-n", "10", str(exe), "run", "--max-children", str(children)],
@@ -105,6 +113,9 @@ def run_group(name: str, spec: dict, work: Path, children: int, minutes: float |
         except subprocess.TimeoutExpired:  # a partial run: the unchecked mutants are counted so
             os.killpg(proc.pid, signal.SIGTERM)
             proc.wait()
+
+
+def _score(name: str, spec: dict, dest: Path, env: dict, exe: Path) -> dict:
     res = subprocess.run(
         [str(exe), "results", "--all", "true"], cwd=dest, env=env, capture_output=True, text=True, check=False
     ).stdout
@@ -124,6 +135,7 @@ def run_group(name: str, spec: dict, work: Path, children: int, minutes: float |
         "equivalent": len(recorded),
         "score": detected / scored if scored else 1.0,
         "unexplained_survivors": unexplained,
+        "survivors": live,
         "work": str(dest),
     }
 
@@ -135,6 +147,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "rnmpc-mutation")
     ap.add_argument("--max-children", type=int, default=1)
     ap.add_argument("--target", type=float, default=0.95, help="exit 1 below this score")
+    ap.add_argument(
+        "--rescore",
+        action="store_true",
+        help="score the last run of each group again (after equivalent.md changed)",
+    )
     ap.add_argument(
         "--minutes",
         type=float,
@@ -148,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     out = []
     for g in a.groups or groups:
-        out.append(run_group(g, groups[g], a.work, a.max_children, a.minutes))
+        out.append(run_group(g, groups[g], a.work, a.max_children, a.minutes, a.rescore))
         (a.work / "summary.json").write_text(json.dumps(out, indent=2))
     (a.work / "summary.json").write_text(json.dumps(out, indent=2))
     print(
