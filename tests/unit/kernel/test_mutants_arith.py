@@ -97,8 +97,18 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize("mode", ["ball", "ep"])
-@pytest.mark.parametrize(("e", "box", "slack"), CASES, ids=[f"{c[0]}@{c[1][0]},{c[1][1]}" for c in CASES])
+#: sqrt over [0, 4] as a ball: its radius is rounded up, so its end 0 is not kept (ep's point)
+PAIRS = [
+    (*c, m)
+    for c in CASES
+    for m in ("ball", "ep")
+    if not (m == "ball" and c[1][0] == 0 and c[0].has(sp.sqrt(x)))
+]
+
+
+@pytest.mark.parametrize(
+    ("e", "box", "slack", "mode"), PAIRS, ids=[f"{c[0]}@{c[1][0]},{c[1][1]}-{c[3]}" for c in PAIRS]
+)
 def test_each_operation_encloses_its_range_and_not_more(
     e: sp.Expr, box: tuple[F, F], slack: float, mode: str
 ) -> None:
@@ -108,8 +118,6 @@ def test_each_operation_encloses_its_range_and_not_more(
     through a ball): a monotone or closed-form operation is enclosed by its range, and a wider
     one loses the proofs the certificates need. A ball (mid-radius) may be wider, never by
     more than 1.5 times the range's width on each side."""
-    if mode == "ball" and box[0] == 0 and e.has(sp.sqrt(x)):
-        pytest.skip("a ball's radius is rounded up: its end 0 is not kept (the ep mode's point)")
     lo, hi = _ends(enclose(tree_of(e), _env(box, mode), mode), mode)
     t_lo, t_hi = _range(e, box)
     if mode == "ball":  # mid-radius: a power of a wide ball is wider than the range; not 4 times
