@@ -126,7 +126,7 @@ def test_every_window_state_meets_the_plan_constraints(setup, j: int) -> None:  
         assert np.all(np.einsum("ij,jk,ik->i", v, pt, v) <= 1 + 1e-9)
 
 
-@pytest.mark.parametrize("j", [0, 4])
+@pytest.mark.parametrize("j", [0, 4, 6])
 def test_each_claim_is_its_constraint_normalised(setup, j: int) -> None:  # noqa: ANN001
     """switch_problems(): one problem per constraint of the plan -- a rate claim on each 'K'
     step, the corridor at each step, the pitch at each step k < N, the two terminal claims --
@@ -135,6 +135,20 @@ def test_each_claim_is_its_constraint_normalised(setup, j: int) -> None:  # noqa
     d, ti, e_bar, radii = setup
     plan = legswitch.plan_switch(d, ti, j, e_bar, radii)
     assert plan is not None
+    _check_claims(d, ti, plan, e_bar, radii)
+
+
+def test_the_claims_scale_with_the_sample_time(setup) -> None:  # noqa: ANN001
+    """The same check at dt = 1/2 for a given plan (the preset has dt = 1, where a window or a
+    heave step divided by dt instead of multiplied looks the same): W = (u_bar + w_bar) dt and
+    gamma = w_bar dt."""
+    d, ti, e_bar, radii = setup
+    d2 = d.replace("mpc.dt", 0.5)
+    _check_claims(d2, ti, legswitch.SwitchPlan(6, -20.0, ("S", "K", "K")), e_bar, radii)
+
+
+def _check_claims(d, ti, plan, e_bar, radii) -> None:  # noqa: ANN001
+    j = plan.j
     raw = d.raw["limits"]
     th_bar, q_bar = exact_deg(raw["pitch_max_deg"]), exact_deg(raw["pitch_rate_max_deg"])
     probs = legswitch.switch_problems(d, ti, plan, e_bar, radii, th_bar, q_bar)
@@ -147,7 +161,7 @@ def test_each_claim_is_its_constraint_normalised(setup, j: int) -> None:  # noqa
     labels = [p.name.split(": ", 1)[1] for p in probs]
     assert sorted(labels) == sorted(want)
     assert all(p.name.startswith(f"pathfollow.leg_switch[{j}->{j + 1}]: ") for p in probs)
-    xi, sigma, traj, th1 = _resimulate(d, ti, plan, e_bar, radii, n_samples=6)
+    xi, sigma, traj, th1 = _resimulate(d, ti, plan, e_bar, radii, n_samples=24)
     pt = np.array(ti.terminal_set)
     ke, kp = ti.gain
     gamma = d.limits.heave_max * d.mpc.dt
@@ -155,9 +169,11 @@ def test_each_claim_is_its_constraint_normalised(setup, j: int) -> None:  # noqa
         assert [str(v) for v in p.variables] == ["e", "psi", "sigma"]
         (elo, ehi), (plo, phi), (slo, shi) = p.box
         assert (slo, shi) == (0, 1)
-        # the box holds T: its extents are sqrt(P^-1)'s diagonal
+        # the box holds T (its extents are sqrt(P^-1)'s diagonal) with 2 % room, and no more: a
+        # larger box is sound but makes every certificate search more cells
         ext = np.sqrt(np.diag(np.linalg.inv(pt)))
-        assert float(ehi) >= ext[0] and float(phi) >= ext[1] and elo == -ehi and plo == -phi
+        assert ext[0] * 1.02 <= float(ehi) <= ext[0] * 1.02 + 1e-5 and elo == -ehi
+        assert ext[1] * 1.02 <= float(phi) <= ext[1] * 1.02 + 1e-5 and plo == -phi
         (con,) = p.constraints
         f = sp.lambdify(p.variables, p.objective, "math")
         c = sp.lambdify(p.variables, con, "math")
