@@ -147,6 +147,16 @@ def test_the_claims_scale_with_the_sample_time(setup) -> None:  # noqa: ANN001
     _check_claims(d2, ti, legswitch.SwitchPlan(6, -20.0, ("S", "K", "K")), e_bar, radii)
 
 
+def test_a_plan_entering_at_the_horizon_has_no_pitch_claim_there(setup) -> None:  # noqa: ANN001
+    """A plan whose entry step is N: the pitch band binds the predictions k < N only (X_N's
+    pitch is Phi's, certified with the terminal set), so no 'pitch at step N' claim."""
+    d, ti, e_bar, radii = setup
+    n = d.mpc.horizon
+    plan = legswitch.SwitchPlan(6, -35.0, ("S",) + ("K",) * (n - 1))
+    assert plan.m == n
+    _check_claims(d, ti, plan, e_bar, radii)
+
+
 def _check_claims(d, ti, plan, e_bar, radii) -> None:  # noqa: ANN001
     j = plan.j
     raw = d.raw["limits"]
@@ -161,6 +171,9 @@ def _check_claims(d, ti, plan, e_bar, radii) -> None:  # noqa: ANN001
     labels = [p.name.split(": ", 1)[1] for p in probs]
     assert sorted(labels) == sorted(want)
     assert all(p.name.startswith(f"pathfollow.leg_switch[{j}->{j + 1}]: ") for p in probs)
+    for p, label in zip(probs, labels, strict=True):  # what a reader of the evidence is told
+        assert f"s_sw = {plan.s_sw}" in p.description and f"inputs {''.join(plan.modes)}:" in p.description
+        assert p.description.endswith(f"meets {label} for leg {j + 1}")
     xi, sigma, traj, th1 = _resimulate(d, ti, plan, e_bar, radii, n_samples=24)
     pt = np.array(ti.terminal_set)
     ke, kp = ti.gain
