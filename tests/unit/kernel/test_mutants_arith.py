@@ -294,3 +294,114 @@ def test_float_up_is_the_least_float_above_the_ball() -> None:
     assert float_up(arb(3)) == 3.0 and float_down(arb(3)) == 3.0
     assert float_up(arb("inf")) == math.inf and float_down(arb("inf")) == -math.inf
     assert float_up(arb_of(F(1, 4))) == 0.25
+
+
+# --------------------------------------------------------------------------- mutmut's survivors
+# (``.ci/mutation arith``; the equivalent ones are recorded in tests/mutation/equivalent.md)
+
+
+def _grammar(text: str) -> tuple:
+    from rnmpc_verify.kernel.expr import parse
+
+    return parse(text)
+
+
+X0 = "Pow(Symbol('x', real=True), Integer(0))"  # x^0 as a document may spell it (sympy folds it)
+
+
+@pytest.mark.parametrize(
+    ("e", "box", "why"),
+    [
+        (1 / x, (F(-1), F(1)), "divisor"),
+        (sp.sqrt(x), (F(-1), F(4)), "square root"),
+        (sp.log(x), (F(-1), F(1)), "logarithm"),
+        (x ** sp.Rational(1, 3), (F(-1), F(1)), "power's base"),
+    ],
+)
+@pytest.mark.parametrize("mode", ["ball", "ep"])
+def test_undefined_names_what_was_not_proved(e: sp.Expr, box: tuple[F, F], why: str, mode: str) -> None:
+    """Mutants of the refusals' texts: a rejected certificate reports which operation could not
+    be proved defined on its box; that text is what a reader acts on."""
+    with pytest.raises(Undefined, match=why):
+        enclose(tree_of(e), _env(box, mode), mode)
+    with pytest.raises(Undefined, match="not finite"):
+        arith._finite(arb("inf"))  # noqa: SLF001
+    with pytest.raises(Undefined, match="division by zero"):
+        exact_value(tree_of(1 / x), {"x": F(0)})
+
+
+def test_products_of_intervals_take_every_end_product() -> None:
+    """Mutants of the endpoint product (a wrong pair of ends, lower for upper): [a, b] [c, d] is
+    [min, max] of the four end products, whatever the signs."""
+    xy = tree_of(x * y)
+    cases = [
+        ((-1, 2), (-3, 4), (-6, 8)),
+        ((1, 2), (-3, -1), (-6, -1)),
+        ((-2, -1), (-3, -1), (1, 6)),
+        ((-2, -1), (1, 3), (-6, -1)),
+        ((1, 2), (3, 4), (3, 8)),
+        ((-1, 2), (1, 3), (-3, 6)),
+    ]
+    for (a, b), (c, d), want in cases:
+        lo, hi = enclose(xy, {"x": (arb(a), arb(b)), "y": (arb(c), arb(d))}, "ep")
+        assert (lo, hi) == (arb(want[0]), arb(want[1])), (a, b, c, d)
+
+
+@pytest.mark.parametrize(
+    ("e", "box", "want"),
+    [
+        (x**2, (F(1, 2), F(2)), (F(1, 4), F(4))),  # 0 < lo < 1: the ends map to the ends
+        (sp.Abs(x), (F(1, 2), F(2)), (F(1, 2), F(2))),
+        (sp.Abs(x), (F(-3), F(1, 2)), (F(0), F(3))),  # across 0, hi < 1
+        (sp.Abs(x), (F(-1, 2), F(3)), (F(0), F(3))),
+    ],
+)
+def test_endpoint_powers_and_abs_near_zero_and_one(e: sp.Expr, box: tuple[F, F], want: tuple[F, F]) -> None:
+    """Mutants of the endpoint sign rules that compare with 1 instead of 0, or negate the wrong
+    end: the exact range, end for end."""
+    lo, hi = enclose(tree_of(e), _env(box, "ep"), "ep")
+    assert (lo, hi) == (arb_of(want[0]), arb_of(want[1]))
+
+
+def test_a_divisor_across_zero_with_a_small_upper_end_is_undefined() -> None:
+    """Mutant: the endpoint divisor test comparing its upper end with 1: [-1, 1/2] holds 0."""
+    with pytest.raises(Undefined):
+        enclose(tree_of(1 / x), _env((F(-1), F(1, 2)), "ep"), "ep")
+
+
+def test_square_root_at_zero_and_general_powers_at_zero() -> None:
+    """Mutants of the domains at 0: sqrt(0) = 0 is defined (>= 0 suffices; x^(1/2) at the exact
+    point 0), 1/sqrt(0) is not, and x^(1/3) = exp(log(x)/3) needs x > 0, so not at 0."""
+    assert enclose(tree_of(sp.sqrt(x)), {"x": arb(0)}, "ball") == 0
+    assert enclose(tree_of(x ** sp.Rational(3, 2)), {"x": arb(0)}, "ball") == 0
+    with pytest.raises(Undefined):
+        enclose(tree_of(x ** sp.Rational(-1, 2)), {"x": arb(0)}, "ball")
+    with pytest.raises(Undefined):
+        enclose(tree_of(x ** sp.Rational(1, 3)), {"x": arb(0)}, "ball")
+    with pytest.raises(Undefined):
+        enclose(tree_of(x ** sp.Rational(1, 3)), {"x": (arb(0), arb(1))}, "ep")
+
+
+def test_the_zeroth_power_is_one() -> None:
+    """Mutants of x^0 (as a document may spell it): 1 in both modes, exactly, even at x = 0, and
+    the constant polynomial 1."""
+    t = _grammar(X0)
+    assert enclose(t, {"x": arb(-2).union(arb(3))}, "ball") == 1
+    assert enclose(t, {"x": (arb(-2), arb(3))}, "ep") == (arb(1), arb(1))
+    assert exact_value(t, {"x": F(0)}) == 1
+    assert polynomial(t, ["x"]) == {(0,): 1}
+
+
+def test_float_up_rounds_a_ball_just_above_a_float_upward() -> None:
+    """Mutants of float_up's last step (the nextafter dropped or given wrong arguments): 1/3 at
+    200 bits has its top end just above the float nearest it (0.333...31 < 1/3), so the bound is
+    the next float up."""
+    old = ctx.prec
+    try:
+        ctx.prec = 200
+        b = arb(1) / 3
+        up = float_up(b)
+        assert F(up) > F(1, 3) and F(math.nextafter(up, -math.inf)) < F(1, 3)
+        assert up == math.nextafter(1 / 3, math.inf)
+    finally:
+        ctx.prec = old
