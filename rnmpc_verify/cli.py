@@ -49,7 +49,9 @@ EPILOG = """\
 exit status:
   0  check: every condition holds; other commands: done
   1  check: a condition fails or is inconclusive; recheck: evidence rejected;
-     simulate: the run broke a bound; prove: a step of a proof fails or does not apply
+     simulate (also --from DIR --row K): the run collided, went below d_min or broke a bound;
+     compare: a run collided or went below d_min; repair: no repaired design was found;
+     prove: a step of a proof fails or does not apply
   2  bad design file, bad option or an output directory that cannot be written
   3  internal error (RNMPC_VERIFY_DEBUG=1 shows the traceback)
 
@@ -161,7 +163,12 @@ def disturbance_arg(p: argparse.ArgumentParser) -> None:
 
 
 def format_arg(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--format", choices=("text", "json"), default="text")
+    p.add_argument(
+        "--format",
+        choices=("text", "json"),
+        default="text",
+        help="text: wrapped tables for a reader (default); json: the one document, for a program",
+    )
 
 
 @contextlib.contextmanager
@@ -209,7 +216,13 @@ def _cmd_design_show(args: argparse.Namespace, out: TextIO) -> int:
 
 def _args_check(p: argparse.ArgumentParser) -> None:
     design_arg(p)
-    p.add_argument("--reading", choices=("literal", "structural", "both"), default="both")
+    p.add_argument(
+        "--reading",
+        choices=("literal", "structural", "both"),
+        default="both",
+        help="literal: the paper's bounds as printed; structural: the same theorems with bounds "
+        "from the model's structure (which states the heave enters); both (default)",
+    )
     format_arg(p)
     budget_arg(p)
 
@@ -251,15 +264,49 @@ def _args_recheck(p: argparse.ArgumentParser) -> None:
 
 
 def _cmd_recheck(args: argparse.Namespace, out: TextIO) -> int:
+    from .errors import CertificateError
     from .kernel import recheck_path
 
-    report = recheck_path(args.evidence)  # CertificateError (malformed, a limit) -> exit 2
+    try:
+        report = recheck_path(args.evidence)  # CertificateError (malformed, a limit) -> exit 2
+    except CertificateError as exc:
+        if not str(exc).startswith("not a check document"):
+            raise
+        raise CertificateError(f"{args.evidence}: {_not_a_check_document(args.evidence)}") from None
     out.write(report.render())
     return report.exit_code
 
 
+def _not_a_check_document(path: str) -> str:
+    """What the user gave ``recheck`` instead of a check document, and what to give it (the
+    kernel has read the file within its size limit already)."""
+    from pathlib import Path
+
+    try:
+        doc = json.loads(Path(path).read_text("utf-8"))
+    except (OSError, ValueError):
+        doc = None
+    wanted = (
+        "recheck reads a check document: DIR/evidence.json written by 'rnmpc-verify report', or "
+        "'rnmpc-verify check --format json' saved to a file"
+    )
+    if isinstance(doc, dict) and "report" in doc and "checklist" in doc:
+        return (
+            "this is the report document (report.json), not a check document; use "
+            f"{Path(path).with_name('evidence.json')}, the evidence written beside it"
+        )
+    if isinstance(doc, dict) and doc.get("kind") == "rnmpc-verify trajectory":
+        return f"this is a saved trajectory, not a check document; {wanted}"
+    return f"not a check document; {wanted}"
+
+
 def _args_schema(p: argparse.ArgumentParser) -> None:
-    p.add_argument("kind", choices=("design", "check", "report", "trajectory"))
+    p.add_argument(
+        "kind",
+        choices=("design", "check", "report", "trajectory"),
+        help="design: the TOML design file; check: check --format json and evidence.json; "
+        "report: report.json; trajectory: a saved trajectory's .json",
+    )
 
 
 def _cmd_schema(args: argparse.Namespace, out: TextIO) -> int:
@@ -271,7 +318,12 @@ def _cmd_schema(args: argparse.Namespace, out: TextIO) -> int:
 
 def _args_simulate(p: argparse.ArgumentParser) -> None:
     design_arg(p)
-    p.add_argument("--controller", choices=("rnmpc", "dva"), default="rnmpc")
+    p.add_argument(
+        "--controller",
+        choices=("rnmpc", "dva"),
+        default="rnmpc",
+        help="rnmpc: the paper's robust NMPC (default); dva: the DVA baseline of Eqs. 37-41",
+    )
     output_arg(p, "metrics.json")
     disturbance_arg(p)
     from .campaign.cli import add_from_arguments
@@ -281,7 +333,8 @@ def _args_simulate(p: argparse.ArgumentParser) -> None:
 
 def _cmd_simulate(args: argparse.Namespace, out: TextIO) -> int:
     """Exit 0 when the run completed with clearance >= d_min and no input or pitch violation,
-    1 otherwise (the files are written either way)."""
+    1 otherwise: the outcome line names it (collision, below d_min, ...); the files are written
+    either way."""
     from .design import load_design
     from .report.runs import metrics_table, write_run
     from .report.tables import render
@@ -291,10 +344,13 @@ def _cmd_simulate(args: argparse.Namespace, out: TextIO) -> int:
 
         return cmd_simulate_from(args, out)
 
+    from .outcome import run_outcome
+
     written = write_run(
         load_design(args.file), args.output, controller=args.controller, disturbance=args.disturbance
     )
     out.write(render(metrics_table([written.metrics])))
+    out.write(run_outcome(written.metrics, written.completed).sentence() + "\n")
     out.write("wrote " + ", ".join(str(p) for p in written.files) + "\n")
     return EXIT_OK if written.ok else EXIT_FAIL
 
@@ -307,9 +363,10 @@ def _args_compare(p: argparse.ArgumentParser) -> None:
 
 
 def _cmd_compare(args: argparse.Namespace, out: TextIO) -> int:
-    """Exit 0 once the comparison is written, whichever way its claims go."""
+    """Exit 0 once the comparison is written and no run of any seed collided or went below
+    d_min, whichever way the paper's claims go; 1 when a run did (its outcome line says which)."""
     from .design import load_design
-    from .report.runs import metrics_table, seed_table, write_comparison
+    from .report.runs import comparison_outcomes, metrics_table, seed_table, write_comparison
     from .report.sections import claim_sentence
     from .report.tables import render
 
@@ -326,8 +383,10 @@ def _cmd_compare(args: argparse.Namespace, out: TextIO) -> int:
             *more,
         )
     )
+    lines, broken = comparison_outcomes(w)
+    out.write("".join(line + "\n" for line in lines))
     out.write(f"wrote {', '.join(str(p) for p in w.files)} and the trajectories under {w.directory}\n")
-    return EXIT_OK
+    return EXIT_FAIL if broken else EXIT_OK
 
 
 def _args_report(p: argparse.ArgumentParser) -> None:
@@ -482,7 +541,8 @@ COMMANDS: tuple[Command, ...] = (
     Command(
         "repair",
         "the nearest path-following design whose conditions hold: repaired.toml, check.json, "
-        "changes.json in DIR",
+        "changes.json in DIR (exit 0 repaired, 1 no repaired design found: changes.json names the "
+        "condition that blocks it, 2 bad file or option)",
         _args_repair,
         _cmd_repair,
     ),
@@ -541,6 +601,13 @@ def _dispatch(argv: list[str], out: TextIO) -> int:
         out.write(f"rnmpc-verify {__version__}\n")
         return EXIT_OK
     handler: Handler | None = getattr(args, "handler", None)
+    if handler is None and args.command is not None:  # a command group without its action
+        actions = sorted(c.name.partition(" ")[2] for c in COMMANDS if c.name.startswith(args.command + " "))
+        raise _UsageError(
+            f"rnmpc-verify {args.command}: name an action ({', '.join(actions)}), e.g. "
+            f"'rnmpc-verify {args.command} {actions[0]} [FILE]'; "
+            f"'rnmpc-verify {args.command} --help' lists them"
+        )
     if handler is None:
         parser.print_help(out)
         return EXIT_USAGE
@@ -555,7 +622,8 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
     out = out or sys.stdout
     err = err or sys.stderr
     try:
-        return _dispatch(list(sys.argv[1:] if argv is None else argv), out)
+        with _warnings_as_notes(err):
+            return _dispatch(list(sys.argv[1:] if argv is None else argv), out)
     except _Exit as exc:
         return exc.status
     except _UsageError as exc:
@@ -578,6 +646,40 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
             "(set RNMPC_VERIFY_DEBUG=1 for the traceback)\n"
         )
         return EXIT_INTERNAL
+
+
+#: what a library warning means here, by the words it starts with
+_WARNING_NOTES = {
+    "Solution may be inaccurate": "the SDP solver's answer is approximate; an SOS/LMI certificate "
+    "counts only once its residual is re-checked exactly, so this can cost a certificate, not a "
+    "wrong verdict",
+}
+
+
+@contextlib.contextmanager
+def _warnings_as_notes(err: TextIO) -> Iterator[None]:
+    """Library warnings for the user (``UserWarning`` and ``RuntimeWarning``: cvxpy's "Solution
+    may be inaccurate", ...) become one ``note:`` line each on stderr, with how often they came
+    and what they mean here, instead of a raw warning with a source line; other categories
+    (deprecations) are shown as Python shows them. The interpreter's filters still decide."""
+    import warnings
+
+    caught: list[warnings.WarningMessage] = []
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            yield
+    finally:
+        seen: dict[str, int] = {}
+        for w in caught:
+            if not issubclass(w.category, (UserWarning, RuntimeWarning)):
+                warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+                continue
+            text = " ".join(str(w.message).split())
+            seen[text] = seen.get(text, 0) + 1
+        for text, n in seen.items():
+            meaning = next((m for k, m in _WARNING_NOTES.items() if text.startswith(k)), None)
+            times = f" ({n} times)" if n > 1 else ""
+            err.write(f"rnmpc-verify: note: {text}{times}{': ' + meaning if meaning else ''}\n")
 
 
 def _one_line(exc: BaseException) -> str:

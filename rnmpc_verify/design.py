@@ -1,6 +1,6 @@
 """Design files: load, validate and normalise a TOML design into an immutable :class:`Design`.
 
-The file's contract is in ``shared/DESIGN.md``. Units are SI; a key ending in ``_deg`` holds
+Every key, with its unit, is in ``presets/tase2024.toml``. Units are SI; a key ending in ``_deg`` holds
 degrees and becomes radians on load (its name loses the suffix). The paper uses some symbols
 twice, so the code gives them two names:
 

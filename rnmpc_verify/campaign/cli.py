@@ -22,6 +22,7 @@ __all__ = [
     "add_from_arguments",
     "cmd_simulate_from",
     "summarize",
+    "outcome_counts",
     "render_summary",
 ]
 
@@ -35,7 +36,13 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--scenarios", type=int, required=True, metavar="N", help="number of random scenarios")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="campaign seed (default 0)")
-    p.add_argument("--controller", choices=("rnmpc", "dva", "both"), default="rnmpc")
+    p.add_argument(
+        "--controller",
+        choices=("rnmpc", "dva", "both"),
+        default="rnmpc",
+        help="rnmpc: the paper's robust NMPC (default); dva: the DVA baseline; both: each scenario "
+        "with each controller",
+    )
     where = p.add_mutually_exclusive_group()
     where.add_argument(
         "--workers",
@@ -51,7 +58,13 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
         help="an existing dask scheduler, e.g. tcp://host:8786 (its workers need rnmpc-verify)",
     )
     p.add_argument("--resume", action="store_true", help="continue the campaign in DIR")
-    p.add_argument("--confidence", type=float, default=0.95, help="confidence of the bounds (default 0.95)")
+    p.add_argument(
+        "--confidence",
+        type=float,
+        default=0.95,
+        metavar="P",
+        help="confidence of the Clopper-Pearson violation bounds, in (0, 1) (default 0.95)",
+    )
     p.add_argument(
         "--falsify",
         type=int,
@@ -59,7 +72,16 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
         metavar="RUNS",
         help="CMA-ES falsifier budget in simulations (default 40; 0 skips it)",
     )
-    p.add_argument("--falsify-spec", default="clearance", help="specification the falsifier minimises")
+    from .specs import SPEC_NAMES
+
+    p.add_argument(
+        "--falsify-spec",
+        default="clearance",
+        metavar="SPEC",
+        help="the specification whose robustness the falsifier minimises: "
+        + ", ".join(SPEC_NAMES)
+        + " (default clearance)",
+    )
     p.add_argument(
         "--segments",
         type=int,
@@ -74,7 +96,14 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
         metavar="M",
         help="seamounts the falsifier varies with the heave (0..8; default 0: the design's world)",
     )
-    p.add_argument("-o", "--output", required=True, metavar="DIR")
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        metavar="DIR",
+        help="campaign directory: rows.parquet, campaign.json, summary.json (new, empty, or a "
+        "campaign to --resume)",
+    )
 
 
 def _check_args(args: argparse.Namespace) -> None:
@@ -260,9 +289,44 @@ def summarize(
         "distribution": meta["distribution"],
         "specifications": meta["specifications"],
         "statistics": [asdict(s) for s in stats],
+        "outcomes": outcome_counts(rows),
         "throughput": throughput or old.get("throughput"),
         "falsifier": falsifier,
     }
+
+
+def outcome_counts(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, int]]:
+    """Per controller: rows, collisions, rows below d_min, other broken bounds, incomplete runs,
+    rows without an answer, and rows with a missed control deadline (measured wall time)."""
+    from ..outcome import run_outcome
+
+    out: dict[str, dict[str, int]] = {}
+    for r in rows:
+        c = out.setdefault(
+            str(r["controller"]),
+            {
+                "rows": 0,
+                "collision": 0,
+                "below d_min": 0,
+                "input bound broken": 0,
+                "pitch bound broken": 0,
+                "incomplete": 0,
+                "error": 0,
+                "deadline missed": 0,
+            },
+        )
+        c["rows"] += 1
+        if r.get("error"):
+            c["error"] += 1
+            continue
+        met = json.loads(r.get("metrics_json") or "{}")
+        met.setdefault("min_clearance", r.get("min_clearance"))
+        met.setdefault("end_reason", r.get("end_reason"))
+        for p in run_outcome(met, bool(r.get("completed"))).problems:
+            c[p] = c.get(p, 0) + 1
+        events = json.loads(r.get("events_json") or "{}").get("counts", {})
+        c["deadline missed"] += int(events.get("deadline_missed", 0) > 0)
+    return out
 
 
 def render_summary(s: dict[str, Any]) -> str:
@@ -278,6 +342,14 @@ def render_summary(s: dict[str, Any]) -> str:
         lines.append(
             f"{st['controller']:<10} {st['spec']:<18} {st['n']:>5} {st['violations']:>4} {cp:>9} "
             f"{wr:>11}  {st['statement']}"
+        )
+    for ctrl, c in (s.get("outcomes") or {}).items():
+        lines.append(
+            f"{ctrl}: {c['collision']} collision{'s' if c['collision'] != 1 else ''}, "
+            f"{c['below d_min']} below d_min, {c['input bound broken']} input bound broken, "
+            f"{c['pitch bound broken']} pitch bound broken, {c['incomplete']} incomplete, "
+            f"{c['error']} without an answer, of {c['rows']} rows; {c['deadline missed']} rows "
+            "missed a control deadline (solve > dt, measured wall time)"
         )
     lines.append(
         f"bounds: one-sided Clopper-Pearson at confidence {s['confidence']}, over the distribution "
@@ -315,19 +387,34 @@ def add_from_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_simulate_from(args: argparse.Namespace, out: TextIO) -> int:
-    """Re-run row K of a campaign and write its trajectory; exit 0 when the trajectory's digest
-    equals the row's (the same run), 1 when it differs."""
+    """Re-run row K of a campaign and write its trajectory, metrics and plot; exit 0 when the
+    trajectory's digest equals the row's (the same run) and the run is ok, 1 when it differs or
+    the run collides, goes below d_min, breaks an input or pitch bound or misses a waypoint
+    (:func:`rnmpc_verify.outcome.run_outcome`, as plain ``simulate``)."""
     from ..design import design_from_dict
+    from ..outcome import run_outcome
+    from ..report.plots import plot_runs
     from .rows import run_scenario, trajectory_digest
-    from .scenario import Scenario
+    from .scenario import Scenario, build
     from .store import load_meta, load_rows
 
-    if args.row is None:
-        raise RnmpcError("simulate --from DIR needs --row K")
-    if args.file is not None or args.disturbance is not None or args.from_dir is None:
+    if args.from_dir is None:
         raise RnmpcError(
-            "simulate --from DIR --row K takes the design, world and heave from the "
-            "campaign row; drop FILE and --disturbance"
+            f"--row {args.row} picks a row of a campaign: add --from DIR (a directory written by "
+            "'rnmpc-verify campaign'), or drop --row to simulate FILE"
+        )
+    if args.row is None:
+        raise RnmpcError(f"--from {args.from_dir} needs --row K, the index of the row to re-run")
+    given = [x for x, v in (("FILE", args.file), ("--disturbance", args.disturbance)) if v is not None]
+    if given:
+        raise RnmpcError(
+            "simulate --from DIR --row K takes the design, world and heave from the campaign row; "
+            f"drop {' and '.join(given)}"
+        )
+    if args.controller != "rnmpc":
+        raise RnmpcError(
+            f"--controller {args.controller}: simulate --from DIR --row K re-runs the row's own "
+            "controller; drop --controller"
         )
     meta = load_meta(args.from_dir)
     rows = {int(r["row"]): r for r in load_rows(args.from_dir)}
@@ -338,16 +425,30 @@ def cmd_simulate_from(args: argparse.Namespace, out: TextIO) -> int:
         )
     row = rows[args.row]
     design = design_from_dict(meta["design_raw"], source=f"campaign {meta['campaign_id']}")
-    traj, met, _ = run_scenario(design, Scenario.from_row(row))
+    scn = Scenario.from_row(row)
+    traj, met, _ = run_scenario(design, scn)
     digest = trajectory_digest(traj)
     outdir = Path(args.output)
     npz, js = traj.save(outdir)
     (outdir / "metrics.json").write_text(json.dumps(met.to_dict(), indent=2) + "\n", encoding="utf-8")
+    d, world, _ = build(design, scn)
+    png = outdir / "trajectory.png"
+    plot_runs(
+        [traj],
+        world,
+        png,
+        d_min=d.mpc.safe_distance,
+        pitch_bound=d.limits.pitch_max,
+        arrival_radius=d.mission.arrival_radius,
+        title=f"campaign {meta['campaign_id']} row {args.row}: {row['controller']} on world {world.name}",
+    )
     same = digest == row["traj_sha256"]
+    outcome = run_outcome(met.to_dict(), traj.completed)
     out.write(
         f"row {args.row}: {row['controller']} {row['scn_heave_kind']} heave, end {traj.end_reason}, "
         f"min clearance {met.min_clearance:.3f} m (row: {row['min_clearance']:.3f} m)\n"
     )
+    out.write(outcome.sentence() + "\n")
     out.write(f"trajectory sha256 {digest[:16]}... {'matches' if same else 'DIFFERS FROM'} the row's\n")
-    out.write(f"wrote {npz}, {js}, {outdir / 'metrics.json'}\n")
-    return 0 if same else 1
+    out.write(f"wrote {npz}, {js}, {outdir / 'metrics.json'}, {png}\n")
+    return 0 if same and outcome.ok else 1

@@ -4,7 +4,8 @@ A row holds the scenario's parameters (:class:`~.scenario.Scenario`, ``scn_*`` c
 signed STL robustness of every specification (``rob_<name>``, :mod:`.specs`), the run's outcome
 (min clearance, completion, end reason), solver statistics (solve-time median, p95 and max,
 steps not ok, controller failures, and every scalar of ``sim.Metrics`` in ``metrics_json``), the
-events (``events_json``: counts per kind and the first :data:`EVENTS_KEPT`), and
+events (``events_json``: counts per kind and the first :data:`EVENTS_KEPT`; a controller call
+slower than dt is a ``deadline_missed`` event, a wall-clock measurement only), and
 ``traj_sha256``, the digest of the trajectory's arrays that ``simulate --from DIR --row K``
 re-computes. A run that raises is still a row: its robustness is NaN, ``error`` says why, and
 the statistics count it as a violation of every specification.
@@ -110,6 +111,24 @@ def _events(traj_events: Any, extra: list[dict[str, Any]]) -> tuple[int, str]:
     return sum(counts.values()), json.dumps({"counts": counts, "first": kept}, default=float)
 
 
+def _deadline_events(traj: Trajectory) -> list[dict[str, Any]]:
+    """A ``deadline_missed`` event per controller call whose measured solve time exceeded dt.
+
+    Wall time is a measurement of the worker that ran the row: these events are recorded beside
+    the run and never feed back into it (the trajectory, its digest and the robustness do not
+    depend on them)."""
+    times = np.asarray(traj.t_ctrl, float)
+    return [
+        {
+            "t": float(times[k]) if k < times.size else math.nan,
+            "kind": "deadline_missed",
+            "detail": f"solve took {float(s):.3g} s > dt = {traj.dt:g} s (measured wall time)",
+        }
+        for k, s in enumerate(np.asarray(traj.solve_time, float))
+        if s > traj.dt
+    ]
+
+
 def _finite_or_none(v: Any) -> Any:
     return None if isinstance(v, float) and not math.isfinite(v) else v
 
@@ -189,7 +208,10 @@ def run_row(
         specs = evaluate_specs(design, traj, dist, reading)
     except Exception as exc:  # noqa: BLE001 - a failing run is a row with its error, never a lost run
         return error_row(campaign_id, row, scn, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)
-    n, ev = _events(traj.events, [{"t": 0.0, "kind": "solver_build", "detail": x} for x in notes])
+    n, ev = _events(
+        traj.events,
+        [{"t": 0.0, "kind": "solver_build", "detail": x} for x in notes] + _deadline_events(traj),
+    )
     mdict = {
         k: _finite_or_none(v)
         for k, v in met.to_dict().items()

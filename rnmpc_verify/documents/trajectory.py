@@ -67,6 +67,11 @@ class SolverStats(_Doc):
         description="solve_failed / solve_rejected / soft_failed / soft_rejected events"
     )
     controller_failures: int = Field(description="calls that raised or returned an invalid input")
+    deadline_misses: int = Field(
+        0,
+        description="controller calls whose measured wall time exceeded the sampling time dt (a "
+        "measurement of the machine that ran it: it changes no trajectory or verdict)",
+    )
     iterations: int | None = Field(
         None,
         description="solver iterations; None: not available through the compiled solvers' buffer interface",

@@ -187,6 +187,9 @@ class ComparisonSection:
     seed_rows: tuple[SeedRow, ...]  # only with more than one seed
     claims_held: tuple[tuple[str, int, int], ...]  # (claim, runs where it holds, runs)
     wall_time: tuple[tuple[str, str], ...]
+    # one line per controller: the run's outcome (collision, below d_min, ...) and the controller
+    # calls slower than dt (a wall-clock measurement)
+    outcomes: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

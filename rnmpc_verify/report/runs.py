@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ..outcome import BELOW_D_MIN, COLLISION, run_outcome
 from .build import seed_designs
 from .tables import metric_rows, render, rich_table, seed_cells
 from .writer import output_dir
@@ -20,7 +21,15 @@ from .writer import output_dir
 if TYPE_CHECKING:
     from ..design import Design
 
-__all__ = ["RunFiles", "ComparisonFiles", "write_run", "write_comparison", "metrics_table", "seed_table"]
+__all__ = [
+    "RunFiles",
+    "ComparisonFiles",
+    "write_run",
+    "write_comparison",
+    "metrics_table",
+    "seed_table",
+    "comparison_outcomes",
+]
 
 
 @dataclass(frozen=True)
@@ -28,7 +37,8 @@ class RunFiles:
     directory: Path
     files: tuple[Path, ...]
     metrics: dict[str, Any]  # Metrics.to_dict()
-    ok: bool  # completed, clearance >= d_min, no input or pitch violation
+    ok: bool  # completed, clearance >= d_min, no input or pitch violation (run_outcome)
+    completed: bool = True  # every waypoint reached
 
 
 @dataclass(frozen=True)
@@ -69,6 +79,17 @@ def seed_table(seeds: tuple[int, ...], runs: tuple[dict[str, Any], ...]) -> Any:
     return rich_table(cols, rows)
 
 
+def comparison_outcomes(w: ComparisonFiles) -> tuple[list[str], bool]:
+    """One outcome line per run of every seed, and whether a run collided or went below d_min."""
+    lines, broken = [], False
+    for seed, run in zip(w.seeds, w.runs, strict=True):
+        for name, m in run["metrics"].items():
+            got = run_outcome(m, m.get("completion_time") is not None)
+            broken = broken or bool({COLLISION, BELOW_D_MIN} & set(got.problems))
+            lines.append(f"{name}{f' seed {seed}' if len(w.seeds) > 1 else ''}: {got.sentence()}")
+    return lines, broken
+
+
 def write_run(
     design: Design, outdir: str | Path, *, controller: str = "rnmpc", disturbance: str | None = None
 ) -> RunFiles:
@@ -101,14 +122,9 @@ def write_run(
             arrival_radius=design.mission.arrival_radius,
             title=f"{design.name}: {controller} on world {world.name}",
         )
-    ok = (
-        traj.completed
-        and metrics.min_clearance >= design.mpc.safe_distance
-        and metrics.input_violations == 0
-        and metrics.time_pitch_violation == 0
-    )
+    outcome = run_outcome(metrics.to_dict(), traj.completed)
     names = ("trajectory.npz", "trajectory.json", "metrics.json", "trajectory.png")
-    return RunFiles(shown, tuple(shown / n for n in names), metrics.to_dict(), bool(ok))
+    return RunFiles(shown, tuple(shown / n for n in names), metrics.to_dict(), outcome.ok, traj.completed)
 
 
 def write_comparison(

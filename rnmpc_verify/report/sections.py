@@ -428,7 +428,22 @@ def _comparison(cmp: Mapping[str, Any] | None) -> ComparisonSection | None:
         seed_rows=seed_rows,
         claims_held=held,
         wall_time=wall,
+        outcomes=tuple(_outcome_line(c, first["metrics"][c]) for c in ctrls),
     )
+
+
+def _outcome_line(controller: str, m: Mapping[str, Any]) -> str:
+    """``rnmpc: outcome: collision: ...; 3 of 400 controller calls slower than dt = 1 s``."""
+    from ..outcome import deadline_misses, run_outcome
+
+    line = f"{controller}: {run_outcome(m, m.get('completion_time') is not None).sentence()}"
+    late, calls = deadline_misses(m), (m.get("solver") or {}).get("calls")
+    if late:
+        line += (
+            f"; missed the control deadline at {late} of {calls} controller calls (solve time > dt, "
+            "measured wall time on the machine that wrote the report)"
+        )
+    return line
 
 
 def build_document(doc: Mapping[str, Any]) -> Report:

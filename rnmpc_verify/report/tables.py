@@ -107,12 +107,24 @@ def metric_rows(ms: Sequence[Mapping[str, Any]]) -> tuple[tuple[str, tuple[str, 
         ("solve p95 [ms]", col("solve_p95", num(3, 1e3))),
         ("solve max [ms]", col("solve_max", num(3, 1e3))),
         (
+            "calls slower than dt (measured)",
+            tuple(str(_deadline(m)) for m in ms),
+        ),
+        (
             "steps not ok / failures",
             tuple(f"{m.get('failed_steps')} / {m.get('controller_failures')}" for m in ms),
         ),
         ("control steps", col("steps", str)),
     ]
     return tuple(rows)
+
+
+def _deadline(m: Mapping[str, Any]) -> str:
+    """Controller calls whose measured solve time exceeded dt ("-" where not measured)."""
+    from ..outcome import deadline_misses
+
+    got = deadline_misses(m)
+    return "-" if got is None else str(got)
 
 
 def design_rows(d: Mapping[str, Any]) -> tuple[tuple[str, str, str], ...]:

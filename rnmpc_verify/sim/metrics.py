@@ -151,5 +151,7 @@ def solver_stats(traj: Trajectory) -> SolverStats:
         steps_by_stage=by,
         solver_failure_events=fails,
         controller_failures=int(sum(e.kind == "controller_failure" for e in traj.events)),
+        # wall-clock, measured only: nothing downstream may decide on it
+        deadline_misses=int(np.sum(traj.solve_time > traj.dt)) if traj.solve_time.size else 0,
         iterations=None,
     )  # the documented default: not available through the compiled solvers

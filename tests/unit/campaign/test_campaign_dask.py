@@ -65,7 +65,11 @@ def test_ctrl_c_keeps_every_finished_row_and_resume_completes(interrupted_and_re
 
 def test_a_row_reproduces_its_run(interrupted_and_resumed, tmp_path, capsys):
     out = interrupted_and_resumed[0]
-    assert main(["simulate", "--from", str(out), "--row", "3", "-o", str(tmp_path / "r3")]) == 0
+    from rnmpc_verify.outcome import run_outcome
+
+    row = next(r for r in load_rows(out) if int(r["row"]) == 3)
+    ok = run_outcome(json.loads(row["metrics_json"]), bool(row["completed"])).ok
+    assert main(["simulate", "--from", str(out), "--row", "3", "-o", str(tmp_path / "r3")]) == (0 if ok else 1)
     assert "matches the row's" in capsys.readouterr().out
     assert (tmp_path / "r3" / "trajectory.npz").is_file()
     assert main(["simulate", "--from", str(out), "--row", "99", "-o", str(tmp_path / "x")]) == 2

@@ -78,8 +78,10 @@ def test_compare_command_writes_the_table(tmp_path):
     pytest.importorskip("rnmpc_verify.control.rnmpc")
     out = io.StringIO()
     rc = main(["compare", "-o", str(tmp_path)], out=out, err=io.StringIO())
-    assert rc == 0
     doc = json.loads((tmp_path / "comparison.json").read_text())
+    broken = any(m["min_clearance"] < m["d_min"] for m in doc["metrics"].values())
+    assert rc == (1 if broken else 0)  # a run below d_min (or colliding) exits 1
+    assert out.getvalue().count("outcome:") == 2
     assert set(doc["metrics"]) == {"rnmpc", "dva"} and len(doc["claims"]) == 3
     assert (tmp_path / "comparison.png").exists() and (tmp_path / "rnmpc" / "trajectory.npz").exists()
     assert "closest approach wp1" in out.getvalue()
