@@ -94,15 +94,45 @@ class FixSearch:
                     "certificate engines (not computed)",
                 }
             ]
+        tag = cond.no_design_can(ctx)
         out = []
         for p in cond.fix_parameters:
             f = self._search(cond, ctx, p)
+            if f.get("value") is not None and tag is not None:
+                f = self._against_tag(cond, ctx, f, tag)
             if f.get("value") is not None:
                 if p != "mpc.horizon":
                     self._exact(cond, ctx, p, f)
                 f.update(self.check(p, f["value"]))
             out.append(f)
         return out
+
+    def _against_tag(
+        self, cond: Condition, ctx: ReadingContext, f: dict[str, Any], tag: dict[str, Any]
+    ) -> dict[str, Any]:
+        """A fix of a condition flagged "no design can" is offered only where its variant leaves
+        the flag's premises; inside them the fix would contradict the flag (the inequality holds
+        there, the result still cannot), so it becomes the reason no change helps."""
+        param, value = f["parameter"], f["value"]
+        d = self.variant(param, value)
+        if isinstance(d, str):
+            return f
+        key = (param, value, ctx.reading)
+        if key not in self._contexts:
+            self._contexts[key] = ReadingContext(d, ctx.reading)
+        still = cond.no_design_can(self._contexts[key])
+        if still is None:
+            return f
+        premises = str(still.get("premises") or "its premises")
+        what = "gets its conclusion" if still.get("scope") == "conclusion" else "can satisfy it"
+        return {
+            "parameter": param,
+            "from": f.get("from"),
+            "value": None,
+            "inequality_holds_at": value,
+            "reason": f"no design with {premises} {what}: {param} = {value:.4g} makes the "
+            f"inequality hold but keeps {premises}",
+        }
 
     def _search(self, cond: Condition, ctx: ReadingContext, param: str) -> dict[str, Any]:
         """The change of ``param`` nearest (in log ratio) the current value that makes it hold.

@@ -11,7 +11,18 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from .tables import fix_cost, fix_text, fmt, is_fix, no_design_can, render, rich_table, terminal_width, why
+from .tables import (
+    fix_cost,
+    fix_text,
+    fmt,
+    is_fix,
+    no_design_can,
+    no_design_label,
+    render,
+    rich_table,
+    terminal_width,
+    why,
+)
 
 __all__ = ["render_check"]
 
@@ -36,7 +47,7 @@ def _rows(doc: Mapping[str, Any], readings: Sequence[str]) -> list[list[str]]:
             )
         first: Mapping[str, Any] = c["readings"].get(readings[0]) or next(iter(c["readings"].values()), {})
         reason = no_design_can(c)
-        row.append(why(first) + (f" [no design can: {reason}]" if reason else ""))
+        row.append(why(first) + (f" [{no_design_label(c)}: {reason}]" if reason else ""))
         rows.append(row)
     return rows
 

@@ -124,6 +124,8 @@ class ConditionEntry:
     readings_differ: bool
     no_design_can: str = ""  # why no design can satisfy it ("" when a design can, or unknown)
     obligation: str = ""  # the proof obligation that shows it
+    # "no design with <premises> can satisfy it" / "... gets its conclusion" (tables.no_design_label)
+    no_design_label: str = ""
 
 
 @dataclass(frozen=True)
@@ -137,6 +139,7 @@ class SummaryRow:
     tight: tuple[bool, ...]
     why: str
     no_design_can: str
+    no_design_label: str = ""
 
 
 @dataclass(frozen=True)

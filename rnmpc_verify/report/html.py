@@ -31,6 +31,7 @@ def _env() -> jinja2.Environment:
     )
     env.filters["anchor"] = anchor
     env.filters["mathml"] = safe_mathml
+    env.filters["capitalize_first"] = lambda s: str(s)[:1].upper() + str(s)[1:]
     return env
 
 

@@ -28,6 +28,7 @@ def _env() -> jinja2.Environment:
         keep_trailing_newline=True,
     )
     env.filters["cell"] = _cell
+    env.filters["capitalize_first"] = lambda s: str(s)[:1].upper() + str(s)[1:]
     return env
 
 

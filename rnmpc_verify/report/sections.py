@@ -40,6 +40,7 @@ from .tables import (
     is_fix,
     metric_rows,
     no_design_can,
+    no_design_label,
     seed_cells,
     why,
 )
@@ -275,6 +276,7 @@ def _condition(
         values=values,
         readings_differ=len({e.verdict for e in entries}) > 1,
         no_design_can=no_design_can(c) or "",
+        no_design_label=no_design_label(c),
         obligation=str((ndc or {}).get("obligation") or ""),
     )
 
@@ -304,6 +306,7 @@ def _summary(conds: Sequence[ConditionEntry], readings: Sequence[str]) -> Summar
                 tuple(e.tight for e in c.readings),
                 text if whys else "",
                 c.no_design_can,
+                c.no_design_label,
             )
         )
     n = len(conds)

@@ -24,6 +24,7 @@ __all__ = [
     "fmt",
     "why",
     "no_design_can",
+    "no_design_label",
     "metric_rows",
     "design_rows",
     "seed_cells",
@@ -183,6 +184,20 @@ def no_design_can(c: Mapping[str, Any]) -> str | None:
         reason = fmt(str(ndc.get("reason") or "no design can satisfy it"))
         return reason.removeprefix("no design can: ")  # the renderers label it already
     return None
+
+
+def no_design_label(c: Mapping[str, Any]) -> str:
+    """The label of a ``no_design_can`` flag, as strong as its proof: the premises it rests on
+    and what cannot hold ("no design with w_bar > 0 and theta_bar < theta* = 47.3 deg gets its
+    conclusion"); "" when the condition has no flag."""
+    ndc = c.get("no_design_can")
+    if not isinstance(ndc, Mapping):
+        return ""
+    premises = str(ndc.get("premises") or "").strip()
+    who = f"no design with {fmt(premises)}" if premises else "no design"
+    if ndc.get("scope") == "conclusion":
+        return f"{who} gets its conclusion"
+    return f"{who} can satisfy it"
 
 
 # --------------------------------------------------------------------------- fixes

@@ -161,7 +161,9 @@ class _Input(_BallCondition):
         if eps is None or not (eps > 0) or d.terminal.k1 == 0 or not (d.limits.surge_min >= 0):
             return None
         return {
-            "reason": "no design can: u = k1 e_x < 0 <= u_under at e = (-sign(k1) eps, 0, 0) "
+            "scope": "claim",
+            "premises": "eps > 0, k1 != 0 and u_under >= 0",
+            "reason": "u = k1 e_x < 0 <= u_under at e = (-sign(k1) eps, 0, 0) "
             "in Phi for every eps > 0 and k1 != 0 (and (21) needs k1 < 0); the "
             "paper's x - x_l <= 0 of (22) is not part of Phi",
             "obligation": "proofs/test_proof_impossibility.py::"

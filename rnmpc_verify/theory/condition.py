@@ -214,7 +214,10 @@ class Condition:
         return None
 
     def no_design_can(self, ctx: ReadingContext) -> dict[str, Any] | None:
-        """{"reason", "obligation"} when no design of the paper's formulation satisfies it."""
+        """{"scope", "premises", "reason", "obligation"} when no design of the paper's
+        formulation that meets ``premises`` satisfies it: ``scope`` "claim" (its own inequality
+        cannot hold) or "conclusion" (the result's conclusion cannot, so one of the conditions it
+        rests on fails wherever its own inequality holds)."""
         return None
 
     def summary(self, result: ReadingResult) -> str:

@@ -188,7 +188,9 @@ class _Assumption3(ForallCondition):
         if ctx.terminal.epsilon is None or not _zz_is_q22(ctx.reading):
             return None
         return {
-            "reason": f"no design can: {_ZZ_REASON}; Q is positive definite",
+            "scope": "claim",
+            "premises": "eps > 0",
+            "reason": f"{_ZZ_REASON}; Q is positive definite",
             "obligation": "proofs/test_proof_eq20_21.py::test_assumption3_fails_on_the_ball_phi_off_the_cone",
         }
 

@@ -215,8 +215,9 @@ def euler_cycle(
 
 
 def held_heave_drift(design: Design) -> dict[str, Any] | None:
-    """{"reason", "obligation", ...} when the design lies strictly inside the drift region
-    (w_bar > 0, theta_bar < theta*), else None (the boundary theta_bar = theta* is not covered)."""
+    """{"scope": "conclusion", "premises", "reason", "obligation"} when the design lies strictly
+    inside the drift region (w_bar > 0, theta_bar < theta*), else None (the boundary theta_bar =
+    theta* is not covered). What cannot hold is Theorem 3's conclusion, ISS with respect to x_l."""
     lim = design.limits
     if not (lim.heave_max > 0):
         return None
@@ -227,11 +228,17 @@ def held_heave_drift(design: Design) -> dict[str, Any] | None:
     if not (gap > sp.Float(10) ** -40):
         return None
     rate = drift_rate(th, umin, umax, w).subs(WBAR, w)
+    ts_deg = float(ts) * 180 / math.pi
     return {
-        "reason": f"no design can: under held heave w = +w_bar the position drifts by at least "
+        # the conclusion of Theorem 3 is what cannot hold; (35) itself may, and then one of the
+        # conditions Theorem 3 rests on fails (its depends_on)
+        "scope": "conclusion",
+        "premises": "w_bar > 0 and theta_bar < theta*(w_bar, u_under, u_bar)",
+        "reason": f"under held heave w = +w_bar the position drifts by at least "
         f"{float(sp.N(rate, 15)):.4g} m/s along a fixed direction whatever the inputs "
         f"(theta_bar = {float(th) * 180 / math.pi:.6g} deg < theta* = "
-        f"{float(ts) * 180 / math.pi:.6g} deg), so no compact set around x_l is kept "
-        f"and ISS with respect to x_l cannot hold",
+        f"{ts_deg:.6g} deg), so no compact set around x_l is kept "
+        f"and ISS with respect to x_l cannot hold; (35) itself may hold, and then a condition "
+        f"Theorem 3 rests on fails",
         "obligation": "proofs/test_proof_impossibility.py::test_drift_below_threshold_continuous_and_euler",
     }
