@@ -557,6 +557,13 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
     )
     _check(w.seed >= 0, "[world].seed", f"must be >= 0; got {w.seed}")
 
+    # ---- [practical]: the ranges a fix may propose (rnmpc_verify.practical); read from the raw
+    # file by the fix search, so the Design's fields and its canonical JSON do not change
+    from .practical import check_practical
+
+    check_practical(data.get("practical"), _check)
+    # ---- end [practical]
+
     rad = math.radians
     return Design(
         name=f.name,

@@ -97,6 +97,8 @@ class _File(_Section):
     disturbance: _Disturbance = _Disturbance()
     world: _World = _World()
     formulation: FormulationSection = FormulationSection()
+    # the practical ranges a fix may propose (rnmpc_verify.practical); checked there
+    practical: dict[str, Any] | None = None
 
 
 #: the file's sections, in order (every key but ``name``).

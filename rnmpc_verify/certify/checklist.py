@@ -143,10 +143,14 @@ def run_checklist(
                 if res.verdict == FAILS or (not cond.forall and res.verdict != HOLDS):
                     tell(f"[{r}] {cond.id}: what would make it hold")
                     per[cond.id][r] = replace(res, fix=tuple(search.fixes(cond, ctxs[r])))
+        tell("the most useful change")
+        advice = search.most_useful(per)
+    else:
+        advice = None
     conds = []
     for cond in registry.conditions(design.formulation.kind):
         flags = [cond.no_design_can(ctxs[r]) for r in per[cond.id]]
         held = any(res.verdict == HOLDS for res in per[cond.id].values())
         flag = flags[0] if flags and all(flags) and not held else None
         conds.append(Condition(cond, per[cond.id], flag))
-    return Checklist(design, readings, tuple(conds), {r: ctxs[r].terminal_json() for r in readings})
+    return Checklist(design, readings, tuple(conds), {r: ctxs[r].terminal_json() for r in readings}, advice)

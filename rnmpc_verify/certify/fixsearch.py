@@ -7,7 +7,9 @@ the design rules and says where; an evaluation that leaves the float range stops
 value offered is then re-checked: the conditions that held on the design are evaluated again on
 the variant (:data:`settings.FIX_CHECK_BUDGET_S` per for-all condition; a refutation is exact
 whatever the budget), and the fix lists those it breaks (``breaks``) and those the short budget
-could not settle again (``unsettled``).
+could not settle again (``unsettled``). Each fix says whether it lies inside the parameter's
+practical range (:mod:`..practical`: ``practical_range``, ``practical``), and
+:meth:`FixSearch.most_useful` picks the summary's one "most useful change".
 
 A fix is data: ``{"parameter", "from", "value", ..., "edit": {"param", "action": "set",
 "value"} | {"param", "action": "scale", "factor"}}``; renderers put it into words.
@@ -23,6 +25,7 @@ import sympy as sp
 
 from ..design import Design
 from ..errors import DesignError
+from ..practical import in_range, practical_ranges
 from ..settings import FAILS, HOLDS, INCONCLUSIVE
 from ..theory.condition import Condition, ReadingContext
 
@@ -43,6 +46,7 @@ class FixSearch:
 
     def __init__(self, design: Design, per: dict[str, dict[str, Any]], recheck: Recheck) -> None:
         self.design = design
+        self.ranges = practical_ranges(design.raw)
         self.held = {(cid, r) for cid, rs in per.items() for r, res in rs.items() if res.verdict == HOLDS}
         self._recheck = recheck
         self._variants: dict[tuple[str, float], Design | str] = {}
@@ -104,8 +108,71 @@ class FixSearch:
                 if p != "mpc.horizon":
                     self._exact(cond, ctx, p, f)
                 f.update(self.check(p, f["value"]))
+                bounds = self.ranges.get(p)
+                if bounds is not None:
+                    f["practical_range"] = list(bounds)
+                    f["practical"] = in_range(float(f["value"]), bounds)
             out.append(f)
         return out
+
+    # ---- the summary's one line
+    def most_useful(self, per: dict[str, dict[str, Any]]) -> dict[str, Any] | None:
+        """The most useful change: among the fixes found inside their practical range, the one
+        that makes the most failing (condition, reading) pairs hold when they are evaluated
+        again on its variant (net of those it breaks), the smallest change first on a tie; or,
+        when no fix lies inside its practical range, the advice to use ``repair``. None when
+        nothing fails."""
+        failing = {(cid, r) for cid, rs in per.items() for r, res in rs.items() if res.verdict != HOLDS}
+        if not failing:
+            return None
+        cands: dict[tuple[str, float], dict[str, Any]] = {}
+        outside = 0
+        for rs in per.values():
+            for res in rs.values():
+                for f in res.fix or ():
+                    if f.get("value") is None:
+                        continue
+                    if f.get("practical") is False:
+                        outside += 1
+                        continue
+                    cands.setdefault((f["parameter"], f["value"]), f)
+        best: tuple[tuple[int, float], dict[str, Any]] | None = None
+        for (param, value), f in sorted(cands.items(), key=lambda kv: (kv[0][0], float(kv[0][1]))):
+            d = self.variant(param, value)
+            if isinstance(d, str):
+                continue
+            got = self._recheck(d, failing)
+            now = sorted((cid, r) for cid, rs in got.items() for r, res in rs.items() if res.verdict == HOLDS)
+            broken = f.get("breaks") or []
+            v0 = f.get("from")
+            size = abs(math.log(abs(float(value) / v0))) if v0 and float(value) else math.inf
+            score = (len(now) - len(broken), -size)
+            entry = {
+                "parameter": param,
+                "from": v0,
+                "value": value,
+                "edit": f.get("edit"),
+                "practical_range": f.get("practical_range"),
+                "makes_hold": [{"id": cid, "reading": r} for cid, r in now],
+                "failing": len(failing),
+                "breaks": broken,
+            }
+            if best is None or score > best[0]:
+                best = (score, entry)
+        if best is not None and best[0][0] > 0:  # more pairs hold than before
+            return best[1]
+        return {
+            "parameter": None,
+            "value": None,
+            "advice": "repair",
+            "failing": len(failing),
+            "reason": (
+                f"no single-parameter change inside the practical ranges makes more (condition, "
+                f"reading) pairs hold than it breaks ({outside} changes found outside them); use "
+                "'rnmpc-verify repair', which searches "
+                "the path-following formulation for the nearest design whose conditions hold"
+            ),
+        }
 
     def _against_tag(
         self, cond: Condition, ctx: ReadingContext, f: dict[str, Any], tag: dict[str, Any]

@@ -58,6 +58,8 @@ class Checklist:
     readings: tuple[str, ...]
     conditions: tuple[Condition, ...]
     terminal: dict[str, Any] = field(default_factory=dict)
+    # the summary's "most useful change" (FixSearch.most_useful); None: not searched or all hold
+    most_useful_change: dict[str, Any] | None = None
 
     def condition(self, cid: str) -> Condition:
         for c in self.conditions:
@@ -82,5 +84,6 @@ class Checklist:
                 "readings": list(self.readings),
                 "terminal_parameters": self.terminal,
                 "conditions": [c.to_json() for c in self.conditions],
+                "most_useful_change": self.most_useful_change,
             }
         )

@@ -55,6 +55,11 @@ class CheckDocument(_Doc):
     readings: list[str]
     terminal_parameters: dict[str, Any]
     conditions: list[ConditionDoc]
+    most_useful_change: dict[str, Any] | None = Field(
+        None,
+        description="the smallest practical single-parameter change that makes the most failing "
+        "(condition, reading) pairs hold, or the advice to use repair; advisory, not re-checked",
+    )
 
 
 MODEL = CheckDocument

@@ -13,9 +13,11 @@ from typing import Any
 
 from .tables import (
     fix_cost,
+    fix_practical,
     fix_text,
     fmt,
     is_fix,
+    most_useful_text,
     no_design_can,
     no_design_label,
     render,
@@ -63,7 +65,9 @@ def _fix_rows(doc: Mapping[str, Any], readings: Sequence[str]) -> list[list[str]
             found = [f for f in res["fix"] if is_fix(f)]
             if found:
                 for f in found:
-                    rows.append([f"{c['id']}\n[{r}]", fix_text(f, design), fix_cost(f)])
+                    beyond = fix_practical(f)
+                    text = fix_text(f, design) + (f"\n({beyond})" if beyond else "")
+                    rows.append([f"{c['id']}\n[{r}]", text, fix_cost(f)])
             else:
                 reasons = sorted({str(f.get("reason", "")) for f in res["fix"] if f.get("reason")})
                 rows.append(
@@ -122,4 +126,7 @@ def render_check(doc: Mapping[str, Any], width: int | None = None) -> str:
         f"{verdicts.count('holds')} hold, {verdicts.count('fails')} fail, "
         f"{verdicts.count('inconclusive')} inconclusive"
     )
+    useful = most_useful_text(doc.get("most_useful_change"))
+    if useful:
+        items.append(useful)
     return render(*items, width=width)

@@ -48,6 +48,7 @@ class Fix:
     unsettled: tuple[tuple[str, str], ...]  # (id, reading) the short re-check could not settle
     breaks_known: bool  # False: the checklist did not re-run the others on the change
     cost: str  # all of it in words
+    practical: str = ""  # "outside the practical range [low, high]", or ""
 
 
 @dataclass(frozen=True)
@@ -149,6 +150,7 @@ class Summary:
     rows: tuple[SummaryRow, ...]
     headline: str
     all_hold: bool
+    most_useful: str = ""  # the one "most useful change" line (tables.most_useful_text)
 
 
 @dataclass(frozen=True)

@@ -34,11 +34,13 @@ from .tables import (
     fix_breaks,
     fix_checked,
     fix_cost,
+    fix_practical,
     fix_text,
     fix_unsettled,
     fmt,
     is_fix,
     metric_rows,
+    most_useful_text,
     no_design_can,
     no_design_label,
     seed_cells,
@@ -194,6 +196,7 @@ def _fixes(fixes: Sequence[Mapping[str, Any]], design: Mapping[str, Any]) -> lis
                 unsettled=fix_unsettled(f),
                 breaks_known=fix_checked(f),
                 cost=fix_cost(f),
+                practical=fix_practical(f),
             )
         )
     return out
@@ -281,7 +284,9 @@ def _condition(
     )
 
 
-def _summary(conds: Sequence[ConditionEntry], readings: Sequence[str]) -> Summary:
+def _summary(
+    conds: Sequence[ConditionEntry], readings: Sequence[str], most_useful: Mapping[str, Any] | None = None
+) -> Summary:
     from ..settings import FAILS, HOLDS, INCONCLUSIVE
 
     counts = []
@@ -321,7 +326,7 @@ def _summary(conds: Sequence[ConditionEntry], readings: Sequence[str]) -> Summar
         + "; ".join(parts)
         + "."
     )
-    return Summary(tuple(readings), tuple(counts), tuple(rows), head, all_hold)
+    return Summary(tuple(readings), tuple(counts), tuple(rows), head, all_hold, most_useful_text(most_useful))
 
 
 def _terminal(tp: Mapping[str, Any], readings: Sequence[str]) -> tuple[TerminalEntry, ...]:
@@ -481,7 +486,7 @@ def build_document(doc: Mapping[str, Any]) -> Report:
         generated=meta.generated,
         timings=tuple((k, f"{v:.1f} s") for k, v in meta.timings_s.items()),
         options=tuple((k, fmt(v)) for k, v in meta.options.items()),
-        summary=_summary(conds, readings),
+        summary=_summary(conds, readings, chk.get("most_useful_change")),
         conditions=conds,
         terminal=_terminal(chk.get("terminal_parameters") or {}, readings),
         comparison=_comparison(model.comparison),

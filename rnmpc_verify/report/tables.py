@@ -29,6 +29,8 @@ __all__ = [
     "design_rows",
     "seed_cells",
     "fix_text",
+    "fix_practical",
+    "most_useful_text",
     "fix_breaks",
     "is_fix",
     "rich_table",
@@ -281,6 +283,35 @@ def fix_unsettled(f: Mapping[str, Any]) -> tuple[tuple[str, str], ...]:
 def fix_checked(f: Mapping[str, Any]) -> bool:
     """True when the checklist re-ran the conditions that held on the changed design."""
     return isinstance(f.get("breaks"), list)
+
+
+def fix_practical(f: Mapping[str, Any]) -> str:
+    """ "outside the practical range [low, high]" for a fix beyond its parameter's practical
+    range (:mod:`rnmpc_verify.practical`), else ""."""
+    if f.get("practical") is not False:
+        return ""
+    lo, hi = (f.get("practical_range") or [None, None])[:2]
+    return f"outside the practical range [{fmt(lo)}, {fmt(hi)}]"
+
+
+def most_useful_text(mu: Mapping[str, Any] | None) -> str:
+    """The summary's one line: the most useful change (``most_useful_change`` of a check
+    document), or the advice to use repair; "" when nothing fails."""
+    if not mu:
+        return ""
+    if mu.get("parameter") is None:
+        return f"Most useful change: none inside the practical ranges; {fmt(str(mu.get('reason', '')))}"
+    held = mu.get("makes_hold") or []
+    names = ", ".join(f"{h.get('id')} [{h.get('reading')}]" for h in held)
+    breaks = mu.get("breaks") or []
+    cost = "breaks nothing"
+    if breaks:
+        cost = "breaks " + ", ".join(f"{b.get('id')} [{b.get('reading')}]" for b in breaks)
+    return (
+        f"Most useful change: {fix_text(mu)}, inside its practical range "
+        f"[{', '.join(fmt(x) for x in (mu.get('practical_range') or []))}]: makes {len(held)} of the "
+        f"{mu.get('failing')} failing (condition, reading) pairs hold ({names}); {cost}"
+    )
 
 
 def fix_cost(f: Mapping[str, Any]) -> str:
