@@ -171,18 +171,13 @@ def format_arg(p: argparse.ArgumentParser) -> None:
     )
 
 
-@contextlib.contextmanager
-def progress(title: str) -> Iterator[Callable[[str], None] | None]:
-    """A transient rich status line on stderr while long work runs; nothing when stderr is
-    not a terminal (pipes, CI), so machine-read output stays clean."""
-    if not sys.stderr.isatty():
-        yield None
-        return
-    from rich.console import Console
-    from rich.markup import escape
+def progress(title: str) -> Any:
+    """The display of a long command on stderr (:class:`~.report.console_progress.ProgressDisplay`):
+    rich bars with counts and an estimate in a terminal, timestamped lines otherwise; stdout
+    (the machine-read output) stays clean either way."""
+    from .report.console_progress import ProgressDisplay
 
-    with Console(stderr=True).status(f"{title}: starting") as status:
-        yield lambda message: status.update(escape(f"{title}: {message}"))
+    return ProgressDisplay(title)
 
 
 def _write_json(out: TextIO, doc: Any) -> None:
@@ -412,15 +407,15 @@ def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
     from .report.writer import write_report
 
     design = load_design(args.file)
-    with _stages() as (on_stage, tick):
+    with progress("report") as display:
         written = write_report(
             design,
             args.output,
             sim=not args.no_sim,
             budget_s=args.budget,
             seeds=args.seeds,
-            on_stage=on_stage,
-            progress=tick,
+            on_stage=display.stage,
+            progress=display,
             campaign=args.campaign,
             repaired=args.repaired,
         )
@@ -442,43 +437,6 @@ def _cmd_repair(args: argparse.Namespace, out: TextIO) -> int:
 
     with progress("repair") as tick:
         return run_cli(args.file, args.output, args.budget, out, tick)
-
-
-@contextlib.contextmanager
-def _stages() -> Iterator[tuple[Callable[[str, float | None], None], Callable[[str], None]]]:
-    """``(on_stage, progress)`` for a long job: a rich status line per stage on a terminal, and
-    one "done in" line per finished stage on stderr."""
-    from rich.console import Console
-    from rich.markup import escape
-
-    console = Console(file=sys.stderr, highlight=False)
-    labels = {
-        "checklist": "checking the conditions",
-        "recheck": "re-checking the evidence",
-        "comparison": "running RNMPC vs DVA",
-        "writing": "writing the report",
-    }
-    status: list[Any] = []
-
-    def on_stage(stage: str, seconds: float | None) -> None:
-        if status:
-            status.pop().stop()
-        if seconds is None:
-            if console.is_terminal:
-                status.append(console.status(labels.get(stage, stage) + " ..."))
-                status[-1].start()
-        elif stage != "writing":
-            console.print(f"{labels.get(stage, stage)}: done in {seconds:.1f} s")
-
-    def tick(message: str) -> None:
-        if status:
-            status[-1].update(escape(f"{labels['checklist']}: {message}"))
-
-    try:
-        yield on_stage, tick
-    finally:
-        if status:
-            status.pop().stop()
 
 
 def _args_campaign(p: argparse.ArgumentParser) -> None:

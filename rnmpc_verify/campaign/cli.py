@@ -125,29 +125,6 @@ def _check_args(args: argparse.Namespace) -> None:
         raise RnmpcError(f"--falsify-spec {args.falsify_spec!r}: specifications are {', '.join(SPEC_NAMES)}")
 
 
-def _progress_bar() -> Any:
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    return Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TextColumn("ETA"),
-        TimeRemainingColumn(),
-        console=Console(stderr=True),
-        transient=False,
-    )
-
-
 def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
     """Exit 0 once the rows and the summary are written, whatever the violations (they are the
     content); 2 for bad arguments or an unreachable scheduler; 130 on Ctrl-C (finished rows kept)."""
@@ -165,12 +142,14 @@ def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
         controllers=controllers,
         resume=args.resume,
     )
+    from ..report.console_progress import ProgressDisplay
+
     client, cluster = connect(args.scheduler, args.workers)
     try:
-        with _progress_bar() as bar:
-            task = bar.add_task("campaign", total=plan.done + len(plan.scenarios), completed=plan.done)
-            run = execute(plan, client, progress=lambda k, n: bar.update(task, completed=k, total=n))
-        fals = _falsify(design, plan, client, controllers[0], args) if args.falsify else None
+        with ProgressDisplay("campaign") as display:
+            display.count("scenarios", plan.done, plan.done + len(plan.scenarios), "rows")
+            run = execute(plan, client, progress=lambda k, n: display.count("scenarios", k, n, "rows"))
+            fals = _falsify(design, plan, client, controllers[0], args, display) if args.falsify else None
     finally:
         # on Ctrl-C the workers may be gone already: closing must not mask the interrupt
         with contextlib.suppress(Exception):
@@ -207,8 +186,11 @@ def _clean(o: Any) -> Any:
     return o
 
 
-def _falsify(design: Any, plan: Any, client: Any, controller: str, args: argparse.Namespace) -> dict:
-    """Run the CMA-ES falsifier on the cluster, then re-simulate its best candidate as a row."""
+def _falsify(
+    design: Any, plan: Any, client: Any, controller: str, args: argparse.Namespace, display: Any = None
+) -> dict:
+    """Run the CMA-ES falsifier on the cluster, then re-simulate its best candidate as a row;
+    ``display.count`` is told how many of its ``--falsify`` simulations have run."""
     from .falsify import falsify
     from .rows import run_row
     from .runner import CampaignPlan, execute
@@ -220,6 +202,7 @@ def _falsify(design: Any, plan: Any, client: Any, controller: str, args: argpars
     if path.is_file() and any(r["source"] == "falsify" for r in rows):
         return json.loads(path.read_text("utf-8"))  # a resumed campaign keeps its falsifier
     meta = plan.meta
+    ran = [0]
 
     def map_rows(scns: Sequence[Scenario]) -> list[dict]:
         futs = [
@@ -228,7 +211,11 @@ def _falsify(design: Any, plan: Any, client: Any, controller: str, args: argpars
             )
             for s in scns
         ]
-        return client.gather(futs)
+        got = client.gather(futs)
+        ran[0] += len(got)
+        if display is not None:
+            display.count("falsifier", ran[0], args.falsify, "simulations", f"CMA-ES on {args.falsify_spec}")
+        return got
 
     res = falsify(
         design,

@@ -14,6 +14,7 @@ from dataclasses import replace
 from typing import Any
 
 from ..design import Design
+from ..progress import Step
 from ..settings import FAILS, FIX_CHECK_BUDGET_S, HOLDS, INCONCLUSIVE, READINGS, EvidenceKind
 from ..theory import registry
 from ..theory.common import ReadingResult, check_reading
@@ -91,10 +92,16 @@ def verdicts(
     kind = design.formulation.kind
     per: dict[str, dict[str, ReadingResult]] = {c.id: {} for c in registry.conditions(kind)}
     ctxs = {r: ReadingContext(design, r) for r in readings}
+    # for a display: the for-all statements (condition, reading) are the long work, counted
+    n_forall = sum(c.forall and r in c.readings for r in readings for c in registry.conditions(kind))
+    k = 0
     for r in readings:
         for cond in registry.conditions(kind):
             if r in cond.readings and (only is None or (cond.id, r) in only):
                 if only is None:
+                    if cond.forall:
+                        tell(Step("conditions", k, n_forall, f"[{r}] {cond.id}", unit="for-all statements"))
+                        k += 1
                     per[cond.id][r] = _evaluate(cond, ctxs[r], budget, seen, tell)
                     continue
                 try:  # a fix's variant: a failure to evaluate leaves it unsettled, said so
@@ -132,18 +139,25 @@ def run_checklist(
         raise ValueError(f"budget_s must be > 0, got {budget_s!r}")
     seen: dict[Any, Any] = {}  # identical statements in both readings are decided once
     per, ctxs = verdicts(design, readings, budget, seen, tell)
+    n_forall = sum(c.forall for c in registry.conditions(design.formulation.kind) for _ in per[c.id])
+    tell(Step("conditions", n_forall, n_forall, "every condition decided", unit="for-all statements"))
     if fixes:
 
         def recheck(variant: Design, only: set[tuple[str, str]]) -> dict[str, dict[str, Any]]:
             return verdicts(variant, readings, FIX_CHECK_BUDGET_S, seen, lambda m: None, only)[0]
 
         search = FixSearch(design, per, recheck)
-        for cond in registry.conditions(design.formulation.kind):
-            for r, res in per[cond.id].items():
-                if res.verdict == FAILS or (not cond.forall and res.verdict != HOLDS):
-                    tell(f"[{r}] {cond.id}: what would make it hold")
-                    per[cond.id][r] = replace(res, fix=tuple(search.fixes(cond, ctxs[r])))
-        tell("the most useful change")
+        todo = [
+            (cond, r)
+            for cond in registry.conditions(design.formulation.kind)
+            for r, res in per[cond.id].items()
+            if res.verdict == FAILS or (not cond.forall and res.verdict != HOLDS)
+        ]
+        for i, (cond, r) in enumerate(todo):
+            tell(Step("fixes", i, len(todo), f"[{r}] {cond.id}: what would make it hold", unit="failures"))
+            res = per[cond.id][r]
+            per[cond.id][r] = replace(res, fix=tuple(search.fixes(cond, ctxs[r])))
+        tell(Step("fixes", len(todo), len(todo), "the most useful change", unit="failures"))
         advice = search.most_useful(per)
     else:
         advice = None

@@ -23,6 +23,7 @@ from typing import Any
 
 from ..design import Design, design_from_dict
 from ..errors import RnmpcError, SolverError
+from ..progress import Step
 
 __all__ = ["RepairResult", "repair", "write_repair", "to_toml", "CORRIDORS", "SPEED_FACTORS", "RAMPS_DEG"]
 
@@ -224,29 +225,35 @@ def repair(
         )
     tried = []
     u_bar = design.limits.surge_max
-    for corr in CORRIDORS:
-        for f in SPEED_FACTORS:
-            u_r = u_bar * f
-            if u_r < design.limits.surge_min:
-                continue
-            cand = base.replace("formulation.corridor", corr).replace("formulation.cruise_speed", u_r)
-            tell(f"repair: corridor {corr} m, cruise speed {u_r:.4g} m/s")
-            ti, why = _screen(cand)
-            tried.append({"corridor": corr, "cruise_speed": u_r, "blocked_by": why})
-            if ti is None:
-                continue
-            lifted, lift, why = _lifted(_with_ingredients(cand, ti), tell)
-            if lifted is None:
-                tried[-1]["blocked_by"] = why
-                continue
-            fixed = lifted
-            tell("repair: full check of the candidate")
-            cl = run_checklist(fixed, budget_s=budget_s, fixes=False, progress=tell)
-            ch = changes + _changes(fixed, corr, u_r, u_bar, tried) + ([lift] if lift else [])
-            if cl.exit_code == 0:
-                return RepairResult(fixed, tuple(ch), cl, None, tuple(tried))
-            bad = [c for c in cl.conditions if any(r.verdict != "holds" for r in c.readings.values())]
-            tried[-1]["blocked_by"] = ", ".join(c.spec.id for c in bad) + " (full check)"
+    plan = [(c, f) for c in CORRIDORS for f in SPEED_FACTORS if u_bar * f >= design.limits.surge_min]
+    for i, (corr, f) in enumerate(plan):
+        u_r = u_bar * f
+        cand = base.replace("formulation.corridor", corr).replace("formulation.cruise_speed", u_r)
+        tell(
+            Step(
+                "repair",
+                i,
+                len(plan),
+                f"repair: corridor {corr} m, cruise speed {u_r:.4g} m/s",
+                unit="candidates",
+            )
+        )
+        ti, why = _screen(cand)
+        tried.append({"corridor": corr, "cruise_speed": u_r, "blocked_by": why})
+        if ti is None:
+            continue
+        lifted, lift, why = _lifted(_with_ingredients(cand, ti), tell)
+        if lifted is None:
+            tried[-1]["blocked_by"] = why
+            continue
+        fixed = lifted
+        tell("repair: full check of the candidate")
+        cl = run_checklist(fixed, budget_s=budget_s, fixes=False, progress=tell)
+        ch = changes + _changes(fixed, corr, u_r, u_bar, tried) + ([lift] if lift else [])
+        if cl.exit_code == 0:
+            return RepairResult(fixed, tuple(ch), cl, None, tuple(tried))
+        bad = [c for c in cl.conditions if any(r.verdict != "holds" for r in c.readings.values())]
+        tried[-1]["blocked_by"] = ", ".join(c.spec.id for c in bad) + " (full check)"
     last = next((t["blocked_by"] for t in reversed(tried) if t["blocked_by"]), "no candidate tried")
     return RepairResult(None, tuple(changes), None, f"no repair found; blocking: {last}", tuple(tried))
 

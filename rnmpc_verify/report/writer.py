@@ -23,6 +23,7 @@ import json
 import os
 import shutil
 import tempfile
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -180,7 +181,10 @@ def write_report(
         if campaign is not None:  # first, so that a bad campaign DIR fails before the long work
             from ..campaign import report as camp
 
+            on_stage("campaign", None)
+            t0 = time.perf_counter()
             section = camp.campaign_section(campaign, tmp / "figures")
+            on_stage("campaign", time.perf_counter() - t0)
             extra = tuple(f.path for f in section.figures)
         rep_design = _repaired_design(repaired) if repaired is not None else None  # before the long work
         results = build.gather(
@@ -208,7 +212,10 @@ def write_report(
             )
             figures.append({"path": FIGURE, "caption": caption})
         doc = build.report_json(results, figures=figures)
+        on_stage("proofs", None)
+        t0 = time.perf_counter()
         proofs = run_proofs(design)  # the run `prove` prints: the section and report.json share it
+        on_stage("proofs", time.perf_counter() - t0)
         doc["proofs"] = proofs.to_dict()
         if section is not None:
             doc["campaign"] = section.to_json()
@@ -217,7 +224,9 @@ def write_report(
             from . import repaired as rep
 
             on_stage("repaired", None)
+            t0 = time.perf_counter()
             rsec = rep.repaired_section(design, rep_design)
+            on_stage("repaired", time.perf_counter() - t0)
             doc["repaired"] = rsec.to_json()
         _dump(tmp / "evidence.json", results.checklist, indent=None)
         _dump(tmp / "report.json", doc, indent=1)
