@@ -427,6 +427,8 @@ def cmd_simulate_from(args: argparse.Namespace, out: TextIO) -> int:
         d_min=d.mpc.safe_distance,
         pitch_bound=d.limits.pitch_max,
         arrival_radius=d.mission.arrival_radius,
+        limits=d.limits,
+        dt=d.mpc.dt,
         title=f"campaign {meta['campaign_id']} row {args.row}: {row['controller']} on world {world.name}",
     )
     same = digest == row["traj_sha256"]

@@ -2,8 +2,9 @@
 
 :func:`plot_runs` draws one or more trajectories over the world's section (z down, equal axes so
 circles are circles, waypoints with their arrival circles to scale, the obstacle circles the
-first run's controller used at a few samples, each kind with a legend entry), the clearance
-against d_min, and the pitch against theta_bar.
+first run's controller used at a few samples, each kind with a legend entry), a zoomed section
+around each run's closest approach, the clearance against d_min, the pitch against theta_bar,
+the inputs and the heave against their bounds, and the solve time against dt.
 """
 
 from __future__ import annotations
@@ -21,6 +22,9 @@ from matplotlib.patches import Circle as CirclePatch  # noqa: E402
 from matplotlib.patches import Patch, Polygon  # noqa: E402
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from ..design import Limits
     from ..sim.closed_loop import Trajectory
     from ..sim.world import World
 
@@ -39,8 +43,17 @@ def plot_runs(
     arrival_radius: float,
     title: str | None = None,
     circle_samples: int = 12,
+    limits: Limits | None = None,
+    dt: float | None = None,
 ) -> Path:
-    """Write a PNG with the section, clearance and pitch of ``runs``; returns the path."""
+    """Write a PNG of ``runs``; returns the path.
+
+    Panels: the section (equal axes) over the whole mission; beside it, per run (up to two), a
+    zoomed section (equal axes) around its closest approach; the clearance against d_min and the
+    pitch against +-theta_bar; with ``limits``, the inputs u and q against their bounds and the
+    heave w(t) against +-w_bar; with ``dt``, each controller call's solve time against dt (a
+    wall-clock measurement). Every panel has axis labels and every bound a legend entry.
+    """
     if not runs:
         raise ValueError("plot_runs needs at least one trajectory")
     xs = np.concatenate([r.states[:, 0] for r in runs])
@@ -53,11 +66,155 @@ def plot_runs(
     z_bot = max(float(world.seabed_z[m].max()) + 20, zs.max() + 60)
     # equal axes: the section's height follows its aspect ratio (within readable limits)
     aspect = float(np.clip((z_bot - z_top) / (x_hi - x_lo), 0.08, 1.0))
-    fig = plt.figure(figsize=(12, 5.2 + 12 * aspect), constrained_layout=True)
-    gs = fig.add_gridspec(3, 1, height_ratios=[max(0.6, 10 * aspect), 1, 1])
-    ax, axc, axp = fig.add_subplot(gs[0]), fig.add_subplot(gs[1]), fig.add_subplot(gs[2])
+    extra = (limits is not None) + (limits is not None or dt is not None)
+    heights = [max(0.6, 10 * aspect), 2.2, 1, 1] + [1.1] * extra
+    fig = plt.figure(figsize=(12, 7.4 + 12 * aspect + 2.3 * extra), constrained_layout=True)
+    gs = fig.add_gridspec(len(heights), 2, height_ratios=heights)
+    ax = fig.add_subplot(gs[0, :])
+    first = runs[0]
+    _section(ax, runs, world, wps, arrival_radius, circle_samples, (x_lo, x_hi, z_bot, z_top))
+    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    ax.set_title((title or f"world {first.world}") + ": the whole mission (equal axes)")
+
+    for i, r in enumerate(runs[:2]):
+        axz = fig.add_subplot(gs[1, i] if len(runs) > 1 else gs[1, :])
+        k = int(np.argmin(r.clearance))
+        cx, cz = float(r.states[k, 0]), float(r.states[k, 1])
+        half = 150.0
+        _section(
+            axz, runs, world, wps, arrival_radius, 0, (cx - half, cx + half, cz + half / 2, cz - half / 2)
+        )
+        (mark,) = axz.plot(
+            [cx],
+            [cz],
+            "o",
+            mfc="none",
+            mec=_COLOURS[i % 4],
+            ms=9,
+            label=f"{r.controller} closest: {float(r.clearance[k]):.2f} m at t = {float(r.t[k]):.0f} s",
+        )
+        axz.legend(handles=[mark], loc="lower left", fontsize=7)  # the overview's legend names the rest
+        axz.set_title(f"{r.controller}: closest approach (zoom, equal axes)", fontsize=9)
+
+    axc = fig.add_subplot(gs[2, :])
+    for i, r in enumerate(runs):
+        axc.plot(r.t, r.clearance, color=_COLOURS[i % 4], lw=1.0, label=f"{r.controller} clearance")
+    axc.axhline(d_min, color="k", ls="--", lw=0.8, label=f"d_min = {d_min:g} m")
+    axc.axhline(0.0, color="k", lw=0.5, label="0 (collision)")
+    top = max(float(np.percentile(r.clearance, 60)) for r in runs)
+    axc.set_ylim(min(-5.0, min(float(r.clearance.min()) for r in runs) - 5), max(top, 3 * d_min))
+    axc.set_ylabel("clearance [m]")
+    axc.set_xlabel("t [s]")
+    axc.set_title("clearance of the collision disc against d_min", fontsize=9)
+    axc.legend(loc="upper right", fontsize=8)
+
+    axp = fig.add_subplot(gs[3, :])
+    for i, r in enumerate(runs):
+        axp.plot(
+            r.t, np.degrees(r.states[:, 2]), color=_COLOURS[i % 4], lw=1.0, label=f"{r.controller} pitch"
+        )
+    _bounds(axp, np.degrees(pitch_bound), f"+-theta_bar = {np.degrees(pitch_bound):g} deg")
+    axp.set_ylabel("pitch [deg]")
+    axp.set_xlabel("t [s]")
+    axp.set_title("pitch against its bound", fontsize=9)
+    axp.legend(loc="upper right", fontsize=8)
+
+    row = 4
+    if limits is not None:
+        axu, axq = fig.add_subplot(gs[row, 0]), fig.add_subplot(gs[row, 1])
+        for i, r in enumerate(runs):
+            axu.step(
+                r.t_ctrl,
+                r.inputs[:, 0],
+                where="post",
+                color=_COLOURS[i % 4],
+                lw=0.9,
+                label=f"{r.controller} u",
+            )
+            axq.step(
+                r.t_ctrl,
+                np.degrees(r.inputs[:, 1]),
+                where="post",
+                color=_COLOURS[i % 4],
+                lw=0.9,
+                label=f"{r.controller} q",
+            )
+        axu.axhline(limits.surge_max, color="k", ls="--", lw=0.8, label=f"u_bar = {limits.surge_max:g} m/s")
+        axu.axhline(limits.surge_min, color="k", ls=":", lw=0.8, label=f"u_under = {limits.surge_min:g} m/s")
+        qb = float(np.degrees(limits.pitch_rate_max))
+        _bounds(axq, qb, f"+-q_bar = {qb:g} deg/s")
+        for a, lab, what in (
+            (axu, "surge u [m/s]", "surge input"),
+            (axq, "pitch rate q [deg/s]", "pitch-rate input"),
+        ):
+            a.set_xlabel("t [s]")
+            a.set_ylabel(lab)
+            a.set_title(f"{what} against its bounds", fontsize=9)
+            a.legend(loc="lower right", fontsize=7)
+        row += 1
+    if limits is not None or dt is not None:
+        if limits is not None:
+            axw = fig.add_subplot(gs[row, 0])
+            for i, r in enumerate(runs):
+                axw.plot(r.t, r.disturbance, color=_COLOURS[i % 4], lw=0.8, label=f"{r.controller} w(t)")
+            _bounds(axw, limits.heave_max, f"+-w_bar = {limits.heave_max:g} m/s")
+            axw.set_xlabel("t [s]")
+            axw.set_ylabel("heave w [m/s]")
+            axw.set_title("heave disturbance against w_bar (Assumption 1)", fontsize=9)
+            axw.legend(loc="lower right", fontsize=7)
+        if dt is not None:
+            axs = fig.add_subplot(gs[row, 1] if limits is not None else gs[row, :])
+            for i, r in enumerate(runs):
+                if r.solve_time.size:
+                    axs.plot(
+                        r.t_ctrl,
+                        r.solve_time,
+                        ".",
+                        ms=2,
+                        color=_COLOURS[i % 4],
+                        label=f"{r.controller} solve",
+                    )
+            axs.axhline(dt, color="k", ls="--", lw=0.8, label=f"dt = {dt:g} s (deadline)")
+            axs.set_yscale("log")
+            axs.set_xlabel("t [s]")
+            axs.set_ylabel("solve time [s]")
+            axs.set_title("controller wall time per call against dt (measured)", fontsize=9)
+            axs.legend(loc="lower right", fontsize=7)
+
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def _bounds(ax: Axes, b: float, label: str) -> None:
+    """+-b as two dashed lines with one legend entry."""
+    ax.axhline(b, color="k", ls="--", lw=0.8, label=label)
+    ax.axhline(-b, color="k", ls="--", lw=0.8)
+
+
+def _section(
+    ax: Axes,
+    runs: Sequence[Trajectory],
+    world: World,
+    wps: np.ndarray,
+    arrival_radius: float,
+    circle_samples: int,
+    box: tuple[float, float, float, float],
+) -> None:
+    """The x-z section inside ``box`` = (x_lo, x_hi, z_bot, z_top): seabed, obstacles, the runs,
+    legs, waypoints and arrival circles; z down, equal axes."""
+    x_lo, x_hi, z_bot, z_top = box
+    m = (world.seabed_x >= x_lo - 50) & (world.seabed_x <= x_hi + 50)
     ax.fill_between(
-        world.seabed_x[m], world.seabed_z[m], z_bot, color="sandybrown", alpha=0.8, label="seabed", lw=0
+        world.seabed_x[m],
+        world.seabed_z[m],
+        max(z_bot, float(world.seabed_z[m].max(initial=z_bot))) + 50,
+        color="sandybrown",
+        alpha=0.8,
+        label="seabed",
+        lw=0,
     )
     shapes: list[Patch] = [Polygon(poly, closed=True) for poly in world.polygons]
     shapes += [CirclePatch((cx, cz), r) for cx, cz, r in world.discs]
@@ -65,7 +222,7 @@ def plot_runs(
         shape.set(color="dimgray", alpha=0.9, label="obstacles" if i == 0 else None)
         ax.add_patch(shape)
     first = runs[0]
-    if first.circles.size and first.t_ctrl.size:
+    if circle_samples and first.circles.size and first.t_ctrl.size:
         ks = np.unique(first.circles[:, 0]).astype(int)
         labelled = False
         for k in ks[:: max(1, len(ks) // circle_samples)]:
@@ -103,30 +260,3 @@ def plot_runs(
     ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z (depth) [m]")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
-    ax.set_title(title or f"world {first.world}")
-
-    for i, r in enumerate(runs):
-        axc.plot(r.t, r.clearance, color=_COLOURS[i % 4], lw=1.0, label=f"{r.controller} clearance")
-    axc.axhline(d_min, color="k", ls="--", lw=0.8, label="d_min")
-    axc.axhline(0.0, color="k", lw=0.5)
-    top = max(float(np.percentile(r.clearance, 60)) for r in runs)
-    axc.set_ylim(min(-5.0, min(float(r.clearance.min()) for r in runs) - 5), max(top, 3 * d_min))
-    axc.set_ylabel("clearance [m]")
-    axc.legend(loc="upper right", fontsize=8)
-
-    for i, r in enumerate(runs):
-        axp.plot(
-            r.t, np.degrees(r.states[:, 2]), color=_COLOURS[i % 4], lw=1.0, label=f"{r.controller} pitch"
-        )
-    for s in (1, -1):
-        axp.axhline(s * np.degrees(pitch_bound), color="k", ls="--", lw=0.8)
-    axp.set_ylabel("pitch [deg]")
-    axp.set_xlabel("t [s]")
-    axp.legend(loc="upper right", fontsize=8)
-
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out

@@ -120,6 +120,8 @@ def write_run(
             d_min=design.mpc.safe_distance,
             pitch_bound=design.limits.pitch_max,
             arrival_radius=design.mission.arrival_radius,
+            limits=design.limits,
+            dt=design.mpc.dt,
             title=f"{design.name}: {controller} on world {world.name}",
         )
     outcome = run_outcome(metrics.to_dict(), traj.completed)
@@ -187,6 +189,8 @@ def write_comparison(
             d_min=design.mpc.safe_distance,
             pitch_bound=design.limits.pitch_max,
             arrival_radius=design.mission.arrival_radius,
+            limits=design.limits,
+            dt=design.mpc.dt,
             title=f"{design.name}: RNMPC vs DVA, disturbance {dist['kind']} seed {dist['seed']}",
         )
     files = tuple(shown / n for n in ("comparison.json", "comparison.md", "comparison.png"))

@@ -208,6 +208,8 @@ def write_report(
                 d_min=design.mpc.safe_distance,
                 pitch_bound=design.limits.pitch_max,
                 arrival_radius=design.mission.arrival_radius,
+                limits=design.limits,
+                dt=design.mpc.dt,
                 title=f"{design.name}: RNMPC vs DVA, disturbance {dist.get('kind')} seed {dist.get('seed')}",
             )
             figures.append({"path": FIGURE, "caption": caption})
