@@ -123,6 +123,8 @@ class ConditionEntry:
     readings: tuple[ReadingEntry, ...]
     values: tuple[tuple[str, tuple[str, ...]], ...]  # (name, one value per reading), side by side
     readings_differ: bool
+    # every reading's card is the same but for its name: the report shows it once ("both readings")
+    readings_same: bool = False
     no_design_can: str = ""  # why no design can satisfy it ("" when a design can, or unknown)
     obligation: str = ""  # the proof obligation that shows it
     # "no design with <premises> can satisfy it" / "... gets its conclusion" (tables.no_design_label)

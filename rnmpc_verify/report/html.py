@@ -14,12 +14,18 @@ from collections.abc import Mapping
 from functools import lru_cache
 
 import jinja2
+from markupsafe import Markup, escape
 
 from .entries import Report
 from .formulas import safe_mathml
 from .sections import anchor
 
 __all__ = ["render_html"]
+
+
+def _breakable(text: str) -> Markup:
+    """An identifier that may break after its dots and underscores only (never mid-word)."""
+    return Markup(str(escape(text)).replace(".", ".<wbr>").replace("_", "_<wbr>"))
 
 
 @lru_cache(maxsize=1)
@@ -32,6 +38,7 @@ def _env() -> jinja2.Environment:
     env.filters["anchor"] = anchor
     env.filters["mathml"] = safe_mathml
     env.filters["capitalize_first"] = lambda s: str(s)[:1].upper() + str(s)[1:]
+    env.filters["breakable"] = _breakable
     return env
 
 

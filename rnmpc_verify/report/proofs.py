@@ -11,6 +11,8 @@ from ..obligations import ProofRun
 __all__ = ["render_markdown", "render_html"]
 
 TITLE = "Proofs, step by step"
+#: the verdict badge (the report's .v classes) of a step's status
+_BADGE = {"held": "v-holds", "fails": "v-fails"}
 
 
 def _intro(run: ProofRun) -> str:
@@ -49,7 +51,9 @@ def render_html(run: ProofRun) -> str:
             continue
         rows = "".join(
             f"<tr><td><code>{e(r.id)}</code></td><td>{e(r.equation)}</td>"
-            f'<td class="{e(r.status.replace(" ", "-"))}">{e(r.status)}</td><td>{e(r.reason)}</td>'
+            f'<td class="{e(r.status.replace(" ", "-"))}">'
+            f'<span class="v {_BADGE.get(r.status, "v-inconclusive")}">{e(r.status)}</span></td>'
+            f"<td>{e(r.reason)}</td>"
             f"<td>{e(r.missing_premise or '')}</td></tr>"
             for r in results
         )

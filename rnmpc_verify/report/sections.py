@@ -11,6 +11,7 @@ and the paper's claims phrased as claims. Nothing here runs a checker or a solve
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 from .entries import (
@@ -278,6 +279,8 @@ def _condition(
         readings=entries,
         values=values,
         readings_differ=len({e.verdict for e in entries}) > 1,
+        readings_same=len(entries) > 1
+        and all(replace(e, reading="") == replace(entries[0], reading="") for e in entries[1:]),
         no_design_can=no_design_can(c) or "",
         no_design_label=no_design_label(c),
         obligation=str((ndc or {}).get("obligation") or ""),

@@ -5,7 +5,10 @@ The report is written by ``rnmpc-verify report`` (solvers replaced by the sessio
 page (an iframe gives a true viewport of any width; a headless window has a minimum width). The
 probe's script reads the laid-out page and prints its findings into the DOM, which Chromium
 dumps (``--dump-dom``). Asserted: no horizontal overflow of the page, every image decoded, every
-internal link resolves, and every formula is MathML that the browser lays out (non-zero width).
+internal link resolves, every formula is MathML that the browser lays out (non-zero width), the
+summary's verdict columns on screen (at 420 px one column per reading, margins and why folded
+into the cells, no sideways scroll), a card the readings share shown once, and a badge on every
+step of the proof tables.
 """
 
 from __future__ import annotations
@@ -48,6 +51,23 @@ document.getElementById('f').addEventListener('load', () => {
     mathUnrendered: [...d.querySelectorAll('math')].filter(visible)
                     .filter(m => m.getBoundingClientRect().width === 0).length,
     mathVisible: [...d.querySelectorAll('math')].filter(visible).length,
+    summaryRight: d.querySelector('table.summary').getBoundingClientRect().right,
+    summaryOverflow: (b => b.scrollWidth - b.clientWidth)(d.querySelector('table.summary').parentElement),
+    verdictCells: [...d.querySelectorAll('table.summary tr:nth-child(2) td.verdict')]
+                  .filter(td => w.getComputedStyle(td).display !== 'none')
+                  .map(td => td.getBoundingClientRect().right),
+    marginCells: [...d.querySelectorAll('table.summary tr:nth-child(2) td.margin')]
+                 .filter(td => w.getComputedStyle(td).display !== 'none').length,
+    narrowWhy: [...d.querySelectorAll('table.summary .narrow-why')]
+               .filter(x => w.getComputedStyle(x).display !== 'none').length,
+    summaryRows: d.querySelectorAll('table.summary tr').length - 2,
+    readings: d.querySelectorAll('table.summary tr:first-child th.verdict').length,
+    cards: [...d.querySelectorAll('section.cond')].map(s => ({
+      sides: s.querySelectorAll('.side').length,
+      both: [...s.querySelectorAll('.side h4')].some(h => h.textContent.startsWith('both readings'))})),
+    proofRows: d.querySelectorAll('#proofs tbody tr').length,
+    proofBadges: d.querySelectorAll('#proofs tbody tr td .v').length,
+    height: de.scrollHeight,
   };
   document.getElementById('probe-result').textContent = JSON.stringify(r);
 });
@@ -107,3 +127,16 @@ def test_report_in_chromium(report_dir: Path, width: int) -> None:
     # MathML where formulas are, laid out by the browser
     assert r["formulas"] > 0 and r["formulasWithoutMath"] == [], r["formulasWithoutMath"]
     assert r["math"] >= r["formulas"] and r["mathVisible"] > 0 and r["mathUnrendered"] == 0, r
+    # the summary: every verdict column on screen, never a sideways scroll at 420 px; there the
+    # margin sits in the verdict cell and the why under the condition, one column per reading
+    assert r["readings"] == 2 and len(r["verdictCells"]) == r["readings"], r
+    assert max(r["verdictCells"]) <= r["viewport"] and r["summaryRight"] <= r["viewport"], r
+    if width == 420:
+        assert r["summaryOverflow"] <= 0 and r["marginCells"] == 0, r
+        assert r["narrowWhy"] == r["summaryRows"] > 0, r
+    else:
+        assert r["marginCells"] == r["readings"] and r["narrowWhy"] == 0, r
+    # a card the two readings share is shown once ("both readings"), any other side by side
+    assert r["cards"] and all(c["sides"] == (1 if c["both"] else 2) for c in r["cards"]), r["cards"]
+    # every step of the proof tables carries a verdict badge
+    assert r["proofRows"] > 0 and r["proofBadges"] == r["proofRows"], r
