@@ -173,8 +173,10 @@ FAILING = [
     ("eq23.terminal_level", "structural", ()),
     ("theorem2.recursive_feasibility", "literal", ()),
     ("theorem2.recursive_feasibility", "structural", ()),
-    ("theorem3.iss_region", "literal", ()),
-    ("theorem3.iss_region", "structural", ()),
+    # theta_bar = 60 deg > theta*: outside the premises of theorem3's "no design can" flag (held
+    # heave drift), where a fix stands; inside them no fix is offered (test_fix_respects_no_design_can)
+    ("theorem3.iss_region", "literal", (("limits.pitch_max_deg", 60.0),)),
+    ("theorem3.iss_region", "structural", (("limits.pitch_max_deg", 60.0),)),
 ]
 # lemma1.prediction_error has no boundary to flip: its bound is the exact worst case
 # (structural) or above it (literal) for every design (test_theory_properties).
