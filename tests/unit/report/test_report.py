@@ -153,9 +153,13 @@ def test_html_has_every_condition_and_its_verdicts_and_no_network(report: build.
     for c in report.conditions:
         sec = html[html.index(f'<section class="cond" id="{c.anchor}">') :]
         sec = sec[: sec.index("</section>")]
-        assert f"<code>{c.id}</code>" in sec
-        got = re.findall(r'<h4>(\w+) <span class="v v-(\w+)">', sec)
-        assert got == [(e.reading, e.verdict) for e in c.readings]
+        # the id may break after its dots and underscores only
+        assert f"<code>{c.id.replace('.', '.<wbr>').replace('_', '_<wbr>')}</code>" in sec
+        got = re.findall(r'<h4>([\w ]+?) <span class="v v-(\w+)">', sec)
+        if c.readings_same:  # one card for both readings, as each would read the same
+            assert got == [("both readings", c.readings[0].verdict)]
+        else:
+            assert got == [(e.reading, e.verdict) for e in c.readings]
     assert len(ids) == 13
     assert 'src="data:image/png;base64,' in html
     # nothing is loaded from the network: no external src/href/import/url()
