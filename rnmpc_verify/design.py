@@ -1,6 +1,6 @@
 """Design files: load, validate and normalise a TOML design into an immutable :class:`Design`.
 
-The file's contract is in ``shared/DESIGN.md``. Units are SI; a key ending in ``_deg`` holds
+Every key, with its unit, is in ``presets/tase2024.toml``. Units are SI; a key ending in ``_deg`` holds
 degrees and becomes radians on load (its name loses the suffix). The paper uses some symbols
 twice, so the code gives them two names:
 
@@ -625,6 +625,13 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
         f"must be one of {', '.join(WORLD_NAMES)}{_suggest(w.name, WORLD_NAMES)}; got {w.name!r}",
     )
     _check(0 <= w.seed <= MAX_SEED, "[world].seed", f"must lie in [0, 2^63 - 1]; got {_short(w.seed)}")
+
+    # ---- [practical]: the ranges a fix may propose (rnmpc_verify.practical); read from the raw
+    # file by the fix search, so the Design's fields and its canonical JSON do not change
+    from .practical import check_practical
+
+    check_practical(data.get("practical"), _check)
+    # ---- end [practical]
 
     rad = math.radians
     return Design(

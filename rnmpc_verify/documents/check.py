@@ -60,6 +60,11 @@ class CheckDocument(_Doc):
         description="each reading's `fix` is the writer's advice: recheck rebuilds no fix, and "
         "prints 'fixes: not verified'",
     )
+    most_useful_change: dict[str, Any] | None = Field(
+        None,
+        description="the smallest practical single-parameter change that makes the most failing "
+        "(condition, reading) pairs hold, or the advice to use repair; advisory, not re-checked",
+    )
 
 
 MODEL = CheckDocument

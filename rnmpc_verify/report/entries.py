@@ -48,6 +48,7 @@ class Fix:
     unsettled: tuple[tuple[str, str], ...]  # (id, reading) the short re-check could not settle
     breaks_known: bool  # False: the checklist did not re-run the others on the change
     cost: str  # all of it in words
+    practical: str = ""  # "outside the practical range [low, high]", or ""
 
 
 @dataclass(frozen=True)
@@ -122,8 +123,12 @@ class ConditionEntry:
     readings: tuple[ReadingEntry, ...]
     values: tuple[tuple[str, tuple[str, ...]], ...]  # (name, one value per reading), side by side
     readings_differ: bool
+    # every reading's card is the same but for its name: the report shows it once ("both readings")
+    readings_same: bool = False
     no_design_can: str = ""  # why no design can satisfy it ("" when a design can, or unknown)
     obligation: str = ""  # the proof obligation that shows it
+    # "no design with <premises> can satisfy it" / "... gets its conclusion" (tables.no_design_label)
+    no_design_label: str = ""
 
 
 @dataclass(frozen=True)
@@ -137,6 +142,7 @@ class SummaryRow:
     tight: tuple[bool, ...]
     why: str
     no_design_can: str
+    no_design_label: str = ""
 
 
 @dataclass(frozen=True)
@@ -146,6 +152,7 @@ class Summary:
     rows: tuple[SummaryRow, ...]
     headline: str
     all_hold: bool
+    most_useful: str = ""  # the one "most useful change" line (tables.most_useful_text)
 
 
 @dataclass(frozen=True)
@@ -187,6 +194,9 @@ class ComparisonSection:
     seed_rows: tuple[SeedRow, ...]  # only with more than one seed
     claims_held: tuple[tuple[str, int, int], ...]  # (claim, runs where it holds, runs)
     wall_time: tuple[tuple[str, str], ...]
+    # one line per controller: the run's outcome (collision, below d_min, ...) and the controller
+    # calls slower than dt (a wall-clock measurement)
+    outcomes: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

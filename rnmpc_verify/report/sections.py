@@ -11,6 +11,7 @@ and the paper's claims phrased as claims. Nothing here runs a checker or a solve
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 from .entries import (
@@ -34,12 +35,15 @@ from .tables import (
     fix_breaks,
     fix_checked,
     fix_cost,
+    fix_practical,
     fix_text,
     fix_unsettled,
     fmt,
     is_fix,
     metric_rows,
+    most_useful_text,
     no_design_can,
+    no_design_label,
     seed_cells,
     why,
 )
@@ -193,6 +197,7 @@ def _fixes(fixes: Sequence[Mapping[str, Any]], design: Mapping[str, Any]) -> lis
                 unsettled=fix_unsettled(f),
                 breaks_known=fix_checked(f),
                 cost=fix_cost(f),
+                practical=fix_practical(f),
             )
         )
     return out
@@ -274,12 +279,17 @@ def _condition(
         readings=entries,
         values=values,
         readings_differ=len({e.verdict for e in entries}) > 1,
+        readings_same=len(entries) > 1
+        and all(replace(e, reading="") == replace(entries[0], reading="") for e in entries[1:]),
         no_design_can=no_design_can(c) or "",
+        no_design_label=no_design_label(c),
         obligation=str((ndc or {}).get("obligation") or ""),
     )
 
 
-def _summary(conds: Sequence[ConditionEntry], readings: Sequence[str]) -> Summary:
+def _summary(
+    conds: Sequence[ConditionEntry], readings: Sequence[str], most_useful: Mapping[str, Any] | None = None
+) -> Summary:
     from ..settings import FAILS, HOLDS, INCONCLUSIVE
 
     counts = []
@@ -304,6 +314,7 @@ def _summary(conds: Sequence[ConditionEntry], readings: Sequence[str]) -> Summar
                 tuple(e.tight for e in c.readings),
                 text if whys else "",
                 c.no_design_can,
+                c.no_design_label,
             )
         )
     n = len(conds)
@@ -318,7 +329,7 @@ def _summary(conds: Sequence[ConditionEntry], readings: Sequence[str]) -> Summar
         + "; ".join(parts)
         + "."
     )
-    return Summary(tuple(readings), tuple(counts), tuple(rows), head, all_hold)
+    return Summary(tuple(readings), tuple(counts), tuple(rows), head, all_hold, most_useful_text(most_useful))
 
 
 def _terminal(tp: Mapping[str, Any], readings: Sequence[str]) -> tuple[TerminalEntry, ...]:
@@ -428,7 +439,22 @@ def _comparison(cmp: Mapping[str, Any] | None) -> ComparisonSection | None:
         seed_rows=seed_rows,
         claims_held=held,
         wall_time=wall,
+        outcomes=tuple(_outcome_line(c, first["metrics"][c]) for c in ctrls),
     )
+
+
+def _outcome_line(controller: str, m: Mapping[str, Any]) -> str:
+    """``rnmpc: outcome: collision: ...; 3 of 400 controller calls slower than dt = 1 s``."""
+    from ..outcome import deadline_misses, run_outcome
+
+    line = f"{controller}: {run_outcome(m, m.get('completion_time') is not None).sentence()}"
+    late, calls = deadline_misses(m), (m.get("solver") or {}).get("calls")
+    if late:
+        line += (
+            f"; missed the control deadline at {late} of {calls} controller calls (solve time > dt, "
+            "measured wall time on the machine that wrote the report)"
+        )
+    return line
 
 
 def build_document(doc: Mapping[str, Any]) -> Report:
@@ -463,7 +489,7 @@ def build_document(doc: Mapping[str, Any]) -> Report:
         generated=meta.generated,
         timings=tuple((k, f"{v:.1f} s") for k, v in meta.timings_s.items()),
         options=tuple((k, fmt(v)) for k, v in meta.options.items()),
-        summary=_summary(conds, readings),
+        summary=_summary(conds, readings, chk.get("most_useful_change")),
         conditions=conds,
         terminal=_terminal(chk.get("terminal_parameters") or {}, readings),
         comparison=_comparison(model.comparison),

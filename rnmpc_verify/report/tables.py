@@ -24,10 +24,13 @@ __all__ = [
     "fmt",
     "why",
     "no_design_can",
+    "no_design_label",
     "metric_rows",
     "design_rows",
     "seed_cells",
     "fix_text",
+    "fix_practical",
+    "most_useful_text",
     "fix_breaks",
     "is_fix",
     "rich_table",
@@ -107,12 +110,24 @@ def metric_rows(ms: Sequence[Mapping[str, Any]]) -> tuple[tuple[str, tuple[str, 
         ("solve p95 [ms]", col("solve_p95", num(3, 1e3))),
         ("solve max [ms]", col("solve_max", num(3, 1e3))),
         (
+            "calls slower than dt (measured)",
+            tuple(str(_deadline(m)) for m in ms),
+        ),
+        (
             "steps not ok / failures",
             tuple(f"{m.get('failed_steps')} / {m.get('controller_failures')}" for m in ms),
         ),
         ("control steps", col("steps", str)),
     ]
     return tuple(rows)
+
+
+def _deadline(m: Mapping[str, Any]) -> str:
+    """Controller calls whose measured solve time exceeded dt ("-" where not measured)."""
+    from ..outcome import deadline_misses
+
+    got = deadline_misses(m)
+    return "-" if got is None else str(got)
 
 
 def design_rows(d: Mapping[str, Any]) -> tuple[tuple[str, str, str], ...]:
@@ -171,6 +186,20 @@ def no_design_can(c: Mapping[str, Any]) -> str | None:
         reason = fmt(str(ndc.get("reason") or "no design can satisfy it"))
         return reason.removeprefix("no design can: ")  # the renderers label it already
     return None
+
+
+def no_design_label(c: Mapping[str, Any]) -> str:
+    """The label of a ``no_design_can`` flag, as strong as its proof: the premises it rests on
+    and what cannot hold ("no design with w_bar > 0 and theta_bar < theta* = 47.3 deg gets its
+    conclusion"); "" when the condition has no flag."""
+    ndc = c.get("no_design_can")
+    if not isinstance(ndc, Mapping):
+        return ""
+    premises = str(ndc.get("premises") or "").strip()
+    who = f"no design with {fmt(premises)}" if premises else "no design"
+    if ndc.get("scope") == "conclusion":
+        return f"{who} gets its conclusion"
+    return f"{who} can satisfy it"
 
 
 # --------------------------------------------------------------------------- fixes
@@ -254,6 +283,35 @@ def fix_unsettled(f: Mapping[str, Any]) -> tuple[tuple[str, str], ...]:
 def fix_checked(f: Mapping[str, Any]) -> bool:
     """True when the checklist re-ran the conditions that held on the changed design."""
     return isinstance(f.get("breaks"), list)
+
+
+def fix_practical(f: Mapping[str, Any]) -> str:
+    """ "outside the practical range [low, high]" for a fix beyond its parameter's practical
+    range (:mod:`rnmpc_verify.practical`), else ""."""
+    if f.get("practical") is not False:
+        return ""
+    lo, hi = (f.get("practical_range") or [None, None])[:2]
+    return f"outside the practical range [{fmt(lo)}, {fmt(hi)}]"
+
+
+def most_useful_text(mu: Mapping[str, Any] | None) -> str:
+    """The summary's one line: the most useful change (``most_useful_change`` of a check
+    document), or the advice to use repair; "" when nothing fails."""
+    if not mu:
+        return ""
+    if mu.get("parameter") is None:
+        return f"Most useful change: none inside the practical ranges; {fmt(str(mu.get('reason', '')))}"
+    held = mu.get("makes_hold") or []
+    names = ", ".join(f"{h.get('id')} [{h.get('reading')}]" for h in held)
+    breaks = mu.get("breaks") or []
+    cost = "breaks nothing"
+    if breaks:
+        cost = "breaks " + ", ".join(f"{b.get('id')} [{b.get('reading')}]" for b in breaks)
+    return (
+        f"Most useful change: {fix_text(mu)}, inside its practical range "
+        f"[{', '.join(fmt(x) for x in (mu.get('practical_range') or []))}]: makes {len(held)} of the "
+        f"{mu.get('failing')} failing (condition, reading) pairs hold ({names}); {cost}"
+    )
 
 
 def fix_cost(f: Mapping[str, Any]) -> str:
