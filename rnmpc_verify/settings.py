@@ -13,6 +13,7 @@ __all__ = [
     "HOLDS",
     "FAILS",
     "INCONCLUSIVE",
+    "NOT_ESTABLISHED",
     "Verdict",
     "VERDICTS",
     "READINGS",
@@ -29,11 +30,15 @@ __all__ = [
 
 
 class Verdict(StrEnum):
-    """A condition's answer in one reading (a str: JSON writes the value)."""
+    """A condition's answer in one reading (a str: JSON writes the value).
+
+    ``not established``: the condition's own claim is proved, but a condition it depends on
+    (``depends_on``) does not hold in the same reading (:mod:`.theory.dependencies`)."""
 
     HOLDS = "holds"
     FAILS = "fails"
     INCONCLUSIVE = "inconclusive"
+    NOT_ESTABLISHED = "not established"
 
 
 class Reading(StrEnum):
@@ -55,6 +60,7 @@ class EvidenceKind(StrEnum):
 HOLDS: Final = Verdict.HOLDS
 FAILS: Final = Verdict.FAILS
 INCONCLUSIVE: Final = Verdict.INCONCLUSIVE
+NOT_ESTABLISHED: Final = Verdict.NOT_ESTABLISHED
 VERDICTS: Final = tuple(Verdict)
 READINGS: Final = tuple(Reading)
 EVIDENCE_KINDS: Final = tuple(EvidenceKind)

@@ -94,10 +94,45 @@ def decide_condition(
         if tell is not None:
             tell(f"[{ctx.reading}] {cond.id}: problem {i}/{len(probs)} (budget {share:.2g} s)")
         decisions.append((p, decide_once(p, share, seen, decider)))
+    decisions = _tightened(cond, decisions, share, seen, tell)
     verdict, margin, evidence = aggregate(decisions)
     counts = {
         "problems": len(probs),
         "refuted": sum(d.status == REFUTED for _, d in decisions),
         "certified": sum(d.status == CERTIFIED for _, d in decisions),
     }
-    return cond.conclude(ctx, verdict, margin, evidence, counts)
+    return cond.decided(ctx, verdict, margin, evidence, counts)
+
+
+def _tightened(
+    cond: ForallCondition,
+    decisions: list[tuple[ForallProblem, Decision]],
+    share: float,
+    seen: dict[Any, Any],
+    tell: Callable[[str], None] | None,
+) -> list[tuple[ForallProblem, Decision]]:
+    """The condition's margin as a pair that agrees: where every problem its margin is read
+    from (:meth:`ForallCondition.margin_problems`) is certified, each certificate whose bound
+    is far above the largest value found on any of them is tightened towards it
+    (:func:`.interval.tighten`, ``share`` of work each); a tightened decision is memoised, so
+    a condition posing the same problem reuses it."""
+    from .interval import tighten
+
+    names = set(cond.margin_problems([p.name for p, _ in decisions]))
+    mine = [(p, d) for p, d in decisions if p.name in names]
+    if not mine or any(d.status != CERTIFIED or d.max_found is None for _, d in mine):
+        return decisions
+    worst = max(float(d.max_found) for _, d in mine if d.max_found is not None)
+    if not (worst < 0):
+        return decisions
+    out = []
+    for p, d in decisions:
+        if p.name in names and d.method == "interval_bnb" and "tightened" not in " ".join(d.notes):
+            if tell is not None:
+                tell(f"{cond.id}: tightening {p.name} towards {worst:.3g}")
+            d = tighten(p, d, worst, share)
+            key = (p.variables, p.box, p.objective, p.constraints)
+            if key in seen and seen[key][1] == p.name:
+                seen[key] = (d, p.name)
+        out.append((p, d))
+    return out

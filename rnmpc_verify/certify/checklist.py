@@ -15,7 +15,7 @@ from typing import Any
 
 from ..design import Design
 from ..settings import FAILS, FIX_CHECK_BUDGET_S, HOLDS, INCONCLUSIVE, READINGS, EvidenceKind
-from ..theory import registry
+from ..theory import dependencies, registry
 from ..theory.common import ReadingResult, check_reading
 from ..theory.condition import Condition as ConditionSpec
 from ..theory.condition import ForallCondition, ReadingContext
@@ -28,6 +28,7 @@ from .results import Checklist, Condition
 __all__ = [
     "run_checklist",
     "verdicts",
+    "established",
     "Checklist",
     "Condition",
     "ConditionSpec",
@@ -106,6 +107,20 @@ def verdicts(
     return per, ctxs
 
 
+def established(kind: str, per: dict[str, dict[str, ReadingResult]]) -> dict[str, dict[str, ReadingResult]]:
+    """``per`` (own claims' results) with the dependency rule applied (:mod:`..theory.dependencies`):
+    a proved claim over a premise that does not hold in the same reading is not established."""
+    own = {(cid, r): res.verdict for cid, rs in per.items() for r, res in rs.items()}
+    settled = dependencies.settle(registry.conditions(kind), own)
+    return {
+        cid: {
+            r: replace(res, verdict=settled[cid, r][0], claim=res.verdict, rests_on=settled[cid, r][1])
+            for r, res in rs.items()
+        }
+        for cid, rs in per.items()
+    }
+
+
 def run_checklist(
     design: Design,
     readings: tuple[str, ...] = READINGS,
@@ -143,6 +158,7 @@ def run_checklist(
                 if res.verdict == FAILS or (not cond.forall and res.verdict != HOLDS):
                     tell(f"[{r}] {cond.id}: what would make it hold")
                     per[cond.id][r] = replace(res, fix=tuple(search.fixes(cond, ctxs[r])))
+    per = established(design.formulation.kind, per)
     conds = []
     for cond in registry.conditions(design.formulation.kind):
         flags = [cond.no_design_can(ctxs[r]) for r in per[cond.id]]

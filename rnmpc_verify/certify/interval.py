@@ -54,6 +54,8 @@ from .problem import CERTIFIED, REFUTED, UNDECIDED, Decision, ForallProblem, Sta
 from .work import Wall, boxes
 
 __all__ = [
+    "tighten",
+    "TIGHTEN_TO",
     "interval_decide",
     "find_homogeneity",
     "verify_homogeneity",
@@ -157,11 +159,13 @@ class IntervalEngine:
         return None if b is None else ("O", b)
 
     @staticmethod
-    def settle(f: arb, gs: Sequence[arb]) -> str | None:
+    def settle(f: arb, gs: Sequence[arb], goal: arb | None = None) -> str | None:
+        """Why the cell is settled: a constraint proved violated on it, or the objective proved
+        <= ``goal`` (default 0) on it; None when neither is."""
         for j, g in enumerate(gs):
             if g > 0:
                 return f"c{j}"
-        if f <= 0:
+        if f <= (0 if goal is None else goal):
             return "o"
         return None
 
@@ -280,12 +284,22 @@ def _float_of(txt: str) -> float:
 
 
 def interval_decide(
-    problem: ForallProblem, budget_s: float = 5.0, max_boxes: int = 400_000, reduce: bool = True
+    problem: ForallProblem,
+    budget_s: float = 5.0,
+    max_boxes: int = 400_000,
+    reduce: bool = True,
+    target: float = 0.0,
 ) -> Decision:
     """Branch and bound over at most ``work.boxes(budget_s)`` cells (and ``max_boxes``): certified,
     refuted (a cell centre violates) or inconclusive (the undecided boxes and their share of the set
     are reported). The cell count, not the wall clock, ends the search, so the answer is the same
-    under any load; the wall clock only caps it at ``WALL_CAP * budget_s``."""
+    under any load; the wall clock only caps it at ``WALL_CAP * budget_s``.
+
+    ``target`` <= 0: a cell settles on the objective only where it is proved <= target, so a
+    certificate proves sup <= target (a margin's tightening, :func:`tighten`)."""
+    if not (target <= 0):
+        raise ValueError(f"target must be <= 0, got {target!r}")
+    goal = arb(target)
     t_start = time.perf_counter()
     wall = Wall(budget_s)
     max_boxes = min(max_boxes, boxes(budget_s))
@@ -327,7 +341,7 @@ def interval_decide(
         free = [d for d in free_all if reg.fixed is None or d != reg.fixed[0]]
         n_boxes += 1
         f, gs = eng.evaluate(tbox)
-        why = eng.settle(f, gs)
+        why = eng.settle(f, gs, goal)
         if why is not None:
             reg.leaves.append(f"{path}/{why}")
             if why == "o":
@@ -338,12 +352,12 @@ def interval_decide(
         if gate.try_now():
             settled = eng.settle_endpoint(tbox)
             why = None
-            if settled is not None:
+            if settled is not None and settled[1] <= target:
                 why = settled[0]
                 sup_bound = max(sup_bound, settled[1])
             else:
                 mb = eng.monotone_bound(tbox)
-                if mb is not None:
+                if mb is not None and mb <= target:
                     why = "m"
                     sup_bound = max(sup_bound, mb)
             gate.record(why is not None)
@@ -456,3 +470,40 @@ def recheck_certificate(doc: dict[str, Any], problem: ForallProblem) -> tuple[bo
 
     v = check_interval(doc, Claim.of(problem), "certificate")
     return v.ok, v.message
+
+
+#: a tightened certificate proves sup <= TIGHTEN_TO * (the largest value found): a certified room
+#: within 5 % of the room found in the objective's own units
+TIGHTEN_TO = 0.95
+#: cells of one tightening pass: its leaves stay under the kernel's certificate limit
+#: (kernel.certs.MAX_LEAVES)
+TIGHTEN_MAX_BOXES = 15_000
+
+
+def tighten(problem: ForallProblem, decision: Decision, max_found: float, budget_s: float) -> Decision:
+    """``decision`` (a certified one) with its sup bound tightened towards ``max_found`` (the
+    largest objective value any engine found, < 0): a second branch and bound that settles a
+    cell only where the objective is proved <= TIGHTEN_TO * max_found. The tighter certificate
+    replaces the first only when it settles every cell within ``budget_s`` of work (and
+    TIGHTEN_MAX_BOXES cells); otherwise the first stands, with a note saying so."""
+    from dataclasses import replace
+
+    sb = decision.sup_bound
+    if decision.status != CERTIFIED or sb is None or not (max_found < 0):
+        return decision
+    target = TIGHTEN_TO * max_found
+    if sb <= target:
+        return decision
+    tight = interval_decide(problem, budget_s=budget_s, max_boxes=TIGHTEN_MAX_BOXES, target=target)
+    if tight.status == CERTIFIED and tight.sup_bound is not None and tight.sup_bound < sb:
+        note = (
+            f"tightened: sup <= {tight.sup_bound:.6g} (first bound {sb:.6g}; largest found {max_found:.6g})"
+        )
+        return replace(
+            tight,
+            max_found=decision.max_found,
+            elapsed_s=decision.elapsed_s + tight.elapsed_s,
+            notes=decision.notes + tight.notes + (note,),
+        )
+    note = f"not tightened: sup <= {target:.6g} not settled in {TIGHTEN_MAX_BOXES} cells of work"
+    return replace(decision, notes=decision.notes + (note,))

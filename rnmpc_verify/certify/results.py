@@ -16,8 +16,9 @@ __all__ = ["Condition", "Checklist"]
 
 @dataclass(frozen=True)
 class Condition:
-    """One condition's results: its spec, one :class:`ReadingResult` per reading, and the flag
-    (``no_design_can``) when no design of the paper's formulation satisfies it."""
+    """One condition's results: its spec, one :class:`ReadingResult` per reading (its verdict with
+    the dependencies applied, its own claim's beside it), and the flag (``no_design_can``) when no
+    design of the paper's formulation satisfies it."""
 
     spec: ConditionSpec
     readings: dict[str, Any]
@@ -37,12 +38,15 @@ class Condition:
             "readings": {
                 r: {
                     "verdict": res.verdict,
+                    "claim": res.claim_verdict,
+                    "rests_on": list(res.rests_on),
                     "values": res.values,
                     "margin": res.margin,
+                    "margin_found": res.margin_found,
                     "evidence": res.evidence,
                     "fix": list(res.fix),
                     "derivation": res.latex(),
-                    "summary": self.spec.summary(res),
+                    "summary": self.spec.summary(res.own()),
                 }
                 for r, res in self.readings.items()
             },

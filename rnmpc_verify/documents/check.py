@@ -13,21 +13,45 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from .serial import sha256_of
 
-__all__ = ["SCHEMA_VERSION", "ReadingDoc", "ConditionDoc", "CheckDocument", "MODEL", "document_header"]
+__all__ = [
+    "SCHEMA_VERSION",
+    "ReadingDoc",
+    "RestsOn",
+    "ConditionDoc",
+    "CheckDocument",
+    "MODEL",
+    "document_header",
+]
 
-SCHEMA_VERSION = "1"
+#: 2: a reading's verdict may be "not established"; its own claim's verdict and the premises it
+#: rests on are fields of their own; a margin is a pair (margin: certified, margin_found)
+SCHEMA_VERSION = "2"
 
 
 class _Doc(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
-class ReadingDoc(_Doc):
-    """One condition in one reading."""
+class RestsOn(_Doc):
+    """A premise (a condition of ``depends_on``) that does not hold in the reading."""
 
-    verdict: Literal["holds", "fails", "inconclusive"]
+    condition: str = Field(max_length=200)
+    verdict: Literal["fails", "inconclusive", "not established", "not checked"]
+
+
+class ReadingDoc(_Doc):
+    """One condition in one reading: ``verdict`` with its dependencies applied (``not
+    established``: the own claim holds, a premise in ``rests_on`` does not), ``claim`` the own
+    claim's verdict."""
+
+    verdict: Literal["holds", "fails", "inconclusive", "not established"]
+    claim: Literal["holds", "fails", "inconclusive"]
+    rests_on: list[RestsOn] = Field(max_length=64)
     values: dict[str, Any]
     margin: float | str | None
+    #: the best room found (sampling, optimisation: an upper bound on the true room); the
+    #: margin is the certified lower bound
+    margin_found: float | str | None
     evidence: dict[str, Any]
     fix: list[Any]
     derivation: dict[str, str]
@@ -47,7 +71,7 @@ class ConditionDoc(_Doc):
 class CheckDocument(_Doc):
     """Every condition of the paper for one design, with the design it was computed for."""
 
-    schema_version: Literal["1"]
+    schema_version: Literal["2"]
     toolkit_version: str = Field(pattern=r"^\d{1,4}(\.\d{1,4}){0,3}([a-z]+\d{0,4})?$")
     design_sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
     design_file: dict[str, Any]

@@ -9,6 +9,8 @@
    checked counterexample; a margin is accepted only where proved (a certificate's bound, a
    counterexample's exact value); a closed form's verdict is proved from its exact margin terms
    (:mod:`.margins`), never by a float comparison.
+4. The verdict with its dependencies applied comes from the rebuilt verdicts of the conditions
+   it depends on (:mod:`..theory.dependencies`), never from the document.
 
 Limits and malformed input raise :class:`~rnmpc_verify.errors.CertificateError` (exit 2);
 every other failure is a rejected line naming the condition (exit 1).
@@ -181,15 +183,19 @@ def recheck_check_document(doc: Any) -> RecheckReport:
         lines.append(_rejected("conditions", f"{len(ids)} conditions", why))
         return RecheckReport(tuple(lines), tuple(notes))
     _check_terminal(doc, design, rebuilt, lines)
+    own: dict[tuple[str, str], str | None] = {}  # each claim's verdict as rebuilt here
+    at: dict[tuple[str, str], int] = {}
     for k, cdoc in enumerate(doc["conditions"]):
         mine = [r for r in readings if cdoc["id"] in rebuilt[r]]
         if sorted(cdoc["readings"]) != sorted(mine):
             lines.append(_rejected(cdoc["id"], "readings", "the condition's readings are not the registry's"))
             continue
         for r in mine:
-            lines.append(
-                _one(design, rebuilt[r][cdoc["id"]], r, cdoc, cdoc["readings"][r], f"conditions[{k}]")
+            line, own[cdoc["id"], r] = _one(
+                design, rebuilt[r][cdoc["id"]], r, cdoc, cdoc["readings"][r], f"conditions[{k}]"
             )
+            at[cdoc["id"], r] = len(lines)
+            lines.append(line)
         conds = [rebuilt[r][cdoc["id"]] for r in mine]
         flags = [c.cond.no_design_can(c.ctx) for c in conds]
         held = any(cdoc["readings"][r]["verdict"] == "holds" for r in mine)
@@ -201,7 +207,52 @@ def recheck_check_document(doc: Any) -> RecheckReport:
             )
         except Rejected as exc:
             lines.append(_rejected(cdoc["id"], "no_design_can", str(exc)))
+    _check_dependencies(doc, rebuilt, own, at, lines)
     return RecheckReport(tuple(lines), tuple(notes))
+
+
+def _check_dependencies(
+    doc: dict,
+    rebuilt: dict[str, dict],
+    own: dict[tuple[str, str], str | None],
+    at: dict[tuple[str, str], int],
+    lines: list[Line],
+) -> None:
+    """Each reading's verdict and ``rests_on`` from the rebuilt claims' verdicts by the
+    dependency rule (:func:`..theory.dependencies.settle`), never from the document: a "holds"
+    over a premise that does not hold is rejected. A claim that did not re-check leaves its
+    dependents' verdicts unverified."""
+    from ..theory.dependencies import settle
+
+    specs = {c.id: c.cond for r in rebuilt for c in rebuilt[r].values()}.values()
+    known = {key: v for key, v in own.items() if v is not None}
+    settled = settle(specs, known)
+    by_id = {c["id"]: c for c in doc["conditions"]}
+    for key, i in at.items():
+        cid, r = key
+        rdoc = by_id[cid]["readings"][r]
+        line = lines[i]
+        if key not in settled:
+            continue  # its own line is already rejected
+        verdict, rests = settled[key]
+        unbuilt = [d for d in rebuilt[r][cid].cond.depends_on if (d, r) in own and own[d, r] is None]
+        if unbuilt and line.status != REJECTED:
+            why = f"{line.message}; its verdict is not settled: it rests on {unbuilt[0]}, not re-checked"
+            lines[i] = Line(cid, r, UNVERIFIED, line.rebuilt, why)
+            continue
+        try:
+            _same(rdoc.get("verdict"), verdict, "verdict (its dependencies applied)")
+            _same(rdoc.get("rests_on"), list(rests), "rests_on")
+        except Rejected as exc:
+            if line.status != REJECTED:
+                lines[i] = Line(cid, r, REJECTED, line.rebuilt, f"{exc}: the rebuilt verdict is {verdict}")
+            continue
+        if verdict != rdoc.get("claim") and line.status != REJECTED:
+            lines[i] = Line(cid, r, line.status, line.rebuilt, f"{line.message}; {verdict}: {_rests(rests)}")
+
+
+def _rests(rests: Any) -> str:
+    return "rests on " + ", ".join(f"{x['condition']} ({x['verdict']})" for x in rests)
 
 
 def _prescan(doc: dict) -> None:
@@ -248,7 +299,10 @@ def _check_terminal(doc: dict, design: Any, rebuilt: dict[str, dict], lines: lis
             lines.append(Line("terminal_parameters", r, REJECTED, "eps, eps_f (23)", str(exc)))
 
 
-def _one(design: Any, rc: RebuiltCondition, reading: str, cdoc: dict, rdoc: dict, where: str) -> Line:
+def _one(
+    design: Any, rc: RebuiltCondition, reading: str, cdoc: dict, rdoc: dict, where: str
+) -> tuple[Line, str | None]:
+    """The claim's line, and its own verdict as rebuilt (None: it did not re-check)."""
     what = "closed form" if rc.closed is not None else f"{len(rc.claims)} for-all problem(s)"
     try:
         for key, value in rc.spec.items():
@@ -256,18 +310,22 @@ def _one(design: Any, rc: RebuiltCondition, reading: str, cdoc: dict, rdoc: dict
         if rc.closed is not None:
             _same_result(rdoc, rc.closed, rc.cond)
             status, msg = _settle_closed(rc.closed.verdict, rc)
+            verdict = rc.closed.verdict
         else:
-            status, msg = _forall(design, rc, reading, rdoc, f"{where}.readings.{reading}")
+            status, msg, verdict = _forall(design, rc, reading, rdoc, f"{where}.readings.{reading}")
     except Rejected as exc:
-        return Line(rc.id, reading, REJECTED, what, str(exc))
-    return Line(rc.id, reading, status, what, msg)
+        return Line(rc.id, reading, REJECTED, what, str(exc)), None
+    return Line(rc.id, reading, status, what, msg), verdict
 
 
 def _same_result(rdoc: dict, res: Any, cond: Any) -> None:
+    """The document's reading against the rebuilt own claim (the verdict with its dependencies
+    applied is :func:`_check_dependencies`')."""
     for key, value in (
-        ("verdict", res.verdict),
+        ("claim", res.verdict),
         ("values", res.values),
         ("margin", res.margin),
+        ("margin_found", res.margin_found),
         ("evidence", res.evidence),
         ("derivation", res.latex()),
         ("summary", cond.summary(res)),
@@ -377,7 +435,7 @@ def _near(x: Any, lo: Any, hi: Any, above: bool = True) -> bool:
     return a - slack <= x <= (b + slack if above else b)
 
 
-def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: str) -> tuple[str, str]:
+def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: str) -> tuple[str, str, str]:
     ev = rdoc["evidence"]
     closed = ev.get("kind") == "closed_form"
     entries = _entries(ev)
@@ -443,7 +501,7 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
     engines = ev.get("engines") if closed else ev
     if not isinstance(engines, dict) or engines.get("kind") != kinds[verdict]:
         raise Rejected(f"evidence kind {str(ev.get('kind'))[:20]!r}; the problems prove {verdict}")
-    res = rc.cond.conclude(rc.ctx, verdict, margin, engines, counts)
+    res = rc.cond.decided(rc.ctx, verdict, margin, engines, counts)
     _same_result(rdoc, res, rc.cond)
     n = {s: statuses.count(s) for s in set(statuses)}
     how = (
@@ -452,5 +510,5 @@ def _forall(design: Any, rc: RebuiltCondition, reading: str, rdoc: dict, where: 
     )
     if res.evidence.get("kind") == "closed_form":  # a closed form settled what the engines left
         status, msg = _settle_closed(res.verdict, rc)
-        return status, f"{msg}; engines: {how}"
-    return VERIFIED, f"{verdict}: {how}"
+        return status, f"{msg}; engines: {how}", res.verdict
+    return VERIFIED, f"{verdict}: {how}", res.verdict

@@ -55,6 +55,7 @@ from ..design import Design
 from ..errors import SolverError
 from ..settings import FAILS, HOLDS, INCONCLUSIVE
 from ..theory.common import ReadingResult, check_reading
+from ..theory.condition import found_room
 from ..theory.exact import exact_deg, legs_exact
 from .certificates import PSI, forall_problems, rational, sector_fact
 from .registered import PROBLEM_BUDGET_S
@@ -269,7 +270,12 @@ def terminal_ingredients(
     margin = math.degrees(q_bar - q_max) if verdict == HOLDS and q_max is not None else None
     if verdict == FAILS:  # a real counterexample on the nonlinear map
         margin = None
-    return ReadingResult(verdict, values, margin, engines)
+    # the pair's other end: the largest pitch rate the engines met on T (an upper bound on the room)
+    seen = [e["max_found"] for e in _entries(engines, t, ("pitch_rate",)) if e["max_found"] is not None]
+    found = None
+    if margin is not None and seen:
+        found = math.degrees(q_bar - math.sqrt(max(0.0, q_bar**2 + _num(max(seen)))))
+    return ReadingResult(verdict, values, margin, engines, margin_found=found)
 
 
 def _room(design: Design, t: Terminal, reading: str) -> tuple[float, float, tuple[float, ...]]:
@@ -464,7 +470,8 @@ def leg_switch(
         names = {c for p in pairs for c in p["claims"]}
         sups = [_num(e.get("sup_bound")) for e in engines.get("problems", []) if e["name"] in names]
         room = -max(sups) if sups and math.isfinite(max(sups)) else None
-        return ReadingResult(HOLDS, values, room, engines)
+        found = found_room(engines, names) if room is not None else None
+        return ReadingResult(HOLDS, values, room, engines, margin_found=found)
     return ReadingResult(INCONCLUSIVE, values, None, engines)
 
 

@@ -8,6 +8,7 @@ decided problems. This module only declares them; the work is imported when one 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -40,6 +41,9 @@ class PathFollowingCondition(ForallCondition):
     #: engine time per problem [s]; the checklist gives at least this much (its per-condition
     #: budget is sized for the paper's few problems)
     problem_budget_s: float = PROBLEM_BUDGET_S
+    #: the problems the margin is read from, by name or name prefix (tightened until the
+    #: margin's pair agrees)
+    tighten: tuple[str, ...] = ()
 
     def problems(self, ctx: ReadingContext) -> list[ForallProblem]:
         from . import conditions
@@ -64,6 +68,10 @@ class PathFollowingCondition(ForallCondition):
         from . import conditions
 
         return conditions.exact_margins(ctx.design, self.id, ctx.reading)
+
+    def margin_problems(self, names: Sequence[str]) -> tuple[str, ...]:
+        # a prefix names a family (the leg switch's claims: one per pair and plan step)
+        return tuple(n for n in names if any(n.startswith(t) for t in self.tighten))
 
     def summary(self, result: ReadingResult) -> str:
         v: dict[str, Any] = result.values
@@ -116,6 +124,7 @@ CONDITIONS = (
         "T = {xi^T P_T xi <= 1} robustly invariant under |w| <= w_bar, |K xi| <= q_bar, "
         "|theta_l + psi| <= theta_bar on every leg, V(xi+) - V(xi) + L <= 0 on T",
         function="terminal_ingredients",
+        tighten=("pathfollow.pitch_rate",),
     ),
     PathFollowingCondition(
         "pathfollow.recursive_feasibility",
@@ -145,6 +154,7 @@ CONDITIONS = (
         readings=_STRUCTURAL,
         function="leg_switch",
         problem_budget_s=SWITCH_BUDGET_S,
+        tighten=("pathfollow.leg_switch[",),
     ),
     TerrainCondition(
         "pathfollow.terrain_clearance",

@@ -152,7 +152,9 @@ def unbounded(design: Design, e_bar: float, switch_points: tuple[float | None, .
     that the rule may skip it (entered at s >= s_sw(l): then it enters the next one elsewhere)."""
     pts = leg_points(design)
     r_d = design.mission.arrival_radius
-    for j, ((back, _), s) in enumerate(zip(reach(design, e_bar, switch_points), switch_points, strict=False)):
+    # one switching point fewer than legs: the last leg has none (s_sw = 0), and is checked too
+    for j, (back, _) in enumerate(reach(design, e_bar, switch_points)):
+        s = switch_points[j] if j < len(switch_points) else None
         s_sw = 0.0 if s is None else min(0.0, float(s))
         if r_d > abs(s_sw) and s is not None:
             return (

@@ -11,16 +11,30 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from .tables import fix_cost, fix_text, fmt, is_fix, no_design_can, render, rich_table, terminal_width, why
+from .tables import (
+    fix_cost,
+    fix_text,
+    fmt,
+    is_fix,
+    margin_pair,
+    no_design_can,
+    render,
+    rich_table,
+    terminal_width,
+    why,
+)
 
 __all__ = ["render_check"]
 
-_MARK = {"holds": "HOLDS", "fails": "FAILS", "inconclusive": "INCONCL"}
+_MARK = {"holds": "HOLDS", "fails": "FAILS", "inconclusive": "INCONCL", "not established": "NOT ESTAB"}
 
 
-def _margin(m: Any) -> str:
-    """A margin in decimals; exactly 0 is marked tight (the bound is met with no room)."""
-    return "0 (tight)" if isinstance(m, (int, float)) and not isinstance(m, bool) and m == 0 else fmt(m)
+def _margin(res: Mapping[str, Any]) -> str:
+    """A margin in decimals, as its pair (:func:`.tables.margin_pair`); exactly 0 is marked tight
+    (the bound is met with no room)."""
+    m = res.get("margin")
+    tight = isinstance(m, (int, float)) and not isinstance(m, bool) and m == 0
+    return margin_pair(res, "0 (tight)" if tight else None)
 
 
 def _rows(doc: Mapping[str, Any], readings: Sequence[str]) -> list[list[str]]:
@@ -29,11 +43,7 @@ def _rows(doc: Mapping[str, Any], readings: Sequence[str]) -> list[list[str]]:
         row = [f"{c['id']}\n{c.get('equation', '')}"]
         for r in readings:
             res = c["readings"].get(r)
-            row.append(
-                ""
-                if res is None
-                else f"{_MARK.get(res['verdict'], res['verdict'])}\n{_margin(res.get('margin'))}"
-            )
+            row.append("" if res is None else f"{_MARK.get(res['verdict'], res['verdict'])}\n{_margin(res)}")
         first: Mapping[str, Any] = c["readings"].get(readings[0]) or next(iter(c["readings"].values()), {})
         reason = no_design_can(c)
         row.append(why(first) + (f" [no design can: {reason}]" if reason else ""))
@@ -107,8 +117,10 @@ def render_check(doc: Mapping[str, Any], width: int | None = None) -> str:
             ),
         ]
     verdicts = [res["verdict"] for c in doc["conditions"] for res in c["readings"].values()]
-    items.append(
+    counts = (
         f"{verdicts.count('holds')} hold, {verdicts.count('fails')} fail, "
         f"{verdicts.count('inconclusive')} inconclusive"
     )
+    n_open = verdicts.count("not established")
+    items.append(counts + (f", {n_open} not established (a premise does not hold)" if n_open else ""))
     return render(*items, width=width)

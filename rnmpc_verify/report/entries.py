@@ -142,7 +142,8 @@ class SummaryRow:
 @dataclass(frozen=True)
 class Summary:
     readings: tuple[str, ...]
-    counts: tuple[tuple[str, int, int, int], ...]  # (reading, holds, fails, inconclusive)
+    # (reading, holds, fails, inconclusive, not established)
+    counts: tuple[tuple[str, int, int, int, int], ...]
     rows: tuple[SummaryRow, ...]
     headline: str
     all_hold: bool

@@ -167,15 +167,20 @@ def along_track_slack(design: Design, traj: Any) -> float:
     return float(out)
 
 
-def terrain_clearance(design: Design) -> str:
-    """``pathfollow.terrain_clearance`` of a path-following design, as one line."""
+def terrain_clearance(design: Design, iss_holds: bool | None = None) -> str:
+    """``pathfollow.terrain_clearance`` of a path-following design, as one line; where
+    ``iss_holds`` is False, its proved claim is not established (the cross-track bound it uses
+    does not hold; the leg switch, its other premise, is the check's to judge)."""
     if not design.formulation.path_following:
         return "n/a: the paper formulation has no cross-track bound to clear the chart with"
     from ..pathfollow.terrain import evaluate
 
     res = evaluate(design, "structural")
     m = "n/a" if res.margin is None else f"{res.margin:.2f} m"
-    return f"{res.verdict} (margin {m}, rho {res.values.get('rho', math.nan):.2f} m)"
+    line = f"{res.verdict} (margin {m}, rho {res.values.get('rho', math.nan):.2f} m)"
+    if res.verdict == "holds" and iss_holds is False:
+        return f"not established: rests on pathfollow.iss, which does not hold (own claim {line})"
+    return line
 
 
 def iss_bound(design: Design) -> tuple[float | None, str]:
@@ -220,7 +225,7 @@ def _run(label: str, design: Design, world: Any, dist: Any, options: Any) -> For
         bound_source=source,
         max_cross_track_ctrl=e_ctrl,
         max_cross_track_plant=e_plant,
-        terrain=terrain_clearance(design),
+        terrain=terrain_clearance(design, bound is not None),
         premise_slack=along_track_slack(design, tr) if design.formulation.path_following else None,
         solve_p50=float(st.solve_time_median_s) if st else float(m.solve_median),
         solve_p95=float(st.solve_time_p95_s) if st else float(m.solve_p95),

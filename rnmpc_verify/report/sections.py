@@ -38,6 +38,7 @@ from .tables import (
     fix_unsettled,
     fmt,
     is_fix,
+    margin_pair,
     metric_rows,
     no_design_can,
     seed_cells,
@@ -223,6 +224,9 @@ def _reading(
         lhs_s, rhs_s = fmt(lhs, 6), fmt(rhs, 6)
     unit = str(res.get("unit") or (res.get("values") or {}).get("margin_units") or "")
     absolute, relative, tight = margin_text(res.get("margin"), rhs, unit)
+    bare = margin_text(res.get("margin"))[0]  # the number, before its unit
+    if absolute.startswith(bare):  # [certified, found] or >= certified, then the unit
+        absolute = margin_pair(res, bare) + absolute[len(bare) :]
     fixes = list(res.get("fix") or [])
     return ReadingEntry(
         reading=name,
@@ -280,12 +284,14 @@ def _condition(
 
 
 def _summary(conds: Sequence[ConditionEntry], readings: Sequence[str]) -> Summary:
-    from ..settings import FAILS, HOLDS, INCONCLUSIVE
+    from ..settings import FAILS, HOLDS, INCONCLUSIVE, NOT_ESTABLISHED
 
     counts = []
     for i, r in enumerate(readings):
         vs = [c.readings[i].verdict for c in conds if i < len(c.readings)]
-        counts.append((r, vs.count(HOLDS), vs.count(FAILS), vs.count(INCONCLUSIVE)))
+        counts.append(
+            (r, vs.count(HOLDS), vs.count(FAILS), vs.count(INCONCLUSIVE), vs.count(NOT_ESTABLISHED))
+        )
     rows = []
     for c in conds:
         whys = [e.why for e in c.readings if e.why]
@@ -307,8 +313,12 @@ def _summary(conds: Sequence[ConditionEntry], readings: Sequence[str]) -> Summar
             )
         )
     n = len(conds)
-    parts = [f"{h} of {n} hold in the {r} reading ({f} fail, {u} inconclusive)" for r, h, f, u in counts]
-    all_hold = all(h == n for _, h, _, _ in counts)
+    parts = [
+        f"{h} of {n} hold in the {r} reading ({f} fail, {u} inconclusive"
+        + (f", {ne} not established: a premise does not hold)" if ne else ")")
+        for r, h, f, u, ne in counts
+    ]
+    all_hold = all(h == n for _, h, _, _, _ in counts)
     head = (
         (
             "Every condition holds in every reading: "

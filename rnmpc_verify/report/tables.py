@@ -143,9 +143,46 @@ def seed_cells(metrics: Mapping[str, Mapping[str, Any]]) -> tuple[tuple[str, str
 # --------------------------------------------------------------------------- conditions
 
 
+def margin_pair(res: Mapping[str, Any], text: str | None = None) -> str:
+    """A reading's margin as what it is: ``[certified, found]`` where the room found (sampling,
+    optimisation) differs from the certified bound, ``>= certified`` where nothing was searched,
+    the value alone where it is exact (closed form: both ends agree) or a failure's violation.
+    ``text``: the certified end as already formatted (default :func:`fmt`)."""
+    m, found = res.get("margin"), res.get("margin_found")
+    shown = fmt(m) if text is None else text
+    if m is None or isinstance(m, str):
+        return shown
+    if found is None:
+        return f">= {shown}" if res.get("claim", res.get("verdict")) == "holds" else shown
+    if found == m or fmt(found) == fmt(m):  # exact, or known to the digits shown
+        return shown
+    return f"[{shown}, {fmt(found)}]"
+
+
+def rests_on_text(res: Mapping[str, Any]) -> str:
+    """'own claim holds, but rests on X, which fails; Y, which is inconclusive' for a reading that
+    is not established ('' otherwise)."""
+    if res.get("verdict") != "not established":
+        return ""
+
+    def which(v: str) -> str:
+        return {"fails": "fails", "not checked": "is not checked in this reading"}.get(v, f"is {v}")
+
+    parts = [f"{r.get('condition')}, which {which(str(r.get('verdict')))}" for r in res.get("rests_on") or ()]
+    return "own claim holds, but rests on " + "; ".join(parts)
+
+
 def why(res: Mapping[str, Any]) -> str:
     """One reading's one-line "why": its ``summary`` when the checklist gives one, else the two
-    sides it compared, or how its for-all problems were decided."""
+    sides it compared, or how its for-all problems were decided; a reading that is not
+    established says first what it rests on."""
+    rests = rests_on_text(res)
+    if rests:
+        return f"{rests}. {_why(res)}"
+    return _why(res)
+
+
+def _why(res: Mapping[str, Any]) -> str:
     if res.get("summary"):
         return fmt(str(res["summary"]))
     ev = res.get("evidence") or {}

@@ -193,8 +193,16 @@ class ReadingResult:
     """One condition in one reading: verdict, the numbers compared, margin, evidence, derivation.
 
     ``margin`` is positive when the condition holds with room (in the units named in
-    ``values["margin_units"]`` where given). ``derivation`` holds sympy expressions by name for the
-    report's LaTeX; ``fix`` the "what would make it hold" answers (filled by the checklist).
+    ``values["margin_units"]`` where given): the certified lower bound on the room. Beside it
+    ``margin_found`` is the best room found (the sampled or optimised extreme: an upper bound
+    on the true room; equal to ``margin`` for an exact closed form; None where nothing was
+    searched). ``derivation`` holds sympy expressions by name for the report's LaTeX; ``fix``
+    the "what would make it hold" answers (filled by the checklist).
+
+    Once the checklist has applied the dependency rule (:func:`.dependencies.settle`),
+    ``verdict`` is the condition's verdict, ``claim`` its own claim's verdict and ``rests_on``
+    the conditions of ``depends_on`` that do not hold in this reading (condition, verdict);
+    before, ``claim`` is None and ``verdict`` is the own claim's.
     """
 
     verdict: str
@@ -203,6 +211,20 @@ class ReadingResult:
     evidence: dict[str, Any]
     derivation: dict[str, Any] = field(default_factory=dict)
     fix: tuple[dict[str, Any], ...] = ()
+    margin_found: float | None = None
+    claim: str | None = None
+    rests_on: tuple[dict[str, str], ...] = ()
+
+    @property
+    def claim_verdict(self) -> str:
+        """The verdict of the condition's own claim (dependencies aside)."""
+        return self.verdict if self.claim is None else self.claim
+
+    def own(self) -> ReadingResult:
+        """This result as its own claim alone (what its conclusion and summary were made from)."""
+        from dataclasses import replace
+
+        return replace(self, verdict=self.claim_verdict, claim=None, rests_on=())
 
     def latex(self) -> dict[str, str]:
         """Each derived expression as LaTeX (for the report renderer)."""

@@ -14,7 +14,7 @@ the terminal parameters eps, eps_f of (23). Conditions read them from it.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass
@@ -34,7 +34,15 @@ if TYPE_CHECKING:
     from .lemma2 import CostConstants
     from .theorem2 import FeasibilityTerms
 
-__all__ = ["ReadingContext", "Condition", "ForallCondition", "FIX_PARAMETERS", "num", "per_context"]
+__all__ = [
+    "ReadingContext",
+    "Condition",
+    "ForallCondition",
+    "FIX_PARAMETERS",
+    "num",
+    "per_context",
+    "found_room",
+]
 
 #: the design keys a single-parameter fix may vary (weights: scaled as a whole).
 FIX_PARAMETERS = (
@@ -48,6 +56,19 @@ FIX_PARAMETERS = (
     "mpc.R",
     "mpc.P",
 )
+
+
+def found_room(evidence: dict[str, Any], names: set[str] | None = None) -> float | None:
+    """-max ``max_found`` over the evidence's problems (those named in ``names``, default all):
+    the room the engines saw (an upper bound on the true room); None when a problem has none."""
+    found: list[float] = []
+    for e in evidence.get("problems", []):
+        if isinstance(e, dict) and (names is None or e.get("name") in names):
+            x = e.get("max_found")
+            if not isinstance(x, (int, float)) or isinstance(x, bool):
+                return None
+            found.append(float(x))
+    return -max(found) if found else None
 
 
 def num(v: Any) -> str:
@@ -161,10 +182,16 @@ class ReadingContext:
         }
 
     def result(self, cond: Condition) -> ReadingResult:
-        """``cond.evaluate(self)``, once per context (closed forms)."""
+        """``cond.evaluate(self)``, once per context (closed forms); an exact margin is its own
+        pair (certified and found alike)."""
         if cond.id not in self._results:
             with self.active():
-                self._results[cond.id] = cond.evaluate(self)
+                res = cond.evaluate(self)
+            if res.margin_found is None and res.margin is not None:
+                from dataclasses import replace
+
+                res = replace(res, margin_found=res.margin)
+            self._results[cond.id] = res
         return self._results[cond.id]
 
 
@@ -259,6 +286,34 @@ class ForallCondition(Condition):
         """The reading's result from the engines' aggregate verdict (override to add a closed
         form that settles what the engines leave open)."""
         return ReadingResult(verdict, {**self.values(ctx), **counts}, margin, evidence)
+
+    def margin_problems(self, names: Sequence[str]) -> tuple[str, ...]:
+        """Those of the condition's problem ``names`` whose certified bounds the margin is read
+        from: their certificates are tightened towards the largest value found on them, so that
+        the margin's pair [certified, found] agrees (certify.aggregate); () leaves every
+        certificate as first proved."""
+        return ()
+
+    def decided(
+        self,
+        ctx: ReadingContext,
+        verdict: str,
+        margin: float | None,
+        evidence: dict[str, Any],
+        counts: dict[str, int],
+    ) -> ReadingResult:
+        """:meth:`conclude`, with the margin's pair completed where the conclusion left it open:
+        an exact closed form's room is its own upper bound; a certified one's upper bound is the
+        largest value the engines found, -max over the problems of ``max_found`` (the checklist
+        and the re-check both call this, on the same evidence)."""
+        from dataclasses import replace
+
+        res = self.conclude(ctx, verdict, margin, evidence, counts)
+        if res.verdict != HOLDS or res.margin is None or res.margin_found is not None:
+            return res
+        if res.evidence.get("kind") == "closed_form":
+            return replace(res, margin_found=res.margin)
+        return replace(res, margin_found=found_room(res.evidence))
 
     def fix_judge(self, ctx: ReadingContext) -> tuple[bool, float | None] | None:
         return None

@@ -12,6 +12,7 @@ import pytest
 from rnmpc_verify.cli import main
 from rnmpc_verify.documents import KINDS, DocumentError, model_for, schema_path, schema_text
 from rnmpc_verify.documents.serial import canonical_json, sha256_of, to_jsonable
+from rnmpc_verify.documents.check import SCHEMA_VERSION
 
 
 def _present() -> list[str]:
@@ -60,7 +61,7 @@ def test_check_document_validates_and_binds_its_design(honest: dict) -> None:
     from rnmpc_verify.documents.check import CheckDocument
 
     m = CheckDocument.model_validate(honest)
-    assert m.schema_version == "1" and m.design_sha256 == sha256_of(honest["design_file"])
+    assert m.schema_version == SCHEMA_VERSION and m.design_sha256 == sha256_of(honest["design_file"])
 
 
 def test_serializer_non_finite_and_exact_numbers() -> None:

@@ -188,7 +188,8 @@ def test_a_verdict_the_exact_terms_contradict_is_rejected(honest: dict, cid: str
     c = registry.get(cid)
     for reading, r in cond(doc, cid)["readings"].items():  # the document says what the rebuild says
         res = flipped(c, ReadingContext(load_preset(), reading))
-        r["verdict"], r["summary"] = res.verdict, c.summary(res)
+        r["verdict"] = r["claim"] = res.verdict
+        r["summary"] = c.summary(res)
     rep = recheck_check_document(doc)
     claims._REBUILT.clear()
     mine = [x for x in rep.lines if x.condition == cid and x.reading != "-"]

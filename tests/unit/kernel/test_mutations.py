@@ -240,7 +240,8 @@ MUTATIONS: dict[str, tuple[str, Callable[[dict], None]]] = {
     "precision 10**9 bits": ("size", lambda d: _first(d, *A2)["evidence"].__setitem__("precision_bits", 10 ** 9)),
     "20001 leaves": ("size", _leaves(lambda ls: ["a" * 14 + "/o"] * 20001)),
     # versions
-    "schema_version 2": ("version", lambda d: d.__setitem__("schema_version", "2")),
+    "schema_version 1": ("version", lambda d: d.__setitem__("schema_version", "1")),
+    "schema_version 3": ("version", lambda d: d.__setitem__("schema_version", "3")),
 }
 
 # a code-executing payload in every kind of string field

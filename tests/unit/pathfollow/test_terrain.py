@@ -207,3 +207,22 @@ def test_the_leg_switch_claims_nothing_where_the_loop_switches_outside_the_windo
     res = conditions.evaluate(d, "pathfollow.leg_switch", "structural", budget_s=0.5)
     assert res.verdict == "inconclusive"
     assert all("arrival radius" in p["reason"] for p in res.values["pairs"])
+
+
+def test_the_last_leg_is_length_checked_too() -> None:
+    """There is one switching point fewer than legs: the last leg (no switch, s_sw = 0) must be
+    longer than its entry reach as well (it was never checked: zip stopped at the points)."""
+    from rnmpc_verify.pathfollow.terrain import reach, unbounded
+
+    wps = [list(p) for p in repaired().mission.waypoints]
+    wps.append([wps[-1][0] + 12.0, wps[-1][1]])  # a 12 m last leg
+    d = repaired().replace("mission.waypoints", wps)
+    legs = len(wps)
+    sw = tuple(-20.0 for _ in range(legs - 1))
+    back = reach(d, 30.0, sw)[-1][0]
+    assert back > 12.0  # the entry reach passes the end of the leg
+    why = unbounded(d, 30.0, sw)
+    assert why is not None and why.startswith(f"leg {legs - 1} ") and "skip" in why, why
+    # the same leg, long enough, is bounded
+    wps[-1] = [wps[-2][0] + back + 1.0, wps[-2][1]]
+    assert unbounded(repaired().replace("mission.waypoints", wps), 30.0, sw) is None

@@ -52,8 +52,8 @@ def test_document_has_every_condition_with_both_readings(
             assert e.verdict == c["readings"][e.reading]["verdict"]
             assert e.verdict in VERDICTS
         assert entry.readings_differ == (len({e.verdict for e in entry.readings}) > 1)
-    for reading, h, f, u in report.summary.counts:
-        assert h + f + u == 13
+    for reading, h, f, u, ne in report.summary.counts:
+        assert h + f + u + ne == 13
         assert h == sum(c["readings"][reading]["verdict"] == HOLDS for c in conds)
 
 

@@ -86,8 +86,11 @@ def _check_doc() -> dict:
         "readings": {
             r: {
                 "verdict": verdict,
+                "claim": verdict,
+                "rests_on": [],
                 "values": {},
                 "margin": margin,
+                "margin_found": margin,  # closed forms: exact
                 "fix": fix,
                 "evidence": {
                     "kind": "closed_form",
