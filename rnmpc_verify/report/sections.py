@@ -82,6 +82,18 @@ def margin_text(margin: Any, bound: Any = None, unit: str = "") -> tuple[str, st
     return absolute, relative, m == 0
 
 
+def _bound_in_margin_units(res: Mapping[str, Any], lhs: Any, rhs: Any) -> float | None:
+    """The bound (``rhs``) a margin may be shown relative to: only where the margin is the
+    distance between the two sides it compared (so it is in the bound's unit); a margin in
+    other units (eq33.horizon: steps, against a bound in metres) gets no relative figure."""
+    m, a, b = _number(res.get("margin")), _number(lhs), _number(rhs)
+    if m is None or a is None or b is None:
+        return None
+    if abs(abs(b - a) - abs(m)) <= 1e-9 * max(1.0, abs(a), abs(b)):
+        return b
+    return None
+
+
 def _counterexamples(evidence: Mapping[str, Any]) -> list[tuple[Mapping[str, Any], str]]:
     """Every counterexample in a reading's evidence, direct or inside its problems (raw; only
     those shown are formatted)."""
@@ -223,7 +235,7 @@ def _reading(
     else:
         lhs_s, rhs_s = fmt(lhs, 6), fmt(rhs, 6)
     unit = str(res.get("unit") or (res.get("values") or {}).get("margin_units") or "")
-    absolute, relative, tight = margin_text(res.get("margin"), rhs, unit)
+    absolute, relative, tight = margin_text(res.get("margin"), _bound_in_margin_units(res, lhs, rhs), unit)
     bare = margin_text(res.get("margin"))[0]  # the number, before its unit
     if absolute.startswith(bare):  # [certified, found] or >= certified, then the unit
         absolute = margin_pair(res, bare) + absolute[len(bare) :]

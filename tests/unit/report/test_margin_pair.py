@@ -30,3 +30,13 @@ def test_the_room_found_is_minus_the_largest_value_seen() -> None:
     assert found_room(ev) == 0.25
     assert found_room(ev, {"a"}) == 0.3
     assert found_room({"problems": [{"name": "a", "max_found": None}]}) is None
+
+
+def test_a_margin_in_other_units_than_its_bound_gets_no_relative_figure() -> None:
+    """eq33.horizon's structural margin is 0.072 steps; the sides it compared are metres
+    (123.76 vs 125.2): "+0.0575% of the bound" was a ratio of steps to metres."""
+    from rnmpc_verify.report.sections import _bound_in_margin_units
+
+    assert _bound_in_margin_units({"margin": 0.072}, 123.76, 125.2) is None
+    assert _bound_in_margin_units({"margin": 0.9501}, 20.0499, 21.0) == 21.0
+    assert _bound_in_margin_units({"margin": -434.883}, 439.883, 5.0) == 5.0
