@@ -154,7 +154,8 @@ CONDITIONS = (
         readings=_STRUCTURAL,
         function="leg_switch",
         problem_budget_s=SWITCH_BUDGET_S,
-        tighten=("pathfollow.leg_switch[",),
+        # not tightened: its 114 claims on the repaired preset, each from ~1e-2 to the 0.24 found,
+        # would cost up to 15 000 cells apiece (an hour of check); its pair stays [4.1e-6, 0.255]
     ),
     TerrainCondition(
         "pathfollow.terrain_clearance",
