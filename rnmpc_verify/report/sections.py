@@ -40,6 +40,7 @@ from .tables import (
     fix_unsettled,
     fmt,
     is_fix,
+    margin_pair,
     metric_rows,
     most_useful_text,
     no_design_can,
@@ -83,6 +84,18 @@ def margin_text(margin: Any, bound: Any = None, unit: str = "") -> tuple[str, st
     ratio = m / abs(b)
     relative = f"{ratio:+.3g} x the bound" if abs(ratio) >= 10 else f"{100 * ratio:+.3g}% of the bound"
     return absolute, relative, m == 0
+
+
+def _bound_in_margin_units(res: Mapping[str, Any], lhs: Any, rhs: Any) -> float | None:
+    """The bound (``rhs``) a margin may be shown relative to: only where the margin is the
+    distance between the two sides it compared (so it is in the bound's unit); a margin in
+    other units (eq33.horizon: steps, against a bound in metres) gets no relative figure."""
+    m, a, b = _number(res.get("margin")), _number(lhs), _number(rhs)
+    if m is None or a is None or b is None:
+        return None
+    if abs(abs(b - a) - abs(m)) <= 1e-9 * max(1.0, abs(a), abs(b)):
+        return b
+    return None
 
 
 def _counterexamples(evidence: Mapping[str, Any]) -> list[tuple[Mapping[str, Any], str]]:
@@ -227,7 +240,10 @@ def _reading(
     else:
         lhs_s, rhs_s = fmt(lhs, 6), fmt(rhs, 6)
     unit = str(res.get("unit") or (res.get("values") or {}).get("margin_units") or "")
-    absolute, relative, tight = margin_text(res.get("margin"), rhs, unit)
+    absolute, relative, tight = margin_text(res.get("margin"), _bound_in_margin_units(res, lhs, rhs), unit)
+    bare = margin_text(res.get("margin"))[0]  # the number, before its unit
+    if absolute.startswith(bare):  # [certified, found] or >= certified, then the unit
+        absolute = margin_pair(res, bare) + absolute[len(bare) :]
     fixes = list(res.get("fix") or [])
     return ReadingEntry(
         reading=name,
@@ -290,12 +306,14 @@ def _condition(
 def _summary(
     conds: Sequence[ConditionEntry], readings: Sequence[str], most_useful: Mapping[str, Any] | None = None
 ) -> Summary:
-    from ..settings import FAILS, HOLDS, INCONCLUSIVE
+    from ..settings import FAILS, HOLDS, INCONCLUSIVE, NOT_ESTABLISHED
 
     counts = []
     for i, r in enumerate(readings):
         vs = [c.readings[i].verdict for c in conds if i < len(c.readings)]
-        counts.append((r, vs.count(HOLDS), vs.count(FAILS), vs.count(INCONCLUSIVE)))
+        counts.append(
+            (r, vs.count(HOLDS), vs.count(FAILS), vs.count(INCONCLUSIVE), vs.count(NOT_ESTABLISHED))
+        )
     rows = []
     for c in conds:
         whys = [e.why for e in c.readings if e.why]
@@ -318,8 +336,12 @@ def _summary(
             )
         )
     n = len(conds)
-    parts = [f"{h} of {n} hold in the {r} reading ({f} fail, {u} inconclusive)" for r, h, f, u in counts]
-    all_hold = all(h == n for _, h, _, _ in counts)
+    parts = [
+        f"{h} of {n} hold in the {r} reading ({f} fail, {u} inconclusive"
+        + (f", {ne} not established: a premise does not hold)" if ne else ")")
+        for r, h, f, u, ne in counts
+    ]
+    all_hold = all(h == n for _, h, _, _, _ in counts)
     head = (
         (
             "Every condition holds in every reading: "
