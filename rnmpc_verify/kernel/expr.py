@@ -236,8 +236,10 @@ def value_bits(t: tuple, var_bits: dict[str, int]) -> int | None:
     if head == "Pow":
         b = value_bits(t[1], var_bits)
         ex = t[2]
-        if b is None or ex[0] != "Q" or ex[1].denominator != 1:
-            return None if ex[0] == "Q" else (None if b is None else b * MAX_EXPONENT)
+        if ex[0] != "Q":  # a constant tree: rational only if it is, at most |MAX_EXPONENT| then
+            return None if b is None or value_bits(ex, var_bits) is None else b * MAX_EXPONENT
+        if b is None or ex[1].denominator != 1:
+            return None
         return b * max(1, abs(ex[1].numerator))
     if head not in ("Add", "Mul", "Max", "Min", "Abs"):
         return None
@@ -263,6 +265,8 @@ def _fold(t: tuple, field: str) -> Fraction | None:
         head = u[0]
         if head == "Q":
             return u[1]
+        if head not in ("Add", "Mul", "Pow", "Max", "Min", "Abs"):
+            return None
         got = [go(c) for c in u[1:]]
         vals = [v for v in got if v is not None]
         if len(vals) != len(got):

@@ -108,6 +108,8 @@ def check_evidence(ev: Any, where: str) -> None:
         raise CertificateError(f"{where}: evidence is an object")
     kind, method = ev.get("kind"), ev.get("method")
     allowed = EVIDENCE_KEYS.get((str(kind), "*")) or EVIDENCE_KEYS.get((str(kind), str(method)))
+    if allowed is None and kind == "sampled":  # another sampler's: it proves nothing, says why at most
+        allowed = _REASON
     if allowed is None:
         raise CertificateError(
             f"{where}: no evidence of kind {str(kind)[:20]!r} and method {str(method)[:40]!r}"
