@@ -312,10 +312,10 @@ X0 = "Pow(Symbol('x', real=True), Integer(0))"  # x^0 as a document may spell it
 @pytest.mark.parametrize(
     ("e", "box", "why"),
     [
-        (1 / x, (F(-1), F(1)), "divisor"),
-        (sp.sqrt(x), (F(-1), F(4)), "square root"),
-        (sp.log(x), (F(-1), F(1)), "logarithm"),
-        (x ** sp.Rational(1, 3), (F(-1), F(1)), "power's base"),
+        (1 / x, (F(-1), F(1)), "^a divisor is not proved nonzero on the box$"),
+        (sp.sqrt(x), (F(-1), F(4)), "^a square root's argument is not proved >= 0 on the box$"),
+        (sp.log(x), (F(-1), F(1)), "^a logarithm's argument is not proved > 0 on the box$"),
+        (x ** sp.Rational(1, 3), (F(-1), F(1)), "^a power's base is not proved > 0 on the box$"),
     ],
 )
 @pytest.mark.parametrize("mode", ["ball", "ep"])
@@ -324,9 +324,11 @@ def test_undefined_names_what_was_not_proved(e: sp.Expr, box: tuple[F, F], why: 
     be proved defined on its box; that text is what a reader acts on."""
     with pytest.raises(Undefined, match=why):
         enclose(tree_of(e), _env(box, mode), mode)
-    with pytest.raises(Undefined, match="not finite"):
+    with pytest.raises(
+        Undefined, match=r"^an enclosure is not finite \(a pole or an undefined value on the box\)$"
+    ):
         arith._finite(arb("inf"))  # noqa: SLF001
-    with pytest.raises(Undefined, match="division by zero"):
+    with pytest.raises(Undefined, match="^division by zero at the point$"):
         exact_value(tree_of(1 / x), {"x": F(0)})
 
 
