@@ -50,9 +50,9 @@ def test_the_candidate_steps_each_input_mode() -> None:
     ('-'), the law K xi ('K') or the law clipped to q_bar ('S')."""
     gain, u, qb, dt = (0.5, -2.0), 10.0, 0.1, 0.5
     clip = lambda v, b: max(-b, min(b, v))  # noqa: E731
-    traj = legswitch.candidate(1.0, 0.2, gain, u, qb, dt, "+-KS", clip, math.sin)
-    assert len(traj) == 5 and traj[0] == (1.0, 0.2)
-    e, p = 1.0, 0.2
+    traj = legswitch.candidate(0.0, 0.2, gain, u, qb, dt, "+-KS", clip, math.sin)
+    assert len(traj) == 5 and traj[0] == (0.0, 0.2)
+    e, p = 0.0, 0.2  # the law is -0.4 at '+': a '+' step read as the clipped law shows
     for (ge, gp), mode in zip(traj[1:], "+-KS", strict=True):
         v = gain[0] * e + gain[1] * p
         q = {"+": qb, "-": -qb, "K": v, "S": clip(v, qb)}[mode]
