@@ -210,8 +210,9 @@ class _FloatOnly(Condition):
 
 
 def test_a_closed_form_without_exact_terms_is_not_verified(tmp_path) -> None:
-    """A float margin of 0.5, however clear of rounding, verifies nothing: the line is
-    unverified and the exit status 1."""
+    """A float margin of 0.5, however clear of rounding, proves nothing: the producer settles
+    the verdict from exact terms (there are none, so it says inconclusive and why), and a
+    document that says "holds" anyway is unverified by the kernel, exit status 1."""
     import io
     import json as js
 
@@ -222,10 +223,15 @@ def test_a_closed_form_without_exact_terms_is_not_verified(tmp_path) -> None:
     with registry.registered(cond_):
         out = io.StringIO()
         main(["check", "--format", "json", "--reading", "structural", "--budget", "0.05"], out, io.StringIO())
+        doc = js.loads(out.getvalue())
+        mine = doc["conditions"][-1]
+        assert mine["id"] == cond_.id
+        rd = mine["readings"]["structural"]
+        assert rd["verdict"] == "inconclusive" and "exact_verdict" in rd["values"], rd
+        rd["verdict"] = rd["claim"] = "holds"  # what the floats alone would have said
         f = tmp_path / "check.json"
-        f.write_text(out.getvalue())
-        assert js.loads(out.getvalue())["conditions"][-1]["id"] == cond_.id
+        f.write_text(js.dumps(doc))
         rec = io.StringIO()
         assert main(["recheck", str(f)], rec, io.StringIO()) == 1
     line = next(x for x in rec.getvalue().splitlines() if cond_.id in x)
-    assert line.startswith("unverified") and "no exact margin" in line, line
+    assert line.startswith(("unverified", "rejected")), line
