@@ -284,6 +284,16 @@ class FixSearch:
                 f"hold (searched on a geometric grid){why}",
             }
         _, hold, fail = best
+        settled = self._settled_hold(cond, r, param, hold, fail)
+        if settled is None:
+            return {
+                **entry,
+                "value": None,
+                "stopped": stopped,
+                "reason": f"the floats' boundary near {hold:.6g} could not be settled exactly "
+                "(the exact terms prove no verdict there)",
+            }
+        hold = settled
         got = self.judge(cond, r, param, hold)
         out = {
             **entry,
@@ -299,6 +309,28 @@ class FixSearch:
         if param in WEIGHTS:
             out["meaning"] = f"scale {param} by {hold:.12g}"
         return out
+
+    def _settled_hold(
+        self, cond: Condition, r: str, param: str, hold: float, fail: float
+    ) -> float | None:
+        """The holding end as the exact margin terms settle it (the verdict the fix's variant will
+        get): the floats' end, or moved away from the failing one by 1, 3, 7, ... times the
+        bracket where the floats misjudge a near-tie; None when no verdict is proved."""
+        step = hold - fail
+        for k in range(40):
+            v = hold + step * (2.0**k - 1)
+            d = self.variant(param, v)
+            if isinstance(d, str):
+                return None
+            key = (param, v, r)
+            if key not in self._contexts:
+                self._contexts[key] = ReadingContext(d, r)
+            try:
+                if self._contexts[key].result(cond).verdict == HOLDS:
+                    return v
+            except _NUMERIC:
+                return None
+        return None
 
     def _bisect(
         self, cond: Condition, r: str, param: str, lo: float, hi: float, ok: Callable[[float], bool]

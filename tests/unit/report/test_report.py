@@ -261,7 +261,7 @@ def test_cli_refuses_the_current_directory(
     "argv, msg",
     [
         (["--budget", "0"], "--budget must be > 0"),
-        (["--budget", "nan"], "--budget must be > 0"),
+        (["--budget", "nan"], "--budget must be a finite number"),
         (["--seeds", "0"], "--seeds must be >= 1"),
     ],
 )
