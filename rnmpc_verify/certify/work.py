@@ -33,10 +33,11 @@ BOXES_PER_SECOND: Final = 2000
 SDP_ENTRIES_PER_SECOND: Final = 700
 #: local optimisation starts per second of budget a falsification may run (one IPOPT start ~25 ms).
 STARTS_PER_SECOND: Final = 40
-#: the wall clock stops a decision only past this multiple of its budget ...
-WALL_CAP: Final = 30.0
+#: the wall clock stops a decision only past this multiple of its budget (30 was reached by a check
+#: run at nice 10 on a 2-core machine with a dozen busy processes: 21 600 cells took over 324 s) ...
+WALL_CAP: Final = 100.0
 #: ... and never before this many seconds: a problem's share of a condition's budget can be a
-#: fraction of a second, and 30 times that passes on a loaded 2-core machine before the counted work
+#: fraction of a second, and a multiple of that passes on a loaded 2-core machine before the counted work
 #: is done (the check then differed from a quiet run's). The cap is a hang guard, not a budget.
 WALL_FLOOR_S: Final = 120.0
 
