@@ -290,8 +290,8 @@ class FixSearch:
                 **entry,
                 "value": None,
                 "stopped": stopped,
-                "reason": f"the floats' boundary near {hold:.6g} could not be settled exactly "
-                "(the exact terms prove no verdict there)",
+                "reason": f"the floats hold at {hold:.6g}, but the exact terms prove no value "
+                "near it holds (a tie the floats misjudge)",
             }
         hold = settled
         got = self.judge(cond, r, param, hold)
@@ -310,12 +310,12 @@ class FixSearch:
             out["meaning"] = f"scale {param} by {hold:.12g}"
         return out
 
-    def _settled_hold(
-        self, cond: Condition, r: str, param: str, hold: float, fail: float
-    ) -> float | None:
+    def _settled_hold(self, cond: Condition, r: str, param: str, hold: float, fail: float) -> float | None:
         """The holding end as the exact margin terms settle it (the verdict the fix's variant will
         get): the floats' end, or moved away from the failing one by 1, 3, 7, ... times the
         bracket where the floats misjudge a near-tie; None when no verdict is proved."""
+        if cond.forall:  # its fix_judge is a closed-form bound; the engines decide the variant
+            return hold
         step = hold - fail
         for k in range(40):
             v = hold + step * (2.0**k - 1)

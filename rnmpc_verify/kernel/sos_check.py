@@ -42,6 +42,7 @@ __all__ = [
     "MAX_GRAM_WORK",
     "gram_work",
     "MAX_GRAM_ENTRY_BITS",
+    "GRAM_UNIT_BITS",
 ]
 
 MAX_VARS = 7
@@ -51,8 +52,12 @@ MAX_BASIS = 400
 #: the exact PSD check's cost: the sum over a certificate's Gram matrices of size^3 (the honest
 #: certificates of the presets are a few 36 x 36 blocks at most).
 MAX_GRAM_WORK = 2 * 64**3
-#: bits (numerator and denominator) of one Gram entry.
-MAX_GRAM_ENTRY_BITS = 1024
+#: bits (numerator and denominator) of one Gram entry (the repaired preset's facially reduced
+#: certificates, rounded exactly, reach about 1 340).
+MAX_GRAM_ENTRY_BITS = 4096
+#: entries up to this many bits cost one unit of MAX_GRAM_WORK per size^3; longer ones pay in
+#: proportion (the exact LDL^T's arithmetic grows with the entries' length).
+GRAM_UNIT_BITS = 1024
 
 
 @dataclass(frozen=True)
@@ -331,6 +336,12 @@ def _read_gram(
     return basis, G
 
 
+def _units(G: list[list[Fraction]]) -> int:
+    """A Gram matrix's cost per size^3: one unit per GRAM_UNIT_BITS of its longest entry."""
+    big = max((_bits(x) for r in G for x in r), default=0)
+    return max(1, -(-big // GRAM_UNIT_BITS))
+
+
 def _bits(q: Fraction) -> int:
     return q.numerator.bit_length() + q.denominator.bit_length()
 
@@ -374,7 +385,7 @@ def recheck_sos(doc: dict[str, Any], problem: Any, where: str) -> tuple[bool, st
     for k, (block, h) in enumerate(zip(mults, facts, strict=False)):
         room = (2 * half - h.total_degree()) // 2
         blocks.append((*_read_gram(block, n, f"{where}.multipliers[{k}]", room), f"multiplier {k}'s", h))
-    work = sum(len(b) ** 3 for b, _, _, _ in blocks)
+    work = sum(len(b) ** 3 * _units(G) for b, G, _, _ in blocks)
     if work > MAX_GRAM_WORK:  # the cost of the exact LDL^T, refused before it starts
         raise LimitError(
             f"{where}: Gram matrices of sizes {sorted(len(b) for b, _, _, _ in blocks)[-3:]} "

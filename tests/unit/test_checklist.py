@@ -214,7 +214,10 @@ def test_horizon_fix_is_exact() -> None:
     # and the closed form for dt: 120/(6 sqrt(404)) (bisection agrees to 1e-9)
     assert fix["mpc.dt"]["value"] == pytest.approx(120 / (6 * math.sqrt(404)), rel=1e-9)
     assert sp.simplify(sp.sympify(fix["mpc.dt"]["exact_boundary"]) - 10 / sp.sqrt(101)) == 0
-    assert fix["limits.heave_max"]["exact_value"] == 0.0  # 120/(6*20) = 1 exactly: no room
+    # 120/(6*20) = 1 exactly: no room for any heave > 0. The floats' bisection "holds" at a tiny
+    # heave; the exact terms refute it there, so no value is offered
+    heave = fix["limits.heave_max"]
+    assert heave["value"] is None and "exact terms prove no value" in heave["reason"], heave
 
 
 def test_gain_fix_is_the_exact_root() -> None:

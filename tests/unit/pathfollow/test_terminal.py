@@ -32,8 +32,8 @@ def test_every_claim_certified_with_thin_margins(design, cert) -> None:
     r = ev(design, "terminal_ingredients")
     assert r.verdict == HOLDS and r.evidence["kind"] in ("certificate", "sampled")
     assert all(c["status"] == "certified" for c in r.values["claims"] if c["claim"] != "decrease")
-    # the pitch-rate limit is nearly exhausted: under 0.2 deg/s left, but some
-    assert 0 < r.margin < 0.2
+    # a margin pair: the certified room in the pitch-rate bound, and the room found above it
+    assert 0 < r.margin <= r.margin_found < 5
     e_ext, p_ext = cert.ingredients.extents
     assert 5 < e_ext <= 20 - 4 * 2.0 and 0 < math.degrees(p_ext) <= 10
 

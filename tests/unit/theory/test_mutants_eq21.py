@@ -39,7 +39,7 @@ def test_negative_gains_keep_the_sign_condition() -> None:
 
 @settings(max_examples=40, deadline=None)
 @given(
-    k2=st.floats(0.0, 1e3),
+    k2=st.one_of(st.just(0.0), st.floats(2.0**-256, 1e3)),  # the design's magnitude rule
     dt=st.floats(1e-3, 10.0),
     q3=st.floats(1e-6, 10.0),
     r2=st.floats(1e-6, 10.0),
