@@ -402,8 +402,9 @@ def _mission(draw: Any, pitch_max_deg: float) -> dict[str, Any]:
     """Workspace, start and waypoints obeying the mission rules: inside the box, strictly ahead
     in x, no leg steeper than ``pitch_max_deg`` (kept 0.1 % inside, and each leg re-checked with the
     validator's formula after rounding)."""
-    x0 = draw(st.floats(-1e4, 1e4))
-    z0 = draw(st.floats(-1e4, 1e4))
+    tidy = _snap_tiny  # coordinates the rules take: 0 or a magnitude >= MIN_MAGNITUDE
+    x0 = tidy(draw(st.floats(-1e4, 1e4)))
+    z0 = tidy(draw(st.floats(-1e4, 1e4)))
     wx = float(10.0 ** draw(st.floats(0, 5)))
     wz = float(10.0 ** draw(st.floats(0, 5)))
     x1, z1 = x0 + wx, z0 + wz
@@ -411,17 +412,17 @@ def _mission(draw: Any, pitch_max_deg: float) -> dict[str, Any]:
     xs = sorted(set(draw(st.lists(st.floats(0.0, 1.0), min_size=n + 1, max_size=n + 1))))
     if len(xs) < 2:
         xs = [0.0, 1.0]
-    pts = [[x0 + wx * xs[0], z0 + wz * draw(st.floats(0.0, 1.0))]]
+    pts = [[tidy(x0 + wx * xs[0]), tidy(z0 + wz * draw(st.floats(0.0, 1.0)))]]
     slope_max = 0.999 * math.tan(math.radians(pitch_max_deg))
     for xf in xs[1:]:
-        x = x0 + wx * xf
+        x = tidy(x0 + wx * xf)
         if not (x > pts[-1][0]):
             continue
         dz = draw(st.floats(-1.0, 1.0)) * slope_max * (x - pts[-1][0])
-        pts.append([x, next_height(pts[-1], x, dz, (z0, z1), pitch_max_deg)])
+        pts.append([x, tidy(next_height(pts[-1], x, dz, (z0, z1), pitch_max_deg))])
     if len(pts) < 2:  # rounding merged every x: one level leg across the box
         pts.append([x1, pts[0][1]])
-    start_pitch = draw(st.floats(-1.0, 1.0)) * pitch_max_deg
+    start_pitch = tidy(draw(st.floats(-1.0, 1.0)) * pitch_max_deg)
     return {
         "start": [pts[0][0], pts[0][1], start_pitch],
         "waypoints": pts[1:],

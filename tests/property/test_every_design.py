@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 
 from rnmpc_verify import design_from_dict, load_preset
 from rnmpc_verify.certify.checklist import SPECS, run_checklist
+from rnmpc_verify.design import MAX_HORIZON, MIN_MAGNITUDE
 from rnmpc_verify.errors import DesignError
 from rnmpc_verify.settings import READINGS, VERDICTS
 from rnmpc_verify.testing import ANY_DESIGN_RULES, any_design
@@ -75,8 +76,13 @@ def test_any_design_rules_match_the_validator(key):
 
     step = 1 if key == "mpc.horizon" else None
     for end, excluded, inward in ((lo, xlo, math.inf), (hi, xhi, -math.inf)):
-        if not math.isfinite(end):  # the horizon, an int: no upper rule
-            assert accepted(10**6)
+        if not math.isfinite(end):  # the horizon, an int: its upper rule is the size it can build
+            assert accepted(MAX_HORIZON) and not accepted(MAX_HORIZON + 1)
+            continue
+        if end == 0 and not step:  # no magnitude in (0, 2^-256) is taken either
+            assert accepted(end) is not excluded, (key, end)
+            assert not accepted(math.nextafter(MIN_MAGNITUDE, 0.0)) and accepted(MIN_MAGNITUDE), key
+            assert not accepted(-MIN_MAGNITUDE), key
             continue
         inside = end + (1 if inward > 0 else -1) if step else math.nextafter(end, inward)
         outside = end - (1 if inward > 0 else -1) if step else math.nextafter(end, -inward)
