@@ -358,8 +358,6 @@ class ForallCondition(Condition):
         an exact closed form's room is its own upper bound; a certified one's upper bound is the
         largest value the engines found, -max over the problems of ``max_found`` (the checklist
         and the re-check both call this, on the same evidence)."""
-        from dataclasses import replace
-
         res = self.conclude(ctx, verdict, margin, evidence, counts)
         if res.verdict != HOLDS or res.margin is None or res.margin_found is not None:
             return res
