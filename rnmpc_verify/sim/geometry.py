@@ -126,18 +126,13 @@ def _ray_discs(o: np.ndarray, d: np.ndarray, discs: np.ndarray) -> np.ndarray:
 
 
 def _segment_point_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.ndarray:
-    e = b - a
-    w = p - a
-    ee = np.einsum("ij,ij->i", e, e)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.clip(np.einsum("ij,ij->i", w, e) / ee, 0.0, 1.0)
-    s = np.where(ee > 0, s, 0.0)
-    q = a + s[:, None] * e
-    return np.hypot(p[0] - q[:, 0], p[1] - q[:, 1])
+    """Each segment's distance to the one point ``p`` (2,): the same elementwise arithmetic as
+    :func:`_segments_points_distance` with ``p`` repeated."""
+    return _segments_points_distance(a, b, np.broadcast_to(p, a.shape))
 
 
 def _segments_points_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """:func:`_segment_point_distance` with one point per segment (p: (m, 2)), the same arithmetic."""
+    """Each segment's distance to its own point (p: (m, 2))."""
     e = b - a
     w = p - a
     ee = np.einsum("ij,ij->i", e, e)
