@@ -257,6 +257,82 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
     return checklist.exit_code
 
 
+def _args_tolerance(p: argparse.ArgumentParser) -> None:
+    from .settings import READINGS
+
+    design_arg(p)
+    p.add_argument(
+        "--param",
+        action="append",
+        required=True,
+        metavar="KEY",
+        help="a design key, as in the file (e.g. limits.heave_max, formulation.corridor, mpc.dt); "
+        "repeat for several",
+    )
+    p.add_argument(
+        "--condition",
+        action="append",
+        metavar="ID",
+        help="a target condition (repeatable); default: every condition of the design's formulation",
+    )
+    p.add_argument(
+        "--reading",
+        choices=(*READINGS, "all"),
+        default="all",
+        help="the reading the targets must hold in; all (default): every reading",
+    )
+    p.add_argument(
+        "--steps",
+        type=_count(1, 40),
+        default=None,
+        help="outward steps per side (doubling), default 16",
+    )
+    p.add_argument(
+        "--bisections",
+        type=_count(0, 40),
+        default=None,
+        help="bisection steps per end, default 8",
+    )
+    format_arg(p)
+    budget_arg(p)
+
+
+def _count(lo: int, hi: int) -> Callable[[str], int]:
+    def parse(text: str) -> int:
+        if not (text.isascii() and text.isdecimal()) or not lo <= int(text) <= hi:
+            raise argparse.ArgumentTypeError(f"an integer from {lo} to {hi}, got {text!r}")
+        return int(text)
+
+    return parse
+
+
+def _cmd_tolerance(args: argparse.Namespace, out: TextIO) -> int:
+    from . import tolerance as tol
+    from .design import load_design
+    from .documents.tolerance import tolerance_document
+    from .report.tolerance import render_tolerance
+    from .settings import READINGS
+
+    design = load_design(args.file)
+    readings = READINGS if args.reading == "all" else (args.reading,)
+    with progress("tolerance") as tick:
+        result = tol.tolerance(
+            design,
+            args.param,
+            conditions=args.condition,
+            readings=readings,
+            budget_s=args.budget,
+            steps=args.steps or tol.STEPS,
+            bisections=tol.BISECTIONS if args.bisections is None else args.bisections,
+            progress=tick,
+        )
+    if args.format == "json":
+        _write_json(out, tolerance_document(result))
+    else:
+        out.write(render_tolerance(result))
+    return result.exit_code
+
+
 def _args_prove(p: argparse.ArgumentParser) -> None:
     design_arg(p)
 
@@ -272,7 +348,8 @@ def _args_recheck(p: argparse.ArgumentParser) -> None:
         "evidence",
         metavar="EVIDENCE.json",
         help="a check document: DIR/evidence.json written by 'rnmpc-verify report', or "
-        "the output of 'rnmpc-verify check --format json' saved to a file",
+        "the output of 'rnmpc-verify check --format json' saved to a file; or a tolerance "
+        "document ('rnmpc-verify tolerance --format json')",
     )
 
 
@@ -316,9 +393,10 @@ def _not_a_check_document(path: str) -> str:
 def _args_schema(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "kind",
-        choices=("design", "check", "report", "trajectory"),
+        choices=("design", "check", "report", "trajectory", "tolerance"),
         help="design: the TOML design file; check: check --format json and evidence.json; "
-        "report: report.json; trajectory: a saved trajectory's .json",
+        "report: report.json; trajectory: a saved trajectory's .json; tolerance: tolerance "
+        "--format json",
     )
 
 
@@ -487,6 +565,13 @@ COMMANDS: tuple[Command, ...] = (
         _cmd_design_show,
     ),
     Command("check", "check every theorem condition of the paper for a design", _args_check, _cmd_check),
+    Command(
+        "tolerance",
+        "how far each named design key may move with the conditions holding: each end a value "
+        "where they are certified and one beyond where a condition is refuted (or a stated gap)",
+        _args_tolerance,
+        _cmd_tolerance,
+    ),
     Command(
         "prove",
         "check every step of the proofs of Theorems 1-3 for a design, exactly (exit 0 only if "

@@ -9,7 +9,7 @@ statement over a set is a :class:`ForallProblem` of its condition, decided only 
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import replace
 from typing import Any
 
@@ -88,16 +88,25 @@ def verdicts(
     seen: dict[Any, Any],
     tell: Tell,
     only: set[tuple[str, str]] | None = None,
+    scope: set[str] | None = None,
 ) -> tuple[dict[str, dict[str, ReadingResult]], dict[str, ReadingContext]]:
-    """Every registered condition (or the (id, reading) pairs in ``only``) on ``design``."""
+    """Every registered condition (or the (id, reading) pairs in ``only``: a fix's variant, whose
+    evaluation errors become inconclusive results; or the ids in ``scope``, as a check) on
+    ``design``."""
     kind = design.formulation.kind
     per: dict[str, dict[str, ReadingResult]] = {c.id: {} for c in registry.conditions(kind)}
     ctxs = {r: ReadingContext(design, r) for r in readings}
     # for a display: the for-all statements (condition, reading) are the long work, counted
-    n_forall = sum(c.forall and r in c.readings for r in readings for c in registry.conditions(kind))
+    n_forall = sum(
+        c.forall and r in c.readings and (scope is None or c.id in scope)
+        for r in readings
+        for c in registry.conditions(kind)
+    )
     k = 0
     for r in readings:
         for cond in registry.conditions(kind):
+            if scope is not None and cond.id not in scope:
+                continue
             if r in cond.readings and (only is None or (cond.id, r) in only):
                 if only is None:
                     if cond.forall:
@@ -134,6 +143,7 @@ def run_checklist(
     budget_s: float | None = None,
     fixes: bool = True,
     progress: Callable[[str], None] | None = None,
+    conditions: Collection[str] | None = None,
 ) -> Checklist:
     """Check every registered condition for ``design`` in each of ``readings``.
 
@@ -141,6 +151,8 @@ def run_checklist(
     :data:`settings.DEFAULT_BUDGET_S`. ``fixes`` computes the "what would make it hold" answer
     for every failing condition (:mod:`.fixsearch`). ``progress(message)`` is called before each
     stage of the long work (each for-all problem and each fix search), for a display.
+    ``conditions`` limits the checklist to those ids and every condition they rest on
+    (:func:`..theory.dependencies.closure`); the others are left out of it.
     """
     from ..settings import DEFAULT_BUDGET_S
     from .fixsearch import FixSearch
@@ -153,8 +165,12 @@ def run_checklist(
     if not (budget > 0):
         raise ValueError(f"budget_s must be > 0, got {budget_s!r}")
     seen: dict[Any, Any] = {}  # identical statements in both readings are decided once
-    per, ctxs = verdicts(design, readings, budget, seen, tell)
-    n_forall = sum(c.forall for c in registry.conditions(design.formulation.kind) for _ in per[c.id])
+    specs = registry.conditions(design.formulation.kind)
+    scope = None if conditions is None else set(dependencies.closure(specs, conditions))
+    per, ctxs = verdicts(design, readings, budget, seen, tell, scope=scope)
+    if scope is not None:
+        per = {cid: rs for cid, rs in per.items() if cid in scope}
+    n_forall = sum(c.forall for c in specs if c.id in per for _ in per[c.id])
     tell(Step("conditions", n_forall, n_forall, "every condition decided", unit="for-all statements"))
     if fixes:
 
@@ -164,7 +180,8 @@ def run_checklist(
         search = FixSearch(design, per, recheck)
         todo = [
             (cond, r)
-            for cond in registry.conditions(design.formulation.kind)
+            for cond in specs
+            if cond.id in per
             for r, res in per[cond.id].items()
             if res.verdict == FAILS or (not cond.forall and res.verdict != HOLDS)
         ]
@@ -179,6 +196,8 @@ def run_checklist(
     per = established(design.formulation.kind, per)
     conds = []
     for cond in registry.conditions(design.formulation.kind):
+        if cond.id not in per:
+            continue
         flags = [cond.no_design_can(ctxs[r]) for r in per[cond.id]]
         held = any(res.verdict == HOLDS for res in per[cond.id].values())
         flag = flags[0] if flags and all(flags) and not held else None

@@ -152,30 +152,34 @@ _REBUILT: OrderedDict[tuple[Any, ...], list[RebuiltCondition]] = OrderedDict()
 _REBUILT_MAX = 4
 
 
-def rebuild_cached(design: Any, sha: str, reading: str, memo: dict | None = None) -> list[RebuiltCondition]:
-    """:func:`rebuild`, remembered for the last few (design sha256, reading) pairs."""
+def rebuild_cached(
+    design: Any, sha: str, reading: str, memo: dict | None = None, scope: frozenset[str] | None = None
+) -> list[RebuiltCondition]:
+    """:func:`rebuild`, remembered for the last few (design sha256, reading, scope) triples."""
     from .. import __version__
     from ..theory import registry
 
-    key = (sha, reading, __version__, registry.ids(design.formulation.kind))
+    key = (sha, reading, __version__, registry.ids(design.formulation.kind), scope)
     if key not in _REBUILT:
-        _REBUILT[key] = rebuild(design, reading, memo)
+        _REBUILT[key] = rebuild(design, reading, memo, scope)
         while len(_REBUILT) > _REBUILT_MAX:
             _REBUILT.popitem(last=False)
     _REBUILT.move_to_end(key)
     return _REBUILT[key]
 
 
-def rebuild(design: Any, reading: str, memo: dict | None = None) -> list[RebuiltCondition]:
-    """Every registered condition of ``reading`` for ``design``, in the registry's order (a
-    newly registered condition is bound with no edit here)."""
+def rebuild(
+    design: Any, reading: str, memo: dict | None = None, scope: frozenset[str] | None = None
+) -> list[RebuiltCondition]:
+    """Every registered condition of ``reading`` for ``design`` (or those in ``scope``), in the
+    registry's order (a newly registered condition is bound with no edit here)."""
     from ..theory import registry
     from ..theory.condition import ForallCondition, ReadingContext
 
     ctx = ReadingContext(design, reading)
     out = []
     for cond in registry.conditions(design.formulation.kind):  # the design's formulation's
-        if reading not in cond.readings:
+        if reading not in cond.readings or (scope is not None and cond.id not in scope):
             continue
         spec = {
             "title": cond.title,

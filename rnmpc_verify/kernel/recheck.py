@@ -109,11 +109,16 @@ def _same(doc_value: Any, rebuilt: Any, what: str) -> None:
 
 
 def recheck_path(path: str | Path) -> RecheckReport:
-    """Re-check the check document in file ``path`` (a regular file within the size limit,
-    JSON with no duplicate key and bounded nesting: :mod:`rnmpc_verify.documents.files`)."""
+    """Re-check the check document (or tolerance document, :mod:`.tolerance`) in file ``path``
+    (a regular file within the size limit, JSON with no duplicate key and bounded nesting:
+    :mod:`rnmpc_verify.documents.files`)."""
     from ..documents.files import load_json
+    from .tolerance import is_tolerance_document, recheck_tolerance_document
 
-    return recheck_check_document(load_json(path, CertificateError, MAX_FILE_BYTES))
+    doc = load_json(path, CertificateError, MAX_FILE_BYTES)
+    if is_tolerance_document(doc):
+        return recheck_tolerance_document(doc)
+    return recheck_check_document(doc)
 
 
 def _validate(doc: Any) -> Any:
@@ -139,8 +144,10 @@ def _validate(doc: Any) -> Any:
         raise CertificateError(f"{loc}: {err['msg']}") from None
 
 
-def recheck_check_document(doc: Any) -> RecheckReport:
-    """Re-check a check document (a parsed JSON object); see the module docstring."""
+def recheck_check_document(doc: Any, scope: frozenset[str] | None = None) -> RecheckReport:
+    """Re-check a check document (a parsed JSON object); see the module docstring. ``scope``:
+    the document must hold exactly these conditions of the registry (a set closed under
+    ``depends_on``: a tolerance document's checks), not every one."""
     from .. import __version__
     from ..design import design_from_dict
     from ..documents.serial import sha256_of
@@ -179,7 +186,9 @@ def recheck_check_document(doc: Any) -> RecheckReport:
     lines += [source_line] if source_line else []
     notes += [source_note] if source_note else []
     memo: dict = {}
-    rebuilt = {r: {c.id: c for c in rebuild_cached(design, doc["design_sha256"], r, memo)} for r in readings}
+    rebuilt = {
+        r: {c.id: c for c in rebuild_cached(design, doc["design_sha256"], r, memo, scope)} for r in readings
+    }
     ids = list(dict.fromkeys(cid for r in readings for cid in rebuilt[r]))
     got = [c["id"] for c in doc["conditions"]]
     if got != ids:

@@ -19,7 +19,7 @@ from typing import Protocol
 
 from ..settings import HOLDS, NOT_ESTABLISHED
 
-__all__ = ["settle", "NOT_CHECKED"]
+__all__ = ["settle", "closure", "NOT_CHECKED"]
 
 #: the verdict of a premise that was not checked in a reading (not requested, or not one of
 #: its readings): a dependent cannot rest on it.
@@ -68,3 +68,17 @@ def settle(
     for key in own:
         final(key)
     return out
+
+
+def closure(specs: Iterable[_Spec], ids: Iterable[str]) -> tuple[str, ...]:
+    """``ids`` with every condition they rest on, transitively, in the order of ``specs`` (what a
+    verdict of ``ids`` needs decided: :func:`settle` settles a premise first)."""
+    specs = tuple(specs)
+    deps = {s.id: tuple(s.depends_on) for s in specs}
+    todo, need = list(ids), set()
+    while todo:
+        cid = todo.pop()
+        if cid not in need:
+            need.add(cid)
+            todo += deps.get(cid, ())
+    return tuple(s.id for s in specs if s.id in need)
