@@ -185,13 +185,17 @@ def probe(
     targets: Sequence[str],
     readings: Sequence[str],
     budget_s: float | None,
+    seen: dict[Any, Any] | None = None,
 ) -> Probe:
-    """The targets at ``key = value``: a scoped check of the varied design, classified."""
+    """The targets at ``key = value``: a scoped check of the varied design, classified (``seen``:
+    decisions by statement shared across the variants, so an unchanged claim is decided once)."""
     try:
         variant = design.replace(key, value)
     except DesignError as exc:
         return Probe(value, INVALID, None, f"not a valid design: {exc}", None)
-    cl = run_checklist(variant, readings=tuple(readings), budget_s=budget_s, fixes=False, conditions=targets)
+    cl = run_checklist(
+        variant, readings=tuple(readings), budget_s=budget_s, fixes=False, conditions=targets, seen=seen
+    )
     return _classify(value, cl, targets)
 
 
@@ -270,7 +274,8 @@ def tolerance(
     values = {k: param_value(design, k) for k in keys}  # every key checked before any work
     targets = tuple(c for c in dependencies.closure(registry.conditions(kind), targets) if c in targets)
     tell(Step("tolerance", 0, 1, "the file's value", unit="values"))
-    base = probe(design, keys[0], values[keys[0]], targets, readings, budget_s)
+    seen: dict[Any, Any] = {}
+    base = probe(design, keys[0], values[keys[0]], targets, readings, budget_s, seen)
     out = []
     if base.outcome == HOLDS_ALL:
         for i, key in enumerate(keys):
@@ -283,7 +288,7 @@ def tolerance(
                 if v not in memo:
                     n[0] += 1
                     tell(Step("tolerance", i, len(keys), f"{key} = {v!r} (value {n[0]})", unit="keys"))
-                    memo[v] = probe(design, key, v, targets, readings, budget_s)
+                    memo[v] = probe(design, key, v, targets, readings, budget_s, seen)
                 return memo[v]
 
             lo, seen_lo = _side(look, v0, "lower", base, steps, bisections, width)

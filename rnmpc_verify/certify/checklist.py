@@ -144,6 +144,7 @@ def run_checklist(
     fixes: bool = True,
     progress: Callable[[str], None] | None = None,
     conditions: Collection[str] | None = None,
+    seen: dict[Any, Any] | None = None,
 ) -> Checklist:
     """Check every registered condition for ``design`` in each of ``readings``.
 
@@ -152,7 +153,9 @@ def run_checklist(
     for every failing condition (:mod:`.fixsearch`). ``progress(message)`` is called before each
     stage of the long work (each for-all problem and each fix search), for a display.
     ``conditions`` limits the checklist to those ids and every condition they rest on
-    (:func:`..theory.dependencies.closure`); the others are left out of it.
+    (:func:`..theory.dependencies.closure`); the others are left out of it. ``seen`` holds the
+    decisions by statement (:func:`.aggregate.decide_once`): a caller checking several variants
+    of one design passes one, so a problem no variant changes is decided once.
     """
     from ..settings import DEFAULT_BUDGET_S
     from .fixsearch import FixSearch
@@ -164,7 +167,8 @@ def run_checklist(
     budget = DEFAULT_BUDGET_S if budget_s is None else budget_s
     if not (budget > 0):
         raise ValueError(f"budget_s must be > 0, got {budget_s!r}")
-    seen: dict[Any, Any] = {}  # identical statements in both readings are decided once
+    if seen is None:
+        seen = {}  # identical statements in both readings are decided once
     specs = registry.conditions(design.formulation.kind)
     scope = None if conditions is None else set(dependencies.closure(specs, conditions))
     per, ctxs = verdicts(design, readings, budget, seen, tell, scope=scope)

@@ -216,3 +216,37 @@ def test_cli_text_names_the_ends(heave: dict) -> None:
     hi = _end(heave["doc"], "upper")
     assert f"refuted at {hi['outside']['value']:.6g}: {R3} fails" in out
     assert "not proved" in out
+
+
+def test_each_end_checked_on_its_own_gives_the_same_verdict(heave: dict) -> None:
+    # a fresh check of the varied design (no shared decisions): certified inside, refuted beyond
+    from rnmpc_verify.certify.checklist import run_checklist
+
+    hi = heave["result"].parameters[0].ends[1]
+    d = load_preset("tase2024")
+    for value, verdict in ((hi.inside.value, "holds"), (hi.outside.value, "fails")):
+        cl = run_checklist(
+            d.replace("limits.heave_max", value), ("structural",), fixes=False, conditions=[R3]
+        )
+        assert cl.condition(R3).readings["structural"].verdict == verdict
+
+
+@pytest.mark.slow
+def test_path_following_corridor_ends_at_the_exact_room() -> None:
+    # recursive feasibility needs e_bar >= e_ext + r_{N-1}: its certified margin (m of corridor)
+    # puts the exact end at e_bar - margin, which must lie between the end's two values
+    from rnmpc_verify.certify.checklist import run_checklist
+
+    d = load_preset("tase2024_repaired")
+    rf = "pathfollow.recursive_feasibility"
+    t = tolerance(d, ["formulation.corridor"], [rf], ("structural",), steps=6, bisections=4)
+    base = t.base.checklist.condition(rf).readings["structural"]
+    lo, hi = t.parameters[0].ends
+    exact_end = d.formulation.corridor - base.margin
+    assert lo.kind == "refuted" and lo.condition == rf
+    assert lo.outside.value < exact_end <= lo.inside.value
+    assert hi.kind == "searched"  # a wider corridor only adds room
+    assert recheck_tolerance_document(tolerance_document(t)).exit_code == 0
+    own = run_checklist(d.replace("formulation.corridor", lo.outside.value), ("structural",), fixes=False,
+                        conditions=[rf])  # fmt: skip
+    assert own.condition(rf).readings["structural"].claim_verdict == "fails"
