@@ -236,8 +236,9 @@ def test_path_following_corridor_ends_at_the_exact_room() -> None:
     # recursive feasibility needs e_bar >= e_ext + r_{N-1}: its certified margin (m of corridor)
     # puts the exact end at e_bar - margin, which must lie between the end's two values
     from rnmpc_verify.certify.checklist import run_checklist
+    from rnmpc_verify.design import load_design
 
-    d = load_preset("tase2024_repaired")
+    d = load_design(str(Path(__file__).parents[2] / "rnmpc_verify" / "presets" / "tase2024_repaired.toml"))
     rf = "pathfollow.recursive_feasibility"
     t = tolerance(d, ["formulation.corridor"], [rf], ("structural",), steps=6, bisections=4)
     base = t.base.checklist.condition(rf).readings["structural"]
