@@ -271,6 +271,10 @@ def tolerance(
             raise ToleranceError(
                 f"--condition {cid}: not a condition of the {kind} formulation ({', '.join(known)})"
             )
+    for cid in targets:
+        if not set(registry.get(cid).readings) & set(readings):
+            have = ", ".join(registry.get(cid).readings)
+            raise ToleranceError(f"--condition {cid} has no {'/'.join(readings)} reading (it has {have})")
     values = {k: param_value(design, k) for k in keys}  # every key checked before any work
     targets = tuple(c for c in dependencies.closure(registry.conditions(kind), targets) if c in targets)
     tell(Step("tolerance", 0, 1, "the file's value", unit="values"))

@@ -88,8 +88,12 @@ def _value(
     if any(x.status == REJECTED for x in sub.lines):
         bad = next(x for x in sub.lines if x.status == REJECTED)
         raise _Bad(f"at {key} = {vdoc.value!r}: {bad.condition}[{bad.reading}] rejected: {bad.message}")
+    from ..theory import registry
+
     got = _verdicts(check)
-    if all(got.get((c, r), ("", ""))[0] == "holds" for c in targets for r in readings):
+    # a condition is judged in the readings it has (not every one has every reading)
+    pairs = [(c, r) for c in targets for r in readings if r in registry.get(c).readings]
+    if all(got.get(k, ("", ""))[0] == "holds" for k in pairs):
         outcome = "holds"
     elif vdoc.condition in scope and any(
         got.get((vdoc.condition, r), ("", ""))[1] == "fails" for r in readings
@@ -137,6 +141,8 @@ def recheck_tolerance_document(doc: Any) -> RecheckReport:
         raise CertificateError(f"targets: distinct conditions of the {kind} formulation")
     if len(set(readings)) != len(readings) or not set(readings) <= set(READINGS):
         raise CertificateError(f"readings: distinct readings of {READINGS}")
+    if any(not set(registry.get(c).readings) & set(readings) for c in targets):
+        raise CertificateError("targets: a target has none of the document's readings")
     scope = frozenset(dependencies.closure(registry.conditions(kind), targets))
     lines: list[Line] = []
     inner = 0
