@@ -59,6 +59,13 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--resume", action="store_true", help="continue the campaign in DIR")
     p.add_argument(
+        "--adversarial-heave",
+        action="store_true",
+        help="instead of random scenarios: N admissible adversarial heave profiles (|w| <= w_bar: held, "
+        "state feedback, bang-bang 2-40 s, sinusoids, random piecewise constant) on the design's world, "
+        "then two CMA-ES searches of --falsify RUNS each (min clearance, max |e|/e_bar), every run a row",
+    )
+    p.add_argument(
         "--confidence",
         type=float,
         default=0.95,
@@ -80,7 +87,7 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
         metavar="SPEC",
         help="the specification whose robustness the falsifier minimises: "
         + ", ".join(SPEC_NAMES)
-        + " (default clearance)",
+        + ", or cross_track (1 - max |e|/e_bar, the run monitor's) (default clearance)",
     )
     p.add_argument(
         "--segments",
@@ -121,8 +128,10 @@ def _check_args(args: argparse.Namespace) -> None:
         raise RnmpcError(f"--falsify-mounts must be in 0..8; got {args.falsify_mounts}")
     if not (args.segments >= 1):
         raise RnmpcError(f"--segments must be >= 1; got {args.segments}")
-    if args.falsify_spec not in SPEC_NAMES:
-        raise RnmpcError(f"--falsify-spec {args.falsify_spec!r}: specifications are {', '.join(SPEC_NAMES)}")
+    if args.falsify_spec not in (*SPEC_NAMES, "cross_track"):
+        raise RnmpcError(
+            f"--falsify-spec {args.falsify_spec!r}: specifications are {', '.join(SPEC_NAMES)}, cross_track"
+        )
 
 
 def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
@@ -134,6 +143,7 @@ def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
     _check_args(args)
     design = load_design(args.file)
     controllers = ("rnmpc", "dva") if args.controller == "both" else (args.controller,)
+    adversarial = bool(getattr(args, "adversarial_heave", False))
     plan = plan_campaign(
         design,
         args.output,
@@ -141,6 +151,7 @@ def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
         seed=args.seed,
         controllers=controllers,
         resume=args.resume,
+        family="adversarial_heave" if adversarial else "random",
     )
     from ..report.console_progress import ProgressDisplay
 
@@ -149,7 +160,11 @@ def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
         with ProgressDisplay("campaign") as display:
             display.count("scenarios", plan.done, plan.done + len(plan.scenarios), "rows")
             run = execute(plan, client, progress=lambda k, n: display.count("scenarios", k, n, "rows"))
-            fals = _falsify(design, plan, client, controllers[0], args, display) if args.falsify else None
+            fals, search = None, None
+            if args.falsify and adversarial:
+                search = _adversarial_search(design, plan, client, controllers[0], args, display)
+            elif args.falsify:
+                fals = _falsify(design, plan, client, controllers[0], args, display)
     finally:
         # on Ctrl-C the workers may be gone already: closing must not mask the interrupt
         with contextlib.suppress(Exception):
@@ -168,6 +183,7 @@ def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
             "scheduler": args.scheduler,
         },
         falsifier=fals,
+        search=search,
     )
     (plan.directory / SUMMARY_FILE).write_text(json.dumps(_clean(summary), indent=1) + "\n", "utf-8")
     out.write(render_summary(summary))
@@ -242,12 +258,65 @@ def _falsify(
     return doc
 
 
+def _adversarial_search(
+    design: Any, plan: Any, client: Any, controller: str, args: argparse.Namespace, display: Any = None
+) -> dict:
+    """The adversarial family's two CMA-ES searches (min clearance robustness, min 1 - max |e|/e_bar),
+    ``--falsify`` candidates each, every candidate stored as a row after the family's rows (a
+    resumed campaign re-runs only the rows it lacks: the searches are deterministic)."""
+    from .falsify import falsify
+    from .runner import CampaignPlan, execute
+    from .store import load_rows
+
+    meta = plan.meta
+    base = len(meta["controllers"]) * int(meta["scenarios"])
+    out: dict[str, Any] = {}
+    for j, spec in enumerate(("clearance", "cross_track")):
+        first = base + j * args.falsify
+        cursor = [first]
+
+        def map_rows(
+            scns: Sequence[Any], spec: str = spec, cursor: list[int] = cursor, first: int = first
+        ) -> list[dict]:
+            part = []
+            for sc in scns:
+                part.append((cursor[0], sc))
+                cursor[0] += 1
+            have = {int(r["row"]) for r in load_rows(plan.directory)}
+            missing = tuple((r, sc) for r, sc in part if r not in have)
+            if missing:
+                execute(CampaignPlan(plan.directory, meta, missing, len(have)), client)
+            got = {int(r["row"]): r for r in load_rows(plan.directory)}
+            if display is not None:
+                display.count(f"CMA-ES {spec}", cursor[0] - first, args.falsify, "simulations")
+            return [got[r] for r, _ in part]
+
+        res = falsify(
+            design,
+            controller=controller,
+            spec=spec,
+            segments=args.segments,
+            budget=args.falsify,
+            seed=args.seed + j,
+            method="cma",
+            map_rows=map_rows,
+        )
+        out[spec] = {
+            **res.to_dict(),
+            "best_row": int(res.best_row["row"]),
+            "rows": [first, first + args.falsify - 1],
+        }
+    (plan.directory / FALSIFY_FILE).write_text(json.dumps(_clean(out), indent=1) + "\n", "utf-8")
+    return out
+
+
 def summarize(
     directory: str | Path,
     *,
     confidence: float = 0.95,
     throughput: dict | None = None,
     falsifier: dict | None = None,
+    search: dict | None = None,
 ) -> dict[str, Any]:
     """The campaign's statistics per controller and specification (see :mod:`.stats`)."""
     from dataclasses import asdict
@@ -260,8 +329,10 @@ def summarize(
     d = Path(directory)
     meta = load_meta(d)
     rows = load_rows(d)
-    if falsifier is None and (d / FALSIFY_FILE).is_file():
-        falsifier = json.loads((d / FALSIFY_FILE).read_text("utf-8"))
+    adversarial = meta.get("family") == "adversarial_heave"
+    if falsifier is None and search is None and (d / FALSIFY_FILE).is_file():
+        doc = json.loads((d / FALSIFY_FILE).read_text("utf-8"))
+        search, falsifier = (doc, None) if adversarial else (None, doc)
     old = json.loads((d / SUMMARY_FILE).read_text("utf-8")) if (d / SUMMARY_FILE).is_file() else {}
     stats = campaign_statistics(rows, SPEC_NAMES, distribution_text(), confidence)
     return {
@@ -276,9 +347,12 @@ def summarize(
         "distribution": meta["distribution"],
         "specifications": meta["specifications"],
         "statistics": [asdict(s) for s in stats],
+        "family": meta.get("family", "random"),
         "outcomes": outcome_counts(rows),
+        "monitor": monitor_counts(rows),
         "throughput": throughput or old.get("throughput"),
         "falsifier": falsifier,
+        "adversarial_search": search,
     }
 
 
@@ -316,6 +390,85 @@ def outcome_counts(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, int]]:
     return out
 
 
+#: the monitor's slack columns and the summary's name for a negative one
+_PREMISES = {
+    "mon_switch_slack": "switch",
+    "mon_progress_slack_m": "progress",
+    "mon_terrain_reach_slack_m": "terrain_reach",
+    "mon_tube_slack_m": "tube",
+}
+
+
+def _f(v: Any) -> float:
+    return float(v) if isinstance(v, (int, float)) and v is not None else math.nan
+
+
+def monitor_counts(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Per controller, over the rows the run monitor speaks of: runs with clearance < d_min,
+    |e| > e_bar (cross-track slack < 0), a premise slack < 0 (and which), arrival later than
+    certified, any of these; the least value of each slack; rows with certified arrival times."""
+    out: dict[str, dict[str, Any]] = {}
+    for r in rows:
+        if not r.get("mon_applies"):
+            continue
+        c = out.setdefault(
+            str(r["controller"]),
+            {
+                "monitored": 0,
+                "clearance < d_min": 0,
+                "|e| > e_bar": 0,
+                "premise slack < 0": 0,
+                "arrival later than certified": 0,
+                "any": 0,
+                "arrival checked": 0,
+                "by_premise": dict.fromkeys(_PREMISES.values(), 0),
+                "least": {},
+            },
+        )
+        c["monitored"] += 1
+        met = json.loads(r.get("metrics_json") or "{}")
+        d_min = _f(met.get("d_min"))
+        bad = []
+        if _f(r.get("min_clearance")) < d_min:
+            bad.append("clearance < d_min")
+        if _f(r.get("mon_cross_track_slack_m")) < 0:
+            bad.append("|e| > e_bar")
+        neg = [name for col, name in _PREMISES.items() if _f(r.get(col)) < 0]
+        for name in neg:
+            c["by_premise"][name] += 1
+        if neg:
+            bad.append("premise slack < 0")
+        arr = _f(r.get("mon_arrival_slack_s"))
+        c["arrival checked"] += int(math.isfinite(arr))
+        if arr < 0:
+            bad.append("arrival later than certified")
+        for b in bad:
+            c[b] += 1
+        c["any"] += int(bool(bad))
+        for col in ("mon_cross_track_slack_m", "mon_arrival_slack_s", "min_clearance", *_PREMISES):
+            v = _f(r.get(col))
+            if math.isfinite(v):
+                c["least"][col] = min(c["least"].get(col, math.inf), v)
+    return out
+
+
+def render_monitor(s: dict[str, Any]) -> list[str]:
+    """The summary's monitor lines (a line with a violation starts with "VIOLATED")."""
+    lines = []
+    for ctrl, c in (s.get("monitor") or {}).items():
+        bp = ", ".join(f"{k} {v}" for k, v in c["by_premise"].items())
+        flag = "VIOLATED " if c["any"] else ""
+        lines.append(
+            f"{flag}monitor ({ctrl}, {c['monitored']} runs monitored): {c['clearance < d_min']} with "
+            f"clearance < d_min, {c['|e| > e_bar']} with |e| > e_bar, {c['premise slack < 0']} with a "
+            f"premise slack < 0 ({bp}), {c['arrival later than certified']} arriving later than certified "
+            f"({c['arrival checked']} with certified arrival times); {c['any']} runs with any"
+        )
+        least = ", ".join(f"{k} {v:+.4g}" for k, v in sorted(c["least"].items()))
+        lines.append(f"  least slacks: {least}")
+    return lines
+
+
 def render_summary(s: dict[str, Any]) -> str:
     lines = [
         f"campaign {s['campaign_id']}: {s['rows']} rows ({s['errors']} without an answer, "
@@ -338,10 +491,17 @@ def render_summary(s: dict[str, Any]) -> str:
             f"{c['error']} without an answer, of {c['rows']} rows; {c['deadline missed']} rows "
             "missed a control deadline (solve > dt, measured wall time)"
         )
-    lines.append(
-        f"bounds: one-sided Clopper-Pearson at confidence {s['confidence']}, over the distribution "
-        "in campaign.json ('distribution')"
-    )
+    lines += render_monitor(s)
+    if s.get("family") == "adversarial_heave":
+        lines.append(
+            "rows: the adversarial heave family (deterministic profiles, campaign.json 'distribution'); "
+            "no violation bound is drawn from them"
+        )
+    else:
+        lines.append(
+            f"bounds: one-sided Clopper-Pearson at confidence {s['confidence']}, over the distribution "
+            "in campaign.json ('distribution')"
+        )
     tp = s.get("throughput") or {}
     if tp.get("scenarios_per_s") is not None:
         lines.append(
@@ -356,6 +516,13 @@ def render_summary(s: dict[str, Any]) -> str:
             f"({f['resimulated_robustness']:+.4g}, trajectory reproduced: {f['reproduced']})"
         )
         lines += [f"  searched {k}: {v}" for k, v in (f.get("search_space") or {}).items()]
+    for spec, a in (s.get("adversarial_search") or {}).items():
+        what = "clearance robustness" if spec == "clearance" else "1 - max |e|/e_bar"
+        lines.append(
+            f"CMA-ES on {what}: {a['budget']} runs (rows {a['rows'][0]}..{a['rows'][1]}, "
+            f"{a['segments']} heave segments of {a['segment_s']:.1f} s), least {a['best_robustness']:+.4g} "
+            f"at row {a['best_row']}"
+        )
     return "\n".join(lines) + "\n"
 
 

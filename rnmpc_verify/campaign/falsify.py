@@ -16,6 +16,10 @@ Each candidate is one closed-loop simulation scored by :func:`.rows.run_row`, so
 exactly a campaign row (``source = "falsify"``). A candidate whose run fails to answer (NaN) scores
 +inf for the search (it is not a counterexample) and is recorded as such.
 
+Objectives: a specification's robustness (:data:`.specs.SPEC_NAMES`), or ``cross_track``: 1 - max_k
+|e_k| / e_bar, the run monitor's ratio (``mon_max_cross_track_ratio``; < 0: the certified corridor
+broken), for the path-following RNMPC.
+
 ``map_rows`` evaluates a batch of scenarios (in parallel on Dask from the campaign, in process by
 default) and returns their rows in order.
 """
@@ -45,9 +49,12 @@ __all__ = [
     "search_space",
     "world_from_unit",
     "METHODS",
+    "OBJECTIVES",
 ]
 
 METHODS = ("cma", "random")
+#: what the falsifier can minimise: a specification's robustness, or the monitor's cross-track room
+OBJECTIVES = (*SPEC_NAMES, "cross_track")
 MapRows = Callable[[Sequence[Scenario]], list[dict]]
 
 
@@ -189,7 +196,10 @@ def local_map(design: Design, reading: str = "structural") -> MapRows:
 
 
 def _score(row: dict, spec: str) -> float:
-    v = float(row[f"rob_{spec}"])
+    if spec == "cross_track":
+        v = 1.0 - float(row.get("mon_max_cross_track_ratio", math.nan))
+    else:
+        v = float(row[f"rob_{spec}"])
     return math.inf if math.isnan(v) else v
 
 
@@ -208,10 +218,8 @@ def falsify(
 ) -> FalsifyResult:
     """Minimise ``spec``'s robustness over piecewise-constant heave, and with ``world_mounts`` > 0
     over that many seamounts too (module doc), in ``budget`` candidates."""
-    if spec not in SPEC_NAMES:
-        raise RnmpcError(
-            f"falsify: unknown specification {spec!r}; specifications are {', '.join(SPEC_NAMES)}"
-        )
+    if spec not in OBJECTIVES:
+        raise RnmpcError(f"falsify: unknown specification {spec!r}; objectives are {', '.join(OBJECTIVES)}")
     if method not in METHODS:
         raise RnmpcError(f"falsify: method must be one of {', '.join(METHODS)}; got {method!r}")
     if not (isinstance(segments, int) and segments >= 1 and isinstance(budget, int) and budget >= 1):

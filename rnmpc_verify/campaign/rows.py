@@ -7,8 +7,11 @@ steps not ok, controller failures, and every scalar of ``sim.Metrics`` in ``metr
 events (``events_json``: counts per kind and the first :data:`EVENTS_KEPT`; a controller call
 slower than dt is a ``deadline_missed`` event, a wall-clock measurement only), and
 ``traj_sha256``, the digest of the trajectory's arrays that ``simulate --from DIR --row K``
-re-computes. A run that raises is still a row: its robustness is NaN, ``error`` says why, and
-the statistics count it as a violation of every specification.
+re-computes. The run monitor's slacks (:mod:`rnmpc_verify.sim.monitor`) are the ``mon_*`` columns
+(:data:`MONITOR_COLUMNS`, each with its unit in its name and in the field's ``unit`` metadata) and
+``monitor_json``; a negative slack is also a ``negative_slack`` event of the row. A run that
+raises is still a row: its robustness is NaN, ``error`` says why, and the statistics count it as
+a violation of every specification.
 """
 
 from __future__ import annotations
@@ -24,7 +27,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .scenario import Scenario, build
+from ..sim.disturbance import StateFeedbackHeave
+from .scenario import Scenario, build, scenario_design
 from .specs import SPEC_NAMES, evaluate_specs
 
 if TYPE_CHECKING:
@@ -38,11 +42,30 @@ __all__ = [
     "error_row",
     "EVENTS_KEPT",
     "ROBUSTNESS_COLUMNS",
+    "MONITOR_COLUMNS",
+    "monitor_columns",
+    "run_monitor",
 ]
 
 #: how many events a row keeps verbatim (all are counted per kind)
 EVENTS_KEPT = 40
 ROBUSTNESS_COLUMNS = tuple(f"rob_{n}" for n in SPEC_NAMES)
+#: the monitor's columns: name -> (Parquet type, unit, meaning)
+MONITOR_COLUMNS: dict[str, tuple[str, str, str]] = {
+    "mon_applies": ("bool", "", "whether the run monitor speaks of this run (path-following RNMPC)"),
+    "mon_corridor_m": ("float", "m", "e_bar, the certified cross-track bound"),
+    "mon_cross_track_slack_m": ("float", "m", "min_k>=1 e_bar - |e_k|"),
+    "mon_max_cross_track_ratio": ("float", "1", "max_k>=1 |e_k| / e_bar"),
+    "mon_switch_slack": ("float", "1", "min over leg switches of 1 - xi' P_T xi (state in T_l)"),
+    "mon_switches": ("int", "", "leg switches in the run"),
+    "mon_progress_slack_m": ("float", "m", "min over plant steps of ds - v_floor h (no falling back)"),
+    "mon_terrain_reach_slack_m": ("float", "m", "min room in terrain_clearance's along-track range"),
+    "mon_arrival_slack_s": ("float", "s", "min over waypoints of certified arrival time - reach time"),
+    "mon_tube_slack_m": ("float", "m", "min_k gamma - |one-step prediction error of e|"),
+    "mon_tube_gamma_m": ("float", "m", "gamma = r_1, the tightening's per-step radius"),
+    "mon_negative": ("int", "", "how many of the slacks are negative"),
+    "monitor_json": ("string", "", "the monitor's result (every slack, its time, counts, the bounds)"),
+}
 
 
 @lru_cache(maxsize=1)
@@ -87,7 +110,12 @@ def row_schema() -> Any:
         ("error", pa.string()),
         ("traj_sha256", pa.string()),
     ]
-    return pa.schema(cols)
+    typ = {"bool": pa.bool_(), "float": pa.float64(), "int": pa.int64(), "string": pa.string()}
+    fields_ = [pa.field(n, t) for n, t in cols]
+    fields_ += [
+        pa.field(n, typ[t], metadata={"unit": u, "meaning": m}) for n, (t, u, m) in MONITOR_COLUMNS.items()
+    ]
+    return pa.schema(fields_)
 
 
 def trajectory_digest(traj: Trajectory) -> str:
@@ -134,7 +162,8 @@ def _finite_or_none(v: Any) -> Any:
 
 
 def run_scenario(design: Any, scn: Scenario, notes: list[str] | None = None) -> tuple[Trajectory, Any, Any]:
-    """(trajectory, metrics, disturbance) of the scenario's closed loop (no scoring).
+    """(trajectory, metrics, disturbance) of the scenario's closed loop (no scoring); a
+    state-feedback heave is returned as the profile the run met (its realised sequence).
 
     The controller's solvers are built (compiled or loaded) before the run, so a first-use build
     is not timed as a controller call; what the build did is appended to ``notes``.
@@ -148,7 +177,42 @@ def run_scenario(design: Any, scn: Scenario, notes: list[str] | None = None) -> 
     if notes is not None:
         notes.extend(built)
     traj = simulate(d, ctrl, world=world, disturbance=dist, name=scn.controller)
+    if isinstance(dist, StateFeedbackHeave):
+        dist = dist.realised(traj.info["disturbance"]["realised"])
     return traj, compute_metrics(traj, d), dist
+
+
+def run_monitor(design: Any, scn: Scenario, traj: Trajectory, reading: str = "structural") -> Any:
+    """The run monitor's result on the scenario's run (:mod:`rnmpc_verify.sim.monitor`): it
+    speaks of the path-following RNMPC only."""
+    from ..sim.monitor import monitor, not_monitored
+
+    if scn.controller != "rnmpc":
+        return not_monitored(
+            f"controller {scn.controller}: the certified bounds are the path-following RNMPC's"
+        )
+    return monitor(scenario_design(design, scn), traj, reading)
+
+
+def monitor_columns(res: Any) -> dict[str, Any]:
+    """The ``mon_*`` columns of a monitor result (NaN where a slack was not measured)."""
+    sl = {s.name: s.value for s in res.slacks}
+    b = res.bounds
+    return {
+        "mon_applies": bool(res.applies),
+        "mon_corridor_m": math.nan if b is None else float(b.corridor),
+        "mon_cross_track_slack_m": sl.get("cross_track", math.nan),
+        "mon_max_cross_track_ratio": float(res.max_cross_track_ratio),
+        "mon_switch_slack": sl.get("switch", math.nan),
+        "mon_switches": int(res.switches),
+        "mon_progress_slack_m": sl.get("progress", math.nan),
+        "mon_terrain_reach_slack_m": sl.get("terrain_reach", math.nan),
+        "mon_arrival_slack_s": sl.get("arrival", math.nan),
+        "mon_tube_slack_m": sl.get("tube", math.nan),
+        "mon_tube_gamma_m": math.nan if b is None else float(b.gamma),
+        "mon_negative": len(res.negative),
+        "monitor_json": json.dumps(res.to_json()),
+    }
 
 
 def _base(campaign_id: str, row: int, scn: Scenario) -> dict[str, Any]:
@@ -158,6 +222,12 @@ def _base(campaign_id: str, row: int, scn: Scenario) -> dict[str, Any]:
         **scn.to_row(),
         "worker": f"{socket.gethostname()}:{os.getpid()}",
     }
+
+
+def _unmonitored(why: str) -> Any:
+    from ..sim.monitor import not_monitored
+
+    return not_monitored(f"the run gave no trajectory: {why}")
 
 
 def error_row(
@@ -186,6 +256,7 @@ def error_row(
         "wall_s": float(wall_s),
         "error": error,
         "traj_sha256": "",
+        **monitor_columns(_unmonitored(error)),
     }
 
 
@@ -206,11 +277,14 @@ def run_row(
         notes: list[str] = []
         traj, met, dist = run_scenario(design, scn, notes)
         specs = evaluate_specs(design, traj, dist, reading)
+        mon = run_monitor(design, scn, traj, reading)
     except Exception as exc:  # noqa: BLE001 - a failing run is a row with its error, never a lost run
         return error_row(campaign_id, row, scn, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)
     n, ev = _events(
         traj.events,
-        [{"t": 0.0, "kind": "solver_build", "detail": x} for x in notes] + _deadline_events(traj),
+        [{"t": 0.0, "kind": "solver_build", "detail": x} for x in notes]
+        + _deadline_events(traj)
+        + [{"t": e.t, "kind": e.kind, "detail": e.detail} for e in mon.events()],
     )
     mdict = {
         k: _finite_or_none(v)
@@ -238,4 +312,5 @@ def run_row(
         "wall_s": time.perf_counter() - t0,
         "error": "",
         "traj_sha256": trajectory_digest(traj),
+        **monitor_columns(mon),
     }

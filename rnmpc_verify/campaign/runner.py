@@ -31,6 +31,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import RnmpcError
+from .adversarial import ADVERSARIAL_DISTRIBUTION, adversarial_scenarios
+from .adversarial import FAMILY as ADVERSARIAL_FAMILY
 from .rows import error_row, run_row
 from .scenario import DISTRIBUTION, Scenario, draw_scenario
 from .specs import specifications, waypoint_time_bounds
@@ -73,7 +75,7 @@ class CampaignPlan:
 
 
 def campaign_metadata(
-    design: Design, n: int, seed: int, controllers: tuple[str, ...], reading: str
+    design: Design, n: int, seed: int, controllers: tuple[str, ...], reading: str, family: str = "random"
 ) -> dict[str, Any]:
     """What ``campaign.json`` holds (see :mod:`.store`)."""
     import hashlib
@@ -93,7 +95,8 @@ def campaign_metadata(
         "scenarios": int(n),
         "controllers": list(controllers),
         "reading": reading,
-        "distribution": DISTRIBUTION,
+        "family": family,
+        "distribution": DISTRIBUTION if family == "random" else ADVERSARIAL_DISTRIBUTION,
         "specifications": [
             {"name": s.name, "formula": s.formula, "meaning": s.meaning}
             for s in specifications(design, reading)
@@ -112,16 +115,21 @@ def plan_campaign(
     controllers: tuple[str, ...],
     reading: str = "structural",
     resume: bool = False,
+    family: str = "random",
 ) -> CampaignPlan:
-    """Check the target directory and list the rows to run (all of them, or the missing ones)."""
+    """Check the target directory and list the rows to run (all of them, or the missing ones);
+    ``family``: "random" (i.i.d. scenarios, :mod:`.scenario`) or "adversarial_heave"
+    (:mod:`.adversarial`)."""
+    if family not in ("random", ADVERSARIAL_FAMILY):
+        raise RnmpcError(f"campaign family must be 'random' or {ADVERSARIAL_FAMILY!r}; got {family!r}")
     d = Path(directory)
-    meta = campaign_metadata(design, scenarios, seed, controllers, reading)
+    meta = campaign_metadata(design, scenarios, seed, controllers, reading, family)
     done_rows: set[int] = set()
     if resume:
         old = load_meta(d)
         # rows scored by other specifications would not be one sample: refuse to mix them
-        for key in ("design_sha256", "seed", "controllers", "reading", "specifications"):
-            if old.get(key) != meta[key]:
+        for key in ("design_sha256", "seed", "controllers", "reading", "specifications", "family"):
+            if old.get(key, "random" if key == "family" else None) != meta[key]:
                 what = (
                     "other STL specifications (another toolkit version?)"
                     if key == "specifications"
@@ -143,11 +151,16 @@ def plan_campaign(
             "continue the campaign there"
         )
     todo = []
+    fixed = (
+        {c: adversarial_scenarios(design, scenarios, seed, c) for c in controllers}
+        if family != "random"
+        else {}
+    )
     for i in range(scenarios):
         for j, c in enumerate(controllers):
             row = i * len(controllers) + j
             if row not in done_rows:
-                todo.append((row, draw_scenario(design, seed, i, c)))
+                todo.append((row, fixed[c][i] if fixed else draw_scenario(design, seed, i, c)))
     return CampaignPlan(d, meta, tuple(todo), len(done_rows))
 
 

@@ -23,6 +23,7 @@ from ..errors import SimulationError
 if TYPE_CHECKING:
     from ..design import Design
     from ..sim import Disturbance, World
+    from ..sim.disturbance import StateFeedbackHeave
 
 __all__ = [
     "Scenario",
@@ -34,6 +35,9 @@ __all__ = [
     "build",
     "heave_disturbance",
     "distribution_text",
+    "ADVERSARIAL_KINDS",
+    "run_horizon",
+    "scenario_design",
 ]
 
 #: heave processes and their probabilities in a random scenario
@@ -57,8 +61,15 @@ DISTRIBUTION = {
 }
 
 
+#: the heave kinds of the adversarial family (:mod:`.adversarial`) beside those of :data:`HEAVE_KINDS`
+ADVERSARIAL_KINDS = ("square", "sinusoid", "feedback")
+
 #: Scenario fields stored under their own name; the others are stored as ``scn_<field>``
 _PLAIN = ("index", "seed", "controller", "source")
+
+
+#: fields added after campaigns were first written (their rows read with the default)
+_ADDED = ("heave_phase", "heave_law")
 
 
 def distribution_text() -> str:
@@ -80,10 +91,10 @@ class Scenario:
     wrecks_height: tuple[float, ...]
     base_depth: float
     roughness_seed: int
-    heave_kind: str  # one of HEAVE_KINDS, or "piecewise" (falsifier)
+    heave_kind: str  # one of HEAVE_KINDS, "piecewise" (falsifier), or one of ADVERSARIAL_KINDS
     heave_amplitude: float  # sup |w| of the profile [m/s]
-    heave_sign: float  # held: +1 or -1
-    heave_period: float  # bang_bang / resonant [s]
+    heave_sign: float  # held, square: +1 or -1 (the first value's sign)
+    heave_period: float  # bang_bang / resonant / square / sinusoid [s]
     heave_seed: int  # heave_dynamics
     heave_values: tuple[float, ...]  # piecewise: segment values [m/s]
     heave_segment: float  # piecewise: segment length [s]
@@ -91,6 +102,8 @@ class Scenario:
     start_pitch: float  # [rad]
     source: str = "random"  # "random" (i.i.d., counted in the statistics) or "falsify"
     world_kind: str = "random"  # "random" (the mounts above) or "design" (the design's [world])
+    heave_phase: float = 0.0  # sinusoid: phi [rad]
+    heave_law: str = ""  # feedback: a law of sim.disturbance.FEEDBACK_LAWS
 
     def to_row(self) -> dict[str, Any]:
         d = asdict(self)
@@ -104,6 +117,8 @@ class Scenario:
         kw: dict[str, Any] = {}  # Scenario fields by name
         for f in fields(cls):
             key = f.name if f.name in _PLAIN else f"scn_{f.name}"
+            if key not in row and f.name in _ADDED:
+                continue  # a row written before the column existed: the field's default
             if key not in row:
                 raise SimulationError(f"campaign row lacks the column {key!r}")
             v = row[key]
@@ -226,9 +241,10 @@ def _world(scn: Scenario) -> World:
     )
 
 
-def heave_disturbance(design: Design, scn: Scenario) -> Disturbance:
+def heave_disturbance(design: Design, scn: Scenario) -> Disturbance | StateFeedbackHeave:
     """The scenario's heave profile (|w| <= its amplitude; the bound w_bar is recorded)."""
     from ..sim import Disturbance
+    from ..sim.disturbance import StateFeedbackHeave
 
     wb, dt = design.limits.heave_max, design.mpc.dt
     k = scn.heave_kind
@@ -246,17 +262,39 @@ def heave_disturbance(design: Design, scn: Scenario) -> Disturbance:
         return Disturbance(
             "sequence", scn.heave_amplitude, dt=scn.heave_segment, values=scn.heave_values, bound=wb
         )
+    if k == "square":  # +-A alternating every half period from heave_sign * A, to past t_max
+        half = 0.5 * scn.heave_period
+        n = int(math.ceil(run_horizon(design) / half)) + 2
+        vals = tuple(scn.heave_sign * scn.heave_amplitude * (1.0 if i % 2 == 0 else -1.0) for i in range(n))
+        return Disturbance("sequence", scn.heave_amplitude, dt=half, values=vals, bound=wb)
+    if k == "sinusoid":
+        return Disturbance(
+            "sinusoid", scn.heave_amplitude, period=scn.heave_period, dt=dt, bound=wb, phase=scn.heave_phase
+        )
+    if k == "feedback":
+        return StateFeedbackHeave(scn.heave_law, scn.heave_amplitude, dt=dt, bound=wb)
     raise SimulationError(f"unknown heave kind {k!r} in a campaign row")
 
 
-def build(design: Design, scn: Scenario) -> tuple[Design, World, Disturbance]:
+def run_horizon(design: Design) -> float:
+    """The closed loop's default t_max [s]: 2 x path length / u_bar + 60 s (``sim.loop``)."""
+    pts = np.vstack([np.array(design.mission.start[:2]), np.array(design.mission.waypoints, float)])
+    return 2.0 * float(np.sum(np.hypot(*np.diff(pts, axis=0).T))) / design.limits.surge_max + 60.0
+
+
+def scenario_design(design: Design, scn: Scenario) -> Design:
+    """The design with the scenario's initial state (what its run's controller is built for)."""
+    x0, z0, _ = design.mission.start
+    return design.replace(
+        "mission.start", [float(x0), float(z0 + scn.start_dz), math.degrees(scn.start_pitch)]
+    )
+
+
+def build(design: Design, scn: Scenario) -> tuple[Design, World, Disturbance | StateFeedbackHeave]:
     """The design with the scenario's initial state, its world and its heave profile."""
     from ..sim import make_world
 
-    x0, z0, _ = design.mission.start
-    start_design = design.replace(
-        "mission.start", [float(x0), float(z0 + scn.start_dz), math.degrees(scn.start_pitch)]
-    )
+    start_design = scenario_design(design, scn)
     if scn.world_kind == "design":
         world = make_world(design)
     elif scn.world_kind == "random":

@@ -112,19 +112,10 @@ class RepairedSection:
 
 
 def _legs_followed(design: Design, traj: Any) -> np.ndarray:
-    """The leg followed at each control sample (see the module docstring)."""
-    idx = np.minimum(np.searchsorted(traj.t, traj.t_ctrl, side="left"), len(traj.t) - 1)
-    wp = np.asarray(traj.waypoint)[idx].astype(int)
-    if not design.formulation.path_following:
-        return wp
-    from ..control.pathfollow import Legs, follow_leg, path_setup
+    """The leg followed at each control sample (``sim.monitor.legs_followed``)."""
+    from ..sim.monitor import legs_followed
 
-    legs, sw = Legs.of(design), path_setup(design, "structural").switch_points
-    out, leg = np.empty(len(wp), dtype=int), 0
-    for k, x in enumerate(traj.states_ctrl):
-        leg = follow_leg(legs, sw, leg, int(wp[k]), x)
-        out[k] = leg
-    return out
+    return legs_followed(design, traj)
 
 
 def cross_track(design: Design, traj: Any) -> tuple[float, float]:
@@ -145,26 +136,12 @@ def cross_track(design: Design, traj: Any) -> tuple[float, float]:
 def along_track_slack(design: Design, traj: Any) -> float:
     """min over control samples k of the room between s_k and the along-track range that
     ``pathfollow.terrain_clearance`` assumes on the leg followed (terrain.reach: s_k >=
-    -(L_l + back_l), s_k <= s_sw(l) + W, s measured from the leg's end) [m]; nan when the
-    design has no switching plan."""
-    from ..control.pathfollow import Legs
-    from ..pathfollow.conditions import corridor, terminal
-    from ..pathfollow.terrain import leg_points, reach, switch_points
+    -(L_l + back_l), s_k <= s_sw(l) + W, s measured from the leg's end) [m]: the run monitor's
+    ``terrain_reach`` slack (``sim.monitor``); nan when the design has no switching plan."""
+    from ..sim.monitor import monitor
 
-    sw = switch_points(design, "structural")
-    if sw is None:
-        return math.nan
-    reaches = reach(design, corridor(design, terminal(design).ingredients), sw)
-    pts = leg_points(design)
-    lengths = [math.dist(a, b) for a, b in zip(pts, pts[1:], strict=False)]
-    lim = design.limits
-    ahead = [r[1] - design.mpc.horizon * lim.surge_max * design.mpc.dt for r in reaches]  # s_sw + W
-    legs = Legs.of(design)
-    out = math.inf
-    for x, lg in zip(traj.states_ctrl, _legs_followed(design, traj), strict=True):
-        s = legs.errors(x, int(lg))[1]
-        out = min(out, s + lengths[lg] + reaches[lg][0], ahead[lg] - s)
-    return float(out)
+    res = monitor(design, traj)
+    return res.slack("terrain_reach").value if res.applies else math.nan
 
 
 def terrain_clearance(design: Design, iss_holds: bool | None = None) -> str:

@@ -11,11 +11,22 @@ kind                   profile                                                pa
                        driven by random rudder angles |delta| <= d_max held
                        for random times: the paper's Fig. 3 way [recon]
 ``constant``           w = A                                                  A
-``sinusoid``           w = A sin(2 pi t / T)                                  A, T = period
+``sinusoid``           w = A sin(2 pi t / T + phi)                            A, T = period, phi
 ``bang_bang``          w = A sign(sin(2 pi t / T)) (worst case: always at     A, T
                        the bound, switching)
 ``sequence``           user samples, each held for dt; the last is held on    values, dt
 ====================  =====================================================  ====================
+
+:class:`StateFeedbackHeave` is the adversary that needs the state: at each control sample t_k it
+picks w_k from the sampled state and input (``against_pitch_rate``: w_k = -A sign(q_k);
+``along_cross_track``: w_k = A sign(e_k), e_k the cross-track error to the leg the controller
+follows), held over [t_k, t_k + dt). Causal and deterministic: the closed loop decides w_k after
+the controller's output and before integrating the interval; sign(0) = +1, so |w_k| = A always.
+The run's realised profile is the ``sequence`` of the w_k (:meth:`StateFeedbackHeave.realised`).
+
+Jumps. ``bang_bang`` and ``sequence`` are piecewise constant: :meth:`Disturbance.jumps` lists their
+switch times, and the plant integrates each constant piece on its own (:mod:`.plant`), so a switch
+inside a plant step is integrated as the vehicle sees it, not smeared by RK4's stage evaluations.
 
 The paper obtains w(t) from the vehicle's dynamic model at 20 m/s with random rudder angles
 within the rudder's limit (Fig. 3, no data). The reconstruction here is the simplest such
@@ -31,7 +42,7 @@ import bisect
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
@@ -40,7 +51,15 @@ from ..errors import SimulationError
 if TYPE_CHECKING:
     from ..design import Design
 
-__all__ = ["Disturbance", "make_disturbance", "HEAVE_TIME_CONSTANT", "RUDDER_MAX", "RUDDER_HOLD"]
+__all__ = [
+    "Disturbance",
+    "StateFeedbackHeave",
+    "FEEDBACK_LAWS",
+    "make_disturbance",
+    "HEAVE_TIME_CONSTANT",
+    "RUDDER_MAX",
+    "RUDDER_HOLD",
+]
 
 #: heave response time constant of the reconstructed Fig. 3 dynamics [s]
 HEAVE_TIME_CONSTANT = 3.0
@@ -63,6 +82,7 @@ class Disturbance:
     values: tuple[float, ...] = ()
     seed: int = 0
     bound: float | None = None  # w_bar of Assumption 1, for the record
+    phase: float = 0.0  # sinusoid: phi [rad]
     # heave_dynamics schedule: switch times t_k, rudder angles, and w at each t_k
     _knots_t: tuple[float, ...] = ()
     _knots_delta: tuple[float, ...] = ()
@@ -76,6 +96,8 @@ class Disturbance:
             )
         if not (self.amplitude >= 0 and math.isfinite(self.amplitude)):
             raise SimulationError(f"disturbance amplitude must be finite and >= 0; got {self.amplitude}")
+        if not math.isfinite(self.phase):
+            raise SimulationError(f"disturbance phase must be finite; got {self.phase}")
         if not (self.period > 0 and self.dt > 0):
             raise SimulationError(f"disturbance period and dt must be > 0; got {self.period}, {self.dt}")
         if self.kind == "sequence" and not self.values:
@@ -118,7 +140,7 @@ class Disturbance:
         if self.kind == "constant":
             w = np.full_like(tt, a)
         elif self.kind == "sinusoid":
-            w = a * np.sin(2 * np.pi * tt / self.period)
+            w = a * np.sin(2 * np.pi * tt / self.period + self.phase)
         elif self.kind == "bang_bang":
             ph = np.mod(tt, self.period)
             w = np.where(ph < 0.5 * self.period, a, -a)
@@ -145,7 +167,7 @@ class Disturbance:
         if self.kind == "constant":
             return a
         if self.kind == "sinusoid":
-            return a * math.sin(2 * math.pi * t / self.period)
+            return a * math.sin(2 * math.pi * t / self.period + self.phase)
         if self.kind == "bang_bang":
             return a if (t % self.period) < 0.5 * self.period else -a
         if self.kind == "sequence":
@@ -159,6 +181,30 @@ class Disturbance:
         k = min(max(bisect.bisect_right(kt, t) - 1, 0), len(self._knots_delta) - 1)
         w_inf = a * self._knots_delta[k] / RUDDER_MAX
         return w_inf + (self._knots_w[k] - w_inf) * math.exp(-(t - kt[k]) / HEAVE_TIME_CONSTANT)
+
+    @property
+    def piecewise_constant(self) -> bool:
+        """Whether w(t) is constant between the times of :meth:`jumps` (the plant then holds it
+        over each piece)."""
+        return self.kind in ("bang_bang", "sequence")
+
+    def jumps(self, t0: float, t1: float) -> tuple[float, ...]:
+        """The switch times of a piecewise-constant profile strictly inside (t0, t1), in order
+        (none for the continuous kinds)."""
+        if self.kind == "bang_bang":
+            half = 0.5 * self.period
+            m = max(1, math.floor(t0 / half) + 1)
+            out = []
+            while m * half < t1:
+                if m * half > t0:
+                    out.append(m * half)
+                m += 1
+            return tuple(out)
+        if self.kind == "sequence":
+            lo = max(1, math.floor(t0 / self.dt) + 1)
+            hi = len(self.values) - 1
+            return tuple(k * self.dt for k in range(lo, hi + 1) if t0 < k * self.dt < t1)
+        return ()
 
     def rudder(self, t: float | np.ndarray) -> np.ndarray:
         """The random rudder angle driving a ``heave_dynamics`` profile (zeros otherwise)."""
@@ -181,13 +227,72 @@ class Disturbance:
         return self.amplitude
 
     def describe(self) -> dict:
-        return {
+        out = {
             "kind": self.kind,
             "amplitude": self.amplitude,
             "period": self.period,
             "dt": self.dt,
             "seed": self.seed,
             "values": list(self.values),
+            "bound": self.bound,
+            "peak": self.peak(),
+        }
+        if self.phase:  # only where set: the documents of every earlier profile are unchanged
+            out["phase"] = self.phase
+        return out
+
+
+#: the state-feedback laws of :class:`StateFeedbackHeave`
+FEEDBACK_LAWS = {
+    "against_pitch_rate": "w_k = -A sign(q_k): heave against the commanded pitch rate",
+    "along_cross_track": "w_k = A sign(e_k): heave pushing the cross-track error outwards",
+}
+
+
+@dataclass(frozen=True)
+class StateFeedbackHeave:
+    """The adversary that reads the sampled state (module doc): w_k = law(x_k, u_k, e_k), held
+    over the control interval; |w_k| = ``amplitude`` at every instant."""
+
+    law: str
+    amplitude: float
+    dt: float = 1.0
+    bound: float | None = None  # w_bar of Assumption 1, for the record
+
+    def __post_init__(self) -> None:
+        if self.law not in FEEDBACK_LAWS:
+            raise SimulationError(
+                f"unknown state-feedback heave law {self.law!r}; laws are {', '.join(FEEDBACK_LAWS)}"
+            )
+        if not (self.amplitude >= 0 and math.isfinite(self.amplitude)):
+            raise SimulationError(f"disturbance amplitude must be finite and >= 0; got {self.amplitude}")
+        if not (self.dt > 0 and math.isfinite(self.dt)):
+            raise SimulationError(f"state-feedback heave dt must be > 0; got {self.dt}")
+
+    kind: ClassVar[str] = "state_feedback"
+
+    def value(self, u: np.ndarray, cross_track: float) -> float:
+        """w_k from the applied input u_k = (u, q) and the cross-track error e_k [m/s]."""
+        a = self.amplitude
+        if self.law == "against_pitch_rate":
+            return -a if float(u[1]) >= 0 else a
+        return a if cross_track >= 0 else -a
+
+    def realised(self, values: tuple[float, ...] | list[float]) -> Disturbance:
+        """The profile a run met: its w_k as a ``sequence`` (each held for dt)."""
+        vals = tuple(float(v) for v in values) or (0.0,)
+        return Disturbance("sequence", self.amplitude, dt=self.dt, values=vals, bound=self.bound)
+
+    def peak(self) -> float:
+        return self.amplitude
+
+    def describe(self) -> dict:
+        return {
+            "kind": self.kind,
+            "law": self.law,
+            "meaning": FEEDBACK_LAWS[self.law],
+            "amplitude": self.amplitude,
+            "dt": self.dt,
             "bound": self.bound,
             "peak": self.peak(),
         }

@@ -35,16 +35,18 @@ slowest surge that climbs against the worst heave).
 
 from __future__ import annotations
 
+import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..control.base import Controller, ControlOutput, Observation
 from ..control.safe import safe_command  # the one rule, shared with the RNMPC's fallback
 from ..errors import SimulationError
-from .disturbance import Disturbance, make_disturbance
+from .disturbance import Disturbance, StateFeedbackHeave, make_disturbance
 from .plant import INPUT_TOL, chord_distances, input_violation, rk4_steps
 from .sonar import MultibeamSonar, ObstacleMemory, SonarOptions
 from .trajectory import Event, Trajectory
@@ -82,7 +84,12 @@ class _Run:
     """The state of one closed-loop run and the logs it fills (arrays are built at the end)."""
 
     def __init__(
-        self, design: Design, controller: Controller, world: World, dist: Disturbance, opt: SimOptions
+        self,
+        design: Design,
+        controller: Controller,
+        world: World,
+        dist: Disturbance | StateFeedbackHeave,
+        opt: SimOptions,
     ) -> None:
         self.design, self.controller, self.world, self.dist, self.opt = design, controller, world, dist, opt
         self.sonar = MultibeamSonar.from_design(design, opt.sonar)
@@ -107,12 +114,21 @@ class _Run:
         self.wp_list = [(float(a), float(b)) for a, b in self.wps]
         self.legs = [(float(a), float(b)) for a, b in self.wps - self.legs_from]
         self.leg_len = [float(np.hypot(*leg)) for leg in self.wps - self.legs_from]
-        self.w = dist._scalar if isinstance(dist, Disturbance) else dist
+        # a state-feedback heave is decided per control interval (plant()); until then w = 0
+        self.feedback = dist if isinstance(dist, StateFeedbackHeave) else None
+        self.held: list[float] = []  # the feedback's w_k, in order
+        self.w: Callable[[float], float] = (
+            dist._scalar
+            if isinstance(dist, Disturbance)
+            else (lambda t: 0.0)
+            if isinstance(dist, StateFeedbackHeave)
+            else dist  # a plain callable w(t)
+        )
         self.wp = 0
         self.reach_t = np.full(len(self.wps), np.nan)
         self.events: list[Event] = []
         x = self.x
-        self.ts, self.xs, self.ws = [0.0], [self.x_list], [float(dist(0.0))]
+        self.ts, self.xs, self.ws = [0.0], [self.x_list], [float(self.w(0.0))]
         self.cl, self.wpi = [world.clearance(x, self.R)], [0]
         a0 = world.altimeter(x, opt.altimeter_range)
         self.alt = [np.nan if a0 is None else a0]
@@ -213,6 +229,29 @@ class _Run:
                 break
             self.wp += 1
 
+    def _feedback(self, k: int, u: np.ndarray) -> Disturbance:
+        """The state-feedback heave's w_k for [t_k, t_k + dt), decided from x_k, u_k and the
+        cross-track error to the leg the controller follows (its ``leg`` where it has one, else
+        the loop's active leg), as the interval's held profile."""
+        fb = self.feedback
+        assert fb is not None  # only called with a feedback heave
+        leg = getattr(self.controller, "leg", None)
+        leg = (
+            leg
+            if isinstance(leg, int) and 0 <= leg < len(self.wp_list)
+            else min(self.wp, len(self.wp_list) - 1)
+        )
+        th = float(self.theta_ref[leg])
+        wx, wz = self.wp_list[leg]
+        e = math.sin(th) * (self.x_list[0] - wx) + math.cos(th) * (self.x_list[1] - wz)
+        v = fb.value(u, e)
+        self.held.append(v)
+        if k == 0:
+            self.ws[0] = v  # w(0) is the first interval's
+        held = Disturbance("sequence", abs(v), dt=self.design.mpc.dt, values=(v,), bound=fb.bound)
+        self.w = held._scalar
+        return held
+
     def plant(self, k: int, u: np.ndarray) -> bool:
         """The plant over [t_k, t_k + dt): RK4 substeps, waypoints, scans, clearance; True: the run ends."""
         opt, world, n_wp = self.opt, self.world, len(self.wp_list)
@@ -222,7 +261,8 @@ class _Run:
         # an interval reach the controller only at its next sample
         n = opt.substeps
         t_next = [(k * n + j + 1) * self.h for j in range(n)]
-        xs = rk4_steps(self.x_list, u, self.dist, [self.t, *t_next[:-1]], self.h)
+        dist: Any = self._feedback(k, u) if self.feedback is not None else self.dist
+        xs = rk4_steps(self.x_list, u, dist, [self.t, *t_next[:-1]], self.h)
         arr = np.array(xs)
         cls = world.clearances(arr, self.R).tolist()
         alts = world.altimeters(arr, opt.altimeter_range).tolist()
@@ -293,7 +333,8 @@ class _Run:
                 "substeps": self.opt.substeps,
                 "t_max": self.t_max,
                 "sonar_options": self.opt.sonar.__dict__,
-                "disturbance": self.dist.describe(),
+                "disturbance": self.dist.describe()
+                | ({"realised": list(self.held)} if self.feedback is not None else {}),
                 "collision_radius": self.R,
                 "safe_distance": design.mpc.safe_distance,
                 "arrival_radius": self.Rd,
@@ -311,7 +352,7 @@ def simulate(
     controller: Controller,
     *,
     world: World | None = None,
-    disturbance: Disturbance | None = None,
+    disturbance: Disturbance | StateFeedbackHeave | None = None,
     options: SimOptions | None = None,
     name: str | None = None,
 ) -> Trajectory:

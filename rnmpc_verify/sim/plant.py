@@ -3,6 +3,13 @@
 Let h denote the plant step (``mpc.dt / substeps``). The input is held over each step (zero-order
 hold of Eq. 11). :func:`rk4_steps` integrates a control interval's substeps in one call, in plain
 floats (the disturbance evaluated by its own closed form, no array dispatch per stage).
+
+Jumps. A piecewise-constant profile (``bang_bang``, ``sequence``: :meth:`.Disturbance.jumps`) is
+integrated piece by piece: a plant step with a switch inside is split at the switch, and each piece
+is one RK4 step with w held at its own constant value (read at the piece's midpoint), so the
+vehicle sees the switch where it happens. A switch within ``JUMP_MERGE`` h of a step's end is
+merged into the step (the error that leaves is at most 2 w_bar JUMP_MERGE h in position). The
+continuous kinds keep RK4's stage evaluations w(t), w(t + h/2), w(t + h).
 :func:`chord_distance` gives the closest approach of a plant step's straight
 chord to a point (the continuous waypoint check: the paper gives the switch radius R_d, not when
 it is tested).
@@ -27,6 +34,8 @@ __all__ = ["INPUT_TOL", "rk4_step", "rk4_steps", "chord_distance", "chord_distan
 
 #: tolerance on the input bounds before an input counts as a violation (absolute)
 INPUT_TOL = 1e-7
+#: a heave switch closer than this fraction of the plant step to the step's ends is not split off
+JUMP_MERGE = 1e-9
 
 
 @lru_cache(maxsize=1)
@@ -56,6 +65,8 @@ def rk4_steps(
     previous step's end at the next ts (a control interval's substeps in one call, in plain
     floats; each step is :func:`rk4_step`'s arithmetic)."""
     f = _scalar_field()
+    if isinstance(w, Disturbance) and w.piecewise_constant:
+        return _piecewise_steps(f, x, u, w, ts, h)
     if isinstance(w, Disturbance):
         w = w._scalar  # the profile at a float, without the array dispatch of __call__
     u0, u1 = float(u[0]), float(u[1])
@@ -72,6 +83,40 @@ def rk4_steps(
             z0 + (h / 6.0) * (a[1] + 2 * b[1] + 2 * c[1] + d[1]),
             th0 + (h / 6.0) * (a[2] + 2 * b[2] + 2 * c[2] + d[2]),
         )
+        out.append((x0, z0, th0))
+    return out
+
+
+def _held_step(
+    f: Any, x0: float, z0: float, th0: float, u0: float, u1: float, wv: float, h: float
+) -> tuple[float, float, float]:
+    """One RK4 step of length h with w held at wv."""
+    a = f(x0, z0, th0, u0, u1, wv)
+    b = f(x0 + 0.5 * h * a[0], z0 + 0.5 * h * a[1], th0 + 0.5 * h * a[2], u0, u1, wv)
+    c = f(x0 + 0.5 * h * b[0], z0 + 0.5 * h * b[1], th0 + 0.5 * h * b[2], u0, u1, wv)
+    d = f(x0 + h * c[0], z0 + h * c[1], th0 + h * c[2], u0, u1, wv)
+    return (
+        x0 + (h / 6.0) * (a[0] + 2 * b[0] + 2 * c[0] + d[0]),
+        z0 + (h / 6.0) * (a[1] + 2 * b[1] + 2 * c[1] + d[1]),
+        th0 + (h / 6.0) * (a[2] + 2 * b[2] + 2 * c[2] + d[2]),
+    )
+
+
+def _piecewise_steps(
+    f: Any, x: Any, u: np.ndarray, w: Disturbance, ts: list[float], h: float
+) -> list[tuple[float, float, float]]:
+    """:func:`rk4_steps` for a piecewise-constant profile: each step split at the profile's
+    switches inside it, each piece integrated with its own constant w (module doc)."""
+    u0, u1 = float(u[0]), float(u[1])
+    x0, z0, th0 = float(x[0]), float(x[1]), float(x[2])
+    tol = JUMP_MERGE * h
+    out = []
+    for t in ts:
+        cuts = [b for b in w.jumps(t, t + h) if t + tol < b < t + h - tol]
+        ends = [t, *cuts, t + h]
+        for a, b in zip(ends, ends[1:], strict=False):
+            hp = h if not cuts else b - a
+            x0, z0, th0 = _held_step(f, x0, z0, th0, u0, u1, w._scalar(0.5 * (a + b)), hp)
         out.append((x0, z0, th0))
     return out
 

@@ -39,7 +39,8 @@ def _rk4_reference(x, u, w, t, h):
                      for i, v in enumerate((x0, z0, th0))])
 
 
-@pytest.mark.parametrize("kind", ["heave_dynamics", "sinusoid", "bang_bang"])
+# bang_bang is piecewise constant: rk4_steps integrates it piece by piece (tests/unit/sim/test_heave_jumps.py)
+@pytest.mark.parametrize("kind", ["heave_dynamics", "sinusoid"])
 def test_rk4_steps_equal_the_per_step_integration(kind):
     g = np.random.default_rng(5)
     w = Disturbance(kind, 0.4, period=17.0, seed=3)
