@@ -49,7 +49,8 @@ EPILOG = """\
 exit status:
   0  check: every condition holds; other commands: done
   1  check: a condition fails or is inconclusive; recheck: evidence rejected;
-     simulate (also --from DIR --row K): the run collided, went below d_min or broke a bound;
+     simulate (also --from DIR --row K): the run collided, went below d_min or broke a bound
+     (also a certified bound or premise the run monitor watches);
      compare: a run collided or went below d_min; repair: no repaired design was found;
      prove: a step of a proof fails or does not apply
   2  bad design file, bad option or an output directory that cannot be written
@@ -345,11 +346,11 @@ def _args_simulate(p: argparse.ArgumentParser) -> None:
 
 
 def _cmd_simulate(args: argparse.Namespace, out: TextIO) -> int:
-    """Exit 0 when the run completed with clearance >= d_min and no input or pitch violation,
-    1 otherwise: the outcome line names it (collision, below d_min, ...); the files are written
-    either way."""
+    """Exit 0 when the run completed with clearance >= d_min, no input or pitch violation and no
+    negative slack of the run monitor (``sim.monitor``: a certified path-following bound or premise
+    broken), 1 otherwise: the outcome and monitor lines name it; the files are written either way."""
     from .design import load_design
-    from .report.runs import metrics_table, write_run
+    from .report.runs import metrics_table, monitor_lines, monitor_table, write_run
     from .report.tables import render
 
     if args.from_dir is not None or args.row is not None:
@@ -363,7 +364,10 @@ def _cmd_simulate(args: argparse.Namespace, out: TextIO) -> int:
         load_design(args.file), args.output, controller=args.controller, disturbance=args.disturbance
     )
     out.write(render(metrics_table([written.metrics])))
+    if written.monitor is not None and written.monitor["applies"]:
+        out.write(render(monitor_table(written.monitor)))
     out.write(run_outcome(written.metrics, written.completed).sentence() + "\n")
+    out.write("".join(line + "\n" for line in monitor_lines(written.monitor)))
     out.write("wrote " + ", ".join(str(p) for p in written.files) + "\n")
     return EXIT_OK if written.ok else EXIT_FAIL
 

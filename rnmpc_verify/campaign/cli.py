@@ -544,11 +544,13 @@ def cmd_simulate_from(args: argparse.Namespace, out: TextIO) -> int:
     """Re-run row K of a campaign and write its trajectory, metrics and plot; exit 0 when the
     trajectory's digest equals the row's (the same run) and the run is ok, 1 when it differs or
     the run collides, goes below d_min, breaks an input or pitch bound or misses a waypoint
-    (:func:`rnmpc_verify.outcome.run_outcome`, as plain ``simulate``)."""
+    (:func:`rnmpc_verify.outcome.run_outcome`, as plain ``simulate``) or the run monitor records a
+    negative slack (``sim.monitor``)."""
     from ..design import design_from_dict
     from ..outcome import run_outcome
     from ..report.plots import plot_runs
-    from .rows import run_scenario, trajectory_digest
+    from ..report.runs import monitor_lines
+    from .rows import run_monitor, run_scenario, trajectory_digest
     from .scenario import Scenario, build
     from .store import load_meta, load_rows
 
@@ -581,10 +583,13 @@ def cmd_simulate_from(args: argparse.Namespace, out: TextIO) -> int:
     design = design_from_dict(meta["design_raw"], source=f"campaign {meta['campaign_id']}")
     scn = Scenario.from_row(row)
     traj, met, _ = run_scenario(design, scn)
+    mon = run_monitor(design, scn, traj, meta.get("reading", "structural"))
     digest = trajectory_digest(traj)
     outdir = Path(args.output)
     npz, js = traj.save(outdir)
     (outdir / "metrics.json").write_text(json.dumps(met.to_dict(), indent=2) + "\n", encoding="utf-8")
+    mon_doc = mon.to_json() | {"events": [e.__dict__ for e in mon.events()]}
+    (outdir / "monitor.json").write_text(json.dumps(mon_doc, indent=2) + "\n", encoding="utf-8")
     d, world, _ = build(design, scn)
     png = outdir / "trajectory.png"
     plot_runs(
@@ -605,6 +610,7 @@ def cmd_simulate_from(args: argparse.Namespace, out: TextIO) -> int:
         f"min clearance {met.min_clearance:.3f} m (row: {row['min_clearance']:.3f} m)\n"
     )
     out.write(outcome.sentence() + "\n")
+    out.write("".join(line + "\n" for line in monitor_lines(mon_doc)))
     out.write(f"trajectory sha256 {digest[:16]}... {'matches' if same else 'DIFFERS FROM'} the row's\n")
-    out.write(f"wrote {npz}, {js}, {outdir / 'metrics.json'}, {png}\n")
-    return 0 if same and outcome.ok else 1
+    out.write(f"wrote {npz}, {js}, {outdir / 'metrics.json'}, {outdir / 'monitor.json'}, {png}\n")
+    return 0 if same and outcome.ok and not mon.negative else 1

@@ -24,12 +24,16 @@ from ..errors import RnmpcError
 __all__ = [
     "CampaignSection",
     "StatLine",
+    "MonitorLine",
     "CampaignFigure",
     "campaign_section",
     "render_markdown",
     "render_html",
     "FIGURES",
 ]
+
+#: how many rows with a negative slack the section lists by name
+MONITOR_ROWS = 30
 
 FIGURES = ("campaign_robustness.png", "campaign_worst.png", "campaign_clearance_heave.png")
 
@@ -43,6 +47,17 @@ class StatLine:
     cp_upper: str
     worst: str
     statement: str
+
+
+@dataclass(frozen=True)
+class MonitorLine:
+    """One line of the run monitor's part: ``red`` where it records a broken bound or premise."""
+
+    controller: str
+    what: str
+    count: str
+    detail: str
+    red: bool
 
 
 @dataclass(frozen=True)
@@ -66,6 +81,10 @@ class CampaignSection:
     throughput: str
     worst_rows: tuple[tuple[str, str], ...]  # (row, what it shows)
     figures: tuple[CampaignFigure, ...]
+    monitor: tuple[MonitorLine, ...] = ()  # the run monitor's counts (sim.monitor)
+    monitor_rows: tuple[MonitorLine, ...] = ()  # rows with a negative slack (first MONITOR_ROWS)
+    family: str = "random"
+    search: tuple[tuple[str, str], ...] = ()  # the adversarial family's CMA-ES searches
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -146,6 +165,15 @@ def campaign_section(
         else "not recorded"
     )
     picks = _worst_rows(rows, worst)
+    mon, mon_rows = _monitor_lines(s, rows)
+    search = tuple(
+        (
+            "CMA-ES on clearance robustness" if spec == "clearance" else "CMA-ES on 1 - max |e|/e_bar",
+            f"{a['budget']} runs (rows {a['rows'][0]}..{a['rows'][1]}), {a['segments']} heave segments of "
+            f"{a['segment_s']:.1f} s in +-w_bar; least {_num(a['best_robustness'])} at row {a['best_row']}",
+        )
+        for spec, a in (s.get("adversarial_search") or {}).items()
+    )
     figs = (
         CampaignFigure(
             f"{rel}/{FIGURES[0]}",
@@ -179,12 +207,49 @@ def campaign_section(
         throughput=thr,
         worst_rows=shown,
         figures=figs,
+        monitor=mon,
+        monitor_rows=mon_rows,
+        family=str(s.get("family", "random")),
+        search=search,
     )
+
+
+def _monitor_lines(
+    s: dict[str, Any], rows: list[dict]
+) -> tuple[tuple[MonitorLine, ...], tuple[MonitorLine, ...]]:
+    """The summary's monitor counts as lines, and the rows with a negative slack (by name)."""
+    import json
+
+    lines = []
+    for ctrl, c in (s.get("monitor") or {}).items():
+        of = c["monitored"]
+        bp = ", ".join(f"{k} {v}" for k, v in c["by_premise"].items())
+        for what, detail in (
+            ("clearance < d_min", ""),
+            ("|e| > e_bar", "cross-track slack < 0 (pathfollow.iss)"),
+            ("premise slack < 0", bp),
+            ("arrival later than certified", f"{c['arrival checked']} rows with certified arrival times"),
+            ("any of these", ""),
+        ):
+            n = c["any"] if what == "any of these" else c[what]
+            lines.append(MonitorLine(ctrl, what, f"{n} of {of}", detail, bool(n)))
+    named = []
+    for r in rows:
+        if not r.get("mon_applies") or not r.get("mon_negative"):
+            continue
+        mon = json.loads(r.get("monitor_json") or "{}")
+        neg = [sl for sl in mon.get("slacks", []) if sl.get("negative")]
+        what = ", ".join(f"{sl['name']} {sl['value']:+.4g} {sl['unit']} at t = {sl['t']:.1f} s" for sl in neg)
+        kind = r.get("scn_heave_kind", "?")
+        named.append(
+            MonitorLine(str(r["controller"]), f"row {r['row']} ({r['source']}, {kind})", "", what, True)
+        )
+    return tuple(lines), tuple(named[:MONITOR_ROWS])
 
 
 def _worst_rows(rows: list[dict], n: int) -> list[dict]:
     iid = sorted(
-        (r for r in rows if r["source"] == "random" and math.isfinite(r["rob_clearance"])),
+        (r for r in rows if r["source"] in ("random", "adversarial") and math.isfinite(r["rob_clearance"])),
         key=lambda r: r["rob_clearance"],
     )
     return iid[:n] + [r for r in rows if r["source"] == "falsify"][:1]
@@ -304,11 +369,50 @@ def render_markdown(sec: CampaignSection) -> str:
     if sec.falsifier:
         out.append("\n### Falsifier's worst case\n")
         out += [f"- {k}: {v}" for k, v in sec.falsifier]
+    if sec.search:
+        out.append("\n### Adversarial searches\n")
+        out += [f"- {k}: {v}" for k, v in sec.search]
+    out += _monitor_markdown(sec)
     out.append("\n### Worst runs\n")
     out += [f"- {v}" for _, v in sec.worst_rows]
     out.append("")
     out += [f"![{f.caption}]({f.path})\n\n*{f.caption}*\n" for f in sec.figures]
     return "\n".join(out) + "\n"
+
+
+def _monitor_markdown(sec: CampaignSection) -> list[str]:
+    if not sec.monitor:
+        return []
+    out = [
+        "\n### Run monitor (slack of every certified bound and premise, sim.monitor)\n",
+        "| controller | runs with | count | detail |",
+        "|---|---|---|---|",
+    ]
+    for m in sec.monitor:
+        mark = "**NEGATIVE** " if m.red else ""
+        out.append(f"| {m.controller} | {mark}{m.what} | {m.count} | {m.detail.replace('|', '/')} |")
+    if sec.monitor_rows:
+        out.append(f"\nRows with a negative slack (the first {MONITOR_ROWS}):\n")
+        out += [f"- **NEGATIVE** {m.what}: {m.detail}" for m in sec.monitor_rows]
+    return out
+
+
+def _monitor_html(sec: CampaignSection) -> str:
+    if not sec.monitor:
+        return ""
+    e = html.escape
+    red = ' class="negative-slack" style="color:var(--fails,#cf222e);font-weight:600"'
+    body = "".join(
+        f"<tr{red if m.red else ''}><td>{e(m.controller)}</td><td>{e(m.what)}</td><td>{e(m.count)}</td>"
+        f"<td>{e(m.detail)}</td></tr>"
+        for m in sec.monitor
+    )
+    named = "".join(f"<li{red}>{e(m.what)}: {e(m.detail)}</li>" for m in sec.monitor_rows)
+    return (
+        "<h3>Run monitor (slack of every certified bound and premise)</h3><table><tr><th>controller</th>"
+        f"<th>runs with</th><th>count</th><th>detail</th></tr>{body}</table>"
+        + (f"<p>Rows with a negative slack (the first {MONITOR_ROWS}):</p><ul>{named}</ul>" if named else "")
+    )
 
 
 def render_html(sec: CampaignSection, pngs: Mapping[str, bytes]) -> str:
@@ -339,5 +443,13 @@ def render_html(sec: CampaignSection, pngs: Mapping[str, bytes]) -> str:
         f"</table><p>The bounds hold for this distribution of scenarios:</p><ul>{dist}</ul>"
         f"<h3>Specifications (STL, rtamt)</h3><ul>{specs}</ul>"
         + (f"<h3>Falsifier's worst case</h3><ul>{fals}</ul>" if fals else "")
+        + (
+            "<h3>Adversarial searches</h3><ul>"
+            + "".join(f"<li>{e(k)}: {e(v)}</li>" for k, v in sec.search)
+            + "</ul>"
+            if sec.search
+            else ""
+        )
+        + _monitor_html(sec)
         + f"<h3>Worst runs</h3><ul>{worst}</ul>{figs}</section>"
     )

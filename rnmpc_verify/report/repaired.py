@@ -20,6 +20,8 @@ terrain clearance             ``pathfollow.terrain_clearance`` on the chart     
 along-track premise slack     min over control samples of how far s_k stays     :func:`along_track_slack`
                               inside the along-track range that condition
                               assumes (< 0: the premise failed on this run)
+run monitor                   every certified bound or premise whose slack      ``sim.monitor``
+                              went negative on the run (a red line)
 solve time p50 / p95 / max    wall time per controller call [s]                 ``solver_stats``
 ===========================  ==============================================  ==================
 
@@ -77,6 +79,7 @@ class FormulationRun:
     solve_max: float
     steps: int
     statuses: dict[str, int]  # status -> control steps
+    negative_slacks: str = "n/a"  # the run monitor's broken bounds ("none"; "n/a: why" where not monitored)
 
     @property
     def keeps_d_min(self) -> bool:
@@ -204,12 +207,25 @@ def _run(label: str, design: Design, world: Any, dist: Any, options: Any) -> For
         max_cross_track_plant=e_plant,
         terrain=terrain_clearance(design, bound is not None),
         premise_slack=along_track_slack(design, tr) if design.formulation.path_following else None,
+        negative_slacks=_negative_slacks(design, tr),
         solve_p50=float(st.solve_time_median_s) if st else float(m.solve_median),
         solve_p95=float(st.solve_time_p95_s) if st else float(m.solve_p95),
         solve_max=float(st.solve_time_max_s) if st else float(m.solve_max),
         steps=int(m.steps),
         statuses=counts,
     )
+
+
+def _negative_slacks(design: Design, traj: Any) -> str:
+    from ..sim.monitor import monitor
+
+    res = monitor(design, traj)
+    if not res.applies:
+        return f"n/a: {res.reason}"
+    neg = res.negative
+    if not neg:
+        return "none"
+    return "; ".join(f"{s.name} {s.value:+.4g} {s.unit} at t = {s.t:.1f} s" for s in neg)
 
 
 def repaired_section(
@@ -260,6 +276,7 @@ def _rows(sec: RepairedSection) -> list[tuple[str, str, str]]:
         ),
         ("terrain clearance (certified)", p.terrain, r.terrain),
         ("along-track premise slack (measured)", *(num(x.premise_slack, "m") for x in (p, r))),
+        ("run monitor: negative slacks", p.negative_slacks, r.negative_slacks),
         (
             "solve time p50 / p95 / max",
             *(
@@ -295,7 +312,13 @@ def render_markdown(sec: RepairedSection) -> str:
 
 def render_html(sec: RepairedSection) -> str:
     e = html.escape
-    body = "".join(f"<tr><th>{e(a)}</th><td>{e(b)}</td><td>{e(c)}</td></tr>" for a, b, c in _rows(sec))
+    red = ' class="negative-slack" style="color:var(--fails,#cf222e);font-weight:600"'
+
+    def cell(v: str, label: str) -> str:
+        broken = label.startswith("run monitor") and v != "none" and not v.startswith("n/a")
+        return f"<td{red if broken else ''}>{e(v)}</td>"
+
+    body = "".join(f"<tr><th>{e(a)}</th>{cell(b, a)}{cell(c, a)}</tr>" for a, b, c in _rows(sec))
     return (
         f'<section id="repaired"><h2>{e(TITLE)}</h2><p>{e(_intro(sec))}</p>'
         f'<div style="overflow-x:auto"><table><thead><tr><th></th><th>paper</th><th>repaired</th>'

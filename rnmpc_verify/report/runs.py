@@ -29,6 +29,8 @@ __all__ = [
     "metrics_table",
     "seed_table",
     "comparison_outcomes",
+    "monitor_table",
+    "monitor_lines",
 ]
 
 
@@ -39,6 +41,7 @@ class RunFiles:
     metrics: dict[str, Any]  # Metrics.to_dict()
     ok: bool  # completed, clearance >= d_min, no input or pitch violation (run_outcome)
     completed: bool = True  # every waypoint reached
+    monitor: dict[str, Any] | None = None  # sim.monitor's result (MonitorResult.to_json())
 
 
 @dataclass(frozen=True)
@@ -58,6 +61,36 @@ def metrics_table(metrics: list[dict[str, Any]]) -> Any:
         [[name, *cells] for name, cells in rows],
         numeric=tuple(range(1, len(metrics) + 1)),
     )
+
+
+def monitor_table(mon: dict[str, Any]) -> Any:
+    """The run monitor's slacks as a rich table (one row per slack; NEGATIVE where broken)."""
+    from ..sim.monitor import SLACKS
+
+    rows = []
+    for sl in mon["slacks"]:
+        v, t = sl["value"], sl["t"]
+        rows.append(
+            [
+                ("NEGATIVE " if sl["negative"] else "") + sl["name"],
+                "n/a" if v is None else f"{v:+.4g}",
+                sl["unit"],
+                "-" if t is None else f"{t:.2f}",
+                f"{sl['negative']} / {sl['samples']}",
+                SLACKS[sl["name"]][1] if v is not None else sl["why"],
+            ]
+        )
+    return rich_table(["slack", "min", "unit", "at t [s]", "< 0 / samples", "bound"], rows, numeric=(1, 3))
+
+
+def monitor_lines(mon: dict[str, Any] | None) -> list[str]:
+    """One line: what the monitor found (or why it did not monitor the run)."""
+    if mon is None or not mon["applies"]:
+        return [f"monitor: not applied ({'n/a' if mon is None else mon['reason']})"]
+    neg = mon["negative"]
+    if not neg:
+        return ["monitor: every certified bound and premise kept (every slack >= 0)"]
+    return [f"monitor: NEGATIVE slack of {', '.join(neg)} (a certified bound or premise broken on this run)"]
 
 
 def seed_table(seeds: tuple[int, ...], runs: tuple[dict[str, Any], ...]) -> Any:
@@ -111,8 +144,10 @@ def write_run(
             name=controller,
         )
         metrics = compute_metrics(traj, design)
+        mon = _monitor(design, traj, controller)
         traj.save(tmp)
         (tmp / "metrics.json").write_text(json.dumps(metrics.to_dict(), indent=2) + "\n", encoding="utf-8")
+        (tmp / "monitor.json").write_text(json.dumps(mon, indent=2) + "\n", encoding="utf-8")
         plot_runs(
             [traj],
             world,
@@ -125,8 +160,20 @@ def write_run(
             title=f"{design.name}: {controller} on world {world.name}",
         )
     outcome = run_outcome(metrics.to_dict(), traj.completed)
-    names = ("trajectory.npz", "trajectory.json", "metrics.json", "trajectory.png")
-    return RunFiles(shown, tuple(shown / n for n in names), metrics.to_dict(), outcome.ok, traj.completed)
+    names = ("trajectory.npz", "trajectory.json", "metrics.json", "monitor.json", "trajectory.png")
+    ok = outcome.ok and not mon["negative"]
+    return RunFiles(shown, tuple(shown / n for n in names), metrics.to_dict(), ok, traj.completed, mon)
+
+
+def _monitor(design: Design, traj: Any, controller: str) -> dict[str, Any]:
+    """The run monitor's result as JSON (it speaks of the path-following RNMPC only)."""
+    from ..sim.monitor import monitor, not_monitored
+
+    if controller != "rnmpc":
+        res = not_monitored(f"controller {controller}: the certified bounds are the path-following RNMPC's")
+    else:
+        res = monitor(design, traj)
+    return res.to_json() | {"events": [e.__dict__ for e in res.events()]}
 
 
 def write_comparison(

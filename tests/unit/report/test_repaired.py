@@ -54,10 +54,15 @@ def _section() -> rep.RepairedSection:
             0.001, 0.002, 0.25, 100, {"ok": 98, "safe_stop": 2},
         )  # fmt: skip
 
+    from dataclasses import replace
+
     return rep.RepairedSection(
         {"kind": "constant", "amplitude": 2.0, "peak": 2.0},
         "tase2024",
-        (run("paper", "paper", 6.66, 217.7, None), run("repaired", "path_following", 7.5, None, 30.0)),
+        (
+            run("paper", "paper", 6.66, 217.7, None),
+            replace(run("repaired", "path_following", 7.5, None, 30.0), negative_slacks="tube -0.86 m at t = 83.0 s"),
+        ),
     )
 
 
@@ -72,6 +77,9 @@ def test_renderers_show_every_row_and_json_is_strict() -> None:
     assert "1.0 / 2.0 / 250.0 ms" in md
     assert "| terrain clearance (certified) | n/a | holds (margin 2.00 m, rho 65.86 m) |" in md
     assert "| along-track premise slack (measured) | n/a | 40.25 m |" in md
+    # a negative slack of the run monitor is a red line
+    assert "| run monitor: negative slacks | n/a | tube -0.86 m at t = 83.0 s |" in md
+    assert 'class="negative-slack"' in page and page.count('class="negative-slack"') == 1
     doc = sec.to_json()
     json.dumps(doc, allow_nan=False)
     assert [r["keeps_d_min"] for r in doc["runs"]] == [False, True]

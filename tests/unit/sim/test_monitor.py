@@ -1,0 +1,95 @@
+"""The run monitor (sim/monitor.py): the slack of every certified path-following bound on a run."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rnmpc_verify.design import load_design, load_preset
+from rnmpc_verify.sim.monitor import EVENT_KIND, SLACKS, certified_bounds, monitor
+from rnmpc_verify.sim.trajectory import Trajectory
+
+REPAIRED = load_design(Path(__file__).resolve().parents[3] / "rnmpc_verify" / "presets" / "tase2024_repaired.toml")
+
+
+def _run(z, x=None, theta=None, dt=1.0) -> Trajectory:
+    """A constructed run on the repaired preset's first leg (horizontal, from (0, 1300)): control
+    samples at k dt, the plant logged at the same times, surge 16 m/s and q = 0 applied."""
+    n = len(z)
+    x = np.arange(n) * 16.0 * dt if x is None else np.asarray(x, float)
+    th = np.zeros(n) if theta is None else np.asarray(theta, float)
+    states = np.stack([x, np.asarray(z, float), th], axis=1)
+    t = np.arange(n) * dt
+    return Trajectory(
+        controller="rnmpc", world="none", design_name=REPAIRED.name, t=t, states=states,
+        disturbance=np.zeros(n), clearance=np.full(n, 100.0), altimeter=np.full(n, np.nan),
+        waypoint=np.zeros(n, dtype=np.int64), t_ctrl=t, states_ctrl=states,
+        inputs=np.tile([16.0, 0.0], (n, 1)), solve_time=np.zeros(n), status=("ok",) * n,
+        plans=np.full((n, 0, 3), np.nan), plan_inputs=np.full((n, 0, 2), np.nan),
+        circles=np.zeros((0, 4)), waypoint_reach_t=np.full(len(REPAIRED.mission.waypoints), np.nan),
+        events=(), end_reason="t_max", waypoints=tuple(map(tuple, REPAIRED.mission.waypoints)), dt=dt,
+    )
+
+
+def test_a_clean_run_keeps_every_slack():
+    res = monitor(REPAIRED, _run([1300.0 + 0.5 * k for k in range(6)]))
+    assert res.applies and not res.negative and not res.events()
+    assert res.slack("cross_track").value == pytest.approx(30.0 - 2.5)
+    assert res.slack("tube").value == pytest.approx(2.0 - 0.5)  # gamma = r_1 = w_bar dt, |de| = 0.5
+    assert res.slack("progress").value == pytest.approx(16.0)
+    assert res.slack("terrain_reach").value > 0
+
+
+def test_a_run_outside_the_corridor_is_a_negative_slack_event():
+    """A sample 31 m off the leg (e_bar = 30 m): the cross-track slack is -1 m at t = 3 s, and the
+    jump there breaks the one-step tube (|de| = 31 m > gamma = 2 m); each is one event."""
+    res = monitor(REPAIRED, _run([1300.0, 1300.0, 1300.0, 1331.0, 1300.0]))
+    ct = res.slack("cross_track")
+    assert ct.value == pytest.approx(-1.0) and ct.t == 3.0 and ct.negative == 1
+    assert res.slack("tube").value == pytest.approx(2.0 - 31.0)
+    ev = {e.detail.split(":")[0]: e for e in res.events()}
+    assert set(ev) == {"cross_track", "tube"}
+    assert all(e.kind == EVENT_KIND for e in ev.values()) and ev["cross_track"].t == 3.0
+
+
+def test_falling_back_is_a_negative_progress_slack():
+    res = monitor(REPAIRED, _run([1300.0] * 5, x=[0.0, 16.0, 32.0, 31.5, 47.5]))
+    assert res.slack("progress").value == pytest.approx(-0.5)
+    assert [s.name for s in res.negative] == ["progress"]  # the tube bounds e, not s
+
+
+def test_a_switch_outside_the_terminal_set_is_a_negative_switch_slack():
+    """The repaired preset switches from leg 0 to leg 1 at s >= -35 m: a state there with pitch
+    error 0.2 rad has xi' P_T xi = 93.25 * 0.04 > 1."""
+    x = [0.0, 50.0, 100.0, 140.0, 160.0]
+    res = monitor(REPAIRED, _run([1300.0] * 5, x=x, theta=[0.0, 0.0, 0.0, 0.0, 0.2]))
+    sw = res.slack("switch")
+    pt = np.array(certified_bounds(REPAIRED).terminal_set)
+    xi = np.array([0.0, 0.2])
+    assert res.switches == 1 and sw.value == pytest.approx(1.0 - xi @ pt @ xi) and sw.value < 0
+    assert "switch" in [s.name for s in res.negative]
+
+
+def test_the_tube_reads_gamma_from_the_tightening(monkeypatch):
+    """gamma is r_1 of pathfollow.conditions.tightening: a change of the tightening is picked up."""
+    from rnmpc_verify.pathfollow import conditions
+    from rnmpc_verify.sim import monitor as mod
+
+    base = conditions.tightening
+    monkeypatch.setattr(conditions, "tightening", lambda d, r: tuple(3.0 * v for v in base(d, r)))
+    mod._BOUNDS.clear()
+    try:
+        assert certified_bounds(REPAIRED).gamma == pytest.approx(6.0)
+    finally:
+        mod._BOUNDS.clear()
+
+
+def test_the_paper_formulation_is_not_monitored():
+    res = monitor(load_preset(), _run([1300.0] * 3))
+    assert not res.applies and res.slacks == () and "paper formulation" in res.reason
+
+
+def test_every_slack_has_a_unit():
+    assert {s.name for s in monitor(REPAIRED, _run([1300.0] * 3)).slacks} == set(SLACKS)
