@@ -14,9 +14,11 @@ the bound; each is the minimum over the run.
 slack              bound or premise                                     sampled at      unit
 =================  ==================================================  ==============  ======
 ``cross_track``    e_bar - |e_k|, k >= 1 (``pathfollow.iss``)           control         m
-``switch``         1 - xi_l^T P_T xi_l at every leg switch l -> l+1,    switches        1
-                   xi_l = (e, psi) of x_k in leg l's frame: the switch
-                   claim (``pathfollow.leg_switch``) covers x_k in T_l
+``switch``         1 - xi_l^T P_T xi_l at every leg switch l -> l+1     switches        1
+                   whose claim rests on x_k in T_l (``pathfollow.leg_switch``),
+                   xi_l = (e, psi) of x_k in leg l's frame; where the
+                   controller reports the route (``(WHY, x'P_T x = LEVEL)``),
+                   a switch onto a checked plan names no such premise
 ``progress``       s(t_j+1) - s(t_j) - v_floor h, both in the frame of  plant           m
                    the leg followed at t_j: s never falls back
                    (v_floor the certified speed floor of
@@ -44,6 +46,7 @@ False, with the reason).
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -275,22 +278,59 @@ def _bounds(design: Design, reading: str) -> CertifiedBounds | str:
     )
 
 
+_SWITCH = re.compile(r"^leg_switch: (\d+) -> (\d+)")
+_LEVEL = re.compile(r"x'P_T x = ([-+0-9.eE]+|inf|nan)")
+#: the switch routes whose claim covers the state because it is in T_l (the premise the slack
+#: measures); a switch onto a checked plan of the next leg, or with no claim, names no such premise
+_FROM_T = ("from T_l", "past the window")
+
+
 def legs_followed(design: Design, traj: Trajectory, reading: str = "structural") -> np.ndarray:
     """The leg followed at each control sample: the loop's active leg for the paper formulation;
-    for the path-following one the leg of its switching rule (``control.pathfollow.follow_leg``)
-    replayed on the logged states."""
+    for the path-following one the leg the controller reported, by its ``leg_switch: L -> L'``
+    events (each at the sample where it switched; ``reading`` is kept for the callers)."""
     idx = np.minimum(np.searchsorted(traj.t, traj.t_ctrl, side="left"), len(traj.t) - 1)
     wp = np.asarray(traj.waypoint)[idx].astype(int)
     if not design.formulation.path_following:
         return wp
-    from ..control.pathfollow import Legs, follow_leg, path_setup
-
-    legs, sw = Legs.of(design), path_setup(design, reading).switch_points
-    out, leg = np.empty(len(wp), dtype=int), 0
-    for k, x in enumerate(traj.states_ctrl):
-        leg = follow_leg(legs, sw, leg, int(wp[k]), x)
+    switches = sorted(
+        (float(e.t), int(m.group(2)))
+        for e in traj.events
+        if e.kind == "controller" and (m := _SWITCH.match(e.detail))
+    )
+    out, leg, j = np.empty(len(wp), dtype=int), 0, 0
+    for k, t in enumerate(np.asarray(traj.t_ctrl, float)):
+        while j < len(switches) and switches[j][0] <= t:
+            leg, j = switches[j][1], j + 1
         out[k] = leg
     return out
+
+
+def _switch_slacks(
+    traj: Trajectory, followed: np.ndarray, legs: Any, pt: np.ndarray
+) -> tuple[list[float], list[float], int]:
+    """(slacks, times, switches): 1 - xi_l' P_T xi_l at every switch whose claim rests on the
+    state being in T_l. A controller that reports the route and level (``(WHY, x'P_T x = LEVEL)``)
+    is read as it says; one that does not has every switch measured from the logged state."""
+    said = {float(e.t): e.detail for e in traj.events if e.kind == "controller" and _SWITCH.match(e.detail)}
+    xs, tc = np.asarray(traj.states_ctrl, float), np.asarray(traj.t_ctrl, float)
+    vals, times, n = [], [], 0
+    for k in range(1, len(followed)):
+        if followed[k] == followed[k - 1]:
+            continue
+        n += 1
+        detail = said.get(float(tc[k]), "")
+        level = _LEVEL.search(detail)
+        if level is not None:
+            if not any(r in detail for r in _FROM_T):
+                continue  # proved another way, or no claim: no T_l premise here
+            vals.append(1.0 - float(level.group(1)))
+        else:
+            ee, _, psi = legs.errors(xs[k], int(followed[k - 1]))
+            xi = np.array([ee, psi])
+            vals.append(1.0 - float(xi @ pt @ xi))
+        times.append(float(tc[k]))
+    return vals, times, n
 
 
 def _slack(name: str, values: np.ndarray, times: np.ndarray, why: str = "") -> Slack:
@@ -326,17 +366,13 @@ def monitor(design: Design, traj: Trajectory, reading: str = "structural") -> Mo
     cross = _slack("cross_track", b.corridor - np.abs(e[1:]), tc[1:], f"e_bar = {b.corridor:g} m")
     ratio = float(np.max(np.abs(e[1:])) / b.corridor) if n > 1 else math.nan
 
-    # state in T_l at each switch l -> l' (the frame of the leg left)
-    pt = np.array(b.terminal_set, float)
-    sw_vals, sw_t = [], []
-    for k in range(1, n):
-        if followed[k] != followed[k - 1]:
-            ee, _, psi = legs.errors(xs_c[k], int(followed[k - 1]))
-            xi = np.array([ee, psi])
-            sw_vals.append(1.0 - float(xi @ pt @ xi))
-            sw_t.append(tc[k])
+    # state in T_l at each switch l -> l' whose claim rests on it (the frame of the leg left)
+    sw_vals, sw_t, n_sw = _switch_slacks(traj, followed, legs, np.array(b.terminal_set, float))
     switch = _slack(
-        "switch", np.array(sw_vals), np.array(sw_t), "" if sw_vals else "no leg switch in the run"
+        "switch",
+        np.array(sw_vals),
+        np.array(sw_t),
+        "" if sw_vals else "no leg switch in the run" if not n_sw else "no switch rests on T_l membership",
     )
 
     # s never falls back (less the certified floor), plant samples, the frame of the leg at t_j
@@ -389,4 +425,4 @@ def monitor(design: Design, traj: Trajectory, reading: str = "structural") -> Mo
         tube = _slack("tube", np.zeros(0), np.zeros(0), "one control sample: no step to measure")
 
     slacks = (cross, switch, prog, terrain, arrival, tube)
-    return MonitorResult(True, "monitored", slacks, b, ratio, len(sw_vals))
+    return MonitorResult(True, "monitored", slacks, b, ratio, n_sw)

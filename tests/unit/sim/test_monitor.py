@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 from rnmpc_verify.design import load_design, load_preset
-from rnmpc_verify.sim.monitor import EVENT_KIND, SLACKS, certified_bounds, monitor
-from rnmpc_verify.sim.trajectory import Trajectory
+from rnmpc_verify.sim.monitor import EVENT_KIND, SLACKS, certified_bounds, legs_followed, monitor
+from rnmpc_verify.sim.trajectory import Event, Trajectory
 
 REPAIRED = load_design(Path(__file__).resolve().parents[3] / "rnmpc_verify" / "presets" / "tase2024_repaired.toml")
 
 
-def _run(z, x=None, theta=None, dt=1.0) -> Trajectory:
+def _run(z, x=None, theta=None, dt=1.0, events=()) -> Trajectory:
     """A constructed run on the repaired preset's first leg (horizontal, from (0, 1300)): control
     samples at k dt, the plant logged at the same times, surge 16 m/s and q = 0 applied."""
     n = len(z)
@@ -29,7 +29,7 @@ def _run(z, x=None, theta=None, dt=1.0) -> Trajectory:
         inputs=np.tile([16.0, 0.0], (n, 1)), solve_time=np.zeros(n), status=("ok",) * n,
         plans=np.full((n, 0, 3), np.nan), plan_inputs=np.full((n, 0, 2), np.nan),
         circles=np.zeros((0, 4)), waypoint_reach_t=np.full(len(REPAIRED.mission.waypoints), np.nan),
-        events=(), end_reason="t_max", waypoints=tuple(map(tuple, REPAIRED.mission.waypoints)), dt=dt,
+        events=tuple(Event(t, "controller", d) for t, d in events), end_reason="t_max", waypoints=tuple(map(tuple, REPAIRED.mission.waypoints)), dt=dt,
     )
 
 
@@ -61,15 +61,37 @@ def test_falling_back_is_a_negative_progress_slack():
 
 
 def test_a_switch_outside_the_terminal_set_is_a_negative_switch_slack():
-    """The repaired preset switches from leg 0 to leg 1 at s >= -35 m: a state there with pitch
-    error 0.2 rad has xi' P_T xi = 93.25 * 0.04 > 1."""
+    """The controller reports a switch from leg 0 to leg 1 at t = 4 s (its event); the state there
+    has pitch error 0.2 rad in leg 0's frame: xi' P_T xi = 93.25 * 0.04 > 1."""
     x = [0.0, 50.0, 100.0, 140.0, 160.0]
-    res = monitor(REPAIRED, _run([1300.0] * 5, x=x, theta=[0.0, 0.0, 0.0, 0.0, 0.2]))
+    run = _run([1300.0] * 5, x=x, theta=[0.0, 0.0, 0.0, 0.0, 0.2], events=[(4.0, "leg_switch: 0 -> 1 at s = -25.575 m")])
+    res = monitor(REPAIRED, run)
     sw = res.slack("switch")
     pt = np.array(certified_bounds(REPAIRED).terminal_set)
     xi = np.array([0.0, 0.2])
-    assert res.switches == 1 and sw.value == pytest.approx(1.0 - xi @ pt @ xi) and sw.value < 0
+    assert res.switches == 1 and sw.value == pytest.approx(1.0 - xi @ pt @ xi) and sw.value < 0 and sw.t == 4.0
     assert "switch" in [s.name for s in res.negative]
+    assert list(legs_followed(REPAIRED, run)) == [0, 0, 0, 0, 1]
+    # without the controller's event there is no switch to measure
+    assert monitor(REPAIRED, _run([1300.0] * 5, x=x, theta=[0.0] * 4 + [0.2])).switches == 0
+
+
+@pytest.mark.parametrize(
+    "why,slack",
+    [
+        ("past the window, not in T_l and no checked plan of the next leg, x'P_T x = 3.09", -2.09),
+        ("from T_l, proved (the certified claims), x'P_T x = 0.75", 0.25),
+        ("onto a checked plan of leg 1, x'P_T x = 3.09", None),  # proved another way: no T_l premise
+    ],
+)
+def test_a_switch_the_controller_reports_is_read_as_it_says(why, slack):
+    x = [0.0, 50.0, 100.0, 140.0, 160.0]
+    run = _run([1300.0] * 5, x=x, events=[(4.0, f"leg_switch: 0 -> 1 at s = -25.575 m ({why})")])
+    sw = monitor(REPAIRED, run).slack("switch")
+    if slack is None:
+        assert sw.samples == 0 and "no switch rests on T_l" in sw.why
+    else:
+        assert sw.value == pytest.approx(slack) and sw.broken == (slack < 0)
 
 
 def test_the_tube_reads_gamma_from_the_tightening(monkeypatch):
