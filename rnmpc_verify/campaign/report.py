@@ -390,7 +390,8 @@ def _monitor_markdown(sec: CampaignSection) -> list[str]:
     ]
     for m in sec.monitor:
         mark = "**NEGATIVE** " if m.red else ""
-        out.append(f"| {m.controller} | {mark}{m.what} | {m.count} | {m.detail.replace('|', '/')} |")
+        what, detail = (v.replace("|", "\\|") for v in (m.what, m.detail))
+        out.append(f"| {m.controller} | {mark}{what} | {m.count} | {detail} |")
     if sec.monitor_rows:
         out.append(f"\nRows with a negative slack (the first {MONITOR_ROWS}):\n")
         out += [f"- **NEGATIVE** {m.what}: {m.detail}" for m in sec.monitor_rows]

@@ -130,3 +130,15 @@ def test_the_summary_counts_each_violation():
 def test_a_plain_disturbance_is_not_feedback():
     assert not isinstance(heave_disturbance(DESIGN, adversarial_scenarios(DESIGN, 1, 0)[0]), StateFeedbackHeave)
     assert isinstance(heave_disturbance(DESIGN, adversarial_scenarios(DESIGN, 1, 0)[0]), Disturbance)
+
+
+def test_the_report_marks_each_negative_count_and_keeps_its_table():
+    from rnmpc_verify.campaign.report import CampaignSection, MonitorLine, render_html, render_markdown
+
+    lines = (MonitorLine("rnmpc", "|e| > e_bar", "0 of 9", "", False),
+             MonitorLine("rnmpc", "premise slack < 0", "2 of 9", "tube 2", True))
+    sec = CampaignSection("t", "c", 9, 0, 0, 0.95, (), (), (), (), "x", (), (), monitor=lines)
+    md = [ln for ln in render_markdown(sec).splitlines() if ln.startswith("| rnmpc")]
+    assert [ln.replace("\\|", "").count("|") for ln in md] == [5, 5]  # four cells each
+    assert "**NEGATIVE**" in md[1] and "NEGATIVE" not in md[0]
+    assert render_html(sec, {}).count('class="negative-slack"') == 1
