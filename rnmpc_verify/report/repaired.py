@@ -20,6 +20,8 @@ terrain clearance             ``pathfollow.terrain_clearance`` on the chart     
 along-track premise slack     min over control samples of how far s_k stays     :func:`along_track_slack`
                               inside the along-track range that condition
                               assumes (< 0: the premise failed on this run)
+run monitor                   every certified bound or premise whose slack      ``sim.monitor``
+                              went negative on the run (a red line)
 solve time p50 / p95 / max    wall time per controller call [s]                 ``solver_stats``
 ===========================  ==============================================  ==================
 
@@ -77,6 +79,7 @@ class FormulationRun:
     solve_max: float
     steps: int
     statuses: dict[str, int]  # status -> control steps
+    negative_slacks: str = "n/a"  # the run monitor's broken bounds ("none"; "n/a: why" where not monitored)
 
     @property
     def keeps_d_min(self) -> bool:
@@ -112,19 +115,10 @@ class RepairedSection:
 
 
 def _legs_followed(design: Design, traj: Any) -> np.ndarray:
-    """The leg followed at each control sample (see the module docstring)."""
-    idx = np.minimum(np.searchsorted(traj.t, traj.t_ctrl, side="left"), len(traj.t) - 1)
-    wp = np.asarray(traj.waypoint)[idx].astype(int)
-    if not design.formulation.path_following:
-        return wp
-    from ..control.pathfollow import Legs, follow_leg, path_setup
+    """The leg followed at each control sample (``sim.monitor.legs_followed``)."""
+    from ..sim.monitor import legs_followed
 
-    legs, sw = Legs.of(design), path_setup(design, "structural").switch_points
-    out, leg = np.empty(len(wp), dtype=int), 0
-    for k, x in enumerate(traj.states_ctrl):
-        leg = follow_leg(legs, sw, leg, int(wp[k]), x)
-        out[k] = leg
-    return out
+    return legs_followed(design, traj)
 
 
 def cross_track(design: Design, traj: Any) -> tuple[float, float]:
@@ -145,26 +139,12 @@ def cross_track(design: Design, traj: Any) -> tuple[float, float]:
 def along_track_slack(design: Design, traj: Any) -> float:
     """min over control samples k of the room between s_k and the along-track range that
     ``pathfollow.terrain_clearance`` assumes on the leg followed (terrain.reach: s_k >=
-    -(L_l + back_l), s_k <= s_sw(l) + W, s measured from the leg's end) [m]; nan when the
-    design has no switching plan."""
-    from ..control.pathfollow import Legs
-    from ..pathfollow.conditions import corridor, terminal
-    from ..pathfollow.terrain import leg_points, reach, switch_points
+    -(L_l + back_l), s_k <= s_sw(l) + W, s measured from the leg's end) [m]: the run monitor's
+    ``terrain_reach`` slack (``sim.monitor``); nan when the design has no switching plan."""
+    from ..sim.monitor import monitor
 
-    sw = switch_points(design, "structural")
-    if sw is None:
-        return math.nan
-    reaches = reach(design, corridor(design, terminal(design).ingredients), sw)
-    pts = leg_points(design)
-    lengths = [math.dist(a, b) for a, b in zip(pts, pts[1:], strict=False)]
-    lim = design.limits
-    ahead = [r[1] - design.mpc.horizon * lim.surge_max * design.mpc.dt for r in reaches]  # s_sw + W
-    legs = Legs.of(design)
-    out = math.inf
-    for x, lg in zip(traj.states_ctrl, _legs_followed(design, traj), strict=True):
-        s = legs.errors(x, int(lg))[1]
-        out = min(out, s + lengths[lg] + reaches[lg][0], ahead[lg] - s)
-    return float(out)
+    res = monitor(design, traj)
+    return res.slack("terrain_reach").value if res.applies else math.nan
 
 
 def terrain_clearance(design: Design, iss_holds: bool | None = None) -> str:
@@ -227,12 +207,25 @@ def _run(label: str, design: Design, world: Any, dist: Any, options: Any) -> For
         max_cross_track_plant=e_plant,
         terrain=terrain_clearance(design, bound is not None),
         premise_slack=along_track_slack(design, tr) if design.formulation.path_following else None,
+        negative_slacks=_negative_slacks(design, tr),
         solve_p50=float(st.solve_time_median_s) if st else float(m.solve_median),
         solve_p95=float(st.solve_time_p95_s) if st else float(m.solve_p95),
         solve_max=float(st.solve_time_max_s) if st else float(m.solve_max),
         steps=int(m.steps),
         statuses=counts,
     )
+
+
+def _negative_slacks(design: Design, traj: Any) -> str:
+    from ..sim.monitor import monitor
+
+    res = monitor(design, traj)
+    if not res.applies:
+        return f"n/a: {res.reason}"
+    neg = res.negative
+    if not neg:
+        return "none"
+    return "; ".join(f"{s.name} {s.value:+.4g} {s.unit} at t = {s.t:.1f} s" for s in neg)
 
 
 def repaired_section(
@@ -283,6 +276,7 @@ def _rows(sec: RepairedSection) -> list[tuple[str, str, str]]:
         ),
         ("terrain clearance (certified)", p.terrain, r.terrain),
         ("along-track premise slack (measured)", *(num(x.premise_slack, "m") for x in (p, r))),
+        ("run monitor: negative slacks", p.negative_slacks, r.negative_slacks),
         (
             "solve time p50 / p95 / max",
             *(
@@ -318,7 +312,13 @@ def render_markdown(sec: RepairedSection) -> str:
 
 def render_html(sec: RepairedSection) -> str:
     e = html.escape
-    body = "".join(f"<tr><th>{e(a)}</th><td>{e(b)}</td><td>{e(c)}</td></tr>" for a, b, c in _rows(sec))
+    red = ' class="negative-slack" style="color:var(--fails,#cf222e);font-weight:600"'
+
+    def cell(v: str, label: str) -> str:
+        broken = label.startswith("run monitor") and v != "none" and not v.startswith("n/a")
+        return f"<td{red if broken else ''}>{e(v)}</td>"
+
+    body = "".join(f"<tr><th>{e(a)}</th>{cell(b, a)}{cell(c, a)}</tr>" for a, b, c in _rows(sec))
     return (
         f'<section id="repaired"><h2>{e(TITLE)}</h2><p>{e(_intro(sec))}</p>'
         f'<div style="overflow-x:auto"><table><thead><tr><th></th><th>paper</th><th>repaired</th>'
