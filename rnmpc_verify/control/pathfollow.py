@@ -12,9 +12,12 @@ item                            rule                                            
 OCP                             :mod:`.pathfollow_ocp` (shared skeleton          :class:`PathTranscription`
                                 :class:`.transcription.Shooting`)
 terminal ingredients            the file's (u_r, K, P_T, P_V), else synthesized  ``pathfollow.synthesis``
-leg switch (legswitch)          switch from leg l to l+1 at the first sample     :func:`follow_leg`
-                                with s >= s_sw(l), s_sw of ``plan_switch``;
-                                never before the loop's own waypoint index
+leg switch (legswitch)          in the window s in [s_sw(l), s_sw(l) + W]: from  ``pathfollow.switchrule``
+                                a state proved in T_l, or onto a checked plan    :meth:`_switch`
+                                of leg l+1; else stay on leg l (extended past
+                                the waypoint); at the first sample past the
+                                window, switch and say it is unproved; never
+                                behind the loop's own waypoint index
 fallbacks                       the paper controller's chain (checked answers    :mod:`.fallback`
                                 only); then the rejoin (below); then the
                                 shifted plan, then the safe command (:mod:`.safe`)
@@ -69,6 +72,7 @@ __all__ = [
     "path_setup",
     "Legs",
     "follow_leg",
+    "legs_followed",
     "PathPlanCheck",
     "PathTranscription",
 ]
@@ -107,6 +111,7 @@ class PathSetup:
     radii: tuple[float, ...]  # r_i, i = 0..N
     switch_points: tuple[float | None, ...]  # s_sw per consecutive pair (None: none sampled)
     reason: str | None  # why the OCP is empty (None: it is not)
+    rule: Any = None  # pathfollow.switchrule.SwitchRule (None where the OCP is empty)
 
 
 _SETUPS: dict[tuple[str, str], PathSetup] = {}
@@ -116,6 +121,7 @@ def path_setup(design: Design, reading: str = "structural") -> PathSetup:
     """The ingredients, corridor, radii and switching points of a path-following design (cached)."""
     from ..pathfollow.conditions import corridor, tightening
     from ..pathfollow.legswitch import plan_switch
+    from ..pathfollow.switchrule import SwitchRule
     from ..pathfollow.synthesis import synthesize
 
     key = (repr(design.raw_toml), reading)
@@ -138,27 +144,34 @@ def path_setup(design: Design, reading: str = "structural") -> PathSetup:
         else None
     )
     sw: tuple[float | None, ...] = ()
+    rule = None
     if reason is None:
         plans = [plan_switch(design, ti, j, e_bar, radii) for j in range(len(design.mission.waypoints) - 1)]
         sw = tuple(None if pl is None else pl.s_sw for pl in plans)
-    res = PathSetup(ti, float(e_bar), tuple(float(r) for r in radii), sw, reason)
+        rule = SwitchRule(design, ti, sw)
+    res = PathSetup(ti, float(e_bar), tuple(float(r) for r in radii), sw, reason, rule)
     _SETUPS[key] = res
     return res
 
 
-def follow_leg(
-    legs: Legs, switch_points: Sequence[float | None], leg: int, waypoint_index: int, x: np.ndarray
-) -> int:
-    """The leg to follow at state x: never behind the loop's waypoint index, and past each
-    switching point s >= s_sw(l) (s >= 0 where the pair has none) to the next leg."""
-    last = len(legs.pitches) - 1
-    leg = min(max(leg, waypoint_index), last)
-    while leg < last:
-        s_sw = switch_points[leg] if leg < len(switch_points) else None
-        if legs.errors(x, leg)[1] < (0.0 if s_sw is None else s_sw):
-            break
-        leg += 1
-    return leg
+def follow_leg(legs: Legs, leg: int, waypoint_index: int) -> int:
+    """The leg the loop's waypoint index forces: never behind it (the rule of
+    :mod:`rnmpc_verify.pathfollow.switchrule` moves on from there)."""
+    return min(max(leg, waypoint_index), len(legs.pitches) - 1)
+
+
+def legs_followed(design: Design, traj: Any) -> np.ndarray:
+    """The leg the controller followed at each control sample of a trajectory, from its
+    ``leg_switch`` events (the rule's outcome may rest on a solve, so it is read, not replayed)."""
+    t_ctrl = np.asarray(traj.t_ctrl, float)
+    out = np.zeros(len(t_ctrl), dtype=int)
+    for ev in traj.events:
+        msg = str(getattr(ev, "detail", ""))
+        if getattr(ev, "kind", "") == "controller" and msg.startswith("leg_switch: "):
+            to = int(msg.split("->")[1].split()[0])
+            k = int(np.searchsorted(t_ctrl, float(ev.t) - 1e-9, side="left"))
+            out[k:] = to
+    return out
 
 
 class PathFollowingRNMPC:
@@ -239,10 +252,10 @@ class PathFollowingRNMPC:
             inputs = np.tile(safe_command(self.design, float(x0[2])), (N, 1))
             events.append(f"invalid_observation: state {x0.tolist()} not finite; safe command")
             return ControlOutput.of(t0, np.tile(x0, (N + 1, 1)), inputs, "safe_stop", "safe_stop", events)
-        leg = follow_leg(self.legs, self.setup.switch_points, self.leg, obs.waypoint_index, x0)
+        leg = follow_leg(self.legs, self.leg, obs.waypoint_index)
         if leg != self.leg:
             s = self.legs.errors(x0, self.leg)[1]
-            events.append(f"leg_switch: {self.leg} -> {leg} at s = {s:.3f} m")
+            events.append(f"leg_switch: {self.leg} -> {leg} at s = {s:.3f} m (the loop's waypoint index)")
             self.leg, self.lam_x, self.lam_g = leg, None, None
         circles = tuple(
             c
@@ -251,11 +264,60 @@ class PathFollowingRNMPC:
         )
         if len(circles) < len(obs.circles):
             events.append(f"invalid_circles: dropped {len(obs.circles) - len(circles)}")
-        return self._solve(t0, x0, circles, events)
+        if self.leg < len(self.legs.pitches) - 1:
+            switched = self._switch(t0, x0, circles, events)
+            if switched is not None:
+                return switched
+        out = self._solve(t0, x0, circles, events)
+        assert out is not None  # relaxed: the chain ends in the safe plan
+        return out
+
+    def _switch(
+        self, t0: float, x0: np.ndarray, circles: tuple[Circle, ...], events: list[str]
+    ) -> ControlOutput | None:
+        """The switching rule (:mod:`rnmpc_verify.pathfollow.switchrule`) from the current leg l:
+        moves to leg l+1 where a route says so; returns leg l+1's output where it took a solve
+        to decide (the ``checked_plan`` route), else None (the caller solves the leg now followed)."""
+        leg = self.leg
+        s = self.legs.errors(x0, leg)[1]
+        route, m = self.setup.rule.route(leg, x0, s)
+        if route == "stay":
+            return None
+        level = "" if m is None else f", x'P_T x = {m.level:.6g}"
+        head = f"leg_switch: {leg} -> {leg + 1} at s = {s:.3f} m"
+        if route != "try":
+            why = {
+                "terminal_set": "from T_l, proved (the certified claims)",
+                "collinear": "collinear legs",
+                "no_plan": "no sampled switching point: at the waypoint, no claim",
+                "window_passed": "past the window, not in T_l and no checked plan of the next leg",
+            }[route]
+            events.append(f"{head} ({why}{level})")
+            if route == "window_passed":
+                events.append(f"leg_switch_unproved: {leg} -> {leg + 1}: outside the certified guarantee")
+            self.leg, self.lam_x, self.lam_g = leg + 1, None, None
+            return None
+        # the state is not proved in T_l: switch only onto a checked plan of leg l+1's OCP
+        kept = (self._prev_inputs, self._shift, self.lam_x, self.lam_g, self._bucket)
+        self.leg, self.lam_x, self.lam_g = leg + 1, None, None
+        trial = [*events, f"{head} (onto a checked plan of leg {leg + 1}{level})"]
+        out = self._solve(t0, x0, circles, trial, relax=False)
+        if out is not None:
+            return out
+        tried = trial[len(events) + 1 :]
+        self._prev_inputs, self._shift, self.lam_x, self.lam_g, self._bucket = kept
+        self.leg = leg
+        events.append(
+            f"leg_switch_deferred: {leg} -> {leg + 1} at s = {s:.3f} m: not in T_l{level} and no "
+            f"checked plan of leg {leg + 1} ({'; '.join(tried) or 'no answer'})"
+        )
+        return None
 
     def _solve(
-        self, t0: float, x0: np.ndarray, circles: tuple[Circle, ...], events: list[str]
-    ) -> ControlOutput:
+        self, t0: float, x0: np.ndarray, circles: tuple[Circle, ...], events: list[str], relax: bool = True
+    ) -> ControlOutput | None:
+        """Leg ``self.leg``'s OCP through the fallback chain; with ``relax`` False, only a checked
+        answer of the corridor OCP (None where there is none: no rejoin, no fallback plan)."""
         relevant, extra = self._select_circles(x0, circles, events)
         M = next(b for b in self.buckets if b >= len(relevant))
         if M != self._bucket:  # multipliers belong to one slot count
@@ -277,6 +339,8 @@ class PathFollowingRNMPC:
                 p[3 + 3 * m : 6 + 3 * m] = (x0[0] + 1e5, x0[1], 0.0)
         ans, solves, spent = certified_chain(self, tr, M, x0, p, lbg, ubg, True, relevant, extra, events)
         status = "ok"
+        if ans is None and not relax:
+            return None
         if ans is None and solves > 0:
             # the corridor OCP has no checked answer (no solver runs where step 1 is proved
             # infeasible): rejoin with the corridor and terminal rows free (obstacles, U and

@@ -2,8 +2,8 @@
 design, on the same world under the same heave.
 
 Let e be the cross-track error n . (p - p_l) to the leg a controller follows (the loop's active
-leg for the paper formulation; for the path-following one, the leg of its switching rule,
-``control.pathfollow.follow_leg``, replayed on the logged states), e_bar the corridor whose
+leg for the paper formulation; for the path-following one, the leg its switching rule chose,
+read from the run's ``leg_switch`` events by ``control.pathfollow.legs_followed``), e_bar the corridor whose
 |e_k| <= e_bar (k >= 1) ``pathfollow.iss`` certifies, and d_min the safety distance (31).
 
 ===========================  ==============================================  ==================
@@ -117,14 +117,9 @@ def _legs_followed(design: Design, traj: Any) -> np.ndarray:
     wp = np.asarray(traj.waypoint)[idx].astype(int)
     if not design.formulation.path_following:
         return wp
-    from ..control.pathfollow import Legs, follow_leg, path_setup
+    from ..control.pathfollow import legs_followed
 
-    legs, sw = Legs.of(design), path_setup(design, "structural").switch_points
-    out, leg = np.empty(len(wp), dtype=int), 0
-    for k, x in enumerate(traj.states_ctrl):
-        leg = follow_leg(legs, sw, leg, int(wp[k]), x)
-        out[k] = leg
-    return out
+    return legs_followed(design, traj)
 
 
 def cross_track(design: Design, traj: Any) -> tuple[float, float]:

@@ -14,7 +14,7 @@ import pytest
 import sympy as sp
 
 from rnmpc_verify.control.base import Circle, Observation
-from rnmpc_verify.control.pathfollow import Legs, PathFollowingRNMPC, follow_leg, path_setup
+from rnmpc_verify.control.pathfollow import Legs, PathFollowingRNMPC, follow_leg, legs_followed, path_setup
 from rnmpc_verify.control.rnmpc import RNMPC
 from rnmpc_verify.control.solvers import Solve, SolverSet
 from rnmpc_verify.design import Design, load_preset
@@ -196,40 +196,102 @@ def test_an_empty_corridor_is_infeasible_every_call() -> None:
     assert any(e.startswith("infeasible:") for e in out.events)
 
 
-def test_leg_switch_rule(design) -> None:
-    """Switch from leg l to l+1 at s >= s_sw(l), never behind the loop's waypoint index."""
+def _level(design: Design, x, leg: int) -> tuple[float, float]:  # noqa: ANN001
+    """(s, xi^T P_T xi) of x for leg ``leg``, in numpy (the file's P_T), independent of the rule."""
     legs = Legs.of(design)
+    e, s, psi = legs.errors(np.asarray(x, float), leg)
+    xi = np.array([e, psi])
+    return s, float(xi @ np.array(design.formulation.terminal_set) @ xi)
+
+
+def _window_state(design: Design, level: float, ds: float = 1.0) -> np.ndarray:
+    """A state of leg 0 (level) at s = s_sw + ds, psi = 0, with xi^T P_T xi = level (e < 0)."""
+    legs = Legs.of(design)
+    end, sw = legs.ends[0], path_setup(design).switch_points[0]
+    e = -math.sqrt(level / design.formulation.terminal_set[0][0])
+    return np.array([end[0] + sw + ds, end[1] + e, 0.0])
+
+
+def test_leg_switch_rule(design) -> None:
+    """The rule of pathfollow.switchrule: in the window [s_sw, s_sw + W] switch from a state
+    proved in T_l, try the next leg from one outside it, stay before the window, and switch (as
+    unproved) past it; never behind the loop's waypoint index."""
+    legs, rule = Legs.of(design), path_setup(design).rule
     sw = path_setup(design).switch_points
     assert all(s is not None and s < 0 for s in sw)
-    end = legs.ends[0]
-    before = np.array([end[0] + sw[0] - 1.0, end[1], 0.0])
-    after = np.array([end[0] + sw[0] + 1.0, end[1], 0.0])
-    assert follow_leg(legs, sw, 0, 0, before) == 0
-    assert follow_leg(legs, sw, 0, 0, after) == 1
-    assert follow_leg(legs, sw, 0, 2, before) == 2  # the loop moved on: follow it
-    assert follow_leg(legs, sw, 3, 3, after) == 3  # the last leg has no successor
+    w = (design.limits.surge_max + design.limits.heave_max) * design.mpc.dt
+    cases = {
+        "terminal_set": _window_state(design, 0.5),
+        "try": _window_state(design, 1.5),
+        "stay": _window_state(design, 0.5, ds=-1.0),
+        "window_passed": _window_state(design, 0.5, ds=w + 1.0),
+    }
+    for want, x in cases.items():
+        s, level = _level(design, x, 0)
+        route, m = rule.route(0, x, s)
+        assert route == want, (want, route, m)
+        assert m is not None and m.in_terminal_set == (level <= 1) and abs(m.level - level) < 1e-9
+    assert follow_leg(legs, 0, 2) == 2  # the loop moved on: follow it
+    assert follow_leg(legs, 3, 3) == 3
+    assert follow_leg(legs, len(legs.pitches) + 2, 0) == len(legs.pitches) - 1  # no leg past the last
     ctrl = _ctrl(design)
-    out = ctrl(_obs(after))
-    assert ctrl.leg == 1 and any(e.startswith("leg_switch: 0 -> 1") for e in out.events)
+    out = ctrl(_obs(cases["terminal_set"]))
+    assert ctrl.leg == 1 and any(e.startswith("leg_switch: 0 -> 1") and "from T_l" in e for e in out.events)
+
+
+class FailingOnLeg(SolverSet):
+    """Every solve of the OCP of the leg with pitch ``theta`` fails (p[2] is the followed leg's
+    pitch); the others are solved."""
+
+    def __init__(self, theta: float) -> None:
+        super().__init__(None)
+        self.theta = theta
+
+    def solve(self, stage, kind, problem, key, w0, p, *rest):  # noqa: ANN001, ANN201
+        if float(p[2]) == self.theta:
+            return Solve(None, None, None, "injected failure", 0.0)
+        return super().solve(stage, kind, problem, key, w0, p, *rest)
+
+
+def test_a_state_outside_T_in_the_window_switches_only_onto_a_checked_plan(design) -> None:
+    """xi^T P_T xi = 1.5 in the switching window (the premise of the leg-switch claims broken, as
+    the closed loop breaks it): the controller moves to leg 1 only with an ok answer of leg 1's OCP
+    that meets every row (re-checked independently); where leg 1 has none, it stays on leg 0,
+    whose OCP is still feasible there (status ok, every row of leg 0). The old rule switched at
+    s >= s_sw whatever the state, onto the rejoin."""
+    x = _window_state(design, 1.5)
+    assert _level(design, x, 0)[1] > 1
+    ctrl = _ctrl(design)
+    out = ctrl(_obs(x))
+    assert ctrl.leg == 1 and out.status == "ok"
+    assert any("onto a checked plan of leg 1" in e for e in out.events)
+    assert independent_violation(design, ctrl, x, out.plan, out.plan_inputs, leg=1) <= TOL
+
+    theta1 = float(Legs.of(design).pitches[1])
+    ctrl = _ctrl(design, solvers=FailingOnLeg(theta1))
+    out = ctrl(_obs(x))
+    assert ctrl.leg == 0 and out.status == "ok", out.events
+    assert any(e.startswith("leg_switch_deferred: 0 -> 1") for e in out.events)
+    assert independent_violation(design, ctrl, x, out.plan, out.plan_inputs, leg=0) <= TOL
+    # past the window the rule switches anyway, and says it is outside the guarantee
+    w = (design.limits.surge_max + design.limits.heave_max) * design.mpc.dt
+    out = ctrl(_obs(_window_state(design, 1.5, ds=w + 1.0)))
+    assert ctrl.leg == 1 and out.status != "ok"
+    assert any(e.startswith("leg_switch_unproved: 0 -> 1") for e in out.events)
 
 
 def test_closed_loop_outputs_are_checked_or_fallbacks(design) -> None:
     """Property: in closed loop on the preset world under held +w_bar (25 s: the first level leg,
     its switch and the ramp over the first seamount), every "ok" output meets every row and every
     "rejoin" output the obstacle, U and theta_bar rows, by the independent re-check on the leg the
-    switching rule gives at that step (replayed), against the circles the controller had."""
+    switching rule chose at that step (its events), against the circles the controller had."""
     from rnmpc_verify.sim import SimOptions, simulate
     from rnmpc_verify.sim.disturbance import make_disturbance
 
     ctrl = _ctrl(design)
     dist = make_disturbance(design, kind="constant", amplitude=design.limits.heave_max)
     tr = simulate(design, ctrl, disturbance=dist, options=SimOptions(t_max=26.0))
-    legs, sw = Legs.of(design), path_setup(design).switch_points
-    idx = np.minimum(np.searchsorted(tr.t, tr.t_ctrl, side="left"), len(tr.t) - 1)
-    followed, leg = [], 0
-    for k, x in enumerate(tr.states_ctrl):
-        leg = follow_leg(legs, sw, leg, int(np.asarray(tr.waypoint)[idx[k]]), x)
-        followed.append(leg)
+    followed = legs_followed(design, tr)
     assert followed[0] == 0 and len(set(followed)) >= 2  # a leg switch inside the run
     seen = set(tr.status)
     assert "ok" in seen and seen <= {"ok", "rejoin", "shifted_plan", "safe_stop"}
