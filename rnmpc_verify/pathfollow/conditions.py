@@ -14,9 +14,11 @@ pathfollow.recursive_feasibility        per leg: u_r in U, f(T) in T ~ D, |K xi|
 pathfollow.iss                          |e_k| <= e_bar for k >= 1, and Delta J <=       closed form
                                         -L + sigma: J decreases outside               + certificates
                                         D_pf = {q_e e^2 + q_psi psi^2 <= sigma}
-pathfollow.leg_switch                   every consecutive pair: the plan from T_l at   certificates
-                                        the switching point is feasible for leg l+1
-                                        (:mod:`.legswitch`)
+pathfollow.leg_switch                   every consecutive pair: the plan from T_l in   certificates
+                                        the window [s_sw, s_sw + W] is feasible for    + closed form
+                                        leg l+1 (:mod:`.legswitch`); the window ends
+                                        before the arrival disc; the loop checks
+                                        xi in T_l (:mod:`.switchrule`)
 =====================================  ==========================================  ===========
 
 Readings: ``structural`` uses the tightening this formulation's error map gives (r_i = i gamma:
@@ -393,15 +395,16 @@ def _switch(design: Design, reading: str) -> tuple[list[dict[str, Any]], list[Fo
                     }
                 )
                 continue
-            r_d = design.mission.arrival_radius
-            if r_d > abs(plan.s_sw):
+            r_d, g_w = design.mission.arrival_radius, design.limits.heave_max * design.mpc.dt
+            if not _window_before_arrival(design, plan.s_sw):
                 pairs.append(
                     {
                         **info,
                         **plan.to_json(),
-                        "reason": f"the arrival radius R_d = {r_d:g} m exceeds |s_sw| = "
-                        f"{abs(plan.s_sw):g} m: the loop's waypoint index may switch legs before "
-                        "the switching window",
+                        "reason": f"the arrival radius R_d = {r_d:g} m reaches the switching window: "
+                        f"s_sw + W + w_bar dt = {plan.s_sw + _window(design) + g_w:g} m is not "
+                        f"below -R_d, so the loop's waypoint index may switch legs inside the window, "
+                        "from a state the switching rule has not checked",
                         "claims": [],
                     }
                 )
@@ -421,6 +424,31 @@ def _switch(design: Design, reading: str) -> tuple[list[dict[str, Any]], list[Fo
     return pairs, probs
 
 
+def _window(design: Design) -> float:
+    """W = (u_bar + w_bar) dt: the most s advances in a control interval."""
+    return (design.limits.surge_max + design.limits.heave_max) * design.mpc.dt
+
+
+def _window_before_arrival(design: Design, s_sw: float) -> bool:
+    """s_sw + W + w_bar dt < -R_d, exactly (the file's decimals; R_d the larger of its decimal and
+    its float): a sample in the window [s_sw, s_sw + W] was preceded by an interval whose plant
+    states all had s <= s_sw + W + w_bar dt (s_dot = u cos psi + w sin psi >= -w_bar for u >= 0 and
+    |psi| < 90 deg, which |theta| <= theta_bar and theta_bar + |theta_l| < 90 deg give), so farther
+    than R_d from the waypoint: the loop's waypoint index has not moved on, and only the switching
+    rule decides inside the window."""
+    from fractions import Fraction
+
+    th = design.mission.reference_pitches()
+    if not (design.limits.pitch_max + max(abs(x) for x in th) < math.pi / 2):
+        return False
+
+    lim, dt = design.limits, Fraction(repr(float(design.mpc.dt)))
+    u, w = (Fraction(repr(float(v))) for v in (lim.surge_max, lim.heave_max))
+    r_d = design.mission.arrival_radius
+    r = max(Fraction(repr(float(r_d))), Fraction(float(r_d)))
+    return Fraction(repr(float(s_sw))) + (u + w) * dt + w * dt < -r
+
+
 def _num(x: Any) -> float:
     """A sup bound as a float (the document spells -inf as a string)."""
     return -math.inf if x == "-inf" else float(x)
@@ -429,8 +457,11 @@ def _num(x: Any) -> float:
 def leg_switch(
     design: Design, reading: str, engines: dict[str, Any], margin: float | None = None
 ) -> ReadingResult:
-    """pathfollow.leg_switch: for every consecutive pair, the switch at s >= s_sw meets only
-    states from which leg l+1's OCP is feasible (:mod:`.legswitch`).
+    """pathfollow.leg_switch: for every consecutive pair, every state of T_l in the window
+    [s_sw, s_sw + W] has a feasible plan of leg l+1's OCP (:mod:`.legswitch`), and the window ends
+    before the loop's arrival disc. The switching rule (:mod:`.switchrule`) checks T_l and the
+    window in the loop, so no switch rests on an assumed state: from any other state it switches
+    only onto a checked plan of leg l+1, and past the window it says the switch is unproved.
 
     A refuted claim refutes the candidate plan only, not the switch (another plan may exist):
     the verdict is then inconclusive. It fails outright, in closed form, when a tightened
@@ -447,6 +478,9 @@ def leg_switch(
         "tightening": list(radii),
         "blocking": t.blocking,
         "margin_units": "smallest certified room, normalised (1 - g/bound)",
+        "switch_rule": "in [s_sw, s_sw + W]: from xi in T_l (checked in the loop, arb) by these claims, "
+        "else onto a checked plan of leg l+1, else stay on leg l; past the window: leg_switch_unproved",
+        "window_width": _window(design),
     }
     if empty:
         values["empty_corridor_steps"] = empty

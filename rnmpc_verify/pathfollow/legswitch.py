@@ -2,10 +2,13 @@
 region of leg l+1 (the OCP of leg l+1 has a feasible plan from every such state).
 
 Let Delta = theta_{l+1} - theta_l, T_l the terminal set in leg l's frame, s_sw < 0 the switching
-point (along-track, before waypoint l), and the switching rule: switch at the first sample with
-s >= s_sw. The RNMPC of leg l may use any surge up to u_bar, so s advances by at most
-(u_bar + w_bar) dt per step: s in [s_sw, s_sw + (u_bar + w_bar) dt) and, in leg l+1's frame
-(:func:`.dynamics.switch_map`), e' = e cos Delta + s sin Delta, psi' = psi - Delta.
+point (along-track, before waypoint l) and W = (u_bar + w_bar) dt. The claims speak of every state
+with xi in T_l and s in the window [s_sw, s_sw + W]; in leg l+1's frame
+(:func:`.dynamics.switch_map`), e' = e cos Delta + s sin Delta, psi' = psi - Delta. They assume
+nothing of the closed loop: the switching rule (:mod:`.switchrule`) switches on these claims only
+where it has checked both facts in the loop (the first sample with s >= s_sw lies in the window,
+since s advances at most W a step; the state there need not be in T_l, and then the rule does
+not rest on these claims).
 
 =================================  ===============================================  ===========
 symbol                              meaning                                          code

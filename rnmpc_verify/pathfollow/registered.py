@@ -148,8 +148,10 @@ CONDITIONS = (
         "pathfollow.leg_switch",
         "Leg switch for every consecutive pair",
         "path following (switch of legs, Eq. (1))",
-        "from every state of T_l met in the switching window of leg l, leg l+1's OCP has a "
-        "feasible plan (the state is in T_l there: the rule's premise, not proved here)",
+        "from every state of T_l in the switching window [s_sw, s_sw + W] of leg l, leg l+1's OCP "
+        "has a feasible plan, and the window ends before the loop's arrival disc; the switching "
+        "rule checks xi in T_l in the loop, and from any other state switches only onto a checked "
+        "plan of leg l+1 (past the window: reported leg_switch_unproved, outside this guarantee)",
         depends_on=("pathfollow.recursive_feasibility",),
         readings=_STRUCTURAL,
         function="leg_switch",

@@ -6,9 +6,10 @@ radius, d_min the safety distance of (12), v_max = sqrt(u_bar^2 + w_bar^2) the p
 (:func:`..theory.eq33.speed_bound`), W = (u_bar + w_bar) dt the switching window, s_sw(l) <= 0 the
 switching point of the pair (l, l+1) (:func:`.legswitch.plan_switch`; 0 where none), and N the
 horizon, R_d the arrival radius. While the vehicle follows leg l (length L_l, frame of Eq. 1)
-its samples have |e| <= e_bar, and along-track s <= L_l + s_sw(l) + W (it switches at the first
-sample with s >= s_sw(l), and s advances at most W a step; on the last leg the loop ends the run
-within R_d + v_max dt past the waypoint). It entered the leg within |s_sw(l-1)| + W + e_bar of
+its samples have |e| <= e_bar, and along-track s <= L_l + s_sw(l) + W (the switching rule,
+:mod:`.switchrule`, leaves leg l at the latest at the first sample past s_sw(l) + W, whether or
+not it could prove that switch; on the last leg the loop ends the run within R_d + v_max dt past
+the waypoint). It entered the leg within |s_sw(l-1)| + W + e_bar of
 waypoint l-1 (or, where the loop's waypoint index moved it on, within R_d + v_max dt), so
 s >= -back_l while it does not fall back behind that point: a **premise**, not proved (the
 conditions bound (e, psi), not progress; u may be u_min), checked on the closed-loop runs.

@@ -305,3 +305,44 @@ def test_closed_loop_outputs_are_checked_or_fallbacks(design) -> None:
             loose = free.replace("formulation.terminal_set", [[1e-12, 0.0], [0.0, 1e-12]])
             assert independent_violation(loose, ctrl, tr.states_ctrl[k], plan, inputs, circles, followed[k]) <= TOL, k
         assert np.allclose(tr.inputs[k], inputs[0]), k
+
+
+def test_closed_loop_switches_from_outside_T_are_onto_checked_plans(design) -> None:
+    """Property: under random piecewise-constant +-w_bar heave (profiles that met the window
+    outside T_l when this was written), every leg switch is proved: from a state in T_l with s in
+    [s_sw, s_sw + W] (numpy, independent of the rule), or onto an ok answer of the new leg that
+    meets every row (re-checked independently); none is unproved. At least one switch starts
+    outside T_l: the premise the old claim assumed is broken by the closed loop, and covered."""
+    from rnmpc_verify.sim import SimOptions, simulate
+    from rnmpc_verify.sim.disturbance import Disturbance
+
+    w = (design.limits.surge_max + design.limits.heave_max) * design.mpc.dt
+    sw = path_setup(design).switch_points
+    ctrl = _ctrl(design)
+    outside = 0
+    for seed, hold in ((15, 1.0), (17, 3.0), (23, 1.0)):
+        rng = np.random.default_rng(seed)
+        vals = tuple(float(v) for v in rng.choice([-1.0, 1.0], size=120) * design.limits.heave_max)
+        ctrl.reset()
+        tr = simulate(
+            design,
+            ctrl,
+            disturbance=Disturbance(kind="sequence", amplitude=design.limits.heave_max, values=vals, dt=hold),
+            options=SimOptions(t_max=60.0),
+        )
+        assert not any(e.detail.startswith("leg_switch_unproved") for e in tr.events)
+        followed = legs_followed(design, tr)
+        for k in np.flatnonzero(np.diff(followed)) + 1:
+            old, new = int(followed[k - 1]), int(followed[k])
+            assert new == old + 1
+            s, level = _level(design, tr.states_ctrl[k], old)
+            assert sw[old] <= s <= sw[old] + w, (k, s)
+            if level > 1:
+                outside += 1
+                plan = tr.plans[k][: design.mpc.horizon + 1]
+                inputs = tr.plan_inputs[k][: design.mpc.horizon]
+                circles = tuple(Circle(x, z, r) for kk, x, z, r in tr.circles if int(kk) == k)
+                assert tr.status[k] == "ok", k
+                viol = independent_violation(design, ctrl, tr.states_ctrl[k], plan, inputs, circles, new)
+                assert viol <= TOL, k
+    assert outside >= 1
