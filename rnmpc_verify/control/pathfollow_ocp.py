@@ -16,7 +16,7 @@ L = q_e e^2 + q_psi psi^2 + r_u (u - u_r)^2  stage cost: q_e, q_psi, r_q of     
 + r_q q^2                                   ``pathfollow.synthesis.stage_weights``, r_u = R_11
 V = xi_N^T P_V xi_N                         terminal cost (``[formulation].terminal_cost``)   ``cost``
 |e_i| <= e_bar - r_i, i = 1..N-1            the tightened corridor X_i                        ``ig_corr``
-(xi_N +- (gamma, 0))^T P_T (...) <= 1       xi_N in T ~ D, gamma = dt w_bar                   ``ig_term``
+(xi_N +- (gamma, 0))^T P_T (...) <= 1       xi_N in T ~ D, gamma = pathfollow.dynamics.gamma``ig_term``
 dist(x_i, slot m) >= rr_m + r_i, i = 1..N   obstacle rows (31), tightened by the same r_i     ``ig_obs``
 |theta_i| <= theta_bar                      pitch (13): psi is exact under heave, no          ``lbx``/``ubx``
                                             tightening
@@ -93,6 +93,7 @@ class PathTranscription(PlanLayout):
     ) -> None:
         import casadi as ca
 
+        from ..pathfollow.dynamics import gamma as vehicle_gamma
         from ..pathfollow.synthesis import stage_weights
 
         sh = Shooting(design, max_circles)
@@ -110,7 +111,8 @@ class PathTranscription(PlanLayout):
         cost += ca.bilin(pv, xi_n, xi_n)
         gaps = sh.dynamics_gaps()
         clear = sh.clearance_rows(radii)
-        gamma = design.limits.heave_max * design.mpc.dt
+        # the vehicle's one-step error (heave and the held-input flow), as the claims use it
+        gamma = vehicle_gamma(design)
         g: list[Any] = []
         obs_rows: list[list[int]] = []
         corr_rows: list[int] = []

@@ -2,7 +2,9 @@
 
 Let xi = (e, psi), T = {xi^T P_T xi <= 1}, K = (k_e, k_psi), u_r the cruise surge, and the
 Euler map of :mod:`.dynamics` with u = u_r, q = K xi: e+ = e - dt u_r sin psi + d,
-psi+ = psi + dt K xi, where d = dt w cos psi and |d| <= dt w_bar. Every number is the exact
+psi+ = psi + dt K xi, where |d| <= gamma, the vehicle's one-step error (:func:`.dynamics.gamma`:
+the heave's dt w_bar plus the held-input flow's u_bar q_bar dt^2 / 2, so the claims hold for the
+continuous plant (2) with zero-order-hold inputs; psi+ is exact for it). Every number is the exact
 rational of its decimal (the values a repaired design file holds).
 
 ==============================  ===============================================  ============
@@ -40,6 +42,7 @@ from flint import arb
 
 from ..certify.problem import ForallProblem
 from ..design import Design
+from .dynamics import gamma_exact
 from .synthesis import TerminalIngredients, stage_weights
 
 __all__ = ["E", "PSI", "D", "SIN", "forall_problems", "sector_fact", "SectorFact", "rational"]
@@ -86,7 +89,7 @@ def forall_problems(
     """(label, problem) for every claim of the module table."""
     dt = rational(design.mpc.dt)
     ur = rational(ti.cruise_speed)
-    w_bar = rational(design.limits.heave_max)
+    gam = gamma_exact(design)
     ke, kp = (rational(g) for g in ti.gain)
     pt, pv = _mat(ti.terminal_set), _mat(ti.terminal_cost)
     q_e, q_p, r_q = (rational(v) for v in stage_weights(design))
@@ -109,10 +112,10 @@ def forall_problems(
             ForallProblem(
                 name="pathfollow.invariance",
                 variables=(E, PSI, D),
-                box=(*box2, (-dt * w_bar, dt * w_bar)),
+                box=(*box2, (-gam, gam)),
                 objective=sp.expand((nxt.T * pt * nxt)[0] - 1),
                 constraints=(in_t, in_sector),
-                description="xi in T, |d| <= dt w_bar => xi+ in T (robust invariance; f(T) in T ~ D)",
+                description="xi in T, |d| <= gamma => xi+ in T (robust invariance; f(T) in T ~ D)",
             ),
         )
     )

@@ -1,8 +1,9 @@
 """The conditions of the path-following formulation: the analogues of Theorems 1-3.
 
-Let T be the terminal set of :mod:`.synthesis`, D = [-gamma, gamma] x {0} with gamma = dt w_bar
-the heave step on xi = (e, psi), e_bar the cross-track corridor of the OCP (|e| <= e_bar), N the
-horizon, r_i the tightening of |e| at prediction step i.
+Let T be the terminal set of :mod:`.synthesis`, D = [-gamma, gamma] x {0} with gamma = w_bar dt
++ u_bar q_bar dt^2 / 2 the vehicle's one-step error on xi = (e, psi) (the heave step plus the
+sampled plant's held-input term, :func:`.dynamics.gamma`), e_bar the cross-track corridor of the
+OCP (|e| <= e_bar), N the horizon, r_i the tightening of |e| at prediction step i.
 
 =====================================  ==========================================  ===========
 id                                      statement                                    evidence
@@ -20,7 +21,10 @@ pathfollow.leg_switch                   every consecutive pair: the plan from T_
 =====================================  ==========================================  ===========
 
 Readings: ``structural`` uses the tightening this formulation's error map gives (r_i = i gamma:
-the heave enters e additively and psi is exact, :func:`.dynamics.prediction_error_growth`);
+the heave enters e additively and psi is exact, :func:`.dynamics.prediction_error_growth`, and
+the vehicle's held-input flow adds at most u_bar q_bar dt^2 / 2 per step without breaking either
+fact, :func:`.dynamics.sampled_structure`; so every claim here is about the continuous plant (2)
+with zero-order-hold inputs, not only about the Euler model (4));
 ``literal`` uses Remark 3's radii gamma (L_f^i - 1)/(L_f - 1) with L_f = 1 + u_bar dt.
 Recursive feasibility follows [26]'s shifted candidate: the shifted plan from the measured state
 differs from the old prediction by the same d in e at every step (the e-map does not depend on
@@ -58,6 +62,7 @@ from ..theory.common import ReadingResult, check_reading
 from ..theory.condition import found_room
 from ..theory.exact import exact_deg, legs_exact
 from .certificates import PSI, forall_problems, rational, sector_fact
+from .dynamics import gamma, gamma_exact
 from .registered import PROBLEM_BUDGET_S
 from .synthesis import TerminalIngredients, partial_ingredients, stage_weights, synthesize
 
@@ -209,7 +214,7 @@ def _refuted(engines: dict[str, Any], t: Terminal, labels: tuple[str, ...]) -> b
 def tightening(design: Design, reading: str) -> tuple[float, ...]:
     """r_i, i = 0..N: the |e| tightening at prediction step i (see the module's readings)."""
     check_reading(reading)
-    g = design.limits.heave_max * design.mpc.dt
+    g = gamma(design)
     n = design.mpc.horizon
     if reading == "structural":
         return tuple(i * g for i in range(n + 1))
@@ -319,7 +324,8 @@ def recursive_feasibility(
 def iss(design: Design, reading: str, engines: dict[str, Any], margin: float | None = None) -> ReadingResult:
     """pathfollow.iss: |e_k| <= e_bar for k >= 1 under recursive feasibility, and the ISS-Lyapunov
     decrease Delta J <= -L + sigma (sigma -> 0 with gamma) with
-    sigma = (N-1) q_e (2 e_bar gamma + gamma^2) + 2 gamma max_T |(P_V xi)_e| + (P_V)_ee gamma^2."""
+    sigma = (N-1) q_e (2 e_bar gamma + gamma^2) + 2 gamma max_T |(P_V xi)_e| + (P_V)_ee gamma^2,
+    gamma the vehicle's one-step error (:func:`.dynamics.gamma`, sampled plant included)."""
     t = terminal(design)
     rf = recursive_feasibility(design, reading, engines, margin)
     values: dict[str, Any] = {
@@ -332,7 +338,7 @@ def iss(design: Design, reading: str, engines: dict[str, Any], margin: float | N
         return ReadingResult(INCONCLUSIVE, values, None, engines)
     ti = t.ingredients
     q_e, _, _ = stage_weights(design)
-    g = design.limits.heave_max * design.mpc.dt
+    g = gamma(design)
     n = design.mpc.horizon
     e_bar = corridor(design, ti)
     pv = np.array(ti.terminal_cost)
@@ -493,7 +499,7 @@ def evaluate(design: Design, cid: str, reading: str, budget_s: float = PROBLEM_B
 
 
 def _exact_tightening(design: Design, reading: str) -> list[sp.Expr]:
-    g = rational(design.limits.heave_max) * rational(design.mpc.dt)
+    g = gamma_exact(design)
     n = design.mpc.horizon
     if reading == "structural":
         return [i * g for i in range(n + 1)]

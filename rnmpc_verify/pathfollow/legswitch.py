@@ -20,6 +20,9 @@ rate                                |K xi'_k| <= q_bar on the "K" steps         
 terminal                            xi'_m + (+-gamma, 0) in T (xi'_m in T ~ D)          in ``objective``
 =================================  ===============================================  ===========
 
+gamma is the vehicle's one-step error (:func:`.dynamics.gamma`: heave plus the held-input term of
+the sampled plant), the same D as the terminal claims.
+
 From step m on the plan is the terminal law inside T ~ D, which keeps it there, admissible and
 inside X_{N-1} (the certified invariance, rate, pitch claims and T in X_{N-1} of
 :func:`.conditions.recursive_feasibility`). The clip is written only on the steps where the law
@@ -47,6 +50,8 @@ import sympy as sp
 from ..certify.problem import ForallProblem
 from ..design import Design
 from .certificates import rational
+from .dynamics import gamma as vehicle_gamma
+from .dynamics import gamma_exact
 from .synthesis import TerminalIngredients
 
 __all__ = ["leg_pitches_exact", "SwitchPlan", "plan_switch", "switch_problems", "candidate", "SIGMA"]
@@ -137,7 +142,7 @@ def _sampled_plan(
     th = design.mission.reference_pitches()
     delta = th[j + 1] - th[j]
     dt, n = design.mpc.dt, design.mpc.horizon
-    gamma = design.limits.heave_max * dt
+    gamma = vehicle_gamma(design)
     q_bar = design.limits.pitch_rate_max
     pt = np.array(ti.terminal_set)
     ke, kp = ti.gain
@@ -213,7 +218,7 @@ def switch_problems(
     cd, sd = (sp.radsimp(sp.expand_trig(f(delta))) for f in (sp.cos, sp.sin))
     dt = rational(design.mpc.dt)
     n = design.mpc.horizon
-    gamma = rational(design.limits.heave_max) * dt
+    gamma = gamma_exact(design)
     pt = sp.Matrix([[rational(v) for v in row] for row in ti.terminal_set])
     gain = (rational(ti.gain[0]), rational(ti.gain[1]))
     win = (rational(design.limits.surge_max) + rational(design.limits.heave_max)) * dt

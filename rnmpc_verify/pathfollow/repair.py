@@ -102,7 +102,8 @@ def _changes(
             "from": None,
             "to": corr,
             "reason": "the OCP's cross-track constraint |e| <= e_bar: the terminal set must fit inside it "
-            "less the tightening (N-1) w_bar dt, and every leg switch's plan inside it less r_k; the "
+            "less the tightening (N-1) gamma (gamma = w_bar dt + u_bar q_bar dt^2/2: heave plus the "
+            "sampled plant's held-input term), and every leg switch's plan inside it less r_k; the "
             "smallest tried that lets every condition hold" + why_c,
         },
         {

@@ -4,7 +4,9 @@ Error state xi = (e, psi), terminal law u = u_r, q = K xi, Euler map (:mod:`.dyn
 e+ = e - dt u_r sin psi + dt w cos psi, psi+ = psi + dt K xi. With sin psi = sigma psi and
 sigma in [sigma_s, 1] on |psi| <= psi_s (sigma_s = sin(psi_s)/psi_s), the map is in the polytope
 with vertices A(sigma) = [[1, -dt u_r sigma], [0, 1]] + B K, B = (0, dt), and the heave term
-d = dt w cos psi in [-dt w_bar, dt w_bar] enters along E = (1, 0).
+d in [-gamma, gamma] enters along E = (1, 0), gamma = w_bar dt + u_bar q_bar dt^2 / 2 the
+vehicle's one-step error (the heave term dt w cos psi and the held-input flow's defect,
+:func:`.dynamics.gamma`).
 
 ========================  =================================================  ==================
 symbol                     meaning                                            code
@@ -12,7 +14,7 @@ symbol                     meaning                                            co
 T = {xi^T P_T xi <= 1}     terminal set (robustly invariant)                  ``terminal_set``
 Q_T = P_T^-1, Y = K Q_T    the SDP's variables                                :func:`_invariance_sdp`
 lambda, mu                 S-procedure multipliers: A^T P A - lambda P,        ``lam``, ``mu``
-                           lambda + mu (dt w_bar)^2 <= 1
+                           lambda + mu gamma^2 <= 1
 |K xi| <= q_bar on T       [[q_bar^2, Y], [Y^T, Q_T]] >= 0                    :func:`_invariance_sdp`
 |psi| <= psi_s on T        (Q_T)_22 <= psi_s^2 (also pitch: theta_l + psi)     :func:`_invariance_sdp`
 V = xi^T P_V xi            terminal cost: V(xi+) - V(xi) + L <= 0 nominally    :func:`_decrease_sdp`
@@ -33,6 +35,7 @@ import numpy as np
 
 from ..design import Design
 from ..errors import SolverError
+from .dynamics import gamma
 
 __all__ = [
     "TerminalIngredients",
@@ -92,9 +95,9 @@ def _vertices(dt: float, u_r: float, sector: float) -> list[np.ndarray]:
 
 def cross_track_cap(design: Design) -> float | None:
     """The largest |e| the terminal set may reach: the corridor less the structural tightening
-    (N - 1) dt w_bar of the last predicted state (None when the design sets no corridor)."""
+    (N - 1) gamma of the last predicted state (None when the design sets no corridor)."""
     c = design.formulation.corridor
-    return None if c is None else c - (design.mpc.horizon - 1) * design.mpc.dt * design.limits.heave_max
+    return None if c is None else c - (design.mpc.horizon - 1) * gamma(design)
 
 
 def _invariance_sdp(
@@ -103,7 +106,7 @@ def _invariance_sdp(
     import cvxpy as cp
 
     dt = design.mpc.dt
-    d_bar = dt * design.limits.heave_max * (1 + SYNTH_SLACK)
+    d_bar = gamma(design) * (1 + SYNTH_SLACK)
     q_bar = design.limits.pitch_rate_max * (1 - SYNTH_SLACK)
     psi_max = min(sector, leg_pitch_bound(design)) * (1 - SYNTH_SLACK)
     qs = cp.Variable((2, 2), symmetric=True)
