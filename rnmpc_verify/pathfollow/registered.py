@@ -18,7 +18,13 @@ from ..theory.condition import Condition, ForallCondition, ReadingContext, num
 if TYPE_CHECKING:
     from ..certify.problem import ForallProblem
 
-__all__ = ["CONDITIONS", "PathFollowingCondition", "TerrainCondition", "PROBLEM_BUDGET_S"]
+__all__ = [
+    "CONDITIONS",
+    "PathFollowingCondition",
+    "ProgressCondition",
+    "TerrainCondition",
+    "PROBLEM_BUDGET_S",
+]
 
 #: engine work budget per for-all problem [s at nominal rates, certify.work]: the leg-switch
 #: claims settle in under 4000 cells (2 s) and decrease_sector's SOS needs the SDP share after
@@ -110,6 +116,37 @@ class TerrainCondition(Condition):
         return f"{result.verdict}: rho = {num(v.get('rho'))} m, margin {num(result.margin)} m{where}"
 
 
+@dataclass(frozen=True)
+class ProgressCondition(Condition):
+    """The closed-form entry of :mod:`.progress`: a positive floor of the along-track speed on
+    every leg, and the certified arrival times it gives."""
+
+    formulation: str = "path_following"
+    fix_parameters: tuple[str, ...] = ()  # repair raises the surge floor
+
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        from . import progress
+
+        res: ReadingResult = progress.evaluate(ctx.design, ctx.reading)
+        return res
+
+    def fix_judge(self, ctx: ReadingContext) -> tuple[bool, float | None] | None:
+        return None
+
+    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
+        from . import progress
+
+        return progress.exact_margins(ctx.design, ctx.reading)
+
+    def summary(self, result: ReadingResult) -> str:
+        v: dict[str, Any] = result.values
+        if v.get("blocking"):
+            return f"{result.verdict}: {v['blocking']}"
+        times = v.get("arrival_times")
+        last = f", last leg left by t = {num(times[-1])} s" if times else ""
+        return f"{result.verdict}: along-track speed >= {num(result.margin)} m/s{last}"
+
+
 # The formulation's own tightening is the structural bound r_i = i gamma (the constraint
 # tightening uses this formulation's structural error bound); the paper prints none
 # for it, so the literal reading does not apply to the conditions that use the tightening
@@ -157,14 +194,23 @@ CONDITIONS = (
         # not tightened: its 114 claims on the repaired preset, each from ~1e-2 to the 0.24 found,
         # would cost up to 15 000 cells apiece (an hour of check); its pair stays [4.1e-6, 0.255]
     ),
+    ProgressCondition(
+        "pathfollow.progress",
+        "Progress along every leg, and certified arrival times",
+        "path following (along-track rate of (2) on the pitch set (13), inputs (14))",
+        "s_dot >= u_min cos(theta_bar + |theta_l|) - w_bar sin(theta_bar + |theta_l|) > 0 on every leg "
+        "for the sampled plant, so each leg's switching line is crossed by t_l = t_{l-1} + D_l / v_l + dt",
+        depends_on=("pathfollow.iss", "pathfollow.leg_switch"),
+        readings=_STRUCTURAL,
+    ),
     TerrainCondition(
         "pathfollow.terrain_clearance",
         "Every leg's corridor clear of the charted solid",
         "path following (analogue of the keep-out (12), on the chart of [world])",
         "dist(S_l, solid) >= e_bar + v_max dt + R + d_min for every leg l, S_l the leg's line over "
-        "every along-track position its samples and predictions take (premise: no falling back "
-        "behind the point of entry, not proved here)",
-        depends_on=("pathfollow.iss", "pathfollow.leg_switch"),
+        "every along-track position its samples and predictions take (from its point of entry on: "
+        "the along-track floor of pathfollow.progress keeps it from falling back)",
+        depends_on=("pathfollow.iss", "pathfollow.leg_switch", "pathfollow.progress"),
         readings=_STRUCTURAL,
     ),
 )

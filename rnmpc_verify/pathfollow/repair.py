@@ -7,7 +7,10 @@ speeds in that order (smallest corridor first: the tightest cross-track bound), 
 synthesis and the sampled leg switch; the synthesized terminal ingredients are written into the
 file, so the check certifies exactly those numbers; and, where a leg's reach meets the charted
 solid (``pathfollow.terrain_clearance``), waypoints inserted to lift it over (:func:`_lifted`,
-ramps of :data:`RAMPS_DEG` in that order). The chosen design is then checked in full; nothing is
+ramps of :data:`RAMPS_DEG` in that order); and, where the surge bound lets the heave hold the
+vehicle (``pathfollow.progress``: no positive along-track floor, e.g. u_min = 0), a surge floor
+u_min that gives :data:`PROGRESS_SPEED` of certified along-track speed on every leg
+(:func:`_surge_floor`). The chosen design is then checked in full; nothing is
 reported as repaired unless every condition holds. Otherwise the blocking condition is named.
 """
 
@@ -25,16 +28,30 @@ from ..design import Design, design_from_dict
 from ..errors import RnmpcError, SolverError
 from ..progress import Step
 
-__all__ = ["RepairResult", "repair", "write_repair", "to_toml", "CORRIDORS", "SPEED_FACTORS", "RAMPS_DEG"]
+__all__ = [
+    "RepairResult",
+    "repair",
+    "write_repair",
+    "to_toml",
+    "CORRIDORS",
+    "SPEED_FACTORS",
+    "RAMPS_DEG",
+    "PROGRESS_SPEED",
+]
 
-#: corridors tried [m], and cruise speeds as fractions of u_bar, in order.
-CORRIDORS = (25.0, 30.0, 35.0)
+#: corridors tried [m], and cruise speeds as fractions of u_bar, in order (the held-input term of
+#: the sampled plant, u_bar q_bar dt^2 / 2, widens the tightening: 40 m is there for it).
+CORRIDORS = (25.0, 30.0, 35.0, 40.0)
 SPEED_FACTORS = (1.0, 0.9, 0.8)
 #: ramp angles to the leg [deg] tried, in order, where a leg must be lifted over the charted solid
 #: (terrain.lift_legs); the shortest new leg [m]; the clearance the plan keeps beyond rho [m].
 RAMPS_DEG = (15.0, 20.0, 10.0)
 MIN_LEG = 150.0
 LIFT_PAD = 2.0
+#: the certified along-track speed [m/s] a raised surge floor gives on every leg (pathfollow.progress),
+#: and the step [m/s] the floor is rounded up to
+PROGRESS_SPEED = 1.0
+SURGE_STEP = 0.5
 
 
 @dataclass(frozen=True)
@@ -203,6 +220,35 @@ def _lifted(fixed: Design, tell: Callable[[str], None]) -> tuple[Design | None, 
     return None, None, f"pathfollow.terrain_clearance: legs {[b['leg'] for b in bad]} blocked; {why}"
 
 
+def _surge_floor(d: Design) -> tuple[Design, dict[str, Any] | None]:
+    """``d`` itself where pathfollow.progress holds; else d with limits.surge_min raised to the
+    least multiple of :data:`SURGE_STEP` whose along-track floor is :data:`PROGRESS_SPEED` on every
+    leg (u_min cos psi_bar - w_bar sin psi_bar, psi_bar = theta_bar + |theta_l|), and the change."""
+    from .progress import evaluate, surge_floor
+
+    res = evaluate(d, "structural")
+    if res.verdict == "holds":
+        return d, None
+    need = surge_floor(d, PROGRESS_SPEED)
+    u_min = math.ceil(need / SURGE_STEP) * SURGE_STEP
+    u_r = d.formulation.cruise_speed
+    if u_r is None or not (u_min <= u_r):
+        return d, None  # no floor fits below the cruise surge: the full check names progress
+    out = design_from_dict(d.replace("limits.surge_min", u_min).raw, source="repaired.toml")
+    worst = max(abs(math.degrees(t)) for t in d.mission.reference_pitches())
+    change = {
+        "key": "limits.surge_min",
+        "from": d.limits.surge_min,
+        "to": u_min,
+        "reason": f"pathfollow.progress: {res.values.get('blocking', 'no positive along-track floor')}. "
+        f"The floor u_min = {u_min:g} m/s (rounded up to {SURGE_STEP:g} m/s from {need:.4g}) gives "
+        f"s_dot >= u_min cos(theta_bar + |theta_l|) - w_bar sin(theta_bar + |theta_l|) >= "
+        f"{PROGRESS_SPEED:g} m/s on every leg (steepest leg {worst:.2f} deg), hence certified arrival "
+        "times; the cruise surge and the terminal ingredients do not depend on it",
+    }
+    return out, change
+
+
 def repair(
     design: Design, progress: Callable[[str], None] | None = None, budget_s: float | None = None
 ) -> RepairResult:
@@ -227,6 +273,7 @@ def repair(
     tried = []
     u_bar = design.limits.surge_max
     plan = [(c, f) for c in CORRIDORS for f in SPEED_FACTORS if u_bar * f >= design.limits.surge_min]
+    # (a surge floor raised for progress is at most the cruise surge: _surge_floor)
     for i, (corr, f) in enumerate(plan):
         u_r = u_bar * f
         cand = base.replace("formulation.corridor", corr).replace("formulation.cruise_speed", u_r)
@@ -247,10 +294,11 @@ def repair(
         if lifted is None:
             tried[-1]["blocked_by"] = why
             continue
-        fixed = lifted
+        fixed, floor = _surge_floor(lifted)
         tell("repair: full check of the candidate")
         cl = run_checklist(fixed, budget_s=budget_s, fixes=False, progress=tell)
         ch = changes + _changes(fixed, corr, u_r, u_bar, tried) + ([lift] if lift else [])
+        ch += [floor] if floor else []
         if cl.exit_code == 0:
             return RepairResult(fixed, tuple(ch), cl, None, tuple(tried))
         bad = [c for c in cl.conditions if any(r.verdict != "holds" for r in c.readings.values())]

@@ -10,8 +10,9 @@ its samples have |e| <= e_bar, and along-track s <= L_l + s_sw(l) + W (it switch
 sample with s >= s_sw(l), and s advances at most W a step; on the last leg the loop ends the run
 within R_d + v_max dt past the waypoint). It entered the leg within |s_sw(l-1)| + W + e_bar of
 waypoint l-1 (or, where the loop's waypoint index moved it on, within R_d + v_max dt), so
-s >= -back_l while it does not fall back behind that point: a **premise**, not proved (the
-conditions bound (e, psi), not progress; u may be u_min), checked on the closed-loop runs.
+s >= -back_l from then on: it does not fall back behind that point, since its along-track speed
+is at least the positive floor v_l that ``pathfollow.progress`` certifies for the sampled plant
+(:mod:`.progress`; this condition depends on it).
 Between samples it moves at most v_max dt; its (nominal) predictions reach at most N u_bar dt
 further along the leg. So every position it takes lies within h = e_bar + v_max dt of the
 **leg segment**
