@@ -231,10 +231,12 @@ def _args_check(p: argparse.ArgumentParser) -> None:
     design_arg(p)
     p.add_argument(
         "--reading",
-        choices=("literal", "structural", "both"),
-        default="both",
+        choices=("literal", "structural", "sampled", "both", "all"),
+        default="all",
         help="literal: the paper's bounds as printed; structural: the same theorems with bounds "
-        "from the model's structure (which states the heave enters); both (default)",
+        "from the model's structure (which states the heave enters); sampled: the prediction "
+        "error of the continuous plant with held inputs (Property 1, Lemma 1, Remark 3); both: "
+        "literal and structural; all (default): every reading",
     )
     format_arg(p)
     budget_arg(p)
@@ -246,7 +248,15 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
     from .report.console import render_check
 
     design = load_design(args.file)
-    readings = ("literal", "structural") if args.reading == "both" else (args.reading,)
+    from .settings import READINGS
+
+    readings = (
+        ("literal", "structural")
+        if args.reading == "both"
+        else READINGS
+        if args.reading == "all"
+        else (args.reading,)
+    )
     with progress("check") as tick:
         checklist = run_checklist(design, readings=readings, budget_s=args.budget, progress=tick)
     doc = checklist.to_json()

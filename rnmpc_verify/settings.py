@@ -42,10 +42,14 @@ class Verdict(StrEnum):
 
 
 class Reading(StrEnum):
-    """literal: the formulas as printed; structural: bounds from the model's structure."""
+    """literal: the formulas as printed; structural: bounds from the model's structure (both for
+    the Euler model (4)); sampled: the continuous plant (2) with zero-order-hold inputs and any
+    measurable |w(t)| <= w_bar, the vehicle the simulator integrates (the conditions that read
+    the prediction error: Property 1, Lemma 1, Remark 3)."""
 
     LITERAL = "literal"
     STRUCTURAL = "structural"
+    SAMPLED = "sampled"
 
 
 class EvidenceKind(StrEnum):
@@ -63,6 +67,8 @@ INCONCLUSIVE: Final = Verdict.INCONCLUSIVE
 NOT_ESTABLISHED: Final = Verdict.NOT_ESTABLISHED
 VERDICTS: Final = tuple(Verdict)
 READINGS: Final = tuple(Reading)
+#: the readings of the Euler model (4): a condition's readings unless it declares the sampled one
+EULER_READINGS: Final = (Reading.LITERAL, Reading.STRUCTURAL)
 EVIDENCE_KINDS: Final = tuple(EvidenceKind)
 
 #: numpy, CasADi and sympy evaluations of the same model must agree to this (absolute).

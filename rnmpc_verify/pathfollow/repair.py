@@ -44,13 +44,16 @@ __all__ = [
 CORRIDORS = (25.0, 30.0, 35.0, 40.0)
 SPEED_FACTORS = (1.0, 0.9, 0.8)
 #: ramp angles to the leg [deg] tried, in order, where a leg must be lifted over the charted solid
-#: (terrain.lift_legs); the shortest new leg [m]; the clearance the plan keeps beyond rho [m].
+#: (terrain.lift_legs); the shortest new leg [m] (a leg must be longer than its entry reach
+#: |s_sw| + (u_bar + w_bar) dt + e_bar plus its own |s_sw|, terrain.unbounded: the corridor the
+#: sampled plant's term asks for, 35 m on the preset, needs 200 m where 150 m did at 30 m); the
+#: clearance the plan keeps beyond rho [m].
 RAMPS_DEG = (15.0, 20.0, 10.0)
-MIN_LEG = 150.0
+MIN_LEG = 200.0
 LIFT_PAD = 2.0
 #: the certified along-track speed [m/s] a raised surge floor gives on every leg (pathfollow.progress),
 #: and the step [m/s] the floor is rounded up to
-PROGRESS_SPEED = 1.0
+PROGRESS_SPEED = 0.5
 SURGE_STEP = 0.5
 
 

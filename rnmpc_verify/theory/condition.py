@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
 import sympy as sp
 
 from ..design import Design
-from ..settings import FAILS, HOLDS, INCONCLUSIVE, READINGS
+from ..settings import EULER_READINGS, FAILS, HOLDS, INCONCLUSIVE
 from .common import ReadingResult, check_reading
 
 if TYPE_CHECKING:
@@ -255,7 +255,7 @@ class Condition:
     equation: str
     statement: str
     depends_on: tuple[str, ...] = ()
-    readings: tuple[str, ...] = READINGS
+    readings: tuple[str, ...] = EULER_READINGS  # the sampled reading where a condition declares it
     fix_parameters: tuple[str, ...] = FIX_PARAMETERS
     formulation: str = "paper"  # the [formulation] kind whose designs it applies to
 

@@ -90,7 +90,8 @@ def _geometric(gam: sp.Expr, a: sp.Expr, n: int) -> tuple[tuple[sp.Expr, ...], t
 
 def radii(design: Design, reading: str) -> ExactRadii:
     """The radii of (8) (literal: gamma (L_f^i - 1)/(L_f - 1)) or of the structural bound
-    (gamma_R sum_{j<i} a^j; pitch 0 when the disturbance does not reach theta), exactly."""
+    (gamma_R sum_{j<i} a^j; pitch 0 when the disturbance does not reach theta), or of the sampled
+    one (gamma_s sum_{j<i} a^j, the vehicle's held-input flow, pitch 0), exactly."""
     from .common import DT, W_MAX, exact_subs
     from .lemma1 import disturbance_structure
     from .property1 import exact_env, exact_lipschitz
@@ -101,6 +102,14 @@ def radii(design: Design, reading: str) -> ExactRadii:
         pos, pw = _geometric(env[W_MAX] * env[DT], exact_lipschitz(design, "literal"), n)
         return ExactRadii(pos, pos, pw)
     st = disturbance_structure()
+    if reading == "sampled":  # gamma_s sum_{j<i} a^j, theta unreached (lemma1.sampled_gamma_expr)
+        from .common import Q_MAX
+        from .lemma1 import sampled_gamma_expr
+
+        q_bar = exact_deg(design.raw["limits"]["pitch_rate_max_deg"])
+        gam_s = exact_subs(sampled_gamma_expr(), env | {Q_MAX: q_bar})
+        pos, pw = _geometric(gam_s, exact_subs(st.a_norm, env), n)
+        return ExactRadii(pos, tuple(sp.Integer(0) for _ in pos), pw)
     pos, pw = _geometric(exact_subs(W_MAX * st.g_norm, env), exact_subs(st.a_norm, env), n)
     pitch = pos if 2 in st.reached else tuple(sp.Integer(0) for _ in pos)
     return ExactRadii(pos, pitch, pw)

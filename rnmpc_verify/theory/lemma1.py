@@ -24,6 +24,16 @@ states with a coefficient block A_RR that does not depend on them, the reached e
 e_R+ = A_RR e_R + G_R w exactly, so ||e_R,i|| <= gamma_R sum_{j<i} a^j with a = sup ||A_RR|| and
 gamma_R = w_bar sup ||G_R||. For the AUV: G = dt [sin, cos, 0], theta is unreached (same inputs,
 same pitch), A_RR = I, so the position radius is i*gamma and the pitch radius is 0.
+
+Sampled reading (the vehicle: the continuous plant (2) with u, q held over each dt and any
+measurable |w(t)| <= w_bar, against the Euler prediction (4)-(5) with the same inputs): theta is
+exact (theta_dot = q, whose Euler step is its flow), and the position rates do not depend on the
+position, so the step-i error is again the sum of i one-step errors, each at most
+gamma_s = w_bar dt + u_bar q_bar dt^2 / 2 (:func:`sampled_gamma_expr`: the heave's w_bar dt, and
+the Taylor remainder int_0^dt (dt - t) p''(t) dt of the held-input flow, with
+||p''|| = ||d/dt J_p(theta(t), u)|| = |u q|, derived from the model). The radius is i gamma_s,
+the pitch radius 0. It is the bound of the vehicle, not a supremum: held heave at q = 0 attains
+i w_bar dt (``sup_error_lower``), so the exact worst drift lies between the two.
 """
 
 from __future__ import annotations
@@ -38,7 +48,7 @@ import sympy as sp
 from .. import model
 from ..design import Design
 from ..errors import DerivationError
-from ..settings import FAILS, HOLDS
+from ..settings import FAILS, HOLDS, READINGS
 from .common import (
     DT,
     U_MAX,
@@ -55,6 +65,7 @@ from .common import (
 from .condition import per_context
 
 __all__ = [
+    "sampled_gamma_expr",
     "TighteningRadii",
     "tightening_radii",
     "disturbance_structure",
@@ -105,6 +116,27 @@ _LF = sp.Symbol("L_f", positive=True)
 def radius_expr() -> sp.Expr:
     """gamma (L_f^i - 1)/(L_f - 1), Eq. (8) / Remark 3."""
     return gamma_expr() * (_LF**_I - 1) / (_LF - 1)
+
+
+@cache
+def sampled_gamma_expr() -> sp.Expr:
+    """gamma_s = sup ||position error of one held-input step of (2) against (4)||, derived from
+    the model: sup ||K(x, w) dt|| (:func:`common.gamma_expr`) plus sup ||p''|| dt^2 / 2 with
+    p'' = d/dt J_p(theta, u) = (dJ_p/dtheta) q along the flow (u, q held; theta exact)."""
+    from .common import Q_MAX
+
+    st = disturbance_structure()
+    if 2 in st.reached:
+        raise DerivationError("the heave reaches theta: the sampled reading needs theta exact")
+    u, q = model.U_SYM
+    th = model.X_SYM[2]
+    jp = model.actuated()[:2, 0]
+    ddot = [sp.diff(e, th) * q for e in jp]
+    norm = sp.sqrt(pythagoras(sum(e**2 for e in ddot)))
+    acc = sp.Abs(u * q)
+    if sp.simplify(norm - acc) != 0:
+        raise DerivationError(f"||p''|| = {norm} is not |u q|; the sampled bound needs another sup")
+    return gamma_expr() + U_MAX * Q_MAX * DT**2 / 2
 
 
 @cache
@@ -232,6 +264,33 @@ def tightening_radii(design: Design, reading: str) -> TighteningRadii:
         )
     st = disturbance_structure()
     a = _exact_at(st.a_norm, {DT: dt})
+    if reading == "sampled":
+        from .common import Q_MAX
+        from .exact import exact_decimal, exact_deg
+
+        raw = design.raw["limits"]
+        v = sampled_gamma_expr().subs(
+            {
+                W_MAX: exact_decimal(raw["heave_max"]),
+                U_MAX: exact_decimal(raw["surge_max"]),
+                Q_MAX: exact_deg(raw["pitch_rate_max_deg"]),
+                DT: exact_decimal(design.raw["mpc"]["dt"]),
+            }
+        )
+        # q_bar = pi q_deg / 180 is irrational: gamma_s rounded up to the next float (sound)
+        gam_s = exact_q(v) if v.is_Rational else exact_q(math.nextafter(float(sp.N(v, 30)), math.inf))
+        pos, pw, pos_f, pw_f = _series(gam_s, a, n)
+        zero = tuple(exact_q(0) for _ in range(n + 1))
+        return TighteningRadii(
+            "sampled",
+            pos_f,
+            tuple(0.0 for _ in range(n + 1)),
+            pw_f,
+            {"radius": _sampled_radius_expr(), "gamma_s": sampled_gamma_expr(), "A_RR": st.a_rr},
+            pos,
+            zero,
+            pw,
+        )
     gam_r = _exact_at(W_MAX * st.g_norm, {W_MAX: lim.heave_max, DT: dt})
     pos, pw, pos_f, pw_f = _series(gam_r, a, n)
     th_idx = 2
@@ -258,6 +317,14 @@ def _structural_radius_expr() -> sp.Expr:
     return W_MAX * st.g_norm * sp.Sum(st.a_norm**j, (j, 0, _I - 1))
 
 
+@cache
+def _sampled_radius_expr() -> sp.Expr:
+    """gamma_s sum_{j<i} a^j, the sampled radius as an expression (a = 1 for the AUV)."""
+    st = disturbance_structure()
+    j = sp.Symbol("j", integer=True, nonnegative=True)
+    return sampled_gamma_expr() * sp.Sum(st.a_norm**j, (j, 0, _I - 1))
+
+
 def _literal_lf_expr() -> sp.Expr:
     from .property1 import literal_lipschitz_expr
 
@@ -273,7 +340,9 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
     """
     check_reading(reading)
     mine = tightening_radii(design, reading)
-    sup = tightening_radii(design, "structural")
+    # the sampled reading's radius is the vehicle's proved bound (its exact sup is not known:
+    # it lies between i w_bar dt, attained at q = 0, and the radius)
+    sup = mine if reading == "sampled" else tightening_radii(design, "structural")
     n = design.mpc.horizon
     # exact gaps: two radii beyond the float range still compare (inf - inf would be NaN)
     gaps = [
@@ -290,13 +359,27 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
             "sup_error_position": list(sup.position),
             "sup_error_pitch": list(sup.pitch),
             "gamma": design.gamma,
+            **(
+                {
+                    "gamma_sampled": mine.position[1] if n >= 1 else None,
+                    "sampled_term": (mine.position[1] - design.gamma) if n >= 1 else None,
+                    "sup_error_lower": [i * design.gamma for i in range(n + 1)],
+                }
+                if reading == "sampled"
+                else {}
+            ),
         },
         margin=margin,
         evidence={
             "kind": "closed_form",
             "argument": "theta evolves identically under the same inputs; the position "
             "error adds dt*w*(sin, cos) per step, collinear at constant pitch "
-            "and w = w_bar, so sup ||e_i|| = i*gamma exactly",
+            "and w = w_bar, so sup ||e_i|| = i*gamma exactly"
+            if reading != "sampled"
+            else "theta is exact under held q and the position rates do not depend on the "
+            "position, so the vehicle's step-i error is a sum of i one-step errors of the held-input "
+            "flow, each at most gamma_s = w_bar dt + u_bar q_bar dt^2/2 (Taylor remainder with "
+            "||p''|| = |u q|): the radius i*gamma_s is that bound",
         },
         derivation=dict(mine.derivation),
     )
@@ -326,6 +409,11 @@ class _Lemma1(Condition):
         n = design.mpc.horizon
         sup_pos = [gam_r * sum((a**j for j in range(i)), sp.Integer(0)) for i in range(n + 1)]
         sup_pitch = sup_pos if 2 in st.reached else [sp.Integer(0)] * (n + 1)
+        if ctx.reading == "sampled":
+            # the radius i gamma_s is the proved bound itself (see evaluate): radius - bound is 0
+            # at every step, in position and pitch (sampled_gamma_expr checks theta unreached)
+            sampled_gamma_expr()
+            return [sp.Integer(0) for _ in range(1, n + 1) for _ in range(2)]
         if ctx.reading == "literal":
             lit, gam = exact_lipschitz(design, "literal"), env[W_MAX] * env[DT]
             mine = [
@@ -352,5 +440,6 @@ CONDITION = _Lemma1(
     "(8)",
     "the step-i radius bounds the worst drift of the plant from the prediction",
     depends_on=("property1.lipschitz",),
+    readings=READINGS,
 )
 __all__ += ["CONDITION"]

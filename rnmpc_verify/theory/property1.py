@@ -14,6 +14,8 @@ sup ||A||_2                  the tight constant of the same map          :func:`
 Literal reading: L_f = 1 + dt * sup_u ||dJ/dtheta||, exactly the paper's proof, derived from the
 model (the position increment is the only state-dependent part, through theta).
 Structural reading: the tight constant sup_{x,u} ||A(x,u)||_2, from the eigenvalues of A^T A.
+Sampled reading: the same tight constant; the vehicle's step-i error splits as (flow - f)(x_i)
++ (f(x_i) - f(x_hat_i)), and the second part is this map's (:mod:`.lemma1`'s sampled radius).
 Both are valid Lipschitz constants of f on R^3 (the Jacobian bound is global, so the mean value
 theorem needs no convexity of X); the for-all claim itself goes through the certificate chain.
 """
@@ -157,7 +159,7 @@ def tight_is_sup_jacobian_norm(design: Design) -> dict[str, object]:
 
 from dataclasses import dataclass  # noqa: E402
 
-from ..settings import FAILS, HOLDS, INCONCLUSIVE  # noqa: E402
+from ..settings import FAILS, HOLDS, INCONCLUSIVE, READINGS  # noqa: E402
 from .common import ReadingResult  # noqa: E402
 from .condition import ForallCondition, ReadingContext, num, settled  # noqa: E402
 
@@ -269,5 +271,6 @@ CONDITION = _Property1(
     "(7)",
     "||f(x1,u) - f(x2,u)|| <= L_f ||x1 - x2|| for all x1, x2 in X, u in U",
     engine_budget_s=0.1,
+    readings=READINGS,
 )
 __all__ += ["CONDITION", "jacobian_objective", "tight_is_sup_jacobian_norm"]

@@ -23,6 +23,7 @@ and (D - rho_i)/D (dimensionless, so the two kinds compare).
 from __future__ import annotations
 
 from ..design import Design
+from ..settings import READINGS
 from .common import ReadingResult, check_reading, verdict_of
 from .lemma1 import tightening_radii
 
@@ -126,5 +127,6 @@ CONDITION = _Remark3(
     "X_i = X ~ B_i, i = 1..N-1: pitch bound admits every leg's pitch; the keep-out "
     "of an obstacle just seen by the sonar does not cover the vehicle",
     depends_on=("lemma1.prediction_error",),
+    readings=READINGS,  # the sampled reading: the vehicle's radii i gamma_s
 )
 __all__ += ["CONDITION"]
