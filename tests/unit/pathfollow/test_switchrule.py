@@ -59,16 +59,20 @@ def test_the_rule_uses_the_claims_exact_pitches() -> None:
 
 
 def test_no_switch_claim_where_the_window_reaches_the_arrival_disc() -> None:
-    """R_d = 12 m: s_sw + W + w_bar dt = -35 + 22 + 2 = -11 m >= -R_d, so the loop's waypoint index
-    could switch inside the window from a state the rule has not checked: those pairs state no
-    claim and the condition is not established. The old check (R_d > |s_sw|) let them pass."""
-    d = repaired().replace("mission.arrival_radius", 12.0)
+    """R_d 1 m more than -(s_sw + W + w_bar dt) of the latest window: the loop's waypoint index
+    could switch inside that window from a state the rule has not checked, so those pairs state
+    no claim and the condition is not established. The old check (R_d > |s_sw|) let them pass."""
+    base = repaired()
+    sw = path_setup(base).switch_points
+    w = (base.limits.surge_max + base.limits.heave_max) * base.mpc.dt + base.limits.heave_max * base.mpc.dt
+    r_d = -(max(sw) + w) + 1.0
+    assert 0 < r_d < min(abs(s) for s in sw)  # the old check passes every pair
+    d = base.replace("mission.arrival_radius", r_d)
+    assert path_setup(d).switch_points == sw
     res = conditions.leg_switch(d, "structural", {})
     blocked = [p for p in res.values["pairs"] if "reaches the switching window" in p.get("reason", "")]
-    sw = path_setup(d).switch_points
-    w = (d.limits.surge_max + d.limits.heave_max) * d.mpc.dt + d.limits.heave_max * d.mpc.dt
-    assert {tuple(p["pair"]) for p in blocked} == {(j, j + 1) for j, s in enumerate(sw) if s + w >= -12.0}
+    assert {tuple(p["pair"]) for p in blocked} == {(j, j + 1) for j, s in enumerate(sw) if s + w >= -r_d}
     assert blocked and res.verdict == "inconclusive"
     names = {q.name for q in conditions.problems(d, "pathfollow.leg_switch", "structural")}
     assert not any(n.startswith(f"pathfollow.leg_switch[{p['pair'][0]}->") for p in blocked for n in names)
-    assert conditions.leg_switch(repaired(), "structural", {}).values["pairs"][0].get("reason") is None
+    assert all(p.get("reason") is None for p in conditions.leg_switch(base, "structural", {}).values["pairs"])
