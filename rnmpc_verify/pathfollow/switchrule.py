@@ -25,6 +25,8 @@ stay on leg l            s in [s_sw, s_sw + W], neither of the above          le
                                                                                ``leg_switch_unproved``
 ======================  ===================================================  ==================
 
+A checked plan meets every row of leg l+1's OCP within the check's tolerance, the standard of every
+answer the loop applies; from it recursive feasibility carries on as from a certified one.
 Leg l's rows (corridor, terminal, pitch, U) read only (e, psi), never s
 (:mod:`rnmpc_verify.control.pathfollow_ocp`), so staying on leg l past the waypoint keeps the
 recursive feasibility of ``pathfollow.recursive_feasibility``. Every sample of leg l has
