@@ -3,8 +3,9 @@
 Let u_min, u_bar be the surge bounds of U (14), w_bar the heave bound (Assumption 1), theta_bar
 the pitch bound of X (13), theta_l the pitch of leg l (Eq. 1), psi = theta - theta_l, s the
 along-track coordinate of the leg frame (:mod:`.dynamics`), L_l the leg's length, s_sw(l) <= 0
-its switching point (:func:`.terrain.switch_points`; 0 on the last leg), back_l the reach behind
-the leg's start where it may be entered (:func:`.terrain.reach`), dt the sample time.
+its switching point (:func:`.terrain.switch_points`; 0 on the last leg), W = (u_bar + w_bar) dt
+the switching window, back_l the reach behind the leg's start where it may be entered
+(:func:`.terrain.reach`), dt the sample time.
 
 =============================================  ========================================  ================
 symbol                                          meaning                                   code
@@ -13,8 +14,8 @@ s_dot = u cos psi + w sin psi                   along-track speed, from the mode
 psi_bar_l = theta_bar + |theta_l|               the largest |psi| the OCP's pitch row     ``psi_max_deg``
                                                 |theta_l + psi| <= theta_bar allows
 v_l = u_min cos psi_bar_l - w_bar sin psi_bar_l  the certified floor of s_dot on leg l     ``floor``
-D_l = back_l + L_l + s_sw(l)                    along-track distance to the switch line   ``distance``
-t_l = t_{l-1} + D_l / v_l + dt                  certified time by which leg l is left     ``arrival_time``
+D_l = back_l + L_l + s_sw(l) + W                along-track distance to the window's end  ``distance``
+t_l = t_{l-1} + D_l / v_l + dt                  certified time by which leg l is left     ``arrival_times_s``
 =============================================  ========================================  ================
 
 Why the floor holds for the vehicle (the continuous plant (2), inputs held over each dt, any
@@ -26,12 +27,13 @@ t (q held), so it stays between two admissible values, and |psi(t)| <= psi_bar_l
 instant. For a = |psi| in [0, pi/2], u cos a - w_bar sin a decreases in a (its derivative is
 -u sin a - w_bar cos a <= 0), so s_dot >= u cos psi - w_bar |sin psi| >= v_l. Where v_l > 0
 (then psi_bar_l < pi/2) s increases at least at v_l: the vehicle never falls back behind its
-point of entry (the premise :mod:`.terrain` needed), and it crosses the switching line
-s = L_l + s_sw(l) (measured from the leg's start) within D_l / v_l of entering the leg, at the
-latest; the switch happens at the next sample, within dt more. Summed over the legs, t_l bounds
-the time at which leg l is left; on the last leg t_l bounds when the vehicle is abeam the final
-waypoint (s >= 0 there, |e| <= e_bar by ``pathfollow.iss``; reaching the arrival radius R_d is
-not claimed when e_bar > R_d).
+point of entry (the premise :mod:`.terrain` needed), and it reaches the far end of the switching
+window, s = L_l + s_sw(l) + W (measured from the leg's start), within D_l / v_l of entering the
+leg, at the latest; the switch happens within the window (at its first sample, or, with a rule
+that waits for a proved state, by the window's end), so at the next sample, within dt more.
+Summed over the legs, t_l bounds the time at which leg l is left; on the last leg (no window)
+t_l bounds when the vehicle is abeam the final waypoint (s >= 0 there, |e| <= e_bar by
+``pathfollow.iss``; reaching the arrival radius R_d is not claimed when e_bar > R_d).
 
 The condition fails where some v_l <= 0: with u_min = 0 and w_bar > 0 the heave can hold a
 pitched vehicle (w = -w_bar sign(sin psi) cancels any surge the OCP may set to 0), so no
@@ -112,11 +114,13 @@ def arrival_times(design: Design, reading: str) -> list[dict[str, Any]] | None:
     legs = len(pts) - 1
     s_sw = [0.0 if s is None else min(0.0, float(s)) for s in sw] + [0.0] * (legs - len(sw))
     dt = design.mpc.dt
+    win = (design.limits.surge_max + design.limits.heave_max) * dt
     t = 0.0
     out = []
     for j, ((back, _), (psi_bar, v)) in enumerate(zip(reach(design, e_bar, sw), fl, strict=True)):
         length = math.dist(pts[j], pts[j + 1])
-        dist = max(0.0, back + length + s_sw[j])
+        # the last leg: abeam the final waypoint (s >= 0), no window
+        dist = max(0.0, back + length + s_sw[j] + (win if j < len(sw) else 0.0))
         t += dist / v + dt
         out.append(
             {
@@ -177,8 +181,9 @@ def evaluate(design: Design, reading: str) -> Any:
         values["blocking"] = why
         return ReadingResult(FAILS, values, margin, ev)
     times = arrival_times(design, reading)
-    values["legs"] = times
-    values["arrival_times"] = None if times is None else [leg["arrival_time"] for leg in times]
+    values["legs"] = times  # per leg: floor, distance, time on the leg, arrival_time (cumulative)
+    values["speed_floor"] = margin
+    values["arrival_times_s"] = None if times is None else [leg["arrival_time"] for leg in times]
     if times is None:
         values["arrival_note"] = "no corridor or switching points: the arrival times are not derived"
     return ReadingResult(HOLDS, values, margin, ev)

@@ -142,7 +142,7 @@ class ProgressCondition(Condition):
         v: dict[str, Any] = result.values
         if v.get("blocking"):
             return f"{result.verdict}: {v['blocking']}"
-        times = v.get("arrival_times")
+        times = v.get("arrival_times_s")
         last = f", last leg left by t = {num(times[-1])} s" if times else ""
         return f"{result.verdict}: along-track speed >= {num(result.margin)} m/s{last}"
 
@@ -199,7 +199,7 @@ CONDITIONS = (
         "Progress along every leg, and certified arrival times",
         "path following (along-track rate of (2) on the pitch set (13), inputs (14))",
         "s_dot >= u_min cos(theta_bar + |theta_l|) - w_bar sin(theta_bar + |theta_l|) > 0 on every leg "
-        "for the sampled plant, so each leg's switching line is crossed by t_l = t_{l-1} + D_l / v_l + dt",
+        "for the sampled plant, so each leg's switching window is passed by t_l = t_{l-1} + D_l / v_l + dt",
         depends_on=("pathfollow.iss", "pathfollow.leg_switch"),
         readings=_STRUCTURAL,
     ),

@@ -19,7 +19,8 @@ from rnmpc_verify.theory.condition import ReadingContext
 from rnmpc_verify.theory.impossibility import held_heave_drift
 
 PF_IDS = ("pathfollow.terminal_ingredients", "pathfollow.recursive_feasibility",
-          "pathfollow.iss", "pathfollow.leg_switch", "pathfollow.terrain_clearance")
+          "pathfollow.iss", "pathfollow.leg_switch", "pathfollow.progress",
+          "pathfollow.terrain_clearance")
 
 
 def test_registry_lists_each_formulation_separately() -> None:
@@ -32,12 +33,12 @@ def test_registry_lists_each_formulation_separately() -> None:
 
 
 def test_an_empty_tightened_corridor_fails_the_leg_switch_in_closed_form() -> None:
-    """corridor 3 m < r_2 = 4 m: leg l+1's OCP has no plan at all; no synthesis claim is made."""
+    """corridor 3 m < r_2 = 2 gamma = 5.75 m: leg l+1's OCP has no plan at all; no synthesis claim."""
     d = load_preset().replace("formulation.kind", "path_following").replace("formulation.corridor", 3.0)
     res = cond.evaluate(d, "pathfollow.leg_switch", "structural")
     assert res.verdict == FAILS and res.evidence["kind"] == "closed_form"
     assert res.values["empty_corridor_steps"][0] == 2
-    # the kernel settles the closed form exactly: e_bar - r_2 = 3 - 4 < 0
+    # the kernel settles the closed form exactly: e_bar - r_2 = 3 - 2 (w_bar dt + u_bar q_bar dt^2/2) < 0
     from rnmpc_verify.kernel.margins import settle
     terms = cond.exact_margins(d, "pathfollow.leg_switch", "structural")
     assert settle(terms)[0] == FAILS
@@ -73,7 +74,7 @@ def test_no_repair_names_the_blocking_condition(tmp_path) -> None:
     files = write_repair(res, tmp_path)
     assert [f.name for f in files] == ["changes.json"]
     doc = json.loads((tmp_path / "changes.json").read_text())
-    assert doc["repaired"] is False and doc["blocking"] == res.blocking and len(doc["tried"]) == 9
+    assert doc["repaired"] is False and doc["blocking"] == res.blocking and len(doc["tried"]) == 12
 
 
 def test_cli_repair(tmp_path) -> None:
