@@ -1,8 +1,9 @@
 """The conditions of the path-following formulation: the analogues of Theorems 1-3.
 
-Let T be the terminal set of :mod:`.synthesis`, D = [-gamma, gamma] x {0} with gamma = dt w_bar
-the heave step on xi = (e, psi), e_bar the cross-track corridor of the OCP (|e| <= e_bar), N the
-horizon, r_i the tightening of |e| at prediction step i.
+Let T be the terminal set of :mod:`.synthesis`, D = [-gamma, gamma] x {0} with gamma = w_bar dt
++ u_bar q_bar dt^2 / 2 the vehicle's one-step error on xi = (e, psi) (the heave step plus the
+sampled plant's held-input term, :func:`.dynamics.gamma`), e_bar the cross-track corridor of the
+OCP (|e| <= e_bar), N the horizon, r_i the tightening of |e| at prediction step i.
 
 =====================================  ==========================================  ===========
 id                                      statement                                    evidence
@@ -14,13 +15,18 @@ pathfollow.recursive_feasibility        per leg: u_r in U, f(T) in T ~ D, |K xi|
 pathfollow.iss                          |e_k| <= e_bar for k >= 1, and Delta J <=       closed form
                                         -L + sigma: J decreases outside               + certificates
                                         D_pf = {q_e e^2 + q_psi psi^2 <= sigma}
-pathfollow.leg_switch                   every consecutive pair: the plan from T_l at   certificates
-                                        the switching point is feasible for leg l+1
-                                        (:mod:`.legswitch`)
+pathfollow.leg_switch                   every consecutive pair: the plan from T_l in   certificates
+                                        the window [s_sw, s_sw + W] is feasible for    + closed form
+                                        leg l+1 (:mod:`.legswitch`); the window ends
+                                        before the arrival disc; the loop checks
+                                        xi in T_l (:mod:`.switchrule`)
 =====================================  ==========================================  ===========
 
 Readings: ``structural`` uses the tightening this formulation's error map gives (r_i = i gamma:
-the heave enters e additively and psi is exact, :func:`.dynamics.prediction_error_growth`);
+the heave enters e additively and psi is exact, :func:`.dynamics.prediction_error_growth`, and
+the vehicle's held-input flow adds at most u_bar q_bar dt^2 / 2 per step without breaking either
+fact, :func:`.dynamics.sampled_structure`; so every claim here is about the continuous plant (2)
+with zero-order-hold inputs, not only about the Euler model (4));
 ``literal`` uses Remark 3's radii gamma (L_f^i - 1)/(L_f - 1) with L_f = 1 + u_bar dt.
 Recursive feasibility follows [26]'s shifted candidate: the shifted plan from the measured state
 differs from the old prediction by the same d in e at every step (the e-map does not depend on
@@ -58,6 +64,7 @@ from ..theory.common import ReadingResult, check_reading
 from ..theory.condition import found_room
 from ..theory.exact import exact_deg, legs_exact
 from .certificates import PSI, forall_problems, rational, sector_fact
+from .dynamics import gamma, gamma_exact
 from .registered import PROBLEM_BUDGET_S
 from .synthesis import TerminalIngredients, partial_ingredients, stage_weights, synthesize
 
@@ -209,7 +216,7 @@ def _refuted(engines: dict[str, Any], t: Terminal, labels: tuple[str, ...]) -> b
 def tightening(design: Design, reading: str) -> tuple[float, ...]:
     """r_i, i = 0..N: the |e| tightening at prediction step i (see the module's readings)."""
     check_reading(reading)
-    g = design.limits.heave_max * design.mpc.dt
+    g = gamma(design)
     n = design.mpc.horizon
     if reading == "structural":
         return tuple(i * g for i in range(n + 1))
@@ -319,7 +326,8 @@ def recursive_feasibility(
 def iss(design: Design, reading: str, engines: dict[str, Any], margin: float | None = None) -> ReadingResult:
     """pathfollow.iss: |e_k| <= e_bar for k >= 1 under recursive feasibility, and the ISS-Lyapunov
     decrease Delta J <= -L + sigma (sigma -> 0 with gamma) with
-    sigma = (N-1) q_e (2 e_bar gamma + gamma^2) + 2 gamma max_T |(P_V xi)_e| + (P_V)_ee gamma^2."""
+    sigma = (N-1) q_e (2 e_bar gamma + gamma^2) + 2 gamma max_T |(P_V xi)_e| + (P_V)_ee gamma^2,
+    gamma the vehicle's one-step error (:func:`.dynamics.gamma`, sampled plant included)."""
     t = terminal(design)
     rf = recursive_feasibility(design, reading, engines, margin)
     values: dict[str, Any] = {
@@ -332,7 +340,7 @@ def iss(design: Design, reading: str, engines: dict[str, Any], margin: float | N
         return ReadingResult(INCONCLUSIVE, values, None, engines)
     ti = t.ingredients
     q_e, _, _ = stage_weights(design)
-    g = design.limits.heave_max * design.mpc.dt
+    g = gamma(design)
     n = design.mpc.horizon
     e_bar = corridor(design, ti)
     pv = np.array(ti.terminal_cost)
@@ -393,15 +401,16 @@ def _switch(design: Design, reading: str) -> tuple[list[dict[str, Any]], list[Fo
                     }
                 )
                 continue
-            r_d = design.mission.arrival_radius
-            if r_d > abs(plan.s_sw):
+            r_d, g_w = design.mission.arrival_radius, design.limits.heave_max * design.mpc.dt
+            if not _window_before_arrival(design, plan.s_sw):
                 pairs.append(
                     {
                         **info,
                         **plan.to_json(),
-                        "reason": f"the arrival radius R_d = {r_d:g} m exceeds |s_sw| = "
-                        f"{abs(plan.s_sw):g} m: the loop's waypoint index may switch legs before "
-                        "the switching window",
+                        "reason": f"the arrival radius R_d = {r_d:g} m reaches the switching window: "
+                        f"s_sw + W + w_bar dt = {plan.s_sw + _window(design) + g_w:g} m is not "
+                        f"below -R_d, so the loop's waypoint index may switch legs inside the window, "
+                        "from a state the switching rule has not checked",
                         "claims": [],
                     }
                 )
@@ -421,6 +430,31 @@ def _switch(design: Design, reading: str) -> tuple[list[dict[str, Any]], list[Fo
     return pairs, probs
 
 
+def _window(design: Design) -> float:
+    """W = (u_bar + w_bar) dt: the most s advances in a control interval."""
+    return (design.limits.surge_max + design.limits.heave_max) * design.mpc.dt
+
+
+def _window_before_arrival(design: Design, s_sw: float) -> bool:
+    """s_sw + W + w_bar dt < -R_d, exactly (the file's decimals; R_d the larger of its decimal and
+    its float): a sample in the window [s_sw, s_sw + W] was preceded by an interval whose plant
+    states all had s <= s_sw + W + w_bar dt (s_dot = u cos psi + w sin psi >= -w_bar for u >= 0 and
+    |psi| < 90 deg, which |theta| <= theta_bar and theta_bar + |theta_l| < 90 deg give), so farther
+    than R_d from the waypoint: the loop's waypoint index has not moved on, and only the switching
+    rule decides inside the window."""
+    from fractions import Fraction
+
+    th = design.mission.reference_pitches()
+    if not (design.limits.pitch_max + max(abs(x) for x in th) < math.pi / 2):
+        return False
+
+    lim, dt = design.limits, Fraction(repr(float(design.mpc.dt)))
+    u, w = (Fraction(repr(float(v))) for v in (lim.surge_max, lim.heave_max))
+    r_d = design.mission.arrival_radius
+    r = max(Fraction(repr(float(r_d))), Fraction(float(r_d)))
+    return Fraction(repr(float(s_sw))) + (u + w) * dt + w * dt < -r
+
+
 def _num(x: Any) -> float:
     """A sup bound as a float (the document spells -inf as a string)."""
     return -math.inf if x == "-inf" else float(x)
@@ -429,8 +463,11 @@ def _num(x: Any) -> float:
 def leg_switch(
     design: Design, reading: str, engines: dict[str, Any], margin: float | None = None
 ) -> ReadingResult:
-    """pathfollow.leg_switch: for every consecutive pair, the switch at s >= s_sw meets only
-    states from which leg l+1's OCP is feasible (:mod:`.legswitch`).
+    """pathfollow.leg_switch: for every consecutive pair, every state of T_l in the window
+    [s_sw, s_sw + W] has a feasible plan of leg l+1's OCP (:mod:`.legswitch`), and the window ends
+    before the loop's arrival disc. The switching rule (:mod:`.switchrule`) checks T_l and the
+    window in the loop, so no switch rests on an assumed state: from any other state it switches
+    only onto a checked plan of leg l+1, and past the window it says the switch is unproved.
 
     A refuted claim refutes the candidate plan only, not the switch (another plan may exist):
     the verdict is then inconclusive. It fails outright, in closed form, when a tightened
@@ -447,6 +484,9 @@ def leg_switch(
         "tightening": list(radii),
         "blocking": t.blocking,
         "margin_units": "smallest certified room, normalised (1 - g/bound)",
+        "switch_rule": "in [s_sw, s_sw + W]: from xi in T_l (checked in the loop, arb) by these claims, "
+        "else onto a checked plan of leg l+1, else stay on leg l; past the window: leg_switch_unproved",
+        "window_width": _window(design),
     }
     if empty:
         values["empty_corridor_steps"] = empty
@@ -493,7 +533,7 @@ def evaluate(design: Design, cid: str, reading: str, budget_s: float = PROBLEM_B
 
 
 def _exact_tightening(design: Design, reading: str) -> list[sp.Expr]:
-    g = rational(design.limits.heave_max) * rational(design.mpc.dt)
+    g = gamma_exact(design)
     n = design.mpc.horizon
     if reading == "structural":
         return [i * g for i in range(n + 1)]

@@ -2,10 +2,13 @@
 region of leg l+1 (the OCP of leg l+1 has a feasible plan from every such state).
 
 Let Delta = theta_{l+1} - theta_l, T_l the terminal set in leg l's frame, s_sw < 0 the switching
-point (along-track, before waypoint l), and the switching rule: switch at the first sample with
-s >= s_sw. The RNMPC of leg l may use any surge up to u_bar, so s advances by at most
-(u_bar + w_bar) dt per step: s in [s_sw, s_sw + (u_bar + w_bar) dt) and, in leg l+1's frame
-(:func:`.dynamics.switch_map`), e' = e cos Delta + s sin Delta, psi' = psi - Delta.
+point (along-track, before waypoint l) and W = (u_bar + w_bar) dt. The claims speak of every state
+with xi in T_l and s in the window [s_sw, s_sw + W]; in leg l+1's frame
+(:func:`.dynamics.switch_map`), e' = e cos Delta + s sin Delta, psi' = psi - Delta. They assume
+nothing of the closed loop: the switching rule (:mod:`.switchrule`) switches on these claims only
+where it has checked both facts in the loop (the first sample with s >= s_sw lies in the window,
+since s advances at most W a step; the state there need not be in T_l, and then the rule does
+not rest on these claims).
 
 =================================  ===============================================  ===========
 symbol                              meaning                                          code
@@ -19,6 +22,9 @@ pitch                               |theta_{l+1} + psi'_k| <= theta_bar, k = 1..
 rate                                |K xi'_k| <= q_bar on the "K" steps               in ``objective``
 terminal                            xi'_m + (+-gamma, 0) in T (xi'_m in T ~ D)          in ``objective``
 =================================  ===============================================  ===========
+
+gamma is the vehicle's one-step error (:func:`.dynamics.gamma`: heave plus the held-input term of
+the sampled plant), the same D as the terminal claims.
 
 From step m on the plan is the terminal law inside T ~ D, which keeps it there, admissible and
 inside X_{N-1} (the certified invariance, rate, pitch claims and T in X_{N-1} of
@@ -47,6 +53,8 @@ import sympy as sp
 from ..certify.problem import ForallProblem
 from ..design import Design
 from .certificates import rational
+from .dynamics import gamma as vehicle_gamma
+from .dynamics import gamma_exact
 from .synthesis import TerminalIngredients
 
 __all__ = ["leg_pitches_exact", "SwitchPlan", "plan_switch", "switch_problems", "candidate", "SIGMA"]
@@ -137,7 +145,7 @@ def _sampled_plan(
     th = design.mission.reference_pitches()
     delta = th[j + 1] - th[j]
     dt, n = design.mpc.dt, design.mpc.horizon
-    gamma = design.limits.heave_max * dt
+    gamma = vehicle_gamma(design)
     q_bar = design.limits.pitch_rate_max
     pt = np.array(ti.terminal_set)
     ke, kp = ti.gain
@@ -213,7 +221,7 @@ def switch_problems(
     cd, sd = (sp.radsimp(sp.expand_trig(f(delta))) for f in (sp.cos, sp.sin))
     dt = rational(design.mpc.dt)
     n = design.mpc.horizon
-    gamma = rational(design.limits.heave_max) * dt
+    gamma = gamma_exact(design)
     pt = sp.Matrix([[rational(v) for v in row] for row in ti.terminal_set])
     gain = (rational(ti.gain[0]), rational(ti.gain[1]))
     win = (rational(design.limits.surge_max) + rational(design.limits.heave_max)) * dt

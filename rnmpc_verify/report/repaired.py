@@ -2,8 +2,8 @@
 design, on the same world under the same heave.
 
 Let e be the cross-track error n . (p - p_l) to the leg a controller follows (the loop's active
-leg for the paper formulation; for the path-following one, the leg of its switching rule,
-``control.pathfollow.follow_leg``, replayed on the logged states), e_bar the corridor whose
+leg for the paper formulation; for the path-following one, the leg its switching rule chose,
+read from the run's ``leg_switch`` events by ``control.pathfollow.legs_followed``), e_bar the corridor whose
 |e_k| <= e_bar (k >= 1) ``pathfollow.iss`` certifies, and d_min the safety distance (31).
 
 ===========================  ==============================================  ==================

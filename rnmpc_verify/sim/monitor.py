@@ -287,23 +287,14 @@ _FROM_T = ("from T_l", "past the window")
 
 def legs_followed(design: Design, traj: Trajectory, reading: str = "structural") -> np.ndarray:
     """The leg followed at each control sample: the loop's active leg for the paper formulation;
-    for the path-following one the leg the controller reported, by its ``leg_switch: L -> L'``
-    events (each at the sample where it switched; ``reading`` is kept for the callers)."""
+    for the path-following one the leg the controller reported by its ``leg_switch`` events
+    (:func:`rnmpc_verify.control.pathfollow.legs_followed`; ``reading`` is kept for the callers)."""
+    if design.formulation.path_following:
+        from ..control.pathfollow import legs_followed as reported
+
+        return reported(design, traj)
     idx = np.minimum(np.searchsorted(traj.t, traj.t_ctrl, side="left"), len(traj.t) - 1)
-    wp = np.asarray(traj.waypoint)[idx].astype(int)
-    if not design.formulation.path_following:
-        return wp
-    switches = sorted(
-        (float(e.t), int(m.group(2)))
-        for e in traj.events
-        if e.kind == "controller" and (m := _SWITCH.match(e.detail))
-    )
-    out, leg, j = np.empty(len(wp), dtype=int), 0, 0
-    for k, t in enumerate(np.asarray(traj.t_ctrl, float)):
-        while j < len(switches) and switches[j][0] <= t:
-            leg, j = switches[j][1], j + 1
-        out[k] = leg
-    return out
+    return np.asarray(traj.waypoint)[idx].astype(int)
 
 
 def _switch_slacks(
