@@ -25,7 +25,9 @@ __all__ = [
 
 #: 2: a reading's verdict may be "not established"; its own claim's verdict and the premises it
 #: rests on are fields of their own; a margin is a pair (margin: certified, margin_found)
-SCHEMA_VERSION = "2"
+#: 3: a margin carries its unit, the quantity it is measured on and the bound a relative figure
+#: divides by (margin_unit, margin_quantity, margin_relative_to)
+SCHEMA_VERSION = "3"
 
 
 class _Doc(BaseModel):
@@ -52,6 +54,13 @@ class ReadingDoc(_Doc):
     #: the best room found (sampling, optimisation: an upper bound on the true room); the
     #: margin is the certified lower bound
     margin_found: float | str | None
+    #: the margin's unit (m, rad, deg/s, s, steps, 1: dimensionless, state-norm, mixed), the
+    #: quantity it is measured on, and the path ("evidence.rhs", "values.n_max") of the bound in
+    #: the same unit that a relative figure divides by; all three are the condition's own
+    #: declaration, rebuilt by recheck
+    margin_unit: str | None = Field(max_length=40)
+    margin_quantity: str | None = Field(max_length=400)
+    margin_relative_to: str | None = Field(max_length=80)
     evidence: dict[str, Any]
     fix: list[Any]
     derivation: dict[str, str]
@@ -71,7 +80,7 @@ class ConditionDoc(_Doc):
 class CheckDocument(_Doc):
     """Every condition of the paper for one design, with the design it was computed for."""
 
-    schema_version: Literal["2"]
+    schema_version: Literal["3"]
     toolkit_version: str = Field(pattern=r"^[0-9]{1,4}(\.[0-9]{1,4}){0,3}([a-z]+[0-9]{0,4})?$")
     design_sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
     design_file: dict[str, Any]

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..theory.common import ReadingResult
 from ..theory.condition import Condition, ForallCondition, ReadingContext, num
+from ..theory.units import MarginUnit
 
 if TYPE_CHECKING:
     from ..certify.problem import ForallProblem
@@ -73,6 +74,12 @@ class PathFollowingCondition(ForallCondition):
         # a prefix names a family (the leg switch's claims: one per pair and plan step)
         return tuple(n for n in names if any(n.startswith(t) for t in self.tighten))
 
+    def unit(self, ctx: ReadingContext, result: ReadingResult) -> MarginUnit | None:
+        # an empty tightened corridor fails in closed form, by e_bar - r_k in metres
+        if self.function == "leg_switch" and result.evidence.get("kind") == "closed_form":
+            return MarginUnit("m", "e_bar - r_k: the tightened corridor at the first empty step k")
+        return self.margin_unit
+
     def summary(self, result: ReadingResult) -> str:
         v: dict[str, Any] = result.values
         if v.get("blocking"):
@@ -125,6 +132,11 @@ CONDITIONS = (
         "|theta_l + psi| <= theta_bar on every leg, V(xi+) - V(xi) + L <= 0 on T",
         function="terminal_ingredients",
         tighten=("pathfollow.pitch_rate",),
+        margin_unit=MarginUnit(
+            "deg/s",
+            "pitch rate left on T: q_bar - the certified max |K xi| over T",
+            ("values.pitch_rate_max_deg_s", "values.pitch_rate_certified_max_deg_s"),
+        ),
     ),
     PathFollowingCondition(
         "pathfollow.recursive_feasibility",
@@ -134,6 +146,11 @@ CONDITIONS = (
         depends_on=("pathfollow.terminal_ingredients",),
         readings=_STRUCTURAL,
         function="recursive_feasibility",
+        margin_unit=MarginUnit(
+            "m",
+            "cross-track corridor left around T: e_bar - e_ext - r_{N-1}",
+            ("evidence.rhs", "evidence.lhs"),
+        ),
     ),
     PathFollowingCondition(
         "pathfollow.iss",
@@ -143,6 +160,11 @@ CONDITIONS = (
         depends_on=("pathfollow.recursive_feasibility",),
         readings=_STRUCTURAL,
         function="iss",
+        margin_unit=MarginUnit(
+            "m",
+            "cross-track corridor left around T (the bound |e| <= e_bar rests on it): "
+            "e_bar - e_ext - r_{N-1}",
+        ),
     ),
     PathFollowingCondition(
         "pathfollow.leg_switch",
@@ -154,6 +176,9 @@ CONDITIONS = (
         readings=_STRUCTURAL,
         function="leg_switch",
         problem_budget_s=SWITCH_BUDGET_S,
+        margin_unit=MarginUnit(
+            "1", "least certified room over the switch claims, each normalised by its bound (1 - g/bound)"
+        ),
         # not tightened: its 114 claims on the repaired preset, each from ~1e-2 to the 0.24 found,
         # would cost up to 15 000 cells apiece (an hour of check); its pair stays [4.1e-6, 0.255]
     ),
@@ -166,5 +191,8 @@ CONDITIONS = (
         "behind the point of entry, not proved here)",
         depends_on=("pathfollow.iss", "pathfollow.leg_switch"),
         readings=_STRUCTURAL,
+        margin_unit=MarginUnit(
+            "m", "least clearance of a leg's reach beyond rho = e_bar + v_max dt + R + d_min"
+        ),
     ),
 )

@@ -32,21 +32,29 @@ __all__ = ["render_check"]
 _MARK = {"holds": "HOLDS", "fails": "FAILS", "inconclusive": "INCONCL", "not established": "NOT ESTAB"}
 
 
-def _margin(res: Mapping[str, Any]) -> str:
-    """A margin in decimals, as its pair (:func:`.tables.margin_pair`); exactly 0 is marked tight
-    (the bound is met with no room)."""
+def _margin(res: Mapping[str, Any], narrow: bool = False) -> str:
+    """A margin in decimals, as its pair (:func:`.tables.margin_pair`), then its condition's unit
+    ("(no unit)" for a pure number in a narrow column); exactly 0 is marked tight (the bound is
+    met with no room)."""
+    from ..theory.units import unit_label
+
     m = res.get("margin")
     tight = isinstance(m, (int, float)) and not isinstance(m, bool) and m == 0
-    return margin_pair(res, "0 (tight)" if tight else None)
+    label = unit_label(res.get("margin_unit")) if m is not None else ""
+    if narrow and label == "(dimensionless)":
+        label = "(no unit)"
+    return margin_pair(res, "0 (tight)" if tight else None) + (f" {label}" if label else "")
 
 
-def _rows(doc: Mapping[str, Any], readings: Sequence[str]) -> list[list[str]]:
+def _rows(doc: Mapping[str, Any], readings: Sequence[str], narrow: bool = False) -> list[list[str]]:
     rows = []
     for c in doc["conditions"]:
         row = [f"{c['id']}\n{c.get('equation', '')}"]
         for r in readings:
             res = c["readings"].get(r)
-            row.append("" if res is None else f"{_MARK.get(res['verdict'], res['verdict'])}\n{_margin(res)}")
+            row.append(
+                "" if res is None else f"{_MARK.get(res['verdict'], res['verdict'])}\n{_margin(res, narrow)}"
+            )
         first: Mapping[str, Any] = c["readings"].get(readings[0]) or next(iter(c["readings"].values()), {})
         reason = no_design_can(c)
         row.append(why(first) + (f" [{no_design_label(c)}: {reason}]" if reason else ""))
@@ -87,14 +95,17 @@ def render_check(doc: Mapping[str, Any], width: int | None = None) -> str:
     # minimum may not push the table past the width: rich would crop it)
     id_len = max((len(str(c["id"])) for c in doc["conditions"]), default=10)
     n_cols = len(readings) + 2
-    why_room = width - (3 * n_cols + 1) - id_len - 11 * len(readings)
+    # a reading's column fits a verdict, a margin and its unit ("(dimensionless)" is 15 wide;
+    # where that leaves the why too little room, 11 and "(no unit)")
+    col = 15 if width - (3 * n_cols + 1) - id_len - 15 * len(readings) >= 40 else 11
+    why_room = width - (3 * n_cols + 1) - id_len - col * len(readings)
     keep = why_room >= 12
     table = rich_table(
         ["condition, equation", *readings, "why"],
-        _rows(doc, readings),
+        _rows(doc, readings, narrow=col < 15),
         lines=True,
         min_widths={0: id_len} if keep else None,
-        max_widths={**{1 + i: 11 for i in range(len(readings))}, **({n_cols - 1: why_room} if keep else {})},
+        max_widths={**{1 + i: col for i in range(len(readings))}, **({n_cols - 1: why_room} if keep else {})},
     )
     items: list[Any] = [head, table]
     # eps and eps_f of (23) are the paper formulation's; a path-following design has its own set

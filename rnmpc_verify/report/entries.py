@@ -2,8 +2,9 @@
 
 :func:`rnmpc_verify.report.build.build_document` fills them from a report document; the HTML and
 Markdown templates lay them out and compute nothing. Margins are shown three ways: absolute
-(``margin``, with ``unit`` where the checklist names one), relative to the bound they compare
-against (``relative``), and ``tight`` when exactly 0 (the condition holds with no room at all).
+(``margin``, with the ``unit`` and ``quantity`` its condition declares), relative to the bound
+in the same unit the condition names (``relative``), and ``tight`` when exactly 0 (the
+condition holds with no room at all).
 """
 
 from __future__ import annotations
@@ -96,7 +97,8 @@ class ReadingEntry:
     verdict: str
     margin: str  # absolute, signed
     relative: str  # the margin relative to its bound ("" when the bound is 0 or unknown)
-    unit: str
+    unit: str  # the condition's declared unit (theory.units.UNITS)
+    quantity: str  # what the margin is measured on, in words
     tight: bool  # margin exactly 0
     why: str  # the one-line summary
     evidence_kind: str
@@ -125,6 +127,7 @@ class ConditionEntry:
     readings_differ: bool
     # every reading's card is the same but for its name: the report shows it once ("both readings")
     readings_same: bool = False
+    same_label: str = ""  # the shared card's heading: "both readings", "all 3 readings"
     no_design_can: str = ""  # why no design can satisfy it ("" when a design can, or unknown)
     obligation: str = ""  # the proof obligation that shows it
     # "no design with <premises> can satisfy it" / "... gets its conclusion" (tables.no_design_label)

@@ -65,37 +65,44 @@ def _number(v: Any) -> float | None:
     return float(v)
 
 
-def margin_text(margin: Any, bound: Any = None, unit: str = "") -> tuple[str, str, bool]:
+def margin_text(
+    margin: Any, bound: Any = None, unit: str = "", bound_name: str = ""
+) -> tuple[str, str, bool]:
     """(absolute, relative, tight) display of a margin against the bound it was measured from.
 
-    ``relative`` is margin / |bound|: a percentage, or a multiple once it passes 10 times the
-    bound ("" when the bound is 0 or not a number); ``tight`` is True only for a margin of
-    exactly 0. A ``unit`` of "relative" says the checklist already divided by the bound.
+    ``unit`` is the condition's declared unit (:data:`..theory.units.UNITS`), written after the
+    number; ``bound`` the value of the bound in that same unit the condition names
+    (``margin_relative_to``), ``bound_name`` its name. ``relative`` is margin / |bound|: a
+    percentage, or a multiple once it passes 10 times the bound ("" when there is no bound or it
+    is 0); ``tight`` is True only for a margin of exactly 0.
     """
+    from ..theory.units import unit_label
+
     m = _number(margin)
     if m is None:
         return fmt(margin), "", False
-    if unit == "relative":
-        return ("0" if m == 0 else f"{m:+.4g}") + " (relative to the bound)", "", m == 0
-    absolute = ("0" if m == 0 else f"{m:+.4g}") + (f" {unit}" if unit else "")
+    label = unit_label(unit)
+    absolute = ("0" if m == 0 else f"{m:+.4g}") + (f" {label}" if label else "")
     b = _number(bound)
     if b is None or b == 0.0 or m == 0:  # a tight margin is marked tight, not "+0%"
         return absolute, "", m == 0
     ratio = m / abs(b)
-    relative = f"{ratio:+.3g} x the bound" if abs(ratio) >= 10 else f"{100 * ratio:+.3g}% of the bound"
+    of = f"{bound_name} = {fmt(b)}" if bound_name else f"the bound {fmt(b)}"
+    of += f" {label}" if label and not label.startswith("(") else ""
+    relative = f"{ratio:+.3g} x {of}" if abs(ratio) >= 10 else f"{100 * ratio:+.3g}% of {of}"
     return absolute, relative, m == 0
 
 
-def _bound_in_margin_units(res: Mapping[str, Any], lhs: Any, rhs: Any) -> float | None:
-    """The bound (``rhs``) a margin may be shown relative to: only where the margin is the
-    distance between the two sides it compared (so it is in the bound's unit); a margin in
-    other units (eq33.horizon: steps, against a bound in metres) gets no relative figure."""
-    m, a, b = _number(res.get("margin")), _number(lhs), _number(rhs)
-    if m is None or a is None or b is None:
-        return None
-    if abs(abs(b - a) - abs(m)) <= 1e-9 * max(1.0, abs(a), abs(b)):
-        return b
-    return None
+def margin_bound(res: Mapping[str, Any]) -> tuple[float | None, str]:
+    """The bound a margin is shown relative to, and its name: the one the condition names
+    (``margin_relative_to``, in the margin's own unit), never one guessed from the numbers."""
+    from ..theory.units import lookup
+
+    path = res.get("margin_relative_to")
+    if not isinstance(path, str) or not path:
+        return None, ""
+    key = path.partition(".")[2]
+    return _number(lookup(res, path)), "" if key in ("rhs", "lhs") else key
 
 
 def _counterexamples(evidence: Mapping[str, Any]) -> list[tuple[Mapping[str, Any], str]]:
@@ -239,8 +246,9 @@ def _reading(
         rhs_s = "; ".join(f"{k}: {fmt(v)}" for k, v in rhs.items())
     else:
         lhs_s, rhs_s = fmt(lhs, 6), fmt(rhs, 6)
-    unit = str(res.get("unit") or (res.get("values") or {}).get("margin_units") or "")
-    absolute, relative, tight = margin_text(res.get("margin"), _bound_in_margin_units(res, lhs, rhs), unit)
+    unit = str(res.get("margin_unit") or "")
+    bound, bound_name = margin_bound(res)
+    absolute, relative, tight = margin_text(res.get("margin"), bound, unit, bound_name)
     bare = margin_text(res.get("margin"))[0]  # the number, before its unit
     if absolute.startswith(bare):  # [certified, found] or >= certified, then the unit
         absolute = margin_pair(res, bare) + absolute[len(bare) :]
@@ -251,6 +259,7 @@ def _reading(
         margin=absolute,
         relative=relative,
         unit=unit,
+        quantity=str(res.get("margin_quantity") or ""),
         tight=tight,
         why=why(res),
         evidence_kind=str(ev.get("kind", "-")),
@@ -297,6 +306,7 @@ def _condition(
         readings_differ=len({e.verdict for e in entries}) > 1,
         readings_same=len(entries) > 1
         and all(replace(e, reading="") == replace(entries[0], reading="") for e in entries[1:]),
+        same_label="both readings" if len(entries) == 2 else f"all {len(entries)} readings",
         no_design_can=no_design_can(c) or "",
         no_design_label=no_design_label(c),
         obligation=str((ndc or {}).get("obligation") or ""),

@@ -28,6 +28,7 @@ import sympy as sp
 from ..design import Design
 from .common import ReadingResult
 from .condition import FIX_PARAMETERS, ForallCondition, ReadingContext, num
+from .units import MarginUnit
 
 __all__ = ["ball_margins", "REGION", "INPUT"]
 
@@ -177,10 +178,17 @@ REGION = _Region(
     "Assumption 2, [26]",
     "every state of Phi satisfies the pitch bound of X and of X_{N-1}",
     depends_on=("remark3.tightened_sets",),
+    margin_unit=MarginUnit(
+        "rad", "-max over Phi of |theta| - theta_bar and |theta| - (theta_bar - r_{N-1}^theta): pitch room"
+    ),
 )
 INPUT = _Input(
     "terminal.input_admissible",
     "kappa(Phi) inside U",
     "(14), (19)",
     "u_under <= k1 e_x <= u_bar and |k2 e_theta| <= q_bar for all x in Phi",
+    margin_unit=MarginUnit(
+        "mixed",
+        "-max over Phi of u_under - k1 e_x and k1 e_x - u_bar (m/s) and (k2 e_theta)^2 - q_bar^2 ((rad/s)^2)",
+    ),
 )

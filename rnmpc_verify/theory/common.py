@@ -204,8 +204,10 @@ def verdict_of(margin: float | None) -> str:
 class ReadingResult:
     """One condition in one reading: verdict, the numbers compared, margin, evidence, derivation.
 
-    ``margin`` is positive when the condition holds with room (in the units named in
-    ``values["margin_units"]`` where given): the certified lower bound on the room. Beside it
+    ``margin`` is positive when the condition holds with room, in ``margin_unit`` measured on
+    ``margin_quantity`` (the condition's :class:`.units.MarginUnit`, stamped by
+    :meth:`.condition.Condition.with_unit`; ``margin_relative_to`` the path of the bound, in the
+    same unit, a relative figure divides by): the certified lower bound on the room. Beside it
     ``margin_found`` is the best room found (the sampled or optimised extreme: an upper bound
     on the true room; equal to ``margin`` for an exact closed form; None where nothing was
     searched). ``derivation`` holds sympy expressions by name for the report's LaTeX; ``fix``
@@ -226,6 +228,9 @@ class ReadingResult:
     margin_found: float | None = None
     claim: str | None = None
     rests_on: tuple[dict[str, str], ...] = ()
+    margin_unit: str | None = None
+    margin_quantity: str | None = None
+    margin_relative_to: str | None = None
 
     @property
     def claim_verdict(self) -> str:

@@ -26,6 +26,7 @@ import sympy as sp
 from ..design import Design
 from ..settings import FAILS, HOLDS, INCONCLUSIVE, READINGS
 from .common import ReadingResult, check_reading
+from .units import MarginUnit
 
 if TYPE_CHECKING:
     from ..certify.problem import ForallProblem
@@ -200,7 +201,7 @@ class ReadingContext:
                 res = settled(cond, self, res)
             if res.margin_found is None and res.margin is not None:
                 res = replace(res, margin_found=res.margin)
-            self._results[cond.id] = res
+            self._results[cond.id] = cond.with_unit(self, res)
         return self._results[cond.id]
 
 
@@ -245,6 +246,8 @@ def settled(cond: Condition, ctx: ReadingContext, res: ReadingResult) -> Reading
 class Condition:
     """One result of the paper, decided in closed form (override :meth:`evaluate`).
 
+    ``margin_unit`` is the unit of its margin and the quantity it is measured on (every
+    registered condition declares one; :meth:`unit` may refine it per reading or result);
     ``fix_parameters`` are the design keys a single-parameter fix search may vary;
     :meth:`no_fix_reason` says why none can help where that is known exactly, and
     :meth:`no_design_can` flags a condition that no design of the paper's formulation satisfies.
@@ -258,8 +261,26 @@ class Condition:
     readings: tuple[str, ...] = READINGS
     fix_parameters: tuple[str, ...] = FIX_PARAMETERS
     formulation: str = "paper"  # the [formulation] kind whose designs it applies to
+    margin_unit: MarginUnit | None = None
 
     forall: ClassVar[bool] = False
+
+    def unit(self, ctx: ReadingContext, result: ReadingResult) -> MarginUnit | None:
+        """The unit of ``result``'s margin in ``ctx``'s reading (default: the declared one)."""
+        return self.margin_unit
+
+    def with_unit(self, ctx: ReadingContext, result: ReadingResult) -> ReadingResult:
+        """``result`` with its margin's unit, quantity and relative bound (the checklist and the
+        re-check both reach every result through here)."""
+        u = self.unit(ctx, result)
+        if u is None:
+            return result
+        return replace(
+            result,
+            margin_unit=u.unit,
+            margin_quantity=u.quantity,
+            margin_relative_to=u.relative_to[0] if u.relative_to else None,
+        )
 
     def evaluate(self, ctx: ReadingContext) -> ReadingResult:
         """The closed form in floats; callers read :meth:`ReadingContext.result`, whose verdict
@@ -360,10 +381,10 @@ class ForallCondition(Condition):
         and the re-check both call this, on the same evidence)."""
         res = self.conclude(ctx, verdict, margin, evidence, counts)
         if res.verdict != HOLDS or res.margin is None or res.margin_found is not None:
-            return res
+            return self.with_unit(ctx, res)
         if res.evidence.get("kind") == "closed_form":
-            return replace(res, margin_found=res.margin)
-        return replace(res, margin_found=found_room(res.evidence))
+            return self.with_unit(ctx, replace(res, margin_found=res.margin))
+        return self.with_unit(ctx, replace(res, margin_found=found_room(res.evidence)))
 
     def fix_judge(self, ctx: ReadingContext) -> tuple[bool, float | None] | None:
         return None

@@ -122,6 +122,7 @@ from dataclasses import dataclass  # noqa: E402
 from typing import Any  # noqa: E402
 
 from .condition import FIX_PARAMETERS, ForallCondition, ReadingContext  # noqa: E402
+from .units import MarginUnit  # noqa: E402
 
 
 @cache
@@ -202,5 +203,6 @@ CONDITION = _Assumption3(
     "V(f(x,kappa(x))) - V(x) + L(x,kappa(x)) <= 0 for all x in Phi",
     depends_on=("eq21.terminal_gains",),
     fix_parameters=FIX_PARAMETERS,
+    margin_unit=MarginUnit("1", "-max over Phi of V(f(x,kappa)) - V(x) + L(x,kappa) (a cost)"),
 )
 __all__ += ["CONDITION", "decrease_zz"]

@@ -181,6 +181,7 @@ from dataclasses import dataclass  # noqa: E402
 
 from .condition import Condition, ReadingContext, num  # noqa: E402
 from .exact import exact_decimal  # noqa: E402
+from .units import MarginUnit  # noqa: E402
 
 _SCALE = sp.Symbol("s", positive=True)
 
@@ -261,5 +262,10 @@ CONDITION = _Eq21(
     "Terminal gain conditions at the worst pitch",
     "(21)",
     "both conditions of (21) <= 0 for |theta| <= pi/4, and k1, k2 < 0",
+    margin_unit=MarginUnit(
+        "1",
+        "least of -first and -second of (21) at the worst pitch (coefficients of the cost "
+        "decrease (20) per squared error)",
+    ),
 )
 __all__ += ["CONDITION", "margin_exprs"]

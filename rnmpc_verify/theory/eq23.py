@@ -294,6 +294,7 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
 # --------------------------------------------------------------------------- the condition
 
 from .condition import Condition, ReadingContext, num  # noqa: E402
+from .units import MarginUnit  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -332,6 +333,16 @@ class _Eq23(Condition):
         out += [Margin(h, strict=True, label="upper bound > 0") for h in highs]
         return out + [Margin(h - lo, label="upper bound >= lower bound") for h in highs for lo in lows]
 
+    def unit(self, ctx: ReadingContext, result: ReadingResult) -> MarginUnit | None:
+        if ctx.design.terminal.epsilon is None:
+            return self.margin_unit
+        # a design's eps: the least gap to eps's bounds (state norm) and of eps_f to (23) (cost)
+        return MarginUnit(
+            "mixed",
+            "least gap of the design's eps to its bounds (state norm) and of eps_f to "
+            "(lambda_P - c) eps^2 and lambda_P eps^2 of (23) (cost)",
+        )
+
     def summary(self, result: ReadingResult) -> str:
         v = result.values
         lo, hi = v["interval"]
@@ -346,5 +357,9 @@ CONDITION = _Eq23(
     "(23), (34)",
     "(lambda_P - c) eps^2 <= eps_f <= lambda_P eps^2 with (34) and Assumption 2",
     depends_on=("lemma2.cost_bounds",),
+    margin_unit=MarginUnit(
+        "state-norm",
+        "width hi - lo of the admissible interval of eps, the radius of Phi = {||x - x_l|| <= eps}",
+    ),
 )
 __all__ += ["CONDITION"]

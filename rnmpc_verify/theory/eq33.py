@@ -111,6 +111,7 @@ from typing import Any  # noqa: E402
 
 from ..settings import HOLDS  # noqa: E402
 from .condition import Condition, ReadingContext, num  # noqa: E402
+from .units import MarginUnit  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -148,6 +149,12 @@ class _Eq33(Condition):
 
 
 CONDITION = _Eq33(
-    "eq33.horizon", "Horizon within the sonar range", "(33)", "N <= R_sonar / (sqrt(u_bar^2 + w_bar^2) dt)"
+    "eq33.horizon",
+    "Horizon within the sonar range",
+    "(33)",
+    "N <= R_sonar / (sqrt(u_bar^2 + w_bar^2) dt)",
+    margin_unit=MarginUnit(
+        "steps", "n_max - N: horizon steps the sonar's reach leaves beyond N", ("values.n_max", "values.N")
+    ),
 )
 __all__ += ["CONDITION", "margin_expr"]

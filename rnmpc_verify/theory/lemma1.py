@@ -305,6 +305,7 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
 # --------------------------------------------------------------------------- the condition
 
 from .condition import Condition, ReadingContext, num  # noqa: E402
+from .units import MarginUnit  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -352,5 +353,13 @@ CONDITION = _Lemma1(
     "(8)",
     "the step-i radius bounds the worst drift of the plant from the prediction",
     depends_on=("property1.lipschitz",),
+    # the margin is the least of the position gaps (m) and the pitch gaps (rad); the exact worst
+    # pitch error is 0, so a pitch gap is the radius itself (literal) or 0 = the position gap
+    # (structural), never the smaller: the margin is a position gap
+    margin_unit=MarginUnit(
+        "m",
+        "least room of the reading's prediction-error radius r_i over the exact worst drift "
+        "i*gamma of the position, i = 1..N",
+    ),
 )
 __all__ += ["CONDITION"]

@@ -202,6 +202,7 @@ def evaluate(design: Design, reading: str, epsilon: float | None) -> ReadingResu
 # --------------------------------------------------------------------------- the condition
 
 from .condition import Condition, ReadingContext, num  # noqa: E402
+from .units import MarginUnit  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -234,5 +235,8 @@ CONDITION = _Lemma2(
     "Cost lower bound and Lipschitz constants",
     "(15), (16)",
     "c = lambda_min(Q) > 0, mu finite, lambda(Q) < lambda(P)",
+    margin_unit=MarginUnit(
+        "1", "least of c = lambda_min(Q) and lambda(P) - lambda_max(Q) (eigenvalues of the cost weights)"
+    ),
 )
 __all__ += ["CONDITION"]

@@ -160,6 +160,7 @@ from dataclasses import dataclass  # noqa: E402
 from ..settings import FAILS, HOLDS, INCONCLUSIVE  # noqa: E402
 from .common import ReadingResult  # noqa: E402
 from .condition import ForallCondition, ReadingContext, num, settled  # noqa: E402
+from .units import MarginUnit  # noqa: E402
 
 
 def exact_env(design: Design) -> dict[sp.Symbol, sp.Expr]:
@@ -255,6 +256,12 @@ class _Property1(ForallCondition):
             return settled(self, ctx, res)  # a float of a 1e-400 difference is a signed 0
         return ReadingResult(verdict, {**self.values(ctx), **counts}, margin, evidence)
 
+    def unit(self, ctx: ReadingContext, result: ReadingResult) -> MarginUnit | None:
+        # the engines' room is on the squared form ||A v||^2 - L_f^2 of the problem, not on L_f
+        if result.evidence.get("kind") == "closed_form":
+            return self.margin_unit
+        return MarginUnit("1", "-max over X x U and unit v of ||A(theta,u) v||^2 - L_f^2 (squared constants)")
+
     def summary(self, result: ReadingResult) -> str:
         v = result.values
         if result.evidence.get("kind") == "closed_form":
@@ -269,5 +276,11 @@ CONDITION = _Property1(
     "(7)",
     "||f(x1,u) - f(x2,u)|| <= L_f ||x1 - x2|| for all x1, x2 in X, u in U",
     engine_budget_s=0.1,
+    margin_unit=MarginUnit(
+        "1",
+        "L_f of the reading minus the exact sup ||df/dx|| (Lipschitz constants of the state map, "
+        "state norm to state norm)",
+        ("evidence.rhs", "evidence.lhs"),
+    ),
 )
 __all__ += ["CONDITION", "jacobian_objective", "tight_is_sup_jacobian_norm"]

@@ -65,10 +65,16 @@ def get(cid: str) -> Condition:
 
 
 def register(cond: Condition) -> None:
-    """Append ``cond`` (its id must be new, its dependencies registered)."""
+    """Append ``cond`` (its id must be new, its dependencies registered, its margin's unit
+    declared: every human output prints a margin with its unit)."""
     every = [c.id for c in _CONDITIONS]
     if cond.id in every:
         raise ValueError(f"condition {cond.id!r} is already registered")
+    if cond.margin_unit is None:
+        raise ValueError(
+            f"condition {cond.id!r} declares no margin_unit: give it a "
+            "theory.units.MarginUnit(unit, quantity) in its module"
+        )
     missing = [d for d in cond.depends_on if d not in every]
     if missing:
         raise ValueError(f"{cond.id}: unknown dependencies {missing}")

@@ -49,7 +49,6 @@ def evaluate(design: Design, reading: str) -> ReadingResult:
         "sonar_view": view,
         "pitch_empty_from_step": empty_from,
         "steps": list(range(1, n)),
-        "margin_units": "relative",
     }
     return ReadingResult(
         verdict_of(margin),
@@ -74,6 +73,7 @@ import sympy as sp  # noqa: E402
 from ..settings import HOLDS  # noqa: E402
 from .condition import Condition, ReadingContext, num  # noqa: E402
 from .exact_terms import Margin  # noqa: E402
+from .units import MarginUnit  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -126,5 +126,11 @@ CONDITION = _Remark3(
     "X_i = X ~ B_i, i = 1..N-1: pitch bound admits every leg's pitch; the keep-out "
     "of an obstacle just seen by the sonar does not cover the vehicle",
     depends_on=("lemma1.prediction_error",),
+    # each slack is divided by its own bound (rad by rad, m by m): already a relative figure
+    margin_unit=MarginUnit(
+        "1",
+        "least relative slack over i = 1..N-1: (theta_bar - r_i^theta - max|theta_l|)/theta_bar "
+        "and (l_B + R_sonar - R - d_min - r_i)/(l_B + R_sonar)",
+    ),
 )
 __all__ += ["CONDITION"]

@@ -61,6 +61,7 @@ def claims(
 from dataclasses import dataclass  # noqa: E402
 
 from .condition import ForallCondition, ReadingContext  # noqa: E402
+from .units import MarginUnit  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -104,5 +105,10 @@ CONDITION = _Theorem1(
     "Theorem 1, (22), (23)",
     "x in Phi with (22) => f(x,kappa(x)) in {V <= eps_f} and satisfies (22)",
     depends_on=("assumption3.terminal_decrease", "eq23.terminal_level"),
+    margin_unit=MarginUnit(
+        "mixed",
+        "-max over Phi and (22) of the claims g <= 0 at x+: V(x+) - eps_f (cost), "
+        "4 e_z^2 - e_x^2 (m^2), -theta+ e_z (rad m), e_x (m), theta+^2 - theta_T^2 (rad^2)",
+    ),
 )
 __all__ += ["CONDITION"]

@@ -156,6 +156,7 @@ def evaluate(design: Design, reading: str, epsilon: float | None, epsilon_f: flo
 
 from ..settings import HOLDS  # noqa: E402
 from .condition import Condition, ReadingContext, num  # noqa: E402
+from .units import MarginUnit  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -195,6 +196,12 @@ CONDITION = _Theorem2(
         "assumption2.terminal_region",
         "terminal.input_admissible",
         "theorem1.terminal_invariance",
+    ),
+    margin_unit=MarginUnit(
+        "m",
+        "(alpha - eps_f)/(L_v g_{N-1}) - gamma: room left for the one-step disturbance radius "
+        "gamma = w_bar dt",
+        ("evidence.rhs", "evidence.lhs"),
     ),
 )
 __all__ += ["CONDITION"]

@@ -108,6 +108,7 @@ from dataclasses import dataclass  # noqa: E402
 
 from ..settings import HOLDS  # noqa: E402
 from .condition import Condition, ReadingContext, num  # noqa: E402
+from .units import MarginUnit  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -153,5 +154,10 @@ CONDITION = _Theorem3(
     "(35)",
     "radius of D = {||x - x_l||^2 <= (gamma/c)[L_c S + L_v L_f^{N-1}]} <= R_d",
     depends_on=("theorem2.recursive_feasibility", "assumption3.terminal_decrease", "lemma2.cost_bounds"),
+    margin_unit=MarginUnit(
+        "m",
+        "R_d - rho_D: arrival radius left beyond the radius of the ISS region D",
+        ("evidence.rhs", "evidence.lhs"),
+    ),
 )
 __all__ += ["CONDITION"]

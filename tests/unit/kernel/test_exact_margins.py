@@ -218,8 +218,10 @@ def test_a_closed_form_without_exact_terms_is_not_verified(tmp_path) -> None:
 
     from rnmpc_verify.cli import main
 
+    from rnmpc_verify.theory.units import MarginUnit
+
     cond_ = _FloatOnly("dummy.float_only", "Float only", "(0)", "0.5 >= 0",
-                       depends_on=("property1.lipschitz",))
+                       depends_on=("property1.lipschitz",), margin_unit=MarginUnit("1", "a float"))
     with registry.registered(cond_):
         out = io.StringIO()
         main(["check", "--format", "json", "--reading", "structural", "--budget", "0.05"], out, io.StringIO())

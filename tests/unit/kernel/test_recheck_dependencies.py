@@ -17,8 +17,12 @@ from rnmpc_verify.kernel.recheck import recheck_check_document
 from rnmpc_verify.theory import registry
 from rnmpc_verify.theory.common import ReadingResult
 from rnmpc_verify.theory.condition import Condition, ReadingContext
+from rnmpc_verify.theory.units import MarginUnit
 
 PREMISE = "theorem2.recursive_feasibility"  # fails on the preset, in both readings
+
+
+ONE = MarginUnit("1", "the number 1")
 
 
 @dataclass(frozen=True)
@@ -40,7 +44,7 @@ def _check(cond: Condition) -> tuple[int, dict[str, Any]]:
 
 
 def test_a_proved_claim_over_a_failing_premise_is_not_established_and_a_forged_holds_is_rejected() -> None:
-    cond = _Proved("dummy.rests_on_failing", "Proved", "(0)", "1 >= 0", depends_on=(PREMISE,))
+    cond = _Proved("dummy.rests_on_failing", "Proved", "(0)", "1 >= 0", depends_on=(PREMISE,), margin_unit=ONE)
     with registry.registered(cond):
         rc, doc = _check(cond)
         r = doc["conditions"][-1]["readings"]["structural"]
@@ -60,7 +64,9 @@ def test_a_proved_claim_over_a_failing_premise_is_not_established_and_a_forged_h
 
 
 def test_a_premise_that_holds_leaves_the_verdict_holds() -> None:
-    cond = _Proved("dummy.rests_on_holding", "Proved", "(0)", "1 >= 0", depends_on=("property1.lipschitz",))
+    cond = _Proved(
+        "dummy.rests_on_holding", "Proved", "(0)", "1 >= 0", depends_on=("property1.lipschitz",), margin_unit=ONE
+    )
     with registry.registered(cond):
         _, doc = _check(cond)
         r = doc["conditions"][-1]["readings"]["structural"]

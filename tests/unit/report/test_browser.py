@@ -31,7 +31,7 @@ pytestmark = pytest.mark.skipif(
 )
 
 PROBE = """<!DOCTYPE html><html><head><meta charset="utf-8"></head><body style="margin:0">
-<iframe id="f" src="report.html" style="width:%(w)dpx;height:900px;border:0"></iframe>
+<iframe id="f" src="%(src)s" style="width:%(w)dpx;height:900px;border:0"></iframe>
 <pre id="probe-result">pending</pre>
 <script>
 document.getElementById('f').addEventListener('load', () => {
@@ -40,7 +40,11 @@ document.getElementById('f').addEventListener('load', () => {
   const r = {
     viewport: w.innerWidth, scrollWidth: de.scrollWidth, clientWidth: de.clientWidth,
     bodyScrollWidth: d.body.scrollWidth,
-    images: [...d.images].map(i => ({complete: i.complete, width: i.naturalWidth})),
+    images: [...d.images].map(i => ({complete: i.complete, width: i.naturalWidth,
+                                      shown: i.getBoundingClientRect().width,
+                                      right: i.getBoundingClientRect().right,
+                                      caption: !!(i.closest('figure') || {querySelector: () => null})
+                                               .querySelector('figcaption')})),
     links: [...d.querySelectorAll('a[href^="#"]')].map(a => a.getAttribute('href').slice(1)),
     missing: [...d.querySelectorAll('a[href^="#"]')].map(a => a.getAttribute('href').slice(1))
              .filter(id => !d.getElementById(id)),
@@ -64,7 +68,9 @@ document.getElementById('f').addEventListener('load', () => {
     readings: d.querySelectorAll('table.summary tr:first-child th.verdict').length,
     cards: [...d.querySelectorAll('section.cond')].map(s => ({
       sides: s.querySelectorAll('.side').length,
-      both: [...s.querySelectorAll('.side h4')].some(h => h.textContent.startsWith('both readings'))})),
+      both: [...s.querySelectorAll('.side h4')].some(h => /^(both readings|all \d+ readings)/.test(h.textContent))})),
+    margins: [...d.querySelectorAll('table.summary td.margin')].map(td => td.textContent.trim())
+             .filter(t => t && t !== '-'),
     proofRows: d.querySelectorAll('#proofs tbody tr').length,
     proofBadges: d.querySelectorAll('#proofs tbody tr td .v').length,
     height: de.scrollHeight,
@@ -89,8 +95,25 @@ def report_dir(tmp_path_factory: pytest.TempPathFactory, results) -> Path:  # no
     return d
 
 
-def _probe(report_dir: Path, width: int) -> dict:
-    (report_dir / f"probe{width}.html").write_text(PROBE % {"w": width}, encoding="utf-8")
+@pytest.fixture(scope="module")
+def three_readings(report_dir: Path) -> str:
+    """The same report with a third reading (a copy of the structural one, named "sampled"):
+    the layout takes any number of readings. Written beside report.html, so its figures load."""
+    from rnmpc_verify.report.html import render_html
+    from rnmpc_verify.report.sections import build_document
+
+    doc = json.loads((report_dir / "report.json").read_text(encoding="utf-8"))
+    chk = doc["checklist"]
+    chk["readings"] = [*chk["readings"], "sampled"]
+    for c in chk["conditions"]:
+        if "structural" in c["readings"]:
+            c["readings"]["sampled"] = c["readings"]["structural"]
+    (report_dir / "report3.html").write_text(render_html(build_document(doc)), encoding="utf-8")
+    return "report3.html"
+
+
+def _probe(report_dir: Path, width: int, src: str = "report.html") -> dict:
+    (report_dir / f"probe{width}.html").write_text(PROBE % {"w": width, "src": src}, encoding="utf-8")
     proc = subprocess.run(
         [
             CHROMIUM,
@@ -113,15 +136,18 @@ def _probe(report_dir: Path, width: int) -> dict:
     return json.loads(html.unescape(m.group(1)))
 
 
+@pytest.mark.parametrize("readings", [2, 3])
 @pytest.mark.parametrize("width", [1400, 420])
-def test_report_in_chromium(report_dir: Path, width: int) -> None:
-    r = _probe(report_dir, width)
+def test_report_in_chromium(report_dir: Path, three_readings: str, width: int, readings: int) -> None:
+    r = _probe(report_dir, width, "report.html" if readings == 2 else three_readings)
     assert r["viewport"] == width
     # no horizontal overflow of the page: wide tables scroll inside their own box
     assert r["scrollWidth"] <= r["clientWidth"], r
     assert r["bodyScrollWidth"] <= r["clientWidth"], r
     # every image decoded
     assert r["images"] and all(i["complete"] and i["width"] > 0 for i in r["images"]), r["images"]
+    # every figure fits the width (scaled down, never cropped or scrolled) and has its caption
+    assert all(0 < i["shown"] and i["right"] <= width and i["caption"] for i in r["images"]), r["images"]
     # every internal link resolves (summary -> cards, depends-on, what a fix breaks)
     assert len(r["links"]) >= 13 and r["missing"] == [], r["missing"]
     # MathML where formulas are, laid out by the browser
@@ -129,14 +155,20 @@ def test_report_in_chromium(report_dir: Path, width: int) -> None:
     assert r["math"] >= r["formulas"] and r["mathVisible"] > 0 and r["mathUnrendered"] == 0, r
     # the summary: every verdict column on screen, never a sideways scroll at 420 px; there the
     # margin sits in the verdict cell and the why under the condition, one column per reading
-    assert r["readings"] == 2 and len(r["verdictCells"]) == r["readings"], r
+    assert r["readings"] == readings and len(r["verdictCells"]) == r["readings"], r
     assert max(r["verdictCells"]) <= r["viewport"] and r["summaryRight"] <= r["viewport"], r
     if width == 420:
         assert r["summaryOverflow"] <= 0 and r["marginCells"] == 0, r
         assert r["narrowWhy"] == r["summaryRows"] > 0, r
     else:
         assert r["marginCells"] == r["readings"] and r["narrowWhy"] == 0, r
-    # a card the two readings share is shown once ("both readings"), any other side by side
-    assert r["cards"] and all(c["sides"] == (1 if c["both"] else 2) for c in r["cards"]), r["cards"]
+    # a card the readings share is shown once ("both readings", "all 3 readings"), any other
+    # with one side per reading
+    assert r["cards"] and all(c["sides"] == (1 if c["both"] else readings) for c in r["cards"]), r["cards"]
+    assert any(c["both"] for c in r["cards"]), r["cards"]
+    # every margin in the summary has its unit (at 1400 px, where the margin column shows)
+    if width == 1400:
+        unit = re.compile(r"[-+]?[0-9][0-9.e+-]*\]? (m|rad|steps|s|deg/s|\(dimensionless\)|state-norm units|mixed units)\b")
+        assert r["margins"] and all(unit.search(m) for m in r["margins"]), r["margins"]
     # every step of the proof tables carries a verdict badge
     assert r["proofRows"] > 0 and r["proofBadges"] == r["proofRows"], r

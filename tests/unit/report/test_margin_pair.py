@@ -34,9 +34,11 @@ def test_the_room_found_is_minus_the_largest_value_seen() -> None:
 
 def test_a_margin_in_other_units_than_its_bound_gets_no_relative_figure() -> None:
     """eq33.horizon's structural margin is 0.072 steps; the sides it compared are metres
-    (123.76 vs 125.2): "+0.0575% of the bound" was a ratio of steps to metres."""
-    from rnmpc_verify.report.sections import _bound_in_margin_units
+    (123.76 vs 125.2): "+0.0575% of the bound" was a ratio of steps to metres. The bound is the
+    one the condition names, never one guessed from the sides."""
+    from rnmpc_verify.report.sections import margin_bound
 
-    assert _bound_in_margin_units({"margin": 0.072}, 123.76, 125.2) is None
-    assert _bound_in_margin_units({"margin": 0.9501}, 20.0499, 21.0) == 21.0
-    assert _bound_in_margin_units({"margin": -434.883}, 439.883, 5.0) == 5.0
+    doc = {"margin": 0.072, "evidence": {"lhs": 123.76, "rhs": 125.2}, "values": {"n_max": 5.072}}
+    assert margin_bound(doc) == (None, "")  # no bound named: no relative figure
+    assert margin_bound({**doc, "margin_relative_to": "values.n_max"}) == (5.072, "n_max")
+    assert margin_bound({**doc, "margin_relative_to": "evidence.rhs"}) == (125.2, "")

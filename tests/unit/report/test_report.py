@@ -81,7 +81,8 @@ def test_document_fixes_margins_and_derivations(report: build.Report, results: b
         results.checklist["conditions"][2]["readings"]["literal"]["margin"], rel=1e-3
     )
     assert any("\\" in f.latex for f in lit.derivation)  # LaTeX, from the checklist
-    assert lit.margin.endswith("(relative to the bound)")  # remark3 names its margin relative
+    # remark3's margin is already a ratio of each slack to its own bound (its quantity says so)
+    assert lit.margin.endswith("(dimensionless)") and "relative slack" in lit.quantity
     # the values compared, side by side: one cell per reading
     assert all(len(cells) == 2 for _, cells in by["remark3.tightened_sets"].values)
 
@@ -337,13 +338,17 @@ def test_no_design_can_is_flagged_with_its_reason(doc: dict, report: build.Repor
 def test_margins_relative_absolute_and_tight(doc: dict, report: build.Report) -> None:
     by = {c.id: c for c in report.conditions}
     raw = {c["id"]: c["readings"]["literal"] for c in doc["checklist"]["conditions"]}
-    for cid in ("eq33.horizon", "theorem3.iss_region"):  # lhs vs a numeric bound rhs
+    # each relative figure divides by the bound its condition names, in the margin's own unit
+    for cid, bound, of in (("eq33.horizon", "n_max", "n_max = "), ("theorem3.iss_region", "rhs", "the bound ")):
         e, res = by[cid].readings[0], raw[cid]
-        ratio = res["margin"] / abs(res["evidence"]["rhs"])
-        want = f"{ratio:+.3g} x the bound" if abs(ratio) >= 10 else f"{100 * ratio:+.3g}% of the bound"
-        assert e.relative == want and e.margin == f"{res['margin']:+.4g}", cid
-    assert by["theorem3.iss_region"].readings[0].relative.endswith("x the bound")  # -4.3e3 x
-    assert by["eq33.horizon"].readings[0].relative.endswith("% of the bound")
+        b = res["values"][bound] if bound in res["values"] else res["evidence"][bound]
+        ratio = res["margin"] / abs(b)
+        unit = {"eq33.horizon": "steps", "theorem3.iss_region": "m"}[cid]
+        tail = f"{of}{b:.4g} {unit}"
+        want = f"{ratio:+.3g} x {tail}" if abs(ratio) >= 10 else f"{100 * ratio:+.3g}% of {tail}"
+        assert e.relative == want and e.margin == f"{res['margin']:+.4g} {unit}", cid
+    assert by["theorem3.iss_region"].readings[0].relative.endswith("x the bound 5 m")  # -4.3e3 x
+    assert by["eq33.horizon"].readings[0].relative.endswith("% of n_max = 5.97 steps")
     th3 = by["theorem3.iss_region"].readings[0]
     # a margin of exactly 0 is marked tight, nowhere else
     tight = [(c.id, e.reading) for c in report.conditions for e in c.readings if e.tight]
@@ -358,6 +363,35 @@ def test_margins_relative_absolute_and_tight(doc: dict, report: build.Report) ->
     assert html.count('<span class="tight">tight</span>') >= 2 * len(zero)
     row = next(r for r in report.summary.rows if r.id == "theorem3.iss_region")
     assert "x the bound" in row.margins[0] and f"({th3.margin})" in row.margins[0]
+
+
+def test_no_condition_prints_a_unitless_margin(doc: dict, report: build.Report) -> None:
+    """Every margin in the JSON has its condition's unit and quantity; the terminal, the
+    Markdown and the HTML print the unit after it (dimensionless ones say so), in decimals."""
+    from rnmpc_verify.report.console import render_check
+    from rnmpc_verify.theory.units import UNITS, unit_label
+
+    raw = {c["id"]: c["readings"] for c in doc["checklist"]["conditions"]}
+    for cid, rs in raw.items():
+        for r, res in rs.items():
+            if res["margin"] is not None:
+                assert res["margin_unit"] in UNITS and res["margin_quantity"], (cid, r)
+    for c in report.conditions:
+        for e in c.readings:
+            res = raw[c.id][e.reading]
+            if res["margin"] is None:
+                continue
+            assert e.margin.endswith(unit_label(res["margin_unit"])), (c.id, e.reading, e.margin)
+            assert e.quantity == res["margin_quantity"]
+            assert "/" not in e.margin.split(" ")[0] and len(e.margin) < 60, e.margin  # no rationals
+    text = render_check(doc["checklist"], width=200)
+    md = render_markdown(report)
+    for c in report.conditions:
+        for e in c.readings:
+            if raw[c.id][e.reading]["margin"] is not None:
+                assert e.margin in md, (c.id, e.margin)
+    assert "(dimensionless)" in text and " steps" in text and " rad" in text
+    assert "measured on" in md and "measured on" in render_html(report)
 
 
 def test_formulas_are_mathml(report: build.Report, doc: dict) -> None:

@@ -20,6 +20,7 @@ from rnmpc_verify.cli import main
 from rnmpc_verify.settings import EVIDENCE_KINDS, FAILS, HOLDS, READINGS, EvidenceKind, Verdict
 from rnmpc_verify.theory import registry
 from rnmpc_verify.theory.condition import ForallCondition, ReadingContext
+from rnmpc_verify.theory.units import MarginUnit
 
 PRESET = load_preset()
 CONTRACT = ("property1.lipschitz", "lemma1.prediction_error", "remark3.tightened_sets",
@@ -174,7 +175,8 @@ class _Dummy(ForallCondition):
 
 
 DUMMY = _Dummy("dummy.square_bound", "A dummy condition", "(0)", "x^2 <= 2 on [-1, 1]",
-               depends_on=("property1.lipschitz",))
+               depends_on=("property1.lipschitz",),
+               margin_unit=MarginUnit("1", "-max of x^2 - 2 on [-1, 1]"))
 
 
 def test_a_registered_condition_reaches_check_json_report_and_recheck(tmp_path: Path) -> None:
