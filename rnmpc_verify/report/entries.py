@@ -65,7 +65,7 @@ class Counterexample:
 
     ``inequality`` is simplified and in decimals (``inequality_mathml`` the same as MathML);
     ``exact_inequality`` is the inequality as re-checked; each point coordinate is given as a
-    decimal and exactly.
+    decimal and exactly (the templates print the decimals: exact rationals stay in the JSON).
     """
 
     problem: str

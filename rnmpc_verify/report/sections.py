@@ -161,7 +161,15 @@ def _counterexample(ev: Mapping[str, Any], name: str) -> Counterexample:
 
 
 def _as_float(v: Any) -> Any:
-    """An exact rational string ("3/50") as a float for display; anything else unchanged."""
+    """An exact rational string ("3/50") or an enclosure ("[-0.6168492824324845 +/- 9.47e-17]",
+    its midpoint) as a float for display; anything else unchanged."""
+    import re
+
+    if isinstance(v, str) and (m := re.fullmatch(r"\[\s*([-+0-9.eE]+)\s*\+/-\s*[-+0-9.eE]+\s*\]", v.strip())):
+        try:
+            return float(m.group(1))
+        except ValueError:
+            return v
     if isinstance(v, str):
         try:
             from fractions import Fraction

@@ -68,7 +68,7 @@ document.getElementById('f').addEventListener('load', () => {
     readings: d.querySelectorAll('table.summary tr:first-child th.verdict').length,
     cards: [...d.querySelectorAll('section.cond')].map(s => ({
       sides: s.querySelectorAll('.side').length,
-      both: [...s.querySelectorAll('.side h4')].some(h => /^(both readings|all \d+ readings)/.test(h.textContent))})),
+      both: [...s.querySelectorAll('.side h4')].some(h => /^(both readings|all \\d+ readings)/.test(h.textContent))})),
     margins: [...d.querySelectorAll('table.summary td.margin')].map(td => td.textContent.trim())
              .filter(t => t && t !== '-'),
     proofRows: d.querySelectorAll('#proofs tbody tr').length,
@@ -108,7 +108,15 @@ def three_readings(report_dir: Path) -> str:
     for c in chk["conditions"]:
         if "structural" in c["readings"]:
             c["readings"]["sampled"] = c["readings"]["structural"]
-    (report_dir / "report3.html").write_text(render_html(build_document(doc)), encoding="utf-8")
+    for per in doc["formulas"].values():
+        if "structural" in per:
+            per["sampled"] = per["structural"]
+    page = render_html(build_document(doc))
+    # the sections the writer appends (proofs, ...) as report.html has them
+    written = (report_dir / "report.html").read_text(encoding="utf-8")
+    tail = written[written.index('<section id="proofs">') : written.rindex("</body>")]
+    page = page.replace("</body>", tail + "</body>", 1)
+    (report_dir / "report3.html").write_text(page, encoding="utf-8")
     return "report3.html"
 
 
@@ -168,7 +176,9 @@ def test_report_in_chromium(report_dir: Path, three_readings: str, width: int, r
     assert any(c["both"] for c in r["cards"]), r["cards"]
     # every margin in the summary has its unit (at 1400 px, where the margin column shows)
     if width == 1400:
-        unit = re.compile(r"[-+]?[0-9][0-9.e+-]*\]? (m|rad|steps|s|deg/s|\(dimensionless\)|state-norm units|mixed units)\b")
+        unit = re.compile(
+            r"[-+]?[0-9][0-9.e+-]*\]? (m|rad|steps|s|deg/s|\(dimensionless\)|state-norm units|mixed units)(?!\w)"
+        )
         assert r["margins"] and all(unit.search(m) for m in r["margins"]), r["margins"]
     # every step of the proof tables carries a verdict badge
     assert r["proofRows"] > 0 and r["proofBadges"] == r["proofRows"], r

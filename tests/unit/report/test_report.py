@@ -386,6 +386,10 @@ def test_no_condition_prints_a_unitless_margin(doc: dict, report: build.Report) 
             assert "/" not in e.margin.split(" ")[0] and len(e.margin) < 60, e.margin  # no rationals
     text = render_check(doc["checklist"], width=200)
     md = render_markdown(report)
+    # exact rationals and long digit strings stay in the JSON (MathML aside: it is the formulas)
+    page = re.sub(r"<math.*?</math>", "", render_html(report), flags=re.S)
+    for out in (text, md, page):
+        assert not re.search(r"[1-9]\d{8,}", out), re.search(r".{60}[1-9]\d{8,}.{20}", out)
     for c in report.conditions:
         for e in c.readings:
             if raw[c.id][e.reading]["margin"] is not None:
