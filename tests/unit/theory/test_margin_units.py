@@ -110,3 +110,23 @@ def test_unit_labels() -> None:
     assert unit_label("m") == "m" and unit_label("steps") == "steps"
     assert unit_label("1") == "(dimensionless)"
     assert unit_label(None) == "" and unit_label("") == ""
+
+
+def test_recheck_rebuilds_the_unit_and_rejects_a_forged_one() -> None:
+    """The unit is part of the claim the kernel rebuilds: a document that prints eq33.horizon's
+    margin in metres (its margin is in steps) is rejected, the honest one verified."""
+    import copy
+
+    from rnmpc_verify.certify.checklist import run_checklist
+    from rnmpc_verify.kernel.recheck import recheck_check_document
+
+    doc = run_checklist(PRESET, readings=("structural",), budget_s=0.05, fixes=False).to_json()
+    honest = recheck_check_document(copy.deepcopy(doc))
+    (line,) = [x for x in honest.lines if x.condition == "eq33.horizon"]
+    assert line.status == "verified", honest.render()
+    (c,) = [c for c in doc["conditions"] if c["id"] == "eq33.horizon"]
+    assert c["readings"]["structural"]["margin_unit"] == "steps"
+    c["readings"]["structural"]["margin_unit"] = "m"
+    forged = recheck_check_document(doc)
+    (line,) = [x for x in forged.lines if x.condition == "eq33.horizon"]
+    assert line.status == "rejected" and "margin_unit" in line.message, forged.render()
