@@ -150,7 +150,7 @@ def plot_runs(
             a.set_xlabel("t [s]")
             a.set_ylabel(lab)
             a.set_title(f"{what} against its bounds", fontsize=9)
-            a.legend(loc="lower right", fontsize=7)
+            a.legend(loc="best", fontsize=7, framealpha=0.85)  # a fixed corner hid the data
         row += 1
     if limits is not None or dt is not None:
         if limits is not None:
@@ -161,7 +161,7 @@ def plot_runs(
             axw.set_xlabel("t [s]")
             axw.set_ylabel("heave w [m/s]")
             axw.set_title("heave disturbance against w_bar (Assumption 1)", fontsize=9)
-            axw.legend(loc="lower right", fontsize=7)
+            axw.legend(loc="best", fontsize=7, framealpha=0.85)  # a fixed corner hid the data
         if dt is not None:
             axs = fig.add_subplot(gs[row, 1] if limits is not None else gs[row, :])
             for i, r in enumerate(runs):
@@ -179,7 +179,7 @@ def plot_runs(
             axs.set_xlabel("t [s]")
             axs.set_ylabel("solve time [s]")
             axs.set_title("controller wall time per call against dt (measured)", fontsize=9)
-            axs.legend(loc="lower right", fontsize=7)
+            axs.legend(loc="best", fontsize=7, framealpha=0.85)  # a fixed corner hid the data
 
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
