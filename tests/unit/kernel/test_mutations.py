@@ -243,7 +243,8 @@ MUTATIONS: dict[str, tuple[str, Callable[[dict], None]]] = {
     "20001 leaves": ("size", _leaves(lambda ls: ["a" * 14 + "/o"] * 20001)),
     # versions
     "schema_version 1": ("version", lambda d: d.__setitem__("schema_version", "1")),
-    "schema_version 3": ("version", lambda d: d.__setitem__("schema_version", "3")),
+    "schema_version 2": ("version", lambda d: d.__setitem__("schema_version", "2")),  # no margin units
+    "schema_version 4": ("version", lambda d: d.__setitem__("schema_version", "4")),
 }
 
 # a code-executing payload in every kind of string field
