@@ -84,7 +84,16 @@ class PathFollowingCondition(ForallCondition):
         v: dict[str, Any] = result.values
         if v.get("blocking"):
             return f"{result.verdict}: {v['blocking']}"
-        return f"{result.verdict}: {result.evidence.get('kind', '?')}, margin {num(result.margin)}"
+        kind = result.evidence.get("kind", "?")
+        if result.verdict == "holds":
+            # holds is proved from the certified claims; the aggregate's evidence kind ("sampled"
+            # where a problem only searched for counterexamples stays open: terminal_ingredients'
+            # decrease, implied by the certified sector claims) is not how it was proved
+            how = "proved from certified claims"
+            if kind == "closed_form":
+                how = "closed form over certified claims"
+            return f"holds: {how}, margin {num(result.margin)}"
+        return f"{result.verdict}: {kind}, margin {num(result.margin)}"
 
 
 @dataclass(frozen=True)
