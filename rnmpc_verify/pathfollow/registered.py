@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..theory.common import ReadingResult
 from ..theory.condition import Condition, ForallCondition, ReadingContext, num
+from ..theory.units import MarginUnit
 
 if TYPE_CHECKING:
     from ..certify.problem import ForallProblem
@@ -79,11 +80,26 @@ class PathFollowingCondition(ForallCondition):
         # a prefix names a family (the leg switch's claims: one per pair and plan step)
         return tuple(n for n in names if any(n.startswith(t) for t in self.tighten))
 
+    def unit(self, ctx: ReadingContext, result: ReadingResult) -> MarginUnit | None:
+        # an empty tightened corridor fails in closed form, by e_bar - r_k in metres
+        if self.function == "leg_switch" and result.evidence.get("kind") == "closed_form":
+            return MarginUnit("m", "e_bar - r_k: the tightened corridor at the first empty step k")
+        return self.margin_unit
+
     def summary(self, result: ReadingResult) -> str:
         v: dict[str, Any] = result.values
         if v.get("blocking"):
             return f"{result.verdict}: {v['blocking']}"
-        return f"{result.verdict}: {result.evidence.get('kind', '?')}, margin {num(result.margin)}"
+        kind = result.evidence.get("kind", "?")
+        if result.verdict == "holds":
+            # holds is proved from the certified claims; the aggregate's evidence kind ("sampled"
+            # where a problem only searched for counterexamples stays open: terminal_ingredients'
+            # decrease, implied by the certified sector claims) is not how it was proved
+            how = "proved from certified claims"
+            if kind == "closed_form":
+                how = "closed form over certified claims"
+            return f"holds: {how}, margin {num(result.margin)}"
+        return f"{result.verdict}: {kind}, margin {num(result.margin)}"
 
 
 @dataclass(frozen=True)
@@ -162,6 +178,11 @@ CONDITIONS = (
         "|theta_l + psi| <= theta_bar on every leg, V(xi+) - V(xi) + L <= 0 on T",
         function="terminal_ingredients",
         tighten=("pathfollow.pitch_rate",),
+        margin_unit=MarginUnit(
+            "deg/s",
+            "pitch rate left on T: q_bar - the certified max |K xi| over T",
+            ("values.pitch_rate_max_deg_s", "values.pitch_rate_certified_max_deg_s"),
+        ),
     ),
     PathFollowingCondition(
         "pathfollow.recursive_feasibility",
@@ -171,6 +192,11 @@ CONDITIONS = (
         depends_on=("pathfollow.terminal_ingredients",),
         readings=_STRUCTURAL,
         function="recursive_feasibility",
+        margin_unit=MarginUnit(
+            "m",
+            "cross-track corridor left around T: e_bar - e_ext - r_{N-1}",
+            ("evidence.rhs", "evidence.lhs"),
+        ),
     ),
     PathFollowingCondition(
         "pathfollow.iss",
@@ -180,6 +206,11 @@ CONDITIONS = (
         depends_on=("pathfollow.recursive_feasibility",),
         readings=_STRUCTURAL,
         function="iss",
+        margin_unit=MarginUnit(
+            "m",
+            "cross-track corridor left around T (the bound |e| <= e_bar rests on it): "
+            "e_bar - e_ext - r_{N-1}",
+        ),
     ),
     PathFollowingCondition(
         "pathfollow.leg_switch",
@@ -193,6 +224,9 @@ CONDITIONS = (
         readings=_STRUCTURAL,
         function="leg_switch",
         problem_budget_s=SWITCH_BUDGET_S,
+        margin_unit=MarginUnit(
+            "1", "least certified room over the switch claims, each normalised by its bound (1 - g/bound)"
+        ),
         # not tightened: its 114 claims on the repaired preset, each from ~1e-2 to the 0.24 found,
         # would cost up to 15 000 cells apiece (an hour of check); its pair stays [4.1e-6, 0.255]
     ),
@@ -214,5 +248,8 @@ CONDITIONS = (
         "the along-track floor of pathfollow.progress keeps it from falling back)",
         depends_on=("pathfollow.iss", "pathfollow.leg_switch", "pathfollow.progress"),
         readings=_STRUCTURAL,
+        margin_unit=MarginUnit(
+            "m", "least clearance of a leg's reach beyond rho = e_bar + v_max dt + R + d_min"
+        ),
     ),
 )
