@@ -37,7 +37,7 @@ import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 from pydantic import BaseModel, ValidationError
@@ -60,6 +60,7 @@ __all__ = [
     "Dva",
     "DisturbanceSpec",
     "WorldSpec",
+    "UnknownTerrain",
     "load_design",
     "load_preset",
     "design_from_dict",
@@ -170,9 +171,22 @@ class DisturbanceSpec:
 
 
 @dataclass(frozen=True)
+class UnknownTerrain:
+    """``[world.unknown]``: the uncharted part of the world, a bump field b(x) on the charted
+    seabed (the solid rises to seabed(x) - b(x), z down) with 0 <= b <= ``max_height`` and
+    |b'| <= tan(``max_slope``): a Lipschitz height function, single-valued (no overhangs, no
+    floating obstacles). Wrecks and discs stay as charted."""
+
+    max_slope: float  # rad, in (0, pi/2)
+    max_height: float  # m, > 0
+
+
+@dataclass(frozen=True)
 class WorldSpec:
     name: str
     seed: int
+    #: the uncharted class; None: the chart is the whole world (no ``[world.unknown]``)
+    unknown: UnknownTerrain | None = None
 
 
 @dataclass(frozen=True)
@@ -242,7 +256,11 @@ class Design:
             "mission": {**sec(self.mission), "reference_pitches": list(self.mission.reference_pitches())},
             "dva": sec(self.dva),
             "disturbance": sec(self.disturbance),
-            "world": sec(self.world),
+            # [world.unknown] is listed only where the file has it, so chart-only designs keep
+            # their documents
+            "world": {
+                k: v for k, v in sec(self.world).items() if k != "unknown" or self.world.unknown is not None
+            },
             # only a non-default formulation is listed, so paper designs keep their documents
             **({"formulation": self.formulation.to_dict()} if self.formulation.path_following else {}),
             "derived": {
@@ -259,6 +277,8 @@ class Design:
 def _jsonable(v: Any) -> Any:
     if isinstance(v, tuple):
         return [_jsonable(x) for x in v]
+    if isinstance(v, UnknownTerrain):
+        return {"max_slope": v.max_slope, "max_height": v.max_height}
     return v
 
 
@@ -325,8 +345,10 @@ def _path(loc: tuple[Any, ...]) -> str:
     """('mission', 'waypoints', 2, 0) -> '[mission].waypoints[2][0]'; ('name',) -> 'name'."""
     if not loc:
         return "<design>"
+    if len(loc) >= 2 and loc[:2] == ("world", "unknown"):  # the sub-table [world.unknown]
+        loc = ("world.unknown", *loc[2:])
     head, *rest = loc
-    out = f"[{head}]" if head in _SECTIONS else str(head)
+    out = f"[{head}]" if head in _SECTIONS or head == "world.unknown" else str(head)
     for part in rest:
         out += f"[{part}]" if isinstance(part, int) else f".{part}"
     return out
@@ -343,10 +365,12 @@ def _first_error(exc: ValidationError, data: dict[str, Any]) -> tuple[str, str]:
         parent_model: type[BaseModel] = _File
         for part in loc[:-1]:
             ann = parent_model.model_fields[str(part)].annotation  # extra_forbidden: str keys
+            # an optional sub-table ([world.unknown]) is annotated `Model | None`
+            ann = next((a for a in get_args(ann) if isinstance(a, type) and issubclass(a, BaseModel)), ann)
             parent_model = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else parent_model
         valid = list(parent_model.model_fields)
         hint = _suggest(str(loc[-1]), valid)
-        where = "the design" if len(loc) == 1 else f"[{loc[0]}]"
+        where = "the design" if len(loc) == 1 else _path(loc[:-1])
         return (f"{path}: unknown key in {where}{hint}; valid keys are {', '.join(valid)}", path)
     if kind == "missing":
         return (f"{path} is required but missing", path)
@@ -625,6 +649,16 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
         f"must be one of {', '.join(WORLD_NAMES)}{_suggest(w.name, WORLD_NAMES)}; got {w.name!r}",
     )
     _check(0 <= w.seed <= MAX_SEED, "[world].seed", f"must lie in [0, 2^63 - 1]; got {_short(w.seed)}")
+    unknown = None
+    if w.unknown is not None:
+        un = w.unknown
+        _check(
+            0 < un.max_slope_deg < 90,
+            "[world.unknown].max_slope_deg",
+            f"must lie in (0, 90) degrees (a Lipschitz height function: no cliffs); got {un.max_slope_deg}",
+        )
+        _check(un.max_height > 0, "[world.unknown].max_height", f"must be > 0; got {un.max_height}")
+        unknown = UnknownTerrain(math.radians(un.max_slope_deg), un.max_height)
 
     # ---- [practical]: the ranges a fix may propose (rnmpc_verify.practical); read from the raw
     # file by the fix search, so the Design's fields and its canonical JSON do not change
@@ -658,7 +692,7 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
             dist.period,
             tuple(dist.values),
         ),
-        world=WorldSpec(w.name, w.seed),
+        world=WorldSpec(w.name, w.seed, unknown),
         source=source,
         raw_toml=_freeze(copy.deepcopy(data)),
         formulation=build_formulation(f.formulation, lim.surge_min, lim.surge_max, lim.pitch_max_deg, _check),

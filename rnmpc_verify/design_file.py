@@ -80,9 +80,16 @@ class _Disturbance(_Section):
     values: list[FiniteFloat] = []
 
 
+class _Unknown(_Section):
+    # [world.unknown]: the uncharted bump field on the charted seabed (sim/uncharted.py)
+    max_slope_deg: FiniteFloat
+    max_height: FiniteFloat
+
+
 class _World(_Section):
     name: StrictStr = "tase2024"
     seed: StrictInt = 0
+    unknown: _Unknown | None = None
 
 
 class _File(_Section):
