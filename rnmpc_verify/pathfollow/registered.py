@@ -18,7 +18,7 @@ from ..theory.condition import Condition, ForallCondition, ReadingContext, num
 if TYPE_CHECKING:
     from ..certify.problem import ForallProblem
 
-__all__ = ["CONDITIONS", "PathFollowingCondition", "TerrainCondition", "PROBLEM_BUDGET_S"]
+__all__ = ["CONDITIONS", "PathFollowingCondition", "TerrainCondition", "SensingCondition", "PROBLEM_BUDGET_S"]
 
 #: engine work budget per for-all problem [s at nominal rates, certify.work]: the leg-switch
 #: claims settle in under 4000 cells (2 s) and decrease_sector's SOS needs the SDP share after
@@ -110,6 +110,48 @@ class TerrainCondition(Condition):
         return f"{result.verdict}: rho = {num(v.get('rho'))} m, margin {num(result.margin)} m{where}"
 
 
+@dataclass(frozen=True)
+class SensingCondition(Condition):
+    """The closed-form entry of :mod:`.sensing`: uncharted terrain of ``[world.unknown]`` seen early
+    enough to escape over it; alpha* and H* by bisection on exact verdicts."""
+
+    formulation: str = "path_following"
+    fix_parameters: tuple[str, ...] = ()
+
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        from . import sensing
+
+        res: ReadingResult = sensing.evaluate(ctx.design, ctx.reading)
+        return res
+
+    def fix_judge(self, ctx: ReadingContext) -> tuple[bool, float | None] | None:
+        return None
+
+    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
+        from . import sensing
+
+        return sensing.exact_margins(ctx.design, ctx.reading)
+
+    def summary(self, result: ReadingResult) -> str:
+        v: dict[str, Any] = result.values
+
+        def end(key: str, unit: str) -> str:
+            b = v.get(key)
+            if not b or b.get("certified") is None:
+                return "none"
+            hi = b.get("refuted")
+            return f"{num(b['certified'])} {unit}" + ("" if hi is None else f" (refuted at {num(hi)} {unit})")
+
+        head = (
+            f"alpha* = {end('alpha_star_deg', 'deg')} at {v.get('alpha_star_at', '?')}, "
+            f"H* = {end('height_star', 'm')} at {v.get('height_star_at', '?')}"
+        )
+        if v.get("class") is None:
+            return f"{result.verdict}: no [world.unknown] (the chart only); {head}"
+        why = f"; {v['blocking']}" if v.get("blocking") else ""
+        return f"{result.verdict}: {head}{why}"
+
+
 # The formulation's own tightening is the structural bound r_i = i gamma (the constraint
 # tightening uses this formulation's structural error bound); the paper prints none
 # for it, so the literal reading does not apply to the conditions that use the tightening
@@ -165,6 +207,16 @@ CONDITIONS = (
         "every along-track position its samples and predictions take (premise: no falling back "
         "behind the point of entry, not proved here)",
         depends_on=("pathfollow.iss", "pathfollow.leg_switch"),
+        readings=_STRUCTURAL,
+    ),
+    SensingCondition(
+        "pathfollow.sensing",
+        "Uncharted terrain seen early enough to climb over it",
+        "path following (the finite field of view of Sec. III-C, (24)-(25), on the class of [world.unknown])",
+        "every terrain of [world.unknown] (bumps on the chart, slope <= tan alpha, height <= H) that "
+        "comes within rho of the reach is seen by the sonar in time: the escape after the worst latency "
+        "1/f_s + dt keeps d_min (premises: cruise |psi| <= psi_c, the leg's frame, a clear start)",
+        depends_on=("pathfollow.iss", "pathfollow.terrain_clearance"),
         readings=_STRUCTURAL,
     ),
 )
