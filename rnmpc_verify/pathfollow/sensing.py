@@ -253,7 +253,9 @@ class Window:
 # bisections): sympy would otherwise rebuild and re-evaluate them for every leg and probe.
 _G = SensingInputs(*(sp.Symbol(f"g_{n}", real=True) for n in SensingInputs.__dataclass_fields__))
 _GL = LegInput(sp.Symbol("g_theta", real=True), sp.Symbol("g_room", real=True), (), sp.Integer(0))
-_GW = Window(*(sp.Symbol(f"g_{n}", real=True) for n in ("phi_a", "phi_b", "allowance", "x_a", "x_b", "w_max")))
+_GW = Window(
+    *(sp.Symbol(f"g_{n}", real=True) for n in ("phi_a", "phi_b", "allowance", "x_a", "x_b", "w_max"))
+)
 _ARGS = (
     _T,
     _S,
@@ -372,7 +374,10 @@ def _window_terms(s: SensingInputs, leg: LegInput, win: Window) -> list[Term]:
         ),
         Term("the watch line lies below the sonar: b_lo > 0", b_of(win.phi_a), strict=True),
         Term("a beam above the watch line's direction: beta - psi_c > 0", s.beta - s.psi_c, strict=True),
-        Term("the window is longer than a ping's advance: X_b - X_a - v_max / f_s >= 0", span - s.v_max / s.rate),
+        Term(
+            "the window is longer than a ping's advance: X_b - X_a - v_max / f_s >= 0",
+            span - s.v_max / s.rate,
+        ),
         Term(
             "descent allowance: Delta >= descent((X_a + v_max / f_s + l_B + D) / xdot_lo)",
             win.allowance - descent(s, c, win.phi_a, (win.x_a + s.v_max / s.rate + s.l_b + s.d) / xdot),
@@ -381,7 +386,10 @@ def _window_terms(s: SensingInputs, leg: LegInput, win: Window) -> list[Term]:
     ]
     if win.steep:
         terms.append(
-            Term("the fan's lowest beam points down or behind", -sp.pi / 2 - (leg.theta + win.phi_b - s.beta_low))
+            Term(
+                "the fan's lowest beam points down or behind",
+                -sp.pi / 2 - (leg.theta + win.phi_b - s.beta_low),
+            )
         )
     else:
         terms.append(
@@ -423,19 +431,40 @@ def _bind(rows: list[tuple[Term, Any, Any]], env: dict[sp.Symbol, Any], prefix: 
     ]
 
 
-def _rows_hold(rows: list[tuple[Term, Any, Any]], slope: float, height: float, env: list[float]) -> str | None:
-    """The label of the first term the floats find false (sampled over its interval), or None."""
-    for t, f, until in rows:
+def _rows_fail(
+    rows: list[tuple[Term, Any, Any]], slope: float, height: float, env: list[float]
+) -> tuple[int, float] | None:
+    """(index, where) of the first term the floats find false (sampled over its interval: the
+    least sample's t), or None."""
+    for i, (t, f, until) in enumerate(rows):
+        at = 0.0
         if until is None:
             x = float(f(0.0, slope, height, env))
         else:
-            end = float(until(0.0, slope, height, env))
-            ts = np.concatenate([np.linspace(0.0, max(end, 0.0), 800), np.geomspace(1e-7, max(end, 1e-6), 60)])
-            ts = ts[ts <= max(end, 0.0)]
-            x = float(np.min(np.asarray(f(ts, slope, height, env), dtype=float) * np.ones_like(ts)))
+            end = max(float(until(0.0, slope, height, env)), 0.0)
+            ts = np.concatenate([np.linspace(0.0, end, 800), np.geomspace(1e-7, max(end, 1e-6), 60)])
+            ts = ts[ts <= end]
+            vals = np.asarray(f(ts, slope, height, env), dtype=float) * np.ones_like(ts)
+            x, at = float(np.min(vals)), float(ts[int(np.argmin(vals))])
         if not (x > 0 if t.strict else x >= 0):
-            return t.label
+            return i, at
     return None
+
+
+def _rows_hold(
+    rows: list[tuple[Term, Any, Any]], slope: float, height: float, env: list[float]
+) -> str | None:
+    """The label of the first term the floats find false, or None."""
+    got = _rows_fail(rows, slope, height, env)
+    return None if got is None else rows[got[0]][0].label
+
+
+def _witness(term: Term, at: float) -> Term:
+    """A failing term's value at one point (a constant: the kernel proves its sign exactly)."""
+    if term.until is None:
+        return term
+    t = sp.Rational(at).limit_denominator(10**6)
+    return Term(f"{term.label}, at t = {float(t):.6g}", term.value.xreplace({_T: t}), term.strict)
 
 
 def window(s: SensingInputs, leg: LegInput, phi_a: sp.Rational, phi_b: sp.Rational) -> Window | None:
@@ -603,6 +632,29 @@ class Plan:
     def holds(self, tan_alpha: float | None, height: float | None) -> bool:
         return self.failing(tan_alpha, height) is None
 
+    def witness(self, tan_alpha: sp.Expr | None, height: sp.Expr | None, tag: str = "") -> Term | None:
+        """The exact value of the first term the floats find false, at the point they found."""
+        rows = _generic(f"escape/{int(height is None)}/{int(tan_alpha is None)}")
+        ta = None if tan_alpha is None else float(tan_alpha)
+        hf = None if height is None else float(height)
+        for j, leg in enumerate(self.legs):
+            if hf is not None and hf <= float(leg.room):
+                continue
+            sl = 0.0 if ta is None else self.slope_float(j, ta, hf)
+            for k, w in enumerate(self.wins[j]):
+                got = _rows_fail(rows, sl, 0.0 if hf is None else hf, self.env(j, k)[1])
+                if got is None:
+                    continue
+                extra: dict[sp.Symbol, Any] = {}
+                if tan_alpha is not None:
+                    extra[_S] = self.slope_of(j, tan_alpha, height)
+                if height is not None:
+                    extra[_H] = height
+                pa = f"{tag}leg {j}: pitch from {math.degrees(float(w.phi_a)):.3g} deg: "
+                bound = _bind([rows[got[0]]], {**self.env(j, k)[0], **extra}, pa)[0]
+                return _witness(bound, got[1])
+        return None
+
     def terms(self, tan_alpha: sp.Expr | None, height: sp.Expr | None, tag: str = "") -> list[Term]:
         """The exact terms of the class (tan alpha, H); None: any slope / any height."""
         out: list[Term] = []
@@ -619,8 +671,8 @@ class Plan:
                 extra[_H] = height
             for k, w in enumerate(self.wins[j]):
                 env = {**self.env(j, k)[0], **extra}
-                pa = f"{tag}leg {j}: pitch [{math.degrees(float(w.phi_a)):.3g}, {math.degrees(float(w.phi_b)):.3g}] deg: "
-                out += _bind(rows, env, pa)
+                lo, hi = math.degrees(float(w.phi_a)), math.degrees(float(w.phi_b))
+                out += _bind(rows, env, f"{tag}leg {j}: pitch [{lo:.3g}, {hi:.3g}] deg: ")
         return out
 
 
@@ -633,7 +685,6 @@ def plan(s: SensingInputs, legs: tuple[LegInput, ...]) -> Plan | tuple[int, Any]
             return j, _rates(s, leg)["xdot_lo"]
         wins.append(ws)
     return Plan(s, legs, tuple(wins))
-
 
 
 def _tan_deg(a: sp.Rational) -> sp.Expr:
@@ -705,10 +756,13 @@ def bisect_height(p: Plan, tan_alpha: sp.Expr | None) -> Bisection:
             hi = mid
     return Bisection(lo if lo > 0 else None, hi, tuple(steps))
 
+
 # --------------------------------------------------------------------------- from the design
 
 
-def _rises(design: Design, j: int, reach: tuple[float, float], floor: float) -> tuple[tuple[tuple[float, sp.Rational], ...], sp.Rational]:
+def _rises(
+    design: Design, j: int, reach: tuple[float, float], floor: float
+) -> tuple[tuple[tuple[float, sp.Rational], ...], sp.Rational]:
     """(depth of each rising chart segment below the keep-out floor, its rise), and the steepest
     rise anywhere, over leg j's x-range widened by its reach and D (exact rises of the floats)."""
     from ..sim.world import make_world
@@ -726,7 +780,9 @@ def _rises(design: Design, j: int, reach: tuple[float, float], floor: float) -> 
     out: list[tuple[float, sp.Rational]] = []
     best = sp.Integer(0)
     for i in range(i0, i1):
-        rise = (Fraction(float(zs[i])) - Fraction(float(zs[i + 1]))) / (Fraction(float(xs[i + 1])) - Fraction(float(xs[i])))
+        rise = (Fraction(float(zs[i])) - Fraction(float(zs[i + 1]))) / (
+            Fraction(float(xs[i + 1])) - Fraction(float(xs[i]))
+        )
         r = sp.Rational(rise.numerator, rise.denominator)
         # heights above the leg line (up): the chart's offset at the segment's higher end
         v = max(-(float(zs[k]) - (z0 + slope * (float(xs[k]) - x0))) for k in (i, i + 1))
@@ -788,7 +844,9 @@ def inputs(design: Design, reading: str) -> tuple[SensingInputs, tuple[LegInput,
         pts = design.mission
         p0 = ([design.mission.start[:2], *pts.waypoints])[j]
         p1 = pts.waypoints[j]
-        theta = -sp.atan((exact_decimal(p1[1]) - exact_decimal(p0[1])) / (exact_decimal(p1[0]) - exact_decimal(p0[0])))
+        theta = -sp.atan(
+            (exact_decimal(p1[1]) - exact_decimal(p0[1])) / (exact_decimal(p1[0]) - exact_decimal(p0[0]))
+        )
         floor = -(h + design.vehicle.collision_radius + design.mpc.safe_distance) / math.cos(th)
         rises, best = _rises(design, j, reaches[j], floor)
         legs.append(LegInput(theta, room, rises, best))
@@ -811,9 +869,21 @@ class Analysis:
     inputs: SensingInputs | None
     end_terms: tuple[Term, ...]  # the certified ends' terms
     claim_ok: bool = False  # the floats' verdict on the file's class
+    #: the refuted ends' exact violations: {"term", "sign"} (sign -1: proved; None: not settled)
+    refuted: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
 _SEEN: dict[str, Analysis] = {}
+
+
+def _refutation(term: Term | None) -> dict[str, Any]:
+    """The refuted end's violated term and the sign the kernel proves for it."""
+    from ..kernel.margins import Term as KTerm
+    from ..kernel.margins import term_sign
+
+    if term is None:
+        return {"term": None, "sign": None}
+    return {"term": term.label, "sign": term_sign(KTerm(term.value, term.strict, None, term.label))}
 
 
 def _class(design: Design) -> tuple[sp.Expr | None, sp.Expr | None]:
@@ -854,29 +924,48 @@ def analyse(design: Design, reading: str) -> Analysis:
     for j, ws in enumerate(p.wins):
         for w in ws:
             geometry += [Term(f"leg {j}: {t.label}", t.value, t.strict, t.until) for t in w.terms]
-            bad = window_holds(s, legs[j], w)
-            if blocking is None and bad is not None:
-                blocking = f"leg {j}, pitch error from {math.degrees(float(w.phi_a)):.3g} deg: {bad}"
-    claim = None if ta is None else ()
+            rows = _generic("window_steep" if w.steep else "window")
+            got_bad = _rows_fail(rows, 0.0, 0.0, _floats(_env(s, legs[j], w)))
+            if blocking is None and got_bad is not None:
+                lab = rows[got_bad[0]][0].label
+                blocking = f"leg {j}, pitch error from {math.degrees(float(w.phi_a)):.3g} deg: {lab}"
+                bound = _bind([rows[got_bad[0]]], _env(s, legs[j], w), f"leg {j}: ")[0]
+                geometry.insert(0, _witness(bound, got_bad[1]))  # first: the kernel settles it at once
+    claim: tuple[Term, ...] | None = None if ta is None else ()
     slope = height = None
     ends: list[Term] = []
+    refuted: dict[str, dict[str, Any]] = {}
     ok = False
     if blocking is None:
         if ta is not None and hh is not None:
-            claim = tuple(p.terms(ta, hh))
             bad = p.failing(float(ta), float(hh))
             ok = bad is None
             if bad is not None:
-                blocking = f"the class alpha = {float(raw_un['max_slope_deg']):g} deg, H = {float(hh):g} m: {bad}"
+                blocking = (
+                    f"the class alpha = {float(raw_un['max_slope_deg']):g} deg, H = {float(hh):g} m: {bad}"
+                )
+                wit = p.witness(ta, hh)
+                claim = () if wit is None else (wit,)  # one exact violation settles "fails"
+            else:
+                claim = tuple(p.terms(ta, hh))
         slope = bisect_slope(p, hh)
         height = bisect_height(p, ta)
         if slope.certified is not None:
             ends += p.terms(_tan_deg(slope.certified), hh, f"alpha* = {float(slope.certified):g} deg: ")
         if height.certified is not None:
             ends += p.terms(ta, height.certified, f"H* = {float(height.certified):g} m: ")
-    res = Analysis(blocking, tuple(geometry), claim, slope, height, p, s, tuple(ends), ok)
+        if slope.refuted is not None:
+            refuted["alpha_star"] = _refutation(p.witness(_tan_deg(slope.refuted), hh))
+        if height.refuted is not None:
+            refuted["height_star"] = _refutation(p.witness(ta, height.refuted))
+    res = Analysis(blocking, tuple(geometry), claim, slope, height, p, s, tuple(ends), ok, refuted)
     _SEEN[key] = res
     return res
+
+
+def _ref(a: Analysis, key: str) -> dict[str, Any]:
+    r = a.refuted.get(key)
+    return {} if r is None else {"refuted_by": r["term"], "refuted_sign": r["sign"]}
 
 
 def evaluate(design: Design, reading: str) -> Any:
@@ -923,15 +1012,20 @@ def evaluate(design: Design, reading: str) -> Any:
             }
             for j, (leg, ws) in enumerate(zip(a.plan.legs, a.plan.wins, strict=True))
         ]
-    values["alpha_star_deg"] = None if a.slope is None else a.slope.to_json()
-    values["height_star"] = None if a.height is None else a.height.to_json()
+    values["alpha_star_deg"] = None if a.slope is None else {**a.slope.to_json(), **_ref(a, "alpha_star")}
+    values["height_star"] = None if a.height is None else {**a.height.to_json(), **_ref(a, "height_star")}
     values["alpha_star_at"] = "any height" if un is None else f"H = {un.max_height:g} m"
     values["height_star_at"] = "any slope" if un is None else f"alpha = {math.degrees(un.max_slope):g} deg"
     if a.blocking is not None:
         values["blocking"] = a.blocking
     if un is None:
         # the chart is the whole world: nothing uncharted to sense (alpha*, H* are what a class could be)
-        ev = {"kind": "closed_form", "inequality": "no [world.unknown]: nothing uncharted", "lhs": 0.0, "rhs": 0.0}
+        ev = {
+            "kind": "closed_form",
+            "inequality": "no [world.unknown]: nothing uncharted",
+            "lhs": 0.0,
+            "rhs": 0.0,
+        }
         return ReadingResult(HOLDS, values, None, ev)
     holds = a.blocking is None and a.claim_ok
     margin = None
@@ -940,7 +1034,11 @@ def evaluate(design: Design, reading: str) -> Any:
     ev = {
         "kind": "closed_form",
         "inequality": "the escape after the worst latency keeps D for every terrain of the class",
-        "lhs": None if margin is None else float(a.slope.certified) if a.slope and a.slope.certified else None,
+        "lhs": None
+        if margin is None
+        else float(a.slope.certified)
+        if a.slope and a.slope.certified
+        else None,
         "rhs": math.degrees(un.max_slope),
     }
     return ReadingResult(HOLDS if holds else FAILS, values, margin, ev)

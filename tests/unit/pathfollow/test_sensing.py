@@ -1,0 +1,151 @@
+"""pathfollow.sensing: the beam-gap lemma against brute-force ray casts, alpha* against the
+sonar's range, and the condition's evidence re-checked (a forged alpha* rejected)."""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from rnmpc_verify.pathfollow import sensing
+from rnmpc_verify.sim.world import World
+
+PRESET = Path(__file__).parents[3] / "rnmpc_verify" / "presets" / "tase2024_repaired.toml"
+
+
+def _lipschitz_world(rng: np.random.Generator, slope: float) -> World:
+    x = np.arange(0.0, 1000.0 + 1.0, 2.0)
+    steps = rng.uniform(-slope, slope, x.size - 1) * 2.0
+    z = 600.0 + np.concatenate([[0.0], np.cumsum(steps)])  # z down; |dz/dx| <= slope
+    return World("lipschitz", x, z)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_beam_below_a_solid_point_returns_within_the_wedge(seed: int) -> None:
+    """Property: for graph terrain of any slope, the beam just below the direction of a solid point
+    q0 at horizontal distance X returns at range <= X / cos(phi_i), from no lower than
+    hidden_height(X, phi0, dbeta) below q0 (where the beam descends)."""
+    rng = np.random.default_rng(seed)
+    world = _lipschitz_world(rng, slope=float(rng.uniform(0.05, 3.0)))
+    beta, step = math.radians(71.54), math.radians(float(rng.choice([0.28, 1.0, 3.0])))
+    count = int(math.floor(2 * beta / step + 1e-9)) + 1
+    ox = float(rng.uniform(200.0, 400.0))
+    oz = float(world.seabed_depth(ox)) - float(rng.uniform(10.0, 60.0))
+    pitch = float(rng.uniform(-0.3, 0.3))
+    first = pitch + beta
+    r_max = 400.0
+    hits = world.fan_cast(np.array([ox, oz]), first, step, count, r_max)
+    checked = 0
+    for xq in np.arange(ox + 3.0, ox + 250.0, 1.7):
+        zq = float(world.seabed_depth(xq)) + float(rng.uniform(0.0, 5.0))  # on or below the surface
+        X = xq - ox
+        phi0 = math.atan2(-(zq - oz), X)  # up-positive, as the beams
+        i = math.ceil((first - phi0) / step - 1e-12)  # the beam at or just below phi0
+        if not (0 <= i < count) or not (first - i * step < 0):
+            continue
+        a_i = first - i * step
+        d = hits[i]
+        assert math.isfinite(d), (xq, zq, i)
+        assert d <= X / math.cos(a_i) * (1 + 1e-9) + 1e-9
+        hit_up = -(oz - d * math.sin(a_i))
+        assert hit_up >= -zq - sensing.hidden_height(X, phi0, step) - 1e-6
+        checked += 1
+    assert checked > 20
+
+
+def _inputs(range_m: int, psi_deg: int = 3) -> sensing.SensingInputs:
+    deg = lambda v: sp.Rational(v) * sp.pi / 180  # noqa: E731
+    beta, dbeta = deg("71.54"), deg("0.28")
+    n = int(2 * 71.54 / 0.28 + 1e-9) + 1
+    return sensing.SensingInputs(
+        u_lo=sp.Integer(16),
+        u_hi=sp.Integer(20),
+        w=sp.Integer(2),
+        q=deg(5),
+        theta_bar=deg(45),
+        dt=sp.Integer(1),
+        rate=sp.Integer(5),
+        r_s=sp.Integer(range_m),
+        beta=beta,
+        beta_low=(n - 1) * dbeta - beta,
+        dbeta=dbeta,
+        l_b=sp.Rational("5.2"),
+        d=sp.Rational("15.76"),
+        e_bar=sp.Integer(30),
+        psi_c=deg(psi_deg),
+    )
+
+
+LEG = sensing.LegInput(sp.Integer(0), sp.Integer(5), ((10.0, sp.Rational(1, 20)),), sp.Rational(1, 20))
+
+
+def _alpha_star(range_m: int) -> sensing.Bisection:
+    p = sensing.plan(_inputs(range_m), (LEG,))
+    assert isinstance(p, sensing.Plan)
+    return sensing.bisect_slope(p, sp.Integer(10))
+
+
+def test_alpha_star_grows_with_the_sonar_range_and_a_40_m_sonar_certifies_none() -> None:
+    """A longer sonar sees the slope earlier: alpha* (at H = 10 m) is monotone in the range, and
+    with 40 m the escape cannot be certified for any slope (the refuted end is the least probe)."""
+    got = {r: _alpha_star(r) for r in (40, 90, 120)}
+    assert got[40].certified is None and got[40].refuted == sensing.SLOPE_STEP
+    assert got[90].certified is not None and got[120].certified is not None
+    assert 0 < got[90].certified < got[120].certified < 90
+    # each end is an exact verdict: the certified end's terms hold, the refuted end's witness fails
+    p = sensing.plan(_inputs(120), (LEG,))
+    assert isinstance(p, sensing.Plan)
+    from rnmpc_verify.kernel.margins import settle
+
+    ok, _ = settle([t.margin() for t in p.terms(sensing._tan_deg(got[120].certified), sp.Integer(10))])
+    assert ok == "holds"
+    wit = p.witness(sensing._tan_deg(got[120].refuted), sp.Integer(10))
+    assert wit is not None and settle([wit.margin()])[0] == "fails"
+
+
+def test_bumps_below_the_charts_room_need_no_sensing() -> None:
+    p = sensing.plan(_inputs(40), (LEG,))
+    assert isinstance(p, sensing.Plan)
+    assert p.holds(math.tan(math.radians(80)), 4.9) and not p.holds(math.tan(math.radians(80)), 5.1)
+
+
+def _design_text(extra: str) -> str:
+    raw = tomllib.loads(PRESET.read_text(encoding="utf-8"))
+    raw["limits"]["surge_min"] = 16.0  # a forward-progress floor (the sonar cannot see beneath)
+    body = PRESET.read_text(encoding="utf-8").replace("surge_min = 0.0", "surge_min = 16.0")
+    assert raw["limits"]["surge_min"] == 16.0 and "surge_min = 16.0" in body
+    return body + extra
+
+
+@pytest.mark.slow
+def test_recheck_verifies_the_sensing_evidence_and_rejects_a_forged_alpha_star(tmp_path: Path) -> None:
+    """check's document re-checks (the sensing line verified); a document whose alpha* is raised
+    is rejected on that condition."""
+    import io
+
+    from rnmpc_verify.cli import main
+
+    design = tmp_path / "d.toml"
+    design.write_text(_design_text("\n[world.unknown]\nmax_slope_deg = 5.0\nmax_height = 1.5\n"), "utf-8")
+    out = io.StringIO()
+    main(["check", str(design), "--format", "json"], out=out, err=io.StringIO())
+    doc = json.loads(out.getvalue())
+    (tmp_path / "doc.json").write_text(json.dumps(doc), "utf-8")
+    rout = io.StringIO()
+    main(["recheck", str(tmp_path / "doc.json")], out=rout, err=io.StringIO())
+    line = next(x for x in rout.getvalue().splitlines() if "pathfollow.sensing" in x)
+    assert line.startswith("verified"), line
+    forged = copy.deepcopy(doc)
+    cond = next(c for c in forged["conditions"] if c["id"] == "pathfollow.sensing")
+    cond["readings"]["structural"]["values"]["alpha_star_deg"]["certified"] = 89.999
+    (tmp_path / "forged.json").write_text(json.dumps(forged), "utf-8")
+    fout = io.StringIO()
+    code = main(["recheck", str(tmp_path / "forged.json")], out=fout, err=io.StringIO())
+    line = next(x for x in fout.getvalue().splitlines() if "pathfollow.sensing" in x)
+    assert code == 1 and line.startswith("rejected"), line
