@@ -57,7 +57,8 @@ def test_untampered_document_rechecks(doc) -> None:
     lines = _pf_lines(rep)
     assert lines and all(x.status == VERIFIED for x in lines), [x for x in lines if x.status != VERIFIED]
     # rebuilt from the design, not read: the for-all claims, and the terrain's closed form
-    assert all("for-all problem" in x.rebuilt for x in lines if x.condition != "pathfollow.terrain_clearance")
+    closed = ("pathfollow.terrain_clearance", "pathfollow.sensing")
+    assert all("for-all problem" in x.rebuilt for x in lines if x.condition not in closed)
     terrain = [x for x in lines if x.condition == "pathfollow.terrain_clearance"]
     assert len(terrain) == 1 and "closed form" in terrain[0].rebuilt, terrain
 

@@ -19,7 +19,8 @@ from rnmpc_verify.theory.condition import ReadingContext
 from rnmpc_verify.theory.impossibility import held_heave_drift
 
 PF_IDS = ("pathfollow.terminal_ingredients", "pathfollow.recursive_feasibility",
-          "pathfollow.iss", "pathfollow.leg_switch", "pathfollow.terrain_clearance")
+          "pathfollow.iss", "pathfollow.leg_switch", "pathfollow.terrain_clearance",
+          "pathfollow.sensing")
 
 
 def test_registry_lists_each_formulation_separately() -> None:
