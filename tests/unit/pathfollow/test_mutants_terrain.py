@@ -7,7 +7,10 @@ code. Only the module's public functions are used (reach, leg_segments, clearanc
 from __future__ import annotations
 
 import math
+from fractions import Fraction as F
 from pathlib import Path
+
+import pytest
 
 from rnmpc_verify.design import load_design
 from rnmpc_verify.kernel.margins import settle
@@ -167,3 +170,129 @@ def test_the_margins_are_every_legs_terms() -> None:
     assert len(cl.margins()) == 4
     ms = terrain.exact_margins(load_design(str(PRESET)), "structural")
     assert ms is not None and all(m.label.startswith("leg ") for m in ms)
+
+
+# --------------------------------------------------------------------------- the reading (evaluate)
+# mutmut's survivors in evaluate and its memo: the reading's values are what the repair
+# (legs, status, nearest_solid), the report (margin_units) and the registry (blocking) read, and
+# its evidence is what the check document carries; each is stated here from the public functions.
+
+LEG_KEYS = {
+    "leg",
+    "from",
+    "to",
+    "margin",
+    "nearest_solid",
+    "margin_is_lower_bound",
+    "reach_back",
+    "reach_ahead",
+    "status",
+}
+INEQUALITY = "dist(S_l, solid) >= e_bar + v_max dt + R + d_min, every leg"
+
+
+@pytest.fixture(autouse=True)
+def _fresh_clearances() -> None:
+    """Each test computes its own clearances: the module remembers them per design text, and a
+    mutation run forks every mutant from a process that already holds the real code's answers
+    (a remembered answer would hide the mutant)."""
+    getattr(terrain, "_SEEN", {}).clear()
+
+
+def _expected(d):  # noqa: ANN001, ANN202
+    """The reading rebuilt from the public parts: the corridor, the switching points, the reach,
+    the segments and their exact clearance."""
+    from rnmpc_verify.pathfollow.conditions import corridor, terminal
+
+    e_bar = corridor(d, terminal(d).ingredients)
+    sw = terrain.switch_points(d, "structural")
+    assert sw is not None and math.isfinite(e_bar)
+    cl = terrain.clearance(d, terrain.leg_segments(d, e_bar, sw), e_bar)
+    return e_bar, sw, cl
+
+
+@pytest.mark.parametrize("legs", ["repaired", "paper"])
+def test_the_reading_is_what_the_repair_and_the_report_read(legs: str) -> None:
+    """Mutants of the reading's values and evidence (keys, texts, the leg's ends, the lower-bound
+    flag, the status thresholds, lhs = margin + rho, the margin's None, the derivation, the
+    memo's key and its arguments): every field equals its definition from the public parts, and
+    the status of a leg is the kernel's verdict on that leg's exact terms."""
+    d = load_design(str(PRESET))
+    if legs == "paper":
+        d = d.replace("mission.waypoints", PAPER_LEGS)
+    e_bar, sw, cl = _expected(d)
+    res = terrain.evaluate(d, "structural")
+    v = res.values
+    assert set(v) == {"world", "corridor", "margin_units", "rho", "legs"}
+    assert v["world"] == d.world.name and v["corridor"] == e_bar
+    assert v["margin_units"] == "m of clearance beyond rho"  # the report prints the margin in these
+    assert v["rho"] == float(cl.rho)
+    pts = terrain.leg_points(d)
+    reaches = terrain.reach(d, e_bar, sw)
+    assert len(v["legs"]) == len(pts) - 1 == len(reaches)
+    status = {"holds": "clear", "fails": "blocked"}
+    for j, leg in enumerate(v["legs"]):
+        assert set(leg) == LEG_KEYS
+        assert leg["leg"] == j and leg["from"] == list(pts[j]) and leg["to"] == list(pts[j + 1])
+        assert leg["margin"] == cl.floats()[j]
+        assert leg["nearest_solid"] == cl.where[j]
+        assert leg["margin_is_lower_bound"] is (cl.where[j] is None)
+        assert (leg["reach_back"], leg["reach_ahead"]) == reaches[j]
+        assert leg["status"] == status[settle(cl.leg_margins(j))[0]]
+    margin = min(cl.floats())
+    assert res.verdict == ("holds" if legs == "repaired" else "fails")
+    assert res.margin == margin  # a verdict that is not inconclusive keeps its margin
+    assert res.evidence == {
+        "kind": "closed_form",
+        "inequality": INEQUALITY,
+        "lhs": margin + float(cl.rho),
+        "rhs": float(cl.rho),
+    }
+    assert res.derivation == {"rho": cl.rho}
+
+
+def test_two_designs_get_their_own_readings() -> None:
+    """Mutants of the memo (its key, its test): the reading is remembered per design text, so a
+    second design (other legs) gets its own answer, and asking again gives the same one."""
+    d = load_design(str(PRESET))
+    other = d.replace("mission.waypoints", PAPER_LEGS)
+    a, b = terrain.evaluate(d, "structural"), terrain.evaluate(other, "structural")
+    assert (a.verdict, b.verdict) == ("holds", "fails")
+    assert len(a.values["legs"]) != len(b.values["legs"])
+    assert terrain.evaluate(d, "structural").values == a.values
+
+
+def test_an_exact_tie_leaves_every_leg_clear() -> None:
+    """Mutants of the leg status (``x >= 1``, ``x > 0`` for ``x >= 0``): a clearance of exactly rho
+    holds (a proved sign 0), so the leg is clear, not undecided."""
+    rho = F("30") + F("20") + F("8.75") + F("7")  # e_bar + u_bar dt + R + d_min
+    z = float(F("1450") - rho)
+    d = load_design(str(PRESET)).replace("world.name", "flat").replace("limits.heave_max", 0.0)
+    d = d.replace("disturbance.amplitude", 0.0).replace("vehicle.collision_radius", 8.75)
+    d = d.replace("mission.start", [0.0, z, 0.0]).replace("mission.waypoints", [[1600.0, z], [4000.0, z]])
+    res = terrain.evaluate(d, "structural")
+    assert res.verdict == "holds" and res.margin == 0.0
+    assert [leg["status"] for leg in res.values["legs"]] == ["clear", "clear"]
+
+
+def test_a_reach_the_loop_may_leave_is_inconclusive_with_its_reason() -> None:
+    """Mutants of the inconclusive branch (its verdict, values, None margin and evidence, and the
+    arrival-radius text): R_d = 95 m > |s_sw| gives an inconclusive reading that says why, with no
+    margin and a closed-form evidence of kind only; R_d exactly |s_sw| switches at the window's
+    edge, which the reach covers (>, not >=)."""
+    d = load_design(str(PRESET)).replace("mission.arrival_radius", 95.0)
+    res = terrain.evaluate(d, "structural")
+    assert res.verdict == "inconclusive" and res.margin is None
+    assert res.evidence == {"kind": "closed_form"}
+    assert set(res.values) == {"world", "corridor", "margin_units", "blocking"}
+    assert res.values["blocking"].endswith(
+        "so the loop may switch legs before the certified switching window"
+    )
+    assert terrain.exact_margins(d, "structural") is None
+    sw = terrain.switch_points(load_design(str(PRESET)), "structural")
+    assert sw is not None
+    edge = min(-s for s in sw if s is not None and s < 0)
+    at = load_design(str(PRESET)).replace("mission.arrival_radius", edge)
+    e_bar, at_sw, _ = _expected(at)
+    why = terrain.unbounded(at, e_bar, at_sw)
+    assert why is None or "arrival radius" not in why
