@@ -102,15 +102,12 @@ def main() -> int:
                 break
         what = killed.get(name, "survived")
         print(f"[{i + 1}/{len(names)} {time.monotonic() - t0:.0f}s] {name}: {what}", flush=True)
+        if name in killed and not a.dry_run:  # written at once: a run stopped early keeps its kills
+            data = json.loads(names[name].read_text())
+            data["exit_code_by_key"][name] = 1
+            names[name].write_text(json.dumps(data, indent=4))
     set_mutant_under_test(None)
     os.environ.pop("MUTANT_UNDER_TEST", None)
-    if not a.dry_run:
-        for meta in set(names.values()):
-            data = json.loads(meta.read_text())
-            for k in data["exit_code_by_key"]:
-                if k in killed:
-                    data["exit_code_by_key"][k] = 1
-            meta.write_text(json.dumps(data, indent=4))
     print(f"killed {len(killed)} of {len(names)}")
     for n in sorted(set(names) - set(killed)):
         print(f"  not killed: {n}")
