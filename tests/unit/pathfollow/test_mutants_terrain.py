@@ -296,3 +296,57 @@ def test_a_reach_the_loop_may_leave_is_inconclusive_with_its_reason() -> None:
     e_bar, at_sw, _ = _expected(at)
     why = terrain.unbounded(at, e_bar, at_sw)
     assert why is None or "arrival radius" not in why
+
+
+def _inside(wps, x0: float, x1: float):  # noqa: ANN001, ANN202
+    """The plan's points strictly between x0 and x1 (a lift's ramp and stretch ends)."""
+    return [p for p in wps if x0 < p[0] < x1]
+
+
+def test_a_lift_of_less_than_a_metre_is_made_too() -> None:
+    """Mutant ``need > 1`` for ``need > 0``: a leg that comes within rho + pad of the solid by
+    less than a metre is still blocked, so it is lifted by that much, not left as it is. Leg 0
+    of the paper's legs (level at z = 1300 m over the seamount) raised by all but 0.5 m of the
+    lift it needs: the lift the plan makes is then exactly 0.5 m."""
+    d = _paper()
+    base = terrain.lift_legs(d, RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert base is not None
+    dz = (1300.0 - base[1][1]) - 0.5  # leg 0 is level at z = 1300 from x = 0
+    z = 1300.0 - dz
+    up = d.replace("mission.start", [0.0, z, 0.0]).replace(
+        "mission.waypoints", [[1600.0, z], *PAPER_LEGS[1:]]
+    )
+    small = terrain.lift_legs(up, RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert small is not None
+    lifts = [z - p[1] for p in _inside(small, 0.0, 1600.0)]
+    assert lifts and abs(max(lifts) - 0.5) < 1e-6, lifts
+
+
+def test_a_stretch_short_by_less_than_a_metre_is_widened_too() -> None:
+    """Mutant ``short > 1`` for ``short > 0``: a stretch shorter than min_leg by half a metre is
+    widened to exactly min_leg."""
+    d = _paper()
+    free = terrain.lift_legs(d, RHO, 15.0, 1.0, (0.0, 0.0), pad=PAD)
+    assert free is not None
+    natural = free[2][0] - free[1][0]  # leg 0's stretch, where min_leg = 1 m asks for nothing
+    assert natural > 1.0
+    wide = terrain.lift_legs(d, RHO, 15.0, natural + 0.5, (0.0, 0.0), pad=PAD)
+    assert wide is not None
+    assert abs((wide[2][0] - wide[1][0]) - (natural + 0.5)) < 1e-9
+
+
+def test_a_ramp_on_a_sloped_leg_meets_it_at_the_ramp_angle() -> None:
+    """Mutant ``th = +atan(slope)`` (the leg's pitch with the wrong sign, z down): the lift per
+    metre of a ramp is tan(th + a) - tan(th) up and tan(th) - tan(th - a) back, so on the paper's
+    climbing leg 2 (2100, 1350) -> (3800, 1250) the ramp up climbs at exactly th + 15 deg and
+    the ramp back descends at th - 15 deg, or less steeply where it ends at the waypoint (the
+    level legs cannot tell the sign: th = 0)."""
+    d = _paper()
+    wps = terrain.lift_legs(d, RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert wps is not None
+    th = math.atan(100.0 / 1700.0)
+    (xa, za), (xp, zp), (xq, zq), *rest = _inside(wps, 2100.0, 3800.0)
+    assert abs(-math.atan2(zp - za, xp - xa) - (th + math.radians(15.0))) < 1e-9
+    xb, zb = rest[0] if rest else (3800.0, 1250.0)  # a descent cut short ends at the waypoint
+    back = -math.atan2(zb - zq, xb - xq)
+    assert abs(back - (th - math.radians(15.0))) < 1e-9 if rest else back > th - math.radians(15.0)
