@@ -211,13 +211,13 @@ def _expected(d):  # noqa: ANN001, ANN202
     return e_bar, sw, cl
 
 
-@pytest.mark.parametrize("legs", ["repaired", "paper"])
+@pytest.mark.parametrize("legs", ["flat", "repaired", "paper"])
 def test_the_reading_is_what_the_repair_and_the_report_read(legs: str) -> None:
     """Mutants of the reading's values and evidence (keys, texts, the leg's ends, the lower-bound
     flag, the status thresholds, lhs = margin + rho, the margin's None, the derivation, the
     memo's key and its arguments): every field equals its definition from the public parts, and
     the status of a leg is the kernel's verdict on that leg's exact terms."""
-    d = load_design(str(PRESET))
+    d = _two_level_legs() if legs == "flat" else load_design(str(PRESET))
     if legs == "paper":
         d = d.replace("mission.waypoints", PAPER_LEGS)
     e_bar, sw, cl = _expected(d)
@@ -240,7 +240,7 @@ def test_the_reading_is_what_the_repair_and_the_report_read(legs: str) -> None:
         assert (leg["reach_back"], leg["reach_ahead"]) == reaches[j]
         assert leg["status"] == status[settle(cl.leg_margins(j))[0]]
     margin = min(cl.floats())
-    assert res.verdict == ("holds" if legs == "repaired" else "fails")
+    assert res.verdict == ("fails" if legs == "paper" else "holds")
     assert res.margin == margin  # a verdict that is not inconclusive keeps its margin
     assert res.evidence == {
         "kind": "closed_form",
