@@ -4,9 +4,10 @@
 denormals, 1e+-300, the smallest accepted magnitude and just below it, huge integers; sizes at and
 past their limits), each answered by the CLI commands of ``--commands`` (default: every one of
 ``design show``, ``prove``, ``check``, ``simulate``, ``report``). ``--heavy M`` gives ``check``,
-``simulate`` and ``report`` only the first M designs that validate (those refused by name take
-no work, and ``design show`` answers them all). Each command runs in a forked child of this
-process (the package imported once), under a 4 GiB address space and a CPU-time guard, so a
+``simulate`` and ``report`` only the first M designs that validate (every design refused by
+name is still given to every command: that is cheap). Commands run one after the other over the
+designs, ``design show`` first (it tells the valid designs). Each command runs in a forked child
+of this process (the package imported once), under a 4 GiB address space and a CPU-time guard, so a
 signal shows as a signal and a memory blow-up as a refusal; printed per command: the count, the
 exit-code histogram (0, 1, 2; 3 an internal error; "signal N"), the largest wall time, CPU time
 and RSS of one run.
@@ -175,27 +176,31 @@ def main() -> int:
         from test_edge_designs import COMMANDS, edge_raw
 
         heavy_left = a.heavy if a.heavy is not None else a.edge
-        for i, raw in enumerate(_draw(edge_raw(), a.edge, a.seed)):
-            if over():
-                break
+        raws = _draw(edge_raw(), a.edge, a.seed)
+        files = []
+        for i, raw in enumerate(raws):
             d = tmp / f"e{i}"
             d.mkdir()
-            f = d / "edge.toml"
-            f.write_text(to_toml(raw))
-            res["edge_designs"] += 1
-            valid = None
-            for c in commands:
-                if c in HEAVY and (not valid or heavy_left <= 0):
+            (d / "edge.toml").write_text(to_toml(raw))
+            files.append(d / "edge.toml")
+        res["edge_designs"] = len(files)
+        valid: dict[int, bool] = {}
+        # command by command, the cheap ones first over every design: a run stopped by --minutes
+        # has answered the cheap commands for all of them
+        for c in sorted(commands, key=lambda c: (c in HEAVY, commands.index(c))):
+            done = 0
+            for i, f in enumerate(files):
+                if over():
+                    break
+                if c in HEAVY and valid.get(i) and done >= heavy_left:
                     continue
-                rc, line, wall, cpu, rss = _child(_cli(COMMANDS[c](f, d)), d / "r.json")
-                line = line[1] if isinstance(line, list) else line
+                rc, line, wall, cpu, rss = _child(_cli(COMMANDS[c](f, f.parent)), f.parent / "r.json")
                 stats.add(c, rc, wall, cpu, rss, f"design {i}: {line}")
+                done += bool(valid.get(i))
                 if c == "design show":
-                    valid = rc == 0
-                    res["valid_edge_designs"] += valid
-            if valid and any(c in HEAVY for c in commands):
-                heavy_left -= 1
-            write()
+                    valid[i] = rc == 0
+                    res["valid_edge_designs"] = sum(valid.values())
+                write()
     if a.recheck:
         from test_recheck_own_document import recheck_own, valid_designs
 
