@@ -350,3 +350,36 @@ def test_a_ramp_on_a_sloped_leg_meets_it_at_the_ramp_angle() -> None:
     xb, zb = rest[0] if rest else (3800.0, 1250.0)  # a descent cut short ends at the waypoint
     back = -math.atan2(zb - zq, xb - xq)
     assert abs(back - (th - math.radians(15.0))) < 1e-9 if rest else back > th - math.radians(15.0)
+
+
+def test_a_leg_inside_a_slanted_polygon_meets_the_solid() -> None:
+    """Mutants of the polygon's inside test (the crossing of a slanted edge, its half-open rule
+    at a vertex's depth): a short leg wholly inside a triangle with slanted sides (it meets no
+    edge) lies in the solid, D = 0; legs wholly outside it, beside either slanted side or level
+    with its apex, are at their positive distance to the nearest edge."""
+    import numpy as np
+
+    from rnmpc_verify.pathfollow.terrain import Segment
+    from rnmpc_verify.sim.world import World
+
+    flat = flat_world(depth=1450.0)
+    tri = np.array([[0.0, 1400.0], [400.0, 1400.0], [200.0, 1000.0]])  # apex up (z down)
+    world = World("tri", flat.seabed_x, flat.seabed_z, polygons=(tri,))
+
+    def d2(a: tuple[float, float], b: tuple[float, float]) -> F:
+        s = Segment(0, (F(a[0]), F(a[1])), (F(b[0]), F(b[1])), a, b)
+        return terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0]
+
+    for a, b in [
+        ((60.0, 1300.0), (70.0, 1300.0)),
+        ((330.0, 1300.0), (340.0, 1300.0)),
+        ((195.0, 1050.0), (205.0, 1050.0)),
+    ]:
+        assert d2(a, b) == 0, (a, b)  # inside: 50 < x < 350 at z = 1300, 175 < x < 225 at z = 1050
+    for a, b in [
+        ((20.0, 1300.0), (30.0, 1300.0)),
+        ((370.0, 1300.0), (380.0, 1300.0)),
+        ((100.0, 1000.0), (150.0, 1000.0)),
+        ((250.0, 1000.0), (300.0, 1000.0)),
+    ]:
+        assert d2(a, b) > 0, (a, b)  # outside, beside a side or level with the apex
