@@ -39,7 +39,9 @@ def main() -> int:
     ap.add_argument("--out", type=Path, default=Path("fuzz_recheck.json"))
     a = ap.parse_args()
 
-    from hypothesis import HealthCheck, given, seed, settings
+    import warnings
+
+    from hypothesis import HealthCheck, Phase, given, seed, settings
     from hypothesis import strategies as st
     from test_fuzz import _exit_code, mutated
     from test_hostile_documents import hang_guard
@@ -47,6 +49,7 @@ def main() -> int:
     from rnmpc_verify.certify.checklist import run_checklist
     from rnmpc_verify.design import load_preset
 
+    warnings.filterwarnings("ignore", message="Generating overly large repr")
     honest = json.loads(json.dumps(run_checklist(load_preset()).to_json(), allow_nan=False))
     counts: collections.Counter = collections.Counter()
     worst = {"wall_s": 0.0, "cpu_s": 0.0, "mutation": ""}
@@ -80,9 +83,13 @@ def main() -> int:
     while sum(counts.values()) < a.n:
         if a.minutes is not None and time.monotonic() - t_start > 60 * a.minutes:
             break
-        run = settings(max_examples=a.chunk, deadline=None, database=None, suppress_health_check=slow)(
-            given(data=st.data())(one)
-        )
+        run = settings(
+            max_examples=a.chunk,
+            deadline=None,
+            database=None,
+            suppress_health_check=slow,
+            phases=(Phase.generate,),  # a figure-printing run: an error is reported, not shrunk
+        )(given(data=st.data())(one))
         seed(chunk)(run)()
         chunk += 1
         _write(a.out, counts, worst, findings, t_start, chunk)

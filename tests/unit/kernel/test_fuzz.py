@@ -99,7 +99,10 @@ def mutated(draw: st.DrawFn, honest: dict) -> tuple[dict, str]:
         elif op == "repeat" and isinstance(parent, list):
             parent.insert(key, copy.deepcopy(parent[key]))
         elif op == "nudge" and isinstance(parent[key], (int, float)) and not isinstance(parent[key], bool):
-            parent[key] = parent[key] * (1 + draw(st.sampled_from([1e-15, -1e-9, 1.0]))) + 1e-300
+            if isinstance(parent[key], int) and abs(parent[key]) > 2**1000:  # past the floats (10**400)
+                parent[key] += draw(st.sampled_from([1, -1, parent[key]]))
+            else:
+                parent[key] = parent[key] * (1 + draw(st.sampled_from([1e-15, -1e-9, 1.0]))) + 1e-300
         done.append(f"{op} {'.'.join(map(str, path))[:80]}")
     return doc, "; ".join(done)
 
