@@ -107,6 +107,19 @@ def mutated(draw: st.DrawFn, honest: dict) -> tuple[dict, str]:
     return doc, "; ".join(done)
 
 
+def test_a_nudge_of_an_integer_past_the_floats_is_exact() -> None:
+    """Regression: a mutation that nudges an integer past the float range (10**400, put there by
+    an earlier mutation) raised OverflowError inside the strategy, which stopped the nightly fuzz
+    with a strategy error instead of a document."""
+
+    @settings(max_examples=60, database=None, deadline=None)
+    @given(mutated({"a": 10**400, "b": [10**400]}))
+    def run(drawn: tuple[Any, str]) -> None:
+        assert isinstance(drawn[1], str)
+
+    run()
+
+
 def _exit_code(doc: Any) -> int:
     from rnmpc_verify.kernel import recheck_check_document
 
