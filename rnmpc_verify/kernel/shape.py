@@ -140,8 +140,9 @@ def nominal_work(ev: dict, nodes: int) -> int:
     from .certs import WORK_PRECISION
 
     regions = ev.get("regions")
+    regions = regions if isinstance(regions, list) else []  # any other shape is refused by the check
     leaves = sum(
-        len(r["leaves"]) for r in regions or [] if isinstance(r, dict) and isinstance(r.get("leaves"), list)
+        len(r["leaves"]) for r in regions if isinstance(r, dict) and isinstance(r.get("leaves"), list)
     )
     prec = max(
         (x for x in (ev.get("precision_bits"), ev.get("endpoint_precision_bits")) if type(x) is int),

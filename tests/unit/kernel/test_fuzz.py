@@ -137,6 +137,31 @@ def _fuzz(honest: dict, data: st.DataObject, counts: collections.Counter) -> Non
     assert rc in (0, 1, 2), what
 
 
+def _with_regions(obj: Any) -> dict | None:
+    """The first evidence object in ``obj`` that holds interval-certificate regions."""
+    if isinstance(obj, dict):
+        if "regions" in obj:
+            return obj
+        obj = list(obj.values())
+    if isinstance(obj, list):
+        for v in obj:
+            found = _with_regions(v)
+            if found is not None:
+                return found
+    return None
+
+
+@pytest.mark.parametrize("value", [10**400 + 1, 7, 1.5, True])
+def test_regression_regions_that_are_not_a_list(doc: dict, value: Any) -> None:
+    """Regression (found by the fuzz: a nudge of regions, 10**400 + 1): a certificate whose
+    regions is a number made the up-front work count iterate it (TypeError, exit 3); it is a
+    malformed document (exit 2) or a rejection (exit 1)."""
+    ev = _with_regions(doc)
+    assert ev is not None
+    ev["regions"] = value
+    assert _exit_code(doc) in (1, 2)
+
+
 _SLOW = [HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.function_scoped_fixture]
 
 
