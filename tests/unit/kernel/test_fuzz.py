@@ -99,9 +99,25 @@ def mutated(draw: st.DrawFn, honest: dict) -> tuple[dict, str]:
         elif op == "repeat" and isinstance(parent, list):
             parent.insert(key, copy.deepcopy(parent[key]))
         elif op == "nudge" and isinstance(parent[key], (int, float)) and not isinstance(parent[key], bool):
-            parent[key] = parent[key] * (1 + draw(st.sampled_from([1e-15, -1e-9, 1.0]))) + 1e-300
+            if isinstance(parent[key], int) and abs(parent[key]) > 2**1000:  # past the floats (10**400)
+                parent[key] += draw(st.sampled_from([1, -1, parent[key]]))
+            else:
+                parent[key] = parent[key] * (1 + draw(st.sampled_from([1e-15, -1e-9, 1.0]))) + 1e-300
         done.append(f"{op} {'.'.join(map(str, path))[:80]}")
     return doc, "; ".join(done)
+
+
+def test_a_nudge_of_an_integer_past_the_floats_is_exact() -> None:
+    """Regression: a mutation that nudges an integer past the float range (10**400, put there by
+    an earlier mutation) raised OverflowError inside the strategy, which stopped the nightly fuzz
+    with a strategy error instead of a document."""
+
+    @settings(max_examples=60, database=None, deadline=None)
+    @given(mutated({"a": 10**400, "b": [10**400]}))
+    def run(drawn: tuple[Any, str]) -> None:
+        assert isinstance(drawn[1], str)
+
+    run()
 
 
 def _exit_code(doc: Any) -> int:
@@ -119,6 +135,31 @@ def _fuzz(honest: dict, data: st.DataObject, counts: collections.Counter) -> Non
         rc = _exit_code(doc)
     counts[rc] += 1
     assert rc in (0, 1, 2), what
+
+
+def _with_regions(obj: Any) -> dict | None:
+    """The first evidence object in ``obj`` that holds interval-certificate regions."""
+    if isinstance(obj, dict):
+        if "regions" in obj:
+            return obj
+        obj = list(obj.values())
+    if isinstance(obj, list):
+        for v in obj:
+            found = _with_regions(v)
+            if found is not None:
+                return found
+    return None
+
+
+@pytest.mark.parametrize("value", [10**400 + 1, 7, 1.5, True])
+def test_regression_regions_that_are_not_a_list(doc: dict, value: Any) -> None:
+    """Regression (found by the fuzz: a nudge of regions, 10**400 + 1): a certificate whose
+    regions is a number made the up-front work count iterate it (TypeError, exit 3); it is a
+    malformed document (exit 2) or a rejection (exit 1)."""
+    ev = _with_regions(doc)
+    assert ev is not None
+    ev["regions"] = value
+    assert _exit_code(doc) in (1, 2)
 
 
 _SLOW = [HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.function_scoped_fixture]

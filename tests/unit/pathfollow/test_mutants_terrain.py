@@ -7,7 +7,10 @@ code. Only the module's public functions are used (reach, leg_segments, clearanc
 from __future__ import annotations
 
 import math
+from fractions import Fraction as F
 from pathlib import Path
+
+import pytest
 
 from rnmpc_verify.design import load_design
 from rnmpc_verify.kernel.margins import settle
@@ -167,3 +170,216 @@ def test_the_margins_are_every_legs_terms() -> None:
     assert len(cl.margins()) == 4
     ms = terrain.exact_margins(load_design(str(PRESET)), "structural")
     assert ms is not None and all(m.label.startswith("leg ") for m in ms)
+
+
+# --------------------------------------------------------------------------- the reading (evaluate)
+# mutmut's survivors in evaluate and its memo: the reading's values are what the repair
+# (legs, status, nearest_solid), the report (margin_units) and the registry (blocking) read, and
+# its evidence is what the check document carries; each is stated here from the public functions.
+
+LEG_KEYS = {
+    "leg",
+    "from",
+    "to",
+    "margin",
+    "nearest_solid",
+    "margin_is_lower_bound",
+    "reach_back",
+    "reach_ahead",
+    "status",
+}
+INEQUALITY = "dist(S_l, solid) >= e_bar + v_max dt + R + d_min, every leg"
+
+
+@pytest.fixture(autouse=True)
+def _fresh_clearances() -> None:
+    """Each test computes its own clearances: the module remembers them per design text, and a
+    mutation run forks every mutant from a process that already holds the real code's answers
+    (a remembered answer would hide the mutant)."""
+    getattr(terrain, "_SEEN", {}).clear()
+
+
+def _expected(d):  # noqa: ANN001, ANN202
+    """The reading rebuilt from the public parts: the corridor, the switching points, the reach,
+    the segments and their exact clearance."""
+    from rnmpc_verify.pathfollow.conditions import corridor, terminal
+
+    e_bar = corridor(d, terminal(d).ingredients)
+    sw = terrain.switch_points(d, "structural")
+    assert sw is not None and math.isfinite(e_bar)
+    cl = terrain.clearance(d, terrain.leg_segments(d, e_bar, sw), e_bar)
+    return e_bar, sw, cl
+
+
+@pytest.mark.parametrize("legs", ["flat", "repaired", "paper"])
+def test_the_reading_is_what_the_repair_and_the_report_read(legs: str) -> None:
+    """Mutants of the reading's values and evidence (keys, texts, the leg's ends, the lower-bound
+    flag, the status thresholds, lhs = margin + rho, the margin's None, the derivation, the
+    memo's key and its arguments): every field equals its definition from the public parts, and
+    the status of a leg is the kernel's verdict on that leg's exact terms."""
+    d = _two_level_legs() if legs == "flat" else load_design(str(PRESET))
+    if legs == "paper":
+        d = d.replace("mission.waypoints", PAPER_LEGS)
+    e_bar, sw, cl = _expected(d)
+    res = terrain.evaluate(d, "structural")
+    v = res.values
+    assert set(v) == {"world", "corridor", "margin_units", "rho", "legs"}
+    assert v["world"] == d.world.name and v["corridor"] == e_bar
+    assert v["margin_units"] == "m of clearance beyond rho"  # the report prints the margin in these
+    assert v["rho"] == float(cl.rho)
+    pts = terrain.leg_points(d)
+    reaches = terrain.reach(d, e_bar, sw)
+    assert len(v["legs"]) == len(pts) - 1 == len(reaches)
+    status = {"holds": "clear", "fails": "blocked"}
+    for j, leg in enumerate(v["legs"]):
+        assert set(leg) == LEG_KEYS
+        assert leg["leg"] == j and leg["from"] == list(pts[j]) and leg["to"] == list(pts[j + 1])
+        assert leg["margin"] == cl.floats()[j]
+        assert leg["nearest_solid"] == cl.where[j]
+        assert leg["margin_is_lower_bound"] is (cl.where[j] is None)
+        assert (leg["reach_back"], leg["reach_ahead"]) == reaches[j]
+        assert leg["status"] == status[settle(cl.leg_margins(j))[0]]
+    margin = min(cl.floats())
+    assert res.verdict == ("fails" if legs == "paper" else "holds")
+    assert res.margin == margin  # a verdict that is not inconclusive keeps its margin
+    assert res.evidence == {
+        "kind": "closed_form",
+        "inequality": INEQUALITY,
+        "lhs": margin + float(cl.rho),
+        "rhs": float(cl.rho),
+    }
+    assert res.derivation == {"rho": cl.rho}
+
+
+def test_two_designs_get_their_own_readings() -> None:
+    """Mutants of the memo (its key, its test): the reading is remembered per design text, so a
+    second design (other legs) gets its own answer, and asking again gives the same one."""
+    d = load_design(str(PRESET))
+    other = d.replace("mission.waypoints", PAPER_LEGS)
+    a, b = terrain.evaluate(d, "structural"), terrain.evaluate(other, "structural")
+    assert (a.verdict, b.verdict) == ("holds", "fails")
+    assert len(a.values["legs"]) != len(b.values["legs"])
+    assert terrain.evaluate(d, "structural").values == a.values
+
+
+def test_an_exact_tie_leaves_every_leg_clear() -> None:
+    """Mutants of the leg status (``x >= 1``, ``x > 0`` for ``x >= 0``): a clearance of exactly rho
+    holds (a proved sign 0), so the leg is clear, not undecided."""
+    rho = F("30") + F("20") + F("8.75") + F("7")  # e_bar + u_bar dt + R + d_min
+    z = float(F("1450") - rho)
+    d = load_design(str(PRESET)).replace("world.name", "flat").replace("limits.heave_max", 0.0)
+    d = d.replace("disturbance.amplitude", 0.0).replace("vehicle.collision_radius", 8.75)
+    d = d.replace("mission.start", [0.0, z, 0.0]).replace("mission.waypoints", [[1600.0, z], [4000.0, z]])
+    res = terrain.evaluate(d, "structural")
+    assert res.verdict == "holds" and res.margin == 0.0
+    assert [leg["status"] for leg in res.values["legs"]] == ["clear", "clear"]
+
+
+def test_a_reach_the_loop_may_leave_is_inconclusive_with_its_reason() -> None:
+    """Mutants of the inconclusive branch (its verdict, values, None margin and evidence, and the
+    arrival-radius text): R_d = 95 m > |s_sw| gives an inconclusive reading that says why, with no
+    margin and a closed-form evidence of kind only; R_d exactly |s_sw| switches at the window's
+    edge, which the reach covers (>, not >=)."""
+    d = load_design(str(PRESET)).replace("mission.arrival_radius", 95.0)
+    res = terrain.evaluate(d, "structural")
+    assert res.verdict == "inconclusive" and res.margin is None
+    assert res.evidence == {"kind": "closed_form"}
+    assert set(res.values) == {"world", "corridor", "margin_units", "blocking"}
+    assert res.values["blocking"].endswith(
+        "so the loop may switch legs before the certified switching window"
+    )
+    assert terrain.exact_margins(d, "structural") is None
+    sw = terrain.switch_points(load_design(str(PRESET)), "structural")
+    assert sw is not None
+    edge = min(-s for s in sw if s is not None and s < 0)
+    at = load_design(str(PRESET)).replace("mission.arrival_radius", edge)
+    e_bar, at_sw, _ = _expected(at)
+    why = terrain.unbounded(at, e_bar, at_sw)
+    assert why is None or "arrival radius" not in why
+
+
+def _inside(wps, x0: float, x1: float):  # noqa: ANN001, ANN202
+    """The plan's points strictly between x0 and x1 (a lift's ramp and stretch ends)."""
+    return [p for p in wps if x0 < p[0] < x1]
+
+
+def test_a_lift_of_less_than_a_metre_is_made_too() -> None:
+    """Mutant ``need > 1`` for ``need > 0``: a leg that comes within rho + pad of the solid by
+    less than a metre is still blocked, so it is lifted by that much, not left as it is. Leg 0
+    of the paper's legs (level at z = 1300 m over the seamount) raised by all but 0.5 m of the
+    lift it needs: the lift the plan makes is then exactly 0.5 m."""
+    d = _paper()
+    base = terrain.lift_legs(d, RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert base is not None
+    dz = (1300.0 - base[1][1]) - 0.5  # leg 0 is level at z = 1300 from x = 0
+    z = 1300.0 - dz
+    up = d.replace("mission.start", [0.0, z, 0.0]).replace(
+        "mission.waypoints", [[1600.0, z], *PAPER_LEGS[1:]]
+    )
+    small = terrain.lift_legs(up, RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert small is not None
+    lifts = [z - p[1] for p in _inside(small, 0.0, 1600.0)]
+    assert lifts and abs(max(lifts) - 0.5) < 1e-6, lifts
+
+
+def test_a_stretch_short_by_less_than_a_metre_is_widened_too() -> None:
+    """Mutant ``short > 1`` for ``short > 0``: a stretch shorter than min_leg by half a metre is
+    widened to exactly min_leg."""
+    d = _paper()
+    free = terrain.lift_legs(d, RHO, 15.0, 1.0, (0.0, 0.0), pad=PAD)
+    assert free is not None
+    natural = free[2][0] - free[1][0]  # leg 0's stretch, where min_leg = 1 m asks for nothing
+    assert natural > 1.0
+    wide = terrain.lift_legs(d, RHO, 15.0, natural + 0.5, (0.0, 0.0), pad=PAD)
+    assert wide is not None
+    assert abs((wide[2][0] - wide[1][0]) - (natural + 0.5)) < 1e-9
+
+
+def test_a_ramp_on_a_sloped_leg_meets_it_at_the_ramp_angle() -> None:
+    """Mutant ``th = +atan(slope)`` (the leg's pitch with the wrong sign, z down): the lift per
+    metre of a ramp is tan(th + a) - tan(th) up and tan(th) - tan(th - a) back, so on the paper's
+    climbing leg 2 (2100, 1350) -> (3800, 1250) the ramp up climbs at exactly th + 15 deg and
+    the ramp back descends at th - 15 deg, or less steeply where it ends at the waypoint (the
+    level legs cannot tell the sign: th = 0)."""
+    d = _paper()
+    wps = terrain.lift_legs(d, RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert wps is not None
+    th = math.atan(100.0 / 1700.0)
+    (xa, za), (xp, zp), (xq, zq), *rest = _inside(wps, 2100.0, 3800.0)
+    assert abs(-math.atan2(zp - za, xp - xa) - (th + math.radians(15.0))) < 1e-9
+    xb, zb = rest[0] if rest else (3800.0, 1250.0)  # a descent cut short ends at the waypoint
+    back = -math.atan2(zb - zq, xb - xq)
+    assert abs(back - (th - math.radians(15.0))) < 1e-9 if rest else back > th - math.radians(15.0)
+
+
+def test_a_leg_inside_a_slanted_polygon_meets_the_solid() -> None:
+    """Mutants of the polygon's inside test (the crossing of a slanted edge, its half-open rule
+    at a vertex's depth): a short leg wholly inside a triangle with slanted sides (it meets no
+    edge) lies in the solid, D = 0; legs wholly outside it, beside either slanted side or level
+    with its apex, are at their positive distance to the nearest edge."""
+    import numpy as np
+
+    from rnmpc_verify.pathfollow.terrain import Segment
+    from rnmpc_verify.sim.world import World
+
+    flat = flat_world(depth=1450.0)
+    tri = np.array([[0.0, 1400.0], [400.0, 1400.0], [200.0, 1000.0]])  # apex up (z down)
+    world = World("tri", flat.seabed_x, flat.seabed_z, polygons=(tri,))
+
+    def d2(a: tuple[float, float], b: tuple[float, float]) -> F:
+        s = Segment(0, (F(a[0]), F(a[1])), (F(b[0]), F(b[1])), a, b)
+        return terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0]
+
+    for a, b in [
+        ((60.0, 1300.0), (70.0, 1300.0)),
+        ((330.0, 1300.0), (340.0, 1300.0)),
+        ((195.0, 1050.0), (205.0, 1050.0)),
+    ]:
+        assert d2(a, b) == 0, (a, b)  # inside: 50 < x < 350 at z = 1300, 175 < x < 225 at z = 1050
+    for a, b in [
+        ((20.0, 1300.0), (30.0, 1300.0)),
+        ((370.0, 1300.0), (380.0, 1300.0)),
+        ((100.0, 1000.0), (150.0, 1000.0)),
+        ((250.0, 1000.0), (300.0, 1000.0)),
+    ]:
+        assert d2(a, b) > 0, (a, b)  # outside, beside a side or level with the apex
