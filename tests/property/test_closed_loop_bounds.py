@@ -66,12 +66,22 @@ def _rk4_by_hand(d, x0, inputs, heave, sub=200):  # noqa: ANN001, ANN202
 def test_lemma1_bounds_the_euler_plant_in_both_readings(case) -> None:  # noqa: ANN001
     """Property: for every design variant, admissible input sequence in U and heave |w| <= w_bar,
     the Euler plant (4) stays within the Lemma 1 radius of the nominal prediction (6) at every
-    step, in the literal and in the structural reading."""
+    step, in every reading (literal, structural and the larger sampled radius)."""
     d, x0, u, w = case
     for reading in READINGS:
         chk = rt.prediction_error_check(d, x0, u, w, reading)
         assert chk.within_assumption1
         assert chk.euler.holds, (reading, chk.euler.violations, chk.radius_position)
+
+
+@given(lemma1_cases())
+def test_the_sampled_reading_bounds_the_continuous_plant(case) -> None:  # noqa: ANN001
+    """Property: the sampled reading's radius i (w_bar dt + u_bar q_bar dt^2/2) bounds the continuous
+    plant (2) with held inputs in U and held heave |w| <= w_bar, for every design variant (the plant
+    the closed loop integrates; the structural radius does not, see below)."""
+    d, x0, u, w = case
+    chk = rt.prediction_error_check(d, x0, u, w, "sampled")
+    assert chk.continuous.holds, (chk.continuous.violations, chk.radius_position)
 
 
 # --------------------------------------------------------------------------- broken, re-computed

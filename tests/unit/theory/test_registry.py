@@ -17,7 +17,15 @@ from rnmpc_verify import load_preset
 from rnmpc_verify.certify import checklist as cl
 from rnmpc_verify.certify.problem import ForallProblem
 from rnmpc_verify.cli import main
-from rnmpc_verify.settings import EVIDENCE_KINDS, FAILS, HOLDS, READINGS, EvidenceKind, Verdict
+from rnmpc_verify.settings import (
+    EULER_READINGS,
+    EVIDENCE_KINDS,
+    FAILS,
+    HOLDS,
+    READINGS,
+    EvidenceKind,
+    Verdict,
+)
 from rnmpc_verify.theory import registry
 from rnmpc_verify.theory.condition import ForallCondition, ReadingContext
 
@@ -41,14 +49,26 @@ def test_registry_lists_the_contract_ids_in_order() -> None:
 def test_enums_are_strings_with_the_json_values() -> None:
     assert json.dumps([Verdict.HOLDS, EvidenceKind.CLOSED_FORM]) == '["holds", "closed_form"]'
     assert tuple(EVIDENCE_KINDS) == ("closed_form", "certificate", "counterexample", "sampled")
-    assert READINGS == ("literal", "structural")
+    assert READINGS == ("literal", "structural", "sampled")
+    assert EULER_READINGS == ("literal", "structural")
+
+
+def test_the_sampled_reading_is_declared_by_the_prediction_error_conditions() -> None:
+    """Property 1, Lemma 1 and Remark 3 read the vehicle's prediction error; the rest the Euler model's."""
+    sampled = {c.id for c in registry.conditions() if "sampled" in c.readings}
+    assert sampled == {"property1.lipschitz", "lemma1.prediction_error", "remark3.tightened_sets"}
+    res = ReadingContext(PRESET, "sampled").result(registry.get("lemma1.prediction_error"))
+    gam_s = PRESET.gamma + PRESET.limits.surge_max * PRESET.limits.pitch_rate_max * PRESET.mpc.dt**2 / 2
+    assert res.verdict == HOLDS and res.values["bound_position"][1] == pytest.approx(gam_s, rel=1e-12)
+    assert res.values["bound_position"][1] >= gam_s  # rounded up
+    assert res.values["bound_pitch"] == [0.0] * (PRESET.mpc.horizon + 1)
 
 
 @pytest.mark.parametrize("reading", READINGS)
 def test_problems_are_deterministic_from_the_design(reading: str) -> None:
     """Two contexts of the same design give identical problems (no solver or cache state)."""
     for c in registry.conditions():
-        if c.forall:
+        if c.forall and reading in c.readings:
             a = c.problems(ReadingContext(PRESET, reading))
             b = c.problems(ReadingContext(load_preset(), reading))
             assert a == b and a, c.id
@@ -69,7 +89,7 @@ def _violated_at(problem: ForallProblem, point: dict) -> bool:
     return inside and bool(sp.simplify(problem.objective.subs(point)) > 0)
 
 
-@pytest.mark.parametrize("reading", READINGS)
+@pytest.mark.parametrize("reading", EULER_READINGS)
 def test_assumption3_flag_is_a_point_of_phi_where_17_fails(reading: str) -> None:
     """Flagged: at e = (0, eps/2, 0), Delta = Q[1][1] eps^2/4 > 0 on every leg (by hand)."""
     ctx = ReadingContext(PRESET, reading)
