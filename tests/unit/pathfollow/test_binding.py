@@ -34,7 +34,7 @@ def doc():
     # two collinear legs: the switch is trivial, so the document is quick to make
     d = (load_preset().replace("formulation.kind", "path_following")
          .replace("mission.waypoints", [[1600.0, 1300.0], [3000.0, 1300.0]])
-         .replace("formulation.corridor", 30.0).replace("formulation.cruise_speed", 16.0))
+         .replace("formulation.corridor", 35.0).replace("formulation.cruise_speed", 20.0))
     d = design_from_dict(d.raw, source="pf.toml")
     mp = pytest.MonkeyPatch()
     mp.setattr(checklist, "decide", _cheap)
@@ -56,10 +56,23 @@ def test_untampered_document_rechecks(doc) -> None:
     rep = recheck_check_document(copy.deepcopy(doc))
     lines = _pf_lines(rep)
     assert lines and all(x.status == VERIFIED for x in lines), [x for x in lines if x.status != VERIFIED]
-    # rebuilt from the design, not read: the for-all claims, and the terrain's closed form
-    assert all("for-all problem" in x.rebuilt for x in lines if x.condition != "pathfollow.terrain_clearance")
-    terrain = [x for x in lines if x.condition == "pathfollow.terrain_clearance"]
-    assert len(terrain) == 1 and "closed form" in terrain[0].rebuilt, terrain
+    # rebuilt from the design, not read: the for-all claims, and the closed forms (terrain, progress)
+    closed = ("pathfollow.terrain_clearance", "pathfollow.progress")
+    assert all("for-all problem" in x.rebuilt for x in lines if x.condition not in closed)
+    for cid in closed:
+        got = [x for x in lines if x.condition == cid]
+        assert len(got) == 1 and "closed form" in got[0].rebuilt, got
+
+
+def test_a_forged_progress_verdict_is_rejected(doc) -> None:
+    """The design has u_min = 0 with heave: progress fails; a document saying it holds is rejected
+    (recheck settles the exact floor terms itself)."""
+    pr = _cond(doc, "pathfollow.progress")["readings"]["structural"]
+    assert pr["verdict"] == "fails" and "u_min = 0" in pr["values"]["blocking"]
+    bad = copy.deepcopy(doc)
+    _cond(bad, "pathfollow.progress")["readings"]["structural"]["verdict"] = "holds"
+    lines = _pf_lines(recheck_check_document(bad))
+    assert any(x.status == REJECTED and x.condition == "pathfollow.progress" for x in lines)
 
 
 def _cond(doc, cid):  # noqa: ANN001, ANN202

@@ -16,7 +16,7 @@ from rnmpc_verify.settings import FAILS, HOLDS
 @pytest.fixture(scope="module")
 def design():
     return (load_preset().replace("formulation.kind", "path_following")
-            .replace("formulation.corridor", 20.0))
+            .replace("formulation.corridor", 35.0))
 
 
 @pytest.fixture(scope="module")
@@ -35,17 +35,18 @@ def test_every_claim_certified_with_thin_margins(design, cert) -> None:
     # a margin pair: the certified room in the pitch-rate bound, and the room found above it
     assert 0 < r.margin <= r.margin_found < 5
     e_ext, p_ext = cert.ingredients.extents
-    assert 5 < e_ext <= 20 - 4 * 2.0 and 0 < math.degrees(p_ext) <= 10
+    gam = 2.0 + 20.0 * math.radians(5.0) / 2  # w_bar dt + u_bar q_bar dt^2 / 2 (the vehicle's step)
+    assert 5 < e_ext <= 35 - 4 * gam and 0 < math.degrees(p_ext) <= 10
 
 
 def test_conditions_in_both_readings(design) -> None:
     rf = ev(design, "recursive_feasibility")
     assert rf.verdict == HOLDS and rf.margin >= 0
     lit = ev(design, "recursive_feasibility", "literal")
-    # Remark 3's radii grow by L_f = 21 per step: T cannot sit in X_{N-1} of a 20 m corridor
+    # Remark 3's radii grow by L_f = 21 per step: T cannot sit in X_{N-1} of a 35 m corridor
     assert lit.verdict == FAILS and lit.evidence["kind"] == "closed_form" and lit.margin < 0
     iss = ev(design, "iss")
-    assert iss.verdict == HOLDS and iss.values["cross_track_bound"] == 20.0
+    assert iss.verdict == HOLDS and iss.values["cross_track_bound"] == 35.0
     assert ev(design, "iss", "literal").verdict == FAILS
 
 

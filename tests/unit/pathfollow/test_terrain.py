@@ -108,7 +108,7 @@ def _tie(dz: str, radius: float = 8.75):  # noqa: ANN202
     rational and every number a binary float) plus dz."""
     rho = F("30") + F("20") + F(repr(radius)) + F("7")  # e_bar + u_bar dt + R + d_min
     z = float(F("1450") - rho + F(dz))
-    d = repaired().replace("world.name", "flat").replace("limits.heave_max", 0.0)
+    d = repaired().replace("world.name", "flat").replace("limits.heave_max", 0.0).replace("formulation.corridor", 30.0)
     d = d.replace("disturbance.amplitude", 0.0).replace("vehicle.collision_radius", radius)
     return d.replace("mission.start", [0.0, z, 0.0]).replace("mission.waypoints", [[1600.0, z], [4000.0, z]])
 
@@ -197,10 +197,10 @@ def test_the_reach_uses_the_switching_points_the_controller_uses() -> None:
 
 
 def test_the_leg_switch_claims_nothing_where_the_loop_switches_outside_the_window() -> None:
-    """The same R_d = 95 m: the loop leaves the leg before s_sw, where no switch claim speaks."""
+    """R_d = 130 m (> every |s_sw|): the loop leaves the leg before s_sw, where no switch claim speaks."""
     from rnmpc_verify.pathfollow import conditions
 
-    d = repaired().replace("mission.arrival_radius", 95.0)
+    d = repaired().replace("mission.arrival_radius", 130.0)
     assert conditions.problems(d, "pathfollow.leg_switch", "structural") == conditions.problems(
         d, "pathfollow.terminal_ingredients", "structural"
     )[:1]  # the invariance claim only: no pair's claims
