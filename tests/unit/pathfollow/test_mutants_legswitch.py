@@ -19,7 +19,7 @@ from rnmpc_verify.theory.exact import exact_deg
 
 PRESET = Path(__file__).parents[3] / "rnmpc_verify" / "presets" / "tase2024_repaired.toml"
 #: the committed preset's plans (its legs were lifted and its evidence written with these)
-PLANS = {0: (-35.0, "SSSK"), 4: (-50.0, "SKKK"), 9: (-45.0, None)}
+PLANS = {0: (-65.0, "SSSSK"), 4: (-65.0, "SSKK"), 8: (-95.0, None)}
 
 
 @pytest.fixture(scope="module")
@@ -119,7 +119,8 @@ def test_every_window_state_meets_the_plan_constraints(setup, j: int) -> None:  
         if k < n:
             assert np.all(np.abs(th1 + p) <= d.limits.pitch_max + 1e-9), k
     e, p = traj[plan.m]
-    gamma = d.limits.heave_max * d.mpc.dt
+    # the vehicle's one-step error: heave plus the held-input flow's u_bar q_bar dt^2 / 2
+    gamma = d.limits.heave_max * d.mpc.dt + d.limits.surge_max * d.limits.pitch_rate_max * d.mpc.dt**2 / 2
     pt = np.array(ti.terminal_set)
     for sg in (1, -1):
         v = np.stack([e + sg * gamma, p], axis=1)
@@ -141,7 +142,7 @@ def test_each_claim_is_its_constraint_normalised(setup, j: int) -> None:  # noqa
 def test_the_claims_scale_with_the_sample_time(setup) -> None:  # noqa: ANN001
     """The same check at dt = 1/2 for a given plan (the preset has dt = 1, where a window or a
     heave step divided by dt instead of multiplied looks the same): W = (u_bar + w_bar) dt and
-    gamma = w_bar dt."""
+    gamma = w_bar dt + u_bar q_bar dt^2 / 2."""
     d, ti, e_bar, radii = setup
     d2 = d.replace("mpc.dt", 0.5)
     _check_claims(d2, ti, legswitch.SwitchPlan(6, -20.0, ("S", "K", "K")), e_bar, radii)
@@ -177,7 +178,8 @@ def _check_claims(d, ti, plan, e_bar, radii) -> None:  # noqa: ANN001
     xi, sigma, traj, th1 = _resimulate(d, ti, plan, e_bar, radii, n_samples=24)
     pt = np.array(ti.terminal_set)
     ke, kp = ti.gain
-    gamma = d.limits.heave_max * d.mpc.dt
+    # the vehicle's one-step error: heave plus the held-input flow's u_bar q_bar dt^2 / 2
+    gamma = d.limits.heave_max * d.mpc.dt + d.limits.surge_max * d.limits.pitch_rate_max * d.mpc.dt**2 / 2
     for p in probs:
         assert [str(v) for v in p.variables] == ["e", "psi", "sigma"]
         (elo, ehi), (plo, phi), (slo, shi) = p.box
