@@ -232,11 +232,11 @@ def _args_check(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--reading",
         choices=("literal", "structural", "sampled", "both", "all"),
-        default="all",
+        default="both",
         help="literal: the paper's bounds as printed; structural: the same theorems with bounds "
         "from the model's structure (which states the heave enters); sampled: the prediction "
-        "error of the continuous plant with held inputs (Property 1, Lemma 1, Remark 3); both: "
-        "literal and structural; all (default): every reading",
+        "error of the continuous plant with held inputs (Property 1, Lemma 1, Remark 3); both "
+        "(default): literal and structural; all: every reading",
     )
     format_arg(p)
     budget_arg(p)
