@@ -15,7 +15,7 @@ from typing import Any
 
 from ..design import Design
 from ..progress import Step
-from ..settings import FAILS, FIX_CHECK_BUDGET_S, HOLDS, INCONCLUSIVE, READINGS, EvidenceKind
+from ..settings import EULER_READINGS, FAILS, FIX_CHECK_BUDGET_S, HOLDS, INCONCLUSIVE, EvidenceKind
 from ..theory import dependencies, registry
 from ..theory.common import ReadingResult, check_reading
 from ..theory.condition import Condition as ConditionSpec
@@ -130,7 +130,7 @@ def established(kind: str, per: dict[str, dict[str, ReadingResult]]) -> dict[str
 
 def run_checklist(
     design: Design,
-    readings: tuple[str, ...] = READINGS,
+    readings: tuple[str, ...] = EULER_READINGS,  # the sampled reading on request (READINGS)
     budget_s: float | None = None,
     fixes: bool = True,
     progress: Callable[[str], None] | None = None,

@@ -68,9 +68,10 @@ def summarise(checklist_json: dict[str, Any]) -> list[dict[str, Any]]:
 
 def golden_entry(changes: list[tuple[str, Any]]) -> dict[str, Any]:
     from rnmpc_verify.certify.checklist import run_checklist
+    from rnmpc_verify.settings import READINGS  # the sampled reading's column too
     d = build(changes)
     return {"changes": [list(c) for c in changes],
-            "results": summarise(run_checklist(d, fixes=False).to_json())}
+            "results": summarise(run_checklist(d, readings=READINGS, fixes=False).to_json())}
 
 
 def main() -> int:

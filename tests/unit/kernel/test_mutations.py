@@ -289,8 +289,7 @@ def test_corpus_size() -> None:
 def test_honest_document_rechecks(honest: dict, tmp_path: Path) -> None:
     rc, out, err = recheck_main(honest, tmp_path)
     assert rc == 0, out + err
-    # 26 claims in literal and structural, and the sampled reading's three (Property 1, Lemma 1, Remark 3)
-    assert "29 of 29 claims bound and verified, 0 rejected" in out
+    assert "26 of 26 claims bound and verified, 0 rejected" in out
 
 
 def test_honest_document_from_another_version_rebuilds(doc: dict, tmp_path: Path) -> None:
