@@ -116,11 +116,34 @@ def test_bumps_below_the_charts_room_need_no_sensing() -> None:
 
 
 def _design_text(extra: str) -> str:
-    raw = tomllib.loads(PRESET.read_text(encoding="utf-8"))
-    raw["limits"]["surge_min"] = 16.0  # a forward-progress floor (the sonar cannot see beneath)
-    body = PRESET.read_text(encoding="utf-8").replace("surge_min = 0.0", "surge_min = 16.0")
-    assert raw["limits"]["surge_min"] == 16.0 and "surge_min = 16.0" in body
+    import re
+
+    # a forward-progress floor (the sonar cannot see beneath)
+    body = re.sub(r"(?m)^surge_min = .*$", "surge_min = 16.0", PRESET.read_text(encoding="utf-8"))
+    assert tomllib.loads(body)["limits"]["surge_min"] == 16.0
     return body + extra
+
+
+@pytest.mark.parametrize("argument_holds", [True, False])
+def test_with_an_uncharted_class_the_verdict_rests_on_the_premises(
+    monkeypatch: pytest.MonkeyPatch, argument_holds: bool
+) -> None:
+    """The escape argument rests on stated premises (cruise |psi| <= psi_c, ...) and is only a
+    sufficient condition: with [world.unknown] neither outcome of it is a verdict of the vehicle,
+    so the condition is inconclusive either way, never holds (nor fails without a world that is
+    hit)."""
+    from rnmpc_verify.design import load_design
+
+    design = load_design(str(PRESET)).replace("world.unknown", {"max_slope_deg": 5.0, "max_height": 1.5})
+    fake = sensing.Analysis(
+        blocking=None, geometry=(), claim=(), slope=None, height=None, plan=None,
+        inputs=_inputs(120), end_terms=(), claim_ok=argument_holds,
+    )  # fmt: skip
+    monkeypatch.setattr(sensing, "analyse", lambda d, r: fake)
+    res = sensing.evaluate(design, "structural")
+    assert res.verdict == "inconclusive" and res.margin is None
+    assert res.values["argument_holds"] is argument_holds
+    assert res.values["reason"].startswith("not established")
 
 
 @pytest.mark.slow
