@@ -110,7 +110,7 @@ def test_a_reading_with_no_rebuilt_condition_is_rejected_not_a_crash(
     monkeypatch.setattr(
         recheck,
         "rebuild_cached",
-        lambda d, sha, r, memo=None: [] if r == "structural" else real(d, sha, r, memo),
+        lambda d, sha, r, memo=None, scope=None: [] if r == "structural" else real(d, sha, r, memo, scope),
     )
     rep = recheck.recheck_check_document(honest)
     assert rep.exit_code == 1

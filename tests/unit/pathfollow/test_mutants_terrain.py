@@ -265,7 +265,8 @@ def test_two_designs_get_their_own_readings() -> None:
 def test_an_exact_tie_leaves_every_leg_clear() -> None:
     """Mutants of the leg status (``x >= 1``, ``x > 0`` for ``x >= 0``): a clearance of exactly rho
     holds (a proved sign 0), so the leg is clear, not undecided."""
-    rho = F("30") + F("20") + F("8.75") + F("7")  # e_bar + u_bar dt + R + d_min
+    e_bar = F(str(load_design(str(PRESET)).formulation.corridor))
+    rho = e_bar + F("20") + F("8.75") + F("7")  # e_bar + u_bar dt + R + d_min (no heave here)
     z = float(F("1450") - rho)
     d = load_design(str(PRESET)).replace("world.name", "flat").replace("limits.heave_max", 0.0)
     d = d.replace("disturbance.amplitude", 0.0).replace("vehicle.collision_radius", 8.75)

@@ -11,7 +11,15 @@ from rnmpc_verify.design import load_design, load_preset
 from rnmpc_verify.sim.monitor import EVENT_KIND, SLACKS, certified_bounds, legs_followed, monitor
 from rnmpc_verify.sim.trajectory import Event, Trajectory
 
-REPAIRED = load_design(Path(__file__).resolve().parents[3] / "rnmpc_verify" / "presets" / "tase2024_repaired.toml")
+REPAIRED = load_design(
+    Path(__file__).resolve().parents[3] / "rnmpc_verify" / "presets" / "tase2024_repaired.toml"
+)
+
+
+def _bounds():  # noqa: ANN202
+    """e_bar, gamma and the speed floor the monitor reads (from the design, not pinned here)."""
+    b = certified_bounds(REPAIRED)
+    return b.corridor, b.gamma, b.speed_floor or 0.0
 
 
 def _run(z, x=None, theta=None, dt=1.0, events=()) -> Trajectory:
@@ -23,40 +31,58 @@ def _run(z, x=None, theta=None, dt=1.0, events=()) -> Trajectory:
     states = np.stack([x, np.asarray(z, float), th], axis=1)
     t = np.arange(n) * dt
     return Trajectory(
-        controller="rnmpc", world="none", design_name=REPAIRED.name, t=t, states=states,
-        disturbance=np.zeros(n), clearance=np.full(n, 100.0), altimeter=np.full(n, np.nan),
-        waypoint=np.zeros(n, dtype=np.int64), t_ctrl=t, states_ctrl=states,
-        inputs=np.tile([16.0, 0.0], (n, 1)), solve_time=np.zeros(n), status=("ok",) * n,
-        plans=np.full((n, 0, 3), np.nan), plan_inputs=np.full((n, 0, 2), np.nan),
-        circles=np.zeros((0, 4)), waypoint_reach_t=np.full(len(REPAIRED.mission.waypoints), np.nan),
-        events=tuple(Event(t, "controller", d) for t, d in events), end_reason="t_max", waypoints=tuple(map(tuple, REPAIRED.mission.waypoints)), dt=dt,
+        controller="rnmpc",
+        world="none",
+        design_name=REPAIRED.name,
+        t=t,
+        states=states,
+        disturbance=np.zeros(n),
+        clearance=np.full(n, 100.0),
+        altimeter=np.full(n, np.nan),
+        waypoint=np.zeros(n, dtype=np.int64),
+        t_ctrl=t,
+        states_ctrl=states,
+        inputs=np.tile([16.0, 0.0], (n, 1)),
+        solve_time=np.zeros(n),
+        status=("ok",) * n,
+        plans=np.full((n, 0, 3), np.nan),
+        plan_inputs=np.full((n, 0, 2), np.nan),
+        circles=np.zeros((0, 4)),
+        waypoint_reach_t=np.full(len(REPAIRED.mission.waypoints), np.nan),
+        events=tuple(Event(t, "controller", d) for t, d in events),
+        end_reason="t_max",
+        waypoints=tuple(map(tuple, REPAIRED.mission.waypoints)),
+        dt=dt,
     )
 
 
 def test_a_clean_run_keeps_every_slack():
+    e_bar, gamma, floor = _bounds()
     res = monitor(REPAIRED, _run([1300.0 + 0.5 * k for k in range(6)]))
     assert res.applies and not res.negative and not res.events()
-    assert res.slack("cross_track").value == pytest.approx(30.0 - 2.5)
-    assert res.slack("tube").value == pytest.approx(2.0 - 0.5)  # gamma = r_1 = w_bar dt, |de| = 0.5
-    assert res.slack("progress").value == pytest.approx(16.0)
+    assert res.slack("cross_track").value == pytest.approx(e_bar - 2.5)
+    assert res.slack("tube").value == pytest.approx(gamma - 0.5)  # gamma = r_1, |de| = 0.5
+    assert res.slack("progress").value == pytest.approx(16.0 - floor)  # 16 m in 1 s, less the floor
     assert res.slack("terrain_reach").value > 0
 
 
 def test_a_run_outside_the_corridor_is_a_negative_slack_event():
-    """A sample 31 m off the leg (e_bar = 30 m): the cross-track slack is -1 m at t = 3 s, and the
-    jump there breaks the one-step tube (|de| = 31 m > gamma = 2 m); each is one event."""
-    res = monitor(REPAIRED, _run([1300.0, 1300.0, 1300.0, 1331.0, 1300.0]))
+    """A sample 1 m beyond the corridor: the cross-track slack is -1 m at t = 3 s, and the jump
+    there breaks the one-step tube (|de| = e_bar + 1 > gamma); each is one event."""
+    e_bar, gamma, _ = _bounds()
+    res = monitor(REPAIRED, _run([1300.0, 1300.0, 1300.0, 1300.0 + e_bar + 1.0, 1300.0]))
     ct = res.slack("cross_track")
     assert ct.value == pytest.approx(-1.0) and ct.t == 3.0 and ct.negative == 1
-    assert res.slack("tube").value == pytest.approx(2.0 - 31.0)
+    assert res.slack("tube").value == pytest.approx(gamma - (e_bar + 1.0))
     ev = {e.detail.split(":")[0]: e for e in res.events()}
     assert set(ev) == {"cross_track", "tube"}
     assert all(e.kind == EVENT_KIND for e in ev.values()) and ev["cross_track"].t == 3.0
 
 
 def test_falling_back_is_a_negative_progress_slack():
+    _, _, floor = _bounds()
     res = monitor(REPAIRED, _run([1300.0] * 5, x=[0.0, 16.0, 32.0, 31.5, 47.5]))
-    assert res.slack("progress").value == pytest.approx(-0.5)
+    assert res.slack("progress").value == pytest.approx(-0.5 - floor)
     assert [s.name for s in res.negative] == ["progress"]  # the tube bounds e, not s
 
 
@@ -64,12 +90,19 @@ def test_a_switch_outside_the_terminal_set_is_a_negative_switch_slack():
     """The controller reports a switch from leg 0 to leg 1 at t = 4 s (its event); the state there
     has pitch error 0.2 rad in leg 0's frame: xi' P_T xi = 93.25 * 0.04 > 1."""
     x = [0.0, 50.0, 100.0, 140.0, 160.0]
-    run = _run([1300.0] * 5, x=x, theta=[0.0, 0.0, 0.0, 0.0, 0.2], events=[(4.0, "leg_switch: 0 -> 1 at s = -25.575 m")])
+    run = _run(
+        [1300.0] * 5,
+        x=x,
+        theta=[0.0, 0.0, 0.0, 0.0, 0.2],
+        events=[(4.0, "leg_switch: 0 -> 1 at s = -25.575 m")],
+    )
     res = monitor(REPAIRED, run)
     sw = res.slack("switch")
     pt = np.array(certified_bounds(REPAIRED).terminal_set)
     xi = np.array([0.0, 0.2])
-    assert res.switches == 1 and sw.value == pytest.approx(1.0 - xi @ pt @ xi) and sw.value < 0 and sw.t == 4.0
+    assert (
+        res.switches == 1 and sw.value == pytest.approx(1.0 - xi @ pt @ xi) and sw.value < 0 and sw.t == 4.0
+    )
     assert "switch" in [s.name for s in res.negative]
     assert list(legs_followed(REPAIRED, run)) == [0, 0, 0, 0, 1]
     # without the controller's event there is no switch to measure
@@ -100,10 +133,13 @@ def test_the_tube_reads_gamma_from_the_tightening(monkeypatch):
     from rnmpc_verify.sim import monitor as mod
 
     base = conditions.tightening
+    mod._BOUNDS.clear()
+    gamma = certified_bounds(REPAIRED).gamma
+    assert gamma == pytest.approx(base(REPAIRED, "structural")[1])
     monkeypatch.setattr(conditions, "tightening", lambda d, r: tuple(3.0 * v for v in base(d, r)))
     mod._BOUNDS.clear()
     try:
-        assert certified_bounds(REPAIRED).gamma == pytest.approx(6.0)
+        assert certified_bounds(REPAIRED).gamma == pytest.approx(3.0 * gamma)
     finally:
         mod._BOUNDS.clear()
 
