@@ -26,10 +26,11 @@ slack              bound or premise                                     sampled 
 ``terrain_reach``  the along-track range ``pathfollow.terrain_clearance`` control         m
                    assumes: min(s_k + L_l + back_l, s_sw(l) + W - s_k)
                    (``pathfollow.terrain.reach``)
-``arrival``        T_i - t_i: waypoint i reached (R_d) no later than    waypoints       s
-                   its certified arrival time T_i (``pathfollow.progress``'s
+``arrival``        T_l - t_l: leg l left (its switch; the last leg:      legs            s
+                   abeam its waypoint, s >= 0) no later than its
+                   certified time T_l (``pathfollow.progress``'s
                    values ``arrival_times_s``; skipped where there are none);
-                   a waypoint not reached counts T_i - t_end
+                   a leg not left counts T_l - t_end
 ``tube``           gamma - |e(x_k+1) - e(f(x_k, u_k))|: the measured    control         m
                    one-step prediction error of e against the
                    tightening's per-step radius (what r_i = i gamma rests on)
@@ -394,16 +395,27 @@ def monitor(design: Design, traj: Trajectory, reading: str = "structural") -> Mo
     if b.arrival_times is None:
         arrival = Slack("arrival", "s", math.nan, math.nan, 0, 0, math.nan, b.sources["progress"])
     else:
+        # what pathfollow.progress certifies: the time by which leg l is left (its switch; the last
+        # leg: abeam its waypoint, s >= 0), not the loop's R_d disc, which a corridor wider than
+        # R_d need not meet
         t_end = float(tp[-1])
-        reach_t = np.asarray(traj.waypoint_reach_t, float)
         cert = np.array(b.arrival_times)
-        got = np.where(np.isfinite(reach_t), reach_t, t_end)
-        # a waypoint not reached before the run ended early says nothing yet where T_i is later
+        left = np.full(cert.size, np.nan)
+        for j in range(cert.size):
+            hit = (
+                np.nonzero(followed > j)[0]
+                if j < cert.size - 1
+                else np.nonzero((followed == j) & (s >= 0))[0]
+            )
+            if hit.size:
+                left[j] = tc[hit[0]]
+        got = np.where(np.isfinite(left), left, t_end)
         arrival = _slack(
             "arrival",
             cert - got,
-            np.where(np.isfinite(reach_t), reach_t, t_end),
-            "T_i - t_i; a waypoint not reached counts T_i - t_end",
+            got,
+            "T_l - t_l, t_l the sample leg l is left (the last: abeam its waypoint); a leg not left "
+            "counts T_l - t_end",
         )
 
     # the sampled-data tube: one-step prediction error of e against gamma = r_1

@@ -151,3 +151,19 @@ def test_the_paper_formulation_is_not_monitored():
 
 def test_every_slack_has_a_unit():
     assert {s.name for s in monitor(REPAIRED, _run([1300.0] * 3)).slacks} == set(SLACKS)
+
+
+def test_arrival_is_the_time_a_leg_is_left_not_the_loops_disc():
+    """pathfollow.progress certifies when each leg is left (its switch), not when the loop's R_d
+    disc is met (a corridor wider than R_d need not meet it): a switch after T_0 is a late arrival,
+    one before it is not, and the disc's reach times (none here) play no part."""
+    cert = certified_bounds(REPAIRED).arrival_times
+    assert cert is not None and len(cert) == len(REPAIRED.mission.waypoints)
+    n = int(cert[0]) + 12
+    x = [16.0 * k for k in range(n)]
+    for t_switch, late in ((4.0, False), (float(int(cert[0]) + 10), True)):
+        run = _run([1300.0] * n, x=x, events=[(t_switch, "leg_switch: 0 -> 1 at s = -25.575 m")])
+        arr = monitor(REPAIRED, run).slack("arrival")
+        assert arr.broken == late
+        if late:
+            assert arr.value == pytest.approx(cert[0] - t_switch) and arr.t == t_switch
