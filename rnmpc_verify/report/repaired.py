@@ -298,7 +298,8 @@ def _intro(sec: RepairedSection) -> str:
         f"Cross-track bound: paper {p.bound_source}; repaired {r.bound_source}. The certified bound "
         "speaks of runs whose corridor OCP stays feasible; with the terrain clearance it keeps d_min: "
         "every position the legs let the vehicle take, and every prediction, is rho from the charted "
-        "solid (given the along-track premise, measured here). An obstacle that blocks the corridor "
+        "solid (its along-track range follows from pathfollow.progress; its slack is measured "
+        "here). An obstacle that blocks the corridor "
         "forces rejoin, shifted-plan and safe-command steps (counted below), which the bound does not "
         "cover."
     )
