@@ -122,7 +122,6 @@ def recheck_path(path: str | Path) -> RecheckReport:
 
 
 def _validate(doc: Any) -> Any:
-    from pydantic import ValidationError
 
     from ..documents.check import CheckDocument
     from ..documents.files import MAX_JSON_DEPTH, json_depth
@@ -136,8 +135,15 @@ def _validate(doc: Any) -> Any:
             "not a check document (rnmpc-verify check --format json); an "
             "evidence document alone states its own claim, nothing binds it"
         )
+    return validated(CheckDocument, doc)
+
+
+def validated(model: Any, doc: Any) -> Any:
+    """``doc`` as the pydantic ``model``; its first error as one CertificateError line (exit 2)."""
+    from pydantic import ValidationError
+
     try:
-        return CheckDocument.model_validate(doc)
+        return model.model_validate(doc)
     except ValidationError as exc:
         err = exc.errors()[0]
         loc = ".".join(str(x) for x in err["loc"])

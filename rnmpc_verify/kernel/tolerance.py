@@ -40,16 +40,14 @@ class _Bad(Exception):
 
 
 def _validate(doc: Any) -> Any:
-    from pydantic import ValidationError
-
+    from ..documents.files import MAX_JSON_DEPTH, json_depth
     from ..documents.tolerance import ToleranceDocument
+    from .expr import LimitError
+    from .recheck import validated
 
-    try:
-        return ToleranceDocument.model_validate(doc)
-    except ValidationError as exc:
-        err = exc.errors()[0]
-        loc = ".".join(str(x) for x in err["loc"])
-        raise CertificateError(f"{loc}: {err['msg']}") from None
+    if json_depth(doc) > MAX_JSON_DEPTH:
+        raise LimitError(f"the document is nested deeper than {MAX_JSON_DEPTH}")
+    return validated(ToleranceDocument, doc)
 
 
 def _verdicts(check: dict[str, Any]) -> dict[tuple[str, str], tuple[str, str]]:

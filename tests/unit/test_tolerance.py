@@ -251,3 +251,22 @@ def test_path_following_corridor_ends_at_the_exact_room() -> None:
     own = run_checklist(d.replace("formulation.corridor", lo.outside.value), ("structural",), fixes=False,
                         conditions=[rf])  # fmt: skip
     assert own.condition(rf).readings["structural"].claim_verdict == "fails"
+
+
+def test_hostile_tolerance_documents_are_refused_before_work(heave: dict, tmp_path: Path) -> None:
+    # deep nesting and a wrong shape are one-line errors (exit 2), not a crash or a re-check
+    deep: object = 0
+    for _ in range(900):
+        deep = [deep]
+    bad = copy.deepcopy(heave["doc"])
+    bad["parameters"][0]["probes"] = deep
+    with pytest.raises(CertificateError):
+        recheck_tolerance_document(bad)
+    bad = copy.deepcopy(heave["doc"])
+    bad["parameters"][0]["ends"][0]["kind"] = "holds everywhere"
+    with pytest.raises(CertificateError):
+        recheck_tolerance_document(bad)
+    f = tmp_path / "t.json"
+    f.write_text(json.dumps({**heave["doc"], "extra": 1}))
+    rc, _, err = _cli("recheck", str(f))
+    assert rc == 2 and len(err.strip().splitlines()) == 1
