@@ -548,7 +548,7 @@ def cmd_simulate_from(args: argparse.Namespace, out: TextIO) -> int:
     negative slack (``sim.monitor``)."""
     from ..design import design_from_dict
     from ..outcome import run_outcome
-    from ..report.plots import plot_runs
+    from ..report.plots import plot_design_runs
     from ..report.runs import monitor_lines
     from .rows import run_monitor, run_scenario, trajectory_digest
     from .scenario import Scenario, build
@@ -592,16 +592,12 @@ def cmd_simulate_from(args: argparse.Namespace, out: TextIO) -> int:
     (outdir / "monitor.json").write_text(json.dumps(mon_doc, indent=2) + "\n", encoding="utf-8")
     d, world, _ = build(design, scn)
     png = outdir / "trajectory.png"
-    plot_runs(
+    plot_design_runs(
+        d,
         [traj],
         world,
         png,
-        d_min=d.mpc.safe_distance,
-        pitch_bound=d.limits.pitch_max,
-        arrival_radius=d.mission.arrival_radius,
-        limits=d.limits,
-        dt=d.mpc.dt,
-        title=f"campaign {meta['campaign_id']} row {args.row}: {row['controller']} on world {world.name}",
+        f"campaign {meta['campaign_id']} row {args.row}: {row['controller']} on world {world.name}",
     )
     same = digest == row["traj_sha256"]
     outcome = run_outcome(met.to_dict(), traj.completed)

@@ -60,7 +60,7 @@ MONITOR_COLUMNS: dict[str, tuple[str, str, str]] = {
     "mon_switches": ("int", "", "leg switches in the run"),
     "mon_progress_slack_m": ("float", "m", "min over plant steps of ds - v_floor h (no falling back)"),
     "mon_terrain_reach_slack_m": ("float", "m", "min room in terrain_clearance's along-track range"),
-    "mon_arrival_slack_s": ("float", "s", "min over waypoints of certified arrival time - reach time"),
+    "mon_arrival_slack_s": ("float", "s", "min over legs of the certified leaving time - the time left"),
     "mon_tube_slack_m": ("float", "m", "min_k gamma - |one-step prediction error of e|"),
     "mon_tube_gamma_m": ("float", "m", "gamma = r_1, the tightening's per-step radius"),
     "mon_negative": ("int", "", "how many of the slacks are negative"),

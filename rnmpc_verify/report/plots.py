@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
@@ -28,9 +28,27 @@ if TYPE_CHECKING:
     from ..sim.closed_loop import Trajectory
     from ..sim.world import World
 
-__all__ = ["plot_runs"]
+__all__ = ["plot_runs", "plot_design_runs"]
 
 _COLOURS = ("tab:blue", "tab:red", "tab:green", "tab:purple")
+
+
+def plot_design_runs(
+    design: Any, runs: Sequence[Trajectory], world: World, path: str | Path, title: str
+) -> Path:
+    """:func:`plot_runs` with every bound drawn from ``design`` (d_min, pitch, arrival radius,
+    input limits, dt)."""
+    return plot_runs(
+        runs,
+        world,
+        path,
+        d_min=design.mpc.safe_distance,
+        pitch_bound=design.limits.pitch_max,
+        arrival_radius=design.mission.arrival_radius,
+        limits=design.limits,
+        dt=design.mpc.dt,
+        title=title,
+    )
 
 
 def plot_runs(

@@ -131,7 +131,7 @@ def write_run(
     from ..sim.closed_loop import compute_metrics, make_controller, simulate
     from ..sim.disturbance import make_disturbance
     from ..sim.world import make_world
-    from .plots import plot_runs
+    from .plots import plot_design_runs
 
     shown = Path(outdir)
     with output_dir(shown, "metrics.json") as tmp:
@@ -148,16 +148,12 @@ def write_run(
         traj.save(tmp)
         (tmp / "metrics.json").write_text(json.dumps(metrics.to_dict(), indent=2) + "\n", encoding="utf-8")
         (tmp / "monitor.json").write_text(json.dumps(mon, indent=2) + "\n", encoding="utf-8")
-        plot_runs(
+        plot_design_runs(
+            design,
             [traj],
             world,
             tmp / "trajectory.png",
-            d_min=design.mpc.safe_distance,
-            pitch_bound=design.limits.pitch_max,
-            arrival_radius=design.mission.arrival_radius,
-            limits=design.limits,
-            dt=design.mpc.dt,
-            title=f"{design.name}: {controller} on world {world.name}",
+            f"{design.name}: {controller} on world {world.name}",
         )
     outcome = run_outcome(metrics.to_dict(), traj.completed)
     names = ("trajectory.npz", "trajectory.json", "metrics.json", "monitor.json", "trajectory.png")
@@ -184,7 +180,7 @@ def write_comparison(
     from ..sim.closed_loop import compare
     from ..sim.disturbance import make_disturbance
     from ..sim.world import make_world
-    from .plots import plot_runs
+    from .plots import plot_design_runs
     from .sections import claim_sentence
 
     shown = Path(outdir)
@@ -229,16 +225,12 @@ def write_comparison(
             f"{claims}{more}",
             encoding="utf-8",
         )
-        plot_runs(
+        plot_design_runs(
+            design,
             list(results[0].runs),
             world,
             tmp / "comparison.png",
-            d_min=design.mpc.safe_distance,
-            pitch_bound=design.limits.pitch_max,
-            arrival_radius=design.mission.arrival_radius,
-            limits=design.limits,
-            dt=design.mpc.dt,
-            title=f"{design.name}: RNMPC vs DVA, disturbance {dist['kind']} seed {dist['seed']}",
+            f"{design.name}: RNMPC vs DVA, disturbance {dist['kind']} seed {dist['seed']}",
         )
     files = tuple(shown / n for n in ("comparison.json", "comparison.md", "comparison.png"))
     return ComparisonFiles(shown, files, tuple(seed_list), runs, world.name)

@@ -192,7 +192,7 @@ def write_report(
         )
         on_stage("writing", None)
         if results.comparisons and results.world is not None:
-            from .plots import plot_runs
+            from .plots import plot_design_runs
 
             first, dist = results.comparisons[0], results.comparisons[0].disturbance
             (tmp / "figures").mkdir(exist_ok=True)
@@ -201,16 +201,12 @@ def write_report(
                 f"{dist.get('kind')} seed {dist.get('seed')}: section (equal axes), "
                 "clearance against d_min, pitch against its bound"
             )
-            plot_runs(
+            plot_design_runs(
+                design,
                 list(first.runs),
                 results.world,
                 tmp / FIGURE,
-                d_min=design.mpc.safe_distance,
-                pitch_bound=design.limits.pitch_max,
-                arrival_radius=design.mission.arrival_radius,
-                limits=design.limits,
-                dt=design.mpc.dt,
-                title=f"{design.name}: RNMPC vs DVA, disturbance {dist.get('kind')} seed {dist.get('seed')}",
+                f"{design.name}: RNMPC vs DVA, disturbance {dist.get('kind')} seed {dist.get('seed')}",
             )
             figures.append({"path": FIGURE, "caption": caption})
         doc = build.report_json(results, figures=figures)

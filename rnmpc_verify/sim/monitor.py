@@ -77,7 +77,7 @@ SLACKS: dict[str, tuple[str, str]] = {
     "switch": ("1", "1 - xi' P_T xi at each leg switch (state in T_l), pathfollow.leg_switch"),
     "progress": ("m", "s(t_j+1) - s(t_j) - v_floor h: no falling back along the leg"),
     "terrain_reach": ("m", "the along-track range of pathfollow.terrain_clearance's reach"),
-    "arrival": ("s", "certified arrival time - reach time, pathfollow.progress"),
+    "arrival": ("s", "certified time a leg is left by - the time it is left, pathfollow.progress"),
     "tube": ("m", "gamma - |one-step prediction error of e|, the tightening's per-step radius"),
 }
 #: the event of a negative slack
