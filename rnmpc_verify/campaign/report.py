@@ -1,6 +1,7 @@
 """The campaign section of the report: statistics per specification, the falsifier's worst case,
-throughput, and three figures (robustness histograms, the worst runs' trajectories, min clearance
-against heave amplitude).
+throughput, and four figures (robustness histograms, the worst runs' trajectories, min clearance
+against heave amplitude, the worst runs' inputs u, q and heave w(t) against their bounds with every
+row's peak heave and pitch against theirs).
 
 :func:`campaign_section` computes (it re-runs the worst rows from their parameters, which is what
 a row promises) and writes the figures; :func:`render_markdown` and :func:`render_html` only render
@@ -35,7 +36,12 @@ __all__ = [
 #: how many rows with a negative slack the section lists by name
 MONITOR_ROWS = 30
 
-FIGURES = ("campaign_robustness.png", "campaign_worst.png", "campaign_clearance_heave.png")
+FIGURES = (
+    "campaign_robustness.png",
+    "campaign_worst.png",
+    "campaign_clearance_heave.png",
+    "campaign_inputs.png",
+)
 
 
 @dataclass(frozen=True)
@@ -189,10 +195,16 @@ def campaign_section(
             f"{rel}/{FIGURES[2]}",
             "min clearance against the heave profile's peak |w|, per heave kind; the line is d_min",
         ),
+        CampaignFigure(
+            f"{rel}/{FIGURES[3]}",
+            "the worst rows' inputs u and q and heave w(t) against their bounds (re-simulated), and "
+            "every row's peak |w| / w_bar and max |theta| / theta_bar (1: the bound)",
+        ),
     )
     _plot_histograms(rows, figdir / FIGURES[0])
-    shown = _plot_worst(meta, picks, figdir / FIGURES[1])
+    shown, runs = _plot_worst(meta, picks, figdir / FIGURES[1])
     _plot_clearance_heave(rows, meta, figdir / FIGURES[2])
+    _plot_inputs(rows, meta, runs, figdir / FIGURES[3])
     return CampaignSection(
         title=f"Campaign {meta['campaign_id']}",
         campaign_id=meta["campaign_id"],
@@ -267,27 +279,57 @@ def _plt() -> Any:
     return plt
 
 
+def _alike(v: np.ndarray) -> bool:
+    """Every value the same to 9 digits (a bound every row meets by its tolerance)."""
+    return float(v.max() - v.min()) <= 1e-9 * max(1.0, float(np.abs(v).max()))
+
+
 def _plot_histograms(rows: list[dict], path: Path) -> None:
     from .specs import SPEC_NAMES
 
     plt = _plt()
     fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
-    iid = [r for r in rows if r["source"] == "random"]
+    # the scenario rows (random draws or the adversarial family), not the falsifier's candidates;
+    # an adversarial campaign has no "random" row, and its panels were empty
+    iid = [r for r in rows if r["source"] in ("random", "adversarial")]
     for ax, spec in zip(axes.flat, SPEC_NAMES, strict=True):
+        shown = []
         for ctrl in sorted({r["controller"] for r in iid}):
             v = np.array([r[f"rob_{spec}"] for r in iid if r["controller"] == ctrl], float)
             v = v[np.isfinite(v)]
             if v.size:
-                ax.hist(v, bins=min(30, max(5, v.size // 4)), alpha=0.6, label=f"{ctrl} ({v.size})")
-        ax.axvline(0.0, color="k", lw=1)
+                shown.append(v)
+                # one value for every row: a bar as wide as a twentieth of the panel, not a sliver
+                lo, hi = float(v.min()), float(v.max())
+                span = (lo - 0.5, hi + 0.5) if _alike(v) else None
+                ax.hist(
+                    v,
+                    bins=min(30, max(5, v.size // 4)),
+                    range=span,
+                    alpha=0.6,
+                    label=f"{ctrl} ({v.size} rows)",
+                )
+        ax.axvline(0.0, color="k", lw=1, label="0 (< 0: violated)")
+        if not shown:
+            ax.text(
+                0.5, 0.5, "no row with a finite robustness", ha="center", va="center", transform=ax.transAxes
+            )
+        elif all(_alike(v) for v in shown):
+            vals = ", ".join(f"{float(v.mean()):+.4g}" for v in shown)
+            ax.text(0.5, 0.9, f"every row: {vals}", ha="center", va="top", transform=ax.transAxes, fontsize=8)
         ax.set_title(spec)
         ax.set_xlabel("robustness")
+        ax.set_ylabel("rows")
         ax.legend(fontsize=8)
     fig.savefig(path, dpi=90)
     plt.close(fig)
 
 
-def _plot_worst(meta: Mapping[str, Any], picks: list[dict], path: Path) -> tuple[tuple[str, str], ...]:
+def _plot_worst(
+    meta: Mapping[str, Any], picks: list[dict], path: Path
+) -> tuple[tuple[tuple[str, str], ...], list[tuple[str, Any]]]:
+    """The worst rows re-simulated: their section and clearance; returns what each shows and
+    the (label, trajectory) pairs."""
     from ..design import design_from_dict
     from .rows import run_scenario
     from .scenario import Scenario, build
@@ -296,11 +338,13 @@ def _plot_worst(meta: Mapping[str, Any], picks: list[dict], path: Path) -> tuple
     design = design_from_dict(meta["design_raw"], source="campaign")
     fig, (ax, axc) = plt.subplots(2, 1, figsize=(12, 8), constrained_layout=True)
     shown = []
+    runs = []
     for r in picks:
         scn = Scenario.from_row(r)
         traj, met, _ = run_scenario(design, scn)
         _, world, _ = build(design, scn)
         lbl = f"row {r['row']} ({r['source']}, {r['controller']}, {scn.heave_kind})"
+        runs.append((lbl, traj))
         (line,) = ax.plot(traj.states[:, 0], traj.states[:, 1], lw=1.2, label=lbl)
         sx = (traj.states[:, 0].min() - 100, traj.states[:, 0].max() + 100)
         m = (world.seabed_x >= sx[0]) & (world.seabed_x <= sx[1])
@@ -328,7 +372,67 @@ def _plot_worst(meta: Mapping[str, Any], picks: list[dict], path: Path) -> tuple
     axc.set_ylabel("clearance [m]")
     fig.savefig(path, dpi=90)
     plt.close(fig)
-    return tuple(shown)
+    return tuple(shown), runs
+
+
+def _plot_inputs(rows: list[dict], meta: Mapping[str, Any], runs: list[tuple[str, Any]], path: Path) -> None:
+    """The re-simulated worst rows' u(t), q(t) and w(t) against u_under/u_bar, +-q_bar and
+    +-w_bar, and a histogram of every row's peak |w| / w_bar and max |theta| / theta_bar."""
+    import json
+
+    from ..design import design_from_dict
+
+    plt = _plt()
+    lim = design_from_dict(meta["design_raw"], source="campaign").limits
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7), constrained_layout=True)
+    (axu, axq), (axw, axh) = axes
+    for lbl, traj in runs:
+        if traj.t_ctrl.size:
+            axu.step(traj.t_ctrl, traj.inputs[:, 0], where="post", lw=0.9, label=lbl)
+            axq.step(traj.t_ctrl, np.degrees(traj.inputs[:, 1]), where="post", lw=0.9, label=lbl)
+        axw.plot(traj.t, traj.disturbance, lw=0.8, label=lbl)
+    axu.axhline(lim.surge_max, color="k", ls="--", lw=0.8, label=f"u_bar = {lim.surge_max:g} m/s")
+    axu.axhline(lim.surge_min, color="k", ls=":", lw=0.8, label=f"u_under = {lim.surge_min:g} m/s")
+    qb = float(np.degrees(lim.pitch_rate_max))
+    for ax, b, lab in (
+        (axq, qb, f"+-q_bar = {qb:g} deg/s"),
+        (axw, lim.heave_max, f"+-w_bar = {lim.heave_max:g} m/s"),
+    ):
+        ax.axhline(b, color="k", ls="--", lw=0.8, label=lab)
+        ax.axhline(-b, color="k", ls="--", lw=0.8)
+    for ax, ylab, what in (
+        (axu, "surge u [m/s]", "surge input"),
+        (axq, "pitch rate q [deg/s]", "pitch-rate input"),
+        (axw, "heave w [m/s]", "heave disturbance"),
+    ):
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(ylab)
+        ax.set_title(f"worst rows: {what} against its bounds", fontsize=9)
+        ax.legend(loc="best", fontsize=7, framealpha=0.85)
+    done = [r for r in rows if not r.get("error")]
+    peak = np.array([r["heave_peak"] for r in done], float) / lim.heave_max
+    pitch = []
+    for r in done:
+        m = json.loads(r.get("metrics_json") or "{}")
+        if isinstance(m.get("pitch_max_abs"), (int, float)) and m.get("pitch_bound"):
+            pitch.append(float(m["pitch_max_abs"]) / float(m["pitch_bound"]))
+    for v, lab in ((peak, "peak |w| / w_bar"), (np.array(pitch, float), "max |theta| / theta_bar")):
+        v = v[np.isfinite(v)]
+        if v.size:
+            axh.hist(
+                v,
+                bins=30,
+                range=(0.0, max(1.1, float(v.max()) * 1.05)),
+                alpha=0.6,
+                label=f"{lab} ({v.size} rows)",
+            )
+    axh.axvline(1.0, color="k", ls="--", lw=0.8, label="1: the bound")
+    axh.set_xlabel("peak over the run / its bound")
+    axh.set_ylabel("rows")
+    axh.set_title("every row: heave and pitch against their bounds", fontsize=9)
+    axh.legend(loc="best", fontsize=7, framealpha=0.85)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
 
 
 def _plot_clearance_heave(rows: list[dict], meta: Mapping[str, Any], path: Path) -> None:

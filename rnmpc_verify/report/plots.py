@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Circle as CirclePatch  # noqa: E402
 from matplotlib.patches import Patch, Polygon  # noqa: E402
+from matplotlib.transforms import offset_copy  # noqa: E402
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -91,7 +92,10 @@ def plot_runs(
     ax = fig.add_subplot(gs[0, :])
     first = runs[0]
     _section(ax, runs, world, wps, arrival_radius, circle_samples, (x_lo, x_hi, z_bot, z_top))
-    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    # the legend under the section, in columns: beside it, its nine entries made the row as tall
+    # as the legend, and the 13:1 strip floated in white space
+    below = offset_copy(ax.transAxes, fig=fig, y=-30, units="points")  # under the x label
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, 0.0), bbox_transform=below, ncol=5, fontsize=8)
     ax.set_title((title or f"world {first.world}") + ": the whole mission (equal axes)")
 
     for i, r in enumerate(runs[:2]):

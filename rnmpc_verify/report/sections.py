@@ -32,6 +32,7 @@ from .entries import (
 )
 from .tables import (
     design_rows,
+    evidence_label,
     fix_breaks,
     fix_checked,
     fix_cost,
@@ -270,7 +271,7 @@ def _reading(
         quantity=str(res.get("margin_quantity") or ""),
         tight=tight,
         why=why(res),
-        evidence_kind=str(ev.get("kind", "-")),
+        evidence_kind=evidence_label(res),
         inequality=fmt(str(ev.get("inequality", ""))),
         lhs=lhs_s if lhs is not None else "",
         rhs=rhs_s if rhs is not None else "",

@@ -23,6 +23,7 @@ from .formulas import decimal_text
 __all__ = [
     "fmt",
     "why",
+    "evidence_label",
     "no_design_can",
     "no_design_label",
     "metric_rows",
@@ -214,6 +215,18 @@ def _why(res: Mapping[str, Any]) -> str:
         )
     shown = [f"{k}={fmt(v)}" for k, v in vals.items() if not isinstance(v, (list, dict))][:3]
     return "; ".join(shown)
+
+
+def evidence_label(res: Mapping[str, Any]) -> str:
+    """What a reading's verdict rests on, in the legend's words: the evidence ``kind`` as stored,
+    except where it would contradict the verdict. A "holds" (or a "not established" whose own
+    claim holds) whose aggregate kind is "sampled" (a problem only searched for counterexamples
+    stays open, e.g. a decrease implied by certified sector claims) is proved from its certified
+    claims, not by sampling."""
+    kind = str((res.get("evidence") or {}).get("kind", "-"))
+    if kind == "sampled" and "holds" in (res.get("verdict"), res.get("claim")):
+        return "certified claims (the problems only searched for counterexamples are not what proves it)"
+    return kind
 
 
 def no_design_can(c: Mapping[str, Any]) -> str | None:

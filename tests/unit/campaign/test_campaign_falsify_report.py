@@ -107,7 +107,7 @@ def test_report_section_says_what_the_rows_say(small_campaign, tmp_path):
     md = render_markdown(sec)
     assert "Clopper-Pearson" in md and "heave" in md and "| dva | clearance | 3 |" in md
     page = render_html(sec, {f.path: (tmp_path / f.path).read_bytes() for f in sec.figures})
-    assert page.count("data:image/png;base64,") == 3 and "<script" not in page
+    assert page.count("data:image/png;base64,") == len(sec.figures) == 4 and "<script" not in page
 
 
 def test_report_hook_fails_fast_on_a_bad_campaign_dir(short_design, tmp_path):

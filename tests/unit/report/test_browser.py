@@ -55,6 +55,18 @@ document.getElementById('f').addEventListener('load', () => {
     mathUnrendered: [...d.querySelectorAll('math')].filter(visible)
                     .filter(m => m.getBoundingClientRect().width === 0).length,
     mathVisible: [...d.querySelectorAll('math')].filter(visible).length,
+    // a fraction's terms against its formula's text size (script-level fractions shrink by 0.71)
+    fractions: [...d.querySelectorAll('mfrac')].filter(visible)
+               .filter(f => !f.parentElement.closest('mfrac, msup, msub, msubsup, munder, mover, munderover'))
+               .map(f => [...f.children].map(c => parseFloat(w.getComputedStyle(c).fontSize) /
+                                                  parseFloat(w.getComputedStyle(f.closest('math')).fontSize)))
+               .map(rs => Math.min(...rs)),
+    // a formula wider than its box scrolls inside it, with an edge shadow that says so
+    formulasClipped: [...d.querySelectorAll('.formula')].filter(visible)
+                     .filter(f => f.scrollWidth > f.clientWidth + 1)
+                     .map(f => ({overflow: w.getComputedStyle(f).overflowX,
+                                 hint: (w.getComputedStyle(f).backgroundImage.match(/gradient/g) || []).length,
+                                 text: f.textContent.slice(0, 60)})),
     summaryRight: d.querySelector('table.summary').getBoundingClientRect().right,
     summaryOverflow: (b => b.scrollWidth - b.clientWidth)(d.querySelector('table.summary').parentElement),
     verdictCells: [...d.querySelectorAll('table.summary tr:nth-child(2) td.verdict')]
@@ -161,6 +173,14 @@ def test_report_in_chromium(report_dir: Path, three_readings: str, width: int, r
     # MathML where formulas are, laid out by the browser
     assert r["formulas"] > 0 and r["formulasWithoutMath"] == [], r["formulasWithoutMath"]
     assert r["math"] >= r["formulas"] and r["mathVisible"] > 0 and r["mathUnrendered"] == 0, r
+    # a fraction is set at its formula's size, not shrunk to a script's
+    assert r["fractions"] and min(r["fractions"]) >= 0.95, r["fractions"]
+    # a formula cut at the box's edge says so: it scrolls, and the edge shadows show there is more
+    assert all(f["overflow"] in ("auto", "scroll") and f["hint"] >= 2 for f in r["formulasClipped"]), r[
+        "formulasClipped"
+    ]
+    if width == 420:
+        assert r["formulasClipped"], "no formula is wider than a phone: the hint is not exercised"
     # the summary: every verdict column on screen, never a sideways scroll at 420 px; there the
     # margin sits in the verdict cell and the why under the condition, one column per reading
     assert r["readings"] == readings and len(r["verdictCells"]) == r["readings"], r

@@ -11,7 +11,12 @@ def _doc(kind: str | None) -> dict:
     design = {"name": "d", "source": "test"}
     if kind is not None:
         design["formulation"] = {"kind": kind}
-    return {"design": design, "readings": ["literal"], "terminal_parameters": {"literal": TP}, "conditions": []}
+    return {
+        "design": design,
+        "readings": ["literal"],
+        "terminal_parameters": {"literal": TP},
+        "conditions": [],
+    }
 
 
 def test_paper_designs_show_the_terminal_parameters():

@@ -61,7 +61,10 @@ def _section() -> rep.RepairedSection:
         "tase2024",
         (
             run("paper", "paper", 6.66, 217.7, None),
-            replace(run("repaired", "path_following", 7.5, None, 30.0), negative_slacks="tube -0.86 m at t = 83.0 s"),
+            replace(
+                run("repaired", "path_following", 7.5, None, 30.0),
+                negative_slacks="tube -0.86 m at t = 83.0 s",
+            ),
         ),
     )
 

@@ -339,7 +339,10 @@ def test_margins_relative_absolute_and_tight(doc: dict, report: build.Report) ->
     by = {c.id: c for c in report.conditions}
     raw = {c["id"]: c["readings"]["literal"] for c in doc["checklist"]["conditions"]}
     # each relative figure divides by the bound its condition names, in the margin's own unit
-    for cid, bound, of in (("eq33.horizon", "n_max", "n_max = "), ("theorem3.iss_region", "rhs", "the bound ")):
+    for cid, bound, of in (
+        ("eq33.horizon", "n_max", "n_max = "),
+        ("theorem3.iss_region", "rhs", "the bound "),
+    ):
         e, res = by[cid].readings[0], raw[cid]
         b = res["values"][bound] if bound in res["values"] else res["evidence"][bound]
         ratio = res["margin"] / abs(b)
@@ -461,8 +464,9 @@ def test_report_recheck_is_the_bound_recheck(doc: dict) -> None:
     assert rc["verified"] == sum(x.status == VERIFIED for x in rep.lines) > 0
     assert rc["verified"] + rc["skipped"] == len(rep.lines)
     # an unverified claim is one the document itself leaves inconclusive, never a proved one
-    by = {(c["id"], r): rd["verdict"] for c in doc["checklist"]["conditions"]
-          for r, rd in c["readings"].items()}
+    by = {
+        (c["id"], r): rd["verdict"] for c in doc["checklist"]["conditions"] for r, rd in c["readings"].items()
+    }
     for x in rep.lines:
         if x.status != VERIFIED:
             assert by.get((x.condition, x.reading)) == "inconclusive", x
@@ -474,8 +478,9 @@ def test_tampered_check_document_is_reported_rejected(doc: dict) -> None:
     import copy
 
     bad = copy.deepcopy(doc["checklist"])
-    first = next(c for c in bad["conditions"]
-                 if any(rd["verdict"] == "holds" for rd in c["readings"].values()))
+    first = next(
+        c for c in bad["conditions"] if any(rd["verdict"] == "holds" for rd in c["readings"].values())
+    )
     reading = next(r for r, rd in first["readings"].items() if rd["verdict"] == "holds")
     first["readings"][reading]["margin"] = 1e6  # claims far more room than proved
     rc = build.bound_recheck(bad)
