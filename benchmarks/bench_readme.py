@@ -28,13 +28,14 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
+import json
 import os
 import platform
 import shutil
 import subprocess
 import sys
 import tempfile
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from _measure import Span
@@ -147,9 +148,9 @@ def duration(s: float) -> str:
     return f"{h} h {m} min"
 
 
-def measure(w: Workload, evidence: Path | None) -> Row:
+def measure(w: Workload, evidence: Path | None, keep: Path | None = None) -> Row:
     with tempfile.TemporaryDirectory(prefix="bench-readme-") as tmp:
-        out = Path(tmp) / "out"
+        out = keep or Path(tmp) / "out"
         args = [a.replace("{out}", str(out)).replace("{evidence}", str(evidence or "")) for a in w.args]
         cmd = [sys.executable, "-m", "rnmpc_verify.cli", *args]
         before = os.getloadavg()[0]
@@ -215,9 +216,10 @@ def readme_block(rows: list[Row], old_text: str, where: str) -> str:
             lines.append(line)
     lines += [
         "",
-        f"Last written on {where}. A row is `quiet` when the 1-minute load average before the run and the "
-        f"others' load during it (the average at its end less the run's own CPU/wall) are both below "
-        f"{QUIET_LOAD}; a `loaded` row's wall time includes waiting for the cores, its CPU time is the work.",
+        f"Last written on {where}. A row is `quiet` when the 1-minute load average before the run",
+        "and the others' load during it (the average at its end less the run's own CPU/wall) are both",
+        f"below {QUIET_LOAD}; a `loaded` row's wall time includes waiting for the cores, its CPU time",
+        "is the work.",
         END,
     ]
     return "\n".join(lines)
@@ -248,9 +250,41 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--workloads", default="fast", help="comma-separated names, 'fast' (default) or 'all'")
     ap.add_argument("--write-readme", action="store_true", help="replace the README's timing table")
+    ap.add_argument("--save", metavar="FILE", help="also write the measured rows to FILE (JSON)")
+    ap.add_argument(
+        "--load", metavar="FILE", help="take the rows from FILE (written by --save) instead of measuring"
+    )
+    ap.add_argument(
+        "--keep",
+        metavar="NAME=DIR",
+        action="append",
+        default=[],
+        help="write workload NAME's output into DIR instead of a temporary directory (e.g. "
+        "report-repaired=reports/tase2024: the reference report, timed)",
+    )
     args = ap.parse_args(argv)
-    todo = parse_workloads(args.workloads)
+    keep = {}
+    for k in args.keep:
+        name, sep, where = k.partition("=")
+        if not sep or name not in BY_NAME or "{out}" not in BY_NAME[name].args:
+            raise SystemExit(f"--keep {k!r}: expected NAME=DIR with NAME a workload that writes a directory")
+        keep[name] = Path(where).resolve()
     print(f"machine: {machine()}")
+    if args.load:
+        rows = [Row(**r) for r in json.loads(Path(args.load).read_text(encoding="utf-8"))]
+    else:
+        rows = run(parse_workloads(args.workloads), keep)
+    print()
+    print(table(rows))
+    if args.save:
+        Path(args.save).write_text(json.dumps([asdict(r) for r in rows], indent=1) + "\n", encoding="utf-8")
+    if args.write_readme:
+        write_readme(rows)
+        print(f"\nwrote the timing table into {README}")
+    return 0
+
+
+def run(todo: list[Workload], keep: dict[str, Path]) -> list[Row]:
     evidence = None
     scratch = None
     if any(w.needs_evidence for w in todo):
@@ -265,18 +299,13 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     try:
         for w in todo:
-            r = measure(w, evidence)
+            r = measure(w, evidence, keep.get(w.name))
             rows.append(r)
             print(" | ".join((w.name, *r.cells())), flush=True)
     finally:
         if scratch is not None:
             shutil.rmtree(scratch, ignore_errors=True)
-    print()
-    print(table(rows))
-    if args.write_readme:
-        write_readme(rows)
-        print(f"\nwrote the timing table into {README}")
-    return 0
+    return rows
 
 
 if __name__ == "__main__":
