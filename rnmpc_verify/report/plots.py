@@ -64,6 +64,7 @@ def plot_runs(
     circle_samples: int = 12,
     limits: Limits | None = None,
     dt: float | None = None,
+    run_limits: Sequence[Limits] | None = None,
 ) -> Path:
     """Write a PNG of ``runs``; returns the path.
 
@@ -72,6 +73,8 @@ def plot_runs(
     pitch against +-theta_bar; with ``limits``, the inputs u and q against their bounds and the
     heave w(t) against +-w_bar; with ``dt``, each controller call's solve time against dt (a
     wall-clock measurement). Every panel has axis labels and every bound a legend entry.
+    ``run_limits`` (one per run, runs of different designs): each design's surge floor u_under is
+    drawn, naming the runs it bounds.
     """
     if not runs:
         raise ValueError("plot_runs needs at least one trajectory")
@@ -162,7 +165,14 @@ def plot_runs(
                 label=f"{r.controller} q",
             )
         axu.axhline(limits.surge_max, color="k", ls="--", lw=0.8, label=f"u_bar = {limits.surge_max:g} m/s")
-        axu.axhline(limits.surge_min, color="k", ls=":", lw=0.8, label=f"u_under = {limits.surge_min:g} m/s")
+        floors: dict[float, list[str]] = {}
+        for r, lim in zip(runs, run_limits or [limits] * len(runs), strict=True):
+            floors.setdefault(float(lim.surge_min), []).append(r.controller)
+        for j, (floor, who) in enumerate(sorted(floors.items())):
+            named = f" ({', '.join(who)})" if len(floors) > 1 else ""
+            axu.axhline(
+                floor, color="k", ls=(":", "-.")[j % 2], lw=0.8, label=f"u_under = {floor:g} m/s{named}"
+            )
         qb = float(np.degrees(limits.pitch_rate_max))
         _bounds(axq, qb, f"+-q_bar = {qb:g} deg/s")
         for a, lab, what in (

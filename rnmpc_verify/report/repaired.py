@@ -44,6 +44,8 @@ __all__ = [
     "FormulationRun",
     "RepairedSection",
     "repaired_section",
+    "repaired_runs",
+    "plot_section",
     "cross_track",
     "iss_bound",
     "terrain_clearance",
@@ -180,10 +182,12 @@ def iss_bound(design: Design) -> tuple[float | None, str]:
     return float(res.values["cross_track_bound"]), "pathfollow.iss (structural): |e_k| <= e_bar, k >= 1"
 
 
-def _run(label: str, design: Design, world: Any, dist: Any, options: Any) -> FormulationRun:
+def _run(label: str, design: Design, world: Any, dist: Any, options: Any) -> tuple[FormulationRun, Any]:
     from ..sim import compute_metrics, make_controller, simulate
 
-    tr = simulate(design, make_controller(design, "rnmpc"), world=world, disturbance=dist, options=options)
+    tr = simulate(
+        design, make_controller(design, "rnmpc"), world=world, disturbance=dist, options=options, name=label
+    )
     m = compute_metrics(tr, design)
     e_ctrl, e_plant = cross_track(design, tr)
     bound, source = iss_bound(design)
@@ -191,7 +195,7 @@ def _run(label: str, design: Design, world: Any, dist: Any, options: Any) -> For
     counts: dict[str, int] = {}
     for s in tr.status:
         counts[s] = counts.get(s, 0) + 1
-    return FormulationRun(
+    run = FormulationRun(
         label=label,
         design=design.name,
         formulation=design.formulation.kind,
@@ -214,6 +218,7 @@ def _run(label: str, design: Design, world: Any, dist: Any, options: Any) -> For
         steps=int(m.steps),
         statuses=counts,
     )
+    return run, tr
 
 
 def _negative_slacks(design: Design, traj: Any) -> str:
@@ -233,6 +238,14 @@ def repaired_section(
 ) -> RepairedSection:
     """Both formulations in closed loop on ``paper``'s world under ``disturbance`` (default: the
     constant heave +w_bar of ``paper``), one :class:`FormulationRun` each."""
+    return repaired_runs(paper, repaired, disturbance=disturbance, options=options)[0]
+
+
+def repaired_runs(
+    paper: Design, repaired: Design, *, disturbance: Any = None, options: Any = None
+) -> tuple[RepairedSection, tuple[Any, Any], Any]:
+    """:func:`repaired_section` with the two trajectories (named "paper" and "repaired") and the
+    world they ran in, for the section's figure."""
     from ..errors import DesignError
     from ..sim.disturbance import make_disturbance
     from ..sim.world import make_world
@@ -245,11 +258,41 @@ def repaired_section(
         if disturbance is not None
         else make_disturbance(paper, kind="constant", amplitude=paper.limits.heave_max)
     )
-    runs = (
+    (p, tp), (r, tr) = (
         _run("paper", paper, world, dist, options),
         _run("repaired", repaired, world, dist, options),
     )
-    return RepairedSection(dist.describe(), world.name, runs)
+    return RepairedSection(dist.describe(), world.name, (p, r)), (tp, tr), world
+
+
+#: the section's figure, written by the report (``report --repaired``)
+FIGURE = "figures/repaired.png"
+FIGURE_CAPTION = (
+    "paper formulation vs repaired design under the same heave: the whole mission (equal axes) and a "
+    "zoom (equal axes) on each run's closest approach; clearance against d_min; pitch against "
+    "+-theta_bar; the inputs u and q against their bounds (u_under per design); the heave w(t) "
+    "against +-w_bar; each controller call's solve time against dt"
+)
+
+
+def plot_section(
+    paper: Design, repaired: Design, trajectories: tuple[Any, Any], world: Any, path: Any
+) -> Any:
+    """The section's figure (:func:`.plots.plot_runs` of both runs, each design's surge floor)."""
+    from .plots import plot_runs
+
+    return plot_runs(
+        list(trajectories),
+        world,
+        path,
+        d_min=paper.mpc.safe_distance,
+        pitch_bound=paper.limits.pitch_max,
+        arrival_radius=paper.mission.arrival_radius,
+        limits=paper.limits,
+        run_limits=(paper.limits, repaired.limits),
+        dt=paper.mpc.dt,
+        title="paper vs repaired under held heave",
+    )
 
 
 # --------------------------------------------------------------------------- rendering only
@@ -305,13 +348,17 @@ def _intro(sec: RepairedSection) -> str:
     )
 
 
-def render_markdown(sec: RepairedSection) -> str:
+def render_markdown(sec: RepairedSection, figure: str | None = None) -> str:
+    """The section; ``figure``: the path of its figure relative to the report, if written."""
     out = [f"\n## {TITLE}\n", _intro(sec) + "\n", "| | paper | repaired |", "|---|---|---|"]
     out += ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in _rows(sec)]
+    if figure:
+        out += ["", f"![{FIGURE_CAPTION}]({figure})", "", f"*{FIGURE_CAPTION}*"]
     return "\n".join(out) + "\n"
 
 
-def render_html(sec: RepairedSection) -> str:
+def render_html(sec: RepairedSection, png: bytes | None = None) -> str:
+    """The section; ``png``: its figure, embedded."""
     e = html.escape
     red = ' class="negative-slack" style="color:var(--fails,#cf222e);font-weight:600"'
 
@@ -320,8 +367,16 @@ def render_html(sec: RepairedSection) -> str:
         return f"<td{red if broken else ''}>{e(v)}</td>"
 
     body = "".join(f"<tr><th>{e(a)}</th>{cell(b, a)}{cell(c, a)}</tr>" for a, b, c in _rows(sec))
+    fig = ""
+    if png:
+        import base64
+
+        src = "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+        cap = e(FIGURE_CAPTION)
+        fig = f'<figure><img src="{src}" alt="{cap}"><figcaption>{cap}</figcaption></figure>'
+
     return (
         f'<section id="repaired"><h2>{e(TITLE)}</h2><p>{e(_intro(sec))}</p>'
         f'<div style="overflow-x:auto"><table><thead><tr><th></th><th>paper</th><th>repaired</th>'
-        f"</tr></thead><tbody>{body}</tbody></table></div></section>"
+        f"</tr></thead><tbody>{body}</tbody></table></div>{fig}</section>"
     )

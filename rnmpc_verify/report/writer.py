@@ -6,7 +6,9 @@
     report.md       the same content as Markdown (figures referenced under figures/)
     report.json     {"report": metadata, "checklist": the checklist JSON, "comparison": metrics}
     evidence.json   the checklist JSON alone: ``rnmpc-verify recheck DIR/evidence.json``
-    figures/comparison.png   trajectories, clearance and pitch of RNMPC and DVA (unless sim=False)
+    figures/comparison.png   RNMPC and DVA: section, closest approaches, clearance, pitch, inputs,
+                             heave and solve time against their bounds (unless sim=False)
+    figures/repaired.png     the same for the paper and the repaired formulation (with --repaired)
 
 and only when every file is written moves it into place (a previous DIR is moved aside first
 and removed after). Any failure removes the temporary directory and leaves a previous DIR as
@@ -198,8 +200,10 @@ def write_report(
             (tmp / "figures").mkdir(exist_ok=True)
             caption = (
                 f"{design.name}: RNMPC vs DVA on world {results.world.name}, disturbance "
-                f"{dist.get('kind')} seed {dist.get('seed')}: section (equal axes), "
-                "clearance against d_min, pitch against its bound"
+                f"{dist.get('kind')} seed {dist.get('seed')}: the whole mission (equal axes) and a zoom "
+                "(equal axes) on each run's closest approach; clearance against d_min; pitch against "
+                "+-theta_bar; the inputs u and q against their bounds; the heave w(t) against +-w_bar; "
+                "each controller call's solve time against dt"
             )
             plot_design_runs(
                 design,
@@ -223,7 +227,10 @@ def write_report(
 
             on_stage("repaired", None)
             t0 = time.perf_counter()
-            rsec = rep.repaired_section(design, rep_design)
+            rsec, trajectories, world = rep.repaired_runs(design, rep_design)
+            (tmp / "figures").mkdir(exist_ok=True)
+            rep.plot_section(design, rep_design, trajectories, world, tmp / rep.FIGURE)
+            extra += (rep.FIGURE,)
             on_stage("repaired", time.perf_counter() - t0)
             doc["repaired"] = rsec.to_json()
         _dump(tmp / "evidence.json", results.checklist, indent=None)
@@ -237,8 +244,8 @@ def write_report(
             md += camp.render_markdown(section)
             page = page.replace("</body>", camp.render_html(section, pngs) + "</body>", 1)
         if rsec is not None:
-            md += rep.render_markdown(rsec)
-            page = page.replace("</body>", rep.render_html(rsec) + "</body>", 1)
+            md += rep.render_markdown(rsec, rep.FIGURE)
+            page = page.replace("</body>", rep.render_html(rsec, pngs[rep.FIGURE]) + "</body>", 1)
         (tmp / "report.md").write_text(md, encoding="utf-8")
         (tmp / "report.html").write_text(page, encoding="utf-8")
     files = tuple(shown / f for f in REPORT_FILES) + tuple(shown / f["path"] for f in figures)

@@ -102,3 +102,41 @@ def test_report_repaired_refuses_a_paper_design_in_one_line(tmp_path: Path) -> N
     lines = err.getvalue().strip().splitlines()
     assert len(lines) == 1 and "--repaired" in lines[0] and "path_following" in lines[0]
     assert not (tmp_path / "r" / "report.json").exists()
+
+
+def test_the_section_has_its_figure_with_each_closest_approach(tmp_path: Path, monkeypatch) -> None:  # noqa: ANN001
+    """``report --repaired``'s figure: both runs (named paper and repaired) over the mission, a zoom
+    on each one's closest approach, every panel labelled, each design's surge floor and every other
+    bound in a legend; embedded in the HTML section with its caption, linked from the Markdown."""
+    import matplotlib.pyplot as plt
+
+    import rnmpc_verify.sim as sim_pkg
+
+    real_make = sim_pkg.make_controller
+    monkeypatch.setattr(  # no C compilation in a unit test
+        sim_pkg, "make_controller", lambda d, kind, **kw: real_make(d, kind, solver="sqp_qrqp", compiler=None)
+    )
+    caught = []
+    real_close = plt.close
+    monkeypatch.setattr(plt, "close", lambda fig=None: (caught.append(fig), real_close(fig))[1])
+    paper, fixed = load_preset(), repaired()
+    sec, trajs, world = rep.repaired_runs(paper, fixed, options=SimOptions(t_max=6.0))
+    assert [t.controller for t in trajs] == ["paper", "repaired"]
+    png = rep.plot_section(paper, fixed, trajs, world, tmp_path / rep.FIGURE)
+    fig = caught[-1]
+    titles = [ax.get_title() for ax in fig.axes]
+    assert "paper: closest approach (zoom, equal axes)" in titles
+    assert "repaired: closest approach (zoom, equal axes)" in titles
+    for ax in fig.axes:
+        assert ax.get_xlabel() and ax.get_ylabel() and ax.get_title(), ax
+    legends = " | ".join(
+        t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()
+    )
+    for bound in ("u_under = 0 m/s (paper)", "u_under = 5 m/s (repaired)", "u_bar = 20 m/s", "+-q_bar",
+                  "+-w_bar = 2 m/s", "d_min = 7 m", "+-theta_bar", "dt = 1 s"):  # fmt: skip
+        assert bound in legends, bound
+    page = rep.render_html(sec, png.read_bytes())
+    assert page.count("data:image/png;base64,") == 1 and "<figcaption>" in page and "closest approach" in page
+    md = rep.render_markdown(sec, rep.FIGURE)
+    assert f"]({rep.FIGURE})" in md
+    assert "data:image" not in rep.render_html(sec)  # no figure given, none shown
