@@ -7,8 +7,11 @@ probe's script reads the laid-out page and prints its findings into the DOM, whi
 dumps (``--dump-dom``). Asserted: no horizontal overflow of the page, every image decoded, every
 internal link resolves, every formula is MathML that the browser lays out (non-zero width), the
 summary's verdict columns on screen (at 420 px one column per reading, margins and why folded
-into the cells, no sideways scroll), a card the readings share shown once, and a badge on every
-step of the proof tables.
+into the cells, no sideways scroll), a card the readings share shown once, a badge on every
+step of the proof tables, fractions set at their formula's size (display style, not a script's
+0.71), every formula wider than its box scrolling inside it with edge shadows that say so, and
+the closed-loop figure's caption naming its zoomed closest approaches, inputs, heave and solve
+time panels.
 """
 
 from __future__ import annotations
@@ -83,6 +86,7 @@ document.getElementById('f').addEventListener('load', () => {
       both: [...s.querySelectorAll('.side h4')].some(h => /^(both readings|all \\d+ readings)/.test(h.textContent))})),
     margins: [...d.querySelectorAll('table.summary td.margin')].map(td => td.textContent.trim())
              .filter(t => t && t !== '-'),
+    captions: [...d.querySelectorAll('figure figcaption')].map(c => c.textContent),
     proofRows: d.querySelectorAll('#proofs tbody tr').length,
     proofBadges: d.querySelectorAll('#proofs tbody tr td .v').length,
     height: de.scrollHeight,
@@ -168,6 +172,11 @@ def test_report_in_chromium(report_dir: Path, three_readings: str, width: int, r
     assert r["images"] and all(i["complete"] and i["width"] > 0 for i in r["images"]), r["images"]
     # every figure fits the width (scaled down, never cropped or scrolled) and has its caption
     assert all(0 < i["shown"] and i["right"] <= width and i["caption"] for i in r["images"]), r["images"]
+    # the closed-loop figure: the overview beside a zoom on each closest approach, the inputs, the
+    # heave and the solve time against their bounds (its panels and legends: test_plots.py)
+    cap = next((c for c in r["captions"] if "closest approach" in c), "")
+    for panel in ("equal axes", "against d_min", "inputs u and q", "heave w(t)", "solve time against dt"):
+        assert panel in cap, (panel, r["captions"])
     # every internal link resolves (summary -> cards, depends-on, what a fix breaks)
     assert len(r["links"]) >= 13 and r["missing"] == [], r["missing"]
     # MathML where formulas are, laid out by the browser

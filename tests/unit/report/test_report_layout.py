@@ -84,3 +84,22 @@ def test_every_proof_step_has_a_badge() -> None:
     assert steps == len(run.results) > 0
     assert page.count('<span class="v v-') == steps
     assert page.count('class="v v-holds"') == sum(r.status == "held" for r in run.results)
+
+
+def test_a_collision_and_a_missed_deadline_are_lines_of_the_report(doc: dict) -> None:
+    """A run of the closed-loop section that collides says "collision" in its outcome line, and a
+    controller call slower than dt is a line of the report (a measured wall time, beside the
+    outcome), in the document model, the HTML and the Markdown."""
+    bad = copy.deepcopy(doc)
+    m = bad["comparison"]["runs"][0]["metrics"]["rnmpc"]
+    m.update(min_clearance=-0.152, end_reason="collision", completion_time=None)
+    m["solver"]["deadline_misses"] = 3
+    report = build.build_document(bad)
+    line = next(o for o in report.comparison.outcomes if o.startswith("rnmpc:"))
+    assert "collision: min clearance -0.152 m < 0" in line and "below d_min" in line
+    assert f"missed the control deadline at 3 of {m['solver']['calls']} controller calls" in line
+    for page in (render_html(report), render_markdown(report)):
+        assert "collision: min clearance -0.152 m" in page and "missed the control deadline at 3" in page
+    # the unchanged run names neither
+    ok = next(o for o in build.build_document(doc).comparison.outcomes if o.startswith("rnmpc:"))
+    assert "collision" not in ok
