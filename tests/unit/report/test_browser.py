@@ -68,7 +68,8 @@ document.getElementById('f').addEventListener('load', () => {
     formulasClipped: [...d.querySelectorAll('.formula')].filter(visible)
                      .filter(f => f.scrollWidth > f.clientWidth + 1)
                      .map(f => ({overflow: w.getComputedStyle(f).overflowX,
-                                 hint: (w.getComputedStyle(f).backgroundImage.match(/gradient/g) || []).length,
+                                 hint: (w.getComputedStyle(f).backgroundImage
+                                        .match(/gradient/g) || []).length,
                                  text: f.textContent.slice(0, 60)})),
     summaryRight: d.querySelector('table.summary').getBoundingClientRect().right,
     summaryOverflow: (b => b.scrollWidth - b.clientWidth)(d.querySelector('table.summary').parentElement),
