@@ -514,8 +514,8 @@ def _monitor_html(sec: CampaignSection) -> str:
     )
     named = "".join(f"<li{red}>{e(m.what)}: {e(m.detail)}</li>" for m in sec.monitor_rows)
     return (
-        "<h3>Run monitor (slack of every certified bound and premise)</h3><table><tr><th>controller</th>"
-        f"<th>runs with</th><th>count</th><th>detail</th></tr>{body}</table>"
+        '<h3>Run monitor (slack of every certified bound and premise)</h3><div class="scroll"><table><tr>'
+        f"<th>controller</th><th>runs with</th><th>count</th><th>detail</th></tr>{body}</table></div>"
         + (f"<p>Rows with a negative slack (the first {MONITOR_ROWS}):</p><ul>{named}</ul>" if named else "")
     )
 
@@ -543,9 +543,10 @@ def render_html(sec: CampaignSection, pngs: Mapping[str, bytes]) -> str:
         f'<section id="campaign"><h2>{e(sec.title)}</h2><p>{sec.rows} rows, {sec.errors} without an '
         f"answer (counted as violations), {sec.retried} retried after a worker loss. Throughput: "
         f"{e(sec.throughput)}.</p><h3>Violation bounds (one-sided Clopper-Pearson, confidence "
-        f"{sec.confidence})</h3><table><tr><th>controller</th><th>specification</th><th>N</th>"
+        f"{sec.confidence})</h3><div class='scroll'><table><tr><th>controller</th><th>specification</th>"
+        "<th>N</th>"
         f"<th>violations</th><th>CP upper</th><th>worst robustness</th><th>statement</th></tr>{rows}"
-        f"</table><p>The bounds hold for this distribution of scenarios:</p><ul>{dist}</ul>"
+        f"</table></div><p>The bounds hold for this distribution of scenarios:</p><ul>{dist}</ul>"
         f"<h3>Specifications (STL, rtamt)</h3><ul>{specs}</ul>"
         + (f"<h3>Falsifier's worst case</h3><ul>{fals}</ul>" if fals else "")
         + (

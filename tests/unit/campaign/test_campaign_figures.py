@@ -101,3 +101,21 @@ def test_the_inputs_figure_draws_u_q_w_against_their_bounds(short_design, rows, 
 def test_the_section_lists_the_inputs_figure() -> None:
     assert "campaign_inputs.png" in camp.FIGURES and len(set(camp.FIGURES)) == len(camp.FIGURES)
     assert len(SPEC_NAMES) == 6  # the histogram grid is 2 x 3
+
+
+def test_every_table_of_the_section_scrolls_inside_its_own_box() -> None:
+    """At 420 px a wide table must not widen the page: each sits in a ``div.scroll`` (the report's
+    class for a box that scrolls sideways on its own)."""
+    import re
+
+    sec = camp.CampaignSection(
+        title="Campaign c", campaign_id="c", rows=2, errors=0, retried=0, confidence=0.95,
+        distribution=(("heave", "uniform"),), specifications=(("clearance", "always(c >= 7)", "d_min"),),
+        statistics=(camp.StatLine("rnmpc", "clearance", 2, 0, "0.7764", "+12.5", "no violation"),),
+        falsifier=(), throughput="2 rows", worst_rows=(), figures=(),
+        monitor=(camp.MonitorLine("rnmpc", "clearance < d_min", "0 of 2", "", False),),
+    )  # fmt: skip
+    page = camp.render_html(sec, {})
+    tables = page.count("<table")
+    assert tables == 2
+    assert len(re.findall(r"<div class=['\"]scroll['\"]><table", page)) == tables
