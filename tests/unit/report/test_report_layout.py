@@ -103,3 +103,26 @@ def test_a_collision_and_a_missed_deadline_are_lines_of_the_report(doc: dict) ->
     # the unchanged run names neither
     ok = next(o for o in build.build_document(doc).comparison.outcomes if o.startswith("rnmpc:"))
     assert "collision" not in ok
+
+
+def test_a_proved_card_never_says_its_evidence_is_sampled(doc: dict) -> None:
+    """The legend says "holds: proved". A holds whose aggregate evidence kind is "sampled" (a
+    problem only searched stays open beside the certified claims that prove it, as in
+    pathfollow.terminal_ingredients) names the certified claims, in the HTML and Markdown cards;
+    an open ("inconclusive") reading keeps the word."""
+    d = copy.deepcopy(doc)
+    c = next(c for c in d["checklist"]["conditions"] if c["id"] == "eq21.terminal_gains")
+    c["readings"]["literal"]["evidence"]["kind"] = "sampled"  # holds, its aggregate kind "sampled"
+    c["readings"]["structural"] = {
+        **c["readings"]["structural"],
+        "verdict": "inconclusive",
+        "claim": "inconclusive",
+    }
+    c["readings"]["structural"]["evidence"] = {**c["readings"]["structural"]["evidence"], "kind": "sampled"}
+    report = build.build_document(d)
+    card = next(x for x in report.conditions if x.id == "eq21.terminal_gains")
+    lit, struct = (e.evidence_kind for e in card.readings)
+    assert lit.startswith("certified claims") and "sampled" not in lit
+    assert struct == "sampled"
+    assert "| evidence | certified claims" in render_markdown(report)
+    assert "<td>certified claims" in render_html(report)
