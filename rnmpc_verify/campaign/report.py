@@ -353,7 +353,7 @@ def _plot_worst(
             if poly[:, 0].max() < sx[0] or poly[:, 0].min() > sx[1]:
                 continue  # off this run's stretch of the section
             ax.fill(poly[:, 0], poly[:, 1], color=line.get_color(), alpha=0.3)
-        axc.plot(traj.t, traj.clearance, color=line.get_color(), lw=1)
+        axc.plot(traj.t, traj.clearance, color=line.get_color(), lw=1, label=f"row {r['row']}")
         shown.append(
             (
                 str(r["row"]),
@@ -362,14 +362,20 @@ def _plot_worst(
             )
         )
     wps = np.array(design.mission.waypoints, float)
-    ax.plot(wps[:, 0], wps[:, 1], "k+", ms=10)
+    ax.plot(wps[:, 0], wps[:, 1], "k+", ms=10, label="waypoints")
     ax.invert_yaxis()
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z [m, down] (dashed: each row's seabed)")
+    ax.set_title("the worst rows and the falsifier's counterexample, re-simulated", fontsize=9)
     ax.legend(fontsize=8)
-    axc.axhline(design.mpc.safe_distance, color="k", lw=1, ls=":")
+    axc.axhline(0.0, color="k", lw=0.5, label="0 (collision)")
+    axc.axhline(
+        design.mpc.safe_distance, color="k", lw=1, ls=":", label=f"d_min = {design.mpc.safe_distance:g} m"
+    )
     axc.set_xlabel("t [s]")
     axc.set_ylabel("clearance [m]")
+    axc.set_title("their clearance against d_min", fontsize=9)
+    axc.legend(fontsize=8)
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return tuple(shown), runs
@@ -442,9 +448,12 @@ def _plot_clearance_heave(rows: list[dict], meta: Mapping[str, Any], path: Path)
     for kind in sorted({r["scn_heave_kind"] for r in rows}):
         sel = [r for r in rows if r["scn_heave_kind"] == kind and math.isfinite(r["min_clearance"])]
         ax.scatter([r["heave_peak"] for r in sel], [r["min_clearance"] for r in sel], s=14, label=kind)
-    ax.axhline(d_min, color="k", lw=1, ls=":")
+    ax.axhline(d_min, color="k", lw=1, ls=":", label=f"d_min = {d_min:g} m")
+    w_bar = float(meta["design_raw"]["limits"]["heave_max"])
+    ax.axvline(w_bar, color="k", lw=0.8, ls="--", label=f"w_bar = {w_bar:g} m/s")
     ax.set_xlabel("heave peak |w| [m/s]")
     ax.set_ylabel("min clearance [m]")
+    ax.set_title("min clearance against the heave's peak, per heave kind", fontsize=9)
     ax.legend(fontsize=8)
     fig.savefig(path, dpi=90)
     plt.close(fig)

@@ -119,3 +119,17 @@ def test_every_table_of_the_section_scrolls_inside_its_own_box() -> None:
     tables = page.count("<table")
     assert tables == 2
     assert len(re.findall(r"<div class=['\"]scroll['\"]><table", page)) == tables
+
+
+def test_every_campaign_panel_is_labelled_with_its_bounds(short_design, rows, caught, tmp_path) -> None:
+    """The worst rows' and the clearance-against-heave figures: every panel has axis labels and a
+    title, and d_min (and w_bar) are legend entries."""
+    meta = campaign_metadata(short_design, 3, 5, ("dva",), "structural")
+    shown, runs = camp._plot_worst(meta, rows[:1], tmp_path / "w.png")
+    camp._plot_clearance_heave(rows, meta, tmp_path / "c.png")
+    assert len(shown) == len(runs) == 1
+    for fig in caught:
+        for ax in fig.axes:
+            assert ax.get_xlabel() and ax.get_ylabel() and ax.get_title(), ax
+    legends = " | ".join(t.get_text() for f in caught for ax in f.axes for t in ax.get_legend().get_texts())
+    assert legends.count("d_min = 7 m") == 2 and "w_bar = 2 m/s" in legends
