@@ -51,7 +51,8 @@ exit status:
   1  check: a condition fails or is inconclusive; recheck: evidence rejected;
      simulate (also --from DIR --row K): the run collided, went below d_min or broke a bound
      (also a certified bound or premise the run monitor watches);
-     compare: a run collided or went below d_min; repair: no repaired design was found;
+     compare, campaign, report: a run collided or went below d_min (after writing the output);
+     repair: no repaired design was found;
      prove: a step of a proof fails or does not apply
   2  bad design file, bad option or an output directory that cannot be written
   3  internal error (RNMPC_VERIFY_DEBUG=1 shows the traceback)
@@ -511,8 +512,8 @@ def _args_report(p: argparse.ArgumentParser) -> None:
 
 
 def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
-    """Exit 0 once the report is written, whatever its verdicts (they are its content); 2 for a bad
-    file or option, 3 for an internal failure. Any failure leaves a previous DIR untouched."""
+    """Exit 0 once written, whatever its verdicts; 1 when a run in it collides or goes below d_min
+    (a ``collision:`` line each); 2 bad file or option; 3 internal. A failure keeps a previous DIR."""
     from .design import load_design
     from .report.writer import write_report
 
@@ -531,7 +532,11 @@ def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
         )
     out.write(written.report.summary.headline + "\n")
     out.write("wrote " + ", ".join(str(p) for p in written.files) + "\n")
-    return EXIT_OK
+    from .report.runs import written_report_collisions
+
+    hits = written_report_collisions(written.files)
+    out.writelines(line + "\n" for line in hits)
+    return EXIT_FAIL if hits else EXIT_OK
 
 
 def _args_repair(p: argparse.ArgumentParser) -> None:

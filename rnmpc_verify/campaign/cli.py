@@ -135,8 +135,9 @@ def _check_args(args: argparse.Namespace) -> None:
 
 
 def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
-    """Exit 0 once the rows and the summary are written, whatever the violations (they are the
-    content); 2 for bad arguments or an unreachable scheduler; 130 on Ctrl-C (finished rows kept)."""
+    """Exit 0 once the rows and the summary are written; 1 when a row collides or goes below d_min
+    (the summary and rows are written first, a ``collision:`` line names the counts); 2 for bad
+    arguments or an unreachable scheduler; 130 on Ctrl-C (finished rows kept)."""
     from ..design import load_design
     from .runner import connect, execute, plan_campaign
 
@@ -188,7 +189,18 @@ def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
     (plan.directory / SUMMARY_FILE).write_text(json.dumps(_clean(summary), indent=1) + "\n", "utf-8")
     out.write(render_summary(summary))
     out.write(f"wrote {plan.directory / 'rows.parquet'}, {plan.directory / SUMMARY_FILE}\n")
-    return 0
+    return _collision_status(summary.get("outcomes") or {}, out)
+
+
+def _collision_status(outcomes: dict[str, dict[str, int]], out: TextIO) -> int:
+    """1 when any row collides or goes below d_min, with one line per controller that did; else 0."""
+    bad = {c: n for c, n in outcomes.items() if n.get("collision", 0) or n.get("below d_min", 0)}
+    for ctrl, n in bad.items():
+        out.write(
+            f"collision: {ctrl}: {n['collision']} of {n['rows']} rows collide, "
+            f"{n['below d_min']} go below d_min\n"
+        )
+    return 1 if bad else 0
 
 
 def _clean(o: Any) -> Any:

@@ -31,6 +31,8 @@ __all__ = [
     "comparison_outcomes",
     "monitor_table",
     "monitor_lines",
+    "report_collisions",
+    "written_report_collisions",
 ]
 
 
@@ -234,3 +236,27 @@ def write_comparison(
         )
     files = tuple(shown / n for n in ("comparison.json", "comparison.md", "comparison.png"))
     return ComparisonFiles(shown, files, tuple(seed_list), runs, world.name)
+
+
+def report_collisions(doc: dict[str, Any]) -> tuple[str, ...]:
+    """One line per closed-loop run of a written report (``report.json``: the comparison's runs per
+    seed and controller, the repaired section's runs) that collides or goes below d_min."""
+    lines: list[str] = []
+    runs: list[tuple[str, dict[str, Any]]] = []
+    for k, run in enumerate((doc.get("comparison") or {}).get("runs") or ()):
+        for ctrl, met in (run.get("metrics") or {}).items():
+            runs.append((f"comparison run {k + 1}, {ctrl}", met))
+    for run in (doc.get("repaired") or {}).get("runs") or ():
+        runs.append((f"repaired section, {run.get('label')}", run))
+    for label, met in runs:
+        out = run_outcome(met, met.get("completion_time") is not None)
+        hits = [d for p, d in zip(out.problems, out.details, strict=True) if p in (COLLISION, BELOW_D_MIN)]
+        if hits:
+            lines.append(f"collision: {label}: " + "; ".join(hits))
+    return tuple(lines)
+
+
+def written_report_collisions(files: tuple[Path, ...]) -> tuple[str, ...]:
+    """:func:`report_collisions` of the ``report.json`` among a written report's files."""
+    doc = next((p for p in files if p.name == "report.json"), None)
+    return report_collisions(json.loads(doc.read_text("utf-8"))) if doc is not None else ()
