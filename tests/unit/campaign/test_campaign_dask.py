@@ -13,6 +13,7 @@ import cloudpickle
 import pyarrow.parquet as pq
 import pytest
 
+from rnmpc_verify.campaign.cli import outcome_counts
 from rnmpc_verify.campaign.rows import run_row
 from rnmpc_verify.campaign.store import load_rows
 from rnmpc_verify.cli import main
@@ -51,8 +52,12 @@ def test_ctrl_c_keeps_every_finished_row_and_resume_completes(interrupted_and_re
     assert rc == 130 and "interrupted" in err
     ids = [int(r["row"]) for r in first]
     assert len(ids) == len(set(ids)) and seen <= set(ids) and len(ids) < N
-    assert res.returncode == 0, res.stderr
     final = pq.read_table(out / "rows.parquet").to_pylist()
+    # exit 1 exactly when a row collides or goes below d_min (the summary's counts), else 0
+    counts = outcome_counts(final)["dva"]
+    bad = counts["collision"] + counts["below d_min"] > 0
+    assert res.returncode == (1 if bad else 0), res.stderr
+    assert ("collision: dva:" in res.stdout) == bad
     rows = sorted(int(r["row"]) for r in final)
     assert rows == list(range(N))                                   # none lost, none duplicated
     again = {int(r["row"]): r for r in final}
