@@ -12,8 +12,9 @@ fails its check is never applied.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cache
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -76,9 +77,9 @@ def step1_infeasible(
     near = 2.0 * dt * (abs(lim.surge_min) + STEP1_MARGIN) + position1
     if not any(math.hypot(x0[0] - cx, x0[1] - cz) < rr + near for cx, cz, rr in circles):
         return None
-    p0 = nominal_numpy(x0, np.array([0.0, 0.0]), dt)[:2]
-    v = nominal_numpy(x0, np.array([1.0, 0.0]), dt)[:2] - p0
-    pu = nominal_numpy(x0, np.array([lim.surge_max, 0.0]), dt)[:2]
+    # one evaluation of Eq. (5) at the three surges (row by row the same numbers as three calls)
+    p0, p1, pu = nominal_numpy(x0, np.array([[0.0, 0.0], [1.0, 0.0], [lim.surge_max, 0.0]]), dt)[:, :2]
+    v = p1 - p0
     if not np.all(np.abs(pu - (p0 + lim.surge_max * v)) <= 1e-9 * (1.0 + np.abs(pu))):
         return None  # not affine in u: no certificate
     vv = float(v @ v)
@@ -379,38 +380,56 @@ def _soft_check(
     )
 
 
+@cache
+def _nominal_step() -> Callable[..., Any]:
+    """Eq. (5) for one state and input as scalars: ``model.nominal_map`` lambdified with numpy,
+    as :func:`~rnmpc_verify.model.nominal_numpy` evaluates it (the same numbers), without its
+    array packing (which costs several times the arithmetic for a single state)."""
+    import sympy as sp
+
+    from .. import model
+
+    return sp.lambdify((*model.X_SYM, *model.U_SYM, model.DT_SYM), list(model.nominal_map()), modules="numpy")
+
+
+def _roll_out(design: Any, x0: np.ndarray, head: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """The inputs ``head`` (rows), then the safe command from each rolled state, on Eq. (5)."""
+    N, dt = design.mpc.horizon, design.mpc.dt
+    step = _nominal_step()
+    n = 0 if head is None else head.shape[0]
+    plan = np.empty((N + 1, 3))
+    inputs = np.empty((N, 2))
+    plan[0] = x0
+    x, z, th = (float(v) for v in x0)
+    for i in range(N):
+        if i < n:
+            inputs[i] = head[i]  # type: ignore[index]
+        else:
+            inputs[i] = safe_command(design, th)
+        u, q = inputs[i].tolist()
+        x, z, th = (float(v) for v in step(x, z, th, u, q, dt))
+        plan[i + 1] = (x, z, th)
+    return plan, inputs
+
+
 def shifted_plan(
     design: Any, prev_inputs: np.ndarray | None, shift: int, x0: np.ndarray, circles: Sequence[Circle]
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """The previous plan's remaining inputs, re-rolled from x0, padded with the safe command;
-    used only while it clears every circle by the untightened distance and the pitch bound."""
+    used only while it clears every circle by the untightened distance and the pitch bound.
+    A copy and a check: no solver runs."""
     if prev_inputs is None or shift + 1 >= design.mpc.horizon:
         return None
-    N, dt = design.mpc.horizon, design.mpc.dt
-    rest = clip_inputs(prev_inputs[1:], design.limits)
-    plan = np.empty((N + 1, 3))
-    inputs = np.empty((N, 2))
-    plan[0] = x0
-    for i in range(N):  # the remaining inputs, then the safe command from the rolled state
-        inputs[i] = rest[i] if i < rest.shape[0] else safe_command(design, plan[i, 2])
-        plan[i + 1] = nominal_numpy(plan[i], inputs[i], dt)
-    zeros = np.zeros(N + 1)
+    plan, inputs = _roll_out(design, x0, clip_inputs(prev_inputs[1:], design.limits))
+    zeros = np.zeros(design.mpc.horizon + 1)
     chk = check_plan(design, plan, inputs, x0, circles, zeros, zeros)
     return (plan, inputs) if chk.ok else None
 
 
 def safe_plan(design: Any, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`.safe.safe_command` (pitch up at q_bar until theta_bar, the slowest surge that
-    climbs against the worst heave) at each step, rolled out on the nominal model."""
-    N = design.mpc.horizon
-    dt = design.mpc.dt
-    plan = np.empty((N + 1, 3))
-    inputs = np.empty((N, 2))
-    plan[0] = x0
-    for i in range(N):
-        inputs[i] = safe_command(design, float(plan[i, 2]))
-        plan[i + 1] = nominal_numpy(plan[i], inputs[i], dt)
-    return plan, inputs
+    climbs against the worst heave) at each step, rolled out on the nominal model; no solver runs."""
+    return _roll_out(design, x0, None)
 
 
 def clip_inputs(inputs: np.ndarray, lim: Any) -> np.ndarray:

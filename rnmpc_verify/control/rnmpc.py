@@ -449,18 +449,16 @@ class RNMPC:
         return relevant, extra
 
     def _parameters(self, tr, x0, tgt, relevant):
-        M = tr.M
-        p = np.zeros(3 + 3 * M)
+        M, n = tr.M, len(relevant)
+        p = np.empty(3 + 3 * M)
         p[0:3] = tgt
+        slots = p[3:].reshape(M, 3)  # a view: slot m is p[3 + 3m : 6 + 3m]
         lbg, ubg = tr.lbg.copy(), tr.ubg.copy()
-        for m in range(M):
-            if m < len(relevant):
-                _, c, rr = relevant[m]
-                p[3 + 3 * m : 6 + 3 * m] = (c.x, c.z, rr)
-                lbg[tr.ig_obs[:, m]] = 0.0
-            else:
-                # an unused slot: far away, and its rows are free (-inf, inf)
-                p[3 + 3 * m : 6 + 3 * m] = (x0[0] + 1e5, x0[1], 0.0)
+        if n:
+            slots[:n] = [(c.x, c.z, rr) for _, c, rr in relevant]
+            lbg[tr.ig_obs[:, :n]] = 0.0
+        # an unused slot: far away, and its rows are free (-inf, inf)
+        slots[n:] = (x0[0] + 1e5, x0[1], 0.0)
         return p, lbg, ubg
 
     def _terminal_decision(self, x0, tgt, events) -> bool:
@@ -485,7 +483,10 @@ class RNMPC:
         """The previous plan shifted by one step, re-rolled from x0 (dynamically consistent)."""
         N = self.design.mpc.horizon
         if self._prev_inputs is not None:
-            u = np.vstack([self._prev_inputs[1:], self._prev_inputs[-1:]])
+            prev = self._prev_inputs
+            u = np.empty((N, 2))
+            u[:-1] = prev[1:]
+            u[-1] = prev[-1]
         else:
             lim = self.design.limits
             u = np.tile([lim.surge_max, 0.0], (N, 1))
@@ -502,7 +503,10 @@ class RNMPC:
             N = self.design.mpc.horizon
             self._roller = BufferedFunction.of(roller(self.design.mpc.dt, N))
         (xs,), _ = self._roller(x0, inputs)  # column-major: inputs (N, 2) row-major = (2, N) cols
-        return np.vstack([x0[None, :], xs.reshape(-1, 3)])
+        out = np.empty((xs.size // 3 + 1, 3))
+        out[0] = x0
+        out[1:] = xs.reshape(-1, 3)
+        return out
 
 
 def _validate(

@@ -262,8 +262,12 @@ class PlanLayout:
 
     def pack(self, plan: np.ndarray, inputs: np.ndarray) -> np.ndarray:
         w = np.empty(self.nx)
-        w[self.ix.ravel()] = plan.ravel()
-        w[self.iu.ravel()] = inputs.ravel()
+        # flat index maps made once per layout (ravel of a fancy index copies on every call)
+        flat = self.__dict__.get("_flat")
+        if flat is None:
+            flat = self.__dict__["_flat"] = (self.ix.ravel(), self.iu.ravel())
+        w[flat[0]] = plan.ravel()
+        w[flat[1]] = inputs.ravel()
         return w
 
     def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -325,6 +329,7 @@ class Transcription(PlanLayout):
         self.ubg[self.ig_obs] = _INF
         self.lbg[self.ig_term] = -_INF
         self.ubg[self.ig_term] = _INF
+        self._check_maps()
 
     def check(
         self,
@@ -340,27 +345,48 @@ class Transcription(PlanLayout):
         tol: float,
     ) -> PlanCheck:
         """:class:`PlanCheck` of a solver's answer: g re-evaluated at ``w``, rows grouped by constraint."""
-        if not np.all(np.isfinite(w)):
+        if not np.isfinite(w).all():
             return PlanCheck(_INF, _INF, _INF, _INF, _INF, _INF, _INF, False, tol)
         (g,), _ = gfun(w, p)
         lo = np.maximum(lbx - w, w - ubx)  # > 0 where a bound is violated
-        dyn = float(np.max(np.abs(g[self.ig_dyn])))
-        obs = lbg[self.ig_obs] - g[self.ig_obs]
+        # one reduction over the concatenated groups (each np.max on a handful of entries costs
+        # more than the arithmetic); the maxima are exact, so the values are those of a max per group
+        seg = np.concatenate(
+            (
+                np.abs(w[self._ix0] - x0),
+                np.abs(g[self.ig_dyn]),
+                lo[self._iu_surge],
+                lo[self._iu_rate],
+                lo[self._ix_pitch],
+                lbg[self._ig_obs_flat] - g[self._ig_obs_flat],
+            )
+        )
+        initial, dyn, surge, rate, pitch, obs = np.maximum.reduceat(seg, self._check_offsets).tolist()
         term = 0.0
         if terminal_on:
             t = self.ig_term
             term = float(max(0.0, np.max(lbg[t] - g[t]), np.max(g[t] - ubg[t])))
         return PlanCheck(
-            initial=float(np.max(np.abs(w[self.ix[0]] - x0))),
+            initial=initial,
             dynamics=dyn,
-            surge=float(max(0.0, np.max(lo[self.iu[:, 0]]))),
-            pitch_rate=float(max(0.0, np.max(lo[self.iu[:, 1]]))),
-            pitch=float(max(0.0, np.max(lo[self.ix[1:, 2]]))),
-            obstacle=float(max(0.0, np.max(obs))),
+            surge=max(0.0, surge),
+            pitch_rate=max(0.0, rate),
+            pitch=max(0.0, pitch),
+            obstacle=max(0.0, obs),
             terminal=term,
-            finite=bool(np.all(np.isfinite(g))),
+            finite=bool(np.isfinite(g).all()),
             tol=tol,
         )
+
+    def _check_maps(self) -> None:
+        """Flat index maps of :meth:`check`'s groups and where each group starts (made once)."""
+        self._ix0 = self.ix[0]
+        self._iu_surge = self.iu[:, 0].copy()
+        self._iu_rate = self.iu[:, 1].copy()
+        self._ix_pitch = self.ix[1:, 2].copy()
+        self._ig_obs_flat = self.ig_obs.ravel()
+        sizes = (3, self.ig_dyn.size, self.N, self.N, self.N, self._ig_obs_flat.size)
+        self._check_offsets = np.cumsum((0, *sizes[:-1]))
 
 
 class SoftTranscription:
