@@ -40,13 +40,16 @@ __all__ = [
 
 _log = logging.getLogger(__name__)
 
-#: -O1: -O2 and -O3 compile slower and were measured no faster on the RNMPC solver (~120 us a
-#: solve either way, within the noise of a loaded machine).
+#: -O2: measured on the real-loop sequence (212 calls, the primary solver alone, 7 interleaved
+#: runs on the loaded 2-core machine, CPU time per pass: -O1 153-224 ms, -O2 128-143 ms, -O3
+#: 162-177 ms), with every command bitwise the same: without -ffast-math and without FMA in the
+#: target (no -march) GCC keeps IEEE order at any -O level. The price: a first compile of the
+#: three slot counts takes ~26 s instead of ~16 s (once per configuration: the library is cached).
 #: CASADI_MAX_NUM_THREADS: memory slots of a generated function (a buffer holds one for good).
 #: buffered Functions kept by :meth:`BufferedFunction.of` (bounded: solvers come and go with designs)
 REGISTRY_SIZE = 256
 
-_CFLAGS = ("-O1", "-fPIC", "-shared", "-DCASADI_MAX_NUM_THREADS=8")
+_CFLAGS = ("-O2", "-fPIC", "-shared", "-DCASADI_MAX_NUM_THREADS=8")
 #: a hang guard for the C compiler [s]: past it the run stops and says so (never a silent fallback)
 COMPILE_TIMEOUT_S = 300.0
 

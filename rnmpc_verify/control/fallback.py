@@ -24,6 +24,7 @@ from ..settings import RNMPC_FEASIBILITY_TOL
 from .base import Circle
 from .codegen import BufferedFunction
 from .safe import safe_command
+from .solvers import SolveLimits
 from .transcription import SoftTranscription, Transcription, check_plan, terminal_bounds
 
 if TYPE_CHECKING:
@@ -175,6 +176,8 @@ def hard_chain(
     """
     key = ctl.config_key(M)
     solves, spent = 0, 0.0
+    # None: each fallback runs to its solver's own iteration limit (the default)
+    bound: int | None = getattr(ctl, "fallback_max_iter", None)
     for k, stage in enumerate((ctl.solver, *ctl.fallbacks)):
         cold = stage in ("cold", "ipopt_cold")
         # ctl and tr come in pairs (each controller passes its own transcription), which a union
@@ -182,20 +185,16 @@ def hard_chain(
         w0 = ctl.stop_guess(tr, x0) if cold else ctl.warm_guess(tr, x0)  # type: ignore[arg-type]
         first = k == 0
         kind = ctl.solver if stage == "cold" else ("ipopt" if stage.startswith("ipopt") else stage)
-        sol = ctl.solvers.solve(
-            stage,
-            kind,
-            tr,
-            key,
-            w0,
-            p,
-            lbx,
-            ubx,
-            lbg,
-            ubg,
-            ctl.lam_x if first else None,
-            ctl.lam_g if first else None,
-        )
+        lam_x, lam_g = (ctl.lam_x, ctl.lam_g) if first else (None, None)
+        limits: tuple[SolveLimits, ...] = ()  # passed only when set (solver sets with no limits)
+        if bound is not None and not first:
+            # the warm IPOPT fallback also starts from the previous answer's multipliers (same
+            # problem, same slot count: they are reset with the bucket)
+            warm = stage == "ipopt_warm" and ctl.lam_x is not None
+            if warm:
+                lam_x, lam_g = ctl.lam_x, ctl.lam_g
+            limits = (SolveLimits(bound, warm),)
+        sol = ctl.solvers.solve(stage, kind, tr, key, w0, p, lbx, ubx, lbg, ubg, lam_x, lam_g, *limits)
         solves, spent = solves + 1, spent + sol.time_s
         if sol.w is None or not np.all(np.isfinite(sol.w)):
             events.append(f"solve_failed:{stage}: solver returned non-finite values")

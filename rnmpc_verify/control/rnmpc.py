@@ -102,7 +102,15 @@ from .fallback import (
     soft_fallback,
 )
 from .safe import safe_command
-from .solvers import DEFAULT_SOLVER, SOLVERS, SolverSet, roller, soft_transcription, transcription
+from .solvers import (
+    DEFAULT_SOLVER,
+    SOLVERS,
+    SolveLimits,
+    SolverSet,
+    roller,
+    soft_transcription,
+    transcription,
+)
 from .transcription import PlanCheck, SoftTranscription, Transcription, check_plan, terminal_bounds
 
 __all__ = [
@@ -162,6 +170,10 @@ class RNMPC:
         ``infeasible_step1`` event says so). On by default; off: every call runs the chain.
     solvers : the :class:`.solvers.SolverSet` that runs every solve (default: a new one with
         ``compiler``); tests hand in one that fails on purpose.
+    fallback_max_iter : bound every fallback solve (``cold``, ``ipopt_warm``, ``ipopt_cold``) to
+        this many iterations (:class:`.solvers.SolveLimits`: a work bound, never a time limit), and
+        start ``ipopt_warm`` from the previous answer's multipliers too. None (default): the
+        solvers' own limits (SQP 40, IPOPT 100 iterations), the chain the closed-loop goldens hold.
     """
 
     def __init__(
@@ -180,8 +192,19 @@ class RNMPC:
         soft_within_margin: bool = False,
         solvers: SolverSet | None = None,
         step1_certificate: bool = True,
+        fallback_max_iter: int | None = None,
     ) -> None:
         _validate(terminal_constraint, solver, fallbacks, max_circles, soft_weight, reading)
+        if fallback_max_iter is not None and not (
+            isinstance(fallback_max_iter, int)
+            and not isinstance(fallback_max_iter, bool)
+            and fallback_max_iter >= 1
+        ):
+            raise DesignError(
+                f"RNMPC: fallback_max_iter must be a positive integer or None, got {fallback_max_iter!r}"
+            )
+        #: iteration bound of each fallback solve (None: the solvers' own limits, SQP 40, IPOPT 100)
+        self.fallback_max_iter = fallback_max_iter
         self.soft_fallback = bool(soft_fallback)
         self.soft_weight = float(soft_weight)
         self.soft_within_margin = bool(soft_within_margin)
@@ -363,7 +386,11 @@ class RNMPC:
         if self.infeasible_reason is not None:
             return ()
         for M in self.buckets:
-            self.solvers.function(self.solver, self._transcription(M), self.config_key(M))
+            tr, key = self._transcription(M), self.config_key(M)
+            self.solvers.function(self.solver, tr, key)
+            if self.fallback_max_iter is not None and "cold" in self.fallbacks:
+                # the bounded cold fallback is its own generated solver
+                self.solvers.function(self.solver, tr, key, SolveLimits(self.fallback_max_iter))
         return tuple(self.solvers.take_notes())
 
     def _transcription(self, M: int) -> Transcription:

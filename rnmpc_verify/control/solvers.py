@@ -39,6 +39,7 @@ __all__ = [
     "TRANSCRIPTION_CACHE_SIZE",
     "LruCache",
     "Solve",
+    "SolveLimits",
     "SolverSet",
     "build_solver",
     "sqp_options",
@@ -108,7 +109,30 @@ def roller(dt: float, N: int) -> Any:
     return _ROLLERS.get_or_make((dt, N), lambda: nominal_casadi(dt).mapaccum(N))
 
 
-def sqp_options(qp: str = "qrqp") -> dict[str, Any]:
+@dataclass(frozen=True)
+class SolveLimits:
+    """A bound on one solve's work, in iterations (never in time: an answer must not depend on
+    the machine's load), and whether an IPOPT solve starts from the given multipliers.
+
+    ``max_iter`` caps the solver's own iteration limit (SQP 40, IPOPT 100 without limits);
+    ``warm_start``: IPOPT's ``warm_start_init_point`` with the previous answer's multipliers and
+    a small initial barrier parameter, so a start near the previous plan is not pushed away from
+    its active bounds.
+    """
+
+    max_iter: int
+    warm_start: bool = False
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.max_iter, int) and self.max_iter >= 1):
+            raise DesignError(f"SolveLimits: max_iter must be a positive integer, got {self.max_iter!r}")
+
+
+#: iteration limits of the solvers without :class:`SolveLimits`
+SQP_MAX_ITER, IPOPT_MAX_ITER = 40, 100
+
+
+def sqp_options(qp: str = "qrqp", max_iter: int = SQP_MAX_ITER) -> dict[str, Any]:
     qopts: dict[str, Any] = {"error_on_fail": False}
     if qp == "qrqp":
         qopts |= {"print_iter": False, "print_header": False, "print_info": False}
@@ -116,7 +140,7 @@ def sqp_options(qp: str = "qrqp") -> dict[str, Any]:
         "qpsol": qp,
         "qpsol_options": qopts,
         "convexify_strategy": "eigen-clip",
-        "max_iter": 40,
+        "max_iter": max_iter,
         "tol_pr": 1e-8,
         "tol_du": 1e-6,
         "print_header": False,
@@ -127,33 +151,56 @@ def sqp_options(qp: str = "qrqp") -> dict[str, Any]:
     }
 
 
-def ipopt_options() -> dict[str, Any]:
-    return {
+def ipopt_options(max_iter: int = IPOPT_MAX_ITER, warm_start: bool = False) -> dict[str, Any]:
+    opts: dict[str, Any] = {
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
         "print_time": False,
-        "ipopt.max_iter": 100,
+        "ipopt.max_iter": max_iter,
         "ipopt.constr_viol_tol": 1e-8,
         "ipopt.tol": 1e-8,
         "error_on_fail": False,
     }
+    if warm_start:
+        opts |= {
+            "ipopt.warm_start_init_point": "yes",
+            "ipopt.mu_init": 1e-4,
+            "ipopt.warm_start_bound_push": 1e-6,
+            "ipopt.warm_start_slack_bound_push": 1e-6,
+            "ipopt.warm_start_mult_bound_push": 1e-6,
+        }
+    return opts
 
 
 def build_solver(
-    tr: Transcription | SoftTranscription, kind: str, key: tuple, compiler: str | None
+    tr: Transcription | SoftTranscription,
+    kind: str,
+    key: tuple,
+    compiler: str | None,
+    limits: SolveLimits | None = None,
 ) -> tuple[Any, str]:
-    """A solver Function for ``kind``, built once per process and configuration; (function, note)."""
-    return _SOLVERS.get_or_make(key + (kind, compiler), lambda: _make_solver(tr, kind, compiler))
+    """A solver Function for ``kind`` (with ``limits``), built once per process and configuration;
+    (function, note)."""
+    return _SOLVERS.get_or_make(
+        key + (kind, compiler) + ((limits,) if limits else ()),
+        lambda: _make_solver(tr, kind, compiler, limits),
+    )
 
 
-def _make_solver(tr: Any, kind: str, compiler: str | None) -> tuple[Any, str]:
+def _make_solver(
+    tr: Any, kind: str, compiler: str | None, limits: SolveLimits | None = None
+) -> tuple[Any, str]:
     import casadi as ca
 
     note = ""
     if kind.startswith("sqp_"):
         qp = kind.split("_")[1]
         name = f"rnmpc_sqp_{qp}"
-        fn = ca.nlpsol(name, "sqpmethod", tr.nlp, sqp_options(qp))
+        max_iter = SQP_MAX_ITER
+        if limits is not None:
+            max_iter = min(SQP_MAX_ITER, limits.max_iter)
+            name += f"_it{max_iter}"
+        fn = ca.nlpsol(name, "sqpmethod", tr.nlp, sqp_options(qp, max_iter))
         if kind.endswith("_codegen"):
             inc: tuple[str, ...] = ()
             link: tuple[str, ...] = ()
@@ -167,7 +214,10 @@ def _make_solver(tr: Any, kind: str, compiler: str | None) -> tuple[Any, str]:
             if not res.compiled:
                 note = "codegen_unavailable: " + note
     elif kind == "ipopt":
-        fn = ca.nlpsol("rnmpc_ipopt", "ipopt", tr.nlp, ipopt_options())
+        opts = ipopt_options()
+        if limits is not None:
+            opts = ipopt_options(min(IPOPT_MAX_ITER, limits.max_iter), limits.warm_start)
+        fn = ca.nlpsol("rnmpc_ipopt", "ipopt", tr.nlp, opts)
     elif kind == "fatrop":
         # fatrop needs the stage structure spelled out: rows per stage are the gap, then the
         # stage's own constraints (see Transcription); x_N carries the terminal rows too
@@ -209,7 +259,9 @@ class SolverSet:
 
     ``solve(stage, kind, problem, key, *args)``: ``stage`` names the step of the fallback chain
     (``"sqp_qrqp_codegen"``, ``"cold"``, ``"ipopt_warm"``, ``"ipopt_cold"``, ``"soft:warm"``,
-    ``"soft:cold"``), ``kind`` the solver. A CasADi error is a failed solve, never a crash.
+    ``"soft:cold"``), ``kind`` the solver; the last argument, ``limits``, bounds a fallback's
+    iterations (:class:`SolveLimits`; None: the solver's own limit). A CasADi error is a failed
+    solve, never a crash.
     """
 
     def __init__(self, compiler: str | None = "auto") -> None:
@@ -218,14 +270,18 @@ class SolverSet:
         #: notes of builds since the last :meth:`take_notes` (compiles, cache loads, fallbacks)
         self.notes: list[str] = []
 
-    def function(self, kind: str, problem: Any, key: tuple) -> BufferedFunction:
-        """The buffered solver for ``kind`` on ``problem`` (built, compiled or loaded once)."""
-        bf = self._fns.get((kind, key))
+    def function(
+        self, kind: str, problem: Any, key: tuple, limits: SolveLimits | None = None
+    ) -> BufferedFunction:
+        """The buffered solver for ``kind`` (with ``limits``) on ``problem`` (built, compiled or
+        loaded once)."""
+        bf = self._fns.get((kind, key, limits))
         if bf is None:
             # IPOPT is never generated: the compiler matters only for *_codegen
-            fn, note = build_solver(problem, kind, key, self.compiler if kind.endswith("_codegen") else None)
+            cc = self.compiler if kind.endswith("_codegen") else None
+            fn, note = build_solver(problem, kind, key, cc, limits)
             bf = BufferedFunction.of(fn)
-            self._fns[(kind, key)] = bf
+            self._fns[(kind, key, limits)] = bf
             if note:
                 _log.info(note)
                 self.notes.append(note)
@@ -249,8 +305,9 @@ class SolverSet:
         ubg: np.ndarray,
         lam_x: np.ndarray | None,
         lam_g: np.ndarray | None,
+        limits: SolveLimits | None = None,
     ) -> Solve:
-        fn = self.function(kind, problem, key)
+        fn = self.function(kind, problem, key, limits)
         t0 = time.perf_counter()
         try:
             (w, _f, _g, lx, lg, _lp), _ret = fn(w0, p, lbx, ubx, lbg, ubg, lam_x, lam_g)
