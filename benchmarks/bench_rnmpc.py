@@ -25,11 +25,14 @@ the cruise depth, a seamount carrying a wreck on the third leg that the vehicle 
 and deep seabed circles that no plan can reach. A circle is visible while its surface is within
 the sonar range. Then every configuration is called on the same observations, one step at a
 time and in turn (interleaved, so machine load falls on all alike), each keeping its own warm
-start. Printed per configuration: median and 95th-percentile wall time of one controller call,
-the count of failed outputs (status other than "ok", or the baseline's solver reporting
-failure), the count of constraint-violating outputs (an independent re-check of the applied
-input and the plan: bounds, pitch, tightened obstacle distances, dynamics; tolerance 1e-6), and
-the ratio baseline median / median.
+start. Printed per configuration: median, 95th percentile and maximum of one controller call in
+wall time and in CPU time (the calling thread's ``time.thread_time``; the acados peer's is its own
+process's), the CPU seconds of one pass, the count of failed outputs (status other than "ok", or
+the baseline's solver reporting failure), the count of constraint-violating outputs (an
+independent re-check of the applied input and the plan: bounds, pitch, tightened obstacle
+distances, dynamics; tolerance 1e-6), the calls that used a fallback, and ratios of CPU time
+(baseline median / median; default p95 and max / this), with the load average. The real-loop
+goals (p95 <= 1 ms, max <= 10 ms, 0 unsafe) are judged in wall and in CPU time.
 
 The baseline ("opti_ipopt") is the same problem written the plain way (do-mpc style): CasADi
 Opti, IPOPT with default options (output silenced), the previous solution as initial guess, the
@@ -48,6 +51,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from _measure import load_average
 
 from rnmpc_verify.control.base import Circle, Observation
 from rnmpc_verify.control.rnmpc import DEFAULT_SOLVER, RNMPC, SOLVERS
@@ -330,6 +334,10 @@ VARIANTS = {
     "sqp_qrqp_codegen/no_certificate": {"solver": "sqp_qrqp_codegen", "step1_certificate": False},
     # no IPOPT fallbacks: faster, but measured to lose safety under bang-bang heave (see the closing note)
     "sqp_qrqp_codegen/no_ipopt": {"solver": "sqp_qrqp_codegen", "fallbacks": ("cold",)},
+    # every fallback bounded in iterations, ipopt_warm from the previous multipliers (opt-in: a
+    # bound below ~60 changes plans the closed-loop goldens hold)
+    "sqp_qrqp_codegen/fallback_iter10": {"solver": "sqp_qrqp_codegen", "fallback_max_iter": 10},
+    "sqp_qrqp_codegen/fallback_iter20": {"solver": "sqp_qrqp_codegen", "fallback_max_iter": 20},
 }
 
 
@@ -398,25 +406,24 @@ def run_interleaved(design, tight, seq, ctrls: dict, base, repeat: int, peer=Non
 
 
 def print_table(label: str, rows: dict[str, Row], steps: int, repeat: int, goals: bool) -> None:
-    import os
-
-    base = np.array(rows["opti_ipopt"].times)
-    dflt = np.array(rows[DEFAULT_SOLVER].times) if DEFAULT_SOLVER in rows else base
+    base = np.array(rows["opti_ipopt"].cpu)
+    dflt = np.array(rows[DEFAULT_SOLVER].cpu) if DEFAULT_SOLVER in rows else base
     print(f"\n{label}: {steps} steps x {repeat} passes, interleaved; one controller call [ms], wall and "
-          "CPU time of the calling thread (CPU time leaves out the time other processes held the core); "
-          "ratios: baseline (opti_ipopt) / this, and default / this, measured in this run; load average "
-          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
-    print(f"{'configuration':32s} {'median':>8s} {'p95':>8s} {'max':>8s} {'cpu p95':>8s} {'cpu max':>8s} "
-          f"{'failed':>6s} {'unsafe':>6s} {'fallbk':>6s} {'med vs base':>11s} {'p95 vs dflt':>11s} "
-          f"{'max vs dflt':>11s}")
+          "CPU time (the calling thread's; acados: its process's; CPU time leaves out the time other "
+          "processes held the core); ratios of CPU time: baseline (opti_ipopt) / this, and default / "
+          f"this, measured in this run; {load_average()}")
+    print(f"{'configuration':34s} {'median':>8s} {'p95':>8s} {'max':>8s} {'cpu med':>8s} {'cpu p95':>8s} "
+          f"{'cpu max':>8s} {'cpu s':>6s} {'failed':>6s} {'unsafe':>6s} {'fallbk':>6s} {'med vs base':>11s} "
+          f"{'p95 vs dflt':>11s} {'max vs dflt':>11s}")
     for r in rows.values():
         ts, cs = np.array(r.times), np.array(r.cpu)
         med, p95, mx = float(np.median(ts)), float(np.percentile(ts, 95)), float(ts.max())
-        cp95, cmx = float(np.percentile(cs, 95)), float(cs.max())
+        cmed, cp95, cmx = float(np.median(cs)), float(np.percentile(cs, 95)), float(cs.max())
         tag = " (default)" if r.name == DEFAULT_SOLVER else ""
-        print(f"{r.name + tag:32s} {med * 1e3:8.3f} {p95 * 1e3:8.3f} {mx * 1e3:8.2f} {cp95 * 1e3:8.3f} "
-              f"{cmx * 1e3:8.2f} {r.failed:6d} {r.violating:6d} {r.fallbacks:6d} {np.median(base) / med:10.1f}x "
-              f"{np.percentile(dflt, 95) / p95:10.2f}x {dflt.max() / mx:10.2f}x")
+        print(f"{r.name + tag:34s} {med * 1e3:8.3f} {p95 * 1e3:8.3f} {mx * 1e3:8.2f} {cmed * 1e3:8.3f} "
+              f"{cp95 * 1e3:8.3f} {cmx * 1e3:8.2f} {cs.sum() / repeat:6.3f} {r.failed:6d} {r.violating:6d} "
+              f"{r.fallbacks:6d} {np.median(base) / cmed:10.1f}x {np.percentile(dflt, 95) / cp95:10.2f}x "
+              f"{dflt.max() / cmx:10.2f}x")
         if goals and r.name != "opti_ipopt":
             ok = p95 <= GOAL_P95_S and mx <= GOAL_MAX_S and r.violating == 0
             cpu_ok = cp95 <= GOAL_P95_S and cmx <= GOAL_MAX_S and r.violating == 0

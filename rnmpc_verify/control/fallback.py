@@ -188,9 +188,10 @@ def hard_chain(
         lam_x, lam_g = (ctl.lam_x, ctl.lam_g) if first else (None, None)
         limits: tuple[SolveLimits, ...] = ()  # passed only when set (solver sets with no limits)
         if bound is not None and not first:
-            # the warm IPOPT fallback also starts from the previous answer's multipliers (same
-            # problem, same slot count: they are reset with the bucket)
-            warm = stage == "ipopt_warm" and ctl.lam_x is not None
+            # with fallback_multipliers the warm IPOPT fallback also starts from the previous
+            # answer's multipliers (same problem, same slot count: they are reset with the bucket)
+            mult = getattr(ctl, "fallback_multipliers", False)
+            warm = mult and stage == "ipopt_warm" and ctl.lam_x is not None
             if warm:
                 lam_x, lam_g = ctl.lam_x, ctl.lam_g
             limits = (SolveLimits(bound, warm),)

@@ -125,6 +125,7 @@ __all__ = [
     "DEFAULT_TERMINAL",
     "DEFAULT_MAX_CIRCLES",
     "DEFAULT_SOFT_WEIGHT",
+    "DEFAULT_FALLBACK_MAX_ITER",
     "SoftReport",
     "SolverSet",
 ]
@@ -135,6 +136,9 @@ DEFAULT_MAX_CIRCLES = 8
 #: L1 weight of the soft fallback's slacks in the scaled objective (whose gradient is O(1) per
 #: metre at the preset's distances): large enough to be exact, small enough for IPOPT
 DEFAULT_SOFT_WEIGHT = 1e3
+#: iterations of each fallback solve: the least bound that keeps the closed-loop goldens (the
+#: preset, seeds 0 and 1) bitwise, chain events included (see the module docstring)
+DEFAULT_FALLBACK_MAX_ITER = 80
 _BUCKETS = (2, 4)  # slot counts with their own solver, besides max_circles
 
 
@@ -171,9 +175,12 @@ class RNMPC:
     solvers : the :class:`.solvers.SolverSet` that runs every solve (default: a new one with
         ``compiler``); tests hand in one that fails on purpose.
     fallback_max_iter : bound every fallback solve (``cold``, ``ipopt_warm``, ``ipopt_cold``) to
-        this many iterations (:class:`.solvers.SolveLimits`: a work bound, never a time limit), and
-        start ``ipopt_warm`` from the previous answer's multipliers too. None (default): the
-        solvers' own limits (SQP 40, IPOPT 100 iterations), the chain the closed-loop goldens hold.
+        this many iterations (:class:`.solvers.SolveLimits`: a work bound, never a time limit; a
+        bound at or above a solver's own limit, SQP 40, leaves it as it is). Default
+        :data:`DEFAULT_FALLBACK_MAX_ITER`; None: the solvers' own limits (IPOPT 100).
+    fallback_multipliers : start the bounded ``ipopt_warm`` from the previous answer's
+        multipliers too (IPOPT's warm-start point, a small barrier parameter). Off by default: it
+        changes the rejected fallbacks' answers (and their events) in the closed-loop golden.
     """
 
     def __init__(
@@ -192,7 +199,8 @@ class RNMPC:
         soft_within_margin: bool = False,
         solvers: SolverSet | None = None,
         step1_certificate: bool = True,
-        fallback_max_iter: int | None = None,
+        fallback_max_iter: int | None = DEFAULT_FALLBACK_MAX_ITER,
+        fallback_multipliers: bool = False,
     ) -> None:
         _validate(terminal_constraint, solver, fallbacks, max_circles, soft_weight, reading)
         if fallback_max_iter is not None and not (
@@ -205,6 +213,8 @@ class RNMPC:
             )
         #: iteration bound of each fallback solve (None: the solvers' own limits, SQP 40, IPOPT 100)
         self.fallback_max_iter = fallback_max_iter
+        #: start the bounded ipopt_warm fallback from the previous answer's multipliers too
+        self.fallback_multipliers = bool(fallback_multipliers)
         self.soft_fallback = bool(soft_fallback)
         self.soft_weight = float(soft_weight)
         self.soft_within_margin = bool(soft_within_margin)

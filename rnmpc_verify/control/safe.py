@@ -79,7 +79,9 @@ def _depth_rate_terms() -> tuple[Callable[[float, float], float], Callable[[floa
     w = model.W_SYM
     zdot = sp.expand(model.continuous()[1])
     b = sp.diff(zdot, u)
-    a = sp.simplify(zdot - b * u)
+    a = zdot - b * u
+    if u in a.free_symbols:  # simplify (~0.2 s) only where the plain difference keeps u
+        a = sp.simplify(a)
     if sp.diff(b, u) != 0 or sp.diff(a, w, 2) != 0:
         raise DerivationError(
             f"safe command: z_dot = {zdot} is not affine in u and w; the climb "

@@ -41,6 +41,10 @@ __all__ = [
     "Solve",
     "SolveLimits",
     "SolverSet",
+    "effective_limits",
+    "SQP_MAX_ITER",
+    "IPOPT_MAX_ITER",
+    "QRQP_MAX_ITER",
     "build_solver",
     "sqp_options",
     "ipopt_options",
@@ -130,12 +134,32 @@ class SolveLimits:
 
 #: iteration limits of the solvers without :class:`SolveLimits`
 SQP_MAX_ITER, IPOPT_MAX_ITER = 40, 100
+#: iterations of one qrqp QP inside the SQP (qrqp's own default is 1000, and degenerate QPs near an
+#: infeasible NLP run all of them: ~20 ms a QP, 0.6 s for one controller call). 90 is the least
+#: of those tried (50, 60, 75, 80, 85, 90, 100) that keeps the closed-loop goldens (seeds 0 and 1
+#: of the preset) bitwise, their chain events included: 85, 80 and 75 change seed 0's events, 60
+#: and 50 its inputs
+QRQP_MAX_ITER = 90
+
+
+def effective_limits(kind: str, limits: SolveLimits | None) -> SolveLimits | None:
+    """``limits`` as they act on a solver of ``kind``: None where they change nothing (a bound at or
+    above the solver's own limit and no warm start), so that such a solve uses the same solver."""
+    if limits is None:
+        return None
+    own = SQP_MAX_ITER if kind.startswith("sqp_") else IPOPT_MAX_ITER if kind == "ipopt" else None
+    if own is None:
+        return None  # fatrop: no bound offered
+    warm = limits.warm_start and kind == "ipopt"
+    if limits.max_iter >= own and not warm:
+        return None
+    return SolveLimits(min(own, limits.max_iter), warm)
 
 
 def sqp_options(qp: str = "qrqp", max_iter: int = SQP_MAX_ITER) -> dict[str, Any]:
     qopts: dict[str, Any] = {"error_on_fail": False}
     if qp == "qrqp":
-        qopts |= {"print_iter": False, "print_header": False, "print_info": False}
+        qopts |= {"print_iter": False, "print_header": False, "print_info": False, "max_iter": QRQP_MAX_ITER}
     return {
         "qpsol": qp,
         "qpsol_options": qopts,
@@ -181,6 +205,7 @@ def build_solver(
 ) -> tuple[Any, str]:
     """A solver Function for ``kind`` (with ``limits``), built once per process and configuration;
     (function, note)."""
+    limits = effective_limits(kind, limits)
     return _SOLVERS.get_or_make(
         key + (kind, compiler) + ((limits,) if limits else ()),
         lambda: _make_solver(tr, kind, compiler, limits),
@@ -197,8 +222,8 @@ def _make_solver(
         qp = kind.split("_")[1]
         name = f"rnmpc_sqp_{qp}"
         max_iter = SQP_MAX_ITER
-        if limits is not None:
-            max_iter = min(SQP_MAX_ITER, limits.max_iter)
+        if limits is not None:  # effective: below SQP_MAX_ITER
+            max_iter = limits.max_iter
             name += f"_it{max_iter}"
         fn = ca.nlpsol(name, "sqpmethod", tr.nlp, sqp_options(qp, max_iter))
         if kind.endswith("_codegen"):
@@ -215,8 +240,8 @@ def _make_solver(
                 note = "codegen_unavailable: " + note
     elif kind == "ipopt":
         opts = ipopt_options()
-        if limits is not None:
-            opts = ipopt_options(min(IPOPT_MAX_ITER, limits.max_iter), limits.warm_start)
+        if limits is not None:  # effective: below IPOPT_MAX_ITER or a warm start
+            opts = ipopt_options(limits.max_iter, limits.warm_start)
         fn = ca.nlpsol("rnmpc_ipopt", "ipopt", tr.nlp, opts)
     elif kind == "fatrop":
         # fatrop needs the stage structure spelled out: rows per stage are the gap, then the
@@ -275,6 +300,7 @@ class SolverSet:
     ) -> BufferedFunction:
         """The buffered solver for ``kind`` (with ``limits``) on ``problem`` (built, compiled or
         loaded once)."""
+        limits = effective_limits(kind, limits)
         bf = self._fns.get((kind, key, limits))
         if bf is None:
             # IPOPT is never generated: the compiler matters only for *_codegen

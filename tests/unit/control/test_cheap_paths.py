@@ -16,7 +16,7 @@ from rnmpc_verify.control.base import Circle, Observation
 from rnmpc_verify.control.fallback import safe_plan, shifted_plan
 from rnmpc_verify.control.rnmpc import RNMPC
 from rnmpc_verify.control.safe import safe_command
-from rnmpc_verify.control.solvers import Solve, SolveLimits, SolverSet
+from rnmpc_verify.control.solvers import IPOPT_MAX_ITER, SQP_MAX_ITER, Solve, SolveLimits, SolverSet
 from rnmpc_verify.control.transcription import PlanCheck, Transcription
 from rnmpc_verify.design import load_preset
 from rnmpc_verify.errors import DesignError
@@ -162,18 +162,30 @@ def test_bounded_fallbacks_stop_within_their_iterations(design):
         assert fn.stats()["iter_count"] <= bound, stage
 
 
-def test_the_warm_ipopt_fallback_gets_the_previous_multipliers_only_when_bounded(design):
+def test_the_warm_ipopt_fallback_starts_from_the_previous_multipliers_only_when_asked(design):
     x = np.array([200.0, 1300.0, 0.0])
     seen = {}
-    for bound in (None, 5):
+    for mult in (False, True):
         counting = CountingSolvers()
-        c = _ctrl(design, solvers=counting, fallback_max_iter=bound)
+        c = _ctrl(design, solvers=counting, fallback_max_iter=5, fallback_multipliers=mult)
         c(Observation(0.0, x, 0, TARGET, (HILL,)))  # a checked primary answer: multipliers kept
         counting.fail = frozenset({"sqp_qrqp", "cold"})
         c(Observation(1.0, x, 0, TARGET, (HILL,)))
-        seen[bound] = [(s, lim, lam) for s, lim, lam in counting.calls if s == "ipopt_warm"]
-    assert seen[None] == [("ipopt_warm", None, False)]
-    assert seen[5] == [("ipopt_warm", SolveLimits(5, True), True)]
+        seen[mult] = [(s, lim, lam) for s, lim, lam in counting.calls if s == "ipopt_warm"]
+    assert seen[False] == [("ipopt_warm", SolveLimits(5, False), False)]
+    assert seen[True] == [("ipopt_warm", SolveLimits(5, True), True)]
+
+
+def test_a_bound_at_the_solvers_own_limit_is_the_same_solver(design):
+    """No second solver (no second compile) for a bound that changes nothing."""
+    c = _ctrl(design)
+    tr, key = c._transcription(2), c.config_key(2)
+    s = SolverSet(None)
+    assert s.function("sqp_qrqp", tr, key, SolveLimits(SQP_MAX_ITER)) is s.function("sqp_qrqp", tr, key)
+    assert s.function("sqp_qrqp", tr, key, SolveLimits(500)) is s.function("sqp_qrqp", tr, key)
+    assert s.function("ipopt", tr, key, SolveLimits(IPOPT_MAX_ITER)) is s.function("ipopt", tr, key)
+    assert s.function("ipopt", tr, key, SolveLimits(IPOPT_MAX_ITER - 1)) is not s.function("ipopt", tr, key)
+    assert s.function("ipopt", tr, key, SolveLimits(500, True)) is not s.function("ipopt", tr, key)
 
 
 @pytest.mark.parametrize("bad", [0, -3, 2.5, True, "10"])
