@@ -73,6 +73,27 @@ vehicle then hovers in front of the obstacle or sinks at w cos(theta). Accepting
 only while they keep the untightened distance (``soft_within_margin=True``) was worse still (5
 complete, 2 collide, 2 never finish).
 
+Work bounds (iterations, never wall-clock limits: an answer must not depend on the machine's
+load). Each fallback solve runs at most ``fallback_max_iter`` iterations (default
+:data:`DEFAULT_FALLBACK_MAX_ITER` = 80; the SQP's own limit, 40, is lower, so it bounds IPOPT), and
+each qrqp QP inside an SQP at most :data:`.solvers.QRQP_MAX_ITER` = 90 (qrqp's own default, 1000,
+let degenerate QPs near an infeasible NLP run 0.6 s in one call). Both are the least bounds that
+keep the closed-loop goldens (the preset, disturbance seeds 0 and 1) bitwise, events included.
+Tighter fallback bounds were measured (the preset's closed loop; ``fallback_max_iter``, with and
+without ``fallback_multipliers``, the warm IPOPT start from the previous multipliers): 79 changes
+the text of seed 0's rejected IPOPT answers (not its plans); 60 with multipliers keeps both seeds'
+plans, not seed 0's events; 20 changes seed 1 from step 30 (its applied ``ipopt_cold`` answer
+converges at IPOPT iteration 59); 10 also changes seed 0 from step 39 (its applied ``cold`` answer
+converges at SQP iteration 30). On nine closed loops (preset world; heave_dynamics seeds 0-5,
+constant, bang-bang, sinusoid heave) bounds 10 and 20 completed every run the default completed
+(bang-bang: the default and 20 miss the last waypoint, 10 completes) with the same time below
+d_min, and took 2.98 s (10) and 3.21 s (20) of controller CPU against the default's 5.68 s, the
+largest call 53 ms and 126 ms against 204 ms (one run, load average 10-12 on 2 cores): IPOPT's
+fallbacks are most of a mission's controller time.
+
+The safe stop and the shifted plan are checks and copies: no solver runs (the step-1
+certificate skips the solvers altogether), the rollout is Eq. (5) on scalars.
+
 Modules: :mod:`.transcription` (the NLP and the plan check), :mod:`.solvers` (solver factory,
 bounded caches, the one place a solve runs), :mod:`.fallback` (the chain), this module (the
 controller: circles, parameters, warm starts, the terminal switch).
