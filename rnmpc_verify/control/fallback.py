@@ -6,7 +6,9 @@ solver from a stop-in-place guess; ``"ipopt_warm"``, ``"ipopt_cold"``); then, wi
 plan (while it clears every circle by the untightened distance R + r_o + d_min); then the safe
 command of :mod:`.safe`. Every solver answer is checked against all constraints before use
 (:meth:`.transcription.Transcription.check`, tolerance ``RNMPC_FEASIBILITY_TOL``); an answer that
-fails its check is never applied.
+fails its check is never applied. Each fallback solve is bounded in iterations (the controller's
+``fallback_max_iter``, :class:`.solvers.SolveLimits`), never in time; the shifted plan and the
+safe command are a copy, a rollout and a check, no solve.
 """
 
 from __future__ import annotations
