@@ -73,6 +73,27 @@ vehicle then hovers in front of the obstacle or sinks at w cos(theta). Accepting
 only while they keep the untightened distance (``soft_within_margin=True``) was worse still (5
 complete, 2 collide, 2 never finish).
 
+Work bounds (iterations, never wall-clock limits: an answer must not depend on the machine's
+load). Each fallback solve runs at most ``fallback_max_iter`` iterations (default
+:data:`DEFAULT_FALLBACK_MAX_ITER` = 80; the SQP's own limit, 40, is lower, so it bounds IPOPT), and
+each qrqp QP inside an SQP at most :data:`.solvers.QRQP_MAX_ITER` = 90 (qrqp's own default, 1000,
+let degenerate QPs near an infeasible NLP run 0.6 s in one call). Both are the least bounds that
+keep the closed-loop goldens (the preset, disturbance seeds 0 and 1) bitwise, events included.
+Tighter fallback bounds were measured (the preset's closed loop; ``fallback_max_iter``, with and
+without ``fallback_multipliers``, the warm IPOPT start from the previous multipliers): 79 changes
+the text of seed 0's rejected IPOPT answers (not its plans); 60 with multipliers keeps both seeds'
+plans, not seed 0's events; 20 changes seed 1 from step 30 (its applied ``ipopt_cold`` answer
+converges at IPOPT iteration 59); 10 also changes seed 0 from step 39 (its applied ``cold`` answer
+converges at SQP iteration 30). On nine closed loops (preset world; heave_dynamics seeds 0-5,
+constant, bang-bang, sinusoid heave) bounds 10 and 20 completed every run the default completed
+(bang-bang: the default and 20 miss the last waypoint, 10 completes) with the same time below
+d_min, and took 2.98 s (10) and 3.21 s (20) of controller CPU against the default's 5.68 s, the
+largest call 53 ms and 126 ms against 204 ms (one run, load average 10-12 on 2 cores): IPOPT's
+fallbacks are most of a mission's controller time.
+
+The safe stop and the shifted plan are checks and copies: no solver runs (the step-1
+certificate skips the solvers altogether), the rollout is Eq. (5) on scalars.
+
 Modules: :mod:`.transcription` (the NLP and the plan check), :mod:`.solvers` (solver factory,
 bounded caches, the one place a solve runs), :mod:`.fallback` (the chain), this module (the
 controller: circles, parameters, warm starts, the terminal switch).
@@ -102,7 +123,15 @@ from .fallback import (
     soft_fallback,
 )
 from .safe import safe_command
-from .solvers import DEFAULT_SOLVER, SOLVERS, SolverSet, roller, soft_transcription, transcription
+from .solvers import (
+    DEFAULT_SOLVER,
+    SOLVERS,
+    SolveLimits,
+    SolverSet,
+    roller,
+    soft_transcription,
+    transcription,
+)
 from .transcription import PlanCheck, SoftTranscription, Transcription, check_plan, terminal_bounds
 
 __all__ = [
@@ -117,6 +146,7 @@ __all__ = [
     "DEFAULT_TERMINAL",
     "DEFAULT_MAX_CIRCLES",
     "DEFAULT_SOFT_WEIGHT",
+    "DEFAULT_FALLBACK_MAX_ITER",
     "SoftReport",
     "SolverSet",
 ]
@@ -127,6 +157,9 @@ DEFAULT_MAX_CIRCLES = 8
 #: L1 weight of the soft fallback's slacks in the scaled objective (whose gradient is O(1) per
 #: metre at the preset's distances): large enough to be exact, small enough for IPOPT
 DEFAULT_SOFT_WEIGHT = 1e3
+#: iterations of each fallback solve: the least bound that keeps the closed-loop goldens (the
+#: preset, seeds 0 and 1) bitwise, chain events included (see the module docstring)
+DEFAULT_FALLBACK_MAX_ITER = 80
 _BUCKETS = (2, 4)  # slot counts with their own solver, besides max_circles
 
 
@@ -162,6 +195,13 @@ class RNMPC:
         ``infeasible_step1`` event says so). On by default; off: every call runs the chain.
     solvers : the :class:`.solvers.SolverSet` that runs every solve (default: a new one with
         ``compiler``); tests hand in one that fails on purpose.
+    fallback_max_iter : bound every fallback solve (``cold``, ``ipopt_warm``, ``ipopt_cold``) to
+        this many iterations (:class:`.solvers.SolveLimits`: a work bound, never a time limit; a
+        bound at or above a solver's own limit, SQP 40, leaves it as it is). Default
+        :data:`DEFAULT_FALLBACK_MAX_ITER`; None: the solvers' own limits (IPOPT 100).
+    fallback_multipliers : start the bounded ``ipopt_warm`` from the previous answer's
+        multipliers too (IPOPT's warm-start point, a small barrier parameter). Off by default: it
+        changes the rejected fallbacks' answers (and their events) in the closed-loop golden.
     """
 
     def __init__(
@@ -180,8 +220,22 @@ class RNMPC:
         soft_within_margin: bool = False,
         solvers: SolverSet | None = None,
         step1_certificate: bool = True,
+        fallback_max_iter: int | None = DEFAULT_FALLBACK_MAX_ITER,
+        fallback_multipliers: bool = False,
     ) -> None:
         _validate(terminal_constraint, solver, fallbacks, max_circles, soft_weight, reading)
+        if fallback_max_iter is not None and not (
+            isinstance(fallback_max_iter, int)
+            and not isinstance(fallback_max_iter, bool)
+            and fallback_max_iter >= 1
+        ):
+            raise DesignError(
+                f"RNMPC: fallback_max_iter must be a positive integer or None, got {fallback_max_iter!r}"
+            )
+        #: iteration bound of each fallback solve (None: the solvers' own limits, SQP 40, IPOPT 100)
+        self.fallback_max_iter = fallback_max_iter
+        #: start the bounded ipopt_warm fallback from the previous answer's multipliers too
+        self.fallback_multipliers = bool(fallback_multipliers)
         self.soft_fallback = bool(soft_fallback)
         self.soft_weight = float(soft_weight)
         self.soft_within_margin = bool(soft_within_margin)
@@ -363,7 +417,11 @@ class RNMPC:
         if self.infeasible_reason is not None:
             return ()
         for M in self.buckets:
-            self.solvers.function(self.solver, self._transcription(M), self.config_key(M))
+            tr, key = self._transcription(M), self.config_key(M)
+            self.solvers.function(self.solver, tr, key)
+            if self.fallback_max_iter is not None and "cold" in self.fallbacks:
+                # the bounded cold fallback is its own generated solver
+                self.solvers.function(self.solver, tr, key, SolveLimits(self.fallback_max_iter))
         return tuple(self.solvers.take_notes())
 
     def _transcription(self, M: int) -> Transcription:
@@ -449,18 +507,16 @@ class RNMPC:
         return relevant, extra
 
     def _parameters(self, tr, x0, tgt, relevant):
-        M = tr.M
-        p = np.zeros(3 + 3 * M)
+        M, n = tr.M, len(relevant)
+        p = np.empty(3 + 3 * M)
         p[0:3] = tgt
+        slots = p[3:].reshape(M, 3)  # a view: slot m is p[3 + 3m : 6 + 3m]
         lbg, ubg = tr.lbg.copy(), tr.ubg.copy()
-        for m in range(M):
-            if m < len(relevant):
-                _, c, rr = relevant[m]
-                p[3 + 3 * m : 6 + 3 * m] = (c.x, c.z, rr)
-                lbg[tr.ig_obs[:, m]] = 0.0
-            else:
-                # an unused slot: far away, and its rows are free (-inf, inf)
-                p[3 + 3 * m : 6 + 3 * m] = (x0[0] + 1e5, x0[1], 0.0)
+        if n:
+            slots[:n] = [(c.x, c.z, rr) for _, c, rr in relevant]
+            lbg[tr.ig_obs[:, :n]] = 0.0
+        # an unused slot: far away, and its rows are free (-inf, inf)
+        slots[n:] = (x0[0] + 1e5, x0[1], 0.0)
         return p, lbg, ubg
 
     def _terminal_decision(self, x0, tgt, events) -> bool:
@@ -485,7 +541,10 @@ class RNMPC:
         """The previous plan shifted by one step, re-rolled from x0 (dynamically consistent)."""
         N = self.design.mpc.horizon
         if self._prev_inputs is not None:
-            u = np.vstack([self._prev_inputs[1:], self._prev_inputs[-1:]])
+            prev = self._prev_inputs
+            u = np.empty((N, 2))
+            u[:-1] = prev[1:]
+            u[-1] = prev[-1]
         else:
             lim = self.design.limits
             u = np.tile([lim.surge_max, 0.0], (N, 1))
@@ -502,7 +561,10 @@ class RNMPC:
             N = self.design.mpc.horizon
             self._roller = BufferedFunction.of(roller(self.design.mpc.dt, N))
         (xs,), _ = self._roller(x0, inputs)  # column-major: inputs (N, 2) row-major = (2, N) cols
-        return np.vstack([x0[None, :], xs.reshape(-1, 3)])
+        out = np.empty((xs.size // 3 + 1, 3))
+        out[0] = x0
+        out[1:] = xs.reshape(-1, 3)
+        return out
 
 
 def _validate(

@@ -39,7 +39,12 @@ __all__ = [
     "TRANSCRIPTION_CACHE_SIZE",
     "LruCache",
     "Solve",
+    "SolveLimits",
     "SolverSet",
+    "effective_limits",
+    "SQP_MAX_ITER",
+    "IPOPT_MAX_ITER",
+    "QRQP_MAX_ITER",
     "build_solver",
     "sqp_options",
     "ipopt_options",
@@ -108,15 +113,58 @@ def roller(dt: float, N: int) -> Any:
     return _ROLLERS.get_or_make((dt, N), lambda: nominal_casadi(dt).mapaccum(N))
 
 
-def sqp_options(qp: str = "qrqp") -> dict[str, Any]:
+@dataclass(frozen=True)
+class SolveLimits:
+    """A bound on one solve's work, in iterations (never in time: an answer must not depend on
+    the machine's load), and whether an IPOPT solve starts from the given multipliers.
+
+    ``max_iter`` caps the solver's own iteration limit (SQP 40, IPOPT 100 without limits);
+    ``warm_start``: IPOPT's ``warm_start_init_point`` with the previous answer's multipliers and
+    a small initial barrier parameter, so a start near the previous plan is not pushed away from
+    its active bounds.
+    """
+
+    max_iter: int
+    warm_start: bool = False
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.max_iter, int) and self.max_iter >= 1):
+            raise DesignError(f"SolveLimits: max_iter must be a positive integer, got {self.max_iter!r}")
+
+
+#: iteration limits of the solvers without :class:`SolveLimits`
+SQP_MAX_ITER, IPOPT_MAX_ITER = 40, 100
+#: iterations of one qrqp QP inside the SQP (qrqp's own default is 1000, and degenerate QPs near an
+#: infeasible NLP run all of them: ~20 ms a QP, 0.6 s for one controller call). 90 is the least
+#: of those tried (50, 60, 75, 80, 85, 90, 100) that keeps the closed-loop goldens (seeds 0 and 1
+#: of the preset) bitwise, their chain events included: 85, 80 and 75 change seed 0's events, 60
+#: and 50 its inputs
+QRQP_MAX_ITER = 90
+
+
+def effective_limits(kind: str, limits: SolveLimits | None) -> SolveLimits | None:
+    """``limits`` as they act on a solver of ``kind``: None where they change nothing (a bound at or
+    above the solver's own limit and no warm start), so that such a solve uses the same solver."""
+    if limits is None:
+        return None
+    own = SQP_MAX_ITER if kind.startswith("sqp_") else IPOPT_MAX_ITER if kind == "ipopt" else None
+    if own is None:
+        return None  # fatrop: no bound offered
+    warm = limits.warm_start and kind == "ipopt"
+    if limits.max_iter >= own and not warm:
+        return None
+    return SolveLimits(min(own, limits.max_iter), warm)
+
+
+def sqp_options(qp: str = "qrqp", max_iter: int = SQP_MAX_ITER) -> dict[str, Any]:
     qopts: dict[str, Any] = {"error_on_fail": False}
     if qp == "qrqp":
-        qopts |= {"print_iter": False, "print_header": False, "print_info": False}
+        qopts |= {"print_iter": False, "print_header": False, "print_info": False, "max_iter": QRQP_MAX_ITER}
     return {
         "qpsol": qp,
         "qpsol_options": qopts,
         "convexify_strategy": "eigen-clip",
-        "max_iter": 40,
+        "max_iter": max_iter,
         "tol_pr": 1e-8,
         "tol_du": 1e-6,
         "print_header": False,
@@ -127,33 +175,57 @@ def sqp_options(qp: str = "qrqp") -> dict[str, Any]:
     }
 
 
-def ipopt_options() -> dict[str, Any]:
-    return {
+def ipopt_options(max_iter: int = IPOPT_MAX_ITER, warm_start: bool = False) -> dict[str, Any]:
+    opts: dict[str, Any] = {
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
         "print_time": False,
-        "ipopt.max_iter": 100,
+        "ipopt.max_iter": max_iter,
         "ipopt.constr_viol_tol": 1e-8,
         "ipopt.tol": 1e-8,
         "error_on_fail": False,
     }
+    if warm_start:
+        opts |= {
+            "ipopt.warm_start_init_point": "yes",
+            "ipopt.mu_init": 1e-4,
+            "ipopt.warm_start_bound_push": 1e-6,
+            "ipopt.warm_start_slack_bound_push": 1e-6,
+            "ipopt.warm_start_mult_bound_push": 1e-6,
+        }
+    return opts
 
 
 def build_solver(
-    tr: Transcription | SoftTranscription, kind: str, key: tuple, compiler: str | None
+    tr: Transcription | SoftTranscription,
+    kind: str,
+    key: tuple,
+    compiler: str | None,
+    limits: SolveLimits | None = None,
 ) -> tuple[Any, str]:
-    """A solver Function for ``kind``, built once per process and configuration; (function, note)."""
-    return _SOLVERS.get_or_make(key + (kind, compiler), lambda: _make_solver(tr, kind, compiler))
+    """A solver Function for ``kind`` (with ``limits``), built once per process and configuration;
+    (function, note)."""
+    limits = effective_limits(kind, limits)
+    return _SOLVERS.get_or_make(
+        key + (kind, compiler) + ((limits,) if limits else ()),
+        lambda: _make_solver(tr, kind, compiler, limits),
+    )
 
 
-def _make_solver(tr: Any, kind: str, compiler: str | None) -> tuple[Any, str]:
+def _make_solver(
+    tr: Any, kind: str, compiler: str | None, limits: SolveLimits | None = None
+) -> tuple[Any, str]:
     import casadi as ca
 
     note = ""
     if kind.startswith("sqp_"):
         qp = kind.split("_")[1]
         name = f"rnmpc_sqp_{qp}"
-        fn = ca.nlpsol(name, "sqpmethod", tr.nlp, sqp_options(qp))
+        max_iter = SQP_MAX_ITER
+        if limits is not None:  # effective: below SQP_MAX_ITER
+            max_iter = limits.max_iter
+            name += f"_it{max_iter}"
+        fn = ca.nlpsol(name, "sqpmethod", tr.nlp, sqp_options(qp, max_iter))
         if kind.endswith("_codegen"):
             inc: tuple[str, ...] = ()
             link: tuple[str, ...] = ()
@@ -167,7 +239,10 @@ def _make_solver(tr: Any, kind: str, compiler: str | None) -> tuple[Any, str]:
             if not res.compiled:
                 note = "codegen_unavailable: " + note
     elif kind == "ipopt":
-        fn = ca.nlpsol("rnmpc_ipopt", "ipopt", tr.nlp, ipopt_options())
+        opts = ipopt_options()
+        if limits is not None:  # effective: below IPOPT_MAX_ITER or a warm start
+            opts = ipopt_options(limits.max_iter, limits.warm_start)
+        fn = ca.nlpsol("rnmpc_ipopt", "ipopt", tr.nlp, opts)
     elif kind == "fatrop":
         # fatrop needs the stage structure spelled out: rows per stage are the gap, then the
         # stage's own constraints (see Transcription); x_N carries the terminal rows too
@@ -209,7 +284,9 @@ class SolverSet:
 
     ``solve(stage, kind, problem, key, *args)``: ``stage`` names the step of the fallback chain
     (``"sqp_qrqp_codegen"``, ``"cold"``, ``"ipopt_warm"``, ``"ipopt_cold"``, ``"soft:warm"``,
-    ``"soft:cold"``), ``kind`` the solver. A CasADi error is a failed solve, never a crash.
+    ``"soft:cold"``), ``kind`` the solver; the last argument, ``limits``, bounds a fallback's
+    iterations (:class:`SolveLimits`; None: the solver's own limit). A CasADi error is a failed
+    solve, never a crash.
     """
 
     def __init__(self, compiler: str | None = "auto") -> None:
@@ -218,14 +295,19 @@ class SolverSet:
         #: notes of builds since the last :meth:`take_notes` (compiles, cache loads, fallbacks)
         self.notes: list[str] = []
 
-    def function(self, kind: str, problem: Any, key: tuple) -> BufferedFunction:
-        """The buffered solver for ``kind`` on ``problem`` (built, compiled or loaded once)."""
-        bf = self._fns.get((kind, key))
+    def function(
+        self, kind: str, problem: Any, key: tuple, limits: SolveLimits | None = None
+    ) -> BufferedFunction:
+        """The buffered solver for ``kind`` (with ``limits``) on ``problem`` (built, compiled or
+        loaded once)."""
+        limits = effective_limits(kind, limits)
+        bf = self._fns.get((kind, key, limits))
         if bf is None:
             # IPOPT is never generated: the compiler matters only for *_codegen
-            fn, note = build_solver(problem, kind, key, self.compiler if kind.endswith("_codegen") else None)
+            cc = self.compiler if kind.endswith("_codegen") else None
+            fn, note = build_solver(problem, kind, key, cc, limits)
             bf = BufferedFunction.of(fn)
-            self._fns[(kind, key)] = bf
+            self._fns[(kind, key, limits)] = bf
             if note:
                 _log.info(note)
                 self.notes.append(note)
@@ -249,8 +331,9 @@ class SolverSet:
         ubg: np.ndarray,
         lam_x: np.ndarray | None,
         lam_g: np.ndarray | None,
+        limits: SolveLimits | None = None,
     ) -> Solve:
-        fn = self.function(kind, problem, key)
+        fn = self.function(kind, problem, key, limits)
         t0 = time.perf_counter()
         try:
             (w, _f, _g, lx, lg, _lp), _ret = fn(w0, p, lbx, ubx, lbg, ubg, lam_x, lam_g)
