@@ -15,7 +15,7 @@ if TYPE_CHECKING:
     from ..theory.common import ReadingResult
     from ..theory.condition import ForallCondition, ReadingContext
 
-__all__ = ["aggregate", "decide_once", "decide_condition"]
+__all__ = ["aggregate", "decide_once", "decide_condition", "decide_alone"]
 
 
 def aggregate(decisions: list[tuple[ForallProblem, Decision]]) -> tuple[str, float | None, dict[str, Any]]:
@@ -102,6 +102,28 @@ def decide_condition(
         "certified": sum(d.status == CERTIFIED for _, d in decisions),
     }
     return cond.decided(ctx, verdict, margin, evidence, counts)
+
+
+#: decide_alone's decisions, by statement (identical ones decided once), bounded
+_ALONE: dict[Any, Any] = {}
+
+
+def decide_alone(design: Any, cid: str, reading: str, budget_s: float | None = None) -> ReadingResult:
+    """For-all condition ``cid`` decided on its own, as the checklist decides it: each problem by
+    :func:`decide` within ``budget_s`` (default: the path-following problem budget), then the
+    condition's conclusion (for a caller that needs one condition's values, not a check)."""
+    from ..pathfollow.condition import PROBLEM_BUDGET_S
+    from ..theory import registry
+    from ..theory.condition import ForallCondition, ReadingContext
+
+    cond = registry.get(cid)
+    if not isinstance(cond, ForallCondition):
+        raise KeyError(f"{cid} is not a for-all condition")
+    ctx = ReadingContext(design, reading)
+    if len(_ALONE) > 256:
+        _ALONE.clear()
+    share = PROBLEM_BUDGET_S if budget_s is None else budget_s
+    return decide_condition(cond, ctx, cond.problems(ctx), share, _ALONE, decide)
 
 
 def _tightened(

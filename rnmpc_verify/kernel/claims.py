@@ -12,13 +12,11 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from dataclasses import dataclass, field
-from fractions import Fraction
 from typing import Any
 
 import sympy as sp
 
-from ..errors import CertificateError
-from .expr import parse
+from .expr import basic, parse, tree_of
 
 __all__ = [
     "basic",
@@ -33,23 +31,6 @@ __all__ = [
 ]
 
 CLAIM_TEXT = "objective <= 0 for every point of the box where every constraint is <= 0"
-
-
-def basic(x: Any) -> Any:
-    """A sympy number or expression from the theory (a Python int or Fraction converted; no
-    string is ever turned into an expression)."""
-    if isinstance(x, sp.Basic):
-        return x
-    if isinstance(x, Fraction):
-        return sp.Rational(x.numerator, x.denominator)
-    if isinstance(x, int) and not isinstance(x, bool):
-        return sp.Integer(x)
-    raise CertificateError(f"not a sympy expression: {type(x).__name__}")
-
-
-def tree_of(e: Any, field_name: str = "expression") -> tuple:
-    """The kernel tree of a sympy expression (through its srepr text and the grammar)."""
-    return parse(sp.srepr(basic(e)), field_name)
 
 
 def problem_json(p: Any) -> dict[str, Any]:

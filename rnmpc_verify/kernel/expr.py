@@ -37,6 +37,8 @@ __all__ = [
     "variables_of",
     "distinct_names",
     "to_sympy",
+    "basic",
+    "tree_of",
     "MAX_TEXT",
     "MAX_DEPTH",
     "MAX_NODES",
@@ -340,3 +342,24 @@ def to_sympy(t: tuple) -> Any:
     if head not in ("Pow", *_NARY, *FUNCTIONS):
         raise GrammarError(f"{str(head)[:40]} is not a head of the grammar")
     return getattr(sp, head)(*(to_sympy(c) for c in t[1:]))  # each head names its sympy class
+
+
+def basic(x: Any) -> Any:
+    """A sympy number or expression from the theory (a Python int or Fraction converted; no
+    string is ever turned into an expression)."""
+    import sympy as sp
+
+    if isinstance(x, sp.Basic):
+        return x
+    if isinstance(x, Fraction):
+        return sp.Rational(x.numerator, x.denominator)
+    if isinstance(x, int) and not isinstance(x, bool):
+        return sp.Integer(x)
+    raise CertificateError(f"not a sympy expression: {type(x).__name__}")
+
+
+def tree_of(e: Any, field_name: str = "expression") -> tuple:
+    """The kernel tree of a sympy expression (through its srepr text and the grammar)."""
+    import sympy as sp
+
+    return parse(sp.srepr(basic(e)), field_name)

@@ -18,7 +18,7 @@ import sympy as sp
 from flint import arb, ctx, fmpq
 
 from .arith import Undefined, enclose
-from .claims import tree_of
+from .expr import tree_of
 
 __all__ = ["Term", "term_sign", "settle", "PRECISIONS", "MAX_PIECES"]
 

@@ -23,7 +23,7 @@ from flint import arb, ctx, fmpq
 
 from ..errors import CertificateError
 from .arith import poly_mul
-from .claims import basic, tree_of
+from .expr import basic, tree_of
 from .expr import LimitError, distinct_names, parse_rational
 
 __all__ = [

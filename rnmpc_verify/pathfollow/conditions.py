@@ -55,41 +55,33 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from ..certify import CERTIFIED, REFUTED
-from ..certify.problem import ForallProblem
+from ..certify.problem import CERTIFIED, REFUTED, ForallProblem
 from ..design import Design
 from ..errors import SolverError
 from ..settings import FAILS, HOLDS, INCONCLUSIVE
 from ..theory.common import ReadingResult, check_reading
-from ..theory.condition import found_room
+from ..theory.condition import ReadingContext, found_room
 from ..theory.exact import exact_deg, legs_exact
+from ..theory.units import MarginUnit
 from .certificates import PSI, forall_problems, rational, sector_fact
+from .condition import STRUCTURAL, SWITCH_BUDGET_S, PathFollowingCondition
 from .dynamics import gamma, gamma_exact
-from .registered import PROBLEM_BUDGET_S
 from .synthesis import TerminalIngredients, partial_ingredients, stage_weights, synthesize
 
 __all__ = [
     "Terminal",
     "terminal",
-    "problems",
     "tightening",
     "corridor",
     "recursive_feasibility",
     "iss",
     "leg_switch",
     "terminal_ingredients",
-    "CONDITION_IDS",
-    "PROBLEM_BUDGET_S",
-    "evaluate",
-    "exact_margins",
+    "TERMINAL_INGREDIENTS",
+    "RECURSIVE_FEASIBILITY",
+    "ISS",
+    "LEG_SWITCH",
 ]
-
-CONDITION_IDS = (
-    "pathfollow.terminal_ingredients",
-    "pathfollow.recursive_feasibility",
-    "pathfollow.iss",
-    "pathfollow.leg_switch",
-)
 
 
 @dataclass(frozen=True)
@@ -159,21 +151,6 @@ def terminal(design: Design) -> Terminal:
 _RF = ("invariance", "pitch_rate", "pitch", "sector")
 _TI = (*_RF, "decrease_sector", "decrease", "sector_fact")
 _ISS = (*_RF, "decrease_sector", "decrease", "sector_fact")
-
-
-def problems(design: Design, cid: str, reading: str) -> list[ForallProblem]:
-    """The for-all problems of condition ``cid`` (one of :data:`CONDITION_IDS`)."""
-    check_reading(reading)
-    t = terminal(design)
-    if cid == "pathfollow.terminal_ingredients":
-        return t.of(*_TI)
-    if cid == "pathfollow.recursive_feasibility":
-        return t.of(*_RF)
-    if cid == "pathfollow.iss":
-        return t.of(*_ISS)
-    if cid == "pathfollow.leg_switch":
-        return _switch(design, reading)[1]
-    raise KeyError(cid)
 
 
 def _status(engines: dict[str, Any], t: Terminal, label: str) -> str:
@@ -515,23 +492,6 @@ def leg_switch(
     return ReadingResult(INCONCLUSIVE, values, None, engines)
 
 
-def evaluate(design: Design, cid: str, reading: str, budget_s: float = PROBLEM_BUDGET_S) -> ReadingResult:
-    """Condition ``cid`` decided on its own (what the checklist does for it): each problem by
-    :func:`certify.decide` within ``budget_s``, then the condition's conclusion."""
-    from ..certify import decide
-    from ..certify.aggregate import decide_condition
-    from ..theory import registry
-    from ..theory.condition import ForallCondition, ReadingContext
-
-    cond = registry.get(cid)
-    if not isinstance(cond, ForallCondition):
-        raise KeyError(f"{cid} is not a for-all condition")
-    ctx = ReadingContext(design, reading)
-    if len(_SEEN) > 256:
-        _SEEN.clear()
-    return decide_condition(cond, ctx, cond.problems(ctx), budget_s, _SEEN, decide)
-
-
 def _exact_tightening(design: Design, reading: str) -> list[sp.Expr]:
     g = gamma_exact(design)
     n = design.mpc.horizon
@@ -541,31 +501,176 @@ def _exact_tightening(design: Design, reading: str) -> list[sp.Expr]:
     return [g * (lf**i - 1) / (lf - 1) for i in range(n + 1)]
 
 
-def exact_margins(design: Design, cid: str, reading: str) -> list[Any] | None:
-    """The closed-form part of ``cid``'s verdict as exact terms, for the kernel to settle in arb:
-    recursive feasibility and ISS rest on e_bar - r_{N-1} - e_ext >= 0 and u_min <= u_r <= u_bar
-    (e_ext = sqrt((P_T^-1)_ee) of the rational P_T the certificates use); the leg switch fails
-    in closed form on e_bar - r_k > 0. None where no closed form decides (or no T exists)."""
+def _corridor_terms(design: Design, reading: str) -> tuple[Any, list[sp.Expr], Any] | None:
+    """(rational P_T rows or None, the exact tightening, e_bar exactly or None): what the exact
+    margins of the corridor are built from (e_bar the design's, else e_ext + r_{N-1})."""
+    ti = terminal(design).ingredients
+    r = _exact_tightening(design, reading)
+    c_raw = design.formulation.corridor
+    if ti is None:
+        return None, r, None if c_raw is None else rational(c_raw)
+    (a, b), (_, c) = ((rational(v) for v in row) for row in ti.terminal_set)
+    e_ext = sp.sqrt(c / (a * c - b**2))
+    e_bar = e_ext + r[design.mpc.horizon - 1] if c_raw is None else rational(c_raw)
+    return e_ext, r, e_bar
+
+
+def _corridor_margins(design: Design, reading: str) -> list[Any] | None:
+    """Recursive feasibility's and ISS's closed form as exact terms, for the kernel to settle in
+    arb: e_bar - r_{N-1} - e_ext >= 0 and u_min <= u_r <= u_bar (e_ext = sqrt((P_T^-1)_ee) of
+    the rational P_T the certificates use); None where no T exists."""
     from ..theory.exact_terms import Margin
 
     ti = terminal(design).ingredients
-    r = _exact_tightening(design, reading)
-    n = design.mpc.horizon
-    c_raw = design.formulation.corridor
-    if ti is None:  # only the design's own corridor can be judged
-        if cid == "pathfollow.leg_switch" and c_raw is not None:
-            return [Margin(rational(c_raw) - r[k], strict=True, label=f"e_bar - r_{k}") for k in range(1, n)]
+    e_ext, r, e_bar = _corridor_terms(design, reading)
+    if ti is None:
         return None
-    (a, b), (_, c) = ((rational(v) for v in row) for row in ti.terminal_set)
-    e_ext = sp.sqrt(c / (a * c - b**2))
-    e_bar = e_ext + r[n - 1] if c_raw is None else rational(c_raw)
-    if cid in ("pathfollow.recursive_feasibility", "pathfollow.iss"):
-        u_r = rational(ti.cruise_speed)
-        return [
-            Margin(e_bar - r[n - 1] - e_ext, label="e_bar - r_{N-1} - e_ext"),
-            Margin(u_r - rational(design.limits.surge_min), label="u_r - u_min"),
-            Margin(rational(design.limits.surge_max) - u_r, label="u_bar - u_r"),
-        ]
-    if cid == "pathfollow.leg_switch":
-        return [Margin(e_bar - r[k], strict=True, label=f"e_bar - r_{k}") for k in range(1, n)]
-    return None
+    n = design.mpc.horizon
+    u_r = rational(ti.cruise_speed)
+    return [
+        Margin(e_bar - r[n - 1] - e_ext, label="e_bar - r_{N-1} - e_ext"),
+        Margin(u_r - rational(design.limits.surge_min), label="u_r - u_min"),
+        Margin(rational(design.limits.surge_max) - u_r, label="u_bar - u_r"),
+    ]
+
+
+def _switch_margins(design: Design, reading: str) -> list[Any] | None:
+    """The leg switch's closed form (it fails on an empty tightened corridor) as exact terms:
+    e_bar - r_k > 0 for 1 <= k < N; None where e_bar is not known (no T and no file value)."""
+    from ..theory.exact_terms import Margin
+
+    _, r, e_bar = _corridor_terms(design, reading)
+    if e_bar is None:
+        return None
+    return [Margin(e_bar - r[k], strict=True, label=f"e_bar - r_{k}") for k in range(1, design.mpc.horizon)]
+
+
+@dataclass(frozen=True)
+class TerminalIngredientsCondition(PathFollowingCondition):
+    """pathfollow.terminal_ingredients: the certified claims of :mod:`.certificates`."""
+
+    def problems(self, ctx: ReadingContext) -> list[ForallProblem]:
+        check_reading(ctx.reading)
+        return terminal(ctx.design).of(*_TI)
+
+    def judge(
+        self, design: Design, reading: str, engines: dict[str, Any], margin: float | None
+    ) -> ReadingResult:
+        return terminal_ingredients(design, reading, engines, margin)
+
+
+@dataclass(frozen=True)
+class RecursiveFeasibilityCondition(PathFollowingCondition):
+    """pathfollow.recursive_feasibility: the claims on T and the corridor's closed form."""
+
+    def problems(self, ctx: ReadingContext) -> list[ForallProblem]:
+        check_reading(ctx.reading)
+        return terminal(ctx.design).of(*_RF)
+
+    def judge(
+        self, design: Design, reading: str, engines: dict[str, Any], margin: float | None
+    ) -> ReadingResult:
+        return recursive_feasibility(design, reading, engines, margin)
+
+    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
+        return _corridor_margins(ctx.design, ctx.reading)
+
+
+@dataclass(frozen=True)
+class IssCondition(PathFollowingCondition):
+    """pathfollow.iss: the cross-track bound and the ISS-Lyapunov decrease."""
+
+    def problems(self, ctx: ReadingContext) -> list[ForallProblem]:
+        check_reading(ctx.reading)
+        return terminal(ctx.design).of(*_ISS)
+
+    def judge(
+        self, design: Design, reading: str, engines: dict[str, Any], margin: float | None
+    ) -> ReadingResult:
+        return iss(design, reading, engines, margin)
+
+    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
+        return _corridor_margins(ctx.design, ctx.reading)
+
+
+@dataclass(frozen=True)
+class LegSwitchCondition(PathFollowingCondition):
+    """pathfollow.leg_switch: every pair's switch claims (:mod:`.legswitch`)."""
+
+    def problems(self, ctx: ReadingContext) -> list[ForallProblem]:
+        check_reading(ctx.reading)
+        return _switch(ctx.design, ctx.reading)[1]
+
+    def judge(
+        self, design: Design, reading: str, engines: dict[str, Any], margin: float | None
+    ) -> ReadingResult:
+        return leg_switch(design, reading, engines, margin)
+
+    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
+        return _switch_margins(ctx.design, ctx.reading)
+
+    def unit(self, ctx: ReadingContext, result: ReadingResult) -> MarginUnit | None:
+        # an empty tightened corridor fails in closed form, by e_bar - r_k in metres
+        if result.evidence.get("kind") == "closed_form":
+            return MarginUnit("m", "e_bar - r_k: the tightened corridor at the first empty step k")
+        return self.margin_unit
+
+
+TERMINAL_INGREDIENTS = TerminalIngredientsCondition(
+    "pathfollow.terminal_ingredients",
+    "Terminal set, law and cost on the nonlinear error map",
+    "path following (analogue of (17), (19), Theorem 1)",
+    "T = {xi^T P_T xi <= 1} robustly invariant under |w| <= w_bar, |K xi| <= q_bar, "
+    "|theta_l + psi| <= theta_bar on every leg, V(xi+) - V(xi) + L <= 0 on T",
+    tighten=("pathfollow.pitch_rate",),
+    margin_unit=MarginUnit(
+        "deg/s",
+        "pitch rate left on T: q_bar - the certified max |K xi| over T",
+        ("values.pitch_rate_max_deg_s", "values.pitch_rate_certified_max_deg_s"),
+    ),
+)
+
+RECURSIVE_FEASIBILITY = RecursiveFeasibilityCondition(
+    "pathfollow.recursive_feasibility",
+    "Recursive feasibility on every leg",
+    "path following (analogue of Theorem 2, (34))",
+    "u_r in U, f(T) in T ~ D, T inside the tightened X_{N-1}: e_ext + r_{N-1} <= e_bar",
+    depends_on=(TERMINAL_INGREDIENTS.id,),
+    readings=STRUCTURAL,
+    margin_unit=MarginUnit(
+        "m",
+        "cross-track corridor left around T: e_bar - e_ext - r_{N-1}",
+        ("evidence.rhs", "evidence.lhs"),
+    ),
+)
+
+ISS = IssCondition(
+    "pathfollow.iss",
+    "ISS of (e, psi) with a cross-track bound",
+    "path following (analogue of Theorem 3, (35))",
+    "|e_k| <= e_bar for k >= 1 and Delta J <= -L + sigma(gamma)",
+    depends_on=(RECURSIVE_FEASIBILITY.id,),
+    readings=STRUCTURAL,
+    margin_unit=MarginUnit(
+        "m",
+        "cross-track corridor left around T (the bound |e| <= e_bar rests on it): e_bar - e_ext - r_{N-1}",
+    ),
+)
+
+LEG_SWITCH = LegSwitchCondition(
+    "pathfollow.leg_switch",
+    "Leg switch for every consecutive pair",
+    "path following (switch of legs, Eq. (1))",
+    "from every state of T_l in the switching window [s_sw, s_sw + W] of leg l, leg l+1's OCP "
+    "has a feasible plan, and the window ends before the loop's arrival disc; the switching "
+    "rule checks xi in T_l in the loop, and from any other state switches only onto a checked "
+    "plan of leg l+1 (past the window: reported leg_switch_unproved, outside this guarantee)",
+    depends_on=(RECURSIVE_FEASIBILITY.id,),
+    readings=STRUCTURAL,
+    problem_budget_s=SWITCH_BUDGET_S,
+    margin_unit=MarginUnit(
+        "1", "least certified room over the switch claims, each normalised by its bound (1 - g/bound)"
+    ),
+    # not tightened: its 114 claims on the repaired preset, each from ~1e-2 to the 0.24 found,
+    # would cost up to 15 000 cells apiece (an hour of check); its pair stays [4.1e-6, 0.255]
+)

@@ -46,6 +46,7 @@ are settled in arb by the kernel (:func:`exact_margins`).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from functools import cache
 from typing import Any
 
@@ -53,8 +54,22 @@ import sympy as sp
 
 from .. import model
 from ..design import Design
+from ..theory.common import ReadingResult
+from ..theory.condition import ReadingContext, num
+from ..theory.units import MarginUnit
+from .condition import STRUCTURAL, ClosedFormCondition
+from .conditions import ISS, LEG_SWITCH
 
-__all__ = ["along_track_rate", "floors", "surge_floor", "evaluate", "exact_margins", "arrival_times"]
+__all__ = [
+    "along_track_rate",
+    "floors",
+    "surge_floor",
+    "evaluate",
+    "exact_margins",
+    "arrival_times",
+    "ProgressCondition",
+    "CONDITION",
+]
 
 
 @cache
@@ -204,3 +219,36 @@ def exact_margins(design: Design, reading: str) -> list[Any]:
             a = th_bar + sg * th
             out.append(Margin(u_min * sp.cos(a) - w_bar * sp.sin(a), strict=True, label=f"v[{j}{name}]"))
     return out
+
+
+@dataclass(frozen=True)
+class ProgressCondition(ClosedFormCondition):
+    """pathfollow.progress: a positive floor of the along-track speed on every leg, and the
+    certified arrival times it gives (:func:`evaluate`); repair raises the surge floor."""
+
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        res: ReadingResult = evaluate(ctx.design, ctx.reading)
+        return res
+
+    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
+        return exact_margins(ctx.design, ctx.reading)
+
+    def summary(self, result: ReadingResult) -> str:
+        v: dict[str, Any] = result.values
+        if v.get("blocking"):
+            return f"{result.verdict}: {v['blocking']}"
+        times = v.get("arrival_times_s")
+        last = f", last leg left by t = {num(times[-1])} s" if times else ""
+        return f"{result.verdict}: along-track speed >= {num(result.margin)} m/s{last}"
+
+
+CONDITION = ProgressCondition(
+    "pathfollow.progress",
+    "Progress along every leg, and certified arrival times",
+    "path following (along-track rate of (2) on the pitch set (13), inputs (14))",
+    "s_dot >= u_min cos(theta_bar + |theta_l|) - w_bar sin(theta_bar + |theta_l|) > 0 on every leg "
+    "for the sampled plant, so each leg's switching window is passed by t_l = t_{l-1} + D_l / v_l + dt",
+    depends_on=(ISS.id, LEG_SWITCH.id),
+    readings=STRUCTURAL,
+    margin_unit=MarginUnit("m/s", "least certified along-track speed floor over the legs (s_dot >= it)"),
+)

@@ -81,7 +81,13 @@ import numpy as np
 import sympy as sp
 
 from ..design import Design
+from ..theory.common import ReadingResult
+from ..theory.condition import ReadingContext, num
 from ..theory.exact import exact_decimal, exact_deg
+from ..theory.units import MarginUnit
+from . import terrain
+from .condition import STRUCTURAL, ClosedFormCondition
+from .conditions import ISS
 
 __all__ = [
     "CONDITION_ID",
@@ -101,6 +107,8 @@ __all__ = [
     "analyse",
     "evaluate",
     "exact_margins",
+    "SensingCondition",
+    "CONDITION",
 ]
 
 CONDITION_ID = "pathfollow.sensing"
@@ -1060,3 +1068,48 @@ def exact_margins(design: Design, reading: str) -> list[Any] | None:
         vac = Margin(sp.Integer(0), label="no [world.unknown]: the chart is the whole world")
         return [vac, *(t.margin() for t in a.end_terms)]
     return [t.margin() for t in (*a.geometry, *(a.claim or ()), *a.end_terms)]
+
+
+@dataclass(frozen=True)
+class SensingCondition(ClosedFormCondition):
+    """pathfollow.sensing: uncharted terrain of ``[world.unknown]`` seen early enough to escape
+    over it (:func:`evaluate`); alpha* and H* by bisection on exact verdicts."""
+
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        res: ReadingResult = evaluate(ctx.design, ctx.reading)
+        return res
+
+    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
+        return exact_margins(ctx.design, ctx.reading)
+
+    def summary(self, result: ReadingResult) -> str:
+        v: dict[str, Any] = result.values
+
+        def end(key: str, unit: str) -> str:
+            b = v.get(key)
+            if not b or b.get("certified") is None:
+                return "none"
+            hi = b.get("refuted")
+            return f"{num(b['certified'])} {unit}" + ("" if hi is None else f" (refuted at {num(hi)} {unit})")
+
+        head = (
+            f"alpha* = {end('alpha_star_deg', 'deg')} at {v.get('alpha_star_at', '?')}, "
+            f"H* = {end('height_star', 'm')} at {v.get('height_star_at', '?')}"
+        )
+        if v.get("class") is None:
+            return f"{result.verdict}: no [world.unknown] (the chart only); under its premises {head}"
+        why = f"; {v['blocking']}" if v.get("blocking") else ""
+        return f"{result.verdict}: {v.get('reason', '')}; under its premises {head}{why}"
+
+
+CONDITION = SensingCondition(
+    CONDITION_ID,
+    "Uncharted terrain seen early enough to climb over it",
+    "path following (the finite field of view of Sec. III-C, (24)-(25), on the class of [world.unknown])",
+    "every terrain of [world.unknown] (bumps on the chart, slope <= tan alpha, height <= H) that "
+    "comes within rho of the reach is seen by the sonar in time: the escape after the worst latency "
+    "1/f_s + dt keeps d_min (premises: cruise |psi| <= psi_c, the leg's frame, a clear start)",
+    depends_on=(ISS.id, terrain.CONDITION.id),
+    readings=STRUCTURAL,
+    margin_unit=MarginUnit("deg", "slope room: alpha* - the file's alpha (none while premises stand)"),
+)

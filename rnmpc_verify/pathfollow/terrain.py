@@ -50,6 +50,12 @@ import numpy as np
 import sympy as sp
 
 from ..design import Design
+from ..theory.common import ReadingResult
+from ..theory.condition import ReadingContext, num
+from ..theory.units import MarginUnit
+from . import progress
+from .condition import STRUCTURAL, ClosedFormCondition
+from .conditions import ISS, LEG_SWITCH
 
 __all__ = [
     "Segment",
@@ -65,6 +71,8 @@ __all__ = [
     "unbounded",
     "CONDITION_ID",
     "MEASURED",
+    "TerrainCondition",
+    "CONDITION",
 ]
 
 CONDITION_ID = "pathfollow.terrain_clearance"
@@ -502,3 +510,37 @@ def exact_margins(design: Design, reading: str) -> list[Any] | None:
         for j in range(len(cl.squared))
         for m in cl.leg_margins(j)
     ]
+
+
+@dataclass(frozen=True)
+class TerrainCondition(ClosedFormCondition):
+    """pathfollow.terrain_clearance: every leg's reach clear of the charted solid
+    (:func:`evaluate`); repair lifts the legs."""
+
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        res: ReadingResult = evaluate(ctx.design, ctx.reading)
+        return res
+
+    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
+        return exact_margins(ctx.design, ctx.reading)
+
+    def summary(self, result: ReadingResult) -> str:
+        v: dict[str, Any] = result.values
+        if v.get("blocking"):
+            return f"{result.verdict}: {v['blocking']}"
+        bad = [leg["leg"] for leg in v.get("legs", []) if leg["status"] != "clear"]
+        where = f"; legs {bad} not clear" if bad else ""
+        return f"{result.verdict}: rho = {num(v.get('rho'))} m, margin {num(result.margin)} m{where}"
+
+
+CONDITION = TerrainCondition(
+    CONDITION_ID,
+    "Every leg's corridor clear of the charted solid",
+    "path following (analogue of the keep-out (12), on the chart of [world])",
+    "dist(S_l, solid) >= e_bar + v_max dt + R + d_min for every leg l, S_l the leg's line over "
+    "every along-track position its samples and predictions take (from its point of entry on: "
+    "the along-track floor of pathfollow.progress keeps it from falling back)",
+    depends_on=(ISS.id, LEG_SWITCH.id, progress.CONDITION.id),
+    readings=STRUCTURAL,
+    margin_unit=MarginUnit("m", "least clearance of a leg's reach beyond rho = e_bar + v_max dt + R + d_min"),
+)

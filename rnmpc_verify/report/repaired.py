@@ -172,9 +172,9 @@ def iss_bound(design: Design) -> tuple[float | None, str]:
             "(proofs/test_proof_impossibility.py: no compact set around a waypoint is kept "
             "under held heave)",
         )
-    from ..pathfollow.conditions import evaluate
+    from ..certify.aggregate import decide_alone
 
-    res = evaluate(design, "pathfollow.iss", "structural")  # decided as the checklist does
+    res = decide_alone(design, "pathfollow.iss", "structural")  # decided as the checklist does
     if res.verdict != "holds":
         return None, f"none: pathfollow.iss is {res.verdict}"
     return float(res.values["cross_track_bound"]), "pathfollow.iss (structural): |e_k| <= e_bar, k >= 1"

@@ -204,9 +204,9 @@ def _progress_values(design: Design, reading: str) -> tuple[dict[str, Any] | Non
         return None, f"{PROGRESS_ID} is not registered: no certified speed floor or arrival time"
     try:
         if cond.forall:
-            from ..pathfollow.conditions import evaluate
+            from ..certify.aggregate import decide_alone
 
-            res = evaluate(design, PROGRESS_ID, reading)
+            res = decide_alone(design, PROGRESS_ID, reading)
         else:
             res = ReadingContext(design, reading).result(cond)
     except Exception as exc:  # noqa: BLE001 - a condition that cannot be evaluated gives no bound

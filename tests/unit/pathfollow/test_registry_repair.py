@@ -11,6 +11,7 @@ import pytest
 from rnmpc_verify import load_preset
 from rnmpc_verify.cli import main
 from rnmpc_verify.design import design_from_dict
+from rnmpc_verify.certify.aggregate import decide_alone
 from rnmpc_verify.pathfollow import conditions as cond
 from rnmpc_verify.pathfollow.repair import repair, to_toml, write_repair
 from rnmpc_verify.settings import FAILS, HOLDS
@@ -35,16 +36,16 @@ def test_registry_lists_each_formulation_separately() -> None:
 def test_an_empty_tightened_corridor_fails_the_leg_switch_in_closed_form() -> None:
     """corridor 3 m < r_2 = 2 gamma = 5.75 m: leg l+1's OCP has no plan at all; no synthesis claim."""
     d = load_preset().replace("formulation.kind", "path_following").replace("formulation.corridor", 3.0)
-    res = cond.evaluate(d, "pathfollow.leg_switch", "structural")
+    res = decide_alone(d, "pathfollow.leg_switch", "structural")
     assert res.verdict == FAILS and res.evidence["kind"] == "closed_form"
     assert res.values["empty_corridor_steps"][0] == 2
     # the kernel settles the closed form exactly: e_bar - r_2 = 3 - 2 (w_bar dt + u_bar q_bar dt^2/2) < 0
     from rnmpc_verify.kernel.margins import settle
-    terms = cond.exact_margins(d, "pathfollow.leg_switch", "structural")
+    terms = cond.LEG_SWITCH.exact_margins(ReadingContext(d, "structural"))
     assert settle(terms)[0] == FAILS
-    ti = cond.evaluate(d, "pathfollow.terminal_ingredients", "structural")
+    ti = decide_alone(d, "pathfollow.terminal_ingredients", "structural")
     assert ti.verdict != HOLDS and "no robustly invariant ellipsoid" in ti.values["blocking"]
-    assert cond.evaluate(d, "pathfollow.recursive_feasibility", "structural").verdict != HOLDS
+    assert decide_alone(d, "pathfollow.recursive_feasibility", "structural").verdict != HOLDS
 
 
 def test_theorem3_flag_cites_the_obligation() -> None:

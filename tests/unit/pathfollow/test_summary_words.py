@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import pytest
 
-from rnmpc_verify.pathfollow.registered import CONDITIONS, PathFollowingCondition
+from rnmpc_verify.pathfollow.condition import PathFollowingCondition
+from rnmpc_verify.pathfollow.registered import CONDITIONS
 from rnmpc_verify.theory.common import ReadingResult
 
 FOR_ALL = [c for c in CONDITIONS if isinstance(c, PathFollowingCondition)]

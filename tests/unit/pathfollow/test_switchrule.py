@@ -14,6 +14,7 @@ from rnmpc_verify.design import load_design
 from rnmpc_verify.pathfollow import conditions
 from rnmpc_verify.pathfollow.certificates import rational
 from rnmpc_verify.pathfollow.legswitch import leg_pitches_exact
+from rnmpc_verify.theory.condition import ReadingContext
 
 PRESET = Path(__file__).parents[3] / "rnmpc_verify" / "presets" / "tase2024_repaired.toml"
 
@@ -73,6 +74,6 @@ def test_no_switch_claim_where_the_window_reaches_the_arrival_disc() -> None:
     blocked = [p for p in res.values["pairs"] if "reaches the switching window" in p.get("reason", "")]
     assert {tuple(p["pair"]) for p in blocked} == {(j, j + 1) for j, s in enumerate(sw) if s + w >= -r_d}
     assert blocked and res.verdict == "inconclusive"
-    names = {q.name for q in conditions.problems(d, "pathfollow.leg_switch", "structural")}
+    names = {q.name for q in conditions.LEG_SWITCH.problems(ReadingContext(d, "structural"))}
     assert not any(n.startswith(f"pathfollow.leg_switch[{p['pair'][0]}->") for p in blocked for n in names)
     assert all(p.get("reason") is None for p in conditions.leg_switch(base, "structural", {}).values["pairs"])

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from rnmpc_verify import load_preset
+from rnmpc_verify.certify.aggregate import decide_alone
 from rnmpc_verify.pathfollow import conditions as cond
 from rnmpc_verify.pathfollow.synthesis import synthesize
 from rnmpc_verify.settings import FAILS, HOLDS
@@ -25,7 +26,7 @@ def cert(design):
 
 
 def ev(d, cid, reading="structural"):
-    return cond.evaluate(d, f"pathfollow.{cid}", reading)
+    return decide_alone(d, f"pathfollow.{cid}", reading)
 
 
 def test_every_claim_certified_with_thin_margins(design, cert) -> None:

@@ -198,13 +198,14 @@ def test_the_reach_uses_the_switching_points_the_controller_uses() -> None:
 
 def test_the_leg_switch_claims_nothing_where_the_loop_switches_outside_the_window() -> None:
     """R_d = 130 m (> every |s_sw|): the loop leaves the leg before s_sw, where no switch claim speaks."""
-    from rnmpc_verify.pathfollow import conditions
+    from rnmpc_verify.certify.aggregate import decide_alone
+    from rnmpc_verify.pathfollow.conditions import LEG_SWITCH, TERMINAL_INGREDIENTS
+    from rnmpc_verify.theory.condition import ReadingContext
 
     d = repaired().replace("mission.arrival_radius", 130.0)
-    assert conditions.problems(d, "pathfollow.leg_switch", "structural") == conditions.problems(
-        d, "pathfollow.terminal_ingredients", "structural"
-    )[:1]  # the invariance claim only: no pair's claims
-    res = conditions.evaluate(d, "pathfollow.leg_switch", "structural", budget_s=0.5)
+    ctx = ReadingContext(d, "structural")
+    assert LEG_SWITCH.problems(ctx) == TERMINAL_INGREDIENTS.problems(ctx)[:1]  # the invariance claim only
+    res = decide_alone(d, "pathfollow.leg_switch", "structural", budget_s=0.5)
     assert res.verdict == "inconclusive"
     assert all("arrival radius" in p["reason"] for p in res.values["pairs"])
 
