@@ -351,7 +351,8 @@ def _args_prove(p: argparse.ArgumentParser) -> None:
 def _cmd_prove(args: argparse.Namespace, out: TextIO) -> int:
     from .obligations import prove_command
 
-    return prove_command(args.file, out)
+    with progress("prove") as tick:  # a path-following chain is decided as check decides it
+        return prove_command(args.file, out, progress=tick)
 
 
 def _args_recheck(p: argparse.ArgumentParser) -> None:
@@ -588,8 +589,9 @@ COMMANDS: tuple[Command, ...] = (
     ),
     Command(
         "prove",
-        "check every step of the proofs of Theorems 1-3 for a design, exactly (exit 0 only if "
-        "every step holds)",
+        "check every step of the proofs a design claims, exactly: Theorems 1-3 for the paper's "
+        "formulation, the path-following chain for a path-following design (exit 0 only if every "
+        "claimed step holds)",
         _args_prove,
         _cmd_prove,
     ),

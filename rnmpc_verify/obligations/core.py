@@ -9,7 +9,9 @@ evaluation (``sp.N``, numpy) never decides a step.
 
 Statuses: ``held`` (the step follows from its premises for this design), ``fails`` (with the
 exact reason or an exact counterexample, and the premise that is missing), ``not_applicable``
-(the step's situation does not arise for this design, with the reason).
+(the step's situation does not arise for this design, with the reason), ``not_established``
+(a step of the path-following chain whose own claim is undecided, or proved over a step it
+rests on that is not held: :mod:`.pathfollow`).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ __all__ = [
     "HELD",
     "FAILS",
     "NOT_APPLICABLE",
+    "NOT_ESTABLISHED",
     "STATUSES",
     "Outcome",
     "ObligationResult",
@@ -44,8 +47,8 @@ __all__ = [
     "ARB_PREC",
 ]
 
-HELD, FAILS, NOT_APPLICABLE = "held", "fails", "not_applicable"
-STATUSES = (HELD, FAILS, NOT_APPLICABLE)
+HELD, FAILS, NOT_APPLICABLE, NOT_ESTABLISHED = "held", "fails", "not_applicable", "not_established"
+STATUSES = (HELD, FAILS, NOT_APPLICABLE, NOT_ESTABLISHED)
 #: bits of arb precision; a sign that stays undecided at this precision is not a proof
 ARB_PREC = 256
 
@@ -89,7 +92,9 @@ class Obligation:
 
 @dataclass(frozen=True)
 class ObligationResult:
-    """An obligation's outcome for one design."""
+    """An obligation's outcome for one design. A step of the path-following chain also carries
+    its ``evidence`` ((label, text) pairs: the certified claims, the closed form, the margin) and
+    the steps it ``rests_on`` ((id, status) pairs)."""
 
     id: str
     theorem: str
@@ -99,6 +104,8 @@ class ObligationResult:
     reason: str
     missing_premise: str | None
     counterexample: tuple[tuple[str, Any], ...]
+    evidence: tuple[tuple[str, str], ...] = ()
+    rests_on: tuple[tuple[str, str], ...] = ()
 
     def exhibit(self) -> dict[str, Any]:
         """The counterexample's exact values by name (empty when the step holds)."""
