@@ -23,7 +23,7 @@ from typing import TextIO
 
 from ..design import Design
 from .core import FAILS, HELD, REGISTRY, Exact, ObligationResult
-from .pathfollow import CHAIN_THEOREM, chain_results, claims
+from .pathfollow import CHAIN_THEOREM, chain_ids, chain_results, claims
 
 __all__ = ["ProofRun", "run_proofs", "render_proof_run", "prove_command", "THEOREMS"]
 
@@ -112,6 +112,8 @@ def run_proofs(
     paper = _paper_steps(design, only)
     if not claims(design):
         return ProofRun(design.name, paper)
+    if only is not None and not set(only) & set(chain_ids()):
+        return ProofRun(design.name, (), design.formulation.kind, paper)  # no step of the chain asked for
     chain = chain_results(design, checklist, progress)
     if only is not None:
         chain = tuple(r for r in chain if r.id in only)
