@@ -19,7 +19,15 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .recheck import REJECTED, UNVERIFIED, VERIFIED, Line, RecheckReport, recheck_check_document, recheck_path
+    from .recheck import (
+        REJECTED,
+        UNVERIFIED,
+        VERIFIED,
+        Line,
+        RecheckReport,
+        recheck_check_document,
+        recheck_path,
+    )
 
     recheck_file = recheck_path
 

@@ -23,8 +23,7 @@ from flint import arb, ctx, fmpq
 
 from ..errors import CertificateError
 from .arith import poly_mul
-from .expr import basic, tree_of
-from .expr import LimitError, distinct_names, parse_rational
+from .expr import LimitError, basic, distinct_names, parse_rational, tree_of
 
 __all__ = [
     "PolyForm",

@@ -501,9 +501,10 @@ def _exact_tightening(design: Design, reading: str) -> list[sp.Expr]:
     return [g * (lf**i - 1) / (lf - 1) for i in range(n + 1)]
 
 
-def _corridor_terms(design: Design, reading: str) -> tuple[Any, list[sp.Expr], Any] | None:
-    """(rational P_T rows or None, the exact tightening, e_bar exactly or None): what the exact
-    margins of the corridor are built from (e_bar the design's, else e_ext + r_{N-1})."""
+def _corridor_terms(design: Design, reading: str) -> tuple[Any, list[sp.Expr], Any]:
+    """(e_ext = sqrt((P_T^-1)_ee) exactly or None without T, the exact tightening, e_bar exactly
+    or None): what the exact margins of the corridor are built from (e_bar the design's, else
+    e_ext + r_{N-1})."""
     ti = terminal(design).ingredients
     r = _exact_tightening(design, reading)
     c_raw = design.formulation.corridor
