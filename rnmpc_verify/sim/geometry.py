@@ -5,8 +5,16 @@ beyond what each docstring states)."""
 from __future__ import annotations
 
 import math
+from types import ModuleType
 
 import numpy as np
+
+
+def kernels() -> ModuleType:
+    """The compiled loops of :mod:`._kernels` (numba), imported on first use."""
+    from . import _kernels
+
+    return _kernels
 
 
 def _ray_segments(o: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:

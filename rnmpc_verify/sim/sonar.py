@@ -42,12 +42,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
 from ..control.base import Circle
 from ..errors import SimulationError
+from .geometry import kernels
 
 if TYPE_CHECKING:
     from ..design import Design
@@ -109,6 +111,11 @@ class Scan:
     points: np.ndarray  # (n, 2) inertial hit points (NaN where not valid)
     runs: tuple[tuple[int, int], ...]  # [start, stop) beam index ranges, each >= 2 beams
     circles: tuple[Circle, ...]
+
+    @cached_property
+    def circle_rows(self) -> np.ndarray:
+        """The circles as rows (x, z, r), (k, 3)."""
+        return np.array([(c.x, c.z, c.radius) for c in self.circles], float).reshape(-1, 3)
 
 
 class MultibeamSonar:
@@ -294,18 +301,20 @@ class ObstacleMemory:
     """Circles the controller is given: recent scans per :class:`SonarOptions`, pruned."""
 
     options: SonarOptions = field(default_factory=SonarOptions)
-    _seen: list[tuple[float, Circle]] = field(default_factory=list)
-    _latest: tuple[Circle, ...] = ()
+    # per scan: its time and its circles as rows (x, z, r) (the pool is their concatenation)
+    _seen: list[tuple[float, np.ndarray]] = field(default_factory=list)
+    _latest: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     _last_sample: float = -math.inf
 
     def reset(self) -> None:
         self._seen.clear()
-        self._latest = ()
+        self._latest = np.zeros((0, 3))
         self._last_sample = -math.inf
 
     def add(self, scan: Scan) -> None:
-        self._seen.extend((scan.t, c) for c in scan.circles)
-        self._latest = scan.circles
+        rows = scan.circle_rows
+        self._seen.append((scan.t, rows))
+        self._latest = rows
 
     def circles_for(self, t: float, state: np.ndarray, radius: float) -> tuple[Circle, ...]:
         """The circles for a control sample at time ``t`` (also forgets expired ones)."""
@@ -314,10 +323,11 @@ class ObstacleMemory:
             self._seen = [(ts, c) for ts, c in self._seen if t - ts <= o.memory_time]
             pool = [c for _, c in self._seen]
         else:
-            pool = list(self._latest) if o.sync == "latest" else [c for _, c in self._seen]
+            pool = [self._latest] if o.sync == "latest" else [c for _, c in self._seen]
             self._seen = [(ts, c) for ts, c in self._seen if ts > t]
         self._last_sample = t
-        return prune_circles(pool, state, radius, o.max_circles)
+        arr = np.concatenate(pool) if pool else np.zeros((0, 3))
+        return _prune_rows(arr, state, radius, o.max_circles) if arr.shape[0] else ()
 
 
 def prune_circles(
@@ -326,27 +336,20 @@ def prune_circles(
     """Drop duplicates and circles inside another; keep the ``max_circles`` nearest by gap."""
     if not pool:
         return ()
-    arr = np.unique(np.array([(c.x, c.z, c.radius) for c in pool]), axis=0)
-    # largest first, so a contained circle meets its container before it is kept
-    arr = arr[np.argsort(-arr[:, 2], kind="stable")]
-    # inside[i, j]: circle i lies in circle j, by math.hypot(...) + r_i <= r_j as before; the
-    # matrix is built with np.hypot and the pairs near the threshold re-decided with math.hypot
-    dxy = np.hypot(arr[:, None, 0] - arr[None, :, 0], arr[:, None, 1] - arr[None, :, 1])
-    lhs = dxy + arr[:, None, 2]
-    inside = lhs <= arr[None, :, 2]
-    near = np.abs(lhs - arr[None, :, 2]) <= 1e-9 * (1.0 + np.abs(lhs))
-    for i, j in zip(*np.nonzero(near), strict=True):
-        ci, cj = arr[i], arr[j]
-        inside[i, j] = math.hypot(ci[0] - cj[0], ci[1] - cj[1]) + ci[2] <= cj[2]
-    # greedy, largest first: a circle is kept unless it lies in a kept one before it (the pairs
-    # with inside[i, j], j < i, are few: each circle looks only at its own containers)
-    holders: list[list[int]] = [[] for _ in range(arr.shape[0])]
-    for i, j in zip(*np.nonzero(np.tril(inside, -1)), strict=True):
-        holders[int(i)].append(int(j))
-    keep: list[bool] = []
-    for hs in holders:
-        keep.append(not any(keep[j] for j in hs))
-    k = arr[np.array(keep, bool)]
+    return _prune_rows(np.array([(c.x, c.z, c.radius) for c in pool]), state, radius, max_circles)
+
+
+def _prune_rows(arr: np.ndarray, state: np.ndarray, radius: float, max_circles: int) -> tuple[Circle, ...]:
+    """:func:`prune_circles` of a pool given as rows (x, z, r), at least one."""
+    # the distinct rows, largest first, equal radii by x then z (np.unique's row order, then a
+    # stable sort by -r, as this was written: a contained circle meets its container first)
+    arr = arr[np.lexsort((arr[:, 1], arr[:, 0], -arr[:, 2]))]
+    if arr.shape[0] > 1:
+        arr = arr[np.concatenate([[True], np.any(arr[1:] != arr[:-1], axis=1)])]
+    # circle i lies in circle j by math.hypot(...) + r_i <= r_j; greedy, largest first: a circle
+    # is kept unless it lies in a kept one before it (compiled: geometry.kernels)
+    keep = kernels().greedy_containers(arr[:, 0].copy(), arr[:, 1].copy(), arr[:, 2].copy())
+    k = arr[keep]
     gap = np.hypot(k[:, 0] - state[0], k[:, 1] - state[1]) - k[:, 2] - radius
     order = np.argsort(gap, kind="stable")[:max_circles]
     return tuple(Circle(float(k[i, 0]), float(k[i, 1]), float(k[i, 2])) for i in order)

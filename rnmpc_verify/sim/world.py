@@ -38,7 +38,6 @@ from ..errors import SimulationError
 from .geometry import (
     _box_distance,
     _fan_segments,
-    _fans_segments,
     _inside_polygon,
     _inside_polygons,
     _march_seabed,
@@ -46,9 +45,8 @@ from .geometry import (
     _points_distance_pre,
     _ray_discs,
     _ray_segments,
-    _rays_segments,
     _segment_point_distance,
-    _segments_points_distance,
+    kernels,
 )
 
 if TYPE_CHECKING:
@@ -224,6 +222,10 @@ class World:
         e = self._cache["bed_b"] - self._cache["bed_a"]
         self._cache["bed_e"] = _ro(e)
         self._cache["bed_ee"] = _ro(np.einsum("ij,ij->i", e, e))
+        # the same segments as contiguous columns, for the compiled loops (geometry.kernels)
+        self._cache["bed_cols"] = tuple(
+            _ro(v) for v in (sx[:-1], sz[:-1], sx[1:], sz[1:], e[:, 0], e[:, 1], self._cache["bed_ee"])
+        )
         self._cache["bed_list"] = (sx.tolist(), sz.tolist())  # plain floats for the scalar ray march
         self._cache["disc_arr"] = _ro(np.array(self.discs, float).reshape(-1, 3))
         # every candidate segment of a fan, stacked once: the seabed's, then each polygon's edges
@@ -359,11 +361,7 @@ class World:
             sizes = [r.size for r in rows]
             idx = np.concatenate(rows)
             io = np.repeat(np.array(owner, np.int64), sizes)
-            a, b = self._cache["seg_a"][idx], self._cache["seg_b"][idx]
-            near = _segments_points_distance(a, b, org[io]) <= max_range
-            a, b, io = a[near], b[near], io[near]
-            if a.shape[0]:
-                best = np.minimum(best, _fans_segments(org, first, step, count, a, b, io))
+            best = np.minimum(best, self._fans_hits(org, first, step, count, max_range, idx, io))
         discs = self._cache["disc_arr"]
         if discs.shape[0]:
             for i in np.flatnonzero(~solid).tolist():
@@ -372,6 +370,41 @@ class World:
                 best[i] = np.minimum(best[i], _ray_discs(org[i], d, discs))
         best[best > max_range] = np.inf
         return best
+
+    def _fans_hits(
+        self,
+        org: np.ndarray,
+        first: np.ndarray,
+        step: float,
+        count: int,
+        max_range: float,
+        idx: np.ndarray,
+        io: np.ndarray,
+    ) -> np.ndarray:
+        """:func:`._fans_segments` of the candidate segments ``idx`` of fans ``io`` nearer than
+        ``max_range`` to their origins, the pair loops compiled (:mod:`._kernels`, the same
+        arithmetic): the segments' subtended beam ranges and the beams' directions in numpy."""
+        k = kernels()
+        sa, sb = self._cache["seg_a"], self._cache["seg_b"]
+        ax, az, bx, bz = sa[idx, 0], sa[idx, 1], sb[idx, 0], sb[idx, 1]
+        near = k.segments_points_distance(ax, az, bx, bz, org[io, 0], org[io, 1]) <= max_range
+        ax, az, bx, bz, io = ax[near], az[near], bx[near], bz[near], io[near]
+        best = np.full((org.shape[0], count), np.inf)
+        if not io.size:
+            return best
+        ox, oz, fj = org[io, 0], org[io, 1], first[io]
+        pa = np.arctan2(oz - az, ax - ox)  # angle in the pitch convention
+        pb = np.arctan2(oz - bz, bx - ox)
+        lo, hi = np.minimum(pa, pb), np.maximum(pa, pb)
+        wraps = hi - lo > np.pi  # straddles the branch cut: test every beam
+        ilo = np.where(wraps, 0, np.floor((fj - hi) / step) - 1)
+        ihi = np.where(wraps, count - 1, np.ceil((fj - lo) / step) + 1)
+        ilo = np.clip(ilo, 0, count - 1).astype(np.int64)
+        ihi = np.clip(ihi, -1, count - 1).astype(np.int64)
+        ang = first[:, None] - step * np.arange(count)[None, :]
+        return k.fans_segments_min(
+            org[:, 0].copy(), org[:, 1].copy(), ax, az, bx, bz, io, ilo, ihi, np.cos(ang), np.sin(ang), best
+        )
 
     def altimeter(self, state: np.ndarray, max_range: float = 1000.0) -> float | None:
         """Sonar altimeter: range from O_B down the body Z axis (sin theta, cos theta), Eq. (25).
@@ -407,12 +440,12 @@ class World:
                 float(min(ox[easy].min(), xe.min())) - self._cache["dx"],
                 float(max(ox[easy].max(), xe.max())) + self._cache["dx"],
             )
-            j = slice(i0, max(i0, i1 - 1))
-            a, b = self._cache["bed_a"][j], self._cache["bed_b"][j]
-            if a.shape[0]:
-                o = np.column_stack([ox[easy], oz[easy]])
-                d = np.column_stack([dx[easy], dz[easy]])
-                best[easy] = _rays_segments(o, d, a, b)
+            j1 = max(i0, i1 - 1)
+            if j1 > i0:
+                ax, az, bx, bz = self._cache["bed_cols"][:4]
+                best[easy] = kernels().rays_segments_min(
+                    ax, az, bx, bz, i0, j1, ox[easy], oz[easy], dx[easy], dz[easy]
+                )
         # an easy ray needs the per-ray code only near a wreck (its box nearer than the seabed
         # hit; np.hypot and math.hypot may differ in the last bit, hence the margin) or a disc
         thr = np.minimum(best, max_range)
@@ -511,10 +544,10 @@ class World:
         # lowest start is the start of the lowest x - reach (and the highest end likewise)
         i0 = self._seabed_slice(float(np.min(px - reach)), 0.0)[0]
         i1 = self._seabed_slice(0.0, float(np.max(px + reach)))[1]
-        j = slice(i0, max(i0, i1 - 1))
-        a = self._cache["bed_a"][j]
-        if a.size:
-            dbed = _points_distance_pre(a, self._cache["bed_e"][j], self._cache["bed_ee"][j], P).min(axis=1)
+        j1 = max(i0, i1 - 1)
+        if j1 > i0:
+            ax, az, _, _, ex, ez, ee = self._cache["bed_cols"]
+            dbed = kernels().points_segments_min(ax, az, ex, ez, ee, i0, j1, P[:, 0].copy(), P[:, 1].copy())
         else:
             dbed = np.abs(gap)
         out = np.where(gap >= 0, dbed, -dbed)
