@@ -155,3 +155,284 @@ def greedy_containers(x, z, r):
             kept[nk] = i
             nk += 1
     return keep
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _box_hypot_within(x0, x1, z0, z1, px, pz, thr):
+    """``_box_distance(box, px, pz) <= thr`` as CPython decides it (its ``math.hypot``): libm's
+    hypot, and CPython's where the two could disagree (within 1e-12 relative of ``thr``)."""
+    dx = max(max(x0 - px, 0.0), px - x1)
+    dz = max(max(z0 - pz, 0.0), pz - z1)
+    h = math.hypot(dx, dz)
+    if abs(h - thr) <= 1e-12 * abs(thr):
+        h = _python_hypot(dx, dz)
+    return h <= thr
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _edges_point_min(sax, saz, sbx, sbz, lo, hi, x, z):
+    """min over the polygon edges lo <= j < hi of the point's distance (``_points_distance_pre``
+    with e = b - a, ee = e . e)."""
+    best = math.inf
+    for j in range(lo, hi):
+        ex = sbx[j] - sax[j]
+        ez = sbz[j] - saz[j]
+        ee = ex * ex + ez * ez
+        wx = x - sax[j]
+        wz = z - saz[j]
+        s = (wx * ex + wz * ez) / ee
+        if s < 0.0:
+            s = 0.0
+        elif s > 1.0:
+            s = 1.0
+        if not (ee > 0.0):
+            s = 0.0
+        d = math.hypot(x - (sax[j] + s * ex), z - (saz[j] + s * ez))
+        if d < best:
+            best = d
+    return best
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _inside_edges(sax, saz, sbx, sbz, lo, hi, x, z):
+    """``_inside_polygon``: the even-odd crossing test over the edges lo <= j < hi."""
+    cnt = 0
+    for j in range(lo, hi):
+        z0, z1 = saz[j], sbz[j]
+        if (z0 > z) != (z1 > z):
+            xi = sax[j] + (z - z0) * (sbx[j] - sax[j]) / (z1 - z0)
+            if x < xi:
+                cnt += 1
+    return cnt % 2 == 1
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def clearances(px, pz, gap, j0, j1, ax, az, ex, ez, ee, sax, saz, sbx, sbz, poly_lo, poly_hi, boxes):
+    """``World.clearances`` before the discs and the radius: the signed seabed distance over the
+    union slice j0 <= j < j1 (|gap| where it is empty), then each polygon whose box is within it
+    (np.hypot's box distance), its edges' distance, negative inside."""
+    n = px.size
+    out = np.empty(n)
+    for k in range(n):
+        x, z = px[k], pz[k]
+        if j1 > j0:
+            d = math.inf
+            for j in range(j0, j1):
+                wx = x - ax[j]
+                wz = z - az[j]
+                s = (wx * ex[j] + wz * ez[j]) / ee[j]
+                if s < 0.0:
+                    s = 0.0
+                elif s > 1.0:
+                    s = 1.0
+                if not (ee[j] > 0.0):
+                    s = 0.0
+                dj = math.hypot(x - (ax[j] + s * ex[j]), z - (az[j] + s * ez[j]))
+                if dj < d:
+                    d = dj
+        else:
+            d = abs(gap[k])
+        o = d if gap[k] >= 0 else -d
+        for p in range(poly_lo.size):
+            bx = max(max(boxes[p, 0] - x, 0.0), x - boxes[p, 1])
+            bz = max(max(boxes[p, 2] - z, 0.0), z - boxes[p, 3])
+            if math.hypot(bx, bz) <= o:
+                dp = _edges_point_min(sax, saz, sbx, sbz, poly_lo[p], poly_hi[p], x, z)
+                if _inside_edges(sax, saz, sbx, sbz, poly_lo[p], poly_hi[p], x, z):
+                    dp = -dp
+                if dp < o:
+                    o = dp
+        out[k] = o
+    return out
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _ray_edges_min(sax, saz, sbx, sbz, lo, hi, ox, oz, dx, dz, max_range, best):
+    """min(best, the ray's first hit on the edges lo <= j < hi nearer than max_range to o):
+    ``_ray_segments`` on the edges ``_segment_point_distance`` keeps."""
+    for j in range(lo, hi):
+        ex = sbx[j] - sax[j]
+        ez = sbz[j] - saz[j]
+        wx = ox - sax[j]
+        wz = oz - saz[j]
+        ee = ex * ex + ez * ez
+        s = (wx * ex + wz * ez) / ee
+        if s < 0.0:
+            s = 0.0
+        elif s > 1.0:
+            s = 1.0
+        if not (ee > 0.0):
+            s = 0.0
+        if not (math.hypot(ox - (sax[j] + s * ex), oz - (saz[j] + s * ez)) <= max_range):
+            continue
+        rx = sax[j] - ox
+        rz = saz[j] - oz
+        denom = dx * ez - dz * ex
+        t = (rx * ez - rz * ex) / denom
+        u = (rx * dz - rz * dx) / denom
+        if denom != 0.0 and t >= 0.0 and u >= 0.0 and u <= 1.0 and t < best:
+            best = t
+    return best
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def altimeters(
+    ox, oz, dx, dz, j0, j1, ax, az, bx, bz, sax, saz, sbx, sbz, poly_lo, poly_hi, boxes, max_range
+):
+    """``World.altimeters`` of rays that start above the seabed pointing down, in a world without
+    discs: the seabed hit over the union slice j0 <= j < j1, then, where a wreck's box is nearer
+    than it (np.hypot, with the 1e-12 margin), ``World._ray_solids``' polygon tests; NaN where
+    nothing is hit within max_range."""
+    n = ox.size
+    out = np.empty(n)
+    for k in range(n):
+        best = math.inf
+        for j in range(j0, j1):
+            ex = bx[j] - ax[j]
+            ez = bz[j] - az[j]
+            rx = ax[j] - ox[k]
+            rz = az[j] - oz[k]
+            denom = dx[k] * ez - dz[k] * ex
+            t = (rx * ez - rz * ex) / denom
+            s = (rx * dz[k] - rz * dx[k]) / denom
+            if denom != 0.0 and t >= 0.0 and s >= 0.0 and s <= 1.0 and t < best:
+                best = t
+        thr = min(best, max_range)
+        slow = False
+        for p in range(poly_lo.size):
+            hx = max(max(boxes[p, 0] - ox[k], 0.0), ox[k] - boxes[p, 1])
+            hz = max(max(boxes[p, 2] - oz[k], 0.0), oz[k] - boxes[p, 3])
+            if math.hypot(hx, hz) * (1.0 - 1e-12) <= thr:
+                slow = True
+        if slow:
+            for p in range(poly_lo.size):
+                lim = min(best, max_range)
+                if _box_hypot_within(boxes[p, 0], boxes[p, 1], boxes[p, 2], boxes[p, 3], ox[k], oz[k], lim):
+                    best = _ray_edges_min(
+                        sax,
+                        saz,
+                        sbx,
+                        sbz,
+                        poly_lo[p],
+                        poly_hi[p],
+                        ox[k],
+                        oz[k],
+                        dx[k],
+                        dz[k],
+                        max_range,
+                        best,
+                    )
+        out[k] = best if best <= max_range else np.nan
+    return out
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def fan_casts(
+    ox,
+    oz,
+    first,
+    solid,
+    step,
+    count,
+    max_range,
+    grid_x0,
+    grid_dx,
+    zmin,
+    sax,
+    saz,
+    sbx,
+    sbz,
+    poly_sel,
+    poly_lo,
+    poly_hi,
+):
+    """``World.fan_casts`` in a world without discs: per fan from (ox, oz)_i (0 where it starts in
+    solid), its seabed segments (``_seabed_slice`` of x +- max_range, those reaching oz +
+    max_range) and the polygons ``poly_sel[i]`` selects, those nearer than max_range to the
+    origin, each against the beams of the angle it subtends plus one either side
+    (``_fans_segments``' arithmetic); inf where nothing is hit within max_range."""
+    m = ox.size
+    nseg_bed = zmin.size
+    n = nseg_bed + 1  # grid points
+    best = np.full((m, count), np.inf)
+    for i in range(m):
+        if solid[i]:
+            best[i, :] = 0.0
+            continue
+        x, z, fj = ox[i], oz[i], first[i]
+        lo_x, hi_x = x - max_range, x + max_range
+        i0 = int(max(0, min(n - 1, math.floor((lo_x - grid_x0) / grid_dx))))
+        i1 = int(max(0, min(n, math.ceil((hi_x - grid_x0) / grid_dx) + 2)))
+        cosb = np.empty(count)
+        sinb = np.empty(count)
+        done = np.zeros(count, np.bool_)
+        for part in range(poly_lo.size + 1):
+            if part == 0:
+                if i1 - i0 < 2:
+                    continue
+                lo, hi = i0, i1 - 1
+            else:
+                if not poly_sel[i, part - 1]:
+                    continue
+                lo, hi = poly_lo[part - 1], poly_hi[part - 1]
+            for j in range(lo, hi):
+                if part == 0 and not (zmin[j] <= z + max_range):
+                    continue
+                ax, az, bx, bz = sax[j], saz[j], sbx[j], sbz[j]
+                ex = bx - ax
+                ez = bz - az
+                wx = x - ax
+                wz = z - az
+                ee = ex * ex + ez * ez
+                s = (wx * ex + wz * ez) / ee
+                if s < 0.0:
+                    s = 0.0
+                elif s > 1.0:
+                    s = 1.0
+                if not (ee > 0.0):
+                    s = 0.0
+                if not (math.hypot(x - (ax + s * ex), z - (az + s * ez)) <= max_range):
+                    continue
+                pa = math.atan2(z - az, ax - x)
+                pb = math.atan2(z - bz, bx - x)
+                plo, phi = min(pa, pb), max(pa, pb)
+                if phi - plo > math.pi:
+                    blo, bhi = 0, count - 1
+                else:
+                    flo = min(max(np.floor((fj - phi) / step) - 1.0, 0.0), count - 1.0)
+                    fhi = min(max(np.ceil((fj - plo) / step) + 1.0, -1.0), count - 1.0)
+                    blo, bhi = int(flo), int(fhi)
+                rx = ax - x
+                rz = az - z
+                for b in range(blo, bhi + 1):
+                    if not done[b]:
+                        ang = fj - step * b
+                        cosb[b] = math.cos(ang)
+                        sinb[b] = math.sin(ang)
+                        done[b] = True
+                    ddx = cosb[b]
+                    ddz = -sinb[b]
+                    denom = ddx * ez - ddz * ex
+                    t = (rx * ez - rz * ex) / denom
+                    u = (rx * ddz - rz * ddx) / denom
+                    if denom != 0.0 and t >= 0.0 and u >= 0.0 and u <= 1.0 and t < best[i, b]:
+                        best[i, b] = t
+        for b in range(count):
+            if best[i, b] > max_range:
+                best[i, b] = np.inf
+    return best
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def hit_points(hx, hz, th, angles, r, valid):
+    """``MultibeamSonar.scans``' hit points: head + r (cos a, -sin a), a = theta + beta_i, where a
+    beam is valid; NaN elsewhere."""
+    m, n = r.shape
+    pts = np.full((m, n, 2), np.nan)
+    for i in range(m):
+        for b in range(n):
+            if valid[i, b]:
+                a = th[i] + angles[b]
+                pts[i, b, 0] = hx[i] + r[i, b] * math.cos(a)
+                pts[i, b, 1] = hz[i] + r[i, b] * -math.sin(a)
+    return pts

@@ -190,15 +190,12 @@ class MultibeamSonar:
         heads = np.array([self.head(st) for st in S])
         th = S[:, 2]
         r = world.fan_casts(heads, th + self.half_swath, self.beam_step, self.beam_count, self.max_range)
-        a = th[:, None] + self.angles[None, :]
         valid = r < self.max_range
         ranges = np.where(valid, r, self.max_range)
         # the hit points of every fan at once: o + r d where valid (as :meth:`scan`), NaN elsewhere
-        pts_all = np.full((*r.shape, 2), np.nan)
-        fan, beam = np.nonzero(valid)
-        rv, av = r[fan, beam], a[fan, beam]
-        pts_all[fan, beam, 0] = heads[fan, 0] + rv * np.cos(av)
-        pts_all[fan, beam, 1] = heads[fan, 1] + rv * -np.sin(av)
+        pts_all = kernels().hit_points(
+            heads[:, 0].copy(), heads[:, 1].copy(), th.copy(), self.angles, r, valid
+        )
         out = []
         tol = self.options.level_tol
         for i, runs in enumerate(_fan_runs(valid, pts_all, self.options)):

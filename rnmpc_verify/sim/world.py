@@ -39,10 +39,8 @@ from .geometry import (
     _box_distance,
     _fan_segments,
     _inside_polygon,
-    _inside_polygons,
     _march_seabed,
     _point_distance_pre,
-    _points_distance_pre,
     _ray_discs,
     _ray_segments,
     _segment_point_distance,
@@ -238,6 +236,14 @@ class World:
             (box, np.arange(nb + starts[k], nb + starts[k + 1]))
             for k, (_, _, box) in enumerate(self._cache["poly_edges"])
         )
+        # the compiled loops' view (geometry.kernels): segment columns, each polygon's rows and box
+        sa, sb = self._cache["seg_a"], self._cache["seg_b"]
+        self._cache["seg_cols"] = tuple(_ro(v) for v in (sa[:, 0], sa[:, 1], sb[:, 0], sb[:, 1]))
+        self._cache["poly_lo"] = _ro(np.asarray(nb + starts[:-1], np.int64))
+        self._cache["poly_hi"] = _ro(np.asarray(nb + starts[1:], np.int64))
+        self._cache["poly_box"] = _ro(
+            np.array([box for _, _, box in self._cache["poly_edges"]], float).reshape(-1, 4)
+        )
 
     # ------------------------------------------------------------------ seabed helpers
     def seabed_depth(self, x: np.ndarray | float) -> np.ndarray:
@@ -340,8 +346,30 @@ class World:
         org = np.asarray(origins, float).reshape(-1, 2)
         first = np.asarray(first_angles, float).reshape(-1)
         m = org.shape[0]
-        best = np.full((m, count), np.inf)
         solid = org[:, 1] >= np.interp(org[:, 0], self.seabed_x, self.seabed_z)
+        if not self.discs:  # the whole cast compiled (geometry.kernels), the same numbers
+            boxes = [box for _, _, box in self._cache["poly_edges"]]
+            sel = np.array(
+                [[_box_distance(b, float(x), float(z)) <= max_range for b in boxes] for x, z in org.tolist()],
+                np.bool_,
+            ).reshape(m, len(boxes))
+            return kernels().fan_casts(
+                org[:, 0].copy(),
+                org[:, 1].copy(),
+                first,
+                solid,
+                float(step),
+                int(count),
+                float(max_range),
+                float(self.seabed_x[0]),
+                self._cache["dx"],
+                self._cache["bed_zmin"],
+                *self._cache["seg_cols"],
+                sel,
+                self._cache["poly_lo"],
+                self._cache["poly_hi"],
+            )
+        best = np.full((m, count), np.inf)
         rows: list[np.ndarray] = []
         owner: list[int] = []
         zmin = self._cache["bed_zmin"]
@@ -433,6 +461,26 @@ class World:
         dx = np.array([math.sin(float(v)) for v in S[:, 2]])
         dz = np.array([math.cos(float(v)) for v in S[:, 2]])
         easy = (dz > 0) & (oz < np.interp(ox, self.seabed_x, self.seabed_z))
+        if not self.discs and np.all(easy):  # compiled (geometry.kernels), the same numbers
+            xe = ox + max_range * dx
+            i0, i1 = self._seabed_slice(
+                float(min(ox.min(), xe.min())) - self._cache["dx"],
+                float(max(ox.max(), xe.max())) + self._cache["dx"],
+            )
+            return kernels().altimeters(
+                ox.copy(),
+                oz.copy(),
+                dx,
+                dz,
+                i0,
+                max(i0, i1 - 1),
+                *self._cache["bed_cols"][:4],
+                *self._cache["seg_cols"],
+                self._cache["poly_lo"],
+                self._cache["poly_hi"],
+                self._cache["poly_box"],
+                float(max_range),
+            )
         best = np.full(n, np.inf)
         if np.any(easy):
             xe = ox[easy] + max_range * dx[easy]
@@ -544,24 +592,25 @@ class World:
         # lowest start is the start of the lowest x - reach (and the highest end likewise)
         i0 = self._seabed_slice(float(np.min(px - reach)), 0.0)[0]
         i1 = self._seabed_slice(0.0, float(np.max(px + reach)))[1]
-        j1 = max(i0, i1 - 1)
-        if j1 > i0:
-            ax, az, _, _, ex, ez, ee = self._cache["bed_cols"]
-            dbed = kernels().points_segments_min(ax, az, ex, ez, ee, i0, j1, P[:, 0].copy(), P[:, 1].copy())
-        else:
-            dbed = np.abs(gap)
-        out = np.where(gap >= 0, dbed, -dbed)
-        for poly, eb, box in self._cache["poly_edges"]:
-            x0, x1, z0, z1 = box
-            bd = np.hypot(
-                np.maximum(np.maximum(x0 - px, 0.0), px - x1), np.maximum(np.maximum(z0 - pz, 0.0), pz - z1)
-            )
-            sel = np.flatnonzero(bd <= out)  # the box bounds the distance from below
-            if sel.size:
-                e = eb - poly
-                dp = _points_distance_pre(poly, e, np.einsum("ij,ij->i", e, e), P[sel]).min(axis=1)
-                dp = np.where(_inside_polygons(poly, P[sel]), -dp, dp)
-                out[sel] = np.minimum(out[sel], dp)
+        ax, az, _, _, ex, ez, ee = self._cache["bed_cols"]
+        # seabed over the union slice (|gap| where it is empty), then each polygon whose box is
+        # within the distance so far (the box bounds the distance from below), negative inside
+        out = kernels().clearances(
+            px.copy(),
+            pz.copy(),
+            gap,
+            i0,
+            max(i0, i1 - 1),
+            ax,
+            az,
+            ex,
+            ez,
+            ee,
+            *self._cache["seg_cols"],
+            self._cache["poly_lo"],
+            self._cache["poly_hi"],
+            self._cache["poly_box"],
+        )
         for k in range(P.shape[0] if self.discs else 0):
             for cx, cz, r in self.discs:
                 out[k] = min(out[k], math.hypot(px[k] - cx, pz[k] - cz) - r)
