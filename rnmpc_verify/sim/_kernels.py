@@ -436,3 +436,119 @@ def hit_points(hx, hz, th, angles, r, valid):
                 pts[i, b, 0] = hx[i] + r[i, b] * math.cos(a)
                 pts[i, b, 1] = hz[i] + r[i, b] * -math.sin(a)
     return pts
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _field(th, u, q, w):
+    """x_dot of Eq. (2), as ``model.continuous()`` lambdified: [u cos + w sin, -u sin + w cos, q]."""
+    c = math.cos(th)
+    s = math.sin(th)
+    return u * c + w * s, -u * s + w * c, q
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _rk4(x0, z0, th0, u0, u1, h, wa, wm, wb):
+    """One RK4 step of length h with the heave wa at its start, wm at its middle, wb at its end
+    (``plant.rk4_steps``' arithmetic, term by term)."""
+    a0, a1, a2 = _field(th0, u0, u1, wa)
+    b0, b1, b2 = _field(th0 + 0.5 * h * a2, u0, u1, wm)
+    c0, c1, c2 = _field(th0 + 0.5 * h * b2, u0, u1, wm)
+    d0, d1, d2 = _field(th0 + h * c2, u0, u1, wb)
+    return (
+        x0 + (h / 6.0) * (a0 + 2 * b0 + 2 * c0 + d0),
+        z0 + (h / 6.0) * (a1 + 2 * b1 + 2 * c1 + d1),
+        th0 + (h / 6.0) * (a2 + 2 * b2 + 2 * c2 + d2),
+    )
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _heave(kind, amp, period, phase, kt, kd, kw, rudder_max, tau, t):
+    """``Disturbance._scalar`` of the continuous kinds: 0 constant, 1 sinusoid, 2 heave_dynamics
+    (t within the schedule: the caller checks)."""
+    if kind == 0:
+        return amp
+    if kind == 1:
+        return amp * math.sin(2 * math.pi * t / period + phase)
+    k = np.searchsorted(kt, t, side="right") - 1
+    k = min(max(k, 0), kd.size - 1)
+    w_inf = amp * kd[k] / rudder_max
+    return w_inf + (kw[k] - w_inf) * math.exp(-(t - kt[k]) / tau)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def rk4_continuous(x0, z0, th0, u0, u1, ts, h, kind, amp, period, phase, kt, kd, kw, rudder_max, tau):
+    """``plant.rk4_steps`` for a continuous heave kind: the states after each step from ts[i]."""
+    out = np.empty((ts.size, 3))
+    for i in range(ts.size):
+        t = ts[i]
+        wm = _heave(kind, amp, period, phase, kt, kd, kw, rudder_max, tau, t + 0.5 * h)
+        wa = _heave(kind, amp, period, phase, kt, kd, kw, rudder_max, tau, t)
+        wb = _heave(kind, amp, period, phase, kt, kd, kw, rudder_max, tau, t + h)
+        x0, z0, th0 = _rk4(x0, z0, th0, u0, u1, h, wa, wm, wb)
+        out[i, 0], out[i, 1], out[i, 2] = x0, z0, th0
+    return out
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def rk4_held(x0, z0, th0, u0, u1, hs, ws, emit):
+    """``plant._piecewise_steps``' pieces: RK4 over hs[i] with w held at ws[i]; the state after
+    each piece with emit[i] (a plant step's end)."""
+    out = np.empty((int(np.sum(emit)), 3))
+    r = 0
+    for i in range(hs.size):
+        x0, z0, th0 = _rk4(x0, z0, th0, u0, u1, hs[i], ws[i], ws[i], ws[i])
+        if emit[i]:
+            out[r, 0], out[r, 1], out[r, 2] = x0, z0, th0
+            r += 1
+    return out
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def fan_runs_circles(valid, pts, split, level_tol, two):
+    """``_fan_runs`` (no ``max_circle_radius``) and each run's ``_covering_circle``: rows (fan,
+    start, stop) and (x_o, z_o, r_o), fans and their runs in order. ``split`` < 0: no splitting.
+    ``two`` is 2.0 passed at run time, so that (28)'s squares are libm's pow as numpy's scalar
+    ``** 2`` computes them (a constant exponent would be compiled to x * x, not the same bits)."""
+    m, n = valid.shape
+    runs = np.empty((m * n, 3), np.int64)
+    circ = np.empty((m * n, 3))
+    nr = 0
+    for f in range(m):
+        b = 0
+        while b < n:
+            if not valid[f, b]:
+                b += 1
+                continue
+            a = b
+            while b < n and valid[f, b]:
+                b += 1
+            # the run [a, b), cut where neighbouring hit points are more than split apart
+            a2 = a
+            for c in range(a + 1, b + 1):
+                cut = c == b
+                if not cut and split >= 0 and b - a >= 2:
+                    dx = pts[f, c, 0] - pts[f, c - 1, 0]
+                    dz = pts[f, c, 1] - pts[f, c - 1, 1]
+                    cut = math.hypot(dx, dz) > split
+                if cut:
+                    if c - a2 >= 2:
+                        xa, za = pts[f, a2, 0], pts[f, a2, 1]
+                        xe, ze = pts[f, c - 1, 0], pts[f, c - 1, 1]
+                        dzr = ze - za
+                        if abs(dzr) <= level_tol:
+                            xo, zo = 0.5 * (xa + xe), za  # (26)
+                        else:
+                            xo = xa if za < ze else xe  # (27)
+                            zo = (math.pow(xo - xe, two) - math.pow(xo - xa, two)) / (2.0 * dzr) + 0.5 * (
+                                ze + za
+                            )
+                        r = -math.inf
+                        for i in range(a2, c):
+                            d = math.hypot(pts[f, i, 0] - xo, pts[f, i, 1] - zo)
+                            if d > r:
+                                r = d
+                        runs[nr, 0], runs[nr, 1], runs[nr, 2] = f, a2, c
+                        circ[nr, 0], circ[nr, 1], circ[nr, 2] = xo, zo, r
+                        nr += 1
+                    a2 = c
+    return runs[:nr], circ[:nr]

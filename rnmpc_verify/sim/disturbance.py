@@ -182,6 +182,10 @@ class Disturbance:
         w_inf = a * self._knots_delta[k] / RUDDER_MAX
         return w_inf + (self._knots_w[k] - w_inf) * math.exp(-(t - kt[k]) / HEAVE_TIME_CONSTANT)
 
+    def defined_until(self) -> float:
+        """The last time w(t) is defined at (the heave-dynamics schedule's end; inf otherwise)."""
+        return self._knots_t[-1] if self.kind == "heave_dynamics" else math.inf
+
     @property
     def piecewise_constant(self) -> bool:
         """Whether w(t) is constant between the times of :meth:`jumps` (the plant then holds it
@@ -203,7 +207,14 @@ class Disturbance:
         if self.kind == "sequence":
             lo = max(1, math.floor(t0 / self.dt) + 1)
             hi = len(self.values) - 1
-            return tuple(k * self.dt for k in range(lo, hi + 1) if t0 < k * self.dt < t1)
+            seq = []
+            for k in range(lo, hi + 1):
+                b = k * self.dt
+                if b >= t1:
+                    break  # k dt only grows with k (rounding is monotone): none later is inside
+                if t0 < b:
+                    seq.append(b)
+            return tuple(seq)
         return ()
 
     def rudder(self, t: float | np.ndarray) -> np.ndarray:

@@ -25,7 +25,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import sympy as sp
 
-from .disturbance import Disturbance
+from .disturbance import HEAVE_TIME_CONSTANT, RUDDER_MAX, Disturbance
+from .geometry import kernels
 
 if TYPE_CHECKING:
     from ..design import Design
@@ -34,6 +35,9 @@ __all__ = ["INPUT_TOL", "rk4_step", "rk4_steps", "chord_distance", "chord_distan
 
 #: tolerance on the input bounds before an input counts as a violation (absolute)
 INPUT_TOL = 1e-7
+#: the continuous heave kinds the compiled RK4 evaluates itself (``_kernels._heave``)
+_KINDS = {"constant": 0, "sinusoid": 1, "heave_dynamics": 2}
+_NONE = np.zeros(1)
 #: a heave switch closer than this fraction of the plant step to the step's ends is not split off
 JUMP_MERGE = 1e-9
 
@@ -67,6 +71,28 @@ def rk4_steps(
     f = _scalar_field()
     if isinstance(w, Disturbance) and w.piecewise_constant:
         return _piecewise_steps(f, x, u, w, ts, h)
+    if isinstance(w, Disturbance) and ts and w.kind in _KINDS and w.defined_until() >= ts[-1] + h:
+        # compiled (geometry.kernels): the same arithmetic, the heave by its own closed form
+        kt, kd, kw = (w._kt, w._kd, w._kw) if w.kind == "heave_dynamics" else (_NONE, _NONE, _NONE)
+        xs = kernels().rk4_continuous(
+            float(x[0]),
+            float(x[1]),
+            float(x[2]),
+            float(u[0]),
+            float(u[1]),
+            np.asarray(ts, float),
+            float(h),
+            _KINDS[w.kind],
+            float(w.amplitude),
+            float(w.period),
+            float(w.phase),
+            kt,
+            kd,
+            kw,
+            RUDDER_MAX,
+            HEAVE_TIME_CONSTANT,
+        )
+        return [tuple(r) for r in xs.tolist()]
     if isinstance(w, Disturbance):
         w = w._scalar  # the profile at a float, without the array dispatch of __call__
     u0, u1 = float(u[0]), float(u[1])
@@ -107,18 +133,30 @@ def _piecewise_steps(
 ) -> list[tuple[float, float, float]]:
     """:func:`rk4_steps` for a piecewise-constant profile: each step split at the profile's
     switches inside it, each piece integrated with its own constant w (module doc)."""
-    u0, u1 = float(u[0]), float(u[1])
-    x0, z0, th0 = float(x[0]), float(x[1]), float(x[2])
     tol = JUMP_MERGE * h
-    out = []
+    hs: list[float] = []
+    ws: list[float] = []
+    emit: list[bool] = []
     for t in ts:
         cuts = [b for b in w.jumps(t, t + h) if t + tol < b < t + h - tol]
         ends = [t, *cuts, t + h]
         for a, b in zip(ends, ends[1:], strict=False):
-            hp = h if not cuts else b - a
-            x0, z0, th0 = _held_step(f, x0, z0, th0, u0, u1, w._scalar(0.5 * (a + b)), hp)
-        out.append((x0, z0, th0))
-    return out
+            hs.append(h if not cuts else b - a)
+            ws.append(w._scalar(0.5 * (a + b)))
+            emit.append(False)
+        emit[-1] = True
+    # each piece one RK4 step with w held (_held_step's arithmetic, compiled: geometry.kernels)
+    xs = kernels().rk4_held(
+        float(x[0]),
+        float(x[1]),
+        float(x[2]),
+        float(u[0]),
+        float(u[1]),
+        np.array(hs, float),
+        np.array(ws, float),
+        np.array(emit, np.bool_),
+    )
+    return [tuple(r) for r in xs.tolist()]
 
 
 def chord_distance(p0: np.ndarray, p1: np.ndarray, c: np.ndarray) -> tuple[float, float]:

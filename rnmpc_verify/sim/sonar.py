@@ -196,13 +196,24 @@ class MultibeamSonar:
         pts_all = kernels().hit_points(
             heads[:, 0].copy(), heads[:, 1].copy(), th.copy(), self.angles, r, valid
         )
-        out = []
-        tol = self.options.level_tol
-        for i, runs in enumerate(_fan_runs(valid, pts_all, self.options)):
-            pts = pts_all[i]
-            circles = tuple(_covering_circle(pts[a0:b0], tol) for a0, b0 in runs)
-            out.append(Scan(float(ts[i]), S[i].copy(), ranges[i], valid[i], pts, runs, circles))
-        return out
+        o = self.options
+        if o.max_circle_radius is not None:  # bisected runs: the numpy path
+            out = []
+            for i, runs in enumerate(_fan_runs(valid, pts_all, o)):
+                pts = pts_all[i]
+                circles = tuple(_covering_circle(pts[a0:b0], o.level_tol) for a0, b0 in runs)
+                out.append(Scan(float(ts[i]), S[i].copy(), ranges[i], valid[i], pts, runs, circles))
+            return out
+        split = -1.0 if o.split_distance is None else float(o.split_distance)
+        rr, cc = kernels().fan_runs_circles(valid, pts_all, split, float(o.level_tol), 2.0)
+        per: list[tuple[list[tuple[int, int]], list[Circle]]] = [([], []) for _ in range(S.shape[0])]
+        for (f, a0, b0), (xo, zo, ro) in zip(rr.tolist(), cc.tolist(), strict=True):
+            per[f][0].append((a0, b0))
+            per[f][1].append(Circle(xo, zo, ro))
+        return [
+            Scan(float(ts[i]), S[i].copy(), ranges[i], valid[i], pts_all[i], tuple(runs), tuple(circles))
+            for i, (runs, circles) in enumerate(per)
+        ]
 
 
 def obstacle_runs(

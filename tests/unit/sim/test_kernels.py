@@ -115,3 +115,77 @@ def test_greedy_containers_is_the_pairwise_loop():
                 kept.append(i)
         got = K.greedy_containers(c[:, 0].copy(), c[:, 1].copy(), c[:, 2].copy())
         assert np.flatnonzero(got).tolist() == kept
+
+
+def test_compiled_field_is_the_lambdified_model():
+    """The compiled x_dot of Eq. (2) is model.continuous() lambdified, bit for bit."""
+    from rnmpc_verify.sim._kernels import _field
+    from rnmpc_verify.sim.plant import _scalar_field
+
+    f = _scalar_field()
+    g = np.random.default_rng(16)
+    for th, u, q, w in g.normal(size=(5000, 4)) * [1.0, 10.0, 0.1, 2.0]:
+        assert tuple(_field(th, u, q, w)) == tuple(f(0.0, 0.0, th, u, q, w))
+
+
+def test_rk4_held_is_the_held_step_chain():
+    from rnmpc_verify.sim.plant import _held_step, _scalar_field
+
+    f = _scalar_field()
+    g = np.random.default_rng(17)
+    for _ in range(50):
+        x = (float(g.uniform(0, 5000)), float(g.uniform(900, 1400)), float(g.uniform(-0.6, 0.6)))
+        u = (float(g.uniform(0, 20)), float(g.uniform(-0.1, 0.1)))
+        n = int(g.integers(1, 30))
+        hs, ws, emit = g.uniform(0.001, 0.05, n), g.uniform(-2, 2, n), g.uniform(size=n) < 0.6
+        emit[-1] = True
+        want, s = [], x
+        for h, w, e in zip(hs, ws, emit, strict=True):
+            s = _held_step(f, *s, *u, float(w), float(h))
+            if e:
+                want.append(s)
+        got = K.rk4_held(*x, *u, hs, ws, emit)
+        assert [tuple(r) for r in got.tolist()] == want
+
+
+def test_numpys_transcendentals_are_the_kernels():
+    """The kernels take cos, sin and arctan2 from libm, as numpy does on this machine's kind
+    (x86-64 without AVX-512): were that to change, the trajectories would no longer be the same
+    bits as the numpy code's, and this says so."""
+    from numba import njit
+
+    @njit
+    def libm(a, b):
+        c, s, t = np.empty(a.size), np.empty(a.size), np.empty(a.size)
+        for i in range(a.size):
+            c[i], s[i], t[i] = math.cos(a[i]), math.sin(a[i]), math.atan2(a[i], b[i])
+        return c, s, t
+
+    g = np.random.default_rng(18)
+    a, b = g.uniform(-4, 4, 200_000), g.uniform(-2000, 2000, 200_000)
+    c, s, t = libm(a, b)
+    assert c.tobytes() == np.cos(a).tobytes()
+    assert s.tobytes() == np.sin(a).tobytes()
+    assert t.tobytes() == np.arctan2(a, b).tobytes()
+
+
+def test_fan_runs_circles_are_the_numpy_runs_and_circles():
+    """Runs, splits and covering circles (Eqs. 26-29) of random fans, level runs included."""
+    from rnmpc_verify.sim.sonar import SonarOptions, _covering_circle, _fan_runs
+
+    g = np.random.default_rng(19)
+    for t in range(200):
+        m, n = int(g.integers(1, 6)), int(g.integers(1, 80))
+        valid = g.uniform(size=(m, n)) < g.uniform(0.3, 1.0)
+        pts = np.cumsum(g.normal(size=(m, n, 2)) * g.choice([1.0, 8.0], size=(m, n, 1)), axis=1) + 1000.0
+        if t % 3 == 0:
+            pts[..., 1] = 1200.0  # level: Eq. (26)
+        pts[~valid] = np.nan
+        opt = SonarOptions(split_distance=None if t % 4 == 1 else 10.0)
+        want_runs = _fan_runs(valid, pts, opt)
+        want = [(f, a, b, _covering_circle(pts[f, a:b], opt.level_tol))
+                for f, runs in enumerate(want_runs) for a, b in runs]
+        split = -1.0 if opt.split_distance is None else opt.split_distance
+        rr, cc = K.fan_runs_circles(valid, pts, split, opt.level_tol, 2.0)
+        got = [(f, a, b, (x, z, r)) for (f, a, b), (x, z, r) in zip(rr.tolist(), cc.tolist(), strict=True)]
+        assert [(f, a, b, (c.x, c.z, c.radius)) for f, a, b, c in want] == got
