@@ -342,15 +342,16 @@ def fan_casts(
     saz,
     sbx,
     sbz,
-    poly_sel,
     poly_lo,
     poly_hi,
+    boxes,
 ):
     """``World.fan_casts`` in a world without discs: per fan from (ox, oz)_i (0 where it starts in
     solid), its seabed segments (``_seabed_slice`` of x +- max_range, those reaching oz +
-    max_range) and the polygons ``poly_sel[i]`` selects, those nearer than max_range to the
-    origin, each against the beams of the angle it subtends plus one either side
-    (``_fans_segments``' arithmetic); inf where nothing is hit within max_range."""
+    max_range) and the polygons whose box is within max_range (``_box_distance``, as CPython
+    decides it), those of their segments nearer than max_range to the origin, each against the
+    beams of the angle it subtends plus one either side (``_fans_segments``' arithmetic); inf
+    where nothing is hit within max_range."""
     m = ox.size
     nseg_bed = zmin.size
     n = nseg_bed + 1  # grid points
@@ -372,9 +373,10 @@ def fan_casts(
                     continue
                 lo, hi = i0, i1 - 1
             else:
-                if not poly_sel[i, part - 1]:
+                q = part - 1
+                if not _box_hypot_within(boxes[q, 0], boxes[q, 1], boxes[q, 2], boxes[q, 3], x, z, max_range):
                     continue
-                lo, hi = poly_lo[part - 1], poly_hi[part - 1]
+                lo, hi = poly_lo[q], poly_hi[q]
             for j in range(lo, hi):
                 if part == 0 and not (zmin[j] <= z + max_range):
                     continue
@@ -552,3 +554,31 @@ def fan_runs_circles(valid, pts, split, level_tol, two):
                         nr += 1
                     a2 = c
     return runs[:nr], circ[:nr]
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def first_waypoint_step(x0, z0, xs, zs, wx, wz, lx, lz, leg_len, rd):
+    """The first plant step j whose chord (x, z)_{j-1} -> (x, z)_j (from (x0, z0) for j = 0) may
+    reach the waypoint (wx, wz) or passes it by more than rd along its leg (lx, lz): ``_Run.
+    _waypoints``' tests, the chord's distance by libm's hypot with a 1e-12 relative margin
+    (CPython's decides there), the progress exactly; len(xs) where none."""
+    for j in range(xs.size):
+        x1, z1 = xs[j], zs[j]
+        ex, ez = x1 - x0, z1 - z0
+        ee = ex * ex + ez * ez
+        s = 0.0 if ee == 0 else min(1.0, max(0.0, ((wx - x0) * ex + (wz - z0) * ez) / ee))
+        d = math.hypot(wx - (x0 + s * ex), wz - (z0 + s * ez))
+        progress = ((x1 - wx) * lx + (z1 - wz) * lz) / leg_len
+        if d <= rd * (1.0 + 1e-12) or progress > rd or d != d or progress != progress:
+            return j
+        x0, z0 = x1, z1
+    return xs.size
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def heave_at(ts, kind, amp, period, phase, kt, kd, kw, rudder_max, tau):
+    """``Disturbance._scalar`` at each of ts (continuous kinds, within the schedule)."""
+    out = np.empty(ts.size)
+    for i in range(ts.size):
+        out[i] = _heave(kind, amp, period, phase, kt, kd, kw, rudder_max, tau, ts[i])
+    return out

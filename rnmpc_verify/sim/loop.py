@@ -47,7 +47,8 @@ from ..control.base import Controller, ControlOutput, Observation
 from ..control.safe import safe_command  # the one rule, shared with the RNMPC's fallback
 from ..errors import SimulationError
 from .disturbance import Disturbance, StateFeedbackHeave, make_disturbance
-from .plant import INPUT_TOL, chord_distances, input_violation, rk4_steps
+from .geometry import kernels
+from .plant import INPUT_TOL, chord_distances, heave_values, input_violation, rk4_steps
 from .sonar import MultibeamSonar, ObstacleMemory, SonarOptions
 from .trajectory import Event, Trajectory
 from .world import World, make_world
@@ -229,6 +230,21 @@ class _Run:
                 break
             self.wp += 1
 
+    def _quiet_steps(self, arr: np.ndarray) -> int:
+        """How many of the interval's first plant steps (states ``arr``) certainly neither reach
+        nor miss the active waypoint (:func:`._kernels.first_waypoint_step`): their checks are
+        skipped, the rest run as :meth:`_waypoints`."""
+        if self.wp >= len(self.wp_list):
+            return 0
+        wx, wz = self.wp_list[self.wp]
+        lx, lz = self.legs[self.wp]
+        x0, z0 = self.x_list[:2]
+        return int(
+            kernels().first_waypoint_step(
+                x0, z0, arr[:, 0].copy(), arr[:, 1].copy(), wx, wz, lx, lz, self.leg_len[self.wp], self.Rd
+            )
+        )
+
     def _feedback(self, k: int, u: np.ndarray) -> Disturbance:
         """The state-feedback heave's w_k for [t_k, t_k + dt), decided from x_k, u_k and the
         cross-track error to the leg the controller follows (its ``leg`` where it has one, else
@@ -272,9 +288,14 @@ class _Run:
                 scan_at.append(j)
                 due += self.scan_period
         scans = iter(self.sonar.scans(world, arr[scan_at], [t_next[j] for j in scan_at]))
+        # the logged heave, compiled where the profile is a continuous Disturbance (same values)
+        wlog = heave_values(getattr(self.w, "__self__", None), t_next)
+        # the steps before the first that may reach or miss the active waypoint need no check
+        quiet = self._quiet_steps(arr)
         for j in range(n):
             t, x = t_next[j], xs[j]
-            self._waypoints(x, t)
+            if j >= quiet:
+                self._waypoints(x, t)
             self.x_list, self.t = x, t
             if t + 1e-9 >= self.next_scan:
                 self.memory.add(next(scans))
@@ -282,7 +303,7 @@ class _Run:
             c_now = cls[j]
             self.ts.append(t)
             self.xs.append(x)
-            self.ws.append(float(self.w(t)))
+            self.ws.append(wlog[j] if wlog is not None else float(self.w(t)))
             self.cl.append(c_now)
             self.alt.append(alts[j])
             self.wpi.append(min(self.wp, n_wp - 1))

@@ -113,6 +113,27 @@ def rk4_steps(
     return out
 
 
+def heave_values(w: Any, ts: list[float]) -> list[float] | None:
+    """w(t) at each of ts as ``Disturbance._scalar`` gives it, compiled for the continuous kinds
+    (None otherwise: the caller evaluates it)."""
+    if not (isinstance(w, Disturbance) and ts and w.kind in _KINDS and w.defined_until() >= max(ts)):
+        return None
+    kt, kd, kw = (w._kt, w._kd, w._kw) if w.kind == "heave_dynamics" else (_NONE, _NONE, _NONE)
+    vals = kernels().heave_at(
+        np.asarray(ts, float),
+        _KINDS[w.kind],
+        float(w.amplitude),
+        float(w.period),
+        float(w.phase),
+        kt,
+        kd,
+        kw,
+        RUDDER_MAX,
+        HEAVE_TIME_CONSTANT,
+    )
+    return [float(v) for v in vals.tolist()]
+
+
 def _held_step(
     f: Any, x0: float, z0: float, th0: float, u0: float, u1: float, wv: float, h: float
 ) -> tuple[float, float, float]:

@@ -348,11 +348,6 @@ class World:
         m = org.shape[0]
         solid = org[:, 1] >= np.interp(org[:, 0], self.seabed_x, self.seabed_z)
         if not self.discs:  # the whole cast compiled (geometry.kernels), the same numbers
-            boxes = [box for _, _, box in self._cache["poly_edges"]]
-            sel = np.array(
-                [[_box_distance(b, float(x), float(z)) <= max_range for b in boxes] for x, z in org.tolist()],
-                np.bool_,
-            ).reshape(m, len(boxes))
             return kernels().fan_casts(
                 org[:, 0].copy(),
                 org[:, 1].copy(),
@@ -365,9 +360,9 @@ class World:
                 self._cache["dx"],
                 self._cache["bed_zmin"],
                 *self._cache["seg_cols"],
-                sel,
                 self._cache["poly_lo"],
                 self._cache["poly_hi"],
+                self._cache["poly_box"],
             )
         best = np.full((m, count), np.inf)
         rows: list[np.ndarray] = []
