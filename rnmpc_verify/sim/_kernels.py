@@ -1,19 +1,24 @@
-"""Compiled loops of :mod:`.geometry` (numba): the per-pair arithmetic of the numpy kernels there,
-term by term, without the pair arrays.
+"""Compiled loops of the closed loop (numba): the geometry of :mod:`.world` and :mod:`.sonar`,
+the RK4 of :mod:`.plant`, the waypoint pre-test of :mod:`.loop`, each the arithmetic of the code it
+replaces, term by term, without its pair arrays and array calls.
 
 Why loops. A control interval queries 20 plant states and 5 sonar fans against a few hundred
 segments each; as numpy the pair arrays and the dozens of array calls per query cost more than the
-arithmetic. Each loop here does, per (point or ray, segment) pair, exactly the floating-point
-operations of its numpy twin, in the same order (+, -, *, / and libm's ``hypot``, which is also
-numpy's), and keeps the least value, which does not depend on the order the pairs are visited in:
-the answers are the same bits. Transcendental functions other than ``hypot`` (the beam directions'
-cos and sin, the segments' arctan2) stay in numpy, outside these loops, so that both sides read
-the same values. ``error_model="numpy"``: a division by zero gives inf or NaN as in numpy (the
-callers then discard it, as the numpy code does), never an exception.
+arithmetic. Each loop does, per (point or ray, segment) pair, the floating-point operations of
+its twin in the same order, and keeps the least value, which does not depend on the order the
+pairs are visited in: the answers are the same bits. The functions the loops call are those the
+twins call: libm's cos, sin, atan2, exp and hypot, which CPython's ``math`` and, on this
+project's machines (x86-64 without AVX-512), numpy use too (tests/unit/sim/test_kernels.py checks
+it); the squares of Eq. (28) are libm's pow with an exponent passed at run time, as numpy's scalar
+``** 2`` computes them (a constant exponent would be compiled to x * x). Where the twin decided a
+comparison with CPython's own ``math.hypot`` (not libm's), the loop decides with libm's and asks
+CPython's (``objmode``) only within 1e-12 relative of the threshold, where the two could differ.
+``error_model="numpy"``: a division by zero gives inf or NaN as in numpy (the callers then discard
+it, as the twin does), never an exception.
 
 This module imports numba, so it is imported on first use (:func:`.geometry.kernels`), not with
-the package: a command that never simulates never pays for the import or the compilation
-(``cache=True`` keeps the compiled code beside this file for the next process).
+the package: a command that never simulates never pays for the import (about half a second) or
+the loading (``cache=True`` keeps the compiled code beside this file for the next process).
 """
 
 from __future__ import annotations
@@ -22,37 +27,6 @@ import math
 
 import numpy as np
 from numba import njit, objmode
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def points_segments_min(ax, az, ex, ez, ee, j0, j1, px, pz):
-    """min over segments j0 <= j < j1 of each point's distance: ``_points_distance_pre(a, e, ee,
-    p).min(axis=1)`` (w = p - a, s = clip(w . e / ee, 0, 1), 0 where ee <= 0, q = a + s e,
-    hypot(p - q)); NaN propagates as in ``np.min``. Needs j1 > j0."""
-    n = px.size
-    out = np.empty(n)
-    for k in range(n):
-        x, z = px[k], pz[k]
-        best = math.inf
-        for j in range(j0, j1):
-            wx = x - ax[j]
-            wz = z - az[j]
-            s = (wx * ex[j] + wz * ez[j]) / ee[j]
-            if s < 0.0:
-                s = 0.0
-            elif s > 1.0:
-                s = 1.0
-            if not (ee[j] > 0.0):
-                s = 0.0
-            qx = ax[j] + s * ex[j]
-            qz = az[j] + s * ez[j]
-            d = math.hypot(x - qx, z - qz)
-            if d < best or d != d:
-                best = d
-                if d != d:
-                    break
-        out[k] = best
-    return out
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -1,6 +1,7 @@
 """Vectorised geometry kernels of :mod:`.world`: rays against segments and discs, point-segment
 distances, the seabed march of the altimeter, point in polygon (exact float arithmetic, no tolerance
-beyond what each docstring states)."""
+beyond what each docstring states). The closed loop runs their compiled twins (:func:`kernels`,
+the same bits); these stay the reference, and the path of worlds with discs."""
 
 from __future__ import annotations
 

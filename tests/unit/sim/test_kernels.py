@@ -30,20 +30,24 @@ def _segments(g: np.random.Generator, m: int) -> tuple[np.ndarray, np.ndarray]:
     return a, b
 
 
-def test_points_segments_min_is_the_numpy_min():
+def test_clearances_seabed_part_is_the_numpy_min():
+    """The compiled clearance's seabed part (no polygon) is the numpy min, signed by the gap."""
     g = np.random.default_rng(11)
+    none_i, none_f = np.zeros(0, np.int64), np.zeros((0, 4))
     for _ in range(200):
         a, b = _segments(g, int(g.integers(1, 60)))
         e = b - a
         ee = np.einsum("ij,ij->i", e, e)
         p = g.normal(size=(int(g.integers(1, 25)), 2)) * 100
         p[0] = a[0] + 0.5 * e[0]  # a point on a segment
+        gap = g.normal(size=p.shape[0]) * 50
         j0 = int(g.integers(0, a.shape[0]))
         j1 = int(g.integers(j0 + 1, a.shape[0] + 1))
-        want = _points_distance_pre(a[j0:j1], e[j0:j1], ee[j0:j1], p).min(axis=1)
-        got = K.points_segments_min(
-            a[:, 0].copy(), a[:, 1].copy(), e[:, 0].copy(), e[:, 1].copy(), ee, j0, j1, p[:, 0].copy(), p[:, 1].copy()
-        )
+        d = _points_distance_pre(a[j0:j1], e[j0:j1], ee[j0:j1], p).min(axis=1)
+        want = np.where(gap >= 0, d, -d)
+        cols = [np.ascontiguousarray(v) for v in (a[:, 0], a[:, 1], e[:, 0], e[:, 1], ee)]
+        got = K.clearances(p[:, 0].copy(), p[:, 1].copy(), gap, j0, j1, *cols,
+                           *[np.zeros(0)] * 4, none_i, none_i, none_f)
         assert got.tobytes() == want.tobytes()
 
 
