@@ -10,12 +10,16 @@ from types import ModuleType
 
 import numpy as np
 
+_KERNELS: list[ModuleType] = []
+
 
 def kernels() -> ModuleType:
     """The compiled loops of :mod:`._kernels` (numba), imported on first use."""
-    from . import _kernels
+    if not _KERNELS:
+        from . import _kernels
 
-    return _kernels
+        _KERNELS.append(_kernels)
+    return _KERNELS[0]
 
 
 def _ray_segments(o: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
