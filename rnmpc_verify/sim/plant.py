@@ -1,8 +1,10 @@
 """The plant of the closed loop: the continuous kinematics of Eq. (2) with heave w(t), integrated by RK4.
 
 Let h denote the plant step (``mpc.dt / substeps``). The input is held over each step (zero-order
-hold of Eq. 11). :func:`rk4_steps` integrates a control interval's substeps in one call, in plain
-floats (the disturbance evaluated by its own closed form, no array dispatch per stage).
+hold of Eq. 11). :func:`rk4_steps` integrates a control interval's substeps in one call, compiled
+(:mod:`._kernels`: the field of Eq. 2 as ``model.continuous()`` lambdified, and the continuous
+heave kinds evaluated by their own closed forms inside the loop, the same bits as the plain-float
+code, which a plain callable w(t) still runs); no sympy and no array dispatch per stage.
 
 Jumps. A piecewise-constant profile (``bang_bang``, ``sequence``: :meth:`.Disturbance.jumps`) is
 integrated piece by piece: a plant step with a switch inside is split at the switch, and each piece

@@ -51,3 +51,36 @@ def test_batched_rows_equal_the_unbatched_rows(short_design, tmp_path):
         here = run_row(meta["campaign_id"], row, meta["design_raw"], scn.to_row(), meta["reading"])
         assert _content(batched[row]) == _content(single[row]) == _content(here), row
         assert batched[row]["traj_sha256"] and batched[row]["traj_sha256"] == here["traj_sha256"]
+
+
+_FRESH = """
+import json, sys
+from rnmpc_verify.campaign.rows import run_row
+print(json.dumps(run_row(*json.load(sys.stdin))))
+"""
+
+
+@pytest.mark.slow
+def test_a_batch_in_one_process_gives_the_rows_of_fresh_processes(short_design, tmp_path):
+    """A worker runs a batch's rows one after another, reusing its built solvers, the compiled
+    simulator loops and every cache; each row is still the row a fresh interpreter computes."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from rnmpc_verify.campaign.runner import run_batch
+
+    plan = plan_campaign(short_design, tmp_path / "b", scenarios=3, seed=9, controllers=("rnmpc", "dva"))
+    meta = plan.meta
+    rows = [(row, scn.to_row()) for row, scn in plan.scenarios]
+    batched = run_batch(run_row, meta["campaign_id"], meta["design_raw"], rows, meta["reading"])
+    root = str(Path(__file__).resolve().parents[3])
+    env = {**os.environ, "PYTHONPATH": root + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    for (row, scn_row), got in zip(rows, batched, strict=True):
+        args = json.dumps([meta["campaign_id"], row, meta["design_raw"], scn_row, meta["reading"]])
+        out = subprocess.run([sys.executable, "-c", _FRESH], input=args, capture_output=True, text=True,
+                             env=env, check=True, timeout=600)
+        fresh = json.loads(out.stdout.strip().splitlines()[-1])
+        assert _content(json.loads(json.dumps(got))) == _content(fresh), row
+        assert got["traj_sha256"] and got["traj_sha256"] == fresh["traj_sha256"]
