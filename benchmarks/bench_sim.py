@@ -11,7 +11,9 @@
 
 Every figure is CPU time (user + sys) beside wall time, with the load average (the machine is shared).
 
-Run: ``python benchmarks/bench_sim.py [--repeats N] [--controllers rnmpc,dva]``. Timings on a
+Run: ``python benchmarks/bench_sim.py [--repeats N] [--controllers rnmpc,dva] [--split]`` (``--split``:
+also one mission's CPU time by part: the sonar's scans, clearances, altimeters, RK4, the obstacle
+memory, the waypoint checks, the controller's calls and the rest of the loop). Timings on a
 shared machine are noisy; the medians of the CPU times are what the targets compare.
 """
 
@@ -107,6 +109,51 @@ def bench_scenario(name: str) -> dict:
             "ctrl_s": float(np.sum(traj.solve_time)), "ctrl_cpu_s": timed.cpu, "m": m, "load": load_average()}
 
 
+def bench_split(name: str) -> tuple[float, dict[str, float]]:
+    """One mission's CPU time by part: the simulator's parts (wrapped for the run, then restored)
+    and the controller's calls; (total CPU, {part: CPU})."""
+    from rnmpc_verify.sim import loop
+    from rnmpc_verify.sim.sonar import MultibeamSonar, ObstacleMemory
+    from rnmpc_verify.sim.world import World
+
+    design = load_preset()
+    ctrl = make_controller(design, name)
+    if hasattr(ctrl, "prepare"):
+        ctrl.prepare()
+    simulate(design, ctrl, name=name)  # warm-up: solvers built, compiled loops loaded
+    parts: dict[str, float] = {}
+    saved = []
+
+    def wrap(owner, attr: str, label: str) -> None:
+        f = getattr(owner, attr)
+        saved.append((owner, attr, f))
+
+        def timed(*a, **k):
+            c0 = time.process_time()
+            try:
+                return f(*a, **k)
+            finally:
+                parts[label] = parts.get(label, 0.0) + time.process_time() - c0
+
+        setattr(owner, attr, timed)
+
+    for owner, attr, label in ((loop, "rk4_steps", "RK4 (plant)"), (World, "clearances", "clearances"),
+                               (World, "altimeters", "altimeters"), (MultibeamSonar, "scans", "sonar scans"),
+                               (ObstacleMemory, "circles_for", "obstacle memory (circles)"),
+                               (loop._Run, "_waypoints", "waypoint checks")):
+        wrap(owner, attr, label)
+    timed = _Timed(ctrl)
+    try:
+        with Span() as sp:
+            simulate(design, timed, name=name)
+    finally:
+        for owner, attr, f in saved:
+            setattr(owner, attr, f)
+    parts["controller calls"] = timed.cpu
+    parts["rest of the loop"] = sp.cpu - sum(parts.values())
+    return sp.cpu, parts
+
+
 class _Timed:
     """The controller with the CPU time of its calls counted (the rest of a run is the simulator's)."""
 
@@ -128,6 +175,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=50)
     ap.add_argument("--controllers", default="rnmpc,dva")
+    ap.add_argument("--split", action="store_true", help="also one mission's CPU time by part, per controller")
     a = ap.parse_args()
     print(machine_line())
     s = bench_scan(a.repeats)
@@ -156,6 +204,10 @@ def main() -> None:
               f"call median {m.solve_median * 1e3:.3f} ms, p95 {m.solve_p95 * 1e3:.3f} ms, "
               f"max {m.solve_max * 1e3:.1f} ms (wall); steps primary/fallback {st.primary_steps}/"
               f"{st.fallback_steps} {st.steps_by_stage}; {r['load']}")
+        if a.split:
+            tot, parts = bench_split(name)
+            print(f"  split of one {name} mission, {tot:.3f} s CPU: " + ", ".join(
+                f"{k} {v:.3f} s ({100 * v / tot:.0f} %)" for k, v in sorted(parts.items(), key=lambda kv: -kv[1])))
 
 
 if __name__ == "__main__":
