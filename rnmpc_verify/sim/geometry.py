@@ -1,12 +1,25 @@
 """Vectorised geometry kernels of :mod:`.world`: rays against segments and discs, point-segment
 distances, the seabed march of the altimeter, point in polygon (exact float arithmetic, no tolerance
-beyond what each docstring states)."""
+beyond what each docstring states). The closed loop runs their compiled twins (:func:`kernels`,
+the same bits); these stay the reference, and the path of worlds with discs."""
 
 from __future__ import annotations
 
 import math
+from types import ModuleType
 
 import numpy as np
+
+_KERNELS: list[ModuleType] = []
+
+
+def kernels() -> ModuleType:
+    """The compiled loops of :mod:`._kernels` (numba), imported on first use."""
+    if not _KERNELS:
+        from . import _kernels
+
+        _KERNELS.append(_kernels)
+    return _KERNELS[0]
 
 
 def _ray_segments(o: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -1,8 +1,10 @@
 """The plant of the closed loop: the continuous kinematics of Eq. (2) with heave w(t), integrated by RK4.
 
 Let h denote the plant step (``mpc.dt / substeps``). The input is held over each step (zero-order
-hold of Eq. 11). :func:`rk4_steps` integrates a control interval's substeps in one call, in plain
-floats (the disturbance evaluated by its own closed form, no array dispatch per stage).
+hold of Eq. 11). :func:`rk4_steps` integrates a control interval's substeps in one call, compiled
+(:mod:`._kernels`: the field of Eq. 2 as ``model.continuous()`` lambdified, and the continuous
+heave kinds evaluated by their own closed forms inside the loop, the same bits as the plain-float
+code, which a plain callable w(t) still runs); no sympy and no array dispatch per stage.
 
 Jumps. A piecewise-constant profile (``bang_bang``, ``sequence``: :meth:`.Disturbance.jumps`) is
 integrated piece by piece: a plant step with a switch inside is split at the switch, and each piece
@@ -25,7 +27,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import sympy as sp
 
-from .disturbance import Disturbance
+from .disturbance import HEAVE_TIME_CONSTANT, RUDDER_MAX, Disturbance
+from .geometry import kernels
 
 if TYPE_CHECKING:
     from ..design import Design
@@ -34,6 +37,9 @@ __all__ = ["INPUT_TOL", "rk4_step", "rk4_steps", "chord_distance", "chord_distan
 
 #: tolerance on the input bounds before an input counts as a violation (absolute)
 INPUT_TOL = 1e-7
+#: the continuous heave kinds the compiled RK4 evaluates itself (``_kernels._heave``)
+_KINDS = {"constant": 0, "sinusoid": 1, "heave_dynamics": 2}
+_NONE = np.zeros(1)
 #: a heave switch closer than this fraction of the plant step to the step's ends is not split off
 JUMP_MERGE = 1e-9
 
@@ -67,6 +73,28 @@ def rk4_steps(
     f = _scalar_field()
     if isinstance(w, Disturbance) and w.piecewise_constant:
         return _piecewise_steps(f, x, u, w, ts, h)
+    if isinstance(w, Disturbance) and ts and w.kind in _KINDS and w.defined_until() >= ts[-1] + h:
+        # compiled (geometry.kernels): the same arithmetic, the heave by its own closed form
+        kt, kd, kw = (w._kt, w._kd, w._kw) if w.kind == "heave_dynamics" else (_NONE, _NONE, _NONE)
+        xs = kernels().rk4_continuous(
+            float(x[0]),
+            float(x[1]),
+            float(x[2]),
+            float(u[0]),
+            float(u[1]),
+            np.asarray(ts, float),
+            float(h),
+            _KINDS[w.kind],
+            float(w.amplitude),
+            float(w.period),
+            float(w.phase),
+            kt,
+            kd,
+            kw,
+            RUDDER_MAX,
+            HEAVE_TIME_CONSTANT,
+        )
+        return [tuple(r) for r in xs.tolist()]
     if isinstance(w, Disturbance):
         w = w._scalar  # the profile at a float, without the array dispatch of __call__
     u0, u1 = float(u[0]), float(u[1])
@@ -85,6 +113,27 @@ def rk4_steps(
         )
         out.append((x0, z0, th0))
     return out
+
+
+def heave_values(w: Any, ts: list[float]) -> list[float] | None:
+    """w(t) at each of ts as ``Disturbance._scalar`` gives it, compiled for the continuous kinds
+    (None otherwise: the caller evaluates it)."""
+    if not (isinstance(w, Disturbance) and ts and w.kind in _KINDS and w.defined_until() >= max(ts)):
+        return None
+    kt, kd, kw = (w._kt, w._kd, w._kw) if w.kind == "heave_dynamics" else (_NONE, _NONE, _NONE)
+    vals = kernels().heave_at(
+        np.asarray(ts, float),
+        _KINDS[w.kind],
+        float(w.amplitude),
+        float(w.period),
+        float(w.phase),
+        kt,
+        kd,
+        kw,
+        RUDDER_MAX,
+        HEAVE_TIME_CONSTANT,
+    )
+    return [float(v) for v in vals.tolist()]
 
 
 def _held_step(
@@ -107,18 +156,30 @@ def _piecewise_steps(
 ) -> list[tuple[float, float, float]]:
     """:func:`rk4_steps` for a piecewise-constant profile: each step split at the profile's
     switches inside it, each piece integrated with its own constant w (module doc)."""
-    u0, u1 = float(u[0]), float(u[1])
-    x0, z0, th0 = float(x[0]), float(x[1]), float(x[2])
     tol = JUMP_MERGE * h
-    out = []
+    hs: list[float] = []
+    ws: list[float] = []
+    emit: list[bool] = []
     for t in ts:
         cuts = [b for b in w.jumps(t, t + h) if t + tol < b < t + h - tol]
         ends = [t, *cuts, t + h]
         for a, b in zip(ends, ends[1:], strict=False):
-            hp = h if not cuts else b - a
-            x0, z0, th0 = _held_step(f, x0, z0, th0, u0, u1, w._scalar(0.5 * (a + b)), hp)
-        out.append((x0, z0, th0))
-    return out
+            hs.append(h if not cuts else b - a)
+            ws.append(w._scalar(0.5 * (a + b)))
+            emit.append(False)
+        emit[-1] = True
+    # each piece one RK4 step with w held (_held_step's arithmetic, compiled: geometry.kernels)
+    xs = kernels().rk4_held(
+        float(x[0]),
+        float(x[1]),
+        float(x[2]),
+        float(u[0]),
+        float(u[1]),
+        np.array(hs, float),
+        np.array(ws, float),
+        np.array(emit, np.bool_),
+    )
+    return [tuple(r) for r in xs.tolist()]
 
 
 def chord_distance(p0: np.ndarray, p1: np.ndarray, c: np.ndarray) -> tuple[float, float]:
