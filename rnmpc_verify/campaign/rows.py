@@ -127,16 +127,22 @@ def trajectory_digest(traj: Trajectory) -> str:
     return h.hexdigest()
 
 
+#: event kinds that measure the wall clock: counted under ``counts`` only, never in ``n_events`` or
+#: the kept ``first`` list, so that a row's other columns do not depend on the machine's load
+WALL_CLOCK_EVENTS = ("deadline_missed",)
+
+
 def _events(traj_events: Any, extra: list[dict[str, Any]]) -> tuple[int, str]:
     counts: dict[str, int] = {}
-    kept: list[dict[str, Any]] = list(extra)
+    kept: list[dict[str, Any]] = [e for e in extra if e["kind"] not in WALL_CLOCK_EVENTS]
     for e in traj_events:
         counts[e.kind] = counts.get(e.kind, 0) + 1
         if len(kept) < EVENTS_KEPT:
             kept.append({"t": e.t, "kind": e.kind, "detail": e.detail})
     for e in extra:
         counts[e["kind"]] = counts.get(e["kind"], 0) + 1
-    return sum(counts.values()), json.dumps({"counts": counts, "first": kept}, default=float)
+    n = sum(v for k, v in counts.items() if k not in WALL_CLOCK_EVENTS)
+    return n, json.dumps({"counts": counts, "first": kept}, default=float)
 
 
 def _deadline_events(traj: Trajectory) -> list[dict[str, Any]]:

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from rnmpc_verify.campaign.rows import run_row
+from rnmpc_verify.campaign.rows import WALL_CLOCK_EVENTS, _events, run_row
 from rnmpc_verify.campaign.runner import MAX_BATCH, batch_size, connect, execute, plan_campaign
 from rnmpc_verify.campaign.store import load_rows
 from rnmpc_verify.errors import RnmpcError
@@ -17,6 +17,10 @@ def _content(row: dict) -> dict:
     """The row without its wall-clock columns, NaN as a string (so that equal rows compare equal)."""
     out = {k: ("nan" if v != v else v) for k, v in row.items() if k not in _WALL}
     out["metrics_json"] = {k: v for k, v in json.loads(row["metrics_json"]).items() if k not in _WALL}
+    events = json.loads(row["events_json"])
+    for kind in WALL_CLOCK_EVENTS:  # a count of calls slower than dt: the load's, not the row's
+        events["counts"].pop(kind, None)
+    out["events_json"] = events
     return out
 
 
@@ -84,3 +88,18 @@ def test_a_batch_in_one_process_gives_the_rows_of_fresh_processes(short_design, 
         fresh = json.loads(out.stdout.strip().splitlines()[-1])
         assert _content(json.loads(json.dumps(got))) == _content(fresh), row
         assert got["traj_sha256"] and got["traj_sha256"] == fresh["traj_sha256"]
+
+
+def test_a_rows_events_apart_from_the_deadline_count_do_not_depend_on_the_clock():
+    """A controller call slower than dt (a wall-clock measurement, so the load's) is counted, but it
+    changes neither n_events nor the kept first events: the row's other columns are the same on an
+    idle and on a loaded machine."""
+    from types import SimpleNamespace
+
+    traj = [SimpleNamespace(t=float(k), kind="solve_rejected", detail=str(k)) for k in range(40)]
+    late = [{"t": 3.0, "kind": "deadline_missed", "detail": "solve 1.2 s > dt"}] * 7
+    n_idle, ev_idle = _events(traj, [])
+    n_loaded, ev_loaded = _events(traj, late)
+    idle, loaded = json.loads(ev_idle), json.loads(ev_loaded)
+    assert n_idle == n_loaded == 40 and idle["first"] == loaded["first"]
+    assert loaded["counts"] == {"solve_rejected": 40, "deadline_missed": 7}
