@@ -127,14 +127,16 @@ def trajectory_digest(traj: Trajectory) -> str:
     return h.hexdigest()
 
 
-#: event kinds that measure the wall clock: counted under ``counts`` only, never in ``n_events`` or
-#: the kept ``first`` list, so that a row's other columns do not depend on the machine's load
+#: event kinds that measure the wall clock: counted under ``counts`` and kept apart (``wall_clock``,
+#: the first EVENTS_KEPT), never in ``n_events`` or ``first``, so that a row's other columns do not
+#: depend on the machine's load
 WALL_CLOCK_EVENTS = ("deadline_missed",)
 
 
 def _events(traj_events: Any, extra: list[dict[str, Any]]) -> tuple[int, str]:
     counts: dict[str, int] = {}
     kept: list[dict[str, Any]] = [e for e in extra if e["kind"] not in WALL_CLOCK_EVENTS]
+    wall = [e for e in extra if e["kind"] in WALL_CLOCK_EVENTS][:EVENTS_KEPT]
     for e in traj_events:
         counts[e.kind] = counts.get(e.kind, 0) + 1
         if len(kept) < EVENTS_KEPT:
@@ -142,7 +144,7 @@ def _events(traj_events: Any, extra: list[dict[str, Any]]) -> tuple[int, str]:
     for e in extra:
         counts[e["kind"]] = counts.get(e["kind"], 0) + 1
     n = sum(v for k, v in counts.items() if k not in WALL_CLOCK_EVENTS)
-    return n, json.dumps({"counts": counts, "first": kept}, default=float)
+    return n, json.dumps({"counts": counts, "first": kept, "wall_clock": wall}, default=float)
 
 
 def _deadline_events(traj: Trajectory) -> list[dict[str, Any]]:

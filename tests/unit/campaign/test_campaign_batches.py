@@ -20,6 +20,7 @@ def _content(row: dict) -> dict:
     events = json.loads(row["events_json"])
     for kind in WALL_CLOCK_EVENTS:  # a count of calls slower than dt: the load's, not the row's
         events["counts"].pop(kind, None)
+    events.pop("wall_clock", None)
     out["events_json"] = events
     return out
 
@@ -103,3 +104,4 @@ def test_a_rows_events_apart_from_the_deadline_count_do_not_depend_on_the_clock(
     idle, loaded = json.loads(ev_idle), json.loads(ev_loaded)
     assert n_idle == n_loaded == 40 and idle["first"] == loaded["first"]
     assert loaded["counts"] == {"solve_rejected": 40, "deadline_missed": 7}
+    assert idle["wall_clock"] == [] and loaded["wall_clock"] == late

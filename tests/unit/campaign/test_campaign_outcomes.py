@@ -101,8 +101,9 @@ def test_a_slow_controller_call_is_a_measured_deadline_event(short_design, monke
     late = run_row("t", 0, short_design.raw, scn)
     ev = json.loads(late["events_json"])
     assert ev["counts"]["deadline_missed"] == late["steps"] > 0
-    assert "measured wall time" in next(e for e in ev["first"] if e["kind"] == "deadline_missed")["detail"]
+    assert "measured wall time" in ev["wall_clock"][0]["detail"]
     assert "deadline_missed" not in json.loads(fast["events_json"])["counts"]
+    assert late["n_events"] == fast["n_events"] and ev["first"] == json.loads(fast["events_json"])["first"]
     assert late["traj_sha256"] == fast["traj_sha256"]
     assert late["rob_clearance"] == fast["rob_clearance"] or (
         math.isnan(late["rob_clearance"]) and math.isnan(fast["rob_clearance"])
