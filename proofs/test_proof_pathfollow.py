@@ -146,3 +146,23 @@ def test_prove_the_repaired_preset_holds_every_step_of_the_chain() -> None:
     for i in steps[:6]:  # each step says what proved it
         assert lines[i + 1].strip().startswith(("rests on:", "proof:")), lines[i : i + 3]
     assert text.strip().splitlines()[-1] == "6 of 6 steps of the chain hold"
+
+
+def test_the_reports_proof_section_shows_the_chain_and_the_paper_steps_apart() -> None:
+    """The report's section for a path-following design: the chain's table counted in its intro,
+    the paper's Theorem 1-3 steps under their own heading (never counted), in Markdown and HTML; a
+    paper design's section has no such heading."""
+    from rnmpc_verify.report.proofs import NOT_CLAIMED, render_html, render_markdown
+
+    design = _pf()
+    run = run_proofs(design, checklist=_checklist(design, {}))
+    md, page = render_markdown(run), render_html(run)
+    assert run.holds and run.not_claimed
+    assert "6 of 6 steps hold" in md and "every step holds" in md
+    assert "### Path following" in md and f"### {NOT_CLAIMED}" in md
+    assert md.index("### Path following") < md.index(NOT_CLAIMED)
+    for r in run.not_claimed[:3]:
+        assert f"| {r.id} |" in md and f"<code>{r.id}</code>" in page
+    assert "<h4>" in page and NOT_CLAIMED.replace("'", "&#x27;") in page
+    paper = run_proofs(load_preset(), only=("lemma1.radius",) if "lemma1.radius" in REGISTRY else None)
+    assert NOT_CLAIMED not in render_markdown(paper)

@@ -135,6 +135,9 @@ class Results:
     options: dict[str, Any]
     recheck: dict[str, Any] = field(default_factory=dict)  # bound_recheck of the checklist document
     formulas: dict[str, dict[str, dict[str, str]]] = field(default_factory=dict)
+    # the checklist run itself (certify.checklist's result), so that `prove`'s path-following chain
+    # reads the decisions the report shows instead of deciding them again
+    live: Any = field(default=None, repr=False)
 
 
 def derivation_mathml(checklist: Any) -> dict[str, dict[str, dict[str, str]]]:
@@ -213,6 +216,7 @@ def gather(
         {"sim": sim, "budget_s": budget_s, "seeds": seeds if sim else 0},
         recheck,
         derivation_mathml(live),
+        live,
     )
 
 

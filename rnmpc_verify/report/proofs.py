@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import html
 
-from ..obligations import ProofRun
+from ..obligations import ObligationResult, ProofRun
 
 __all__ = ["render_markdown", "render_html"]
 
@@ -25,17 +25,25 @@ def _intro(run: ProofRun) -> str:
     )
 
 
+#: the heading of the paper's steps for a design that does not claim them (path following)
+NOT_CLAIMED = "Not claimed by this design: the paper's Theorems 1-3 (listed, never counted)"
+
+
+def _groups(run: ProofRun) -> list[tuple[str, str, tuple[ObligationResult, ...]]]:
+    """(level, title, steps) per table: the claimed sections, then the steps not claimed."""
+    out = [("###", t, rs) for t, rs in run.by_theorem().items() if rs]
+    extra = [("####", t, rs) for t, rs in run.not_claimed_by_theorem().items() if rs]
+    return out + ([("###", NOT_CLAIMED, ())] + extra if extra else [])
+
+
 def render_markdown(run: ProofRun) -> str:
     """A Markdown section: one table per theorem, status, reason and missing premise per step."""
     out = [f"\n## {TITLE}\n", _intro(run) + "\n"]
-    for theorem, results in run.by_theorem().items():
+    for level, theorem, results in _groups(run):
+        out.append(f"\n{level} {theorem}\n")
         if not results:
             continue
-        out += [
-            f"\n### {theorem}\n",
-            "| step | equation | status | reason | missing premise |",
-            "|---|---|---|---|---|",
-        ]
+        out += ["| step | equation | status | reason | missing premise |", "|---|---|---|---|---|"]
         for r in results:
             cells = [r.id, r.equation, r.status, r.reason, r.missing_premise or ""]
             out.append("| " + " | ".join(c.replace("|", "\\|").replace("\n", " ") for c in cells) + " |")
@@ -46,8 +54,10 @@ def render_html(run: ProofRun) -> str:
     """The same section as HTML; wide tables scroll inside their own box."""
     e = html.escape
     parts = [f'<section id="proofs"><h2>{e(TITLE)}</h2><p>{e(_intro(run))}</p>']
-    for theorem, results in run.by_theorem().items():
+    for level, theorem, results in _groups(run):
+        tag = "h3" if level == "###" else "h4"
         if not results:
+            parts.append(f"<{tag}>{e(theorem)}</{tag}>")
             continue
         rows = "".join(
             f"<tr><td><code>{e(r.id)}</code></td><td>{e(r.equation)}</td>"
@@ -58,7 +68,7 @@ def render_html(run: ProofRun) -> str:
             for r in results
         )
         parts.append(
-            f'<h3>{e(theorem)}</h3><div style="overflow-x:auto"><table><thead><tr><th>step</th>'
+            f'<{tag}>{e(theorem)}</{tag}><div style="overflow-x:auto"><table><thead><tr><th>step</th>'
             f"<th>equation</th><th>status</th><th>reason</th><th>missing premise</th></tr></thead>"
             f"<tbody>{rows}</tbody></table></div>"
         )

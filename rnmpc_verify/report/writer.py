@@ -216,7 +216,8 @@ def write_report(
         doc = build.report_json(results, figures=figures)
         on_stage("proofs", None)
         t0 = time.perf_counter()
-        proofs = run_proofs(design)  # the run `prove` prints: the section and report.json share it
+        # the run `prove` prints: the section and report.json share it (and the checklist's decisions)
+        proofs = run_proofs(design, checklist=results.live)
         on_stage("proofs", time.perf_counter() - t0)
         doc["proofs"] = proofs.to_dict()
         if section is not None:
