@@ -17,7 +17,6 @@
 
 from __future__ import annotations
 
-import functools
 import math
 import sys
 from collections.abc import Mapping, Sequence
@@ -33,6 +32,8 @@ __all__ = [
     "Undefined",
     "NotPolynomial",
     "enclose",
+    "Program",
+    "program",
     "exact_value",
     "sign_at",
     "polynomial",
@@ -222,37 +223,128 @@ def const_enclosure(t: tuple) -> arb:
 
 
 def enclose(t: tuple, env: Mapping[str, Any], mode: str = "ball") -> Any:
-    """Enclosure of ``t`` over ``env`` (name -> arb ball, or (lo, hi) in mode "ep")."""
-    head = t[0]
-    ep = mode == "ep"
-    if head == "S":
-        try:
-            return env[t[1]]
-        except KeyError:
-            raise CertificateError(f"expression uses {t[1]!r}, which is not a problem variable") from None
-    if head == "Q":
-        b = arb_of(t[1])
-        return _ep(b, b) if ep else b
-    if head == "pi" or head == "E":
-        b = arb.pi() if head == "pi" else arb(1).exp()
-        return _ep(b, b) if ep else b
-    kids = [enclose(c, env, mode) for c in t[1:]]
-    if (head, ep) in _FOLD:
-        out = functools.reduce(_FOLD[head, ep], kids)
-    elif head == "Pow":
-        ex = t[2]
-        if ex[0] == "Q" and ex[1].denominator in (1, 2):
-            out = _ep_pow(kids[0], ex[1]) if ep else _b_pow(kids[0], ex[1])
-        else:  # constant exponent: x^y = exp(y log x), x > 0
-            base = kids[0][0].union(kids[0][1]) if ep else kids[0]
-            yb = kids[1][0].union(kids[1][1]) if ep else kids[1]
-            if not base > 0:
-                raise Undefined("a power's base is not proved > 0 on the box")
-            b = (yb * base.log()).exp()
-            out = _ep(b, b) if ep else b
-    else:
-        out = _ep_fn(head, kids[0]) if ep else _b_fn(head, kids[0])
-    return out if ep else _finite(out)
+    """Enclosure of ``t`` over ``env`` (name -> arb ball, or (lo, hi) in mode "ep"): the value of
+    :func:`program` ``(t)``, every node's enclosure the one its children's give."""
+    return program(t).run(env, mode)
+
+
+class Program:
+    """A tree compiled once into a straight-line program over its distinct subtrees.
+
+    Why: a certificate encloses the same few trees on thousands of leaves, and a claim's tree
+    repeats its subtrees (a plan's step k holds step k-1 several times: 3 727 nodes, 226 distinct).
+    Each distinct subtree is one instruction, enclosed once per evaluation from its children's
+    enclosures by the same operations and in the same order as a walk of the tree, so the
+    enclosure is exactly the walk's, at a fraction of the work; an operation that cannot be
+    proved defined raises :class:`Undefined` as the walk would (every node of the tree is an
+    instruction). Constants are rounded once per precision."""
+
+    __slots__ = ("ops", "consts", "_cval")
+
+    def __init__(self, t: tuple) -> None:
+        # ops[i] = (head, child indices, payload); children precede their parents
+        self.ops: list[tuple[str, tuple[int, ...], Any]] = []
+        self.consts: list[tuple[int, tuple]] = []  # (instruction, constant leaf)
+        self._cval: dict[tuple[int, bool], list[tuple[int, Any]]] = {}
+        index: dict[Any, int] = {}
+        seen: dict[int, int] = {}  # id(subtree) -> instruction (shared objects, the fast path)
+
+        def go(u: tuple) -> int:
+            got = seen.get(id(u))
+            if got is not None:
+                return got
+            head = u[0]
+            if head == "S":
+                key: Any = ("S", u[1])
+                kids: tuple[int, ...] = ()
+                payload: Any = u[1]
+            elif head in ("Q", "pi", "E"):
+                key, kids, payload = u, (), None
+            elif head == "Pow" and u[2][0] == "Q" and u[2][1].denominator in (1, 2):
+                kids = (go(u[1]),)
+                key, payload = ("Pow", kids, u[2][1]), u[2][1]
+            else:
+                kids = tuple(go(c) for c in u[1:])
+                key, payload = (head, kids), None
+            i = index.get(key)
+            if i is None:
+                i = index[key] = len(self.ops)
+                self.ops.append((head, kids, payload))
+                if head in ("Q", "pi", "E"):
+                    self.consts.append((i, u))
+            seen[id(u)] = i
+            return i
+
+        go(t)
+        # ``seen`` keys are ids of subtrees of t, alive as long as t is; they are not kept
+
+    def _constants(self, ep: bool) -> list[tuple[int, Any]]:
+        key = (ctx.prec, ep)
+        got = self._cval.get(key)
+        if got is None:
+            got = []
+            for i, u in self.consts:
+                b = arb_of(u[1]) if u[0] == "Q" else arb.pi() if u[0] == "pi" else arb(1).exp()
+                got.append((i, _ep(b, b) if ep else b))
+            self._cval[key] = got
+        return got
+
+    def run(self, env: Mapping[str, Any], mode: str = "ball") -> Any:
+        """The enclosure of the tree over ``env`` (see :func:`enclose`)."""
+        ep = mode == "ep"
+        vals: list[Any] = [None] * len(self.ops)
+        for i, v in self._constants(ep):
+            vals[i] = v
+        for i, (head, kids, payload) in enumerate(self.ops):
+            if head == "S":
+                try:
+                    vals[i] = env[payload]
+                except KeyError:
+                    raise CertificateError(
+                        f"expression uses {payload!r}, which is not a problem variable"
+                    ) from None
+                continue
+            if not kids:  # a constant, set above
+                continue
+            fold = _FOLD.get((head, ep))
+            if fold is not None:
+                out = vals[kids[0]]
+                for k in kids[1:]:
+                    out = fold(out, vals[k])
+            elif head == "Pow":
+                x = vals[kids[0]]
+                if payload is not None:
+                    out = _ep_pow(x, payload) if ep else _b_pow(x, payload)
+                else:  # constant exponent: x^y = exp(y log x), x > 0
+                    y = vals[kids[1]]
+                    base = x[0].union(x[1]) if ep else x
+                    yb = y[0].union(y[1]) if ep else y
+                    if not base > 0:
+                        raise Undefined("a power's base is not proved > 0 on the box")
+                    b = (yb * base.log()).exp()
+                    out = _ep(b, b) if ep else b
+            else:
+                out = _ep_fn(head, vals[kids[0]]) if ep else _b_fn(head, vals[kids[0]])
+            vals[i] = out if ep else _finite(out)
+        return vals[-1]
+
+
+#: compiled programs of the trees enclosed lately, by identity (a tree is a value: the same
+#: object is the same tree; the entry keeps it alive, so its id is not reused while cached)
+_PROGRAMS: dict[int, tuple[tuple, Program]] = {}
+_PROGRAMS_MAX = 4096
+
+
+def program(t: tuple) -> Program:
+    """The compiled :class:`Program` of tree ``t`` (compiled on first use, then reused)."""
+    got = _PROGRAMS.get(id(t))
+    if got is not None and got[0] is t:
+        return got[1]
+    if len(_PROGRAMS) >= _PROGRAMS_MAX:
+        _PROGRAMS.clear()
+    p = Program(t)
+    _PROGRAMS[id(t)] = (t, p)
+    return p
 
 
 def exact_value(t: tuple, env: Mapping[str, Fraction]) -> Fraction | None:
