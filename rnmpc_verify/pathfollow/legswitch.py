@@ -138,6 +138,7 @@ def _sampled_plan(
     radii: tuple[float, ...],
     s: np.ndarray,
     xi: np.ndarray,
+    gamma: float,
 ) -> tuple[str, ...] | None:
     """The saturated law's plan from every sample, as modes up to its entry step m into T ~ D
     (every sample passing every constraint on the way; m the first step with
@@ -145,7 +146,6 @@ def _sampled_plan(
     th = design.mission.reference_pitches()
     delta = th[j + 1] - th[j]
     dt, n = design.mpc.dt, design.mpc.horizon
-    gamma = vehicle_gamma(design)
     q_bar = design.limits.pitch_rate_max
     pt = np.array(ti.terminal_set)
     ke, kp = ti.gain
@@ -191,7 +191,8 @@ def plan_switch(
     frac[:150], frac[150:300] = 0.0, 1.0
     s_of = lambda s0: s0 + frac * _window(design)  # noqa: E731
     grid = np.arange(-300.0, 0.0 + 1e-9, 5.0)
-    ok = [_sampled_plan(design, ti, j, e_bar, radii, s_of(s0), xi) is not None for s0 in grid]
+    gamma = vehicle_gamma(design)  # once: it is an exact derivation (sympy)
+    ok = [_sampled_plan(design, ti, j, e_bar, radii, s_of(s0), xi, gamma) is not None for s0 in grid]
     best, run = (0, 0), (0, 0)
     for i, g in enumerate(ok):
         run = (run[0], i + 1) if g and run[1] == i else ((i, i + 1) if g else run)
@@ -200,7 +201,7 @@ def plan_switch(
     if best[1] == best[0]:
         return None
     s_sw = float(grid[(best[0] + best[1] - 1) // 2])
-    modes = _sampled_plan(design, ti, j, e_bar, radii, s_of(s_sw), xi)
+    modes = _sampled_plan(design, ti, j, e_bar, radii, s_of(s_sw), xi, gamma)
     return None if modes is None else SwitchPlan(j, s_sw, modes)
 
 
@@ -234,8 +235,10 @@ def switch_problems(
         q_bar,
         dt,
         plan.modes,
-        # clip_b(v) = min(max(v, -b), b): v once (the Abs form repeats it twice per step)
-        lambda v, b: sp.Min(sp.Max(v, -b), b),
+        # clip_b(v) = min(max(v, -b), b): v once (the Abs form repeats it twice per step); not
+        # evaluated, since sympy's search for a dominated argument costs seconds per step and
+        # finds none (v is not bounded by +-b for every (e, psi): the same terms either way)
+        lambda v, b: sp.Min(sp.Max(v, -b, evaluate=False), b, evaluate=False),
         sp.sin,
     )
     parts = []
