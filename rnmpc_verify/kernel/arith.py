@@ -239,13 +239,14 @@ class Program:
     proved defined raises :class:`Undefined` as the walk would (every node of the tree is an
     instruction). Constants are rounded once per precision."""
 
-    __slots__ = ("ops", "consts", "_cval")
+    __slots__ = ("ops", "consts", "_cval", "_plans")
 
     def __init__(self, t: tuple) -> None:
         # ops[i] = (head, child indices, payload); children precede their parents
         self.ops: list[tuple[str, tuple[int, ...], Any]] = []
         self.consts: list[tuple[int, tuple]] = []  # (instruction, constant leaf)
         self._cval: dict[tuple[int, bool], list[tuple[int, Any]]] = {}
+        self._plans: dict[bool, list[tuple[int, int, tuple[int, ...], Any]]] = {}
         index: dict[Any, int] = {}
         seen: dict[int, int] = {}  # id(subtree) -> instruction (shared objects, the fast path)
 
@@ -289,42 +290,58 @@ class Program:
             self._cval[key] = got
         return got
 
+    def _plan(self, ep: bool) -> list[tuple[int, int, tuple[int, ...], Any]]:
+        """(instruction, kind, children, operation) of every non-constant instruction, with the
+        mode's operation resolved once: kind 0 a variable (operation: its name), 1 an n-ary fold,
+        2 an integer or half-integer power, 3 a constant power, 4 a function (its name)."""
+        got = self._plans.get(ep)
+        if got is None:
+            got = []
+            for i, (head, kids, payload) in enumerate(self.ops):
+                if head == "S":
+                    got.append((i, 0, kids, payload))
+                elif not kids:
+                    continue
+                elif (head, ep) in _FOLD:
+                    got.append((i, 1, kids, _FOLD[head, ep]))
+                elif head == "Pow":
+                    got.append((i, 2, kids, payload) if payload is not None else (i, 3, kids, None))
+                else:
+                    got.append((i, 4, kids, head))
+            self._plans[ep] = got
+        return got
+
     def run(self, env: Mapping[str, Any], mode: str = "ball") -> Any:
         """The enclosure of the tree over ``env`` (see :func:`enclose`)."""
         ep = mode == "ep"
         vals: list[Any] = [None] * len(self.ops)
         for i, v in self._constants(ep):
             vals[i] = v
-        for i, (head, kids, payload) in enumerate(self.ops):
-            if head == "S":
+        for i, kind, kids, op in self._plan(ep):
+            if kind == 0:
                 try:
-                    vals[i] = env[payload]
+                    vals[i] = env[op]
                 except KeyError:
                     raise CertificateError(
-                        f"expression uses {payload!r}, which is not a problem variable"
+                        f"expression uses {op!r}, which is not a problem variable"
                     ) from None
                 continue
-            if not kids:  # a constant, set above
-                continue
-            fold = _FOLD.get((head, ep))
-            if fold is not None:
+            if kind == 1:
                 out = vals[kids[0]]
                 for k in kids[1:]:
-                    out = fold(out, vals[k])
-            elif head == "Pow":
-                x = vals[kids[0]]
-                if payload is not None:
-                    out = _ep_pow(x, payload) if ep else _b_pow(x, payload)
-                else:  # constant exponent: x^y = exp(y log x), x > 0
-                    y = vals[kids[1]]
-                    base = x[0].union(x[1]) if ep else x
-                    yb = y[0].union(y[1]) if ep else y
-                    if not base > 0:
-                        raise Undefined("a power's base is not proved > 0 on the box")
-                    b = (yb * base.log()).exp()
-                    out = _ep(b, b) if ep else b
+                    out = op(out, vals[k])
+            elif kind == 2:
+                out = _ep_pow(vals[kids[0]], op) if ep else _b_pow(vals[kids[0]], op)
+            elif kind == 3:  # constant exponent: x^y = exp(y log x), x > 0
+                x, y = vals[kids[0]], vals[kids[1]]
+                base = x[0].union(x[1]) if ep else x
+                yb = y[0].union(y[1]) if ep else y
+                if not base > 0:
+                    raise Undefined("a power's base is not proved > 0 on the box")
+                b = (yb * base.log()).exp()
+                out = _ep(b, b) if ep else b
             else:
-                out = _ep_fn(head, vals[kids[0]]) if ep else _b_fn(head, vals[kids[0]])
+                out = _ep_fn(op, vals[kids[0]]) if ep else _b_fn(op, vals[kids[0]])
             vals[i] = out if ep else _finite(out)
         return vals[-1]
 

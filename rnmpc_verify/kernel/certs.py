@@ -212,11 +212,18 @@ class _Cells:
 
     def __init__(self, root: Sequence[tuple[tuple, tuple]]) -> None:
         self.root = root
+        self._ends: dict[int, list[tuple[arb, arb]]] = {}  # precision -> the root's ends
+
+    def ends(self) -> list[tuple[arb, arb]]:
+        """The root box's ends enclosed at the current precision (once per precision)."""
+        got = self._ends.get(ctx.prec)
+        if got is None:
+            got = self._ends[ctx.prec] = [(const_enclosure(a), const_enclosure(b)) for a, b in self.root]
+        return got
 
     def env(self, names: Sequence[str], tbox: Sequence[tuple[Fraction, Fraction]], mode: str) -> dict:
         out = {}
-        for n, (lo_t, hi_t), (t0, t1) in zip(names, self.root, tbox, strict=False):
-            lo, hi = const_enclosure(lo_t), const_enclosure(hi_t)
+        for n, (lo, hi), (t0, t1) in zip(names, self.ends(), tbox, strict=False):
             a = lo if t0 == 0 else hi if t0 == 1 else lo + arb_of(t0) * (hi - lo)
             b = lo if t1 == 0 else hi if t1 == 1 else lo + arb_of(t1) * (hi - lo)
             out[n] = (a.lower(), b.upper()) if mode == "ep" else a.union(b)
@@ -412,6 +419,7 @@ def check_interval(
         return n_obj
 
     total, sup, have = 0, -math.inf, set()
+    cells = _Cells(root)
     for k, reg in enumerate(regions):
         w = f"{where}.regions[{k}]"
         if not isinstance(reg, dict) or not isinstance(reg.get("leaves"), list):
@@ -456,17 +464,20 @@ def check_interval(
         gap = _complete(steps_of)
         if gap is not None:
             return Verdict(False, f"{w}: the leaves do not cover the box: {gap}")
+        # each coordinate's cell as dyadic integers (a, b, k): [a / 2^k, b / 2^k] (why: a leaf's
+        # path halves it step by step, and integers do that without a Fraction per step)
+        dy0 = [(int(lo), int(hi), 0) for lo, hi in base]
         for path, steps in steps_of.items():
-            tbox = list(base)
+            dy = list(dy0)
             for d, side in steps:
-                a, b = tbox[d]
+                a, b, k = dy[d]
                 if a == b:
                     return Verdict(False, f"{w}: leaf {path!r} splits a fixed coordinate")
-                m = (a + b) * _HALF
-                tbox[d] = (a, m) if side == 0 else (m, b)
+                dy[d] = (2 * a, a + b, k + 1) if side == 0 else (a + b, 2 * b, k + 1)
+            tbox = [(Fraction(a, 1 << k), Fraction(b, 1 << k)) for a, b, k in dy]
             why = reasons[path]
             grads = claim.gradients() if why == "m" else None
-            bound = _settle(claim, _Cells(root), tbox, why, grads, precs, need, (work, cost(why), w))
+            bound = _settle(claim, cells, tbox, why, grads, precs, need, (work, cost(why), w))
             if bound is None:
                 return Verdict(False, f"{w}: leaf {path!r} ({reasons[path]}) does not re-check")
             sup = max(sup, bound)
