@@ -64,12 +64,14 @@ def problem_json(p: Any) -> dict[str, Any]:
             "constraints": [text(basic(g)) for g in p.constraints],
         }
 
+    from .printing import srepr, sstr  # sympy's texts, each shared subexpression printed once
+
     return {
         "name": p.name,
         "description": p.description,
         "claim": CLAIM_TEXT,
-        **form(sp.srepr),
-        "readable": form(str),
+        **form(srepr),
+        "readable": form(sstr),
     }
 
 

@@ -200,3 +200,14 @@ def test_forged_leaf_of_a_shared_tree_is_refused() -> None:
     dropped = {**ev, "regions": [dict(r) for r in ev["regions"]]}
     dropped["regions"][0]["leaves"] = ev["regions"][0]["leaves"][1:]
     assert not check_interval(dropped, claim, "doc").ok
+
+
+def test_claim_texts_are_sympys() -> None:
+    """The kernel's printers (each shared subexpression once) give sympy's own srepr and str,
+    Floats at the top level and nested included."""
+    from rnmpc_verify.kernel.printing import srepr, sstr
+
+    e = _plan_like(4)
+    for expr in (e, e + sp.Float(0.5) * x, sp.Float(0.25), sp.Max(e, x * sp.Float(1.5), evaluate=False), x):
+        assert srepr(expr) == sp.srepr(expr)
+        assert sstr(expr) == str(expr)
