@@ -7,7 +7,8 @@
   where it is defined and continuous (a divisor, tan's cosine away from 0, log's argument > 0,
   sqrt's >= 0) and every result finite; otherwise :class:`Undefined` is raised. So an
   enclosure that comes back proves each subexpression defined and continuous on the whole box,
-  which is what the monotonicity argument of a branch-and-bound leaf needs.
+  which is what the monotonicity argument of a branch-and-bound leaf needs. A tree is compiled
+  once (:class:`Program`: one instruction per distinct subtree) and run on every box.
 * :func:`exact_value` — the exact rational value of a tree at a rational point (None when the
   value is not rational by the grammar, e.g. it involves sin or pi).
 * :func:`sign_at` — the certain sign at a rational point: exact, else arb at rising precision.

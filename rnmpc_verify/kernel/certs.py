@@ -56,7 +56,10 @@ MAX_LEAVES = 20_000
 MAX_PATH = 400
 #: enclosure work of one document's certificates (:class:`Work`), about 3 times what the
 #: repaired preset's document states (33 million units: 28 523 leaves of expressions of about
-#: 1 170 nodes) and spends (28 million); one unit costs about 1.5 us.
+#: 1 170 nodes) and spends (28 million). A unit is a node of the tree as written, so the limit
+#: means the same for every document; the enclosure itself runs the compiled program
+#: (:class:`.arith.Program`: each distinct subtree once), a unit costing well under 0.1 us there
+#: on the repaired preset's claims (about 1.5 us when the tree was walked).
 MAX_WORK = 100_000_000
 #: the precision one unit of work pays for (the engines' endpoint precision): a leaf enclosed
 #: at 4 096 bits costs 32 units per node.
