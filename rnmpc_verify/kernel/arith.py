@@ -240,7 +240,7 @@ class Program:
     proved defined raises :class:`Undefined` as the walk would (every node of the tree is an
     instruction). Constants are rounded once per precision."""
 
-    __slots__ = ("ops", "consts", "_cval", "_plans")
+    __slots__ = ("ops", "consts", "cost", "_cval", "_plans")
 
     def __init__(self, t: tuple) -> None:
         # ops[i] = (head, child indices, payload); children precede their parents
@@ -279,6 +279,9 @@ class Program:
 
         go(t)
         # ``seen`` keys are ids of subtrees of t, alive as long as t is; they are not kept
+        #: the operations one run performs: an instruction of k children folds k - 1 times (its
+        #: children counted where they are computed), every other one operates once
+        self.cost = sum(max(1, len(kids)) for _, kids, _ in self.ops)
 
     def _constants(self, ep: bool) -> list[tuple[int, Any]]:
         key = (ctx.prec, ep)

@@ -32,7 +32,17 @@ from typing import Any
 from flint import arb, ctx
 
 from ..errors import CertificateError
-from .arith import NotPolynomial, Undefined, arb_of, const_enclosure, enclose, float_up, polynomial, sign_at
+from .arith import (
+    NotPolynomial,
+    Undefined,
+    arb_of,
+    const_enclosure,
+    enclose,
+    float_up,
+    polynomial,
+    program,
+    sign_at,
+)
 from .expr import LimitError, distinct_names, parse_rational
 
 __all__ = [
@@ -47,19 +57,19 @@ __all__ = [
     "MAX_WORK",
     "Work",
     "tree_size",
+    "work_size",
 ]
 
-#: leaves of one interval certificate (the repaired preset's largest needs 1 566; a plan that
-#: entered T ~ D thinly needed 36 624, and such a document is rejected, not trusted).
-MAX_LEAVES = 20_000
+#: leaves of one interval certificate: the repaired preset's largest has 54 211 (the leg switch's
+#: rate claim at step 4 of pair 6->7; at 20 000 its own check document was refused). A document's
+#: whole cost is bounded by MAX_WORK, stated before any leaf is enclosed.
+MAX_LEAVES = 100_000
 #: bisection steps of one leaf path.
 MAX_PATH = 400
-#: enclosure work of one document's certificates (:class:`Work`), about 3 times what the
-#: repaired preset's document states (33 million units: 28 523 leaves of expressions of about
-#: 1 170 nodes) and spends (28 million). A unit is a node of the tree as written, so the limit
-#: means the same for every document; the enclosure itself runs the compiled program
-#: (:class:`.arith.Program`: each distinct subtree once), a unit costing well under 0.1 us there
-#: on the repaired preset's claims (about 1.5 us when the tree was walked).
+#: enclosure work of one document's certificates (:class:`Work`). A unit is one operation of a
+#: compiled expression (:func:`work_size`; about 2 us at 128 bits, so the limit is a few minutes
+#: of work at most): the repaired preset's document states 70 million (774 745 cells of the leg
+#: switch's 110 claims; counted as nodes of the trees as written, 730 million).
 MAX_WORK = 100_000_000
 #: the precision one unit of work pays for (the engines' endpoint precision): a leaf enclosed
 #: at 4 096 bits costs 32 units per node.
@@ -251,7 +261,7 @@ class Work:
         if self.left < 0:
             raise LimitError(
                 f"{where}: the certificates need more than {self.limit} units of enclosure work "
-                "(leaves x expression nodes x precision / "
+                "(leaves x operations of the compiled expressions x precision / "
                 f"{WORK_PRECISION} bits, every retry counted)"
             )
 
@@ -259,6 +269,13 @@ class Work:
 def tree_size(t: tuple) -> int:
     """Nodes of an expression tree."""
     return 1 + sum(tree_size(c) for c in t[1:] if isinstance(c, tuple))
+
+
+def work_size(t: tuple) -> int:
+    """The work units of one enclosure of ``t``: the operations its compiled program performs
+    (:attr:`.arith.Program.cost`; at most twice the tree's nodes, and far fewer where the tree
+    repeats subtrees)."""
+    return program(t).cost
 
 
 def _settle(
@@ -407,8 +424,8 @@ def check_interval(
         if isinstance(faces, str):
             return Verdict(False, faces)
         required = faces
-    n_obj = tree_size(claim.objective)
-    n_con = [tree_size(g) for g in claim.constraints]
+    n_obj = work_size(claim.objective)
+    n_con = [work_size(g) for g in claim.constraints]
     n_mono: list[int] = []
 
     def cost(why: str) -> int:
@@ -417,7 +434,7 @@ def check_interval(
             return n_con[int(why[1:])]
         if why == "m":  # the objective twice and every gradient once
             if not n_mono:
-                n_mono.append(2 * n_obj + sum(tree_size(g) for _, g in claim.gradients() or []))
+                n_mono.append(2 * n_obj + sum(work_size(g) for _, g in claim.gradients() or []))
             return n_mono[0]
         return n_obj
 

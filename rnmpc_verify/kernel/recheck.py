@@ -309,7 +309,7 @@ def _prescan(doc: dict) -> None:
     """Every embedded expression and point through the grammar's limits, every evidence object
     through its known keys (:mod:`.shape`), and the work its certificates state through the
     work limit, before any rebuilding: a size bomb is refused (exit 2) at the cost of reading it."""
-    from .certs import MAX_WORK, tree_size
+    from .certs import MAX_WORK, work_size
     from .expr import parse_rational
     from .shape import check_entry, nominal_work
     from .sos_check import gram_work
@@ -329,7 +329,7 @@ def _prescan(doc: dict) -> None:
                     _check_problem_text(sub["problem"], f"{w}.problem")
                     if sub.get("method") == "interval_bnb":
                         p = sub["problem"]
-                        nodes = sum(tree_size(parse(t)) for t in [p["objective"], *p["constraints"]])
+                        nodes = sum(work_size(parse(t)) for t in [p["objective"], *p["constraints"]])
                         work += nominal_work(sub, nodes)
                     elif sub.get("method") == "sos":
                         gram_work(sub, w)
@@ -339,8 +339,8 @@ def _prescan(doc: dict) -> None:
                         parse_rational(x, f"{w}.point.{str(v)[:40]}")
     if work > MAX_WORK:
         raise LimitError(
-            f"the interval certificates state {work} units of enclosure work (leaves x expression "
-            f"nodes x precision), over the limit of {MAX_WORK}"
+            f"the interval certificates state {work} units of enclosure work (leaves x operations "
+            f"of the compiled expressions x precision), over the limit of {MAX_WORK}"
         )
 
 

@@ -8,7 +8,7 @@ leaves or Gram matrices); the others are the engine's account of its search (cou
 time), shown as such.
 
 :func:`nominal_work` is the enclosure work a document's interval certificates state (leaves x
-expression nodes x precision), summed before any of it is done (:class:`.certs.Work`).
+operations of its compiled expressions x precision), summed before any of it is done (:class:`.certs.Work`).
 """
 
 from __future__ import annotations
@@ -135,8 +135,9 @@ def check_entry(entry: Any, where: str) -> None:
 
 
 def nominal_work(ev: dict, nodes: int) -> int:
-    """The enclosure work an interval certificate states: its leaves x ``nodes`` (its problem's
-    expression nodes) x its precision in units of WORK_PRECISION bits (one try per leaf)."""
+    """The enclosure work an interval certificate states: its leaves x ``nodes`` (the operations
+    of its problem's compiled expressions, :func:`.certs.work_size`) x its precision in units of
+    WORK_PRECISION bits (one try per leaf)."""
     from .certs import WORK_PRECISION
 
     regions = ev.get("regions")

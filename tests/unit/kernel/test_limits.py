@@ -31,7 +31,7 @@ def _work(doc: dict, over: float) -> str:
 
     entries = _leaf_entries(doc)
     p = entries[0]["evidence"]["problem"]
-    nodes = sum(certs.tree_size(parse(t)) for t in [p["objective"], *p["constraints"]])
+    nodes = sum(certs.work_size(parse(t)) for t in [p["objective"], *p["constraints"]])
     per = nodes * -(-4096 // certs.WORK_PRECISION)
     need = int(certs.MAX_WORK * over / per) + 1
     for e in entries:
