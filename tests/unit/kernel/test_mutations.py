@@ -15,6 +15,8 @@ from typing import Any
 import pytest
 from kernel_docs import cond, problems, recheck_main
 
+from rnmpc_verify.kernel.certs import MAX_LEAVES
+
 CANARY = "/tmp/rnmpc_kernel_canary"
 #: a hang guard [s] (never a timing: a correct recheck takes a second or two, a hang forever)
 HANG_S = 60.0
@@ -240,7 +242,7 @@ MUTATIONS: dict[str, tuple[str, Callable[[dict], None]]] = {
         f"Mul(Integer({k}), Pow({X}, Integer({k % 60 + 1})))" for k in range(1, 6000)) + ")")),
     "nested 10000 deep": ("size", _expr(*A2, "objective", "sin(" * 10000 + X + ")" * 10000)),
     "precision 10**9 bits": ("size", lambda d: _first(d, *A2)["evidence"].__setitem__("precision_bits", 10 ** 9)),
-    "20001 leaves": ("size", _leaves(lambda ls: ["a" * 14 + "/o"] * 20001)),
+    "MAX_LEAVES + 1 leaves": ("size", _leaves(lambda ls: ["a" * 14 + "/o"] * (MAX_LEAVES + 1))),
     # versions
     "schema_version 1": ("version", lambda d: d.__setitem__("schema_version", "1")),
     "schema_version 2": ("version", lambda d: d.__setitem__("schema_version", "2")),  # no margin units
