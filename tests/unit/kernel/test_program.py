@@ -211,3 +211,15 @@ def test_claim_texts_are_sympys() -> None:
     for expr in (e, e + sp.Float(0.5) * x, sp.Float(0.25), sp.Max(e, x * sp.Float(1.5), evaluate=False), x):
         assert srepr(expr) == sp.srepr(expr)
         assert sstr(expr) == str(expr)
+
+
+def test_work_counts_the_compiled_operations() -> None:
+    """A leaf's work is what its enclosure does: the compiled program's operations, so a plan's
+    claim (whose tree doubles per step) is not refused for the size of its tree as written."""
+    from rnmpc_verify.kernel.certs import tree_size, work_size
+
+    t = tree_of(_plan_like(6))
+    assert work_size(t) == Program(t).cost
+    assert 10 * work_size(t) < tree_size(t)
+    flat = tree_of(x + 2 * y + sp.sin(x * y))  # no repeated subtree: at most twice its nodes
+    assert work_size(flat) <= 2 * tree_size(flat)
