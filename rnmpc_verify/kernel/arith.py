@@ -7,7 +7,8 @@
   where it is defined and continuous (a divisor, tan's cosine away from 0, log's argument > 0,
   sqrt's >= 0) and every result finite; otherwise :class:`Undefined` is raised. So an
   enclosure that comes back proves each subexpression defined and continuous on the whole box,
-  which is what the monotonicity argument of a branch-and-bound leaf needs.
+  which is what the monotonicity argument of a branch-and-bound leaf needs. A tree is compiled
+  once (:class:`Program`: one instruction per distinct subtree) and run on every box.
 * :func:`exact_value` — the exact rational value of a tree at a rational point (None when the
   value is not rational by the grammar, e.g. it involves sin or pi).
 * :func:`sign_at` — the certain sign at a rational point: exact, else arb at rising precision.
@@ -17,7 +18,6 @@
 
 from __future__ import annotations
 
-import functools
 import math
 import sys
 from collections.abc import Mapping, Sequence
@@ -33,6 +33,8 @@ __all__ = [
     "Undefined",
     "NotPolynomial",
     "enclose",
+    "Program",
+    "program",
     "exact_value",
     "sign_at",
     "polynomial",
@@ -222,37 +224,148 @@ def const_enclosure(t: tuple) -> arb:
 
 
 def enclose(t: tuple, env: Mapping[str, Any], mode: str = "ball") -> Any:
-    """Enclosure of ``t`` over ``env`` (name -> arb ball, or (lo, hi) in mode "ep")."""
-    head = t[0]
-    ep = mode == "ep"
-    if head == "S":
-        try:
-            return env[t[1]]
-        except KeyError:
-            raise CertificateError(f"expression uses {t[1]!r}, which is not a problem variable") from None
-    if head == "Q":
-        b = arb_of(t[1])
-        return _ep(b, b) if ep else b
-    if head == "pi" or head == "E":
-        b = arb.pi() if head == "pi" else arb(1).exp()
-        return _ep(b, b) if ep else b
-    kids = [enclose(c, env, mode) for c in t[1:]]
-    if (head, ep) in _FOLD:
-        out = functools.reduce(_FOLD[head, ep], kids)
-    elif head == "Pow":
-        ex = t[2]
-        if ex[0] == "Q" and ex[1].denominator in (1, 2):
-            out = _ep_pow(kids[0], ex[1]) if ep else _b_pow(kids[0], ex[1])
-        else:  # constant exponent: x^y = exp(y log x), x > 0
-            base = kids[0][0].union(kids[0][1]) if ep else kids[0]
-            yb = kids[1][0].union(kids[1][1]) if ep else kids[1]
-            if not base > 0:
-                raise Undefined("a power's base is not proved > 0 on the box")
-            b = (yb * base.log()).exp()
-            out = _ep(b, b) if ep else b
-    else:
-        out = _ep_fn(head, kids[0]) if ep else _b_fn(head, kids[0])
-    return out if ep else _finite(out)
+    """Enclosure of ``t`` over ``env`` (name -> arb ball, or (lo, hi) in mode "ep"): the value of
+    :func:`program` ``(t)``, every node's enclosure the one its children's give."""
+    return program(t).run(env, mode)
+
+
+class Program:
+    """A tree compiled once into a straight-line program over its distinct subtrees.
+
+    Why: a certificate encloses the same few trees on thousands of leaves, and a claim's tree
+    repeats its subtrees (a plan's step k holds step k-1 several times: 3 727 nodes, 226 distinct).
+    Each distinct subtree is one instruction, enclosed once per evaluation from its children's
+    enclosures by the same operations and in the same order as a walk of the tree, so the
+    enclosure is exactly the walk's, at a fraction of the work; an operation that cannot be
+    proved defined raises :class:`Undefined` as the walk would (every node of the tree is an
+    instruction). Constants are rounded once per precision."""
+
+    __slots__ = ("ops", "consts", "cost", "_cval", "_plans")
+
+    def __init__(self, t: tuple) -> None:
+        # ops[i] = (head, child indices, payload); children precede their parents
+        self.ops: list[tuple[str, tuple[int, ...], Any]] = []
+        self.consts: list[tuple[int, tuple]] = []  # (instruction, constant leaf)
+        self._cval: dict[tuple[int, bool], list[tuple[int, Any]]] = {}
+        self._plans: dict[bool, list[tuple[int, int, tuple[int, ...], Any]]] = {}
+        index: dict[Any, int] = {}
+        seen: dict[int, int] = {}  # id(subtree) -> instruction (shared objects, the fast path)
+
+        def go(u: tuple) -> int:
+            got = seen.get(id(u))
+            if got is not None:
+                return got
+            head = u[0]
+            if head == "S":
+                key: Any = ("S", u[1])
+                kids: tuple[int, ...] = ()
+                payload: Any = u[1]
+            elif head in ("Q", "pi", "E"):
+                key, kids, payload = u, (), None
+            elif head == "Pow" and u[2][0] == "Q" and u[2][1].denominator in (1, 2):
+                kids = (go(u[1]),)
+                key, payload = ("Pow", kids, u[2][1]), u[2][1]
+            else:
+                kids = tuple(go(c) for c in u[1:])
+                key, payload = (head, kids), None
+            i = index.get(key)
+            if i is None:
+                i = index[key] = len(self.ops)
+                self.ops.append((head, kids, payload))
+                if head in ("Q", "pi", "E"):
+                    self.consts.append((i, u))
+            seen[id(u)] = i
+            return i
+
+        go(t)
+        # ``seen`` keys are ids of subtrees of t, alive as long as t is; they are not kept
+        #: the operations one run performs: an instruction of k children folds k - 1 times (its
+        #: children counted where they are computed), every other one operates once
+        self.cost = sum(max(1, len(kids)) for _, kids, _ in self.ops)
+
+    def _constants(self, ep: bool) -> list[tuple[int, Any]]:
+        key = (ctx.prec, ep)
+        got = self._cval.get(key)
+        if got is None:
+            got = []
+            for i, u in self.consts:
+                b = arb_of(u[1]) if u[0] == "Q" else arb.pi() if u[0] == "pi" else arb(1).exp()
+                got.append((i, _ep(b, b) if ep else b))
+            self._cval[key] = got
+        return got
+
+    def _plan(self, ep: bool) -> list[tuple[int, int, tuple[int, ...], Any]]:
+        """(instruction, kind, children, operation) of every non-constant instruction, with the
+        mode's operation resolved once: kind 0 a variable (operation: its name), 1 an n-ary fold,
+        2 an integer or half-integer power, 3 a constant power, 4 a function (its name)."""
+        got = self._plans.get(ep)
+        if got is None:
+            got = []
+            for i, (head, kids, payload) in enumerate(self.ops):
+                if head == "S":
+                    got.append((i, 0, kids, payload))
+                elif not kids:
+                    continue
+                elif (head, ep) in _FOLD:
+                    got.append((i, 1, kids, _FOLD[head, ep]))
+                elif head == "Pow":
+                    got.append((i, 2, kids, payload) if payload is not None else (i, 3, kids, None))
+                else:
+                    got.append((i, 4, kids, head))
+            self._plans[ep] = got
+        return got
+
+    def run(self, env: Mapping[str, Any], mode: str = "ball") -> Any:
+        """The enclosure of the tree over ``env`` (see :func:`enclose`)."""
+        ep = mode == "ep"
+        vals: list[Any] = [None] * len(self.ops)
+        for i, v in self._constants(ep):
+            vals[i] = v
+        for i, kind, kids, op in self._plan(ep):
+            if kind == 0:
+                try:
+                    vals[i] = env[op]
+                except KeyError:
+                    raise CertificateError(
+                        f"expression uses {op!r}, which is not a problem variable"
+                    ) from None
+                continue
+            if kind == 1:
+                out = vals[kids[0]]
+                for k in kids[1:]:
+                    out = op(out, vals[k])
+            elif kind == 2:
+                out = _ep_pow(vals[kids[0]], op) if ep else _b_pow(vals[kids[0]], op)
+            elif kind == 3:  # constant exponent: x^y = exp(y log x), x > 0
+                x, y = vals[kids[0]], vals[kids[1]]
+                base = x[0].union(x[1]) if ep else x
+                yb = y[0].union(y[1]) if ep else y
+                if not base > 0:
+                    raise Undefined("a power's base is not proved > 0 on the box")
+                b = (yb * base.log()).exp()
+                out = _ep(b, b) if ep else b
+            else:
+                out = _ep_fn(op, vals[kids[0]]) if ep else _b_fn(op, vals[kids[0]])
+            vals[i] = out if ep else _finite(out)
+        return vals[-1]
+
+
+#: compiled programs of the trees enclosed lately, by identity (a tree is a value: the same
+#: object is the same tree; the entry keeps it alive, so its id is not reused while cached)
+_PROGRAMS: dict[int, tuple[tuple, Program]] = {}
+_PROGRAMS_MAX = 4096
+
+
+def program(t: tuple) -> Program:
+    """The compiled :class:`Program` of tree ``t`` (compiled on first use, then reused)."""
+    got = _PROGRAMS.get(id(t))
+    if got is not None and got[0] is t:
+        return got[1]
+    if len(_PROGRAMS) >= _PROGRAMS_MAX:
+        _PROGRAMS.clear()
+    p = Program(t)
+    _PROGRAMS[id(t)] = (t, p)
+    return p
 
 
 def exact_value(t: tuple, env: Mapping[str, Fraction]) -> Fraction | None:

@@ -32,7 +32,17 @@ from typing import Any
 from flint import arb, ctx
 
 from ..errors import CertificateError
-from .arith import NotPolynomial, Undefined, arb_of, const_enclosure, enclose, float_up, polynomial, sign_at
+from .arith import (
+    NotPolynomial,
+    Undefined,
+    arb_of,
+    const_enclosure,
+    enclose,
+    float_up,
+    polynomial,
+    program,
+    sign_at,
+)
 from .expr import LimitError, distinct_names, parse_rational
 
 __all__ = [
@@ -47,16 +57,19 @@ __all__ = [
     "MAX_WORK",
     "Work",
     "tree_size",
+    "work_size",
 ]
 
-#: leaves of one interval certificate (the repaired preset's largest needs 1 566; a plan that
-#: entered T ~ D thinly needed 36 624, and such a document is rejected, not trusted).
-MAX_LEAVES = 20_000
+#: leaves of one interval certificate: the repaired preset's largest has 54 211 (the leg switch's
+#: rate claim at step 4 of pair 6->7; at 20 000 its own check document was refused). A document's
+#: whole cost is bounded by MAX_WORK, stated before any leaf is enclosed.
+MAX_LEAVES = 100_000
 #: bisection steps of one leaf path.
 MAX_PATH = 400
-#: enclosure work of one document's certificates (:class:`Work`), about 3 times what the
-#: repaired preset's document states (33 million units: 28 523 leaves of expressions of about
-#: 1 170 nodes) and spends (28 million); one unit costs about 1.5 us.
+#: enclosure work of one document's certificates (:class:`Work`). A unit is one operation of a
+#: compiled expression (:func:`work_size`; about 2 us at 128 bits, so the limit is a few minutes
+#: of work at most): the repaired preset's document states 70 million (774 745 cells of the leg
+#: switch's 110 claims; counted as nodes of the trees as written, 730 million).
 MAX_WORK = 100_000_000
 #: the precision one unit of work pays for (the engines' endpoint precision): a leaf enclosed
 #: at 4 096 bits costs 32 units per node.
@@ -212,11 +225,18 @@ class _Cells:
 
     def __init__(self, root: Sequence[tuple[tuple, tuple]]) -> None:
         self.root = root
+        self._ends: dict[int, list[tuple[arb, arb]]] = {}  # precision -> the root's ends
+
+    def ends(self) -> list[tuple[arb, arb]]:
+        """The root box's ends enclosed at the current precision (once per precision)."""
+        got = self._ends.get(ctx.prec)
+        if got is None:
+            got = self._ends[ctx.prec] = [(const_enclosure(a), const_enclosure(b)) for a, b in self.root]
+        return got
 
     def env(self, names: Sequence[str], tbox: Sequence[tuple[Fraction, Fraction]], mode: str) -> dict:
         out = {}
-        for n, (lo_t, hi_t), (t0, t1) in zip(names, self.root, tbox, strict=False):
-            lo, hi = const_enclosure(lo_t), const_enclosure(hi_t)
+        for n, (lo, hi), (t0, t1) in zip(names, self.ends(), tbox, strict=False):
             a = lo if t0 == 0 else hi if t0 == 1 else lo + arb_of(t0) * (hi - lo)
             b = lo if t1 == 0 else hi if t1 == 1 else lo + arb_of(t1) * (hi - lo)
             out[n] = (a.lower(), b.upper()) if mode == "ep" else a.union(b)
@@ -241,7 +261,7 @@ class Work:
         if self.left < 0:
             raise LimitError(
                 f"{where}: the certificates need more than {self.limit} units of enclosure work "
-                "(leaves x expression nodes x precision / "
+                "(leaves x operations of the compiled expressions x precision / "
                 f"{WORK_PRECISION} bits, every retry counted)"
             )
 
@@ -249,6 +269,13 @@ class Work:
 def tree_size(t: tuple) -> int:
     """Nodes of an expression tree."""
     return 1 + sum(tree_size(c) for c in t[1:] if isinstance(c, tuple))
+
+
+def work_size(t: tuple) -> int:
+    """The work units of one enclosure of ``t``: the operations its compiled program performs
+    (:attr:`.arith.Program.cost`; at most twice the tree's nodes, and far fewer where the tree
+    repeats subtrees)."""
+    return program(t).cost
 
 
 def _settle(
@@ -397,8 +424,8 @@ def check_interval(
         if isinstance(faces, str):
             return Verdict(False, faces)
         required = faces
-    n_obj = tree_size(claim.objective)
-    n_con = [tree_size(g) for g in claim.constraints]
+    n_obj = work_size(claim.objective)
+    n_con = [work_size(g) for g in claim.constraints]
     n_mono: list[int] = []
 
     def cost(why: str) -> int:
@@ -407,11 +434,12 @@ def check_interval(
             return n_con[int(why[1:])]
         if why == "m":  # the objective twice and every gradient once
             if not n_mono:
-                n_mono.append(2 * n_obj + sum(tree_size(g) for _, g in claim.gradients() or []))
+                n_mono.append(2 * n_obj + sum(work_size(g) for _, g in claim.gradients() or []))
             return n_mono[0]
         return n_obj
 
     total, sup, have = 0, -math.inf, set()
+    cells = _Cells(root)
     for k, reg in enumerate(regions):
         w = f"{where}.regions[{k}]"
         if not isinstance(reg, dict) or not isinstance(reg.get("leaves"), list):
@@ -456,17 +484,20 @@ def check_interval(
         gap = _complete(steps_of)
         if gap is not None:
             return Verdict(False, f"{w}: the leaves do not cover the box: {gap}")
+        # each coordinate's cell as dyadic integers (a, b, k): [a / 2^k, b / 2^k] (why: a leaf's
+        # path halves it step by step, and integers do that without a Fraction per step)
+        dy0 = [(int(lo), int(hi), 0) for lo, hi in base]
         for path, steps in steps_of.items():
-            tbox = list(base)
+            dy = list(dy0)
             for d, side in steps:
-                a, b = tbox[d]
+                a, b, k = dy[d]
                 if a == b:
                     return Verdict(False, f"{w}: leaf {path!r} splits a fixed coordinate")
-                m = (a + b) * _HALF
-                tbox[d] = (a, m) if side == 0 else (m, b)
+                dy[d] = (2 * a, a + b, k + 1) if side == 0 else (a + b, 2 * b, k + 1)
+            tbox = [(Fraction(a, 1 << k), Fraction(b, 1 << k)) for a, b, k in dy]
             why = reasons[path]
             grads = claim.gradients() if why == "m" else None
-            bound = _settle(claim, _Cells(root), tbox, why, grads, precs, need, (work, cost(why), w))
+            bound = _settle(claim, cells, tbox, why, grads, precs, need, (work, cost(why), w))
             if bound is None:
                 return Verdict(False, f"{w}: leaf {path!r} ({reasons[path]}) does not re-check")
             sup = max(sup, bound)
