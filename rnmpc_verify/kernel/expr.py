@@ -341,7 +341,11 @@ def to_sympy(t: tuple) -> Any:
         return sp.E
     if head not in ("Pow", *_NARY, *FUNCTIONS):
         raise GrammarError(f"{str(head)[:40]} is not a head of the grammar")
-    return getattr(sp, head)(*(to_sympy(c) for c in t[1:]))  # each head names its sympy class
+    args = [to_sympy(c) for c in t[1:]]
+    try:
+        return getattr(sp, head)(*args)  # each head names its sympy class
+    except (ValueError, TypeError) as e:  # e.g. Max over a non-real argument: sympy refuses it
+        raise GrammarError(f"{head}: sympy cannot build it ({str(e)[:80]})") from None
 
 
 def basic(x: Any) -> Any:

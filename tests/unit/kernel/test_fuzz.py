@@ -262,7 +262,10 @@ def _tree_exit(text: str) -> int:
         polynomial(t, list(NAMES))
     except (NotPolynomial, CertificateError):
         pass
-    to_sympy(t)
+    try:
+        to_sympy(t)  # a tree sympy cannot build (Max over (-1)**pi) is the kernel's refusal
+    except CertificateError:
+        pass
     try:
         return 0 if recheck_document(_one_leaf_certificate(text)).status == "verified" else 1
     except CertificateError:
@@ -299,3 +302,16 @@ def test_expression_trees_nightly() -> None:
         f"expression trees (nightly): {sum(counts.values())} trees, exit codes {dict(sorted(counts.items()))}"
     )
     assert sum(counts.values()) >= 5_000
+
+
+def test_a_tree_sympy_cannot_build_is_a_grammar_error_not_a_value_error() -> None:
+    """Found by the fuzz (dev profile): Max over (-1)**pi made ``to_sympy`` raise sympy's own
+    ValueError ("not comparable"); it is the kernel's refusal, and ``recheck`` says so in one line."""
+    from rnmpc_verify.certify.evidence import recheck_document
+    from rnmpc_verify.kernel.expr import GrammarError, parse, to_sympy
+
+    text = "Max(Symbol('x', real=True), Pow(Integer(-1), pi))"
+    with pytest.raises(GrammarError, match="Max: sympy cannot build it"):
+        to_sympy(parse(text))
+    with pytest.raises(CertificateError):
+        recheck_document(_one_leaf_certificate(text))
