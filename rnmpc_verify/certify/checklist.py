@@ -68,10 +68,19 @@ Tell = Callable[[str], None]
 
 
 def _evaluate(
-    cond: ConditionSpec, ctx: ReadingContext, budget: float, seen: dict[Any, Any], tell: Tell
+    cond: ConditionSpec,
+    ctx: ReadingContext,
+    budget: float,
+    seen: dict[Any, Any],
+    tell: Tell,
+    variant: bool = False,
 ) -> ReadingResult:
     if not isinstance(cond, ForallCondition):
         return ctx.result(cond)
+    if variant:  # a fix's re-check reads the verdict only: a closed form that proves it is enough
+        shortcut = cond.settles(ctx)
+        if shortcut is not None:
+            return shortcut
     probs = cond.problems(ctx)
     share = budget / max(len(probs), 1)
     if cond.engine_budget_s is not None:
@@ -115,7 +124,7 @@ def verdicts(
                     per[cond.id][r] = _evaluate(cond, ctxs[r], budget, seen, tell)
                     continue
                 try:  # a fix's variant: a failure to evaluate leaves it unsettled, said so
-                    per[cond.id][r] = _evaluate(cond, ctxs[r], budget, seen, tell)
+                    per[cond.id][r] = _evaluate(cond, ctxs[r], budget, seen, tell, variant=True)
                 except Exception as exc:  # noqa: BLE001
                     per[cond.id][r] = ReadingResult(
                         INCONCLUSIVE, {"error": repr(exc)}, None, {"kind": EvidenceKind.SAMPLED}

@@ -360,6 +360,12 @@ class ForallCondition(Condition):
         form that settles what the engines leave open)."""
         return ReadingResult(verdict, {**self.values(ctx), **counts}, margin, evidence)
 
+    def settles(self, ctx: ReadingContext) -> ReadingResult | None:
+        """A result whose verdict is *holds* proved without the engines (a closed form that the
+        engines' answer cannot overturn), or None. The fix search's re-check of a variant, which
+        reads only verdicts, takes it instead of deciding the problems."""
+        return None
+
     def margin_problems(self, names: Sequence[str]) -> tuple[str, ...]:
         """Those of the condition's problem ``names`` whose certified bounds the margin is read
         from: their certificates are tightened towards the largest value found on them, so that

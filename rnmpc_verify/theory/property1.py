@@ -235,28 +235,38 @@ class _Property1(ForallCondition):
         self, ctx: ReadingContext, verdict: str, margin: float | None, evidence: dict, counts: dict
     ) -> ReadingResult:
         if verdict == INCONCLUSIVE:
-            ev = tight_is_sup_jacobian_norm(ctx.design)
-            # exact (why: both constants are the same sympy number in the structural reading,
-            # and a float difference of two roundings of it can come out -1e-15: "fails")
-            try:
-                diff = lipschitz_exact(ctx.design, ctx.reading) - lipschitz_exact(ctx.design, "structural")
-            except ValueError as exc:  # sympy's radical evaluation failed: nothing is claimed
-                note = f"the exact L_f could not be built (sympy: {type(exc).__name__})"
-                return ReadingResult(
-                    verdict, {**self.values(ctx), **counts, "exact_verdict": note}, None, evidence
-                )
-            margin = 0.0 if diff == 0 else float(sp.N(diff, 30))
-            evidence = {
-                **ev,
-                "inequality": "sup ||df/dx|| <= L_f",
-                "lhs": ev["value"],
-                "rhs": ctx.lipschitz,
-                "engines": evidence,
-            }
-            verdict = HOLDS if margin >= 0 else FAILS
-            res = ReadingResult(verdict, {**self.values(ctx), **counts}, margin, evidence)
-            return settled(self, ctx, res)  # a float of a 1e-400 difference is a signed 0
+            return self._closed(ctx, verdict, evidence, counts)
         return ReadingResult(verdict, {**self.values(ctx), **counts}, margin, evidence)
+
+    def settles(self, ctx: ReadingContext) -> ReadingResult | None:
+        """(7) proved from the exact sup ||df/dx|| alone: the engines can then only certify it
+        too (a refutation is a point re-checked exactly), so the verdict is holds whatever
+        they would return."""
+        res = self._closed(ctx, INCONCLUSIVE, {"note": "not run: the closed form settles it"}, {})
+        return res if res.verdict == HOLDS else None
+
+    def _closed(self, ctx: ReadingContext, verdict: str, evidence: dict, counts: dict) -> ReadingResult:
+        """The verdict of sup ||df/dx|| <= L_f from the exact constants (the engines' decision,
+        open, kept under ``evidence["engines"]``)."""
+        ev = tight_is_sup_jacobian_norm(ctx.design)
+        # exact (why: both constants are the same sympy number in the structural reading,
+        # and a float difference of two roundings of it can come out -1e-15: "fails")
+        try:
+            diff = lipschitz_exact(ctx.design, ctx.reading) - lipschitz_exact(ctx.design, "structural")
+        except ValueError as exc:  # sympy's radical evaluation failed: nothing is claimed
+            note = f"the exact L_f could not be built (sympy: {type(exc).__name__})"
+            return ReadingResult(verdict, {**self.values(ctx), **counts, "exact_verdict": note}, None, evidence)
+        margin = 0.0 if diff == 0 else float(sp.N(diff, 30))
+        evidence = {
+            **ev,
+            "inequality": "sup ||df/dx|| <= L_f",
+            "lhs": ev["value"],
+            "rhs": ctx.lipschitz,
+            "engines": evidence,
+        }
+        verdict = HOLDS if margin >= 0 else FAILS
+        res = ReadingResult(verdict, {**self.values(ctx), **counts}, margin, evidence)
+        return settled(self, ctx, res)  # a float of a 1e-400 difference is a signed 0
 
     def unit(self, ctx: ReadingContext, result: ReadingResult) -> MarginUnit | None:
         # the engines' room is on the squared form ||A v||^2 - L_f^2 of the problem, not on L_f
