@@ -422,11 +422,8 @@ def _matrix(value: list[Any], n: int, path: str) -> Matrix:
             f"{path} must be a diagonal list of {n} numbers or an {n}x{n} matrix; got {value!r}", key=path
         )
     eig = np.linalg.eigvalsh(m)
-    _check(
-        bool(np.all(eig > PD_EIG_TOL)),
-        path,
-        f"must be positive definite; eigenvalues are {[float(e) for e in eig]}",
-    )
+    if not bool(np.all(eig > PD_EIG_TOL)):
+        _check(False, path, f"must be positive definite; eigenvalues are {[float(e) for e in eig]}")
     return tuple(tuple(float(x) for x in row) for row in m)
 
 
@@ -468,19 +465,23 @@ def _check_magnitudes(node: Any, loc: tuple[Any, ...]) -> None:
         # an int compares with the float bounds exactly (float() of a 400-digit one overflows);
         # non-finite values are named by the checks below ("must be finite")
         finite = isinstance(node, int) or math.isfinite(node)
-        _check(
-            not finite or abs(node) <= MAX_MAGNITUDE,
-            _path(loc),
-            f"must be at most {MAX_MAGNITUDE:g} in magnitude (products of design values must "
-            f"stay within the float range); got {_short(node)}",
-        )
-        _check(
-            not finite or node == 0 or abs(node) >= MIN_MAGNITUDE,
-            _path(loc),
-            f"must be 0 or at least 2^-256 = {MIN_MAGNITUDE:.6g} in magnitude (the exact values of "
-            f"the statements check poses, products of up to six design values, must fit the "
-            f"re-check kernel's 2048-bit integers; a subnormal step divides by zero); got {node!r}",
-        )
+        # the messages are written only for a failing value (a fix search builds a thousand
+        # variants, and formatting every number's message was a quarter of each build)
+        if not (not finite or abs(node) <= MAX_MAGNITUDE):
+            _check(
+                False,
+                _path(loc),
+                f"must be at most {MAX_MAGNITUDE:g} in magnitude (products of design values must "
+                f"stay within the float range); got {_short(node)}",
+            )
+        if not (not finite or node == 0 or abs(node) >= MIN_MAGNITUDE):
+            _check(
+                False,
+                _path(loc),
+                f"must be 0 or at least 2^-256 = {MIN_MAGNITUDE:.6g} in magnitude (the exact values of "
+                f"the statements check poses, products of up to six design values, must fit the "
+                f"re-check kernel's 2048-bit integers; a subnormal step divides by zero); got {node!r}",
+            )
 
 
 def _short(v: Any) -> str:
@@ -618,12 +619,13 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
         _check(val > 0, f"[dva].{key}", f"must be > 0; got {val}")
     _check(d.margin >= 0, "[dva].margin", f"must be >= 0; got {d.margin}")
 
-    _check(
-        dist.kind in DISTURBANCE_KINDS,
-        "[disturbance].kind",
-        f"must be one of {', '.join(DISTURBANCE_KINDS)}{_suggest(dist.kind, DISTURBANCE_KINDS)}; "
-        f"got {dist.kind!r}",
-    )
+    if dist.kind not in DISTURBANCE_KINDS:  # the suggestion only for a failing kind
+        _check(
+            False,
+            "[disturbance].kind",
+            f"must be one of {', '.join(DISTURBANCE_KINDS)}{_suggest(dist.kind, DISTURBANCE_KINDS)}; "
+            f"got {dist.kind!r}",
+        )
     _check(
         0 <= dist.seed <= MAX_SEED,
         "[disturbance].seed",
@@ -643,11 +645,12 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
             "[disturbance].values",
             'must hold at least one sample when kind = "sequence"',
         )
-    _check(
-        w.name in WORLD_NAMES,
-        "[world].name",
-        f"must be one of {', '.join(WORLD_NAMES)}{_suggest(w.name, WORLD_NAMES)}; got {w.name!r}",
-    )
+    if w.name not in WORLD_NAMES:
+        _check(
+            False,
+            "[world].name",
+            f"must be one of {', '.join(WORLD_NAMES)}{_suggest(w.name, WORLD_NAMES)}; got {w.name!r}",
+        )
     _check(0 <= w.seed <= MAX_SEED, "[world].seed", f"must lie in [0, 2^63 - 1]; got {_short(w.seed)}")
     unknown = None
     if w.unknown is not None:

@@ -85,15 +85,20 @@ def decide_condition(
     seen: dict[Any, Any],
     decider: Callable[..., Decision],
     tell: Callable[[str], None] | None = None,
+    stop_at_refutation: bool = False,
 ) -> ReadingResult:
     """A for-all condition in one reading from its problems ``probs``: each decided once
     (:func:`decide_once`) with ``share`` seconds of work, the decisions aggregated and counted,
-    the condition's conclusion."""
+    the condition's conclusion. ``stop_at_refutation``: the problems after the first refuted
+    one are left undecided (a caller reading the verdict alone, of a condition that fails on
+    any refutation: its counts and margin then cover the problems decided)."""
     decisions = []
     for i, p in enumerate(probs, 1):
         if tell is not None:
             tell(f"[{ctx.reading}] {cond.id}: problem {i}/{len(probs)} (budget {share:.2g} s)")
         decisions.append((p, decide_once(p, share, seen, decider)))
+        if stop_at_refutation and decisions[-1][1].status == REFUTED:
+            break
     decisions = _tightened(cond, decisions, share, seen, tell)
     verdict, margin, evidence = aggregate(decisions)
     counts = {

@@ -74,6 +74,7 @@ def _evaluate(
     seen: dict[Any, Any],
     tell: Tell,
     variant: bool = False,
+    verdicts_only: bool = False,
 ) -> ReadingResult:
     if not isinstance(cond, ForallCondition):
         return ctx.result(cond)
@@ -87,7 +88,9 @@ def _evaluate(
         share = min(share, cond.engine_budget_s)
     # a condition of many problems may ask for a per-problem floor (path following's)
     share = max(share, getattr(cond, "problem_budget_s", 0.0))
-    return decide_condition(cond, ctx, probs, share, seen, decide, tell)
+    # where only the verdict is read, a refuted problem settles a condition that fails on one
+    stop = verdicts_only and cond.fails_on_refutation()
+    return decide_condition(cond, ctx, probs, share, seen, decide, tell, stop_at_refutation=stop)
 
 
 def verdicts(
@@ -98,10 +101,12 @@ def verdicts(
     tell: Tell,
     only: set[tuple[str, str]] | None = None,
     scope: set[str] | None = None,
+    verdicts_only: bool = False,
 ) -> tuple[dict[str, dict[str, ReadingResult]], dict[str, ReadingContext]]:
     """Every registered condition (or the (id, reading) pairs in ``only``: a fix's variant, whose
     evaluation errors become inconclusive results; or the ids in ``scope``, as a check) on
-    ``design``."""
+    ``design``. ``verdicts_only`` (a variant whose results are read for their verdicts alone)
+    stops a for-all condition at its first refuted problem."""
     kind = design.formulation.kind
     per: dict[str, dict[str, ReadingResult]] = {c.id: {} for c in registry.conditions(kind)}
     ctxs = {r: ReadingContext(design, r) for r in readings}
@@ -124,7 +129,9 @@ def verdicts(
                     per[cond.id][r] = _evaluate(cond, ctxs[r], budget, seen, tell)
                     continue
                 try:  # a fix's variant: a failure to evaluate leaves it unsettled, said so
-                    per[cond.id][r] = _evaluate(cond, ctxs[r], budget, seen, tell, variant=True)
+                    per[cond.id][r] = _evaluate(
+                        cond, ctxs[r], budget, seen, tell, variant=True, verdicts_only=verdicts_only
+                    )
                 except Exception as exc:  # noqa: BLE001
                     per[cond.id][r] = ReadingResult(
                         INCONCLUSIVE, {"error": repr(exc)}, None, {"kind": EvidenceKind.SAMPLED}
@@ -190,7 +197,11 @@ def run_checklist(
         def recheck(variant: Design, only: set[tuple[str, str]]) -> dict[str, dict[str, Any]]:
             return verdicts(variant, readings, FIX_CHECK_BUDGET_S, seen, lambda m: None, only)[0]
 
-        search = FixSearch(design, per, recheck)
+        def recheck_verdicts(variant: Design, only: set[tuple[str, str]]) -> dict[str, dict[str, Any]]:
+            quiet = lambda m: None  # noqa: E731
+            return verdicts(variant, readings, FIX_CHECK_BUDGET_S, seen, quiet, only, verdicts_only=True)[0]
+
+        search = FixSearch(design, per, recheck, recheck_verdicts)
         todo = [
             (cond, r)
             for cond in specs

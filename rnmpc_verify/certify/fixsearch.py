@@ -44,11 +44,22 @@ class FixSearch:
     """The fix search of one checklist run: variants and their contexts are built once and
     shared by every condition's search; ``per`` holds the run's results (what held)."""
 
-    def __init__(self, design: Design, per: dict[str, dict[str, Any]], recheck: Recheck) -> None:
+    def __init__(
+        self,
+        design: Design,
+        per: dict[str, dict[str, Any]],
+        recheck: Recheck,
+        recheck_verdicts: Recheck | None = None,
+    ) -> None:
+        """``recheck(variant, pairs)`` evaluates the (condition id, reading) ``pairs`` on a
+        variant, margins included (what a fix breaks, and by how much); ``recheck_verdicts``,
+        where given, is the same evaluation read for its verdicts alone (which failing pairs
+        a change makes hold), so it may stop a for-all condition at its first refutation."""
         self.design = design
         self.ranges = practical_ranges(design.raw)
         self.held = {(cid, r) for cid, rs in per.items() for r, res in rs.items() if res.verdict == HOLDS}
         self._recheck = recheck
+        self._recheck_verdicts = recheck if recheck_verdicts is None else recheck_verdicts
         self._variants: dict[tuple[str, float], Design | str] = {}
         self._contexts: dict[tuple[str, float, str], ReadingContext] = {}
         self._checked: dict[tuple[str, float], dict[str, Any]] = {}
@@ -141,7 +152,7 @@ class FixSearch:
             d = self.variant(param, value)
             if isinstance(d, str):
                 continue
-            got = self._recheck(d, failing)
+            got = self._recheck_verdicts(d, failing)  # only which pairs now hold is read
             now = sorted((cid, r) for cid, rs in got.items() for r, res in rs.items() if res.verdict == HOLDS)
             broken = f.get("breaks") or []
             v0 = f.get("from")

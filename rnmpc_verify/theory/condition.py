@@ -366,6 +366,12 @@ class ForallCondition(Condition):
         reads only verdicts, takes it instead of deciding the problems."""
         return None
 
+    def fails_on_refutation(self) -> bool:
+        """Whether one refuted problem makes the condition fail whatever the others are: true of
+        the aggregate's own conclusion (a refutation is exact); a condition that overrides
+        :meth:`conclude` says so itself."""
+        return type(self).conclude is ForallCondition.conclude
+
     def margin_problems(self, names: Sequence[str]) -> tuple[str, ...]:
         """Those of the condition's problem ``names`` whose certified bounds the margin is read
         from: their certificates are tightened towards the largest value found on them, so that

@@ -14,7 +14,7 @@ Remark 3 (:mod:`.lemma1`), c, L_c, L_v of (15)-(16) (:mod:`.lemma2`), the terms 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache, lru_cache
+from functools import cache, cached_property, lru_cache
 from typing import TYPE_CHECKING
 
 import sympy as sp
@@ -138,7 +138,7 @@ class ExactCost:
         """The level coefficient of Phi in (34) and the upper end of (23)."""
         return self.lam_p_max if reading == "literal" else self.lam_p_min
 
-    @property
+    @cached_property  # the constants are shared per weights (_cost); the fix search asks often
     def beta(self) -> sp.Expr:
         """The lower end of (23): max(lambda_max(P) - c, 0)."""
         return sp.Max(self.lam_p_max - self.c, 0)

@@ -238,6 +238,9 @@ class _Property1(ForallCondition):
             return self._closed(ctx, verdict, evidence, counts)
         return ReadingResult(verdict, {**self.values(ctx), **counts}, margin, evidence)
 
+    def fails_on_refutation(self) -> bool:
+        return True  # :meth:`conclude` keeps a refutation's verdict (it reads only open ones)
+
     def settles(self, ctx: ReadingContext) -> ReadingResult | None:
         """(7) proved from the exact sup ||df/dx|| alone: the engines can then only certify it
         too (a refutation is a point re-checked exactly), so the verdict is holds whatever
