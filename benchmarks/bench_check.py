@@ -170,7 +170,8 @@ def over_designs(n: int, seed: int, budget: float | None) -> None:
           f"max {times[-1]:.2f} s")
     sums = [sum(r[4].rows()[k][1] for r in rows) for k in range(5)]
     names = [name.split(" (")[0] for name, _ in rows[0][4].rows()] if rows else []
-    print("  summed over the designs: " + ", ".join(f"{nm} {v:.1f} s" for nm, v in zip(names, sums)))
+    summed = ", ".join(f"{nm} {v:.1f} s" for nm, v in zip(names, sums, strict=True))
+    print(f"  summed over the designs (CPU): {summed}")
     print(f"  {load_average()} at the end (the machine is shared)")
     for _, c, i, d, st in sorted(rows, key=lambda r: r[1], reverse=True)[:3]:
         print(f"  slowest #{i}: {c:.2f} s CPU  N={d.mpc.horizon} dt={d.mpc.dt:.4g} "

@@ -258,7 +258,9 @@ class _Property1(ForallCondition):
             diff = lipschitz_exact(ctx.design, ctx.reading) - lipschitz_exact(ctx.design, "structural")
         except ValueError as exc:  # sympy's radical evaluation failed: nothing is claimed
             note = f"the exact L_f could not be built (sympy: {type(exc).__name__})"
-            return ReadingResult(verdict, {**self.values(ctx), **counts, "exact_verdict": note}, None, evidence)
+            return ReadingResult(
+                verdict, {**self.values(ctx), **counts, "exact_verdict": note}, None, evidence
+            )
         margin = 0.0 if diff == 0 else float(sp.N(diff, 30))
         evidence = {
             **ev,
