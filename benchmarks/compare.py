@@ -13,7 +13,10 @@ Workloads (``--workloads``, comma separated):
   in the same process (solvers built);
 * ``campaign-row``: ``--rows`` campaign rows (``run_row``, the preset, seed 0, rnmpc) after one
   warm-up row, CPU per row;
-* ``check``: ``rnmpc-verify check`` on the preset, the whole process.
+* ``check``: ``rnmpc-verify check`` on the preset, the whole process;
+* ``check-designs``: ``check``'s work in-process (run_checklist with fixes, then the JSON) on the
+  first ``--designs`` designs of ``rnmpc_verify.testing.any_design`` from seed 0 (bench_check's
+  generator), CPU per design.
 
 Usage: python benchmarks/compare.py OLD_COMMIT [--workloads sim-rnmpc,sim-dva] [--repeats 3]
 """
@@ -63,12 +66,38 @@ print(json.dumps({{"cpu": (time.process_time() - c0) / {rows}, "wall": (time.per
 """
 
 
-def workloads(rows: int) -> dict[str, tuple[str, list[str] | str]]:
+_DESIGNS = """
+import json, time
+from hypothesis import HealthCheck, Phase, given, settings, seed
+from rnmpc_verify.certify.checklist import run_checklist
+from rnmpc_verify.testing import any_design
+out = []
+@seed(0)
+@settings(max_examples={designs}, database=None, phases=[Phase.generate],
+          suppress_health_check=list(HealthCheck), deadline=None)
+@given(any_design())
+def collect(d):
+    if len(out) < {designs}:
+        out.append(d)
+collect()
+cpu, wall = [], []
+for d in out:
+    c0, t0 = time.process_time(), time.perf_counter()
+    run_checklist(d).to_json()
+    cpu.append(time.process_time() - c0); wall.append(time.perf_counter() - t0)
+cpu.sort()
+print(json.dumps({{"cpu": sum(cpu) / len(cpu), "wall": sum(wall) / len(wall),
+                  "note": f"per design, mean; CPU max {{cpu[-1]:.2f}} s, p50 {{cpu[len(cpu) // 2]:.2f}} s"}}))
+"""
+
+
+def workloads(rows: int, designs: int) -> dict[str, tuple[str, list[str] | str]]:
     return {
         "sim-rnmpc": ("py", _SIM.format(name="rnmpc")),
         "sim-dva": ("py", _SIM.format(name="dva")),
         "campaign-row": ("py", _ROWS.format(rows=rows)),
         "check": ("cmd", ["-m", "rnmpc_verify.cli", "check"]),
+        "check-designs": ("py", _DESIGNS.format(designs=designs)),
     }
 
 
@@ -110,8 +139,9 @@ def main() -> None:
     ap.add_argument("--workloads", default="sim-rnmpc,sim-dva")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--rows", type=int, default=4, help="campaign rows per campaign-row run")
+    ap.add_argument("--designs", type=int, default=5, help="random designs per check-designs run")
     a = ap.parse_args()
-    table = workloads(a.rows)
+    table = workloads(a.rows, a.designs)
     names = [w.strip() for w in a.workloads.split(",") if w.strip()]
     bad = [w for w in names if w not in table]
     if bad:

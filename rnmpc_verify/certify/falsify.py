@@ -48,7 +48,12 @@ def float_constants(e: sp.Basic) -> sp.Basic:
         return v if v.is_Float else e
     if e.is_Atom or not e.args:
         return e
-    return e.func(*(float_constants(a) for a in e.args))
+    args = [float_constants(a) for a in e.args]
+    if isinstance(e, (sp.Min, sp.Max)):
+        # not re-simplified: the arguments' order and redundancy change no float a max or a min
+        # takes, and sympy's lattice simplification was most of the time on clipped inputs
+        return e.func(*args, evaluate=False)
+    return e.func(*args)
 
 
 def _numeric(problem: ForallProblem) -> tuple[Any, list[Any]]:
