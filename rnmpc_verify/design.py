@@ -222,7 +222,9 @@ class Design:
     @property
     def raw(self) -> dict[str, Any]:
         """The design as a file-unit dictionary (a deep copy), as it would be written to TOML."""
-        return copy.deepcopy(_thaw(self.raw_toml))
+        # _thaw builds every table and list afresh; the leaves are the private copies _build
+        # froze (numbers, strings: immutable), so no second deep copy is needed
+        return _thaw(self.raw_toml)
 
     def replace(self, path: str, value: Any) -> Design:
         """A new, re-validated Design with one file key changed, e.g. ``replace("mpc.dt", 0.5)``.
