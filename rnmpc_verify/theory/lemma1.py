@@ -408,7 +408,13 @@ class _Lemma1(Condition):
         a = exact_subs(st.a_norm, env)
         gam_r = exact_subs(W_MAX * st.g_norm, env)
         n = design.mpc.horizon
-        sup_pos = [gam_r * sum((a**j for j in range(i)), sp.Integer(0)) for i in range(n + 1)]
+        # the partial sums sum_{j<i} a^j one term at a time (each sum from scratch was N^2 / 2
+        # powers: the fix search re-checks this on variants of horizons up to N + 200)
+        partial, sums = sp.Integer(0), []
+        for i in range(n + 1):
+            sums.append(partial)
+            partial = partial + a**i
+        sup_pos = [gam_r * s for s in sums]
         sup_pitch = sup_pos if 2 in st.reached else [sp.Integer(0)] * (n + 1)
         if ctx.reading == "sampled":
             # the radius i gamma_s is the proved bound itself (see evaluate): radius - bound is 0
