@@ -30,7 +30,6 @@ R_d                      waypoint arrival radius               ``mission.arrival
 
 from __future__ import annotations
 
-import copy
 import difflib
 import math
 import tomllib
@@ -222,8 +221,8 @@ class Design:
     @property
     def raw(self) -> dict[str, Any]:
         """The design as a file-unit dictionary (a deep copy), as it would be written to TOML."""
-        # _thaw builds every table and list afresh; the leaves are the private copies _build
-        # froze (numbers, strings: immutable), so no second deep copy is needed
+        # _thaw builds every table and list afresh, and the leaves _build froze are immutable
+        # (validated numbers, strings, booleans), so no deep copy is needed
         return _thaw(self.raw_toml)
 
     def replace(self, path: str, value: Any) -> Design:
@@ -699,6 +698,6 @@ def _build(f: _File, data: dict[str, Any], source: str) -> Design:
         ),
         world=WorldSpec(w.name, w.seed, unknown),
         source=source,
-        raw_toml=_freeze(copy.deepcopy(data)),
+        raw_toml=_freeze(data),  # new tuples throughout; the validated leaves are immutable
         formulation=build_formulation(f.formulation, lim.surge_min, lim.surge_max, lim.pitch_max_deg, _check),
     )
