@@ -35,6 +35,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -148,7 +149,16 @@ def duration(s: float) -> str:
     return f"{h} h {m} min"
 
 
-def measure(w: Workload, evidence: Path | None, keep: Path | None = None) -> Row:
+def settle(limit_s: float) -> None:
+    """Wait (at most ``limit_s``) for the 1-minute load average to fall below QUIET_LOAD: the
+    previous workload's own run lifts it for about a minute, which is not another process's load."""
+    t_end = time.monotonic() + limit_s
+    while os.getloadavg()[0] >= QUIET_LOAD and time.monotonic() < t_end:
+        time.sleep(2.0)
+
+
+def measure(w: Workload, evidence: Path | None, keep: Path | None = None, settle_s: float = 0.0) -> Row:
+    settle(settle_s)
     with tempfile.TemporaryDirectory(prefix="bench-readme-") as tmp:
         out = keep or Path(tmp) / "out"
         args = [a.replace("{out}", str(out)).replace("{evidence}", str(evidence or "")) for a in w.args]
@@ -250,6 +260,14 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--workloads", default="fast", help="comma-separated names, 'fast' (default) or 'all'")
     ap.add_argument("--write-readme", action="store_true", help="replace the README's timing table")
+    ap.add_argument(
+        "--settle",
+        type=float,
+        default=120.0,
+        metavar="SECONDS",
+        help="before each command, wait up to SECONDS for the 1-minute load to fall below "
+        f"{QUIET_LOAD} (the previous command's own load; default 120, 0 = no wait)",
+    )
     ap.add_argument("--save", metavar="FILE", help="also write the measured rows to FILE (JSON)")
     ap.add_argument(
         "--load", metavar="FILE", help="take the rows from FILE (written by --save) instead of measuring"
@@ -273,7 +291,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.load:
         rows = [Row(**r) for r in json.loads(Path(args.load).read_text(encoding="utf-8"))]
     else:
-        rows = run(parse_workloads(args.workloads), keep)
+        rows = run(parse_workloads(args.workloads), keep, args.settle)
     print()
     print(table(rows))
     if args.save:
@@ -284,7 +302,7 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def run(todo: list[Workload], keep: dict[str, Path]) -> list[Row]:
+def run(todo: list[Workload], keep: dict[str, Path], settle_s: float = 0.0) -> list[Row]:
     evidence = None
     scratch = None
     if any(w.needs_evidence for w in todo):
@@ -299,7 +317,7 @@ def run(todo: list[Workload], keep: dict[str, Path]) -> list[Row]:
     rows = []
     try:
         for w in todo:
-            r = measure(w, evidence, keep.get(w.name))
+            r = measure(w, evidence, keep.get(w.name), settle_s)
             rows.append(r)
             print(" | ".join((w.name, *r.cells())), flush=True)
     finally:
