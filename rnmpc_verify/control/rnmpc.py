@@ -74,11 +74,13 @@ only while they keep the untightened distance (``soft_within_margin=True``) was 
 complete, 2 collide, 2 never finish).
 
 Work bounds (iterations, never wall-clock limits: an answer must not depend on the machine's
-load). Each fallback solve runs at most ``fallback_max_iter`` iterations (default
-:data:`DEFAULT_FALLBACK_MAX_ITER` = 80; the SQP's own limit, 40, is lower, so it bounds IPOPT), and
-each qrqp QP inside an SQP at most :data:`.solvers.QRQP_MAX_ITER` = 90 (qrqp's own default, 1000,
-let degenerate QPs near an infeasible NLP run 0.6 s in one call). Both are the least bounds that
-keep the closed-loop goldens (the preset, disturbance seeds 0 and 1) bitwise, events included.
+load). Each fallback solve runs at most the solvers' own limits (SQP 40, IPOPT 100 iterations) and
+``fallback_max_iter`` where given (default :data:`DEFAULT_FALLBACK_MAX_ITER`: none); each qrqp QP
+inside an SQP at most :data:`.solvers.QRQP_MAX_ITER` = 1000 (qrqp's own; degenerate QPs near an
+infeasible NLP run 0.6 s in one call). The least bounds that keep the closed-loop goldens (the
+preset, disturbance seeds 0 and 1) bitwise, events included, are 80 and 90; they are not the
+default because qrqp 90 changes the preset's campaign scenario 2 (by 1e-11 m): a tighter bound is
+a change of answers, not a refactor.
 Tighter fallback bounds were measured (the preset's closed loop; ``fallback_max_iter``, with and
 without ``fallback_multipliers``, the warm IPOPT start from the previous multipliers): 79 changes
 the text of seed 0's rejected IPOPT answers (not its plans); 60 with multipliers keeps both seeds'
@@ -157,9 +159,9 @@ DEFAULT_MAX_CIRCLES = 8
 #: L1 weight of the soft fallback's slacks in the scaled objective (whose gradient is O(1) per
 #: metre at the preset's distances): large enough to be exact, small enough for IPOPT
 DEFAULT_SOFT_WEIGHT = 1e3
-#: iterations of each fallback solve: the least bound that keeps the closed-loop goldens (the
-#: preset, seeds 0 and 1) bitwise, chain events included (see the module docstring)
-DEFAULT_FALLBACK_MAX_ITER = 80
+#: iterations of each fallback solve beyond the solvers' own limits (SQP 40, IPOPT 100): none by
+#: default, so that no trajectory changes; 80 keeps the goldens (see the module docstring)
+DEFAULT_FALLBACK_MAX_ITER: int | None = None
 _BUCKETS = (2, 4)  # slot counts with their own solver, besides max_circles
 
 

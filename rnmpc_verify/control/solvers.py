@@ -134,12 +134,11 @@ class SolveLimits:
 
 #: iteration limits of the solvers without :class:`SolveLimits`
 SQP_MAX_ITER, IPOPT_MAX_ITER = 40, 100
-#: iterations of one qrqp QP inside the SQP (qrqp's own default is 1000, and degenerate QPs near an
-#: infeasible NLP run all of them: ~20 ms a QP, 0.6 s for one controller call). 90 is the least
-#: of those tried (50, 60, 75, 80, 85, 90, 100) that keeps the closed-loop goldens (seeds 0 and 1
-#: of the preset) bitwise, their chain events included: 85, 80 and 75 change seed 0's events, 60
-#: and 50 its inputs
-QRQP_MAX_ITER = 90
+#: iterations of one qrqp QP inside the SQP: qrqp's own default, so the solver is the one every
+#: committed trajectory was computed with. Degenerate QPs near an infeasible NLP run all of them
+#: (~20 ms a QP, 0.6 s for one controller call); 90 keeps the closed-loop goldens bitwise but changes
+#: other trajectories (the preset's campaign scenario 2 by 1e-11 m), so it is not the default
+QRQP_MAX_ITER = 1000
 
 
 def effective_limits(kind: str, limits: SolveLimits | None) -> SolveLimits | None:
