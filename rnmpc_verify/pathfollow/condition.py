@@ -12,7 +12,7 @@ form (:class:`ClosedFormCondition`) evaluates in its module. Nothing here dispat
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -110,6 +110,17 @@ class ClosedFormCondition(Condition):
 
     formulation: str = FORMULATION
     fix_parameters: tuple[str, ...] = ()
+    #: the module's ``evaluate(design, reading)`` and ``exact_margins(design, reading)``
+    decide: Callable[[Design, str], ReadingResult] | None = None
+    margins: Callable[[Design, str], list[Any] | None] | None = None
+
+    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
+        if self.decide is None:
+            raise TypeError(f"{self.id}: a closed-form condition needs its module's evaluate (decide=)")
+        return self.decide(ctx.design, ctx.reading)
+
+    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
+        return None if self.margins is None else self.margins(ctx.design, ctx.reading)
 
     def fix_judge(self, ctx: ReadingContext) -> tuple[bool, float | None] | None:
         return None

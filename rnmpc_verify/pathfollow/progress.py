@@ -55,7 +55,7 @@ import sympy as sp
 from .. import model
 from ..design import Design
 from ..theory.common import ReadingResult
-from ..theory.condition import ReadingContext, num
+from ..theory.condition import num
 from ..theory.units import MarginUnit
 from .condition import STRUCTURAL, ClosedFormCondition
 from .conditions import ISS, LEG_SWITCH
@@ -226,13 +226,6 @@ class ProgressCondition(ClosedFormCondition):
     """pathfollow.progress: a positive floor of the along-track speed on every leg, and the
     certified arrival times it gives (:func:`evaluate`); repair raises the surge floor."""
 
-    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
-        res: ReadingResult = evaluate(ctx.design, ctx.reading)
-        return res
-
-    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
-        return exact_margins(ctx.design, ctx.reading)
-
     def summary(self, result: ReadingResult) -> str:
         v: dict[str, Any] = result.values
         if v.get("blocking"):
@@ -251,4 +244,6 @@ CONDITION = ProgressCondition(
     depends_on=(ISS.id, LEG_SWITCH.id),
     readings=STRUCTURAL,
     margin_unit=MarginUnit("m/s", "least certified along-track speed floor over the legs (s_dot >= it)"),
+    decide=evaluate,
+    margins=exact_margins,
 )

@@ -82,7 +82,7 @@ import sympy as sp
 
 from ..design import Design
 from ..theory.common import ReadingResult
-from ..theory.condition import ReadingContext, num
+from ..theory.condition import num
 from ..theory.exact import exact_decimal, exact_deg
 from ..theory.units import MarginUnit
 from . import terrain
@@ -1075,13 +1075,6 @@ class SensingCondition(ClosedFormCondition):
     """pathfollow.sensing: uncharted terrain of ``[world.unknown]`` seen early enough to escape
     over it (:func:`evaluate`); alpha* and H* by bisection on exact verdicts."""
 
-    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
-        res: ReadingResult = evaluate(ctx.design, ctx.reading)
-        return res
-
-    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
-        return exact_margins(ctx.design, ctx.reading)
-
     def summary(self, result: ReadingResult) -> str:
         v: dict[str, Any] = result.values
 
@@ -1112,4 +1105,6 @@ CONDITION = SensingCondition(
     depends_on=(ISS.id, terrain.CONDITION.id),
     readings=STRUCTURAL,
     margin_unit=MarginUnit("deg", "slope room: alpha* - the file's alpha (none while premises stand)"),
+    decide=evaluate,
+    margins=exact_margins,
 )

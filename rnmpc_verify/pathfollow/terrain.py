@@ -51,7 +51,7 @@ import sympy as sp
 
 from ..design import Design
 from ..theory.common import ReadingResult
-from ..theory.condition import ReadingContext, num
+from ..theory.condition import num
 from ..theory.units import MarginUnit
 from . import progress
 from .condition import STRUCTURAL, ClosedFormCondition
@@ -517,13 +517,6 @@ class TerrainCondition(ClosedFormCondition):
     """pathfollow.terrain_clearance: every leg's reach clear of the charted solid
     (:func:`evaluate`); repair lifts the legs."""
 
-    def evaluate(self, ctx: ReadingContext) -> ReadingResult:
-        res: ReadingResult = evaluate(ctx.design, ctx.reading)
-        return res
-
-    def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
-        return exact_margins(ctx.design, ctx.reading)
-
     def summary(self, result: ReadingResult) -> str:
         v: dict[str, Any] = result.values
         if v.get("blocking"):
@@ -543,4 +536,6 @@ CONDITION = TerrainCondition(
     depends_on=(ISS.id, LEG_SWITCH.id, progress.CONDITION.id),
     readings=STRUCTURAL,
     margin_unit=MarginUnit("m", "least clearance of a leg's reach beyond rho = e_bar + v_max dt + R + d_min"),
+    decide=evaluate,
+    margins=exact_margins,
 )
