@@ -52,6 +52,23 @@ def segments_points_distance(ax, az, bx, bz, px, pz):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def _ray_segments_first(ax, az, bx, bz, j0, j1, ox, oz, dx, dz):
+    """The least t >= 0 of one ray o + t d on the segments j0 <= j < j1 (inf where none)."""
+    best = math.inf
+    for j in range(j0, j1):
+        ex = bx[j] - ax[j]
+        ez = bz[j] - az[j]
+        rx = ax[j] - ox
+        rz = az[j] - oz
+        denom = dx * ez - dz * ex
+        t = (rx * ez - rz * ex) / denom
+        s = (rx * dz - rz * dx) / denom
+        if denom != 0.0 and t >= 0.0 and s >= 0.0 and s <= 1.0 and t < best:
+            best = t
+    return best
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def rays_segments_min(ax, az, bx, bz, j0, j1, ox, oz, dx, dz):
     """First hit of each ray o_k + t d_k on the segments j0 <= j < j1: ``_rays_segments`` (t =
     cross(r, e) / cross(d, e), s = cross(r, d) / cross(d, e), a hit where cross(d, e) != 0,
@@ -59,18 +76,7 @@ def rays_segments_min(ax, az, bx, bz, j0, j1, ox, oz, dx, dz):
     n = ox.size
     out = np.empty(n)
     for k in range(n):
-        best = math.inf
-        for j in range(j0, j1):
-            ex = bx[j] - ax[j]
-            ez = bz[j] - az[j]
-            rx = ax[j] - ox[k]
-            rz = az[j] - oz[k]
-            denom = dx[k] * ez - dz[k] * ex
-            t = (rx * ez - rz * ex) / denom
-            s = (rx * dz[k] - rz * dx[k]) / denom
-            if denom != 0.0 and t >= 0.0 and s >= 0.0 and s <= 1.0 and t < best:
-                best = t
-        out[k] = best
+        out[k] = _ray_segments_first(ax, az, bx, bz, j0, j1, ox[k], oz[k], dx[k], dz[k])
     return out
 
 
@@ -260,17 +266,7 @@ def altimeters(
     n = ox.size
     out = np.empty(n)
     for k in range(n):
-        best = math.inf
-        for j in range(j0, j1):
-            ex = bx[j] - ax[j]
-            ez = bz[j] - az[j]
-            rx = ax[j] - ox[k]
-            rz = az[j] - oz[k]
-            denom = dx[k] * ez - dz[k] * ex
-            t = (rx * ez - rz * ex) / denom
-            s = (rx * dz[k] - rz * dx[k]) / denom
-            if denom != 0.0 and t >= 0.0 and s >= 0.0 and s <= 1.0 and t < best:
-                best = t
+        best = _ray_segments_first(ax, az, bx, bz, j0, j1, ox[k], oz[k], dx[k], dz[k])
         thr = min(best, max_range)
         slow = False
         for p in range(poly_lo.size):
