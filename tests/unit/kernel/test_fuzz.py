@@ -84,6 +84,8 @@ def mutated(draw: st.DrawFn, honest: dict) -> tuple[dict, str]:
                 parent[path[-1]]
         except (KeyError, IndexError, TypeError):
             continue  # an earlier mutation removed it
+        if path and not isinstance(parent, (dict, list)):
+            continue  # an earlier mutation put a string (indexable, not assignable) on the path
         op = draw(st.sampled_from(["replace", "remove", "repeat", "nudge"]))
         if not path:
             op = "replace"
@@ -105,6 +107,19 @@ def mutated(draw: st.DrawFn, honest: dict) -> tuple[dict, str]:
                 parent[key] = parent[key] * (1 + draw(st.sampled_from([1e-15, -1e-9, 1.0]))) + 1e-300
         done.append(f"{op} {'.'.join(map(str, path))[:80]}")
     return doc, "; ".join(done)
+
+
+def test_a_mutation_under_a_string_an_earlier_one_put_there_is_skipped() -> None:
+    """Regression: an earlier mutation replaced a value by a string, and a later one indexed into
+    it (a string is indexable) and then assigned: TypeError inside the strategy, a flaky failure
+    of the default run. Every draw over a document of strings must give a document."""
+
+    @settings(max_examples=1000, database=None, deadline=None, derandomize=True)
+    @given(mutated({"a": ["xyz"]}))
+    def run(drawn: tuple[Any, str]) -> None:
+        assert isinstance(drawn[1], str)
+
+    run()
 
 
 def test_a_nudge_of_an_integer_past_the_floats_is_exact() -> None:
