@@ -78,6 +78,8 @@ __all__ = [
 PRESETS = ("tase2024",)
 #: size of a design file (the presets are about 2 kB).
 MAX_DESIGN_BYTES = 1 << 20
+#: nesting of tables and arrays in a design file (the schema needs 4: a matrix in a section)
+MAX_DESIGN_DEPTH = 16
 DISTURBANCE_KINDS = ("heave_dynamics", "constant", "sinusoid", "bang_bang", "sequence")
 WORLD_NAMES = ("tase2024", "flat", "seamounts")
 
@@ -324,11 +326,26 @@ def load_design(path: str | Path | None = None) -> Design:
         raise DesignError(f"design file {str(p)!r} does not exist")
     # a regular file within the limit only: a FIFO, device or socket is refused before reading
     text = read_text(p, MAX_DESIGN_BYTES, DesignError, "design file")
+    return design_from_dict(parse_design_text(text, str(p)), source=str(p))
+
+
+def parse_design_text(text: str, where: str) -> dict[str, Any]:
+    """A design file's TOML text as a dictionary: a leading byte-order mark (which some editors
+    write) is dropped, and tables or arrays nested deeper than :data:`MAX_DESIGN_DEPTH` are refused
+    (the TOML parser recurses per level: a file nested thousands deep exhausted Python's stack)."""
+    from .documents.files import json_depth
+
+    if text.startswith("\ufeff"):
+        text = text[1:]
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise DesignError(f"{p}: not valid TOML: {exc}") from None
-    return design_from_dict(data, source=str(p))
+        raise DesignError(f"{where}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise DesignError(f"{where}: tables or arrays nested deeper than {MAX_DESIGN_DEPTH}") from None
+    if json_depth(data) > MAX_DESIGN_DEPTH:
+        raise DesignError(f"{where}: tables or arrays nested deeper than {MAX_DESIGN_DEPTH}")
+    return data
 
 
 def design_from_dict(data: Any, source: str = "<dict>") -> Design:

@@ -188,3 +188,33 @@ def test_bad_files(tmp_path) -> None:
         load_design(tmp_path)
     with pytest.raises(DesignError, match="unknown preset 'tase2025'.*did you mean 'tase2024'"):
         load_preset("tase2025")
+
+
+@pytest.mark.parametrize(
+    "body",
+    [
+        "a = " + "[" * 50_000 + "]" * 50_000,  # Python's stack ran out in the TOML parser (exit 3)
+        "a = " + "{b = " * 20_000 + "1" + "}" * 20_000,
+        "a = " + "[" * 300 + "]" * 300,  # parses, but deeper than any design
+    ],
+    ids=["array-50000", "table-20000", "array-300"],
+)
+def test_a_file_nested_too_deep_is_refused_by_name(tmp_path, body: str) -> None:
+    """Regression: a design file nested thousands deep raised RecursionError inside tomllib, an
+    internal error (exit 3); it is a design error (exit 2) naming the file and the limit."""
+    from rnmpc_verify.design import MAX_DESIGN_DEPTH
+
+    f = tmp_path / "deep.toml"
+    f.write_text(body + "\n", "utf-8")
+    refused = rf"deep\.toml: tables or arrays nested deeper than {MAX_DESIGN_DEPTH}"
+    with pytest.raises(DesignError, match=refused):
+        load_design(f)
+
+
+def test_a_byte_order_mark_is_read_as_the_same_design(tmp_path) -> None:
+    """A file an editor saved with a UTF-8 byte-order mark is the same design (tomllib refused it
+    as 'Invalid statement (at line 1, column 1)')."""
+    text = resources.files("rnmpc_verify.presets").joinpath("tase2024.toml").read_text("utf-8")
+    f = tmp_path / "bom.toml"
+    f.write_bytes(b"\xef\xbb\xbf" + text.encode("utf-8"))
+    assert load_design(f).raw == load_preset().raw
