@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import json
 import os
 import sys
@@ -705,7 +706,9 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
     err = err or sys.stderr
     try:
         with _warnings_as_notes(err):
-            return _dispatch(list(sys.argv[1:] if argv is None else argv), out)
+            code = _dispatch(list(sys.argv[1:] if argv is None else argv), out)
+            out.flush()  # a full disk or a closed pipe is met here, not in the interpreter's exit
+            return code
     except _Exit as exc:
         return exc.status
     except _UsageError as exc:
@@ -720,6 +723,14 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
     except KeyboardInterrupt:
         err.write("rnmpc-verify: interrupted\n")
         return 130
+    except OSError as exc:
+        if exc.errno not in _OUTPUT_ERRNOS:
+            raise
+        # the environment, not the tool: standard output or a file that could not be written
+        what = repr(exc.filename) if exc.filename else "the output (standard output or a file)"
+        with contextlib.suppress(OSError):
+            err.write(f"rnmpc-verify: cannot write {what}: {exc.strerror or exc}\n")
+        return EXIT_USAGE
     except Exception as exc:  # noqa: BLE001 - the CLI promises no traceback
         if os.environ.get("RNMPC_VERIFY_DEBUG"):
             raise
@@ -728,6 +739,11 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
             "(set RNMPC_VERIFY_DEBUG=1 for the traceback)\n"
         )
         return EXIT_INTERNAL
+
+
+#: errors of writing that come from the machine (a full disk or quota, a closed pipe, a read-only
+#: or failing device, a file over the size limit), never from the tool
+_OUTPUT_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EPIPE, errno.EIO, errno.EROFS, errno.EFBIG})
 
 
 #: what a library warning means here, by the words it starts with

@@ -27,6 +27,12 @@ __all__ = [
 ]
 
 SUMMARY_FILE = "summary.json"
+#: a campaign's size: every scenario is drawn before the first row runs (about 20 ms and 30 kB
+#: each), so --scenarios 10**20 planned for ever; larger samples are several campaigns (--seed)
+MAX_SCENARIOS = 100_000
+#: the falsifier's simulations and heave segments (the CMA-ES dimension)
+MAX_FALSIFY = 100_000
+MAX_SEGMENTS = 1_000
 FALSIFY_FILE = "falsify.json"
 
 
@@ -114,20 +120,26 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _check_args(args: argparse.Namespace) -> None:
+    from ..design import MAX_SEED
     from .specs import SPEC_NAMES
 
-    if not (args.scenarios >= 1):
-        raise RnmpcError(f"--scenarios must be >= 1; got {args.scenarios}")
+    if not (1 <= args.scenarios <= MAX_SCENARIOS):
+        raise RnmpcError(
+            f"--scenarios must lie in 1..{MAX_SCENARIOS} (a larger sample is several campaigns with "
+            f"other --seed); got {args.scenarios}"
+        )
+    if not (0 <= args.seed <= MAX_SEED):
+        raise RnmpcError(f"--seed must lie in 0..2^63 - 1; got {args.seed}")
     if args.workers is not None and not (args.workers >= 1):
         raise RnmpcError(f"--workers must be >= 1; got {args.workers}")
     if not (0.0 < args.confidence < 1.0):
         raise RnmpcError(f"--confidence must be in (0, 1); got {args.confidence}")
-    if not (args.falsify >= 0):
-        raise RnmpcError(f"--falsify must be >= 0; got {args.falsify}")
+    if not (0 <= args.falsify <= MAX_FALSIFY):
+        raise RnmpcError(f"--falsify must lie in 0..{MAX_FALSIFY}; got {args.falsify}")
     if not (0 <= args.falsify_mounts <= 8):
         raise RnmpcError(f"--falsify-mounts must be in 0..8; got {args.falsify_mounts}")
-    if not (args.segments >= 1):
-        raise RnmpcError(f"--segments must be >= 1; got {args.segments}")
+    if not (1 <= args.segments <= MAX_SEGMENTS):
+        raise RnmpcError(f"--segments must lie in 1..{MAX_SEGMENTS}; got {args.segments}")
     if args.falsify_spec not in (*SPEC_NAMES, "cross_track"):
         raise RnmpcError(
             f"--falsify-spec {args.falsify_spec!r}: specifications are {', '.join(SPEC_NAMES)}, cross_track"

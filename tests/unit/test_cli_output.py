@@ -13,6 +13,7 @@ import errno
 import io
 import os
 import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -194,3 +195,30 @@ def test_temporary_names_are_hidden_siblings(tmp_path: Path) -> None:
         writer.tempfile.mkdtemp = orig
     assert seen and all(Path(p).parent == tmp_path and Path(p).name.startswith(".out.") for p in seen)
     assert [p.name for p in tmp_path.iterdir()] == ["out"]
+
+
+class _FullStream(io.StringIO):
+    """Standard output on a full disk: every write fails as /dev/full's does."""
+
+    def write(self, s: str) -> int:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+
+def test_a_full_standard_output_is_one_line_exit_2() -> None:
+    """Regression: ``design show > /dev/full`` was an internal error (OSError, exit 3)."""
+    err = io.StringIO()
+    assert main(["design", "show", "--format", "json"], out=_FullStream(), err=err) == 2
+    lines = err.getvalue().splitlines()
+    assert lines == ["rnmpc-verify: cannot write the output (standard output or a file): No space left on device"]
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full on this system")
+def test_dev_full_as_standard_output_exits_2() -> None:
+    """The same through a real process: the shell's ``> /dev/full``."""
+    with open("/dev/full", "w") as full:
+        got = subprocess.run(
+            [sys.executable, "-m", "rnmpc_verify.cli", "design", "show"],
+            stdout=full, stderr=subprocess.PIPE, text=True, timeout=300,
+        )
+    assert got.returncode == 2, got.stderr
+    assert got.stderr.count("\n") == 1 and "No space left on device" in got.stderr

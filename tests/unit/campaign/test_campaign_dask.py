@@ -115,7 +115,12 @@ def test_unreachable_scheduler_exits_2_without_waiting_for_dask(short_toml, tmp_
 
 
 @pytest.mark.parametrize("extra,says", [
-    (["--scenarios", "0"], "--scenarios must be >= 1"),
+    (["--scenarios", "0"], "--scenarios must lie in 1..100000"),
+    # each scenario is drawn before the first row runs: 10**20 of them planned for ever
+    (["--scenarios", str(10**20)], "--scenarios must lie in 1..100000"),
+    (["--scenarios", "2", "--seed", "-1"], "--seed must lie in 0..2^63 - 1"),  # numpy's ValueError, exit 3
+    (["--scenarios", "2", "--falsify", str(10**9)], "--falsify must lie in 0..100000"),
+    (["--scenarios", "2", "--segments", str(10**9)], "--segments must lie in 1..1000"),
     (["--scenarios", "2", "--workers", "0"], "--workers must be >= 1"),
     (["--scenarios", "2", "--confidence", "1.5"], "--confidence must be in (0, 1)"),
     (["--scenarios", "2", "--scheduler", "not an address"], "not a scheduler address"),
