@@ -102,12 +102,17 @@ def check_budget(budget_s: float | None) -> float | None:
     return budget_s
 
 
+#: disturbance seeds of one comparison: every run is kept for the tables and figures (and
+#: --seeds 10**11 ran for ever); a larger sample is a campaign
+MAX_SEEDS = 1000
+
+
 def check_seeds(seeds: int) -> int:
-    """The number of disturbance seeds of a comparison: an integer >= 1."""
+    """The number of disturbance seeds of a comparison: an integer in 1..:data:`MAX_SEEDS`."""
     from ..errors import RnmpcError
 
-    if isinstance(seeds, bool) or not isinstance(seeds, int) or not (seeds >= 1):
-        raise RnmpcError(f"--seeds must be >= 1; got {seeds}")
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or not (1 <= seeds <= MAX_SEEDS):
+        raise RnmpcError(f"--seeds must lie in 1..{MAX_SEEDS} (a larger sample is a campaign); got {seeds}")
     return seeds
 
 

@@ -58,7 +58,9 @@ def test_recheck_help_names_where_evidence_comes_from() -> None:
     [
         (["check", "--budget", "-1"], "--budget must be > 0"),
         (["check", "--budget", "abc"], "expected a number, got 'abc'"),
-        (["compare", "-o", "x", "--seeds", "0"], "--seeds must be >= 1"),
+        (["compare", "-o", "x", "--seeds", "0"], "--seeds must lie in 1..1000"),
+        # every run is kept for the figures: 10**11 seeds ran for ever
+        (["compare", "-o", "x", "--seeds", str(10**11)], "--seeds must lie in 1..1000"),
         (["report", "-o", "x", "--seeds", "1.5"], "expected a number"),
     ],
 )

@@ -263,7 +263,7 @@ def test_cli_refuses_the_current_directory(
     [
         (["--budget", "0"], "--budget must be > 0"),
         (["--budget", "nan"], "--budget must be a finite number"),
-        (["--seeds", "0"], "--seeds must be >= 1"),
+        (["--seeds", "0"], "--seeds must lie in 1..1000"),
     ],
 )
 def test_cli_bad_options_exit_2(tmp_path: Path, cached_gather: list[dict], argv: list[str], msg: str) -> None:
