@@ -15,6 +15,7 @@ that survived a consolidation repeats rows; the first copy wins, they are identi
 from __future__ import annotations
 
 import os
+import stat
 import time
 from pathlib import Path
 from typing import Any
@@ -36,7 +37,11 @@ def load_meta(directory: str | Path) -> dict[str, Any]:
         meta = load_json(path, RnmpcError, allow_nan=True)
     except RnmpcError as exc:
         raise RnmpcError(f"{directory}: not a campaign directory ({exc})") from None
-    if not (isinstance(meta, dict) and meta.get("format") == FORMAT):
+    if not isinstance(meta, dict):
+        raise RnmpcError(
+            f"{path}: not a campaign metadata file (a JSON {type(meta).__name__}, not an object)"
+        )
+    if meta.get("format") != FORMAT:
         raise RnmpcError(f"{path}: not a campaign metadata file (format {meta.get('format')!r})")
     return meta
 
@@ -49,7 +54,8 @@ def load_rows(directory: str | Path) -> list[dict[str, Any]]:
     for _ in range(20):
         # A running campaign may consolidate while this reads: a part that vanished is already in
         # rows.parquet (replaced atomically before the parts are dropped), so list again.
-        files = [d / ROWS_FILE] if (d / ROWS_FILE).is_file() else []
+        # any entry by that name is read (a FIFO or a link to a device is refused, never skipped)
+        files = [d / ROWS_FILE] if os.path.lexists(d / ROWS_FILE) else []
         files += sorted((d / "rows").glob("part-*.parquet"))
         seen: dict[int, dict[str, Any]] = {}
         try:
@@ -62,13 +68,31 @@ def load_rows(directory: str | Path) -> list[dict[str, Any]]:
     raise RnmpcError(f"{d}: its row files kept changing while being read")
 
 
+#: a row file's size: a campaign of MAX_SCENARIOS rows is a few hundred MB
+MAX_ROWS_BYTES = 4 * 2**30
+
+
 def _read_table(pq: Any, f: Path) -> Any:
+    """The Parquet table in the regular file ``f``, opened once and checked on that handle (a
+    FIFO blocked the reader for ever; a link to /dev/zero was skipped as no rows)."""
     try:
-        return pq.read_table(f)
+        fd = os.open(f, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
     except FileNotFoundError:
-        raise
-    except Exception as exc:  # noqa: BLE001 - any unreadable file is named, never a traceback
-        raise RnmpcError(f"{f}: not a readable Parquet file ({type(exc).__name__}: {exc})") from None
+        if os.path.lexists(f):
+            raise RnmpcError(f"{f}: a link to nothing") from None
+        raise  # gone since it was listed: consolidated meanwhile (load_rows lists again)
+    except OSError as exc:
+        raise RnmpcError(f"cannot read {f}: {exc.strerror}") from None
+    with os.fdopen(fd, "rb") as fh:
+        st = os.fstat(fh.fileno())
+        if not stat.S_ISREG(st.st_mode):
+            raise RnmpcError(f"{f} is not a regular file (a FIFO, device or socket is never read)")
+        if st.st_size > MAX_ROWS_BYTES:
+            raise RnmpcError(f"{f}: {st.st_size} bytes is over the limit of {MAX_ROWS_BYTES}")
+        try:
+            return pq.read_table(fh)
+        except Exception as exc:  # noqa: BLE001 - any unreadable file is named, never a traceback
+            raise RnmpcError(f"{f}: not a readable Parquet file ({type(exc).__name__}: {exc})") from None
 
 
 class CampaignStore:

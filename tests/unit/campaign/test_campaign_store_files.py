@@ -1,0 +1,84 @@
+"""A campaign directory's files are read as the evidence documents are: a FIFO, a link to a
+device, a dangling link or a metadata file that is not an object are refused by name (exit 2
+through RnmpcError), never skipped as "no rows", never blocking, never an internal error."""
+
+from __future__ import annotations
+
+import json
+import os
+import threading
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from rnmpc_verify.campaign.store import FORMAT, load_meta, load_rows
+from rnmpc_verify.errors import RnmpcError
+
+
+def _campaign(d: Path) -> Path:
+    (d / "rows").mkdir(parents=True)
+    (d / "campaign.json").write_text(json.dumps({"format": FORMAT}), "utf-8")
+    pq.write_table(pa.table({"row": [0, 1], "x": [1.5, 2.5]}), d / "rows.parquet")
+    return d
+
+
+def _load_within(d: Path, seconds: float = 60.0):
+    """load_rows(d) in a thread, with a generous hang guard (a FIFO blocked the reader for ever)."""
+    got: list = []
+
+    def go() -> None:
+        try:
+            got.append(load_rows(d))
+        except RnmpcError as exc:
+            got.append(exc)
+
+    t = threading.Thread(target=go, daemon=True)
+    t.start()
+    t.join(seconds)
+    assert not t.is_alive(), "load_rows blocked"
+    return got[0]
+
+
+def test_an_honest_directory_reads_its_rows(tmp_path: Path) -> None:
+    rows = load_rows(_campaign(tmp_path / "c"))
+    assert [r["row"] for r in rows] == [0, 1]
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs here")
+@pytest.mark.parametrize("name", ["rows.parquet", "rows/part-000009.parquet"])
+def test_a_fifo_row_file_is_refused_not_read(tmp_path: Path, name: str) -> None:
+    d = _campaign(tmp_path / "c")
+    (d / name).unlink(missing_ok=True)
+    os.mkfifo(d / name)
+    got = _load_within(d)
+    assert isinstance(got, RnmpcError) and "is not a regular file" in str(got) and name in str(got)
+
+
+@pytest.mark.skipif(not Path("/dev/zero").exists(), reason="no /dev/zero here")
+def test_a_link_to_a_device_is_refused_not_skipped(tmp_path: Path) -> None:
+    """Regression: rows.parquet -> /dev/zero was skipped (is_file() is false), so the campaign
+    looked empty: `simulate --from` said 'no such row' and --resume re-ran the finished rows."""
+    d = _campaign(tmp_path / "c")
+    (d / "rows.parquet").unlink()
+    (d / "rows.parquet").symlink_to("/dev/zero")
+    got = _load_within(d)
+    assert isinstance(got, RnmpcError) and "is not a regular file" in str(got)
+
+
+def test_a_dangling_link_is_named(tmp_path: Path) -> None:
+    d = _campaign(tmp_path / "c")
+    (d / "rows.parquet").unlink()
+    (d / "rows.parquet").symlink_to(tmp_path / "nothing")
+    got = _load_within(d)
+    assert isinstance(got, RnmpcError) and "a link to nothing" in str(got)
+
+
+@pytest.mark.parametrize("meta", [[1, 2, 3], "text", 7, None])
+def test_metadata_that_is_not_an_object_is_refused(tmp_path: Path, meta) -> None:
+    """Regression: a campaign.json holding a JSON list raised AttributeError (exit 3)."""
+    d = _campaign(tmp_path / "c")
+    (d / "campaign.json").write_text(json.dumps(meta), "utf-8")
+    with pytest.raises(RnmpcError, match="not a campaign metadata file"):
+        load_meta(d)
