@@ -18,18 +18,54 @@ import os
 import stat
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, ValidationError
 
 from ..errors import RnmpcError
 
-__all__ = ["CampaignStore", "load_rows", "load_meta", "ROWS_FILE", "META_FILE", "FORMAT"]
+__all__ = ["CampaignMeta", "CampaignStore", "load_rows", "load_meta", "ROWS_FILE", "META_FILE", "FORMAT"]
 
 ROWS_FILE = "rows.parquet"
 META_FILE = "campaign.json"
 FORMAT = "rnmpc-verify campaign v1"
 
 
+class _Spec(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    name: str = Field(max_length=200)
+    formula: str = Field(max_length=4000)
+    meaning: str = Field(max_length=4000)
+
+
+class CampaignMeta(BaseModel):
+    """``campaign.json``, as :func:`.runner.campaign_metadata` writes it: every field the readers
+    index is typed and bounded here, so a hostile or edited file is refused by name (exit 2)."""
+
+    model_config = ConfigDict(extra="forbid")
+    format: Literal["rnmpc-verify campaign v1"]
+    version: str = Field(max_length=100)
+    campaign_id: str = Field(max_length=400)
+    design_name: str = Field(max_length=400)
+    design_sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
+    design_raw: dict[str, Any]
+    seed: StrictInt = Field(ge=0, le=2**63 - 1)
+    scenarios: StrictInt = Field(ge=1, le=100_000)  # campaign.cli.MAX_SCENARIOS
+    controllers: list[Literal["rnmpc", "dva"]] = Field(min_length=1, max_length=2)
+    reading: Literal["literal", "structural", "sampled"]
+    family: Literal["random", "adversarial_heave"] = "random"  # campaigns before the family have none
+    distribution: dict[str, Any]
+    specifications: list[_Spec] = Field(max_length=64)
+    waypoint_time_bounds_s: list[float | None] = Field(max_length=10_000)
+    rows: str = Field(max_length=1000)
+
+
 def load_meta(directory: str | Path) -> dict[str, Any]:
+    """``DIR/campaign.json``, validated (:class:`CampaignMeta`) and bound to its design: the
+    design's digest must be that of ``design_raw`` (an edited design would mix two designs' rows)."""
+    import hashlib
+    import json
+
     from ..documents.files import load_json
 
     path = Path(directory) / META_FILE
@@ -42,7 +78,16 @@ def load_meta(directory: str | Path) -> dict[str, Any]:
             f"{path}: not a campaign metadata file (a JSON {type(meta).__name__}, not an object)"
         )
     if meta.get("format") != FORMAT:
-        raise RnmpcError(f"{path}: not a campaign metadata file (format {meta.get('format')!r})")
+        raise RnmpcError(f"{path}: not a campaign metadata file (format {str(meta.get('format'))[:80]!r})")
+    try:
+        CampaignMeta.model_validate(meta)
+    except ValidationError as exc:
+        e = exc.errors()[0]
+        where = ".".join(str(x) for x in e["loc"]) or "(top level)"
+        raise RnmpcError(f"{path}: {where}: {e['msg']}") from None
+    digest = hashlib.sha256(json.dumps(meta["design_raw"], sort_keys=True).encode()).hexdigest()
+    if digest != meta["design_sha256"]:
+        raise RnmpcError(f"{path}: design_raw is not the design of design_sha256 (the file was edited)")
     return meta
 
 

@@ -2,6 +2,7 @@
 --row K`` exits 1 and says so when the re-run breaks d_min or collides, the campaign summary
 counts collisions, and a controller call slower than dt is a (measured) event of the row."""
 
+import hashlib
 import io
 import json
 import math
@@ -20,8 +21,10 @@ def _campaign(design, directory, rows=1, d_min=None):
     """A campaign written without dask: the plan's rows run in this process (``d_min`` set in
     the campaign's design after the scenarios are drawn)."""
     plan = plan_campaign(design, directory, scenarios=rows, seed=3, controllers=("dva",))
-    if d_min is not None:
+    if d_min is not None:  # the metadata stays bound to its design (load_meta checks the digest)
         plan.meta["design_raw"]["mpc"]["safe_distance"] = d_min
+        raw = json.dumps(plan.meta["design_raw"], sort_keys=True).encode()
+        plan.meta["design_sha256"] = hashlib.sha256(raw).hexdigest()
     directory.mkdir(parents=True)
     (directory / "campaign.json").write_text(json.dumps(plan.meta))
     store = CampaignStore(directory)

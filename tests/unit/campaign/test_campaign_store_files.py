@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import threading
 from pathlib import Path
 
@@ -13,13 +14,20 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from rnmpc_verify.campaign.store import FORMAT, load_meta, load_rows
+from rnmpc_verify.campaign.store import load_meta, load_rows
 from rnmpc_verify.errors import RnmpcError
+
+
+def _honest_meta() -> dict:
+    from rnmpc_verify.campaign.runner import campaign_metadata
+    from rnmpc_verify.design import load_preset
+
+    return campaign_metadata(load_preset(), 2, 0, ("rnmpc",), "structural")
 
 
 def _campaign(d: Path) -> Path:
     (d / "rows").mkdir(parents=True)
-    (d / "campaign.json").write_text(json.dumps({"format": FORMAT}), "utf-8")
+    (d / "campaign.json").write_text(json.dumps(_honest_meta()), "utf-8")
     pq.write_table(pa.table({"row": [0, 1], "x": [1.5, 2.5]}), d / "rows.parquet")
     return d
 
@@ -81,4 +89,44 @@ def test_metadata_that_is_not_an_object_is_refused(tmp_path: Path, meta) -> None
     d = _campaign(tmp_path / "c")
     (d / "campaign.json").write_text(json.dumps(meta), "utf-8")
     with pytest.raises(RnmpcError, match="not a campaign metadata file"):
+        load_meta(d)
+
+
+def test_honest_metadata_loads(tmp_path: Path) -> None:
+    assert load_meta(_campaign(tmp_path / "c")) == json.loads(json.dumps(_honest_meta()))
+
+
+@pytest.mark.parametrize(
+    "key, value, says",
+    [
+        ("campaign_id", None, "campaign_id: Input should be a valid string"),
+        ("scenarios", "abc", "scenarios: Input should be a valid integer"),
+        ("scenarios", 10**30, "scenarios: Input should be less than or equal to 100000"),
+        ("seed", -1, "seed: Input should be greater than or equal to 0"),
+        ("controllers", [], "controllers: List should have at least 1 item"),
+        ("controllers", ["ipopt"], "controllers.0: Input should be 'rnmpc' or 'dva'"),
+        ("distribution", [1], "distribution: Input should be a valid dictionary"),
+        ("specifications", [{}], "specifications.0.name: Field required"),
+        ("reading", "²³", "reading: Input should be 'literal', 'structural' or 'sampled'"),
+        ("extra", 1, "extra: Extra inputs are not permitted"),
+    ],
+)
+def test_a_hostile_metadata_field_is_refused_by_name(tmp_path: Path, key: str, value, says: str) -> None:
+    """Regression: the readers indexed campaign.json unchecked (a missing campaign_id was a
+    KeyError, a list distribution an AttributeError: exit 3)."""
+    d = _campaign(tmp_path / "c")
+    meta = _honest_meta()
+    meta[key] = value
+    (d / "campaign.json").write_text(json.dumps(meta), "utf-8")
+    with pytest.raises(RnmpcError, match=re.escape(says)):
+        load_meta(d)
+
+
+def test_an_edited_design_is_refused(tmp_path: Path) -> None:
+    """The design a campaign ran must be the one its digest names: rows of two designs would mix."""
+    d = _campaign(tmp_path / "c")
+    meta = _honest_meta()
+    meta["design_raw"]["mpc"]["dt"] = 0.5
+    (d / "campaign.json").write_text(json.dumps(meta), "utf-8")
+    with pytest.raises(RnmpcError, match="design_raw is not the design of design_sha256"):
         load_meta(d)
