@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import sys
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -343,6 +344,10 @@ def parse_design_text(text: str, where: str) -> dict[str, Any]:
         raise DesignError(f"{where}: not valid TOML: {exc}") from None
     except RecursionError:
         raise DesignError(f"{where}: tables or arrays nested deeper than {MAX_DESIGN_DEPTH}") from None
+    except ValueError:  # Python's own limit on the digits of an integer it converts
+        raise DesignError(
+            f"{where}: a number has more than {sys.get_int_max_str_digits()} digits, more than can be read"
+        ) from None
     if json_depth(data) > MAX_DESIGN_DEPTH:
         raise DesignError(f"{where}: tables or arrays nested deeper than {MAX_DESIGN_DEPTH}")
     return data

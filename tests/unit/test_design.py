@@ -218,3 +218,16 @@ def test_a_byte_order_mark_is_read_as_the_same_design(tmp_path) -> None:
     f = tmp_path / "bom.toml"
     f.write_bytes(b"\xef\xbb\xbf" + text.encode("utf-8"))
     assert load_design(f).raw == load_preset().raw
+
+
+@pytest.mark.parametrize("key", ["heave_max", "horizon"])
+def test_an_integer_past_pythons_digit_limit_is_a_design_error(tmp_path, key: str) -> None:
+    """Regression: a 5000-digit integer made tomllib raise ValueError (Python's 4300-digit limit
+    on int conversion), an internal error (exit 3)."""
+    import re
+
+    text = resources.files("rnmpc_verify.presets").joinpath("tase2024.toml").read_text("utf-8")
+    f = tmp_path / "big.toml"
+    f.write_text(re.sub(rf"({key}\s*=\s*)[^\n#]+", r"\g<1>" + "9" * 5000, text, count=1), "utf-8")
+    with pytest.raises(DesignError, match=r"big\.toml: a number has more than \d+ digits, more than can be read"):
+        load_design(f)
