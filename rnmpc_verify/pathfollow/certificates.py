@@ -68,7 +68,8 @@ class SectorFact:
 
 def sector_fact(psi_s: sp.Rational) -> SectorFact:
     """A rational sigma_s just below sin(psi_s)/psi_s, with the arb proof of the inequality."""
-    ball = arb(psi_s.p).sin_pi() if False else (arb(psi_s.p) / psi_s.q).sin() / (arb(psi_s.p) / psi_s.q)
+    psi = arb(psi_s.p) / psi_s.q
+    ball = psi.sin() / psi
     sigma = sp.Rational(math.floor(float(ball.lower()) * 10**9) - 1, 10**9)
     ok = bool(arb(sigma.p) / sigma.q < ball) and 0 < psi_s < sp.pi
     return SectorFact(psi_s, sigma, ok, float(ball.lower()))
