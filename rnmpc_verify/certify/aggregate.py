@@ -86,12 +86,15 @@ def decide_condition(
     decider: Callable[..., Decision],
     tell: Callable[[str], None] | None = None,
     stop_at_refutation: bool = False,
+    tighten: bool = True,
 ) -> ReadingResult:
     """A for-all condition in one reading from its problems ``probs``: each decided once
     (:func:`decide_once`) with ``share`` seconds of work, the decisions aggregated and counted,
     the condition's conclusion. ``stop_at_refutation``: the problems after the first refuted
     one are left undecided (a caller reading the verdict alone, of a condition that fails on
-    any refutation: its counts and margin then cover the problems decided)."""
+    any refutation: its counts and margin then cover the problems decided). ``tighten``: the
+    margin's certificates are tightened (:func:`_tightened`; a caller reading verdicts alone
+    leaves them as first proved: no verdict changes)."""
     decisions = []
     for i, p in enumerate(probs, 1):
         if tell is not None:
@@ -99,8 +102,12 @@ def decide_condition(
         decisions.append((p, decide_once(p, share, seen, decider)))
         if stop_at_refutation and decisions[-1][1].status == REFUTED:
             break
-    decisions = _tightened(cond, decisions, share, seen, tell)
+    raised = None
+    if tighten:
+        decisions, raised = _tightened(cond, decisions, share, seen, tell)
     verdict, margin, evidence = aggregate(decisions)
+    if raised is not None:
+        evidence["tightening"] = raised
     counts = {
         "problems": len(probs),
         "refuted": sum(d.status == REFUTED for _, d in decisions),
@@ -137,21 +144,40 @@ def _tightened(
     share: float,
     seen: dict[Any, Any],
     tell: Callable[[str], None] | None,
-) -> list[tuple[ForallProblem, Decision]]:
+) -> tuple[list[tuple[ForallProblem, Decision]], dict[str, Any] | None]:
     """The condition's margin as a pair that agrees: where every problem its margin is read
     from (:meth:`ForallCondition.margin_problems`) is certified, each certificate whose bound
     is far above the largest value found on any of them is tightened towards it
-    (:func:`.interval.tighten`, ``share`` of work each); a tightened decision is memoised, so
-    a condition posing the same problem reuses it."""
-    from .interval import tighten
+    (:func:`.interval.tighten`, ``share`` of work each), or, for a condition with
+    ``tighten_work``, the least certified room over them is raised within that many cells
+    (:func:`.interval.raise_room`; what it did is returned, for the evidence). A tightened
+    decision is memoised, so a condition posing the same problem reuses it."""
+    from .interval import raise_room, tighten
 
     names = set(cond.margin_problems([p.name for p, _ in decisions]))
     mine = [(p, d) for p, d in decisions if p.name in names]
     if not mine or any(d.status != CERTIFIED or d.max_found is None for _, d in mine):
-        return decisions
+        return decisions, None
     worst = max(float(d.max_found) for _, d in mine if d.max_found is not None)
     if not (worst < 0):
-        return decisions
+        return decisions, None
+    if cond.tighten_work > 0:
+        # once per statement set: a condition asked again (the same memo) gets the same margin,
+        # not a second climb from where the first one ended
+        rkey = ("raise_room", tuple((p.variables, p.box, p.objective, p.constraints) for p, _ in mine))
+        if rkey not in seen:
+            if tell is not None:
+                tell(f"{cond.id}: raising the least certified room towards {-worst:.3g}")
+            seen[rkey] = raise_room(
+                [p for p, _ in mine], [d for _, d in mine], -worst, cond.tighten_work, tell
+            )
+        raised = seen[rkey]
+        new = {p.name: d for (p, _), d in zip(mine, raised.decisions, strict=True)}
+        for p, _ in mine:
+            key = (p.variables, p.box, p.objective, p.constraints)
+            if key in seen and seen[key][1] == p.name:
+                seen[key] = (new[p.name], p.name)
+        return [(p, new.get(p.name, d)) for p, d in decisions], raised.to_json()
     out = []
     for p, d in decisions:
         if p.name in names and d.method == "interval_bnb" and "tightened" not in " ".join(d.notes):
@@ -162,4 +188,4 @@ def _tightened(
             if key in seen and seen[key][1] == p.name:
                 seen[key] = (d, p.name)
         out.append((p, d))
-    return out
+    return out, None

@@ -90,7 +90,9 @@ def _evaluate(
     share = max(share, getattr(cond, "problem_budget_s", 0.0))
     # where only the verdict is read, a refuted problem settles a condition that fails on one
     stop = verdicts_only and cond.fails_on_refutation()
-    return decide_condition(cond, ctx, probs, share, seen, decide, tell, stop_at_refutation=stop)
+    return decide_condition(
+        cond, ctx, probs, share, seen, decide, tell, stop_at_refutation=stop, tighten=not verdicts_only
+    )
 
 
 def verdicts(

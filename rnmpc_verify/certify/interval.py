@@ -40,7 +40,7 @@ import itertools
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
 
@@ -51,13 +51,17 @@ from ..errors import CertificateError
 from ..kernel.arith import float_up
 from ._expr import arb_const, box_point, compile_interval, frac_str, point_sign, problem_to_json
 from .homogeneity import find_homogeneity, verify_homogeneity
-from .problem import CERTIFIED, REFUTED, UNDECIDED, Decision, ForallProblem, Status
-from .work import Wall, boxes
+from .problem import CERTIFIED, PAIR_AGREES, REFUTED, UNDECIDED, Decision, ForallProblem, Status
+from .work import BOXES_PER_SECOND, Wall, boxes
 
 __all__ = [
     "tighten",
     "TIGHTEN_TO",
+    "raise_room",
+    "Raised",
+    "RAISE_LEVELS",
     "interval_decide",
+    "SearchTree",
     "find_homogeneity",
     "verify_homogeneity",
     "recheck_certificate",
@@ -110,6 +114,42 @@ class _Region:
     root: list[tuple[Fraction, Fraction]]
     leaves: list[str]
     undecided: list[tuple[str, float, float]]  # path, upper bound, relative volume
+    bounds: list[float] = field(default_factory=list)  # each leaf's proved bound (-inf: outside S)
+
+
+@dataclass(frozen=True)
+class SearchTree:
+    """What a search leaves beside its evidence, in memory only (a document carries the leaves
+    alone): per region, the proved upper bound of each settled leaf, in the order of the
+    evidence's leaves (-inf for a leaf outside S), and the paths of the cells left open; the
+    box-cut problem and its homogeneity, and the cells every pass so far processed. A search at
+    a lower target continues from it (:func:`interval_decide`'s ``start``): the leaves already
+    under the target stay, the rest are split further, so a tightening pays only for the cells
+    the first tree did not have."""
+
+    problem: ForallProblem
+    homog: Any
+    bounds: tuple[tuple[float, ...], ...]
+    open: tuple[tuple[str, ...], ...]
+    boxes: int
+
+
+def _cell(root: Sequence[tuple[Fraction, Fraction]], path: str) -> list[tuple[Fraction, Fraction]]:
+    """The cell a leaf path names (the inverse of :func:`_split_char`'s steps from ``root``)."""
+    tbox = list(root)
+    i = 0
+    while i < len(path):
+        if path[i] == "[":
+            j = path.index("]", i)
+            d, side = (int(x) for x in path[i + 1 : j].split("."))
+            i = j + 1
+        else:
+            d, side = divmod(ord(path[i]) - 97, 2)
+            i += 1
+        a, b = tbox[d]
+        m = (a + b) * _HALF
+        tbox[d] = (a, m) if side == 0 else (m, b)
+    return tbox
 
 
 class IntervalEngine:
@@ -292,6 +332,7 @@ def interval_decide(
     max_boxes: int = 400_000,
     reduce: bool = True,
     target: float = 0.0,
+    start: Decision | None = None,
 ) -> Decision:
     """Branch and bound over at most ``work.boxes(budget_s)`` cells (and ``max_boxes``): certified,
     refuted (a cell centre violates) or inconclusive (the undecided boxes and their share of the set
@@ -299,18 +340,26 @@ def interval_decide(
     under any load; the wall clock only caps it at ``max(WALL_CAP * budget_s, WALL_FLOOR_S)``.
 
     ``target`` <= 0: a cell settles on the objective only where it is proved <= target, so a
-    certificate proves sup <= target (a margin's tightening, :func:`tighten`)."""
+    certificate proves sup <= target (a margin's tightening, :func:`tighten`).
+
+    ``start``: an earlier decision of the same problem (its :class:`SearchTree`), continued at
+    this target: its leaves proved <= target stay, its other leaves and open cells are searched
+    again, so this pass processes only cells beyond the earlier tree (counted from 0)."""
     if not (target <= 0):
         raise ValueError(f"target must be <= 0, got {target!r}")
+    grown: SearchTree | None = None if start is None else start.tree
+    if start is not None and grown is None:
+        raise ValueError(f"{problem.name}: the decision to continue has no search tree")
     goal = arb(target)
     t_start = time.perf_counter()
     wall = Wall(budget_s)
     max_boxes = min(max_boxes, boxes(budget_s))
-    original, problem = problem, tighten_box(problem)
+    original = problem
+    problem = tighten_box(problem) if grown is None else grown.problem
     eng = IntervalEngine(problem)
     n = eng.n
     free_all = [d for d in range(n) if not eng.degenerate[d]]
-    homog = find_homogeneity(problem) if reduce else None
+    homog = (find_homogeneity(problem) if reduce else None) if grown is None else grown.homog
     base = [
         (Fraction(0), Fraction(1)) if not eng.degenerate[d] else (Fraction(0), Fraction(0)) for d in range(n)
     ]
@@ -329,11 +378,31 @@ def interval_decide(
                     regions.append(_Region((d, side), root, [], []))
     heap: list[tuple[float, int, int, str, list[tuple[Fraction, Fraction]]]] = []
     tie = itertools.count()
-    for ri, reg in enumerate(regions):
-        heapq.heappush(heap, (0.0, next(tie), ri, "", reg.root))
+    sup_bound = -float("inf")
+    if grown is None or start is None:
+        for ri, reg in enumerate(regions):
+            heapq.heappush(heap, (0.0, next(tie), ri, "", reg.root))
+    else:
+        docs = start.evidence.get("regions") or []
+        if len(docs) != len(regions) or len(grown.bounds) != len(regions):
+            raise ValueError(f"{problem.name}: the search tree does not match the problem's regions")
+        for ri, (reg, doc, bounds, open_) in enumerate(
+            zip(regions, docs, grown.bounds, grown.open, strict=True)
+        ):
+            free = [d for d in free_all if reg.fixed is None or d != reg.fixed[0]]
+            again = list(open_)
+            for leaf, b in zip(doc["leaves"], bounds, strict=True):
+                if b <= target:
+                    reg.leaves.append(leaf)
+                    reg.bounds.append(b)
+                    sup_bound = max(sup_bound, b)
+                else:
+                    again.append(leaf.rpartition("/")[0])
+            for path in again:
+                tbox = _cell(reg.root, path)
+                heapq.heappush(heap, (-_volume(tbox, free), next(tie), ri, path, tbox))
     n_boxes = 0
     gate = _Gate()
-    sup_bound = -float("inf")
     refuted: dict[str, Any] | None = None
     tried_points = 0
     while heap:
@@ -347,25 +416,26 @@ def interval_decide(
         why = eng.settle(f, gs, goal)
         if why is not None:
             reg.leaves.append(f"{path}/{why}")
+            reg.bounds.append(float_up(f) if why == "o" else -float("inf"))
             if why == "o":
-                sup_bound = max(sup_bound, float_up(f))
+                sup_bound = max(sup_bound, reg.bounds[-1])
             continue
         # the fallbacks cost several arb enclosures each: where they keep failing (a zero set no
         # test can settle) try them on one cell in 16 only, so plain bisection keeps its pace
         if gate.try_now():
             settled = eng.settle_endpoint(tbox)
-            why = None
+            why, bound = None, -float("inf")
             if settled is not None and settled[1] <= target:
-                why = settled[0]
-                sup_bound = max(sup_bound, settled[1])
+                why, bound = settled
             else:
                 mb = eng.monotone_bound(tbox)
                 if mb is not None and mb <= target:
-                    why = "m"
-                    sup_bound = max(sup_bound, mb)
+                    why, bound = "m", mb
             gate.record(why is not None)
             if why is not None:
+                sup_bound = max(sup_bound, bound)
                 reg.leaves.append(f"{path}/{why}")
+                reg.bounds.append(bound)
                 continue
         ub = float(f.upper())
         # a cell whose every constraint is certainly satisfied and whose centre violates refutes
@@ -434,7 +504,7 @@ def interval_decide(
             {"fixed": None if r.fixed is None else [r.fixed[0], r.fixed[1]], "leaves": r.leaves}
             for r in regions
         ],
-        "boxes_processed": n_boxes,
+        "boxes_processed": n_boxes if grown is None else grown.boxes + n_boxes,
         "undecided": [
             {"region": ri, "path": p, "upper_bound": (u if u != float("inf") else None)}
             for ri, r in enumerate(regions)
@@ -452,6 +522,13 @@ def interval_decide(
         notes.append(
             f"homogeneous of degree {homog[1]} in {', '.join(map(str, homog[0]))}: {len(regions)} faces"
         )
+    tree = SearchTree(
+        problem,
+        homog,
+        tuple(tuple(r.bounds) for r in regions),
+        tuple(tuple(p for p, _, _ in r.undecided) for r in regions),
+        n_boxes if grown is None else grown.boxes + n_boxes,
+    )
     return Decision(
         status=status,
         method=METHOD,
@@ -461,6 +538,7 @@ def interval_decide(
         undecided_fraction=(0.0 if status == CERTIFIED else und),
         elapsed_s=elapsed,
         notes=tuple(notes),
+        tree=tree,
     )
 
 
@@ -511,3 +589,115 @@ def tighten(problem: ForallProblem, decision: Decision, max_found: float, budget
         )
     note = f"not tightened: sup <= {target:.6g} not settled in {TIGHTEN_MAX_BOXES} cells of work"
     return replace(decision, notes=decision.notes + (note,))
+
+
+#: the bounded tightening's levels of certified room, as fractions of the least room found on the
+#: margin's claims, climbed in order (:func:`raise_room`); the last is the pair [certified, found]
+#: agreeing within 10 %
+RAISE_LEVELS = (0.1, 0.25, 0.5, 0.75, PAIR_AGREES)
+#: leaves a raised certificate may reach: the kernel refuses one past kernel.certs.MAX_LEAVES,
+#: and every leaf is enclosed again by ``recheck``
+RAISE_MAX_LEAVES = 60_000
+
+
+@dataclass(frozen=True)
+class Raised:
+    """What :func:`raise_room` did: the decisions (a claim's certificate replaced where it
+    proved a level), the highest level of room proved on every claim (None: none above the
+    first bounds), the cells spent of ``work``, and why the climb ended: ``agreed`` (the last
+    level proved), ``work`` (the work ran out), ``leaves`` (a certificate reached
+    RAISE_MAX_LEAVES), ``depth`` (a cell reached MAX_DEPTH unsettled), ``wall`` (the hang guard
+    of :class:`.work.Wall`) or ``untightenable`` (a claim below the level was not proved by an
+    interval search)."""
+
+    decisions: tuple[Decision, ...]
+    level: float | None
+    spent: int
+    work: int
+    stopped: str
+
+    def to_json(self) -> dict[str, Any]:
+        return {"level": self.level, "cells": self.spent, "work": self.work, "stopped": self.stopped}
+
+
+def _leaves(d: Decision) -> int:
+    """Leaves a continuation of ``d`` starts from: its settled leaves and its open cells."""
+    tree: SearchTree = d.tree
+    return sum(len(r["leaves"]) for r in d.evidence["regions"]) + sum(len(o) for o in tree.open)
+
+
+def raise_room(
+    problems: Sequence[ForallProblem],
+    decisions: Sequence[Decision],
+    found: float,
+    work: int,
+    tell: Callable[[str], None] | None = None,
+) -> Raised:
+    """The least certified room over ``decisions`` (each certified, of the problem beside it:
+    room = -sup_bound) raised towards ``found`` (the least room found on them, > 0) within
+    ``work`` cells in all. For each level L = f * found, f in RAISE_LEVELS, every claim whose
+    certified room is below L is searched again at target -L, continuing its own tree
+    (:func:`interval_decide`'s ``start``: no cell is evaluated twice but the leaves the new
+    target reopens), the claims with the least room found first; a level is proved when every
+    claim reaches it, and the climb ends at the first level that is not (a claim's search left
+    unfinished keeps its tree for nothing further). A claim keeps its first certificate until a
+    search of it certifies, so at every stop the least room is certified. The same ``work``
+    gives the same certificates on any machine: cells are counted, not time."""
+    from dataclasses import replace
+
+    first = list(decisions)
+    ds = list(decisions)
+    grown: dict[int, Decision] = {}
+    room = [-float(d.sup_bound) if d.sup_bound is not None else -float("inf") for d in ds]
+    order = sorted(range(len(ds)), key=lambda i: (-float(ds[i].max_found or 0.0), i))
+    spent, level_done, stopped = 0, None, "agreed"
+    for frac in RAISE_LEVELS:
+        level = frac * found
+        for i in order:
+            if room[i] >= level:
+                continue
+            base = grown.get(i, ds[i])
+            if base.method != METHOD or base.tree is None:
+                stopped = "untightenable"
+                break
+            cap = min(work - spent, RAISE_MAX_LEAVES - _leaves(base))
+            if cap <= 0:
+                stopped = "work" if work - spent <= 0 else "leaves"
+                break
+            if tell is not None:
+                tell(f"tightening {problems[i].name} to room {level:.3g} ({cap} cells left)")
+            t = interval_decide(
+                problems[i], budget_s=cap / BOXES_PER_SECOND, max_boxes=cap, target=-level, start=base
+            )
+            if t.tree is None:  # refuted: cannot happen to a certified claim; nothing to keep
+                stopped = "untightenable"
+                break
+            spent += t.tree.boxes - base.tree.boxes
+            grown[i] = t
+            if t.status != CERTIFIED or t.sup_bound is None:
+                used = t.tree.boxes - base.tree.boxes
+                stopped = (
+                    ("work" if work - spent <= 0 else "leaves")
+                    if used >= cap
+                    else "wall"
+                    if any("wall-clock" in n for n in t.notes)
+                    else "depth"
+                )
+                break
+            sb0 = first[i].sup_bound
+            ds[i] = replace(
+                t,
+                max_found=first[i].max_found,
+                elapsed_s=first[i].elapsed_s + t.elapsed_s,
+                notes=first[i].notes
+                + (
+                    f"tightened: sup <= {t.sup_bound:.6g} (first bound {sb0:.6g}; "
+                    f"{t.tree.boxes} cells in all)",
+                ),
+            )
+            room[i] = -t.sup_bound
+        else:
+            level_done = level
+            continue
+        break
+    return Raised(tuple(ds), level_done, spent, work, stopped)

@@ -13,7 +13,11 @@ from typing import Any, Final, Literal
 
 import sympy as sp
 
-__all__ = ["ForallProblem", "Decision", "CERTIFIED", "REFUTED", "UNDECIDED", "Status"]
+__all__ = ["ForallProblem", "Decision", "CERTIFIED", "REFUTED", "UNDECIDED", "Status", "PAIR_AGREES"]
+
+#: a margin's pair [certified, found] agrees when the certified room is at least this share of
+#: the room found (within 10 %); short of it the certified side is a bound only
+PAIR_AGREES: Final = 0.9
 
 # Final so that mypy reads each as its Literal, the type of Decision.status
 CERTIFIED: Final = "certified"
@@ -58,3 +62,7 @@ class Decision:
     undecided_fraction: float = 1.0
     elapsed_s: float = 0.0
     notes: tuple[str, ...] = field(default_factory=tuple)
+    #: the interval search's tree, kept in memory only (never in a document): each leaf's proved
+    #: bound and the open cells, from which a search at a lower target continues
+    #: (:func:`.interval.interval_decide`'s ``start``); None for every other engine
+    tree: Any = field(default=None, compare=False, repr=False)

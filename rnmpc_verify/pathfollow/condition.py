@@ -30,6 +30,7 @@ __all__ = [
     "STRUCTURAL",
     "PROBLEM_BUDGET_S",
     "SWITCH_BUDGET_S",
+    "SWITCH_TIGHTEN_WORK",
 ]
 
 #: the ``[formulation] kind`` whose designs these conditions apply to
@@ -46,6 +47,9 @@ PROBLEM_BUDGET_S = 20.0
 #: legswitch.ENTRY_ROOM): on the preset's lifted legs an entry at step 3 with 0.014 of sampled room
 #: was not settled by 20 s of work and was by 80 s (measured; entering at step 4 it needs ~1 600 cells)
 SWITCH_BUDGET_S = 100.0
+#: cells the leg switch's margin tightening may spend in all (certify.interval.raise_room): the
+#: least certified room over its claims raised towards the least room found, a level at a time
+SWITCH_TIGHTEN_WORK = 150_000
 
 
 @dataclass(frozen=True)

@@ -55,16 +55,16 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from ..certify.problem import CERTIFIED, REFUTED, ForallProblem
+from ..certify.problem import CERTIFIED, PAIR_AGREES, REFUTED, ForallProblem
 from ..design import Design
 from ..errors import SolverError
 from ..settings import FAILS, HOLDS, INCONCLUSIVE
 from ..theory.common import ReadingResult, check_reading
-from ..theory.condition import ReadingContext, found_room
+from ..theory.condition import ReadingContext, found_room, num
 from ..theory.exact import exact_deg, legs_exact
 from ..theory.units import MarginUnit
 from .certificates import PSI, forall_problems, rational, sector_fact
-from .condition import STRUCTURAL, SWITCH_BUDGET_S, PathFollowingCondition
+from .condition import STRUCTURAL, SWITCH_BUDGET_S, SWITCH_TIGHTEN_WORK, PathFollowingCondition
 from .dynamics import gamma, gamma_exact
 from .synthesis import TerminalIngredients, partial_ingredients, stage_weights, synthesize
 
@@ -616,6 +616,25 @@ class LegSwitchCondition(PathFollowingCondition):
             return MarginUnit("m", "e_bar - r_k: the tightened corridor at the first empty step k")
         return self.margin_unit
 
+    def summary(self, result: ReadingResult) -> str:
+        """The base summary; where the certified room is below PAIR_AGREES of the room found
+        (the pair does not agree within 10 %), the room is said to be a bound only, with why
+        the tightening (certify.interval.raise_room) stopped short."""
+        text = super().summary(result)
+        m, f = result.margin, result.margin_found
+        if result.verdict != HOLDS or m is None or f is None or not (m < PAIR_AGREES * f):
+            return text
+        t = result.evidence.get("tightening")
+        t = t if isinstance(t, dict) else {}
+        why = {
+            "work": f"its tightening spent its {t.get('work')} cells",
+            "leaves": "a tightened certificate reached its leaf limit",
+            "depth": "a cell reached the bisection depth unsettled",
+            "wall": "the tightening hit the wall-clock guard",
+            "untightenable": "a claim was not proved by interval search",
+        }.get(str(t.get("stopped")), "no tightening ran")
+        return f"{text}: the room is >= {num(m)} (found {num(f)}; not within 10 %: {why})"
+
 
 TERMINAL_INGREDIENTS = TerminalIngredientsCondition(
     "pathfollow.terminal_ingredients",
@@ -672,6 +691,7 @@ LEG_SWITCH = LegSwitchCondition(
     margin_unit=MarginUnit(
         "1", "least certified room over the switch claims, each normalised by its bound (1 - g/bound)"
     ),
-    # not tightened: its 114 claims on the repaired preset, each from ~1e-2 to the 0.24 found,
-    # would cost up to 15 000 cells apiece (an hour of check); its pair stays [4.1e-6, 0.255]
+    # the least certified room over the switch claims, raised within SWITCH_TIGHTEN_WORK cells
+    tighten=("pathfollow.leg_switch[",),
+    tighten_work=SWITCH_TIGHTEN_WORK,
 )

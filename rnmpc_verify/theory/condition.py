@@ -338,6 +338,11 @@ class ForallCondition(Condition):
 
     fix_parameters: tuple[str, ...] = ()
     engine_budget_s: float | None = None
+    #: cells the margin's tightening may spend in all (certify.interval.raise_room: the least
+    #: certified room over :meth:`margin_problems` raised level by level towards the least room
+    #: found); 0: each of those certificates tightened once towards the largest value found
+    #: (certify.interval.tighten)
+    tighten_work: int = 0
 
     forall: ClassVar[bool] = True
 
