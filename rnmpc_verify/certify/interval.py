@@ -391,11 +391,11 @@ def interval_decide(
         ):
             free = [d for d in free_all if reg.fixed is None or d != reg.fixed[0]]
             again = list(open_)
-            for leaf, b in zip(doc["leaves"], bounds, strict=True):
-                if b <= target:
+            for leaf, kept in zip(doc["leaves"], bounds, strict=True):
+                if kept <= target:
                     reg.leaves.append(leaf)
-                    reg.bounds.append(b)
-                    sup_bound = max(sup_bound, b)
+                    reg.bounds.append(kept)
+                    sup_bound = max(sup_bound, kept)
                 else:
                     again.append(leaf.rpartition("/")[0])
             for path in again:
@@ -665,7 +665,7 @@ def raise_room(
                 stopped = "work" if work - spent <= 0 else "leaves"
                 break
             if tell is not None:
-                tell(f"tightening {problems[i].name} to room {level:.3g} ({cap} cells left)")
+                tell(f"tightening {problems[i].name} to room {level:.3g} ({spent} of {work} cells spent)")
             t = interval_decide(
                 problems[i], budget_s=cap / BOXES_PER_SECOND, max_boxes=cap, target=-level, start=base
             )
