@@ -122,12 +122,14 @@ class SearchTree:
     """What a search leaves beside its evidence, in memory only (a document carries the leaves
     alone): per region, the proved upper bound of each settled leaf, in the order of the
     evidence's leaves (-inf for a leaf outside S), and the paths of the cells left open; the
-    box-cut problem and its homogeneity, and the cells every pass so far processed. A search at
+    box-cut problem, its compiled enclosures and its homogeneity, and the cells every pass so
+    far processed. A search at
     a lower target continues from it (:func:`interval_decide`'s ``start``): the leaves already
     under the target stay, the rest are split further, so a tightening pays only for the cells
     the first tree did not have."""
 
     problem: ForallProblem
+    engine: IntervalEngine
     homog: Any
     bounds: tuple[tuple[float, ...], ...]
     open: tuple[tuple[str, ...], ...]
@@ -135,8 +137,10 @@ class SearchTree:
 
 
 def _cell(root: Sequence[tuple[Fraction, Fraction]], path: str) -> list[tuple[Fraction, Fraction]]:
-    """The cell a leaf path names (the inverse of :func:`_split_char`'s steps from ``root``)."""
-    tbox = list(root)
+    """The cell a leaf path names (the inverse of :func:`_split_char`'s steps from ``root``):
+    after j halvings a coordinate spans [k, k + 1] / 2^j of its root interval (integers, the same
+    fractions as halving the cell step by step)."""
+    at: dict[int, tuple[int, int]] = {}  # coordinate -> (k, j)
     i = 0
     while i < len(path):
         if path[i] == "[":
@@ -146,9 +150,13 @@ def _cell(root: Sequence[tuple[Fraction, Fraction]], path: str) -> list[tuple[Fr
         else:
             d, side = divmod(ord(path[i]) - 97, 2)
             i += 1
-        a, b = tbox[d]
-        m = (a + b) * _HALF
-        tbox[d] = (a, m) if side == 0 else (m, b)
+        k, depth = at.get(d, (0, 0))
+        at[d] = (2 * k + side, depth + 1)
+    tbox = list(root)
+    for d, (k, depth) in at.items():
+        a, b = root[d]
+        w = (b - a) / (1 << depth)
+        tbox[d] = (a + k * w, a + (k + 1) * w)
     return tbox
 
 
@@ -356,7 +364,7 @@ def interval_decide(
     max_boxes = min(max_boxes, boxes(budget_s))
     original = problem
     problem = tighten_box(problem) if grown is None else grown.problem
-    eng = IntervalEngine(problem)
+    eng = IntervalEngine(problem) if grown is None else grown.engine
     n = eng.n
     free_all = [d for d in range(n) if not eng.degenerate[d]]
     homog = (find_homogeneity(problem) if reduce else None) if grown is None else grown.homog
@@ -524,6 +532,7 @@ def interval_decide(
         )
     tree = SearchTree(
         problem,
+        eng,
         homog,
         tuple(tuple(r.bounds) for r in regions),
         tuple(tuple(p for p, _, _ in r.undecided) for r in regions),
@@ -597,7 +606,11 @@ def tighten(problem: ForallProblem, decision: Decision, max_found: float, budget
 RAISE_LEVELS = (0.1, 0.25, 0.5, 0.75, PAIR_AGREES)
 #: leaves a raised certificate may reach: the kernel refuses one past kernel.certs.MAX_LEAVES,
 #: and every leaf is enclosed again by ``recheck``
-RAISE_MAX_LEAVES = 60_000
+RAISE_MAX_LEAVES = 90_000
+#: enclosure work the raised certificates may add to their document, in the kernel's units
+#: (kernel.shape.nominal_work: leaves x operations x precision): ``recheck`` refuses a document
+#: stating more than kernel.certs.MAX_WORK in all (the repaired preset's states 70 million)
+RAISE_RECHECK_WORK = 15_000_000
 
 
 @dataclass(frozen=True)
@@ -606,9 +619,9 @@ class Raised:
     proved a level), the highest level of room proved on every claim (None: none above the
     first bounds), the cells spent of ``work``, and why the climb ended: ``agreed`` (the last
     level proved), ``work`` (the work ran out), ``leaves`` (a certificate reached
-    RAISE_MAX_LEAVES), ``depth`` (a cell reached MAX_DEPTH unsettled), ``wall`` (the hang guard
-    of :class:`.work.Wall`) or ``untightenable`` (a claim below the level was not proved by an
-    interval search)."""
+    RAISE_MAX_LEAVES), ``recheck`` (the certificates reached RAISE_RECHECK_WORK), ``depth`` (a
+    cell reached MAX_DEPTH unsettled), ``wall`` (the hang guard of :class:`.work.Wall`) or
+    ``untightenable`` (a claim below the level was not proved by an interval search)."""
 
     decisions: tuple[Decision, ...]
     level: float | None
@@ -623,7 +636,22 @@ class Raised:
 def _leaves(d: Decision) -> int:
     """Leaves a continuation of ``d`` starts from: its settled leaves and its open cells."""
     tree: SearchTree = d.tree
-    return sum(len(r["leaves"]) for r in d.evidence["regions"]) + sum(len(o) for o in tree.open)
+    return _settled(d) + sum(len(o) for o in tree.open)
+
+
+def _settled(d: Decision) -> int:
+    return sum(len(r["leaves"]) for r in d.evidence["regions"])
+
+
+def _leaf_work(d: Decision) -> int:
+    """The enclosure work one leaf of ``d``'s certificate states to ``recheck`` (the kernel's
+    own count: the operations of the claim's expressions at the certificate's precision)."""
+    from ..kernel.certs import work_size
+    from ..kernel.shape import nominal_work
+
+    claim = d.tree.engine.claim
+    nodes = work_size(claim.objective) + sum(work_size(g) for g in claim.constraints)
+    return nominal_work({**d.evidence, "regions": [{"leaves": [""]}]}, nodes)
 
 
 def raise_room(
@@ -648,6 +676,7 @@ def raise_room(
     first = list(decisions)
     ds = list(decisions)
     grown: dict[int, Decision] = {}
+    added = [0] * len(ds)  # recheck work each claim's raised certificate adds to its first
     room = [-float(d.sup_bound) if d.sup_bound is not None else -float("inf") for d in ds]
     order = sorted(range(len(ds)), key=lambda i: (-float(ds[i].max_found or 0.0), i))
     spent, level_done, stopped = 0, None, "agreed"
@@ -660,9 +689,18 @@ def raise_room(
             if base.method != METHOD or base.tree is None:
                 stopped = "untightenable"
                 break
-            cap = min(work - spent, RAISE_MAX_LEAVES - _leaves(base))
+            # a certificate grows by at most one leaf a cell: each limit caps the cells
+            unit = _leaf_work(base)
+            room_left = RAISE_RECHECK_WORK - (sum(added) - added[i])
+            caps = {
+                "work": work - spent,
+                "leaves": RAISE_MAX_LEAVES - _leaves(base),
+                "recheck": _settled(first[i]) + room_left // max(unit, 1) - _leaves(base),
+            }
+            which = min(caps, key=lambda k: caps[k])
+            cap = caps[which]
             if cap <= 0:
-                stopped = "work" if work - spent <= 0 else "leaves"
+                stopped = which
                 break
             if tell is not None:
                 tell(f"tightening {problems[i].name} to room {level:.3g} ({spent} of {work} cells spent)")
@@ -676,14 +714,10 @@ def raise_room(
             grown[i] = t
             if t.status != CERTIFIED or t.sup_bound is None:
                 used = t.tree.boxes - base.tree.boxes
-                stopped = (
-                    ("work" if work - spent <= 0 else "leaves")
-                    if used >= cap
-                    else "wall"
-                    if any("wall-clock" in n for n in t.notes)
-                    else "depth"
-                )
+                wall = any("wall-clock" in n for n in t.notes)
+                stopped = which if used >= cap else "wall" if wall else "depth"
                 break
+            added[i] = (_settled(t) - _settled(first[i])) * unit
             sb0 = first[i].sup_bound
             ds[i] = replace(
                 t,

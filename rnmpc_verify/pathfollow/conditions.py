@@ -629,6 +629,7 @@ class LegSwitchCondition(PathFollowingCondition):
         why = {
             "work": f"its tightening spent its {t.get('work')} cells",
             "leaves": "a tightened certificate reached its leaf limit",
+            "recheck": "the tightened certificates reached the re-check work they may add",
             "depth": "a cell reached the bisection depth unsettled",
             "wall": "the tightening hit the wall-clock guard",
             "untightenable": "a claim was not proved by interval search",

@@ -111,6 +111,25 @@ def test_a_certificate_at_its_leaf_limit_stops_the_climb(monkeypatch: pytest.Mon
     assert all(sum(len(x["leaves"]) for x in d.evidence["regions"]) <= leaves + 2 for d in r.decisions)
 
 
+def test_the_recheck_work_the_certificates_add_stops_the_climb(monkeypatch: pytest.MonkeyPatch) -> None:
+    from rnmpc_verify.kernel.certs import work_size
+    from rnmpc_verify.kernel.shape import nominal_work
+
+    firsts = [_first(p, s) for p, s in zip(CLAIMS, SUP, strict=True)]
+    found = -max(d.max_found for d in firsts if d.max_found is not None)
+    limit = 40 * interval._leaf_work(firsts[0])
+    monkeypatch.setattr(interval, "RAISE_RECHECK_WORK", limit)
+    r = raise_room(CLAIMS, firsts, found, work=200_000)
+    assert r.stopped == "recheck"
+
+    def stated(p: ForallProblem, d: Decision) -> int:  # what recheck's prescan counts
+        c = Claim.of(p)
+        return nominal_work(d.evidence, work_size(c.objective) + sum(work_size(g) for g in c.constraints))
+
+    more = sum(stated(p, d) - stated(p, f) for p, d, f in zip(CLAIMS, r.decisions, firsts, strict=True))
+    assert 0 < more <= limit
+
+
 @dataclass(frozen=True)
 class _Least(ForallCondition):
     """A condition whose margin is the least room over all its claims."""
