@@ -28,6 +28,7 @@ from collections import Counter
 from collections.abc import Callable
 from typing import Any
 
+from ..certify.problem import PAIR_AGREES
 from ..design import Design
 from ..settings import FAILS as VERDICT_FAILS
 from ..settings import HOLDS
@@ -92,7 +93,17 @@ def _evidence(res: Any) -> tuple[tuple[str, str], ...]:
             if res.margin_found is None
             else f"[certified, found] = [{_num(res.margin)}, {_num(res.margin_found)}]{unit}"
         )
-        out.append(("margin", pair + (f" ({res.margin_quantity})" if res.margin_quantity else "")))
+        short = res.margin_found is not None and res.margin < PAIR_AGREES * res.margin_found
+        out.append(
+            (
+                "margin",
+                pair
+                + (f" ({res.margin_quantity})" if res.margin_quantity else "")
+                + (
+                    "; the certified side is a bound only: not within 10 % of the room found" if short else ""
+                ),
+            )
+        )
     return tuple(out)
 
 

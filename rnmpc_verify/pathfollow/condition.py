@@ -49,7 +49,7 @@ PROBLEM_BUDGET_S = 20.0
 SWITCH_BUDGET_S = 100.0
 #: cells the leg switch's margin tightening may spend in all (certify.interval.raise_room): the
 #: least certified room over its claims raised towards the least room found, a level at a time
-SWITCH_TIGHTEN_WORK = 150_000
+SWITCH_TIGHTEN_WORK = 200_000
 
 
 @dataclass(frozen=True)
