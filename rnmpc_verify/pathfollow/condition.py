@@ -48,7 +48,11 @@ PROBLEM_BUDGET_S = 20.0
 #: was not settled by 20 s of work and was by 80 s (measured; entering at step 4 it needs ~1 600 cells)
 SWITCH_BUDGET_S = 100.0
 #: cells the leg switch's margin tightening may spend in all (certify.interval.raise_room): the
-#: least certified room over its claims raised towards the least room found, a level at a time
+#: least certified room over its claims raised towards the least room found, a level at a time.
+#: On the repaired preset (109 claims, first proofs 753 000 cells, least room found 0.138) 0.1 of
+#: it is certified after 26 000 cells, 0.25 after 72 000, 0.5 after 182 000; 0.75 is not reached
+#: by the claim with the least room (pair 3->4, the rate at step 0) within the 90 000 leaves a
+#: certificate may have (measured), so more work would buy nothing there
 SWITCH_TIGHTEN_WORK = 200_000
 
 
