@@ -1,0 +1,684 @@
+"""The kernel's certificate checks (``kernel.certs``) on small hand-built claims: an honest
+interval certificate or counterexample is accepted with the bound or value it proves, and each
+way a certificate can be wrong (a gap in the bisection tree, a leaf whose reason does not
+hold, a face missing, a point outside the box, a text that is not the claim's) is refused with
+the reason a reader sees. Written to kill mutmut's mutants of certs.py (``.ci/mutation
+kernel``): the kernel is the trusted part, so a mutant that accepts one of these is a hole.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+from types import SimpleNamespace
+from typing import Any
+
+import pytest
+import sympy as sp
+
+from rnmpc_verify.errors import CertificateError
+from rnmpc_verify.kernel import certs
+from rnmpc_verify.kernel.certs import (
+    Work,
+    check_counterexample,
+    check_interval,
+    homogeneous_ok,
+    settle_leaf,
+    tightened_box,
+    tree_size,
+    work_size,
+)
+from rnmpc_verify.kernel.claims import Claim, tree_of
+from rnmpc_verify.kernel.expr import LimitError
+
+x, y, z = sp.symbols("x y z", real=True)
+R = sp.Rational
+Q0, Q1 = ("Q", Fraction(0)), ("Q", Fraction(1))
+
+
+def claim(vs: list, box: list, f: Any, cons: tuple = (), name: str = "p") -> Claim:
+    return Claim.of(
+        SimpleNamespace(
+            name=name, description="d", variables=tuple(vs), box=tuple(box), objective=f, constraints=tuple(cons)
+        )
+    )
+
+
+def interval(leaves: list[str], **kw: Any) -> dict[str, Any]:
+    return {"method": "interval_bnb", "regions": [{"leaves": leaves}], **kw}
+
+
+#: x - 3/10 <= 0 on {x in [0, 1] : x^2 - 1/25 <= 0}: the root does not settle, three leaves do
+SPLIT = claim([x], [(0, 1)], x - R(3, 10), (x**2 - R(1, 25),))
+SPLIT_LEAVES = ["aa/o", "ab/c0", "b/c0"]
+
+
+# --------------------------------------------------------------------------- tightened box
+
+
+@pytest.mark.parametrize(
+    "g, box",
+    [
+        (x - R(1, 4), (0, R(1, 4))),  # c > 0: an upper end
+        (2 * x - 1, (0, R(1, 2))),
+        (R(1, 4) - x, (R(1, 4), 1)),  # c < 0: a lower end
+        (1 - 2 * x, (R(1, 2), 1)),
+        (x - 2, (0, 1)),  # the cut lies beyond the box: kept
+        (x + 1, (0, 1)),  # ... or leaves it empty: kept (no empty box is made)
+        (-x - 1, (0, 1)),
+        (x - 1, (0, 1)),  # at the end: no change
+        (-x, (0, 1)),
+        (x**2 - R(1, 4), (0, 1)),  # not linear
+        (x - sp.pi / 4, (0, 1)),  # not rational
+        (x * y - R(1, 4), (0, 1)),  # two variables
+        (z - R(1, 4), (0, 1)),  # not a variable of the claim
+        (sp.Integer(-1), (0, 1)),  # no variable
+    ],
+)
+def test_tightened_box_cuts_by_one_variable_linear_constraints(g: Any, box: tuple) -> None:
+    """The root box is S's box: a wrong cut certifies a set that is not S (or drops part of it)."""
+    c = claim([x, y], [(0, 1), (-1, 1)], x, (g,))
+    got = tightened_box(c.names, c.box, c.constraints)
+    assert got[0] == (tree_of(box[0]), tree_of(box[1]))
+    assert got[1] == (tree_of(-1), tree_of(1))
+
+
+def test_tightened_box_of_the_second_variable_and_irrational_ends() -> None:
+    c = claim([x, y], [(0, 1), (0, sp.pi)], x, (y - 3, 2 - y))
+    assert tightened_box(c.names, c.box, c.constraints)[1] == (tree_of(2), tree_of(3))
+    c = claim([x], [(0, sp.pi)], x, (x - 4,))  # 4 > pi: no cut
+    assert tightened_box(c.names, c.box, c.constraints)[0] == (Q0, tree_of(sp.pi))
+    c = claim([x], [(-sp.pi, sp.pi)], x, (x - 3, -x - 3))
+    assert tightened_box(c.names, c.box, c.constraints)[0] == (tree_of(-3), tree_of(3))
+
+
+# --------------------------------------------------------------------------- homogeneity
+
+
+@pytest.mark.parametrize(
+    "e, d",
+    [
+        (x, 1),
+        (z, 0),
+        (sp.Integer(3), 0),
+        (sp.pi * x, 1),
+        (x + y, 1),
+        (x * y, 2),
+        (x * y * z, 2),
+        (x**3, 3),
+        (x**2 * y + y**3, 3),
+        (sp.Abs(x) * y, 2),
+        (sp.Max(x, y), 1),
+        (sp.Min(x, 2 * y), 1),
+        (sp.sin(z) * x, 1),
+        (z**-1 * x, 1),
+        (sp.Pow(z, R(1, 2)), 0),
+        (x + 1, None),
+        (x**2 + y, None),
+        (sp.Max(x, 1), None),
+        (sp.sin(x), None),
+        (sp.exp(x) * y, None),
+        (x**-1, None),
+        (sp.Pow(x, R(1, 2)), None),
+        (sp.Abs(x + 1), None),
+    ],
+)
+def test_homogeneous_degree_is_read_off_the_structure(e: Any, d: int | None) -> None:
+    """The reduction to faces is sound only for an expression positively homogeneous of its
+    stated degree: a degree read wrong certifies the faces of another claim."""
+    t = tree_of(e)
+    degrees = [0, 1, 2, 3] if d is None else [d]
+    for k in degrees:
+        got = homogeneous_ok([t], [k], ["x", "y", "z"], ["x", "y"])
+        if k == d:
+            assert got is None
+        else:
+            assert got == f"an expression is not structurally homogeneous of degree {k} in ['x', 'y']"
+
+
+def test_homogeneous_ok_checks_every_expression() -> None:
+    ts = [tree_of(x * y), tree_of(x + y)]
+    assert homogeneous_ok(ts, [2, 1], ["x", "y"], ["y", "x"]) is None
+    assert homogeneous_ok(ts, [2, 2], ["x", "y"], ["x", "y"]) is not None
+    assert homogeneous_ok(ts, [1, 1], ["x", "y"], ["x", "y"]) is not None
+
+
+# --------------------------------------------------------------------------- interval certificates
+
+
+def test_an_honest_split_certificate_proves_its_bound() -> None:
+    v = check_interval(interval(SPLIT_LEAVES), SPLIT, "w")
+    assert v.ok and v.message == "3 interval leaves re-checked"
+    # the proved sup over S is the 'aa' leaf's: 1/4 - 3/10, rounded up (never below it)
+    assert Fraction(v.sup_bound) >= Fraction(-1, 20) and v.sup_bound == pytest.approx(-0.05, abs=1e-15)
+    assert v.lhs is None
+
+
+def test_the_root_leaf_alone_and_a_cut_box() -> None:
+    c = claim([x], [(0, 1)], x - 2)
+    v = check_interval(interval(["/o"]), c, "w")
+    assert v.ok and v.sup_bound == -1.0 and v.message == "1 interval leaves re-checked"
+    # the constraint x - 1/4 <= 0 cuts the root box to [0, 1/4], where x - 1/2 <= -1/4
+    c = claim([x], [(0, 1)], x - R(1, 2), (x - R(1, 4),))
+    v = check_interval(interval(["/o"]), c, "w")
+    assert v.ok and v.sup_bound == -0.25
+    # ... and 1/4 - x <= 0 cuts it to [1/4, 1], where x - 2 <= -1 still
+    c = claim([x], [(0, 1)], x - 2, (R(1, 4) - x,))
+    assert check_interval(interval(["/o"]), c, "w").sup_bound == -1.0
+
+
+def test_a_cell_outside_s_bounds_nothing() -> None:
+    c = claim([x], [(0, 1)], x - 5, (x**2 + 1,))
+    v = check_interval(interval(["/c0"]), c, "w")
+    assert v.ok and v.sup_bound == -math.inf
+    v = check_interval(interval(["/C0"]), c, "w")
+    assert v.ok and v.sup_bound == -math.inf
+
+
+def test_the_second_coordinate_and_upper_halves() -> None:
+    """x + y - 3/2 <= 0 on [0,1]^2 with x^2 + y^2 - 1/4 <= 0: leaves along both coordinates."""
+    c = claim([x, y], [(0, 1), (0, 1)], x + y - R(3, 2), (x**2 + y**2 - R(1, 4),))
+    v = check_interval(interval(["ac/o", "ad/o", "bc/o", "bd/c0"]), c, "w")
+    assert v.ok and v.message == "4 interval leaves re-checked"
+    assert v.sup_bound == 0.0
+    v = check_interval(interval(["ac/o", "ad/c0", "bc/c0", "bd/c0"]), c, "w")
+    assert not v.ok and v.message == "w.regions[0]: leaf 'ad' (c0) does not re-check"
+    # the same tree with the last leaf claimed by the objective: x + y - 3/2 <= 1/2 there
+    v = check_interval(interval(["ac/o", "ad/o", "bc/o", "bd/o"]), c, "w")
+    assert not v.ok and v.message == "w.regions[0]: leaf 'bd' (o) does not re-check"
+
+
+def test_leaves_past_the_thirteenth_coordinate() -> None:
+    """Coordinates 13 and above are written [d.s]."""
+    vs = sp.symbols("v0:14", real=True)
+    c = claim(list(vs), [(0, 1)] * 14, vs[13] - R(3, 4), (vs[13] ** 2 - R(1, 9),))
+    v = check_interval(interval(["[13.0]/o", "[13.1]/c0"]), c, "w")
+    assert v.ok and v.sup_bound == -0.25
+    v = check_interval(interval(["[13.0]/c0", "[13.1]/o"]), c, "w")
+    assert not v.ok and "leaf '[13.0]' (c0) does not re-check" in v.message
+
+
+@pytest.mark.parametrize(
+    "leaves, message",
+    [
+        (["aa/o", "b/c0"], "w.regions[0]: the leaves do not cover the box: the tree has a gap below 2 steps"),
+        (["a/o"], "w.regions[0]: the leaves do not cover the box: the tree has a gap below 1 steps"),
+        (["b/c0"], "w.regions[0]: the leaves do not cover the box: the tree has a gap below 1 steps"),
+        ([], "w.regions[0]: the leaves do not cover the box: the tree has a gap below 0 steps"),
+        (["a/o", "aa/o", "ab/o", "b/c0"], "w.regions[0]: the leaves do not cover the box: a leaf is also split further"),
+        (["aa/o", "ab/c0", "b/c0", "aa/c0"], "w.regions[0]: leaf 'aa' appears twice"),
+        (["/o"], "w.regions[0]: leaf '' (o) does not re-check"),
+        (["aa/c0", "ab/c0", "b/c0"], "w.regions[0]: leaf 'aa' (c0) does not re-check"),
+        (["aa/m", "ab/m", "b/c0"], "w.regions[0]: leaf 'ab' (m) does not re-check"),
+        (["aa/x", "ab/c0", "b/c0"], "w.regions[0]: leaf 'aa' has an unknown reason 'x'"),
+        (["aa/o", "ab/c1", "b/c0"], "w.regions[0]: leaf 'ab' has an unknown reason 'c1'"),
+        (["aa/o", "ab/c", "b/c0"], "w.regions[0]: leaf 'ab' has an unknown reason 'c'"),
+        (["aa/o", "ab/c²", "b/c0"], "w.regions[0]: leaf 'ab' has an unknown reason 'c²'"),
+        (["aa/o", "ab/c0000000", "b/c0"], "w.regions[0]: leaf 'ab' has an unknown reason 'c0000000'"),
+        (["aa/o", "ab/d0", "b/c0"], "w.regions[0]: leaf 'ab' has an unknown reason 'd0'"),
+        (["aa/o", "ab/", "b/c0"], "w.regions[0]: leaf 'ab' has an unknown reason ''"),
+    ],
+)
+def test_a_wrong_tree_or_reason_is_refused(leaves: list[str], message: str) -> None:
+    v = check_interval(interval(leaves), SPLIT, "w")
+    assert not v.ok and v.message == message and v.sup_bound is None
+
+
+def test_reasons_with_leading_zeros_and_c_upper() -> None:
+    assert check_interval(interval(["aa/o", "ab/c00", "b/C0"]), SPLIT, "w").ok
+    assert check_interval(interval(["aa/O", "ab/c0000", "b/c0"]), SPLIT, "w").ok
+
+
+def test_a_node_split_along_two_coordinates() -> None:
+    c = claim([x, y], [(0, 1), (0, 1)], x + y - 3)
+    v = check_interval(interval(["a/o", "c/o", "b/o"]), c, "w")
+    assert not v.ok and v.message == (
+        "w.regions[0]: the leaves do not cover the box: node () is split along two coordinates"
+    )
+
+
+@pytest.mark.parametrize(
+    "leaf, message",
+    [
+        ("[12.0]/o", r"^w\.regions\[0\]: bad step '\[12\.0\]' in a leaf path$"),
+        ("[13.2]/o", r"bad step"),
+        ("[13]/o", r"bad step"),
+        ("[1013.0]/o", r"bad step"),
+        ("[13.0/o", r"bad step"),
+        ("[²³.0]/o", r"bad step"),
+        ("[13.0]/o", r"^w\.regions\[0\]: a leaf path splits a coordinate the claim has not$"),
+        ("c/o", r"a leaf path splits a coordinate"),
+        ("A/o", r"^w\.regions\[0\]: bad character 'A' in a leaf path$"),
+        ("{/o", r"bad character '\{'"),
+        ("`/o", r"bad character '`'"),
+    ],
+)
+def test_a_malformed_leaf_path_is_a_document_error(leaf: str, message: str) -> None:
+    with pytest.raises(CertificateError, match=message):
+        check_interval(interval([leaf]), SPLIT, "w")
+
+
+def test_leaf_and_path_limits() -> None:
+    """At most MAX_LEAVES leaves and MAX_PATH steps, refused before any leaf is enclosed."""
+    assert (certs.MAX_LEAVES, certs.MAX_PATH) == (100_000, 400)
+    v = check_interval(interval(["/o"] * 100_000), SPLIT, "w")
+    assert not v.ok and v.message == "w.regions[0]: leaf '' appears twice"
+    with pytest.raises(LimitError, match=r"^w\.regions: more than 100000 leaves$"):
+        check_interval(interval(["/o"] * 100_001), SPLIT, "w")
+    # counted over every region: three honest faces, then one of 99 998 leaves
+    many = hom(FACES)
+    many["regions"][3]["leaves"] = ["/o"] * 99_998
+    with pytest.raises(LimitError, match=r"^w\.regions: more than 100000 leaves$"):
+        check_interval(many, HOM, "w")
+    many["regions"][3]["leaves"] = ["/o"] * 99_997
+    assert check_interval(many, HOM, "w").message == "w.regions[3]: leaf '' appears twice"
+    long = "a" * 414 + "/o"  # 416 characters: within MAX_PATH + 16
+    v = check_interval(interval([long]), SPLIT, "w")
+    assert not v.ok and "the tree has a gap" in v.message
+    with pytest.raises(LimitError, match=r"^w\.regions\[0\]\.leaves: a leaf is a string 'path/reason' of at most 400 steps$"):
+        check_interval(interval(["a" + long]), SPLIT, "w")
+    with pytest.raises(LimitError, match="a leaf is a string"):
+        check_interval(interval([3]), SPLIT, "w")
+
+
+@pytest.mark.parametrize(
+    "doc, message",
+    [
+        ({"regions": []}, "no regions"),
+        ({}, "no regions"),
+        ({"regions": {"leaves": ["/o"]}}, "no regions"),
+        ({"regions": [{"leaves": ["/o"]}, {"leaves": ["/o"]}]}, "without a reduction the certificate has one region, the whole box"),
+        ({"regions": [{"leaves": ["/o"], "fixed": [0, 0]}]}, "without a reduction the certificate has one region, the whole box"),
+        ({"regions": ["/o"]}, "without a reduction the certificate has one region, the whole box"),
+    ],
+)
+def test_regions_without_a_reduction(doc: dict, message: str) -> None:
+    v = check_interval(doc, claim([x], [(0, 1)], x - 2), "w")
+    assert not v.ok and v.message == message
+
+
+def test_a_region_is_an_object_with_leaves() -> None:
+    with pytest.raises(CertificateError, match=r"^w\.regions\[0\]: a region is an object with a list of leaves$"):
+        check_interval({"regions": [{"leaves": "/o"}]}, SPLIT, "w")
+
+
+def test_an_empty_or_unordered_box_proves_nothing() -> None:
+    for box in [(1, 0), (sp.pi, 3)]:
+        v = check_interval(interval(["/o"]), claim([x], [box], x - 9), "w")
+        assert not v.ok and v.message == "the claim's box is empty or not provably ordered"
+
+
+def test_a_fixed_coordinate_is_never_split() -> None:
+    c = claim([x, y], [(R(1, 2), R(1, 2)), (0, 1)], x + y - 2)
+    v = check_interval(interval(["/o"]), c, "w")
+    assert v.ok and v.sup_bound == -0.5
+    v = check_interval(interval(["a/o", "b/o"]), c, "w")
+    assert not v.ok and v.message == "w.regions[0]: leaf 'a' splits a fixed coordinate"
+    assert check_interval(interval(["c/o", "d/o"]), c, "w").ok
+
+
+@pytest.mark.parametrize("key", ["precision_bits", "endpoint_precision_bits"])
+def test_precision_fields_are_bounded_integers(key: str) -> None:
+    c = claim([x], [(0, 1)], x - 2)
+    for ok in (16, 4096):
+        assert check_interval(interval(["/o"], **{key: ok}), c, "w").ok
+    for bad in (15, 4097, True, 64.0, "64"):
+        with pytest.raises(LimitError, match=rf"^w\.{key}: an integer in \[16, 4096\]$"):
+            check_interval(interval(["/o"], **{key: bad}), c, "w")
+
+
+def test_the_precisions_tried_and_the_work_they_cost() -> None:
+    """A leaf's reason is tried as balls and as endpoints at the document's precision, the
+    endpoint precision and four times it; each try is paid before it runs, one unit per node
+    per 128 bits (rounded up). With no bound to reach every try runs: 53, 128 and 512 bits cost
+    (1 + 1 + 4) x 2 x the objective's operations."""
+    c = claim([x], [(0, 1)], x - 2)
+    n = work_size(c.objective)
+    assert n == work_size(tree_of(x - 2)) and n >= 1
+    need = (1 + 1 + 4) * 2 * n
+    w = Work(need)
+    assert check_interval(interval(["/o"]), c, "w", work=w).ok and w.left == 0
+    with pytest.raises(LimitError, match=r"^w\.regions\[0\]: the certificates need more than"):
+        check_interval(interval(["/o"]), c, "w", work=Work(need - 1))
+    # precision 200, endpoint 300: 200 (2 units), 300 (3), 1200 (10)
+    w = Work(10**6)
+    check_interval(interval(["/o"], precision_bits=200, endpoint_precision_bits=300), c, "w", work=w)
+    assert 10**6 - w.left == (2 + 3 + 10) * 2 * n
+    # endpoint precision below the precision: the precision, then four times it
+    w = Work(10**6)
+    check_interval(interval(["/o"], precision_bits=256, endpoint_precision_bits=16), c, "w", work=w)
+    assert 10**6 - w.left == (2 + 8) * 2 * n
+
+
+def test_a_bound_to_reach_stops_at_the_first_proof() -> None:
+    c = claim([x], [(0, 1)], x - 2)
+    w = Work(10**6)
+    v = check_interval(interval(["/o"]), c, "w", need=-0.5, work=w)
+    assert v.ok and -1.0 <= v.sup_bound <= -0.5 and 10**6 - w.left == work_size(c.objective)
+    # a constraint reason settles at once (the cell is outside S)
+    c = claim([x], [(0, 1)], x - 2, (x + 1,))
+    w = Work(10**6)
+    assert check_interval(interval(["/c0"]), c, "w", work=w).sup_bound == -math.inf
+    assert 10**6 - w.left == work_size(c.constraints[0])
+
+
+def test_a_monotone_leaf_costs_the_objective_twice_and_each_gradient() -> None:
+    c = claim([x, y], [(0, 1), (0, 1)], x * y - 2)
+    w = Work(10**6)
+    v = check_interval(interval(["/m"]), c, "w", need=0.0, work=w)
+    assert v.ok and v.sup_bound == -1.0
+    grads = sum(work_size(g) for _, g in c.gradients())
+    # tried as balls first (no monotone argument there), then as endpoints: twice the cost
+    assert 10**6 - w.left == 2 * (2 * work_size(c.objective) + grads)
+
+
+def test_the_work_budget() -> None:
+    w = Work(5)
+    assert (w.limit, w.left) == (5, 5)
+    w.spend(5, "here")
+    assert w.left == 0
+    with pytest.raises(LimitError, match=r"^here: the certificates need more than 5 units of enclosure work"):
+        w.spend(1, "here")
+    assert Work().limit == Work().left == 100_000_000
+
+
+def test_tree_and_work_sizes() -> None:
+    assert tree_size(Q1) == 1
+    assert tree_size(tree_of(x + 1)) == 3
+    assert tree_size(tree_of(x * (x + 1))) == 5
+    assert tree_size(tree_of(sp.sin(x) + sp.sin(x))) == 4  # sympy folds it to 2 sin(x)
+
+
+# --------------------------------------------------------------------------- monotone leaves
+
+
+def test_a_monotone_reason_settles_at_the_face_where_the_objective_is_largest() -> None:
+    """d/dx (x - 2) = 1 >= 0: the largest value is at x = 1; d/dx (-x - 1/2) <= 0: at x = 0."""
+    root = [(Q0, Q1)]
+    full = [(Fraction(0), Fraction(1))]
+    assert settle_leaf(claim([x], [(0, 1)], x - 2), root, full, "m", [53]) == -1.0
+    assert settle_leaf(claim([x], [(0, 1)], -x - R(1, 2)), root, full, "m", [53]) == -0.5
+    # on the cell [1/2, 1] of [0, 1]
+    half = [(Fraction(1, 2), Fraction(1))]
+    assert settle_leaf(claim([x], [(0, 1)], -x), root, half, "m", [53]) == -0.5
+    assert settle_leaf(claim([x], [(0, 1)], x - 2), root, half, "m", [53]) == -1.0
+    # a gradient of both signs moves nothing: not proved
+    assert settle_leaf(claim([x], [(-1, 1)], x**2 - 2), [(tree_of(-1), Q1)], full, "m", [53]) is None
+    # positive at the largest face: not proved
+    assert settle_leaf(claim([x], [(0, 1)], x - R(1, 2)), root, full, "m", [53]) is None
+    # a derivative outside the grammar (Abs): no monotone argument
+    c = claim([x], [(0, 1)], sp.Abs(x) - 2)
+    assert c.gradients() is None
+    assert settle_leaf(c, root, full, "m", [53]) is None
+
+
+def test_a_monotone_reason_with_a_fixed_coordinate_and_a_free_one() -> None:
+    """The fixed coordinate (t0 == t1) is not moved; the free one is."""
+    c = claim([x, y], [(R(1, 2), R(1, 2)), (0, 1)], x * y - 1)
+    root = [(tree_of(R(1, 2)), tree_of(R(1, 2))), (Q0, Q1)]
+    tbox = [(Fraction(0), Fraction(0)), (Fraction(0), Fraction(1))]
+    assert settle_leaf(c, root, tbox, "m", [53]) == -0.5
+    # y unused by the objective: no gradient of it is taken
+    c = claim([x, y], [(0, 1), (0, 1)], x - 2)
+    full = [(Fraction(0), Fraction(1))] * 2
+    assert c.gradients() == [(0, tree_of(sp.Integer(1)))]
+    assert settle_leaf(c, [(Q0, Q1)] * 2, full, "m", [53]) == -1.0
+
+
+def test_settle_leaf_reasons() -> None:
+    c = SPLIT
+    root = [(Q0, Q1)]
+    assert settle_leaf(c, root, [(Fraction(0), Fraction(1, 4))], "o", [53]) == pytest.approx(-0.05)
+    assert settle_leaf(c, root, [(Fraction(0), Fraction(1, 2))], "o", [53]) is None
+    assert settle_leaf(c, root, [(Fraction(1, 2), Fraction(1))], "c0", [53]) == -math.inf
+    assert settle_leaf(c, root, [(Fraction(0), Fraction(1, 4))], "c0", [53]) is None
+    # an Undefined enclosure (log of 0) is no proof
+    c = claim([x], [(0, 1)], sp.log(x) - 10)
+    assert settle_leaf(c, root, [(Fraction(0), Fraction(1))], "o", [53]) is None
+    assert settle_leaf(c, root, [(Fraction(1, 2), Fraction(1))], "o", [53]) == pytest.approx(-10.0)
+
+
+def test_the_precision_is_restored() -> None:
+    from flint import ctx
+
+    old = ctx.prec
+    settle_leaf(SPLIT, [(Q0, Q1)], [(Fraction(0), Fraction(1))], "o", [300])
+    assert ctx.prec == old
+
+
+def test_ends_at_a_cells_inner_points_are_the_roots_affine_image() -> None:
+    """A cell [t0, t1] of the root [lo, hi] is [lo + t0 (hi - lo), lo + t1 (hi - lo)]: the
+    leaf 'b' of [2, 6] is [4, 6], where x - 4 >= 0 and x - 6 <= 0."""
+    c = claim([x], [(2, 6)], 4 - x)
+    c = claim([x], [(2, 6)], 4 - x, ((R(9, 2) - x) ** 3,))
+    v = check_interval(interval(["a/c0", "b/o"]), c, "w")
+    assert v.ok and v.sup_bound == 0.0
+    assert check_interval(interval(["b/o", "a/O"]), c, "w").ok is False
+    assert check_interval(interval(["b/c0", "a/c0"]), c, "w").ok is False
+    c = claim([x], [(2, 6)], x - 6)
+    v = check_interval(interval(["a/o", "b/o"]), c, "w")
+    assert v.ok and v.sup_bound == 0.0
+    v = check_interval(interval(["a/o", "ba/o", "bb/o"]), claim([x], [(2, 6)], x - 7), "w")
+    assert v.ok and v.sup_bound == -1.0
+
+
+# --------------------------------------------------------------------------- reductions
+
+
+HOM = claim([x, y], [(-1, 1), (-1, 1)], -(x**2) - y**2)
+FACES = [[0, 0], [0, 1], [1, 0], [1, 1]]
+
+
+def hom(faces: list, **red: Any) -> dict[str, Any]:
+    r = {"type": "homogeneous", "variables": ["x", "y"], "degree": 2, "constraint_degrees": [], **red}
+    return {"regions": [{"fixed": f, "leaves": ["/o"]} for f in faces], "reduction": r}
+
+
+def test_an_honest_homogeneous_reduction() -> None:
+    """-(x^2 + y^2) <= 0 by its four faces: each face's bound <= -1, and the bound is 0 (f = 0
+    at the origin)."""
+    v = check_interval(hom(FACES), HOM, "w")
+    assert v.ok and v.message == "4 interval leaves re-checked on 4 faces of a homogeneous reduction"
+    assert v.sup_bound == 0.0
+
+
+def test_faces_where_the_box_ends_at_zero_are_not_needed() -> None:
+    c = claim([x, y], [(0, 1), (-1, 0)], -(x**2) - y**2)
+    v = check_interval(hom([[0, 1], [1, 0]]), c, "w")
+    assert v.ok and v.sup_bound == 0.0
+    v = check_interval(hom([[0, 1], [1, 0], [0, 0]]), c, "w")
+    assert not v.ok and v.message == "region 2 is not a face the reduction needs"
+    v = check_interval(hom([[0, 1], [1, 0], [1, 1]]), c, "w")
+    assert not v.ok and v.message == "region 2 is not a face the reduction needs"
+
+
+@pytest.mark.parametrize(
+    "faces, red, message",
+    [
+        (FACES[:3], {}, "faces [(1, 1)] of the reduction are missing"),
+        (FACES[1:], {}, "faces [(0, 0)] of the reduction are missing"),
+        ([[0, 0], [0, 0], [1, 0], [1, 1]], {}, "faces [(0, 1)] of the reduction are missing"),
+        ([*FACES, [2, 0]], {}, "region 4 is not a face the reduction needs"),
+        ([[0, 0, 1], *FACES], {}, "region 0 is not a face the reduction needs"),
+        ([[0], *FACES], {}, "region 0 is not a face the reduction needs"),
+        ([[0.0, 0], *FACES], {}, "region 0 is not a face the reduction needs"),
+        ([(0, 0), *FACES], {}, "region 0 is not a face the reduction needs"),
+        (FACES, {"type": "linear"}, "unknown reduction"),
+        (FACES, {"variables": ["x", "w"]}, "the reduction names unknown variables or bad degrees"),
+        (FACES, {"variables": []}, "the reduction names unknown variables or bad degrees"),
+        (FACES, {"variables": "xy"}, "the reduction names unknown variables or bad degrees"),
+        (FACES, {"degree": 0}, "the reduction names unknown variables or bad degrees"),
+        (FACES, {"degree": 9}, "the reduction names unknown variables or bad degrees"),
+        (FACES, {"degree": 2.0}, "the reduction names unknown variables or bad degrees"),
+        (FACES, {"constraint_degrees": [0]}, "the reduction names unknown variables or bad degrees"),
+        (FACES, {"constraint_degrees": None}, "the reduction names unknown variables or bad degrees"),
+        (FACES, {"degree": 3}, "homogeneous reduction does not hold: an expression is not "
+                               "structurally homogeneous of degree 3 in ['x', 'y']"),
+        (FACES, {"variables": ["x"]}, "homogeneous reduction does not hold: an expression is not "
+                                      "structurally homogeneous of degree 2 in ['x']"),
+    ],
+)
+def test_a_wrong_reduction_is_refused(faces: list, red: dict, message: str) -> None:
+    v = check_interval(hom(faces, **red), HOM, "w")
+    assert not v.ok and v.message == message
+
+
+def test_reduction_degree_bounds_and_constraint_degrees() -> None:
+    c = claim([x, y], [(-1, 1), (-1, 1)], -(x**8) - y**8, (x**2 - y**2 - 4,))
+    red = {"degree": 8}
+    assert not check_interval(hom(FACES, **red), c, "w").ok  # one constraint degree per constraint
+    c = claim([x, y], [(-1, 1), (-1, 1)], -(x**8) - y**8, (x * y * y * y * y * y * y * y - 4 * x**8,))
+    v = check_interval(hom(FACES, degree=8, constraint_degrees=[8]), c, "w")
+    assert v.ok, v.message
+    c = claim([x, y], [(-1, 1), (-1, 1)], -x - y + (x**2 + y**2) ** 0 * 0, (-x,))
+    assert check_interval(hom(FACES, degree=1, constraint_degrees=[1]), c, "w").ok is False  # -x - y > 0 somewhere
+    c = claim([x, y], [(-1, 1), (-1, 1)], -(x**2) - y**2, (sp.Integer(-1),))
+    assert check_interval(hom(FACES, constraint_degrees=[0]), c, "w").ok
+    assert check_interval(hom(FACES, constraint_degrees=[9]), c, "w").message == (
+        "the reduction names unknown variables or bad degrees"
+    )
+
+
+def test_a_group_box_must_hold_zero() -> None:
+    c = claim([x, y], [(R(1, 2), 1), (-1, 1)], -(x**2) - y**2)
+    v = check_interval(hom(FACES), c, "w")
+    assert not v.ok and v.message == "the box of x does not contain 0"
+    c = claim([x, y], [(-1, 1), (-1, -R(1, 2))], -(x**2) - y**2)
+    assert check_interval(hom(FACES), c, "w").message == "the box of y does not contain 0"
+
+
+def test_a_face_region_is_a_tree_on_the_face() -> None:
+    """A face region's fixed coordinate cannot be split; its other coordinates can."""
+    d = hom(FACES)
+    d["regions"][0]["leaves"] = ["a/o", "b/o"]
+    v = check_interval(d, HOM, "w")
+    assert not v.ok and v.message == "w.regions[0]: leaf 'a' splits a fixed coordinate"
+    d["regions"][0]["leaves"] = ["c/o", "d/o"]
+    v = check_interval(d, HOM, "w")
+    assert v.ok and v.message == "5 interval leaves re-checked on 4 faces of a homogeneous reduction"
+
+
+# --------------------------------------------------------------------------- counterexamples
+
+
+#: x - 1/2 <= 0 on {x in [0, 1] : x^2 - 1 <= 0} is false: x = 3/4 gives 1/4 > 0
+CE = claim([x], [(0, 1)], x - R(1, 2), (x**2 - 1,))
+
+
+def test_an_honest_counterexample_proves_its_exact_value() -> None:
+    v = check_counterexample({"point": {"x": "3/4"}}, CE, "w")
+    assert v.ok and v.message == "violated: objective = 1/4 > 0 at the point"
+    assert v.lhs is not None and [Fraction(str(b.mid())) for b in v.lhs] == [Fraction(1, 4)] * 2
+    assert all(b.rad() == 0 for b in v.lhs)
+    assert v.sup_bound is None
+    full = {
+        "point": {"x": "3/4"},
+        "point_float": {"x": 0.75},
+        "constraints_at_point": [{"index": 0, "constraint": "x**2 - 1 <= 0", "value": "-7/16"}],
+        "inequality": "x - 1/2 <= 0",
+        "lhs": "1/4",
+        "rhs": "0",
+    }
+    assert check_counterexample(full, CE, "w").ok
+    # the box's ends are in the box
+    assert check_counterexample({"point": {"x": "1"}}, CE, "w").ok
+
+
+def test_a_counterexample_with_an_irrational_value_is_enclosed() -> None:
+    c = claim([x], [(0, 1)], x - sp.pi / 8)
+    v = check_counterexample({"point": {"x": "1/2"}}, c, "w")
+    assert v.ok and v.message.startswith("violated: objective = [0.10730091830127584") and "+/-" in v.message
+    lo, hi = v.lhs
+    assert float(lo) <= 0.10730091830127584 <= float(hi) and float(hi) - float(lo) < 1e-15
+    assert check_counterexample({"point": {"x": "1/2"}, "lhs": "nonsense"}, c, "w").ok  # no exact value
+    v = check_counterexample({"point": {"x": "3/8"}}, c, "w")
+    assert not v.ok and v.message == "the objective is not certainly > 0 at the point"
+
+
+@pytest.mark.parametrize(
+    "doc, message",
+    [
+        ({"point": {"x": "1/4"}}, "the objective is not certainly > 0 at the point"),
+        ({"point": {"x": "1/2"}}, "the objective is not certainly > 0 at the point"),
+        ({"point": {"x": "2"}}, "the point's x is not certainly in the box"),
+        ({"point": {"x": "-1/9"}}, "the point's x is not certainly in the box"),
+        ({"point": {"x": "3/4"}, "point_float": {"x": 0.7}}, "point_float is not the point"),
+        ({"point": {"x": "3/4"}, "point_float": {}}, "point_float is not the point"),
+        ({"point": {"x": "3/4"}, "point_float": [0.75]}, "point_float is not the point"),
+        ({"point": {"x": "3/4"}, "constraints_at_point": [{}, {}]},
+         "constraints_at_point does not list the claim's constraints"),
+        ({"point": {"x": "3/4"}, "constraints_at_point": {"index": 0}},
+         "constraints_at_point does not list the claim's constraints"),
+        ({"point": {"x": "3/4"}, "constraints_at_point": [{"index": 1, "constraint": "x**2 - 1 <= 0",
+                                                           "value": "-7/16"}]},
+         "constraints_at_point[0] is not constraint 0 and its value at the point"),
+        ({"point": {"x": "3/4"}, "constraints_at_point": [{"index": 0, "constraint": "x**2 - 2 <= 0",
+                                                           "value": "-7/16"}]},
+         "constraints_at_point[0] is not constraint 0 and its value at the point"),
+        ({"point": {"x": "3/4"}, "constraints_at_point": [{"index": 0, "constraint": "x**2 - 1 <= 0",
+                                                           "value": "-1/2"}]},
+         "constraints_at_point[0] is not constraint 0 and its value at the point"),
+        ({"point": {"x": "3/4"}, "constraints_at_point": ["x**2 - 1 <= 0"]},
+         "constraints_at_point[0] is not constraint 0 and its value at the point"),
+        ({"point": {"x": "3/4"}, "inequality": "x - 1 <= 0"},
+         "the counterexample's inequality, lhs or rhs is not the claim's and its value"),
+        ({"point": {"x": "3/4"}, "rhs": "1"},
+         "the counterexample's inequality, lhs or rhs is not the claim's and its value"),
+        ({"point": {"x": "3/4"}, "lhs": "1/3"},
+         "the counterexample's inequality, lhs or rhs is not the claim's and its value"),
+    ],
+)
+def test_a_wrong_counterexample_is_refused(doc: dict, message: str) -> None:
+    v = check_counterexample(doc, CE, "w")
+    assert not v.ok and v.message == message and v.lhs is None
+
+
+def test_constraint_values_entries_need_no_exact_value_or_text() -> None:
+    assert check_counterexample(
+        {"point": {"x": "3/4"}, "constraints_at_point": [{"index": 0, "constraint": "x**2 - 1 <= 0",
+                                                          "value": "-7/16"}]}, CE, "w").ok
+    c = claim([x], [(0, 1)], x - R(1, 2), (x - sp.pi,))  # no exact value of the constraint
+    assert check_counterexample(
+        {"point": {"x": "3/4"}, "constraints_at_point": [{"index": 0, "constraint": "x - pi <= 0"}]}, c, "w").ok
+    assert not check_counterexample(
+        {"point": {"x": "3/4"}, "constraints_at_point": [{"index": 0, "constraint": "x - pi < 0"}]}, c, "w").ok
+
+
+def test_a_point_violating_a_constraint_is_no_counterexample() -> None:
+    c = claim([x], [(0, 1)], x - R(1, 2), (x - R(9, 10),))
+    v = check_counterexample({"point": {"x": "19/20"}}, c, "w")
+    assert not v.ok and v.message == "constraint 0 is not certainly <= 0 at the point"
+    c = claim([x], [(0, 1)], x - R(1, 2), (x - R(9, 10), x - R(3, 4)))
+    v = check_counterexample({"point": {"x": "4/5"}}, c, "w")
+    assert not v.ok and v.message == "constraint 1 is not certainly <= 0 at the point"
+    assert check_counterexample({"point": {"x": "3/4"}}, c, "w").ok  # = 0 is <= 0
+
+
+def test_a_point_names_every_variable_once() -> None:
+    c = claim([x, y], [(0, 1), (0, 1)], x + y - R(1, 2))
+    assert check_counterexample({"point": {"y": "1/2", "x": "1/2"}}, c, "w").ok
+    for pt in ({"x": "1/2"}, {"x": "1/2", "y": "0", "z": "0"}, ["1/2", "1/2"], None):
+        with pytest.raises(CertificateError, match=r"^w\.point: gives every variable \['x', 'y'\] exactly$"):
+            check_counterexample({"point": pt}, c, "w")
+    with pytest.raises(LimitError, match=r"^w\.point\.x: "):
+        check_counterexample({"point": {"x": "0.5", "y": "0"}}, c, "w")
+
+
+def test_a_box_with_irrational_ends() -> None:
+    c = claim([x], [(0, sp.pi)], x - 1)
+    assert check_counterexample({"point": {"x": "3"}}, c, "w").ok
+    assert check_counterexample({"point": {"x": "22/7"}}, c, "w").message == (
+        "the point's x is not certainly in the box"
+    )
+    c = claim([x], [(-sp.pi, 0)], -x - 1)
+    assert check_counterexample({"point": {"x": "-3"}}, c, "w").ok
+    assert not check_counterexample({"point": {"x": "-22/7"}}, c, "w").ok
+
+
+def test_an_overflowing_point_float_is_refused() -> None:
+    c = claim([x], [(0, 2**2000)], x - 1)
+    big = str(2**1500)
+    assert check_counterexample({"point": {"x": big}}, c, "w").ok
+    assert not check_counterexample({"point": {"x": big}, "point_float": {"x": 1e308}}, c, "w").ok
+    # a coordinate no float holds is shown as null
+    assert check_counterexample({"point": {"x": big}, "point_float": {"x": None}}, c, "w").ok
