@@ -102,6 +102,7 @@ def test_tightened_box_of_the_second_variable_and_irrational_ends() -> None:
         (z, 0),
         (sp.Integer(3), 0),
         (sp.pi * x, 1),
+        (sp.E * x, 1),  # E is a constant, as pi
         (x + y, 1),
         (x * y, 2),
         (x * y * z, 2),
@@ -134,6 +135,15 @@ def test_homogeneous_degree_is_read_off_the_structure(e: Any, d: int | None) -> 
             assert got is None
         else:
             assert got == f"an expression is not structurally homogeneous of degree {k} in ['x', 'y']"
+
+
+def test_a_zeroth_power_is_of_degree_zero() -> None:
+    """A document's own statement may write x^0 (sympy never does): (s x)^0 = x^0, degree 0."""
+    from rnmpc_verify.kernel.expr import parse
+
+    t = parse("Pow(Symbol('x', real=True), Integer(0))")
+    assert homogeneous_ok([t], [0], ["x"], ["x"]) is None
+    assert homogeneous_ok([parse("Pow(Symbol('x', real=True), Integer(1))")], [1], ["x"], ["x"]) is None
 
 
 def test_homogeneous_ok_checks_every_expression() -> None:
@@ -410,6 +420,24 @@ def test_a_monotone_reason_settles_at_the_face_where_the_objective_is_largest() 
     c = claim([x], [(0, 1)], sp.Abs(x) - 2)
     assert c.gradients() is None
     assert settle_leaf(c, root, full, "m", [53]) is None
+
+
+def test_a_monotone_reason_never_moves_along_a_gradient_of_both_signs() -> None:
+    """x^2/2 - x/4 on [0, 1]: d/dx = x - 1/4 takes both signs, so the largest value is not at a
+    face the gradient names; moving to x = 0 (value 0) would 'prove' a claim false at x = 1."""
+    root = [(Q0, Q1)]
+    full = [(Fraction(0), Fraction(1))]
+    assert settle_leaf(claim([x], [(0, 1)], x**2 / 2 - x / 4), root, full, "m", [53]) is None
+    # a gradient whose upper end is exactly 0 is non-increasing: the largest value is at x = 0
+    assert settle_leaf(claim([x], [(0, 1)], -(x**2)), root, full, "m", [53]) == 0.0
+    # a largest value of exactly 0 is <= 0: proved, with the bound 0
+    assert settle_leaf(claim([x], [(0, 1)], x - 1), root, full, "m", [53]) == 0.0
+
+
+def test_a_degree_one_reduction() -> None:
+    c = claim([x, y], [(-1, 1), (-1, 1)], -sp.Abs(x) - sp.Abs(y))
+    v = check_interval(hom(FACES, degree=1), c, "w")
+    assert v.ok and v.sup_bound == 0.0, v.message
 
 
 def test_a_monotone_reason_with_a_fixed_coordinate_and_a_free_one() -> None:

@@ -97,8 +97,10 @@ def test_stated_reads_a_documents_own_statement() -> None:
     bad = dict(j, objective="x")
     with pytest.raises(GrammarError, match=r"^problem\.objective: "):
         Claim.stated(bad, problem())
-    with pytest.raises(Exception, match=r"^problem\.box: "):
+    with pytest.raises(GrammarError, match=r"^problem\.box: "):
         Claim.stated(dict(j, box=[["x", "Integer(1)"], j["box"][1]]), problem())
+    with pytest.raises(GrammarError, match=r"^problem\.box: unknown name 'y'"):
+        Claim.stated(dict(j, box=[["Integer(0)", "y"], j["box"][1]]), problem())
     with pytest.raises(Exception, match=r"^problem\.constraints: "):
         Claim.stated(dict(j, constraints=["x"]), problem())
 

@@ -356,6 +356,10 @@ def test_to_sympy_inverts_tree_of(e: sp.Expr) -> None:
 def test_to_sympy_refuses_what_is_not_a_head() -> None:
     with pytest.raises(GrammarError, match=r"^foo is not a head of the grammar$"):
         to_sympy(("foo", ("pi",)))
+    with pytest.raises(GrammarError, match=r"^" + "a" * 40 + " is not a head of the grammar$"):
+        to_sympy(("a" * 50,))
+    with pytest.raises(GrammarError, match=r"^Max: sympy cannot build it \(The argument 'I' is not comparable\.\)$"):
+        to_sympy(("Max", ("Pow", ("Q", Fraction(-1)), ("Q", Fraction(1, 2))), ("Q", Fraction(0))))
     with pytest.raises(GrammarError, match=r"^Max: sympy cannot build it"):
         to_sympy(("Max", ("Pow", ("Q", Fraction(-1)), ("Q", Fraction(1, 2))), ("Q", Fraction(0))))
 

@@ -701,6 +701,17 @@ def test_recheck_path_reads_one_regular_file(tmp_path: Path) -> None:
         recheck_path(f)
 
 
+def test_recheck_path_reads_a_tolerance_document_as_one(tmp_path: Path) -> None:
+    """A tolerance document goes to the tolerance re-check (which names its own missing field),
+    not to the check document's."""
+    from rnmpc_verify.documents.tolerance import KIND
+
+    f = tmp_path / "tol.json"
+    f.write_text(json.dumps({"kind": KIND}))
+    with pytest.raises(CertificateError, match=r"^schema_version: Field required$"):
+        recheck_path(f)
+
+
 def test_values_near_an_enclosure() -> None:
     from flint import arb
 

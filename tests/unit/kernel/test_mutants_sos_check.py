@@ -186,6 +186,55 @@ def test_a_malformed_gram_block_is_a_document_error(block: Any, error: type, mes
         ok(LIN, _edit(LIN_CERT, ["sigma0"], block))
 
 
+def test_an_empty_sigma0_and_an_exponent_of_eight() -> None:
+    """An empty Gram block is sigma = 0 (its longest entry: none); an equality multiplier's
+    monomial may have an exponent up to 2 MAX_DEGREE = 8."""
+    assert ok(LIN, _edit(LIN_CERT, ["sigma0"], {"basis": [], "gram": []})) == (
+        False, "the identity fails: 3 coefficients differ"
+    )
+    assert ok(NEG, _edit(NEG_CERT, ["multipliers", 0], {"basis": [], "gram": []})) == (
+        False, "the identity fails: 2 coefficients differ"
+    )
+    c = _edit(TRIG_CERT, ["equality_multipliers", 0], {"monomials": [[0, 0], [8, 0]], "coeffs": ["-1", "0"]})
+    assert ok(TRIG, c)[0] is True
+    with pytest.raises(LimitError, match=r"a monomial is 2 exponents in \[0, 8\]"):
+        ok(TRIG, _edit(TRIG_CERT, ["equality_multipliers", 0], {"monomials": [[9, 0]], "coeffs": ["0"]}))
+
+
+def test_a_basis_of_400_is_read_then_checked_for_distinct_monomials() -> None:
+    with pytest.raises(LimitError, match=r"^w\.sigma0\.basis: distinct monomials of degree at most 1$"):
+        ok(LIN, _edit(LIN_CERT, ["sigma0"], {"basis": [[0]] * 400, "gram": []}))
+
+
+def test_a_multiplier_of_a_degree_two_fact_at_half_degree_two() -> None:
+    """Its room is (2 * 2 - 2) // 2 = 1: a basis of degree 2 is refused."""
+    c = _edit(LIN_CERT, ["half_degree"], 2)
+    c["multipliers"] = [{"basis": [[0], [1], [2]], "gram": [["1", "0", "0"], ["0", "0", "0"], ["0", "0", "0"]]}]
+    with pytest.raises(LimitError, match=r"^w\.multipliers\[0\]\.basis: distinct monomials of degree at most 1$"):
+        ok(LIN, c)
+    c["multipliers"] = [{"basis": [[0], [1]], "gram": [["1", "0"], ["0", "0"]]}]
+    assert ok(LIN, c)[0] is True
+
+
+def test_psd_work_exactly_at_the_limit_is_allowed() -> None:
+    """Blocks of 80, 23, 4, 3, 3, 1, 1, 1 monomials: 80^3 + 23^3 + ... = 2 * 64^3 exactly."""
+    vs = sp.symbols("v0:6", real=True)
+    p = problem(list(vs), [(0, 1)] * 6, sum(vs) - 9, (sp.Integer(-1),))
+    m3, m2 = monomials(6, 3), monomials(6, 2)
+
+    def block(basis: list) -> dict:
+        return {"basis": [list(m) for m in basis], "gram": [["0"] * len(basis) for _ in basis]}
+
+    cert = {"half_degree": 3, "sigma0": block(m3[:80]),
+            "multipliers": [block(m3[:23])] + [block(m2[:k]) for k in (4, 3, 3, 1, 1, 1)]}
+    assert sum(len(b["basis"]) ** 3 for b in [cert["sigma0"], *cert["multipliers"]]) == 2 * 64**3
+    got = recheck_sos(cert, p, "w")
+    assert got[0] is False and got[1].startswith("the identity fails")
+    cert["multipliers"][-1] = block(m2[:2])
+    with pytest.raises(LimitError, match=r"over the limit of 524288$"):
+        recheck_sos(cert, p, "w")
+
+
 def test_a_multiplier_block_is_bounded_by_its_own_room() -> None:
     """The box fact has degree 2: at half degree 1 its multiplier is a constant."""
     with pytest.raises(LimitError, match=r"^w\.multipliers\[0\]\.basis: distinct monomials of degree at most 0$"):
@@ -245,6 +294,10 @@ def test_gram_work_is_the_sum_of_cubes_and_refused_past_the_limit() -> None:
     assert gram_work({"sigma0": None, "multipliers": None}, "w") == 0
     doc["multipliers"].append({"basis": [[0]]})
     with pytest.raises(LimitError, match=r"^w: Gram matrices of sizes \[1, 64, 64\] \(sum of size\^3 524289\) are over the limit of 524288$"):
+        gram_work(doc, "w")
+    # the three largest are named
+    doc = {"sigma0": {"basis": [[0]] * 10}, "multipliers": [{"basis": [[0]] * 60}] * 3}
+    with pytest.raises(LimitError, match=r"^w: Gram matrices of sizes \[60, 60, 60\] \(sum of size\^3 649000\)"):
         gram_work(doc, "w")
 
 
@@ -311,6 +364,11 @@ def test_long_entries_cost_more_of_the_psd_work() -> None:
         ([["1", "1"], ["0", "1"]], False),  # asymmetric
         ([["1", "0"], ["1", "1"]], False),
         ([["1", "0", "0"], ["0", "1", "1"], ["0", "0", "1"]], False),
+        ([["0", "1"], ["1", "1"]], False),  # a zero pivot whose row is not 0, a positive one after it
+        ([["0", "0"], ["0", "-1"]], False),  # a zero pivot and zero row, then a negative pivot
+        ([["0", "0", "0"], ["0", "1", "0"], ["0", "0", "-1"]], False),
+        ([["1", "1", "0"], ["1", "0", "0"], ["0", "0", "1"]], False),  # every row below a pivot eliminated
+        ([["1", "1", "1"], ["1", "1", "1"], ["1", "1", "0"]], False),
     ],
 )
 def test_exact_psd(G: list, psd: bool) -> None:
