@@ -6,10 +6,15 @@ collection per mutant. Its trampoline picks the mutant by name at every call
 (``MUTANT_UNDER_TEST``), so one process can switch mutants between calls of the same test
 functions: this script imports the tests from the group's scratch copy (``mutants/``), and for
 each mutant calls each test (parametrised cases expanded from ``pytest.mark.parametrize``,
-autouse fixtures of the module called first) and counts the mutant killed when one of them
-raises. A kill is written as mutmut writes a failing pytest run (exit code 1); a mutant no test
-kills keeps its status. Process-wide memo caches outside the mutated module are kept (they
-hold the real code's answers of other modules, which no mutant of this module changes).
+autouse fixtures of the module called first, ``tmp_path`` and ``monkeypatch`` provided, the
+module's own other fixtures computed once on the real code, so they must not depend on the mutated
+module; a test that needs another fixture is left out, and so is one that fails on the real code) and counts
+the mutant killed when one of them raises (``pytest.skip`` is no failure). A kill is written as
+mutmut writes a failing pytest run (exit code 1), a mutant that runs past ``--timeout`` seconds
+as mutmut's timeout (36); a mutant no test kills keeps its status, or, with ``--only unchecked
+--record-survivors``, is written as survived (0): every listed test passed on it. Process-wide
+memo caches outside the mutated module are kept (they hold the real code's answers of other
+modules, which no mutant of this module changes).
 
     python tests/mutation/survivors.py --work /tmp/rnmpc-mutation/terrain \\
         --tests tests/unit/pathfollow/test_mutants_terrain.py [--only survived] [--dry-run]
@@ -23,10 +28,49 @@ import inspect
 import itertools
 import json
 import os
+import shutil
+import signal
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
+
+FIXTURES = ("tmp_path", "monkeypatch")
+
+
+class _Timeout(Exception):
+    pass
+
+
+def _alarm(signum: int, frame: Any) -> None:
+    raise _Timeout()
+
+
+def _call(fn: Any, kw: dict[str, Any], auto: list[Any], given: dict[str, Any] | None = None) -> None:
+    """One test case with its autouse fixtures, the module's fixtures in ``given`` and the two
+    built-in fixtures it may ask for."""
+    import pytest
+
+    need = [n for n in inspect.signature(fn).parameters if n not in kw]
+    extra: dict[str, Any] = {n: given[n] for n in need if given and n in given}
+    tmp = mp = None
+    try:
+        if "tmp_path" in need:
+            tmp = extra["tmp_path"] = Path(tempfile.mkdtemp(prefix="mutsurv"))
+        if "monkeypatch" in need:
+            mp = extra["monkeypatch"] = pytest.MonkeyPatch()
+        for f in auto:
+            f()
+        try:
+            fn(**kw, **extra)
+        except pytest.skip.Exception:
+            pass
+    finally:
+        if mp is not None:
+            mp.undo()
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
 
 
 def _cases(fn: Any) -> list[dict[str, Any]]:
@@ -57,6 +101,14 @@ def main() -> int:
     ap.add_argument("--match", default="", help="only mutants whose name contains this")
     ap.add_argument("-k", nargs="*", default=[], help="only tests named with one of these, in order")
     ap.add_argument("--dry-run", action="store_true", help="report, do not write mutmut's results")
+    ap.add_argument(
+        "--timeout", type=float, default=60.0, help="seconds per mutant before it counts as a timeout"
+    )
+    ap.add_argument(
+        "--record-survivors",
+        action="store_true",
+        help="with --only unchecked: write a mutant no listed test kills as survived (0)",
+    )
     a = ap.parse_args()
     mutants = (a.work / "mutants").resolve()
     os.chdir(mutants)
@@ -75,36 +127,67 @@ def main() -> int:
     tests = []
     for t in a.tests:
         mod = _load(mutants / t)
+        marked = {
+            k: f for k, f in vars(mod).items() if getattr(f, "_fixture_function_marker", None) is not None
+        }
         auto = [  # pytest's fixture definitions: the function behind each autouse one
-            f._get_wrapped_function()
-            for f in vars(mod).values()
-            if getattr(getattr(f, "_fixture_function_marker", None), "autouse", False)
+            f._get_wrapped_function() for f in marked.values() if f._fixture_function_marker.autouse
         ]
+        own = {k: f for k, f in marked.items() if not f._fixture_function_marker.autouse}
+        given = {k: f._get_wrapped_function()() for k, f in own.items()}  # the real code's, once
         for name, fn in vars(mod).items():
             if name.startswith("test_") and inspect.isfunction(fn):
                 for kw in _cases(fn):
-                    tests.append((f"{t}::{name}{kw or ''}", fn, kw, auto))
+                    unknown = [
+                        n
+                        for n in inspect.signature(fn).parameters
+                        if n not in kw and n not in FIXTURES and n not in given
+                    ]
+                    if unknown:
+                        print(f"  left out (needs fixture {unknown[0]}): {t}::{name}")
+                        continue
+                    tests.append((f"{t}::{name}{kw or ''}", fn, kw, auto, given))
     if a.k:
         tests = [t for k in a.k for t in tests if k in t[0]]
-    killed: dict[str, str] = {}
+    clean = []
+    for test in tests:  # the real code: a test that fails there proves nothing about a mutant
+        try:
+            _call(test[1], test[2], test[3], test[4])
+            clean.append(test)
+        except Exception as e:  # noqa: BLE001
+            print(f"  left out (fails on the real code, {type(e).__name__}): {test[0]}")
+    tests = clean
+    signal.signal(signal.SIGALRM, _alarm)
+    killed: dict[str, tuple[str, int]] = {}
     t0 = time.monotonic()
     for i, name in enumerate(sorted(names)):
         set_mutant_under_test(name)
-        for tid, fn, kw, auto in tests:
-            try:
-                for f in auto:
-                    f()
-                fn(**kw)
-            except BaseException as e:  # noqa: BLE001 - any failure of a test kills the mutant
-                if isinstance(e, KeyboardInterrupt):
+        signal.setitimer(signal.ITIMER_REAL, a.timeout)
+        try:
+            for tid, fn, kw, auto, given in tests:
+                try:
+                    _call(fn, kw, auto, given)
+                except _Timeout:
                     raise
-                killed[name] = f"{tid}: {type(e).__name__}"
-                break
-        what = killed.get(name, "survived")
+                except BaseException as e:  # noqa: BLE001 - any failure of a test kills the mutant
+                    if isinstance(e, KeyboardInterrupt):
+                        raise
+                    killed[name] = (f"{tid}: {type(e).__name__}", 1)
+                    break
+        except _Timeout:
+            killed[name] = ("timeout", 36)
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+        what = killed.get(name, ("survived", 0))[0]
         print(f"[{i + 1}/{len(names)} {time.monotonic() - t0:.0f}s] {name}: {what}", flush=True)
-        if name in killed and not a.dry_run:  # written at once: a run stopped early keeps its kills
+        code = (
+            killed[name][1]
+            if name in killed
+            else (0 if a.record_survivors and a.only == "unchecked" else None)
+        )
+        if code is not None and not a.dry_run:  # written at once: a run stopped early keeps its results
             data = json.loads(names[name].read_text())
-            data["exit_code_by_key"][name] = 1
+            data["exit_code_by_key"][name] = code
             names[name].write_text(json.dumps(data, indent=4))
     set_mutant_under_test(None)
     os.environ.pop("MUTANT_UNDER_TEST", None)

@@ -39,7 +39,12 @@ Q0, Q1 = ("Q", Fraction(0)), ("Q", Fraction(1))
 def claim(vs: list, box: list, f: Any, cons: tuple = (), name: str = "p") -> Claim:
     return Claim.of(
         SimpleNamespace(
-            name=name, description="d", variables=tuple(vs), box=tuple(box), objective=f, constraints=tuple(cons)
+            name=name,
+            description="d",
+            variables=tuple(vs),
+            box=tuple(box),
+            objective=f,
+            constraints=tuple(cons),
         )
     )
 
@@ -215,7 +220,10 @@ def test_leaves_past_the_thirteenth_coordinate() -> None:
         (["a/o"], "w.regions[0]: the leaves do not cover the box: the tree has a gap below 1 steps"),
         (["b/c0"], "w.regions[0]: the leaves do not cover the box: the tree has a gap below 1 steps"),
         ([], "w.regions[0]: the leaves do not cover the box: the tree has a gap below 0 steps"),
-        (["a/o", "aa/o", "ab/o", "b/c0"], "w.regions[0]: the leaves do not cover the box: a leaf is also split further"),
+        (
+            ["a/o", "aa/o", "ab/o", "b/c0"],
+            "w.regions[0]: the leaves do not cover the box: a leaf is also split further",
+        ),
         (["aa/o", "ab/c0", "b/c0", "aa/c0"], "w.regions[0]: leaf 'aa' appears twice"),
         (["/o"], "w.regions[0]: leaf '' (o) does not re-check"),
         (["aa/c0", "ab/c0", "b/c0"], "w.regions[0]: leaf 'aa' (c0) does not re-check"),
@@ -285,7 +293,9 @@ def test_leaf_and_path_limits() -> None:
     long = "a" * 414 + "/o"  # 416 characters: within MAX_PATH + 16
     v = check_interval(interval([long]), SPLIT, "w")
     assert not v.ok and "the tree has a gap" in v.message
-    with pytest.raises(LimitError, match=r"^w\.regions\[0\]\.leaves: a leaf is a string 'path/reason' of at most 400 steps$"):
+    with pytest.raises(
+        LimitError, match=r"^w\.regions\[0\]\.leaves: a leaf is a string 'path/reason' of at most 400 steps$"
+    ):
         check_interval(interval(["a" + long]), SPLIT, "w")
     with pytest.raises(LimitError, match="a leaf is a string"):
         check_interval(interval([3]), SPLIT, "w")
@@ -297,8 +307,14 @@ def test_leaf_and_path_limits() -> None:
         ({"regions": []}, "no regions"),
         ({}, "no regions"),
         ({"regions": {"leaves": ["/o"]}}, "no regions"),
-        ({"regions": [{"leaves": ["/o"]}, {"leaves": ["/o"]}]}, "without a reduction the certificate has one region, the whole box"),
-        ({"regions": [{"leaves": ["/o"], "fixed": [0, 0]}]}, "without a reduction the certificate has one region, the whole box"),
+        (
+            {"regions": [{"leaves": ["/o"]}, {"leaves": ["/o"]}]},
+            "without a reduction the certificate has one region, the whole box",
+        ),
+        (
+            {"regions": [{"leaves": ["/o"], "fixed": [0, 0]}]},
+            "without a reduction the certificate has one region, the whole box",
+        ),
         ({"regions": ["/o"]}, "without a reduction the certificate has one region, the whole box"),
     ],
 )
@@ -308,7 +324,9 @@ def test_regions_without_a_reduction(doc: dict, message: str) -> None:
 
 
 def test_a_region_is_an_object_with_leaves() -> None:
-    with pytest.raises(CertificateError, match=r"^w\.regions\[0\]: a region is an object with a list of leaves$"):
+    with pytest.raises(
+        CertificateError, match=r"^w\.regions\[0\]: a region is an object with a list of leaves$"
+    ):
         check_interval({"regions": [{"leaves": "/o"}]}, SPLIT, "w")
 
 
@@ -540,10 +558,18 @@ def test_faces_where_the_box_ends_at_zero_are_not_needed() -> None:
         (FACES, {"degree": 2.0}, "the reduction names unknown variables or bad degrees"),
         (FACES, {"constraint_degrees": [0]}, "the reduction names unknown variables or bad degrees"),
         (FACES, {"constraint_degrees": None}, "the reduction names unknown variables or bad degrees"),
-        (FACES, {"degree": 3}, "homogeneous reduction does not hold: an expression is not "
-                               "structurally homogeneous of degree 3 in ['x', 'y']"),
-        (FACES, {"variables": ["x"]}, "homogeneous reduction does not hold: an expression is not "
-                                      "structurally homogeneous of degree 2 in ['x']"),
+        (
+            FACES,
+            {"degree": 3},
+            "homogeneous reduction does not hold: an expression is not "
+            "structurally homogeneous of degree 3 in ['x', 'y']",
+        ),
+        (
+            FACES,
+            {"variables": ["x"]},
+            "homogeneous reduction does not hold: an expression is not "
+            "structurally homogeneous of degree 2 in ['x']",
+        ),
     ],
 )
 def test_a_wrong_reduction_is_refused(faces: list, red: dict, message: str) -> None:
@@ -559,7 +585,9 @@ def test_reduction_degree_bounds_and_constraint_degrees() -> None:
     v = check_interval(hom(FACES, degree=8, constraint_degrees=[8]), c, "w")
     assert v.ok, v.message
     c = claim([x, y], [(-1, 1), (-1, 1)], -x - y + (x**2 + y**2) ** 0 * 0, (-x,))
-    assert check_interval(hom(FACES, degree=1, constraint_degrees=[1]), c, "w").ok is False  # -x - y > 0 somewhere
+    assert (
+        check_interval(hom(FACES, degree=1, constraint_degrees=[1]), c, "w").ok is False
+    )  # -x - y > 0 somewhere
     c = claim([x, y], [(-1, 1), (-1, 1)], -(x**2) - y**2, (sp.Integer(-1),))
     assert check_interval(hom(FACES, constraint_degrees=[0]), c, "w").ok
     assert check_interval(hom(FACES, constraint_degrees=[9]), c, "w").message == (
@@ -633,27 +661,51 @@ def test_a_counterexample_with_an_irrational_value_is_enclosed() -> None:
         ({"point": {"x": "3/4"}, "point_float": {"x": 0.7}}, "point_float is not the point"),
         ({"point": {"x": "3/4"}, "point_float": {}}, "point_float is not the point"),
         ({"point": {"x": "3/4"}, "point_float": [0.75]}, "point_float is not the point"),
-        ({"point": {"x": "3/4"}, "constraints_at_point": [{}, {}]},
-         "constraints_at_point does not list the claim's constraints"),
-        ({"point": {"x": "3/4"}, "constraints_at_point": {"index": 0}},
-         "constraints_at_point does not list the claim's constraints"),
-        ({"point": {"x": "3/4"}, "constraints_at_point": [{"index": 1, "constraint": "x**2 - 1 <= 0",
-                                                           "value": "-7/16"}]},
-         "constraints_at_point[0] is not constraint 0 and its value at the point"),
-        ({"point": {"x": "3/4"}, "constraints_at_point": [{"index": 0, "constraint": "x**2 - 2 <= 0",
-                                                           "value": "-7/16"}]},
-         "constraints_at_point[0] is not constraint 0 and its value at the point"),
-        ({"point": {"x": "3/4"}, "constraints_at_point": [{"index": 0, "constraint": "x**2 - 1 <= 0",
-                                                           "value": "-1/2"}]},
-         "constraints_at_point[0] is not constraint 0 and its value at the point"),
-        ({"point": {"x": "3/4"}, "constraints_at_point": ["x**2 - 1 <= 0"]},
-         "constraints_at_point[0] is not constraint 0 and its value at the point"),
-        ({"point": {"x": "3/4"}, "inequality": "x - 1 <= 0"},
-         "the counterexample's inequality, lhs or rhs is not the claim's and its value"),
-        ({"point": {"x": "3/4"}, "rhs": "1"},
-         "the counterexample's inequality, lhs or rhs is not the claim's and its value"),
-        ({"point": {"x": "3/4"}, "lhs": "1/3"},
-         "the counterexample's inequality, lhs or rhs is not the claim's and its value"),
+        (
+            {"point": {"x": "3/4"}, "constraints_at_point": [{}, {}]},
+            "constraints_at_point does not list the claim's constraints",
+        ),
+        (
+            {"point": {"x": "3/4"}, "constraints_at_point": {"index": 0}},
+            "constraints_at_point does not list the claim's constraints",
+        ),
+        (
+            {
+                "point": {"x": "3/4"},
+                "constraints_at_point": [{"index": 1, "constraint": "x**2 - 1 <= 0", "value": "-7/16"}],
+            },
+            "constraints_at_point[0] is not constraint 0 and its value at the point",
+        ),
+        (
+            {
+                "point": {"x": "3/4"},
+                "constraints_at_point": [{"index": 0, "constraint": "x**2 - 2 <= 0", "value": "-7/16"}],
+            },
+            "constraints_at_point[0] is not constraint 0 and its value at the point",
+        ),
+        (
+            {
+                "point": {"x": "3/4"},
+                "constraints_at_point": [{"index": 0, "constraint": "x**2 - 1 <= 0", "value": "-1/2"}],
+            },
+            "constraints_at_point[0] is not constraint 0 and its value at the point",
+        ),
+        (
+            {"point": {"x": "3/4"}, "constraints_at_point": ["x**2 - 1 <= 0"]},
+            "constraints_at_point[0] is not constraint 0 and its value at the point",
+        ),
+        (
+            {"point": {"x": "3/4"}, "inequality": "x - 1 <= 0"},
+            "the counterexample's inequality, lhs or rhs is not the claim's and its value",
+        ),
+        (
+            {"point": {"x": "3/4"}, "rhs": "1"},
+            "the counterexample's inequality, lhs or rhs is not the claim's and its value",
+        ),
+        (
+            {"point": {"x": "3/4"}, "lhs": "1/3"},
+            "the counterexample's inequality, lhs or rhs is not the claim's and its value",
+        ),
     ],
 )
 def test_a_wrong_counterexample_is_refused(doc: dict, message: str) -> None:
@@ -663,13 +715,20 @@ def test_a_wrong_counterexample_is_refused(doc: dict, message: str) -> None:
 
 def test_constraint_values_entries_need_no_exact_value_or_text() -> None:
     assert check_counterexample(
-        {"point": {"x": "3/4"}, "constraints_at_point": [{"index": 0, "constraint": "x**2 - 1 <= 0",
-                                                          "value": "-7/16"}]}, CE, "w").ok
+        {
+            "point": {"x": "3/4"},
+            "constraints_at_point": [{"index": 0, "constraint": "x**2 - 1 <= 0", "value": "-7/16"}],
+        },
+        CE,
+        "w",
+    ).ok
     c = claim([x], [(0, 1)], x - R(1, 2), (x - sp.pi,))  # no exact value of the constraint
     assert check_counterexample(
-        {"point": {"x": "3/4"}, "constraints_at_point": [{"index": 0, "constraint": "x - pi <= 0"}]}, c, "w").ok
+        {"point": {"x": "3/4"}, "constraints_at_point": [{"index": 0, "constraint": "x - pi <= 0"}]}, c, "w"
+    ).ok
     assert not check_counterexample(
-        {"point": {"x": "3/4"}, "constraints_at_point": [{"index": 0, "constraint": "x - pi < 0"}]}, c, "w").ok
+        {"point": {"x": "3/4"}, "constraints_at_point": [{"index": 0, "constraint": "x - pi < 0"}]}, c, "w"
+    ).ok
 
 
 def test_a_point_violating_a_constraint_is_no_counterexample() -> None:

@@ -16,16 +16,28 @@ import pytest
 import sympy as sp
 
 from rnmpc_verify.kernel import claims
+from rnmpc_verify.kernel.claims import (
+    CLAIM_TEXT,
+    Claim,
+    exact_margin,
+    problem_json,
+    rebuild,
+    rebuild_cached,
+    tree_of,
+)
 from rnmpc_verify.kernel.expr import GrammarError
-from rnmpc_verify.kernel.claims import CLAIM_TEXT, Claim, exact_margin, problem_json, rebuild, rebuild_cached, tree_of
 
 x, y, z = sp.symbols("x y z", real=True)
 
 
 def problem(name: str = "p", f: Any = x * y - 2, cons: tuple = (x - 1,), description: str = "d") -> Any:
     return SimpleNamespace(
-        name=name, description=description, variables=(x, y), box=((0, 1), (-1, sp.Rational(1, 2))),
-        objective=f, constraints=cons,
+        name=name,
+        description=description,
+        variables=(x, y),
+        box=((0, 1), (-1, sp.Rational(1, 2))),
+        objective=f,
+        constraints=cons,
     )
 
 
@@ -106,8 +118,16 @@ def test_stated_reads_a_documents_own_statement() -> None:
 
 
 def test_gradients_are_the_objectives_in_the_variables_it_has() -> None:
-    c = Claim.of(SimpleNamespace(name="p", description="d", variables=(x, y, z), box=((0, 1),) * 3,
-                                 objective=x**2 * z + 3 * z, constraints=()))
+    c = Claim.of(
+        SimpleNamespace(
+            name="p",
+            description="d",
+            variables=(x, y, z),
+            box=((0, 1),) * 3,
+            objective=x**2 * z + 3 * z,
+            constraints=(),
+        )
+    )
     g = c.gradients()
     assert g == [(0, tree_of(2 * x * z)), (2, tree_of(x**2 + 3))]
     assert c.gradients() is g  # computed once

@@ -230,7 +230,9 @@ def test_exponent_limit_on_its_exact_value(exponent: str, ok: bool) -> None:
     if ok:
         assert parse(text)[0] == "Pow"
     else:
-        with pytest.raises(LimitError, match=r"^f: exponent .* is over the limit \(\|n\| <= 64, denominator <= 64\)"):
+        with pytest.raises(
+            LimitError, match=r"^f: exponent .* is over the limit \(\|n\| <= 64, denominator <= 64\)"
+        ):
             parse(text, "f")
 
 
@@ -245,10 +247,14 @@ def test_exact_value_limit_is_two_to_the_twenty_bits() -> None:
     assert expr.MAX_VALUE_BITS == 1 << 20
     ok = _pows([2048] * 8)  # 8 x 64 x 2048 = 2^20
     assert value_bits(parse(ok), {}) == 1 << 20
-    with pytest.raises(LimitError, match=r"^f: its exact value may need 1048578 bits, over the limit of 1048576$"):
+    with pytest.raises(
+        LimitError, match=r"^f: its exact value may need 1048578 bits, over the limit of 1048576$"
+    ):
         parse(f"Mul({ok}, Integer(1))", "f")
     # in an exponent the same bound is checked before the exponent is folded
-    with pytest.raises(LimitError, match=r"^f: an exponent's exact value may need 1048578 bits, over 1048576$"):
+    with pytest.raises(
+        LimitError, match=r"^f: an exponent's exact value may need 1048578 bits, over 1048576$"
+    ):
         parse(f"Pow({X}, Mul({ok}, Integer(1)))", "f")
 
 
@@ -305,8 +311,15 @@ def test_float_literals_are_bounded_finite_decimals() -> None:
 
 @pytest.mark.parametrize(
     "text, value",
-    [("5", Fraction(5)), ("-5", Fraction(-5)), ("1/3", Fraction(1, 3)), ("-6/4", Fraction(-3, 2)),
-     ("3/1", Fraction(3)), ("0" * 620, Fraction(0)), ("0/7", Fraction(0))],
+    [
+        ("5", Fraction(5)),
+        ("-5", Fraction(-5)),
+        ("1/3", Fraction(1, 3)),
+        ("-6/4", Fraction(-3, 2)),
+        ("3/1", Fraction(3)),
+        ("0" * 620, Fraction(0)),
+        ("0/7", Fraction(0)),
+    ],
 )
 def test_parse_rational_reads_p_and_p_over_q(text: str, value: Fraction) -> None:
     assert parse_rational(text, "f") == value
@@ -346,8 +359,21 @@ def test_variables_of() -> None:
 
 @pytest.mark.parametrize(
     "e",
-    [x + 1, x * sp.pi - sp.E, sp.Max(x, 0), sp.Min(x, -1), sp.Pow(x, 3), sp.sin(x), sp.cos(x),
-     sp.tan(x), sp.atan(x), sp.exp(x), sp.log(x), sp.Abs(x), sp.Rational(-2, 3)],
+    [
+        x + 1,
+        x * sp.pi - sp.E,
+        sp.Max(x, 0),
+        sp.Min(x, -1),
+        sp.Pow(x, 3),
+        sp.sin(x),
+        sp.cos(x),
+        sp.tan(x),
+        sp.atan(x),
+        sp.exp(x),
+        sp.log(x),
+        sp.Abs(x),
+        sp.Rational(-2, 3),
+    ],
 )
 def test_to_sympy_inverts_tree_of(e: sp.Expr) -> None:
     assert to_sympy(tree_of(e)) == e
@@ -358,7 +384,9 @@ def test_to_sympy_refuses_what_is_not_a_head() -> None:
         to_sympy(("foo", ("pi",)))
     with pytest.raises(GrammarError, match=r"^" + "a" * 40 + " is not a head of the grammar$"):
         to_sympy(("a" * 50,))
-    with pytest.raises(GrammarError, match=r"^Max: sympy cannot build it \(The argument 'I' is not comparable\.\)$"):
+    with pytest.raises(
+        GrammarError, match=r"^Max: sympy cannot build it \(The argument 'I' is not comparable\.\)$"
+    ):
         to_sympy(("Max", ("Pow", ("Q", Fraction(-1)), ("Q", Fraction(1, 2))), ("Q", Fraction(0))))
     with pytest.raises(GrammarError, match=r"^Max: sympy cannot build it"):
         to_sympy(("Max", ("Pow", ("Q", Fraction(-1)), ("Q", Fraction(1, 2))), ("Q", Fraction(0))))

@@ -33,8 +33,8 @@ from rnmpc_verify.kernel.recheck import (
     UNVERIFIED,
     VERIFIED,
     Line,
-    Rejected,
     RecheckReport,
+    Rejected,
     recheck_check_document,
     recheck_path,
     verify_evidence,
@@ -114,7 +114,9 @@ def test_the_honest_document_rechecks_line_by_line() -> None:
     rep = run(honest())
     assert rep.exit_code == 0 and rep.notes == ()
     assert len(rep.lines) == 10 and all(x.status == VERIFIED for x in rep.lines)
-    assert line(rep, R3, "literal") == Line(R3, "literal", VERIFIED, "closed form", "fails: a margin term: exact value < 0")
+    assert line(rep, R3, "literal") == Line(
+        R3, "literal", VERIFIED, "closed form", "fails: a margin term: exact value < 0"
+    )
     assert line(rep, R3, "structural") == Line(
         R3, "structural", VERIFIED, "closed form", "holds: every exact term > 0 (8 terms)"
     )
@@ -168,16 +170,40 @@ def test_render_and_exit_code() -> None:
     "edit, error, message",
     [
         (lambda d: [], CertificateError, r"^a check document is a JSON object$"),
-        (lambda d: {k: v for k, v in d.items() if k != "conditions"}, CertificateError, r"^not a check document"),
-        (lambda d: {k: v for k, v in d.items() if k != "schema_version"}, CertificateError, r"^not a check document"),
+        (
+            lambda d: {k: v for k, v in d.items() if k != "conditions"},
+            CertificateError,
+            r"^not a check document",
+        ),
+        (
+            lambda d: {k: v for k, v in d.items() if k != "schema_version"},
+            CertificateError,
+            r"^not a check document",
+        ),
         (lambda d: {**d, "schema_version": "1"}, CertificateError, r"^schema_version: "),
-        (lambda d: {**d, "design": {**d["design"], "source": "a'b"}}, CertificateError, r"^design\.source: a preset name"),
-        (lambda d: {**d, "design": {**d["design"], "source": "x" * 513}}, CertificateError, r"^design\.source: "),
+        (
+            lambda d: {**d, "design": {**d["design"], "source": "a'b"}},
+            CertificateError,
+            r"^design\.source: a preset name",
+        ),
+        (
+            lambda d: {**d, "design": {**d["design"], "source": "x" * 513}},
+            CertificateError,
+            r"^design\.source: ",
+        ),
         (lambda d: {**d, "design": {**d["design"], "source": 3}}, CertificateError, r"^design\.source"),
-        (lambda d: {**d, "readings": []}, CertificateError, r"^readings: a non-empty list of distinct readings"),
+        (
+            lambda d: {**d, "readings": []},
+            CertificateError,
+            r"^readings: a non-empty list of distinct readings",
+        ),
         (lambda d: {**d, "readings": ["literal", "literal"]}, CertificateError, r"^readings: "),
         (lambda d: {**d, "readings": ["literal", "novel"]}, CertificateError, r"^readings: "),
-        (lambda d: {**d, "design_file": {**d["design_file"], "mpc": {"horizon": "x"}}}, CertificateError, r"^design_file: "),
+        (
+            lambda d: {**d, "design_file": {**d["design_file"], "mpc": {"horizon": "x"}}},
+            CertificateError,
+            r"^design_file: ",
+        ),
     ],
 )
 def test_a_malformed_document_is_refused_in_one_line(edit: Any, error: type, message: str) -> None:
@@ -199,7 +225,9 @@ def test_nesting_and_expression_limits_before_any_rebuilding() -> None:
     with pytest.raises(LimitError, match=r"\.problem\.variables: a list of at most 64 expressions$"):
         run(d)
     d = honest()
-    first(d, A2, "structural", "certified")["evidence"]["problem"]["box"] = [["Integer(0)", "Integer(1)"]] * 65
+    first(d, A2, "structural", "certified")["evidence"]["problem"]["box"] = [
+        ["Integer(0)", "Integer(1)"]
+    ] * 65
     with pytest.raises(LimitError, match=r"\.problem\.box: a list of at most 64 intervals$"):
         run(d)
     d = honest()
@@ -212,7 +240,10 @@ def test_nesting_and_expression_limits_before_any_rebuilding() -> None:
         run(d)
     d = honest()
     first(d, A2, "structural", "certified")["evidence"]["problem"]["box"][0][1] = "x"
-    with pytest.raises(CertificateError, match=r"conditions\[3\]\.readings\.structural\.evidence\.problems\[0\]\.evidence\.problem\.box\[0\]: unknown name 'x'"):
+    with pytest.raises(
+        CertificateError,
+        match=r"conditions\[3\]\.readings\.structural\.evidence\.problems\[0\]\.evidence\.problem\.box\[0\]: unknown name 'x'",
+    ):
         run(d)
     d = honest()
     first(d, TI, "literal", "refuted")["evidence"]["point"]["e_x"] = "0.5"
@@ -220,7 +251,9 @@ def test_nesting_and_expression_limits_before_any_rebuilding() -> None:
         run(d)
     d = honest()
     reading(d, P1, "literal")["evidence"]["engines"]["extra"] = 1
-    with pytest.raises(CertificateError, match=r"^conditions\[0\]\.readings\.literal\.evidence\.engines: unknown keys$"):
+    with pytest.raises(
+        CertificateError, match=r"^conditions\[0\]\.readings\.literal\.evidence\.engines: unknown keys$"
+    ):
         run(d)
 
 
@@ -230,15 +263,23 @@ def test_the_stated_enclosure_work_is_bounded_before_any_leaf(monkeypatch: pytes
     d = honest()
     run(copy.deepcopy(d))
     monkeypatch.setattr(certs, "MAX_WORK", 10)
-    with pytest.raises(LimitError, match=r"^the interval certificates state \d+ units of enclosure work .* over the limit of 10$"):
+    with pytest.raises(
+        LimitError,
+        match=r"^the interval certificates state \d+ units of enclosure work .* over the limit of 10$",
+    ):
         run(d)
 
 
 def test_an_sos_block_is_bounded_in_the_prescan() -> None:
     d = honest()
     e = first(d, A2, "structural", "certified")
-    e["evidence"] = {"kind": "certificate", "method": "sos", "problem": e["evidence"]["problem"],
-                     "sigma0": {"basis": [[0, 0, 0]] * 100}, "multipliers": [{"basis": [[0, 0, 0]] * 100}]}
+    e["evidence"] = {
+        "kind": "certificate",
+        "method": "sos",
+        "problem": e["evidence"]["problem"],
+        "sigma0": {"basis": [[0, 0, 0]] * 100},
+        "multipliers": [{"basis": [[0, 0, 0]] * 100}],
+    }
     with pytest.raises(LimitError, match=r"Gram matrices of sizes \[100, 100\] \(sum of size\^3 2000000\)"):
         run(d)
 
@@ -250,7 +291,9 @@ def test_the_design_hash_binds_the_file() -> None:
     d = honest()
     d["design_file"]["limits"]["heave_max"] *= 10
     rep = run(d)
-    assert rep.lines == (Line("design", "-", REJECTED, "the design's sha256", "design_sha256 is not the hash of design_file"),)
+    assert rep.lines == (
+        Line("design", "-", REJECTED, "the design's sha256", "design_sha256 is not the hash of design_file"),
+    )
 
 
 def test_a_rehashed_edit_of_the_preset_is_not_the_preset() -> None:
@@ -261,7 +304,13 @@ def test_a_rehashed_edit_of_the_preset_is_not_the_preset() -> None:
     assert rep.exit_code == 1
     src = [x for x in rep.lines if x.rebuilt == "design.source"]
     assert src == [
-        Line("design", "-", REJECTED, "design.source", "design.source says preset 'tase2024', but design_file is not that preset")
+        Line(
+            "design",
+            "-",
+            REJECTED,
+            "design.source",
+            "design.source says preset 'tase2024', but design_file is not that preset",
+        )
     ]
     assert rep.notes == ()
 
@@ -287,7 +336,9 @@ def test_the_normalised_design_must_be_the_rebuilt_one() -> None:
     d = honest()
     d["design"]["mpc"]["horizon"] = 8
     rep = run(d)
-    assert line(rep, "design") == Line("design", "-", REJECTED, "the design's normalised form", "design differs from the rebuilt claim")
+    assert line(rep, "design") == Line(
+        "design", "-", REJECTED, "the design's normalised form", "design differs from the rebuilt claim"
+    )
 
 
 def test_another_toolkit_version_is_noted() -> None:
@@ -309,7 +360,13 @@ def test_the_conditions_are_the_registrys_in_its_order() -> None:
     d = honest()
     d["conditions"][0], d["conditions"][1] = d["conditions"][1], d["conditions"][0]
     rep = run(d)
-    assert rep.lines[-1] == Line("conditions", "-", REJECTED, "5 conditions", "the document's conditions are not the registry's (order)")
+    assert rep.lines[-1] == Line(
+        "conditions",
+        "-",
+        REJECTED,
+        "5 conditions",
+        "the document's conditions are not the registry's (order)",
+    )
     d = honest()
     d["conditions"].pop(3)
     assert run(d).lines[-1].message == f"the document's conditions are not the registry's ({A2})"
@@ -324,7 +381,9 @@ def test_a_conditions_readings_are_the_registrys() -> None:
     d = honest()
     del cond(d, R3)["readings"]["structural"]
     rep = run(d)
-    assert rejected(rep)[0] == Line(R3, "-", REJECTED, "readings", "the condition's readings are not the registry's")
+    assert rejected(rep)[0] == Line(
+        R3, "-", REJECTED, "readings", "the condition's readings are not the registry's"
+    )
     assert [x for x in rep.lines if x.condition == R3] == rejected(rep)[:1]
     # what rests on it is not verified
     assert line(rep, A2, "structural").status == REJECTED and rep.exit_code == 1
@@ -358,7 +417,11 @@ def test_terminal_parameters_are_rebuilt() -> None:
     d["terminal_parameters"]["literal"]["epsilon"] = 0.01
     rep = run(d)
     assert line(rep, "terminal_parameters", "literal") == Line(
-        "terminal_parameters", "literal", REJECTED, "eps, eps_f (23)", "terminal_parameters differs from the rebuilt claim"
+        "terminal_parameters",
+        "literal",
+        REJECTED,
+        "eps, eps_f (23)",
+        "terminal_parameters differs from the rebuilt claim",
     )
     assert [x.condition for x in rejected(rep)] == ["terminal_parameters"]
 
@@ -367,10 +430,14 @@ def test_no_design_can_is_rebuilt() -> None:
     d = honest()
     cond(d, R3)["no_design_can"] = copy.deepcopy(cond(d, TI)["no_design_can"])
     rep = run(d)
-    assert rejected(rep) == [Line(R3, "-", REJECTED, "no_design_can", "no_design_can differs from the rebuilt claim")]
+    assert rejected(rep) == [
+        Line(R3, "-", REJECTED, "no_design_can", "no_design_can differs from the rebuilt claim")
+    ]
     d = honest()
     cond(d, TI)["no_design_can"] = None  # a claim no design can meet, said so by the rebuild
-    assert rejected(run(d)) == [Line(TI, "-", REJECTED, "no_design_can", "no_design_can differs from the rebuilt claim")]
+    assert rejected(run(d)) == [
+        Line(TI, "-", REJECTED, "no_design_can", "no_design_can differs from the rebuilt claim")
+    ]
 
 
 # --------------------------------------------------------------------------- closed forms
@@ -402,7 +469,10 @@ def test_a_flipped_closed_form_verdict_is_rejected_by_its_dependencies_rule() ->
     d = honest()
     reading(d, R3, "structural")["verdict"] = "fails"
     msg = only_rejected(run(d), R3, "structural")
-    assert msg == "verdict (its dependencies applied) differs from the rebuilt claim: the rebuilt verdict is holds"
+    assert (
+        msg
+        == "verdict (its dependencies applied) differs from the rebuilt claim: the rebuilt verdict is holds"
+    )
     d = honest()
     reading(d, A2, "literal")["rests_on"] = []
     msg = only_rejected(run(d), A2, "literal")
@@ -537,12 +607,10 @@ def test_the_evidence_kind_is_what_the_problems_prove() -> None:
 
 def test_an_embedded_problem_is_the_rebuilt_claim() -> None:
     d = honest()
-    p = first(d, A2, "structural", "certified")["evidence"]["problem"]
-    p["box"][0] = ["Rational(-1, 1000)", "Rational(1, 1000)"]
+    e = first(d, A2, "structural", "certified")
+    e["evidence"]["problem"]["box"][0] = ["Rational(-1, 1000)", "Rational(1, 1000)"]
     msg = only_rejected(run(d), A2, "structural")
-    assert msg == "problem 'assumption2.terminal_region[structural]: e_x <= e_x_bar': the embedded problem is not the rebuilt claim" or msg.endswith(
-        "the embedded problem is not the rebuilt claim"
-    )
+    assert msg == f"problem {e['name']!r}: the embedded problem is not the rebuilt claim"
     # name and description of the embedded problem are the entry's, not compared there
     d = honest()
     first(d, A2, "structural", "certified")["evidence"]["problem"]["name"] = "other"
@@ -554,7 +622,9 @@ def test_an_unprovable_certificate_is_rejected() -> None:
     first(d, A2, "structural", "certified")["evidence"]["regions"] = [{"fixed": None, "leaves": ["/c0"]}]
     msg = only_rejected(run(d), A2, "structural")
     assert msg.endswith(".evidence.regions[0]: leaf '' (c0) does not re-check")
-    assert msg.startswith("problem 'assumption2.terminal_region[structural, theta_l=atan(1/17)]: Phi in X, +theta <= pi/4': conditions[3]")
+    assert msg.startswith(
+        "problem 'assumption2.terminal_region[structural, theta_l=atan(1/17)]: Phi in X, +theta <= pi/4': conditions[3]"
+    )
 
 
 def test_an_unknown_method_or_kind_is_malformed() -> None:
@@ -613,13 +683,21 @@ x = sp.Symbol("x", real=True)
 
 
 def _claim(f: Any, cons: tuple = ()) -> Claim:
-    return Claim.of(SimpleNamespace(name="p", description="d", variables=(x,), box=((0, 1),), objective=f,
-                                    constraints=cons))
+    return Claim.of(
+        SimpleNamespace(
+            name="p", description="d", variables=(x,), box=((0, 1),), objective=f, constraints=cons
+        )
+    )
 
 
 def test_verify_evidence_statuses() -> None:
     c = _claim(x - 2)
-    cert = {"kind": "certificate", "method": "interval_bnb", "problem": c.json, "regions": [{"leaves": ["/o"]}]}
+    cert = {
+        "kind": "certificate",
+        "method": "interval_bnb",
+        "problem": c.json,
+        "regions": [{"leaves": ["/o"]}],
+    }
     status, v = verify_evidence(cert, c, "w")
     assert status == "certified" and v is not None and v.sup_bound == -1.0
     c = _claim(x - sp.Rational(1, 2))
@@ -630,11 +708,15 @@ def test_verify_evidence_statuses() -> None:
     # a sampled point that is no counterexample (or one of another statement) proves nothing, and a
     # sampler's evidence has no point: refused as malformed
     other = _claim(x - sp.Rational(1, 4))
-    for ev in ({"kind": "sampled", "problem": c.json, "point": {"x": "0"}},
-               {"kind": "sampled", "problem": other.json, "point": {"x": "1"}}):
+    for ev in (
+        {"kind": "sampled", "problem": c.json, "point": {"x": "0"}},
+        {"kind": "sampled", "problem": other.json, "point": {"x": "1"}},
+    ):
         with pytest.raises(CertificateError, match=r"^w: unknown key 'point'"):
             verify_evidence(ev, c, "w")
-    with pytest.raises(Rejected, match=r"^problem 'p' is left inconclusive, but its own evidence's point is a counterexample"):
+    with pytest.raises(
+        Rejected, match=r"^problem 'p' is left inconclusive, but its own evidence's point is a counterexample"
+    ):
         verify_evidence({"kind": "sampled", "problem": c.json, "point": {"x": "1"}}, c, "w")
     with pytest.raises(CertificateError):  # unknown keys of a sampled point's evidence
         verify_evidence({"kind": "sampled", "problem": c.json, "point": {"x": "0"}, "extra": 1}, c, "w")
@@ -643,7 +725,9 @@ def test_verify_evidence_statuses() -> None:
 def test_verify_evidence_refusals() -> None:
     c = _claim(x - 2)
     for ev in ({"kind": "proof"}, [], None, {"kind": None}):
-        with pytest.raises(CertificateError, match=r"^w: evidence kind must be certificate, counterexample or sampled$"):
+        with pytest.raises(
+            CertificateError, match=r"^w: evidence kind must be certificate, counterexample or sampled$"
+        ):
             verify_evidence(ev, c, "w")
     with pytest.raises(CertificateError, match=r"^w: a certificate carries its problem$"):
         verify_evidence({"kind": "certificate", "method": "interval_bnb"}, c, "w")
@@ -651,9 +735,13 @@ def test_verify_evidence_refusals() -> None:
         verify_evidence({"kind": "counterexample", "point": {"x": "1"}}, c, "w")
     j = dict(c.json, objective="Add(Symbol('x', real=True), Integer(-3))")
     with pytest.raises(Rejected, match=r"^problem 'p': the embedded problem is not the rebuilt claim$"):
-        verify_evidence({"kind": "certificate", "method": "interval_bnb", "problem": j, "regions": []}, c, "w")
+        verify_evidence(
+            {"kind": "certificate", "method": "interval_bnb", "problem": j, "regions": []}, c, "w"
+        )
     with pytest.raises(Rejected, match=r"^problem 'p': no regions$"):
-        verify_evidence({"kind": "certificate", "method": "interval_bnb", "problem": c.json, "regions": []}, c, "w")
+        verify_evidence(
+            {"kind": "certificate", "method": "interval_bnb", "problem": c.json, "regions": []}, c, "w"
+        )
     with pytest.raises(CertificateError, match=r"^w\.method: no checker for 'None'$"):
         verify_evidence({"kind": "certificate", "problem": c.json}, c, "w")
     ce = {"kind": "counterexample", "problem": c.json, "point": {"x": "1"}}
@@ -663,7 +751,12 @@ def test_verify_evidence_refusals() -> None:
 
 def test_verify_evidence_pays_from_the_given_work_and_stops_at_the_need() -> None:
     c = _claim(x - 2)
-    cert = {"kind": "certificate", "method": "interval_bnb", "problem": c.json, "regions": [{"leaves": ["/o"]}]}
+    cert = {
+        "kind": "certificate",
+        "method": "interval_bnb",
+        "problem": c.json,
+        "regions": [{"leaves": ["/o"]}],
+    }
     w = Work(10**6)
     verify_evidence(cert, c, "w", need=-0.5, work=w)
     spent_need = 10**6 - w.left
@@ -673,11 +766,19 @@ def test_verify_evidence_pays_from_the_given_work_and_stops_at_the_need() -> Non
 
 
 def test_verify_evidence_sos() -> None:
-    c = Claim.of(SimpleNamespace(name="p", description="d", variables=(x,), box=((-1, 1),), objective=x - 2,
-                                 constraints=()))
-    ev = {"kind": "certificate", "method": "sos", "problem": c.json, "half_degree": 1,
-          "sigma0": {"basis": [[0], [1]], "gram": [["1", "-1/2"], ["-1/2", "1"]]},
-          "multipliers": [{"basis": [[0]], "gram": [["1"]]}]}
+    c = Claim.of(
+        SimpleNamespace(
+            name="p", description="d", variables=(x,), box=((-1, 1),), objective=x - 2, constraints=()
+        )
+    )
+    ev = {
+        "kind": "certificate",
+        "method": "sos",
+        "problem": c.json,
+        "half_degree": 1,
+        "sigma0": {"basis": [[0], [1]], "gram": [["1", "-1/2"], ["-1/2", "1"]]},
+        "multipliers": [{"basis": [[0]], "gram": [["1"]]}],
+    }
     status, v = verify_evidence(ev, c, "w")
     assert status == "certified" and v.ok and v.sup_bound == 0.0
     ev["sigma0"]["gram"][0][0] = "2"
@@ -694,7 +795,9 @@ def test_recheck_path_reads_one_regular_file(tmp_path: Path) -> None:
     # read and re-checked against the whole registry: this document holds five conditions of it
     for p in (f, str(f)):
         rep = recheck_path(p)
-        assert rep.exit_code == 1 and rep.lines[-1].message.startswith("the document's conditions are not the registry's")
+        assert rep.exit_code == 1 and rep.lines[-1].message.startswith(
+            "the document's conditions are not the registry's"
+        )
     assert recheck.MAX_FILE_BYTES == 32 * 2**20
     f.write_text('{"a": 1, "a": 2}')
     with pytest.raises(CertificateError):
@@ -726,3 +829,12 @@ def test_values_near_an_enclosure() -> None:
         assert not recheck._near(bad, lo, hi)
     assert recheck._number(3) == 3.0 and recheck._number(10**400) is None and recheck._number(False) is None
     assert recheck.VALUE_REL_TOL == 1e-12
+
+
+def test_what_a_verdict_rests_on_is_said_premise_by_premise() -> None:
+    """The line of a claim whose verdict differs from its own claim names each premise and its
+    verdict (no document of the paper preset has one: none of its holding claims rests on a
+    premise that fails)."""
+    rests = [{"condition": "a.one", "verdict": "fails"}, {"condition": "b.two", "verdict": "inconclusive"}]
+    assert recheck._rests(rests) == "rests on a.one (fails), b.two (inconclusive)"
+    assert recheck._rests([]) == "rests on "

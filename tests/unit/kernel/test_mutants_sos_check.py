@@ -52,7 +52,10 @@ LIN_CERT = {
 TRIG = problem([x], [(-1, 1)], sp.cos(x) - 2)
 TRIG_CERT = {
     "half_degree": 1,
-    "sigma0": {"basis": [[0, 0], [1, 0], [0, 1]], "gram": [["1", "-1/2", "0"], ["-1/2", "1", "0"], ["0", "0", "1"]]},
+    "sigma0": {
+        "basis": [[0, 0], [1, 0], [0, 1]],
+        "gram": [["1", "-1/2", "0"], ["-1/2", "1", "0"], ["0", "0", "1"]],
+    },
     "multipliers": [{"basis": [[0, 0]], "gram": [["0"]]}, {"basis": [[0, 0]], "gram": [["0"]]}],
     "equality_multipliers": [{"monomials": [[0, 0]], "coeffs": ["-1"]}],
 }
@@ -96,21 +99,45 @@ def _edit(cert: dict, path: list, value: Any) -> dict:
     [
         (LIN, _edit(LIN_CERT, ["sigma0", "gram", 0, 0], "2"), "the identity fails: 1 coefficients differ"),
         (LIN, _edit(LIN_CERT, ["sigma0", "gram", 0, 1], "-1"), "the identity fails: 1 coefficients differ"),
-        (LIN, _edit(LIN_CERT, ["multipliers", 0, "gram", 0, 0], "2"), "the identity fails: 2 coefficients differ"),
-        (TRIG, _edit(TRIG_CERT, ["equality_multipliers", 0, "coeffs", 0], "-2"),
-         "the identity fails: 3 coefficients differ"),
-        (TRIG, _edit(TRIG_CERT, ["equality_multipliers", 0, "coeffs", 0], "0"),
-         "the identity fails: 3 coefficients differ"),
+        (
+            LIN,
+            _edit(LIN_CERT, ["multipliers", 0, "gram", 0, 0], "2"),
+            "the identity fails: 2 coefficients differ",
+        ),
+        (
+            TRIG,
+            _edit(TRIG_CERT, ["equality_multipliers", 0, "coeffs", 0], "-2"),
+            "the identity fails: 3 coefficients differ",
+        ),
+        (
+            TRIG,
+            _edit(TRIG_CERT, ["equality_multipliers", 0, "coeffs", 0], "0"),
+            "the identity fails: 3 coefficients differ",
+        ),
         (NEG, NEG_CERT, "multiplier 0's Gram matrix is not PSD"),
-        (LIN, _edit(_edit(LIN_CERT, ["sigma0", "gram", 0, 1], "-1"), ["sigma0", "gram", 1, 0], "-1"),
-         "the identity fails: 1 coefficients differ"),
+        (
+            LIN,
+            _edit(_edit(LIN_CERT, ["sigma0", "gram", 0, 1], "-1"), ["sigma0", "gram", 1, 0], "-1"),
+            "the identity fails: 1 coefficients differ",
+        ),
         (LIN, _edit(LIN_CERT, ["sigma0", "gram", 1, 0], "-1"), "the identity fails: 1 coefficients differ"),
         (LIN, _edit(LIN_CERT, ["multipliers"], []), "expected 1 multipliers, found 0"),
-        (LIN, _edit(LIN_CERT, ["multipliers"], [LIN_CERT["multipliers"][0]] * 2), "expected 1 multipliers, found 2"),
+        (
+            LIN,
+            _edit(LIN_CERT, ["multipliers"], [LIN_CERT["multipliers"][0]] * 2),
+            "expected 1 multipliers, found 2",
+        ),
         (TRIG, _edit(TRIG_CERT, ["equality_multipliers"], []), "one multiplier per equality is required"),
-        (LIN, _edit(LIN_CERT, ["equality_multipliers"], [{"monomials": [], "coeffs": []}]),
-         "one multiplier per equality is required"),
-        (problem([x], [(0, 1)], sp.exp(x) - 9), LIN_CERT, "the claim is not polynomial after the cos/sin substitution"),
+        (
+            LIN,
+            _edit(LIN_CERT, ["equality_multipliers"], [{"monomials": [], "coeffs": []}]),
+            "one multiplier per equality is required",
+        ),
+        (
+            problem([x], [(0, 1)], sp.exp(x) - 9),
+            LIN_CERT,
+            "the claim is not polynomial after the cos/sin substitution",
+        ),
     ],
 )
 def test_a_wrong_certificate_is_refused(p: Any, cert: dict, message: str) -> None:
@@ -162,22 +189,40 @@ def test_multipliers_are_lists() -> None:
     "block, error, message",
     [
         ([], CertificateError, r"^w\.sigma0: a Gram block is an object$"),
-        ({"basis": "x", "gram": []}, LimitError, r"^w\.sigma0\.basis: a basis is a list of at most 400 monomials$"),
+        (
+            {"basis": "x", "gram": []},
+            LimitError,
+            r"^w\.sigma0\.basis: a basis is a list of at most 400 monomials$",
+        ),
         ({"basis": [[0]] * 401, "gram": []}, LimitError, r"at most 400 monomials$"),
-        ({"basis": [[0, 0]], "gram": [["1"]]}, LimitError, r"^w\.sigma0\.basis: a monomial is 1 exponents in \[0, 8\]$"),
+        (
+            {"basis": [[0, 0]], "gram": [["1"]]},
+            LimitError,
+            r"^w\.sigma0\.basis: a monomial is 1 exponents in \[0, 8\]$",
+        ),
         ({"basis": [[9]], "gram": [["1"]]}, LimitError, r"a monomial is 1 exponents in \[0, 8\]$"),
         ({"basis": [[-1]], "gram": [["1"]]}, LimitError, r"a monomial is 1 exponents"),
         ({"basis": [[True]], "gram": [["1"]]}, LimitError, r"a monomial is 1 exponents"),
         ({"basis": [0], "gram": [["1"]]}, LimitError, r"a monomial is 1 exponents"),
-        ({"basis": [[0], [0]], "gram": [["1", "0"], ["0", "1"]]}, LimitError,
-         r"^w\.sigma0\.basis: distinct monomials of degree at most 1$"),
+        (
+            {"basis": [[0], [0]], "gram": [["1", "0"], ["0", "1"]]},
+            LimitError,
+            r"^w\.sigma0\.basis: distinct monomials of degree at most 1$",
+        ),
         ({"basis": [[2]], "gram": [["1"]]}, LimitError, r"distinct monomials of degree at most 1$"),
-        ({"basis": [[0], [1]], "gram": [["1", "0"]]}, CertificateError,
-         r"^w\.sigma0\.gram: the Gram matrix does not match its basis$"),
+        (
+            {"basis": [[0], [1]], "gram": [["1", "0"]]},
+            CertificateError,
+            r"^w\.sigma0\.gram: the Gram matrix does not match its basis$",
+        ),
         ({"basis": [[0], [1]], "gram": [["1", "0"], ["0"]]}, CertificateError, r"does not match its basis$"),
         ({"basis": [[0], [1]], "gram": None}, CertificateError, r"does not match its basis$"),
         ({"basis": [[0], [1]], "gram": ["10", "01"]}, CertificateError, r"does not match its basis$"),
-        ({"basis": [[0]], "gram": [["0.5"]]}, LimitError, r"^w\.sigma0\.gram: '0\.5' is not a bounded rational"),
+        (
+            {"basis": [[0]], "gram": [["0.5"]]},
+            LimitError,
+            r"^w\.sigma0\.gram: '0\.5' is not a bounded rational",
+        ),
         ({"basis": [[0]], "gram": [[1]]}, LimitError, r"is not a bounded rational"),
     ],
 )
@@ -190,10 +235,12 @@ def test_an_empty_sigma0_and_an_exponent_of_eight() -> None:
     """An empty Gram block is sigma = 0 (its longest entry: none); an equality multiplier's
     monomial may have an exponent up to 2 MAX_DEGREE = 8."""
     assert ok(LIN, _edit(LIN_CERT, ["sigma0"], {"basis": [], "gram": []})) == (
-        False, "the identity fails: 3 coefficients differ"
+        False,
+        "the identity fails: 3 coefficients differ",
     )
     assert ok(NEG, _edit(NEG_CERT, ["multipliers", 0], {"basis": [], "gram": []})) == (
-        False, "the identity fails: 2 coefficients differ"
+        False,
+        "the identity fails: 2 coefficients differ",
     )
     c = _edit(TRIG_CERT, ["equality_multipliers", 0], {"monomials": [[0, 0], [8, 0]], "coeffs": ["-1", "0"]})
     assert ok(TRIG, c)[0] is True
@@ -209,8 +256,12 @@ def test_a_basis_of_400_is_read_then_checked_for_distinct_monomials() -> None:
 def test_a_multiplier_of_a_degree_two_fact_at_half_degree_two() -> None:
     """Its room is (2 * 2 - 2) // 2 = 1: a basis of degree 2 is refused."""
     c = _edit(LIN_CERT, ["half_degree"], 2)
-    c["multipliers"] = [{"basis": [[0], [1], [2]], "gram": [["1", "0", "0"], ["0", "0", "0"], ["0", "0", "0"]]}]
-    with pytest.raises(LimitError, match=r"^w\.multipliers\[0\]\.basis: distinct monomials of degree at most 1$"):
+    c["multipliers"] = [
+        {"basis": [[0], [1], [2]], "gram": [["1", "0", "0"], ["0", "0", "0"], ["0", "0", "0"]]}
+    ]
+    with pytest.raises(
+        LimitError, match=r"^w\.multipliers\[0\]\.basis: distinct monomials of degree at most 1$"
+    ):
         ok(LIN, c)
     c["multipliers"] = [{"basis": [[0], [1]], "gram": [["1", "0"], ["0", "0"]]}]
     assert ok(LIN, c)[0] is True
@@ -225,8 +276,11 @@ def test_psd_work_exactly_at_the_limit_is_allowed() -> None:
     def block(basis: list) -> dict:
         return {"basis": [list(m) for m in basis], "gram": [["0"] * len(basis) for _ in basis]}
 
-    cert = {"half_degree": 3, "sigma0": block(m3[:80]),
-            "multipliers": [block(m3[:23])] + [block(m2[:k]) for k in (4, 3, 3, 1, 1, 1)]}
+    cert = {
+        "half_degree": 3,
+        "sigma0": block(m3[:80]),
+        "multipliers": [block(m3[:23])] + [block(m2[:k]) for k in (4, 3, 3, 1, 1, 1)],
+    }
     assert sum(len(b["basis"]) ** 3 for b in [cert["sigma0"], *cert["multipliers"]]) == 2 * 64**3
     got = recheck_sos(cert, p, "w")
     assert got[0] is False and got[1].startswith("the identity fails")
@@ -237,7 +291,9 @@ def test_psd_work_exactly_at_the_limit_is_allowed() -> None:
 
 def test_a_multiplier_block_is_bounded_by_its_own_room() -> None:
     """The box fact has degree 2: at half degree 1 its multiplier is a constant."""
-    with pytest.raises(LimitError, match=r"^w\.multipliers\[0\]\.basis: distinct monomials of degree at most 0$"):
+    with pytest.raises(
+        LimitError, match=r"^w\.multipliers\[0\]\.basis: distinct monomials of degree at most 0$"
+    ):
         ok(LIN, _edit(LIN_CERT, ["multipliers", 0], {"basis": [[1]], "gram": [["1"]]}))
     with pytest.raises(CertificateError, match=r"^w\.multipliers\[0\]: a Gram block is an object$"):
         ok(LIN, _edit(LIN_CERT, ["multipliers", 0], "G"))
@@ -255,10 +311,19 @@ def test_gram_entries_up_to_4096_bits() -> None:
     [
         ({"monomials": [[0, 0]], "coeffs": ["-1"], "x": 1}, None),
         ("lam", r"^w\.equality_multipliers\[0\]: an object$"),
-        ({"monomials": [[0, 0]], "coeffs": "-1"}, r"^w\.equality_multipliers\[0\]\.coeffs: one coefficient per monomial$"),
+        (
+            {"monomials": [[0, 0]], "coeffs": "-1"},
+            r"^w\.equality_multipliers\[0\]\.coeffs: one coefficient per monomial$",
+        ),
         ({"monomials": [[0, 0]], "coeffs": ["-1", "0"]}, r"one coefficient per monomial$"),
-        ({"monomials": [[0]], "coeffs": ["-1"]}, r"^w\.equality_multipliers\[0\]\.monomials: a monomial is 2 exponents"),
-        ({"monomials": [[0, 0]], "coeffs": ["-1.0"]}, r"^w\.equality_multipliers\[0\]\.coeffs: '-1\.0' is not a bounded"),
+        (
+            {"monomials": [[0]], "coeffs": ["-1"]},
+            r"^w\.equality_multipliers\[0\]\.monomials: a monomial is 2 exponents",
+        ),
+        (
+            {"monomials": [[0, 0]], "coeffs": ["-1.0"]},
+            r"^w\.equality_multipliers\[0\]\.coeffs: '-1\.0' is not a bounded",
+        ),
     ],
 )
 def test_equality_multipliers(block: Any, message: str | None) -> None:
@@ -290,14 +355,21 @@ def test_gram_work_is_the_sum_of_cubes_and_refused_past_the_limit() -> None:
     assert sos_check.MAX_GRAM_WORK == 2 * 64**3
     doc = {"sigma0": {"basis": [[0]] * 64}, "multipliers": [{"basis": [[0]] * 64}]}
     assert gram_work(doc, "w") == 2 * 64**3
-    assert gram_work({"sigma0": {"basis": [[0]] * 3}, "multipliers": [{"basis": [[0]] * 2}, "x", {}]}, "w") == 35
+    assert (
+        gram_work({"sigma0": {"basis": [[0]] * 3}, "multipliers": [{"basis": [[0]] * 2}, "x", {}]}, "w") == 35
+    )
     assert gram_work({"sigma0": None, "multipliers": None}, "w") == 0
     doc["multipliers"].append({"basis": [[0]]})
-    with pytest.raises(LimitError, match=r"^w: Gram matrices of sizes \[1, 64, 64\] \(sum of size\^3 524289\) are over the limit of 524288$"):
+    with pytest.raises(
+        LimitError,
+        match=r"^w: Gram matrices of sizes \[1, 64, 64\] \(sum of size\^3 524289\) are over the limit of 524288$",
+    ):
         gram_work(doc, "w")
     # the three largest are named
     doc = {"sigma0": {"basis": [[0]] * 10}, "multipliers": [{"basis": [[0]] * 60}] * 3}
-    with pytest.raises(LimitError, match=r"^w: Gram matrices of sizes \[60, 60, 60\] \(sum of size\^3 649000\)"):
+    with pytest.raises(
+        LimitError, match=r"^w: Gram matrices of sizes \[60, 60, 60\] \(sum of size\^3 649000\)"
+    ):
         gram_work(doc, "w")
 
 
@@ -331,7 +403,10 @@ def test_long_entries_cost_more_of_the_psd_work() -> None:
     p, cert = _seven([3072, 3072, 3072])
     assert recheck_sos(cert, p, "w") == (False, "the identity fails: 8 coefficients differ")
     p, cert = _seven([4095, 4095, 4095])
-    with pytest.raises(LimitError, match=r"^w: Gram matrices of sizes \[36, 36, 36\] \(sum of size\^3 563456\) are over the limit of 524288$"):
+    with pytest.raises(
+        LimitError,
+        match=r"^w: Gram matrices of sizes \[36, 36, 36\] \(sum of size\^3 563456\) are over the limit of 524288$",
+    ):
         recheck_sos(cert, p, "w")
     p, cert = _seven([3073, 3073, 3073])  # 3073 bits: four units
     with pytest.raises(LimitError, match=r"sum of size\^3 563456"):
@@ -388,7 +463,11 @@ def test_monomials_and_gram_polynomials() -> None:
     assert monomials(3, 0) == [(0, 0, 0)]
     assert len(monomials(3, 3)) == 20
     F = Fraction
-    assert gram_poly([(0,), (1,)], [[F(1), F(-1, 2)], [F(-1, 2), F(1)]]) == {(0,): F(1), (1,): F(-1), (2,): F(1)}
+    assert gram_poly([(0,), (1,)], [[F(1), F(-1, 2)], [F(-1, 2), F(1)]]) == {
+        (0,): F(1),
+        (1,): F(-1),
+        (2,): F(1),
+    }
     assert gram_poly([(1, 0), (0, 1)], [[F(0), F(2)], [F(2), F(0)]]) == {(1, 1): F(4)}
     out = {(0,): F(1)}
     poly_acc(out, {(0,): F(2), (1,): F(3)})

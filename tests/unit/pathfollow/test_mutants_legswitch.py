@@ -18,8 +18,19 @@ from rnmpc_verify.pathfollow import conditions, legswitch
 from rnmpc_verify.theory.exact import exact_deg
 
 PRESET = Path(__file__).parents[3] / "rnmpc_verify" / "presets" / "tase2024_repaired.toml"
-#: the committed preset's plans (its legs were lifted and its evidence written with these)
-PLANS = {0: (-65.0, "SSSSK"), 4: (-65.0, "SSKK"), 8: (-95.0, None)}
+#: the committed preset's plans, every pair (its legs were lifted and its evidence written with
+#: these; the planner's seeds, samples, grid and tie-breaks choose them, the certificates decide)
+PLANS = {
+    0: (-65.0, "SSSSK"),
+    1: (-65.0, "SSSSK"),
+    2: (-60.0, "SSSK"),
+    3: (-125.0, "KKKK"),
+    4: (-65.0, "SSKK"),
+    5: (-60.0, "SSSSK"),
+    6: (-60.0, "SSSSK"),
+    7: (-55.0, "SSSK"),
+    8: (-95.0, "SKKK"),
+}
 
 
 @pytest.fixture(scope="module")
@@ -58,6 +69,17 @@ def test_the_candidate_steps_each_input_mode() -> None:
         q = {"+": qb, "-": -qb, "K": v, "S": clip(v, qb)}[mode]
         e, p = e - dt * u * math.sin(p), p + dt * q
         assert (ge, gp) == pytest.approx((e, p), abs=1e-15)
+
+
+def test_a_minus_step_is_minus_q_bar_whatever_the_law_says() -> None:
+    """'-' is q = -q_bar even where the law K xi is above -q_bar (here +0.4): read as the law or
+    its clip, the step would turn the other way."""
+    gain, u, qb, dt = (0.5, -2.0), 10.0, 0.1, 0.5
+    clip = lambda v, b: max(-b, min(b, v))  # noqa: E731
+    (_, (e1, p1)) = legswitch.candidate(0.0, -0.2, gain, u, qb, dt, "-", clip, math.sin)
+    assert (e1, p1) == pytest.approx((0.0 - dt * u * math.sin(-0.2), -0.2 - dt * qb), abs=1e-15)
+    (_, (_, p_plus)) = legswitch.candidate(0.0, 0.2, gain, u, qb, dt, "+", clip, math.sin)
+    assert p_plus == pytest.approx(0.2 + dt * qb, abs=1e-15)
 
 
 @pytest.mark.parametrize("j", sorted(PLANS))
