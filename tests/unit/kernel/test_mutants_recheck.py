@@ -50,6 +50,7 @@ TI, A2, R3, L1, P1 = (
     "property1.lipschitz",
 )
 SCOPE = frozenset({TI, A2, R3, L1, P1})
+L2 = "lemma2.cost_bounds"
 
 
 def honest() -> dict[str, Any]:
@@ -829,6 +830,61 @@ def test_values_near_an_enclosure() -> None:
         assert not recheck._near(bad, lo, hi)
     assert recheck._number(3) == 3.0 and recheck._number(10**400) is None and recheck._number(False) is None
     assert recheck.VALUE_REL_TOL == 1e-12
+
+
+def test_a_reading_with_no_condition_in_scope_gets_its_own_context() -> None:
+    """lemma2 has no sampled reading: the sampled reading's terminal parameters are checked in a
+    context of their own."""
+    from rnmpc_verify.certify.checklist import run_checklist
+    from rnmpc_verify.design import load_preset
+
+    if "lemma2" not in _HONEST:
+        doc = run_checklist(load_preset(), readings=("literal", "sampled"), fixes=False, conditions=[L2])
+        _HONEST["lemma2"] = json.loads(json.dumps(doc.to_json(), allow_nan=False))
+    d = copy.deepcopy(_HONEST["lemma2"])
+    rep = recheck_check_document(d, scope=frozenset({L2}))
+    assert rep.exit_code == 0 and [(x.condition, x.reading) for x in rep.lines] == [(L2, "literal")]
+    d["terminal_parameters"]["sampled"]["epsilon"] = 0.5
+    rep = recheck_check_document(d, scope=frozenset({L2}))
+    assert rejected(rep) == [
+        Line(
+            "terminal_parameters",
+            "sampled",
+            REJECTED,
+            "eps, eps_f (23)",
+            "terminal_parameters differs from the rebuilt claim",
+        )
+    ]
+
+
+def test_fixes_are_noted_as_advice() -> None:
+    d = honest()
+    reading(d, TI, "literal")["fix"] = [{"advice": "a"}, {"advice": "b"}]
+    reading(d, R3, "literal")["fix"] = [{"advice": "c"}]
+    rep = run(d)
+    assert rep.exit_code == 0
+    assert rep.notes == (
+        "fixes: not verified (3 offered as advice; recheck rebuilds no fix: read them as suggestions)",
+    )
+
+
+def test_a_replaced_line_keeps_what_was_rebuilt_and_the_rest_is_still_checked() -> None:
+    """A line made unverified or rejected by the dependency rule still says what was rebuilt, and
+    the rule goes on to the claims after it."""
+    d = honest()
+    reading(d, R3, "structural")["margin"] = 5.0  # remark3[structural] rejected: assumption2 unsettled
+    reading(d, TI, "literal")["verdict"] = "holds"  # a later claim's verdict flipped
+    rep = run(d)
+    assert line(rep, A2, "structural").status == UNVERIFIED
+    assert line(rep, A2, "structural").rebuilt == "4 for-all problem(s)"
+    x = line(rep, TI, "literal")
+    assert x == Line(
+        TI,
+        "literal",
+        REJECTED,
+        "3 for-all problem(s)",
+        "verdict (its dependencies applied) differs from the rebuilt claim: the rebuilt verdict is fails",
+    )
 
 
 def test_what_a_verdict_rests_on_is_said_premise_by_premise() -> None:

@@ -144,6 +144,39 @@ def test_a_wrong_certificate_is_refused(p: Any, cert: dict, message: str) -> Non
     assert ok(p, cert) == (False, message)
 
 
+def test_the_cos_fact_beyond_half_pi_is_cos_at_most_one() -> None:
+    """cos x - 1 <= 0 on [-2, 2] (past pi/2: the only cos fact is 1 - c >= 0): 1 - c = 1 * (1 - c)."""
+    p = problem([x], [(-2, 2)], sp.cos(x) - 1)
+    cert = {
+        "half_degree": 1,
+        "sigma0": {"basis": [[0, 0]], "gram": [["0"]]},
+        "multipliers": [{"basis": [[0, 0]], "gram": [["1"]]}],
+        "equality_multipliers": [{"monomials": [[0, 0]], "coeffs": ["0"]}],
+    }
+    assert ok(p, cert)[0] is True
+    cert["multipliers"][0]["gram"] = [["2"]]
+    assert ok(p, cert) == (False, "the identity fails: 2 coefficients differ")
+
+
+def test_an_equality_multiplier_over_a_kept_variable_and_its_trig_pair() -> None:
+    """cos x + x - 4 <= 0 on [-1, 1] over (x, c, s): 4 - x - c = (2 - x - c + x^2 + c^2 + s^2)
+    + 1 * (1 - x^2) - (c^2 + s^2 - 1): the equality's monomials are over all three variables."""
+    p = problem([x], [(-1, 1)], sp.cos(x) + x - 4)
+    form = polynomial_form(p)
+    assert [str(v) for v in form.variables] == ["x", "_cos_x", "_sin_x"]
+    g = [["2", "-1/2", "-1/2", "0"], ["-1/2", "1", "0", "0"], ["-1/2", "0", "1", "0"], ["0", "0", "0", "1"]]
+    zero = {"basis": [[0, 0, 0]], "gram": [["0"]]}
+    cert = {
+        "half_degree": 1,
+        "sigma0": {"basis": [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], "gram": g},
+        "multipliers": [{"basis": [[0, 0, 0]], "gram": [["1"]]}, zero, zero, zero],
+        "equality_multipliers": [{"monomials": [[0, 0, 0]], "coeffs": ["-1"]}],
+    }
+    assert ok(p, cert)[0] is True
+    cert["equality_multipliers"][0]["coeffs"] = ["1"]
+    assert ok(p, cert)[0] is False
+
+
 def test_psd_is_checked_for_sigma0_too() -> None:
     """An identity that holds with an indefinite sigma0 is no certificate: 2 - x = (2 - x) + 0."""
     c = _edit(LIN_CERT, ["sigma0", "gram"], [["2", "-1/2"], ["-1/2", "0"]])
@@ -619,6 +652,7 @@ def test_constraints_become_facts_first() -> None:
         problem([x, x], [(0, 1), (0, 1)], x),
         problem(sp.symbols("v0:8", real=True), [(0, 1)] * 8, sum(sp.symbols("v0:8", real=True))),
         problem([x], [(0, 1)], x - 2, (sp.tan(x),)),
+        problem([x], [(0, 1)], sp.exp(x) ** 2),  # a power of what is not polynomial
     ],
 )
 def test_what_has_no_polynomial_form(p: Any) -> None:
