@@ -170,8 +170,10 @@ class _Reader:
                 (e.denominator == 1 and abs(e.numerator) > MAX_EXPONENT)
                 or (e.denominator > 1 and (abs(e) > MAX_EXPONENT or e.denominator > MAX_EXPONENT))
             ):
+                # a long value is named by its size: str() of an integer past 4300 digits raises
+                shown = str(e) if _qbits(e) <= 1024 else f"of {_qbits(e)} bits"
                 raise LimitError(
-                    f"{f}: exponent {str(e)[:40]} is over the limit "
+                    f"{f}: exponent {shown[:40]} is over the limit "
                     f"(|n| <= {MAX_EXPONENT}, denominator <= {MAX_EXPONENT})"
                 )
             return ("Pow", base, ex)

@@ -10,9 +10,9 @@ autouse fixtures of the module called first, ``tmp_path`` and ``monkeypatch`` pr
 module's own other fixtures computed once on the real code, so they must not depend on the mutated
 module; a test that needs another fixture is left out, and so is one that fails on the real code) and counts
 the mutant killed when one of them raises (``pytest.skip`` is no failure). A kill is written as
-mutmut writes a failing pytest run (exit code 1), a mutant that runs past ``--timeout`` seconds
+mutmut writes a failing pytest run (exit code 1), a mutant that runs past ``--timeout`` CPU seconds
 as mutmut's timeout (36); a mutant no test kills keeps its status, or, with ``--only unchecked
---record-survivors``, is written as survived (0): every listed test passed on it. Process-wide
+--record-survivors`` (or ``both``), is written as survived (0): every listed test passed on it. Process-wide
 memo caches outside the mutated module are kept (they hold the real code's answers of other
 modules, which no mutant of this module changes).
 
@@ -102,12 +102,15 @@ def main() -> int:
     ap.add_argument("-k", nargs="*", default=[], help="only tests named with one of these, in order")
     ap.add_argument("--dry-run", action="store_true", help="report, do not write mutmut's results")
     ap.add_argument(
-        "--timeout", type=float, default=60.0, help="seconds per mutant before it counts as a timeout"
+        "--timeout", type=float, default=60.0, help="CPU seconds per mutant before it counts as a timeout"
     )
     ap.add_argument(
         "--record-survivors",
         action="store_true",
-        help="with --only unchecked: write a mutant no listed test kills as survived (0)",
+        help="with --only unchecked or both: write a mutant no listed test kills as survived (0)",
+    )
+    ap.add_argument(
+        "--skip-recorded", action="store_true", help="leave out the mutants recorded in equivalent.md"
     )
     a = ap.parse_args()
     mutants = (a.work / "mutants").resolve()
@@ -122,6 +125,11 @@ def main() -> int:
         for k, v in json.loads(meta.read_text())["exit_code_by_key"].items():
             if v in want and a.match in k:
                 names[k] = meta
+    if a.skip_recorded:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from run import equivalent
+
+        names = {k: v for k, v in names.items() if k not in equivalent()}
     set_mutant_under_test(None)
     os.environ.pop("MUTANT_UNDER_TEST", None)
     tests = []
@@ -157,12 +165,12 @@ def main() -> int:
         except Exception as e:  # noqa: BLE001
             print(f"  left out (fails on the real code, {type(e).__name__}): {test[0]}")
     tests = clean
-    signal.signal(signal.SIGALRM, _alarm)
+    signal.signal(signal.SIGVTALRM, _alarm)  # CPU seconds of this process: a loaded machine is no timeout
     killed: dict[str, tuple[str, int]] = {}
     t0 = time.monotonic()
     for i, name in enumerate(sorted(names)):
         set_mutant_under_test(name)
-        signal.setitimer(signal.ITIMER_REAL, a.timeout)
+        signal.setitimer(signal.ITIMER_VIRTUAL, a.timeout)
         try:
             for tid, fn, kw, auto, given in tests:
                 try:
@@ -177,13 +185,13 @@ def main() -> int:
         except _Timeout:
             killed[name] = ("timeout", 36)
         finally:
-            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.setitimer(signal.ITIMER_VIRTUAL, 0)
         what = killed.get(name, ("survived", 0))[0]
         print(f"[{i + 1}/{len(names)} {time.monotonic() - t0:.0f}s] {name}: {what}", flush=True)
         code = (
             killed[name][1]
             if name in killed
-            else (0 if a.record_survivors and a.only == "unchecked" else None)
+            else (0 if a.record_survivors and a.only in ("unchecked", "both") else None)
         )
         if code is not None and not a.dry_run:  # written at once: a run stopped early keeps its results
             data = json.loads(names[name].read_text())

@@ -135,6 +135,27 @@ def test_the_field_names_the_expression_in_every_refusal() -> None:
         parse("Integer(1", "f")
 
 
+def test_literal_refusals_say_what_was_expected() -> None:
+    with pytest.raises(GrammarError, match=r"^f: expected an integer literal$"):
+        parse("Integer(True)", "f")
+    with pytest.raises(GrammarError, match=r"^f: expected a string literal$"):
+        parse("Symbol(Integer(1), real=True)", "f")
+    with pytest.raises(GrammarError, match=r"^f: expected a string literal$"):
+        parse("Float(1.0, precision=53)", "f")
+
+
+def test_sibling_calls_under_deep_nesting_are_counted_by_depth() -> None:
+    """Each level closes a call before it opens the next (Add(sin(pi), Add(sin(pi), ...))): the
+    depth is the levels still open, 300 here, refused as a limit before Python's parser (whose own
+    limit of 200 nested parentheses would call it a syntax error) sees it."""
+    text = "Add(sin(pi), " * 300 + "pi" + ")" * 300
+    with pytest.raises(LimitError, match=r"^f: nested deeper than 60$"):
+        parse(text, "f")
+    text = "Add(" + "sin(pi), " * 400 + _nest(300) + ")"
+    with pytest.raises(LimitError, match=r"^f: nested deeper than 60$"):
+        parse(text, "f")
+
+
 def test_a_text_read_twice_gives_the_same_tree() -> None:
     """The memo of trees by text returns what the text denotes, not a placeholder."""
     t = f"Add({X}, Integer(3))"
@@ -214,6 +235,10 @@ def test_integer_limit_is_2048_bits() -> None:
         ("Pow(Integer(-2), Integer(7))", False),  # -128
         ("Max(Integer(65), Integer(1))", False),
         ("Max(Integer(64), Integer(1))", True),
+        ("Max(Integer(1), Integer(65))", False),  # the largest, wherever it stands
+        ("Mul(Integer(65), Rational(1, 2))", True),  # 65/2: a product, not a quotient (2/65)
+        ("Pow(Integer(2), Integer(-1))", True),  # 1/2: a negative power of a nonzero base
+        ("Pow(Integer(0), Integer(0))", True),  # 0^0 = 1
         ("Min(Integer(65), Integer(1))", True),
         ("Min(Integer(65), Integer(66))", False),
         ("Abs(Integer(-65))", False),
@@ -234,6 +259,24 @@ def test_exponent_limit_on_its_exact_value(exponent: str, ok: bool) -> None:
             LimitError, match=r"^f: exponent .* is over the limit \(\|n\| <= 64, denominator <= 64\)"
         ):
             parse(text, "f")
+
+
+def test_a_long_exponent_is_refused_by_its_size() -> None:
+    """An exponent folded to a value of 130 946 bits is named by its size: its decimal text would
+    pass Python's 4300-digit limit of int-to-str (a ValueError, exit 3, before this was fixed)."""
+    text = f"Pow({X}, Pow(Integer({2**2046}), Integer(64)))"
+    with pytest.raises(LimitError, match=r"^f: exponent of 130946 bits is over the limit \(\|n\| <= 64"):
+        parse(text, "f")
+    with pytest.raises(LimitError, match=r"^f: exponent 1267650600228229401496703205376 is over the limit"):
+        parse(f"Pow({X}, Mul(Integer({2**50}), Integer({2**50})))", "f")
+
+
+def test_an_exponent_of_exactly_two_to_the_twenty_bits_is_folded() -> None:
+    """The exponent's exact-size bound is the same 2^20 bits: at 2^20 it is folded (and then
+    refused as an exponent over 64), past it refused before folding."""
+    ok = _pows([2048] * 8)
+    with pytest.raises(LimitError, match=r"^f: exponent of \d+ bits is over the limit \(\|n\| <= 64"):
+        parse(f"Pow({X}, {ok})", "f")
 
 
 def _pows(widths: list[int]) -> str:
@@ -331,6 +374,12 @@ def test_parse_rational_refusals() -> None:
     for bad in ("0" * 621, "1.5", "1e3", "+1", "1/-3", "²", "", "1/", 3, None):
         with pytest.raises(LimitError, match=r"^pt: .* is not a bounded rational 'p' or 'p/q'$"):
             parse_rational(bad, "pt")
+    with pytest.raises(LimitError, match=r"^pt: '1\.5' is not a bounded rational 'p' or 'p/q'$"):
+        parse_rational("1.5", "pt")
+    with pytest.raises(LimitError, match=r"^pt: 'int' is not a bounded rational 'p' or 'p/q'$"):
+        parse_rational(3, "pt")
+    with pytest.raises(LimitError, match=r"^pt: '" + "9" * 39 + r"\.' is not a bounded rational"):
+        parse_rational("9" * 39 + "." + "0" * 20, "pt")
     big = 2**2048
     with pytest.raises(LimitError, match=r"^pt: integer of 2049 bits is over the limit of 2048$"):
         parse_rational(str(big), "pt")
@@ -349,6 +398,9 @@ def test_distinct_names() -> None:
         distinct_names(["x", "y", "x"], "f")
     with pytest.raises(GrammarError, match=r"^f: 'y' is listed twice$"):
         distinct_names(["x", "y", "y", "z"], "f")
+    long = "v" * 50
+    with pytest.raises(GrammarError, match=r"^f: '" + "v" * 40 + r"' is listed twice$"):
+        distinct_names([long, long], "f")
 
 
 def test_variables_of() -> None:
@@ -396,8 +448,8 @@ def test_basic_converts_numbers_only() -> None:
     assert basic(Fraction(3, 4)) == sp.Rational(3, 4) and isinstance(basic(Fraction(3, 4)), sp.Rational)
     assert basic(5) == sp.Integer(5) and isinstance(basic(5), sp.Integer)
     assert basic(x) is x
-    for bad in (True, "x", 1.5):
-        with pytest.raises(CertificateError, match=r"^not a sympy expression: "):
+    for bad, name in ((True, "bool"), ("x", "str"), (1.5, "float")):
+        with pytest.raises(CertificateError, match=rf"^not a sympy expression: {name}$"):
             basic(bad)
 
 

@@ -652,7 +652,7 @@ def test_constraints_become_facts_first() -> None:
         problem([x, x], [(0, 1), (0, 1)], x),
         problem(sp.symbols("v0:8", real=True), [(0, 1)] * 8, sum(sp.symbols("v0:8", real=True))),
         problem([x], [(0, 1)], x - 2, (sp.tan(x),)),
-        problem([x], [(0, 1)], sp.exp(x) ** 2),  # a power of what is not polynomial
+        problem([x], [(1, 2)], sp.log(x) ** 2),  # a power of what is not polynomial
     ],
 )
 def test_what_has_no_polynomial_form(p: Any) -> None:
