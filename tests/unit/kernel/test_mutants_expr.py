@@ -9,6 +9,7 @@ a bound the kernel promises, a wrong tree proves a sign of another expression.
 from __future__ import annotations
 
 from fractions import Fraction
+from typing import Any
 
 import pytest
 import sympy as sp
@@ -267,8 +268,82 @@ def test_a_long_exponent_is_refused_by_its_size() -> None:
     text = f"Pow({X}, Pow(Integer({2**2046}), Integer(64)))"
     with pytest.raises(LimitError, match=r"^f: exponent of 130946 bits is over the limit \(\|n\| <= 64"):
         parse(text, "f")
+
+
+def test_an_exponent_over_the_limit_is_named_by_its_first_40_characters() -> None:
     with pytest.raises(LimitError, match=r"^f: exponent 1267650600228229401496703205376 is over the limit"):
         parse(f"Pow({X}, Mul(Integer({2**50}), Integer({2**50})))", "f")
+    shown = str(2**200)[:40]
+    with pytest.raises(LimitError, match=rf"^f: exponent {shown} is over the limit"):
+        parse(f"Pow({X}, Mul(Integer({2**100}), Integer({2**100})))", "f")
+
+
+LONG = "a" * 50
+
+
+@pytest.mark.parametrize(
+    "text, error, message",
+    [
+        (LONG, GrammarError, "f: unknown name '" + "a" * 40 + "'"),
+        ("1 + 2", GrammarError, "f: BinOp is not in the expression grammar"),
+        (
+            "Symbol('x', real=foo)",
+            GrammarError,
+            "f: a symbol is Symbol('name', real=True) and carries no other assumption",
+        ),
+        ("Symbol('1x', real=True)", GrammarError, "f: symbol name '1x' is not an identifier"),
+        (
+            "Symbol('1" + "x" * 49 + "', real=True)",
+            GrammarError,
+            "f: symbol name '1" + "x" * 39 + "' is not an identifier",
+        ),
+        ("Rational(1.0, 2)", GrammarError, "f: expected an integer literal"),
+        ("Rational(1, 2.0)", GrammarError, "f: expected an integer literal"),
+        ("Rational(1, 0)", GrammarError, "f: a rational's denominator must be positive"),
+        ("Float('1.0', precision=p)", GrammarError, "f: a float is Float('decimal', precision=53)"),
+        ("Float('1.0')", GrammarError, "f: a float is Float('decimal', precision=53)"),
+        (
+            "Float('" + "1" * 50 + "', precision=53)",
+            LimitError,
+            "f: float literal '" + "1" * 40 + "' is not a bounded decimal",
+        ),
+        (
+            "Float('" + "9" * 40 + "e999', precision=53)",
+            LimitError,
+            "f: float literal '" + "9" * 40 + "' is not finite",
+        ),
+        (LONG + "(pi, k=1)", GrammarError, "f: " + "a" * 40 + " takes no keyword arguments"),
+        (LONG + "(pi)", GrammarError, "f: " + "a" * 40 + " with 1 arguments is not in the grammar"),
+        ("sin(pi, pi)", GrammarError, "f: sin with 2 arguments is not in the grammar"),
+        ("Add(pi)", GrammarError, "f: Add with 1 arguments is not in the grammar"),
+    ],
+)
+def test_each_refusal_says_why(text: str, error: type, message: str) -> None:
+    """What the writer of a document reads (exit 2, one line): the field, the construct, the rule."""
+    with pytest.raises(error) as got:
+        parse(text, "f")
+    assert str(got.value) == message
+
+
+def test_a_denominator_of_one_is_a_rational() -> None:
+    assert parse("Rational(3, 1)") == ("Q", Fraction(3))
+
+
+@pytest.mark.parametrize(
+    "wrap",
+    [
+        lambda t: f"Add(pi, {t})",  # n-ary heads
+        lambda t: f"Pow({t}, Integer(1))",  # a power's base
+        lambda t: f"Pow(pi, {t})",  # a power's (constant) exponent
+    ],
+)
+def test_depth_counts_one_per_level_under_every_head(wrap: Any) -> None:
+    """40 levels are within MAX_DEPTH = 60 whichever head nests them (a level counted twice would
+    refuse them at 31)."""
+    t = "pi"
+    for _ in range(40):
+        t = wrap(t)
+    assert parse(t)[0] in ("Add", "Pow")
 
 
 def test_an_exponent_of_exactly_two_to_the_twenty_bits_is_folded() -> None:
