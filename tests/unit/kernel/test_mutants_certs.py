@@ -197,10 +197,10 @@ def test_the_second_coordinate_and_upper_halves() -> None:
     assert v.ok and v.message == "4 interval leaves re-checked"
     assert v.sup_bound == 0.0
     v = check_interval(interval(["ac/o", "ad/c0", "bc/c0", "bd/c0"]), c, "w")
-    assert not v.ok and v.message == "w.regions[0]: leaf 'ad' (c0) does not re-check"
+    assert v.ok is False and v.message == "w.regions[0]: leaf 'ad' (c0) does not re-check"
     # the same tree with the last leaf claimed by the objective: x + y - 3/2 <= 1/2 there
     v = check_interval(interval(["ac/o", "ad/o", "bc/o", "bd/o"]), c, "w")
-    assert not v.ok and v.message == "w.regions[0]: leaf 'bd' (o) does not re-check"
+    assert v.ok is False and v.message == "w.regions[0]: leaf 'bd' (o) does not re-check"
 
 
 def test_leaves_past_the_thirteenth_coordinate() -> None:
@@ -210,7 +210,7 @@ def test_leaves_past_the_thirteenth_coordinate() -> None:
     v = check_interval(interval(["[13.0]/o", "[13.1]/c0"]), c, "w")
     assert v.ok and v.sup_bound == -0.25
     v = check_interval(interval(["[13.0]/c0", "[13.1]/o"]), c, "w")
-    assert not v.ok and "leaf '[13.0]' (c0) does not re-check" in v.message
+    assert v.ok is False and "leaf '[13.0]' (c0) does not re-check" in v.message
 
 
 @pytest.mark.parametrize(
@@ -239,7 +239,7 @@ def test_leaves_past_the_thirteenth_coordinate() -> None:
 )
 def test_a_wrong_tree_or_reason_is_refused(leaves: list[str], message: str) -> None:
     v = check_interval(interval(leaves), SPLIT, "w")
-    assert not v.ok and v.message == message and v.sup_bound is None
+    assert v.ok is False and v.message == message and v.sup_bound is None
 
 
 def test_reasons_with_leading_zeros_and_c_upper() -> None:
@@ -250,7 +250,7 @@ def test_reasons_with_leading_zeros_and_c_upper() -> None:
 def test_a_node_split_along_two_coordinates() -> None:
     c = claim([x, y], [(0, 1), (0, 1)], x + y - 3)
     v = check_interval(interval(["a/o", "c/o", "b/o"]), c, "w")
-    assert not v.ok and v.message == (
+    assert v.ok is False and v.message == (
         "w.regions[0]: the leaves do not cover the box: node () is split along two coordinates"
     )
 
@@ -280,7 +280,7 @@ def test_leaf_and_path_limits() -> None:
     """At most MAX_LEAVES leaves and MAX_PATH steps, refused before any leaf is enclosed."""
     assert (certs.MAX_LEAVES, certs.MAX_PATH) == (100_000, 400)
     v = check_interval(interval(["/o"] * 100_000), SPLIT, "w")
-    assert not v.ok and v.message == "w.regions[0]: leaf '' appears twice"
+    assert v.ok is False and v.message == "w.regions[0]: leaf '' appears twice"
     with pytest.raises(LimitError, match=r"^w\.regions: more than 100000 leaves$"):
         check_interval(interval(["/o"] * 100_001), SPLIT, "w")
     # counted over every region: three honest faces, then one of 99 998 leaves
@@ -292,7 +292,7 @@ def test_leaf_and_path_limits() -> None:
     assert check_interval(many, HOM, "w").message == "w.regions[3]: leaf '' appears twice"
     long = "a" * 414 + "/o"  # 416 characters: within MAX_PATH + 16
     v = check_interval(interval([long]), SPLIT, "w")
-    assert not v.ok and "the tree has a gap" in v.message
+    assert v.ok is False and "the tree has a gap" in v.message
     with pytest.raises(
         LimitError, match=r"^w\.regions\[0\]\.leaves: a leaf is a string 'path/reason' of at most 400 steps$"
     ):
@@ -320,7 +320,7 @@ def test_leaf_and_path_limits() -> None:
 )
 def test_regions_without_a_reduction(doc: dict, message: str) -> None:
     v = check_interval(doc, claim([x], [(0, 1)], x - 2), "w")
-    assert not v.ok and v.message == message
+    assert v.ok is False and v.message == message
 
 
 def test_a_region_is_an_object_with_leaves() -> None:
@@ -333,7 +333,7 @@ def test_a_region_is_an_object_with_leaves() -> None:
 def test_an_empty_or_unordered_box_proves_nothing() -> None:
     for box in [(1, 0), (sp.pi, 3)]:
         v = check_interval(interval(["/o"]), claim([x], [box], x - 9), "w")
-        assert not v.ok and v.message == "the claim's box is empty or not provably ordered"
+        assert v.ok is False and v.message == "the claim's box is empty or not provably ordered"
 
 
 def test_a_fixed_coordinate_is_never_split() -> None:
@@ -341,7 +341,7 @@ def test_a_fixed_coordinate_is_never_split() -> None:
     v = check_interval(interval(["/o"]), c, "w")
     assert v.ok and v.sup_bound == -0.5
     v = check_interval(interval(["a/o", "b/o"]), c, "w")
-    assert not v.ok and v.message == "w.regions[0]: leaf 'a' splits a fixed coordinate"
+    assert v.ok is False and v.message == "w.regions[0]: leaf 'a' splits a fixed coordinate"
     assert check_interval(interval(["c/o", "d/o"]), c, "w").ok
 
 
@@ -533,9 +533,9 @@ def test_faces_where_the_box_ends_at_zero_are_not_needed() -> None:
     v = check_interval(hom([[0, 1], [1, 0]]), c, "w")
     assert v.ok and v.sup_bound == 0.0
     v = check_interval(hom([[0, 1], [1, 0], [0, 0]]), c, "w")
-    assert not v.ok and v.message == "region 2 is not a face the reduction needs"
+    assert v.ok is False and v.message == "region 2 is not a face the reduction needs"
     v = check_interval(hom([[0, 1], [1, 0], [1, 1]]), c, "w")
-    assert not v.ok and v.message == "region 2 is not a face the reduction needs"
+    assert v.ok is False and v.message == "region 2 is not a face the reduction needs"
 
 
 @pytest.mark.parametrize(
@@ -574,7 +574,7 @@ def test_faces_where_the_box_ends_at_zero_are_not_needed() -> None:
 )
 def test_a_wrong_reduction_is_refused(faces: list, red: dict, message: str) -> None:
     v = check_interval(hom(faces, **red), HOM, "w")
-    assert not v.ok and v.message == message
+    assert v.ok is False and v.message == message
 
 
 def test_reduction_degree_bounds_and_constraint_degrees() -> None:
@@ -598,7 +598,7 @@ def test_reduction_degree_bounds_and_constraint_degrees() -> None:
 def test_a_group_box_must_hold_zero() -> None:
     c = claim([x, y], [(R(1, 2), 1), (-1, 1)], -(x**2) - y**2)
     v = check_interval(hom(FACES), c, "w")
-    assert not v.ok and v.message == "the box of x does not contain 0"
+    assert v.ok is False and v.message == "the box of x does not contain 0"
     c = claim([x, y], [(-1, 1), (-1, -R(1, 2))], -(x**2) - y**2)
     assert check_interval(hom(FACES), c, "w").message == "the box of y does not contain 0"
 
@@ -608,7 +608,7 @@ def test_a_face_region_is_a_tree_on_the_face() -> None:
     d = hom(FACES)
     d["regions"][0]["leaves"] = ["a/o", "b/o"]
     v = check_interval(d, HOM, "w")
-    assert not v.ok and v.message == "w.regions[0]: leaf 'a' splits a fixed coordinate"
+    assert v.ok is False and v.message == "w.regions[0]: leaf 'a' splits a fixed coordinate"
     d["regions"][0]["leaves"] = ["c/o", "d/o"]
     v = check_interval(d, HOM, "w")
     assert v.ok and v.message == "5 interval leaves re-checked on 4 faces of a homogeneous reduction"
@@ -643,12 +643,13 @@ def test_an_honest_counterexample_proves_its_exact_value() -> None:
 def test_a_counterexample_with_an_irrational_value_is_enclosed() -> None:
     c = claim([x], [(0, 1)], x - sp.pi / 8)
     v = check_counterexample({"point": {"x": "1/2"}}, c, "w")
-    assert v.ok and v.message.startswith("violated: objective = [0.10730091830127584") and "+/-" in v.message
+    assert v.ok and v.message == "violated: objective = [0.1073009183012758452 +/- 2.77e-20] > 0 at the point"
     lo, hi = v.lhs
+    assert lo < hi  # the enclosure's two ends, not one of them twice
     assert float(lo) <= 0.10730091830127584 <= float(hi) and float(hi) - float(lo) < 1e-15
     assert check_counterexample({"point": {"x": "1/2"}, "lhs": "nonsense"}, c, "w").ok  # no exact value
     v = check_counterexample({"point": {"x": "3/8"}}, c, "w")
-    assert not v.ok and v.message == "the objective is not certainly > 0 at the point"
+    assert v.ok is False and v.message == "the objective is not certainly > 0 at the point"
 
 
 @pytest.mark.parametrize(
@@ -710,7 +711,7 @@ def test_a_counterexample_with_an_irrational_value_is_enclosed() -> None:
 )
 def test_a_wrong_counterexample_is_refused(doc: dict, message: str) -> None:
     v = check_counterexample(doc, CE, "w")
-    assert not v.ok and v.message == message and v.lhs is None
+    assert v.ok is False and v.message == message and v.lhs is None
 
 
 def test_constraint_values_entries_need_no_exact_value_or_text() -> None:
@@ -734,10 +735,10 @@ def test_constraint_values_entries_need_no_exact_value_or_text() -> None:
 def test_a_point_violating_a_constraint_is_no_counterexample() -> None:
     c = claim([x], [(0, 1)], x - R(1, 2), (x - R(9, 10),))
     v = check_counterexample({"point": {"x": "19/20"}}, c, "w")
-    assert not v.ok and v.message == "constraint 0 is not certainly <= 0 at the point"
+    assert v.ok is False and v.message == "constraint 0 is not certainly <= 0 at the point"
     c = claim([x], [(0, 1)], x - R(1, 2), (x - R(9, 10), x - R(3, 4)))
     v = check_counterexample({"point": {"x": "4/5"}}, c, "w")
-    assert not v.ok and v.message == "constraint 1 is not certainly <= 0 at the point"
+    assert v.ok is False and v.message == "constraint 1 is not certainly <= 0 at the point"
     assert check_counterexample({"point": {"x": "3/4"}}, c, "w").ok  # = 0 is <= 0
 
 
@@ -769,3 +770,125 @@ def test_an_overflowing_point_float_is_refused() -> None:
     assert not check_counterexample({"point": {"x": big}, "point_float": {"x": 1e308}}, c, "w").ok
     # a coordinate no float holds is shown as null
     assert check_counterexample({"point": {"x": big}, "point_float": {"x": None}}, c, "w").ok
+
+
+# --------------------------------------------------------------------------- wrong proofs a mutant accepts
+
+
+def test_a_constraint_that_is_zero_on_the_cell_does_not_put_it_outside_s() -> None:
+    """max(0, x - 1/2) <= 0 holds on [0, 1/2]: on the root cell the constraint's enclosure is
+    [0, 1/2] >= 0, not > 0, so '/c0' must not re-check (else any objective, 5 here, is 'certified')."""
+    c = claim([x], [(0, 1)], sp.Integer(5) + x, (sp.Max(0, x - R(1, 2)),))
+    v = check_interval(interval(["/c0"]), c, "w")
+    assert v.ok is False and v.message == "w.regions[0]: leaf '' (c0) does not re-check"
+
+
+def test_an_upper_then_lower_step_is_the_cells_second_quarter() -> None:
+    """'ba' of [2, 6] is [4, 5]: -x <= -4 there (not the point 5, where -x = -5)."""
+    c = claim([x], [(2, 6)], -x, ((R(9, 2) - x) ** 3,))
+    v = check_interval(interval(["a/c0", "ba/o", "bb/o"]), c, "w")
+    assert v.ok and v.sup_bound == -4.0
+
+
+def test_a_cells_upper_end_scales_with_the_roots_width() -> None:
+    """'a' of [2, 6] is [2, 4], where x - 3 reaches 1: not re-checked ('b' is outside S)."""
+    c = claim([x], [(2, 6)], x - 3, ((x - R(7, 2)) ** 3,))
+    v = check_interval(interval(["a/o", "b/c0"]), c, "w")
+    assert v.ok is False and v.message == "w.regions[0]: leaf 'a' (o) does not re-check"
+
+
+def test_an_undefined_ball_leaves_the_endpoints_to_try() -> None:
+    """sqrt(x) on [0, 1/3]: the ball of the cell dips below 0 (sqrt is undefined there), the
+    endpoint interval does not."""
+    b = settle_leaf(
+        claim([x], [(0, 1)], sp.sqrt(x) - 2), [(Q0, Q1)], [(Fraction(0), Fraction(1, 3))], "o", [53]
+    )
+    assert b is not None and -2 < b < -1.42
+
+
+def test_a_face_at_a_boxs_upper_end_is_that_face() -> None:
+    """x y - x^2 - y^2 <= 0 (degree 2): on the full box its enclosure reaches 1, on each face 0."""
+    c = claim([x, y], [(-1, 1), (-1, 1)], x * y - x**2 - y**2)
+    v = check_interval(hom(FACES), c, "w")
+    assert v.ok and v.sup_bound == 0.0, v.message
+    d = hom(FACES)
+    d["regions"][1]["leaves"] = ["c/o", "d/o"]  # face x = 1: y is free, split it
+    assert check_interval(d, c, "w").ok
+
+
+def test_two_bracketed_steps_in_one_path() -> None:
+    vs = sp.symbols("v0:14", real=True)
+    c = claim(list(vs), [(0, 1)] * 14, vs[13] - 2)
+    v = check_interval(interval(["[13.0][13.0]/o", "[13.0][13.1]/o", "[13.1]/o"]), c, "w")
+    assert v.ok and v.message == "3 interval leaves re-checked"
+    with pytest.raises(CertificateError, match=r"^w\.regions\[0\]: bad step '\[13\.00' in a leaf path$"):
+        check_interval(interval(["[13.00/o"]), c, "w")
+    with pytest.raises(
+        CertificateError, match=r"^w\.regions\[0\]: bad step '\[12\.0\]aaaaaa' in a leaf path$"
+    ):
+        check_interval(interval(["[12.0]aaaaaaaaaa/o"]), c, "w")
+
+
+def test_a_reason_is_after_the_last_slash_and_shown_to_12_characters() -> None:
+    v = check_interval(interval(["aa/o/x", "ab/c0", "b/c0"]), SPLIT, "w")
+    assert v.ok is False and v.message == "w.regions[0]: leaf 'aa/o' has an unknown reason 'x'"
+    v = check_interval(interval(["aa/" + "x" * 20, "ab/c0", "b/c0"]), SPLIT, "w")
+    assert v.message == "w.regions[0]: leaf 'aa' has an unknown reason '" + "x" * 12 + "'"
+
+
+def test_an_upper_case_constraint_reason_costs_the_constraint() -> None:
+    c = claim([x], [(0, 1)], x - 2, (x**2 + 1,))
+    assert work_size(c.constraints[0]) != work_size(c.objective)
+    for leaf in ("/c0", "/C0"):
+        w = Work(10**6)
+        assert check_interval(interval([leaf]), c, "w", work=w).sup_bound == -math.inf
+        assert 10**6 - w.left == work_size(c.constraints[0])
+
+
+def test_the_work_limits_message() -> None:
+    with pytest.raises(LimitError) as got:
+        Work(1).spend(2, "w")
+    assert str(got.value) == (
+        "w: the certificates need more than 1 units of enclosure work (leaves x operations of the "
+        "compiled expressions x precision / 128 bits, every retry counted)"
+    )
+
+
+def test_tightened_box_goes_on_past_a_constraint_it_cannot_use() -> None:
+    for first in (x * y - R(1, 4), z - R(1, 4), x - sp.pi / 4, x**2 - R(1, 4), sp.Integer(-1)):
+        c = claim([x, y], [(0, 1), (-1, 1)], x, (first, x - R(1, 4)))
+        assert tightened_box(c.names, c.box, c.constraints)[0] == (Q0, tree_of(R(1, 4))), first
+
+
+def test_rational_ends_are_compared_exactly() -> None:
+    """A point at a box end of 1/3 (no binary ball holds it exactly) is in the box; so is 2 in a
+    box ending at a document's Add(1, 1)."""
+    c = claim([x], [(0, R(1, 3))], x + 1)
+    assert check_counterexample({"point": {"x": "1/3"}}, c, "w").ok
+    j = dict(c.json, box=[["Integer(0)", "Add(Integer(1), Integer(1))"]])
+    stated = Claim.stated(
+        j,
+        SimpleNamespace(
+            name="p", description="d", variables=(x,), box=((0, 2),), objective=x + 1, constraints=()
+        ),
+    )
+    assert check_counterexample({"point": {"x": "2"}}, stated, "w").ok
+
+
+def test_a_statement_without_its_readable_texts() -> None:
+    """A document's own statement may carry no 'readable' part: nothing is compared with it."""
+    c = claim([x], [(0, 1)], x - R(1, 2), (x**2 - 1,))
+    j = {k: v for k, v in c.json.items() if k != "readable"}
+    stated = Claim.stated(j, c.problem)
+    doc = {"point": {"x": "3/4"}, "constraints_at_point": [{"index": 0, "value": "-7/16"}]}
+    assert check_counterexample(doc, stated, "w").ok
+    j = dict(c.json, readable={"constraints": []})
+    assert check_counterexample(doc, Claim.stated(j, c.problem), "w").ok
+
+
+def test_duplicate_variables_are_named_in_the_problem() -> None:
+    c = claim([x, x], [(0, 1), (0, 1)], x - 2)
+    with pytest.raises(CertificateError, match=r"^w\.problem\.variables: 'x' is listed twice$"):
+        check_counterexample({"point": {"x": "0"}}, c, "w")
+    with pytest.raises(CertificateError, match=r"^w\.problem\.variables: 'x' is listed twice$"):
+        check_interval(interval(["/o"]), c, "w")
