@@ -119,7 +119,7 @@ def main() -> int:
     from mutmut.mutation.trampoline import set_mutant_under_test
 
     metas = sorted(mutants.rglob("*.py.meta"))
-    want = {"survived": (0,), "unchecked": (None,), "both": (0, None)}[a.only]
+    want = {"survived": (0, 33), "unchecked": (None,), "both": (0, 33, None)}[a.only]  # 33: no tests
     names: dict[str, Path] = {}
     for meta in metas:
         for k, v in json.loads(meta.read_text())["exit_code_by_key"].items():

@@ -781,6 +781,10 @@ def test_a_constraint_that_is_zero_on_the_cell_does_not_put_it_outside_s() -> No
     c = claim([x], [(0, 1)], sp.Integer(5) + x, (sp.Max(0, x - R(1, 2)),))
     v = check_interval(interval(["/c0"]), c, "w")
     assert v.ok is False and v.message == "w.regions[0]: leaf '' (c0) does not re-check"
+    # the constraint 0 <= 0 holds everywhere: its (exact) enclosure 0 is >= 0, and S is the whole box
+    c = claim([x], [(0, 1)], sp.Integer(5) + x, (sp.Integer(0),))
+    v = check_interval(interval(["/c0"]), c, "w")
+    assert v.ok is False and v.message == "w.regions[0]: leaf '' (c0) does not re-check"
 
 
 def test_an_upper_then_lower_step_is_the_cells_second_quarter() -> None:
