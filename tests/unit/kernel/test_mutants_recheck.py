@@ -894,3 +894,80 @@ def test_what_a_verdict_rests_on_is_said_premise_by_premise() -> None:
     rests = [{"condition": "a.one", "verdict": "fails"}, {"condition": "b.two", "verdict": "inconclusive"}]
     assert recheck._rests(rests) == "rests on a.one (fails), b.two (inconclusive)"
     assert recheck._rests([]) == "rests on "
+
+
+# --------------------------------------------------------------------------- embedded problems' texts
+
+
+def _cert_problem(d: dict) -> dict:
+    return first(d, A2, "structural", "certified")["evidence"]["problem"]
+
+
+def test_an_embedded_problem_of_64_variables_or_intervals_is_read() -> None:
+    """64 is within the limit (the statement then differs from the rebuilt claim: rejected, exit 1);
+    65 is over it (exit 2)."""
+    for key, item in (("variables", lambda p: p["variables"][0]), ("box", lambda p: p["box"][0])):
+        d = honest()
+        p = _cert_problem(d)
+        p[key] = [item(p)] * 64
+        assert only_rejected(run(d), A2, "structural").endswith(
+            "the embedded problem is not the rebuilt claim"
+        )
+        d = honest()
+        p = _cert_problem(d)
+        p[key] = [item(p)] * 65
+        with pytest.raises(LimitError, match=rf"\.problem\.{key}: a list of at most 64 "):
+            run(d)
+
+
+@pytest.mark.parametrize(
+    "edit, field",
+    [
+        (lambda p: p["variables"].__setitem__(0, "x"), r"problem\.variables\[0\]"),
+        (lambda p: p["constraints"].__setitem__(0, "x"), r"problem\.constraints\[0\]"),
+        (lambda p: p.__setitem__("objective", "x"), r"problem\.objective"),
+        (lambda p: p["box"][0].__setitem__(0, "x"), r"problem\.box\[0\]"),
+        (lambda p: p["box"][0].__setitem__(1, "x"), r"problem\.box\[0\]"),
+    ],
+)
+def test_a_malformed_embedded_expression_names_its_field(edit: Any, field: str) -> None:
+    d = honest()
+    edit(_cert_problem(d))
+    with pytest.raises(
+        CertificateError,
+        match=rf"^conditions\[3\]\.readings\.structural\.evidence\.problems\[0\]\.evidence\.{field}: unknown name 'x'$",
+    ):
+        run(d)
+
+
+def test_long_values_are_shown_to_their_stated_lengths() -> None:
+    d = honest()
+    d["design"]["source"] = "a" * 100
+    assert run(d).notes[0].startswith(f"design.source {'a' * 80!r}: the writer's label")
+    d = honest()
+    first(d, TI, "literal", "certified")["sup_bound"] = "9" * 50
+    msg = only_rejected(run(d), TI, "literal")
+    assert f"sup_bound {'9' * 40} is not a number" in msg
+    d = honest()
+    first(d, TI, "literal", "refuted")["max_found"] = "9" * 50
+    assert f"max_found {'9' * 40} is not the counterexample's value" in only_rejected(run(d), TI, "literal")
+    d = honest()
+    reading(d, TI, "literal")["evidence"]["kind"] = "k" * 30
+    assert only_rejected(run(d), TI, "literal") == f"evidence kind {'k' * 20!r}; the problems prove fails"
+
+
+def test_a_problem_entry_that_is_no_object_is_named() -> None:
+    d = honest()
+    entries(d, TI, "literal")[1] = "certified"
+    with pytest.raises(CertificateError, match=r"evidence\.problems\[1\]: a problem entry is an object$"):
+        run(d)
+
+
+def test_max_found_may_not_exceed_the_counterexamples_value() -> None:
+    """max_found is the proved value rounded down: a few ulps above the enclosure's top is not it
+    (lhs_float, rounded to nearest, may be)."""
+    d = honest()
+    e = first(d, TI, "literal", "refuted")
+    e["max_found"] = e["max_found"] * (1 + 1e-13)
+    reading(d, TI, "literal")["margin"] = -e["max_found"]
+    assert "max_found" in only_rejected(run(d), TI, "literal")
