@@ -1,20 +1,21 @@
 """Run a group's surviving (or unchecked) mutants again in ONE process against chosen tests, and
-record the kills in mutmut's results so that ``run.py GROUP --rescore`` scores them.
+record the results in mutmut's results so that ``run.py GROUP --rescore`` scores them.
 
 mutmut 3 forks a pytest run per mutant; on a loaded machine that is seconds of start-up and
 collection per mutant. Its trampoline picks the mutant by name at every call
 (``MUTANT_UNDER_TEST``), so one process can switch mutants between calls of the same test
 functions: this script imports the tests from the group's scratch copy (``mutants/``), and for
-each mutant calls each test (parametrised cases expanded from ``pytest.mark.parametrize``,
+each mutant calls each test: parametrised cases expanded from ``pytest.mark.parametrize``,
 autouse fixtures of the module called first, ``tmp_path`` and ``monkeypatch`` provided, the
-module's own other fixtures computed once on the real code, so they must not depend on the mutated
-module; a test that needs another fixture is left out, and so is one that fails on the real code) and counts
-the mutant killed when one of them raises (``pytest.skip`` is no failure). A kill is written as
-mutmut writes a failing pytest run (exit code 1), a mutant that runs past ``--timeout`` CPU seconds
-as mutmut's timeout (36); a mutant no test kills keeps its status, or, with ``--only unchecked
---record-survivors`` (or ``both``), is written as survived (0): every listed test passed on it. Process-wide
-memo caches outside the mutated module are kept (they hold the real code's answers of other
-modules, which no mutant of this module changes).
+module's other fixtures computed once on the real code (so they must not depend on the mutated
+module). A test that needs another fixture is left out, and so is one that fails on the real
+code. The mutant is killed when a test raises (``pytest.skip`` is no failure), written as mutmut
+writes a failing pytest run (exit code 1); one that runs past ``--timeout`` CPU seconds is
+mutmut's timeout (36). A mutant no test kills keeps its status, or, with ``--record-survivors``
+and ``--only unchecked`` or ``both``, is written as survived (0): every listed test passed on it.
+``--only survived`` takes mutmut's "no tests" mutants (33) too; ``--skip-recorded`` leaves out
+those recorded in equivalent.md. Process-wide memo caches outside the mutated module are kept
+(they hold the real code's answers of other modules, which no mutant of this module changes).
 
     python tests/mutation/survivors.py --work /tmp/rnmpc-mutation/terrain \\
         --tests tests/unit/pathfollow/test_mutants_terrain.py [--only survived] [--dry-run]
