@@ -1,15 +1,21 @@
 """Run a group's surviving (or unchecked) mutants again in ONE process against chosen tests, and
-record the kills in mutmut's results so that ``run.py GROUP --rescore`` scores them.
+record the results in mutmut's results so that ``run.py GROUP --rescore`` scores them.
 
 mutmut 3 forks a pytest run per mutant; on a loaded machine that is seconds of start-up and
 collection per mutant. Its trampoline picks the mutant by name at every call
 (``MUTANT_UNDER_TEST``), so one process can switch mutants between calls of the same test
 functions: this script imports the tests from the group's scratch copy (``mutants/``), and for
-each mutant calls each test (parametrised cases expanded from ``pytest.mark.parametrize``,
-autouse fixtures of the module called first) and counts the mutant killed when one of them
-raises. A kill is written as mutmut writes a failing pytest run (exit code 1); a mutant no test
-kills keeps its status. Process-wide memo caches outside the mutated module are kept (they
-hold the real code's answers of other modules, which no mutant of this module changes).
+each mutant calls each test: parametrised cases expanded from ``pytest.mark.parametrize``,
+autouse fixtures of the module called first, ``tmp_path`` and ``monkeypatch`` provided, the
+module's other fixtures computed once on the real code (so they must not depend on the mutated
+module). A test that needs another fixture is left out, and so is one that fails on the real
+code. The mutant is killed when a test raises (``pytest.skip`` is no failure), written as mutmut
+writes a failing pytest run (exit code 1); one that runs past ``--timeout`` CPU seconds is
+mutmut's timeout (36). A mutant no test kills keeps its status, or, with ``--record-survivors``
+and ``--only unchecked`` or ``both``, is written as survived (0): every listed test passed on it.
+``--only survived`` takes mutmut's "no tests" mutants (33) too; ``--skip-recorded`` leaves out
+those recorded in equivalent.md. Process-wide memo caches outside the mutated module are kept
+(they hold the real code's answers of other modules, which no mutant of this module changes).
 
     python tests/mutation/survivors.py --work /tmp/rnmpc-mutation/terrain \\
         --tests tests/unit/pathfollow/test_mutants_terrain.py [--only survived] [--dry-run]
@@ -23,10 +29,49 @@ import inspect
 import itertools
 import json
 import os
+import shutil
+import signal
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
+
+FIXTURES = ("tmp_path", "monkeypatch")
+
+
+class _Timeout(Exception):
+    pass
+
+
+def _alarm(signum: int, frame: Any) -> None:
+    raise _Timeout()
+
+
+def _call(fn: Any, kw: dict[str, Any], auto: list[Any], given: dict[str, Any] | None = None) -> None:
+    """One test case with its autouse fixtures, the module's fixtures in ``given`` and the two
+    built-in fixtures it may ask for."""
+    import pytest
+
+    need = [n for n in inspect.signature(fn).parameters if n not in kw]
+    extra: dict[str, Any] = {n: given[n] for n in need if given and n in given}
+    tmp = mp = None
+    try:
+        if "tmp_path" in need:
+            tmp = extra["tmp_path"] = Path(tempfile.mkdtemp(prefix="mutsurv"))
+        if "monkeypatch" in need:
+            mp = extra["monkeypatch"] = pytest.MonkeyPatch()
+        for f in auto:
+            f()
+        try:
+            fn(**kw, **extra)
+        except pytest.skip.Exception:
+            pass
+    finally:
+        if mp is not None:
+            mp.undo()
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
 
 
 def _cases(fn: Any) -> list[dict[str, Any]]:
@@ -57,6 +102,17 @@ def main() -> int:
     ap.add_argument("--match", default="", help="only mutants whose name contains this")
     ap.add_argument("-k", nargs="*", default=[], help="only tests named with one of these, in order")
     ap.add_argument("--dry-run", action="store_true", help="report, do not write mutmut's results")
+    ap.add_argument(
+        "--timeout", type=float, default=60.0, help="CPU seconds per mutant before it counts as a timeout"
+    )
+    ap.add_argument(
+        "--record-survivors",
+        action="store_true",
+        help="with --only unchecked or both: write a mutant no listed test kills as survived (0)",
+    )
+    ap.add_argument(
+        "--skip-recorded", action="store_true", help="leave out the mutants recorded in equivalent.md"
+    )
     a = ap.parse_args()
     mutants = (a.work / "mutants").resolve()
     os.chdir(mutants)
@@ -64,47 +120,83 @@ def main() -> int:
     from mutmut.mutation.trampoline import set_mutant_under_test
 
     metas = sorted(mutants.rglob("*.py.meta"))
-    want = {"survived": (0,), "unchecked": (None,), "both": (0, None)}[a.only]
+    want = {"survived": (0, 33), "unchecked": (None,), "both": (0, 33, None)}[a.only]  # 33: no tests
     names: dict[str, Path] = {}
     for meta in metas:
         for k, v in json.loads(meta.read_text())["exit_code_by_key"].items():
             if v in want and a.match in k:
                 names[k] = meta
+    if a.skip_recorded:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from run import equivalent
+
+        names = {k: v for k, v in names.items() if k not in equivalent()}
     set_mutant_under_test(None)
     os.environ.pop("MUTANT_UNDER_TEST", None)
     tests = []
     for t in a.tests:
         mod = _load(mutants / t)
+        marked = {
+            k: f for k, f in vars(mod).items() if getattr(f, "_fixture_function_marker", None) is not None
+        }
         auto = [  # pytest's fixture definitions: the function behind each autouse one
-            f._get_wrapped_function()
-            for f in vars(mod).values()
-            if getattr(getattr(f, "_fixture_function_marker", None), "autouse", False)
+            f._get_wrapped_function() for f in marked.values() if f._fixture_function_marker.autouse
         ]
+        own = {k: f for k, f in marked.items() if not f._fixture_function_marker.autouse}
+        given = {k: f._get_wrapped_function()() for k, f in own.items()}  # the real code's, once
         for name, fn in vars(mod).items():
             if name.startswith("test_") and inspect.isfunction(fn):
                 for kw in _cases(fn):
-                    tests.append((f"{t}::{name}{kw or ''}", fn, kw, auto))
+                    unknown = [
+                        n
+                        for n in inspect.signature(fn).parameters
+                        if n not in kw and n not in FIXTURES and n not in given
+                    ]
+                    if unknown:
+                        print(f"  left out (needs fixture {unknown[0]}): {t}::{name}")
+                        continue
+                    tests.append((f"{t}::{name}{kw or ''}", fn, kw, auto, given))
     if a.k:
         tests = [t for k in a.k for t in tests if k in t[0]]
-    killed: dict[str, str] = {}
+    clean = []
+    for test in tests:  # the real code: a test that fails there proves nothing about a mutant
+        try:
+            _call(test[1], test[2], test[3], test[4])
+            clean.append(test)
+        except Exception as e:  # noqa: BLE001
+            print(f"  left out (fails on the real code, {type(e).__name__}): {test[0]}")
+    tests = clean
+    signal.signal(signal.SIGVTALRM, _alarm)  # CPU seconds of this process: a loaded machine is no timeout
+    killed: dict[str, tuple[str, int]] = {}
     t0 = time.monotonic()
     for i, name in enumerate(sorted(names)):
         set_mutant_under_test(name)
-        for tid, fn, kw, auto in tests:
-            try:
-                for f in auto:
-                    f()
-                fn(**kw)
-            except BaseException as e:  # noqa: BLE001 - any failure of a test kills the mutant
-                if isinstance(e, KeyboardInterrupt):
+        signal.setitimer(signal.ITIMER_VIRTUAL, a.timeout)
+        try:
+            for tid, fn, kw, auto, given in tests:
+                try:
+                    _call(fn, kw, auto, given)
+                except _Timeout:
                     raise
-                killed[name] = f"{tid}: {type(e).__name__}"
-                break
-        what = killed.get(name, "survived")
+                except BaseException as e:  # noqa: BLE001 - any failure of a test kills the mutant
+                    if isinstance(e, KeyboardInterrupt):
+                        raise
+                    killed[name] = (f"{tid}: {type(e).__name__}", 1)
+                    break
+        except _Timeout:
+            killed[name] = ("timeout", 36)
+        finally:
+            signal.setitimer(signal.ITIMER_VIRTUAL, 0)
+        what = killed.get(name, ("survived", 0))[0]
         print(f"[{i + 1}/{len(names)} {time.monotonic() - t0:.0f}s] {name}: {what}", flush=True)
-        if name in killed and not a.dry_run:  # written at once: a run stopped early keeps its kills
+        code = (
+            killed[name][1]
+            if name in killed
+            else (0 if a.record_survivors and a.only in ("unchecked", "both") else None)
+        )
+        if code is not None and not a.dry_run:  # written at once: a run stopped early keeps its results
             data = json.loads(names[name].read_text())
-            data["exit_code_by_key"][name] = 1
+            data["exit_code_by_key"][name] = code
             names[name].write_text(json.dumps(data, indent=4))
     set_mutant_under_test(None)
     os.environ.pop("MUTANT_UNDER_TEST", None)
