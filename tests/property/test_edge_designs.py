@@ -11,17 +11,24 @@ from __future__ import annotations
 
 import copy
 import os
+import random
 import resource
+import shutil
 import subprocess
 import sys
+import time
+from collections import Counter
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import seed as hyp_seed
 from hypothesis import strategies as st
 
 from rnmpc_verify import load_preset
-from rnmpc_verify.design import MAX_HORIZON, MAX_WAYPOINTS, MIN_MAGNITUDE
+from rnmpc_verify.design import MAX_HORIZON, MAX_MAGNITUDE, MAX_WAYPOINTS, MIN_MAGNITUDE, design_from_dict
+from rnmpc_verify.errors import DesignError
 from rnmpc_verify.pathfollow.repair import to_toml
 
 PRESET_RAW = load_preset().raw
@@ -55,23 +62,31 @@ NUMERIC_KEYS = [
     "dva.gain",
 ]
 
-EDGE_VALUES = [
+#: values just past an edge: validation must refuse them by name (exit 2).
+PAST_EDGES = [
     5e-324,
     2.2250738585072014e-308,
     1e-300,
     MIN_MAGNITUDE * 0.99,
+    1e300,
+    MAX_MAGNITUDE * 1.01,
+    -1e-300,
+    10**400,
+]
+#: values at an edge the rules accept (for most keys): the computation must answer them.
+AT_EDGES = [
     MIN_MAGNITUDE,
     MIN_MAGNITUDE * 1.01,
     1e-60,
     1e-15,
-    1e30,
-    1e300,
-    -1e-300,
     0.0,
-    10**400,
-    10**30,
     3,
+    10**30,
+    MAX_MAGNITUDE,
 ]
+EDGE_VALUES = PAST_EDGES + AT_EDGES
+#: keys whose value is negative in a valid design (the terminal gains): an edge is drawn negated.
+NEGATIVE_KEYS = {"terminal.k1", "terminal.k2"}
 
 
 def _set(raw: dict, key: str, value: object) -> None:
@@ -90,18 +105,27 @@ def _set(raw: dict, key: str, value: object) -> None:
 
 @st.composite
 def edge_raw(draw) -> dict:
-    """A design file with one to three numbers at an edge, or a size at or past its limit."""
+    """A design file with one to three numbers at an edge, or a size at or past its limit.
+
+    Half the draws put every number at an edge the rules accept and sizes at their limit, so
+    that about half the designs reach the computation (drawn from all edges alike, six in seven
+    were refused by validation and the commands' work was hardly exercised); the other half
+    mix in values and sizes just past an edge."""
     raw = copy.deepcopy(PRESET_RAW)
+    accepted = draw(st.booleans())
+    values = AT_EDGES if accepted else EDGE_VALUES
     kind = draw(st.sampled_from(["numbers", "numbers", "numbers", "horizon", "waypoints"]))
     if kind == "horizon":
+        at = [1, 2, MAX_HORIZON]
         raw["mpc"]["horizon"] = draw(
-            st.sampled_from([1, MAX_HORIZON, MAX_HORIZON + 1, 500, 100_000, 10**6, 10**9])
+            st.sampled_from(at if accepted else [*at, MAX_HORIZON + 1, 500, 100_000, 10**6, 10**9])
         )
     elif kind == "waypoints":
-        n = draw(st.sampled_from([MAX_WAYPOINTS, MAX_WAYPOINTS + 1]))
+        n = draw(st.sampled_from([MAX_WAYPOINTS] if accepted else [MAX_WAYPOINTS, MAX_WAYPOINTS + 1]))
         raw["mission"]["waypoints"] = [[1600.0 + 5.0 * i, 1300.0] for i in range(n)]
     for key in draw(st.lists(st.sampled_from(NUMERIC_KEYS), min_size=1, max_size=3, unique=True)):
-        _set(raw, key, draw(st.sampled_from(EDGE_VALUES)))
+        value = draw(st.sampled_from(values))
+        _set(raw, key, -value if key in NEGATIVE_KEYS and accepted else value)
     return raw
 
 
@@ -110,24 +134,50 @@ def _limits() -> None:
     resource.setrlimit(resource.RLIMIT_CPU, (CPU_S, CPU_S))
 
 
-def run_cli(args: list[str], cwd: Path) -> tuple[int, str]:
-    """(exit status, last stderr line) of ``rnmpc-verify ARGS`` under the limits; a signal is a
-    negative status."""
+@dataclass(frozen=True)
+class Answer:
+    """What one CLI run answered: exit status (a signal is negative), last stderr line, and the
+    CPU seconds (user + system) and peak resident memory of the process."""
+
+    rc: int
+    line: str
+    cpu_s: float
+    rss_mb: float
+
+
+def run_cli(args: list[str], cwd: Path) -> Answer:
+    """``rnmpc-verify ARGS`` in a subprocess under the limits, reaped with wait4 for its own
+    resource use."""
     env = {
         **os.environ,
         "PYTHONPATH": os.pathsep.join([str(Path(__file__).parents[2]), os.environ.get("PYTHONPATH", "")]),
     }
-    p = subprocess.run(
-        [sys.executable, "-m", "rnmpc_verify.cli", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=WALL_S,
-        preexec_fn=_limits,
-        env=env,
+    with open(cwd / "stdout.txt", "w") as out, open(cwd / "stderr.txt", "w") as err:
+        p = subprocess.Popen(
+            [sys.executable, "-m", "rnmpc_verify.cli", *args],
+            cwd=cwd,
+            stdout=out,
+            stderr=err,
+            stdin=subprocess.DEVNULL,
+            preexec_fn=_limits,
+            env=env,
+        )
+        end = time.monotonic() + WALL_S
+        while True:  # a hang guard, not a timing: past WALL_S the run is killed (a signal)
+            pid, status, use = os.wait4(p.pid, os.WNOHANG)
+            if pid:
+                break
+            if time.monotonic() > end:
+                p.kill()
+            time.sleep(0.05)
+        p.returncode = os.waitstatus_to_exitcode(status)  # reaped here, not by Popen
+    lines = (cwd / "stderr.txt").read_text(errors="replace").strip().splitlines()
+    return Answer(
+        p.returncode,
+        lines[-1] if lines else "",
+        use.ru_utime + use.ru_stime,
+        use.ru_maxrss / 1024,  # KiB on Linux
     )
-    lines = p.stderr.strip().splitlines()
-    return p.returncode, lines[-1] if lines else ""
 
 
 COMMANDS = {
@@ -139,14 +189,10 @@ COMMANDS = {
 }
 
 
-def answer(raw: dict, command: str, tmp: Path) -> tuple[int, str]:
+def answer(raw: dict, command: str, tmp: Path) -> Answer:
     f = tmp / "edge.toml"
     f.write_text(to_toml(raw))
     return run_cli(COMMANDS[command](f, tmp), tmp)
-
-
-def _assert_answered(rc: int, line: str, what: str) -> None:
-    assert rc in (0, 1, 2), f"{what}: exit {rc} ({line})"
 
 
 # --------------------------------------------------------------------------- the reproductions
@@ -202,20 +248,104 @@ def test_a_non_finite_budget_is_refused(budget):
 @given(raw=edge_raw())
 def test_design_show_answers_every_edge_design(raw, tmp_path):
     """Property: design show answers every edge design with exit 0 or 2, within the limits."""
-    rc, line = answer(raw, "design show", tmp_path)
-    assert rc in (0, 2), f"exit {rc} ({line})"
+    a = answer(raw, "design show", tmp_path)
+    assert a.rc in (0, 2), f"exit {a.rc} ({a.line})"
+
+
+def _draw(strategy: st.SearchStrategy, n: int, seed: int) -> list:
+    """n distinct examples of a strategy (hypothesis as a generator: the sweep runs each example
+    in a subprocess, where shrinking a failure would rerun hundreds of them)."""
+    seen: dict[str, object] = {}
+
+    @hyp_seed(seed)
+    @settings(max_examples=4 * n, deadline=None, database=None, phases=[Phase.generate])
+    @given(x=strategy)
+    def collect(x):
+        if len(seen) < n:
+            seen.setdefault(to_toml(x), x)
+
+    collect()
+    return list(seen.values())
+
+
+def _valid(raw: dict) -> bool:
+    try:
+        design_from_dict(copy.deepcopy(raw), source="edge.toml")
+    except DesignError:
+        return False
+    return True
+
+
+def _log(text: str) -> None:
+    """One line per answer to RNMPC_SWEEP_LOG, if set (a sweep cut short still has its figures)."""
+    if os.environ.get("RNMPC_SWEEP_LOG"):
+        with open(os.environ["RNMPC_SWEEP_LOG"], "a") as f:
+            f.write(text + "\n")
+
+
+def _print(request: pytest.FixtureRequest, text: str) -> None:
+    """The tally, printed past pytest's capture (the closing note quotes it)."""
+    capman = request.config.pluginmanager.getplugin("capturemanager")
+    with capman.global_and_fixture_disabled():
+        print(text, flush=True)
+    _log(text)
 
 
 @pytest.mark.slow
 @pytest.mark.nightly
-@settings(
-    max_examples=int(os.environ.get("RNMPC_EDGE_SWEEP", "500")),
-    deadline=None,
-    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
-)
-@given(raw=edge_raw(), command=st.sampled_from(sorted(COMMANDS)))
-def test_edge_design_sweep(raw, command, tmp_path):
+def test_edge_design_sweep(tmp_path, request):
     """Property: every command answers every edge design with exit 0, 1 or 2 (never 3, never a
-    signal) under a 4 GiB address space and a CPU-time guard."""
-    rc, line = answer(raw, command, tmp_path)
-    _assert_answered(rc, line, command)
+    signal) under a 4 GiB address space and a CPU-time guard.
+
+    RNMPC_EDGE_SWEEP designs (default 500) are drawn; design i is answered by command i mod 5,
+    so each command answers a fifth of them. The tally (designs, valid ones, exit codes per
+    command, the largest CPU time and RSS of one answer) is printed; a failing design is kept
+    as a file named in the failure. The sweep is not vacuous: at least a fifth of the designs
+    pass validation, and each command answers some of them."""
+    n = int(os.environ.get("RNMPC_EDGE_SWEEP", "500"))
+    seed = int(os.environ.get("RNMPC_SWEEP_SEED", str(random.randrange(2**32))))
+    designs = _draw(edge_raw(), n, seed)
+    names = sorted(COMMANDS)
+    codes: dict[str, Counter] = {c: Counter() for c in names}
+    valid: Counter = Counter()
+    worst_cpu: tuple[float, str] = (0.0, "")
+    worst_rss: tuple[float, str] = (0.0, "")
+    failures = []
+    for i, raw in enumerate(designs):
+        command = names[i % len(names)]
+        ok = _valid(raw)
+        valid[command] += ok
+        work = tmp_path / f"d{i}"
+        work.mkdir()
+        a = answer(raw, command, work)
+        codes[command][a.rc] += 1
+        where = f"design {i} ({command}, exit {a.rc})"
+        _log(f"{where}: {a.cpu_s:.1f} s CPU, {a.rss_mb:.0f} MiB, valid={ok}: {a.line[:200]}")
+        worst_cpu = max(worst_cpu, (a.cpu_s, where))
+        worst_rss = max(worst_rss, (a.rss_mb, where))
+        # exit 0, 1 or 2, a refused design exit 2, and an exit 2 the tool's own one line
+        if (
+            a.rc not in (0, 1, 2)
+            or (not ok and a.rc != 2)
+            or (a.rc == 2 and not a.line.startswith("rnmpc-verify: "))
+        ):
+            failures.append(f"{where}: {a.line} [{work / 'edge.toml'}]")
+        else:
+            shutil.rmtree(work)
+    lines = [
+        f"edge sweep (seed {seed}): {len(designs)} designs, {sum(valid.values())} pass validation",
+        *(
+            f"  {c:12s} {sum(codes[c].values()):4d} designs ({valid[c]} valid): "
+            + ", ".join(f"exit {rc}: {k}" for rc, k in sorted(codes[c].items()))
+            for c in names
+        ),
+        f"  largest CPU time of one answer: {worst_cpu[0]:.1f} s, {worst_cpu[1]}",
+        f"  largest peak RSS of one answer: {worst_rss[0]:.0f} MiB, {worst_rss[1]}",
+        f"  failures: {len(failures)}",
+        *(f"    {f}" for f in failures),
+    ]
+    _print(request, "\n".join(lines))
+    assert not failures, "\n".join(lines)
+    assert len(designs) >= n, f"only {len(designs)} distinct designs drawn of {n}"
+    assert 5 * sum(valid.values()) >= len(designs), "\n".join(lines)
+    assert all(valid[c] > 0 for c in names), "\n".join(lines)
