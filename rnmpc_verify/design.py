@@ -379,6 +379,8 @@ def _first_error(exc: ValidationError, data: dict[str, Any]) -> tuple[str, str]:
     if kind == "finite_number":
         return (f"{path} must be a finite number; got {got!r}", path)
     if kind in ("float_type", "float_parsing"):
+        if isinstance(got, int) and not isinstance(got, bool):  # an integer past the float range
+            return (f"{path} must be at most {MAX_MAGNITUDE:g} in magnitude; got {_short(got)}", path)
         return (f"{path} must be a number; got {got!r} ({type(got).__name__})", path)
     if kind in ("int_type", "int_parsing", "int_from_float"):
         return (f"{path} must be an integer; got {got!r} ({type(got).__name__})", path)

@@ -200,6 +200,11 @@ def answer(raw: dict, command: str, tmp: Path) -> Answer:
 REPRODUCTIONS = [
     ("sonar.beam_step_deg", 5e-324, "[sonar].beam_step_deg"),
     ("mpc.Q", 10**400, "[mpc].Q[0]"),
+    (
+        "sonar.range",
+        10**400,
+        "[sonar].range must be at most 1e+30 in magnitude; got an integer of 401 digits",
+    ),
     ("mpc.horizon", 10**6, "[mpc].horizon"),
     ("mpc.horizon", 10**9, "[mpc].horizon"),
     ("mpc.horizon", 100_000, "[mpc].horizon"),
