@@ -414,6 +414,30 @@ def test_a_dense_gram_matrix_over_the_work_limit_is_refused_before_the_psd_check
             recheck_sos(doc(monomials(7, 3)), p, "ev")
 
 
+def test_a_dense_gram_matrix_in_a_document_is_refused_before_the_psd_check(doc: dict, tmp_path: Path) -> None:
+    """The issue's document: an SOS certificate in a check document whose sigma0 is a dense
+    400 x 400 integer Gram matrix, positive on the diagonal but -1 at the last pivot (the exact
+    LDL^T ran for minutes before it reached the pivot). Recheck refuses it by the Gram work it
+    states, exit 2, before any claim is rebuilt (a generous hang guard, not a timing)."""
+    e = _leaf_entries(doc)[0]
+    nv = len(e["evidence"]["problem"]["variables"])
+    n = 400
+    gram = [[str(10**6) if i == j else str(7 + (i + j) % 5) for j in range(n)] for i in range(n)]
+    gram[n - 1][n - 1] = "-1"
+    e["method"] = "sos"
+    e["evidence"] = {
+        "kind": "certificate",
+        "method": "sos",
+        "problem": e["evidence"]["problem"],
+        "half_degree": 4,
+        "sigma0": {"basis": [[0] * nv] * n, "gram": gram},
+        "multipliers": [],
+    }
+    with hang_guard(60):
+        rc, out, err = recheck_main(doc, tmp_path)
+    assert rc == 2 and "Gram matrices of sizes [400]" in err, (out[-300:], err)
+
+
 def test_many_leaves_at_high_precision_are_refused_before_any_is_checked(doc: dict, tmp_path: Path) -> None:
     """146 652 leaves at 4 096 bits with sup_bound just below the proved bound ran for minutes:
     here every leaf of 8 honest certificates is bisected 8 more times along a coordinate it was
