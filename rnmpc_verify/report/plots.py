@@ -78,9 +78,17 @@ def plot_runs(
     """
     if not runs:
         raise ValueError("plot_runs needs at least one trajectory")
-    xs = np.concatenate([r.states[:, 0] for r in runs])
-    zs = np.concatenate([r.states[:, 1] for r in runs])
     wps = np.array(runs[0].waypoints)
+    # the view reaches at most `reach` beyond the mission: a run pushed out of it (a heave of
+    # 1e30 m/s put the vehicle at z = 1e26 m after one step) is drawn to the view's edge; at
+    # such coordinates cz - 150 == cz + 150 in floats and matplotlib's transform was singular
+    mx = np.append(wps[:, 0], runs[0].states[0, 0])
+    mz = np.append(wps[:, 1], runs[0].states[0, 1])
+    reach = max(float(np.ptp(mx)), float(np.ptp(mz)), 1000.0)
+    within_x = lambda v: np.clip(np.nan_to_num(v, nan=mx.mean()), mx.min() - reach, mx.max() + reach)  # noqa: E731
+    within_z = lambda v: np.clip(np.nan_to_num(v, nan=mz.mean()), mz.min() - reach, mz.max() + reach)  # noqa: E731
+    xs = within_x(np.concatenate([r.states[:, 0] for r in runs]))
+    zs = within_z(np.concatenate([r.states[:, 1] for r in runs]))
     x_lo = min(xs.min(), wps[:, 0].min()) - 100
     x_hi = max(xs.max(), wps[:, 0].max()) + 100
     z_top = min(zs.min(), wps[:, 1].min()) - 60
@@ -104,7 +112,7 @@ def plot_runs(
     for i, r in enumerate(runs[:2]):
         axz = fig.add_subplot(gs[1, i] if len(runs) > 1 else gs[1, :])
         k = int(np.argmin(r.clearance))
-        cx, cz = float(r.states[k, 0]), float(r.states[k, 1])
+        cx, cz = float(within_x(r.states[k, 0])), float(within_z(r.states[k, 1]))
         half = 150.0
         _section(
             axz, runs, world, wps, arrival_radius, 0, (cx - half, cx + half, cz + half / 2, cz - half / 2)

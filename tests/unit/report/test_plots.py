@@ -64,3 +64,16 @@ def test_every_bound_is_in_a_legend(figure) -> None:
     ):
         assert bound in texts, bound
     assert "closest:" in texts
+
+
+def test_a_run_pushed_far_out_of_the_mission_is_drawn(tmp_path) -> None:
+    """A heave of 1e30 m/s (a valid design: amplitude <= 1e30) put the DVA at z = 1e26 m after
+    one step; ``simulate`` then exited 3 (LinAlgError: Singular matrix) while drawing the zoom
+    around its closest approach (at 1e26, cz - 150 == cz + 150). The view stops at the
+    mission's reach and the files are written."""
+    from rnmpc_verify.report.runs import write_run
+
+    d = load_preset().replace("disturbance.amplitude", 1e30)
+    files = write_run(d, tmp_path / "run", controller="dva")
+    assert not files.completed  # the run ended in the seabed, far below
+    assert all(p.stat().st_size > 0 for p in files.files)
