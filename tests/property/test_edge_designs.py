@@ -59,7 +59,15 @@ NUMERIC_KEYS = [
     "mission.arrival_radius",
     "mission.waypoint_x",
     "disturbance.period",
+    "disturbance.amplitude",  # 1e30 m/s pushed the vehicle to z = 1e26 m: the figure's transform was singular
     "dva.gain",
+    "dva.lookahead",
+    "dva.margin",
+    "dva.blend_time",
+    "dva.trigger_distance",
+    "limits.pitch_max_deg",
+    "terminal.pitch_max_deg",
+    "sonar.half_swath_deg",
 ]
 
 #: values just past an edge: validation must refuse them by name (exit 2).
