@@ -193,6 +193,7 @@ COMMANDS = {
     "check": lambda f, d: ["check", str(f), "--budget", "0.01"],
     "prove": lambda f, d: ["prove", str(f)],
     "simulate": lambda f, d: ["simulate", str(f), "--controller", "dva", "-o", str(d / "sim")],
+    "simulate rnmpc": lambda f, d: ["simulate", str(f), "-o", str(d / "sim")],  # the paper's controller
     "report": lambda f, d: ["report", str(f), "--no-sim", "--budget", "0.01", "-o", str(d / "report")],
 }
 
@@ -310,10 +311,11 @@ def test_edge_design_sweep(tmp_path, request):
     """Property: every command answers every edge design with exit 0, 1 or 2 (never 3, never a
     signal) under a 4 GiB address space and a CPU-time guard.
 
-    RNMPC_EDGE_SWEEP designs (default 500) are drawn; design i is answered by command i mod 5,
-    so each command answers a fifth of them. The tally (designs, valid ones, exit codes per
-    command, the largest CPU time and RSS of one answer) is printed; a failing design is kept
-    as a file named in the failure. The sweep is not vacuous: at least a fifth of the designs
+    RNMPC_EDGE_SWEEP designs (default 500) are drawn; design i is answered by command i mod 6
+    (simulate twice: the DVA and the RNMPC), so each command answers a sixth of them. The tally
+    (designs, valid ones, exit codes per command, the largest CPU time and RSS of one answer) is
+    printed; a failing design is kept as a file named in the failure. The sweep is not vacuous:
+    at least a fifth of the designs
     pass validation, and each command answers some of them."""
     n = int(os.environ.get("RNMPC_EDGE_SWEEP", "500"))
     seed = int(os.environ.get("RNMPC_SWEEP_SEED", str(random.randrange(2**32))))
