@@ -315,8 +315,7 @@ def test_edge_design_sweep(tmp_path, request):
     (simulate twice: the DVA and the RNMPC), so each command answers a sixth of them. The tally
     (designs, valid ones, exit codes per command, the largest CPU time and RSS of one answer) is
     printed; a failing design is kept as a file named in the failure. The sweep is not vacuous:
-    at least a fifth of the designs
-    pass validation, and each command answers some of them."""
+    at least a fifth of the designs pass validation, and each command answers some of them."""
     n = int(os.environ.get("RNMPC_EDGE_SWEEP", "500"))
     seed = int(os.environ.get("RNMPC_SWEEP_SEED", str(random.randrange(2**32))))
     designs = _draw(edge_raw(), n, seed)
