@@ -12,6 +12,7 @@ instead: which evaluator runs must not depend on the machine's load.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import logging
 import os
@@ -92,6 +93,30 @@ def casadi_static_lib(name: str) -> Path | None:
     return p if p.exists() else None
 
 
+def _run_compiler(cmd: list[str], timeout: float) -> subprocess.CompletedProcess[str]:
+    """``cmd`` in a session of its own; past ``timeout`` the whole session is killed (the
+    driver and what it started) and TimeoutExpired raised. subprocess.run's timeout killed only
+    the driver: gcc's cc1 went on compiling an N = 200 solver as an orphan for minutes."""
+    import signal
+
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)  # the session's group: its id is the driver's pid
+        proc.communicate()
+        raise
+    except BaseException:  # an interrupt: the compile does not outlive the run either
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+        raise
+    return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
+
+
 def compile_function(
     fn: Any,
     name: str,
@@ -140,11 +165,9 @@ def compile_function(
                 fd, part = tempfile.mkstemp(prefix=lib.name, suffix=".part", dir=out_dir)
                 os.close(fd)
                 try:
-                    proc = subprocess.run(
+                    proc = _run_compiler(
                         [cc, *_CFLAGS, *extra, str(Path(tmp, cname)), "-o", part, *link, "-lm"],
-                        capture_output=True,
-                        text=True,
-                        timeout=COMPILE_TIMEOUT_S,
+                        COMPILE_TIMEOUT_S,
                     )
                 except subprocess.TimeoutExpired as exc:
                     # the clock may stop a run, never pick its answers: falling back to the virtual

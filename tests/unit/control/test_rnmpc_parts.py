@@ -83,17 +83,52 @@ def test_a_compile_past_its_hang_guard_stops_instead_of_switching_evaluator(monk
     x = ca.SX.sym("x")
     fn = ca.Function("twice", [x], [2 * x])
 
-    def slow(cmd, **kw):  # noqa: ANN001, ANN003, ANN202
-        raise subprocess.TimeoutExpired(cmd, kw.get("timeout"))
+    def slow(cmd, timeout):  # noqa: ANN001, ANN202
+        raise subprocess.TimeoutExpired(cmd, timeout)
 
-    monkeypatch.setattr(codegen.subprocess, "run", slow)
+    monkeypatch.setattr(codegen, "_run_compiler", slow)
     with pytest.raises(SolverError, match="ran past"):
         codegen.compile_function(fn, "twice", compiler="/bin/true")
     assert not list((tmp_path / "codegen").glob("*.part"))
 
-    def failing(cmd, **kw):  # noqa: ANN001, ANN003, ANN202
+    def failing(cmd, timeout):  # noqa: ANN001, ANN202
         return subprocess.CompletedProcess(cmd, 1, "", "boom")
 
-    monkeypatch.setattr(codegen.subprocess, "run", failing)
+    monkeypatch.setattr(codegen, "_run_compiler", failing)
     res = codegen.compile_function(fn, "twice", compiler="/bin/true")
     assert not res.compiled and "C compile failed" in res.note
+
+
+def test_a_compile_stopped_by_its_hang_guard_leaves_no_compiler_running(monkeypatch, tmp_path):
+    """The hang guard killed only the compiler driver: gcc's cc1, compiling the solver of an
+    N = 200 design on a loaded machine, went on as an orphan after the run had stopped. A
+    stand-in compiler that starts a child and waits: past the guard, the child is gone too."""
+    import os
+    import time
+
+    import casadi as ca
+
+    from rnmpc_verify.control import codegen
+    from rnmpc_verify.errors import SolverError
+
+    monkeypatch.setenv("RNMPC_VERIFY_CACHE", str(tmp_path))
+    monkeypatch.setattr(codegen, "COMPILE_TIMEOUT_S", 1.0)
+    pid_file = tmp_path / "child.pid"
+    cc = tmp_path / "cc"
+    cc.write_text(f"#!/bin/sh\nsleep 300 &\necho $! > {pid_file}\nwait\n")
+    cc.chmod(0o755)
+    x = ca.SX.sym("x")
+    with pytest.raises(SolverError, match="ran past"):
+        codegen.compile_function(ca.Function("thrice", [x], [3 * x]), "thrice", compiler=str(cc))
+    child = int(pid_file.read_text())
+    for _ in range(100):  # a hang guard (10 s) for the kill to land, not a timing
+        try:
+            with open(f"/proc/{child}/stat") as f:
+                if f.read().split()[2] == "Z":  # killed, not yet reaped by init
+                    break
+        except FileNotFoundError:  # gone
+            break
+        time.sleep(0.1)
+    else:
+        os.kill(child, 9)
+        raise AssertionError("the compiler's child outlived the hang guard")
