@@ -12,6 +12,7 @@ __all__ = [
     "DerivationError",
     "CertificateError",
     "SolverError",
+    "CompileTimeout",
     "SimulationError",
 ]
 
@@ -38,6 +39,12 @@ class CertificateError(RnmpcError, ValueError):
 
 class SolverError(RnmpcError, RuntimeError):
     """A numerical solver failed in a way the caller must handle."""
+
+
+class CompileTimeout(SolverError):
+    """Compiling a solver ran past its hang guard: the run stops. A closed loop does not take it
+    for one failed controller call (the next call would compile again, and pay the guard again,
+    at every step), nor switch evaluators mid-run (the answers would depend on the load)."""
 
 
 class SimulationError(RnmpcError, RuntimeError):

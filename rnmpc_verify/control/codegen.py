@@ -6,7 +6,7 @@ the source is hashed, and the shared library is built with the system C compiler
 later run with the same source loads the cached library without compiling. Where no C compiler
 is found, or compiling fails, the caller gets the original Function (CasADi's own virtual
 machine evaluates it) and a note saying so: slower, and equal only up to rounding. A compile that
-runs past :data:`COMPILE_TIMEOUT_S` stops the run with a :class:`~rnmpc_verify.errors.SolverError`
+runs past :data:`COMPILE_TIMEOUT_S` stops the run with a :class:`~rnmpc_verify.errors.CompileTimeout`
 instead: which evaluator runs must not depend on the machine's load.
 """
 
@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import SolverError
+from ..errors import CompileTimeout
 
 __all__ = [
     "BufferedFunction",
@@ -173,7 +173,7 @@ def compile_function(
                     # the clock may stop a run, never pick its answers: falling back to the virtual
                     # machine here would make the trajectory depend on how loaded the machine was
                     os.unlink(part)
-                    raise SolverError(
+                    raise CompileTimeout(
                         f"{name}: compiling with {cc} ran past {COMPILE_TIMEOUT_S:g} s; stopped rather "
                         "than switching to CasADi's own evaluation mid-run (rerun, or pass compiler=None "
                         "to use CasADi's evaluation throughout)"

@@ -45,7 +45,7 @@ import numpy as np
 
 from ..control.base import Controller, ControlOutput, Observation
 from ..control.safe import safe_command  # the one rule, shared with the RNMPC's fallback
-from ..errors import SimulationError
+from ..errors import CompileTimeout, SimulationError
 from .disturbance import Disturbance, StateFeedbackHeave, make_disturbance
 from .geometry import kernels
 from .plant import INPUT_TOL, chord_distances, heave_values, input_violation, rk4_steps
@@ -163,6 +163,8 @@ class _Run:
         try:
             out = self.controller(obs)
             err = None
+        except CompileTimeout:  # stops the run: taken as one failed call, every step compiled again
+            raise
         except Exception as exc:  # noqa: BLE001 - a controller failure is an event, not a crash
             out, err = None, f"{type(exc).__name__}: {exc}"
         elapsed = time.perf_counter() - t0

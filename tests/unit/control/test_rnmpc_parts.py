@@ -132,3 +132,29 @@ def test_a_compile_stopped_by_its_hang_guard_leaves_no_compiler_running(monkeypa
     else:
         os.kill(child, 9)
         raise AssertionError("the compiler's child outlived the hang guard")
+
+
+def test_a_compile_past_its_hang_guard_stops_the_closed_loop(monkeypatch, tmp_path):
+    """The closed loop took the guard's error for one failed controller call and went on with
+    the fallback: the next call compiled again and paid the guard again, at every step (an
+    N = 200 design's simulate compiled for 300 s a step, leaving a compiler behind each time).
+    Now the run stops at the first, having compiled once."""
+    import subprocess
+
+    from rnmpc_verify.control import codegen, solvers
+    from rnmpc_verify.errors import CompileTimeout
+    from rnmpc_verify.sim.closed_loop import make_controller, simulate
+
+    monkeypatch.setenv("RNMPC_VERIFY_CACHE", str(tmp_path))
+    monkeypatch.setattr(solvers, "_SOLVERS", solvers.LruCache(8))  # no solver built by another test
+    calls = []
+
+    def slow(cmd, timeout):  # noqa: ANN001, ANN202
+        calls.append(cmd)
+        raise subprocess.TimeoutExpired(cmd, timeout)
+
+    monkeypatch.setattr(codegen, "_run_compiler", slow)
+    d = load_preset().replace("mission.waypoints", [[60.0, 1300.0]])
+    with pytest.raises(CompileTimeout, match="ran past"):
+        simulate(d, make_controller(d, "rnmpc"), name="rnmpc")
+    assert len(calls) == 1
