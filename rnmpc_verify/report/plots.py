@@ -284,11 +284,14 @@ def _section(
     start = np.array(first.info.get("start", first.states[0]))[:2]
     ax.plot(*np.vstack([start, wps]).T, "k--", lw=0.7, label="legs")
     ax.plot(wps[:, 0], wps[:, 1], "k+", ms=7, label="waypoints")
+    # a circle wider than twice the view's diagonal around a waypoint cannot cross the view;
+    # drawn at its true radius (1e30 m) Agg rendered it for minutes
+    drawn = min(arrival_radius, 2 * float(np.hypot(x_hi - x_lo, z_bot - z_top)))
     for i, (wx, wz) in enumerate(wps):
         ax.add_patch(
             CirclePatch(
                 (wx, wz),
-                arrival_radius,
+                drawn,
                 fill=False,
                 ec="k",
                 lw=0.8,

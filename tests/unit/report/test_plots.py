@@ -77,3 +77,25 @@ def test_a_run_pushed_far_out_of_the_mission_is_drawn(tmp_path) -> None:
     files = write_run(d, tmp_path / "run", controller="dva")
     assert not files.completed  # the run ended in the seabed, far below
     assert all(p.stat().st_size > 0 for p in files.files)
+
+
+def test_an_arrival_circle_far_wider_than_the_view_is_drawn_quickly(tmp_path) -> None:
+    """arrival_radius = 1e30 (a valid design): Agg drew the 1e30 m circle for minutes (simulate
+    still in savefig after 7 min of CPU). The circle is drawn at most twice the view's diagonal
+    wide (a generous hang guard, not a timing)."""
+    import signal
+
+    from rnmpc_verify.report.runs import write_run
+
+    def expired(*_):  # noqa: ANN002, ANN202
+        raise AssertionError("still drawing after 120 s: a hang")
+
+    d = load_preset().replace("mission.waypoints", [[500.0, 1300.0]]).replace("mission.arrival_radius", 1e30)
+    old = signal.signal(signal.SIGALRM, expired)
+    signal.alarm(120)
+    try:
+        files = write_run(d, tmp_path / "run", controller="dva")
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    assert all(p.stat().st_size > 0 for p in files.files)
