@@ -52,6 +52,11 @@ def plot_design_runs(
     )
 
 
+def _within(v: Any, span: np.ndarray, reach: float) -> Any:
+    """``v`` clipped to ``reach`` beyond ``span``'s range (NaN drawn at its middle)."""
+    return np.clip(np.nan_to_num(v, nan=span.mean()), span.min() - reach, span.max() + reach)
+
+
 def plot_runs(
     runs: Sequence[Trajectory],
     world: World,
@@ -85,10 +90,8 @@ def plot_runs(
     mx = np.append(wps[:, 0], runs[0].states[0, 0])
     mz = np.append(wps[:, 1], runs[0].states[0, 1])
     reach = max(float(np.ptp(mx)), float(np.ptp(mz)), 1000.0)
-    within_x = lambda v: np.clip(np.nan_to_num(v, nan=mx.mean()), mx.min() - reach, mx.max() + reach)  # noqa: E731
-    within_z = lambda v: np.clip(np.nan_to_num(v, nan=mz.mean()), mz.min() - reach, mz.max() + reach)  # noqa: E731
-    xs = within_x(np.concatenate([r.states[:, 0] for r in runs]))
-    zs = within_z(np.concatenate([r.states[:, 1] for r in runs]))
+    xs = _within(np.concatenate([r.states[:, 0] for r in runs]), mx, reach)
+    zs = _within(np.concatenate([r.states[:, 1] for r in runs]), mz, reach)
     x_lo = min(xs.min(), wps[:, 0].min()) - 100
     x_hi = max(xs.max(), wps[:, 0].max()) + 100
     z_top = min(zs.min(), wps[:, 1].min()) - 60
@@ -112,7 +115,7 @@ def plot_runs(
     for i, r in enumerate(runs[:2]):
         axz = fig.add_subplot(gs[1, i] if len(runs) > 1 else gs[1, :])
         k = int(np.argmin(r.clearance))
-        cx, cz = float(within_x(r.states[k, 0])), float(within_z(r.states[k, 1]))
+        cx, cz = float(_within(r.states[k, 0], mx, reach)), float(_within(r.states[k, 1], mz, reach))
         half = 150.0
         _section(
             axz, runs, world, wps, arrival_radius, 0, (cx - half, cx + half, cz + half / 2, cz - half / 2)
