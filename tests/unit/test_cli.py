@@ -26,7 +26,10 @@ def test_design_show_json_equals_api() -> None:
 def test_design_show_text_prints_preset() -> None:
     code, out, _ = run(["design", "show"])
     assert code == 0
+    # rows of three cells only: a border or wrapped line has fewer (indexing one raised
+    # IndexError whenever the set happened to yield it before the gamma row)
     rows = {tuple(c.strip() for c in line.split("│")[1:4]) for line in out.splitlines()}
+    rows = {r for r in rows if len(r) == 3}
     assert "tase2024" in out and ("derived", "beam_count", "512") in rows
     assert any(r[1] == "gamma" and r[2] == "2" for r in rows)
 
