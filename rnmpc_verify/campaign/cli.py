@@ -10,7 +10,7 @@ import argparse
 import contextlib
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -427,6 +427,23 @@ def _f(v: Any) -> float:
     return float(v) if isinstance(v, (int, float)) and v is not None else math.nan
 
 
+def row_violations(r: Mapping[str, Any]) -> tuple[list[str], list[str]]:
+    """What the run monitor counts as broken in one row: clearance < d_min, |e| > e_bar, a premise
+    slack < 0, arrival later than certified; and the premises whose slack is negative."""
+    met = json.loads(r.get("metrics_json") or "{}")
+    bad = []
+    if _f(r.get("min_clearance")) < _f(met.get("d_min")):
+        bad.append("clearance < d_min")
+    if _f(r.get("mon_cross_track_slack_m")) < 0:
+        bad.append("|e| > e_bar")
+    neg = [name for col, name in _PREMISES.items() if _f(r.get(col)) < 0]
+    if neg:
+        bad.append("premise slack < 0")
+    if _f(r.get("mon_arrival_slack_s")) < 0:
+        bad.append("arrival later than certified")
+    return bad, neg
+
+
 def monitor_counts(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     """Per controller, over the rows the run monitor speaks of: runs with clearance < d_min,
     |e| > e_bar (cross-track slack < 0), a premise slack < 0 (and which), arrival later than
@@ -450,22 +467,10 @@ def monitor_counts(rows: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             },
         )
         c["monitored"] += 1
-        met = json.loads(r.get("metrics_json") or "{}")
-        d_min = _f(met.get("d_min"))
-        bad = []
-        if _f(r.get("min_clearance")) < d_min:
-            bad.append("clearance < d_min")
-        if _f(r.get("mon_cross_track_slack_m")) < 0:
-            bad.append("|e| > e_bar")
-        neg = [name for col, name in _PREMISES.items() if _f(r.get(col)) < 0]
+        bad, neg = row_violations(r)
         for name in neg:
             c["by_premise"][name] += 1
-        if neg:
-            bad.append("premise slack < 0")
-        arr = _f(r.get("mon_arrival_slack_s"))
-        c["arrival checked"] += int(math.isfinite(arr))
-        if arr < 0:
-            bad.append("arrival later than certified")
+        c["arrival checked"] += int(math.isfinite(_f(r.get("mon_arrival_slack_s"))))
         for b in bad:
             c[b] += 1
         c["any"] += int(bool(bad))

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import base64
 import html
+import json
 import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
@@ -27,6 +28,8 @@ __all__ = [
     "StatLine",
     "MonitorLine",
     "CampaignFigure",
+    "ProfileLine",
+    "RowLine",
     "campaign_section",
     "render_markdown",
     "render_html",
@@ -67,6 +70,43 @@ class MonitorLine:
 
 
 @dataclass(frozen=True)
+class ProfileLine:
+    """One heave-profile group of the rows: how many, and the least of each slack the run monitor
+    keeps (``slacks`` follows _SLACK_COLUMNS; a cell is "-" where no row of the group has it)."""
+
+    controller: str
+    profile: str
+    runs: int
+    slacks: tuple[str, ...]
+    negative: int  # rows with a broken bound or premise (cli.row_violations) or no answer
+    incomplete: int  # rows that did not end "completed"
+
+
+@dataclass(frozen=True)
+class RowLine:
+    """One row of the campaign as the report lists it (the Parquet row holds every field)."""
+
+    row: int
+    controller: str
+    profile: str
+    slacks: tuple[str, ...]
+    end: str
+    negative: bool
+
+
+#: (column of the row, cell format) of the slacks the profile and row tables show, in their order
+_SLACK_COLUMNS = (
+    ("min_clearance", "{:.2f}"),
+    ("mon_max_cross_track_ratio", "{:.4f}"),
+    ("mon_tube_slack_m", "{:+.4f}"),
+    ("mon_switch_slack", "{:+.5f}"),
+    ("mon_progress_slack_m", "{:+.4f}"),
+    ("mon_terrain_reach_slack_m", "{:+.2f}"),
+    ("mon_arrival_slack_s", "{:+.1f}"),
+)
+
+
+@dataclass(frozen=True)
 class CampaignFigure:
     path: str  # relative to the report directory
     caption: str
@@ -91,6 +131,8 @@ class CampaignSection:
     monitor_rows: tuple[MonitorLine, ...] = ()  # rows with a negative slack (first MONITOR_ROWS)
     family: str = "random"
     search: tuple[tuple[str, str], ...] = ()  # the adversarial family's CMA-ES searches
+    profiles: tuple[ProfileLine, ...] = ()  # the rows grouped by heave profile (adversarial family)
+    row_lines: tuple[RowLine, ...] = ()  # every row (adversarial family)
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -180,6 +222,8 @@ def campaign_section(
         )
         for spec, a in (s.get("adversarial_search") or {}).items()
     )
+    adversarial = s.get("family") == "adversarial_heave"
+    labels = _profile_labels(rows, s.get("adversarial_search") or {}) if adversarial else {}
     figs = (
         CampaignFigure(
             f"{rel}/{FIGURES[0]}",
@@ -223,6 +267,98 @@ def campaign_section(
         monitor_rows=mon_rows,
         family=str(s.get("family", "random")),
         search=search,
+        profiles=_profile_lines(rows, labels) if adversarial else (),
+        row_lines=_row_lines(rows, labels) if adversarial else (),
+    )
+
+
+def _profile_labels(rows: list[dict], search: Mapping[str, Any]) -> dict[int, tuple[str, str]]:
+    """Row -> (group, this row's profile) for the adversarial family: held, state feedback,
+    bang-bang, sinusoid, random piecewise constant, and the two CMA-ES searches by their rows."""
+    searched = {}
+    for spec, a in search.items():
+        name = "CMA-ES on clearance" if spec == "clearance" else "CMA-ES on max |e|/e_bar"
+        for i in range(int(a["rows"][0]), int(a["rows"][1]) + 1):
+            searched[i] = name
+    out = {}
+    for r in rows:
+        i, kind = int(r["row"]), r.get("scn_heave_kind", "")
+        amp, period = float(r.get("scn_heave_amplitude", math.nan)), float(r.get("scn_heave_period", 0.0))
+        if i in searched:
+            seg = float(r.get("scn_heave_segment", math.nan))
+            out[i] = (
+                searched[i],
+                f"{searched[i]}, {len(r.get('scn_heave_values') or ())} segments of {seg:.1f} s",
+            )
+        elif kind == "held":
+            out[i] = ("held", f"held {float(r['scn_heave_sign']) * amp:+.3g} m/s")
+        elif kind == "feedback":
+            out[i] = ("state feedback", f"state feedback {r.get('scn_heave_law', '')}")
+        elif kind == "square":
+            sign = "+" if float(r["scn_heave_sign"]) > 0 else "-"
+            out[i] = ("bang-bang", f"bang-bang, period {period:.3g} s, first {sign}w_bar")
+        elif kind == "sinusoid":
+            out[i] = (
+                "sinusoid",
+                f"sinusoid, period {period:.3g} s, phase {float(r['scn_heave_phase']):.3g} rad",
+            )
+        elif kind == "piecewise":
+            seg = float(r.get("scn_heave_segment", math.nan))
+            out[i] = ("random piecewise constant", f"random piecewise constant, segments of {seg:.2f} s")
+        else:
+            out[i] = (str(kind or "?"), str(kind or "?"))
+    return out
+
+
+def _row_bad(r: Mapping[str, Any]) -> bool:
+    """A row without an answer, or one the run monitor counts as broken (cli.row_violations)."""
+    from .cli import row_violations
+
+    return bool(r.get("error")) or bool(row_violations(r)[0])
+
+
+def _f(v: Any) -> float:
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else math.nan
+
+
+def _least(rows: list[dict], col: str, fmt: str) -> str:
+    v = [_f(r.get(col)) for r in rows]
+    v = [x for x in v if math.isfinite(x)]
+    if not v:
+        return "-"
+    return fmt.format(max(v) if col == "mon_max_cross_track_ratio" else min(v))
+
+
+def _profile_lines(rows: list[dict], labels: Mapping[int, tuple[str, str]]) -> tuple[ProfileLine, ...]:
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for r in sorted(rows, key=lambda r: int(r["row"])):
+        groups.setdefault((str(r["controller"]), labels[int(r["row"])][0]), []).append(r)
+    out = []
+    for (ctrl, name), rs in groups.items():
+        out.append(
+            ProfileLine(
+                ctrl,
+                name,
+                len(rs),
+                tuple(_least(rs, col, fmt) for col, fmt in _SLACK_COLUMNS),
+                negative=sum(_row_bad(r) for r in rs),
+                incomplete=sum(r.get("end_reason") != "completed" for r in rs),
+            )
+        )
+    return tuple(out)
+
+
+def _row_lines(rows: list[dict], labels: Mapping[int, tuple[str, str]]) -> tuple[RowLine, ...]:
+    return tuple(
+        RowLine(
+            int(r["row"]),
+            str(r["controller"]),
+            labels[int(r["row"])][1],
+            tuple(_least([r], col, fmt) for col, fmt in _SLACK_COLUMNS),
+            end=str(r.get("error") and "error" or r.get("end_reason", "")),
+            negative=_row_bad(r),
+        )
+        for r in sorted(rows, key=lambda r: int(r["row"]))
     )
 
 
@@ -230,8 +366,6 @@ def _monitor_lines(
     s: dict[str, Any], rows: list[dict]
 ) -> tuple[tuple[MonitorLine, ...], tuple[MonitorLine, ...]]:
     """The summary's monitor counts as lines, and the rows with a negative slack (by name)."""
-    import json
-
     lines = []
     for ctrl, c in (s.get("monitor") or {}).items():
         of = c["monitored"]
@@ -486,6 +620,7 @@ def render_markdown(sec: CampaignSection) -> str:
         out.append("\n### Adversarial searches\n")
         out += [f"- {k}: {v}" for k, v in sec.search]
     out += _monitor_markdown(sec)
+    out += _profiles_markdown(sec)
     out.append("\n### Worst runs\n")
     out += [f"- {v}" for _, v in sec.worst_rows]
     out.append("")
@@ -509,6 +644,72 @@ def _monitor_markdown(sec: CampaignSection) -> list[str]:
         out.append(f"\nRows with a negative slack (the first {MONITOR_ROWS}):\n")
         out += [f"- **NEGATIVE** {m.what}: {m.detail}" for m in sec.monitor_rows]
     return out
+
+
+#: the profile and row tables' slack headers (the cells follow _SLACK_COLUMNS)
+_SLACK_HEADERS = (
+    "min clearance [m]",
+    "max |e|/e_bar",
+    "tube slack [m]",
+    "switch slack",
+    "progress slack [m/step]",
+    "terrain reach slack [m]",
+    "arrival slack [s]",
+)
+_PROFILE_HEADERS = ("controller", "heave profile", "runs", *_SLACK_HEADERS, "broken", "not completed")
+_ROW_HEADERS = ("row", "controller", "heave profile", *_SLACK_HEADERS, "end")
+_PROFILES_NOTE = (
+    "Least slack of each group (max |e|/e_bar: the largest); a slack < 0 or clearance < d_min is a "
+    'broken bound or premise. "not completed": the run ended another way than inside R_d of the last '
+    "waypoint (passing it abeam, within the corridor, is not a broken bound)."
+)
+
+
+def _profile_cells(p: ProfileLine) -> tuple[str, ...]:
+    return (p.controller, p.profile, str(p.runs), *p.slacks, str(p.negative), str(p.incomplete))
+
+
+def _row_cells(r: RowLine) -> tuple[str, ...]:
+    return (str(r.row), r.controller, r.profile, *r.slacks, r.end)
+
+
+def _profiles_markdown(sec: CampaignSection) -> list[str]:
+    if not sec.profiles:
+        return []
+
+    def line(cells: tuple[str, ...]) -> str:
+        return "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"
+
+    out = ["\n### Heave profiles\n", _PROFILES_NOTE + "\n", line(_PROFILE_HEADERS)]
+    out.append("|" + "---|" * len(_PROFILE_HEADERS))
+    out += [line(_profile_cells(p)) for p in sec.profiles]
+    out += [f"\n### Every row ({len(sec.row_lines)})\n", line(_ROW_HEADERS), "|" + "---|" * len(_ROW_HEADERS)]
+    out += [line(tuple(("**" + c + "**") if r.negative else c for c in _row_cells(r))) for r in sec.row_lines]
+    return out
+
+
+def _profiles_html(sec: CampaignSection) -> str:
+    if not sec.profiles:
+        return ""
+    e = html.escape
+    # its own class: "negative-slack" marks the monitor's lines, one per broken premise
+    red = ' class="broken-row" style="color:var(--fails,#cf222e);font-weight:600"'
+
+    def table(head: tuple[str, ...], body: list[tuple[bool, tuple[str, ...]]]) -> str:
+        h = "".join(f"<th>{e(c)}</th>" for c in head)
+        b = "".join(
+            f"<tr{red if bad else ''}>" + "".join(f"<td>{e(c)}</td>" for c in cells) + "</tr>"
+            for bad, cells in body
+        )
+        return f'<div class="scroll"><table><tr>{h}</tr>{b}</table></div>'
+
+    return (
+        f"<h3>Heave profiles</h3><p>{e(_PROFILES_NOTE)}</p>"
+        + table(_PROFILE_HEADERS, [(p.negative > 0, _profile_cells(p)) for p in sec.profiles])
+        + f'<details id="campaign-rows"><summary>Every row ({len(sec.row_lines)})</summary>'
+        + table(_ROW_HEADERS, [(r.negative, _row_cells(r)) for r in sec.row_lines])
+        + "</details>"
+    )
 
 
 def _monitor_html(sec: CampaignSection) -> str:
@@ -566,5 +767,6 @@ def render_html(sec: CampaignSection, pngs: Mapping[str, bytes]) -> str:
             else ""
         )
         + _monitor_html(sec)
+        + _profiles_html(sec)
         + f"<h3>Worst runs</h3><ul>{worst}</ul>{figs}</section>"
     )

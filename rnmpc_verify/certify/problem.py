@@ -13,11 +13,27 @@ from typing import Any, Final, Literal
 
 import sympy as sp
 
-__all__ = ["ForallProblem", "Decision", "CERTIFIED", "REFUTED", "UNDECIDED", "Status", "PAIR_AGREES"]
+__all__ = [
+    "ForallProblem",
+    "Decision",
+    "CERTIFIED",
+    "REFUTED",
+    "UNDECIDED",
+    "Status",
+    "PAIR_AGREES",
+    "bound_only",
+]
 
 #: a margin's pair [certified, found] agrees when the certified room is at least this share of
 #: the room found (within 10 %); short of it the certified side is a bound only
 PAIR_AGREES: Final = 0.9
+
+
+def bound_only(certified: float, found: float | None) -> bool:
+    """Whether a margin pair [certified, found] does not agree within 10 %: its certified side is a
+    bound only (no found side: nothing to agree with, the margin is printed as ">= certified")."""
+    return found is not None and certified < PAIR_AGREES * found
+
 
 # Final so that mypy reads each as its Literal, the type of Decision.status
 CERTIFIED: Final = "certified"

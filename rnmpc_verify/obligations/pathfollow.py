@@ -28,7 +28,7 @@ from collections import Counter
 from collections.abc import Callable
 from typing import Any
 
-from ..certify.problem import PAIR_AGREES
+from ..certify.problem import bound_only
 from ..design import Design
 from ..settings import FAILS as VERDICT_FAILS
 from ..settings import HOLDS
@@ -93,7 +93,7 @@ def _evidence(res: Any) -> tuple[tuple[str, str], ...]:
             if res.margin_found is None
             else f"[certified, found] = [{_num(res.margin)}, {_num(res.margin_found)}]{unit}"
         )
-        short = res.margin_found is not None and res.margin < PAIR_AGREES * res.margin_found
+        short = bound_only(res.margin, res.margin_found)
         out.append(
             (
                 "margin",

@@ -55,7 +55,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from ..certify.problem import CERTIFIED, PAIR_AGREES, REFUTED, ForallProblem
+from ..certify.problem import CERTIFIED, REFUTED, ForallProblem, bound_only
 from ..design import Design
 from ..errors import SolverError
 from ..settings import FAILS, HOLDS, INCONCLUSIVE
@@ -622,7 +622,7 @@ class LegSwitchCondition(PathFollowingCondition):
         the tightening (certify.interval.raise_room) stopped short."""
         text = super().summary(result)
         m, f = result.margin, result.margin_found
-        if result.verdict != HOLDS or m is None or f is None or not (m < PAIR_AGREES * f):
+        if result.verdict != HOLDS or m is None or not bound_only(m, f):
             return text
         t = result.evidence.get("tightening")
         t = t if isinstance(t, dict) else {}

@@ -119,10 +119,6 @@ def _window(design: Design) -> float:
     return (design.limits.surge_max + design.limits.heave_max) * design.mpc.dt
 
 
-def _np_clip(v: Any, b: float) -> Any:
-    return np.clip(v, -b, b)
-
-
 #: the sampled room (1 - max over the samples of xi'^T P_T xi' at +-gamma) the plan's entry step
 #: should leave: the first step with this much is taken, else the roomiest. Why: a thin entry makes
 #: the interval certificate huge (the preset's lifted legs entered at step 3 with 0.014 of room:

@@ -169,3 +169,15 @@ def test_the_leg_switch_says_when_its_room_is_a_bound_only() -> None:
     assert "the room is >= 0.069" in text and "not within 10 %" in text and "150000 cells" in text
     agreed = ReadingResult(HOLDS, {}, 0.125, {**ev, "tightening": {"stopped": "agreed"}}, margin_found=0.138)
     assert "not within" not in LEG_SWITCH.summary(agreed)
+
+
+def test_a_pair_is_a_bound_only_below_nine_tenths_of_the_room_found() -> None:
+    """The one predicate behind "the certified side is a bound only" (check's summary, prove's
+    margin line): at 0.9 of the room found the pair agrees; just below it, it does not; with no
+    room found there is nothing to disagree with."""
+    from rnmpc_verify.certify.problem import bound_only
+
+    assert bound_only(0.0690, 0.138)  # the repaired leg switch's pair
+    assert not bound_only(0.9, 1.0) and bound_only(0.8999999, 1.0)
+    assert not bound_only(7.19e-7, None)
+    assert not bound_only(0.5, 0.5) and not bound_only(1.0, 0.5)

@@ -43,5 +43,10 @@ def test_preset_repair_writes_a_design_whose_evidence_rechecks(tmp_path) -> None
     assert changes["repaired"] is True and all(c["reason"] for c in changes["changes"])
     rep = recheck_path(tmp_path / "check.json")
     pf = [x for x in rep.lines if x.condition.startswith("pathfollow.")]
-    assert rep.exit_code == 0 and len(pf) == 5 and all(x.status == VERIFIED for x in pf)
-    assert all("for-all problem" in x.rebuilt for x in pf)
+    # one line per (condition, reading) of the document: every path-following condition re-checked
+    doc = json.loads((tmp_path / "check.json").read_text())
+    wanted = {(c["id"], r) for c in doc["conditions"] for r in c["readings"]}
+    assert {(x.condition, x.reading) for x in pf} == wanted and len(pf) == len(wanted) >= 8
+    assert rep.exit_code == 0 and all(x.status == VERIFIED for x in pf)
+    assert all("for-all problem" in x.rebuilt or x.rebuilt == "closed form" for x in pf)
+    assert any("for-all problem" in x.rebuilt for x in pf)
