@@ -36,6 +36,13 @@ def main() -> int:
     ap.add_argument("--chunk", type=int, default=250, help="documents per hypothesis run (one seed each)")
     ap.add_argument("--minutes", type=float, default=None, help="stop after this long (a partial count)")
     ap.add_argument("--guard", type=float, default=120.0, help="hang guard per document [s]")
+    ap.add_argument(
+        "--first-chunk",
+        type=int,
+        default=0,
+        help="seed of the first chunk: a run that goes on from one stopped after K chunks starts at K, "
+        "so the two runs together re-check distinct documents (chunk k is hypothesis seed k)",
+    )
     ap.add_argument("--out", type=Path, default=Path("fuzz_recheck.json"))
     a = ap.parse_args()
 
@@ -79,7 +86,7 @@ def main() -> int:
             path.write_text(json.dumps(doc, default=str))
             findings.append({"exit": rc, "why": why, "mutation": what, "document": str(path)})
 
-    chunk = 0
+    chunk = a.first_chunk
     while sum(counts.values()) < a.n:
         if a.minutes is not None and time.monotonic() - t_start > 60 * a.minutes:
             break
@@ -108,7 +115,7 @@ def _write(out: Path, counts, worst, findings, t_start: float, chunks: int) -> d
         "max_cpu_s_per_document": round(worst.get("cpu_s_max", 0.0), 3),
         "slowest_mutation": worst["mutation"],
         "findings": findings,
-        "chunks": chunks,
+        "chunks": chunks,  # the next chunk's seed: chunks first_chunk..chunks-1 were run
         "wall_s": round(wall, 1),
         "documents_per_wall_minute": round(60 * n / wall, 1) if wall else None,
         "machine": load_average(),
