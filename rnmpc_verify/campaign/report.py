@@ -151,12 +151,21 @@ def campaign_section(
     rel: str = "figures",
     confidence: float = 0.95,
     worst: int = 3,
+    design_raw: Mapping[str, Any] | None = None,
 ) -> CampaignSection:
-    """Build the section of the campaign in ``directory``; figures go to ``figures_dir``."""
+    """Build the section of the campaign in ``directory``; figures go to ``figures_dir``.
+    ``design_raw``: the report's design; a campaign of another design is refused (a report speaks
+    of one design, and its campaign section would show another's rows under its name)."""
     from .cli import summarize
+    from .runner import design_digest
     from .store import load_meta, load_rows
 
     meta = load_meta(directory)  # a bad DIR fails here, before any work
+    if design_raw is not None and design_digest(dict(design_raw)) != meta["design_sha256"]:
+        raise RnmpcError(
+            f"--campaign {directory}: the campaign ran another design ({meta['design_name']}, design_sha256 "
+            f"{meta['design_sha256'][:12]}) than this report's ({design_digest(dict(design_raw))[:12]})"
+        )
     rows = load_rows(directory)
     if not rows:
         raise RnmpcError(f"--campaign {directory}: the campaign has no finished rows yet")

@@ -44,6 +44,7 @@ if TYPE_CHECKING:
 __all__ = [
     "CampaignPlan",
     "campaign_metadata",
+    "design_digest",
     "plan_campaign",
     "connect",
     "execute",
@@ -74,16 +75,21 @@ class CampaignPlan:
     done: int  # rows already in the directory
 
 
+def design_digest(raw: dict) -> str:
+    """sha256 of a design's canonical JSON: campaign.json's ``design_sha256``."""
+    import hashlib
+
+    return hashlib.sha256(json.dumps(raw, sort_keys=True).encode()).hexdigest()
+
+
 def campaign_metadata(
     design: Design, n: int, seed: int, controllers: tuple[str, ...], reading: str, family: str = "random"
 ) -> dict[str, Any]:
     """What ``campaign.json`` holds (see :mod:`.store`)."""
-    import hashlib
-
     from .. import __version__
 
     raw = design.raw
-    sha = hashlib.sha256(json.dumps(raw, sort_keys=True).encode()).hexdigest()
+    sha = design_digest(raw)
     return {
         "format": FORMAT,
         "version": __version__,

@@ -63,8 +63,6 @@ class CampaignMeta(BaseModel):
 def load_meta(directory: str | Path) -> dict[str, Any]:
     """``DIR/campaign.json``, validated (:class:`CampaignMeta`) and bound to its design: the
     design's digest must be that of ``design_raw`` (an edited design would mix two designs' rows)."""
-    import hashlib
-    import json
 
     from ..documents.files import load_json
 
@@ -85,8 +83,9 @@ def load_meta(directory: str | Path) -> dict[str, Any]:
         e = exc.errors()[0]
         where = ".".join(str(x) for x in e["loc"]) or "(top level)"
         raise RnmpcError(f"{path}: {where}: {e['msg']}") from None
-    digest = hashlib.sha256(json.dumps(meta["design_raw"], sort_keys=True).encode()).hexdigest()
-    if digest != meta["design_sha256"]:
+    from .runner import design_digest
+
+    if design_digest(meta["design_raw"]) != meta["design_sha256"]:
         raise RnmpcError(f"{path}: design_raw is not the design of design_sha256 (the file was edited)")
     return meta
 

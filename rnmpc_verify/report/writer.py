@@ -185,7 +185,7 @@ def write_report(
 
             on_stage("campaign", None)
             t0 = time.perf_counter()
-            section = camp.campaign_section(campaign, tmp / "figures")
+            section = camp.campaign_section(campaign, tmp / "figures", design_raw=design.raw)
             on_stage("campaign", time.perf_counter() - t0)
             extra = tuple(f.path for f in section.figures)
         rep_design = _repaired_design(repaired) if repaired is not None else None  # before the long work

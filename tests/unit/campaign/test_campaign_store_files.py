@@ -130,3 +130,28 @@ def test_an_edited_design_is_refused(tmp_path: Path) -> None:
     (d / "campaign.json").write_text(json.dumps(meta), "utf-8")
     with pytest.raises(RnmpcError, match="design_raw is not the design of design_sha256"):
         load_meta(d)
+
+
+def test_a_report_refuses_the_campaign_of_another_design(tmp_path: Path) -> None:
+    """A report speaks of one design: the campaign of another design (here the paper preset's,
+    under the repaired preset's report) would show that design's rows under this one's name. It is
+    refused by campaign_section, and by `report --campaign` as one line, exit 2, before any check."""
+    import io
+
+    from rnmpc_verify.campaign.report import campaign_section
+    from rnmpc_verify.cli import main
+    from rnmpc_verify.design import load_design, load_preset
+
+    d = _campaign(tmp_path / "c")
+    repaired = Path(__file__).resolve().parents[3] / "rnmpc_verify" / "presets" / "tase2024_repaired.toml"
+    with pytest.raises(RnmpcError, match="the campaign ran another design"):
+        campaign_section(d, tmp_path / "fig", design_raw=load_design(repaired).raw)
+    # its own design passes the check (and fails later, on the two stand-in rows' missing columns)
+    with pytest.raises(Exception) as own:
+        campaign_section(d, tmp_path / "fig", design_raw=load_preset().raw)
+    assert "another design" not in str(own.value)
+    err = io.StringIO()
+    rc = main(["report", str(repaired), "--campaign", str(d), "-o", str(tmp_path / "r")], out=io.StringIO(), err=err)
+    assert rc == 2
+    assert "the campaign ran another design" in err.getvalue() and len(err.getvalue().strip().splitlines()) == 1
+    assert not (tmp_path / "r").exists()
