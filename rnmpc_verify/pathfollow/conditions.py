@@ -590,6 +590,23 @@ class IssCondition(PathFollowingCondition):
     ) -> ReadingResult:
         return iss(design, reading, engines, margin)
 
+    def summary(self, result: ReadingResult) -> str:
+        """The base summary and what the decrease says about e: L >= q_e e^2, so J decreases
+        wherever |e| > sqrt(sigma / q_e). Where that radius is past e_bar the decrease proves no
+        approach to the path inside the corridor, and the headline says so (a reader of "holds"
+        would take ISS for convergence); the cross-track bound is feasibility's either way."""
+        text = super().summary(result)
+        v: dict[str, Any] = result.values
+        e_d, e_bar = v.get("decrease_region_cross_track"), v.get("cross_track_bound")
+        if result.verdict != HOLDS or not isinstance(e_d, float) or not isinstance(e_bar, float):
+            return text
+        if e_d > e_bar:
+            return (
+                f"{text}; the decrease Delta J <= -L + sigma makes J fall only where |e| > {num(e_d)} m, "
+                f"outside e_bar = {num(e_bar)} m: no approach to the path inside the corridor is proved"
+            )
+        return f"{text}; J falls wherever |e| > {num(e_d)} m (inside e_bar = {num(e_bar)} m)"
+
     def exact_margins(self, ctx: ReadingContext) -> list[Any] | None:
         return _corridor_margins(ctx.design, ctx.reading)
 
