@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import RnmpcError
+from ..sim.disturbance import FEEDBACK_LAWS
 
 __all__ = [
     "CampaignSection",
@@ -302,7 +303,11 @@ def _profile_labels(rows: list[dict], search: Mapping[str, Any]) -> dict[int, tu
         elif kind == "held":
             out[i] = ("held", f"held {float(r['scn_heave_sign']) * amp:+.3g} m/s")
         elif kind == "feedback":
-            out[i] = ("state feedback", f"state feedback {r.get('scn_heave_law', '')}")
+            law = str(r.get("scn_heave_law", ""))
+            out[i] = (
+                "state feedback",
+                f"state feedback {FEEDBACK_LAWS.get(law, law).split(':')[0]}, A = {amp:g} m/s",
+            )
         elif kind == "square":
             sign = "+" if float(r["scn_heave_sign"]) > 0 else "-"
             out[i] = ("bang-bang", f"bang-bang, period {period:.3g} s, first {sign}w_bar")

@@ -73,6 +73,7 @@ def test_every_family_of_the_issue_is_its_own_group_and_the_searches_are_named_b
     assert [g.runs for g in groups] == [2, 1, 2, 1, 1, 2, 1]
     assert labels[1][1] == "held -2 m/s" and labels[4][1] == "bang-bang, period 40 s, first -w_bar"
     assert labels[7][1] == "CMA-ES on clearance, 4 segments of 10.0 s"
+    assert labels[2][1] == "state feedback w_k = -A sign(q_k), A = 2 m/s"
 
 
 def test_a_group_shows_its_least_slack_and_its_largest_cross_track_ratio() -> None:
