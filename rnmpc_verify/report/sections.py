@@ -322,45 +322,55 @@ def _condition(
     )
 
 
+#: the summary table's cell for a reading a condition is not posed in
+NOT_POSED = "not posed"
+
+
 def _summary(
     conds: Sequence[ConditionEntry], readings: Sequence[str], most_useful: Mapping[str, Any] | None = None
 ) -> Summary:
     from ..settings import FAILS, HOLDS, INCONCLUSIVE, NOT_ESTABLISHED
 
-    counts = []
-    for i, r in enumerate(readings):
-        vs = [c.readings[i].verdict for c in conds if i < len(c.readings)]
+    # a condition is posed in some readings only (a path-following one in the structural alone):
+    # each reading counts, and each column shows, the conditions posed in it, found by name
+    by_reading = [{e.reading: e for e in c.readings} for c in conds]
+    counts, posed = [], []
+    for r in readings:
+        vs = [es[r].verdict for es in by_reading if r in es]
+        posed.append(len(vs))
         counts.append(
             (r, vs.count(HOLDS), vs.count(FAILS), vs.count(INCONCLUSIVE), vs.count(NOT_ESTABLISHED))
         )
     rows = []
-    for c in conds:
+    for c, es in zip(conds, by_reading, strict=True):
         whys = [e.why for e in c.readings if e.why]
         text = whys[0] if len(set(whys)) <= 1 else "; ".join(f"{e.reading}: {e.why}" for e in c.readings)
+        cells = [es.get(r) for r in readings]
         rows.append(
             SummaryRow(
                 c.id,
                 c.anchor,
                 c.title,
                 c.equation,
-                tuple(e.verdict for e in c.readings),
+                tuple(NOT_POSED if e is None else e.verdict for e in cells),
                 tuple(
-                    " ".join(x for x in (e.relative, f"({e.margin})" if e.relative else e.margin) if x)
-                    for e in c.readings
+                    ""
+                    if e is None
+                    else " ".join(x for x in (e.relative, f"({e.margin})" if e.relative else e.margin) if x)
+                    for e in cells
                 ),
-                tuple(e.tight for e in c.readings),
+                tuple(e is not None and e.tight for e in cells),
                 text if whys else "",
                 c.no_design_can,
                 c.no_design_label,
             )
         )
-    n = len(conds)
     parts = [
         f"{h} of {n} hold in the {r} reading ({f} fail, {u} inconclusive"
         + (f", {ne} not established: a premise does not hold)" if ne else ")")
-        for r, h, f, u, ne in counts
+        for (r, h, f, u, ne), n in zip(counts, posed, strict=True)
     ]
-    all_hold = all(h == n for _, h, _, _, _ in counts)
+    all_hold = all(h == n for (_, h, _, _, _), n in zip(counts, posed, strict=True))
     head = (
         (
             "Every condition holds in every reading: "
