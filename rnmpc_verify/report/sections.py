@@ -327,8 +327,13 @@ NOT_POSED = "not posed"
 
 
 def _summary(
-    conds: Sequence[ConditionEntry], readings: Sequence[str], most_useful: Mapping[str, Any] | None = None
+    conds: Sequence[ConditionEntry],
+    readings: Sequence[str],
+    most_useful: Mapping[str, Any] | None = None,
+    whose: str = "The paper's",
 ) -> Summary:
+    """The counts, rows and headline; ``whose``: whose guarantees the conditions are (the paper's,
+    or a path-following design's own chain)."""
     from ..settings import FAILS, HOLDS, INCONCLUSIVE, NOT_ESTABLISHED
 
     # a condition is posed in some readings only (a path-following one in the structural alone):
@@ -375,7 +380,7 @@ def _summary(
         (
             "Every condition holds in every reading: "
             if all_hold
-            else "The paper's guarantees are not established for this design: "
+            else f"{whose} guarantees are not established for this design: "
         )
         + "; ".join(parts)
         + "."
@@ -540,7 +545,14 @@ def build_document(doc: Mapping[str, Any]) -> Report:
         generated=meta.generated,
         timings=tuple((k, f"{v:.1f} s") for k, v in meta.timings_s.items()),
         options=tuple((k, fmt(v)) for k, v in meta.options.items()),
-        summary=_summary(conds, readings, chk.get("most_useful_change")),
+        summary=_summary(
+            conds,
+            readings,
+            chk.get("most_useful_change"),
+            "The path-following chain's"
+            if (design.get("formulation") or {}).get("kind") == "path_following"
+            else "The paper's",
+        ),
         conditions=conds,
         terminal=_terminal(chk.get("terminal_parameters") or {}, readings),
         comparison=_comparison(model.comparison),

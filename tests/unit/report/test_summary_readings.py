@@ -62,3 +62,12 @@ def test_every_condition_holding_where_it_is_posed_is_every_condition_holding() 
     rep = build_document(doc)
     assert rep.summary.all_hold
     assert rep.summary.headline.startswith("Every condition holds in every reading")
+
+
+def test_the_headline_names_whose_guarantees_are_not_established() -> None:
+    doc = json.loads(REPORT.read_text("utf-8"))
+    assert build_document(doc).summary.headline.startswith("The paper's guarantees are not established")
+    doc["checklist"]["design"]["formulation"] = {"kind": "path_following"}
+    assert build_document(doc).summary.headline.startswith(
+        "The path-following chain's guarantees are not established"
+    )
