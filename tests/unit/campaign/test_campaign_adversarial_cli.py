@@ -77,19 +77,19 @@ def test_the_report_lists_the_monitor(campaign, tmp_path):
 
 
 def test_the_repaired_preset_keeps_every_bound_under_300_adversarial_profiles(tmp_path):
-    """Issue 18's campaign: 240 family profiles and two CMA-ES searches of 30 runs on the repaired
+    """Issue 18's campaign: 250 family profiles and two CMA-ES searches of 30 runs on the repaired
     preset, 0 runs with clearance < d_min, |e| > e_bar, a premise slack < 0 or a late arrival
     (README: "Adversarial heave"; about 10 min of CPU on one core)."""
     import io
 
     out = tmp_path / "adv"
     rc = main(
-        ["campaign", str(PRESET), "--adversarial-heave", "--scenarios", "240", "--falsify", "30",
+        ["campaign", str(PRESET), "--adversarial-heave", "--scenarios", "250", "--falsify", "30",
          "--segments", "24", "--workers", "1", "-o", str(out)],
         out=io.StringIO(),
         err=io.StringIO(),
     )  # fmt: skip
     assert rc == 0
     mon = json.loads((out / "summary.json").read_text("utf-8"))["monitor"]["rnmpc"]
-    assert mon["monitored"] == 300
+    assert mon["monitored"] == 310
     assert mon["any"] == 0, mon
