@@ -300,6 +300,8 @@ def _profile_labels(rows: list[dict], search: Mapping[str, Any]) -> dict[int, tu
                 searched[i],
                 f"{searched[i]}, {len(r.get('scn_heave_values') or ())} segments of {seg:.1f} s",
             )
+        elif r.get("source") == "falsify":  # a search's row whose falsify.json is not (yet) written
+            out[i] = ("CMA-ES, search not recorded", "CMA-ES candidate (falsify.json has no record of it)")
         elif kind == "held":
             out[i] = ("held", f"held {float(r['scn_heave_sign']) * amp:+.3g} m/s")
         elif kind == "feedback":

@@ -131,3 +131,12 @@ def test_a_random_campaign_has_no_profile_tables() -> None:
     )  # fmt: skip
     assert "Heave profiles" not in camp.render_markdown(sec)
     assert "Heave profiles" not in camp.render_html(sec, {})
+
+
+def test_a_search_row_without_its_record_is_not_taken_for_a_family_profile() -> None:
+    """A campaign stopped before falsify.json was written: its CMA-ES rows (source "falsify",
+    heave kind "piecewise") are not counted as the family's random piecewise-constant profiles."""
+    labels = camp._profile_labels(ROWS, {"clearance": {"rows": [7, 7]}})
+    assert labels[7][0] == "CMA-ES on clearance"
+    assert labels[8][0] == labels[9][0] == "CMA-ES, search not recorded"
+    assert labels[6][0] == "random piecewise constant"
