@@ -40,3 +40,24 @@ def test_proof_run_document_is_plain_json() -> None:
     doc = json.loads(json.dumps(run.to_dict()))
     assert [s["id"] for s in doc["steps"]] == [r.id for r in run.results]
     assert doc["failing"] == list(run.failing) and doc["holds"] is False
+
+
+def test_exact_values_past_the_str_limit_are_shortened_not_an_internal_error() -> None:
+    """dt = 1e30 with N = 200 (valid: both at their limits) makes L_f^(N-1) a 6 000-digit integer;
+    Theorem 2's (34) printed its exact right side and a counterexample, and str() of an integer
+    past 4300 digits raised ValueError: `prove` and `report` exited 3 (the issue-24 edge sweep,
+    seed 30, design 417). The step keeps its verdict and its text names the number by its ends and
+    its length."""
+    import json
+    import sys
+
+    d = load_preset().replace("mpc.dt", 10**30).replace("mpc.horizon", 200)
+    run = run_proofs(d)
+    eq34 = next(r for r in run.results if r.id == "theorem2.eq34")
+    assert eq34.status == "fails" and "digits)" in eq34.reason and len(eq34.reason) < 400
+    # (34)'s satisfiability step has a counterexample value of that size (its rhs_max)
+    cx = [str(v) for r in run.results for _, v in r.counterexample]
+    assert any("digits)" in v for v in cx) and max(map(len, cx)) < 400
+    text = render_proof_run(run)
+    json.dumps(run.to_dict())
+    assert "theorem2.eq34" in text and sys.get_int_max_str_digits() == 4300  # the limit is restored

@@ -17,12 +17,14 @@ controller it runs, and a failing step of another controller's proof is no defec
 
 from __future__ import annotations
 
+import re
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TextIO
 
 from ..design import Design
-from .core import FAILS, HELD, REGISTRY, Exact, ObligationResult
+from .core import FAILS, HELD, REGISTRY, Exact, Obligation, ObligationResult, Outcome
 from .pathfollow import CHAIN_THEOREM, chain_ids, chain_results, claims
 
 __all__ = ["ProofRun", "run_proofs", "render_proof_run", "prove_command", "THEOREMS"]
@@ -129,7 +131,7 @@ def _paper_steps(design: Design, only: tuple[str, ...] | None) -> tuple[Obligati
         for ob in REGISTRY.values():
             if ob.theorem != theorem or (only is not None and ob.id not in only):
                 continue
-            o = ob.check(ex)
+            o = _checked(ob, ex)
             out.append(
                 ObligationResult(
                     ob.id,
@@ -143,6 +145,39 @@ def _paper_steps(design: Design, only: tuple[str, ...] | None) -> tuple[Obligati
                 )
             )
     return tuple(out)
+
+
+#: a digit run longer than this in a step's text is shortened to its ends and its length
+LONG_DIGITS = 60
+_DIGIT_RUN = re.compile(r"\d{" + str(LONG_DIGITS + 1) + ",}", re.ASCII)
+
+
+def _shorten(text: str) -> str:
+    return _DIGIT_RUN.sub(lambda m: f"{m.group()[:12]}...{m.group()[-12:]} ({len(m.group())} digits)", text)
+
+
+def _checked(ob: Obligation, ex: Exact) -> Outcome:
+    """``ob.check(ex)``; where its text or a counterexample value holds an exact number past the
+    interpreter's 4300-digit limit of str() (L_f^(N-1) at dt = 1e30 and N = 200 has 12 000), the
+    step is run again with the limit lifted, and every long digit run of its text and of its
+    counterexample (then as text) is shortened: the verdict is the same and the message readable."""
+    try:
+        o = ob.check(ex)
+        for _, v in o.counterexample:  # printed later, by the text and the JSON
+            str(v)
+        return o
+    except ValueError as exc:
+        if "integer string conversion" not in str(exc):
+            raise
+    old = sys.get_int_max_str_digits()
+    sys.set_int_max_str_digits(0)
+    try:
+        o = ob.check(ex)
+        cx = tuple((k, _shorten(str(v))) for k, v in o.counterexample)
+        missing = None if o.missing_premise is None else _shorten(o.missing_premise)
+        return Outcome(o.status, _shorten(o.reason), missing, cx)
+    finally:
+        sys.set_int_max_str_digits(old)
 
 
 def _section(lines: list[str], results: tuple[ObligationResult, ...], head: str, width: int) -> None:
