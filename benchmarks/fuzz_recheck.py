@@ -64,19 +64,31 @@ def main() -> int:
     t_start = time.monotonic()
     slow = [HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.function_scoped_fixture]
 
+    rerun: list[dict[str, Any]] = []
+
+    def _run(doc: Any) -> tuple[int | str, str]:
+        try:
+            with hang_guard(a.guard):
+                return _exit_code(doc), ""
+        except AssertionError as e:  # the guard: a hang
+            return "hang", str(e)
+        except Exception as e:  # an internal error: what the CLI reports as exit 3
+            return 3, f"{type(e).__name__}: {str(e)[:300]}"
+
     def one(data: st.DataObject) -> None:
         if sum(counts.values()) >= a.n:
             return
         doc, what = data.draw(mutated(honest), label="mutation")
         w0, c0 = time.perf_counter(), time.process_time()
-        try:
-            with hang_guard(a.guard):
-                rc: int | str = _exit_code(doc)
-        except AssertionError as e:  # the guard: a hang
-            rc, why = "hang", str(e)
-        except Exception as e:  # an internal error: what the CLI reports as exit 3
-            rc, why = 3, f"{type(e).__name__}: {str(e)[:300]}"
+        rc, why = _run(doc)
         wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+        if rc == "hang":
+            # the guard is wall time: a document starved of CPU (nice 19 beside other work) reaches
+            # it too, so it is re-checked once on its own; a hang is a document that reaches it again
+            first = {"mutation": what, "wall_s": round(wall, 3), "cpu_s": round(cpu, 3)}
+            rc, why = _run(doc)
+            if rc != "hang":
+                rerun.append({**first, "rerun_exit": rc})
         counts[rc] += 1
         if wall > worst["wall_s"]:
             worst.update(wall_s=wall, cpu_s=cpu, mutation=what)
@@ -99,13 +111,13 @@ def main() -> int:
         )(given(data=st.data())(one))
         seed(chunk)(run)()
         chunk += 1
-        _write(a.out, counts, worst, findings, t_start, chunk)
-    res = _write(a.out, counts, worst, findings, t_start, chunk)
+        _write(a.out, counts, worst, findings, t_start, chunk, rerun)
+    res = _write(a.out, counts, worst, findings, t_start, chunk, rerun)
     print(json.dumps(res, indent=1))
     return 0 if set(counts) <= {0, 1, 2} and res["documents"] >= a.n else 1
 
 
-def _write(out: Path, counts, worst, findings, t_start: float, chunks: int) -> dict:  # noqa: ANN001
+def _write(out: Path, counts, worst, findings, t_start: float, chunks: int, rerun: list) -> dict:  # noqa: ANN001
     n = sum(counts.values())
     wall = time.monotonic() - t_start
     res = {
@@ -115,6 +127,8 @@ def _write(out: Path, counts, worst, findings, t_start: float, chunks: int) -> d
         "max_cpu_s_per_document": round(worst.get("cpu_s_max", 0.0), 3),
         "slowest_mutation": worst["mutation"],
         "findings": findings,
+        # guard hits that were not hangs: the document finished when re-checked on its own
+        "guard_reruns": rerun,
         "chunks": chunks,  # the next chunk's seed: chunks first_chunk..chunks-1 were run
         "wall_s": round(wall, 1),
         "documents_per_wall_minute": round(60 * n / wall, 1) if wall else None,
