@@ -384,3 +384,262 @@ def test_a_leg_inside_a_slanted_polygon_meets_the_solid() -> None:
         ((250.0, 1000.0), (300.0, 1000.0)),
     ]:
         assert d2(a, b) > 0, (a, b)  # outside, beside a side or level with the apex
+
+
+# --------------------------------------------------------------------------- the summary line
+# mutmut's "no tests" mutants of TerrainCondition.summary (the registry test that calls it is left
+# out of the group's fast selection): the line `check` prints for the condition. It must say why
+# a reading is inconclusive, and name the legs that are not clear, since a "fails" with its margin
+# alone does not tell which leg the repair has to lift.
+
+
+def _result(verdict: str, margin: float | None, **values: object):  # noqa: ANN202
+    from rnmpc_verify.theory.common import ReadingResult
+
+    return ReadingResult(verdict, dict(values), margin, {"kind": "closed_form"})
+
+
+def test_the_summary_gives_the_blocking_reason() -> None:
+    """An inconclusive reading (no reach claimed) is summarized by its reason, not by a rho and a
+    margin it does not have."""
+    res = _result("inconclusive", None, world="seamount", blocking="leg 0: why it is not bounded")
+    assert terrain.CONDITION.summary(res) == "inconclusive: leg 0: why it is not bounded"
+
+
+def test_the_summary_names_every_leg_that_is_not_clear() -> None:
+    """The legs blocked or undecided are listed in leg order, the clear ones not; rho and the
+    margin are printed (4 significant digits) beside the verdict."""
+    legs = [{"leg": 0, "status": "blocked"}, {"leg": 1, "status": "clear"}, {"leg": 2, "status": "undecided"}]
+    res = _result("fails", -12.3456, rho=65.8612, legs=legs)
+    assert terrain.CONDITION.summary(res) == "fails: rho = 65.86 m, margin -12.35 m; legs [0, 2] not clear"
+
+
+def test_the_summary_of_clear_legs_lists_none() -> None:
+    """Every leg clear: no list of legs, and no text after the margin; a reading without legs
+    (a hand-built one) is summarized the same way."""
+    legs = [{"leg": 0, "status": "clear"}, {"leg": 1, "status": "clear"}]
+    res = _result("holds", 3.25, rho=65.86, legs=legs)
+    assert terrain.CONDITION.summary(res) == "holds: rho = 65.86 m, margin 3.25 m"
+    assert terrain.CONDITION.summary(_result("holds", 1.0, rho=2.0)) == "holds: rho = 2 m, margin 1 m"
+
+
+def test_the_summary_of_the_repaired_and_the_paper_legs() -> None:
+    """The summaries of two real readings: the repaired legs hold with every leg clear; the
+    paper's legs fail on legs 0 and 2 (the seamount and the wreck)."""
+    d = load_design(str(PRESET))
+    ok = terrain.CONDITION.summary(terrain.evaluate(d, "structural"))
+    assert ok.startswith("holds: rho = ") and ok.endswith(" m") and "not clear" not in ok
+    bad = terrain.CONDITION.summary(
+        terrain.evaluate(d.replace("mission.waypoints", PAPER_LEGS), "structural")
+    )
+    assert bad.startswith("fails: rho = ") and bad.endswith("; legs [0, 2] not clear")
+
+
+# --------------------------------------------------------------------------- the plan's ceiling
+# mutmut's survivors in _ceiling, which lift_legs plans under: at every grid x the deepest z whose
+# point keeps rho from every seabed vertex and every polygon point. The worlds make_world builds
+# all have a 2 m grid and rho of tens of metres, where a ceiling that keeps too little room at a
+# few grid points is hidden by the lift's other points; here the ceiling is compared with its
+# definition on small hand-made grids (0.5 m steps, rho = 3 m, a multiple of the step).
+
+CEIL_RHO, CEIL_DX = 3.0, 0.5
+
+
+def _ceiling_reference(x, bed, polygons, rho: float):  # noqa: ANN001, ANN202
+    """The definition: every seabed vertex (x_v, z_v) within rho in x (h = |x - x_v| <= rho, the
+    point at exactly rho included: it keeps rho) lowers the ceiling at x to z_v - sqrt(rho^2 - h^2);
+    every point of a polygon's edges (sampled every 5 mm, ends included) likewise. Vertices past
+    the grid's ends do not exist (no wrap-around)."""
+    import numpy as np
+
+    c = np.full(len(x), np.inf)
+    for xv, zv in zip(x, bed, strict=True):
+        h = np.abs(x - xv)
+        m = h <= rho
+        c[m] = np.minimum(c[m], zv - np.sqrt(rho * rho - h[m] ** 2))
+    for p in polygons:
+        for i in range(len(p)):
+            n = int(np.hypot(*(p[i] - p[i - 1])) / 0.005) + 2
+            for px, pz in np.linspace(p[i - 1], p[i], n):
+                h = np.abs(x - px)
+                m = h <= rho
+                c[m] = np.minimum(c[m], pz - np.sqrt(rho * rho - h[m] ** 2))
+    return c
+
+
+def test_the_ceiling_keeps_rho_from_every_seabed_vertex() -> None:
+    """Mutants of the seabed circles (the offsets' count k = ceil(rho / dx), the last two offsets
+    dropped, the vertex at exactly rho left out, the grid's ends wrapped around or set to NaN):
+    the ceiling equals its definition at every grid x of a seabed with spikes at both ends and in
+    the middle. A spike at distance exactly rho keeps the ceiling at its own depth; the last
+    vertex is no neighbour of the first (np.roll wraps, the code fills the wrapped ends with inf)."""
+    import numpy as np
+
+    x = np.arange(0.0, 40.0 + 0.25, CEIL_DX)
+    bed = 1000.0 + 2.0 * np.sin(0.7 * x)
+    # z down: the spikes are shallower; the last one 5 m above the first, so that a wrapped
+    # neighbour (the last vertex 0.5 m "left" of the first grid x) would lower the ceiling there
+    bed[0], bed[40], bed[-1] = 975.0, 980.0, 970.0
+    got = terrain._ceiling(x, bed, (), CEIL_RHO, CEIL_DX)
+    want = _ceiling_reference(x, bed, (), CEIL_RHO)
+    assert np.all(np.isfinite(got))
+    assert np.array_equal(got, want), np.flatnonzero(got != want)
+    assert got[40 + 6] == got[40 - 6] == 980.0  # the middle spike, exactly rho away
+
+
+@pytest.mark.parametrize("shape", ["box", "thin triangle"])
+def test_the_ceiling_keeps_rho_from_every_polygon_edge(shape: str) -> None:
+    """Mutants of the polygon edges' sampling (the sample count from the wrong edge or vertex,
+    50 points, 1.5 m or 2 m apart, the vertex before the previous as an edge's start, the point
+    at exactly rho left out): the ceiling lies within 3 cm of its definition (edges sampled at
+    0.5 m: a sample within 0.26 m of every edge point, 3 - sqrt(9 - 0.26^2) < 1.2 cm lower
+    ceiling missed) and never deeper than 10 um past it, over a 60 m box (long edges: 120 samples)
+    and a thin triangle (a 60 m edge next to a 1 m one). The box's side is exactly rho from a grid
+    x: the ceiling there is the box's top."""
+    import numpy as np
+
+    x = np.arange(0.0, 80.0 + 0.25, CEIL_DX)
+    bed = np.full_like(x, 2000.0)  # far below: the polygon decides the ceiling near it
+    if shape == "box":
+        poly = np.array([[10.0, 900.0], [70.0, 900.0], [70.0, 950.0], [10.0, 950.0]])
+    else:
+        poly = np.array([[10.0, 900.0], [70.0, 900.0], [70.0, 901.0]])
+    got = terrain._ceiling(x, bed, (poly,), CEIL_RHO, CEIL_DX)
+    want = _ceiling_reference(x, bed, (poly,), CEIL_RHO)
+    assert np.all(got >= want - 1e-5), np.flatnonzero(got < want - 1e-5)
+    assert np.all(got <= want + 0.03), float(np.max(got - want))
+    assert got[14] == 900.0 and got[146] == 900.0  # x = 7 and 73: the sides exactly rho away
+
+
+# --------------------------------------------------------------------------- the plan's bounds
+# mutmut's survivors in lift_legs that change its answer only where a float lands exactly on a
+# bound (a grid x on a leg's end, need = 0, a ramp or stretch end exactly min_leg from a
+# waypoint). Each bound is the docstring's: "within rho + pad" blocks (a leg exactly rho + pad
+# away keeps it), a leg's ends are its points, and "within min_leg" is strictly closer.
+
+
+def _flat(start: list[float], wps: list[list[float]]):  # noqa: ANN001, ANN202
+    d = load_design(str(PRESET)).replace("world.name", "flat")  # seabed at 1450 m, grid x = 0, 2, 4, ...
+    return d.replace("mission.start", [*start, 0.0]).replace("mission.waypoints", wps)
+
+
+FLAT_CEILING = 1450.0 - (RHO + PAD)  # the flat world's ceiling at every grid x (h = 0 decides)
+
+
+def test_a_leg_exactly_rho_plus_pad_above_the_seabed_is_not_lifted() -> None:
+    """Mutant ``need >= 0``: a level leg at exactly the ceiling keeps rho + pad (a keep-out is
+    >=, as in the exact check), so the plan is the legs themselves, not a lift of 0 m (which
+    starts at the leg's start: no plan)."""
+    z = FLAT_CEILING
+    d = _flat([0.0, z], [[1600.0, z], [4000.0, z]])
+    assert terrain.lift_legs(d, RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD) == [(1600.0, z), (4000.0, z)]
+
+
+def test_a_leg_blocked_only_at_its_start_or_its_end_has_no_plan() -> None:
+    """Mutants ``x > x0`` and ``x < x1``: a leg's ends are points of the leg. A first leg that
+    starts 0.5 m too deep at a grid x and climbs away at once (every other grid x clear), or a
+    last leg that ends so, is blocked where no ramp can lift it (the ramp would start before the
+    leg's start, or end after its end): no plan, not the legs unlifted."""
+    deep = FLAT_CEILING + 0.5
+    first = _flat([100.0, deep], [[300.0, deep - 160.0], [2000.0, deep - 160.0]])
+    last = _flat([100.0, deep - 160.0], [[1800.0, deep - 160.0], [2000.0, deep]])
+    for d in (first, last):
+        assert terrain.lift_legs(d, RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD) is None
+
+
+def _one_leg(x1: float, x0: float = 0.0):  # noqa: ANN202
+    """The paper's leg 0 (level at z = 1300 m over the seamount), from x0 to x1 only."""
+    d = _paper().replace("mission.start", [x0, 1300.0, 0.0])
+    return d.replace("mission.waypoints", [[x1, 1300.0]])
+
+
+def test_a_lift_exactly_min_leg_from_a_waypoint_is_planned() -> None:
+    """Mutants of the min_leg bounds (``<`` for ``<=``: the ramp's start exactly min_leg after the
+    leg's start, the stretch's end exactly min_leg before the leg's end, the ramp back ending
+    exactly at the waypoint, or exactly min_leg before it): each is not *within* min_leg, so the
+    plan is made; where the ramp back ends exactly min_leg before the waypoint it gets its own
+    point there (the last stretch at the leg's depth is then exactly min_leg long). The leg's end
+    is moved onto the bound; the lift over the seamount does not depend on it."""
+    p = terrain.lift_legs(_paper(), RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert p is not None
+    (xa, _), _, _, (xb, _) = p[:4]
+    x0 = xa - 150.0
+    assert x0 + 150.0 == xa  # the tie is exact in floats
+    at_start = terrain.lift_legs(
+        _paper().replace("mission.start", [x0, 1300.0, 0.0]), RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD
+    )
+    assert at_start is not None and at_start[:4] == p[:4]
+    x1 = xb + 150.0
+    assert x1 - 150.0 == xb
+    at_end = terrain.lift_legs(_one_leg(x1), RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert at_end == [*p[:4], (x1, 1300.0)]  # (xb, 1300) kept: the ramp back ends before the waypoint
+    on_end = terrain.lift_legs(_one_leg(xb), RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert on_end == [*p[:3], (xb, 1300.0)]  # the ramp back ends at the waypoint itself
+    steep = terrain.lift_legs(_paper(), RHO, 45.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert steep is not None
+    xq = steep[2][0]
+    assert xq + 150.0 >= steep[3][0]  # the ramp back (106 m at 45 deg) is shorter than min_leg
+    stretch_end = terrain.lift_legs(_one_leg(xq + 150.0), RHO, 45.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert stretch_end == [*steep[:3], (xq + 150.0, 1300.0)]
+
+
+def test_a_stretch_that_ends_within_min_leg_of_the_waypoint_has_no_plan() -> None:
+    """Mutant ``xq - min_leg <= x1``: the stretch at the lift's height must end min_leg before the
+    leg's end (else the last piece, the ramp back, is shorter than min_leg). At 45 deg the ramp
+    back is 106 m long; a leg that ends where that ramp ends leaves 106 m < 150 m: no plan."""
+    steep = terrain.lift_legs(_paper(), RHO, 45.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert steep is not None
+    xq, xb = steep[2][0], steep[3][0]
+    assert xb - xq < 150.0
+    assert terrain.lift_legs(_one_leg(xb), RHO, 45.0, 150.0, (0.0, 0.0), pad=PAD) is None
+
+
+# --------------------------------------------------------------------------- the reach's premises
+# mutmut's survivors in unbounded: where no reach is claimed.
+
+
+def test_a_switching_point_after_its_waypoint_counts_as_none() -> None:
+    """Mutant ``min(1.0, s)`` for ``min(0.0, s)``: s_sw <= 0 by definition (a switch is never
+    claimed past the waypoint, where the leg ends); a planned s = 5 m is read as s_sw = 0, so the
+    preset's R_d = 5 m exceeds |s_sw| = 0 m, and the reason says so (not |s_sw| = 1 m)."""
+    d = load_design(str(PRESET))
+    sw = terrain.switch_points(d, "structural")
+    assert sw is not None and d.mission.arrival_radius == 5.0
+    why = terrain.unbounded(d, E_BAR, (5.0, *sw[1:]))
+    assert why is not None and why.startswith("leg 0: the arrival radius R_d = 5 m exceeds |s_sw| = 0 m")
+
+
+def test_a_last_leg_exactly_as_long_as_its_entry_reach_is_not_bounded() -> None:
+    """Mutant ``length >= back + |s_sw|`` for ``length > ...``: a leg no longer than its entry
+    reach (here exactly as long, in floats) may be entered at its end, where the rule may skip
+    it: no reach is claimed. A leg a metre longer is bounded."""
+    d = load_design(str(PRESET))
+    wps = [list(p) for p in d.mission.waypoints]
+    sw = (*(-20.0 for _ in wps[:-1]), -20.0)
+    x, z = wps[-1]
+    back = terrain.reach(d.replace("mission.waypoints", [*wps, [x + 500.0, z]]), E_BAR, sw)[-1][0]
+    assert (x + back) - x == back  # the leg's length is exactly its entry reach
+    tie = d.replace("mission.waypoints", [*wps, [x + back, z]])
+    assert terrain.reach(tie, E_BAR, sw)[-1][0] == back
+    why = terrain.unbounded(tie, E_BAR, sw)
+    assert why is not None and why.startswith(f"leg {len(wps)} ") and "skip" in why, why
+    assert terrain.unbounded(d.replace("mission.waypoints", [*wps, [x + back + 1.0, z]]), E_BAR, sw) is None
+
+
+def test_no_leg_switch_plan_is_inconclusive_with_its_reason() -> None:
+    """Mutants of the first inconclusive branch (its reason's key and text, the verdict, the
+    values, the None margin, the evidence): a corridor of 3 m is empty once tightened (r_2 =
+    5.75 m), so the leg switch plans no switching points and nothing bounds the positions; the
+    reading is inconclusive, says why, claims no margin and gives no exact terms."""
+    d = load_design(str(PRESET)).replace("formulation.corridor", 3.0)
+    assert terrain.switch_points(d, "structural") is None
+    res = terrain.evaluate(d, "structural")
+    assert res.verdict == "inconclusive" and res.margin is None
+    assert res.values == {
+        "world": d.world.name,
+        "corridor": 3.0,
+        "margin_units": "m of clearance beyond rho",
+        "blocking": "no corridor, terminal set or leg switch to bound the positions by",
+    }
+    assert res.evidence == {"kind": "closed_form"}
+    assert terrain.exact_margins(d, "structural") is None
