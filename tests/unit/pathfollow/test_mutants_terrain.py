@@ -643,3 +643,69 @@ def test_no_leg_switch_plan_is_inconclusive_with_its_reason() -> None:
     }
     assert res.evidence == {"kind": "closed_form"}
     assert terrain.exact_margins(d, "structural") is None
+
+
+# --------------------------------------------------------------------------- the solid's extent
+# mutmut's survivors in _in_solid: a segment that meets no boundary is in the solid or not by one
+# point. Beyond the grid the simulator's seabed is level at its end depths (np.interp clamps), not
+# the first or last edge extended; the flat world cannot tell the two apart, a sloped one can.
+
+
+def test_a_segment_under_the_level_seabed_past_the_grid_is_in_the_solid() -> None:
+    """Mutants of the grid-end tests of _in_solid: a seabed whose first and last edges climb
+    (z down) towards the middle; a segment wholly past either end of the grid, 20 m below the
+    level seabed there (and above where the end edge, extended, would be) meets no boundary and
+    lies in the solid: D = 0. 20 m above the level seabed it is 20 m clear."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    world = World("slopes", np.array([0.0, 100.0, 200.0, 300.0]), np.array([1400.0, 1300.0, 1300.0, 1400.0]))
+
+    def d2(x0: float, x1: float, z: float) -> F:
+        s = terrain.Segment(0, (F(x0), F(z)), (F(x1), F(z)), (x0, z), (x1, z))
+        return terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0]
+
+    assert d2(-100.0, -60.0, 1420.0) == 0  # before the grid: the extended edge is at 1500..1460
+    assert d2(360.0, 400.0, 1420.0) == 0  # after it: likewise
+    assert d2(-100.0, -60.0, 1380.0) == 20**2
+    assert d2(360.0, 400.0, 1380.0) == 20**2
+
+
+def test_a_design_without_a_corridor_reads_the_derived_one() -> None:
+    """Mutant ``corridor(design, None)``: a design that sets no corridor has e_bar derived from
+    its terminal set (the smallest corridor that holds T in X_{N-1}); the reach and rho are built
+    on that e_bar, not on NaN (which would bound nothing)."""
+    from rnmpc_verify.pathfollow.conditions import corridor, terminal
+
+    d = load_design(str(PRESET)).replace("formulation.corridor", None)
+    e_bar = corridor(d, terminal(d).ingredients)
+    assert math.isfinite(e_bar) and e_bar > 0
+    res = terrain.evaluate(d, "structural")
+    assert res.values["corridor"] == e_bar and res.verdict == "holds"
+    assert all(leg["status"] == "clear" for leg in res.values["legs"])
+
+
+def test_a_segment_under_the_seabed_in_its_first_or_last_interval_is_in_the_solid() -> None:
+    """Mutants of the interval _in_solid interpolates in (the first interval's index raised to 1,
+    the last's lowered to len - 3): the seabed under a point between two grid x is the edge
+    between them. A seabed whose first and last edges climb (z down) towards the ends and is level
+    between; a short segment 20 m under the seabed in the first or the last interval (above where
+    the level edge next to it would put the seabed) lies in the solid, D = 0; 20 m above it, clear."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    world = World("ends", np.array([0.0, 100.0, 200.0, 300.0]), np.array([1200.0, 1300.0, 1300.0, 1200.0]))
+
+    def d2(x0: float, z0: float) -> F:
+        a, b = (x0, z0), (x0 + 2.0, z0 + 2.0)  # parallel to the first edge
+        if x0 > 150.0:
+            b = (x0 + 2.0, z0 - 2.0)  # parallel to the last edge
+        s = terrain.Segment(0, (F(a[0]), F(a[1])), (F(b[0]), F(b[1])), a, b)
+        return terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0]
+
+    assert d2(50.0, 1270.0) == 0  # the seabed at x = 50 is at 1250
+    assert d2(248.0, 1272.0) == 0  # and at x = 248, 1252
+    assert d2(50.0, 1230.0) == 200  # (20 / sqrt 2)^2: the edge's distance
+    assert d2(248.0, 1232.0) == 200
