@@ -709,3 +709,46 @@ def test_a_segment_under_the_seabed_in_its_first_or_last_interval_is_in_the_soli
     assert d2(248.0, 1272.0) == 0  # and at x = 248, 1252
     assert d2(50.0, 1230.0) == 200  # (20 / sqrt 2)^2: the edge's distance
     assert d2(248.0, 1232.0) == 200
+
+
+def test_a_polygon_vertex_near_a_segment_is_at_its_distance_not_met() -> None:
+    """Mutant ``d4 == 1`` for ``d4 == 0`` (the collinear-end test of the segments' meeting): a
+    segment meets an edge at the edge's end only where that end is collinear with it (cross
+    product 0) and on it. A triangle's vertex inside the segment's bounding box with cross product
+    exactly 1 lies 1/sqrt(32) m off the segment (0, 1000) -> (4, 1004): D^2 = 1/32, not 0."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    flat = flat_world(depth=1450.0)
+    tri = np.array([[2.0, 1002.25], [2.0, 1010.0], [3.0, 1010.0]])  # below the segment's line (z down)
+    world = World("vertex", flat.seabed_x, flat.seabed_z, polygons=(tri,))
+    s = terrain.Segment(0, (F(0), F(1000)), (F(4), F(1004)), (0.0, 1000.0), (4.0, 1004.0))
+    cl = terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world)
+    assert cl.squared[0] == F(1, 32)
+    assert cl.where[0] == (2.0, 1002.25)
+
+
+@pytest.mark.parametrize("clockwise", [False, True])
+def test_a_segment_that_crosses_an_edge_near_its_end_meets_it(clockwise: bool) -> None:
+    """Mutants of the proper-crossing test (a sign compared with 1 instead of 0): two segments
+    cross where each one's ends lie strictly on either side of the other's line, however close to
+    it (cross products of 0.5 m^2 here). A segment from above a 2 m box (outside: the start is no
+    point of the solid) down into it, its start or its end 0.25 m from the box's top, or passing
+    0.25 m from the top edge's start or end, meets the box: D = 0 (its start's distance, 1/16 m^2,
+    would be a clearance through the solid). Both orientations of the box's vertices."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    flat = flat_world(depth=1450.0)
+    box = np.array([[100.0, 1000.0], [102.0, 1000.0], [102.0, 1002.0], [100.0, 1002.0]])
+    world = World("box", flat.seabed_x, flat.seabed_z, polygons=(box[::-1] if clockwise else box,))
+    for a, b in [
+        ((101.0, 999.75), (101.0, 1001.0)),  # the start 0.25 m above the top
+        ((101.0, 998.0), (101.0, 1000.25)),  # the end 0.25 m below it
+        ((100.25, 999.0), (100.25, 1001.0)),  # 0.25 m from the top edge's one end
+        ((101.75, 999.0), (101.75, 1001.0)),  # and from its other end
+    ]:
+        s = terrain.Segment(0, (F(a[0]), F(a[1])), (F(b[0]), F(b[1])), a, b)
+        assert terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0] == 0, (a, b)
