@@ -99,7 +99,7 @@ def main() -> int:
     ap.add_argument("--work", type=Path, required=True, help="the group's copy (run.py's --work DIR/GROUP)")
     ap.add_argument("--tests", nargs="+", required=True, help="test modules, relative to the copy")
     ap.add_argument("--only", default="survived", choices=["survived", "unchecked", "both"])
-    ap.add_argument("--match", default="", help="only mutants whose name contains this")
+    ap.add_argument("--match", nargs="+", default=[""], help="only mutants whose name contains one of these")
     ap.add_argument("-k", nargs="*", default=[], help="only tests named with one of these, in order")
     ap.add_argument("--dry-run", action="store_true", help="report, do not write mutmut's results")
     ap.add_argument(
@@ -124,7 +124,7 @@ def main() -> int:
     names: dict[str, Path] = {}
     for meta in metas:
         for k, v in json.loads(meta.read_text())["exit_code_by_key"].items():
-            if v in want and a.match in k:
+            if v in want and any(m in k for m in a.match):
                 names[k] = meta
     if a.skip_recorded:
         sys.path.insert(0, str(Path(__file__).resolve().parent))

@@ -752,3 +752,65 @@ def test_a_segment_that_crosses_an_edge_near_its_end_meets_it(clockwise: bool) -
     ]:
         s = terrain.Segment(0, (F(a[0]), F(a[1])), (F(b[0]), F(b[1])), a, b)
         assert terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0] == 0, (a, b)
+
+
+@pytest.mark.parametrize(
+    ("seg", "edge"),
+    [
+        (((10.0, 5.0), (20.0, 5.0)), ((30.0, 5.0), (40.0, 5.0))),  # level, the edge ahead
+        (((30.0, 5.0), (40.0, 5.0)), ((10.0, 5.0), (20.0, 5.0))),  # level, the edge behind
+        (((20.0, 5.0), (10.0, 5.0)), ((40.0, 5.0), (30.0, 5.0))),  # the same, both reversed
+        (((5.0, 1000.0), (5.0, 1010.0)), ((5.0, 1020.0), (5.0, 1030.0))),  # vertical
+        (((5.0, 1030.0), (5.0, 1020.0)), ((5.0, 1010.0), (5.0, 1000.0))),
+        (((0.0, 1000.0), (10.0, 1010.0)), ((20.0, 1020.0), (30.0, 1030.0))),  # diagonal
+        (((30.0, 1030.0), (20.0, 1020.0)), ((10.0, 1010.0), (0.0, 1000.0))),
+        (((1000.0, 1010.0), (1010.0, 1000.0)), ((1020.0, 990.0), (1030.0, 980.0))),  # the other diagonal
+        (((30.0, 35.0), (40.0, 35.0)), ((10.0, 35.0), (20.0, 35.0))),  # z = 35 within the x-ranges
+        (((10.0, 35.0), (20.0, 35.0)), ((30.0, 35.0), (40.0, 35.0))),
+    ],
+)
+def test_a_collinear_edge_past_a_segments_end_is_at_the_gap(seg, edge) -> None:  # noqa: ANN001
+    """Mutants of the collinear test ``on`` (a bound from the other coordinate or a missing one,
+    a strict bound): a segment and an edge on one line meet only where one's end lies within the
+    other's extent in both x and z. Collinear with a 10 m (or 10 sqrt 2 m) gap between them they do
+    not meet: D^2 is the gap's square, in every direction and order of the ends, at small and large
+    coordinates (so that a bound read from the other coordinate lands on the wrong side)."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    (c, d) = edge
+    # a thin parallelogram on the edge, on the side away from the segment's other points
+    off = np.array([d[1] - c[1], c[0] - d[0]]) / math.dist(c, d) * 0.5
+    poly = np.array([c, d, np.array(d) + off, np.array(c) + off])
+    flat = flat_world(depth=1450.0)
+    world = World("collinear", flat.seabed_x, flat.seabed_z, polygons=(poly,))
+    (a, b) = seg
+    s = terrain.Segment(0, (F(a[0]), F(a[1])), (F(b[0]), F(b[1])), a, b)
+    gap = min(math.dist(p, q) for p in (a, b) for q in (c, d))
+    got = terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0]
+    assert got > 0 and abs(float(got) - gap**2) < 1e-9, (float(got), gap**2)
+
+
+@pytest.mark.parametrize("below", [True, False])
+@pytest.mark.parametrize("near_first", [True, False])
+def test_a_segment_end_in_an_edges_box_but_off_its_line_does_not_meet_it(
+    below: bool, near_first: bool
+) -> None:
+    """Mutants of the collinear clauses' first test (``d != 0`` or ``d == 1`` for ``d == 0``): a
+    segment's end lies on an edge only where it is collinear with it (cross product 0) and within
+    its extent; an end within the extent of the diagonal edge (0, 1000) -> (4, 1004) but 1/sqrt(32)
+    m off it (cross product -1 or 1), of a triangle on the edge's other side, is at D^2 = 1/32."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    if below:  # the triangle under the diagonal (z down); the end above it, cross product -1
+        tri, near, far = [[0.0, 1000.0], [4.0, 1004.0], [0.0, 1004.0]], (2.0, 1001.75), (2.0, 990.0)
+    else:  # the triangle above it; the end under it, cross product 1
+        tri, near, far = [[0.0, 1000.0], [4.0, 1004.0], [4.0, 1000.0]], (2.0, 1002.25), (2.0, 1010.0)
+    flat = flat_world(depth=1450.0)
+    world = World("edge", flat.seabed_x, flat.seabed_z, polygons=(np.array(tri),))
+    a, b = (near, far) if near_first else (far, near)
+    s = terrain.Segment(0, (F(a[0]), F(a[1])), (F(b[0]), F(b[1])), a, b)
+    assert terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0] == F(1, 32)
