@@ -814,3 +814,21 @@ def test_a_segment_end_in_an_edges_box_but_off_its_line_does_not_meet_it(
     a, b = (near, far) if near_first else (far, near)
     s = terrain.Segment(0, (F(a[0]), F(a[1])), (F(b[0]), F(b[1])), a, b)
     assert terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0] == F(1, 32)
+
+
+def test_a_polygon_with_a_repeated_vertex_is_measured_as_without_it() -> None:
+    """Mutants of the point-to-segment distance on a degenerate segment (den = 0: divided by it,
+    or Fraction(None)): a polygon given with a vertex repeated has an edge of length 0, whose
+    distance is the distance to that vertex; the clearance is the same as without the repeat."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    flat = flat_world(depth=1450.0)
+    box = [[100.0, 1000.0], [200.0, 1000.0], [200.0, 1100.0], [100.0, 1100.0]]
+    s = terrain.Segment(0, (F(0), F(950)), (F(50), F(950)), (0.0, 950.0), (50.0, 950.0))
+    got = []
+    for poly in (box, [box[0], *box]):
+        world = World("box", flat.seabed_x, flat.seabed_z, polygons=(np.array(poly),))
+        got.append(terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0])
+    assert got[0] == got[1] == 50**2 + 50**2  # to the box's corner (100, 1000)
