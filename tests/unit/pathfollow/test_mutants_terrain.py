@@ -832,3 +832,20 @@ def test_a_polygon_with_a_repeated_vertex_is_measured_as_without_it() -> None:
         world = World("box", flat.seabed_x, flat.seabed_z, polygons=(np.array(poly),))
         got.append(terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0])
     assert got[0] == got[1] == 50**2 + 50**2  # to the box's corner (100, 1000)
+
+
+def test_the_reach_is_rounded_up_and_by_micrometres_only() -> None:
+    """Mutants of the reach's rounding (_up: the 1e-6 added made 1e-7, the factor or the offset
+    changed): S_l's ends are the reach rounded to a rational with a small denominator, and only
+    ever up (a shorter S_l would leave positions the vehicle takes unchecked), by at most the
+    rounding's 1e-6 plus 1e-6 and 1e-9 relative (a longer S_l only claims more than it needs)."""
+    import numpy as np
+
+    rng = np.random.default_rng(20261221)
+    # 3e-7 .. 4.9e-7 (and as far past 1 or short of 2): the nearest rational of denominator <= 10^6
+    # is 0/1 (1/1, 2/1), up to 5e-7 below v, which the 1e-6 added must cover
+    edge = [3e-7, 4e-7, 4.9e-7, 1 + 4e-7, 2 - 4.9e-7]
+    for v in [0.0, 1e-9, 0.1, 1 / 3, 0.5, 1.0, math.pi / 4, *edge, *rng.uniform(0.0, 2.0, 4000)]:
+        got, fv = terrain._up(float(v)), F(float(v))
+        assert got >= fv, v
+        assert got <= fv * F(1 + 1e-9) + F(1e-9) + F(2, 10**6), v
