@@ -849,3 +849,19 @@ def test_the_reach_is_rounded_up_and_by_micrometres_only() -> None:
         got, fv = terrain._up(float(v)), F(float(v))
         assert got >= fv, v
         assert got <= fv * F(1 + 1e-9) + F(1e-9) + F(2, 10**6), v
+
+
+@pytest.mark.parametrize("past", [0.5, -100.0])
+def test_a_forward_reach_short_of_or_just_past_the_waypoint_is_rounded_outwards(past: float) -> None:
+    """Mutants of the forward end's rounding for a reach that ends before the waypoint or less than
+    a metre past it (a switching point far before the waypoint: s_sw + W + N u_bar dt = 0.5 m or
+    -100 m): S_l's forward end lies at or past the reach's end, exactly (a shorter S_l leaves
+    positions unchecked), and within a centimetre of it (not on the waypoint's other side)."""
+    d = _two_level_legs()
+    lim, dt, n = d.limits, d.mpc.dt, d.mpc.horizon
+    sw = (-((lim.surge_max + lim.heave_max) * dt + n * lim.surge_max * dt) + past,)
+    fwd = terrain.reach(d, E_BAR, sw)[0][1]
+    assert (0 < fwd < 1) if past > 0 else (fwd < -90)
+    seg = terrain.leg_segments(d, E_BAR, sw)[0]
+    assert seg.b[1] == 1300 and seg.b[0] >= F(1600) + F(fwd)
+    assert float(seg.b[0]) < 1600.0 + fwd + 1e-2
