@@ -865,3 +865,15 @@ def test_a_forward_reach_short_of_or_just_past_the_waypoint_is_rounded_outwards(
     seg = terrain.leg_segments(d, E_BAR, sw)[0]
     assert seg.b[1] == 1300 and seg.b[0] >= F(1600) + F(fwd)
     assert float(seg.b[0]) < 1600.0 + fwd + 1e-2
+
+
+def test_the_segment_starts_its_entry_reach_before_the_leg() -> None:
+    """Mutant ``+_up(back / length)`` for ``-``: S_l begins back_l before the leg's start (the
+    vehicle enters a leg up to back_l behind its waypoint), at or before it exactly, within a
+    centimetre; not back_l after it (positions on the leg's first metres left unchecked)."""
+    d = _two_level_legs()
+    segs = terrain.leg_segments(d, E_BAR, (None,))
+    for seg, (back, _), x0 in zip(segs, terrain.reach(d, E_BAR, (None,)), (0.0, 1600.0), strict=True):
+        ux = 1.0 if seg.leg == 0 else 1000.0 / math.hypot(1000.0, 200.0)  # leg 1 climbs away
+        assert float(seg.a[0]) <= x0 - back * ux + 1e-9
+        assert float(seg.a[0]) > x0 - back * ux - 1e-2
