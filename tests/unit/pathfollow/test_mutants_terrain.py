@@ -877,3 +877,41 @@ def test_the_segment_starts_its_entry_reach_before_the_leg() -> None:
         ux = 1.0 if seg.leg == 0 else 1000.0 / math.hypot(1000.0, 200.0)  # leg 1 climbs away
         assert float(seg.a[0]) <= x0 - back * ux + 1e-9
         assert float(seg.a[0]) > x0 - back * ux - 1e-2
+
+
+@pytest.mark.parametrize(("r_d", "dt"), [(5.0, None), (95.0, None), (0.5, None), (5.0, 0.5)])
+def test_the_entry_reach_is_the_switching_window_or_the_arrival_radius(r_d: float, dt: float | None) -> None:
+    """Mutants of the reach (the window W = (u_bar + w_bar) dt, the previous pair's s_sw, e_bar,
+    the loop's R_d + v_max dt with v_max = hypot(u_bar, w_bar)): leg l > 0 is entered within
+    |s_sw(l-1)| + W + e_bar of its waypoint by the switching rule, or within R_d + v_max dt where
+    the loop's waypoint index moves on first, whichever is farther; leg 0 within W + e_bar of the
+    start. Ahead, leg l reaches s_sw(l) + W past its waypoint, the last leg (s_sw = 0) R_d + v_max dt
+    if that is farther (the loop ends the run there), and the predictions N u_bar dt more. A planned
+    s_sw > 0 counts as 0 (the window starts at the waypoint). At dt = 1/2 too (W is a distance)."""
+    d = load_design(str(PRESET)).replace("mission.arrival_radius", r_d)
+    if dt is not None:
+        d = d.replace("mpc.dt", dt)
+    lim, dt, n = d.limits, d.mpc.dt, d.mpc.horizon
+    w = (lim.surge_max + lim.heave_max) * dt
+    by_loop = r_d + math.hypot(lim.surge_max, lim.heave_max) * dt
+    legs = len(d.mission.waypoints)
+    sw = tuple(-10.0 * (j % 4 + 1) if j != 2 else 7.0 for j in range(legs - 1))  # -10, -20, +7, -40, ...
+    got = terrain.reach(d, E_BAR, sw)
+    s_sw = [min(0.0, s) for s in sw] + [0.0]
+    back = [w + E_BAR] + [max(abs(s) + w + E_BAR, by_loop) for s in s_sw[:-1]]
+    ahead = [s + w for s in s_sw[:-1]] + [max(w, by_loop)]
+    assert [b for b, _ in got] == pytest.approx(back, abs=1e-12)
+    assert [f for _, f in got] == pytest.approx([a + n * lim.surge_max * dt for a in ahead], abs=1e-12)
+
+
+def test_the_segments_lie_on_their_legs_lines() -> None:
+    """Mutants of S_l's ends (a sign in the z of an end): S_l is leg l's line extended, so both
+    its ends lie exactly on the line through the leg's waypoints (the climbing and diving legs of
+    the repaired preset; a level leg cannot tell a sign in z)."""
+    d = load_design(str(PRESET))
+    sw = terrain.switch_points(d, "structural")
+    assert sw is not None
+    for seg in terrain.leg_segments(d, E_BAR, sw):
+        p0, p1 = (F(seg.leg_from[0]), F(seg.leg_from[1])), (F(seg.leg_to[0]), F(seg.leg_to[1]))
+        for end in (seg.a, seg.b):
+            assert (p1[0] - p0[0]) * (end[1] - p0[1]) == (p1[1] - p0[1]) * (end[0] - p0[0]), seg.leg
