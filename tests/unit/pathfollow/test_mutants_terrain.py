@@ -384,3 +384,534 @@ def test_a_leg_inside_a_slanted_polygon_meets_the_solid() -> None:
         ((250.0, 1000.0), (300.0, 1000.0)),
     ]:
         assert d2(a, b) > 0, (a, b)  # outside, beside a side or level with the apex
+
+
+# --------------------------------------------------------------------------- the summary line
+# mutmut's "no tests" mutants of TerrainCondition.summary (the registry test that calls it is left
+# out of the group's fast selection): the line `check` prints for the condition. It must say why
+# a reading is inconclusive, and name the legs that are not clear, since a "fails" with its margin
+# alone does not tell which leg the repair has to lift.
+
+
+def _result(verdict: str, margin: float | None, **values: object):  # noqa: ANN202
+    from rnmpc_verify.theory.common import ReadingResult
+
+    return ReadingResult(verdict, dict(values), margin, {"kind": "closed_form"})
+
+
+def test_the_summary_gives_the_blocking_reason() -> None:
+    """An inconclusive reading (no reach claimed) is summarized by its reason, not by a rho and a
+    margin it does not have."""
+    res = _result("inconclusive", None, world="seamount", blocking="leg 0: why it is not bounded")
+    assert terrain.CONDITION.summary(res) == "inconclusive: leg 0: why it is not bounded"
+
+
+def test_the_summary_names_every_leg_that_is_not_clear() -> None:
+    """The legs blocked or undecided are listed in leg order, the clear ones not; rho and the
+    margin are printed (4 significant digits) beside the verdict."""
+    legs = [{"leg": 0, "status": "blocked"}, {"leg": 1, "status": "clear"}, {"leg": 2, "status": "undecided"}]
+    res = _result("fails", -12.3456, rho=65.8612, legs=legs)
+    assert terrain.CONDITION.summary(res) == "fails: rho = 65.86 m, margin -12.35 m; legs [0, 2] not clear"
+
+
+def test_the_summary_of_clear_legs_lists_none() -> None:
+    """Every leg clear: no list of legs, and no text after the margin; a reading without legs
+    (a hand-built one) is summarized the same way."""
+    legs = [{"leg": 0, "status": "clear"}, {"leg": 1, "status": "clear"}]
+    res = _result("holds", 3.25, rho=65.86, legs=legs)
+    assert terrain.CONDITION.summary(res) == "holds: rho = 65.86 m, margin 3.25 m"
+    assert terrain.CONDITION.summary(_result("holds", 1.0, rho=2.0)) == "holds: rho = 2 m, margin 1 m"
+
+
+def test_the_summary_of_the_repaired_and_the_paper_legs() -> None:
+    """The summaries of two real readings: the repaired legs hold with every leg clear; the
+    paper's legs fail on legs 0 and 2 (the seamount and the wreck)."""
+    d = load_design(str(PRESET))
+    ok = terrain.CONDITION.summary(terrain.evaluate(d, "structural"))
+    assert ok.startswith("holds: rho = ") and ok.endswith(" m") and "not clear" not in ok
+    bad = terrain.CONDITION.summary(
+        terrain.evaluate(d.replace("mission.waypoints", PAPER_LEGS), "structural")
+    )
+    assert bad.startswith("fails: rho = ") and bad.endswith("; legs [0, 2] not clear")
+
+
+# --------------------------------------------------------------------------- the plan's ceiling
+# mutmut's survivors in _ceiling, which lift_legs plans under: at every grid x the deepest z whose
+# point keeps rho from every seabed vertex and every polygon point. The worlds make_world builds
+# all have a 2 m grid and rho of tens of metres, where a ceiling that keeps too little room at a
+# few grid points is hidden by the lift's other points; here the ceiling is compared with its
+# definition on small hand-made grids (0.5 m steps, rho = 3 m, a multiple of the step).
+
+CEIL_RHO, CEIL_DX = 3.0, 0.5
+
+
+def _ceiling_reference(x, bed, polygons, rho: float):  # noqa: ANN001, ANN202
+    """The definition: every seabed vertex (x_v, z_v) within rho in x (h = |x - x_v| <= rho, the
+    point at exactly rho included: it keeps rho) lowers the ceiling at x to z_v - sqrt(rho^2 - h^2);
+    every point of a polygon's edges (sampled every 5 mm, ends included) likewise. Vertices past
+    the grid's ends do not exist (no wrap-around)."""
+    import numpy as np
+
+    c = np.full(len(x), np.inf)
+    for xv, zv in zip(x, bed, strict=True):
+        h = np.abs(x - xv)
+        m = h <= rho
+        c[m] = np.minimum(c[m], zv - np.sqrt(rho * rho - h[m] ** 2))
+    for p in polygons:
+        for i in range(len(p)):
+            n = int(np.hypot(*(p[i] - p[i - 1])) / 0.005) + 2
+            for px, pz in np.linspace(p[i - 1], p[i], n):
+                h = np.abs(x - px)
+                m = h <= rho
+                c[m] = np.minimum(c[m], pz - np.sqrt(rho * rho - h[m] ** 2))
+    return c
+
+
+def test_the_ceiling_keeps_rho_from_every_seabed_vertex() -> None:
+    """Mutants of the seabed circles (the offsets' count k = ceil(rho / dx), the last two offsets
+    dropped, the vertex at exactly rho left out, the grid's ends wrapped around or set to NaN):
+    the ceiling equals its definition at every grid x of a seabed with spikes at both ends and in
+    the middle. A spike at distance exactly rho keeps the ceiling at its own depth; the last
+    vertex is no neighbour of the first (np.roll wraps, the code fills the wrapped ends with inf)."""
+    import numpy as np
+
+    x = np.arange(0.0, 40.0 + 0.25, CEIL_DX)
+    bed = 1000.0 + 2.0 * np.sin(0.7 * x)
+    # z down: the spikes are shallower; the last one 5 m above the first, so that a wrapped
+    # neighbour (the last vertex 0.5 m "left" of the first grid x) would lower the ceiling there
+    bed[0], bed[40], bed[-1] = 975.0, 980.0, 970.0
+    got = terrain._ceiling(x, bed, (), CEIL_RHO, CEIL_DX)
+    want = _ceiling_reference(x, bed, (), CEIL_RHO)
+    assert np.all(np.isfinite(got))
+    assert np.array_equal(got, want), np.flatnonzero(got != want)
+    assert got[40 + 6] == got[40 - 6] == 980.0  # the middle spike, exactly rho away
+
+
+@pytest.mark.parametrize("shape", ["box", "thin triangle"])
+def test_the_ceiling_keeps_rho_from_every_polygon_edge(shape: str) -> None:
+    """Mutants of the polygon edges' sampling (the sample count from the wrong edge or vertex,
+    50 points, 1.5 m or 2 m apart, the vertex before the previous as an edge's start, the point
+    at exactly rho left out): the ceiling lies within 3 cm of its definition (edges sampled at
+    0.5 m: a sample within 0.26 m of every edge point, 3 - sqrt(9 - 0.26^2) < 1.2 cm lower
+    ceiling missed) and never deeper than 10 um past it, over a 60 m box (long edges: 120 samples)
+    and a thin triangle (a 60 m edge next to a 1 m one). The box's side is exactly rho from a grid
+    x: the ceiling there is the box's top."""
+    import numpy as np
+
+    x = np.arange(0.0, 80.0 + 0.25, CEIL_DX)
+    bed = np.full_like(x, 2000.0)  # far below: the polygon decides the ceiling near it
+    if shape == "box":
+        poly = np.array([[10.0, 900.0], [70.0, 900.0], [70.0, 950.0], [10.0, 950.0]])
+    else:
+        poly = np.array([[10.0, 900.0], [70.0, 900.0], [70.0, 901.0]])
+    got = terrain._ceiling(x, bed, (poly,), CEIL_RHO, CEIL_DX)
+    want = _ceiling_reference(x, bed, (poly,), CEIL_RHO)
+    assert np.all(got >= want - 1e-5), np.flatnonzero(got < want - 1e-5)
+    assert np.all(got <= want + 0.03), float(np.max(got - want))
+    assert got[14] == 900.0 and got[146] == 900.0  # x = 7 and 73: the sides exactly rho away
+
+
+# --------------------------------------------------------------------------- the plan's bounds
+# mutmut's survivors in lift_legs that change its answer only where a float lands exactly on a
+# bound (a grid x on a leg's end, need = 0, a ramp or stretch end exactly min_leg from a
+# waypoint). Each bound is the docstring's: "within rho + pad" blocks (a leg exactly rho + pad
+# away keeps it), a leg's ends are its points, and "within min_leg" is strictly closer.
+
+
+def _flat(start: list[float], wps: list[list[float]]):  # noqa: ANN001, ANN202
+    d = load_design(str(PRESET)).replace("world.name", "flat")  # seabed at 1450 m, grid x = 0, 2, 4, ...
+    return d.replace("mission.start", [*start, 0.0]).replace("mission.waypoints", wps)
+
+
+FLAT_CEILING = 1450.0 - (RHO + PAD)  # the flat world's ceiling at every grid x (h = 0 decides)
+
+
+def test_a_leg_exactly_rho_plus_pad_above_the_seabed_is_not_lifted() -> None:
+    """Mutant ``need >= 0``: a level leg at exactly the ceiling keeps rho + pad (a keep-out is
+    >=, as in the exact check), so the plan is the legs themselves, not a lift of 0 m (which
+    starts at the leg's start: no plan)."""
+    z = FLAT_CEILING
+    d = _flat([0.0, z], [[1600.0, z], [4000.0, z]])
+    assert terrain.lift_legs(d, RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD) == [(1600.0, z), (4000.0, z)]
+
+
+def test_a_leg_blocked_only_at_its_start_or_its_end_has_no_plan() -> None:
+    """Mutants ``x > x0`` and ``x < x1``: a leg's ends are points of the leg. A first leg that
+    starts 0.5 m too deep at a grid x and climbs away at once (every other grid x clear), or a
+    last leg that ends so, is blocked where no ramp can lift it (the ramp would start before the
+    leg's start, or end after its end): no plan, not the legs unlifted."""
+    deep = FLAT_CEILING + 0.5
+    first = _flat([100.0, deep], [[300.0, deep - 160.0], [2000.0, deep - 160.0]])
+    last = _flat([100.0, deep - 160.0], [[1800.0, deep - 160.0], [2000.0, deep]])
+    for d in (first, last):
+        assert terrain.lift_legs(d, RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD) is None
+
+
+def _one_leg(x1: float, x0: float = 0.0):  # noqa: ANN202
+    """The paper's leg 0 (level at z = 1300 m over the seamount), from x0 to x1 only."""
+    d = _paper().replace("mission.start", [x0, 1300.0, 0.0])
+    return d.replace("mission.waypoints", [[x1, 1300.0]])
+
+
+def test_a_lift_exactly_min_leg_from_a_waypoint_is_planned() -> None:
+    """Mutants of the min_leg bounds (``<`` for ``<=``: the ramp's start exactly min_leg after the
+    leg's start, the stretch's end exactly min_leg before the leg's end, the ramp back ending
+    exactly at the waypoint, or exactly min_leg before it): each is not *within* min_leg, so the
+    plan is made; where the ramp back ends exactly min_leg before the waypoint it gets its own
+    point there (the last stretch at the leg's depth is then exactly min_leg long). The leg's end
+    is moved onto the bound; the lift over the seamount does not depend on it."""
+    p = terrain.lift_legs(_paper(), RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert p is not None
+    (xa, _), _, _, (xb, _) = p[:4]
+    x0 = xa - 150.0
+    assert x0 + 150.0 == xa  # the tie is exact in floats
+    at_start = terrain.lift_legs(
+        _paper().replace("mission.start", [x0, 1300.0, 0.0]), RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD
+    )
+    assert at_start is not None and at_start[:4] == p[:4]
+    x1 = xb + 150.0
+    assert x1 - 150.0 == xb
+    at_end = terrain.lift_legs(_one_leg(x1), RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert at_end == [*p[:4], (x1, 1300.0)]  # (xb, 1300) kept: the ramp back ends before the waypoint
+    on_end = terrain.lift_legs(_one_leg(xb), RHO, 15.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert on_end == [*p[:3], (xb, 1300.0)]  # the ramp back ends at the waypoint itself
+    steep = terrain.lift_legs(_paper(), RHO, 45.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert steep is not None
+    xq = steep[2][0]
+    assert xq + 150.0 >= steep[3][0]  # the ramp back (106 m at 45 deg) is shorter than min_leg
+    stretch_end = terrain.lift_legs(_one_leg(xq + 150.0), RHO, 45.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert stretch_end == [*steep[:3], (xq + 150.0, 1300.0)]
+
+
+def test_a_stretch_that_ends_within_min_leg_of_the_waypoint_has_no_plan() -> None:
+    """Mutant ``xq - min_leg <= x1``: the stretch at the lift's height must end min_leg before the
+    leg's end (else the last piece, the ramp back, is shorter than min_leg). At 45 deg the ramp
+    back is 106 m long; a leg that ends where that ramp ends leaves 106 m < 150 m: no plan."""
+    steep = terrain.lift_legs(_paper(), RHO, 45.0, 150.0, (0.0, 0.0), pad=PAD)
+    assert steep is not None
+    xq, xb = steep[2][0], steep[3][0]
+    assert xb - xq < 150.0
+    assert terrain.lift_legs(_one_leg(xb), RHO, 45.0, 150.0, (0.0, 0.0), pad=PAD) is None
+
+
+# --------------------------------------------------------------------------- the reach's premises
+# mutmut's survivors in unbounded: where no reach is claimed.
+
+
+def test_a_switching_point_after_its_waypoint_counts_as_none() -> None:
+    """Mutant ``min(1.0, s)`` for ``min(0.0, s)``: s_sw <= 0 by definition (a switch is never
+    claimed past the waypoint, where the leg ends); a planned s = 5 m is read as s_sw = 0, so the
+    preset's R_d = 5 m exceeds |s_sw| = 0 m, and the reason says so (not |s_sw| = 1 m)."""
+    d = load_design(str(PRESET))
+    sw = terrain.switch_points(d, "structural")
+    assert sw is not None and d.mission.arrival_radius == 5.0
+    why = terrain.unbounded(d, E_BAR, (5.0, *sw[1:]))
+    assert why is not None and why.startswith("leg 0: the arrival radius R_d = 5 m exceeds |s_sw| = 0 m")
+
+
+def test_a_last_leg_exactly_as_long_as_its_entry_reach_is_not_bounded() -> None:
+    """Mutant ``length >= back + |s_sw|`` for ``length > ...``: a leg no longer than its entry
+    reach (here exactly as long, in floats) may be entered at its end, where the rule may skip
+    it: no reach is claimed. A leg a metre longer is bounded."""
+    d = load_design(str(PRESET))
+    wps = [list(p) for p in d.mission.waypoints]
+    sw = (*(-20.0 for _ in wps[:-1]), -20.0)
+    x, z = wps[-1]
+    back = terrain.reach(d.replace("mission.waypoints", [*wps, [x + 500.0, z]]), E_BAR, sw)[-1][0]
+    assert (x + back) - x == back  # the leg's length is exactly its entry reach
+    tie = d.replace("mission.waypoints", [*wps, [x + back, z]])
+    assert terrain.reach(tie, E_BAR, sw)[-1][0] == back
+    why = terrain.unbounded(tie, E_BAR, sw)
+    assert why is not None and why.startswith(f"leg {len(wps)} ") and "skip" in why, why
+    assert terrain.unbounded(d.replace("mission.waypoints", [*wps, [x + back + 1.0, z]]), E_BAR, sw) is None
+
+
+def test_no_leg_switch_plan_is_inconclusive_with_its_reason() -> None:
+    """Mutants of the first inconclusive branch (its reason's key and text, the verdict, the
+    values, the None margin, the evidence): a corridor of 3 m is empty once tightened (r_2 =
+    5.75 m), so the leg switch plans no switching points and nothing bounds the positions; the
+    reading is inconclusive, says why, claims no margin and gives no exact terms."""
+    d = load_design(str(PRESET)).replace("formulation.corridor", 3.0)
+    assert terrain.switch_points(d, "structural") is None
+    res = terrain.evaluate(d, "structural")
+    assert res.verdict == "inconclusive" and res.margin is None
+    assert res.values == {
+        "world": d.world.name,
+        "corridor": 3.0,
+        "margin_units": "m of clearance beyond rho",
+        "blocking": "no corridor, terminal set or leg switch to bound the positions by",
+    }
+    assert res.evidence == {"kind": "closed_form"}
+    assert terrain.exact_margins(d, "structural") is None
+
+
+# --------------------------------------------------------------------------- the solid's extent
+# mutmut's survivors in _in_solid: a segment that meets no boundary is in the solid or not by one
+# point. Beyond the grid the simulator's seabed is level at its end depths (np.interp clamps), not
+# the first or last edge extended; the flat world cannot tell the two apart, a sloped one can.
+
+
+def test_a_segment_under_the_level_seabed_past_the_grid_is_in_the_solid() -> None:
+    """Mutants of the grid-end tests of _in_solid: a seabed whose first and last edges climb
+    (z down) towards the middle; a segment wholly past either end of the grid, 20 m below the
+    level seabed there (and above where the end edge, extended, would be) meets no boundary and
+    lies in the solid: D = 0. 20 m above the level seabed it is 20 m clear."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    world = World("slopes", np.array([0.0, 100.0, 200.0, 300.0]), np.array([1400.0, 1300.0, 1300.0, 1400.0]))
+
+    def d2(x0: float, x1: float, z: float) -> F:
+        s = terrain.Segment(0, (F(x0), F(z)), (F(x1), F(z)), (x0, z), (x1, z))
+        return terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0]
+
+    assert d2(-100.0, -60.0, 1420.0) == 0  # before the grid: the extended edge is at 1500..1460
+    assert d2(360.0, 400.0, 1420.0) == 0  # after it: likewise
+    assert d2(-100.0, -60.0, 1380.0) == 20**2
+    assert d2(360.0, 400.0, 1380.0) == 20**2
+
+
+def test_a_design_without_a_corridor_reads_the_derived_one() -> None:
+    """Mutant ``corridor(design, None)``: a design that sets no corridor has e_bar derived from
+    its terminal set (the smallest corridor that holds T in X_{N-1}); the reach and rho are built
+    on that e_bar, not on NaN (which would bound nothing)."""
+    from rnmpc_verify.pathfollow.conditions import corridor, terminal
+
+    d = load_design(str(PRESET)).replace("formulation.corridor", None)
+    e_bar = corridor(d, terminal(d).ingredients)
+    assert math.isfinite(e_bar) and e_bar > 0
+    res = terrain.evaluate(d, "structural")
+    assert res.values["corridor"] == e_bar and res.verdict == "holds"
+    assert all(leg["status"] == "clear" for leg in res.values["legs"])
+
+
+def test_a_segment_under_the_seabed_in_its_first_or_last_interval_is_in_the_solid() -> None:
+    """Mutants of the interval _in_solid interpolates in (the first interval's index raised to 1,
+    the last's lowered to len - 3): the seabed under a point between two grid x is the edge
+    between them. A seabed whose first and last edges climb (z down) towards the ends and is level
+    between; a short segment 20 m under the seabed in the first or the last interval (above where
+    the level edge next to it would put the seabed) lies in the solid, D = 0; 20 m above it, clear."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    world = World("ends", np.array([0.0, 100.0, 200.0, 300.0]), np.array([1200.0, 1300.0, 1300.0, 1200.0]))
+
+    def d2(x0: float, z0: float) -> F:
+        a, b = (x0, z0), (x0 + 2.0, z0 + 2.0)  # parallel to the first edge
+        if x0 > 150.0:
+            b = (x0 + 2.0, z0 - 2.0)  # parallel to the last edge
+        s = terrain.Segment(0, (F(a[0]), F(a[1])), (F(b[0]), F(b[1])), a, b)
+        return terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0]
+
+    assert d2(50.0, 1270.0) == 0  # the seabed at x = 50 is at 1250
+    assert d2(248.0, 1272.0) == 0  # and at x = 248, 1252
+    assert d2(50.0, 1230.0) == 200  # (20 / sqrt 2)^2: the edge's distance
+    assert d2(248.0, 1232.0) == 200
+
+
+def test_a_polygon_vertex_near_a_segment_is_at_its_distance_not_met() -> None:
+    """Mutant ``d4 == 1`` for ``d4 == 0`` (the collinear-end test of the segments' meeting): a
+    segment meets an edge at the edge's end only where that end is collinear with it (cross
+    product 0) and on it. A triangle's vertex inside the segment's bounding box with cross product
+    exactly 1 lies 1/sqrt(32) m off the segment (0, 1000) -> (4, 1004): D^2 = 1/32, not 0."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    flat = flat_world(depth=1450.0)
+    tri = np.array([[2.0, 1002.25], [2.0, 1010.0], [3.0, 1010.0]])  # below the segment's line (z down)
+    world = World("vertex", flat.seabed_x, flat.seabed_z, polygons=(tri,))
+    s = terrain.Segment(0, (F(0), F(1000)), (F(4), F(1004)), (0.0, 1000.0), (4.0, 1004.0))
+    cl = terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world)
+    assert cl.squared[0] == F(1, 32)
+    assert cl.where[0] == (2.0, 1002.25)
+
+
+@pytest.mark.parametrize("clockwise", [False, True])
+def test_a_segment_that_crosses_an_edge_near_its_end_meets_it(clockwise: bool) -> None:
+    """Mutants of the proper-crossing test (a sign compared with 1 instead of 0): two segments
+    cross where each one's ends lie strictly on either side of the other's line, however close to
+    it (cross products of 0.5 m^2 here). A segment from above a 2 m box (outside: the start is no
+    point of the solid) down into it, its start or its end 0.25 m from the box's top, or passing
+    0.25 m from the top edge's start or end, meets the box: D = 0 (its start's distance, 1/16 m^2,
+    would be a clearance through the solid). Both orientations of the box's vertices."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    flat = flat_world(depth=1450.0)
+    box = np.array([[100.0, 1000.0], [102.0, 1000.0], [102.0, 1002.0], [100.0, 1002.0]])
+    world = World("box", flat.seabed_x, flat.seabed_z, polygons=(box[::-1] if clockwise else box,))
+    for a, b in [
+        ((101.0, 999.75), (101.0, 1001.0)),  # the start 0.25 m above the top
+        ((101.0, 998.0), (101.0, 1000.25)),  # the end 0.25 m below it
+        ((100.25, 999.0), (100.25, 1001.0)),  # 0.25 m from the top edge's one end
+        ((101.75, 999.0), (101.75, 1001.0)),  # and from its other end
+    ]:
+        s = terrain.Segment(0, (F(a[0]), F(a[1])), (F(b[0]), F(b[1])), a, b)
+        assert terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0] == 0, (a, b)
+
+
+@pytest.mark.parametrize(
+    ("seg", "edge"),
+    [
+        (((10.0, 5.0), (20.0, 5.0)), ((30.0, 5.0), (40.0, 5.0))),  # level, the edge ahead
+        (((30.0, 5.0), (40.0, 5.0)), ((10.0, 5.0), (20.0, 5.0))),  # level, the edge behind
+        (((20.0, 5.0), (10.0, 5.0)), ((40.0, 5.0), (30.0, 5.0))),  # the same, both reversed
+        (((5.0, 1000.0), (5.0, 1010.0)), ((5.0, 1020.0), (5.0, 1030.0))),  # vertical
+        (((5.0, 1030.0), (5.0, 1020.0)), ((5.0, 1010.0), (5.0, 1000.0))),
+        (((0.0, 1000.0), (10.0, 1010.0)), ((20.0, 1020.0), (30.0, 1030.0))),  # diagonal
+        (((30.0, 1030.0), (20.0, 1020.0)), ((10.0, 1010.0), (0.0, 1000.0))),
+        (((1000.0, 1010.0), (1010.0, 1000.0)), ((1020.0, 990.0), (1030.0, 980.0))),  # the other diagonal
+        (((30.0, 35.0), (40.0, 35.0)), ((10.0, 35.0), (20.0, 35.0))),  # z = 35 within the x-ranges
+        (((10.0, 35.0), (20.0, 35.0)), ((30.0, 35.0), (40.0, 35.0))),
+    ],
+)
+def test_a_collinear_edge_past_a_segments_end_is_at_the_gap(seg, edge) -> None:  # noqa: ANN001
+    """Mutants of the collinear test ``on`` (a bound from the other coordinate or a missing one,
+    a strict bound): a segment and an edge on one line meet only where one's end lies within the
+    other's extent in both x and z. Collinear with a 10 m (or 10 sqrt 2 m) gap between them they do
+    not meet: D^2 is the gap's square, in every direction and order of the ends, at small and large
+    coordinates (so that a bound read from the other coordinate lands on the wrong side)."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    (c, d) = edge
+    # a thin parallelogram on the edge, on the side away from the segment's other points
+    off = np.array([d[1] - c[1], c[0] - d[0]]) / math.dist(c, d) * 0.5
+    poly = np.array([c, d, np.array(d) + off, np.array(c) + off])
+    flat = flat_world(depth=1450.0)
+    world = World("collinear", flat.seabed_x, flat.seabed_z, polygons=(poly,))
+    (a, b) = seg
+    s = terrain.Segment(0, (F(a[0]), F(a[1])), (F(b[0]), F(b[1])), a, b)
+    gap = min(math.dist(p, q) for p in (a, b) for q in (c, d))
+    got = terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0]
+    assert got > 0 and abs(float(got) - gap**2) < 1e-9, (float(got), gap**2)
+
+
+@pytest.mark.parametrize("below", [True, False])
+@pytest.mark.parametrize("near_first", [True, False])
+def test_a_segment_end_in_an_edges_box_but_off_its_line_does_not_meet_it(
+    below: bool, near_first: bool
+) -> None:
+    """Mutants of the collinear clauses' first test (``d != 0`` or ``d == 1`` for ``d == 0``): a
+    segment's end lies on an edge only where it is collinear with it (cross product 0) and within
+    its extent; an end within the extent of the diagonal edge (0, 1000) -> (4, 1004) but 1/sqrt(32)
+    m off it (cross product -1 or 1), of a triangle on the edge's other side, is at D^2 = 1/32."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    if below:  # the triangle under the diagonal (z down); the end above it, cross product -1
+        tri, near, far = [[0.0, 1000.0], [4.0, 1004.0], [0.0, 1004.0]], (2.0, 1001.75), (2.0, 990.0)
+    else:  # the triangle above it; the end under it, cross product 1
+        tri, near, far = [[0.0, 1000.0], [4.0, 1004.0], [4.0, 1000.0]], (2.0, 1002.25), (2.0, 1010.0)
+    flat = flat_world(depth=1450.0)
+    world = World("edge", flat.seabed_x, flat.seabed_z, polygons=(np.array(tri),))
+    a, b = (near, far) if near_first else (far, near)
+    s = terrain.Segment(0, (F(a[0]), F(a[1])), (F(b[0]), F(b[1])), a, b)
+    assert terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0] == F(1, 32)
+
+
+def test_a_polygon_with_a_repeated_vertex_is_measured_as_without_it() -> None:
+    """Mutants of the point-to-segment distance on a degenerate segment (den = 0: divided by it,
+    or Fraction(None)): a polygon given with a vertex repeated has an edge of length 0, whose
+    distance is the distance to that vertex; the clearance is the same as without the repeat."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    flat = flat_world(depth=1450.0)
+    box = [[100.0, 1000.0], [200.0, 1000.0], [200.0, 1100.0], [100.0, 1100.0]]
+    s = terrain.Segment(0, (F(0), F(950)), (F(50), F(950)), (0.0, 950.0), (50.0, 950.0))
+    got = []
+    for poly in (box, [box[0], *box]):
+        world = World("box", flat.seabed_x, flat.seabed_z, polygons=(np.array(poly),))
+        got.append(terrain.clearance(load_design(str(PRESET)), [s], E_BAR, world).squared[0])
+    assert got[0] == got[1] == 50**2 + 50**2  # to the box's corner (100, 1000)
+
+
+def test_the_reach_is_rounded_up_and_by_micrometres_only() -> None:
+    """Mutants of the reach's rounding (_up: the 1e-6 added made 1e-7, the factor or the offset
+    changed): S_l's ends are the reach rounded to a rational with a small denominator, and only
+    ever up (a shorter S_l would leave positions the vehicle takes unchecked), by at most the
+    rounding's 1e-6 plus 1e-6 and 1e-9 relative (a longer S_l only claims more than it needs)."""
+    import numpy as np
+
+    rng = np.random.default_rng(20261221)
+    # 3e-7 .. 4.9e-7 (and as far past 1 or short of 2): the nearest rational of denominator <= 10^6
+    # is 0/1 (1/1, 2/1), up to 5e-7 below v, which the 1e-6 added must cover
+    edge = [3e-7, 4e-7, 4.9e-7, 1 + 4e-7, 2 - 4.9e-7]
+    for v in [0.0, 1e-9, 0.1, 1 / 3, 0.5, 1.0, math.pi / 4, *edge, *rng.uniform(0.0, 2.0, 4000)]:
+        got, fv = terrain._up(float(v)), F(float(v))
+        assert got >= fv, v
+        assert got <= fv * F(1 + 1e-9) + F(1e-9) + F(2, 10**6), v
+
+
+@pytest.mark.parametrize("past", [0.5, -100.0])
+def test_a_forward_reach_short_of_or_just_past_the_waypoint_is_rounded_outwards(past: float) -> None:
+    """Mutants of the forward end's rounding for a reach that ends before the waypoint or less than
+    a metre past it (a switching point far before the waypoint: s_sw + W + N u_bar dt = 0.5 m or
+    -100 m): S_l's forward end lies at or past the reach's end, exactly (a shorter S_l leaves
+    positions unchecked), and within a centimetre of it (not on the waypoint's other side)."""
+    d = _two_level_legs()
+    lim, dt, n = d.limits, d.mpc.dt, d.mpc.horizon
+    sw = (-((lim.surge_max + lim.heave_max) * dt + n * lim.surge_max * dt) + past,)
+    fwd = terrain.reach(d, E_BAR, sw)[0][1]
+    assert (0 < fwd < 1) if past > 0 else (fwd < -90)
+    seg = terrain.leg_segments(d, E_BAR, sw)[0]
+    assert seg.b[1] == 1300 and seg.b[0] >= F(1600) + F(fwd)
+    assert float(seg.b[0]) < 1600.0 + fwd + 1e-2
+
+
+def test_the_segment_starts_its_entry_reach_before_the_leg() -> None:
+    """Mutant ``+_up(back / length)`` for ``-``: S_l begins back_l before the leg's start (the
+    vehicle enters a leg up to back_l behind its waypoint), at or before it exactly, within a
+    centimetre; not back_l after it (positions on the leg's first metres left unchecked)."""
+    d = _two_level_legs()
+    segs = terrain.leg_segments(d, E_BAR, (None,))
+    for seg, (back, _), x0 in zip(segs, terrain.reach(d, E_BAR, (None,)), (0.0, 1600.0), strict=True):
+        ux = 1.0 if seg.leg == 0 else 1000.0 / math.hypot(1000.0, 200.0)  # leg 1 climbs away
+        assert float(seg.a[0]) <= x0 - back * ux + 1e-9
+        assert float(seg.a[0]) > x0 - back * ux - 1e-2
+
+
+@pytest.mark.parametrize(("r_d", "dt"), [(5.0, None), (95.0, None), (0.5, None), (5.0, 0.5)])
+def test_the_entry_reach_is_the_switching_window_or_the_arrival_radius(r_d: float, dt: float | None) -> None:
+    """Mutants of the reach (the window W = (u_bar + w_bar) dt, the previous pair's s_sw, e_bar,
+    the loop's R_d + v_max dt with v_max = hypot(u_bar, w_bar)): leg l > 0 is entered within
+    |s_sw(l-1)| + W + e_bar of its waypoint by the switching rule, or within R_d + v_max dt where
+    the loop's waypoint index moves on first, whichever is farther; leg 0 within W + e_bar of the
+    start. Ahead, leg l reaches s_sw(l) + W past its waypoint, the last leg (s_sw = 0) R_d + v_max dt
+    if that is farther (the loop ends the run there), and the predictions N u_bar dt more. A planned
+    s_sw > 0 counts as 0 (the window starts at the waypoint). At dt = 1/2 too (W is a distance)."""
+    d = load_design(str(PRESET)).replace("mission.arrival_radius", r_d)
+    if dt is not None:
+        d = d.replace("mpc.dt", dt)
+    lim, dt, n = d.limits, d.mpc.dt, d.mpc.horizon
+    w = (lim.surge_max + lim.heave_max) * dt
+    by_loop = r_d + math.hypot(lim.surge_max, lim.heave_max) * dt
+    legs = len(d.mission.waypoints)
+    sw = tuple(-10.0 * (j % 4 + 1) if j != 2 else 7.0 for j in range(legs - 1))  # -10, -20, +7, -40, ...
+    got = terrain.reach(d, E_BAR, sw)
+    s_sw = [min(0.0, s) for s in sw] + [0.0]
+    back = [w + E_BAR] + [max(abs(s) + w + E_BAR, by_loop) for s in s_sw[:-1]]
+    ahead = [s + w for s in s_sw[:-1]] + [max(w, by_loop)]
+    assert [b for b, _ in got] == pytest.approx(back, abs=1e-12)
+    assert [f for _, f in got] == pytest.approx([a + n * lim.surge_max * dt for a in ahead], abs=1e-12)
+
+
+def test_the_segments_lie_on_their_legs_lines() -> None:
+    """Mutants of S_l's ends (a sign in the z of an end): S_l is leg l's line extended, so both
+    its ends lie exactly on the line through the leg's waypoints (the climbing and diving legs of
+    the repaired preset; a level leg cannot tell a sign in z)."""
+    d = load_design(str(PRESET))
+    sw = terrain.switch_points(d, "structural")
+    assert sw is not None
+    for seg in terrain.leg_segments(d, E_BAR, sw):
+        p0, p1 = (F(seg.leg_from[0]), F(seg.leg_from[1])), (F(seg.leg_to[0]), F(seg.leg_to[1]))
+        for end in (seg.a, seg.b):
+            assert (p1[0] - p0[0]) * (end[1] - p0[1]) == (p1[1] - p0[1]) * (end[0] - p0[0]), seg.leg
