@@ -4,8 +4,8 @@ Mutated honest check documents (the strategy of ``tests/unit/kernel/test_fuzz.py
 mutations of the preset's document at random places) are re-checked by the kernel, in chunks of
 hypothesis examples with one seed each, so a run stopped by ``--minutes`` still reports what it
 did. Printed and written to ``--out`` (JSON): the number of documents, the exit-code histogram
-(0, 1, 2; an internal error counts as 3 and a document still running after ``--guard`` seconds as
-"hang", each with its mutation and the document saved beside ``--out``), and the largest wall and
+(0, 1, 2; an internal error counts as 3 and a document still running after ``--guard`` seconds of
+CPU as "hang", each with its mutation and the document saved beside ``--out``), and the largest wall and
 CPU time one document took, with the load average.
 
 The property (0, 1 or 2 only, never 3, no hang) is the nightly test
@@ -35,7 +35,7 @@ def main() -> int:
     ap.add_argument("--n", type=int, default=10_000, help="documents to re-check")
     ap.add_argument("--chunk", type=int, default=250, help="documents per hypothesis run (one seed each)")
     ap.add_argument("--minutes", type=float, default=None, help="stop after this long (a partial count)")
-    ap.add_argument("--guard", type=float, default=120.0, help="hang guard per document [s]")
+    ap.add_argument("--guard", type=float, default=120.0, help="hang guard per document [s of CPU]")
     ap.add_argument(
         "--first-chunk",
         type=int,
@@ -64,11 +64,11 @@ def main() -> int:
     t_start = time.monotonic()
     slow = [HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.function_scoped_fixture]
 
-    rerun: list[dict[str, Any]] = []
-
     def _run(doc: Any) -> tuple[int | str, str]:
         try:
-            with hang_guard(a.guard):
+            # CPU time, not wall time: at nice 19 on a loaded machine a document that needs 0.7 s
+            # of CPU took 60 s of wall time and was reported as a hang (it re-checks in 0.97 s)
+            with hang_guard(a.guard, cpu=True):
                 return _exit_code(doc), ""
         except AssertionError as e:  # the guard: a hang
             return "hang", str(e)
@@ -82,13 +82,6 @@ def main() -> int:
         w0, c0 = time.perf_counter(), time.process_time()
         rc, why = _run(doc)
         wall, cpu = time.perf_counter() - w0, time.process_time() - c0
-        if rc == "hang":
-            # the guard is wall time: a document starved of CPU (nice 19 beside other work) reaches
-            # it too, so it is re-checked once on its own; a hang is a document that reaches it again
-            first = {"mutation": what, "wall_s": round(wall, 3), "cpu_s": round(cpu, 3)}
-            rc, why = _run(doc)
-            if rc != "hang":
-                rerun.append({**first, "rerun_exit": rc})
         counts[rc] += 1
         if wall > worst["wall_s"]:
             worst.update(wall_s=wall, cpu_s=cpu, mutation=what)
@@ -111,13 +104,13 @@ def main() -> int:
         )(given(data=st.data())(one))
         seed(chunk)(run)()
         chunk += 1
-        _write(a.out, counts, worst, findings, t_start, chunk, rerun)
-    res = _write(a.out, counts, worst, findings, t_start, chunk, rerun)
+        _write(a.out, counts, worst, findings, t_start, chunk)
+    res = _write(a.out, counts, worst, findings, t_start, chunk)
     print(json.dumps(res, indent=1))
     return 0 if set(counts) <= {0, 1, 2} and res["documents"] >= a.n else 1
 
 
-def _write(out: Path, counts, worst, findings, t_start: float, chunks: int, rerun: list) -> dict:  # noqa: ANN001
+def _write(out: Path, counts, worst, findings, t_start: float, chunks: int) -> dict:  # noqa: ANN001
     n = sum(counts.values())
     wall = time.monotonic() - t_start
     res = {
@@ -127,8 +120,6 @@ def _write(out: Path, counts, worst, findings, t_start: float, chunks: int, reru
         "max_cpu_s_per_document": round(worst.get("cpu_s_max", 0.0), 3),
         "slowest_mutation": worst["mutation"],
         "findings": findings,
-        # guard hits that were not hangs: the document finished when re-checked on its own
-        "guard_reruns": rerun,
         "chunks": chunks,  # the next chunk's seed: chunks first_chunk..chunks-1 were run
         "wall_s": round(wall, 1),
         "documents_per_wall_minute": round(60 * n / wall, 1) if wall else None,

@@ -146,7 +146,7 @@ def _exit_code(doc: Any) -> int:
 
 def _fuzz(honest: dict, data: st.DataObject, counts: collections.Counter) -> None:
     doc, what = data.draw(mutated(honest), label="mutation")
-    with hang_guard(120):
+    with hang_guard(120, cpu=True):
         rc = _exit_code(doc)
     counts[rc] += 1
     assert rc in (0, 1, 2), what
@@ -293,7 +293,7 @@ def _run_trees(n: int) -> collections.Counter:
     @settings(max_examples=n, deadline=None, suppress_health_check=_SLOW)
     @given(text=TREES)
     def run(text: str) -> None:
-        with hang_guard(60):
+        with hang_guard(60, cpu=True):
             rc = _tree_exit(text)
         counts[rc] += 1
         assert rc in (0, 1, 2)

@@ -24,20 +24,23 @@ X = "Symbol('x', real=True)"
 
 
 @contextlib.contextmanager
-def hang_guard(seconds: float = 60.0) -> Iterator[None]:
+def hang_guard(seconds: float = 60.0, cpu: bool = False) -> Iterator[None]:
     """Fail (never wait forever) when the body runs past ``seconds``: a guard against a hang,
-    far above what the body needs, never a timing assertion."""
+    far above what the body needs, never a timing assertion. ``cpu``: count the process's CPU
+    time, not wall time (an in-process re-check that cannot block: a loaded machine, or a run at
+    nice 19, stretches its wall time but not its CPU time; a loop is caught either way)."""
 
     def expired(*_: Any) -> None:
-        raise AssertionError(f"still running after {seconds} s: a hang")
+        raise AssertionError(f"still running after {seconds} s{' of CPU' if cpu else ''}: a hang")
 
-    old = signal.signal(signal.SIGALRM, expired)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
+    sig, timer = (signal.SIGPROF, signal.ITIMER_PROF) if cpu else (signal.SIGALRM, signal.ITIMER_REAL)
+    old = signal.signal(sig, expired)
+    signal.setitimer(timer, seconds)
     try:
         yield
     finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
+        signal.setitimer(timer, 0)
+        signal.signal(sig, old)
 
 
 def _standalone(variables: list[str], box: list[list[str]], objective: str) -> dict[str, Any]:
@@ -460,3 +463,15 @@ def test_many_leaves_at_high_precision_are_refused_before_any_is_checked(doc: di
     with hang_guard(120):
         rc, _, err = recheck_main(doc, tmp_path)
     assert rc == 2 and "units of enclosure work" in err, err
+
+
+def test_the_cpu_hang_guard_counts_cpu_time_not_the_clock() -> None:
+    """The fuzz's guard (cpu=True): a body that waits without computing (a starved process, here
+    a sleep) is not a hang; a body that computes for ever is caught."""
+    import time
+
+    with hang_guard(0.2, cpu=True):
+        time.sleep(0.5)
+    with pytest.raises(AssertionError, match="s of CPU: a hang"), hang_guard(0.2, cpu=True):
+        while True:
+            pass
