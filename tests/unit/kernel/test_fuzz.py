@@ -257,8 +257,15 @@ def _tree_exit(text: str) -> int:
     except CertificateError:
         return 2
     point = [Fraction(-1, 3), Fraction(2**2000 + 1, 2**1999)]
-    exact_value(t, dict(zip(NAMES, point, strict=True)))
-    sign_at(t, list(NAMES), point)
+    # a tree undefined at the point (0^-1: a division by zero) is the kernel's refusal, Undefined
+    try:
+        exact_value(t, dict(zip(NAMES, point, strict=True)))
+    except Undefined:
+        pass
+    try:
+        sign_at(t, list(NAMES), point)
+    except Undefined:
+        pass
     old = ctx.prec
     try:
         for prec in (53, 1024):
