@@ -33,7 +33,15 @@ def interrupted_and_resumed(short_toml, tmp_path_factory):
     out = tmp_path_factory.mktemp("camp") / "c"
     args = ["campaign", str(short_toml), "--scenarios", str(N), "--seed", "11", "--controller", "dva",
             "--workers", "2", "--falsify", "0", "-o", str(out)]
-    proc = subprocess.Popen(_cli(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # a terminal's Ctrl-C: SIGINT at its default in the child, even where this run inherited it
+    # ignored (a suite started in the background, `nohup ... &`, has SIGINT set to SIG_IGN)
+    proc = subprocess.Popen(
+        _cli(*args),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
         if list((out / "rows").glob("part-*.parquet")):
@@ -148,10 +156,12 @@ def test_a_ctrl_c_during_the_final_write_waits_for_it():
     from rnmpc_verify.campaign import runner
 
     done = []
+    # the handler the run started with is restored (SIG_IGN where the suite runs in the background)
+    before = signal.getsignal(signal.SIGINT)
     with pytest.raises(KeyboardInterrupt):
         with runner._sigint_deferred():
             os.kill(os.getpid(), signal.SIGINT)
             time.sleep(0.05)
             done.append("written")
     assert done == ["written"]
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before
