@@ -229,10 +229,22 @@ def _intersect(a: Pt, b: Pt, c: Pt, d: Pt) -> bool:
     )
 
 
+def _meeting_point(a: Pt, b: Pt, c: Pt, d: Pt) -> Pt:
+    """A point of both ab and cd, which meet (:func:`_intersect`): an end that lies on the other
+    segment, else the crossing, at t = d1 / (d1 - d2) along ab (d1, d2 of opposite signs)."""
+    for q, p, r in ((a, c, d), (b, c, d), (c, a, b), (d, a, b)):
+        if _point_seg(q, p, r)[0] == 0:
+            return q
+    d1, d2 = _cross(c, d, a), _cross(c, d, b)
+    t = d1 / (d1 - d2)
+    return (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]))
+
+
 def _seg_seg(a: Pt, b: Pt, c: Pt, d: Pt) -> tuple[Fraction, Pt]:
-    """Squared distance of segments ab and cd (0 where they meet), and the nearest point on cd."""
+    """Squared distance of segments ab and cd (0 where they meet), and the nearest point on cd
+    (where they meet: a point of both; it was c, an end of cd, wherever the two met)."""
     if _intersect(a, b, c, d):
-        return Fraction(0), c
+        return Fraction(0), _meeting_point(a, b, c, d)
     cands = [_point_seg(a, c, d), _point_seg(b, c, d)]
     for q in (c, d):
         s, _ = _point_seg(q, a, b)

@@ -915,3 +915,23 @@ def test_the_segments_lie_on_their_legs_lines() -> None:
         p0, p1 = (F(seg.leg_from[0]), F(seg.leg_from[1])), (F(seg.leg_to[0]), F(seg.leg_to[1]))
         for end in (seg.a, seg.b):
             assert (p1[0] - p0[0]) * (end[1] - p0[1]) == (p1[1] - p0[1]) * (end[0] - p0[0]), seg.leg
+
+
+def test_where_two_segments_meet_the_nearest_point_is_on_both() -> None:
+    """_seg_seg's point is the nearest point of the solid's edge cd (the repair prints it as
+    nearest_solid); where the segments meet, that is a point of both, not cd's first end."""
+    from fractions import Fraction as F
+
+    from rnmpc_verify.pathfollow.terrain import _seg_seg
+
+    def pt(x: float, z: float) -> tuple[F, F]:
+        return (F(x), F(z))
+
+    # a proper crossing: the crossing point
+    assert _seg_seg(pt(0, 0), pt(2, 2), pt(0, 2), pt(2, 0)) == (0, pt(1, 1))
+    assert _seg_seg(pt(0, 0), pt(3, 1), pt(1, -1), pt(1, 5)) == (0, (F(1), F(1, 3)))
+    # an end of ab on cd: that end; an end of cd on ab: that end
+    assert _seg_seg(pt(1, 0), pt(1, -3), pt(0, 0), pt(2, 0)) == (0, pt(1, 0))
+    assert _seg_seg(pt(0, 0), pt(2, 0), pt(1, 0), pt(1, 5)) == (0, pt(1, 0))
+    # apart: the distance and the nearest point on cd, as before
+    assert _seg_seg(pt(0, 0), pt(2, 0), pt(1, 1), pt(1, 5)) == (1, pt(1, 1))
