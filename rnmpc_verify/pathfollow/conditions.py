@@ -602,7 +602,7 @@ class IssCondition(PathFollowingCondition):
             return text
         if e_d > e_bar:
             return (
-                f"{text}; the decrease Delta J <= -L + sigma makes J fall only where |e| > {num(e_d)} m, "
+                f"{text}; the decrease Delta J <= -L + sigma proves J falls only where |e| > {num(e_d)} m, "
                 f"outside e_bar = {num(e_bar)} m: no approach to the path inside the corridor is proved"
             )
         return f"{text}; J falls wherever |e| > {num(e_d)} m (inside e_bar = {num(e_bar)} m)"
