@@ -333,11 +333,9 @@ def _row_bad(r: Mapping[str, Any]) -> bool:
     return bool(r.get("error")) or bool(row_violations(r)[0])
 
 
-def _f(v: Any) -> float:
-    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else math.nan
-
-
 def _least(rows: list[dict], col: str, fmt: str) -> str:
+    from .cli import _f  # a row's number, NaN where the row has none (the monitor's reading)
+
     v = [_f(r.get(col)) for r in rows]
     v = [x for x in v if math.isfinite(x)]
     if not v:
