@@ -6,7 +6,9 @@ Each group of ``groups.toml`` runs on a scratch copy of the work tree (tracked a
 not ignored, files), with ``[tool.mutmut]`` of pyproject.toml narrowed to the group's modules
 and targeted tests, so a mutant runs in seconds. The score of a group is
 (killed + timed out) / (mutants checked - those recorded as equivalent in ``equivalent.md``)
-(``--minutes`` stops a group early: its unchecked mutants are reported, not scored); a mutant
+(``--minutes`` stops a group early: its unchecked mutants are reported, not scored;
+``--sample N`` checks a seeded random sample of N of the group's mutants, and the score is then an
+estimate with its 95 % Wilson interval, for groups whose tests are too slow to run every mutant); a mutant
 that survives and is not recorded there is a finding: kill it with a test that says why it is
 wrong, or record why it is equivalent.
 """
@@ -15,7 +17,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
+import random
 import re
 import shutil
 import signal
@@ -84,24 +88,31 @@ STATUSES = ("killed", "timeout", "survived", "no tests", "not checked", "suspici
 
 
 def run_group(
-    name: str, spec: dict, work: Path, children: int, minutes: float | None, rescore: bool = False
+    name: str,
+    spec: dict,
+    work: Path,
+    children: int,
+    minutes: float | None,
+    rescore: bool = False,
+    sample: tuple[int, int] | None = None,
 ) -> dict:
     dest = work / name
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the copy, not the tree
     exe = Path(sys.executable).with_name("mutmut")
     if not rescore:
-        _mutate(dest, spec, env, exe, children, minutes)
+        _mutate(dest, spec, env, exe, children, minutes, sample)
     return _score(name, spec, dest, env, exe)
 
 
-def _mutate(dest: Path, spec: dict, env: dict, exe: Path, children: int, minutes: float | None) -> None:
-    shutil.rmtree(dest, ignore_errors=True)
-    dest.mkdir(parents=True)
-    _copy_tree(dest)
-    _narrow(dest / "pyproject.toml", spec["mutate"], spec["tests"])
-    with open(dest / "mutmut.log", "w") as log:
+# no mutant has this name: `mutmut run` with it generates the mutants and runs the clean tests
+# (mutmut's per-function test selection) and checks none
+NO_MUTANT = "rnmpc_verify.__no_such_function__mutmut_0"
+
+
+def _mutmut(dest: Path, env: dict, exe: Path, args: list[str], log_name: str, minutes: float | None) -> None:
+    with open(dest / log_name, "w") as log:
         proc = subprocess.Popen(
-            ["nice", "-n", "10", str(exe), "run", "--max-children", str(children)],
+            ["nice", "-n", "10", str(exe), "run", *args],
             cwd=dest,
             env=env,
             stdout=log,
@@ -115,11 +126,56 @@ def _mutate(dest: Path, spec: dict, env: dict, exe: Path, children: int, minutes
             proc.wait()
 
 
-def _score(name: str, spec: dict, dest: Path, env: dict, exe: Path) -> dict:
+def sample_names(names: list[str], n: int, seed: int) -> list[str]:
+    """A seeded sample of ``n`` mutant names: the same names for the same mutants and seed."""
+    return sorted(random.Random(seed).sample(sorted(names), min(n, len(names))))
+
+
+def _mutate(
+    dest: Path,
+    spec: dict,
+    env: dict,
+    exe: Path,
+    children: int,
+    minutes: float | None,
+    sample: tuple[int, int] | None = None,
+) -> None:
+    shutil.rmtree(dest, ignore_errors=True)
+    dest.mkdir(parents=True)
+    _copy_tree(dest)
+    _narrow(dest / "pyproject.toml", spec["mutate"], spec["tests"])
+    if sample is None:
+        _mutmut(dest, env, exe, ["--max-children", str(children)], "mutmut.log", minutes)
+        return
+    _mutmut(dest, env, exe, ["--max-children", str(children), NO_MUTANT], "mutmut_generate.log", None)
+    chosen = sample_names(list(_statuses(dest, env, exe)), *sample)
+    (dest / "sample.json").write_text(json.dumps({"n": sample[0], "seed": sample[1], "mutants": chosen}))
+    _mutmut(dest, env, exe, ["--max-children", str(children), *chosen], "mutmut.log", minutes)
+
+
+def _statuses(dest: Path, env: dict, exe: Path) -> dict[str, str]:
     res = subprocess.run(
         [str(exe), "results", "--all", "true"], cwd=dest, env=env, capture_output=True, text=True, check=False
     ).stdout
-    status = dict((m.group(1), m.group(2).strip()) for m in re.finditer(r"^\s*(\S+): (.+)$", res, re.M))
+    return dict((m.group(1), m.group(2).strip()) for m in re.finditer(r"^\s*(\S+): (.+)$", res, re.M))
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The 95 % Wilson score interval of a proportion k / n (a sampled mutation score)."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    c = (p + z * z / (2 * n)) / (1 + z * z / n)
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def _score(name: str, spec: dict, dest: Path, env: dict, exe: Path) -> dict:
+    status = _statuses(dest, env, exe)
+    picked = dest / "sample.json"
+    sampled = json.loads(picked.read_text())["mutants"] if picked.exists() else None
+    if sampled is not None:  # the sample's mutants alone are scored
+        status = {k: v for k, v in status.items() if k in set(sampled)}
     stats = {k: sum(v == k for v in status.values()) for k in STATUSES}
     stats["total"] = len(status)
     eq = equivalent()
@@ -134,6 +190,8 @@ def _score(name: str, spec: dict, dest: Path, env: dict, exe: Path) -> dict:
         **stats,
         "equivalent": len(recorded),
         "score": detected / scored if scored else 1.0,
+        "sampled": sampled is not None,
+        "interval": wilson(detected, scored) if sampled is not None else None,
         "unexplained_survivors": unexplained,
         "survivors": live,
         "work": str(dest),
@@ -158,6 +216,14 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="stop each group after this long (a partial score: its unchecked mutants are counted)",
     )
+    ap.add_argument(
+        "--sample",
+        type=int,
+        default=None,
+        metavar="N",
+        help="check a seeded random sample of N mutants per group (the score is an estimate)",
+    )
+    ap.add_argument("--seed", type=int, default=0, help="the sample's seed")
     a = ap.parse_args(argv)
     unknown = [g for g in a.groups if g not in groups]
     if unknown:
@@ -165,7 +231,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     out = []
     for g in a.groups or groups:
-        out.append(run_group(g, groups[g], a.work, a.max_children, a.minutes, a.rescore))
+        sample = None if a.sample is None else (a.sample, a.seed)
+        out.append(run_group(g, groups[g], a.work, a.max_children, a.minutes, a.rescore, sample))
         (a.work / "summary.json").write_text(json.dumps(out, indent=2))
     (a.work / "summary.json").write_text(json.dumps(out, indent=2))
     print(
@@ -177,6 +244,11 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"{r['group']:<12} {r['total']:>7} {checked:>7} {r['killed']:>6} {r['timeout']:>7} "
             f"{r['survived']:>8} {r['no tests']:>8} {r['equivalent']:>6} {100 * r['score']:>6.1f}%"
+            + (
+                f"  (a sample: 95 % interval {100 * r['interval'][0]:.1f} to {100 * r['interval'][1]:.1f} %)"
+                if r["sampled"]
+                else ""
+            )
         )
         for n in r["unexplained_survivors"]:
             print(f"  survived, not recorded as equivalent: {n}  (mutmut show {n}, in {r['work']})")
