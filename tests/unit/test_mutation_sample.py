@@ -28,7 +28,8 @@ def test_wilson_interval() -> None:
     # the textbook case: 95 of 100 gives about [0.8882, 0.9785]
     lo, hi = run.wilson(95, 100)
     assert math.isclose(lo, 0.888248, abs_tol=1e-5) and math.isclose(hi, 0.978457, abs_tol=1e-5)
-    assert run.wilson(100, 100)[1] == 1.0 and run.wilson(100, 100)[0] < 1.0  # all killed: not certain
+    lo, hi = run.wilson(100, 100)
+    assert math.isclose(hi, 1.0) and math.isclose(lo, 0.963005, abs_tol=1e-5)  # all killed: not certain
     assert run.wilson(0, 0) == (0.0, 1.0)  # nothing scored: nothing known
     for k in range(0, 31):
         lo, hi = run.wilson(k, 30)
