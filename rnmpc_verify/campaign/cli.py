@@ -72,6 +72,15 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
         "then two CMA-ES searches of --falsify RUNS each (min clearance, max |e|/e_bar), every run a row",
     )
     p.add_argument(
+        "--uncharted",
+        choices=("inside", "outside"),
+        default=None,
+        help="instead of random seamounts: the design's own chart with a seeded field of bumps of its "
+        "[world.unknown] class (inside: flanks at the class's slope, plateaus up to its height; "
+        "outside: 1.5 times both), under the random family's heave; i.i.d. rows, counted in the "
+        "bounds (the falsifier is not run: it varies heave and seamounts, not bumps)",
+    )
+    p.add_argument(
         "--confidence",
         type=float,
         default=0.95,
@@ -140,6 +149,8 @@ def _check_args(args: argparse.Namespace) -> None:
         raise RnmpcError(f"--falsify-mounts must be in 0..8; got {args.falsify_mounts}")
     if not (1 <= args.segments <= MAX_SEGMENTS):
         raise RnmpcError(f"--segments must lie in 1..{MAX_SEGMENTS}; got {args.segments}")
+    if getattr(args, "uncharted", None) is not None and getattr(args, "adversarial_heave", False):
+        raise RnmpcError("--uncharted and --adversarial-heave are two families of rows; choose one")
     if args.falsify_spec not in (*SPEC_NAMES, "cross_track"):
         raise RnmpcError(
             f"--falsify-spec {args.falsify_spec!r}: specifications are {', '.join(SPEC_NAMES)}, cross_track"
@@ -157,6 +168,10 @@ def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
     design = load_design(args.file)
     controllers = ("rnmpc", "dva") if args.controller == "both" else (args.controller,)
     adversarial = bool(getattr(args, "adversarial_heave", False))
+    uncharted = getattr(args, "uncharted", None)
+    family = "adversarial_heave" if adversarial else "random"
+    if uncharted is not None:
+        family = "uncharted" if uncharted == "inside" else "uncharted_outside"
     plan = plan_campaign(
         design,
         args.output,
@@ -164,7 +179,7 @@ def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
         seed=args.seed,
         controllers=controllers,
         resume=args.resume,
-        family="adversarial_heave" if adversarial else "random",
+        family=family,
     )
     from ..report.console_progress import ProgressDisplay
 
@@ -176,7 +191,7 @@ def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
             fals, search = None, None
             if args.falsify and adversarial:
                 search = _adversarial_search(design, plan, client, controllers[0], args, display)
-            elif args.falsify:
+            elif args.falsify and uncharted is None:
                 fals = _falsify(design, plan, client, controllers[0], args, display)
     finally:
         # on Ctrl-C the workers may be gone already: closing must not mask the interrupt
@@ -521,6 +536,12 @@ def render_summary(s: dict[str, Any]) -> str:
             "missed a control deadline (solve > dt, measured wall time)"
         )
     lines += render_monitor(s)
+    if str(s.get("family", "")).startswith("uncharted"):
+        where = "at its limit" if s["family"] == "uncharted" else "1.5 times its slope and height"
+        lines.append(
+            f"rows: bump fields of the design's [world.unknown] class, {where}, on its own chart "
+            "(campaign.json 'distribution'); the falsifier is not run on them"
+        )
     if s.get("family") == "adversarial_heave":
         lines.append(
             "rows: the adversarial heave family (deterministic profiles, campaign.json 'distribution'); "

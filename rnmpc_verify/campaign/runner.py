@@ -34,9 +34,13 @@ from ..errors import RnmpcError
 from .adversarial import ADVERSARIAL_DISTRIBUTION, adversarial_scenarios
 from .adversarial import FAMILY as ADVERSARIAL_FAMILY
 from .rows import error_row, run_row
-from .scenario import DISTRIBUTION, Scenario, draw_scenario
+from .scenario import DISTRIBUTION, UNCHARTED_DISTRIBUTION, Scenario, draw_scenario, draw_uncharted
 from .specs import specifications, waypoint_time_bounds
 from .store import FORMAT, META_FILE, CampaignStore, load_meta, load_rows
+
+#: the ``--uncharted`` families: bump fields of the design's [world.unknown] class, at its limit or
+#: 1.5 times outside it (:func:`.scenario.draw_uncharted`)
+UNCHARTED_FAMILIES = ("uncharted", "uncharted_outside")
 
 if TYPE_CHECKING:
     from ..design import Design
@@ -102,7 +106,7 @@ def campaign_metadata(
         "controllers": list(controllers),
         "reading": reading,
         "family": family,
-        "distribution": DISTRIBUTION if family == "random" else ADVERSARIAL_DISTRIBUTION,
+        "distribution": _distribution(family),
         "specifications": [
             {"name": s.name, "formula": s.formula, "meaning": s.meaning}
             for s in specifications(design, reading)
@@ -110,6 +114,14 @@ def campaign_metadata(
         "waypoint_time_bounds_s": list(waypoint_time_bounds(design)),
         "rows": "row = scenario index * len(controllers) + controller position; falsifier rows follow",
     }
+
+
+def _distribution(family: str) -> dict[str, Any]:
+    if family == "random":
+        return DISTRIBUTION
+    if family in UNCHARTED_FAMILIES:  # the random family's heave and start under the bumps
+        return {**DISTRIBUTION, **UNCHARTED_DISTRIBUTION}
+    return ADVERSARIAL_DISTRIBUTION
 
 
 def plan_campaign(
@@ -124,10 +136,17 @@ def plan_campaign(
     family: str = "random",
 ) -> CampaignPlan:
     """Check the target directory and list the rows to run (all of them, or the missing ones);
-    ``family``: "random" (i.i.d. scenarios, :mod:`.scenario`) or "adversarial_heave"
-    (:mod:`.adversarial`)."""
-    if family not in ("random", ADVERSARIAL_FAMILY):
-        raise RnmpcError(f"campaign family must be 'random' or {ADVERSARIAL_FAMILY!r}; got {family!r}")
+    ``family``: "random" (i.i.d. scenarios, :mod:`.scenario`), "adversarial_heave"
+    (:mod:`.adversarial`), or "uncharted" / "uncharted_outside" (i.i.d. bump fields of the design's
+    [world.unknown] class, :func:`.scenario.draw_uncharted`)."""
+    families = ("random", ADVERSARIAL_FAMILY, *UNCHARTED_FAMILIES)
+    if family not in families:
+        raise RnmpcError(f"campaign family must be one of {', '.join(families)}; got {family!r}")
+    if family in UNCHARTED_FAMILIES and design.world.unknown is None:
+        raise RnmpcError(
+            "--uncharted: the design has no [world.unknown] (the class of uncharted terrain to draw "
+            "bumps from); add one, e.g. max_slope_deg and max_height"
+        )
     d = Path(directory)
     meta = campaign_metadata(design, scenarios, seed, controllers, reading, family)
     done_rows: set[int] = set()
@@ -159,14 +178,22 @@ def plan_campaign(
     todo = []
     fixed = (
         {c: adversarial_scenarios(design, scenarios, seed, c) for c in controllers}
-        if family != "random"
+        if family == ADVERSARIAL_FAMILY
         else {}
     )
+    outside = family == "uncharted_outside"
     for i in range(scenarios):
         for j, c in enumerate(controllers):
             row = i * len(controllers) + j
-            if row not in done_rows:
-                todo.append((row, fixed[c][i] if fixed else draw_scenario(design, seed, i, c)))
+            if row in done_rows:
+                continue
+            if fixed:
+                scn = fixed[c][i]
+            elif family in UNCHARTED_FAMILIES:
+                scn = draw_uncharted(design, seed, i, c, outside)
+            else:
+                scn = draw_scenario(design, seed, i, c)
+            todo.append((row, scn))
     return CampaignPlan(d, meta, tuple(todo), len(done_rows))
 
 

@@ -38,6 +38,9 @@ __all__ = [
     "ADVERSARIAL_KINDS",
     "run_horizon",
     "scenario_design",
+    "UNCHARTED_DISTRIBUTION",
+    "uncharted_class",
+    "draw_uncharted",
 ]
 
 #: heave processes and their probabilities in a random scenario
@@ -69,7 +72,18 @@ _PLAIN = ("index", "seed", "controller", "source")
 
 
 #: fields added after campaigns were first written (their rows read with the default)
-_ADDED = ("heave_phase", "heave_law")
+_ADDED = ("heave_phase", "heave_law", "bump_seed", "bump_slope_deg", "bump_height")
+
+#: the bumps' distribution of ``campaign --uncharted`` (its heave and initial state are the random
+#: family's, :data:`DISTRIBUTION`)
+UNCHARTED_DISTRIBUTION = {
+    "world": "the design's own [world] (the chart), its seabed raised by a seeded field of 4 "
+    "trapezoidal bumps (sim.uncharted.draw_bumps): centres uniform on [x_start + 300 m, "
+    "x_last_waypoint], plateaus U(0, 200) m wide at heights U(H/2, H), flanks at the slope "
+    "alpha (less 1e-9 relative, for the grid's rounding): the class's limit. inside: (alpha, H) "
+    "of [world.unknown]; outside: "
+    "1.5 alpha and 1.5 H (sim.uncharted.OUTSIDE_FACTOR). Wrecks and discs stay as charted",
+}
 
 
 def distribution_text() -> str:
@@ -101,9 +115,14 @@ class Scenario:
     start_dz: float  # [m]
     start_pitch: float  # [rad]
     source: str = "random"  # "random" (i.i.d., counted in the statistics) or "falsify"
-    world_kind: str = "random"  # "random" (the mounts above) or "design" (the design's [world])
+    # "random" (the mounts above), "design" (the design's [world]) or "uncharted" (the design's
+    # [world] with the bump field below)
+    world_kind: str = "random"
     heave_phase: float = 0.0  # sinusoid: phi [rad]
     heave_law: str = ""  # feedback: a law of sim.disturbance.FEEDBACK_LAWS
+    bump_seed: int = 0  # world_kind "uncharted": the bump field's seed
+    bump_slope_deg: float = 0.0  # its flanks' slope [deg]
+    bump_height: float = 0.0  # its largest plateau height H [m]
 
     def to_row(self) -> dict[str, Any]:
         d = asdict(self)
@@ -123,8 +142,9 @@ class Scenario:
                 raise SimulationError(f"campaign row lacks the column {key!r}")
             v = row[key]
             kw[f.name] = tuple(float(x) for x in v) if f.type.startswith("tuple") else v
-        for k in ("index", "seed", "roughness_seed", "heave_seed"):
-            kw[k] = int(kw[k])
+        for k in ("index", "seed", "roughness_seed", "heave_seed", "bump_seed"):
+            if k in kw:
+                kw[k] = int(kw[k])
         return cls(**kw)
 
 
@@ -149,7 +169,7 @@ def world_admissible(design: Design, scn: Scenario) -> bool:
 def draw_scenario(design: Design, seed: int, index: int, controller: str) -> Scenario:
     """Scenario ``index`` of a campaign with ``seed`` (see :data:`DISTRIBUTION`)."""
     rng = np.random.default_rng([int(seed), int(index)])
-    lim, mis = design.limits, design.mission
+    mis = design.mission
     xs, zs = path_depth(design)
     (x_lo, x_hi), (z_lo, z_hi) = mis.workspace
     lo, hi = max(x_lo, xs[0] + 400.0), min(x_hi, float(xs[-1]))
@@ -195,6 +215,12 @@ def draw_scenario(design: Design, seed: int, index: int, controller: str) -> Sce
             f"no admissible random world for scenario {index} in 100 draws: the "
             "mission leaves no room for seamounts below its path"
         )
+    return Scenario(**{**asdict(scn), **_heave_and_start(design, rng)})
+
+
+def _heave_and_start(design: Design, rng: np.random.Generator) -> dict[str, Any]:
+    """The heave profile and initial offsets of :data:`DISTRIBUTION`, drawn from ``rng``."""
+    lim = design.limits
     kinds = list(HEAVE_KINDS)
     kind = kinds[int(rng.choice(len(kinds), p=list(HEAVE_KINDS.values())))]
     wb, dt, N = lim.heave_max, design.mpc.dt, design.mpc.horizon
@@ -209,18 +235,69 @@ def draw_scenario(design: Design, seed: int, index: int, controller: str) -> Sce
     else:
         period = float(math.exp(rng.uniform(math.log(2 * dt), math.log(4 * N * dt))))
     pitch = float(np.clip(math.radians(rng.uniform(-10.0, 10.0)), -0.9 * lim.pitch_max, 0.9 * lim.pitch_max))
+    return {
+        "heave_kind": kind,
+        "heave_amplitude": amp,
+        "heave_sign": sign,
+        "heave_period": period,
+        "heave_seed": hseed,
+        "start_dz": float(rng.uniform(-20.0, 20.0)),
+        "start_pitch": pitch,
+    }
+
+
+def uncharted_class(design: Design, outside: bool = False) -> tuple[float, float]:
+    """(slope [deg], height [m]) of the bumps ``campaign --uncharted`` draws: the class of
+    ``[world.unknown]`` at its limit, or 1.5 times both just outside it."""
+    from ..sim.uncharted import OUTSIDE_FACTOR
+
+    un = design.world.unknown
+    if un is None:
+        raise SimulationError("the design has no [world.unknown]: no class of uncharted terrain to draw")
+    slope, height = math.degrees(un.max_slope), float(un.max_height)
+    if outside:
+        return min(OUTSIDE_FACTOR * slope, 89.0), OUTSIDE_FACTOR * height
+    # 1e-9 below the limit, so that the grid's rounding (of the field, and of the chart's depths
+    # minus it) keeps every step's slope inside the class
+    return slope * (1.0 - 1e-9), height
+
+
+def draw_uncharted(design: Design, seed: int, index: int, controller: str, outside: bool = False) -> Scenario:
+    """Scenario ``index`` of an ``--uncharted`` campaign (:data:`UNCHARTED_DISTRIBUTION`): the
+    design's chart with a seeded bump field of the class, the random family's heave and start."""
+    rng = np.random.default_rng([int(seed), int(index)])
+    slope, height = uncharted_class(design, outside)
     return Scenario(
-        **{
-            **asdict(scn),
-            "heave_kind": kind,
-            "heave_amplitude": amp,
-            "heave_sign": sign,
-            "heave_period": period,
-            "heave_seed": hseed,
-            "start_dz": float(rng.uniform(-20.0, 20.0)),
-            "start_pitch": pitch,
-        }
+        index=int(index),
+        seed=int(seed),
+        controller=controller,
+        mounts_x=(),
+        mounts_height=(),
+        mounts_width=(),
+        wrecks_x=(),
+        wrecks_length=(),
+        wrecks_height=(),
+        base_depth=0.0,
+        roughness_seed=0,
+        heave_values=(),
+        heave_segment=0.0,
+        world_kind="uncharted",
+        bump_seed=int(rng.integers(2**31)),
+        bump_slope_deg=slope,
+        bump_height=height,
+        **_heave_and_start(design, rng),
     )
+
+
+def _uncharted_world(design: Design, scn: Scenario) -> World:
+    from ..sim import make_world
+    from ..sim.uncharted import draw_bumps, uncharted_world
+
+    chart = make_world(design)
+    xs, _ = path_depth(design)
+    span = (float(xs[0]) + 300.0, float(xs[-1]))
+    field = draw_bumps(chart.seabed_x, scn.bump_slope_deg, scn.bump_height, scn.bump_seed, span=span)
+    return uncharted_world(chart, field)
 
 
 def _world(scn: Scenario) -> World:
@@ -299,6 +376,8 @@ def build(design: Design, scn: Scenario) -> tuple[Design, World, Disturbance | S
         world = make_world(design)
     elif scn.world_kind == "random":
         world = _world(scn)
+    elif scn.world_kind == "uncharted":
+        world = _uncharted_world(design, scn)
     else:
         raise SimulationError(f"unknown world kind {scn.world_kind!r} in a campaign row")
     return start_design, world, heave_disturbance(design, scn)

@@ -53,7 +53,8 @@ class CampaignMeta(BaseModel):
     scenarios: StrictInt = Field(ge=1, le=100_000)  # campaign.cli.MAX_SCENARIOS
     controllers: list[Literal["rnmpc", "dva"]] = Field(min_length=1, max_length=2)
     reading: Literal["literal", "structural", "sampled"]
-    family: Literal["random", "adversarial_heave"] = "random"  # campaigns before the family have none
+    # campaigns before the family have none
+    family: Literal["random", "adversarial_heave", "uncharted", "uncharted_outside"] = "random"
     distribution: dict[str, Any]
     specifications: list[_Spec] = Field(max_length=64)
     waypoint_time_bounds_s: list[float | None] = Field(max_length=10_000)
