@@ -34,3 +34,37 @@ def test_wilson_interval() -> None:
     for k in range(0, 31):
         lo, hi = run.wilson(k, 30)
         assert 0.0 <= lo <= k / 30 <= hi <= 1.0
+
+
+def test_the_memos_a_mutmut_fork_inherits_are_emptied() -> None:
+    # mutmut forks each mutant's run from a process that ran the real code: a memo filled there
+    # would answer for the mutant (eq20's printed form, mutated, survived so); the plugin empties them
+    import importlib
+
+    from rnmpc_verify.testing import caches
+    from rnmpc_verify.theory import eq20
+
+    for mod, names in caches.MEMOS.items():
+        m = importlib.import_module(mod)
+        for n in names:
+            assert isinstance(getattr(m, n), dict), (mod, n)  # a renamed memo would be missed
+    eq20.decrease_zz("literal")
+    assert eq20.decrease_zz.cache_info().currsize > 0
+    from rnmpc_verify.kernel import arith
+
+    arith._PROGRAMS[-1] = ((), None)  # type: ignore[assignment]
+    assert caches.clear_caches() > 0
+    assert eq20.decrease_zz.cache_info().currsize == 0 and -1 not in arith._PROGRAMS
+
+
+def test_the_plugin_clears_only_in_a_mutmut_run(monkeypatch) -> None:
+    from rnmpc_verify.testing import caches
+    from rnmpc_verify.theory import eq20
+
+    eq20.decrease_zz("literal")
+    monkeypatch.delenv("MUTANT_UNDER_TEST", raising=False)
+    caches.pytest_sessionstart(None)
+    assert eq20.decrease_zz.cache_info().currsize > 0  # an ordinary run keeps its memos
+    monkeypatch.setenv("MUTANT_UNDER_TEST", "rnmpc_verify.theory.eq20.x_printed_expr__mutmut_34")
+    caches.pytest_sessionstart(None)
+    assert eq20.decrease_zz.cache_info().currsize == 0
