@@ -14,8 +14,10 @@ writes a failing pytest run (exit code 1); one that runs past ``--timeout`` CPU 
 mutmut's timeout (36). A mutant no test kills keeps its status, or, with ``--record-survivors``
 and ``--only unchecked`` or ``both``, is written as survived (0): every listed test passed on it.
 ``--only survived`` takes mutmut's "no tests" mutants (33) too; ``--skip-recorded`` leaves out
-those recorded in equivalent.md. Process-wide memo caches outside the mutated module are kept
-(they hold the real code's answers of other modules, which no mutant of this module changes).
+those recorded in equivalent.md. Before each mutant the package's process-wide memos are emptied
+(``rnmpc_verify.testing.caches``; ``--keep-memos`` keeps them): a memo the real code filled would
+answer for the mutant, which then "survives" without having run. The module fixtures computed
+once on the real code stay (so they must not depend on the mutated module).
 
     python tests/mutation/survivors.py --work /tmp/rnmpc-mutation/terrain \\
         --tests tests/unit/pathfollow/test_mutants_terrain.py [--only survived] [--dry-run]
@@ -94,6 +96,17 @@ def _load(path: Path) -> Any:
     return mod
 
 
+def _memo_clearer() -> Any:
+    """``clear_caches`` of this tree's ``rnmpc_verify/testing/caches.py``, loaded by path: it acts
+    on ``sys.modules``, so a work copy made before it existed is served as well."""
+    path = Path(__file__).resolve().parents[2] / "rnmpc_verify" / "testing" / "caches.py"
+    spec = importlib.util.spec_from_file_location("_mutation_memos", path)
+    assert spec and spec.loader
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.clear_caches
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--work", type=Path, required=True, help="the group's copy (run.py's --work DIR/GROUP)")
@@ -112,6 +125,12 @@ def main() -> int:
     )
     ap.add_argument(
         "--skip-recorded", action="store_true", help="leave out the mutants recorded in equivalent.md"
+    )
+    ap.add_argument(
+        "--keep-memos",
+        action="store_true",
+        help="do not empty the package's memos before each mutant (faster; mutants inside memoised "
+        "functions then survive unrun)",
     )
     a = ap.parse_args()
     mutants = (a.work / "mutants").resolve()
@@ -169,8 +188,10 @@ def main() -> int:
     signal.signal(signal.SIGVTALRM, _alarm)  # CPU seconds of this process: a loaded machine is no timeout
     killed: dict[str, tuple[str, int]] = {}
     t0 = time.monotonic()
+    clear = (lambda: 0) if a.keep_memos else _memo_clearer()
     for i, name in enumerate(sorted(names)):
         set_mutant_under_test(name)
+        clear()
         signal.setitimer(signal.ITIMER_VIRTUAL, a.timeout)
         try:
             for tid, fn, kw, auto, given in tests:
