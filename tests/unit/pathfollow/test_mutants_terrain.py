@@ -935,3 +935,491 @@ def test_where_two_segments_meet_the_nearest_point_is_on_both() -> None:
     assert _seg_seg(pt(0, 0), pt(2, 0), pt(1, 0), pt(1, 5)) == (0, pt(1, 0))
     # apart: the distance and the nearest point on cd, as before
     assert _seg_seg(pt(0, 0), pt(2, 0), pt(1, 1), pt(1, 5)) == (1, pt(1, 1))
+
+
+# --------------------------------------------------------------------------- fast hand-built worlds
+# The worlds make_world builds have a 2 m grid of 5000 seabed vertices, so a reading costs seconds
+# and a mutant run of the whole selection about a minute. These tests measure on hand-made worlds
+# of a few vertices (milliseconds), where every distance is also known independently: by hand,
+# or from the simulator's own distance function (World.clearances, floats) sampled densely along
+# the segment. A sampled minimum over-states the least distance by at most half the sampling step
+# (the distance is 1-Lipschitz), and never under-states it.
+
+#: the limits of the fast design: rho = e_bar + hypot(20, 15) dt + R + d_min = 2.5 + 6.25 + 1.5 + 0.5
+FAST_E_BAR, FAST_RHO = 2.5, F(43, 4)
+#: the measuring cap: the least whole metre past rho + MEASURED (floor(rho) + 1 + MEASURED)
+FAST_CAP = F(math.floor(FAST_RHO) + 1 + terrain.MEASURED)
+
+
+def _fast_design():  # noqa: ANN202
+    d = load_design(str(PRESET)).replace("limits.heave_max", 15.0).replace("mpc.dt", 0.25)
+    return d.replace("vehicle.collision_radius", 1.5).replace("mpc.safe_distance", 0.5)
+
+
+_FAST: dict[str, object] = {}
+
+
+def _fast():  # noqa: ANN202
+    """The fast design, built once per process (it does not depend on the terrain module)."""
+    if "d" not in _FAST:
+        _FAST["d"] = _fast_design()
+    return _FAST["d"]
+
+
+def _zigzag():  # noqa: ANN202
+    """A coarse seabed (a vertex every 60 m, 11 of them, no two neighbours at one depth), a
+    four-sided polygon with a level top edge, and a disc."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    x = np.arange(0.0, 601.0, 60.0)
+    z = np.array([1000.0, 1040.0, 1010.0, 1060.0, 1020.0, 1050.0, 1030.0, 1070.0, 1005.0, 1045.0, 1015.0])
+    quad = np.array([[200.0, 900.0], [260.0, 900.0], [250.0, 960.0], [190.0, 950.0]])
+    return World("zigzag", x, z, polygons=(quad,), discs=((450.0, 930.0, 6.0),))
+
+
+def _extended(world):  # noqa: ANN001, ANN202
+    """The same solid with the seabed's grid carried on level for 600 m past either end: past
+    the grid the chart's seabed is level at its end depths (as np.interp holds it), which the
+    simulator's distance function measures only from inside the grid. No discs: each is a term
+    of its own (Clearance.discs), not part of D_l."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    x, z = world.seabed_x, world.seabed_z
+    dx, k = float(x[1] - x[0]), int(600.0 / float(x[1] - x[0]))
+    xs = np.concatenate([x[0] - dx * np.arange(k, 0, -1), x, x[-1] + dx * np.arange(1, k + 1)])
+    zs = np.concatenate([np.full(k, z[0]), z, np.full(k, z[-1])])
+    return World("extended", xs, zs, polygons=world.polygons)
+
+
+def _seg(a: tuple[float, float], b: tuple[float, float], leg: int = 0) -> terrain.Segment:
+    return terrain.Segment(leg, (F(a[0]), F(a[1])), (F(b[0]), F(b[1])), a, b)
+
+
+def _sampled(world, s: terrain.Segment, n: int = 4001) -> tuple[float, float]:  # noqa: ANN001
+    """(the least simulator distance to the solid over n points of S, half the sampling step);
+    negative where a point lies in the solid."""
+    import numpy as np
+
+    a, b = np.array([float(v) for v in s.a]), np.array([float(v) for v in s.b])
+    pts = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+    return float(np.min(world.clearances(pts, 0.0))), 0.5 * float(np.hypot(*(b - a))) / (n - 1)
+
+
+def _to_segment(p: tuple[float, float], s: terrain.Segment) -> float:
+    """The distance of point p to segment S (floats, by projection)."""
+    ax, az, bx, bz = (float(v) for v in (*s.a, *s.b))
+    t = ((p[0] - ax) * (bx - ax) + (p[1] - az) * (bz - az)) / ((bx - ax) ** 2 + (bz - az) ** 2)
+    t = min(1.0, max(0.0, t))
+    return math.hypot(p[0] - ax - t * (bx - ax), p[1] - az - t * (bz - az))
+
+
+# each S: where it lies, and the part of clearance it exercises
+ZIGZAG_SEGMENTS = [
+    ((100.0, 1000.0), (140.0, 995.0)),  # above a valley: the seabed edges under it
+    ((20.0, 1005.0), (30.0, 1005.0)),  # over the first edge (0, 1000) -> (60, 1040)
+    ((-80.0, 990.0), (-40.0, 990.0)),  # before the grid: above the level extension at 1000
+    ((-30.0, 1003.0), (10.0, 1006.0)),  # from before the grid over the first edge
+    ((570.0, 1010.0), (590.0, 1012.0)),  # over the last edge (540, 1045) -> (600, 1015)
+    ((640.0, 1000.0), (700.0, 1000.0)),  # after the grid: above the level extension at 1015
+    ((220.0, 900.5), (230.0, 900.5)),  # inside the polygon, 0.5 m under its level top edge
+    ((130.0, 1100.0), (150.0, 1100.0)),  # under the seabed: in the solid, 30 m from the bed
+    ((300.0, 1000.0), (310.0, 1100.0)),  # crossing the seabed
+    ((180.0, 920.0), (182.0, 925.0)),  # outside the polygon, beside its slanted left edge
+    ((262.0, 930.0), (270.0, 930.0)),  # beside its slanted right edge
+    ((400.0, 960.0), (420.0, 990.0)),  # over the seabed, nearer it than the disc
+    ((330.0, 700.0), (360.0, 700.0)),  # far above everything: the cap
+    ((465.0, 860.0), (470.0, 861.0)),  # 100 m above the seabed: measured, under the cap
+]
+
+
+def test_the_clearance_is_the_least_distance_to_the_solid() -> None:
+    """Mutants of clearance's measuring (the seabed edges it takes and their window in x, the
+    level half-lines past the grid and their length, the polygons' edges, the best-so-far, the
+    in-solid test, the cap and the flag that a distance is measured): on a coarse hand-made
+    world, D_l is the least distance from S_l to the solid (0 where S_l meets it or lies in it),
+    as the simulator's own distance function finds it sampled every 1.5 cm or less along S_l,
+    up to the cap; the nearest point reported is a point of the solid's boundary at that
+    distance from S_l; a capped distance is exactly the cap, with no nearest point."""
+    import numpy as np
+
+    world = _zigzag()
+    chart = _extended(world)
+    segs = [_seg(a, b, j) for j, (a, b) in enumerate(ZIGZAG_SEGMENTS)]
+    cl = terrain.clearance(_fast(), segs, FAST_E_BAR, world)
+    assert len(cl.squared) == len(cl.where) == len(cl.discs) == len(segs)
+    for j, s in enumerate(segs):
+        near, tol = _sampled(chart, s)
+        got = math.sqrt(cl.squared[j])
+        if near <= 0:
+            assert cl.squared[j] == 0, (j, float(cl.squared[j]))
+        elif near > float(FAST_CAP) + tol:
+            assert cl.squared[j] == FAST_CAP**2 and cl.where[j] is None, (j, got, cl.where[j])
+            continue
+        else:
+            assert near - tol - 1e-9 <= got <= near + 1e-9, (j, got, near)
+        w = cl.where[j]
+        assert w is not None, j
+        assert abs(chart.distance(np.asarray(w))) < 1e-6, (j, w)  # on the solid's boundary
+        if near > 0:
+            assert abs(_to_segment(w, s) - got) < 1e-6, (j, w, got)
+
+
+def test_the_distances_known_by_hand_on_the_coarse_world() -> None:
+    """The same world, the distances known exactly: above the level extension before the grid
+    10 m, after it 15 m; in the polygon and under the seabed 0; far above, the cap (the least
+    whole metre past rho + MEASURED: the margin is reported as at least 100.25 m, between MEASURED
+    and MEASURED + 1)."""
+    world = _zigzag()
+    cl = terrain.clearance(_fast(), [_seg(*ZIGZAG_SEGMENTS[k]) for k in (2, 5, 6, 7, 12)], FAST_E_BAR, world)
+    assert cl.squared == (F(10) ** 2, F(15) ** 2, F(0), F(0), FAST_CAP**2)
+    (x0, z0), (x1, z1) = cl.where[0], cl.where[1]  # under S, on the level extensions
+    assert z0 == 1000.0 and -80.0 <= x0 <= -40.0 and z1 == 1015.0 and 640.0 <= x1 <= 700.0
+    assert cl.where[4] is None
+    far = float(cl.leg_margins(4)[0])
+    assert terrain.MEASURED < far <= terrain.MEASURED + 1 and far == float(FAST_CAP - FAST_RHO)
+
+
+def test_rho_is_the_sum_of_its_four_terms() -> None:
+    """Mutants of rho (a sign, a product for a quotient, the plant's speed bound for the nominal
+    model's, a term dropped): rho = e_bar + v_max dt + R + d_min with v_max = hypot(u_bar, w_bar)
+    of the plant (heave included): 2.5 + 25 * 0.25 + 1.5 + 0.5 = 43/4 exactly (every term a
+    binary float, so the decimal and the float agree)."""
+    import sympy as sp
+
+    cl = terrain.clearance(_fast(), [_seg((0.0, 500.0), (1.0, 500.0))], FAST_E_BAR, _zigzag())
+    assert cl.rho == sp.Rational(43, 4)
+
+
+def test_a_solid_just_inside_the_measured_range_is_measured_exactly() -> None:
+    """Mutants of the cap and the measuring window (one metre less, the cap's power): a seabed
+    rho + MEASURED - 0.5 m under a level S (110.25 m, under the cap 111 m) is measured exactly,
+    D^2 = 110.25^2, with its nearest point on the seabed under S; 150 m under it, the cap."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    world = World("level", np.arange(0.0, 601.0, 60.0), np.full(11, 1000.0))
+    z = 1000.0 - float(FAST_RHO) - terrain.MEASURED + 0.5
+    cl = terrain.clearance(
+        _fast(), [_seg((100.0, z), (130.0, z)), _seg((100.0, 850.0), (130.0, 850.0))], FAST_E_BAR, world
+    )
+    assert cl.squared == (F(441, 4) ** 2, FAST_CAP**2)
+    assert cl.where[0] is not None and cl.where[0][1] == 1000.0 and 100.0 <= cl.where[0][0] <= 130.0
+    assert cl.where[1] is None
+
+
+def test_each_disc_is_its_own_term() -> None:
+    """Mutants of the discs' terms (the centre's coordinates, the segment's ends, the squared
+    distance read as the nearest point, the radius): each leg carries, for every disc, the
+    squared distance from the disc's centre to S_l and the disc's radius."""
+    world = _zigzag()
+    segs = [_seg((640.0, 1000.0), (700.0, 1000.0)), _seg((440.0, 900.0), (460.0, 900.0))]
+    cl = terrain.clearance(_fast(), segs, FAST_E_BAR, world)
+    # the first: the centre (450, 930) is nearest its end (640, 1000); the second passes 30 m over it
+    assert cl.discs == (((F(190**2 + 70**2), F(6)),), ((F(30**2), F(6)),))
+    assert float(cl.leg_margins(1)[1]) == pytest.approx(30.0 - 6.0 - 10.75, abs=1e-12)
+
+
+def test_the_world_of_the_design_is_measured_when_none_is_given() -> None:
+    """Mutants of the default world (make_world of the design, or the given one): with no world
+    given, the clearance is measured against the design's own [world] (here the flat seabed at
+    1450 m: a level S 50 m over it is 50 m clear); a world given is measured instead of it."""
+    d = _fast().replace("world.name", "flat")
+    s = _seg((100.0, 1400.0), (130.0, 1400.0))
+    assert terrain.clearance(d, [s], FAST_E_BAR).squared == (F(50) ** 2,)
+    assert terrain.clearance(d, [s], FAST_E_BAR, _zigzag()).squared == (F(0),)  # under the zigzag bed
+
+
+def _legs_chart(blocked: bool):  # noqa: ANN202
+    """A chart for the two legs of _two_level_legs (level leg 0 at z = 1300 m to x = 1600, then
+    leg 1 climbing to (2600, 1100)): a level seabed at 1450 m on a 500 m grid (150 m under leg 0),
+    and, where ``blocked``, a box across leg 0 and a disc 10 m under it (both within rho of leg 0
+    only); else the disc lies 140 m under leg 0 and clears it."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    box = np.array([[800.0, 1280.0], [900.0, 1280.0], [900.0, 1340.0], [800.0, 1340.0]])
+    disc = (500.0, 1310.0, 5.0) if blocked else (500.0, 1440.0, 5.0)
+    x = np.arange(0.0, 3001.0, 500.0)
+    return World("legs", x, np.full(x.size, 1450.0), polygons=(box,) if blocked else (), discs=(disc,))
+
+
+@pytest.mark.parametrize("blocked", [False, True])
+def test_the_reading_on_a_hand_made_chart(blocked: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Mutants of the reading (its values, the legs' fields and status, the verdict from every
+    leg's signs, lhs = margin + rho, the margin kept where the verdict is not inconclusive, the
+    derivation), on a chart of a few vertices (the design's [world] replaced by it): every field
+    equals its definition from the public parts; a leg is "blocked" where a term of its own is
+    proved negative (leg 0 through the box, its disc term negative too), "clear" where every
+    term is proved >= 0; the verdict fails where any leg is blocked (leg 0 here, not the last:
+    every leg's signs count), and holds where every leg is clear."""
+    from rnmpc_verify.sim import world as sim_world
+
+    d = _two_level_legs()
+    chart = _legs_chart(blocked)
+    monkeypatch.setattr(sim_world, "make_world", lambda design: chart)
+    e_bar, sw, cl = _expected(d)
+    assert cl.squared[0] == (0 if blocked else F(150) ** 2)  # the box meets S_0; else the seabed
+    res = terrain.evaluate(d, "structural")
+    v = res.values
+    assert set(v) == {"world", "corridor", "margin_units", "rho", "legs"}
+    assert v["world"] == d.world.name and v["corridor"] == e_bar
+    assert v["margin_units"] == "m of clearance beyond rho"
+    assert v["rho"] == float(cl.rho)
+    pts = terrain.leg_points(d)
+    reaches = terrain.reach(d, e_bar, sw)
+    assert [leg["status"] for leg in v["legs"]] == (["blocked", "clear"] if blocked else ["clear", "clear"])
+    for j, leg in enumerate(v["legs"]):
+        assert set(leg) == LEG_KEYS
+        assert leg["leg"] == j and leg["from"] == list(pts[j]) and leg["to"] == list(pts[j + 1])
+        assert leg["margin"] == cl.floats()[j]
+        assert leg["nearest_solid"] == cl.where[j] and leg["nearest_solid"] is not None
+        assert leg["margin_is_lower_bound"] is False
+        assert (leg["reach_back"], leg["reach_ahead"]) == reaches[j]
+    margin = min(cl.floats())
+    assert res.verdict == ("fails" if blocked else "holds")
+    assert res.margin == margin
+    assert res.evidence == {
+        "kind": "closed_form",
+        "inequality": INEQUALITY,
+        "lhs": margin + float(cl.rho),
+        "rhs": float(cl.rho),
+    }
+    assert res.derivation == {"rho": cl.rho}
+    assert terrain.exact_margins(d, "structural") is not None
+
+
+def test_an_unbounded_reach_reads_inconclusive_with_its_reason(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Mutants of the second inconclusive branch (the reach not bounded: its reason's key, the
+    verdict, the values, the None margin, the evidence of kind only): R_d = 60 m past |s_sw| =
+    55 m, on the hand-made chart."""
+    from rnmpc_verify.sim import world as sim_world
+
+    chart = _legs_chart(False)
+    monkeypatch.setattr(sim_world, "make_world", lambda design: chart)
+    d = _two_level_legs().replace("mission.arrival_radius", 60.0)
+    e_bar, sw, _ = _expected(d)
+    why = terrain.unbounded(d, e_bar, sw)
+    assert why is not None and why.startswith("leg 0: the arrival radius")
+    res = terrain.evaluate(d, "structural")
+    assert res.verdict == "inconclusive" and res.margin is None
+    assert res.values == {
+        "world": d.world.name,
+        "corridor": e_bar,
+        "margin_units": "m of clearance beyond rho",
+        "blocking": why,
+    }
+    assert res.evidence == {"kind": "closed_form"}
+    assert terrain.exact_margins(d, "structural") is None
+
+
+# --------------------------------------------------------------------------- unbounded, by hand
+# The two legs of _two_level_legs with the reach's terms known: W = (20 + 2) * 1 = 22 m, e_bar =
+# 35 m, s_sw(0) = -55 m, R_d = 5 m: back_0 = W + e_bar = 57 m, back_1 = max(55 + 22 + 35,
+# R_d + hypot(20, 2)) = 112 m; leg 0 is 1600 m long, leg 1 1019.8 m.
+
+SW = (-55.0,)
+
+
+def test_legs_longer_than_their_reach_inside_the_window_are_bounded() -> None:
+    """Mutants of unbounded's reading of the switching points and its tests (the last leg's
+    missing s_sw read past the tuple, s_sw = 0 for a planned point, `or` for `and`, the arrival
+    test on the unplanned last leg, the length test negated): R_d = 5 m is inside |s_sw| = 55 m,
+    and each leg is longer than its entry reach plus |s_sw|, so the reach is bounded (None)."""
+    d = _two_level_legs()
+    assert [b for b, _ in terrain.reach(d, 35.0, SW)] == [57.0, 112.0]
+    assert terrain.unbounded(d, 35.0, SW) is None
+
+
+@pytest.mark.parametrize(("r_d", "bounded"), [(60.0, False), (55.0, True), (54.0, True)])
+def test_an_arrival_radius_past_the_switching_point_is_not_bounded(r_d: float, bounded: bool) -> None:
+    """Mutants of the arrival test (its s_sw, R_d, `>=` for `>`, the text): the loop moves its
+    waypoint index on within R_d, so R_d > |s_sw| may switch before the certified window: the
+    reason names the leg, R_d and |s_sw|. R_d exactly |s_sw| switches at the window's edge, which
+    the reach covers."""
+    d = _two_level_legs().replace("mission.arrival_radius", r_d)
+    why = terrain.unbounded(d, 35.0, SW)
+    if bounded:
+        assert why is None
+    else:
+        assert why == (
+            "leg 0: the arrival radius R_d = 60 m exceeds |s_sw| = 55 m, "
+            "so the loop may switch legs before the certified switching window"
+        )
+
+
+def test_a_leg_no_longer_than_its_reach_is_not_bounded() -> None:
+    """Mutants of the length test (the leg's ends, back - |s_sw| for back + |s_sw|, the text):
+    leg 0 of 100 m is not longer than back_0 + |s_sw(0)| = 57 + 55 m (though longer than 57 - 55);
+    with leg 0 long, a leg 1 of 100 m is not longer than back_1 = 112 m (though leg 0, the leg
+    before it, is)."""
+    d = _two_level_legs()
+    short0 = d.replace("mission.waypoints", [[100.0, 1300.0], [1100.0, 1100.0]])
+    assert terrain.unbounded(short0, 35.0, SW) == (
+        "leg 0 (100.000 m) is not longer than its entry reach 57.000 m plus |s_sw| = 55 m: "
+        "the switching rule may skip it"
+    )
+    short1 = d.replace("mission.waypoints", [[1600.0, 1300.0], [1700.0, 1300.0]])
+    assert terrain.unbounded(short1, 35.0, SW) == (
+        "leg 1 (100.000 m) is not longer than its entry reach 112.000 m plus |s_sw| = 0 m: "
+        "the switching rule may skip it"
+    )
+
+
+# --------------------------------------------------------------------------- switch_points
+
+
+def test_the_switching_points_are_the_leg_switchs_plan() -> None:
+    """Mutants of switch_points (the plan's key, the pair count's test, the corridor's test): one
+    s_sw per consecutive pair, each the switching point the leg switch plans for that pair
+    (conditions' plan, which pathfollow.leg_switch certifies); every pair of the repaired preset
+    is planned, before its waypoint (s_sw < 0)."""
+    from rnmpc_verify.pathfollow.conditions import _switch
+
+    d = load_design(str(PRESET))
+    sw = terrain.switch_points(d, "structural")
+    pairs, _ = _switch(d, "structural")
+    assert sw is not None and len(sw) == len(d.mission.waypoints) - 1 == len(pairs)
+    assert list(sw) == [p["switch_point"] for p in pairs]
+    assert all(isinstance(s, float) and s < 0 for s in sw)
+
+
+def test_a_design_without_a_corridor_plans_on_the_derived_one() -> None:
+    """Mutant ``corridor(design, None)`` in switch_points: a design that sets no corridor has
+    e_bar derived from its terminal set (finite), so its switching points are planned, not
+    refused as if it had no corridor."""
+    from rnmpc_verify.pathfollow.conditions import _switch
+
+    d = load_design(str(PRESET)).replace("formulation.corridor", None)
+    sw = terrain.switch_points(d, "structural")
+    assert sw is not None
+    assert list(sw) == [p["switch_point"] for p in _switch(d, "structural")[0]]
+
+
+@pytest.mark.parametrize(
+    ("grid", "a", "b"),
+    [
+        ((0.0, 60.0), (-20.0, 990.0), (-10.0, 990.0)),  # just before a short grid at x >= 0
+        ((1000.0, 1060.0), (-20.0, 990.0), (-10.0, 990.0)),  # 1 km before a grid far from x = 0
+        ((0.0, 60.0), (1000.0, 1000.0), (1010.0, 1000.0)),  # 1 km after a short grid
+        ((-1060.0, -1000.0), (0.0, 1000.0), (10.0, 1000.0)),  # 1 km after a grid at x < 0
+    ],
+)
+def test_the_level_seabed_past_the_grid_reaches_under_the_whole_segment(grid, a, b) -> None:  # noqa: ANN001
+    """Mutants of the half-lines' length (a term of ``far`` subtracted, reach_q subtracted): past
+    its grid the seabed is level at its end depth however far S_l lies from the grid and from
+    x = 0, so S_l 10 m over it is 10 m clear (not capped, not measured to the half-line's end)."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    world = World("short", np.array(grid), np.array([1000.0, 1010.0]))
+    bed = 1000.0 if a[0] < grid[0] else 1010.0
+    assert bed - a[1] == 10.0
+    cl = terrain.clearance(_fast(), [_seg(a, b)], FAST_E_BAR, world)
+    assert cl.squared == (F(100),)
+    assert cl.where[0] is not None and cl.where[0][1] == bed and a[0] <= cl.where[0][0] <= b[0]
+
+
+def test_the_meeting_point_lies_on_both_segments() -> None:
+    """Mutants of _meeting_point (the crossing's parameter, a coordinate of a read for another,
+    the ends' test): where two segments cross, the point reported is the crossing (3, 5) of
+    (1, 3)-(5, 7) and (1, 7)-(5, 3) (ends with distinct nonzero coordinates, so a coordinate
+    read from the wrong end or axis lands elsewhere); where they overlap on one line, a point of
+    both (an end of one on the other: the crossing's formula has no answer there)."""
+    from rnmpc_verify.pathfollow.terrain import _point_seg, _seg_seg
+
+    def pt(x: float, z: float) -> tuple[F, F]:
+        return (F(x), F(z))
+
+    assert _seg_seg(pt(1, 3), pt(5, 7), pt(1, 7), pt(5, 3)) == (0, pt(3, 5))
+    assert _seg_seg(pt(5, 7), pt(1, 3), pt(5, 3), pt(1, 7)) == (0, pt(3, 5))
+    for a, b, c, d in [
+        (pt(0, 0), pt(4, 0), pt(2, 0), pt(6, 0)),  # overlapping: b on cd, c on ab
+        (pt(0, 0), pt(6, 0), pt(2, 0), pt(4, 0)),  # cd inside ab
+        (pt(1, 1), pt(3, 3), pt(0, 0), pt(5, 5)),  # ab inside cd, diagonal
+    ]:
+        s2, q = _seg_seg(a, b, c, d)
+        assert s2 == 0 and _point_seg(q, a, b)[0] == 0 and _point_seg(q, c, d)[0] == 0, (a, b, c, d, q)
+
+
+def test_a_design_without_terminal_ingredients_has_no_switching_points() -> None:
+    """Mutant ``and`` for ``or`` in switch_points' first test: a design whose terminal set cannot
+    be synthesized (w_bar = 15 m/s: no robustly invariant ellipsoid; no gain or set in the file)
+    has no switching points (None: nothing bounds the positions), even with one leg, where there
+    is no pair to plan (an empty plan, (), would claim every pair planned)."""
+    from rnmpc_verify.pathfollow.conditions import terminal
+
+    d = load_design(str(PRESET)).replace("formulation.gain", None).replace("formulation.terminal_set", None)
+    d = d.replace("limits.heave_max", 15.0).replace("mission.waypoints", [[1600.0, 1300.0]])
+    assert terminal(d).ingredients is None and d.formulation.corridor == 35.0
+    assert terrain.switch_points(d, "structural") is None
+
+
+def _assert_measured(world, segs: list[terrain.Segment]) -> terrain.Clearance:  # noqa: ANN001
+    """D_l of each S against the sampled simulator distance (as in the zigzag test above)."""
+    chart = _extended(world)
+    cl = terrain.clearance(_fast(), segs, FAST_E_BAR, world)
+    for j, s in enumerate(segs):
+        near, tol = _sampled(chart, s)
+        assert 0 < near < float(FAST_CAP) - tol, (j, near)  # the cases below are all measured
+        got = math.sqrt(cl.squared[j])
+        assert near - tol - 1e-9 <= got <= near + 1e-9, (j, got, near)
+    return cl
+
+
+def test_a_long_segment_is_measured_along_its_whole_length() -> None:
+    """Mutants of the x-window of seabed edges (its ends read from a z instead of an x): S_l
+    longer than the window's margin, its nearest solid near one end, in either direction, is
+    measured there, at depths both larger and smaller than its x (a z read for an x then shrinks
+    the window from either side)."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    deep = _zigzag()  # x in [0, 600], z about 1000: z > x
+    _assert_measured(deep, [_seg((10.0, 990.0), (300.0, 990.0)), _seg((300.0, 990.0), (10.0, 990.0))])
+    x = np.arange(1000.0, 1601.0, 60.0)  # x in [1000, 1600], z about 100: z < x
+    z = np.array([140.0, 110.0, 160.0, 120.0, 150.0, 130.0, 170.0, 105.0, 145.0, 115.0, 100.0])
+    shallow = World("shallow", x, z)
+    _assert_measured(shallow, [_seg((1590.0, 95.0), (1300.0, 95.0)), _seg((1300.0, 95.0), (1590.0, 95.0))])
+
+
+@pytest.mark.parametrize("side", ["after", "before"])
+def test_a_spike_just_inside_the_cap_is_measured_on_a_coarse_grid(side: str) -> None:
+    """Mutants of the window's edge count (one edge fewer past its end): on a 60 m grid the edge
+    that rises to a spike 112 m past S's end (just past the cap) comes within 108 m of S (inside
+    the cap, 111 m), so it is measured, not capped; the seabed is 200 m deep elsewhere."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    x = np.arange(0.0, 601.0, 60.0)
+    z = np.full(x.size, 1200.0)
+    if side == "after":
+        z[7] = 1000.0  # x = 420, 112 m past S's end at 308
+        s = _seg((200.0, 1000.0), (308.0, 1000.0))
+    else:
+        z[3] = 1000.0  # x = 180, 112 m before S's start at 292
+        s = _seg((292.0, 1000.0), (400.0, 1000.0))
+    cl = _assert_measured(World("spike", x, z), [s])
+    assert cl.where[0] is not None
+
+
+def test_a_spike_just_inside_the_cap_is_measured_on_a_fine_grid() -> None:
+    """Mutant of the window's margin (reach_q - 1 for reach_q + 1): on a 0.5 m grid a spike
+    110.8 m before S's start (inside the cap, 111 m) is measured, not capped."""
+    import numpy as np
+
+    from rnmpc_verify.sim.world import World
+
+    x = np.arange(0.0, 400.25, 0.5)
+    z = np.full(x.size, 1200.0)
+    z[179] = 1000.0  # x = 89.5
+    cl = _assert_measured(World("fine", x, z), [_seg((200.3, 1000.0), (210.0, 1000.0))])
+    assert cl.where[0] is not None and math.dist(cl.where[0], (89.5, 1000.0)) < 0.5  # on the spike
