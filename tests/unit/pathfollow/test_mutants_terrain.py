@@ -1423,3 +1423,36 @@ def test_a_spike_just_inside_the_cap_is_measured_on_a_fine_grid() -> None:
     z[179] = 1000.0  # x = 89.5
     cl = _assert_measured(World("fine", x, z), [_seg((200.3, 1000.0), (210.0, 1000.0))])
     assert cl.where[0] is not None and math.dist(cl.where[0], (89.5, 1000.0)) < 0.5  # on the spike
+
+
+def test_a_leg_whose_sign_the_kernel_leaves_unproved_is_undecided(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Mutants of the "undecided" status and the inconclusive verdict (the status's text, a leg
+    with an unproved term called blocked, an unproved sign counted as >= 0, the margin kept):
+    where the kernel proves no sign for a term of leg 1 (its answer replaced by None here: no
+    design's floats give a term it cannot settle), leg 1 is "undecided", leg 0 stays "clear",
+    and the reading is inconclusive with no margin (a clearance not proved is no margin)."""
+    from rnmpc_verify.kernel import margins
+    from rnmpc_verify.sim import world as sim_world
+
+    d = _two_level_legs()
+    chart = _legs_chart(False)
+    monkeypatch.setattr(sim_world, "make_world", lambda design: chart)
+    _, _, cl = _expected(d)
+    unproved = cl.leg_margins(1)
+    real = margins.term_sign
+    monkeypatch.setattr(margins, "term_sign", lambda t: None if t.value in unproved else real(t))
+    res = terrain.evaluate(d, "structural")
+    assert [leg["status"] for leg in res.values["legs"]] == ["clear", "undecided"]
+    assert res.verdict == "inconclusive" and res.margin is None
+    assert res.evidence["lhs"] == min(cl.floats()) + float(cl.rho)  # the measured floats, for the table
+
+
+def test_the_first_leg_is_entered_within_the_window_and_the_corridor_however_small() -> None:
+    """Mutant of leg 0's entry reach floored at 1 m (``max(W + e_bar, 1.0)``): the run starts on
+    leg 0 (no switch, no waypoint index moved on), so back_0 = W + e_bar exactly, also where that
+    is under a metre (dt = 0.01 s: W = 0.22 m; e_bar = 0.1 m); a leg after it is entered within
+    R_d + v_max dt at least."""
+    d = load_design(str(PRESET)).replace("mpc.dt", 0.01)
+    got = terrain.reach(d, 0.1, (None,) * (len(d.mission.waypoints) - 1))
+    assert got[0][0] == pytest.approx(0.32, abs=1e-12)
+    assert got[1][0] == pytest.approx(5.0 + math.hypot(20.0, 2.0) * 0.01, abs=1e-12)
