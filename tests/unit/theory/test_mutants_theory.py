@@ -1,0 +1,52 @@
+"""Kill tests for the theory modules' sampled mutants (``tests/mutation/run.py theory --sample``):
+each says what the mutated line gets wrong."""
+
+from __future__ import annotations
+
+import pytest
+
+from rnmpc_verify import load_preset
+from rnmpc_verify.report.tables import no_design_label
+from rnmpc_verify.theory import registry
+from rnmpc_verify.theory.condition import ReadingContext
+
+
+@pytest.fixture(scope="module")
+def contexts():
+    d = load_preset()
+    return {r: ReadingContext(d, r) for r in ("literal", "structural")}
+
+
+def test_an_impossibility_is_labelled_with_its_premises(contexts):
+    # "no design can satisfy it" would claim more than the proof: it assumes eps > 0, k1 != 0
+    # and u_under >= 0, and the label must say so (a renamed key drops them from the report)
+    c = registry.get("terminal.input_admissible")
+    for ctx in contexts.values():
+        ndc = c.no_design_can(ctx)
+        assert ndc["premises"] == "eps > 0, k1 != 0 and u_under >= 0"
+        assert no_design_label({"no_design_can": ndc}) == (
+            "no design with eps > 0, k1 != 0 and u_under >= 0 can satisfy it"
+        )
+
+
+def test_property1_floats_agree_with_the_exact_margin(contexts):
+    # L_f's margin is L_f(reading) - L_f(structural): 0.950 literal, 0 structural, both >= 0, so
+    # both hold with no round-off note; a verdict rule other than margin >= 0 is overturned by
+    # the exact settlement and leaves an "exact_verdict" note behind
+    c = registry.get("property1.lipschitz")
+    lit = c._closed(contexts["literal"], "holds", {}, {})
+    st = c._closed(contexts["structural"], "holds", {}, {})
+    assert (lit.verdict, st.verdict) == ("holds", "holds")
+    assert 0 < lit.margin < 1 and st.margin == 0.0
+    assert "exact_verdict" not in lit.values and "exact_verdict" not in st.values
+
+
+def test_theorem3_says_when_its_region_is_vacuous(contexts):
+    # literal: rho_D = 2.17e4 m is above the workspace bound mu = 1.21e4 m, so the ISS region says
+    # nothing about this workspace, and the summary must say it
+    c = registry.get("theorem3.iss_region")
+    lit = contexts["literal"].result(c)
+    assert lit.values["vacuous"] is True
+    assert c.summary(lit).endswith("; D is larger than the workspace bound mu (vacuous)")
+    st = contexts["structural"].result(c)
+    assert st.values["vacuous"] is False and "vacuous" not in c.summary(st)
