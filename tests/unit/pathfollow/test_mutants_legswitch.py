@@ -241,8 +241,8 @@ def _check_claims(d, ti, plan, e_bar, radii) -> None:  # noqa: ANN001
 # T ~ D with ENTRY_ROOM to spare, none holds a constant input, none has two passing stretches, and
 # dt = 1 hides a window divided by dt. The tests below pin those choices where they matter.
 
-#: the plans of the repaired preset at 16 m/s cruise speed (the repair's other candidate, issue
-#: 22): five pairs start with a step saturated at every sample, so '+' and '-' are chosen there
+#: the plans of the repaired preset at 16 m/s cruise speed (a speed the repair tries, issue 22):
+#: four pairs start with a step saturated at every sample, so '+' and '-' are chosen there
 PLANS_U16 = {
     0: (-50.0, "+SSSK"),
     1: (-50.0, "-SSSK"),
@@ -254,8 +254,8 @@ PLANS_U16 = {
     7: (-45.0, "SSSK"),
     8: (-75.0, "SKKKK"),
 }
-#: the plans of the repaired preset at dt = 1/2 (window W = (u_bar + w_bar) dt = 11 m, not 22 or
-#: 44): five pairs have no plan (the law turns a 5 deg/s pitch rate too slowly in 5 half steps)
+#: the plans of the repaired preset at dt = 1/2 (window W = (u_bar + w_bar) dt = 11 m, not the 44 m
+#: of a window divided by dt): five pairs have no plan (no grid point passes from every sample)
 PLANS_DT_HALF = {
     0: None,
     1: None,
