@@ -3,21 +3,21 @@ each says what the mutated line gets wrong."""
 
 from __future__ import annotations
 
-import pytest
-
 from rnmpc_verify import load_preset
 from rnmpc_verify.report.tables import no_design_label
 from rnmpc_verify.theory import registry
 from rnmpc_verify.theory.condition import ReadingContext
 
 
-@pytest.fixture(scope="module")
-def contexts():
+def _contexts() -> dict[str, ReadingContext]:
+    # fresh per test, not a fixture: a context memoises what it computed, and a mutation run
+    # (tests/mutation/survivors.py) computes fixtures once, on the real code
     d = load_preset()
     return {r: ReadingContext(d, r) for r in ("literal", "structural")}
 
 
-def test_an_impossibility_is_labelled_with_its_premises(contexts):
+def test_an_impossibility_is_labelled_with_its_premises() -> None:
+    contexts = _contexts()
     # "no design can satisfy it" would claim more than the proof: it assumes eps > 0, k1 != 0
     # and u_under >= 0, and the label must say so (a renamed key drops them from the report)
     c = registry.get("terminal.input_admissible")
@@ -29,7 +29,8 @@ def test_an_impossibility_is_labelled_with_its_premises(contexts):
         )
 
 
-def test_property1_floats_agree_with_the_exact_margin(contexts):
+def test_property1_floats_agree_with_the_exact_margin() -> None:
+    contexts = _contexts()
     # L_f's margin is L_f(reading) - L_f(structural): 0.950 literal, 0 structural, both >= 0, so
     # both hold with no round-off note; a verdict rule other than margin >= 0 is overturned by
     # the exact settlement and leaves an "exact_verdict" note behind
@@ -41,7 +42,8 @@ def test_property1_floats_agree_with_the_exact_margin(contexts):
     assert "exact_verdict" not in lit.values and "exact_verdict" not in st.values
 
 
-def test_theorem3_says_when_its_region_is_vacuous(contexts):
+def test_theorem3_says_when_its_region_is_vacuous() -> None:
+    contexts = _contexts()
     # literal: rho_D = 2.17e4 m is above the workspace bound mu = 1.21e4 m, so the ISS region says
     # nothing about this workspace, and the summary must say it
     c = registry.get("theorem3.iss_region")
