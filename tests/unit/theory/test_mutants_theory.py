@@ -3,6 +3,8 @@ each says what the mutated line gets wrong."""
 
 from __future__ import annotations
 
+import math
+
 from rnmpc_verify import load_preset
 from rnmpc_verify.report.tables import no_design_label
 from rnmpc_verify.theory import registry
@@ -52,3 +54,21 @@ def test_theorem3_says_when_its_region_is_vacuous() -> None:
     assert c.summary(lit).endswith("; D is larger than the workspace bound mu (vacuous)")
     st = contexts["structural"].result(c)
     assert st.values["vacuous"] is False and "vacuous" not in c.summary(st)
+
+
+def test_lemma1_exact_margins_are_the_radii_minus_the_worst_drift() -> None:
+    # the terms the verdict is settled by must be the same gaps the condition reports: step i's
+    # reading radius (literal: gamma (L^i - 1) / (L - 1), a geometric sum) minus the exact worst
+    # drift, as tightening_radii computes both in exact rationals
+    from rnmpc_verify.theory.lemma1 import CONDITION, tightening_radii
+
+    for reading, ctx in _contexts().items():
+        d = ctx.design
+        mine, sup = tightening_radii(d, reading), tightening_radii(d, "structural")
+        terms = CONDITION.exact_margins(ctx)
+        n = d.mpc.horizon
+        assert len(terms) == 2 * n
+        for i in range(1, n + 1):
+            want = float(mine.exact_position[i] - sup.exact_position[i])
+            got = float(terms[2 * (i - 1)])
+            assert math.isclose(got, want, rel_tol=1e-12, abs_tol=1e-12), (reading, i, got, want)
