@@ -160,6 +160,41 @@ def _statuses(dest: Path, env: dict, exe: Path) -> dict[str, str]:
     return dict((m.group(1), m.group(2).strip()) for m in re.finditer(r"^\s*(\S+): (.+)$", res, re.M))
 
 
+def recheck_fresh(
+    dest: Path, spec: dict, env: dict, names: list[str], timeout: float = 900.0
+) -> dict[str, int]:
+    """Run the group's whole test selection once per mutant in ``names``, each in a fresh pytest
+    process (``MUTANT_UNDER_TEST`` set), and write a failing run into mutmut's results as killed.
+
+    mutmut picks a mutant's tests by which tests called the function in its clean run, and a
+    session or module fixture's calls are charged to the first test that used it: a mutant in
+    code that only a fixture reaches is run against tests that never look at its result, and
+    "survives". A fresh process with every test of the selection has no such blind spot (nor any
+    memo of the clean run). Returns each mutant's pytest exit code (1: killed)."""
+    mutants = dest / "mutants"
+    metas = {}
+    for meta in mutants.rglob("*.py.meta"):
+        for k in json.loads(meta.read_text())["exit_code_by_key"]:
+            metas[k] = meta
+    out = {}
+    for name in names:
+        run_env = {**env, "MUTANT_UNDER_TEST": name}
+        try:
+            rc = subprocess.run(
+                ["nice", "-n", "10", sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+                 "-p", "no:randomly", *spec["tests"]],
+                cwd=mutants, env=run_env, capture_output=True, timeout=timeout, check=False,
+            ).returncode  # fmt: skip
+        except subprocess.TimeoutExpired:
+            rc = 36  # mutmut's timeout
+        out[name] = rc
+        if rc in (1, 36) and name in metas:
+            data = json.loads(metas[name].read_text())
+            data["exit_code_by_key"][name] = rc
+            metas[name].write_text(json.dumps(data, indent=4))
+    return out
+
+
 def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     """The 95 % Wilson score interval of a proportion k / n (a sampled mutation score)."""
     if n == 0:
@@ -224,6 +259,12 @@ def main(argv: list[str] | None = None) -> int:
         help="check a seeded random sample of N mutants per group (the score is an estimate)",
     )
     ap.add_argument("--seed", type=int, default=0, help="the sample's seed")
+    ap.add_argument(
+        "--recheck-survivors",
+        action="store_true",
+        help="after the run, re-run each survivor against the group's whole test selection in a "
+        "fresh process (mutmut's per-test selection misses what only a fixture reaches)",
+    )
     a = ap.parse_args(argv)
     unknown = [g for g in a.groups if g not in groups]
     if unknown:
@@ -232,7 +273,14 @@ def main(argv: list[str] | None = None) -> int:
     out = []
     for g in a.groups or groups:
         sample = None if a.sample is None else (a.sample, a.seed)
-        out.append(run_group(g, groups[g], a.work, a.max_children, a.minutes, a.rescore, sample))
+        res = run_group(g, groups[g], a.work, a.max_children, a.minutes, a.rescore, sample)
+        if a.recheck_survivors and res["unexplained_survivors"]:
+            env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+            got = recheck_fresh(a.work / g, groups[g], env, res["unexplained_survivors"])
+            print(f"{g}: {sum(rc in (1, 36) for rc in got.values())} of {len(got)} survivors killed afresh")
+            exe = Path(sys.executable).with_name("mutmut")
+            res = _score(g, groups[g], a.work / g, env, exe)
+        out.append(res)
         (a.work / "summary.json").write_text(json.dumps(out, indent=2))
     (a.work / "summary.json").write_text(json.dumps(out, indent=2))
     print(
