@@ -72,3 +72,68 @@ def test_lemma1_exact_margins_are_the_radii_minus_the_worst_drift() -> None:
             want = float(mine.exact_position[i] - sup.exact_position[i])
             got = float(terms[2 * (i - 1)])
             assert math.isclose(got, want, rel_tol=1e-12, abs_tol=1e-12), (reading, i, got, want)
+
+
+def test_eq23_upper_margin_is_alpha_eps_squared_minus_eps_f() -> None:
+    # with the design's eps and an eps_f 100 times the choice, eps_f lies above alpha eps^2: the
+    # (23) upper term must be that (negative) difference, the one the exact settlement reads
+    from rnmpc_verify.theory.eq23 import CONDITION as EQ23
+    from rnmpc_verify.theory.exact_terms import feasibility
+
+    base = load_preset()
+    tp = ReadingContext(base, "literal").terminal
+    eps, eps_f = float(tp.epsilon), 100.0 * float(tp.epsilon_f)
+    d = base.replace("terminal.epsilon", eps).replace("terminal.epsilon_f", eps_f)
+    for reading in ("literal", "structural"):
+        ctx = ReadingContext(d, reading)
+        (upper,) = [m for m in EQ23.exact_margins(ctx) if m.label == "(23) upper"]
+        alpha = float(feasibility(d, reading).alpha)
+        want = alpha * eps**2 - eps_f
+        assert want < 0 and math.isclose(float(upper.value), want, rel_tol=1e-9)
+        assert ctx.result(EQ23).verdict == "fails"
+
+
+def test_eq33_evidence_compares_the_horizon_with_its_bound() -> None:
+    from rnmpc_verify.theory.eq33 import CONDITION as EQ33
+
+    ev = _contexts()["literal"].result(EQ33).evidence
+    assert ev["lhs"] == load_preset().mpc.horizon == 5 and math.isclose(ev["rhs"], 5.970223141259935)
+
+
+def test_remark3_has_a_step_to_tighten_from_a_horizon_of_two() -> None:
+    # (9d) tightens steps i = 1..N-1: N = 2 has one (its position and pitch terms), N = 1 none
+    from rnmpc_verify.theory.remark3 import CONDITION as R3
+
+    base = load_preset()
+    two = R3.exact_margins(ReadingContext(base.replace("mpc.horizon", 2), "literal"))
+    one = R3.exact_margins(ReadingContext(base.replace("mpc.horizon", 1), "literal"))
+    assert len(two) == 2 and all(m.label != "no step i = 1..N-1 to tighten" for m in two)
+    assert [m.label for m in one] == ["no step i = 1..N-1 to tighten"]
+
+
+def test_lemma1_sampled_reading_reports_its_term() -> None:
+    from rnmpc_verify.theory.lemma1 import CONDITION as L1
+
+    d = load_preset()
+    v = ReadingContext(d, "sampled").result(L1).values
+    assert math.isclose(v["sampled_term"], v["gamma_sampled"] - d.gamma, rel_tol=1e-12)
+
+
+def test_property1_objective_is_the_squared_norm_gap() -> None:
+    # ||A v||^2 - L^2 ||v||^2 at a point, from the Jacobian itself
+    import sympy as sp
+
+    from rnmpc_verify import model
+    from rnmpc_verify.theory.property1 import jacobian_objective
+
+    L = sp.Rational(3, 2)
+    vs, obj, _ = jacobian_objective(L)
+    a = model.nominal_map().jacobian(sp.Matrix(model.X_SYM))
+    point = dict(
+        zip(vs, (sp.Rational(1, 5), sp.Rational(7), sp.Rational(1, 2), sp.Rational(-1, 3), 2), strict=True)
+    )
+    v = sp.Matrix(vs[2:]).subs(point)
+    av = (a * sp.Matrix(vs[2:])).subs(point)
+    rest = {s: 1 for s in obj.free_symbols - set(vs)}  # the design symbols (dt): any value
+    want = (av.dot(av) - L**2 * v.dot(v)).subs(rest)
+    assert sp.simplify(obj.subs(point).subs(rest) - want) == 0
