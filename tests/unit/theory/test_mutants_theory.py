@@ -137,3 +137,13 @@ def test_property1_objective_is_the_squared_norm_gap() -> None:
     rest = {s: 1 for s in obj.free_symbols - set(vs)}  # the design symbols (dt): any value
     want = (av.dot(av) - L**2 * v.dot(v)).subs(rest)
     assert sp.simplify(obj.subs(point).subs(rest) - want) == 0
+
+
+def test_theorem3_says_whether_its_region_lies_inside_phi() -> None:
+    # w_bar = 0: rho_D = 0 <= eps, the ISS region lies inside Phi; the preset's lies far outside
+    c = registry.get("theorem3.iss_region")
+    calm = load_preset().replace("limits.heave_max", 0.0)
+    for reading in ("literal", "structural"):
+        v = ReadingContext(calm, reading).result(c).values
+        assert v["radius"] == 0.0 < v["epsilon"] and v["inside_Phi"] is True
+        assert _contexts()[reading].result(c).values["inside_Phi"] is False
