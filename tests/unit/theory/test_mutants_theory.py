@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import math
 
+import sympy as sp
+
 from rnmpc_verify import load_preset
 from rnmpc_verify.report.tables import no_design_label
 from rnmpc_verify.theory import registry
@@ -147,3 +149,28 @@ def test_theorem3_says_whether_its_region_lies_inside_phi() -> None:
         v = ReadingContext(calm, reading).result(c).values
         assert v["radius"] == 0.0 < v["epsilon"] and v["inside_Phi"] is True
         assert _contexts()[reading].result(c).values["inside_Phi"] is False
+
+
+def test_eq21_stationary_points_of_small_trigonometric_forms() -> None:
+    # d/dtheta c^i s^j = -i c^(i-1) s^(j+1) + j c^(i+1) s^(j-1), found as real roots in t = tan(theta/2)
+    from rnmpc_verify.theory.eq21 import _stationary
+
+    def one(*_: float) -> float:
+        return 1.0
+
+    # cos: -sin = 0 at theta = 0; its t-polynomial -2t - 2t^3 has a zero constant coefficient,
+    # which only the high end may be trimmed of
+    assert [round(x, 12) for x in _stationary([((1, 0), one)], ())] == [0.0]
+    # cos + sin: cos - sin = 0 at pi/4 (and -3 pi/4 outside the band), never at -pi/4
+    got = _stationary([((1, 0), one), ((0, 1), one)], ())
+    assert any(math.isclose(x, math.pi / 4) for x in got)
+    assert not any(math.isclose(x, -math.pi / 4) for x in got)
+
+
+def test_feasibility_margins_name_their_terms() -> None:
+    # the labels are what check and recheck print for each exact term of (34)
+    from rnmpc_verify.theory.exact_terms import feasibility
+
+    ft = feasibility(load_preset(), "literal")
+    labels = [m.label for m in ft.margins(sp.Rational(1, 10), sp.Rational(1, 1000))]
+    assert "L_v g_{N-1} > 0" in labels
