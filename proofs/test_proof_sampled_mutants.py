@@ -53,3 +53,54 @@ def test_the_chain_rendering_names_the_formulation_and_counts_steps_of_the_chain
 def test_the_paper_rendering_counts_steps() -> None:
     text = render_proof_run(ProofRun("d", (_result(HELD, "Theorem 1"),)))
     assert text.splitlines()[0] == "proofs for design d" and text.splitlines()[-1] == "1 of 1 steps hold"
+
+
+def test_the_first_condition_of_21_is_the_printed_decrease_coefficient() -> None:
+    # (21) first: the e_x^2 coefficient of (20) plus q2 (its e_z^2 one), at cos(theta) = c
+    from rnmpc_verify import load_preset
+    from rnmpc_verify.obligations.core import Exact
+    from rnmpc_verify.obligations.theorem1 import _first
+    from rnmpc_verify.theory import eq20
+
+    ex = Exact(load_preset())
+    co = eq20.coefficients(
+        eq20.printed_expr((ex.Q[0, 0], ex.Q[1, 1], ex.Q[2, 2]), (ex.R[0, 0], ex.R[1, 1]), ex.dt)
+    )
+    c = sp.Rational(1, 2)
+    want = (co["xx"] + co["zz"]).subs({eq20.K1: ex.k1, eq20.K2: ex.k2}).subs(sp.cos(eq20.THETA), c)
+    assert sp.simplify(_first(ex, c) - want) == 0
+
+
+def test_membership_of_22_needs_4_ez_squared_at_most_ex_squared() -> None:
+    from rnmpc_verify import load_preset
+    from rnmpc_verify.obligations.core import Exact
+    from rnmpc_verify.obligations.theorem1 import _in_22
+
+    ex = Exact(load_preset())
+    one = sp.Integer(1)
+    assert _in_22(ex, (-one, -one / 2, sp.Integer(0)), sp.Integer(0))  # 4 ez^2 = ex^2: on the edge
+    assert not _in_22(ex, (-one, -one, sp.Integer(0)), sp.Integer(0))  # 4 ez^2 = 4 > 1 = ex^2
+
+
+def test_the_chain_evidence_lists_the_closed_form_and_the_exact_settlement() -> None:
+    from rnmpc_verify.obligations.pathfollow import _evidence
+    from rnmpc_verify.theory.common import ReadingResult
+
+    res = ReadingResult(
+        "holds",
+        {"exact_verdict": "holds: exactly 1/3 >= 0"},
+        None,
+        {"kind": "closed_form", "inequality": "a <= b", "lhs": 1.0, "rhs": 2.0},
+    )
+    ev = dict(_evidence(res))
+    assert ev["closed form"].startswith("a <= b: 1") and ev["exact"] == "holds: exactly 1/3 >= 0"
+
+
+def test_a_paper_step_asked_of_a_path_following_design_decides_no_chain() -> None:
+    # only= names no chain step: the chain is not decided (minutes of certificates), its results
+    # are empty and the paper step is listed, not claimed
+    from rnmpc_verify.design import load_design
+    from rnmpc_verify.obligations.run import run_proofs
+
+    run = run_proofs(load_design("rnmpc_verify/presets/tase2024_repaired.toml"), only=("lemma2.eigen_order",))
+    assert run.results == () and [r.id for r in run.not_claimed] == ["lemma2.eigen_order"]
