@@ -278,6 +278,17 @@ def test_an_exponent_over_the_limit_is_named_by_its_first_40_characters() -> Non
         parse(f"Pow({X}, Mul(Integer({2**100}), Integer({2**100})))", "f")
 
 
+def test_an_exponent_of_1024_bits_is_shown_and_one_of_1025_is_named_by_its_size() -> None:
+    """The size cut is at 1024 bits (numerator and denominator counted, as ``_qbits`` counts):
+    2**1022 is 1024 bits and is shown by its digits; 2**1023 is 1025 bits and is named by its
+    size (a cut one bit lower or higher would show the other form)."""
+    shown = str(2**1022)[:40]
+    with pytest.raises(LimitError, match=rf"^f: exponent {shown} is over the limit"):
+        parse(f"Pow({X}, Integer({2**1022}))", "f")
+    with pytest.raises(LimitError, match=r"^f: exponent of 1025 bits is over the limit"):
+        parse(f"Pow({X}, Integer({2**1023}))", "f")
+
+
 LONG = "a" * 50
 
 
