@@ -971,3 +971,53 @@ def test_max_found_may_not_exceed_the_counterexamples_value() -> None:
     e["max_found"] = e["max_found"] * (1 + 1e-13)
     reading(d, TI, "literal")["margin"] = -e["max_found"]
     assert "max_found" in only_rejected(run(d), TI, "literal")
+
+
+def test_a_long_label_source_is_shown_to_80_characters() -> None:
+    line, note = recheck._check_source("a" * 100, "")
+    assert line is None
+    assert note == (
+        f"design.source {'a' * 80!r}: the writer's label, not verified "
+        "(the design itself is bound by design_sha256)"
+    )
+
+
+def test_a_document_nested_exactly_to_the_limit_is_read_on() -> None:
+    """Nesting at MAX_JSON_DEPTH (64) is allowed: the next refusal is the missing conditions,
+    with its whole text; one level deeper is the limit."""
+    from rnmpc_verify.documents.files import MAX_JSON_DEPTH
+
+    def nested(depth: int) -> dict:
+        doc: dict = {}
+        for _ in range(depth - 1):
+            doc = {"a": doc}
+        return doc
+
+    with pytest.raises(CertificateError) as info:
+        recheck._validate(nested(MAX_JSON_DEPTH))
+    assert str(info.value) == (
+        "not a check document (rnmpc-verify check --format json); an "
+        "evidence document alone states its own claim, nothing binds it"
+    )
+    with pytest.raises(LimitError, match="nested deeper than 64"):
+        recheck._validate(nested(MAX_JSON_DEPTH + 1))
+
+
+def test_a_validation_error_names_its_field_by_its_dotted_path() -> None:
+    from pydantic import BaseModel
+
+    class Inner(BaseModel):
+        x: int
+
+    class Outer(BaseModel):
+        inner: Inner
+
+    with pytest.raises(CertificateError, match=r"^inner\.x: Input should be a valid integer"):
+        recheck.validated(Outer, {"inner": {"x": "no"}})
+
+
+def test_a_value_at_the_enclosures_low_end_is_near() -> None:
+    """The low end itself is within (an enclosure of a point: no slack at 0)."""
+    from flint import arb
+
+    assert recheck._near(0.0, arb(0), arb(0))
