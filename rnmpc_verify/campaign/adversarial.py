@@ -39,7 +39,7 @@ import numpy as np
 
 from ..errors import RnmpcError
 from ..sim.disturbance import FEEDBACK_LAWS
-from .scenario import Scenario, run_horizon
+from .scenario import CHART_WORLD, Scenario, run_horizon
 
 if TYPE_CHECKING:
     from ..design import Design
@@ -110,14 +110,7 @@ def _scenario(design: Design, index: int, seed: int, controller: str, **heave: o
         index=int(index),
         seed=int(seed),
         controller=controller,
-        mounts_x=(),
-        mounts_height=(),
-        mounts_width=(),
-        wrecks_x=(),
-        wrecks_length=(),
-        wrecks_height=(),
-        base_depth=0.0,
-        roughness_seed=0,
+        **CHART_WORLD,
         start_dz=0.0,
         start_pitch=0.0,
         source=SOURCE,

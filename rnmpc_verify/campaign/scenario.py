@@ -41,6 +41,7 @@ __all__ = [
     "UNCHARTED_DISTRIBUTION",
     "uncharted_class",
     "draw_uncharted",
+    "CHART_WORLD",
 ]
 
 #: heave processes and their probabilities in a random scenario
@@ -246,6 +247,19 @@ def _heave_and_start(design: Design, rng: np.random.Generator) -> dict[str, Any]
     }
 
 
+#: the random family's world fields, empty: a scenario on the design's own chart (or a bump field of it)
+CHART_WORLD: dict[str, Any] = {
+    "mounts_x": (),
+    "mounts_height": (),
+    "mounts_width": (),
+    "wrecks_x": (),
+    "wrecks_length": (),
+    "wrecks_height": (),
+    "base_depth": 0.0,
+    "roughness_seed": 0,
+}
+
+
 def uncharted_class(design: Design, outside: bool = False) -> tuple[float, float]:
     """(slope [deg], height [m]) of the bumps ``campaign --uncharted`` draws: the class of
     ``[world.unknown]`` at its limit, or 1.5 times both just outside it."""
@@ -271,14 +285,7 @@ def draw_uncharted(design: Design, seed: int, index: int, controller: str, outsi
         index=int(index),
         seed=int(seed),
         controller=controller,
-        mounts_x=(),
-        mounts_height=(),
-        mounts_width=(),
-        wrecks_x=(),
-        wrecks_length=(),
-        wrecks_height=(),
-        base_depth=0.0,
-        roughness_seed=0,
+        **CHART_WORLD,
         heave_values=(),
         heave_segment=0.0,
         world_kind="uncharted",
