@@ -300,6 +300,14 @@ def _uncharted_world(design: Design, scn: Scenario) -> World:
     from ..sim import make_world
     from ..sim.uncharted import draw_bumps, uncharted_world
 
+    # a row is read from a file: its bump fields are checked here, so that a damaged or forged
+    # row is a one-line refusal naming the column, not the generator's own error
+    slope, height, seed = scn.bump_slope_deg, scn.bump_height, scn.bump_seed
+    if not (0.0 < slope < 90.0 and 0.0 < height < math.inf and 0 <= seed <= 2**63 - 1):
+        raise SimulationError(
+            f"campaign row: an uncharted world needs 0 < scn_bump_slope_deg < 90, a finite "
+            f"scn_bump_height > 0 and 0 <= scn_bump_seed < 2^63; got {slope!r}, {height!r}, {seed!r}"
+        )
     chart = make_world(design)
     xs, _ = path_depth(design)
     span = (float(xs[0]) + 300.0, float(xs[-1]))

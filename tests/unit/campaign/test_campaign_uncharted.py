@@ -117,7 +117,17 @@ def test_the_cli_refuses_before_any_run(short_toml, tmp_path):
         err = io.StringIO()
         out = tmp_path / f"c{len(extra)}"
         rc = main(
-            ["campaign", str(short_toml), "--uncharted", "inside", "--scenarios", "2", "-o", str(out), *extra],
+            [
+                "campaign",
+                str(short_toml),
+                "--uncharted",
+                "inside",
+                "--scenarios",
+                "2",
+                "-o",
+                str(out),
+                *extra,
+            ],
             out=io.StringIO(),
             err=err,
         )
@@ -140,3 +150,48 @@ def test_a_row_runs_on_the_bumped_world(unknown_design):
     assert row["scn_world_kind"] == "uncharted" and row["scn_bump_height"] == HEIGHT
     again = run_row("t", 0, unknown_design.raw, scn.to_row())
     assert again["traj_sha256"] == row["traj_sha256"]  # the world is rebuilt from the row alone
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"bump_height": -1.0},
+        {"bump_height": 0.0},
+        {"bump_height": math.inf},
+        {"bump_height": math.nan},
+        {"bump_slope_deg": math.nan},
+        {"bump_slope_deg": 90.0},
+        {"bump_slope_deg": 0.0},
+        {"bump_seed": -5},
+        {"bump_seed": 2**63},
+    ],
+)
+def test_a_damaged_row_is_refused_naming_its_bump_columns(unknown_design, bad):
+    # rows come from files (--resume, simulate --from): a forged bump field is a SimulationError
+    # (exit 2, one line), never the generator's ValueError (exit 3)
+    import dataclasses
+
+    scn = dataclasses.replace(draw_uncharted(unknown_design, 0, 0, "rnmpc"), **bad)
+    with pytest.raises(SimulationError, match="scn_bump_slope_deg"):
+        build(unknown_design, Scenario.from_row(scn.to_row()))
+
+
+def test_simulate_from_a_forged_committed_row_is_a_one_line_refusal(tmp_path):
+    import shutil
+    from pathlib import Path
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    src = Path(__file__).resolve().parents[3] / "reports" / "campaigns" / "uncharted5_inside"
+    d = tmp_path / "c"
+    shutil.copytree(src, d)
+    rows = pq.read_table(d / "rows.parquet").to_pylist()
+    rows[0]["scn_bump_height"] = -1.0
+    pq.write_table(pa.Table.from_pylist(rows), d / "rows.parquet")
+    err = io.StringIO()
+    rc = main(
+        ["simulate", "--from", str(d), "--row", "0", "-o", str(tmp_path / "o")], out=io.StringIO(), err=err
+    )
+    assert rc == 2 and len(err.getvalue().strip().splitlines()) == 1 and "scn_bump_height" in err.getvalue()
+    assert not (tmp_path / "o").exists()  # refused before anything is written
