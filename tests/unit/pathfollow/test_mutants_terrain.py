@@ -211,6 +211,21 @@ def _expected(d):  # noqa: ANN001, ANN202
     return e_bar, sw, cl
 
 
+def _assert_closed_form(res, cl, verdict: str) -> None:
+    """The closed form's result: its verdict, the least leg margin (a verdict that is not
+    inconclusive keeps its margin), rho + margin against rho, and rho as its derivation."""
+    margin = min(cl.floats())
+    assert res.verdict == verdict
+    assert res.margin == margin
+    assert res.evidence == {
+        "kind": "closed_form",
+        "inequality": INEQUALITY,
+        "lhs": margin + float(cl.rho),
+        "rhs": float(cl.rho),
+    }
+    assert res.derivation == {"rho": cl.rho}
+
+
 @pytest.mark.parametrize("legs", ["flat", "repaired", "paper"])
 def test_the_reading_is_what_the_repair_and_the_report_read(legs: str) -> None:
     """Mutants of the reading's values and evidence (keys, texts, the leg's ends, the lower-bound
@@ -239,16 +254,7 @@ def test_the_reading_is_what_the_repair_and_the_report_read(legs: str) -> None:
         assert leg["margin_is_lower_bound"] is (cl.where[j] is None)
         assert (leg["reach_back"], leg["reach_ahead"]) == reaches[j]
         assert leg["status"] == status[settle(cl.leg_margins(j))[0]]
-    margin = min(cl.floats())
-    assert res.verdict == ("fails" if legs == "paper" else "holds")
-    assert res.margin == margin  # a verdict that is not inconclusive keeps its margin
-    assert res.evidence == {
-        "kind": "closed_form",
-        "inequality": INEQUALITY,
-        "lhs": margin + float(cl.rho),
-        "rhs": float(cl.rho),
-    }
-    assert res.derivation == {"rho": cl.rho}
+    _assert_closed_form(res, cl, "fails" if legs == "paper" else "holds")
 
 
 def test_two_designs_get_their_own_readings() -> None:
@@ -1181,16 +1187,7 @@ def test_the_reading_on_a_hand_made_chart(blocked: bool, monkeypatch: pytest.Mon
         assert leg["nearest_solid"] == cl.where[j] and leg["nearest_solid"] is not None
         assert leg["margin_is_lower_bound"] is False
         assert (leg["reach_back"], leg["reach_ahead"]) == reaches[j]
-    margin = min(cl.floats())
-    assert res.verdict == ("fails" if blocked else "holds")
-    assert res.margin == margin
-    assert res.evidence == {
-        "kind": "closed_form",
-        "inequality": INEQUALITY,
-        "lhs": margin + float(cl.rho),
-        "rhs": float(cl.rho),
-    }
-    assert res.derivation == {"rho": cl.rho}
+    _assert_closed_form(res, cl, "fails" if blocked else "holds")
     assert terrain.exact_margins(d, "structural") is not None
 
 
