@@ -9,7 +9,6 @@ import math
 from typing import Any
 
 import pytest
-
 from make_check_golden import GOLDEN, check_document
 
 ENTRIES = json.loads(GOLDEN.read_text())["entries"]
@@ -27,9 +26,11 @@ def differences(want: Any, got: Any, path: str = "") -> list[str]:
     if isinstance(want, list) and isinstance(got, list):
         if len(want) != len(got):
             return [f"{path}: {len(got)} items, want {len(want)}"]
-        return [d for i, (w, g) in enumerate(zip(want, got)) for d in differences(w, g, f"{path}[{i}]")]
+        pairs = enumerate(zip(want, got, strict=True))
+        return [d for i, (w, g) in pairs for d in differences(w, g, f"{path}[{i}]")]
     if isinstance(want, float) and isinstance(got, float) and math.isfinite(want):
-        return [] if math.isclose(want, got, rel_tol=1e-12, abs_tol=1e-300) else [f"{path}: {got!r} != {want!r}"]
+        same = math.isclose(want, got, rel_tol=1e-12, abs_tol=1e-300)
+        return [] if same else [f"{path}: {got!r} != {want!r}"]
     if type(want) is not type(got) or want != got:
         return [f"{path}: {got!r} != {want!r}"]
     return []
