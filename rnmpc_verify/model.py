@@ -36,6 +36,8 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from .lambdified import lambdify
+
 __all__ = [
     "X_SYM",
     "U_SYM",
@@ -106,12 +108,12 @@ def reference_pitch(x_prev: float, z_prev: float, x_next: float, z_next: float) 
 
 @cache
 def _numpy_nominal() -> Callable[..., Any]:
-    return sp.lambdify((*X_SYM, *U_SYM, DT_SYM), list(nominal_map()), modules="numpy")
+    return lambdify((*X_SYM, *U_SYM, DT_SYM), list(nominal_map()), modules="numpy")
 
 
 @cache
 def _numpy_continuous() -> Callable[..., Any]:
-    return sp.lambdify((*X_SYM, *U_SYM, W_SYM), list(continuous()), modules="numpy")
+    return lambdify((*X_SYM, *U_SYM, W_SYM), list(continuous()), modules="numpy")
 
 
 def nominal_numpy(x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:

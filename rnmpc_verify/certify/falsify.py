@@ -18,11 +18,13 @@ import sys
 import time
 from collections.abc import Sequence
 from fractions import Fraction
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
 import sympy as sp
 
+from ..lambdified import lambdify
 from .interval import counterexample_evidence
 from .problem import REFUTED, UNDECIDED, Decision, ForallProblem
 from .work import Wall, local_starts
@@ -57,10 +59,16 @@ def float_constants(e: sp.Basic) -> sp.Basic:
 
 
 def _numeric(problem: ForallProblem) -> tuple[Any, list[Any]]:
-    vs = problem.variables
     # Only proposals come from here; every counterexample is re-checked exactly.
-    f = sp.lambdify(vs, float_constants(problem.objective), "numpy")
-    gs = [sp.lambdify(vs, float_constants(g), "numpy") for g in problem.constraints]
+    return _lambdified(tuple(problem.variables), problem.objective, tuple(problem.constraints))
+
+
+@lru_cache(maxsize=256)
+def _lambdified(vs: tuple[Any, ...], objective: Any, constraints: tuple[Any, ...]) -> tuple[Any, list[Any]]:
+    """The float functions of one statement, built once: the samples and the local starts of a
+    falsification, and a fix's variant whose statement is unchanged, share them."""
+    f = lambdify(vs, float_constants(objective), "numpy")
+    gs = [lambdify(vs, float_constants(g), "numpy") for g in constraints]
     return f, gs
 
 

@@ -81,6 +81,7 @@ import numpy as np
 import sympy as sp
 
 from ..design import Design
+from ..lambdified import lambdify
 from ..theory.common import ReadingResult
 from ..theory.condition import num
 from ..theory.exact import exact_decimal, exact_deg
@@ -213,7 +214,7 @@ class Term:
         """The term's value (its least sampled value over the interval) in floats."""
         if self.until is None:
             return float(_num(self.value))
-        f = sp.lambdify(_T, _num(self.value), modules="numpy")
+        f = lambdify(_T, _num(self.value), modules="numpy")
         end = float(_num(self.until))
         ts = np.concatenate([np.linspace(0.0, end, samples), np.geomspace(1e-6, max(end, 1e-6), 200)])
         vals = np.asarray(f(ts), dtype=float) * np.ones_like(ts)
@@ -297,7 +298,7 @@ class _Fn:
     """A generic expression lambdified once: f(t, s_rel, h_class, *env floats)."""
 
     def __init__(self, e: sp.Expr) -> None:
-        self.f = sp.lambdify(_ARGS, e, modules="numpy")
+        self.f = lambdify(_ARGS, e, modules="numpy")
 
     def __call__(self, t: Any, slope: float, height: float, env: list[float]) -> Any:
         return self.f(t, slope, height, *env)

@@ -25,8 +25,8 @@ from functools import lru_cache
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import sympy as sp
 
+from ..lambdified import lambdify
 from .disturbance import HEAVE_TIME_CONSTANT, RUDDER_MAX, Disturbance
 from .geometry import kernels
 
@@ -50,7 +50,7 @@ def _scalar_field() -> Any:
     the same expression as ``model.continuous_numpy`` without array overhead per plant stage."""
     from .. import model
 
-    return sp.lambdify((*model.X_SYM, *model.U_SYM, model.W_SYM), list(model.continuous()), modules="math")
+    return lambdify((*model.X_SYM, *model.U_SYM, model.W_SYM), list(model.continuous()), modules="math")
 
 
 def rk4_step(

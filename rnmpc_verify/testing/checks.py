@@ -12,11 +12,11 @@ from functools import cache
 from typing import Any
 
 import numpy as np
-import sympy as sp
 
 from .. import model
 from ..design import Design
 from ..errors import SimulationError
+from ..lambdified import lambdify
 from ..settings import PROPERTY_CHECK_TOL, READINGS
 
 __all__ = [
@@ -55,7 +55,7 @@ def sequence_disturbance(design: Design, values: Sequence[float]) -> Any:
 @cache
 def _euler_fn() -> Callable[..., Any]:
     """Eq. (4), lambdified once from ``model.euler_step()``."""
-    return sp.lambdify(
+    return lambdify(
         (*model.X_SYM, *model.U_SYM, model.W_SYM, model.DT_SYM), list(model.euler_step()), modules="math"
     )
 

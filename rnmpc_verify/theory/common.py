@@ -28,6 +28,7 @@ import flint
 import sympy as sp
 
 from ..design import Design
+from ..lambdified import lambdify
 from ..settings import FAILS, HOLDS, INCONCLUSIVE, READINGS
 
 __all__ = [
@@ -249,5 +250,5 @@ class ReadingResult:
 
 
 def lambdified(args: tuple[sp.Symbol, ...], expr: sp.Expr) -> Callable[..., float]:
-    fn = sp.lambdify(args, expr, modules="math")
+    fn = lambdify(args, expr, modules="math")
     return lambda *a: float(fn(*a))

@@ -35,6 +35,7 @@ import numpy as np
 import sympy as sp
 
 from ..design import Design
+from ..lambdified import lambdify
 from ..settings import FAILS, HOLDS, INCONCLUSIVE
 from .common import DT, ReadingResult, check_reading
 from .eq20 import K1, K2, THETA, coefficients, decrease_expr, printed_expr
@@ -64,7 +65,7 @@ def _compiled(reading: str) -> tuple[Any, ...]:
     coefficients are lambdified (for the exact stationary points, see :func:`_worst`)."""
     first, second, co = symbolic(reading)
     args = (*weight_args(), K1, K2, DT, THETA)
-    fn = lambda e: sp.lambdify(args, e, modules="math")  # noqa: E731
+    fn = lambda e: lambdify(args, e, modules="math")  # noqa: E731
     poly = sp.Poly(sp.expand(sp.expand_trig(first)).subs({sp.cos(THETA): _C, sp.sin(THETA): _S}), _C, _S)
     if THETA in poly.free_symbols or poly.total_degree() > 2:
         raise ValueError("(21) is not a quadratic trig polynomial in theta")

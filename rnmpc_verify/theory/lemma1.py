@@ -48,6 +48,7 @@ import sympy as sp
 from .. import model
 from ..design import Design
 from ..errors import DerivationError
+from ..lambdified import lambdify
 from ..settings import FAILS, HOLDS, READINGS
 from .common import (
     DT,
@@ -210,7 +211,7 @@ def _rational_fn(expr: sp.Expr, args: tuple[sp.Symbol, ...]) -> Any:
         return None
     if expr.atoms(sp.Function) - expr.atoms(sp.Max, sp.Min):
         return None
-    return sp.lambdify(args, expr, modules=[{"Max": max, "Min": min}])
+    return lambdify(args, expr, modules=[{"Max": max, "Min": min}])
 
 
 def _exact_at(expr: sp.Expr, env: dict[sp.Symbol, float]) -> Any:

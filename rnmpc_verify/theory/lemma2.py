@@ -30,6 +30,7 @@ import sympy as sp
 
 from .. import model
 from ..design import Design
+from ..lambdified import lambdify
 from ..settings import FAILS, HOLDS
 from .common import ReadingResult, check_reading, mu_workspace
 from .condition import per_context
@@ -123,8 +124,8 @@ def _operator_fns() -> tuple[Any, Any]:
     # math with a list matrix (why: lambdify's numpy namespace imports numpy.f2py and
     # numpy.testing, ~0.4 s of a fresh re-check); _grad_operator makes the array
     mods = [{"ImmutableDenseMatrix": list}, "math"]
-    ml = sp.lambdify([list(q_s)], grad_l.jacobian(e), modules=mods)
-    mv = sp.lambdify([list(p_s)], grad_v.jacobian(e), modules=mods)
+    ml = lambdify([list(q_s)], grad_l.jacobian(e), modules=mods)
+    mv = lambdify([list(p_s)], grad_v.jacobian(e), modules=mods)
     return ml, mv
 
 

@@ -28,6 +28,7 @@ import sympy as sp
 
 from .. import model
 from ..design import Design
+from ..lambdified import lambdify
 from .common import DT, U_MAX, U_MIN, check_reading, exact_subs, pythagoras
 
 __all__ = [
@@ -99,7 +100,7 @@ def lipschitz_exact(design: Design, reading: str) -> sp.Expr:
 @cache
 def _lipschitz_fn(reading: str):  # noqa: ANN202 - a lambdified float function
     expr = literal_lipschitz_expr() if reading == "literal" else tight_lipschitz_expr()
-    return sp.lambdify((DT, U_MAX, U_MIN), expr, modules="math")
+    return lambdify((DT, U_MAX, U_MIN), expr, modules="math")
 
 
 def lipschitz(design: Design, reading: str) -> float:
