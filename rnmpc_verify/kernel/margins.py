@@ -12,15 +12,16 @@ a sign that cannot be proved leaves the verdict unsettled. No float decides anyt
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 import sympy as sp
-from flint import arb, ctx, fmpq
+from flint import arb, ctx, fmpq, fmpz_poly
 
 from .arith import Undefined, enclose
 from .expr import tree_of
 
-__all__ = ["Term", "term_sign", "settle", "PRECISIONS", "MAX_PIECES"]
+__all__ = ["Term", "term_sign", "settle", "const_ball", "PRECISIONS", "MAX_PIECES"]
 
 #: working precisions (bits) of the enclosures, tried in turn.
 PRECISIONS = (64, 256, 1024)
@@ -44,9 +45,33 @@ class Term:
         return Term(x.value, bool(x.strict), x.over, str(x.label))
 
 
+@lru_cache(maxsize=1024)
 def _root_ball(r: Any, prec: int) -> arb:
-    """An arb ball around a real ``CRootOf`` from its exact isolating interval."""
-    ivs = sp.Poly(r.poly.as_expr(), r.poly.gen).intervals(eps=sp.Rational(1, 2 ** (prec - 8)))
+    """An arb ball around a real ``CRootOf`` (at ``ctx.prec = prec``, which every caller sets
+    first): from arb's certified root isolation of its integer polynomial (real roots come with an
+    exact zero imaginary part), taken where the real roots' balls are disjoint and so ordered as
+    sympy indexes them, and narrow enough for ``prec``; else from sympy's exact isolating interval
+    (as narrow as ``prec`` asks). Remembered: the isolation was
+    most of a fix search's time, one eigenvalue isolated again for each of a thousand variants."""
+    poly = r.poly
+    if poly.domain == sp.ZZ:
+        fp = fmpz_poly([int(c) for c in reversed(poly.all_coeffs())])
+        roots: list[tuple[Any, int]] = list(fp.complex_roots())  # type: ignore[arg-type]
+        found = [(c.real, m) for c, m in roots if c.imag.is_zero()]
+        found.sort(key=lambda cm: cm[0].mid())
+        # every other root provably off the real line, the real ones provably apart: the k-th
+        # real root is then the k-th ball in order
+        off = all(not c.imag.contains(0) for c, _ in roots if not c.imag.is_zero())
+        if off and all(a < b for (a, _), (b, _) in zip(found, found[1:], strict=False)):
+            real = [c for c, m in found for _ in range(m)]
+            if r.index >= len(real):  # not a real root (a symmetric matrix has none)
+                raise Undefined("an eigenvalue is not real")
+            ball = real[r.index]
+            # arb isolates to about 53 bits whatever ctx.prec asks: a wider ball than the
+            # precision's own goes to sympy's isolation, refined to 2^-(prec - 8)
+            if ball.rad() <= arb(2) ** (8 - prec) * max(arb(1), abs(ball.mid())):
+                return ball
+    ivs = sp.Poly(poly.as_expr(), poly.gen).intervals(eps=sp.Rational(1, 2 ** (prec - 8)))
     real = [iv for iv, mult in ivs for _ in range(mult)]
     if r.index >= len(real):  # not a real root (a symmetric matrix has none)
         raise Undefined("an eigenvalue is not real")
@@ -73,6 +98,22 @@ def _const_sign(e: sp.Expr) -> int | None:
         if x > 0 or x < 0:
             return 1 if x > 0 else -1
     return None
+
+
+@lru_cache(maxsize=256)
+def const_ball(e: sp.Expr, prec: int) -> arb | None:
+    """An arb ball holding the real constant ``e`` (eigenvalue roots included), enclosed at
+    ``prec`` bits; None outside the grammar. Remembered, for a constant that many statements
+    share (the exact lower coefficient of (23) on each variant of a fix search)."""
+    old = ctx.prec
+    try:
+        ctx.prec = prec
+        t, roots = _tree(e)
+        return enclose(t, {n: _root_ball(r, prec) for n, r in roots.items()}, "ball")
+    except (Undefined, ValueError, TypeError, ArithmeticError):
+        return None
+    finally:
+        ctx.prec = old
 
 
 def _inf_sign(e: sp.Expr, over: tuple[Any, Any, Any]) -> int | None:

@@ -165,13 +165,29 @@ def _lowest_level(design: Design, reading: str, eps: float, beta: float) -> floa
     and (23)'s lower end then fails exactly although the floats say it holds: the float is
     raised ulp by ulp until the kernel proves eps_f - beta eps^2 >= 0 (a few steps at most).
     """
-    from ..kernel.margins import Term, term_sign
+    from flint import arb, ctx, fmpq
+
+    from ..kernel.margins import Term, const_ball, term_sign
     from .exact_terms import cost
 
     f = beta * eps * eps
     if not (math.isfinite(f) and f > 0):
         return f
-    exact = cost(design, reading).beta * sp.Rational(eps) ** 2
+    exact_beta = cost(design, reading).beta
+    # the usual case in one ball product, beta's ball shared by the weights' every variant (its
+    # eigenvalue isolated once); a tie or a near one goes on to the exact steps below
+    for prec in (64, 256):
+        ball = const_ball(exact_beta, prec)
+        if ball is None:
+            break
+        old = ctx.prec
+        try:
+            ctx.prec = prec
+            if arb(fmpq(*f.as_integer_ratio())) - ball * arb(fmpq(*eps.as_integer_ratio())) ** 2 > 0:
+                return f
+        finally:
+            ctx.prec = old
+    exact = exact_beta * sp.Rational(eps) ** 2
     for _ in range(8):
         s = term_sign(Term(sp.Rational(f) - exact))
         if s is not None and s >= 0:
