@@ -16,12 +16,12 @@ from functools import lru_cache
 from typing import Any
 
 import sympy as sp
-from flint import arb, ctx, fmpq, fmpz_poly
+from flint import arb, ctx, fmpq, fmpq_mat, fmpz_poly
 
 from .arith import Undefined, enclose
 from .expr import tree_of
 
-__all__ = ["Term", "term_sign", "settle", "const_ball", "PRECISIONS", "MAX_PIECES"]
+__all__ = ["Term", "term_sign", "settle", "symmetric_eigen_balls", "PRECISIONS", "MAX_PIECES"]
 
 #: working precisions (bits) of the enclosures, tried in turn.
 PRECISIONS = (64, 256, 1024)
@@ -45,38 +45,66 @@ class Term:
         return Term(x.value, bool(x.strict), x.over, str(x.label))
 
 
+def _real_root_balls(fp: fmpz_poly) -> list[arb] | None:
+    """The real roots of ``fp`` in increasing order, each repeated by its multiplicity, as arb
+    balls at ``ctx.prec``: from arb's certified isolation (real roots come with an exact zero
+    imaginary part); None unless every other root is provably off the real line and the real
+    balls provably apart, so that the k-th ball is the k-th real root."""
+    roots: list[tuple[Any, int]] = list(fp.complex_roots())  # type: ignore[arg-type]
+    found = [(c.real, m) for c, m in roots if c.imag.is_zero()]
+    found.sort(key=lambda cm: cm[0].mid())
+    if not all(not c.imag.contains(0) for c, _ in roots if not c.imag.is_zero()):
+        return None
+    if not all(a < b for (a, _), (b, _) in zip(found, found[1:], strict=False)):
+        return None
+    return [c for c, m in found for _ in range(m)]
+
+
+def _narrow(ball: arb, prec: int) -> bool:
+    """As narrow as sympy's isolation at ``prec`` would give, 2^-(prec - 8) (relative past 1):
+    arb isolates to about 53 bits whatever ``ctx.prec`` asks for some polynomials."""
+    return bool(ball.rad() <= arb(2) ** (8 - prec) * max(arb(1), abs(ball.mid())))
+
+
 @lru_cache(maxsize=1024)
 def _root_ball(r: Any, prec: int) -> arb:
     """An arb ball around a real ``CRootOf`` (at ``ctx.prec = prec``, which every caller sets
-    first): from arb's certified root isolation of its integer polynomial (real roots come with an
-    exact zero imaginary part), taken where the real roots' balls are disjoint and so ordered as
-    sympy indexes them, and narrow enough for ``prec``; else from sympy's exact isolating interval
-    (as narrow as ``prec`` asks). Remembered: the isolation was
-    most of a fix search's time, one eigenvalue isolated again for each of a thousand variants."""
+    first): from arb's certified isolation of its integer polynomial (:func:`_real_root_balls`)
+    where it applies and is narrow enough for ``prec``, else from sympy's exact isolating interval
+    (as narrow as ``prec`` asks). Remembered: the isolation was most of a fix search's time, one
+    eigenvalue isolated again for each of a thousand variants."""
     poly = r.poly
     if poly.domain == sp.ZZ:
-        fp = fmpz_poly([int(c) for c in reversed(poly.all_coeffs())])
-        roots: list[tuple[Any, int]] = list(fp.complex_roots())  # type: ignore[arg-type]
-        found = [(c.real, m) for c, m in roots if c.imag.is_zero()]
-        found.sort(key=lambda cm: cm[0].mid())
-        # every other root provably off the real line, the real ones provably apart: the k-th
-        # real root is then the k-th ball in order
-        off = all(not c.imag.contains(0) for c, _ in roots if not c.imag.is_zero())
-        if off and all(a < b for (a, _), (b, _) in zip(found, found[1:], strict=False)):
-            real = [c for c, m in found for _ in range(m)]
-            if r.index >= len(real):  # not a real root (a symmetric matrix has none)
+        real_balls = _real_root_balls(fmpz_poly([int(c) for c in reversed(poly.all_coeffs())]))
+        if real_balls is not None:
+            if r.index >= len(real_balls):  # not a real root (a symmetric matrix has none)
                 raise Undefined("an eigenvalue is not real")
-            ball = real[r.index]
-            # arb isolates to about 53 bits whatever ctx.prec asks: a wider ball than the
-            # precision's own goes to sympy's isolation, refined to 2^-(prec - 8)
-            if ball.rad() <= arb(2) ** (8 - prec) * max(arb(1), abs(ball.mid())):
-                return ball
+            if _narrow(real_balls[r.index], prec):
+                return real_balls[r.index]
     ivs = sp.Poly(poly.as_expr(), poly.gen).intervals(eps=sp.Rational(1, 2 ** (prec - 8)))
     real = [iv for iv, mult in ivs for _ in range(mult)]
     if r.index >= len(real):  # not a real root (a symmetric matrix has none)
         raise Undefined("an eigenvalue is not real")
     a, b = (fmpq(int(v.p), int(v.q)) for v in real[r.index])
     return arb(a).union(arb(b))
+
+
+@lru_cache(maxsize=256)
+def symmetric_eigen_balls(rows: tuple[tuple[Any, ...], ...], prec: int) -> tuple[arb, ...] | None:
+    """The eigenvalues of the exact symmetric matrix ``rows`` (sympy rationals), smallest first,
+    as arb balls at ``prec`` bits, from the exact characteristic polynomial (flint); None where
+    the isolation does not certify them all real, ordered and narrow."""
+    old = ctx.prec
+    try:
+        ctx.prec = prec
+        n = len(rows)
+        m = fmpq_mat(n, n, [fmpq(int(v.p), int(v.q)) for row in rows for v in row])
+        balls = _real_root_balls(m.charpoly().numer())
+        if balls is None or len(balls) != n or not all(_narrow(b, prec) for b in balls):
+            return None
+        return tuple(balls)
+    finally:
+        ctx.prec = old
 
 
 def _tree(e: sp.Expr) -> tuple[tuple, dict[str, Any]]:
@@ -98,22 +126,6 @@ def _const_sign(e: sp.Expr) -> int | None:
         if x > 0 or x < 0:
             return 1 if x > 0 else -1
     return None
-
-
-@lru_cache(maxsize=256)
-def const_ball(e: sp.Expr, prec: int) -> arb | None:
-    """An arb ball holding the real constant ``e`` (eigenvalue roots included), enclosed at
-    ``prec`` bits; None outside the grammar. Remembered, for a constant that many statements
-    share (the exact lower coefficient of (23) on each variant of a fix search)."""
-    old = ctx.prec
-    try:
-        ctx.prec = prec
-        t, roots = _tree(e)
-        return enclose(t, {n: _root_ball(r, prec) for n, r in roots.items()}, "ball")
-    except (Undefined, ValueError, TypeError, ArithmeticError):
-        return None
-    finally:
-        ctx.prec = old
 
 
 def _inf_sign(e: sp.Expr, over: tuple[Any, Any, Any]) -> int | None:

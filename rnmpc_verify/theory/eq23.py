@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 from typing import Any
 
 import sympy as sp
@@ -158,38 +158,80 @@ def _collision(lo: EpsilonBound, hi: EpsilonBound) -> str:
     return f"no eps: {lo.source} needs eps >= {lo.value:.6g}, but {hi.source} needs eps <= {hi.value:.6g}"
 
 
+@lru_cache(maxsize=256)
+def _beta_balls(
+    qf: tuple[tuple[float, ...], ...], pf: tuple[tuple[float, ...], ...], prec: int
+) -> tuple[Any, Any] | None:
+    """Two arb balls at ``prec`` bits, every value of the first at or below and every value of the
+    second at or above (23)'s exact lower coefficient max(lambda_max(P) - c, 0), c = lambda_min(Q)
+    (:class:`.exact_terms.ExactCost`): max(v, 0) = (|v| + v) / 2 at the lower and the upper end v
+    of lambda_max(P) - lambda_min(Q), from the exact weights' eigenvalue balls (isolated once per
+    weights); None where those are not certified."""
+    from flint import ctx
+
+    from ..kernel.margins import symmetric_eigen_balls
+    from .exact import matrix_exact
+
+    def rows(m: tuple[tuple[float, ...], ...]) -> tuple[tuple[Any, ...], ...]:
+        return tuple(tuple(row) for row in matrix_exact(m).tolist())
+
+    bq, bp = symmetric_eigen_balls(rows(qf), prec), symmetric_eigen_balls(rows(pf), prec)
+    if bq is None or bp is None:
+        return None
+    old = ctx.prec
+    try:
+        ctx.prec = prec
+        d = bp[-1] - bq[0]
+        lo, hi = d.lower(), d.upper()
+        return (abs(lo) + lo) / 2, (abs(hi) + hi) / 2
+    finally:
+        ctx.prec = old
+
+
+def _level_sign(design: Design, f: float, eps: float) -> int | None:
+    """The sign of f - beta eps^2 (beta the exact lower coefficient of (23)) where the weights'
+    eigenvalue balls prove it: +1 above, -1 below; None for a tie or a near one."""
+    from flint import arb, ctx, fmpq
+
+    for prec in (64, 256):
+        balls = _beta_balls(design.mpc.Q, design.mpc.P, prec)
+        if balls is None:
+            return None
+        old = ctx.prec
+        try:
+            ctx.prec = prec
+            x, e2 = arb(fmpq(*f.as_integer_ratio())), arb(fmpq(*eps.as_integer_ratio())) ** 2
+            if x - balls[1] * e2 > 0:
+                return 1
+            if x - balls[0] * e2 < 0:
+                return -1
+        finally:
+            ctx.prec = old
+    return None
+
+
 def _lowest_level(design: Design, reading: str, eps: float, beta: float) -> float:
     """eps_f = (lambda_max(P) - c) eps^2 of (23), as the float at or above the exact value.
 
     The float product beta * eps * eps can round below the exact beta eps^2 (eps = 1/64 - 1 ulp),
     and (23)'s lower end then fails exactly although the floats say it holds: the float is
-    raised ulp by ulp until the kernel proves eps_f - beta eps^2 >= 0 (a few steps at most).
+    raised ulp by ulp until the kernel proves eps_f - beta eps^2 >= 0 (a few steps at most). Each
+    step's sign comes from the weights' eigenvalue balls where they prove it (:func:`_level_sign`),
+    else from the kernel on the exact terms.
     """
-    from flint import arb, ctx, fmpq
-
-    from ..kernel.margins import Term, const_ball, term_sign
+    from ..kernel.margins import Term, term_sign
     from .exact_terms import cost
 
     f = beta * eps * eps
     if not (math.isfinite(f) and f > 0):
         return f
-    exact_beta = cost(design, reading).beta
-    # the usual case in one ball product, beta's ball shared by the weights' every variant (its
-    # eigenvalue isolated once); a tie or a near one goes on to the exact steps below
-    for prec in (64, 256):
-        ball = const_ball(exact_beta, prec)
-        if ball is None:
-            break
-        old = ctx.prec
-        try:
-            ctx.prec = prec
-            if arb(fmpq(*f.as_integer_ratio())) - ball * arb(fmpq(*eps.as_integer_ratio())) ** 2 > 0:
-                return f
-        finally:
-            ctx.prec = old
-    exact = exact_beta * sp.Rational(eps) ** 2
+    exact = None
     for _ in range(8):
-        s = term_sign(Term(sp.Rational(f) - exact))
+        s = _level_sign(design, f, eps)
+        if s is None:
+            if exact is None:
+                exact = cost(design, reading).beta * sp.Rational(eps) ** 2
+            s = term_sign(Term(sp.Rational(f) - exact))
         if s is not None and s >= 0:
             return f
         f = math.nextafter(f, math.inf)
