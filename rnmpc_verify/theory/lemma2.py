@@ -22,7 +22,7 @@ sup |dL/dx . d| / ||d|| over such d, i.e. 2 mu sigma_max(Q[:, reached]) (and lik
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 from typing import Any
 
 import numpy as np
@@ -136,10 +136,22 @@ def _grad_operator(which: int, weight: np.ndarray) -> np.ndarray:
 @per_context
 def cost_constants(design: Design, reading: str) -> CostConstants:
     check_reading(reading)
+    grad_l, grad_v = _gradients()
+    c, lq, lp, lpm, lc, lv = _weight_constants(design.mpc.Q, design.mpc.P, reading)
+    return CostConstants(
+        reading, c, lq, lp, lpm, mu_workspace(design), lc, lv, {"grad_L": grad_l, "grad_V": grad_v}
+    )
+
+
+@lru_cache(maxsize=512)
+def _weight_constants(
+    qf: tuple[tuple[float, ...], ...], pf: tuple[tuple[float, ...], ...], reading: str
+) -> tuple[float, float, float, float, float, float]:
+    """c, lambda_max(Q), lambda_max(P), lambda_min(P), L_c / mu, L_v / eps from the weights alone
+    (remembered: the fix search's variants of other keys share their weights)."""
     from .lemma1 import disturbance_structure
 
-    qm, _, pm = design.mpc.weights()
-    grad_l, grad_v = _gradients()
+    qm, pm = np.array(qf, dtype=float), np.array(pf, dtype=float)
     gl = _grad_operator(0, qm)  # = 2 Q
     gv = _grad_operator(1, pm)  # = 2 P
     lam_q = np.linalg.eigvalsh(qm)
@@ -152,17 +164,7 @@ def cost_constants(design: Design, reading: str) -> CostConstants:
         # |grad . d| over unit d in the reached directions, sup over ||e|| <= 1
         lc = float(np.linalg.norm(gl[:, cols], 2))
         lv = float(np.linalg.norm(gv[:, cols], 2))
-    return CostConstants(
-        reading,
-        float(lam_q[0]),
-        float(lam_q[-1]),
-        float(lam_p[-1]),
-        float(lam_p[0]),
-        mu_workspace(design),
-        lc,
-        lv,
-        {"grad_L": grad_l, "grad_V": grad_v},
-    )
+    return float(lam_q[0]), float(lam_q[-1]), float(lam_p[-1]), float(lam_p[0]), lc, lv
 
 
 def evaluate(design: Design, reading: str, epsilon: float | None) -> ReadingResult:
