@@ -241,8 +241,42 @@ def _args_check(p: argparse.ArgumentParser) -> None:
         "error of the continuous plant with held inputs (Property 1, Lemma 1, Remark 3); both "
         "(default): literal and structural; all: every reading",
     )
+    p.add_argument(
+        "--box",
+        action="append",
+        type=_box,
+        default=None,
+        metavar="KEY=LO:HI",
+        help="prove the conditions for every value of KEY in [LO, HI], not for a sample "
+        "(limits.heave_max); the file's other keys are kept; with --format json a box document",
+    )
     format_arg(p)
     budget_arg(p)
+
+
+def _box(text: str) -> Any:
+    from .box import BoxError, parse_box
+
+    try:
+        return parse_box(text)
+    except BoxError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("rnmpc-verify: ")) from None
+
+
+def _cmd_box(args: argparse.Namespace, design: Any, readings: tuple[str, ...], out: TextIO) -> int:
+    from .box import BoxError, box_check
+    from .documents.box import box_document
+    from .report.box import render_box
+
+    if len(args.box) > 1:
+        raise BoxError("--box: one box at a time (only limits.heave_max has a route)")
+    with progress("check --box") as tick:
+        result = box_check(design, args.box[0], readings=readings, budget_s=args.budget, progress=tick)
+    if args.format == "json":
+        _write_json(out, box_document(result))
+    else:
+        out.write(render_box(result))
+    return result.exit_code
 
 
 def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
@@ -260,6 +294,8 @@ def _cmd_check(args: argparse.Namespace, out: TextIO) -> int:
         if args.reading == "all"
         else (args.reading,)
     )
+    if args.box:
+        return _cmd_box(args, design, readings, out)
     with progress("check") as tick:
         checklist = run_checklist(design, readings=readings, budget_s=args.budget, progress=tick)
     doc = checklist.to_json()

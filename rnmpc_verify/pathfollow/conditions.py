@@ -61,7 +61,8 @@ from ..errors import SolverError
 from ..settings import FAILS, HOLDS, INCONCLUSIVE
 from ..theory.common import ReadingResult, check_reading
 from ..theory.condition import ReadingContext, found_room, num
-from ..theory.exact import exact_deg, legs_exact
+from ..theory.exact import exact_decimal, exact_deg, legs_exact
+from ..theory.monotone import Monotone, Rate
 from ..theory.units import MarginUnit
 from .certificates import PSI, forall_problems, rational, sector_fact
 from .condition import STRUCTURAL, SWITCH_BUDGET_S, SWITCH_TIGHTEN_WORK, PathFollowingCondition
@@ -546,6 +547,115 @@ def _switch_margins(design: Design, reading: str) -> list[Any] | None:
     return [Margin(e_bar - r[k], strict=True, label=f"e_bar - r_{k}") for k in range(1, design.mpc.horizon)]
 
 
+def file_ingredients(design: Design) -> str | None:
+    """Why the terminal ingredients move with w_bar (an SDP synthesises one of them from gamma),
+    or None: the file gives K, P_T and P_V."""
+    fm = design.formulation
+    missing = [
+        k
+        for k, v in (
+            ("gain", fm.gain),
+            ("terminal_set", fm.terminal_set),
+            ("terminal_cost", fm.terminal_cost),
+        )
+        if v is None
+    ]
+    if missing:
+        return f"[formulation] has no {', '.join(missing)}: the SDP that synthesises it reads w_bar"
+    return None
+
+
+def file_corridor(design: Design) -> str | None:
+    """:func:`file_ingredients`, and the corridor e_bar the file's (else e_ext + r_{N-1})."""
+    why = file_ingredients(design)
+    if why is None and design.formulation.corridor is None:
+        why = "[formulation] has no corridor: e_bar = e_ext + r_{N-1} moves with w_bar"
+    return why
+
+
+def gamma_rate(design: Design, w: sp.Symbol) -> Rate:
+    """gamma = w_bar dt + u_bar q_bar dt^2 / 2 (:func:`.dynamics.step_error_expr`) with every value
+    but w_bar the file's, exactly."""
+    from .. import model
+    from ..theory.common import Q_MAX, U_MAX, W_MAX
+    from ..theory.exact import exact_decimal
+    from .dynamics import step_error_expr
+
+    raw = design.raw["limits"]
+    env = {
+        U_MAX: exact_decimal(raw["surge_max"]),
+        Q_MAX: exact_deg(raw["pitch_rate_max_deg"]),
+        model.DT_SYM: exact_decimal(design.raw["mpc"]["dt"]),
+    }
+    return Rate("gamma", step_error_expr().subs(env).subs(W_MAX, w))
+
+
+def window_rate(design: Design, w: sp.Symbol) -> Rate:
+    """W = (u_bar + w_bar) dt, the switching window."""
+    from ..theory.exact import exact_decimal
+
+    u, dt = exact_decimal(design.limits.surge_max), exact_decimal(design.mpc.dt)
+    return Rate("W = (u_bar + w_bar) dt", (u + w) * dt)
+
+
+#: what the terminal claims' argument over a box of w_bar is (every path-following condition
+#: that rests on T repeats it)
+_T_ARGUMENT = (
+    "K, P_T and P_V are the file's (no SDP reads w_bar), so of the claims on T only the robust "
+    "invariance reads w_bar: xi in T, |d| <= gamma => xi+ in T, a for-all over d in [-gamma, gamma] "
+    "whose objective is free of w_bar; a larger gamma only adds values of d, so the claim at the "
+    "larger gamma implies it at the smaller (the claims' gamma is the rate rounded up at 1e-12, a "
+    "monotone rounding); the rate, pitch, sector, decrease and sector-fact claims do not read w_bar"
+)
+
+_T_MONOTONE = Monotone(
+    "limits.heave_max",
+    _T_ARGUMENT,
+    lambda design, w: (gamma_rate(design, w),),
+    applies=file_ingredients,
+)
+
+_RF_MONOTONE = Monotone(
+    "limits.heave_max",
+    _T_ARGUMENT + "; the closed form u_min <= u_r <= u_bar is free of w_bar, and "
+    "e_bar - r_{N-1} - e_ext >= 0 has e_bar and e_ext the file's and r_{N-1} = (N-1) gamma "
+    "(structural), which a larger gamma only lowers",
+    lambda design, w: (gamma_rate(design, w),),
+    applies=file_corridor,
+)
+
+_ISS_MONOTONE = Monotone(
+    "limits.heave_max",
+    "its verdict is proved from recursive feasibility's closed form and claims (whose argument "
+    "this repeats: " + _T_ARGUMENT + "; e_bar - (N-1) gamma - e_ext only falls as gamma grows) "
+    "and the decrease claims on T (free of w_bar); where they hold at the larger w_bar they hold "
+    "at the smaller, and the bound |e_k| <= e_bar, Delta J <= -L + sigma(gamma) follows there "
+    "with that value's own sigma",
+    lambda design, w: (gamma_rate(design, w),),
+    applies=file_corridor,
+)
+
+_SWITCH_MONOTONE = Monotone(
+    "limits.heave_max",
+    "with the switching points s_sw and the plans' modes held at those chosen at the box's upper "
+    "end, every claim of a plan at a smaller w_bar is implied by the one at the larger: the states "
+    "are xi in T_l (free of w_bar) at s = s_sw + sigma W, sigma in [0, 1], so a smaller window W "
+    "only drops states; the plan's trajectory is free of w_bar; the corridor rows |e'_k| <= "
+    "e_bar - r_k get room as r_k = k gamma falls; the entry xi'_m + (+-gamma, 0) in T at the larger "
+    "gamma puts the segment between them in T (T is convex), so any smaller gamma; the rate and "
+    "pitch rows are free of w_bar; the window before the arrival disc, s_sw + W + w_bar dt < -R_d, "
+    "only gains room; the empty-corridor closed form e_bar - r_k > 0 only gains room; the "
+    "invariance claim is terminal_ingredients': " + _T_ARGUMENT,
+    lambda design, w: (
+        gamma_rate(design, w),
+        window_rate(design, w),
+        Rate("W + w_bar dt", window_rate(design, w).expr + w * exact_decimal(design.mpc.dt)),
+    ),
+    applies=file_corridor,
+    fixed="the switching points s_sw and plan modes of every pair, as chosen at the box's upper end",
+)
+
+
 @dataclass(frozen=True)
 class TerminalIngredientsCondition(PathFollowingCondition):
     """pathfollow.terminal_ingredients: the certified claims of :mod:`.certificates`."""
@@ -661,6 +771,7 @@ TERMINAL_INGREDIENTS = TerminalIngredientsCondition(
     "T = {xi^T P_T xi <= 1} robustly invariant under |w| <= w_bar, |K xi| <= q_bar, "
     "|theta_l + psi| <= theta_bar on every leg, V(xi+) - V(xi) + L <= 0 on T",
     tighten=("pathfollow.pitch_rate",),
+    monotone=(_T_MONOTONE,),
     margin_unit=MarginUnit(
         "deg/s",
         "pitch rate left on T: q_bar - the certified max |K xi| over T",
@@ -675,6 +786,7 @@ RECURSIVE_FEASIBILITY = RecursiveFeasibilityCondition(
     "u_r in U, f(T) in T ~ D, T inside the tightened X_{N-1}: e_ext + r_{N-1} <= e_bar",
     depends_on=(TERMINAL_INGREDIENTS.id,),
     readings=STRUCTURAL,
+    monotone=(_RF_MONOTONE,),
     margin_unit=MarginUnit(
         "m",
         "cross-track corridor left around T: e_bar - e_ext - r_{N-1}",
@@ -689,6 +801,7 @@ ISS = IssCondition(
     "|e_k| <= e_bar for k >= 1 and Delta J <= -L + sigma(gamma)",
     depends_on=(RECURSIVE_FEASIBILITY.id,),
     readings=STRUCTURAL,
+    monotone=(_ISS_MONOTONE,),
     margin_unit=MarginUnit(
         "m",
         "cross-track corridor left around T (the bound |e| <= e_bar rests on it): e_bar - e_ext - r_{N-1}",
@@ -706,6 +819,7 @@ LEG_SWITCH = LegSwitchCondition(
     depends_on=(RECURSIVE_FEASIBILITY.id,),
     readings=STRUCTURAL,
     problem_budget_s=SWITCH_BUDGET_S,
+    monotone=(_SWITCH_MONOTONE,),
     margin_unit=MarginUnit(
         "1", "least certified room over the switch claims, each normalised by its bound (1 - g/bound)"
     ),

@@ -56,6 +56,7 @@ from .. import model
 from ..design import Design
 from ..theory.common import ReadingResult
 from ..theory.condition import num
+from ..theory.monotone import Monotone, Rate
 from ..theory.units import MarginUnit
 from .condition import STRUCTURAL, ClosedFormCondition
 from .conditions import ISS, LEG_SWITCH
@@ -235,6 +236,29 @@ class ProgressCondition(ClosedFormCondition):
         return f"{result.verdict}: along-track speed >= {num(result.margin)} m/s{last}"
 
 
+def floor_rates(design: Design, w: sp.Symbol) -> tuple[Rate, ...]:
+    """-v of every leg and end of its psi range, w_bar symbolic (:func:`exact_margins`' terms)."""
+    from ..theory.exact import exact_decimal, exact_deg, legs_exact
+
+    raw = design.raw["limits"]
+    u_min, th_bar = exact_decimal(raw["surge_min"]), exact_deg(raw["pitch_max_deg"])
+    return tuple(
+        Rate(f"-v[{j}{name}]", w * sp.sin(th_bar + sg * th) - u_min * sp.cos(th_bar + sg * th))
+        for j, th in enumerate(legs_exact(design))
+        for sg, name in ((1, "+"), (-1, "-"))
+    )
+
+
+#: over a box of w_bar: the verdict is the sign of the floors v_l alone (the arrival times are
+#: values), and each floor u_min cos a - w_bar sin a falls as w_bar grows where sin a >= 0
+MONOTONE = Monotone(
+    "limits.heave_max",
+    "its verdict is v > 0 for every floor v = u_min cos a - w_bar sin a (a = theta_bar -+ theta_l): "
+    "each -v is a rate, so a floor positive at the larger w_bar is positive at the smaller (the "
+    "arrival times are values, not the verdict)",
+    floor_rates,
+)
+
 CONDITION = ProgressCondition(
     "pathfollow.progress",
     "Progress along every leg, and certified arrival times",
@@ -243,6 +267,7 @@ CONDITION = ProgressCondition(
     "for the sampled plant, so each leg's switching window is passed by t_l = t_{l-1} + D_l / v_l + dt",
     depends_on=(ISS.id, LEG_SWITCH.id),
     readings=STRUCTURAL,
+    monotone=(MONOTONE,),
     margin_unit=MarginUnit("m/s", "least certified along-track speed floor over the legs (s_dot >= it)"),
     decide=evaluate,
     margins=exact_margins,

@@ -84,6 +84,7 @@ from ..design import Design
 from ..theory.common import ReadingResult
 from ..theory.condition import num
 from ..theory.exact import exact_decimal, exact_deg
+from ..theory.monotone import Monotone
 from ..theory.units import MarginUnit
 from . import terrain
 from .condition import STRUCTURAL, ClosedFormCondition
@@ -1095,6 +1096,19 @@ class SensingCondition(ClosedFormCondition):
         return f"{result.verdict}: {v.get('reason', '')}; under its premises {head}{why}"
 
 
+#: over a box of w_bar: only a design with no [world.unknown], whose statement is vacuous
+MONOTONE = Monotone(
+    "limits.heave_max",
+    "no [world.unknown]: nothing is uncharted, so the statement is vacuous at every value of w_bar",
+    lambda design, w: (),
+    applies=lambda design: (
+        None
+        if design.world.unknown is None
+        else "[world.unknown] is set: the escape argument reads w_bar in its lift and descent rates, "
+        "for which no monotonicity is derived"
+    ),
+)
+
 CONDITION = SensingCondition(
     CONDITION_ID,
     "Uncharted terrain seen early enough to climb over it",
@@ -1104,6 +1118,7 @@ CONDITION = SensingCondition(
     "1/f_s + dt keeps d_min (premises: cruise |psi| <= psi_c, the leg's frame, a clear start)",
     depends_on=(ISS.id, terrain.CONDITION.id),
     readings=STRUCTURAL,
+    monotone=(MONOTONE,),
     margin_unit=MarginUnit("deg", "slope room: alpha* - the file's alpha (none while premises stand)"),
     decide=evaluate,
     margins=exact_margins,

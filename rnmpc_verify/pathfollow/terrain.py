@@ -52,6 +52,7 @@ import sympy as sp
 from ..design import Design
 from ..theory.common import ReadingResult
 from ..theory.condition import num
+from ..theory.monotone import Monotone, Rate
 from ..theory.units import MarginUnit
 from . import progress
 from .condition import STRUCTURAL, ClosedFormCondition
@@ -538,6 +539,38 @@ class TerrainCondition(ClosedFormCondition):
         return f"{result.verdict}: rho = {num(v.get('rho'))} m, margin {num(result.margin)} m{where}"
 
 
+def _reach_rates(design: Design, w: sp.Symbol) -> tuple[Rate, ...]:
+    from ..theory.common import U_MAX, W_MAX
+    from ..theory.eq33 import speed_bound
+    from .conditions import window_rate
+
+    u = sp.Rational(_dec(design.limits.surge_max))
+    return (window_rate(design, w), Rate("v_max", speed_bound(False).subs({U_MAX: u, W_MAX: w})))
+
+
+#: over a box of w_bar (:mod:`..theory.monotone`), with the switching points held at the box's
+#: upper end
+MONOTONE = Monotone(
+    "limits.heave_max",
+    "with the switching points s_sw held at those of the box's upper end and e_bar the file's, "
+    "S_l's ends move out as W and v_max grow (back_l = max(|s_sw(l-1)| + W + e_bar, R_d + v_max dt), "
+    "ahead = s_sw(l) + W + N u_bar dt; the float reach and its rounding up are monotone), so S_l at "
+    "the smaller w_bar lies in S_l at the larger, no nearer the solid; rho = e_bar + v_max dt + R + "
+    "d_min only grows; so dist(S_l, solid) - rho at the larger w_bar bounds it at the smaller from "
+    "below; of the reach's tests, R_d > |s_sw| is free of w_bar and L_l > back_l + |s_sw| can only "
+    "be lost as back_l grows",
+    _reach_rates,
+    applies=lambda design: _file_corridor(design),
+    fixed="the switching points s_sw of every pair, as chosen at the box's upper end",
+)
+
+
+def _file_corridor(design: Design) -> str | None:
+    from .conditions import file_corridor
+
+    return file_corridor(design)
+
+
 CONDITION = TerrainCondition(
     CONDITION_ID,
     "Every leg's corridor clear of the charted solid",
@@ -547,6 +580,7 @@ CONDITION = TerrainCondition(
     "the along-track floor of pathfollow.progress keeps it from falling back)",
     depends_on=(ISS.id, LEG_SWITCH.id, progress.CONDITION.id),
     readings=STRUCTURAL,
+    monotone=(MONOTONE,),
     margin_unit=MarginUnit("m", "least clearance of a leg's reach beyond rho = e_bar + v_max dt + R + d_min"),
     decide=evaluate,
     margins=exact_margins,

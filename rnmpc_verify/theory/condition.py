@@ -26,6 +26,7 @@ import sympy as sp
 from ..design import Design
 from ..settings import EULER_READINGS, FAILS, HOLDS, INCONCLUSIVE
 from .common import ReadingResult, check_reading
+from .monotone import Monotone
 from .units import MarginUnit
 
 if TYPE_CHECKING:
@@ -262,8 +263,15 @@ class Condition:
     fix_parameters: tuple[str, ...] = FIX_PARAMETERS
     formulation: str = "paper"  # the [formulation] kind whose designs it applies to
     margin_unit: MarginUnit | None = None
+    #: the keys it can only be lost as they grow, with the argument (:mod:`.monotone`): what a
+    #: parameter box (rnmpc_verify.box) proves it from at the box's upper end
+    monotone: tuple[Monotone, ...] = ()
 
     forall: ClassVar[bool] = False
+
+    def monotone_in(self, key: str) -> Monotone | None:
+        """Its :class:`.monotone.Monotone` declaration for ``key``, or None."""
+        return next((m for m in self.monotone if m.key == key), None)
 
     def unit(self, ctx: ReadingContext, result: ReadingResult) -> MarginUnit | None:
         """The unit of ``result``'s margin in ``ctx``'s reading (default: the declared one)."""

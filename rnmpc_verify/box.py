@@ -1,0 +1,206 @@
+"""``rnmpc-verify check FILE --box KEY=LO:HI``: the conditions proved for every value of a design
+key in a box, not for a sample of them.
+
+The box is checked at a few values of the key (probes: the upper end always; where a condition
+does not hold there, the lower end and bisections between the largest value where every routed
+claim holds and the least where one does not, :data:`BISECTIONS`), each probe a check of the
+design with that one key changed. What the probes prove about the *whole* box is derived by the
+kernel (:func:`.kernel.box.derive`), per condition and reading, by the condition's route:
+
+=====================================  ========  ==================================================
+conditions                             route     why every value of the box is covered
+=====================================  ========  ==================================================
+path following: terminal ingredients,  (c)       each declares (its :class:`.theory.monotone.Monotone`,
+recursive feasibility, ISS, leg                  beside the condition) that it can only be lost as
+switch, progress, terrain clearance;             w_bar grows: its statement reads w_bar only through
+sensing without ``[world.unknown]``              rates (gamma, the switching window, v_max, the
+                                                 speed floors) whose derivative is proved >= 0 on
+                                                 the box in arb, and is implied by itself with those
+                                                 rates larger. A check at the upper end that holds
+                                                 then holds on [LO, that value]; a refutation at a
+                                                 value holds on [that value, HI]
+paper: ``eq33.horizon``                (b)       its closed form as exact margins in w_bar
+                                                 (``boundary``): the infimum over each stretch
+                                                 between probes proved > 0 by bisection in arb
+every other condition                  -         none: a refuted probe is a refutation, the rest of
+                                                 the box is undecided (named so)
+=====================================  ========  ==================================================
+
+Route (a) (the key as a variable of the for-all problems' branch-and-bound) is not built: the
+path-following claims are implied by their upper end's (the monotone argument), and the paper's
+for-all conditions declare no route (their terminal parameters eps, eps_f are chosen per design).
+The SOS-certified claims (the decrease) do not read w_bar. Where the monotone argument needs the
+design's terminal ingredients and corridor to be the file's (not synthesised from w_bar), it
+says so and the condition has no route on such a design.
+
+Switching points: the leg switch and the terrain clearance read the switching points that the
+plan search picks by sampling at the design's own value. Over a box they are those picked at the
+upper end, held fixed (each entry says so): the box proves the conditions for every w_bar in it
+with those switching points, which a controller at any w_bar of the box may use; a search at
+another value may pick others, which the box does not speak about.
+
+A verdict over the box is ``holds`` when the condition and every premise hold on the whole box;
+``fails`` when its own claim is refuted at a value of the box (the value, with its check's
+counterexample); otherwise ``not established`` or ``inconclusive``, with the sub-boxes where the
+claim holds and where it fails. Keys: ``limits.heave_max`` (:data:`KEYS`). The file's own value
+need not lie in the box: the box is a statement about the designs with the key in it and every
+other key the file's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from .certify.checklist import run_checklist
+from .certify.results import Checklist
+from .design import Design
+from .errors import DesignError, RnmpcError
+from .settings import EULER_READINGS
+
+__all__ = [
+    "BoxError",
+    "Box",
+    "BoxResult",
+    "parse_box",
+    "check_box_spec",
+    "box_check",
+    "KEYS",
+    "BISECTIONS",
+]
+
+#: the keys a box may span (the declarations of :mod:`.theory.monotone` are for these)
+KEYS = ("limits.heave_max",)
+#: probes between the ends where a routed claim does not hold at the upper end
+BISECTIONS = 4
+
+
+class BoxError(RnmpcError):
+    """A box the check cannot use (exit 2, one line)."""
+
+
+@dataclass(frozen=True)
+class Box:
+    key: str
+    lo: float
+    hi: float
+
+
+def parse_box(text: str) -> Box:
+    """``KEY=LO:HI`` as a :class:`Box` (numbers checked, not yet against a design)."""
+    key, eq, rest = text.partition("=")
+    lo_s, colon, hi_s = rest.partition(":")
+    if not eq or not colon or not key:
+        raise BoxError(f"--box {text!r}: write KEY=LO:HI, e.g. limits.heave_max=1.5:2.0")
+    if key not in KEYS:
+        raise BoxError(f"--box {key}: a box may span {', '.join(KEYS)} (no other key has a route yet)")
+    try:
+        lo, hi = float(lo_s), float(hi_s)
+    except ValueError:
+        raise BoxError(f"--box {text!r}: LO and HI must be numbers") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise BoxError(f"--box {key}: LO and HI must be finite, got {lo_s}:{hi_s}")
+    if not lo <= hi:
+        raise BoxError(f"--box {key}: LO = {lo!r} > HI = {hi!r}")
+    return Box(key, lo, hi)
+
+
+def check_box_spec(design: Design, key: str, lo: float, hi: float) -> None:
+    """The box against the design: a number key of the file, both ends valid designs (each key of
+    :data:`KEYS` has an interval for its valid range, [limits].heave_max >= 0, so both ends
+    valid means every value between is)."""
+    from .tolerance import ToleranceError, param_value
+
+    if key not in KEYS:
+        raise BoxError(f"--box {key}: a box may span {', '.join(KEYS)}")
+    try:
+        param_value(design, key)
+    except ToleranceError as exc:
+        raise BoxError(str(exc).replace("--param", "--box")) from None
+    if not (isinstance(lo, float) and isinstance(hi, float) and math.isfinite(lo) and math.isfinite(hi)):
+        raise BoxError(f"--box {key}: the ends must be finite numbers")
+    if not lo <= hi:
+        raise BoxError(f"--box {key}: LO = {lo!r} > HI = {hi!r}")
+    for end in (lo, hi):
+        try:
+            design.replace(key, end)
+        except DesignError as exc:
+            raise BoxError(f"--box {key}: {end!r} is outside the key's valid range ({exc})") from None
+
+
+@dataclass(frozen=True)
+class BoxResult:
+    design: Design
+    box: Box
+    readings: tuple[str, ...]
+    probes: tuple[tuple[float, Checklist], ...]
+    entries: tuple[dict[str, Any], ...]
+
+    @property
+    def exit_code(self) -> int:
+        """0: every condition holds over the box in every reading; 1 otherwise."""
+        return 0 if self.entries and all(e["verdict"] == "holds" for e in self.entries) else 1
+
+    def probe(self, value: float) -> Checklist:
+        return next(cl for v, cl in self.probes if v == value)
+
+
+def _own(cl: Checklist) -> dict[tuple[str, str], str]:
+    return {(c.id, r): res.claim_verdict for c in cl.conditions for r, res in c.readings.items()}
+
+
+Tell = Callable[[str], None]
+
+
+def box_check(
+    design: Design,
+    box: Box,
+    readings: Sequence[str] = EULER_READINGS,
+    budget_s: float | None = None,
+    bisections: int = BISECTIONS,
+    progress: Tell | None = None,
+) -> BoxResult:
+    """Every registered condition of the design's formulation over ``box`` (module docstring)."""
+    from .kernel.box import NONE, entries_for, route_of
+    from .progress import Step
+    from .theory import registry
+
+    tell: Tell = progress or (lambda m: None)
+    check_box_spec(design, box.key, box.lo, box.hi)
+    readings = tuple(readings)
+    specs = registry.conditions(design.formulation.kind)
+    routed = {
+        (c.id, r)
+        for c in specs
+        for r in readings
+        if r in c.readings and route_of(c, design, r, box.key, box.lo, box.hi).kind != NONE
+    }
+    seen: dict[Any, Any] = {}
+    probes: dict[float, Checklist] = {}
+
+    def look(v: float) -> bool:
+        """Check the design at v; whether every routed claim holds there."""
+        if v not in probes:
+            tell(Step("box", len(probes), 2 + bisections, f"{box.key} = {v!r}", unit="values"))
+            probes[v] = run_checklist(
+                design.replace(box.key, v), readings=readings, budget_s=budget_s, fixes=False, seen=seen
+            )
+        own = _own(probes[v])
+        return all(own.get(k) == "holds" for k in routed)
+
+    if not look(box.hi) and box.lo < box.hi and look(box.lo):
+        good, bad = box.lo, box.hi
+        for _ in range(bisections):
+            m = good + (bad - good) / 2
+            if m in (good, bad):
+                break
+            if look(m):
+                good = m
+            else:
+                bad = m
+    tell(Step("box", 2 + bisections, 2 + bisections, "done", unit="values"))
+    verdicts = {v: _own(cl) for v, cl in probes.items()}
+    entries = entries_for(design, box.key, box.lo, box.hi, readings, verdicts)
+    return BoxResult(design, box, readings, tuple(sorted(probes.items())), tuple(entries))
