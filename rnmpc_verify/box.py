@@ -1,9 +1,9 @@
 """``rnmpc-verify check FILE --box KEY=LO:HI``: the conditions proved for every value of a design
 key in a box, not for a sample of them.
 
-The box is checked at a few values of the key (probes: the upper end always; where a condition
-does not hold there, the lower end and bisections between the largest value where every routed
-claim holds and the least where one does not, :data:`BISECTIONS`), each probe a check of the
+The box is checked at a few values of the key (probes: the upper end always; where a routed
+claim does not hold there, the lower end and, per such claim, bisections between the largest
+value where it holds and the next value checked, :data:`BISECTIONS`), each probe a check of the
 design with that one key changed. What the probes prove about the *whole* box is derived by the
 kernel (:func:`.kernel.box.derive`), per condition and reading, by the condition's route:
 
@@ -50,7 +50,7 @@ other key the file's.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -73,8 +73,10 @@ __all__ = [
 
 #: the keys a box may span (the declarations of :mod:`.theory.monotone` are for these)
 KEYS = ("limits.heave_max",)
-#: probes between the ends where a routed claim does not hold at the upper end
+#: bisections per routed claim that does not hold at the upper end, and the most probes a box
+#: checks in all (a box document holds at most 64)
 BISECTIONS = 4
+MAX_PROBES = 32
 
 
 class BoxError(RnmpcError):
@@ -135,6 +137,7 @@ class BoxResult:
     design: Design
     box: Box
     readings: tuple[str, ...]
+    scope: tuple[str, ...]  # the conditions checked (closed under depends_on)
     probes: tuple[tuple[float, Checklist], ...]
     entries: tuple[dict[str, Any], ...]
 
@@ -161,46 +164,65 @@ def box_check(
     budget_s: float | None = None,
     bisections: int = BISECTIONS,
     progress: Tell | None = None,
+    conditions: Collection[str] | None = None,
 ) -> BoxResult:
-    """Every registered condition of the design's formulation over ``box`` (module docstring)."""
+    """Every registered condition of the design's formulation over ``box`` (module docstring),
+    or those in ``conditions`` and every condition they rest on."""
     from .kernel.box import NONE, entries_for, route_of
     from .progress import Step
-    from .theory import registry
+    from .theory import dependencies, registry
 
     tell: Tell = progress or (lambda m: None)
     check_box_spec(design, box.key, box.lo, box.hi)
     readings = tuple(readings)
     specs = registry.conditions(design.formulation.kind)
+    known = [c.id for c in specs]
+    for cid in conditions or ():
+        if cid not in known:
+            raise BoxError(f"condition {cid}: not a condition of the {design.formulation.kind} formulation")
+    scope = tuple(known) if conditions is None else dependencies.closure(specs, conditions)
     routed = {
         (c.id, r)
         for c in specs
         for r in readings
-        if r in c.readings and route_of(c, design, r, box.key, box.lo, box.hi).kind != NONE
+        if c.id in scope and r in c.readings and route_of(c, design, r, box.key, box.lo, box.hi).kind != NONE
     }
     seen: dict[Any, Any] = {}
     probes: dict[float, Checklist] = {}
 
-    def look(v: float) -> bool:
-        """Check the design at v; whether every routed claim holds there."""
+    def look(v: float) -> None:
+        """Check the design at v (once)."""
         if v not in probes:
-            tell(Step("box", len(probes), 2 + bisections, f"{box.key} = {v!r}", unit="values"))
+            tell(Step("box", len(probes), len(probes) + 1, f"{box.key} = {v!r}", unit="values"))
             probes[v] = run_checklist(
-                design.replace(box.key, v), readings=readings, budget_s=budget_s, fixes=False, seen=seen
+                design.replace(box.key, v),
+                readings=readings,
+                budget_s=budget_s,
+                fixes=False,
+                seen=seen,
+                conditions=None if conditions is None else scope,
             )
-        own = _own(probes[v])
-        return all(own.get(k) == "holds" for k in routed)
 
-    if not look(box.hi) and box.lo < box.hi and look(box.lo):
-        good, bad = box.lo, box.hi
+    look(box.hi)
+    short = [k for k in sorted(routed) if _own(probes[box.hi]).get(k) != "holds"]
+    if short and box.lo < box.hi:
+        look(box.lo)
+    for k in short if box.lo < box.hi else ():
+        # bisect between the largest value where this claim holds and the next value checked
         for _ in range(bisections):
+            held = [v for v in probes if _own(probes[v]).get(k) == "holds"]
+            if not held or len(probes) >= MAX_PROBES:
+                break
+            good = max(held)
+            above = [v for v in probes if v > good]
+            if not above:
+                break
+            bad = min(above)
             m = good + (bad - good) / 2
             if m in (good, bad):
                 break
-            if look(m):
-                good = m
-            else:
-                bad = m
-    tell(Step("box", 2 + bisections, 2 + bisections, "done", unit="values"))
+            look(m)
+    tell(Step("box", len(probes), len(probes), "done", unit="values"))
     verdicts = {v: _own(cl) for v, cl in probes.items()}
-    entries = entries_for(design, box.key, box.lo, box.hi, readings, verdicts)
-    return BoxResult(design, box, readings, tuple(sorted(probes.items())), tuple(entries))
+    entries = entries_for(design, box.key, box.lo, box.hi, readings, verdicts, scope)
+    return BoxResult(design, box, readings, scope, tuple(sorted(probes.items())), tuple(entries))

@@ -399,7 +399,8 @@ def _args_recheck(p: argparse.ArgumentParser) -> None:
         metavar="EVIDENCE.json",
         help="a check document: DIR/evidence.json written by 'rnmpc-verify report', or "
         "the output of 'rnmpc-verify check --format json' saved to a file; or a tolerance "
-        "document ('rnmpc-verify tolerance --format json')",
+        "document ('rnmpc-verify tolerance --format json'); or a box document ('rnmpc-verify "
+        "check --box KEY=LO:HI --format json')",
     )
 
 
@@ -443,10 +444,10 @@ def _not_a_check_document(path: str) -> str:
 def _args_schema(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "kind",
-        choices=("design", "check", "report", "trajectory", "tolerance"),
+        choices=("design", "check", "report", "trajectory", "tolerance", "box"),
         help="design: the TOML design file; check: check --format json and evidence.json; "
         "report: report.json; trajectory: a saved trajectory's .json; tolerance: tolerance "
-        "--format json",
+        "--format json; box: check --box ... --format json",
     )
 
 

@@ -16,7 +16,7 @@ from ..errors import RnmpcError
 
 __all__ = ["KINDS", "DocumentError", "model_for", "schema_text", "schema_path"]
 
-KINDS = ("design", "check", "report", "trajectory", "tolerance")
+KINDS = ("design", "check", "report", "trajectory", "tolerance", "box")
 
 
 class DocumentError(RnmpcError, ValueError):

@@ -59,6 +59,8 @@ class BoxDocument(_Doc):
     lo: float
     hi: float
     readings: list[str] = Field(min_length=1, max_length=8)
+    #: the conditions checked, in the registry's order, closed under depends_on
+    scope: list[str] = Field(min_length=1, max_length=64)
     probes: list[ProbeDoc] = Field(min_length=1, max_length=64)
     conditions: list[EntryDoc] = Field(min_length=1, max_length=256)
 
@@ -83,6 +85,7 @@ def box_document(b: Any) -> dict[str, Any]:
             "lo": b.box.lo,
             "hi": b.box.hi,
             "readings": list(b.readings),
+            "scope": list(b.scope),
             "probes": [{"value": v, "check": cl.to_json()} for v, cl in b.probes],
             "conditions": list(b.entries),
         }

@@ -105,21 +105,19 @@ def route_of(cond: Any, design: Any, reading: str, key: str, lo: float, hi: floa
     return Route(NONE, (f"no route over a box of {key}: the condition declares none",))
 
 
-def _inf_positive(margins: Sequence[sp.Expr], key: str, a: float, b: float) -> bool:
+def _positive(m: sp.Expr, key: str, a: float, b: float) -> bool:
+    """m > 0 at every value of [a, b], proved (an infimum by bisection in arb)."""
     from ..theory.monotone import key_symbol
     from .margins import Term, term_sign
 
     sym = key_symbol(key)
-    for m in margins:
-        t = (
-            Term(m, over=(sym, exact(a), exact(b)))
-            if sym in m.free_symbols and a < b
-            else Term(m.subs(sym, exact(a)))
-        )
-        s = term_sign(t)
-        if s is None or s <= 0:
-            return False
-    return True
+    t = (
+        Term(m, over=(sym, exact(a), exact(b)))
+        if sym in m.free_symbols and a < b
+        else Term(m.subs(sym, exact(a)))
+    )
+    s = term_sign(t)
+    return s is not None and s > 0
 
 
 Interval = tuple[float, float]
@@ -166,13 +164,14 @@ def _own(route: Route, key: str, lo: float, hi: float, at: Sequence[tuple[float,
     elif route.kind == NONE:
         holds = [(v, v) for v in held]  # only the values checked
     elif route.kind == CLOSED_FORM:
-        # a stretch holds where every margin's infimum is proved > 0 and no probe in it is refuted
+        # a stretch between probes holds where every margin is proved > 0 on it and no probe in
+        # it is refuted, and fails where one margin is proved < 0 on all of it
         grid = sorted({lo, hi, *(v for v, _ in at)})
-        holds = _merge(
-            (a, b)
-            for a, b in zip(grid, grid[1:], strict=False)
-            if not any(a <= v <= b for v in refuted) and _inf_positive(route.margins, key, a, b)
-        )
+        for a, b in zip(grid, grid[1:], strict=False):
+            if not any(a <= v <= b for v in refuted) and all(_positive(m, key, a, b) for m in route.margins):
+                holds.append((a, b))
+            elif any(_positive(-m, key, a, b) for m in route.margins):
+                fails.append((a, b))
     return {"holds": _merge(holds), "fails": _merge(fails), "refuted": refuted[:1], "note": note}
 
 
@@ -238,14 +237,24 @@ def derive(
 
 
 def entries_for(
-    design: Any, key: str, lo: float, hi: float, readings: Sequence[str], verdicts: Mapping[float, Any]
+    design: Any,
+    key: str,
+    lo: float,
+    hi: float,
+    readings: Sequence[str],
+    verdicts: Mapping[float, Any],
+    scope: Sequence[str],
 ) -> list[dict[str, Any]]:
-    """:func:`derive` over every condition of the design's formulation in ``readings``."""
+    """:func:`derive` over the conditions of ``scope`` (closed under depends_on) in ``readings``."""
     from ..theory import registry
 
     specs = registry.conditions(design.formulation.kind)
     routes = {
-        (c.id, r): route_of(c, design, r, key, lo, hi) for c in specs for r in readings if r in c.readings
+        (c.id, r): route_of(c, design, r, key, lo, hi)
+        for c in specs
+        if c.id in scope
+        for r in readings
+        if r in c.readings
     }
     return derive(specs, routes, key, lo, hi, verdicts)
 
@@ -294,6 +303,16 @@ def recheck_box_document(doc: Any) -> RecheckReport:
     readings = model.readings
     if len(set(readings)) != len(readings) or not set(readings) <= set(READINGS):
         raise CertificateError(f"readings: distinct readings of {READINGS}")
+    from ..theory import dependencies, registry
+
+    specs = registry.conditions(design.formulation.kind)
+    known = tuple(c.id for c in specs)
+    scope = tuple(model.scope)
+    if not set(scope) <= set(known) or dependencies.closure(specs, scope) != scope:
+        raise CertificateError(
+            f"scope: conditions of the {design.formulation.kind} formulation, in its order, "
+            "closed under depends_on"
+        )
     key, lo, hi = model.key, model.lo, model.hi
     try:
         check_box_spec(design, key, lo, hi)
@@ -322,7 +341,7 @@ def recheck_box_document(doc: Any) -> RecheckReport:
         if check.get("readings") != readings:
             lines.append(_reject(where, "its check document", "not in the document's readings"))
             continue
-        sub = recheck_check_document(check)
+        sub = recheck_check_document(check, scope=None if scope == known else frozenset(scope))
         bad = next((x for x in sub.lines if x.status == REJECTED), None)
         if bad is not None:
             lines.append(
@@ -339,7 +358,7 @@ def recheck_box_document(doc: Any) -> RecheckReport:
         lines.append(Line(where, "-", VERIFIED, f"{len(sub.lines)} claims of its check", "re-checked"))
     if any(x.status == REJECTED for x in lines):
         return RecheckReport(tuple(lines))
-    mine = to_jsonable(entries_for(design, key, lo, hi, readings, verdicts))
+    mine = to_jsonable(entries_for(design, key, lo, hi, readings, verdicts, scope))
     theirs = [e.model_dump() for e in model.conditions]
     by = {(e["condition"], e["reading"]): e for e in theirs}
     if sorted(by) != sorted((e["condition"], e["reading"]) for e in mine) or len(by) != len(theirs):
