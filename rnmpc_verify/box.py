@@ -49,7 +49,6 @@ other key the file's.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -57,7 +56,7 @@ from typing import Any
 from .certify.checklist import run_checklist
 from .certify.results import Checklist
 from .design import Design
-from .errors import DesignError, RnmpcError
+from .kernel.box import KEYS, Box, BoxError, check_box_spec, parse_box
 from .settings import EULER_READINGS
 
 __all__ = [
@@ -71,65 +70,10 @@ __all__ = [
     "BISECTIONS",
 ]
 
-#: the keys a box may span (the declarations of :mod:`.theory.monotone` are for these)
-KEYS = ("limits.heave_max",)
 #: bisections per routed claim that does not hold at the upper end, and the most probes a box
 #: checks in all (a box document holds at most 64)
 BISECTIONS = 4
 MAX_PROBES = 32
-
-
-class BoxError(RnmpcError):
-    """A box the check cannot use (exit 2, one line)."""
-
-
-@dataclass(frozen=True)
-class Box:
-    key: str
-    lo: float
-    hi: float
-
-
-def parse_box(text: str) -> Box:
-    """``KEY=LO:HI`` as a :class:`Box` (numbers checked, not yet against a design)."""
-    key, eq, rest = text.partition("=")
-    lo_s, colon, hi_s = rest.partition(":")
-    if not eq or not colon or not key:
-        raise BoxError(f"--box {text!r}: write KEY=LO:HI, e.g. limits.heave_max=1.5:2.0")
-    if key not in KEYS:
-        raise BoxError(f"--box {key}: a box may span {', '.join(KEYS)} (no other key has a route yet)")
-    try:
-        lo, hi = float(lo_s), float(hi_s)
-    except ValueError:
-        raise BoxError(f"--box {text!r}: LO and HI must be numbers") from None
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise BoxError(f"--box {key}: LO and HI must be finite, got {lo_s}:{hi_s}")
-    if not lo <= hi:
-        raise BoxError(f"--box {key}: LO = {lo!r} > HI = {hi!r}")
-    return Box(key, lo, hi)
-
-
-def check_box_spec(design: Design, key: str, lo: float, hi: float) -> None:
-    """The box against the design: a number key of the file, both ends valid designs (each key of
-    :data:`KEYS` has an interval for its valid range, [limits].heave_max >= 0, so both ends
-    valid means every value between is)."""
-    from .tolerance import ToleranceError, param_value
-
-    if key not in KEYS:
-        raise BoxError(f"--box {key}: a box may span {', '.join(KEYS)}")
-    try:
-        param_value(design, key)
-    except ToleranceError as exc:
-        raise BoxError(str(exc).replace("--param", "--box")) from None
-    if not (isinstance(lo, float) and isinstance(hi, float) and math.isfinite(lo) and math.isfinite(hi)):
-        raise BoxError(f"--box {key}: the ends must be finite numbers")
-    if not lo <= hi:
-        raise BoxError(f"--box {key}: LO = {lo!r} > HI = {hi!r}")
-    for end in (lo, hi):
-        try:
-            design.replace(key, end)
-        except DesignError as exc:
-            raise BoxError(f"--box {key}: {end!r} is outside the key's valid range ({exc})") from None
 
 
 @dataclass(frozen=True)

@@ -42,10 +42,15 @@ from typing import Any
 
 import sympy as sp
 
-from ..errors import CertificateError, DesignError
+from ..errors import CertificateError, DesignError, RnmpcError
 from .recheck import REJECTED, VERIFIED, Line, RecheckReport
 
 __all__ = [
+    "KEYS",
+    "Box",
+    "BoxError",
+    "parse_box",
+    "check_box_spec",
     "Route",
     "route_of",
     "derive",
@@ -60,6 +65,62 @@ __all__ = [
 
 POINT, MONOTONE, CLOSED_FORM, NONE = "point", "monotone", "closed_form", "none"
 HOLDS, FAILS, UNDECIDED, NOT_ESTABLISHED = "holds", "fails", "inconclusive", "not established"
+
+
+#: the keys a box may span (the declarations of :mod:`..theory.monotone` are for these)
+KEYS = ("limits.heave_max",)
+
+
+class BoxError(RnmpcError):
+    """A box the check cannot use (exit 2, one line)."""
+
+
+@dataclass(frozen=True)
+class Box:
+    key: str
+    lo: float
+    hi: float
+
+
+def parse_box(text: str) -> Box:
+    """``KEY=LO:HI`` as a :class:`Box` (numbers checked, not yet against a design)."""
+    key, eq, rest = text.partition("=")
+    lo_s, colon, hi_s = rest.partition(":")
+    if not eq or not colon or not key:
+        raise BoxError(f"--box {text!r}: write KEY=LO:HI, e.g. limits.heave_max=1.5:2.0")
+    if key not in KEYS:
+        raise BoxError(f"--box {key}: a box may span {', '.join(KEYS)} (no other key has a route yet)")
+    try:
+        lo, hi = float(lo_s), float(hi_s)
+    except ValueError:
+        raise BoxError(f"--box {text!r}: LO and HI must be numbers") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise BoxError(f"--box {key}: LO and HI must be finite, got {lo_s}:{hi_s}")
+    if not lo <= hi:
+        raise BoxError(f"--box {key}: LO = {lo!r} > HI = {hi!r}")
+    return Box(key, lo, hi)
+
+
+def check_box_spec(design: Any, key: str, lo: float, hi: float) -> None:
+    """The box against the design: a number key of the file, both ends valid designs (each key of
+    :data:`KEYS` has an interval for its valid range, [limits].heave_max >= 0, so both ends
+    valid means every value between is)."""
+    if key not in KEYS:
+        raise BoxError(f"--box {key}: a box may span {', '.join(KEYS)}")
+    node: Any = design.raw
+    for part in key.split("."):
+        node = node.get(part) if isinstance(node, dict) else None
+    if isinstance(node, bool) or not isinstance(node, (int, float)):
+        raise BoxError(f"--box {key}: the design file has no number at {key}")
+    if not (isinstance(lo, float) and isinstance(hi, float) and math.isfinite(lo) and math.isfinite(hi)):
+        raise BoxError(f"--box {key}: the ends must be finite numbers")
+    if not lo <= hi:
+        raise BoxError(f"--box {key}: LO = {lo!r} > HI = {hi!r}")
+    for end in (lo, hi):
+        try:
+            design.replace(key, end)
+        except DesignError as exc:
+            raise BoxError(f"--box {key}: {end!r} is outside the key's valid range ({exc})") from None
 
 
 def exact(v: float) -> sp.Rational:
@@ -285,7 +346,6 @@ def _reject(where: str, what: str, why: str) -> Line:
 
 def recheck_box_document(doc: Any) -> RecheckReport:
     """Re-check a box document (a parsed JSON object); see the module docstring."""
-    from ..box import BoxError, check_box_spec
     from ..design import design_from_dict
     from ..documents.serial import sha256_of, to_jsonable
     from ..settings import READINGS
