@@ -102,9 +102,10 @@ def parse_box(text: str) -> Box:
 
 
 def check_box_spec(design: Any, key: str, lo: float, hi: float) -> None:
-    """The box against the design: a number key of the file, both ends valid designs (each key of
-    :data:`KEYS` has an interval for its valid range, [limits].heave_max >= 0, so both ends
-    valid means every value between is)."""
+    """The box against the design: a number key of the file, both ends valid designs. The valid
+    values of [limits].heave_max are 0 and [2^-256, 1e30] (``design.MIN_MAGNITUDE``,
+    ``MAX_MAGNITUDE``): with both ends valid, every value a design file may hold in the box is
+    valid (the routes' arguments are about the real values of the box, those included)."""
     if key not in KEYS:
         raise BoxError(f"--box {key}: a box may span {', '.join(KEYS)}")
     node: Any = design.raw

@@ -162,6 +162,7 @@ from dataclasses import dataclass  # noqa: E402
 from ..settings import FAILS, HOLDS, INCONCLUSIVE, READINGS  # noqa: E402
 from .common import ReadingResult  # noqa: E402
 from .condition import ForallCondition, ReadingContext, num, settled  # noqa: E402
+from .monotone import Monotone, Rate  # noqa: E402
 from .units import MarginUnit  # noqa: E402
 
 
@@ -287,6 +288,20 @@ class _Property1(ForallCondition):
         return super().summary(result)
 
 
+def _w_rates(design: Design, w: sp.Symbol) -> tuple[Rate, ...]:
+    """-L_f of each reading: (7) can only be lost as L_f falls (it is free of w_bar: dt, u_bar)."""
+    return tuple(Rate(f"-L_f [{r}]", -lipschitz_exact(design, r)) for r in ("literal", "structural"))
+
+
+#: over a box of w_bar (:mod:`.monotone`): (7) is a statement about the nominal map f(x, u)
+MONOTONE = Monotone(
+    "limits.heave_max",
+    "(7) bounds the Lipschitz constant of the nominal map f(x, u) (Eq. 4 without w) over X x U by "
+    "L_f: neither the map, X, U nor L_f (a function of dt and u_bar, its rates) reads w_bar, so the "
+    "statement is the same at every value",
+    _w_rates,
+)
+
 CONDITION = _Property1(
     "property1.lipschitz",
     "Lipschitz constant of the nominal map",
@@ -294,6 +309,7 @@ CONDITION = _Property1(
     "||f(x1,u) - f(x2,u)|| <= L_f ||x1 - x2|| for all x1, x2 in X, u in U",
     engine_budget_s=0.1,
     readings=READINGS,
+    monotone=(MONOTONE,),
     margin_unit=MarginUnit(
         "1",
         "L_f of the reading minus the exact sup ||df/dx|| (Lipschitz constants of the state map, "

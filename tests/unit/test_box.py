@@ -36,6 +36,7 @@ from rnmpc_verify.theory.monotone import Monotone, Rate, certify_rates
 W = "limits.heave_max"
 EQ33 = "eq33.horizon"
 R3 = "remark3.tightened_sets"
+P1 = "property1.lipschitz"
 REPAIRED = Path(__file__).parents[2] / "rnmpc_verify" / "presets" / "tase2024_repaired.toml"
 
 
@@ -48,6 +49,13 @@ def paper():  # noqa: ANN201
 def wide(paper) -> dict:  # noqa: ANN001
     """[1, 20]: eq33 holds low and fails high in both readings; remark3 and its premises ride along."""
     b = box_check(paper, Box(W, 1.0, 20.0), conditions=[EQ33, R3], bisections=3)
+    return {"result": b, "doc": box_document(b)}
+
+
+@pytest.fixture(scope="module")
+def small(paper) -> dict:  # noqa: ANN001
+    """[1, 2], one probe: eq33 and property1 hold over the box, remark3 (literal) fails at 2."""
+    b = box_check(paper, Box(W, 1.0, 2.0), conditions=[EQ33, R3])
     return {"result": b, "doc": box_document(b)}
 
 
@@ -103,6 +111,18 @@ def test_a_condition_with_no_route_is_claimed_only_at_its_probes(wide: dict) -> 
     assert {a for a, _ in e["claim_holds_on"]} <= probed
 
 
+def test_the_monotone_route_proves_a_box_from_its_upper_end(paper) -> None:  # noqa: ANN001
+    # (7) is a statement about the nominal map: one check at the upper end proves [0, 30]
+    b = box_check(paper, Box(W, 0.0, 30.0), conditions=[P1])
+    assert [v for v, _ in b.probes] == [30.0]
+    for e in b.entries:
+        assert e["route"] == MONOTONE and e["verdict"] == "holds" and e["holds_on"] == [[0.0, 30.0]]
+    assert recheck_box_document(box_document(b)).exit_code == 0
+    for v in (0.0, 11.3, 29.9):  # values inside, checked on their own
+        cl = run_checklist(paper.replace(W, v), ("structural",), fixes=False, conditions=[P1])
+        assert cl.condition(P1).readings["structural"].verdict == "holds"
+
+
 def test_a_one_value_box_is_that_values_check(paper) -> None:  # noqa: ANN001
     b = box_check(paper, Box(W, 2.0, 2.0), conditions=[R3])
     cl = run_checklist(paper, fixes=False, conditions=[R3])
@@ -125,14 +145,18 @@ def test_the_document_validates_and_rechecks(wide: dict, tmp_path: Path) -> None
 
 
 def _grid(lo: float, hi: float, t: float) -> float:
-    return lo + (hi - lo) * t
+    """The value at t in [lo, hi] that a design file may hold (0 or at least 2^-256)."""
+    from rnmpc_verify.design import MIN_MAGNITUDE
+
+    v = lo + (hi - lo) * t
+    return max(v, MIN_MAGNITUDE) if 0 < v < MIN_MAGNITUDE else v
 
 
 @settings(max_examples=10)
-@given(
-    lo=st.integers(0, 240).map(lambda k: k / 8),
-    width=st.integers(0, 80).map(lambda k: k / 8),
-    ts=st.lists(st.floats(0, 1), min_size=1, max_size=3),
+@given(  # boxes about the two exact ends (2.36 and 13.27 m/s), so that many straddle one
+    lo=st.integers(0, 112).map(lambda k: k / 8),
+    width=st.integers(0, 112).map(lambda k: k / 8),
+    ts=st.lists(st.floats(0, 1), min_size=1, max_size=2),
 )
 def test_property_a_box_that_holds_holds_at_every_sampled_value(
     paper,  # noqa: ANN001
@@ -151,12 +175,15 @@ def test_property_a_box_that_holds_holds_at_every_sampled_value(
             for a, c in pieces:
                 for t in ts:
                     v = _grid(a, c, t)
-                    cl = run_checklist(paper.replace(W, v), (e["reading"],), fixes=False, conditions=[EQ33])
-                    assert cl.condition(EQ33).readings[e["reading"]].claim_verdict == want, (v, e)
+                    cl = run_checklist(
+                        paper.replace(W, v), (e["reading"],), fixes=False, conditions=[e["condition"]]
+                    )
+                    got = cl.condition(e["condition"]).readings[e["reading"]].claim_verdict
+                    assert got == want, (v, e)
 
 
 @settings(max_examples=10)
-@given(lo=st.integers(0, 200).map(lambda k: k / 8), width=st.integers(1, 120).map(lambda k: k / 8))
+@given(lo=st.integers(0, 112).map(lambda k: k / 8), width=st.integers(1, 112).map(lambda k: k / 8))
 def test_property_a_refutations_value_checked_on_its_own_fails(paper, lo: float, width: float) -> None:  # noqa: ANN001
     """Property: the parameter value of a refutation, checked on its own, fails."""
     b = box_check(paper, Box(W, lo, lo + width), conditions=[EQ33], bisections=2)
@@ -263,13 +290,16 @@ def _doc_entry(d: dict, cid: str, reading: str) -> dict:
     return next(e for e in d["conditions"] if e["condition"] == cid and e["reading"] == reading)
 
 
-def test_a_widened_or_relabelled_claim_is_rejected(wide: dict) -> None:
-    def widen(d: dict) -> None:
-        _doc_entry(d, EQ33, "literal")["claim_holds_on"] = [[1.0, 20.0]]
+def test_a_widened_or_relabelled_claim_is_rejected(small: dict) -> None:
+    assert [v for v, _ in small["result"].probes] == [2.0]
+    assert recheck_box_document(small["doc"]).exit_code == 0
 
-    def relabel(d: dict) -> None:
-        e = _doc_entry(d, EQ33, "literal")
-        e["verdict"], e["claim"], e["holds_on"] = "holds", "holds", [[1.0, 20.0]]
+    def widen(d: dict) -> None:  # no route: only its probe is claimed
+        _doc_entry(d, R3, "structural")["claim_holds_on"] = [[1.0, 2.0]]
+
+    def relabel(d: dict) -> None:  # refuted at 2
+        e = _doc_entry(d, R3, "literal")
+        e["verdict"], e["claim"], e["holds_on"], e["fails_on"] = "holds", "holds", [[1.0, 2.0]], []
 
     def route(d: dict) -> None:  # a condition with no route claimed monotone
         _doc_entry(d, R3, "structural")["route"] = "monotone"
@@ -278,34 +308,34 @@ def test_a_widened_or_relabelled_claim_is_rejected(wide: dict) -> None:
         d["conditions"].pop()
 
     for edit in (widen, relabel, route, drop):
-        assert _forge(wide["doc"], edit) == 1, edit.__name__
+        assert _forge(small["doc"], edit) == 1, edit.__name__
 
 
-def test_probes_that_do_not_bind_are_rejected(wide: dict) -> None:
+def test_probes_that_do_not_bind_are_rejected(small: dict) -> None:
     def no_upper_end(d: dict) -> None:
-        d["probes"] = [p for p in d["probes"] if p["value"] != d["hi"]]
+        d["hi"] = 2.5  # the box claimed past its one probe
 
     def moved(d: dict) -> None:  # a check presented as another value's
-        d["probes"][0]["value"] = d["probes"][0]["value"] + 0.5
+        d["probes"][0]["value"] = 1.5
+        d["hi"] = 1.5
 
     def outside(d: dict) -> None:
-        d["lo"] = 1.5
+        d["hi"] = 1.9
 
-    def nested(d: dict) -> None:  # a refuted claim inside a probe rewritten as holding
-        for p in d["probes"]:
-            for c in p["check"]["conditions"]:
-                if c["id"] == EQ33:
-                    for rd in c["readings"].values():
-                        rd["verdict"] = rd["claim"] = "holds"
+    def nested(d: dict) -> None:  # the refuted claim inside the probe rewritten as holding
+        for c in d["probes"][0]["check"]["conditions"]:
+            if c["id"] == R3:
+                for rd in c["readings"].values():
+                    rd["verdict"] = rd["claim"] = "holds"
 
     def design(d: dict) -> None:
         d["design_file"]["limits"]["surge_max"] = 19.0
 
     for edit in (no_upper_end, moved, outside, nested, design):
-        assert _forge(wide["doc"], edit) == 1, edit.__name__
+        assert _forge(small["doc"], edit) == 1, edit.__name__
 
 
-def test_malformed_box_documents_are_refused_before_work(wide: dict, tmp_path: Path) -> None:
+def test_malformed_box_documents_are_refused_before_work(small: dict, tmp_path: Path) -> None:
     for edit in (
         lambda d: d.update(lo=30.0),  # lo > hi
         lambda d: d.update(key="mpc.dt"),
@@ -314,19 +344,19 @@ def test_malformed_box_documents_are_refused_before_work(wide: dict, tmp_path: P
         lambda d: d.update(extra=1),
         lambda d: d["conditions"][0].update(verdict="holds everywhere"),
     ):
-        bad = copy.deepcopy(wide["doc"])
+        bad = copy.deepcopy(small["doc"])
         edit(bad)
         with pytest.raises(CertificateError):
             recheck_box_document(bad)
     deep: object = 0
     for _ in range(900):
         deep = [deep]
-    bad = copy.deepcopy(wide["doc"])
+    bad = copy.deepcopy(small["doc"])
     bad["conditions"][0]["route_notes"] = deep
     with pytest.raises(CertificateError):
         recheck_box_document(bad)
     f = tmp_path / "b.json"
-    f.write_text(json.dumps({**wide["doc"], "extra": 1}))
+    f.write_text(json.dumps({**small["doc"], "extra": 1}))
     rc, _, err = _cli("recheck", str(f))
     assert rc == 2 and len(err.strip().splitlines()) == 1
 
