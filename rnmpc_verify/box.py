@@ -13,10 +13,10 @@ conditions                             route     why every value of the box is c
 path following: terminal ingredients,  (c)       each declares (its :class:`.theory.monotone.Monotone`,
 recursive feasibility, ISS, leg                  beside the condition) that it can only be lost as
 switch, progress, terrain clearance;             w_bar grows: its statement reads w_bar only through
-sensing without ``[world.unknown]``              rates (gamma, the switching window, v_max, the
-                                                 speed floors) whose derivative is proved >= 0 on
-                                                 the box in arb, and is implied by itself with those
-                                                 rates larger. A check at the upper end that holds
+sensing without ``[world.unknown]``;             rates (gamma, the switching window, v_max, the
+paper: ``property1.lipschitz``                   speed floors; L_f, free of w_bar) whose
+                                                 derivative is proved >= 0 on the box in arb, and
+                                                 is implied by itself with those rates larger. A check at the upper end that holds
                                                  then holds on [LO, that value]; a refutation at a
                                                  value holds on [that value, HI]
 paper: ``eq33.horizon``                (b)       its closed form as exact margins in w_bar
@@ -28,7 +28,8 @@ every other condition                  -         none: a refuted probe is a refu
 
 Route (a) (the key as a variable of the for-all problems' branch-and-bound) is not built: the
 path-following claims are implied by their upper end's (the monotone argument), and the paper's
-for-all conditions declare no route (their terminal parameters eps, eps_f are chosen per design).
+other conditions declare no route: Lemma 1's radii and the prediction error they bound both grow
+with w_bar, and eps, eps_f of (23) are chosen per design, so no monotonicity is derived for them.
 The SOS-certified claims (the decrease) do not read w_bar. Where the monotone argument needs the
 design's terminal ingredients and corridor to be the file's (not synthesised from w_bar), it
 says so and the condition has no route on such a design.
