@@ -16,9 +16,10 @@ switch, progress, terrain clearance;             w_bar grows: its statement read
 sensing without ``[world.unknown]``;             rates (gamma, the switching window, v_max, the
 paper: ``property1.lipschitz``                   speed floors; L_f, free of w_bar) whose
                                                  derivative is proved >= 0 on the box in arb, and
-                                                 is implied by itself with those rates larger. A check at the upper end that holds
-                                                 then holds on [LO, that value]; a refutation at a
-                                                 value holds on [that value, HI]
+                                                 is implied by itself with those rates larger. A
+                                                 check at the upper end that holds then holds on
+                                                 [LO, that value]; a refutation at a value holds
+                                                 on [that value, HI]
 paper: ``eq33.horizon``                (b)       its closed form as exact margins in w_bar
                                                  (``boundary``): the infimum over each stretch
                                                  between probes proved > 0 by bisection in arb

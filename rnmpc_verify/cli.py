@@ -272,10 +272,11 @@ def _cmd_box(args: argparse.Namespace, design: Any, readings: tuple[str, ...], o
         raise BoxError("--box: one box at a time (only limits.heave_max has a route)")
     with progress("check --box") as tick:
         result = box_check(design, args.box[0], readings=readings, budget_s=args.budget, progress=tick)
+    doc = box_document(result)
     if args.format == "json":
-        _write_json(out, box_document(result))
+        _write_json(out, doc)
     else:
-        out.write(render_box(result))
+        out.write(render_box(doc))
     return result.exit_code
 
 

@@ -1,4 +1,5 @@
-"""The terminal form of ``rnmpc-verify check --box`` (:mod:`rnmpc_verify.box`)."""
+"""The terminal form of ``rnmpc-verify check --box`` (:mod:`rnmpc_verify.box`), rendered from the
+box document (:mod:`rnmpc_verify.documents.box`)."""
 
 from __future__ import annotations
 
@@ -15,14 +16,20 @@ def _pieces(xs: list[list[float]]) -> str:
     return ", ".join(f"[{_v(a)}, {_v(b)}]" for a, b in xs) or "nowhere"
 
 
-def render_box(b: Any) -> str:
-    d, box = b.design, b.box
-    values = ", ".join(_v(v) for v, _ in b.probes)
+def _summary(doc: dict[str, Any], value: float, cid: str, reading: str) -> str:
+    check = next(p["check"] for p in doc["probes"] if p["value"] == value)
+    cond = next(c for c in check["conditions"] if c["id"] == cid)
+    return str(cond["readings"][reading]["summary"])
+
+
+def render_box(doc: dict[str, Any]) -> str:
+    d = doc["design_file"]
+    values = ", ".join(_v(p["value"]) for p in doc["probes"])
     out = [
-        f"box of {d.name} ({d.source}): {box.key} in [{_v(box.lo)}, {_v(box.hi)}], every value; "
+        f"box of {d.get('name', '?')}: {doc['key']} in [{_v(doc['lo'])}, {_v(doc['hi'])}], every value; "
         f"checked at {values}"
     ]
-    for e in b.entries:
+    for e in doc["conditions"]:
         head = f"{e['condition']}[{e['reading']}]: {e['verdict']} over the box (route {e['route']})"
         if e["verdict"] != "holds":
             head += f"; its claim holds on {_pieces(e['claim_holds_on'])}"
@@ -32,14 +39,12 @@ def render_box(b: Any) -> str:
                 head += f"; fails on {_pieces(e['fails_on'])}"
         out.append(head)
         if e["refuted_at"] is not None:
-            cl = b.probe(e["refuted_at"])
-            res = cl.condition(e["condition"]).readings[e["reading"]]
-            summary = cl.condition(e["condition"]).spec.summary(res.own())
-            out.append(f"  refuted at {box.key} = {_v(e['refuted_at'])}: {summary}")
+            why = _summary(doc, e["refuted_at"], e["condition"], e["reading"])
+            out.append(f"  refuted at {doc['key']} = {_v(e['refuted_at'])}: {why}")
         if e["route"] in ("none", "point") or e["verdict"] != "holds":
             out.append(f"  {e['route_notes'][0]}")
         if e["fixed"]:
             out.append(f"  held at the upper end: {e['fixed']}")
-    n = sum(e["verdict"] == "holds" for e in b.entries)
-    out.append(f"{n} of {len(b.entries)} condition readings hold over the whole box")
+    n = sum(e["verdict"] == "holds" for e in doc["conditions"])
+    out.append(f"{n} of {len(doc['conditions'])} condition readings hold over the whole box")
     return "\n".join(out) + "\n"

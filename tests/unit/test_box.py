@@ -386,6 +386,16 @@ def test_cli_bad_boxes_are_one_line_exit_2() -> None:
     assert rc == 2 and len(err.strip().splitlines()) == 1
 
 
+def test_the_text_names_each_verdict_and_the_refuting_value(small: dict) -> None:
+    from rnmpc_verify.report.box import render_box
+
+    text = render_box(small["doc"])
+    assert "eq33.horizon[structural]: holds over the box (route closed_form)" in text
+    assert "property1.lipschitz[literal]: holds over the box (route monotone)" in text
+    assert "remark3.tightened_sets[literal]: fails over the box (route none)" in text
+    assert "refuted at limits.heave_max = 2: X_i is empty" in text
+
+
 @pytest.mark.slow
 def test_cli_prints_what_the_api_returns(paper) -> None:  # noqa: ANN001
     rc, out, _ = _cli("check", "tase2024", "--box", "limits.heave_max=1:2", "--format", "json")
