@@ -41,10 +41,19 @@ def render_box(doc: dict[str, Any]) -> str:
         if e["refuted_at"] is not None:
             why = _summary(doc, e["refuted_at"], e["condition"], e["reading"])
             out.append(f"  refuted at {doc['key']} = {_v(e['refuted_at'])}: {why}")
-        if e["route"] in ("none", "point") or e["verdict"] != "holds":
+        if e["route"] == "monotone" and e["route_notes"]:
+            # the one step of the route that is argued, not computed: say so beside the verdict
+            out.append(
+                "  rests on the condition's declared monotone argument (a proof in words beside "
+                f"the condition, not machine-checked): {e['route_notes'][0]}"
+            )
+            out.extend(f"  {line}" for line in e["route_notes"][1:])
+        elif e["route"] in ("none", "point") or e["verdict"] != "holds":
             out.append(f"  {e['route_notes'][0]}")
         if e["fixed"]:
             out.append(f"  held at the upper end: {e['fixed']}")
     n = sum(e["verdict"] == "holds" for e in doc["conditions"])
-    out.append(f"{n} of {len(doc['conditions'])} condition readings hold over the whole box")
+    argued = sum(e["verdict"] == "holds" and e["route"] == "monotone" for e in doc["conditions"])
+    tail = f" ({argued} of them through a declared monotone argument)" if argued else ""
+    out.append(f"{n} of {len(doc['conditions'])} condition readings hold over the whole box{tail}")
     return "\n".join(out) + "\n"

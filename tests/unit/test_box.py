@@ -394,6 +394,11 @@ def test_the_text_names_each_verdict_and_the_refuting_value(small: dict) -> None
     assert "property1.lipschitz[literal]: holds over the box (route monotone)" in text
     assert "remark3.tightened_sets[literal]: fails over the box (route none)" in text
     assert "refuted at limits.heave_max = 2: X_i is empty" in text
+    # the argued step of the monotone route is named beside the verdict that uses it, and counted
+    head = "property1.lipschitz[literal]: holds over the box (route monotone)\n"
+    after = text.split(head, 1)[1].splitlines()[0]
+    assert after.startswith("  rests on the condition's declared monotone argument") and "not machine-checked" in after
+    assert "(2 of them through a declared monotone argument)" in text
 
 
 @pytest.mark.slow
