@@ -309,6 +309,11 @@ def _rests(rests: Any) -> str:
     return "rests on " + ", ".join(f"{x['condition']} ({x['verdict']})" for x in rests)
 
 
+#: the keys of a for-all reading's evidence (``certify.aggregate``: the kind and the problems, a
+#: note where no problem could be stated, the raised room of a tightened margin)
+FORALL_EVIDENCE_KEYS = frozenset({"kind", "problems", "note", "tightening"})
+
+
 def _prescan(doc: dict) -> None:
     """Every embedded expression and point through the grammar's limits, every evidence object
     through its known keys (:mod:`.shape`), and the work its certificates state through the
@@ -321,9 +326,14 @@ def _prescan(doc: dict) -> None:
     work = 0
     for k, c in enumerate(doc["conditions"]):
         for r, rd in c["readings"].items():
-            holder = rd["evidence"].get("engines") if rd["evidence"].get("kind") == "closed_form" else None
+            ev = rd["evidence"]
+            holder = ev.get("engines") if ev.get("kind") == "closed_form" else None
             if isinstance(holder, dict) and set(holder) - {"kind", "problems"}:
                 raise CertificateError(f"conditions[{k}].readings.{r}.evidence.engines: unknown keys")
+            # a for-all reading's evidence is the aggregate's: anything else would ride through
+            # the re-check unread and reach the reports
+            if isinstance(ev, dict) and ev.get("kind") != "closed_form" and set(ev) - FORALL_EVIDENCE_KEYS:
+                raise CertificateError(f"conditions[{k}].readings.{r}.evidence: unknown keys")
             entries = _entries(rd["evidence"])
             for i, e in enumerate(entries if isinstance(entries, list) else []):
                 w = f"conditions[{k}].readings.{r}.evidence.problems[{i}]"
