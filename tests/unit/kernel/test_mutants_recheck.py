@@ -243,7 +243,8 @@ def test_nesting_and_expression_limits_before_any_rebuilding() -> None:
     first(d, A2, "structural", "certified")["evidence"]["problem"]["box"][0][1] = "x"
     with pytest.raises(
         CertificateError,
-        match=r"conditions\[3\]\.readings\.structural\.evidence\.problems\[0\]\.evidence\.problem\.box\[0\]: unknown name 'x'",
+        match=r"conditions\[3\]\.readings\.structural\.evidence\.problems\[0\]\.evidence\.problem\.box\[0\]: "
+        r"unknown name 'x'",
     ):
         run(d)
     d = honest()
@@ -322,7 +323,8 @@ def test_a_label_source_is_noted_not_verified() -> None:
     rep = run(d)
     assert rejected(rep) == [] and rep.exit_code == 0
     assert rep.notes == (
-        "design.source 'my/design.toml': the writer's label, not verified (the design itself is bound by design_sha256)",
+        "design.source 'my/design.toml': the writer's label, not verified "
+        "(the design itself is bound by design_sha256)",
     )
     d = honest()
     d["design"]["source"] = "preset:nosuch"
@@ -350,7 +352,8 @@ def test_another_toolkit_version_is_noted() -> None:
     rep = run(d)
     assert rep.exit_code == 0
     assert rep.notes == (
-        f"written by version 0.0.1, re-checked by {__version__}: accepted only where its claims rebuild identically",
+        f"written by version 0.0.1, re-checked by {__version__}: accepted only where its claims rebuild "
+        "identically",
     )
 
 
@@ -524,7 +527,8 @@ def test_problems_are_the_rebuilt_ones_in_number_name_and_status() -> None:
     d = honest()
     entries(d, TI, "literal")[1]["status"] = "refuted"
     assert only_rejected(run(d), TI, "literal") == (
-        "problem 'terminal.input_admissible[literal]: u <= u_bar' says 'refuted'; its evidence proves certified"
+        "problem 'terminal.input_admissible[literal]: u <= u_bar' says 'refuted'; "
+        "its evidence proves certified"
     )
 
 
@@ -585,7 +589,8 @@ def test_lhs_float_is_the_counterexamples_value() -> None:
     honest_lhs = e["lhs_float"]
     e["lhs_float"] = 5.0
     assert only_rejected(run(d), TI, "literal") == (
-        "problem 'terminal.input_admissible[literal]: u >= u_under': lhs_float is not the counterexample's value"
+        "problem 'terminal.input_admissible[literal]: u >= u_under': "
+        "lhs_float is not the counterexample's value"
     )
     for ok in (honest_lhs * (1 + 1e-13), honest_lhs * (1 - 1e-13)):
         d = honest()
@@ -624,7 +629,8 @@ def test_an_unprovable_certificate_is_rejected() -> None:
     msg = only_rejected(run(d), A2, "structural")
     assert msg.endswith(".evidence.regions[0]: leaf '' (c0) does not re-check")
     assert msg.startswith(
-        "problem 'assumption2.terminal_region[structural, theta_l=atan(1/17)]: Phi in X, +theta <= pi/4': conditions[3]"
+        "problem 'assumption2.terminal_region[structural, theta_l=atan(1/17)]: Phi in X, +theta <= pi/4': "
+        "conditions[3]"
     )
 
 
@@ -935,7 +941,8 @@ def test_a_malformed_embedded_expression_names_its_field(edit: Any, field: str) 
     edit(_cert_problem(d))
     with pytest.raises(
         CertificateError,
-        match=rf"^conditions\[3\]\.readings\.structural\.evidence\.problems\[0\]\.evidence\.{field}: unknown name 'x'$",
+        match=rf"^conditions\[3\]\.readings\.structural\.evidence\.problems\[0\]\.evidence\.{field}: "
+        r"unknown name 'x'$",
     ):
         run(d)
 
@@ -1021,3 +1028,239 @@ def test_a_value_at_the_enclosures_low_end_is_near() -> None:
     from flint import arb
 
     assert recheck._near(0.0, arb(0), arb(0))
+
+
+# --------------------------------------------------------------------------- what the lines and notes say
+
+
+def test_a_forged_holds_beside_no_design_can_is_rejected_on_both() -> None:
+    """terminal.input_admissible says no design can meet it (every reading's flag); a document
+    that calls one reading "holds" contradicts that, and both claims are rejected: the verdict,
+    and the no_design_can that only a condition holding nowhere may carry (a kernel that ignored
+    the held reading would verify "no design can" beside a "holds")."""
+    d = honest()
+    assert cond(d, TI)["no_design_can"] is not None
+    reading(d, TI, "literal")["verdict"] = "holds"
+    rep = run(d)
+    assert [(x.condition, x.reading, x.message) for x in rejected(rep)] == [
+        (
+            TI,
+            "literal",
+            "verdict (its dependencies applied) differs from the rebuilt claim: the rebuilt verdict is fails",
+        ),
+        (TI, "-", "no_design_can differs from the rebuilt claim"),
+    ]
+
+
+def test_notes_are_kept_on_every_early_answer() -> None:
+    """A document of another version keeps its note when its hash is wrong or its conditions are
+    not the registry's (a kernel that dropped it would hide that the claims were written by other
+    code)."""
+    from rnmpc_verify import __version__
+
+    note = (
+        f"written by version 0.0.1, re-checked by {__version__}: accepted only where its claims rebuild "
+        "identically"
+    )
+    d = honest()
+    d["toolkit_version"] = "0.0.1"
+    d["design_file"]["limits"]["heave_max"] *= 10
+    rep = run(d)
+    assert rep.notes == (note,) and rep.lines[0].message == "design_sha256 is not the hash of design_file"
+    assert rep.render().endswith(f"{note}\n0 of 1 claims bound and verified, 1 rejected\n")
+    d = honest()
+    d["toolkit_version"] = "0.0.1"
+    d["design"]["source"] = "my/design.toml"
+    rep = recheck_check_document(d)  # the whole registry: the conditions are not this document's
+    assert rep.lines[-1].condition == "conditions"
+    assert rep.notes == (
+        note,
+        "design.source 'my/design.toml': the writer's label, not verified "
+        "(the design itself is bound by design_sha256)",
+    )
+    assert rep.render().count("\n") == len(rep.lines) + 3
+
+
+def test_a_bad_source_is_refused_with_the_characters_it_may_hold() -> None:
+    d = honest()
+    d["design"]["source"] = "a'b"
+    with pytest.raises(CertificateError) as info:
+        run(d)
+    assert str(info.value) == (
+        "design.source: a preset name or a file path of at most 512 letters, digits, spaces and "
+        ". / \\ : _ - + = , [ ] characters"
+    )
+
+
+def test_long_names_and_statuses_are_shown_to_their_stated_lengths() -> None:
+    d = honest()
+    entries(d, TI, "literal")[0]["name"] = "n" * 100
+    assert only_rejected(run(d), TI, "literal") == (
+        f"problem 0 is named {'n' * 80!r}; "
+        "the rebuilt claim is 'terminal.input_admissible[literal]: u >= u_under'"
+    )
+    d = honest()
+    entries(d, TI, "literal")[0]["status"] = "s" * 30
+    assert only_rejected(run(d), TI, "literal") == (
+        f"problem 'terminal.input_admissible[literal]: u >= u_under' says {'s' * 20!r}; "
+        "its evidence proves refuted"
+    )
+
+
+def test_the_stated_work_is_bounded_at_the_limit_exactly(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The document's interval certificates state W units in all: each certificate's leaves x
+    the operations of its problem's compiled expressions x its precision, summed over every
+    certificate. W is within a limit of W and over a limit of W - 1 (a kernel that counted from
+    1, refused at the limit, or counted the last certificate only would refuse an honest
+    document or pass one over the limit)."""
+    from rnmpc_verify.kernel import certs
+    from rnmpc_verify.kernel.expr import parse
+    from rnmpc_verify.kernel.shape import nominal_work
+
+    d = honest()
+    stated = [
+        nominal_work(ev, sum(certs.work_size(parse(t)) for t in [p["objective"], *p["constraints"]]))
+        for c in d["conditions"]
+        for r, rd in c["readings"].items()
+        if rd["evidence"].get("kind") != "closed_form" or "engines" in rd["evidence"]
+        for e in entries(d, c["id"], r)
+        if (ev := e["evidence"]).get("method") == "interval_bnb" and (p := ev["problem"])
+    ]
+    w = sum(stated)
+    assert len(stated) > 1 and max(stated) < w
+    monkeypatch.setattr(certs, "MAX_WORK", w)
+    assert run(honest()).exit_code == 0
+    monkeypatch.setattr(certs, "MAX_WORK", w - 1)
+    with pytest.raises(LimitError, match=rf"^the interval certificates state {w} units .* limit of {w - 1}$"):
+        run(honest())
+
+
+def test_an_sos_block_over_the_limit_is_named_by_its_place() -> None:
+    d = honest()
+    e = first(d, A2, "structural", "certified")
+    e["evidence"] = {
+        "kind": "certificate",
+        "method": "sos",
+        "problem": e["evidence"]["problem"],
+        "sigma0": {"basis": [[0, 0, 0]] * 100},
+        "multipliers": [{"basis": [[0, 0, 0]] * 100}],
+    }
+    with pytest.raises(LimitError) as info:
+        run(d)
+    assert str(info.value).startswith(
+        "conditions[3].readings.structural.evidence.problems[0].evidence: Gram matrices of sizes [100, 100]"
+    )
+
+
+def test_every_point_is_read_through_its_limits_before_any_claim_is_rebuilt() -> None:
+    """A counterexample's point whose value is no bounded rational is refused (exit 2) even where
+    the claim it belongs to is rejected before its evidence is read (its title edited): the
+    prescan reads every point, not only those a claim's re-check reaches (a kernel that left it
+    to the re-check would answer exit 1, having read less than the document). A long variable
+    name is shown to 40 characters."""
+    d = honest()
+    cond(d, TI)["title"] = "edited"
+    first(d, TI, "literal", "refuted")["evidence"]["point"]["e_x"] = "0.5"
+    with pytest.raises(
+        LimitError,
+        match=r"^conditions\[4\]\.readings\.literal\.evidence\.problems\[0\]\.evidence\.point\.e_x: "
+        r"'0\.5' is not",
+    ):
+        run(d)
+    d = honest()
+    first(d, TI, "literal", "refuted")["evidence"]["point"]["v" * 50] = "0.5"
+    with pytest.raises(LimitError) as info:
+        run(d)
+    assert str(info.value).startswith(
+        f"conditions[4].readings.literal.evidence.problems[0].evidence.point.{'v' * 40}: '0.5' is not"
+    )
+
+
+def test_a_missing_sup_bound_is_shown_beside_the_tightest_proved_bound() -> None:
+    """A certified problem without a number for its sup_bound is rejected naming the bound its
+    certificate proves, tightened as far as for a too-low number (no number is a bound: the
+    check asks for the least bound it can prove)."""
+    shown = []
+    for bad in (None, "x", "low"):
+        d = honest()
+        e = first(d, TI, "literal", "certified")
+        e["sup_bound"] = e["sup_bound"] - 1.0 if bad == "low" else bad
+        shown.append(only_rejected(run(d), TI, "literal").rsplit(" ", 1)[1])
+    assert shown[0] == shown[1] == shown[2], shown
+
+
+def test_a_documents_certificates_share_one_work_budget(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The enclosure work every certificate of a document spends is paid from one budget: a
+    budget each certificate would fit in alone, but the document's all together would not, is
+    refused (a kernel that gave each problem its own budget would re-check a document of many
+    certificates at many times the limit)."""
+    from collections import Counter
+
+    from rnmpc_verify.kernel import certs
+
+    spent: Counter[str] = Counter()
+    real = certs.Work.spend
+
+    def counted(self: Work, units: int, where: str) -> None:
+        spent[where.rsplit(".evidence.regions", 1)[0]] += units  # by problem
+        real(self, units, where)
+
+    monkeypatch.setattr(certs.Work, "spend", counted)
+    assert run(honest()).exit_code == 0
+    total, most = sum(spent.values()), max(spent.values())
+    assert len(spent) > 1 and most < total
+    monkeypatch.setattr(certs.Work, "spend", real)
+    session = recheck._Session
+    for limit in (total - 1, total):
+        monkeypatch.setattr(recheck, "_Session", lambda: session(work=Work(limit)))  # noqa: B023
+        if limit < total:
+            with pytest.raises(
+                LimitError, match=rf"the certificates need more than {limit} units of enclosure work"
+            ):
+                run(honest())
+        else:
+            assert run(honest()).exit_code == 0
+
+
+# --------------------------------------------------------------------------- verify_evidence's places
+
+
+def test_verify_evidence_names_the_place_of_each_refusal() -> None:
+    """Every refusal of a malformed evidence names where it is (the caller's ``where``), and an
+    unknown method by its name, shown to 40 characters."""
+    c = _claim(x - sp.Rational(1, 2))
+    cases = [
+        ({"kind": "certificate", "method": "magic", "problem": c.json}, "w.method: no checker for 'magic'"),
+        (
+            {"kind": "certificate", "method": "m" * 50, "problem": c.json},
+            f"w.method: no checker for {'m' * 40!r}",
+        ),
+        (
+            {"kind": "certificate", "method": "interval_bnb", "problem": "bad"},
+            "w.problem: a problem is an object",
+        ),
+        (
+            {"kind": "counterexample", "point": {"x": "1"}, "problem": "bad"},
+            "w.problem: a problem is an object",
+        ),
+        ({"kind": "sampled", "point": {"x": "1"}, "problem": "bad"}, "w.problem: a problem is an object"),
+        (
+            {"kind": "counterexample", "point": {"y": "1"}, "problem": c.json},
+            "w.point: gives every variable ['x'] exactly",
+        ),
+        (
+            {"kind": "sampled", "point": {"y": "1"}, "problem": c.json},
+            "w.point: gives every variable ['x'] exactly",
+        ),
+    ]
+    for ev, message in cases:
+        with pytest.raises(CertificateError) as info:
+            verify_evidence(ev, c, "w")
+        assert str(info.value) == message
+
+
+def test_verify_evidence_names_the_place_of_an_sos_refusal() -> None:
+    c = _claim(x - sp.Rational(1, 2))
+    ev = {"kind": "certificate", "method": "sos", "problem": c.json, "half_degree": 0}
+    with pytest.raises(LimitError, match=r"^w\.half_degree: an integer in \[1, "):
+        verify_evidence(ev, c, "w")
