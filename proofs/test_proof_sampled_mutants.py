@@ -104,3 +104,54 @@ def test_a_paper_step_asked_of_a_path_following_design_decides_no_chain() -> Non
 
     run = run_proofs(load_design("rnmpc_verify/presets/tase2024_repaired.toml"), only=("lemma2.eigen_order",))
     assert run.results == () and [r.id for r in run.not_claimed] == ["lemma2.eigen_order"]
+
+
+# --------------------------------------------------------------------------- the seed-2027 sample
+
+
+def test_a_chain_step_that_does_not_hold_says_why() -> None:
+    """A chain step that fails is printed with "why:" and its reason (a rendering that called it
+    "proof" would present a failed step's reason as its proof)."""
+    run = ProofRun("d", (_result("fails", CHAIN_THEOREM),), "path_following", ())
+    assert "\n      why: why\n" in render_proof_run(run)
+    run = ProofRun("d", (_result(HELD, CHAIN_THEOREM),), "path_following", ())
+    assert "\n      proof: why\n" in render_proof_run(run)
+
+
+def test_the_steps_not_claimed_are_headed_by_their_theorem() -> None:
+    run = ProofRun("d", (_result(HELD, CHAIN_THEOREM),), "path_following", (_result("fails", "Theorem 2"),))
+    lines = render_proof_run(run).splitlines()
+    assert "(not claimed) Theorem 2: not proved" in lines
+
+
+def test_a_step_lists_its_counterexample_by_name() -> None:
+    r = ObligationResult(
+        "s.id", "Theorem 1", "(1)", "a step", "fails", "why", None, (("k1", sp.Rational(-1, 2)),)
+    )
+    assert _step(r)["counterexample"] == {"k1": "-1/2"}
+
+
+def test_positive_semidefinite_needs_every_principal_minor() -> None:
+    """diag(1, -1) and [[1, 2], [2, 1]] are not PSD (a minor -1, the determinant -3): a test that
+    read no minor would call every matrix PSD, and Lemma 1's and Lemma 2's steps would hold on
+    any weights."""
+    from rnmpc_verify.obligations.lemmas import _psd_exact
+
+    assert _psd_exact(sp.eye(3)) and _psd_exact(sp.Matrix([[1, 1], [1, 1]]))
+    assert not _psd_exact(sp.Matrix([[1, 0], [0, -1]]))
+    assert not _psd_exact(sp.Matrix([[1, 2], [2, 1]]))
+
+
+def test_membership_of_22_bounds_the_pitch_by_theta_t_squared() -> None:
+    """theta^2 <= theta_T^2 in (22): a pitch between theta_T and sqrt(2 theta_T) is outside (a
+    test against 2 theta_T would admit it while theta_T < 2)."""
+    from rnmpc_verify import load_preset
+    from rnmpc_verify.obligations.core import Exact
+    from rnmpc_verify.obligations.theorem1 import _in_22
+
+    ex = Exact(load_preset())
+    zero = (sp.Integer(0), sp.Integer(0), sp.Integer(0))
+    tt = ex.theta_t
+    assert 0 < tt < 2
+    assert _in_22(ex, zero, tt)
+    assert not _in_22(ex, zero, sp.sqrt((tt**2 + 2 * tt) / 2))
