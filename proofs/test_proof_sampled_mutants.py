@@ -155,3 +155,12 @@ def test_membership_of_22_bounds_the_pitch_by_theta_t_squared() -> None:
     assert 0 < tt < 2
     assert _in_22(ex, zero, tt)
     assert not _in_22(ex, zero, sp.sqrt((tt**2 + 2 * tt) / 2))
+
+
+def test_an_exact_zero_enclosure_is_the_sign_zero() -> None:
+    """A number that is no sympy rational but whose enclosure is exactly 0 (an unevaluated 0 pi)
+    has the sign 0, proved; an enclosure that only contains 0 proves none (a sign test that mixed
+    them up would call a proved 0 undecided, and a step resting on that equality unproved)."""
+    zero = sp.Mul(sp.Integer(0), sp.pi, evaluate=False)
+    assert not zero.is_Rational
+    assert arb_sign(zero) == 0
