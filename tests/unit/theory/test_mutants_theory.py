@@ -174,3 +174,44 @@ def test_feasibility_margins_name_their_terms() -> None:
     ft = feasibility(load_preset(), "literal")
     labels = [m.label for m in ft.margins(sp.Rational(1, 10), sp.Rational(1, 1000))]
     assert "L_v g_{N-1} > 0" in labels
+
+
+# --------------------------------------------------------------------------- the seed-2027 sample
+
+
+def test_eq33_ratio_over_an_underflowed_product_is_signed_infinity() -> None:
+    """a / 0 (a product of positive values that underflowed) is +inf or -inf by a's sign, 0 for
+    a = 0: a ratio without its sign would raise instead of giving the float margin."""
+    from rnmpc_verify.theory.eq33 import _ratio
+
+    assert _ratio(2.0, 0.0) == math.inf and _ratio(-1.0, 0.0) == -math.inf and _ratio(0.0, 0.0) == 0.0
+    assert _ratio(1.0, 4.0) == 0.25
+
+
+def test_theorem2_summary_says_which_side_gamma_is_on() -> None:
+    """A holding Theorem 2 reads gamma <= the bound, a failing one gamma > it (a summary that
+    always said ">" would print a proved recursive feasibility as broken)."""
+    from rnmpc_verify.settings import FAILS, HOLDS
+    from rnmpc_verify.theory.common import ReadingResult
+
+    c = registry.get("theorem2.recursive_feasibility")
+    v = {"gamma": 0.1, "rhs": 0.5, "epsilon": 0.2, "epsilon_lower_bound": 0.05}
+    assert " <= (alpha - eps_f)" in c.summary(ReadingResult(HOLDS, v, 0.4, {}))
+    assert " > (alpha - eps_f)" in c.summary(ReadingResult(FAILS, {**v, "gamma": 0.9}, -0.4, {}))
+
+
+def test_remark3_summary_names_the_sonar_view_the_keep_out_reaches_past() -> None:
+    """A failing Remark 3 whose pitch bound admits the legs names the keep-out radius and the
+    sonar view it reaches past, also where no tightened pitch bound was computed."""
+    from rnmpc_verify.settings import FAILS
+    from rnmpc_verify.theory.common import ReadingResult
+    from rnmpc_verify.theory.condition import num
+
+    c = registry.get("remark3.tightened_sets")
+    for v in (
+        {"keep_out_radius": [5.0], "sonar_view": 3.0, "pitch_bound_tightened": [1.0], "worst_leg_pitch": 0.1},
+        {"keep_out_radius": [5.0], "sonar_view": 3.0},
+    ):
+        assert c.summary(ReadingResult(FAILS, v, -2.0, {})) == (
+            f"the keep-out radius {num(5.0)} m reaches past the sonar view {num(3.0)} m"
+        )
