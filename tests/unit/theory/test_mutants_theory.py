@@ -215,3 +215,16 @@ def test_remark3_summary_names_the_sonar_view_the_keep_out_reaches_past() -> Non
         assert c.summary(ReadingResult(FAILS, v, -2.0, {})) == (
             f"the keep-out radius {num(5.0)} m reaches past the sonar view {num(3.0)} m"
         )
+
+
+def test_eq23_pitch_rate_bound_on_eps_is_q_bar_over_k2() -> None:
+    """kappa(Phi) in U for the pitch rate: |k2 e_theta| <= q_bar on |e_theta| <= eps bounds eps by
+    q_bar / |k2| (a product would admit a level that breaks the input limit whenever |k2| > 1)."""
+    from rnmpc_verify.theory.eq23 import epsilon_bounds
+
+    d = load_preset().replace("terminal.k2", -2.5)  # the preset's |k2| is 1: product and ratio agree
+    assert abs(d.terminal.k2) == 2.5
+    for r in ("literal", "structural"):
+        (b,) = [x for x in epsilon_bounds(d, r) if x.source == "kappa(Phi) in U: |q| = |k2 e_theta| <= q_bar"]
+        assert b.side == "upper"
+        assert math.isclose(b.value, d.limits.pitch_rate_max / abs(d.terminal.k2), rel_tol=1e-15)
