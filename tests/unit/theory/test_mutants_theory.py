@@ -228,3 +228,39 @@ def test_eq23_pitch_rate_bound_on_eps_is_q_bar_over_k2() -> None:
         (b,) = [x for x in epsilon_bounds(d, r) if x.source == "kappa(Phi) in U: |q| = |k2 e_theta| <= q_bar"]
         assert b.side == "upper"
         assert math.isclose(b.value, d.limits.pitch_rate_max / abs(d.terminal.k2), rel_tol=1e-15)
+
+
+def test_an_undecided_summary_counts_no_certificate_as_zero() -> None:
+    from rnmpc_verify.theory.common import ReadingResult
+    from rnmpc_verify.theory.condition import ForallCondition
+
+    c = ForallCondition("x.y", "t", "()", "s")
+    assert c.summary(ReadingResult("inconclusive", {"problems": 2}, None, {})) == (
+        "undecided: 0 of 2 statements certified, none refuted, within the budget"
+    )
+
+
+def test_a_closed_forms_summary_shows_its_inequality_and_both_sides() -> None:
+    from rnmpc_verify.theory.common import ReadingResult
+    from rnmpc_verify.theory.condition import Condition, num
+
+    res = ReadingResult(
+        "holds", {}, 1.0, {"kind": "closed_form", "inequality": "a <= b", "lhs": 1.0, "rhs": 2.0}
+    )
+    assert (
+        Condition("x.y", "t", "()", "s").summary(res)
+        == f"a <= b: {num(1.0)} vs {num(2.0)} (margin {num(1.0)})"
+    )
+
+
+def test_an_impossibility_names_the_proof_that_backs_it() -> None:
+    c = registry.get("terminal.input_admissible")
+    for ctx in _contexts().values():
+        assert c.no_design_can(ctx)["obligation"].startswith("proofs/test_proof_impossibility.py::")
+
+
+def test_lambdified_evaluates_at_its_arguments() -> None:
+    from rnmpc_verify.theory.common import lambdified
+
+    x, y = sp.symbols("x y")
+    assert lambdified((x, y), x**2 - y)(3.0, 1.0) == 8.0
