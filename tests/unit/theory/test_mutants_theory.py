@@ -264,3 +264,14 @@ def test_lambdified_evaluates_at_its_arguments() -> None:
 
     x, y = sp.symbols("x y")
     assert lambdified((x, y), x**2 - y)(3.0, 1.0) == 8.0
+
+
+def test_property1_exact_margin_is_the_readings_own_constant_minus_the_sup() -> None:
+    """The literal L_f = 21 exceeds sup ||df/dx|| (about 20.05): its exact margin is positive; the
+    structural constant is that sup, margin 0 (a margin taken from the structural constant in
+    every reading would prove the literal reading with no room)."""
+    contexts = _contexts()
+    c = registry.get("property1.lipschitz")
+    lit, st = c.exact_margins(contexts["literal"])[0], c.exact_margins(contexts["structural"])[0]
+    assert sp.simplify(st) == 0
+    assert 0.9 < float(sp.N(lit, 30)) < 1.0
