@@ -174,3 +174,104 @@ def test_feasibility_margins_name_their_terms() -> None:
     ft = feasibility(load_preset(), "literal")
     labels = [m.label for m in ft.margins(sp.Rational(1, 10), sp.Rational(1, 1000))]
     assert "L_v g_{N-1} > 0" in labels
+
+
+# --------------------------------------------------------------------------- the seed-2027 sample
+
+
+def test_eq33_ratio_over_an_underflowed_product_is_signed_infinity() -> None:
+    """a / 0 (a product of positive values that underflowed) is +inf or -inf by a's sign, 0 for
+    a = 0: a ratio without its sign would raise instead of giving the float margin."""
+    from rnmpc_verify.theory.eq33 import _ratio
+
+    assert _ratio(2.0, 0.0) == math.inf and _ratio(-1.0, 0.0) == -math.inf and _ratio(0.0, 0.0) == 0.0
+    assert _ratio(1.0, 4.0) == 0.25
+
+
+def test_theorem2_summary_says_which_side_gamma_is_on() -> None:
+    """A holding Theorem 2 reads gamma <= the bound, a failing one gamma > it (a summary that
+    always said ">" would print a proved recursive feasibility as broken)."""
+    from rnmpc_verify.settings import FAILS, HOLDS
+    from rnmpc_verify.theory.common import ReadingResult
+
+    c = registry.get("theorem2.recursive_feasibility")
+    v = {"gamma": 0.1, "rhs": 0.5, "epsilon": 0.2, "epsilon_lower_bound": 0.05}
+    assert " <= (alpha - eps_f)" in c.summary(ReadingResult(HOLDS, v, 0.4, {}))
+    assert " > (alpha - eps_f)" in c.summary(ReadingResult(FAILS, {**v, "gamma": 0.9}, -0.4, {}))
+
+
+def test_remark3_summary_names_the_sonar_view_the_keep_out_reaches_past() -> None:
+    """A failing Remark 3 whose pitch bound admits the legs names the keep-out radius and the
+    sonar view it reaches past, also where no tightened pitch bound was computed."""
+    from rnmpc_verify.settings import FAILS
+    from rnmpc_verify.theory.common import ReadingResult
+    from rnmpc_verify.theory.condition import num
+
+    c = registry.get("remark3.tightened_sets")
+    for v in (
+        {"keep_out_radius": [5.0], "sonar_view": 3.0, "pitch_bound_tightened": [1.0], "worst_leg_pitch": 0.1},
+        {"keep_out_radius": [5.0], "sonar_view": 3.0},
+    ):
+        assert c.summary(ReadingResult(FAILS, v, -2.0, {})) == (
+            f"the keep-out radius {num(5.0)} m reaches past the sonar view {num(3.0)} m"
+        )
+
+
+def test_eq23_pitch_rate_bound_on_eps_is_q_bar_over_k2() -> None:
+    """kappa(Phi) in U for the pitch rate: |k2 e_theta| <= q_bar on |e_theta| <= eps bounds eps by
+    q_bar / |k2| (a product would admit a level that breaks the input limit whenever |k2| > 1)."""
+    from rnmpc_verify.theory.eq23 import epsilon_bounds
+
+    d = load_preset().replace("terminal.k2", -2.5)  # the preset's |k2| is 1: product and ratio agree
+    assert abs(d.terminal.k2) == 2.5
+    for r in ("literal", "structural"):
+        (b,) = [x for x in epsilon_bounds(d, r) if x.source == "kappa(Phi) in U: |q| = |k2 e_theta| <= q_bar"]
+        assert b.side == "upper"
+        assert math.isclose(b.value, d.limits.pitch_rate_max / abs(d.terminal.k2), rel_tol=1e-15)
+
+
+def test_an_undecided_summary_counts_no_certificate_as_zero() -> None:
+    from rnmpc_verify.theory.common import ReadingResult
+    from rnmpc_verify.theory.condition import ForallCondition
+
+    c = ForallCondition("x.y", "t", "()", "s")
+    assert c.summary(ReadingResult("inconclusive", {"problems": 2}, None, {})) == (
+        "undecided: 0 of 2 statements certified, none refuted, within the budget"
+    )
+
+
+def test_a_closed_forms_summary_shows_its_inequality_and_both_sides() -> None:
+    from rnmpc_verify.theory.common import ReadingResult
+    from rnmpc_verify.theory.condition import Condition, num
+
+    res = ReadingResult(
+        "holds", {}, 1.0, {"kind": "closed_form", "inequality": "a <= b", "lhs": 1.0, "rhs": 2.0}
+    )
+    assert (
+        Condition("x.y", "t", "()", "s").summary(res)
+        == f"a <= b: {num(1.0)} vs {num(2.0)} (margin {num(1.0)})"
+    )
+
+
+def test_an_impossibility_names_the_proof_that_backs_it() -> None:
+    c = registry.get("terminal.input_admissible")
+    for ctx in _contexts().values():
+        assert c.no_design_can(ctx)["obligation"].startswith("proofs/test_proof_impossibility.py::")
+
+
+def test_lambdified_evaluates_at_its_arguments() -> None:
+    from rnmpc_verify.theory.common import lambdified
+
+    x, y = sp.symbols("x y")
+    assert lambdified((x, y), x**2 - y)(3.0, 1.0) == 8.0
+
+
+def test_property1_exact_margin_is_the_readings_own_constant_minus_the_sup() -> None:
+    """The literal L_f = 21 exceeds sup ||df/dx|| (about 20.05): its exact margin is positive; the
+    structural constant is that sup, margin 0 (a margin taken from the structural constant in
+    every reading would prove the literal reading with no room)."""
+    contexts = _contexts()
+    c = registry.get("property1.lipschitz")
+    lit, st = c.exact_margins(contexts["literal"])[0], c.exact_margins(contexts["structural"])[0]
+    assert sp.simplify(st) == 0
+    assert 0.9 < float(sp.N(lit, 30)) < 1.0
