@@ -95,3 +95,38 @@ def test_an_eigenvalue_of_a_symmetric_matrix(entries, k):
     r = sp.CRootOf(m.charpoly(X).as_expr(), k)
     if isinstance(r, sp.CRootOf):
         assert _holds(_ball(r, 64), r)
+
+
+@pytest.mark.parametrize("prec", [64, 256, 1024])
+@pytest.mark.parametrize(
+    "poly",
+    [
+        (X - 1) * (X - 2) * (X - 3),
+        X**3 - X - 1,  # complex roots of imaginary part about 0.56
+        (X**3 - X - 1) * (X**2 + 1),  # and a complex pair at exactly +-i
+        (X**2 - 2) ** 2 * (X - 5),  # a double irrational root
+        48510000 * X**3 - 6051261165390 * X**2 + 7700480565610159 * X - 23810283099950755,
+    ],
+)
+def test_the_ball_comes_from_arb_and_is_as_narrow_as_asked(poly, prec, monkeypatch):
+    """Where arb's isolation certifies the real roots (these polynomials), the ball is arb's,
+    without sympy's isolation (the fix search's speed rests on it), and as narrow as ``prec``
+    asks, 2^-(prec - 8) relative past 1 (a wider ball would prove fewer signs)."""
+
+    def no_sympy(*a, **k):
+        raise AssertionError("sympy's isolation was used")
+
+    monkeypatch.setattr(sp.Poly, "intervals", no_sympy)
+    p = sp.Poly(poly, X)
+    for k in range(len(p.real_roots())):
+        r = sp.CRootOf(poly, k)
+        if not isinstance(r, sp.CRootOf):
+            continue
+        ball = _ball(r, prec)
+        assert _holds(ball, r)
+        old = ctx.prec
+        try:
+            ctx.prec = prec + 64
+            assert ball.rad() <= arb(2) ** (8 - prec) * max(arb(1), abs(ball.mid())), (poly, k, prec)
+        finally:
+            ctx.prec = old
