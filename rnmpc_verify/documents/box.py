@@ -70,17 +70,14 @@ MODEL = BoxDocument
 
 def box_document(b: Any) -> dict[str, Any]:
     """The JSON form of a :class:`rnmpc_verify.box.BoxResult`."""
-    from .. import __version__
-    from .serial import sha256_of, to_jsonable
+    from .serial import design_binding, to_jsonable
 
     raw = b.design.raw
     return to_jsonable(
         {
             "kind": KIND,
             "schema_version": SCHEMA_VERSION,
-            "toolkit_version": __version__,
-            "design_sha256": sha256_of(raw),
-            "design_file": raw,
+            **design_binding(raw),
             "key": b.box.key,
             "lo": b.box.lo,
             "hi": b.box.hi,

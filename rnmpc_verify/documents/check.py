@@ -11,7 +11,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from .serial import sha256_of
+from .serial import design_binding
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -105,13 +105,4 @@ MODEL = CheckDocument
 
 def document_header(design: Any) -> dict[str, Any]:
     """The fields that bind a check document to its design and to the toolkit that wrote it."""
-    from .. import __version__
-
-    raw = design.raw
-    return {
-        "schema_version": SCHEMA_VERSION,
-        "toolkit_version": __version__,
-        "design_sha256": sha256_of(raw),
-        "design_file": raw,
-        "fix_status": "advice",
-    }
+    return {"schema_version": SCHEMA_VERSION, **design_binding(design.raw), "fix_status": "advice"}

@@ -39,3 +39,11 @@ def canonical_json(obj: Any) -> str:
 
 def sha256_of(obj: Any) -> str:
     return hashlib.sha256(canonical_json(obj).encode("utf-8")).hexdigest()
+
+
+def design_binding(raw: dict[str, Any]) -> dict[str, Any]:
+    """The fields that bind a document to its design file and to the toolkit that wrote it:
+    ``toolkit_version``, ``design_sha256`` (of ``raw``) and ``design_file`` (``raw`` itself)."""
+    from .. import __version__
+
+    return {"toolkit_version": __version__, "design_sha256": sha256_of(raw), "design_file": raw}

@@ -76,17 +76,14 @@ def _value(p: Any) -> dict[str, Any]:
 
 def tolerance_document(t: Any) -> dict[str, Any]:
     """The JSON form of a :class:`rnmpc_verify.tolerance.Tolerance`."""
-    from .. import __version__
-    from .serial import sha256_of, to_jsonable
+    from .serial import design_binding, to_jsonable
 
     raw = t.design.raw
     return to_jsonable(
         {
             "kind": KIND,
             "schema_version": SCHEMA_VERSION,
-            "toolkit_version": __version__,
-            "design_sha256": sha256_of(raw),
-            "design_file": raw,
+            **design_binding(raw),
             "targets": list(t.targets),
             "readings": list(t.readings),
             "base": _value(t.base),

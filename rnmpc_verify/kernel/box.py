@@ -43,7 +43,7 @@ from typing import Any
 import sympy as sp
 
 from ..errors import CertificateError, DesignError, RnmpcError
-from .recheck import REJECTED, VERIFIED, Line, RecheckReport
+from .recheck import REJECTED, VERIFIED, Line, RecheckReport, bound_design
 
 __all__ = [
     "KEYS",
@@ -347,20 +347,14 @@ def _reject(where: str, what: str, why: str) -> Line:
 
 def recheck_box_document(doc: Any) -> RecheckReport:
     """Re-check a box document (a parsed JSON object); see the module docstring."""
-    from ..design import design_from_dict
     from ..documents.serial import sha256_of, to_jsonable
     from ..settings import READINGS
     from .recheck import recheck_check_document
 
     model = _validate(doc)
-    try:
-        design = design_from_dict(doc["design_file"], source="<box document>")
-    except DesignError as exc:
-        raise CertificateError(f"design_file: {exc}") from None
-    if sha256_of(doc["design_file"]) != model.design_sha256:
-        return RecheckReport(
-            (_reject("design", "the design's sha256", "design_sha256 is not the hash of design_file"),)
-        )
+    design = bound_design(doc, model.design_sha256, "<box document>")
+    if isinstance(design, RecheckReport):
+        return design
     readings = model.readings
     if len(set(readings)) != len(readings) or not set(readings) <= set(READINGS):
         raise CertificateError(f"readings: distinct readings of {READINGS}")

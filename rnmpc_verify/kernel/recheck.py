@@ -364,6 +364,24 @@ def _entries(ev: dict) -> Any:
     return holder.get("problems") if isinstance(holder, dict) else None
 
 
+def bound_design(doc: dict, declared_sha256: str, source: str) -> Any:
+    """The design a box or tolerance document is about (its ``design_file``, validated: a bad one
+    is a malformed document), or the report that rejects it where ``declared_sha256`` is not the
+    file's hash."""
+    from ..design import design_from_dict
+    from ..documents.serial import sha256_of
+
+    try:
+        design = design_from_dict(doc["design_file"], source=source)
+    except DesignError as exc:
+        raise CertificateError(f"design_file: {exc}") from None
+    if sha256_of(doc["design_file"]) != declared_sha256:
+        return RecheckReport(
+            (_rejected("design", "the design's sha256", "design_sha256 is not the hash of design_file"),)
+        )
+    return design
+
+
 def _rejected(what: str, rebuilt: str, why: str) -> Line:
     return Line(what, "-", REJECTED, rebuilt, why)
 

@@ -24,7 +24,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..errors import CertificateError, DesignError
-from .recheck import REJECTED, VERIFIED, Line, RecheckReport, recheck_check_document
+from .recheck import REJECTED, VERIFIED, Line, RecheckReport, bound_design, recheck_check_document
 
 __all__ = ["recheck_tolerance_document", "is_tolerance_document"]
 
@@ -109,29 +109,14 @@ def _value(
 
 def recheck_tolerance_document(doc: Any) -> RecheckReport:
     """Re-check a tolerance document (a parsed JSON object); see the module docstring."""
-    from ..design import design_from_dict
-    from ..documents.serial import sha256_of
     from ..settings import READINGS
     from ..theory import dependencies, registry
     from ..tolerance import ToleranceError, param_value
 
     model = _validate(doc)
-    try:
-        design = design_from_dict(doc["design_file"], source="<tolerance document>")
-    except DesignError as exc:
-        raise CertificateError(f"design_file: {exc}") from None
-    if sha256_of(doc["design_file"]) != model.design_sha256:
-        return RecheckReport(
-            (
-                Line(
-                    "design",
-                    "-",
-                    REJECTED,
-                    "the design's sha256",
-                    "design_sha256 is not the hash of design_file",
-                ),
-            )
-        )
+    design = bound_design(doc, model.design_sha256, "<tolerance document>")
+    if isinstance(design, RecheckReport):
+        return design
     kind = design.formulation.kind
     known = registry.ids(kind)
     targets, readings = model.targets, model.readings
