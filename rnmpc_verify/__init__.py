@@ -5,6 +5,8 @@ The public API is re-exported here by name; ``__all__`` is the contract (tested)
 
 from __future__ import annotations
 
+# before anything imports numpy: the same loops on every x86-64 machine (see _numerics)
+from . import _numerics  # noqa: F401  # isort: skip
 from . import model
 from .design import Design, design_from_dict, load_design, load_preset
 from .errors import (

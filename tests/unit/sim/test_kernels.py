@@ -153,9 +153,9 @@ def test_rk4_held_is_the_held_step_chain():
 
 
 def test_numpys_transcendentals_are_the_kernels():
-    """The kernels take cos, sin and arctan2 from libm, as numpy does on this machine's kind
-    (x86-64 without AVX-512): were that to change, the trajectories would no longer be the same
-    bits as the numpy code's, and this says so."""
+    """The kernels take cos, sin and arctan2 from libm, as numpy does with its loops capped at AVX2
+    (rnmpc_verify._numerics; on an AVX-512 CPU the uncapped arctan2 is SVML's): were that to change,
+    the trajectories would no longer be the same bits as the numpy code's, and this says so."""
     from numba import njit
 
     @njit
