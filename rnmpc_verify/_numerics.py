@@ -85,7 +85,7 @@ def numerics() -> dict[str, object]:
         **{k: os.environ.get(k) for k in ("NPY_DISABLE_CPU_FEATURES", "OPENBLAS_CORETYPE")},
     }
     try:
-        from numpy._core._multiarray_umath import __cpu_features__ as feats  # type: ignore[import-not-found]
+        from numpy._core._multiarray_umath import __cpu_features__ as feats
 
         names = (_ABOVE_V3_NEW if _numpy_at_least_2_4() else _ABOVE_V3_OLD).split()
         out["numpy_above_v3"] = [n for n in names if feats.get(n)]
@@ -102,10 +102,10 @@ def _openblas_cores() -> dict[str, str]:
 
     found: dict[str, str] = {}
     for pkg in ("numpy", "scipy"):
-        mod = sys.modules.get(pkg)
-        if mod is None or not getattr(mod, "__file__", None):
+        path = getattr(sys.modules.get(pkg), "__file__", None)
+        if not isinstance(path, str):
             continue
-        libs = os.path.join(os.path.dirname(os.path.dirname(mod.__file__)), f"{pkg}.libs")
+        libs = os.path.join(os.path.dirname(os.path.dirname(path)), f"{pkg}.libs")
         for lib in sorted(glob.glob(os.path.join(libs, "*openblas*"))):
             try:
                 dll = ctypes.CDLL(lib)
