@@ -9,6 +9,7 @@ import sympy as sp
 from rnmpc_verify.obligations.core import HELD, ObligationResult, arb_sign, to_arb
 from rnmpc_verify.obligations.pathfollow import CHAIN_THEOREM
 from rnmpc_verify.obligations.run import LONG_DIGITS, ProofRun, _shorten, _step, render_proof_run
+from rnmpc_verify.theory.common import ReadingResult
 
 
 def test_an_enclosure_around_zero_proves_no_sign() -> None:
@@ -164,3 +165,102 @@ def test_an_exact_zero_enclosure_is_the_sign_zero() -> None:
     zero = sp.Mul(sp.Integer(0), sp.pi, evaluate=False)
     assert not zero.is_Rational
     assert arb_sign(zero) == 0
+
+
+# --------------------------------------------------------------------------- the seed-2027 findings
+
+
+def test_the_lipschitz_steps_give_the_reasons_the_committed_report_prints() -> None:
+    """Lemma 2's (15) and (16) steps are held by Lagrange's identity and |eig| <= lambda_max, and
+    say so in the words of the committed paper-preset report (reports/tase2024/report.json): a
+    proof text that drifted from it would leave the committed evidence describing another proof."""
+    import json
+    from pathlib import Path
+
+    from rnmpc_verify import load_preset
+    from rnmpc_verify.obligations.core import Exact
+    from rnmpc_verify.obligations.lemmas import l2_stage, l2_terminal
+
+    doc = json.loads((Path(__file__).parents[1] / "reports/tase2024/report.json").read_text("utf-8"))
+    committed = {s["id"]: s for s in doc["proofs"]["steps"]}
+    ex = Exact(load_preset())
+    for sid, fn in (("lemma2.stage_lipschitz", l2_stage), ("lemma2.terminal_lipschitz", l2_terminal)):
+        got = fn(ex)
+        assert (got.status, got.reason) == (committed[sid]["status"], committed[sid]["reason"]), sid
+        assert "(Lagrange's identity, |eig| <= lambda_max)" in got.reason
+
+
+def test_a_lipschitz_step_on_a_non_symmetric_weight_names_symmetry_as_missing() -> None:
+    """V(e1) - V(e2) = (e1 + e2)^T M (e1 - e2) holds only for a symmetric M: for a non-symmetric
+    one the step fails, and the premise it names must be the one a reader can check, "M
+    symmetric" (the missing premise is printed and compared by name)."""
+    from rnmpc_verify import load_preset
+    from rnmpc_verify.obligations.core import FAILS, Exact
+    from rnmpc_verify.obligations.lemmas import _lipschitz
+
+    got = _lipschitz(Exact(load_preset()), sp.Matrix([[1, 1, 0], [0, 1, 0], [0, 0, 1]]), "V")
+    assert (got.status, got.missing_premise) == (FAILS, "M symmetric")
+    assert got.reason == "V(e1) - V(e2) != (e1 + e2)^T M (e1 - e2)"
+
+
+def _decided(margin: float | None = None, unit: str | None = None) -> ReadingResult:
+    return ReadingResult("holds", {}, margin, {}, margin_unit=unit)
+
+
+def test_the_chain_evidence_counts_the_claims_by_status_and_method() -> None:
+    """A step's "claims" line says how many of its problems were certified, by which method, and
+    how many were refuted: 2 of 3 certified (both by sos), 1 refuted. A count that read another
+    key than "method", or another status than "certified", or dropped the refuted count, would
+    misstate what the step rests on."""
+    from rnmpc_verify.obligations.pathfollow import _evidence
+
+    probs = [
+        {"status": "certified", "method": "sos"},
+        {"status": "certified", "method": "sos"},
+        {"status": "refuted", "method": "sampling"},
+    ]
+    ev = _evidence(ReadingResult("fails", {}, None, {"problems": probs}))
+    assert ev == (("claims", "2 of 3 certified, 1 refuted (sos 2)"),)
+    ev = _evidence(ReadingResult("holds", {}, None, {"engines": {"problems": probs[:2]}}))
+    assert ev == (("claims", "2 of 2 certified (sos 2)"),)
+
+
+def test_a_margin_without_a_unit_is_printed_bare() -> None:
+    """A margin whose unit is not stated is printed as the number alone: no "None", no trailing
+    blank (a unit printed where none is known would claim a dimension)."""
+    from rnmpc_verify.obligations.pathfollow import _evidence
+
+    for unit in (None, ""):
+        assert dict(_evidence(_decided(0.5, unit))) == {"margin": ">= 0.5"}, unit
+    assert dict(_evidence(_decided(0.5, "m"))) == {"margin": ">= 0.5 m"}
+
+
+def test_a_checklist_without_the_chain_condition_is_not_reused() -> None:
+    """chain_results reuses a given checklist only where it decided every chain step in the
+    structural reading: one that lacks a step (or has it only in another reading) is not "having"
+    it, else the chain would be read from a checklist that cannot answer for it."""
+    from rnmpc_verify.certify.results import Checklist, Condition
+    from rnmpc_verify.design import load_design
+    from rnmpc_verify.obligations.pathfollow import _has
+    from rnmpc_verify.pathfollow.registered import CHAIN
+
+    d = load_design("rnmpc_verify/presets/tase2024_repaired.toml")
+    first = CHAIN[0]
+    assert not _has(Checklist(d, ("structural",), ()), first.id)
+    assert not _has(Checklist(d, ("literal",), (Condition(first, {"literal": _decided()}),)), first.id)
+    assert _has(Checklist(d, ("structural",), (Condition(first, {"structural": _decided()}),)), first.id)
+
+
+def test_a_chain_step_asked_for_alone_is_the_only_step_run_lists() -> None:
+    """only= names the steps asked for: with a checklist that decided the chain, prove --only
+    pathfollow.iss lists that step and no other (the steps not asked for are not shown, let alone
+    in its place)."""
+    from rnmpc_verify.certify.results import Checklist, Condition
+    from rnmpc_verify.design import load_design
+    from rnmpc_verify.obligations.run import run_proofs
+    from rnmpc_verify.pathfollow.registered import CHAIN
+
+    d = load_design("rnmpc_verify/presets/tase2024_repaired.toml")
+    checklist = Checklist(d, ("structural",), tuple(Condition(c, {"structural": _decided()}) for c in CHAIN))
+    run = run_proofs(d, only=("pathfollow.iss",), checklist=checklist)
+    assert [r.id for r in run.results] == ["pathfollow.iss"] and run.not_claimed == ()
