@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+import pytest
 import sympy as sp
 
 from rnmpc_verify import load_preset
@@ -275,3 +276,118 @@ def test_property1_exact_margin_is_the_readings_own_constant_minus_the_sup() -> 
     lit, st = c.exact_margins(contexts["literal"])[0], c.exact_margins(contexts["structural"])[0]
     assert sp.simplify(st) == 0
     assert 0.9 < float(sp.N(lit, 30)) < 1.0
+
+
+# --------------------------------------------------------------------------- the seed-2027 findings
+
+
+def _empty_23() -> object:
+    # lambda_max(P) - lambda_min(Q) = 9.94 > lambda_min(P) = 1: no eps_f meets (23) in the
+    # structural reading, beta eps^2 <= eps_f <= lambda_min(P) eps^2 for no eps > 0
+    return load_preset().replace("mpc.P", [[10.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+
+
+def test_an_empty_23_bounds_eps_from_above_by_zero() -> None:
+    """When (23)'s lower coefficient exceeds its upper one, (23) admits no eps > 0: its bound is
+    eps <= 0, an upper bound, and it is the one the choice of eps collides with (a bound of
+    another side would be left out of the interval, and eps chosen below an input limit instead,
+    as if (23) could hold)."""
+    from rnmpc_verify.theory.eq23 import epsilon_bounds, terminal_parameters
+
+    d = _empty_23()
+    (empty,) = [b for b in epsilon_bounds(d, "structural") if b.source.startswith("(23) empty")]
+    assert (empty.side, empty.value) == ("upper", 0.0)
+    tp = terminal_parameters(d, "structural")
+    assert not tp.admissible and tp.interval is not None and tp.interval[1] == 0.0
+    assert tp.reason.endswith("but (23) empty: lower coefficient 9.94 > upper coefficient 1 needs eps <= 0")
+
+
+def test_theorem2_has_no_exact_margin_without_an_eps() -> None:
+    """(34) is evaluated at the chosen eps, eps_f: where (23) leaves none there is nothing to
+    evaluate it at, and its exact margin terms are None ("no exact margin is derived"), not an
+    error."""
+    c = registry.get("theorem2.recursive_feasibility")
+    ctx = ReadingContext(_empty_23(), "structural")
+    assert ctx.terminal.epsilon is None
+    assert c.exact_margins(ctx) is None
+    assert ctx.result(c).verdict == "inconclusive"
+
+
+def test_mu_measures_the_depth_from_both_ends_of_the_workspace() -> None:
+    """mu of Lemma 2 is sup ||x - x_l|| over the workspace: a target's depth offset is the larger
+    of its distances to z_min and z_max. The preset's z_min is 0, where |z_l - z_min| and
+    |z_l + z_min| agree; a workspace from z = 500 m tells them apart (the exact mu must be the
+    float mu_workspace computes, and the leg's 800 m to z_min, not 1800 m)."""
+    from rnmpc_verify.theory.common import mu_workspace
+    from rnmpc_verify.theory.exact_terms import mu
+
+    d = load_preset().replace("mission.workspace", [[0.0, 10000.0], [500.0, 2000.0]])
+    assert d.mission.workspace[1] == (500.0, 2000.0)
+    assert math.isclose(float(mu(d)), mu_workspace(d), rel_tol=1e-12)
+    # the first target (1600, 1300): dx = 8400, dz = max(800, 700); the largest of the legs
+    th = math.radians(float(d.raw["limits"]["pitch_max_deg"]))
+    assert float(mu(d)) >= math.sqrt(8400**2 + 800**2 + th**2)
+    assert float(mu(d)) < math.sqrt(8400**2 + 1800**2)
+
+
+def test_exact_at_rounds_an_irrational_value_up_to_the_next_float() -> None:
+    """The radii of (8) are upper bounds: a value that is no rational (sqrt(2 dt) at dt = 1) is
+    taken as the next float above it, which lies above the true value; a rational one (at dt =
+    2: 2) exactly."""
+    from rnmpc_verify.theory.common import exact_q
+    from rnmpc_verify.theory.lemma1 import DT, _exact_at
+
+    expr = sp.sqrt(2 * DT)
+    got = _exact_at(expr, {DT: 1.0})
+    assert got == exact_q(math.nextafter(math.sqrt(2.0), math.inf))
+    assert sp.Rational(int(got.p), int(got.q)) > sp.sqrt(2)
+    assert _exact_at(expr, {DT: 2.0}) == exact_q(2)
+
+
+def test_lemma2_fails_when_lambda_p_only_equals_lambda_q() -> None:
+    """Lemma 2 asks lambda(Q) < lambda(P), strictly: P = Q leaves a margin of exactly 0 and the
+    condition fails in both readings (a verdict of margin >= 0 would call the tie a hold)."""
+    from rnmpc_verify.theory.lemma2 import evaluate
+
+    base = load_preset()
+    d = base.replace("mpc.P", [list(row) for row in base.mpc.Q])
+    for reading in ("literal", "structural"):
+        res = evaluate(d, reading, None)
+        assert res.values["sub_margins"]["eigen_order"] == 0.0 and res.margin == 0.0
+        assert res.verdict == "fails", reading
+
+
+def test_lipschitz_objective_is_the_squared_gap_of_two_states() -> None:
+    """||f(x1,u) - f(x2,u)||^2 - L^2 ||x1 - x2||^2 with x1 = (x + dx, z + dz, theta1), x2 = (x, z,
+    theta2), checked against f itself at a point: the offsets dx, dz enter f(x1) (an objective
+    built from f(x, z, theta1) would lose them, and read 0 for the states' position gap)."""
+    from rnmpc_verify import model
+    from rnmpc_verify.theory.property1 import lipschitz_objective
+
+    L = sp.Integer(2)
+    (dx, dz, t1, t2, u), obj = lipschitz_objective(L)
+    f = model.nominal_map()
+    xs, zs, th = model.X_SYM
+    pt = {dx: 3, dz: 4, t1: sp.Rational(1, 2), t2: sp.Rational(-1, 3), u: 7}
+    x1 = {xs: xs + 3, zs: zs + 4, th: sp.Rational(1, 2)}
+    gap = f.subs(x1, simultaneous=True) - f.subs({th: sp.Rational(-1, 3)})
+    want = gap.dot(gap) - L**2 * (3**2 + 4**2 + sp.Rational(5, 6) ** 2)
+    assert sp.simplify(obj.subs(pt) - want.subs(pt)) == 0
+    # equal pitches: f(x1) - f(x2) = (dx, dz, 0), so the objective is (1 - L^2)(dx^2 + dz^2)
+    assert sp.simplify(obj.subs({**pt, t2: sp.Rational(1, 2)})) == -75
+
+
+def test_property1_says_which_error_left_its_exact_constant_unbuilt(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Where sympy cannot build the exact L_f (a ValueError from its radical evaluation), nothing
+    is claimed and the note names the error sympy raised, so that the reader can tell it apart
+    from another failure."""
+    from rnmpc_verify.theory import property1
+
+    def refuse(*_: object) -> object:
+        raise ValueError("radical evaluation failed")
+
+    monkeypatch.setattr(property1, "lipschitz_exact", refuse)
+    c = registry.get("property1.lipschitz")
+    res = c._closed(_contexts()["literal"], "inconclusive", {}, {})
+    assert res.margin is None and res.verdict == "inconclusive"
+    assert res.values["exact_verdict"] == "the exact L_f could not be built (sympy: ValueError)"
