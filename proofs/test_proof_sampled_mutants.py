@@ -172,22 +172,21 @@ def test_an_exact_zero_enclosure_is_the_sign_zero() -> None:
 
 def test_the_lipschitz_steps_give_the_reasons_the_committed_report_prints() -> None:
     """Lemma 2's (15) and (16) steps are held by Lagrange's identity and |eig| <= lambda_max, and
-    say so in the words of the committed paper-preset report (reports/tase2024/report.json): a
-    proof text that drifted from it would leave the committed evidence describing another proof."""
-    import json
-    from pathlib import Path
-
+    say so in the words the committed paper-preset report prints (reports/tase2024/report.json,
+    proofs.steps; written out here, since a mutation run's copy has no reports/): a proof text
+    that drifted from it would leave the committed evidence describing another proof."""
     from rnmpc_verify import load_preset
     from rnmpc_verify.obligations.core import Exact
     from rnmpc_verify.obligations.lemmas import l2_stage, l2_terminal
 
-    doc = json.loads((Path(__file__).parents[1] / "reports/tase2024/report.json").read_text("utf-8"))
-    committed = {s["id"]: s for s in doc["proofs"]["steps"]}
     ex = Exact(load_preset())
-    for sid, fn in (("lemma2.stage_lipschitz", l2_stage), ("lemma2.terminal_lipschitz", l2_terminal)):
+    for fn, name, lam in ((l2_stage, "L", "3/50"), (l2_terminal, "V", "1/2")):
         got = fn(ex)
-        assert (got.status, got.reason) == (committed[sid]["status"], committed[sid]["reason"]), sid
-        assert "(Lagrange's identity, |eig| <= lambda_max)" in got.reason
+        assert got.status == HELD
+        assert got.reason == (
+            f"{name}(e1) - {name}(e2) = (e1+e2)^T M (e1-e2), |.| <= lambda_max = {lam} times "
+            "||e1+e2|| ||e1-e2|| (Lagrange's identity, |eig| <= lambda_max)"
+        )
 
 
 def test_a_lipschitz_step_on_a_non_symmetric_weight_names_symmetry_as_missing() -> None:
