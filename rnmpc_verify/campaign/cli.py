@@ -78,7 +78,7 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
         help="instead of random seamounts: the design's own chart with a seeded field of bumps of its "
         "[world.unknown] class (inside: flanks at the class's slope, plateaus up to its height; "
         "outside: 1.5 times both), under the random family's heave; i.i.d. rows, counted in the "
-        "bounds (the falsifier is not run: it varies heave and seamounts, not bumps)",
+        "bounds; then the falsifier searches heave and --falsify-bumps bumps of the same class together",
     )
     p.add_argument(
         "--confidence",
@@ -119,6 +119,19 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
         help="seamounts the falsifier varies with the heave (0..8; default 0: the design's world)",
     )
     p.add_argument(
+        "--falsify-bumps",
+        type=int,
+        default=4,
+        metavar="B",
+        help="with --uncharted: bumps of the class the falsifier varies with the heave (1..8; default 4)",
+    )
+    p.add_argument(
+        "--falsify-method",
+        choices=("cma", "random"),
+        default="cma",
+        help="the falsifier's search: CMA-ES, or uniform random search as its baseline (default cma)",
+    )
+    p.add_argument(
         "-o",
         "--output",
         required=True,
@@ -147,6 +160,10 @@ def _check_args(args: argparse.Namespace) -> None:
         raise RnmpcError(f"--falsify must lie in 0..{MAX_FALSIFY}; got {args.falsify}")
     if not (0 <= args.falsify_mounts <= 8):
         raise RnmpcError(f"--falsify-mounts must be in 0..8; got {args.falsify_mounts}")
+    if not (1 <= getattr(args, "falsify_bumps", 4) <= 8):
+        raise RnmpcError(f"--falsify-bumps must be in 1..8; got {args.falsify_bumps}")
+    if getattr(args, "uncharted", None) is not None and args.falsify_mounts:
+        raise RnmpcError("--uncharted varies bumps of the class, not seamounts: drop --falsify-mounts")
     if not (1 <= args.segments <= MAX_SEGMENTS):
         raise RnmpcError(f"--segments must lie in 1..{MAX_SEGMENTS}; got {args.segments}")
     if getattr(args, "uncharted", None) is not None and getattr(args, "adversarial_heave", False):
@@ -191,7 +208,7 @@ def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
             fals, search = None, None
             if args.falsify and adversarial:
                 search = _adversarial_search(design, plan, client, controllers[0], args, display)
-            elif args.falsify and uncharted is None:
+            elif args.falsify:
                 fals = _falsify(design, plan, client, controllers[0], args, display)
     finally:
         # on Ctrl-C the workers may be gone already: closing must not mask the interrupt
@@ -269,9 +286,11 @@ def _falsify(
         got = client.gather(futs)
         ran[0] += len(got)
         if display is not None:
-            display.count("falsifier", ran[0], args.falsify, "simulations", f"CMA-ES on {args.falsify_spec}")
+            display.count("falsifier", ran[0], args.falsify, "simulations", f"{label} on {args.falsify_spec}")
         return got
 
+    method = getattr(args, "falsify_method", "cma")
+    label = "CMA-ES" if method == "cma" else "random search"
     res = falsify(
         design,
         controller=controller,
@@ -279,9 +298,11 @@ def _falsify(
         segments=args.segments,
         budget=args.falsify,
         seed=args.seed,
-        method="cma",
+        method=method,
         map_rows=map_rows,
         world_mounts=args.falsify_mounts,
+        uncharted=getattr(args, "uncharted", None) or "",
+        bumps=getattr(args, "falsify_bumps", 4),
     )
     row = len(meta["controllers"]) * int(meta["scenarios"]) + sum(r["source"] == "falsify" for r in rows)
     best = Scenario.from_row(res.best_row)
@@ -540,7 +561,7 @@ def render_summary(s: dict[str, Any]) -> str:
         where = "at its limit" if s["family"] == "uncharted" else "1.5 times its slope and height"
         lines.append(
             f"rows: bump fields of the design's [world.unknown] class, {where}, on its own chart "
-            "(campaign.json 'distribution'); the falsifier is not run on them"
+            "(campaign.json 'distribution')"
         )
     if s.get("family") == "adversarial_heave":
         lines.append(
@@ -559,13 +580,19 @@ def render_summary(s: dict[str, Any]) -> str:
         )
     f = s.get("falsifier")
     if f:
+        how = "CMA-ES" if f.get("method", "cma") == "cma" else "random search"
         lines.append(
-            f"falsifier (CMA-ES, {f['budget']} runs, {f['segments']} heave segments): min "
+            f"falsifier ({how}, {f['budget']} runs, {f['segments']} heave segments): min "
             f"{f['spec']} robustness {f['best_robustness']:+.4g}, re-simulated as row "
             f"{f['best_row']} "
             f"({f['resimulated_robustness']:+.4g}, trajectory reproduced: {f['reproduced']})"
         )
         lines += [f"  searched {k}: {v}" for k, v in (f.get("search_space") or {}).items()]
+        if f.get("best_bumps"):
+            lines.append(
+                "  worst bumps (centre, plateau width, plateau height) [m]: "
+                + "; ".join(f"({c:.0f}, {w:.0f}, {h:.2f})" for c, w, h in f["best_bumps"])
+            )
     for spec, a in (s.get("adversarial_search") or {}).items():
         what = "clearance robustness" if spec == "clearance" else "1 - max |e|/e_bar"
         lines.append(

@@ -9,9 +9,15 @@ With ``world_mounts = m > 0`` the world varies too: it is the campaign's random 
 in [-1, 1] mapped affinely onto the campaign distribution's bounds (:func:`search_space` states
 them): centre x in [x_start + 400 m, x_last_waypoint], crest depth z_path(x) + [-40, +80] m,
 width [150, 450] m; base depth max(z_path) + 150 m (the middle of the campaign's U(100, 200)),
-2 m roughness of seed 0. A world that the campaign would redraw (seabed within R + d_min + 20 m
-of the start or a waypoint) is not simulated: its row is an error row (robustness NaN, scored
-+inf) and it counts against the budget like any candidate.
+2 m roughness of seed 0. With ``uncharted = "inside"`` the world is the design's chart raised by
+``bumps`` trapezoidal bumps of its ``[world.unknown]`` class instead (``"outside"``: 1.5 times the
+class's slope and height), each given by three coordinates: centre x in [x_start + 300 m,
+x_last_waypoint], plateau width [0, 200] m, plateau height [0, H]; the flanks rise at the class's
+slope (:func:`..sim.uncharted.bump_field`), so every candidate world lies in the class and the search
+is restricted to it (heave and unknown terrain together). A seamount world that the campaign
+would redraw (seabed within R + d_min + 20 m of the start or a waypoint) is not simulated: its
+row is an error row (robustness NaN, scored +inf) and it counts against the budget like any
+candidate.
 Each candidate is one closed-loop simulation scored by :func:`.rows.run_row`, so a candidate is
 exactly a campaign row (``source = "falsify"``). A candidate whose run fails to answer (NaN) scores
 +inf for the search (it is not a counterexample) and is recorded as such.
@@ -35,7 +41,7 @@ import numpy as np
 
 from ..errors import RnmpcError
 from .rows import error_row, run_row
-from .scenario import Scenario, path_depth, world_admissible
+from .scenario import UNCHARTED_MARGIN, Scenario, path_depth, uncharted_class, world_admissible
 from .specs import SPEC_NAMES, waypoint_time_bounds
 
 if TYPE_CHECKING:
@@ -48,6 +54,7 @@ __all__ = [
     "local_map",
     "search_space",
     "world_from_unit",
+    "bumps_from_unit",
     "METHODS",
     "OBJECTIVES",
 ]
@@ -74,6 +81,9 @@ class FalsifyResult:
     world_mounts: int = 0  # seamounts varied with the heave (0: the design's world)
     search_space: tuple[tuple[str, str], ...] = ()  # (parameter, bounds) as stated in the output
     best_world: tuple[tuple[float, float, float], ...] = ()  # (x, height, width) per seamount
+    uncharted: str = ""  # "inside" / "outside": bumps of [world.unknown]'s class varied with the heave
+    best_bumps: tuple[tuple[float, float, float], ...] = ()  # (centre, width, height) per bump [m]
+    bump_class: tuple[float, ...] = ()  # (slope [deg], height [m]) of the bumps searched
 
     @property
     def best_so_far(self) -> tuple[float, ...]:
@@ -95,6 +105,9 @@ class FalsifyResult:
             "world_mounts": self.world_mounts,
             "search_space": dict(self.search_space),
             "best_world": [list(m) for m in self.best_world],
+            "uncharted": self.uncharted,
+            "best_bumps": [list(b) for b in self.best_bumps],
+            "bump_class": list(self.bump_class),
         }
 
 
@@ -103,6 +116,7 @@ MOUNT_X_MARGIN = 400.0  # [m] after the start
 CREST_OFFSET = (-40.0, 80.0)  # [m] crest depth minus path depth
 MOUNT_WIDTH = (150.0, 450.0)  # [m]
 BASE_BELOW_PATH = 150.0  # [m] base depth minus the deepest path point
+BUMP_WIDTH = (0.0, 200.0)  # [m] an uncharted bump's plateau width (the campaign's draw's)
 
 
 def _affine(u: float, lo: float, hi: float) -> float:
@@ -126,11 +140,46 @@ def world_from_unit(
     return tuple(sorted(out))
 
 
-def search_space(design: Design, segments: int, world_mounts: int = 0) -> tuple[tuple[str, str], ...]:
+def bumps_from_unit(
+    design: Design, coords: Sequence[float] | np.ndarray, outside: bool = False
+) -> tuple[tuple[float, float, float], ...]:
+    """Bumps (centre, plateau width, plateau height) of the class from 3 coordinates in [-1, 1]
+    each (the module's mapping); a height maps onto [0, H], H itself at +1."""
+    _, height = uncharted_class(design, outside)
+    xs, _ = path_depth(design)
+    lo, hi = float(xs[0]) + UNCHARTED_MARGIN, float(xs[-1])
+    out = []
+    for j in range(len(coords) // 3):
+        a, b, c = coords[3 * j : 3 * j + 3]
+        out.append((_affine(a, lo, hi), _affine(b, *BUMP_WIDTH), min(_affine(c, 0.0, height), height)))
+    return tuple(sorted(out))
+
+
+def search_space(
+    design: Design, segments: int, world_mounts: int = 0, uncharted: str = "", bumps: int = 0
+) -> tuple[tuple[str, str], ...]:
     """What the falsifier searches over, with the bounds, as (parameter, bounds) lines."""
     wb = design.limits.heave_max
     seg = sum(waypoint_time_bounds(design)) / segments
     out = [("heave", f"{segments} piecewise-constant values in [-{wb:g}, +{wb:g}] m/s, {seg:.1f} s each")]
+    if uncharted:
+        slope, height = uncharted_class(design, uncharted == "outside")
+        xs, _ = path_depth(design)
+        where = (
+            "inside the class, at its limit"
+            if uncharted == "inside"
+            else "1.5 times the class's slope and height"
+        )
+        out.append(
+            (
+                "world",
+                f"the design's chart raised by {bumps} trapezoidal bumps of [world.unknown] ({where}): "
+                f"flanks at {slope:.6g} deg, centre x in [{float(xs[0]) + UNCHARTED_MARGIN:g}, "
+                f"{float(xs[-1]):g}] m, plateau width [{BUMP_WIDTH[0]:g}, {BUMP_WIDTH[1]:g}] m, "
+                f"plateau height [0, {height:g}] m",
+            )
+        )
+        return tuple(out)
     if world_mounts <= 0:
         return (*out, ("world", f"the design's own world ({design.world.name}), fixed"))
     xs, zs = path_depth(design)
@@ -157,9 +206,12 @@ def piecewise_scenario(
     index: int,
     seed: int,
     mounts: Sequence[tuple[float, float, float]] = (),
+    bumps: Sequence[tuple[float, float, float]] = (),
+    bump_class: tuple[float, float] | None = None,
 ) -> Scenario:
     """A falsifier candidate: the design's start, heave ``values`` held ``segment_s`` each, on the
-    design's world, or with ``mounts`` (x, height, width) on that random world (module doc)."""
+    design's world, or with ``mounts`` (x, height, width) on that random world, or with ``bumps``
+    (centre, width, height) of ``bump_class`` (slope [deg], H [m]) on its chart (module doc)."""
     vals = tuple(float(v) for v in values)
     _, zs = path_depth(design)
     z_hi = design.mission.workspace[1][1]
@@ -185,7 +237,10 @@ def piecewise_scenario(
         start_dz=0.0,
         start_pitch=0.0,
         source="falsify",
-        world_kind="random" if mounts else "design",
+        world_kind="random" if mounts else ("uncharted" if bump_class else "design"),
+        bump_slope_deg=float(bump_class[0]) if bump_class else 0.0,
+        bump_height=float(bump_class[1]) if bump_class else 0.0,
+        bumps=tuple(float(v) for b in bumps for v in b),
     )
 
 
@@ -215,9 +270,12 @@ def falsify(
     map_rows: MapRows | None = None,
     popsize: int | None = None,
     world_mounts: int = 0,
+    uncharted: str = "",
+    bumps: int = 4,
 ) -> FalsifyResult:
     """Minimise ``spec``'s robustness over piecewise-constant heave, and with ``world_mounts`` > 0
-    over that many seamounts too (module doc), in ``budget`` candidates."""
+    over that many seamounts too, or with ``uncharted`` ("inside" / "outside") over ``bumps``
+    bumps of the design's [world.unknown] class (module doc), in ``budget`` candidates."""
     if spec not in OBJECTIVES:
         raise RnmpcError(f"falsify: unknown specification {spec!r}; objectives are {', '.join(OBJECTIVES)}")
     if method not in METHODS:
@@ -226,10 +284,19 @@ def falsify(
         raise RnmpcError(f"falsify: segments and budget must be integers >= 1; got {segments}, {budget}")
     if not (isinstance(world_mounts, int) and 0 <= world_mounts <= 8):
         raise RnmpcError(f"falsify: world_mounts must be an integer in 0..8; got {world_mounts!r}")
+    if uncharted not in ("", "inside", "outside"):
+        raise RnmpcError(f"falsify: uncharted must be 'inside' or 'outside'; got {uncharted!r}")
+    if uncharted and not (isinstance(bumps, int) and 1 <= bumps <= 8):
+        raise RnmpcError(f"falsify: bumps must be an integer in 1..8; got {bumps!r}")
+    if uncharted and world_mounts:
+        raise RnmpcError("falsify: seamounts and uncharted bumps are two worlds; choose one")
+    outside = uncharted == "outside"
+    bump_class = uncharted_class(design, outside) if uncharted else None
+    n_bumps = bumps if uncharted else 0
     mapper = map_rows or local_map(design)
     wb = design.limits.heave_max
     seg = sum(waypoint_time_bounds(design)) / segments
-    dim = segments + 3 * world_mounts
+    dim = segments + 3 * world_mounts + 3 * n_bumps
     pop = popsize or max(4, 4 + int(3 * math.log(dim)))
     hist: list[float] = []
     best: tuple[float, Scenario, dict] | None = None
@@ -245,7 +312,9 @@ def falsify(
                 controller,
                 counter[0] + i,
                 seed,
-                world_from_unit(design, x[segments:]),
+                () if uncharted else world_from_unit(design, x[segments:]),
+                bumps_from_unit(design, x[segments:], outside) if uncharted else (),
+                bump_class,
             )
             for i, x in enumerate(xs)
         ]
@@ -302,6 +371,9 @@ def falsify(
         tuple(b.heave_values),
         best[2],
         world_mounts,
-        search_space(design, segments, world_mounts),
+        search_space(design, segments, world_mounts, uncharted, n_bumps),
         tuple(zip(b.mounts_x, b.mounts_height, b.mounts_width, strict=True)),
+        uncharted,
+        tuple(zip(b.bumps[0::3], b.bumps[1::3], b.bumps[2::3], strict=True)),
+        tuple(bump_class or ()),
     )

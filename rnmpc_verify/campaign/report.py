@@ -191,9 +191,11 @@ def campaign_section(
         fals = (
             (
                 "method",
-                f"CMA-ES over {f['segments']} piecewise-constant heave segments of "
+                ("CMA-ES" if f.get("method", "cma") == "cma" else "random search")
+                + f" over {f['segments']} piecewise-constant heave segments of "
                 f"{f['segment_s']:.1f} s within +-w_bar"
                 + (f" and {f['world_mounts']} seamounts" if f.get("world_mounts") else "")
+                + (f" and {len(f['best_bumps'])} bumps of the uncharted class" if f.get("best_bumps") else "")
                 + f", {f['budget']} candidates",
             ),
             ("specification", f["spec"]),
@@ -213,6 +215,16 @@ def campaign_section(
                     ),
                 )
                 if f.get("best_world")
+                else ()
+            ),
+            *(
+                (
+                    (
+                        "worst bumps (centre, plateau width, plateau height) [m]",
+                        "; ".join(f"({c:.0f}, {w:.0f}, {h:.2f})" for c, w, h in f["best_bumps"]),
+                    ),
+                )
+                if f.get("best_bumps")
                 else ()
             ),
         )

@@ -40,6 +40,7 @@ __all__ = [
     "scenario_design",
     "UNCHARTED_DISTRIBUTION",
     "uncharted_class",
+    "UNCHARTED_MARGIN",
     "draw_uncharted",
     "CHART_WORLD",
 ]
@@ -73,7 +74,7 @@ _PLAIN = ("index", "seed", "controller", "source")
 
 
 #: fields added after campaigns were first written (their rows read with the default)
-_ADDED = ("heave_phase", "heave_law", "bump_seed", "bump_slope_deg", "bump_height")
+_ADDED = ("heave_phase", "heave_law", "bump_seed", "bump_slope_deg", "bump_height", "bumps")
 
 #: the bumps' distribution of ``campaign --uncharted`` (its heave and initial state are the random
 #: family's, :data:`DISTRIBUTION`)
@@ -124,6 +125,8 @@ class Scenario:
     bump_seed: int = 0  # world_kind "uncharted": the bump field's seed
     bump_slope_deg: float = 0.0  # its flanks' slope [deg]
     bump_height: float = 0.0  # its largest plateau height H [m]
+    # the falsifier's explicit bumps, (centre, plateau width, plateau height) flat; () draws by bump_seed
+    bumps: tuple[float, ...] = ()
 
     def to_row(self) -> dict[str, Any]:
         d = asdict(self)
@@ -260,6 +263,10 @@ CHART_WORLD: dict[str, Any] = {
 }
 
 
+#: the uncharted bumps' centres lie on [x_start + UNCHARTED_MARGIN, x_last_waypoint] [m]
+UNCHARTED_MARGIN = 300.0
+
+
 def uncharted_class(design: Design, outside: bool = False) -> tuple[float, float]:
     """(slope [deg], height [m]) of the bumps ``campaign --uncharted`` draws: the class of
     ``[world.unknown]`` at its limit, or 1.5 times both just outside it."""
@@ -298,7 +305,7 @@ def draw_uncharted(design: Design, seed: int, index: int, controller: str, outsi
 
 def _uncharted_world(design: Design, scn: Scenario) -> World:
     from ..sim import make_world
-    from ..sim.uncharted import draw_bumps, uncharted_world
+    from ..sim.uncharted import bump_field, draw_bumps, uncharted_world
 
     # a row is read from a file: its bump fields are checked here, so that a damaged or forged
     # row is a one-line refusal naming the column, not the generator's own error
@@ -309,8 +316,18 @@ def _uncharted_world(design: Design, scn: Scenario) -> World:
             f"scn_bump_height > 0 and 0 <= scn_bump_seed < 2^63; got {slope!r}, {height!r}, {seed!r}"
         )
     chart = make_world(design)
+    if scn.bumps:
+        flat = scn.bumps
+        triples = [tuple(flat[i : i + 3]) for i in range(0, len(flat), 3)]
+        try:
+            if len(flat) % 3:
+                raise ValueError(f"{len(flat)} numbers, not (centre, width, height) triples")
+            field = bump_field(chart.seabed_x, slope, height, triples)  # type: ignore[arg-type]
+        except ValueError as e:
+            raise SimulationError(f"campaign row: scn_bumps: {e}") from None
+        return uncharted_world(chart, field)
     xs, _ = path_depth(design)
-    span = (float(xs[0]) + 300.0, float(xs[-1]))
+    span = (float(xs[0]) + UNCHARTED_MARGIN, float(xs[-1]))
     field = draw_bumps(chart.seabed_x, scn.bump_slope_deg, scn.bump_height, scn.bump_seed, span=span)
     return uncharted_world(chart, field)
 

@@ -11,13 +11,14 @@ it *is* the world's seabed polyline (:class:`.world.World` casts and measures on
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from .world import World
 
-__all__ = ["BumpField", "draw_bumps", "uncharted_world", "OUTSIDE_FACTOR"]
+__all__ = ["BumpField", "bump_field", "draw_bumps", "uncharted_world", "OUTSIDE_FACTOR"]
 
 #: how far outside the class the "just outside" draws lie (slope 1.5 alpha*, height 1.5 H*)
 OUTSIDE_FACTOR = 1.5
@@ -49,16 +50,42 @@ def draw_bumps(
     """``count`` bumps of the class (slope_deg, height) at seeded places of ``span`` (default: the
     grid): each a plateau of a seeded height in [H/2, H] between flanks at the class's slope. The
     field is the pointwise max of the bumps, which keeps both bounds."""
-    if not (0 < slope_deg < 90 and height > 0):
-        raise ValueError(f"a bump class needs 0 < slope < 90 deg and height > 0; got {slope_deg}, {height}")
+    _check_class(slope_deg, height)
     rng = np.random.default_rng(seed)
     lo, hi = span if span is not None else (float(x[0]), float(x[-1]))
-    tan = math.tan(math.radians(slope_deg))
-    b = np.zeros_like(x, dtype=float)
+    bumps = []
     for _ in range(count):
         top = float(rng.uniform(0.5, 1.0)) * height
         width = float(rng.uniform(0.0, 200.0))  # plateau
-        centre = float(rng.uniform(lo, hi))
+        bumps.append((float(rng.uniform(lo, hi)), width, top))
+    return bump_field(x, slope_deg, height, bumps, seed)
+
+
+def _check_class(slope_deg: float, height: float) -> None:
+    if not (0 < slope_deg < 90 and 0 < height < math.inf):
+        raise ValueError(f"a bump class needs 0 < slope < 90 deg and height > 0; got {slope_deg}, {height}")
+
+
+def bump_field(
+    x: np.ndarray,
+    slope_deg: float,
+    height: float,
+    bumps: Sequence[tuple[float, float, float]],
+    seed: int = -1,
+) -> BumpField:
+    """The field of the given bumps, each (centre [m], plateau width [m], plateau height [m])
+    with 0 <= height <= H, between flanks at ``slope_deg`` (the falsifier's explicit worlds; a
+    seeded draw is :func:`draw_bumps`, ``seed`` -1 when there is none). In the class by
+    construction: the pointwise max of the bumps, clipped step by step to the slope."""
+    _check_class(slope_deg, height)
+    tan = math.tan(math.radians(slope_deg))
+    b = np.zeros_like(x, dtype=float)
+    for centre, width, top in bumps:
+        if not (math.isfinite(centre) and 0.0 <= width < math.inf and 0.0 <= top <= height):
+            raise ValueError(
+                f"a bump needs a finite centre, a plateau width >= 0 and 0 <= height <= {height:g}; "
+                f"got {(centre, width, top)}"
+            )
         ramp = top / tan
         d = np.abs(x - centre) - 0.5 * width
         b = np.maximum(b, np.clip(top - tan * np.maximum(d, 0.0), 0.0, top) * (d < ramp))

@@ -1,0 +1,196 @@
+"""The falsifier restricted to the uncharted class: heave and explicit bumps of [world.unknown]
+searched together, every candidate world inside the class (or 1.5 times outside it, as asked)."""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import math
+
+import numpy as np
+import pytest
+
+from rnmpc_verify.campaign.falsify import bumps_from_unit, falsify, piecewise_scenario, search_space
+from rnmpc_verify.campaign.rows import run_row
+from rnmpc_verify.campaign.scenario import UNCHARTED_MARGIN, Scenario, build, path_depth, uncharted_class
+from rnmpc_verify.cli import main
+from rnmpc_verify.errors import RnmpcError, SimulationError
+from rnmpc_verify.sim import make_world
+from rnmpc_verify.sim.uncharted import bump_field, draw_bumps
+
+SLOPE, HEIGHT = 10.0, 15.0
+
+
+@pytest.fixture(scope="module")
+def unknown_design(short_design):
+    return short_design.replace("world.unknown", {"max_slope_deg": SLOPE, "max_height": HEIGHT})
+
+
+def _field(design, scn):
+    chart = make_world(design)
+    _, world, _ = build(design, scn)
+    return np.asarray(chart.seabed_x), np.asarray(chart.seabed_z) - np.asarray(world.seabed_z)
+
+
+def test_a_seeded_draw_is_the_field_of_its_drawn_bumps():
+    """draw_bumps draws (top, width, centre) per bump and builds bump_field of them: the same bits."""
+    x = np.arange(0.0, 3000.5, 5.0)
+    for seed in range(20):
+        got = draw_bumps(x, SLOPE, HEIGHT, seed, span=(300.0, 2500.0))
+        rng = np.random.default_rng(seed)
+        bumps = []
+        for _ in range(4):
+            top, width = float(rng.uniform(0.5, 1.0)) * HEIGHT, float(rng.uniform(0.0, 200.0))
+            bumps.append((float(rng.uniform(300.0, 2500.0)), width, top))
+        assert bump_field(x, SLOPE, HEIGHT, bumps).b.tobytes() == got.b.tobytes()
+
+
+@pytest.mark.parametrize(
+    "bump",
+    [(100.0, 0.0, HEIGHT * (1 + 1e-12)), (100.0, -1.0, 5.0), (math.nan, 10.0, 5.0), (1.0, math.inf, 1.0)],
+)
+def test_a_bump_outside_the_class_is_refused(bump):
+    with pytest.raises(ValueError, match="a bump needs"):
+        bump_field(np.arange(0.0, 500.0, 5.0), SLOPE, HEIGHT, [bump])
+
+
+def test_the_unit_cube_maps_onto_the_class(unknown_design):
+    xs, _ = path_depth(unknown_design)
+    lo, hi = float(xs[0]) + UNCHARTED_MARGIN, float(xs[-1])
+    (c0, w0, h0), (c1, w1, h1) = bumps_from_unit(unknown_design, [-1, -1, -1, 1, 1, 1])
+    assert (c0, w0, h0) == (lo, 0.0, 0.0) and (c1, w1, h1) == (hi, 200.0, HEIGHT)
+    # coordinates past the cube are clipped onto it; "outside" reaches 1.5 H
+    assert bumps_from_unit(unknown_design, [9, 9, 9])[0] == (hi, 200.0, HEIGHT)
+    assert bumps_from_unit(unknown_design, [0, 0, 1], outside=True)[0][2] == 1.5 * HEIGHT
+
+
+def test_every_candidate_world_lies_in_the_class_and_the_worst_is_kept(unknown_design):
+    """A search with a scoring stand-in (minus the tallest bump): every world it asks for is the
+    chart raised by a field with |b'| <= tan(alpha) and 0 <= b <= H, and the result's best bumps
+    and heave are those of the best candidate."""
+    tan = math.tan(math.radians(SLOPE))
+    seen: list[Scenario] = []
+
+    def fake(scns):
+        rows = []
+        for s in scns:
+            seen.append(s)
+            x, b = _field(unknown_design, s)
+            assert np.all(np.abs(np.diff(b) / np.diff(x)) <= tan) and b.min() >= 0.0 and b.max() <= HEIGHT
+            assert np.all(np.abs(s.heave_values) <= unknown_design.limits.heave_max)
+            rows.append({"rob_clearance": -float(b.max()), "row": len(seen) - 1})
+        return rows
+
+    for method in ("random", "cma"):
+        seen.clear()
+        res = falsify(
+            unknown_design,
+            spec="clearance",
+            segments=3,
+            budget=9,
+            seed=1,
+            method=method,
+            map_rows=fake,
+            uncharted="inside",
+            bumps=2,
+        )
+        assert len(seen) == 9 and res.uncharted == "inside" and len(res.best_bumps) == 2
+        best = min(range(9), key=lambda i: res.history[i])
+        assert res.best_robustness == res.history[best] == min(res.history)
+        assert res.best_bumps == tuple(zip(*(iter(seen[best].bumps),) * 3, strict=True))
+        assert res.best_values == seen[best].heave_values
+        assert res.bump_class == uncharted_class(unknown_design)
+        d = res.to_dict()
+        assert d["uncharted"] == "inside" and len(d["best_bumps"]) == 2
+        assert "bumps of [world.unknown]" in d["search_space"]["world"]
+
+
+def test_outside_candidates_leave_the_class(unknown_design):
+    got = []
+
+    def fake(scns):
+        for s in scns:
+            got.append(_field(unknown_design, s)[1].max())
+        return [{"rob_clearance": 1.0, "row": 0} for _ in scns]
+
+    falsify(
+        unknown_design, segments=1, budget=6, method="random", map_rows=fake, uncharted="outside", bumps=3
+    )
+    assert max(got) > HEIGHT  # 1.5 H is searched
+
+
+def test_an_explicit_bump_row_round_trips_and_reruns(unknown_design):
+    scn = piecewise_scenario(
+        unknown_design,
+        (0.3, -0.3),
+        60.0,
+        "dva",
+        0,
+        0,
+        bumps=((1500.0, 50.0, 12.0),),
+        bump_class=uncharted_class(unknown_design),
+    )
+    back = Scenario.from_row(json.loads(json.dumps(scn.to_row())))
+    assert back == scn and back.bumps == (1500.0, 50.0, 12.0)
+    x, b = _field(unknown_design, back)
+    assert math.isclose(b.max(), 12.0) and b[np.searchsorted(x, 1500.0)] == pytest.approx(12.0)
+    row = run_row("t", 0, unknown_design.raw, scn.to_row())
+    assert not row["error"], row["error"]
+    assert run_row("t", 0, unknown_design.raw, back.to_row())["traj_sha256"] == row["traj_sha256"]
+
+
+@pytest.mark.parametrize(
+    "bumps", [(1500.0, 50.0), (1500.0, 50.0, HEIGHT + 1.0), (1500.0, -5.0, 1.0), (math.nan, 1.0, 1.0)]
+)
+def test_a_forged_bump_row_is_refused_naming_the_column(unknown_design, bumps):
+    scn = piecewise_scenario(
+        unknown_design,
+        (0.1,),
+        60.0,
+        "dva",
+        0,
+        0,
+        bumps=((1500.0, 50.0, 12.0),),
+        bump_class=uncharted_class(unknown_design),
+    )
+    forged = dataclasses.replace(scn, bumps=bumps)
+    with pytest.raises(SimulationError, match="scn_bumps"):
+        build(unknown_design, Scenario.from_row(forged.to_row()))
+
+
+def test_bad_arguments_are_refused(unknown_design, short_design):
+    with pytest.raises(RnmpcError, match="uncharted must be"):
+        falsify(unknown_design, budget=1, uncharted="around")
+    with pytest.raises(RnmpcError, match="bumps must be"):
+        falsify(unknown_design, budget=1, uncharted="inside", bumps=0)
+    with pytest.raises(RnmpcError, match="two worlds"):
+        falsify(unknown_design, budget=1, uncharted="inside", world_mounts=1)
+    with pytest.raises(SimulationError, match=r"no \[world.unknown\]"):
+        falsify(short_design, budget=1, uncharted="inside")
+    assert "the design's chart raised by 2" in dict(search_space(unknown_design, 2, 0, "inside", 2))["world"]
+
+
+def test_the_cli_refuses_bumps_with_mounts_before_any_run(short_toml, tmp_path):
+    for extra, want in (
+        (["--falsify-mounts", "2"], "--uncharted varies bumps of the class, not seamounts"),
+        (["--falsify-bumps", "0"], "--falsify-bumps must be in 1..8"),
+    ):
+        err, out = io.StringIO(), tmp_path / f"c{extra[1]}"
+        rc = main(
+            [
+                "campaign",
+                str(short_toml),
+                "--uncharted",
+                "inside",
+                "--scenarios",
+                "1",
+                "-o",
+                str(out),
+                *extra,
+            ],
+            out=io.StringIO(),
+            err=err,
+        )
+        assert rc == 2 and want in err.getvalue() and len(err.getvalue().strip().splitlines()) == 1
+        assert not out.exists()
