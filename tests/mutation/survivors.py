@@ -150,7 +150,7 @@ def main() -> int:
         from run import equivalent
 
         names = {k: v for k, v in names.items() if k not in equivalent()}
-    set_mutant_under_test(None)
+    set_mutant_under_test("")  # mutmut 3.8: "" is no mutant (None is refused)
     os.environ.pop("MUTANT_UNDER_TEST", None)
     tests = []
     for t in a.tests:
@@ -219,7 +219,7 @@ def main() -> int:
             data = json.loads(names[name].read_text())
             data["exit_code_by_key"][name] = code
             names[name].write_text(json.dumps(data, indent=4))
-    set_mutant_under_test(None)
+    set_mutant_under_test("")  # mutmut 3.8: "" is no mutant (None is refused)
     os.environ.pop("MUTANT_UNDER_TEST", None)
     print(f"killed {len(killed)} of {len(names)}")
     for n in sorted(set(names) - set(killed)):

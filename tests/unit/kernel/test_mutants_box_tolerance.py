@@ -115,6 +115,32 @@ def test_the_printers_remember_by_identity_and_the_order_is_sympys_default() -> 
     assert sstr(x / 3 + sp.Rational(1, 2)) == "x/3 + 1/2"
 
 
+def test_the_printers_remember_each_non_atomic_subexpression_with_its_object() -> None:
+    # the memo is what makes a DAG print in linear time: each distinct non-atomic subexpression
+    # once, kept with its object (so its id is not reused), and a remembered text is used again
+    from rnmpc_verify.kernel import printing
+
+    x, y = sp.symbols("x y")
+    a = sp.sin(x) + y**2
+    b = a * a + sp.Float("0.5") * a + sp.cos(a)
+    subs = {id(e): e for e in sp.preorder_traversal(b) if e.args}
+    for cls, text in ((printing._Str, str), (printing._Repr, sp.srepr)):
+        p = cls()
+        assert p.doprint(b) == text(b)
+        assert set(p._memo) == set(subs)
+        assert all(p._memo[k][0] is e and p._memo[k][1] == text(e) for k, e in subs.items())
+        # sympy's cache may hand back an equal object made earlier: seed the one that is printed
+        target = b + 1
+        seed = next(e for e in sp.preorder_traversal(target) if e == a)
+        p = cls()
+        p._memo[id(seed)] = (seed, "SEEN")
+        got = p.doprint(target)
+        assert "SEEN" in got and text(a) not in got
+        p = cls()
+        p._memo[id(seed)] = (sp.Integer(7), "SEEN")  # another object under the id: not its text
+        assert p.doprint(seed) == text(a)
+
+
 # --------------------------------------------------------------------------- the box itself
 
 
@@ -1536,3 +1562,194 @@ def test_nominal_work_counts_leaves_operations_and_precision() -> None:
     assert shape.nominal_work({"regions": {"leaves": [1]}}, 5) == 0
     assert shape.nominal_work({}, 5) == 0
     assert shape.nominal_work({"regions": [{"leaves": [1]}]}, 0) == 0
+
+
+# --------------------------------------------------------------------------- survivors of the first pass
+
+
+def test_every_key_a_box_may_span_is_named(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(kbox, "KEYS", (W, "limits.surge_max"))
+    with pytest.raises(BoxError) as exc:
+        parse_box("mpc.dt=1:2")
+    assert str(exc.value) == (
+        "--box mpc.dt: a box may span limits.heave_max, limits.surge_max (no other key has a route yet)"
+    )
+    with pytest.raises(BoxError) as exc:
+        check_box_spec(_paper(), "mpc.dt", 1.0, 2.0)
+    assert str(exc.value) == "--box mpc.dt: a box may span limits.heave_max, limits.surge_max"
+
+
+def test_the_key_ends_at_the_first_equals_sign() -> None:
+    # "KEY=1=1:2": the key is KEY and LO is "1=1", not a number (not the key "KEY=1")
+    with pytest.raises(BoxError) as exc:
+        parse_box("limits.heave_max=1=1:2")
+    assert str(exc.value) == "--box 'limits.heave_max=1=1:2': LO and HI must be numbers"
+
+
+def test_the_whole_registry_is_a_scope_and_a_target_list() -> None:
+    from rnmpc_verify.theory import registry
+
+    known = [c.id for c in registry.conditions("paper")]
+    doc = _box_doc()
+    doc["scope"], doc["key"] = known, "mpc.dt"  # the scope is read, then the box is refused
+    with pytest.raises(CertificateError) as exc:
+        recheck_box_document(doc)
+    assert str(exc.value) == "box: --box mpc.dt: a box may span limits.heave_max"
+    doc = _tol_doc()
+    doc["targets"], doc["readings"] = known, ["lateral"]  # the targets are read, then the readings
+    with pytest.raises(CertificateError) as exc:
+        recheck_tolerance_document(doc)
+    assert str(exc.value).startswith("readings: distinct readings of ")
+
+
+def test_every_reading_is_a_tolerance_documents_reading() -> None:
+    doc = _tol_doc()
+    doc["readings"] = ["literal", "structural", "sampled"]
+    rep = recheck_tolerance_document(doc)  # read on: the checks are not in those readings
+    assert rep.lines[0].message == "the check document at None = 5 is not in the document's readings"
+
+
+def _tol_sampled_first() -> dict[str, Any]:
+    """The horizon's tolerance in the readings (sampled, structural): eq33 has no sampled reading."""
+    if "tol_sampled" not in _CACHE:
+        from rnmpc_verify.documents.tolerance import tolerance_document
+        from rnmpc_verify.tolerance import tolerance
+
+        t = tolerance(_paper(), ["mpc.horizon"], [EQ33], ("sampled", "structural"), steps=4, bisections=2)
+        _CACHE["tol_sampled"] = json.loads(json.dumps(tolerance_document(t)))
+    return copy.deepcopy(_CACHE["tol_sampled"])
+
+
+def test_a_refutation_is_looked_for_in_the_readings_the_condition_has() -> None:
+    # eq33 fails at N = 6 in the structural reading; its (absent) sampled reading is no failure
+    rep = recheck_tolerance_document(_tol_sampled_first())
+    assert rep.exit_code == 0
+    assert rep.lines[-1] == Line(
+        "tolerance mpc.horizon upper outside", "-", VERIFIED, "1 claims of its check", "refuted at 6"
+    )
+
+
+def test_holds_is_the_verdict_not_the_own_claim() -> None:
+    # a target whose own claim holds but whose verdict does not (a premise failing, as the kernel
+    # verified it) does not hold: the value is a gap, not a hold
+    from rnmpc_verify.kernel import recheck
+
+    real = recheck.recheck_check_document
+
+    def verified(doc: Any, scope: Any = None) -> Any:
+        rep = real(doc, scope=scope)
+        return recheck.RecheckReport(
+            tuple(Line(x.condition, x.reading, VERIFIED, x.rebuilt, x.message) for x in rep.lines), rep.notes
+        )
+
+    doc = _tol_doc()
+    for c in doc["base"]["check"]["conditions"]:
+        c["readings"]["structural"]["verdict"] = "not established"  # its claim still holds
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr("rnmpc_verify.kernel.tolerance.recheck_check_document", verified)
+        rep = recheck_tolerance_document(doc)
+    assert rep.lines[0] == Line(
+        "tolerance base",
+        "-",
+        REJECTED,
+        "the value's check document",
+        "at None = 5 the re-checked verdicts give gap, the document says holds",
+    )
+
+
+def test_every_probe_is_read_after_a_rejected_one() -> None:
+    ok = Line("box probe limits.heave_max = 2.0", "-", VERIFIED, "8 claims of its check", "re-checked")
+
+    def first(edit: Any) -> Any:
+        def add(d: dict) -> None:
+            q = copy.deepcopy(d["probes"][0])
+            edit(q)
+            d["probes"].insert(0, q)
+
+        return add
+
+    def moved(q: dict) -> None:
+        q["value"] = 1.5
+
+    def readings(q: dict) -> None:
+        q["value"] = 1.5
+        q["check"]["design_file"]["limits"]["heave_max"] = 1.5
+        from rnmpc_verify.documents.serial import sha256_of
+
+        q["check"]["design_sha256"] = sha256_of(q["check"]["design_file"])
+        q["check"]["readings"] = ["literal"]
+
+    def nested(q: dict) -> None:
+        readings(q)
+        q["check"]["readings"] = ["literal", "structural"]  # of 1.5 now, its claims still 2.0's
+
+    for edit, rebuilt in (
+        (moved, "its check document"),
+        (readings, "its check document"),
+        (nested, "its check document"),
+    ):
+        rep = _rebox(first(edit))
+        assert len(rep.lines) == 2 and rep.lines[1] == ok, edit.__name__
+        assert rep.lines[0].status == REJECTED and rep.lines[0].rebuilt == rebuilt
+    assert _rebox(first(readings)).lines[0].message == "not in the document's readings"
+    assert _rebox(first(nested)).lines[0].message.startswith("design[-]: ")
+
+
+def _tol_two_params(edit: Any) -> Any:
+    doc = _tol_doc()
+    doc["parameters"].insert(0, copy.deepcopy(doc["parameters"][0]))
+    edit(doc["parameters"][0])
+    return recheck_tolerance_document(doc)
+
+
+def test_every_parameter_is_read_after_a_rejected_one() -> None:
+    honest = recheck_tolerance_document(_tol_doc()).lines
+    rep = _tol_two_params(lambda p: p.update(value=6))
+    assert rep.lines[1] == Line(
+        "tolerance mpc.horizon", "-", REJECTED, "the file's value", "the file has 5, the document 6"
+    )
+    assert rep.lines[2:] == honest[1:]
+    rep = _tol_two_params(lambda p: p["ends"].pop())
+    assert rep.lines[1] == Line(
+        "tolerance mpc.horizon",
+        "-",
+        REJECTED,
+        "the ends",
+        "two ends (lower, upper) exactly when the file's value holds",
+    )
+    assert rep.lines[2:] == honest[1:]
+
+
+def test_every_end_is_read_after_a_rejected_one() -> None:
+    honest = recheck_tolerance_document(_tol_doc()).lines
+
+    def searched(d: dict) -> None:  # the lower end has an outside value: it is not 'searched'
+        _end(d, "lower")["kind"] = "searched"
+
+    rep = _retol(searched)
+    assert rep.lines[:3] == (
+        honest[0],
+        honest[1],
+        Line(
+            "tolerance mpc.horizon lower",
+            "-",
+            REJECTED,
+            "the end",
+            "an outside value exactly when the end is not 'searched'",
+        ),
+    )
+    assert rep.lines[3:] == honest[3:]
+
+
+def test_a_base_that_does_not_hold_has_no_end() -> None:
+    doc = _tol_doc()
+    doc["base"]["outcome"] = "gap"
+    doc["parameters"][0]["ends"].pop()  # one end: still one too many
+    rep = recheck_tolerance_document(doc)
+    assert rep.lines[1] == Line(
+        "tolerance mpc.horizon",
+        "-",
+        REJECTED,
+        "the ends",
+        "two ends (lower, upper) exactly when the file's value holds",
+    )
