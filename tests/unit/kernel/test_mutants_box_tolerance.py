@@ -1753,3 +1753,57 @@ def test_a_base_that_does_not_hold_has_no_end() -> None:
         "the ends",
         "two ends (lower, upper) exactly when the file's value holds",
     )
+
+
+def _box_doc_wide() -> dict[str, Any]:
+    """[1, 20] of w_bar for eq33 alone, one bisection: probes at 1, 5.75, 10.5 and 20."""
+    if "box_wide" not in _CACHE:
+        from rnmpc_verify.box import box_check
+        from rnmpc_verify.documents.box import box_document
+
+        b = box_check(_paper(), Box(W, 1.0, 20.0), conditions=[EQ33], bisections=1)
+        _CACHE["box_wide"] = json.loads(json.dumps(box_document(b)))
+    return copy.deepcopy(_CACHE["box_wide"])
+
+
+HONEST_WIDE = (
+    "verified   box probe limits.heave_max = 1.0[-]: rebuilt 2 claims of its check; re-checked\n"
+    "verified   box probe limits.heave_max = 5.75[-]: rebuilt 2 claims of its check; re-checked\n"
+    "verified   box probe limits.heave_max = 10.5[-]: rebuilt 2 claims of its check; re-checked\n"
+    "verified   box probe limits.heave_max = 20.0[-]: rebuilt 2 claims of its check; re-checked\n"
+    "verified   eq33.horizon[literal]: rebuilt its box claim (closed_form); "
+    "fails: holds on [[1.0, 10.5]], its claim fails on [[20.0, 20.0]]\n"
+    "verified   eq33.horizon[structural]: rebuilt its box claim (closed_form); "
+    "fails: holds on [], its claim fails on [[5.75, 20.0]]\n"
+    "8 claims of the embedded check documents re-checked\n"
+    "6 of 6 claims bound and verified, 0 rejected\n"
+)
+
+
+def test_the_claims_of_every_probe_are_counted() -> None:
+    # four probes of two claims each; the literal end sqrt(176) = 13.27 lies in (10.5, 20), the
+    # structural one 2.36 in (1, 5.75): no stretch across an end is claimed
+    rep = recheck_box_document(_box_doc_wide())
+    assert rep.render() == HONEST_WIDE
+    assert rep.notes == ("8 claims of the embedded check documents re-checked",)
+
+
+def test_a_probe_of_no_valid_design_leaves_the_next_probe_read() -> None:
+    def invalid(d: dict) -> None:
+        d["lo"] = 0.0
+        q = copy.deepcopy(d["probes"][0])
+        q["value"] = 1e-300
+        d["probes"].insert(0, q)
+
+    rep = _rebox(invalid)
+    assert len(rep.lines) == 2 and rep.lines[0].status == REJECTED
+    assert rep.lines[1] == Line(
+        "box probe limits.heave_max = 2.0", "-", VERIFIED, "8 claims of its check", "re-checked"
+    )
+
+
+def test_a_condition_no_spec_declares_rests_on_nothing() -> None:
+    # derive's specs give the premises; a routed condition they do not list has none (it is
+    # judged on its own claim), it is not an error
+    (e,) = derive([], {("a", "s"): Route(MONOTONE, ("n",))}, W, 1.0, 3.0, {3.0: {("a", "s"): "holds"}})
+    assert e["verdict"] == "holds" and e["holds_on"] == [[1.0, 3.0]]
