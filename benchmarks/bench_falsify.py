@@ -19,6 +19,7 @@ import math
 import os
 import time
 
+import rnmpc_verify  # noqa: F401  # isort: skip  # first: caps numpy at AVX2 (rnmpc_verify._numerics)
 import numpy as np
 
 

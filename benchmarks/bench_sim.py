@@ -24,6 +24,7 @@ import math
 import statistics
 import time
 
+import rnmpc_verify  # noqa: F401  # isort: skip  # first: caps numpy at AVX2 (rnmpc_verify._numerics)
 import numpy as np
 from _measure import Span, load_average, machine_line
 

@@ -20,7 +20,7 @@ import sys
 import warnings
 from importlib import metadata
 
-__all__ = ["CAPPED", "numerics"]
+__all__ = ["CAPPED", "fingerprint", "numerics"]
 
 #: numpy's dispatch targets above x86-64-v3, by numpy's naming (2.4 named them by x86-64 level)
 _ABOVE_V3_NEW = "X86_V4 AVX512_ICL AVX512_SPR"
@@ -59,17 +59,18 @@ def _cap() -> dict[str, str]:
 
 
 _NUMPY_FIRST = "numpy" in sys.modules
-#: the variables this module set (a variable already in the environment is not among them)
+#: the variables this module set (a variable already in the environment is not among them); none
+#: when numpy came first: this process is then uncapped, and its children (Dask workers) must match it
 CAPPED: dict[str, str] = {}
 for _k, _v in _cap().items():
-    if _k not in os.environ:
+    if _k not in os.environ and not _NUMPY_FIRST:
         os.environ[_k] = _v
         CAPPED[_k] = _v
-if _NUMPY_FIRST and CAPPED and "avx512f" in _cpu_flags():
+if _NUMPY_FIRST and _cap() and "avx512f" in _cpu_flags():
     warnings.warn(
         "numpy was imported before rnmpc_verify on an AVX-512 CPU, so its loops are not capped at AVX2: "
         "results may differ in the last bits from other machines' (import rnmpc_verify first, or set "
-        + " and ".join(f"{k}={v!r}" for k, v in CAPPED.items())
+        + " and ".join(f"{k}={v!r}" for k, v in _cap().items())
         + ")",
         RuntimeWarning,
         stacklevel=2,
@@ -77,22 +78,32 @@ if _NUMPY_FIRST and CAPPED and "avx512f" in _cpu_flags():
 
 
 def numerics() -> dict[str, object]:
-    """What the floating-point code paths are: the variables in force, whether this module set
-    them before numpy was imported (they act only then), and numpy's dispatch targets above
-    x86-64-v3 still enabled (empty when capped)."""
-    out: dict[str, object] = {
-        "capped_before_numpy": bool(CAPPED) and not _NUMPY_FIRST,
-        **{k: os.environ.get(k) for k in ("NPY_DISABLE_CPU_FEATURES", "OPENBLAS_CORETYPE")},
-    }
+    """What the floating-point code paths of this process are, read off numpy and OpenBLAS (not
+    off the variables): the variables in force, numpy's dispatch targets above x86-64-v3 still
+    enabled, the kernel family of each loaded OpenBLAS, and ``capped``: whether both are at AVX2
+    (True), not (False), or not known here (None: another numpy layout, or no OpenBLAS loaded)."""
+    out: dict[str, object] = {k: os.environ.get(k) for k in ("NPY_DISABLE_CPU_FEATURES", "OPENBLAS_CORETYPE")}
+    above: list[str] | None
     try:
+        import numpy
         from numpy._core._multiarray_umath import __cpu_features__ as feats
 
-        names = (_ABOVE_V3_NEW if _numpy_at_least_2_4() else _ABOVE_V3_OLD).split()
-        out["numpy_above_v3"] = [n for n in names if feats.get(n)]
-    except ImportError:  # another numpy layout: not known
-        out["numpy_above_v3"] = None
-    out["openblas_cores"] = _openblas_cores()
+        major, minor = (int(p) for p in numpy.__version__.split(".")[:2])
+        names = (_ABOVE_V3_NEW if (major, minor) >= (2, 4) else _ABOVE_V3_OLD).split()
+        above = [n for n in names if feats.get(n)]
+    except (ImportError, ValueError):  # another numpy layout: not known
+        above = None
+    cores = _openblas_cores()
+    out["numpy_above_v3"], out["openblas_cores"] = above, cores
+    known = above is not None and bool(cores)
+    out["capped"] = (not above and set(cores.values()) <= {"Haswell"}) if known else None
     return out
+
+
+def fingerprint() -> tuple[object, ...]:
+    """What must agree between the process that re-runs a campaign row and the workers that ran it."""
+    n = numerics()
+    return n["numpy_above_v3"], tuple(sorted(set(_openblas_cores().values())))
 
 
 def _openblas_cores() -> dict[str, str]:

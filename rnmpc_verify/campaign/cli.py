@@ -92,7 +92,7 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
         type=int,
         default=40,
         metavar="RUNS",
-        help="CMA-ES falsifier budget in simulations (default 40; 0 skips it)",
+        help="falsifier budget in simulations (default 40; 0 skips it)",
     )
     from .specs import SPEC_NAMES
 
@@ -121,7 +121,7 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--falsify-bumps",
         type=int,
-        default=4,
+        default=None,
         metavar="B",
         help="with --uncharted: bumps of the class the falsifier varies with the heave (1..8; default 4)",
     )
@@ -160,8 +160,13 @@ def _check_args(args: argparse.Namespace) -> None:
         raise RnmpcError(f"--falsify must lie in 0..{MAX_FALSIFY}; got {args.falsify}")
     if not (0 <= args.falsify_mounts <= 8):
         raise RnmpcError(f"--falsify-mounts must be in 0..8; got {args.falsify_mounts}")
-    if not (1 <= getattr(args, "falsify_bumps", 4) <= 8):
-        raise RnmpcError(f"--falsify-bumps must be in 1..8; got {args.falsify_bumps}")
+    bumps = getattr(args, "falsify_bumps", None)  # None: not given (4 with --uncharted)
+    if bumps is not None and not (1 <= bumps <= 8):
+        raise RnmpcError(f"--falsify-bumps must be in 1..8; got {bumps}")
+    if bumps is not None and getattr(args, "uncharted", None) is None:
+        raise RnmpcError("--falsify-bumps varies bumps of [world.unknown]: it needs --uncharted")
+    if getattr(args, "falsify_method", "cma") != "cma" and getattr(args, "adversarial_heave", False):
+        raise RnmpcError("--adversarial-heave runs CMA-ES searches only: drop --falsify-method")
     if getattr(args, "uncharted", None) is not None and args.falsify_mounts:
         raise RnmpcError("--uncharted varies bumps of the class, not seamounts: drop --falsify-mounts")
     if not (1 <= args.segments <= MAX_SEGMENTS):
@@ -179,7 +184,7 @@ def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
     (the summary and rows are written first, a ``collision:`` line names the counts); 2 for bad
     arguments or an unreachable scheduler; 130 on Ctrl-C (finished rows kept)."""
     from ..design import load_design
-    from .runner import connect, execute, plan_campaign
+    from .runner import check_workers, connect, execute, plan_campaign
 
     _check_args(args)
     design = load_design(args.file)
@@ -202,6 +207,7 @@ def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
 
     client, cluster = connect(args.scheduler, args.workers)
     try:
+        check_workers(client)
         with ProgressDisplay("campaign") as display:
             display.count("scenarios", plan.done, plan.done + len(plan.scenarios), "rows")
             run = execute(plan, client, progress=lambda k, n: display.count("scenarios", k, n, "rows"))
@@ -302,7 +308,7 @@ def _falsify(
         map_rows=map_rows,
         world_mounts=args.falsify_mounts,
         uncharted=getattr(args, "uncharted", None) or "",
-        bumps=getattr(args, "falsify_bumps", 4),
+        bumps=getattr(args, "falsify_bumps", None) or 4,
     )
     row = len(meta["controllers"]) * int(meta["scenarios"]) + sum(r["source"] == "falsify" for r in rows)
     best = Scenario.from_row(res.best_row)
@@ -394,7 +400,10 @@ def summarize(
         doc = json.loads((d / FALSIFY_FILE).read_text("utf-8"))
         search, falsifier = (doc, None) if adversarial else (None, doc)
     old = json.loads((d / SUMMARY_FILE).read_text("utf-8")) if (d / SUMMARY_FILE).is_file() else {}
-    stats = campaign_statistics(rows, SPEC_NAMES, distribution_text(), confidence)
+    # the distribution the rows were drawn from (campaign.json's), not the random family's text
+    dist = meta.get("distribution")
+    text = "; ".join(f"{k}: {v}" for k, v in dist.items()) if isinstance(dist, dict) else distribution_text()
+    stats = campaign_statistics(rows, SPEC_NAMES, text, confidence)
     return {
         "campaign_id": meta["campaign_id"],
         "design": meta["design_name"],
@@ -586,6 +595,12 @@ def render_summary(s: dict[str, Any]) -> str:
             f"{f['spec']} robustness {f['best_robustness']:+.4g}, re-simulated as row "
             f"{f['best_row']} "
             f"({f['resimulated_robustness']:+.4g}, trajectory reproduced: {f['reproduced']})"
+            + (
+                f"; {f['unanswered']} of {f['budget']} candidates without an answer (scored +inf: not "
+                "counterexamples, and not searched)"
+                if f.get("unanswered")
+                else ""
+            )
         )
         lines += [f"  searched {k}: {v}" for k, v in (f.get("search_space") or {}).items()]
         if f.get("best_bumps"):

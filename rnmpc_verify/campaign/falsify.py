@@ -84,6 +84,9 @@ class FalsifyResult:
     uncharted: str = ""  # "inside" / "outside": bumps of [world.unknown]'s class varied with the heave
     best_bumps: tuple[tuple[float, float, float], ...] = ()  # (centre, width, height) per bump [m]
     bump_class: tuple[float, ...] = ()  # (slope [deg], height [m]) of the bumps searched
+    unanswered: int = (
+        0  # candidates whose run gave no answer (scored +inf, e.g. a world the simulator refuses)
+    )
 
     @property
     def best_so_far(self) -> tuple[float, ...]:
@@ -108,6 +111,7 @@ class FalsifyResult:
             "uncharted": self.uncharted,
             "best_bumps": [list(b) for b in self.best_bumps],
             "bump_class": list(self.bump_class),
+            "unanswered": self.unanswered,
         }
 
 
@@ -168,7 +172,7 @@ def search_space(
         where = (
             "inside the class, at its limit"
             if uncharted == "inside"
-            else "1.5 times the class's slope and height"
+            else "outside the class: 1.5 times its height, flanks at 1.5 times its slope, at most 89 deg"
         )
         out.append(
             (
@@ -376,4 +380,5 @@ def falsify(
         uncharted,
         tuple(zip(b.bumps[0::3], b.bumps[1::3], b.bumps[2::3], strict=True)),
         tuple(bump_class or ()),
+        sum(not math.isfinite(h) for h in hist),
     )

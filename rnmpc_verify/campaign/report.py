@@ -195,7 +195,13 @@ def campaign_section(
                 + f" over {f['segments']} piecewise-constant heave segments of "
                 f"{f['segment_s']:.1f} s within +-w_bar"
                 + (f" and {f['world_mounts']} seamounts" if f.get("world_mounts") else "")
-                + (f" and {len(f['best_bumps'])} bumps of the uncharted class" if f.get("best_bumps") else "")
+                + (
+                    f" and {len(f['best_bumps'])} bumps "
+                    + ("of" if f.get("uncharted") == "inside" else "outside")
+                    + " the uncharted class"
+                    if f.get("best_bumps")
+                    else ""
+                )
                 + f", {f['budget']} candidates",
             ),
             ("specification", f["spec"]),

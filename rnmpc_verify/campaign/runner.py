@@ -224,6 +224,29 @@ def connect(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
         raise
 
 
+def check_workers(client: Any) -> None:
+    """Refuse workers whose floating-point code paths differ from this process's (numpy's dispatch,
+    OpenBLAS's kernels: rnmpc_verify._numerics): their rows would not re-run to the same digest
+    here. A worker of an external scheduler that imported numpy before rnmpc_verify is uncapped."""
+    from .._numerics import _cap, fingerprint
+
+    here = fingerprint()
+    try:
+        there = client.run(fingerprint)
+    except Exception as exc:  # a worker without rnmpc-verify, or one that died
+        raise RnmpcError(
+            f"dask workers: their floating-point settings could not be read ({exc!r:.120})"
+        ) from None
+    odd = {w: fp for w, fp in there.items() if tuple(fp) != here}
+    if odd:
+        w, fp = sorted(odd.items())[0]
+        env = " ".join(f"{k}={v!r}" for k, v in _cap().items())
+        raise RnmpcError(
+            f"dask worker {w}: numpy's loops and OpenBLAS's kernels there are {fp}, here {here}: its rows "
+            f"would not re-run here to the same digest; start the workers with {env or 'the same settings'}"
+        )
+
+
 def _suspicious(key: str, dask_scheduler: Any = None) -> int:
     ts = dask_scheduler.tasks.get(key)
     return 0 if ts is None else int(ts.suspicious)

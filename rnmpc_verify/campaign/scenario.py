@@ -140,12 +140,20 @@ class Scenario:
         kw: dict[str, Any] = {}  # Scenario fields by name
         for f in fields(cls):
             key = f.name if f.name in _PLAIN else f"scn_{f.name}"
-            if key not in row and f.name in _ADDED:
-                continue  # a row written before the column existed: the field's default
+            if f.name in _ADDED and row.get(key) is None:
+                # a row written before the column existed (or consolidated since, as null): the default
+                continue
             if key not in row:
                 raise SimulationError(f"campaign row lacks the column {key!r}")
             v = row[key]
-            kw[f.name] = tuple(float(x) for x in v) if f.type.startswith("tuple") else v
+            if f.type.startswith("tuple"):
+                # rows are read from files: a damaged column is a refusal naming it, not a TypeError
+                if not isinstance(v, (list, tuple)) or not all(
+                    isinstance(x, (int, float)) and not isinstance(x, bool) for x in v
+                ):
+                    raise SimulationError(f"campaign row: {key} must be a list of numbers; got {v!r:.80}")
+                v = tuple(float(x) for x in v)
+            kw[f.name] = v
         for k in ("index", "seed", "roughness_seed", "heave_seed", "bump_seed"):
             if k in kw:
                 kw[k] = int(kw[k])
@@ -278,9 +286,19 @@ def uncharted_class(design: Design, outside: bool = False) -> tuple[float, float
     slope, height = math.degrees(un.max_slope), float(un.max_height)
     if outside:
         return min(OUTSIDE_FACTOR * slope, 89.0), OUTSIDE_FACTOR * height
-    # 1e-9 below the limit, so that the grid's rounding (of the field, and of the chart's depths
-    # minus it) keeps every step's slope inside the class
-    return slope * (1.0 - 1e-9), height
+    # below the limit by the grid's rounding, so that every step's slope stays inside the class:
+    # 1e-9 relative, or the rounding of the chart's depths minus the field (a few ulps of the
+    # deepest depth over one grid step) where the class is so shallow that this is larger
+    from ..sim.world import SEABED_DX
+
+    depth = max(abs(float(z)) for z in design.mission.workspace[1])
+    rel = max(1e-9, 8.0 * math.ulp(depth) / (SEABED_DX * math.tan(math.radians(slope))))
+    if rel >= 0.5:
+        raise SimulationError(
+            f"[world.unknown] max_slope_deg = {slope:g}: too shallow to draw on the seabed grid "
+            f"({SEABED_DX:g} m steps at depths to {depth:g} m)"
+        )
+    return slope * (1.0 - rel), height
 
 
 def draw_uncharted(design: Design, seed: int, index: int, controller: str, outside: bool = False) -> Scenario:

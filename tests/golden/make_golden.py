@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import rnmpc_verify  # noqa: F401  # isort: skip  # first: caps numpy at AVX2 (rnmpc_verify._numerics)
 import numpy as np
 
 HERE = Path(__file__).resolve().parent

@@ -58,7 +58,7 @@ def test_the_cap_is_in_force_in_the_process_and_its_children():
         "print(json.dumps(numerics()))"
     )
     n = json.loads(out.stdout)
-    assert n["capped_before_numpy"] is True
+    assert n["capped"] is True
     assert n["numpy_above_v3"] == []
     assert n["openblas_cores"] and set(n["openblas_cores"].values()) == {"Haswell"}
     # a subprocess (a dask worker, the CLI under a test) inherits the variables
@@ -81,9 +81,32 @@ def test_a_users_own_setting_is_kept():
 
 
 @pytest.mark.skipif(not (X86_AVX2 and "avx512f" in _cpu_flags()), reason="needs an AVX-512 CPU")
-def test_numpy_imported_first_on_avx512_is_said():
-    out = _run("import warnings; warnings.simplefilter('always')\nimport numpy, rnmpc_verify")
+def test_numpy_imported_first_on_avx512_is_said_and_reported_uncapped():
+    """numpy first: the process stays uncapped, says so, reports capped False (read off numpy and
+    OpenBLAS, not off the variables), and sets nothing, so that its children match it."""
+    out = _run(
+        "import warnings, json, os; warnings.simplefilter('always')\n"
+        "import numpy, scipy.linalg, rnmpc_verify\n"
+        "from rnmpc_verify._numerics import CAPPED, numerics\n"
+        "print(json.dumps([CAPPED, numerics()['capped'], os.environ.get('OPENBLAS_CORETYPE')]))"
+    )
     assert "numpy was imported before rnmpc_verify on an AVX-512 CPU" in out.stderr
+    assert json.loads(out.stdout) == [{}, False, None]
+
+
+@needs_x86
+def test_capped_is_read_off_numpy_not_off_the_variables():
+    """With numpy's variable emptied by the user, only OpenBLAS is capped: not capped."""
+    out = _run(
+        "import json, rnmpc_verify, numpy, scipy.linalg\nfrom rnmpc_verify._numerics import numerics\n"
+        "print(json.dumps(numerics()))",
+        {"NPY_DISABLE_CPU_FEATURES": ""},
+    )
+    n = json.loads(out.stdout)
+    if "avx512f" in _cpu_flags():
+        assert n["numpy_above_v3"] and n["capped"] is False
+    else:
+        assert n["numpy_above_v3"] == [] and n["capped"] is True
 
 
 def test_no_cap_where_the_cpu_cannot_run_it(monkeypatch):

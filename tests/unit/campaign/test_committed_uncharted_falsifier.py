@@ -81,3 +81,39 @@ def test_the_best_row_reproduces_its_trajectory(name: str) -> None:
     design, meta, _, best, _, _ = _load(name)
     again = run_row(meta["campaign_id"], int(best["row"]), design.raw, best, meta["reading"])
     assert again["traj_sha256"] == best["traj_sha256"]
+
+
+LADDER = CAMPAIGNS / "uncharted_ladder"
+#: the README's ladder: rung -> (slope [deg], height [m], least clearance - d_min found [m], to 0.1 m)
+RUNGS = {
+    "h20": (5.0, 20.0, 36.5),
+    "h40": (5.0, 40.0, 16.5),
+    "h60": (5.0, 60.0, 16.8),
+    "h80": (5.0, 80.0, 2.5),
+    "s15h60": (15.0, 60.0, 12.6),
+    "s30h60": (30.0, 60.0, 12.2),
+    "s45h60": (45.0, 60.0, 15.0),
+    "s60h60": (60.0, 60.0, 15.6),
+    "s75h60": (75.0, 60.0, 17.2),
+}
+
+
+@pytest.mark.parametrize("rung", sorted(RUNGS))
+def test_each_ladder_rung_is_the_search_the_readme_reports(rung: str) -> None:
+    """The ladder's rungs (their falsify.json and campaign.json): each searched its own design's
+    class, and found the least clearance the README gives, all above d_min."""
+    slope, height, rob = RUNGS[rung]
+    design = load_design(LADDER / f"{rung}.toml")
+    meta = json.loads((LADDER / f"{rung}.campaign.json").read_text("utf-8"))
+    fals = json.loads((LADDER / f"{rung}.falsify.json").read_text("utf-8"))
+    assert meta["design_sha256"] == design_digest(design.raw) and meta["family"] == "uncharted"
+    assert (
+        math.isclose(math.degrees(design.world.unknown.max_slope), slope)
+        and design.world.unknown.max_height == height
+    )
+    assert tuple(fals["bump_class"]) == uncharted_class(design) and fals["uncharted"] == "inside"
+    assert (
+        fals["method"] == "cma" and fals["budget"] == 40 and fals["best_robustness"] == min(fals["history"])
+    )
+    assert round(fals["best_robustness"], 1) == rob > 0.0
+    assert all(0.0 <= h <= height for _, _, h in fals["best_bumps"])

@@ -194,3 +194,103 @@ def test_the_cli_refuses_bumps_with_mounts_before_any_run(short_toml, tmp_path):
         )
         assert rc == 2 and want in err.getvalue() and len(err.getvalue().strip().splitlines()) == 1
         assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "bad", [["a", "b", "c"], [900.0, None, 5.0], [[900.0, 100.0, 5.0]], "abc", [True, 1, 2], 5.0]
+)
+def test_a_damaged_bumps_column_is_a_refusal_naming_it(unknown_design, bad):
+    """Rows come from Parquet files (simulate --from, --resume): a column of the wrong type is a
+    SimulationError naming it (exit 2), not a TypeError (exit 3)."""
+    scn = piecewise_scenario(
+        unknown_design, (0.1,), 60.0, "dva", 0, 0, bumps=((1500.0, 50.0, 12.0),), bump_class=(SLOPE, HEIGHT)
+    )
+    with pytest.raises(SimulationError, match="scn_bumps must be a list of numbers"):
+        Scenario.from_row({**scn.to_row(), "scn_bumps": bad})
+    with pytest.raises(SimulationError, match="scn_heave_values must be a list of numbers"):
+        Scenario.from_row({**scn.to_row(), "scn_heave_values": None})
+
+
+def test_a_row_consolidated_before_the_column_existed_reads_as_the_default(unknown_design):
+    """--resume rewrites an older campaign's rows with today's schema, so a column added since is
+    null there: it reads as the field's default (a seeded draw), as an absent column does."""
+    from rnmpc_verify.campaign.scenario import draw_uncharted
+
+    scn = draw_uncharted(unknown_design, 0, 3, "rnmpc")
+    row = {**scn.to_row(), "scn_bumps": None, "scn_heave_law": None}
+    assert Scenario.from_row(row) == scn
+
+
+def test_workers_whose_floating_point_differs_are_refused():
+    """A worker of an external scheduler that imported numpy first runs uncapped loops: its rows
+    would not re-run here to the same digest, so the campaign refuses it before any run."""
+    from rnmpc_verify._numerics import fingerprint
+    from rnmpc_verify.campaign.runner import check_workers
+
+    class Client:
+        def __init__(self, answer):
+            self.answer = answer
+
+        def run(self, fn):
+            if isinstance(self.answer, Exception):
+                raise self.answer
+            return {"tcp://w1": fn(), "tcp://w2": self.answer}
+
+    check_workers(Client(fingerprint()))  # the same code paths: accepted
+    with pytest.raises(RnmpcError, match="dask worker tcp://w2: numpy's loops and OpenBLAS's kernels"):
+        check_workers(Client((["X86_V4", "AVX512_ICL"], ("SkylakeX",))))
+    with pytest.raises(RnmpcError, match="could not be read"):
+        check_workers(Client(ModuleNotFoundError("rnmpc_verify")))
+
+
+def test_flags_that_would_be_ignored_are_refused(short_toml, tmp_path):
+    for extra, want in (
+        (["--falsify-bumps", "2"], "--falsify-bumps varies bumps of [world.unknown]: it needs --uncharted"),
+        (["--adversarial-heave", "--falsify-method", "random"], "runs CMA-ES searches only"),
+    ):
+        err, out = io.StringIO(), tmp_path / f"f{len(extra)}"
+        rc = main(
+            ["campaign", str(short_toml), "--scenarios", "1", "-o", str(out), *extra],
+            out=io.StringIO(),
+            err=err,
+        )
+        assert rc == 2 and want in err.getvalue() and len(err.getvalue().strip().splitlines()) == 1
+        assert not out.exists()
+
+
+def test_candidates_without_an_answer_are_counted(unknown_design):
+    res = falsify(
+        unknown_design,
+        segments=1,
+        budget=4,
+        method="random",
+        uncharted="inside",
+        bumps=1,
+        map_rows=lambda scns: [{"rob_clearance": float("nan"), "row": 0} for _ in scns],
+    )
+    assert res.unanswered == 4 and res.to_dict()["unanswered"] == 4
+    text = dict(search_space(unknown_design, 2, 0, "outside", 1))["world"]
+    assert "outside the class: 1.5 times its height, flanks at 1.5 times its slope, at most 89 deg" in text
+
+
+@pytest.mark.parametrize("slope", [1e-4, 1e-3, 5.0, 60.0])
+def test_a_shallow_class_stays_inside_after_the_charts_rounding(unknown_design, slope):
+    """The world's seabed is the chart's depths (about 1.2 km) minus the field: at 1e-3 deg their
+    rounding alone is more than 1e-9 of the slope, so the class's margin covers it."""
+    d = unknown_design.replace("world.unknown", {"max_slope_deg": slope, "max_height": HEIGHT})
+    cls, chart = uncharted_class(d), make_world(d)
+    tan = math.tan(math.radians(slope))
+    g = np.random.default_rng(1)
+    for _ in range(10):
+        scn = piecewise_scenario(
+            d, (0.1,), 60.0, "dva", 0, 0, bumps=bumps_from_unit(d, g.uniform(-1, 1, 6)), bump_class=cls
+        )
+        _, world, _ = build(d, scn)
+        b = np.asarray(chart.seabed_z) - np.asarray(world.seabed_z)
+        assert float(np.max(np.abs(np.diff(b) / np.diff(chart.seabed_x)))) <= tan
+
+
+def test_a_class_too_shallow_for_the_grid_is_refused(unknown_design):
+    d = unknown_design.replace("world.unknown", {"max_slope_deg": 1e-11, "max_height": HEIGHT})
+    with pytest.raises(SimulationError, match="too shallow to draw"):
+        uncharted_class(d)
