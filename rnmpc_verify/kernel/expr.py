@@ -346,7 +346,9 @@ def to_sympy(t: tuple) -> Any:
     args = [to_sympy(c) for c in t[1:]]
     try:
         return getattr(sp, head)(*args)  # each head names its sympy class
-    except (ValueError, TypeError) as e:  # e.g. Max over a non-real argument: sympy refuses it
+    # e.g. Max over a non-real argument: sympy refuses it; or atan(tan(n)) for a huge n, whose
+    # relational TypeError sympy's cache wrapper turns into an AttributeError
+    except (ValueError, TypeError, AttributeError) as e:
         raise GrammarError(f"{head}: sympy cannot build it ({str(e)[:80]})") from None
 
 

@@ -326,6 +326,20 @@ def test_expression_trees_nightly() -> None:
     assert sum(counts.values()) >= 5_000
 
 
+def test_atan_of_tan_of_a_huge_integer_is_a_grammar_error_not_an_attribute_error() -> None:
+    """Found by the fuzz (dev profile, CI of 3c2e104): atan(tan(n)) for an integer of 600 digits
+    makes sympy compare n - k*pi with pi/2, whose TypeError sympy's cache wrapper turns into an
+    AttributeError (exit 3); it is the kernel's refusal, and ``recheck`` says so in one line."""
+    from rnmpc_verify.certify.evidence import recheck_document
+    from rnmpc_verify.kernel.expr import GrammarError, parse, to_sympy
+
+    text = f"atan(tan(Integer({16158503035655503650357438 * 10**590 + 5327})))"
+    with pytest.raises(GrammarError, match="atan: sympy cannot build it"):
+        to_sympy(parse(text))
+    with pytest.raises(CertificateError):
+        recheck_document(_one_leaf_certificate(text))
+
+
 def test_a_tree_sympy_cannot_build_is_a_grammar_error_not_a_value_error() -> None:
     """Found by the fuzz (dev profile): Max over (-1)**pi made ``to_sympy`` raise sympy's own
     ValueError ("not comparable"); it is the kernel's refusal, and ``recheck`` says so in one line."""
