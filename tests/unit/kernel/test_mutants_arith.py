@@ -9,6 +9,7 @@ cases says why the mutated forms are wrong.
 from __future__ import annotations
 
 import math
+import sys
 from fractions import Fraction as F
 
 import mpmath
@@ -407,3 +408,208 @@ def test_float_up_rounds_a_ball_just_above_a_float_upward() -> None:
         assert up == math.nextafter(1 / 3, math.inf)
     finally:
         ctx.prec = old
+
+
+# --------------------------------------------------------------------------- the 2026-12-21 re-run
+
+
+def _q(a: arb) -> F:
+    """The exact rational value of an exact arb number (an endpoint)."""
+    man, exp = (int(v) for v in a.man_exp())
+    return F(man) * F(2) ** exp
+
+
+S_X, S_Y = ("S", "x"), ("S", "y")
+
+
+@pytest.mark.parametrize(
+    "box",
+    [(F(1, 7), F(1, 3)), (F(-1, 3), F(-1, 7))],
+    ids=["positive", "negative"],
+)
+def test_an_endpoint_product_of_inexact_ends_contains_every_product(box: tuple[F, F]) -> None:
+    """Mutants of ``_ep_mul``'s ends (the first product's upper end as the low start, its lower
+    end as the high start, a later product's upper end for the low end or its lower end for the
+    high one): x * y over [1/7, 1/3]^2 and [-1/3, -1/7]^2 from balls of 1/3 and 1/7, whose
+    products are inexact balls. The least and the greatest product sit at the first and at the
+    last corner, in either order, and the enclosure must hold both exactly: each mutant ends
+    the interval inside one of them (a false bound a certificate would prove)."""
+    lo, hi = arb_of(box[0]), arb_of(box[1])
+    got = enclose(("Mul", S_X, S_Y), {"x": (lo, hi), "y": (lo, hi)}, "ep")
+    corners = [a * b for a in box for b in box]
+    assert _q(got[0]) <= min(corners)
+    assert _q(got[1]) >= max(corners)
+
+
+def test_sin_and_cos_of_a_wide_box_are_clamped_to_exactly_one() -> None:
+    """``_ep_fn``'s clamp at 2 for 1: the ball sine of [0, 10] is [+/- 1.01], whose ends are past
+    +-1; the endpoint interval is [-1, 1] exactly (the docstring's sin/cos clamped to [-1, 1])."""
+    for fn in ("sin", "cos"):
+        got = enclose((fn, S_X), {"x": (arb(0), arb(10))}, "ep")
+        assert _q(got[0]) == -1 and _q(got[1]) == 1
+
+
+def test_degree_bound_reads_each_node_as_its_docstring_says() -> None:
+    """Mutants of ``degree_bound`` (a variable of degree 2, a constant of degree 1, a sum as a
+    sum or a product as a max, the exponent's degree for the base's, the first child left out,
+    a non-polynomial power or a non-polynomial base given a degree, every tree refused): the
+    bound decides whether a polynomial is expanded at all (MAX_DEGREE), so a bound too low lets a
+    huge expansion start and one too high (or None) refuses a polynomial the certificate needs."""
+    db = arith.degree_bound
+    assert db(("Q", F(3))) == 0
+    assert db(S_X) == 1
+    assert db(("Add", S_X, S_Y)) == 1
+    assert db(("Mul", S_X, S_Y)) == 2
+    assert db(("Add", S_X, ("Mul", S_X, S_Y))) == 2
+    assert db(("Mul", ("Q", F(2)), S_X, S_Y)) == 2
+    assert db(("Pow", S_X, ("Q", F(3)))) == 3
+    assert db(("Pow", ("Add", S_X, ("Mul", S_X, S_Y)), ("Q", F(3)))) == 6
+    assert db(("Pow", S_X, ("Q", F(1, 2)))) is None  # not an integer power
+    assert db(("Pow", S_X, ("Q", F(-1)))) is None  # a reciprocal
+    assert db(("Pow", ("sin", S_X), ("Q", F(2)))) is None  # the base is no polynomial
+    assert db(("Add", S_X, ("sin", S_X))) is None
+
+
+def test_polynomial_expands_up_to_its_degree_limit_exactly() -> None:
+    """``polynomial``'s degree test ``>=`` for ``>``: a degree equal to the limit is allowed
+    (x^64 at MAX_DEGREE 64, x^3 at max_degree 3); one past it is refused."""
+    assert polynomial(("Pow", S_X, ("Q", F(64))), ["x"]) == {(64,): F(1)}
+    assert polynomial(("Pow", S_X, ("Q", F(3))), ["x"], max_degree=3) == {(3,): F(1)}
+    with pytest.raises(NotPolynomial):
+        polynomial(("Pow", S_X, ("Q", F(4))), ["x"], max_degree=3)
+
+
+def test_the_bit_limits_admit_a_value_of_exactly_max_value_bits() -> None:
+    """``exact_value`` and ``polynomial`` at the bit limit (``>=`` for ``>``; the sizes as
+    numerator minus denominator bits; the limit dropped): a point or a coefficient of exactly
+    MAX_VALUE_BITS bits is computed exactly; one bit more is left to arb (exact_value None) or
+    refused (NotPolynomial), before any exact arithmetic of that size starts."""
+    from rnmpc_verify.kernel.expr import MAX_VALUE_BITS as M
+
+    at = F(2 ** (M - 2))  # M - 1 bits of numerator, 1 of denominator
+    assert at.numerator.bit_length() + at.denominator.bit_length() == M
+    assert exact_value(S_X, {"x": at}) == at
+    assert polynomial(("Q", at), ["x"]) == {(0,): at}
+    past = F(1, 2**M)  # 1 + (M + 1) bits: over, though its numerator is small
+    assert exact_value(S_X, {"x": past}) is None
+    with pytest.raises(NotPolynomial):
+        polynomial(("Q", F(2 ** (M - 1))), ["x"])
+
+
+def test_float_up_at_the_ends_of_the_float_range() -> None:
+    """Mutants of ``float_up``'s range tests: 0 is 0.0 (not 1.0); a magnitude past the float range
+    is +inf above and -max below (never the wrong sign, never an OverflowError: the size is the
+    exponent plus the mantissa's bits, so a 53-bit mantissa times 2^1000 is past the range); a
+    magnitude below it is the least subnormal above 0 and -0.0 below (an upper bound must be
+    >= the value: -1.0 is not, and 2.2e-16 is not the least float); the lower bound of a tiny
+    positive value is +0.0, printed "0.0", not a negative zero."""
+    assert float_up(arb(0)) == 0.0
+    big, tiny = arb(2) ** 2000, arb(2) ** -2000
+    assert float_up(big) == math.inf
+    assert float_up(-big) == -sys.float_info.max
+    assert float_up(arb(2**53 - 1) * arb(2) ** 1000) == math.inf
+    assert float_up(tiny) == math.ulp(0.0)
+    neg = float_up(-tiny)
+    assert neg == 0.0 and math.copysign(1.0, neg) == -1.0
+    assert repr(float_down(tiny)) == "0.0"
+    assert float_down(-tiny) == -math.ulp(0.0)
+
+
+def test_poly_mul_limits_at_their_edges(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Mutants of ``poly_mul``'s two limits (a quotient for the product of the sizes, ``>=`` for
+    ``>``, 51 for 50, the messages dropped), with MAX_TERMS set to 200 for the test: 100 x 100
+    term products (exactly 50 MAX_TERMS) are formed, 100 x 101 are refused before any is; a
+    result of exactly MAX_TERMS terms is kept, one of 300 refused; each refusal says which."""
+    from rnmpc_verify.kernel.expr import LimitError
+
+    monkeypatch.setattr(arith, "MAX_TERMS", 200)
+    p = {(i,): F(1) for i in range(100)}
+    assert len(poly_mul(p, p)) == 199
+    with pytest.raises(LimitError, match="a product of polynomials of 100 and 101 terms"):
+        poly_mul(p, {(i,): F(1) for i in range(101)})
+    assert len(poly_mul(p, {(0,): F(1), (101,): F(1)})) == 200
+    with pytest.raises(LimitError, match="a polynomial has more than 200 terms"):
+        poly_mul(p, {(0,): F(1), (100,): F(1), (201,): F(1)})
+
+
+def test_program_compiles_a_tree_once_and_keeps_at_most_its_limit(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Mutants of ``program``'s cache (never read, read under another key, stored as None or
+    under another key, the identity test inverted or on the wrong field, the limit one past
+    _PROGRAMS_MAX): the same tree object gets the same compiled program (a certificate encloses
+    one tree on thousands of leaves); the cache is emptied when it holds _PROGRAMS_MAX."""
+    t = ("Add", S_X, ("Q", F(1)))
+    assert arith.program(t) is arith.program(t)
+    monkeypatch.setattr(arith, "_PROGRAMS", {})
+    monkeypatch.setattr(arith, "_PROGRAMS_MAX", 2)
+    trees = [("Add", S_X, ("Q", F(k))) for k in range(3)]
+    for u in trees[:2]:
+        arith.program(u)
+    assert len(arith._PROGRAMS) == 2
+    arith.program(trees[2])
+    assert len(arith._PROGRAMS) == 1
+
+
+class _Counted(tuple):
+    """A tree node that counts its reads (how often the compiler visits it)."""
+
+    reads = 0
+
+    def __getitem__(self, k):  # type: ignore[no-untyped-def]
+        _Counted.reads += 1
+        return super().__getitem__(k)
+
+
+def test_a_program_has_one_instruction_per_distinct_subtree_and_its_cost() -> None:
+    """Mutants of ``Program.__init__``: the structural index never read (equal subtrees become
+    separate instructions), the identity memo never read or written (a shared subtree is walked
+    again at each use: a chain of 16 doublings is 2^16 walks, not 17 visits), ``cost`` None or
+    counting a leaf as 2. x + x from two equal leaf objects is two instructions, cost 3 (the leaf
+    1, the sum's one fold counted as its 2 children)."""
+    t = ("Add", tuple(["S", "x"]), tuple(["S", "x"]))
+    assert t[1] is not t[2]
+    p = arith.Program(t)
+    assert len(p.ops) == 2
+    assert p.cost == 3
+    assert arith.Program(("Add", S_X, S_Y, ("Q", F(1)))).cost == 1 + 1 + 1 + 3
+    u = _Counted(("S", "x"))
+    for _ in range(16):
+        u = _Counted(("Add", u, u))
+    _Counted.reads = 0
+    q = arith.Program(u)
+    assert len(q.ops) == 17
+    assert _Counted.reads < 200
+
+
+def test_a_program_rounds_its_constants_and_plans_once() -> None:
+    """Mutants of ``_constants`` and ``_plan``'s memos (never read, read under None, stored as
+    None): a program's constants are rounded once per precision and mode, and its plan resolved
+    once per mode, then reused (the docstring's 'Constants are rounded once per precision')."""
+    p = arith.Program(("Add", S_X, ("pi",), ("Q", F(1, 3))))
+    for ep in (False, True):
+        assert p._constants(ep) is p._constants(ep)
+        assert p._plan(ep) is p._plan(ep)
+
+
+def test_a_general_power_uses_both_ends_of_an_inexact_exponent() -> None:
+    """``Program.run``'s constant power in endpoint mode with the exponent's upper end for both:
+    1/3 at 10 bits is an interval of two different ends, and 1000^(1/3) = 10 must lie in the
+    enclosure; from the upper end alone (1/3 + 2^-11 or so) the enclosure misses 10."""
+    old = ctx.prec
+    try:
+        ctx.prec = 10
+        t = ("Pow", S_X, ("Q", F(1, 3)))
+        lo, hi = enclose(t, {"x": (arb(1000), arb(1000))}, "ep")
+        assert _q(lo) <= 10 <= _q(hi)
+    finally:
+        ctx.prec = old
+
+
+def test_a_ball_enclosure_that_is_not_finite_is_undefined() -> None:
+    """``Program.run`` skipping ``_finite`` in ball mode: an infinite ball is > 0 in arb, so x + 1
+    with x = [+/- inf] would 'prove' a sign; every result must be finite or Undefined."""
+    inf = arb("inf")
+    assert inf > 0
+    with pytest.raises(Undefined, match="not finite"):
+        enclose(("Add", S_X, ("Q", F(1))), {"x": inf}, "ball")
