@@ -595,9 +595,9 @@ def test_a_program_rounds_its_constants_and_plans_once() -> None:
 def test_a_general_power_uses_both_ends_of_an_inexact_exponent() -> None:
     """``Program.run``'s constant power in endpoint mode with the exponent's upper end for both:
     the exponent 1/3 + c - c (c = 10^6/3, a constant tree) is 1/3, and its endpoint interval is
-    about [1/3 - w, 1/3 + w] with w near 2e-10 (each c rounded outward, the product widened). 1000^(1/3) = 10 must lie in
-    the enclosure; from the upper end alone it is 10 * 1000^w, about 10 + 1e-8, with a radius of
-    about 5e-14, which misses 10: a false bound."""
+    about [1/3 - w, 1/3 + w] with w near 2e-10 (each c rounded outward, the product widened).
+    1000^(1/3) = 10 must lie in the enclosure; from the upper end alone it is 10 * 1000^w, about
+    10 + 1e-8, with a radius of about 5e-14, which misses 10: a false bound."""
     c = ("Q", F(10**6, 3))
     e = ("Add", ("Q", F(1, 3)), c, ("Mul", ("Q", F(-1)), c))
     lo, hi = enclose(("Pow", S_X, e), {"x": (arb(1000), arb(1000))}, "ep")
