@@ -80,12 +80,16 @@ def float_up(x: arb) -> float:
     if man == 0:
         return 0.0
     size = exp + man.bit_length()  # 2^(size-1) <= |upper| < 2^size
-    if size > _FLOAT_TOP:
-        return math.inf if man > 0 else -sys.float_info.max
+    beyond = math.inf if man > 0 else -sys.float_info.max  # past the float range, on the safe side
+    if size >= _FLOAT_TOP:  # |upper| >= 2^1024
+        return beyond
     if size < _FLOAT_BOTTOM:
         return math.ulp(0.0) if man > 0 else -0.0
     exact = Fraction(man) * (Fraction(2) ** exp)
-    f = float(exact)
+    try:
+        f = float(exact)
+    except OverflowError:  # between the largest float's rounding midpoint and 2^1024
+        return beyond
     return math.nextafter(f, math.inf) if Fraction(f) < exact else f
 
 

@@ -613,3 +613,22 @@ def test_a_ball_enclosure_that_is_not_finite_is_undefined() -> None:
     assert inf > 0
     with pytest.raises(Undefined, match="not finite"):
         enclose(("Add", S_X, ("Q", F(1))), {"x": inf}, "ball")
+
+
+def test_float_up_never_overflows_near_2_to_the_1024() -> None:
+    """An upper end of 2^1024 <= |u| < 2^1025 (size 1025), or between the largest float's rounding
+    midpoint and 2^1024, is past the float range: the safe extreme (+inf above, -max below zero,
+    so float_down gives -inf and +max), never an OverflowError (found by mutant float_up 10)."""
+    import sys
+
+    from flint import arb
+
+    from rnmpc_verify.kernel.arith import float_down, float_up
+
+    big = sys.float_info.max
+    for x in (arb(2) ** 1024, arb(3) * arb(2) ** 1023, arb(2) ** 1025):
+        assert float_up(x) == math.inf and float_down(-x) == -math.inf
+        assert float_up(-x) == -big and float_down(x) == big
+    near = arb(2) ** 1024 - arb(2) ** 969  # above max + ulp/2: float() of it overflows
+    assert float_up(near) == math.inf and float_down(-near) == -math.inf
+    assert float_up(arb(big)) == big and float_up(arb(2) ** 1023) == 2.0**1023
