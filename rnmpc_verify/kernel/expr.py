@@ -344,12 +344,42 @@ def to_sympy(t: tuple) -> Any:
     if head not in ("Pow", *_NARY, *FUNCTIONS):
         raise GrammarError(f"{str(head)[:40]} is not a head of the grammar")
     args = [to_sympy(c) for c in t[1:]]
+    if head in _PERIODIC and not _has_symbol(t[1]) and not _moderate(t[1]):
+        raise LimitError(
+            f"{head}: a constant argument beyond 2^{_PERIODIC_BITS} in magnitude (sympy would reduce it "
+            "modulo pi with as many digits of pi, which never ends for tan(exp(10^300)))"
+        )
     try:
         return getattr(sp, head)(*args)  # each head names its sympy class
     # e.g. Max over a non-real argument: sympy refuses it; or atan(tan(n)) for a huge n, whose
-    # relational TypeError sympy's cache wrapper turns into an AttributeError
-    except (ValueError, TypeError, AttributeError) as e:
+    # relational TypeError sympy's cache wrapper turns into an AttributeError; or mpmath's
+    # recursion for the digits of pi a huge argument asks for
+    except (ValueError, TypeError, AttributeError, RecursionError) as e:
         raise GrammarError(f"{head}: sympy cannot build it ({str(e)[:80]})") from None
+
+
+#: sympy reduces a periodic function's constant argument modulo pi, with digits of pi in
+#: proportion to the argument's size: such an argument is bounded before sympy sees it
+_PERIODIC = ("sin", "cos", "tan")
+_PERIODIC_BITS = 64
+
+
+def _has_symbol(t: tuple) -> bool:
+    return t[0] == "S" or any(isinstance(c, tuple) and _has_symbol(c) for c in t[1:])
+
+
+def _moderate(t: tuple) -> bool:
+    """Whether a constant tree's value is proved finite and below 2^64 in magnitude (the
+    kernel's own ball arithmetic: no sympy, no digits of pi beyond the ball's precision)."""
+    from flint import arb
+
+    from .arith import enclose
+
+    try:
+        v = enclose(t, {}, "ball")
+    except (CertificateError, ValueError, ArithmeticError):  # Undefined (a pole, an overflow) included
+        return False
+    return bool(v.is_finite() and abs(v) < arb(2) ** _PERIODIC_BITS)
 
 
 def basic(x: Any) -> Any:

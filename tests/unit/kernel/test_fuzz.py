@@ -331,13 +331,34 @@ def test_atan_of_tan_of_a_huge_integer_is_a_grammar_error_not_an_attribute_error
     makes sympy compare n - k*pi with pi/2, whose TypeError sympy's cache wrapper turns into an
     AttributeError (exit 3); it is the kernel's refusal, and ``recheck`` says so in one line."""
     from rnmpc_verify.certify.evidence import recheck_document
-    from rnmpc_verify.kernel.expr import GrammarError, parse, to_sympy
+    from rnmpc_verify.kernel.expr import GrammarError, LimitError, parse, to_sympy
 
     text = f"atan(tan(Integer({16158503035655503650357438 * 10**590 + 5327})))"
-    with pytest.raises(GrammarError, match="atan: sympy cannot build it"):
+    # refused at tan now, before sympy sees it (a periodic function of a constant beyond 2^64)
+    with pytest.raises((GrammarError, LimitError)):
         to_sympy(parse(text))
     with pytest.raises(CertificateError):
         recheck_document(_one_leaf_certificate(text))
+
+
+def test_a_periodic_function_of_a_huge_constant_is_refused_before_sympy() -> None:
+    """Found by the nightly expression-tree fuzz: log(tan(exp(10^300))) made sympy reduce the
+    argument modulo pi with 10^300 digits of pi (a hang over 60 s of CPU under pytest, a
+    RecursionError in mpmath elsewhere). A constant argument of sin, cos or tan beyond 2^64 is the
+    kernel's refusal; moderate and symbolic arguments are built as before."""
+    from rnmpc_verify.certify.evidence import recheck_document
+    from rnmpc_verify.kernel.expr import LimitError, parse, to_sympy
+
+    huge = "Integer(1" + "0" * 300 + ")"
+    for text in (f"log(tan(exp({huge})))", f"sin({huge})", "cos(Integer(100000000000000000000))"):
+        with hang_guard(20, cpu=True), pytest.raises(LimitError, match="beyond 2"):
+            to_sympy(parse(text))
+    with hang_guard(20, cpu=True), pytest.raises(CertificateError):
+        recheck_document(_one_leaf_certificate(f"log(tan(exp({huge})))"))
+    assert str(to_sympy(parse("sin(exp(Integer(40)))"))) == "sin(exp(40))"
+    assert (
+        str(to_sympy(parse("tan(Add(Symbol('x', real=True), exp(Integer(1000))))"))) == "tan(x + exp(1000))"
+    )
 
 
 def test_a_tree_sympy_cannot_build_is_a_grammar_error_not_a_value_error() -> None:
