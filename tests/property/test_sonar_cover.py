@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -27,9 +28,14 @@ def test_covering_circle_contains_every_point(points):
     assert c.x in (xa, xe, 0.5 * (xa + xe))
 
 
-@given(world=st.sampled_from(sorted(WORLDS)), x=st.floats(150.0, 9800.0),
-       altitude=st.floats(12.0, 110.0), theta=st.floats(-math.pi / 4, math.pi / 4),
-       split=st.sampled_from([None, 10.0]), max_r=st.sampled_from([None, 40.0]))
+@given(
+    world=st.sampled_from(sorted(WORLDS)),
+    x=st.floats(150.0, 9800.0),
+    altitude=st.floats(12.0, 110.0),
+    theta=st.floats(-math.pi / 4, math.pi / 4),
+    split=st.sampled_from([None, 10.0]),
+    max_r=st.sampled_from([None, 40.0]),
+)
 def test_scan_circles_cover_their_hits_and_hits_lie_on_the_solid(world, x, altitude, theta, split, max_r):
     """Property: in any pose above the seabed, every valid hit lies on the solid's boundary, and
     every run's circle contains all hit points of that run."""
@@ -37,7 +43,7 @@ def test_scan_circles_cover_their_hits_and_hits_lie_on_the_solid(world, x, altit
     z = float(w.seabed_depth(x)) - altitude
     state = np.array([x, z, theta])
     if w.distance(state[:2]) <= 1.0:
-        state[1] -= 60.0                           # above a wreck: lift clear (constructive, no assume)
+        state[1] -= 60.0  # above a wreck: lift clear (constructive, no assume)
     sonar = MultibeamSonar.from_design(DESIGN, SonarOptions(split_distance=split, max_circle_radius=max_r))
     scan = sonar.scan(w, state)
     hits = scan.points[scan.valid]
@@ -49,3 +55,18 @@ def test_scan_circles_cover_their_hits_and_hits_lie_on_the_solid(world, x, altit
         assert b - a >= 2 and np.all(scan.valid[a:b])
         p = scan.points[a:b]
         assert np.all(np.hypot(p[:, 0] - c.x, p[:, 1] - c.z) <= c.radius)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="found 2026-12-21 by the property above (dev profile, CI of 72b28d9), not fixed: on seamounts_world(3) "
+    "at x = 5836 m, 12 m above the seabed, pitch 0, 214 of 512 valid hits lie 0.7 to 3 m inside a wreck "
+    "(World.distance < 0): the beams pass through the wreck to the seabed behind it",
+)
+def test_the_sonar_does_not_see_through_the_wreck_of_seamounts_world_3():
+    w = WORLDS["seamounts"]
+    x = 5836.0
+    state = np.array([x, float(w.seabed_depth(x)) - 12.0, 0.0])
+    scan = MultibeamSonar.from_design(DESIGN, SonarOptions()).scan(w, state)
+    d = np.array([w.distance(p) for p in scan.points[scan.valid]])
+    assert np.all(np.abs(d) < 1e-6)
