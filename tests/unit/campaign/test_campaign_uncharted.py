@@ -109,30 +109,24 @@ def test_a_design_without_a_class_is_refused(short_design, tmp_path):
     assert not (tmp_path / "c").exists()
 
 
-def test_the_cli_refuses_before_any_run(short_toml, tmp_path):
+def test_the_cli_refuses_before_any_run(short_toml, tmp_path, refused_before_any_run):
     for extra, want in (
         ([], "--uncharted: the design has no [world.unknown]"),
         (["--adversarial-heave"], "--uncharted and --adversarial-heave are two families"),
     ):
-        err = io.StringIO()
         out = tmp_path / f"c{len(extra)}"
-        rc = main(
-            [
-                "campaign",
-                str(short_toml),
-                "--uncharted",
-                "inside",
-                "--scenarios",
-                "2",
-                "-o",
-                str(out),
-                *extra,
-            ],
-            out=io.StringIO(),
-            err=err,
-        )
-        assert rc == 2 and want in err.getvalue() and len(err.getvalue().strip().splitlines()) == 1
-        assert not out.exists()
+        args = [
+            "campaign",
+            str(short_toml),
+            "--uncharted",
+            "inside",
+            "--scenarios",
+            "2",
+            "-o",
+            str(out),
+            *extra,
+        ]
+        refused_before_any_run(args, out, want)
 
 
 def test_the_metadata_names_the_family_and_validates(unknown_design):

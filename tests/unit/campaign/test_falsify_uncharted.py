@@ -4,7 +4,6 @@ searched together, every candidate world inside the class (or 1.5 times outside 
 from __future__ import annotations
 
 import dataclasses
-import io
 import json
 import math
 
@@ -14,7 +13,6 @@ import pytest
 from rnmpc_verify.campaign.falsify import bumps_from_unit, falsify, piecewise_scenario, search_space
 from rnmpc_verify.campaign.rows import run_row
 from rnmpc_verify.campaign.scenario import UNCHARTED_MARGIN, Scenario, build, path_depth, uncharted_class
-from rnmpc_verify.cli import main
 from rnmpc_verify.errors import RnmpcError, SimulationError
 from rnmpc_verify.sim import make_world
 from rnmpc_verify.sim.uncharted import bump_field, draw_bumps
@@ -171,29 +169,24 @@ def test_bad_arguments_are_refused(unknown_design, short_design):
     assert "the design's chart raised by 2" in dict(search_space(unknown_design, 2, 0, "inside", 2))["world"]
 
 
-def test_the_cli_refuses_bumps_with_mounts_before_any_run(short_toml, tmp_path):
+def test_the_cli_refuses_bumps_with_mounts_before_any_run(short_toml, tmp_path, refused_before_any_run):
     for extra, want in (
         (["--falsify-mounts", "2"], "--uncharted varies bumps of the class, not seamounts"),
         (["--falsify-bumps", "0"], "--falsify-bumps must be in 1..8"),
     ):
-        err, out = io.StringIO(), tmp_path / f"c{extra[1]}"
-        rc = main(
-            [
-                "campaign",
-                str(short_toml),
-                "--uncharted",
-                "inside",
-                "--scenarios",
-                "1",
-                "-o",
-                str(out),
-                *extra,
-            ],
-            out=io.StringIO(),
-            err=err,
-        )
-        assert rc == 2 and want in err.getvalue() and len(err.getvalue().strip().splitlines()) == 1
-        assert not out.exists()
+        out = tmp_path / f"c{extra[1]}"
+        args = [
+            "campaign",
+            str(short_toml),
+            "--uncharted",
+            "inside",
+            "--scenarios",
+            "1",
+            "-o",
+            str(out),
+            *extra,
+        ]
+        refused_before_any_run(args, out, want)
 
 
 @pytest.mark.parametrize(
@@ -243,19 +236,15 @@ def test_workers_whose_floating_point_differs_are_refused():
         check_workers(Client(ModuleNotFoundError("rnmpc_verify")))
 
 
-def test_flags_that_would_be_ignored_are_refused(short_toml, tmp_path):
+def test_flags_that_would_be_ignored_are_refused(short_toml, tmp_path, refused_before_any_run):
     for extra, want in (
         (["--falsify-bumps", "2"], "--falsify-bumps varies bumps of [world.unknown]: it needs --uncharted"),
         (["--adversarial-heave", "--falsify-method", "random"], "runs CMA-ES searches only"),
     ):
-        err, out = io.StringIO(), tmp_path / f"f{len(extra)}"
-        rc = main(
-            ["campaign", str(short_toml), "--scenarios", "1", "-o", str(out), *extra],
-            out=io.StringIO(),
-            err=err,
+        out = tmp_path / f"f{len(extra)}"
+        refused_before_any_run(
+            ["campaign", str(short_toml), "--scenarios", "1", "-o", str(out), *extra], out, want
         )
-        assert rc == 2 and want in err.getvalue() and len(err.getvalue().strip().splitlines()) == 1
-        assert not out.exists()
 
 
 def test_candidates_without_an_answer_are_counted(unknown_design):
