@@ -39,6 +39,7 @@ from .geometry import (
     _box_distance,
     _fan_segments,
     _inside_polygon,
+    _inside_polygons,
     _march_seabed,
     _point_distance_pre,
     _ray_discs,
@@ -259,17 +260,29 @@ class World:
         return i0, i1
 
     # ------------------------------------------------------------------ ray casting
+    def _starts_in_solid(self, ox: float, oz: float) -> bool:
+        """Whether a ray from (ox, oz) starts in solid: below the seabed, or inside a wreck.
+
+        Such a ray's range is 0. Inside a wreck the ray would otherwise leave through the wreck's
+        edges only after crossing the seabed under its sunk keel, a point inside the solid."""
+        if oz >= float(self.seabed_depth(ox)):
+            return True
+        for poly, _, (x0, x1, z0, z1) in self._cache["poly_edges"]:
+            if x0 <= ox <= x1 and z0 <= oz <= z1 and _inside_polygon(poly, ox, oz):
+                return True
+        return False
+
     def ray_cast(self, origin: np.ndarray, directions: np.ndarray, max_range: float) -> np.ndarray:
         """Distance along each unit direction (n, 2) from ``origin`` to the first solid hit.
 
         Returns ``inf`` where nothing is hit within ``max_range``. A ray starting inside solid
-        returns 0 for discs and the seabed. Vectorised over beams and candidate segments.
+        (the seabed, a wreck or a disc) returns 0. Vectorised over beams and candidate segments.
         """
         o = np.asarray(origin, float)
         d = np.asarray(directions, float).reshape(-1, 2)
         best = np.full(d.shape[0], np.inf)
         ox, oz = float(o[0]), float(o[1])
-        if oz >= float(self.seabed_depth(ox)):
+        if self._starts_in_solid(ox, oz):
             best[:] = 0.0
             return best
         # only segments within the rays' x extent can be hit
@@ -307,7 +320,7 @@ class World:
         o = np.asarray(origin, float)
         ox, oz = float(o[0]), float(o[1])
         best = np.full(count, np.inf)
-        if oz >= float(self.seabed_depth(ox)):
+        if self._starts_in_solid(ox, oz):
             best[:] = 0.0
             return best
         i0, i1 = self._seabed_slice(ox - max_range, ox + max_range)
@@ -347,6 +360,10 @@ class World:
         first = np.asarray(first_angles, float).reshape(-1)
         m = org.shape[0]
         solid = org[:, 1] >= np.interp(org[:, 0], self.seabed_x, self.seabed_z)
+        for poly, _, (x0, x1, z0, z1) in self._cache["poly_edges"]:
+            near = ~solid & (org[:, 0] >= x0) & (org[:, 0] <= x1) & (org[:, 1] >= z0) & (org[:, 1] <= z1)
+            if np.any(near):
+                solid[near] = _inside_polygons(poly, org[near])
         if not self.discs:  # the whole cast compiled (geometry.kernels), the same numbers
             return kernels().fan_casts(
                 org[:, 0].copy(),
@@ -456,6 +473,10 @@ class World:
         dx = np.array([math.sin(float(v)) for v in S[:, 2]])
         dz = np.array([math.cos(float(v)) for v in S[:, 2]])
         easy = (dz > 0) & (oz < np.interp(ox, self.seabed_x, self.seabed_z))
+        for poly, _, (x0, x1, z0, z1) in self._cache["poly_edges"]:
+            near = easy & (ox >= x0) & (ox <= x1) & (oz >= z0) & (oz <= z1)
+            if np.any(near):  # starts inside a wreck: the per-ray code's 0
+                easy[near] = ~_inside_polygons(poly, S[near, :2])
         if not self.discs and np.all(easy):  # compiled (geometry.kernels), the same numbers
             xe = ox + max_range * dx
             i0, i1 = self._seabed_slice(
@@ -519,7 +540,7 @@ class World:
         (after also testing the next segment, which shares the hit's end point). A polygon is
         tested only if its box is nearer than that hit (the box distance bounds its hits from below).
         """
-        if not (dz > 0) or oz >= float(self.seabed_depth(ox)):
+        if not (dz > 0) or self._starts_in_solid(ox, oz):
             return float(self.ray_cast(np.array([ox, oz]), np.array([[dx, dz]]), max_range)[0])
         best = _march_seabed(self._cache["bed_list"], self._cache["dx"], ox, oz, dx, dz, max_range)
         return self._ray_solids(ox, oz, dx, dz, max_range, best)

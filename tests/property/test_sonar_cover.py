@@ -3,7 +3,6 @@
 import math
 
 import numpy as np
-import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -47,7 +46,9 @@ def test_scan_circles_cover_their_hits_and_hits_lie_on_the_solid(world, x, altit
     sonar = MultibeamSonar.from_design(DESIGN, SonarOptions(split_distance=split, max_circle_radius=max_r))
     scan = sonar.scan(w, state)
     hits = scan.points[scan.valid]
-    if hits.size:
+    if w.distance(sonar.head(state)) < 0:  # the head (l_B ahead) is in solid: every range is 0
+        assert np.all(scan.ranges == 0.0)
+    elif hits.size:
         d = np.array([w.distance(p) for p in hits[:: max(1, len(hits) // 25)]])
         assert np.all(np.abs(d) < 1e-6)
     assert np.all(scan.ranges <= DESIGN.sonar.range)
@@ -57,16 +58,27 @@ def test_scan_circles_cover_their_hits_and_hits_lie_on_the_solid(world, x, altit
         assert np.all(np.hypot(p[:, 0] - c.x, p[:, 1] - c.z) <= c.radius)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="found 2026-12-21 by the property above (dev profile, CI of 72b28d9), not fixed: on seamounts_world(3) "
-    "at x = 5836 m, 12 m above the seabed, pitch 0, 214 of 512 valid hits lie 0.7 to 3 m inside a wreck "
-    "(World.distance < 0): the beams pass through the wreck to the seabed behind it",
-)
-def test_the_sonar_does_not_see_through_the_wreck_of_seamounts_world_3():
+def test_a_head_inside_a_wreck_reads_zero_and_never_the_seabed_through_it():
+    """Regression (seamounts_world(3), x = 5836 m, 12 m up, pitch 0): the vehicle's centre is
+    4.5 m clear of a wreck but the sonar head, l_B ahead, is 0.7 m inside it. The beams used to
+    leave through the wreck's sunk keel and report the seabed under it, 214 of 512 hits up to 3 m
+    inside the solid. A ray that starts in solid reads 0, as below the seabed; every cast path
+    (one fan, batched fans, rays, altimeters) agrees."""
     w = WORLDS["seamounts"]
     x = 5836.0
     state = np.array([x, float(w.seabed_depth(x)) - 12.0, 0.0])
-    scan = MultibeamSonar.from_design(DESIGN, SonarOptions()).scan(w, state)
+    sonar = MultibeamSonar.from_design(DESIGN, SonarOptions())
+    head = sonar.head(state)
+    assert w.distance(state[:2]) > 4.0 and w.distance(head) < -0.5
+    assert np.all(sonar.scan(w, state).ranges == 0.0)
+    lifted = state + [0.0, -30.0, 0.0]
+    both = sonar.scans(w, np.array([state, lifted]), [0.0, 0.0])
+    assert np.all(both[0].ranges == 0.0)
+    np.testing.assert_array_equal(both[1].ranges, sonar.scan(w, lifted).ranges)
+    assert np.all(w.ray_cast(head, np.array([[0.0, 1.0], [1.0, 0.0]]), 100.0) == 0.0)
+    assert w.altimeter(np.array([*head, 0.0])) == 0.0
+    np.testing.assert_array_equal(w.altimeters(np.array([[*head, 0.0], [*head, 0.3]])), [0.0, 0.0])
+    # outside the wreck every valid hit lies on the solid's boundary
+    scan = sonar.scan(w, lifted)
     d = np.array([w.distance(p) for p in scan.points[scan.valid]])
-    assert np.all(np.abs(d) < 1e-6)
+    assert d.size and np.all(np.abs(d) < 1e-6)
