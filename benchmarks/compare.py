@@ -14,6 +14,11 @@ Workloads (``--workloads``, comma separated):
 * ``campaign-row``: ``--rows`` campaign rows (``run_row``, the preset, seed 0, rnmpc) after one
   warm-up row, CPU per row;
 * ``check``: ``rnmpc-verify check`` on the preset, the whole process;
+* ``check-repaired``: ``rnmpc-verify check`` on the repaired preset with ``--format json``, the
+  whole process; the note is the digest of its document without ``elapsed_s`` (the same digest
+  on both trees: the same answers);
+* ``recheck-repaired``: ``rnmpc-verify recheck`` of the committed check document of the repaired
+  preset (``reports/tase2024_repaired/evidence.json``), the whole process;
 * ``check-designs``: ``check``'s work in-process (run_checklist with fixes, then the JSON) on the
   first ``--designs`` designs of ``rnmpc_verify.testing.any_design`` from seed 0 (bench_check's
   generator), CPU per design.
@@ -24,6 +29,7 @@ Usage: python benchmarks/compare.py OLD_COMMIT [--workloads sim-rnmpc,sim-dva] [
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import resource
@@ -97,6 +103,11 @@ def workloads(rows: int, designs: int) -> dict[str, tuple[str, list[str] | str]]
         "sim-dva": ("py", _SIM.format(name="dva")),
         "campaign-row": ("py", _ROWS.format(rows=rows)),
         "check": ("cmd", ["-m", "rnmpc_verify.cli", "check"]),
+        "check-repaired": (
+            "cmd",
+            ["-m", "rnmpc_verify.cli", "check", "rnmpc_verify/presets/tase2024_repaired.toml", "--format", "json"],
+        ),
+        "recheck-repaired": ("cmd", ["-m", "rnmpc_verify.cli", "recheck", "reports/tase2024_repaired/evidence.json"]),
         "check-designs": ("py", _DESIGNS.format(designs=designs)),
     }
 
@@ -111,6 +122,21 @@ def export(commit: str, into: Path) -> Path:
     return into
 
 
+def _digest(text: str) -> str:
+    """sha256 (12 hex digits) of a JSON document without its ``elapsed_s`` fields (run times)."""
+
+    def strip(o: object) -> object:
+        if isinstance(o, dict):
+            return {k: strip(v) for k, v in o.items() if k != "elapsed_s"}
+        return [strip(v) for v in o] if isinstance(o, list) else o
+
+    try:
+        doc = json.loads(text)
+    except ValueError:
+        return "not JSON"
+    return hashlib.sha256(json.dumps(strip(doc), sort_keys=True).encode()).hexdigest()[:12]
+
+
 def measure(tree: Path, kind: str, what: list[str] | str) -> dict:
     """One fresh interpreter on ``tree``: the timed part's CPU and wall, the whole process's CPU."""
     env = {**os.environ, "PYTHONPATH": str(tree)}
@@ -123,8 +149,10 @@ def measure(tree: Path, kind: str, what: list[str] | str) -> dict:
     proc_cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
     if kind == "cmd":
         ok = proc.returncode in (0, 1)  # check: 1 is a verdict, not a failure
-        return {"ok": ok, "cpu": proc_cpu, "wall": wall, "proc_cpu": proc_cpu,
-                "note": f"exit {proc.returncode}" if ok else proc.stderr.strip()[-200:]}
+        note = f"exit {proc.returncode}" if ok else proc.stderr.strip()[-200:]
+        if ok and "--format" in what:
+            note += f", document {_digest(proc.stdout)}"
+        return {"ok": ok, "cpu": proc_cpu, "wall": wall, "proc_cpu": proc_cpu, "note": note}
     try:
         out = json.loads(proc.stdout.strip().splitlines()[-1])
     except (IndexError, ValueError):

@@ -54,6 +54,9 @@ from .homogeneity import find_homogeneity, verify_homogeneity
 from .problem import CERTIFIED, PAIR_AGREES, REFUTED, UNDECIDED, Decision, ForallProblem, Status
 from .work import BOXES_PER_SECOND, Wall, boxes
 
+#: cell ends an engine keeps (a bound on its memory; past it the table starts afresh)
+_POINTS_KEPT = 1 << 18
+
 __all__ = [
     "tighten",
     "TIGHTEN_TO",
@@ -180,16 +183,30 @@ class IntervalEngine:
         self.degenerate = [sp.sympify(a) == sp.sympify(b) for a, b in problem.box]
         # the fallbacks (endpoint intervals, monotonicity) are the kernel's own leaf checks:
         # every subexpression proved defined and continuous on the cell, or no leaf
+        from ..kernel.certs import _Cells
         from ..kernel.claims import Claim, tree_of
 
         self.claim = Claim.of(problem)
         self.root = [(tree_of(a), tree_of(b)) for a, b in problem.box]
+        self.cells = _Cells(self.root)
+        # (precision, coordinate, t) -> box_point: a cell shares its ends with its neighbours
+        # and parent, and the same arb operations give the same ball
+        self._points: dict[tuple[int, int, int, int], arb] = {}
+
+    def _point(self, d: int, t: Fraction) -> arb:
+        key = (ctx.prec, d, t.numerator, t.denominator)  # a Fraction's own hash costs more
+        got = self._points.get(key)
+        if got is None:
+            if len(self._points) > _POINTS_KEPT:
+                self._points.clear()
+            got = self._points[key] = box_point(self.lo[d], self.hi[d], t)
+        return got
 
     def enclose(self, tbox: Sequence[tuple[Fraction, Fraction]]) -> list[arb]:
         out = []
-        for (t0, t1), lo, hi in zip(tbox, self.lo, self.hi, strict=False):
-            a = box_point(lo, hi, t0)
-            out.append(a if t0 == t1 else a.union(box_point(lo, hi, t1)))
+        for d, (t0, t1) in enumerate(tbox):
+            a = self._point(d, t0)
+            out.append(a if t0 == t1 else a.union(self._point(d, t1)))
         return out
 
     def evaluate(self, tbox: Sequence[tuple[Fraction, Fraction]]) -> tuple[arb, list[arb]]:
@@ -202,9 +219,9 @@ class IntervalEngine:
         from ..kernel.certs import settle_leaf
 
         for j in range(len(self.problem.constraints)):
-            if settle_leaf(self.claim, self.root, list(tbox), f"C{j}", (EP_PREC,)) is not None:
+            if settle_leaf(self.claim, self.root, list(tbox), f"C{j}", (EP_PREC,), self.cells) is not None:
                 return f"C{j}", -float("inf")
-        b = settle_leaf(self.claim, self.root, list(tbox), "O", (EP_PREC,))
+        b = settle_leaf(self.claim, self.root, list(tbox), "O", (EP_PREC,), self.cells)
         return None if b is None else ("O", b)
 
     @staticmethod
@@ -224,7 +241,7 @@ class IntervalEngine:
         each used partial of certain sign), or None."""
         from ..kernel.certs import settle_leaf
 
-        return settle_leaf(self.claim, self.root, list(tbox), "m", (EP_PREC,))
+        return settle_leaf(self.claim, self.root, list(tbox), "m", (EP_PREC,), self.cells)
 
 
 class _Gate:
@@ -247,10 +264,12 @@ class _Gate:
 
 
 def _volume(tbox: Sequence[tuple[Fraction, Fraction]], free: Sequence[int]) -> float:
+    # the ends are dyadic, at most MAX_DEPTH bits: each float and the difference are exact,
+    # so this is float(b - a) without the Fraction arithmetic
     v = 1.0
     for d in free:
         a, b = tbox[d]
-        v *= float(b - a)
+        v *= float(b) - float(a)
     return v
 
 

@@ -220,12 +220,19 @@ def _complete(steps_of: dict[str, list[tuple[int, int]]]) -> str | None:
     return None
 
 
+#: cell ends a :class:`_Cells` keeps (a bound on its memory; past it the table starts afresh)
+_POINTS_KEPT = 1 << 18
+
+
 class _Cells:
     """Cells of one region in absolute coordinates, enclosed at a given precision."""
 
     def __init__(self, root: Sequence[tuple[tuple, tuple]]) -> None:
         self.root = root
         self._ends: dict[int, list[tuple[arb, arb]]] = {}  # precision -> the root's ends
+        # (precision, coordinate, t) -> lo + t (hi - lo): neighbouring cells share their ends, and
+        # the same arb operations give the same ball, so a repeat is looked up, not recomputed
+        self._points: dict[tuple[int, int, int, int], arb] = {}
 
     def ends(self) -> list[tuple[arb, arb]]:
         """The root box's ends enclosed at the current precision (once per precision)."""
@@ -234,11 +241,25 @@ class _Cells:
             got = self._ends[ctx.prec] = [(const_enclosure(a), const_enclosure(b)) for a, b in self.root]
         return got
 
+    def point(self, i: int, t: Fraction) -> arb:
+        """lo_i + t (hi_i - lo_i) at the current precision (the root's ends at t = 0 and 1)."""
+        lo, hi = self.ends()[i]
+        if t == 0:
+            return lo
+        if t == 1:
+            return hi
+        key = (ctx.prec, i, t.numerator, t.denominator)  # a Fraction's own hash costs more
+        got = self._points.get(key)
+        if got is None:
+            if len(self._points) > _POINTS_KEPT:
+                self._points.clear()
+            got = self._points[key] = lo + arb_of(t) * (hi - lo)
+        return got
+
     def env(self, names: Sequence[str], tbox: Sequence[tuple[Fraction, Fraction]], mode: str) -> dict:
         out = {}
-        for n, (lo, hi), (t0, t1) in zip(names, self.ends(), tbox, strict=False):
-            a = lo if t0 == 0 else hi if t0 == 1 else lo + arb_of(t0) * (hi - lo)
-            b = lo if t1 == 0 else hi if t1 == 1 else lo + arb_of(t1) * (hi - lo)
+        for i, (n, (t0, t1)) in enumerate(zip(names, tbox, strict=False)):
+            a, b = self.point(i, t0), self.point(i, t1)
             out[n] = (a.lower(), b.upper()) if mode == "ep" else a.union(b)
         return out
 
@@ -325,11 +346,19 @@ def _settle(
 
 
 def settle_leaf(
-    claim: Any, root: Sequence[tuple[tuple, tuple]], tbox: list, why: str, precs: Sequence[int]
+    claim: Any,
+    root: Sequence[tuple[tuple, tuple]],
+    tbox: list,
+    why: str,
+    precs: Sequence[int],
+    cells: _Cells | None = None,
 ) -> float | None:
     """The proved bound of one leaf (see :func:`_settle`); the engine settles its fallback
-    leaves with this, so what it certifies is what the kernel re-checks."""
-    return _settle(claim, _Cells(root), tbox, why, claim.gradients() if why == "m" else None, precs)
+    leaves with this, so what it certifies is what the kernel re-checks. ``cells``: the
+    engine's own :class:`_Cells` of ``root`` (kept across its leaves), else a new one."""
+    if cells is None:
+        cells = _Cells(root)
+    return _settle(claim, cells, tbox, why, claim.gradients() if why == "m" else None, precs)
 
 
 def _monotone(claim: Any, cells: _Cells, tbox: list, grads: list) -> float | None:

@@ -398,6 +398,6 @@ def basic(x: Any) -> Any:
 
 def tree_of(e: Any, field_name: str = "expression") -> tuple:
     """The kernel tree of a sympy expression (through its srepr text and the grammar)."""
-    import sympy as sp
+    from .printing import srepr  # sympy's srepr text, each shared subexpression printed once
 
-    return parse(sp.srepr(basic(e)), field_name)
+    return parse(srepr(basic(e)), field_name)

@@ -223,3 +223,41 @@ def test_work_counts_the_compiled_operations() -> None:
     assert 10 * work_size(t) < tree_size(t)
     flat = tree_of(x + 2 * y + sp.sin(x * y))  # no repeated subtree: at most twice its nodes
     assert work_size(flat) <= 2 * tree_size(flat)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_the_compiled_function_is_the_interpreter(seed: int) -> None:
+    """``Program.run`` (one straight-line function per mode) gives ``Program.interpret``'s ball,
+    the same Undefined, at each precision in turn, whichever precision compiled it first."""
+    rng = random.Random(1000 + seed)
+    t = tree_of(_random_expr(rng, 6, []))
+    prog = Program(t)
+    old = ctx.prec
+    try:
+        for prec in (128, 53, 256):
+            ctx.prec = prec
+            for box in _boxes(rng):
+                for mode in ("ball", "ep"):
+                    env = _env(box, mode)
+                    got: list[Any] = []
+                    for f in (prog.run, prog.interpret):
+                        try:
+                            got.append(_key(f(env, mode)))
+                        except Undefined as exc:
+                            got.append(("Undefined", str(exc)))
+                    assert got[0] == got[1], (t, box, mode, prec)
+    finally:
+        ctx.prec = old
+
+
+def test_the_compiled_function_holds_indices_only() -> None:
+    """No text of the tree reaches the compiler: a variable's name, however odd, is looked up,
+    and a missing one is the interpreter's error; a fold of 400 terms stays flat."""
+    odd = "x'); import os; ('"
+    t = ("Add", ("S", odd), ("Mul", *[("S", "y")] * 400), ("Q", F(1, 3)))
+    prog = Program(t)
+    env = {odd: arb(1), "y": arb(F(1, 2).numerator) / 2}
+    assert _key(prog.run(env)) == _key(prog.interpret(env))
+    assert "import" not in repr(prog._compiled(False).__code__.co_consts)
+    with pytest.raises(arith.CertificateError, match="which is not a problem variable"):
+        prog.run({"y": arb(1)})
