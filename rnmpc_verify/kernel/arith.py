@@ -244,7 +244,7 @@ class Program:
     proved defined raises :class:`Undefined` as the walk would (every node of the tree is an
     instruction). Constants are rounded once per precision."""
 
-    __slots__ = ("ops", "consts", "cost", "_cval", "_plans", "_fns")
+    __slots__ = ("ops", "consts", "cost", "_cval", "_plans")
 
     def __init__(self, t: tuple) -> None:
         # ops[i] = (head, child indices, payload); children precede their parents
@@ -252,7 +252,6 @@ class Program:
         self.consts: list[tuple[int, tuple]] = []  # (instruction, constant leaf)
         self._cval: dict[tuple[int, bool], list[tuple[int, Any]]] = {}
         self._plans: dict[bool, list[tuple[int, int, tuple[int, ...], Any]]] = {}
-        self._fns: dict[tuple[int, bool], tuple[Any, list[Any]]] = {}  # (precision, ep) -> f, C
         index: dict[Any, int] = {}
         seen: dict[int, int] = {}  # id(subtree) -> instruction (shared objects, the fast path)
 
@@ -321,26 +320,19 @@ class Program:
         return got
 
     def run(self, env: Mapping[str, Any], mode: str = "ball") -> Any:
-        """The enclosure of the tree over ``env`` (see :func:`enclose`): :meth:`interpret`'s
-        value, by the straight-line function :meth:`_compiled` writes for the mode."""
-        ep = mode == "ep"
-        got = self._fns.get((ctx.prec, ep))
-        if got is None:
-            same = next((f for (_, e), (f, _) in self._fns.items() if e == ep), None)  # any precision
-            got = (same or self._compiled(ep), [v for _, v in self._constants(ep)])
-            self._fns[(ctx.prec, ep)] = got
-        return got[0](env, got[1])
-
-    def interpret(self, env: Mapping[str, Any], mode: str = "ball") -> Any:
-        """The enclosure of the tree over ``env``, instruction by instruction (the reference
-        :meth:`run`'s compiled function must equal, ball for ball: a test holds them together)."""
+        """The enclosure of the tree over ``env`` (see :func:`enclose`)."""
         ep = mode == "ep"
         vals: list[Any] = [None] * len(self.ops)
         for i, v in self._constants(ep):
             vals[i] = v
         for i, kind, kids, op in self._plan(ep):
             if kind == 0:
-                vals[i] = _variable(env, op)
+                try:
+                    vals[i] = env[op]
+                except KeyError:
+                    raise CertificateError(
+                        f"expression uses {op!r}, which is not a problem variable"
+                    ) from None
                 continue
             if kind == 1:
                 out = vals[kids[0]]
@@ -348,77 +340,18 @@ class Program:
                     out = op(out, vals[k])
             elif kind == 2:
                 out = _ep_pow(vals[kids[0]], op) if ep else _b_pow(vals[kids[0]], op)
-            elif kind == 3:
-                out = _general_pow(vals[kids[0]], vals[kids[1]], ep)
+            elif kind == 3:  # constant exponent: x^y = exp(y log x), x > 0
+                x, y = vals[kids[0]], vals[kids[1]]
+                base = x[0].union(x[1]) if ep else x
+                yb = y[0].union(y[1]) if ep else y
+                if not base > 0:
+                    raise Undefined("a power's base is not proved > 0 on the box")
+                b = (yb * base.log()).exp()
+                out = _ep(b, b) if ep else b
             else:
                 out = _ep_fn(op, vals[kids[0]]) if ep else _b_fn(op, vals[kids[0]])
             vals[i] = out if ep else _finite(out)
         return vals[-1]
-
-    def _compiled(self, ep: bool) -> Any:
-        """:meth:`interpret` for one mode as one Python function ``f(env, C)``, C the constants in
-        :meth:`_constants`' order: the same operations in the same order, without the dispatch.
-
-        Why: the dispatch loop was most of a leaf's cost. The source holds nothing of the tree
-        but integer indices: every payload (a variable's name, an exponent, a function's name,
-        a fold) is an element of the list P bound to the function, so no text of a document
-        reaches the compiler."""
-        lines = ["def _f(env, C):"]
-        payload: list[Any] = []
-
-        def ref(x: Any) -> str:
-            payload.append(x)
-            return f"P[{len(payload) - 1}]"
-
-        for k, (i, _) in enumerate(self._constants(ep)):
-            lines.append(f"    v{i} = C[{k}]")
-        pw, fn = ("_ep_pow", "_ep_fn") if ep else ("_b_pow", "_b_fn")
-        for i, kind, kids, op in self._plan(ep):
-            if kind == 0:
-                lines.append(f"    v{i} = _variable(env, {ref(op)})")
-                continue
-            if kind == 1:
-                f = ref(op)
-                lines.append(f"    o = v{kids[0]}")
-                lines += [f"    o = {f}(o, v{k})" for k in kids[1:]]
-                out = "o"
-            elif kind == 2:
-                out = f"{pw}(v{kids[0]}, {ref(op)})"
-            elif kind == 3:
-                out = f"_general_pow(v{kids[0]}, v{kids[1]}, {ep})"
-            else:
-                out = f"{fn}({ref(op)}, v{kids[0]})"
-            lines.append(f"    v{i} = {out}" if ep else f"    v{i} = _finite({out})")
-        lines.append(f"    return v{len(self.ops) - 1}")
-        scope: dict[str, Any] = {
-            "P": payload,
-            "_variable": _variable,
-            "_finite": _finite,
-            "_b_pow": _b_pow,
-            "_ep_pow": _ep_pow,
-            "_b_fn": _b_fn,
-            "_ep_fn": _ep_fn,
-            "_general_pow": _general_pow,
-        }
-        exec(compile("\n".join(lines) + "\n", "<kernel-program>", "exec"), scope)  # noqa: S102 - indices only
-        return scope["_f"]
-
-
-def _variable(env: Mapping[str, Any], name: str) -> Any:
-    try:
-        return env[name]
-    except KeyError:
-        raise CertificateError(f"expression uses {name!r}, which is not a problem variable") from None
-
-
-def _general_pow(x: Any, y: Any, ep: bool) -> Any:
-    """x^y for an exponent other than an integer or half an integer: exp(y log x), x proved > 0."""
-    base = x[0].union(x[1]) if ep else x
-    yb = y[0].union(y[1]) if ep else y
-    if not base > 0:
-        raise Undefined("a power's base is not proved > 0 on the box")
-    b = (yb * base.log()).exp()
-    return _ep(b, b) if ep else b
 
 
 #: compiled programs of the trees enclosed lately, by identity (a tree is a value: the same

@@ -173,7 +173,21 @@ def homogeneous_ok(
 # --------------------------------------------------------------------------- leaves
 
 
+#: the one-letter steps: "a" + 2 d + side is (d, side) for d < 13
+_LETTER_STEP = {chr(97 + k): (k // 2, k % 2) for k in range(26)}
+
+
 def _parse_path(path: str, n: int, where: str) -> list[tuple[int, int]]:
+    try:  # a path of letters only (most are): each letter its step
+        out = [_LETTER_STEP[ch] for ch in path]
+    except KeyError:  # a bracketed step, or a bad character: step by step, naming it
+        out = _parse_steps(path, where)
+    if any(d >= n for d, _ in out):
+        raise CertificateError(f"{where}: a leaf path splits a coordinate the claim has not")
+    return out
+
+
+def _parse_steps(path: str, where: str) -> list[tuple[int, int]]:
     out: list[tuple[int, int]] = []
     i = 0
     while i < len(path):
@@ -192,21 +206,34 @@ def _parse_path(path: str, n: int, where: str) -> list[tuple[int, int]]:
                 raise CertificateError(f"{where}: bad character {ch!r} in a leaf path")
             out.append((k // 2, k % 2))
             i += 1
-    if any(d >= n for d, _ in out):
-        raise CertificateError(f"{where}: a leaf path splits a coordinate the claim has not")
     return out
+
+
+def _node_text(steps: Sequence[tuple[int, int]]) -> str:
+    """A node (a sequence of steps) as a string, one character per step, one-to-one: its
+    prefixes are its ancestors (why: slicing a string is far cheaper than a tuple per prefix)."""
+    return "".join(chr(_STEP0 + 2 * d + s) for d, s in steps)
+
+
+def _node_steps(text: str) -> tuple[tuple[int, int], ...]:
+    return tuple(divmod(ord(c) - _STEP0, 2) for c in text)
+
+
+#: the first character of :func:`_node_text` (a path's d < 1000 keeps every step below the surrogates)
+_STEP0 = 0x100
 
 
 def _complete(steps_of: dict[str, list[tuple[int, int]]]) -> str | None:
     """None when the leaves are exactly the leaves of one bisection tree from the root."""
-    split: dict[tuple, int] = {}
-    for steps in steps_of.values():
+    split: dict[str, int] = {}
+    texts = [_node_text(steps) for steps in steps_of.values()]
+    for steps, text in zip(steps_of.values(), texts, strict=True):
         for k, (d, _) in enumerate(steps):
-            node = tuple(steps[:k])
+            node = text[:k]
             if split.setdefault(node, d) != d:
-                return f"node {node} is split along two coordinates"
-    leaves = {tuple(s) for s in steps_of.values()}
-    stack: list[tuple] = [()]
+                return f"node {_node_steps(node)} is split along two coordinates"
+    leaves = set(texts)
+    stack: list[str] = [""]
     while stack:
         node = stack.pop()
         if node in leaves:
@@ -216,7 +243,7 @@ def _complete(steps_of: dict[str, list[tuple[int, int]]]) -> str | None:
         if node not in split:
             return f"the tree has a gap below {len(node)} steps"
         d = split[node]
-        stack.extend((node + ((d, 0),), node + ((d, 1),)))
+        stack.extend((node + chr(_STEP0 + 2 * d), node + chr(_STEP0 + 2 * d + 1)))
     return None
 
 
