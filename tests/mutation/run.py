@@ -16,6 +16,7 @@ wrong, or record why it is equivalent.
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import json
 import math
 import os
@@ -95,12 +96,13 @@ def run_group(
     minutes: float | None,
     rescore: bool = False,
     sample: tuple[int, int] | None = None,
+    only: list[str] | None = None,
 ) -> dict:
     dest = work / name
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # the copy, not the tree
     exe = Path(sys.executable).with_name("mutmut")
     if not rescore:
-        _mutate(dest, spec, env, exe, children, minutes, sample)
+        _mutate(dest, spec, env, exe, children, minutes, sample, only)
     return _score(name, spec, dest, env, exe)
 
 
@@ -139,17 +141,22 @@ def _mutate(
     children: int,
     minutes: float | None,
     sample: tuple[int, int] | None = None,
+    only: list[str] | None = None,
 ) -> None:
     shutil.rmtree(dest, ignore_errors=True)
     dest.mkdir(parents=True)
     _copy_tree(dest)
     _narrow(dest / "pyproject.toml", spec["mutate"], spec["tests"])
-    if sample is None:
+    if sample is None and only is None:
         _mutmut(dest, env, exe, ["--max-children", str(children)], "mutmut.log", minutes)
         return
     _mutmut(dest, env, exe, ["--max-children", str(children), NO_MUTANT], "mutmut_generate.log", None)
-    chosen = sample_names(list(_statuses(dest, env, exe)), *sample)
-    (dest / "sample.json").write_text(json.dumps({"n": sample[0], "seed": sample[1], "mutants": chosen}))
+    names = [n for n in _statuses(dest, env, exe) if only is None or any(fnmatch.fnmatchcase(n, g) for g in only)]
+    chosen = sorted(names) if sample is None else sample_names(names, *sample)
+    (dest / "sample.json").write_text(
+        json.dumps({"n": None if sample is None else sample[0], "seed": None if sample is None else sample[1],
+                    "only": only, "mutants": chosen})
+    )
     _mutmut(dest, env, exe, ["--max-children", str(children), *chosen], "mutmut.log", minutes)
 
 
@@ -260,6 +267,14 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--seed", type=int, default=0, help="the sample's seed")
     ap.add_argument(
+        "--only",
+        action="append",
+        default=None,
+        metavar="GLOB",
+        help="check only the mutants whose names match one of these globs (repeatable; e.g. "
+        "'rnmpc_verify.kernel.certs.x__complete__mutmut_*'): the functions a change touched; the score is theirs",
+    )
+    ap.add_argument(
         "--recheck-survivors",
         action="store_true",
         help="after the run, re-run each survivor against the group's whole test selection in a "
@@ -273,7 +288,7 @@ def main(argv: list[str] | None = None) -> int:
     out = []
     for g in a.groups or groups:
         sample = None if a.sample is None else (a.sample, a.seed)
-        res = run_group(g, groups[g], a.work, a.max_children, a.minutes, a.rescore, sample)
+        res = run_group(g, groups[g], a.work, a.max_children, a.minutes, a.rescore, sample, a.only)
         if a.recheck_survivors and res["unexplained_survivors"]:
             env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
             got = recheck_fresh(a.work / g, groups[g], env, res["unexplained_survivors"])

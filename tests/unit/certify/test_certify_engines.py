@@ -219,3 +219,42 @@ def test_falsifier_takes_huge_exact_constants_inside_min_and_max() -> None:
     fz = falsify(p, budget_s=1.0)
     assert fz.status == REFUTED
     assert fz.evidence["kind"] == "counterexample"
+
+
+def test_the_engines_cell_ends_are_box_points_at_the_current_precision() -> None:
+    """IntervalEngine.enclose remembers cell ends per precision: each is box_point's ball at the
+    precision in force (a 53-bit end is not reused at 256 bits), a degenerate side one point."""
+    import random
+    from fractions import Fraction
+
+    import sympy as sp
+    from flint import ctx
+
+    from rnmpc_verify.certify._expr import box_point
+    from rnmpc_verify.certify.interval import IntervalEngine
+    from rnmpc_verify.certify.problem import ForallProblem
+
+    a, b = sp.symbols("a b", real=True)
+    prob = ForallProblem(
+        name="ends", variables=(a, b), box=((-sp.pi, sp.Rational(1, 3)), (sp.Integer(0), sp.E)),
+        objective=a * b - 5, constraints=(), description="cell ends",
+    )
+    eng = IntervalEngine(prob)
+    rng = random.Random(3)
+    old = ctx.prec
+    try:
+        for prec in (53, 256, 53):
+            ctx.prec = prec
+            for _ in range(30):
+                k = rng.randint(0, 12)
+                t0 = Fraction(rng.randint(0, 2**k), 2**k)
+                t1 = min(Fraction(1), t0 + Fraction(1, 2**k))
+                got = eng.enclose([(t0, t1), (t1, t1)])
+                want0 = box_point(eng.lo[0], eng.hi[0], t0)
+                if t1 != t0:
+                    want0 = want0.union(box_point(eng.lo[0], eng.hi[0], t1))
+                want1 = box_point(eng.lo[1], eng.hi[1], t1)
+                for g, w in zip(got, (want0, want1), strict=True):
+                    assert (g.mid().str(60), g.rad().str(10)) == (w.mid().str(60), w.rad().str(10))
+    finally:
+        ctx.prec = old

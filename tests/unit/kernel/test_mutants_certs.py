@@ -255,6 +255,30 @@ def test_a_node_split_along_two_coordinates() -> None:
     )
 
 
+def test_a_deeper_node_split_along_two_coordinates_is_named_by_its_steps() -> None:
+    """The message names the node by its steps, below the root and past the thirteenth coordinate."""
+    c = claim([x, y], [(0, 1), (0, 1)], x + y - 3)
+    v = check_interval(interval(["aa/o", "ac/o", "ab/o", "b/o"]), c, "w")
+    assert v.message == "w.regions[0]: the leaves do not cover the box: node ((0, 0),) is split along two coordinates"
+    v = check_interval(interval(["ba/o", "bd/o", "a/o"]), c, "w")
+    assert v.message == "w.regions[0]: the leaves do not cover the box: node ((0, 1),) is split along two coordinates"
+    vs = sp.symbols("v0:15", real=True)
+    c14 = claim(list(vs), [(0, 1)] * 15, vs[13] - 3)
+    v = check_interval(interval(["[13.1][13.0]/o", "[13.1][14.1]/o", "[13.0]/o"]), c14, "w")
+    assert v.message == (
+        "w.regions[0]: the leaves do not cover the box: node ((13, 1),) is split along two coordinates"
+    )
+
+
+def test_a_step_written_two_ways_is_one_step() -> None:
+    """[013.0] and [13.0] are the same step: the tree they make with [13.1] is complete."""
+    vs = sp.symbols("v0:14", real=True)
+    c = claim(list(vs), [(0, 1)] * 14, vs[13] - R(3, 4), (vs[13] ** 2 - R(1, 9),))
+    assert check_interval(interval(["[013.0]/o", "[13.1]/c0"]), c, "w").ok
+    v = check_interval(interval(["[013.0]a/o", "[13.0]b/o", "[13.1]/c0"]), c, "w")
+    assert v.ok, v.message
+
+
 @pytest.mark.parametrize(
     "leaf, message",
     [
@@ -896,3 +920,42 @@ def test_duplicate_variables_are_named_in_the_problem() -> None:
         check_counterexample({"point": {"x": "0"}}, c, "w")
     with pytest.raises(CertificateError, match=r"^w\.problem\.variables: 'x' is listed twice$"):
         check_interval(interval(["/o"]), c, "w")
+
+
+def test_a_cells_end_is_its_precisions_ball_and_the_same_ball_again() -> None:
+    """_Cells.point: lo + t (hi - lo) at the current precision, remembered per precision (a ball
+    kept from 53 bits is not a 256-bit one), the root's own ends at t = 0 and 1."""
+    from flint import arb, ctx
+
+    cells = certs._Cells([(tree_of(sp.Integer(0)), tree_of(sp.pi))])
+    t = Fraction(1, 3)
+    old = ctx.prec
+    try:
+        ctx.prec = 53
+        a53 = cells.point(0, t)
+        assert a53.overlaps(arb.pi() / 3) and cells.point(0, t) is a53
+        ctx.prec = 256
+        a256 = cells.point(0, t)
+        assert a256.rad() < a53.rad() / 2**100 and a256.overlaps(arb.pi() / 3)
+        assert cells.point(0, Fraction(0)) is cells.ends()[0][0] and cells.point(0, Fraction(1)) is cells.ends()[0][1]
+        env = cells.env(["x"], [(Fraction(1, 3), Fraction(2, 3))], "ball")
+        assert env["x"].contains(cells.point(0, t)) and env["x"].contains(cells.point(0, Fraction(2, 3)))
+        lo, hi = cells.env(["x"], [(Fraction(1, 3), Fraction(2, 3))], "ep")["x"]
+        assert lo == cells.point(0, t).lower() and hi == cells.point(0, Fraction(2, 3)).upper()
+    finally:
+        ctx.prec = old
+
+
+def test_letters_after_a_bracketed_step_are_read_one_by_one() -> None:
+    """In a path with a bracketed step each letter after it is its own step, "a" + 2 d + side:
+    "[13.0]c" and "[13.0]d" split coordinate 1, and "ab" is two steps (a cell of a quarter)."""
+    vs = sp.symbols("v0:14", real=True)
+    c = claim(list(vs), [(0, 1)] * 14, vs[13] - 3)
+    assert check_interval(interval(["[13.0]c/o", "[13.0]d/o", "[13.1]/o"]), c, "w").ok
+    # S = {v0 <= 1/8}: "ab" (v0 in [1/4, 1/2]) is outside it; read as one step, [0, 1/2], it is not
+    c = claim(list(vs), [(0, 1)] * 14, vs[0] - R(3, 10) - 2 * vs[13], (vs[0] ** 2 - R(1, 64),))
+    leaves = ["[13.0]aa/o", "[13.0]ab/c0", "[13.0]b/c0", "[13.1]/o"]
+    v = check_interval(interval(leaves), c, "w")
+    assert v.ok, v.message
+    v = check_interval(interval(["[13.0]aa/o", "[13.0]ab/o", "[13.0]b/c0", "[13.1]/o"]), c, "w")
+    assert v.ok is False and v.message == "w.regions[0]: leaf '[13.0]ab' (o) does not re-check"
