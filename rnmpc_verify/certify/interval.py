@@ -55,7 +55,7 @@ from .problem import CERTIFIED, PAIR_AGREES, REFUTED, UNDECIDED, Decision, Foral
 from .work import BOXES_PER_SECOND, Wall, boxes
 
 #: cell ends an engine keeps (a bound on its memory; past it the table starts afresh)
-_POINTS_KEPT = 1 << 18
+_POINTS_KEPT = 1 << 16
 
 __all__ = [
     "tighten",
@@ -192,6 +192,11 @@ class IntervalEngine:
         # (precision, coordinate, t) -> box_point: a cell shares its ends with its neighbours
         # and parent, and the same arb operations give the same ball
         self._points: dict[tuple[int, int, int, int], arb] = {}
+
+    def forget_points(self) -> None:
+        """Empty the memos of cell ends (memory only: an end is computed again, the same ball)."""
+        self._points.clear()
+        self.cells.forget_points()
 
     def _point(self, d: int, t: Fraction) -> arb:
         key = (ctx.prec, d, t.numerator, t.denominator)  # a Fraction's own hash costs more
@@ -492,6 +497,7 @@ def interval_decide(
             # largest cells first: the settled share of the set grows evenly under a time budget
             heapq.heappush(heap, (-_volume(child, free), next(tie), ri, path + _split_char(d, side), child))
     elapsed = time.perf_counter() - t_start
+    eng.forget_points()  # a decision kept for a continuation keeps its engine, not its memos
     if refuted is not None:
         return Decision(
             status=REFUTED,

@@ -248,7 +248,7 @@ def _complete(steps_of: dict[str, list[tuple[int, int]]]) -> str | None:
 
 
 #: cell ends a :class:`_Cells` keeps (a bound on its memory; past it the table starts afresh)
-_POINTS_KEPT = 1 << 18
+_POINTS_KEPT = 1 << 16
 
 
 class _Cells:
@@ -267,6 +267,10 @@ class _Cells:
         if got is None:
             got = self._ends[ctx.prec] = [(const_enclosure(a), const_enclosure(b)) for a, b in self.root]
         return got
+
+    def forget_points(self) -> None:
+        """Empty the memo of cell ends (memory only)."""
+        self._points.clear()
 
     def point(self, i: int, t: Fraction) -> arb:
         """lo_i + t (hi_i - lo_i) at the current precision (the root's ends at t = 0 and 1)."""
