@@ -152,6 +152,8 @@ def measure(tree: Path, kind: str, what: list[str] | str) -> dict:
         note = f"exit {proc.returncode}" if ok else proc.stderr.strip()[-200:]
         if ok and "--format" in what:
             note += f", document {_digest(proc.stdout)}"
+        elif ok and proc.stdout.strip():
+            note += f": {proc.stdout.strip().splitlines()[-1][:120]}"
         return {"ok": ok, "cpu": proc_cpu, "wall": wall, "proc_cpu": proc_cpu, "note": note}
     try:
         out = json.loads(proc.stdout.strip().splitlines()[-1])

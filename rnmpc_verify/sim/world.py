@@ -264,7 +264,8 @@ class World:
         """Whether a ray from (ox, oz) starts in solid: below the seabed, or inside a wreck.
 
         Such a ray's range is 0. Inside a wreck the ray would otherwise leave through the wreck's
-        edges only after crossing the seabed under its sunk keel, a point inside the solid."""
+        edges only after crossing the seabed under its sunk keel, a point inside the solid. A point
+        exactly on a wreck's edge may count as inside (the even-odd test): 0 there too."""
         if oz >= float(self.seabed_depth(ox)):
             return True
         for poly, _, (x0, x1, z0, z1) in self._cache["poly_edges"]:

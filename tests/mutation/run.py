@@ -153,6 +153,8 @@ def _mutate(
     _mutmut(dest, env, exe, ["--max-children", str(children), NO_MUTANT], "mutmut_generate.log", None)
     names = [n for n in _statuses(dest, env, exe) if only is None or any(fnmatch.fnmatchcase(n, g) for g in only)]
     chosen = sorted(names) if sample is None else sample_names(names, *sample)
+    if not chosen:  # mutmut runs every mutant when given none: refuse, never a silent full run
+        raise SystemExit(f"{dest.name}: no mutant matches --only {only} (or the sample is empty)")
     (dest / "sample.json").write_text(
         json.dumps({"n": None if sample is None else sample[0], "seed": None if sample is None else sample[1],
                     "only": only, "mutants": chosen})
