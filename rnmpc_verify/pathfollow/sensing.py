@@ -96,6 +96,8 @@ __all__ = [
     "SensingInputs",
     "LegInput",
     "Term",
+    "NoWindow",
+    "ALLOWANCE_CAP",
     "hidden_height",
     "window",
     "windows",
@@ -477,10 +479,58 @@ def _witness(term: Term, at: float) -> Term:
     return Term(f"{term.label}, at t = {float(t):.6g}", term.value.xreplace({_T: t}), term.strict)
 
 
-def window(s: SensingInputs, leg: LegInput, phi_a: sp.Rational, phi_b: sp.Rational) -> Window | None:
+@dataclass(frozen=True)
+class NoWindow:
+    """Why a pitch bin of a leg has no watch, with the exact term that says so (its value
+    < 0 or = 0 where the reason is proved; a term that holds where only the float search gave up)."""
+
+    reason: str
+    term: Term
+
+
+#: the descent allowance the watch may need at most [m] (beyond it: no window)
+ALLOWANCE_CAP = 1e4
+
+
+def _no_window(s: SensingInputs, leg: LegInput, phi_b: sp.Expr, why: str, xf: float, k: float) -> NoWindow:
+    """The reason and its exact term: no progress, a fan that does not look below the leg's
+    direction, or a descent allowance that does not converge (the vehicle sinks, relative to the
+    leg, faster than it advances times how steeply the fan looks down ahead of it)."""
+    rates = _rates(s, leg)
+    xdot = rates["xdot_lo"]
+    if why == "progress":
+        return NoWindow(
+            f"no forward progress (least forward speed xdot_lo = {xf:.4g} m/s: the sonar cannot see "
+            "under the vehicle, so the vehicle must keep moving past what it saw)",
+            Term("progress: the least forward speed xdot_lo > 0", xdot, strict=True),
+        )
+    edge = leg.theta + phi_b - s.beta_low
+    # sin/cos, not tan: sympy writes tan(x - pi/2) as -cot(x), which the kernel's grammar has not
+    k_exact = sp.tan(leg.theta) - sp.sin(edge) / sp.cos(edge)
+    if why == "fan":
+        return NoWindow(
+            f"the fan's lowest beam does not look below the leg's direction (k = {k:.4g})",
+            Term(
+                "the fan's lowest beam looks below the leg: k = tan(theta_l) - tan(edge) > 0",
+                k_exact,
+                strict=True,
+            ),
+        )
+    r_d = (s.w + s.u_hi * sp.sin(s.psi_c)) / rates["c"]
+    r_f = float(_num(r_d))
+    return NoWindow(
+        f"the descent allowance does not converge below {ALLOWANCE_CAP:g} m: the vehicle may sink "
+        f"r_d = (w_bar + u_hi sin psi_c) / c_l = {r_f:.4g} m/s relative to the leg while it advances "
+        f"at least xdot_lo = {xf:.4g} m/s, and the fan's lowest beam looks k = {k:.4g} m down per "
+        f"m ahead (k xdot_lo - r_d = {k * xf - r_f:.4g} m/s; psi_c = {math.degrees(float(s.psi_c)):.4g} deg)",
+        Term("the descent allowance converges: k xdot_lo - r_d > 0", k_exact * xdot - r_d, strict=True),
+    )
+
+
+def window(s: SensingInputs, leg: LegInput, phi_a: sp.Rational, phi_b: sp.Rational) -> Window | NoWindow:
     """The leg's watch for pings in the pitch bin (floats choose Delta, X_a, X_b, W_max; the
-    terms state them exactly); None where no window exists (no forward progress, or the descent
-    allowance does not converge)."""
+    terms state them exactly); :class:`NoWindow` where none exists (no forward progress, a fan
+    that does not look below the leg, or a descent allowance that does not converge)."""
     env0 = _env(s, leg, Window(phi_a, phi_b, sp.Integer(0), sp.Integer(0), sp.Integer(0), sp.Integer(0)))
     fl = _floats(env0)
     r = {k: float(v.xreplace(_env(s, leg, None))) for k, v in _rates(_G, _GL).items()}
@@ -490,11 +540,11 @@ def window(s: SensingInputs, leg: LegInput, phi_a: sp.Rational, phi_b: sp.Ration
     lb, vmax, rate, d = float(s.l_b), float(s.v_max), float(s.rate), float(s.d)
     edge = th + float(phi_b) - float(s.beta_low)  # the fan's lowest beam (world) at the bin's top
     if not (xf > 0):
-        return None
+        return _no_window(s, leg, phi_b, "progress", xf, math.nan)
     steep = edge <= -math.pi / 2 - 1e-9  # the fan looks straight down or behind: no lower limit
     k = math.inf if steep else math.tan(th) - math.tan(edge)
     if not (k > 0):
-        return None
+        return _no_window(s, leg, phi_b, "fan", xf, k)
     desc, lift = _generic("descent"), _generic("lift")
     sb, sa = math.sin(float(phi_b)), math.sin(float(phi_a))
     delta = 0.0
@@ -504,8 +554,8 @@ def window(s: SensingInputs, leg: LegInput, phi_a: sp.Rational, phi_b: sp.Ration
         if abs(new - delta) < 1e-9:
             break
         delta = new
-        if delta > 1e4:
-            return None
+        if delta > ALLOWANCE_CAP:
+            return _no_window(s, leg, phi_b, "allowance", xf, k)
     # the watch line lies at least as deep as the escape's own dip below the ping's height, so
     # the escape never needs more than the watch saw (a nose-down ping watches deeper)
     dip = -min(0.0, float(np.min(lift(np.linspace(0.0, 60.0, 3000), 0.0, 0.0, fl))))
@@ -543,14 +593,14 @@ def window_holds(s: SensingInputs, leg: LegInput, win: Window) -> str | None:
     return _rows_hold(rows, 0.0, 0.0, _floats(_env(s, leg, win)))
 
 
-def windows(s: SensingInputs, leg: LegInput) -> tuple[Window, ...] | None:
-    """The leg's watch for each cruise pitch bin; None where one has none."""
+def windows(s: SensingInputs, leg: LegInput) -> tuple[Window, ...] | tuple[sp.Expr, sp.Expr, NoWindow]:
+    """The leg's watch for each cruise pitch bin; (bin's ends, why) for the first bin with none."""
     edges = [-s.psi_c + 2 * s.psi_c * sp.Rational(k, BINS) for k in range(BINS + 1)]
     out = []
     for a, b in zip(edges, edges[1:], strict=False):
         w = window(s, leg, a, b)
-        if w is None:
-            return None
+        if isinstance(w, NoWindow):
+            return a, b, w
         out.append(w)
     return tuple(out)
 
@@ -686,13 +736,17 @@ class Plan:
         return out
 
 
-def plan(s: SensingInputs, legs: tuple[LegInput, ...]) -> Plan | tuple[int, Any]:
-    """The plan, or (leg, its least forward speed) where a leg has no watch."""
+def plan(s: SensingInputs, legs: tuple[LegInput, ...]) -> Plan | tuple[int, str, Term]:
+    """The plan, or (leg, why, the exact term) where a pitch bin of a leg has no watch."""
     wins = []
     for j, leg in enumerate(legs):
         ws = windows(s, leg)
-        if ws is None:
-            return j, _rates(s, leg)["xdot_lo"]
+        if isinstance(ws[-1], NoWindow):
+            a, b, no = ws
+            lo, hi = math.degrees(float(a)), math.degrees(float(b))
+            term = no.term
+            label = f"leg {j}, pitch error [{lo:.3g}, {hi:.3g}] deg: {term.label}"
+            return j, f"pitch error [{lo:.3g}, {hi:.3g}] deg: {no.reason}", replace(term, label=label)
         wins.append(ws)
     return Plan(s, legs, tuple(wins))
 
@@ -920,12 +974,8 @@ def analyse(design: Design, reading: str) -> Analysis:
     raw_un = design.raw.get("world", {}).get("unknown") or {}
     p = plan(s, legs)
     if not isinstance(p, Plan):
-        j, xdot = p
-        term = Term(f"leg {j}: progress: the least forward speed xdot_lo > 0", xdot, strict=True)
-        why = (
-            f"leg {j}: no watch (least forward speed {float(xdot):.4g} m/s: the sonar cannot see "
-            "under the vehicle, so the vehicle must keep moving past what it saw)"
-        )
+        j, reason, term = p
+        why = f"leg {j}: no watch: {reason}"
         res = Analysis(why, (*room_terms, term), None if ta is None else (), None, None, None, s, ())
         _SEEN[key] = res
         return res
