@@ -172,3 +172,32 @@ def test_recheck_verifies_the_sensing_evidence_and_rejects_a_forged_alpha_star(t
     code = main(["recheck", str(tmp_path / "forged.json")], out=fout, err=io.StringIO())
     line = next(x for x in fout.getvalue().splitlines() if "pathfollow.sensing" in x)
     assert code == 1 and line.startswith("rejected"), line
+
+
+def test_a_bin_without_a_watch_says_why_with_a_term_the_kernel_proves() -> None:
+    """No progress, a fan that does not look below the leg, a descent allowance with no fixed point
+    (the vehicle sinks faster than it advances times the fan's downward look): each is a
+    NoWindow whose exact term the kernel proves false; plan() names the leg and the pitch bin."""
+    from dataclasses import replace
+
+    from rnmpc_verify.kernel.margins import settle
+
+    deg = lambda v: sp.Rational(v) * sp.pi / 180  # noqa: E731
+    cases = [
+        (_inputs(120), (deg(72), deg(75)), "the fan's lowest beam does not look below"),
+        (replace(_inputs(120, 24), u_lo=sp.Rational(1, 2)), (deg(0), deg(12)), "no forward progress"),
+        (replace(_inputs(120, 24), u_lo=sp.Integer(5)), (deg(0), deg(12)), "the descent allowance does not converge"),
+    ]
+    for s, (a, b), start in cases:
+        got = sensing.window(s, LEG, a, b)
+        assert isinstance(got, sensing.NoWindow) and got.reason.startswith(start), got
+        assert settle([got.term.margin()])[0] == "fails", got.term.label
+    s = replace(_inputs(120, 24), u_lo=sp.Integer(5))
+    p = sensing.plan(s, (LEG, LEG))
+    assert not isinstance(p, sensing.Plan)
+    j, reason, term = p
+    assert j == 0 and reason.startswith("pitch error [0, 12] deg: the descent allowance does not converge")
+    assert term.label == "leg 0, pitch error [0, 12] deg: the descent allowance converges: k xdot_lo - r_d > 0"
+    assert "k xdot_lo - r_d = -" in reason
+    # with the fast vehicle of the other tests every bin has its watch
+    assert isinstance(sensing.plan(_inputs(120), (LEG,)), sensing.Plan)
