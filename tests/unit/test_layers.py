@@ -22,7 +22,14 @@ import rnmpc_verify
 
 PKG = Path(rnmpc_verify.__file__).parent
 LAYERED = ("certify", "kernel", "pathfollow", "theory")
-ARITHMETIC = {"rnmpc_verify.kernel.expr", "rnmpc_verify.kernel.arith", "rnmpc_verify.kernel.margins"}
+# the kernel's arithmetic, and the printer its grammar reads sympy's text with (printing imports
+# only sympy: a leaf below every layer)
+ARITHMETIC = {
+    "rnmpc_verify.kernel.expr",
+    "rnmpc_verify.kernel.arith",
+    "rnmpc_verify.kernel.margins",
+    "rnmpc_verify.kernel.printing",
+}
 
 
 def _name(path: Path) -> str:
@@ -89,6 +96,7 @@ def test_statements_import_no_engine_and_no_kernel_binding() -> None:
 
 def test_the_kernel_arithmetic_imports_nothing_above_it() -> None:
     g = _graph()
+    assert not [t for t in g["rnmpc_verify.kernel.printing"] if t.startswith("rnmpc_verify")]
     bad = {
         m: sorted(t for t in g[m] if t not in ARITHMETIC and t != "rnmpc_verify.errors") for m in ARITHMETIC
     }
