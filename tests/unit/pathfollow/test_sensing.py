@@ -201,3 +201,27 @@ def test_a_bin_without_a_watch_says_why_with_a_term_the_kernel_proves() -> None:
     assert "k xdot_lo - r_d = -" in reason
     # with the fast vehicle of the other tests every bin has its watch
     assert isinstance(sensing.plan(_inputs(120), (LEG,)), sensing.Plan)
+
+
+@pytest.mark.parametrize(
+    "key, value, start",
+    [
+        ("limits.surge_min", 0.6, "pitch error [-24.3, -12.1] deg: no forward progress"),
+        ("sonar.half_swath_deg", 30.0, "pitch error [-24.3, -12.1] deg: the descent allowance does not converge"),
+        ("limits.heave_max", 4.5, "pitch error [-12.1, 0] deg: the descent allowance does not converge"),
+        (None, None, "pitch error [0, 12.1] deg: the descent allowance does not converge"),
+    ],
+)
+def test_the_repaired_presets_variants_block_on_a_term_the_kernel_proves(key, value, start) -> None:  # noqa: ANN001
+    """Found by a fuzz of 91 variants of the repaired preset (surge, heave, sonar, pitch limits):
+    every design blocked for want of a watch names the bin and the reason, and the kernel proves
+    its term false, so the blocking line is exact, not a float's opinion."""
+    from rnmpc_verify.design import load_design
+    from rnmpc_verify.kernel.margins import settle
+
+    design = load_design(str(PRESET))
+    if key is not None:
+        design = design.replace(key, value)
+    a = sensing.analyse(design, "structural")
+    assert a.blocking is not None and a.blocking.startswith(f"leg 0: no watch: {start}"), a.blocking
+    assert settle([a.geometry[-1].margin()])[0] == "fails"
