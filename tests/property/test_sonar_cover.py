@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -82,3 +83,34 @@ def test_a_head_inside_a_wreck_reads_zero_and_never_the_seabed_through_it():
     scan = sonar.scan(w, lifted)
     d = np.array([w.distance(p) for p in scan.points[scan.valid]])
     assert d.size and np.all(np.abs(d) < 1e-6)
+
+
+@pytest.mark.parametrize("world", sorted(WORLDS))
+def test_around_every_wreck_the_sonar_reads_the_boundary_or_zero(world: str) -> None:
+    """A grid of sonar heads around and inside every wreck (the cases a random pose rarely
+    draws): a head in water reads only points on the solid's boundary, batched fans the same as
+    one fan; a head in solid reads 0 on every beam."""
+    w = WORLDS[world]
+    sonar = MultibeamSonar.from_design(DESIGN, SonarOptions())
+    lb = float(DESIGN.vehicle.sonar_offset)
+    for poly in w.polygons:
+        x0, x1 = float(poly[:, 0].min()) - 15.0, float(poly[:, 0].max()) + 15.0
+        z0 = float(poly[:, 1].min()) - 15.0
+        states = []
+        for hx in np.linspace(x0, x1, 7):
+            bed = float(w.seabed_depth(hx))
+            for hz in np.linspace(z0, bed - 0.5, 5):
+                for th in (-0.3, 0.0, 0.3):
+                    states.append([hx - lb * math.cos(th), hz + lb * math.sin(th), th])
+        states = np.array(states)
+        batched = sonar.scans(w, states, [0.0] * len(states))
+        for st, got in zip(states, batched, strict=True):
+            one = sonar.scan(w, st)
+            np.testing.assert_array_equal(got.ranges, one.ranges)
+            head = sonar.head(st)
+            if w.distance(head) < 0:
+                assert np.all(one.ranges == 0.0), st
+                continue
+            pts = one.points[one.valid]
+            d = np.array([w.distance(p) for p in pts[:: max(1, len(pts) // 40)]])
+            assert np.all(np.abs(d) < 1e-6), (st, d.min(), d.max())
