@@ -217,7 +217,10 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
 def _score(name: str, spec: dict, dest: Path, env: dict, exe: Path) -> dict:
     status = _statuses(dest, env, exe)
     picked = dest / "sample.json"
-    sampled = json.loads(picked.read_text())["mutants"] if picked.exists() else None
+    chosen = json.loads(picked.read_text()) if picked.exists() else None
+    sampled = chosen["mutants"] if chosen is not None else None
+    # a random sample has an interval; an --only selection alone is every mutant of its functions
+    is_sample = chosen is not None and chosen.get("n") is not None
     if sampled is not None:  # the sample's mutants alone are scored
         status = {k: v for k, v in status.items() if k in set(sampled)}
     stats = {k: sum(v == k for v in status.values()) for k in STATUSES}
@@ -234,8 +237,9 @@ def _score(name: str, spec: dict, dest: Path, env: dict, exe: Path) -> dict:
         **stats,
         "equivalent": len(recorded),
         "score": detected / scored if scored else 1.0,
-        "sampled": sampled is not None,
-        "interval": wilson(detected, scored) if sampled is not None else None,
+        "sampled": is_sample,
+        "selected": None if chosen is None else chosen.get("only"),
+        "interval": wilson(detected, scored) if is_sample else None,
         "unexplained_survivors": unexplained,
         "survivors": live,
         "work": str(dest),
@@ -312,6 +316,8 @@ def main(argv: list[str] | None = None) -> int:
             + (
                 f"  (a sample: 95 % interval {100 * r['interval'][0]:.1f} to {100 * r['interval'][1]:.1f} %)"
                 if r["sampled"]
+                else f"  (every mutant of the functions matching {', '.join(r['selected'])})"
+                if r.get("selected")
                 else ""
             )
         )

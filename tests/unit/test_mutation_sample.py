@@ -68,3 +68,26 @@ def test_the_plugin_clears_only_in_a_mutmut_run(monkeypatch) -> None:
     monkeypatch.setenv("MUTANT_UNDER_TEST", "rnmpc_verify.theory.eq20.x_printed_expr__mutmut_34")
     caches.pytest_sessionstart(None)
     assert eq20.decrease_zz.cache_info().currsize == 0
+
+
+def test_only_checks_the_matching_mutants_and_refuses_a_glob_that_matches_none(tmp_path, monkeypatch) -> None:
+    """--only GLOB: the matching mutants alone are run and scored, as a selection (no interval);
+    a glob that matches none is refused (mutmut given no name runs every mutant)."""
+    import json
+
+    import pytest
+
+    names = ["rnmpc_verify.kernel.certs.x__complete__mutmut_1", "rnmpc_verify.kernel.certs.x_other__mutmut_1"]
+    calls: list[list[str]] = []
+    monkeypatch.setattr(run, "_copy_tree", lambda dest: None)
+    monkeypatch.setattr(run, "_narrow", lambda *a: None)
+    monkeypatch.setattr(run, "_statuses", lambda *a: dict.fromkeys(names, "killed"))
+    monkeypatch.setattr(run, "_mutmut", lambda dest, env, exe, args, log, minutes: calls.append(args))
+    spec = {"mutate": ["m.py"], "tests": ["t.py"]}
+    res = run.run_group("g", spec, tmp_path, 1, None, only=["*x__complete__*"])
+    assert calls[-1][-1:] == [names[0]] and len(calls[-1]) == 3
+    assert json.loads((tmp_path / "g" / "sample.json").read_text())["mutants"] == [names[0]]
+    assert res["total"] == 1 and res["sampled"] is False and res["interval"] is None
+    assert res["selected"] == ["*x__complete__*"]
+    with pytest.raises(SystemExit, match="no mutant matches"):
+        run.run_group("g", spec, tmp_path, 1, None, only=["*x__compelte__*"])
