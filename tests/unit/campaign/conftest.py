@@ -47,3 +47,39 @@ def refused_before_any_run():
         assert not out_dir.exists()
 
     return check
+
+
+@pytest.fixture(scope="module")
+def unknown_design(short_design, request):
+    """The short design with the uncharted class ``[world.unknown]`` of the test module's own
+    ``SLOPE`` [deg] and ``HEIGHT`` [m] (the module's tests assert against those numbers)."""
+    m = request.module
+    return short_design.replace("world.unknown", {"max_slope_deg": m.SLOPE, "max_height": m.HEIGHT})
+
+
+@pytest.fixture(scope="session")
+def raised_field():
+    """field(DESIGN, SCENARIO) -> (x, b, world): the field b = chart depth - world depth by which
+    the scenario's world raises the chart, on the chart's own grid."""
+    import numpy as np
+
+    from rnmpc_verify.campaign.scenario import build
+    from rnmpc_verify.sim import make_world
+
+    def field(design, scn):
+        chart = make_world(design)
+        _, world, _ = build(design, scn)
+        assert np.array_equal(world.seabed_x, chart.seabed_x)
+        return np.asarray(chart.seabed_x), np.asarray(chart.seabed_z) - np.asarray(world.seabed_z), world
+
+    return field
+
+
+@pytest.fixture(scope="session")
+def uncharted_campaign_args():
+    """args(TOML, OUT, SCENARIOS, *EXTRA): ``campaign TOML --uncharted inside --scenarios N -o OUT``."""
+
+    def args(toml: Path, out: Path, scenarios: int, *extra: str) -> list[str]:
+        return ["campaign", str(toml), "--uncharted", "inside", "--scenarios", str(scenarios), "-o", str(out), *extra]
+
+    return args

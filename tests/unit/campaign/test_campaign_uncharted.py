@@ -26,23 +26,9 @@ from rnmpc_verify.campaign.store import CampaignMeta
 from rnmpc_verify.cli import main
 from rnmpc_verify.design import load_design
 from rnmpc_verify.errors import RnmpcError, SimulationError
-from rnmpc_verify.sim import make_world
 
 REPAIRED = "rnmpc_verify/presets/tase2024_repaired.toml"
 SLOPE, HEIGHT = 10.0, 15.0
-
-
-@pytest.fixture(scope="module")
-def unknown_design(short_design):
-    return short_design.replace("world.unknown", {"max_slope_deg": SLOPE, "max_height": HEIGHT})
-
-
-def _bumps(design, scn):
-    """The field the scenario's world raises the chart by: b = chart depth - world depth."""
-    chart = make_world(design)
-    _, world, _ = build(design, scn)
-    assert np.array_equal(world.seabed_x, chart.seabed_x)
-    return np.asarray(chart.seabed_x), np.asarray(chart.seabed_z) - np.asarray(world.seabed_z), world
 
 
 def test_the_random_family_draws_what_it_drew_before_the_uncharted_family():
@@ -57,7 +43,7 @@ def test_the_random_family_draws_what_it_drew_before_the_uncharted_family():
     assert digest == "13ee27170eca4bf5f8354bcc66f906b052df49e0107d6b64d835c675a097fe3d"
 
 
-def test_inside_draws_stay_inside_the_class_and_reach_its_limit(unknown_design):
+def test_inside_draws_stay_inside_the_class_and_reach_its_limit(unknown_design, raised_field):
     tan = math.tan(math.radians(SLOPE))
     xs, _ = path_depth(unknown_design)
     wb = unknown_design.limits.heave_max
@@ -66,7 +52,7 @@ def test_inside_draws_stay_inside_the_class_and_reach_its_limit(unknown_design):
         scn = draw_uncharted(unknown_design, 5, i, "rnmpc")
         assert scn == draw_uncharted(unknown_design, 5, i, "rnmpc")  # a function of (seed, index)
         assert scn.world_kind == "uncharted" and scn.source == "random"
-        x, b, world = _bumps(unknown_design, scn)
+        x, b, world = raised_field(unknown_design, scn)
         assert b.min() >= 0.0 and b.max() <= HEIGHT  # 0 <= b <= H on the simulator's seabed
         assert np.max(np.abs(np.diff(b) / np.diff(x))) <= tan  # |b'| <= tan(alpha), rounding included
         # no bump under the start: centres from x_start + 300 m, half plateaus up to 100 m, flanks H / tan
@@ -79,13 +65,13 @@ def test_inside_draws_stay_inside_the_class_and_reach_its_limit(unknown_design):
     assert draw_uncharted(unknown_design, 5, 0, "rnmpc") != draw_uncharted(unknown_design, 6, 0, "rnmpc")
 
 
-def test_outside_draws_are_steeper_and_higher_than_the_class(unknown_design):
+def test_outside_draws_are_steeper_and_higher_than_the_class(unknown_design, raised_field):
     assert uncharted_class(unknown_design, outside=True) == (1.5 * SLOPE, 1.5 * HEIGHT)
     slope, height = uncharted_class(unknown_design)
     assert slope < SLOPE and slope == pytest.approx(SLOPE, rel=1e-8) and height == HEIGHT
     steep = []
     for i in range(4):
-        x, b, _ = _bumps(unknown_design, draw_uncharted(unknown_design, 5, i, "rnmpc", outside=True))
+        x, b, _ = raised_field(unknown_design, draw_uncharted(unknown_design, 5, i, "rnmpc", outside=True))
         steep.append(np.max(np.abs(np.diff(b) / np.diff(x))))
         assert b.max() <= 1.5 * HEIGHT
     assert max(steep) > math.tan(math.radians(SLOPE))  # some flank leaves the class
@@ -109,24 +95,13 @@ def test_a_design_without_a_class_is_refused(short_design, tmp_path):
     assert not (tmp_path / "c").exists()
 
 
-def test_the_cli_refuses_before_any_run(short_toml, tmp_path, refused_before_any_run):
+def test_the_cli_refuses_before_any_run(short_toml, tmp_path, refused_before_any_run, uncharted_campaign_args):
     for extra, want in (
         ([], "--uncharted: the design has no [world.unknown]"),
         (["--adversarial-heave"], "--uncharted and --adversarial-heave are two families"),
     ):
         out = tmp_path / f"c{len(extra)}"
-        args = [
-            "campaign",
-            str(short_toml),
-            "--uncharted",
-            "inside",
-            "--scenarios",
-            "2",
-            "-o",
-            str(out),
-            *extra,
-        ]
-        refused_before_any_run(args, out, want)
+        refused_before_any_run(uncharted_campaign_args(short_toml, out, 2, *extra), out, want)
 
 
 def test_the_metadata_names_the_family_and_validates(unknown_design):

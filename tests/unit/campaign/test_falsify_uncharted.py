@@ -20,17 +20,6 @@ from rnmpc_verify.sim.uncharted import bump_field, draw_bumps
 SLOPE, HEIGHT = 10.0, 15.0
 
 
-@pytest.fixture(scope="module")
-def unknown_design(short_design):
-    return short_design.replace("world.unknown", {"max_slope_deg": SLOPE, "max_height": HEIGHT})
-
-
-def _field(design, scn):
-    chart = make_world(design)
-    _, world, _ = build(design, scn)
-    return np.asarray(chart.seabed_x), np.asarray(chart.seabed_z) - np.asarray(world.seabed_z)
-
-
 def test_a_seeded_draw_is_the_field_of_its_drawn_bumps():
     """draw_bumps draws (top, width, centre) per bump and builds bump_field of them: the same bits."""
     x = np.arange(0.0, 3000.5, 5.0)
@@ -63,7 +52,7 @@ def test_the_unit_cube_maps_onto_the_class(unknown_design):
     assert bumps_from_unit(unknown_design, [0, 0, 1], outside=True)[0][2] == 1.5 * HEIGHT
 
 
-def test_every_candidate_world_lies_in_the_class_and_the_worst_is_kept(unknown_design):
+def test_every_candidate_world_lies_in_the_class_and_the_worst_is_kept(unknown_design, raised_field):
     """A search with a scoring stand-in (minus the tallest bump): every world it asks for is the
     chart raised by a field with |b'| <= tan(alpha) and 0 <= b <= H, and the result's best bumps
     and heave are those of the best candidate."""
@@ -74,7 +63,7 @@ def test_every_candidate_world_lies_in_the_class_and_the_worst_is_kept(unknown_d
         rows = []
         for s in scns:
             seen.append(s)
-            x, b = _field(unknown_design, s)
+            x, b, _ = raised_field(unknown_design, s)
             assert np.all(np.abs(np.diff(b) / np.diff(x)) <= tan) and b.min() >= 0.0 and b.max() <= HEIGHT
             assert np.all(np.abs(s.heave_values) <= unknown_design.limits.heave_max)
             rows.append({"rob_clearance": -float(b.max()), "row": len(seen) - 1})
@@ -104,12 +93,12 @@ def test_every_candidate_world_lies_in_the_class_and_the_worst_is_kept(unknown_d
         assert "bumps of [world.unknown]" in d["search_space"]["world"]
 
 
-def test_outside_candidates_leave_the_class(unknown_design):
+def test_outside_candidates_leave_the_class(unknown_design, raised_field):
     got = []
 
     def fake(scns):
         for s in scns:
-            got.append(_field(unknown_design, s)[1].max())
+            got.append(raised_field(unknown_design, s)[1].max())
         return [{"rob_clearance": 1.0, "row": 0} for _ in scns]
 
     falsify(
@@ -118,7 +107,7 @@ def test_outside_candidates_leave_the_class(unknown_design):
     assert max(got) > HEIGHT  # 1.5 H is searched
 
 
-def test_an_explicit_bump_row_round_trips_and_reruns(unknown_design):
+def test_an_explicit_bump_row_round_trips_and_reruns(unknown_design, raised_field):
     scn = piecewise_scenario(
         unknown_design,
         (0.3, -0.3),
@@ -131,7 +120,7 @@ def test_an_explicit_bump_row_round_trips_and_reruns(unknown_design):
     )
     back = Scenario.from_row(json.loads(json.dumps(scn.to_row())))
     assert back == scn and back.bumps == (1500.0, 50.0, 12.0)
-    x, b = _field(unknown_design, back)
+    x, b, _ = raised_field(unknown_design, back)
     assert math.isclose(b.max(), 12.0) and b[np.searchsorted(x, 1500.0)] == pytest.approx(12.0)
     row = run_row("t", 0, unknown_design.raw, scn.to_row())
     assert not row["error"], row["error"]
@@ -169,24 +158,15 @@ def test_bad_arguments_are_refused(unknown_design, short_design):
     assert "the design's chart raised by 2" in dict(search_space(unknown_design, 2, 0, "inside", 2))["world"]
 
 
-def test_the_cli_refuses_bumps_with_mounts_before_any_run(short_toml, tmp_path, refused_before_any_run):
+def test_the_cli_refuses_bumps_with_mounts_before_any_run(
+    short_toml, tmp_path, refused_before_any_run, uncharted_campaign_args
+):
     for extra, want in (
         (["--falsify-mounts", "2"], "--uncharted varies bumps of the class, not seamounts"),
         (["--falsify-bumps", "0"], "--falsify-bumps must be in 1..8"),
     ):
         out = tmp_path / f"c{extra[1]}"
-        args = [
-            "campaign",
-            str(short_toml),
-            "--uncharted",
-            "inside",
-            "--scenarios",
-            "1",
-            "-o",
-            str(out),
-            *extra,
-        ]
-        refused_before_any_run(args, out, want)
+        refused_before_any_run(uncharted_campaign_args(short_toml, out, 1, *extra), out, want)
 
 
 @pytest.mark.parametrize(
