@@ -273,6 +273,17 @@ class World:
                 return True
         return False
 
+    def _inside_wrecks(self, points: np.ndarray, among: np.ndarray) -> np.ndarray:
+        """Which of ``points`` (n, 2) with ``among`` set lie inside a wreck (the even-odd test of
+        :meth:`_starts_in_solid`, per point), tested only inside each wreck's box."""
+        out = np.zeros(points.shape[0], bool)
+        for poly, _, (x0, x1, z0, z1) in self._cache["poly_edges"]:
+            px, pz = points[:, 0], points[:, 1]
+            near = among & ~out & (px >= x0) & (px <= x1) & (pz >= z0) & (pz <= z1)
+            if np.any(near):
+                out[near] = _inside_polygons(poly, points[near])
+        return out
+
     def ray_cast(self, origin: np.ndarray, directions: np.ndarray, max_range: float) -> np.ndarray:
         """Distance along each unit direction (n, 2) from ``origin`` to the first solid hit.
 
@@ -361,10 +372,7 @@ class World:
         first = np.asarray(first_angles, float).reshape(-1)
         m = org.shape[0]
         solid = org[:, 1] >= np.interp(org[:, 0], self.seabed_x, self.seabed_z)
-        for poly, _, (x0, x1, z0, z1) in self._cache["poly_edges"]:
-            near = ~solid & (org[:, 0] >= x0) & (org[:, 0] <= x1) & (org[:, 1] >= z0) & (org[:, 1] <= z1)
-            if np.any(near):
-                solid[near] = _inside_polygons(poly, org[near])
+        solid |= self._inside_wrecks(org, ~solid)
         if not self.discs:  # the whole cast compiled (geometry.kernels), the same numbers
             return kernels().fan_casts(
                 org[:, 0].copy(),
@@ -474,10 +482,7 @@ class World:
         dx = np.array([math.sin(float(v)) for v in S[:, 2]])
         dz = np.array([math.cos(float(v)) for v in S[:, 2]])
         easy = (dz > 0) & (oz < np.interp(ox, self.seabed_x, self.seabed_z))
-        for poly, _, (x0, x1, z0, z1) in self._cache["poly_edges"]:
-            near = easy & (ox >= x0) & (ox <= x1) & (oz >= z0) & (oz <= z1)
-            if np.any(near):  # starts inside a wreck: the per-ray code's 0
-                easy[near] = ~_inside_polygons(poly, S[near, :2])
+        easy &= ~self._inside_wrecks(S[:, :2], easy)  # inside a wreck: the per-ray code's 0
         if not self.discs and np.all(easy):  # compiled (geometry.kernels), the same numbers
             xe = ox + max_range * dx
             i0, i1 = self._seabed_slice(
