@@ -21,8 +21,9 @@ clamp sin/cos to [-1, 1]; or when the objective is provably monotone in some coo
 box and its enclosure on the face where it is largest is ``<= 0`` ("m"; sound with constraints,
 since sup over box & S <= sup over the box). Before bisection the box is cut by every constraint
 ``c v + d <= 0`` in a single variable (same set S). Boxes are never dropped for any other reason,
-so a certificate is the list of settled leaves of a complete bisection tree, each named by its
-path; :func:`recheck_certificate` re-derives every leaf's box and enclosure from the JSON alone.
+so a certificate is a complete bisection tree of settled leaves (written in preorder,
+:func:`tree_text`); :func:`recheck_certificate` re-derives every leaf's box and enclosure from the
+JSON alone.
 
 Homogeneous reduction (why): the terminal-decrease condition (Eq. 20) is a quadratic form in the
 errors, so it is *zero* at e = 0 and no interval enclosure of a box around the origin is ``<= 0``.
@@ -70,6 +71,8 @@ __all__ = [
     "recheck_certificate",
     "IntervalEngine",
     "MAX_DEPTH",
+    "tree_text",
+    "OPEN",
 ]
 
 METHOD = "interval_bnb"
@@ -122,9 +125,9 @@ class _Region:
 
 @dataclass(frozen=True)
 class SearchTree:
-    """What a search leaves beside its evidence, in memory only (a document carries the leaves
-    alone): per region, the proved upper bound of each settled leaf, in the order of the
-    evidence's leaves (-inf for a leaf outside S), and the paths of the cells left open; the
+    """What a search leaves beside its evidence, in memory only (a document carries its tree
+    alone): per region, the settled leaves ("path/reason") and the proved upper bound of each,
+    in the same order (-inf for a leaf outside S), and the paths of the cells left open; the
     box-cut problem, its compiled enclosures and its homogeneity, and the cells every pass so
     far processed. A search at
     a lower target continues from it (:func:`interval_decide`'s ``start``): the leaves already
@@ -134,16 +137,15 @@ class SearchTree:
     problem: ForallProblem
     engine: IntervalEngine
     homog: Any
+    leaves: tuple[tuple[str, ...], ...]
     bounds: tuple[tuple[float, ...], ...]
     open: tuple[tuple[str, ...], ...]
     boxes: int
 
 
-def _cell(root: Sequence[tuple[Fraction, Fraction]], path: str) -> list[tuple[Fraction, Fraction]]:
-    """The cell a leaf path names (the inverse of :func:`_split_char`'s steps from ``root``):
-    after j halvings a coordinate spans [k, k + 1] / 2^j of its root interval (integers, the same
-    fractions as halving the cell step by step)."""
-    at: dict[int, tuple[int, int]] = {}  # coordinate -> (k, j)
+def _steps(path: str) -> list[tuple[int, int]]:
+    """The (coordinate, side) steps of a leaf path, in order (:func:`_split_char`'s)."""
+    out: list[tuple[int, int]] = []
     i = 0
     while i < len(path):
         if path[i] == "[":
@@ -153,6 +155,16 @@ def _cell(root: Sequence[tuple[Fraction, Fraction]], path: str) -> list[tuple[Fr
         else:
             d, side = divmod(ord(path[i]) - 97, 2)
             i += 1
+        out.append((d, side))
+    return out
+
+
+def _cell(root: Sequence[tuple[Fraction, Fraction]], path: str) -> list[tuple[Fraction, Fraction]]:
+    """The cell a leaf path names (the inverse of :func:`_split_char`'s steps from ``root``):
+    after j halvings a coordinate spans [k, k + 1] / 2^j of its root interval (integers, the same
+    fractions as halving the cell step by step)."""
+    at: dict[int, tuple[int, int]] = {}  # coordinate -> (k, j)
+    for d, side in _steps(path):
         k, depth = at.get(d, (0, 0))
         at[d] = (2 * k + side, depth + 1)
     tbox = list(root)
@@ -161,6 +173,36 @@ def _cell(root: Sequence[tuple[Fraction, Fraction]], path: str) -> list[tuple[Fr
         w = (b - a) / (1 << depth)
         tbox[d] = (a + k * w, a + (k + 1) * w)
     return tbox
+
+
+#: a cell the search left open, as a leaf of a sampled document's tree (never of a certificate)
+OPEN = "?"
+
+
+def tree_text(leaves: Sequence[str], open_paths: Sequence[str] = ()) -> str:
+    """A region's bisection tree as a document carries it (the format :mod:`.kernel.certs`
+    reads): its nodes in preorder, the lower half first, a split written as the index of its
+    coordinate and a leaf as its reason (``OPEN`` for an open cell), one space between nodes.
+    ``leaves`` are "path/reason" and with ``open_paths`` are the leaves of one complete tree.
+
+    Why not the leaves' paths: a path repeats every ancestor, and the repaired preset's leaf
+    lists were 11 of its document's 13 MB; the preorder text names each node once."""
+    items = sorted(
+        [(tuple(_steps(p)), why) for p, _, why in (lf.rpartition("/") for lf in leaves)]
+        + [(tuple(_steps(p)), OPEN) for p in open_paths]
+    )
+    out: list[str] = []
+    prev: tuple[tuple[int, int], ...] | None = None
+    for steps, why in items:
+        k = 0
+        if prev is not None:  # below the node where it leaves the previous leaf's path
+            while prev[k] == steps[k]:
+                k += 1
+            k += 1
+        out.extend(str(d) for d, _ in steps[k:])
+        out.append(why)
+        prev = steps
+    return " ".join(out)
 
 
 class IntervalEngine:
@@ -415,15 +457,14 @@ def interval_decide(
         for ri, reg in enumerate(regions):
             heapq.heappush(heap, (0.0, next(tie), ri, "", reg.root))
     else:
-        docs = start.evidence.get("regions") or []
-        if len(docs) != len(regions) or len(grown.bounds) != len(regions):
+        if len(grown.leaves) != len(regions) or len(grown.bounds) != len(regions):
             raise ValueError(f"{problem.name}: the search tree does not match the problem's regions")
-        for ri, (reg, doc, bounds, open_) in enumerate(
-            zip(regions, docs, grown.bounds, grown.open, strict=True)
+        for ri, (reg, leaves, bounds, open_) in enumerate(
+            zip(regions, grown.leaves, grown.bounds, grown.open, strict=True)
         ):
             free = [d for d in free_all if reg.fixed is None or d != reg.fixed[0]]
             again = list(open_)
-            for leaf, kept in zip(doc["leaves"], bounds, strict=True):
+            for leaf, kept in zip(leaves, bounds, strict=True):
                 if kept <= target:
                     reg.leaves.append(leaf)
                     reg.bounds.append(kept)
@@ -534,7 +575,10 @@ def interval_decide(
             "constraint_degrees": list(homog[2]),
         },
         "regions": [
-            {"fixed": None if r.fixed is None else [r.fixed[0], r.fixed[1]], "leaves": r.leaves}
+            {
+                "fixed": None if r.fixed is None else [r.fixed[0], r.fixed[1]],
+                "tree": tree_text(r.leaves, [p for p, _, _ in r.undecided]),
+            }
             for r in regions
         ],
         "boxes_processed": n_boxes if grown is None else grown.boxes + n_boxes,
@@ -559,6 +603,7 @@ def interval_decide(
         problem,
         eng,
         homog,
+        tuple(tuple(r.leaves) for r in regions),
         tuple(tuple(r.bounds) for r in regions),
         tuple(tuple(p for p, _, _ in r.undecided) for r in regions),
         n_boxes if grown is None else grown.boxes + n_boxes,
@@ -665,7 +710,8 @@ def _leaves(d: Decision) -> int:
 
 
 def _settled(d: Decision) -> int:
-    return sum(len(r["leaves"]) for r in d.evidence["regions"])
+    tree: SearchTree = d.tree
+    return sum(len(r) for r in tree.leaves)
 
 
 def _leaf_work(d: Decision) -> int:
@@ -676,7 +722,7 @@ def _leaf_work(d: Decision) -> int:
 
     claim = d.tree.engine.claim
     nodes = work_size(claim.objective) + sum(work_size(g) for g in claim.constraints)
-    return nominal_work({**d.evidence, "regions": [{"leaves": [""]}]}, nodes)
+    return nominal_work({**d.evidence, "regions": [{"tree": "o"}]}, nodes)
 
 
 def raise_room(

@@ -27,7 +27,9 @@ __all__ = [
 #: rests on are fields of their own; a margin is a pair (margin: certified, margin_found)
 #: 3: a margin carries its unit, the quantity it is measured on and the bound a relative figure
 #: divides by (margin_unit, margin_quantity, margin_relative_to)
-SCHEMA_VERSION = "3"
+#: 4: an interval certificate's region is one tree in preorder (``tree``), not a list of leaf
+#: paths (``leaves``)
+SCHEMA_VERSION = "4"
 
 
 class _Doc(BaseModel):
@@ -80,7 +82,7 @@ class ConditionDoc(_Doc):
 class CheckDocument(_Doc):
     """Every condition of the paper for one design, with the design it was computed for."""
 
-    schema_version: Literal["3"]
+    schema_version: Literal["4"]
     toolkit_version: str = Field(pattern=r"^[0-9]{1,4}(\.[0-9]{1,4}){0,3}([a-z]+[0-9]{0,4})?$")
     design_sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
     design_file: dict[str, Any]

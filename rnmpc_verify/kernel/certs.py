@@ -6,9 +6,11 @@ Claim: ``objective(v) <= 0`` for every v of the box with every constraint ``<= 0
   constraint ``c v + d <= 0`` in one variable with rational c, d (:func:`tightened_box`, the same
   set S; the engine calls this function too). Optionally the claim is reduced to faces of a
   group E of variables in which every expression is a polynomial positively homogeneous of the
-  stated degree (checked exactly, coefficient by coefficient). Each region's leaves must form a
-  complete bisection tree of its root; each leaf's cell is enclosed outward from its exact
-  rational corners and settled by one reason: ``o``/``O`` objective <= 0 on the cell, ``c<j>``/
+  stated degree (checked exactly, coefficient by coefficient). Each region is one complete
+  bisection tree of its root, written in preorder, the lower half first, with one space between
+  nodes: a split as the index of the coordinate it halves, a leaf as its reason (so a tree that
+  ends early or goes on after its last leaf is refused). Each leaf's cell is enclosed outward
+  from its exact rational corners and settled by one reason: ``o``/``O`` objective <= 0 on the cell, ``c<j>``/
   ``C<j>`` constraint j > 0 on the cell (no point of S), ``m`` the objective is proved defined,
   continuous and monotone (a defined, continuous partial derivative of certain sign) in some
   coordinates, and <= 0 on the face where it is largest. Enclosures are tried as arb balls and
@@ -54,6 +56,7 @@ __all__ = [
     "homogeneous_ok",
     "MAX_LEAVES",
     "MAX_PATH",
+    "MAX_TREE_CHARS",
     "MAX_WORK",
     "Work",
     "tree_size",
@@ -64,8 +67,11 @@ __all__ = [
 #: rate claim at step 4 of pair 6->7; at 20 000 its own check document was refused). A document's
 #: whole cost is bounded by MAX_WORK, stated before any leaf is enclosed.
 MAX_LEAVES = 100_000
-#: bisection steps of one leaf path.
+#: bisection steps from the root to one leaf.
 MAX_PATH = 400
+#: characters of one region's tree: its 2 MAX_LEAVES - 1 nodes, each at most 7 characters and a
+#: space (checked before the tree is read)
+MAX_TREE_CHARS = 16 * MAX_LEAVES
 #: enclosure work of one document's certificates (:class:`Work`). A unit is one operation of a
 #: compiled expression (:func:`work_size`; about 2 us at 128 bits, so the limit is a few minutes
 #: of work at most): the repaired preset's document states 70 million (774 745 cells of the leg
@@ -173,78 +179,68 @@ def homogeneous_ok(
 # --------------------------------------------------------------------------- leaves
 
 
-#: the one-letter steps: "a" + 2 d + side is (d, side) for d < 13
-_LETTER_STEP = {chr(97 + k): (k // 2, k % 2) for k in range(26)}
+#: the reason of a leaf the search left open (a sampled document's tree; never a certificate's)
+_OPEN = "?"
 
 
-def _parse_path(path: str, n: int, where: str) -> list[tuple[int, int]]:
-    try:  # a path of letters only (most are): each letter its step
-        out = [_LETTER_STEP[ch] for ch in path]
-    except KeyError:  # a bracketed step, or a bad character: step by step, naming it
-        out = _parse_steps(path, where)
-    if any(d >= n for d, _ in out):
-        raise CertificateError(f"{where}: a leaf path splits a coordinate the claim has not")
-    return out
+def _path_text(steps: Sequence[tuple[int, int]]) -> str:
+    """A leaf's steps as the engine names its cells: "a" + 2 d + side for d < 13, else [d.side]."""
+    return "".join(chr(97 + 2 * d + s) if d < 13 else f"[{d}.{s}]" for d, s in steps)
 
 
-def _parse_steps(path: str, where: str) -> list[tuple[int, int]]:
-    out: list[tuple[int, int]] = []
+def _reason_ok(why: str, n_con: int) -> bool:
+    if why in ("o", "O", "m"):
+        return True
+    return (
+        why[:1] in ("c", "C")
+        and _DIGITS.fullmatch(why[1:]) is not None
+        and len(why) < 8
+        and int(why[1:]) < n_con
+    )
+
+
+Leaf = tuple[tuple[tuple[int, int], ...], list[tuple[int, int, int]], str]
+
+
+def _tree_leaves(tokens: list[str], dy0: list[tuple[int, int, int]], n_con: int, w: str) -> list[Leaf] | str:
+    """The leaves of a region's tree, read in preorder (the lower half first): each leaf's steps,
+    its cell as dyadic integers per coordinate (a, b, k): [a / 2^k, b / 2^k] of the root (why: a
+    step halves it, and integers do that without a Fraction per step), and its reason. A str:
+    why ``tokens`` are not exactly one complete bisection tree of the root."""
+    out: list[Leaf] = []
+    stack: list[tuple[tuple[tuple[int, int], ...], list[tuple[int, int, int]]]] = [((), dy0)]
+    n = len(dy0)
     i = 0
-    while i < len(path):
-        ch = path[i]
-        if ch == "[":
-            j = path.find("]", i)
-            body = path[i + 1 : j] if j > 0 else ""
-            d, _, s = body.partition(".")
-            if not (_DIGITS.fullmatch(d) and s in ("0", "1") and len(d) < 4 and 13 <= int(d)):
-                raise CertificateError(f"{where}: bad step {path[i : i + 12]!r} in a leaf path")
-            out.append((int(d), int(s)))
-            i = j + 1
-        else:
-            k = ord(ch) - 97
-            if not 0 <= k < 26:
-                raise CertificateError(f"{where}: bad character {ch!r} in a leaf path")
-            out.append((k // 2, k % 2))
-            i += 1
-    return out
-
-
-def _node_text(steps: Sequence[tuple[int, int]]) -> str:
-    """A node (a sequence of steps) as a string, one character per step, one-to-one: its
-    prefixes are its ancestors (why: slicing a string is far cheaper than a tuple per prefix)."""
-    return "".join(chr(_STEP0 + 2 * d + s) for d, s in steps)
-
-
-def _node_steps(text: str) -> tuple[tuple[int, int], ...]:
-    return tuple(divmod(ord(c) - _STEP0, 2) for c in text)
-
-
-#: the first character of :func:`_node_text` (a path's d < 1000 keeps every step below the surrogates)
-_STEP0 = 0x100
-
-
-def _complete(steps_of: dict[str, list[tuple[int, int]]]) -> str | None:
-    """None when the leaves are exactly the leaves of one bisection tree from the root."""
-    split: dict[str, int] = {}
-    texts = [_node_text(steps) for steps in steps_of.values()]
-    for steps, text in zip(steps_of.values(), texts, strict=True):
-        for k, (d, _) in enumerate(steps):
-            node = text[:k]
-            if split.setdefault(node, d) != d:
-                return f"node {_node_steps(node)} is split along two coordinates"
-    leaves = set(texts)
-    stack: list[str] = [""]
     while stack:
-        node = stack.pop()
-        if node in leaves:
-            if node in split:
-                return "a leaf is also split further"
+        if i == len(tokens):
+            return f"the tree ends after {i} nodes, before it covers the box"
+        steps, dy = stack.pop()
+        tok = tokens[i]
+        i += 1
+        if tok[:1].isalpha() or tok == _OPEN:
+            if tok == _OPEN:
+                return f"leaf {_path_text(steps)!r} is a cell the search left open"
+            if not _reason_ok(tok, n_con):
+                return f"leaf {_path_text(steps)!r} has an unknown reason {tok[:12]!r}"
+            out.append((steps, dy, tok))
             continue
-        if node not in split:
-            return f"the tree has a gap below {len(node)} steps"
-        d = split[node]
-        stack.extend((node + chr(_STEP0 + 2 * d), node + chr(_STEP0 + 2 * d + 1)))
-    return None
+        if not (_DIGITS.fullmatch(tok) and len(tok) < 4 and (tok == "0" or tok[0] != "0")):
+            raise CertificateError(f"{w}.tree: bad node {tok[:12]!r} (node {i})")
+        d = int(tok)
+        if d >= n:
+            raise CertificateError(f"{w}.tree: node {i} splits a coordinate the claim has not")
+        if len(steps) >= MAX_PATH:
+            raise LimitError(f"{w}.tree: a leaf deeper than {MAX_PATH} steps")
+        a, b, k = dy[d]
+        if a == b:
+            return f"node {_path_text(steps)!r} splits a fixed coordinate"
+        lo, hi = list(dy), list(dy)
+        lo[d], hi[d] = (2 * a, a + b, k + 1), (a + b, 2 * b, k + 1)
+        stack.append((steps + ((d, 1),), hi))
+        stack.append((steps + ((d, 0),), lo))
+    if i < len(tokens):
+        return f"{len(tokens) - i} nodes after the tree is complete"
+    return out
 
 
 #: cell ends a :class:`_Cells` keeps (a bound on its memory; past it the table starts afresh)
@@ -502,8 +498,8 @@ def check_interval(
     cells = _Cells(root)
     for k, reg in enumerate(regions):
         w = f"{where}.regions[{k}]"
-        if not isinstance(reg, dict) or not isinstance(reg.get("leaves"), list):
-            raise CertificateError(f"{w}: a region is an object with a list of leaves")
+        if not isinstance(reg, dict) or not isinstance(reg.get("tree"), str):
+            raise CertificateError(f"{w}: a region is an object with a tree (a string)")
         fixed = reg.get("fixed")
         base = [
             (Fraction(0), Fraction(0)) if fixed_coord[d] else (Fraction(0), Fraction(1)) for d in range(n)
@@ -518,48 +514,22 @@ def check_interval(
                 return Verdict(False, f"region {k} is not a face the reduction needs")
             base[fixed[0]] = (Fraction(fixed[1]),) * 2
             have.add((fixed[0], fixed[1]))
-        total += len(reg["leaves"])
+        text = reg["tree"]
+        if len(text) > MAX_TREE_CHARS:
+            raise LimitError(f"{w}.tree: more than {MAX_TREE_CHARS} characters")
+        tokens = text.split(" ")
+        total += (len(tokens) + 1) // 2  # the leaves of a complete tree of these nodes
         if total > MAX_LEAVES:
             raise LimitError(f"{where}.regions: more than {MAX_LEAVES} leaves")
-        steps_of: dict[str, list[tuple[int, int]]] = {}
-        reasons: dict[str, str] = {}
-        for item in reg["leaves"]:
-            if not isinstance(item, str) or len(item) > MAX_PATH + 16:
-                raise LimitError(f"{w}.leaves: a leaf is a string 'path/reason' of at most {MAX_PATH} steps")
-            path, _, why = item.rpartition("/")
-            if path in steps_of:
-                return Verdict(False, f"{w}: leaf {path!r} appears twice")
-            if not (
-                why in ("o", "O", "m")
-                or (
-                    why[:1] in ("c", "C")
-                    and _DIGITS.fullmatch(why[1:])
-                    and len(why) < 8
-                    and int(why[1:]) < len(claim.constraints)
-                )
-            ):
-                return Verdict(False, f"{w}: leaf {path!r} has an unknown reason {why[:12]!r}")
-            steps_of[path] = _parse_path(path, n, w)
-            reasons[path] = why
-        gap = _complete(steps_of)
-        if gap is not None:
-            return Verdict(False, f"{w}: the leaves do not cover the box: {gap}")
-        # each coordinate's cell as dyadic integers (a, b, k): [a / 2^k, b / 2^k] (why: a leaf's
-        # path halves it step by step, and integers do that without a Fraction per step)
-        dy0 = [(int(lo), int(hi), 0) for lo, hi in base]
-        for path, steps in steps_of.items():
-            dy = list(dy0)
-            for d, side in steps:
-                a, b, k = dy[d]
-                if a == b:
-                    return Verdict(False, f"{w}: leaf {path!r} splits a fixed coordinate")
-                dy[d] = (2 * a, a + b, k + 1) if side == 0 else (a + b, 2 * b, k + 1)
+        leaves = _tree_leaves(tokens, [(int(lo), int(hi), 0) for lo, hi in base], len(claim.constraints), w)
+        if isinstance(leaves, str):
+            return Verdict(False, f"{w}: the tree is not a certificate of the box: {leaves}")
+        for steps, dy, why in leaves:
             tbox = [(Fraction(a, 1 << k), Fraction(b, 1 << k)) for a, b, k in dy]
-            why = reasons[path]
             grads = claim.gradients() if why == "m" else None
             bound = _settle(claim, cells, tbox, why, grads, precs, need, (work, cost(why), w))
             if bound is None:
-                return Verdict(False, f"{w}: leaf {path!r} ({reasons[path]}) does not re-check")
+                return Verdict(False, f"{w}: leaf {_path_text(steps)!r} ({why}) does not re-check")
             sup = max(sup, bound)
     if required - have:
         return Verdict(False, f"faces {sorted(required - have)} of the reduction are missing")

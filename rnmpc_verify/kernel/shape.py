@@ -4,7 +4,7 @@ A key the kernel neither checks nor rebuilds could carry anything a reader takes
 so each kind of evidence (by ``kind`` and ``method``, as the engines write it) has a fixed set of
 keys and an unknown one is refused (exit 2). Which of them the kernel binds: see
 :mod:`.recheck` (problem, point, the counterexample's values and texts, the certificate's
-leaves or Gram matrices); the others are the engine's account of its search (counts, notes,
+trees of leaves or Gram matrices); the others are the engine's account of its search (counts, notes,
 time), shown as such.
 
 :func:`nominal_work` is the enclosure work a document's interval certificates state (leaves x
@@ -142,8 +142,11 @@ def nominal_work(ev: dict, nodes: int) -> int:
 
     regions = ev.get("regions")
     regions = regions if isinstance(regions, list) else []  # any other shape is refused by the check
+    # a complete tree of t nodes has (t + 1) / 2 leaves; an open cell ("?") costs nothing
     leaves = sum(
-        len(r["leaves"]) for r in regions if isinstance(r, dict) and isinstance(r.get("leaves"), list)
+        (r["tree"].count(" ") + 2) // 2 - r["tree"].count("?")
+        for r in regions
+        if isinstance(r, dict) and isinstance(r.get("tree"), str)
     )
     prec = max(
         (x for x in (ev.get("precision_bits"), ev.get("endpoint_precision_bits")) if type(x) is int),

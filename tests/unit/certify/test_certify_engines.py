@@ -8,8 +8,8 @@ from fractions import Fraction
 
 import pytest
 import sympy as sp
-
 from certify_cases import CASES, terminal_decrease
+
 from rnmpc_verify.certify import decide
 from rnmpc_verify.certify.evidence import FAILED, VERIFIED, recheck_document, recheck_tree
 from rnmpc_verify.certify.falsify import falsify
@@ -18,6 +18,8 @@ from rnmpc_verify.certify.problem import CERTIFIED, REFUTED, UNDECIDED
 from rnmpc_verify.certify.sos import exact_psd, recheck_sos, sos_decide
 from rnmpc_verify.cli import main
 from rnmpc_verify.errors import CertificateError
+from rnmpc_verify.kernel.certs import check_interval
+from rnmpc_verify.kernel.claims import Claim
 
 TRUE = [k for k, c in CASES.items() if c.holds and k != "curve_zero"]
 FALSE = [k for k, c in CASES.items() if not c.holds]
@@ -26,7 +28,7 @@ FALSE = [k for k, c in CASES.items() if not c.holds]
 def exact_violation(problem, point: dict[str, str]) -> sp.Expr:
     """Independent exact re-evaluation (sympy, 50 digits) of a counterexample."""
     env = {v: sp.Rational(point[str(v)]) for v in problem.variables}
-    for (lo, hi), v in zip(problem.box, problem.variables):
+    for (lo, hi), v in zip(problem.box, problem.variables, strict=True):
         assert sp.sympify(lo) <= env[v] <= sp.sympify(hi)
     for g in problem.constraints:
         assert sp.N(sp.nsimplify(g).xreplace(env), 50) <= 0
@@ -77,7 +79,7 @@ def test_sos_certificate_is_exact_and_rechecks(key):
     # a perturbed Gram entry breaks the identity: the re-check is exact, not numerical
     bad = copy.deepcopy(doc)
     g = bad["sigma0"]["gram"]
-    g[0][0] = str(Fraction(g[0][0]) + Fraction(1, 10 ** 12))
+    g[0][0] = str(Fraction(g[0][0]) + Fraction(1, 10**12))
     assert recheck_document(bad).status == FAILED
 
 
@@ -89,20 +91,21 @@ def test_sos_never_certifies_false_statement(key):
 def test_exact_psd():
     F = Fraction
     assert exact_psd([[F(1), F(1)], [F(1), F(1)]])
-    assert not exact_psd([[F(1), F(1)], [F(1), F(1) - F(1, 10 ** 15)]])
+    assert not exact_psd([[F(1), F(1)], [F(1), F(1) - F(1, 10**15)]])
     assert not exact_psd([[F(0), F(1)], [F(1), F(5)]])
 
 
 def test_interval_certificate_tampering_is_caught():
     case = CASES["disc_constraint_true"]
     doc = json.loads(json.dumps(interval_decide(case.problem, budget_s=5.0).evidence))
+    nodes = doc["regions"][0]["tree"].split(" ")
+    assert "c0" in nodes and "o" in nodes
     dropped = copy.deepcopy(doc)
-    dropped["regions"][0]["leaves"].pop()
+    dropped["regions"][0]["tree"] = " ".join(nodes[:-1])  # its last leaf: the tree ends early
     assert recheck_document(dropped).status == FAILED
     relabelled = copy.deepcopy(doc)
-    leaves = relabelled["regions"][0]["leaves"]
-    i = next(i for i, s in enumerate(leaves) if s.endswith("/c0"))
-    leaves[i] = leaves[i][:-2] + "o"
+    i = nodes.index("c0")
+    relabelled["regions"][0]["tree"] = " ".join([*nodes[:i], "o", *nodes[i + 1 :]])
     assert recheck_document(relabelled).status == FAILED
     # the same leaves do not prove a stronger (false) claim
     stronger = copy.deepcopy(doc)
@@ -116,6 +119,15 @@ def test_homogeneous_reduction_rechecks_and_rejects_a_false_degree():
     assert d.status == CERTIFIED and d.evidence["reduction"]["degree"] == 2
     doc = json.loads(json.dumps(d.evidence))
     assert recheck_document(doc).status == VERIFIED
+    # a face's tree that halves the coordinate the face fixes (both halves the honest tree)
+    reg = next(r for r in doc["regions"] if r["fixed"] is not None)
+    split = copy.deepcopy(doc)
+    r = split["regions"][doc["regions"].index(reg)]
+    r["tree"] = f"{reg['fixed'][0]} {reg['tree']} {reg['tree']}"
+    v = check_interval(split, Claim.of(p), "doc")
+    assert not v.ok and v.message.endswith(
+        "the tree is not a certificate of the box: node '' splits a fixed coordinate"
+    )
     doc["reduction"]["degree"] = 1
     assert recheck_document(doc).status == FAILED
 
@@ -153,13 +165,18 @@ def test_decide_respects_budget_and_reports_undecided_share():
 
 def test_recheck_tree_and_cli(tmp_path, capsys):
     docs = [decide(CASES[k].problem, budget_s=2.0).evidence for k in ("disc_constraint_true", "disc_false")]
-    check_like = {"design": {}, "conditions": [
-        {"id": "a", "readings": {"literal": {"evidence": docs[0]}, "structural": {"evidence": docs[1]}}}]}
+    check_like = {
+        "design": {},
+        "conditions": [
+            {"id": "a", "readings": {"literal": {"evidence": docs[0]}, "structural": {"evidence": docs[1]}}}
+        ],
+    }
     good = tmp_path / "good.json"
     good.write_text(json.dumps(check_like))
     results = recheck_tree(check_like)
     assert [r.status for r in results] == [VERIFIED, VERIFIED]
     import io
+
     # an evidence document alone states its own claim: the CLI binds claims, so it refuses it
     err = io.StringIO()
     assert main(["recheck", str(good)], out=io.StringIO(), err=err) == 2
@@ -186,7 +203,9 @@ def test_problem_parsing_rejects_code():
 
 def test_decide_reports_progress_by_stage():
     seen = []
-    d = decide(CASES["curve_zero"].problem, budget_s=0.5, progress=lambda stage, frac: seen.append((stage, frac)))
+    d = decide(
+        CASES["curve_zero"].problem, budget_s=0.5, progress=lambda stage, frac: seen.append((stage, frac))
+    )
     stages = [s for s, _ in seen]
     assert stages[0] == "falsification" and "interval branch and bound" in stages and stages[-1] == "done"
     assert all(0 <= f <= 1 for _, f in seen)
@@ -236,8 +255,12 @@ def test_the_engines_cell_ends_are_box_points_at_the_current_precision() -> None
 
     a, b = sp.symbols("a b", real=True)
     prob = ForallProblem(
-        name="ends", variables=(a, b), box=((-sp.pi, sp.Rational(1, 3)), (sp.Integer(0), sp.E)),
-        objective=a * b - 5, constraints=(), description="cell ends",
+        name="ends",
+        variables=(a, b),
+        box=((-sp.pi, sp.Rational(1, 3)), (sp.Integer(0), sp.E)),
+        objective=a * b - 5,
+        constraints=(),
+        description="cell ends",
     )
     eng = IntervalEngine(prob)
     rng = random.Random(3)

@@ -101,14 +101,22 @@ def test_a_small_work_stops_short_keeps_every_claim_certified_and_never_lowers_t
         assert r.level is None or r.level < full.level
 
 
+def _leaf_count(d: Decision) -> int:
+    """The leaves of a certificate's trees, read off the document (a complete tree of t nodes has
+    (t + 1) / 2 leaves)."""
+    assert d.status == CERTIFIED
+    return sum((len(x["tree"].split(" ")) + 1) // 2 for x in d.evidence["regions"])
+
+
 def test_a_certificate_at_its_leaf_limit_stops_the_climb(monkeypatch: pytest.MonkeyPatch) -> None:
     firsts = [_first(p, s) for p, s in zip(CLAIMS, SUP, strict=True)]
     found = -max(d.max_found for d in firsts if d.max_found is not None)
-    leaves = max(sum(len(x["leaves"]) for x in d.evidence["regions"]) for d in firsts)
+    leaves = max(_leaf_count(d) for d in firsts)
     monkeypatch.setattr(interval, "RAISE_MAX_LEAVES", leaves + 2)
     r = raise_room(CLAIMS, firsts, found, work=200_000)
     assert r.stopped == "leaves"
-    assert all(sum(len(x["leaves"]) for x in d.evidence["regions"]) <= leaves + 2 for d in r.decisions)
+    assert all(_leaf_count(d) <= leaves + 2 for d in r.decisions)
+    assert all(_leaf_count(d) == sum(map(len, d.tree.leaves)) for d in (*firsts, *r.decisions))
 
 
 def test_the_recheck_work_the_certificates_add_stops_the_climb(monkeypatch: pytest.MonkeyPatch) -> None:

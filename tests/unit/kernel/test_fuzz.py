@@ -41,9 +41,40 @@ HOSTILE_ATOMS = [
     None,
     "Pow(Symbol('x', real=True), Mul(Integer(1000000), Integer(1000000)))",
     "Integer(" + "9" * 700 + ")",
-    "[²³.0]a/o",
-    "a/c①",
-    "/o",
+    "²³ o o",
+    "0 c① o",
+    "٣ o o",
+    "o",
+    "?",
+    "0 o",
+    "0 o o o",
+    "0  o o",
+    "13 o o",
+    "0 ? o",
+]
+#: nodes a "token" mutation puts in a string of space-separated nodes (a region's tree)
+TOKENS = [
+    "0",
+    "1",
+    "2",
+    "3",
+    "00",
+    "-1",
+    "13",
+    "999",
+    "o",
+    "O",
+    "m",
+    "c0",
+    "c1",
+    "C0",
+    "c9",
+    "?",
+    "",
+    "x",
+    "²",
+    "٣",
+    "c①",
 ]
 JSON = st.recursive(
     st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(max_size=20),
@@ -70,7 +101,8 @@ _PATHS: dict[int, list[tuple]] = {}
 @st.composite
 def mutated(draw: st.DrawFn, honest: dict) -> tuple[dict, str]:
     """``honest`` with one to three mutations at random places: a value replaced, a key or an
-    element removed, an element repeated, a number nudged."""
+    element removed, an element repeated, a number nudged, or one node of a string of nodes
+    (a region's tree) removed, repeated or replaced."""
     doc = copy.deepcopy(honest)
     paths = _PATHS.setdefault(id(honest), _paths(honest))
     done = []
@@ -86,7 +118,7 @@ def mutated(draw: st.DrawFn, honest: dict) -> tuple[dict, str]:
             continue  # an earlier mutation removed it
         if path and not isinstance(parent, (dict, list)):
             continue  # an earlier mutation put a string (indexable, not assignable) on the path
-        op = draw(st.sampled_from(["replace", "remove", "repeat", "nudge"]))
+        op = draw(st.sampled_from(["replace", "remove", "repeat", "nudge", "token"]))
         if not path:
             op = "replace"
         key = path[-1] if path else None
@@ -105,6 +137,17 @@ def mutated(draw: st.DrawFn, honest: dict) -> tuple[dict, str]:
                 parent[key] += draw(st.sampled_from([1, -1, parent[key]]))
             else:
                 parent[key] = parent[key] * (1 + draw(st.sampled_from([1e-15, -1e-9, 1.0]))) + 1e-300
+        elif op == "token" and isinstance(parent[key], str):
+            nodes = parent[key].split(" ")
+            k = draw(st.integers(0, len(nodes) - 1))
+            how = draw(st.sampled_from(["drop", "repeat", "replace"]))
+            if how == "drop":
+                del nodes[k]
+            elif how == "repeat":
+                nodes.insert(k, nodes[k])
+            else:
+                nodes[k] = draw(st.sampled_from(TOKENS))
+            parent[key] = " ".join(nodes)
         done.append(f"{op} {'.'.join(map(str, path))[:80]}")
     return doc, "; ".join(done)
 
@@ -210,6 +253,69 @@ def test_recheck_fuzz_nightly(honest: dict) -> None:
     assert sum(counts.values()) >= 10_000 and set(counts) <= {0, 1, 2}
 
 
+# --------------------------------------------------------------------------- bisection trees
+
+
+def _big_certificate(honest: dict) -> dict:
+    """The first interval certificate of the honest document with a tree of more than 8 nodes."""
+    from kernel_docs import problems
+
+    return next(
+        p["evidence"]
+        for c in honest["conditions"]
+        for r, rd in c["readings"].items()
+        if rd["evidence"]["kind"] != "closed_form" or "engines" in rd["evidence"]
+        for p in problems(honest, c["id"], r)
+        if p["evidence"].get("method") == "interval_bnb"
+        and p["status"] == "certified"
+        and p["evidence"]["regions"][0]["tree"].count(" ") >= 8
+    )
+
+
+def _one_tree(tree: str) -> bool:
+    """Whether ``tree`` is exactly one complete tree of splits (0..2, no leading zero) and known
+    reasons (the tests' own decoder, not the kernel's)."""
+    from kernel_docs import leaves_of
+
+    try:
+        leaves = leaves_of(tree)
+    except ValueError:
+        return False
+    ok = {"o", "O", "m", *(f"{c}{j}" for c in "cC" for j in range(5))}
+    splits = [t for t in tree.split(" ") if t.isascii() and t.isdigit()]
+    return all(leaf.rpartition("/")[2] in ok for leaf in leaves) and set(splits) <= {"0", "1", "2"}
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=_SLOW)
+@given(data=st.data())
+def test_a_tree_edited_node_by_node_is_verified_only_when_it_is_one_tree(
+    honest: dict, data: st.DataObject
+) -> None:
+    """Property: an honest certificate's tree with one to four nodes removed, repeated or
+    replaced (TOKENS) is refused (CertificateError) or rejected whenever it is not one complete
+    tree of known nodes; when it is, either (the kernel re-checks each leaf)."""
+    from rnmpc_verify.certify.evidence import recheck_document
+
+    ev = copy.deepcopy(_big_certificate(honest))
+    nodes = ev["regions"][0]["tree"].split(" ")
+    for _ in range(data.draw(st.integers(1, 4), label="edits")):
+        k = data.draw(st.integers(0, max(len(nodes) - 1, 0)), label="node")
+        how = data.draw(st.sampled_from(["drop", "repeat", "replace"]), label="how")
+        if how == "drop" and nodes:
+            del nodes[k]
+        elif how == "repeat" and nodes:
+            nodes.insert(k, nodes[k])
+        else:
+            nodes[k : k + 1] = [data.draw(st.sampled_from(TOKENS), label="new")]
+    tree = ev["regions"][0]["tree"] = " ".join(nodes)
+    with hang_guard(60, cpu=True):
+        try:
+            verified = recheck_document(ev).status == "verified"
+        except CertificateError:
+            verified = False
+    assert not verified or _one_tree(tree), tree
+
+
 # --------------------------------------------------------------------------- expression trees
 
 NAMES = ("x", "y")
@@ -241,7 +347,7 @@ def _one_leaf_certificate(text: str) -> dict:
     box = [["Integer(-1)", "Rational(1, 2)"], ["Integer(0)", "Integer(2)"]]
     problem = {"name": "p", "description": "d", "claim": "c", "variables": variables, "box": box}
     problem |= {"objective": text, "constraints": []}
-    regions = [{"fixed": None, "leaves": ["/o"]}]
+    regions = [{"fixed": None, "tree": "o"}]
     return {"kind": "certificate", "method": "interval_bnb", "problem": problem, "regions": regions}
 
 

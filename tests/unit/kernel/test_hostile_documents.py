@@ -16,7 +16,7 @@ from typing import Any
 
 import pytest
 import sympy as sp
-from kernel_docs import cond, problems, recheck_main
+from kernel_docs import cond, leaves_of, problems, recheck_main
 
 from rnmpc_verify.errors import CertificateError
 
@@ -46,7 +46,7 @@ def hang_guard(seconds: float = 60.0, cpu: bool = False) -> Iterator[None]:
 def _standalone(variables: list[str], box: list[list[str]], objective: str) -> dict[str, Any]:
     problem = {"name": "p", "description": "d", "claim": "c", "variables": variables, "box": box}
     problem |= {"objective": objective, "constraints": []}
-    regions = [{"fixed": None, "leaves": ["/o"]}]
+    regions = [{"fixed": None, "tree": "o"}]
     return {"kind": "certificate", "method": "interval_bnb", "problem": problem, "regions": regions}
 
 
@@ -285,7 +285,7 @@ def _leaf_entries(doc: dict) -> list[dict]:
             for p in problems(doc, c["id"], r):
                 ev = p["evidence"]
                 if ev.get("method") == "interval_bnb" and p["status"] == "certified":
-                    if len(ev["regions"]) == 1 and len(ev["regions"][0]["leaves"]) > 4:
+                    if len(ev["regions"]) == 1 and len(leaves_of(ev["regions"][0]["tree"])) > 4:
                         out.append(p)
     assert out, "the preset has interval certificates with leaves"
     return out
@@ -296,18 +296,24 @@ def _leaf_entry(doc: dict) -> dict:
 
 
 def test_unicode_digits_in_a_leaf_are_refused_or_rejected(doc: dict, tmp_path: Path) -> None:
-    """int() reads '²³' and '①' as digits: a leaf path or reason holding them gave ValueError."""
-    ev = _leaf_entry(doc)
-    leaves = ev["regions"][0]["leaves"]
-    leaves[0] = "[²³.0]" + leaves[0]
-    rc, _, err = recheck_main(doc, tmp_path)
-    assert rc == 2 and "bad step" in err, err
+    """int() reads '²³', '①' and '٣' as digits: a split node or a leaf's reason holding them
+    gave ValueError (or, '٣' read as 3, split another coordinate than the one written)."""
+    for digits in ("²³", "①", "٣", "1٣"):
+        d = copy.deepcopy(doc)
+        reg = _leaf_entry(d)["regions"][0]
+        tokens = reg["tree"].split(" ")
+        assert tokens[0].isdigit()  # a root split: its coordinate written in other digits
+        reg["tree"] = " ".join([digits, *tokens[1:]])
+        rc, _, err = recheck_main(d, tmp_path)
+        assert rc == 2 and f"bad node {digits!r} (node 1)" in err, (digits, err)
     doc2 = copy.deepcopy(doc)
-    ev = _leaf_entry(doc2)
-    path, _, _ = ev["regions"][0]["leaves"][0].rpartition("/")
-    ev["regions"][0]["leaves"][0] = path + "/c①"
+    reg = _leaf_entry(doc2)["regions"][0]
+    tokens = reg["tree"].split(" ")
+    k = next(k for k, t in enumerate(tokens) if not t.isdigit())
+    tokens[k] = "c①"
+    reg["tree"] = " ".join(tokens)
     rc, out, _ = recheck_main(doc2, tmp_path)
-    assert rc == 1 and "unknown reason" in out, out
+    assert rc == 1 and "has an unknown reason 'c①'" in out, out
 
 
 def test_deep_nesting_is_refused(honest: dict, tmp_path: Path) -> None:
@@ -441,6 +447,14 @@ def test_a_dense_gram_matrix_in_a_document_is_refused_before_the_psd_check(doc: 
     assert rc == 2 and "Gram matrices of sizes [400]" in err, (out[-300:], err)
 
 
+def _split_along(d: str, reason: str, depth: int) -> list[str]:
+    """A complete tree ``depth`` deep that halves coordinate ``d`` at every node, in preorder."""
+    if depth == 0:
+        return [reason]
+    below = _split_along(d, reason, depth - 1)
+    return [d, *below, *below]
+
+
 def test_many_leaves_at_high_precision_are_refused_before_any_is_checked(doc: dict, tmp_path: Path) -> None:
     """146 652 leaves at 4 096 bits with sup_bound just below the proved bound ran for minutes:
     here every leaf of 8 honest certificates is bisected 8 more times along a coordinate it was
@@ -450,14 +464,14 @@ def test_many_leaves_at_high_precision_are_refused_before_any_is_checked(doc: di
     for p in entries:
         ev = p["evidence"]
         ev["precision_bits"] = ev["endpoint_precision_bits"] = 4096
-        leaves = ev["regions"][0]["leaves"]
-        step = next(x[0] for x in leaves if x[0] != "[" and x[0] != "/")
-        d = (ord(step) - 97) // 2
-        ends = ["".join(chr(97 + 2 * d + ((k >> i) & 1)) for i in range(8)) for k in range(256)]
-        ev["regions"][0]["leaves"] = [
-            x.rpartition("/")[0] + e + "/" + x.rpartition("/")[2] for x in leaves for e in ends
-        ]
-        total += len(ev["regions"][0]["leaves"])
+        tokens = ev["regions"][0]["tree"].split(" ")
+        d = tokens[0]  # the root's coordinate: every leaf was split on it
+        assert d.isdigit()
+        # each leaf a complete tree 8 deep along d, with the leaf's reason at its 256 leaves
+        ev["regions"][0]["tree"] = " ".join(
+            t if t.isdigit() else " ".join(_split_along(d, t, 8)) for t in tokens
+        )
+        total += len(leaves_of(ev["regions"][0]["tree"]))
         p["sup_bound"] = p["sup_bound"] - 1e-300 if p["sup_bound"] else -1e-300
     assert total > 100_000
     with hang_guard(120):

@@ -2,7 +2,8 @@
 
 Property: an honest check document pushed past any one limit (the enclosure work its interval
 certificates state, an SOS certificate's Gram work, an expression's exact size or exponent,
-the nesting depth, the leaves of one certificate, a leaf's path) is refused with exit 2 and a
+the nesting depth, the leaves of one certificate, the characters of one region's tree, a leaf's
+depth) is refused with exit 2 and a
 message naming the limit, within a 10 s hang guard (a generous guard: the refusals come from
 reading the document, before any claim is rebuilt or any proof is checked).
 """
@@ -37,9 +38,9 @@ def _work(doc: dict, over: float) -> str:
     for e in entries:
         ev = e["evidence"]
         ev["precision_bits"] = 4096
-        leaves = ev["regions"][0]["leaves"]
-        ev["regions"][0]["leaves"] = (leaves * (need // len(leaves) + 1))[: min(need, certs.MAX_LEAVES)]
-        need -= len(ev["regions"][0]["leaves"])
+        m = min(need, certs.MAX_LEAVES)
+        ev["regions"][0]["tree"] = _balanced(_root(ev), m)
+        need -= m
         if need <= 0:
             break
     return "units of enclosure work"
@@ -81,20 +82,62 @@ def _depth(doc: dict, over: float) -> str:
     return "nested deeper"
 
 
+def _root(ev: dict) -> str:
+    """The coordinate an honest tree halves first (a coordinate of the region that is not fixed)."""
+    d = ev["regions"][0]["tree"].split(" ")[0]
+    assert d.isdigit()
+    return d
+
+
+def _balanced(d: str, m: int, reason: str = "o") -> str:
+    """A complete tree of exactly ``m`` leaves, each split halving coordinate ``d`` (preorder,
+    the lower half with the larger share), as few levels deep as ``m`` allows."""
+    out: list[str] = []
+    todo = [m]
+    while todo:
+        k = todo.pop()
+        if k == 1:
+            out.append(reason)
+        else:
+            out.append(d)
+            todo += [k // 2, k - k // 2]  # popped: the lower half first
+    return " ".join(out)
+
+
 def _leaves(doc: dict, over: float) -> str:
+    """A complete tree of more than MAX_LEAVES leaves (fewer than 4 MAX_LEAVES, which one-character
+    nodes fit in MAX_TREE_CHARS)."""
     ev = _leaf_entries(doc)[0]["evidence"]
-    ev["regions"][0]["leaves"] = [f"{'a' * 8}{k}/o" for k in range(int(certs.MAX_LEAVES * over) + 1)]
+    m = int(certs.MAX_LEAVES * min(over, 3.99)) + 1
+    ev["regions"][0]["tree"] = _balanced(_root(ev), m)
+    assert len(ev["regions"][0]["tree"]) <= certs.MAX_TREE_CHARS
     return "leaves"
 
 
+def _chars(doc: dict, over: float) -> str:
+    """A tree longer than MAX_TREE_CHARS, its nodes the honest ones (so the leaves it states and
+    their work stay the honest tree's): its last leaf's reason padded (refused before any node
+    is read)."""
+    reg = _leaf_entries(doc)[0]["evidence"]["regions"][0]
+    reg["tree"] = reg["tree"] + "o" * (int(certs.MAX_TREE_CHARS * over) + 1 - len(reg["tree"]))
+    return "characters"
+
+
 def _path(doc: dict, over: float) -> str:
+    """A complete tree one leaf of which is more than MAX_PATH steps deep: each split's lower
+    half split again (a chain along the root's coordinate), every upper half a leaf."""
     ev = _leaf_entries(doc)[0]["evidence"]
-    ev["regions"][0]["leaves"][0] = "a" * int(certs.MAX_PATH * over + 17) + "/o"
-    return "leaf"
+    depth = int(certs.MAX_PATH * over + 17)
+    ev["regions"][0]["tree"] = " ".join([_root(ev)] * depth + ["o"] * (depth + 1))
+    return "leaf deeper than"
 
 
 LIMITS = {"work": _work, "gram": _gram, "expression": _expression, "depth": _depth}
-AFTER_REBUILD = {"leaves": _leaves, "path": _path}  # checked in the certificate's own reading
+AFTER_REBUILD = {
+    "leaves": _leaves,
+    "chars": _chars,
+    "path": _path,
+}  # checked in the certificate's own reading
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

@@ -1540,7 +1540,8 @@ def test_nominal_work_counts_leaves_operations_and_precision() -> None:
     from rnmpc_verify.kernel.certs import WORK_PRECISION
 
     assert WORK_PRECISION == 128
-    regions = [{"leaves": [1, 2, 3]}, {"leaves": [4]}, {"leaves": "x"}, {"other": [1]}, [1, 2]]
+    # 3 leaves and 1 (a tree of t nodes has (t + 1) / 2 leaves); not a string, no tree: none
+    regions = [{"tree": "0 o 1 c0 m"}, {"tree": "O"}, {"tree": ["o"]}, {"other": "o"}, ["o", "o"]]
     assert shape.nominal_work({"regions": regions}, 5) == 4 * 5
     assert shape.nominal_work({"regions": regions, "precision_bits": 128}, 5) == 20
     assert shape.nominal_work({"regions": regions, "precision_bits": 129}, 5) == 40
@@ -1559,9 +1560,21 @@ def test_nominal_work_counts_leaves_operations_and_precision() -> None:
     assert shape.nominal_work({"regions": regions, "precision_bits": True}, 5) == 20
     assert shape.nominal_work({"regions": regions, "endpoint_precision_bits": 1000}, 5) == 160
     assert shape.nominal_work({"regions": regions, "precision_bits": -1000}, 5) == 20
-    assert shape.nominal_work({"regions": {"leaves": [1]}}, 5) == 0
+    assert shape.nominal_work({"regions": {"tree": "o"}}, 5) == 0
     assert shape.nominal_work({}, 5) == 0
-    assert shape.nominal_work({"regions": [{"leaves": [1]}]}, 0) == 0
+    assert shape.nominal_work({"regions": [{"tree": "o"}]}, 0) == 0
+    # a tree is counted from its nodes alone, without reading it (a malformed one is refused by
+    # the check): t nodes, (t + 1) // 2 leaves
+    assert shape.nominal_work({"regions": [{"tree": "0 1 o o 2 o c1"}]}, 1) == 4
+    assert shape.nominal_work({"regions": [{"tree": "0 o"}]}, 1) == 1
+    assert shape.nominal_work({"regions": [{"tree": "0 o o o"}]}, 1) == 2
+    assert shape.nominal_work({"regions": [{"tree": "14 c12 O"}]}, 1) == 2
+    # an open cell ("?", a sampled document's) is no leaf to enclose: it costs nothing
+    assert shape.nominal_work({"regions": [{"tree": "0 ? 1 o ?"}]}, 5) == 5
+    assert shape.nominal_work({"regions": [{"tree": "?"}]}, 5) == 0
+    assert shape.nominal_work({"regions": [{"tree": "0 1 ? ? 2 o m"}, {"tree": "?"}]}, 3) == 6
+    assert shape.nominal_work({"regions": [{"tree": "0 ? ?"}], "precision_bits": 4096}, 5) == 0
+    assert shape.nominal_work({"regions": [{"tree": "0 ? o"}], "precision_bits": 4096}, 5) == 5 * 32
 
 
 # --------------------------------------------------------------------------- survivors of the first pass

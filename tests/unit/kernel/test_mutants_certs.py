@@ -1,9 +1,10 @@
 """The kernel's certificate checks (``kernel.certs``) on small hand-built claims: an honest
 interval certificate or counterexample is accepted with the bound or value it proves, and each
-way a certificate can be wrong (a gap in the bisection tree, a leaf whose reason does not
-hold, a face missing, a point outside the box, a text that is not the claim's) is refused with
-the reason a reader sees. Written to kill mutmut's mutants of certs.py (``.ci/mutation
-kernel``): the kernel is the trusted part, so a mutant that accepts one of these is a hole.
+way a certificate can be wrong (a bisection tree that ends early, goes on after its last leaf
+or is not written as one, a leaf whose reason does not hold, a face missing, a point outside
+the box, a text that is not the claim's) is refused with the reason a reader sees. Written to
+kill mutmut's mutants of certs.py (``.ci/mutation kernel``): the kernel is the trusted part, so
+a mutant that accepts one of these is a hole.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from typing import Any
 
 import pytest
 import sympy as sp
+from kernel_docs import tree_of as leaf_tree
 
 from rnmpc_verify.errors import CertificateError
 from rnmpc_verify.kernel import certs
@@ -49,8 +51,19 @@ def claim(vs: list, box: list, f: Any, cons: tuple = (), name: str = "p") -> Cla
     )
 
 
-def interval(leaves: list[str], **kw: Any) -> dict[str, Any]:
-    return {"method": "interval_bnb", "regions": [{"leaves": leaves}], **kw}
+def interval(tree: str | list[str], **kw: Any) -> dict[str, Any]:
+    """A certificate of one region: ``tree`` as written, or a list of leaves named as the engine
+    names its cells ("aa/o") made into one (``kernel_docs.tree_of``: "0 0 o ...")."""
+    text = tree if isinstance(tree, str) else leaf_tree(tree)
+    return {"method": "interval_bnb", "regions": [{"tree": text}], **kw}
+
+
+def balanced(depth: int) -> str:
+    """The complete tree of 2^depth leaves 'o', every split halving coordinate 0."""
+    out = "o"
+    for _ in range(depth):
+        out = f"0 {out} {out}"
+    return out
 
 
 #: x - 3/10 <= 0 on {x in [0, 1] : x^2 - 1/25 <= 0}: the root does not settle, three leaves do
@@ -162,6 +175,7 @@ def test_homogeneous_ok_checks_every_expression() -> None:
 
 
 def test_an_honest_split_certificate_proves_its_bound() -> None:
+    assert leaf_tree(SPLIT_LEAVES) == "0 0 o c0 c0"
     v = check_interval(interval(SPLIT_LEAVES), SPLIT, "w")
     assert v.ok and v.message == "3 interval leaves re-checked"
     # the proved sup over S is the 'aa' leaf's: 1/4 - 3/10, rounded up (never below it)
@@ -213,116 +227,203 @@ def test_leaves_past_the_thirteenth_coordinate() -> None:
     assert v.ok is False and "leaf '[13.0]' (c0) does not re-check" in v.message
 
 
+#: the message of a tree that is not one complete bisection tree of the box
+NOT_A_TREE = "w.regions[0]: the tree is not a certificate of the box: "
+
+
 @pytest.mark.parametrize(
-    "leaves, message",
+    "tree, message",
     [
-        (["aa/o", "b/c0"], "w.regions[0]: the leaves do not cover the box: the tree has a gap below 2 steps"),
-        (["a/o"], "w.regions[0]: the leaves do not cover the box: the tree has a gap below 1 steps"),
-        (["b/c0"], "w.regions[0]: the leaves do not cover the box: the tree has a gap below 1 steps"),
-        ([], "w.regions[0]: the leaves do not cover the box: the tree has a gap below 0 steps"),
-        (
-            ["a/o", "aa/o", "ab/o", "b/c0"],
-            "w.regions[0]: the leaves do not cover the box: a leaf is also split further",
-        ),
-        (["aa/o", "ab/c0", "b/c0", "aa/c0"], "w.regions[0]: leaf 'aa' appears twice"),
-        (["/o"], "w.regions[0]: leaf '' (o) does not re-check"),
-        (["aa/c0", "ab/c0", "b/c0"], "w.regions[0]: leaf 'aa' (c0) does not re-check"),
-        (["aa/m", "ab/m", "b/c0"], "w.regions[0]: leaf 'ab' (m) does not re-check"),
-        (["aa/x", "ab/c0", "b/c0"], "w.regions[0]: leaf 'aa' has an unknown reason 'x'"),
-        (["aa/o", "ab/c1", "b/c0"], "w.regions[0]: leaf 'ab' has an unknown reason 'c1'"),
-        (["aa/o", "ab/c", "b/c0"], "w.regions[0]: leaf 'ab' has an unknown reason 'c'"),
-        (["aa/o", "ab/c²", "b/c0"], "w.regions[0]: leaf 'ab' has an unknown reason 'c²'"),
-        (["aa/o", "ab/c0000000", "b/c0"], "w.regions[0]: leaf 'ab' has an unknown reason 'c0000000'"),
-        (["aa/o", "ab/d0", "b/c0"], "w.regions[0]: leaf 'ab' has an unknown reason 'd0'"),
-        (["aa/o", "ab/", "b/c0"], "w.regions[0]: leaf 'ab' has an unknown reason ''"),
+        # a tree that ends before it covers the box (the nodes read so far counted)
+        ("0 0 o c0", NOT_A_TREE + "the tree ends after 4 nodes, before it covers the box"),
+        ("0 o", NOT_A_TREE + "the tree ends after 2 nodes, before it covers the box"),
+        ("0", NOT_A_TREE + "the tree ends after 1 nodes, before it covers the box"),
+        ("0 0 o o", NOT_A_TREE + "the tree ends after 4 nodes, before it covers the box"),
+        # ... or goes on after its last leaf
+        ("0 0 o c0 c0 c0", NOT_A_TREE + "1 nodes after the tree is complete"),
+        ("0 o c0 o", NOT_A_TREE + "1 nodes after the tree is complete"),
+        ("o o", NOT_A_TREE + "1 nodes after the tree is complete"),
+        ("c0 0 o o", NOT_A_TREE + "3 nodes after the tree is complete"),
+        ("0 c0 c0 0 o o", NOT_A_TREE + "3 nodes after the tree is complete"),
+        ("0 0 o c0 c0 ", NOT_A_TREE + "1 nodes after the tree is complete"),  # a trailing space
+        # an open cell is no proof
+        ("0 0 o ? c0", NOT_A_TREE + "leaf 'ab' is a cell the search left open"),
+        ("?", NOT_A_TREE + "leaf '' is a cell the search left open"),
+        ("0 0 o c0 ?", NOT_A_TREE + "leaf 'b' is a cell the search left open"),
+        # a reason the kernel does not know
+        ("0 0 x c0 c0", NOT_A_TREE + "leaf 'aa' has an unknown reason 'x'"),
+        ("0 0 o c1 c0", NOT_A_TREE + "leaf 'ab' has an unknown reason 'c1'"),  # one constraint
+        ("0 0 o C1 c0", NOT_A_TREE + "leaf 'ab' has an unknown reason 'C1'"),
+        ("0 0 o c c0", NOT_A_TREE + "leaf 'ab' has an unknown reason 'c'"),
+        ("0 0 o c² c0", NOT_A_TREE + "leaf 'ab' has an unknown reason 'c²'"),
+        ("0 0 o c٠ c0", NOT_A_TREE + "leaf 'ab' has an unknown reason 'c٠'"),  # int reads it 0
+        ("0 0 o c0000000 c0", NOT_A_TREE + "leaf 'ab' has an unknown reason 'c0000000'"),
+        ("0 0 o c-0 c0", NOT_A_TREE + "leaf 'ab' has an unknown reason 'c-0'"),
+        ("0 0 o c+0 c0", NOT_A_TREE + "leaf 'ab' has an unknown reason 'c+0'"),
+        ("0 0 o d0 c0", NOT_A_TREE + "leaf 'ab' has an unknown reason 'd0'"),
+        ("0 0 o M c0", NOT_A_TREE + "leaf 'ab' has an unknown reason 'M'"),
+        ("0 0 o oo c0", NOT_A_TREE + "leaf 'ab' has an unknown reason 'oo'"),
+        ("0 0 o o/x c0", NOT_A_TREE + "leaf 'ab' has an unknown reason 'o/x'"),
+        ("0 0 o é c0", NOT_A_TREE + "leaf 'ab' has an unknown reason 'é'"),
+        ("0 0 o c0 x", NOT_A_TREE + "leaf 'b' has an unknown reason 'x'"),
+        # a complete tree whose leaf does not re-check
+        ("o", "w.regions[0]: leaf '' (o) does not re-check"),
+        ("0 0 c0 c0 c0", "w.regions[0]: leaf 'aa' (c0) does not re-check"),
+        ("0 0 m m c0", "w.regions[0]: leaf 'ab' (m) does not re-check"),
+        ("0 0 o c0 o", "w.regions[0]: leaf 'b' (o) does not re-check"),
     ],
 )
-def test_a_wrong_tree_or_reason_is_refused(leaves: list[str], message: str) -> None:
-    v = check_interval(interval(leaves), SPLIT, "w")
+def test_a_wrong_tree_or_reason_is_refused(tree: str, message: str) -> None:
+    v = check_interval(interval(tree), SPLIT, "w")
     assert v.ok is False and v.message == message and v.sup_bound is None
 
 
 def test_reasons_with_leading_zeros_and_c_upper() -> None:
     assert check_interval(interval(["aa/o", "ab/c00", "b/C0"]), SPLIT, "w").ok
     assert check_interval(interval(["aa/O", "ab/c0000", "b/c0"]), SPLIT, "w").ok
+    assert check_interval(interval("0 0 o c000000 C000000"), SPLIT, "w").ok  # 7 characters: the most
 
 
-def test_a_node_split_along_two_coordinates() -> None:
-    c = claim([x, y], [(0, 1), (0, 1)], x + y - 3)
-    v = check_interval(interval(["a/o", "c/o", "b/o"]), c, "w")
-    assert v.ok is False and v.message == (
-        "w.regions[0]: the leaves do not cover the box: node () is split along two coordinates"
-    )
-
-
-def test_a_deeper_node_split_along_two_coordinates_is_named_by_its_steps() -> None:
-    """The message names the node by its steps, below the root and past the thirteenth coordinate."""
-    c = claim([x, y], [(0, 1), (0, 1)], x + y - 3)
-    v = check_interval(interval(["aa/o", "ac/o", "ab/o", "b/o"]), c, "w")
-    assert v.message == "w.regions[0]: the leaves do not cover the box: node ((0, 0),) is split along two coordinates"
-    v = check_interval(interval(["ba/o", "bd/o", "a/o"]), c, "w")
-    assert v.message == "w.regions[0]: the leaves do not cover the box: node ((0, 1),) is split along two coordinates"
-    vs = sp.symbols("v0:15", real=True)
-    c14 = claim(list(vs), [(0, 1)] * 15, vs[13] - 3)
-    v = check_interval(interval(["[13.1][13.0]/o", "[13.1][14.1]/o", "[13.0]/o"]), c14, "w")
-    assert v.message == (
-        "w.regions[0]: the leaves do not cover the box: node ((13, 1),) is split along two coordinates"
-    )
-
-
-def test_a_step_written_two_ways_is_one_step() -> None:
-    """[013.0] and [13.0] are the same step: the tree they make with [13.1] is complete."""
-    vs = sp.symbols("v0:14", real=True)
-    c = claim(list(vs), [(0, 1)] * 14, vs[13] - R(3, 4), (vs[13] ** 2 - R(1, 9),))
-    assert check_interval(interval(["[013.0]/o", "[13.1]/c0"]), c, "w").ok
-    v = check_interval(interval(["[013.0]a/o", "[13.0]b/o", "[13.1]/c0"]), c, "w")
-    assert v.ok, v.message
+def test_a_truncated_tree_is_refused_before_its_leaves_are_enclosed() -> None:
+    """The whole tree is read before any leaf is enclosed: a tree that ends early (or goes on)
+    costs no work, even where its first leaf would not re-check."""
+    w = Work(0)
+    v = check_interval(interval("0 0 c0 c0"), SPLIT, "w", work=w)
+    assert v.message == NOT_A_TREE + "the tree ends after 4 nodes, before it covers the box" and w.left == 0
+    v = check_interval(interval("0 0 c0 c0 c0 o"), SPLIT, "w", work=w)
+    assert v.message == NOT_A_TREE + "1 nodes after the tree is complete" and w.left == 0
 
 
 @pytest.mark.parametrize(
-    "leaf, message",
+    "tree, node, shown",
     [
-        ("[12.0]/o", r"^w\.regions\[0\]: bad step '\[12\.0\]' in a leaf path$"),
-        ("[13.2]/o", r"bad step"),
-        ("[13]/o", r"bad step"),
-        ("[1013.0]/o", r"bad step"),
-        ("[13.0/o", r"bad step"),
-        ("[²³.0]/o", r"bad step"),
-        ("[13.0]/o", r"^w\.regions\[0\]: a leaf path splits a coordinate the claim has not$"),
-        ("c/o", r"a leaf path splits a coordinate"),
-        ("A/o", r"^w\.regions\[0\]: bad character 'A' in a leaf path$"),
-        ("{/o", r"bad character '\{'"),
-        ("`/o", r"bad character '`'"),
+        ("", 1, ""),  # an empty tree: one empty node
+        ("0 0 o  c0 c0", 4, ""),  # a double space
+        (" 0 0 o c0 c0", 1, ""),  # a leading space
+        ("0 o ", 3, ""),  # a trailing space before the tree is complete
+        ("01 o o", 1, "01"),  # not canonical: no leading zero
+        ("0 00 o o c0", 2, "00"),
+        ("0 0 o c0 013", 5, "013"),
+        ("1000 o o", 1, "1000"),  # at most 3 digits
+        ("0 0001 o o c0", 2, "0001"),
+        ("² o o", 1, "²"),  # a digit int() reads, not ASCII
+        ("٣ o o", 1, "٣"),
+        ("½ o o", 1, "½"),  # numeric, neither a digit nor a letter
+        ("-0 o o", 1, "-0"),
+        ("+0 o o", 1, "+0"),
+        ("0.0 o o", 1, "0.0"),
+        ("0_0 o o", 1, "0_0"),
+        ("0 0 o c0 ??", 5, "??"),
+        ("0 [13.0] o o c0", 2, "[13.0]"),
+        ("0 " + "1" * 20, 2, "1" * 12),  # shown to 12 characters
     ],
 )
-def test_a_malformed_leaf_path_is_a_document_error(leaf: str, message: str) -> None:
-    with pytest.raises(CertificateError, match=message):
-        check_interval(interval([leaf]), SPLIT, "w")
+def test_a_malformed_node_is_a_document_error(tree: str, node: int, shown: str) -> None:
+    with pytest.raises(CertificateError) as got:
+        check_interval(interval(tree), SPLIT, "w")
+    assert str(got.value) == f"w.regions[0].tree: bad node {shown!r} (node {node})"
+
+
+@pytest.mark.parametrize(
+    "tree, node",
+    [("1 o o", 1), ("0 o 1 o o", 3), ("0 0 o c0 2", 5), ("100 o o", 1), ("999 o o", 1)],
+)
+def test_a_node_splits_a_coordinate_of_the_claim(tree: str, node: int) -> None:
+    with pytest.raises(CertificateError) as got:
+        check_interval(interval(tree), SPLIT, "w")  # one variable
+    assert str(got.value) == f"w.regions[0].tree: node {node} splits a coordinate the claim has not"
+
+
+def test_coordinates_past_the_thirteenth_are_nodes_of_two_digits() -> None:
+    vs = sp.symbols("v0:14", real=True)
+    c = claim(list(vs), [(0, 1)] * 14, vs[13] - R(3, 4), (vs[13] ** 2 - R(1, 9),))
+    assert check_interval(interval("13 o c0"), c, "w").ok
+    for bad in ("14 o c0", "130 o c0"):
+        with pytest.raises(CertificateError, match=r"^w\.regions\[0\]\.tree: node 1 splits a coordinate"):
+            check_interval(interval(bad), c, "w")
+    with pytest.raises(CertificateError, match=r"^w\.regions\[0\]\.tree: bad node '013' \(node 1\)$"):
+        check_interval(interval("013 o c0"), c, "w")
+
+
+def test_leaves_are_named_by_their_steps_past_the_thirteenth_coordinate() -> None:
+    """A refused leaf or node is named as the engine names its cell: "a" + 2 d + side for
+    d < 13, [d.side] from 13 on, the steps from the root in order."""
+    vs = sp.symbols("v0:15", real=True)
+    c = claim(list(vs), [(0, 1)] * 14 + [(0, 0)], vs[13] - 3)  # v14 fixed
+    v = check_interval(interval("13 o 14 o o"), c, "w")
+    assert v.message == NOT_A_TREE + "node '[13.1]' splits a fixed coordinate"
+    v = check_interval(interval("13 12 o x o"), c, "w")
+    assert v.message == NOT_A_TREE + "leaf '[13.0]z' has an unknown reason 'x'"
+    v = check_interval(interval("0 13 o 13 ? o o"), c, "w")
+    assert v.message == NOT_A_TREE + "leaf 'a[13.1][13.0]' is a cell the search left open"
+    c = claim(list(vs), [(0, 1)] * 14 + [(0, 0)], vs[13] + vs[0] - R(3, 2))
+    v = check_interval(interval("13 1 o o 0 o o"), c, "w")
+    assert v.message == "w.regions[0]: leaf '[13.1]b' (o) does not re-check"
+    assert check_interval(interval("13 1 o o 0 o c0"), c, "w").message == (
+        NOT_A_TREE + "leaf '[13.1]b' has an unknown reason 'c0'"
+    )
+
+
+def test_leaves_are_read_lower_half_first() -> None:
+    """In preorder a split's lower half comes first: the same nodes read the other way round are
+    a certificate of the mirror image, refused where its cells do not hold."""
+    assert check_interval(interval("0 0 o c0 c0"), SPLIT, "w").ok
+    # the mirror image of the honest tree (a certificate if the upper half were read first)
+    v = check_interval(interval("0 c0 0 c0 o"), SPLIT, "w")
+    assert v.message == "w.regions[0]: leaf 'a' (c0) does not re-check"
+    v = check_interval(interval("0 c0 0 o c0"), SPLIT, "w")
+    assert v.message == "w.regions[0]: leaf 'a' (c0) does not re-check"
+    v = check_interval(interval("0 0 c0 o c0"), SPLIT, "w")
+    assert v.message == "w.regions[0]: leaf 'aa' (c0) does not re-check"
+    # two coordinates: x + y - 3/2 <= 0 with x^2 + y^2 - 1/4 <= 0
+    c = claim([x, y], [(0, 1), (0, 1)], x + y - R(3, 2), (x**2 + y**2 - R(1, 4),))
+    assert check_interval(interval("0 1 o o 1 o c0"), c, "w").ok
+    assert check_interval(interval("1 0 o o 0 o c0"), c, "w").ok  # y halved first: the same cells
+    v = check_interval(interval("0 1 c0 o 1 o o"), c, "w")
+    assert v.message == "w.regions[0]: leaf 'ac' (c0) does not re-check"
+    v = check_interval(interval("1 0 o o 0 c0 o"), c, "w")
+    assert v.message == "w.regions[0]: leaf 'da' (c0) does not re-check"
 
 
 def test_leaf_and_path_limits() -> None:
-    """At most MAX_LEAVES leaves and MAX_PATH steps, refused before any leaf is enclosed."""
-    assert (certs.MAX_LEAVES, certs.MAX_PATH) == (100_000, 400)
-    v = check_interval(interval(["/o"] * 100_000), SPLIT, "w")
-    assert v.ok is False and v.message == "w.regions[0]: leaf '' appears twice"
+    """At most MAX_LEAVES leaves (counted from the nodes, before the tree is read), MAX_PATH
+    steps to a leaf, MAX_TREE_CHARS characters of a tree."""
+    assert (certs.MAX_LEAVES, certs.MAX_PATH, certs.MAX_TREE_CHARS) == (100_000, 400, 1_600_000)
+    # 200 000 nodes are at most 100 000 leaves: read (and refused, the tree being complete at once)
+    v = check_interval(interval(" ".join(["o"] * 200_000)), SPLIT, "w")
+    assert v.ok is False and v.message == NOT_A_TREE + "199999 nodes after the tree is complete"
+    with pytest.raises(LimitError) as got:
+        check_interval(interval(" ".join(["o"] * 200_001)), SPLIT, "w")
+    assert str(got.value) == "w.regions: more than 100000 leaves"
+    # a complete tree of 2^17 leaves is refused before any of them is enclosed
     with pytest.raises(LimitError, match=r"^w\.regions: more than 100000 leaves$"):
-        check_interval(interval(["/o"] * 100_001), SPLIT, "w")
+        check_interval(interval(balanced(17)), claim([x], [(0, 1)], x - 2), "w", work=Work(0))
     # counted over every region: three honest faces, then one of 99 998 leaves
     many = hom(FACES)
-    many["regions"][3]["leaves"] = ["/o"] * 99_998
+    many["regions"][3]["tree"] = " ".join(["o"] * (2 * 99_998 - 1))
     with pytest.raises(LimitError, match=r"^w\.regions: more than 100000 leaves$"):
         check_interval(many, HOM, "w")
-    many["regions"][3]["leaves"] = ["/o"] * 99_997
-    assert check_interval(many, HOM, "w").message == "w.regions[3]: leaf '' appears twice"
-    long = "a" * 414 + "/o"  # 416 characters: within MAX_PATH + 16
-    v = check_interval(interval([long]), SPLIT, "w")
-    assert v.ok is False and "the tree has a gap" in v.message
-    with pytest.raises(
-        LimitError, match=r"^w\.regions\[0\]\.leaves: a leaf is a string 'path/reason' of at most 400 steps$"
-    ):
-        check_interval(interval(["a" + long]), SPLIT, "w")
-    with pytest.raises(LimitError, match="a leaf is a string"):
-        check_interval(interval([3]), SPLIT, "w")
+    many["regions"][3]["tree"] = " ".join(["o"] * (2 * 99_997 - 1))
+    assert check_interval(many, HOM, "w").message == (
+        "w.regions[3]: the tree is not a certificate of the box: 199992 nodes after the tree is complete"
+    )
+    # MAX_PATH splits from the root to a leaf, and no more
+    c = claim([x], [(0, 1)], x - 2)
+    v = check_interval(interval(" ".join(["0"] * 400 + ["o"] * 401)), c, "w")
+    assert v.ok and v.message == "401 interval leaves re-checked"
+    with pytest.raises(LimitError) as got:
+        check_interval(interval(" ".join(["0"] * 401 + ["o"] * 402)), c, "w", work=Work(0))
+    assert str(got.value) == "w.regions[0].tree: a leaf deeper than 400 steps"
+    with pytest.raises(LimitError, match=r"^w\.regions\[0\]\.tree: a leaf deeper than 400 steps$"):
+        check_interval(interval("0 o " * 401 + "o"), c, "w")  # along the upper halves
+    # a tree's characters are bounded before it is split into nodes
+    v = check_interval(interval("o " + "x" * (1_600_000 - 2)), c, "w")
+    assert v.message == NOT_A_TREE + "1 nodes after the tree is complete"
+    with pytest.raises(LimitError) as got:
+        check_interval(interval("o " + "x" * (1_600_000 - 1)), c, "w")
+    assert str(got.value) == "w.regions[0].tree: more than 1600000 characters"
+    with pytest.raises(LimitError, match=r"^w\.regions\[0\]\.tree: more than 1600000 characters$"):
+        check_interval(interval(" ".join(["o"] * 800_001)), c, "w")  # before the leaves are counted
 
 
 @pytest.mark.parametrize(
@@ -330,16 +431,16 @@ def test_leaf_and_path_limits() -> None:
     [
         ({"regions": []}, "no regions"),
         ({}, "no regions"),
-        ({"regions": {"leaves": ["/o"]}}, "no regions"),
+        ({"regions": {"tree": "o"}}, "no regions"),
         (
-            {"regions": [{"leaves": ["/o"]}, {"leaves": ["/o"]}]},
+            {"regions": [{"tree": "o"}, {"tree": "o"}]},
             "without a reduction the certificate has one region, the whole box",
         ),
         (
-            {"regions": [{"leaves": ["/o"], "fixed": [0, 0]}]},
+            {"regions": [{"tree": "o", "fixed": [0, 0]}]},
             "without a reduction the certificate has one region, the whole box",
         ),
-        ({"regions": ["/o"]}, "without a reduction the certificate has one region, the whole box"),
+        ({"regions": ["o"]}, "without a reduction the certificate has one region, the whole box"),
     ],
 )
 def test_regions_without_a_reduction(doc: dict, message: str) -> None:
@@ -347,11 +448,20 @@ def test_regions_without_a_reduction(doc: dict, message: str) -> None:
     assert v.ok is False and v.message == message
 
 
-def test_a_region_is_an_object_with_leaves() -> None:
+@pytest.mark.parametrize("region", [{"leaves": ["/o"]}, {"tree": ["o"]}, {"tree": None}, {"tree": 0}, {}])
+def test_a_region_is_an_object_with_a_tree(region: dict) -> None:
+    with pytest.raises(CertificateError) as got:
+        check_interval({"regions": [region]}, SPLIT, "w")
+    assert str(got.value) == "w.regions[0]: a region is an object with a tree (a string)"
+    faces = hom(FACES)  # a face's region too, and past the first
+    faces["regions"][2] = region
     with pytest.raises(
-        CertificateError, match=r"^w\.regions\[0\]: a region is an object with a list of leaves$"
+        CertificateError, match=r"^w\.regions\[2\]: a region is an object with a tree \(a string\)$"
     ):
-        check_interval({"regions": [{"leaves": "/o"}]}, SPLIT, "w")
+        check_interval(faces, HOM, "w")
+    faces["regions"][2] = "o"
+    with pytest.raises(CertificateError, match=r"^w\.regions\[2\]: a region is an object with a tree"):
+        check_interval(faces, HOM, "w")
 
 
 def test_an_empty_or_unordered_box_proves_nothing() -> None:
@@ -365,7 +475,13 @@ def test_a_fixed_coordinate_is_never_split() -> None:
     v = check_interval(interval(["/o"]), c, "w")
     assert v.ok and v.sup_bound == -0.5
     v = check_interval(interval(["a/o", "b/o"]), c, "w")
-    assert v.ok is False and v.message == "w.regions[0]: leaf 'a' splits a fixed coordinate"
+    assert v.ok is False and v.message == (
+        "w.regions[0]: the tree is not a certificate of the box: node '' splits a fixed coordinate"
+    )
+    v = check_interval(interval("1 o 0 o o"), c, "w")
+    assert v.ok is False and v.message == (
+        "w.regions[0]: the tree is not a certificate of the box: node 'd' splits a fixed coordinate"
+    )
     assert check_interval(interval(["c/o", "d/o"]), c, "w").ok
 
 
@@ -541,7 +657,7 @@ FACES = [[0, 0], [0, 1], [1, 0], [1, 1]]
 
 def hom(faces: list, **red: Any) -> dict[str, Any]:
     r = {"type": "homogeneous", "variables": ["x", "y"], "degree": 2, "constraint_degrees": [], **red}
-    return {"regions": [{"fixed": f, "leaves": ["/o"]} for f in faces], "reduction": r}
+    return {"regions": [{"fixed": f, "tree": "o"} for f in faces], "reduction": r}
 
 
 def test_an_honest_homogeneous_reduction() -> None:
@@ -630,10 +746,27 @@ def test_a_group_box_must_hold_zero() -> None:
 def test_a_face_region_is_a_tree_on_the_face() -> None:
     """A face region's fixed coordinate cannot be split; its other coordinates can."""
     d = hom(FACES)
-    d["regions"][0]["leaves"] = ["a/o", "b/o"]
+    d["regions"][0]["tree"] = "0 o o"
     v = check_interval(d, HOM, "w")
-    assert v.ok is False and v.message == "w.regions[0]: leaf 'a' splits a fixed coordinate"
-    d["regions"][0]["leaves"] = ["c/o", "d/o"]
+    assert v.ok is False and v.message == (
+        "w.regions[0]: the tree is not a certificate of the box: node '' splits a fixed coordinate"
+    )
+    d["regions"][0]["tree"] = "1 0 o o o"  # below a split of y
+    v = check_interval(d, HOM, "w")
+    assert v.ok is False and v.message == (
+        "w.regions[0]: the tree is not a certificate of the box: node 'c' splits a fixed coordinate"
+    )
+    d["regions"][0]["tree"] = "1 o 0 o o"
+    assert check_interval(d, HOM, "w").message == (
+        "w.regions[0]: the tree is not a certificate of the box: node 'd' splits a fixed coordinate"
+    )
+    d["regions"][1]["tree"] = "0 o o"  # the face x = 1: x fixed there too
+    d["regions"][0]["tree"] = "o"
+    assert check_interval(d, HOM, "w").message == (
+        "w.regions[1]: the tree is not a certificate of the box: node '' splits a fixed coordinate"
+    )
+    d["regions"][1]["tree"] = "o"
+    d["regions"][0]["tree"] = leaf_tree(["c/o", "d/o"])
     v = check_interval(d, HOM, "w")
     assert v.ok and v.message == "5 interval leaves re-checked on 4 faces of a homogeneous reduction"
 
@@ -816,6 +949,10 @@ def test_an_upper_then_lower_step_is_the_cells_second_quarter() -> None:
     c = claim([x], [(2, 6)], -x, ((R(9, 2) - x) ** 3,))
     v = check_interval(interval(["a/c0", "ba/o", "bb/o"]), c, "w")
     assert v.ok and v.sup_bound == -4.0
+    assert leaf_tree(["a/c0", "ba/o", "bb/o"]) == "0 c0 0 o o"
+    # the root's subtrees swapped: the upper half [4, 6] is claimed outside S, and it is not
+    v = check_interval(interval("0 0 o o c0"), c, "w")
+    assert v.ok is False and v.message == "w.regions[0]: leaf 'b' (c0) does not re-check"
 
 
 def test_a_cells_upper_end_scales_with_the_roots_width() -> None:
@@ -840,7 +977,7 @@ def test_a_face_at_a_boxs_upper_end_is_that_face() -> None:
     v = check_interval(hom(FACES), c, "w")
     assert v.ok and v.sup_bound == 0.0, v.message
     d = hom(FACES)
-    d["regions"][1]["leaves"] = ["c/o", "d/o"]  # face x = 1: y is free, split it
+    d["regions"][1]["tree"] = "1 o o"  # face x = 1: y is free, split it
     assert check_interval(d, c, "w").ok
 
 
@@ -849,19 +986,19 @@ def test_two_bracketed_steps_in_one_path() -> None:
     c = claim(list(vs), [(0, 1)] * 14, vs[13] - 2)
     v = check_interval(interval(["[13.0][13.0]/o", "[13.0][13.1]/o", "[13.1]/o"]), c, "w")
     assert v.ok and v.message == "3 interval leaves re-checked"
-    with pytest.raises(CertificateError, match=r"^w\.regions\[0\]: bad step '\[13\.00' in a leaf path$"):
-        check_interval(interval(["[13.00/o"]), c, "w")
-    with pytest.raises(
-        CertificateError, match=r"^w\.regions\[0\]: bad step '\[12\.0\]aaaaaa' in a leaf path$"
-    ):
-        check_interval(interval(["[12.0]aaaaaaaaaa/o"]), c, "w")
+    v = check_interval(interval("13 13 o x o"), c, "w")
+    assert v.message == NOT_A_TREE + "leaf '[13.0][13.1]' has an unknown reason 'x'"
+    v = check_interval(interval("13 o 13 o 12 o ?"), c, "w")
+    assert v.message == NOT_A_TREE + "leaf '[13.1][13.1]z' is a cell the search left open"
 
 
-def test_a_reason_is_after_the_last_slash_and_shown_to_12_characters() -> None:
-    v = check_interval(interval(["aa/o/x", "ab/c0", "b/c0"]), SPLIT, "w")
-    assert v.ok is False and v.message == "w.regions[0]: leaf 'aa/o' has an unknown reason 'x'"
-    v = check_interval(interval(["aa/" + "x" * 20, "ab/c0", "b/c0"]), SPLIT, "w")
-    assert v.message == "w.regions[0]: leaf 'aa' has an unknown reason '" + "x" * 12 + "'"
+def test_a_reason_is_one_node_and_shown_to_12_characters() -> None:
+    v = check_interval(interval("0 0 o/x c0 c0"), SPLIT, "w")
+    assert v.ok is False and v.message == NOT_A_TREE + "leaf 'aa' has an unknown reason 'o/x'"
+    v = check_interval(interval("0 0 " + "x" * 20 + " c0 c0"), SPLIT, "w")
+    assert v.message == NOT_A_TREE + "leaf 'aa' has an unknown reason '" + "x" * 12 + "'"
+    v = check_interval(interval("0 0 c0" + "0" * 20 + " c0 c0"), SPLIT, "w")
+    assert v.message == NOT_A_TREE + "leaf 'aa' has an unknown reason 'c00000000000'"
 
 
 def test_an_upper_case_constraint_reason_costs_the_constraint() -> None:
@@ -937,7 +1074,10 @@ def test_a_cells_end_is_its_precisions_ball_and_the_same_ball_again() -> None:
         ctx.prec = 256
         a256 = cells.point(0, t)
         assert a256.rad() < a53.rad() / 2**100 and a256.overlaps(arb.pi() / 3)
-        assert cells.point(0, Fraction(0)) is cells.ends()[0][0] and cells.point(0, Fraction(1)) is cells.ends()[0][1]
+        assert (
+            cells.point(0, Fraction(0)) is cells.ends()[0][0]
+            and cells.point(0, Fraction(1)) is cells.ends()[0][1]
+        )
         env = cells.env(["x"], [(Fraction(1, 3), Fraction(2, 3))], "ball")
         assert env["x"].contains(cells.point(0, t)) and env["x"].contains(cells.point(0, Fraction(2, 3)))
         lo, hi = cells.env(["x"], [(Fraction(1, 3), Fraction(2, 3))], "ep")["x"]
@@ -946,9 +1086,9 @@ def test_a_cells_end_is_its_precisions_ball_and_the_same_ball_again() -> None:
         ctx.prec = old
 
 
-def test_letters_after_a_bracketed_step_are_read_one_by_one() -> None:
-    """In a path with a bracketed step each letter after it is its own step, "a" + 2 d + side:
-    "[13.0]c" and "[13.0]d" split coordinate 1, and "ab" is two steps (a cell of a quarter)."""
+def test_cells_below_a_step_past_the_thirteenth_coordinate() -> None:
+    """Below a split of coordinate 13, splits of coordinates 1 and 0 (named "[13.0]c", "[13.0]d",
+    "[13.0]ab"): "ab" is two steps (a cell of a quarter), and named so."""
     vs = sp.symbols("v0:14", real=True)
     c = claim(list(vs), [(0, 1)] * 14, vs[13] - 3)
     assert check_interval(interval(["[13.0]c/o", "[13.0]d/o", "[13.1]/o"]), c, "w").ok

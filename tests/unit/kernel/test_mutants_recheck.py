@@ -625,7 +625,7 @@ def test_an_embedded_problem_is_the_rebuilt_claim() -> None:
 
 def test_an_unprovable_certificate_is_rejected() -> None:
     d = honest()
-    first(d, A2, "structural", "certified")["evidence"]["regions"] = [{"fixed": None, "leaves": ["/c0"]}]
+    first(d, A2, "structural", "certified")["evidence"]["regions"] = [{"fixed": None, "tree": "c0"}]
     msg = only_rejected(run(d), A2, "structural")
     assert msg.endswith(".evidence.regions[0]: leaf '' (c0) does not re-check")
     assert msg.startswith(
@@ -703,7 +703,7 @@ def test_verify_evidence_statuses() -> None:
         "kind": "certificate",
         "method": "interval_bnb",
         "problem": c.json,
-        "regions": [{"leaves": ["/o"]}],
+        "regions": [{"tree": "o"}],
     }
     status, v = verify_evidence(cert, c, "w")
     assert status == "certified" and v is not None and v.sup_bound == -1.0
@@ -762,7 +762,7 @@ def test_verify_evidence_pays_from_the_given_work_and_stops_at_the_need() -> Non
         "kind": "certificate",
         "method": "interval_bnb",
         "problem": c.json,
-        "regions": [{"leaves": ["/o"]}],
+        "regions": [{"tree": "o"}],
     }
     w = Work(10**6)
     verify_evidence(cert, c, "w", need=-0.5, work=w)

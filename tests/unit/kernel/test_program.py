@@ -182,24 +182,27 @@ def test_forged_leaf_of_a_shared_tree_is_refused() -> None:
     assert check_interval(ev, claim, "doc").ok
     # a leaf proved outside S, relabelled: its cell's objective bound is not <= 0 there
     forged_any = False
-    for reg in ev["regions"]:
-        for k, leaf in enumerate(reg["leaves"]):
-            path, _, why = leaf.rpartition("/")
-            if why == "c0":
+    for i, reg in enumerate(ev["regions"]):
+        tokens = reg["tree"].split(" ")
+        for k, tok in enumerate(tokens):
+            if tok == "c0":
                 bad = {**ev, "regions": [dict(r) for r in ev["regions"]]}
-                i = ev["regions"].index(reg)
-                bad["regions"][i]["leaves"] = [*reg["leaves"][:k], f"{path}/o", *reg["leaves"][k + 1 :]]
+                bad["regions"][i]["tree"] = " ".join([*tokens[:k], "o", *tokens[k + 1 :]])
                 v = check_interval(bad, claim, "doc")
                 if not v.ok:
                     forged_any = True
-                    assert "does not re-check" in v.message
+                    assert "(o) does not re-check" in v.message
                     break
         if forged_any:
             break
     assert forged_any, "no constraint leaf whose relabelling the kernel refuses"
+    # the first leaf dropped: the nodes after it are read one place early, and the tree is no cover
     dropped = {**ev, "regions": [dict(r) for r in ev["regions"]]}
-    dropped["regions"][0]["leaves"] = ev["regions"][0]["leaves"][1:]
-    assert not check_interval(dropped, claim, "doc").ok
+    tokens = ev["regions"][0]["tree"].split(" ")
+    k = next(k for k, tok in enumerate(tokens) if not tok.isdigit())
+    dropped["regions"][0]["tree"] = " ".join(tokens[:k] + tokens[k + 1 :])
+    v = check_interval(dropped, claim, "doc")
+    assert not v.ok and "the tree is not a certificate of the box" in v.message, v.message
 
 
 def test_claim_texts_are_sympys() -> None:
