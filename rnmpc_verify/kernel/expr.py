@@ -182,9 +182,11 @@ class _Reader:
 
 #: trees of texts read before (a tree is a pure function of its text, limits included; a
 #: document repeats its problems in the prescan, the evidence and the rebuilt claims); at most
-#: _READ_MAX texts of at most _READ_CHARS characters each, so it stays small.
+#: _READ_MAX texts of _READ_CHARS characters in all, so it stays bounded (the repaired preset's
+#: leg-switch claims are texts of up to 73 000 characters, 1.4 million in all).
 _READ: dict[str, tuple] = {}
-_READ_MAX, _READ_CHARS = 4096, 8192
+_READ_MAX, _READ_CHARS = 4096, 1 << 23
+_read_chars = [0]
 
 
 def parse(text: Any, field: str = "expression") -> tuple:
@@ -194,8 +196,11 @@ def parse(text: Any, field: str = "expression") -> tuple:
     tree = _READ.get(text)
     if tree is None:
         tree = _parse(text, field)
-        if len(_READ) < _READ_MAX and len(text) <= _READ_CHARS:
+        if not _READ:  # emptied (testing.caches clears it): its count starts again
+            _read_chars[0] = 0
+        if len(_READ) < _READ_MAX and _read_chars[0] + len(text) <= _READ_CHARS:
             _READ[text] = tree
+            _read_chars[0] += len(text)
     return tree
 
 

@@ -142,9 +142,10 @@ def nominal_work(ev: dict, nodes: int) -> int:
 
     regions = ev.get("regions")
     regions = regions if isinstance(regions, list) else []  # any other shape is refused by the check
-    # a complete tree of t nodes has (t + 1) / 2 leaves; an open cell ("?") costs nothing
+    # a complete tree of t nodes has (t + 1) / 2 leaves; an open cell ("?") costs nothing, and
+    # a forged region of "?"s does not take work off the others
     leaves = sum(
-        (r["tree"].count(" ") + 2) // 2 - r["tree"].count("?")
+        max(0, (r["tree"].count(" ") + 2) // 2 - r["tree"].count("?"))
         for r in regions
         if isinstance(r, dict) and isinstance(r.get("tree"), str)
     )

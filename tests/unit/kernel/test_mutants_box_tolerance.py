@@ -1575,6 +1575,9 @@ def test_nominal_work_counts_leaves_operations_and_precision() -> None:
     assert shape.nominal_work({"regions": [{"tree": "0 1 ? ? 2 o m"}, {"tree": "?"}]}, 3) == 6
     assert shape.nominal_work({"regions": [{"tree": "0 ? ?"}], "precision_bits": 4096}, 5) == 0
     assert shape.nominal_work({"regions": [{"tree": "0 ? o"}], "precision_bits": 4096}, 5) == 5 * 32
+    # a forged region of "?"s counts 0 leaves, never fewer: it takes no work off another region
+    assert shape.nominal_work({"regions": [{"tree": "? ? ?"}]}, 5) == 0
+    assert shape.nominal_work({"regions": [{"tree": "0 o o"}, {"tree": "? ? ? ? ?"}]}, 5) == 10
 
 
 # --------------------------------------------------------------------------- survivors of the first pass

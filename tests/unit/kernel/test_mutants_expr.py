@@ -165,6 +165,31 @@ def test_a_text_read_twice_gives_the_same_tree() -> None:
     assert t in expr._READ
 
 
+def test_the_memo_keeps_long_texts_within_its_character_budget(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A text longer than 8192 characters is remembered too (the repaired preset's leg-switch
+    claims are up to 73 000), and the memo stops taking texts at _READ_CHARS characters in all;
+    emptied, it counts again from 0."""
+    long = "Add(" + ", ".join(f"Integer({k})" for k in range(1200)) + ")"
+    assert len(long) > 8192
+    parse(long)
+    assert long in expr._READ and expr._read_chars[0] == len(long)
+    monkeypatch.setattr(expr, "_READ_CHARS", len(long) + 20)
+    short = f"Add({X}, Integer(7))"  # 39 characters: past the 20 left
+    assert len(short) == 39
+    parse(short)
+    assert short not in expr._READ and expr._read_chars[0] == len(long)
+    fits = "Integer(12345678901)"  # 20 characters: exactly the budget left
+    assert len(fits) == 20
+    parse(fits)
+    assert fits in expr._READ and expr._read_chars[0] == len(long) + 20
+    expr._READ.clear()
+    parse(short)
+    assert short in expr._READ and expr._read_chars[0] == len(short)
+    monkeypatch.setattr(expr, "_READ_MAX", 1)
+    parse(fits)  # a second text past the count limit
+    assert fits not in expr._READ and expr._read_chars[0] == len(short)
+
+
 # --------------------------------------------------------------------------- limits
 
 
