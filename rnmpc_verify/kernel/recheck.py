@@ -139,6 +139,13 @@ def _validate(doc: Any) -> Any:
             "not a check document (rnmpc-verify check --format json); an "
             "evidence document alone states its own claim, nothing binds it"
         )
+    from ..documents.check import SCHEMA_VERSION
+
+    if doc["schema_version"] != SCHEMA_VERSION:  # an older toolkit's: say what to do, not only what is wrong
+        raise CertificateError(
+            f"schema_version {repr(doc['schema_version'])[:20]}: this rnmpc-verify re-checks check "
+            f"documents of schema {SCHEMA_VERSION}; run `rnmpc-verify check --format json` again to write one"
+        )
     return validated(CheckDocument, doc)
 
 

@@ -181,7 +181,7 @@ def test_render_and_exit_code() -> None:
             CertificateError,
             r"^not a check document",
         ),
-        (lambda d: {**d, "schema_version": "1"}, CertificateError, r"^schema_version: "),
+        (lambda d: {**d, "schema_version": "1"}, CertificateError, r"^schema_version '1': this rnmpc-verify "),
         (
             lambda d: {**d, "design": {**d["design"], "source": "a'b"}},
             CertificateError,
@@ -820,6 +820,22 @@ def test_recheck_path_reads_a_tolerance_document_as_one(tmp_path: Path) -> None:
     f.write_text(json.dumps({"kind": KIND}))
     with pytest.raises(CertificateError, match=r"^schema_version: Field required$"):
         recheck_path(f)
+
+
+@pytest.mark.parametrize(
+    ("version", "shown"), [("3", "'3'"), ("5", "'5'"), (4, "4"), (None, "None"), ("3" * 40, "'" + "3" * 19)]
+)
+def test_an_older_schema_is_refused_with_what_to_do(version: object, shown: str) -> None:
+    """A check document of another schema (3 wrote leaf paths, not trees) is refused in one
+    line that names the version found, the one read and the command that writes it."""
+    from rnmpc_verify.kernel.recheck import _validate
+
+    with pytest.raises(CertificateError) as exc:
+        _validate({"schema_version": version, "conditions": []})
+    assert str(exc.value) == (
+        f"schema_version {shown}: this rnmpc-verify re-checks check documents of schema 4; "
+        "run `rnmpc-verify check --format json` again to write one"
+    )
 
 
 def test_values_near_an_enclosure() -> None:
