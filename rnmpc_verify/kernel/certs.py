@@ -239,7 +239,7 @@ def _tree_leaves(tokens: list[str], dy0: list[tuple[int, int, int]], n_con: int,
         stack.append((steps + ((d, 1),), hi))
         stack.append((steps + ((d, 0),), lo))
     if i < len(tokens):
-        return f"{len(tokens) - i} nodes after the tree is complete"
+        return f"nodes after the tree is complete: {len(tokens) - i}"
     return out
 
 

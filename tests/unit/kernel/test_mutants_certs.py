@@ -240,12 +240,12 @@ NOT_A_TREE = "w.regions[0]: the tree is not a certificate of the box: "
         ("0", NOT_A_TREE + "the tree ends after 1 nodes, before it covers the box"),
         ("0 0 o o", NOT_A_TREE + "the tree ends after 4 nodes, before it covers the box"),
         # ... or goes on after its last leaf
-        ("0 0 o c0 c0 c0", NOT_A_TREE + "1 nodes after the tree is complete"),
-        ("0 o c0 o", NOT_A_TREE + "1 nodes after the tree is complete"),
-        ("o o", NOT_A_TREE + "1 nodes after the tree is complete"),
-        ("c0 0 o o", NOT_A_TREE + "3 nodes after the tree is complete"),
-        ("0 c0 c0 0 o o", NOT_A_TREE + "3 nodes after the tree is complete"),
-        ("0 0 o c0 c0 ", NOT_A_TREE + "1 nodes after the tree is complete"),  # a trailing space
+        ("0 0 o c0 c0 c0", NOT_A_TREE + "nodes after the tree is complete: 1"),
+        ("0 o c0 o", NOT_A_TREE + "nodes after the tree is complete: 1"),
+        ("o o", NOT_A_TREE + "nodes after the tree is complete: 1"),
+        ("c0 0 o o", NOT_A_TREE + "nodes after the tree is complete: 3"),
+        ("0 c0 c0 0 o o", NOT_A_TREE + "nodes after the tree is complete: 3"),
+        ("0 0 o c0 c0 ", NOT_A_TREE + "nodes after the tree is complete: 1"),  # a trailing space
         # an open cell is no proof
         ("0 0 o ? c0", NOT_A_TREE + "leaf 'ab' is a cell the search left open"),
         ("?", NOT_A_TREE + "leaf '' is a cell the search left open"),
@@ -291,7 +291,7 @@ def test_a_truncated_tree_is_refused_before_its_leaves_are_enclosed() -> None:
     v = check_interval(interval("0 0 c0 c0"), SPLIT, "w", work=w)
     assert v.message == NOT_A_TREE + "the tree ends after 4 nodes, before it covers the box" and w.left == 0
     v = check_interval(interval("0 0 c0 c0 c0 o"), SPLIT, "w", work=w)
-    assert v.message == NOT_A_TREE + "1 nodes after the tree is complete" and w.left == 0
+    assert v.message == NOT_A_TREE + "nodes after the tree is complete: 1" and w.left == 0
 
 
 @pytest.mark.parametrize(
@@ -391,7 +391,7 @@ def test_leaf_and_path_limits() -> None:
     assert (certs.MAX_LEAVES, certs.MAX_PATH, certs.MAX_TREE_CHARS) == (100_000, 400, 1_600_000)
     # 200 000 nodes are at most 100 000 leaves: read (and refused, the tree being complete at once)
     v = check_interval(interval(" ".join(["o"] * 200_000)), SPLIT, "w")
-    assert v.ok is False and v.message == NOT_A_TREE + "199999 nodes after the tree is complete"
+    assert v.ok is False and v.message == NOT_A_TREE + "nodes after the tree is complete: 199999"
     with pytest.raises(LimitError) as got:
         check_interval(interval(" ".join(["o"] * 200_001)), SPLIT, "w")
     assert str(got.value) == "w.regions: more than 100000 leaves"
@@ -405,7 +405,7 @@ def test_leaf_and_path_limits() -> None:
         check_interval(many, HOM, "w")
     many["regions"][3]["tree"] = " ".join(["o"] * (2 * 99_997 - 1))
     assert check_interval(many, HOM, "w").message == (
-        "w.regions[3]: the tree is not a certificate of the box: 199992 nodes after the tree is complete"
+        "w.regions[3]: the tree is not a certificate of the box: nodes after the tree is complete: 199992"
     )
     # MAX_PATH splits from the root to a leaf, and no more
     c = claim([x], [(0, 1)], x - 2)
@@ -418,7 +418,7 @@ def test_leaf_and_path_limits() -> None:
         check_interval(interval("0 o " * 401 + "o"), c, "w")  # along the upper halves
     # a tree's characters are bounded before it is split into nodes
     v = check_interval(interval("o " + "x" * (1_600_000 - 2)), c, "w")
-    assert v.message == NOT_A_TREE + "1 nodes after the tree is complete"
+    assert v.message == NOT_A_TREE + "nodes after the tree is complete: 1"
     with pytest.raises(LimitError) as got:
         check_interval(interval("o " + "x" * (1_600_000 - 1)), c, "w")
     assert str(got.value) == "w.regions[0].tree: more than 1600000 characters"

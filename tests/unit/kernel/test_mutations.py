@@ -507,12 +507,12 @@ TREE_FAULTS: dict[str, tuple[int, str]] = {
     "two spaces between nodes": (2, "regions[0].tree: bad node '' (node 2)"),
     "leaf after the complete tree": (
         1,
-        "the tree is not a certificate of the box: 1 nodes after the tree is complete",
+        "the tree is not a certificate of the box: nodes after the tree is complete: 1",
     ),
     "duplicated leaf": (1, "the tree is not a certificate of the box: "),
     "a split as the last node": (
         1,
-        "the tree is not a certificate of the box: 1 nodes after the tree is complete",
+        "the tree is not a certificate of the box: nodes after the tree is complete: 1",
     ),
     "open cell in a certificate": (
         1,
