@@ -141,9 +141,10 @@ def _validate(doc: Any) -> Any:
         )
     from ..documents.check import SCHEMA_VERSION
 
-    if doc["schema_version"] != SCHEMA_VERSION:  # an older toolkit's: say what to do, not only what is wrong
+    version = doc["schema_version"]
+    if isinstance(version, str) and version != SCHEMA_VERSION:  # another toolkit's: say what to do
         raise CertificateError(
-            f"schema_version {repr(doc['schema_version'])[:20]}: this rnmpc-verify re-checks check "
+            f"schema_version {repr(version)[:20]}: this rnmpc-verify re-checks check "
             f"documents of schema {SCHEMA_VERSION}; run `rnmpc-verify check --format json` again to write one"
         )
     return validated(CheckDocument, doc)

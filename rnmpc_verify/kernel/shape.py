@@ -55,6 +55,8 @@ _COUNTEREXAMPLE = frozenset(
         "found_by",
     }
 )
+#: one region of an interval certificate: its face and its tree (schema 3's ``leaves`` is no key)
+_REGION = frozenset({"fixed", "tree"})
 _REASON = frozenset({"kind", "method", "reason"})
 #: (kind, method) -> the keys of that evidence ("*": any method).
 EVIDENCE_KEYS: dict[tuple[str, str], frozenset[str]] = {
@@ -115,6 +117,10 @@ def check_evidence(ev: Any, where: str) -> None:
             f"{where}: no evidence of kind {str(kind)[:20]!r} and method {str(method)[:40]!r}"
         )
     _keys(ev, allowed, where)
+    if method == "interval_bnb" and isinstance(ev.get("regions"), list):
+        for k, reg in enumerate(ev["regions"]):
+            if isinstance(reg, dict):  # any other shape is refused by the certificate's check
+                _keys(reg, _REGION, f"{where}.regions[{k}]")
     if (kind, method) == ("sampled", "chain"):
         if ev.get("falsification") is not None:
             check_evidence(ev["falsification"], f"{where}.falsification")

@@ -87,6 +87,18 @@ def test_an_unknown_key_inside_evidence_is_refused(doc: dict, tmp_path: Path) ->
     assert rc == 2 and "unknown key 'checked'" in err, err
 
 
+def test_an_unknown_key_beside_a_certificates_tree_is_refused(doc: dict, tmp_path: Path) -> None:
+    """Schema 3's leaf list (or any note) kept beside a region's tree is refused, not ignored."""
+    entry = next(
+        e for e in problems(doc, "assumption3.terminal_decrease", "structural") + problems(
+            doc, "theorem1.terminal_invariance", "structural")
+        if e["evidence"].get("method") == "interval_bnb" and e["evidence"].get("regions")
+    )
+    entry["evidence"]["regions"][0]["leaves"] = ["/o"]
+    rc, _, err = recheck_main(doc, tmp_path)
+    assert rc == 2 and ".regions[0]: unknown key 'leaves'" in err and len(err.strip().splitlines()) == 1, err
+
+
 def test_design_source_is_checked_or_shown_as_a_label(doc: dict, tmp_path: Path) -> None:
     """`preset:tase2024 with mpc.dt=0.01` on the unmodified preset was re-checked silently."""
     from rnmpc_verify.kernel.recheck import REJECTED, _check_source

@@ -1362,6 +1362,25 @@ def test_each_evidence_has_its_keys_and_no_other(kind_method: tuple[str, str]) -
     assert str(exc.value) == "w: unknown key 'aa_extra' (the kernel neither checks nor rebuilds it)"
 
 
+@pytest.mark.parametrize(("kind", "method"), [("certificate", "interval_bnb"), ("sampled", "interval_bnb")])
+def test_a_region_has_its_face_and_tree_and_no_other_key(kind: str, method: str) -> None:
+    """A region beside its tree may not carry a key the kernel never reads (schema 3's leaf list,
+    a 'proved_by' note): a reader could take it for the checked certificate."""
+    ev = _ev(kind, method)
+    ev["regions"] = [{"fixed": None, "tree": "o"}, {"tree": "0 o o"}, "not an object", {}]
+    shape.check_evidence(ev, "w")  # the other shapes are the certificate check's to refuse
+    for k, extra in ((0, "leaves"), (1, "proved_by"), (3, "Tree")):
+        bad = {**ev, "regions": [dict(r) if isinstance(r, dict) else r for r in ev["regions"]]}
+        bad["regions"][k][extra] = ["/o"]
+        with pytest.raises(CertificateError) as exc:
+            shape.check_evidence(bad, "w")
+        why = "(the kernel neither checks nor rebuilds it)"
+        assert str(exc.value) == f"w.regions[{k}]: unknown key {extra!r} {why}"
+    shape.check_evidence({**ev, "regions": None}, "w")
+    cx = _ev("counterexample", "*") | {"method": "interval_bnb"}
+    shape.check_evidence(cx, "w")  # a counterexample has no regions to look into
+
+
 def test_the_key_sets_are_the_engines() -> None:
     assert shape.ENTRY_KEYS == {
         "name",

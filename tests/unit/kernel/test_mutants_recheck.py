@@ -181,7 +181,7 @@ def test_render_and_exit_code() -> None:
             CertificateError,
             r"^not a check document",
         ),
-        (lambda d: {**d, "schema_version": "1"}, CertificateError, r"^schema_version '1': this rnmpc-verify "),
+        (lambda d: {**d, "schema_version": "1"}, CertificateError, r"^schema_version '1': this rnmpc-verify"),
         (
             lambda d: {**d, "design": {**d["design"], "source": "a'b"}},
             CertificateError,
@@ -823,7 +823,7 @@ def test_recheck_path_reads_a_tolerance_document_as_one(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize(
-    ("version", "shown"), [("3", "'3'"), ("5", "'5'"), (4, "4"), (None, "None"), ("3" * 40, "'" + "3" * 19)]
+    ("version", "shown"), [("3", "'3'"), ("5", "'5'"), ("4 ", "'4 '"), ("3" * 40, "'" + "3" * 19)]
 )
 def test_an_older_schema_is_refused_with_what_to_do(version: object, shown: str) -> None:
     """A check document of another schema (3 wrote leaf paths, not trees) is refused in one
@@ -836,6 +836,15 @@ def test_an_older_schema_is_refused_with_what_to_do(version: object, shown: str)
         f"schema_version {shown}: this rnmpc-verify re-checks check documents of schema 4; "
         "run `rnmpc-verify check --format json` again to write one"
     )
+
+
+@pytest.mark.parametrize("version", [4, None, ["4"]])
+def test_a_schema_version_that_is_no_string_is_the_models_to_refuse(version: object) -> None:
+    """Only a string version is named as another schema; 4 (a number) is not "schema 4"."""
+    from rnmpc_verify.kernel.recheck import _validate
+
+    with pytest.raises(CertificateError, match=r"^schema_version: Input should be '4'$"):
+        _validate({"schema_version": version, "conditions": []})
 
 
 def test_values_near_an_enclosure() -> None:

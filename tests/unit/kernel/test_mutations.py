@@ -529,7 +529,7 @@ TREE_FAULTS: dict[str, tuple[int, str]] = {
     ),
     "a leaf list in place of a tree (schema 3)": (
         2,
-        "regions[0]: a region is an object with a tree (a string)",
+        "regions[0]: unknown key 'leaves' (the kernel neither checks nor rebuilds it)",
     ),
     "a tree as a list": (2, "regions[0]: a region is an object with a tree (a string)"),
     "MAX_LEAVES + 1 leaves": (2, f"regions: more than {MAX_LEAVES} leaves"),
