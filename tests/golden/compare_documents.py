@@ -14,33 +14,9 @@ import json
 import sys
 from typing import Any
 
+from rnmpc_verify.testing.trees import leaves_of
+
 SKIPPED = ("schema_version", "toolkit_version", "elapsed_s")
-
-
-def _step(d: int, side: int) -> str:
-    return chr(97 + 2 * d + side) if d < 13 else f"[{d}.{side}]"
-
-
-def leaves_of(tree: str) -> list[str]:
-    """The "path/reason" leaves of a schema-4 tree, in preorder (ValueError unless one tree)."""
-    tokens = tree.split(" ")
-    out: list[str] = []
-    stack = [""]
-    i = 0
-    while stack:
-        path = stack.pop()
-        if i == len(tokens):
-            raise ValueError("the tree ends early")
-        tok = tokens[i]
-        i += 1
-        if tok.isdigit():
-            d = int(tok)
-            stack += [path + _step(d, 1), path + _step(d, 0)]
-        else:
-            out.append(f"{path}/{tok}")
-    if i != len(tokens):
-        raise ValueError("nodes after the tree")
-    return out
 
 
 def normalised(x: Any) -> Any:

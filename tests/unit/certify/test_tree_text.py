@@ -24,6 +24,7 @@ from rnmpc_verify.certify.interval import OPEN, interval_decide, tree_text
 from rnmpc_verify.certify.problem import CERTIFIED, UNDECIDED, ForallProblem
 from rnmpc_verify.kernel.certs import check_interval
 from rnmpc_verify.kernel.claims import Claim
+from rnmpc_verify.testing.trees import leaves_of, step_text
 
 #: a leaf (its reason) or a split (coordinate, lower subtree, upper subtree)
 Tree = str | tuple[int, "Tree", "Tree"]
@@ -31,16 +32,12 @@ Tree = str | tuple[int, "Tree", "Tree"]
 REASONS = ["o", "O", "m", "c0", "c1", "C0", "c12", OPEN]
 
 
-def _step(d: int, side: int) -> str:
-    return chr(97 + 2 * d + side) if d < 13 else f"[{d}.{side}]"
-
-
 def _leaves(t: Tree, path: str = "") -> list[tuple[str, str]]:
     """(path, reason) of every leaf, written as the engine names cells."""
     if isinstance(t, str):
         return [(path, t)]
     d, lo, hi = t
-    return _leaves(lo, path + _step(d, 0)) + _leaves(hi, path + _step(d, 1))
+    return _leaves(lo, path + step_text(d, 0)) + _leaves(hi, path + step_text(d, 1))
 
 
 def _preorder(t: Tree) -> str:
@@ -52,24 +49,8 @@ def _preorder(t: Tree) -> str:
 
 
 def _decode(text: str) -> list[tuple[str, str]]:
-    """(path, reason) of a tree text's leaves in preorder (an independent reader; ValueError
-    unless the text is one complete tree)."""
-    tokens = iter(text.split(" "))
-
-    def node(path: str) -> list[tuple[str, str]]:
-        tok = next(tokens)
-        if not tok.isdigit():
-            return [(path, tok)]
-        d = int(tok)
-        return node(path + _step(d, 0)) + node(path + _step(d, 1))
-
-    try:
-        out = node("")
-    except StopIteration:
-        raise ValueError("the tree ends early") from None
-    if next(tokens, None) is not None:
-        raise ValueError("nodes after the tree")
-    return out
+    """(path, reason) of a tree text's leaves in preorder, by the independent reader."""
+    return [(p, why) for p, _, why in (leaf.rpartition("/") for leaf in leaves_of(text))]
 
 
 TREES: st.SearchStrategy[Tree] = st.recursive(
@@ -103,13 +84,13 @@ def test_tree_text_by_hand() -> None:
     assert tree_text(["[13.1]/o", "[13.0]b/c1", "[13.0]a/O"]) == "13 0 O c1 o"
     assert tree_text(["a[14.1]/o", "b/o"], ["a[14.0]"]) == "0 14 ? o o"
     # 15 coordinates split in turn, each lower half a leaf: each split's index once, no zeros
-    chain = [f"{_upper(d)}{_step(d, 0)}/o" for d in range(15)] + [f"{_upper(15)}/m"]
+    chain = [f"{_upper(d)}{step_text(d, 0)}/o" for d in range(15)] + [f"{_upper(15)}/m"]
     assert tree_text(chain) == " ".join(f"{d} o" for d in range(15)) + " m"
 
 
 def _upper(n: int) -> str:
     """The path of the upper halves of coordinates 0 .. n - 1, in turn."""
-    return "".join(_step(d, 1) for d in range(n))
+    return "".join(step_text(d, 1) for d in range(n))
 
 
 # --------------------------------------------------------------------------- the engine's trees
