@@ -383,6 +383,89 @@ def _cmd_tolerance(args: argparse.Namespace, out: TextIO) -> int:
     return result.exit_code
 
 
+def _args_atlas(p: argparse.ArgumentParser) -> None:
+    from .settings import READINGS
+
+    design_arg(p)
+    p.add_argument(
+        "--x",
+        required=True,
+        metavar="KEY=LO:HI",
+        help="the x axis, every value of it proved as a parameter box (limits.heave_max)",
+    )
+    p.add_argument(
+        "--y",
+        required=True,
+        metavar="KEY=LO:HI",
+        help="the y axis, a real design key (e.g. formulation.cruise_speed, limits.surge_max): the "
+        "rows are the designs at --rows values of it, nothing is claimed between them",
+    )
+    p.add_argument("--rows", type=_count(1, 16), default=None, help="values of the y key, default 3")
+    p.add_argument(
+        "--condition",
+        action="append",
+        metavar="ID",
+        help="a condition to map (repeatable), with every condition it rests on; default: all",
+    )
+    p.add_argument(
+        "--reading",
+        choices=(*READINGS, "both"),
+        default="both",
+        help="both (default): literal and structural; or one reading",
+    )
+    p.add_argument(
+        "--bisections",
+        type=_count(0, 8),
+        default=None,
+        help="bisections per condition a row's box does not prove at its upper end, default 4",
+    )
+    output_arg(p, "atlas.json")
+    budget_arg(p)
+
+
+def _cmd_atlas(args: argparse.Namespace, out: TextIO) -> int:
+    """Exit 0 once written, whatever its cells; 2 for a bad file or option (before any work)."""
+    from . import atlas as at
+    from .box import BISECTIONS, BoxError, check_box_spec, parse_box
+    from .design import load_design
+    from .report.atlas import render_atlas, write_atlas
+    from .settings import EULER_READINGS
+    from .theory import registry
+
+    design = load_design(args.file)
+    xkey, xlo, xhi = at.parse_axis("--x", args.x)
+    try:
+        xbox = parse_box(f"{xkey}={xlo!r}:{xhi!r}")
+        check_box_spec(design, xbox.key, xbox.lo, xbox.hi)
+    except BoxError as exc:
+        raise at.AtlasError(str(exc).removeprefix("rnmpc-verify: ").replace("--box", "--x", 1)) from None
+    ykey, ylo, yhi = at.parse_axis("--y", args.y)
+    known = registry.ids(design.formulation.kind)
+    for cid in args.condition or ():
+        if cid not in known:
+            kind = design.formulation.kind
+            raise at.AtlasError(f"--condition {cid}: not a condition of the {kind} formulation")
+    readings = EULER_READINGS if args.reading == "both" else (args.reading,)
+    with progress("atlas") as tick:
+        result = at.atlas(
+            design,
+            xbox,
+            ykey,
+            ylo,
+            yhi,
+            rows=args.rows or at.ROWS,
+            readings=readings,
+            budget_s=args.budget,
+            bisections=BISECTIONS if args.bisections is None else args.bisections,
+            progress=tick,
+            conditions=args.condition,
+        )
+    doc, files = write_atlas(result, args.output)
+    out.write(render_atlas(doc))
+    out.write("wrote " + ", ".join(str(f) for f in files) + "\n")
+    return EXIT_OK
+
+
 def _args_prove(p: argparse.ArgumentParser) -> None:
     design_arg(p)
 
@@ -401,7 +484,8 @@ def _args_recheck(p: argparse.ArgumentParser) -> None:
         help="a check document: DIR/evidence.json written by 'rnmpc-verify report', or "
         "the output of 'rnmpc-verify check --format json' saved to a file; or a tolerance "
         "document ('rnmpc-verify tolerance --format json'); or a box document ('rnmpc-verify "
-        "check --box KEY=LO:HI --format json')",
+        "check --box KEY=LO:HI --format json'); or an atlas, DIR/atlas.json ('rnmpc-verify atlas', "
+        "its rows' box documents beside it)",
     )
 
 
@@ -445,10 +529,10 @@ def _not_a_check_document(path: str) -> str:
 def _args_schema(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "kind",
-        choices=("design", "check", "report", "trajectory", "tolerance", "box"),
+        choices=("design", "check", "report", "trajectory", "tolerance", "box", "atlas"),
         help="design: the TOML design file; check: check --format json and evidence.json; "
         "report: report.json; trajectory: a saved trajectory's .json; tolerance: tolerance "
-        "--format json; box: check --box ... --format json",
+        "--format json; box: check --box ... --format json; atlas: DIR/atlas.json of atlas",
     )
 
 
@@ -630,6 +714,13 @@ COMMANDS: tuple[Command, ...] = (
         "where they are certified and one beyond where a condition is refuted (or a stated gap)",
         _args_tolerance,
         _cmd_tolerance,
+    ),
+    Command(
+        "atlas",
+        "a 2-D slice of the design space: rows of parameter boxes, each cell certified to hold, "
+        "refuted (the condition named) or undecided, with a figure and re-checkable documents in DIR",
+        _args_atlas,
+        _cmd_atlas,
     ),
     Command(
         "prove",

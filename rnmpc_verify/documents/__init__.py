@@ -16,7 +16,7 @@ from ..errors import RnmpcError
 
 __all__ = ["KINDS", "DocumentError", "model_for", "schema_text", "schema_path"]
 
-KINDS = ("design", "check", "report", "trajectory", "tolerance", "box")
+KINDS = ("design", "check", "report", "trajectory", "tolerance", "box", "atlas")
 
 
 class DocumentError(RnmpcError, ValueError):

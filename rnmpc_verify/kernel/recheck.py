@@ -109,15 +109,18 @@ def _same(doc_value: Any, rebuilt: Any, what: str) -> None:
 
 
 def recheck_path(path: str | Path) -> RecheckReport:
-    """Re-check the check document (or tolerance document, :mod:`.tolerance`, or box document,
-    :mod:`.box`) in file ``path``
+    """Re-check the check document (or tolerance document, :mod:`.tolerance`, box document,
+    :mod:`.box`, or atlas document, :mod:`.atlas`, its rows' files beside it) in file ``path``
     (a regular file within the size limit, JSON with no duplicate key and bounded nesting:
     :mod:`rnmpc_verify.documents.files`)."""
     from ..documents.files import load_json
+    from .atlas import is_atlas_document, recheck_atlas_document
     from .box import is_box_document, recheck_box_document
     from .tolerance import is_tolerance_document, recheck_tolerance_document
 
     doc = load_json(path, CertificateError, MAX_FILE_BYTES)
+    if is_atlas_document(doc):
+        return recheck_atlas_document(doc, Path(path).parent)
     if is_tolerance_document(doc):
         return recheck_tolerance_document(doc)
     if is_box_document(doc):

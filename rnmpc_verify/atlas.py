@@ -1,0 +1,145 @@
+"""``rnmpc-verify atlas FILE --x KEY=LO:HI --y KEY=LO:HI -o DIR``: a 2-D slice of the design
+space, each cell certified to hold, refuted, or undecided.
+
+The x axis is a parameter box (:mod:`.box`: the key must be one a box spans). The y axis is cut into
+``rows`` values from LO to HI (and the file's own value, when it lies between them); each row is the
+box of x on the design with the y key set to the row's value, checked as ``check --box`` checks it.
+The row's cells are derived from the box's entries by the kernel (:func:`.kernel.atlas.cells`): a
+cell holds where every condition and its premises hold for every x in it, is refuted where one
+condition is refuted at every x in it (named), and is undecided elsewhere (the conditions not proved
+named). Between two rows nothing is claimed: no condition declares a route over the y key, so a row
+speaks for its own y value only, and the picture draws each row as a band with the gaps left blank.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Collection, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from .box import BISECTIONS, Box, BoxError, BoxResult, box_check, check_box_spec
+from .design import Design
+from .errors import DesignError
+from .kernel.atlas import HOLDS, REFUTED, UNDECIDED, AtlasError, cells, check_y_spec
+from .settings import EULER_READINGS
+
+__all__ = ["AtlasError", "Atlas", "AtlasRow", "atlas", "row_values", "ROWS", "MAX_ROWS", "parse_axis"]
+
+#: rows of the atlas by default, and at most
+ROWS, MAX_ROWS = 3, 16
+
+
+@dataclass(frozen=True)
+class AtlasRow:
+    value: float
+    box: BoxResult
+    cells: tuple[dict[str, Any], ...]
+
+    def count(self, verdict: str) -> int:
+        return sum(c["verdict"] == verdict for c in self.cells)
+
+
+@dataclass(frozen=True)
+class Atlas:
+    design: Design
+    x: Box
+    y_key: str
+    y_lo: float
+    y_hi: float
+    rows: tuple[AtlasRow, ...]
+
+    @property
+    def own(self) -> tuple[float | None, float | None]:
+        """The file's own (x, y) values."""
+        return _value(self.design, self.x.key), _value(self.design, self.y_key)
+
+    def verdicts(self) -> dict[str, int]:
+        return {v: sum(r.count(v) for r in self.rows) for v in (HOLDS, REFUTED, UNDECIDED)}
+
+
+def _value(design: Design, key: str) -> float | None:
+    node: Any = design.raw
+    for part in key.split("."):
+        node = node.get(part) if isinstance(node, dict) else None
+    return float(node) if isinstance(node, (int, float)) and not isinstance(node, bool) else None
+
+
+def parse_axis(flag: str, text: str) -> tuple[str, float, float]:
+    """``KEY=LO:HI`` of ``--x`` or ``--y`` (numbers checked, not yet against a design)."""
+    import math
+
+    key, eq, rest = text.partition("=")
+    lo_s, colon, hi_s = rest.partition(":")
+    if not eq or not colon or not key:
+        raise AtlasError(f"{flag} {text!r}: write KEY=LO:HI, e.g. formulation.cruise_speed=10:20")
+    try:
+        lo, hi = float(lo_s), float(hi_s)
+    except ValueError:
+        raise AtlasError(f"{flag} {text!r}: LO and HI must be numbers") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise AtlasError(f"{flag} {key}: LO and HI must be finite, got {lo_s}:{hi_s}")
+    if not lo <= hi:
+        raise AtlasError(f"{flag} {key}: LO = {lo!r} > HI = {hi!r}")
+    return key, lo, hi
+
+
+def row_values(design: Design, key: str, lo: float, hi: float, rows: int) -> tuple[float, ...]:
+    """``rows`` values from lo to hi, evenly spaced (12 significant digits, as a file would hold
+    them), with the file's own value added when it lies in [lo, hi]."""
+    if lo == hi or rows == 1:
+        got = {lo} if rows == 1 or lo == hi else set()
+    else:
+        got = {float(f"{lo + (hi - lo) * i / (rows - 1):.12g}") for i in range(rows)}
+        got |= {lo, hi}
+    own = _value(design, key)
+    if own is not None and lo <= own <= hi:
+        got.add(own)
+    return tuple(sorted(got))
+
+
+Tell = Callable[[str], None]
+
+
+def atlas(
+    design: Design,
+    x: Box,
+    y_key: str,
+    y_lo: float,
+    y_hi: float,
+    rows: int = ROWS,
+    readings: Sequence[str] = EULER_READINGS,
+    budget_s: float | None = None,
+    bisections: int = BISECTIONS,
+    progress: Tell | None = None,
+    conditions: Collection[str] | None = None,
+) -> Atlas:
+    """The atlas of ``design`` (module docstring). Every row's design is validated, and its box
+    checked against it, before the first row is checked."""
+    from .progress import Step
+
+    if not 1 <= rows <= MAX_ROWS:
+        raise AtlasError(f"--rows: from 1 to {MAX_ROWS}, got {rows}")
+    check_box_spec(design, x.key, x.lo, x.hi)
+    check_y_spec(design, y_key, x.key, y_lo, y_hi)
+    values = row_values(design, y_key, y_lo, y_hi, rows)
+    if len(values) > MAX_ROWS:
+        raise AtlasError(f"--rows: {len(values)} rows with the file's own value, at most {MAX_ROWS}")
+    variants = []
+    for v in values:
+        try:
+            d = design.replace(y_key, v)
+            check_box_spec(d, x.key, x.lo, x.hi)
+        except (DesignError, BoxError) as exc:
+            raise AtlasError(f"--y {y_key} = {v!r}: {str(exc).removeprefix('rnmpc-verify: ')}") from None
+        variants.append(d)
+    tell: Tell = progress or (lambda m: None)
+    out = []
+    for i, (v, d) in enumerate(zip(values, variants, strict=True)):
+        tell(Step("atlas", i, len(values), f"{y_key} = {v!r}", unit="rows"))
+        b = box_check(
+            d, x, readings=readings, budget_s=budget_s, bisections=bisections, conditions=conditions
+        )
+        probes = [p for p, _ in b.probes]
+        out.append(AtlasRow(v, b, tuple(cells(b.entries, x.lo, x.hi, probes))))
+    tell(Step("atlas", len(values), len(values), "done", unit="rows"))
+    return Atlas(design, x, y_key, y_lo, y_hi, tuple(out))
