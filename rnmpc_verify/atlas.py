@@ -17,13 +17,23 @@ from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from .box import BISECTIONS, Box, BoxError, BoxResult, box_check, check_box_spec
+from .box import BISECTIONS, MAX_PROBES, Box, BoxError, BoxResult, box_check, check_box_spec
 from .design import Design
 from .errors import DesignError
 from .kernel.atlas import HOLDS, REFUTED, UNDECIDED, AtlasError, cells, check_y_spec
 from .settings import EULER_READINGS
 
-__all__ = ["AtlasError", "Atlas", "AtlasRow", "atlas", "row_values", "ROWS", "MAX_ROWS", "parse_axis"]
+__all__ = [
+    "AtlasError",
+    "Atlas",
+    "AtlasRow",
+    "atlas",
+    "row_values",
+    "ROWS",
+    "MAX_ROWS",
+    "MAX_PROBES",
+    "parse_axis",
+]
 
 #: rows of the atlas by default, and at most
 ROWS, MAX_ROWS = 3, 16
@@ -112,6 +122,7 @@ def atlas(
     bisections: int = BISECTIONS,
     progress: Tell | None = None,
     conditions: Collection[str] | None = None,
+    max_probes: int = MAX_PROBES,
 ) -> Atlas:
     """The atlas of ``design`` (module docstring). Every row's design is validated, and its box
     checked against it, before the first row is checked."""
@@ -119,6 +130,8 @@ def atlas(
 
     if not 1 <= rows <= MAX_ROWS:
         raise AtlasError(f"--rows: from 1 to {MAX_ROWS}, got {rows}")
+    if not 1 <= max_probes <= MAX_PROBES:
+        raise AtlasError(f"--probes: from 1 to {MAX_PROBES}, got {max_probes}")
     check_box_spec(design, x.key, x.lo, x.hi)
     check_y_spec(design, y_key, x.key, y_lo, y_hi)
     values = row_values(design, y_key, y_lo, y_hi, rows)
@@ -137,7 +150,13 @@ def atlas(
     for i, (v, d) in enumerate(zip(values, variants, strict=True)):
         tell(Step("atlas", i, len(values), f"{y_key} = {v!r}", unit="rows"))
         b = box_check(
-            d, x, readings=readings, budget_s=budget_s, bisections=bisections, conditions=conditions
+            d,
+            x,
+            readings=readings,
+            budget_s=budget_s,
+            bisections=bisections,
+            conditions=conditions,
+            max_probes=max_probes,
         )
         probes = [p for p, _ in b.probes]
         out.append(AtlasRow(v, b, tuple(cells(b.entries, x.lo, x.hi, probes))))

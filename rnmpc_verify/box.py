@@ -111,14 +111,18 @@ def box_check(
     bisections: int = BISECTIONS,
     progress: Tell | None = None,
     conditions: Collection[str] | None = None,
+    max_probes: int = MAX_PROBES,
 ) -> BoxResult:
     """Every registered condition of the design's formulation over ``box`` (module docstring),
-    or those in ``conditions`` and every condition they rest on."""
+    or those in ``conditions`` and every condition they rest on, at most ``max_probes`` checks
+    (1 to :data:`MAX_PROBES`)."""
     from .kernel.box import NONE, entries_for, route_of
     from .progress import Step
     from .theory import dependencies, registry
 
     tell: Tell = progress or (lambda m: None)
+    if not 1 <= max_probes <= MAX_PROBES:
+        raise BoxError(f"probes: from 1 to {MAX_PROBES}, got {max_probes}")
     check_box_spec(design, box.key, box.lo, box.hi)
     readings = tuple(readings)
     specs = registry.conditions(design.formulation.kind)
@@ -151,13 +155,13 @@ def box_check(
 
     look(box.hi)
     short = [k for k in sorted(routed) if _own(probes[box.hi]).get(k) != "holds"]
-    if short and box.lo < box.hi:
+    if short and box.lo < box.hi and max_probes > 1:
         look(box.lo)
     for k in short if box.lo < box.hi else ():
         # bisect between the largest value where this claim holds and the next value checked
         for _ in range(bisections):
             held = [v for v in probes if _own(probes[v]).get(k) == "holds"]
-            if not held or len(probes) >= MAX_PROBES:
+            if not held or len(probes) >= max_probes:
                 break
             good = max(held)
             above = [v for v in probes if v > good]

@@ -419,6 +419,12 @@ def _args_atlas(p: argparse.ArgumentParser) -> None:
         default=None,
         help="bisections per condition a row's box does not prove at its upper end, default 4",
     )
+    p.add_argument(
+        "--probes",
+        type=_count(1, 32),
+        default=None,
+        help="checks per row at most (its upper end first), default 32",
+    )
     output_arg(p, "atlas.json")
     budget_arg(p)
 
@@ -459,6 +465,7 @@ def _cmd_atlas(args: argparse.Namespace, out: TextIO) -> int:
             bisections=BISECTIONS if args.bisections is None else args.bisections,
             progress=tick,
             conditions=args.condition,
+            max_probes=args.probes or at.MAX_PROBES,
         )
     doc, files = write_atlas(result, args.output)
     out.write(render_atlas(doc))
