@@ -3,7 +3,8 @@ space, each cell certified to hold, refuted, or undecided.
 
 The x axis is a parameter box (:mod:`.box`: the key must be one a box spans). The y axis is cut into
 ``rows`` values from LO to HI (and the file's own value, when it lies between them); each row is the
-box of x on the design with the y key set to the row's value, checked as ``check --box`` checks it.
+box of x on the design with the y key set to the row's value, checked as ``check --box`` checks it
+(on the file's own row, at the file's own x as well, so that the star sits on a decided value).
 The row's cells are derived from the box's entries by the kernel (:func:`.kernel.atlas.cells`): a
 cell holds where every condition and its premises hold for every x in it, is refuted where one
 condition is refuted at every x in it (named), and is undecided elsewhere (the conditions not proved
@@ -146,6 +147,8 @@ def atlas(
             raise AtlasError(f"--y {y_key} = {v!r}: {str(exc).removeprefix('rnmpc-verify: ')}") from None
         variants.append(d)
     tell: Tell = progress or (lambda m: None)
+    x0, own_y = _value(design, x.key), _value(design, y_key)
+    own_x = (x0,) if x0 is not None and x.lo <= x0 <= x.hi else ()
     out = []
     for i, (v, d) in enumerate(zip(values, variants, strict=True)):
         tell(Step("atlas", i, len(values), f"{y_key} = {v!r}", unit="rows"))
@@ -157,6 +160,7 @@ def atlas(
             bisections=bisections,
             conditions=conditions,
             max_probes=max_probes,
+            also=own_x if v == own_y else (),
         )
         probes = [p for p, _ in b.probes]
         out.append(AtlasRow(v, b, tuple(cells(b.entries, x.lo, x.hi, probes))))

@@ -112,10 +112,12 @@ def box_check(
     progress: Tell | None = None,
     conditions: Collection[str] | None = None,
     max_probes: int = MAX_PROBES,
+    also: Sequence[float] = (),
 ) -> BoxResult:
     """Every registered condition of the design's formulation over ``box`` (module docstring),
     or those in ``conditions`` and every condition they rest on, at most ``max_probes`` checks
-    (1 to :data:`MAX_PROBES`)."""
+    (1 to :data:`MAX_PROBES`); ``also``: values of the box checked next after the upper end
+    (a design's own value, so that its verdict is in the box's)."""
     from .kernel.box import NONE, entries_for, route_of
     from .progress import Step
     from .theory import dependencies, registry
@@ -154,6 +156,9 @@ def box_check(
             )
 
     look(box.hi)
+    for v in also:
+        if box.lo <= v <= box.hi and len(probes) < max_probes:
+            look(float(v))
     short = [k for k in sorted(routed) if _own(probes[box.hi]).get(k) != "holds"]
     if short and box.lo < box.hi and max_probes > 1:
         look(box.lo)

@@ -640,6 +640,12 @@ def _args_report(p: argparse.ArgumentParser) -> None:
         help="add the paper formulation vs this path-following design (e.g. repair's repaired.toml), "
         "both in closed loop under held heave +w_bar",
     )
+    p.add_argument(
+        "--atlas",
+        default=None,
+        metavar="DIR",
+        help="add the atlas in DIR ('rnmpc-verify atlas' of this design), re-checked first",
+    )
 
 
 def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
@@ -660,6 +666,7 @@ def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
             progress=display,
             campaign=args.campaign,
             repaired=args.repaired,
+            atlas=args.atlas,
         )
     out.write(written.report.summary.headline + "\n")
     out.write("wrote " + ", ".join(str(p) for p in written.files) + "\n")

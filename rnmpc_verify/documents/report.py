@@ -74,3 +74,8 @@ class ReportDocument(_Strict):
         default=None,
         description="paper formulation vs repaired design (report.repaired); null: no --repaired",
     )
+    atlas: dict[str, Any] | None = Field(
+        default=None,
+        description="the atlas's axes and rows with their cells, re-checked (atlas/atlas.json beside "
+        "it, with its rows' box documents); null: no --atlas",
+    )

@@ -239,3 +239,34 @@ def write_atlas(a: Any, outdir: str | Path) -> tuple[dict[str, Any], tuple[Path,
         plot_atlas(doc, tmp / FIGURE)
         (tmp / "atlas.md").write_text(render_markdown(doc, str(shown / INDEX), FIGURE), encoding="utf-8")
     return doc, tuple(shown / n for n in names)
+
+
+def load_atlas(folder: str | Path, design_raw: dict[str, Any]) -> tuple[dict[str, Any], tuple[Path, ...]]:
+    """The atlas in ``folder`` for a report of ``design_raw``, re-checked: its document and its
+    files. Refused in one line (exit 2) when it is missing or malformed, of another design, or
+    any of its rows is not verified: a report shows only cells the kernel derived."""
+    from ..documents.atlas import INDEX
+    from ..documents.files import load_json
+    from ..documents.serial import sha256_of
+    from ..errors import CertificateError, RnmpcError
+    from ..kernel.atlas import is_atlas_document, recheck_atlas_document
+    from ..kernel.recheck import MAX_FILE_BYTES
+
+    where = Path(folder)
+    try:
+        doc = load_json(where / INDEX, CertificateError, MAX_FILE_BYTES)
+    except CertificateError as exc:
+        raise RnmpcError(f"--atlas {folder}: {str(exc).removeprefix('rnmpc-verify: ')}") from None
+    if not is_atlas_document(doc):
+        raise RnmpcError(f"--atlas {folder}: {INDEX} is not an atlas document (rnmpc-verify atlas)")
+    if doc.get("design_sha256") != sha256_of(design_raw):
+        raise RnmpcError(f"--atlas {folder}: the atlas is of another design than this report's")
+    try:
+        rep = recheck_atlas_document(doc, where)
+    except CertificateError as exc:
+        raise RnmpcError(f"--atlas {folder}: {str(exc).removeprefix('rnmpc-verify: ')}") from None
+    bad = next((x for x in rep.lines if x.status != "verified"), None)
+    if bad is not None or not rep.lines:
+        why = "no rows" if bad is None else f"{bad.condition}: {bad.message}"
+        raise RnmpcError(f"--atlas {folder}: not verified: {why}")
+    return doc, (where / INDEX, *(where / r["box_file"] for r in doc["rows"]))

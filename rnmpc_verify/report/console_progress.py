@@ -32,6 +32,7 @@ STAGE_LABELS = {
     "recheck": "re-checking the evidence",
     "comparison": "running RNMPC vs DVA",
     "campaign": "reading the campaign",
+    "atlas": "re-checking the atlas",
     "repaired": "running the paper vs the repaired design",
     "proofs": "checking the proofs' steps",
     "writing": "writing the report",

@@ -166,10 +166,13 @@ def write_report(
     progress: Callable[[str], None] | None = None,
     campaign: str | Path | None = None,
     repaired: str | Path | None = None,
+    atlas: str | Path | None = None,
 ) -> ReportFiles:
     """Gather, build and render the report of ``design`` into ``outdir`` (see the module doc);
     ``campaign``: a campaign directory whose section (``campaign.report``) is appended;
-    ``repaired``: a path-following design file, compared with ``design`` (:mod:`.repaired`)."""
+    ``repaired``: a path-following design file, compared with ``design`` (:mod:`.repaired`);
+    ``atlas``: an atlas directory of ``design`` (:mod:`.atlas`), re-checked, its files copied under
+    ``atlas/`` and its section appended."""
     from ..obligations import run_proofs
     from . import proofs as proof_section
     from .html import render_html
@@ -189,6 +192,20 @@ def write_report(
             on_stage("campaign", time.perf_counter() - t0)
             extra = tuple(f.path for f in section.figures)
         rep_design = _repaired_design(repaired) if repaired is not None else None  # before the long work
+        atlas_doc = None
+        if atlas is not None:  # re-checked before the long work: a report shows verified cells only
+            from . import atlas as atl
+
+            on_stage("atlas", None)
+            t0 = time.perf_counter()
+            atlas_doc, atlas_files = atl.load_atlas(atlas, design.raw)
+            (tmp / "atlas").mkdir()
+            for f in atlas_files:
+                shutil.copyfile(f, tmp / "atlas" / f.name)
+            (tmp / "figures").mkdir(exist_ok=True)
+            atl.plot_atlas(atlas_doc, tmp / "figures" / atl.FIGURE)
+            extra += (f"figures/{atl.FIGURE}", *(f"atlas/{f.name}" for f in atlas_files))
+            on_stage("atlas", time.perf_counter() - t0)
         results = build.gather(
             design, sim=sim, budget_s=budget_s, seeds=seeds, on_stage=on_stage, progress=progress
         )
@@ -234,10 +251,18 @@ def write_report(
             extra += (rep.FIGURE,)
             on_stage("repaired", time.perf_counter() - t0)
             doc["repaired"] = rsec.to_json()
+        if atlas_doc is not None:
+            doc["atlas"] = {
+                k: atlas_doc[k] for k in ("x_key", "x_lo", "x_hi", "y_key", "y_lo", "y_hi", "rows")
+            }
         _dump(tmp / "evidence.json", results.checklist, indent=None)
         _dump(tmp / "report.json", doc, indent=1)
         report = build.build_document(doc)
-        pngs = {p: (tmp / p).read_bytes() for p in [f["path"] for f in figures] + list(extra)}
+        pngs = {
+            p: (tmp / p).read_bytes()
+            for p in [f["path"] for f in figures] + list(extra)
+            if p.endswith(".png")
+        }
         md, page = render_markdown(report), render_html(report, pngs)
         md += proof_section.render_markdown(proofs)
         page = page.replace("</body>", proof_section.render_html(proofs) + "</body>", 1)
@@ -247,6 +272,12 @@ def write_report(
         if rsec is not None:
             md += rep.render_markdown(rsec, rep.FIGURE)
             page = page.replace("</body>", rep.render_html(rsec, pngs[rep.FIGURE]) + "</body>", 1)
+        if atlas_doc is not None:
+            fig = f"figures/{atl.FIGURE}"
+            md += atl.render_markdown(atlas_doc, "atlas/atlas.json", fig)
+            page = page.replace(
+                "</body>", atl.render_html(atlas_doc, "atlas/atlas.json", pngs[fig]) + "</body>", 1
+            )
         (tmp / "report.md").write_text(md, encoding="utf-8")
         (tmp / "report.html").write_text(page, encoding="utf-8")
     files = tuple(shown / f for f in REPORT_FILES) + tuple(shown / f["path"] for f in figures)
