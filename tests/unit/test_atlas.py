@@ -158,6 +158,8 @@ def test_rows_are_evenly_spaced_with_the_files_value(paper) -> None:  # noqa: AN
 def test_the_eq33_atlas_certifies_refutes_and_leaves_the_exact_end_undecided(eq33: dict) -> None:
     a = eq33["atlas"]
     assert [r.value for r in a.rows] == [15.0, 20.0]
+    # the file's own row is checked at the file's own w_bar (the star's value), the other is not
+    assert 2.0 in [v for v, _ in a.rows[1].box.probes] and 2.0 not in [v for v, _ in a.rows[0].box.probes]
     row = a.rows[1].cells
     held = [c for c in row if c["verdict"] == HOLDS]
     bad = [c for c in row if c["verdict"] == REFUTED]
