@@ -157,10 +157,12 @@ def plot_atlas(doc: dict[str, Any], path: str | Path) -> Path:
     ax.set_yticks(ys)
     ax.set_xlabel(_label(doc["x_key"]) + " (every value: boxes)")
     ax.set_ylabel(_label(doc["y_key"]) + " (these values only)")
-    ax.set_title(f"{doc['design_file'].get('name', '?')}: design-space atlas", fontsize=10)
+    fig.suptitle(f"{doc['design_file'].get('name', '?')}: design-space atlas", fontsize=10)
     handles: list[Any] = [Patch(color=c, label=v) for v, c in _COLOUR.items()]
     handles.append(plt.Line2D([], [], marker="*", color="black", ls="none", ms=10, label="the file's design"))
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=4, fontsize=8)
+    ax.legend(
+        handles=handles, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=4, fontsize=8, frameon=False
+    )
     fig.tight_layout()
     out = Path(path)
     fig.savefig(out, dpi=110)

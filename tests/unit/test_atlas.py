@@ -16,7 +16,7 @@ import shutil
 from pathlib import Path
 
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rnmpc_verify import load_preset
@@ -29,6 +29,7 @@ from rnmpc_verify.documents.serial import sha256_of
 from rnmpc_verify.kernel.atlas import HOLDS, REFUTED, UNDECIDED, cells
 from rnmpc_verify.kernel.recheck import recheck_path
 from rnmpc_verify.report.atlas import render_atlas, write_atlas
+from rnmpc_verify.testing.strategies import designs
 
 W, U = "limits.heave_max", "limits.surge_max"
 EQ33, R3 = "eq33.horizon", "remark3.tightened_sets"
@@ -204,6 +205,33 @@ def test_the_text_names_every_cell(eq33: dict) -> None:
     n = sum(len(r["cells"]) for r in eq33["doc"]["rows"])
     assert text.count("  limits.heave_max") == n
     assert "refuted: eq33.horizon [structural]" in text and "holds (every condition certified)" in text
+
+
+@settings(max_examples=8)
+@given(
+    design=designs(vary=("limits.surge_max", "mpc.dt", "mpc.horizon")),
+    lo=st.integers(0, 40).map(lambda k: k / 8),
+    width=st.integers(0, 40).map(lambda k: k / 8),
+    t=st.floats(0, 1),
+)
+def test_property_on_random_designs_a_cell_that_holds_holds_and_a_refuted_one_fails(
+    design, lo: float, width: float, t: float  # noqa: ANN001
+) -> None:
+    """Property, on random designs and boxes: every value drawn in a cell that holds is checked, on
+    its own, to hold; every value drawn in a refuted cell to fail the condition the cell names."""
+    conds = [EQ33, "property1.lipschitz"]
+    a = atlas(design, Box(W, lo, lo + width), U, *(2 * [design.raw["limits"]["surge_max"]]), rows=1,
+              conditions=conds, bisections=2)
+    for c in a.rows[0].cells:
+        if c["verdict"] == UNDECIDED:
+            continue
+        v = c["lo"] + (c["hi"] - c["lo"]) * t
+        cl = run_checklist(design.replace(W, v), fixes=False, conditions=conds)
+        got = {f"{cond.id}[{r}]": res.claim_verdict for cond in cl.conditions for r, res in cond.readings.items()}
+        if c["verdict"] == HOLDS:
+            assert set(got.values()) == {"holds"}, (v, c, got)
+        else:
+            assert all(got[n] == "fails" for n in c["conditions"]), (v, c, got)
 
 
 # --------------------------------------------------------------------------- forged atlases
