@@ -180,6 +180,83 @@ def _table(doc: dict[str, Any]) -> list[tuple[str, str, str, str]]:
     return out
 
 
+def _range_text(pieces: list[list[float]], x0: float | None, lo: float, hi: float, unit: str) -> str:
+    """The piece of ``pieces`` that holds the file's value x0, with an open end where the box ends."""
+    at = next(((a, b) for a, b in pieces if x0 is not None and a <= x0 <= b), None)
+    if at is None:
+        return "not proved at the file's value"
+    a, b = at
+    if a == b:
+        return f"at {_v(a)} {unit} only (no route over the box)".replace("  ", " ")
+    left = f"{_v(a)}" if a > lo else f"{_v(a)} (the box's end)"
+    right = f"{_v(b)}" if b < hi else f"{_v(b)} (the box's end)"
+    return f"[{left}, {right}] {unit}".strip()
+
+
+def _refuted_text(pieces: list[list[float]], x0: float | None, unit: str) -> str:
+    if x0 is not None and any(a <= x0 <= b for a, b in pieces):
+        return "; refuted at the file's value"
+    above = [p for p in pieces if x0 is None or p[0] > x0]
+    if not above:
+        return ""
+    a, b = above[0]
+    where = f"at {_v(a)}" if a == b else f"on [{_v(a)}, {_v(b)}]"
+    return f"; its claim refuted {where} {unit}".rstrip()
+
+
+def own_row_box(doc: dict[str, Any], folder: Path) -> dict[str, Any] | None:
+    """The box document of the file's own row (None when the file's value is not a row)."""
+    import json
+
+    from ..documents.serial import sha256_of
+    from ..errors import RnmpcError
+
+    y0 = _own(doc, doc["y_key"])
+    row = next((r for r in doc["rows"] if r["value"] == y0), None)
+    if row is None:
+        return None
+    box = json.loads((folder / row["box_file"]).read_text(encoding="utf-8"))
+    if sha256_of(box) != row["box_sha256"]:  # the copy is the file that was re-checked
+        raise RnmpcError(f"--atlas: {row['box_file']} changed while the report was written")
+    return dict(box)
+
+
+def tolerances(
+    doc: dict[str, Any], own_box: dict[str, Any], checklist: dict[str, Any]
+) -> list[dict[str, str]]:
+    """Per condition and reading, its margin (from the report's checklist) beside the certified
+    range of the x key that holds the file's value, from the box of the file's own row: where the
+    condition, with its premises, holds (and where its own claim holds, when that is wider)."""
+    x0 = _own(doc, doc["x_key"])
+    unit = _label(doc["x_key"]).rpartition("[")[2].rstrip("]") if "[" in _label(doc["x_key"]) else ""
+    margins = {
+        (c["id"], r): rd for c in checklist.get("conditions", []) for r, rd in c.get("readings", {}).items()
+    }
+    out = []
+    for e in own_box["conditions"]:
+        rd = margins.get((e["condition"], e["reading"]), {})
+        m = rd.get("margin")
+        mu = str(rd.get("margin_unit") or "")
+        margin = "-" if not isinstance(m, (int, float)) else f"{m:.4g} {'' if mu == '1' else mu}".strip()
+        held = _range_text(e["holds_on"], x0, doc["x_lo"], doc["x_hi"], unit)
+        own = _range_text(e["claim_holds_on"], x0, doc["x_lo"], doc["x_hi"], unit)
+        if own.startswith("not proved"):
+            own = held
+        beyond = _refuted_text(e["fails_on"], x0, unit)
+        out.append(
+            {
+                "condition": e["condition"],
+                "reading": e["reading"],
+                "verdict": str(rd.get("verdict", "-")),
+                "margin": margin,
+                "range": beyond[2:]
+                if held.startswith("not proved") and beyond == "; refuted at the file's value"
+                else held + (f" (its own claim: {own})" if own != held else "") + beyond,
+            }
+        )
+    return out
+
+
 def _intro(doc: dict[str, Any], where: str) -> str:
     return (
         f"{doc['x_key']} against {doc['y_key']}, each row a parameter box of {doc['x_key']} on the "
@@ -189,8 +266,31 @@ def _intro(doc: dict[str, Any], where: str) -> str:
     )
 
 
-def render_markdown(doc: dict[str, Any], where: str, figure: str | None = None) -> str:
+def _tolerance_intro(doc: dict[str, Any]) -> str:
+    y0 = _own(doc, doc["y_key"])
+    return (
+        f"Each condition's margin beside the certified range of {doc['x_key']} around the file's value, "
+        f"from the box of the file's own row ({doc['y_key']} = {_v(y0)}): the values where the "
+        "condition, with its premises, is proved for every value."
+    )
+
+
+def render_markdown(
+    doc: dict[str, Any], where: str, figure: str | None = None, tol: list[dict[str, str]] | None = None
+) -> str:
     out = [f"\n## {TITLE}\n", _intro(doc, where) + "\n"]
+    if tol:
+        out += [_tolerance_intro(doc) + "\n", f"| condition | reading | verdict | margin | {doc['x_key']} |"]
+        out += ["|---|---|---|---|---|"]
+        out += [
+            "| "
+            + " | ".join(
+                t[k].replace("|", "\\|") for k in ("condition", "reading", "verdict", "margin", "range")
+            )
+            + " |"
+            for t in tol
+        ]
+        out.append("")
     out += [f"| {doc['y_key']} | {doc['x_key']} | verdict | conditions |", "|---|---|---|---|"]
     out += ["| " + " | ".join(x.replace("|", "\\|") for x in row) + " |" for row in _table(doc)]
     if figure:
@@ -199,8 +299,21 @@ def render_markdown(doc: dict[str, Any], where: str, figure: str | None = None) 
     return "\n".join(out) + "\n"
 
 
-def render_html(doc: dict[str, Any], where: str, png: bytes | None = None) -> str:
+def render_html(
+    doc: dict[str, Any], where: str, png: bytes | None = None, tol: list[dict[str, str]] | None = None
+) -> str:
     e = html.escape
+    keys = ("condition", "reading", "verdict", "margin", "range")
+    tol_html = ""
+    if tol:
+        rows = "".join("<tr>" + "".join(f"<td>{e(t[k])}</td>" for k in keys) + "</tr>" for t in tol)
+        head_t = "".join(
+            f"<th>{e(h)}</th>" for h in ("condition", "reading", "verdict", "margin", doc["x_key"])
+        )
+        tol_html = (
+            f'<p>{e(_tolerance_intro(doc))}</p><div style="overflow-x:auto"><table><thead><tr>{head_t}</tr>'
+            f"</thead><tbody>{rows}</tbody></table></div>"
+        )
     ink = {**_COLOUR, "undecided": "inherit"}
     body = "".join(
         f'<tr><td>{e(a)}</td><td>{e(b)}</td><td style="color:{ink[c]}">{e(c)}</td><td>{e(d)}</td></tr>'
@@ -216,7 +329,7 @@ def render_html(doc: dict[str, Any], where: str, png: bytes | None = None) -> st
     head = f"<tr><th>{e(doc['y_key'])}</th><th>{e(doc['x_key'])}</th><th>verdict</th><th>conditions</th></tr>"
     table = f"<table><thead>{head}</thead><tbody>{body}</tbody></table>"
     return (
-        f'<section id="atlas"><h2>{e(TITLE)}</h2><p>{e(_intro(doc, where))}</p>{fig}'
+        f'<section id="atlas"><h2>{e(TITLE)}</h2><p>{e(_intro(doc, where))}</p>{fig}{tol_html}'
         f'<div style="overflow-x:auto">{table}</div></section>'
     )
 

@@ -251,9 +251,13 @@ def write_report(
             extra += (rep.FIGURE,)
             on_stage("repaired", time.perf_counter() - t0)
             doc["repaired"] = rsec.to_json()
+        tol = None
         if atlas_doc is not None:
+            own = atl.own_row_box(atlas_doc, tmp / "atlas")
+            tol = None if own is None else atl.tolerances(atlas_doc, own, results.checklist)
             doc["atlas"] = {
-                k: atlas_doc[k] for k in ("x_key", "x_lo", "x_hi", "y_key", "y_lo", "y_hi", "rows")
+                **{k: atlas_doc[k] for k in ("x_key", "x_lo", "x_hi", "y_key", "y_lo", "y_hi", "rows")},
+                "tolerances": tol,
             }
         _dump(tmp / "evidence.json", results.checklist, indent=None)
         _dump(tmp / "report.json", doc, indent=1)
@@ -274,9 +278,9 @@ def write_report(
             page = page.replace("</body>", rep.render_html(rsec, pngs[rep.FIGURE]) + "</body>", 1)
         if atlas_doc is not None:
             fig = f"figures/{atl.FIGURE}"
-            md += atl.render_markdown(atlas_doc, "atlas/atlas.json", fig)
+            md += atl.render_markdown(atlas_doc, "atlas/atlas.json", fig, tol)
             page = page.replace(
-                "</body>", atl.render_html(atlas_doc, "atlas/atlas.json", pngs[fig]) + "</body>", 1
+                "</body>", atl.render_html(atlas_doc, "atlas/atlas.json", pngs[fig], tol) + "</body>", 1
             )
         (tmp / "report.md").write_text(md, encoding="utf-8")
         (tmp / "report.html").write_text(page, encoding="utf-8")

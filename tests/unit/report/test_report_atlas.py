@@ -52,6 +52,13 @@ def test_the_report_embeds_the_rechecked_atlas(atlas_dir: Path, tmp_path: Path, 
     lines = [ln for ln in section.splitlines() if ln.startswith(("| 15 |", "| 20 |"))]
     assert len(lines) == sum(len(row["cells"]) for row in index["rows"])
     assert any(ln.endswith("| refuted | eq33.horizon [structural] |") for ln in lines)
+    # each condition's margin beside its certified range of w_bar, from the file's own row (u_bar = 20)
+    tol = {(t["condition"], t["reading"]): t for t in doc["atlas"]["tolerances"]}
+    assert tol[("eq33.horizon", "structural")]["range"].startswith("[1 (the box's end), 2.")
+    assert "its claim refuted on [2." in tol[("eq33.horizon", "structural")]["range"]
+    assert tol[("eq33.horizon", "literal")]["range"] == "[1 (the box's end), 3 (the box's end)] m/s"
+    assert tol[("eq33.horizon", "literal")]["margin"] == "0.9702 steps"
+    assert "| eq33.horizon | structural | holds | 0.072 steps | [1 (the box's end), 2." in md
     rep = recheck_path(r / "atlas" / "atlas.json")
     assert rep.exit_code == 0 and len(rep.lines) == 2
 
