@@ -374,3 +374,16 @@ def test_the_cli_writes_what_the_api_returns(eq33: dict, tmp_path: Path) -> None
     got = json.loads((tmp_path / "o" / "atlas.json").read_text())
     assert got["rows"] == eq33["doc"]["rows"]
     assert "wrote " in out.getvalue() and out.getvalue().startswith(render_atlas(got))
+
+
+def test_a_row_spends_at_most_its_probes(paper) -> None:  # noqa: ANN001
+    from rnmpc_verify.box import BoxError, box_check
+
+    one = box_check(paper, Box(W, 1.0, 20.0), conditions=[EQ33], max_probes=1)
+    assert [v for v, _ in one.probes] == [20.0]  # the upper end only: the rest is not bisected
+    assert len(box_check(paper, Box(W, 1.0, 20.0), conditions=[EQ33], max_probes=3).probes) == 3
+    for bad in (0, 33):
+        with pytest.raises(BoxError, match="probes: from 1 to 32"):
+            box_check(paper, Box(W, 1.0, 2.0), conditions=[EQ33], max_probes=bad)
+    with pytest.raises(AtlasError, match="--probes: from 1 to 32"):
+        atlas(paper, Box(W, 1.0, 2.0), U, 15.0, 20.0, conditions=[EQ33], max_probes=0)
