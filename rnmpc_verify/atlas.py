@@ -97,11 +97,12 @@ def parse_axis(flag: str, text: str) -> tuple[str, float, float]:
 def row_values(design: Design, key: str, lo: float, hi: float, rows: int) -> tuple[float, ...]:
     """``rows`` values from lo to hi, evenly spaced (12 significant digits, as a file would hold
     them), with the file's own value added when it lies in [lo, hi]."""
-    if lo == hi or rows == 1:
-        got = {lo} if rows == 1 or lo == hi else set()
-    else:
-        got = {float(f"{lo + (hi - lo) * i / (rows - 1):.12g}") for i in range(rows)}
-        got |= {lo, hi}
+    got = {lo, hi} if rows > 1 else {lo}
+    for i in range(1, rows - 1):
+        t = i / (rows - 1)
+        v = float(f"{lo * (1 - t) + hi * t:.12g}")  # (hi - lo) may overflow or cancel; this cannot
+        if lo < v < hi:  # rounding may leave the axis: such a row is not drawn
+            got.add(v)
     own = _value(design, key)
     if own is not None and lo <= own <= hi:
         got.add(own)

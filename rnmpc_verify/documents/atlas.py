@@ -23,7 +23,8 @@ _KEY = r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*){1,3}$"
 
 
 class _Doc(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    # strict: a number written as a string is refused, not converted (the kernel reads the JSON)
+    model_config = ConfigDict(extra="forbid", strict=True)
 
 
 class CellDoc(_Doc):
@@ -54,6 +55,9 @@ class AtlasDocument(_Doc):
     y_key: str = Field(max_length=200, pattern=_KEY)
     y_lo: float
     y_hi: float
+    readings: list[str] = Field(min_length=1, max_length=8)
+    #: the conditions mapped, in the registry's order, closed under depends_on (every row's box's)
+    scope: list[str] = Field(min_length=1, max_length=64)
     rows: list[RowDoc] = Field(min_length=1, max_length=16)
 
 
@@ -80,6 +84,8 @@ def atlas_document(a: Any, box_docs: list[dict[str, Any]]) -> dict[str, Any]:
             "y_key": a.y_key,
             "y_lo": a.y_lo,
             "y_hi": a.y_hi,
+            "readings": list(a.rows[0].box.readings),
+            "scope": list(a.rows[0].box.scope),
             "rows": [
                 {
                     "value": r.value,

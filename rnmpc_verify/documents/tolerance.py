@@ -19,7 +19,8 @@ KIND = "rnmpc-verify tolerance"
 
 
 class _Doc(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    # strict: a number written as a string is refused, not converted (the kernel reads the JSON)
+    model_config = ConfigDict(extra="forbid", strict=True)
 
 
 class ProbeDoc(_Doc):

@@ -2,8 +2,9 @@
 ``recheck`` of an atlas document (:mod:`rnmpc_verify.documents.atlas`).
 
 A row of the atlas is the box of the x key (:mod:`.box`) on the design with the y key set to the
-row's value. :func:`cells` cuts the box at every end of every entry's intervals and at every probe,
-and gives each piece the box verdict of the designs in it:
+row's value, in the atlas's readings over its conditions. :func:`cells` cuts the box at every end
+of every entry's intervals and at every probe, and gives each piece the box verdict of the designs
+in it:
 
 =============  ===================================================================================
 ``holds``      every condition, premises applied, holds at every value of the closed piece
@@ -19,9 +20,9 @@ the design at that y value exactly.
 The re-check of a document: its design file validates and hashes to ``design_sha256``; the y key is
 a real number of the file; the rows' values are distinct, sorted and in [y_lo, y_hi]; each row's
 box document (a file beside the atlas's, named by the row and bound by its sha256) is of the design
-with the y key changed and nothing else, spans the document's x box, and re-checks with no rejected
-line (:func:`.box.recheck_box_document`, which derives every entry again); then each row's cells
-are derived here from those entries and compared.
+with the y key changed and nothing else, spans the document's x box in its readings over its
+conditions, and re-checks with no rejected line (:func:`.box.recheck_box_document`, which derives
+every entry again); then each row's cells are derived here from those entries and compared.
 """
 
 from __future__ import annotations
@@ -165,6 +166,18 @@ def recheck_atlas_document(doc: Any, folder: str | Path) -> RecheckReport:
         check_box_spec(design, model.x_key, model.x_lo, model.x_hi)
     except (AtlasError, BoxError) as exc:
         raise CertificateError(f"axes: {str(exc).removeprefix('rnmpc-verify: ')}") from None
+    from ..settings import READINGS
+    from ..theory import dependencies, registry
+
+    specs = registry.conditions(design.formulation.kind)
+    scope, readings = list(model.scope), list(model.readings)
+    if not set(scope) <= {c.id for c in specs} or list(dependencies.closure(specs, scope)) != scope:
+        raise CertificateError(
+            f"scope: conditions of the {design.formulation.kind} formulation, in its order, "
+            "closed under depends_on"
+        )
+    if len(set(readings)) != len(readings) or not set(readings) <= set(READINGS):
+        raise CertificateError(f"readings: distinct readings of {READINGS}")
     values = [r.value for r in model.rows]
     if values != sorted(set(values)) or not all(model.y_lo <= v <= model.y_hi for v in values):
         raise CertificateError("rows: distinct values in increasing order, each in [y_lo, y_hi]")
@@ -192,6 +205,9 @@ def recheck_atlas_document(doc: Any, folder: str | Path) -> RecheckReport:
             continue
         if (box.get("key"), box.get("lo"), box.get("hi")) != (model.x_key, model.x_lo, model.x_hi):
             lines.append(_reject(where, "its box document", "not a box of the atlas's x axis"))
+            continue
+        if box.get("readings") != readings or box.get("scope") != scope:
+            lines.append(_reject(where, "its box document", "not of the atlas's readings and conditions"))
             continue
         try:
             sub = recheck_box_document(box)

@@ -54,10 +54,15 @@ def _names(c: dict[str, Any], most: int = 4) -> str:
     return "; ".join(got[:most]) + more
 
 
+def _scope(doc: dict[str, Any]) -> str:
+    s = doc["scope"]
+    return ", ".join(s) if len(s) <= 4 else f"{len(s)} ({s[0]}, ..., {s[-1]})"
+
+
 def _cell_text(c: dict[str, Any], key: str) -> str:
     at = f"{key} = {_v(c['lo'])}" if c["lo"] == c["hi"] else f"{key} in [{_v(c['lo'])}, {_v(c['hi'])}]"
     if c["verdict"] == "holds":
-        return f"{at}: holds (every condition certified)"
+        return f"{at}: holds (every condition mapped certified)"
     if c["verdict"] == "refuted":
         return f"{at}: refuted: {_names(c)}"
     return f"{at}: undecided: not proved: {_names(c)}"
@@ -79,7 +84,8 @@ def render_atlas(doc: dict[str, Any]) -> str:
     out = [
         f"atlas of {d.get('name', '?')}: {doc['x_key']} in [{_v(doc['x_lo'])}, {_v(doc['x_hi'])}] "
         f"(every value, as boxes) at {len(doc['rows'])} values of {doc['y_key']} "
-        f"in [{_v(doc['y_lo'])}, {_v(doc['y_hi'])}] (those values only)"
+        f"in [{_v(doc['y_lo'])}, {_v(doc['y_hi'])}] (those values only)",
+        f"conditions mapped: {_scope(doc)}; readings: {', '.join(doc['readings'])}",
     ]
     for r in doc["rows"]:
         out.append(f"{doc['y_key']} = {_v(r['value'])} ({r['box_file']})")
@@ -175,7 +181,9 @@ def _table(doc: dict[str, Any]) -> list[tuple[str, str, str, str]]:
     for r in doc["rows"]:
         for c in r["cells"]:
             where = _v(c["lo"]) if c["lo"] == c["hi"] else f"[{_v(c['lo'])}, {_v(c['hi'])}]"
-            names = "; ".join(_grouped(c["conditions"])) if c["verdict"] != "holds" else "every condition"
+            names = (
+                "; ".join(_grouped(c["conditions"])) if c["verdict"] != "holds" else "every condition mapped"
+            )
             out.append((_v(r["value"]), where, c["verdict"], names))
     return out
 
@@ -260,7 +268,8 @@ def tolerances(
 def _intro(doc: dict[str, Any], where: str) -> str:
     return (
         f"{doc['x_key']} against {doc['y_key']}, each row a parameter box of {doc['x_key']} on the "
-        f"design with {doc['y_key']} set to the row's value. Every cell's verdict is re-checkable: "
+        f"design with {doc['y_key']} set to the row's value, over {_scope(doc)} in the "
+        f"{', '.join(doc['readings'])} reading(s). Every cell's verdict is re-checkable: "
         f"`rnmpc-verify recheck {where}` re-checks each row's box document and derives every cell "
         "again. Nothing is claimed between rows."
     )

@@ -204,7 +204,8 @@ def test_the_text_names_every_cell(eq33: dict) -> None:
     text = render_atlas(eq33["doc"])
     n = sum(len(r["cells"]) for r in eq33["doc"]["rows"])
     assert text.count("  limits.heave_max") == n
-    assert "refuted: eq33.horizon [structural]" in text and "holds (every condition certified)" in text
+    assert "conditions mapped: eq33.horizon; readings: literal, structural" in text
+    assert "refuted: eq33.horizon [structural]" in text and "holds (every condition mapped certified)" in text
 
 
 @settings(max_examples=8)

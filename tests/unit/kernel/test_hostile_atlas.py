@@ -2,8 +2,9 @@
 
 Forged atlases (each edit re-hashed where it touches a row's box document so that the sha256 the
 atlas names matches) must never re-check as verified, crash, or make ``report --atlas`` crash; the
-command must write atlases that re-check. Tests named ``test_defect_*`` show a defect and fail
-until it is fixed; the others pin attacks that are already refused.
+command must write atlases that re-check. The first tests are the review's findings, fixed (strict
+numbers in atlas and box documents, the rows' readings and conditions bound to the atlas's, row
+values kept inside the y axis); the others pin attacks that were refused from the start.
 """
 
 from __future__ import annotations
@@ -124,7 +125,9 @@ def _edit_box(d: Path, row: int, edit: Callable[[dict], None]) -> None:
         ),
     ],
 )
-def test_defect_a_numeric_string_in_a_row_box_is_refused_not_a_crash(base: Path, tmp_path: Path, edit) -> None:  # noqa: ANN001
+def test_a_numeric_string_in_a_row_box_is_refused_not_a_crash(
+    base: Path, tmp_path: Path, edit  # noqa: ANN001
+) -> None:
     """kernel/atlas.py derives the cells from the raw box JSON (``box["conditions"]``,
     ``p["value"]``) after the box re-check validated a lax pydantic copy of it: "3.0" passes the
     box re-check as 3.0, then ``cells`` compares float <= str (exit 3, internal TypeError)."""
@@ -144,7 +147,7 @@ def test_defect_a_numeric_string_in_a_row_box_is_refused_not_a_crash(base: Path,
         pytest.param(lambda d: d.update(x_lo="1.0"), id="x_lo"),
     ],
 )
-def test_defect_an_atlas_with_numbers_as_strings_is_not_verified(base: Path, tmp_path: Path, edit) -> None:  # noqa: ANN001
+def test_an_atlas_with_numbers_as_strings_is_not_verified(base: Path, tmp_path: Path, edit) -> None:  # noqa: ANN001
     """documents/atlas.py's float fields coerce "1.0" (pydantic lax mode) and the kernel compares
     the coerced copy: the malformed document re-checks as verified (exit 0)."""
     d = _copy(base, tmp_path / "a")
@@ -163,7 +166,7 @@ def test_defect_an_atlas_with_numbers_as_strings_is_not_verified(base: Path, tmp
         pytest.param(lambda d: d.update(x_lo="1.0"), id="x_lo"),
     ],
 )
-def test_defect_report_atlas_does_not_crash_on_an_atlas_recheck_let_through(
+def test_report_atlas_does_not_crash_on_an_atlas_recheck_let_through(
     base: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, edit  # noqa: ANN001
 ) -> None:
     """load_atlas re-checks (verified) and returns the raw document; plot_atlas (report/atlas.py)
@@ -183,7 +186,7 @@ def test_defect_report_atlas_does_not_crash_on_an_atlas_recheck_let_through(
     assert not (tmp_path / "r").exists()
 
 
-def test_defect_a_row_checked_in_fewer_readings_is_not_verified(
+def test_a_row_checked_in_fewer_readings_is_not_verified(
     base: Path, literal_row: Path, paper, tmp_path: Path  # noqa: ANN001
 ) -> None:
     """The atlas records no readings or scope and kernel/atlas.py never compares the rows' box
@@ -206,7 +209,7 @@ def test_defect_a_row_checked_in_fewer_readings_is_not_verified(
     )
 
 
-def test_defect_rows_of_different_condition_scopes_are_not_verified(
+def test_rows_of_different_condition_scopes_are_not_verified(
     base: Path, wider_row: Path, tmp_path: Path
 ) -> None:
     """One row's box of eq33 alone, the other's of eq33 and property1.lipschitz: their cells'
@@ -229,13 +232,13 @@ def test_defect_rows_of_different_condition_scopes_are_not_verified(
         ("terminal.k1", -1e30, -1e-30, 2),  # lo + (hi - lo) cancels to 0.0 > hi
     ],
 )
-def test_defect_row_values_stay_in_the_y_range(paper, key: str, lo: float, hi: float, rows: int) -> None:  # noqa: ANN001
+def test_row_values_stay_in_the_y_range(paper, key: str, lo: float, hi: float, rows: int) -> None:  # noqa: ANN001
     """atlas.py row_values: the rounded (or cancelled) values are not kept to [lo, hi]."""
     got = row_values(paper, key, lo, hi, rows)
     assert all(lo <= v <= hi for v in got), f"row values {got} outside [{lo!r}, {hi!r}]"
 
 
-def test_defect_an_atlas_the_command_writes_rechecks(tmp_path: Path) -> None:
+def test_an_atlas_the_command_writes_rechecks(tmp_path: Path) -> None:
     """End to end: the command writes an atlas (exit 0) that its own recheck refuses (exit 2:
     "rows: distinct values in increasing order, each in [y_lo, y_hi]")."""
     out = tmp_path / "a"
@@ -284,7 +287,8 @@ def test_forged_cells_are_rejected(base: Path, tmp_path: Path, edit) -> None:  #
         pytest.param(lambda d: shutil.copyfile(d / "atlas.json", d / "row-00.json"), id="atlas-as-row"),
         pytest.param(lambda d: _save(d, _load(d, "row-00.json")["probes"][0]["check"], "row-00.json"),
                      id="check-doc-as-row"),
-        pytest.param(lambda d: shutil.copyfile(d / "row-01.json", d / "row-00.json"), id="other-row-rehashed"),
+        pytest.param(lambda d: shutil.copyfile(d / "row-01.json", d / "row-00.json"),
+                     id="other-row-rehashed"),
         pytest.param(lambda d: (d / "row-00.json").write_text("[" * 5000 + "]" * 5000), id="deep"),
         pytest.param(lambda d: ((d / "row-00.json").unlink(), os.symlink("row-00.json", d / "row-00.json")),
                      id="symlink-loop"),
@@ -367,7 +371,8 @@ def test_sampled_values_agree_with_the_cells(base: Path, paper) -> None:  # noqa
             for t in (0.0, 1 / 3, 0.9, 1.0):
                 x = c["lo"] + (c["hi"] - c["lo"]) * t
                 cl = run_checklist(d.replace(W, x), fixes=False, conditions=[EQ33])
-                got = {f"{k.id}[{rd}]": v.claim_verdict for k in cl.conditions for rd, v in k.readings.items()}
+                got = {f"{k.id}[{rd}]": v.claim_verdict for k in cl.conditions
+                       for rd, v in k.readings.items()}
                 if c["verdict"] == HOLDS:
                     assert set(got.values()) == {"holds"}, (r["value"], x, c, got)
                 else:
