@@ -343,6 +343,11 @@ def test_malformed_box_documents_are_refused_before_work(small: dict, tmp_path: 
         lambda d: d.update(scope=[R3]),  # not closed under depends_on
         lambda d: d.update(extra=1),
         lambda d: d["conditions"][0].update(verdict="holds everywhere"),
+        # numbers as strings: the kernel reads the JSON, so they are refused, not converted
+        lambda d: d["probes"][0].update(value=str(d["probes"][0]["value"])),
+        lambda d: d.update(lo=str(d["lo"])),
+        lambda d: d["conditions"][0].update(holds_on=[[str(a), b] for a, b in d["conditions"][0]["holds_on"]]),
+        lambda d: d["conditions"][0].update(refuted_at=True),
     ):
         bad = copy.deepcopy(small["doc"])
         edit(bad)
