@@ -25,6 +25,7 @@ from .kernel.atlas import HOLDS, REFUTED, UNDECIDED, AtlasError, cells, check_y_
 from .settings import EULER_READINGS
 
 __all__ = [
+    "atlas_of_axes",
     "AtlasError",
     "Atlas",
     "AtlasRow",
@@ -167,3 +168,48 @@ def atlas(
         out.append(AtlasRow(v, b, tuple(cells(b.entries, x.lo, x.hi, probes))))
     tell(Step("atlas", len(values), len(values), "done", unit="rows"))
     return Atlas(design, x, y_key, y_lo, y_hi, tuple(out))
+
+
+def atlas_of_axes(
+    design: Design,
+    x: str,
+    y: str,
+    rows: int | None = None,
+    conditions: Sequence[str] | None = None,
+    reading: str = "both",
+    bisections: int | None = None,
+    probes: int | None = None,
+    budget_s: float | None = None,
+    progress: Tell | None = None,
+) -> Atlas:
+    """:func:`atlas` from the command's words: ``--x KEY=LO:HI`` (a box key), ``--y KEY=LO:HI``,
+    ``--condition`` ids of the design's formulation, ``--reading`` one reading or ``both`` (the
+    Euler readings); every one checked (AtlasError, one line) before any work."""
+    from .box import parse_box
+    from .theory import registry
+
+    xkey, xlo, xhi = parse_axis("--x", x)
+    try:
+        xbox = parse_box(f"{xkey}={xlo!r}:{xhi!r}")
+        check_box_spec(design, xbox.key, xbox.lo, xbox.hi)
+    except BoxError as exc:
+        raise AtlasError(str(exc).removeprefix("rnmpc-verify: ").replace("--box", "--x", 1)) from None
+    ykey, ylo, yhi = parse_axis("--y", y)
+    kind = design.formulation.kind
+    for cid in conditions or ():
+        if cid not in registry.ids(kind):
+            raise AtlasError(f"--condition {cid}: not a condition of the {kind} formulation")
+    return atlas(
+        design,
+        xbox,
+        ykey,
+        ylo,
+        yhi,
+        rows=rows or ROWS,
+        readings=EULER_READINGS if reading == "both" else (reading,),
+        budget_s=budget_s,
+        bisections=BISECTIONS if bisections is None else bisections,
+        progress=progress,
+        conditions=conditions,
+        max_probes=probes or MAX_PROBES,
+    )

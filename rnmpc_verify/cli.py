@@ -432,40 +432,22 @@ def _args_atlas(p: argparse.ArgumentParser) -> None:
 def _cmd_atlas(args: argparse.Namespace, out: TextIO) -> int:
     """Exit 0 once written, whatever its cells; 2 for a bad file or option (before any work)."""
     from . import atlas as at
-    from .box import BISECTIONS, BoxError, check_box_spec, parse_box
     from .design import load_design
     from .report.atlas import render_atlas, write_atlas
-    from .settings import EULER_READINGS
-    from .theory import registry
 
     design = load_design(args.file)
-    xkey, xlo, xhi = at.parse_axis("--x", args.x)
-    try:
-        xbox = parse_box(f"{xkey}={xlo!r}:{xhi!r}")
-        check_box_spec(design, xbox.key, xbox.lo, xbox.hi)
-    except BoxError as exc:
-        raise at.AtlasError(str(exc).removeprefix("rnmpc-verify: ").replace("--box", "--x", 1)) from None
-    ykey, ylo, yhi = at.parse_axis("--y", args.y)
-    known = registry.ids(design.formulation.kind)
-    for cid in args.condition or ():
-        if cid not in known:
-            kind = design.formulation.kind
-            raise at.AtlasError(f"--condition {cid}: not a condition of the {kind} formulation")
-    readings = EULER_READINGS if args.reading == "both" else (args.reading,)
     with progress("atlas") as tick:
-        result = at.atlas(
+        result = at.atlas_of_axes(
             design,
-            xbox,
-            ykey,
-            ylo,
-            yhi,
-            rows=args.rows or at.ROWS,
-            readings=readings,
-            budget_s=args.budget,
-            bisections=BISECTIONS if args.bisections is None else args.bisections,
-            progress=tick,
+            args.x,
+            args.y,
+            rows=args.rows,
             conditions=args.condition,
-            max_probes=args.probes or at.MAX_PROBES,
+            reading=args.reading,
+            bisections=args.bisections,
+            probes=args.probes,
+            budget_s=args.budget,
+            progress=tick,
         )
     doc, files = write_atlas(result, args.output)
     out.write(render_atlas(doc))
@@ -668,8 +650,7 @@ def _cmd_report(args: argparse.Namespace, out: TextIO) -> int:
             repaired=args.repaired,
             atlas=args.atlas,
         )
-    out.write(written.report.summary.headline + "\n")
-    out.write("wrote " + ", ".join(str(p) for p in written.files) + "\n")
+    out.write(f"{written.report.summary.headline}\nwrote {', '.join(str(p) for p in written.files)}\n")
     from .report.runs import written_report_collisions
 
     hits = written_report_collisions(written.files)
