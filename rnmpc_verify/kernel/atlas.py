@@ -13,8 +13,9 @@ in it:
 ``undecided``  neither; the conditions not proved on the piece are named
 =============  ===================================================================================
 
-A value (a probe, or the end of a degenerate interval) becomes a cell of its own where its verdict
-differs from that of every piece that contains it. Nothing is claimed between two rows: a row is
+Neighbouring pieces with the same verdict naming the same conditions are one cell. A value (a
+probe, or the end of a degenerate interval) becomes a cell of its own where its verdict differs
+from that of every cell that contains it. Nothing is claimed between two rows: a row is
 the design at that y value exactly.
 
 The re-check of a document: its design file validates and hashes to ``design_sha256``; the y key is
@@ -114,7 +115,13 @@ def cells(
     out: list[dict[str, Any]] = []
     if len(grid) == 1:
         return [{"lo": lo, "hi": hi, **_verdict(entries, lo, hi)}]
-    pieces = [(a, b, _verdict(entries, a, b)) for a, b in zip(grid, grid[1:], strict=False)]
+    pieces: list[tuple[float, float, dict[str, Any]]] = []
+    for a, b in zip(grid, grid[1:], strict=False):
+        v = _verdict(entries, a, b)
+        if pieces and pieces[-1][2] == v:  # the same verdict, naming the same conditions: one cell
+            pieces[-1] = (pieces[-1][0], b, v)
+        else:
+            pieces.append((a, b, v))
     for a, b, v in pieces:
         out.append({"lo": a, "hi": b, **v})
     for p in sorted(points):

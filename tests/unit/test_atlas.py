@@ -92,9 +92,8 @@ def test_a_refuted_value_alone_is_a_cell_of_its_own() -> None:
     got = cells([_e(holds=[(1.0, 1.0)], fails=[(2.0, 2.0)])], 1.0, 3.0, [1.0, 2.0, 3.0])
     assert [(c["lo"], c["hi"], c["verdict"]) for c in got] == [
         (1.0, 1.0, HOLDS),
-        (1.0, 2.0, UNDECIDED),
+        (1.0, 3.0, UNDECIDED),  # one cell: the same verdict on both sides of the refuted value
         (2.0, 2.0, REFUTED),
-        (2.0, 3.0, UNDECIDED),
     ]
 
 
@@ -104,6 +103,17 @@ def test_a_cell_holds_only_where_every_entry_holds() -> None:
     assert [(c["lo"], c["hi"], c["verdict"], c["conditions"]) for c in got] == [
         (1.0, 2.0, HOLDS, []),
         (2.0, 3.0, UNDECIDED, ["b[literal]"]),
+    ]
+
+
+def test_neighbouring_pieces_alike_are_one_cell() -> None:
+    es = [_e(holds=[(1.0, 2.0)], cid="a"), _e(holds=[(1.0, 1.5)], fails=[(2.5, 3.0)], cid="b")]
+    got = cells(es, 1.0, 3.0, [1.2, 2.0, 2.5, 3.0])
+    assert [(c["lo"], c["hi"], c["verdict"], c["conditions"]) for c in got] == [
+        (1.0, 1.5, HOLDS, []),  # cut at 1.2 (a probe) and at 1.5, merged where alike
+        (1.5, 2.0, UNDECIDED, ["b[literal]"]),
+        (2.0, 2.5, UNDECIDED, ["a[literal]", "b[literal]"]),
+        (2.5, 3.0, REFUTED, ["b[literal]"]),
     ]
 
 
