@@ -310,6 +310,12 @@ def test_a_row_of_another_box_is_rejected(eq33: dict, paper, tmp_path: Path) -> 
         (lambda d: d.update(extra=1), "extra"),
         (lambda d: d["rows"][0]["cells"][0].update(verdict="maybe"), "verdict"),
         (lambda d: d.update(schema_version="2"), "schema_version"),
+        (lambda d: d.update(scope=["eq33.horizon", "remark3.tightened_sets"]), "closed under depends_on"),
+        (lambda d: d.update(scope=["nosuch.condition"]), "scope: conditions of the paper formulation"),
+        (lambda d: d.update(readings=["literal", "literal"]), "readings: distinct readings"),
+        (lambda d: d.update(readings=["euler"]), "readings: distinct readings"),
+        (lambda d: d["rows"][0].update(value="15.0"), "value"),
+        (lambda d: d["rows"][0]["cells"][0].update(lo=True), "lo"),
     ],
 )
 def test_malformed_atlases_are_refused_in_one_line(eq33: dict, tmp_path: Path, edit, words: str) -> None:  # noqa: ANN001
