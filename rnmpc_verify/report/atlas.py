@@ -365,32 +365,53 @@ def write_atlas(a: Any, outdir: str | Path) -> tuple[dict[str, Any], tuple[Path,
     return doc, tuple(shown / n for n in names)
 
 
-def load_atlas(folder: str | Path, design_raw: dict[str, Any]) -> tuple[dict[str, Any], tuple[Path, ...]]:
-    """The atlas in ``folder`` for a report of ``design_raw``, re-checked: its document and its
-    files. Refused in one line (exit 2) when it is missing or malformed, of another design, or
-    any of its rows is not verified: a report shows only cells the kernel derived."""
+def load_atlas(folder: str | Path, design_raw: dict[str, Any], dest: Path) -> dict[str, Any]:
+    """The atlas in ``folder`` for a report of ``design_raw``, copied into ``dest`` and re-checked
+    there (what is re-checked is what the report embeds): its document. Refused in one line (exit
+    2) when it is missing or malformed, of another design, or any of its rows is not verified: a
+    report shows only cells the kernel derived."""
+    import re
+
     from ..documents.atlas import INDEX
-    from ..documents.files import load_json
+    from ..documents.files import parse_json, read_text
     from ..documents.serial import sha256_of
     from ..errors import CertificateError, RnmpcError
     from ..kernel.atlas import is_atlas_document, recheck_atlas_document
     from ..kernel.recheck import MAX_FILE_BYTES
 
+    def fail(why: str) -> RnmpcError:
+        return RnmpcError(f"--atlas {folder}: {why.removeprefix('rnmpc-verify: ')}")
+
     where = Path(folder)
     try:
-        doc = load_json(where / INDEX, CertificateError, MAX_FILE_BYTES)
+        text = read_text(where / INDEX, MAX_FILE_BYTES, CertificateError, "document")
+        doc = parse_json(text, CertificateError, str(where / INDEX))
     except CertificateError as exc:
-        raise RnmpcError(f"--atlas {folder}: {str(exc).removeprefix('rnmpc-verify: ')}") from None
+        raise fail(str(exc)) from None
     if not is_atlas_document(doc):
-        raise RnmpcError(f"--atlas {folder}: {INDEX} is not an atlas document (rnmpc-verify atlas)")
+        raise fail(f"{INDEX} is not an atlas document (rnmpc-verify atlas)")
     if doc.get("design_sha256") != sha256_of(design_raw):
-        raise RnmpcError(f"--atlas {folder}: the atlas is of another design than this report's")
+        raise fail("the atlas is of another design than this report's")
+    rows = doc.get("rows")
+    names = (
+        [r.get("box_file") for r in rows]
+        if isinstance(rows, list) and all(isinstance(r, dict) for r in rows)
+        else []
+    )
+    if not names or not all(isinstance(n, str) and re.fullmatch(r"row-[0-9]{2}\.json", n) for n in names):
+        raise fail("its rows do not name their box documents row-NN.json")
+    dest.mkdir()
+    (dest / INDEX).write_text(text, encoding="utf-8")
+    for n in dict.fromkeys(names):  # read as every document is: a regular file, within the limit
+        try:
+            (dest / n).write_text(read_text(where / n, MAX_FILE_BYTES, CertificateError, "document"), "utf-8")
+        except CertificateError as exc:
+            raise fail(str(exc)) from None
     try:
-        rep = recheck_atlas_document(doc, where)
+        rep = recheck_atlas_document(doc, dest)
     except CertificateError as exc:
-        raise RnmpcError(f"--atlas {folder}: {str(exc).removeprefix('rnmpc-verify: ')}") from None
+        raise fail(str(exc)) from None
     bad = next((x for x in rep.lines if x.status != "verified"), None)
     if bad is not None or not rep.lines:
-        why = "no rows" if bad is None else f"{bad.condition}: {bad.message}"
-        raise RnmpcError(f"--atlas {folder}: not verified: {why}")
-    return doc, (where / INDEX, *(where / r["box_file"] for r in doc["rows"]))
+        raise fail("not verified: " + ("no rows" if bad is None else f"{bad.condition}: {bad.message}"))
+    return dict(doc)

@@ -198,13 +198,13 @@ def write_report(
 
             on_stage("atlas", None)
             t0 = time.perf_counter()
-            atlas_doc, atlas_files = atl.load_atlas(atlas, design.raw)
-            (tmp / "atlas").mkdir()
-            for f in atlas_files:
-                shutil.copyfile(f, tmp / "atlas" / f.name)
+            atlas_doc = atl.load_atlas(atlas, design.raw, tmp / "atlas")
             (tmp / "figures").mkdir(exist_ok=True)
             atl.plot_atlas(atlas_doc, tmp / "figures" / atl.FIGURE)
-            extra += (f"figures/{atl.FIGURE}", *(f"atlas/{f.name}" for f in atlas_files))
+            extra += (
+                f"figures/{atl.FIGURE}",
+                *(f"atlas/{f.name}" for f in sorted((tmp / "atlas").iterdir())),
+            )
             on_stage("atlas", time.perf_counter() - t0)
         results = build.gather(
             design, sim=sim, budget_s=budget_s, seeds=seeds, on_stage=on_stage, progress=progress
