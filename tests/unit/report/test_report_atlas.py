@@ -73,10 +73,31 @@ def _forged(atlas_dir: Path, tmp_path: Path) -> Path:
     return f
 
 
+def _fifo_row(atlas_dir: Path, tmp_path: Path) -> Path:
+    import os
+
+    f = tmp_path / "fifo"
+    shutil.copytree(atlas_dir, f)
+    (f / "row-01.json").unlink()
+    os.mkfifo(f / "row-01.json")
+    return f
+
+
+def _bad_name(atlas_dir: Path, tmp_path: Path) -> Path:
+    f = tmp_path / "name"
+    shutil.copytree(atlas_dir, f)
+    doc = json.loads((f / "atlas.json").read_text())
+    doc["rows"][0]["box_file"] = "../../etc/passwd"
+    (f / "atlas.json").write_text(json.dumps(doc))
+    return f
+
+
 @pytest.mark.parametrize(
     "make, words",
     [
         (lambda a, t: t / "missing", "cannot read"),
+        (_fifo_row, "not a regular file"),  # refused without blocking
+        (_bad_name, "its rows do not name their box documents row-NN.json"),
         (lambda a, t: _forged(a, t), "not verified: atlas row limits.surge_max = 20.0: not the cells"),
     ],
 )
