@@ -243,6 +243,16 @@ def test_property_on_random_designs_a_cell_that_holds_holds_and_a_refuted_one_fa
             assert set(got.values()) == {"holds"}, (v, c, got)
         else:
             assert all(got[n] == "fails" for n in c["conditions"]), (v, c, got)
+    # a refutation's parameter value, checked on its own, fails; a box that holds holds where drawn
+    box = a.rows[0].box
+    for e in box.entries:
+        if e["refuted_at"] is not None:
+            cl = run_checklist(design.replace(W, e["refuted_at"]), (e["reading"],), fixes=False, conditions=conds)
+            assert cl.condition(e["condition"]).readings[e["reading"]].claim_verdict == "fails", e
+        if e["verdict"] == "holds":
+            v = lo + width * t
+            cl = run_checklist(design.replace(W, v), (e["reading"],), fixes=False, conditions=conds)
+            assert cl.condition(e["condition"]).readings[e["reading"]].verdict == "holds", (v, e)
 
 
 # --------------------------------------------------------------------------- forged atlases
