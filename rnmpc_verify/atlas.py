@@ -146,7 +146,7 @@ def atlas(
             d = design.replace(y_key, v)
             check_box_spec(d, x.key, x.lo, x.hi)
         except (DesignError, BoxError) as exc:
-            raise AtlasError(f"--y {y_key} = {v!r}: {str(exc).removeprefix('rnmpc-verify: ')}") from None
+            raise AtlasError(f"--y {y_key} = {v!r}: {exc}") from None
         variants.append(d)
     tell: Tell = progress or (lambda m: None)
     x0, own_y = _value(design, x.key), _value(design, y_key)
@@ -193,7 +193,7 @@ def atlas_of_axes(
         xbox = parse_box(f"{xkey}={xlo!r}:{xhi!r}")
         check_box_spec(design, xbox.key, xbox.lo, xbox.hi)
     except BoxError as exc:
-        raise AtlasError(str(exc).removeprefix("rnmpc-verify: ").replace("--box", "--x", 1)) from None
+        raise AtlasError(str(exc).replace("--box", "--x", 1)) from None
     ykey, ylo, yhi = parse_axis("--y", y)
     kind = design.formulation.kind
     for cid in conditions or ():

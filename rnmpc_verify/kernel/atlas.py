@@ -172,7 +172,7 @@ def recheck_atlas_document(doc: Any, folder: str | Path) -> RecheckReport:
         check_y_spec(design, model.y_key, model.x_key, model.y_lo, model.y_hi)
         check_box_spec(design, model.x_key, model.x_lo, model.x_hi)
     except (AtlasError, BoxError) as exc:
-        raise CertificateError(f"axes: {str(exc).removeprefix('rnmpc-verify: ')}") from None
+        raise CertificateError(f"axes: {exc}") from None
     from ..settings import READINGS
     from ..theory import dependencies, registry
 
@@ -202,7 +202,7 @@ def recheck_atlas_document(doc: Any, folder: str | Path) -> RecheckReport:
         try:
             box = load_json(Path(folder) / r.box_file, CertificateError, MAX_FILE_BYTES)
         except CertificateError as exc:
-            lines.append(_reject(where, "its box document", str(exc).removeprefix("rnmpc-verify: ")))
+            lines.append(_reject(where, "its box document", str(exc)))
             continue
         if not isinstance(box, dict) or sha256_of(box) != r.box_sha256:
             lines.append(_reject(where, f"its box document {r.box_file}", "not the one the atlas names"))
@@ -219,7 +219,7 @@ def recheck_atlas_document(doc: Any, folder: str | Path) -> RecheckReport:
         try:
             sub = recheck_box_document(box)
         except RnmpcError as exc:
-            lines.append(_reject(where, "its box document", str(exc).removeprefix("rnmpc-verify: ")))
+            lines.append(_reject(where, "its box document", str(exc)))
             continue
         bad = next((x for x in sub.lines if x.status == REJECTED), None)
         if bad is not None:

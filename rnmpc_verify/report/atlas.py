@@ -380,7 +380,7 @@ def load_atlas(folder: str | Path, design_raw: dict[str, Any], dest: Path) -> di
     from ..kernel.recheck import MAX_FILE_BYTES
 
     def fail(why: str) -> RnmpcError:
-        return RnmpcError(f"--atlas {folder}: {why.removeprefix('rnmpc-verify: ')}")
+        return RnmpcError(f"--atlas {folder}: {why}")
 
     where = Path(folder)
     try:
