@@ -116,3 +116,20 @@ def test_an_atlas_of_another_design_is_refused(atlas_dir: Path, tmp_path: Path, 
     other.write_text(text.replace("heave_max = 2.0", "heave_max = 1.5"))
     code, _, err = _report([str(other), "-o", str(tmp_path / "r"), "--atlas", str(atlas_dir)], cached_gather)
     assert code == 2 and "the atlas is of another design than this report's" in err, err
+
+
+REPORTS = Path(__file__).parents[3] / "reports"
+
+
+@pytest.mark.parametrize(
+    "name", ["tase2024", pytest.param("tase2024_repaired", marks=pytest.mark.slow)]  # the repaired: ~10 min
+)
+def test_the_committed_atlases_recheck_and_are_the_reports(name: str) -> None:
+    """Every cell of the reference reports' atlases re-checks, and report.json shows those cells."""
+    rep = recheck_path(REPORTS / name / "atlas" / "atlas.json")
+    assert rep.exit_code == 0 and rep.lines and all(x.status == "verified" for x in rep.lines)
+    index = json.loads((REPORTS / name / "atlas" / "atlas.json").read_text())
+    doc = json.loads((REPORTS / name / "report.json").read_text())
+    assert doc["atlas"]["rows"] == index["rows"]
+    assert doc["atlas"]["y_key"] == {"tase2024": "limits.surge_max", "tase2024_repaired": "formulation.cruise_speed"}[name]
+    assert "## Design-space atlas" in (REPORTS / name / "report.md").read_text()
