@@ -171,13 +171,38 @@ def test_a_row_box_that_raises_is_one_rejected_line(small: Path, tmp_path: Path)
     lines = _lines(f, doc)
     assert lines[0] == Line(ROW15, "-", REJECTED, "its box document", "not of the atlas's readings and conditions")
     # a box whose own re-check raises: named on its row, the next row checked
-    box["scope"], box["lo"] = ["eq33.horizon"], "1.0"
+    box["scope"], box["extra"] = ["eq33.horizon"], 1
     (f / "row-00.json").write_text(json.dumps(box))
     doc["rows"][0]["box_sha256"] = sha256_of(box)
-    doc["x_lo"] = 1.0
     lines = _lines(f, doc)
-    assert lines[0].status == REJECTED and lines[0].rebuilt == "its box document"
-    assert lines[1].status == VERIFIED
+    got = lines[0]
+    assert (got.condition, got.reading, got.status, got.rebuilt) == (ROW15, "-", REJECTED, "its box document")
+    assert got.message == "extra: Extra inputs are not permitted"
+    assert lines[1].status == VERIFIED and len(lines) == 2
+
+
+def test_a_row_box_of_another_x_box_is_one_rejected_line(small: Path, tmp_path: Path) -> None:
+    f, doc = _copy(small, tmp_path)
+    box = json.loads((f / "row-00.json").read_text())
+    box["hi"] = 2.5
+    (f / "row-00.json").write_text(json.dumps(box))
+    doc["rows"][0]["box_sha256"] = sha256_of(box)
+    lines = _lines(f, doc)
+    assert lines[0] == Line(ROW15, "-", REJECTED, "its box document", "not a box of the atlas's x axis")
+    assert lines[1].status == VERIFIED and len(lines) == 2
+
+
+def test_a_row_box_with_a_rejected_line_is_named_by_it(small: Path, tmp_path: Path) -> None:
+    f, doc = _copy(small, tmp_path)
+    box = json.loads((f / "row-00.json").read_text())
+    e = box["conditions"][0]
+    e["fails_on"] = [[box["lo"], box["hi"]]]  # a claim the kernel does not derive
+    (f / "row-00.json").write_text(json.dumps(box))
+    doc["rows"][0]["box_sha256"] = sha256_of(box)
+    lines = _lines(f, doc)
+    want = f"{e['condition']}[{e['reading']}]: fails_on differs from the kernel's"
+    assert lines[0] == Line(ROW15, "-", REJECTED, "its box document", want)
+    assert lines[1].status == VERIFIED and len(lines) == 2
 
 
 def test_the_axes_messages_are_exact(small: Path) -> None:
