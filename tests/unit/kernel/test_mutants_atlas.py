@@ -240,3 +240,11 @@ def test_the_nesting_limit_is_exact(small: Path) -> None:
     with pytest.raises(LimitError) as err:
         recheck_atlas_document({**doc, "extra": nest(64)}, small)
     assert str(err.value) == "the document is nested deeper than 64"
+
+
+def test_a_flipped_cell_is_one_rejected_line_and_the_next_row_is_checked(small: Path, tmp_path: Path) -> None:
+    f, doc = _copy(small, tmp_path)
+    doc["rows"][0]["cells"][0]["conditions"] = ["made.up[literal]"]
+    lines = _lines(f, doc)
+    assert lines[0] == Line(ROW15, "-", REJECTED, "its cells", "not the cells its re-checked box gives")
+    assert lines[1].status == VERIFIED and len(lines) == 2
