@@ -78,21 +78,9 @@ def _value(design: Design, key: str) -> float | None:
 
 def parse_axis(flag: str, text: str) -> tuple[str, float, float]:
     """``KEY=LO:HI`` of ``--x`` or ``--y`` (numbers checked, not yet against a design)."""
-    import math
+    from .kernel.box import parse_range
 
-    key, eq, rest = text.partition("=")
-    lo_s, colon, hi_s = rest.partition(":")
-    if not eq or not colon or not key:
-        raise AtlasError(f"{flag} {text!r}: write KEY=LO:HI, e.g. formulation.cruise_speed=10:20")
-    try:
-        lo, hi = float(lo_s), float(hi_s)
-    except ValueError:
-        raise AtlasError(f"{flag} {text!r}: LO and HI must be numbers") from None
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise AtlasError(f"{flag} {key}: LO and HI must be finite, got {lo_s}:{hi_s}")
-    if not lo <= hi:
-        raise AtlasError(f"{flag} {key}: LO = {lo!r} > HI = {hi!r}")
-    return key, lo, hi
+    return parse_range(flag, text, AtlasError, "formulation.cruise_speed=10:20")
 
 
 def row_values(design: Design, key: str, lo: float, hi: float, rows: int) -> tuple[float, ...]:
@@ -185,12 +173,11 @@ def atlas_of_axes(
     """:func:`atlas` from the command's words: ``--x KEY=LO:HI`` (a box key), ``--y KEY=LO:HI``,
     ``--condition`` ids of the design's formulation, ``--reading`` one reading or ``both`` (the
     Euler readings); every one checked (AtlasError, one line) before any work."""
-    from .box import parse_box
+    from .kernel.box import KEYS, parse_range
     from .theory import registry
 
-    xkey, xlo, xhi = parse_axis("--x", x)
+    xbox = Box(*parse_range("--x", x, AtlasError, "limits.heave_max=1.0:2.2", KEYS))
     try:
-        xbox = parse_box(f"{xkey}={xlo!r}:{xhi!r}")
         check_box_spec(design, xbox.key, xbox.lo, xbox.hi)
     except BoxError as exc:
         raise AtlasError(str(exc).replace("--box", "--x", 1)) from None

@@ -50,6 +50,7 @@ __all__ = [
     "Box",
     "BoxError",
     "parse_box",
+    "parse_range",
     "check_box_spec",
     "Route",
     "route_of",
@@ -82,23 +83,31 @@ class Box:
     hi: float
 
 
-def parse_box(text: str) -> Box:
-    """``KEY=LO:HI`` as a :class:`Box` (numbers checked, not yet against a design)."""
+def parse_range(
+    flag: str, text: str, error: type[RnmpcError], example: str, keys: Sequence[str] | None = None
+) -> tuple[str, float, float]:
+    """``KEY=LO:HI`` of option ``flag`` (numbers checked, not yet against a design; with ``keys``,
+    the key one of them), or ``error`` in one line."""
     key, eq, rest = text.partition("=")
     lo_s, colon, hi_s = rest.partition(":")
     if not eq or not colon or not key:
-        raise BoxError(f"--box {text!r}: write KEY=LO:HI, e.g. limits.heave_max=1.5:2.0")
-    if key not in KEYS:
-        raise BoxError(f"--box {key}: a box may span {', '.join(KEYS)} (no other key has a route yet)")
+        raise error(f"{flag} {text!r}: write KEY=LO:HI, e.g. {example}")
+    if keys is not None and key not in keys:
+        raise error(f"{flag} {key}: a box may span {', '.join(keys)} (no other key has a route yet)")
     try:
         lo, hi = float(lo_s), float(hi_s)
     except ValueError:
-        raise BoxError(f"--box {text!r}: LO and HI must be numbers") from None
+        raise error(f"{flag} {text!r}: LO and HI must be numbers") from None
     if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise BoxError(f"--box {key}: LO and HI must be finite, got {lo_s}:{hi_s}")
+        raise error(f"{flag} {key}: LO and HI must be finite, got {lo_s}:{hi_s}")
     if not lo <= hi:
-        raise BoxError(f"--box {key}: LO = {lo!r} > HI = {hi!r}")
-    return Box(key, lo, hi)
+        raise error(f"{flag} {key}: LO = {lo!r} > HI = {hi!r}")
+    return key, lo, hi
+
+
+def parse_box(text: str) -> Box:
+    """``KEY=LO:HI`` as a :class:`Box` (numbers checked, not yet against a design)."""
+    return Box(*parse_range("--box", text, BoxError, "limits.heave_max=1.5:2.0", KEYS))
 
 
 def check_box_spec(design: Any, key: str, lo: float, hi: float) -> None:
