@@ -234,7 +234,8 @@ def recheck_atlas_document(doc: Any, folder: str | Path) -> RecheckReport:
             continue
         counts = {v: sum(c["verdict"] == v for c in mine) for v in (HOLDS, REFUTED, UNDECIDED)}
         got = ", ".join(f"{n} {v}" for v, n in counts.items() if n)
-        lines.append(Line(where, "-", VERIFIED, f"{len(mine)} cells", f"{got}; its box re-checked"))
+        n = f"{len(mine)} cell" + ("" if len(mine) == 1 else "s")
+        lines.append(Line(where, "-", VERIFIED, n, f"{got}; its box re-checked"))
     notes = (
         f"{inner} lines of the embedded box documents re-checked",
         "a row is the design at its y value exactly: nothing is claimed between rows",

@@ -70,7 +70,7 @@ def test_a_check_document_is_not_read_as_an_atlas(tmp_path: Path) -> None:
 
 def test_the_largest_scope_and_every_reading_recheck(whole: Path) -> None:
     rep = recheck_path(whole / "atlas.json")
-    assert [x.status for x in rep.lines] == [VERIFIED]
+    assert [x.status for x in rep.lines] == [VERIFIED] and rep.lines[0].rebuilt == "1 cell"
     doc = json.loads((whole / "atlas.json").read_text())
     assert doc["readings"] == list(READINGS) and len(doc["scope"]) == 13
 
@@ -92,7 +92,7 @@ def test_the_verified_lines_and_notes_are_exact(small: Path) -> None:
         counts = {v: sum(c["verdict"] == v for c in r["cells"]) for v in ("holds", "refuted", "undecided")}
         got = ", ".join(f"{k} {v}" for v, k in counts.items() if k)
         assert line == Line(
-            f"atlas row limits.surge_max = {r['value']!r}", "-", VERIFIED, f"{len(r['cells'])} cells",
+            f"atlas row limits.surge_max = {r['value']!r}", "-", VERIFIED, f"{len(r['cells'])} cell" + ("" if len(r["cells"]) == 1 else "s"),
             f"{got}; its box re-checked",
         )
 
