@@ -13,10 +13,10 @@ in it:
 ``undecided``  neither; the conditions not proved on the piece are named
 =============  ===================================================================================
 
-Neighbouring pieces with the same verdict naming the same conditions are one cell. A value (a
-probe, or the end of a degenerate interval) becomes a cell of its own where its verdict differs
-from that of every cell that contains it. Nothing is claimed between two rows: a row is
-the design at that y value exactly.
+Neighbouring pieces with the same verdict naming the same conditions are one cell. A value where
+the box is cut becomes a cell of its own where its verdict differs from that of every cell that
+contains it (a refuted probe, a condition held at one value, the value where two intervals meet).
+Nothing is claimed between two rows: a row is the design at that y value exactly.
 
 The re-check of a document: its design file validates and hashes to ``design_sha256``; the y key is
 a real number of the file; the rows' values are distinct, sorted and in [y_lo, y_hi]; each row's
@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
@@ -104,19 +105,14 @@ def cells(
     """The cells of one row (module docstring): ``{"lo", "hi", "verdict", "conditions"}``, sorted
     by (lo, hi), the pieces covering [lo, hi] and the values that differ from their pieces."""
     ends = {lo, hi, *(v for v in probes if lo <= v <= hi)}
-    points = set(v for v in probes if lo <= v <= hi)
     for e in entries:
         for field in ("holds_on", "fails_on", "claim_holds_on"):
             for c, d in e[field]:
                 ends.update(v for v in (c, d) if lo <= v <= hi)
-                if c == d:
-                    points.add(c)
     grid = sorted(ends)
     out: list[dict[str, Any]] = []
-    if len(grid) == 1:
-        return [{"lo": lo, "hi": hi, **_verdict(entries, lo, hi)}]
     pieces: list[tuple[float, float, dict[str, Any]]] = []
-    for a, b in zip(grid, grid[1:], strict=False):
+    for a, b in pairwise(grid):
         v = _verdict(entries, a, b)
         if pieces and pieces[-1][2] == v:  # the same verdict, naming the same conditions: one cell
             pieces[-1] = (pieces[-1][0], b, v)
@@ -124,7 +120,7 @@ def cells(
             pieces.append((a, b, v))
     for a, b, v in pieces:
         out.append({"lo": a, "hi": b, **v})
-    for p in sorted(points):
+    for p in grid:  # a one-value box is its one value
         v = _verdict(entries, p, p)
         around = [w for a, b, w in pieces if a <= p <= b]
         if all(w != v for w in around):

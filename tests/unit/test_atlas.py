@@ -117,6 +117,20 @@ def test_neighbouring_pieces_alike_are_one_cell() -> None:
     ]
 
 
+def test_a_value_where_two_intervals_meet_or_an_end_held_alone_is_its_own_cell() -> None:
+    es = [_e(holds=[(1.0, 2.0)], cid="a"), _e(holds=[(2.0, 3.0)], cid="a", reading="structural")]
+    got = cells(es, 1.0, 3.0, [3.0])
+    assert [(c["lo"], c["hi"], c["verdict"]) for c in got] == [
+        (1.0, 2.0, UNDECIDED),
+        (2.0, 2.0, HOLDS),  # both readings hold at 2.0 and only there
+        (2.0, 3.0, UNDECIDED),
+    ]
+    got = cells([_e(holds=[(3.0, 3.0)])], 1.0, 3.0, [])
+    assert [(c["lo"], c["hi"], c["verdict"]) for c in got] == [(1.0, 3.0, UNDECIDED), (3.0, 3.0, HOLDS)]
+    got = cells([_e(holds=[(1.0, 1.0)])], 1.0, 3.0, [])
+    assert [(c["lo"], c["hi"], c["verdict"]) for c in got] == [(1.0, 1.0, HOLDS), (1.0, 3.0, UNDECIDED)]
+
+
 def test_a_one_value_box_is_one_cell() -> None:
     assert cells([_e(fails=[(2.0, 2.0)])], 2.0, 2.0, [2.0]) == [
         {"lo": 2.0, "hi": 2.0, "verdict": REFUTED, "conditions": ["c[literal]"]}

@@ -170,6 +170,7 @@ def test_a_row_box_that_raises_is_one_rejected_line(small: Path, tmp_path: Path)
     doc["scope"] = ["eq33.horizon"]
     lines = _lines(f, doc)
     assert lines[0] == Line(ROW15, "-", REJECTED, "its box document", "not of the atlas's readings and conditions")
+    assert lines[1].status == VERIFIED and len(lines) == 2
     # a box whose own re-check raises: named on its row, the next row checked
     box["scope"], box["extra"] = ["eq33.horizon"], 1
     (f / "row-00.json").write_text(json.dumps(box))
@@ -214,6 +215,9 @@ def test_the_axes_messages_are_exact(small: Path) -> None:
         ({"scope": ["remark3.tightened_sets"]}, "scope: conditions of the paper formulation, in its order, closed under depends_on"),
         ({"readings": ["literal", "literal"]}, "readings: distinct readings of"),
         ({"rows": doc["rows"][::-1]}, "rows: distinct values in increasing order, each in [y_lo, y_hi]"),
+        ({"y_hi": float("inf")}, "axes: --y limits.surge_max: LO and HI must be finite"),
+        ({"y_lo": float("-inf")}, "axes: --y limits.surge_max: LO and HI must be finite"),
+        ({"y_lo": 20.5, "y_hi": 20.0}, "axes: --y limits.surge_max: LO = 20.5 > HI = 20.0"),
         ({"rows": [doc["rows"][0], {**doc["rows"][1], "box_file": "row-00.json"}]}, "rows: each row's box in a file of its own"),
     ):
         with pytest.raises(CertificateError) as err:
