@@ -21,7 +21,7 @@ from typing import Any
 from .box import BISECTIONS, MAX_PROBES, Box, BoxError, BoxResult, box_check, check_box_spec
 from .design import Design
 from .errors import DesignError
-from .kernel.atlas import HOLDS, REFUTED, UNDECIDED, AtlasError, cells, check_y_spec
+from .kernel.atlas import AtlasError, cells, check_y_spec
 from .settings import EULER_READINGS
 
 __all__ = [
@@ -47,9 +47,6 @@ class AtlasRow:
     box: BoxResult
     cells: tuple[dict[str, Any], ...]
 
-    def count(self, verdict: str) -> int:
-        return sum(c["verdict"] == verdict for c in self.cells)
-
 
 @dataclass(frozen=True)
 class Atlas:
@@ -59,14 +56,6 @@ class Atlas:
     y_lo: float
     y_hi: float
     rows: tuple[AtlasRow, ...]
-
-    @property
-    def own(self) -> tuple[float | None, float | None]:
-        """The file's own (x, y) values."""
-        return _value(self.design, self.x.key), _value(self.design, self.y_key)
-
-    def verdicts(self) -> dict[str, int]:
-        return {v: sum(r.count(v) for r in self.rows) for v in (HOLDS, REFUTED, UNDECIDED)}
 
 
 def _value(design: Design, key: str) -> float | None:
