@@ -55,7 +55,7 @@ import numpy as np
 from _measure import load_average
 
 from rnmpc_verify.control.base import Circle, Observation
-from rnmpc_verify.control.rnmpc import DEFAULT_SOLVER, RNMPC, SOLVERS
+from rnmpc_verify.control.rnmpc import BOUNDED_WORK, DEFAULT_SOLVER, RNMPC, SOLVERS
 from rnmpc_verify.design import load_design
 from rnmpc_verify.model import continuous_numpy, nominal_casadi, nominal_numpy
 
@@ -339,6 +339,7 @@ VARIANTS = {
     # bound below ~60 changes plans the closed-loop goldens hold)
     "sqp_qrqp_codegen/fallback_iter10": {"solver": "sqp_qrqp_codegen", "fallback_max_iter": 10},
     "sqp_qrqp_codegen/fallback_iter20": {"solver": "sqp_qrqp_codegen", "fallback_max_iter": 20},
+    "sqp_qrqp_codegen/bounded_work": {"solver": "sqp_qrqp_codegen", **BOUNDED_WORK},
 }
 
 

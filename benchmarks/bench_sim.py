@@ -98,7 +98,7 @@ def bench_geometry() -> dict:
 
 def bench_scenario(name: str) -> dict:
     design = load_preset()
-    ctrl = make_controller(design, name)
+    ctrl = _controller(design, name)
     if hasattr(ctrl, "prepare"):
         ctrl.prepare()                      # build (and compile) outside the timing
     simulate(design, ctrl, name=name)       # one warm-up run: every fallback solver built
@@ -118,7 +118,7 @@ def bench_split(name: str) -> tuple[float, dict[str, float]]:
     from rnmpc_verify.sim.world import World
 
     design = load_preset()
-    ctrl = make_controller(design, name)
+    ctrl = _controller(design, name)
     if hasattr(ctrl, "prepare"):
         ctrl.prepare()
     simulate(design, ctrl, name=name)  # warm-up: solvers built, compiled loops loaded
@@ -155,11 +155,48 @@ def bench_split(name: str) -> tuple[float, dict[str, float]]:
     return sp.cpu, parts
 
 
+def _controller(design, name: str):
+    """A controller by name: those of ``make_controller``, and ``rnmpc_bounded`` (the RNMPC with
+    :data:`~rnmpc_verify.control.rnmpc.BOUNDED_WORK`)."""
+    if name == "rnmpc_bounded":
+        from rnmpc_verify.control.rnmpc import BOUNDED_WORK, RNMPC
+
+        return RNMPC(design, **BOUNDED_WORK)
+    return make_controller(design, name)
+
+
+def bench_closed_loops(names: list[str], n: int, seed: int = 0) -> list[dict]:
+    """Each controller on the campaign's admissible adversarial heave families (held, state
+    feedback, bang-bang, sinusoid, random piecewise constant; |w| <= w_bar at every instant) on the
+    preset's world: what a bound on the work costs in the closed loop. One row per (profile,
+    controller): end, least clearance, time below d_min, controller CPU, p95 and max call CPU."""
+    from rnmpc_verify.campaign.adversarial import adversarial_scenarios
+    from rnmpc_verify.campaign.scenario import build
+
+    design = load_preset()
+    rows = []
+    for scn in adversarial_scenarios(design, n, seed):
+        d, world, dist = build(design, scn)
+        for name in names:
+            ctrl = _controller(d, name)
+            if hasattr(ctrl, "prepare"):
+                ctrl.prepare()
+            timed = _Timed(ctrl)
+            traj = simulate(d, timed, world=world, disturbance=dist, name=name)
+            m = compute_metrics(traj, d)
+            calls = np.array(timed.calls)
+            rows.append({"profile": f"{scn.heave_kind} {scn.heave_period:g}", "index": scn.index, "controller": name, "end": traj.end_reason,
+                         "min_clearance": m.min_clearance, "below_s": m.time_below_d_min,
+                         "cpu_s": timed.cpu, "p95_s": float(np.percentile(calls, 95)),
+                         "max_s": float(calls.max()), "fallback_steps": m.solver.fallback_steps})
+    return rows
+
+
 class _Timed:
     """The controller with the CPU time of its calls counted (the rest of a run is the simulator's)."""
 
     def __init__(self, ctrl) -> None:
-        self.ctrl, self.cpu = ctrl, 0.0
+        self.ctrl, self.cpu, self.calls = ctrl, 0.0, []
 
     def reset(self) -> None:
         self.ctrl.reset()
@@ -169,7 +206,8 @@ class _Timed:
         try:
             return self.ctrl(obs)
         finally:
-            self.cpu += time.process_time() - c0
+            self.calls.append(time.process_time() - c0)
+            self.cpu += self.calls[-1]
 
 
 def main() -> None:
@@ -177,8 +215,13 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=50)
     ap.add_argument("--controllers", default="rnmpc,dva")
     ap.add_argument("--split", action="store_true", help="also one mission's CPU time by part, per controller")
+    ap.add_argument("--closed-loops", type=int, default=0, metavar="N",
+                    help="also every controller on N admissible adversarial heave profiles (the campaign's)")
     a = ap.parse_args()
     print(machine_line())
+    if a.closed_loops:
+        print_closed_loops([c.strip() for c in a.controllers.split(",")], a.closed_loops)
+        return
     s = bench_scan(a.repeats)
     ok = "meets" if s["median_s"] < SCAN_TARGET_S else "MISSES"
     print(f"scan ({s['beams']} beams): median {s['median_s'] * 1e3:.3f} ms wall, "
@@ -209,6 +252,25 @@ def main() -> None:
             tot, parts = bench_split(name)
             print(f"  split of one {name} mission, {tot:.3f} s CPU: " + ", ".join(
                 f"{k} {v:.3f} s ({100 * v / tot:.0f} %)" for k, v in sorted(parts.items(), key=lambda kv: -kv[1])))
+
+
+def print_closed_loops(names: list[str], n: int) -> None:
+    rows = bench_closed_loops(names, n)
+    print(f"closed loops on {n} admissible adversarial heave profiles (campaign families, seed 0), CPU time:")
+    print(f"{'row':>4} {'profile':<18} {'controller':<14} {'end':<22} {'min clr m':>9} {'below s':>8} {'ctrl s':>7} "
+          f"{'p95 ms':>7} {'max ms':>7} {'fallbk':>6}")
+    for r in rows:
+        print(f"{r['index']:>4} {r['profile']:<18} {r['controller']:<14} {r['end']:<22} {r['min_clearance']:9.2f} {r['below_s']:8.1f} "
+              f"{r['cpu_s']:7.3f} {r['p95_s'] * 1e3:7.2f} {r['max_s'] * 1e3:7.1f} {r['fallback_steps']:6d}")
+    for name in names:
+        mine = [r for r in rows if r["controller"] == name]
+        allc = np.array([r["p95_s"] for r in mine])
+        print(f"  {name}: {sum(r['end'] == 'completed' for r in mine)}/{len(mine)} completed, least clearance "
+              f"{min(r['min_clearance'] for r in mine):.2f} m, runs below d_min "
+              f"{sum(r['below_s'] > 0 for r in mine)}, controller CPU per mission median "
+              f"{statistics.median(r['cpu_s'] for r in mine):.3f} s, worst p95 {allc.max() * 1e3:.2f} ms, "
+              f"worst call {max(r['max_s'] for r in mine) * 1e3:.1f} ms")
+    print(f"  {load_average()}")
 
 
 if __name__ == "__main__":

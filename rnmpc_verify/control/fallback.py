@@ -26,7 +26,7 @@ from ..settings import RNMPC_FEASIBILITY_TOL
 from .base import Circle
 from .codegen import BufferedFunction
 from .safe import safe_command
-from .solvers import SolveLimits
+from .solvers import SQP_MAX_ITER, SolveLimits, own_max_iter
 from .transcription import SoftTranscription, Transcription, check_plan, terminal_bounds
 
 if TYPE_CHECKING:
@@ -180,6 +180,9 @@ def hard_chain(
     solves, spent = 0, 0.0
     # None: each fallback runs to its solver's own iteration limit (the default)
     bound: int | None = getattr(ctl, "fallback_max_iter", None)
+    # the primary's own bound and the QP bound of every SQP (None, None: the solvers' own)
+    primary: SolveLimits | None = getattr(ctl, "primary_limits", None)
+    qp_bound: int | None = getattr(ctl, "qp_max_iter", None)
     for k, stage in enumerate((ctl.solver, *ctl.fallbacks)):
         cold = stage in ("cold", "ipopt_cold")
         # ctl and tr come in pairs (each controller passes its own transcription), which a union
@@ -189,14 +192,18 @@ def hard_chain(
         kind = ctl.solver if stage == "cold" else ("ipopt" if stage.startswith("ipopt") else stage)
         lam_x, lam_g = (ctl.lam_x, ctl.lam_g) if first else (None, None)
         limits: tuple[SolveLimits, ...] = ()  # passed only when set (solver sets with no limits)
-        if bound is not None and not first:
+        if first and primary is not None:
+            limits = (primary,)
+        elif bound is not None and not first:
             # with fallback_multipliers the warm IPOPT fallback also starts from the previous
             # answer's multipliers (same problem, same slot count: they are reset with the bucket)
             mult = getattr(ctl, "fallback_multipliers", False)
             warm = mult and stage == "ipopt_warm" and ctl.lam_x is not None
             if warm:
                 lam_x, lam_g = ctl.lam_x, ctl.lam_g
-            limits = (SolveLimits(bound, warm),)
+            limits = (SolveLimits(bound, warm, qp_bound),)
+        elif qp_bound is not None and not first:
+            limits = (SolveLimits(own_max_iter(kind) or SQP_MAX_ITER, False, qp_bound),)
         sol = ctl.solvers.solve(stage, kind, tr, key, w0, p, lbx, ubx, lbg, ubg, lam_x, lam_g, *limits)
         solves, spent = solves + 1, spent + sol.time_s
         if sol.w is None or not np.all(np.isfinite(sol.w)):

@@ -128,8 +128,10 @@ from .safe import safe_command
 from .solvers import (
     DEFAULT_SOLVER,
     SOLVERS,
+    SQP_MAX_ITER,
     SolveLimits,
     SolverSet,
+    own_max_iter,
     roller,
     soft_transcription,
     transcription,
@@ -149,6 +151,7 @@ __all__ = [
     "DEFAULT_MAX_CIRCLES",
     "DEFAULT_SOFT_WEIGHT",
     "DEFAULT_FALLBACK_MAX_ITER",
+    "BOUNDED_WORK",
     "SoftReport",
     "SolverSet",
 ]
@@ -162,6 +165,19 @@ DEFAULT_SOFT_WEIGHT = 1e3
 #: iterations of each fallback solve beyond the solvers' own limits (SQP 40, IPOPT 100): none by
 #: default, so that no trajectory changes; 80 keeps the goldens (see the module docstring)
 DEFAULT_FALLBACK_MAX_ITER: int | None = None
+#: a configuration with less work in every call, for a real-time loop (not the default: every
+#: trajectory would change): the cold SQP and the warm IPOPT fallbacks at most 20 iterations each
+#: (the IPOPT fallbacks are most of the default's tail, 30-50 ms each where they are rejected; the
+#: cold IPOPT one is dropped), every qrqp QP at most 100 iterations (degenerate QPs near an
+#: infeasible NLP ran 1000, ~20 ms each). Measured against the default on the campaign's admissible
+#: adversarial heave families (``benchmarks/bench_sim.py --closed-loops``); dropping every fallback
+#: instead lost a run the default completes (square heave of period 40 s: the last waypoint
+#: missed, 6.2 s below d_min)
+BOUNDED_WORK: dict[str, Any] = {
+    "fallbacks": ("cold", "ipopt_warm"),
+    "fallback_max_iter": 20,
+    "qp_max_iter": 100,
+}
 _BUCKETS = (2, 4)  # slot counts with their own solver, besides max_circles
 
 
@@ -204,6 +220,11 @@ class RNMPC:
     fallback_multipliers : start the bounded ``ipopt_warm`` from the previous answer's
         multipliers too (IPOPT's warm-start point, a small barrier parameter). Off by default: it
         changes the rejected fallbacks' answers (and their events) in the closed-loop golden.
+    max_iter : bound the primary solve to this many iterations (None, the default: the solver's
+        own, SQP 40, IPOPT 100).
+    qp_max_iter : bound each QP of every qrqp SQP solve (primary and ``cold``) to this many
+        iterations (None, the default: qrqp's own, :data:`.solvers.QRQP_MAX_ITER`); only for the
+        ``sqp_qrqp`` solvers. :data:`BOUNDED_WORK` is a configuration that bounds every call.
     """
 
     def __init__(
@@ -224,16 +245,28 @@ class RNMPC:
         step1_certificate: bool = True,
         fallback_max_iter: int | None = DEFAULT_FALLBACK_MAX_ITER,
         fallback_multipliers: bool = False,
+        max_iter: int | None = None,
+        qp_max_iter: int | None = None,
     ) -> None:
         _validate(terminal_constraint, solver, fallbacks, max_circles, soft_weight, reading)
-        if fallback_max_iter is not None and not (
-            isinstance(fallback_max_iter, int)
-            and not isinstance(fallback_max_iter, bool)
-            and fallback_max_iter >= 1
+        for name, v in (
+            ("fallback_max_iter", fallback_max_iter),
+            ("max_iter", max_iter),
+            ("qp_max_iter", qp_max_iter),
         ):
+            if v is not None and not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+                raise DesignError(f"RNMPC: {name} must be a positive integer or None, got {v!r}")
+        if qp_max_iter is not None and not solver.startswith("sqp_qrqp"):
             raise DesignError(
-                f"RNMPC: fallback_max_iter must be a positive integer or None, got {fallback_max_iter!r}"
+                f"RNMPC: qp_max_iter bounds qrqp's QPs; solver {solver!r} has none (use an sqp_qrqp solver)"
             )
+        #: the primary solve's bound (None: the solver's own limits)
+        self.primary_limits: SolveLimits | None = None
+        if max_iter is not None or qp_max_iter is not None:
+            own = own_max_iter(solver)
+            self.primary_limits = SolveLimits(max_iter or own or SQP_MAX_ITER, False, qp_max_iter)
+        #: the QP bound of every qrqp SQP solve (None: qrqp's own)
+        self.qp_max_iter = qp_max_iter
         #: iteration bound of each fallback solve (None: the solvers' own limits, SQP 40, IPOPT 100)
         self.fallback_max_iter = fallback_max_iter
         #: start the bounded ipopt_warm fallback from the previous answer's multipliers too
@@ -354,7 +387,8 @@ class RNMPC:
             self.lam_x = self.lam_g = None
             self._bucket = M
         tr = self._transcription(M)
-        self.solvers.function(self.solver, tr, self.config_key(M))  # first use compiles (or loads)
+        # first use compiles (or loads)
+        self.solvers.function(self.solver, tr, self.config_key(M), self.primary_limits)
         events += self.solvers.take_notes()
         p, lbg, ubg = self._parameters(tr, x0, tgt, relevant)
         terminal_on = self._terminal_decision(x0, tgt, events)
@@ -420,10 +454,12 @@ class RNMPC:
             return ()
         for M in self.buckets:
             tr, key = self._transcription(M), self.config_key(M)
-            self.solvers.function(self.solver, tr, key)
-            if self.fallback_max_iter is not None and "cold" in self.fallbacks:
+            self.solvers.function(self.solver, tr, key, self.primary_limits)
+            bounded = self.fallback_max_iter is not None or self.qp_max_iter is not None
+            if bounded and "cold" in self.fallbacks:
                 # the bounded cold fallback is its own generated solver
-                self.solvers.function(self.solver, tr, key, SolveLimits(self.fallback_max_iter))
+                bound = self.fallback_max_iter or own_max_iter(self.solver) or SQP_MAX_ITER
+                self.solvers.function(self.solver, tr, key, SolveLimits(bound, False, self.qp_max_iter))
         return tuple(self.solvers.take_notes())
 
     def _transcription(self, M: int) -> Transcription:

@@ -48,6 +48,7 @@ __all__ = [
     "build_solver",
     "sqp_options",
     "ipopt_options",
+    "own_max_iter",
     "transcription",
     "soft_transcription",
     "roller",
@@ -121,15 +122,21 @@ class SolveLimits:
     ``max_iter`` caps the solver's own iteration limit (SQP 40, IPOPT 100 without limits);
     ``warm_start``: IPOPT's ``warm_start_init_point`` with the previous answer's multipliers and
     a small initial barrier parameter, so a start near the previous plan is not pushed away from
-    its active bounds.
+    its active bounds; ``qp_max_iter`` caps the iterations of each qrqp QP inside an SQP (its
+    own limit :data:`QRQP_MAX_ITER`; None: that limit).
     """
 
     max_iter: int
     warm_start: bool = False
+    qp_max_iter: int | None = None
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.max_iter, int) and self.max_iter >= 1):
-            raise DesignError(f"SolveLimits: max_iter must be a positive integer, got {self.max_iter!r}")
+        for name in ("max_iter", "qp_max_iter"):
+            v = getattr(self, name)
+            if name == "qp_max_iter" and v is None:
+                continue
+            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+                raise DesignError(f"SolveLimits: {name} must be a positive integer, got {v!r}")
 
 
 #: iteration limits of the solvers without :class:`SolveLimits`
@@ -141,24 +148,35 @@ SQP_MAX_ITER, IPOPT_MAX_ITER = 40, 100
 QRQP_MAX_ITER = 1000
 
 
+def own_max_iter(kind: str) -> int | None:
+    """The iteration limit a solver of ``kind`` runs without :class:`SolveLimits` (None: fatrop,
+    which offers no bound)."""
+    return SQP_MAX_ITER if kind.startswith("sqp_") else IPOPT_MAX_ITER if kind == "ipopt" else None
+
+
 def effective_limits(kind: str, limits: SolveLimits | None) -> SolveLimits | None:
     """``limits`` as they act on a solver of ``kind``: None where they change nothing (a bound at or
-    above the solver's own limit and no warm start), so that such a solve uses the same solver."""
+    above the solver's own limit, no warm start and no QP bound below qrqp's own), so that such a
+    solve uses the same solver."""
     if limits is None:
         return None
-    own = SQP_MAX_ITER if kind.startswith("sqp_") else IPOPT_MAX_ITER if kind == "ipopt" else None
+    own = own_max_iter(kind)
     if own is None:
         return None  # fatrop: no bound offered
     warm = limits.warm_start and kind == "ipopt"
-    if limits.max_iter >= own and not warm:
+    qp = limits.qp_max_iter if kind.startswith("sqp_qrqp") else None
+    qp = qp if qp is not None and qp < QRQP_MAX_ITER else None
+    if limits.max_iter >= own and not warm and qp is None:
         return None
-    return SolveLimits(min(own, limits.max_iter), warm)
+    return SolveLimits(min(own, limits.max_iter), warm, qp)
 
 
-def sqp_options(qp: str = "qrqp", max_iter: int = SQP_MAX_ITER) -> dict[str, Any]:
+def sqp_options(
+    qp: str = "qrqp", max_iter: int = SQP_MAX_ITER, qp_max_iter: int = QRQP_MAX_ITER
+) -> dict[str, Any]:
     qopts: dict[str, Any] = {"error_on_fail": False}
     if qp == "qrqp":
-        qopts |= {"print_iter": False, "print_header": False, "print_info": False, "max_iter": QRQP_MAX_ITER}
+        qopts |= {"print_iter": False, "print_header": False, "print_info": False, "max_iter": qp_max_iter}
     return {
         "qpsol": qp,
         "qpsol_options": qopts,
@@ -220,11 +238,15 @@ def _make_solver(
     if kind.startswith("sqp_"):
         qp = kind.split("_")[1]
         name = f"rnmpc_sqp_{qp}"
-        max_iter = SQP_MAX_ITER
-        if limits is not None:  # effective: below SQP_MAX_ITER
+        max_iter, qp_iter = SQP_MAX_ITER, QRQP_MAX_ITER
+        if limits is not None:  # effective: below SQP_MAX_ITER, or a QP bound below qrqp's own
             max_iter = limits.max_iter
-            name += f"_it{max_iter}"
-        fn = ca.nlpsol(name, "sqpmethod", tr.nlp, sqp_options(qp, max_iter))
+            if max_iter < SQP_MAX_ITER:
+                name += f"_it{max_iter}"
+            if limits.qp_max_iter is not None:
+                qp_iter = limits.qp_max_iter
+                name += f"_qp{qp_iter}"
+        fn = ca.nlpsol(name, "sqpmethod", tr.nlp, sqp_options(qp, max_iter, qp_iter))
         if kind.endswith("_codegen"):
             inc: tuple[str, ...] = ()
             link: tuple[str, ...] = ()
