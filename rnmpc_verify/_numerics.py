@@ -66,15 +66,6 @@ for _k, _v in _cap().items():
     if _k not in os.environ and not _NUMPY_FIRST:
         os.environ[_k] = _v
         CAPPED[_k] = _v
-if _NUMPY_FIRST and _cap() and "avx512f" in _cpu_flags():
-    warnings.warn(
-        "numpy was imported before rnmpc_verify on an AVX-512 CPU, so its loops are not capped at AVX2: "
-        "results may differ in the last bits from other machines' (import rnmpc_verify first, or set "
-        + " and ".join(f"{k}={v!r}" for k, v in _cap().items())
-        + ")",
-        RuntimeWarning,
-        stacklevel=2,
-    )
 
 
 def numerics() -> dict[str, object]:
@@ -133,3 +124,16 @@ def _openblas_cores() -> dict[str, str]:
                     found[os.path.basename(lib)] = fn().decode("ascii", "replace")
                     break
     return found
+
+
+# numpy came first: it read the variables when it was imported, so what took effect is read off
+# numpy itself (a Dask worker imports numpy before this module, with the cap inherited: no warning)
+if _NUMPY_FIRST and _cap() and "avx512f" in _cpu_flags() and numerics()["numpy_above_v3"] != []:
+    warnings.warn(
+        "numpy was imported before rnmpc_verify on an AVX-512 CPU, so its loops are not capped at AVX2: "
+        "results may differ in the last bits from other machines' (import rnmpc_verify first, or set "
+        + " and ".join(f"{k}={v!r}" for k, v in _cap().items())
+        + ")",
+        RuntimeWarning,
+        stacklevel=2,
+    )

@@ -95,6 +95,22 @@ def test_numpy_imported_first_on_avx512_is_said_and_reported_uncapped():
 
 
 @needs_x86
+def test_numpy_imported_first_under_the_inherited_cap_is_not_warned():
+    """A Dask worker imports numpy before rnmpc_verify, with the cap inherited from its parent: its
+    loops are capped, so nothing is said (the warning reads numpy's dispatch, not the order)."""
+    cap = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR", "OPENBLAS_CORETYPE": "Haswell"}
+    out = _run(
+        "import warnings, json; warnings.simplefilter('always')\n"
+        "import numpy, scipy.linalg, rnmpc_verify\n"
+        "from rnmpc_verify._numerics import numerics\n"
+        "print(json.dumps(numerics()['capped']))",
+        cap,
+    )
+    assert "imported before rnmpc_verify" not in out.stderr
+    assert json.loads(out.stdout) is True
+
+
+@needs_x86
 def test_capped_is_read_off_numpy_not_off_the_variables():
     """With numpy's variable emptied by the user, only OpenBLAS is capped: not capped."""
     out = _run(
