@@ -772,7 +772,13 @@ COMMANDS: tuple[Command, ...] = (
 # --------------------------------------------------------------------------- entry points
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The whole parser; given ``argv`` whose command is known, the other commands get their
+    help line but not their arguments (building them imports what only they use: the campaign's
+    and the report's modules cost a ``check`` a fifth of a second)."""
+    heads = {c.name.partition(" ")[0] for c in COMMANDS}
+    first = next((a for a in argv or () if not a.startswith("-")), None)
+    wanted = first if first in heads else None
     parser = _Parser(
         prog="rnmpc-verify",
         description=DESCRIPTION,
@@ -793,13 +799,14 @@ def build_parser() -> argparse.ArgumentParser:
             p = groups[head].add_parser(action, help=cmd.help, description=cmd.help)
         else:
             p = sub.add_parser(head, help=cmd.help, description=cmd.help)
-        cmd.add_args(p)
+        if wanted is None or head == wanted:
+            cmd.add_args(p)
         p.set_defaults(handler=cmd.handler)
     return parser
 
 
 def _dispatch(argv: list[str], out: TextIO) -> int:
-    parser = build_parser()
+    parser = build_parser(argv)
     with contextlib.redirect_stdout(out):  # --help goes to ``out``
         args = parser.parse_args(argv)
     if args.version:
