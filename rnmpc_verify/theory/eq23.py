@@ -40,6 +40,7 @@ from ..design import Design
 from ..settings import FAILS, HOLDS
 from .common import ReadingResult, check_reading
 from .condition import per_context
+from .exact import radicand_too_large
 from .lemma2 import cost_constants
 from .theorem2 import feasibility_terms
 
@@ -355,6 +356,17 @@ from .condition import Condition, ReadingContext, num  # noqa: E402
 from .units import MarginUnit  # noqa: E402
 
 
+def _eps_f_terms(out: list[Any], highs: list[Any], k: Any, alpha: Any, roots: list[Any]) -> list[Any]:
+    """The terms of a design's eps_f (as in :meth:`_Eq23.exact_margins`), built under
+    ``sp.evaluate(False)`` by the caller: the roots unformed, so that no product factors them."""
+    from .exact_terms import Margin
+
+    lows = [(k + sp.sqrt(roots[0])) / (2 * alpha), sp.sqrt(roots[1])]
+    highs = highs + [sp.sqrt(r) for r in roots[2:]]
+    out += [Margin(h, strict=True, label="upper bound > 0") for h in highs]
+    return out + [Margin(h - lo, label="upper bound >= lower bound") for h in highs for lo in lows]
+
+
 @dataclass(frozen=True)
 class _Eq23(Condition):
     def evaluate(self, ctx: ReadingContext) -> ReadingResult:
@@ -382,8 +394,12 @@ class _Eq23(Condition):
         if d.terminal.epsilon_f is not None:
             ef = sp.Rational(d.terminal.epsilon_f)
             k = ft.gamma * ft.lv_coef * ft.g
-            lows = [(k + sp.sqrt(k**2 + 4 * ft.alpha * ef)) / (2 * ft.alpha), sp.sqrt(ef / ft.alpha)]
-            highs = highs + ([sp.sqrt(ef / ft.beta)] if ft.beta != 0 else [])
+            roots = [k**2 + 4 * ft.alpha * ef, ef / ft.alpha] + ([ef / ft.beta] if ft.beta != 0 else [])
+            if any(radicand_too_large(r) for r in roots):
+                with sp.evaluate(False):  # the same numbers, no root formed (see the helper)
+                    return _eps_f_terms(out, highs, k, ft.alpha, roots)
+            lows = [(k + sp.sqrt(roots[0])) / (2 * ft.alpha), sp.sqrt(roots[1])]
+            highs = highs + [sp.sqrt(r) for r in roots[2:]]
         else:
             out.append(room)
             if ft.alpha == ft.beta:

@@ -14,7 +14,22 @@ from ..design import Design
 if TYPE_CHECKING:
     from .condition import ReadingContext
 
-__all__ = ["exact_deg", "exact_decimal", "legs_exact", "matrix_exact", "TerminalFrame", "terminal_frame"]
+__all__ = [
+    "exact_deg",
+    "exact_decimal",
+    "radicand_too_large",
+    "SQRT_FACTOR_BITS",
+    "legs_exact",
+    "matrix_exact",
+    "TerminalFrame",
+    "terminal_frame",
+]
+
+#: the most bits of a rational's numerator or denominator whose square root sympy is let form:
+#: its sqrt (and every product that holds one) factors both to pull out square factors, and on
+#: a 39 000-bit radicand (a random design's (34) root in the literal reading) a check ran for
+#: eight minutes
+SQRT_FACTOR_BITS = 512
 
 
 def exact_deg(deg: float) -> sp.Expr:
@@ -25,6 +40,13 @@ def exact_deg(deg: float) -> sp.Expr:
 def exact_decimal(v: float) -> sp.Rational:
     """A decimal file value as the exact rational it denotes (0.06 -> 3/50)."""
     return sp.Rational(repr(float(v)))
+
+
+def radicand_too_large(x: sp.Expr) -> bool:
+    """Whether ``x`` is a rational past :data:`SQRT_FACTOR_BITS`: its root is then kept unformed,
+    the power x^(1/2) built under ``sp.evaluate(False)`` (the same number; the re-check kernel
+    encloses it in arb, nothing is factored)."""
+    return bool(x.is_Rational) and max(x.p.bit_length(), x.q.bit_length()) > SQRT_FACTOR_BITS
 
 
 def legs_exact(design: Design) -> tuple[sp.Expr, ...]:
