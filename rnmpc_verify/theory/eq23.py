@@ -357,8 +357,9 @@ from .units import MarginUnit  # noqa: E402
 
 
 def _eps_f_terms(out: list[Any], highs: list[Any], k: Any, alpha: Any, roots: list[Any]) -> list[Any]:
-    """The terms of a design's eps_f (as in :meth:`_Eq23.exact_margins`), built under
-    ``sp.evaluate(False)`` by the caller: the roots unformed, so that no product factors them."""
+    """The terms of a design's eps_f: (34)'s lower bounds on eps with the design's eps_f and the
+    upper bounds, each upper bound > 0 and >= each lower bound. Under ``sp.evaluate(False)``
+    (the caller's, for a radicand past the bound) the roots stay unformed: no product factors them."""
     from .exact_terms import Margin
 
     lows = [(k + sp.sqrt(roots[0])) / (2 * alpha), sp.sqrt(roots[1])]
@@ -398,12 +399,10 @@ class _Eq23(Condition):
             if any(radicand_too_large(r) for r in roots):
                 with sp.evaluate(False):  # the same numbers, no root formed (see the helper)
                     return _eps_f_terms(out, highs, k, ft.alpha, roots)
-            lows = [(k + sp.sqrt(roots[0])) / (2 * ft.alpha), sp.sqrt(roots[1])]
-            highs = highs + [sp.sqrt(r) for r in roots[2:]]
-        else:
-            out.append(room)
-            if ft.alpha == ft.beta:
-                return out
+            return _eps_f_terms(out, highs, k, ft.alpha, roots)
+        out.append(room)
+        if ft.alpha == ft.beta:
+            return out
         out += [Margin(h, strict=True, label="upper bound > 0") for h in highs]
         return out + [Margin(h - lo, label="upper bound >= lower bound") for h in highs for lo in lows]
 
