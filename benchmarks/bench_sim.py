@@ -13,7 +13,11 @@ Every figure is CPU time (user + sys) beside wall time, with the load average (t
 
 Run: ``python benchmarks/bench_sim.py [--repeats N] [--controllers rnmpc,dva] [--split]`` (``--split``:
 also one mission's CPU time by part: the sonar's scans, clearances, altimeters, RK4, the obstacle
-memory, the waypoint checks, the controller's calls and the rest of the loop). Timings on a
+memory, the waypoint checks, the controller's calls and the rest of the loop).
+``--closed-loops N`` instead runs each controller on the campaign's N admissible adversarial heave
+profiles (``campaign.adversarial``, seed 0) on the preset's world and prints, per run and per
+controller, the end, the least clearance, the time below d_min and the controller's CPU (per
+mission, p95 and max per call). ``rnmpc_bounded`` names the RNMPC with ``BOUNDED_WORK``. Timings on a
 shared machine are noisy; the medians of the CPU times are what the targets compare.
 """
 
@@ -265,7 +269,8 @@ def print_closed_loops(names: list[str], n: int) -> None:
     for name in names:
         mine = [r for r in rows if r["controller"] == name]
         allc = np.array([r["p95_s"] for r in mine])
-        print(f"  {name}: {sum(r['end'] == 'completed' for r in mine)}/{len(mine)} completed, least clearance "
+        print(f"  {name}: {sum(r['end'] == 'completed' for r in mine)}/{len(mine)} completed, "
+              f"{sum(r['end'] == 'collision' for r in mine)} collisions, least clearance "
               f"{min(r['min_clearance'] for r in mine):.2f} m, runs below d_min "
               f"{sum(r['below_s'] > 0 for r in mine)}, controller CPU per mission median "
               f"{statistics.median(r['cpu_s'] for r in mine):.3f} s, worst p95 {allc.max() * 1e3:.2f} ms, "
