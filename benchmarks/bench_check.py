@@ -128,8 +128,9 @@ def random_designs(n: int, seed: int) -> list:
     from hypothesis import HealthCheck, Phase, given, settings
     from hypothesis import seed as hseed
 
-    from rnmpc_verify.testing import any_design
+    from rnmpc_verify.testing import any_design, load_every_module
 
+    load_every_module()  # the same draws whatever this process imported before
     out: list = []
 
     @hseed(seed)

@@ -7,6 +7,12 @@ import os
 
 from hypothesis import HealthCheck, settings
 
+from rnmpc_verify.testing import load_every_module
+
+# hypothesis draws some numbers from the constants of the project modules loaded so far: with
+# all of them loaded first, a test's examples do not depend on the tests run before it
+load_every_module()
+
 settings.register_profile("ci", max_examples=25, derandomize=True, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("dev", max_examples=50, deadline=None)

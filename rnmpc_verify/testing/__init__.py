@@ -153,7 +153,28 @@ __all__ = [
     "IndependentReplay",
     "replay_plant",
     "geometric_clearance",
+    "load_every_module",
 ]
+
+
+def load_every_module() -> int:
+    """Import every module of rnmpc_verify; returns how many.
+
+    Why: hypothesis draws about 5 % of its numbers from the literal constants of the project
+    modules already imported. Without this, the examples of a derandomized property test depend on
+    which modules earlier tests happened to load in the same process. With every module loaded
+    before the first draw, they are the same in every process. The project's ``tests/conftest.py``
+    calls this; call it before your own ``@given`` tests for the same reason.
+    """
+    import importlib
+    import pkgutil
+
+    import rnmpc_verify
+
+    names = sorted(m.name for m in pkgutil.walk_packages(rnmpc_verify.__path__, "rnmpc_verify."))
+    for name in names:
+        importlib.import_module(name)
+    return len(names)
 
 
 def __getattr__(name: str) -> Any:
