@@ -71,6 +71,8 @@ _FLOAT_TOP, _FLOAT_BOTTOM = 1025, -1080
 #: 2^(size-1) <= |x| < 2^size with size in this range: |x| and its nearest float lie in
 #: [2^-1022, 2^1023], where floats are normal and a scaling by a power of 2 is exact
 _NORMAL_LO, _NORMAL_HI = -1020, 1023
+#: the widest mantissa float() converts without overflow (its nearest float at most 2^1023)
+_MAN_BITS = 1023
 
 
 def float_up(x: arb) -> float:
@@ -88,9 +90,10 @@ def float_up(x: arb) -> float:
         return beyond
     if size < _FLOAT_BOTTOM:
         return math.ulp(0.0) if man > 0 else -0.0
-    if _NORMAL_LO <= size <= _NORMAL_HI:
+    if _NORMAL_LO <= size <= _NORMAL_HI and man.bit_length() <= _MAN_BITS:
         # the float nearest man is float(man), and scaling by 2^exp is exact where the result is
-        # a normal float: the same float as the Fraction's below, without building it
+        # a normal float: the same float as the Fraction's below, without building it (a mantissa
+        # of 1024 bits or more, at a precision that high, overflows float(): the Fraction path)
         f = float(man)
         r = math.ldexp(f, exp)
         return math.nextafter(r, math.inf) if int(f) < man else r

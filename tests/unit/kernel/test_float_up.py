@@ -10,7 +10,7 @@ import sys
 from fractions import Fraction
 
 import pytest
-from flint import arb, ctx, fmpq, fmpz
+from flint import arb, arf, ctx, fmpq, fmpz
 
 from rnmpc_verify.kernel.arith import float_down, float_up
 
@@ -50,11 +50,11 @@ def precision():
     ctx.prec = old
 
 
-@pytest.mark.parametrize("prec", [53, 64, 120, 300])
+@pytest.mark.parametrize("prec", [53, 64, 120, 300, 1100, 4100])
 def test_float_up_is_the_least_float_above_on_random_balls(prec, precision):
     ctx.prec = prec
     rng = random.Random(prec)
-    for _ in range(3000):
+    for _ in range(3000 if prec < 1000 else 300):
         e = rng.randint(-1140, 1100)
         m = rng.getrandbits(rng.randint(1, prec)) * rng.choice([1, -1]) or 1
         x = _ball(m, e)
@@ -72,3 +72,15 @@ def test_float_up_at_the_ends_of_the_normal_range(m, e, precision):
     x = _ball(m, e)
     assert _same(float_up(x), _reference(x)), (m, e)
     assert _same(float_down(-x), -_reference(x)), (m, e)
+
+
+@pytest.mark.parametrize("prec", [1023, 1024, 1100, 4096 * 4])
+def test_float_up_of_a_ball_with_a_mantissa_wider_than_a_float_converts(prec, precision):
+    """At the kernel's highest precisions a ball's upper end carries a mantissa of 1024 bits or
+    more, which float() cannot convert: the exact path answers (a found crash, not a verdict)."""
+    ctx.prec = prec
+    wide = [arb(arf((2**1024 - 1, -1024))), arb(arf((-(2**1024 - 1), -1030))), arb(arf((2**1100 - 1, -1100)))]
+    thirds = [arb(fmpq(1, 3)), arb(fmpq(-2, 7)), arb(fmpq(1, 3)) * _ball(1, 900), arb(fmpq(1, 3)) * _ball(1, -1050)]
+    for x in wide + thirds:
+        assert _same(float_up(x), _reference(x)), (prec, x)
+        assert _same(float_down(x), -_reference(-x)), (prec, x)
