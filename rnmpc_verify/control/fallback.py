@@ -42,6 +42,7 @@ __all__ = [
     "SoftReport",
     "Answer",
     "hard_chain",
+    "fallback_limits",
     "soft_fallback",
     "shifted_plan",
     "safe_plan",
@@ -157,6 +158,16 @@ def certified_chain(
     return hard_chain(ctl, tr, M, x0, p, lbx, ubx, lbg, ubg, terminal_on, extra, events)
 
 
+def fallback_limits(ctl: Any, kind: str, warm: bool = False) -> SolveLimits | None:
+    """The bound of a fallback solve of ``kind``: the controller's ``fallback_max_iter`` (else the
+    solver's own limit) with its ``qp_max_iter``; None when it sets neither."""
+    bound: int | None = getattr(ctl, "fallback_max_iter", None)
+    qp: int | None = getattr(ctl, "qp_max_iter", None)
+    if bound is None and qp is None:
+        return None
+    return SolveLimits(bound if bound is not None else own_max_iter(kind) or SQP_MAX_ITER, warm, qp)
+
+
 def hard_chain(
     ctl: RNMPC | PathFollowingRNMPC,
     tr: Transcription | PathTranscription,
@@ -180,9 +191,8 @@ def hard_chain(
     solves, spent = 0, 0.0
     # None: each fallback runs to its solver's own iteration limit (the default)
     bound: int | None = getattr(ctl, "fallback_max_iter", None)
-    # the primary's own bound and the QP bound of every SQP (None, None: the solvers' own)
+    # the primary's own bound (None: the solver's own)
     primary: SolveLimits | None = getattr(ctl, "primary_limits", None)
-    qp_bound: int | None = getattr(ctl, "qp_max_iter", None)
     for k, stage in enumerate((ctl.solver, *ctl.fallbacks)):
         cold = stage in ("cold", "ipopt_cold")
         # ctl and tr come in pairs (each controller passes its own transcription), which a union
@@ -194,16 +204,15 @@ def hard_chain(
         limits: tuple[SolveLimits, ...] = ()  # passed only when set (solver sets with no limits)
         if first and primary is not None:
             limits = (primary,)
-        elif bound is not None and not first:
-            # with fallback_multipliers the warm IPOPT fallback also starts from the previous
+        elif not first:
+            # with fallback_multipliers the bounded warm IPOPT fallback also starts from the previous
             # answer's multipliers (same problem, same slot count: they are reset with the bucket)
             mult = getattr(ctl, "fallback_multipliers", False)
-            warm = mult and stage == "ipopt_warm" and ctl.lam_x is not None
+            warm = bound is not None and mult and stage == "ipopt_warm" and ctl.lam_x is not None
             if warm:
                 lam_x, lam_g = ctl.lam_x, ctl.lam_g
-            limits = (SolveLimits(bound, warm, qp_bound),)
-        elif qp_bound is not None and not first:
-            limits = (SolveLimits(own_max_iter(kind) or SQP_MAX_ITER, False, qp_bound),)
+            lim = fallback_limits(ctl, kind, warm)
+            limits = (lim,) if lim is not None else ()
         sol = ctl.solvers.solve(stage, kind, tr, key, w0, p, lbx, ubx, lbg, ubg, lam_x, lam_g, *limits)
         solves, spent = solves + 1, spent + sol.time_s
         if sol.w is None or not np.all(np.isfinite(sol.w)):

@@ -120,6 +120,7 @@ from .fallback import (
     SoftReport,
     certified_chain,
     clip_inputs,
+    fallback_limits,
     safe_plan,
     shifted_plan,
     soft_fallback,
@@ -455,11 +456,10 @@ class RNMPC:
         for M in self.buckets:
             tr, key = self._transcription(M), self.config_key(M)
             self.solvers.function(self.solver, tr, key, self.primary_limits)
-            bounded = self.fallback_max_iter is not None or self.qp_max_iter is not None
-            if bounded and "cold" in self.fallbacks:
+            cold = fallback_limits(self, self.solver)
+            if cold is not None and "cold" in self.fallbacks:
                 # the bounded cold fallback is its own generated solver
-                bound = self.fallback_max_iter or own_max_iter(self.solver) or SQP_MAX_ITER
-                self.solvers.function(self.solver, tr, key, SolveLimits(bound, False, self.qp_max_iter))
+                self.solvers.function(self.solver, tr, key, cold)
         return tuple(self.solvers.take_notes())
 
     def _transcription(self, M: int) -> Transcription:

@@ -29,6 +29,7 @@ not know beforehand and is not used.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass
 from functools import cache, lru_cache
@@ -356,16 +357,20 @@ from .condition import Condition, ReadingContext, num  # noqa: E402
 from .units import MarginUnit  # noqa: E402
 
 
-def _eps_f_terms(out: list[Any], highs: list[Any], k: Any, alpha: Any, roots: list[Any]) -> list[Any]:
-    """The terms of a design's eps_f: (34)'s lower bounds on eps with the design's eps_f and the
-    upper bounds, each upper bound > 0 and >= each lower bound. Under ``sp.evaluate(False)``
-    (the caller's, for a radicand past the bound) the roots stay unformed: no product factors them."""
+def _interval_terms(out: list[Any], highs: list[Any], lows: list[Any]) -> list[Any]:
+    """``out`` and a non-empty eps interval: every upper bound > 0 and >= every lower bound."""
     from .exact_terms import Margin
 
-    lows = [(k + sp.sqrt(roots[0])) / (2 * alpha), sp.sqrt(roots[1])]
-    highs = highs + [sp.sqrt(r) for r in roots[2:]]
     out += [Margin(h, strict=True, label="upper bound > 0") for h in highs]
     return out + [Margin(h - lo, label="upper bound >= lower bound") for h in highs for lo in lows]
+
+
+def _eps_f_terms(out: list[Any], highs: list[Any], k: Any, alpha: Any, roots: list[Any]) -> list[Any]:
+    """The interval terms of a design's eps_f: (34)'s lower bounds on eps with the design's eps_f,
+    and the upper bounds with sqrt(eps_f / beta). Under ``sp.evaluate(False)`` (the caller's, for a
+    radicand past the bound) the roots stay unformed: no product factors them."""
+    lows = [(k + sp.sqrt(roots[0])) / (2 * alpha), sp.sqrt(roots[1])]
+    return _interval_terms(out, highs + [sp.sqrt(r) for r in roots[2:]], lows)
 
 
 @dataclass(frozen=True)
@@ -396,15 +401,14 @@ class _Eq23(Condition):
             ef = sp.Rational(d.terminal.epsilon_f)
             k = ft.gamma * ft.lv_coef * ft.g
             roots = [k**2 + 4 * ft.alpha * ef, ef / ft.alpha] + ([ef / ft.beta] if ft.beta != 0 else [])
-            if any(radicand_too_large(r) for r in roots):
-                with sp.evaluate(False):  # the same numbers, no root formed (see the helper)
-                    return _eps_f_terms(out, highs, k, ft.alpha, roots)
-            return _eps_f_terms(out, highs, k, ft.alpha, roots)
+            # past the bound: the same numbers, no root formed (see radicand_too_large)
+            unformed = any(radicand_too_large(r) for r in roots)
+            with sp.evaluate(False) if unformed else contextlib.nullcontext():
+                return _eps_f_terms(out, highs, k, ft.alpha, roots)
         out.append(room)
         if ft.alpha == ft.beta:
             return out
-        out += [Margin(h, strict=True, label="upper bound > 0") for h in highs]
-        return out + [Margin(h - lo, label="upper bound >= lower bound") for h in highs for lo in lows]
+        return _interval_terms(out, highs, lows)
 
     def unit(self, ctx: ReadingContext, result: ReadingResult) -> MarginUnit | None:
         if ctx.design.terminal.epsilon is None:
