@@ -57,7 +57,11 @@ def p1_increment(ex: Exact) -> Outcome:
     inc = model.actuated().subs(_TH, _T1) - model.actuated().subs(_TH, _T2)
     sq = sum(e**2 for e in inc)
     res = sp.expand(sp.expand_trig(sq - 4 * _U**2 * sp.sin((_T1 - _T2) / 2) ** 2)).rewrite(sp.exp)
-    res = sp.expand(sp.simplify(res))
+    # in exponentials the terms cancel on expansion alone; simplify (ten times the cost) only
+    # where they do not
+    res = sp.expand(res)
+    if res != 0:
+        res = sp.expand(sp.simplify(res))
     if res == 0:
         return held("the difference reduces to 0 (q's row of J is theta-free)")
     return fails(f"residual {res}", "J's pitch row independent of theta")
