@@ -187,10 +187,16 @@ def tree_text(leaves: Sequence[str], open_paths: Sequence[str] = ()) -> str:
 
     Why not the leaves' paths: a path repeats every ancestor, and the repaired preset's leaf
     lists were 11 of its document's 13 MB; the preorder text names each node once."""
-    items = sorted(
-        [(tuple(_steps(p)), why) for p, _, why in (lf.rpartition("/") for lf in leaves)]
-        + [(tuple(_steps(p)), OPEN) for p in open_paths]
-    )
+    pairs = [(p, why) for p, _, why in (lf.rpartition("/") for lf in leaves)]
+    pairs += [(p, OPEN) for p in open_paths]
+    if not any("[" in p for p, _ in pairs):
+        return _letters_tree_text(pairs)
+    return _steps_tree_text(pairs)
+
+
+def _steps_tree_text(pairs: list[tuple[str, str]]) -> str:
+    """:func:`tree_text` of (path, reason) pairs, for any path (each step parsed)."""
+    items = sorted((tuple(_steps(p)), why) for p, why in pairs)
     out: list[str] = []
     prev: tuple[tuple[int, int], ...] | None = None
     for steps, why in items:
@@ -202,6 +208,31 @@ def tree_text(leaves: Sequence[str], open_paths: Sequence[str] = ()) -> str:
         out.extend(str(d) for d, _ in steps[k:])
         out.append(why)
         prev = steps
+    return " ".join(out)
+
+
+#: a letter step's node in a tree text: the index of the coordinate it halves
+_LETTER_NODE = {chr(97 + i): str(i // 2) for i in range(26)}
+
+
+def _letters_tree_text(pairs: list[tuple[str, str]]) -> str:
+    """:func:`tree_text` for paths of letters only (coordinates 0-12): a letter's code is
+    97 + 2 d + side, so the strings sort as their (d, side) steps do and share the same prefixes,
+    and neither the steps nor their tuples are built (why: on the repaired preset the steps were
+    a sixth of ``check``, the tightening writing each tree again per round)."""
+    pairs.sort()
+    out: list[str] = []
+    node = _LETTER_NODE
+    prev: str | None = None
+    for path, why in pairs:
+        k = 0
+        if prev is not None:  # below the node where it leaves the previous leaf's path
+            while prev[k] == path[k]:
+                k += 1
+            k += 1
+        out.extend([node[c] for c in path[k:]])
+        out.append(why)
+        prev = path
     return " ".join(out)
 
 

@@ -20,7 +20,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rnmpc_verify.certify.evidence import VERIFIED, recheck_document
-from rnmpc_verify.certify.interval import OPEN, interval_decide, tree_text
+from rnmpc_verify.certify.interval import (
+    OPEN,
+    _letters_tree_text,
+    _steps_tree_text,
+    interval_decide,
+    tree_text,
+)
 from rnmpc_verify.certify.problem import CERTIFIED, UNDECIDED, ForallProblem
 from rnmpc_verify.kernel.certs import check_interval
 from rnmpc_verify.kernel.claims import Claim
@@ -73,6 +79,26 @@ def test_tree_text_is_the_preorder_of_the_leaves_in_any_order(tree: Tree, seed: 
     assert sorted(_decode(text)) == sorted(leaves)
     assert len(leaves) == (text.count(" ") + 2) // 2
     assert text.count(OPEN) == len(open_paths)
+
+
+LETTER_TREES: st.SearchStrategy[Tree] = st.recursive(
+    st.sampled_from(REASONS),
+    lambda kids: st.tuples(st.integers(0, 12), kids, kids),
+    max_leaves=200,
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(tree=LETTER_TREES, seed=st.integers(0, 2**32 - 1))
+def test_the_letters_fast_path_writes_what_the_steps_writer_writes(tree: Tree, seed: int) -> None:
+    """Coordinates 0-12 only (paths of letters): the string-sorting writer and the one that
+    parses each step give the independent preorder, from the leaves in any order."""
+    leaves = _leaves(tree)
+    random.Random(seed).shuffle(leaves)
+    want = _preorder(tree)
+    assert _letters_tree_text(list(leaves)) == want
+    assert _steps_tree_text(list(leaves)) == want
+    assert tree_text([f"{p}/{w}" for p, w in leaves if w != OPEN], [p for p, w in leaves if w == OPEN]) == want
 
 
 def test_tree_text_by_hand() -> None:
