@@ -8,10 +8,12 @@ read for what it is. Benchmarks are scripts, never timed tests.
 
 from __future__ import annotations
 
+import compileall
 import os
 import resource
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 
 def load_average() -> str:
@@ -22,6 +24,19 @@ def load_average() -> str:
 
 def machine_line() -> str:
     return f"machine: {load_average()} (above the core count: other work shared the cores)"
+
+
+def precompile(tree: Path) -> str:
+    """Compile ``tree``'s package to bytecode ahead (compileall), so that each fresh process a
+    benchmark starts reads it, as from an installed package; a phrase for the header.
+
+    Why: where PYTHONDONTWRITEBYTECODE is set (this machine sets it), an editable install's
+    modules are compiled from source again by every process, never cached: a few tenths of a
+    second of CPU per command, which a benchmark would count as the command's work. Python still
+    reads bytecode compiled ahead under that setting (it only stops writing it)."""
+    ok = compileall.compile_dir(str(tree / "rnmpc_verify"), quiet=2)
+    flag = "set" if os.environ.get("PYTHONDONTWRITEBYTECODE") else "not set"
+    return f"bytecode of {tree.name}/rnmpc_verify compiled ahead ({'ok' if ok else 'FAILED'}; PYTHONDONTWRITEBYTECODE {flag})"
 
 
 def _children_cpu() -> float:

@@ -39,7 +39,7 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from _measure import Span
+from _measure import Span, precompile
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
@@ -288,6 +288,8 @@ def main(argv: list[str] | None = None) -> int:
             raise SystemExit(f"--keep {k!r}: expected NAME=DIR with NAME a workload that writes a directory")
         keep[name] = Path(where).resolve()
     print(f"machine: {machine()}")
+    if not args.load:
+        print(precompile(ROOT))
     if args.load:
         rows = [Row(**r) for r in json.loads(Path(args.load).read_text(encoding="utf-8"))]
     else:

@@ -40,7 +40,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from _measure import load_average
+from _measure import load_average, precompile
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -183,6 +183,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="rnmpc-compare-") as tmp:
         old = export(a.old, Path(tmp) / "old")
         trees = {"current": ROOT, "old": old}
+        for t in trees.values():
+            print(precompile(t))
         print(f"{'workload':<14} {'tree':<8} {'CPU [s]':>9} {'wall [s]':>9} {'process CPU':>12}  note")
         for w in names:
             kind, what = table[w]
