@@ -465,6 +465,7 @@ _PREMISES = {
     "mon_progress_slack_m": "progress",
     "mon_terrain_reach_slack_m": "terrain_reach",
     "mon_tube_slack_m": "tube",
+    "mon_cruise_pitch_slack_deg": "cruise_pitch",
 }
 
 

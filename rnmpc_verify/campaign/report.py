@@ -104,6 +104,7 @@ _SLACK_COLUMNS = (
     ("mon_progress_slack_m", "{:+.4f}"),
     ("mon_terrain_reach_slack_m", "{:+.2f}"),
     ("mon_arrival_slack_s", "{:+.1f}"),
+    ("mon_cruise_pitch_slack_deg", "{:+.2f}"),
 )
 
 
@@ -687,6 +688,7 @@ _SLACK_HEADERS = (
     "progress slack [m/step]",
     "terrain reach slack [m]",
     "arrival slack [s]",
+    "cruise pitch slack [deg]",
 )
 _PROFILE_HEADERS = ("controller", "heave profile", "runs", *_SLACK_HEADERS, "broken", "not completed")
 _ROW_HEADERS = ("row", "controller", "heave profile", *_SLACK_HEADERS, "end")

@@ -63,6 +63,11 @@ MONITOR_COLUMNS: dict[str, tuple[str, str, str]] = {
     "mon_arrival_slack_s": ("float", "s", "min over legs of the certified leaving time - the time left"),
     "mon_tube_slack_m": ("float", "m", "min_k gamma - |one-step prediction error of e|"),
     "mon_tube_gamma_m": ("float", "m", "gamma = r_1, the tightening's per-step radius"),
+    "mon_cruise_pitch_slack_deg": (
+        "float",
+        "deg",
+        "min over plant steps of psi_c - |psi|, pathfollow.sensing's premise (nan: no [world.unknown])",
+    ),
     "mon_negative": ("int", "", "how many of the slacks are negative"),
     "monitor_json": ("string", "", "the monitor's result (every slack, its time, counts, the bounds)"),
 }
@@ -218,6 +223,7 @@ def monitor_columns(res: Any) -> dict[str, Any]:
         "mon_arrival_slack_s": sl.get("arrival", math.nan),
         "mon_tube_slack_m": sl.get("tube", math.nan),
         "mon_tube_gamma_m": math.nan if b is None else float(b.gamma),
+        "mon_cruise_pitch_slack_deg": sl.get("cruise_pitch", math.nan),
         "mon_negative": len(res.negative),
         "monitor_json": json.dumps(res.to_json()),
     }

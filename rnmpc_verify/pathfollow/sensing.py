@@ -60,7 +60,8 @@ in the climb), lambda_0 = X_b + l_B cos(Theta) - D the lead the window gives. Th
 sample (|e| <= e_bar) and its dip stays within the chart's room: G + v_max dt / c_l + m_l >= 0.
 A leg with H <= m_l / c_l needs no sensing (the bumps cannot reach the corridor's keep-out).
 
-Premises (not proved here, to be checked on the closed-loop runs): in cruise |psi| <= psi_c; the
+Premises (not proved here; the first is measured on every monitored run, ``sim.monitor``'s
+``cruise_pitch`` slack, the others are not): in cruise |psi| <= psi_c; the
 frame of the watch is the leg's (on a leg switch the new leg's windows start afresh); the start
 is not under a bump; and the escape's climb stays within its leg's reach (its length is listed).
 
@@ -108,6 +109,7 @@ __all__ = [
     "bisect_slope",
     "bisect_height",
     "inputs",
+    "cruise_pitch_bound",
     "analyse",
     "evaluate",
     "exact_margins",
@@ -855,6 +857,20 @@ def _rises(
     return tuple(out), best
 
 
+def cruise_pitch_bound(design: Design) -> sp.Rational | None:
+    """psi_c [rad], premise 1: the terminal set's pitch extent plus the largest change of leg
+    pitch, rounded up to 6 digits (None: no terminal ingredients). The run monitor measures it on
+    every run (``sim.monitor``'s ``cruise_pitch`` slack)."""
+    from .conditions import terminal
+
+    t = terminal(design)
+    if t.ingredients is None:
+        return None
+    pitches = design.mission.reference_pitches()
+    turn = max((abs(b - a) for a, b in zip(pitches, pitches[1:], strict=False)), default=0.0)
+    return _up(t.ingredients.extents[1] + turn)
+
+
 def inputs(design: Design, reading: str) -> tuple[SensingInputs, tuple[LegInput, ...], list[Any]] | str:
     """The exact inputs, the legs and the terrain room's own terms; or why there are none."""
     from .conditions import terminal
@@ -871,8 +887,9 @@ def inputs(design: Design, reading: str) -> tuple[SensingInputs, tuple[LegInput,
         return why
     lim, son, raw = design.limits, design.sonar, design.raw
     pitches = design.mission.reference_pitches()
-    turn = max((abs(b - a) for a, b in zip(pitches, pitches[1:], strict=False)), default=0.0)
-    psi_c = _up(t.ingredients.extents[1] + turn)
+    psi_c = cruise_pitch_bound(design)
+    if psi_c is None:
+        return "no terminal ingredients (pathfollow.terminal_ingredients)"
     n = design.beam_count
     beta = exact_deg(raw["sonar"]["half_swath_deg"])
     dbeta = exact_deg(raw["sonar"]["beam_step_deg"])

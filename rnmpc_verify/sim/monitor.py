@@ -34,6 +34,11 @@ slack              bound or premise                                     sampled 
 ``tube``           gamma - |e(x_k+1) - e(f(x_k, u_k))|: the measured    control         m
                    one-step prediction error of e against the
                    tightening's per-step radius (what r_i = i gamma rests on)
+``cruise_pitch``   psi_c - |psi(t)| in the frame of the leg followed    plant           deg
+                   at t: ``pathfollow.sensing``'s first premise
+                   (:func:`..pathfollow.sensing.cruise_pitch_bound`);
+                   only with ``[world.unknown]`` (without it the
+                   sensing claim is vacuous and rests on nothing)
 =================  ==================================================  ==============  ======
 
 The bounds are read from the design (:func:`certified_bounds`, once per design and reading), not
@@ -79,6 +84,7 @@ SLACKS: dict[str, tuple[str, str]] = {
     "terrain_reach": ("m", "the along-track range of pathfollow.terrain_clearance's reach"),
     "arrival": ("s", "certified time a leg is left by - the time it is left, pathfollow.progress"),
     "tube": ("m", "gamma - |one-step prediction error of e|, the tightening's per-step radius"),
+    "cruise_pitch": ("deg", "psi_c - |psi|, the cruise pitch error pathfollow.sensing assumes"),
 }
 #: the event of a negative slack
 EVENT_KIND = "negative_slack"
@@ -125,6 +131,7 @@ class CertifiedBounds:
     speed_floor: float | None  # [m/s], pathfollow.progress (None: none certified)
     arrival_times: tuple[float, ...] | None  # [s] per waypoint, pathfollow.progress
     sources: dict[str, str] = field(default_factory=dict)
+    cruise_pitch: float | None = None  # psi_c [rad], pathfollow.sensing (None: no [world.unknown])
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -135,6 +142,7 @@ class CertifiedBounds:
             "switch_points_m": list(self.switch_points),
             "speed_floor_m_s": self.speed_floor,
             "arrival_times_s": None if self.arrival_times is None else list(self.arrival_times),
+            "cruise_pitch_deg": None if self.cruise_pitch is None else math.degrees(self.cruise_pitch),
             "sources": dict(self.sources),
         }
 
@@ -257,6 +265,12 @@ def _bounds(design: Design, reading: str) -> CertifiedBounds | str:
         if isinstance(a, (list, tuple)) and len(a) == len(design.mission.waypoints):
             arrive = tuple(float(x) for x in a)
     ti = setup.ingredients
+    psi_c = None
+    if design.world.unknown is not None:
+        from ..pathfollow.sensing import cruise_pitch_bound
+
+        bound = cruise_pitch_bound(design)
+        psi_c = None if bound is None else float(bound)
     return CertifiedBounds(
         reading=reading,
         corridor=e_bar,
@@ -275,7 +289,11 @@ def _bounds(design: Design, reading: str) -> CertifiedBounds | str:
             "switch_points": "control.pathfollow.path_setup (legswitch.plan_switch)",
             "reach": "pathfollow.terrain.reach",
             "progress": source,
+            "cruise_pitch": "pathfollow.sensing.cruise_pitch_bound (premise 1)"
+            if psi_c is not None
+            else "no [world.unknown]: nothing uncharted, no sensing premise",
         },
+        cruise_pitch=psi_c,
     )
 
 
@@ -427,5 +445,17 @@ def monitor(design: Design, traj: Trajectory, reading: str = "structural") -> Mo
     else:
         tube = _slack("tube", np.zeros(0), np.zeros(0), "one control sample: no step to measure")
 
-    slacks = (cross, switch, prog, terrain, arrival, tube)
+    # the sensing premise: |psi| <= psi_c at every plant sample, in the frame of the leg followed
+    if b.cruise_pitch is None:
+        pitch = Slack("cruise_pitch", "deg", math.nan, math.nan, 0, 0, math.nan, b.sources["cruise_pitch"])
+    else:
+        psi = xp[:, 2] - legs.pitches[lp]
+        pitch = _slack(
+            "cruise_pitch",
+            np.degrees(b.cruise_pitch - np.abs(psi)),
+            tp,
+            f"psi_c = {math.degrees(b.cruise_pitch):.6g} deg",
+        )
+
+    slacks = (cross, switch, prog, terrain, arrival, tube, pitch)
     return MonitorResult(True, "monitored", slacks, b, ratio, n_sw)

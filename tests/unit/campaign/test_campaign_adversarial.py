@@ -119,11 +119,12 @@ def test_the_summary_counts_each_violation():
         return {**base, **kw}
 
     rows = [row(), row(min_clearance=6.0), row(mon_cross_track_slack_m=-0.1), row(mon_tube_slack_m=-0.7),
-            row(mon_switch_slack=-2.0, mon_arrival_slack_s=-1.0), row(mon_applies=False, min_clearance=0.0)]
+            row(mon_switch_slack=-2.0, mon_arrival_slack_s=-1.0), row(mon_applies=False, min_clearance=0.0),
+            row(mon_cruise_pitch_slack_deg=-0.5)]
     c = monitor_counts(rows)["rnmpc"]
-    assert c["monitored"] == 5 and c["any"] == 4
-    assert (c["clearance < d_min"], c["|e| > e_bar"], c["premise slack < 0"], c["arrival later than certified"]) == (1, 1, 2, 1)
-    assert c["by_premise"] == {"switch": 1, "progress": 0, "terrain_reach": 0, "tube": 1}
+    assert c["monitored"] == 6 and c["any"] == 5
+    assert (c["clearance < d_min"], c["|e| > e_bar"], c["premise slack < 0"], c["arrival later than certified"]) == (1, 1, 3, 1)
+    assert c["by_premise"] == {"switch": 1, "progress": 0, "terrain_reach": 0, "tube": 1, "cruise_pitch": 1}
     assert c["arrival checked"] == 1 and c["least"]["mon_tube_slack_m"] == -0.7
 
 

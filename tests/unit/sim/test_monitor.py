@@ -167,3 +167,37 @@ def test_arrival_is_the_time_a_leg_is_left_not_the_loops_disc():
         assert arr.broken == late
         if late:
             assert arr.value == pytest.approx(cert[0] - t_switch) and arr.t == t_switch
+
+
+UNCHARTED = REPAIRED.replace("world.unknown", {"max_slope_deg": 5.0, "max_height": 10.0})
+
+
+def test_without_world_unknown_the_cruise_pitch_is_not_measured():
+    """No [world.unknown]: the sensing claim is vacuous, so its premise is not measured (nan,
+    with the reason), and a pitch far past psi_c breaks nothing."""
+    res = monitor(REPAIRED, _run([1300.0] * 4, theta=[0.0, 0.9, 0.9, 0.0]))
+    s = res.slack("cruise_pitch")
+    assert np.isnan(s.value) and s.samples == 0 and "no [world.unknown]" in s.why
+    assert "cruise_pitch" not in {x.name for x in res.negative}
+
+
+def test_the_cruise_pitch_is_psi_c_less_the_pitch_error_at_every_plant_sample():
+    """With [world.unknown]: psi_c (pathfollow.sensing's premise 1, the bound it assumes) less
+    |psi|; a sample 1 deg past psi_c is a negative slack at its time, one of the run's samples."""
+    import math
+
+    from rnmpc_verify.pathfollow.sensing import cruise_pitch_bound
+
+    psi_c = float(cruise_pitch_bound(UNCHARTED))
+    assert math.degrees(psi_c) == pytest.approx(24.2734, abs=1e-3)  # 9.7 deg + the 14.57 deg turn
+    b = certified_bounds(UNCHARTED)
+    assert b.cruise_pitch == psi_c and b.to_json()["cruise_pitch_deg"] == pytest.approx(math.degrees(psi_c))
+    clean = monitor(UNCHARTED, _run([1300.0] * 5, theta=[0.0, 0.1, -0.2, 0.1, 0.0]))
+    s = clean.slack("cruise_pitch")
+    assert s.value == pytest.approx(math.degrees(psi_c - 0.2)) and s.t == 2.0 and s.samples == 5
+    assert not s.broken
+    over = psi_c + math.radians(1.0)
+    res = monitor(UNCHARTED, _run([1300.0] * 5, theta=[0.0, 0.1, -over, 0.1, 0.0]))
+    s = res.slack("cruise_pitch")
+    assert s.value == pytest.approx(-1.0) and s.negative == 1 and s.first_negative_t == 2.0
+    assert [e for e in res.events() if e.detail.startswith("cruise_pitch") and e.t == 2.0]
