@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import errno
+import io
 import json
 import os
 import sys
@@ -833,8 +834,14 @@ def _dispatch(argv: list[str], out: TextIO) -> int:
 
 
 def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: TextIO | None = None) -> int:
-    out = out or sys.stdout
-    err = err or sys.stderr
+    # a closed standard stream is None in Python (``>&-``): errors then go nowhere, and the output
+    # is refused before any work
+    err = err or sys.stderr or open(os.devnull, "w", encoding="utf-8")  # noqa: SIM115
+    out = out or _whole_writes(sys.stdout)
+    if out is None:
+        with contextlib.suppress(OSError):
+            err.write("rnmpc-verify: cannot write the output: standard output is closed\n")
+        return EXIT_USAGE
     try:
         with _warnings_as_notes(err):
             code = _dispatch(list(sys.argv[1:] if argv is None else argv), out)
@@ -855,21 +862,52 @@ def main(argv: Sequence[str] | None = None, out: TextIO | None = None, err: Text
         err.write("rnmpc-verify: interrupted\n")
         return 130
     except OSError as exc:
-        if exc.errno not in _OUTPUT_ERRNOS:
-            raise
-        # the environment, not the tool: standard output or a file that could not be written
-        what = repr(exc.filename) if exc.filename else "the output (standard output or a file)"
-        with contextlib.suppress(OSError):
-            err.write(f"rnmpc-verify: cannot write {what}: {exc.strerror or exc}\n")
-        return EXIT_USAGE
+        if exc.errno in _OUTPUT_ERRNOS:
+            # the environment, not the tool: standard output or a file that could not be written
+            what = repr(exc.filename) if exc.filename else "the output (standard output or a file)"
+            with contextlib.suppress(OSError):
+                err.write(f"rnmpc-verify: cannot write {what}: {exc.strerror or exc}\n")
+            return EXIT_USAGE
+        if exc.filename is not None:  # a path the user gave (too long a name, a loop, ...)
+            with contextlib.suppress(OSError):
+                err.write(f"rnmpc-verify: cannot use {str(exc.filename)[:200]!r}: {exc.strerror or exc}\n")
+            return EXIT_USAGE
+        return _internal(err, exc)
     except Exception as exc:  # noqa: BLE001 - the CLI promises no traceback
-        if os.environ.get("RNMPC_VERIFY_DEBUG"):
-            raise
+        return _internal(err, exc)
+
+
+def _internal(err: TextIO, exc: BaseException) -> int:
+    """Exit 3 with one line naming the error (the traceback with RNMPC_VERIFY_DEBUG=1)."""
+    if os.environ.get("RNMPC_VERIFY_DEBUG"):
+        raise exc
+    with contextlib.suppress(OSError):
         err.write(
             f"rnmpc-verify: internal error: {type(exc).__name__}: {_one_line(exc)} "
             "(set RNMPC_VERIFY_DEBUG=1 for the traceback)\n"
         )
-        return EXIT_INTERNAL
+    return EXIT_INTERNAL
+
+
+def _whole_writes(stream: TextIO | None) -> TextIO | None:
+    """``stream``, or where its bytes go to an unbuffered raw file (``python -u``,
+    PYTHONUNBUFFERED), the same file behind a buffered writer: a raw write to a pipe may take only
+    part of the bytes and say so by its count, which the text layer ignores, so a reader that
+    closed early got a cut document and no error; a buffered writer writes the rest or raises."""
+    raw = getattr(stream, "buffer", None)
+    if stream is None or not isinstance(raw, io.RawIOBase):
+        return stream
+    try:  # a duplicate of the descriptor: closing this writer leaves the stream's own open
+        dup = io.FileIO(os.dup(raw.fileno()), "wb")
+    except (OSError, ValueError):
+        return stream
+    # a one-byte buffer: every write goes out at once, in order with the stream's own writes
+    return io.TextIOWrapper(
+        io.BufferedWriter(dup, buffer_size=1),
+        encoding=stream.encoding,
+        errors=stream.errors,
+        write_through=True,
+    )
 
 
 #: errors of writing that come from the machine (a full disk or quota, a closed pipe, a read-only

@@ -323,7 +323,11 @@ def load_design(path: str | Path | None = None) -> Design:
     from .documents.files import read_text
 
     p = Path(path)
-    if not p.exists() and not p.is_symlink():
+    try:
+        missing = not p.exists() and not p.is_symlink()
+    except OSError as exc:  # too long a name, a loop of links, ...
+        raise DesignError(f"design file {str(p)[:200]!r}: {exc.strerror or exc}") from None
+    if missing:
         raise DesignError(f"design file {str(p)!r} does not exist")
     # a regular file within the limit only: a FIFO, device or socket is refused before reading
     text = read_text(p, MAX_DESIGN_BYTES, DesignError, "design file")

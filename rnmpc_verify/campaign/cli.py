@@ -33,6 +33,9 @@ MAX_SCENARIOS = 100_000
 #: the falsifier's simulations and heave segments (the CMA-ES dimension)
 MAX_FALSIFY = 100_000
 MAX_SEGMENTS = 1_000
+#: local worker processes (each a Python process of about 200 MB that starts before any row:
+#: --workers 100000 spawned for ever); more is a dask cluster of its own, --scheduler
+MAX_WORKERS = 64
 FALSIFY_FILE = "falsify.json"
 
 
@@ -152,8 +155,11 @@ def _check_args(args: argparse.Namespace) -> None:
         )
     if not (0 <= args.seed <= MAX_SEED):
         raise RnmpcError(f"--seed must lie in 0..2^63 - 1; got {args.seed}")
-    if args.workers is not None and not (args.workers >= 1):
-        raise RnmpcError(f"--workers must be >= 1; got {args.workers}")
+    if args.workers is not None and not (1 <= args.workers <= MAX_WORKERS):
+        raise RnmpcError(
+            f"--workers must lie in 1..{MAX_WORKERS} (local processes; for more, start a dask "
+            f"cluster and pass --scheduler); got {args.workers}"
+        )
     if not (0.0 < args.confidence < 1.0):
         raise RnmpcError(f"--confidence must be in (0, 1); got {args.confidence}")
     if not (0 <= args.falsify <= MAX_FALSIFY):

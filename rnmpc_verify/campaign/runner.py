@@ -147,6 +147,8 @@ def plan_campaign(
             "--uncharted: the design has no [world.unknown] (the class of uncharted terrain to draw "
             "bumps from); add one, e.g. max_slope_deg and max_height"
         )
+    if family in UNCHARTED_FAMILIES:
+        _bumps_stay_below_the_surface(design, family)
     d = Path(directory)
     meta = campaign_metadata(design, scenarios, seed, controllers, reading, family)
     done_rows: set[int] = set()
@@ -195,6 +197,26 @@ def plan_campaign(
                 scn = draw_scenario(design, seed, i, c)
             todo.append((row, scn))
     return CampaignPlan(d, meta, tuple(todo), len(done_rows))
+
+
+def _bumps_stay_below_the_surface(design: Design, family: str) -> None:
+    """Refuse, before any row, a class whose bumps can lift the chart's seabed to the surface
+    (every row's world would be invalid: a run of errors, not a sample)."""
+    from ..sim import make_world
+    from .scenario import uncharted_class
+
+    un = design.world.unknown
+    if un is None:
+        return
+    _, height = uncharted_class(design, family == "uncharted_outside")
+    shallowest = float(make_world(design).seabed_z.min())  # z down: the least depth
+    if height >= shallowest:
+        scale = "1.5 times [world.unknown].max_height" if family == "uncharted_outside" else "its max_height"
+        raise RnmpcError(
+            f"--uncharted: [world.unknown].max_height = {un.max_height:g} m: bumps "
+            f"of {height:g} m ({scale}) would lift the chart's shallowest seabed, {shallowest:g} m "
+            "deep, to the surface; every uncharted world would be invalid (use a height below it)"
+        )
 
 
 def connect(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:

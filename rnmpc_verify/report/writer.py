@@ -74,8 +74,19 @@ def check_output_dir(path: str | Path, marker: str) -> Path:
     same command (it holds ``marker``), since it is replaced as a whole. Raises
     :class:`RnmpcError` ``cannot write DIR: <reason>`` (exit 2 in the CLI).
     """
+    try:
+        return _checked_output_dir(path, marker)
+    except (OSError, RuntimeError) as exc:  # too long a name, a loop of links (RuntimeError)
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise _cannot(str(path)[:200], why.lower() if isinstance(exc, OSError) else why) from None
+
+
+def _checked_output_dir(path: str | Path, marker: str) -> Path:
     shown = path
     outdir = Path(os.path.abspath(path))
+    if outdir.is_symlink():
+        # replacing the output replaces the link with a directory, and leaves the old link behind
+        raise _cannot(shown, "it is a symbolic link; give the directory it names, or a new one")
     cwd = Path.cwd().resolve()
     if outdir.resolve() == cwd or outdir.resolve() in cwd.parents:
         raise _cannot(
@@ -88,7 +99,7 @@ def check_output_dir(path: str | Path, marker: str) -> Path:
         raise _cannot(shown, f"its parent {parent} does not exist")
     if not parent.is_dir():
         raise _cannot(shown, f"{parent} is a file, not a directory")
-    if outdir.exists() or outdir.is_symlink():
+    if outdir.exists():
         if not outdir.is_dir():
             raise _cannot(shown, "a file is in the way (it exists and is not a directory)")
         try:
