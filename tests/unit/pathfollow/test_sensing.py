@@ -118,9 +118,13 @@ def test_bumps_below_the_charts_room_need_no_sensing() -> None:
 def _design_text(extra: str) -> str:
     import re
 
-    # a forward-progress floor (the sonar cannot see beneath)
+    # a forward-progress floor (the sonar cannot see beneath), and heave slow enough that the
+    # watch's descent allowance has a fixed point (at w_bar = 2 m/s leg 1 sinks faster than its
+    # fan looks down: no watch, no alpha*)
     body = re.sub(r"(?m)^surge_min = .*$", "surge_min = 16.0", PRESET.read_text(encoding="utf-8"))
+    body = re.sub(r"(?m)^heave_max = .*$", "heave_max = 0.5", body)
     assert tomllib.loads(body)["limits"]["surge_min"] == 16.0
+    assert tomllib.loads(body)["limits"]["heave_max"] == 0.5
     return body + extra
 
 
@@ -159,6 +163,8 @@ def test_recheck_verifies_the_sensing_evidence_and_rejects_a_forged_alpha_star(t
     out = io.StringIO()
     main(["check", str(design), "--format", "json"], out=out, err=io.StringIO())
     doc = json.loads(out.getvalue())
+    sensing = next(c for c in doc["conditions"] if c["id"] == "pathfollow.sensing")
+    assert sensing["readings"]["structural"]["values"]["alpha_star_deg"]["certified"] is not None
     (tmp_path / "doc.json").write_text(json.dumps(doc), "utf-8")
     rout = io.StringIO()
     main(["recheck", str(tmp_path / "doc.json")], out=rout, err=io.StringIO())
