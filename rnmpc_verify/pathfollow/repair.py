@@ -326,12 +326,16 @@ def to_toml(raw: dict[str, Any]) -> str:
             return "[" + ", ".join(val(x) for x in v) + "]"
         raise RnmpcError(f"cannot write {type(v).__name__} to TOML")
 
-    lines = [f"{k} = {val(v)}" for k, v in raw.items() if not isinstance(v, dict)]
-    for k, sec in raw.items():
-        if isinstance(sec, dict):
-            lines.append(f"\n[{k}]")
-            lines += [f"{kk} = {val(vv)}" for kk, vv in sec.items()]
-    return "\n".join(lines) + "\n"
+    def table(name: str, d: dict[str, Any]) -> list[str]:
+        # a table's values, then its subtables ([world.unknown] under [world])
+        out = [f"\n[{name}]"] if name else []
+        out += [f"{k} = {val(v)}" for k, v in d.items() if not isinstance(v, dict)]
+        for k, sub in d.items():
+            if isinstance(sub, dict):
+                out += table(f"{name}.{k}" if name else k, sub)
+        return out
+
+    return "\n".join(table("", raw)) + "\n"
 
 
 def write_repair(res: RepairResult, out_dir: str | Path) -> list[Path]:

@@ -63,6 +63,12 @@ def test_toml_round_trip() -> None:
     raw["formulation"] = {"kind": "path_following", "terminal_set": [[1.5, -0.25], [-0.25, 80.0]]}
     d = design_from_dict(tomllib.loads(to_toml(raw)))
     assert d.raw == raw and d.formulation.terminal_set == ((1.5, -0.25), (-0.25, 80.0))
+    # a subtable: [world.unknown] under [world] (it raised "cannot write dict to TOML")
+    raw["world"]["unknown"] = {"max_slope_deg": 5.0, "max_height": 10.0}
+    text = to_toml(raw)
+    assert "\n[world.unknown]\nmax_slope_deg = 5.0\nmax_height = 10.0" in text
+    d = design_from_dict(tomllib.loads(text))
+    assert d.raw == raw and d.world.unknown is not None and d.world.unknown.max_height == 10.0
 
 
 def test_no_repair_names_the_blocking_condition(tmp_path) -> None:
