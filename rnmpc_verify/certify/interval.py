@@ -196,19 +196,7 @@ def tree_text(leaves: Sequence[str], open_paths: Sequence[str] = ()) -> str:
 
 def _steps_tree_text(pairs: list[tuple[str, str]]) -> str:
     """:func:`tree_text` of (path, reason) pairs, for any path (each step parsed)."""
-    items = sorted((tuple(_steps(p)), why) for p, why in pairs)
-    out: list[str] = []
-    prev: tuple[tuple[int, int], ...] | None = None
-    for steps, why in items:
-        k = 0
-        if prev is not None:  # below the node where it leaves the previous leaf's path
-            while prev[k] == steps[k]:
-                k += 1
-            k += 1
-        out.extend(str(d) for d, _ in steps[k:])
-        out.append(why)
-        prev = steps
-    return " ".join(out)
+    return _preorder(sorted((tuple(_steps(p)), why) for p, why in pairs), lambda step: str(step[0]))
 
 
 #: a letter step's node in a tree text: the index of the coordinate it halves
@@ -220,19 +208,23 @@ def _letters_tree_text(pairs: list[tuple[str, str]]) -> str:
     97 + 2 d + side, so the strings sort as their (d, side) steps do and share the same prefixes,
     and neither the steps nor their tuples are built (why: on the repaired preset the steps were
     a sixth of ``check``, the tightening writing each tree again per round)."""
-    pairs.sort()
+    return _preorder(sorted(pairs), _LETTER_NODE.__getitem__)
+
+
+def _preorder(leaves: Sequence[tuple[Sequence[Any], str]], node: Callable[[Any], str]) -> str:
+    """The tree text of sorted (steps, reason) leaves: each leaf's steps below the node where it
+    leaves the previous leaf's path (``node`` writes a step's split), then its reason."""
     out: list[str] = []
-    node = _LETTER_NODE
-    prev: str | None = None
-    for path, why in pairs:
+    prev: Sequence[Any] | None = None
+    for steps, why in leaves:
         k = 0
-        if prev is not None:  # below the node where it leaves the previous leaf's path
-            while prev[k] == path[k]:
+        if prev is not None:
+            while prev[k] == steps[k]:
                 k += 1
             k += 1
-        out.extend([node[c] for c in path[k:]])
+        out.extend([node(step) for step in steps[k:]])
         out.append(why)
-        prev = path
+        prev = steps
     return " ".join(out)
 
 
