@@ -105,7 +105,9 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
         metavar="SPEC",
         help="the specification whose robustness the falsifier minimises: "
         + ", ".join(SPEC_NAMES)
-        + ", or cross_track (1 - max |e|/e_bar, the run monitor's) (default clearance)",
+        + ", cross_track (1 - max |e|/e_bar, the run monitor's), or cruise_pitch (psi_c - max |psi| "
+        "[deg], the monitor's slack of the sensing condition's premise; a design with [world.unknown]) "
+        "(default clearance)",
     )
     p.add_argument(
         "--segments",
@@ -146,7 +148,7 @@ def add_campaign_arguments(p: argparse.ArgumentParser) -> None:
 
 def _check_args(args: argparse.Namespace) -> None:
     from ..design import MAX_SEED
-    from .specs import SPEC_NAMES
+    from .falsify import OBJECTIVES
 
     if not (1 <= args.scenarios <= MAX_SCENARIOS):
         raise RnmpcError(
@@ -179,10 +181,8 @@ def _check_args(args: argparse.Namespace) -> None:
         raise RnmpcError(f"--segments must lie in 1..{MAX_SEGMENTS}; got {args.segments}")
     if getattr(args, "uncharted", None) is not None and getattr(args, "adversarial_heave", False):
         raise RnmpcError("--uncharted and --adversarial-heave are two families of rows; choose one")
-    if args.falsify_spec not in (*SPEC_NAMES, "cross_track"):
-        raise RnmpcError(
-            f"--falsify-spec {args.falsify_spec!r}: specifications are {', '.join(SPEC_NAMES)}, cross_track"
-        )
+    if args.falsify_spec not in OBJECTIVES:
+        raise RnmpcError(f"--falsify-spec {args.falsify_spec!r}: specifications are {', '.join(OBJECTIVES)}")
 
 
 def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
@@ -194,6 +194,11 @@ def cmd_campaign(args: argparse.Namespace, out: TextIO) -> int:
 
     _check_args(args)
     design = load_design(args.file)
+    if args.falsify_spec == "cruise_pitch" and design.world.unknown is None:
+        raise RnmpcError(
+            "--falsify-spec cruise_pitch: the run monitor measures the sensing premise only for a "
+            "design with [world.unknown] (without it the sensing claim rests on nothing)"
+        )
     controllers = ("rnmpc", "dva") if args.controller == "both" else (args.controller,)
     adversarial = bool(getattr(args, "adversarial_heave", False))
     uncharted = getattr(args, "uncharted", None)
@@ -275,7 +280,7 @@ def _falsify(
 ) -> dict:
     """Run the CMA-ES falsifier on the cluster, then re-simulate its best candidate as a row;
     ``display.count`` is told how many of its ``--falsify`` simulations have run."""
-    from .falsify import falsify
+    from .falsify import falsify, objective_value
     from .rows import run_row
     from .runner import CampaignPlan, execute
     from .scenario import Scenario
@@ -323,7 +328,7 @@ def _falsify(
     doc = {
         **res.to_dict(),
         "best_row": row,
-        "resimulated_robustness": again[f"rob_{res.spec}"],
+        "resimulated_robustness": objective_value(again, res.spec),
         "reproduced": again["traj_sha256"] == res.best_row["traj_sha256"],
     }
     path.write_text(json.dumps(_clean(doc), indent=1) + "\n", "utf-8")

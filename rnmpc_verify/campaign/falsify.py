@@ -22,9 +22,12 @@ Each candidate is one closed-loop simulation scored by :func:`.rows.run_row`, so
 exactly a campaign row (``source = "falsify"``). A candidate whose run fails to answer (NaN) scores
 +inf for the search (it is not a counterexample) and is recorded as such.
 
-Objectives: a specification's robustness (:data:`.specs.SPEC_NAMES`), or ``cross_track``: 1 - max_k
-|e_k| / e_bar, the run monitor's ratio (``mon_max_cross_track_ratio``; < 0: the certified corridor
-broken), for the path-following RNMPC.
+Objectives: a specification's robustness (:data:`.specs.SPEC_NAMES`), or, for the path-following
+RNMPC, ``cross_track``: 1 - max_k |e_k| / e_bar, the run monitor's ratio
+(``mon_max_cross_track_ratio``; < 0: the certified corridor broken), or ``cruise_pitch``: psi_c -
+max |psi| [deg], the monitor's slack of the sensing condition's first premise
+(``mon_cruise_pitch_slack_deg``; < 0: the premise broken on an admissible run; a design with
+``[world.unknown]`` only).
 
 ``map_rows`` evaluates a batch of scenarios (in parallel on Dask from the campaign, in process by
 default) and returns their rows in order.
@@ -57,11 +60,12 @@ __all__ = [
     "bumps_from_unit",
     "METHODS",
     "OBJECTIVES",
+    "objective_value",
 ]
 
 METHODS = ("cma", "random")
 #: what the falsifier can minimise: a specification's robustness, or the monitor's cross-track room
-OBJECTIVES = (*SPEC_NAMES, "cross_track")
+OBJECTIVES = (*SPEC_NAMES, "cross_track", "cruise_pitch")
 MapRows = Callable[[Sequence[Scenario]], list[dict]]
 
 
@@ -254,11 +258,18 @@ def local_map(design: Design, reading: str = "structural") -> MapRows:
     return lambda scns: [run_row("falsify", -1, raw, s.to_row(), reading) for s in scns]
 
 
-def _score(row: dict, spec: str) -> float:
+def objective_value(row: dict, spec: str) -> float:
+    """The objective ``spec`` (:data:`OBJECTIVES`) of a row: a robustness or a monitor slack (NaN:
+    not measured)."""
     if spec == "cross_track":
-        v = 1.0 - float(row.get("mon_max_cross_track_ratio", math.nan))
-    else:
-        v = float(row[f"rob_{spec}"])
+        return 1.0 - float(row.get("mon_max_cross_track_ratio", math.nan))
+    if spec == "cruise_pitch":
+        return float(row.get("mon_cruise_pitch_slack_deg", math.nan))
+    return float(row[f"rob_{spec}"])
+
+
+def _score(row: dict, spec: str) -> float:
+    v = objective_value(row, spec)
     return math.inf if math.isnan(v) else v
 
 

@@ -129,7 +129,7 @@ def test_unreachable_scheduler_exits_2_without_waiting_for_dask(short_toml, tmp_
     (["--scenarios", "2", "--seed", "-1"], "--seed must lie in 0..2^63 - 1"),  # numpy's ValueError, exit 3
     (["--scenarios", "2", "--falsify", str(10**9)], "--falsify must lie in 0..100000"),
     (["--scenarios", "2", "--segments", str(10**9)], "--segments must lie in 1..1000"),
-    (["--scenarios", "2", "--workers", "0"], "--workers must be >= 1"),
+    (["--scenarios", "2", "--workers", "0"], "--workers must lie in 1..64"),
     (["--scenarios", "2", "--confidence", "1.5"], "--confidence must be in (0, 1)"),
     (["--scenarios", "2", "--scheduler", "not an address"], "not a scheduler address"),
     (["--scenarios", "2", "--workers", "2", "--scheduler", "tcp://h:1"], "not allowed with argument"),

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -263,3 +264,50 @@ def test_a_class_too_shallow_for_the_grid_is_refused(unknown_design):
     d = unknown_design.replace("world.unknown", {"max_slope_deg": 1e-11, "max_height": HEIGHT})
     with pytest.raises(SimulationError, match="too shallow to draw"):
         uncharted_class(d)
+
+
+def test_the_monitor_objectives_read_their_slacks():
+    """cross_track is 1 - max |e|/e_bar, cruise_pitch the sensing premise's slack [deg]; a
+    robustness is its column; NaN (not measured) scores +inf for the search."""
+    from rnmpc_verify.campaign.falsify import OBJECTIVES, _score, objective_value
+
+    row = {"mon_max_cross_track_ratio": 0.25, "mon_cruise_pitch_slack_deg": -0.5, "rob_clearance": 3.0}
+    assert {"cross_track", "cruise_pitch", "clearance"} <= set(OBJECTIVES)
+    assert objective_value(row, "cross_track") == 0.75
+    assert objective_value(row, "cruise_pitch") == -0.5 == _score(row, "cruise_pitch")
+    assert objective_value(row, "clearance") == 3.0
+    assert _score({"mon_cruise_pitch_slack_deg": float("nan")}, "cruise_pitch") == float("inf")
+
+
+def test_the_cruise_pitch_objective_needs_an_uncharted_class(short_toml, tmp_path, refused_before_any_run):
+    out = tmp_path / "c"
+    refused_before_any_run(
+        ["campaign", str(short_toml), "--scenarios", "1", "--falsify-spec", "cruise_pitch", "-o", str(out)],
+        out,
+        "measures the sensing premise only for a design with [world.unknown]",
+    )
+
+
+@pytest.mark.parametrize("spec", ["cross_track", "cruise_pitch"])
+def test_a_monitor_objectives_best_run_is_resimulated(tmp_path, spec, uncharted_campaign_args):
+    """The falsifier's best run under a monitor objective is re-simulated and its value read back
+    (it read rob_<spec>, a column only a robustness has: a KeyError, exit 3)."""
+    import io
+    import json
+
+    from rnmpc_verify.cli import main
+
+    preset = (Path(__file__).resolve().parents[3] / "rnmpc_verify" / "presets" / "tase2024_repaired.toml")
+    text = preset.read_text("utf-8").replace(
+        "waypoints = [[212.808", "waypoints = [[212.808, 1300.0]]\n#", 1
+    )
+    toml = tmp_path / "d.toml"
+    toml.write_text(text + "\n[world.unknown]\nmax_slope_deg = 5.0\nmax_height = 5.0\n", "utf-8")
+    out = tmp_path / "c"
+    err = io.StringIO()
+    args = uncharted_campaign_args(toml, out, 1, "--falsify", "2", "--falsify-spec", spec,
+                                   "--falsify-method", "random", "--workers", "1")
+    assert main(args, out=io.StringIO(), err=err) in (0, 1), err.getvalue()[-400:]
+    doc = json.loads((out / "falsify.json").read_text("utf-8"))
+    assert doc["spec"] == spec and doc["reproduced"] is True
+    assert math.isfinite(doc["resimulated_robustness"])
