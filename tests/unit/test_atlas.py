@@ -237,7 +237,9 @@ def test_the_text_names_every_cell(eq33: dict) -> None:
     design=designs(vary=("limits.surge_max", "mpc.dt", "mpc.horizon")),
     lo=st.integers(0, 40).map(lambda k: k / 8),
     width=st.integers(0, 40).map(lambda k: k / 8),
-    t=st.floats(0, 1),
+    # a point of the cell on a grid of 1/64 of it: a valid heave (a float t such as 3.6e-121 drew
+    # w_bar = 7e-121, below the design file's 2^-256, a refused design, not a cell's value)
+    t=st.integers(0, 64).map(lambda k: k / 64),
 )
 def test_property_on_random_designs_a_cell_that_holds_holds_and_a_refuted_one_fails(
     design, lo: float, width: float, t: float  # noqa: ANN001
