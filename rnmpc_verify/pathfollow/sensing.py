@@ -873,11 +873,10 @@ def cruise_pitch_bound(design: Design) -> sp.Rational | None:
 
 def inputs(design: Design, reading: str) -> tuple[SensingInputs, tuple[LegInput, ...], list[Any]] | str:
     """The exact inputs, the legs and the terrain room's own terms; or why there are none."""
-    from .conditions import terminal
     from .terrain import _clearance_of, reach, unbounded
 
-    t = terminal(design)
-    if t.ingredients is None:
+    psi_c = cruise_pitch_bound(design)
+    if psi_c is None:
         return "no terminal ingredients (pathfollow.terminal_ingredients)"
     e_bar, cl, sw = _clearance_of(design, reading)
     if cl is None or sw is None or not math.isfinite(e_bar):
@@ -887,9 +886,6 @@ def inputs(design: Design, reading: str) -> tuple[SensingInputs, tuple[LegInput,
         return why
     lim, son, raw = design.limits, design.sonar, design.raw
     pitches = design.mission.reference_pitches()
-    psi_c = cruise_pitch_bound(design)
-    if psi_c is None:
-        return "no terminal ingredients (pathfollow.terminal_ingredients)"
     n = design.beam_count
     beta = exact_deg(raw["sonar"]["half_swath_deg"])
     dbeta = exact_deg(raw["sonar"]["beam_step_deg"])
